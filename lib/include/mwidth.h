@@ -1,0 +1,17 @@
+/* mwidth.h: libmwidth, direct virtual-mass rendering after Colonnese & Okamura,
+ * "M-Width: Stability, Noise Characterization, and Accuracy of Rendering
+ * Virtual Mass". One include for the whole public API; a header per concept.
+ * SI units throughout: kg, N*s/m, N/m, N, m, s, rad/s (Hz where named f). */
+#ifndef MWIDTH_H
+#define MWIDTH_H
+
+#include "mwidth/version.h"
+#include "mwidth/errors.h"
+#include "mwidth/quantize.h"
+#include "mwidth/diff.h"
+#include "mwidth/lowpass.h"
+#include "mwidth/law.h"
+#include "mwidth/norm.h"
+#include "mwidth/device.h"
+
+#endif

@@ -1,0 +1,73 @@
+/* law.h: the direct virtual-mass force law, eq. (4) of the M-Width paper:
+ *     F_a(k) = M * H(z)^n * D(z) * x_q(k)          [N]
+ * x_q quantized position [m], D(z) eq. (2), H(z) eq. (3), M virtual mass [kg]
+ * (M > 0 adds mass, M < 0 compensates it). The output saturates at +-F_max [N].
+ *
+ * All checking is in mw_law_init(); the per-sample path only guards its input:
+ * a non-finite x_q (or an internal overflow) latches a fault and the output is
+ * 0 N until mw_law_reset(). No allocation, no globals: `static mw_law law;`
+ * works on a controller with no heap. */
+#ifndef MWIDTH_LAW_H
+#define MWIDTH_LAW_H
+
+#include <stddef.h>
+#include "mwidth/errors.h"
+#include "mwidth/diff.h"
+#include "mwidth/lowpass.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct mw_law_config {
+    double M;      /* virtual mass [kg], either sign, |M| <= 1000 kg */
+    int    n;      /* number of first-order low-pass sections, 0..8 */
+    double f0;     /* filter cut-off [Hz], 0 < f0 < 1/(2T); or 0 to use w0 */
+    double w0;     /* filter cut-off [rad/s], 0 < w0 < pi/T; or 0 to use f0 */
+    double T;      /* sample period [s], 1e-6..1 */
+    double F_max;  /* force limit [N], > 0: output saturates at +-F_max */
+} mw_law_config;
+
+/* status bits of mw_law_status() */
+#define MW_LAW_SATURATED 0x1u  /* the last output was clipped to +-F_max */
+#define MW_LAW_FAULT     0x2u  /* fault latched: output is 0 N until reset */
+#define MW_LAW_UNPRIMED  0x4u  /* no history yet: the next step primes at its input */
+
+typedef struct mw_law {
+    /* private: */
+    double     M, F_max;
+    mw_diff2   d;
+    mw_lowpass h;
+    unsigned   status;
+    unsigned long long saturations;   /* saturated samples since init */
+} mw_law;
+
+/* Defaults: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0, T = 1 ms, F_max = 10 N. */
+void   mw_law_config_default(mw_law_config *cfg);
+/* MW_OK or MW_EINVAL with *err (may be NULL) naming the field and its range. */
+int    mw_law_config_check(const mw_law_config *cfg, mw_param_error *err);
+/* Validates cfg (as mw_law_config_check) and initialises the law UNPRIMED:
+ * the first mw_law_step() primes the history at its own input, so starting on
+ * a device at rest gives 0 N wherever it is. Returns MW_OK or MW_EINVAL. */
+int    mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *err);
+/* Primes differentiator and filter history at x0 [m] (device at rest there):
+ * stepping x_q = x0 gives exactly 0 N. Clears a latched fault. A law primed at
+ * 0 instead and started at x0 would kick with M*(1-a)^n*x0/T^2 newtons. */
+void   mw_law_reset(mw_law *law, double x0_m);
+/* One sample: force [N] from the quantized position x_q [m]. */
+double mw_law_step(mw_law *law, double xq_m);
+/* Batch: force_n[i] for xq_m[i], i < len; bit-identical to the step loop.
+ * Returns MW_OK, or MW_EFAULT if a fault is latched at the end. In-place
+ * (force_n == xq_m) is allowed. */
+int    mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t len);
+/* Changes M [kg] (|M| <= 1000, finite) keeping the filter state. */
+int    mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err);
+/* MW_LAW_* bits. */
+unsigned mw_law_status(const mw_law *law);
+/* Number of saturated samples since init. */
+unsigned long long mw_law_saturations(const mw_law *law);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,55 @@
+/* norm.h: the l1 norm of the impulse response of D(z) H(z)^n [1/s^2] and the
+ * quantization noise-free mass bound of eqs. (36)-(37) of the M-Width paper:
+ *     c >= ||D H^n||_1 |M| delta / 2   <=>   |M| <= 2 c / (delta ||D H^n||_1)
+ * c Coulomb friction [N], delta encoder resolution [m], M [kg], T [s],
+ * w0 [rad/s]. The impulse response g[k] of D H^n (response to a unit impulse
+ * of position, in 1/s^2) is
+ *     g[k] = (h[k] - 2 h[k-1] + h[k-2]) / T^2,
+ *     h[k] = (1-a)^n C(k+n-1, n-1) a^k  (n >= 1),   h = delta[k] (n = 0),
+ * a = exp(-w0 T). */
+#ifndef MWIDTH_NORM_H
+#define MWIDTH_NORM_H
+
+#include <stddef.h>
+#include "mwidth/errors.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Closed form. g changes sign exactly twice (h is a Polya frequency sequence,
+ * so convolving it with (1, -2, 1) cannot add sign changes), and sum g =
+ * sum k g = 0, hence with f[k] = h[k] - h[k-1] (the impulse response of
+ * (1 - z^-1) H^n):
+ *     ||D H^n||_1 = 2 (max_k f[k] - min_k f[k]) / T^2.
+ * n = 0: 4/T^2; n = 1: 2 (1-a)(2-a)/T^2. For n >= 2 the extremes of the closed
+ * form f are located exactly (f rises once more after its minimum), no tail.
+ * T in [1e-6, 1] s, w0 in (0, pi/T) rad/s (ignored for n = 0), n in 0..8. */
+int mw_norm_l1(double T_s, double w0_rad_s, int n, double *l1, mw_param_error *err);
+
+/* The same norm as the truncated sum of |g[k]|, g computed by running the
+ * library's own D(z) and H(z)^n blocks on a unit impulse. After the second
+ * sign change every remaining g[k] is positive and they add up to -f[K] (f -> 0),
+ * so the truncation error is known exactly: *tail_bound = |f[K]|/T^2 and
+ *     *l1 <= ||D H^n||_1 <= *l1 + *tail_bound.
+ * Stops when tail_bound <= rel_tol * l1 (rel_tol in [1e-16, 1)) or after
+ * max_terms samples (then MW_ENOCONV, with l1/tail_bound/terms still set).
+ * terms may be NULL. */
+int mw_norm_l1_sum(double T_s, double w0_rad_s, int n, double rel_tol,
+                   size_t max_terms, double *l1, double *tail_bound, size_t *terms,
+                   mw_param_error *err);
+
+/* The analytic impulse response g[0..len-1] [1/s^2] (formula above). */
+int mw_impulse_response(double T_s, double w0_rad_s, int n, double *g, size_t len,
+                        mw_param_error *err);
+
+/* Eq. (37): the largest |M| [kg] for which Coulomb friction c [N] dissipates
+ * the worst-case quantization energy: 2 c / (delta ||D H^n||_1).
+ * c >= 0 N, delta > 0 m; T, w0, n as mw_norm_l1(). */
+int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_rad_s,
+                       int n, double *M_max_kg, mw_param_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,31 @@
+/* internal.h: private to lib/. MW_API marks the only symbols libmwidth exports;
+ * everything else is hidden by -fvisibility=hidden (see the Makefile). */
+#ifndef MW_INTERNAL_H
+#define MW_INTERNAL_H
+
+#if defined(__GNUC__)
+#define MW_API __attribute__((visibility("default")))
+#else
+#define MW_API
+#endif
+
+/* finite check that needs no <math.h> macro support beyond C99 */
+#include <math.h>
+#define MW_FINITE(x) (isfinite(x))
+
+#endif
+
+#include "mwidth/errors.h"
+
+/* errors.c: fill *err (may be NULL) and return MW_EINVAL unless
+ * v is finite and within lo..hi (open or closed at each end). */
+int mw__check_range(mw_param_error *err, const char *field, const char *unit,
+                    double v, double lo, double hi, int lo_open, int hi_open);
+/* errors.c: fill *err with a free-text condition and return MW_EINVAL. */
+int mw__param_fail(mw_param_error *err, const char *field, const char *why, double got);
+
+/* Parameter ranges shared by every block (SI units). */
+#define MW_T_MIN      1e-6   /* s: 1 MHz sampling is the fastest we accept */
+#define MW_T_MAX      1.0    /* s */
+#define MW_M_ABS_MAX  1e3    /* kg: larger virtual masses are not physical on a back-drivable robot */
+#define MW_PI         3.14159265358979323846

@@ -1,0 +1,21 @@
+"""mwidth: the Python harness of libmwidth (direct virtual-mass rendering).
+
+Every function runs the C library compiled into ``mwidth._mwidth``; numpy in,
+numpy out; SI units (kg, N*s/m, N/m, N, m, s, rad/s; Hz where named f).
+Equation numbers refer to Colonnese & Okamura, "M-Width".
+"""
+from __future__ import annotations
+
+__version__ = "0.1.0"
+
+from ._ffi import ffi, lib  # noqa: F401  (checks the compiled version)
+from .errors import MwError, MwValueError
+from .law import ForceLaw, quantize
+from .norm import impulse_response, l1_norm, l1_norm_sum, noise_free_mass
+from .presets import Device, Environment, device, environment, device_names, environment_names
+
+__all__ = [
+    "__version__", "MwError", "MwValueError", "ForceLaw", "quantize",
+    "impulse_response", "l1_norm", "l1_norm_sum", "noise_free_mass",
+    "Device", "Environment", "device", "environment", "device_names", "environment_names",
+]

@@ -1,0 +1,1 @@
+"""Subcommands of the ``mwidth`` CLI, one module each (see mwidth.cli)."""

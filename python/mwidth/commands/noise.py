@@ -1,0 +1,30 @@
+"""``mwidth noise``: the quantization noise-free mass bound of eq. (37)."""
+from __future__ import annotations
+
+import argparse
+
+from ..norm import l1_norm, noise_free_mass
+from ._common import add_controller, add_json, cutoff_kw, emit, need
+
+ORDER = 30
+
+
+def register(sub) -> None:
+    p = sub.add_parser("noise", help="noise-free virtual mass bound, eq. (37)",
+                       description="|M| <= 2c / (delta ||D H^n||_1): the largest virtual mass whose "
+                                   "quantization noise energy Coulomb friction c dissipates (eq. 37).")
+    p.add_argument("--c", type=float, metavar="N", help="Coulomb friction [N] >= 0")
+    p.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
+    add_controller(p, delay=False)
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    need(args, "c", "delta", "T", "n")
+    kw = cutoff_kw(args)
+    l1 = l1_norm(args.T, n=args.n, **kw)
+    M = noise_free_mass(args.c, args.delta, args.T, n=args.n, **kw)
+    emit(args, {"l1_norm": l1, "M_max": M},
+         f"||D H^{args.n}||_1 = {l1:.6g} 1/s^2\nnoise-free |M| <= {M:.6g} kg (eq. 37)")
+    return 0

@@ -1,0 +1,37 @@
+"""The paper's figures regenerated from the library, one module per figure
+(``figNN.py`` defines ``FIGURE = NN``, ``TITLE`` and ``render(path) -> None``)."""
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from types import ModuleType
+
+
+def available() -> dict[str, ModuleType]:
+    """Figure id (e.g. '11', '3-4') -> its module."""
+    out = {}
+    for m in pkgutil.iter_modules(__path__):
+        if m.name.startswith("fig"):
+            mod = importlib.import_module(f"{__name__}.{m.name}")
+            out[str(mod.FIGURE)] = mod
+    return out
+
+
+def render(fig: str, path: str) -> None:
+    figs = available()
+    if fig not in figs:
+        raise ValueError(f"figure must be one of {', '.join(sorted(figs, key=_key))}, got {fig!r}")
+    figs[fig].render(path)
+
+
+def _key(s: str) -> tuple:
+    head = s.split("-")[0]
+    return (int(head) if head.isdigit() else 999, s)
+
+
+def pyplot():
+    """matplotlib with a file-only backend (no display needed)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt

@@ -1,0 +1,103 @@
+"""The force law F = M H(z)^n D(z) x_q (eq. 4) and the encoder quantizer."""
+from __future__ import annotations
+
+from typing import Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ffi import ffi, lib
+from .errors import as_float, as_int, check, cutoff, new_param_error
+
+
+def quantize(x: ArrayLike, delta: float) -> NDArray[np.float64]:
+    """x_q = delta*floor(x/delta) [m] for positions x [m], encoder resolution
+    delta [m/count] > 0. floor is what an incremental encoder does; D(z)
+    removes its constant -delta/2 bias, so eq. (26) applies (see quantize.h)."""
+    d = as_float("delta", delta)
+    xa = np.ascontiguousarray(x, dtype=np.float64)
+    out = np.empty_like(xa)
+    bad = ffi.new("size_t *")
+    rc = lib.mw_quantize_array(ffi.from_buffer("double[]", xa), ffi.from_buffer("double[]", out, require_writable=True),
+                               xa.size, d, bad)
+    if rc == lib.MW_EINVAL and not (d > 0 and np.isfinite(d)):
+        raise ValueError(f"delta must be a finite encoder resolution > 0 m, got {d}")
+    if rc < 0:
+        raise ValueError(f"x[{bad[0]}] = {xa.flat[bad[0]]} cannot be quantized with delta = {d} m "
+                         f"({ffi.string(lib.mw_strerror(rc)).decode()}; counts must fit in int32)")
+    return out
+
+
+class ForceLaw:
+    """Direct virtual-mass rendering law of eq. (4), the library's mw_law.
+
+    Parameters (keyword-only, SI): M virtual mass [kg] (either sign, |M| <= 1000),
+    n number of first-order low-pass sections (0..8), f0 [Hz] or w0 [rad/s]
+    cut-off below Nyquist, T sample period [s], F_max force limit [N] > 0.
+
+    A new law is unprimed: its first sample primes the history, so it starts
+    at 0 N wherever the device rests. ``reset(x0)`` primes at x0 explicitly.
+    A non-finite input latches a fault (0 N out) until ``reset``.
+    """
+
+    def __init__(self, *, M: float, n: int, T: float = 1e-3, f0: Optional[float] = None,
+                 w0: Optional[float] = None, F_max: float = 10.0) -> None:
+        cfg = ffi.new("mw_law_config *")
+        cfg.M = as_float("M", M)
+        cfg.n = as_int("n", n)
+        cfg.f0, cfg.w0 = cutoff(f0, w0)
+        cfg.T = as_float("T", T)
+        cfg.F_max = as_float("F_max", F_max)
+        self._law = ffi.new("mw_law *")
+        perr = new_param_error()
+        check(lib.mw_law_init(self._law, cfg, perr), "ForceLaw", perr)
+        self.M, self.n, self.T, self.F_max = cfg.M, cfg.n, cfg.T, cfg.F_max
+        w = ffi.new("double *")
+        lib.mw_cutoff_w0(cfg.f0, cfg.w0, cfg.T, w, ffi.NULL)
+        self.w0 = float(w[0])
+
+    def reset(self, x0: float = 0.0) -> None:
+        """Prime the history at x0 [m] (device at rest): 0 N out; clears a fault."""
+        lib.mw_law_reset(self._law, as_float("x0", x0))
+
+    def step(self, xq: float) -> float:
+        """One sample: force [N] from the quantized position xq [m]."""
+        return float(lib.mw_law_step(self._law, as_float("xq", xq)))
+
+    def run(self, xq: ArrayLike) -> NDArray[np.float64]:
+        """Forces [N] for an array of quantized positions [m]: one C call,
+        bit-identical to calling ``step`` on each element."""
+        xa = np.ascontiguousarray(xq, dtype=np.float64)
+        out = np.empty_like(xa)
+        lib.mw_law_run(self._law, ffi.from_buffer("double[]", xa),
+                       ffi.from_buffer("double[]", out, require_writable=True), xa.size)
+        return out
+
+    def set_M(self, M: float) -> None:
+        """Change the virtual mass [kg] keeping the filter state."""
+        perr = new_param_error()
+        check(lib.mw_law_set_M(self._law, as_float("M", M), perr), "ForceLaw.set_M", perr)
+        self.M = float(M)
+
+    @property
+    def status(self) -> int:
+        """MW_LAW_* bits: 1 saturated (last sample), 2 fault latched, 4 unprimed."""
+        return int(lib.mw_law_status(self._law))
+
+    @property
+    def saturated(self) -> bool:
+        """The last output was clipped to +-F_max."""
+        return bool(self.status & lib.MW_LAW_SATURATED)
+
+    @property
+    def faulted(self) -> bool:
+        """A fault is latched: the output is 0 N until reset()."""
+        return bool(self.status & lib.MW_LAW_FAULT)
+
+    @property
+    def saturations(self) -> int:
+        """Number of saturated samples since construction."""
+        return int(lib.mw_law_saturations(self._law))
+
+    def __repr__(self) -> str:
+        return f"ForceLaw(M={self.M}, n={self.n}, w0={self.w0}, T={self.T}, F_max={self.F_max})"

@@ -1,0 +1,71 @@
+"""Device and environment parameters and the built-in presets (Tables III, IV),
+read from the C library so the daemon and Python share one table."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ._ffi import ffi, lib
+from .errors import check, new_param_error
+
+
+@dataclass(frozen=True)
+class Device:
+    """Robot: m [kg] > 0, b [N*s/m] >= 0, Coulomb c [N] >= 0, encoder delta [m] > 0."""
+    m: float
+    b: float
+    c: float = 0.0
+    delta: float = 52.5e-6
+
+    def to_c(self):
+        d = ffi.new("mw_device *", {"m": self.m, "b": self.b, "c": self.c, "delta": self.delta})
+        perr = new_param_error()
+        check(lib.mw_device_check(d, perr), "device", perr)
+        return d
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Coupling Z_e = me s + be + ke/s: me [kg], be [N*s/m], ke [N/m], all >= 0."""
+    me: float = 0.0
+    be: float = 0.0
+    ke: float = 0.0
+
+    def to_c(self):
+        e = ffi.new("mw_env *", {"me": self.me, "be": self.be, "ke": self.ke})
+        perr = new_param_error()
+        check(lib.mw_env_check(e, perr), "environment", perr)
+        return e
+
+
+def _names(fn) -> list[str]:
+    out, i = [], 0
+    while (p := fn(i)) != ffi.NULL:
+        out.append(ffi.string(p).decode())
+        i += 1
+    return out
+
+
+def device_names() -> list[str]:
+    """Names accepted by device(): small, medium, large, phantom-l2, phantom-l1."""
+    return _names(lib.mw_device_preset_name)
+
+
+def environment_names() -> list[str]:
+    """Names accepted by environment(): none, soft, medium, rigid."""
+    return _names(lib.mw_env_preset_name)
+
+
+def device(name: str) -> Device:
+    """A preset device by name (Table III devices, Phantom Premium 1.5 of Table IV)."""
+    d = ffi.new("mw_device *")
+    if not isinstance(name, str) or lib.mw_device_preset(name.encode(), d) != 0:
+        raise ValueError(f"device must be one of {', '.join(device_names())}, got {name!r}")
+    return Device(d.m, d.b, d.c, d.delta)
+
+
+def environment(name: str) -> Environment:
+    """A preset environment by name (Table III, or 'none')."""
+    e = ffi.new("mw_env *")
+    if not isinstance(name, str) or lib.mw_env_preset(name.encode(), e) != 0:
+        raise ValueError(f"environment must be one of {', '.join(environment_names())}, got {name!r}")
+    return Environment(e.me, e.be, e.ke)

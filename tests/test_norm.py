@@ -1,0 +1,96 @@
+"""||D H^n||_1 closed form vs summed impulse response, and eq. (37)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy import signal
+
+import mwidth
+
+F0S = [1.0, 2.0, 5.0, 12.5, 25.0, 60.0, 110.0, 200.0]
+
+
+@pytest.mark.parametrize("T", [1e-4, 5e-4, 1e-3, 2e-3])
+@pytest.mark.parametrize("n", range(0, 5))
+def test_closed_form_matches_sum(T: float, n: int) -> None:
+    for f0 in F0S:
+        if f0 >= 0.5 / T:
+            continue
+        closed = mwidth.l1_norm(T, f0=f0, n=n)
+        s, tail, terms = mwidth.l1_norm_sum(T, f0=f0, n=n, rel_tol=1e-13)
+        assert tail <= 1e-13 * s
+        assert s <= closed * (1 + 1e-9) and closed <= (s + tail) * (1 + 1e-9)
+        assert closed == pytest.approx(s, rel=1e-9)
+
+
+def test_closed_form_against_scipy_impulse_response() -> None:
+    # an independent third computation: scipy.signal.lfilter of the transfer
+    # function (1 - z^-1)^2 (1-a)^n / (T^2 (1 - a z^-1)^n)
+    T, f0 = 1e-3, 30.0
+    a = math.exp(-2 * math.pi * f0 * T)
+    for n in range(0, 5):
+        b = np.polymul([1, -2, 1], [(1 - a) ** n]) / T**2
+        den = np.poly([a] * n) if n else np.array([1.0])
+        imp = np.zeros(20000)
+        imp[0] = 1
+        g = signal.lfilter(b, den, imp)
+        assert mwidth.l1_norm(T, f0=f0, n=n) == pytest.approx(np.abs(g).sum(), rel=1e-9)
+
+
+def test_small_orders_explicit() -> None:
+    T, w0 = 1e-3, 150.0
+    a = math.exp(-w0 * T)
+    assert mwidth.l1_norm(T, n=0) == pytest.approx(4 / T**2, rel=1e-15)
+    assert mwidth.l1_norm(T, w0=w0, n=1) == pytest.approx(2 * (1 - a) * (2 - a) / T**2, rel=1e-13)
+
+
+def test_noise_free_mass_formula_and_fig11_trends() -> None:
+    c, d, T = 0.11, 52.5e-6, 1e-3
+    # eq. 37: |M| <= 2c / (delta ||D H^n||_1)
+    l1 = mwidth.l1_norm(T, f0=30.0, n=2)
+    assert mwidth.noise_free_mass(c, d, T, f0=30.0, n=2) == pytest.approx(2 * c / (d * l1), rel=1e-15)
+    # Fig. 11 / Sec. V: more friction, finer encoder, more filtering -> larger noise-free range
+    assert mwidth.noise_free_mass(2 * c, d, T, f0=30.0, n=2) == pytest.approx(2 * mwidth.noise_free_mass(c, d, T, f0=30.0, n=2))
+    assert mwidth.noise_free_mass(c, d / 4, T, f0=30.0, n=2) == pytest.approx(4 * mwidth.noise_free_mass(c, d, T, f0=30.0, n=2))
+    f0 = np.linspace(1, 100, 60)
+    prev = None
+    for n in (1, 2, 3):
+        M = np.array([mwidth.noise_free_mass(c, d, T, f0=f, n=n) for f in f0])
+        assert np.all(np.diff(M) < 0)          # lower cut-off: larger bound
+        if prev is not None:
+            assert np.all(M > prev)            # higher order: larger bound
+        prev = M
+    # without filtering the bound is c/(2 delta) * T^2 ... = 2c T^2/(4 delta)
+    assert mwidth.noise_free_mass(c, d, T, n=0) == pytest.approx(c * T**2 / (2 * d), rel=1e-14)
+
+
+def test_sec_vii_noise_experiment_is_bracketed() -> None:
+    # Fig. 17(b)/(c): Phantom, n = 2, f0 = 30 Hz: no limit cycle at M = 50 g,
+    # limit cycles at M = 150 g. Eq. 37 is sufficient, so its bound must not
+    # exceed the experimental onset (150 g); we compute 61 g.
+    ph = mwidth.device("phantom-l2")
+    M = mwidth.noise_free_mass(ph.c, ph.delta, 1e-3, f0=30.0, n=2)
+    assert 0.05 < M < 0.15
+    assert M == pytest.approx(0.0610, abs=5e-4)
+
+
+@pytest.mark.parametrize("kw,pattern", [
+    ({"c": -0.1}, r"c must be in \[0, inf\) N"),
+    ({"delta": 0.0}, r"delta must be in \(0, inf\) m"),
+    ({"T": 0.0}, r"T must be"),
+    ({"n": 9}, r"n must be in \[0, 8\]"),
+    ({"f0": 600.0}, r"f0 must be in \(0, 500\) Hz"),
+])
+def test_noise_free_mass_rejects(kw: dict, pattern: str) -> None:
+    args = {"c": 0.1, "delta": 1e-5, "T": 1e-3, "f0": 20.0, "n": 2}
+    args.update(kw)
+    with pytest.raises(ValueError, match=pattern):
+        mwidth.noise_free_mass(**args)
+
+
+def test_sum_reports_non_convergence() -> None:
+    with pytest.raises(mwidth.MwError, match="did not converge"):
+        mwidth.l1_norm_sum(1e-4, f0=1.0, n=3, max_terms=100)
