@@ -90,6 +90,12 @@ analyze: venv
 	$(VENV)/bin/mwidth analyze
 
 include tests/tests.mk
+# fragments owned by their parts of the tree; each may add prerequisites to
+# `test`, `bench`, `install` and the quality gates
+-include rt/rt.mk
+-include tests/gates.mk
+-include tests/fuzz/fuzz.mk
+-include tests/bench/bench.mk
 
 test: test-c test-py
 
