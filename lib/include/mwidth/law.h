@@ -3,6 +3,12 @@
  * x_q quantized position [m], D(z) eq. (2), H(z) eq. (3), M virtual mass [kg]
  * (M > 0 adds mass, M < 0 compensates it). The output saturates at +-F_max [N].
  *
+ * Sign: F is the force of the feedback path of Fig. 1(b), which enters the plant
+ * with a minus sign (characteristic polynomial 1 + L, eqs. 14 and 22; closed-loop
+ * impedance (1 + G D H^n M)/(s G) -> (m + M) s at low frequency, eq. 40). The
+ * actuator therefore applies  F_act = -F : with M > 0 it pushes against the
+ * measured acceleration and the robot feels heavier.
+ *
  * All checking is in mw_law_init(); the per-sample path only guards its input:
  * a non-finite x_q (or an internal overflow) latches a fault and the output is
  * 0 N until mw_law_reset(). No allocation, no globals: `static mw_law law;`
