@@ -1,0 +1,111 @@
+# tests/gates.mk: quality gates of libmwidth. Each target works alone and
+# prints one line saying what it found (details go to $(GATE_B)/*/logs/):
+#   make check-sanitize  every C test program built with ASan+UBSan, against
+#                        the library sources compiled the same way
+#   make check-valgrind  the same programs (normal build) under valgrind memcheck
+#   make lint            cppcheck over lib/ and rt/ (warnings are errors, only the
+#                        documented suppressions of tests/gates/cppcheck.supp),
+#                        then gcc -fanalyzer over the same sources
+#   make check-gates     the tests of the gates themselves (tests/test_gates.py):
+#                        planted defects that each gate must catch
+# The fuzz targets live in tests/fuzz/fuzz.mk (make fuzz, make fuzz-regress).
+#
+# Knobs (also used by the gate tests to plant defects in a separate build):
+#   GATE_C_SRC   C test programs (default: every tests/c/test_*.c plus
+#                GATE_EXTRA_C_SRC, which other fragments may append to)
+#   GATE_DEFS    extra -D flags for those programs (test-only, e.g.
+#                -DMW_TEST_INJECT_OOB for tests/gates/inject.c)
+#   GATE_B       build directory of the gates (default build/gates)
+#   LINT_SRC     files cppcheck and -fanalyzer look at; LINT_SUPP its suppressions
+
+GATE_B           ?= $(B)/gates
+GATE_EXTRA_C_SRC ?=
+GATE_C_SRC       ?= $(TEST_C_SRC) $(GATE_EXTRA_C_SRC)
+GATE_DEFS        ?=
+GATE_RUN         := tests/gates/run_programs.sh
+# objects other fragments need linked into the test programs (e.g. rt/ sources)
+GATE_EXTRA_OBJ_SRC ?=
+
+# ---- check-sanitize ---------------------------------------------------------
+# float-cast-overflow: gcc leaves it out of "undefined", but a double -> int
+# conversion out of range is undefined behaviour in C99 (6.3.1.4).
+SAN_CC     ?= $(CC)
+SAN_FLAGS  := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+              -fno-omit-frame-pointer
+SAN_CFLAGS := -O1 -g $(SAN_FLAGS) $(MW_CFLAGS)
+SAN_LIB_OBJ = $(patsubst %.c,$(GATE_B)/san/obj/%.o,$(LIB_SRC) $(GATE_EXTRA_OBJ_SRC))
+SAN_BIN     = $(patsubst %.c,$(GATE_B)/san/bin/%,$(GATE_C_SRC))
+
+$(GATE_B)/san/obj/%.o: %.c $(LIB_HDR)
+	@mkdir -p $(@D)
+	@$(SAN_CC) $(SAN_CFLAGS) -c $< -o $@
+
+# the objects are kept between runs (not intermediate files)
+.SECONDARY: $(SAN_LIB_OBJ)
+
+$(GATE_B)/san/bin/%: %.c $(SAN_LIB_OBJ) tests/c/check.h
+	@mkdir -p $(@D)
+	@$(SAN_CC) $(SAN_CFLAGS) $(GATE_DEFS) -Itests/c $< -o $@ $(SAN_LIB_OBJ) $(TEST_LIBS)
+
+.PHONY: check-sanitize
+check-sanitize: $(SAN_BIN)
+	@$(GATE_RUN) sanitize $(GATE_B)/san/logs $(SAN_BIN)
+
+# ---- check-valgrind ---------------------------------------------------------
+VG_BIN = $(patsubst %.c,$(GATE_B)/vg/bin/%,$(GATE_C_SRC))
+
+$(GATE_B)/vg/bin/%: %.c $(STATIC) tests/c/check.h $(GATE_EXTRA_OBJ_SRC)
+	@mkdir -p $(@D)
+	@$(CC) $(CFLAGS) $(MW_CFLAGS) $(GATE_DEFS) -Itests/c $< $(GATE_EXTRA_OBJ_SRC) -o $@ \
+	    $(STATIC) $(TEST_LIBS)
+
+.PHONY: check-valgrind
+check-valgrind: $(VG_BIN)
+	@$(GATE_RUN) valgrind $(GATE_B)/vg/logs $(VG_BIN)
+
+# ---- lint -------------------------------------------------------------------
+# cppcheck: warning, style, performance, portability and information checks
+# (the last reports suppressions that no longer match anything); any finding
+# not in the suppressions file fails. Inline suppressions are not honoured (no
+# --inline-suppr): every exception is in LINT_SUPP with its reason above it.
+# gcc -fanalyzer (gcc 12) is kept: it is silent on lib/ and catches what
+# cppcheck does not follow across calls (use after free, leaks on error paths,
+# NULL dereference along a path); its findings are errors too.
+LINT_SRC      ?= $(sort $(wildcard lib/*.c rt/*.c))
+LINT_SUPP     ?= tests/gates/cppcheck.supp
+LINT_INC      ?= -Ilib/include -Ilib $(if $(wildcard rt),-Irt)
+LINT_ANALYZER ?= 1
+CPPCHECK      ?= cppcheck
+CPPCHECK_FLAGS := --std=c99 --language=c --enable=warning,style,performance,portability,information \
+                  --error-exitcode=1 --quiet --suppressions-list=$(LINT_SUPP) \
+                  --template='{file}:{line}: {severity}: {message} [{id}]' \
+                  -D__GNUC__ -D_POSIX_C_SOURCE=200809L $(LINT_INC)
+
+.PHONY: lint
+lint:
+	@mkdir -p $(GATE_B)/lint
+	@bad=$$(awk '/^[ \t]*$$/ {why = 0; next} /^# *reason: *[^ ]/ {why = 1; next} /^#/ {next} \
+	    !why {print FILENAME ":" NR ": suppression without a \"# reason:\" comment above: " $$0} \
+	    {why = 0}' $(LINT_SUPP)); \
+	if [ -n "$$bad" ]; then echo "$$bad"; \
+	    echo "lint: FAILED: undocumented suppression(s) in $(LINT_SUPP)"; exit 1; fi
+	@nsupp=$$(grep -c -v -E '^[ \t]*(#|$$)' $(LINT_SUPP)); \
+	$(CPPCHECK) $(CPPCHECK_FLAGS) $(LINT_SRC) 2>$(GATE_B)/lint/cppcheck.log; rc=$$?; \
+	nfind=$$(grep -c -E ': (error|warning|style|performance|portability|information): ' $(GATE_B)/lint/cppcheck.log); \
+	nan=0; arc=0; \
+	if [ "$(LINT_ANALYZER)" = 1 ]; then : > $(GATE_B)/lint/analyzer.log; \
+	    for f in $(LINT_SRC); do \
+	        $(CC) -O2 -fanalyzer $(MW_CFLAGS) $(RT_CFLAGS) $(LINT_INC) -c $$f -o /dev/null \
+	            >>$(GATE_B)/lint/analyzer.log 2>&1 || arc=1; done; \
+	    nan=$$(grep -c -E ': (error|warning): ' $(GATE_B)/lint/analyzer.log); fi; \
+	what="cppcheck $$($(CPPCHECK) --version | sed 's/Cppcheck //') on $(words $(LINT_SRC)) files ($(if $(wildcard rt),lib/ rt/,lib/; no rt/ yet)): $$nfind finding(s), $$nsupp documented suppression(s); gcc -fanalyzer: $(if $(filter 1,$(LINT_ANALYZER)),$$nan finding(s),off)"; \
+	if [ $$rc -ne 0 ] || [ $$nfind -ne 0 ] || [ $$arc -ne 0 ] || [ $$nan -ne 0 ]; then \
+	    grep -E ': (error|warning|style|performance|portability|information): ' $(GATE_B)/lint/cppcheck.log | head -40; \
+	    grep -E ': (error|warning): ' $(GATE_B)/lint/analyzer.log | head -20; \
+	    echo "lint: FAILED: $$what"; exit 1; fi; \
+	echo "lint: OK: $$what"
+
+# ---- tests of the gates -----------------------------------------------------
+.PHONY: check-gates
+check-gates: venv
+	@MW_GATE_TESTS=1 $(VPY) -m pytest -q -p no:cacheprovider tests/test_gates.py

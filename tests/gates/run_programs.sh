@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# run_programs.sh: run C test programs for one quality gate and print what the
+# gate found in one line (the full output of each program is kept in LOGDIR).
+#   run_programs.sh sanitize LOGDIR PROG...   programs built with ASan+UBSan
+#   run_programs.sh valgrind LOGDIR PROG...   programs run under valgrind memcheck
+# Exit status 0 only if every program exited 0 and no report/error was counted.
+# Each program runs from the repository root (the caller's cwd) with no arguments.
+set -u
+mode=$1; logdir=$2; shift 2
+mkdir -p "$logdir"
+progs=("$@")
+if [ ${#progs[@]} -eq 0 ]; then
+    echo "check-$mode: FAILED: no programs to run"
+    exit 1
+fi
+
+failed=0; reports=0; leaked=0; bad=()
+for p in "${progs[@]}"; do
+    name=$(echo "${p#*/bin/}" | tr '/' '_')
+    log="$logdir/$name.log"
+    case $mode in
+    sanitize)
+        ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}" \
+        UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}" \
+            "$p" >"$log" 2>&1
+        rc=$?
+        # every sanitizer report ends in a SUMMARY line; UBSan ones start "runtime error:"
+        n=$(grep -c -E '^SUMMARY: (Address|Leak|Undefined|Memory)Sanitizer|: runtime error: ' "$log")
+        ;;
+    valgrind)
+        vlog="$log.vg"
+        valgrind --tool=memcheck --error-exitcode=99 --leak-check=full \
+            --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect \
+            --track-origins=yes --log-file="$vlog" "$p" >"$log" 2>&1
+        rc=$?
+        cat "$vlog" >>"$log"
+        n=$(sed -n 's/.*ERROR SUMMARY: \([0-9][0-9]*\) errors.*/\1/p' "$vlog" | tail -1)
+        [ -n "$n" ] || n=1   # no summary: valgrind itself failed
+        lost=$(sed -n -E 's/.*(definitely|indirectly) lost: ([0-9,]+) bytes.*/\2/p' "$vlog" | tr -d , |
+               awk '{s += $1} END {print s + 0}')
+        leaked=$((leaked + lost))
+        ;;
+    *)
+        echo "run_programs.sh: unknown mode $mode" >&2; exit 2;;
+    esac
+    reports=$((reports + n))
+    if [ "$rc" -ne 0 ] || [ "$n" -ne 0 ]; then
+        failed=$((failed + 1)); bad+=("$p (exit $rc, $n report(s); log $log)")
+        echo "---- $p: exit $rc" >&2
+        if [ "$mode" = valgrind ]; then
+            grep -E '^==[0-9]+== (Invalid|Conditional|Use of|Syscall|Mismatched|[0-9,]+ bytes in|   (at|by) |Address)|definitely lost|indirectly lost' "$log" | head -40 >&2
+        else
+            grep -E -A12 'ERROR: (Address|Leak)Sanitizer|runtime error:' "$log" | head -40 >&2
+        fi
+        tail -3 "$log" >&2
+    fi
+done
+
+what="${#progs[@]} program(s)"
+case $mode in
+sanitize) summary="$what with -fsanitize=address,undefined, $reports sanitizer report(s)";;
+valgrind) summary="$what under valgrind memcheck, $reports error(s), $leaked bytes definitely/indirectly lost";;
+esac
+if [ "$failed" -ne 0 ]; then
+    echo "check-$mode: FAILED: $summary; failing: ${bad[*]}"
+    exit 1
+fi
+echo "check-$mode: OK: $summary"
