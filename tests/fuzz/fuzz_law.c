@@ -1,0 +1,207 @@
+/* fuzz_law.c: libFuzzer target for the force-law configuration check and the
+ * per-sample law F = M H(z)^n D(z) x_q (eq. 4): a random mw_law_config must
+ * give MW_EINVAL naming a field, or a law whose every output, for any input
+ * sequence, is finite and bounded by F_max [N].
+ *
+ * Input (fuzz.h decoding): M = fz_double(-1200, 1200) [kg]; n from one byte b
+ * (b < 128: b % 10, else the next byte as a signed int8); T = fz_double(1e-7, 2,
+ * log) [s]; a cut-off byte s: s % 3 == 0 f0 = fz_double(1e-7, 1.2, log)/(2T) [Hz],
+ * 1: w0 = fz_double(1e-7, 1.2, log) pi/T [rad/s], 2: f0 then w0 as
+ * fz_double(-1e4, 1e4) each; F_max = fz_double(1e-6, 1e6, log) [N]; one byte:
+ * length of the buffer mw_param_error_format writes into. Then operations
+ * until the input ends, one byte o each:
+ *   o % 8 in 0..2  step x_q = fz_double(-1, 1) [m]
+ *   o % 8 in 3..4  step x_q = int16 counts * 1e-5 m (a plausible encoder)
+ *   o % 8 == 5     reset(x0 = fz_double(-1, 1)); then step x0 must give 0 N
+ *   o % 8 == 6     set_M(fz_double(-1200, 1200))
+ *   o % 8 == 7     step the previous x_q again
+ * Checked: config_check agrees with init and with the ranges of law.h;
+ * |F| <= F_max and finite; the status bits and saturation count; a primed law
+ * at rest gives exactly 0 N; a non-finite input latches a fault (0 N until
+ * reset); mw_law_run on the same samples is bit-identical to the step loop.
+ *
+ * Test-only: -DMW_TEST_INJECT_BOUND checks |F| <= F_max/2 instead, as if the
+ * law clipped at twice its limit; any saturating input must then crash. */
+#include "mwidth.h"
+#include "fuzz.h"
+
+#define MAX_BATCH 512
+
+#ifdef MW_TEST_INJECT_BOUND
+#define BOUND(F_max) (0.5 * (F_max))
+#else
+#define BOUND(F_max) (F_max)
+#endif
+
+typedef struct twin {
+    mw_law law;          /* driven by mw_law_run on the batched samples */
+    double x[MAX_BATCH], F[MAX_BATCH];
+    size_t len;
+} twin;
+
+static void twin_flush(twin *t)
+{
+    double out[MAX_BATCH];
+    int rc;
+    if (t->len == 0)
+        return;
+    rc = mw_law_run(&t->law, t->x, out, t->len);
+    FZ_REQUIRE(memcmp(out, t->F, t->len * sizeof out[0]) == 0,
+               "mw_law_run differs from the step loop over %zu samples", t->len);
+    FZ_REQUIRE(rc == ((mw_law_status(&t->law) & MW_LAW_FAULT) ? MW_EFAULT : MW_OK), "rc %d", rc);
+    t->len = 0;
+}
+
+static int field_is(const mw_param_error *e, const char *a, const char *b)
+{
+    return e->field != NULL && (strcmp(e->field, a) == 0 || (b && strcmp(e->field, b) == 0));
+}
+
+/* The ranges of law.h, written out again: is cfg valid? */
+static int expect_valid(const mw_law_config *c)
+{
+    double w0;
+    if (!(isfinite(c->M) && fabs(c->M) <= 1000.0))
+        return 0;
+    if (c->n < 0 || c->n > 8)
+        return 0;
+    if (!(isfinite(c->T) && c->T >= 1e-6 && c->T <= 1.0))
+        return 0;
+    if (c->f0 != 0.0 && c->w0 != 0.0)
+        return 0;
+    w0 = (c->w0 != 0.0) ? c->w0 : 2.0 * 3.14159265358979323846 * c->f0;
+    if (c->w0 != 0.0 && !(c->w0 > 0.0 && c->w0 < 3.14159265358979323846 / c->T))
+        return 0;
+    if (c->w0 == 0.0 && !(c->f0 > 0.0 && c->f0 < 0.5 / c->T))
+        return 0;
+    if (!(w0 > 0.0))
+        return 0;
+    return isfinite(c->F_max) && c->F_max > 0.0;
+}
+
+static double one_step(mw_law *law, twin *t, double x, double F_max)
+{
+    unsigned before = mw_law_status(law), after;
+    unsigned long long sat0 = mw_law_saturations(law);
+    double F = mw_law_step(law, x);
+    after = mw_law_status(law);
+    FZ_REQUIRE(isfinite(F) && fabs(F) <= BOUND(F_max), "F = %g N, F_max = %g N, x = %g m", F, F_max, x);
+    if (before & MW_LAW_FAULT)
+        FZ_REQUIRE(F == 0.0 && (after & MW_LAW_FAULT), "latched fault let F = %g through", F);
+    if (!isfinite(x))
+        FZ_REQUIRE(F == 0.0 && (after & MW_LAW_FAULT), "non-finite x gave F = %g, status %#x", F, after);
+    if ((before & MW_LAW_UNPRIMED) && isfinite(x))
+        FZ_REQUIRE(F == 0.0, "first sample of an unprimed law gave F = %g N", F);
+    FZ_REQUIRE(!(after & MW_LAW_UNPRIMED) || !isfinite(x), "still unprimed after x = %g", x);
+    if (after & MW_LAW_SATURATED)
+        FZ_REQUIRE(fabs(F) == F_max && mw_law_saturations(law) == sat0 + 1, "saturated, F = %g", F);
+    else
+        FZ_REQUIRE(mw_law_saturations(law) == sat0, "saturation count moved without saturating");
+    t->x[t->len] = x;
+    t->F[t->len] = F;
+    if (++t->len == MAX_BATCH)
+        twin_flush(t);
+    return F;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    fz in = { data, size };
+    mw_law_config cfg;
+    mw_param_error e1, e2;
+    mw_law law;
+    static twin t;       /* large: keep it off the stack */
+    char *msg;
+    uint8_t b, s;
+    int rc1, rc2, want;
+    size_t msg_len;
+    double x = 0.0;
+
+    memset(&e1, 0, sizeof e1);
+    memset(&e2, 0, sizeof e2);
+    mw_law_config_default(&cfg);
+    cfg.M = fz_double(&in, -1200.0, 1200.0, 0);
+    b = fz_u8(&in);
+    cfg.n = (b < 128) ? b % 10 : (int)(int8_t)fz_u8(&in);
+    cfg.T = fz_double(&in, 1e-7, 2.0, 1);
+    s = fz_u8(&in);
+    cfg.f0 = cfg.w0 = 0.0;
+    if (s % 3 == 0)
+        cfg.f0 = fz_double(&in, 1e-7, 1.2, 1) * 0.5 / cfg.T;
+    else if (s % 3 == 1)
+        cfg.w0 = fz_double(&in, 1e-7, 1.2, 1) * 3.14159265358979323846 / cfg.T;
+    else {
+        cfg.f0 = fz_double(&in, -1e4, 1e4, 0);
+        cfg.w0 = fz_double(&in, -1e4, 1e4, 0);
+    }
+    cfg.F_max = fz_double(&in, 1e-6, 1e6, 1);
+    msg_len = fz_u8(&in) % 96;
+
+    rc1 = mw_law_config_check(&cfg, &e1);
+    rc2 = mw_law_init(&law, &cfg, &e2);
+    want = expect_valid(&cfg);
+    FZ_REQUIRE(rc1 == rc2, "config_check %d but init %d", rc1, rc2);
+    FZ_REQUIRE(rc1 == (want ? MW_OK : MW_EINVAL), "rc %d for M=%g n=%d T=%g f0=%g w0=%g F_max=%g",
+               rc1, cfg.M, cfg.n, cfg.T, cfg.f0, cfg.w0, cfg.F_max);
+    if (rc1 != MW_OK) {
+        int full;
+        char big[256];
+        FZ_REQUIRE(field_is(&e1, "M", "n") || field_is(&e1, "T", "F_max") || field_is(&e1, "f0", "w0"),
+                   "error names field %s", e1.field ? e1.field : "(null)");
+        FZ_REQUIRE(e1.field == e2.field, "check and init name different fields");
+        /* the message fits exactly the buffer given, NUL-terminated */
+        msg = malloc(msg_len ? msg_len : 1);
+        full = mw_param_error_format(&e1, big, sizeof big);
+        FZ_REQUIRE(full > 0 && (size_t)full < sizeof big && strlen(big) == (size_t)full, "len %d", full);
+        FZ_REQUIRE(mw_param_error_format(&e1, msg, msg_len) == full, "length differs");
+        if (msg_len)
+            FZ_REQUIRE(strlen(msg) == ((size_t)full < msg_len ? (size_t)full : msg_len - 1)
+                       && strncmp(msg, big, strlen(msg)) == 0, "truncated message wrong");
+        free(msg);
+        return 0;
+    }
+
+    t.law = law;
+    t.len = 0;
+    while (in.n > 0) {
+        uint8_t o = fz_u8(&in);
+        switch (o % 8) {
+        case 0: case 1: case 2:
+            x = fz_double(&in, -1.0, 1.0, 0);
+            one_step(&law, &t, x, cfg.F_max);
+            break;
+        case 3: case 4:
+            x = (double)(int16_t)fz_u16(&in) * 1e-5;
+            one_step(&law, &t, x, cfg.F_max);
+            break;
+        case 5: {
+            double x0 = fz_double(&in, -1.0, 1.0, 0), F;
+            twin_flush(&t);
+            mw_law_reset(&law, x0);
+            mw_law_reset(&t.law, x0);
+            FZ_REQUIRE(!(mw_law_status(&law) & MW_LAW_FAULT), "reset left the fault latched");
+            F = one_step(&law, &t, x0, cfg.F_max);
+            FZ_REQUIRE(F == 0.0 || !isfinite(x0), "at rest at x0 = %g m after reset: F = %g N", x0, F);
+            x = x0;
+            break;
+        }
+        case 6: {
+            double M = fz_double(&in, -1200.0, 1200.0, 0);
+            mw_param_error e;
+            int rc;
+            memset(&e, 0, sizeof e);
+            twin_flush(&t);
+            rc = mw_law_set_M(&law, M, &e);
+            FZ_REQUIRE(rc == mw_law_set_M(&t.law, M, NULL), "set_M differs");
+            FZ_REQUIRE(rc == ((isfinite(M) && fabs(M) <= 1000.0) ? MW_OK : MW_EINVAL), "set_M(%g) = %d", M, rc);
+            FZ_REQUIRE(rc == MW_OK || field_is(&e, "M", NULL), "set_M error field");
+            break;
+        }
+        default:
+            one_step(&law, &t, x, cfg.F_max);
+            break;
+        }
+    }
+    twin_flush(&t);
+    return 0;
+}
