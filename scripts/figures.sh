@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# figures.sh: regenerate every figure `mwidth figure` knows into scripts/figures/
+# (the README shows some of them). Needs `make venv` first.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+MW=${MW:-.venv/bin/mwidth}
+mkdir -p scripts/figures
+for f in $(.venv/bin/python -c 'from mwidth import figures; print(" ".join(sorted(figures.available(), key=figures._key)))'); do
+    "$MW" figure "$f" --out "scripts/figures/fig$f.png"
+done
