@@ -1,0 +1,98 @@
+/* stability.h: stability boundary of direct virtual-mass rendering, eqs. (14)-(22)
+ * of the M-Width paper: the range (M_min, M_max) of virtual mass M [kg] around 0
+ * for which the loop  1 + M Lbar  is stable, with
+ *   discrete   (eq. 22):  Lbar(z) = G(z) D(z) H(z)^n z^-k,  G(z) the exact ZOH
+ *                         equivalent (eq. 9) of G(s) = 1/((m+me)s^2 + (b+be)s + ke)
+ *   continuous (eq. 15):  Lbar(s) = G(s) D(s) H(s)^n e^{-s(T/2 + k T)}, D(s) eq. 5,
+ *                         H(s) eq. 6 (the ZOH as the half-sample delay of eq. 7).
+ * With ke = 0 the position integrator of G cancels exactly (symbolically, in the
+ * polynomial construction) against one zero of D at z = 1 (s = 0); with
+ * ke = b+be = 0 against both. The cancelled mode is the position itself: it
+ * stays at z = 1 for every M and is not counted (velocity/force stability).
+ *
+ * Units: m, me [kg], b, be [N*s/m], ke [N/m], T [s], w0 [rad/s], M [kg],
+ * omega_star [rad/s]. Every function validates its input and returns MW_OK or a
+ * negative MW_* code with *err (may be NULL) naming the field. No allocation:
+ * scratch memory is fixed-size stack arrays of polynomial degree at most
+ * MW_POLY_MAX_DEGREE (about 10 kB). */
+#ifndef MWIDTH_STABILITY_H
+#define MWIDTH_STABILITY_H
+
+#include "mwidth/errors.h"
+#include "mwidth/device.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MW_MAX_DELAY        16   /* actuator delay bound [samples] */
+#define MW_PADE_ORDER       12   /* Pade order of the delay in the continuous pole method */
+#define MW_POLY_MAX_DEGREE  40   /* bound on every loop polynomial's degree */
+
+typedef struct mw_loop {
+    double T;      /* sample period [s], 1e-6..1 */
+    int    n;      /* low-pass order 0..8 */
+    double w0;     /* cut-off [rad/s], 0 < w0 < pi/T (ignored for n = 0) */
+    int    delay;  /* actuator delay k [samples], 0..MW_MAX_DELAY */
+} mw_loop;
+
+typedef struct mw_bounds {
+    double M_min, M_max;            /* stable virtual mass range [kg]; -HUGE_VAL / +HUGE_VAL if unbounded */
+    double omega_star_neg, omega_star_pos; /* phase-crossover frequency [rad/s] limiting M_min / M_max, NAN if none */
+} mw_bounds;
+
+#define MW_MODEL_DISCRETE   0
+#define MW_MODEL_CONTINUOUS 1
+
+/* T, n, w0 (n >= 1), delay in range; MW_EINVAL naming the field otherwise. */
+int mw_loop_check(const mw_loop *loop, mw_param_error *err);
+
+/* The stability boundary (eq. 21): the real-axis crossings of M Lbar (phase
+ * crossovers, way b below), then confirmed by the closed-loop pole radius just
+ * inside both bounds (way a); if that confirmation fails (a crossing the
+ * frequency scan missed) the result is the pole-radius bisection of way a.
+ * The open loop must be strictly stable at M = 0: with b + be = 0 and ke > 0
+ * (an undamped spring-mass) there is no stable interval and the result is
+ * M_min = M_max = 0 with both omega_star NAN. model: MW_MODEL_DISCRETE or
+ * MW_MODEL_CONTINUOUS. */
+int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                        int model, mw_bounds *out, mw_param_error *err);
+
+/* Way b alone: every frequency where Im Lbar = 0 (z = e^{j w T}, 0 <= w <= pi/T
+ * discrete; s = j w, w > 0 continuous) gives M_i = -1/Lbar(w_i); M_max is the
+ * smallest positive M_i, M_min the largest negative one, omega_star their w_i.
+ * The scan is 2048 log-spaced points in w T plus bisection to 1e-15 relative. */
+int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                                  int model, mw_bounds *out, mw_param_error *err);
+
+/* Way a alone: roots of the characteristic polynomial Den + M Num (companion
+ * matrix eigenvalues, LAPACKE dgebal + dhseqr); the bound is where the pole
+ * radius (discrete) or the largest real part (continuous, the delay as a
+ * [MW_PADE_ORDER/MW_PADE_ORDER] Pade approximant) reaches the stability limit,
+ * bracketed by steps of 1.25x from 1e-4 (m+me) and bisected to 1e-14 relative.
+ * omega_star is the angle (|Im s|) of the critical root. Unbounded (HUGE_VAL)
+ * past 1e8 (m+me). */
+int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                              int model, mw_bounds *out, mw_param_error *err);
+
+/* Spectral radius (discrete) or largest real part times 1/T (continuous,
+ * [rad/s]) of the closed loop for one M [kg]: < 1, resp. < 0, is stable. */
+int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                          int model, double M, double *radius, mw_param_error *err);
+
+/* Lbar [1/kg] at the angular frequencies w[i] [rad/s] (i < len) as real and
+ * imaginary parts: discrete at z = e^{j w T}, continuous at s = j w. */
+int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                     int model, const double *w, double *re, double *im, int len,
+                     mw_param_error *err);
+
+/* The exact ZOH equivalent (eq. 9) of G(s) = 1/((m+me)s^2 + (b+be)s + ke):
+ * G(z) = (num[1] z + num[0]) / (z^2 + den[1] z + den[0]) [m/N], before any
+ * cancellation (with ke = 0, den has the root z = 1 exactly). */
+int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
+                 double den[2], mw_param_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,44 @@
+/* loop.h: private. The loop transfer function Lbar = L / M of eqs. (15) and (22)
+ * as a ratio of real polynomials (plant.c), evaluated on the stability boundary
+ * and rooted as a characteristic polynomial (stability.c, passivity.c,
+ * noise.c, accuracy.c). Fixed-size: degree <= MW_POLY_MAX_DEGREE. */
+#ifndef MW_LOOP_H
+#define MW_LOOP_H
+
+#include <complex.h>
+#include "mwidth/stability.h"
+
+typedef struct mw__poly {
+    int    deg;                              /* degree, -1 for the zero polynomial */
+    double c[MW_POLY_MAX_DEGREE + 1];        /* c[j] multiplies x^j */
+} mw__poly;
+
+typedef struct mw__loopfn {
+    int      model;     /* MW_MODEL_DISCRETE: x = z; MW_MODEL_CONTINUOUS: x = u = s T */
+    mw__poly num, den;  /* rational part of Lbar [1/kg]; den(x) != 0 on the boundary */
+    double   kappa;     /* continuous: delay factor exp(-kappa u), kappa = 1/2 + k */
+    double   T;         /* sample period [s] */
+    double   Mt, Bt, K; /* m + me [kg], b + be [N*s/m], ke [N/m] */
+    int      marginal;  /* open loop not strictly stable: b + be = 0 < ke */
+} mw__loopfn;
+
+/* validates dev, env, loop and model; builds Lbar with the exact cancellation */
+int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                   int model, mw__loopfn *L, mw_param_error *err);
+/* Lbar at the frequency w [rad/s] (z = e^{jwT} or s = jw) */
+double complex mw__loop_eval(const mw__loopfn *L, double w);
+/* the rational part at a complex point x (no delay factor) */
+double complex mw__poly_eval(const mw__poly *p, double complex x);
+/* the roots of den + M num (continuous: delay as a Pade approximant folded in
+ * by mw__loop_build_pade) into re/im; returns the count or a negative code */
+int mw__char_roots(const mw__poly *den, const mw__poly *num, double M,
+                   double *re, double *im);
+/* the continuous loop with the delay replaced by its [N/N] Pade approximant */
+void mw__loop_pade(const mw__loopfn *L, int N, mw__loopfn *out);
+
+void mw__poly_set(mw__poly *p, int deg, const double *c);
+void mw__poly_mul(mw__poly *p, const mw__poly *q);        /* p *= q */
+void mw__poly_mul_lin(mw__poly *p, double a1, double a0); /* p *= (a1 x + a0) */
+void mw__poly_scale(mw__poly *p, double s);
+
+#endif

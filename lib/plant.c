@@ -1,0 +1,241 @@
+/* plant.c: the loop of Fig. 1(c)/(d) of the M-Width paper with M factored out
+ * (eq. 24), Lbar = L / M [1/kg]:
+ *   discrete   Lbar(z) = G(z) D(z) H(z)^n z^-k          (eqs. 2, 3, 9, 10, 22)
+ *   continuous Lbar(s) = G(s) D(s) H(s)^n e^{-s(T/2+kT)} (eqs. 5-8, 15, 19)
+ * G(z) is the exact ZOH equivalent of G(s) = 1/(Mt s^2 + Bt s + K), Mt = m + me,
+ * Bt = b + be, K = ke, from the 3x3 matrix exponential of [[A, B], [0, 0]] T.
+ * With K = 0 the plant pole at z = 1 (s = 0) is cancelled against one zero of
+ * D symbolically: G's denominator is built as (z - 1)(z - p) and only (z - p)
+ * is kept, with one factor (z - 1) of D; with K = Bt = 0 both. The continuous
+ * polynomials are in u = s T (dimensionless) for conditioning. */
+#include <string.h>
+#include "loop.h"
+#include "mwidth/lowpass.h"
+#include "internal.h"
+
+MW_API int mw_loop_check(const mw_loop *loop, mw_param_error *err)
+{
+    int rc = mw__check_range(err, "T", "s", loop->T, MW_T_MIN, MW_T_MAX, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "n", "", (double)loop->n, 0, MW_LOWPASS_MAX_ORDER, 0, 0);
+    if (rc == MW_OK && loop->n > 0)
+        rc = mw__check_range(err, "w0", "rad/s", loop->w0, 0.0, MW_PI / loop->T, 1, 1);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "delay", "samples", (double)loop->delay, 0, MW_MAX_DELAY, 0, 0);
+    return rc;
+}
+
+/* E = expm(X), 3x3, row-major: scaling and squaring with a degree-18 Taylor
+ * series (||X/2^s||_1 <= 1/2 so the truncation is below 1e-22). */
+static void expm3(const double X[9], double E[9])
+{
+    double Y[9], P[9], Q[9], nrm = 0.0;
+    int i, j, k, s = 0, t;
+    for (j = 0; j < 3; j++) {
+        double col = 0.0;
+        for (i = 0; i < 3; i++)
+            col += fabs(X[3 * i + j]);
+        if (col > nrm)
+            nrm = col;
+    }
+    while (nrm > 0.5) {
+        nrm *= 0.5;
+        s++;
+    }
+    for (i = 0; i < 9; i++)
+        Y[i] = ldexp(X[i], -s);
+    for (i = 0; i < 9; i++) {
+        E[i] = (i % 4 == 0) ? 1.0 : 0.0;
+        P[i] = E[i];
+    }
+    for (t = 1; t <= 18; t++) {          /* P = Y^t / t! */
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) {
+                double acc = 0.0;
+                for (k = 0; k < 3; k++)
+                    acc += P[3 * i + k] * Y[3 * k + j];
+                Q[3 * i + j] = acc / (double)t;
+            }
+        for (i = 0; i < 9; i++) {
+            P[i] = Q[i];
+            E[i] += P[i];
+        }
+    }
+    while (s-- > 0) {
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) {
+                double acc = 0.0;
+                for (k = 0; k < 3; k++)
+                    acc += E[3 * i + k] * E[3 * k + j];
+                Q[3 * i + j] = acc;
+            }
+        memcpy(E, Q, sizeof Q);
+    }
+}
+
+static int check_all(const mw_device *dev, const mw_env *env, double T, mw_param_error *err)
+{
+    int rc = mw_device_check(dev, err);
+    if (rc == MW_OK)
+        rc = mw_env_check(env, err);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "T", "s", T, MW_T_MIN, MW_T_MAX, 0, 0);
+    return rc;
+}
+
+/* Phi = e^{A T}, Gamma = int_0^T e^{A t} dt [0, 1]^T / Mt for the plant state
+ * (x, v): A = [[0, 1], [-K/Mt, -Bt/Mt]]. With K = 0 the series and squarings
+ * keep Phi[0][0] = 1 and Phi[1][0] = 0 exactly. */
+static void zoh(double Mt, double Bt, double K, double T, double Phi[4], double Gam[2])
+{
+    double X[9] = {0}, E[9];
+    X[1] = T;
+    X[3] = -K / Mt * T; X[4] = -Bt / Mt * T; X[5] = T;
+    expm3(X, E);
+    Phi[0] = E[0]; Phi[1] = E[1]; Phi[2] = E[3]; Phi[3] = E[4];
+    Gam[0] = E[2] / Mt; Gam[1] = E[5] / Mt;
+}
+
+MW_API int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
+                        double den[2], mw_param_error *err)
+{
+    double Phi[4], Gam[2];
+    int rc = check_all(dev, env, T, err);
+    if (rc != MW_OK)
+        return rc;
+    zoh(dev->m + env->me, dev->b + env->be, env->ke, T, Phi, Gam);
+    /* G(z) = [1 0] adj(zI - Phi) Gamma / det(zI - Phi) */
+    num[1] = Gam[0];
+    num[0] = Phi[1] * Gam[1] - Phi[3] * Gam[0];
+    den[1] = -(Phi[0] + Phi[3]);
+    den[0] = Phi[0] * Phi[3] - Phi[1] * Phi[2];
+    return MW_OK;
+}
+
+int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                   int model, mw__loopfn *L, mw_param_error *err)
+{
+    double Mt, Bt, K, T;
+    int rc = check_all(dev, env, loop->T, err), n, j, r;
+    if (rc == MW_OK)
+        rc = mw_loop_check(loop, err);
+    if (rc == MW_OK && model != MW_MODEL_DISCRETE && model != MW_MODEL_CONTINUOUS)
+        rc = mw__param_fail(err, "model", "must be MW_MODEL_DISCRETE (0) or MW_MODEL_CONTINUOUS (1)",
+                            (double)model);
+    if (rc != MW_OK)
+        return rc;
+    memset(L, 0, sizeof *L);
+    Mt = dev->m + env->me; Bt = dev->b + env->be; K = env->ke; T = loop->T; n = loop->n;
+    if (!MW_FINITE(Mt) || !MW_FINITE(Bt))
+        return mw__param_fail(err, "m", "m + me and b + be must be finite", Mt);
+    L->model = model; L->T = T; L->Mt = Mt; L->Bt = Bt; L->K = K;
+    L->marginal = (Bt == 0.0 && K > 0.0);
+    L->kappa = 0.5 + (double)loop->delay;
+    r = K > 0.0 ? 2 : (Bt > 0.0 ? 1 : 0);   /* zeros of D at z = 1 (s = 0) left after cancellation */
+    L->num.deg = 0; L->num.c[0] = 1.0;
+    L->den.deg = 0; L->den.c[0] = 1.0;
+    if (model == MW_MODEL_DISCRETE) {
+        double Phi[4], Gam[2], a = n > 0 ? exp(-loop->w0 * T) : 0.0;
+        double b1 = n > 0 ? -expm1(-loop->w0 * T) : 1.0;
+        int zpow;
+        zoh(Mt, Bt, K, T, Phi, Gam);
+        /* numerator of G over T^2 (the 1/T^2 of D) */
+        mw__poly_mul_lin(&L->num, Gam[0] / (T * T), (Phi[1] * Gam[1] - Phi[3] * Gam[0]) / (T * T));
+        for (j = 0; j < r; j++)
+            mw__poly_mul_lin(&L->num, 1.0, -1.0);
+        for (j = 0; j < n; j++)
+            mw__poly_scale(&L->num, b1);
+        if (r == 2) {
+            L->den.deg = 2;                            /* det(zI - Phi) */
+            L->den.c[0] = Phi[0] * Phi[3] - Phi[1] * Phi[2];
+            L->den.c[1] = -(Phi[0] + Phi[3]);
+            L->den.c[2] = 1.0;
+        } else if (r == 1) {
+            mw__poly_mul_lin(&L->den, 1.0, -Phi[3]);   /* (z - 1)(z - p): keep (z - p) */
+        }
+        for (j = 0; j < n; j++)
+            mw__poly_mul_lin(&L->den, 1.0, -a);
+        /* z^n of H^n over z^(2+k) of D and the delay: cancel the common power */
+        zpow = 2 + loop->delay - n;
+        for (j = 0; j < zpow; j++)
+            mw__poly_mul_lin(&L->den, 1.0, 0.0);
+        for (j = 0; j < -zpow; j++)
+            mw__poly_mul_lin(&L->num, 1.0, 0.0);
+    } else {
+        double c = n > 0 ? loop->w0 * T : 0.0;
+        L->num.c[0] = 4.0;
+        for (j = 0; j < r; j++)
+            mw__poly_mul_lin(&L->num, 1.0, 0.0);
+        for (j = 0; j < n; j++)
+            mw__poly_scale(&L->num, c);
+        mw__poly_mul_lin(&L->den, 1.0, 2.0);
+        mw__poly_mul_lin(&L->den, 1.0, 2.0);
+        if (r == 2) {
+            mw__poly dg;
+            double cg[3];
+            cg[0] = K * T * T; cg[1] = Bt * T; cg[2] = Mt;
+            mw__poly_set(&dg, 2, cg);
+            mw__poly_mul(&L->den, &dg);
+        } else if (r == 1) {
+            mw__poly_mul_lin(&L->den, Mt, Bt * T);
+        } else {
+            mw__poly_scale(&L->den, Mt);
+        }
+        for (j = 0; j < n; j++)
+            mw__poly_mul_lin(&L->den, 1.0, c);
+    }
+    return MW_OK;
+}
+
+double complex mw__loop_eval(const mw__loopfn *L, double w)
+{
+    double complex x;
+    if (L->model == MW_MODEL_DISCRETE) {
+        x = cexp(I * (w * L->T));
+        return mw__poly_eval(&L->num, x) / mw__poly_eval(&L->den, x);
+    }
+    x = I * (w * L->T);
+    return mw__poly_eval(&L->num, x) / mw__poly_eval(&L->den, x) * cexp(-L->kappa * x);
+}
+
+void mw__loop_pade(const mw__loopfn *L, int N, mw__loopfn *out)
+{
+    /* exp(-kappa u) ~ P(-kappa u) / P(kappa u), P(x) = sum_j q_j x^j,
+     * q_j = (2N-j)! N! / ((2N)! j! (N-j)!)  (q_0 = 1, q_j = q_{j-1} (N-j+1)/(j (2N-j+1))) */
+    mw__poly pn, pd;
+    double q = 1.0, kj = 1.0;
+    int j;
+    *out = *L;
+    pn.deg = N; pd.deg = N;
+    for (j = 0; j <= N; j++) {
+        if (j > 0) {
+            q *= (double)(N - j + 1) / ((double)j * (double)(2 * N - j + 1));
+            kj *= L->kappa;
+        }
+        pd.c[j] = q * kj;
+        pn.c[j] = (j % 2 ? -1.0 : 1.0) * q * kj;
+    }
+    mw__poly_mul(&out->num, &pn);
+    mw__poly_mul(&out->den, &pd);
+    out->kappa = 0.0;
+}
+
+MW_API int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                            int model, const double *w, double *re, double *im, int len,
+                            mw_param_error *err)
+{
+    mw__loopfn L;
+    int i, rc = mw__loop_build(dev, env, loop, model, &L, err);
+    if (rc != MW_OK)
+        return rc;
+    for (i = 0; i < len; i++) {
+        double complex v;
+        rc = mw__check_range(err, "w", "rad/s", w[i], 0.0, HUGE_VAL, 0, 1);
+        if (rc != MW_OK)
+            return rc;
+        v = mw__loop_eval(&L, w[i]);
+        re[i] = creal(v);
+        im[i] = cimag(v);
+    }
+    return MW_OK;
+}

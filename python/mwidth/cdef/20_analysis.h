@@ -1,0 +1,21 @@
+#define MW_MAX_DELAY 16
+#define MW_PADE_ORDER 12
+#define MW_POLY_MAX_DEGREE 40
+#define MW_MODEL_DISCRETE 0
+#define MW_MODEL_CONTINUOUS 1
+typedef struct mw_loop { double T; int n; double w0; int delay; } mw_loop;
+typedef struct mw_bounds { double M_min, M_max; double omega_star_neg, omega_star_pos; } mw_bounds;
+int mw_loop_check(const mw_loop *loop, mw_param_error *err);
+int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                        int model, mw_bounds *out, mw_param_error *err);
+int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                                  int model, mw_bounds *out, mw_param_error *err);
+int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                              int model, mw_bounds *out, mw_param_error *err);
+int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                          int model, double M, double *radius, mw_param_error *err);
+int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                     int model, const double *w, double *re, double *im, int len,
+                     mw_param_error *err);
+int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
+                 double den[2], mw_param_error *err);

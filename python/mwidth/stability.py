@@ -1,0 +1,133 @@
+"""Stability boundary of direct virtual-mass rendering, eqs. (14)-(22): the
+stable range (M_min, M_max) [kg] for the discrete (eq. 22, exact ZOH) or the
+continuous (eq. 15) loop model, by the C library (stability.h).
+
+Every function takes the device m [kg], b [N*s/m], the environment me [kg],
+be [N*s/m], ke [N/m] (default none), the controller T [s], n, f0 [Hz] or
+w0 [rad/s], delay k [samples], as keyword arguments named as in the paper."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ffi import ffi, lib
+from .errors import as_float, as_int, check, cutoff, new_param_error
+
+MODELS = {"discrete": 0, "continuous": 1}
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Stable virtual mass range [kg] (+-inf if unbounded) and the phase-crossover
+    frequencies [rad/s] limiting each side (nan if none); ``model`` names the loop model."""
+    M_min: float
+    M_max: float
+    omega_star_neg: float
+    omega_star_pos: float
+    model: str
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"M_min": self.M_min, "M_max": self.M_max, "omega_star_pos": self.omega_star_pos,
+                "omega_star_neg": self.omega_star_neg, "model": self.model}
+
+
+def model_code(model: str) -> int:
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {', '.join(MODELS)}, got {model!r}")
+    return MODELS[model]
+
+
+def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
+              T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
+              delay: int = 0) -> tuple[Any, Any, Any]:
+    """(mw_device *, mw_env *, mw_loop *) for C; ranges are checked by C."""
+    n = as_int("n", n)
+    delay = as_int("delay", delay)
+    T = as_float("T", T)
+    w = 0.0
+    if not (n == 0 and f0 is None and w0 is None):
+        f, ww = cutoff(f0, w0)
+        out = ffi.new("double *")
+        perr = new_param_error()
+        check(lib.mw_cutoff_w0(f, ww, T, out, perr), "cut-off", perr)
+        w = float(out[0])
+    dev = ffi.new("mw_device *", {"m": as_float("m", m), "b": as_float("b", b), "c": 0.0, "delta": 1.0})
+    env = ffi.new("mw_env *", {"me": as_float("me", me), "be": as_float("be", be), "ke": as_float("ke", ke)})
+    loop = ffi.new("mw_loop *", {"T": T, "n": n, "w0": w, "delay": delay})
+    perr = new_param_error()
+    check(lib.mw_device_check(dev, perr), "device", perr)
+    check(lib.mw_env_check(env, perr), "environment", perr)
+    check(lib.mw_loop_check(loop, perr), "controller", perr)
+    return dev, env, loop
+
+
+def stability_bounds(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
+                     T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
+                     delay: int = 0, model: str = "discrete", method: str = "default") -> Bounds:
+    """The stable range of M [kg] (eq. 21). method: "default" (crossings confirmed
+    by poles, the daemon's gate), "crossings" (way b: M_i = -1/Lbar(w_i) at the
+    phase crossovers) or "poles" (way a: pole radius / real part bisection)."""
+    fn = {"default": lib.mw_stability_bounds, "crossings": lib.mw_stability_bounds_crossings,
+          "poles": lib.mw_stability_bounds_poles}.get(method)
+    if fn is None:
+        raise ValueError(f"method must be default, crossings or poles, got {method!r}")
+    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    out = ffi.new("mw_bounds *")
+    perr = new_param_error()
+    check(fn(dev, env, loop, model_code(model), out, perr), "stability_bounds", perr)
+    return Bounds(out.M_min, out.M_max, out.omega_star_neg, out.omega_star_pos, model)
+
+
+def loop_response(w: ArrayLike, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
+                  ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
+                  w0: Optional[float] = None, delay: int = 0,
+                  model: str = "discrete") -> NDArray[np.complex128]:
+    """Lbar = L/M [1/kg] (eq. 24) at angular frequencies w [rad/s] >= 0:
+    discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15)."""
+    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    re, im = np.empty_like(wa), np.empty_like(wa)
+    perr = new_param_error()
+    check(lib.mw_loop_response(dev, env, loop, model_code(model), ffi.from_buffer("double[]", wa),
+                               ffi.from_buffer("double[]", re, require_writable=True),
+                               ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
+          "loop_response", perr)
+    return (re + 1j * im).reshape(np.shape(w))
+
+
+def closed_loop_radius(M: float, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
+                       ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
+                       w0: Optional[float] = None, delay: int = 0, model: str = "discrete") -> float:
+    """Discrete: the closed-loop pole radius (< 1 stable); continuous: the largest
+    pole real part [1/s] (< 0 stable; delay as a Pade approximant)."""
+    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    out = ffi.new("double *")
+    perr = new_param_error()
+    check(lib.mw_closed_loop_radius(dev, env, loop, model_code(model), as_float("M", M), out, perr),
+          "closed_loop_radius", perr)
+    return float(out[0])
+
+
+def plant_zoh(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
+              T: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact ZOH equivalent G(z) of eq. (9) before any cancellation:
+    (num, den) as descending coefficient arrays [n1, n0], [1, d1, d0]."""
+    dev, env, _ = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=0)
+    num, den = ffi.new("double[2]"), ffi.new("double[2]")
+    perr = new_param_error()
+    check(lib.mw_plant_zoh(dev, env, as_float("T", T), num, den, perr), "plant_zoh", perr)
+    return np.array([num[1], num[0]]), np.array([1.0, den[1], den[0]])
+
+
+def natural_frequency(*, m: float, me: float = 0.0, b: float = 0.0, be: float = 0.0,
+                      ke: float) -> tuple[float, float]:
+    """(omega_n [rad/s], zeta) of the coupled plant, eqs. (17)-(18)."""
+    Mt = as_float("m", m) + as_float("me", me)
+    k = as_float("ke", ke)
+    if not (Mt > 0 and k > 0):
+        raise ValueError(f"ke must be > 0 N/m and m + me > 0 kg, got ke = {k}, m + me = {Mt}")
+    return math.sqrt(k / Mt), (as_float("b", b) + as_float("be", be)) / (2 * math.sqrt(k * Mt))

@@ -1,0 +1,146 @@
+/* test_analysis.c: C unit tests of the analysis API (stability.h and friends).
+ * Expected values are derived here from closed forms, never from the code. */
+#include <string.h>
+#include "mwidth.h"
+#include "check.h"
+
+static mw_device dev_of(double m, double b)
+{
+    mw_device d;
+    d.m = m; d.b = b; d.c = 0.0; d.delta = 1e-5;
+    return d;
+}
+
+static mw_env env_of(double me, double be, double ke)
+{
+    mw_env e;
+    e.me = me; e.be = be; e.ke = ke;
+    return e;
+}
+
+static mw_loop loop_of(double T, int n, double w0, int k)
+{
+    mw_loop l;
+    l.T = T; l.n = n; l.w0 = w0; l.delay = k;
+    return l;
+}
+
+/* ZOH of 1/(m s^2 + b s): G(z) = (n1 z + n0)/((z-1)(z-p)), a = b/m, p = e^{-aT},
+ * n1 = (aT - 1 + p)/(m a^2), n0 = (1 - p - aT p)/(m a^2)  (Franklin et al.) */
+static void test_plant_zoh(void)
+{
+    mw_device d = dev_of(0.2, 0.15);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    double num[2], den[2], T = 1e-3, a = 0.15 / 0.2, p = exp(-a * T);
+    CHECK_EQ_INT(mw_plant_zoh(&d, &e, T, num, den, NULL), MW_OK);
+    CHECK_CLOSE(num[1], (a * T - 1 + p) / (0.2 * a * a), 1e-9 * num[1]);
+    CHECK_CLOSE(num[0], (1 - p - a * T * p) / (0.2 * a * a), 1e-9 * num[0]);
+    CHECK_CLOSE(den[1], -(1 + p), 1e-15);
+    CHECK_CLOSE(den[0], p, 1e-15);
+    /* undamped: T^2/(2m) (z + 1)/(z - 1)^2 */
+    d = dev_of(0.5, 0.0);
+    CHECK_EQ_INT(mw_plant_zoh(&d, &e, T, num, den, NULL), MW_OK);
+    CHECK_CLOSE(num[1], T * T / 1.0, 1e-20);
+    CHECK_CLOSE(num[0], T * T / 1.0, 1e-20);
+    CHECK(den[1] == -2.0 && den[0] == 1.0);
+    /* spring: poles of e^{A T}: z^2 - 2 e^{-zeta wn T} cos(wd T) z + e^{-2 zeta wn T} */
+    d = dev_of(0.05, 0.05); e = env_of(0.05, 1.0, 1000.0);
+    CHECK_EQ_INT(mw_plant_zoh(&d, &e, T, num, den, NULL), MW_OK);
+    {
+        double Mt = 0.1, Bt = 1.05, K = 1000.0, sig = Bt / (2 * Mt), wd = sqrt(K / Mt - sig * sig);
+        CHECK_CLOSE(den[1], -2 * exp(-sig * T) * cos(wd * T), 1e-14);
+        CHECK_CLOSE(den[0], exp(-2 * sig * T), 1e-14);
+        /* DC gain of G(z) equals G(0) = 1/K */
+        CHECK_CLOSE((num[1] + num[0]) / (1 + den[1] + den[0]), 1.0 / K, 1e-9 / K);
+    }
+}
+
+/* n = 0, no delay, uncoupled undamped device: Lbar(z) = (z+1)/(2 m z^2), and
+ * 1 + M Lbar = 0 <=> 2 m z^2 + M z + M = 0. Roots on |z| = 1: z = -1 gives
+ * 2m - M + M = 2m != 0 (never); complex pair with |z|^2 = M/(2m) = 1 -> M = 2m;
+ * z = 1 gives 2m + 2M = 0 -> M = -m. So (M_min, M_max) = (-m, 2m), with
+ * omega_star_pos from z^2 + z + 1 = 0: z = e^{+-j 2pi/3}, omega = 2pi/(3T). */
+static void test_bounds_closed_form(void)
+{
+    mw_device d = dev_of(0.3, 0.0);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1e-3, 0, 0.0, 0);
+    mw_bounds b, c, p;
+    int model;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, MW_MODEL_DISCRETE, &b, NULL), MW_OK);
+    CHECK_CLOSE(b.M_max, 0.6, 1e-12);
+    CHECK_CLOSE(b.M_min, -0.3, 1e-12);
+    CHECK_CLOSE(b.omega_star_pos, 2 * 3.14159265358979 / 3 / 1e-3, 1e-6);
+    CHECK_CLOSE(b.omega_star_neg, 0.0, 1e-9);
+    /* the two ways agree, discrete and continuous, with damping, filter, delay */
+    for (model = 0; model <= 1; model++) {
+        d = dev_of(0.2, 0.15); e = env_of(0.2, 5.0, 500.0); l = loop_of(1e-3, 2, 180.0, 1);
+        CHECK_EQ_INT(mw_stability_bounds_crossings(&d, &e, &l, model, &c, NULL), MW_OK);
+        CHECK_EQ_INT(mw_stability_bounds_poles(&d, &e, &l, model, &p, NULL), MW_OK);
+        CHECK_CLOSE(c.M_max, p.M_max, 1e-6 * c.M_max);
+        CHECK_CLOSE(c.M_min, p.M_min, 1e-6 * fabs(c.M_min));
+        CHECK_CLOSE(c.omega_star_pos, p.omega_star_pos, 1e-4 * c.omega_star_pos);
+        CHECK(c.M_min < 0.0 && c.M_max > 0.0);
+    }
+}
+
+/* The closed-loop radius changes sign of (radius - 1) across the bound. */
+static void test_radius(void)
+{
+    mw_device d = dev_of(0.2, 0.15);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1e-3, 2, 2 * 3.14159265358979 * 25, 0);
+    mw_bounds b;
+    double r;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, MW_MODEL_DISCRETE, &b, NULL), MW_OK);
+    CHECK_EQ_INT(mw_closed_loop_radius(&d, &e, &l, MW_MODEL_DISCRETE, 0.99 * b.M_max, &r, NULL), MW_OK);
+    CHECK(r < 1.0);
+    CHECK_EQ_INT(mw_closed_loop_radius(&d, &e, &l, MW_MODEL_DISCRETE, 1.01 * b.M_max, &r, NULL), MW_OK);
+    CHECK(r > 1.0);
+    CHECK_EQ_INT(mw_closed_loop_radius(&d, &e, &l, MW_MODEL_DISCRETE, 1.01 * b.M_min, &r, NULL), MW_OK);
+    CHECK(r > 1.0);
+    /* undamped spring-mass: no stable interval */
+    d = dev_of(0.2, 0.0); e = env_of(0.0, 0.0, 100.0);
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, MW_MODEL_DISCRETE, &b, NULL), MW_OK);
+    CHECK(b.M_min == 0.0 && b.M_max == 0.0 && isnan(b.omega_star_pos));
+}
+
+static void test_invalid(void)
+{
+    mw_device d = dev_of(0.2, 0.15);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1e-3, 2, 150.0, 0);
+    mw_bounds b;
+    mw_param_error pe;
+    memset(&pe, 0, sizeof pe);
+    l.delay = MW_MAX_DELAY + 1;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "delay") == 0);
+    l.delay = 0; l.w0 = 4000.0;   /* above pi/T */
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "w0") == 0);
+    l.w0 = 150.0; l.n = 9;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "n") == 0);
+    l.n = 2; l.T = NAN;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "T") == 0);
+    l.T = 1e-3; e.ke = -1.0;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "ke") == 0);
+    e.ke = 0.0; d.m = 0.0;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "m") == 0);
+    d.m = 0.2;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 2, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "model") == 0);
+}
+
+int main(void)
+{
+    test_plant_zoh();
+    test_bounds_closed_form();
+    test_radius();
+    test_invalid();
+    return check_report("test_analysis");
+}
