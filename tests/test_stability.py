@@ -1,0 +1,213 @@
+"""Stability boundary (eqs. 14-22): both ways agree, python-control agrees,
+the z = 1 cancellation matters, and the paper's stated numbers (Table III,
+Sec. IV-A, Figs. 5-8) as we compute them."""
+from __future__ import annotations
+
+import itertools
+import json
+import math
+
+import numpy as np
+import pytest
+
+import mwidth
+from cli_inproc import run_cli
+from mwidth.stability import closed_loop_radius, loop_response, natural_frequency, plant_zoh, stability_bounds
+
+DEVICES = ["small", "medium", "large"]
+ENVS = ["none", "soft", "medium", "rigid"]
+
+
+def kw(dev: str, env: str, **extra) -> dict:
+    d, e = mwidth.device(dev), mwidth.environment(env)
+    return dict(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, **extra)
+
+
+@pytest.mark.parametrize("dev,env", list(itertools.product(DEVICES, ENVS)))
+def test_two_ways_agree_discrete(dev: str, env: str) -> None:
+    # way a (pole radius bisection) vs way b (phase crossovers), 1e-6 relative
+    for n, k in itertools.product((0, 1, 2, 3), (0, 2)):
+        p = dict(T=1e-3, n=n, delay=k, **({"f0": 25.0} if n else {}), **kw(dev, env))
+        a = stability_bounds(method="poles", **p)
+        b = stability_bounds(method="crossings", **p)
+        assert a.M_max == pytest.approx(b.M_max, rel=1e-6), (n, k)
+        assert a.M_min == pytest.approx(b.M_min, rel=1e-6), (n, k)
+        assert a.omega_star_pos == pytest.approx(b.omega_star_pos, rel=1e-4, abs=1e-6)
+        assert a.M_min < 0 < a.M_max
+
+
+@pytest.mark.parametrize("dev,env", [("small", "none"), ("medium", "medium"), ("large", "rigid")])
+def test_two_ways_agree_continuous(dev: str, env: str) -> None:
+    # way a here has the delay as a [12/12] Pade approximant: agreement 1e-6
+    for n, k in itertools.product((1, 3), (0, 1)):
+        p = dict(T=1e-3, n=n, delay=k, w0=180.0, model="continuous", **kw(dev, env))
+        a = stability_bounds(method="poles", **p)
+        b = stability_bounds(method="crossings", **p)
+        assert a.M_max == pytest.approx(b.M_max, rel=1e-6)
+        assert a.M_min == pytest.approx(b.M_min, rel=1e-6)
+
+
+def _ct_loop(m, b, me, be, ke, T, n, w0, k):
+    import control as ct
+    Gz = ct.c2d(ct.tf([1.0], [m + me, b + be, ke]), T, "zoh")
+    z = ct.tf([1.0, 0.0], [1.0], T)
+    a = math.exp(-w0 * T)
+    L = Gz * (z - 1) ** 2 / (T * z) ** 2 * ((1 - a) * z / (z - a)) ** n
+    for _ in range(k):
+        L = L / z
+    return ct.minreal(L, verbose=False)
+
+
+@pytest.mark.parametrize("dev,env,n,k", [("medium", "none", 2, 0), ("small", "soft", 1, 1),
+                                         ("large", "medium", 3, 0), ("medium", "rigid", 2, 2)])
+def test_against_python_control(dev: str, env: str, n: int, k: int) -> None:
+    ct = pytest.importorskip("control")
+    p = kw(dev, env)
+    w0 = 2 * math.pi * 25
+    L = _ct_loop(**p, T=1e-3, n=n, w0=w0, k=k)
+    r = stability_bounds(T=1e-3, n=n, w0=w0, delay=k, **p)
+    # the smallest gain margin of L (M = 1 kg) over all its phase crossovers is
+    # M_max, of -L is |M_min| (python-control's default pick is not always the
+    # smallest one, hence returnall)
+    assert min(ct.stability_margins(L, returnall=True)[0]) == pytest.approx(r.M_max, rel=1e-6)
+    assert min(ct.stability_margins(-L, returnall=True)[0]) == pytest.approx(-r.M_min, rel=1e-6)
+    # closed-loop poles of feedback(M L, 1) against our pole radius
+    for M in (0.5 * r.M_min, 0.7 * r.M_max, 1.2 * r.M_max):
+        assert max(abs(ct.feedback(M * L, 1).poles())) == pytest.approx(
+            closed_loop_radius(M, T=1e-3, n=n, w0=w0, delay=k, **p), rel=1e-9)
+    # and our Lbar is python-control's frequency response
+    w = np.array([3.0, 40.0, 700.0])
+    assert loop_response(w, T=1e-3, n=n, w0=w0, delay=k, **p) == pytest.approx(
+        L(np.exp(1j * w * 1e-3)), rel=1e-7)
+
+
+def test_zoh_plant_against_scipy() -> None:
+    from scipy.signal import cont2discrete
+    num, den, _ = cont2discrete(([1.0], [0.25, 6.0, 1000.0]), 1e-3, method="zoh")
+    n_ours, d_ours = plant_zoh(m=0.2, b=1.0, me=0.05, be=5.0, ke=1000.0, T=1e-3)
+    assert d_ours == pytest.approx(den, rel=1e-12)
+    assert n_ours == pytest.approx(np.ravel(num)[1:], rel=1e-9)
+
+
+def test_cancellation_at_z1_matters() -> None:
+    """ke = 0: the naive product G(z) D(z) keeps the plant pole at z = 1 as a
+    closed-loop pole for every M (numerator and denominator share (z - 1)), so a
+    pole-radius test on it calls every M unstable; the cancelled loop is stable."""
+    m, b, T = 0.2, 0.15, 1e-3
+    gnum, gden = plant_zoh(m=m, b=b, T=T)
+    assert np.max(np.abs(np.roots(gden) - 1.0)) < 1e-12 or np.min(np.abs(np.roots(gden) - 1.0)) < 1e-12
+    num = np.polymul(gnum, [1.0, -2.0, 1.0]) / T ** 2          # G D, n = 0, no cancellation
+    den = np.polymul(gden, [1.0, 0.0, 0.0])
+    r = stability_bounds(m=m, b=b, T=T, n=0)
+    M = 0.5 * r.M_max
+    naive = np.max(np.abs(np.roots(np.polyadd(den, M * num))))
+    assert naive >= 1.0 - 1e-7                                  # z = 1 survives
+    assert closed_loop_radius(M, m=m, b=b, T=T, n=0) < 1.0 - 1e-4
+    # and, for n = 0, no damping: Lbar = (z + 1)/(2 m z^2) exactly -> (-m, 2m)
+    r0 = stability_bounds(m=0.3, b=0.0, T=T, n=0)
+    assert (r0.M_min, r0.M_max) == pytest.approx((-0.3, 0.6), rel=1e-12)
+
+
+def test_table_iii_natural_frequency_and_damping() -> None:
+    table = {("small", "soft"): (8.2, 0.43), ("small", "medium"): (44.7, 0.23), ("small", "rigid"): (100.0, 0.05),
+             ("medium", "soft"): (5.8, 0.33), ("medium", "medium"): (35.4, 0.18), ("medium", "rigid"): (63.2, 0.04),
+             ("large", "soft"): (4.1, 0.41), ("large", "medium"): (26.7, 0.16), ("large", "rigid"): (42.6, 0.04)}
+    for (dn, en), (wn, zeta) in table.items():
+        d, e = mwidth.device(dn), mwidth.environment(en)
+        w, z = natural_frequency(m=d.m, me=e.me, b=d.b, be=e.be, ke=e.ke)
+        assert w == pytest.approx(wn, abs=0.051) and z == pytest.approx(zeta, abs=0.0051)
+
+
+@pytest.mark.parametrize("n,ratio", [(2, 25.0), (3, 8.0)])
+def test_fig6_positive_mass_ratio(n: int, ratio: float) -> None:
+    # Fig. 6 / Sec. IV-B3: M/m ~ 25 (n = 2), ~ 8 (n = 3), 1 kHz, f0 = 25 Hz, no delay
+    for dev in DEVICES:
+        d = mwidth.device(dev)
+        r = stability_bounds(m=d.m, b=d.b, T=1e-3, n=n, f0=25.0)
+        assert r.M_max / d.m == pytest.approx(ratio, rel=0.05)
+
+
+def test_fig7_delay_shrinks_positive_range() -> None:
+    d = mwidth.device("medium")
+    for n in (2, 3):
+        M = [stability_bounds(m=d.m, b=d.b, T=1e-3, n=n, f0=25.0, delay=k).M_max for k in range(4)]
+        assert all(x > y for x, y in zip(M, M[1:]))
+        assert M[1] < 0.8 * M[0]
+
+
+def test_fig8_negative_mass_statements() -> None:
+    d = mwidth.device("medium")
+    # complete compensation of the uncoupled robot is stable (M_min < -m)
+    assert stability_bounds(m=d.m, b=d.b, T=1e-3, n=2, f0=25.0).M_min < -d.m
+    # rigid, low damping: unstable between 10 and 20 % compensation of m + me
+    e = mwidth.environment("rigid")
+    r = stability_bounds(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=2, f0=25.0)
+    assert 0.10 < -r.M_min / (d.m + e.me) < 0.20
+    # soft, high damping: stable to about 90 %
+    e = mwidth.environment("soft")
+    r = stability_bounds(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=2, f0=25.0)
+    assert 0.85 < -r.M_min / (d.m + e.me) < 1.0
+
+
+def test_sec_iv_a_fig3_gain_margins() -> None:
+    """Fig. 3's case (medium device, medium environment, w0 = 180 rad/s, 1 kHz,
+    n = 3, |M/m| = 1): the paper reads GM ~ 10 for +M and ~ 0.56 for -M off its
+    Bode plot. The continuous model gives 9.8 for +M (agrees) but 0.95 for -M:
+    |Lbar| at the -M crossover (42.7 rad/s, just above w_n = 35.4 rad/s) is
+    m / 0.947, which a hand evaluation of eq. 15 confirms (|P D| = 2.31/(m+me),
+    |H|^3 = 0.921, M/(m+me) = 0.5)."""
+    p = kw("medium", "medium", T=1e-3, n=3, w0=180.0, model="continuous")
+    r = stability_bounds(**p)
+    m = 0.2
+    assert r.M_max / m == pytest.approx(9.78, abs=0.05)
+    assert -r.M_min / m == pytest.approx(0.947, abs=0.005)
+    # hand evaluation of |L(j w)| at the crossover, eq. 15 term by term
+    w, T, wn, zeta = r.omega_star_neg, 1e-3, math.sqrt(500 / 0.4), 5.15 / (2 * math.sqrt(500 * 0.4))
+    P = 1 / complex(wn ** 2 - w ** 2, 2 * zeta * wn * w)
+    Ds = 4 * (1j * w) ** 2 / (1j * w * T + 2) ** 2
+    H3 = (180 / (1j * w + 180)) ** 3
+    L = m / 0.4 * P * Ds * H3 * np.exp(-1j * w * T / 2)
+    assert abs(L.imag) < 1e-6 * abs(L) and 1 / L.real == pytest.approx(-r.M_min / m, rel=1e-9)
+
+
+def test_table_i_trends() -> None:
+    """Table I (signs by finite differences of the bounds, discrete model):
+    damping widens both sides, stiffness and T and delay narrow them."""
+    base = dict(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, f0=25.0, delay=0)
+    def rng(**ch):
+        r = stability_bounds(**{**base, **ch})
+        return r.M_max, -r.M_min
+    p0, n0 = rng()
+    pb, nb = rng(be=6.0)
+    assert pb > p0 and nb > n0
+    pk, nk = rng(ke=600.0)
+    assert nk < n0
+    pT, nT = rng(T=1.2e-3)
+    assert pT < p0
+    pd, nd = rng(delay=1)
+    assert pd < p0 and nd < n0
+
+
+def test_cli_bounds_contract() -> None:
+    r = run_cli("bounds", "--m", "0.2", "--b", "0.15", "--T", "1e-3", "--n", "2", "--f0", "25", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert set(out) == {"M_min", "M_max", "omega_star_pos", "omega_star_neg", "model"}
+    assert out["model"] == "discrete"
+    ref = stability_bounds(m=0.2, b=0.15, T=1e-3, n=2, f0=25.0)
+    assert out["M_max"] == pytest.approx(ref.M_max, rel=1e-15)
+    r = run_cli("bounds", "--device", "medium", "--env", "rigid", "--T", "1e-3", "--n", "3", "--w0", "180",
+                "--delay", "1", "--model", "continuous", "--json")
+    assert json.loads(r.stdout)["model"] == "continuous"
+
+
+@pytest.mark.parametrize("args,msg", [
+    (["--m", "0.2", "--b", "0.15", "--T", "1e-3", "--n", "2", "--f0", "25", "--delay", "17"], "delay must be in [0, 16]"),
+    (["--m", "0.2", "--b", "-1", "--T", "1e-3", "--n", "2", "--f0", "25"], "b must be in [0, inf)"),
+    (["--m", "0.2", "--b", "0.1", "--T", "1e-3", "--n", "9", "--f0", "25"], "n must be in [0, 8]"),
+    (["--m", "0.2", "--b", "0.1", "--ke", "nan", "--T", "1e-3", "--n", "2", "--f0", "25"], "ke must be in"),
+])
+def test_cli_bounds_bad_values(args: list, msg: str) -> None:
+    r = run_cli("bounds", *args, "--json")
+    assert r.returncode == 2 and r.stdout == "" and msg in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
