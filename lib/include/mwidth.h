@@ -14,5 +14,6 @@
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
+#include "mwidth/passivity.h"
 
 #endif

@@ -19,3 +19,6 @@ int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loo
                      mw_param_error *err);
 int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
                  double den[2], mw_param_error *err);
+typedef struct mw_passivity { double M_min, M_max; double m_width; double omega_neg, omega_pos; } mw_passivity;
+int mw_passivity_rhs(const mw_loop *loop, const double *w, double *R, int len, mw_param_error *err);
+int mw_passivity_bounds(double b, const mw_loop *loop, mw_passivity *out, mw_param_error *err);

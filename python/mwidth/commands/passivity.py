@@ -1,0 +1,28 @@
+"""``mwidth passivity``: the passive virtual-mass range and M-Width (Sec. III)."""
+from __future__ import annotations
+
+import argparse
+
+from ..passivity import passivity_bounds
+from ._common import add_controller, add_json, cutoff_kw, emit, need
+
+ORDER = 25
+
+
+def register(sub) -> None:
+    p = sub.add_parser("passivity", help="passive virtual mass range and M-Width, eq. (11)",
+                       description="Passive range of virtual mass of the uncoupled robot with damping b "
+                                   "(Colgate & Schenkel's condition, eq. 11; n = 0: eqs. 12-13) and the "
+                                   "M-Width M_max - M_min.")
+    p.add_argument("--b", type=float, metavar="NS_PER_M", help="device damping [N*s/m] >= 0")
+    add_controller(p, delay=False)
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    need(args, "b", "T", "n")
+    r = passivity_bounds(b=args.b, T=args.T, n=args.n, **cutoff_kw(args))
+    emit(args, r.as_dict(),
+         f"passive virtual mass: {r.M_min:.6g} kg < M < {r.M_max:.6g} kg\nM-Width = {r.m_width:.6g} kg")
+    return 0

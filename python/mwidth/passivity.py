@@ -1,0 +1,55 @@
+"""Passivity and M-Width of the uncoupled robot (Sec. III, eqs. 11-13, Fig. 2),
+in Colgate & Schenkel's sign convention; see lib/include/mwidth/passivity.h
+for why the printed eq. 11 (1 - e^{+jwT}) cannot be the intended one."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ffi import ffi, lib
+from .errors import as_float, check, new_param_error
+from .stability import c_structs
+
+
+@dataclass(frozen=True)
+class Passivity:
+    """Passive range of M [kg] (+-inf if unbounded), the M-Width M_max - M_min
+    [kg] and the worst-case frequencies [rad/s] of each side."""
+    M_min: float
+    M_max: float
+    m_width: float
+    omega_neg: float
+    omega_pos: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"M_min": self.M_min, "M_max": self.M_max, "m_width": self.m_width}
+
+
+def _loop(T: float, n: int, f0: Optional[float], w0: Optional[float], delay: int) -> Any:
+    return c_structs(m=1.0, b=0.0, T=T, n=n, f0=f0, w0=w0, delay=delay)[2]
+
+
+def passivity_bounds(*, b: float, T: float, n: int, f0: Optional[float] = None,
+                     w0: Optional[float] = None, delay: int = 0) -> Passivity:
+    """Passive range of virtual mass for device damping b [N*s/m] (eq. 11)."""
+    loop = _loop(T, n, f0, w0, delay)
+    out = ffi.new("mw_passivity *")
+    perr = new_param_error()
+    check(lib.mw_passivity_bounds(as_float("b", b), loop, out, perr), "passivity_bounds", perr)
+    return Passivity(out.M_min, out.M_max, out.m_width, out.omega_neg, out.omega_pos)
+
+
+def passivity_rhs(w: ArrayLike, *, T: float, n: int, f0: Optional[float] = None,
+                  w0: Optional[float] = None, delay: int = 0) -> NDArray[np.float64]:
+    """R(w) [1/s]: the right side of eq. 11 for M = 1 kg; passive iff b > M R(w)."""
+    loop = _loop(T, n, f0, w0, delay)
+    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    R = np.empty_like(wa)
+    perr = new_param_error()
+    check(lib.mw_passivity_rhs(loop, ffi.from_buffer("double[]", wa),
+                               ffi.from_buffer("double[]", R, require_writable=True), len(wa), perr),
+          "passivity_rhs", perr)
+    return R.reshape(np.shape(w))
