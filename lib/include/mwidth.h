@@ -13,5 +13,7 @@
 #include "mwidth/law.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
+#include "mwidth/stability.h"
+#include "mwidth/passivity.h"
 
 #endif
