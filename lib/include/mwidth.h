@@ -13,5 +13,6 @@
 #include "mwidth/law.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
+#include "mwidth/plant.h"
 
 #endif
