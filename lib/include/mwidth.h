@@ -14,5 +14,6 @@
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
 #include "mwidth/plant.h"
+#include "mwidth/simulate.h"
 
 #endif

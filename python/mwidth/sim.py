@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import MwError, as_float, as_int, check, cutoff, new_param_error
+from .errors import as_float, as_int, check, cutoff, new_param_error
 from .presets import Device, Environment
 
 
@@ -102,3 +102,123 @@ class Plant:
     def events(self) -> int:
         """Friction events (stops, breakaways) since reset."""
         return int(lib.mw_plant_events(self._p))
+
+
+@dataclass(frozen=True)
+class Impulse:
+    """Rectangular force pulse: area [N*s], width [s] >= T, from t_start [s]."""
+    area: float
+    width: float
+    t_start: float = 0.0
+
+
+@dataclass(frozen=True)
+class Chirp:
+    """Linear chirp amplitude*sin(2 pi (f_start t + (f_end-f_start) t^2/(2 duration)))
+    [N] from t_start [s] for duration [s]; f_start, f_end [Hz] below Nyquist."""
+    f_start: float
+    f_end: float
+    duration: float
+    amplitude: float
+    t_start: float = 0.0
+
+
+@dataclass
+class SimResult:
+    """Per-sample outputs of ``simulate`` (length = samples computed).
+
+    t [s], x true position [m], xq what the law read [m], v [m/s], F_a the
+    actuator force held over the sample [N], F_e the external force [N], flags
+    (bit 1 saturated, bit 2 stuck); ``diverged_at`` is the first sample index
+    whose state broke the |x|/|v| bound, or None."""
+    t: NDArray[np.float64]
+    x: NDArray[np.float64]
+    xq: NDArray[np.float64]
+    v: NDArray[np.float64]
+    F_a: NDArray[np.float64]
+    F_e: NDArray[np.float64]
+    flags: NDArray[np.uint8]
+    diverged_at: Optional[int]
+
+    @property
+    def saturated(self) -> NDArray[np.bool_]:
+        return (self.flags & int(lib.MW_SIM_SATURATED)) != 0
+
+    @property
+    def stuck(self) -> NDArray[np.bool_]:
+        return (self.flags & int(lib.MW_SIM_STUCK)) != 0
+
+
+def sim_config(*, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6, me: float = 0.0,
+               be: float = 0.0, ke: float = 0.0, M: float = 0.0, n: int = 2, f0: Optional[float] = None,
+               w0: Optional[float] = None, T: float = 1e-3, F_max: float = 10.0,
+               F_act_max: Optional[float] = None, delay: int = 0, quantize: bool = True,
+               x0: float = 0.0, v0: float = 0.0, excitation: Any = None,
+               x_max: float = 0.0, v_max: float = 0.0) -> tuple[Any, Any]:
+    """The C mw_sim_config (and the array it references, to keep alive)."""
+    cfg = ffi.new("mw_sim_config *")
+    lib.mw_sim_config_default(cfg)
+    cfg.plant = _plant_config(Device(m, b, c, delta), Environment(me, be, ke), T,
+                              F_max if F_act_max is None else F_act_max, x_max, v_max)[0]
+    cfg.law.M = as_float("M", M)
+    cfg.law.n = as_int("n", n)
+    if n == 0 and f0 is None and w0 is None:
+        f0 = 0.25 / T
+    cfg.law.f0, cfg.law.w0 = cutoff(f0, w0)
+    cfg.law.T = as_float("T", T)
+    cfg.law.F_max = as_float("F_max", F_max)
+    cfg.delay = as_int("delay", delay)
+    cfg.quantize = 1 if quantize else 0
+    cfg.x0 = as_float("x0", x0)
+    cfg.v0 = as_float("v0", v0)
+    keep = None
+    e = excitation
+    if e is None:
+        cfg.exc.kind = lib.MW_EXC_NONE
+    elif isinstance(e, Impulse):
+        cfg.exc.kind = lib.MW_EXC_IMPULSE
+        cfg.exc.area, cfg.exc.width = as_float("area", e.area), as_float("width", e.width)
+        cfg.exc.t_start = as_float("t_start", e.t_start)
+    elif isinstance(e, Chirp):
+        cfg.exc.kind = lib.MW_EXC_CHIRP
+        cfg.exc.f_start, cfg.exc.f_end = as_float("f_start", e.f_start), as_float("f_end", e.f_end)
+        cfg.exc.duration, cfg.exc.amplitude = as_float("duration", e.duration), as_float("amplitude", e.amplitude)
+        cfg.exc.t_start = as_float("t_start", e.t_start)
+    else:
+        keep = np.ascontiguousarray(e, dtype=np.float64).ravel()
+        cfg.exc.kind = lib.MW_EXC_ARRAY
+        cfg.exc.samples = ffi.from_buffer("double[]", keep)
+        cfg.exc.n_samples = keep.size
+    return cfg, keep
+
+
+def simulate(*, duration: Optional[float] = None, samples: Optional[int] = None, **kw: Any) -> SimResult:
+    """Closed-loop run of the hybrid model (simulate.h) with the library's own
+    force law: keyword-only SI parameters as ``sim_config`` (device m, b, c,
+    delta; environment me, be, ke; controller M, n, f0 or w0, T, F_max;
+    F_act_max (default F_max), delay [samples], quantize (False: the law reads
+    the true x, the linear hybrid model), x0, v0, excitation: ``Impulse``,
+    ``Chirp`` or an array of F_ext [N] per sample) for ``samples`` samples or
+    ``duration`` [s]. A diverging run stops and returns what it computed."""
+    T = as_float("T", kw.get("T", 1e-3))
+    if (duration is None) == (samples is None):
+        raise ValueError("give exactly one of duration [s] or samples")
+    N = as_int("samples", samples) if samples is not None else int(round(as_float("duration", duration) / T))
+    if N < 1:
+        raise ValueError(f"the run must have at least 1 sample, got {N}")
+    cfg, keep = sim_config(**kw)
+    arrs = {k: np.empty(N) for k in ("t", "x", "xq", "v", "F_a", "F_e")}
+    flags = np.empty(N, dtype=np.uint8)
+    out = ffi.new("mw_sim_out *")
+    for k, a in arrs.items():
+        setattr(out, k, ffi.from_buffer("double[]", a, require_writable=True))
+    out.flags = ffi.from_buffer("unsigned char[]", flags, require_writable=True)
+    done = ffi.new("size_t *")
+    perr = new_param_error()
+    rc = lib.mw_simulate(cfg, N, out, done, perr)
+    del keep
+    if rc == lib.MW_EDIVERGED:
+        k = int(done[0])
+        return SimResult(**{n_: a[:k] for n_, a in arrs.items()}, flags=flags[:k], diverged_at=k)
+    check(rc, "simulate", perr)
+    return SimResult(**arrs, flags=flags, diverged_at=None)

@@ -1,0 +1,150 @@
+"""The closed-loop hybrid simulation (simulate.h) against an independent
+discrete closed-loop state-space built here with scipy.linalg.expm, and its
+friction, saturation, delay and divergence behaviour."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.linalg import expm
+
+from mwidth.sim import Chirp, Impulse, simulate
+
+
+def closed_loop_ss(*, m, b, me, be, ke, M, n, w0, T, delay):
+    """Discrete closed loop of Fig. 1(d) without quantization: state
+    [x, v, x[k-1], x[k-2], y_1..y_n, F[k-1]..F[k-delay]] sampled at t_k; input F_ext[k].
+    Plant by the ZOH exponential (eq. 9), law from eqs. (2)-(4), F_act = -F[k-delay]."""
+    mt, bt = m + me, b + be
+    Ac = np.array([[0.0, 1.0], [-ke / mt, -bt / mt]])
+    Bc = np.array([[0.0], [1.0 / mt]])
+    E = expm(np.block([[Ac, Bc], [np.zeros((1, 3))]]) * T)
+    Ad, Bd = E[:2, :2], E[:2, 2]
+    a = math.exp(-w0 * T)
+    N = 4 + n + delay
+    # law output at sample k as a row vector acting on the state at t_k:
+    # acc = (x - 2 x1 + x2)/T^2; y_i' = a y_i + (1-a) y_{i-1}' (y_0' = acc); F = M y_n'
+    rows = []
+    prev = np.zeros(N)
+    prev[0], prev[2], prev[3] = 1 / T**2, -2 / T**2, 1 / T**2
+    for i in range(n):
+        r = (1 - a) * prev
+        r[4 + i] += a
+        rows.append(r)
+        prev = r
+    F_row = M * prev
+    A = np.zeros((N, N))
+    B = np.zeros(N)
+    Fa_row = -F_row if delay == 0 else np.eye(N)[4 + n + delay - 1] * -1.0
+    A[:2, :] = np.outer(Bd, Fa_row)
+    A[:2, :2] += Ad
+    B[:2] = Bd
+    A[2, 0] = 1.0            # x[k-1] <- x[k]
+    A[3, 2] = 1.0            # x[k-2] <- x[k-1]
+    for i in range(n):
+        A[4 + i] = rows[i]
+    if delay > 0:
+        A[4 + n] = F_row     # F[k-1] <- F[k]
+        for j in range(1, delay):
+            A[4 + n + j, 4 + n + j - 1] = 1.0
+    return A, B, F_row, Fa_row
+
+
+@pytest.mark.parametrize("n,delay,env", [(0, 0, (0, 0, 0)), (1, 0, (0.05, 1.0, 1000.0)),
+                                         (2, 2, (0.1, 1.0, 10.0)), (3, 1, (0.2, 5.0, 500.0)),
+                                         (4, 0, (0.0, 0.0, 0.0))])
+@pytest.mark.parametrize("M", [0.05, -0.04])
+def test_linear_closed_loop_is_exact(n: int, delay: int, env, M: float) -> None:
+    m, b, T, f0 = 0.094, 0.13, 1e-3, 30.0
+    me, be, ke = env
+    rng = np.random.default_rng(7)
+    Fe = rng.normal(0.0, 0.5, 600)
+    x0, v0 = 2e-3, -0.05
+    r = simulate(m=m, b=b, c=0.0, me=me, be=be, ke=ke, M=M, n=n, f0=f0, T=T, F_max=1e6,
+                 delay=delay, quantize=False, x0=x0, v0=v0, excitation=Fe, samples=Fe.size)
+    assert r.diverged_at is None
+    A, B, F_row, Fa_row = closed_loop_ss(m=m, b=b, me=me, be=be, ke=ke, M=M, n=n,
+                                         w0=2 * math.pi * f0, T=T, delay=delay)
+    z = np.zeros(A.shape[0])
+    z[:4] = [x0, v0, x0, x0]          # law primed at x_q(0): zero force at rest
+    xs, vs, fa = [], [], []
+    for k in range(Fe.size):
+        xs.append(z[0]); vs.append(z[1]); fa.append(Fa_row @ z if delay else -F_row @ z)
+        z = A @ z + B * Fe[k]
+    xs, vs, fa = map(np.array, (xs, vs, fa))
+    assert np.abs(xs).max() > 1e-3
+    assert_allclose(r.x, xs, rtol=0, atol=1e-9 * np.abs(xs).max())
+    assert_allclose(r.v, vs, rtol=0, atol=1e-9 * np.abs(vs).max())
+    assert_allclose(r.F_a, fa, rtol=0, atol=1e-9 * np.abs(fa).max())
+    assert_allclose(r.xq, r.x, rtol=0, atol=0)      # quantize=False: the law reads x
+    assert_allclose(r.F_e, Fe, rtol=0, atol=0)
+
+
+def test_impulse_area_and_quantized_reading() -> None:
+    # a free mass with no law: the pulse [10.5 ms, 13 ms) is held as its exact average
+    # over each sample, h/2 in sample 10 and h in 11, 12 (h = area/width): momentum =
+    # area, and afterwards x = area/m (t - t_c), t_c the centroid of the held force
+    m, T, area, width = 0.2, 1e-3, 0.01, 2.5e-3
+    r = simulate(m=m, b=0.0, M=0.0, n=2, f0=25.0, T=T, excitation=Impulse(area, width, 0.0105),
+                 samples=100)
+    h = area / width
+    want = np.zeros(100)
+    want[10], want[11], want[12] = h / 2, h, h
+    assert_allclose(r.F_e, want, rtol=1e-12, atol=0)
+    assert_allclose(r.v[-1], area / m, rtol=1e-12)
+    t_c = (0.5 * 0.0105 + 0.0115 + 0.0125) / 2.5
+    assert_allclose(r.x[-1], area / m * (r.t[-1] - t_c), rtol=1e-10)
+    delta = 52.5e-6
+    assert_allclose(r.xq, delta * np.floor(r.x / delta), rtol=0, atol=0)
+    assert np.all(r.F_a == 0.0)
+
+
+def test_chirp_samples_and_saturation_flag() -> None:
+    T = 1e-3
+    r = simulate(m=0.094, b=0.13, M=0.0, n=2, f0=25.0, T=T, x_max=100.0,
+                 excitation=Chirp(0.1, 5.0, 0.5, 0.7, 0.1), samples=800)
+    t = np.arange(800) * T
+    tau = t - 0.1
+    want = np.where((tau >= 0) & (tau < 0.5), 0.7 * np.sin(2 * np.pi * tau * (0.1 + 0.5 * 4.9 * tau / 0.5)), 0.0)
+    assert_allclose(r.F_e, want, rtol=0, atol=1e-12)
+    # a large virtual mass on a strong pulse saturates the law at F_max
+    r = simulate(m=0.094, b=0.13, M=0.5, n=2, f0=25.0, T=T, F_max=1.0,
+                 excitation=Impulse(0.05, 2e-3), samples=200)
+    assert r.saturated.any() and np.abs(r.F_a).max() == 1.0
+
+
+def test_friction_stops_the_closed_loop_quiet() -> None:
+    # Phantom-l2 with M inside the eq. (37) noise-free region: after the pulse the body
+    # sticks, the encoder stops and the force decays to zero
+    r = simulate(m=0.094, b=0.13, c=0.11, M=0.01, n=2, f0=30.0, excitation=Impulse(0.02, 2e-3),
+                 duration=3.0)
+    assert r.stuck[-500:].all()
+    assert np.ptp(r.xq[-500:]) == 0.0
+    assert np.abs(r.F_a[-1]) < 1e-12
+
+
+def test_divergence_stops_cleanly() -> None:
+    # far beyond the stability bound: the run stops at the sample whose state broke
+    # |x| <= x_max and returns everything before it
+    r = simulate(m=0.094, b=0.13, c=0.0, M=-0.2, n=2, f0=30.0, F_max=1e6, x_max=0.05,
+                 excitation=Impulse(0.01, 1e-3), duration=5.0)
+    assert r.diverged_at is not None and r.diverged_at == r.x.size < 5000
+    assert np.isfinite(r.x).all() and np.abs(r.x).max() <= 0.05
+
+
+def test_bad_input() -> None:
+    base = dict(m=0.1, b=0.1, M=0.1, n=2, f0=20.0, samples=10)
+    with pytest.raises(ValueError, match="width"):
+        simulate(**base, excitation=Impulse(0.01, 5e-4))
+    with pytest.raises(ValueError, match="f_end"):
+        simulate(**base, excitation=Chirp(0.1, 600.0, 1.0, 1.0))
+    with pytest.raises(ValueError, match="delay"):
+        simulate(**base, delay=65)
+    with pytest.raises(ValueError, match="samples"):
+        simulate(**base, excitation=np.array([0.0, np.nan]))
+    with pytest.raises(ValueError, match="m must be"):
+        simulate(**(base | {"m": -1.0}))
+    with pytest.raises(ValueError, match="f0"):
+        simulate(**(base | {"f0": 700.0}))
