@@ -1,4 +1,4 @@
-/* plant.c: the loop of Fig. 1(c)/(d) of the M-Width paper with M factored out
+/* loop.c: the loop of Fig. 1(c)/(d) of the M-Width paper with M factored out
  * (eq. 24), Lbar = L / M [1/kg]:
  *   discrete   Lbar(z) = G(z) D(z) H(z)^n z^-k          (eqs. 2, 3, 9, 10, 22)
  *   continuous Lbar(s) = G(s) D(s) H(s)^n e^{-s(T/2+kT)} (eqs. 5-8, 15, 19)

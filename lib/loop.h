@@ -1,5 +1,5 @@
 /* loop.h: private. The loop transfer function Lbar = L / M of eqs. (15) and (22)
- * as a ratio of real polynomials (plant.c), evaluated on the stability boundary
+ * as a ratio of real polynomials (loop.c), evaluated on the stability boundary
  * and rooted as a characteristic polynomial (stability.c, passivity.c,
  * noise.c, accuracy.c). Fixed-size: degree <= MW_POLY_MAX_DEGREE. */
 #ifndef MW_LOOP_H

@@ -15,5 +15,7 @@
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
 #include "mwidth/passivity.h"
+#include "mwidth/plant.h"
+#include "mwidth/simulate.h"
 
 #endif
