@@ -13,5 +13,9 @@
 #include "mwidth/law.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
+#include "mwidth/stability.h"
+#include "mwidth/passivity.h"
+#include "mwidth/plant.h"
+#include "mwidth/simulate.h"
 
 #endif
