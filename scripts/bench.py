@@ -1,0 +1,180 @@
+#!/usr/bin/env python3
+"""bench.py: run every benchmark module tests/bench/bench_*.py and print one
+markdown table of the speed figures, each next to its baseline measured in the
+same run, with the machine and the date; the table is also written to --out.
+
+Module protocol: ``run() -> list[dict]``, one dict per row with
+    what           what is measured (e.g. "mw_law_step, n = 3, median of 21")
+    ours           our figure (a number)
+    baseline       the baseline's figure, measured side by side (a number)
+    baseline_name  what the baseline is (e.g. "bare recurrence")
+    unit           the unit of both figures (e.g. "ns/sample", "Msample/s")
+    goal           a short string: clauses joined by " and ", each one of
+                   "<= Kx baseline", ">= Kx baseline" (on ratio = ours/baseline)
+                   or "<= V", ">= V" (on ours, in the row's unit; a unit may
+                   follow V); "" for a row that only informs
+optional keys: "met" (bool, for a goal this script cannot read) and "note".
+Modules find the build directory in $MW_BUILD_DIR (default build/) and the
+repository root in $MW_ROOT. A module that raises, or returns a malformed
+row, gives an ERROR row and makes the script exit 1 after printing.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import importlib.util
+import math
+import os
+import platform
+import re
+import subprocess
+import sys
+import traceback
+from pathlib import Path
+from typing import Any, Optional
+
+ROOT = Path(__file__).resolve().parent.parent
+BENCH_DIR = ROOT / "tests" / "bench"
+KEYS = ("what", "ours", "baseline", "baseline_name", "unit", "goal")
+_CLAUSE = re.compile(r"^\s*(<=|>=|<|>)\s*([0-9.eE+-]+)\s*(x\s+baseline|[^\s].*)?\s*$")
+
+
+def goal_met(goal: str, ours: float, baseline: float) -> Optional[bool]:
+    """True/False if every clause of ``goal`` can be read, None otherwise
+    (and for an empty goal)."""
+    if not goal.strip():
+        return None
+    ok = True
+    for clause in goal.split(" and "):
+        m = _CLAUSE.match(clause)
+        if not m:
+            return None
+        op, num, rest = m.group(1), float(m.group(2)), (m.group(3) or "").strip()
+        value = ours / baseline if rest.startswith("x") else ours
+        ok = ok and {"<=": value <= num, ">=": value >= num, "<": value < num, ">": value > num}[op]
+    return ok
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.4g}"
+
+
+def machine() -> dict[str, str]:
+    """CPU model, cores, kernel, toolchain and library versions of this run."""
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    info = {
+        "cpu": cpu,
+        "cores": str(os.cpu_count()),
+        "kernel": f"{platform.system()} {platform.release()} ({platform.version()})",
+        "python": platform.python_version(),
+        "date": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+    }
+    for mod in ("numpy", "scipy"):
+        try:
+            info[mod] = __import__(mod).__version__
+        except ImportError:
+            pass
+    try:
+        info["cc"] = subprocess.run([os.environ.get("CC", "cc"), "--version"], capture_output=True,
+                                    text=True, check=True).stdout.splitlines()[0]
+    except (OSError, subprocess.CalledProcessError, IndexError):
+        pass
+    try:
+        rev = subprocess.run(["git", "-C", str(ROOT), "describe", "--always", "--dirty"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+        info["commit"] = rev
+    except (OSError, subprocess.CalledProcessError):
+        pass
+    blas = {k: os.environ[k] for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE") if k in os.environ}
+    info["openblas env"] = ", ".join(f"{k}={v}" for k, v in blas.items()) or "unset"
+    return info
+
+
+def load(path: Path) -> Any:
+    spec = importlib.util.spec_from_file_location(path.stem, path)
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[path.stem] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def check_row(row: Any) -> str:
+    """'' for a well-formed row, else what is wrong with it."""
+    if not isinstance(row, dict):
+        return f"row is {type(row).__name__}, not dict"
+    missing = [k for k in KEYS if k not in row]
+    if missing:
+        return f"row lacks {', '.join(missing)}"
+    for k in ("ours", "baseline"):
+        v = row[k]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            return f"{k} = {v!r} is not a finite positive number"
+    return ""
+
+
+def table(rows: list[dict], info: dict[str, str]) -> str:
+    out = ["# libmwidth benchmarks", "",
+           "Every figure next to its baseline, measured side by side in the same run "
+           "(`make bench`); ratio = ours / baseline.", ""]
+    out += [f"- **{k}**: {v}" for k, v in info.items()]
+    out += ["", "| what | ours | baseline | ratio | goal | met? |", "| --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if "error" in r:
+            out.append(f"| {r['what']} | ERROR: {r['error']} | | | | NO |")
+            continue
+        met = r["met"] if isinstance(r.get("met"), bool) else goal_met(r["goal"], r["ours"], r["baseline"])
+        mark = {True: "yes", False: "**NO**", None: "—" if not r["goal"].strip() else "?"}[met]
+        what = r["what"] + (f" ({r['note']})" if r.get("note") else "")
+        out.append(f"| {what} | {_fmt(r['ours'])} {r['unit']} | {_fmt(r['baseline'])} {r['unit']} "
+                   f"({r['baseline_name']}) | {r['ours'] / r['baseline']:.2f}x | {r['goal'] or '—'} | {mark} |")
+    return "\n".join(out) + "\n"
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=BENCH_DIR / "RESULTS.md", help="markdown file to write")
+    ap.add_argument("--only", action="append", default=[], help="run only bench_<ONLY>.py (repeatable)")
+    args = ap.parse_args(argv)
+    os.environ.setdefault("MW_BUILD_DIR", str(ROOT / "build"))
+    os.environ.setdefault("MW_ROOT", str(ROOT))
+    paths = sorted(BENCH_DIR.glob("bench_*.py"))
+    if args.only:
+        paths = [p for p in paths if p.stem[len("bench_"):] in args.only]
+    if not paths:
+        print("bench: no benchmark modules found", file=sys.stderr)
+        return 1
+    rows: list[dict] = []
+    failed = False
+    for p in paths:
+        print(f"bench: running {p.name} ...", file=sys.stderr, flush=True)
+        try:
+            got = load(p).run()
+            if not isinstance(got, list) or not got:
+                raise TypeError(f"run() returned {got!r}, want a non-empty list of dicts")
+            for row in got:
+                bad = check_row(row)
+                if bad:
+                    raise TypeError(bad)
+            rows.extend(got)
+        except Exception as exc:  # one broken module must not hide the others
+            traceback.print_exc()
+            rows.append({"what": p.stem, "error": f"{type(exc).__name__}: {exc}".replace("|", "/")})
+            failed = True
+    text = table(rows, machine())
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(text)
+    print(f"bench: {len(rows)} row(s) from {len(paths)} module(s) written to {args.out}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

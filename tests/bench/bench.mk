@@ -1,0 +1,19 @@
+# tests/bench/bench.mk: `make bench` runs scripts/bench.py, which imports every
+# tests/bench/bench_*.py module, calls its run() and prints one markdown table
+# (also written to BENCH_OUT, linked from the README). Speed figures live only
+# here, never in timed tests. Other fragments add their own helpers with
+# `bench: their-target`; BENCH_ONLY=core runs one module.
+BENCH_OUT  ?= tests/bench/RESULTS.md
+BENCH_ONLY ?=
+BENCH_BIN  := $(B)/bench/law_timing
+
+# the bare recurrence and the library call compiled in the same build, same flags
+$(B)/bench/law_timing: tests/bench/law_timing.c $(STATIC) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
+
+.PHONY: bench bench-build
+bench-build: $(BENCH_BIN)
+
+bench: venv bench-build
+	MW_BUILD_DIR=$(B) $(VPY) scripts/bench.py --out $(BENCH_OUT) $(if $(BENCH_ONLY),--only $(BENCH_ONLY))

@@ -1,0 +1,129 @@
+/* law_timing.c: time per sample of the force law F = M H(z)^n D(z) x_q (eq. 4)
+ * through the library's mw_law_step, next to a bare hand-written recurrence of
+ * the same arithmetic (eq. 2: second back-difference over T^2; eq. 3: n
+ * first-order sections y = a y + (1-a) u; times M; clipped at +-F_max) with its
+ * state in local variables and n fixed at compile time: the physical limit of
+ * this machine for that arithmetic. Both are compiled in the same build with the
+ * same flags and timed alternately on the same input, a quantized 2 Hz
+ * sinusoid of 20 mm amplitude (delta = 52.5 um, T = 1 ms).
+ *
+ * Usage: law_timing [samples [reps]]. Prints one JSON object: for each n in
+ * 0..4 the ns per sample of every repetition, for "law" (mw_law_step in a
+ * loop), "run" (mw_law_run on the whole array) and "bare". The outputs are
+ * compared: the bare recurrence must give the very same forces, bit for bit
+ * (exit 1 otherwise), so both really compute the same arithmetic. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include "mwidth.h"
+
+#define MAX_REPS 101
+
+static double now_ns(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e9 + (double)ts.tv_nsec;
+}
+
+typedef struct bare_cfg { double M, a, b, inv_T2, F_max; } bare_cfg;
+
+/* x history primed at x[0], filter state at 0: what mw_law does on its first sample */
+#define BARE(N) \
+static void bare_n##N(const bare_cfg *c, const double *x, double *F, size_t len) \
+{ \
+    double x1 = x[0], x2 = x[0], y[N + 1]; \
+    const double a = c->a, b = c->b, M = c->M, k = c->inv_T2, Fm = c->F_max; \
+    size_t i; \
+    int j; \
+    for (j = 0; j <= N; j++) y[j] = 0.0; \
+    for (i = 0; i < len; i++) { \
+        double u = ((x[i] - x1) - (x1 - x2)) * k, f; \
+        x2 = x1; x1 = x[i]; \
+        for (j = 0; j < N; j++) { u = a * y[j] + b * u; y[j] = u; } \
+        f = M * u; \
+        F[i] = f > Fm ? Fm : (f < -Fm ? -Fm : f); \
+    } \
+}
+BARE(0)
+BARE(1)
+BARE(2)
+BARE(3)
+BARE(4)
+
+typedef void (*bare_fn)(const bare_cfg *, const double *, double *, size_t);
+
+static void print_list(const char *key, const double *v, int n, int last)
+{
+    int i;
+    printf("\"%s\": [", key);
+    for (i = 0; i < n; i++)
+        printf("%s%.4f", i ? ", " : "", v[i]);
+    printf("]%s", last ? "" : ", ");
+}
+
+int main(int argc, char **argv)
+{
+    static const bare_fn bare[5] = { bare_n0, bare_n1, bare_n2, bare_n3, bare_n4 };
+    size_t len = argc > 1 ? (size_t)strtoul(argv[1], NULL, 10) : 1000000;
+    int reps = argc > 2 ? atoi(argv[2]) : 21, n, r;
+    double *x = malloc(len * sizeof *x), *F = malloc(len * sizeof *F), *G = malloc(len * sizeof *G);
+    double T = 1e-3, delta = 52.5e-6, t_law[MAX_REPS], t_run[MAX_REPS], t_bare[MAX_REPS];
+    size_t i;
+    if (!x || !F || !G || len < 16 || reps < 1 || reps > MAX_REPS) {
+        fprintf(stderr, "usage: law_timing [samples >= 16 [reps 1..%d]]\n", MAX_REPS);
+        return 2;
+    }
+    for (i = 0; i < len; i++) {
+        double t = (double)i * T;
+        x[i] = delta * floor(0.02 * sin(2.0 * 3.14159265358979323846 * 2.0 * t) / delta);
+    }
+    printf("{\"samples\": %zu, \"reps\": %d, \"T\": %g, \"delta\": %g, \"n\": {", len, reps, T, delta);
+    for (n = 0; n <= 4; n++) {
+        mw_law_config cfg;
+        mw_law law;
+        bare_cfg bc;
+        double w0;
+        mw_law_config_default(&cfg);
+        cfg.M = 0.3; cfg.n = n; cfg.f0 = 25.0; cfg.T = T; cfg.F_max = 5.0;
+        if (mw_law_init(&law, &cfg, NULL) != MW_OK || mw_cutoff_w0(cfg.f0, 0.0, T, &w0, NULL) != MW_OK)
+            return 1;
+        bc.M = cfg.M; bc.a = exp(-w0 * T); bc.b = -expm1(-w0 * T);
+        bc.inv_T2 = 1.0 / (T * T); bc.F_max = cfg.F_max;
+        for (r = -1; r < reps; r++) {          /* r = -1: warm-up, not kept */
+            double t0, t1, t2, t3;
+            mw_law_init(&law, &cfg, NULL);
+            t0 = now_ns();
+            for (i = 0; i < len; i++)
+                F[i] = mw_law_step(&law, x[i]);
+            t1 = now_ns();
+            bare[n](&bc, x, G, len);
+            t2 = now_ns();
+            mw_law_init(&law, &cfg, NULL);
+            mw_law_run(&law, x, G, len);
+            t3 = now_ns();
+            if (r >= 0) {
+                t_law[r] = (t1 - t0) / (double)len;
+                t_bare[r] = (t2 - t1) / (double)len;
+                t_run[r] = (t3 - t2) / (double)len;
+            }
+        }
+        /* the bare recurrence gives the very same forces, bit for bit */
+        bare[n](&bc, x, G, len);
+        for (i = 0; i < len; i++)
+            if (memcmp(&F[i], &G[i], sizeof F[i]) != 0) {
+                fprintf(stderr, "n = %d: bare recurrence differs at %zu: %.17g vs %.17g\n", n, i, G[i], F[i]);
+                return 1;
+            }
+        printf("%s\"%d\": {", n ? ", " : "", n);
+        print_list("law", t_law, reps, 0);
+        print_list("run", t_run, reps, 0);
+        print_list("bare", t_bare, reps, 1);
+        printf("}");
+    }
+    printf("}}\n");
+    free(x); free(F); free(G);
+    return 0;
+}
