@@ -142,10 +142,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=BENCH_DIR / "RESULTS.md", help="markdown file to write")
     ap.add_argument("--only", action="append", default=[], help="run only bench_<ONLY>.py (repeatable)")
+    ap.add_argument("--dir", type=Path, default=BENCH_DIR, help="where the bench_*.py modules are")
     args = ap.parse_args(argv)
     os.environ.setdefault("MW_BUILD_DIR", str(ROOT / "build"))
     os.environ.setdefault("MW_ROOT", str(ROOT))
-    paths = sorted(BENCH_DIR.glob("bench_*.py"))
+    paths = sorted(args.dir.glob("bench_*.py"))
     if args.only:
         paths = [p for p in paths if p.stem[len("bench_"):] in args.only]
     if not paths:

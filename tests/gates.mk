@@ -98,7 +98,7 @@ lint:
 	        $(CC) -O2 -fanalyzer $(MW_CFLAGS) $(RT_CFLAGS) $(LINT_INC) -c $$f -o /dev/null \
 	            >>$(GATE_B)/lint/analyzer.log 2>&1 || arc=1; done; \
 	    nan=$$(grep -c -E ': (error|warning): ' $(GATE_B)/lint/analyzer.log); fi; \
-	what="cppcheck $$($(CPPCHECK) --version | sed 's/Cppcheck //') on $(words $(LINT_SRC)) files ($(if $(wildcard rt),lib/ rt/,lib/; no rt/ yet)): $$nfind finding(s), $$nsupp documented suppression(s); gcc -fanalyzer: $(if $(filter 1,$(LINT_ANALYZER)),$$nan finding(s),off)"; \
+	what="cppcheck $$($(CPPCHECK) --version | sed 's/Cppcheck //') on $(words $(LINT_SRC)) files in $(sort $(dir $(LINT_SRC)))$(if $(wildcard rt),, (no rt/ yet)): $$nfind finding(s), $$nsupp documented suppression(s); gcc -fanalyzer: $(if $(filter 1,$(LINT_ANALYZER)),$$nan finding(s),off)"; \
 	if [ $$rc -ne 0 ] || [ $$nfind -ne 0 ] || [ $$arc -ne 0 ] || [ $$nan -ne 0 ]; then \
 	    grep -E ': (error|warning|style|performance|portability|information): ' $(GATE_B)/lint/cppcheck.log | head -40; \
 	    grep -E ': (error|warning): ' $(GATE_B)/lint/analyzer.log | head -20; \

@@ -13,8 +13,9 @@
 # tests/fuzz/regressions/<name>/ (a name saying what it was), so fuzz-regress
 # and every later fuzz run replays it.
 # Knobs: FUZZ_SECONDS, FUZZ_TIMEOUT (s per input, default 10), FUZZ_SRC (the
-# targets), FUZZ_DEFS (test-only -D flags), FUZZ_TREE (where corpus/,
-# regressions/ and known/ live), FUZZ_B (build directory).
+# targets), FUZZ_DEFS (test-only -D flags for the targets), FUZZ_TREE (where
+# corpus/, regressions/ and known/ live), FUZZ_B (build directory of the targets,
+# their corpus and artifacts), FUZZ_OBJ_B (of the library objects).
 
 FUZZ_CC      ?= clang
 FUZZ_SECONDS ?= 30
@@ -25,13 +26,15 @@ FUZZ_TREE    ?= tests/fuzz
 FUZZ_B       ?= $(B)/fuzz
 RT_PARSER_SRC ?=
 FUZZ_SAN     := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
-FUZZ_CFLAGS  := -g -O1 -fno-omit-frame-pointer $(FUZZ_SAN) $(MW_CFLAGS) $(if $(wildcard rt),-Irt) \
-                $(FUZZ_DEFS)
-FUZZ_OBJ      = $(patsubst %.c,$(FUZZ_B)/obj/%.o,$(LIB_SRC) $(RT_PARSER_SRC))
+FUZZ_CFLAGS  := -g -O1 -fno-omit-frame-pointer $(FUZZ_SAN) $(MW_CFLAGS) $(if $(wildcard rt),-Irt)
+# the library objects do not depend on FUZZ_DEFS (those are for the targets),
+# so every build of the targets can share them
+FUZZ_OBJ_B   ?= $(B)/fuzz/obj
+FUZZ_OBJ      = $(patsubst %.c,$(FUZZ_OBJ_B)/%.o,$(LIB_SRC) $(RT_PARSER_SRC))
 FUZZ_BIN      = $(patsubst %.c,$(FUZZ_B)/bin/%,$(notdir $(FUZZ_SRC)))
 FUZZ_RUN     := tests/fuzz/run_fuzz.sh
 
-$(FUZZ_B)/obj/%.o: %.c $(LIB_HDR)
+$(FUZZ_OBJ_B)/%.o: %.c $(LIB_HDR)
 	@mkdir -p $(@D)
 	@$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
 
@@ -41,7 +44,7 @@ $(FUZZ_B)/obj/%.o: %.c $(LIB_HDR)
 define FUZZ_TARGET_RULE
 $(FUZZ_B)/bin/$(basename $(notdir $(1))): $(1) tests/fuzz/fuzz.h $(FUZZ_OBJ)
 	@mkdir -p $$(@D)
-	@$(FUZZ_CC) $(FUZZ_CFLAGS) -Itests/fuzz -fsanitize=fuzzer $(1) $(FUZZ_OBJ) -o $$@ $(LIB_LIBS)
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_DEFS) -Itests/fuzz -fsanitize=fuzzer $(1) $(FUZZ_OBJ) -o $$@ $(LIB_LIBS)
 endef
 $(foreach s,$(FUZZ_SRC),$(eval $(call FUZZ_TARGET_RULE,$(s))))
 

@@ -1,0 +1,60 @@
+"""scripts/bench.py: reading goals, checking rows, and one table from every
+bench_*.py module, including one that fails (no timing is asserted here)."""
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+_spec = importlib.util.spec_from_file_location("bench_script", ROOT / "scripts/bench.py")
+assert _spec and _spec.loader
+bench = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(bench)
+
+
+@pytest.mark.parametrize("goal, ours, baseline, want", [
+    ("<= 2x baseline", 3.9, 2.0, True),       # ratio 1.95
+    ("<= 2x baseline", 4.1, 2.0, False),      # ratio 2.05
+    ("<= 2x baseline and <= 20 ns", 19.0, 10.0, True),
+    ("<= 2x baseline and <= 20 ns", 21.0, 20.0, False),   # ratio fine, 21 ns > 20 ns
+    (">= 1x baseline", 225.0, 259.0, False),  # slower than the baseline
+    (">= 1x baseline", 259.0, 225.0, True),
+    ("< 0.5x baseline", 1.0, 2.0, False),     # ratio exactly 0.5
+    ("", 1.0, 1.0, None),                     # informative row
+    ("fast enough", 1.0, 1.0, None),          # not readable: no verdict
+])
+def test_goal_met(goal: str, ours: float, baseline: float, want: object) -> None:
+    assert bench.goal_met(goal, ours, baseline) is want
+
+
+def test_check_row() -> None:
+    row = {"what": "x", "ours": 2.0, "baseline": 1.0, "baseline_name": "b", "unit": "ns", "goal": ""}
+    assert bench.check_row(row) == ""
+    assert "lacks goal" in bench.check_row({k: v for k, v in row.items() if k != "goal"})
+    assert "not a finite positive number" in bench.check_row(dict(row, ours=float("nan")))
+    assert "not a finite positive number" in bench.check_row(dict(row, baseline=0.0))
+
+
+def test_one_table_from_all_modules(tmp_path: Path) -> None:
+    (tmp_path / "bench_a.py").write_text(
+        "def run():\n    return [{'what': 'thing', 'ours': 3.0, 'baseline': 2.0, 'baseline_name': 'ref',"
+        " 'unit': 'ns', 'goal': '<= 1.2x baseline'}]\n")
+    (tmp_path / "bench_b.py").write_text("def run():\n    raise RuntimeError('no device')\n")
+    (tmp_path / "not_a_bench.py").write_text("raise SystemExit('must not be imported')\n")
+    out = tmp_path / "RESULTS.md"
+    p = subprocess.run([sys.executable, str(ROOT / "scripts/bench.py"), "--dir", str(tmp_path), "--out", str(out)],
+                       capture_output=True, text=True)
+    assert p.returncode == 1                       # a failing module fails the run ...
+    text = out.read_text()
+    assert text == p.stdout.rstrip("\n") + "\n"    # ... after printing and writing the table
+    rows = [line for line in text.splitlines() if line.startswith("| ") and "---" not in line]
+    assert rows[0] == "| what | ours | baseline | ratio | goal | met? |"
+    assert rows[1] == "| thing | 3 ns | 2 ns (ref) | 1.50x | <= 1.2x baseline | **NO** |"
+    assert rows[2] == "| bench_b | ERROR: RuntimeError: no device | | | | NO |"
+    assert len(rows) == 3
+    for key in ("cpu", "cores", "kernel", "date"):
+        assert f"- **{key}**: " in text
