@@ -11,7 +11,8 @@
 # The fuzz targets live in tests/fuzz/fuzz.mk (make fuzz, make fuzz-regress).
 #
 # Knobs (also used by the gate tests to plant defects in a separate build):
-#   GATE_C_SRC   C test programs (default: every tests/c/test_*.c plus
+#   GATE_C_SRC   C programs (default: every tests/c/test_*.c, the embedding
+#                examples lib/examples/*.c, and
 #                GATE_EXTRA_C_SRC, which other fragments may append to)
 #   GATE_DEFS    extra -D flags for those programs (test-only, e.g.
 #                -DMW_TEST_INJECT_OOB for tests/gates/inject.c)
@@ -20,7 +21,7 @@
 
 GATE_B           ?= $(B)/gates
 GATE_EXTRA_C_SRC ?=
-GATE_C_SRC       ?= $(TEST_C_SRC) $(GATE_EXTRA_C_SRC)
+GATE_C_SRC       ?= $(TEST_C_SRC) $(sort $(wildcard lib/examples/*.c)) $(GATE_EXTRA_C_SRC)
 GATE_DEFS        ?=
 GATE_RUN         := tests/gates/run_programs.sh
 # objects other fragments need linked into the test programs (e.g. rt/ sources)

@@ -54,14 +54,14 @@ def test_check_sanitize_fails_on_planted_defect(gate_b: Path, define: str, repor
     p = run_gate("check-sanitize", gate_b, define)
     assert p.returncode != 0
     assert report in p.stderr
-    assert last_line(p).startswith("check-sanitize: FAILED: 1 program(s)")
+    assert last_line(p).startswith("check-sanitize: FAILED: 1 program(s) (inject)")
     assert "1 sanitizer report(s)" in last_line(p)
 
 
 def test_check_sanitize_passes_without_defect(gate_b: Path) -> None:
     p = run_gate("check-sanitize", gate_b, "")
     assert p.returncode == 0, p.stdout + p.stderr
-    assert last_line(p) == ("check-sanitize: OK: 1 program(s) with -fsanitize=address,undefined, "
+    assert last_line(p) == ("check-sanitize: OK: 1 program(s) (inject) with -fsanitize=address,undefined, "
                             "0 sanitizer report(s)")
     log = (gate_b / "san/logs/tests_gates_inject.log").read_text()
     assert "inject: 4 passed, 0 failed" in log     # the program really ran its checks
@@ -75,14 +75,14 @@ def test_check_valgrind_fails_on_planted_defect(gate_b: Path, define: str, repor
     p = run_gate("check-valgrind", gate_b, define)
     assert p.returncode != 0
     assert report in p.stderr
-    assert last_line(p).startswith("check-valgrind: FAILED: 1 program(s)")
+    assert last_line(p).startswith("check-valgrind: FAILED: 1 program(s) (inject)")
     assert f"{lost} bytes definitely/indirectly lost" in last_line(p)
 
 
 def test_check_valgrind_passes_without_defect(gate_b: Path) -> None:
     p = run_gate("check-valgrind", gate_b, "")
     assert p.returncode == 0, p.stdout + p.stderr
-    assert last_line(p) == ("check-valgrind: OK: 1 program(s) under valgrind memcheck, 0 error(s), "
+    assert last_line(p) == ("check-valgrind: OK: 1 program(s) (inject) under valgrind memcheck, 0 error(s), "
                             "0 bytes definitely/indirectly lost")
 
 

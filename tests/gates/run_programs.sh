@@ -56,7 +56,8 @@ for p in "${progs[@]}"; do
     fi
 done
 
-what="${#progs[@]} program(s)"
+names=$(for p in "${progs[@]}"; do basename "$p"; done | tr '\n' ' ')
+what="${#progs[@]} program(s) (${names% })"
 case $mode in
 sanitize) summary="$what with -fsanitize=address,undefined, $reports sanitizer report(s)";;
 valgrind) summary="$what under valgrind memcheck, $reports error(s), $leaked bytes definitely/indirectly lost";;
