@@ -15,5 +15,7 @@
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
 #include "mwidth/passivity.h"
+#include "mwidth/noise.h"
+#include "mwidth/accuracy.h"
 
 #endif

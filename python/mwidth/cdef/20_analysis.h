@@ -22,3 +22,13 @@ int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2
 typedef struct mw_passivity { double M_min, M_max; double m_width; double omega_neg, omega_pos; } mw_passivity;
 int mw_passivity_rhs(const mw_loop *loop, const double *w, double *R, int len, mw_param_error *err);
 int mw_passivity_bounds(double b, const mw_loop *loop, mw_passivity *out, mw_param_error *err);
+typedef struct mw_limit_cycle { int exists; int loop_stable; double A; double amplitude_m; double omega; double frequency_hz; } mw_limit_cycle;
+int mw_describing_function(double A, double *N, mw_param_error *err);
+int mw_limit_cycle_predict(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                           int model, double M, double delta, mw_limit_cycle *out, mw_param_error *err);
+int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                             int model, double M, const double *w, double *re, double *im,
+                             int len, mw_param_error *err);
+int mw_effective_mass_damping(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                              int model, double M, double w, double *E_M, double *E_D,
+                              mw_param_error *err);

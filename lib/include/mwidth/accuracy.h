@@ -1,0 +1,37 @@
+/* accuracy.h: the closed-loop impedance the operator feels, eq. (40) of the
+ * M-Width paper, and its effective mass and damping (Sec. VI, Figs. 12-13,
+ * after Colonnese et al. 2014):
+ *     Z(jw) = F_e/V = (1 + G D H^n M e)/(s G) = Mt s + Bt + K/s + M C(s)/s,
+ * G of eq. (8) (Mt = m + me, Bt = b + be, K = ke), s = jw, and the control path
+ *   continuous: C = D(s) H(s)^n e^{-s(T/2 + kT)}                  (eqs. 5-7)
+ *   discrete:   C = D(e^{jwT}) H(e^{jwT})^n e^{-jwkT} (1 - e^{-jwT})/(jwT),
+ *               the sampled law with the ZOH's fundamental response.
+ * Written Z(jw) = E_D + j (w E_M - E_S / w): the signed effective mass
+ * E_M = Im Z / w [kg] (stiffness folded in) and effective damping
+ * E_D = Re Z [N*s/m]; E_D < 0 marks frequencies where the closed loop
+ * generates energy (the paper's "effective jerk feedback", phase of Z beyond
+ * 90 degrees). Units: w [rad/s], Z [N*s/m]. */
+#ifndef MWIDTH_ACCURACY_H
+#define MWIDTH_ACCURACY_H
+
+#include "mwidth/errors.h"
+#include "mwidth/stability.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Z(j w[i]) as re/im [N*s/m], w[i] > 0 [rad/s], M [kg] (|M| <= 1000). */
+int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                             int model, double M, const double *w, double *re, double *im,
+                             int len, mw_param_error *err);
+
+/* E_M(w) = Im Z / w [kg] and E_D(w) = Re Z [N*s/m] at one w > 0 [rad/s]. */
+int mw_effective_mass_damping(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                              int model, double M, double w, double *E_M, double *E_D,
+                              mw_param_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

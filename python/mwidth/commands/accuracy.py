@@ -1,0 +1,37 @@
+"""``mwidth accuracy``: effective mass and damping of the rendered impedance, eq. (40)."""
+from __future__ import annotations
+
+import argparse
+import math
+
+from ..accuracy import closed_loop_impedance
+from ._common import add_controller, add_device, add_env, add_json, emit, need
+from .bounds import loop_kwargs
+
+ORDER = 40
+
+
+def register(sub) -> None:
+    p = sub.add_parser("accuracy", help="effective mass and damping at a frequency, eq. (40)",
+                       description="Closed-loop impedance Z(jw) the operator feels (eq. 40) and its "
+                                   "effective mass Im Z / w and effective damping Re Z at --freq.")
+    add_device(p)
+    add_env(p)
+    add_controller(p)
+    p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
+                   help="loop model: continuous (eq. 40, as Sec. VI; default) or discrete (sampled law + ZOH)")
+    p.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg]")
+    p.add_argument("--freq", type=float, metavar="HZ", help="operator frequency [Hz] > 0")
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    need(args, "M", "freq")
+    w = 2 * math.pi * args.freq
+    Z = complex(closed_loop_impedance(w, M=args.M, model=args.model, **loop_kwargs(args)))
+    EM, ED = Z.imag / w, Z.real
+    emit(args, {"effective_mass": EM, "effective_damping": ED, "model": args.model},
+         f"at {args.freq:g} Hz ({args.model} model): effective mass {EM:.6g} kg, effective damping "
+         f"{ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else ""))
+    return 0

@@ -1,0 +1,39 @@
+"""``mwidth limit-cycle``: quantization limit cycle by describing function, eqs. (26)-(28)."""
+from __future__ import annotations
+
+import argparse
+
+from ..limitcycle import limit_cycle
+from ._common import add_controller, add_device, add_env, add_json, emit, need
+from .bounds import loop_kwargs
+
+ORDER = 35
+
+
+def register(sub) -> None:
+    p = sub.add_parser("limit-cycle", help="quantization limit cycle, eqs. (26)-(28)",
+                       description="Whether the quantizer's describing function (eq. 26) predicts a "
+                                   "limit cycle Lbar(jw) M N(A) = -1 (eq. 27) for virtual mass M, and "
+                                   "its frequency and amplitude (no Coulomb friction, as in eq. 27).")
+    add_device(p)
+    add_env(p)
+    add_controller(p)
+    p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
+                   help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (eq. 22)")
+    p.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg]")
+    p.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
+    add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    need(args, "M", "delta")
+    r = limit_cycle(M=args.M, delta=args.delta, model=args.model, **loop_kwargs(args))
+    if r.limit_cycle:
+        text = (f"limit cycle predicted ({r.model} model): {r.frequency_hz:.6g} Hz, amplitude "
+                f"{r.amplitude_m:.6g} m ({r.A:.4g} quantization intervals)")
+    else:
+        text = f"no stable limit cycle predicted ({r.model} model)" + (
+            "" if r.loop_stable or args.M == 0 else ": M is outside the stable range (the loop diverges)")
+    emit(args, r.as_dict(), text)
+    return 0
