@@ -136,8 +136,81 @@ static void test_invalid(void)
     CHECK(strcmp(pe.field, "model") == 0);
 }
 
+/* eqs. 12-13: n = 0 passive range (-8bT/9, bT/2), worst cases pi/T and
+ * 2 asin(sqrt(3/8))/T */
+static void test_passivity(void)
+{
+    mw_loop l = loop_of(1e-3, 0, 0.0, 0);
+    mw_passivity p;
+    mw_param_error pe;
+    double w = 1000.0, R, s2 = pow(sin(0.5), 2);
+    CHECK_EQ_INT(mw_passivity_bounds(0.13, &l, &p, NULL), MW_OK);
+    CHECK_CLOSE(p.M_max, 0.13e-3 / 2, 1e-15);
+    CHECK_CLOSE(p.M_min, -8 * 0.13e-3 / 9, 1e-15);
+    CHECK_CLOSE(p.m_width, p.M_max - p.M_min, 1e-18);
+    CHECK_CLOSE(p.omega_pos, 3.14159265358979 / 1e-3, 1e-6);
+    CHECK_CLOSE(p.omega_neg, 2 * asin(sqrt(3.0 / 8.0)) / 1e-3, 1e-3);
+    /* eq. 46 at w T = 1: (1/T) s^2 (8 s^2 - 6) */
+    CHECK_EQ_INT(mw_passivity_rhs(&l, &w, &R, 1, NULL), MW_OK);
+    CHECK_CLOSE(R, s2 * (8 * s2 - 6) / 1e-3, 1e-9);
+    CHECK_EQ_INT(mw_passivity_bounds(-0.1, &l, &p, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "b") == 0);
+}
+
+static void test_describing_function_and_limit_cycle(void)
+{
+    double N;
+    mw_device d = dev_of(0.3, 0.0);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1e-3, 0, 0.0, 0);
+    mw_limit_cycle lc;
+    mw_param_error pe;
+    CHECK_EQ_INT(mw_describing_function(0.5, &N, NULL), MW_OK);
+    CHECK_CLOSE(N, 4 / 3.14159265358979, 1e-12);               /* relay +-1/2 */
+    CHECK_EQ_INT(mw_describing_function(2.0, &N, NULL), MW_OK);
+    CHECK_CLOSE(N, 1 / 3.14159265358979 + sqrt(3.0) / 3.14159265358979, 1e-12);
+    CHECK_EQ_INT(mw_describing_function(-1.0, &N, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "A") == 0);
+    /* discrete closed form above: M_max = 2m at 2pi/(3T): A = 2M/(pi 2m) */
+    CHECK_EQ_INT(mw_limit_cycle_predict(&d, &e, &l, MW_MODEL_DISCRETE, 0.3, 1e-5, &lc, NULL), MW_OK);
+    CHECK(lc.exists && lc.loop_stable);
+    CHECK_CLOSE(lc.A, 2 * 0.3 / (3.14159265358979 * 0.6), 1e-12);
+    CHECK_CLOSE(lc.amplitude_m, lc.A * 1e-5, 1e-20);
+    CHECK_CLOSE(lc.frequency_hz, 1.0 / (3 * 1e-3), 1e-6);
+    CHECK_EQ_INT(mw_limit_cycle_predict(&d, &e, &l, MW_MODEL_DISCRETE, 0.7, 1e-5, &lc, NULL), MW_OK);
+    CHECK(!lc.exists && !lc.loop_stable && isnan(lc.amplitude_m));
+    CHECK_EQ_INT(mw_limit_cycle_predict(&d, &e, &l, MW_MODEL_DISCRETE, 0.3, 0.0, &lc, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "delta") == 0);
+}
+
+/* eq. 40, n = 0, continuous, no delay beyond the ZOH: Z = m s + b + M C/s,
+ * C = 4 s^2/(sT + 2)^2 e^{-sT/2}, evaluated here by hand at w = 10 rad/s */
+static void test_impedance(void)
+{
+    mw_device d = dev_of(0.2, 0.15);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1e-3, 0, 0.0, 0);
+    double w = 10.0, re, im, EM, ED, T = 1e-3;
+    /* C/s = 4 j w / (2 + j w T)^2 e^{-j w T/2} */
+    double ph = -w * T / 2, den_re = 4 - w * w * T * T, den_im = 4 * w * T;
+    double dm = den_re * den_re + den_im * den_im;
+    double q_re = (0 * den_re + 4 * w * den_im) / dm, q_im = (4 * w * den_re - 0 * den_im) / dm;
+    double c_re = q_re * cos(ph) - q_im * sin(ph), c_im = q_re * sin(ph) + q_im * cos(ph);
+    CHECK_EQ_INT(mw_closed_loop_impedance(&d, &e, &l, MW_MODEL_CONTINUOUS, 0.5, &w, &re, &im, 1, NULL), MW_OK);
+    CHECK_CLOSE(re, 0.15 + 0.5 * c_re, 1e-12);
+    CHECK_CLOSE(im, 0.2 * w + 0.5 * c_im, 1e-12);
+    CHECK_EQ_INT(mw_effective_mass_damping(&d, &e, &l, MW_MODEL_CONTINUOUS, 0.5, w, &EM, &ED, NULL), MW_OK);
+    CHECK_CLOSE(EM, im / w, 1e-15);
+    CHECK_CLOSE(ED, re, 1e-15);
+    w = 0.0;
+    CHECK_EQ_INT(mw_closed_loop_impedance(&d, &e, &l, MW_MODEL_CONTINUOUS, 0.5, &w, &re, &im, 1, NULL), MW_EINVAL);
+}
+
 int main(void)
 {
+    test_passivity();
+    test_describing_function_and_limit_cycle();
+    test_impedance();
     test_plant_zoh();
     test_bounds_closed_form();
     test_radius();
