@@ -13,9 +13,15 @@ from .errors import MwError, MwValueError
 from .law import ForceLaw, quantize
 from .norm import impulse_response, l1_norm, l1_norm_sum, noise_free_mass
 from .presets import Device, Environment, device, environment, device_names, environment_names
+from .stability import Bounds, stability_bounds, loop_response, closed_loop_radius
+from .passivity import Passivity, passivity_bounds
+from .limitcycle import LimitCycle, describing_function, limit_cycle
+from .accuracy import closed_loop_impedance, effective_impedance
 
 __all__ = [
     "__version__", "MwError", "MwValueError", "ForceLaw", "quantize",
     "impulse_response", "l1_norm", "l1_norm_sum", "noise_free_mass",
     "Device", "Environment", "device", "environment", "device_names", "environment_names",
+    "Bounds", "stability_bounds", "loop_response", "closed_loop_radius", "Passivity", "passivity_bounds",
+    "LimitCycle", "describing_function", "limit_cycle", "closed_loop_impedance", "effective_impedance",
 ]
