@@ -1,53 +1,193 @@
 """``mwidth analyze``: the design report for one device and controller; with no
-options, the Phantom Premium 1.5 of Table IV (l2 row) at 1 kHz."""
+options, the Phantom Premium 1.5 of Table IV (l2 row) at 1 kHz, n = 2, f0 = 25 Hz.
+Passive range (eq. 11), stable range per environment (eq. 21), noise-free limit
+(eq. 37), predicted limit cycle (eq. 27), accuracy (eq. 40) at a few operator
+frequencies, and a PNG of the design region stable (every preset environment)
+and noise-free and accurate in the (f0, M) plane."""
 from __future__ import annotations
 
 import argparse
+import math
+from typing import Any, Optional
 
+import numpy as np
+
+from ..accuracy import closed_loop_impedance
+from ..limitcycle import limit_cycle
 from ..norm import l1_norm, noise_free_mass
+from ..passivity import passivity_bounds
+from ..presets import environment, environment_names
+from ..stability import stability_bounds
 from ._common import add_controller, add_device, add_json, cutoff_kw, emit, get_device
 
 ORDER = 10
 DEFAULT_DEVICE = "phantom-l2"
+ACCURACY_FREQS = (1.0, 3.0, 10.0, 30.0)
 
 
 def register(sub) -> None:
     p = sub.add_parser("analyze", help="design report on a device (default: Phantom Premium 1.5)",
-                       description="What virtual masses are safe to render: the noise-free limit of "
-                                   "eq. (37) and the force-law figures, for a device and controller.")
+                       description="Which virtual masses are safe to render: passive range (eq. 11), "
+                                   "stable range per environment (eq. 21), noise-free limit (eq. 37), "
+                                   "accuracy (eq. 40), and a PNG of the design region.")
     add_device(p, friction=True)
     add_controller(p, T=1e-3, n=2)
+    p.add_argument("--M", type=float, action="append", metavar="KG",
+                   help="virtual mass(es) [kg] for the accuracy and limit-cycle rows "
+                        "(repeatable; default +4m and -0.5m, Figs. 12-13)")
+    p.add_argument("--accuracy-freq", type=float, default=5.0, metavar="HZ",
+                   help="operator frequency [Hz] of the accuracy criterion of the design region (default 5)")
+    p.add_argument("--tolerance", type=float, default=0.1,
+                   help="accurate: |E_M/(m+M) - 1| <= tolerance and E_D >= 0 (default 0.1)")
+    p.add_argument("--png", metavar="FILE",
+                   help="design-region PNG (default mwidth-design.png; with --json only when given)")
+    p.add_argument("--no-png", action="store_true", help="do not write the PNG")
     add_json(p)
     p.set_defaults(func=run)
+
+
+def _bounds_dict(r) -> dict[str, Any]:
+    return r.as_dict()
+
+
+def accurate(M: np.ndarray, *, f: float, tol: float, m: float, b: float, T: float, n: int,
+             f0: float, delay: int) -> np.ndarray:
+    """Boolean mask: rendered effective mass within tol of m + M and E_D >= 0 at f [Hz]."""
+    w = 2 * math.pi * f
+    out = np.zeros(len(M), dtype=bool)
+    for i, Mi in enumerate(M):
+        Z = complex(closed_loop_impedance(w, M=float(Mi), m=m, b=b, T=T, n=n, f0=f0, delay=delay))
+        EM, ED = Z.imag / w, Z.real
+        out[i] = (m + Mi) > 0 and abs(EM / (m + Mi) - 1) <= tol and ED >= 0
+    return out
+
+
+def design_region(dev, *, T: float, n: int, delay: int, f_acc: float, tol: float,
+                  f0_grid: Optional[np.ndarray] = None, nM: int = 161) -> dict[str, Any]:
+    """On an (f0, M) grid: masks stable (all preset environments), noise-free and accurate."""
+    f0s = np.geomspace(2.0, min(200.0, 0.45 / T), 40) if f0_grid is None else f0_grid
+    Mlim = 0.0
+    stab = []
+    for f0 in f0s:
+        lo, hi = -np.inf, np.inf
+        for en in environment_names():
+            e = environment(en)
+            r = stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, T=T, n=n, f0=float(f0), delay=delay)
+            lo, hi = max(lo, r.M_min), min(hi, r.M_max)
+        stab.append((lo, hi))
+        Mlim = max(Mlim, hi, -lo)
+    Ms = np.linspace(-min(Mlim, 2 * dev.m), min(Mlim, 20 * dev.m), nM)
+    S = np.array([(Ms > lo) & (Ms < hi) for lo, hi in stab])
+    Nq = np.array([np.abs(Ms) <= noise_free_mass(dev.c, dev.delta, T, f0=float(f0), n=n) for f0 in f0s])
+    A = np.array([accurate(Ms, f=f_acc, tol=tol, m=dev.m, b=dev.b, T=T, n=n, f0=float(f0), delay=delay)
+                  for f0 in f0s])
+    return {"f0": f0s, "M": Ms, "stable": S, "noise_free": Nq, "accurate": A}
+
+
+def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) -> None:
+    from ..figures import pyplot
+    plt = pyplot()
+    f0, M = reg["f0"], reg["M"]
+    S, N, A = reg["stable"], reg["noise_free"], reg["accurate"]
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    X, Y = np.meshgrid(f0, M, indexing="ij")
+    ax.contourf(X, Y / dev.m, S.astype(float), levels=[0.5, 1.5], colors=["#cde"], alpha=0.8)
+    ax.contourf(X, Y / dev.m, (S & N).astype(float), levels=[0.5, 1.5], colors=["#9c9"], alpha=0.8)
+    ax.contourf(X, Y / dev.m, (S & N & A).astype(float), levels=[0.5, 1.5], colors=["#3a3"], alpha=0.9)
+    ax.axvline(f0_sel, color="k", ls=":", lw=1)
+    ax.axhline(0, color="k", lw=0.5)
+    from matplotlib.patches import Patch
+    ax.legend(handles=[Patch(color="#cde", label="stable, every preset environment (eq. 21)"),
+                       Patch(color="#9c9", label="and noise-free (eq. 37)"),
+                       Patch(color="#3a3", label="and accurate (eq. 40)")], fontsize=8, loc="upper right")
+    ax.set_xscale("log")
+    ax.set_xlabel("filter cut-off f0 [Hz]")
+    ax.set_ylabel("virtual mass M / m")
+    ax.set_title(title, fontsize=9)
+    ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def report(args: argparse.Namespace) -> tuple[dict, str]:
     dev = get_device(args, default=DEFAULT_DEVICE)
     kw = cutoff_kw(args, required=False) or {"f0": 25.0}
-    f0 = kw.get("f0", (kw.get("w0") or 0.0) / (2 * 3.141592653589793))
-    l1 = l1_norm(args.T, n=args.n, **kw)
-    Mq = noise_free_mass(dev.c, dev.delta, args.T, n=args.n, **kw)
-    table = {n: {f: noise_free_mass(dev.c, dev.delta, args.T, f0=f, n=n) for f in (5.0, 15.0, 30.0, 50.0)}
-             for n in (1, 2, 3, 4)}
+    f0 = kw.get("f0", (kw.get("w0") or 0.0) / (2 * math.pi))
+    T, n, delay = args.T, args.n, args.delay
+    loop = dict(T=T, n=n, delay=delay, **kw)
+    l1 = l1_norm(T, n=n, **kw)
+    Mq = noise_free_mass(dev.c, dev.delta, T, n=n, **kw)
+    table = {nn: {f: noise_free_mass(dev.c, dev.delta, T, f0=f, n=nn) for f in (5.0, 15.0, 30.0, 50.0)}
+             for nn in (1, 2, 3, 4)}
+    pas = passivity_bounds(b=dev.b, T=T, n=n, **kw)
+    stab = {}
+    for en in environment_names():
+        e = environment(en)
+        stab[en] = stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, **loop)
+    cont = stability_bounds(m=dev.m, b=dev.b, model="continuous", **loop)
+    Ms = args.M or [4 * dev.m, -0.5 * dev.m]
+    acc, lcs = {}, {}
+    for M in Ms:
+        w = 2 * np.pi * np.array(ACCURACY_FREQS)
+        Z = closed_loop_impedance(w, M=M, m=dev.m, b=dev.b, **loop)
+        acc[f"{M:g}"] = {f"{f:g}": {"effective_mass": float(z.imag / ww), "effective_damping": float(z.real)}
+                         for f, ww, z in zip(ACCURACY_FREQS, w, Z)}
+        lcs[f"{M:g}"] = limit_cycle(M=M, delta=dev.delta, m=dev.m, b=dev.b, **loop).as_dict()
+    lo = max(r.M_min for r in stab.values())
+    hi = min(r.M_max for r in stab.values())
+    safe = (max(lo, -Mq), min(hi, Mq))
     out = {"device": {"name": args.device or DEFAULT_DEVICE, "m": dev.m, "b": dev.b, "c": dev.c,
                       "delta": dev.delta},
-           "controller": {"T": args.T, "n": args.n, "f0": f0},
+           "controller": {"T": T, "n": n, "f0": f0, "delay": delay},
            "l1_norm": l1, "noise_free_M_max": Mq,
-           "noise_free_table": {str(n): {str(f): v for f, v in row.items()} for n, row in table.items()}}
+           "noise_free_table": {str(k): {str(f): v for f, v in row.items()} for k, row in table.items()},
+           "passivity": pas.as_dict(),
+           "stability": {en: _bounds_dict(r) for en, r in stab.items()},
+           "stability_continuous_uncoupled": _bounds_dict(cont),
+           "stable_all_environments": {"M_min": lo, "M_max": hi},
+           "stable_and_noise_free": {"M_min": safe[0], "M_max": safe[1]},
+           "accuracy": acc, "accuracy_model": "continuous",
+           "limit_cycle": lcs, "design_png": None}
     lines = [f"Device {out['device']['name']}: m = {dev.m:g} kg, b = {dev.b:g} N*s/m, "
              f"c = {dev.c:g} N, delta = {dev.delta * 1e6:g} um",
-             f"Controller: T = {args.T * 1e3:g} ms, n = {args.n}, f0 = {f0:g} Hz",
+             f"Controller: T = {T * 1e3:g} ms, n = {n}, f0 = {f0:g} Hz, delay = {delay} samples",
              "",
-             f"Quantization noise (eq. 37): ||D H^n||_1 = {l1:.4g} 1/s^2 -> noise-free |M| <= "
-             f"{Mq * 1e3:.1f} g ({Mq / dev.m:.2f} m)",
-             "  noise-free |M| [g] by filter order and cut-off:",
-             "     n " + "".join(f"{f:>9g} Hz" for f in (5.0, 15.0, 30.0, 50.0))]
-    for n, row in table.items():
-        lines.append(f"     {n} " + "".join(f"{v * 1e3:12.1f}" for v in row.values()))
+             f"Passive (eq. 11): {pas.M_min * 1e3:.3f} g < M < {pas.M_max * 1e3:.3f} g, "
+             f"M-Width {pas.m_width * 1e3:.3f} g",
+             "Stable (eq. 21, discrete model) per environment:"]
+    for en, r in stab.items():
+        lines.append(f"  {en:7s} {r.M_min:9.4f} kg < M < {r.M_max:9.4f} kg   "
+                     f"({r.M_min / dev.m:7.3f} m .. {r.M_max / dev.m:7.3f} m)")
+    lines += [f"  (continuous model, uncoupled: {cont.M_min:.4f} kg < M < {cont.M_max:.4f} kg)",
+              f"Quantization noise (eq. 37): ||D H^n||_1 = {l1:.4g} 1/s^2 -> noise-free |M| <= "
+              f"{Mq * 1e3:.1f} g ({Mq / dev.m:.2f} m)",
+              f"Stable in every environment and noise-free: {safe[0] * 1e3:.1f} g < M < {safe[1] * 1e3:.1f} g",
+              "  noise-free |M| [g] by filter order and cut-off:",
+              "     n " + "".join(f"{f:>9g} Hz" for f in (5.0, 15.0, 30.0, 50.0))]
+    for k, row in table.items():
+        lines.append(f"     {k} " + "".join(f"{v * 1e3:12.1f}" for v in row.values()))
+    lines.append("Accuracy (eq. 40, continuous model): effective mass [kg] / damping [N*s/m]")
+    for M, rows in acc.items():
+        cells = "  ".join(f"{f} Hz: {v['effective_mass']:.4f}/{v['effective_damping']:.3f}" for f, v in rows.items())
+        lc = lcs[M]
+        lcs_txt = (f"limit cycle {lc['frequency_hz']:.1f} Hz, {lc['amplitude_m'] * 1e6:.2f} um"
+                   if lc["limit_cycle"] else "no stable limit cycle")
+        lines.append(f"  M = {float(M):+.4f} kg (ideal {dev.m + float(M):.4f}): {cells}  [{lcs_txt}]")
     return out, "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
     out, text = report(args)
+    path = None if args.no_png or (args.json and not args.png) else (args.png or "mwidth-design.png")
+    if path:
+        dev = get_device(args, default=DEFAULT_DEVICE)
+        reg = design_region(dev, T=args.T, n=args.n, delay=args.delay, f_acc=args.accuracy_freq,
+                            tol=args.tolerance)
+        plot_design(reg, path, dev, out["controller"]["f0"],
+                    f"Design region, {out['device']['name']}, n = {args.n}, T = {args.T * 1e3:g} ms: accurate = "
+                    f"|E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at {args.accuracy_freq:g} Hz")
+        out["design_png"] = path
+        text += f"\nDesign region (stable in every preset environment, noise-free, accurate): {path}"
     emit(args, out, text)
     return 0
