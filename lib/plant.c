@@ -1,241 +1,313 @@
-/* plant.c: the loop of Fig. 1(c)/(d) of the M-Width paper with M factored out
- * (eq. 24), Lbar = L / M [1/kg]:
- *   discrete   Lbar(z) = G(z) D(z) H(z)^n z^-k          (eqs. 2, 3, 9, 10, 22)
- *   continuous Lbar(s) = G(s) D(s) H(s)^n e^{-s(T/2+kT)} (eqs. 5-8, 15, 19)
- * G(z) is the exact ZOH equivalent of G(s) = 1/(Mt s^2 + Bt s + K), Mt = m + me,
- * Bt = b + be, K = ke, from the 3x3 matrix exponential of [[A, B], [0, 0]] T.
- * With K = 0 the plant pole at z = 1 (s = 0) is cancelled against one zero of
- * D symbolically: G's denominator is built as (z - 1)(z - p) and only (z - p)
- * is kept, with one factor (z - 1) of D; with K = Bt = 0 both. The continuous
- * polynomials are in u = s T (dimensionless) for conditioning. */
-#include <string.h>
-#include "loop.h"
-#include "mwidth/lowpass.h"
+/* plant.c: the continuous plant of the nonlinear hybrid model, Fig. 1(b) and
+ * eqs. (1), (8) of the M-Width paper: (m+me) x'' + (b+be) x' + ke x + c sgn(x')
+ * = F_act + F_ext, integrated exactly over each ZOH sample with Karnopp
+ * stick-slip friction and friction events located inside the sample.
+ * x [m], v [m/s], forces [N], t [s]. See plant.h for the model and sign. */
+#include "mwidth/plant.h"
 #include "internal.h"
 
-MW_API int mw_loop_check(const mw_loop *loop, mw_param_error *err)
+#define X_MAX_DEFAULT 1.0     /* m */
+#define V_MAX_DEFAULT 100.0   /* m/s */
+#define NSUB_MAX      4096    /* sub-steps per sample (T*omega_d bound) */
+
+MW_API void mw_plant_config_default(mw_plant_config *cfg)
 {
-    int rc = mw__check_range(err, "T", "s", loop->T, MW_T_MIN, MW_T_MAX, 0, 0);
+    mw_device_preset("phantom-l2", &cfg->dev);
+    mw_env_preset("none", &cfg->env);
+    cfg->T = 1e-3;
+    cfg->F_act_max = 10.0;
+    cfg->x_max = 0.0;
+    cfg->v_max = 0.0;
+}
+
+MW_API int mw_plant_config_check(const mw_plant_config *cfg, mw_param_error *err)
+{
+    int rc = mw_device_check(&cfg->dev, err);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "n", "", (double)loop->n, 0, MW_LOWPASS_MAX_ORDER, 0, 0);
-    if (rc == MW_OK && loop->n > 0)
-        rc = mw__check_range(err, "w0", "rad/s", loop->w0, 0.0, MW_PI / loop->T, 1, 1);
+        rc = mw_env_check(&cfg->env, err);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "delay", "samples", (double)loop->delay, 0, MW_MAX_DELAY, 0, 0);
+        rc = mw__check_range(err, "T", "s", cfg->T, MW_T_MIN, MW_T_MAX, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "F_act_max", "N", cfg->F_act_max, 0.0, HUGE_VAL, 1, 1);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "x_max", "m", cfg->x_max, 0.0, HUGE_VAL, 0, 1);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "v_max", "m/s", cfg->v_max, 0.0, HUGE_VAL, 0, 1);
     return rc;
 }
 
-/* E = expm(X), 3x3, row-major: scaling and squaring with a degree-18 Taylor
- * series (||X/2^s||_1 <= 1/2 so the truncation is below 1e-22). */
-static void expm3(const double X[9], double E[9])
+/* exp of the augmented 3x3 matrix [[A t, B t], [0, 0]] with B = (0, 1/mt):
+ * Phi = exp(A t) (row-major 2x2) and g = int_0^t exp(A s) B ds (for u = 1 N).
+ * The state is balanced first, (x, v/sigma) with sigma = sqrt(|A10|) (the
+ * spring frequency), so the norm is ~ omega t however stiff the spring; then
+ * scaling and squaring with a degree-16 Taylor polynomial at norm <= 1/4
+ * (truncation < 1e-22 relative). */
+static void expm_aug(double a10, double a11, double inv_mt, double t, double Phi[4], double g[2])
 {
-    double Y[9], P[9], Q[9], nrm = 0.0;
-    int i, j, k, s = 0, t;
-    for (j = 0; j < 3; j++) {
-        double col = 0.0;
-        for (i = 0; i < 3; i++)
-            col += fabs(X[3 * i + j]);
-        if (col > nrm)
-            nrm = col;
-    }
-    while (nrm > 0.5) {
-        nrm *= 0.5;
+    double sg = fabs(a10) > 1.0 ? sqrt(fabs(a10)) : 1.0;
+    double X[9] = { 0.0, sg * t, 0.0,  a10 / sg * t, a11 * t, inv_mt / sg * t,  0.0, 0.0, 0.0 };
+    double E[9], P[9], Q[9];
+    double nrm = fabs(X[1]) + fabs(X[3]) + fabs(X[4]) + fabs(X[5]), scale = 1.0;
+    int s = 0, k, i, j, l;
+    while (nrm * scale > 0.25 && s < 200) {
+        scale *= 0.5;
         s++;
     }
-    for (i = 0; i < 9; i++)
-        Y[i] = ldexp(X[i], -s);
     for (i = 0; i < 9; i++) {
+        X[i] *= scale;
         E[i] = (i % 4 == 0) ? 1.0 : 0.0;
         P[i] = E[i];
     }
-    for (t = 1; t <= 18; t++) {          /* P = Y^t / t! */
+    for (k = 1; k <= 16; k++) {            /* P <- P X / k; E += P */
         for (i = 0; i < 3; i++)
             for (j = 0; j < 3; j++) {
                 double acc = 0.0;
-                for (k = 0; k < 3; k++)
-                    acc += P[3 * i + k] * Y[3 * k + j];
-                Q[3 * i + j] = acc / (double)t;
+                for (l = 0; l < 3; l++)
+                    acc += P[3 * i + l] * X[3 * l + j];
+                Q[3 * i + j] = acc / (double)k;
             }
         for (i = 0; i < 9; i++) {
             P[i] = Q[i];
             E[i] += P[i];
         }
     }
-    while (s-- > 0) {
+    for (k = 0; k < s; k++) {              /* E <- E E */
         for (i = 0; i < 3; i++)
             for (j = 0; j < 3; j++) {
                 double acc = 0.0;
-                for (k = 0; k < 3; k++)
-                    acc += E[3 * i + k] * E[3 * k + j];
+                for (l = 0; l < 3; l++)
+                    acc += E[3 * i + l] * E[3 * l + j];
                 Q[3 * i + j] = acc;
             }
-        memcpy(E, Q, sizeof Q);
+        for (i = 0; i < 9; i++)
+            E[i] = Q[i];
     }
+    Phi[0] = E[0]; Phi[1] = E[1] / sg; Phi[2] = E[3] * sg; Phi[3] = E[4];
+    g[0] = E[2];   g[1] = E[5] * sg;
 }
 
-static int check_all(const mw_device *dev, const mw_env *env, double T, mw_param_error *err)
+MW_API int mw_plant_init(mw_plant *p, const mw_plant_config *cfg, mw_param_error *err)
 {
-    int rc = mw_device_check(dev, err);
-    if (rc == MW_OK)
-        rc = mw_env_check(env, err);
-    if (rc == MW_OK)
-        rc = mw__check_range(err, "T", "s", T, MW_T_MIN, MW_T_MAX, 0, 0);
-    return rc;
-}
-
-/* Phi = e^{A T}, Gamma = int_0^T e^{A t} dt [0, 1]^T / Mt for the plant state
- * (x, v): A = [[0, 1], [-K/Mt, -Bt/Mt]]. With K = 0 the series and squarings
- * keep Phi[0][0] = 1 and Phi[1][0] = 0 exactly. */
-static void zoh(double Mt, double Bt, double K, double T, double Phi[4], double Gam[2])
-{
-    double X[9] = {0}, E[9];
-    X[1] = T;
-    X[3] = -K / Mt * T; X[4] = -Bt / Mt * T; X[5] = T;
-    expm3(X, E);
-    Phi[0] = E[0]; Phi[1] = E[1]; Phi[2] = E[3]; Phi[3] = E[4];
-    Gam[0] = E[2] / Mt; Gam[1] = E[5] / Mt;
-}
-
-MW_API int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
-                        double den[2], mw_param_error *err)
-{
-    double Phi[4], Gam[2];
-    int rc = check_all(dev, env, T, err);
+    double q, wd;
+    int rc = mw_plant_config_check(cfg, err);
     if (rc != MW_OK)
         return rc;
-    zoh(dev->m + env->me, dev->b + env->be, env->ke, T, Phi, Gam);
-    /* G(z) = [1 0] adj(zI - Phi) Gamma / det(zI - Phi) */
-    num[1] = Gam[0];
-    num[0] = Phi[1] * Gam[1] - Phi[3] * Gam[0];
-    den[1] = -(Phi[0] + Phi[3]);
-    den[0] = Phi[0] * Phi[3] - Phi[1] * Phi[2];
+    p->mt = cfg->dev.m + cfg->env.me;
+    p->bt = cfg->dev.b + cfg->env.be;
+    p->ke = cfg->env.ke;
+    p->c = cfg->dev.c;
+    p->delta = cfg->dev.delta;
+    p->T = cfg->T;
+    p->F_act_max = cfg->F_act_max;
+    p->x_max = cfg->x_max > 0.0 ? cfg->x_max : X_MAX_DEFAULT;
+    p->v_max = cfg->v_max > 0.0 ? cfg->v_max : V_MAX_DEFAULT;
+    p->A10 = -p->ke / p->mt;
+    p->A11 = -p->bt / p->mt;
+    /* discriminant of s^2 - A11 s - A10: q < 0 is oscillatory at omega_d = sqrt(-q);
+     * v(t) then has zeros exactly pi/omega_d apart, so a sub-step shorter than that
+     * holds at most one (and a sum of two real exponentials has at most one). */
+    q = 0.25 * p->A11 * p->A11 + p->A10;
+    p->nsub = 1;
+    if (q < 0.0) {
+        wd = sqrt(-q);
+        if (!(p->T * wd / (0.9 * MW_PI) < (double)NSUB_MAX))
+            return mw__param_fail(err, "ke", "T*sqrt(ke/(m+me)) too large for the plant sub-steps", cfg->env.ke);
+        p->nsub = (int)ceil(p->T * wd / (0.9 * MW_PI));
+        if (p->nsub < 1)
+            p->nsub = 1;
+    }
+    p->h = p->T / (double)p->nsub;
+    expm_aug(p->A10, p->A11, 1.0 / p->mt, p->h, p->Phi, p->g);
+    mw_plant_reset(p, 0.0, 0.0);
     return MW_OK;
 }
 
-int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                   int model, mw__loopfn *L, mw_param_error *err)
+MW_API void mw_plant_reset(mw_plant *p, double x0_m, double v0_m_s)
 {
-    double Mt, Bt, K, T;
-    int rc = check_all(dev, env, loop->T, err), n, j, r;
-    if (rc == MW_OK)
-        rc = mw_loop_check(loop, err);
-    if (rc == MW_OK && model != MW_MODEL_DISCRETE && model != MW_MODEL_CONTINUOUS)
-        rc = mw__param_fail(err, "model", "must be MW_MODEL_DISCRETE (0) or MW_MODEL_CONTINUOUS (1)",
-                            (double)model);
-    if (rc != MW_OK)
-        return rc;
-    memset(L, 0, sizeof *L);
-    Mt = dev->m + env->me; Bt = dev->b + env->be; K = env->ke; T = loop->T; n = loop->n;
-    if (!MW_FINITE(Mt) || !MW_FINITE(Bt))
-        return mw__param_fail(err, "m", "m + me and b + be must be finite", Mt);
-    L->model = model; L->T = T; L->Mt = Mt; L->Bt = Bt; L->K = K;
-    L->marginal = (Bt == 0.0 && K > 0.0);
-    L->kappa = 0.5 + (double)loop->delay;
-    r = K > 0.0 ? 2 : (Bt > 0.0 ? 1 : 0);   /* zeros of D at z = 1 (s = 0) left after cancellation */
-    L->num.deg = 0; L->num.c[0] = 1.0;
-    L->den.deg = 0; L->den.c[0] = 1.0;
-    if (model == MW_MODEL_DISCRETE) {
-        double Phi[4], Gam[2], a = n > 0 ? exp(-loop->w0 * T) : 0.0;
-        double b1 = n > 0 ? -expm1(-loop->w0 * T) : 1.0;
-        int zpow;
-        zoh(Mt, Bt, K, T, Phi, Gam);
-        /* numerator of G over T^2 (the 1/T^2 of D) */
-        mw__poly_mul_lin(&L->num, Gam[0] / (T * T), (Phi[1] * Gam[1] - Phi[3] * Gam[0]) / (T * T));
-        for (j = 0; j < r; j++)
-            mw__poly_mul_lin(&L->num, 1.0, -1.0);
-        for (j = 0; j < n; j++)
-            mw__poly_scale(&L->num, b1);
-        if (r == 2) {
-            L->den.deg = 2;                            /* det(zI - Phi) */
-            L->den.c[0] = Phi[0] * Phi[3] - Phi[1] * Phi[2];
-            L->den.c[1] = -(Phi[0] + Phi[3]);
-            L->den.c[2] = 1.0;
-        } else if (r == 1) {
-            mw__poly_mul_lin(&L->den, 1.0, -Phi[3]);   /* (z - 1)(z - p): keep (z - p) */
-        }
-        for (j = 0; j < n; j++)
-            mw__poly_mul_lin(&L->den, 1.0, -a);
-        /* z^n of H^n over z^(2+k) of D and the delay: cancel the common power */
-        zpow = 2 + loop->delay - n;
-        for (j = 0; j < zpow; j++)
-            mw__poly_mul_lin(&L->den, 1.0, 0.0);
-        for (j = 0; j < -zpow; j++)
-            mw__poly_mul_lin(&L->num, 1.0, 0.0);
+    p->x = MW_FINITE(x0_m) ? x0_m : 0.0;
+    p->v = MW_FINITE(v0_m_s) ? v0_m_s : 0.0;
+    p->stuck = (p->v == 0.0 && fabs(p->ke * p->x) <= p->c) ? 1 : 0;
+    p->clipped = 0;
+    p->events = 0;
+}
+
+/* C(t) = sum q^k t^2k/(2k)!, S(t) = t sum q^k t^2k/(2k+1)!: exp(A t) =
+ * e^{tr t/2} [C I + S (A - tr/2 I)], q = tr^2/4 - det. */
+static void cs(double q, double t, double *C, double *S)
+{
+    double r = q * t * t;
+    if (fabs(r) < 1e-2) {
+        *C = 1.0 + r / 2.0 * (1.0 + r / 12.0 * (1.0 + r / 30.0 * (1.0 + r / 56.0 * (1.0 + r / 90.0))));
+        *S = t * (1.0 + r / 6.0 * (1.0 + r / 20.0 * (1.0 + r / 42.0 * (1.0 + r / 72.0 * (1.0 + r / 110.0)))));
+    } else if (q > 0.0) {
+        double mu = sqrt(q);
+        *C = cosh(mu * t);
+        *S = sinh(mu * t) / mu;
     } else {
-        double c = n > 0 ? loop->w0 * T : 0.0;
-        L->num.c[0] = 4.0;
-        for (j = 0; j < r; j++)
-            mw__poly_mul_lin(&L->num, 1.0, 0.0);
-        for (j = 0; j < n; j++)
-            mw__poly_scale(&L->num, c);
-        mw__poly_mul_lin(&L->den, 1.0, 2.0);
-        mw__poly_mul_lin(&L->den, 1.0, 2.0);
-        if (r == 2) {
-            mw__poly dg;
-            double cg[3];
-            cg[0] = K * T * T; cg[1] = Bt * T; cg[2] = Mt;
-            mw__poly_set(&dg, 2, cg);
-            mw__poly_mul(&L->den, &dg);
-        } else if (r == 1) {
-            mw__poly_mul_lin(&L->den, Mt, Bt * T);
+        double w = sqrt(-q);
+        *C = cos(w * t);
+        *S = sin(w * t) / w;
+    }
+}
+
+/* First t in (0, R] where v(t) = 0, given v0 != 0 and v(R) of the other sign
+ * (or 0). v(t) = e^{tr t/2} [C(t) v0 + S(t) w], w = A10 x0 + u/mt + tr v0/2;
+ * the bracket holds one root; safeguarded Newton on g = C v0 + S w
+ * (C' = q S, S' = C). */
+static double zero_time(const mw_plant *p, double x0, double v0, double u, double R)
+{
+    double tr = p->A11, q = 0.25 * tr * tr + p->A10;
+    double w = p->A10 * x0 + u / p->mt + 0.5 * tr * v0;
+    double lo = 0.0, hi = R, t, C, S, gv, dg;
+    int it;
+    t = (w != 0.0) ? -v0 / w : 0.5 * R;     /* the q = 0 root as first guess */
+    if (!(t > lo && t < hi))
+        t = 0.5 * (lo + hi);
+    for (it = 0; it < 100; it++) {
+        cs(q, t, &C, &S);
+        gv = C * v0 + S * w;
+        if (gv == 0.0)
+            return t;
+        if ((gv > 0.0) == (v0 > 0.0))
+            lo = t;
+        else
+            hi = t;
+        dg = q * S * v0 + C * w;
+        t = (dg != 0.0) ? t - gv / dg : 0.5 * (lo + hi);
+        if (!(t > lo && t < hi))
+            t = 0.5 * (lo + hi);
+        if (hi - lo <= 4e-16 * R)
+            break;
+    }
+    return t;
+}
+
+/* Advances (x, v) over the linear flow of duration t with input u. */
+static void flow(const mw_plant *p, double t, double u, double *x, double *v)
+{
+    double Phi[4], g[2], x0 = *x, v0 = *v;
+    expm_aug(p->A10, p->A11, 1.0 / p->mt, t, Phi, g);
+    *x = Phi[0] * x0 + Phi[1] * v0 + g[0] * u;
+    *v = Phi[2] * x0 + Phi[3] * v0 + g[1] * u;
+}
+
+MW_API void mw_plant_flow(const mw_plant *p, double t_s, double u_N, double *x_m, double *v_m_s)
+{
+    flow(p, t_s, u_N, x_m, v_m_s);
+}
+
+/* One sub-step h with total applied force F = F_act + F_ext. */
+static void substep(mw_plant *p, double F)
+{
+    double R = p->h, x1, v1, u, Fn, s, tz;
+    int full = 1, guard;
+    if (p->c == 0.0) {               /* linear: no friction switching */
+        x1 = p->Phi[0] * p->x + p->Phi[1] * p->v + p->g[0] * F;
+        v1 = p->Phi[2] * p->x + p->Phi[3] * p->v + p->g[1] * F;
+        p->x = x1;
+        p->v = v1;
+        p->stuck = 0;
+        return;
+    }
+    for (guard = 0; guard < 8 && R > 0.0; guard++) {
+        int from_rest = (p->v == 0.0);
+        if (from_rest) {
+            Fn = F - p->ke * p->x;
+            if (fabs(Fn) <= p->c) {  /* static friction holds for the rest of the step */
+                if (!p->stuck)
+                    p->events++;
+                p->stuck = 1;
+                return;
+            }
+            if (p->stuck)
+                p->events++;         /* breakaway */
+            p->stuck = 0;
+            s = Fn > 0.0 ? 1.0 : -1.0;
         } else {
-            mw__poly_scale(&L->den, Mt);
+            s = p->v > 0.0 ? 1.0 : -1.0;
         }
-        for (j = 0; j < n; j++)
-            mw__poly_mul_lin(&L->den, 1.0, c);
+        u = F - s * p->c;
+        x1 = p->x;
+        v1 = p->v;
+        if (full) {
+            x1 = p->Phi[0] * p->x + p->Phi[1] * p->v + p->g[0] * u;
+            v1 = p->Phi[2] * p->x + p->Phi[3] * p->v + p->g[1] * u;
+        } else {
+            flow(p, R, u, &x1, &v1);
+        }
+        if (v1 * s > 0.0) {          /* no velocity zero inside: the phase covers the step */
+            p->x = x1;
+            p->v = v1;
+            return;
+        }
+        if (from_rest) {             /* a phase from rest cannot reverse within h < pi/omega_d */
+            p->x = x1;
+            p->v = 0.0;
+            return;
+        }
+        tz = zero_time(p, p->x, p->v, u, R);
+        x1 = p->x;
+        v1 = p->v;
+        flow(p, tz, u, &x1, &v1);
+        p->x = x1;
+        p->v = 0.0;                  /* the body stops here: stick or reverse */
+        p->events++;
+        R -= tz;
+        full = 0;
     }
+}
+
+MW_API int mw_plant_advance(mw_plant *p, double F_act_N, double F_ext_N)
+{
+    int i;
+    if (!MW_FINITE(F_act_N) || !MW_FINITE(F_ext_N))
+        return MW_EINVAL;
+    p->clipped = 0;
+    if (F_act_N > p->F_act_max) {
+        F_act_N = p->F_act_max;
+        p->clipped = 1;
+    } else if (F_act_N < -p->F_act_max) {
+        F_act_N = -p->F_act_max;
+        p->clipped = 1;
+    }
+    for (i = 0; i < p->nsub; i++)
+        substep(p, F_act_N + F_ext_N);
+    if (!(fabs(p->x) <= p->x_max) || !(fabs(p->v) <= p->v_max))
+        return MW_EDIVERGED;
     return MW_OK;
 }
 
-double complex mw__loop_eval(const mw__loopfn *L, double w)
+MW_API double mw_plant_position(const mw_plant *p)
 {
-    double complex x;
-    if (L->model == MW_MODEL_DISCRETE) {
-        x = cexp(I * (w * L->T));
-        return mw__poly_eval(&L->num, x) / mw__poly_eval(&L->den, x);
-    }
-    x = I * (w * L->T);
-    return mw__poly_eval(&L->num, x) / mw__poly_eval(&L->den, x) * cexp(-L->kappa * x);
+    return p->x;
 }
 
-void mw__loop_pade(const mw__loopfn *L, int N, mw__loopfn *out)
+MW_API double mw_plant_velocity(const mw_plant *p)
 {
-    /* exp(-kappa u) ~ P(-kappa u) / P(kappa u), P(x) = sum_j q_j x^j,
-     * q_j = (2N-j)! N! / ((2N)! j! (N-j)!)  (q_0 = 1, q_j = q_{j-1} (N-j+1)/(j (2N-j+1))) */
-    mw__poly pn, pd;
-    double q = 1.0, kj = 1.0;
-    int j;
-    *out = *L;
-    pn.deg = N; pd.deg = N;
-    for (j = 0; j <= N; j++) {
-        if (j > 0) {
-            q *= (double)(N - j + 1) / ((double)j * (double)(2 * N - j + 1));
-            kj *= L->kappa;
-        }
-        pd.c[j] = q * kj;
-        pn.c[j] = (j % 2 ? -1.0 : 1.0) * q * kj;
-    }
-    mw__poly_mul(&out->num, &pn);
-    mw__poly_mul(&out->den, &pd);
-    out->kappa = 0.0;
+    return p->v;
 }
 
-MW_API int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                            int model, const double *w, double *re, double *im, int len,
-                            mw_param_error *err)
+MW_API int32_t mw_plant_counts(const mw_plant *p)
 {
-    mw__loopfn L;
-    int i, rc = mw__loop_build(dev, env, loop, model, &L, err);
-    if (rc != MW_OK)
-        return rc;
-    for (i = 0; i < len; i++) {
-        double complex v;
-        rc = mw__check_range(err, "w", "rad/s", w[i], 0.0, HUGE_VAL, 0, 1);
-        if (rc != MW_OK)
-            return rc;
-        v = mw__loop_eval(&L, w[i]);
-        re[i] = creal(v);
-        im[i] = cimag(v);
-    }
-    return MW_OK;
+    double k = floor(p->x / p->delta);
+    if (!(k >= -2147483648.0))
+        return INT32_MIN;
+    if (k > 2147483647.0)
+        return INT32_MAX;
+    return (int32_t)k;
+}
+
+MW_API int mw_plant_stuck(const mw_plant *p)
+{
+    return p->stuck;
+}
+
+MW_API int mw_plant_clipped(const mw_plant *p)
+{
+    return p->clipped;
+}
+
+MW_API unsigned long long mw_plant_events(const mw_plant *p)
+{
+    return p->events;
 }

@@ -17,5 +17,7 @@
 #include "mwidth/passivity.h"
 #include "mwidth/noise.h"
 #include "mwidth/accuracy.h"
+#include "mwidth/plant.h"
+#include "mwidth/simulate.h"
 
 #endif
