@@ -27,7 +27,7 @@ MW_API int mw_loop_check(const mw_loop *loop, mw_param_error *err)
 
 /* E = expm(X), 3x3, row-major: scaling and squaring with a degree-18 Taylor
  * series (||X/2^s||_1 <= 1/2 so the truncation is below 1e-22). */
-static void expm3(const double X[9], double E[9])
+static int expm3(const double X[9], double E[9])
 {
     double Y[9], P[9], Q[9], nrm = 0.0;
     int i, j, k, s = 0, t;
@@ -38,7 +38,9 @@ static void expm3(const double X[9], double E[9])
         if (col > nrm)
             nrm = col;
     }
-    while (nrm > 0.5) {
+    if (!MW_FINITE(nrm))
+        return MW_ERANGE;
+    while (nrm > 0.5) {          /* at most ~1025 halvings for a finite norm */
         nrm *= 0.5;
         s++;
     }
@@ -71,6 +73,10 @@ static void expm3(const double X[9], double E[9])
             }
         memcpy(E, Q, sizeof Q);
     }
+    for (i = 0; i < 9; i++)
+        if (!MW_FINITE(E[i]))
+            return MW_ERANGE;
+    return MW_OK;
 }
 
 static int check_all(const mw_device *dev, const mw_env *env, double T, mw_param_error *err)
@@ -86,14 +92,18 @@ static int check_all(const mw_device *dev, const mw_env *env, double T, mw_param
 /* Phi = e^{A T}, Gamma = int_0^T e^{A t} dt [0, 1]^T / Mt for the plant state
  * (x, v): A = [[0, 1], [-K/Mt, -Bt/Mt]]. With K = 0 the series and squarings
  * keep Phi[0][0] = 1 and Phi[1][0] = 0 exactly. */
-static void zoh(double Mt, double Bt, double K, double T, double Phi[4], double Gam[2])
+static int zoh(double Mt, double Bt, double K, double T, double Phi[4], double Gam[2])
 {
     double X[9] = {0}, E[9];
+    int rc;
     X[1] = T;
     X[3] = -K / Mt * T; X[4] = -Bt / Mt * T; X[5] = T;
-    expm3(X, E);
+    rc = expm3(X, E);
+    if (rc != MW_OK)
+        return rc;
     Phi[0] = E[0]; Phi[1] = E[1]; Phi[2] = E[3]; Phi[3] = E[4];
     Gam[0] = E[2] / Mt; Gam[1] = E[5] / Mt;
+    return (MW_FINITE(Gam[0]) && MW_FINITE(Gam[1])) ? MW_OK : MW_ERANGE;
 }
 
 MW_API int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
@@ -103,7 +113,9 @@ MW_API int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, doubl
     int rc = check_all(dev, env, T, err);
     if (rc != MW_OK)
         return rc;
-    zoh(dev->m + env->me, dev->b + env->be, env->ke, T, Phi, Gam);
+    rc = zoh(dev->m + env->me, dev->b + env->be, env->ke, T, Phi, Gam);
+    if (rc != MW_OK)
+        return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", env->ke);
     /* G(z) = [1 0] adj(zI - Phi) Gamma / det(zI - Phi) */
     num[1] = Gam[0];
     num[0] = Phi[1] * Gam[1] - Phi[3] * Gam[0];
@@ -138,7 +150,8 @@ int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
         double Phi[4], Gam[2], a = n > 0 ? exp(-loop->w0 * T) : 0.0;
         double b1 = n > 0 ? -expm1(-loop->w0 * T) : 1.0;
         int zpow;
-        zoh(Mt, Bt, K, T, Phi, Gam);
+        if (zoh(Mt, Bt, K, T, Phi, Gam) != MW_OK)
+            return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", K);
         /* numerator of G over T^2 (the 1/T^2 of D) */
         mw__poly_mul_lin(&L->num, Gam[0] / (T * T), (Phi[1] * Gam[1] - Phi[3] * Gam[0]) / (T * T));
         for (j = 0; j < r; j++)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -211,3 +212,19 @@ def test_cli_bounds_bad_values(args: list, msg: str) -> None:
     r = run_cli("bounds", *args, "--json")
     assert r.returncode == 2 and r.stdout == "" and msg in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("kw,exc,msg", [
+    (dict(m=-0.2), ValueError, "m must be in (0, inf) kg"),
+    (dict(ke=float("inf")), ValueError, "ke must be in [0, inf) N/m"),
+    (dict(T=2.0), ValueError, "T must be in [1e-06, 1] s"),
+    (dict(f0=600.0), ValueError, "f0 must be in (0, 500) Hz"),
+    (dict(delay=-1), ValueError, "delay must be in [0, 16] samples"),
+    (dict(n="2"), TypeError, "n must be an integer"),
+    (dict(model="hybrid"), ValueError, "model must be one of discrete, continuous"),
+])
+def test_python_rejects_bad_parameters(kw: dict, exc: type, msg: str) -> None:
+    p = dict(m=0.2, b=0.15, T=1e-3, n=2, f0=25.0)
+    p.update(kw)
+    with pytest.raises(exc, match=re.escape(msg)):
+        stability_bounds(**p)

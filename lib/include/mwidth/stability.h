@@ -14,7 +14,8 @@
  * omega_star [rad/s]. Every function validates its input and returns MW_OK or a
  * negative MW_* code with *err (may be NULL) naming the field. No allocation:
  * scratch memory is fixed-size stack arrays of polynomial degree at most
- * MW_POLY_MAX_DEGREE (about 10 kB). */
+ * MW_POLY_MAX_DEGREE (at most about 16 kB of stack: the 40 x 40 companion
+ * matrix of the pole method). */
 #ifndef MWIDTH_STABILITY_H
 #define MWIDTH_STABILITY_H
 
