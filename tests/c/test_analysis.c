@@ -134,6 +134,9 @@ static void test_invalid(void)
     d.m = 0.2;
     CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 2, &b, &pe), MW_EINVAL);
     CHECK(strcmp(pe.field, "model") == 0);
+    e.ke = 1e308;   /* finite, but ke T^2/(m+me) overflows the ZOH exponential */
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, 0, &b, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "ke") == 0);
 }
 
 /* eqs. 12-13: n = 0 passive range (-8bT/9, bT/2), worst cases pi/T and
