@@ -133,7 +133,7 @@ MW_API int mw_simulate(const mw_sim_config *cfg, size_t n, const mw_sim_out *out
         if (mw_plant_stuck(&plant))
             flags |= MW_SIM_STUCK;
         line[head] = F;                          /* ring buffer of the last d+1 outputs */
-        Fa = -line[(head + 1) % (d + 1)];        /* F[k - d] (0 before the start) */
+        Fa = 0.0 - line[(head + 1) % (d + 1)];   /* F[k - d] (0 before the start) */
         head = (head + 1) % (d + 1);
         if (Fa > Fmax || Fa < -Fmax) {
             Fa = Fa > 0.0 ? Fmax : -Fmax;

@@ -15,5 +15,6 @@
 #include "mwidth/device.h"
 #include "mwidth/plant.h"
 #include "mwidth/simulate.h"
+#include "mwidth/identify.h"
 
 #endif

@@ -242,6 +242,73 @@ static void test_clip_counts_errors(void)
     CHECK(strcmp(e.field, "x_max") == 0);
 }
 
+
+/* CSV from a buffer that is not NUL-terminated; header in any order. */
+static void test_csv(void)
+{
+    static const char text[] = "# c\n x,t, F_e ,extra\r\n1,0,2,9\n3,0.001,4,9\n5,0.002,6,9X";
+    double t[4], f[4], x[4];
+    size_t rows = 0, bad = 0;
+    /* drop the final 'X' and the NUL: the buffer ends mid-line without a newline */
+    CHECK_EQ_INT(mw_csv_parse(text, sizeof text - 2, t, f, x, 4, &rows, &bad), MW_OK);
+    CHECK_EQ_INT((int)rows, 3);
+    CHECK_CLOSE(t[2], 0.002, 0.0);
+    CHECK_CLOSE(f[1], 4.0, 0.0);
+    CHECK_CLOSE(x[0], 1.0, 0.0);
+    CHECK_EQ_INT(mw_csv_parse(text, sizeof text - 2, t, f, x, 2, &rows, &bad), MW_ENOMEM);
+    CHECK_EQ_INT((int)rows, 3);
+    CHECK_EQ_INT(mw_csv_parse(text, sizeof text - 1, t, f, x, 4, &rows, &bad), MW_OK); /* "9X": ignored column */
+    CHECK_EQ_INT(mw_csv_parse("t,F_e,x\n0,1,2\n0,1,2x\n", 21, t, f, x, 4, &rows, &bad), MW_EPROTO);
+    CHECK_EQ_INT((int)bad, 3);
+    CHECK_EQ_INT(mw_csv_parse("0,1\n", 4, t, f, x, 4, &rows, &bad), MW_EPROTO);
+    CHECK_EQ_INT(mw_csv_parse("", 0, t, f, x, 4, &rows, &bad), MW_OK);
+    CHECK_EQ_INT((int)rows, 0);
+}
+
+/* The delay line: with a free mass (b = c = 0) and delay k, the first actuator
+ * force appears k samples after the law's first non-zero output. */
+static void test_sim_delay(void)
+{
+    mw_sim_config cfg;
+    double Fa0[40], Fa3[40];
+    mw_sim_out out;
+    size_t done = 0;
+    int i;
+    mw_sim_config_default(&cfg);
+    cfg.plant.dev.b = 0.0;
+    cfg.plant.dev.c = 0.0;
+    cfg.law.M = 0.05;
+    cfg.quantize = 0;
+    cfg.exc.kind = MW_EXC_IMPULSE;
+    cfg.exc.area = 0.01;
+    cfg.exc.width = 2e-3;
+    cfg.exc.t_start = 5e-3;
+    memset(&out, 0, sizeof out);
+    out.F_a = Fa0;
+    CHECK_EQ_INT(mw_simulate(&cfg, 40, &out, &done, NULL), MW_OK);
+    CHECK_EQ_INT((int)done, 40);
+    cfg.delay = 3;
+    out.F_a = Fa3;
+    CHECK_EQ_INT(mw_simulate(&cfg, 40, &out, &done, NULL), MW_OK);
+    for (i = 0; i < 3; i++)
+        CHECK_CLOSE(Fa3[i], 0.0, 0.0);
+    /* the pulse starts at sample 5: x moves from t_6 on, the law answers at 6 */
+    CHECK_CLOSE(Fa0[5], 0.0, 0.0);
+    CHECK(Fa0[6] < 0.0);                      /* M > 0: the actuator opposes the acceleration */
+    /* first sample: a = x(t_6)/T^2 with x(t_6) = F T^2 / (2 m), F = 5 N: F_a = -M (1-a)^2 F/(2m) */
+    {
+        double a = exp(-2 * 3.14159265358979323846 * 25.0 * 1e-3);
+        CHECK_CLOSE(Fa0[6], -0.05 * (1 - a) * (1 - a) * 5.0 / (2 * 0.094), 1e-12);
+    }
+    CHECK_CLOSE(Fa3[9], Fa0[6], 1e-15);       /* same value, k = 3 samples later */
+    CHECK_CLOSE(Fa3[8], 0.0, 0.0);
+    cfg.delay = MW_SIM_MAX_DELAY + 1;
+    CHECK_EQ_INT(mw_simulate(&cfg, 40, &out, &done, NULL), MW_EINVAL);
+    cfg.delay = 0;
+    cfg.exc.width = 0.5e-3;                   /* shorter than T */
+    CHECK_EQ_INT(mw_simulate(&cfg, 40, &out, &done, NULL), MW_EINVAL);
+}
+
 int main(void)
 {
     test_defaults();
@@ -249,5 +316,7 @@ int main(void)
     test_coast();
     test_oscillator();
     test_clip_counts_errors();
+    test_csv();
+    test_sim_delay();
     return check_report("test_sim");
 }

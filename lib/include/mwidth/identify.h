@@ -1,0 +1,77 @@
+/* identify.h: time-domain identification of mass, damping and Coulomb
+ * friction, Sec. VII-C of the M-Width paper:
+ *     f(t) = m x''(t) + b x'(t) + c sgn(x'(t))                  (eq. 41 plus friction)
+ * by the l2 objective (eq. 42: least squares, LAPACKE dgels QR) or the l1
+ * objective (eq. 43: iteratively reweighted least squares), from an external
+ * force f [N] held over each sample (ZOH, as simulate.h writes it) and the
+ * position x [m] sampled every T [s]. As in the paper, x' and x'' come from
+ * numerical differentiation of a zero-phase (forward-backward) low-pass
+ * smoothed position; the force and the friction regressor go through the same
+ * zero-phase filter so the linear relation is kept. Central differences at t_k
+ * average x'' over [t_{k-1}, t_{k+1}] with triangle weights, so the ZOH force
+ * is aligned as (f[k-1] + f[k]) / 2. Rows with |x'| < v_min are dropped:
+ * there the body may stick and the friction force is not c sgn(x').
+ *
+ * Also: the CSV reader behind `mwidth identify FILE.csv`, which parses a
+ * memory buffer (no NUL needed) and is fuzzed.
+ * Analysis code: it allocates its scratch memory (never on the 1 kHz path). */
+#ifndef MWIDTH_IDENTIFY_H
+#define MWIDTH_IDENTIFY_H
+
+#include <stddef.h>
+#include "mwidth/errors.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MW_ID_L2 2                 /* eq. (42): sum of squares */
+#define MW_ID_L1 1                 /* eq. (43): sum of absolute values */
+
+typedef struct mw_ident_config {
+    double T;          /* sample period [s], 1e-6..1 */
+    int    objective;  /* MW_ID_L2 or MW_ID_L1 */
+    int    friction;   /* 1: fit c too; 0: eq. (41) as in the paper (m, b only) */
+    double f_smooth;   /* zero-phase 2nd-order Butterworth cut-off [Hz] in (0, 1/(2T)), or 0: none */
+    double v_min;      /* drop rows with |x'| < v_min [m/s] >= 0 */
+    int    max_iter;   /* l1 IRLS iterations, 1..10000 */
+    double tol;        /* l1 IRLS stop: relative parameter change, > 0 */
+} mw_ident_config;
+
+typedef struct mw_ident_result {
+    double m, b, c;        /* [kg], [N*s/m], [N] (c = 0 when not fitted) */
+    double residual_rms;   /* rms of f - m x'' - b x' - c sgn x' over the rows used [N] */
+    size_t rows;           /* rows used in the fit */
+    int    iterations;     /* IRLS iterations (1 for l2) */
+} mw_ident_result;
+
+/* T = 1 ms, l2, friction = 1, f_smooth = 0 (none), v_min = 0, 200 iterations, tol 1e-10. */
+void mw_ident_config_default(mw_ident_config *cfg);
+int  mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err);
+/* f [N], x [m] of length n. MW_OK; MW_EINVAL (config, non-finite data, or
+ * fewer usable rows than 3x the unknowns: err->field "x"); MW_ENOMEM; MW_ENOCONV
+ * (l1 did not reach tol in max_iter: the last iterate is still in *res);
+ * MW_ERANGE (rank-deficient regressors, e.g. no motion). */
+int  mw_identify(const mw_ident_config *cfg, const double *f, const double *x, size_t n,
+                 mw_ident_result *res, mw_param_error *err);
+
+/* CSV: lines separated by \n (or \r\n); '#' starts a comment line; blank lines
+ * are skipped; fields separated by ',' (spaces around a number allowed). The
+ * first data line may be a header naming columns: "t", "x" and the force as
+ * "F_e" (or "f", "F", "F_ext"); other columns are ignored. Without a header
+ * the columns are t, F_e, x. At most 64 columns; a field is at most 63 chars.
+ * Writes up to cap rows into t, f, x (NULL with cap = 0 just counts);
+ * *rows = number of data rows in the buffer. MW_OK; MW_ENOMEM if rows > cap
+ * (the first cap are written); MW_EPROTO for a malformed line (*bad_line,
+ * 1-based, may be NULL): non-numeric or non-finite field, missing column,
+ * header without t/x/force. */
+int  mw_csv_parse(const char *buf, size_t len, double *t, double *f, double *x,
+                  size_t cap, size_t *rows, size_t *bad_line);
+/* Sample period of t[0..n-1] (n >= 2): (t[n-1] - t[0]) / (n - 1), checked
+ * uniform within 1e-6 relative to T + 1e-9 s; MW_EINVAL otherwise. */
+int  mw_sample_period(const double *t, size_t n, double *T_s);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,108 @@
+"""Time-domain identification of mass, damping and Coulomb friction, Sec.
+VII-C, eqs. (41)-(43): f = m x'' + b x' + c sgn(x') by l2 (least squares,
+LAPACKE) or l1 (iteratively reweighted least squares); and the C CSV reader
+behind ``mwidth identify FILE.csv``. SI units."""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Optional, Union
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ffi import ffi, lib
+from .errors import MwError, as_float, as_int, check, new_param_error
+
+
+@dataclass(frozen=True)
+class Identified:
+    """m [kg], b [N*s/m], c [N] (0 when not fitted), rms residual [N], rows used,
+    IRLS iterations, and the objective ('l2' or 'l1')."""
+    m: float
+    b: float
+    c: float
+    residual_rms: float
+    rows: int
+    iterations: int
+    objective: str
+
+    def as_dict(self) -> dict[str, float]:
+        return {"m": self.m, "b": self.b, "c": self.c}
+
+
+def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = "l2",
+             friction: bool = True, f_smooth: Optional[float] = 20.0,
+             v_min: Optional[float] = None, max_iter: int = 200, tol: float = 1e-10) -> Identified:
+    """Fit f = m x'' + b x' (+ c sgn x') to an external force F_e [N] held over
+    each sample and positions x [m] sampled every T [s] (identify.h).
+
+    objective 'l2' (eq. 42) or 'l1' (eq. 43); friction False fits eq. (41)
+    only; f_smooth [Hz] the zero-phase low-pass cut-off applied before
+    differentiating (None or 0: none); v_min [m/s] drops samples slower than
+    it (default: 5 % of the rms velocity), where static friction may hold."""
+    f = np.ascontiguousarray(F_e, dtype=np.float64).ravel()
+    xa = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    if f.size != xa.size:
+        raise ValueError(f"F_e and x must have the same length, got {f.size} and {xa.size}")
+    if objective not in ("l2", "l1"):
+        raise ValueError(f"objective must be 'l2' or 'l1', got {objective!r}")
+    cfg = ffi.new("mw_ident_config *")
+    lib.mw_ident_config_default(cfg)
+    cfg.T = as_float("T", T)
+    cfg.objective = lib.MW_ID_L2 if objective == "l2" else lib.MW_ID_L1
+    cfg.friction = 1 if friction else 0
+    cfg.f_smooth = 0.0 if not f_smooth else as_float("f_smooth", f_smooth)
+    if v_min is None:
+        v = np.diff(xa) / cfg.T if xa.size > 1 else np.zeros(1)
+        v_min = 0.05 * float(np.sqrt(np.mean(v**2))) if np.all(np.isfinite(v)) else 0.0
+    cfg.v_min = as_float("v_min", v_min)
+    cfg.max_iter = as_int("max_iter", max_iter)
+    cfg.tol = as_float("tol", tol)
+    res = ffi.new("mw_ident_result *")
+    perr = new_param_error()
+    rc = lib.mw_identify(cfg, ffi.from_buffer("double[]", f), ffi.from_buffer("double[]", xa),
+                         f.size, res, perr)
+    if rc == lib.MW_ENOCONV:
+        raise MwError(rc, f"identify: l1 iteration did not converge in {max_iter} iterations "
+                          f"(last m = {res.m}, b = {res.b}, c = {res.c})")
+    if rc == lib.MW_ERANGE:
+        raise ValueError("identify: the regressors are rank-deficient (does the record move?)")
+    check(rc, "identify", perr)
+    return Identified(float(res.m), float(res.b), float(res.c), float(res.residual_rms),
+                      int(res.rows), int(res.iterations), objective)
+
+
+def parse_csv(data: Union[bytes, str]) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """(t [s], F_e [N], x [m]) from CSV text, parsed in C (mw_csv_parse): a header
+    naming t, x and F_e (or f, F, F_ext), or columns t, F_e, x; '#' comments."""
+    buf = data.encode() if isinstance(data, str) else bytes(data)
+    rows = ffi.new("size_t *")
+    bad = ffi.new("size_t *")
+    rc = lib.mw_csv_parse(buf, len(buf), ffi.NULL, ffi.NULL, ffi.NULL, 0, rows, bad)
+    if rc == lib.MW_EPROTO:
+        raise ValueError(f"CSV line {bad[0]}: expected numbers in columns t, F_e, x "
+                         f"(or a first-line header naming them)")
+    n = int(rows[0])
+    t, f, x = np.empty(n), np.empty(n), np.empty(n)
+    rc = lib.mw_csv_parse(buf, len(buf), ffi.from_buffer("double[]", t, require_writable=True),
+                          ffi.from_buffer("double[]", f, require_writable=True),
+                          ffi.from_buffer("double[]", x, require_writable=True), n, rows, bad)
+    check(rc, "parse_csv")
+    return t, f, x
+
+
+def sample_period(t: ArrayLike) -> float:
+    """T [s] of a uniformly sampled time column (ValueError if not uniform)."""
+    ta = np.ascontiguousarray(t, dtype=np.float64).ravel()
+    out = ffi.new("double *")
+    if lib.mw_sample_period(ffi.from_buffer("double[]", ta), ta.size, out) != 0:
+        raise ValueError("t must have at least 2 uniformly spaced increasing samples")
+    return float(out[0])
+
+
+def identify_csv(path: Union[str, os.PathLike], **kw) -> Identified:
+    """identify() on a CSV file (t, F_e, x columns; T taken from t)."""
+    with open(path, "rb") as fh:
+        t, f, x = parse_csv(fh.read())
+    return identify(f, x, T=sample_period(t), **kw)
