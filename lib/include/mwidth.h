@@ -16,5 +16,6 @@
 #include "mwidth/plant.h"
 #include "mwidth/simulate.h"
 #include "mwidth/identify.h"
+#include "mwidth/sweep.h"
 
 #endif

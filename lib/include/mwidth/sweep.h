@@ -1,0 +1,87 @@
+/* sweep.h: the virtual M-sweep experiment of Sec. VII-A/B of the M-Width
+ * paper: the virtual mass is increased in small steps from 0 (either sign),
+ * the closed loop (simulate.h) answers one strong impulse per step, and each
+ * response is classified by two documented detectors:
+ *
+ *   UNSTABLE ("growing oscillation", Sec. VII-A): the run diverged (|x| or |v|
+ *     bound), or the force was saturated somewhere in the last window, or the
+ *     peak-to-peak actuator force in the last window exceeds growth x the one
+ *     in the first window after the impulse (growth = 1: not decaying at all).
+ *   LIMIT_CYCLE ("sustained bounded oscillation", Sec. VII-B): not unstable,
+ *     and the encoder count still reverses direction at least min_reversals
+ *     times in the last window (a drift without oscillation has none; a body
+ *     held by static friction has none).
+ *   QUIET: neither.
+ *
+ * Windows: "first" = [end of the impulse, + window_s), "last" = the final
+ * window_s of the run. Units: kg, s, N, m. */
+#ifndef MWIDTH_SWEEP_H
+#define MWIDTH_SWEEP_H
+
+#include <stddef.h>
+#include "mwidth/errors.h"
+#include "mwidth/simulate.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MW_RESP_QUIET       0
+#define MW_RESP_LIMIT_CYCLE 1
+#define MW_RESP_UNSTABLE    2
+
+typedef struct mw_detector {
+    double window_s;       /* window length [s] > 0 (default 0.5 s) */
+    double growth;         /* UNSTABLE if ptp(F_a, last) > growth * ptp(F_a, first); > 0 (default 1) */
+    int    min_reversals;  /* LIMIT_CYCLE if >= this many count reversals in the last window, >= 1 (default 4) */
+} mw_detector;
+
+typedef struct mw_response {
+    int    cls;            /* MW_RESP_* */
+    int    diverged;       /* 1 if the run hit the |x|/|v| bound */
+    double ptp_first;      /* peak-to-peak F_a in the first window [N] */
+    double ptp_last;       /* peak-to-peak F_a in the last window [N] */
+    int    saturated_last; /* 1 if any sample of the last window saturated */
+    int    reversals;      /* encoder-count direction reversals in the last window */
+    double freq_hz;        /* oscillation frequency in the last window: reversals / (2 window) [Hz] */
+    double amp_m;          /* half the peak-to-peak x_q in the last window [m] */
+} mw_response;
+
+typedef struct mw_sweep_config {
+    mw_sim_config sim;     /* the base run (its law.M is replaced; its excitation is the impulse) */
+    double M_step;         /* [kg] != 0, signed: the direction of the sweep */
+    double M_limit;        /* largest |M| tried [kg], >= |M_step| */
+    double duration;       /* each run [s]: > impulse end + 2 windows */
+    mw_detector det;
+    int    stop_at_unstable;  /* 1: stop at the first UNSTABLE step */
+} mw_sweep_config;
+
+typedef struct mw_sweep_result {
+    size_t steps;          /* runs made */
+    double M_unstable;     /* first M classified UNSTABLE [kg], or 0 if none */
+    double M_noise;        /* first M classified LIMIT_CYCLE (or UNSTABLE, if it came first) [kg], or 0 */
+} mw_sweep_result;
+
+void mw_detector_default(mw_detector *det);
+/* Classifies one run of n samples (xq [m], F_a [N], flags MW_SIM_*) whose
+ * impulse ended at sample i_end; diverged = the run stopped early. */
+int  mw_classify(const mw_detector *det, double T_s, const double *xq, const double *F_a,
+                 const unsigned char *flags, size_t n, size_t i_end, int diverged,
+                 mw_response *res, mw_param_error *err);
+/* Defaults: mw_sim_config_default with an impulse of 0.02 N*s over 2 ms at
+ * 0.01 s, M_step 0.005 kg, M_limit 1 kg, duration 3 s, default detector,
+ * stop_at_unstable 1. */
+void mw_sweep_config_default(mw_sweep_config *cfg);
+/* The number of samples one run needs: round(duration / T). */
+size_t mw_sweep_samples(const mw_sweep_config *cfg);
+/* Runs the sweep M = M_step, 2 M_step, ... up to |M_limit|. Workspace: xq,
+ * F_a of mw_sweep_samples() doubles and flags of as many bytes. Per step (up
+ * to max_steps; any may be NULL): M_out[i], resp_out[i]. */
+int  mw_sweep(const mw_sweep_config *cfg, double *xq_work, double *Fa_work, unsigned char *flags_work,
+              double *M_out, mw_response *resp_out, size_t max_steps,
+              mw_sweep_result *res, mw_param_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

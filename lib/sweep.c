@@ -1,0 +1,167 @@
+/* sweep.c: the virtual M-sweep of Sec. VII-A/B of the M-Width paper, with the
+ * growing-oscillation and sustained-oscillation detectors of sweep.h.
+ * kg, s, N, m. */
+#include "mwidth/sweep.h"
+#include "internal.h"
+
+MW_API void mw_detector_default(mw_detector *det)
+{
+    det->window_s = 0.5;
+    det->growth = 1.0;
+    det->min_reversals = 4;
+}
+
+static int check_det(const mw_detector *det, mw_param_error *err)
+{
+    int rc = mw__check_range(err, "window_s", "s", det->window_s, 0.0, HUGE_VAL, 1, 1);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "growth", "", det->growth, 0.0, HUGE_VAL, 1, 1);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "min_reversals", "", (double)det->min_reversals, 1.0, 1e9, 0, 0);
+    return rc;
+}
+
+static double ptp(const double *a, size_t lo, size_t hi)
+{
+    double mn = a[lo], mx = a[lo];
+    size_t i;
+    for (i = lo + 1; i < hi; i++) {
+        mn = a[i] < mn ? a[i] : mn;
+        mx = a[i] > mx ? a[i] : mx;
+    }
+    return mx - mn;
+}
+
+MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const double *F_a,
+                       const unsigned char *flags, size_t n, size_t i_end, int diverged,
+                       mw_response *res, mw_param_error *err)
+{
+    size_t w, lo, i;
+    int rc = check_det(det, err), last = 0;
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "T", "s", T, MW_T_MIN, MW_T_MAX, 0, 0);
+    if (rc != MW_OK)
+        return rc;
+    w = (size_t)(det->window_s / T + 0.5);
+    if (w < 2)
+        w = 2;
+    res->diverged = diverged ? 1 : 0;
+    res->ptp_first = res->ptp_last = 0.0;
+    res->saturated_last = 0;
+    res->reversals = 0;
+    res->freq_hz = 0.0;
+    res->amp_m = 0.0;
+    if (diverged) {
+        res->cls = MW_RESP_UNSTABLE;
+        return MW_OK;
+    }
+    if (n < i_end + 2 * w)
+        return mw__param_fail(err, "duration", "the run must hold the impulse and two detector windows", (double)n * T);
+    lo = n - w;
+    res->ptp_first = ptp(F_a, i_end, i_end + w);
+    res->ptp_last = ptp(F_a, lo, n);
+    res->amp_m = 0.5 * ptp(xq, lo, n);
+    for (i = lo; i < n; i++)
+        if (flags[i] & MW_SIM_SATURATED)
+            res->saturated_last = 1;
+    for (i = lo + 1; i < n; i++) {
+        double d = xq[i] - xq[i - 1];
+        int s = d > 0.0 ? 1 : (d < 0.0 ? -1 : 0);
+        if (s != 0) {
+            if (last != 0 && s != last)
+                res->reversals++;
+            last = s;
+        }
+    }
+    res->freq_hz = (double)res->reversals / (2.0 * (double)w * T);
+    if (res->saturated_last || res->ptp_last > det->growth * res->ptp_first)
+        res->cls = MW_RESP_UNSTABLE;
+    else if (res->reversals >= det->min_reversals)
+        res->cls = MW_RESP_LIMIT_CYCLE;
+    else
+        res->cls = MW_RESP_QUIET;
+    return MW_OK;
+}
+
+MW_API void mw_sweep_config_default(mw_sweep_config *cfg)
+{
+    mw_sim_config_default(&cfg->sim);
+    cfg->sim.exc.kind = MW_EXC_IMPULSE;
+    cfg->sim.exc.area = 0.02;
+    cfg->sim.exc.width = 2e-3;
+    cfg->sim.exc.t_start = 0.01;
+    cfg->M_step = 0.005;
+    cfg->M_limit = 1.0;
+    cfg->duration = 3.0;
+    mw_detector_default(&cfg->det);
+    cfg->stop_at_unstable = 1;
+}
+
+MW_API size_t mw_sweep_samples(const mw_sweep_config *cfg)
+{
+    double n = cfg->duration / cfg->sim.plant.T + 0.5;
+    return (MW_FINITE(n) && n > 0.0 && n < 1e9) ? (size_t)n : 0;
+}
+
+MW_API int mw_sweep(const mw_sweep_config *cfg, double *xq_work, double *Fa_work, unsigned char *flags_work,
+                    double *M_out, mw_response *resp_out, size_t max_steps,
+                    mw_sweep_result *res, mw_param_error *err)
+{
+    mw_sim_config sc = cfg->sim;
+    mw_sim_out out = { 0, 0, 0, 0, 0, 0, 0 };
+    size_t n = mw_sweep_samples(cfg), i_end, k;
+    double T = cfg->sim.plant.T;
+    int rc = mw__check_range(err, "M_step", "kg", cfg->M_step, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
+    res->steps = 0;
+    res->M_unstable = 0.0;
+    res->M_noise = 0.0;
+    if (rc == MW_OK && cfg->M_step == 0.0)
+        rc = mw__param_fail(err, "M_step", "must be non-zero", 0.0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "M_limit", "kg", cfg->M_limit, fabs(cfg->M_step), MW_M_ABS_MAX, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "duration", "s", cfg->duration, 0.0, 1e5, 1, 0);
+    if (rc == MW_OK)
+        rc = check_det(&cfg->det, err);
+    if (rc == MW_OK && sc.exc.kind != MW_EXC_IMPULSE)
+        rc = mw__param_fail(err, "kind", "the sweep excitation must be an impulse", (double)sc.exc.kind);
+    if (rc == MW_OK)
+        rc = mw_sim_config_check(&sc, err);
+    if (rc != MW_OK)
+        return rc;
+    i_end = (size_t)ceil((sc.exc.t_start + sc.exc.width) / T);
+    out.xq = xq_work;
+    out.F_a = Fa_work;
+    out.flags = flags_work;
+    for (k = 1; ; k++) {
+        double M = (double)k * cfg->M_step;
+        size_t done = 0;
+        mw_response r;
+        if (fabs(M) > cfg->M_limit * (1.0 + 1e-12))
+            break;
+        sc.law.M = M;
+        rc = mw_simulate(&sc, n, &out, &done, err);
+        if (rc != MW_OK && rc != MW_EDIVERGED)
+            return rc;
+        rc = mw_classify(&cfg->det, T, xq_work, Fa_work, flags_work, done, i_end,
+                         rc == MW_EDIVERGED, &r, err);
+        if (rc != MW_OK)
+            return rc;
+        if (res->steps < max_steps) {
+            if (M_out)
+                M_out[res->steps] = M;
+            if (resp_out)
+                resp_out[res->steps] = r;
+        }
+        res->steps++;
+        if (r.cls != MW_RESP_QUIET && res->M_noise == 0.0)
+            res->M_noise = M;
+        if (r.cls == MW_RESP_UNSTABLE) {
+            if (res->M_unstable == 0.0)
+                res->M_unstable = M;
+            if (cfg->stop_at_unstable)
+                break;
+        }
+    }
+    return MW_OK;
+}
