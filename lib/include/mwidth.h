@@ -13,6 +13,8 @@
 #include "mwidth/law.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
+#include "mwidth/stability.h"
+#include "mwidth/passivity.h"
 #include "mwidth/plant.h"
 #include "mwidth/simulate.h"
 #include "mwidth/identify.h"
