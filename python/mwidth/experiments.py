@@ -1,0 +1,148 @@
+"""Virtual experiments of Sec. VII on the hybrid model: the M-sweep with its
+growing / sustained oscillation detectors (sweep.h; Figs. 15-17) and the
+chirp identification of the closed-loop apparent mass and damping versus the
+commanded M (Sec. VII-C, Fig. 18). SI units."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._ffi import ffi, lib
+from .errors import as_float, as_int, check, new_param_error
+from .identify import identify
+from .sim import Chirp, Impulse, sim_config, simulate
+
+CLASSES = {0: "quiet", 1: "limit_cycle", 2: "unstable"}
+
+
+@dataclass
+class Response:
+    """Detector result for one run (sweep.h): cls 'quiet' | 'limit_cycle' |
+    'unstable', F_a peak-to-peak in the first / last window [N], saturation in
+    the last window, encoder reversals there, their frequency [Hz] and half
+    the x_q peak-to-peak [m]."""
+    cls: str
+    diverged: bool
+    ptp_first: float
+    ptp_last: float
+    saturated_last: bool
+    reversals: int
+    freq_hz: float
+    amp_m: float
+
+
+def _resp(r: Any) -> Response:
+    return Response(CLASSES[int(r.cls)], bool(r.diverged), float(r.ptp_first), float(r.ptp_last),
+                    bool(r.saturated_last), int(r.reversals), float(r.freq_hz), float(r.amp_m))
+
+
+def _detector(window_s: float, growth: float, min_reversals: int) -> Any:
+    d = ffi.new("mw_detector *")
+    d.window_s = as_float("window_s", window_s)
+    d.growth = as_float("growth", growth)
+    d.min_reversals = as_int("min_reversals", min_reversals)
+    return d
+
+
+def classify(result: Any, *, impulse_end: float, window_s: float = 0.5, growth: float = 1.0,
+             min_reversals: int = 4) -> Response:
+    """Classify a ``SimResult`` whose impulse ended at impulse_end [s] (sweep.h detectors)."""
+    T = float(result.t[1] - result.t[0]) if result.t.size > 1 else 1e-3
+    xq = np.ascontiguousarray(result.xq)
+    fa = np.ascontiguousarray(result.F_a)
+    fl = np.ascontiguousarray(result.flags)
+    out = ffi.new("mw_response *")
+    perr = new_param_error()
+    check(lib.mw_classify(_detector(window_s, growth, min_reversals), T, ffi.from_buffer("double[]", xq),
+                          ffi.from_buffer("double[]", fa), ffi.from_buffer("unsigned char[]", fl), xq.size,
+                          int(np.ceil(impulse_end / T - 1e-9)), 1 if result.diverged_at is not None else 0,
+                          out, perr), "classify", perr)
+    return _resp(out)
+
+
+@dataclass
+class Sweep:
+    """M-sweep result: the M tried [kg] and each response; the first M found
+    unstable and the first with sustained oscillation (None if none)."""
+    M: NDArray[np.float64]
+    responses: list[Response]
+    M_unstable: Optional[float]
+    M_noise: Optional[float]
+
+    @property
+    def last_stable(self) -> Optional[float]:
+        """The last M before the first unstable one (0 if the first step was)."""
+        if self.M_unstable is None:
+            return None
+        i = int(np.argmin(np.abs(self.M - self.M_unstable)))
+        return float(self.M[i - 1]) if i > 0 else 0.0
+
+
+def m_sweep(*, M_step: float, M_limit: float, duration: float = 3.0,
+            impulse: Impulse = Impulse(0.02, 2e-3, 0.01), window_s: float = 0.5,
+            growth: float = 1.0, min_reversals: int = 4, stop_at_unstable: bool = True,
+            **sim_kw: Any) -> Sweep:
+    """Sec. VII-A/B virtual experiment: M = M_step, 2 M_step, ... (signed) up to
+    |M| <= M_limit [kg], one impulse each, runs of ``duration`` [s]; the other
+    keywords are ``simulate``'s (m, b, c, delta, me, be, ke, n, f0/w0, T,
+    F_max, delay, quantize, ...)."""
+    cfg = ffi.new("mw_sweep_config *")
+    lib.mw_sweep_config_default(cfg)
+    sc, keep = sim_config(excitation=impulse, **sim_kw)
+    cfg.sim = sc[0]
+    cfg.M_step = as_float("M_step", M_step)
+    cfg.M_limit = as_float("M_limit", M_limit)
+    cfg.duration = as_float("duration", duration)
+    cfg.det = _detector(window_s, growth, min_reversals)[0]
+    cfg.stop_at_unstable = 1 if stop_at_unstable else 0
+    n = int(lib.mw_sweep_samples(cfg))
+    if n < 1:
+        raise ValueError(f"duration must give at least one sample, got {duration}")
+    steps_max = int(abs(M_limit / M_step) * (1 + 1e-12)) + 1 if np.isfinite(M_limit / M_step) else 1
+    xq, fa = np.empty(n), np.empty(n)
+    fl = np.empty(n, dtype=np.uint8)
+    M_out = np.empty(steps_max)
+    resp = ffi.new("mw_response[]", steps_max)
+    res = ffi.new("mw_sweep_result *")
+    perr = new_param_error()
+    check(lib.mw_sweep(cfg, ffi.from_buffer("double[]", xq, require_writable=True),
+                       ffi.from_buffer("double[]", fa, require_writable=True),
+                       ffi.from_buffer("unsigned char[]", fl, require_writable=True),
+                       ffi.from_buffer("double[]", M_out, require_writable=True), resp, steps_max,
+                       res, perr), "m_sweep", perr)
+    del keep
+    k = min(int(res.steps), steps_max)
+    return Sweep(M_out[:k].copy(), [_resp(resp[i]) for i in range(k)],
+                 float(res.M_unstable) if res.M_unstable != 0.0 else None,
+                 float(res.M_noise) if res.M_noise != 0.0 else None)
+
+
+@dataclass
+class Apparent:
+    """Closed-loop identification at one commanded M: fitted mass m_hat [kg]
+    and damping b_hat [N*s/m] of eq. (41) (and c_hat [N] when fitted)."""
+    M: float
+    m_hat: float
+    b_hat: float
+    c_hat: float
+
+
+def apparent_impedance(M_values: Sequence[float], *, chirp: Chirp = Chirp(0.1, 5.0, 20.0, 0.5),
+                       objective: str = "l2", friction: bool = True, f_smooth: Optional[float] = 20.0,
+                       **sim_kw: Any) -> list[Apparent]:
+    """Sec. VII-C / Fig. 18: for each commanded M [kg], excite the closed loop
+    with the chirp (0.1-5 Hz over 20 s by default) and fit eq. (41) (plus
+    Coulomb friction when friction=True) to the external force and position."""
+    out = []
+    kw = {"x_max": 1e3, "v_max": 1e3} | sim_kw
+    for M in M_values:
+        r = simulate(M=as_float("M", M), excitation=chirp, duration=chirp.t_start + chirp.duration, **kw)
+        if r.diverged_at is not None:
+            raise ValueError(f"the closed loop diverged at M = {M} kg (sample {r.diverged_at})")
+        fit = identify(r.F_e, r.x, T=kw.get("T", 1e-3), objective=objective, friction=friction,
+                       f_smooth=f_smooth)
+        out.append(Apparent(float(M), fit.m, fit.b, fit.c))
+    return out
