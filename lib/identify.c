@@ -17,6 +17,7 @@ MW_API void mw_ident_config_default(mw_ident_config *cfg)
     cfg->v_min = 0.0;
     cfg->max_iter = 200;
     cfg->tol = 1e-10;
+    cfg->c_known = 0.0;
 }
 
 MW_API int mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err)
@@ -34,6 +35,8 @@ MW_API int mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err
         rc = mw__check_range(err, "max_iter", "", (double)cfg->max_iter, 1.0, 10000.0, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "tol", "", cfg->tol, 0.0, 1.0, 1, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "c_known", "N", cfg->c_known, 0.0, HUGE_VAL, 0, 1);
     return rc;
 }
 
@@ -130,7 +133,7 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
         acc[i] = ((xs[i + 1] - xs[i]) - (xs[i] - xs[i - 1])) / (T * T);
         sg[i] = v[i] > 0.0 ? 1.0 : (v[i] < 0.0 ? -1.0 : 0.0);
     }
-    if (cfg->f_smooth > 0.0 && cfg->friction)
+    if (cfg->f_smooth > 0.0 && (cfg->friction || cfg->c_known > 0.0))
         filtfilt(sg + 1, n - 2, cfg->f_smooth, T);
     lo = 1 + e;
     hi = n - 1 - e;
@@ -141,7 +144,7 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
         A[rows * nc + 1] = v[i];
         if (nc == 3)
             A[rows * nc + 2] = sg[i];
-        rhs[rows] = fs[i];
+        rhs[rows] = fs[i] - (cfg->friction ? 0.0 : cfg->c_known * sg[i]);
         rows++;
     }
     if (rows < 3 * (size_t)nc) {

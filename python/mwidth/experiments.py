@@ -131,18 +131,21 @@ class Apparent:
 
 
 def apparent_impedance(M_values: Sequence[float], *, chirp: Chirp = Chirp(0.1, 5.0, 20.0, 0.5),
-                       objective: str = "l2", friction: bool = True, f_smooth: Optional[float] = 20.0,
-                       **sim_kw: Any) -> list[Apparent]:
+                       objective: str = "l2", friction: bool = False, c_known: Optional[float] = None,
+                       f_smooth: Optional[float] = 20.0, **sim_kw: Any) -> list[Apparent]:
     """Sec. VII-C / Fig. 18: for each commanded M [kg], excite the closed loop
-    with the chirp (0.1-5 Hz over 20 s by default) and fit eq. (41) (plus
-    Coulomb friction when friction=True) to the external force and position."""
+    with the chirp (0.1-5 Hz over 20 s by default) and fit eq. (41) to the
+    external force and position, as the paper does: m_hat, b_hat, with the
+    device's Coulomb friction c (the open-loop value; c_known to override)
+    taken as known and subtracted; friction=True fits c_hat as a third unknown."""
     out = []
     kw = {"x_max": 1e3, "v_max": 1e3} | sim_kw
     for M in M_values:
         r = simulate(M=as_float("M", M), excitation=chirp, duration=chirp.t_start + chirp.duration, **kw)
         if r.diverged_at is not None:
             raise ValueError(f"the closed loop diverged at M = {M} kg (sample {r.diverged_at})")
+        ck = float(kw.get("c", 0.0)) if c_known is None else as_float("c_known", c_known)
         fit = identify(r.F_e, r.x, T=kw.get("T", 1e-3), objective=objective, friction=friction,
-                       f_smooth=f_smooth)
+                       f_smooth=f_smooth, c_known=0.0 if friction else ck)
         out.append(Apparent(float(M), fit.m, fit.b, fit.c))
     return out

@@ -33,7 +33,8 @@ class Identified:
 
 def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = "l2",
              friction: bool = True, f_smooth: Optional[float] = 20.0,
-             v_min: Optional[float] = None, max_iter: int = 200, tol: float = 1e-10) -> Identified:
+             v_min: Optional[float] = None, max_iter: int = 2000, tol: float = 1e-8,
+             c_known: float = 0.0) -> Identified:
     """Fit f = m x'' + b x' (+ c sgn x') to an external force F_e [N] held over
     each sample and positions x [m] sampled every T [s] (identify.h).
 
@@ -59,6 +60,7 @@ def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = 
     cfg.v_min = as_float("v_min", v_min)
     cfg.max_iter = as_int("max_iter", max_iter)
     cfg.tol = as_float("tol", tol)
+    cfg.c_known = as_float("c_known", c_known)
     res = ffi.new("mw_ident_result *")
     perr = new_param_error()
     rc = lib.mw_identify(cfg, ffi.from_buffer("double[]", f), ffi.from_buffer("double[]", xa),

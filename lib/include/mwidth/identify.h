@@ -36,6 +36,9 @@ typedef struct mw_ident_config {
     double v_min;      /* drop rows with |x'| < v_min [m/s] >= 0 */
     int    max_iter;   /* l1 IRLS iterations, 1..10000 */
     double tol;        /* l1 IRLS stop: relative parameter change, > 0 */
+    double c_known;    /* friction = 0 only: a known Coulomb friction [N] >= 0 whose
+                        * c_known sgn(x') is subtracted from f first (e.g. the open-loop
+                        * estimate, when fitting eq. 41 to a closed loop); default 0 */
 } mw_ident_config;
 
 typedef struct mw_ident_result {
@@ -45,7 +48,7 @@ typedef struct mw_ident_result {
     int    iterations;     /* IRLS iterations (1 for l2) */
 } mw_ident_result;
 
-/* T = 1 ms, l2, friction = 1, f_smooth = 0 (none), v_min = 0, 200 iterations, tol 1e-10. */
+/* T = 1 ms, l2, friction = 1, f_smooth = 0 (none), v_min = 0, 200 iterations, tol 1e-10, c_known = 0. */
 void mw_ident_config_default(mw_ident_config *cfg);
 int  mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err);
 /* f [N], x [m] of length n. MW_OK; MW_EINVAL (config, non-finite data, or

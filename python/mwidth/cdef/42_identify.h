@@ -1,7 +1,7 @@
 #define MW_ID_L2 2
 #define MW_ID_L1 1
 typedef struct mw_ident_config {
-    double T; int objective; int friction; double f_smooth; double v_min; int max_iter; double tol;
+    double T; int objective; int friction; double f_smooth; double v_min; int max_iter; double tol; double c_known;
 } mw_ident_config;
 typedef struct mw_ident_result {
     double m, b, c; double residual_rms; size_t rows; int iterations;
