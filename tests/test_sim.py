@@ -148,3 +148,32 @@ def test_bad_input() -> None:
         simulate(**(base | {"m": -1.0}))
     with pytest.raises(ValueError, match="f0"):
         simulate(**(base | {"f0": 700.0}))
+
+
+def test_cli_simulate_json_and_errors(tmp_path) -> None:
+    import json
+    import subprocess
+    import sys
+    run = lambda *a: subprocess.run([sys.executable, "-m", "mwidth", "simulate", *a],
+                                    capture_output=True, text=True)
+    # a free device (no law) pushed by a 0.01 N*s impulse over 2 ms: v = area/m once moving;
+    # friction c = 0.11 N then stops it after m v / c = area / c seconds
+    r = run("--m", "0.1", "--b", "0", "--c", "0.11", "--M", "0", "--impulse", "0.01", "--width", "0.002",
+            "--duration", "0.5", "--csv", str(tmp_path / "s.csv"), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["samples"] == 500 and out["diverged_at"] is None and out["F_a_abs_max"] == 0.0
+    # impulse 5 N for 2 ms against 0.11 N: momentum (5 - 0.11) * 0.002, then decel 1.1 m/s^2
+    v1 = (5 - 0.11) * 0.002 / 0.1
+    x_stop = 0.5 * (5 - 0.11) / 0.1 * 0.002**2 + v1**2 / (2 * 1.1)
+    assert out["x_final"] == pytest.approx(x_stop, rel=1e-9)
+    data = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
+    assert data.shape == (500, 7)
+    r = run("--m", "0.1", "--b", "0", "--M", "-0.2", "--F-max", "1000", "--impulse", "0.01",
+            "--duration", "5", "--json")
+    assert r.returncode == 1 and json.loads(r.stdout)["diverged_at"] > 0
+    for args, msg in [(["--impulse", "0.01", "--width", "1e-4", "--M", "0"], "width must be in [0.001"),
+                      (["--impulse", "0.01"], "--M KG is required"),
+                      (["--M", "0", "--m", "-1", "--b", "0"], "m must be in (0")]:
+        r = run(*args, "--json")
+        assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr

@@ -19,3 +19,10 @@ __all__ = [
     "impulse_response", "l1_norm", "l1_norm_sum", "noise_free_mass",
     "Device", "Environment", "device", "environment", "device_names", "environment_names",
 ]
+
+from .sim import Chirp, Impulse, Plant, SimResult, simulate  # noqa: E402
+from .identify import identify, identify_csv  # noqa: E402
+from .experiments import apparent_impedance, m_sweep  # noqa: E402
+
+__all__ += ["Chirp", "Impulse", "Plant", "SimResult", "simulate", "identify", "identify_csv",
+            "apparent_impedance", "m_sweep"]
