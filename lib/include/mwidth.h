@@ -19,5 +19,7 @@
 #include "mwidth/accuracy.h"
 #include "mwidth/plant.h"
 #include "mwidth/simulate.h"
+#include "mwidth/identify.h"
+#include "mwidth/sweep.h"
 
 #endif

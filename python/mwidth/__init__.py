@@ -25,3 +25,10 @@ __all__ = [
     "Bounds", "stability_bounds", "loop_response", "closed_loop_radius", "Passivity", "passivity_bounds",
     "LimitCycle", "describing_function", "limit_cycle", "closed_loop_impedance", "effective_impedance",
 ]
+
+from .sim import Chirp, Impulse, Plant, SimResult, simulate  # noqa: E402
+from .identify import identify, identify_csv  # noqa: E402
+from .experiments import apparent_impedance, m_sweep  # noqa: E402
+
+__all__ += ["Chirp", "Impulse", "Plant", "SimResult", "simulate", "identify", "identify_csv",
+            "apparent_impedance", "m_sweep"]
