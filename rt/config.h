@@ -1,0 +1,98 @@
+/* config.h: the effective configuration of mwidth-rtd, its INI keys and the
+ * command-line overrides. Every key lives once in the table of config.c with
+ * its type, unit, range and one line of documentation; `mwidth-rtd
+ * --print-keys` lists them and rt/mwidth-rtd.ini.example documents them.
+ * SI units unless the name carries one (period_us, timeout_ms).
+ * Dependency-free (libc only): also built into the fuzz targets. */
+#ifndef MW_RT_CONFIG_H
+#define MW_RT_CONFIG_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#define MW_CFG_STR 128
+#define MW_CFG_ENVS_MAX 8
+
+enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1 };
+enum mw_overrun_policy { MW_OVERRUN_FAULT = 0, MW_OVERRUN_COUNT = 1 };
+enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP };
+
+typedef struct mw_rt_config {
+    /* [daemon] */
+    int    backend;            /* MW_BACKEND_* */
+    int    period_us;          /* loop period T [us] */
+    int    priority;           /* SCHED_FIFO priority 1..99 */
+    int    cpu;                /* CPU to pin the loop to, -1: no affinity */
+    double duration_s;         /* stop after this long [s]; 0: until SIGINT/SIGTERM */
+    int    require_rt;         /* refuse to run without PREEMPT_RT and RT privileges */
+    char   log[MW_CFG_STR];    /* CSV log path, "" = no log */
+    int    ring_records;       /* log ring capacity [records], power of two */
+    int    histogram_us;       /* latency histogram bins of 1 us */
+    int    overrun_us;         /* a wake-up later than this is an overrun [us] */
+    int    overrun_fault_us;   /* one overrun later than this is a fault [us] */
+    int    overrun_max_consecutive; /* this many overruns in a row is a fault */
+    int    dma_latency;        /* hold /dev/cpu_dma_latency at 0 */
+    /* [law] */
+    double M;                  /* virtual mass [kg] */
+    int    n;                  /* low-pass order */
+    double f0;                 /* low-pass cut-off [Hz] */
+    double F_max;              /* law saturation [N] */
+    /* [device] */
+    char   device[MW_CFG_STR]; /* preset name, or "custom" */
+    double m, b, c, delta;     /* overrides [kg, N*s/m, N, m/count]; NaN = preset */
+    /* [preflight] */
+    char   envs[MW_CFG_STR];   /* comma-separated environment presets */
+    double margin;             /* M must lie within (1 - margin) of each stability bound */
+    int    delay;              /* loop delay [samples] for the stability analysis */
+    int    force_unsafe;       /* start even when the gate refuses */
+    /* [safety] */
+    double force_limit;        /* |F_act| above this is a fault [N] */
+    double v_max;              /* encoder jump limit v_max*T [m/s] */
+    int    stale_frames;       /* sequence not advancing this many cycles is a fault */
+    int    valid_frames;       /* valid frames before the amplifier is enabled */
+    /* [usb] */
+    int    vid, pid, interface, ep_in, ep_out;
+    int    timeout_ms;         /* per-transfer timeout [ms] */
+    /* [gpio] */
+    char   gpio_chip[MW_CFG_STR]; /* "/dev/gpiochip0"; "" = no GPIO lines */
+    int    amp_line, amp_active_low;
+    int    estop_line, estop_active_low;
+    int    strobe_line;        /* -1 = none */
+    /* [sim] */
+    char   sim_env[MW_CFG_STR];/* environment preset coupled to the simulated device */
+    double sim_x0;             /* initial position [m] */
+    /* [experiment] */
+    int    experiment;         /* MW_EXP_* */
+    double exp_amplitude;      /* exogenous force amplitude [N] */
+    double exp_start_s;        /* impulse time / chirp start [s] */
+    double exp_width_s;        /* impulse width [s] */
+    double chirp_f1, chirp_f2; /* chirp start and end frequency [Hz] */
+    double chirp_duration_s;   /* [s] */
+    double sweep_M_start, sweep_M_stop, sweep_M_step; /* [kg] */
+    double sweep_dwell_s;      /* time at each M, impulse at its start [s] */
+    double sweep_growth;       /* unstable: late peak / early peak above this */
+    /* environments parsed from envs */
+    int    n_envs;
+    char   env_names[MW_CFG_ENVS_MAX][32];
+} mw_rt_config;
+
+void mw_rt_config_default(mw_rt_config *cfg);
+/* Sets one key ("section", "key") from text. 0, or -1 with a one-line reason
+ * in msg ("law.n must be an integer in [0, 8], got 12"). */
+int  mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
+                      const char *value, char *msg, size_t msglen);
+/* "section.key=value" (a CLI --set argument). */
+int  mw_rt_config_set_arg(mw_rt_config *cfg, const char *arg, char *msg, size_t msglen);
+/* INI text; 0, or -1 with "line N: reason" in msg. */
+int  mw_rt_config_parse(mw_rt_config *cfg, const char *text, size_t len,
+                        char *msg, size_t msglen);
+/* Reads and parses an INI file. */
+int  mw_rt_config_load(mw_rt_config *cfg, const char *path, char *msg, size_t msglen);
+/* Cross-field checks after all overrides (ring power of two, USB endpoints, ...). */
+int  mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen);
+/* The effective configuration as INI text (parses back to the same config). */
+void mw_rt_config_print(const mw_rt_config *cfg, FILE *out);
+/* Every key with type, range and documentation, one per line. */
+void mw_rt_config_print_keys(FILE *out);
+
+#endif

@@ -1,0 +1,58 @@
+/* main.c: mwidth-rtd entry point: command line, SIGINT/SIGTERM handlers
+ * (they only set a flag; the loop zeroes the force, disables the amplifier,
+ * flushes the log and prints the latency summary), then mw_rtd_run(). */
+#include "cli.h"
+#include "rtd.h"
+#include "mwidth.h"
+
+#include <signal.h>
+#include <stdio.h>
+#include <string.h>
+
+static volatile sig_atomic_t stop_requested;   /* the one piece of process state */
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+int main(int argc, char **argv)
+{
+    mw_rt_config cfg;
+    mw_cli cli;
+    mw_rtd_hooks hooks;
+    mw_rtd_result res;
+    struct sigaction sa;
+    char msg[512];
+
+    if (mw_cli_parse(argc, argv, &cfg, &cli, msg, sizeof msg)) {
+        fprintf(stderr, "mwidth-rtd: refused: %s\n", msg);
+        return 2;
+    }
+    if (cli.action == MW_CLI_HELP) {
+        fputs(mw_cli_usage, stdout);
+        return 0;
+    }
+    if (cli.action == MW_CLI_VERSION) {
+        printf("mwidth-rtd %s (libmwidth)\n", mw_version());
+        return 0;
+    }
+    if (cli.action == MW_CLI_KEYS) {
+        mw_rt_config_print_keys(stdout);
+        return 0;
+    }
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+
+    memset(&hooks, 0, sizeof hooks);
+    hooks.stop = &stop_requested;
+    hooks.histogram_rows = cli.histogram_rows;
+    hooks.dry_run = cli.dry_run;
+    hooks.out = stdout;
+    hooks.err = stderr;
+    return mw_rtd_run(&cfg, &hooks, &res);
+}

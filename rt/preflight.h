@@ -1,0 +1,34 @@
+/* preflight.h: the safety gate run before the amplifier is enabled.
+ *  - stability: mw_stability_bounds() (discrete model, eqs. 14/21-22) of the
+ *    configured device for every environment in preflight.envs with the loop
+ *    (T, n, w0 = 2 pi f0, delay); the stable range is their intersection
+ *    [M_min, M_max]; with margin mu the allowed range is
+ *    [M_min + mu |M_min|, M_max - mu |M_max|] (unbounded sides stay unbounded).
+ *  - noise: eq. (37), |M| <= 2 c / (delta ||D H^n||_1) (mw_noise_free_mass).
+ * Verdict: refuse when M is outside the allowed range, warn when it is outside
+ * the noise-free region; --force-unsafe turns a refusal into a loud warning. */
+#ifndef MW_RT_PREFLIGHT_H
+#define MW_RT_PREFLIGHT_H
+
+#include <stdio.h>
+#include "config.h"
+#include "mwidth.h"
+
+typedef struct mw_preflight {
+    double M;                        /* virtual mass checked [kg] */
+    double M_min, M_max;             /* stable for every environment [kg] */
+    double M_lo, M_hi;               /* allowed with the margin [kg] */
+    char   env_min[32], env_max[32]; /* environments setting each bound */
+    double M_noise_free;             /* eq. (37) [kg] */
+    int    stable_ok, noise_ok;
+} mw_preflight;
+
+/* Device from [device]: preset, then m/b/c/delta overrides. */
+int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen);
+/* Law configuration from [law] and [daemon] period. */
+void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc);
+/* Runs the gate for virtual mass M. MW_OK (verdict in *pf) or MW_* with msg. */
+int  mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen);
+void mw_preflight_print(const mw_preflight *pf, FILE *out);
+
+#endif
