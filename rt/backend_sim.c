@@ -6,6 +6,7 @@
  * with the amplifier off the plant sees 0 N. */
 #include "backend.h"
 #include "mwidth.h"
+#include "mwidth/plant.h"
 
 #include <math.h>
 #include <stdio.h>

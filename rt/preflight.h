@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include "config.h"
 #include "mwidth.h"
+#include "mwidth/stability.h"
 
 typedef struct mw_preflight {
     double M;                        /* virtual mass checked [kg] */

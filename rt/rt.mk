@@ -43,7 +43,7 @@ $(RTD): $(RT_OBJ) $(B)/rt/main.o $(STATIC)
 $(B)/tests/rt/%: tests/rt/%.c tests/c/check.h $(RT_OBJ) $(STATIC)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $(RT_CFLAGS) -Irt -Itests/c $(if $(findstring usb,$*),$(UMOCKDEV_CFLAGS) -Wno-pedantic) \
-	    $< -o $@ $(RT_OBJ) $(STATIC) $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)--wrap=calloc$(comma)--wrap=realloc$(comma)--wrap=free) \
+	    $< -o $@ $(RT_OBJ) $(STATIC) $(LDFLAGS) $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)--wrap=calloc$(comma)--wrap=realloc$(comma)--wrap=free) \
 	    $(if $(findstring usb,$*),$(UMOCKDEV_LIBS)) $(RT_LIBS) $(LIB_LIBS)
 comma := ,
 

@@ -9,7 +9,7 @@ void mw_safety_init(mw_safety *s, double force_limit_N, double v_max_m_s, double
                     double delta_m, int stale_frames, int64_t overrun_ns,
                     int64_t overrun_fault_ns, int overrun_max_consecutive)
 {
-    double j = floor(v_max_m_s * T_s / delta_m);
+    double j = floor(v_max_m_s * T_s / delta_m * (1.0 + 1e-12));   /* 2 m/s * 1 ms / 1 um is 2000, not 1999 */
     s->force_limit_N = force_limit_N;
     s->jump_counts = j > 2e9 ? (int64_t)2000000000 : (int64_t)j;
     s->stale_frames = stale_frames;
