@@ -336,9 +336,11 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
 
     if (fault) {
         const char *be_err = c.be->last_error(c.dev);
+        int be_said = strcmp(be_err, "no error") != 0;
         snprintf(res->message, sizeof res->message,
-                 "mwidth-rtd: fault: %s (%s; %s) at cycle %llu; force zeroed, amplifier off",
-                 mw_fault_reason(fault), mw_error_name(fault), be_err, (unsigned long long)res->fault_cycle);
+                 "mwidth-rtd: fault: %s (%s%s%s) at cycle %llu; force zeroed, amplifier off",
+                 mw_fault_reason(fault), mw_error_name(fault), be_said ? "; " : "", be_said ? be_err : "",
+                 (unsigned long long)res->fault_cycle);
         res->fault = fault;
         res->exit_code = 1;
     } else if (stop_reason == 2 && c.exp.mode == MW_EXP_SWEEP) {
