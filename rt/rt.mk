@@ -21,10 +21,6 @@ SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 UDEVRULESDIR   ?= $(PREFIX)/lib/udev/rules.d
 RTDATADIR      ?= $(PREFIX)/share/mwidth-rtd
 
-# the sim backend and the preflight gate need the plant simulator and the
-# stability analysis of libmwidth; without them only a notice is printed
-RT_DEPS_OK := $(and $(wildcard lib/include/mwidth/plant.h),$(wildcard lib/include/mwidth/stability.h))
-
 .PHONY: rtd test-rt install-rt uninstall-rt
 all: rtd
 test: test-rt
@@ -47,10 +43,6 @@ $(B)/tests/rt/%: tests/rt/%.c tests/c/check.h $(RT_OBJ) $(STATIC)
 	    $(if $(findstring usb,$*),$(UMOCKDEV_LIBS)) $(RT_LIBS) $(LIB_LIBS)
 comma := ,
 
-ifeq ($(RT_DEPS_OK),)
-rtd test-rt install-rt:
-	@echo "mwidth-rtd: not built: lib/include/mwidth/plant.h and stability.h are not in this tree yet"
-else
 rtd: $(RTD)
 # the USB test needs the umockdev preload library: run it under umockdev-wrapper
 test-rt: $(RTD) $(RT_TEST_BIN)
@@ -63,7 +55,6 @@ install-rt: $(RTD)
 	sed -e 's|@BINDIR@|$(BINDIR)|' rt/mwidth-rtd.service.in > $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service
 	install -m 644 rt/60-mwidth-rtd.rules $(DESTDIR)$(UDEVRULESDIR)/
 	install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(RTDATADIR)/
-endif
 
 uninstall-rt:
 	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
