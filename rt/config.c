@@ -122,7 +122,7 @@ static const key_def keys[] = {
     {"experiment", "sweep_dwell_s", T_DOUBLE, OFF(sweep_dwell_s), 0.01, 1e4, "s", NULL,
      "time at each M; an impulse is applied at the start of each step"},
     {"experiment", "sweep_growth", T_DOUBLE, OFF(sweep_growth), 0.01, 1e6, "", NULL,
-     "unstable when the peak |x - x_rest| in the second half of a step exceeds this times the first half"},
+     "unstable when the peak filtered acceleration in the second half of a step exceeds this times the first half"},
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
 
@@ -179,7 +179,7 @@ void mw_rt_config_default(mw_rt_config *cfg)
     cfg->sweep_M_stop = 0.5;
     cfg->sweep_M_step = 0.01;
     cfg->sweep_dwell_s = 1.0;
-    cfg->sweep_growth = 1.0;
+    cfg->sweep_growth = 2.0;
 }
 
 static const key_def *find_key(const char *section, const char *key)

@@ -104,6 +104,14 @@ double mw_exp_step(mw_exp *e, uint64_t k, double x_m, int *set_M, double *M_new)
         } else if (j >= e->n_dwell / 2) {
             if (a > e->p2)
                 e->p2 = a;
+            if (e->p2 > e->growth * e->p1 && e->p2 > e->a_floor) {
+                /* growing: stop now rather than at the end of the dwell */
+                e->steps++;
+                e->unstable = 1;
+                e->M_unstable = e->M;
+                e->finished = 1;
+                return 0.0;
+            }
         }
         return j < e->n_pulse ? e->A : 0.0;
     default:

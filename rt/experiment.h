@@ -7,8 +7,9 @@
  *   sweep    M stepped from sweep_M_start by sweep_M_step towards sweep_M_stop, one
  *            impulse (A, width_s) at the start of each dwell; instability is
  *            "growing oscillations": the peak |a| of the unit-mass filtered
- *            acceleration H^n D x_q [m/s^2] in the second half of a dwell exceeds
- *            sweep_growth times its peak in the first half and exceeds the
+ *            acceleration H^n D x_q [m/s^2] in the second half of a dwell (checked
+ *            every cycle) exceeds sweep_growth times its peak in the first half
+ *            (after the impulse) and exceeds the
  *            eq. (36) quantization-noise bound ||D H^n||_1 delta / 2. The sweep then
  *            stops the loop (zero force, amplifier off) and reports M.
  * No allocation per cycle. */

@@ -1,0 +1,263 @@
+"""mwidth-rtd end to end on the sim backend (the library's plant simulator):
+SIGTERM shutdown with CSV log and latency summary, the logged forces against an
+independent numpy implementation of eq. 4 and the F_act = -F sign, the
+impulse displacement against the closed-form free-mass-with-friction motion,
+the preflight gate against closed-loop poles computed with scipy, the M-sweep
+against the predicted stability bound, configuration and CLI errors."""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import re
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import signal as sps
+
+# phantom-l2 of Table IV: m, b, c, delta (lib/device.c)
+m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6
+T = 1e-3
+RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
+         "--set", "daemon.dma_latency=false"]
+
+
+@pytest.fixture(scope="module")
+def rtd(root: Path, built_lib: Path) -> Path:
+    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    return root / "build" / "mwidth-rtd"
+
+
+def run(rtd: Path, *args: str, timeout: float = 30) -> subprocess.CompletedProcess:
+    return subprocess.run([str(rtd), *args], capture_output=True, text=True, timeout=timeout)
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def test_sim_sigterm_csv_summary(rtd: Path, tmp_path: Path) -> None:
+    log = tmp_path / "run.csv"
+    p = subprocess.Popen([str(rtd), "--log", str(log), "-M", "0.03", *RELAX],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.5)
+    p.send_signal(signal.SIGTERM)
+    out, err = p.communicate(timeout=10)
+    assert p.returncode == 0, err
+    assert "stopped (signal)" in err
+    total = int(re.search(r"# Total: (\d+)", out).group(1))
+    written, dropped = map(int, re.search(r"# Log: (\d+) records written, (\d+) dropped", out).groups())
+    assert dropped == 0
+    assert written == total
+    # 2.5 s at 1 kHz, minus start-up; generous for a loaded machine
+    assert 1500 <= total <= 2600
+    for key in ("Min Latencies", "Avg Latencies", "Max Latencies", "Histogram Overflows"):
+        assert f"# {key}:" in out
+    d = read_csv(log)
+    assert len(d["cycle"]) == total
+    assert np.array_equal(d["cycle"], np.arange(total))
+    # wake-ups one period apart: the median spacing is T within 2 %
+    assert abs(np.median(np.diff(d["t_s"])) - T) < 0.02 * T
+    amp = (d["flags"].astype(int) & 1) == 1
+    # amplifier off for the first valid_frames - 1 = 2 cycles, commanded force 0 there
+    assert not amp[:2].any() and amp[2:].all()
+    assert np.all(d["F_act_N"][~amp] == 0.0)
+    # device at rest at x0 = 0: the law was reset there, so every force is exactly zero
+    assert np.all(d["F_N"] == 0.0)
+
+
+def law_numpy(x: np.ndarray, M: float, n: int, f0: float, F_max: float) -> np.ndarray:
+    """eq. 4 independently: D(z) double back-difference primed at x[0] (device at
+    rest), n first-order sections y = a y + (1-a) u, a = exp(-w0 T), saturation."""
+    xp = np.concatenate([[x[0], x[0]], x])
+    acc = (xp[2:] - 2 * xp[1:-1] + xp[:-2]) / T**2
+    a = math.exp(-2 * math.pi * f0 * T)
+    y = acc
+    for _ in range(n):
+        y = sps.lfilter([1 - a], [1, -a], y)
+    return np.clip(M * y, -F_max, F_max)
+
+
+def test_sim_impulse_law_and_displacement(rtd: Path, tmp_path: Path) -> None:
+    log = tmp_path / "imp.csv"
+    A, w, t0, M = 1.0, 0.020, 0.100, 0.03
+    r = run(rtd, "--duration", "1.0", "--log", str(log), "-M", str(M), "--experiment", "impulse",
+            "--set", f"experiment.amplitude={A}", "--set", f"experiment.width_s={w}",
+            "--set", f"experiment.start_s={t0}", *RELAX)
+    assert r.returncode == 0, r.stderr
+    d = read_csv(log)
+    x = d["counts"] * delta
+    assert np.allclose(d["x_m"], x, rtol=1e-8, atol=1e-12)
+    F = law_numpy(x, M, 2, 30.0, 10.0)
+    assert np.allclose(d["F_N"], F, rtol=1e-6, atol=1e-9)
+    exo = np.where((d["flags"].astype(int) & 0x10) != 0, A, 0.0)
+    assert int(np.count_nonzero(exo)) == round(w / T)           # 20 samples of 1 N
+    assert np.argmax(exo > 0) == round(t0 / T)
+    # actuator sign (eq. 40): F_act = -F + F_exo
+    assert np.allclose(d["F_act_N"], -F + exo, rtol=1e-6, atol=1e-9)
+
+
+def free_mass_stop(A: float, w: float) -> float:
+    """Distance of m x'' = A - c - b x' for w seconds from rest, then
+    m x'' = -c - b x' until it stops (closed form; x' > 0 throughout)."""
+    tau = m / b
+    v1 = (A - c) / b * (1 - math.exp(-w / tau))
+    x1 = (A - c) / b * (w - tau * (1 - math.exp(-w / tau)))
+    ts = tau * math.log(1 + b * v1 / c)
+    x2 = tau * (v1 + c / b) * (1 - math.exp(-ts / tau)) - c / b * ts
+    return x1 + x2
+
+
+def test_sim_impulse_moves_free_mass_as_physics_says(rtd: Path, tmp_path: Path) -> None:
+    log = tmp_path / "free.csv"
+    A, w = 1.0, 0.020
+    r = run(rtd, "--duration", "0.8", "--log", str(log), "-M", "0", "--experiment", "impulse",
+            "--set", f"experiment.amplitude={A}", "--set", f"experiment.width_s={w}",
+            "--set", "experiment.start_s=0.05", *RELAX)
+    assert r.returncode == 0, r.stderr
+    d = read_csv(log)
+    moved = (d["counts"][-1] - d["counts"][0]) * delta
+    want = free_mass_stop(A, w)          # about 17 mm
+    assert abs(moved - want) <= 2 * delta, (moved, want)
+    assert np.all(np.diff(d["counts"][-100:]) == 0)   # stopped by Coulomb friction
+
+
+def closed_loop_radius(M: float, n: int = 2, f0: float = 30.0, k: int = 1) -> float:
+    """Largest |pole| of 1 + M G(z) D(z) H(z)^n z^-k (eq. 22), G the ZOH of
+    1/(m s^2 + b s) (scipy), excluding the position mode at z = 1."""
+    num, den, _ = sps.cont2discrete(([1.0], [m, b, 0.0]), T, method="zoh")
+    Ng, Dg = np.trim_zeros(np.ravel(num), "f"), np.ravel(den)
+    a = math.exp(-2 * math.pi * f0 * T)
+    zk = np.zeros(k + 1); zk[0] = 1.0                       # z^k
+    lhs = np.polymul(np.polymul(Dg, [T**2, 0, 0]), np.polymul(np.polynomial.polynomial.polypow([-a, 1], n)[::-1], zk))
+    rhs = M * np.polymul(np.polymul(Ng, [1, -2, 1]), (1 - a) ** n * np.eye(1, n + 1, 0).ravel())
+    p = np.polyadd(lhs, rhs)
+    roots = np.roots(p)
+    roots = roots[np.abs(roots - 1) > 1e-6]
+    return float(np.max(np.abs(roots)))
+
+
+def preflight(out: str) -> tuple[float, float, float, float, float]:
+    s = re.search(r"stable range M in \[(\S+), (\S+)\] kg.*allowed with margin \[(\S+), (\S+)\] kg", out)
+    nf = re.search(r"noise-free \|M\| <= (\S+) kg", out)
+    return (*map(float, s.groups()), float(nf.group(1)))
+
+
+def test_dry_run_preflight_numbers(rtd: Path) -> None:
+    r = run(rtd, "--dry-run", "--set", "preflight.envs=none", "--set", "preflight.margin=0.1")
+    assert r.returncode == 0, r.stderr
+    assert "# verdict: OK" in r.stdout
+    M_min, M_max, lo, hi, nf = preflight(r.stdout)
+    # the positive bound for env none: closed-loop poles (scipy ZOH, numpy roots) cross |z| = 1 there
+    assert closed_loop_radius(0.99 * M_max) < 1.0 < closed_loop_radius(1.01 * M_max)
+    assert hi == pytest.approx(0.9 * M_max, rel=1e-5)
+    # eq. 37: 2 c / (delta ||D H^n||_1), the l1 norm summed from the impulse response here
+    imp = np.zeros(20000); imp[0] = 1.0
+    a = math.exp(-2 * math.pi * 30.0 * T)
+    h = sps.lfilter([(1 - a) ** 2], np.polymul([1, -a], [1, -a]), imp)
+    gk = np.diff(np.concatenate([[0.0, 0.0], h]), 2) / T**2
+    l1 = float(np.sum(np.abs(gk)))
+    assert nf == pytest.approx(2 * c / (delta * l1), rel=1e-6)
+    # the effective configuration parses back to the same configuration
+    cfg = r.stdout.split("# effective configuration\n", 1)[1].split("\n\n# preflight")[0]
+    assert "[law]" in cfg and "M = 0" in cfg
+
+
+def test_preflight_refuses_and_force_unsafe(rtd: Path) -> None:
+    r = run(rtd, "--dry-run")
+    M_min, M_max, lo, hi, nf = preflight(r.stdout)
+    M = round(hi + 0.5 * (M_max - hi), 4)          # stable, but inside the margin
+    r = run(rtd, "-M", str(M), "--duration", "0.1", *RELAX)
+    assert r.returncode == 2
+    assert f"M = {M:g} kg is outside the allowed range" in r.stderr
+    assert "--force-unsafe overrides" in r.stderr
+    r = run(rtd, "-M", str(M), "--duration", "0.1", "--force-unsafe", *RELAX)
+    assert r.returncode == 0, r.stderr
+    assert "WARNING: --force-unsafe" in r.stderr
+    assert "exceeds the noise-free bound" in r.stderr
+
+
+def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None:
+    # eq. 22 is the linear loop, so the device has no Coulomb friction here (c = 0: on
+    # the hybrid plant friction makes the body stick and small oscillations die out),
+    # the sim backend is lock-step (force from x[k] held over [kT, (k+1)T]: delay 0)
+    # and the law does not saturate (a clipped force bounds the growth)
+    lin = ["--set", "device.c=0", "--set", "preflight.delay=0", "--set", "preflight.envs=none",
+           "--set", "preflight.margin=0", "--set", "law.F_max=1000", "--set", "safety.force_limit=1000"]
+    r = run(rtd, "--dry-run", *lin)
+    M_max = preflight(r.stdout)[1]
+    assert closed_loop_radius(0.99 * M_max, k=0) < 1.0 < closed_loop_radius(1.01 * M_max, k=0)
+    step = 0.1
+    start = round(M_max - 2.5 * step, 4)       # steps 2.5, 1.5, 0.5 below and 0.5 above M_max
+    log = tmp_path / "sweep.csv"
+    r = run(rtd, "--experiment", "sweep", "--log", str(log),
+            "--set", f"experiment.sweep_M_start={start}", "--set", f"experiment.sweep_M_stop={start + 5 * step:.4f}",
+            "--set", f"experiment.sweep_M_step={step}", "--set", "experiment.sweep_dwell_s=0.6",
+            "--set", "experiment.amplitude=0.5", "--set", "experiment.width_s=0.005",
+            "--set", "safety.v_max=20", "--duration", "10", *lin, *RELAX, timeout=60)
+    assert r.returncode == 0, r.stderr
+    found = float(re.search(r"growing oscillation at M = (\S+) kg", r.stderr).group(1))
+    # the first M above the analysis bound M_max is where the sweep must stop
+    assert found == pytest.approx(start + 3 * step)
+    assert M_max < found <= M_max + step
+    d = read_csv(log)
+    assert d["M_kg"][-1] == pytest.approx(found)
+
+
+def test_config_example_documents_every_key(rtd: Path, root: Path) -> None:
+    keys = [line.split("\t")[0] for line in run(rtd, "--print-keys").stdout.splitlines()]
+    assert len(keys) > 40
+    text = (root / "rt/mwidth-rtd.ini.example").read_text()
+    section = None
+    seen = set()
+    for line in text.splitlines():
+        if line.startswith("["):
+            section = line.strip("[]")
+        elif line and not line.startswith(";"):
+            seen.add(f"{section}.{line.split('=')[0].strip()}")
+    assert seen == set(keys)
+    r = run(rtd, "--dry-run", "-c", str(root / "rt/mwidth-rtd.ini.example"))
+    d = run(rtd, "--dry-run")
+    assert r.returncode == 0 and r.stdout == d.stdout     # the example holds the defaults
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--set", "law.n=12"], 'law.n must be an integer in [0, 8], got "12"'),
+    (["--set", "law.nope=1"], "unknown key law.nope"),
+    (["--set", "law.f0=600"], "law.f0 must be below the Nyquist frequency 500 Hz"),
+    (["--set", "daemon.ring_records=1000"], "daemon.ring_records must be a power of two"),
+    (["--backend", "serial"], "daemon.backend must be one of sim|usb"),
+    (["--bogus"], 'unknown option "--bogus"'),
+    (["--set", "gpio.chip=/dev/null", "--set", "gpio.amp_line=3"], "gpio: cannot open /dev/null"),
+    (["--backend", "usb"], "usb: no device 1209:4d57 found"),
+])
+def test_refusals_name_the_problem(rtd: Path, args: list[str], message: str) -> None:
+    r = run(rtd, *args, "--duration", "0.05", *RELAX)
+    assert r.returncode == 2
+    assert message in r.stderr, r.stderr
+    assert r.stderr.count("\n") <= 6
+
+
+def test_bad_ini_line_number(rtd: Path, tmp_path: Path) -> None:
+    ini = tmp_path / "bad.ini"
+    ini.write_text("[law]\nM = 0.01\nn = two\n")
+    r = run(rtd, "-c", str(ini), "--dry-run")
+    assert r.returncode == 2
+    assert f"{ini}: line 3: law.n must be an integer" in r.stderr
+
+
+def test_require_rt(rtd: Path) -> None:
+    rt_kernel = Path("/sys/kernel/realtime").exists() or "PREEMPT_RT" in os.uname().version
+    if rt_kernel and os.geteuid() == 0:
+        pytest.skip("kernel is PREEMPT_RT and we are root: --require-rt would be granted")
+    r = run(rtd, "--require-rt", "--duration", "0.05")
+    assert r.returncode == 2
+    assert "--require-rt" in r.stderr
+    if not rt_kernel:
+        assert "kernel is not PREEMPT_RT" in r.stderr
