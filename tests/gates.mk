@@ -12,8 +12,9 @@
 #
 # Knobs (also used by the gate tests to plant defects in a separate build):
 #   GATE_C_SRC   C programs (default: every tests/c/test_*.c, the embedding
-#                examples lib/examples/*.c, and
-#                GATE_EXTRA_C_SRC, which other fragments may append to)
+#                examples lib/examples/*.c, the daemon's tests/rt/test_*.c
+#                (RT_TEST_SRC of rt/rt.mk), and GATE_EXTRA_C_SRC, which other
+#                fragments may append to)
 #   GATE_DEFS    extra -D flags for those programs (test-only, e.g.
 #                -DMW_TEST_INJECT_OOB for tests/gates/inject.c)
 #   GATE_B       build directory of the gates (default build/gates)
@@ -21,11 +22,19 @@
 
 GATE_B           ?= $(B)/gates
 GATE_EXTRA_C_SRC ?=
-GATE_C_SRC       ?= $(TEST_C_SRC) $(sort $(wildcard lib/examples/*.c)) $(GATE_EXTRA_C_SRC)
+GATE_C_SRC       ?= $(TEST_C_SRC) $(sort $(wildcard lib/examples/*.c)) $(RT_TEST_SRC) $(GATE_EXTRA_C_SRC)
 GATE_DEFS        ?=
 GATE_RUN         := tests/gates/run_programs.sh
-# objects other fragments need linked into the test programs (e.g. rt/ sources)
-GATE_EXTRA_OBJ_SRC ?=
+# the daemon's tests (rt/rt.mk): linked with its objects, libusb, libgpiod;
+# *usb* tests run under umockdev-wrapper (its preload library emulates the
+# device), *alloc* tests wrap malloc to count allocations in the loop
+RT_CORE_SRC      ?=
+RT_TEST_SRC      ?=
+GATE_RT_FLAGS     = $(RT_CFLAGS) -Irt $(if $(findstring usb,$*),$(UMOCKDEV_CFLAGS) -Wno-pedantic)
+GATE_RT_LINK      = $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)--wrap=calloc$(comma)--wrap=realloc$(comma)--wrap=free) \
+                    $(if $(findstring usb,$*),$(UMOCKDEV_LIBS)) $(RT_LIBS)
+export GATE_WRAPPERS := $(if $(RT_TEST_SRC),*usb*=umockdev-wrapper)
+comma := ,
 
 # ---- check-sanitize ---------------------------------------------------------
 # float-cast-overflow: gcc leaves it out of "undefined", but a double -> int
@@ -34,12 +43,20 @@ SAN_CC     ?= $(CC)
 SAN_FLAGS  := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
               -fno-omit-frame-pointer
 SAN_CFLAGS := -O1 -g $(SAN_FLAGS) $(MW_CFLAGS)
-SAN_LIB_OBJ = $(patsubst %.c,$(GATE_B)/san/obj/%.o,$(LIB_SRC) $(GATE_EXTRA_OBJ_SRC))
+SAN_LIB_OBJ = $(patsubst %.c,$(GATE_B)/san/obj/%.o,$(LIB_SRC))
+SAN_RT_OBJ  = $(patsubst %.c,$(GATE_B)/san/obj/%.o,$(RT_CORE_SRC))
 SAN_BIN     = $(patsubst %.c,$(GATE_B)/san/bin/%,$(GATE_C_SRC))
 
-$(GATE_B)/san/obj/%.o: %.c $(LIB_HDR)
+$(GATE_B)/san/obj/%.o: %.c $(LIB_HDR) $(RT_HDR)
 	@mkdir -p $(@D)
-	@$(SAN_CC) $(SAN_CFLAGS) -c $< -o $@
+	@$(SAN_CC) $(SAN_CFLAGS) $(if $(filter rt/%,$<),$(RT_CFLAGS) -Irt) -c $< -o $@
+
+.SECONDARY: $(SAN_RT_OBJ)
+
+$(GATE_B)/san/bin/tests/rt/%: tests/rt/%.c $(SAN_LIB_OBJ) $(SAN_RT_OBJ) tests/c/check.h
+	@mkdir -p $(@D)
+	@$(SAN_CC) $(SAN_CFLAGS) $(GATE_DEFS) $(GATE_RT_FLAGS) -Itests/c $< -o $@ $(SAN_RT_OBJ) $(SAN_LIB_OBJ) \
+	    $(GATE_RT_LINK) $(TEST_LIBS)
 
 # the objects are kept between runs (not intermediate files)
 .SECONDARY: $(SAN_LIB_OBJ)
@@ -55,10 +72,15 @@ check-sanitize: $(SAN_BIN)
 # ---- check-valgrind ---------------------------------------------------------
 VG_BIN = $(patsubst %.c,$(GATE_B)/vg/bin/%,$(GATE_C_SRC))
 
-$(GATE_B)/vg/bin/%: %.c $(STATIC) tests/c/check.h $(GATE_EXTRA_OBJ_SRC)
+$(GATE_B)/vg/bin/%: %.c $(STATIC) tests/c/check.h
 	@mkdir -p $(@D)
-	@$(CC) $(CFLAGS) $(MW_CFLAGS) $(GATE_DEFS) -Itests/c $< $(GATE_EXTRA_OBJ_SRC) -o $@ \
-	    $(STATIC) $(TEST_LIBS)
+	@$(CC) $(CFLAGS) $(MW_CFLAGS) $(GATE_DEFS) -Itests/c $< -o $@ $(STATIC) $(TEST_LIBS)
+
+# the daemon's tests link its normal objects (RT_OBJ of rt/rt.mk)
+$(GATE_B)/vg/bin/tests/rt/%: tests/rt/%.c $(RT_OBJ) $(STATIC) tests/c/check.h
+	@mkdir -p $(@D)
+	@$(CC) $(CFLAGS) $(MW_CFLAGS) $(GATE_DEFS) $(GATE_RT_FLAGS) -Itests/c $< -o $@ $(RT_OBJ) $(STATIC) \
+	    $(GATE_RT_LINK) $(TEST_LIBS)
 
 .PHONY: check-valgrind
 check-valgrind: $(VG_BIN)

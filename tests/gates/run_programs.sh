@@ -4,7 +4,18 @@
 #   run_programs.sh sanitize LOGDIR PROG...   programs built with ASan+UBSan
 #   run_programs.sh valgrind LOGDIR PROG...   programs run under valgrind memcheck
 # Exit status 0 only if every program exited 0 and no report/error was counted.
-# Each program runs from the repository root (the caller's cwd) with no arguments.
+# Each program runs from the repository root (the caller's cwd) with no arguments,
+# under a wrapper command where $GATE_WRAPPERS ("glob=command;...") names one
+# for its file name (e.g. "*usb*=umockdev-wrapper").
+wrapper_for() {
+    local rule glob
+    local IFS=';'
+    for rule in ${GATE_WRAPPERS:-}; do
+        glob=${rule%%=*}
+        # shellcheck disable=SC2053
+        if [[ $(basename "$1") == $glob ]]; then echo "${rule#*=}"; return; fi
+    done
+}
 set -u
 mode=$1; logdir=$2; shift 2
 mkdir -p "$logdir"
@@ -18,18 +29,21 @@ failed=0; reports=0; leaked=0; bad=()
 for p in "${progs[@]}"; do
     name=$(echo "${p#*/bin/}" | tr '/' '_')
     log="$logdir/$name.log"
+    wrap=$(wrapper_for "$p")
+    # a wrapper that preloads a library puts it before the ASan runtime
+    extra=""; [ -n "$wrap" ] && extra=":verify_asan_link_order=0"
     case $mode in
     sanitize)
-        ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}" \
+        ASAN_OPTIONS="detect_leaks=1${extra}:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}" \
         UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}" \
-            "$p" >"$log" 2>&1
+            $wrap "$p" >"$log" 2>&1
         rc=$?
         # every sanitizer report ends in a SUMMARY line; UBSan ones start "runtime error:"
         n=$(grep -c -E '^SUMMARY: (Address|Leak|Undefined|Memory)Sanitizer|: runtime error: ' "$log")
         ;;
     valgrind)
         vlog="$log.vg"
-        valgrind --tool=memcheck --error-exitcode=99 --leak-check=full \
+        $wrap valgrind --tool=memcheck --error-exitcode=99 --leak-check=full \
             --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect \
             --track-origins=yes --log-file="$vlog" "$p" >"$log" 2>&1
         rc=$?
