@@ -10,9 +10,10 @@ Module protocol: ``run() -> list[dict]``, one dict per row with
     baseline_name  what the baseline is (e.g. "bare recurrence")
     unit           the unit of both figures (e.g. "ns/sample", "Msample/s")
     goal           a short string: clauses joined by " and ", each one of
-                   "<= Kx baseline", ">= Kx baseline" (on ratio = ours/baseline)
+                   "<= Kx baseline", ">= Kx baseline" (on ratio = ours/baseline),
+                   ">= Kx faster than baseline" (on baseline/ours, for times)
                    or "<= V", ">= V" (on ours, in the row's unit; a unit may
-                   follow V); "" for a row that only informs
+                   follow V); "<", ">" work too; "" for a row that only informs
 optional keys: "met" (bool, for a goal this script cannot read) and "note".
 Modules find the build directory in $MW_BUILD_DIR (default build/) and the
 repository root in $MW_ROOT. A module that raises, or returns a malformed
@@ -50,13 +51,24 @@ def goal_met(goal: str, ours: float, baseline: float) -> Optional[bool]:
         if not m:
             return None
         op, num, rest = m.group(1), float(m.group(2)), (m.group(3) or "").strip()
-        value = ours / baseline if rest.startswith("x") else ours
+        if re.match(r"x\s+faster\b", rest):
+            value = baseline / ours
+        elif re.match(r"x(\s+baseline)?$", rest):
+            value = ours / baseline
+        elif rest.startswith("x"):
+            return None
+        else:
+            value = ours
         ok = ok and {"<=": value <= num, ">=": value >= num, "<": value < num, ">": value > num}[op]
     return ok
 
 
 def _fmt(v: float) -> str:
     return f"{v:.3g}" if abs(v) < 1e4 else f"{v:.4g}"
+
+
+def _ratio(q: float) -> str:
+    return f"{q:.2f}x" if 0.01 <= q < 1e4 else f"{q:.2g}x"
 
 
 def machine() -> dict[str, str]:
@@ -134,7 +146,7 @@ def table(rows: list[dict], info: dict[str, str]) -> str:
         mark = {True: "yes", False: "**NO**", None: "—" if not r["goal"].strip() else "?"}[met]
         what = r["what"] + (f" ({r['note']})" if r.get("note") else "")
         out.append(f"| {what} | {_fmt(r['ours'])} {r['unit']} | {_fmt(r['baseline'])} {r['unit']} "
-                   f"({r['baseline_name']}) | {r['ours'] / r['baseline']:.2f}x | {r['goal'] or '—'} | {mark} |")
+                   f"({r['baseline_name']}) | {_ratio(r['ours'] / r['baseline'])} | {r['goal'] or '—'} | {mark} |")
     return "\n".join(out) + "\n"
 
 

@@ -24,6 +24,9 @@ _spec.loader.exec_module(bench)
     (">= 1x baseline", 225.0, 259.0, False),  # slower than the baseline
     (">= 1x baseline", 259.0, 225.0, True),
     ("< 0.5x baseline", 1.0, 2.0, False),     # ratio exactly 0.5
+    ("<= 200 us and >= 100x faster than baseline", 168.0, 1.864e5, True),   # 1110x faster
+    (">= 100x faster than baseline", 168.0, 1.0e4, False),                  # 60x faster
+    ("<= 2x slower than baseline", 1.0, 1.0, None),  # not in the grammar
     ("", 1.0, 1.0, None),                     # informative row
     ("fast enough", 1.0, 1.0, None),          # not readable: no verdict
 ])
@@ -55,6 +58,7 @@ def test_one_table_from_all_modules(tmp_path: Path) -> None:
     assert rows[0] == "| what | ours | baseline | ratio | goal | met? |"
     assert rows[1] == "| thing | 3 ns | 2 ns (ref) | 1.50x | <= 1.2x baseline | **NO** |"
     assert rows[2] == "| bench_b | ERROR: RuntimeError: no device | | | | NO |"
+    assert bench._ratio(168.0 / 1.864e5) == "0.0009x" and bench._ratio(21211.07) == "2.1e+04x"
     assert len(rows) == 3
     for key in ("cpu", "cores", "kernel", "date"):
         assert f"- **{key}**: " in text
