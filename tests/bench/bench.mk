@@ -1,7 +1,7 @@
 # tests/bench/bench.mk: `make bench` runs scripts/bench.py, which imports every
 # tests/bench/bench_*.py module, calls its run() and prints one markdown table
 # (also written to BENCH_OUT, linked from the README). Speed figures live only
-# here, never in timed tests. Other fragments add their own helpers with
+# here, never in timed tests. Other fragments add the programs they need with
 # `bench: their-target`; BENCH_ONLY=core runs one module.
 BENCH_OUT  ?= tests/bench/RESULTS.md
 BENCH_ONLY ?=

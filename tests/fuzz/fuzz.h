@@ -1,4 +1,4 @@
-/* fuzz.h: shared helpers of the libFuzzer targets tests/fuzz/fuzz_*.c.
+/* fuzz.h: input decoding shared by the libFuzzer targets tests/fuzz/fuzz_*.c.
  * An input is read front to back; past its end every read gives zero bytes.
  *
  * fz_double(f, lo, hi, logscale) reads one mode byte m and then:

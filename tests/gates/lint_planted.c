@@ -1,7 +1,7 @@
 /* lint_planted.c: defects planted for tests/test_gates.py; `make lint
  * LINT_SRC=tests/gates/lint_planted.c` must fail on each:
  *   planted_index    writes a[4] of double a[4]        (cppcheck arrayIndexOutOfBounds)
- *   planted_uaf      uses a block after free() through a helper, a path gcc
+ *   planted_uaf      uses a block after free() via another function, a path gcc
  *                    -fanalyzer follows across calls     (-Wanalyzer-use-after-free) */
 #include <stdlib.h>
 
