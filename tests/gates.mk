@@ -15,6 +15,8 @@
 #                examples lib/examples/*.c, the daemon's tests/rt/test_*.c
 #                (RT_TEST_SRC of rt/rt.mk), and GATE_EXTRA_C_SRC, which other
 #                fragments may append to)
+#   GATE_DRIVERS programs run with arguments GATE_ARGS_<name> (default: the
+#                daemon mwidth-rtd on the sim backend, when rt/ exists)
 #   GATE_DEFS    extra -D flags for those programs (test-only, e.g.
 #                -DMW_TEST_INJECT_OOB for tests/gates/inject.c)
 #   GATE_B       build directory of the gates (default build/gates)
@@ -35,6 +37,13 @@ GATE_RT_LINK      = $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)
                     $(if $(findstring usb,$*),$(UMOCKDEV_LIBS)) $(RT_LIBS)
 export GATE_WRAPPERS := $(if $(RT_TEST_SRC),*usb*=umockdev-wrapper)
 comma := ,
+# C drivers run with arguments: the daemon itself, one second on the sim
+# backend with the impulse experiment and its CSV logger thread, at a 10 ms
+# period and with overruns tolerated (valgrind runs it ~50x slower)
+GATE_DRIVERS     ?= $(if $(wildcard rt/main.c),mwidth-rtd)
+export GATE_ARGS_mwidth_rtd = --backend sim --duration 1 --period-us 10000 -M 0.05 \
+    --experiment impulse --set daemon.overrun_fault_us=10000000 \
+    --set daemon.overrun_max_consecutive=1000000 --log $(GATE_B)/mwidth-rtd.csv
 
 # ---- check-sanitize ---------------------------------------------------------
 # float-cast-overflow: gcc leaves it out of "undefined", but a double -> int
@@ -45,13 +54,18 @@ SAN_FLAGS  := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-rec
 SAN_CFLAGS := -O1 -g $(SAN_FLAGS) $(MW_CFLAGS)
 SAN_LIB_OBJ = $(patsubst %.c,$(GATE_B)/san/obj/%.o,$(LIB_SRC))
 SAN_RT_OBJ  = $(patsubst %.c,$(GATE_B)/san/obj/%.o,$(RT_CORE_SRC))
-SAN_BIN     = $(patsubst %.c,$(GATE_B)/san/bin/%,$(GATE_C_SRC))
+SAN_BIN     = $(patsubst %.c,$(GATE_B)/san/bin/%,$(GATE_C_SRC)) \
+              $(patsubst %,$(GATE_B)/san/bin/%,$(GATE_DRIVERS))
 
 $(GATE_B)/san/obj/%.o: %.c $(LIB_HDR) $(RT_HDR)
 	@mkdir -p $(@D)
 	@$(SAN_CC) $(SAN_CFLAGS) $(if $(filter rt/%,$<),$(RT_CFLAGS) -Irt) -c $< -o $@
 
 .SECONDARY: $(SAN_RT_OBJ)
+
+$(GATE_B)/san/bin/mwidth-rtd: rt/main.c $(SAN_LIB_OBJ) $(SAN_RT_OBJ)
+	@mkdir -p $(@D)
+	@$(SAN_CC) $(SAN_CFLAGS) $(RT_CFLAGS) -Irt $< -o $@ $(SAN_RT_OBJ) $(SAN_LIB_OBJ) $(RT_LIBS) $(LIB_LIBS)
 
 $(GATE_B)/san/bin/tests/rt/%: tests/rt/%.c $(SAN_LIB_OBJ) $(SAN_RT_OBJ) tests/c/check.h
 	@mkdir -p $(@D)
@@ -70,7 +84,7 @@ check-sanitize: $(SAN_BIN)
 	@$(GATE_RUN) sanitize $(GATE_B)/san/logs $(SAN_BIN)
 
 # ---- check-valgrind ---------------------------------------------------------
-VG_BIN = $(patsubst %.c,$(GATE_B)/vg/bin/%,$(GATE_C_SRC))
+VG_BIN = $(patsubst %.c,$(GATE_B)/vg/bin/%,$(GATE_C_SRC)) $(if $(filter mwidth-rtd,$(GATE_DRIVERS)),$(RTD))
 
 $(GATE_B)/vg/bin/%: %.c $(STATIC) tests/c/check.h
 	@mkdir -p $(@D)

@@ -41,7 +41,7 @@ def run_gate(gate: str, gate_b: Path, define: str) -> subprocess.CompletedProces
     # the library objects are shared between variants; the program is rebuilt
     for sub in ("san/bin", "vg/bin"):
         shutil.rmtree(gate_b / sub, ignore_errors=True)
-    return make(gate, "GATE_C_SRC=tests/gates/inject.c", f"GATE_B={gate_b}",
+    return make(gate, "GATE_C_SRC=tests/gates/inject.c", "GATE_DRIVERS=", f"GATE_B={gate_b}",
                 f"GATE_DEFS={'-D' + define if define else ''}")
 
 

@@ -4,8 +4,9 @@
 #   run_programs.sh sanitize LOGDIR PROG...   programs built with ASan+UBSan
 #   run_programs.sh valgrind LOGDIR PROG...   programs run under valgrind memcheck
 # Exit status 0 only if every program exited 0 and no report/error was counted.
-# Each program runs from the repository root (the caller's cwd) with no arguments,
-# under a wrapper command where $GATE_WRAPPERS ("glob=command;...") names one
+# Each program runs from the repository root (the caller's cwd) with the
+# arguments in $GATE_ARGS_<name> (name: the file name, non-alphanumerics as _;
+# none if unset), under a wrapper command where $GATE_WRAPPERS ("glob=command;...") names one
 # for its file name (e.g. "*usb*=umockdev-wrapper").
 wrapper_for() {
     local rule glob
@@ -30,13 +31,16 @@ for p in "${progs[@]}"; do
     name=$(echo "${p#*/bin/}" | tr '/' '_')
     log="$logdir/$name.log"
     wrap=$(wrapper_for "$p")
+    argvar=GATE_ARGS_$(basename "$p" | tr -c 'A-Za-z0-9\n' '_')
+    # shellcheck disable=SC2206
+    args=(${!argvar:-})
     # a wrapper that preloads a library puts it before the ASan runtime
     extra=""; [ -n "$wrap" ] && extra=":verify_asan_link_order=0"
     case $mode in
     sanitize)
         ASAN_OPTIONS="detect_leaks=1${extra}:halt_on_error=1:abort_on_error=0:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}" \
         UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}" \
-            $wrap "$p" >"$log" 2>&1
+            $wrap "$p" "${args[@]}" >"$log" 2>&1
         rc=$?
         # every sanitizer report ends in a SUMMARY line; UBSan ones start "runtime error:"
         n=$(grep -c -E '^SUMMARY: (Address|Leak|Undefined|Memory)Sanitizer|: runtime error: ' "$log")
@@ -45,7 +49,7 @@ for p in "${progs[@]}"; do
         vlog="$log.vg"
         $wrap valgrind --tool=memcheck --error-exitcode=99 --leak-check=full \
             --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect \
-            --track-origins=yes --log-file="$vlog" "$p" >"$log" 2>&1
+            --track-origins=yes --log-file="$vlog" "$p" "${args[@]}" >"$log" 2>&1
         rc=$?
         cat "$vlog" >>"$log"
         n=$(sed -n 's/.*ERROR SUMMARY: \([0-9][0-9]*\) errors.*/\1/p' "$vlog" | tail -1)
