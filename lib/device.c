@@ -55,24 +55,35 @@ MW_API const char *mw_env_preset_name(int i)
     return (i >= 0 && i < COUNT(envs)) ? envs[i].name : NULL;
 }
 
+/* Physical ranges: wide enough for any back-drivable robot (a 0.1 g stylus to a
+ * 10 t exoskeleton rig), narrow enough that no analysis meets denormals or
+ * overflow (b T / m and ke T^2 / m stay representable for every accepted T). */
+#define MASS_MIN   1e-4   /* kg */
+#define MASS_MAX   1e4    /* kg */
+#define DAMP_MAX   1e5    /* N*s/m */
+#define FRIC_MAX   1e4    /* N */
+#define DELTA_MIN  1e-12  /* m/count */
+#define DELTA_MAX  1.0    /* m/count */
+#define STIFF_MAX  1e9    /* N/m */
+
 MW_API int mw_device_check(const mw_device *dev, mw_param_error *err)
 {
-    int rc = mw__check_range(err, "m", "kg", dev->m, 0.0, HUGE_VAL, 1, 1);
+    int rc = mw__check_range(err, "m", "kg", dev->m, MASS_MIN, MASS_MAX, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "b", "N*s/m", dev->b, 0.0, HUGE_VAL, 0, 1);
+        rc = mw__check_range(err, "b", "N*s/m", dev->b, 0.0, DAMP_MAX, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "c", "N", dev->c, 0.0, HUGE_VAL, 0, 1);
+        rc = mw__check_range(err, "c", "N", dev->c, 0.0, FRIC_MAX, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "delta", "m", dev->delta, 0.0, HUGE_VAL, 1, 1);
+        rc = mw__check_range(err, "delta", "m", dev->delta, DELTA_MIN, DELTA_MAX, 0, 0);
     return rc;
 }
 
 MW_API int mw_env_check(const mw_env *env, mw_param_error *err)
 {
-    int rc = mw__check_range(err, "me", "kg", env->me, 0.0, HUGE_VAL, 0, 1);
+    int rc = mw__check_range(err, "me", "kg", env->me, 0.0, MASS_MAX, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "be", "N*s/m", env->be, 0.0, HUGE_VAL, 0, 1);
+        rc = mw__check_range(err, "be", "N*s/m", env->be, 0.0, DAMP_MAX, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "ke", "N/m", env->ke, 0.0, HUGE_VAL, 0, 1);
+        rc = mw__check_range(err, "ke", "N/m", env->ke, 0.0, STIFF_MAX, 0, 0);
     return rc;
 }

@@ -75,7 +75,7 @@ def test_cli_limit_cycle_contract() -> None:
     assert out["limit_cycle"] is False and out["frequency_hz"] is None and out["amplitude_m"] is None
     r = run_cli("limit-cycle", "--device", "phantom-l2", "--T", "1e-3", "--n", "2", "--f0", "25",
                 "--M", "0.2", "--delta", "0", "--json")
-    assert r.returncode == 2 and "delta must be in (0, inf) m" in r.stderr
+    assert r.returncode == 2 and "delta must be in [1e-12, 1] m" in r.stderr
 
 
 def eq40(w, M, m, b, T, n, w0, k=0):

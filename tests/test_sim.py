@@ -174,6 +174,6 @@ def test_cli_simulate_json_and_errors(tmp_path) -> None:
     assert r.returncode == 1 and json.loads(r.stdout)["diverged_at"] > 0
     for args, msg in [(["--impulse", "0.01", "--width", "1e-4", "--M", "0"], "width must be in [0.001"),
                       (["--impulse", "0.01"], "--M KG is required"),
-                      (["--M", "0", "--m", "-1", "--b", "0"], "m must be in (0")]:
+                      (["--M", "0", "--m", "-1", "--b", "0"], "m must be in [0.0001, 10000] kg")]:
         r = run(*args, "--json")
         assert r.returncode == 2 and msg in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr

@@ -204,7 +204,7 @@ def test_cli_bounds_contract() -> None:
 
 @pytest.mark.parametrize("args,msg", [
     (["--m", "0.2", "--b", "0.15", "--T", "1e-3", "--n", "2", "--f0", "25", "--delay", "17"], "delay must be in [0, 16]"),
-    (["--m", "0.2", "--b", "-1", "--T", "1e-3", "--n", "2", "--f0", "25"], "b must be in [0, inf)"),
+    (["--m", "0.2", "--b", "-1", "--T", "1e-3", "--n", "2", "--f0", "25"], "b must be in [0, 100000] N*s/m"),
     (["--m", "0.2", "--b", "0.1", "--T", "1e-3", "--n", "9", "--f0", "25"], "n must be in [0, 8]"),
     (["--m", "0.2", "--b", "0.1", "--ke", "nan", "--T", "1e-3", "--n", "2", "--f0", "25"], "ke must be in"),
 ])
@@ -215,8 +215,8 @@ def test_cli_bounds_bad_values(args: list, msg: str) -> None:
 
 
 @pytest.mark.parametrize("kw,exc,msg", [
-    (dict(m=-0.2), ValueError, "m must be in (0, inf) kg"),
-    (dict(ke=float("inf")), ValueError, "ke must be in [0, inf) N/m"),
+    (dict(m=-0.2), ValueError, "m must be in [0.0001, 10000] kg"),
+    (dict(ke=float("inf")), ValueError, "ke must be in [0, 1e+09] N/m"),
     (dict(T=2.0), ValueError, "T must be in [1e-06, 1] s"),
     (dict(f0=600.0), ValueError, "f0 must be in (0, 500) Hz"),
     (dict(delay=-1), ValueError, "delay must be in [0, 16] samples"),

@@ -14,7 +14,7 @@ extern "C" {
 #endif
 
 typedef struct mw_device {
-    double m;      /* moving mass [kg], > 0 */
+    double m;      /* moving mass [kg], 1e-4..1e4 */
     double b;      /* viscous damping [N*s/m], >= 0 */
     double c;      /* Coulomb friction [N], >= 0 */
     double delta;  /* encoder resolution [m/count], > 0 */
@@ -34,7 +34,8 @@ int mw_env_preset(const char *name, mw_env *env);
 /* The i-th preset name (i = 0, 1, ...), NULL past the last. */
 const char *mw_device_preset_name(int i);
 const char *mw_env_preset_name(int i);
-/* m > 0, b >= 0, c >= 0, delta > 0, all finite; me, be, ke >= 0 and finite. */
+/* m in [1e-4, 1e4] kg, b in [0, 1e5] N*s/m, c in [0, 1e4] N, delta in
+ * [1e-12, 1] m; me in [0, 1e4] kg, be in [0, 1e5] N*s/m, ke in [0, 1e9] N/m. */
 int mw_device_check(const mw_device *dev, mw_param_error *err);
 int mw_env_check(const mw_env *env, mw_param_error *err);
 
