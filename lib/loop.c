@@ -73,6 +73,12 @@ static void expm3(const double X[9], double E[9])
     }
 }
 
+/* the same exponential for the per-sample plant (plant.c, internal.h) */
+void mw__expm3(const double X[9], double E[9])
+{
+    expm3(X, E);
+}
+
 static int check_all(const mw_device *dev, const mw_env *env, double T, mw_param_error *err)
 {
     int rc = mw_device_check(dev, err);

@@ -39,49 +39,14 @@ MW_API int mw_plant_config_check(const mw_plant_config *cfg, mw_param_error *err
 /* exp of the augmented 3x3 matrix [[A t, B t], [0, 0]] with B = (0, 1/mt):
  * Phi = exp(A t) (row-major 2x2) and g = int_0^t exp(A s) B ds (for u = 1 N).
  * The state is balanced first, (x, v/sigma) with sigma = sqrt(|A10|) (the
- * spring frequency), so the norm is ~ omega t however stiff the spring; then
- * scaling and squaring with a degree-16 Taylor polynomial at norm <= 1/4
- * (truncation < 1e-22 relative). */
+ * spring frequency), so the norm is ~ omega t however stiff the spring; the
+ * exponential itself is mw__expm3 (loop.c, degree-18 Taylor, < 1e-22). */
 static void expm_aug(double a10, double a11, double inv_mt, double t, double Phi[4], double g[2])
 {
     double sg = fabs(a10) > 1.0 ? sqrt(fabs(a10)) : 1.0;
     double X[9] = { 0.0, sg * t, 0.0,  a10 / sg * t, a11 * t, inv_mt / sg * t,  0.0, 0.0, 0.0 };
-    double E[9], P[9], Q[9];
-    double nrm = fabs(X[1]) + fabs(X[3]) + fabs(X[4]) + fabs(X[5]), scale = 1.0;
-    int s = 0, k, i, j, l;
-    while (nrm * scale > 0.25 && s < 200) {
-        scale *= 0.5;
-        s++;
-    }
-    for (i = 0; i < 9; i++) {
-        X[i] *= scale;
-        E[i] = (i % 4 == 0) ? 1.0 : 0.0;
-        P[i] = E[i];
-    }
-    for (k = 1; k <= 16; k++) {            /* P <- P X / k; E += P */
-        for (i = 0; i < 3; i++)
-            for (j = 0; j < 3; j++) {
-                double acc = 0.0;
-                for (l = 0; l < 3; l++)
-                    acc += P[3 * i + l] * X[3 * l + j];
-                Q[3 * i + j] = acc / (double)k;
-            }
-        for (i = 0; i < 9; i++) {
-            P[i] = Q[i];
-            E[i] += P[i];
-        }
-    }
-    for (k = 0; k < s; k++) {              /* E <- E E */
-        for (i = 0; i < 3; i++)
-            for (j = 0; j < 3; j++) {
-                double acc = 0.0;
-                for (l = 0; l < 3; l++)
-                    acc += E[3 * i + l] * E[3 * l + j];
-                Q[3 * i + j] = acc;
-            }
-        for (i = 0; i < 9; i++)
-            E[i] = Q[i];
-    }
+    double E[9];
+    mw__expm3(X, E);
     Phi[0] = E[0]; Phi[1] = E[1] / sg; Phi[2] = E[3] * sg; Phi[3] = E[4];
     g[0] = E[2];   g[1] = E[5] * sg;
 }

@@ -309,6 +309,52 @@ static void test_sim_delay(void)
     CHECK_EQ_INT(mw_simulate(&cfg, 40, &out, &done, NULL), MW_EINVAL);
 }
 
+/* The sweep detectors on synthetic records whose class is known by
+ * construction (sweep.h): a decaying force, a growing one, a saturated tail,
+ * and an encoder toggling between two counts at 20 Hz. */
+static void test_classify(void)
+{
+    enum { N = 2000 };
+    static double xq[N], Fa[N];
+    static unsigned char fl[N];
+    mw_detector det;
+    mw_response r;
+    double T = 1e-3, d = 52.5e-6;
+    int i;
+    mw_detector_default(&det);               /* 0.5 s windows, growth 1, 4 reversals */
+    for (i = 0; i < N; i++) {                /* decaying 30 Hz force, encoder still */
+        Fa[i] = exp(-3.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
+        xq[i] = 7 * d;
+        fl[i] = 0;
+    }
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK_EQ_INT(r.cls, MW_RESP_QUIET);
+    CHECK_EQ_INT(r.reversals, 0);
+    for (i = 0; i < N; i++)                  /* growing: last window larger than the first */
+        Fa[i] = exp(+1.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK_EQ_INT(r.cls, MW_RESP_UNSTABLE);
+    for (i = 0; i < N; i++) {                /* bounded 20 Hz toggling of one count: a limit cycle */
+        Fa[i] = exp(-3.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
+        xq[i] = ((i / 25) % 2) ? 8 * d : 7 * d;   /* period 50 samples: 2 reversals per 50 ms */
+    }
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK_EQ_INT(r.cls, MW_RESP_LIMIT_CYCLE);
+    /* last window 1500..1999: count changes at 1525, 1550, ..., 1975 (19), so 18
+     * reversals; the estimate reversals / (2 * 0.5 s) = 18 Hz is within 1/(2 * 0.5 s) of 20 Hz */
+    CHECK_EQ_INT(r.reversals, 18);
+    CHECK_CLOSE(r.freq_hz, 18.0, 1e-12);
+    CHECK_CLOSE(r.amp_m, 0.5 * d, 1e-18);
+    fl[N - 3] = MW_SIM_SATURATED;            /* a saturated sample in the last window */
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK_EQ_INT(r.cls, MW_RESP_UNSTABLE);
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, 600, 10, 0, &r, NULL), MW_EINVAL);  /* too short */
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, 600, 10, 1, &r, NULL), MW_OK);      /* diverged */
+    CHECK_EQ_INT(r.cls, MW_RESP_UNSTABLE);
+    det.window_s = 0.0;
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_EINVAL);
+}
+
 int main(void)
 {
     test_defaults();
@@ -318,5 +364,6 @@ int main(void)
     test_clip_counts_errors();
     test_csv();
     test_sim_delay();
+    test_classify();
     return check_report("test_sim");
 }
