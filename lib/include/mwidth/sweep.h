@@ -43,7 +43,8 @@ typedef struct mw_response {
     double ptp_last;       /* peak-to-peak F_a in the last window [N] */
     int    saturated_last; /* 1 if any sample of the last window saturated */
     int    reversals;      /* encoder-count direction reversals in the last window */
-    double freq_hz;        /* oscillation frequency in the last window: reversals / (2 window) [Hz] */
+    double freq_hz;        /* oscillation frequency in the last window: reversals / (2 window) [Hz],
+                            * within 1 / (2 window) of the true one (window edges) */
     double amp_m;          /* half the peak-to-peak x_q in the last window [m] */
 } mw_response;
 

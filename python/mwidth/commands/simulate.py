@@ -6,6 +6,7 @@ import argparse
 
 import numpy as np
 
+from ..experiments import classify
 from ..sim import Chirp, Impulse, simulate
 from ._common import (UsageError, add_controller, add_device, add_env, add_json, cutoff_kw, emit,
                       get_device, get_env)
@@ -68,10 +69,15 @@ def run(args: argparse.Namespace) -> int:
     out = {"samples": n, "diverged_at": r.diverged_at,
            "x_abs_max": float(np.abs(r.x).max()), "F_a_abs_max": float(np.abs(r.F_a).max()),
            "saturated_samples": int(r.saturated.sum()), "stuck_fraction": float(r.stuck.mean()),
-           "x_final": float(r.x[-1]), "csv": args.csv}
+           "x_final": float(r.x[-1]), "csv": args.csv, "response": None}
+    if isinstance(exc, Impulse) and args.duration >= exc.t_start + exc.width + 1.0:
+        resp = classify(r, impulse_end=exc.t_start + exc.width)    # sweep.h detectors, 0.5 s windows
+        out["response"] = {"class": resp.cls, "reversals": resp.reversals, "freq_hz": resp.freq_hz,
+                           "amp_m": resp.amp_m}
     text = (f"{n} samples ({n * args.T:g} s)" + (f", DIVERGED at sample {r.diverged_at}" if r.diverged_at else "")
             + f"\nmax |x| = {out['x_abs_max']:.6g} m, max |F_a| = {out['F_a_abs_max']:.6g} N, "
               f"{out['saturated_samples']} saturated samples, stuck {100 * out['stuck_fraction']:.1f} % of the time"
+            + (f"\nresponse: {out['response']['class']}" if out["response"] else "")
             + (f"\nwrote {args.csv}" if args.csv else ""))
     emit(args, out, text)
     return 1 if r.diverged_at is not None else 0
