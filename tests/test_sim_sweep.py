@@ -51,14 +51,15 @@ def numpy_bound(sign: int, **kw) -> float:
     return brentq(rad, lo, hi, xtol=1e-12, rtol=1e-12)
 
 
-CASES = [(d, e, n) for d in DEVICES for e in ENVS for n in (2, 3, 4)]
+CASES = [(d, e, n, 0) for d in DEVICES for e in ENVS for n in (2, 3, 4)] + \
+        [("phantom", "soft", 3, 1), ("phantom", "rigid", 2, 2), ("medium", "none", 4, 3)]
 
 
-@pytest.mark.parametrize("dev,env,n", CASES)
-def test_simulated_boundary_matches_analysis(dev: str, env: str, n: int) -> None:
+@pytest.mark.parametrize("dev,env,n,delay", CASES)
+def test_simulated_boundary_matches_analysis(dev: str, env: str, n: int, delay: int) -> None:
     m, b = DEVICES[dev]
     me, be, ke = ENVS[env]
-    kw = dict(m=m, b=b, me=me, be=be, ke=ke, n=n, f0=30.0)
+    kw = dict(m=m, b=b, me=me, be=be, ke=ke, n=n, f0=30.0, delay=delay)
     bounds = stability_bounds(**kw, T=T)
     for sign, lib_bound in ((+1, bounds.M_max), (-1, bounds.M_min)):
         Mstar = numpy_bound(sign, **kw)
