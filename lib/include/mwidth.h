@@ -15,6 +15,8 @@
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
 #include "mwidth/passivity.h"
+#include "mwidth/noise.h"
+#include "mwidth/accuracy.h"
 #include "mwidth/plant.h"
 #include "mwidth/simulate.h"
 #include "mwidth/identify.h"
