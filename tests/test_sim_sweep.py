@@ -196,3 +196,19 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
         assert 0.75 * f_sim < f_c < 0.92 * f_sim
         assert 1.2 * A_sim < A_c < 1.5 * A_sim
         assert A_sim < 1.0                                 # the stable small-amplitude branch
+
+
+def test_cli_sweep_matches_the_analysis() -> None:
+    import json
+    import subprocess
+    import sys
+    kw = dict(m=0.094, b=0.13, n=4, f0=30.0)
+    Mstar = numpy_bound(+1, me=0.0, be=0.0, ke=0.0, **kw)
+    step = Mstar / 41.7
+    r = subprocess.run([sys.executable, "-m", "mwidth", "sweep", "--device", "phantom-l2", "--c", "0",
+                        "--n", "4", "--f0", "30", "--no-quantize", "--F-max", "1000", "--step", str(step),
+                        "--limit", "1", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["M_last_stable"] < Mstar <= out["M_unstable"] < Mstar + step
+    assert [s["class"] for s in out["steps"]][-1] == "unstable"
