@@ -228,3 +228,24 @@ def test_python_rejects_bad_parameters(kw: dict, exc: type, msg: str) -> None:
     p.update(kw)
     with pytest.raises(exc, match=re.escape(msg)):
         stability_bounds(**p)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_fig5_statements(n: int) -> None:
+    """Fig. 5 (medium device, 1 kHz): the passive range (eq. 11) lies inside the
+    stable range of every environment (passivity implies coupled stability); the
+    spring-damper helps +M beyond the uncoupled range but not -M; a stiff spring
+    brings the -M range down to near the passive one."""
+    from mwidth.passivity import passivity_bounds
+    d = mwidth.device("medium")
+    for f0 in (15.0, 25.0, 60.0):
+        p = passivity_bounds(b=d.b, T=1e-3, n=n, f0=f0)
+        un = stability_bounds(m=d.m, b=d.b, T=1e-3, n=n, f0=f0)
+        sp = stability_bounds(m=d.m, b=d.b, ke=1000.0, T=1e-3, n=n, f0=f0)
+        sd = stability_bounds(m=d.m, b=d.b, be=5.0, ke=1000.0, T=1e-3, n=n, f0=f0)
+        for r in (un, sp, sd):
+            assert r.M_min < p.M_min and p.M_max < r.M_max
+        assert sd.M_max >= un.M_max * (1 - 1e-9)
+        assert -sd.M_min < -un.M_min
+        if f0 <= 25.0:                               # the curves touch near 10-25 Hz
+            assert -sp.M_min < 3 * -p.M_min
