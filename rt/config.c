@@ -289,13 +289,18 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
         else
             return fail(msg, msglen, k, "a boolean (true/false, yes/no, on/off, 1/0)", value);
         return 0;
-    case T_STR:
+    case T_STR: {
+        const char *q;
         if (strlen(value) >= MW_CFG_STR) {
             snprintf(what, sizeof what, "at most %d characters", MW_CFG_STR - 1);
             return fail(msg, msglen, k, what, value);
         }
+        for (q = value; *q; q++)
+            if (*q == '"' || (unsigned char)*q < 0x20 || *q == 0x7f)
+                return fail(msg, msglen, k, "text without quotes or control characters", value);
         strcpy(field, value);
         return 0;
+    }
     case T_ENUM: {
         int idx = enum_index(k->choices, value);
         if (idx < 0) {
@@ -475,8 +480,9 @@ static void print_value(const key_def *k, const mw_rt_config *cfg, FILE *out)
     case T_BOOL:
         fputs(*(const int *)field ? "true" : "false", out);
         break;
-    case T_STR:
-        fputs(field, out);
+    case T_STR:   /* quoted, so ';' '#' and edge blanks survive a round trip */
+        if (*field)
+            fprintf(out, "\"%s\"", field);
         break;
     case T_ENUM:
         fputs(enum_name(k->choices, *(const int *)field, buf, sizeof buf), out);
