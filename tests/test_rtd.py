@@ -261,3 +261,19 @@ def test_require_rt(rtd: Path) -> None:
     assert "--require-rt" in r.stderr
     if not rt_kernel:
         assert "kernel is not PREEMPT_RT" in r.stderr
+
+
+def test_install_layout(root: Path, tmp_path: Path) -> None:
+    dest = tmp_path / "dest"
+    subprocess.run(["make", "-s", "install-rt", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True)
+    exe = dest / "usr/bin/mwidth-rtd"
+    assert os.access(exe, os.X_OK)
+    unit = (dest / "usr/lib/systemd/system/mwidth-rtd.service").read_text()
+    for line in ("ExecStart=/usr/bin/mwidth-rtd --config /etc/mwidth-rtd.ini --require-rt",
+                 "LimitRTPRIO=99", "LimitMEMLOCK=infinity", "KillSignal=SIGTERM"):
+        assert line in unit
+    rule = (dest / "usr/lib/udev/rules.d/60-mwidth-rtd.rules").read_text()
+    assert 'ATTR{idVendor}=="1209", ATTR{idProduct}=="4d57"' in rule
+    assert (dest / "usr/share/mwidth-rtd/mwidth-rtd.ini.example").is_file()
+    r = run(exe, "--version")
+    assert r.returncode == 0 and r.stdout.startswith("mwidth-rtd ")

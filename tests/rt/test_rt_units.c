@@ -111,6 +111,9 @@ static void test_config(void)
     CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "backend", "can", msg, sizeof msg), -1);
     CHECK(strstr(msg, "one of sim|usb") != NULL);
     CHECK_EQ_INT(mw_rt_config_set(&c, "law", "M", "nan", msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "a\"b", msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "a\nb", msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "/tmp/a ; b.csv", msg, sizeof msg), 0);
     CHECK_EQ_INT(mw_rt_config_set(&c, "device", "m", "", msg, sizeof msg), 0);
     CHECK(isnan(c.m));
     CHECK_EQ_INT(mw_rt_config_parse(&c, "[law]\nn = x\n", 12, msg, sizeof msg), -1);
