@@ -326,7 +326,8 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
         while (ts_ns(&next) < t_now)
             ts_add_ns(&next, period_ns);
     }
-    res->cycles = k < n_cycles ? k + 1 : n_cycles;
+    /* cycles run: a stop request is seen at the top of cycle k, before its wake-up */
+    res->cycles = k >= n_cycles ? n_cycles : stop_reason == 1 ? k : k + 1;
     if (stop_reason == 1 || k >= n_cycles)
         safe_stop(&c);       /* 8. orderly stop: zero force, amplifier off */
     res->amp_on_at_exit = c.amp_on;

@@ -51,10 +51,11 @@ def test_sim_sigterm_csv_summary(rtd: Path, tmp_path: Path) -> None:
     out, err = p.communicate(timeout=10)
     assert p.returncode == 0, err
     assert "stopped (signal)" in err
+    cycles = int(re.search(r"stopped \(signal\) after (\d+) cycles", err).group(1))
     total = int(re.search(r"# Total: (\d+)", out).group(1))
     written, dropped = map(int, re.search(r"# Log: (\d+) records written, (\d+) dropped", out).groups())
     assert dropped == 0
-    assert written == total
+    assert written == total == cycles
     # 2.5 s at 1 kHz, minus start-up; generous for a loaded machine
     assert 1500 <= total <= 2600
     for key in ("Min Latencies", "Avg Latencies", "Max Latencies", "Histogram Overflows"):

@@ -281,7 +281,7 @@ static void test_faults(void)
     fk.c_quad = 1;
     CHECK_EQ_INT(run(&c, &r), 0);
     CHECK(strstr(r.message, "signal") != NULL);
-    CHECK_EQ_INT(r.cycles, 32);
+    CHECK_EQ_INT(r.cycles, 31);          /* cycles 0..30; the flag is seen at the top of 31 */
     check_safe_end(30);
 }
 
