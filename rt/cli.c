@@ -8,7 +8,8 @@ const char mw_cli_usage[] =
     "usage: mwidth-rtd [-c FILE] [--set SECTION.KEY=VALUE]... [--backend sim|usb]\n"
     "                  [--period-us N] [--duration S] [-M KG] [--priority N] [--cpu N]\n"
     "                  [--log FILE] [--experiment none|impulse|chirp|sweep] [--histogram]\n"
-    "                  [--require-rt] [--force-unsafe] [--dry-run] [--print-keys] [--version]\n"
+    "                  [--require-rt] [--force-unsafe] [--dry-run] [--json FILE] [--print-keys]\n"
+    "                  [--version]\n"
     "Renders virtual mass M (eq. 4 of the M-Width paper) on a device at period T.\n"
     "Exit: 0 stopped (signal, duration, experiment end), 1 fault (force zeroed, amplifier\n"
     "off), 2 refused before start (configuration, preflight gate, --require-rt, device).\n";
@@ -70,6 +71,15 @@ int mw_cli_parse(int argc, char **argv, mw_rt_config *cfg, mw_cli *cli, char *ms
                 }
                 if (pass == 0 && mw_rt_config_load(cfg, v, msg, msglen))
                     return -1;
+                continue;
+            }
+            if (is_opt(a, "--json")) {
+                v = opt_value(argc, argv, &i, "--json");
+                if (!v) {
+                    snprintf(msg, msglen, "--json needs a FILE (- for stdout)");
+                    return -1;
+                }
+                cli->json = v;
                 continue;
             }
             if (is_opt(a, "--set")) {

@@ -10,6 +10,7 @@
  *   --force-unsafe         preflight.force_unsafe = true
  *   --histogram            print the "# Histogram" rows in the summary
  *   --dry-run              print the effective config and the preflight verdict
+ *   --json FILE            also write the summary as JSON (FILE "-" = stdout)
  *   --print-keys           list every key;  -h, --help;  --version
  * Overrides apply after the config file whatever their position. */
 #ifndef MW_RT_CLI_H
@@ -23,6 +24,7 @@ enum { MW_CLI_RUN = 0, MW_CLI_HELP, MW_CLI_VERSION, MW_CLI_KEYS };
 typedef struct mw_cli {
     int action;            /* MW_CLI_* */
     int histogram_rows, dry_run;
+    const char *json;      /* --json FILE, or NULL */
 } mw_cli;
 
 /* Builds cfg from defaults, --config and the overrides. 0, or -1 with a

@@ -52,6 +52,7 @@ int main(int argc, char **argv)
     hooks.stop = &stop_requested;
     hooks.histogram_rows = cli.histogram_rows;
     hooks.dry_run = cli.dry_run;
+    hooks.json = cli.json;
     hooks.out = stdout;
     hooks.err = stderr;
     return mw_rtd_run(&cfg, &hooks, &res);

@@ -76,6 +76,37 @@ static int64_t safe_stop(loop_ctx *c)
     return mw_now_ns();
 }
 
+/* the summary as JSON, keys with units (cyclictest's --json layout: a header,
+ * then the non-zero histogram bins) */
+static void write_json(FILE *f, const mw_rt_config *cfg, const mw_rtd_result *res, const mw_hist *h,
+                       const mw_rt_status *rts, const char *backend)
+{
+    int i, first = 1;
+    fprintf(f, "{\n  \"file_version\": 1,\n  \"program\": \"mwidth-rtd\",\n");
+    fprintf(f, "  \"return_code\": %d,\n  \"fault\": \"%s\",\n", res->exit_code,
+            res->fault ? mw_error_name(res->fault) : "MW_OK");
+    fprintf(f, "  \"realtime_kernel\": %s,\n  \"sched_fifo\": %s,\n  \"mlocked\": %s,\n",
+            rts->preempt_rt ? "true" : "false", rts->fifo ? "true" : "false", rts->mlocked ? "true" : "false");
+    fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
+            backend, cfg->period_us, cfg->priority, cfg->M);
+    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"log_written\": %llu,\n"
+               "  \"log_dropped\": %llu,\n",
+            (unsigned long long)res->cycles, (unsigned long long)res->overruns,
+            (unsigned long long)res->log_written, (unsigned long long)res->log_dropped);
+    fprintf(f, "  \"min_latency_us\": %.3f,\n  \"avg_latency_us\": %.3f,\n  \"max_latency_us\": %.3f,\n",
+            h->count ? (double)h->min_ns / 1000.0 : 0.0, mw_hist_avg_us(h),
+            h->count ? (double)h->max_ns / 1000.0 : 0.0);
+    fprintf(f, "  \"p50_latency_us\": %d,\n  \"p99_latency_us\": %d,\n  \"p999_latency_us\": %d,\n",
+            res->p50_us, res->p99_us, res->p999_us);
+    fprintf(f, "  \"histogram_overflows\": %llu,\n  \"histogram_us\": {", (unsigned long long)h->overflow);
+    for (i = 0; i < h->nbins; i++)
+        if (h->bins[i]) {
+            fprintf(f, "%s\"%d\": %llu", first ? "" : ", ", i, (unsigned long long)h->bins[i]);
+            first = 0;
+        }
+    fprintf(f, "}\n}\n");
+}
+
 int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result *res)
 {
     FILE *out = hooks->out ? hooks->out : stdout, *err = hooks->err ? hooks->err : stderr;
@@ -387,6 +418,18 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
                 (unsigned long long)res->log_dropped);
     fprintf(out, "# Exit: %d %s\n", res->exit_code, res->fault ? mw_error_name(res->fault) : "MW_OK");
     fflush(out);
+    if (hooks->json) {
+        FILE *jf = strcmp(hooks->json, "-") == 0 ? out : fopen(hooks->json, "w");
+        if (jf) {
+            write_json(jf, cfg, res, &c.hist, &rts, c.be->name);
+            if (jf != out)
+                fclose(jf);
+            else
+                fflush(out);
+        } else {
+            fprintf(err, "mwidth-rtd: warning: --json %s: %s\n", hooks->json, strerror(errno));
+        }
+    }
 
     if (c.gops)
         c.gops->close(c.gctx);

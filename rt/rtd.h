@@ -22,6 +22,7 @@ typedef struct mw_rtd_hooks {
     volatile sig_atomic_t *stop;        /* set asynchronously to stop (signals) */
     int histogram_rows;                 /* print "# Histogram" rows in the summary */
     int dry_run;                        /* print config + verdict, do not run */
+    const char *json;                   /* write the summary as JSON here ("-" = stdout), or NULL */
     FILE *out;                          /* summary (stdout) */
     FILE *err;                          /* warnings and the fault line (stderr) */
 } mw_rtd_hooks;

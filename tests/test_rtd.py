@@ -278,3 +278,25 @@ def test_install_layout(root: Path, tmp_path: Path) -> None:
     assert (dest / "usr/share/mwidth-rtd/mwidth-rtd.ini.example").is_file()
     r = run(exe, "--version")
     assert r.returncode == 0 and r.stdout.startswith("mwidth-rtd ")
+
+
+def test_json_summary_consistent_with_its_histogram(rtd: Path, tmp_path: Path) -> None:
+    import json
+    js = tmp_path / "s.json"
+    r = run(rtd, "--duration", "0.5", "--json", str(js), *RELAX)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(js.read_text())
+    assert d["return_code"] == 0 and d["fault"] == "MW_OK" and d["cycles"] == 500
+    bins = {int(k): v for k, v in d["histogram_us"].items()}
+    assert sum(bins.values()) + d["histogram_overflows"] == 500
+    # p50 from the bins, recomputed here: the smallest bin holding the 250th sample
+    acc, p50 = 0, None
+    for b in sorted(bins):
+        acc += bins[b]
+        if acc >= 250:
+            p50 = b
+            break
+    assert d["p50_latency_us"] == p50
+    assert d["min_latency_us"] <= d["avg_latency_us"] <= d["max_latency_us"]
+    assert min(bins) == int(d["min_latency_us"])
+    assert d["log_dropped"] == 0
