@@ -47,7 +47,11 @@ rtd: $(RTD)
 # the USB test needs the umockdev preload library: run it under umockdev-wrapper
 test-rt: $(RTD) $(RT_TEST_BIN)
 	@set -e; for t in $(RT_TEST_BIN); do echo "== $$t"; \
-	  case $$t in *usb*) TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t ;; *) $$t ;; esac; done
+	  case $$t in \
+	  *usb*) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
+	         rc=0; TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t || rc=$$?; \
+	         if [ $$rc -eq 77 ]; then echo "SKIP $$t: umockdev testbed unavailable"; elif [ $$rc -ne 0 ]; then exit $$rc; fi ;; \
+	  *) $$t ;; esac; done
 
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)

@@ -124,7 +124,7 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     struct timespec next, now;
     int64_t period_ns = (int64_t)cfg->period_us * 1000, t_start, t_fault = 0;
     int rc, fault = 0, strobe = 0, stop_reason = 0;
-    double M_gate;
+    double M_gate, F_prev = 0.0;
 
     memset(res, 0, sizeof *res);
     memset(&c, 0, sizeof c);
@@ -310,7 +310,9 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
         exo = mw_exp_step(&c.exp, k, x, &set_M, &M_new);
         if (set_M)
             mw_law_set_M(&c.law, M_new, NULL);
-        F = mw_law_step(&c.law, x);
+        /* a repeated frame carries no new sample: hold the last force (ZOH) */
+        F = c.safety.repeated ? F_prev : mw_law_step(&c.law, x);
+        F_prev = F;
         if (mw_law_status(&c.law) & MW_LAW_FAULT)
             fault = MW_EFAULT;
         if (c.exp.finished)

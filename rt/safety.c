@@ -20,6 +20,7 @@ void mw_safety_init(mw_safety *s, double force_limit_N, double v_max_m_s, double
     s->last_seq = 0;
     s->last_counts = 0;
     s->stale_run = 0;
+    s->repeated = 0;
     s->overrun_run = 0;
     s->overruns = 0;
 }
@@ -30,12 +31,14 @@ int mw_safety_frame(mw_safety *s, uint16_t seq, int32_t counts, uint16_t status)
         return MW_ESTOP;
     if (status & MW_IN_FAULT)
         return MW_EIO;
+    s->repeated = 0;
     if (s->have_frame) {
         int64_t d = (int64_t)counts - (int64_t)s->last_counts;
         if (seq == s->last_seq) {
+            s->repeated = 1;
             if (++s->stale_run >= s->stale_frames)
                 return MW_ESTALE;
-            return MW_OK;     /* repeated frame: counts must not be used twice */
+            return MW_OK;     /* repeated frame: the caller holds its last output */
         }
         s->stale_run = 0;
         if (d > s->jump_counts || -d > s->jump_counts)

@@ -26,6 +26,7 @@ typedef struct mw_safety {
     uint16_t last_seq;
     int32_t  last_counts;
     int      stale_run;
+    int      repeated;             /* the last frame repeated the previous sequence number */
     int      overrun_run;
     uint64_t overruns;             /* total late wake-ups */
 } mw_safety;
@@ -34,7 +35,9 @@ typedef struct mw_safety {
 void mw_safety_init(mw_safety *s, double force_limit_N, double v_max_m_s, double T_s,
                     double delta_m, int stale_frames, int64_t overrun_ns,
                     int64_t overrun_fault_ns, int overrun_max_consecutive);
-/* Status bits are the MW_IN_* of frame.h. */
+/* Status bits are the MW_IN_* of frame.h. A frame repeating the previous
+ * sequence number (fewer than stale_frames times) returns MW_OK with
+ * s->repeated = 1: its counts are not new and the caller holds its output. */
 int  mw_safety_frame(mw_safety *s, uint16_t seq, int32_t counts, uint16_t status);
 int  mw_safety_force(const mw_safety *s, double F_act_N);
 /* *late = 1 when this wake-up counts as an overrun. */

@@ -209,7 +209,9 @@ static void test_safety(void)
     CHECK_EQ_INT(mw_safety_frame(&s, 3, 2001, 0), MW_EJUMP);
     mw_safety_init(&s, 5.0, 0.5, 1e-3, 1e-6, 3, 200000, 2000000, 3);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.repeated, 0);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.repeated, 1);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_ESTALE);   /* 3rd repeat */
     CHECK_EQ_INT(mw_safety_frame(&s, 10, 0, MW_IN_ESTOP), MW_ESTOP);
