@@ -259,7 +259,7 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
     case T_DOUBLE: {
         double v;
         if (*value == '\0' && is_device_override(k)) {
-            *(double *)field = NAN;
+            *(double *)(void *)field = NAN;
             return 0;
         }
         errno = 0;
@@ -267,7 +267,7 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
         snprintf(what, sizeof what, "a number in [%g, %g] %s", k->lo, k->hi, k->unit);
         if (*value == '\0' || *end != '\0' || errno == ERANGE || !isfinite(v) || v < k->lo || v > k->hi)
             return fail(msg, msglen, k, what, value);
-        *(double *)field = v;
+        *(double *)(void *)field = v;
         return 0;
     }
     case T_INT: {
@@ -278,14 +278,14 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
                  *k->unit ? " " : "", k->unit);
         if (*value == '\0' || *end != '\0' || errno == ERANGE || v < (long)k->lo || v > (long)k->hi)
             return fail(msg, msglen, k, what, value);
-        *(int *)field = (int)v;
+        *(int *)(void *)field = (int)v;
         return 0;
     }
     case T_BOOL:
         if (!strcmp(value, "1") || !strcmp(value, "true") || !strcmp(value, "yes") || !strcmp(value, "on"))
-            *(int *)field = 1;
+            *(int *)(void *)field = 1;
         else if (!strcmp(value, "0") || !strcmp(value, "false") || !strcmp(value, "no") || !strcmp(value, "off"))
-            *(int *)field = 0;
+            *(int *)(void *)field = 0;
         else
             return fail(msg, msglen, k, "a boolean (true/false, yes/no, on/off, 1/0)", value);
         return 0;
@@ -307,7 +307,7 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
             snprintf(what, sizeof what, "one of %s", k->choices);
             return fail(msg, msglen, k, what, value);
         }
-        *(int *)field = idx;
+        *(int *)(void *)field = idx;
         return 0;
     }
     }
@@ -464,7 +464,7 @@ static void print_value(const key_def *k, const mw_rt_config *cfg, FILE *out)
     char buf[64];
     switch (k->type) {
     case T_DOUBLE: {
-        double v = *(const double *)field;
+        double v = *(const double *)(const void *)field;
         if (isnan(v))
             fputs("", out);
         else
@@ -473,19 +473,19 @@ static void print_value(const key_def *k, const mw_rt_config *cfg, FILE *out)
     }
     case T_INT:
         if (!strcmp(k->section, "usb") && strcmp(k->key, "timeout_ms") && strcmp(k->key, "interface"))
-            fprintf(out, "0x%04x", *(const int *)field);
+            fprintf(out, "0x%04x", *(const int *)(const void *)field);
         else
-            fprintf(out, "%d", *(const int *)field);
+            fprintf(out, "%d", *(const int *)(const void *)field);
         break;
     case T_BOOL:
-        fputs(*(const int *)field ? "true" : "false", out);
+        fputs(*(const int *)(const void *)field ? "true" : "false", out);
         break;
     case T_STR:   /* quoted, so ';' '#' and edge blanks survive a round trip */
         if (*field)
             fprintf(out, "\"%s\"", field);
         break;
     case T_ENUM:
-        fputs(enum_name(k->choices, *(const int *)field, buf, sizeof buf), out);
+        fputs(enum_name(k->choices, *(const int *)(const void *)field, buf, sizeof buf), out);
         break;
     }
 }
