@@ -42,12 +42,13 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
-def test_sim_sigterm_csv_summary(rtd: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig, seconds", [(signal.SIGTERM, 2.5), (signal.SIGINT, 1.0)])
+def test_sim_signal_csv_summary(rtd: Path, tmp_path: Path, sig: int, seconds: float) -> None:
     log = tmp_path / "run.csv"
     p = subprocess.Popen([str(rtd), "--log", str(log), "-M", "0.03", *RELAX],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
-    p.send_signal(signal.SIGTERM)
+    time.sleep(seconds)
+    p.send_signal(sig)
     out, err = p.communicate(timeout=10)
     assert p.returncode == 0, err
     assert "stopped (signal)" in err
@@ -56,8 +57,8 @@ def test_sim_sigterm_csv_summary(rtd: Path, tmp_path: Path) -> None:
     written, dropped = map(int, re.search(r"# Log: (\d+) records written, (\d+) dropped", out).groups())
     assert dropped == 0
     assert written == total == cycles
-    # 2.5 s at 1 kHz, minus start-up; generous for a loaded machine
-    assert 1500 <= total <= 2600
+    # seconds at 1 kHz, minus start-up; generous for a loaded machine
+    assert 0.5 * seconds / T <= total <= seconds / T + 100
     for key in ("Min Latencies", "Avg Latencies", "Max Latencies", "Histogram Overflows"):
         assert f"# {key}:" in out
     d = read_csv(log)
@@ -102,6 +103,23 @@ def test_sim_impulse_law_and_displacement(rtd: Path, tmp_path: Path) -> None:
     assert np.argmax(exo > 0) == round(t0 / T)
     # actuator sign (eq. 40): F_act = -F + F_exo
     assert np.allclose(d["F_act_N"], -F + exo, rtol=1e-6, atol=1e-9)
+
+
+def test_sim_chirp_excitation(rtd: Path, tmp_path: Path) -> None:
+    log = tmp_path / "chirp.csv"
+    A, f1, f2, D, t0 = 0.2, 1.0, 5.0, 0.5, 0.1
+    r = run(rtd, "--log", str(log), "-M", "0", "--experiment", "chirp", "--set", f"experiment.amplitude={A}",
+            "--set", f"experiment.chirp_f1={f1}", "--set", f"experiment.chirp_f2={f2}",
+            "--set", f"experiment.chirp_duration_s={D}", "--set", f"experiment.start_s={t0}", *RELAX)
+    assert r.returncode == 0, r.stderr
+    assert "stopped (experiment finished)" in r.stderr
+    d = read_csv(log)
+    k = d["cycle"]
+    tp = k * T - t0
+    # linear chirp f1 -> f2 over D: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act is the excitation
+    want = np.where((tp >= 0) & (tp < D), A * np.sin(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
+    assert np.allclose(d["F_act_N"], want, atol=1e-8)
+    assert len(k) == round((t0 + D) / T) + 1          # ends in the first cycle after the chirp
 
 
 def free_mass_stop(A: float, w: float) -> float:
