@@ -271,9 +271,13 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
             stop_reason = 1;
             break;
         }
-        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR)
-            if (hooks->stop && *hooks->stop)
-                break;
+        while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL)) == EINTR &&
+               !(hooks->stop && *hooks->stop))
+            ;
+        if (rc == EINTR) {       /* a signal asked to stop during the sleep */
+            stop_reason = 1;
+            break;
+        }
         clock_gettime(CLOCK_MONOTONIC, &now);
         t_now = ts_ns(&now);
         lat = t_now - ts_ns(&next);
