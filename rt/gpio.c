@@ -62,7 +62,7 @@ static int g_open(void **out, const mw_rt_config *cfg, char *msg, size_t msglen)
     gpio_ctx *c = calloc(1, sizeof *c);
     struct gpiod_line_config *lc = NULL;
     struct gpiod_request_config *rc = NULL;
-    int err = MW_EIO;
+    int err;
     *out = NULL;
     if (!c) {
         snprintf(msg, msglen, "gpio: out of memory");

@@ -64,3 +64,13 @@ uninstall-rt:
 	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
 	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules
 	rm -rf $(DESTDIR)$(RTDATADIR)
+
+# the quality gates (tests/gates.mk) also run the dependency-free unit test
+# under ASan/UBSan and valgrind, linked with the parser sources
+GATE_EXTRA_C_SRC   += tests/rt/test_rt_units.c
+GATE_EXTRA_OBJ_SRC += $(RT_PARSER_SRC) rt/ring.c
+$(B)/gates/san/bin/tests/rt/test_rt_units: SAN_CFLAGS += -Irt
+$(B)/gates/vg/bin/tests/rt/test_rt_units: MW_CFLAGS += -Irt
+
+# the benchmark module runs the daemon
+bench: $(RTD)

@@ -122,7 +122,7 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     uint64_t *bins = NULL;
     uint64_t k, n_cycles, valid = 0;
     struct timespec next, now;
-    int64_t period_ns = (int64_t)cfg->period_us * 1000, t_start, t_fault = 0;
+    int64_t period_ns = (int64_t)cfg->period_us * 1000, t_start, t_fault;
     int rc, fault = 0, strobe = 0, stop_reason = 0;
     double M_gate, F_prev = 0.0;
 
