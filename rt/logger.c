@@ -26,7 +26,7 @@ static void write_batch(mw_logger *lg, size_t n)
 static void *writer(void *p)
 {
     mw_logger *lg = p;
-    struct timespec nap = {0, 1000000};
+    struct timespec nap = {0, 10000000};   /* 10 ms: 10 records at 1 kHz, few wake-ups next to the loop */
     for (;;) {
         size_t used = mw_ring_used(lg->ring), n;
         if (used > lg->max_used)

@@ -1,5 +1,5 @@
 /* logger.h: the CSV writer thread of mwidth-rtd. It drains the SPSC ring
- * (ring.h) that the loop fills, in batches, sleeping 1 ms when the ring is
+ * (ring.h) that the loop fills, in batches, sleeping 10 ms when the ring is
  * empty; records the loop could not push (ring full: the disk was slow) are
  * counted by the ring and reported at exit, never silently lost.
  * CSV columns: cycle,t_s,seq,counts,x_m,F_N,F_act_N,M_kg,latency_us,flags */
