@@ -212,6 +212,17 @@ static void test_estop(void)
     CHECK_EQ_INT(fk.nw, 21);
     CHECK(fk.t_write[fk.nw - 1] - fk.t_estop_seen < 1000000);
     CHECK(r.fault_to_zero_ns < 1000000);
+
+    /* e-stop already pressed at start: the amplifier is never enabled */
+    reset_fake();
+    base_cfg(&c);
+    fk.estop_at = 0;
+    CHECK_EQ_INT(run(&c, &r), 1);
+    CHECK_EQ_INT(r.fault, MW_ESTOP);
+    CHECK_EQ_INT(r.fault_cycle, 0);
+    CHECK_EQ_INT(fk.nw, 1);
+    CHECK_EQ_INT(fk.amp[0], 0);
+    CHECK_EQ_INT(fk.gpio_amp, 0);
 }
 
 static void test_faults(void)
