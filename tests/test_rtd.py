@@ -203,10 +203,10 @@ def test_preflight_refuses_and_force_unsafe(rtd: Path) -> None:
 
 
 def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None:
-    # eq. 22 is the linear loop, so the device has no Coulomb friction here (c = 0: on
-    # the hybrid plant friction makes the body stick and small oscillations die out),
-    # the sim backend is lock-step (force from x[k] held over [kT, (k+1)T]: delay 0)
-    # and the law does not saturate (a clipped force bounds the growth)
+    # eq. 22 is the linear, friction-free loop, so the simulated device is exactly that
+    # model here: no Coulomb friction (c = 0), lock-step sim backend (force from x[k]
+    # held over [kT, (k+1)T]: delay 0) and no saturation of the law (a clipped force
+    # bounds the growth)
     lin = ["--set", "device.c=0", "--set", "preflight.delay=0", "--set", "preflight.envs=none",
            "--set", "preflight.margin=0", "--set", "law.F_max=1000", "--set", "safety.force_limit=1000"]
     r = run(rtd, "--dry-run", *lin)
