@@ -47,7 +47,11 @@ rtd: $(RTD)
 # the USB test needs the umockdev preload library: run it under umockdev-wrapper
 test-rt: $(RTD) $(RT_TEST_BIN)
 	@set -e; for t in $(RT_TEST_BIN); do echo "== $$t"; \
-	  case $$t in *usb*) TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t ;; *) $$t ;; esac; done
+	  case $$t in \
+	  *usb*) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
+	         rc=0; TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t || rc=$$?; \
+	         if [ $$rc -eq 77 ]; then echo "SKIP $$t: umockdev testbed unavailable"; elif [ $$rc -ne 0 ]; then exit $$rc; fi ;; \
+	  *) $$t ;; esac; done
 
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)
@@ -60,3 +64,13 @@ uninstall-rt:
 	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
 	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules
 	rm -rf $(DESTDIR)$(RTDATADIR)
+
+# the quality gates (tests/gates.mk) also run the dependency-free unit test
+# under ASan/UBSan and valgrind, linked with the parser sources
+GATE_EXTRA_C_SRC   += tests/rt/test_rt_units.c
+GATE_EXTRA_OBJ_SRC += $(RT_PARSER_SRC) rt/ring.c
+$(B)/gates/san/bin/tests/rt/test_rt_units: SAN_CFLAGS += -Irt
+$(B)/gates/vg/bin/tests/rt/test_rt_units: MW_CFLAGS += -Irt
+
+# the benchmark module runs the daemon
+bench: $(RTD)

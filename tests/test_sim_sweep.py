@@ -51,14 +51,15 @@ def numpy_bound(sign: int, **kw) -> float:
     return brentq(rad, lo, hi, xtol=1e-12, rtol=1e-12)
 
 
-CASES = [(d, e, n) for d in DEVICES for e in ENVS for n in (2, 3, 4)]
+CASES = [(d, e, n, 0) for d in DEVICES for e in ENVS for n in (2, 3, 4)] + \
+        [("phantom", "soft", 3, 1), ("phantom", "rigid", 2, 2), ("medium", "none", 4, 3)]
 
 
-@pytest.mark.parametrize("dev,env,n", CASES)
-def test_simulated_boundary_matches_analysis(dev: str, env: str, n: int) -> None:
+@pytest.mark.parametrize("dev,env,n,delay", CASES)
+def test_simulated_boundary_matches_analysis(dev: str, env: str, n: int, delay: int) -> None:
     m, b = DEVICES[dev]
     me, be, ke = ENVS[env]
-    kw = dict(m=m, b=b, me=me, be=be, ke=ke, n=n, f0=30.0)
+    kw = dict(m=m, b=b, me=me, be=be, ke=ke, n=n, f0=30.0, delay=delay)
     bounds = stability_bounds(**kw, T=T)
     for sign, lib_bound in ((+1, bounds.M_max), (-1, bounds.M_min)):
         Mstar = numpy_bound(sign, **kw)
@@ -195,3 +196,19 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
         assert 0.75 * f_sim < f_c < 0.92 * f_sim
         assert 1.2 * A_sim < A_c < 1.5 * A_sim
         assert A_sim < 1.0                                 # the stable small-amplitude branch
+
+
+def test_cli_sweep_matches_the_analysis() -> None:
+    import json
+    import subprocess
+    import sys
+    kw = dict(m=0.094, b=0.13, n=4, f0=30.0)
+    Mstar = numpy_bound(+1, me=0.0, be=0.0, ke=0.0, **kw)
+    step = Mstar / 41.7
+    r = subprocess.run([sys.executable, "-m", "mwidth", "sweep", "--device", "phantom-l2", "--c", "0",
+                        "--n", "4", "--f0", "30", "--no-quantize", "--F-max", "1000", "--step", str(step),
+                        "--limit", "1", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["M_last_stable"] < Mstar <= out["M_unstable"] < Mstar + step
+    assert [s["class"] for s in out["steps"]][-1] == "unstable"

@@ -204,7 +204,7 @@ def test_cli_bounds_contract() -> None:
 
 @pytest.mark.parametrize("args,msg", [
     (["--m", "0.2", "--b", "0.15", "--T", "1e-3", "--n", "2", "--f0", "25", "--delay", "17"], "delay must be in [0, 16]"),
-    (["--m", "0.2", "--b", "-1", "--T", "1e-3", "--n", "2", "--f0", "25"], "b must be in [0, inf)"),
+    (["--m", "0.2", "--b", "-1", "--T", "1e-3", "--n", "2", "--f0", "25"], "b must be in [0, 100000] N*s/m"),
     (["--m", "0.2", "--b", "0.1", "--T", "1e-3", "--n", "9", "--f0", "25"], "n must be in [0, 8]"),
     (["--m", "0.2", "--b", "0.1", "--ke", "nan", "--T", "1e-3", "--n", "2", "--f0", "25"], "ke must be in"),
 ])
@@ -215,8 +215,8 @@ def test_cli_bounds_bad_values(args: list, msg: str) -> None:
 
 
 @pytest.mark.parametrize("kw,exc,msg", [
-    (dict(m=-0.2), ValueError, "m must be in (0, inf) kg"),
-    (dict(ke=float("inf")), ValueError, "ke must be in [0, inf) N/m"),
+    (dict(m=-0.2), ValueError, "m must be in [0.0001, 10000] kg"),
+    (dict(ke=float("inf")), ValueError, "ke must be in [0, 1e+09] N/m"),
     (dict(T=2.0), ValueError, "T must be in [1e-06, 1] s"),
     (dict(f0=600.0), ValueError, "f0 must be in (0, 500) Hz"),
     (dict(delay=-1), ValueError, "delay must be in [0, 16] samples"),
@@ -228,3 +228,24 @@ def test_python_rejects_bad_parameters(kw: dict, exc: type, msg: str) -> None:
     p.update(kw)
     with pytest.raises(exc, match=re.escape(msg)):
         stability_bounds(**p)
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_fig5_statements(n: int) -> None:
+    """Fig. 5 (medium device, 1 kHz): the passive range (eq. 11) lies inside the
+    stable range of every environment (passivity implies coupled stability); the
+    spring-damper helps +M beyond the uncoupled range but not -M; a stiff spring
+    brings the -M range down to near the passive one."""
+    from mwidth.passivity import passivity_bounds
+    d = mwidth.device("medium")
+    for f0 in (15.0, 25.0, 60.0):
+        p = passivity_bounds(b=d.b, T=1e-3, n=n, f0=f0)
+        un = stability_bounds(m=d.m, b=d.b, T=1e-3, n=n, f0=f0)
+        sp = stability_bounds(m=d.m, b=d.b, ke=1000.0, T=1e-3, n=n, f0=f0)
+        sd = stability_bounds(m=d.m, b=d.b, be=5.0, ke=1000.0, T=1e-3, n=n, f0=f0)
+        for r in (un, sp, sd):
+            assert r.M_min < p.M_min and p.M_max < r.M_max
+        assert sd.M_max >= un.M_max * (1 - 1e-9)
+        assert -sd.M_min < -un.M_min
+        if f0 <= 25.0:                               # the curves touch near 10-25 Hz
+            assert -sp.M_min < 3 * -p.M_min

@@ -111,6 +111,9 @@ static void test_config(void)
     CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "backend", "can", msg, sizeof msg), -1);
     CHECK(strstr(msg, "one of sim|usb") != NULL);
     CHECK_EQ_INT(mw_rt_config_set(&c, "law", "M", "nan", msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "a\"b", msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "a\nb", msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "/tmp/a ; b.csv", msg, sizeof msg), 0);
     CHECK_EQ_INT(mw_rt_config_set(&c, "device", "m", "", msg, sizeof msg), 0);
     CHECK(isnan(c.m));
     CHECK_EQ_INT(mw_rt_config_parse(&c, "[law]\nn = x\n", 12, msg, sizeof msg), -1);
@@ -206,7 +209,9 @@ static void test_safety(void)
     CHECK_EQ_INT(mw_safety_frame(&s, 3, 2001, 0), MW_EJUMP);
     mw_safety_init(&s, 5.0, 0.5, 1e-3, 1e-6, 3, 200000, 2000000, 3);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.repeated, 0);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.repeated, 1);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
     CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_ESTALE);   /* 3rd repeat */
     CHECK_EQ_INT(mw_safety_frame(&s, 10, 0, MW_IN_ESTOP), MW_ESTOP);
