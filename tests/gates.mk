@@ -24,7 +24,8 @@
 
 GATE_B           ?= $(B)/gates
 GATE_EXTRA_C_SRC ?=
-GATE_C_SRC       ?= $(TEST_C_SRC) $(sort $(wildcard lib/examples/*.c)) $(RT_TEST_SRC) $(GATE_EXTRA_C_SRC)
+GATE_BASE_C_SRC  := $(TEST_C_SRC) $(sort $(wildcard lib/examples/*.c)) $(RT_TEST_SRC)
+GATE_C_SRC       ?= $(GATE_BASE_C_SRC) $(filter-out $(GATE_BASE_C_SRC),$(GATE_EXTRA_C_SRC))
 GATE_DEFS        ?=
 GATE_RUN         := tests/gates/run_programs.sh
 # the daemon's tests (rt/rt.mk): linked with its objects, libusb, libgpiod;
