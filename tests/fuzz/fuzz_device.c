@@ -1,15 +1,19 @@
 /* fuzz_device.c: libFuzzer target for the device and environment checks and
  * presets (eqs. 1 and 8; Tables III and IV), the error strings and
  * mw_param_error_format. Every check must agree with the ranges of device.h
- * (m > 0, b, c >= 0, delta > 0; me, be, ke >= 0; all finite) and name a field
- * that is out of range; a preset is found exactly when its name is one of the
+ * (m in [1e-4, 1e4] kg, b in [0, 1e5] N*s/m, c in [0, 1e4] N, delta in
+ * [1e-12, 1] m; me in [0, 1e4] kg, be in [0, 1e5] N*s/m, ke in [0, 1e9] N/m)
+ * and name a field that is out of range; a preset is found exactly when its name is one of the
  * listed ones, and then passes the check; the formatter never writes past the
  * buffer it is given and always NUL-terminates.
  *
- * Input (fuzz.h decoding): m, b, c = fz_double(-1, 2) [kg, N*s/m, N]; delta =
- * fz_double(1e-9, 1e-3, log) [m]; me, be, ke = fz_double(-1, 1000) [kg, N*s/m,
- * N/m]; a preset index (int8) and a name (length byte, then that many bytes);
- * an error code (int8); a buffer length (byte). */
+ * Input (fuzz.h decoding), log ranges that straddle the valid ones: m =
+ * fz_double(1e-6, 1e6), b = fz_double(1e-3, 1e7), c = fz_double(1e-3, 1e6),
+ * delta = fz_double(1e-14, 10), me = fz_double(1e-3, 1e6), be =
+ * fz_double(1e-3, 1e7), ke = fz_double(1e-2, 1e11) (fz_double's special values
+ * add 0, -0, negatives, NaN and infinities); a preset index (int8) and a name
+ * (length byte, then that many bytes); an error code (int8); a buffer length
+ * (byte). */
 #include "mwidth.h"
 #include "fuzz.h"
 
@@ -48,13 +52,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t name_len, buf_len;
     char *name;
 
-    d.m = fz_double(&in, -1.0, 2.0, 0);
-    d.b = fz_double(&in, -1.0, 2.0, 0);
-    d.c = fz_double(&in, -1.0, 2.0, 0);
-    d.delta = fz_double(&in, 1e-9, 1e-3, 1);
-    v.me = fz_double(&in, -1.0, 1000.0, 0);
-    v.be = fz_double(&in, -1.0, 1000.0, 0);
-    v.ke = fz_double(&in, -1.0, 1000.0, 0);
+    d.m = fz_double(&in, 1e-6, 1e6, 1);
+    d.b = fz_double(&in, 1e-3, 1e7, 1);
+    d.c = fz_double(&in, 1e-3, 1e6, 1);
+    d.delta = fz_double(&in, 1e-14, 10.0, 1);
+    v.me = fz_double(&in, 1e-3, 1e6, 1);
+    v.be = fz_double(&in, 1e-3, 1e7, 1);
+    v.ke = fz_double(&in, 1e-2, 1e11, 1);
     idx = (int)(int8_t)fz_u8(&in);
     name_len = fz_u8(&in) % 24;
     name = malloc(name_len + 1);
@@ -66,8 +70,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     memset(&e, 0, sizeof e);
     rc = mw_device_check(&d, &e);
-    valid = isfinite(d.m) && d.m > 0 && isfinite(d.b) && d.b >= 0 && isfinite(d.c) && d.c >= 0
-            && isfinite(d.delta) && d.delta > 0;
+    valid = d.m >= 1e-4 && d.m <= 1e4 && d.b >= 0.0 && d.b <= 1e5 && d.c >= 0.0 && d.c <= 1e4
+            && d.delta >= 1e-12 && d.delta <= 1.0;
     FZ_REQUIRE(rc == (valid ? MW_OK : MW_EINVAL), "mw_device_check(m=%g b=%g c=%g delta=%g) = %d",
                d.m, d.b, d.c, d.delta, rc);
     if (rc != MW_OK) {
@@ -80,7 +84,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 
     memset(&e, 0, sizeof e);
     rc = mw_env_check(&v, &e);
-    valid = isfinite(v.me) && v.me >= 0 && isfinite(v.be) && v.be >= 0 && isfinite(v.ke) && v.ke >= 0;
+    valid = v.me >= 0.0 && v.me <= 1e4 && v.be >= 0.0 && v.be <= 1e5 && v.ke >= 0.0 && v.ke <= 1e9;
     FZ_REQUIRE(rc == (valid ? MW_OK : MW_EINVAL), "mw_env_check(me=%g be=%g ke=%g) = %d", v.me, v.be, v.ke, rc);
     if (rc != MW_OK) {
         FZ_REQUIRE(one_of(e.field, env_fields, 3), "field %s", e.field ? e.field : "(null)");
