@@ -43,3 +43,41 @@ def test_accuracy_mask() -> None:
     Z = mwidth.closed_loop_impedance(2 * np.pi, M=20 * d.m, m=d.m, b=d.b, T=1e-3, n=2, f0=25.0)
     assert list(ok[:2]) == [True, True]
     assert ok[2] == (abs(Z.imag / (2 * np.pi) / (21 * d.m) - 1) <= 0.1)
+
+
+def test_design_region_boundary_curves() -> None:
+    from mwidth.commands.analyze import design_region, region_bands
+    d = mwidth.device("phantom-l2")
+    f0 = np.array([4.0, 25.0, 90.0])
+    reg = design_region(d, T=1e-3, n=2, delay=0, f_acc=5.0, tol=0.1, f0_grid=f0)
+    for i, f in enumerate(f0):
+        # stable edges: the pole method (way a) over every preset environment, a second method
+        env = [mwidth.environment(e) for e in mwidth.environment_names()]
+        pb = [mwidth.stability_bounds(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=2, f0=f,
+                                      method="poles") for e in env]
+        assert reg["stable_hi"][i] == pytest.approx(min(b.M_max for b in pb), rel=1e-6)
+        assert reg["stable_lo"][i] == pytest.approx(max(b.M_min for b in pb), rel=1e-6)
+        # accuracy edges: eq. 40 evaluated here on either side of each edge, 1e-4 m apart
+        w = 2 * np.pi * 5.0
+        for edge, out in ((reg["acc_hi"][i], +1), (reg["acc_lo"][i], -1)):
+            if edge in (reg["M_hi"], reg["M_lo"]):
+                continue
+            for M, want in ((edge - out * 1e-4 * d.m, True), (edge + out * 1e-4 * d.m, False)):
+                Z = complex(mwidth.closed_loop_impedance(w, M=M, m=d.m, b=d.b, T=1e-3, n=2, f0=f))
+                ok = (d.m + M) > 0 and abs(Z.imag / w / (d.m + M) - 1) <= 0.1 and Z.real >= 0
+                assert ok == want, (f, edge, M)
+        # the dense-grid mask changes exactly once on each side of M = 0, at the edges
+        Ms = np.linspace(reg["M_lo"], reg["M_hi"], 4001)
+        mask = accurate(Ms, f=5.0, tol=0.1, m=d.m, b=d.b, T=1e-3, n=2, f0=f, delay=0)
+        assert np.count_nonzero(np.diff(mask.astype(int))) <= 2
+        inside = Ms[mask]
+        h = Ms[1] - Ms[0]
+        assert inside.min() - h <= reg["acc_lo"][i] <= inside.min() + 1e-12
+        assert inside.max() - 1e-12 <= reg["acc_hi"][i] <= inside.max() + h
+    nq = [mwidth.noise_free_mass(d.c, d.delta, 1e-3, f0=f, n=2) for f in f0]
+    np.testing.assert_allclose(reg["noise_free"], nq, rtol=1e-12)
+    bands = region_bands(reg)
+    lo, hi = bands["accurate"]
+    # the nested bands: accurate inside noise-free inside stable, 25 Hz band as eq. 37/40 say
+    assert np.all(bands["noise_free"][0] >= bands["stable"][0]) and np.all(lo >= bands["noise_free"][0])
+    assert hi[1] == pytest.approx(min(nq[1], reg["acc_hi"][1], reg["stable_hi"][1]))

@@ -62,45 +62,89 @@ def accurate(M: np.ndarray, *, f: float, tol: float, m: float, b: float, T: floa
     return out
 
 
+def _accurate_at(M: float, **kw) -> bool:
+    return bool(accurate(np.array([M]), **kw)[0])
+
+
+def accuracy_edge(M_in: float, M_out: float, iters: int = 24, **kw) -> float:
+    """Bisection in M between an accurate M_in and M_out (eq. 40 criterion of
+    accurate()); returns M_out itself when it is accurate (the edge lies beyond)."""
+    if _accurate_at(M_out, **kw):
+        return M_out
+    for _ in range(iters):
+        mid = 0.5 * (M_in + M_out)
+        if _accurate_at(mid, **kw):
+            M_in = mid
+        else:
+            M_out = mid
+    return 0.5 * (M_in + M_out)
+
+
 def design_region(dev, *, T: float, n: int, delay: int, f_acc: float, tol: float,
-                  f0_grid: Optional[np.ndarray] = None, nM: int = 161) -> dict[str, Any]:
-    """On an (f0, M) grid: masks stable (all preset environments), noise-free and accurate."""
-    f0s = np.geomspace(2.0, min(200.0, 0.45 / T), 40) if f0_grid is None else f0_grid
-    Mlim = 0.0
-    stab = []
-    for f0 in f0s:
+                  f0_grid: Optional[np.ndarray] = None, n_f0: int = 240) -> dict[str, Any]:
+    """Boundary curves of the design region in the (f0 [Hz], M [kg]) plane, per cut-off
+    of a log grid (2 Hz .. min(200 Hz, 0.45/T)): ``stable_lo``/``stable_hi`` =
+    max M_min / min M_max over every preset environment (eq. 21), ``noise_free`` = the
+    eq. 37 bound |M| <= M_q, and ``acc_lo``/``acc_hi`` the accuracy edges (eq. 40,
+    accurate() at f_acc) by bisection in M from M = 0 out to the plot window
+    [``M_lo``, ``M_hi``] = [-min(2m, |M_min|max), min(20m, M_max max)]; the accurate
+    set is taken as the interval around M = 0 (nan where M = 0 itself is not accurate)."""
+    f0s = np.geomspace(2.0, min(200.0, 0.45 / T), n_f0) if f0_grid is None else np.asarray(f0_grid, float)
+    envs = [environment(en) for en in environment_names()]
+    lo_s, hi_s, nq = np.empty(len(f0s)), np.empty(len(f0s)), np.empty(len(f0s))
+    for i, f0 in enumerate(f0s):
         lo, hi = -np.inf, np.inf
-        for en in environment_names():
-            e = environment(en)
+        for e in envs:
             r = stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, T=T, n=n, f0=float(f0), delay=delay)
             lo, hi = max(lo, r.M_min), min(hi, r.M_max)
-        stab.append((lo, hi))
-        Mlim = max(Mlim, hi, -lo)
-    Ms = np.linspace(-min(Mlim, 2 * dev.m), min(Mlim, 20 * dev.m), nM)
-    S = np.array([(Ms > lo) & (Ms < hi) for lo, hi in stab])
-    Nq = np.array([np.abs(Ms) <= noise_free_mass(dev.c, dev.delta, T, f0=float(f0), n=n) for f0 in f0s])
-    A = np.array([accurate(Ms, f=f_acc, tol=tol, m=dev.m, b=dev.b, T=T, n=n, f0=float(f0), delay=delay)
-                  for f0 in f0s])
-    return {"f0": f0s, "M": Ms, "stable": S, "noise_free": Nq, "accurate": A}
+        lo_s[i], hi_s[i] = lo, hi
+        nq[i] = noise_free_mass(dev.c, dev.delta, T, f0=float(f0), n=n)
+    M_hi = min(20 * dev.m, float(np.max(hi_s))) if np.all(hi_s > 0) else 20 * dev.m
+    M_lo = -min(2 * dev.m, float(np.max(-lo_s)))
+    acc_lo, acc_hi = np.full(len(f0s), np.nan), np.full(len(f0s), np.nan)
+    for i, f0 in enumerate(f0s):
+        kw = dict(f=f_acc, tol=tol, m=dev.m, b=dev.b, T=T, n=n, f0=float(f0), delay=delay)
+        if not _accurate_at(0.0, **kw):
+            continue
+        # m + M > 0 is required: the lower search ends just above -m
+        acc_lo[i] = accuracy_edge(0.0, max(M_lo, -dev.m * (1 - 1e-9)), **kw)
+        acc_hi[i] = accuracy_edge(0.0, M_hi, **kw)
+    return {"f0": f0s, "stable_lo": lo_s, "stable_hi": hi_s, "noise_free": nq,
+            "acc_lo": acc_lo, "acc_hi": acc_hi, "M_lo": M_lo, "M_hi": M_hi}
+
+
+def region_bands(reg: dict[str, Any]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """(lower, upper) M [kg] per f0 of the three nested regions, clipped to the plot
+    window: stable; stable and noise-free; stable, noise-free and accurate."""
+    lo = np.clip(reg["stable_lo"], reg["M_lo"], reg["M_hi"])
+    hi = np.clip(reg["stable_hi"], reg["M_lo"], reg["M_hi"])
+    nlo, nhi = np.maximum(lo, -reg["noise_free"]), np.minimum(hi, reg["noise_free"])
+    alo = np.maximum(nlo, np.where(np.isnan(reg["acc_lo"]), np.inf, reg["acc_lo"]))
+    ahi = np.minimum(nhi, np.where(np.isnan(reg["acc_hi"]), -np.inf, reg["acc_hi"]))
+    return {"stable": (lo, hi), "noise_free": (nlo, nhi), "accurate": (alo, ahi)}
 
 
 def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) -> None:
     from ..figures import pyplot
     plt = pyplot()
-    f0, M = reg["f0"], reg["M"]
-    S, N, A = reg["stable"], reg["noise_free"], reg["accurate"]
+    f0 = reg["f0"]
+    bands = region_bands(reg)
     fig, ax = plt.subplots(figsize=(7.5, 5))
-    X, Y = np.meshgrid(f0, M, indexing="ij")
-    ax.contourf(X, Y / dev.m, S.astype(float), levels=[0.5, 1.5], colors=["#cde"], alpha=0.8)
-    ax.contourf(X, Y / dev.m, (S & N).astype(float), levels=[0.5, 1.5], colors=["#9c9"], alpha=0.8)
-    ax.contourf(X, Y / dev.m, (S & N & A).astype(float), levels=[0.5, 1.5], colors=["#3a3"], alpha=0.9)
+    styles = {"stable": ("#cde", 0.8, "stable, every preset environment (eq. 21)"),
+              "noise_free": ("#9c9", 0.8, "and noise-free (eq. 37)"),
+              "accurate": ("#3a3", 0.9, "and accurate (eq. 40)")}
+    for key, (color, alpha, label) in styles.items():
+        lo, hi = bands[key]
+        ax.fill_between(f0, lo / dev.m, hi / dev.m, where=hi > lo, interpolate=True,
+                        color=color, alpha=alpha, lw=0, label=label)
+    ax.plot(f0, np.clip(reg["stable_hi"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
+    ax.plot(f0, np.clip(reg["stable_lo"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
     ax.axvline(f0_sel, color="k", ls=":", lw=1)
     ax.axhline(0, color="k", lw=0.5)
-    from matplotlib.patches import Patch
-    ax.legend(handles=[Patch(color="#cde", label="stable, every preset environment (eq. 21)"),
-                       Patch(color="#9c9", label="and noise-free (eq. 37)"),
-                       Patch(color="#3a3", label="and accurate (eq. 40)")], fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="upper right")
     ax.set_xscale("log")
+    ax.set_xlim(f0[0], f0[-1])
+    ax.set_ylim(reg["M_lo"] / dev.m, reg["M_hi"] / dev.m)
     ax.set_xlabel("filter cut-off f0 [Hz]")
     ax.set_ylabel("virtual mass M / m")
     ax.set_title(title, fontsize=9)
