@@ -9,6 +9,7 @@ MW_API void mw_detector_default(mw_detector *det)
     det->window_s = 0.5;
     det->growth = 1.0;
     det->min_reversals = 4;
+    det->quantum = 0.0;
 }
 
 static int check_det(const mw_detector *det, mw_param_error *err)
@@ -18,7 +19,30 @@ static int check_det(const mw_detector *det, mw_param_error *err)
         rc = mw__check_range(err, "growth", "", det->growth, 0.0, HUGE_VAL, 1, 1);
     if (rc == MW_OK)
         rc = mw__check_range(err, "min_reversals", "", (double)det->min_reversals, 1.0, 1e9, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "quantum", "m", det->quantum, 0.0, 1.0, 0, 0);
     return rc;
+}
+
+/* max |x[i] - mean(x[i-h .. i+h])| over i in [lo+h, hi-h): the oscillation
+ * envelope about the local (centred moving) mean, which removes a drift of the
+ * position up to its curvature x'' h^2 / 6; sums are taken relative to x[lo] */
+static double envelope(const double *x, size_t lo, size_t hi, size_t h)
+{
+    double s = 0.0, best = 0.0, x0 = x[lo];
+    size_t i, span = 2 * h + 1;
+    if (hi - lo < span)
+        return 0.0;
+    for (i = lo; i < lo + span; i++)
+        s += x[i] - x0;
+    for (i = lo + h; ; i++) {
+        double d = fabs((x[i] - x0) - s / (double)span);
+        best = d > best ? d : best;
+        if (i + h + 1 >= hi)
+            break;
+        s += (x[i + h + 1] - x0) - (x[i - h] - x0);
+    }
+    return best;
 }
 
 static double ptp(const double *a, size_t lo, size_t hi)
@@ -36,7 +60,7 @@ MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const
                        const unsigned char *flags, size_t n, size_t i_end, int diverged,
                        mw_response *res, mw_param_error *err)
 {
-    size_t w, lo, i;
+    size_t w, h, lo, i;
     int rc = check_det(det, err), last = 0;
     if (rc == MW_OK)
         rc = mw__check_range(err, "T", "s", T, MW_T_MIN, MW_T_MAX, 0, 0);
@@ -45,8 +69,10 @@ MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const
     w = (size_t)(det->window_s / T + 0.5);
     if (w < 2)
         w = 2;
+    h = w / 8 > 0 ? w / 8 : 1;
     res->diverged = diverged ? 1 : 0;
     res->ptp_first = res->ptp_last = 0.0;
+    res->env_first = res->env_last = 0.0;
     res->saturated_last = 0;
     res->reversals = 0;
     res->freq_hz = 0.0;
@@ -60,6 +86,8 @@ MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const
     lo = n - w;
     res->ptp_first = ptp(F_a, i_end, i_end + w);
     res->ptp_last = ptp(F_a, lo, n);
+    res->env_first = envelope(xq, i_end, i_end + w, h);
+    res->env_last = envelope(xq, lo, n, h);
     res->amp_m = 0.5 * ptp(xq, lo, n);
     for (i = lo; i < n; i++)
         if (flags[i] & MW_SIM_SATURATED)
@@ -74,7 +102,8 @@ MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const
         }
     }
     res->freq_hz = (double)res->reversals / (2.0 * (double)w * T);
-    if (res->saturated_last || res->ptp_last > det->growth * res->ptp_first)
+    if (res->saturated_last
+        || res->env_last > det->growth * res->env_first + 2.0 * det->quantum)
         res->cls = MW_RESP_UNSTABLE;
     else if (res->reversals >= det->min_reversals)
         res->cls = MW_RESP_LIMIT_CYCLE;
@@ -108,6 +137,7 @@ MW_API int mw_sweep(const mw_sweep_config *cfg, double *xq_work, double *Fa_work
                     mw_sweep_result *res, mw_param_error *err)
 {
     mw_sim_config sc = cfg->sim;
+    mw_detector det;
     mw_sim_out out = { 0, 0, 0, 0, 0, 0, 0 };
     size_t n = mw_sweep_samples(cfg), i_end, k;
     double T = cfg->sim.plant.T;
@@ -123,6 +153,9 @@ MW_API int mw_sweep(const mw_sweep_config *cfg, double *xq_work, double *Fa_work
         rc = mw__check_range(err, "duration", "s", cfg->duration, 0.0, 1e5, 1, 0);
     if (rc == MW_OK)
         rc = check_det(&cfg->det, err);
+    det = cfg->det;
+    if (det.quantum == 0.0 && sc.quantize)
+        det.quantum = sc.plant.dev.delta;
     if (rc == MW_OK && sc.exc.kind != MW_EXC_IMPULSE)
         rc = mw__param_fail(err, "kind", "the sweep excitation must be an impulse", (double)sc.exc.kind);
     if (rc == MW_OK)
@@ -143,7 +176,7 @@ MW_API int mw_sweep(const mw_sweep_config *cfg, double *xq_work, double *Fa_work
         rc = mw_simulate(&sc, n, &out, &done, err);
         if (rc != MW_OK && rc != MW_EDIVERGED)
             return rc;
-        rc = mw_classify(&cfg->det, T, xq_work, Fa_work, flags_work, done, i_end,
+        rc = mw_classify(&det, T, xq_work, Fa_work, flags_work, done, i_end,
                          rc == MW_EDIVERGED, &r, err);
         if (rc != MW_OK)
             return rc;

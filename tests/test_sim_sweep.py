@@ -134,6 +134,33 @@ def test_bibo_with_friction_and_quantization_stays_bounded() -> None:
         assert np.abs(r.x[-1000:]).max() < 0.02 / 500.0 * 5 + 0.11 / 500.0 + 10 * 52.5e-6
 
 
+@pytest.mark.parametrize("f0,c", [(15.0, 0.11), (30.0, 0.11), (30.0, 0.0), (50.0, 0.0)])
+def test_sweep_n1_quantized_matches_the_bound(f0: float, c: float) -> None:
+    """n = 1 with the encoder: one count is a force step of M (1-a) delta / T^2 (5.4 N at
+    M = 0.6 kg, 30 Hz), so the actuator force never decays although the loop is stable.
+    The position-envelope criterion (sweep.h) puts the first unstable step within one
+    step of the linear bound (numpy poles here); F_max = 1 kN keeps the law's saturation
+    rule, which stays in force, from firing on those steps."""
+    m, b, delta = 0.094, 0.13, 52.5e-6
+    kw = dict(m=m, b=b, me=0.0, be=0.0, ke=0.0, n=1, f0=f0)
+    Mstar = numpy_bound(+1, **kw)
+    assert stability_bounds(**kw, T=T).M_max == pytest.approx(Mstar, rel=1e-6)
+    a = math.exp(-2 * math.pi * f0 * T)
+    assert 0.6 * (1 - a) * delta / T**2 == pytest.approx(5.4 if f0 == 30.0 else 0.6 * (1 - a) * 52.5, rel=0.01)
+    step = Mstar / 37.3
+    s = m_sweep(M_step=step, M_limit=2 * Mstar, c=c, delta=delta, F_max=1e3, duration=3.0, **kw)
+    assert s.M_unstable is not None
+    assert abs(s.M_unstable - Mstar) < step
+    assert all(r.cls != "unstable" for r in s.responses[:-1])
+    if c == 0.0:
+        # without friction the body drifts across counts after the impulse: the former
+        # force criterion (ptp F_a, last window > first) fired inside the range (measured
+        # at 0.65-0.8 M_max), the position envelope stays below 2 counts there
+        fa_rule = [(M, r) for M, r in zip(s.M, s.responses) if r.ptp_last > r.ptp_first]
+        assert fa_rule and fa_rule[0][0] < 0.85 * Mstar
+        assert fa_rule[0][1].env_last < 2 * delta
+
+
 @pytest.mark.parametrize("n,f0", [(1, 15.0), (2, 15.0), (2, 30.0), (3, 30.0)])
 def test_no_sustained_oscillation_inside_eq37_region(n: int, f0: float) -> None:
     m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6

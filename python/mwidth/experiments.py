@@ -22,8 +22,9 @@ CLASSES = {0: "quiet", 1: "limit_cycle", 2: "unstable"}
 class Response:
     """Detector result for one run (sweep.h): cls 'quiet' | 'limit_cycle' |
     'unstable', F_a peak-to-peak in the first / last window [N], saturation in
-    the last window, encoder reversals there, their frequency [Hz] and half
-    the x_q peak-to-peak [m]."""
+    the last window, encoder reversals there, their frequency [Hz], half
+    the x_q peak-to-peak [m], and the x_q oscillation envelopes about the local
+    mean in the first / last window [m] (the growth criterion)."""
     cls: str
     diverged: bool
     ptp_first: float
@@ -32,15 +33,19 @@ class Response:
     reversals: int
     freq_hz: float
     amp_m: float
+    env_first: float = 0.0
+    env_last: float = 0.0
 
 
 def _resp(r: Any) -> Response:
     return Response(CLASSES[int(r.cls)], bool(r.diverged), float(r.ptp_first), float(r.ptp_last),
-                    bool(r.saturated_last), int(r.reversals), float(r.freq_hz), float(r.amp_m))
+                    bool(r.saturated_last), int(r.reversals), float(r.freq_hz), float(r.amp_m),
+                    float(r.env_first), float(r.env_last))
 
 
-def _detector(window_s: float, growth: float, min_reversals: int) -> Any:
+def _detector(window_s: float, growth: float, min_reversals: int, quantum: float = 0.0) -> Any:
     d = ffi.new("mw_detector *")
+    d.quantum = as_float("quantum", quantum)
     d.window_s = as_float("window_s", window_s)
     d.growth = as_float("growth", growth)
     d.min_reversals = as_int("min_reversals", min_reversals)
@@ -48,15 +53,16 @@ def _detector(window_s: float, growth: float, min_reversals: int) -> Any:
 
 
 def classify(result: Any, *, impulse_end: float, window_s: float = 0.5, growth: float = 1.0,
-             min_reversals: int = 4) -> Response:
-    """Classify a ``SimResult`` whose impulse ended at impulse_end [s] (sweep.h detectors)."""
+             min_reversals: int = 4, quantum: float = 0.0) -> Response:
+    """Classify a ``SimResult`` whose impulse ended at impulse_end [s] (sweep.h detectors);
+    quantum [m] is the resolution of its x_q (the encoder delta of a quantized run, 0 if not)."""
     T = float(result.t[1] - result.t[0]) if result.t.size > 1 else 1e-3
     xq = np.ascontiguousarray(result.xq)
     fa = np.ascontiguousarray(result.F_a)
     fl = np.ascontiguousarray(result.flags)
     out = ffi.new("mw_response *")
     perr = new_param_error()
-    check(lib.mw_classify(_detector(window_s, growth, min_reversals), T, ffi.from_buffer("double[]", xq),
+    check(lib.mw_classify(_detector(window_s, growth, min_reversals, quantum), T, ffi.from_buffer("double[]", xq),
                           ffi.from_buffer("double[]", fa), ffi.from_buffer("unsigned char[]", fl), xq.size,
                           int(np.ceil(impulse_end / T - 1e-9)), 1 if result.diverged_at is not None else 0,
                           out, perr), "classify", perr)

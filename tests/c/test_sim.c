@@ -330,10 +330,32 @@ static void test_classify(void)
     CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
     CHECK_EQ_INT(r.cls, MW_RESP_QUIET);
     CHECK_EQ_INT(r.reversals, 0);
-    for (i = 0; i < N; i++)                  /* growing: last window larger than the first */
+    for (i = 0; i < N; i++)                  /* a growing force alone (encoder still) is not growth */
         Fa[i] = exp(+1.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
     CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK_EQ_INT(r.cls, MW_RESP_QUIET);
+    CHECK_CLOSE(r.env_last, 0.0, 0.0);
+    for (i = 0; i < N; i++)                  /* growing 30 Hz position on a drift: unstable */
+        xq[i] = 1e-3 * (1.0 - exp(-1.0 * i * T))
+                + 1e-5 * exp(+1.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
     CHECK_EQ_INT(r.cls, MW_RESP_UNSTABLE);
+    /* the envelopes follow the amplitude: 30 Hz averages out of the 125-sample
+     * mean to |sinc| < 0.03, so env ~ 1e-5 e^t at the window's largest peak */
+    CHECK(r.env_first > 0.95e-5 * exp(0.010) && r.env_first < 1.08e-5 * exp(0.448));
+    CHECK(r.env_last > 0.95e-5 * exp(1.500) && r.env_last < 1.08e-5 * exp(1.938));
+    for (i = 0; i < N; i++)                  /* the same but decaying: not growth */
+        xq[i] = 1e-3 * (1.0 - exp(-1.0 * i * T))
+                + 1e-5 * exp(-1.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK(r.cls != MW_RESP_UNSTABLE);
+    for (i = 0; i < N; i++)                  /* a quantized drift (a staircase of 1 um counts): quiet */
+        xq[i] = 1e-6 * floor(1e-3 * (1.0 - exp(-1.0 * i * T)) / 1e-6);
+    det.quantum = 1e-6;
+    CHECK_EQ_INT(mw_classify(&det, T, xq, Fa, fl, N, 10, 0, &r, NULL), MW_OK);
+    CHECK(r.env_last < 1e-6);                /* the staircase residual: below one count */
+    CHECK_EQ_INT(r.cls, MW_RESP_QUIET);
+    det.quantum = 0.0;
     for (i = 0; i < N; i++) {                /* bounded 20 Hz toggling of one count: a limit cycle */
         Fa[i] = exp(-3.0 * i * T) * sin(2 * 3.14159265358979323846 * 30.0 * i * T);
         xq[i] = ((i / 25) % 2) ? 8 * d : 7 * d;   /* period 50 samples: 2 reversals per 50 ms */

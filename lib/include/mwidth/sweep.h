@@ -5,8 +5,20 @@
  *
  *   UNSTABLE ("growing oscillation", Sec. VII-A): the run diverged (|x| or |v|
  *     bound), or the force was saturated somewhere in the last window, or the
- *     peak-to-peak actuator force in the last window exceeds growth x the one
- *     in the first window after the impulse (growth = 1: not decaying at all).
+ *     oscillation envelope of the encoder position in the last window exceeds
+ *     growth x the one in the first window after the impulse (growth = 1: not
+ *     decaying at all). The envelope of a window is max |x_q(i) - mean| with
+ *     the mean centred on i over 2h + 1 samples, h = window / 8 (samples
+ *     within h of the window's edges are not evaluated): the drift of a free
+ *     body after the impulse is removed (to its curvature x'' h^2 / 6), and the
+ *     ratio of the two envelopes of a growing or decaying sinusoid is that of
+ *     its amplitudes whatever its frequency. The position, not the force, is
+ *     compared: with n = 1 one encoder count is a force step of
+ *     M (1 - a) delta / T^2 (about 5 N at M = 0.6 kg, 30 Hz), so the force of a
+ *     drift across counts does not decay although the loop is stable. A
+ *     record quantized to `quantum` (the encoder delta) has a staircase
+ *     residual below one quantum whatever its drift, so growth counts only
+ *     when env_last also exceeds 2 quantum.
  *   LIMIT_CYCLE ("sustained bounded oscillation", Sec. VII-B): not unstable,
  *     and the encoder count still reverses direction at least min_reversals
  *     times in the last window (a drift without oscillation has none; a body
@@ -32,20 +44,24 @@ extern "C" {
 
 typedef struct mw_detector {
     double window_s;       /* window length [s] > 0 (default 0.5 s) */
-    double growth;         /* UNSTABLE if ptp(F_a, last) > growth * ptp(F_a, first); > 0 (default 1) */
+    double growth;         /* UNSTABLE if env_last > growth * env_first (x_q envelopes); > 0 (default 1) */
     int    min_reversals;  /* LIMIT_CYCLE if >= this many count reversals in the last window, >= 1 (default 4) */
+    double quantum;        /* position resolution of x_q [m], 0..1 (default 0: unquantized); mw_sweep
+                            * uses the encoder delta when this is 0 and the run quantizes */
 } mw_detector;
 
 typedef struct mw_response {
     int    cls;            /* MW_RESP_* */
     int    diverged;       /* 1 if the run hit the |x|/|v| bound */
     double ptp_first;      /* peak-to-peak F_a in the first window [N] */
-    double ptp_last;       /* peak-to-peak F_a in the last window [N] */
+    double ptp_last;       /* peak-to-peak F_a in the last window [N] (reported, not a criterion) */
     int    saturated_last; /* 1 if any sample of the last window saturated */
     int    reversals;      /* encoder-count direction reversals in the last window */
     double freq_hz;        /* oscillation frequency in the last window: reversals / (2 window) [Hz],
                             * within 1 / (2 window) of the true one (window edges) */
     double amp_m;          /* half the peak-to-peak x_q in the last window [m] */
+    double env_first;      /* x_q oscillation envelope about its local mean, first window [m] */
+    double env_last;       /* the same in the last window [m] */
 } mw_response;
 
 typedef struct mw_sweep_config {

@@ -1,10 +1,10 @@
 #define MW_RESP_QUIET 0
 #define MW_RESP_LIMIT_CYCLE 1
 #define MW_RESP_UNSTABLE 2
-typedef struct mw_detector { double window_s; double growth; int min_reversals; } mw_detector;
+typedef struct mw_detector { double window_s; double growth; int min_reversals; double quantum; } mw_detector;
 typedef struct mw_response {
     int cls; int diverged; double ptp_first; double ptp_last; int saturated_last; int reversals;
-    double freq_hz; double amp_m;
+    double freq_hz; double amp_m; double env_first; double env_last;
 } mw_response;
 typedef struct mw_sweep_config {
     mw_sim_config sim; double M_step; double M_limit; double duration; mw_detector det; int stop_at_unstable;

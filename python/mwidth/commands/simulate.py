@@ -71,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
            "saturated_samples": int(r.saturated.sum()), "stuck_fraction": float(r.stuck.mean()),
            "x_final": float(r.x[-1]), "csv": args.csv, "response": None}
     if isinstance(exc, Impulse) and args.duration >= exc.t_start + exc.width + 1.0:
-        resp = classify(r, impulse_end=exc.t_start + exc.width)    # sweep.h detectors, 0.5 s windows
+        resp = classify(r, impulse_end=exc.t_start + exc.width,     # sweep.h detectors, 0.5 s windows
+                        quantum=0.0 if args.no_quantize else dev.delta)
         out["response"] = {"class": resp.cls, "reversals": resp.reversals, "freq_hz": resp.freq_hz,
                            "amp_m": resp.amp_m}
     text = (f"{n} samples ({n * args.T:g} s)" + (f", DIVERGED at sample {r.diverged_at}" if r.diverged_at else "")
