@@ -4,6 +4,7 @@ numpy and versus mw_stability_bounds; BIBO with quantization; the eq. (37)
 noise-free region; limit cycles versus the describing function (eq. 26-28)."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ from scipy.signal import cont2discrete
 
 from mwidth import noise_free_mass
 from mwidth.experiments import classify, m_sweep
+from mwidth.limitcycle import limit_cycle
 from mwidth.sim import Impulse, simulate
 from mwidth.stability import loop_response, stability_bounds
 
@@ -206,10 +208,25 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
     M_max = stability_bounds(**kw, T=T).M_max
     for frac in (0.5, 0.7):
         M = frac * M_max
-        f_d, A_d = df_prediction(M, ld, 0.999 * math.pi / T)
+        # the library's prediction on the sampled loop (quantizer before the law) and on
+        # the paper's continuous model, eq. (23)
+        lc_d = limit_cycle(M=M, delta=delta, **kw, T=T, model="discrete")
+        lc_c = limit_cycle(M=M, delta=delta, **kw, T=T, model="continuous")
+        assert lc_d.limit_cycle
+        f_d, A_d = lc_d.frequency_hz, lc_d.A
+        # the continuous model's own stable range is narrower (its M_max is below 0.7 of the
+        # discrete one at n = 3, 15 Hz): past it the library reports no cycle, and the
+        # harmonic balance is taken here on Lbar(jw) of eq. (23) at its phase crossover
+        Mc = stability_bounds(**kw, T=T, model="continuous").M_max
+        assert lc_c.limit_cycle == (M < Mc)
         f_c, A_c = df_prediction(M, lc, 0.999 * math.pi / T)
+        if lc_c.limit_cycle:
+            assert lc_c.frequency_hz == pytest.approx(f_c, rel=1e-6) and lc_c.A == pytest.approx(A_c, rel=1e-6)
+        # the same harmonic balance written here in numpy on Lbar(e^{jwT})
+        f_np, A_np = df_prediction(M, ld, 0.999 * math.pi / T)
+        assert f_d == pytest.approx(f_np, rel=1e-6) and A_d == pytest.approx(A_np, rel=1e-6)
         r = simulate(**kw, c=0.0, M=M, excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
-        resp = classify(r, impulse_end=0.012)
+        resp = classify(r, impulse_end=0.012, quantum=delta)
         assert resp.cls == "limit_cycle"
         x = r.x[-2048:] - r.x[-2048:].mean()
         spec = np.abs(np.fft.rfft(x * np.hanning(x.size)))
@@ -220,13 +237,28 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
         # predicts a frequency 10-25 % too low and an amplitude 25-45 % too high
         assert f_sim == pytest.approx(f_d, rel=0.05)
         assert A_sim == pytest.approx(A_d, rel=0.10)
+        assert lc_d.amplitude_m == pytest.approx(A_d * delta, rel=1e-15)
         assert 0.75 * f_sim < f_c < 0.92 * f_sim
         assert 1.2 * A_sim < A_c < 1.5 * A_sim
         assert A_sim < 1.0                                 # the stable small-amplitude branch
 
 
+def test_cli_limit_cycle_discrete_model() -> None:
+    from cli_inproc import run_cli
+    kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=4, f0=20.0)
+    M = 0.5 * stability_bounds(**kw, T=T).M_max
+    r = run_cli("limit-cycle", "--m", "0.094", "--b", "0.13", "--me", "0.2", "--be", "5", "--ke", "500",
+                "--n", "4", "--f0", "20", "--T", "1e-3", "--M", repr(M), "--delta", "52.5e-6",
+                "--model", "discrete", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    f_np, A_np = df_prediction(M, lambda w: discrete_lbar(w, **kw), 0.999 * math.pi / T)
+    assert out["model"] == "discrete" and out["limit_cycle"] is True
+    assert out["frequency_hz"] == pytest.approx(f_np, rel=1e-6)
+    assert out["amplitude_m"] == pytest.approx(A_np * 52.5e-6, rel=1e-6)
+
+
 def test_cli_sweep_matches_the_analysis() -> None:
-    import json
     import subprocess
     import sys
     kw = dict(m=0.094, b=0.13, n=4, f0=30.0)

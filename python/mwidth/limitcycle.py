@@ -44,7 +44,10 @@ def limit_cycle(*, M: float, delta: float, m: float, b: float, me: float = 0.0, 
                 ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
                 w0: Optional[float] = None, delay: int = 0, model: str = "continuous") -> LimitCycle:
     """Eqs. (27)-(28) for virtual mass M [kg] and encoder resolution delta [m].
-    The paper's Sec. V-A uses the continuous model (default)."""
+    model="continuous" (default) is the paper's Sec. V-A (Lbar(jw), eq. 23);
+    model="discrete" balances the sampled loop, quantizer before the law, on
+    Lbar(e^{jwT}) of eq. (22): it matches the hybrid simulation within 5 % in
+    frequency and 10 % in amplitude (tests/test_sim_sweep.py)."""
     dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
     out = ffi.new("mw_limit_cycle *")
     perr = new_param_error()

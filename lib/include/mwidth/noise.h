@@ -11,6 +11,13 @@
  * largest amplitude, at the crossover that limits stability (omega_star). For M
  * outside the stable range the loop diverges (no stable cycle is reported).
  * Coulomb friction is not in eq. 27 (see norm.h, eq. 37, for its bound).
+ * model: MW_MODEL_CONTINUOUS is the paper's Sec. V-A form, Lbar(jw) of eq. 23;
+ * MW_MODEL_DISCRETE balances the sampled loop, where the quantizer sits before
+ * the law: x(t_k) -> N(A) -> M D(z) H(z)^n z^-k -> ZOH -> G, i.e.
+ * Lbar(e^{jwT}) of eq. 22 (0 < w <= pi/T). On the hybrid simulation (c = 0,
+ * the medium environment, n = 3-4, 0.5-0.7 M_max) the discrete form predicts
+ * the limit-cycle frequency within 5 % and its amplitude within 10 %; the
+ * continuous one is 10-25 % low in frequency and 25-45 % high in amplitude.
  * Units: delta [m], amplitude [m], frequency [Hz], omega [rad/s], M [kg]. */
 #ifndef MWIDTH_NOISE_H
 #define MWIDTH_NOISE_H

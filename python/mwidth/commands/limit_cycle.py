@@ -19,7 +19,8 @@ def register(sub) -> None:
     add_env(p)
     add_controller(p)
     p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
-                   help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (eq. 22)")
+                   help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (the sampled "
+                        "loop, eq. 22: quantizer before the law; closest to the simulated cycles)")
     p.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg]")
     p.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
     add_json(p)
