@@ -259,7 +259,7 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
                                int model, mw_bounds *out, mw_param_error *err)
 {
     mw__loopfn L, P;
-    int rc = mw__loop_build(dev, env, loop, model, &L, err), st1 = 1, st2 = 1;
+    int rc = mw__loop_build(dev, env, loop, model, &L, err), st1 = 1, st2 = 1, st3 = 0;
     if (rc != MW_OK)
         return rc;
     if (L.marginal) {
@@ -268,10 +268,20 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
     }
     crossings(&L, out);
     pole_model(&L, &P);
+    /* inside: stable at 0.999 of each finite bound (no missed crossing below
+     * it); outside: unstable at 1.001 (the crossing found is a real boundary) */
     if (MW_FINITE(out->M_max))
         rc = is_stable(&P, 0.999 * out->M_max, &st1);
     if (rc == MW_OK && MW_FINITE(out->M_min))
         rc = is_stable(&P, 0.999 * out->M_min, &st2);
+    if (rc == MW_OK && st1 && st2 && MW_FINITE(out->M_max)) {
+        rc = is_stable(&P, 1.001 * out->M_max, &st3);
+        st1 = !st3;
+    }
+    if (rc == MW_OK && st1 && st2 && MW_FINITE(out->M_min)) {
+        rc = is_stable(&P, 1.001 * out->M_min, &st3);
+        st2 = !st3;
+    }
     if (rc != MW_OK || !st1 || !st2)
         return mw_stability_bounds_poles(dev, env, loop, model, out, err);
     return MW_OK;

@@ -49,9 +49,11 @@ typedef struct mw_bounds {
 int mw_loop_check(const mw_loop *loop, mw_param_error *err);
 
 /* The stability boundary (eq. 21): the real-axis crossings of M Lbar (phase
- * crossovers, way b below), then confirmed by the closed-loop pole radius just
- * inside both bounds (way a); if that confirmation fails (a crossing the
- * frequency scan missed) the result is the pole-radius bisection of way a.
+ * crossovers, way b below), then confirmed by the closed-loop poles (way a):
+ * stable at 0.999 x and unstable at 1.001 x each finite bound. If either fails
+ * (a pair of crossings closer than the scan's ~0.7 % step, as a lightly damped
+ * environment resonance with delay gives, or a crossing that does not bound
+ * the range) the result is the pole-radius bisection of way a.
  * The open loop must be strictly stable at M = 0: with b + be = 0 and ke > 0
  * (an undamped spring-mass) there is no stable interval and the result is
  * M_min = M_max = 0 with both omega_star NAN. model: MW_MODEL_DISCRETE or
