@@ -27,13 +27,37 @@ static void bounds_marginal(mw_bounds *b)
 
 /* ---- way b: real-axis crossings --------------------------------------- */
 
-static void consider(mw_bounds *b, const mw__loopfn *L, double w)
+/* where crossings go: the bounds, and optionally a list of every crossing */
+typedef struct xsink {
+    mw_bounds *b;
+    double *w, *M;
+    int *dir, max, count, rec;   /* rec: list crossings (first max of them), count all */
+} xsink;
+
+/* sign of d Im Lbar / dw at w (central difference, 1e-6 relative) */
+static int im_slope(const mw__loopfn *L, double w)
 {
+    double h = 1e-6 * w;
+    double d = cimag(mw__loop_eval(L, w + h)) - cimag(mw__loop_eval(L, w - h));
+    return d > 0.0 ? 1 : (d < 0.0 ? -1 : 0);
+}
+
+static void consider(xsink *k, const mw__loopfn *L, double w)
+{
+    mw_bounds *b = k->b;
     double complex v = mw__loop_eval(L, w);
     double re = creal(v), M;
     if (!(re != 0.0) || !MW_FINITE(re))
         return;
     M = -1.0 / re;
+    if (k->rec && w > 0.0 && (L->model != MW_MODEL_DISCRETE || w < MW_PI / L->T)) {
+        if (k->count < k->max) {
+            k->w[k->count] = w;
+            k->M[k->count] = M;
+            k->dir[k->count] = im_slope(L, w);
+        }
+        k->count++;
+    }
     if (M > 0.0 && M < b->M_max) {
         b->M_max = M; b->omega_star_pos = w;
     } else if (M < 0.0 && M > b->M_min) {
@@ -58,7 +82,7 @@ static double refine(const mw__loopfn *L, double wa, double fa, double wb)
     return 0.5 * (wa + wb);
 }
 
-static void scan_step(mw_bounds *b, const mw__loopfn *L, double *wp, double *fp, double w)
+static void scan_step(xsink *b, const mw__loopfn *L, double *wp, double *fp, double w)
 {
     double f = cimag(mw__loop_eval(L, w));
     if (f == 0.0)
@@ -80,11 +104,11 @@ static double lowest_frequency(const mw__loopfn *L)
     return w;
 }
 
-static void crossings(const mw__loopfn *L, mw_bounds *b)
+static void crossings(const mw__loopfn *L, xsink *b)
 {
     double wlo = lowest_frequency(L), wp = wlo, fp, ratio;
     int i;
-    bounds_unset(b);
+    bounds_unset(b->b);
     consider(b, L, 0.0);                      /* Lbar(z = 1), Lbar(s = 0): real */
     fp = cimag(mw__loop_eval(L, wlo));
     if (L->model == MW_MODEL_DISCRETE) {
@@ -115,8 +139,8 @@ static void crossings(const mw__loopfn *L, mw_bounds *b)
         for (u = wp * T + h; u < 1e4; u += h) {
             double env = (L->Mt * u * u - L->K * T * T) / 4.0;
             scan_step(b, L, &wp, &fp, u / T);
-            if (env > 0.0 && MW_FINITE(b->M_max) && MW_FINITE(b->M_min)
-                && env > b->M_max && env > -b->M_min)
+            if (env > 0.0 && MW_FINITE(b->b->M_max) && MW_FINITE(b->b->M_min)
+                && env > b->b->M_max && env > -b->b->M_min)
                 break;
         }
     }
@@ -130,10 +154,37 @@ MW_API int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env
     int rc = mw__loop_build(dev, env, loop, model, &L, err);
     if (rc != MW_OK)
         return rc;
-    if (L.marginal)
+    if (L.marginal) {
         bounds_marginal(out);
-    else
-        crossings(&L, out);
+    } else {
+        xsink k = { 0, 0, 0, 0, 0, 0, 0 };
+        k.b = out;
+        crossings(&L, &k);
+    }
+    return MW_OK;
+}
+
+MW_API int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                               int model, double *w, double *M, int *dir, int max, int *count,
+                               mw_param_error *err)
+{
+    mw__loopfn L;
+    mw_bounds b;
+    xsink k = { 0, 0, 0, 0, 0, 0, 0 };
+    int rc = mw__loop_build(dev, env, loop, model, &L, err);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "max", "", (double)max, 0.0, 1e9, 0, 0);
+    if (rc == MW_OK && max > 0 && (!w || !M || !dir))
+        rc = mw__param_fail(err, "w", "output arrays must not be NULL when max > 0", 0.0);
+    if (rc != MW_OK)
+        return rc;
+    *count = 0;
+    if (L.marginal)
+        return MW_OK;
+    k.b = &b;
+    k.w = w; k.M = M; k.dir = dir; k.max = max; k.rec = 1;
+    crossings(&L, &k);
+    *count = k.count;
     return MW_OK;
 }
 
@@ -266,7 +317,11 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
         bounds_marginal(out);
         return MW_OK;
     }
-    crossings(&L, out);
+    {
+        xsink k = { 0, 0, 0, 0, 0, 0, 0 };
+        k.b = out;
+        crossings(&L, &k);
+    }
     pole_model(&L, &P);
     /* inside: stable at 0.999 of each finite bound (no missed crossing below
      * it); outside: unstable at 1.001 (the crossing found is a real boundary) */

@@ -147,3 +147,64 @@ def test_cli_accuracy_contract() -> None:
     r = run_cli("accuracy", "--device", "phantom-l2", "--T", "1e-3", "--n", "2", "--f0", "25",
                 "--M", "0.1", "--freq", "-3", "--json")
     assert r.returncode == 2 and "w must be in (0, inf) rad/s" in r.stderr
+
+
+def n_numpy(A: np.ndarray) -> np.ndarray:
+    """Eq. (26) written here, vectorised: N(A) = 2/(pi A) + 4/(pi A^2) sum sqrt(A^2 - l^2)."""
+    A = np.asarray(A, dtype=float)
+    l = np.arange(1, int(A.max()) + 1)[None, :]
+    terms = np.sqrt(np.clip(A[:, None] ** 2 - l ** 2, 0.0, None))
+    return 2 / (np.pi * A) + 4 / (np.pi * A ** 2) * terms.sum(axis=1)
+
+
+def test_every_limit_cycle_intersection() -> None:
+    """n = 1, f0 = 30 Hz, M = 0.95 M_max on the sampled loop: N(A) rises above 1
+    after A = 1 (to 1.12), so eq. 27 has three solutions at the crossover limiting
+    stability: A < 1 (stable), on the rise of N (unstable), on its fall (stable)."""
+    from mwidth.limitcycle import limit_cycles
+    loop = dict(m=PH.m, b=PH.b, T=1e-3, n=1, f0=30.0)
+    Mmax = stability_bounds(**loop).M_max
+    M = 0.95 * Mmax
+    lc = limit_cycle(M=M, delta=PH.delta, model="discrete", **loop)
+    xs = lc.intersections
+    assert [x.stable for x in xs] == [True, False, True]
+    # the count: sign changes of N(A) - M_i/M on a dense grid of the formula written here
+    A = np.linspace(1e-3, 20.0, 400001)
+    g = n_numpy(A) - Mmax / M
+    assert np.count_nonzero(np.diff(np.sign(g))) == len(xs)
+    for x in xs:
+        assert x.M_i == pytest.approx(Mmax, rel=1e-12)
+        assert df_numeric(x.A) == pytest.approx(Mmax / M, rel=1e-4)        # N(A) = M_i / M
+        assert x.amplitude_m == pytest.approx(x.A * PH.delta, rel=1e-15)
+        # harmonic balance on Lbar(e^{jwT}) written here: ZOH of 1/(m s^2 + b s) with the
+        # z = 1 pole cancelled against D = (z - 1)^2 / (T z)^2, H = (1 - a) z / (z - a)
+        T, a = 1e-3, math.exp(-2 * math.pi * 30.0 * 1e-3)
+        al = PH.b / PH.m
+        p = math.exp(-al * T)
+        n1, n0 = (al * T - 1 + p) / (PH.m * al ** 2), (1 - p - al * T * p) / (PH.m * al ** 2)
+        z = np.exp(1j * 2 * np.pi * x.frequency_hz * T)
+        Lbar = (n1 * z + n0) / (z - p) * (z - 1) / (T * z) ** 2 * (1 - a) * z / (z - a)
+        assert Lbar * M * df_numeric(x.A) == pytest.approx(-1.0, abs=2e-4)
+        # Loeb, checked on the closed-loop poles at the describing gain M N(A +- 0.01)
+        up = mwidth.closed_loop_radius(M * float(describing_function(x.A + 0.01)), **loop)
+        dn = mwidth.closed_loop_radius(M * float(describing_function(x.A - 0.01)), **loop)
+        assert x.stable == (up < 1.0 < dn) and x.stable != (dn < 1.0 < up)
+    # the CLI's stable cycle is the first (A < 1) one
+    assert (lc.A, lc.frequency_hz) == pytest.approx((xs[0].A, xs[0].frequency_hz), rel=1e-12)
+    assert lc.A == pytest.approx(2 * 0.95 / np.pi, rel=1e-12)
+    # far inside the range only the A < 1 cycle: N(A) <= 1.12 on A >= 1
+    assert len(limit_cycles(M=0.5 * Mmax, delta=PH.delta, model="discrete", **loop)) == 1
+    with pytest.raises(ValueError, match="A_max must be in"):
+        limit_cycles(M=M, delta=PH.delta, A_max=500.0, **loop)
+
+
+def test_cli_limit_cycle_lists_intersections() -> None:
+    r = run_cli("limit-cycle", "--device", "phantom-l2", "--T", "1e-3", "--n", "1", "--f0", "30",
+                "--M", "1.04", "--delta", "52.5e-6", "--model", "discrete", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["limit_cycle"] is True and out["amplitude_m"] < 52.5e-6     # the contract: A < 1
+    xs = out["intersections"]
+    assert [x["stable"] for x in xs] == [True, False, True]
+    assert out["amplitude_m"] == pytest.approx(xs[0]["amplitude_m"], rel=1e-12)
+    assert xs[2]["amplitude_m"] > 52.5e-6

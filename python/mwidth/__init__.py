@@ -15,7 +15,7 @@ from .norm import impulse_response, l1_norm, l1_norm_sum, noise_free_mass
 from .presets import Device, Environment, device, environment, device_names, environment_names
 from .stability import Bounds, stability_bounds, loop_response, closed_loop_radius
 from .passivity import Passivity, passivity_bounds
-from .limitcycle import LimitCycle, describing_function, limit_cycle
+from .limitcycle import Intersection, LimitCycle, describing_function, limit_cycle, limit_cycles
 from .accuracy import closed_loop_impedance, effective_impedance
 
 __all__ = [
@@ -23,7 +23,7 @@ __all__ = [
     "impulse_response", "l1_norm", "l1_norm_sum", "noise_free_mass",
     "Device", "Environment", "device", "environment", "device_names", "environment_names",
     "Bounds", "stability_bounds", "loop_response", "closed_loop_radius", "Passivity", "passivity_bounds",
-    "LimitCycle", "describing_function", "limit_cycle", "closed_loop_impedance", "effective_impedance",
+    "LimitCycle", "Intersection", "limit_cycles", "describing_function", "limit_cycle", "closed_loop_impedance", "effective_impedance",
 ]
 
 from .sim import Chirp, Impulse, Plant, SimResult, simulate  # noqa: E402

@@ -25,19 +25,62 @@ def describing_function(A: ArrayLike) -> NDArray[np.float64]:
 
 
 @dataclass(frozen=True)
+class Intersection:
+    """One solution of eq. (27), Lbar(w) M N(A) = -1: amplitude A [quantization
+    intervals] and [m], the phase crossover frequency [Hz] and its critical gain
+    M_i [kg] (N(A) = M_i / M), and whether Loeb's criterion says stable."""
+    A: float
+    amplitude_m: float
+    frequency_hz: float
+    M_i: float
+    stable: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"A": self.A, "amplitude_m": self.amplitude_m, "frequency_hz": self.frequency_hz,
+                "M_i": self.M_i, "stable": self.stable}
+
+
+@dataclass(frozen=True)
 class LimitCycle:
     """Predicted stable quantization limit cycle (eq. 27): frequency [Hz],
-    amplitude [m] and A [quantization intervals]; nan when none."""
+    amplitude [m] and A [quantization intervals] of the small-amplitude (A < 1)
+    cycle at the crossover limiting stability, nan when none; ``intersections``
+    lists every solution of eq. 27 up to A_max (see limit_cycles)."""
     limit_cycle: bool
     loop_stable: bool
     frequency_hz: float
     amplitude_m: float
     A: float
     model: str
+    intersections: tuple[Intersection, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         return {"limit_cycle": self.limit_cycle, "frequency_hz": self.frequency_hz,
-                "amplitude_m": self.amplitude_m, "model": self.model}
+                "amplitude_m": self.amplitude_m, "model": self.model,
+                "intersections": [i.as_dict() for i in self.intersections]}
+
+
+def limit_cycles(*, M: float, delta: float, m: float, b: float, me: float = 0.0, be: float = 0.0,
+                 ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
+                 w0: Optional[float] = None, delay: int = 0, model: str = "continuous",
+                 A_max: float = 20.0) -> list[Intersection]:
+    """Every intersection of eq. (27) with A <= A_max [intervals] (1..200) on every
+    phase crossover of the loop model (mw_limit_cycles, noise.h): the A < 1 branch
+    where N(A) = 2/(pi A) falls, and the roots on A >= 1 where N rises above 1
+    (to 1.12 at A = 1.24) and then tends to 1; stable by Loeb's criterion when the
+    describing gain M N(A) moves the critical pole pair back inside as A grows."""
+    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    Mf, dl, Am = as_float("M", M), as_float("delta", delta), as_float("A_max", A_max)
+    cnt = ffi.new("int *")
+    perr = new_param_error()
+    check(lib.mw_limit_cycles(dev, env, loop, model_code(model), Mf, dl, Am, ffi.NULL, 0, cnt, perr),
+          "limit_cycles", perr)
+    k = int(cnt[0])
+    out = ffi.new("mw_lc_branch[]", max(k, 1))
+    check(lib.mw_limit_cycles(dev, env, loop, model_code(model), Mf, dl, Am, out, k, cnt, perr),
+          "limit_cycles", perr)
+    return [Intersection(float(o.A), float(o.amplitude_m), float(o.frequency_hz), float(o.M_i), bool(o.stable))
+            for o in (out[i] for i in range(min(k, int(cnt[0]))))]
 
 
 def limit_cycle(*, M: float, delta: float, m: float, b: float, me: float = 0.0, be: float = 0.0,
@@ -53,4 +96,7 @@ def limit_cycle(*, M: float, delta: float, m: float, b: float, me: float = 0.0, 
     perr = new_param_error()
     check(lib.mw_limit_cycle_predict(dev, env, loop, model_code(model), as_float("M", M),
                                      as_float("delta", delta), out, perr), "limit_cycle", perr)
-    return LimitCycle(bool(out.exists), bool(out.loop_stable), out.frequency_hz, out.amplitude_m, out.A, model)
+    every = limit_cycles(M=M, delta=delta, m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0,
+                         delay=delay, model=model)
+    return LimitCycle(bool(out.exists), bool(out.loop_stable), out.frequency_hz, out.amplitude_m, out.A, model,
+                      tuple(every))

@@ -186,6 +186,46 @@ static void test_describing_function_and_limit_cycle(void)
     CHECK(strcmp(pe.field, "delta") == 0);
 }
 
+/* Lbar = (z + 1)/(2 m z^2) (pure mass, n = 0): Im = -(sin t + sin 2t)/(2m) is zero
+ * inside (0, pi) only at t = 2pi/3, where Lbar = -1/(2m) and d Im/dt = 1.5/(2m) > 0.
+ * At M = 0.95 M_i, N(A) = 1/0.95 has three roots: 2/(pi r) < 1, then the rise and
+ * the fall of N on (1, 2) (N(1) = 2/pi, N(1.24) = 1.12, N(2) = 0.87 < r). */
+static void test_every_intersection(void)
+{
+    mw_device d = dev_of(0.3, 0.0);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1e-3, 0, 0.0, 0);
+    double w[4], M[4], N, pi = 3.14159265358979323846;
+    int dir[4], cnt = -1, i;
+    mw_lc_branch br[8];
+    mw_param_error pe;
+    CHECK_EQ_INT(mw_phase_crossovers(&d, &e, &l, MW_MODEL_DISCRETE, w, M, dir, 4, &cnt, NULL), MW_OK);
+    CHECK_EQ_INT(cnt, 1);
+    CHECK_CLOSE(w[0], 2 * pi / 3e-3, 1e-6);
+    CHECK_CLOSE(M[0], 0.6, 1e-12);
+    CHECK_EQ_INT(dir[0], 1);
+    CHECK_EQ_INT(mw_limit_cycles(&d, &e, &l, MW_MODEL_DISCRETE, 0.57, 1e-5, 20.0, NULL, 0, &cnt, NULL), MW_OK);
+    CHECK_EQ_INT(cnt, 3);
+    CHECK_EQ_INT(mw_limit_cycles(&d, &e, &l, MW_MODEL_DISCRETE, 0.57, 1e-5, 20.0, br, 8, &cnt, NULL), MW_OK);
+    CHECK_EQ_INT(cnt, 3);
+    CHECK_CLOSE(br[0].A, 2 * 0.95 / pi, 1e-12);
+    CHECK(br[1].A > 1.0 && br[1].A < 1.24 && br[2].A > 1.24 && br[2].A < 2.0);
+    for (i = 0; i < 3; i++) {
+        CHECK_EQ_INT(mw_describing_function(br[i].A, &N, NULL), MW_OK);
+        CHECK_CLOSE(N, 1 / 0.95, 1e-9);
+        CHECK_CLOSE(br[i].frequency_hz, 1 / 3e-3, 1e-6);
+        CHECK_CLOSE(br[i].amplitude_m, br[i].A * 1e-5, 1e-18);
+    }
+    CHECK(br[0].stable == 1 && br[1].stable == 0 && br[2].stable == 1);
+    /* M of the other sign: no same-sign crossover, nothing */
+    CHECK_EQ_INT(mw_limit_cycles(&d, &e, &l, MW_MODEL_DISCRETE, -0.1, 1e-5, 20.0, br, 8, &cnt, NULL), MW_OK);
+    CHECK_EQ_INT(cnt, 0);
+    CHECK_EQ_INT(mw_limit_cycles(&d, &e, &l, MW_MODEL_DISCRETE, 0.57, 1e-5, 0.5, br, 8, &cnt, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "A_max") == 0);
+    CHECK_EQ_INT(mw_limit_cycles(&d, &e, &l, MW_MODEL_DISCRETE, 0.57, 1e-5, 20.0, NULL, 8, &cnt, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "out") == 0);
+}
+
 /* eq. 40, n = 0, continuous, no delay beyond the ZOH: Z = m s + b + M C/s,
  * C = 4 s^2/(sT + 2)^2 e^{-sT/2}, evaluated here by hand at w = 10 rad/s */
 static void test_impedance(void)
@@ -213,6 +253,7 @@ int main(void)
 {
     test_passivity();
     test_describing_function_and_limit_cycle();
+    test_every_intersection();
     test_impedance();
     test_plant_zoh();
     test_bounds_closed_form();

@@ -47,6 +47,33 @@ int mw_limit_cycle_predict(const mw_device *dev, const mw_env *env, const mw_loo
                            int model, double M, double delta, mw_limit_cycle *out,
                            mw_param_error *err);
 
+#define MW_LC_MAX_CROSSINGS 128   /* phase crossovers considered by mw_limit_cycles */
+
+typedef struct mw_lc_branch {
+    double A;             /* amplitude [quantization intervals] */
+    double amplitude_m;   /* A * delta [m] */
+    double omega;         /* the phase crossover w_i [rad/s] */
+    double frequency_hz;  /* omega / (2 pi) [Hz] */
+    double M_i;           /* critical gain -1/Lbar(w_i) [kg]; N(A) = M_i / M */
+    int    stable;        /* 1: Loeb's criterion says stable (see mw_limit_cycles) */
+} mw_lc_branch;
+
+/* Every solution of eq. (27) with A <= A_max (1..200 intervals): for each phase
+ * crossover w_i of mw_phase_crossovers with M_i / M > 0, every A with
+ * N(A) = M_i / M: on A < 1 the one root A = 2 M / (pi M_i) when M_i / M > 2/pi,
+ * on A >= 1 (where N rises after each integer and tends to 1, |N - 1| <= 2/(pi
+ * floor A)) the roots found on 64 points per unit interval and bisected. Loeb's
+ * criterion: an amplitude increase changes the describing gain M N(A) by
+ * M N'(A) dA, and the pole pair at w_i leaves the stable region when the gain
+ * increases through M_i iff dir_i > 0 (d Im Lbar / dw > 0), so the cycle is
+ * stable iff dir_i M N'(A) < 0 (local: the other modes at gain M_i are not
+ * examined). Ordered by crossover frequency, then A. At most max written
+ * (out may be NULL when max = 0); *count = the number found. At most
+ * MW_LC_MAX_CROSSINGS crossovers (the lowest in frequency) are used. */
+int mw_limit_cycles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                    int model, double M, double delta, double A_max,
+                    mw_lc_branch *out, int max, int *count, mw_param_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -68,6 +68,19 @@ int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *
 int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                                   int model, mw_bounds *out, mw_param_error *err);
 
+/* Every phase crossover of way b with 0 < w < pi/T (discrete) or w > 0
+ * (continuous, up to where the scan of way b stops: beyond it every crossing
+ * has |M_i| above both bounds), in increasing w: w[i] [rad/s], the critical
+ * gain M[i] = -1/Lbar(w_i) [kg] and dir[i] = sign of d Im Lbar/dw there (with
+ * a simple crossing, the closed-loop pole pair at e^{j w_i T} / j w_i moves out
+ * of the stable region as M increases through M_i when dir > 0, into it when
+ * dir < 0). At most max (0..1e9) are written; *count is the number found (may
+ * exceed max). The arrays may be NULL when max = 0. The endpoints w = 0 and
+ * w = pi/T (real-axis poles, no oscillation at w_i) are not listed. */
+int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                        int model, double *w, double *M, int *dir, int max, int *count,
+                        mw_param_error *err);
+
 /* Way a alone: roots of the characteristic polynomial Den + M Num (companion
  * matrix eigenvalues, LAPACKE dgebal + dhseqr); the bound is where the pole
  * radius (discrete) or the largest real part (continuous, the delay as a

@@ -14,7 +14,8 @@ def register(sub) -> None:
     p = sub.add_parser("limit-cycle", help="quantization limit cycle, eqs. (26)-(28)",
                        description="Whether the quantizer's describing function (eq. 26) predicts a "
                                    "limit cycle Lbar(jw) M N(A) = -1 (eq. 27) for virtual mass M, and "
-                                   "its frequency and amplitude (no Coulomb friction, as in eq. 27).")
+                                   "its frequency and amplitude (no Coulomb friction, as in eq. 27); every "
+                                   "intersection (also on A > 1, where N(A) exceeds 1) with Loeb's verdict.")
     add_device(p)
     add_env(p)
     add_controller(p)
@@ -36,5 +37,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         text = f"no stable limit cycle predicted ({r.model} model)" + (
             "" if r.loop_stable or args.M == 0 else ": M is outside the stable range (the loop diverges)")
+    if r.intersections:
+        text += "\nevery solution of eq. 27 (A <= 20 intervals; Loeb's criterion):"
+        for x in r.intersections:
+            text += (f"\n  {x.frequency_hz:10.4g} Hz  A = {x.A:8.4g} ({x.amplitude_m:.4g} m)  "
+                     f"M_i = {x.M_i:.4g} kg  {'stable' if x.stable else 'unstable'}")
     emit(args, r.as_dict(), text)
     return 0
