@@ -68,7 +68,7 @@ static const key_def keys[] = {
      "comma-separated environment presets the gate must be stable for"},
     {"preflight", "margin", T_DOUBLE, OFF(margin), 0, 0.99, "", NULL,
      "M must lie within (1 - margin) of each stability bound"},
-    {"preflight", "delay", T_INT, OFF(delay), 0, 16, "samples", NULL,   /* MW_MAX_DELAY */
+    {"preflight", "delay", T_INT, OFF(delay), 0, 16, "samples", NULL,
      "loop delay k of eq. 22 used by the gate: the lock-step sim backend has 0; 1 (default) covers a USB device applying each command within the next period"},
     {"preflight", "force_unsafe", T_BOOL, OFF(force_unsafe), 0, 1, "", NULL,
      "start even when the gate refuses (prints a loud warning)"},
