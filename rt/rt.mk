@@ -34,13 +34,15 @@ $(B)/rt/%.o: rt/%.c $(RT_HDR) $(LIB_HDR)
 $(RTD): $(RT_OBJ) $(B)/rt/main.o $(STATIC)
 	$(CC) $(CFLAGS) -o $@ $(RT_OBJ) $(B)/rt/main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
 
+# the tests that build a umockdev testbed (run under umockdev-wrapper)
+RT_UMOCKDEV_TESTS := test_rt_usb test_rt_gpio
 # C tests: each links the daemon objects (plus umockdev where it includes it);
 # test_rt_alloc wraps malloc/calloc/realloc/free to count allocations in the loop.
 $(B)/tests/rt/%: tests/rt/%.c tests/c/check.h $(RT_OBJ) $(STATIC)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(MW_CFLAGS) $(RT_CFLAGS) -Irt -Itests/c $(if $(findstring usb,$*),$(UMOCKDEV_CFLAGS) -Wno-pedantic) \
+	$(CC) $(CFLAGS) $(MW_CFLAGS) $(RT_CFLAGS) -Irt -Itests/c $(if $(filter $*,$(RT_UMOCKDEV_TESTS)),$(UMOCKDEV_CFLAGS) -Wno-pedantic) \
 	    $< -o $@ $(RT_OBJ) $(STATIC) $(LDFLAGS) $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)--wrap=calloc$(comma)--wrap=realloc$(comma)--wrap=free) \
-	    $(if $(findstring usb,$*),$(UMOCKDEV_LIBS)) $(RT_LIBS) $(LIB_LIBS)
+	    $(if $(filter $*,$(RT_UMOCKDEV_TESTS)),$(UMOCKDEV_LIBS)) $(RT_LIBS) $(LIB_LIBS)
 comma := ,
 
 rtd: $(RTD)
@@ -48,7 +50,7 @@ rtd: $(RTD)
 test-rt: $(RTD) $(RT_TEST_BIN)
 	@set -e; for t in $(RT_TEST_BIN); do echo "== $$t"; \
 	  case $$t in \
-	  *usb*) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
+	  *usb|*gpio) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
 	         rc=0; TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t || rc=$$?; \
 	         if [ $$rc -eq 77 ]; then echo "SKIP $$t: umockdev testbed unavailable"; elif [ $$rc -ne 0 ]; then exit $$rc; fi ;; \
 	  *) $$t ;; esac; done

@@ -1,5 +1,6 @@
 """The USB backend of mwidth-rtd against a umockdev-emulated encoder+actuator
-(tests/rt/test_rt_usb.c, run under umockdev-wrapper), and the C tests of the
+(tests/rt/test_rt_usb.c) and the real libgpiod path against an emulated GPIO
+chip (tests/rt/test_rt_gpio.c), both run under umockdev-wrapper, and the C tests of the
 loop (scripted backend, GPIO seam) and of the allocation counter. Each C test
 checks its own numbers; here their pass counts and messages are asserted so
 that pytest reports them, and missing facilities skip with the reason."""
@@ -41,6 +42,20 @@ def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: P
     for msg in ("LIBUSB_ERROR_PIPE", "transfer timed out", "short frame", "CRC mismatch",
                 "sequence number did not advance", "emergency stop asserted", "device unplugged"):
         assert msg in r.stdout
+
+
+def test_libgpiod_lines_on_emulated_chip(root: Path, built_lib: Path, tmp_path: Path) -> None:
+    if shutil.which("umockdev-wrapper") is None:
+        pytest.skip("umockdev-wrapper not installed (Debian package umockdev)")
+    exe = build(root, "test_rt_gpio")
+    r = subprocess.run(["umockdev-wrapper", str(exe)], capture_output=True, text=True, timeout=120,
+                       env=dict(os.environ, TMPDIR=str(tmp_path)))
+    if r.returncode == 77:
+        pytest.skip(f"umockdev testbed unavailable: {r.stderr.strip()}")
+    ok, bad = passed(r.stdout, "test_rt_gpio")
+    assert bad == 0 and r.returncode == 0, r.stdout + r.stderr
+    assert ok >= 40
+    assert "emergency stop asserted (MW_ESTOP) at cycle 40" in r.stdout
 
 
 @pytest.mark.parametrize("name", ["test_rt_loop", "test_rt_alloc", "test_rt_units"])
