@@ -5,8 +5,9 @@
  * released again), and an optional loop strobe output for scope timing.
  *
  * The daemon calls the lines through mw_gpio_ops, a thin seam: mw_gpio_libgpiod
- * is the real implementation; tests substitute their own table to drive the
- * e-stop and observe the amplifier enable without a GPIO chip. */
+ * is the real implementation (tests/rt/test_rt_gpio.c runs it against a
+ * umockdev-emulated chip); tests/rt/test_rt_loop.c substitutes its own table to
+ * drive the e-stop and observe the amplifier enable cycle by cycle. */
 #ifndef MW_RT_GPIO_H
 #define MW_RT_GPIO_H
 
