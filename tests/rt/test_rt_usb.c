@@ -13,6 +13,7 @@
 #include <sys/ioctl.h>
 #include <linux/usbdevice_fs.h>
 #include <errno.h>
+#include <math.h>
 #include <glib.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,6 +45,8 @@ typedef struct emu {
     int nout;
     mw_frame_out out[MAXOUT];
     int out_bad;                     /* OUT frames that failed to parse */
+    int nin;
+    int32_t in_counts[MAXOUT];       /* counts sent in each IN frame */
 } emu;
 
 static emu E;
@@ -67,6 +70,8 @@ static void fill_in_frame(unsigned char *buf, int *len)
         E.seq++;
     f.seq = E.seq;
     f.counts = mw_plant_counts(&E.plant);
+    if (E.nin < MAXOUT)
+        E.in_counts[E.nin++] = f.counts;
     f.t_us = (uint32_t)(k * E.T * 1e6);
     f.status = (faulty && E.fault == F_ESTOP) ? MW_IN_ESTOP : 0;
     mw_frame_encode_in(&f, buf);
@@ -204,6 +209,7 @@ static void emu_reset(int fault)
     E.cycle = 0;
     E.seq = 100;
     E.nout = 0;
+    E.nin = 0;
     E.out_bad = 0;
     E.nready = E.ndiscarded = 0;
     E.pending = NULL;
@@ -291,6 +297,45 @@ static void test_closed_loop(void)
     check_device_safe();
 }
 
+/* eq. 4 written out here, independently of lib/: D(z) primed at the first
+ * sample (device at rest), two first-order sections y = a y + (1 - a) u,
+ * a = exp(-2 pi f0 T); then the actuator command F_act = -F (eq. 40) */
+static void test_rendered_mass(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    const double M = 0.03, T = 0.01, f0 = 5.0, delta = 52.5e-6, A = 0.2;
+    double a = exp(-2 * 3.14159265358979323846 * f0 * T), x1, x2, y1 = 0, y2 = 0;
+    int i, bad = 0, moving = 0;
+    base_cfg(&c, 0.5);
+    c.M = M;
+    c.f0 = f0;
+    c.experiment = MW_EXP_IMPULSE;
+    c.exp_amplitude = A;
+    c.exp_start_s = 0.1;
+    c.exp_width_s = 0.02;
+    emu_reset(F_NONE);
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(E.nin, 50);
+    x1 = x2 = E.in_counts[0] * delta;
+    for (i = 0; i < 50 && i < E.nout; i++) {
+        double x = E.in_counts[i] * delta, acc = (x - 2 * x1 + x2) / (T * T), F, want;
+        y1 = a * y1 + (1 - a) * acc;
+        y2 = a * y2 + (1 - a) * y1;
+        F = M * y2;
+        want = (i >= 2 ? -F : 0.0) + (i >= 10 && i < 12 ? A : 0.0);
+        if (fabs(E.out[i].force_un * 1e-6 - want) > 1e-6)
+            bad++;
+        if (F != 0.0)
+            moving++;
+        x2 = x1;
+        x1 = x;
+    }
+    CHECK_EQ_INT(bad, 0);
+    CHECK(moving > 20);          /* the law really rendered a force after the impulse */
+    check_device_safe();
+}
+
 static void test_fault(int fault, int want_code, const char *want_msg, int device_reachable)
 {
     mw_rt_config c;
@@ -350,6 +395,7 @@ int main(void)
         return 1;
     }
     test_closed_loop();
+    test_rendered_mass();
     test_fault(F_STALL, MW_EIO, "LIBUSB_ERROR_PIPE", 1);
     test_fault(F_TIMEOUT, MW_ETIMEDOUT, "transfer timed out", 1);
     test_fault(F_SHORT, MW_EPROTO, "short frame", 1);
