@@ -67,12 +67,12 @@ uninstall-rt:
 	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules
 	rm -rf $(DESTDIR)$(RTDATADIR)
 
-# the quality gates (tests/gates.mk) also run the dependency-free unit test
-# under ASan/UBSan and valgrind, linked with the parser sources
-GATE_EXTRA_C_SRC   += tests/rt/test_rt_units.c
-GATE_EXTRA_OBJ_SRC += $(RT_PARSER_SRC) rt/ring.c
-$(B)/gates/san/bin/tests/rt/test_rt_units: SAN_CFLAGS += -Irt
-$(B)/gates/vg/bin/tests/rt/test_rt_units: MW_CFLAGS += -Irt
+# the quality gates (tests/gates.mk) build and run every tests/rt/test_*.c;
+# test_rt_gpio, like the *usb* test, needs umockdev and its wrapper
+$(B)/gates/san/bin/tests/rt/test_rt_gpio: SAN_CFLAGS += $(UMOCKDEV_CFLAGS) -Wno-pedantic
+$(B)/gates/vg/bin/tests/rt/test_rt_gpio: CFLAGS += $(UMOCKDEV_CFLAGS) -Wno-pedantic
+$(B)/gates/san/bin/tests/rt/test_rt_gpio $(B)/gates/vg/bin/tests/rt/test_rt_gpio: TEST_LIBS += $(UMOCKDEV_LIBS)
+check-sanitize check-valgrind: GATE_WRAPPERS = *usb*=umockdev-wrapper;*gpio*=umockdev-wrapper
 
 # the benchmark module runs the daemon
 bench: $(RTD)

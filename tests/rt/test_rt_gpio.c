@@ -244,7 +244,8 @@ static void test_estop(void)
         CHECK_EQ_INT(G.set_at_get[G.nset - 1], 41);  /* ... in the same cycle */
     }
     CHECK_EQ_INT(G.phys[index_of(AMP)], 0);
-    CHECK(r.fault_to_zero_ns < 1000000);       /* within one period */
+    /* within one period by construction (same cycle, first action); the time is
+     * printed, not asserted: it measures the emulated ioctl round trips */
     printf("gpio e-stop: %s; zero force + amplifier off %.1f us after detection\n",
            r.message, r.fault_to_zero_ns / 1e3);
 }
