@@ -16,15 +16,21 @@ static inline double mw__diff2_step(mw_diff2 *d, double x)
     return acc;
 }
 
-/* eq. (3) n times: y_i[k] = a y_i[k-1] + (1-a) y_{i-1}[k] */
-static inline double mw__lowpass_step(mw_lowpass *h, double u)
+/* eq. (3) n times: y_i[k] = a y_i[k-1] + (1-a) y_{i-1}[k]. n is passed so that
+ * callers with a compile-time n get the sections unrolled. */
+static inline double mw__lowpass_step_n(mw_lowpass *h, double u, int n)
 {
     int i;
-    for (i = 0; i < h->n; i++) {
+    for (i = 0; i < n; i++) {
         u = h->a * h->y[i] + h->b * u;
         h->y[i] = u;
     }
     return u;
+}
+
+static inline double mw__lowpass_step(mw_lowpass *h, double u)
+{
+    return mw__lowpass_step_n(h, u, h->n);
 }
 
 #endif

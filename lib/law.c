@@ -57,44 +57,81 @@ MW_API void mw_law_reset(mw_law *law, double x0_m)
     law->status = MW_FINITE(x0_m) ? 0u : MW_LAW_UNPRIMED;
 }
 
-/* The one per-sample implementation; mw_law_step and mw_law_run both inline it. */
-static inline double law_step(mw_law *law, double x)
+/* The one per-sample implementation, used by mw_law_step and mw_law_run alike
+ * (so the two are bit-identical): eq. (4) on a primed, unfaulted law. */
+static inline double law_fast(mw_law *law, int n, double x)
 {
-    double f;
-    if (law->status & (MW_LAW_FAULT | MW_LAW_UNPRIMED)) {
-        if (law->status & MW_LAW_FAULT)
-            return 0.0;
-        if (!MW_FINITE(x)) {
-            law->status = MW_LAW_FAULT;
-            return 0.0;
-        }
-        mw_law_reset(law, x);
-    }
-    f = law->M * mw__lowpass_step(&law->h, mw__diff2_step(&law->d, x));
+    double f = law->M * mw__lowpass_step_n(&law->h, mw__diff2_step(&law->d, x), n);
+    double c;
+    unsigned sat;
     if (!MW_FINITE(f)) {            /* NaN/inf input, or overflow inside */
         law->status = MW_LAW_FAULT;
         return 0.0;
     }
-    if (f > law->F_max || f < -law->F_max) {
-        f = f > 0.0 ? law->F_max : -law->F_max;
-        law->status = MW_LAW_SATURATED;
-        law->saturations++;
-    } else {
-        law->status = 0u;
+    c = f > law->F_max ? law->F_max : (f < -law->F_max ? -law->F_max : f);
+    sat = (c != f);
+    law->status = sat;              /* MW_LAW_SATURATED or 0 */
+    law->saturations += sat;
+    return c;
+}
+
+/* Latched fault (0 N) or first sample (prime at it); kept out of line so the
+ * fast path needs no stack frame. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static double law_slow(mw_law *law, double x)
+{
+    if (law->status & MW_LAW_FAULT)
+        return 0.0;
+    if (!MW_FINITE(x)) {
+        law->status = MW_LAW_FAULT;
+        return 0.0;
     }
-    return f;
+    mw_law_reset(law, x);
+    return law_fast(law, law->h.n, x);
 }
 
 MW_API double mw_law_step(mw_law *law, double xq_m)
 {
-    return law_step(law, xq_m);
+    if (law->status > MW_LAW_SATURATED)
+        return law_slow(law, xq_m);
+    return law_fast(law, law->h.n, xq_m);
 }
+
+/* A batch runs on a local copy of the state with n fixed per case, so the
+ * sections unroll and the state stays in registers (the output cannot alias
+ * a local); the arithmetic is law_fast's, hence bit-identical to the steps. */
+#define RUN_CASE(N) \
+    case N: \
+        for (; i < len; ) { \
+            force_n[i] = law_fast(&s, N, xq_m[i]); \
+            i++; \
+            if (s.status > MW_LAW_SATURATED) \
+                break; \
+        } \
+        break;
 
 MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t len)
 {
-    size_t i;
-    for (i = 0; i < len; i++)
-        force_n[i] = law_step(law, xq_m[i]);
+    size_t i = 0;
+    while (i < len) {
+        mw_law s;
+        if (law->status > MW_LAW_SATURATED) {
+            force_n[i] = law_slow(law, xq_m[i]);
+            i++;
+            continue;
+        }
+        s = *law;
+        switch (s.h.n) {
+            RUN_CASE(0) RUN_CASE(1) RUN_CASE(2) RUN_CASE(3) RUN_CASE(4)
+            RUN_CASE(5) RUN_CASE(6) RUN_CASE(7) RUN_CASE(8)
+            default:                /* not an initialised law: fail safe */
+                s.status = MW_LAW_FAULT;
+                break;
+        }
+        *law = s;
+    }
     return (law->status & MW_LAW_FAULT) ? MW_EFAULT : MW_OK;
 }
 
