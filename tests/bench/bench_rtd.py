@@ -89,11 +89,11 @@ def run() -> list[dict]:
         o, t = _percentile(ours[0], ours[1], q), _percentile(theirs[0], theirs[1], q)
         rows.append({"what": f"mwidth-rtd wake-up latency {name}, T = 1 ms, SCHED_FIFO {PRIORITY}, sim backend",
                      "ours": o, "baseline": t, "baseline_name": "cyclictest -t1 -m (same period, priority)",
-                     "unit": "us", "goal": "<= 1.2x baseline" if name == "p99.9" else "report",
+                     "unit": "us", "goal": "<= 1.2x baseline" if name == "p99.9" else "",
                      "ratio": o / t if t > 0 else float("nan")})
     rows.append({"what": f"mwidth-rtd wake-up latency max, T = 1 ms, SCHED_FIFO {PRIORITY}, sim backend",
                  "ours": float(ours[2]), "baseline": float(theirs[2]),
-                 "baseline_name": "cyclictest -t1 -m (same period, priority)", "unit": "us", "goal": "report",
+                 "baseline_name": "cyclictest -t1 -m (same period, priority)", "unit": "us", "goal": "",
                  "ratio": ours[2] / theirs[2] if theirs[2] > 0 else float("nan")})
     return rows
 
@@ -101,4 +101,4 @@ def run() -> list[dict]:
 if __name__ == "__main__":
     for row in run():
         print(f"{row['what']}: ours {row['ours']:g} {row['unit']}, {row['baseline_name']} "
-              f"{row['baseline']:g} {row['unit']}, ratio {row['ratio']:.2f} (goal {row['goal']})")
+              f"{row['baseline']:g} {row['unit']}, ratio {row['ratio']:.2f} (goal {row['goal'] or 'none'})")
