@@ -467,8 +467,12 @@ static void print_value(const key_def *k, const mw_rt_config *cfg, FILE *out)
         double v = *(const double *)(const void *)field;
         if (isnan(v))
             fputs("", out);
-        else
-            fprintf(out, "%.17g", v);
+        else {              /* shortest form that reads back to the same double */
+            snprintf(buf, sizeof buf, "%.15g", v);
+            if (strtod(buf, NULL) != v)
+                snprintf(buf, sizeof buf, "%.17g", v);
+            fputs(buf, out);
+        }
         break;
     }
     case T_INT:

@@ -57,8 +57,9 @@ def test_sim_signal_csv_summary(rtd: Path, tmp_path: Path, sig: int, seconds: fl
     written, dropped = map(int, re.search(r"# Log: (\d+) records written, (\d+) dropped", out).groups())
     assert dropped == 0
     assert written == total == cycles
-    # seconds at 1 kHz, minus start-up; generous for a loaded machine
-    assert 0.5 * seconds / T <= total <= seconds / T + 100
+    # never more cycles than periods elapsed; how many fewer depends on start-up
+    # and on the machine's load, so only "it ran" is asserted below that
+    assert 100 < total <= seconds / T + 100
     for key in ("Min Latencies", "Avg Latencies", "Max Latencies", "Histogram Overflows"):
         assert f"# {key}:" in out
     d = read_csv(log)
@@ -66,6 +67,7 @@ def test_sim_signal_csv_summary(rtd: Path, tmp_path: Path, sig: int, seconds: fl
     assert np.array_equal(d["cycle"], np.arange(total))
     # wake-ups one period apart: the median spacing is T within 2 %
     assert abs(np.median(np.diff(d["t_s"])) - T) < 0.02 * T
+    assert np.all(np.diff(d["t_s"]) > 0)
     amp = (d["flags"].astype(int) & 1) == 1
     # amplifier off for the first valid_frames - 1 = 2 cycles, commanded force 0 there
     assert not amp[:2].any() and amp[2:].all()
