@@ -8,3 +8,6 @@ mkdir -p scripts/figures
 for f in $(.venv/bin/python -c 'from mwidth import figures; print(" ".join(sorted(figures.available(), key=figures._key)))'); do
     "$MW" figure "$f" --out "scripts/figures/fig$f.png"
 done
+# the design-region picture of the README's main job
+"$MW" analyze --png scripts/figures/design.png > /dev/null
+echo "wrote scripts/figures/design.png"
