@@ -33,6 +33,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         abort();
     (void)mw_passivity_bounds(v[1], &l, &p, &pe);
     (void)mw_limit_cycle_predict(&d, &e, &l, model, v[7], 1e-5, &lc, &pe);
+    {
+        mw_lc_branch br[4];
+        int cnt = 0;
+        if (mw_limit_cycles(&d, &e, &l, model, v[7], 1e-5, 20.0, br, 4, &cnt, &pe) == MW_OK && cnt < 0)
+            abort();
+    }
     (void)mw_closed_loop_impedance(&d, &e, &l, model, v[7], &v[6], &re, &im, 1, &pe);
     return 0;
 }
