@@ -135,6 +135,8 @@ def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) 
               "accurate": ("#3a3", 0.9, "and accurate (eq. 40)")}
     for key, (color, alpha, label) in styles.items():
         lo, hi = bands[key]
+        if key != "stable" and not np.any(hi > lo):
+            label += ": empty" + (" (c = 0: eq. 37 allows no M)" if dev.c == 0.0 else "")
         ax.fill_between(f0, lo / dev.m, hi / dev.m, where=hi > lo, interpolate=True,
                         color=color, alpha=alpha, lw=0, label=label)
     ax.plot(f0, np.clip(reg["stable_hi"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
@@ -143,10 +145,13 @@ def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) 
     ax.axhline(0, color="k", lw=0.5)
     ax.legend(fontsize=8, loc="upper right")
     ax.set_xscale("log")
+    # linear within |M| <= 0.1 m, logarithmic beyond: the accurate band near M = 0
+    # and the stability edges at many m both stay visible
+    ax.set_yscale("symlog", linthresh=0.1, linscale=0.6)
     ax.set_xlim(f0[0], f0[-1])
     ax.set_ylim(reg["M_lo"] / dev.m, reg["M_hi"] / dev.m)
     ax.set_xlabel("filter cut-off f0 [Hz]")
-    ax.set_ylabel("virtual mass M / m")
+    ax.set_ylabel("virtual mass M / m (linear in |M| < 0.1 m, log beyond)")
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
