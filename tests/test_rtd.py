@@ -42,21 +42,23 @@ def read_csv(path: Path) -> dict[str, np.ndarray]:
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
-def test_sim_sigterm_csv_summary(rtd: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("sig, seconds", [(signal.SIGTERM, 2.5), (signal.SIGINT, 1.0)])
+def test_sim_signal_csv_summary(rtd: Path, tmp_path: Path, sig: int, seconds: float) -> None:
     log = tmp_path / "run.csv"
     p = subprocess.Popen([str(rtd), "--log", str(log), "-M", "0.03", *RELAX],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(2.5)
-    p.send_signal(signal.SIGTERM)
+    time.sleep(seconds)
+    p.send_signal(sig)
     out, err = p.communicate(timeout=10)
     assert p.returncode == 0, err
     assert "stopped (signal)" in err
+    cycles = int(re.search(r"stopped \(signal\) after (\d+) cycles", err).group(1))
     total = int(re.search(r"# Total: (\d+)", out).group(1))
     written, dropped = map(int, re.search(r"# Log: (\d+) records written, (\d+) dropped", out).groups())
     assert dropped == 0
-    assert written == total
-    # 2.5 s at 1 kHz, minus start-up; generous for a loaded machine
-    assert 1500 <= total <= 2600
+    assert written == total == cycles
+    # seconds at 1 kHz, minus start-up; generous for a loaded machine
+    assert 0.5 * seconds / T <= total <= seconds / T + 100
     for key in ("Min Latencies", "Avg Latencies", "Max Latencies", "Histogram Overflows"):
         assert f"# {key}:" in out
     d = read_csv(log)
@@ -101,6 +103,23 @@ def test_sim_impulse_law_and_displacement(rtd: Path, tmp_path: Path) -> None:
     assert np.argmax(exo > 0) == round(t0 / T)
     # actuator sign (eq. 40): F_act = -F + F_exo
     assert np.allclose(d["F_act_N"], -F + exo, rtol=1e-6, atol=1e-9)
+
+
+def test_sim_chirp_excitation(rtd: Path, tmp_path: Path) -> None:
+    log = tmp_path / "chirp.csv"
+    A, f1, f2, D, t0 = 0.2, 1.0, 5.0, 0.5, 0.1
+    r = run(rtd, "--log", str(log), "-M", "0", "--experiment", "chirp", "--set", f"experiment.amplitude={A}",
+            "--set", f"experiment.chirp_f1={f1}", "--set", f"experiment.chirp_f2={f2}",
+            "--set", f"experiment.chirp_duration_s={D}", "--set", f"experiment.start_s={t0}", *RELAX)
+    assert r.returncode == 0, r.stderr
+    assert "stopped (experiment finished)" in r.stderr
+    d = read_csv(log)
+    k = d["cycle"]
+    tp = k * T - t0
+    # linear chirp f1 -> f2 over D: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act is the excitation
+    want = np.where((tp >= 0) & (tp < D), A * np.sin(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
+    assert np.allclose(d["F_act_N"], want, atol=1e-8)
+    assert len(k) == round((t0 + D) / T) + 1          # ends in the first cycle after the chirp
 
 
 def free_mass_stop(A: float, w: float) -> float:
@@ -184,10 +203,10 @@ def test_preflight_refuses_and_force_unsafe(rtd: Path) -> None:
 
 
 def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None:
-    # eq. 22 is the linear loop, so the device has no Coulomb friction here (c = 0: on
-    # the hybrid plant friction makes the body stick and small oscillations die out),
-    # the sim backend is lock-step (force from x[k] held over [kT, (k+1)T]: delay 0)
-    # and the law does not saturate (a clipped force bounds the growth)
+    # eq. 22 is the linear, friction-free loop, so the simulated device is exactly that
+    # model here: no Coulomb friction (c = 0), lock-step sim backend (force from x[k]
+    # held over [kT, (k+1)T]: delay 0) and no saturation of the law (a clipped force
+    # bounds the growth)
     lin = ["--set", "device.c=0", "--set", "preflight.delay=0", "--set", "preflight.envs=none",
            "--set", "preflight.margin=0", "--set", "law.F_max=1000", "--set", "safety.force_limit=1000"]
     r = run(rtd, "--dry-run", *lin)
@@ -261,3 +280,41 @@ def test_require_rt(rtd: Path) -> None:
     assert "--require-rt" in r.stderr
     if not rt_kernel:
         assert "kernel is not PREEMPT_RT" in r.stderr
+
+
+def test_install_layout(root: Path, tmp_path: Path) -> None:
+    dest = tmp_path / "dest"
+    subprocess.run(["make", "-s", "install-rt", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True)
+    exe = dest / "usr/bin/mwidth-rtd"
+    assert os.access(exe, os.X_OK)
+    unit = (dest / "usr/lib/systemd/system/mwidth-rtd.service").read_text()
+    for line in ("ExecStart=/usr/bin/mwidth-rtd --config /etc/mwidth-rtd.ini --require-rt",
+                 "LimitRTPRIO=99", "LimitMEMLOCK=infinity", "KillSignal=SIGTERM"):
+        assert line in unit
+    rule = (dest / "usr/lib/udev/rules.d/60-mwidth-rtd.rules").read_text()
+    assert 'ATTR{idVendor}=="1209", ATTR{idProduct}=="4d57"' in rule
+    assert (dest / "usr/share/mwidth-rtd/mwidth-rtd.ini.example").is_file()
+    r = run(exe, "--version")
+    assert r.returncode == 0 and r.stdout.startswith("mwidth-rtd ")
+
+
+def test_json_summary_consistent_with_its_histogram(rtd: Path, tmp_path: Path) -> None:
+    import json
+    js = tmp_path / "s.json"
+    r = run(rtd, "--duration", "0.5", "--json", str(js), *RELAX)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(js.read_text())
+    assert d["return_code"] == 0 and d["fault"] == "MW_OK" and d["cycles"] == 500
+    bins = {int(k): v for k, v in d["histogram_us"].items()}
+    assert sum(bins.values()) + d["histogram_overflows"] == 500
+    # p50 from the bins, recomputed here: the smallest bin holding the 250th sample
+    acc, p50 = 0, None
+    for b in sorted(bins):
+        acc += bins[b]
+        if acc >= 250:
+            p50 = b
+            break
+    assert d["p50_latency_us"] == p50
+    assert d["min_latency_us"] <= d["avg_latency_us"] <= d["max_latency_us"]
+    assert min(bins) == int(d["min_latency_us"])
+    assert d["log_dropped"] == 0
