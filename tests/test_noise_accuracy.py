@@ -198,6 +198,30 @@ def test_every_limit_cycle_intersection() -> None:
         limit_cycles(M=M, delta=PH.delta, A_max=500.0, **loop)
 
 
+@pytest.mark.parametrize("side", ["M_max", "M_min"])
+def test_loeb_on_the_continuous_model(side: str) -> None:
+    """Eq. 23 (Sec. V-A's model), M = 0.95 of either bound: at the crossover limiting
+    stability the three solutions (A < 1, the rise and the fall of N) and their Loeb
+    verdicts, checked on the Pade pole method: the largest Re s at the describing
+    gain M N(A +- 0.01) is < 0 after an amplitude increase iff the cycle is stable."""
+    from mwidth.limitcycle import limit_cycles
+    b = stability_bounds(m=PH.m, b=PH.b, model="continuous", **LOOP)
+    Mb = getattr(b, side)
+    M = 0.95 * Mb
+    xs = [x for x in limit_cycles(M=M, delta=PH.delta, m=PH.m, b=PH.b, model="continuous", **LOOP)
+          if x.M_i == pytest.approx(Mb, rel=1e-12)]
+    assert [x.stable for x in xs] == [True, False, True]
+    w_star = b.omega_star_pos if side == "M_max" else b.omega_star_neg
+    for x in xs:
+        assert 2 * np.pi * x.frequency_hz == pytest.approx(w_star, rel=1e-12)
+        assert df_numeric(x.A) == pytest.approx(1 / 0.95, rel=1e-4)
+        up = mwidth.closed_loop_radius(M * float(describing_function(x.A + 0.01)), m=PH.m, b=PH.b,
+                                       model="continuous", **LOOP)
+        dn = mwidth.closed_loop_radius(M * float(describing_function(x.A - 0.01)), m=PH.m, b=PH.b,
+                                       model="continuous", **LOOP)
+        assert x.stable == (up < 0.0 < dn) and x.stable != (dn < 0.0 < up)
+
+
 def test_cli_limit_cycle_lists_intersections() -> None:
     r = run_cli("limit-cycle", "--device", "phantom-l2", "--T", "1e-3", "--n", "1", "--f0", "30",
                 "--M", "1.04", "--delta", "52.5e-6", "--model", "discrete", "--json")
