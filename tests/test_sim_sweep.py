@@ -243,6 +243,32 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
         assert A_sim < 1.0                                 # the stable small-amplitude branch
 
 
+def test_large_limit_cycle_branch_appears_where_n_exceeds_one() -> None:
+    """n = 1, f0 = 30 Hz, c = 0 (crossover at 264 Hz, ~4 samples a period): N(A) peaks
+    at 1.12 on A > 1, so past M = M_max / 1.12 eq. 27 gains stable large-amplitude
+    solutions. Measured on the hybrid model: the oscillation about the local mean is
+    below 2 counts at 0.8 M_max (at 220 Hz, 17 % below the crossover) and 2.5-4.5 counts
+    at 0.95 M_max, at the crossover frequency within 3 %; the describing function's amplitude (1.5 counts) is 2-3x
+    low here, the quantizer seeing four samples a period."""
+    m, b, delta = 0.094, 0.13, 52.5e-6
+    kw = dict(m=m, b=b, n=1, f0=30.0)
+    Mmax = stability_bounds(**kw, T=T).M_max
+    amp = {}
+    for frac in (0.8, 0.95):
+        xs = limit_cycle(M=frac * Mmax, delta=delta, **kw, T=T, model="discrete").intersections
+        assert len(xs) == (1 if frac < 1 / 1.1206 else 3)
+        r = simulate(**kw, c=0.0, delta=delta, M=frac * Mmax, F_max=1e3,
+                     excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
+        x = r.x[-2048:]
+        xm = x[31:-31] - np.convolve(x, np.ones(63) / 63, "valid")      # about the local mean
+        spec = np.abs(np.fft.rfft(xm * np.hanning(xm.size)))
+        f_sim = np.fft.rfftfreq(xm.size, T)[1 + np.argmax(spec[1:])]
+        amp[frac] = np.ptp(xm) / 2 / delta
+        if frac > 0.9:
+            assert f_sim == pytest.approx(xs[0].frequency_hz, rel=0.03)
+    assert amp[0.8] < 2.0 < 2.5 < amp[0.95] < 4.5
+
+
 def test_cli_limit_cycle_discrete_model() -> None:
     from cli_inproc import run_cli
     kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=4, f0=20.0)
