@@ -4,6 +4,7 @@ numpy and versus mw_stability_bounds; BIBO with quantization; the eq. (37)
 noise-free region; limit cycles versus the describing function (eq. 26-28)."""
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ from scipy.signal import cont2discrete
 
 from mwidth import noise_free_mass
 from mwidth.experiments import classify, m_sweep
+from mwidth.limitcycle import limit_cycle
 from mwidth.sim import Impulse, simulate
 from mwidth.stability import loop_response, stability_bounds
 
@@ -134,6 +136,33 @@ def test_bibo_with_friction_and_quantization_stays_bounded() -> None:
         assert np.abs(r.x[-1000:]).max() < 0.02 / 500.0 * 5 + 0.11 / 500.0 + 10 * 52.5e-6
 
 
+@pytest.mark.parametrize("f0,c", [(15.0, 0.11), (30.0, 0.11), (30.0, 0.0), (50.0, 0.0)])
+def test_sweep_n1_quantized_matches_the_bound(f0: float, c: float) -> None:
+    """n = 1 with the encoder: one count is a force step of M (1-a) delta / T^2 (5.4 N at
+    M = 0.6 kg, 30 Hz), so the actuator force never decays although the loop is stable.
+    The position-envelope criterion (sweep.h) puts the first unstable step within one
+    step of the linear bound (numpy poles here); F_max = 1 kN keeps the law's saturation
+    rule, which stays in force, from firing on those steps."""
+    m, b, delta = 0.094, 0.13, 52.5e-6
+    kw = dict(m=m, b=b, me=0.0, be=0.0, ke=0.0, n=1, f0=f0)
+    Mstar = numpy_bound(+1, **kw)
+    assert stability_bounds(**kw, T=T).M_max == pytest.approx(Mstar, rel=1e-6)
+    a = math.exp(-2 * math.pi * f0 * T)
+    assert 0.6 * (1 - a) * delta / T**2 == pytest.approx(5.4 if f0 == 30.0 else 0.6 * (1 - a) * 52.5, rel=0.01)
+    step = Mstar / 37.3
+    s = m_sweep(M_step=step, M_limit=2 * Mstar, c=c, delta=delta, F_max=1e3, duration=3.0, **kw)
+    assert s.M_unstable is not None
+    assert abs(s.M_unstable - Mstar) < step
+    assert all(r.cls != "unstable" for r in s.responses[:-1])
+    if c == 0.0:
+        # without friction the body drifts across counts after the impulse: the former
+        # force criterion (ptp F_a, last window > first) fired inside the range (measured
+        # at 0.65-0.8 M_max), the position envelope stays below 2 counts there
+        fa_rule = [(M, r) for M, r in zip(s.M, s.responses) if r.ptp_last > r.ptp_first]
+        assert fa_rule and fa_rule[0][0] < 0.85 * Mstar
+        assert fa_rule[0][1].env_last < 2 * delta
+
+
 @pytest.mark.parametrize("n,f0", [(1, 15.0), (2, 15.0), (2, 30.0), (3, 30.0)])
 def test_no_sustained_oscillation_inside_eq37_region(n: int, f0: float) -> None:
     m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6
@@ -179,10 +208,25 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
     M_max = stability_bounds(**kw, T=T).M_max
     for frac in (0.5, 0.7):
         M = frac * M_max
-        f_d, A_d = df_prediction(M, ld, 0.999 * math.pi / T)
+        # the library's prediction on the sampled loop (quantizer before the law) and on
+        # the paper's continuous model, eq. (23)
+        lc_d = limit_cycle(M=M, delta=delta, **kw, T=T, model="discrete")
+        lc_c = limit_cycle(M=M, delta=delta, **kw, T=T, model="continuous")
+        assert lc_d.limit_cycle
+        f_d, A_d = lc_d.frequency_hz, lc_d.A
+        # the continuous model's own stable range is narrower (its M_max is below 0.7 of the
+        # discrete one at n = 3, 15 Hz): past it the library reports no cycle, and the
+        # harmonic balance is taken here on Lbar(jw) of eq. (23) at its phase crossover
+        Mc = stability_bounds(**kw, T=T, model="continuous").M_max
+        assert lc_c.limit_cycle == (M < Mc)
         f_c, A_c = df_prediction(M, lc, 0.999 * math.pi / T)
+        if lc_c.limit_cycle:
+            assert lc_c.frequency_hz == pytest.approx(f_c, rel=1e-6) and lc_c.A == pytest.approx(A_c, rel=1e-6)
+        # the same harmonic balance written here in numpy on Lbar(e^{jwT})
+        f_np, A_np = df_prediction(M, ld, 0.999 * math.pi / T)
+        assert f_d == pytest.approx(f_np, rel=1e-6) and A_d == pytest.approx(A_np, rel=1e-6)
         r = simulate(**kw, c=0.0, M=M, excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
-        resp = classify(r, impulse_end=0.012)
+        resp = classify(r, impulse_end=0.012, quantum=delta)
         assert resp.cls == "limit_cycle"
         x = r.x[-2048:] - r.x[-2048:].mean()
         spec = np.abs(np.fft.rfft(x * np.hanning(x.size)))
@@ -193,13 +237,54 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
         # predicts a frequency 10-25 % too low and an amplitude 25-45 % too high
         assert f_sim == pytest.approx(f_d, rel=0.05)
         assert A_sim == pytest.approx(A_d, rel=0.10)
+        assert lc_d.amplitude_m == pytest.approx(A_d * delta, rel=1e-15)
         assert 0.75 * f_sim < f_c < 0.92 * f_sim
         assert 1.2 * A_sim < A_c < 1.5 * A_sim
         assert A_sim < 1.0                                 # the stable small-amplitude branch
 
 
+def test_large_limit_cycle_branch_appears_where_n_exceeds_one() -> None:
+    """n = 1, f0 = 30 Hz, c = 0 (crossover at 264 Hz, ~4 samples a period): N(A) peaks
+    at 1.12 on A > 1, so past M = M_max / 1.12 eq. 27 gains stable large-amplitude
+    solutions. Measured on the hybrid model: the oscillation about the local mean is
+    below 2 counts at 0.8 M_max (at 220 Hz, 17 % below the crossover) and 2.5-4.5 counts
+    at 0.95 M_max, at the crossover frequency within 3 %; the describing function's amplitude (1.5 counts) is 2-3x
+    low here, the quantizer seeing four samples a period."""
+    m, b, delta = 0.094, 0.13, 52.5e-6
+    kw = dict(m=m, b=b, n=1, f0=30.0)
+    Mmax = stability_bounds(**kw, T=T).M_max
+    amp = {}
+    for frac in (0.8, 0.95):
+        xs = limit_cycle(M=frac * Mmax, delta=delta, **kw, T=T, model="discrete").intersections
+        assert len(xs) == (1 if frac < 1 / 1.1206 else 3)
+        r = simulate(**kw, c=0.0, delta=delta, M=frac * Mmax, F_max=1e3,
+                     excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
+        x = r.x[-2048:]
+        xm = x[31:-31] - np.convolve(x, np.ones(63) / 63, "valid")      # about the local mean
+        spec = np.abs(np.fft.rfft(xm * np.hanning(xm.size)))
+        f_sim = np.fft.rfftfreq(xm.size, T)[1 + np.argmax(spec[1:])]
+        amp[frac] = np.ptp(xm) / 2 / delta
+        if frac > 0.9:
+            assert f_sim == pytest.approx(xs[0].frequency_hz, rel=0.03)
+    assert amp[0.8] < 2.0 < 2.5 < amp[0.95] < 4.5
+
+
+def test_cli_limit_cycle_discrete_model() -> None:
+    from cli_inproc import run_cli
+    kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=4, f0=20.0)
+    M = 0.5 * stability_bounds(**kw, T=T).M_max
+    r = run_cli("limit-cycle", "--m", "0.094", "--b", "0.13", "--me", "0.2", "--be", "5", "--ke", "500",
+                "--n", "4", "--f0", "20", "--T", "1e-3", "--M", repr(M), "--delta", "52.5e-6",
+                "--model", "discrete", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    f_np, A_np = df_prediction(M, lambda w: discrete_lbar(w, **kw), 0.999 * math.pi / T)
+    assert out["model"] == "discrete" and out["limit_cycle"] is True
+    assert out["frequency_hz"] == pytest.approx(f_np, rel=1e-6)
+    assert out["amplitude_m"] == pytest.approx(A_np * 52.5e-6, rel=1e-6)
+
+
 def test_cli_sweep_matches_the_analysis() -> None:
-    import json
     import subprocess
     import sys
     kw = dict(m=0.094, b=0.13, n=4, f0=30.0)

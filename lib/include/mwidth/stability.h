@@ -49,9 +49,11 @@ typedef struct mw_bounds {
 int mw_loop_check(const mw_loop *loop, mw_param_error *err);
 
 /* The stability boundary (eq. 21): the real-axis crossings of M Lbar (phase
- * crossovers, way b below), then confirmed by the closed-loop pole radius just
- * inside both bounds (way a); if that confirmation fails (a crossing the
- * frequency scan missed) the result is the pole-radius bisection of way a.
+ * crossovers, way b below), then confirmed by the closed-loop poles (way a):
+ * stable at 0.999 x and unstable at 1.001 x each finite bound. If either fails
+ * (a pair of crossings closer than the scan's ~0.7 % step, as a lightly damped
+ * environment resonance with delay gives, or a crossing that does not bound
+ * the range) the result is the pole-radius bisection of way a.
  * The open loop must be strictly stable at M = 0: with b + be = 0 and ke > 0
  * (an undamped spring-mass) there is no stable interval and the result is
  * M_min = M_max = 0 with both omega_star NAN. model: MW_MODEL_DISCRETE or
@@ -65,6 +67,19 @@ int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *
  * The scan is 2048 log-spaced points in w T plus bisection to 1e-15 relative. */
 int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                                   int model, mw_bounds *out, mw_param_error *err);
+
+/* Every phase crossover of way b with 0 < w < pi/T (discrete) or w > 0
+ * (continuous, up to where the scan of way b stops: beyond it every crossing
+ * has |M_i| above both bounds), in increasing w: w[i] [rad/s], the critical
+ * gain M[i] = -1/Lbar(w_i) [kg] and dir[i] = sign of d Im Lbar/dw there (with
+ * a simple crossing, the closed-loop pole pair at e^{j w_i T} / j w_i moves out
+ * of the stable region as M increases through M_i when dir > 0, into it when
+ * dir < 0). At most max (0..1e9) are written; *count is the number found (may
+ * exceed max). The arrays may be NULL when max = 0. The endpoints w = 0 and
+ * w = pi/T (real-axis poles, no oscillation at w_i) are not listed. */
+int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                        int model, double *w, double *M, int *dir, int max, int *count,
+                        mw_param_error *err);
 
 /* Way a alone: roots of the characteristic polynomial Den + M Num (companion
  * matrix eigenvalues, LAPACKE dgebal + dhseqr); the bound is where the pole

@@ -14,12 +14,14 @@ def register(sub) -> None:
     p = sub.add_parser("limit-cycle", help="quantization limit cycle, eqs. (26)-(28)",
                        description="Whether the quantizer's describing function (eq. 26) predicts a "
                                    "limit cycle Lbar(jw) M N(A) = -1 (eq. 27) for virtual mass M, and "
-                                   "its frequency and amplitude (no Coulomb friction, as in eq. 27).")
+                                   "its frequency and amplitude (no Coulomb friction, as in eq. 27); every "
+                                   "intersection (also on A > 1, where N(A) exceeds 1) with Loeb's verdict.")
     add_device(p)
     add_env(p)
     add_controller(p)
     p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
-                   help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (eq. 22)")
+                   help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (the sampled "
+                        "loop, eq. 22: quantizer before the law; closest to the simulated cycles)")
     p.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg]")
     p.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
     add_json(p)
@@ -35,5 +37,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         text = f"no stable limit cycle predicted ({r.model} model)" + (
             "" if r.loop_stable or args.M == 0 else ": M is outside the stable range (the loop diverges)")
+    if r.intersections:
+        text += "\nevery solution of eq. 27 (A <= 20 intervals; Loeb's criterion):"
+        for x in r.intersections:
+            text += (f"\n  {x.frequency_hz:10.4g} Hz  A = {x.A:8.4g} ({x.amplitude_m:.4g} m)  "
+                     f"M_i = {x.M_i:.4g} kg  {'stable' if x.stable else 'unstable'}")
     emit(args, r.as_dict(), text)
     return 0
