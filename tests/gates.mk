@@ -28,15 +28,19 @@ GATE_BASE_C_SRC  := $(TEST_C_SRC) $(sort $(wildcard lib/examples/*.c)) $(RT_TEST
 GATE_C_SRC       ?= $(GATE_BASE_C_SRC) $(filter-out $(GATE_BASE_C_SRC),$(GATE_EXTRA_C_SRC))
 GATE_DEFS        ?=
 GATE_RUN         := tests/gates/run_programs.sh
-# the daemon's tests (rt/rt.mk): linked with its objects, libusb, libgpiod;
-# *usb* tests run under umockdev-wrapper (its preload library emulates the
-# device), *alloc* tests wrap malloc to count allocations in the loop
-RT_CORE_SRC      ?=
-RT_TEST_SRC      ?=
-GATE_RT_FLAGS     = $(RT_CFLAGS) -Irt $(if $(findstring usb,$*),$(UMOCKDEV_CFLAGS) -Wno-pedantic)
-GATE_RT_LINK      = $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)--wrap=calloc$(comma)--wrap=realloc$(comma)--wrap=free) \
-                    $(if $(findstring usb,$*),$(UMOCKDEV_LIBS)) $(RT_LIBS)
-export GATE_WRAPPERS := $(if $(RT_TEST_SRC),*usb*=umockdev-wrapper)
+# the daemon's tests (rt/rt.mk), built as rt.mk builds them: linked with its
+# objects, libusb, libgpiod; the RT_UMOCKDEV_TESTS build a umockdev testbed and
+# run under umockdev-wrapper (its preload library emulates the device), *alloc*
+# tests wrap malloc to count allocations in the loop
+RT_CORE_SRC       ?=
+RT_TEST_SRC       ?=
+RT_UMOCKDEV_TESTS ?= $(notdir $(basename $(filter %usb.c,$(RT_TEST_SRC))))
+GATE_RT_FLAGS      = $(RT_CFLAGS) -Irt $(if $(filter $*,$(RT_UMOCKDEV_TESTS)),$(UMOCKDEV_CFLAGS) -Wno-pedantic)
+GATE_RT_LINK       = $(if $(findstring alloc,$*),-Wl$(comma)--wrap=malloc$(comma)--wrap=calloc$(comma)--wrap=realloc$(comma)--wrap=free) \
+                     $(if $(filter $*,$(RT_UMOCKDEV_TESTS)),$(UMOCKDEV_LIBS)) $(RT_LIBS)
+empty :=
+space := $(empty) $(empty)
+export GATE_WRAPPERS := $(subst $(space),;,$(patsubst %,%=umockdev-wrapper,$(RT_UMOCKDEV_TESTS)))
 comma := ,
 # C drivers run with arguments: the daemon itself, one second on the sim
 # backend with the impulse experiment and its CSV logger thread, at a 10 ms

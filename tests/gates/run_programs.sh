@@ -3,7 +3,8 @@
 # gate found in one line (the full output of each program is kept in LOGDIR).
 #   run_programs.sh sanitize LOGDIR PROG...   programs built with ASan+UBSan
 #   run_programs.sh valgrind LOGDIR PROG...   programs run under valgrind memcheck
-# Exit status 0 only if every program exited 0 and no report/error was counted.
+# Exit status 0 only if every program exited 0 (or 77: skipped, said in the
+# summary) and no report/error was counted.
 # Each program runs from the repository root (the caller's cwd) with the
 # arguments in $GATE_ARGS_<name> (name: the file name, non-alphanumerics as _;
 # none if unset), under a wrapper command where $GATE_WRAPPERS ("glob=command;...") names one
@@ -26,7 +27,7 @@ if [ ${#progs[@]} -eq 0 ]; then
     exit 1
 fi
 
-failed=0; reports=0; leaked=0; bad=()
+failed=0; reports=0; leaked=0; bad=(); skipped=()
 for p in "${progs[@]}"; do
     name=$(echo "${p#*/bin/}" | tr '/' '_')
     log="$logdir/$name.log"
@@ -62,6 +63,9 @@ for p in "${progs[@]}"; do
         echo "run_programs.sh: unknown mode $mode" >&2; exit 2;;
     esac
     reports=$((reports + n))
+    if [ "$rc" -eq 77 ] && [ "$n" -eq 0 ]; then    # automake's "skipped" (e.g. no umockdev testbed)
+        skipped+=("$(basename "$p")"); continue
+    fi
     if [ "$rc" -ne 0 ] || [ "$n" -ne 0 ]; then
         failed=$((failed + 1)); bad+=("$p (exit $rc, $n report(s); log $log)")
         echo "---- $p: exit $rc" >&2
@@ -80,6 +84,7 @@ case $mode in
 sanitize) summary="$what with -fsanitize=address,undefined, $reports sanitizer report(s)";;
 valgrind) summary="$what under valgrind memcheck, $reports error(s), $leaked bytes definitely/indirectly lost";;
 esac
+[ ${#skipped[@]} -eq 0 ] || summary="$summary; skipped (exit 77): ${skipped[*]}"
 if [ "$failed" -ne 0 ]; then
     echo "check-$mode: FAILED: $summary; failing: ${bad[*]}"
     exit 1
