@@ -8,7 +8,8 @@
 #                        then gcc -fanalyzer over the same sources
 #   make check-gates     the tests of the gates themselves (tests/test_gates.py):
 #                        planted defects that each gate must catch
-# The fuzz targets live in tests/fuzz/fuzz.mk (make fuzz, make fuzz-regress).
+# The fuzz targets live in tests/fuzz/fuzz.mk (make fuzz, fuzz-regress,
+# fuzz-known); the benchmark table in tests/bench/bench.mk (make bench).
 #
 # Knobs (also used by the gate tests to plant defects in a separate build):
 #   GATE_C_SRC   C programs (default: every tests/c/test_*.c, the embedding
