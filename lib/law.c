@@ -62,17 +62,17 @@ MW_API void mw_law_reset(mw_law *law, double x0_m)
 static inline double law_fast(mw_law *law, int n, double x)
 {
     double f = law->M * mw__lowpass_step_n(&law->h, mw__diff2_step(&law->d, x), n);
-    double c;
-    unsigned sat;
+    if (fabs(f) <= law->F_max) {    /* the common case; false for NaN too */
+        law->status = 0u;
+        return f;
+    }
     if (!MW_FINITE(f)) {            /* NaN/inf input, or overflow inside */
         law->status = MW_LAW_FAULT;
         return 0.0;
     }
-    c = f > law->F_max ? law->F_max : (f < -law->F_max ? -law->F_max : f);
-    sat = (c != f);
-    law->status = sat;              /* MW_LAW_SATURATED or 0 */
-    law->saturations += sat;
-    return c;
+    law->status = MW_LAW_SATURATED;
+    law->saturations++;
+    return f > 0.0 ? law->F_max : -law->F_max;
 }
 
 /* Latched fault (0 N) or first sample (prime at it); kept out of line so the
