@@ -341,3 +341,24 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
         return mw_stability_bounds_poles(dev, env, loop, model, out, err);
     return MW_OK;
 }
+
+MW_API int mw_loop_polynomials(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                               int model, double *num, int *num_deg, double *den, int *den_deg,
+                               double *delay_s, mw_param_error *err)
+{
+    mw__loopfn L;
+    double scale = 1.0;            /* continuous polynomials are in u = s T: c_j u^j = c_j T^j s^j */
+    int j, rc = mw__loop_build(dev, env, loop, model, &L, err);
+    if (rc != MW_OK)
+        return rc;
+    for (j = 0; j <= MW_POLY_MAX_DEGREE; j++) {
+        num[j] = j <= L.num.deg ? L.num.c[j] * scale : 0.0;
+        den[j] = j <= L.den.deg ? L.den.c[j] * scale : 0.0;
+        if (model == MW_MODEL_CONTINUOUS)
+            scale *= L.T;
+    }
+    *num_deg = L.num.deg;
+    *den_deg = L.den.deg;
+    *delay_s = model == MW_MODEL_CONTINUOUS ? L.kappa * L.T : 0.0;
+    return MW_OK;
+}

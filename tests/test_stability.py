@@ -274,3 +274,43 @@ def test_crowded_crossings_fall_back_to_the_poles() -> None:
     # the confirmation both sides: stable at 0.999, unstable at 1.001 of each bound
     for M in (df.M_max, df.M_min):
         assert closed_loop_radius(0.999 * M, **p) < 1.0 < closed_loop_radius(1.001 * M, **p)
+
+
+@pytest.mark.parametrize("dev,env,n,k", [("medium", "none", 2, 0), ("small", "soft", 1, 1),
+                                         ("medium", "rigid", 2, 2)])
+def test_loop_tf_for_python_control_users(dev: str, env: str, n: int, k: int) -> None:
+    ct = pytest.importorskip("control")
+    p = kw(dev, env)
+    w0, T = 2 * math.pi * 25, 1e-3
+    L = mwidth.loop_tf(T=T, n=n, w0=w0, delay=k, **p)
+    assert L.dt == T
+    # equals python-control's own construction c2d(G) D H^n z^-k (built above
+    # independently) at every frequency, and has the z = 1 cancellation made:
+    # no pole on the unit circle at z = 1
+    ref = _ct_loop(**p, T=T, n=n, w0=w0, k=k)
+    w = np.geomspace(0.5, 0.99 * math.pi / T, 60)
+    assert np.allclose(L(np.exp(1j * w * T)), ref(np.exp(1j * w * T)), rtol=1e-8)
+    assert np.all(abs(L.poles() - 1.0) > 1e-6)
+    # gain margins of L and -L are the stable range
+    r = stability_bounds(T=T, n=n, w0=w0, delay=k, **p)
+    assert min(ct.stability_margins(L, returnall=True)[0]) == pytest.approx(r.M_max, rel=1e-6)
+    assert min(ct.stability_margins(-L, returnall=True)[0]) == pytest.approx(-r.M_min, rel=1e-6)
+
+
+def test_loop_tf_continuous_matches_eq15() -> None:
+    pytest.importorskip("control")
+    # eq. 15 written out: Lbar(s) = P(s)/(m+me) D(s) H(s)^n e^{-s(T/2 + kT)}
+    m, b, me, be, ke, T, n, w0, k = 0.2, 0.15, 0.2, 5.0, 500.0, 1e-3, 2, 180.0, 1
+    L = mwidth.loop_tf(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, w0=w0, delay=k, model="continuous",
+                       pade=0)
+    num, den, delay_s = mwidth.loop_polynomials(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, w0=w0,
+                                                delay=k, model="continuous")
+    assert delay_s == pytest.approx(T / 2 + k * T, rel=1e-15)
+    s = 1j * np.geomspace(1.0, 2000.0, 40)
+    eq15 = 1 / ((m + me) * s**2 + (b + be) * s + ke) * 4 * s**2 / (s * T + 2) ** 2 * (w0 / (s + w0)) ** n
+    assert np.allclose(L(s), eq15, rtol=1e-10)
+    full = mwidth.loop_response(s.imag, m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, w0=w0, delay=k,
+                                model="continuous")
+    assert np.allclose(full, eq15 * np.exp(-s * delay_s), rtol=1e-10)
+    with pytest.raises(ValueError, match="pade must be in"):
+        mwidth.loop_tf(m=m, b=b, T=T, n=n, w0=w0, model="continuous", pade=11)

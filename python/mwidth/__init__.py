@@ -13,7 +13,7 @@ from .errors import MwError, MwValueError
 from .law import ForceLaw, quantize
 from .norm import impulse_response, l1_norm, l1_norm_sum, noise_free_mass
 from .presets import Device, Environment, device, environment, device_names, environment_names
-from .stability import Bounds, stability_bounds, loop_response, closed_loop_radius
+from .stability import Bounds, closed_loop_radius, loop_polynomials, loop_response, loop_tf, stability_bounds
 from .passivity import Passivity, passivity_bounds
 from .limitcycle import Intersection, LimitCycle, describing_function, limit_cycle, limit_cycles
 from .accuracy import closed_loop_impedance, effective_impedance
@@ -22,7 +22,8 @@ __all__ = [
     "__version__", "MwError", "MwValueError", "ForceLaw", "quantize",
     "impulse_response", "l1_norm", "l1_norm_sum", "noise_free_mass",
     "Device", "Environment", "device", "environment", "device_names", "environment_names",
-    "Bounds", "stability_bounds", "loop_response", "closed_loop_radius", "Passivity", "passivity_bounds",
+    "Bounds", "stability_bounds", "loop_response", "loop_polynomials", "loop_tf", "closed_loop_radius",
+    "Passivity", "passivity_bounds",
     "LimitCycle", "Intersection", "limit_cycles", "describing_function", "limit_cycle", "closed_loop_impedance", "effective_impedance",
 ]
 

@@ -99,6 +99,51 @@ def loop_response(w: ArrayLike, *, m: float, b: float, me: float = 0.0, be: floa
     return (re + 1j * im).reshape(np.shape(w))
 
 
+def loop_polynomials(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
+                     T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
+                     delay: int = 0, model: str = "discrete"
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+    """Lbar = L/M [1/kg] as (num, den, delay_s): DESCENDING coefficients in z
+    (discrete, eq. 22, delay included, delay_s = 0) or in s (continuous,
+    eq. 15, times exp(-s delay_s), delay_s = T/2 + delay*T), with the z = 1
+    (s = 0) cancellation already made."""
+    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    size = lib.MW_POLY_MAX_DEGREE + 1
+    num, den = ffi.new("double[]", size), ffi.new("double[]", size)
+    nd, dd, ds = ffi.new("int *"), ffi.new("int *"), ffi.new("double *")
+    perr = new_param_error()
+    check(lib.mw_loop_polynomials(dev, env, loop, model_code(model), num, nd, den, dd, ds, perr),
+          "loop_polynomials", perr)
+    return (np.array([num[j] for j in range(nd[0], -1, -1)]),
+            np.array([den[j] for j in range(dd[0], -1, -1)]), float(ds[0]))
+
+
+def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
+            T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
+            delay: int = 0, model: str = "discrete", pade: int = 6) -> Any:
+    """Lbar = L/M [1/kg] as a python-control TransferFunction, for users who
+    work in python-control: discrete with dt = T (exact, eq. 22); continuous
+    (eq. 15) with the delay exp(-s (T/2 + delay T)) as a [pade/pade] Pade
+    approximant (pade = 0: rational part only). M L is the loop of eq. (14):
+    control.stability_margins(loop_tf(...)) gives M_max as the gain margin."""
+    try:
+        import control as ct
+    except ImportError as e:   # optional dependency
+        raise ImportError("loop_tf needs python-control: pip install control") from e
+    pade = as_int("pade", pade)
+    if not 0 <= pade <= 10:
+        raise ValueError(f"pade must be in [0, 10], got {pade}")
+    num, den, delay_s = loop_polynomials(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0,
+                                         delay=delay, model=model)
+    if model == "discrete":
+        return ct.tf(num, den, as_float("T", T))
+    L = ct.tf(num, den)
+    if pade and delay_s > 0:
+        pn, pd = ct.pade(delay_s, pade)
+        L = L * ct.tf(pn, pd)
+    return L
+
+
 def closed_loop_radius(M: float, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
                        ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
                        w0: Optional[float] = None, delay: int = 0, model: str = "discrete") -> float:

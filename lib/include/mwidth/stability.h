@@ -102,6 +102,16 @@ int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loo
                      int model, const double *w, double *re, double *im, int len,
                      mw_param_error *err);
 
+/* Lbar = L/M [1/kg] as the rational function the analysis uses, with the
+ * z = 1 (s = 0) cancellation already made: ascending coefficients, num[j] and
+ * den[j] multiply z^j (discrete, delay z^-k included) or s^j (continuous, the
+ * delay exp(-s *delay_s) with delay_s = T/2 + k T kept apart; discrete: 0).
+ * Arrays hold MW_POLY_MAX_DEGREE + 1 values; degrees returned in *num_deg,
+ * *den_deg. This is what python-control users get as a TransferFunction. */
+int mw_loop_polynomials(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                        int model, double *num, int *num_deg, double *den, int *den_deg,
+                        double *delay_s, mw_param_error *err);
+
 /* The exact ZOH equivalent (eq. 9) of G(s) = 1/((m+me)s^2 + (b+be)s + ke):
  * G(z) = (num[1] z + num[0]) / (z^2 + den[1] z + den[0]) [m/N], before any
  * cancellation (with ke = 0, den has the root z = 1 exactly). */

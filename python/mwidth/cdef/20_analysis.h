@@ -32,3 +32,6 @@ int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_l
 int mw_effective_mass_damping(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                               int model, double M, double w, double *E_M, double *E_D,
                               mw_param_error *err);
+int mw_loop_polynomials(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                        int model, double *num, int *num_deg, double *den, int *den_deg,
+                        double *delay_s, mw_param_error *err);
