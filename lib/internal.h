@@ -33,3 +33,9 @@ void mw__expm3(const double X[9], double E[9]);
 #define MW_T_MAX      1.0    /* s */
 #define MW_M_ABS_MAX  1e3    /* kg: larger virtual masses are not physical on a back-drivable robot */
 #define MW_PI         3.14159265358979323846
+#define MW_W0T_MIN    1e-4   /* w0 T: a cut-off this far below the sample rate
+                              * (a = 1 - 1e-4) is hardly a filter, the l1 norm's
+                              * impulse response would last ~n/(w0 T) samples
+                              * (eq. 34) and any second difference of it loses
+                              * (w0 T)^2 of its relative precision:
+                              * w0 in [1e-4/T, pi/T) */

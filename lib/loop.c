@@ -19,7 +19,7 @@ MW_API int mw_loop_check(const mw_loop *loop, mw_param_error *err)
     if (rc == MW_OK)
         rc = mw__check_range(err, "n", "", (double)loop->n, 0, MW_LOWPASS_MAX_ORDER, 0, 0);
     if (rc == MW_OK && loop->n > 0)
-        rc = mw__check_range(err, "w0", "rad/s", loop->w0, 0.0, MW_PI / loop->T, 1, 1);
+        rc = mw__check_range(err, "w0", "rad/s", loop->w0, MW_W0T_MIN / loop->T, MW_PI / loop->T, 0, 1);
     if (rc == MW_OK)
         rc = mw__check_range(err, "delay", "samples", (double)loop->delay, 0, MW_MAX_DELAY, 0, 0);
     return rc;

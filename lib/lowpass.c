@@ -17,13 +17,13 @@ MW_API int mw_cutoff_w0(double f0_hz, double w0_rad_s, double T_s, double *w0_ou
     if (f0_hz != 0.0 && w0_rad_s != 0.0)
         return mw__param_fail(err, "f0", "give the cut-off as f0 or as w0, not both", f0_hz);
     if (w0_rad_s != 0.0) {
-        rc = mw__check_range(err, "w0", "rad/s", w0_rad_s, 0.0, MW_PI / T_s, 1, 1);
+        rc = mw__check_range(err, "w0", "rad/s", w0_rad_s, MW_W0T_MIN / T_s, MW_PI / T_s, 0, 1);
         if (rc == MW_OK)
             *w0_out = w0_rad_s;
         return rc;
     }
     /* f0 below Nyquist 1/(2T) */
-    rc = mw__check_range(err, "f0", "Hz", f0_hz, 0.0, 0.5 / T_s, 1, 1);
+    rc = mw__check_range(err, "f0", "Hz", f0_hz, MW_W0T_MIN / (2.0 * MW_PI * T_s), 0.5 / T_s, 0, 1);
     if (rc == MW_OK)
         *w0_out = 2.0 * MW_PI * f0_hz;
     return rc;
@@ -36,7 +36,7 @@ MW_API int mw_lowpass_init(mw_lowpass *h, int n, double w0_rad_s, double T_s,
     if (rc == MW_OK)
         rc = mw__check_range(err, "T", "s", T_s, MW_T_MIN, MW_T_MAX, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "w0", "rad/s", w0_rad_s, 0.0, MW_PI / T_s, 1, 1);
+        rc = mw__check_range(err, "w0", "rad/s", w0_rad_s, MW_W0T_MIN / T_s, MW_PI / T_s, 0, 1);
     if (rc != MW_OK)
         return rc;
     h->n = n;

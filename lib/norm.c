@@ -12,7 +12,7 @@ static int check(double T, double w0, int n, mw_param_error *err)
     if (rc == MW_OK)
         rc = mw__check_range(err, "T", "s", T, MW_T_MIN, MW_T_MAX, 0, 0);
     if (rc == MW_OK && n > 0)
-        rc = mw__check_range(err, "w0", "rad/s", w0, 0.0, MW_PI / T, 1, 1);
+        rc = mw__check_range(err, "w0", "rad/s", w0, MW_W0T_MIN / T, MW_PI / T, 0, 1);
     return rc;
 }
 
@@ -39,7 +39,7 @@ static double hseq_next(hseq *s)   /* returns h[k], then k++ */
 
 MW_API int mw_norm_l1(double T_s, double w0_rad_s, int n, double *l1, mw_param_error *err)
 {
-    double a, b, fmax, fmin, hprev, f, fprev;
+    double a, b, fmax, fmin, f, fprev, hprev;
     hseq s;
     int rc = check(T_s, w0_rad_s, n, err);
     if (rc != MW_OK)
@@ -54,14 +54,17 @@ MW_API int mw_norm_l1(double T_s, double w0_rad_s, int n, double *l1, mw_param_e
         *l1 = 2.0 * b * (1.0 + b) / (T_s * T_s);
         return MW_OK;
     }
-    /* n >= 2: f[0] = h[0] > 0; scan until f has passed its minimum. */
+    /* n >= 2: f[0] = h[0] > 0, and for k >= 1, without cancellation,
+     *   f[k] = h[k] - h[k-1] = h[k-1] ((n-1) a - k (1-a)) / k;
+     * scan until f has passed its minimum (it rises to 0 after it). */
     hseq_start(&s, a, b, n);
-    hprev = 0.0;
-    fmax = -HUGE_VAL; fmin = HUGE_VAL; fprev = 0.0;
+    hprev = hseq_next(&s);              /* h[0]; s.k = 1 */
+    f = hprev;                          /* f[0] = h[0] */
+    fmax = f; fmin = f; fprev = f;
     for (;;) {
-        double h = hseq_next(&s);
-        f = h - hprev;
-        hprev = h;
+        double k = (double)s.k;         /* f[k] from h[k-1] */
+        f = hprev * (((double)(n - 1) * a - k * b) / k);
+        hprev = hseq_next(&s);          /* h[k]; s.k = k + 1 */
         if (f > fmax) fmax = f;
         if (f < fmin) fmin = f;
         if (f < 0.0 && f > fprev)       /* rising again after the minimum */
@@ -87,7 +90,7 @@ MW_API int mw_norm_l1_sum(double T_s, double w0_rad_s, int n, double rel_tol,
     if (rc != MW_OK)
         return rc;
     mw_diff2_init(&d, T_s, NULL);
-    h.n = 0;
+    h.n = 0; h.a = 0.0; h.b = 0.0;
     if (n > 0)
         mw_lowpass_init(&h, n, w0_rad_s, T_s, NULL);
     hf = h;
@@ -143,12 +146,16 @@ MW_API int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_
                               int n, double *M_max_kg, mw_param_error *err)
 {
     double l1;
-    int rc = mw__check_range(err, "c", "N", c_N, 0.0, HUGE_VAL, 0, 1);
+    /* the physical ranges of mw_device_check: 2c / (delta l1) stays finite */
+    int rc = mw__check_range(err, "c", "N", c_N, 0.0, 1e4, 0, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "delta", "m", delta_m, 0.0, HUGE_VAL, 1, 1);
+        rc = mw__check_range(err, "delta", "m", delta_m, 1e-12, 1.0, 0, 0);
     if (rc == MW_OK)
         rc = mw_norm_l1(T_s, w0_rad_s, n, &l1, err);
-    if (rc == MW_OK)
+    if (rc == MW_OK) {
         *M_max_kg = 2.0 * c_N / (delta_m * l1);
+        if (!MW_FINITE(*M_max_kg))
+            rc = MW_ERANGE;
+    }
     return rc;
 }

@@ -27,8 +27,12 @@ MW_API int mw_quantize(double x_m, double delta_m, double *xq_m)
 {
     double c;
     int rc = counts_of(x_m, delta_m, &c);
-    if (rc == MW_OK)
-        *xq_m = c * delta_m;
+    if (rc == MW_OK) {
+        double xq = c * delta_m;
+        if (!MW_FINITE(xq))            /* |counts * delta| beyond DBL_MAX */
+            return MW_ERANGE;
+        *xq_m = xq;
+    }
     return rc;
 }
 

@@ -109,9 +109,9 @@ def test_quantize_floor() -> None:
     ({"T": -1e-3}, "T", r"T must be"),
     ({"n": 9}, "n", r"n must be in \[0, 8\]"),
     ({"n": -1}, "n", r"n must be in \[0, 8\]"),
-    ({"f0": 0.0}, "f0", r"f0 must be in \(0, 500\) Hz"),
-    ({"f0": 700.0}, "f0", r"f0 must be in \(0, 500\) Hz, got 700"),
-    ({"f0": None, "w0": 3200.0}, "w0", r"w0 must be in \(0, 3141.59\) rad/s"),
+    ({"f0": 0.0}, "f0", r"f0 must be in \[0.0159155, 500\) Hz"),
+    ({"f0": 700.0}, "f0", r"f0 must be in \[0.0159155, 500\) Hz, got 700"),
+    ({"f0": None, "w0": 3200.0}, "w0", r"w0 must be in \[0.1, 3141.59\) rad/s"),
     ({"F_max": 0.0}, "F_max", r"F_max must be in \(0, inf\) N"),
     ({"F_max": math.inf}, "F_max", r"F_max must be"),
 ])

@@ -78,11 +78,11 @@ def test_sec_vii_noise_experiment_is_bracketed() -> None:
 
 
 @pytest.mark.parametrize("kw,pattern", [
-    ({"c": -0.1}, r"c must be in \[0, inf\) N"),
-    ({"delta": 0.0}, r"delta must be in \(0, inf\) m"),
+    ({"c": -0.1}, r"c must be in \[0, 10000\] N"),
+    ({"delta": 0.0}, r"delta must be in \[1e-12, 1\] m"),
     ({"T": 0.0}, r"T must be"),
     ({"n": 9}, r"n must be in \[0, 8\]"),
-    ({"f0": 600.0}, r"f0 must be in \(0, 500\) Hz"),
+    ({"f0": 600.0}, r"f0 must be in \[0.0159155, 500\) Hz"),
 ])
 def test_noise_free_mass_rejects(kw: dict, pattern: str) -> None:
     args = {"c": 0.1, "delta": 1e-5, "T": 1e-3, "f0": 20.0, "n": 2}
@@ -94,3 +94,25 @@ def test_noise_free_mass_rejects(kw: dict, pattern: str) -> None:
 def test_sum_reports_non_convergence() -> None:
     with pytest.raises(mwidth.MwError, match="did not converge"):
         mwidth.l1_norm_sum(1e-4, f0=1.0, n=3, max_terms=100)
+
+
+def test_cutoff_floor_and_extreme_inputs() -> None:
+    T = 1e-3
+    # w0 T >= 1e-4: below, a section is hardly a filter and the impulse response
+    # of D H^n would last ~n/(w0 T) samples; such a cut-off is refused at once
+    with pytest.raises(ValueError, match=r"w0 must be in \[0.1, 3141.59\) rad/s, got 9.99"):
+        mwidth.l1_norm(T, w0=1e-39, n=8)
+    with pytest.raises(ValueError, match=r"w0 must be in \[0.1,"):
+        mwidth.ForceLaw(M=0.1, n=2, w0=1e-3, T=T)
+    # at the floor itself both forms still agree, to the eps/(w0 T)^2 = 1e-8
+    # that any second difference of so slow a response keeps (norm.h)
+    for n in (2, 8):
+        closed = mwidth.l1_norm(T, w0=1e-4 / T, n=n)
+        s, tail, terms = mwidth.l1_norm_sum(T, w0=1e-4 / T, n=n, rel_tol=1e-12)
+        assert terms > 1e5 and closed == pytest.approx(s, rel=2e-8)
+    # the largest friction over the finest encoder stays a finite number
+    M = mwidth.noise_free_mass(1e4, 1e-12, T, w0=1e-4 / T, n=8)
+    assert np.isfinite(M) and M == pytest.approx(2e4 / (1e-12 * mwidth.l1_norm(T, w0=1e-4 / T, n=8)))
+    # counts that fit int32 but whose position overflows a double
+    with pytest.raises(ValueError, match=r"x\[0\]"):
+        mwidth.quantize([-1.7976931348623157e308], 8.7e304)

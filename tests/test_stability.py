@@ -218,7 +218,7 @@ def test_cli_bounds_bad_values(args: list, msg: str) -> None:
     (dict(m=-0.2), ValueError, "m must be in [0.0001, 10000] kg"),
     (dict(ke=float("inf")), ValueError, "ke must be in [0, 1e+09] N/m"),
     (dict(T=2.0), ValueError, "T must be in [1e-06, 1] s"),
-    (dict(f0=600.0), ValueError, "f0 must be in (0, 500) Hz"),
+    (dict(f0=600.0), ValueError, "f0 must be in [0.0159155, 500) Hz"),
     (dict(delay=-1), ValueError, "delay must be in [0, 16] samples"),
     (dict(n="2"), TypeError, "n must be an integer"),
     (dict(model="hybrid"), ValueError, "model must be one of discrete, continuous"),

@@ -70,9 +70,10 @@ static int expect_valid(const mw_law_config *c)
     if (c->f0 != 0.0 && c->w0 != 0.0)
         return 0;
     w0 = (c->w0 != 0.0) ? c->w0 : 2.0 * 3.14159265358979323846 * c->f0;
-    if (c->w0 != 0.0 && !(c->w0 > 0.0 && c->w0 < 3.14159265358979323846 / c->T))
+    /* the cut-off floor w0 T >= 1e-4 of lowpass.h */
+    if (c->w0 != 0.0 && !(c->w0 >= 1e-4 / c->T && c->w0 < 3.14159265358979323846 / c->T))
         return 0;
-    if (c->w0 == 0.0 && !(c->f0 > 0.0 && c->f0 < 0.5 / c->T))
+    if (c->w0 == 0.0 && !(c->f0 >= 1e-4 / (2.0 * 3.14159265358979323846 * c->T) && c->f0 < 0.5 / c->T))
         return 0;
     if (!(w0 > 0.0))
         return 0;

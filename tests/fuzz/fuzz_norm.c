@@ -17,41 +17,15 @@
  * u16 * (1 + u8 % 4); c = fz_double(0, 10) [N]; delta = fz_double(1e-9, 1e-3,
  * log) [m]; impulse response length = u8.
  *
- * Known open finding (tests/fuzz/known/norm/): for n >= 2, mw_norm_l1 scans
- * about (n-1)/(w0 T) samples and never stops once (1-a)^n underflows to 0,
- * e.g. w0 T = 1e-12 takes hours and w0 T = 1e-45 loops forever, though both are
- * valid inputs. Until that is fixed, calls with n >= 2 and w0 T < 1e-5 are left
- * out (mw_noise_free_mass too, which calls it); -DMW_FUZZ_FULL_DOMAIN (make
- * fuzz-known) puts them back. Second open finding: mw_noise_free_mass evaluates
- * 2c/(delta l1) as written, so when delta l1 underflows (w0 T tiny, delta
- * subnormal) or overflows, or 2c overflows, it returns MW_OK with NaN (0/0 for
- * c = 0, inf/inf) or a value with no correct digits; such inputs (delta l1
- * outside [DBL_MIN, DBL_MAX] or 2c = inf) are left out of that call unless
- * MW_FUZZ_FULL_DOMAIN. */
+ * Fixed findings (inputs in tests/fuzz/regressions/norm/): mw_norm_l1 scanned
+ * ~(n-1)/(w0 T) samples, forever once (1-a)^n underflowed; the cut-off now has
+ * the floor w0 T >= 1e-4. mw_noise_free_mass returned NaN for an underflowing
+ * delta * l1 or inf/inf; c and delta now have the physical ranges of
+ * mw_device_check and a non-finite result is MW_ERANGE. */
 #include "mwidth.h"
 #include "fuzz.h"
 
 #define PI 3.14159265358979323846
-
-static int norm_domain(int n, double w0T)
-{
-#ifdef MW_FUZZ_FULL_DOMAIN
-    (void)n; (void)w0T;
-    return 1;
-#else
-    return n < 2 || !(w0T < 1e-5);
-#endif
-}
-
-static int mass_domain(double c, double delta, double l1)
-{
-#ifdef MW_FUZZ_FULL_DOMAIN
-    (void)c; (void)delta; (void)l1;
-    return 1;
-#else
-    return delta * l1 >= DBL_MIN && delta * l1 <= DBL_MAX && !(2.0 * c > DBL_MAX);
-#endif
-}
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -75,19 +49,20 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     len = fz_u8(&in);
 
     valid = n >= 0 && n <= 8 && isfinite(T) && T >= 1e-6 && T <= 1.0
-            && (n == 0 || (w0 > 0.0 && w0 < PI / T));
+            && (n == 0 || (w0 >= 1e-4 / T && w0 < PI / T));
 
     /* cut-off given as f0 [Hz] alone, and as w0 [rad/s] alone */
     memset(&e, 0, sizeof e);
     rc = mw_cutoff_w0(f0, 0.0, T, &w0o, &e);
-    FZ_REQUIRE(rc == ((isfinite(T) && T >= 1e-6 && T <= 1.0 && f0 > 0.0 && f0 < 0.5 / T) ? MW_OK : MW_EINVAL),
+    FZ_REQUIRE(rc == ((isfinite(T) && T >= 1e-6 && T <= 1.0 && f0 >= 1e-4 / (2.0 * PI * T) && f0 < 0.5 / T)
+                      ? MW_OK : MW_EINVAL),
                "mw_cutoff_w0(f0 = %g, T = %g) = %d", f0, T, rc);
     if (rc == MW_OK)
         FZ_REQUIRE(w0o > 0.0 && w0o < PI / T * (1 + 1e-15), "w0 = %g for f0 = %g", w0o, f0);
     else
         FZ_REQUIRE(e.field != NULL && (strcmp(e.field, "f0") == 0 || strcmp(e.field, "T") == 0), "field");
 
-    if (norm_domain(n, w0 * T)) {
+    {
         memset(&e, 0, sizeof e);
         rc = mw_norm_l1(T, w0, n, &l1, &e);
         FZ_REQUIRE(rc == (valid ? MW_OK : MW_EINVAL), "mw_norm_l1(T=%g, w0=%g, n=%d) = %d", T, w0, n, rc);
@@ -143,11 +118,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     free(g);
 
-    if (have_l1 && mass_domain(c, delta, l1)) {
+    if (have_l1) {
         memset(&e, 0, sizeof e);
         rc = mw_noise_free_mass(c, delta, T, w0, n, &M_max, &e);
-        FZ_REQUIRE(rc == ((isfinite(c) && c >= 0.0 && isfinite(delta) && delta > 0.0) ? MW_OK : MW_EINVAL),
-                   "mw_noise_free_mass(c=%g, delta=%g) = %d", c, delta, rc);
+        FZ_REQUIRE(rc == ((c >= 0.0 && c <= 1e4 && delta >= 1e-12 && delta <= 1.0) ? MW_OK : MW_EINVAL)
+                   || rc == MW_ERANGE, "mw_noise_free_mass(c=%g, delta=%g) = %d", c, delta, rc);
+        if (rc == MW_ERANGE)
+            FZ_REQUIRE(log(2.0 * c) - log(delta) - log(l1) > log(DBL_MAX) - 1e-9,
+                       "MW_ERANGE but 2c/(delta l1) is representable");
         if (rc == MW_OK) {
             /* eq. (37) in logarithms, away from any underflow of the product */
             double want = log(2.0 * c) - log(delta) - log(l1);

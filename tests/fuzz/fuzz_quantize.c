@@ -10,10 +10,8 @@
  * positions x = fz_double(-1, 1) * fz_double(1e-9, 1e6, log) [m] until the input
  * ends (at most 256).
  *
- * Known open finding (tests/fuzz/known/quantize/): when |floor(x/delta)| delta
- * exceeds DBL_MAX (x near -DBL_MAX with a huge delta, e.g. x = -1.8e308 m,
- * delta = 8.7e304 m) mw_quantize returns MW_OK with x_q = -inf. Such inputs are
- * left out unless -DMW_FUZZ_FULL_DOMAIN (make fuzz-known). */
+ * Fixed finding (tests/fuzz/regressions/quantize/): when |floor(x/delta)| delta
+ * exceeds DBL_MAX mw_quantize returned x_q = -inf; it is now MW_ERANGE. */
 #include <stdint.h>
 #include "mwidth.h"
 #include "fuzz.h"
@@ -32,10 +30,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     while (in.n > 0 && n < MAXN) {
         double s = fz_double(&in, -1.0, 1.0, 0);
         x[n] = s * fz_double(&in, 1e-9, 1e6, 1);
-#ifndef MW_FUZZ_FULL_DOMAIN
-        if (fabs(floor(x[n] / delta)) * delta > DBL_MAX)
-            continue;
-#endif
         n++;
     }
     for (i = 0; i < n; i++) {
@@ -46,12 +40,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         q = floor(x[i] / delta);
         if (!(isfinite(delta) && delta > 0.0) || !isfinite(x[i]))
             want = MW_EINVAL;
-        else if (!(q >= -2147483648.0 && q <= 2147483647.0))
+        else if (!(q >= -2147483648.0 && q <= 2147483647.0) || !isfinite(q * delta))
             want = MW_ERANGE;
         else
             want = MW_OK;
         FZ_REQUIRE(rc == want, "mw_quantize(%.17g, %.17g) = %d, want %d", x[i], delta, rc, want);
-        FZ_REQUIRE(mw_quantize_counts(x[i], delta, &c) == rc, "counts rc differs");
+        /* the counts themselves can fit where counts * delta overflows */
+        FZ_REQUIRE(mw_quantize_counts(x[i], delta, &c)
+                   == ((rc == MW_ERANGE && q >= -2147483648.0 && q <= 2147483647.0) ? MW_OK : rc),
+                   "counts rc differs");
         if (rc == MW_OK) {
             double slack = 4.0 * DBL_EPSILON * fabs(x[i]) + 4.0 * DBL_EPSILON * delta;
             FZ_REQUIRE((double)c == q && xq == (double)c * delta, "x_q = %.17g, counts %ld", xq, (long)c);

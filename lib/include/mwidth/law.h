@@ -28,8 +28,8 @@ extern "C" {
 typedef struct mw_law_config {
     double M;      /* virtual mass [kg], either sign, |M| <= 1000 kg */
     int    n;      /* number of first-order low-pass sections, 0..8 */
-    double f0;     /* filter cut-off [Hz], 0 < f0 < 1/(2T); or 0 to use w0 */
-    double w0;     /* filter cut-off [rad/s], 0 < w0 < pi/T; or 0 to use f0 */
+    double f0;     /* filter cut-off [Hz], 1e-4/(2 pi T) <= f0 < 1/(2T); or 0 to use w0 */
+    double w0;     /* filter cut-off [rad/s], 1e-4/T <= w0 < pi/T; or 0 to use f0 */
     double T;      /* sample period [s], 1e-6..1 */
     double F_max;  /* force limit [N], > 0: output saturates at +-F_max */
 } mw_law_config;

@@ -23,10 +23,11 @@ typedef struct mw_lowpass {
 } mw_lowpass;
 
 /* The cut-off as one value in rad/s from exactly one of f0 [Hz] / w0 [rad/s]
- * (the other 0), checked against Nyquist: 0 < w0 < pi/T. T in [1e-6, 1] s. */
+ * (the other 0), checked against Nyquist: 1e-4/T <= w0 < pi/T (below that a
+ * section is hardly a filter: a = 1 - 1e-4). T in [1e-6, 1] s. */
 int    mw_cutoff_w0(double f0_hz, double w0_rad_s, double T_s, double *w0_out,
                     mw_param_error *err);
-/* n in 0..8, w0 in (0, pi/T) rad/s, T in [1e-6, 1] s. State primed at 0. */
+/* n in 0..8, w0 in [1e-4/T, pi/T) rad/s, T in [1e-6, 1] s. State primed at 0. */
 int    mw_lowpass_init(mw_lowpass *h, int n, double w0_rad_s, double T_s,
                        mw_param_error *err);
 /* Prime every section at the steady state of a constant input u0 (y_i = u0). */

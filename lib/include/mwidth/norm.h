@@ -24,7 +24,7 @@ extern "C" {
  *     ||D H^n||_1 = 2 (max_k f[k] - min_k f[k]) / T^2.
  * n = 0: 4/T^2; n = 1: 2 (1-a)(2-a)/T^2. For n >= 2 the extremes of the closed
  * form f are located exactly (f rises once more after its minimum), no tail.
- * T in [1e-6, 1] s, w0 in (0, pi/T) rad/s (ignored for n = 0), n in 0..8. */
+ * T in [1e-6, 1] s, w0 in [1e-4/T, pi/T) rad/s (ignored for n = 0), n in 0..8. */
 int mw_norm_l1(double T_s, double w0_rad_s, int n, double *l1, mw_param_error *err);
 
 /* The same norm as the truncated sum of |g[k]|, g computed by running the
@@ -32,6 +32,8 @@ int mw_norm_l1(double T_s, double w0_rad_s, int n, double *l1, mw_param_error *e
  * sign change every remaining g[k] is positive and they add up to -f[K] (f -> 0),
  * so the truncation error is known exactly: *tail_bound = |f[K]|/T^2 and
  *     *l1 <= ||D H^n||_1 <= *l1 + *tail_bound.
+ * (in exact arithmetic; the second difference of a slow impulse response loses
+ * about eps/(w0 T)^2 of relative precision, 1e-8 at the floor w0 T = 1e-4).
  * Stops when tail_bound <= rel_tol * l1 (rel_tol in [1e-16, 1)) or after
  * max_terms samples (then MW_ENOCONV, with l1/tail_bound/terms still set).
  * terms may be NULL. */
@@ -45,7 +47,8 @@ int mw_impulse_response(double T_s, double w0_rad_s, int n, double *g, size_t le
 
 /* Eq. (37): the largest |M| [kg] for which Coulomb friction c [N] dissipates
  * the worst-case quantization energy: 2 c / (delta ||D H^n||_1).
- * c >= 0 N, delta > 0 m; T, w0, n as mw_norm_l1(). */
+ * c in [0, 1e4] N, delta in [1e-12, 1] m (as mw_device_check); T, w0, n as
+ * mw_norm_l1(). MW_ERANGE if the result is not finite. */
 int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_rad_s,
                        int n, double *M_max_kg, mw_param_error *err);
 

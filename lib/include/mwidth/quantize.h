@@ -23,7 +23,8 @@ extern "C" {
 #endif
 
 /* x_q = delta*floor(x/delta) [m]. Returns MW_OK, or MW_EINVAL (delta not finite
- * and > 0, x not finite), or MW_ERANGE (|x/delta| does not fit in int32 counts). */
+ * and > 0, x not finite), or MW_ERANGE (|x/delta| does not fit in int32 counts,
+ * or counts*delta overflows). */
 int mw_quantize(double x_m, double delta_m, double *xq_m);
 
 /* The encoder count floor(x/delta); same errors as mw_quantize(). */

@@ -33,7 +33,7 @@ extern "C" {
 typedef struct mw_loop {
     double T;      /* sample period [s], 1e-6..1 */
     int    n;      /* low-pass order 0..8 */
-    double w0;     /* cut-off [rad/s], 0 < w0 < pi/T (ignored for n = 0) */
+    double w0;     /* cut-off [rad/s], 1e-4/T <= w0 < pi/T (ignored for n = 0) */
     int    delay;  /* actuator delay k [samples], 0..MW_MAX_DELAY */
 } mw_loop;
 
