@@ -12,7 +12,8 @@
 # A crash input found by `make fuzz`: fix the bug, then copy the artifact to
 # tests/fuzz/regressions/<name>/ (a name saying what it was), so fuzz-regress
 # and every later fuzz run replays it.
-# Knobs: FUZZ_SECONDS, FUZZ_TIMEOUT (s per input, default 10), FUZZ_SRC (the
+# Knobs: FUZZ_SEED (environment: a fixed libFuzzer seed, as CI uses; unset =
+# random), FUZZ_SECONDS, FUZZ_TIMEOUT (s per input, default 10), FUZZ_SRC (the
 # targets), FUZZ_DEFS (test-only -D flags for the targets), FUZZ_TREE (where
 # corpus/, regressions/ and known/ live), FUZZ_B (build directory of the targets,
 # their corpus and artifacts), FUZZ_OBJ_B (of the library objects).

@@ -24,7 +24,7 @@ for bin in "$@"; do
         work=$fb/corpus/$name; art=$fb/artifacts/$name/
         mkdir -p "$work" "$art"
         "$bin" -max_total_time="$secs" -timeout="$tmo" -rss_limit_mb=2048 -print_final_stats=1 \
-            -artifact_prefix="$art" "$work" "${dirs[@]}" >"$log" 2>&1
+            ${FUZZ_SEED:+-seed="$FUZZ_SEED"} -artifact_prefix="$art" "$work" "${dirs[@]}" >"$log" 2>&1
         rc=$?
         runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
         cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | cut -d' ' -f2)
