@@ -16,6 +16,8 @@ $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
     build-essential pkg-config liblapacke-dev libopenblas0-pthread \
     libusb-1.0-0-dev umockdev libumockdev-dev gir1.2-umockdev-1.0 python3-gi \
-    valgrind clang libclang-rt-14-dev cppcheck rt-tests python3-venv >/dev/null
+    valgrind clang libclang-rt-14-dev cppcheck rt-tests python3-venv \
+    libinih-dev libsystemd-dev systemd \
+    gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm >/dev/null
 $SUDO apt-get install -y -qq --no-install-recommends -t bookworm-backports \
     libgpiod-dev >/dev/null
