@@ -2,7 +2,10 @@
  * growing-oscillation and sustained-oscillation detectors of sweep.h.
  * kg, s, N, m. */
 #include "mwidth/sweep.h"
+#include "mwidth/monitor.h"
 #include "internal.h"
+
+#include <stdlib.h>
 
 MW_API void mw_detector_default(mw_detector *det)
 {
@@ -24,52 +27,35 @@ static int check_det(const mw_detector *det, mw_param_error *err)
     return rc;
 }
 
-/* max |x[i] - mean(x[i-h .. i+h])| over i in [lo+h, hi-h): the oscillation
- * envelope about the local (centred moving) mean, which removes a drift of the
- * position up to its curvature x'' h^2 / 6; sums are taken relative to x[lo] */
-static double envelope(const double *x, size_t lo, size_t hi, size_t h)
+/* one window [lo, hi) of the record through the streaming monitor */
+static void window_pass(mw_monitor *m, const double *xq, const double *F_a,
+                        const unsigned char *flags, size_t lo, size_t hi)
 {
-    double s = 0.0, best = 0.0, x0 = x[lo];
-    size_t i, span = 2 * h + 1;
-    if (hi - lo < span)
-        return 0.0;
-    for (i = lo; i < lo + span; i++)
-        s += x[i] - x0;
-    for (i = lo + h; ; i++) {
-        double d = fabs((x[i] - x0) - s / (double)span);
-        best = d > best ? d : best;
-        if (i + h + 1 >= hi)
-            break;
-        s += (x[i + h + 1] - x0) - (x[i - h] - x0);
-    }
-    return best;
-}
-
-static double ptp(const double *a, size_t lo, size_t hi)
-{
-    double mn = a[lo], mx = a[lo];
     size_t i;
-    for (i = lo + 1; i < hi; i++) {
-        mn = a[i] < mn ? a[i] : mn;
-        mx = a[i] > mx ? a[i] : mx;
-    }
-    return mx - mn;
+    mw_monitor_restart(m);
+    for (i = lo; i < hi; i++)
+        mw_monitor_step(m, xq[i], F_a[i], (flags[i] & MW_SIM_SATURATED) != 0);
 }
 
 MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const double *F_a,
                        const unsigned char *flags, size_t n, size_t i_end, int diverged,
                        mw_response *res, mw_param_error *err)
 {
-    size_t w, h, lo, i;
-    int rc = check_det(det, err), last = 0;
+    mw_monitor_config mc;
+    mw_monitor m;
+    mw_window_stats first, last;
+    double *span;
+    size_t w, len;
+    int rc = check_det(det, err);
     if (rc == MW_OK)
         rc = mw__check_range(err, "T", "s", T, MW_T_MIN, MW_T_MAX, 0, 0);
     if (rc != MW_OK)
         return rc;
+    mw_monitor_config_default(&mc);
+    mc.det = *det;
     w = (size_t)(det->window_s / T + 0.5);
     if (w < 2)
         w = 2;
-    h = w / 8 > 0 ? w / 8 : 1;
     res->diverged = diverged ? 1 : 0;
     res->ptp_first = res->ptp_last = 0.0;
     res->env_first = res->env_last = 0.0;
@@ -83,33 +69,29 @@ MW_API int mw_classify(const mw_detector *det, double T, const double *xq, const
     }
     if (n < i_end + 2 * w)
         return mw__param_fail(err, "duration", "the run must hold the impulse and two detector windows", (double)n * T);
-    lo = n - w;
-    res->ptp_first = ptp(F_a, i_end, i_end + w);
-    res->ptp_last = ptp(F_a, lo, n);
-    res->env_first = envelope(xq, i_end, i_end + w, h);
-    res->env_last = envelope(xq, lo, n, h);
-    res->amp_m = 0.5 * ptp(xq, lo, n);
-    for (i = lo; i < n; i++)
-        if (flags[i] & MW_SIM_SATURATED)
-            res->saturated_last = 1;
-    for (i = lo + 1; i < n; i++) {
-        double d = xq[i] - xq[i - 1];
-        int s = d > 0.0 ? 1 : (d < 0.0 ? -1 : 0);
-        if (s != 0) {
-            if (last != 0 && s != last)
-                res->reversals++;
-            last = s;
-        }
+    len = mw_monitor_work_len(&mc, T);
+    span = malloc(len * sizeof *span);
+    if (span == NULL)
+        return MW_ENOMEM;
+    rc = mw_monitor_init(&m, &mc, T, span, len, err);
+    if (rc == MW_OK) {
+        /* the first window after the impulse and the last window of the run */
+        window_pass(&m, xq, F_a, flags, i_end, i_end + w);
+        first = m.last;
+        window_pass(&m, xq, F_a, flags, n - w, n);
+        last = m.last;
+        res->cls = mw_monitor_verdict(&m, &first, &last, NULL);
+        res->ptp_first = first.F_max - first.F_min;
+        res->ptp_last = last.F_max - last.F_min;
+        res->env_first = first.env;
+        res->env_last = last.env;
+        res->amp_m = 0.5 * (last.x_max - last.x_min);
+        res->saturated_last = last.saturated > 0;
+        res->reversals = last.reversals;
+        res->freq_hz = (double)last.reversals / (2.0 * (double)w * T);
     }
-    res->freq_hz = (double)res->reversals / (2.0 * (double)w * T);
-    if (res->saturated_last
-        || res->env_last > det->growth * res->env_first + 2.0 * det->quantum)
-        res->cls = MW_RESP_UNSTABLE;
-    else if (res->reversals >= det->min_reversals)
-        res->cls = MW_RESP_LIMIT_CYCLE;
-    else
-        res->cls = MW_RESP_QUIET;
-    return MW_OK;
+    free(span);
+    return rc;
 }
 
 MW_API void mw_sweep_config_default(mw_sweep_config *cfg)

@@ -21,5 +21,6 @@
 #include "mwidth/simulate.h"
 #include "mwidth/identify.h"
 #include "mwidth/sweep.h"
+#include "mwidth/monitor.h"
 
 #endif
