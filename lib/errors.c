@@ -22,12 +22,14 @@ static const char *const messages[MW_ERROR_COUNT] = {
     "emergency stop asserted",
     "encoder jump larger than v_max*T",
     "call not valid in the current state",
+    "loop unstable: sustained saturation or oscillation",
 };
 
 static const char *const names[MW_ERROR_COUNT] = {
     "MW_OK", "MW_EINVAL", "MW_ERANGE", "MW_EIO", "MW_ETIMEDOUT", "MW_ENODEV",
     "MW_EPERM", "MW_EOVERRUN", "MW_ENOMEM", "MW_ENOCONV", "MW_EDIVERGED",
     "MW_EPROTO", "MW_EFAULT", "MW_ESTALE", "MW_ESTOP", "MW_EJUMP", "MW_ESTATE",
+    "MW_EUNSTABLE",
 };
 
 MW_API const char *mw_strerror(int code)

@@ -52,6 +52,8 @@ static const key_def keys[] = {
      "this many overruns in a row is a fault (one late cycle is only counted)"},
     {"daemon", "dma_latency", T_BOOL, OFF(dma_latency), 0, 1, "", NULL,
      "hold /dev/cpu_dma_latency at 0 while running"},
+    {"daemon", "shutdown_timeout_ms", T_INT, OFF(shutdown_timeout_ms), 10, 60000, "ms", NULL,
+     "longest wait for the log writer at shutdown; records it did not write are counted as lost"},
     {"law", "M", T_DOUBLE, OFF(M), -1000, 1000, "kg", NULL,
      "virtual mass M of eq. 4 (M < 0 compensates mass)"},
     {"law", "n", T_INT, OFF(n), 0, 8, "", NULL, "low-pass order n of H(z)^n, eq. 3"},
@@ -78,6 +80,16 @@ static const key_def keys[] = {
      "encoder jump limit: a step larger than v_max*T is a fault"},
     {"safety", "stale_frames", T_INT, OFF(stale_frames), 1, 100000, "", NULL,
      "sequence number not advancing for this many cycles is a fault"},
+    {"safety", "osc_window_s", T_DOUBLE, OFF(osc_window_s), 0.01, 10, "s", NULL,
+     "instability detector window (saturation share, envelope growth and bound are judged per window)"},
+    {"safety", "saturation_fraction", T_DOUBLE, OFF(saturation_fraction), 0.001, 1, "", NULL,
+     "the law's force at +-F_max for this share of a window is a fault (sustained saturation)"},
+    {"safety", "osc_growth", T_DOUBLE, OFF(osc_growth), 1, 1000, "", NULL,
+     "an oscillation whose x_q envelope grows by more than this factor from one window to the next is a fault"},
+    {"safety", "osc_floor_m", T_DOUBLE, OFF(osc_floor_m), 0, 1, "m", NULL,
+     "envelope growth counts only above this envelope (hand tremor and encoder noise stay below)"},
+    {"safety", "osc_envelope_max_m", T_DOUBLE, OFF(osc_envelope_max_m), 0, 1, "m", NULL,
+     "a sustained oscillation with an x_q envelope above this is a fault; 0 = off"},
     {"safety", "valid_frames", T_INT, OFF(valid_frames), 1, 100000, "", NULL,
      "valid frames required before the amplifier is enabled"},
     {"usb", "vid", T_INT, OFF(vid), 0, 0xFFFF, "", NULL, "USB vendor id"},
@@ -121,8 +133,10 @@ static const key_def keys[] = {
      "M-sweep increment (magnitude; the sign follows start -> stop)"},
     {"experiment", "sweep_dwell_s", T_DOUBLE, OFF(sweep_dwell_s), 0.01, 1e4, "s", NULL,
      "time at each M; an impulse is applied at the start of each step"},
+    {"experiment", "sweep_window_s", T_DOUBLE, OFF(sweep_window_s), 0.01, 100, "s", NULL,
+     "M-sweep detector window: each dwell is the impulse plus at least two windows"},
     {"experiment", "sweep_growth", T_DOUBLE, OFF(sweep_growth), 0.01, 1e6, "", NULL,
-     "unstable when the peak filtered acceleration in the second half of a step exceeds this times the first half"},
+     "unstable when a window's x_q envelope exceeds this times the first window's after the impulse (mw_classify's rule)"},
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
 
@@ -141,6 +155,7 @@ void mw_rt_config_default(mw_rt_config *cfg)
     cfg->overrun_fault_us = 5000;
     cfg->overrun_max_consecutive = 3;
     cfg->dma_latency = 1;
+    cfg->shutdown_timeout_ms = 2000;
     cfg->M = 0.0;
     cfg->n = 2;
     cfg->f0 = 30.0;
@@ -151,10 +166,15 @@ void mw_rt_config_default(mw_rt_config *cfg)
     cfg->margin = 0.1;
     cfg->delay = 1;
     cfg->force_unsafe = 0;
-    cfg->force_limit = 12.0;
+    cfg->force_limit = 10.0;
     cfg->v_max = 2.0;
     cfg->stale_frames = 3;
     cfg->valid_frames = 3;
+    cfg->osc_window_s = 0.5;
+    cfg->saturation_fraction = 0.2;
+    cfg->osc_growth = 2.0;
+    cfg->osc_floor_m = 1e-3;
+    cfg->osc_envelope_max_m = 5e-3;
     cfg->vid = 0x1209;
     cfg->pid = 0x4D57;
     cfg->interface = 0;
@@ -179,7 +199,8 @@ void mw_rt_config_default(mw_rt_config *cfg)
     cfg->sweep_M_stop = 0.5;
     cfg->sweep_M_step = 0.01;
     cfg->sweep_dwell_s = 1.0;
-    cfg->sweep_growth = 2.0;
+    cfg->sweep_window_s = 0.25;
+    cfg->sweep_growth = 1.0;
 }
 
 static const key_def *find_key(const char *section, const char *key)

@@ -32,6 +32,7 @@ typedef struct mw_rt_config {
     int    overrun_fault_us;   /* one overrun later than this is a fault [us] */
     int    overrun_max_consecutive; /* this many overruns in a row is a fault */
     int    dma_latency;        /* hold /dev/cpu_dma_latency at 0 */
+    int    shutdown_timeout_ms;/* longest wait for the log writer at shutdown [ms] */
     /* [law] */
     double M;                  /* virtual mass [kg] */
     int    n;                  /* low-pass order */
@@ -50,6 +51,12 @@ typedef struct mw_rt_config {
     double v_max;              /* encoder jump limit v_max*T [m/s] */
     int    stale_frames;       /* sequence not advancing this many cycles is a fault */
     int    valid_frames;       /* valid frames before the amplifier is enabled */
+    /* instability detector (lib/include/mwidth/monitor.h) */
+    double osc_window_s;       /* detector window [s] */
+    double saturation_fraction;/* share of a window at +-F_max that is a fault */
+    double osc_growth;         /* envelope growth per window that is a fault */
+    double osc_floor_m;        /* growth counts above this envelope [m] */
+    double osc_envelope_max_m; /* sustained oscillation envelope that is a fault [m]; 0 = off */
     /* [usb] */
     int    vid, pid, interface, ep_in, ep_out;
     int    timeout_ms;         /* per-transfer timeout [ms] */
@@ -70,7 +77,8 @@ typedef struct mw_rt_config {
     double chirp_duration_s;   /* [s] */
     double sweep_M_start, sweep_M_stop, sweep_M_step; /* [kg] */
     double sweep_dwell_s;      /* time at each M, impulse at its start [s] */
-    double sweep_growth;       /* unstable: late peak / early peak above this */
+    double sweep_window_s;     /* detector window of the sweep [s] */
+    double sweep_growth;       /* unstable: a window's envelope above this times the first's */
     /* environments parsed from envs */
     int    n_envs;
     char   env_names[MW_CFG_ENVS_MAX][32];

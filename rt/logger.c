@@ -2,23 +2,58 @@
 #include "logger.h"
 
 #include <errno.h>
+#include <stdio.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
+
+static int write_all(int fd, const char *p, size_t n)
+{
+    while (n) {
+        ssize_t w = write(fd, p, n);
+        if (w < 0) {
+            if (errno == EINTR)
+                continue;
+            return errno ? errno : EIO;
+        }
+        p += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
 
 static void write_batch(mw_logger *lg, size_t n)
 {
-    size_t i;
-    if (!lg->out) {
-        lg->written += n;
+    size_t i, len = 0, cap = sizeof lg->text;
+    int e;
+    if (lg->fd < 0 || __atomic_load_n(&lg->io_errno, __ATOMIC_ACQUIRE)) {
+        if (lg->fd < 0)
+            lg->written += n;
+        else
+            lg->lost += n;
         return;
     }
     for (i = 0; i < n; i++) {
         const mw_log_record *r = &lg->batch[i];
-        if (fprintf(lg->out, "%llu,%.6f,%u,%ld,%.9g,%.9g,%.9g,%.9g,%.3f,%u\n",
-                    (unsigned long long)r->cycle, (double)r->t_ns * 1e-9, (unsigned)r->seq,
-                    (long)r->counts, r->x_m, r->F_N, r->F_act_N, r->M,
-                    r->latency_ns * 1e-3, (unsigned)r->flags) < 0)
-            lg->io_error = 1;
+        int k;
+        if (r->flags & MW_REC_FAULT)
+            k = snprintf(lg->text + len, cap - len, "# fault in cycle %llu, t %.6f s: force zeroed, amplifier off\n",
+                         (unsigned long long)r->cycle, (double)r->cycle * lg->T);
+        else
+            k = snprintf(lg->text + len, cap - len, "%llu,%.6f,%.9g,%.9g,%.9g,%.9g,%u,%ld,%.6f,%.3f,%u\n",
+                         (unsigned long long)r->cycle, (double)r->cycle * lg->T, r->x_m, r->F_act_N,
+                         r->F_N, r->M, (unsigned)r->seq, (long)r->counts, (double)r->t_ns * 1e-9,
+                         r->latency_ns * 1e-3, (unsigned)r->flags);
+        if (k < 0 || (size_t)k >= cap - len) {   /* cannot happen with 192 bytes a row */
+            k = 0;
+            lg->text[len] = '\0';
+        }
+        len += (size_t)k;
+    }
+    if ((e = write_all(lg->fd, lg->text, len)) != 0) {
+        __atomic_store_n(&lg->io_errno, e, __ATOMIC_RELEASE);
+        lg->lost += n;
+        return;
     }
     lg->written += n;
 }
@@ -46,24 +81,22 @@ static void *writer(void *p)
             break;
         write_batch(lg, n);
     }
+    __atomic_store_n(&lg->done, 1, __ATOMIC_RELEASE);
     return NULL;
 }
 
-int mw_logger_start(mw_logger *lg, mw_ring *ring, const char *path)
+int mw_logger_start(mw_logger *lg, mw_ring *ring, int fd, double T_s)
 {
+    int e;
     memset(lg, 0, sizeof *lg);
     lg->ring = ring;
-    if (path && *path) {
-        lg->out = fopen(path, "w");
-        if (!lg->out)
-            return -1;
-        setvbuf(lg->out, NULL, _IOFBF, 1 << 16);
-        fprintf(lg->out, "cycle,t_s,seq,counts,x_m,F_N,F_act_N,M_kg,latency_us,flags\n");
+    lg->fd = fd;
+    lg->T = T_s;
+    if (fd >= 0 && (e = write_all(fd, MW_LOG_HEADER, sizeof MW_LOG_HEADER - 1)) != 0) {
+        errno = e;
+        return -1;
     }
     if (pthread_create(&lg->thread, NULL, writer, lg)) {
-        if (lg->out)
-            fclose(lg->out);
-        lg->out = NULL;
         errno = EAGAIN;
         return -1;
     }
@@ -71,16 +104,28 @@ int mw_logger_start(mw_logger *lg, mw_ring *ring, const char *path)
     return 0;
 }
 
-void mw_logger_stop(mw_logger *lg)
+int mw_logger_error(const mw_logger *lg)
 {
+    return __atomic_load_n(&lg->io_errno, __ATOMIC_ACQUIRE);
+}
+
+int mw_logger_stop(mw_logger *lg, int timeout_ms)
+{
+    struct timespec tick = {0, 1000000};
+    int waited = 0, rc = 0;
     if (!lg->running)
-        return;
+        return 0;
     __atomic_store_n(&lg->stop, 1, __ATOMIC_RELEASE);
+    while (!__atomic_load_n(&lg->done, __ATOMIC_ACQUIRE) && waited < timeout_ms) {
+        nanosleep(&tick, NULL);
+        waited++;
+    }
+    if (!__atomic_load_n(&lg->done, __ATOMIC_ACQUIRE)) {
+        /* blocked in write(2) (a stalled stdout pipe): write is a cancellation point */
+        pthread_cancel(lg->thread);
+        rc = ETIMEDOUT;
+    }
     pthread_join(lg->thread, NULL);
     lg->running = 0;
-    if (lg->out) {
-        if (fclose(lg->out))
-            lg->io_error = 1;
-        lg->out = NULL;
-    }
+    return rc;
 }

@@ -1,6 +1,10 @@
-/* main.c: mwidth-rtd entry point: command line, SIGINT/SIGTERM handlers
- * (they only set a flag; the loop zeroes the force, disables the amplifier,
- * flushes the log and prints the latency summary), then mw_rtd_run(). */
+/* main.c: mwidth-rtd entry point. First the signal handlers, before anything
+ * is opened: SIGINT, SIGTERM, SIGHUP and SIGQUIT only set a flag (the loop
+ * zeroes the force, disables the amplifier, flushes the log and prints the
+ * summary: exit 0), and SIGPIPE and SIGXFSZ are ignored (a closed stdout
+ * pipe or a file-size limit is a write error the daemon reports, not a
+ * silent death). Then the command
+ * line, then mw_rtd_run(). */
 #include "cli.h"
 #include "rtd.h"
 #include "mwidth.h"
@@ -25,6 +29,17 @@ int main(int argc, char **argv)
     mw_rtd_result res;
     struct sigaction sa;
     char msg[512];
+    static const int stop_signals[] = {SIGINT, SIGTERM, SIGHUP, SIGQUIT};
+    size_t i;
+
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    for (i = 0; i < sizeof stop_signals / sizeof stop_signals[0]; i++)
+        sigaction(stop_signals[i], &sa, NULL);
+    sa.sa_handler = SIG_IGN;
+    sigaction(SIGPIPE, &sa, NULL);
+    sigaction(SIGXFSZ, &sa, NULL);   /* a file-size limit, too, is a log write error */
 
     if (mw_cli_parse(argc, argv, &cfg, &cli, msg, sizeof msg)) {
         fprintf(stderr, "mwidth-rtd: refused: %s\n", msg);
@@ -42,12 +57,6 @@ int main(int argc, char **argv)
         mw_rt_config_print_keys(stdout);
         return 0;
     }
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-
     memset(&hooks, 0, sizeof hooks);
     hooks.stop = &stop_requested;
     hooks.histogram_rows = cli.histogram_rows;

@@ -1,31 +1,77 @@
-/* rtd.c: the daemon core (rtd.h), following cyclictest's structure: validate,
- * lock memory, hold /dev/cpu_dma_latency, allocate and touch every buffer,
- * start the writer thread, then affinity + SCHED_FIFO and the
- * clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME) loop. Inside the loop: no
- * allocation, no blocking call except the backend's bounded transfer, no
- * printing. On any fault the first action is zero force with the amplifier
- * disabled (backend, then GPIO line), the message is formatted afterwards. */
+/* rtd.c: the daemon core (rtd.h), following cyclictest's structure. prepare()
+ * runs every check; setup() acquires, in order, the output files (before any
+ * signal is masked, never with a blocking open), the memory lock, the
+ * buffers, the device, the GPIO lines, the writer thread and SCHED_FIFO, and
+ * teardown() releases the same ladder backwards; cycle() is one period:
+ * read -> check -> law -> write -> log. Inside the loop: no allocation, no
+ * blocking call except the backend's bounded transfer, no printing. On any
+ * fault the first action is zero force with the amplifier disabled (backend,
+ * then GPIO line); the message is formatted afterwards. */
 #include "rtd.h"
 #include "experiment.h"
 #include "hist.h"
 #include "logger.h"
 #include "preflight.h"
+#include "report.h"
 #include "ring.h"
 #include "rtsys.h"
 #include "safety.h"
 #include "mwidth.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <time.h>
+#include <unistd.h>
 
 const struct mw_backend *mw_backend_for(int kind)
 {
     return kind == MW_BACKEND_USB ? &mw_backend_usb : &mw_backend_sim;
 }
+
+/* how far setup() got: teardown() releases exactly these, backwards */
+enum stage { ST_NONE = 0, ST_FILES, ST_LOCKED, ST_BUFFERS, ST_DEVICE, ST_GPIO, ST_LOGGER };
+
+typedef struct rtd {
+    const mw_rt_config *cfg;
+    const mw_rtd_hooks *hooks;
+    mw_rtd_result *res;
+    FILE *out, *err;
+    enum stage stage;
+    /* prepare */
+    mw_law_config lc;
+    mw_device dev_params;
+    mw_preflight pf;
+    double M_gate;
+    mw_monitor_config mon_cfg;
+    /* setup */
+    int log_fd, json_fd;
+    mw_rt_status rts;
+    uint64_t *bins;
+    mw_log_record *storage;
+    double *mon_span;
+    mw_logger *lg;
+    const struct mw_backend *be;
+    mw_dev *dev;
+    const mw_gpio_ops *gops;
+    void *gctx;
+    /* loop */
+    mw_law law;
+    mw_safety safety;
+    mw_monitor mon;
+    mw_exp exp;
+    mw_hist hist;
+    mw_ring ring;
+    int64_t period_ns, t_start;
+    uint64_t valid;
+    double F_prev;
+    int amp_on, strobe;
+} rtd;
 
 static void ts_add_ns(struct timespec *t, int64_t ns)
 {
@@ -42,406 +88,594 @@ static int64_t ts_ns(const struct timespec *t)
     return (int64_t)t->tv_sec * 1000000000 + t->tv_nsec;
 }
 
-static int refuse(mw_rtd_result *res, FILE *err, int code, const char *msg)
+static int stop_requested(const rtd *r)
 {
-    res->exit_code = 2;
-    res->fault = code;
-    snprintf(res->message, sizeof res->message, "mwidth-rtd: refused: %s", msg);
-    fprintf(err, "%s\n", res->message);
+    return r->hooks->stop && *r->hooks->stop;
+}
+
+static int refuse(rtd *r, int code, const char *msg)
+{
+    r->res->exit_code = 2;
+    r->res->fault = code;
+    snprintf(r->res->message, sizeof r->res->message, "mwidth-rtd: refused: %s", msg);
+    fprintf(r->err, "%s\n", r->res->message);
     return 2;
 }
 
-typedef struct loop_ctx {
-    const mw_rt_config *cfg;
-    const struct mw_backend *be;
-    mw_dev *dev;
-    const mw_gpio_ops *gops;
-    void *gctx;
-    mw_law law;
-    mw_safety safety;
-    mw_exp exp;
-    mw_hist hist;
-    mw_ring ring;
-    double delta;
-    int amp_on;
-} loop_ctx;
-
-/* zero force and amplifier off, backend first, then the GPIO enable line */
-static int64_t safe_stop(loop_ctx *c)
+/* An output file (log, JSON): "-" is stdout; anything else must be a regular
+ * file (a FIFO, a device, /dev/stdout on a pipe are refused), opened without
+ * blocking and locked against a second instance. With dry = 1 the same checks
+ * are made without creating or truncating anything. fd -1 for "-" when dry. */
+static int open_output(const char *what, const char *path, int dry, int *fd, char *msg, size_t len)
 {
-    c->be->write_force(c->dev, 0.0, 0);
-    if (c->gops)
-        c->gops->set_amp(c->gctx, 0);
-    c->amp_on = 0;
-    return mw_now_ns();
-}
-
-/* the summary as JSON, keys with units (cyclictest's --json layout: a header,
- * then the non-zero histogram bins) */
-static void write_json(FILE *f, const mw_rt_config *cfg, const mw_rtd_result *res, const mw_hist *h,
-                       const mw_rt_status *rts, const char *backend)
-{
-    int i, first = 1;
-    fprintf(f, "{\n  \"file_version\": 1,\n  \"program\": \"mwidth-rtd\",\n");
-    fprintf(f, "  \"return_code\": %d,\n  \"fault\": \"%s\",\n", res->exit_code,
-            res->fault ? mw_error_name(res->fault) : "MW_OK");
-    fprintf(f, "  \"realtime_kernel\": %s,\n  \"sched_fifo\": %s,\n  \"mlocked\": %s,\n",
-            rts->preempt_rt ? "true" : "false", rts->fifo ? "true" : "false", rts->mlocked ? "true" : "false");
-    fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
-            backend, cfg->period_us, cfg->priority, cfg->M);
-    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"log_written\": %llu,\n"
-               "  \"log_dropped\": %llu,\n",
-            (unsigned long long)res->cycles, (unsigned long long)res->overruns,
-            (unsigned long long)res->log_written, (unsigned long long)res->log_dropped);
-    fprintf(f, "  \"min_latency_us\": %.3f,\n  \"avg_latency_us\": %.3f,\n  \"max_latency_us\": %.3f,\n",
-            h->count ? (double)h->min_ns / 1000.0 : 0.0, mw_hist_avg_us(h),
-            h->count ? (double)h->max_ns / 1000.0 : 0.0);
-    fprintf(f, "  \"p50_latency_us\": %d,\n  \"p99_latency_us\": %d,\n  \"p999_latency_us\": %d,\n",
-            res->p50_us, res->p99_us, res->p999_us);
-    fprintf(f, "  \"histogram_overflows\": %llu,\n  \"histogram_us\": {", (unsigned long long)h->overflow);
-    for (i = 0; i < h->nbins; i++)
-        if (h->bins[i]) {
-            fprintf(f, "%s\"%d\": %llu", first ? "" : ", ", i, (unsigned long long)h->bins[i]);
-            first = 0;
+    struct stat st;
+    int f;
+    *fd = -1;
+    if (strcmp(path, "-") == 0) {
+        *fd = dry ? -1 : STDOUT_FILENO;
+        return MW_OK;
+    }
+    if (dry) {
+        if (stat(path, &st) == 0) {
+            if (!S_ISREG(st.st_mode)) {
+                snprintf(msg, len, "%s %s: not a regular file (use a file path, or - for stdout)", what, path);
+                return MW_EINVAL;
+            }
+            f = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+        } else {
+            char dir[MW_CFG_STR + 2];
+            char *slash;
+            snprintf(dir, sizeof dir, "%s", path);
+            slash = strrchr(dir, '/');
+            if (slash == dir)
+                dir[1] = '\0';
+            else if (slash)
+                *slash = '\0';
+            else
+                snprintf(dir, sizeof dir, ".");
+            if (access(dir, W_OK) != 0) {
+                snprintf(msg, len, "%s %s: %s", what, path, strerror(errno));
+                return MW_EIO;
+            }
+            return MW_OK;
         }
-    fprintf(f, "}\n}\n");
+    } else {
+        f = open(path, O_WRONLY | O_CREAT | O_NONBLOCK | O_CLOEXEC | O_NOCTTY, 0644);
+    }
+    if (f < 0) {
+        snprintf(msg, len, "%s %s: %s", what, path, strerror(errno));
+        return MW_EIO;
+    }
+    if (fstat(f, &st) != 0 || !S_ISREG(st.st_mode)) {
+        close(f);
+        snprintf(msg, len, "%s %s: not a regular file (use a file path, or - for stdout)", what, path);
+        return MW_EINVAL;
+    }
+    if (flock(f, (dry ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
+        int e = errno;
+        close(f);
+        snprintf(msg, len, "%s %s: %s", what, path,
+                 e == EWOULDBLOCK ? "in use by another mwidth-rtd (locked)" : strerror(e));
+        return MW_EPERM;
+    }
+    if (dry) {
+        close(f);
+        return MW_OK;
+    }
+    if (ftruncate(f, 0) != 0) {
+        int e = errno;
+        close(f);
+        snprintf(msg, len, "%s %s: %s", what, path, strerror(e));
+        return MW_EIO;
+    }
+    *fd = f;
+    return MW_OK;
 }
 
-int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result *res)
+/* every check of the run, the dry run's included: configuration of the law,
+ * the device, the experiment and the detector, the preflight gate, the files */
+static int prepare(rtd *r)
 {
-    FILE *out = hooks->out ? hooks->out : stdout, *err = hooks->err ? hooks->err : stderr;
+    const mw_rt_config *cfg = r->cfg;
+    FILE *info = r->hooks->dry_run ? r->out : r->err;
     char msg[400], line[160];
-    loop_ctx c;
-    mw_law_config lc;
     mw_param_error perr;
-    mw_device dev;
-    mw_preflight pf;
-    mw_rt_status rts;
-    mw_logger *lg = NULL;
-    mw_log_record *storage = NULL;
-    uint64_t *bins = NULL;
-    uint64_t k, n_cycles, valid = 0;
-    struct timespec next, now;
-    int64_t period_ns = (int64_t)cfg->period_us * 1000, t_start, t_fault;
-    int rc, fault = 0, strobe = 0, stop_reason = 0;
-    double M_gate, F_prev = 0.0;
+    int rc, fd;
 
-    memset(res, 0, sizeof *res);
-    memset(&c, 0, sizeof c);
-    c.cfg = cfg;
-    c.be = hooks->backend ? hooks->backend : mw_backend_for(cfg->backend);
-
-    /* 1. validate */
-    mw_rt_law_config(cfg, &lc);
-    if (mw_law_init(&c.law, &lc, &perr)) {
+    mw_rt_law_config(cfg, &r->lc);
+    if (mw_law_init(&r->law, &r->lc, &perr)) {
         mw_param_error_format(&perr, line, sizeof line);
         snprintf(msg, sizeof msg, "law.%s", line);
-        return refuse(res, err, MW_EINVAL, msg);
+        return refuse(r, MW_EINVAL, msg);
     }
-    if (mw_rt_device(cfg, &dev, msg, sizeof msg))
-        return refuse(res, err, MW_EINVAL, msg);
-    c.delta = dev.delta;
-    if (mw_exp_init(&c.exp, cfg, &lc, dev.delta, msg, sizeof msg))
-        return refuse(res, err, MW_EINVAL, msg);
-    M_gate = cfg->experiment == MW_EXP_SWEEP ? cfg->sweep_M_start : cfg->M;
-    rc = mw_preflight_run(cfg, M_gate, &pf, msg, sizeof msg);
+    if (mw_rt_device(cfg, &r->dev_params, msg, sizeof msg))
+        return refuse(r, MW_EINVAL, msg);
+    if (mw_exp_init(&r->exp, cfg, &r->lc, r->dev_params.delta, msg, sizeof msg))
+        return refuse(r, MW_EINVAL, msg);
+    mw_monitor_config_default(&r->mon_cfg);
+    r->mon_cfg.det.window_s = cfg->osc_window_s;
+    r->mon_cfg.det.growth = cfg->osc_growth;
+    r->mon_cfg.det.quantum = r->dev_params.delta;
+    r->mon_cfg.sat_fraction = cfg->saturation_fraction;
+    r->mon_cfg.env_floor = cfg->osc_floor_m;
+    r->mon_cfg.env_max = cfg->osc_envelope_max_m;
+    r->mon_cfg.ref_previous = 1;        /* a live loop: each window against the one before */
+    r->mon_cfg.require_reversals = 1;   /* growth of an oscillation, not of a push */
+    if (mw_monitor_config_check(&r->mon_cfg, r->lc.T, &perr)) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, sizeof msg, "safety: instability detector: %s", line);
+        return refuse(r, MW_EINVAL, msg);
+    }
+    r->be = r->hooks->backend ? r->hooks->backend : mw_backend_for(cfg->backend);
+
+    r->M_gate = cfg->experiment == MW_EXP_SWEEP ? cfg->sweep_M_start : cfg->M;
+    rc = mw_preflight_run(cfg, r->M_gate, &r->pf, msg, sizeof msg);
     if (rc)
-        return refuse(res, err, rc, msg);
-    if (hooks->dry_run) {
-        fprintf(out, "# effective configuration\n");
-        mw_rt_config_print(cfg, out);
-        fprintf(out, "\n");
+        return refuse(r, rc, msg);
+    if (r->hooks->dry_run) {
+        fprintf(r->out, "# effective configuration\n");
+        mw_rt_config_print(cfg, r->out);
+        fprintf(r->out, "\n");
     }
-    mw_preflight_print(&pf, hooks->dry_run ? out : err);
+    mw_preflight_print(&r->pf, info);
     if (cfg->experiment == MW_EXP_SWEEP)
-        fprintf(hooks->dry_run ? out : err,
-                "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
-                cfg->sweep_M_start, cfg->sweep_M_stop, pf.M_min, pf.M_max);
-    if (!pf.noise_ok)
-        fprintf(err, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
-                     "quantization limit cycles are possible\n", fabs(M_gate), pf.M_noise_free);
-    if (!pf.stable_ok) {
+        fprintf(info, "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
+                cfg->sweep_M_start, cfg->sweep_M_stop, r->pf.M_min, r->pf.M_max);
+    if (!r->pf.noise_ok)
+        fprintf(r->err, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
+                        "quantization limit cycles are possible\n", fabs(r->M_gate), r->pf.M_noise_free);
+    if (!r->pf.stable_ok) {
         if (!cfg->force_unsafe) {
             snprintf(msg, sizeof msg, "M = %g kg is outside the allowed range [%g, %g] kg "
                      "(stability over envs %.120s, margin %g); --force-unsafe overrides",
-                     M_gate, pf.M_lo, pf.M_hi, cfg->envs, cfg->margin);
-            if (hooks->dry_run)
-                fprintf(out, "# verdict: REFUSE\n");
-            return refuse(res, err, MW_ERANGE, msg);
+                     r->M_gate, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
+            if (r->hooks->dry_run)
+                fprintf(r->out, "# verdict: REFUSE\n");
+            return refuse(r, MW_ERANGE, msg);
         }
-        fprintf(err, "mwidth-rtd: WARNING: --force-unsafe: M = %g kg is OUTSIDE the stable range "
-                     "[%g, %g] kg; the device may oscillate\n", M_gate, pf.M_lo, pf.M_hi);
+        fprintf(r->err, "mwidth-rtd: WARNING: --force-unsafe: M = %g kg is OUTSIDE the stable range "
+                        "[%g, %g] kg; the device may oscillate\n", r->M_gate, r->pf.M_lo, r->pf.M_hi);
     }
-    if (hooks->dry_run) {
-        fprintf(out, "# verdict: %s\n", pf.stable_ok ? "OK" : "UNSAFE (forced)");
-        res->exit_code = 0;
-        snprintf(res->message, sizeof res->message, "dry run");
-        return 0;
-    }
+    /* the files, checked without side effects (setup opens them for real) */
+    if (cfg->log[0] && (rc = open_output("log", cfg->log, 1, &fd, msg, sizeof msg)) != MW_OK)
+        return refuse(r, rc, msg);
+    if (r->hooks->json && (rc = open_output("--json", r->hooks->json, 1, &fd, msg, sizeof msg)) != MW_OK)
+        return refuse(r, rc, msg);
+    return 0;
+}
 
+/* zero force and amplifier off, backend first, then the GPIO enable line;
+ * says what it achieved (MW_SAFE_*) */
+static unsigned safe_stop(rtd *r)
+{
+    unsigned done = 0;
+    if (r->be->write_force(r->dev, 0.0, 0) == MW_OK)
+        done |= MW_SAFE_FORCE_ZERO;
+    if (!r->gops || r->gops->set_amp(r->gctx, 0) == MW_OK)
+        done |= MW_SAFE_AMP_LINE;
+    r->amp_on = 0;
+    r->res->safe = done;
+    return done;
+}
+
+static void teardown(rtd *r)
+{
+    switch (r->stage) {
+    case ST_LOGGER:
+        mw_logger_stop(r->lg, r->cfg->shutdown_timeout_ms);
+        /* fall through */
+    case ST_GPIO:
+        if (r->gops)
+            r->gops->close(r->gctx);
+        /* fall through */
+    case ST_DEVICE:
+        r->be->close(r->dev);
+        /* fall through */
+    case ST_BUFFERS:
+        free(r->bins);
+        free(r->storage);
+        free(r->mon_span);
+        free(r->lg);
+        /* fall through */
+    case ST_LOCKED:
+        mw_rt_teardown(&r->rts);
+        /* fall through */
+    case ST_FILES:
+        if (r->log_fd > STDOUT_FILENO)
+            close(r->log_fd);
+        if (r->json_fd > STDOUT_FILENO)
+            close(r->json_fd);
+        /* fall through */
+    case ST_NONE:
+        break;
+    }
+    mw_exp_release(&r->exp);
+    r->stage = ST_NONE;
+}
+
+static int setup(rtd *r)
+{
+    const mw_rt_config *cfg = r->cfg;
+    char msg[400];
+    int rc;
+    size_t mon_len;
+    sigset_t all, old;
+
+    /* 1. the files, before any signal is masked */
+    if (cfg->log[0] && (rc = open_output("log", cfg->log, 0, &r->log_fd, msg, sizeof msg)) != MW_OK)
+        goto refused;
+    r->stage = ST_FILES;
+    if (r->hooks->json && (rc = open_output("--json", r->hooks->json, 0, &r->json_fd, msg, sizeof msg)) != MW_OK)
+        goto refused;
     /* 2-3. lock memory, hold cpu_dma_latency */
-    mw_rt_lock(&rts, cfg->dma_latency);
-    if (cfg->require_rt && (!rts.preempt_rt || !rts.mlocked)) {
-        mw_rt_teardown(&rts);
-        snprintf(msg, sizeof msg, "--require-rt: %s", rts.warnings);
-        return refuse(res, err, MW_EPERM, msg);
+    mw_rt_lock(&r->rts, cfg->dma_latency);
+    r->stage = ST_LOCKED;
+    if (cfg->require_rt && (!r->rts.preempt_rt || !r->rts.mlocked)) {
+        snprintf(msg, sizeof msg, "--require-rt: %s", r->rts.warnings);
+        rc = MW_EPERM;
+        goto refused;
     }
-
     /* 5. allocate and touch buffers (locked by MCL_FUTURE) */
-    bins = calloc((size_t)cfg->histogram_us, sizeof *bins);
-    storage = calloc((size_t)cfg->ring_records, sizeof *storage);
-    lg = calloc(1, sizeof *lg);
-    if (!bins || !storage || !lg) {
-        free(bins); free(storage); free(lg);
-        mw_rt_teardown(&rts);
-        return refuse(res, err, MW_ENOMEM, "out of memory for histogram/log ring");
+    mon_len = mw_monitor_work_len(&r->mon_cfg, r->lc.T);
+    r->bins = calloc((size_t)cfg->histogram_us, sizeof *r->bins);
+    r->storage = calloc((size_t)cfg->ring_records, sizeof *r->storage);
+    r->mon_span = calloc(mon_len, sizeof *r->mon_span);
+    r->lg = calloc(1, sizeof *r->lg);
+    r->stage = ST_BUFFERS;
+    if (!r->bins || !r->storage || !r->mon_span || !r->lg) {
+        snprintf(msg, sizeof msg, "out of memory for histogram/log ring");
+        rc = MW_ENOMEM;
+        goto refused;
     }
-    memset(storage, 0, sizeof *storage * (size_t)cfg->ring_records);
-    mw_hist_init(&c.hist, bins, cfg->histogram_us);
-    mw_ring_init(&c.ring, storage, (size_t)cfg->ring_records);
-    mw_safety_init(&c.safety, cfg->force_limit, cfg->v_max, lc.T, dev.delta, cfg->stale_frames,
+    memset(r->storage, 0, sizeof *r->storage * (size_t)cfg->ring_records);
+    mw_hist_init(&r->hist, r->bins, cfg->histogram_us);
+    mw_ring_init(&r->ring, r->storage, (size_t)cfg->ring_records);
+    mw_monitor_init(&r->mon, &r->mon_cfg, r->lc.T, r->mon_span, mon_len, NULL);
+    mw_safety_init(&r->safety, cfg->force_limit, cfg->v_max, r->lc.T, r->dev_params.delta, cfg->stale_frames,
                    (int64_t)cfg->overrun_us * 1000, (int64_t)cfg->overrun_fault_us * 1000,
                    cfg->overrun_max_consecutive);
-
     /* devices: amplifier lines start disabled */
-    rc = c.be->open(&c.dev, cfg, msg, sizeof msg);
+    if ((rc = r->be->open(&r->dev, cfg, msg, sizeof msg)) != MW_OK)
+        goto refused;
+    r->stage = ST_DEVICE;
+    r->gops = r->hooks->gpio ? r->hooks->gpio : (cfg->gpio_chip[0] ? &mw_gpio_libgpiod : NULL);
+    if (r->gops) {
+        rc = r->gops->open(&r->gctx, cfg, msg, sizeof msg);
+        if (rc != MW_OK) {
+            r->gops = NULL;
+            safe_stop(r);
+            goto refused;
+        }
+        r->stage = ST_GPIO;
+        if ((rc = r->gops->set_amp(r->gctx, 0)) != MW_OK) {
+            snprintf(msg, sizeof msg, "gpio: cannot drive the amplifier line off: %s", mw_strerror(rc));
+            safe_stop(r);
+            goto refused;
+        }
+    }
+    r->stage = ST_GPIO;
+    /* the writer thread must not take the signals nor inherit SCHED_FIFO */
+    sigfillset(&all);
+    pthread_sigmask(SIG_BLOCK, &all, &old);
+    rc = mw_logger_start(r->lg, &r->ring, r->log_fd, r->lc.T);
+    pthread_sigmask(SIG_SETMASK, &old, NULL);
     if (rc) {
-        free(bins); free(storage); free(lg);
-        mw_rt_teardown(&rts);
-        return refuse(res, err, rc, msg);
+        snprintf(msg, sizeof msg, "log %s: %s", cfg->log[0] ? cfg->log : "(none)", strerror(errno));
+        rc = MW_EIO;
+        safe_stop(r);
+        goto refused;
     }
-    c.gops = hooks->gpio ? hooks->gpio : (cfg->gpio_chip[0] ? &mw_gpio_libgpiod : NULL);
-    if (c.gops) {
-        rc = c.gops->open(&c.gctx, cfg, msg, sizeof msg);
-        if (rc == MW_OK)
-            rc = c.gops->set_amp(c.gctx, 0);
-        if (rc) {
-            c.be->write_force(c.dev, 0.0, 0);
-            c.be->close(c.dev);
-            free(bins); free(storage); free(lg);
-            mw_rt_teardown(&rts);
-            return refuse(res, err, rc, msg);
-        }
-    }
-    {   /* the writer thread must not take the signals nor inherit SCHED_FIFO */
-        sigset_t all, old;
-        sigfillset(&all);
-        pthread_sigmask(SIG_BLOCK, &all, &old);
-        rc = mw_logger_start(lg, &c.ring, cfg->log);
-        pthread_sigmask(SIG_SETMASK, &old, NULL);
-        if (rc) {
-            snprintf(msg, sizeof msg, "log %s: %s", cfg->log, strerror(errno));
-            safe_stop(&c);
-            if (c.gops) c.gops->close(c.gctx);
-            c.be->close(c.dev);
-            free(bins); free(storage); free(lg);
-            mw_rt_teardown(&rts);
-            return refuse(res, err, MW_EIO, msg);
-        }
-    }
+    r->stage = ST_LOGGER;
     /* 6. affinity and SCHED_FIFO for this (the loop) thread */
-    mw_rt_sched(&rts, cfg->priority, cfg->cpu);
-    if (cfg->require_rt && !rts.fifo) {
-        mw_logger_stop(lg);
-        safe_stop(&c);
-        if (c.gops) c.gops->close(c.gctx);
-        c.be->close(c.dev);
-        free(bins); free(storage); free(lg);
-        mw_rt_teardown(&rts);
-        snprintf(msg, sizeof msg, "--require-rt: %s", rts.warnings);
-        return refuse(res, err, MW_EPERM, msg);
+    mw_rt_sched(&r->rts, cfg->priority, cfg->cpu);
+    if (cfg->require_rt && !r->rts.fifo) {
+        snprintf(msg, sizeof msg, "--require-rt: %s", r->rts.warnings);
+        rc = MW_EPERM;
+        mw_logger_stop(r->lg, cfg->shutdown_timeout_ms);
+        safe_stop(r);
+        goto refused;
     }
-    if (rts.warnings[0])
-        fprintf(err, "mwidth-rtd: warning: running DEGRADED (no hard real-time): %s\n", rts.warnings);
-    fflush(err);
+    if (r->rts.warnings[0])
+        fprintf(r->err, "mwidth-rtd: warning: running DEGRADED (no hard real-time): %s\n", r->rts.warnings);
+    fflush(r->err);
+    return 0;
 
-    /* 7. the loop */
-    n_cycles = cfg->duration_s > 0 ? (uint64_t)(cfg->duration_s / lc.T + 0.5) : UINT64_MAX;
+refused:
+    teardown(r);
+    return refuse(r, rc, msg);
+}
+
+/* the cycle's log record */
+static void fill_record(mw_log_record *rec, uint64_t k, int64_t t_ns, int64_t lat, const mw_frame_in *s,
+                        double x, double F, double F_act, double M)
+{
+    rec->cycle = k;
+    rec->t_ns = t_ns;
+    rec->counts = s ? s->counts : 0;
+    rec->seq = s ? s->seq : 0;
+    rec->latency_ns = (int32_t)(lat > INT32_MAX ? INT32_MAX : lat);
+    rec->x_m = x;
+    rec->F_N = F;
+    rec->F_act_N = F_act;
+    rec->M = M;
+}
+
+/* a fault: zero force and amplifier off first, then the bookkeeping */
+static int fault_stop(rtd *r, uint64_t k, int64_t t_detect, int code)
+{
+    safe_stop(r);
+    r->res->fault_to_zero_ns = mw_now_ns() - t_detect;
+    r->res->fault_cycle = k;
+    r->res->fault = code;
+    r->res->stop = MW_STOP_FAULT;
+    return code;
+}
+
+/* one period: read -> check -> law -> write -> log. Returns MW_OK to go on,
+ * 1 when the experiment ended, or the fault code (force already zeroed). */
+static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
+{
+    const mw_rt_config *cfg = r->cfg;
+    mw_log_record rec;
+    mw_frame_in s;
+    int rc = MW_OK, late = 0, set_M = 0, sat, v;
+    double x, F, F_act, exo, M_new = 0.0;
+
+    rec.flags = 0;
+    /* read */
+    if ((rc = mw_safety_latency(&r->safety, lat, &late)) == MW_OK && r->gops)
+        rc = (rc = r->gops->estop(r->gctx)) > 0 ? MW_ESTOP : rc;
+    if (rc == MW_OK)
+        rc = r->be->read_counts(r->dev, &s);
+    /* check */
+    if (rc == MW_OK)
+        rc = mw_safety_frame(&r->safety, s.seq, s.counts, s.status);
+    if (rc == MW_OK && r->log_fd >= 0 && mw_logger_error(r->lg))
+        rc = MW_EIO;
+    if (late)
+        rec.flags |= MW_REC_OVERRUN;
+    if (rc != MW_OK) {
+        fault_stop(r, k, t_now, rc);
+        fill_record(&rec, k, t_now - r->t_start, lat, NULL, NAN, 0.0, 0.0, r->law.M);
+        rec.flags |= MW_REC_FAULT;
+        mw_ring_push(&r->ring, &rec);
+        return rc;
+    }
+    /* law */
+    x = (double)s.counts * r->dev_params.delta;
+    if (r->valid++ == 0)
+        mw_law_reset(&r->law, x);   /* first valid frame: zero force at the current position */
+    exo = mw_exp_step(&r->exp, k, x, &set_M, &M_new);
+    if (set_M)
+        mw_law_set_M(&r->law, M_new, NULL);
+    /* a repeated frame carries no new sample: hold the last force (ZOH) */
+    F = r->safety.repeated ? r->F_prev : mw_law_step(&r->law, x);
+    r->F_prev = F;
+    sat = (mw_law_status(&r->law) & MW_LAW_SATURATED) != 0;
+    if (mw_law_status(&r->law) & MW_LAW_FAULT)
+        rc = MW_EFAULT;
+    if (!r->safety.repeated) {
+        mw_exp_observe(&r->exp, k, x, F, sat);
+        v = mw_monitor_step(&r->mon, x, F, sat);
+        if (rc == MW_OK && (v == MW_RESP_UNSTABLE || r->exp.unstable)) {
+            r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)r->mon.why;
+            rc = MW_EUNSTABLE;
+        }
+    }
+    if (!r->amp_on && rc == MW_OK && !r->exp.finished && r->valid >= (uint64_t)cfg->valid_frames) {
+        if (!r->gops || r->gops->set_amp(r->gctx, 1) == MW_OK)
+            r->amp_on = 1;
+    }
+    F_act = r->amp_on ? -F + exo : 0.0;   /* eq. 40 sign: F_act = -F */
+    if (rc == MW_OK)
+        rc = mw_safety_force(&r->safety, F_act);
+    /* write */
+    if (rc != MW_OK) {
+        fault_stop(r, k, t_now, rc);
+        F_act = 0.0;
+    } else if (r->exp.finished) {
+        safe_stop(r);
+        F_act = 0.0;
+    } else if ((rc = r->be->write_force(r->dev, F_act, r->amp_on)) != MW_OK) {
+        fault_stop(r, k, mw_now_ns(), rc);
+    }
+    if (r->gops && cfg->strobe_line >= 0)
+        r->gops->strobe(r->gctx, r->strobe ^= 1);
+    /* log */
+    fill_record(&rec, k, t_now - r->t_start, lat, &s, x, F, F_act, r->law.M);
+    if (r->amp_on) rec.flags |= MW_REC_AMP;
+    if (sat) rec.flags |= MW_REC_SATURATED;
+    if (exo != 0.0) rec.flags |= MW_REC_EXCITE;
+    if (rc != MW_OK) rec.flags |= MW_REC_FAULT;
+    mw_ring_push(&r->ring, &rec);
+    r->res->last_F_act = F_act;
+    return rc != MW_OK ? rc : r->exp.finished ? 1 : MW_OK;
+}
+
+/* 7. the loop: clock_nanosleep(TIMER_ABSTIME) one period at a time */
+static void loop(rtd *r)
+{
+    mw_rtd_result *res = r->res;
+    struct timespec next, now;
+    uint64_t k, n = r->cfg->duration_s > 0 ? (uint64_t)(r->cfg->duration_s / r->lc.T + 0.5) : UINT64_MAX;
+    int rc;
+
+    r->period_ns = (int64_t)r->cfg->period_us * 1000;
     clock_gettime(CLOCK_MONOTONIC, &next);
-    ts_add_ns(&next, period_ns);
-    t_start = ts_ns(&next);
-    for (k = 0; k < n_cycles; k++) {
-        mw_frame_in f;
-        mw_log_record rec;
-        int64_t lat, t_now;
-        int late = 0, set_M = 0;
-        double x, F = 0.0, F_act = 0.0, exo = 0.0, M_new = 0.0;
-
-        if (hooks->stop && *hooks->stop) {
-            stop_reason = 1;
+    ts_add_ns(&next, r->period_ns);
+    r->t_start = ts_ns(&next);
+    res->stop = MW_STOP_DURATION;
+    for (k = 0; k < n; k++) {
+        int64_t t_now;
+        if (stop_requested(r)) {
+            res->stop = MW_STOP_SIGNAL;
             break;
         }
         while ((rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL)) == EINTR &&
-               !(hooks->stop && *hooks->stop))
+               !stop_requested(r))
             ;
         if (rc == EINTR) {       /* a signal asked to stop during the sleep */
-            stop_reason = 1;
+            res->stop = MW_STOP_SIGNAL;
             break;
         }
         clock_gettime(CLOCK_MONOTONIC, &now);
         t_now = ts_ns(&now);
-        lat = t_now - ts_ns(&next);
-        mw_hist_add(&c.hist, lat, k);
-        rec.flags = 0;
-        if ((rc = mw_safety_latency(&c.safety, lat, &late)) != MW_OK)
-            fault = rc;
-        if (late)
-            rec.flags |= MW_REC_OVERRUN;
-        if (!fault && c.gops) {
-            rc = c.gops->estop(c.gctx);
-            if (rc)
-                fault = rc > 0 ? MW_ESTOP : rc;
-        }
-        if (!fault && (rc = c.be->read_counts(c.dev, &f)) != MW_OK)
-            fault = rc;
-        if (!fault && (rc = mw_safety_frame(&c.safety, f.seq, f.counts, f.status)) != MW_OK)
-            fault = rc;
-        if (fault) {
-            t_fault = t_now;
-            res->fault_to_zero_ns = safe_stop(&c) - t_fault;
-            res->fault_cycle = k;
-            rec.flags |= MW_REC_FAULT;
-            rec.cycle = k; rec.t_ns = t_now - t_start; rec.counts = 0; rec.seq = 0;
-            rec.latency_ns = (int32_t)(lat > INT32_MAX ? INT32_MAX : lat);
-            rec.x_m = NAN; rec.F_N = 0; rec.F_act_N = 0; rec.M = c.law.M;
-            mw_ring_push(&c.ring, &rec);
+        mw_hist_add(&r->hist, t_now - ts_ns(&next), k);
+        rc = cycle(r, k, t_now, t_now - ts_ns(&next));
+        if (rc != MW_OK) {
+            if (rc == 1)
+                res->stop = MW_STOP_EXPERIMENT;
+            k++;
             break;
         }
-        x = (double)f.counts * c.delta;
-        if (valid == 0)
-            mw_law_reset(&c.law, x);   /* first valid frame: zero force at the current position */
-        valid++;
-        exo = mw_exp_step(&c.exp, k, x, &set_M, &M_new);
-        if (set_M)
-            mw_law_set_M(&c.law, M_new, NULL);
-        /* a repeated frame carries no new sample: hold the last force (ZOH) */
-        F = c.safety.repeated ? F_prev : mw_law_step(&c.law, x);
-        F_prev = F;
-        if (mw_law_status(&c.law) & MW_LAW_FAULT)
-            fault = MW_EFAULT;
-        if (c.exp.finished)
-            stop_reason = 2;
-        if (!c.amp_on && !fault && !stop_reason && valid >= (uint64_t)cfg->valid_frames) {
-            if (!c.gops || c.gops->set_amp(c.gctx, 1) == MW_OK)
-                c.amp_on = 1;
-        }
-        F_act = c.amp_on ? -F + exo : 0.0;   /* eq. 40 sign: F_act = -F */
-        if (!fault && (rc = mw_safety_force(&c.safety, F_act)) != MW_OK)
-            fault = rc;
-        if (fault || stop_reason == 2) {
-            t_fault = t_now;
-            res->fault_to_zero_ns = safe_stop(&c) - t_fault;
-            res->fault_cycle = k;
-            F_act = 0.0;
-        } else if ((rc = c.be->write_force(c.dev, F_act, c.amp_on)) != MW_OK) {
-            fault = rc;
-            t_fault = mw_now_ns();
-            res->fault_to_zero_ns = safe_stop(&c) - t_fault;
-            res->fault_cycle = k;
-        }
-        if (c.gops && cfg->strobe_line >= 0)
-            c.gops->strobe(c.gctx, strobe ^= 1);
-        rec.cycle = k;
-        rec.t_ns = t_now - t_start;
-        rec.counts = f.counts;
-        rec.seq = f.seq;
-        rec.latency_ns = (int32_t)(lat > INT32_MAX ? INT32_MAX : lat);
-        rec.x_m = x;
-        rec.F_N = F;
-        rec.F_act_N = F_act;
-        rec.M = c.law.M;
-        if (c.amp_on) rec.flags |= MW_REC_AMP;
-        if (mw_law_status(&c.law) & MW_LAW_SATURATED) rec.flags |= MW_REC_SATURATED;
-        if (exo != 0.0) rec.flags |= MW_REC_EXCITE;
-        if (fault) rec.flags |= MW_REC_FAULT;
-        mw_ring_push(&c.ring, &rec);
-        res->last_F_act = F_act;
-        if (fault || stop_reason)
-            break;
         /* advance; skip forward over missed periods (cyclictest) */
-        ts_add_ns(&next, period_ns);
+        ts_add_ns(&next, r->period_ns);
         while (ts_ns(&next) < t_now)
-            ts_add_ns(&next, period_ns);
+            ts_add_ns(&next, r->period_ns);
     }
-    /* cycles run: a stop request is seen at the top of cycle k, before its wake-up */
-    res->cycles = k >= n_cycles ? n_cycles : stop_reason == 1 ? k : k + 1;
-    if (stop_reason == 1 || k >= n_cycles)
-        safe_stop(&c);       /* 8. orderly stop: zero force, amplifier off */
-    res->amp_on_at_exit = c.amp_on;
-    if (!fault && stop_reason != 2)
+    res->cycles = k;
+    if (res->stop == MW_STOP_SIGNAL || res->stop == MW_STOP_DURATION) {
+        safe_stop(r);            /* 8. orderly stop: zero force, amplifier off */
         res->last_F_act = 0.0;
-    mw_rt_teardown(&rts);
+    }
+    res->amp_on_at_exit = r->amp_on;
+}
 
-    if (fault) {
-        const char *be_err = c.be->last_error(c.dev);
+static void say_safe(char *buf, size_t len, unsigned safe)
+{
+    if ((safe & (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE)) == (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE))
+        snprintf(buf, len, "force zeroed, amplifier off");
+    else
+        snprintf(buf, len, "%s, %s", safe & MW_SAFE_FORCE_ZERO ? "force zeroed" : "ZERO FORCE NOT CONFIRMED",
+                 safe & MW_SAFE_AMP_LINE ? "amplifier line off" : "AMPLIFIER LINE NOT CONFIRMED OFF");
+}
+
+/* the one-line exit message and the exit code */
+static void conclude(rtd *r)
+{
+    mw_rtd_result *res = r->res;
+    char safe[96];
+    say_safe(safe, sizeof safe, res->safe);
+    if (r->exp.mode == MW_EXP_SWEEP) {
+        res->sweep_unstable = res->fault == MW_EUNSTABLE;
+        res->sweep_M = res->sweep_unstable ? r->exp.M : r->exp.M_last_stable;
+    }
+    if (res->fault == MW_EUNSTABLE && r->exp.mode == MW_EXP_SWEEP) {
+        snprintf(res->message, sizeof res->message,
+                 "mwidth-rtd: M-sweep: unstable at M = %.6g kg (%s; last stable M = %.6g kg, predicted "
+                 "range [%.6g, %.6g] kg) at cycle %llu; %s", r->exp.M,
+                 mw_unstable_why_name((mw_unstable_why)res->unstable_why), r->exp.M_last_stable,
+                 r->pf.M_min, r->pf.M_max, (unsigned long long)res->fault_cycle, safe);
+    } else if (res->fault == MW_EUNSTABLE) {
+        snprintf(res->message, sizeof res->message,
+                 "mwidth-rtd: fault: loop unstable (%s: %s) at cycle %llu, M = %g kg; %s",
+                 mw_error_name(res->fault), mw_unstable_why_name((mw_unstable_why)res->unstable_why),
+                 (unsigned long long)res->fault_cycle, r->law.M, safe);
+    } else if (res->fault == MW_EIO && res->log_errno) {
+        snprintf(res->message, sizeof res->message,
+                 "mwidth-rtd: fault: log %s: write failed: %s at cycle %llu; %s; %llu records lost",
+                 r->cfg->log, strerror(res->log_errno), (unsigned long long)res->fault_cycle, safe,
+                 (unsigned long long)res->log_lost);
+    } else if (res->fault) {
+        const char *be_err = r->be->last_error(r->dev);
         int be_said = strcmp(be_err, "no error") != 0;
         snprintf(res->message, sizeof res->message,
-                 "mwidth-rtd: fault: %s (%s%s%s) at cycle %llu; force zeroed, amplifier off",
-                 mw_fault_reason(fault), mw_error_name(fault), be_said ? "; " : "", be_said ? be_err : "",
-                 (unsigned long long)res->fault_cycle);
-        res->fault = fault;
-        res->exit_code = 1;
-    } else if (stop_reason == 2 && c.exp.mode == MW_EXP_SWEEP) {
-        res->sweep_unstable = c.exp.unstable;
-        res->sweep_M = c.exp.unstable ? c.exp.M_unstable : c.exp.M_last_stable;
-        if (c.exp.unstable)
-            snprintf(res->message, sizeof res->message,
-                     "mwidth-rtd: M-sweep: growing oscillation at M = %.6g kg (last stable M = %.6g kg, "
-                     "predicted range [%.6g, %.6g] kg); force zeroed, amplifier off",
-                     c.exp.M_unstable, c.exp.M_last_stable, pf.M_min, pf.M_max);
-        else
-            snprintf(res->message, sizeof res->message,
-                     "mwidth-rtd: M-sweep: no instability up to M = %.6g kg (%d steps)",
-                     c.exp.M_last_stable, c.exp.steps);
-        res->exit_code = 0;
+                 "mwidth-rtd: fault: %s (%s%s%s) at cycle %llu; %s",
+                 mw_fault_reason(res->fault), mw_error_name(res->fault), be_said ? "; " : "",
+                 be_said ? be_err : "", (unsigned long long)res->fault_cycle, safe);
+    } else if (r->exp.mode == MW_EXP_SWEEP && res->stop == MW_STOP_EXPERIMENT) {
+        snprintf(res->message, sizeof res->message,
+                 "mwidth-rtd: M-sweep: no instability up to M = %.6g kg (%d steps)",
+                 r->exp.M_last_stable, r->exp.steps);
     } else {
         snprintf(res->message, sizeof res->message, "mwidth-rtd: stopped (%s) after %llu cycles",
-                 stop_reason == 1 ? "signal" : stop_reason == 2 ? "experiment finished" : "duration",
-                 (unsigned long long)res->cycles);
-        res->exit_code = 0;
+                 res->stop == MW_STOP_SIGNAL ? "signal" : res->stop == MW_STOP_EXPERIMENT ?
+                 "experiment finished" : "duration", (unsigned long long)res->cycles);
     }
+    res->exit_code = res->fault ? 1 : 0;
+}
 
-    mw_logger_stop(lg);
-    res->log_written = lg->written;
-    res->log_dropped = mw_ring_dropped(&c.ring);
-    res->log_max_used = lg->max_used;
-    res->overruns = c.safety.overruns;
-    res->p50_us = mw_hist_percentile_us(&c.hist, 0.5);
-    res->p99_us = mw_hist_percentile_us(&c.hist, 0.99);
-    res->p999_us = mw_hist_percentile_us(&c.hist, 0.999);
-    res->max_ns = c.hist.max_ns;
-
-    fprintf(err, "%s\n", res->message);
-    fprintf(out, "# mwidth-rtd %s backend, T = %d us, M = %g kg, n = %d, f0 = %g Hz\n",
-            c.be->name, cfg->period_us, c.law.M, cfg->n, cfg->f0);
-    mw_hist_print(&c.hist, out, hooks->histogram_rows);
-    fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
-    fprintf(out, "# Log: %llu records written, %llu dropped, ring peak %zu of %d%s\n",
-            (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
-            res->log_max_used, cfg->ring_records, lg->io_error ? " (WRITE ERROR)" : "");
+static void report(rtd *r)
+{
+    mw_rtd_result *res = r->res;
+    mw_report rep;
+    int e;
+    res->overruns = r->safety.overruns;
+    res->p50_us = mw_hist_percentile_us(&r->hist, 0.5);
+    res->p99_us = mw_hist_percentile_us(&r->hist, 0.99);
+    res->p999_us = mw_hist_percentile_us(&r->hist, 0.999);
+    res->max_ns = r->hist.max_ns;
+    fprintf(r->err, "%s\n", res->message);
     if (res->log_dropped)
-        fprintf(err, "mwidth-rtd: warning: %llu log records dropped (disk too slow)\n",
+        fprintf(r->err, "mwidth-rtd: warning: %llu log records dropped (disk too slow)\n",
                 (unsigned long long)res->log_dropped);
-    fprintf(out, "# Exit: %d %s\n", res->exit_code, res->fault ? mw_error_name(res->fault) : "MW_OK");
-    fflush(out);
-    if (hooks->json) {
-        FILE *jf = strcmp(hooks->json, "-") == 0 ? out : fopen(hooks->json, "w");
-        if (jf) {
-            write_json(jf, cfg, res, &c.hist, &rts, c.be->name);
-            if (jf != out)
-                fclose(jf);
-            else
-                fflush(out);
-        } else {
-            fprintf(err, "mwidth-rtd: warning: --json %s: %s\n", hooks->json, strerror(errno));
-        }
+    if (res->log_lost && !res->log_errno)
+        fprintf(r->err, "mwidth-rtd: warning: %llu log records lost (writer did not finish within %d ms)\n",
+                (unsigned long long)res->log_lost, r->cfg->shutdown_timeout_ms);
+    rep.cfg = r->cfg;
+    rep.res = res;
+    rep.hist = &r->hist;
+    rep.rts = &r->rts;
+    rep.backend = r->be->name;
+    rep.M = r->law.M;
+    rep.histogram_rows = r->hooks->histogram_rows;
+    mw_report_text(&rep, r->out);
+    if (r->hooks->json) {
+        FILE *jf = r->json_fd == STDOUT_FILENO ? r->out : fdopen(r->json_fd, "w");
+        e = jf ? mw_report_json(&rep, jf) : errno;
+        if (jf && jf != r->out && fclose(jf) != 0 && !e)
+            e = errno ? errno : EIO;
+        if (jf && jf != r->out)
+            r->json_fd = -1;        /* closed with its FILE */
+        if (e)
+            fprintf(r->err, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, strerror(e));
     }
+}
 
-    if (c.gops)
-        c.gops->close(c.gctx);
-    c.be->close(c.dev);
-    free(bins);
-    free(storage);
-    free(lg);
+int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result *res)
+{
+    rtd r;
+    int rc;
+
+    memset(res, 0, sizeof *res);
+    memset(&r, 0, sizeof r);
+    r.cfg = cfg;
+    r.hooks = hooks;
+    r.res = res;
+    r.out = hooks->out ? hooks->out : stdout;
+    r.err = hooks->err ? hooks->err : stderr;
+    r.log_fd = r.json_fd = -1;
+
+    if ((rc = prepare(&r)) != 0) {
+        mw_exp_release(&r.exp);
+        return rc;
+    }
+    if (hooks->dry_run) {
+        fprintf(r.out, "# verdict: %s\n", r.pf.stable_ok ? "OK" : "UNSAFE (forced)");
+        snprintf(res->message, sizeof res->message, "dry run");
+        mw_exp_release(&r.exp);
+        return 0;
+    }
+    if ((rc = setup(&r)) != 0)
+        return rc;
+    loop(&r);
+    mw_rt_teardown(&r.rts);     /* 8. back to SCHED_OTHER before anything is printed */
+    /* the writer: drain within the deadline; what it did not write is lost.
+     * A writer stuck on a stalled stdout pipe means the summary would block
+     * there too: stdout becomes non-blocking, so it fails instead. */
+    if (mw_logger_stop(r.lg, cfg->shutdown_timeout_ms) == ETIMEDOUT && r.log_fd == STDOUT_FILENO)
+        fcntl(STDOUT_FILENO, F_SETFL, fcntl(STDOUT_FILENO, F_GETFL) | O_NONBLOCK);
+    res->log_written = r.lg->written;
+    res->log_dropped = mw_ring_dropped(&r.ring);
+    res->log_lost = r.ring.head - r.lg->written;
+    res->log_max_used = r.lg->max_used;
+    res->log_errno = mw_logger_error(r.lg);
+    if (res->log_errno && !res->fault) {
+        res->fault = MW_EIO;    /* the last records failed after the loop ended */
+        res->fault_cycle = res->cycles;
+    }
+    conclude(&r);
+    report(&r);
+    teardown(&r);
     return res->exit_code;
 }

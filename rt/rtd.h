@@ -4,9 +4,17 @@
  * command line; tests call mw_rtd_run() in-process with their own backend or
  * GPIO table.
  *
+ * Structure: prepare (every check, the dry run stops after it), setup (one
+ * goto-cleanup ladder that acquires, in order: log and JSON files, memory
+ * lock, buffers, device, GPIO lines, writer thread, SCHED_FIFO), the cycle
+ * (read -> check -> law -> write -> log), teardown (the same ladder
+ * backwards), report (report.c).
+ *
  * Exit codes: 0 stopped by signal, duration or end of experiment;
- * 1 fault during the run (force zeroed, amplifier off); 2 refused before
- * start (configuration, preflight gate, --require-rt, device open). */
+ * 1 fault during the run (force zeroed, amplifier off), an unstable M found
+ * by the sweep included; 2 refused before start (configuration, preflight
+ * gate, --require-rt, a log that is not a regular file or is locked by
+ * another instance, device open). */
 #ifndef MW_RT_RTD_H
 #define MW_RT_RTD_H
 
@@ -27,20 +35,37 @@ typedef struct mw_rtd_hooks {
     FILE *err;                          /* warnings and the fault line (stderr) */
 } mw_rtd_hooks;
 
+/* why the loop ended */
+typedef enum mw_rtd_stop {
+    MW_STOP_NONE = 0,      /* refused before the loop, or a dry run */
+    MW_STOP_SIGNAL,        /* SIGINT, SIGTERM, SIGHUP or SIGQUIT */
+    MW_STOP_DURATION,      /* daemon.duration_s elapsed */
+    MW_STOP_EXPERIMENT,    /* the experiment ended (chirp over, sweep done) */
+    MW_STOP_FAULT          /* a safety check failed: exit 1 */
+} mw_rtd_stop;
+
+/* what safe_stop achieved (bits) */
+#define MW_SAFE_FORCE_ZERO 0x1u  /* the backend accepted zero force with the amplifier off */
+#define MW_SAFE_AMP_LINE   0x2u  /* the GPIO amplifier line is off (or there is none) */
+
 typedef struct mw_rtd_result {
     int      exit_code;
+    mw_rtd_stop stop;
     int      fault;                     /* MW_* code of the fault, 0 if none */
     uint64_t fault_cycle;
     int64_t  fault_to_zero_ns;          /* fault detected -> zero force written */
+    unsigned safe;                      /* MW_SAFE_* of the last safe stop */
     char     message[512];              /* the one-line exit message */
-    uint64_t cycles, overruns, log_written, log_dropped;
+    uint64_t cycles, overruns, log_written, log_dropped, log_lost;
+    int      log_errno;                 /* errno of the failed log write, 0 if none */
     size_t   log_max_used;
     int      amp_on_at_exit;
     double   last_F_act;
     int      p50_us, p99_us, p999_us;
     int64_t  max_ns;
+    int      unstable_why;              /* mw_unstable_why of an MW_EUNSTABLE fault */
     int      sweep_unstable;
-    double   sweep_M;
+    double   sweep_M;                   /* unstable M, or the last stable one [kg] */
 } mw_rtd_result;
 
 int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result *res);

@@ -120,6 +120,7 @@ void mw_rt_teardown(mw_rt_status *st)
     memset(&sp, 0, sizeof sp);
     if (st->fifo)
         sched_setscheduler(0, SCHED_OTHER, &sp);
+    st->fifo = 0;
     if (st->dma_fd >= 0) {
         close(st->dma_fd);
         st->dma_fd = -1;

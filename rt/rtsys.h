@@ -27,7 +27,7 @@ void mw_rt_lock(mw_rt_status *st, int dma_latency);
 /* Step 2 (in the loop thread, after the writer thread exists so that it does
  * not inherit them): CPU affinity and SCHED_FIFO. */
 void mw_rt_sched(mw_rt_status *st, int priority, int cpu);
-/* Back to SCHED_OTHER, release /dev/cpu_dma_latency. */
+/* Back to SCHED_OTHER, release /dev/cpu_dma_latency. Idempotent. */
 void mw_rt_teardown(mw_rt_status *st);
 /* 1 if the kernel is PREEMPT_RT. */
 int  mw_rt_kernel_is_rt(char *desc, size_t len);

@@ -7,6 +7,7 @@ against the predicted stability bound, configuration and CLI errors."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import re
@@ -38,7 +39,7 @@ def run(rtd: Path, *args: str, timeout: float = 30) -> subprocess.CompletedProce
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:
     with open(path) as f:
-        rows = list(csv.DictReader(f))
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
 
 
@@ -66,12 +67,12 @@ def test_sim_signal_csv_summary(rtd: Path, tmp_path: Path, sig: int, seconds: fl
     assert len(d["cycle"]) == total
     assert np.array_equal(d["cycle"], np.arange(total))
     # wake-ups one period apart: the median spacing is T within 2 %
-    assert abs(np.median(np.diff(d["t_s"])) - T) < 0.02 * T
-    assert np.all(np.diff(d["t_s"]) > 0)
+    assert abs(np.median(np.diff(d["t_wake_s"])) - T) < 0.02 * T
+    assert np.all(np.diff(d["t_wake_s"]) > 0)
     amp = (d["flags"].astype(int) & 1) == 1
     # amplifier off for the first valid_frames - 1 = 2 cycles, commanded force 0 there
     assert not amp[:2].any() and amp[2:].all()
-    assert np.all(d["F_act_N"][~amp] == 0.0)
+    assert np.all(d["F_e"][~amp] == 0.0)
     # device at rest at x0 = 0: the law was reset there, so every force is exactly zero
     assert np.all(d["F_N"] == 0.0)
 
@@ -97,14 +98,14 @@ def test_sim_impulse_law_and_displacement(rtd: Path, tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     d = read_csv(log)
     x = d["counts"] * delta
-    assert np.allclose(d["x_m"], x, rtol=1e-8, atol=1e-12)
+    assert np.allclose(d["x"], x, rtol=1e-8, atol=1e-12)
     F = law_numpy(x, M, 2, 30.0, 10.0)
     assert np.allclose(d["F_N"], F, rtol=1e-6, atol=1e-9)
     exo = np.where((d["flags"].astype(int) & 0x10) != 0, A, 0.0)
     assert int(np.count_nonzero(exo)) == round(w / T)           # 20 samples of 1 N
     assert np.argmax(exo > 0) == round(t0 / T)
     # actuator sign (eq. 40): F_act = -F + F_exo
-    assert np.allclose(d["F_act_N"], -F + exo, rtol=1e-6, atol=1e-9)
+    assert np.allclose(d["F_e"], -F + exo, rtol=1e-6, atol=1e-9)
 
 
 def test_sim_chirp_excitation(rtd: Path, tmp_path: Path) -> None:
@@ -120,7 +121,7 @@ def test_sim_chirp_excitation(rtd: Path, tmp_path: Path) -> None:
     tp = k * T - t0
     # linear chirp f1 -> f2 over D: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act is the excitation
     want = np.where((tp >= 0) & (tp < D), A * np.sin(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
-    assert np.allclose(d["F_act_N"], want, atol=1e-8)
+    assert np.allclose(d["F_e"], want, atol=1e-8)
     assert len(k) == round((t0 + D) / T) + 1          # ends in the first cycle after the chirp
 
 
@@ -221,9 +222,13 @@ def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None
             "--set", f"experiment.sweep_M_start={start}", "--set", f"experiment.sweep_M_stop={start + 5 * step:.4f}",
             "--set", f"experiment.sweep_M_step={step}", "--set", "experiment.sweep_dwell_s=0.6",
             "--set", "experiment.amplitude=0.5", "--set", "experiment.width_s=0.005",
-            "--set", "safety.v_max=20", "--duration", "10", *lin, *RELAX, timeout=60)
-    assert r.returncode == 0, r.stderr
-    found = float(re.search(r"growing oscillation at M = (\S+) kg", r.stderr).group(1))
+            "--set", "safety.v_max=20", "--duration", "10", "--json", str(tmp_path / "s.json"),
+            *lin, *RELAX, timeout=60)
+    # an unstable M is a fault: exit 1, zero force and the amplifier off
+    assert r.returncode == 1, r.stderr
+    assert "force zeroed, amplifier off" in r.stderr
+    found = float(re.search(r"# M-sweep: unstable at M = (\S+) kg", r.stdout).group(1))
+    assert json.loads((tmp_path / "s.json").read_text())["sweep_unstable_M_kg"] == pytest.approx(found)
     # the first M above the analysis bound M_max is where the sweep must stop
     assert found == pytest.approx(start + 3 * step)
     assert M_max < found <= M_max + step

@@ -27,11 +27,12 @@ enum mw_error {
     MW_ESTALE    = -13,  /* stale data: a sequence number did not advance */
     MW_ESTOP     = -14,  /* emergency stop asserted */
     MW_EJUMP     = -15,  /* encoder jump larger than v_max * T */
-    MW_ESTATE    = -16   /* call not valid in the object's current state */
+    MW_ESTATE    = -16,  /* call not valid in the object's current state */
+    MW_EUNSTABLE = -17   /* the loop went unstable: sustained saturation, growth or oscillation */
 };
 
 /* number of defined codes: they are 0, -1, ..., -(MW_ERROR_COUNT - 1) */
-#define MW_ERROR_COUNT 17
+#define MW_ERROR_COUNT 18
 
 /* Which parameter was rejected and its valid range, filled by the *_check()
  * functions so that the range lives once, here in C, and callers (Python, the

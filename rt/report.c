@@ -1,0 +1,97 @@
+/* report.c: text and JSON summaries of a run (report.h). */
+#include "report.h"
+#include "mwidth.h"
+
+#include <errno.h>
+#include <math.h>
+
+static int status(FILE *f)
+{
+    if (fflush(f) == 0 && !ferror(f))
+        return 0;
+    return errno ? errno : EIO;
+}
+
+int mw_report_text(const mw_report *r, FILE *out)
+{
+    const mw_rtd_result *res = r->res;
+    const mw_rt_config *cfg = r->cfg;
+    fprintf(out, "# mwidth-rtd %s backend, T = %d us, M = %g kg, n = %d, f0 = %g Hz\n",
+            r->backend, cfg->period_us, r->M, cfg->n, cfg->f0);
+    mw_hist_print(r->hist, out, r->histogram_rows);
+    fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
+    fprintf(out, "# Log: %llu records written, %llu dropped, %llu lost, ring peak %zu of %d\n",
+            (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
+            (unsigned long long)res->log_lost, res->log_max_used, cfg->ring_records);
+    if (cfg->experiment == MW_EXP_SWEEP) {
+        if (res->sweep_unstable)
+            fprintf(out, "# M-sweep: unstable at M = %.6g kg\n", res->sweep_M);
+        else
+            fprintf(out, "# M-sweep: no unstable M%s\n",
+                    res->stop == MW_STOP_EXPERIMENT ? " in the swept range" : " before the run ended");
+    }
+    fprintf(out, "# Exit: %d %s\n", res->exit_code, res->fault ? mw_error_name(res->fault) : "MW_OK");
+    return status(out);
+}
+
+static const char *stop_name(mw_rtd_stop s)
+{
+    switch (s) {
+    case MW_STOP_SIGNAL:     return "signal";
+    case MW_STOP_DURATION:   return "duration";
+    case MW_STOP_EXPERIMENT: return "experiment";
+    case MW_STOP_FAULT:      return "fault";
+    default:                 return "none";
+    }
+}
+
+/* cyclictest's --json layout: a header, then keys with units, then the
+ * non-zero histogram bins */
+int mw_report_json(const mw_report *r, FILE *f)
+{
+    const mw_rtd_result *res = r->res;
+    const mw_rt_config *cfg = r->cfg;
+    const mw_hist *h = r->hist;
+    int i, first = 1;
+    fprintf(f, "{\n  \"file_version\": 2,\n  \"program\": \"mwidth-rtd\",\n");
+    fprintf(f, "  \"return_code\": %d,\n  \"stop\": \"%s\",\n  \"fault\": \"%s\",\n", res->exit_code,
+            stop_name(res->stop), res->fault ? mw_error_name(res->fault) : "MW_OK");
+    fprintf(f, "  \"message\": \"");
+    for (i = 0; res->message[i]; i++) {
+        char ch = res->message[i];
+        if (ch == '"' || ch == '\\')
+            fputc('\\', f);
+        fputc((unsigned char)ch < 0x20 ? ' ' : ch, f);
+    }
+    fprintf(f, "\",\n");
+    fprintf(f, "  \"force_zeroed\": %s,\n  \"amplifier_line_off\": %s,\n",
+            res->safe & MW_SAFE_FORCE_ZERO ? "true" : "false", res->safe & MW_SAFE_AMP_LINE ? "true" : "false");
+    fprintf(f, "  \"realtime_kernel\": %s,\n  \"sched_fifo\": %s,\n  \"mlocked\": %s,\n",
+            r->rts->preempt_rt ? "true" : "false", r->rts->fifo ? "true" : "false",
+            r->rts->mlocked ? "true" : "false");
+    fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
+            r->backend, cfg->period_us, cfg->priority, cfg->M);
+    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"log_written\": %llu,\n"
+               "  \"log_dropped\": %llu,\n  \"log_records_lost\": %llu,\n",
+            (unsigned long long)res->cycles, (unsigned long long)res->overruns,
+            (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
+            (unsigned long long)res->log_lost);
+    fprintf(f, "  \"unstable_reason\": \"%s\",\n", mw_unstable_why_name((mw_unstable_why)res->unstable_why));
+    if (res->sweep_unstable)
+        fprintf(f, "  \"sweep_unstable_M_kg\": %.17g,\n", res->sweep_M);
+    else
+        fprintf(f, "  \"sweep_unstable_M_kg\": null,\n");
+    fprintf(f, "  \"min_latency_us\": %.3f,\n  \"avg_latency_us\": %.3f,\n  \"max_latency_us\": %.3f,\n",
+            h->count ? (double)h->min_ns / 1000.0 : 0.0, mw_hist_avg_us(h),
+            h->count ? (double)h->max_ns / 1000.0 : 0.0);
+    fprintf(f, "  \"p50_latency_us\": %d,\n  \"p99_latency_us\": %d,\n  \"p999_latency_us\": %d,\n",
+            res->p50_us, res->p99_us, res->p999_us);
+    fprintf(f, "  \"histogram_overflows\": %llu,\n  \"histogram_us\": {", (unsigned long long)h->overflow);
+    for (i = 0; i < h->nbins; i++)
+        if (h->bins[i]) {
+            fprintf(f, "%s\"%d\": %llu", first ? "" : ", ", i, (unsigned long long)h->bins[i]);
+            first = 0;
+        }
+    fprintf(f, "}\n}\n");
+    return status(f);
+}

@@ -1,0 +1,29 @@
+/* report.h: the summary of one mwidth-rtd run, as cyclictest prints it: the
+ * text block on stdout ("# ..." lines, latency histogram, overruns, log
+ * accounting, sweep verdict, exit) and the JSON file of --json (keys carry
+ * their units). */
+#ifndef MW_RT_REPORT_H
+#define MW_RT_REPORT_H
+
+#include <stdio.h>
+#include "config.h"
+#include "hist.h"
+#include "rtd.h"
+#include "rtsys.h"
+
+typedef struct mw_report {
+    const mw_rt_config  *cfg;
+    const mw_rtd_result *res;
+    const mw_hist       *hist;
+    const mw_rt_status  *rts;
+    const char          *backend;   /* backend name */
+    double               M;         /* virtual mass in effect at the end [kg] */
+    int                  histogram_rows;
+} mw_report;
+
+/* The text summary. Returns 0, or the errno of a failed write. */
+int mw_report_text(const mw_report *r, FILE *out);
+/* The JSON summary. Returns 0, or the errno of a failed write. */
+int mw_report_json(const mw_report *r, FILE *out);
+
+#endif
