@@ -435,6 +435,11 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
         snprintf(msg, msglen, "daemon.ring_records must be a power of two, got %d", r);
         return -1;
     }
+    if (cfg->force_limit > cfg->F_max) {
+        /* above F_max the law's output can never reach the limit: saturation is judged by the detector */
+        snprintf(msg, msglen, "safety.force_limit (%g N) must be <= law.F_max (%g N)", cfg->force_limit, cfg->F_max);
+        return -1;
+    }
     if (cfg->overrun_fault_us < cfg->overrun_us) {
         snprintf(msg, msglen, "daemon.overrun_fault_us (%d) must be >= daemon.overrun_us (%d)",
                  cfg->overrun_fault_us, cfg->overrun_us);

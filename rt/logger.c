@@ -2,6 +2,7 @@
 #include "logger.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <time.h>
@@ -36,8 +37,8 @@ static void write_batch(mw_logger *lg, size_t n)
     for (i = 0; i < n; i++) {
         const mw_log_record *r = &lg->batch[i];
         int k;
-        if (r->flags & MW_REC_FAULT)
-            k = snprintf(lg->text + len, cap - len, "# fault in cycle %llu, t %.6f s: force zeroed, amplifier off\n",
+        if ((r->flags & MW_REC_FAULT) && !isfinite(r->x_m))   /* no frame was read: no data */
+            k = snprintf(lg->text + len, cap - len, "# fault in cycle %llu, t %.6f s: no frame; force zeroed, amplifier off\n",
                          (unsigned long long)r->cycle, (double)r->cycle * lg->T);
         else
             k = snprintf(lg->text + len, cap - len, "%llu,%.6f,%.9g,%.9g,%.9g,%.9g,%u,%ld,%.6f,%.3f,%u\n",

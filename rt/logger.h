@@ -14,8 +14,9 @@
  *   to the device (F_act = -F + F_exo), F_N [N] = law output F of eq. 4,
  *   M_kg, seq, counts, t_wake_s [s] (measured wake-up since start),
  *   latency_us, flags (MW_REC_*).
- * A cycle that faulted is written as a '#' comment line, which CSV readers
- * (mwidth identify) skip. */
+ * A cycle that faulted before a frame was read (no position) is written as a
+ * '#' comment line, which CSV readers (mwidth identify) skip; a cycle that
+ * faulted later is a data row with the zero force it applied and MW_REC_FAULT. */
 #ifndef MW_RT_LOGGER_H
 #define MW_RT_LOGGER_H
 
