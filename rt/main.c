@@ -6,6 +6,7 @@
  * silent death). Then the command
  * line, then mw_rtd_run(). */
 #include "cli.h"
+#include "journal.h"
 #include "rtd.h"
 #include "mwidth.h"
 
@@ -42,7 +43,7 @@ int main(int argc, char **argv)
     sigaction(SIGXFSZ, &sa, NULL);   /* a file-size limit, too, is a log write error */
 
     if (mw_cli_parse(argc, argv, &cfg, &cli, msg, sizeof msg)) {
-        fprintf(stderr, "mwidth-rtd: refused: %s\n", msg);
+        mw_say(stderr, MW_PRI_ERR, "mwidth-rtd: refused: %s\n", msg);
         return 2;
     }
     if (cli.action == MW_CLI_HELP) {

@@ -1,6 +1,7 @@
 /* preflight.c: stability range over the configured environments and the
  * eq. (37) noise-free bound (preflight.h). */
 #include "preflight.h"
+#include "journal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -101,11 +102,11 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
 
 void mw_preflight_print(const mw_preflight *pf, FILE *out)
 {
-    fprintf(out, "# preflight: stable range M in [%.6g, %.6g] kg (bounds set by env %s / %s), "
+    mw_say(out, MW_PRI_INFO, "# preflight: stable range M in [%.6g, %.6g] kg (bounds set by env %s / %s), "
                  "allowed with margin [%.6g, %.6g] kg\n",
             pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);
-    fprintf(out, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
-    fprintf(out, "# preflight: M = %.6g kg: %s, %s\n", pf->M,
+    mw_say(out, MW_PRI_INFO, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
+    mw_say(out, MW_PRI_INFO, "# preflight: M = %.6g kg: %s, %s\n", pf->M,
             pf->stable_ok ? "stable" : "OUTSIDE the stable range",
             pf->noise_ok ? "noise-free" : "outside the noise-free region (limit cycles possible)");
 }

@@ -6,11 +6,13 @@
 
 RT_PARSER_SRC := rt/frame.c rt/ini.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
-                 rt/preflight.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/report.c rt/rtd.c
+                 rt/preflight.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
 RT_HDR        := $(wildcard rt/*.h)
 RT_PKGS       := libusb-1.0 libgpiod
-RT_CFLAGS     := $(shell pkg-config --cflags $(RT_PKGS) 2>/dev/null)
-RT_LIBS       := $(shell pkg-config --libs $(RT_PKGS) 2>/dev/null || echo -lusb-1.0 -lgpiod) -lpthread
+# libsystemd (sd_notify) when present: Type=notify in the unit needs it
+RT_SYSTEMD    := $(shell pkg-config --exists libsystemd 2>/dev/null && echo libsystemd)
+RT_CFLAGS     := $(shell pkg-config --cflags $(RT_PKGS) $(RT_SYSTEMD) 2>/dev/null) $(if $(RT_SYSTEMD),-DMW_HAVE_SYSTEMD)
+RT_LIBS       := $(shell pkg-config --libs $(RT_PKGS) $(RT_SYSTEMD) 2>/dev/null || echo -lusb-1.0 -lgpiod) -lpthread
 RT_OBJ        := $(patsubst rt/%.c,$(B)/rt/%.o,$(RT_CORE_SRC))
 RTD           := $(B)/mwidth-rtd
 RT_TEST_SRC   := $(sort $(wildcard tests/rt/test_*.c))
@@ -20,6 +22,8 @@ UMOCKDEV_LIBS   := $(shell pkg-config --libs umockdev-1.0 2>/dev/null)
 SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 UDEVRULESDIR   ?= $(PREFIX)/lib/udev/rules.d
 RTDATADIR      ?= $(PREFIX)/share/mwidth-rtd
+SYSUSERSDIR    ?= $(PREFIX)/lib/sysusers.d
+LIMITSDIR      ?= /etc/security/limits.d
 
 .PHONY: rtd test-rt install-rt uninstall-rt
 all: rtd
@@ -60,11 +64,15 @@ install-rt: $(RTD)
 	install -m 755 $(RTD) $(DESTDIR)$(BINDIR)/
 	sed -e 's|@BINDIR@|$(BINDIR)|' rt/mwidth-rtd.service.in > $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service
 	install -m 644 rt/60-mwidth-rtd.rules $(DESTDIR)$(UDEVRULESDIR)/
+	install -d $(DESTDIR)$(SYSUSERSDIR) $(DESTDIR)$(LIMITSDIR)
+	install -m 644 rt/mwidth-rtd.sysusers $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf
+	install -m 644 rt/95-mwidth-rtd.limits.conf $(DESTDIR)$(LIMITSDIR)/
 	install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(RTDATADIR)/
 
 uninstall-rt:
 	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
-	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules
+	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf \
+	      $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf
 	rm -rf $(DESTDIR)$(RTDATADIR)
 
 # the quality gates (tests/gates.mk) build and run every tests/rt/test_*.c;

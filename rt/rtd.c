@@ -10,6 +10,7 @@
 #include "rtd.h"
 #include "experiment.h"
 #include "hist.h"
+#include "journal.h"
 #include "logger.h"
 #include "preflight.h"
 #include "report.h"
@@ -98,7 +99,7 @@ static int refuse(rtd *r, int code, const char *msg)
     r->res->exit_code = 2;
     r->res->fault = code;
     snprintf(r->res->message, sizeof r->res->message, "mwidth-rtd: refused: %s", msg);
-    fprintf(r->err, "%s\n", r->res->message);
+    mw_say(r->err, MW_PRI_ERR, "%s\n", r->res->message);
     return 2;
 }
 
@@ -219,10 +220,10 @@ static int prepare(rtd *r)
     }
     mw_preflight_print(&r->pf, info);
     if (cfg->experiment == MW_EXP_SWEEP)
-        fprintf(info, "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
+        mw_say(info, MW_PRI_INFO, "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
                 cfg->sweep_M_start, cfg->sweep_M_stop, r->pf.M_min, r->pf.M_max);
     if (!r->pf.noise_ok)
-        fprintf(r->err, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
                         "quantization limit cycles are possible\n", fabs(r->M_gate), r->pf.M_noise_free);
     if (!r->pf.stable_ok) {
         if (!cfg->force_unsafe) {
@@ -233,7 +234,7 @@ static int prepare(rtd *r)
                 fprintf(r->out, "# verdict: REFUSE\n");
             return refuse(r, MW_ERANGE, msg);
         }
-        fprintf(r->err, "mwidth-rtd: WARNING: --force-unsafe: M = %g kg is OUTSIDE the stable range "
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: M = %g kg is OUTSIDE the stable range "
                         "[%g, %g] kg; the device may oscillate\n", r->M_gate, r->pf.M_lo, r->pf.M_hi);
     }
     /* the files, checked without side effects (setup opens them for real) */
@@ -376,7 +377,7 @@ static int setup(rtd *r)
         goto refused;
     }
     if (r->rts.warnings[0])
-        fprintf(r->err, "mwidth-rtd: warning: running DEGRADED (no hard real-time): %s\n", r->rts.warnings);
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: running DEGRADED (no hard real-time): %s\n", r->rts.warnings);
     fflush(r->err);
     return 0;
 
@@ -605,12 +606,12 @@ static void report(rtd *r)
     res->p99_us = mw_hist_percentile_us(&r->hist, 0.99);
     res->p999_us = mw_hist_percentile_us(&r->hist, 0.999);
     res->max_ns = r->hist.max_ns;
-    fprintf(r->err, "%s\n", res->message);
+    mw_say(r->err, res->exit_code ? MW_PRI_ERR : MW_PRI_INFO, "%s\n", res->message);
     if (res->log_dropped)
-        fprintf(r->err, "mwidth-rtd: warning: %llu log records dropped (disk too slow)\n",
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: %llu log records dropped (disk too slow)\n",
                 (unsigned long long)res->log_dropped);
     if (res->log_lost && !res->log_errno)
-        fprintf(r->err, "mwidth-rtd: warning: %llu log records lost (writer did not finish within %d ms)\n",
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: %llu log records lost (writer did not finish within %d ms)\n",
                 (unsigned long long)res->log_lost, r->cfg->shutdown_timeout_ms);
     rep.cfg = r->cfg;
     rep.res = res;
@@ -628,7 +629,7 @@ static void report(rtd *r)
         if (jf && jf != r->out)
             r->json_fd = -1;        /* closed with its FILE */
         if (e)
-            fprintf(r->err, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, strerror(e));
+            mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, strerror(e));
     }
 }
 
@@ -658,7 +659,9 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     }
     if ((rc = setup(&r)) != 0)
         return rc;
+    mw_notify("READY=1\nSTATUS=rendering: preflight passed, device open");
     loop(&r);
+    mw_notify("STOPPING=1");
     mw_rt_teardown(&r.rts);     /* 8. back to SCHED_OTHER before anything is printed */
     /* the writer: drain within the deadline; what it did not write is lost.
      * A writer stuck on a stalled stdout pipe means the summary would block
