@@ -85,8 +85,19 @@ $(GATE_B)/san/bin/%: %.c $(SAN_LIB_OBJ) tests/c/check.h
 	@mkdir -p $(@D)
 	@$(SAN_CC) $(SAN_CFLAGS) $(GATE_DEFS) -Itests/c $< -o $@ $(SAN_LIB_OBJ) $(TEST_LIBS)
 
+# the daemon's fault-injection table (tests/test_rtd_faults.py) runs again on
+# the instrumented daemon: a sanitizer report or a valgrind error exits 99,
+# which no row expects (under valgrind, the rows that need full speed are left out)
+GATE_RTD_TABLE = tests/test_rtd_faults.py
+GATE_TABLE_VG_SKIP = -k "not slow_growth and not sweep_stops and not stalled_pipe"
+GATE_VG_WRAP = valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
+
 .PHONY: check-sanitize
-check-sanitize: $(SAN_BIN)
+check-sanitize: $(SAN_BIN) $(if $(filter mwidth-rtd,$(GATE_DRIVERS)),venv)
+	@$(if $(filter mwidth-rtd,$(GATE_DRIVERS)),MWIDTH_RTD=$(GATE_B)/san/bin/mwidth-rtd \
+	    ASAN_OPTIONS=exitcode=99:detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:exitcode=99:print_stacktrace=1 \
+	    $(VPY) -m pytest -q -p no:cacheprovider $(GATE_RTD_TABLE) >$(GATE_B)/san/table.log 2>&1 \
+	    || { tail -30 $(GATE_B)/san/table.log; echo "check-sanitize: FAILED: fault table on the sanitizer build"; exit 1; };)
 	@$(GATE_RUN) sanitize $(GATE_B)/san/logs $(SAN_BIN)
 
 # ---- check-valgrind ---------------------------------------------------------
@@ -103,7 +114,10 @@ $(GATE_B)/vg/bin/tests/rt/%: tests/rt/%.c $(RT_OBJ) $(STATIC) tests/c/check.h
 	    $(GATE_RT_LINK) $(TEST_LIBS)
 
 .PHONY: check-valgrind
-check-valgrind: $(VG_BIN)
+check-valgrind: $(VG_BIN) $(if $(filter mwidth-rtd,$(GATE_DRIVERS)),venv)
+	@$(if $(filter mwidth-rtd,$(GATE_DRIVERS)),mkdir -p $(GATE_B)/vg && \
+	    MWIDTH_RTD=$(RTD) MWIDTH_RTD_WRAPPER='$(GATE_VG_WRAP)' $(VPY) -m pytest -q -p no:cacheprovider $(GATE_RTD_TABLE) $(GATE_TABLE_VG_SKIP) >$(GATE_B)/vg/table.log 2>&1 \
+	    || { tail -30 $(GATE_B)/vg/table.log; echo "check-valgrind: FAILED: fault table under valgrind"; exit 1; };)
 	@$(GATE_RUN) valgrind $(GATE_B)/vg/logs $(VG_BIN)
 
 # ---- lint -------------------------------------------------------------------

@@ -4,7 +4,11 @@ each with the exact outcome a person holding the robot relies on: the exit
 code, the one-line message, zero force commanded and the amplifier off in the
 cycle that saw the fault (the log's last data row), and the accounting of what
 was not logged. The frame, USB and GPIO rows are in tests/rt/test_rt_*.c
-(umockdev)."""
+(umockdev).
+
+The quality gates run this table again on the sanitizer build
+(MWIDTH_RTD=build/gates/san/bin/mwidth-rtd, a report exits 99) and under
+valgrind (MWIDTH_RTD_WRAPPER="valgrind --error-exitcode=99 ...")."""
 from __future__ import annotations
 
 import csv
@@ -12,6 +16,7 @@ import json
 import os
 import re
 import resource
+import shlex
 import signal
 import subprocess
 import time
@@ -25,14 +30,24 @@ RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_m
 LIN = ["--set", "preflight.delay=0", "--set", "preflight.envs=none", "--set", "preflight.margin=0"]
 
 
+WRAP = shlex.split(os.environ.get("MWIDTH_RTD_WRAPPER", ""))
+
+
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
+    if os.environ.get("MWIDTH_RTD"):
+        return Path(os.environ["MWIDTH_RTD"]).resolve()
     subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
     return root / "build" / "mwidth-rtd"
 
 
+def cmd(rtd: Path, *args: str) -> list[str]:
+    return [*WRAP, str(rtd), *args]
+
+
 def run(rtd: Path, *args: str, timeout: float = 60, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run([str(rtd), *args], capture_output=True, text=True, timeout=timeout, **kw)
+    return subprocess.run(cmd(rtd, *args), capture_output=True, text=True, timeout=timeout * (4 if WRAP else 1),
+                          **kw)
 
 
 def rows(path: Path) -> dict[str, np.ndarray]:
@@ -170,7 +185,7 @@ def test_log_file_size_limit_stops_safely(rtd: Path, tmp_path: Path) -> None:
 
 def test_log_stdout_closed_pipe(rtd: Path) -> None:
     """--log - into a pipe whose reader is gone: EPIPE, not death by SIGPIPE."""
-    p = subprocess.Popen([str(rtd), "--duration", "5", "--log", "-", *RELAX],
+    p = subprocess.Popen([*WRAP, str(rtd), "--duration", "5", "--log", "-", *RELAX],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     p.stdout.read(2000)
     p.stdout.close()
@@ -183,7 +198,7 @@ def test_log_stdout_stalled_pipe_does_not_hang(rtd: Path) -> None:
     """--log - into a pipe nobody reads: SIGTERM still ends the run within the
     writer deadline (2 s), and the records the writer could not write are lost."""
     r_fd, w_fd = os.pipe()
-    p = subprocess.Popen([str(rtd), "--log", "-", *RELAX], stdout=w_fd, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen([*WRAP, str(rtd), "--log", "-", *RELAX], stdout=w_fd, stderr=subprocess.PIPE, text=True)
     os.close(w_fd)
     time.sleep(3)                      # ~3000 rows: more than a 64 KiB pipe holds
     t0 = time.monotonic()
@@ -217,7 +232,7 @@ def test_log_not_a_regular_file_is_refused(rtd: Path, tmp_path: Path, kind: str)
 
 def test_second_instance_on_the_same_log_is_refused(rtd: Path, tmp_path: Path) -> None:
     log = tmp_path / "one.csv"
-    p = subprocess.Popen([str(rtd), "--log", str(log), *RELAX], stdout=subprocess.PIPE,
+    p = subprocess.Popen([*WRAP, str(rtd), "--log", str(log), *RELAX], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 10
@@ -239,11 +254,13 @@ def test_second_instance_on_the_same_log_is_refused(rtd: Path, tmp_path: Path) -
 @pytest.mark.parametrize("sig", [signal.SIGHUP, signal.SIGQUIT, signal.SIGTERM, signal.SIGINT])
 def test_stop_signals_zero_force_and_summarise(rtd: Path, tmp_path: Path, sig: int) -> None:
     log = tmp_path / "sig.csv"
-    p = subprocess.Popen([str(rtd), "--log", str(log), "-M", "0.03", *RELAX],
+    p = subprocess.Popen([*WRAP, str(rtd), "--log", str(log), "-M", "0.03", *RELAX],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = p.stderr.readline()        # the handlers are in place before the preflight prints
     time.sleep(1.0)
     p.send_signal(sig)
-    out, err = p.communicate(timeout=10)
+    out, err = p.communicate(timeout=30)
+    err = first + err
     assert p.returncode == 0, err
     assert "stopped (signal)" in err and "# Exit: 0 MW_OK" in out
     n = int(re.search(r"stopped \(signal\) after (\d+) cycles", err).group(1))
@@ -253,7 +270,7 @@ def test_stop_signals_zero_force_and_summarise(rtd: Path, tmp_path: Path, sig: i
 def test_sigterm_during_start_up(rtd: Path) -> None:
     """SIGTERM as soon as the preflight line appears (before the loop runs):
     exit 0 with the summary, no cycle run with force."""
-    p = subprocess.Popen([str(rtd), "-M", "0.03", *RELAX], stdout=subprocess.PIPE,
+    p = subprocess.Popen([*WRAP, str(rtd), "-M", "0.03", *RELAX], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     first = p.stderr.readline()
     p.send_signal(signal.SIGTERM)
