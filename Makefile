@@ -92,6 +92,7 @@ analyze: venv
 include tests/tests.mk
 # fragments owned by their parts of the tree; each may add prerequisites to
 # `test`, `bench`, `install` and the quality gates
+-include lib/core.mk
 -include rt/rt.mk
 -include tests/gates.mk
 -include tests/fuzz/fuzz.mk

@@ -1,8 +1,8 @@
-/* errors.c: one message and one name per mw_error code (as libusb's strerror.c). */
+/* errors.c: one message and one name per mw_error code (as libusb's strerror.c)
+ * and the range checks behind every *_check(). Part of the freestanding core
+ * (lib/core.mk): no stdio here; the formatter is in error_format.c. */
 #include "mwidth/errors.h"
 #include "internal.h"
-
-#include <stdio.h>
 
 static const char *const messages[MW_ERROR_COUNT] = {
     "success",
@@ -42,19 +42,6 @@ MW_API const char *mw_error_name(int code)
     if (code > 0 || code <= -MW_ERROR_COUNT)
         return "MW_UNKNOWN";
     return names[-code];
-}
-
-MW_API int mw_param_error_format(const mw_param_error *e, char *buf, size_t len)
-{
-    if (e == NULL || e->field == NULL)
-        return snprintf(buf, len, "invalid parameter");
-    if (e->why != NULL)
-        return snprintf(buf, len, "%s: %s, got %.17g", e->field, e->why, e->got);
-    if (e->lo == -HUGE_VAL && e->hi == HUGE_VAL)
-        return snprintf(buf, len, "%s must be finite, got %.17g", e->field, e->got);
-    return snprintf(buf, len, "%s must be in %c%.6g, %.6g%c%s%s, got %.17g",
-                    e->field, e->lo_open ? '(' : '[', e->lo, e->hi,
-                    e->hi_open ? ')' : ']', e->unit[0] ? " " : "", e->unit, e->got);
 }
 
 /* Shared range check for every *_check(): MW_OK or MW_EINVAL with *err filled. */

@@ -13,6 +13,14 @@
 #include <math.h>
 #define MW_FINITE(x) (isfinite(x))
 
+/* The embeddable core (lib/core.mk) is compiled -ffreestanding, which turns
+ * off GCC's built-in libm functions: keep fabs, the one the per-sample path
+ * uses, an instruction instead of a library call. No effect on hosted builds. */
+#if defined(__GNUC__) && !__STDC_HOSTED__
+#undef fabs
+#define fabs(x) __builtin_fabs(x)
+#endif
+
 #endif
 
 #include "mwidth/errors.h"

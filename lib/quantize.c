@@ -4,13 +4,23 @@
 #include "mwidth/errors.h"
 #include "internal.h"
 
+/* *c = floor(x/delta) without libm (the freestanding core calls libm at init
+ * only, lib/core.mk): floor(q) fits in int32 iff INT32_MIN <= q < INT32_MAX + 1,
+ * and once that is checked the truncating conversion is exact and one step
+ * down makes it floor. Bit-identical to floor(), down to floor(-0.0) = -0.0. */
 static int counts_of(double x, double delta, double *c)
 {
+    double q;
+    int32_t t;
     if (!(MW_FINITE(delta) && delta > 0.0) || !MW_FINITE(x))
         return MW_EINVAL;
-    *c = floor(x / delta);
-    if (!(*c >= (double)INT32_MIN && *c <= (double)INT32_MAX))
+    q = x / delta;
+    if (!(q >= (double)INT32_MIN && q < (double)INT32_MAX + 1.0))
         return MW_ERANGE;
+    t = (int32_t)q;                  /* towards zero */
+    if ((double)t > q)               /* negative and not an integer */
+        t--;
+    *c = (t != 0) ? (double)t : q * 0.0;   /* keeps the sign of a zero q */
     return MW_OK;
 }
 

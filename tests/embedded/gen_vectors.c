@@ -1,0 +1,168 @@
+/* gen_vectors.c: writes the core test vectors (stdout, a C source that the
+ * target program embeds) from the host build of the same law: encoder
+ * positions, the host's quantized positions, forces and status bits of
+ * mw_law_step, and the host's filter poles. Cases: n = 0..4 with several
+ * cut-offs and M of both signs, saturation of both signs, resets (at rest and
+ * with a kick), a NaN fault latched then cleared, the w0 form of the cut-off,
+ * a cut-off near Nyquist and positions either side of zero (the floor of
+ * negative counts). Built by lib/core.mk against build/libmwidth-core.a. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "mwidth/law.h"
+#include "mwidth/quantize.h"
+#include "vectors.h"
+
+#define MAX_SAMPLES 20000
+#define MAX_CASES   64
+
+static uint64_t bits(double v)
+{
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+typedef struct spec {
+    int n;
+    double M, f0, w0, T, F_max, delta;
+    int len;
+    double offset, amp, fast;   /* x(t) = offset + amp sin(2 pi 1.3 t) + fast sin(2 pi 37 t + 0.4) [m] */
+    int reset_at, kick_at, nan_at;   /* sample indices (-1: none) */
+} spec;
+
+static emb_case cases[MAX_CASES];
+static uint64_t x_b[MAX_SAMPLES], xq_b[MAX_SAMPLES], f_b[MAX_SAMPLES], r0_b[MAX_SAMPLES];
+static unsigned char op[MAX_SAMPLES], status[MAX_SAMPLES];
+static int ncases, nsamples;
+
+static int add(const spec *s)
+{
+    mw_law_config cfg;
+    mw_law law;
+    mw_param_error err;
+    int i, rc;
+    emb_case *c = &cases[ncases];
+
+    if (ncases == MAX_CASES || nsamples + s->len > MAX_SAMPLES)
+        return -1;
+    mw_law_config_default(&cfg);
+    cfg.M = s->M; cfg.n = s->n; cfg.f0 = s->f0; cfg.w0 = s->w0; cfg.T = s->T;
+    cfg.F_max = s->F_max;
+    rc = mw_law_init(&law, &cfg, &err);
+    if (rc != MW_OK) {
+        fprintf(stderr, "gen_vectors: case %d: bad %s\n", ncases, err.field ? err.field : "?");
+        return -1;
+    }
+    c->M = bits(s->M); c->f0 = bits(s->f0); c->w0 = bits(s->w0); c->T = bits(s->T);
+    c->F_max = bits(s->F_max); c->delta = bits(s->delta);
+    c->a = bits(law.h.a); c->b = bits(law.h.b);
+    c->n = s->n; c->first = nsamples; c->len = s->len;
+    for (i = 0; i < s->len; i++) {
+        int k = nsamples + i;
+        double t = i * s->T, xq;
+        double x = s->offset + s->amp * sin(2.0 * 3.14159265358979 * 1.3 * t)
+                 + s->fast * sin(2.0 * 3.14159265358979 * 37.0 * t + 0.4);
+        if (mw_quantize(x, s->delta, &xq) != MW_OK)
+            return -1;
+        op[k] = 0; r0_b[k] = 0;
+        if (i == s->reset_at || i == s->kick_at) {
+            double r0 = (i == s->kick_at) ? xq + 10.0 * s->delta : xq;
+            op[k] |= EMB_OP_RESET;
+            r0_b[k] = bits(r0);
+            mw_law_reset(&law, r0);
+        }
+        if (i == s->nan_at) {
+            op[k] |= EMB_OP_NAN;
+            xq = NAN;
+        }
+        x_b[k] = bits(x);
+        xq_b[k] = bits(xq);
+        f_b[k] = bits(mw_law_step(&law, xq));
+        status[k] = (unsigned char)mw_law_status(&law);
+    }
+    c->saturations = mw_law_saturations(&law);
+    nsamples += s->len;
+    ncases++;
+    return 0;
+}
+
+static void array(const char *type, const char *name, const uint64_t *v, const unsigned char *u)
+{
+    int i;
+    printf("static const %s %s[%d] = {", type, name, nsamples);
+    for (i = 0; i < nsamples; i++) {
+        if (i % 4 == 0)
+            printf("\n   ");
+        if (v)
+            printf(" 0x%016llxu,", (unsigned long long)v[i]);
+        else
+            printf(" %u,", u[i]);
+    }
+    printf("\n};\n");
+}
+
+int main(void)
+{
+    static const double f0M[][2] = { {25.0, 0.2}, {100.0, -0.05}, {7.5, 2.0}, {60.0, -0.8} };
+    spec s;
+    int n, j, i;
+
+    for (n = 0; n <= 4; n++)
+        for (j = 0; j < 4; j++) {
+            spec t = { 0, 0, 0, 0, 1e-3, 10.0, 52.5e-6, 400, 0.1, 0.02, 0.003, -1, -1, -1 };
+            t.n = n; t.f0 = f0M[j][0]; t.M = f0M[j][1];
+            if (j == 3)
+                t.offset = 0.0;       /* crosses zero: negative counts */
+            if (add(&t))
+                return 1;
+        }
+    /* saturation of both signs: heavy mass, small force limit, fast motion */
+    s = (spec){ 2, 5.0, 30.0, 0, 1e-3, 0.5, 52.5e-6, 500, 0.0, 0.03, 0.01, -1, -1, -1 };
+    if (add(&s))
+        return 1;
+    s.M = -5.0; s.n = 1;
+    if (add(&s))
+        return 1;
+    /* reset at rest, then a reset 10 counts away (a kick) */
+    s = (spec){ 3, -0.3, 50.0, 0, 1e-3, 10.0, 52.5e-6, 400, 0.05, 0.02, 0.002, 100, 250, -1 };
+    if (add(&s))
+        return 1;
+    /* NaN latches a fault (0 N) until the reset */
+    s = (spec){ 2, 1.0, 25.0, 0, 1e-3, 10.0, 52.5e-6, 400, 0.05, 0.02, 0.002, 200, -1, 150 };
+    if (add(&s))
+        return 1;
+    /* cut-off as w0, 5 kHz sampling, fine encoder */
+    s = (spec){ 4, 0.7, 0.0, 1000.0, 2e-4, 10.0, 1e-6, 600, -0.01, 0.005, 0.0005, 0, -1, -1 };
+    if (add(&s))
+        return 1;
+    /* cut-off near Nyquist, negative mass, the largest M */
+    s = (spec){ 1, -1.5, 400.0, 0, 1e-3, 10.0, 52.5e-6, 300, 0.0, 0.02, 0.001, -1, -1, -1 };
+    if (add(&s))
+        return 1;
+    s = (spec){ 4, 1000.0, 20.0, 0, 1e-3, 1e6, 52.5e-6, 300, 0.3, 0.02, 0.001, -1, -1, -1 };
+    if (add(&s))
+        return 1;
+
+    printf("/* generated by tests/embedded/gen_vectors.c on the host: do not edit */\n");
+    printf("#include \"vectors.h\"\n#define EMB_NCASES %d\n#define EMB_NSAMPLES %d\n", ncases, nsamples);
+    printf("static const emb_case emb_cases[EMB_NCASES] = {\n");
+    for (i = 0; i < ncases; i++) {
+        const emb_case *c = &cases[i];
+        printf("    { 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu,\n"
+               "      0x%016llxu, 0x%016llxu, %d, %d, %d, %lluu },\n",
+               (unsigned long long)c->M, (unsigned long long)c->f0, (unsigned long long)c->w0,
+               (unsigned long long)c->T, (unsigned long long)c->F_max, (unsigned long long)c->delta,
+               (unsigned long long)c->a, (unsigned long long)c->b, c->n, c->first, c->len,
+               c->saturations);
+    }
+    printf("};\n");
+    array("uint64_t", "emb_x", x_b, NULL);
+    array("uint64_t", "emb_xq", xq_b, NULL);
+    array("uint64_t", "emb_f", f_b, NULL);
+    array("uint64_t", "emb_r0", r0_b, NULL);
+    array("unsigned char", "emb_op", NULL, op);
+    array("unsigned char", "emb_status", NULL, status);
+    return 0;
+}

@@ -1,0 +1,22 @@
+/* vectors.h: the layout of the core test vectors that gen_vectors.c writes on
+ * the host (as C arrays, every double as its IEEE-754 bit pattern so no
+ * decimal conversion can differ) and that the target program replays. */
+#ifndef MW_EMB_VECTORS_H
+#define MW_EMB_VECTORS_H
+
+#include <stdint.h>
+
+/* one law configuration and its stretch of samples [first, first + len) */
+typedef struct emb_case {
+    uint64_t M, f0, w0, T, F_max, delta;   /* law config and encoder step [m] */
+    uint64_t a, b;                         /* the host's filter pole and gain */
+    int n;
+    int first, len;
+    unsigned long long saturations;        /* host count at the end of the case */
+} emb_case;
+
+/* per-sample operations before the step */
+#define EMB_OP_RESET 0x1u   /* mw_law_reset(law, emb_r0[i]) */
+#define EMB_OP_NAN   0x2u   /* feed NaN instead of the quantized position */
+
+#endif
