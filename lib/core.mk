@@ -88,7 +88,7 @@ $(EMB)/$(1)/%.elf: tests/embedded/%_main.c tests/embedded/target.c $(EMB)/vector
 endef
 $(foreach c,$(EMB_CPUS),$(eval $(call EMB_CPU_RULES,$(c))))
 
-EMB_ELFS := $(foreach c,$(EMB_CPUS),$(EMB)/$(c)/check.elf $(EMB)/$(c)/bench.elf)
+EMB_ELFS := $(foreach c,$(EMB_CPUS),$(foreach p,check bench min null,$(EMB)/$(c)/$(p).elf))
 EMB_RUN  := python3 tests/embedded/run_qemu.py --qemu $(EMB_QEMU) --build $(EMB)
 
 .PHONY: core-vars-force install-core uninstall-core check-embedded bench-embedded embedded

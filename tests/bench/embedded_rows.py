@@ -9,7 +9,9 @@ qemu-system-arm, from one run of `tests/embedded/run_qemu.py bench`:
   call executes including the soft-float helpers. Instructions, not cycles:
   qemu does not model timing (the M7 dual-issues, the M4F's soft-float
   helpers branch a lot).
-- code size: .text + .rodata of the five core objects (arm-none-eabi-size).
+- code size: .text + .rodata of the five core objects (arm-none-eabi-size),
+  and what a firmware that calls mw_law_init/reset/step grows by, libgcc and
+  newlib's exp/expm1 included.
 - stack: the high-water mark of mw_law_step and mw_law_init over a painted
   stack, callees and run-time helpers included (-fstack-usage gives the
   frames alone; both are in the JSON).
@@ -59,6 +61,14 @@ def run() -> list[dict]:
         "ours": m7["size_total"]["text"], "baseline": m4["size_total"]["text"],
         "baseline_name": BASE, "unit": "bytes", "goal": "",
         "note": f".data + .bss: {m7['size_total']['data'] + m7['size_total']['bss']} B",
+    })
+    rows.append({
+        "what": "firmware growth on Cortex-M7 for mw_law_init + reset + step (min_main.c less null_main.c)",
+        "ours": m7["firmware_cost"]["flash"], "baseline": m4["firmware_cost"]["flash"],
+        "baseline_name": BASE, "unit": "bytes flash", "goal": "",
+        "note": f"of it libgcc/newlib (exp, expm1, tables, soft-float): M7 {m7['firmware_cost']['flash_libs']} B, "
+                f"M4F {m4['firmware_cost']['flash_libs']} B; RAM +{m7['firmware_cost']['ram']} B "
+                f"({m7['firmware_cost']['ram_libs']} B newlib's errno state)",
     })
     for fn in ("step", "init"):
         rows.append({

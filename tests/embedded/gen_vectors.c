@@ -2,7 +2,8 @@
  * target program embeds) from the host build of the same law: encoder
  * positions, the host's quantized positions, forces and status bits of
  * mw_law_step, and the host's filter poles. Cases: n = 0..4 with several
- * cut-offs and M of both signs, saturation of both signs, resets (at rest and
+ * cut-offs and M of both signs (force limit out of reach, so that every
+ * rounding shows), saturation of both signs, resets (at rest and
  * with a kick), a NaN fault latched then cleared, the w0 form of the cut-off,
  * a cut-off near Nyquist and positions either side of zero (the floor of
  * negative counts). Built by lib/core.mk against build/libmwidth-core.a. */
@@ -111,34 +112,34 @@ int main(void)
 
     for (n = 0; n <= 4; n++)
         for (j = 0; j < 4; j++) {
-            spec t = { 0, 0, 0, 0, 1e-3, 10.0, 52.5e-6, 400, 0.1, 0.02, 0.003, -1, -1, -1 };
+            spec t = { 0, 0, 0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.1, 0.02, 0.003, -1, -1, -1 };
             t.n = n; t.f0 = f0M[j][0]; t.M = f0M[j][1];
             if (j == 3)
                 t.offset = 0.0;       /* crosses zero: negative counts */
             if (add(&t))
                 return 1;
         }
-    /* saturation of both signs: heavy mass, small force limit, fast motion */
-    s = (spec){ 2, 5.0, 30.0, 0, 1e-3, 0.5, 52.5e-6, 500, 0.0, 0.03, 0.01, -1, -1, -1 };
+    /* saturation of both signs at the peaks of a fast motion (~2.7 kN unclipped) */
+    s = (spec){ 2, 5.0, 30.0, 0, 1e-3, 800.0, 52.5e-6, 500, 0.0, 0.03, 0.01, -1, -1, -1 };
     if (add(&s))
         return 1;
     s.M = -5.0; s.n = 1;
     if (add(&s))
         return 1;
     /* reset at rest, then a reset 10 counts away (a kick) */
-    s = (spec){ 3, -0.3, 50.0, 0, 1e-3, 10.0, 52.5e-6, 400, 0.05, 0.02, 0.002, 100, 250, -1 };
+    s = (spec){ 3, -0.3, 50.0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.05, 0.02, 0.002, 100, 250, -1 };
     if (add(&s))
         return 1;
     /* NaN latches a fault (0 N) until the reset */
-    s = (spec){ 2, 1.0, 25.0, 0, 1e-3, 10.0, 52.5e-6, 400, 0.05, 0.02, 0.002, 200, -1, 150 };
+    s = (spec){ 2, 1.0, 25.0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.05, 0.02, 0.002, 200, -1, 150 };
     if (add(&s))
         return 1;
     /* cut-off as w0, 5 kHz sampling, fine encoder */
-    s = (spec){ 4, 0.7, 0.0, 1000.0, 2e-4, 10.0, 1e-6, 600, -0.01, 0.005, 0.0005, 0, -1, -1 };
+    s = (spec){ 4, 0.7, 0.0, 1000.0, 2e-4, 1e4, 1e-6, 600, -0.01, 0.005, 0.0005, 0, -1, -1 };
     if (add(&s))
         return 1;
     /* cut-off near Nyquist, negative mass, the largest M */
-    s = (spec){ 1, -1.5, 400.0, 0, 1e-3, 10.0, 52.5e-6, 300, 0.0, 0.02, 0.001, -1, -1, -1 };
+    s = (spec){ 1, -1.5, 400.0, 0, 1e-3, 1e4, 52.5e-6, 300, 0.0, 0.02, 0.001, -1, -1, -1 };
     if (add(&s))
         return 1;
     s = (spec){ 4, 1000.0, 20.0, 0, 1e-3, 1e6, 52.5e-6, 300, 0.3, 0.02, 0.001, -1, -1, -1 };

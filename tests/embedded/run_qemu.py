@@ -89,13 +89,20 @@ def check_symbols(tool: str, nm: str, objs: list[str], label: str) -> list[str]:
             continue
         seen.add(f)
         todo.extend(graph.get(f, ()))
+    step, todo = set(), ["mw_law_step"] if "mw_law_step" in graph else []
+    while todo:
+        f = todo.pop()
+        if f not in step:
+            step.add(f)
+            todo.extend(graph.get(f, ()))
     libm = sorted(s for s in seen if s in undefined and not (RUNTIME.match(s) or s in MEM))
     if libm:
         errors.append(f"{label}: the per-sample path calls {', '.join(libm)}")
     helpers = sorted(s for s in seen if s in undefined)
     print(f"symbols {label}: core needs only {', '.join(sorted(undefined)) or 'nothing'}; "
           f"per-sample path reaches {len(seen & graph.keys())} core functions"
-          + (f" and {', '.join(helpers)}" if helpers else " and no library function"))
+          + (f" and {', '.join(helpers)}" if helpers else " and no library function")
+          + f"; mw_law_step alone: {', '.join(sorted(step & undefined)) or 'no library function'}")
     return errors
 
 
@@ -178,6 +185,34 @@ def function_sizes(build: Path, cpu: str) -> dict[str, int]:
     return res
 
 
+def firmware_cost(build: Path, cpu: str) -> dict[str, int]:
+    """flash and RAM of min.elf (init, reset, step) less null.elf (start-up only)"""
+    def size(elf: str) -> tuple[int, int]:
+        line = subprocess.run(["arm-none-eabi-size", "-d", str(build / cpu / elf)], check=True,
+                              capture_output=True, text=True).stdout.splitlines()[1].split()
+        return int(line[0]), int(line[1]) + int(line[2])
+    def syms(path: Path) -> dict[str, tuple[str, int]]:
+        out = {}
+        for line in subprocess.run(["arm-none-eabi-nm", "-S", str(path)], check=True,
+                                   capture_output=True, text=True).stdout.splitlines():
+            parts = line.split()
+            if len(parts) == 4:
+                out[parts[3]] = (parts[2], int(parts[1], 16), parts[0])
+        return out
+    (ft, fr), (nt, nr) = size("min.elf"), size("null.elf")
+    core = {"main", "law", "encoder_m", "force_n"}    # min_main.c's own
+    for c in CORE:
+        core |= set(syms(build / cpu / "lib" / f"{c}.o"))
+    null = syms(build / cpu / "null.elf")
+    added = {k: v for k, v in syms(build / cpu / "min.elf").items() if k not in null}
+    # what the C library brings: exp/expm1 and their tables (flash), and
+    # newlib's reentrancy struct behind errno (RAM)
+    def total(kinds: str) -> int:    # aliases (__aeabi_dadd = __adddf3) once
+        return sum({a: n for k, (t, n, a) in added.items() if k not in core and t in kinds}.values())
+    lib_flash, lib_ram = total("tTrR"), total("dDbB")
+    return {"flash": ft - nt, "ram": fr - nr, "flash_libs": lib_flash, "ram_libs": lib_ram}
+
+
 def stack_usage(build: Path, cpu: str) -> dict[str, int]:
     res = {}
     for c in CORE:
@@ -232,6 +267,7 @@ def cmd_bench(a) -> int:
             "machine": machine,
             "size": sz,
             "function_size": function_sizes(build, cpu),
+            "firmware_cost": firmware_cost(build, cpu),
             "size_total": {k: sum(o[k] for o in sz.values()) for k in ("text", "data", "bss")},
             "stack_usage": su,
             "stack_measured": stack,
@@ -245,6 +281,9 @@ def cmd_bench(a) -> int:
         print(f"bench-embedded {cpu} ({machine}): core .text {r['size_total']['text']} B "
               f"(mw_law_step {fs.get('mw_law_step')} B + law_slow {fs.get('law_slow')} B, "
               f"mw_law_run {fs.get('mw_law_run')} B), "
+              f"firmware with init+reset+step: +{r['firmware_cost']['flash']} B flash "
+              f"({r['firmware_cost']['flash_libs']} B of it libgcc/newlib), "
+              f"+{r['firmware_cost']['ram']} B RAM ({r['firmware_cost']['ram_libs']} B of it newlib), "
               f".data {r['size_total']['data']} B, .bss {r['size_total']['bss']} B; "
               f"stack mw_law_step {su.get('mw_law_step')} B (+law_slow {su.get('law_slow')} B), "
               f"mw_law_init {su.get('mw_law_init')} B; measured high-water step "
