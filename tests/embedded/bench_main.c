@@ -32,7 +32,7 @@ __attribute__((noinline)) static int init_drive(int n)
     mw_law_config cfg;
     sp_call = emb_sp();
     mw_law_config_default(&cfg);
-    cfg.M = 0.2; cfg.n = n; cfg.f0 = 25.0; cfg.T = 1e-3; cfg.F_max = 100.0;   /* never clips */
+    cfg.M = 0.2; cfg.n = n; cfg.f0 = 25.0; cfg.T = 1e-3; cfg.F_max = 1000.0;  /* never clips, not even the start-up transient */
     return mw_law_init(&law, &cfg, NULL);
 }
 

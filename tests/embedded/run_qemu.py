@@ -225,10 +225,15 @@ def stack_usage(build: Path, cpu: str) -> dict[str, int]:
 def count_instructions(qemu: str, machine: str, elf: Path) -> tuple[list[int], int, str]:
     """instructions executed outside bench_main.c's own functions, per phase
     between calls of emb_mark(): [init 0, steps 0, init 1, steps 1, ...]"""
-    own = {"main", "drive", "init_drive", "emb_mark", "paint", "used"}
+    own = {"main", "drive", "init_drive", "emb_mark", "paint", "used", "emb_sp"}
+    version = re.search(r"version (\d+)\.(\d+)", subprocess.run(
+        [qemu, "--version"], capture_output=True, text=True).stdout)
+    # one instruction per translation block: -singlestep until qemu 8.1
+    newer = version is not None and (int(version.group(1)), int(version.group(2))) >= (8, 1)
+    one = ["-accel", "tcg,one-insn-per-tb=on"] if newer else ["-singlestep"]
     cmd = [qemu, "-M", machine, "-nographic", "-monitor", "none", "-serial", "none",
            "-semihosting-config", "enable=on,target=native", "-kernel", str(elf),
-           "-singlestep", "-d", "exec,nochain", "-D", "/dev/stdout"]
+           *one, "-d", "exec,nochain", "-D", "/dev/stdout"]
     phases: list[int] = []
     prev = None
     with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) as p:
