@@ -1,25 +1,17 @@
-/* cli.h: command-line parsing of mwidth-rtd (dependency-free, also fuzzed).
- * Options (each shortcut is a [section] key; --set reaches every key):
- *   -c, --config FILE      INI file (rt/mwidth-rtd.ini.example documents every key)
- *   --set SECTION.KEY=VAL  override any key (repeatable, applied in order)
- *   --backend sim|usb      daemon.backend        --period-us N   daemon.period_us
- *   --duration S           daemon.duration_s     --priority N    daemon.priority
- *   --cpu N                daemon.cpu            --log FILE      daemon.log
- *   -M, --mass KG          law.M                 --experiment MODE experiment.mode
- *   --require-rt           daemon.require_rt = true
- *   --force-unsafe         preflight.force_unsafe = true
- *   --histogram            print the "# Histogram" rows in the summary
- *   --dry-run              print the effective config and the preflight verdict
- *   --json FILE            also write the summary as JSON (FILE "-" = stdout)
- *   --print-keys           list every key;  -h, --help;  --version
- * Overrides apply after the config file whatever their position. */
+/* cli.h: command-line parsing of mwidth-rtd with getopt_long. The options
+ * live once in the table of cli.c, which also generates `--help` (each
+ * option's text; a shortcut for a [section] key takes its text, range and
+ * default from the key table of config.c). Overrides (--set and the
+ * shortcuts) apply in order after every --config file, whatever their
+ * position. Depends on libc, libinih and libmwidth only (also fuzzed). */
 #ifndef MW_RT_CLI_H
 #define MW_RT_CLI_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include "config.h"
 
-enum { MW_CLI_RUN = 0, MW_CLI_HELP, MW_CLI_VERSION, MW_CLI_KEYS };
+enum { MW_CLI_RUN = 0, MW_CLI_HELP, MW_CLI_VERSION, MW_CLI_KEYS, MW_CLI_CONFIG };
 
 typedef struct mw_cli {
     int action;            /* MW_CLI_* */
@@ -27,9 +19,16 @@ typedef struct mw_cli {
     const char *json;      /* --json FILE, or NULL */
 } mw_cli;
 
-/* Builds cfg from defaults, --config and the overrides. 0, or -1 with a
- * one-line reason in msg. */
+/* Builds cfg from the defaults, the --config files and the overrides, then
+ * mw_rt_config_finish(). --help, --version and --print-keys return at once
+ * (cfg holds the defaults). 0, or -1 with a one-line reason in msg. */
 int mw_cli_parse(int argc, char **argv, mw_rt_config *cfg, mw_cli *cli, char *msg, size_t msglen);
-extern const char mw_cli_usage[];
+/* --help: usage and every option of the table. */
+void mw_cli_help(FILE *out);
+/* The i-th long option name without "--" (i = 0, 1, ...), NULL past the last. */
+const char *mw_cli_option_name(int i);
+/* Runs an action other than MW_CLI_RUN (help, version, keys, config) on out;
+ * returns the exit code (0). */
+int mw_cli_action(const mw_cli *cli, const mw_rt_config *cfg, FILE *out);
 
 #endif

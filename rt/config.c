@@ -1,186 +1,379 @@
 /* config.c: the key table of mwidth-rtd (section, key, type, range, unit,
- * documentation), the INI/CLI setters built on it and the effective-config
- * printer. Defaults: the sim backend at T = 1 ms, M = 0 kg on the Phantom
- * joint of Table IV with n = 2, f0 = 30 Hz (Fig. 17). */
+ * default, documentation), the INI reader on libinih, the setters built on the
+ * table, the finish-time checks through libmwidth and the printers (config.h).
+ * Defaults: the sim backend at T = 1 ms, M = 0 kg on the Phantom joint of
+ * Table IV with n = 2, f0 = 30 Hz (Fig. 17), force limit = F_max = 10 N.
+ *
+ * Adding a key: one field in mw_rt_config (config.h) and one row below; the
+ * setters, the defaults, --print-keys, --print-config, the example file and
+ * the fuzz target follow from the row. */
 #include "config.h"
-#include "ini.h"
+
+#include <ini.h>
 
 #include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
-enum { T_DOUBLE, T_INT, T_BOOL, T_STR, T_ENUM };
+#define MW_CFG_FILE_MAX (1L << 20)   /* a configuration is at most 1 MiB */
+
+enum {
+    T_DOUBLE,   /* decimal number */
+    T_INT,      /* decimal integer */
+    T_HEX,      /* integer, decimal or 0x... hexadecimal */
+    T_BOOL,     /* true/false, yes/no, on/off, 1/0 */
+    T_STR,      /* text */
+    T_ENUM,     /* one of names(i); stored as the index */
+    T_NAME,     /* text that is one of names(i) (or `extra`) */
+    T_NAMES     /* comma-separated list of names(i) */
+};
+
+/* where a number's range comes from */
+enum {
+    LIB_NONE,    /* the row's [lo, hi] */
+    LIB_LAW,     /* mw_law_init: the law configuration's field lib_field */
+    LIB_LAW_AS,  /* mw_law_config_check, the value put in the law's field lib_field */
+    LIB_DEVICE   /* mw_device_check: the device's field lib_field; empty = the preset's */
+};
+
+typedef const char *(*name_fn)(int i);
 
 typedef struct key_def {
     const char *section, *key;
     int type;
-    size_t off;
-    double lo, hi;           /* closed range for numbers */
+    size_t off, size;        /* field of mw_rt_config */
+    double lo, hi;           /* closed range of a LIB_NONE number */
     const char *unit;
-    const char *choices;     /* T_ENUM: "a|b|c", index = value */
+    name_fn names;           /* T_ENUM, T_NAME, T_NAMES */
+    const char *extra;       /* T_NAME: one more accepted name, or NULL */
+    int lib;                 /* LIB_* */
+    const char *lib_field;
+    const char *def;         /* default, in the key's own syntax */
     const char *doc;
 } key_def;
 
-#define OFF(f) offsetof(mw_rt_config, f)
+#define FIELD(f) offsetof(mw_rt_config, f), sizeof(((mw_rt_config *)0)->f)
+#define ROW(s, k, t, f, lo, hi, u, nm, ex, lib, lf, def, doc) \
+    {s, k, t, FIELD(f), lo, hi, u, nm, ex, lib, lf, def, doc}
+#define INT_KEY(s, k, f, lo, hi, u, def, doc)  ROW(s, k, T_INT, f, lo, hi, u, NULL, NULL, LIB_NONE, NULL, def, doc)
+#define HEX_KEY(s, k, f, lo, hi, def, doc)     ROW(s, k, T_HEX, f, lo, hi, "", NULL, NULL, LIB_NONE, NULL, def, doc)
+#define NUM_KEY(s, k, f, lo, hi, u, def, doc)  ROW(s, k, T_DOUBLE, f, lo, hi, u, NULL, NULL, LIB_NONE, NULL, def, doc)
+#define BOOL_KEY(s, k, f, def, doc)            ROW(s, k, T_BOOL, f, 0, 1, "", NULL, NULL, LIB_NONE, NULL, def, doc)
+#define STR_KEY(s, k, f, def, doc)             ROW(s, k, T_STR, f, 0, 0, "", NULL, NULL, LIB_NONE, NULL, def, doc)
+#define ENUM_KEY(s, k, f, nm, def, doc)        ROW(s, k, T_ENUM, f, 0, 0, "", nm, NULL, LIB_NONE, NULL, def, doc)
+#define NAME_KEY(s, k, f, nm, ex, def, doc)    ROW(s, k, T_NAME, f, 0, 0, "", nm, ex, LIB_NONE, NULL, def, doc)
+#define NAMES_KEY(s, k, f, nm, def, doc)       ROW(s, k, T_NAMES, f, 0, 0, "", nm, NULL, LIB_NONE, NULL, def, doc)
+/* a number whose range is the library's (lib: LIB_LAW, LIB_LAW_AS, LIB_DEVICE) */
+#define LIB_KEY(s, k, t, f, u, lib, lf, def, doc) ROW(s, k, t, f, 0, 0, u, NULL, NULL, lib, lf, def, doc)
+
+static const char *exp_mode_name(int i)
+{
+    static const char *const n[] = {"none", "impulse", "chirp", "sweep"};
+    return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
+}
+
+/* the one place mapping backend names to MW_BACKEND_* (index = kind) */
+const char *mw_rt_backend_name(int i)
+{
+    static const char *const n[] = {"sim", "usb"};
+    return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
+}
 
 static const key_def keys[] = {
-    {"daemon", "backend", T_ENUM, OFF(backend), 0, 0, "", "sim|usb",
-     "device backend: sim (plant simulator, default) or usb (vendor protocol in rt/frame.h)"},
-    {"daemon", "period_us", T_INT, OFF(period_us), 50, 100000, "us", NULL,
-     "loop period T"},
-    {"daemon", "priority", T_INT, OFF(priority), 1, 99, "", NULL,
-     "SCHED_FIFO priority of the loop thread"},
-    {"daemon", "cpu", T_INT, OFF(cpu), -1, 1023, "", NULL,
-     "CPU the loop thread is pinned to; -1 = no affinity"},
-    {"daemon", "duration_s", T_DOUBLE, OFF(duration_s), 0, 1e7, "s", NULL,
-     "run time; 0 = until SIGINT/SIGTERM"},
-    {"daemon", "require_rt", T_BOOL, OFF(require_rt), 0, 1, "", NULL,
-     "refuse to start without a PREEMPT_RT kernel, SCHED_FIFO and mlockall"},
-    {"daemon", "log", T_STR, OFF(log), 0, 0, "", NULL,
-     "CSV log file (cycle,t_s,seq,counts,x_m,F_N,F_act_N,M_kg,latency_us,flags); empty = no log"},
-    {"daemon", "ring_records", T_INT, OFF(ring_records), 64, 16777216, "", NULL,
-     "log ring buffer capacity in records (power of two)"},
-    {"daemon", "histogram_us", T_INT, OFF(histogram_us), 10, 100000, "us", NULL,
-     "latency histogram range, 1 us bins; later wake-ups count as overflow"},
-    {"daemon", "overrun_us", T_INT, OFF(overrun_us), 1, 1000000, "us", NULL,
-     "a wake-up later than this counts as an overrun"},
-    {"daemon", "overrun_fault_us", T_INT, OFF(overrun_fault_us), 1, 10000000, "us", NULL,
-     "a single overrun later than this is a fault"},
-    {"daemon", "overrun_max_consecutive", T_INT, OFF(overrun_max_consecutive), 1, 1000000, "", NULL,
-     "this many overruns in a row is a fault (one late cycle is only counted)"},
-    {"daemon", "dma_latency", T_BOOL, OFF(dma_latency), 0, 1, "", NULL,
-     "hold /dev/cpu_dma_latency at 0 while running"},
-    {"law", "M", T_DOUBLE, OFF(M), -1000, 1000, "kg", NULL,
-     "virtual mass M of eq. 4 (M < 0 compensates mass)"},
-    {"law", "n", T_INT, OFF(n), 0, 8, "", NULL, "low-pass order n of H(z)^n, eq. 3"},
-    {"law", "f0", T_DOUBLE, OFF(f0), 1e-3, 1e6, "Hz", NULL, "low-pass cut-off f0 (w0 = 2 pi f0)"},
-    {"law", "F_max", T_DOUBLE, OFF(F_max), 1e-6, 1e4, "N", NULL, "saturation of the law output"},
-    {"device", "preset", T_STR, OFF(device), 0, 0, "", NULL,
-     "device preset (small, medium, large, phantom-l2, phantom-l1) or custom"},
-    {"device", "m", T_DOUBLE, OFF(m), 1e-6, 1e4, "kg", NULL, "moving mass m; empty = preset"},
-    {"device", "b", T_DOUBLE, OFF(b), 0, 1e4, "N*s/m", NULL, "viscous damping b; empty = preset"},
-    {"device", "c", T_DOUBLE, OFF(c), 0, 1e4, "N", NULL, "Coulomb friction c; empty = preset"},
-    {"device", "delta", T_DOUBLE, OFF(delta), 1e-12, 1, "m", NULL,
-     "encoder resolution delta [m/count]; empty = preset"},
-    {"preflight", "envs", T_STR, OFF(envs), 0, 0, "", NULL,
-     "comma-separated environment presets the gate must be stable for"},
-    {"preflight", "margin", T_DOUBLE, OFF(margin), 0, 0.99, "", NULL,
-     "M must lie within (1 - margin) of each stability bound"},
-    {"preflight", "delay", T_INT, OFF(delay), 0, 16, "samples", NULL,
-     "loop delay k of eq. 22 used by the gate: the lock-step sim backend has 0; 1 (default) covers a USB device applying each command within the next period"},
-    {"preflight", "force_unsafe", T_BOOL, OFF(force_unsafe), 0, 1, "", NULL,
-     "start even when the gate refuses (prints a loud warning)"},
-    {"safety", "force_limit", T_DOUBLE, OFF(force_limit), 1e-6, 1e4, "N", NULL,
-     "|F_act| above this is a fault"},
-    {"safety", "v_max", T_DOUBLE, OFF(v_max), 1e-6, 1e3, "m/s", NULL,
-     "encoder jump limit: a step larger than v_max*T is a fault"},
-    {"safety", "stale_frames", T_INT, OFF(stale_frames), 1, 100000, "", NULL,
-     "sequence number not advancing for this many cycles is a fault"},
-    {"safety", "valid_frames", T_INT, OFF(valid_frames), 1, 100000, "", NULL,
-     "valid frames required before the amplifier is enabled"},
-    {"usb", "vid", T_INT, OFF(vid), 0, 0xFFFF, "", NULL, "USB vendor id"},
-    {"usb", "pid", T_INT, OFF(pid), 0, 0xFFFF, "", NULL, "USB product id"},
-    {"usb", "interface", T_INT, OFF(interface), 0, 255, "", NULL, "interface number"},
-    {"usb", "ep_in", T_INT, OFF(ep_in), 0x81, 0x8F, "", NULL, "interrupt IN endpoint address"},
-    {"usb", "ep_out", T_INT, OFF(ep_out), 0x01, 0x0F, "", NULL, "interrupt OUT endpoint address"},
-    {"usb", "timeout_ms", T_INT, OFF(timeout_ms), 1, 10000, "ms", NULL,
-     "per-transfer timeout; a timeout is a fault"},
-    {"gpio", "chip", T_STR, OFF(gpio_chip), 0, 0, "", NULL,
-     "GPIO character device (e.g. /dev/gpiochip0); empty = no GPIO lines"},
-    {"gpio", "amp_line", T_INT, OFF(amp_line), -1, 1023, "", NULL,
-     "amplifier enable output line offset; -1 = none"},
-    {"gpio", "amp_active_low", T_BOOL, OFF(amp_active_low), 0, 1, "", NULL,
-     "amplifier enable is active low"},
-    {"gpio", "estop_line", T_INT, OFF(estop_line), -1, 1023, "", NULL,
-     "emergency stop input line offset (edge events); -1 = none"},
-    {"gpio", "estop_active_low", T_BOOL, OFF(estop_active_low), 0, 1, "", NULL,
-     "e-stop is asserted when the line is low (normally-closed switch to ground)"},
-    {"gpio", "strobe_line", T_INT, OFF(strobe_line), -1, 1023, "", NULL,
-     "loop strobe output toggled every cycle (scope timing); -1 = none"},
-    {"sim", "env", T_STR, OFF(sim_env), 0, 0, "", NULL,
-     "environment preset coupled to the simulated device"},
-    {"sim", "x0", T_DOUBLE, OFF(sim_x0), -1, 1, "m", NULL, "initial position of the simulated device"},
-    {"experiment", "mode", T_ENUM, OFF(experiment), 0, 0, "", "none|impulse|chirp|sweep",
-     "Sec. VII experiment on the loop: none, impulse, chirp or M-sweep"},
-    {"experiment", "amplitude", T_DOUBLE, OFF(exp_amplitude), 0, 1e3, "N", NULL,
-     "exogenous force amplitude (impulse height, chirp amplitude)"},
-    {"experiment", "start_s", T_DOUBLE, OFF(exp_start_s), 0, 1e6, "s", NULL,
-     "time of the impulse / start of the chirp"},
-    {"experiment", "width_s", T_DOUBLE, OFF(exp_width_s), 0, 10, "s", NULL, "impulse width"},
-    {"experiment", "chirp_f1", T_DOUBLE, OFF(chirp_f1), 1e-3, 1e4, "Hz", NULL, "chirp start frequency"},
-    {"experiment", "chirp_f2", T_DOUBLE, OFF(chirp_f2), 1e-3, 1e4, "Hz", NULL, "chirp end frequency"},
-    {"experiment", "chirp_duration_s", T_DOUBLE, OFF(chirp_duration_s), 1e-3, 1e6, "s", NULL,
-     "chirp length (linear sweep f1 -> f2)"},
-    {"experiment", "sweep_M_start", T_DOUBLE, OFF(sweep_M_start), -1000, 1000, "kg", NULL,
-     "M-sweep first virtual mass"},
-    {"experiment", "sweep_M_stop", T_DOUBLE, OFF(sweep_M_stop), -1000, 1000, "kg", NULL,
-     "M-sweep last virtual mass"},
-    {"experiment", "sweep_M_step", T_DOUBLE, OFF(sweep_M_step), 1e-9, 1000, "kg", NULL,
-     "M-sweep increment (magnitude; the sign follows start -> stop)"},
-    {"experiment", "sweep_dwell_s", T_DOUBLE, OFF(sweep_dwell_s), 0.01, 1e4, "s", NULL,
-     "time at each M; an impulse is applied at the start of each step"},
-    {"experiment", "sweep_growth", T_DOUBLE, OFF(sweep_growth), 0.01, 1e6, "", NULL,
-     "unstable when the peak filtered acceleration in the second half of a step exceeds this times the first half"},
+    ENUM_KEY("daemon", "backend", backend, mw_rt_backend_name, "sim",
+             "device backend: sim (plant simulator) or usb (vendor protocol in rt/frame.h)"),
+    INT_KEY("daemon", "period_us", period_us, 50, 100000, "us", "1000", "loop period T"),
+    INT_KEY("daemon", "priority", priority, 1, 99, "", "80", "SCHED_FIFO priority of the loop thread"),
+    INT_KEY("daemon", "cpu", cpu, -1, 1023, "", "-1", "CPU the loop thread is pinned to; -1 = no affinity"),
+    NUM_KEY("daemon", "duration_s", duration_s, 0, 1e7, "s", "0", "run time; 0 = until SIGINT/SIGTERM"),
+    BOOL_KEY("daemon", "require_rt", require_rt, "false",
+             "refuse to start without a PREEMPT_RT kernel, SCHED_FIFO and mlockall"),
+    STR_KEY("daemon", "log", log, "",
+            "CSV log file (cycle,t_s,seq,counts,x_m,F_N,F_act_N,M_kg,latency_us,flags); empty = no log"),
+    INT_KEY("daemon", "ring_records", ring_records, 64, 16777216, "", "65536",
+            "log ring buffer capacity in records (power of two)"),
+    INT_KEY("daemon", "histogram_us", histogram_us, 10, 100000, "us", "1000",
+            "latency histogram range, 1 us bins; later wake-ups count as overflow"),
+    INT_KEY("daemon", "overrun_us", overrun_us, 1, 1000000, "us", "500",
+            "a wake-up later than this counts as an overrun"),
+    INT_KEY("daemon", "overrun_fault_us", overrun_fault_us, 1, 10000000, "us", "5000",
+            "a single overrun later than this is a fault (at least overrun_us)"),
+    INT_KEY("daemon", "overrun_max_consecutive", overrun_max_consecutive, 1, 1000000, "", "3",
+            "this many overruns in a row is a fault (one late cycle is only counted)"),
+    BOOL_KEY("daemon", "dma_latency", dma_latency, "true", "hold /dev/cpu_dma_latency at 0 while running"),
+    LIB_KEY("law", "M", T_DOUBLE, M, "kg", LIB_LAW, "M", "0", "virtual mass M of eq. 4 (M < 0 compensates mass)"),
+    LIB_KEY("law", "n", T_INT, n, "", LIB_LAW, "n", "2", "low-pass order n of H(z)^n, eq. 3"),
+    LIB_KEY("law", "f0", T_DOUBLE, f0, "Hz", LIB_LAW, "f0", "30", "low-pass cut-off f0 (w0 = 2 pi f0), below Nyquist 1/(2T)"),
+    LIB_KEY("law", "F_max", T_DOUBLE, F_max, "N", LIB_LAW, "F_max", "10", "saturation of the law output"),
+    NAME_KEY("device", "preset", device, mw_device_preset_name, "custom", "phantom-l2",
+             "device preset of libmwidth (Tables III and IV), or custom (then m, b, c and delta are required)"),
+    LIB_KEY("device", "m", T_DOUBLE, m, "kg", LIB_DEVICE, "m", "", "moving mass m; empty = the preset's"),
+    LIB_KEY("device", "b", T_DOUBLE, b, "N*s/m", LIB_DEVICE, "b", "", "viscous damping b; empty = the preset's"),
+    LIB_KEY("device", "c", T_DOUBLE, c, "N", LIB_DEVICE, "c", "", "Coulomb friction c; empty = the preset's"),
+    LIB_KEY("device", "delta", T_DOUBLE, delta, "m", LIB_DEVICE, "delta", "",
+            "encoder resolution delta [m/count]; empty = the preset's"),
+    NAMES_KEY("preflight", "envs", envs, mw_env_preset_name, "none,soft,medium,rigid",
+              "comma-separated environment presets of libmwidth the gate must be stable for"),
+    NUM_KEY("preflight", "margin", margin, 0, 0.99, "", "0.1",
+            "M must lie within (1 - margin) of each stability bound"),
+    INT_KEY("preflight", "delay", delay, 0, 16, "samples", "1",
+            "loop delay k of eq. 22 used by the gate: the lock-step sim backend has 0; "
+            "1 (default) covers a USB device applying each command within the next period"),
+    BOOL_KEY("preflight", "force_unsafe", force_unsafe, "false",
+             "start even when the gate refuses (prints a loud warning)"),
+    NUM_KEY("safety", "force_limit", force_limit, 1e-6, 1e4, "N", "10",
+            "|F_act| above this is a fault; at most law.F_max (the law saturates there)"),
+    NUM_KEY("safety", "v_max", v_max, 1e-6, 1e3, "m/s", "2",
+            "encoder jump limit: a step larger than v_max*T is a fault"),
+    INT_KEY("safety", "stale_frames", stale_frames, 1, 100000, "", "3",
+            "sequence number not advancing for this many cycles is a fault"),
+    INT_KEY("safety", "valid_frames", valid_frames, 1, 100000, "", "3",
+            "valid frames required before the amplifier is enabled"),
+    HEX_KEY("usb", "vid", vid, 0, 0xFFFF, "0x1209", "USB vendor id"),
+    HEX_KEY("usb", "pid", pid, 0, 0xFFFF, "0x4d57", "USB product id"),
+    INT_KEY("usb", "interface", interface, 0, 255, "", "0", "interface number"),
+    HEX_KEY("usb", "ep_in", ep_in, 0x81, 0x8F, "0x81", "interrupt IN endpoint address"),
+    HEX_KEY("usb", "ep_out", ep_out, 0x01, 0x0F, "0x01", "interrupt OUT endpoint address"),
+    INT_KEY("usb", "timeout_ms", timeout_ms, 1, 10000, "ms", "5", "per-transfer timeout; a timeout is a fault"),
+    STR_KEY("gpio", "chip", gpio_chip, "", "GPIO character device (e.g. /dev/gpiochip0); empty = no GPIO lines"),
+    INT_KEY("gpio", "amp_line", amp_line, -1, 1023, "", "-1", "amplifier enable output line offset; -1 = none"),
+    BOOL_KEY("gpio", "amp_active_low", amp_active_low, "false", "amplifier enable is active low"),
+    INT_KEY("gpio", "estop_line", estop_line, -1, 1023, "", "-1",
+            "emergency stop input line offset (edge events); -1 = none"),
+    BOOL_KEY("gpio", "estop_active_low", estop_active_low, "true",
+             "e-stop is asserted when the line is low (normally-closed switch to ground)"),
+    INT_KEY("gpio", "strobe_line", strobe_line, -1, 1023, "", "-1",
+            "loop strobe output toggled every cycle (scope timing); -1 = none"),
+    NAME_KEY("sim", "env", sim_env, mw_env_preset_name, NULL, "none",
+             "environment preset of libmwidth coupled to the simulated device"),
+    NUM_KEY("sim", "x0", sim_x0, -1, 1, "m", "0", "initial position of the simulated device"),
+    ENUM_KEY("experiment", "mode", experiment, exp_mode_name, "none",
+             "Sec. VII experiment on the loop: none, impulse, chirp or M-sweep"),
+    NUM_KEY("experiment", "amplitude", exp_amplitude, 0, 1e3, "N", "1",
+            "exogenous force amplitude (impulse height, chirp amplitude)"),
+    NUM_KEY("experiment", "start_s", exp_start_s, 0, 1e6, "s", "0.5", "time of the impulse / start of the chirp"),
+    NUM_KEY("experiment", "width_s", exp_width_s, 0, 10, "s", "0.005", "impulse width"),
+    NUM_KEY("experiment", "chirp_f1", chirp_f1, 1e-3, 1e4, "Hz", "0.1",
+            "chirp start frequency, below Nyquist 1/(2T)"),
+    NUM_KEY("experiment", "chirp_f2", chirp_f2, 1e-3, 1e4, "Hz", "5", "chirp end frequency, below Nyquist 1/(2T)"),
+    NUM_KEY("experiment", "chirp_duration_s", chirp_duration_s, 1e-3, 1e6, "s", "20",
+            "chirp length (linear sweep f1 -> f2)"),
+    LIB_KEY("experiment", "sweep_M_start", T_DOUBLE, sweep_M_start, "kg", LIB_LAW_AS, "M", "0",
+            "M-sweep first virtual mass (a law.M)"),
+    LIB_KEY("experiment", "sweep_M_stop", T_DOUBLE, sweep_M_stop, "kg", LIB_LAW_AS, "M", "0.5",
+            "M-sweep last virtual mass (a law.M)"),
+    NUM_KEY("experiment", "sweep_M_step", sweep_M_step, 1e-9, 1000, "kg", "0.01",
+            "M-sweep increment (magnitude; the sign follows start -> stop)"),
+    NUM_KEY("experiment", "sweep_dwell_s", sweep_dwell_s, 0.01, 1e4, "s", "1",
+            "time at each M; an impulse is applied at the start of each step"),
+    NUM_KEY("experiment", "sweep_growth", sweep_growth, 0.01, 1e6, "", "2",
+            "unstable when the peak filtered acceleration in the second half of a step exceeds "
+            "this times the first half"),
 };
 #define NKEYS (sizeof keys / sizeof keys[0])
 
-void mw_rt_config_default(mw_rt_config *cfg)
+/* ---- values as text ------------------------------------------------------ */
+
+/* the first of %.15g, %.16g, %.17g that reads back to the same double:
+ * 0.1, not 0.10000000000000001 (%.17g), and 50, not 5e+01 (%.1g) */
+static const char *fmt_double(double v, char *buf, size_t len)
 {
-    memset(cfg, 0, sizeof *cfg);
-    cfg->backend = MW_BACKEND_SIM;
-    cfg->period_us = 1000;
-    cfg->priority = 80;
-    cfg->cpu = -1;
-    cfg->duration_s = 0;
-    cfg->require_rt = 0;
-    cfg->ring_records = 1 << 16;
-    cfg->histogram_us = 1000;
-    cfg->overrun_us = 500;
-    cfg->overrun_fault_us = 5000;
-    cfg->overrun_max_consecutive = 3;
-    cfg->dma_latency = 1;
-    cfg->M = 0.0;
-    cfg->n = 2;
-    cfg->f0 = 30.0;
-    cfg->F_max = 10.0;
-    strcpy(cfg->device, "phantom-l2");
-    cfg->m = cfg->b = cfg->c = cfg->delta = NAN;
-    strcpy(cfg->envs, "none,soft,medium,rigid");
-    cfg->margin = 0.1;
-    cfg->delay = 1;
-    cfg->force_unsafe = 0;
-    cfg->force_limit = 12.0;
-    cfg->v_max = 2.0;
-    cfg->stale_frames = 3;
-    cfg->valid_frames = 3;
-    cfg->vid = 0x1209;
-    cfg->pid = 0x4D57;
-    cfg->interface = 0;
-    cfg->ep_in = 0x81;
-    cfg->ep_out = 0x01;
-    cfg->timeout_ms = 5;
-    cfg->amp_line = -1;
-    cfg->amp_active_low = 0;
-    cfg->estop_line = -1;
-    cfg->estop_active_low = 1;
-    cfg->strobe_line = -1;
-    strcpy(cfg->sim_env, "none");
-    cfg->sim_x0 = 0.0;
-    cfg->experiment = MW_EXP_NONE;
-    cfg->exp_amplitude = 1.0;
-    cfg->exp_start_s = 0.5;
-    cfg->exp_width_s = 0.005;
-    cfg->chirp_f1 = 0.1;
-    cfg->chirp_f2 = 5.0;
-    cfg->chirp_duration_s = 20.0;
-    cfg->sweep_M_start = 0.0;
-    cfg->sweep_M_stop = 0.5;
-    cfg->sweep_M_step = 0.01;
-    cfg->sweep_dwell_s = 1.0;
-    cfg->sweep_growth = 2.0;
+    int p;
+    for (p = 15; p <= 17; p++) {
+        snprintf(buf, len, "%.*g", p, v);
+        if (strtod(buf, NULL) == v)
+            break;
+    }
+    return buf;
 }
+
+static int is_digit(char c) { return c >= '0' && c <= '9'; }
+
+/* [+-] digits, no leading zero ("0" itself is fine); *lz = 1 if that is why it failed */
+static int decimal_int(const char *s, long *out, int *lz)
+{
+    const char *d = s + (*s == '-' || *s == '+');
+    char *end;
+    *lz = 0;
+    if (!is_digit(*d))
+        return -1;
+    if (d[0] == '0' && is_digit(d[1])) {
+        *lz = 1;
+        return -1;
+    }
+    errno = 0;
+    *out = strtol(s, &end, 10);
+    return *end != '\0' || errno == ERANGE ? -1 : 0;
+}
+
+/* [+-] (digits [. digits*] | . digits) [(e|E) [+-] digits]; the integer part
+ * has no leading zero; finite; no hex, inf or nan */
+static int decimal_double(const char *s, double *out, int *lz)
+{
+    const char *p = s + (*s == '-' || *s == '+');
+    int nd = 0;
+    char *end;
+    *lz = 0;
+    if (p[0] == '0' && is_digit(p[1])) {
+        *lz = 1;
+        return -1;
+    }
+    while (is_digit(*p)) { p++; nd++; }
+    if (*p == '.') {
+        p++;
+        while (is_digit(*p)) { p++; nd++; }
+    }
+    if (nd == 0)
+        return -1;
+    if (*p == 'e' || *p == 'E') {
+        p++;
+        p += (*p == '-' || *p == '+');
+        if (!is_digit(*p))
+            return -1;
+        while (is_digit(*p))
+            p++;
+    }
+    if (*p != '\0')
+        return -1;
+    errno = 0;
+    *out = strtod(s, &end);
+    return *end != '\0' || errno == ERANGE || !isfinite(*out) ? -1 : 0;
+}
+
+/* 0x followed by 1..8 hex digits */
+static int hex_int(const char *s, long *out)
+{
+    const char *p = s + 2;
+    char *end;
+    size_t n = 0;
+    if (s[0] != '0' || (s[1] != 'x' && s[1] != 'X'))
+        return -1;
+    while (is_digit(p[n]) || (p[n] >= 'a' && p[n] <= 'f') || (p[n] >= 'A' && p[n] <= 'F'))
+        n++;
+    if (n == 0 || n > 8 || p[n] != '\0')
+        return -1;
+    *out = strtol(s, &end, 16);
+    return 0;
+}
+
+static int name_index(name_fn names, const char *v, size_t n)
+{
+    int i;
+    const char *s;
+    for (i = 0; (s = names(i)) != NULL; i++)
+        if (strlen(s) == n && strncmp(s, v, n) == 0)
+            return i;
+    return -1;
+}
+
+/* "a, b or c" into buf */
+static const char *name_list(name_fn names, const char *extra, char *buf, size_t len)
+{
+    size_t used = 0;
+    int i, n = 0;
+    const char *s;
+    buf[0] = '\0';
+    while (names(n))
+        n++;
+    for (i = 0; i < n + (extra != NULL); i++) {
+        s = i < n ? names(i) : extra;
+        if (used < len)
+            used += (size_t)snprintf(buf + used, len - used, "%s%s", i == 0 ? "" : i == n + (extra != NULL) - 1 ? " or " : ", ", s);
+    }
+    return buf;
+}
+
+/* ---- the library's ranges --------------------------------------------------- */
+
+static int law_put(mw_law_config *lc, const char *field, double v)
+{
+    if (!strcmp(field, "M")) lc->M = v;
+    else if (!strcmp(field, "n")) lc->n = v >= INT_MIN && v <= INT_MAX ? (int)v : -1;
+    else if (!strcmp(field, "f0")) lc->f0 = v;
+    else if (!strcmp(field, "F_max")) lc->F_max = v;
+    else return -1;
+    return 0;
+}
+
+static int dev_put(mw_device *d, const char *field, double v)
+{
+    if (!strcmp(field, "m")) d->m = v;
+    else if (!strcmp(field, "b")) d->b = v;
+    else if (!strcmp(field, "c")) d->c = v;
+    else if (!strcmp(field, "delta")) d->delta = v;
+    else return -1;
+    return 0;
+}
+
+/* The library's range for k (a LIB_* row) with the other fields as in cfg:
+ * the check is run with the field made invalid, and it reports its range. */
+static int lib_range(const key_def *k, const mw_rt_config *cfg, mw_param_error *e)
+{
+    double bad = k->type == T_INT ? -1.0 : NAN;
+    memset(e, 0, sizeof *e);
+    if (k->lib == LIB_LAW || k->lib == LIB_LAW_AS) {
+        mw_law_config lc;
+        mw_rt_law_config(cfg, &lc);
+        if (law_put(&lc, k->lib_field, bad))
+            return -1;
+        return mw_law_config_check(&lc, e) != MW_OK && e->field && !strcmp(e->field, k->lib_field) ? 0 : -1;
+    }
+    if (k->lib == LIB_DEVICE) {
+        mw_device d;
+        if (mw_device_preset(cfg->device, &d) && mw_device_preset(mw_device_preset_name(0), &d))
+            return -1;
+        dev_put(&d, k->lib_field, bad);
+        return mw_device_check(&d, e) != MW_OK && e->field && !strcmp(e->field, k->lib_field) ? 0 : -1;
+    }
+    return -1;
+}
+
+static void interval(char *buf, size_t len, double lo, double hi, int lo_open, int hi_open, const char *unit)
+{
+    snprintf(buf, len, "%c%.6g, %.6g%c%s%s", lo_open ? '(' : '[', lo, hi, hi_open ? ')' : ']',
+             *unit ? " " : "", unit);
+}
+
+/* a number's range as text: "[50, 100000] us", "[0.0159155, 500) Hz" */
+static void range_text(const key_def *k, const mw_rt_config *cfg, char *buf, size_t len)
+{
+    mw_param_error e;
+    if (k->lib == LIB_NONE) {
+        if (k->type == T_HEX)
+            snprintf(buf, len, "[0x%02lx, 0x%02lx]", (long)k->lo, (long)k->hi);
+        else
+            interval(buf, len, k->lo, k->hi, 0, 0, k->unit);
+    } else if (lib_range(k, cfg, &e) == 0) {
+        interval(buf, len, e.lo, e.hi, e.lo_open, e.hi_open, k->unit);
+    } else {
+        snprintf(buf, len, "as libmwidth checks it");
+    }
+}
+
+/* "law.f0 must be in [0.0159155, 500) Hz (T = 1000 us), got 700" from a library error */
+static void lib_message(char *msg, size_t len, const char *name, const mw_param_error *e, const mw_rt_config *cfg)
+{
+    char r[96], g[32], t[48] = "";
+    if (e->why) {
+        snprintf(msg, len, "%s: %s, got %s", name, e->why, fmt_double(e->got, g, sizeof g));
+        return;
+    }
+    interval(r, sizeof r, e->lo, e->hi, e->lo_open, e->hi_open, e->unit);
+    if (!strcmp(e->field, "f0") || !strcmp(e->field, "w0"))
+        snprintf(t, sizeof t, " at daemon.period_us = %d", cfg->period_us);
+    if (isnan(e->got))
+        snprintf(msg, len, "%s must be set to a number in %s%s", name, r, t);
+    else
+        snprintf(msg, len, "%s must be in %s%s, got %s", name, r, t, fmt_double(e->got, g, sizeof g));
+}
+
+/* ---- setting a key ----------------------------------------------------------- */
 
 static const key_def *find_key(const char *section, const char *key)
 {
@@ -191,43 +384,13 @@ static const key_def *find_key(const char *section, const char *key)
     return NULL;
 }
 
-/* index of value in "a|b|c", or -1 */
-static int enum_index(const char *choices, const char *value)
+static int known_section(const char *section)
 {
-    const char *p = choices;
-    int i = 0;
-    size_t vl = strlen(value);
-    while (*p) {
-        const char *bar = strchr(p, '|');
-        size_t n = bar ? (size_t)(bar - p) : strlen(p);
-        if (n == vl && strncmp(p, value, n) == 0)
-            return i;
-        if (!bar)
-            break;
-        p = bar + 1;
-        i++;
-    }
-    return -1;
-}
-
-static const char *enum_name(const char *choices, int idx, char *buf, size_t len)
-{
-    const char *p = choices;
-    int i = 0;
-    while (p) {
-        const char *bar = strchr(p, '|');
-        size_t n = bar ? (size_t)(bar - p) : strlen(p);
-        if (i == idx) {
-            if (n >= len)
-                n = len - 1;
-            memcpy(buf, p, n);
-            buf[n] = '\0';
-            return buf;
-        }
-        p = bar ? bar + 1 : NULL;
-        i++;
-    }
-    return "?";
+    size_t i;
+    for (i = 0; i < NKEYS; i++)
+        if (strcmp(keys[i].section, section) == 0)
+            return 1;
+    return 0;
 }
 
 static int fail(char *msg, size_t len, const key_def *k, const char *what, const char *value)
@@ -237,50 +400,120 @@ static int fail(char *msg, size_t len, const key_def *k, const char *what, const
     return -1;
 }
 
-static int is_device_override(const key_def *k)
+static int set_number(const key_def *k, char *field, const char *value, char *msg, size_t msglen)
 {
-    return strcmp(k->section, "device") == 0 && strcmp(k->key, "preset") != 0;
+    char what[200], r[96];
+    const char *nz = " without leading zeros";
+    long iv = 0;
+    double dv = 0;
+    int lz = 0, bad;
+    if (k->lib == LIB_DEVICE && *value == '\0') {   /* empty: the preset's value */
+        *(double *)(void *)field = NAN;
+        return 0;
+    }
+    if (k->type == T_DOUBLE)
+        bad = decimal_double(value, &dv, &lz);
+    else if (k->type == T_HEX)
+        bad = hex_int(value, &iv) && decimal_int(value, &iv, &lz);
+    else
+        bad = decimal_int(value, &iv, &lz);
+    if (k->type != T_DOUBLE && !bad && (iv < INT_MIN || iv > INT_MAX))
+        bad = 1;
+    if (k->lib == LIB_NONE) {
+        if (k->type == T_DOUBLE)
+            bad = bad || dv < k->lo || dv > k->hi;
+        else
+            bad = bad || iv < (long)k->lo || iv > (long)k->hi;
+        range_text(k, NULL, r, sizeof r);
+        snprintf(what, sizeof what, "a decimal %s in %s%s%s",
+                 k->type == T_DOUBLE ? "number" : k->type == T_HEX ? "or 0x... hexadecimal integer" : "integer",
+                 r, lz ? nz : "", lz ? " (numbers are not octal)" : "");
+    } else {   /* the range is the library's, checked in mw_rt_config_finish */
+        snprintf(what, sizeof what, "a decimal %s%s%s%s", k->type == T_DOUBLE ? "number" : "integer",
+                 k->lib == LIB_DEVICE ? " (or empty: the preset's)" : "", lz ? nz : "",
+                 lz ? " (numbers are not octal)" : "");
+    }
+    if (bad)
+        return fail(msg, msglen, k, what, value);
+    if (k->type == T_DOUBLE)
+        *(double *)(void *)field = dv;
+    else
+        *(int *)(void *)field = (int)iv;
+    return 0;
+}
+
+/* text the INI file can hold: no quotes, ';' (comments), control characters
+ * or blanks at the ends (the reader trims them) */
+static int plain_text(const char *v)
+{
+    const char *q;
+    size_t n = strlen(v);
+    if (n && (v[0] == ' ' || v[0] == '\t' || v[n - 1] == ' ' || v[n - 1] == '\t'))
+        return 0;
+    for (q = v; *q; q++)
+        if (*q == '"' || *q == ';' || (unsigned char)*q < 0x20 || *q == 0x7f)
+            return 0;
+    return 1;
+}
+
+static int set_text(const key_def *k, char *field, const char *value, char *msg, size_t msglen)
+{
+    char what[300], list[200];
+    if (strlen(value) >= k->size) {
+        snprintf(what, sizeof what, "at most %d characters", (int)k->size - 1);
+        return fail(msg, msglen, k, what, value);
+    }
+    if (!plain_text(value))
+        return fail(msg, msglen, k, "text without quotes, ';', control characters or blanks at the ends", value);
+    if (k->type == T_NAME && name_index(k->names, value, strlen(value)) < 0 &&
+        !(k->extra && !strcmp(value, k->extra))) {
+        snprintf(what, sizeof what, "%s", name_list(k->names, k->extra, list, sizeof list));
+        return fail(msg, msglen, k, what, value);
+    }
+    if (k->type == T_NAMES) {
+        const char *p = value;
+        int n = 0;
+        for (;;) {
+            const char *comma = strchr(p, ',');
+            size_t len = comma ? (size_t)(comma - p) : strlen(p);
+            while (len && (*p == ' ' || *p == '\t')) { p++; len--; }
+            while (len && (p[len - 1] == ' ' || p[len - 1] == '\t')) len--;
+            if (++n > MW_CFG_ENVS_MAX || name_index(k->names, p, len) < 0) {
+                snprintf(what, sizeof what, "1 to %d comma-separated names out of %s", MW_CFG_ENVS_MAX,
+                         name_list(k->names, NULL, list, sizeof list));
+                return fail(msg, msglen, k, what, value);
+            }
+            if (!comma)
+                break;
+            p = comma + 1;
+        }
+    }
+    strcpy(field, value);
+    return 0;
 }
 
 int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
                      const char *value, char *msg, size_t msglen)
 {
     const key_def *k = find_key(section, key);
-    char what[160];
-    char *end;
+    char what[200], list[160];
     char *field;
+    int idx;
     if (!k) {
-        if (msg && msglen)
-            snprintf(msg, msglen, "unknown key %s.%s (mwidth-rtd --print-keys lists them)", section, key);
+        if (msg && msglen) {
+            if (!known_section(section))
+                snprintf(msg, msglen, "unknown section [%s] (mwidth-rtd --print-keys lists the keys)", section);
+            else
+                snprintf(msg, msglen, "unknown key %s.%s (mwidth-rtd --print-keys lists them)", section, key);
+        }
         return -1;
     }
     field = (char *)cfg + k->off;
     switch (k->type) {
-    case T_DOUBLE: {
-        double v;
-        if (*value == '\0' && is_device_override(k)) {
-            *(double *)(void *)field = NAN;
-            return 0;
-        }
-        errno = 0;
-        v = strtod(value, &end);
-        snprintf(what, sizeof what, "a number in [%g, %g] %s", k->lo, k->hi, k->unit);
-        if (*value == '\0' || *end != '\0' || errno == ERANGE || !isfinite(v) || v < k->lo || v > k->hi)
-            return fail(msg, msglen, k, what, value);
-        *(double *)(void *)field = v;
-        return 0;
-    }
-    case T_INT: {
-        long v;
-        errno = 0;
-        v = strtol(value, &end, 0);
-        snprintf(what, sizeof what, "an integer in [%.0f, %.0f]%s%s", k->lo, k->hi,
-                 *k->unit ? " " : "", k->unit);
-        if (*value == '\0' || *end != '\0' || errno == ERANGE || v < (long)k->lo || v > (long)k->hi)
-            return fail(msg, msglen, k, what, value);
-        *(int *)(void *)field = (int)v;
-        return 0;
-    }
+    case T_DOUBLE:
+    case T_INT:
+    case T_HEX:
+        return set_number(k, field, value, msg, msglen);
     case T_BOOL:
         if (!strcmp(value, "1") || !strcmp(value, "true") || !strcmp(value, "yes") || !strcmp(value, "on"))
             *(int *)(void *)field = 1;
@@ -289,29 +522,32 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
         else
             return fail(msg, msglen, k, "a boolean (true/false, yes/no, on/off, 1/0)", value);
         return 0;
-    case T_STR: {
-        const char *q;
-        if (strlen(value) >= MW_CFG_STR) {
-            snprintf(what, sizeof what, "at most %d characters", MW_CFG_STR - 1);
-            return fail(msg, msglen, k, what, value);
-        }
-        for (q = value; *q; q++)
-            if (*q == '"' || (unsigned char)*q < 0x20 || *q == 0x7f)
-                return fail(msg, msglen, k, "text without quotes or control characters", value);
-        strcpy(field, value);
-        return 0;
-    }
-    case T_ENUM: {
-        int idx = enum_index(k->choices, value);
+    case T_STR:
+    case T_NAME:
+    case T_NAMES:
+        return set_text(k, field, value, msg, msglen);
+    case T_ENUM:
+        idx = name_index(k->names, value, strlen(value));
         if (idx < 0) {
-            snprintf(what, sizeof what, "one of %s", k->choices);
+            snprintf(what, sizeof what, "%s", name_list(k->names, NULL, list, sizeof list));
             return fail(msg, msglen, k, what, value);
         }
         *(int *)(void *)field = idx;
         return 0;
     }
-    }
     return -1;
+}
+
+void mw_rt_config_default(mw_rt_config *cfg)
+{
+    size_t i;
+    char msg[300];
+    memset(cfg, 0, sizeof *cfg);
+    for (i = 0; i < NKEYS; i++)
+        if (mw_rt_config_set(cfg, keys[i].section, keys[i].key, keys[i].def, msg, sizeof msg)) {
+            fprintf(stderr, "mwidth-rtd: the key table's default is invalid: %s\n", msg);
+            abort();   /* a bug in the table, caught by the first run of any test */
+        }
 }
 
 int mw_rt_config_set_arg(mw_rt_config *cfg, const char *arg, char *msg, size_t msglen)
@@ -319,16 +555,10 @@ int mw_rt_config_set_arg(mw_rt_config *cfg, const char *arg, char *msg, size_t m
     char section[64], key[64];
     const char *dot = strchr(arg, '.'), *eq = strchr(arg, '=');
     size_t ns, nk;
-    if (!dot || !eq || dot > eq) {
+    if (!dot || !eq || dot > eq || (ns = (size_t)(dot - arg)) == 0 || (nk = (size_t)(eq - dot - 1)) == 0 ||
+        ns >= sizeof section || nk >= sizeof key) {
         if (msg && msglen)
-            snprintf(msg, msglen, "override must be section.key=value, got \"%s\"", arg);
-        return -1;
-    }
-    ns = (size_t)(dot - arg);
-    nk = (size_t)(eq - dot - 1);
-    if (ns == 0 || nk == 0 || ns >= sizeof section || nk >= sizeof key) {
-        if (msg && msglen)
-            snprintf(msg, msglen, "override must be section.key=value, got \"%s\"", arg);
+            snprintf(msg, msglen, "override must be SECTION.KEY=VALUE, got \"%s\"", arg);
         return -1;
     }
     memcpy(section, arg, ns);
@@ -338,67 +568,170 @@ int mw_rt_config_set_arg(mw_rt_config *cfg, const char *arg, char *msg, size_t m
     return mw_rt_config_set(cfg, section, key, eq + 1, msg, msglen);
 }
 
+/* ---- INI text through libinih ---------------------------------------------- */
+
 typedef struct parse_ctx {
     mw_rt_config *cfg;
-    char *msg;
-    size_t msglen;
+    const char *p;          /* unread text */
+    size_t left;
+    int line;               /* lines handed to libinih so far */
+    int bad_line;           /* first line the reader refused (too long, NUL byte) */
+    int err_line;           /* first line a key was refused on */
+    int first[NKEYS];       /* line each key was set on, 0 = not yet */
+    char reader_msg[80];
+    char msg[400];
 } parse_ctx;
 
-static int ini_cb(void *user, const char *section, const char *key, const char *value, int line)
+/* fgets for libinih over the text; leading blanks are dropped so that an
+ * indented line is a key of its own, never a continuation of the previous
+ * value (libinih's multi-line values are not part of the format) */
+static char *text_reader(char *str, int num, void *stream)
 {
-    parse_ctx *p = user;
-    char inner[200];
-    if (mw_rt_config_set(p->cfg, section, key, value, inner, sizeof inner)) {
-        if (p->msg && p->msglen)
-            snprintf(p->msg, p->msglen, "line %d: %s", line, inner);
-        return 1;
+    parse_ctx *c = stream;
+    const char *nl;
+    size_t n, skip = 0;
+    if (c->left == 0 || c->bad_line)
+        return NULL;
+    nl = memchr(c->p, '\n', c->left);
+    n = nl ? (size_t)(nl - c->p) : c->left;
+    c->line++;
+    if (memchr(c->p, '\0', n)) {
+        c->bad_line = c->line;
+        snprintf(c->reader_msg, sizeof c->reader_msg, "NUL byte");
+        return NULL;
     }
-    return 0;
+    while (skip < n && (c->p[skip] == ' ' || c->p[skip] == '\t' || c->p[skip] == '\r' ||
+                        c->p[skip] == '\f' || c->p[skip] == '\v'))
+        skip++;
+    if (num < 3 || n - skip > (size_t)num - 3) {   /* libinih's buffer: line, "\r\n" and NUL */
+        c->bad_line = c->line;
+        snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters", num - 3);
+        return NULL;
+    }
+    memcpy(str, c->p + skip, n - skip);
+    str[n - skip] = '\n';
+    str[n - skip + 1] = '\0';
+    c->p += nl ? n + 1 : n;
+    c->left -= nl ? n + 1 : n;
+    return str;
+}
+
+static int key_handler(void *user, const char *section, const char *key, const char *value)
+{
+    parse_ctx *c = user;
+    const key_def *k;
+    char inner[300], unq[MW_CFG_STR + 2];
+    size_t n = strlen(value);
+    if (c->err_line)
+        return 1;           /* libinih reads on after an error; the first one counts */
+    if (*section == '\0') {
+        snprintf(c->msg, sizeof c->msg, "line %d: key %s outside a [section]", c->line, key);
+        c->err_line = c->line;
+        return 0;
+    }
+    k = find_key(section, key);
+    if (k && c->first[k - keys]) {
+        snprintf(c->msg, sizeof c->msg, "line %d: duplicate key %s.%s (first set on line %d)",
+                 c->line, section, key, c->first[k - keys]);
+        c->err_line = c->line;
+        return 0;
+    }
+    if (n >= 2 && value[0] == '"' && value[n - 1] == '"' && n - 2 < sizeof unq) {
+        memcpy(unq, value + 1, n - 2);   /* "quoted" -> quoted (older files quote strings) */
+        unq[n - 2] = '\0';
+        value = unq;
+    }
+    if (mw_rt_config_set(c->cfg, section, key, value, inner, sizeof inner)) {
+        snprintf(c->msg, sizeof c->msg, "line %d: %s", c->line, inner);
+        c->err_line = c->line;
+        return 0;
+    }
+    c->first[k - keys] = c->line;
+    return 1;
 }
 
 int mw_rt_config_parse(mw_rt_config *cfg, const char *text, size_t len, char *msg, size_t msglen)
 {
-    parse_ctx p;
-    int line;
-    p.cfg = cfg;
-    p.msg = msg;
-    p.msglen = msglen;
-    if (msg && msglen)
-        msg[0] = '\0';
-    line = mw_ini_parse(text, len, ini_cb, &p);
-    if (line) {
-        if (msg && msglen && msg[0] == '\0')
-            snprintf(msg, msglen, "line %d: syntax error (expected [section], key = value or a ; comment)", line);
+    parse_ctx *c = calloc(1, sizeof *c);
+    int rc, first;
+    if (!c) {
+        snprintf(msg, msglen, "out of memory");
         return -1;
     }
+    c->cfg = cfg;
+    c->p = text;
+    c->left = text ? len : 0;
+    rc = ini_parse_stream(text_reader, c, key_handler, c);
+    /* the first of: libinih's first bad line, the reader's, a refused key's */
+    first = rc > 0 ? rc : 0;
+    if (c->bad_line && (!first || c->bad_line < first))
+        first = c->bad_line;
+    if (rc < 0 && !first) {
+        snprintf(msg, msglen, "cannot parse (libinih error %d)", rc);
+        free(c);
+        return -1;
+    }
+    if (first) {
+        if (first == c->err_line)
+            snprintf(msg, msglen, "%s", c->msg);
+        else if (first == c->bad_line && (rc <= 0 || rc >= c->bad_line))
+            snprintf(msg, msglen, "line %d: %s", first, c->reader_msg);
+        else
+            snprintf(msg, msglen, "line %d: syntax error (expected [section], key = value or a ; comment)", first);
+        free(c);
+        return -1;
+    }
+    free(c);
     return 0;
 }
 
 int mw_rt_config_load(mw_rt_config *cfg, const char *path, char *msg, size_t msglen)
 {
-    FILE *f = fopen(path, "rb");
+    struct stat st;
     char *buf;
-    long n;
-    size_t got;
-    char inner[240];
-    int rc;
-    if (!f) {
+    char inner[400];
+    size_t got = 0;
+    int rc, fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);   /* a FIFO must not block */
+    if (fd < 0) {
         snprintf(msg, msglen, "%s: %s", path, strerror(errno));
         return -1;
     }
-    if (fseek(f, 0, SEEK_END) || (n = ftell(f)) < 0 || n > (1L << 20) || fseek(f, 0, SEEK_SET)) {
-        snprintf(msg, msglen, "%s: not a readable file under 1 MiB", path);
-        fclose(f);
+    if (fstat(fd, &st) || !S_ISREG(st.st_mode)) {
+        snprintf(msg, msglen, "%s: not a regular file (a configuration must be a file, not a device, FIFO "
+                 "or directory)", path);
+        close(fd);
         return -1;
     }
-    buf = malloc((size_t)n + 1);
+    if (st.st_size > MW_CFG_FILE_MAX) {
+        snprintf(msg, msglen, "%s: larger than 1 MiB", path);
+        close(fd);
+        return -1;
+    }
+    buf = malloc((size_t)MW_CFG_FILE_MAX + 1);
     if (!buf) {
-        fclose(f);
+        close(fd);
         snprintf(msg, msglen, "%s: out of memory", path);
         return -1;
     }
-    got = fread(buf, 1, (size_t)n, f);
-    fclose(f);
+    for (;;) {   /* one byte past the cap tells a file that grew since fstat */
+        ssize_t r = read(fd, buf + got, (size_t)MW_CFG_FILE_MAX + 1 - got);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r < 0) {
+            snprintf(msg, msglen, "%s: %s", path, strerror(errno));
+            free(buf);
+            close(fd);
+            return -1;
+        }
+        if (r == 0 || (got += (size_t)r) > (size_t)MW_CFG_FILE_MAX)
+            break;
+    }
+    close(fd);
+    if (got > (size_t)MW_CFG_FILE_MAX) {
+        snprintf(msg, msglen, "%s: larger than 1 MiB", path);
+        free(buf);
+        return -1;
+    }
     rc = mw_rt_config_parse(cfg, buf, got, inner, sizeof inner);
     free(buf);
     if (rc)
@@ -406,41 +739,89 @@ int mw_rt_config_load(mw_rt_config *cfg, const char *path, char *msg, size_t msg
     return rc;
 }
 
+/* ---- the checks that need every key ---------------------------------------- */
+
+static const key_def *lib_key(int lib, const char *field)
+{
+    size_t i;
+    for (i = 0; i < NKEYS; i++)
+        if (keys[i].lib == lib && !strcmp(keys[i].lib_field, field))
+            return &keys[i];
+    return NULL;
+}
+
+static int key_fail(char *msg, size_t msglen, const key_def *k, const mw_param_error *e, const mw_rt_config *cfg)
+{
+    char name[80];
+    if (k)
+        snprintf(name, sizeof name, "%s.%s", k->section, k->key);
+    else   /* T: the period, which the daemon's own range keeps inside the library's */
+        snprintf(name, sizeof name, "%s", !strcmp(e->field, "T") ? "daemon.period_us (as T)" : "law");
+    lib_message(msg, msglen, name, e, cfg);
+    return -1;
+}
+
+void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc)
+{
+    mw_law_config_default(lc);
+    lc->M = cfg->M;
+    lc->n = cfg->n;
+    lc->f0 = cfg->f0;
+    lc->w0 = 0.0;
+    lc->T = cfg->period_us * 1e-6;
+    lc->F_max = cfg->F_max;
+}
+
+int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen)
+{
+    mw_param_error e;
+    char list[160];
+    int custom = strcmp(cfg->device, "custom") == 0;
+    size_t i;
+    if (custom) {
+        dev->m = dev->b = dev->c = dev->delta = NAN;
+    } else if (mw_device_preset(cfg->device, dev)) {
+        snprintf(msg, msglen, "device.preset must be %s, got \"%s\"",
+                 name_list(mw_device_preset_name, "custom", list, sizeof list), cfg->device);
+        return MW_EINVAL;
+    }
+    for (i = 0; i < NKEYS; i++)
+        if (keys[i].lib == LIB_DEVICE) {
+            double v = *(const double *)(const void *)((const char *)cfg + keys[i].off);
+            if (!isnan(v))
+                dev_put(dev, keys[i].lib_field, v);
+        }
+    if (mw_device_check(dev, &e)) {
+        key_fail(msg, msglen, lib_key(LIB_DEVICE, e.field), &e, cfg);
+        if (custom && isnan(e.got))
+            snprintf(msg + strlen(msg), msglen - strlen(msg), " (device.preset = custom needs m, b, c and delta)");
+        return MW_EINVAL;
+    }
+    return MW_OK;
+}
+
 int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
 {
     const char *p = cfg->envs;
+    char a[32], b[32];
+    double nyq = 0.5e6 / cfg->period_us;
     int r = cfg->ring_records;
-    if (r & (r - 1)) {
-        snprintf(msg, msglen, "daemon.ring_records must be a power of two, got %d", r);
-        return -1;
-    }
-    if (cfg->overrun_fault_us < cfg->overrun_us) {
-        snprintf(msg, msglen, "daemon.overrun_fault_us (%d) must be >= daemon.overrun_us (%d)",
-                 cfg->overrun_fault_us, cfg->overrun_us);
-        return -1;
-    }
-    if (cfg->f0 >= 0.5e6 / cfg->period_us) {
-        snprintf(msg, msglen, "law.f0 must be below the Nyquist frequency %g Hz for period_us = %d, got %g",
-                 0.5e6 / cfg->period_us, cfg->period_us, cfg->f0);
-        return -1;
-    }
-    if (cfg->experiment == MW_EXP_SWEEP && cfg->sweep_M_start == cfg->sweep_M_stop) {
-        snprintf(msg, msglen, "experiment.sweep_M_stop must differ from sweep_M_start (%g kg)", cfg->sweep_M_start);
-        return -1;
-    }
-    if (cfg->experiment == MW_EXP_CHIRP && cfg->chirp_f2 >= 0.5e6 / cfg->period_us) {
-        snprintf(msg, msglen, "experiment.chirp_f2 must be below %g Hz, got %g",
-                 0.5e6 / cfg->period_us, cfg->chirp_f2);
-        return -1;
-    }
+    mw_law_config lc;
+    mw_param_error e;
+    mw_law law;
+    mw_device dev;
+    size_t i;
+
+    /* the environment list first: the preflight of a caller that ignores the
+     * result still sees every name */
     cfg->n_envs = 0;
-    while (*p) {
+    while (*p && cfg->n_envs < MW_CFG_ENVS_MAX) {
         const char *comma = strchr(p, ',');
         size_t n = comma ? (size_t)(comma - p) : strlen(p);
         while (n && (*p == ' ' || *p == '\t')) { p++; n--; }
         while (n && (p[n - 1] == ' ' || p[n - 1] == '\t')) n--;
-        if (n == 0 || n >= sizeof cfg->env_names[0] || cfg->n_envs >= MW_CFG_ENVS_MAX) {
-            snprintf(msg, msglen, "preflight.envs must be 1..%d comma-separated preset names, got \"%s\"",
+        if (n == 0 || n >= sizeof cfg->env_names[0]) {
+            snprintf(msg, msglen, "preflight.envs must be 1 to %d comma-separated preset names, got \"%s\"",
                      MW_CFG_ENVS_MAX, cfg->envs);
             return -1;
         }
@@ -455,43 +836,90 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
         snprintf(msg, msglen, "preflight.envs must name at least one environment preset");
         return -1;
     }
+    if (r & (r - 1)) {
+        snprintf(msg, msglen, "daemon.ring_records must be a power of two, got %d", r);
+        return -1;
+    }
+    if (cfg->overrun_fault_us < cfg->overrun_us) {
+        snprintf(msg, msglen, "daemon.overrun_fault_us (%d) must be >= daemon.overrun_us (%d)",
+                 cfg->overrun_fault_us, cfg->overrun_us);
+        return -1;
+    }
+    /* the law as the loop will build it, and every other virtual mass */
+    mw_rt_law_config(cfg, &lc);
+    if (mw_law_init(&law, &lc, &e))
+        return key_fail(msg, msglen, lib_key(LIB_LAW, e.field), &e, cfg);
+    for (i = 0; i < NKEYS; i++)
+        if (keys[i].lib == LIB_LAW_AS) {
+            mw_law_config alt = lc;
+            law_put(&alt, keys[i].lib_field, *(const double *)(const void *)((const char *)cfg + keys[i].off));
+            if (mw_law_config_check(&alt, &e))
+                return key_fail(msg, msglen, &keys[i], &e, cfg);
+        }
+    if (mw_rt_device(cfg, &dev, msg, msglen))
+        return -1;
+    if (cfg->force_limit > cfg->F_max) {
+        snprintf(msg, msglen, "safety.force_limit (%s N) must be <= law.F_max (%s N): the law saturates at F_max, "
+                 "so a larger limit never trips", fmt_double(cfg->force_limit, a, sizeof a),
+                 fmt_double(cfg->F_max, b, sizeof b));
+        return -1;
+    }
+    if (cfg->experiment == MW_EXP_CHIRP && (cfg->chirp_f1 >= nyq || cfg->chirp_f2 >= nyq)) {
+        int f1 = cfg->chirp_f1 >= nyq;
+        snprintf(msg, msglen, "experiment.%s must be below the Nyquist frequency 1/(2T) = %s Hz at "
+                 "daemon.period_us = %d, got %s", f1 ? "chirp_f1" : "chirp_f2", fmt_double(nyq, a, sizeof a),
+                 cfg->period_us, fmt_double(f1 ? cfg->chirp_f1 : cfg->chirp_f2, b, sizeof b));
+        return -1;
+    }
+    if (cfg->experiment == MW_EXP_SWEEP && cfg->sweep_M_start == cfg->sweep_M_stop) {
+        snprintf(msg, msglen, "experiment.sweep_M_stop must differ from sweep_M_start (%s kg)",
+                 fmt_double(cfg->sweep_M_start, a, sizeof a));
+        return -1;
+    }
     return 0;
 }
 
-static void print_value(const key_def *k, const mw_rt_config *cfg, FILE *out)
+/* ---- printing ------------------------------------------------------------------ */
+
+/* the value as the INI file holds it ("" for an empty string or a NaN device value) */
+static const char *value_text(const key_def *k, const mw_rt_config *cfg, char *buf, size_t len)
 {
     const char *field = (const char *)cfg + k->off;
-    char buf[64];
+    int iv = k->type == T_DOUBLE || k->size != sizeof(int) ? 0 : *(const int *)(const void *)field;
+    buf[0] = '\0';
     switch (k->type) {
     case T_DOUBLE: {
         double v = *(const double *)(const void *)field;
-        if (isnan(v))
-            fputs("", out);
-        else {              /* shortest form that reads back to the same double */
-            snprintf(buf, sizeof buf, "%.15g", v);
-            if (strtod(buf, NULL) != v)
-                snprintf(buf, sizeof buf, "%.17g", v);
-            fputs(buf, out);
-        }
+        if (!isnan(v))      /* NaN: a device value left to the preset */
+            fmt_double(v, buf, len);
         break;
     }
     case T_INT:
-        if (!strcmp(k->section, "usb") && strcmp(k->key, "timeout_ms") && strcmp(k->key, "interface"))
-            fprintf(out, "0x%04x", *(const int *)(const void *)field);
-        else
-            fprintf(out, "%d", *(const int *)(const void *)field);
+        snprintf(buf, len, "%d", iv);
+        break;
+    case T_HEX:
+        snprintf(buf, len, k->hi > 0xFF ? "0x%04x" : "0x%02x", (unsigned)iv);
         break;
     case T_BOOL:
-        fputs(*(const int *)(const void *)field ? "true" : "false", out);
+        snprintf(buf, len, "%s", iv ? "true" : "false");
         break;
-    case T_STR:   /* quoted, so ';' '#' and edge blanks survive a round trip */
-        if (*field)
-            fprintf(out, "\"%s\"", field);
+    case T_STR:
+    case T_NAME:
+    case T_NAMES:
+        snprintf(buf, len, "%s", field);
         break;
     case T_ENUM:
-        fputs(enum_name(k->choices, *(const int *)(const void *)field, buf, sizeof buf), out);
+        snprintf(buf, len, "%s", k->names(iv) ? k->names(iv) : "?");
         break;
     }
+    return buf;
+}
+
+static void print_pair(const key_def *k, const mw_rt_config *cfg, FILE *out)
+{
+    char v[MW_CFG_STR + 32];
+    value_text(k, cfg, v, sizeof v);
+    fprintf(out, "%s =%s%s\n", k->key, *v ? " " : "", v);
 }
 
 void mw_rt_config_print(const mw_rt_config *cfg, FILE *out)
@@ -503,23 +931,111 @@ void mw_rt_config_print(const mw_rt_config *cfg, FILE *out)
             sec = keys[i].section;
             fprintf(out, "%s[%s]\n", i ? "\n" : "", sec);
         }
-        fprintf(out, "%s = ", keys[i].key);
-        print_value(&keys[i], cfg, out);
-        fputc('\n', out);
+        print_pair(&keys[i], cfg, out);
+    }
+}
+
+/* "doc. Range: ...; default: ..." (cfg: whose other keys set a library range) */
+static void describe(const key_def *k, const mw_rt_config *cfg, char *buf, size_t len)
+{
+    char r[320], list[200];
+    switch (k->type) {
+    case T_DOUBLE:
+    case T_INT:
+    case T_HEX:
+        range_text(k, cfg, list, sizeof list);
+        snprintf(r, sizeof r, "%s in %s%s", k->type == T_DOUBLE ? "number" : "integer", list,
+                 k->lib == LIB_NONE ? "" : k->lib == LIB_DEVICE ? " (libmwidth's mw_device_check)" :
+                 k->lib == LIB_LAW ? " (libmwidth's mw_law_init)" : " (libmwidth's mw_law_config_check)");
+        break;
+    case T_BOOL:
+        snprintf(r, sizeof r, "true or false");
+        break;
+    case T_STR:
+        snprintf(r, sizeof r, "text");
+        break;
+    case T_ENUM:
+    case T_NAME:
+        snprintf(r, sizeof r, "one of %s", name_list(k->names, k->extra, list, sizeof list));
+        break;
+    case T_NAMES:
+        snprintf(r, sizeof r, "names out of %s", name_list(k->names, NULL, list, sizeof list));
+        break;
+    default:
+        r[0] = '\0';
+    }
+    snprintf(buf, len, "%s; %s; default %s", k->doc, r, *k->def ? k->def : "empty");
+}
+
+int mw_rt_config_describe(const char *section, const char *key, char *buf, size_t len)
+{
+    const key_def *k = find_key(section, key);
+    mw_rt_config d;
+    if (!k)
+        return -1;
+    mw_rt_config_default(&d);
+    describe(k, &d, buf, len);
+    return 0;
+}
+
+/* text as ';' comment lines of at most 78 columns */
+static void comment(FILE *out, const char *text)
+{
+    const char *p = text;
+    while (*p) {
+        size_t n = strlen(p), cut = n;
+        if (n > 76) {
+            cut = 76;
+            while (cut > 0 && p[cut] != ' ')
+                cut--;
+            if (cut == 0)
+                cut = 76;
+        }
+        fprintf(out, "; %.*s\n", (int)cut, p);
+        p += cut;
+        while (*p == ' ')
+            p++;
+    }
+}
+
+void mw_rt_config_print_doc(const mw_rt_config *cfg, FILE *out)
+{
+    size_t i;
+    const char *sec = "";
+    char d[600];
+    comment(out, "mwidth-rtd configuration, as printed by `mwidth-rtd --print-config`: every key with its "
+                 "value, documentation, range and default. Install as /etc/mwidth-rtd.ini. Command-line "
+                 "options override it (--set SECTION.KEY=VALUE reaches every key); `mwidth-rtd --dry-run -c "
+                 "FILE` runs every configuration and preflight check without opening a device. SI units "
+                 "unless the key names one. Numbers are decimal (a leading zero is an error); the USB ids "
+                 "and endpoints also take 0x... hexadecimal.");
+    for (i = 0; i < NKEYS; i++) {
+        if (strcmp(sec, keys[i].section)) {
+            sec = keys[i].section;
+            fprintf(out, "\n[%s]\n", sec);
+        }
+        describe(&keys[i], cfg, d, sizeof d);
+        comment(out, d);
+        print_pair(&keys[i], cfg, out);
     }
 }
 
 void mw_rt_config_print_keys(FILE *out)
 {
+    static const char *const tn[] = {"number", "integer", "integer", "boolean", "string", "choice", "name", "names"};
+    mw_rt_config d;
+    char r[200], list[200];
     size_t i;
-    static const char *const tn[] = {"number", "integer", "boolean", "string", "choice"};
+    mw_rt_config_default(&d);
     for (i = 0; i < NKEYS; i++) {
         const key_def *k = &keys[i];
         fprintf(out, "%s.%s\t%s", k->section, k->key, tn[k->type]);
-        if (k->type == T_DOUBLE || k->type == T_INT)
-            fprintf(out, " [%g, %g]%s%s", k->lo, k->hi, *k->unit ? " " : "", k->unit);
-        if (k->type == T_ENUM)
-            fprintf(out, " %s", k->choices);
-        fprintf(out, "\t%s\n", k->doc);
+        if (k->type == T_DOUBLE || k->type == T_INT || k->type == T_HEX) {
+            range_text(k, &d, r, sizeof r);
+            fprintf(out, " %s", r);
+        }
+        if (k->names)
+            fprintf(out, " %s", name_list(k->names, k->extra, list, sizeof list));
+        fprintf(out, "\t%s (default %s)\n", k->doc, *k->def ? k->def : "empty");
     }
 }

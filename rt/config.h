@@ -1,18 +1,34 @@
 /* config.h: the effective configuration of mwidth-rtd, its INI keys and the
  * command-line overrides. Every key lives once in the table of config.c with
- * its type, unit, range and one line of documentation; `mwidth-rtd
- * --print-keys` lists them and rt/mwidth-rtd.ini.example documents them.
+ * its type, unit, range, default and one line of documentation; `mwidth-rtd
+ * --print-keys` lists them, `mwidth-rtd --print-config` prints the effective
+ * configuration (rt/mwidth-rtd.ini.example is that output for the defaults,
+ * `make rt-config-example` regenerates it).
+ *
+ * Syntax: INI read by libinih ([section], key = value, ';' comments, leading
+ * blanks ignored, no multi-line values, lines of at most 197 characters), at
+ * most 1 MiB, from a regular file only; a key given twice in one file is an
+ * error. Numbers are decimal ("01000" is an error, not octal 512); the USB
+ * ids and endpoint addresses also take hexadecimal 0x... . Strings take no
+ * quotes, ';' or control characters (surrounding double quotes in the file are
+ * removed). Law and device values are range-checked by libmwidth itself
+ * (mw_law_init, mw_device_check) in mw_rt_config_finish(), so the daemon
+ * accepts exactly what the library accepts, and preset names are checked
+ * against the library's presets when they are set.
  * SI units unless the name carries one (period_us, timeout_ms).
- * Dependency-free (libc only): also built into the fuzz targets. */
+ * Depends on libc, libinih and libmwidth only: also built into the fuzz targets. */
 #ifndef MW_RT_CONFIG_H
 #define MW_RT_CONFIG_H
 
 #include <stddef.h>
 #include <stdio.h>
+#include "mwidth.h"
 
 #define MW_CFG_STR 128
 #define MW_CFG_ENVS_MAX 8
 
+/* daemon.backend: the value is the index of the name in mw_rt_backend_name(),
+ * the one place that maps backend names to kinds. */
 enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1 };
 enum mw_overrun_policy { MW_OVERRUN_FAULT = 0, MW_OVERRUN_COUNT = 1 };
 enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP };
@@ -76,23 +92,47 @@ typedef struct mw_rt_config {
     char   env_names[MW_CFG_ENVS_MAX][32];
 } mw_rt_config;
 
+/* The i-th backend name ("sim", "usb"), NULL past the last. */
+const char *mw_rt_backend_name(int i);
+
+/* Every key at the default of its table row. */
 void mw_rt_config_default(mw_rt_config *cfg);
 /* Sets one key ("section", "key") from text. 0, or -1 with a one-line reason
- * in msg ("law.n must be an integer in [0, 8], got 12"). */
+ * in msg ("daemon.period_us must be a decimal integer in [50, 100000] us
+ * without leading zeros, got \"01000\""). */
 int  mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
                       const char *value, char *msg, size_t msglen);
 /* "section.key=value" (a CLI --set argument). */
 int  mw_rt_config_set_arg(mw_rt_config *cfg, const char *arg, char *msg, size_t msglen);
-/* INI text; 0, or -1 with "line N: reason" in msg. */
+/* INI text; 0, or -1 with "line N: reason" in msg (a duplicate key names
+ * both lines). */
 int  mw_rt_config_parse(mw_rt_config *cfg, const char *text, size_t len,
                         char *msg, size_t msglen);
-/* Reads and parses an INI file. */
+/* Reads and parses an INI file: a regular file of at most 1 MiB (opened
+ * without blocking, so a FIFO or a device is refused, not waited on). */
 int  mw_rt_config_load(mw_rt_config *cfg, const char *path, char *msg, size_t msglen);
-/* Cross-field checks after all overrides (ring power of two, USB endpoints, ...). */
+/* The checks that need every key, after all overrides: the law through
+ * mw_law_init and the device through mw_device_check (the error names the
+ * key), safety.force_limit <= law.F_max, chirp frequencies below Nyquist
+ * 1/(2T), ring a power of two, overrun limits ordered, the preflight.envs
+ * list (fills n_envs, env_names). 0, or -1 with a one-line reason. */
 int  mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen);
-/* The effective configuration as INI text (parses back to the same config). */
+/* The configuration as INI text, key = value only (parses back to the same
+ * configuration). */
 void mw_rt_config_print(const mw_rt_config *cfg, FILE *out);
+/* The same with a header and each key's documentation, range and default as
+ * comments (--print-config; parses back to the same configuration). */
+void mw_rt_config_print_doc(const mw_rt_config *cfg, FILE *out);
 /* Every key with type, range and documentation, one per line. */
 void mw_rt_config_print_keys(FILE *out);
+/* One line for --help about section.key: documentation, range, default.
+ * 0, or -1 for an unknown key. */
+int  mw_rt_config_describe(const char *section, const char *key, char *buf, size_t len);
+
+/* Device from [device]: preset, then the m/b/c/delta overrides, checked by
+ * mw_device_check (the message names the key). MW_OK or MW_EINVAL. */
+int  mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen);
+/* Law configuration from [law] and the [daemon] period. */
+void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc);
 
 #endif

@@ -30,18 +30,8 @@ int main(int argc, char **argv)
         fprintf(stderr, "mwidth-rtd: refused: %s\n", msg);
         return 2;
     }
-    if (cli.action == MW_CLI_HELP) {
-        fputs(mw_cli_usage, stdout);
-        return 0;
-    }
-    if (cli.action == MW_CLI_VERSION) {
-        printf("mwidth-rtd %s (libmwidth)\n", mw_version());
-        return 0;
-    }
-    if (cli.action == MW_CLI_KEYS) {
-        mw_rt_config_print_keys(stdout);
-        return 0;
-    }
+    if (cli.action != MW_CLI_RUN)          /* --help, --version, --print-keys, --print-config */
+        return mw_cli_action(&cli, &cfg, stdout);
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     sigemptyset(&sa.sa_mask);

@@ -8,41 +8,6 @@
 
 #define PI 3.14159265358979323846
 
-int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen)
-{
-    mw_param_error err;
-    char line[160];
-    if (strcmp(cfg->device, "custom") == 0) {
-        dev->m = dev->b = dev->c = dev->delta = NAN;
-    } else if (mw_device_preset(cfg->device, dev)) {
-        snprintf(msg, msglen, "device.preset: unknown device \"%s\" (small, medium, large, phantom-l2, phantom-l1, custom)",
-                 cfg->device);
-        return MW_EINVAL;
-    }
-    if (!isnan(cfg->m)) dev->m = cfg->m;
-    if (!isnan(cfg->b)) dev->b = cfg->b;
-    if (!isnan(cfg->c)) dev->c = cfg->c;
-    if (!isnan(cfg->delta)) dev->delta = cfg->delta;
-    if (mw_device_check(dev, &err)) {
-        mw_param_error_format(&err, line, sizeof line);
-        snprintf(msg, msglen, "device: %s%s", line,
-                 strcmp(cfg->device, "custom") == 0 ? " (custom needs m, b, c and delta)" : "");
-        return MW_EINVAL;
-    }
-    return MW_OK;
-}
-
-void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc)
-{
-    mw_law_config_default(lc);
-    lc->M = cfg->M;
-    lc->n = cfg->n;
-    lc->f0 = cfg->f0;
-    lc->w0 = 0.0;
-    lc->T = cfg->period_us * 1e-6;
-    lc->F_max = cfg->F_max;
-}
-
 int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen)
 {
     mw_device dev;

@@ -24,10 +24,8 @@ typedef struct mw_preflight {
     int    stable_ok, noise_ok;
 } mw_preflight;
 
-/* Device from [device]: preset, then m/b/c/delta overrides. */
-int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen);
-/* Law configuration from [law] and [daemon] period. */
-void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc);
+/* (the device and law configurations come from mw_rt_device and
+ * mw_rt_law_config of config.h) */
 /* Runs the gate for virtual mass M. MW_OK (verdict in *pf) or MW_* with msg. */
 int  mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen);
 void mw_preflight_print(const mw_preflight *pf, FILE *out);

@@ -1,16 +1,19 @@
 # rt/rt.mk: the real-time daemon mwidth-rtd (included by the top-level Makefile).
-# build/mwidth-rtd links build/libmwidth.a, libusb-1.0 and libgpiod (v2).
+# build/mwidth-rtd links build/libmwidth.a, libusb-1.0, libgpiod (v2) and
+# libinih (the INI reader of rt/config.c).
 # `make test-rt` builds and runs the C tests of tests/rt/ (pytest runs
 # tests/test_rtd*.py); `make install-rt` installs the binary, the systemd unit,
 # the udev rule and the example configuration.
 
-RT_PARSER_SRC := rt/frame.c rt/ini.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
+RT_PARSER_SRC := rt/frame.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
                  rt/preflight.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/rtd.c
 RT_HDR        := $(wildcard rt/*.h)
-RT_PKGS       := libusb-1.0 libgpiod
+# the configuration parser (RT_PARSER_SRC, also in the fuzz targets) needs libinih
+RT_PARSER_LIBS := $(shell pkg-config --libs inih 2>/dev/null || echo -linih)
+RT_PKGS       := libusb-1.0 libgpiod inih
 RT_CFLAGS     := $(shell pkg-config --cflags $(RT_PKGS) 2>/dev/null)
-RT_LIBS       := $(shell pkg-config --libs $(RT_PKGS) 2>/dev/null || echo -lusb-1.0 -lgpiod) -lpthread
+RT_LIBS       := $(shell pkg-config --libs $(RT_PKGS) 2>/dev/null || echo -lusb-1.0 -lgpiod -linih) -lpthread
 RT_OBJ        := $(patsubst rt/%.c,$(B)/rt/%.o,$(RT_CORE_SRC))
 RTD           := $(B)/mwidth-rtd
 RT_TEST_SRC   := $(sort $(wildcard tests/rt/test_*.c))
@@ -21,7 +24,7 @@ SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 UDEVRULESDIR   ?= $(PREFIX)/lib/udev/rules.d
 RTDATADIR      ?= $(PREFIX)/share/mwidth-rtd
 
-.PHONY: rtd test-rt install-rt uninstall-rt
+.PHONY: rtd test-rt install-rt uninstall-rt rt-config-example
 all: rtd
 test: test-rt
 install: install-rt
@@ -54,6 +57,12 @@ test-rt: $(RTD) $(RT_TEST_BIN)
 	         rc=0; TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t || rc=$$?; \
 	         if [ $$rc -eq 77 ]; then echo "SKIP $$t: umockdev testbed unavailable"; elif [ $$rc -ne 0 ]; then exit $$rc; fi ;; \
 	  *) $$t ;; esac; done
+
+# the example configuration and its fuzz-corpus copy are `mwidth-rtd
+# --print-config` of the defaults (tests/test_rtd.py checks they are current)
+RT_CONFIG_EXAMPLE := rt/mwidth-rtd.ini.example tests/fuzz/corpus/rt_config/example.ini
+rt-config-example: $(RTD)
+	@for f in $(RT_CONFIG_EXAMPLE); do $(RTD) --print-config > $$f.tmp && mv $$f.tmp $$f && echo "wrote $$f"; done
 
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)

@@ -1,7 +1,8 @@
 # tests/fuzz/fuzz.mk: libFuzzer targets. Every tests/fuzz/fuzz_<name>.c defines
 # LLVMFuzzerTestOneInput and is built with clang -fsanitize=fuzzer,address,
 # undefined against lib/*.c and $(RT_PARSER_SRC) (rt/rt.mk), themselves
-# compiled with coverage and the same sanitizers.
+# compiled with coverage and the same sanitizers; the parser links libinih
+# ($(RT_PARSER_LIBS), uninstrumented).
 #   make fuzz          each target for FUZZ_SECONDS s (default 30), one after the
 #                      other, from its seed corpus tests/fuzz/corpus/<name>/ (which
 #                      must exist) plus its regression inputs; new inputs go to
@@ -26,6 +27,7 @@ FUZZ_DEFS    ?=
 FUZZ_TREE    ?= tests/fuzz
 FUZZ_B       ?= $(B)/fuzz
 RT_PARSER_SRC ?=
+RT_PARSER_LIBS ?=
 FUZZ_SAN     := -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
 FUZZ_CFLAGS  := -g -O1 -fno-omit-frame-pointer $(FUZZ_SAN) $(MW_CFLAGS) $(if $(wildcard rt),-Irt)
 # the library objects do not depend on FUZZ_DEFS (those are for the targets),
@@ -45,7 +47,7 @@ $(FUZZ_OBJ_B)/%.o: %.c $(LIB_HDR)
 define FUZZ_TARGET_RULE
 $(FUZZ_B)/bin/$(basename $(notdir $(1))): $(1) tests/fuzz/fuzz.h $(FUZZ_OBJ)
 	@mkdir -p $$(@D)
-	@$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_DEFS) -Itests/fuzz -fsanitize=fuzzer $(1) $(FUZZ_OBJ) -o $$@ $(LIB_LIBS)
+	@$(FUZZ_CC) $(FUZZ_CFLAGS) $(FUZZ_DEFS) -Itests/fuzz -fsanitize=fuzzer $(1) $(FUZZ_OBJ) -o $$@ $(if $(RT_PARSER_SRC),$(RT_PARSER_LIBS)) $(LIB_LIBS)
 endef
 $(foreach s,$(FUZZ_SRC),$(eval $(call FUZZ_TARGET_RULE,$(s))))
 

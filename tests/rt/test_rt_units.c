@@ -1,5 +1,7 @@
 /* test_rt_units.c: the dependency-free parts of mwidth-rtd: CRC-16 and the
- * frame parsers (every reject reason), the INI parser and config setters, the
+ * frame parsers (every reject reason), the configuration (number syntax,
+ * library ranges, cross-field checks, the INI reader, file checks, printers)
+ * and the command line, the
  * 1 us latency histogram against a sorted-sample percentile, the SPSC ring
  * (order, drops) and the safety checks against limits computed here. */
 #include "check.h"
@@ -7,14 +9,16 @@
 #include "config.h"
 #include "frame.h"
 #include "hist.h"
-#include "ini.h"
 #include "ring.h"
 #include "safety.h"
 #include "mwidth/errors.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static void test_crc_and_frames(void)
 {
@@ -60,77 +64,402 @@ static void test_crc_and_frames(void)
     CHECK_EQ_INT(mw_force_to_un(1e9), 2147483647);
 }
 
-typedef struct ini_log { int n; char s[8][64]; } ini_log;
-
-static int ini_cb(void *u, const char *sec, const char *key, const char *val, int line)
+/* one key from text: 0 or -1, the message in msg */
+static int set1(mw_rt_config *c, const char *sec, const char *key, const char *v, char *msg, size_t len)
 {
-    ini_log *l = u;
-    (void)line;
-    if (l->n < 8)
-        snprintf(l->s[l->n++], 64, "%s|%s|%s", sec, key, val);
-    return 0;
+    msg[0] = '\0';
+    return mw_rt_config_set(c, sec, key, v, msg, len);
 }
 
-static void test_ini(void)
+static int parse_text(mw_rt_config *c, const char *text, size_t len, char *msg, size_t msglen)
 {
-    const char *good = "; comment\n# other\n[a]\nx = 1\n  y:two words ; trailing\n[b c]\nq = \"quoted ; not comment\"\ne =\n";
-    ini_log l = {0, {{0}}};
-    CHECK_EQ_INT(mw_ini_parse(good, strlen(good), ini_cb, &l), 0);
-    CHECK_EQ_INT(l.n, 4);
-    CHECK(strcmp(l.s[0], "a|x|1") == 0);
-    CHECK(strcmp(l.s[1], "a|y|two words") == 0);
-    CHECK(strcmp(l.s[2], "b c|q|quoted ; not comment") == 0);
-    CHECK(strcmp(l.s[3], "b c|e|") == 0);
-    CHECK_EQ_INT(mw_ini_parse("[a]\nnovalue\n", 12, ini_cb, &l), 2);
-    CHECK_EQ_INT(mw_ini_parse("[a\n", 3, ini_cb, &l), 1);
-    CHECK_EQ_INT(mw_ini_parse("[a]\n= v\n", 8, ini_cb, &l), 2);
-    CHECK_EQ_INT(mw_ini_parse("[a]\nk = \"open\n", 14, ini_cb, &l), 2);
-    CHECK_EQ_INT(mw_ini_parse("x=1\0y", 5, ini_cb, &l), 1);
+    mw_rt_config_default(c);
+    msg[0] = '\0';
+    return mw_rt_config_parse(c, text, len, msg, msglen);
 }
 
-static void test_config(void)
+#define CHECK_MSG(msg, want) do { \
+    if (strcmp((msg), (want)) != 0) fprintf(stderr, "  got:  %s\n  want: %s\n", (msg), (want)); \
+    CHECK(strcmp((msg), (want)) == 0); } while (0)
+
+/* numbers are decimal, hex only where declared; the message names the key */
+static void test_config_numbers(void)
+{
+    mw_rt_config c;
+    char msg[400];
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "01000", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "daemon.period_us must be a decimal integer in [50, 100000] us without leading zeros "
+                   "(numbers are not octal), got \"01000\"");
+    CHECK_EQ_INT(c.period_us, 1000);                  /* unchanged, not octal 512 */
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "0x3e8", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "1000.0", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", " 1000", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "99999999999999999999", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "2000", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.period_us, 2000);
+    CHECK_EQ_INT(set1(&c, "daemon", "cpu", "0", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "daemon", "cpu", "-1", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.cpu, -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "cpu", "-01", msg, sizeof msg), -1);
+    /* the USB ids and endpoints: decimal or 0x... */
+    CHECK_EQ_INT(set1(&c, "usb", "vid", "0x1209", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.vid, 4617);
+    CHECK_EQ_INT(set1(&c, "usb", "pid", "19799", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.pid, 0x4D57);
+    CHECK_EQ_INT(set1(&c, "usb", "ep_in", "0X82", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.ep_in, 0x82);
+    CHECK_EQ_INT(set1(&c, "usb", "ep_in", "0x01", msg, sizeof msg), -1);   /* not an IN address */
+    CHECK_EQ_INT(set1(&c, "usb", "vid", "0x", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "usb", "vid", "0x10000", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "usb", "vid", "011", msg, sizeof msg), -1);
+    /* decimal numbers */
+    CHECK_EQ_INT(set1(&c, "sim", "x0", "0.5", msg, sizeof msg), 0);
+    CHECK_CLOSE(c.sim_x0, 0.5, 0);
+    CHECK_EQ_INT(set1(&c, "sim", "x0", "-.25", msg, sizeof msg), 0);
+    CHECK_CLOSE(c.sim_x0, -0.25, 0);
+    CHECK_EQ_INT(set1(&c, "sim", "x0", "5e-1", msg, sizeof msg), 0);
+    CHECK_CLOSE(c.sim_x0, 0.5, 0);
+    CHECK_EQ_INT(set1(&c, "sim", "x0", "1.", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "sim", "x0", "0", msg, sizeof msg), 0);
+    {
+        static const char *const bad[] = {"00.5", "0x1p-1", "inf", "nan", "-nan", "1e", ".", "", "1e400",
+                                          "0.5 ", "1,5", "+-1", "2"};   /* 2 m is out of [-1, 1] */
+        size_t i;
+        for (i = 0; i < sizeof bad / sizeof bad[0]; i++)
+            CHECK_EQ_INT(set1(&c, "sim", "x0", bad[i], msg, sizeof msg), -1);
+    }
+    CHECK_CLOSE(c.sim_x0, 0.0, 0);
+    CHECK_EQ_INT(set1(&c, "law", "M", "00.5", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.M must be a decimal number without leading zeros (numbers are not octal), got \"00.5\"");
+}
+
+/* the range of a law or device key is the library's: finish accepts a value
+ * exactly when mw_law_init / mw_device_check does */
+static void test_config_library_ranges(void)
+{
+    static const struct { const char *sec, *key, *v; } probe[] = {
+        {"law", "f0", "1e-5"}, {"law", "f0", "0.0159"}, {"law", "f0", "0.016"}, {"law", "f0", "499.99"},
+        {"law", "f0", "500"}, {"law", "f0", "1e6"}, {"law", "M", "-1000.001"}, {"law", "M", "-1000"},
+        {"law", "M", "1000"}, {"law", "M", "1000.001"}, {"law", "n", "-1"}, {"law", "n", "0"},
+        {"law", "n", "8"}, {"law", "n", "9"}, {"law", "F_max", "0"}, {"law", "F_max", "1e-6"},
+        {"law", "F_max", "1e300"}, {"law", "F_max", "-1"},
+        {"device", "m", "1e-5"}, {"device", "m", "1e-4"}, {"device", "m", "1e4"}, {"device", "m", "1.0001e4"},
+        {"device", "b", "0"}, {"device", "b", "1e5"}, {"device", "b", "1.1e5"}, {"device", "b", "-1e-9"},
+        {"device", "c", "1e4"}, {"device", "c", "2e4"}, {"device", "delta", "1e-13"},
+        {"device", "delta", "1e-12"}, {"device", "delta", "1"}, {"device", "delta", "1.5"},
+    };
+    mw_rt_config c;
+    mw_law_config lc;
+    mw_device d;
+    mw_law law;
+    char msg[400];
+    size_t i;
+    int agree = 0;
+    for (i = 0; i < sizeof probe / sizeof probe[0]; i++) {
+        int ours, lib;
+        mw_rt_config_default(&c);
+        c.force_limit = 1e-6;   /* not above any F_max probed: only the library's range decides */
+        ours = set1(&c, probe[i].sec, probe[i].key, probe[i].v, msg, sizeof msg) == 0 &&
+               mw_rt_config_finish(&c, msg, sizeof msg) == 0;
+        /* the library on the same numbers, built here from the text */
+        mw_law_config_default(&lc);
+        lc.M = 0; lc.n = 2; lc.f0 = 30; lc.w0 = 0; lc.T = 1e-3; lc.F_max = 10;
+        mw_device_preset("phantom-l2", &d);
+        if (!strcmp(probe[i].key, "f0")) lc.f0 = strtod(probe[i].v, NULL);
+        if (!strcmp(probe[i].key, "M")) lc.M = strtod(probe[i].v, NULL);
+        if (!strcmp(probe[i].key, "n")) lc.n = atoi(probe[i].v);
+        if (!strcmp(probe[i].key, "F_max")) lc.F_max = strtod(probe[i].v, NULL);
+        if (!strcmp(probe[i].key, "m")) d.m = strtod(probe[i].v, NULL);
+        if (!strcmp(probe[i].key, "b")) d.b = strtod(probe[i].v, NULL);
+        if (!strcmp(probe[i].key, "c")) d.c = strtod(probe[i].v, NULL);
+        if (!strcmp(probe[i].key, "delta")) d.delta = strtod(probe[i].v, NULL);
+        lib = mw_law_init(&law, &lc, NULL) == MW_OK && mw_device_check(&d, NULL) == MW_OK;
+        if (ours != lib)
+            fprintf(stderr, "  %s.%s = %s: daemon %d, library %d (%s)\n", probe[i].sec, probe[i].key,
+                    probe[i].v, ours, lib, msg);
+        CHECK_EQ_INT(ours, lib);
+        agree += ours == lib;
+        if (!ours) {   /* the message names the key */
+            char name[64];
+            snprintf(name, sizeof name, "%s.%s ", probe[i].sec, probe[i].key);
+            CHECK(strncmp(msg, name, strlen(name)) == 0);
+        }
+    }
+    CHECK_EQ_INT(agree, (int)(sizeof probe / sizeof probe[0]));
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "law", "f0", "600", msg, sizeof msg), 0);        /* syntax only */
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.f0 must be in [0.0159155, 500) Hz at daemon.period_us = 1000, got 600");
+    CHECK_EQ_INT(set1(&c, "daemon", "period_us", "500", msg, sizeof msg), 0);   /* Nyquist 1000 Hz */
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "experiment", "sweep_M_stop", "1001", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "experiment.sweep_M_stop must be in [-1000, 1000] kg, got 1001");
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "device", "preset", "custom", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strstr(msg, "device.m must be set") == msg);
+    CHECK_EQ_INT(set1(&c, "device", "preset", "nosuch", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "device.preset must be small, medium, large, phantom-l2, phantom-l1 or custom, got \"nosuch\"");
+}
+
+/* cross-field checks and the preset names, at configuration time */
+static void test_config_finish(void)
+{
+    mw_rt_config c;
+    char msg[400];
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);   /* the defaults pass */
+    CHECK(c.force_limit <= c.F_max);
+    CHECK_EQ_INT(c.n_envs, 4);
+    CHECK(isnan(c.m) && isnan(c.delta));                        /* device values: the preset's */
+    c.force_limit = 12;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "safety.force_limit (12 N) must be <= law.F_max (10 N): the law saturates at F_max, "
+                   "so a larger limit never trips");
+    c.F_max = 12;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    /* chirp frequencies below Nyquist 1/(2T) = 500 Hz at T = 1 ms, in chirp mode */
+    mw_rt_config_default(&c);
+    c.chirp_f1 = 500;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);  /* no chirp: not used */
+    c.experiment = MW_EXP_CHIRP;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "experiment.chirp_f1 must be below the Nyquist frequency 1/(2T) = 500 Hz at "
+                   "daemon.period_us = 1000, got 500");
+    c.chirp_f1 = 499.9;
+    c.chirp_f2 = 600;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "experiment.chirp_f2 must be below", 33) == 0);
+    c.period_us = 500;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    /* preset names are the library's, checked when set */
+    CHECK_EQ_INT(set1(&c, "sim", "env", "nosuch", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "sim.env must be none, soft, medium or rigid, got \"nosuch\"");
+    CHECK_EQ_INT(set1(&c, "sim", "env", "rigid", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft, rigid", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.n_envs, 2);
+    CHECK(strcmp(c.env_names[1], "rigid") == 0);
+    CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft,nosuch", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft,,rigid", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "backend", "can", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "daemon.backend must be sim or usb, got \"can\"");
+    CHECK_EQ_INT(set1(&c, "daemon", "backend", "usb", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.backend, MW_BACKEND_USB);
+    CHECK(strcmp(mw_rt_backend_name(MW_BACKEND_SIM), "sim") == 0 && mw_rt_backend_name(2) == NULL);
+    c.ring_records = 1000;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "daemon.ring_records must be a power of two, got 1000");
+    /* strings the INI file could not hold back */
+    CHECK_EQ_INT(set1(&c, "daemon", "log", "a\"b", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "log", "a;b", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "log", "a\nb", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "log", " a", msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "daemon", "log", "/tmp/a b#c.csv", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "device", "m", "", msg, sizeof msg), 0);
+    CHECK(isnan(c.m));
+    CHECK_EQ_INT(set1(&c, "law", "bogus", "1", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "unknown key law.bogus (mwidth-rtd --print-keys lists them)");
+    CHECK_EQ_INT(set1(&c, "nope", "x", "1", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "unknown section [nope] (mwidth-rtd --print-keys lists the keys)");
+}
+
+/* the INI reader (libinih): line numbers, duplicates, blanks, limits */
+static void test_config_ini(void)
+{
+    mw_rt_config c;
+    char msg[400], big[300];
+    const char *good = "; comment\n# other\n[daemon]\nperiod_us = 500 ; inline comment\n[law]\nM = -0.05\n"
+                       "  n = 3\n\tf0: 12.5\n[preflight]\nenvs = soft, rigid\n[daemon]\nlog = \"/tmp/a b.csv\"\r\n";
+    CHECK_EQ_INT(parse_text(&c, good, strlen(good), msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.period_us, 500);
+    CHECK_CLOSE(c.M, -0.05, 0);
+    CHECK_EQ_INT(c.n, 3);                      /* indented: a key, not a continuation of M */
+    CHECK_CLOSE(c.f0, 12.5, 0);
+    CHECK(strcmp(c.envs, "soft, rigid") == 0);
+    CHECK(strcmp(c.log, "/tmp/a b.csv") == 0); /* quotes removed, \r trimmed */
+    CHECK_EQ_INT(parse_text(&c, "[law]\nM = 0.01\nn = 2\n  M = 0.02\n", 31, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 4: duplicate key law.M (first set on line 2)");
+    CHECK_EQ_INT(parse_text(&c, "[law]\nM = 1\n[daemon]\n[law]\nM = 1\n", 31, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 5: duplicate key law.M (first set on line 2)");
+    CHECK_EQ_INT(parse_text(&c, "[daemon]\nperiod_us = 01000\n", 27, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "line 2: daemon.period_us must be a decimal integer", 50) == 0);
+    CHECK_EQ_INT(parse_text(&c, "[law]\nn = x\n", 12, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "line 2: law.n must be a decimal integer", 39) == 0);
+    CHECK_EQ_INT(parse_text(&c, "[law\nM = 1\n", 11, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 1: syntax error (expected [section], key = value or a ; comment)");
+    CHECK_EQ_INT(parse_text(&c, "[law]\nnovalue\n", 14, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 2: syntax error (expected [section], key = value or a ; comment)");
+    CHECK_EQ_INT(parse_text(&c, "M = 1\n", 6, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 1: key M outside a [section]");
+    CHECK_EQ_INT(parse_text(&c, "[law]\nM = 1\0x\n", 14, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 2: NUL byte");
+    /* the first error wins: a syntax error on line 2 before a bad key on line 3 */
+    CHECK_EQ_INT(parse_text(&c, "[law]\noops\nn = x\n", 17, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "line 2: syntax", 14) == 0);
+    CHECK_EQ_INT(parse_text(&c, "[law]\nn = x\noops\n", 17, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "line 2: law.n", 13) == 0);
+    memset(big, 'x', sizeof big);
+    big[0] = ';';
+    big[sizeof big - 1] = '\n';
+    CHECK_EQ_INT(parse_text(&c, big, sizeof big, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "line 1: longer than 197 characters");
+    CHECK_EQ_INT(parse_text(&c, big, 198, msg, sizeof msg), -1);  /* 198 characters */
+    CHECK_EQ_INT(parse_text(&c, big, 197, msg, sizeof msg), 0);   /* 197 fit */
+    CHECK_EQ_INT(parse_text(&c, "", 0, msg, sizeof msg), 0);
+}
+
+/* print -> parse gives the same configuration (both printers) */
+static void test_config_print_roundtrip(void)
+{
+    mw_rt_config c, d;
+    char msg[400], *a = NULL, *b = NULL, *e = NULL;
+    size_t na = 0, nb = 0, ne = 0;
+    FILE *f;
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "law", "M", "0.1", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "experiment", "width_s", "0.003", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "device", "c", "0.3", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "daemon", "log", "/tmp/x y.csv", msg, sizeof msg), 0);
+    f = open_memstream(&a, &na);
+    mw_rt_config_print(&c, f);
+    fclose(f);
+    f = open_memstream(&e, &ne);
+    mw_rt_config_print_doc(&c, f);
+    fclose(f);
+    CHECK(strstr(a, "\nM = 0.1\n") != NULL);            /* shortest round trip, not 0.10000000000000001 */
+    CHECK(strstr(a, "\nwidth_s = 0.003\n") != NULL);
+    CHECK(strstr(a, "\nm =\n") != NULL);                /* empty: the preset's */
+    CHECK(strstr(a, "\nvid = 0x1209\n") != NULL);
+    CHECK_EQ_INT(parse_text(&d, e, ne, msg, sizeof msg), 0);
+    f = open_memstream(&b, &nb);
+    mw_rt_config_print(&d, f);
+    fclose(f);
+    CHECK(strcmp(a, b) == 0);
+    CHECK_CLOSE(d.M, 0.1, 0);
+    CHECK(isnan(d.m) && d.c == 0.3);
+    free(a);
+    free(b);
+    free(e);
+}
+
+/* non-regular files are refused without blocking; the 1 MiB cap */
+static void test_config_load(void)
+{
+    mw_rt_config c;
+    char msg[512], path[64], fifo[64];
+    FILE *f;
+    long i;
+    mw_rt_config_default(&c);
+    alarm(10);   /* a blocking open of the FIFO would hang: fail by SIGALRM instead */
+    CHECK_EQ_INT(mw_rt_config_load(&c, "/dev/zero", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "/dev/zero: not a regular file (a configuration must be a file, not a device, FIFO or directory)");
+    snprintf(fifo, sizeof fifo, "/tmp/mw-rt-cfg-fifo-%ld", (long)getpid());
+    unlink(fifo);
+    if (mkfifo(fifo, 0600) == 0) {
+        CHECK_EQ_INT(mw_rt_config_load(&c, fifo, msg, sizeof msg), -1);
+        CHECK(strstr(msg, ": not a regular file") != NULL);
+        unlink(fifo);
+    }
+    CHECK_EQ_INT(mw_rt_config_load(&c, "/tmp", msg, sizeof msg), -1);
+    CHECK(strstr(msg, "/tmp: not a regular file") == msg);
+    CHECK_EQ_INT(mw_rt_config_load(&c, "/nonexistent/x.ini", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "/nonexistent/x.ini: No such file or directory");
+    alarm(0);
+    snprintf(path, sizeof path, "/tmp/mw-rt-cfg-%ld.ini", (long)getpid());
+    f = fopen(path, "w");
+    CHECK(f != NULL);
+    if (!f)
+        return;
+    fputs("[law]\nM = 0.02\n", f);
+    fclose(f);
+    CHECK_EQ_INT(mw_rt_config_load(&c, path, msg, sizeof msg), 0);
+    CHECK_CLOSE(c.M, 0.02, 0);
+    f = fopen(path, "w");
+    for (i = 0; i < (1L << 20) / 16; i++)
+        fputs("; 16 bytes ....\n", f);   /* 2^16 lines of 16 bytes: exactly 1 MiB */
+    fclose(f);
+    CHECK_EQ_INT(mw_rt_config_load(&c, path, msg, sizeof msg), 0);
+    f = fopen(path, "a");
+    fputs("[law]\nM = 0.03\n", f);      /* over the cap */
+    fclose(f);
+    CHECK_EQ_INT(mw_rt_config_load(&c, path, msg, sizeof msg), -1);
+    CHECK(strstr(msg, ": larger than 1 MiB") != NULL);
+    CHECK_CLOSE(c.M, 0.02, 0);
+    unlink(path);
+}
+
+static void test_cli(void)
 {
     mw_rt_config c;
     mw_cli cli;
-    char msg[256];
-    const char *ini = "[daemon]\nperiod_us = 500\n[law]\nM = -0.05\nn = 3\n[preflight]\nenvs = soft, rigid\n";
-    char *argv_ok[] = {"mwidth-rtd", "--period-us=2000", "--set", "law.f0=12.5", "-M", "0.1", "--dry-run"};
-    char *argv_bad[] = {"mwidth-rtd", "--set", "law.n=12"};
-    mw_rt_config_default(&c);
-    CHECK_EQ_INT(mw_rt_config_parse(&c, ini, strlen(ini), msg, sizeof msg), 0);
-    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
-    CHECK_EQ_INT(c.period_us, 500);
-    CHECK_CLOSE(c.M, -0.05, 0);
-    CHECK_EQ_INT(c.n, 3);
-    CHECK_EQ_INT(c.n_envs, 2);
-    CHECK(strcmp(c.env_names[1], "rigid") == 0);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "law", "n", "9", msg, sizeof msg), -1);
-    CHECK(strcmp(msg, "law.n must be an integer in [0, 8], got \"9\"") == 0);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "law", "bogus", "1", msg, sizeof msg), -1);
-    CHECK(strstr(msg, "unknown key law.bogus") != NULL);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "backend", "can", msg, sizeof msg), -1);
-    CHECK(strstr(msg, "one of sim|usb") != NULL);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "law", "M", "nan", msg, sizeof msg), -1);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "a\"b", msg, sizeof msg), -1);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "a\nb", msg, sizeof msg), -1);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "daemon", "log", "/tmp/a ; b.csv", msg, sizeof msg), 0);
-    CHECK_EQ_INT(mw_rt_config_set(&c, "device", "m", "", msg, sizeof msg), 0);
-    CHECK(isnan(c.m));
-    CHECK_EQ_INT(mw_rt_config_parse(&c, "[law]\nn = x\n", 12, msg, sizeof msg), -1);
-    CHECK(strncmp(msg, "line 2: law.n", 13) == 0);
-    c.ring_records = 1000;
-    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
-    c.ring_records = 1024;
-    c.f0 = 600;   /* Nyquist at 1 kHz... at period 500 us it is 1000 Hz, so 600 is fine */
-    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
-    c.f0 = 1000;
-    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    char msg[400], path[64], *help = NULL;
+    size_t nh = 0;
+    FILE *f;
+    int i;
+    char *argv_ok[] = {"mwidth-rtd", "--period-us=2000", "--set", "law.f0=12.5", "-M", "0.1", "--dry-run", NULL};
+    char *argv_short[] = {"mwidth-rtd", "-M0.02", "--dur", "1.5", "--require-rt", "--force-unsafe", "--histogram",
+                          "--json", "-", "--experiment=impulse", "--backend", "sim", NULL};
+    char *argv_bad[] = {"mwidth-rtd", "--set", "law.n=12", NULL};
+    char *argv_unknown[] = {"mwidth-rtd", "--bogus", NULL};
+    char *argv_missing[] = {"mwidth-rtd", "--set", NULL};
+    char *argv_extra[] = {"mwidth-rtd", "stray", NULL};
+    char *argv_help[] = {"mwidth-rtd", "--set", "law.n=99", "--help", NULL};
+    char *argv_order[] = {"mwidth-rtd", "-M", "0.04", "-c", path, "--print-config", NULL};
     CHECK_EQ_INT(mw_cli_parse(7, argv_ok, &c, &cli, msg, sizeof msg), 0);
     CHECK_EQ_INT(c.period_us, 2000);
     CHECK_CLOSE(c.f0, 12.5, 0);
     CHECK_CLOSE(c.M, 0.1, 0);
     CHECK_EQ_INT(cli.dry_run, 1);
+    CHECK_EQ_INT(cli.action, MW_CLI_RUN);
+    CHECK_EQ_INT(mw_cli_parse(12, argv_short, &c, &cli, msg, sizeof msg), 0);
+    CHECK_CLOSE(c.M, 0.02, 0);
+    CHECK_CLOSE(c.duration_s, 1.5, 0);
+    CHECK_EQ_INT(c.require_rt, 1);
+    CHECK_EQ_INT(c.force_unsafe, 1);
+    CHECK_EQ_INT(cli.histogram_rows, 1);
+    CHECK(cli.json && strcmp(cli.json, "-") == 0);
+    CHECK_EQ_INT(c.experiment, MW_EXP_IMPULSE);
     CHECK_EQ_INT(mw_cli_parse(3, argv_bad, &c, &cli, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.n must be in [0, 8], got 12");
+    CHECK_EQ_INT(mw_cli_parse(2, argv_unknown, &c, &cli, msg, sizeof msg), -1);
+    CHECK(strstr(msg, "\"--bogus\"") != NULL && strchr(msg, '\n') == NULL);
+    CHECK_EQ_INT(mw_cli_parse(2, argv_missing, &c, &cli, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "--set needs SECTION.KEY=VALUE");
+    CHECK_EQ_INT(mw_cli_parse(2, argv_extra, &c, &cli, msg, sizeof msg), -1);
+    CHECK_EQ_INT(mw_cli_parse(4, argv_help, &c, &cli, msg, sizeof msg), 0);   /* --help needs no valid config */
+    CHECK_EQ_INT(cli.action, MW_CLI_HELP);
+    /* the file first, then the overrides whatever their position */
+    snprintf(path, sizeof path, "/tmp/mw-rt-cli-%ld.ini", (long)getpid());
+    f = fopen(path, "w");
+    CHECK(f != NULL);
+    if (f) {
+        fputs("[law]\nM = 0.03\nn = 3\n", f);
+        fclose(f);
+        CHECK_EQ_INT(mw_cli_parse(6, argv_order, &c, &cli, msg, sizeof msg), 0);
+        CHECK_CLOSE(c.M, 0.04, 0);
+        CHECK_EQ_INT(c.n, 3);
+        CHECK_EQ_INT(cli.action, MW_CLI_CONFIG);
+        unlink(path);
+    }
+    /* --help describes every option of the parser's table */
+    f = open_memstream(&help, &nh);
+    mw_cli_help(f);
+    fclose(f);
+    for (i = 0; mw_cli_option_name(i); i++) {
+        char want[64];
+        snprintf(want, sizeof want, "--%s", mw_cli_option_name(i));
+        if (!strstr(help, want))
+            fprintf(stderr, "  --help does not describe %s\n", want);
+        CHECK(strstr(help, want) != NULL);
+    }
+    CHECK(i >= 19);
+    CHECK(strstr(help, "[daemon.period_us] loop period T") != NULL);
+    free(help);
 }
 
 static int cmp_i64(const void *a, const void *b)
@@ -233,8 +562,13 @@ static void test_safety(void)
 int main(void)
 {
     test_crc_and_frames();
-    test_ini();
-    test_config();
+    test_config_numbers();
+    test_config_library_ranges();
+    test_config_finish();
+    test_config_ini();
+    test_config_print_roundtrip();
+    test_config_load();
+    test_cli();
     test_hist();
     test_ring();
     test_safety();
