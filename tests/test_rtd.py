@@ -248,13 +248,89 @@ def test_config_example_documents_every_key(rtd: Path, root: Path) -> None:
     assert r.returncode == 0 and r.stdout == d.stdout     # the example holds the defaults
 
 
+def test_config_example_is_generated(rtd: Path, root: Path) -> None:
+    """rt/mwidth-rtd.ini.example and its fuzz-corpus copy are --print-config of the
+    defaults (`make rt-config-example`), with rounded numbers."""
+    r = run(rtd, "--print-config")
+    assert r.returncode == 0, r.stderr
+    for f in ("rt/mwidth-rtd.ini.example", "tests/fuzz/corpus/rt_config/example.ini"):
+        assert (root / f).read_text() == r.stdout, f"{f} is stale: run make rt-config-example"
+    assert "margin = 0.1\n" in r.stdout and "width_s = 0.005\n" in r.stdout
+    assert not re.search(r"\d{12}", r.stdout)          # no 0.10000000000000001
+    # the default force limit is reachable: force_limit <= F_max
+    fl = float(re.search(r"^force_limit = (\S+)$", r.stdout, re.M).group(1))
+    fm = float(re.search(r"^F_max = (\S+)$", r.stdout, re.M).group(1))
+    assert fl <= fm
+
+
+def test_print_config_is_the_effective_configuration(rtd: Path, tmp_path: Path) -> None:
+    r = run(rtd, "--print-config", "-M", "0.03", "--set", "experiment.width_s=0.003", "--period-us", "2000")
+    assert r.returncode == 0, r.stderr
+    assert "\nM = 0.03\n" in r.stdout and "\nwidth_s = 0.003\n" in r.stdout and "\nperiod_us = 2000\n" in r.stdout
+    # the library's f0 range follows the period: Nyquist 1/(2T) = 250 Hz at T = 2 ms
+    assert "250) Hz" in r.stdout
+    ini = tmp_path / "eff.ini"
+    ini.write_text(r.stdout)
+    again = run(rtd, "--print-config", "-c", str(ini))
+    assert again.returncode == 0 and again.stdout == r.stdout
+
+
+def one_line_refusal(r: subprocess.CompletedProcess) -> str:
+    assert r.returncode == 2, (r.returncode, r.stdout, r.stderr)
+    lines = r.stderr.splitlines()
+    assert len(lines) == 1, r.stderr
+    assert lines[0].startswith("mwidth-rtd: refused: ")
+    return lines[0][len("mwidth-rtd: refused: "):]
+
+
+def test_config_surprises_are_refused(rtd: Path, tmp_path: Path) -> None:
+    """The configuration repros of issue 9: each is one line on stderr and exit 2."""
+    ini = tmp_path / "zero.ini"
+    ini.write_text("[daemon]\nperiod_us=01000\n")
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", str(ini))) == (
+        f"{ini}: line 2: daemon.period_us must be a decimal integer in [50, 100000] us without leading zeros "
+        '(numbers are not octal), got "01000"')
+    assert "leading zeros" in one_line_refusal(run(rtd, "--dry-run", "--period-us", "01000"))
+    ini = tmp_path / "dup.ini"
+    ini.write_text("[law]\nM = 0.01\nn = 2\n[daemon]\n[law]\nM = 0.02\n")
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", str(ini))) == (
+        f"{ini}: line 6: duplicate key law.M (first set on line 2)")
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", "/dev/zero")) == (
+        "/dev/zero: not a regular file (a configuration must be a file, not a device, FIFO or directory)")
+    fifo = tmp_path / "cfg.fifo"
+    os.mkfifo(fifo)
+    # a blocking open would wait for a writer forever: the timeout fails the test then
+    assert "not a regular file" in one_line_refusal(run(rtd, "--dry-run", "-c", str(fifo), timeout=10))
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", str(tmp_path))).endswith("not a regular file "
+                                                                               "(a configuration must be a file, "
+                                                                               "not a device, FIFO or directory)")
+    big = tmp_path / "big.ini"
+    big.write_text("; x\n" * (1 << 18) + "[law]\nM = 0\n")
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", str(big))) == f"{big}: larger than 1 MiB"
+    assert one_line_refusal(run(rtd, "--dry-run", "--experiment", "chirp", "--set", "experiment.chirp_f1=600")) == (
+        "experiment.chirp_f1 must be below the Nyquist frequency 1/(2T) = 500 Hz at daemon.period_us = 1000, got 600")
+    assert one_line_refusal(run(rtd, "--dry-run", "--experiment", "chirp", "--period-us", "4000",
+                                "--set", "experiment.chirp_f2=125")).startswith(
+        "experiment.chirp_f2 must be below the Nyquist frequency 1/(2T) = 125 Hz")
+    assert one_line_refusal(run(rtd, "--dry-run", "--set", "safety.force_limit=12")) == (
+        "safety.force_limit (12 N) must be <= law.F_max (10 N): the law saturates at F_max, so a larger limit "
+        "never trips")
+    assert one_line_refusal(run(rtd, "--dry-run", "--set", "sim.env=nosuch")) == (
+        'sim.env must be none, soft, medium or rigid, got "nosuch"')
+    # a law value the library refuses is refused at configuration time, naming the key
+    assert one_line_refusal(run(rtd, "--dry-run", "--set", "law.f0=600")) == (
+        "law.f0 must be in [0.0159155, 500) Hz at daemon.period_us = 1000, got 600")
+    assert one_line_refusal(run(rtd, "--dry-run", "--set", "device.m=1e-5")) == (
+        "device.m must be in [0.0001, 10000] kg, got 1e-05")
+
+
 @pytest.mark.parametrize("args, message", [
-    (["--set", "law.n=12"], 'law.n must be an integer in [0, 8], got "12"'),
+    (["--set", "law.n=12"], "law.n must be in [0, 8], got 12"),
     (["--set", "law.nope=1"], "unknown key law.nope"),
-    (["--set", "law.f0=600"], "law.f0 must be below the Nyquist frequency 500 Hz"),
+    (["--set", "law.f0=600"], "law.f0 must be in [0.0159155, 500) Hz"),
     (["--set", "daemon.ring_records=1000"], "daemon.ring_records must be a power of two"),
-    (["--backend", "serial"], "daemon.backend must be one of sim|usb"),
-    (["--bogus"], 'unknown option "--bogus"'),
+    (["--backend", "serial"], 'daemon.backend must be sim or usb, got "serial"'),
+    (["--bogus"], '"--bogus" (--help lists them)'),
     (["--set", "gpio.chip=/dev/null", "--set", "gpio.amp_line=3"], "gpio: cannot open /dev/null"),
     (["--backend", "usb"], "usb: no device 1209:4d57 found"),
 ])
@@ -270,7 +346,44 @@ def test_bad_ini_line_number(rtd: Path, tmp_path: Path) -> None:
     ini.write_text("[law]\nM = 0.01\nn = two\n")
     r = run(rtd, "-c", str(ini), "--dry-run")
     assert r.returncode == 2
-    assert f"{ini}: line 3: law.n must be an integer" in r.stderr
+    assert f"{ini}: line 3: law.n must be a decimal integer" in r.stderr
+
+
+# the options the daemon has always had, with an argument that is valid for each
+KNOWN_OPTIONS = {
+    "--config": None, "--set": "law.M=0.01", "--backend": "sim", "--period-us": "1000", "--duration": "0.01",
+    "--priority": "80", "--cpu": "-1", "--log": "", "--mass": "0.01", "--experiment": "none",
+    "--require-rt": None, "--force-unsafe": None, "--histogram": None, "--dry-run": None, "--json": "-",
+    "--print-keys": None, "--print-config": None, "--help": None, "--version": None,
+}
+
+
+def test_help_describes_every_option(rtd: Path, root: Path, tmp_path: Path) -> None:
+    r = run(rtd, "--help")
+    assert r.returncode == 0 and r.stderr == ""
+    helped = re.findall(r"^  (?:-(\w), | {4})--([a-z][a-z-]*)(?:[ =](\S+))?", r.stdout, re.M)
+    names = {f"--{n}" for _, n, _ in helped}
+    assert set(KNOWN_OPTIONS) <= names, set(KNOWN_OPTIONS) - names
+    assert {s for s, _, _ in helped if s} >= {"c", "M", "h"}
+    # every option --help describes is one the parser accepts (with its argument)
+    ini = tmp_path / "ok.ini"
+    ini.write_text("[law]\nM = 0.01\n")
+    for short, name, arg in helped:
+        value = str(ini) if name == "config" else KNOWN_OPTIONS.get(f"--{name}", "0")
+        args = [f"--{name}"] + ([value] if arg else []) + ["--dry-run"]
+        out = run(rtd, *args)
+        assert "unknown" not in out.stderr and "needs" not in out.stderr, (args, out.stderr)
+        assert out.returncode == 0, (args, out.stderr)
+        # and a value option without its value is a one-line error naming the option
+        if arg:
+            missing = run(rtd, "--dry-run", f"--{name}")
+            assert missing.returncode == 2 and f"--{name} needs {arg}" in one_line_refusal(missing)
+    # and the options it does not describe are refused
+    for bad in ("--bogus", "--print", "-x"):
+        assert "--help lists them" in one_line_refusal(run(rtd, bad))
+    # a key option's help text is the key table's (range and default)
+    assert ("--period-us=N [daemon.period_us] loop period T; integer in [50, 100000] us; default 1000"
+            in " ".join(r.stdout.split()))
 
 
 def test_require_rt(rtd: Path) -> None:
