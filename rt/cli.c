@@ -105,7 +105,10 @@ int mw_cli_parse(int argc, char **argv, mw_rt_config *cfg, mw_cli *cli, char *ms
                 shorts[ns++] = ':';
         }
     }
-    memset(&lo[NOPTS], 0, sizeof lo[NOPTS]);
+    lo[NOPTS].name = NULL;   /* the terminating entry */
+    lo[NOPTS].has_arg = 0;
+    lo[NOPTS].flag = NULL;
+    lo[NOPTS].val = 0;
     shorts[ns] = '\0';
     seq = malloc(sizeof *seq * (size_t)(argc > 0 ? argc : 1));
     if (!seq) {

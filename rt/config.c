@@ -340,15 +340,21 @@ static void interval(char *buf, size_t len, double lo, double hi, int lo_open, i
              *unit ? " " : "", unit);
 }
 
-/* a number's range as text: "[50, 100000] us", "[0.0159155, 500) Hz" */
+/* the row's own range as text: "[50, 100000] us", "[0x81, 0x8f]" */
+static void table_range(const key_def *k, char *buf, size_t len)
+{
+    if (k->type == T_HEX)
+        snprintf(buf, len, "[0x%02lx, 0x%02lx]", (long)k->lo, (long)k->hi);
+    else
+        interval(buf, len, k->lo, k->hi, 0, 0, k->unit);
+}
+
+/* a number's range as text, the library's for a LIB_* row: "[0.0159155, 500) Hz" */
 static void range_text(const key_def *k, const mw_rt_config *cfg, char *buf, size_t len)
 {
     mw_param_error e;
     if (k->lib == LIB_NONE) {
-        if (k->type == T_HEX)
-            snprintf(buf, len, "[0x%02lx, 0x%02lx]", (long)k->lo, (long)k->hi);
-        else
-            interval(buf, len, k->lo, k->hi, 0, 0, k->unit);
+        table_range(k, buf, len);
     } else if (lib_range(k, cfg, &e) == 0) {
         interval(buf, len, e.lo, e.hi, e.lo_open, e.hi_open, k->unit);
     } else {
@@ -424,7 +430,7 @@ static int set_number(const key_def *k, char *field, const char *value, char *ms
             bad = bad || dv < k->lo || dv > k->hi;
         else
             bad = bad || iv < (long)k->lo || iv > (long)k->hi;
-        range_text(k, NULL, r, sizeof r);
+        table_range(k, r, sizeof r);
         snprintf(what, sizeof what, "a decimal %s in %s%s%s",
                  k->type == T_DOUBLE ? "number" : k->type == T_HEX ? "or 0x... hexadecimal integer" : "integer",
                  r, lz ? nz : "", lz ? " (numbers are not octal)" : "");
