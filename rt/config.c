@@ -243,7 +243,11 @@ static int decimal_double(const char *s, double *out, int *lz)
         return -1;
     errno = 0;
     *out = strtod(s, &end);
-    return *end != '\0' || errno == ERANGE || !isfinite(*out) ? -1 : 0;
+    /* overflow, or a non-zero value lost to underflow; a subnormal result is kept
+     * (the library decides whether it is in range) */
+    if (*end != '\0' || !isfinite(*out) || (errno == ERANGE && *out == 0.0 && strpbrk(s, "123456789")))
+        return -1;
+    return 0;
 }
 
 /* 0x followed by 1..8 hex digits */

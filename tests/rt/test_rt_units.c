@@ -1,9 +1,9 @@
-/* test_rt_units.c: the dependency-free parts of mwidth-rtd: CRC-16 and the
- * frame parsers (every reject reason), the configuration (number syntax,
- * library ranges, cross-field checks, the INI reader, file checks, printers)
- * and the command line, the
- * 1 us latency histogram against a sorted-sample percentile, the SPSC ring
- * (order, drops) and the safety checks against limits computed here. */
+/* test_rt_units.c: the parts of mwidth-rtd that need no device: CRC-16 and
+ * the frame parsers (every reject reason), the configuration (number syntax,
+ * ranges against the library's own checks, cross-field checks, the libinih
+ * reader, file checks, printers) and the getopt_long command line with its
+ * --help, the 1 us latency histogram against a sorted-sample percentile, the
+ * SPSC ring (order, drops) and the safety checks against limits computed here. */
 #include "check.h"
 #include "cli.h"
 #include "config.h"
@@ -125,7 +125,7 @@ static void test_config_numbers(void)
     CHECK_EQ_INT(set1(&c, "sim", "x0", "0", msg, sizeof msg), 0);
     {
         static const char *const bad[] = {"00.5", "0x1p-1", "inf", "nan", "-nan", "1e", ".", "", "1e400",
-                                          "0.5 ", "1,5", "+-1", "2"};   /* 2 m is out of [-1, 1] */
+                                          "0.5 ", "1,5", "+-1", "2", "1e-400"};   /* 2 m is out of [-1, 1] */
         size_t i;
         for (i = 0; i < sizeof bad / sizeof bad[0]; i++)
             CHECK_EQ_INT(set1(&c, "sim", "x0", bad[i], msg, sizeof msg), -1);
@@ -144,7 +144,7 @@ static void test_config_library_ranges(void)
         {"law", "f0", "500"}, {"law", "f0", "1e6"}, {"law", "M", "-1000.001"}, {"law", "M", "-1000"},
         {"law", "M", "1000"}, {"law", "M", "1000.001"}, {"law", "n", "-1"}, {"law", "n", "0"},
         {"law", "n", "8"}, {"law", "n", "9"}, {"law", "F_max", "0"}, {"law", "F_max", "1e-6"},
-        {"law", "F_max", "1e300"}, {"law", "F_max", "-1"},
+        {"law", "F_max", "1e300"}, {"law", "F_max", "-1"}, {"law", "M", "1e-310"},
         {"device", "m", "1e-5"}, {"device", "m", "1e-4"}, {"device", "m", "1e4"}, {"device", "m", "1.0001e4"},
         {"device", "b", "0"}, {"device", "b", "1e5"}, {"device", "b", "1.1e5"}, {"device", "b", "-1e-9"},
         {"device", "c", "1e4"}, {"device", "c", "2e4"}, {"device", "delta", "1e-13"},
