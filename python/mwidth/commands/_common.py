@@ -1,63 +1,229 @@
 """Options shared by the subcommands: device, environment and controller, with
-presets; JSON output. Ranges are checked by the C library and reported as
-one-line errors naming the option."""
+presets; typed, range-checked option values; JSON output.
+
+Every number an option takes is parsed by ``Num`` (finite, inside a stated
+range, with its unit), every path by ``OutPath``/``InPath``: a bad value is a
+one-line error naming the option at parse time, before any computation. The
+static ranges are the library's own (lib/device.c, lib/internal.h; a test
+holds them equal); ranges that depend on another value (f0 < 1/(2T)) are
+checked by the C library, whose message ``field must be in ...`` is turned
+into one naming the option (``option_message``)."""
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
+import re
+import stat
 import sys
 from typing import Any, Optional
 
 from ..presets import Device, Environment, device, device_names, environment, environment_names
+
+SCHEMA = "mwidth/1"
+MAX_SAMPLES = 5_000_000     # one simulated run: ~50 bytes per sample in memory
 
 
 class UsageError(Exception):
     """A bad or missing command-line value (exit status 2)."""
 
 
-def add_json(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--json", action="store_true", help="print exactly one JSON object (SI units)")
+def _fmt(v: float) -> str:
+    return "inf" if v == math.inf else "-inf" if v == -math.inf else f"{v:.6g}"
 
 
-def add_device(p: argparse.ArgumentParser, *, friction: bool = False, required: bool = False) -> None:
-    g = p.add_argument_group("device (Sec. II; or --device NAME)")
-    g.add_argument("--device", metavar="NAME", help=f"preset: {', '.join(device_names())}")
-    g.add_argument("--m", type=float, metavar="KG", help="device mass [kg] > 0")
-    g.add_argument("--b", type=float, metavar="NS_PER_M", help="device damping [N*s/m] >= 0")
+class Num:
+    """argparse ``type``: a finite number (``integer``: an integer) in the range
+    lo..hi (``lo_open``/``hi_open``: exclusive), with its unit for messages and
+    --help. The bad-input tests read lo/hi/integer to know what must fail."""
+
+    def __init__(self, lo: float = -math.inf, hi: float = math.inf, unit: str = "", *,
+                 lo_open: bool = False, hi_open: bool = False, integer: bool = False,
+                 nonzero: bool = False) -> None:
+        self.lo, self.hi, self.unit = lo, hi, unit
+        self.lo_open = lo_open or lo == -math.inf
+        self.hi_open = hi_open or hi == math.inf
+        self.integer, self.nonzero = integer, nonzero
+        self.__name__ = "integer" if integer else "number"
+
+    def range_text(self) -> str:
+        r = (f"{'(' if self.lo_open else '['}{_fmt(self.lo)}, {_fmt(self.hi)}{')' if self.hi_open else ']'}"
+             + (f" {self.unit}" if self.unit else ""))
+        return ("an integer in " if self.integer else "") + r + (", non-zero" if self.nonzero else "")
+
+    def accepts(self, v: float) -> bool:
+        if not math.isfinite(v) or (self.integer and v != int(v)) or (self.nonzero and v == 0):
+            return False
+        return ((v > self.lo) if self.lo_open else (v >= self.lo)) and \
+               ((v < self.hi) if self.hi_open else (v <= self.hi))
+
+    def __call__(self, s: str):
+        try:
+            v = int(s, 10) if self.integer else float(s)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {self.range_text()}, got {s!r}") from None
+        if not self.accepts(v):
+            raise argparse.ArgumentTypeError(f"must be in {self.range_text()}, got {s}"
+                                             if not self.integer else
+                                             f"must be {self.range_text()}, got {s}")
+        return v
+
+
+# the library's static ranges (lib/device.c, lib/internal.h, lowpass.h, stability.h)
+MASS = dict(lo=1e-4, hi=1e4, unit="kg")
+DAMP = dict(lo=0.0, hi=1e5, unit="N*s/m")
+ENV_MASS = dict(lo=0.0, hi=1e4, unit="kg")
+STIFF = dict(lo=0.0, hi=1e9, unit="N/m")
+FRIC = dict(lo=0.0, hi=1e4, unit="N")
+DELTA = dict(lo=1e-12, hi=1.0, unit="m")
+PERIOD = dict(lo=1e-6, hi=1.0, unit="s")
+ORDER_N = dict(lo=0, hi=8, integer=True)
+DELAY = dict(lo=0, hi=16, unit="samples", integer=True)
+VMASS = dict(lo=-1e3, hi=1e3, unit="kg")
+
+
+def positive(unit: str, hi: float = math.inf) -> Num:
+    return Num(0.0, hi, unit, lo_open=True)
+
+
+def nonneg(unit: str, hi: float = math.inf) -> Num:
+    return Num(0.0, hi, unit)
+
+
+class OutPath:
+    """argparse ``type``: a file to write. Its directory must exist and it must
+    not be a directory; a write that fails later (a full disk) is reported by
+    ``write_error``."""
+    __name__ = "path"
+
+    def __call__(self, s: str) -> str:
+        if s == "":
+            raise argparse.ArgumentTypeError("needs a file name, got ''")
+        d = os.path.dirname(s) or "."
+        if not os.path.isdir(d):
+            raise argparse.ArgumentTypeError(f"cannot write {s}: no such directory {d}")
+        if os.path.isdir(s):
+            raise argparse.ArgumentTypeError(f"cannot write {s}: it is a directory")
+        if not os.access(s if os.path.exists(s) else d, os.W_OK):
+            raise argparse.ArgumentTypeError(f"cannot write {s}: permission denied")
+        return s
+
+
+class InPath:
+    """argparse ``type``: a regular file to read, at most ``max_bytes`` long
+    (not a device, FIFO or directory: /dev/zero never ends, a FIFO may block)."""
+    __name__ = "path"
+
+    def __init__(self, max_bytes: int) -> None:
+        self.max_bytes = max_bytes
+
+    def __call__(self, s: str) -> str:
+        try:
+            st = os.stat(s)
+        except OSError as e:
+            raise argparse.ArgumentTypeError(f"cannot read {s}: {e.strerror}") from None
+        if not stat.S_ISREG(st.st_mode):
+            raise argparse.ArgumentTypeError(f"cannot read {s}: not a regular file "
+                                             "(a directory, device or FIFO)")
+        if st.st_size > self.max_bytes:
+            raise argparse.ArgumentTypeError(f"cannot read {s}: {st.st_size} bytes, more than the "
+                                             f"{self.max_bytes} bytes accepted")
+        return s
+
+
+def write_error(option: str, path: str, e: OSError) -> UsageError:
+    return UsageError(f"{option}: cannot write {path}: {e.strerror or e}")
+
+
+def json_help(fields: str) -> str:
+    """--json help: the object's fields and their units."""
+    return f'print exactly one JSON object {{"schema": "{SCHEMA}", {fields}}}; null: unbounded or none'
+
+
+def add_json(p: argparse.ArgumentParser, fields: str = "") -> None:
+    p.add_argument("--json", action="store_true", help=json_help(fields))
+
+
+def add_device(p: argparse.ArgumentParser, *, friction: bool = False, delta: bool = False,
+               required: bool = False) -> None:
+    g = p.add_argument_group("device (Sec. II): --device NAME, or every one of its parameters")
+    g.add_argument("--device", metavar="NAME", help=f"preset: {', '.join(device_names())}; "
+                                                    "a parameter given as well replaces the preset's")
+    g.add_argument("--m", type=Num(**MASS), metavar="KG", help="device mass [kg], 1e-4..1e4")
+    g.add_argument("--b", type=Num(**DAMP), metavar="NS_PER_M", help="device damping [N*s/m], 0..1e5")
     if friction:
-        g.add_argument("--c", type=float, metavar="N", help="Coulomb friction [N] >= 0")
-        g.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
+        g.add_argument("--c", type=Num(**FRIC), metavar="N", help="Coulomb friction [N], 0..1e4")
+    if friction or delta:
+        g.add_argument("--delta", type=Num(**DELTA), metavar="M", help="encoder resolution [m], 1e-12..1")
     p.set_defaults(_device_required=required)
 
 
+def env_value(s: str) -> Environment:
+    """An environment preset name, or ME:BE:KE in kg, N*s/m, N/m."""
+    if ":" in s:
+        parts = s.split(":")
+        if len(parts) != 3:
+            raise argparse.ArgumentTypeError(f"must be a preset ({', '.join(environment_names())}) or "
+                                             f"ME:BE:KE [kg:N*s/m:N/m], got {s!r}")
+        vals = []
+        for name, txt, rng in zip(("ME", "BE", "KE"), parts, (ENV_MASS, DAMP, STIFF)):
+            try:
+                vals.append(Num(**rng)(txt))
+            except argparse.ArgumentTypeError as e:
+                raise argparse.ArgumentTypeError(f"{name} (of ME:BE:KE) {e}") from None
+        return Environment(*vals)
+    try:
+        return environment(s)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a preset ({', '.join(environment_names())}) or "
+                                         f"ME:BE:KE [kg:N*s/m:N/m], got {s!r}") from None
+
+
+def parse_env(s: str) -> str:
+    """argparse ``type`` of --env: checked here, kept as written (it names the environment)."""
+    env_value(s)
+    return s
+
+
+parse_env.__name__ = "environment"
+
+
+def env_label(s: str) -> str:
+    return s if ":" not in s else "custom " + s
+
+
 def add_env(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("environment (eq. 1; default none, or --env NAME)")
-    g.add_argument("--env", metavar="NAME", help=f"preset: {', '.join(environment_names())}")
-    g.add_argument("--me", type=float, metavar="KG", help="environment mass [kg] >= 0")
-    g.add_argument("--be", type=float, metavar="NS_PER_M", help="environment damping [N*s/m] >= 0")
-    g.add_argument("--ke", type=float, metavar="N_PER_M", help="environment stiffness [N/m] >= 0")
+    g = p.add_argument_group("environment (eq. 1; default none)")
+    g.add_argument("--env", metavar="NAME|ME:BE:KE", type=parse_env,
+                   help=f"preset ({', '.join(environment_names())}) or ME:BE:KE [kg:N*s/m:N/m]; "
+                        "--me/--be/--ke given as well replace its values")
+    g.add_argument("--me", type=Num(**ENV_MASS), metavar="KG", help="environment mass [kg], 0..1e4")
+    g.add_argument("--be", type=Num(**DAMP), metavar="NS_PER_M", help="environment damping [N*s/m], 0..1e5")
+    g.add_argument("--ke", type=Num(**STIFF), metavar="N_PER_M", help="environment stiffness [N/m], 0..1e9")
 
 
 def add_controller(p: argparse.ArgumentParser, *, delay: bool = True,
                    T: Optional[float] = None, n: Optional[int] = None) -> None:
     g = p.add_argument_group("controller (eqs. 2-4)")
-    g.add_argument("--T", type=float, metavar="S", default=T, help="sample period [s]"
+    g.add_argument("--T", type=Num(**PERIOD), metavar="S", default=T, help="sample period [s], 1e-6..1"
                    + (f" (default {T})" if T is not None else ""))
-    g.add_argument("--n", type=int, metavar="N", default=n, help="low-pass filter order 0..8"
+    g.add_argument("--n", type=Num(**ORDER_N), metavar="N", default=n, help="low-pass filter order 0..8"
                    + (f" (default {n})" if n is not None else ""))
     c = g.add_mutually_exclusive_group()
-    c.add_argument("--f0", type=float, metavar="HZ", help="filter cut-off [Hz]")
-    c.add_argument("--w0", type=float, metavar="RAD_S", help="filter cut-off [rad/s]")
+    c.add_argument("--f0", type=positive("Hz"), metavar="HZ",
+                   help="filter cut-off [Hz], below 1/(2T)")
+    c.add_argument("--w0", type=positive("rad/s"), metavar="RAD_S",
+                   help="filter cut-off [rad/s], below pi/T")
     if delay:
-        g.add_argument("--delay", type=int, default=0, metavar="SAMPLES",
-                       help="actuator delay k >= 0 in samples (default 0)")
+        g.add_argument("--delay", type=Num(**DELAY), default=0, metavar="SAMPLES",
+                       help="actuator delay k in samples, 0..16 (default 0)")
 
 
 def need(args: argparse.Namespace, *names: str) -> None:
-    for n in names:
-        if getattr(args, n, None) is None:
-            raise UsageError(f"--{n} is required")
+    missing = [f"--{n}" for n in names if getattr(args, n, None) is None]
+    if missing:
+        raise UsageError(f"{', '.join(missing)} {'is' if len(missing) == 1 else 'are'} required")
 
 
 def cutoff_kw(args: argparse.Namespace, required: bool = True) -> dict[str, float]:
@@ -70,21 +236,39 @@ def cutoff_kw(args: argparse.Namespace, required: bool = True) -> dict[str, floa
     return {}
 
 
+def device_params(args: argparse.Namespace) -> tuple[str, ...]:
+    """The device parameters this subcommand defines (m, b and maybe c, delta)."""
+    return tuple(k for k in ("m", "b", "c", "delta") if hasattr(args, k))
+
+
+def device_name(args: argparse.Namespace, default: Optional[str] = None) -> str:
+    """The preset's name, or "custom" when any parameter is given by value."""
+    given = [k for k in device_params(args) if getattr(args, k) is not None]
+    if given:
+        return "custom"
+    return args.device or default or "custom"
+
+
 def get_device(args: argparse.Namespace, default: Optional[str] = None) -> Device:
+    """The device of --device NAME (explicit parameters replace the preset's), or of
+    every parameter given by value; ``default`` is used only when none is given.
+    A parameter is never taken from a preset the user did not name."""
+    keys = device_params(args)
+    given = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    name = args.device or (default if not given else None)
     base = None
-    name = args.device or default
     if name is not None:
         try:
             base = device(name)
         except ValueError as e:
             raise UsageError(f"--device: {e}") from None
-    vals: dict[str, Any] = {}
-    for k in ("m", "b", "c", "delta"):
-        v = getattr(args, k, None)
-        vals[k] = v if v is not None else (getattr(base, k) if base else None)
-    for k in ("m", "b"):
-        if vals[k] is None:
-            raise UsageError(f"--{k} (or --device NAME) is required")
+    else:
+        missing = [f"--{k}" for k in keys if k not in given]
+        if missing:
+            raise UsageError(f"{', '.join(missing)} {'is' if len(missing) == 1 else 'are'} required "
+                             f"with {', '.join('--' + k for k in given) or 'no --device'} "
+                             f"(or give --device NAME: {', '.join(device_names())})")
+    vals = {k: given.get(k, getattr(base, k) if base else None) for k in ("m", "b", "c", "delta")}
     d = Device(vals["m"], vals["b"], vals["c"] if vals["c"] is not None else 0.0,
                vals["delta"] if vals["delta"] is not None else 52.5e-6)
     d.to_c()   # range check in C
@@ -94,32 +278,57 @@ def get_device(args: argparse.Namespace, default: Optional[str] = None) -> Devic
 def get_env(args: argparse.Namespace) -> Environment:
     base = Environment()
     if getattr(args, "env", None):
-        try:
-            base = environment(args.env)
-        except ValueError as e:
-            raise UsageError(f"--env: {e}") from None
+        base = env_value(args.env)
     e = Environment(*(getattr(args, k) if getattr(args, k, None) is not None else getattr(base, k)
                       for k in ("me", "be", "ke")))
     e.to_c()
     return e
 
 
-def jsonable(v: Any) -> Any:
-    """inf/nan -> None (JSON null: unbounded), numpy scalars -> float."""
+# library parameter names that differ from the option that sets them
+OPTION_OF = {"F_act_max": "--F-max", "F_max": "--F-max", "M_limit": "--limit", "M_step": "--step",
+             "area": "--impulse", "f_smooth": "--smooth", "v_min": "--v-min", "t_start": "--t-start",
+             "x_max": "--x-max", "f_start": "--chirp F_START", "f_end": "--chirp F_END",
+             "amplitude": "--chirp AMPLITUDE"}
+_FIELD_MSG = re.compile(r"^(?:[\w .-]+: )*(\w+)( must .*|: .*)$")
+
+
+def option_message(msg: str, parser_options: set[str], aliases: Optional[dict[str, str]] = None) -> str:
+    """'device: m must be in [..] kg, got 0' -> '--m must be in [..] kg, got 0' when
+    the field is set by an option of this subcommand; otherwise unchanged."""
+    m = _FIELD_MSG.match(msg)
+    if not m:
+        return msg
+    field, rest = m.groups()
+    opt = (aliases or {}).get(field) or OPTION_OF.get(field) or f"--{field}"
+    if opt.split()[0] not in parser_options:
+        return msg
+    return opt + rest
+
+
+def _clean(v: Any) -> Any:
+    """JSON-ready: inf/nan -> None (JSON null: unbounded), numpy scalars -> Python,
+    -0.0 -> 0.0."""
     if isinstance(v, dict):
-        return {k: jsonable(x) for k, x in v.items()}
+        return {k: _clean(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [jsonable(x) for x in v]
+        return [_clean(x) for x in v]
     if hasattr(v, "item") and not isinstance(v, (str, bytes)):
         v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return None
+        if v == 0.0:
+            return 0.0
     return v
+
+
+jsonable = _clean
 
 
 def emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
     if args.json:
-        json.dump(jsonable(obj), sys.stdout)
+        json.dump({"schema": SCHEMA, **_clean(obj)}, sys.stdout)
         sys.stdout.write("\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")

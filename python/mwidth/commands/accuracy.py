@@ -5,7 +5,7 @@ import argparse
 import math
 
 from ..accuracy import closed_loop_impedance
-from ._common import add_controller, add_device, add_env, add_json, emit, need
+from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, need, positive
 from .bounds import loop_kwargs
 
 ORDER = 40
@@ -20,9 +20,9 @@ def register(sub) -> None:
     add_controller(p)
     p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
                    help="loop model: continuous (eq. 40, as Sec. VI; default) or discrete (sampled law + ZOH)")
-    p.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg]")
-    p.add_argument("--freq", type=float, metavar="HZ", help="operator frequency [Hz] > 0")
-    add_json(p)
+    p.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
+    p.add_argument("--freq", type=positive("Hz", 1e6), metavar="HZ", help="operator frequency [Hz], (0, 1e6]")
+    add_json(p, '"effective_mass" [kg], "effective_damping" [N*s/m], "model"')
     p.set_defaults(func=run)
 
 

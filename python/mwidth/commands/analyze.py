@@ -16,9 +16,11 @@ from ..accuracy import closed_loop_impedance
 from ..limitcycle import limit_cycle
 from ..norm import l1_norm, noise_free_mass
 from ..passivity import passivity_bounds
+from ..figures import PlottingUnavailable, require_matplotlib
 from ..presets import environment, environment_names
 from ..stability import stability_bounds
-from ._common import add_controller, add_device, add_json, cutoff_kw, emit, get_device
+from ._common import (VMASS, Num, OutPath, add_controller, add_device, add_json, cutoff_kw, device_name,
+                      emit, env_label, env_value, get_device, parse_env, positive, write_error)
 
 ORDER = 10
 DEFAULT_DEVICE = "phantom-l2"
@@ -31,23 +33,32 @@ def register(sub) -> None:
                                    "stable range per environment (eq. 21), noise-free limit (eq. 37), "
                                    "accuracy (eq. 40), and a PNG of the design region.")
     add_device(p, friction=True)
+    p.add_argument("--env", type=parse_env, action="append", metavar="NAME|ME:BE:KE",
+                   help=f"environment the robot touches (eq. 1): a preset ({', '.join(environment_names())}) "
+                        "or ME:BE:KE [kg:N*s/m:N/m]; repeatable (default: every preset)")
     add_controller(p, T=1e-3, n=2)
-    p.add_argument("--M", type=float, action="append", metavar="KG",
+    p.add_argument("--M", type=Num(**VMASS), action="append", metavar="KG",
                    help="virtual mass(es) [kg] for the accuracy and limit-cycle rows "
-                        "(repeatable; default +4m and -0.5m, Figs. 12-13)")
-    p.add_argument("--accuracy-freq", type=float, default=5.0, metavar="HZ",
+                        "(repeatable; default 4 × m and -0.5 × m, Figs. 12-13)")
+    p.add_argument("--accuracy-freq", type=positive("Hz", 1e6), default=5.0, metavar="HZ",
                    help="operator frequency [Hz] of the accuracy criterion of the design region (default 5)")
-    p.add_argument("--tolerance", type=float, default=0.1,
-                   help="accurate: |E_M/(m+M) - 1| <= tolerance and E_D >= 0 (default 0.1)")
-    p.add_argument("--png", metavar="FILE",
-                   help="design-region PNG (default mwidth-design.png; with --json only when given)")
+    p.add_argument("--tolerance", type=Num(0.0, 1.0, lo_open=True), default=0.1,
+                   help="accurate: |E_M/(m+M) - 1| <= tolerance and E_D >= 0, in (0, 1] (default 0.1)")
+    p.add_argument("--png", metavar="FILE", type=OutPath(),
+                   help="design-region PNG (default mwidth-design.png; with --json only when given; "
+                        "needs mwidth[plot])")
     p.add_argument("--no-png", action="store_true", help="do not write the PNG")
-    add_json(p)
+    add_json(p, '"device": {"name", "preset", "m" [kg], "b" [N*s/m], "c" [N], "delta" [m]}, '
+                '"controller": {"T" [s], "n", "f0" [Hz], "delay" [samples]}, "l1_norm" [1/s^2], '
+                '"noise_free_M_max" [kg], "noise_free_table": [{"n", "f0" [Hz], "M_max" [kg]}], '
+                '"passivity": {"M_min", "M_max", "m_width" [kg]}, "stability": [{"environment", '
+                '"me" [kg], "be" [N*s/m], "ke" [N/m], "M_min", "M_max" [kg], "omega_star_pos", '
+                '"omega_star_neg" [rad/s], "model"}], "stability_continuous_uncoupled", '
+                '"stable_all_environments", "stable_and_noise_free": {"M_min", "M_max" [kg]}, '
+                '"accuracy": [{"M" [kg], "frequency_hz" [Hz], "effective_mass" [kg], '
+                '"effective_damping" [N*s/m]}], "accuracy_model", "limit_cycle": [{"M" [kg], '
+                '"limit_cycle", "frequency_hz" [Hz], "amplitude_m" [m], ...}], "design_png" (path or null)')
     p.set_defaults(func=run)
-
-
-def _bounds_dict(r) -> dict[str, Any]:
-    return r.as_dict()
 
 
 def accurate(M: np.ndarray, *, f: float, tol: float, m: float, b: float, T: float, n: int,
@@ -81,16 +92,18 @@ def accuracy_edge(M_in: float, M_out: float, iters: int = 24, **kw) -> float:
 
 
 def design_region(dev, *, T: float, n: int, delay: int, f_acc: float, tol: float,
-                  f0_grid: Optional[np.ndarray] = None, n_f0: int = 240) -> dict[str, Any]:
+                  f0_grid: Optional[np.ndarray] = None, n_f0: int = 240,
+                  envs: Optional[list] = None) -> dict[str, Any]:
     """Boundary curves of the design region in the (f0 [Hz], M [kg]) plane, per cut-off
     of a log grid (2 Hz .. min(200 Hz, 0.45/T)): ``stable_lo``/``stable_hi`` =
     max M_min / min M_max over every preset environment (eq. 21), ``noise_free`` = the
     eq. 37 bound |M| <= M_q, and ``acc_lo``/``acc_hi`` the accuracy edges (eq. 40,
     accurate() at f_acc) by bisection in M from M = 0 out to the plot window
     [``M_lo``, ``M_hi``] = [-min(2m, |M_min|max), min(20m, M_max max)]; the accurate
-    set is taken as the interval around M = 0 (nan where M = 0 itself is not accurate)."""
+    set is taken as the interval around M = 0 (nan where M = 0 itself is not accurate).
+    ``envs``: the environments (default every preset)."""
     f0s = np.geomspace(2.0, min(200.0, 0.45 / T), n_f0) if f0_grid is None else np.asarray(f0_grid, float)
-    envs = [environment(en) for en in environment_names()]
+    envs = envs if envs is not None else [environment(en) for en in environment_names()]
     lo_s, hi_s, nq = np.empty(len(f0s)), np.empty(len(f0s)), np.empty(len(f0s))
     for i, f0 in enumerate(f0s):
         lo, hi = -np.inf, np.inf
@@ -124,13 +137,14 @@ def region_bands(reg: dict[str, Any]) -> dict[str, tuple[np.ndarray, np.ndarray]
     return {"stable": (lo, hi), "noise_free": (nlo, nhi), "accurate": (alo, ahi)}
 
 
-def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) -> None:
+def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str,
+                env_text: str = "every preset environment") -> None:
     from ..figures import pyplot
     plt = pyplot()
     f0 = reg["f0"]
     bands = region_bands(reg)
     fig, ax = plt.subplots(figsize=(7.5, 5))
-    styles = {"stable": ("#cde", 0.8, "stable, every preset environment (eq. 21)"),
+    styles = {"stable": ("#cde", 0.8, f"stable, {env_text} (eq. 21)"),
               "noise_free": ("#9c9", 0.8, "and noise-free (eq. 37)"),
               "accurate": ("#3a3", 0.9, "and accurate (eq. 40)")}
     for key, (color, alpha, label) in styles.items():
@@ -142,6 +156,8 @@ def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) 
     ax.plot(f0, np.clip(reg["stable_hi"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
     ax.plot(f0, np.clip(reg["stable_lo"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
     ax.axvline(f0_sel, color="k", ls=":", lw=1)
+    ax.annotate(f"f0 = {f0_sel:g} Hz (this report)", xy=(f0_sel, 0.5), xycoords=("data", "axes fraction"),
+                xytext=(4, 0), textcoords="offset points", rotation=90, va="center", fontsize=8)
     ax.axhline(0, color="k", lw=0.5)
     ax.legend(fontsize=8, loc="upper right")
     ax.set_xscale("log")
@@ -151,7 +167,7 @@ def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) 
     ax.set_xlim(f0[0], f0[-1])
     ax.set_ylim(reg["M_lo"] / dev.m, reg["M_hi"] / dev.m)
     ax.set_xlabel("filter cut-off f0 [Hz]")
-    ax.set_ylabel("virtual mass M / m (linear in |M| < 0.1 m, log beyond)")
+    ax.set_ylabel("virtual mass M / m (linear in |M| < 0.1 × m, log beyond)")
     ax.set_title(title, fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
@@ -159,84 +175,110 @@ def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str) 
     plt.close(fig)
 
 
+def environments(args: argparse.Namespace) -> list[tuple[str, Any]]:
+    """(label, Environment) of each --env, or of every preset."""
+    if args.env:
+        return [(env_label(e), env_value(e)) for e in args.env]
+    return [(en, environment(en)) for en in environment_names()]
+
+
 def report(args: argparse.Namespace) -> tuple[dict, str]:
     dev = get_device(args, default=DEFAULT_DEVICE)
+    name = device_name(args, DEFAULT_DEVICE)
+    preset = args.device or (DEFAULT_DEVICE if name != "custom" else None)
     kw = cutoff_kw(args, required=False) or {"f0": 25.0}
     f0 = kw.get("f0", (kw.get("w0") or 0.0) / (2 * math.pi))
     T, n, delay = args.T, args.n, args.delay
     loop = dict(T=T, n=n, delay=delay, **kw)
     l1 = l1_norm(T, n=n, **kw)
     Mq = noise_free_mass(dev.c, dev.delta, T, n=n, **kw)
-    table = {nn: {f: noise_free_mass(dev.c, dev.delta, T, f0=f, n=nn) for f in (5.0, 15.0, 30.0, 50.0)}
-             for nn in (1, 2, 3, 4)}
+    table = [{"n": nn, "f0": f, "M_max": noise_free_mass(dev.c, dev.delta, T, f0=f, n=nn)}
+             for nn in (1, 2, 3, 4) for f in (5.0, 15.0, 30.0, 50.0)]
     pas = passivity_bounds(b=dev.b, T=T, n=n, **kw)
-    stab = {}
-    for en in environment_names():
-        e = environment(en)
-        stab[en] = stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, **loop)
+    envs = environments(args)
+    stab = [(en, e, stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, **loop)) for en, e in envs]
     cont = stability_bounds(m=dev.m, b=dev.b, model="continuous", **loop)
     Ms = args.M or [4 * dev.m, -0.5 * dev.m]
-    acc, lcs = {}, {}
+    acc, lcs = [], []
     for M in Ms:
         w = 2 * np.pi * np.array(ACCURACY_FREQS)
         Z = closed_loop_impedance(w, M=M, m=dev.m, b=dev.b, **loop)
-        acc[f"{M:g}"] = {f"{f:g}": {"effective_mass": float(z.imag / ww), "effective_damping": float(z.real)}
-                         for f, ww, z in zip(ACCURACY_FREQS, w, Z)}
-        lcs[f"{M:g}"] = limit_cycle(M=M, delta=dev.delta, m=dev.m, b=dev.b, **loop).as_dict()
-    lo = max(r.M_min for r in stab.values())
-    hi = min(r.M_max for r in stab.values())
+        acc += [{"M": M, "frequency_hz": f, "effective_mass": float(z.imag / ww), "effective_damping": float(z.real)}
+                for f, ww, z in zip(ACCURACY_FREQS, w, Z)]
+        lcs.append({"M": M, **limit_cycle(M=M, delta=dev.delta, m=dev.m, b=dev.b, **loop).as_dict()})
+    lo = max(r.M_min for _, _, r in stab)
+    hi = min(r.M_max for _, _, r in stab)
     safe = (max(lo, -Mq), min(hi, Mq))
-    out = {"device": {"name": args.device or DEFAULT_DEVICE, "m": dev.m, "b": dev.b, "c": dev.c,
-                      "delta": dev.delta},
+    out = {"device": {"name": name, "preset": preset, "m": dev.m, "b": dev.b, "c": dev.c, "delta": dev.delta},
            "controller": {"T": T, "n": n, "f0": f0, "delay": delay},
            "l1_norm": l1, "noise_free_M_max": Mq,
-           "noise_free_table": {str(k): {str(f): v for f, v in row.items()} for k, row in table.items()},
+           "noise_free_table": table,
            "passivity": pas.as_dict(),
-           "stability": {en: _bounds_dict(r) for en, r in stab.items()},
-           "stability_continuous_uncoupled": _bounds_dict(cont),
+           "stability": [{"environment": en, "me": e.me, "be": e.be, "ke": e.ke, **r.as_dict()}
+                         for en, e, r in stab],
+           "stability_continuous_uncoupled": cont.as_dict(),
            "stable_all_environments": {"M_min": lo, "M_max": hi},
            "stable_and_noise_free": {"M_min": safe[0], "M_max": safe[1]},
            "accuracy": acc, "accuracy_model": "continuous",
            "limit_cycle": lcs, "design_png": None}
-    lines = [f"Device {out['device']['name']}: m = {dev.m:g} kg, b = {dev.b:g} N*s/m, "
+    label = name if preset is None or name == preset else f"{name} (from {preset})"
+    lines = [f"Device {label}: m = {dev.m:g} kg, b = {dev.b:g} N*s/m, "
              f"c = {dev.c:g} N, delta = {dev.delta * 1e6:g} um",
              f"Controller: T = {T * 1e3:g} ms, n = {n}, f0 = {f0:g} Hz, delay = {delay} samples",
              "",
              f"Passive (eq. 11): {pas.M_min * 1e3:.3f} g < M < {pas.M_max * 1e3:.3f} g, "
              f"M-Width {pas.m_width * 1e3:.3f} g",
              "Stable (eq. 21, discrete model) per environment:"]
-    for en, r in stab.items():
-        lines.append(f"  {en:7s} {r.M_min:9.4f} kg < M < {r.M_max:9.4f} kg   "
-                     f"({r.M_min / dev.m:7.3f} m .. {r.M_max / dev.m:7.3f} m)")
+    width = max(7, *(len(en) for en, _, _ in stab))
+    for en, _, r in stab:
+        lines.append(f"  {en:{width}s} {r.M_min:9.4f} kg < M < {r.M_max:9.4f} kg   "
+                     f"({r.M_min / dev.m:7.3f} × m .. {r.M_max / dev.m:7.3f} × m)")
+    every = "every environment" if len(stab) > 1 else "the environment"
     lines += [f"  (continuous model, uncoupled: {cont.M_min:.4f} kg < M < {cont.M_max:.4f} kg)",
               f"Quantization noise (eq. 37): ||D H^n||_1 = {l1:.4g} 1/s^2 -> noise-free |M| <= "
-              f"{Mq * 1e3:.1f} g ({Mq / dev.m:.2f} m)",
-              f"Stable in every environment and noise-free: {safe[0] * 1e3:.1f} g < M < {safe[1] * 1e3:.1f} g",
+              f"{Mq * 1e3:.1f} g ({Mq / dev.m:.2f} × m)",
+              f"Stable in {every} and noise-free: {safe[0] * 1e3:.1f} g < M < {safe[1] * 1e3:.1f} g",
               "  noise-free |M| [g] by filter order and cut-off:",
               "     n " + "".join(f"{f:>9g} Hz" for f in (5.0, 15.0, 30.0, 50.0))]
-    for k, row in table.items():
-        lines.append(f"     {k} " + "".join(f"{v * 1e3:12.1f}" for v in row.values()))
+    for nn in (1, 2, 3, 4):
+        lines.append(f"     {nn} " + "".join(f"{r['M_max'] * 1e3:12.1f}" for r in table if r["n"] == nn))
     lines.append("Accuracy (eq. 40, continuous model): effective mass [kg] / damping [N*s/m]")
-    for M, rows in acc.items():
-        cells = "  ".join(f"{f} Hz: {v['effective_mass']:.4f}/{v['effective_damping']:.3f}" for f, v in rows.items())
-        lc = lcs[M]
+    for M, lc in zip(Ms, lcs):
+        cells = "  ".join(f"{r['frequency_hz']:g} Hz: {r['effective_mass']:.4f}/{r['effective_damping']:.3f}"
+                          for r in acc if r["M"] == M)
         lcs_txt = (f"limit cycle {lc['frequency_hz']:.1f} Hz, {lc['amplitude_m'] * 1e6:.2f} um"
                    if lc["limit_cycle"] else "no stable limit cycle")
-        lines.append(f"  M = {float(M):+.4f} kg (ideal {dev.m + float(M):.4f}): {cells}  [{lcs_txt}]")
+        lines.append(f"  M = {M:+.4f} kg (ideal {dev.m + M:.4f}): {cells}  [{lcs_txt}]")
     return out, "\n".join(lines)
 
 
 def run(args: argparse.Namespace) -> int:
-    out, text = report(args)
     path = None if args.no_png or (args.json and not args.png) else (args.png or "mwidth-design.png")
+    note = None
+    if path:
+        try:
+            require_matplotlib()
+        except PlottingUnavailable as e:
+            if args.png:            # asked for explicitly: refuse before computing
+                raise
+            path, note = None, f"Design region not drawn: {e}"
+    out, text = report(args)
     if path:
         dev = get_device(args, default=DEFAULT_DEVICE)
+        envs = environments(args)
         reg = design_region(dev, T=args.T, n=args.n, delay=args.delay, f_acc=args.accuracy_freq,
-                            tol=args.tolerance)
-        plot_design(reg, path, dev, out["controller"]["f0"],
-                    f"Design region, {out['device']['name']}, n = {args.n}, T = {args.T * 1e3:g} ms: accurate = "
-                    f"|E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at {args.accuracy_freq:g} Hz")
+                            tol=args.tolerance, envs=[e for _, e in envs])
+        env_text = "every preset environment" if not args.env else ", ".join(en for en, _ in envs)
+        try:
+            plot_design(reg, path, dev, out["controller"]["f0"],
+                        f"Design region, {out['device']['name']}, n = {args.n}, T = {args.T * 1e3:g} ms: "
+                        f"accurate = |E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at "
+                        f"{args.accuracy_freq:g} Hz", env_text=env_text)
+        except OSError as e:
+            raise write_error("--png", path, e) from None
         out["design_png"] = path
-        text += f"\nDesign region (stable in every preset environment, noise-free, accurate): {path}"
+        text += f"\nDesign region (stable in {env_text}, noise-free, accurate): {path}"
+    if note:
+        text += "\n" + note
     emit(args, out, text)
     return 0

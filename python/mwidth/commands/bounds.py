@@ -32,7 +32,7 @@ def register(sub) -> None:
     add_env(p)
     add_controller(p)
     add_model(p)
-    add_json(p)
+    add_json(p, '"M_min", "M_max" [kg], "omega_star_pos", "omega_star_neg" [rad/s], "model"')
     p.set_defaults(func=run)
 
 

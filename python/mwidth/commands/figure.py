@@ -4,22 +4,28 @@ from __future__ import annotations
 import argparse
 
 from .. import figures
-from ._common import add_json, emit
+from ._common import OutPath, add_json, emit, write_error
 
 ORDER = 90
 
 
 def register(sub) -> None:
-    p = sub.add_parser("figure", help="regenerate a figure of the paper as PNG",
-                       description="Regenerate a figure of the M-Width paper from the library.")
-    p.add_argument("number", help="figure id: " + ", ".join(sorted(figures.available(), key=figures._key)))
-    p.add_argument("--out", metavar="FILE", help="PNG path (default fig<N>.png)")
-    add_json(p)
+    ids = sorted(figures.available(), key=figures._key)
+    p = sub.add_parser("figure", help="regenerate a figure of the paper as PNG (needs mwidth[plot])",
+                       description="Regenerate a figure of the M-Width paper from the library "
+                                   "(matplotlib: install mwidth[plot]).")
+    p.add_argument("number", choices=ids, metavar="N", help="figure id: " + ", ".join(ids))
+    p.add_argument("--out", metavar="FILE", type=OutPath(), help="PNG path (default fig<N>.png)")
+    add_json(p, '"figure", "path"')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    figures.require_matplotlib()
     out = args.out or f"fig{args.number}.png"
-    figures.render(args.number, out)
+    try:
+        figures.render(args.number, out)
+    except OSError as e:
+        raise write_error("--out", out, e) from None
     emit(args, {"figure": args.number, "path": out}, f"wrote {out}")
     return 0

@@ -5,9 +5,10 @@ from __future__ import annotations
 import argparse
 
 from ..identify import identify_csv
-from ._common import UsageError, add_json, emit
+from ._common import InPath, UsageError, add_json, emit, nonneg
 
 ORDER = 45
+MAX_CSV_BYTES = 256 << 20   # 256 MiB: about 40 min of a 1 kHz log; the whole file is held in memory
 
 
 def register(sub) -> None:
@@ -16,14 +17,15 @@ def register(sub) -> None:
                                    "squares (l2, eq. 42) or least absolute values (l1, eq. 43). The CSV "
                                    "has a header naming t, x and F_e (as `mwidth simulate --csv` writes) "
                                    "or the columns t, F_e, x.")
-    p.add_argument("file", metavar="FILE.csv")
+    p.add_argument("file", metavar="FILE.csv", type=InPath(MAX_CSV_BYTES),
+                   help=f"a regular file of at most {MAX_CSV_BYTES >> 20} MiB")
     p.add_argument("--objective", choices=("l2", "l1"), default="l2", help="l2 (default) or l1")
     p.add_argument("--no-friction", action="store_true", help="fit eq. (41) only: m and b")
-    p.add_argument("--smooth", type=float, default=20.0, metavar="HZ",
+    p.add_argument("--smooth", type=nonneg("Hz"), default=20.0, metavar="HZ",
                    help="zero-phase low-pass cut-off before differentiating [Hz] (0: none; default 20)")
-    p.add_argument("--v-min", dest="v_min", type=float, metavar="M_S",
+    p.add_argument("--v-min", dest="v_min", type=nonneg("m/s"), metavar="M_S",
                    help="ignore samples slower than this [m/s] (default 5 %% of the rms velocity)")
-    add_json(p)
+    add_json(p, '"m" [kg], "b" [N*s/m], "c" [N]')
     p.set_defaults(func=run)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from ..limitcycle import limit_cycle
-from ._common import add_controller, add_device, add_env, add_json, emit, need
+from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, get_device, need
 from .bounds import loop_kwargs
 
 ORDER = 35
@@ -15,22 +15,26 @@ def register(sub) -> None:
                        description="Whether the quantizer's describing function (eq. 26) predicts a "
                                    "limit cycle Lbar(jw) M N(A) = -1 (eq. 27) for virtual mass M, and "
                                    "its frequency and amplitude (no Coulomb friction, as in eq. 27); every "
-                                   "intersection (also on A > 1, where N(A) exceeds 1) with Loeb's verdict.")
-    add_device(p)
+                                   "intersection (also on A > 1, where N(A) exceeds 1) with Loeb's verdict. "
+                                   "The encoder resolution --delta is the device's.")
+    add_device(p, delta=True)
     add_env(p)
     add_controller(p)
     p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
                    help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (the sampled "
                         "loop, eq. 22: quantizer before the law; closest to the simulated cycles)")
-    p.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg]")
-    p.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
-    add_json(p)
+    p.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
+    add_json(p, '"limit_cycle" (bool), "frequency_hz" [Hz], "amplitude_m" [m], "model", "intersections": '
+                '[{"A" [quantization intervals], "amplitude_m" [m], "frequency_hz" [Hz], "M_i" [kg], '
+                '"stable" (bool)}]')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    need(args, "M", "delta")
-    r = limit_cycle(M=args.M, delta=args.delta, model=args.model, **loop_kwargs(args))
+    need(args, "M")
+    kw = loop_kwargs(args)
+    delta = get_device(args).delta
+    r = limit_cycle(M=args.M, delta=delta, model=args.model, **kw)
     if r.limit_cycle:
         text = (f"limit cycle predicted ({r.model} model): {r.frequency_hz:.6g} Hz, amplitude "
                 f"{r.amplitude_m:.6g} m ({r.A:.4g} quantization intervals)")

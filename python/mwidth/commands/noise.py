@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from ..norm import l1_norm, noise_free_mass
-from ._common import add_controller, add_json, cutoff_kw, emit, need
+from ._common import DELTA, FRIC, Num, add_controller, add_json, cutoff_kw, emit, need
 
 ORDER = 30
 
@@ -13,10 +13,10 @@ def register(sub) -> None:
     p = sub.add_parser("noise", help="noise-free virtual mass bound, eq. (37)",
                        description="|M| <= 2c / (delta ||D H^n||_1): the largest virtual mass whose "
                                    "quantization noise energy Coulomb friction c dissipates (eq. 37).")
-    p.add_argument("--c", type=float, metavar="N", help="Coulomb friction [N] >= 0")
-    p.add_argument("--delta", type=float, metavar="M", help="encoder resolution [m] > 0")
+    p.add_argument("--c", type=Num(**FRIC), metavar="N", help="Coulomb friction [N], 0..1e4")
+    p.add_argument("--delta", type=Num(**DELTA), metavar="M", help="encoder resolution [m], 1e-12..1")
     add_controller(p, delay=False)
-    add_json(p)
+    add_json(p, '"l1_norm" [1/s^2], "M_max" [kg]')
     p.set_defaults(func=run)
 
 

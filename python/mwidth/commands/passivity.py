@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from ..passivity import passivity_bounds
-from ._common import add_controller, add_json, cutoff_kw, emit, need
+from ._common import add_controller, add_json, cutoff_kw, emit, need, nonneg
 
 ORDER = 25
 
@@ -14,9 +14,9 @@ def register(sub) -> None:
                        description="Passive range of virtual mass of the uncoupled robot with damping b "
                                    "(Colgate & Schenkel's condition, eq. 11; n = 0: eqs. 12-13) and the "
                                    "M-Width M_max - M_min.")
-    p.add_argument("--b", type=float, metavar="NS_PER_M", help="device damping [N*s/m] >= 0")
+    p.add_argument("--b", type=nonneg("N*s/m"), metavar="NS_PER_M", help="device damping [N*s/m] >= 0")
     add_controller(p, delay=False)
-    add_json(p)
+    add_json(p, '"M_min", "M_max", "m_width" [kg]')
     p.set_defaults(func=run)
 
 

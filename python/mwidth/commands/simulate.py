@@ -3,44 +3,77 @@ Fig. 1(b) with the library's force law (simulate.h)."""
 from __future__ import annotations
 
 import argparse
+import math
 
 import numpy as np
 
 from ..experiments import classify
 from ..sim import Chirp, Impulse, simulate
-from ._common import (UsageError, add_controller, add_device, add_env, add_json, cutoff_kw, emit,
-                      get_device, get_env)
+from ._common import (MAX_SAMPLES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_env,
+                      add_json, cutoff_kw, emit, get_device, get_env, nonneg, positive, write_error)
 
 ORDER = 40
 DEFAULT_DEVICE = "phantom-l2"
+DEFAULT_DURATION = 2.0      # s, without --chirp
+CHIRP_FIELDS = (("F_START", positive("Hz")), ("F_END", positive("Hz")),
+                ("DURATION", positive("s")), ("AMPLITUDE", nonneg("N")))
+
+
+class ChirpAction(argparse.Action):
+    """--chirp F_START F_END DURATION AMPLITUDE, each checked against its own range."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        out = []
+        for (name, typ), v in zip(CHIRP_FIELDS, values):
+            try:
+                out.append(typ(v))
+            except argparse.ArgumentTypeError as e:
+                parser.error(f"argument {option_string} {name}: {e}")
+        setattr(namespace, self.dest, out)
+
+
+def check_samples(duration: float, T: float, what: str = "the run") -> int:
+    """Samples of a run of ``duration`` [s] at period T [s], at most MAX_SAMPLES."""
+    N = duration / T
+    if not N <= MAX_SAMPLES:
+        raise UsageError(f"--duration / --T must be at most {MAX_SAMPLES} samples, got {N:.4g} "
+                         f"({what}: {duration:g} s at T = {T:g} s)")
+    return int(round(N))
 
 
 def register(sub) -> None:
     p = sub.add_parser("simulate", help="simulate the closed loop (plant, quantizer, law, delay)",
                        description="Closed-loop run of the hybrid model: exact plant with Coulomb "
                                    "friction, encoder quantization, the force law of eq. (4), delay "
-                                   "and actuator limit, driven by an impulse, a chirp or nothing.")
+                                   "and actuator limit, driven by an impulse, a chirp or nothing. "
+                                   f"Device: --device NAME or all of --m --b --c --delta "
+                                   f"(default {DEFAULT_DEVICE}). A run holds at most {MAX_SAMPLES} samples.")
     add_device(p, friction=True)
     add_env(p)
     add_controller(p, T=1e-3, n=2)
     g = p.add_argument_group("rendering and run")
-    g.add_argument("--M", type=float, metavar="KG", help="virtual mass [kg] (either sign)")
-    g.add_argument("--F-max", dest="F_max", type=float, default=10.0, metavar="N",
-                   help="law and actuator force limit [N] (default 10)")
+    g.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
+    g.add_argument("--F-max", dest="F_max", type=positive("N"), default=10.0, metavar="N",
+                   help="law and actuator force limit [N] > 0 (default 10)")
     g.add_argument("--no-quantize", action="store_true",
                    help="the law reads the true position (the linear hybrid model)")
-    g.add_argument("--duration", type=float, default=2.0, metavar="S", help="simulated time [s] (default 2)")
-    g.add_argument("--x-max", dest="x_max", type=float, default=0.0, metavar="M",
-                   help="divergence bound on |x| [m] (default 1)")
+    g.add_argument("--duration", type=positive("s"), metavar="S",
+                   help=f"simulated time [s] (default {DEFAULT_DURATION:g}, with --chirp: to the chirp's end)")
+    g.add_argument("--x-max", dest="x_max", type=nonneg("m"), default=0.0, metavar="M",
+                   help="divergence bound on |x| [m] (0: 1 m, the default)")
     e = p.add_argument_group("excitation (external force)")
-    e.add_argument("--impulse", type=float, metavar="N_S", help="impulse area [N*s]")
-    e.add_argument("--width", type=float, metavar="S", help="impulse width [s] >= T (default 2 T)")
-    e.add_argument("--t-start", dest="t_start", type=float, default=0.01, metavar="S",
+    e.add_argument("--impulse", type=Num(unit="N*s"), metavar="N_S", help="impulse area [N*s]")
+    e.add_argument("--width", type=positive("s"), metavar="S", help="impulse width [s] >= T (default 2 T)")
+    e.add_argument("--t-start", dest="t_start", type=nonneg("s"), default=0.01, metavar="S",
                    help="excitation start [s] (default 0.01)")
-    e.add_argument("--chirp", nargs=4, type=float, metavar=("F_START", "F_END", "DURATION", "AMPLITUDE"),
-                   help="linear chirp: Hz, Hz, s, N")
-    p.add_argument("--csv", metavar="FILE", help="write every sample: t,x,x_q,v,F_a,F_e,flags")
-    add_json(p)
+    e.add_argument("--chirp", nargs=4, action=ChirpAction,
+                   metavar=("F_START", "F_END", "DURATION", "AMPLITUDE"),
+                   help="linear chirp: Hz, Hz (both below 1/(2T)), s, N")
+    p.add_argument("--csv", metavar="FILE", type=OutPath(),
+                   help="write every sample: t [s], x, x_q [m], v [m/s], F_a, F_e [N], flags")
+    add_json(p, '"samples", "diverged_at" (sample or null), "x_abs_max" [m], "F_a_abs_max" [N], '
+                '"saturated_samples", "stuck_fraction", "x_final" [m], "csv", "response": {"class", '
+                '"reversals", "freq_hz" [Hz], "amp_m" [m]} or null')
     p.set_defaults(func=run)
 
 
@@ -52,25 +85,38 @@ def run(args: argparse.Namespace) -> int:
     dev = get_device(args, default=DEFAULT_DEVICE)
     env = get_env(args)
     kw = cutoff_kw(args, required=False) or ({"f0": 25.0} if args.n else {})
-    exc = None
+    exc, end = None, None
     if args.impulse is not None:
         exc = Impulse(args.impulse, args.width if args.width is not None else 2 * args.T, args.t_start)
+        end, what = exc.t_start + exc.width, "--t-start + --width"
     elif args.chirp is not None:
         exc = Chirp(*args.chirp, t_start=args.t_start)
+        end, what = exc.t_start + exc.duration, "--t-start + the chirp's DURATION"
+    duration = args.duration
+    if duration is None:
+        duration = max(DEFAULT_DURATION, end) if args.chirp is not None else DEFAULT_DURATION
+    if end is not None and not math.isfinite(end):
+        raise UsageError(f"{what} must be finite, got {end:g} s")
+    if end is not None and end > duration * (1 + 1e-12):
+        raise UsageError(f"--duration {duration:g} s ends before the excitation does ({what} = {end:g} s)")
+    check_samples(duration, args.T)
     r = simulate(m=dev.m, b=dev.b, c=dev.c, delta=dev.delta, me=env.me, be=env.be, ke=env.ke,
                  M=args.M, n=args.n, T=args.T, F_max=args.F_max, delay=args.delay,
                  quantize=not args.no_quantize, excitation=exc, x_max=args.x_max,
-                 duration=args.duration, **kw)
+                 duration=duration, **kw)
     if args.csv:
         cols = np.column_stack([r.t, r.x, r.xq, r.v, r.F_a, r.F_e, r.flags.astype(float)])
-        np.savetxt(args.csv, cols, delimiter=",", header="t,x,x_q,v,F_a,F_e,flags", comments="",
-                   fmt=["%.9g", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g", "%d"])
+        try:
+            np.savetxt(args.csv, cols, delimiter=",", header="t,x,x_q,v,F_a,F_e,flags", comments="",
+                       fmt=["%.9g", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g", "%d"])
+        except OSError as e:
+            raise write_error("--csv", args.csv, e) from None
     n = int(r.t.size)
     out = {"samples": n, "diverged_at": r.diverged_at,
            "x_abs_max": float(np.abs(r.x).max()), "F_a_abs_max": float(np.abs(r.F_a).max()),
            "saturated_samples": int(r.saturated.sum()), "stuck_fraction": float(r.stuck.mean()),
            "x_final": float(r.x[-1]), "csv": args.csv, "response": None}
-    if isinstance(exc, Impulse) and args.duration >= exc.t_start + exc.width + 1.0:
+    if isinstance(exc, Impulse) and duration >= exc.t_start + exc.width + 1.0:
         resp = classify(r, impulse_end=exc.t_start + exc.width,     # sweep.h detectors, 0.5 s windows
                         quantum=0.0 if args.no_quantize else dev.delta)
         out["response"] = {"class": resp.cls, "reversals": resp.reversals, "freq_hz": resp.freq_hz,

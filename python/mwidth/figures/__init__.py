@@ -29,8 +29,23 @@ def _key(s: str) -> tuple:
     return (int(head) if head.isdigit() else 999, s)
 
 
+class PlottingUnavailable(RuntimeError):
+    """matplotlib is not installed (it is the optional extra mwidth[plot])."""
+
+
+def require_matplotlib() -> None:
+    """PlottingUnavailable unless matplotlib can be imported: plotting is optional,
+    and only plotting imports it."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise PlottingUnavailable("plotting needs matplotlib: install mwidth[plot] "
+                                  "(pip install 'mwidth[plot]')") from None
+
+
 def pyplot():
     """matplotlib with a file-only backend (no display needed)."""
+    require_matplotlib()
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
