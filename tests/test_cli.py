@@ -23,7 +23,7 @@ def test_noise_json_contract() -> None:
     r = cli("noise", "--c", "0.11", "--delta", "52.5e-6", "--T", "1e-3", "--n", "2", "--f0", "30", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert set(out) == {"l1_norm", "M_max"}
+    assert set(out) == {"schema", "l1_norm", "M_max"} and out["schema"] == "mwidth/1"
     assert out["l1_norm"] == pytest.approx(mwidth.l1_norm(1e-3, f0=30.0, n=2), rel=1e-15)
     assert out["M_max"] == pytest.approx(2 * 0.11 / (52.5e-6 * out["l1_norm"]), rel=1e-15)
 

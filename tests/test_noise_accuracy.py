@@ -146,7 +146,7 @@ def test_cli_accuracy_contract() -> None:
     assert out["effective_damping"] == pytest.approx(Z.real, rel=1e-12)
     r = run_cli("accuracy", "--device", "phantom-l2", "--T", "1e-3", "--n", "2", "--f0", "25",
                 "--M", "0.1", "--freq", "-3", "--json")
-    assert r.returncode == 2 and "w must be in (0, inf) rad/s" in r.stderr
+    assert r.returncode == 2 and "--freq must be in (0, 1e+06] Hz" in r.stderr
 
 
 def n_numpy(A: np.ndarray) -> np.ndarray:

@@ -93,7 +93,7 @@ def test_bad_input() -> None:
 def test_cli_simulate_csv_then_identify(tmp_path) -> None:
     csv = tmp_path / "chirp.csv"
     r = subprocess.run([sys.executable, "-m", "mwidth", "simulate", "--device", "phantom-l2", "--M", "0",
-                        "--chirp", "0.1", "5", "20", "0.5", "--duration", "20", "--x-max", "100",
+                        "--chirp", "0.1", "5", "20", "0.5", "--t-start", "0", "--duration", "20", "--x-max", "100",
                         "--csv", str(csv), "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     s = json.loads(r.stdout)
@@ -103,7 +103,7 @@ def test_cli_simulate_csv_then_identify(tmp_path) -> None:
                            capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         out = json.loads(r.stdout)
-        assert set(out) == {"m", "b", "c"}
+        assert set(out) == {"schema", "m", "b", "c"}
         for k, v in TRUE.items():                 # quantized at 52.5 um, smoothed at 20 Hz
             assert out[k] == pytest.approx(v, rel=0.02)
     r = subprocess.run([sys.executable, "-m", "mwidth", "identify", str(tmp_path / "nope.csv"), "--json"],

@@ -193,7 +193,7 @@ def test_cli_bounds_contract() -> None:
     r = run_cli("bounds", "--m", "0.2", "--b", "0.15", "--T", "1e-3", "--n", "2", "--f0", "25", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert set(out) == {"M_min", "M_max", "omega_star_pos", "omega_star_neg", "model"}
+    assert set(out) == {"schema", "M_min", "M_max", "omega_star_pos", "omega_star_neg", "model"}
     assert out["model"] == "discrete"
     ref = stability_bounds(m=0.2, b=0.15, T=1e-3, n=2, f0=25.0)
     assert out["M_max"] == pytest.approx(ref.M_max, rel=1e-15)

@@ -47,10 +47,10 @@ class Num:
         self.integer, self.nonzero = integer, nonzero
         self.__name__ = "integer" if integer else "number"
 
-    def range_text(self) -> str:
+    def range_text(self, kind: bool = True) -> str:
         r = (f"{'(' if self.lo_open else '['}{_fmt(self.lo)}, {_fmt(self.hi)}{')' if self.hi_open else ']'}"
              + (f" {self.unit}" if self.unit else ""))
-        return ("an integer in " if self.integer else "") + r + (", non-zero" if self.nonzero else "")
+        return ("an integer in " if self.integer and kind else "") + r + (", non-zero" if self.nonzero else "")
 
     def accepts(self, v: float) -> bool:
         if not math.isfinite(v) or (self.integer and v != int(v)) or (self.nonzero and v == 0):
@@ -64,9 +64,7 @@ class Num:
         except ValueError:
             raise argparse.ArgumentTypeError(f"must be {self.range_text()}, got {s!r}") from None
         if not self.accepts(v):
-            raise argparse.ArgumentTypeError(f"must be in {self.range_text()}, got {s}"
-                                             if not self.integer else
-                                             f"must be {self.range_text()}, got {s}")
+            raise argparse.ArgumentTypeError(f"must be in {self.range_text(kind=False)}, got {s}")
         return v
 
 
