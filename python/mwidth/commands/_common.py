@@ -79,6 +79,7 @@ PERIOD = dict(lo=1e-6, hi=1.0, unit="s")
 ORDER_N = dict(lo=0, hi=8, integer=True)
 DELAY = dict(lo=0, hi=16, unit="samples", integer=True)
 VMASS = dict(lo=-1e3, hi=1e3, unit="kg")
+IMPULSE = dict(lo=-1e6, hi=1e6, unit="N*s")    # area / width stays finite for every width >= T
 
 
 def positive(unit: str, hi: float = math.inf) -> Num:
@@ -91,13 +92,18 @@ def nonneg(unit: str, hi: float = math.inf) -> Num:
 
 class OutPath:
     """argparse ``type``: a file to write. Its directory must exist and it must
-    not be a directory; a write that fails later (a full disk) is reported by
-    ``write_error``."""
+    not be a directory; ``suffixes``: the file types accepted. A write that fails
+    later (a full disk) is reported by ``write_error``."""
     __name__ = "path"
+
+    def __init__(self, suffixes: Optional[tuple[str, ...]] = None) -> None:
+        self.suffixes = suffixes
 
     def __call__(self, s: str) -> str:
         if s == "":
             raise argparse.ArgumentTypeError("needs a file name, got ''")
+        if self.suffixes and not s.lower().endswith(self.suffixes):
+            raise argparse.ArgumentTypeError(f"must end in {', '.join(self.suffixes)}, got {s}")
         d = os.path.dirname(s) or "."
         if not os.path.isdir(d):
             raise argparse.ArgumentTypeError(f"cannot write {s}: no such directory {d}")
@@ -128,6 +134,10 @@ class InPath:
             raise argparse.ArgumentTypeError(f"cannot read {s}: {st.st_size} bytes, more than the "
                                              f"{self.max_bytes} bytes accepted")
         return s
+
+
+# the image types matplotlib writes (--png, --out)
+IMAGE_SUFFIXES = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff", ".webp")
 
 
 def write_error(option: str, path: str, e: OSError) -> UsageError:
@@ -244,7 +254,7 @@ def device_name(args: argparse.Namespace, default: Optional[str] = None) -> str:
     given = [k for k in device_params(args) if getattr(args, k) is not None]
     if given:
         return "custom"
-    return args.device or default or "custom"
+    return args.device if args.device is not None else (default or "custom")
 
 
 def get_device(args: argparse.Namespace, default: Optional[str] = None) -> Device:
@@ -253,7 +263,7 @@ def get_device(args: argparse.Namespace, default: Optional[str] = None) -> Devic
     A parameter is never taken from a preset the user did not name."""
     keys = device_params(args)
     given = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
-    name = args.device or (default if not given else None)
+    name = args.device if args.device is not None else (default if not given else None)
     base = None
     if name is not None:
         try:

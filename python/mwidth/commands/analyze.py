@@ -16,10 +16,10 @@ from ..accuracy import closed_loop_impedance
 from ..limitcycle import limit_cycle
 from ..norm import l1_norm, noise_free_mass
 from ..passivity import passivity_bounds
-from ..figures import PlottingUnavailable, require_matplotlib
+from ..figures import PlottingUnavailable, require_matplotlib, write_through
 from ..presets import environment, environment_names
 from ..stability import stability_bounds
-from ._common import (VMASS, Num, OutPath, add_controller, add_device, add_json, cutoff_kw, device_name,
+from ._common import (IMAGE_SUFFIXES, VMASS, Num, OutPath, add_controller, add_device, add_json, cutoff_kw, device_name,
                       emit, env_label, env_value, get_device, parse_env, positive, write_error)
 
 ORDER = 10
@@ -44,7 +44,7 @@ def register(sub) -> None:
                    help="operator frequency [Hz] of the accuracy criterion of the design region (default 5)")
     p.add_argument("--tolerance", type=Num(0.0, 1.0, lo_open=True), default=0.1,
                    help="accurate: |E_M/(m+M) - 1| <= tolerance and E_D >= 0, in (0, 1] (default 0.1)")
-    p.add_argument("--png", metavar="FILE", type=OutPath(),
+    p.add_argument("--png", metavar="FILE", type=OutPath(IMAGE_SUFFIXES),
                    help="design-region PNG (default mwidth-design.png; with --json only when given; "
                         "needs mwidth[plot])")
     p.add_argument("--no-png", action="store_true", help="do not write the PNG")
@@ -269,11 +269,11 @@ def run(args: argparse.Namespace) -> int:
         reg = design_region(dev, T=args.T, n=args.n, delay=args.delay, f_acc=args.accuracy_freq,
                             tol=args.tolerance, envs=[e for _, e in envs])
         env_text = "every preset environment" if not args.env else ", ".join(en for en, _ in envs)
+        title = (f"Design region, {out['device']['name']}, n = {args.n}, T = {args.T * 1e3:g} ms: "
+                 f"accurate = |E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at {args.accuracy_freq:g} Hz")
         try:
-            plot_design(reg, path, dev, out["controller"]["f0"],
-                        f"Design region, {out['device']['name']}, n = {args.n}, T = {args.T * 1e3:g} ms: "
-                        f"accurate = |E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at "
-                        f"{args.accuracy_freq:g} Hz", env_text=env_text)
+            write_through(path, lambda p: plot_design(reg, p, dev, out["controller"]["f0"], title,
+                                                      env_text=env_text))
         except OSError as e:
             raise write_error("--png", path, e) from None
         out["design_png"] = path

@@ -4,7 +4,7 @@ from __future__ import annotations
 import argparse
 
 from .. import figures
-from ._common import OutPath, add_json, emit, write_error
+from ._common import IMAGE_SUFFIXES, OutPath, add_json, emit, write_error
 
 ORDER = 90
 
@@ -15,7 +15,8 @@ def register(sub) -> None:
                        description="Regenerate a figure of the M-Width paper from the library "
                                    "(matplotlib: install mwidth[plot]).")
     p.add_argument("number", choices=ids, metavar="N", help="figure id: " + ", ".join(ids))
-    p.add_argument("--out", metavar="FILE", type=OutPath(), help="PNG path (default fig<N>.png)")
+    p.add_argument("--out", metavar="FILE", type=OutPath(IMAGE_SUFFIXES),
+                   help="image path, .png (default fig<N>.png) or another type matplotlib writes")
     add_json(p, '"figure", "path"')
     p.set_defaults(func=run)
 

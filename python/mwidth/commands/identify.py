@@ -35,6 +35,12 @@ def run(args: argparse.Namespace) -> int:
                          f_smooth=args.smooth, v_min=args.v_min)
     except OSError as e:
         raise UsageError(f"cannot read {args.file}: {e.strerror}") from None
+    except ValueError as e:     # the record itself: name the file and the options that shape it
+        if " must be in " in str(e):
+            raise           # a range of an option (f_smooth: --smooth), named by the CLI
+        v_min = "auto" if args.v_min is None else f"{args.v_min:g}"
+        raise UsageError(f"FILE.csv {args.file}: {' '.join(str(e).split())} "
+                         f"(with --smooth {args.smooth:g} Hz, --v-min {v_min} m/s)") from None
     emit(args, r.as_dict(),
          f"m = {r.m:.6g} kg, b = {r.b:.6g} N*s/m, c = {r.c:.6g} N  ({args.objective}, {r.rows} samples, "
          f"rms residual {r.residual_rms:.3g} N)")

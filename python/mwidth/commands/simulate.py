@@ -9,7 +9,7 @@ import numpy as np
 
 from ..experiments import classify
 from ..sim import Chirp, Impulse, simulate
-from ._common import (MAX_SAMPLES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_env,
+from ._common import (IMPULSE, MAX_SAMPLES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_env,
                       add_json, cutoff_kw, emit, get_device, get_env, nonneg, positive, write_error)
 
 ORDER = 40
@@ -35,8 +35,8 @@ class ChirpAction(argparse.Action):
 def check_samples(duration: float, T: float, what: str = "the run") -> int:
     """Samples of a run of ``duration`` [s] at period T [s], at most MAX_SAMPLES."""
     N = duration / T
-    if not N <= MAX_SAMPLES:
-        raise UsageError(f"--duration / --T must be at most {MAX_SAMPLES} samples, got {N:.4g} "
+    if not 0.5 <= N <= MAX_SAMPLES:        # round(N) samples, at least one
+        raise UsageError(f"--duration / --T must be 1 to {MAX_SAMPLES} samples, got {N:.4g} "
                          f"({what}: {duration:g} s at T = {T:g} s)")
     return int(round(N))
 
@@ -62,7 +62,7 @@ def register(sub) -> None:
     g.add_argument("--x-max", dest="x_max", type=nonneg("m"), default=0.0, metavar="M",
                    help="divergence bound on |x| [m] (0: 1 m, the default)")
     e = p.add_argument_group("excitation (external force)")
-    e.add_argument("--impulse", type=Num(unit="N*s"), metavar="N_S", help="impulse area [N*s]")
+    e.add_argument("--impulse", type=Num(**IMPULSE), metavar="N_S", help="impulse area [N*s], -1e6..1e6")
     e.add_argument("--width", type=positive("s"), metavar="S", help="impulse width [s] >= T (default 2 T)")
     e.add_argument("--t-start", dest="t_start", type=nonneg("s"), default=0.01, metavar="S",
                    help="excitation start [s] (default 0.01)")
@@ -91,7 +91,7 @@ def run(args: argparse.Namespace) -> int:
         end, what = exc.t_start + exc.width, "--t-start + --width"
     elif args.chirp is not None:
         exc = Chirp(*args.chirp, t_start=args.t_start)
-        end, what = exc.t_start + exc.duration, "--t-start + the chirp's DURATION"
+        end, what = exc.t_start + exc.duration, "--t-start + --chirp DURATION"
     duration = args.duration
     if duration is None:
         duration = max(DEFAULT_DURATION, end) if args.chirp is not None else DEFAULT_DURATION

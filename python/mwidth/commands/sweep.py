@@ -6,7 +6,7 @@ import argparse
 
 from ..experiments import m_sweep
 from ..sim import Impulse
-from ._common import (MAX_SAMPLES, Num, UsageError, add_controller, add_device, add_env, add_json,
+from ._common import (IMPULSE, MAX_SAMPLES, Num, UsageError, add_controller, add_device, add_env, add_json,
                       cutoff_kw, emit, get_device, get_env, positive)
 from .simulate import check_samples
 
@@ -32,8 +32,8 @@ def register(sub) -> None:
     g.add_argument("--limit", type=Num(0.0, 1e3, "kg", lo_open=True), metavar="KG", default=1.0,
                    help="largest |M| [kg], (0, 1e3] (default 1)")
     g.add_argument("--duration", type=positive("s"), default=3.0, metavar="S", help="each run [s] (default 3)")
-    g.add_argument("--impulse", type=Num(unit="N*s"), default=0.02, metavar="N_S",
-                   help="impulse area [N*s] (default 0.02)")
+    g.add_argument("--impulse", type=Num(**IMPULSE), default=0.02, metavar="N_S",
+                   help="impulse area [N*s], -1e6..1e6 (default 0.02)")
     g.add_argument("--no-quantize", action="store_true", help="the law reads the true position")
     g.add_argument("--F-max", dest="F_max", type=positive("N"), default=10.0, metavar="N",
                    help="force limit [N] > 0 (default 10)")
@@ -44,6 +44,8 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if abs(args.step) > args.limit:
+        raise UsageError(f"--step must be at most --limit ({args.limit:g} kg) in size, got {args.step:g} kg")
     runs = args.limit / abs(args.step)
     if not runs <= MAX_RUNS:
         raise UsageError(f"--step must give at most {MAX_RUNS} runs up to --limit {args.limit:g} kg, "

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
+import tempfile
 from types import ModuleType
+from typing import Callable
 
 
 def available() -> dict[str, ModuleType]:
@@ -21,7 +24,21 @@ def render(fig: str, path: str) -> None:
     figs = available()
     if fig not in figs:
         raise ValueError(f"figure must be one of {', '.join(sorted(figs, key=_key))}, got {fig!r}")
-    figs[fig].render(path)
+    write_through(path, figs[fig].render)
+
+
+def write_through(path: str, draw: Callable[[str], None]) -> None:
+    """draw(tmp) into a private temporary file of path's type, then copy it to
+    path with an explicit flush: a failed write (a full disk, /dev/full) is an
+    OSError here, where matplotlib's own writer may lose it."""
+    with tempfile.TemporaryDirectory() as d:
+        tmp = os.path.join(d, "figure" + os.path.splitext(path)[1])
+        draw(tmp)
+        with open(tmp, "rb") as src:
+            data = src.read()
+    with open(path, "wb") as dst:
+        dst.write(data)
+        dst.flush()
 
 
 def _key(s: str) -> tuple:
