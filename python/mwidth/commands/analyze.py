@@ -25,6 +25,8 @@ from ._common import (IMAGE_SUFFIXES, VMASS, Num, OutPath, add_controller, add_d
 ORDER = 10
 DEFAULT_DEVICE = "phantom-l2"
 ACCURACY_FREQS = (1.0, 3.0, 10.0, 30.0)
+# plot titles: "l2" in a preset name reads as "12"
+DISPLAY = {"phantom-l2": "Phantom Premium 1.5 (ℓ2 fit)", "phantom-l1": "Phantom Premium 1.5 (ℓ1 fit)"}
 
 
 def register(sub) -> None:
@@ -156,8 +158,9 @@ def plot_design(reg: dict[str, Any], path: str, dev, f0_sel: float, title: str,
     ax.plot(f0, np.clip(reg["stable_hi"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
     ax.plot(f0, np.clip(reg["stable_lo"], reg["M_lo"], reg["M_hi"]) / dev.m, color="#58a", lw=0.8)
     ax.axvline(f0_sel, color="k", ls=":", lw=1)
-    ax.annotate(f"f0 = {f0_sel:g} Hz (this report)", xy=(f0_sel, 0.5), xycoords=("data", "axes fraction"),
-                xytext=(4, 0), textcoords="offset points", rotation=90, va="center", fontsize=8)
+    ax.annotate(f"f0 = {f0_sel:g} Hz (this report)", xy=(f0_sel, 0.04), xycoords=("data", "axes fraction"),
+                xytext=(4, 0), textcoords="offset points", va="bottom", fontsize=8,
+                bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="none", alpha=0.85))
     ax.axhline(0, color="k", lw=0.5)
     ax.legend(fontsize=8, loc="upper right")
     ax.set_xscale("log")
@@ -269,8 +272,9 @@ def run(args: argparse.Namespace) -> int:
         reg = design_region(dev, T=args.T, n=args.n, delay=args.delay, f_acc=args.accuracy_freq,
                             tol=args.tolerance, envs=[e for _, e in envs])
         env_text = "every preset environment" if not args.env else ", ".join(en for en, _ in envs)
-        title = (f"Design region, {out['device']['name']}, n = {args.n}, T = {args.T * 1e3:g} ms: "
-                 f"accurate = |E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at {args.accuracy_freq:g} Hz")
+        name = DISPLAY.get(out["device"]["name"], out["device"]["name"])
+        title = (f"Design region, {name}, n = {args.n}, T = {args.T * 1e3:g} ms\n"
+                 f"accurate: |E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at {args.accuracy_freq:g} Hz")
         try:
             write_through(path, lambda p: plot_design(reg, p, dev, out["controller"]["f0"], title,
                                                       env_text=env_text))

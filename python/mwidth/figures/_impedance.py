@@ -35,7 +35,7 @@ def render(path: str, ratio: float, title: str) -> None:
         if e is not None:
             ax[0, 1].semilogx(f, e["EM"] / d.m, label=f"EM/m, {lab}")
             ax[1, 1].semilogx(f, e["ED"], label=f"ED, {lab}")
-    ax[0, 1].axhline(1 + ratio, color="k", ls="--", lw=1, label="ideal (m + M)/m")
+    ax[0, 1].axhline(1 + ratio, color="k", ls="--", lw=1, label="ideal (m + M) / m")
     ax[1, 1].axhline(d.b, color="k", ls=":", lw=1, label="open-loop b")
     ax[1, 1].axhline(0, color="r", lw=0.6)
     ax[1, 0].axhline(90, color="r", lw=0.6)
@@ -47,7 +47,7 @@ def render(path: str, ratio: float, title: str) -> None:
         a.set_xlabel("frequency [Hz]")
     for a in ax.ravel():
         a.grid(True, which="both", alpha=0.3)
-        a.legend(fontsize=6)
+        a.legend(fontsize=8)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)

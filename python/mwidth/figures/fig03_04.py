@@ -46,6 +46,11 @@ def render(path: str) -> None:
         ax[1, col].set_ylabel("phase of L, +M [deg] (-M: minus 180)")
         ax[1, col].set_xlabel("w [rad/s]")
         ax[0, col].legend(fontsize=7)
+        # phase ticks at multiples of 90 degrees (labelled every 180 on a long range)
+        lo, hi = ax[1, col].get_ylim()
+        step = 90 if hi - lo <= 540 else 180
+        ax[1, col].set_yticks(np.arange(np.ceil(lo / step) * step, hi + 1e-9, step))
+        ax[1, col].set_yticks(np.arange(np.ceil(lo / 90) * 90, hi + 1e-9, 90), minor=True)
         for a in ax[:, col]:
             a.grid(True, which="both", alpha=0.3)
     fig.suptitle("Continuous loop L(s), |M/m| = 1, w0 = 180 rad/s")

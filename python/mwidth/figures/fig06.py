@@ -32,7 +32,7 @@ def render(path: str) -> None:
         ax[i].set_title(f"n = {n}")
         ax[i].set_xlabel("cut-off frequency f0 [Hz]")
         ax[i].grid(True, which="both", alpha=0.3)
-        ax[i].legend(fontsize=7)
+        ax[i].legend(fontsize=8, title="sample rate", title_fontsize=8)
     ax[0].set_ylabel("stable M / m")
     fig.suptitle("Positive M, uncoupled, no delay (stable under the curves), discrete model")
     fig.tight_layout()

@@ -13,4 +13,4 @@ def data(f=None):
 
 
 def render(path: str) -> None:
-    _render(path, 4.0, "Positive virtual mass M = 4m: Z(jw) and effective impedances (continuous model)")
+    _render(path, 4.0, "Positive virtual mass M = 4 × m: Z(jw) and effective impedances (continuous model)")

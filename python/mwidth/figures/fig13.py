@@ -14,4 +14,4 @@ def data(f=None):
 
 
 def render(path: str) -> None:
-    _render(path, -0.5, "Negative virtual mass M = -0.5m: Z(jw) and effective impedances (continuous model)")
+    _render(path, -0.5, "Negative virtual mass M = -0.5 × m: Z(jw) and effective impedances (continuous model)")

@@ -38,7 +38,7 @@ def data(f0=(10.0, 20.0, 30.0, 40.0, 50.0), n: int = 4, steps: int = 50):
 
 def render(path: str) -> None:
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    fig, ax = plt.subplots(figsize=(7.4, 5.2))
     for i, (name, (f, th, hy, li)) in enumerate(data().items()):
         col = f"C{i}"
         ax.plot(f, th, "-", color=col, label=f"{name}: analysis")
@@ -46,9 +46,10 @@ def render(path: str) -> None:
         ax.plot(f, hy, "o", color=col, mfc="none", label="  sweep, friction + encoder")
     ax.set_xlabel("cut-off frequency f0 [Hz]")
     ax.set_ylabel("largest stable M [kg]")
-    ax.set_title("Fig. 15: positive M stability, n = 4, T = 1 ms (Phantom l2)")
+    ax.set_title("Fig. 15: positive M stability, n = 4, T = 1 ms, Phantom (ℓ2 fit)")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, ncol=1)
+    # one column per coupling, under the axes: the points at 50 Hz stay visible
+    ax.legend(fontsize=7.5, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.14), frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

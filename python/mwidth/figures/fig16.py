@@ -41,7 +41,7 @@ def render(path: str) -> None:
         ax.plot(K, hy / m, "o", color=col, mfc="none", label="  sweep, friction + encoder")
     ax.set_xlabel("coupling stiffness K [N/m]")
     ax.set_ylabel("most negative stable M / m")
-    ax.set_title("Fig. 16: negative M stability, n = 3, f0 = 30 Hz (Phantom l2)")
+    ax.set_title("Fig. 16: negative M stability, n = 3, f0 = 30 Hz, Phantom (ℓ2 fit)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()

@@ -49,18 +49,26 @@ def render(path: str) -> None:
     plt = pyplot()
     d = device("phantom-l2")
     f0, curves, resp = data()
-    fig = plt.figure(figsize=(9, 6))
+    from matplotlib.lines import Line2D
+    fig = plt.figure(figsize=(10, 6.5))
     ax = fig.add_subplot(1, 2, 1)
     for i, (n, (th, sim, low)) in enumerate(curves.items()):
         col = f"C{i}"
-        ax.semilogy(f0, th, "-", color=col, label=f"n = {n}: eq. (37), c = {d.c:g} N")
-        ax.semilogy(f0, low, "s", color=col, mfc="none", label=f"  sweep, c = {C_LOW:g} N")
-        ax.semilogy(f0, np.where(np.isnan(sim), np.nan, sim), "o", color=col, label=f"  sweep, c = {d.c:g} N")
+        ax.semilogy(f0, th, "-", color=col)
+        ax.semilogy(f0, low, "s", color=col, mfc="none")
+        ax.semilogy(f0, np.where(np.isnan(sim), np.nan, sim), "o", color=col)
     ax.set_xlabel("f0 [Hz]")
     ax.set_ylabel("noise boundary M [kg]")
     ax.set_title("(a) eq. (37) vs the first sustained oscillation\n(or instability) of the sweep, up to 1 kg", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    # colour = filter order, marker = method: two short legends under the axes, off the curves
+    orders = [Line2D([], [], color=f"C{i}", lw=2, label=f"n = {n}") for i, n in enumerate(curves)]
+    kinds = [Line2D([], [], color="k", ls="-", label=f"eq. (37), c = {d.c:g} N"),
+             Line2D([], [], color="k", ls="", marker="o", label=f"sweep, c = {d.c:g} N"),
+             Line2D([], [], color="k", ls="", marker="s", mfc="none", label=f"sweep, c = {C_LOW:g} N")]
+    first = ax.legend(handles=orders, fontsize=8, loc="upper left", bbox_to_anchor=(0.0, -0.13), frameon=False)
+    ax.add_artist(first)
+    ax.legend(handles=kinds, fontsize=8, loc="upper left", bbox_to_anchor=(0.3, -0.13), frameon=False)
     for j, M in enumerate((0.05, 0.15)):
         ax2 = fig.add_subplot(2, 2, 2 + 2 * j)
         for c, ls in ((d.c, "-"), (C_LOW, "--")):
@@ -71,8 +79,8 @@ def render(path: str) -> None:
         ax2.set_xlabel("t [s]")
         ax2.set_ylabel("F_a [N]")
         ax2.grid(True, alpha=0.3)
-        ax2.legend(fontsize=7)
-    fig.suptitle("Fig. 17: quantization noise, Phantom l2, delta = 52.5 um, T = 1 ms", fontsize=10)
+        ax2.legend(fontsize=8, loc="lower right")
+    fig.suptitle("Fig. 17: quantization noise, Phantom (ℓ2 fit), delta = 52.5 um, T = 1 ms", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

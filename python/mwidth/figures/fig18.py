@@ -12,6 +12,7 @@ from ..presets import device
 FIGURE = 18
 TITLE = "Closed-loop apparent mass and damping vs commanded M (virtual chirp identification)"
 
+LABEL = {"l2": "ℓ2 fit (eq. 42)", "l1": "ℓ1 fit (eq. 43)"}
 
 def data(ratios=(-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0), f0=(5.0, 15.0)):
     """{(f0, objective): (M/m, m_hat/m, b_hat [N*s/m])}."""
@@ -32,8 +33,8 @@ def render(path: str) -> None:
     for i, ((f, obj), (r, mh, bh)) in enumerate(data().items()):
         col = f"C{int(f == 15.0)}"
         mk = "o" if obj == "l2" else "x"
-        a1.plot(r, mh, mk + "-", color=col, mfc="none", label=f"f0 = {f:g} Hz, {obj}")
-        a2.plot(r, bh, mk + "-", color=col, mfc="none", label=f"f0 = {f:g} Hz, {obj}")
+        a1.plot(r, mh, mk + "-", color=col, mfc="none", label=f"f0 = {f:g} Hz, {LABEL[obj]}")
+        a2.plot(r, bh, mk + "-", color=col, mfc="none", label=f"f0 = {f:g} Hz, {LABEL[obj]}")
     rr = np.linspace(-0.5, 5.0, 2)
     a1.plot(rr, 1 + rr, "k:", label="ideal 1 + M/m")
     a1.set_xlabel("commanded M / m")
@@ -44,7 +45,7 @@ def render(path: str) -> None:
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
         a.legend(fontsize=7)
-    fig.suptitle("Fig. 18: chirp identification of the closed loop (eq. 41), n = 2, Phantom l2", fontsize=10)
+    fig.suptitle("Fig. 18: chirp identification of the closed loop (eq. 41), n = 2, Phantom (ℓ2 fit)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
