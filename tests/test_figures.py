@@ -36,3 +36,49 @@ def test_fig6_stated_ratios() -> None:
 def test_fig8_low_zeta_dips_below_20_percent() -> None:
     wn, cur, un = fig08.data(wn=np.array([60.0, 100.0]), zetas=(0.05, 1.0))
     assert np.all(cur[0.05] < 0.2) and np.all(cur[1.0] > 1.0) and un > 1.0
+
+
+@pytest.fixture
+def drawn(monkeypatch):
+    """The matplotlib Figure each render() saves, kept for inspection."""
+    from matplotlib.figure import Figure
+    figs = []
+    real = Figure.savefig
+
+    def keep(self, *a, **kw):
+        figs.append(self)
+        return real(self, *a, **kw)
+    monkeypatch.setattr(Figure, "savefig", keep)
+    return figs
+
+
+def test_fig3_4_phase_ticks_at_multiples_of_90(tmp_path, drawn) -> None:
+    figures.render("3-4", str(tmp_path / "f.png"))
+    phase_axes = [a for a in drawn[0].axes if "phase" in a.get_ylabel()]
+    assert len(phase_axes) == 2
+    for a in phase_axes:
+        ticks = [t for t in a.get_yticks() if a.get_ylim()[0] <= t <= a.get_ylim()[1]]
+        assert len(ticks) >= 4 and all(t % 90 == 0 for t in ticks)
+
+
+def test_fig6_legend_names_the_sample_rate(tmp_path, drawn) -> None:
+    figures.render("6", str(tmp_path / "f.png"))
+    for a in drawn[0].axes:
+        leg = a.get_legend()
+        assert leg.get_title().get_text() == "sample rate"
+        assert [t.get_text() for t in leg.get_texts()] == ["500 Hz", "1000 Hz", "2000 Hz", "4000 Hz"]
+
+
+def test_fig13_legends_are_legible(tmp_path, drawn) -> None:
+    figures.render("13", str(tmp_path / "f.png"))
+    sizes = [t.get_fontsize() for a in drawn[0].axes for t in a.get_legend().get_texts()]
+    assert len(sizes) > 10 and min(sizes) >= 8
+
+
+def test_design_png_labels_the_f0_line(tmp_path, drawn) -> None:
+    from cli_inproc import run_cli
+    r = run_cli("analyze", "--f0", "30", "--png", str(tmp_path / "d.png"))
+    assert r.returncode == 0, r.stderr
+    ax = drawn[0].axes[0]
+    assert "f0 = 30 Hz (this report)" in [t.get_text() for t in ax.texts]
+    assert "Phantom Premium 1.5 (ℓ2 fit)" in ax.get_title() and "l2" not in ax.get_title()
