@@ -158,7 +158,8 @@ def test_cli_simulate_json_and_errors(tmp_path) -> None:
                                     capture_output=True, text=True)
     # a free device (no law) pushed by a 0.01 N*s impulse over 2 ms: v = area/m once moving;
     # friction c = 0.11 N then stops it after m v / c = area / c seconds
-    r = run("--m", "0.1", "--b", "0", "--c", "0.11", "--M", "0", "--impulse", "0.01", "--width", "0.002",
+    r = run("--m", "0.1", "--b", "0", "--c", "0.11", "--delta", "52.5e-6", "--M", "0", "--impulse", "0.01",
+            "--width", "0.002",
             "--duration", "0.5", "--csv", str(tmp_path / "s.csv"), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
@@ -169,7 +170,8 @@ def test_cli_simulate_json_and_errors(tmp_path) -> None:
     assert out["x_final"] == pytest.approx(x_stop, rel=1e-9)
     data = np.loadtxt(tmp_path / "s.csv", delimiter=",", skiprows=1)
     assert data.shape == (500, 7)
-    r = run("--m", "0.1", "--b", "0", "--M", "-0.2", "--F-max", "1000", "--impulse", "0.01",
+    r = run("--m", "0.1", "--b", "0", "--c", "0", "--delta", "52.5e-6", "--M", "-0.2", "--F-max", "1000",
+            "--impulse", "0.01",
             "--duration", "5", "--json")
     assert r.returncode == 1 and json.loads(r.stdout)["diverged_at"] > 0
     for args, msg in [(["--impulse", "0.01", "--width", "1e-4", "--M", "0"], "width must be in [0.001"),

@@ -314,13 +314,13 @@ def option_message(msg: str, parser_options: set[str], aliases: Optional[dict[st
     return opt + rest
 
 
-def _clean(v: Any) -> Any:
+def jsonable(v: Any) -> Any:
     """JSON-ready: inf/nan -> None (JSON null: unbounded), numpy scalars -> Python,
     -0.0 -> 0.0."""
     if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
+        return {k: jsonable(x) for k, x in v.items()}
     if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
+        return [jsonable(x) for x in v]
     if hasattr(v, "item") and not isinstance(v, (str, bytes)):
         v = v.item()
     if isinstance(v, float):
@@ -331,12 +331,10 @@ def _clean(v: Any) -> Any:
     return v
 
 
-jsonable = _clean
-
 
 def emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
     if args.json:
-        json.dump({"schema": SCHEMA, **_clean(obj)}, sys.stdout)
+        json.dump({"schema": SCHEMA, **jsonable(obj)}, sys.stdout)
         sys.stdout.write("\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")
