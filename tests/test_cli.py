@@ -222,3 +222,14 @@ def test_analyze_json_never_imports_matplotlib() -> None:
             "print(rc, 'matplotlib' in sys.modules)\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.split() == ["0", "False"], r.stderr
+
+
+def test_env_me_be_ke_is_the_preset_by_value() -> None:
+    base = ["bounds", "--device", "medium", "--T", "1e-3", "--n", "3", "--w0", "180", "--json"]
+    a = json.loads(run_cli(*base, "--env", "medium").stdout)
+    b = json.loads(run_cli(*base, "--env", "0.2:5:500").stdout)      # Table III's medium, by value
+    c = json.loads(run_cli(*base, "--env", "0.2:5:100").stdout)
+    assert a == b and c["M_max"] != a["M_max"]
+    e = mwidth.environment("medium")
+    ref = mwidth.stability_bounds(m=0.2, b=0.15, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=3, w0=180.0, method="poles")
+    assert a["M_max"] == pytest.approx(ref.M_max, rel=1e-6)
