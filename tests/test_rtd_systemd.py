@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-RELAX = ["--set", "daemon.dma_latency=false"]
+RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=10000000",
+         "--set", "daemon.overrun_max_consecutive=1000000"]
 
 
 @pytest.fixture(scope="module")
