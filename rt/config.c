@@ -85,10 +85,14 @@ const char *mw_rt_backend_name(int i)
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
+/* the defaults shared with the analysis live in lib/include/mwidth/gate.h */
+#define MW_STR_(x) #x
+#define MW_XSTR(x) MW_STR_(x)
+
 static const key_def keys[] = {
     ENUM_KEY("daemon", "backend", backend, mw_rt_backend_name, "sim",
              "device backend: sim (plant simulator) or usb (vendor protocol in rt/frame.h)"),
-    INT_KEY("daemon", "period_us", period_us, 50, 100000, "us", "1000", "loop period T"),
+    INT_KEY("daemon", "period_us", period_us, 50, 100000, "us", MW_XSTR(MW_DEFAULT_PERIOD_US), "loop period T"),
     INT_KEY("daemon", "priority", priority, 1, 99, "", "80", "SCHED_FIFO priority of the loop thread"),
     INT_KEY("daemon", "cpu", cpu, -1, 1023, "", "-1", "CPU the loop thread is pinned to; -1 = no affinity"),
     NUM_KEY("daemon", "duration_s", duration_s, 0, 1e7, "s", "0", "run time; 0 = until SIGINT/SIGTERM"),
@@ -111,26 +115,26 @@ static const key_def keys[] = {
     INT_KEY("daemon", "shutdown_timeout_ms", shutdown_timeout_ms, 10, 60000, "ms", "2000",
             "longest wait for the log writer at shutdown; records it did not write are counted as lost"),
     LIB_KEY("law", "M", T_DOUBLE, M, "kg", LIB_LAW, "M", "0", "virtual mass M of eq. 4 (M < 0 compensates mass)"),
-    LIB_KEY("law", "n", T_INT, n, "", LIB_LAW, "n", "2", "low-pass order n of H(z)^n, eq. 3"),
-    LIB_KEY("law", "f0", T_DOUBLE, f0, "Hz", LIB_LAW, "f0", "30", "low-pass cut-off f0 (w0 = 2 pi f0), below Nyquist 1/(2T)"),
-    LIB_KEY("law", "F_max", T_DOUBLE, F_max, "N", LIB_LAW, "F_max", "10", "saturation of the law output"),
-    NAME_KEY("device", "preset", device, mw_device_preset_name, "custom", "phantom-l2",
+    LIB_KEY("law", "n", T_INT, n, "", LIB_LAW, "n", MW_XSTR(MW_DEFAULT_N), "low-pass order n of H(z)^n, eq. 3"),
+    LIB_KEY("law", "f0", T_DOUBLE, f0, "Hz", LIB_LAW, "f0", MW_XSTR(MW_DEFAULT_F0_HZ), "low-pass cut-off f0 (w0 = 2 pi f0), below Nyquist 1/(2T)"),
+    LIB_KEY("law", "F_max", T_DOUBLE, F_max, "N", LIB_LAW, "F_max", MW_XSTR(MW_DEFAULT_F_MAX_N), "saturation of the law output"),
+    NAME_KEY("device", "preset", device, mw_device_preset_name, "custom", MW_DEFAULT_DEVICE,
              "device preset of libmwidth (Tables III and IV), or custom (then m, b, c and delta are required)"),
     LIB_KEY("device", "m", T_DOUBLE, m, "kg", LIB_DEVICE, "m", "", "moving mass m; empty = the preset's"),
     LIB_KEY("device", "b", T_DOUBLE, b, "N*s/m", LIB_DEVICE, "b", "", "viscous damping b; empty = the preset's"),
     LIB_KEY("device", "c", T_DOUBLE, c, "N", LIB_DEVICE, "c", "", "Coulomb friction c; empty = the preset's"),
     LIB_KEY("device", "delta", T_DOUBLE, delta, "m", LIB_DEVICE, "delta", "",
             "encoder resolution delta [m/count]; empty = the preset's"),
-    NAMES_KEY("preflight", "envs", envs, mw_env_preset_name, "none,soft,medium,rigid",
+    NAMES_KEY("preflight", "envs", envs, mw_env_preset_name, MW_DEFAULT_ENVS,
               "comma-separated environment presets of libmwidth the gate must be stable for"),
-    NUM_KEY("preflight", "margin", margin, 0, 0.99, "", "0.1",
+    NUM_KEY("preflight", "margin", margin, 0, 0.99, "", MW_XSTR(MW_DEFAULT_MARGIN),
             "M must lie within (1 - margin) of each stability bound"),
-    INT_KEY("preflight", "delay", delay, 0, 16, "samples", "1",
+    INT_KEY("preflight", "delay", delay, 0, 16, "samples", MW_XSTR(MW_DEFAULT_DELAY),
             "loop delay k of eq. 22 used by the gate: the lock-step sim backend has 0; "
             "1 (default) covers a USB device applying each command within the next period"),
     BOOL_KEY("preflight", "force_unsafe", force_unsafe, "false",
              "start even when the gate refuses (prints a loud warning)"),
-    NUM_KEY("safety", "force_limit", force_limit, 1e-6, 1e4, "N", "10",
+    NUM_KEY("safety", "force_limit", force_limit, 1e-6, 1e4, "N", MW_XSTR(MW_DEFAULT_F_MAX_N),
             "|F_act| above this is a fault; at most law.F_max (the law saturates there)"),
     NUM_KEY("safety", "v_max", v_max, 1e-6, 1e3, "m/s", "2",
             "encoder jump limit: a step larger than v_max*T is a fault"),

@@ -12,56 +12,41 @@
 int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen)
 {
     mw_device dev;
-    mw_env env;
+    mw_env envs[MW_CFG_ENVS_MAX];
     mw_loop loop;
-    mw_bounds b;
+    mw_gate g;
     mw_param_error err;
     char line[160];
     int i, rc = mw_rt_device(cfg, &dev, msg, msglen);
     if (rc)
         return rc;
-    memset(pf, 0, sizeof *pf);
-    pf->M = M;
-    pf->M_min = -HUGE_VAL;
-    pf->M_max = HUGE_VAL;
-    strcpy(pf->env_min, "-");
-    strcpy(pf->env_max, "-");
-    loop.T = cfg->period_us * 1e-6;
-    loop.n = cfg->n;
-    loop.w0 = 2 * PI * cfg->f0;
-    loop.delay = cfg->delay;
-    for (i = 0; i < cfg->n_envs; i++) {
-        if (mw_env_preset(cfg->env_names[i], &env)) {
+    for (i = 0; i < cfg->n_envs; i++)
+        if (mw_env_preset(cfg->env_names[i], &envs[i])) {
             snprintf(msg, msglen, "preflight.envs: unknown environment \"%s\" (none, soft, medium, rigid)",
                      cfg->env_names[i]);
             return MW_EINVAL;
         }
-        rc = mw_stability_bounds(&dev, &env, &loop, MW_MODEL_DISCRETE, &b, &err);
-        if (rc) {
-            mw_param_error_format(&err, line, sizeof line);
-            snprintf(msg, msglen, "preflight: stability bounds for env %s: %s (%s)",
-                     cfg->env_names[i], mw_error_name(rc), line);
-            return rc;
-        }
-        if (b.M_min > pf->M_min) {
-            pf->M_min = b.M_min;
-            strcpy(pf->env_min, cfg->env_names[i]);
-        }
-        if (b.M_max < pf->M_max) {
-            pf->M_max = b.M_max;
-            strcpy(pf->env_max, cfg->env_names[i]);
-        }
-    }
-    pf->M_lo = isfinite(pf->M_min) ? pf->M_min + cfg->margin * fabs(pf->M_min) : pf->M_min;
-    pf->M_hi = isfinite(pf->M_max) ? pf->M_max - cfg->margin * fabs(pf->M_max) : pf->M_max;
-    pf->stable_ok = M >= pf->M_lo && M <= pf->M_hi;
-    rc = mw_noise_free_mass(dev.c, dev.delta, loop.T, loop.w0, loop.n, &pf->M_noise_free, &err);
+    loop.T = cfg->period_us * 1e-6;
+    loop.n = cfg->n;
+    loop.w0 = 2 * PI * cfg->f0;
+    loop.delay = cfg->delay;
+    rc = mw_gate_run(&dev, envs, (size_t)cfg->n_envs, &loop, cfg->margin, M, &g, &err);
     if (rc) {
         mw_param_error_format(&err, line, sizeof line);
-        snprintf(msg, msglen, "preflight: noise-free mass: %s", line);
+        snprintf(msg, msglen, "preflight: %s (%s)", mw_error_name(rc), line);
         return rc;
     }
-    pf->noise_ok = fabs(M) <= pf->M_noise_free;
+    memset(pf, 0, sizeof *pf);
+    pf->M = M;
+    pf->M_min = g.M_min;
+    pf->M_max = g.M_max;
+    pf->M_lo = g.M_lo;
+    pf->M_hi = g.M_hi;
+    snprintf(pf->env_min, sizeof pf->env_min, "%s", g.env_min >= 0 ? cfg->env_names[g.env_min] : "-");
+    snprintf(pf->env_max, sizeof pf->env_max, "%s", g.env_max >= 0 ? cfg->env_names[g.env_max] : "-");
+    pf->M_noise_free = g.M_noise_free;
+    pf->stable_ok = g.stable_ok;
+    pf->noise_ok = g.noise_ok;
     return MW_OK;
 }
 

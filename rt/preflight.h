@@ -1,11 +1,8 @@
-/* preflight.h: the safety gate run before the amplifier is enabled.
- *  - stability: mw_stability_bounds() (discrete model, eqs. 14/21-22) of the
- *    configured device for every environment in preflight.envs with the loop
- *    (T, n, w0 = 2 pi f0, delay); the stable range is their intersection
- *    [M_min, M_max]; with margin mu the allowed range is
- *    [M_min + mu |M_min|, M_max - mu |M_max|] (unbounded sides stay unbounded).
- *  - noise: eq. (37), |M| <= 2 c / (delta ||D H^n||_1) (mw_noise_free_mass).
- * Verdict: refuse when M is outside the allowed range, warn when it is outside
+/* preflight.h: the safety gate run before the amplifier is enabled: the
+ * library's mw_gate_run() (lib/include/mwidth/gate.h: the stable range over
+ * preflight.envs less preflight.margin, and the eq. 37 noise-free bound) on
+ * the configured device and loop (T, n, w0 = 2 pi f0, delay) -- the same
+ * computation `mwidth analyze --config` reports. Verdict: refuse when M is outside the allowed range, warn when it is outside
  * the noise-free region; --force-unsafe turns a refusal into a loud warning. */
 #ifndef MW_RT_PREFLIGHT_H
 #define MW_RT_PREFLIGHT_H

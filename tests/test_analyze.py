@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import mwidth
+from mwidth.gate import DEFAULTS
 from cli_inproc import run_cli
 from mwidth.commands.analyze import accurate
 
@@ -20,12 +21,12 @@ def test_analyze_report_and_png(tmp_path) -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     d = mwidth.device("phantom-l2")
-    # passive range: n = 2, f0 = 25 Hz, b = 0.13; eq. 12 bounds it from below for +M
+    # passive range: n = 2, f0 = the daemon's default (30 Hz), b = 0.13; eq. 12 bounds it from below for +M
     assert out["passivity"]["M_max"] == pytest.approx(
-        mwidth.passivity_bounds(b=d.b, T=1e-3, n=2, f0=25.0).M_max, rel=1e-12)
+        mwidth.passivity_bounds(b=d.b, T=1e-3, n=2, f0=DEFAULTS["f0"]).M_max, rel=1e-12)
     assert out["passivity"]["M_max"] > d.b * 1e-3 / 2
     rigid = mwidth.environment("rigid")
-    ref = mwidth.stability_bounds(m=d.m, b=d.b, me=rigid.me, be=rigid.be, ke=rigid.ke, T=1e-3, n=2, f0=25.0)
+    ref = mwidth.stability_bounds(m=d.m, b=d.b, me=rigid.me, be=rigid.be, ke=rigid.ke, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"])
     stab = {r["environment"]: r for r in out["stability"]}
     assert stab["rigid"]["M_min"] == pytest.approx(ref.M_min, rel=1e-12)
     assert (stab["rigid"]["me"], stab["rigid"]["ke"]) == (rigid.me, rigid.ke)
@@ -120,9 +121,9 @@ def test_env_preset_and_custom() -> None:
     d = mwidth.device("phantom-l2")
     assert [s["environment"] for s in out["stability"]] == ["soft", "custom 0.2:5:500"]
     # ME:BE:KE 0.2:5:500 is Table III's medium environment: the same bounds by poles
-    ref = mwidth.stability_bounds(m=d.m, b=d.b, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, f0=25.0, method="poles")
+    ref = mwidth.stability_bounds(m=d.m, b=d.b, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"], method="poles")
     assert out["stability"][1]["M_max"] == pytest.approx(ref.M_max, rel=1e-6)
-    soft = mwidth.stability_bounds(m=d.m, b=d.b, me=0.1, be=1.0, ke=10.0, T=1e-3, n=2, f0=25.0, method="poles")
+    soft = mwidth.stability_bounds(m=d.m, b=d.b, me=0.1, be=1.0, ke=10.0, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"], method="poles")
     assert out["stable_all_environments"]["M_max"] == pytest.approx(min(ref.M_max, soft.M_max), rel=1e-6)
     for bad in ("hard", "1:2", "1:-2:3", "a:b:c"):
         r = run_cli("analyze", "--env", bad, "--json")
@@ -133,7 +134,7 @@ def test_text_writes_mass_ratios_as_times_m() -> None:
     r = run_cli("analyze", "--no-png")
     out = r.stdout
     d = mwidth.device("phantom-l2")
-    Mq = mwidth.noise_free_mass(d.c, d.delta, 1e-3, f0=25.0, n=2)
+    Mq = mwidth.noise_free_mass(d.c, d.delta, 1e-3, f0=DEFAULTS["f0"], n=2)
     assert f"({Mq / d.m:.2f} × m)" in out
     # every ratio to the device mass is "<number> × m"; no bare "<number> m" ratio is left
     assert out.count(" × m ..") == 4 and not re.search(r"\d m( \.\.|\))", out)

@@ -22,5 +22,6 @@
 #include "mwidth/identify.h"
 #include "mwidth/sweep.h"
 #include "mwidth/monitor.h"
+#include "mwidth/gate.h"
 
 #endif

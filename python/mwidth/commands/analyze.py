@@ -1,5 +1,7 @@
 """``mwidth analyze``: the design report for one device and controller; with no
-options, the Phantom Premium 1.5 of Table IV (l2 row) at 1 kHz, n = 2, f0 = 25 Hz.
+options, the Phantom Premium 1.5 of Table IV (l2 row) with the daemon's defaults
+(mwidth.gate.DEFAULTS: 1 kHz, n = 2, f0 = 30 Hz, one sample of delay, margin 0.1);
+with --config FILE.ini, exactly the configuration mwidth-rtd would run.
 Passive range (eq. 11), stable range per environment (eq. 21), noise-free limit
 (eq. 37), predicted limit cycle (eq. 27), accuracy (eq. 40) at a few operator
 frequencies, and a PNG of the design region stable (every preset environment)
@@ -16,14 +18,15 @@ from ..accuracy import closed_loop_impedance
 from ..limitcycle import limit_cycle
 from ..norm import l1_norm, noise_free_mass
 from ..passivity import passivity_bounds
+from ..gate import DEFAULTS, gate, read_daemon_config
 from ..figures import PlottingUnavailable, require_matplotlib, write_through
 from ..presets import environment, environment_names
 from ..stability import stability_bounds
-from ._common import (IMAGE_SUFFIXES, VMASS, Num, OutPath, add_controller, add_device, add_json, cutoff_kw, device_name,
+from ._common import (IMAGE_SUFFIXES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_json, cutoff_kw, device_name,
                       emit, env_label, env_value, get_device, parse_env, positive, write_error)
 
 ORDER = 10
-DEFAULT_DEVICE = "phantom-l2"
+DEFAULT_DEVICE = DEFAULTS["device"]
 ACCURACY_FREQS = (1.0, 3.0, 10.0, 30.0)
 # plot titles: "l2" in a preset name reads as "12"
 DISPLAY = {"phantom-l2": "Phantom Premium 1.5 (ℓ2 fit)", "phantom-l1": "Phantom Premium 1.5 (ℓ1 fit)"}
@@ -38,7 +41,14 @@ def register(sub) -> None:
     p.add_argument("--env", type=parse_env, action="append", metavar="NAME|ME:BE:KE",
                    help=f"environment the robot touches (eq. 1): a preset ({', '.join(environment_names())}) "
                         "or ME:BE:KE [kg:N*s/m:N/m]; repeatable (default: every preset)")
-    add_controller(p, T=1e-3, n=2)
+    add_controller(p, T=DEFAULTS["T"], n=DEFAULTS["n"])
+    p.set_defaults(delay=DEFAULTS["delay"])
+    p.add_argument("--margin", type=Num(0.0, 0.99), default=DEFAULTS["margin"],
+                   help=f"relative stability margin of the preflight gate, 0..0.99 (default {DEFAULTS['margin']:g})")
+    p.add_argument("--config", metavar="FILE.ini",
+                   help="analyse the configuration of mwidth-rtd in this INI file (device, environments, "
+                        "T, n, f0, delay, margin, M) through the daemon's own gate; not combined with "
+                        "device, environment or controller options")
     p.add_argument("--M", type=Num(**VMASS), action="append", metavar="KG",
                    help="virtual mass(es) [kg] for the accuracy and limit-cycle rows "
                         "(repeatable; default 4 × m and -0.5 × m, Figs. 12-13)")
@@ -59,7 +69,10 @@ def register(sub) -> None:
                 '"stable_all_environments", "stable_and_noise_free": {"M_min", "M_max" [kg]}, '
                 '"accuracy": [{"M" [kg], "frequency_hz" [Hz], "effective_mass" [kg], '
                 '"effective_damping" [N*s/m]}], "accuracy_model", "limit_cycle": [{"M" [kg], '
-                '"limit_cycle", "frequency_hz" [Hz], "amplitude_m" [m], ...}], "design_png" (path or null)')
+                '"limit_cycle", "frequency_hz" [Hz], "amplitude_m" [m], ...}], "preflight": {"M" [kg], '
+                '"M_stable" [lo, hi] [kg], "M_allowed" [lo, hi] [kg] (the range mwidth-rtd --dry-run prints), '
+                '"margin", "environments", "noise_free_M_max" [kg], "stable_ok", "noise_ok", "config"}, '
+                '"design_png" (path or null)')
     p.set_defaults(func=run)
 
 
@@ -185,11 +198,34 @@ def environments(args: argparse.Namespace) -> list[tuple[str, Any]]:
     return [(en, environment(en)) for en in environment_names()]
 
 
+CONFIG_EXCLUSIVE = ("device", "m", "b", "c", "delta", "env", "f0", "w0")
+
+
+def apply_config(args: argparse.Namespace) -> None:
+    """--config FILE.ini: the daemon's device, environments and loop replace
+    the defaults (an explicit option beside it is refused)."""
+    given = [f"--{k}" for k in CONFIG_EXCLUSIVE if getattr(args, k, None) is not None]
+    if given:
+        raise UsageError(f"--config cannot be combined with {', '.join(given)}: the file defines them")
+    try:
+        cfg = read_daemon_config(args.config)
+    except ValueError as e:
+        raise UsageError(f"--config: {e}") from None
+    args.device = cfg.device_name
+    if cfg.device_name is None:
+        args.m, args.b, args.c, args.delta = cfg.device.m, cfg.device.b, cfg.device.c, cfg.device.delta
+    args.env = cfg.env_names
+    args.T, args.n, args.f0, args.delay, args.margin = cfg.T, cfg.n, cfg.f0, cfg.delay, cfg.margin
+    args.gate_M = cfg.M
+
+
 def report(args: argparse.Namespace) -> tuple[dict, str]:
+    if args.config:
+        apply_config(args)
     dev = get_device(args, default=DEFAULT_DEVICE)
     name = device_name(args, DEFAULT_DEVICE)
     preset = args.device or (DEFAULT_DEVICE if name != "custom" else None)
-    kw = cutoff_kw(args, required=False) or {"f0": 25.0}
+    kw = cutoff_kw(args, required=False) or {"f0": DEFAULTS["f0"]}
     f0 = kw.get("f0", (kw.get("w0") or 0.0) / (2 * math.pi))
     T, n, delay = args.T, args.n, args.delay
     loop = dict(T=T, n=n, delay=delay, **kw)
@@ -211,6 +247,11 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
         lcs.append({"M": M, **limit_cycle(M=M, delta=dev.delta, m=dev.m, b=dev.b, **loop).as_dict()})
     lo = max(r.M_min for _, _, r in stab)
     hi = min(r.M_max for _, _, r in stab)
+    M_gate = getattr(args, "gate_M", Ms[0])
+    try:
+        g = gate(dev, [e for _, e in envs], T=T, n=n, f0=f0, delay=delay, margin=args.margin, M=M_gate)
+    except ValueError as e:
+        raise UsageError(f"preflight gate: {e}") from None
     safe = (max(lo, -Mq), min(hi, Mq))
     out = {"device": {"name": name, "preset": preset, "m": dev.m, "b": dev.b, "c": dev.c, "delta": dev.delta},
            "controller": {"T": T, "n": n, "f0": f0, "delay": delay},
@@ -223,7 +264,12 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
            "stable_all_environments": {"M_min": lo, "M_max": hi},
            "stable_and_noise_free": {"M_min": safe[0], "M_max": safe[1]},
            "accuracy": acc, "accuracy_model": "continuous",
-           "limit_cycle": lcs, "design_png": None}
+           "limit_cycle": lcs,
+           "preflight": {"M": g.M, "M_stable": [g.M_min, g.M_max], "M_allowed": [g.M_lo, g.M_hi],
+                         "margin": args.margin, "environments": [en for en, _ in envs],
+                         "noise_free_M_max": g.M_noise_free, "stable_ok": g.stable_ok, "noise_ok": g.noise_ok,
+                         "config": args.config},
+           "design_png": None}
     label = name if preset is None or name == preset else f"{name} (from {preset})"
     lines = [f"Device {label}: m = {dev.m:g} kg, b = {dev.b:g} N*s/m, "
              f"c = {dev.c:g} N, delta = {dev.delta * 1e6:g} um",
@@ -241,6 +287,9 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
               f"Quantization noise (eq. 37): ||D H^n||_1 = {l1:.4g} 1/s^2 -> noise-free |M| <= "
               f"{Mq * 1e3:.1f} g ({Mq / dev.m:.2f} × m)",
               f"Stable in {every} and noise-free: {safe[0] * 1e3:.1f} g < M < {safe[1] * 1e3:.1f} g",
+              f"Preflight gate of mwidth-rtd (margin {args.margin:g}): allowed {g.M_lo:.6g} kg <= M <= "
+              f"{g.M_hi:.6g} kg; M = {g.M:g} kg is {'allowed' if g.stable_ok else 'REFUSED'}"
+              + ("" if g.noise_ok else ", outside the noise-free region"),
               "  noise-free |M| [g] by filter order and cut-off:",
               "     n " + "".join(f"{f:>9g} Hz" for f in (5.0, 15.0, 30.0, 50.0))]
     for nn in (1, 2, 3, 4):

@@ -1,0 +1,55 @@
+/* gate.h: the preflight gate of the M-Width analysis, one computation for the
+ * daemon (mwidth-rtd refuses to start outside it) and the analysis
+ * (`mwidth analyze --config` answers with it):
+ *  - stability: mw_stability_bounds() in the discrete model (eqs. 14, 21-22)
+ *    of the device with the loop (T, n, w0, delay) for every environment; the
+ *    stable range is their intersection [M_min, M_max]; with margin mu the
+ *    allowed range is [M_min + mu |M_min|, M_max - mu |M_max|] (unbounded
+ *    sides stay unbounded);
+ *  - noise: eq. (37), |M| <= 2 c / (delta ||D H^n||_1) (mw_noise_free_mass).
+ * Also the one table of defaults the daemon's configuration and the analysis
+ * share. Units: kg, s, rad/s. */
+#ifndef MWIDTH_GATE_H
+#define MWIDTH_GATE_H
+
+#include <stddef.h>
+#include "mwidth/device.h"
+#include "mwidth/errors.h"
+#include "mwidth/stability.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Defaults of the daemon (rt/config.c) and of `mwidth analyze` */
+#define MW_DEFAULT_PERIOD_US 1000        /* T = 1 ms */
+#define MW_DEFAULT_N         2           /* low-pass order */
+#define MW_DEFAULT_F0_HZ     30          /* cut-off [Hz] (Fig. 17's 30 Hz) */
+#define MW_DEFAULT_F_MAX_N   10          /* law saturation [N] */
+#define MW_DEFAULT_DELAY     1           /* loop delay [samples]: a USB device applies a command within the next period */
+#define MW_DEFAULT_MARGIN    0.1         /* relative stability margin on M */
+#define MW_DEFAULT_DEVICE    "phantom-l2"
+#define MW_DEFAULT_ENVS      "none,soft,medium,rigid"
+
+#define MW_GATE_ENVS_MAX 16
+
+typedef struct mw_gate {
+    double M;                /* virtual mass checked [kg] */
+    double M_min, M_max;     /* stable for every environment [kg] (+-HUGE_VAL: unbounded) */
+    double M_lo, M_hi;       /* allowed with the margin [kg] */
+    int    env_min, env_max; /* index of the environment setting each bound, -1 if none */
+    double M_noise_free;     /* eq. (37) [kg] */
+    int    stable_ok;        /* M_lo <= M <= M_hi */
+    int    noise_ok;         /* |M| <= M_noise_free */
+} mw_gate;
+
+/* The gate for virtual mass M over n_envs (1..MW_GATE_ENVS_MAX)
+ * environments, margin in [0, 0.99]. MW_OK, or the MW_* code of the failing
+ * analysis with err naming the parameter. */
+int mw_gate_run(const mw_device *dev, const mw_env *envs, size_t n_envs, const mw_loop *loop,
+                double margin, double M, mw_gate *out, mw_param_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

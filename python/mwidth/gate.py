@@ -1,0 +1,166 @@
+"""The preflight gate, the same C computation (``mw_gate_run``) that
+``mwidth-rtd`` runs before it enables the amplifier: the stable range of eq. 21
+(discrete model, with the loop delay) over a set of environments, less a
+relative margin, and the noise-free bound of eq. 37; plus the defaults the
+daemon and the analysis share, and a reader for the daemon's INI file so that
+``mwidth analyze --config`` analyses exactly what the daemon would run.
+SI units: kg, s, Hz."""
+from __future__ import annotations
+
+import configparser
+import math
+import os
+import re
+import stat
+from dataclasses import dataclass, field
+from typing import Optional, Sequence
+
+from ._ffi import ffi, lib
+from .errors import check, new_param_error
+from .presets import Device, Environment, device, environment
+
+#: defaults of the daemon's configuration and of ``mwidth analyze``, from the C library
+DEFAULTS = {
+    "T": lib.MW_DEFAULT_PERIOD_US * 1e-6,
+    "n": int(lib.MW_DEFAULT_N),
+    "f0": float(lib.MW_DEFAULT_F0_HZ),
+    "F_max": float(lib.MW_DEFAULT_F_MAX_N),
+    "delay": int(lib.MW_DEFAULT_DELAY),
+    "margin": float(lib.MW_DEFAULT_MARGIN),
+    "device": ffi.string(lib.MW_DEFAULT_DEVICE).decode(),
+    "envs": tuple(ffi.string(lib.MW_DEFAULT_ENVS).decode().split(",")),
+}
+
+
+@dataclass(frozen=True)
+class Gate:
+    """The verdict for virtual mass M [kg]: the stable range over every
+    environment [M_min, M_max], the allowed range with the margin
+    [M_lo, M_hi], the environments setting each bound, the eq. 37 bound."""
+    M: float
+    M_min: float
+    M_max: float
+    M_lo: float
+    M_hi: float
+    env_min: Optional[int]
+    env_max: Optional[int]
+    M_noise_free: float
+    stable_ok: bool
+    noise_ok: bool
+
+
+def gate(dev: Device, envs: Sequence[Environment], *, T: float, n: int, f0: float, delay: int,
+         margin: float, M: float = 0.0) -> Gate:
+    """Runs the daemon's preflight gate (C ``mw_gate_run``) for mass M."""
+    if not 1 <= len(envs) <= lib.MW_GATE_ENVS_MAX:
+        raise ValueError(f"envs must hold 1..{lib.MW_GATE_ENVS_MAX} environments, got {len(envs)}")
+    e = ffi.new("mw_env[]", [{"me": x.me, "be": x.be, "ke": x.ke} for x in envs])
+    loop = ffi.new("mw_loop *", {"T": T, "n": n, "w0": 2 * math.pi * f0, "delay": delay})
+    out = ffi.new("mw_gate *")
+    perr = new_param_error()
+    check(lib.mw_gate_run(dev.to_c(), e, len(envs), loop, margin, M, out, perr), "gate", perr)
+    return Gate(M=out.M, M_min=out.M_min, M_max=out.M_max, M_lo=out.M_lo, M_hi=out.M_hi,
+                env_min=out.env_min if out.env_min >= 0 else None,
+                env_max=out.env_max if out.env_max >= 0 else None,
+                M_noise_free=out.M_noise_free, stable_ok=bool(out.stable_ok), noise_ok=bool(out.noise_ok))
+
+
+@dataclass(frozen=True)
+class DaemonConfig:
+    """What the daemon's gate analyses: the device (preset name or None for a
+    custom one), the environments by preset name, the loop and the mass it
+    would start with (law.M, or the sweep's first M)."""
+    device_name: Optional[str]
+    device: Device
+    env_names: tuple[str, ...]
+    T: float
+    n: int
+    f0: float
+    delay: int
+    margin: float
+    M: float
+    path: str = field(default="")
+
+
+_INT = re.compile(r"[+-]?(0|[1-9][0-9]*)\Z")
+_NUM = re.compile(r"[+-]?(0|[1-9][0-9]*)(\.[0-9]*)?([eE][+-]?[0-9]+)?\Z|[+-]?\.[0-9]+([eE][+-]?[0-9]+)?\Z")
+CONFIG_MAX_BYTES = 1 << 20
+
+
+def _value(cp: configparser.ConfigParser, sec: str, key: str, kind: str, default):
+    if not cp.has_option(sec, key):
+        return default
+    text = cp.get(sec, key).strip().strip('"')
+    where = f"{sec}.{key}"
+    if kind == "str":
+        return text
+    if text == "" and kind == "num?":
+        return None
+    if not (_INT if kind == "int" else _NUM).match(text):
+        raise ValueError(f"{where} must be a decimal {'integer' if kind == 'int' else 'number'} "
+                         f"without leading zeros, got {text!r}")
+    v = int(text) if kind == "int" else float(text)
+    if not math.isfinite(v):
+        raise ValueError(f"{where} must be finite, got {text!r}")
+    return v
+
+
+def read_daemon_config(path: str | os.PathLike) -> DaemonConfig:
+    """The part of an ``mwidth-rtd`` INI file the preflight gate reads
+    ([daemon] period_us, [law] M n f0, [device], [preflight] envs margin delay,
+    [experiment] mode and sweep_M_start), with the daemon's defaults for keys
+    not given. Like the daemon: a regular file of at most 1 MiB, decimal
+    numbers, a key given twice is an error (ValueError naming it)."""
+    p = os.fspath(path)
+    try:
+        fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as e:
+        raise ValueError(f"config {p}: {e.strerror}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"config {p}: not a regular file")
+        if st.st_size > CONFIG_MAX_BYTES:
+            raise ValueError(f"config {p}: larger than 1 MiB")
+        text = os.read(fd, CONFIG_MAX_BYTES + 1).decode("utf-8", errors="replace")
+    finally:
+        os.close(fd)
+    cp = configparser.ConfigParser(strict=True, interpolation=None, inline_comment_prefixes=(";", "#"),
+                                   comment_prefixes=(";", "#"))
+    cp.optionxform = str  # keys are case-sensitive (law.M)
+    try:
+        cp.read_string(text, source=p)
+    except configparser.Error as e:
+        raise ValueError(f"config {p}: {str(e).splitlines()[0]}") from None
+    T = _value(cp, "daemon", "period_us", "int", lib.MW_DEFAULT_PERIOD_US) * 1e-6
+    n = _value(cp, "law", "n", "int", DEFAULTS["n"])
+    f0 = _value(cp, "law", "f0", "num", DEFAULTS["f0"])
+    M = _value(cp, "law", "M", "num", 0.0)
+    if _value(cp, "experiment", "mode", "str", "none") == "sweep":
+        M = _value(cp, "experiment", "sweep_M_start", "num", 0.0)
+    name = _value(cp, "device", "preset", "str", DEFAULTS["device"])
+    over = {k: _value(cp, "device", k, "num?", None) for k in ("m", "b", "c", "delta")}
+    if name == "custom":
+        missing = [k for k, v in over.items() if v is None]
+        if missing:
+            raise ValueError(f"config {p}: device.preset = custom needs {', '.join('device.' + k for k in missing)}")
+        dev = Device(**over)
+        dev_name = None
+    else:
+        try:
+            base = device(name)
+        except ValueError as e:
+            raise ValueError(f"device.preset: {e}") from None
+        vals = {k: getattr(base, k) if v is None else v for k, v in over.items()}
+        dev = Device(**vals)
+        dev_name = name if all(v is None for v in over.values()) else None
+    envs = tuple(x.strip() for x in _value(cp, "preflight", "envs", "str", ",".join(DEFAULTS["envs"])).split(","))
+    for e in envs:
+        try:
+            environment(e)
+        except ValueError as err:
+            raise ValueError(f"preflight.envs: {err}") from None
+    return DaemonConfig(device_name=dev_name, device=dev, env_names=envs, T=T, n=n, f0=f0,
+                        delay=_value(cp, "preflight", "delay", "int", DEFAULTS["delay"]),
+                        margin=_value(cp, "preflight", "margin", "num", DEFAULTS["margin"]),
+                        M=M, path=p)
