@@ -6,7 +6,7 @@ Equation numbers refer to Colonnese & Okamura, "M-Width".
 """
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from ._version import __version__  # the VERSION file, via the metadata
 
 from ._ffi import ffi, lib  # noqa: F401  (checks the compiled version)
 from .errors import MwError, MwValueError

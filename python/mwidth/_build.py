@@ -3,10 +3,15 @@
 The extension compiles the very C files that make up libmwidth (no second
 implementation, no dlopen of an unknown copy) and includes the real public
 header, so any drift between ``cdef/*.h`` and ``lib/include`` fails at build time.
+The sources are found beside the package: in a checkout ``../../lib``, in an
+unpacked sdist ``../lib`` (setup.py copies them in). VERSION must agree with
+``lib/include/mwidth/version.h`` (``make`` regenerates it), else mw_version()
+would name another version than the package.
 """
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -14,10 +19,22 @@ from pathlib import Path
 from cffi import FFI
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent.parent
+ROOT = next((r for r in (HERE.parent, HERE.parent.parent) if (r / "lib" / "include" / "mwidth.h").is_file()), None)
+if ROOT is None:
+    raise RuntimeError(f"libmwidth sources not found in {HERE.parent}/lib or {HERE.parent.parent}/lib: "
+                       "build from a checkout or from the sdist")
 LIB = ROOT / "lib"
-if not (LIB / "include" / "mwidth.h").is_file():
-    raise RuntimeError(f"libmwidth sources not found at {LIB}: build from a checkout")
+
+
+def _check_version() -> None:
+    want = (ROOT / "VERSION").read_text().strip()
+    m = re.search(r'#define MW_VERSION_STRING "([^"]*)"', (LIB / "include/mwidth/version.h").read_text())
+    if not m or m.group(1) != want:
+        raise RuntimeError(f"lib/include/mwidth/version.h says {m.group(1) if m else '?'}, VERSION says {want}: "
+                           "run make to regenerate version.h")
+
+
+_check_version()
 
 
 def _pkg_libs(name: str, fallback: list[str]) -> list[str]:

@@ -3,9 +3,11 @@ from __future__ import annotations
 
 from ._mwidth import ffi, lib
 
-_built = ffi.string(lib.mw_version()).decode()
-from . import __version__  # noqa: E402
+from ._version import __version__  # noqa: E402
 
+_built = ffi.string(lib.mw_version()).decode()
+# the installed metadata and the compiled library both come from VERSION;
+# they differ only when a stale extension sits beside newer Python files
 if _built != __version__:
     raise ImportError(f"mwidth {__version__} found C library {_built}: reinstall with 'pip install ./python'")
 

@@ -1,6 +1,7 @@
 /* version.h: package version of libmwidth (the ABI version is the SONAME,
  * libmwidth.so.MW_SOVERSION, and moves only when public structs or
- * signatures change). */
+ * signatures change). Generated from the top-level VERSION file by `make`
+ * (template lib/version.h.in): edit VERSION, not this file. */
 #ifndef MWIDTH_VERSION_H
 #define MWIDTH_VERSION_H
 
