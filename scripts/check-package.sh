@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # check-package.sh: the Python package as a user gets it, outside the checkout.
 #  1. the sdist, from python/ (it must carry lib/, VERSION, LICENSE, the cdef);
 #  2. a wheel built from that sdist, unpacked in a scratch directory, by
@@ -49,8 +50,9 @@ esac
 step "auditwheel"
 "$work/tools/bin/auditwheel" show "$wheel" > "$work/show.txt" 2>&1 || fail "auditwheel show"
 cat "$work/show.txt" >> "$log"
-plat=$(sed -n 's/.*is consistent with the following platform tag: "\([^"]*\)".*/\1/p' "$work/show.txt" | head -n 1)
-[ -n "$plat" ] || plat=$(grep -o 'manylinux_[0-9]*_[0-9]*_x86_64' "$work/show.txt" | head -n 1)
+# the tag the bundled system libraries' symbol versions allow ("This
+# constrains the platform tag to ..."), manylinux_2_35 on Debian 12
+plat=$(tr '\n' ' ' < "$work/show.txt" | grep -o 'constrains the platform tag to "[^"]*"' | sed 's/.*"\(.*\)"/\1/')
 [ -n "$plat" ] || fail "auditwheel show named no manylinux tag"
 PATH="$work/tools/bin:$PATH" "$work/tools/bin/auditwheel" repair --plat "$plat" -w "$work/wheelhouse" "$wheel" >> "$log" 2>&1 || fail "auditwheel repair --plat $plat"
 repaired=$(ls "$work"/wheelhouse/*.whl)

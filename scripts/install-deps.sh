@@ -1,8 +1,39 @@
 #!/usr/bin/env bash
 # install-deps.sh: system and Python packages libmwidth needs to build, test and
-# benchmark on Debian bookworm (run as root). Idempotent; used by .ci/run and README.
+# benchmark (run as root, or it uses sudo). Idempotent; used by .ci/run and README.
+# Supported: Debian 12 (bookworm). On any other system it names the packages
+# and exits 1 without touching the package configuration.
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
+
+# the Debian package names, one list (libgpiod v2 is in bookworm-backports)
+PACKAGES=(
+    build-essential pkg-config liblapacke-dev libopenblas0-pthread cmake
+    libusb-1.0-0-dev umockdev libumockdev-dev gir1.2-umockdev-1.0 python3-gi
+    valgrind clang libclang-rt-14-dev cppcheck rt-tests python3-venv
+    libinih-dev libsystemd-dev systemd
+    gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+)
+BACKPORTS_PACKAGES=(libgpiod-dev)
+
+OS_RELEASE=${OS_RELEASE:-/etc/os-release}   # another file only to test this check
+os_id="" os_version=""
+if [ -r "$OS_RELEASE" ]; then
+    # shellcheck disable=SC1090
+    os_id=$(. "$OS_RELEASE" && echo "${ID:-}")
+    os_version=$(. "$OS_RELEASE" && echo "${VERSION_ID:-}")
+fi
+if [ "$os_id" != debian ] || [ "$os_version" != 12 ]; then
+    {
+        echo "install-deps.sh: supported on Debian 12 (bookworm) only; this is ${os_id:-an unknown system}${os_version:+ $os_version} ($OS_RELEASE)."
+        echo "Install the equivalents of these Debian packages with your package manager:"
+        echo "    ${PACKAGES[*]}"
+        echo "    ${BACKPORTS_PACKAGES[*]} (libgpiod >= 2.0)"
+        echo "then create the Python environment with: make venv"
+    } >&2
+    exit 1
+fi
+
 SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
 
 # libgpiod v2 comes from bookworm-backports: derive its entry from the existing one.
@@ -13,11 +44,6 @@ if ! grep -rqs 'bookworm-backports' /etc/apt/sources.list /etc/apt/sources.list.
         "$uri" | $SUDO tee /etc/apt/sources.list.d/backports.sources >/dev/null
 fi
 $SUDO apt-get update -qq
-$SUDO apt-get install -y -qq --no-install-recommends \
-    build-essential pkg-config liblapacke-dev libopenblas0-pthread \
-    libusb-1.0-0-dev umockdev libumockdev-dev gir1.2-umockdev-1.0 python3-gi \
-    valgrind clang libclang-rt-14-dev cppcheck rt-tests python3-venv \
-    libinih-dev libsystemd-dev systemd \
-    gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm >/dev/null
+$SUDO apt-get install -y -qq --no-install-recommends "${PACKAGES[@]}" >/dev/null
 $SUDO apt-get install -y -qq --no-install-recommends -t bookworm-backports \
-    libgpiod-dev >/dev/null
+    "${BACKPORTS_PACKAGES[@]}" >/dev/null

@@ -138,7 +138,7 @@ lint:
 	nan=0; arc=0; \
 	if [ "$(LINT_ANALYZER)" = 1 ]; then : > $(GATE_B)/lint/analyzer.log; \
 	    for f in $(LINT_SRC); do \
-	        $(CC) -O2 -fanalyzer $(MW_CFLAGS) $(RT_CFLAGS) $(LINT_INC) -c $$f -o /dev/null \
+	        $(CC) -O2 -fanalyzer $(MW_CFLAGS) -Werror $(RT_CFLAGS) $(LINT_INC) -c $$f -o /dev/null \
 	            >>$(GATE_B)/lint/analyzer.log 2>&1 || arc=1; done; \
 	    nan=$$(grep -c -E ': (error|warning): ' $(GATE_B)/lint/analyzer.log); fi; \
 	what="cppcheck $$($(CPPCHECK) --version | sed 's/Cppcheck //') on $(words $(LINT_SRC)) files in $(sort $(dir $(LINT_SRC)))$(if $(wildcard rt),, (no rt/ yet)): $$nfind finding(s), $$nsupp documented suppression(s); gcc -fanalyzer: $(if $(filter 1,$(LINT_ANALYZER)),$$nan finding(s),off)"; \

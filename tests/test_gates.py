@@ -151,7 +151,9 @@ def test_lint_fails_on_planted_defects(tmp_path: Path) -> None:
     p = make("lint", "LINT_SRC=tests/gates/lint_planted.c", f"GATE_B={tmp_path}")
     assert p.returncode != 0
     out = p.stdout
-    assert "tests/gates/lint_planted.c:16: error: Array 'a[4]' accessed at index 4" in out   # cppcheck
+    line = next(i for i, text in enumerate((ROOT / "tests/gates/lint_planted.c").read_text().splitlines(), 1)
+                if "a[i] = x * i;" in text)
+    assert f"tests/gates/lint_planted.c:{line}: error: Array 'a[4]' accessed at index 4" in out   # cppcheck
     assert "use after 'free' of 'p'" in out.replace("\u2018", "'").replace("\u2019", "'")  # -fanalyzer
     assert "[-Werror=analyzer-use-after-free]" in out
     assert last_line(p).startswith("lint: FAILED: cppcheck")

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The package version: the installed distribution's metadata, which the build
 takes from the repository's VERSION file (setup.py); the version compiled into
 the C library (mw_version()) when mwidth runs uninstalled from a source tree."""

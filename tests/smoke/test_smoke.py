@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Smoke tests of an installed mwidth, run from outside the checkout by
 scripts/check-package.sh: the compiled library loads and answers with the
 paper's closed forms (no filter, n = 0, where they are short)."""

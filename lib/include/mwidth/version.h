@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* version.h: package version of libmwidth (the ABI version is the SONAME,
  * libmwidth.so.MW_SOVERSION, and moves only when public structs or
  * signatures change). Generated from the top-level VERSION file by `make`
