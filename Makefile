@@ -152,4 +152,4 @@ check-package:
 # everything a build writes (the venv stays: it is slow to make again)
 clean:
 	rm -rf $(B) python/build python/dist python/*.egg-info python/mwidth/_mwidth* \
-	    python/lib python/VERSION python/LICENSE mwidth-design.png out
+	    python/lib mwidth-design.png out
