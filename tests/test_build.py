@@ -28,7 +28,7 @@ def run(cmd, **kw) -> str:
 
 def make_env(**extra: str) -> dict[str, str]:
     """The environment of a packager's make: no MW_WERROR unless given."""
-    env = {k: v for k, v in os.environ.items() if k not in ("MW_WERROR", "MAKEFLAGS", "MFLAGS")}
+    env = {k: v for k, v in os.environ.items() if k not in ("MW_WERROR", "MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
     env.update(extra)
     return env
 
@@ -227,7 +227,7 @@ def test_pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
         # from /opt/b/lib/x86_64-linux-gnu/cmake/mwidth: four levels up to /opt/b
         assert '"${CMAKE_CURRENT_LIST_DIR}/../../../../include"' in cfg
         # nothing changed: nothing is made again (make echoes every recipe it runs)
-        out = run(["make", "lib", "PREFIX=/opt/b", "LIBDIR=/opt/b/lib/x86_64-linux-gnu"], cwd=ROOT, env=make_env())
+        out = run(["make", "--no-print-directory", "lib", "PREFIX=/opt/b", "LIBDIR=/opt/b/lib/x86_64-linux-gnu"], cwd=ROOT, env=make_env())
         assert out == "", out
     finally:
         run(["make", "-s", "lib"], cwd=ROOT, env=make_env())
