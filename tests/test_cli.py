@@ -45,8 +45,9 @@ def test_analyze_default_device() -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["device"]["name"] == "phantom-l2" and out["device"]["m"] == 0.094
+    # the daemon's default controller (lib/include/mwidth/gate.h): f0 = 30 Hz, n = 2
     assert out["noise_free_M_max"] == pytest.approx(
-        mwidth.noise_free_mass(0.11, 52.5e-6, 1e-3, f0=25.0, n=2), rel=1e-15)
+        mwidth.noise_free_mass(0.11, 52.5e-6, 1e-3, f0=30.0, n=2), rel=1e-15)
 
 
 def test_figure_11(tmp_path) -> None:
