@@ -110,6 +110,10 @@ def machine() -> dict[str, str]:
 
 
 def load(path: Path) -> Any:
+    # the modules share tests/bench/timing.py (interleaved timing): importable as `timing`
+    for d in (str(BENCH_DIR), str(path.parent)):
+        if d not in sys.path:
+            sys.path.insert(0, d)
     spec = importlib.util.spec_from_file_location(path.stem, path)
     assert spec and spec.loader
     mod = importlib.util.module_from_spec(spec)
