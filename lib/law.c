@@ -1,6 +1,8 @@
 /* law.c: direct virtual-mass force law F = M H(z)^n D(z) x_q, eq. (4) of the
  * M-Width paper, with ZOH left to the caller (the value is held for one T).
  * x_q [m], M [kg], F [N]. Saturation at +-F_max; non-finite -> 0 N latched. */
+#include <stdint.h>
+#include <string.h>
 #include "mwidth/law.h"
 #include "blocks.h"
 #include "internal.h"
@@ -57,11 +59,49 @@ MW_API void mw_law_reset(mw_law *law, double x0_m)
     law->status = MW_FINITE(x0_m) ? 0u : MW_LAW_UNPRIMED;
 }
 
+/* At rest the filter state decays geometrically (factor a per sample) into
+ * subnormal numbers and sticks at +-4.9e-324 (a > 0.5 rounds back up), where
+ * every multiply takes the processor's slow path. Once every section is below
+ * MW_LAW_FLUSH_ACC the whole state is set to exact 0 (law.h says why that
+ * threshold). Reached only through 0 < |output| < MW_LAW_FLUSH_ACC: a branch
+ * that is false while moving and false again once flushed (a zero state
+ * with zero input stays exactly 0), and off the recurrence's dependency
+ * chain; nothing else changes, so the forces are bit-identical whenever
+ * nothing is flushed. Returns the output to use: 0 if flushed. */
+static inline double law_flush(mw_lowpass *h, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!(fabs(h->y[i]) < MW_LAW_FLUSH_ACC))
+            return h->y[n - 1];
+    for (i = 0; i < n; i++)
+        h->y[i] = 0.0;
+    return 0.0;
+}
+
+/* 0 < |u| < MW_LAW_FLUSH_ACC in one unsigned compare of the bits without the
+ * sign (exact 0 wraps round to the largest value): cheaper than two float
+ * compares on the per-sample path. */
+static inline int law_tiny(double u)
+{
+    static const double thr = MW_LAW_FLUSH_ACC;
+    uint64_t b, t;
+    memcpy(&b, &u, sizeof b);
+    memcpy(&t, &thr, sizeof t);
+    return (b << 1) - 1u < (t << 1) - 1u;
+}
+
 /* The one per-sample implementation, used by mw_law_step and mw_law_run alike
  * (so the two are bit-identical): eq. (4) on a primed, unfaulted law. */
 static inline double law_fast(mw_law *law, int n, double x)
 {
-    double f = law->M * mw__lowpass_step_n(&law->h, mw__diff2_step(&law->d, x), n);
+    double u = mw__diff2_step(&law->d, x), f;
+    if (n > 0) {
+        u = mw__lowpass_step_n(&law->h, u, n);
+        if (law_tiny(u))
+            u = law_flush(&law->h, n);
+    }
+    f = law->M * u;
     if (fabs(f) <= law->F_max) {    /* the common case; false for NaN too */
         law->status = 0u;
         return f;

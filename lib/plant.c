@@ -169,6 +169,10 @@ static void substep(mw_plant *p, double F)
     if (p->c == 0.0) {               /* linear: no friction switching */
         x1 = p->Phi[0] * p->x + p->Phi[1] * p->v + p->g[0] * F;
         v1 = p->Phi[2] * p->x + p->Phi[3] * p->v + p->g[1] * F;
+        if (fabs(x1) < MW_PLANT_FLUSH_X)   /* decaying at rest: no subnormals (plant.h) */
+            x1 = 0.0;
+        if (fabs(v1) < MW_PLANT_FLUSH_V)
+            v1 = 0.0;
         p->x = x1;
         p->v = v1;
         p->stuck = 0;

@@ -7,11 +7,18 @@
  * same flags and timed alternately on the same input, a quantized 2 Hz
  * sinusoid of 20 mm amplitude (delta = 52.5 um, T = 1 ms).
  *
+ * At rest: the same law on a device that moves one count and then rests
+ * (x_q = 0, then delta for ever). Without a flush the filter state decays
+ * into subnormal numbers after about 4500 samples and stays there, and every
+ * sample would take the processor's slow subnormal path; "law_rest" and
+ * "run_rest" time that input in the same rounds as the moving one.
+ *
  * Usage: law_timing [samples [reps]]. Prints one JSON object: for each n in
  * 0..4 the ns per sample of every repetition, for "law" (mw_law_step in a
- * loop), "run" (mw_law_run on the whole array) and "bare". The outputs are
- * compared: the bare recurrence must give the very same forces, bit for bit
- * (exit 1 otherwise), so both really compute the same arithmetic. */
+ * loop), "run" (mw_law_run on the whole array), "bare", "law_rest" and
+ * "run_rest". The moving outputs are compared: the bare recurrence must give
+ * the very same forces, bit for bit (exit 1 otherwise), so both really compute
+ * the same arithmetic. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -70,15 +77,18 @@ int main(int argc, char **argv)
     size_t len = argc > 1 ? (size_t)strtoul(argv[1], NULL, 10) : 1000000;
     int reps = argc > 2 ? atoi(argv[2]) : 21, n, r;
     double *x = malloc(len * sizeof *x), *F = malloc(len * sizeof *F), *G = malloc(len * sizeof *G);
+    double *xr = malloc(len * sizeof *xr);
     double T = 1e-3, delta = 52.5e-6, t_law[MAX_REPS], t_run[MAX_REPS], t_bare[MAX_REPS];
+    double t_law_rest[MAX_REPS], t_run_rest[MAX_REPS];
     size_t i;
-    if (!x || !F || !G || len < 16 || reps < 1 || reps > MAX_REPS) {
+    if (!x || !F || !G || !xr || len < 16 || reps < 1 || reps > MAX_REPS) {
         fprintf(stderr, "usage: law_timing [samples >= 16 [reps 1..%d]]\n", MAX_REPS);
         return 2;
     }
     for (i = 0; i < len; i++) {
         double t = (double)i * T;
         x[i] = delta * floor(0.02 * sin(2.0 * 3.14159265358979323846 * 2.0 * t) / delta);
+        xr[i] = i ? delta : 0.0;          /* one count step, then at rest */
     }
     printf("{\"samples\": %zu, \"reps\": %d, \"T\": %g, \"delta\": %g, \"n\": {", len, reps, T, delta);
     for (n = 0; n <= 4; n++) {
@@ -93,7 +103,7 @@ int main(int argc, char **argv)
         bc.M = cfg.M; bc.a = exp(-w0 * T); bc.b = -expm1(-w0 * T);
         bc.inv_T2 = 1.0 / (T * T); bc.F_max = cfg.F_max;
         for (r = -1; r < reps; r++) {          /* r = -1: warm-up, not kept */
-            double t0, t1, t2, t3;
+            double t0, t1, t2, t3, t4, t5;
             mw_law_init(&law, &cfg, NULL);
             t0 = now_ns();
             for (i = 0; i < len; i++)
@@ -104,10 +114,19 @@ int main(int argc, char **argv)
             mw_law_init(&law, &cfg, NULL);
             mw_law_run(&law, x, G, len);
             t3 = now_ns();
+            mw_law_init(&law, &cfg, NULL);
+            for (i = 0; i < len; i++)
+                G[i] = mw_law_step(&law, xr[i]);
+            t4 = now_ns();
+            mw_law_init(&law, &cfg, NULL);
+            mw_law_run(&law, xr, G, len);
+            t5 = now_ns();
             if (r >= 0) {
                 t_law[r] = (t1 - t0) / (double)len;
                 t_bare[r] = (t2 - t1) / (double)len;
                 t_run[r] = (t3 - t2) / (double)len;
+                t_law_rest[r] = (t4 - t3) / (double)len;
+                t_run_rest[r] = (t5 - t4) / (double)len;
             }
         }
         /* the bare recurrence gives the very same forces, bit for bit */
@@ -120,10 +139,12 @@ int main(int argc, char **argv)
         printf("%s\"%d\": {", n ? ", " : "", n);
         print_list("law", t_law, reps, 0);
         print_list("run", t_run, reps, 0);
-        print_list("bare", t_bare, reps, 1);
+        print_list("bare", t_bare, reps, 0);
+        print_list("law_rest", t_law_rest, reps, 0);
+        print_list("run_rest", t_run_rest, reps, 1);
         printf("}");
     }
     printf("}}\n");
-    free(x); free(F); free(G);
+    free(x); free(F); free(G); free(xr);
     return 0;
 }

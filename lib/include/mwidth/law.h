@@ -12,7 +12,20 @@
  * All checking is in mw_law_init(); the per-sample path only guards its input:
  * a non-finite x_q (or an internal overflow) latches a fault and the output is
  * 0 N until mw_law_reset(). No allocation, no globals: `static mw_law law;`
- * works on a controller with no heap. */
+ * works on a controller with no heap.
+ *
+ * At rest the low-pass state (filtered accelerations, m/s^2) decays by a per
+ * sample towards 0 and would sink into subnormal numbers, which are 40-100x
+ * slower to compute on. When every section's state is below MW_LAW_FLUSH_ACC,
+ * the law sets the whole state (and that sample's force) to exact 0. Without
+ * input the state's future is bounded by the sum of its sections (each
+ * section is a positive filter of DC gain 1), so a flush drops at most
+ * n * MW_LAW_FLUSH_ACC * |M| <= 8 * 1e-30 * 1000 = 8e-27 N of force, for
+ * ever: some 20 orders of magnitude under one encoder count of any device
+ * (delta/T^2 * M with delta >= 1e-9 m, T <= 1 s), and 278 decades above the
+ * subnormal range, so the flush comes long before any subnormal. Whenever
+ * nothing is flushed the forces are bit-identical to the unflushed recurrence.
+ * The caller's floating-point environment (FTZ/DAZ) is never changed. */
 #ifndef MWIDTH_LAW_H
 #define MWIDTH_LAW_H
 
@@ -33,6 +46,9 @@ typedef struct mw_law_config {
     double T;      /* sample period [s], 1e-6..1 */
     double F_max;  /* force limit [N], > 0: output saturates at +-F_max */
 } mw_law_config;
+
+/* flush threshold of the filter state [m/s^2], see above */
+#define MW_LAW_FLUSH_ACC 1e-30
 
 /* status bits of mw_law_status() */
 #define MW_LAW_SATURATED 0x1u  /* the last output was clipped to +-F_max */

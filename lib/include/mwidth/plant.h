@@ -28,7 +28,15 @@
  *
  * Encoder: counts = floor(x / delta), as mw_quantize_counts() (quantize.h),
  * clamped to the int32 range. No allocation, no globals: `static mw_plant p;`
- * works. */
+ * works.
+ *
+ * At rest without friction the state decays exponentially towards 0 and
+ * would sink into subnormal numbers (40-100x slower arithmetic): in the
+ * linear case a position below MW_PLANT_FLUSH_X or a velocity below
+ * MW_PLANT_FLUSH_V is set to exact 0. Both are 1e-30 (m, m/s), some 20
+ * orders of magnitude under one encoder count or any measurable speed and
+ * far above the subnormal range; the trajectory is bit-identical whenever
+ * nothing is flushed. The floating-point environment is never changed. */
 #ifndef MWIDTH_PLANT_H
 #define MWIDTH_PLANT_H
 
@@ -39,6 +47,9 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+#define MW_PLANT_FLUSH_X 1e-30   /* [m], see above */
+#define MW_PLANT_FLUSH_V 1e-30   /* [m/s], see above */
 
 typedef struct mw_plant_config {
     mw_device dev;       /* m [kg], b [N*s/m], c [N] Coulomb, delta [m/count] encoder */
