@@ -14,25 +14,37 @@ Module protocol: ``run() -> list[dict]``, one dict per row with
                    ">= Kx faster than baseline" (on baseline/ours, for times)
                    or "<= V", ">= V" (on ours, in the row's unit; a unit may
                    follow V); "<", ">" work too; "" for a row that only informs
-optional keys: "met" (bool, for a goal this script cannot read) and "note".
-Modules find the build directory in $MW_BUILD_DIR (default build/) and the
-repository root in $MW_ROOT. A module that raises, or returns a malformed
-row, gives an ERROR row and makes the script exit 1 after printing.
+optional keys: "met" (bool, for a goal this script cannot read), "note",
+"spread" ({"ours": q, "baseline": q}: (p90 - p10) / median of the rounds,
+shown as a column), "rounds" and anything else JSON can hold (kept in the
+JSON file). tests/bench/timing.py times candidates interleaved and makes
+such rows. Modules find the build directory in $MW_BUILD_DIR (default
+build/) and the repository root in $MW_ROOT. A module that raises, or
+returns a malformed row, gives an ERROR row and makes the script exit 1
+after printing. The table states the machine load before and after the run
+and is also written as JSON (--json) so that a script can compare runs.
 """
 from __future__ import annotations
 
-import argparse
-import datetime as _dt
-import importlib.util
-import math
 import os
-import platform
-import re
-import subprocess
-import sys
-import traceback
-from pathlib import Path
-from typing import Any, Optional
+
+# one BLAS thread for ours and the baselines alike, set before anything loads
+# numpy (OpenBLAS reads it once, at load): a thread pool on a shared 2-core
+# machine only adds start-up time and cycles to small problems
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import datetime as _dt  # noqa: E402
+import importlib.util  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import re  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import traceback  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Optional  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 BENCH_DIR = ROOT / "tests" / "bench"
@@ -104,7 +116,8 @@ def machine() -> dict[str, str]:
         info["commit"] = rev
     except (OSError, subprocess.CalledProcessError):
         pass
-    blas = {k: os.environ[k] for k in ("OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE") if k in os.environ}
+    blas = {k: os.environ[k] for k in ("OPENBLAS_NUM_THREADS", "OPENBLAS_CORETYPE", "OPENBLAS_L2_SIZE")
+            if k in os.environ}
     info["openblas env"] = ", ".join(f"{k}={v}" for k, v in blas.items()) or "unset"
     return info
 
@@ -136,27 +149,75 @@ def check_row(row: Any) -> str:
     return ""
 
 
+def load_avg() -> list[float]:
+    """os.getloadavg() (1, 5, 15 min), [] where the platform has none."""
+    try:
+        return [round(v, 2) for v in os.getloadavg()]
+    except OSError:
+        return []
+
+
+def met_of(r: dict) -> Optional[bool]:
+    return r["met"] if isinstance(r.get("met"), bool) else goal_met(r["goal"], r["ours"], r["baseline"])
+
+
+def _spread(r: dict) -> str:
+    sp = r.get("spread")
+    if not isinstance(sp, dict) or not all(isinstance(sp.get(k), (int, float)) for k in ("ours", "baseline")):
+        return "—"
+    return f"{100 * sp['ours']:.0f} % / {100 * sp['baseline']:.0f} %"
+
+
 def table(rows: list[dict], info: dict[str, str]) -> str:
     out = ["# libmwidth benchmarks", "",
            "Every figure next to its baseline, measured side by side in the same run "
-           "(`make bench`); ratio = ours / baseline.", ""]
+           "(`make bench`), ours and the baseline interleaved, median of the rounds; "
+           "ratio = ours / baseline; spread = (p90 - p10) / median over the rounds, "
+           "ours / baseline.", ""]
     out += [f"- **{k}**: {v}" for k, v in info.items()]
-    out += ["", "| what | ours | baseline | ratio | goal | met? |", "| --- | --- | --- | --- | --- | --- |"]
+    out += ["", "| what | ours | baseline | ratio | spread | goal | met? |",
+            "| --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         if "error" in r:
-            out.append(f"| {r['what']} | ERROR: {r['error']} | | | | NO |")
+            out.append(f"| {r['what']} | ERROR: {r['error']} | | | | | NO |")
             continue
-        met = r["met"] if isinstance(r.get("met"), bool) else goal_met(r["goal"], r["ours"], r["baseline"])
+        met = met_of(r)
         mark = {True: "yes", False: "**NO**", None: "—" if not r["goal"].strip() else "?"}[met]
         what = r["what"] + (f" ({r['note']})" if r.get("note") else "")
         out.append(f"| {what} | {_fmt(r['ours'])} {r['unit']} | {_fmt(r['baseline'])} {r['unit']} "
-                   f"({r['baseline_name']}) | {_ratio(r['ours'] / r['baseline'])} | {r['goal'] or '—'} | {mark} |")
+                   f"({r['baseline_name']}) | {_ratio(r['ours'] / r['baseline'])} | {_spread(r)} | "
+                   f"{r['goal'] or '—'} | {mark} |")
     return "\n".join(out) + "\n"
+
+
+def as_json(rows: list[dict], info: dict[str, str], load: dict[str, list[float]]) -> str:
+    """The same run for scripts: machine, load, and every row with its ratio
+    and verdict (and whatever else the module gave: samples, counts)."""
+    def clean(v: Any) -> Any:
+        if isinstance(v, float) and not math.isfinite(v):
+            return None
+        if isinstance(v, dict):
+            return {str(k): clean(x) for k, x in v.items()}
+        if isinstance(v, (list, tuple)):
+            return [clean(x) for x in v]
+        if isinstance(v, (str, int, float, bool)) or v is None:
+            return v
+        return str(v)
+    out_rows = []
+    for r in rows:
+        r2 = dict(r)
+        if "error" not in r:
+            r2["ratio"] = r["ours"] / r["baseline"]
+            r2["met"] = met_of(r)
+        out_rows.append(clean(r2))
+    return json.dumps({"machine": info, "load": load, "rows": out_rows}, indent=1) + "\n"
 
 
 def main(argv: Optional[list[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=BENCH_DIR / "RESULTS.md", help="markdown file to write")
+    ap.add_argument("--json", type=Path, default=None,
+                    help="JSON file to write (default: results.json next to --out)")
     ap.add_argument("--only", action="append", default=[], help="run only bench_<ONLY>.py (repeatable)")
     ap.add_argument("--dir", type=Path, default=BENCH_DIR, help="where the bench_*.py modules are")
     args = ap.parse_args(argv)
@@ -170,6 +231,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         return 1
     rows: list[dict] = []
     failed = False
+    load_before = load_avg()
     for p in paths:
         print(f"bench: running {p.name} ...", file=sys.stderr, flush=True)
         try:
@@ -185,11 +247,20 @@ def main(argv: Optional[list[str]] = None) -> int:
             traceback.print_exc()
             rows.append({"what": p.stem, "error": f"{type(exc).__name__}: {exc}".replace("|", "/")})
             failed = True
-    text = table(rows, machine())
+    loadavg = {"before": load_before, "after": load_avg()}
+    info = machine()
+    info["load average 1/5/15 min"] = (f"{' / '.join(map(str, loadavg['before']))} before, "
+                                       f"{' / '.join(map(str, loadavg['after']))} after "
+                                       f"(on {os.cpu_count()} cores)")
+    text = table(rows, info)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
+    jpath = args.json if args.json is not None else args.out.parent / "results.json"
+    jpath.parent.mkdir(parents=True, exist_ok=True)
+    jpath.write_text(as_json(rows, info, loadavg))
     print(text)
-    print(f"bench: {len(rows)} row(s) from {len(paths)} module(s) written to {args.out}", file=sys.stderr)
+    print(f"bench: {len(rows)} row(s) from {len(paths)} module(s) written to {args.out} and {jpath}",
+          file=sys.stderr)
     return 1 if failed else 0
 
 

@@ -3,6 +3,8 @@ bench_*.py module, including one that fails (no timing is asserted here)."""
 from __future__ import annotations
 
 import importlib.util
+import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -48,17 +50,49 @@ def test_one_table_from_all_modules(tmp_path: Path) -> None:
         " 'unit': 'ns', 'goal': '<= 1.2x baseline'}]\n")
     (tmp_path / "bench_b.py").write_text("def run():\n    raise RuntimeError('no device')\n")
     (tmp_path / "not_a_bench.py").write_text("raise SystemExit('must not be imported')\n")
+    (tmp_path / "bench_c.py").write_text(
+        "from timing import Stats, row\n"
+        "def run():\n    return [row('timed', Stats((1.0, 2.0, 2.0, 2.0, 3.0)), Stats((4.0,) * 5), 'four', 's',"
+        " goal='<= 1x baseline')]\n")
     out = tmp_path / "RESULTS.md"
-    p = subprocess.run([sys.executable, str(ROOT / "scripts/bench.py"), "--dir", str(tmp_path), "--out", str(out)],
-                       capture_output=True, text=True)
+    js = tmp_path / "r.json"
+    p = subprocess.run([sys.executable, str(ROOT / "scripts/bench.py"), "--dir", str(tmp_path), "--out", str(out),
+                        "--json", str(js)], capture_output=True, text=True, env={k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"})
     assert p.returncode == 1                       # a failing module fails the run ...
     text = out.read_text()
     assert text == p.stdout.rstrip("\n") + "\n"    # ... after printing and writing the table
     rows = [line for line in text.splitlines() if line.startswith("| ") and "---" not in line]
-    assert rows[0] == "| what | ours | baseline | ratio | goal | met? |"
-    assert rows[1] == "| thing | 3 ns | 2 ns (ref) | 1.50x | <= 1.2x baseline | **NO** |"
-    assert rows[2] == "| bench_b | ERROR: RuntimeError: no device | | | | NO |"
+    assert rows[0] == "| what | ours | baseline | ratio | spread | goal | met? |"
+    assert rows[1] == "| thing | 3 ns | 2 ns (ref) | 1.50x | — | <= 1.2x baseline | **NO** |"
+    assert rows[2] == "| bench_b | ERROR: RuntimeError: no device | | | | | NO |"
+    # medians 2 s and 4 s; p10 = 1.4, p90 = 2.6 of (1, 2, 2, 2, 3): spread 1.2/2 = 60 %
+    assert rows[3] == "| timed | 2 s | 4 s (four) | 0.50x | 60 % / 0 % | <= 1x baseline | yes |"
     assert bench._ratio(168.0 / 1.864e5) == "0.0009x" and bench._ratio(21211.07) == "2.1e+04x"
-    assert len(rows) == 3
-    for key in ("cpu", "cores", "kernel", "date"):
+    assert len(rows) == 4
+    for key in ("cpu", "cores", "kernel", "date", "load average 1/5/15 min"):
         assert f"- **{key}**: " in text
+    assert "OPENBLAS_NUM_THREADS=1" in text        # set by bench.py for every module
+    # the JSON has the same rows, with ratio and verdict, and the load
+    data = json.loads(js.read_text())
+    assert [r["what"] for r in data["rows"]] == ["thing", "bench_b", "timed"]
+    assert data["rows"][0]["ratio"] == 1.5 and data["rows"][0]["met"] is False
+    assert data["rows"][2]["samples"]["ours"] == [1.0, 2.0, 2.0, 2.0, 3.0] and data["rows"][2]["met"] is True
+    assert "error" in data["rows"][1]
+    assert len(data["load"]["before"]) == 3 and len(data["load"]["after"]) == 3
+
+
+def test_interleaved_timing_takes_turns() -> None:
+    """timing.interleaved: every candidate once per round, order rotating,
+    warm-up rounds dropped, times per call; fewer than 5 rounds refused."""
+    sys.path.insert(0, str(ROOT / "tests/bench"))
+    import timing
+    calls: list[str] = []
+    st = timing.interleaved({"a": lambda: calls.append("a"), "b": (lambda: calls.append("b"), 3)},
+                            reps=5, warmup=1)
+    assert len(st["a"].times) == 5 and len(st["b"].times) == 5
+    assert calls.count("a") == 6 and calls.count("b") == 18
+    assert calls[:4] == ["a", "b", "b", "b"] and calls[4:8] == ["b", "b", "b", "a"]   # rotated
+    s = timing.Stats((1.0, 2.0, 3.0, 4.0, 10.0))
+    assert s.median == 3.0 and s.quantile(0.5) == 3.0 and abs(s.quantile(0.9) - 7.6) < 1e-12
+    with pytest.raises(ValueError, match="at least 5"):
+        timing.interleaved([lambda: None], reps=4)

@@ -6,6 +6,25 @@ Equation numbers refer to Colonnese & Okamura, "M-Width".
 """
 from __future__ import annotations
 
+import os as _os
+import sys as _sys
+
+
+def _is_cli() -> bool:
+    """This process is the ``mwidth`` command (console script or python -m mwidth)."""
+    argv = getattr(_sys, "orig_argv", None) or []
+    return _os.path.basename(_sys.argv[0] if _sys.argv else "") == "mwidth" or any(
+        a == "-m" and b == "mwidth" for a, b in zip(argv, argv[1:]))
+
+
+# The command line solves small problems on one thread: OpenBLAS's thread pool
+# only costs start-up (about 30 % of the import) and cycles on a shared
+# machine. OpenBLAS reads this once, when numpy loads it, so it must be set
+# here, before the imports below; only for the CLI's own process (a library
+# must not change its caller's environment), and never over a user's value.
+if _is_cli():
+    _os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 __version__ = "0.1.0"
 
 from ._ffi import ffi, lib  # noqa: F401  (checks the compiled version)

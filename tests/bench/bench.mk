@@ -1,9 +1,12 @@
 # tests/bench/bench.mk: `make bench` runs scripts/bench.py, which imports every
 # tests/bench/bench_*.py module, calls its run() and prints one markdown table
-# (also written to BENCH_OUT, linked from the README). Speed figures live only
+# (also written to BENCH_OUT, linked from the README, and as JSON to BENCH_JSON
+# for scripts that compare runs). One BLAS thread for ours and the baselines
+# alike (OPENBLAS_NUM_THREADS=1). Speed figures live only
 # here, never in timed tests. Other fragments add the programs they need with
 # `bench: their-target`; BENCH_ONLY=core runs one module.
 BENCH_OUT  ?= tests/bench/RESULTS.md
+BENCH_JSON ?= tests/bench/results.json
 BENCH_ONLY ?=
 BENCH_BIN  := $(B)/bench/law_timing
 
@@ -16,4 +19,5 @@ $(B)/bench/law_timing: tests/bench/law_timing.c $(STATIC) $(LIB_HDR)
 bench-build: $(BENCH_BIN)
 
 bench: venv bench-build
-	MW_BUILD_DIR=$(B) $(VPY) scripts/bench.py --out $(BENCH_OUT) $(if $(BENCH_ONLY),--only $(BENCH_ONLY))
+	OPENBLAS_NUM_THREADS=1 MW_BUILD_DIR=$(B) $(VPY) scripts/bench.py --out $(BENCH_OUT) --json $(BENCH_JSON) \
+	    $(if $(BENCH_ONLY),--only $(BENCH_ONLY))

@@ -1,27 +1,33 @@
 """Core benchmark: the force law F = M H(z)^n D(z) x_q of eq. 4.
 
-1. ns per mw_law_step for n = 0..4 (median and max over 101 repetitions of
-   2*10^5 samples, the law and the baseline alternating, so that load from
-   other processes falls on both alike), next to a bare hand-written recurrence of the same arithmetic
-   compiled in the same build (tests/bench/law_timing.c, built by
-   tests/bench/bench.mk; it checks that both give the same forces bit for bit).
-   Goal: <= 2x the bare recurrence, and <= 20 ns at n = 3.
-2. ForceLaw.run on 10^6 samples (one C call) next to scipy.signal.lfilter of
+1. ns per mw_law_step for n = 0..4 (median, spread and max over 101 rounds of
+   2*10^5 samples, the law and the baseline alternating within each round, so
+   that load from other processes falls on both alike), next to a bare
+   hand-written recurrence of the same arithmetic compiled in the same build
+   (tests/bench/law_timing.c, built by tests/bench/bench.mk; it checks that
+   both give the same forces bit for bit). Goal: <= 2x the bare recurrence,
+   and <= 20 ns at n = 3.
+2. The law at rest (one count step, then constant: without the flush of
+   law.h the state would sink into subnormals), mw_law_step and mw_law_run,
+   next to the same call on the moving input in the same rounds.
+   Goal: <= 1.2x moving.
+3. ForceLaw.run on 10^6 samples (one C call) next to scipy.signal.lfilter of
    the same transfer function M (1-a)^n (1 - z^-1)^2 / (T^2 (1 - a z^-1)^n),
    built here from eqs. 2-3; the outputs are compared before timing, and the
-   two are timed in turns (median of 15 rounds). Goal: at least the
-   throughput of lfilter.
+   two are timed interleaved (tests/bench/timing.py). Goal: at least the
+   throughput of lfilter. And ForceLaw.run at rest next to moving, same
+   rounds. Goal: <= 1.2x moving.
 """
 from __future__ import annotations
 
 import json
 import os
-import statistics
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
+
+from timing import Stats, interleaved, row
 
 SAMPLES = 1_000_000     # ForceLaw.run vs lfilter
 SAMPLES_C = 200_000     # per repetition of the C timing
@@ -37,43 +43,37 @@ def _law_timing() -> dict:
     return json.loads(out.stdout)
 
 
-def _interleaved(fns: list, reps: int) -> list[float]:
-    """median wall time [s] of each fn over reps rounds, the fns taking turns
-    within each round (after one warm-up round), so that load from other
-    processes falls on all of them alike."""
-    times: list[list[float]] = [[] for _ in fns]
-    for r in range(reps + 1):
-        for i, fn in enumerate(fns):
-            t0 = time.perf_counter()
-            fn()
-            if r:
-                times[i].append(time.perf_counter() - t0)
-    return [statistics.median(t) for t in times]
-
-
 def _step_rows() -> list[dict]:
     data = _law_timing()
     rows = []
+    reps = f"{data['reps']} rounds x {data['samples']:.0e} samples"
     for n in range(5):
         d = data["n"][str(n)]
         goal = "<= 2x baseline" + (" and <= 20 ns" if n == 3 else "")
-        rows.append({"what": f"mw_law_step, n = {n}, median of {data['reps']} x {data['samples']:.0e} samples",
-                     "ours": statistics.median(d["law"]), "baseline": statistics.median(d["bare"]),
-                     "baseline_name": "bare recurrence, n fixed, state in registers", "unit": "ns/sample",
-                     "goal": goal})
+        rows.append(row(f"mw_law_step, n = {n}, median of {reps}", Stats(tuple(d["law"])), Stats(tuple(d["bare"])),
+                        "bare recurrence, n fixed, state in registers", "ns/sample", goal=goal))
     for n in range(5):
         d = data["n"][str(n)]
         rows.append({"what": f"mw_law_step, n = {n}, max of {data['reps']}",
                      "ours": max(d["law"]), "baseline": max(d["bare"]),
                      "baseline_name": "bare recurrence, max", "unit": "ns/sample", "goal": ""})
     d = data["n"]["3"]
-    rows.append({"what": f"mw_law_run (batch), n = 3, median of {data['reps']}",
-                 "ours": statistics.median(d["run"]), "baseline": statistics.median(d["bare"]),
-                 "baseline_name": "bare recurrence, same build", "unit": "ns/sample", "goal": ""})
+    rows.append(row(f"mw_law_run (batch), n = 3, median of {data['reps']}", Stats(tuple(d["run"])),
+                    Stats(tuple(d["bare"])), "bare recurrence, same build", "ns/sample"))
+    for n in range(1, 5):
+        d = data["n"][str(n)]
+        rows.append(row(f"mw_law_step at rest (one count, then constant), n = {n}", Stats(tuple(d["law_rest"])),
+                        Stats(tuple(d["law"])), "mw_law_step moving, same rounds", "ns/sample",
+                        goal="<= 1.2x baseline"))
+    for n in (1, 3, 4):
+        d = data["n"][str(n)]
+        rows.append(row(f"mw_law_run at rest (one count, then constant), n = {n}", Stats(tuple(d["run_rest"])),
+                        Stats(tuple(d["run"])), "mw_law_run moving, same rounds", "ns/sample",
+                        goal="<= 1.2x baseline"))
     return rows
 
 
-def _run_vs_lfilter(n: int = 3) -> dict:
+def _run_vs_lfilter(n: int = 3) -> list[dict]:
     import scipy.signal
     import mwidth
 
@@ -94,11 +94,19 @@ def _run_vs_lfilter(n: int = 3) -> dict:
     scale = float(np.max(np.abs(G)))
     if not np.allclose(F, G, rtol=1e-9, atol=1e-9 * scale):
         raise AssertionError(f"ForceLaw.run and lfilter differ by {np.max(np.abs(F - G)):.3g} N")
-    t_ours, t_ref = _interleaved([ours, ref], REPS_PY)
-    return {"what": f"ForceLaw.run, n = {n}, 10^6 samples, median of {REPS_PY}",
-            "ours": SAMPLES / t_ours / 1e6, "baseline": SAMPLES / t_ref / 1e6,
-            "baseline_name": "scipy.signal.lfilter, same H", "unit": "Msample/s", "goal": ">= 1x baseline"}
+    rest = np.full(SAMPLES, delta)
+    rest[0] = 0.0                                     # one count step, then at rest
+
+    def ours_rest() -> np.ndarray:
+        return mwidth.ForceLaw(M=M, n=n, f0=f0, T=T, F_max=1e6).run(rest)
+
+    st = interleaved({"ours": ours, "ref": ref, "rest": ours_rest}, reps=REPS_PY)
+    return [row(f"ForceLaw.run, n = {n}, 10^6 samples, median of {REPS_PY}", st["ours"], st["ref"],
+                "scipy.signal.lfilter, same H", "Msample/s", scale=SAMPLES / 1e6, invert=True,
+                goal=">= 1x baseline"),
+            row(f"ForceLaw.run at rest (one count, then constant), n = {n}, 10^6 samples", st["rest"], st["ours"],
+                "ForceLaw.run moving, same rounds", "ns/sample", scale=1e9 / SAMPLES, goal="<= 1.2x baseline")]
 
 
 def run() -> list[dict]:
-    return _step_rows() + [_run_vs_lfilter()]
+    return _step_rows() + _run_vs_lfilter()

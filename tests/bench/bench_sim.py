@@ -1,98 +1,91 @@
 """Benchmark: the hybrid closed-loop simulation (simulate.h) with friction and
-quantization at T = 1 ms, against real time and against a straightforward
-numpy/scipy implementation of the same simulation (below), same process."""
+quantization at T = 1 ms, against real time and against two straightforward
+implementations of the same simulation (tests/bench/baselines.py): numpy/scipy
+per sample, and plain Python floats; all three are timed interleaved
+(tests/bench/timing.py), the median of ROUNDS rounds with its spread.
+
+At rest: the C simulator (mw_simulate, outputs not stored, so that only the
+loop is timed) on a device that got one small push and then rests, for 1000 s
+of simulated time against 100 runs of 10 s, interleaved; the cost per
+simulated second must stay flat (a state decaying into subnormal numbers would
+make every later sample slow)."""
 from __future__ import annotations
 
-import math
-import time
-
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq
 
-from mwidth.sim import Chirp, simulate
+import baselines
+from timing import Stats, interleaved, row
+
+from mwidth import ffi, lib
+from mwidth.errors import new_param_error
+from mwidth.sim import Chirp, Impulse, sim_config, simulate
 
 P = dict(m=0.094, b=0.13, c=0.11, delta=52.5e-6, me=0.2, be=5.0, ke=500.0,
          M=0.05, n=2, f0=30.0, T=1e-3, F_max=10.0)
 EXC = Chirp(0.1, 5.0, 20.0, 1.0)
+ROUNDS = 7
 
 
-def numpy_simulate(duration: float, *, m, b, c, delta, me, be, ke, M, n, f0, T, F_max):
-    """The same hybrid model written plainly: plant flows by scipy.linalg.expm of
-    the augmented matrix, Karnopp stick-slip with the velocity zero located by
-    brentq, floor quantizer, force law of eqs. (2)-(4), ZOH, F_act = -F."""
-    mt, bt = m + me, b + be
-    A = np.array([[0.0, 1.0], [-ke / mt, -bt / mt]])
+def _moving_rows() -> list[dict]:
+    dur_c, dur_py = 2.0, 2.0                           # inside the chirp: moving, reversing
+    r = simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0)
+    assert r.diverged_at is None
+    # the implementations agree on the trajectory they share
+    xs_np = baselines.numpy_simulate(dur_py, EXC, **P)
+    xs_fl = np.array(baselines.float_simulate(dur_py, EXC, **P))
+    assert np.abs(xs_np - r.x[: xs_np.size]).max() < 1e-6
+    assert np.abs(xs_fl - r.x[: xs_fl.size]).max() < 1e-6
+    st = interleaved({
+        "ours": (lambda: simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0), 20),
+        "numpy": lambda: baselines.numpy_simulate(dur_py, EXC, **P),
+        "float": lambda: baselines.float_simulate(dur_py, EXC, **P),
+    }, reps=ROUNDS)
+    what = "hybrid closed loop, friction + encoder, T = 1 ms: wall ms per simulated s"
+    k = 1e3 / dur_c                                    # s per run -> ms per simulated s
+    rt = row("hybrid closed loop, friction + encoder, T = 1 ms: simulated s per wall s",
+             st["ours"], st["ours"], "real time", "x real time", scale=dur_c, invert=True,
+             goal=">= 2000x baseline")
+    rt["baseline"], rt["spread"]["baseline"], rt["samples"]["baseline"] = 1.0, 0.0, [1.0] * ROUNDS
+    return [rt,
+            row(what, st["ours"], st["numpy"], "numpy/scipy loop (same model)", "ms", scale=k,
+                goal="<= 0.01x baseline"),
+            row(what, st["ours"], st["float"], "plain-Python-float loop (same model)", "ms", scale=k,
+                goal="", note="informative: plain floats are the stronger baseline")]
 
-    def flow(z, u, t):
-        E = expm(np.block([[A, np.array([[0.0], [1.0 / mt]])], [np.zeros((1, 3))]]) * t)
-        return E[:2, :2] @ z + E[:2, 2] * u
 
-    Ed = expm(np.block([[A, np.array([[0.0], [1.0 / mt]])], [np.zeros((1, 3))]]) * T)
-    Ad, Bd = Ed[:2, :2], Ed[:2, 2]
-    a = math.exp(-2 * math.pi * f0 * T)
-    N = int(round(duration / T))
-    z = np.zeros(2)
-    y = np.zeros(n)
-    h1 = h2 = None
-    xs = np.empty(N)
-    for k in range(N):
-        t = k * T
-        F_e = EXC.amplitude * math.sin(2 * math.pi * t * (EXC.f_start + 0.5 * (EXC.f_end - EXC.f_start) * t / EXC.duration)) \
-            if t < EXC.duration else 0.0
-        xq = delta * math.floor(z[0] / delta)
-        if h1 is None:
-            h1 = h2 = xq
-        u = (xq - 2 * h1 + h2) / T**2
-        h2, h1 = h1, xq
-        for i in range(n):
-            y[i] = a * y[i] + (1 - a) * u
-            u = y[i]
-        Fa = -min(max(M * u, -F_max), F_max)
-        F = Fa + F_e
-        xs[k] = z[0]
-        rem = T
-        while rem > 0:
-            if z[1] == 0.0:
-                Fn = F - ke * z[0]
-                if abs(Fn) <= c:
-                    break
-                s = math.copysign(1.0, Fn)
-            else:
-                s = math.copysign(1.0, z[1])
-            z1 = Ad @ z + Bd * (F - s * c) if rem == T else flow(z, F - s * c, rem)
-            if z1[1] * s > 0 or z[1] == 0.0:
-                z = z1
-                break
-            tz = brentq(lambda tt: flow(z, F - s * c, tt)[1], 0.0, rem, xtol=1e-15)
-            z = flow(z, F - s * c, tz)
-            z[1] = 0.0
-            rem -= tz
-    return xs
+def _c_sim(cfg, n: int):
+    out = ffi.new("mw_sim_out *")                      # every output NULL: the loop only
+    done = ffi.new("size_t *")
+    perr = new_param_error()
+
+    def go() -> None:
+        rc = lib.mw_simulate(cfg, n, out, done, perr)
+        assert rc == lib.MW_OK, rc
+    return go
+
+
+def _rest_rows() -> list[dict]:
+    cfg, keep = sim_config(**P, excitation=Impulse(0.01, 1e-3))
+    long_run = _c_sim(cfg, 1_000_000)                  # 1000 s
+    short = _c_sim(cfg, 10_000)                        # 10 s
+
+    # the device is at rest (stuck) after the push: the force is exactly 0 there
+    r = simulate(**P, excitation=Impulse(0.01, 1e-3), duration=20.0)
+    assert np.all(r.F_a[-5000:] == 0.0) and np.all(r.v[-5000:] == 0.0)
+    st = interleaved({"long": long_run, "short": (short, 100)}, reps=ROUNDS)
+    del keep
+    per_s_long = Stats(tuple(t / 1000.0 for t in st["long"].times))     # per simulated second
+    per_s_short = Stats(tuple(t / 10.0 for t in st["short"].times))
+    return [row("simulator at rest (one push, then stuck), 1000 s run: wall us per simulated s",
+                per_s_long, per_s_short, "runs of 10 s, same rounds", "us", scale=1e6,
+                goal="<= 1.2x baseline")]
 
 
 def run() -> list[dict]:
-    dur_c, dur_np = 20.0, 2.0                            # both inside the chirp: moving, reversing
-    simulate(**P, excitation=EXC, duration=1.0)          # warm-up
-    t0 = time.perf_counter()
-    r = simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0)
-    t_c = (time.perf_counter() - t0) / dur_c              # wall seconds per simulated second
-    assert r.diverged_at is None
-    t0 = time.perf_counter()
-    xs = numpy_simulate(dur_np, **P)
-    t_np = (time.perf_counter() - t0) / dur_np
-    # the two implementations agree on the trajectory they share
-    assert np.abs(xs - r.x[: xs.size]).max() < 1e-6
-    return [
-        {"what": "hybrid closed loop, friction + encoder, T = 1 ms: simulated s per wall s",
-         "ours": 1.0 / t_c, "baseline": 1.0, "baseline_name": "real time",
-         "unit": "x real time", "goal": ">= 2000x baseline"},
-        {"what": "hybrid closed loop, friction + encoder, T = 1 ms: wall ms per simulated s",
-         "ours": 1e3 * t_c, "baseline": 1e3 * t_np, "baseline_name": "numpy/scipy loop (same model)",
-         "unit": "ms", "goal": "<= 0.01x baseline"},
-    ]
+    simulate(**P, excitation=EXC, duration=1.0)       # warm-up
+    return _moving_rows() + _rest_rows()
 
 
 if __name__ == "__main__":
-    for row in run():
-        print(row)
+    for r_ in run():
+        print(r_["what"], r_["ours"], r_["baseline"], r_["unit"], r_["baseline_name"], r_.get("note", ""))

@@ -11,8 +11,12 @@ median and the spread are reported, never one lucky run.
     st["ours"].spread      # (p90 - p10) / median over the rounds
     r = row("what ...", st["ours"], st["numpy"], "numpy baseline", "us",
             scale=1e6, goal="<= 1x baseline")   # a scripts/bench.py row
+    # r["spread"] = {"ours": .., "baseline": ..}, r["rounds"], r["samples"]:
+    # scripts/bench.py prints the spread column and keeps all in results.json
 
-`interleaved` also accepts a list of callables (then it returns a list).
+`interleaved` also accepts a list of callables (then it returns a list), and
+a (callable, number) pair in place of a callable, to repeat a fast candidate
+more often per timed sample than a slow one (times stay per call).
 `Stats` holds every round's time, so a caller can take any other quantile.
 """
 from __future__ import annotations
@@ -78,19 +82,21 @@ def interleaved(fns: Fns, *, reps: int = 7, number: int = 1, warmup: int = 1) ->
     if number < 1:
         raise ValueError(f"number = {number}: at least 1")
     names = list(fns.keys()) if isinstance(fns, Mapping) else list(range(len(fns)))
-    calls = [fns[k] for k in names]
+    calls = [fns[k] if isinstance(fns[k], tuple) else (fns[k], number) for k in names]
     if not calls:
         raise ValueError("no callables to time")
+    if any(c[1] < 1 for c in calls):
+        raise ValueError("every number must be at least 1")
     times: list[list[float]] = [[] for _ in calls]
     for r in range(warmup + reps):
         k = len(calls)
         for j in range(k):
             i = (j + r) % k
-            fn = calls[i]
+            fn, num = calls[i]
             t0 = time.perf_counter()
-            for _ in range(number):
+            for _ in range(num):
                 fn()
-            dt = (time.perf_counter() - t0) / number
+            dt = (time.perf_counter() - t0) / num
             if r >= warmup:
                 times[i].append(dt)
     stats = [Stats(tuple(t)) for t in times]
@@ -102,8 +108,11 @@ def row(what: str, ours: Stats, base: Stats, baseline_name: str, unit: str, *,
     """A scripts/bench.py row from two Stats: medians (times scale; or
     scale / median for a rate, invert=True), and the spread of both in the note."""
     f = (lambda s: scale / s.median) if invert else (lambda s: s.median * scale)
-    spread = f"spread {100 * ours.spread:.0f} % / {100 * base.spread:.0f} %, {len(ours.times)} rounds"
-    return {"what": what, "ours": f(ours), "baseline": f(base), "baseline_name": baseline_name,
-            "unit": unit, "goal": goal, "note": f"{note}; {spread}" if note else spread,
-            "spread": {"ours": ours.spread, "baseline": base.spread},
-            "samples": {"ours": [t * scale for t in ours.times], "baseline": [t * scale for t in base.times]}}
+    g = (lambda t: scale / t) if invert else (lambda t: t * scale)
+    out = {"what": what, "ours": f(ours), "baseline": f(base), "baseline_name": baseline_name,
+           "unit": unit, "goal": goal, "rounds": len(ours.times),
+           "spread": {"ours": ours.spread, "baseline": base.spread},
+           "samples": {"ours": [g(t) for t in ours.times], "baseline": [g(t) for t in base.times]}}
+    if note:
+        out["note"] = note
+    return out
