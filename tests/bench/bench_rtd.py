@@ -2,7 +2,8 @@
 mw_law_step, plant advance, log record) against cyclictest (rt-tests) with the
 same period (1 ms), SCHED_FIFO priority (80), mlockall and one thread, measured
 in the same run, alternating in ROUNDS chunks so that both see the same
-background load. Both report 1 us histogram bins; the
+background load; the percentiles are of all rounds merged, the spread of
+each is (p90 - p10) / median of the rounds' own values. Both report 1 us histogram bins; the
 percentiles are computed from the bins the same way for both. Duration per
 program: MWIDTH_BENCH_SECONDS (default 20 s, so the module stays under 60 s)."""
 from __future__ import annotations
@@ -13,10 +14,12 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from timing import Stats
+
 ROOT = Path(__file__).resolve().parents[2]
 PERIOD_US = 1000
 PRIORITY = 80
-ROUNDS = 4
+ROUNDS = 5                 # >= 5: the spread is over the rounds' own percentiles
 
 
 def _bins(text: str) -> tuple[dict[int, int], int, int]:
@@ -87,10 +90,14 @@ def run() -> list[dict]:
     rows = []
     for name, q in (("p50", 0.5), ("p99", 0.99), ("p99.9", 0.999)):
         o, t = _percentile(ours[0], ours[1], q), _percentile(theirs[0], theirs[1], q)
+        per_o = Stats(tuple(max(_percentile(b, ov, q), 1e-9) for b, ov, _ in o_out))
+        per_t = Stats(tuple(max(_percentile(b, ov, q), 1e-9) for b, ov, _ in t_out))
         rows.append({"what": f"mwidth-rtd wake-up latency {name}, T = 1 ms, SCHED_FIFO {PRIORITY}, sim backend",
                      "ours": o, "baseline": t, "baseline_name": "cyclictest -t1 -m (same period, priority)",
                      "unit": "us", "goal": "<= 1.2x baseline" if name == "p99.9" else "",
-                     "ratio": o / t if t > 0 else float("nan")})
+                     "ratio": o / t if t > 0 else float("nan"), "rounds": ROUNDS,
+                     "spread": {"ours": per_o.spread, "baseline": per_t.spread},
+                     "samples": {"ours": list(per_o.times), "baseline": list(per_t.times)}})
     rows.append({"what": f"mwidth-rtd wake-up latency max, T = 1 ms, SCHED_FIFO {PRIORITY}, sim backend",
                  "ours": float(ours[2]), "baseline": float(theirs[2]),
                  "baseline_name": "cyclictest -t1 -m (same period, priority)", "unit": "us", "goal": "",
