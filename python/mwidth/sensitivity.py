@@ -23,6 +23,10 @@ def elasticity(param: str, *, rel_step: float = 0.05, **kw) -> tuple[float, floa
     at the loop given by stability_bounds' keywords. param: any of m, b, me, be,
     ke, T, w0 (give w0, not f0), delay (absolute step of 1 sample), or "wn" /
     "zeta" (eqs. 17-18: varied at fixed m + me, through ke and be)."""
+    if param in ("wn", "zeta") and not kw.get("ke", 0.0) > 0.0:
+        raise ValueError(f"{param} is defined only with an environment spring: ke must be > 0 N/m, "
+                         f"got {kw.get('ke', 0.0)}")
+
     def at(x: float) -> tuple[float, float]:
         k = dict(kw)
         if param in ("wn", "zeta"):
@@ -78,10 +82,18 @@ def table_i(*, m: float, b: float, me: float, be: float, ke: float, T: float, n:
 
 def table_ii(*, m: float, b: float, me: float, be: float, ke: float, T: float, n: int,
              w0: float, delay: int = 0, model: str = "continuous") -> dict[str, tuple[int, int]]:
-    """Signs of Table II (+M, -M) at one loop: w_n, zeta (eqs. 17-18) and w0."""
+    """Signs of Table II (+M, -M) at one loop: w_n, zeta (eqs. 17-18) and w0.
+    Without an environment spring (ke = 0) w_n and zeta do not exist: only w0.
+
+    The sign of w0 on +M depends on the order (medium device, Table III
+    environments, w0 = 180 rad/s, 1 kHz; elasticity d ln M_max / d ln w0,
+    discrete / continuous model): n = 1, 2: -0.91 to -1.03 / -0.85 to -0.88
+    (w0 weakens the margin); n = 3: -0.10 to +0.01 / -0.27 to -0.40 (much
+    weaker); n = 4: +0.055 to +0.29 / -0.20 to +0.10 (the discrete margin
+    grows with w0 in every environment)."""
     kw = dict(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, w0=w0, delay=delay, model=model)
     out = {}
-    for p in ("wn", "zeta", "w0"):
+    for p in (("wn", "zeta", "w0") if ke > 0.0 else ("w0",)):
         e = elasticity(p, **kw)
         out[p] = (sign(e[0]), sign(e[1]))
     return out
