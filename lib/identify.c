@@ -18,6 +18,7 @@ MW_API void mw_ident_config_default(mw_ident_config *cfg)
     cfg->max_iter = 200;
     cfg->tol = 1e-10;
     cfg->c_known = 0.0;
+    cfg->force_sampling = MW_ID_FORCE_ZOH;
 }
 
 MW_API int mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err)
@@ -37,6 +38,8 @@ MW_API int mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err
         rc = mw__check_range(err, "tol", "", cfg->tol, 0.0, 1.0, 1, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "c_known", "N", cfg->c_known, 0.0, HUGE_VAL, 0, 1);
+    if (rc == MW_OK && cfg->force_sampling != MW_ID_FORCE_ZOH && cfg->force_sampling != MW_ID_FORCE_INSTANT)
+        rc = mw__param_fail(err, "force_sampling", "must be zoh (0) or instant (1)", (double)cfg->force_sampling);
     return rc;
 }
 
@@ -120,8 +123,8 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
     A = acc + n; Aw = A + n * (size_t)nc; rhs = Aw + n * (size_t)nc; bw = rhs + n; w = bw + n;
     memcpy(xs, x, sizeof(double) * n);
     fs[0] = f[0];
-    for (i = 1; i < n; i++)
-        fs[i] = 0.5 * (f[i - 1] + f[i]);     /* ZOH force aligned with central differences */
+    for (i = 1; i < n; i++)                 /* ZOH force aligned with central differences */
+        fs[i] = cfg->force_sampling == MW_ID_FORCE_ZOH ? 0.5 * (f[i - 1] + f[i]) : f[i];
     if (cfg->f_smooth > 0.0) {
         filtfilt(xs, n, cfg->f_smooth, T);
         filtfilt(fs, n, cfg->f_smooth, T);

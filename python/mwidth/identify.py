@@ -34,20 +34,26 @@ class Identified:
 def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = "l2",
              friction: bool = True, f_smooth: Optional[float] = 20.0,
              v_min: Optional[float] = None, max_iter: int = 2000, tol: float = 1e-8,
-             c_known: float = 0.0) -> Identified:
-    """Fit f = m x'' + b x' (+ c sgn x') to an external force F_e [N] held over
-    each sample and positions x [m] sampled every T [s] (identify.h).
+             c_known: float = 0.0, force_sampling: str = "zoh") -> Identified:
+    """Fit f = m x'' + b x' (+ c sgn x') to an external force F_e [N] and
+    positions x [m] sampled every T [s] (identify.h).
 
     objective 'l2' (eq. 42) or 'l1' (eq. 43); friction False fits eq. (41)
     only; f_smooth [Hz] the zero-phase low-pass cut-off applied before
     differentiating (None or 0: none); v_min [m/s] drops samples slower than
-    it (default: 5 % of the rms velocity), where static friction may hold."""
+    it (default: 5 % of the rms velocity), where static friction may hold.
+    force_sampling: 'zoh' (default) when F_e[k] is held over each sample (a
+    commanded force, the simulator's F_e), 'instant' when F_e[k] is a force
+    sensor read at t_k; fitting instant data as 'zoh' shifts the force half a
+    sample: c 1-20 % high, b up to 10 % low on chirps to 5-20 Hz (identify.h)."""
     f = np.ascontiguousarray(F_e, dtype=np.float64).ravel()
     xa = np.ascontiguousarray(x, dtype=np.float64).ravel()
     if f.size != xa.size:
         raise ValueError(f"F_e and x must have the same length, got {f.size} and {xa.size}")
     if objective not in ("l2", "l1"):
         raise ValueError(f"objective must be 'l2' or 'l1', got {objective!r}")
+    if force_sampling not in ("zoh", "instant"):
+        raise ValueError(f"force_sampling must be 'zoh' or 'instant', got {force_sampling!r}")
     cfg = ffi.new("mw_ident_config *")
     lib.mw_ident_config_default(cfg)
     cfg.T = as_float("T", T)
@@ -61,6 +67,7 @@ def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = 
     cfg.max_iter = as_int("max_iter", max_iter)
     cfg.tol = as_float("tol", tol)
     cfg.c_known = as_float("c_known", c_known)
+    cfg.force_sampling = lib.MW_ID_FORCE_ZOH if force_sampling == "zoh" else lib.MW_ID_FORCE_INSTANT
     res = ffi.new("mw_ident_result *")
     perr = new_param_error()
     rc = lib.mw_identify(cfg, ffi.from_buffer("double[]", f), ffi.from_buffer("double[]", xa),

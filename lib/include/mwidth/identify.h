@@ -9,7 +9,13 @@
  * smoothed position; the force and the friction regressor go through the same
  * zero-phase filter so the linear relation is kept. Central differences at t_k
  * average x'' over [t_{k-1}, t_{k+1}] with triangle weights, so the ZOH force
- * is aligned as (f[k-1] + f[k]) / 2. Rows with |x'| < v_min are dropped:
+ * is aligned as (f[k-1] + f[k]) / 2 (MW_ID_FORCE_ZOH, the default: a force
+ * commanded and held, as the simulator's F_e). A force sensor read at the
+ * sample instants (f[k] = f(t_k), MW_ID_FORCE_INSTANT) needs no such shift:
+ * there f[k] is used as it is. Fitting such data as ZOH shifts the force half
+ * a sample late: on chirps 0.1 -> 5..20 Hz of 0.3-1 N (Phantom) c comes out
+ * 1-20 % high and b up to 10 % low (tests/test_identify_sampling.py).
+ * Rows with |x'| < v_min are dropped:
  * there the body may stick and the friction force is not c sgn(x').
  *
  * Also: the CSV reader behind `mwidth identify FILE.csv`, which parses a
@@ -28,6 +34,9 @@ extern "C" {
 #define MW_ID_L2 2                 /* eq. (42): sum of squares */
 #define MW_ID_L1 1                 /* eq. (43): sum of absolute values */
 
+#define MW_ID_FORCE_ZOH     0      /* f[k] held over [t_k, t_k+1) (commanded force) */
+#define MW_ID_FORCE_INSTANT 1      /* f[k] = f(t_k) (a force sensor sampled at t_k) */
+
 typedef struct mw_ident_config {
     double T;          /* sample period [s], 1e-6..1 */
     int    objective;  /* MW_ID_L2 or MW_ID_L1 */
@@ -39,6 +48,7 @@ typedef struct mw_ident_config {
     double c_known;    /* friction = 0 only: a known Coulomb friction [N] >= 0 whose
                         * c_known sgn(x') is subtracted from f first (e.g. the open-loop
                         * estimate, when fitting eq. 41 to a closed loop); default 0 */
+    int    force_sampling; /* MW_ID_FORCE_ZOH (default) or MW_ID_FORCE_INSTANT, see above */
 } mw_ident_config;
 
 typedef struct mw_ident_result {
@@ -48,7 +58,8 @@ typedef struct mw_ident_result {
     int    iterations;     /* IRLS iterations (1 for l2) */
 } mw_ident_result;
 
-/* T = 1 ms, l2, friction = 1, f_smooth = 0 (none), v_min = 0, 200 iterations, tol 1e-10, c_known = 0. */
+/* T = 1 ms, l2, friction = 1, f_smooth = 0 (none), v_min = 0, 200 iterations, tol 1e-10, c_known = 0,
+ * force_sampling = MW_ID_FORCE_ZOH. */
 void mw_ident_config_default(mw_ident_config *cfg);
 int  mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err);
 /* f [N], x [m] of length n. MW_OK; MW_EINVAL (config, non-finite data, or

@@ -1,7 +1,10 @@
 #define MW_ID_L2 2
 #define MW_ID_L1 1
+#define MW_ID_FORCE_ZOH 0
+#define MW_ID_FORCE_INSTANT 1
 typedef struct mw_ident_config {
     double T; int objective; int friction; double f_smooth; double v_min; int max_iter; double tol; double c_known;
+    int force_sampling;
 } mw_ident_config;
 typedef struct mw_ident_result {
     double m, b, c; double residual_rms; size_t rows; int iterations;

@@ -23,6 +23,10 @@ def register(sub) -> None:
                    help="zero-phase low-pass cut-off before differentiating [Hz] (0: none; default 20)")
     p.add_argument("--v-min", dest="v_min", type=float, metavar="M_S",
                    help="ignore samples slower than this [m/s] (default 5 %% of the rms velocity)")
+    p.add_argument("--force-sampling", dest="force_sampling", choices=("zoh", "instant"), default="zoh",
+                   help="zoh (default): each F_e is held over its sample (a commanded force, as "
+                        "`mwidth simulate` writes); instant: F_e is a force sensor read at t "
+                        "(fitting that as zoh gives c 1-20 %% high)")
     add_json(p)
     p.set_defaults(func=run)
 
@@ -30,7 +34,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     try:
         r = identify_csv(args.file, objective=args.objective, friction=not args.no_friction,
-                         f_smooth=args.smooth, v_min=args.v_min)
+                         f_smooth=args.smooth, v_min=args.v_min, force_sampling=args.force_sampling)
     except OSError as e:
         raise UsageError(f"cannot read {args.file}: {e.strerror}") from None
     emit(args, r.as_dict(),
