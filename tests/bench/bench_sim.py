@@ -2,7 +2,8 @@
 quantization at T = 1 ms, against real time and against two straightforward
 implementations of the same simulation (tests/bench/baselines.py): numpy/scipy
 per sample, and plain Python floats; all three are timed interleaved
-(tests/bench/timing.py), the median of ROUNDS rounds with its spread.
+(tests/bench/timing.py), the median of ROUNDS rounds with its spread, ours on
+20 s of simulated time per call, the baselines on 2 s, per simulated second.
 
 At rest: the C simulator (mw_simulate, outputs not stored, so that only the
 loop is timed) on a device that got one small push and then rests, for 1000 s
@@ -26,8 +27,13 @@ EXC = Chirp(0.1, 5.0, 20.0, 1.0)
 ROUNDS = 7
 
 
+def _per_s(st: Stats, seconds: float) -> Stats:
+    """Wall seconds per simulated second, from wall seconds per run."""
+    return Stats(tuple(t / seconds for t in st.times))
+
+
 def _moving_rows() -> list[dict]:
-    dur_c, dur_py = 2.0, 2.0                           # inside the chirp: moving, reversing
+    dur_c, dur_py = 20.0, 2.0                          # inside the chirp: moving, reversing
     r = simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0)
     assert r.diverged_at is None
     # the implementations agree on the trajectory they share
@@ -36,20 +42,18 @@ def _moving_rows() -> list[dict]:
     assert np.abs(xs_np - r.x[: xs_np.size]).max() < 1e-6
     assert np.abs(xs_fl - r.x[: xs_fl.size]).max() < 1e-6
     st = interleaved({
-        "ours": (lambda: simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0), 20),
+        "ours": lambda: simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0),
         "numpy": lambda: baselines.numpy_simulate(dur_py, EXC, **P),
         "float": lambda: baselines.float_simulate(dur_py, EXC, **P),
     }, reps=ROUNDS)
+    ours, npy, flt = _per_s(st["ours"], dur_c), _per_s(st["numpy"], dur_py), _per_s(st["float"], dur_py)
     what = "hybrid closed loop, friction + encoder, T = 1 ms: wall ms per simulated s"
-    k = 1e3 / dur_c                                    # s per run -> ms per simulated s
     rt = row("hybrid closed loop, friction + encoder, T = 1 ms: simulated s per wall s",
-             st["ours"], st["ours"], "real time", "x real time", scale=dur_c, invert=True,
-             goal=">= 2000x baseline")
+             ours, ours, "real time", "x real time", invert=True, goal=">= 2000x baseline")
     rt["baseline"], rt["spread"]["baseline"], rt["samples"]["baseline"] = 1.0, 0.0, [1.0] * ROUNDS
     return [rt,
-            row(what, st["ours"], st["numpy"], "numpy/scipy loop (same model)", "ms", scale=k,
-                goal="<= 0.01x baseline"),
-            row(what, st["ours"], st["float"], "plain-Python-float loop (same model)", "ms", scale=k,
+            row(what, ours, npy, "numpy/scipy loop (same model)", "ms", scale=1e3, goal="<= 0.01x baseline"),
+            row(what, ours, flt, "plain-Python-float loop (same model)", "ms", scale=1e3,
                 goal="", note="informative: plain floats are the stronger baseline")]
 
 
@@ -74,10 +78,9 @@ def _rest_rows() -> list[dict]:
     assert np.all(r.F_a[-5000:] == 0.0) and np.all(r.v[-5000:] == 0.0)
     st = interleaved({"long": long_run, "short": (short, 100)}, reps=ROUNDS)
     del keep
-    per_s_long = Stats(tuple(t / 1000.0 for t in st["long"].times))     # per simulated second
-    per_s_short = Stats(tuple(t / 10.0 for t in st["short"].times))
     return [row("simulator at rest (one push, then stuck), 1000 s run: wall us per simulated s",
-                per_s_long, per_s_short, "runs of 10 s, same rounds", "us", scale=1e6,
+                _per_s(st["long"], 1000.0), _per_s(st["short"], 10.0), "runs of 10 s, same rounds", "us",
+                scale=1e6,
                 goal="<= 1.2x baseline")]
 
 
