@@ -89,8 +89,9 @@ def limit_cycle(*, M: float, delta: float, m: float, b: float, me: float = 0.0, 
     """Eqs. (27)-(28) for virtual mass M [kg] and encoder resolution delta [m].
     model="continuous" (default) is the paper's Sec. V-A (Lbar(jw), eq. 23);
     model="discrete" balances the sampled loop, quantizer before the law, on
-    Lbar(e^{jwT}) of eq. (22): it matches the hybrid simulation within 5 % in
-    frequency and 10 % in amplitude (tests/test_sim_sweep.py)."""
+    Lbar(e^{jwT}) of eq. (22). Against the hybrid simulation on a random set
+    (tests/test_claims.py) its frequency is off by median 2 %, p90 13 %, its
+    amplitude by median 11 %, p90 49 %; within 5 % and 10 % in 43 % of cases."""
     dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
     out = ffi.new("mw_limit_cycle *")
     perr = new_param_error()

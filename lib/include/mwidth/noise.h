@@ -18,6 +18,10 @@
  * the medium environment, n = 3-4, 0.5-0.7 M_max) the discrete form predicts
  * the limit-cycle frequency within 5 % and its amplitude within 10 %; the
  * continuous one is 10-25 % low in frequency and 25-45 % high in amplitude.
+ * Those are the best cases: on a random set (devices, soft/medium/rigid
+ * environments, n = 2-4, f0 10-40 Hz, 0.3-0.9 M_max; tests/test_claims.py)
+ * the discrete form is off by median 2 % / p90 13 % in frequency and median
+ * 11 % / p90 49 % in amplitude (mostly too small).
  * Units: delta [m], amplitude [m], frequency [Hz], omega [rad/s], M [kg]. */
 #ifndef MWIDTH_NOISE_H
 #define MWIDTH_NOISE_H
