@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import os
 import shutil
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -97,7 +98,10 @@ def test_symbol_check_rejects_libm_and_stdio(root: Path, built_lib: Path, tmp_pa
     good = [str(built_lib / "lib" / f"{c}.o") for c in CORE]
     p = run([sys.executable, str(script), "symbols", "--host", *good])
     assert p.returncode == 0, p.stdout
-    assert "core needs only exp, expm1;" in p.stdout
+    # libm only at init (exp, expm1 for the pole); the compiler may emit memcpy/memset for a copy or a
+    # zeroing loop (the flush of the state at rest), which the checker allows
+    needs = set(re.search(r"core needs only ([^;]*);", p.stdout).group(1).split(", "))
+    assert {"exp", "expm1"} <= needs <= {"exp", "expm1", "memcpy", "memset"}, p.stdout
     planted = tmp_path / "planted.c"
     planted.write_text('#include <math.h>\n#include <stdio.h>\n'
                        'double mw_law_step(double x) { return exp(x) + sin(x); }\n'
