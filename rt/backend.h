@@ -1,40 +1,60 @@
-/* backend.h: the device interface of mwidth-rtd (STYLE.md section 3), one
- * struct of function pointers per backend: rt/backend_sim.c (the library's
- * plant simulator, default) and rt/backend_usb.c (libusb-1.0, protocol in
- * rt/frame.h). A device handle is opaque and owned by its backend. */
+/* backend.h: the device interface of mwidth-rtd, one struct of function
+ * pointers per backend: rt/backend_sim.c (the library's plant simulator,
+ * default) and rt/backend_usb.c (libusb-1.0, protocol in rt/frame.h). The
+ * registry of rt/backend.c lists them; `daemon.backend` / `--backend` take its
+ * names and the help text comes from its descriptions. A device handle is
+ * opaque and owned by its backend. The loop sees only the neutral mw_sample of
+ * rt/sample.h, never a transport's frame. */
 #ifndef MW_RT_BACKEND_H
 #define MW_RT_BACKEND_H
 
 #include <stddef.h>
 #include <stdint.h>
+#include <stdio.h>
 #include "config.h"
-#include "frame.h"
+#include "sample.h"
 
 typedef struct mw_dev mw_dev;
 
 struct mw_backend {
-    const char *name;                     /* "sim", "usb" */
+    const char *name;                     /* "sim", "usb": the daemon.backend value */
+    const char *description;              /* one line for --help and --print-keys */
+    unsigned    caps;                     /* MW_CAP_*: the sample fields the device provides */
     /* Opens the device: MW_OK, or a negative MW_* code with a one-line reason
      * in msg. May allocate (before the loop). */
     int  (*open)(mw_dev **d, const mw_rt_config *cfg, char *msg, size_t msglen);
     /* Releases everything; safe on NULL. */
     void (*close)(mw_dev *d);
-    /* One encoder frame (seq, counts, status). Waits at most usb.timeout_ms.
-     * MW_OK, MW_ETIMEDOUT, MW_ENODEV, MW_EIO or MW_EPROTO (malformed frame).
-     * No allocation. */
-    int  (*read_counts)(mw_dev *d, mw_frame_in *f);
+    /* One encoder sample. Waits at most usb.timeout_ms (or the backend's own
+     * bound). MW_OK, MW_ETIMEDOUT, MW_ENODEV, MW_EIO or MW_EPROTO (malformed
+     * frame). No allocation. */
+    int  (*read_counts)(mw_dev *d, mw_sample *s);
     /* Actuator force F_act [N] (F_act = -F of eq. 4, plus any exogenous
      * force) and the amplifier enable. amp_on = 0 must zero the output stage.
      * MW_OK or a negative MW_* code. No allocation. */
     int  (*write_force)(mw_dev *d, double F_act_N, int amp_on);
-    /* Text of the last backend error (libusb's name), never NULL. */
+    /* Text of the last backend error (libusb's name), never NULL; "no error"
+     * when there is none. */
     const char *(*last_error)(mw_dev *d);
 };
 
 extern const struct mw_backend mw_backend_sim;
 extern const struct mw_backend mw_backend_usb;
 
-/* The backend for cfg->backend. */
+/* The registry (rt/backend.c), in table order; index i is the daemon.backend
+ * enum value (MW_BACKEND_* of config.h). mw_backend_at returns NULL for i
+ * outside [0, mw_backend_count()). */
+size_t mw_backend_count(void);
+const struct mw_backend *mw_backend_at(size_t i);
+/* The backend of that name, or NULL (an unknown name is an error, never a
+ * silent fall-back to the simulator). */
+const struct mw_backend *mw_backend_find(const char *name);
+/* The backend for cfg->backend (a registry index), or NULL when out of range. */
 const struct mw_backend *mw_backend_for(int kind);
+/* "sim|usb": the names joined by '|' (the enum choices of daemon.backend);
+ * truncated to len - 1 characters. Returns buf. */
+const char *mw_backend_choices(char *buf, size_t len);
+/* One "  NAME  DESCRIPTION" line per backend (--help). */
+void mw_backend_print_help(FILE *out);
 
 #endif

@@ -3,7 +3,10 @@
  * advanced by one period T under zero-order hold of F_act on every
  * write_force(), encoder counts floor(x/delta). Lock-step with the loop, so it
  * runs out of the box on any machine. The amplifier flag gates the force:
- * with the amplifier off the plant sees 0 N. */
+ * with the amplifier off the plant sees 0 N. The simulated device has all of
+ * a sample's fields: its own frame counter, a clock advanced by T per period
+ * and an output stage whose state (the last command's amplifier flag) it
+ * reports, as a real device does one frame after the command. */
 #include "backend.h"
 #include "mwidth.h"
 #include "mwidth/plant.h"
@@ -17,6 +20,7 @@ struct mw_dev {
     uint16_t seq;
     uint32_t t_us;
     uint32_t period_us;
+    int      amp_on;       /* the output stage: the last command's amplifier flag */
     int      diverged;
 };
 
@@ -63,20 +67,21 @@ static void sim_close(mw_dev *d)
     free(d);
 }
 
-static int sim_read(mw_dev *d, mw_frame_in *f)
+static int sim_read(mw_dev *d, mw_sample *s)
 {
     if (d->diverged)
         return MW_EIO;
-    f->seq = ++d->seq;
-    f->counts = mw_plant_counts(&d->plant);
-    f->t_us = d->t_us;
-    f->status = 0;
+    s->seq = ++d->seq;
+    s->counts = mw_plant_counts(&d->plant);
+    s->t_us = d->t_us;
+    s->flags = d->amp_on ? MW_SAMPLE_AMP_ENABLED : 0;
     return MW_OK;
 }
 
 static int sim_write(mw_dev *d, double F_act_N, int amp_on)
 {
     int rc = mw_plant_advance(&d->plant, amp_on ? F_act_N : 0.0, 0.0);
+    d->amp_on = amp_on != 0;
     d->t_us += d->period_us;
     if (rc < 0) {
         d->diverged = 1;
@@ -91,5 +96,7 @@ static const char *sim_error(mw_dev *d)
 }
 
 const struct mw_backend mw_backend_sim = {
-    "sim", sim_open, sim_close, sim_read, sim_write, sim_error
+    "sim", "the library's plant simulator, lock-step with the loop (default)",
+    MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
+    sim_open, sim_close, sim_read, sim_write, sim_error
 };

@@ -10,6 +10,7 @@
  * daemon's own code allocates nothing per cycle.) Hot-unplug shows up as
  * LIBUSB_ERROR_NO_DEVICE / LIBUSB_TRANSFER_NO_DEVICE -> MW_ENODEV. */
 #include "backend.h"
+#include "frame.h"
 #include "mwidth/errors.h"
 
 #include <libusb.h>
@@ -152,18 +153,26 @@ static int run_transfer(mw_dev *d, struct libusb_transfer *t, int *done)
     }
 }
 
-static int usb_read(mw_dev *d, mw_frame_in *f)
+/* IN frame -> neutral sample: the MW_IN_* status bits map one to one */
+static int usb_read(mw_dev *d, mw_sample *s)
 {
+    mw_frame_in f;
     int rc = run_transfer(d, d->tin, &d->done_in), why;
     if (rc)
         return rc;
-    rc = mw_frame_parse_in(d->inbuf, (size_t)d->tin->actual_length, f, &why);
+    rc = mw_frame_parse_in(d->inbuf, (size_t)d->tin->actual_length, &f, &why);
     if (rc) {
         d->last_err = 0;
         strcpy(d->err, mw_frame_reject_str(why));
         return rc;
     }
-    d->last_in_seq = f->seq;
+    d->last_in_seq = f.seq;
+    s->seq = f.seq;
+    s->counts = f.counts;
+    s->t_us = f.t_us;
+    s->flags = ((f.status & MW_IN_AMP_ENABLED) ? MW_SAMPLE_AMP_ENABLED : 0u) |
+               ((f.status & MW_IN_ESTOP) ? MW_SAMPLE_ESTOP : 0u) |
+               ((f.status & MW_IN_FAULT) ? MW_SAMPLE_FAULT : 0u);
     return MW_OK;
 }
 
@@ -190,5 +199,7 @@ static const char *usb_error(mw_dev *d)
 }
 
 const struct mw_backend mw_backend_usb = {
-    "usb", usb_open, usb_close, usb_read, usb_write, usb_error
+    "usb", "libusb device speaking the vendor protocol of rt/frame.h ([usb] keys)",
+    MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
+    usb_open, usb_close, usb_read, usb_write, usb_error
 };

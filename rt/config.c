@@ -80,6 +80,11 @@ static const key_def keys[] = {
      "sequence number not advancing for this many cycles is a fault"},
     {"safety", "valid_frames", T_INT, OFF(valid_frames), 1, 100000, "", NULL,
      "valid frames required before the amplifier is enabled"},
+    /* frame checks (rt/safety.h): sequence gaps and device-time spacing */
+    {"safety", "max_lost_frames", T_INT, OFF(max_lost_frames), 0, 32766, "frames", NULL,
+     "more frames than this missing in one sequence gap is a fault (every lost frame is counted)"},
+    {"safety", "frame_dt_tol_us", T_INT, OFF(frame_dt_tol_us), 0, 49999, "us", NULL,
+     "device-time spacing of two frames may differ from k*T by this much; must be below T/2"},
     {"usb", "vid", T_INT, OFF(vid), 0, 0xFFFF, "", NULL, "USB vendor id"},
     {"usb", "pid", T_INT, OFF(pid), 0, 0xFFFF, "", NULL, "USB product id"},
     {"usb", "interface", T_INT, OFF(interface), 0, 255, "", NULL, "interface number"},
@@ -155,6 +160,9 @@ void mw_rt_config_default(mw_rt_config *cfg)
     cfg->v_max = 2.0;
     cfg->stale_frames = 3;
     cfg->valid_frames = 3;
+    /* frame checks (rt/safety.h) */
+    cfg->max_lost_frames = 2;
+    cfg->frame_dt_tol_us = 100;
     cfg->vid = 0x1209;
     cfg->pid = 0x4D57;
     cfg->interface = 0;

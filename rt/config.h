@@ -50,6 +50,9 @@ typedef struct mw_rt_config {
     double v_max;              /* encoder jump limit v_max*T [m/s] */
     int    stale_frames;       /* sequence not advancing this many cycles is a fault */
     int    valid_frames;       /* valid frames before the amplifier is enabled */
+    /* frame checks (rt/safety.h) */
+    int    max_lost_frames;    /* more frames than this missing in one sequence gap is a fault */
+    int    frame_dt_tol_us;    /* device-time spacing tolerance around k*T [us] */
     /* [usb] */
     int    vid, pid, interface, ep_in, ep_out;
     int    timeout_ms;         /* per-transfer timeout [ms] */

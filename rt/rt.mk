@@ -6,7 +6,7 @@
 
 RT_PARSER_SRC := rt/frame.c rt/ini.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
-                 rt/preflight.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/rtd.c
+                 rt/preflight.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/rtd.c
 RT_HDR        := $(wildcard rt/*.h)
 RT_PKGS       := libusb-1.0 libgpiod
 RT_CFLAGS     := $(shell pkg-config --cflags $(RT_PKGS) 2>/dev/null)

@@ -22,11 +22,6 @@
 #include <string.h>
 #include <time.h>
 
-const struct mw_backend *mw_backend_for(int kind)
-{
-    return kind == MW_BACKEND_USB ? &mw_backend_usb : &mw_backend_sim;
-}
-
 static void ts_add_ns(struct timespec *t, int64_t ns)
 {
     t->tv_nsec += (long)(ns % 1000000000);
@@ -64,16 +59,49 @@ typedef struct loop_ctx {
     mw_ring ring;
     double delta;
     int amp_on;
+    int amp_ever_on;              /* the amplifier was enabled at least once */
+    const char *fault_src;        /* a fault outside the frame checks: what failed */
+    int stop_be_rc, stop_gpio_rc; /* the last safe_stop's two results */
+    int64_t t_stopped;            /* when it returned [ns, CLOCK_MONOTONIC] */
 } loop_ctx;
 
-/* zero force and amplifier off, backend first, then the GPIO enable line */
-static int64_t safe_stop(loop_ctx *c)
+/* what safe_stop achieved */
+enum { MW_STOP_FORCE_ZEROED = 1,  /* the backend took the zero-force, amplifier-off command */
+       MW_STOP_AMP_LINE_OFF = 2   /* the GPIO enable line is off, or there is none */ };
+
+/* zero force and amplifier off, backend first, then the GPIO enable line;
+ * both are tried whatever the first returns */
+static unsigned safe_stop(loop_ctx *c)
 {
-    c->be->write_force(c->dev, 0.0, 0);
-    if (c->gops)
-        c->gops->set_amp(c->gctx, 0);
+    unsigned done = 0;
+    c->stop_be_rc = c->be->write_force(c->dev, 0.0, 0);
+    c->stop_gpio_rc = c->gops ? c->gops->set_amp(c->gctx, 0) : MW_OK;
     c->amp_on = 0;
-    return mw_now_ns();
+    c->t_stopped = mw_now_ns();
+    if (c->stop_be_rc == MW_OK)
+        done |= MW_STOP_FORCE_ZEROED;
+    if (c->stop_gpio_rc == MW_OK)
+        done |= MW_STOP_AMP_LINE_OFF;
+    return done;
+}
+
+/* the truth about the last safe_stop, for the exit message */
+static void stop_text(const loop_ctx *c, unsigned done, char *buf, size_t len)
+{
+    const char *be = mw_error_name(c->stop_be_rc), *gp = mw_error_name(c->stop_gpio_rc);
+    if (done == (MW_STOP_FORCE_ZEROED | MW_STOP_AMP_LINE_OFF))
+        snprintf(buf, len, "force zeroed, amplifier off");
+    else if (done == MW_STOP_FORCE_ZEROED)
+        snprintf(buf, len, "force zeroed and amplifier disabled on the device, but the GPIO amplifier "
+                 "line did NOT switch off (%s)", gp);
+    else if (done == MW_STOP_AMP_LINE_OFF && c->gops)
+        snprintf(buf, len, "zero-force command NOT delivered (%s); GPIO amplifier line off", be);
+    else if (done == MW_STOP_AMP_LINE_OFF)
+        snprintf(buf, len, "zero-force, amplifier-off command NOT delivered (%s) and no GPIO amplifier "
+                 "line configured: only the device watchdog can stop the output", be);
+    else
+        snprintf(buf, len, "zero-force command NOT delivered (%s) and the GPIO amplifier line did NOT "
+                 "switch off (%s): only the device watchdog can stop the output", be, gp);
 }
 
 /* the summary as JSON, keys with units (cyclictest's --json layout: a header,
@@ -89,9 +117,10 @@ static void write_json(FILE *f, const mw_rt_config *cfg, const mw_rtd_result *re
             rts->preempt_rt ? "true" : "false", rts->fifo ? "true" : "false", rts->mlocked ? "true" : "false");
     fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
             backend, cfg->period_us, cfg->priority, cfg->M);
-    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"log_written\": %llu,\n"
-               "  \"log_dropped\": %llu,\n",
+    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"frames_lost\": %llu,\n"
+               "  \"log_written\": %llu,\n  \"log_dropped\": %llu,\n",
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,
+            (unsigned long long)res->frames_lost,
             (unsigned long long)res->log_written, (unsigned long long)res->log_dropped);
     fprintf(f, "  \"min_latency_us\": %.3f,\n  \"avg_latency_us\": %.3f,\n  \"max_latency_us\": %.3f,\n",
             h->count ? (double)h->min_ns / 1000.0 : 0.0, mw_hist_avg_us(h),
@@ -110,7 +139,7 @@ static void write_json(FILE *f, const mw_rt_config *cfg, const mw_rtd_result *re
 int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result *res)
 {
     FILE *out = hooks->out ? hooks->out : stdout, *err = hooks->err ? hooks->err : stderr;
-    char msg[400], line[160];
+    char msg[400], line[160], stoptxt[200];
     loop_ctx c;
     mw_law_config lc;
     mw_param_error perr;
@@ -124,12 +153,18 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     struct timespec next, now;
     int64_t period_ns = (int64_t)cfg->period_us * 1000, t_start, t_fault;
     int rc, fault = 0, strobe = 0, stop_reason = 0;
+    unsigned stopped = 0;
     double M_gate, F_prev = 0.0;
+    mw_frame_limits fl;
 
     memset(res, 0, sizeof *res);
     memset(&c, 0, sizeof c);
     c.cfg = cfg;
     c.be = hooks->backend ? hooks->backend : mw_backend_for(cfg->backend);
+    if (!c.be) {
+        snprintf(msg, sizeof msg, "daemon.backend: no backend with index %d in the registry", cfg->backend);
+        return refuse(res, err, MW_EINVAL, msg);
+    }
 
     /* 1. validate */
     mw_rt_law_config(cfg, &lc);
@@ -141,6 +176,15 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     if (mw_rt_device(cfg, &dev, msg, sizeof msg))
         return refuse(res, err, MW_EINVAL, msg);
     c.delta = dev.delta;
+    fl.v_max_m_s = cfg->v_max;
+    fl.T_s = lc.T;
+    fl.delta_m = dev.delta;
+    fl.stale_frames = cfg->stale_frames;
+    fl.max_lost = cfg->max_lost_frames;
+    fl.dt_tol_us = (uint32_t)cfg->frame_dt_tol_us;
+    fl.caps = c.be->caps;
+    if (mw_safety_frame_init(&c.safety, &fl, msg, sizeof msg))
+        return refuse(res, err, MW_EINVAL, msg);
     if (mw_exp_init(&c.exp, cfg, &lc, dev.delta, msg, sizeof msg))
         return refuse(res, err, MW_EINVAL, msg);
     M_gate = cfg->experiment == MW_EXP_SWEEP ? cfg->sweep_M_start : cfg->M;
@@ -199,9 +243,8 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     memset(storage, 0, sizeof *storage * (size_t)cfg->ring_records);
     mw_hist_init(&c.hist, bins, cfg->histogram_us);
     mw_ring_init(&c.ring, storage, (size_t)cfg->ring_records);
-    mw_safety_init(&c.safety, cfg->force_limit, cfg->v_max, lc.T, dev.delta, cfg->stale_frames,
-                   (int64_t)cfg->overrun_us * 1000, (int64_t)cfg->overrun_fault_us * 1000,
-                   cfg->overrun_max_consecutive);
+    mw_safety_init(&c.safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
+                   (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
 
     /* devices: amplifier lines start disabled */
     rc = c.be->open(&c.dev, cfg, msg, sizeof msg);
@@ -261,7 +304,7 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     ts_add_ns(&next, period_ns);
     t_start = ts_ns(&next);
     for (k = 0; k < n_cycles; k++) {
-        mw_frame_in f;
+        mw_sample f;
         mw_log_record rec;
         int64_t lat, t_now;
         int late = 0, set_M = 0;
@@ -294,11 +337,12 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
         }
         if (!fault && (rc = c.be->read_counts(c.dev, &f)) != MW_OK)
             fault = rc;
-        if (!fault && (rc = mw_safety_frame(&c.safety, f.seq, f.counts, f.status)) != MW_OK)
+        if (!fault && (rc = mw_safety_frame(&c.safety, &f, c.amp_on)) != MW_OK)
             fault = rc;
         if (fault) {
             t_fault = t_now;
-            res->fault_to_zero_ns = safe_stop(&c) - t_fault;
+            stopped = safe_stop(&c);
+            res->fault_to_zero_ns = c.t_stopped - t_fault;
             res->fault_cycle = k;
             rec.flags |= MW_REC_FAULT;
             rec.cycle = k; rec.t_ns = t_now - t_start; rec.counts = 0; rec.seq = 0;
@@ -322,21 +366,27 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
         if (c.exp.finished)
             stop_reason = 2;
         if (!c.amp_on && !fault && !stop_reason && valid >= (uint64_t)cfg->valid_frames) {
-            if (!c.gops || c.gops->set_amp(c.gctx, 1) == MW_OK)
-                c.amp_on = 1;
+            if (!c.gops || (rc = c.gops->set_amp(c.gctx, 1)) == MW_OK)
+                c.amp_on = c.amp_ever_on = 1;
+            else {
+                fault = rc;
+                c.fault_src = "GPIO amplifier enable line: write failed";
+            }
         }
         F_act = c.amp_on ? -F + exo : 0.0;   /* eq. 40 sign: F_act = -F */
         if (!fault && (rc = mw_safety_force(&c.safety, F_act)) != MW_OK)
             fault = rc;
         if (fault || stop_reason == 2) {
             t_fault = t_now;
-            res->fault_to_zero_ns = safe_stop(&c) - t_fault;
+            stopped = safe_stop(&c);
+            res->fault_to_zero_ns = c.t_stopped - t_fault;
             res->fault_cycle = k;
             F_act = 0.0;
         } else if ((rc = c.be->write_force(c.dev, F_act, c.amp_on)) != MW_OK) {
             fault = rc;
             t_fault = mw_now_ns();
-            res->fault_to_zero_ns = safe_stop(&c) - t_fault;
+            stopped = safe_stop(&c);
+            res->fault_to_zero_ns = c.t_stopped - t_fault;
             res->fault_cycle = k;
         }
         if (c.gops && cfg->strobe_line >= 0)
@@ -366,19 +416,30 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     /* cycles run: a stop request is seen at the top of cycle k, before its wake-up */
     res->cycles = k >= n_cycles ? n_cycles : stop_reason == 1 ? k : k + 1;
     if (stop_reason == 1 || k >= n_cycles)
-        safe_stop(&c);       /* 8. orderly stop: zero force, amplifier off */
+        stopped = safe_stop(&c);   /* 8. orderly stop: zero force, amplifier off */
     res->amp_on_at_exit = c.amp_on;
     if (!fault && stop_reason != 2)
         res->last_F_act = 0.0;
     mw_rt_teardown(&rts);
 
-    if (fault) {
-        const char *be_err = c.be->last_error(c.dev);
-        int be_said = strcmp(be_err, "no error") != 0;
+    stop_text(&c, stopped, stoptxt, sizeof stoptxt);
+    res->frames_lost = c.safety.frame.lost;
+    res->stop_complete = stopped == (MW_STOP_FORCE_ZEROED | MW_STOP_AMP_LINE_OFF);
+    if (fault == MW_ESTOP && !c.amp_ever_on) {
+        /* e-stop asserted at start: refused, the amplifier was never enabled */
         snprintf(res->message, sizeof res->message,
-                 "mwidth-rtd: fault: %s (%s%s%s) at cycle %llu; force zeroed, amplifier off",
-                 mw_fault_reason(fault), mw_error_name(fault), be_said ? "; " : "", be_said ? be_err : "",
-                 (unsigned long long)res->fault_cycle);
+                 "mwidth-rtd: refused: emergency stop asserted at start (cycle %llu): release it before "
+                 "starting; the amplifier was never enabled; %s", (unsigned long long)res->fault_cycle, stoptxt);
+        res->fault = fault;
+        res->exit_code = 2;
+    } else if (fault) {
+        const char *be_err = c.be->last_error(c.dev);
+        int be_said = strcmp(be_err, "no error") != 0 && !c.fault_src;
+        snprintf(res->message, sizeof res->message,
+                 "mwidth-rtd: fault: %s (%s%s%s) at cycle %llu; %s",
+                 c.fault_src ? c.fault_src : mw_safety_reason(&c.safety, fault, msg, sizeof msg),
+                 mw_error_name(fault), be_said ? "; " : "", be_said ? be_err : "",
+                 (unsigned long long)res->fault_cycle, stoptxt);
         res->fault = fault;
         res->exit_code = 1;
     } else if (stop_reason == 2 && c.exp.mode == MW_EXP_SWEEP) {
@@ -395,9 +456,10 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
                      c.exp.M_last_stable, c.exp.steps);
         res->exit_code = 0;
     } else {
-        snprintf(res->message, sizeof res->message, "mwidth-rtd: stopped (%s) after %llu cycles",
+        snprintf(res->message, sizeof res->message, "mwidth-rtd: stopped (%s) after %llu cycles%s%s",
                  stop_reason == 1 ? "signal" : stop_reason == 2 ? "experiment finished" : "duration",
-                 (unsigned long long)res->cycles);
+                 (unsigned long long)res->cycles, res->stop_complete ? "" : "; WARNING: ",
+                 res->stop_complete ? "" : stoptxt);
         res->exit_code = 0;
     }
 
@@ -416,6 +478,8 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
             c.be->name, cfg->period_us, c.law.M, cfg->n, cfg->f0);
     mw_hist_print(&c.hist, out, hooks->histogram_rows);
     fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
+    fprintf(out, "# Frames: %llu lost, %llu repeated\n", (unsigned long long)res->frames_lost,
+            (unsigned long long)c.safety.frame.repeats);
     fprintf(out, "# Log: %llu records written, %llu dropped, ring peak %zu of %d%s\n",
             (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
             res->log_max_used, cfg->ring_records, lg->io_error ? " (WRITE ERROR)" : "");

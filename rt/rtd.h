@@ -5,8 +5,10 @@
  * GPIO table.
  *
  * Exit codes: 0 stopped by signal, duration or end of experiment;
- * 1 fault during the run (force zeroed, amplifier off); 2 refused before
- * start (configuration, preflight gate, --require-rt, device open). */
+ * 1 fault during the run (force zeroed, amplifier off, or the message says
+ * which of the two failed); 2 refused before start (configuration, preflight
+ * gate, --require-rt, device open, e-stop asserted before the amplifier was
+ * ever enabled). */
 #ifndef MW_RT_RTD_H
 #define MW_RT_RTD_H
 
@@ -34,6 +36,8 @@ typedef struct mw_rtd_result {
     int64_t  fault_to_zero_ns;          /* fault detected -> zero force written */
     char     message[512];              /* the one-line exit message */
     uint64_t cycles, overruns, log_written, log_dropped;
+    uint64_t frames_lost;               /* frames missing from sequence gaps */
+    int      stop_complete;             /* the last safe stop zeroed the force and the amplifier line */
     size_t   log_max_used;
     int      amp_on_at_exit;
     double   last_F_act;

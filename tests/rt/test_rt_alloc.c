@@ -50,7 +50,7 @@ static int d_open(mw_dev **d, const mw_rt_config *cfg, char *msg, size_t len)
     return mw_backend_sim.open(d, cfg, msg, len);
 }
 static void d_close(mw_dev *d) { mw_backend_sim.close(d); }
-static int d_read(mw_dev *d, mw_frame_in *f)
+static int d_read(mw_dev *d, mw_sample *f)
 {
     if (cycle == ARM_AT)
         armed = 1;
@@ -63,7 +63,10 @@ static int d_read(mw_dev *d, mw_frame_in *f)
 }
 static int d_write(mw_dev *d, double F, int amp) { return mw_backend_sim.write_force(d, F, amp); }
 static const char *d_err(mw_dev *d) { return mw_backend_sim.last_error(d); }
-static const struct mw_backend counting_sim = { "sim", d_open, d_close, d_read, d_write, d_err };
+static const struct mw_backend counting_sim = {
+    "sim", "plant simulator, allocations counted", MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
+    d_open, d_close, d_read, d_write, d_err
+};
 
 int main(void)
 {

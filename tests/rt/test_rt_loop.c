@@ -3,7 +3,12 @@
  * current position, amplifier only after valid frames), the force sign
  * F_act = -M a on a constant-acceleration ramp, and every fault path (e-stop,
  * stale sequence, encoder jump, unplug, force limit, overrun): each must end
- * with zero force and the amplifier off in the cycle that detected it. */
+ * with zero force and the amplifier off in the cycle that detected it.
+ * The frame rows of the fault-injection table (sequence gap, reversal,
+ * replay, the 2^16 sequence and 2^32 us clock wraps, device-time jump,
+ * too-fast and too-slow frames, amplifier-bit mismatch, the jump limit after
+ * repeated frames, e-stop at start, GPIO and backend write errors in the
+ * stop) script the sample of one cycle through fk.edit. */
 #include "check.h"
 #include "rtd.h"
 #include "rtsys.h"
@@ -21,6 +26,14 @@ typedef struct fake {
     int stale_from, jump_at, err_at, err_code, estop_at, stop_at, sleep_at;
     long sleep_ns;
     int32_t jump;
+    int32_t c_lin;            /* counts[k] += c_lin * k */
+    uint16_t seq0;            /* seq[k] = seq0 + k + 1 */
+    uint32_t t0;              /* t_us[k] = t0 + 1000 k */
+    int amp_lag;              /* the device shows the command of amp_lag writes back (1 = next frame) */
+    int amp_stuck;            /* 0: follows the command; 1: stuck off; 2: stuck on */
+    int gpio_fail_on, gpio_fail_off, write_fail_stop;
+    void (*edit)(int k, mw_sample *s);   /* per-cycle script, after the defaults */
+    mw_sample sent[MAXW];     /* every sample delivered, by cycle */
     /* observed */
     int k;                    /* cycle of the next read */
     int nw;
@@ -29,6 +42,7 @@ typedef struct fake {
     int64_t t_write[MAXW];
     int gpio_amp, gpio_amp_off_k;
     int64_t t_estop_seen;
+    int amp_seen;
     volatile sig_atomic_t stop;
 } fake;
 
@@ -43,9 +57,15 @@ static int f_open(mw_dev **d, const mw_rt_config *cfg, char *msg, size_t len)
     return MW_OK;
 }
 static void f_close(mw_dev *d) { (void)d; }
-static int f_read(mw_dev *d, mw_frame_in *f)
+static int amp_cmd_back(int lag)
 {
-    int k = fk.k++;
+    int i = fk.nw - lag;
+    return i >= 0 ? fk.amp[i] : 0;
+}
+
+static int f_read(mw_dev *d, mw_sample *f)
+{
+    int k = fk.k++, on;
     (void)d;
     if (k == fk.stop_at)
         fk.stop = 1;
@@ -55,15 +75,27 @@ static int f_read(mw_dev *d, mw_frame_in *f)
     }
     if (k == fk.err_at)
         return fk.err_code;
-    f->seq = (uint16_t)(fk.stale_from >= 0 && k >= fk.stale_from ? fk.stale_from : k + 1);
-    f->counts = fk.c0 + fk.c_quad * k * k + (fk.jump_at >= 0 && k >= fk.jump_at ? fk.jump : 0);
-    f->t_us = (uint32_t)k * 1000u;
-    f->status = 0;
+    if (fk.stale_from >= 0 && k >= fk.stale_from) {   /* the same frame again */
+        *f = fk.sent[fk.stale_from - 1];
+        fk.sent[k] = *f;
+        return MW_OK;
+    }
+    f->seq = (uint16_t)(fk.seq0 + k + 1);
+    f->counts = fk.c0 + fk.c_quad * k * k + fk.c_lin * k + (fk.jump_at >= 0 && k >= fk.jump_at ? fk.jump : 0);
+    f->t_us = fk.t0 + (uint32_t)k * 1000u;
+    on = fk.amp_stuck == 1 ? 0 : fk.amp_stuck == 2 ? 1 : amp_cmd_back(fk.amp_lag);
+    f->flags = on ? MW_SAMPLE_AMP_ENABLED : 0;
+    if (fk.edit)
+        fk.edit(k, f);
+    if (k < MAXW)
+        fk.sent[k] = *f;
     return MW_OK;
 }
 static int f_write(mw_dev *d, double F, int amp)
 {
     (void)d;
+    if (fk.write_fail_stop && amp == 0 && fk.amp_seen)
+        return MW_ENODEV;
     if (fk.nw < MAXW) {
         fk.F[fk.nw] = F;
         fk.amp[fk.nw] = amp;
@@ -71,10 +103,15 @@ static int f_write(mw_dev *d, double F, int amp)
         fk.t_write[fk.nw] = mw_now_ns();
         fk.nw++;
     }
+    if (amp)
+        fk.amp_seen = 1;
     return MW_OK;
 }
 static const char *f_err(mw_dev *d) { (void)d; return "scripted"; }
-static const struct mw_backend fake_backend = { "fake", f_open, f_close, f_read, f_write, f_err };
+static const struct mw_backend fake_backend = {
+    "fake", "scripted test device", MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
+    f_open, f_close, f_read, f_write, f_err
+};
 
 static int g_open(void **ctx, const mw_rt_config *cfg, char *msg, size_t len)
 {
@@ -86,6 +123,8 @@ static void g_close(void *ctx) { (void)ctx; }
 static int g_set_amp(void *ctx, int on)
 {
     (void)ctx;
+    if ((on && fk.gpio_fail_on) || (!on && fk.gpio_fail_off && fk.gpio_amp))
+        return MW_EIO;
     if (fk.gpio_amp && !on)
         fk.gpio_amp_off_k = fk.k - 1;
     fk.gpio_amp = on;
@@ -130,6 +169,7 @@ static void reset_fake(void)
     memset(&fk, 0, sizeof fk);
     fk.stale_from = fk.jump_at = fk.err_at = fk.estop_at = fk.stop_at = fk.sleep_at = -1;
     fk.c0 = 12345;
+    fk.amp_lag = 1;
 }
 
 static int run(const mw_rt_config *c, mw_rtd_result *res)
@@ -218,12 +258,193 @@ static void test_estop(void)
     reset_fake();
     base_cfg(&c);
     fk.estop_at = 0;
-    CHECK_EQ_INT(run(&c, &r), 1);
+    CHECK_EQ_INT(run(&c, &r), 2);          /* refused: exit 2 */
     CHECK_EQ_INT(r.fault, MW_ESTOP);
     CHECK_EQ_INT(r.fault_cycle, 0);
+    CHECK(strstr(r.message, "refused: emergency stop asserted at start") != NULL);
+    CHECK(strstr(r.message, "the amplifier was never enabled; force zeroed, amplifier off") != NULL);
     CHECK_EQ_INT(fk.nw, 1);
     CHECK_EQ_INT(fk.amp[0], 0);
     CHECK_EQ_INT(fk.gpio_amp, 0);
+    printf("row e-stop at start: exit 2, %d write (0 N, amp off), amp line never on: %s\n", fk.nw, r.message);
+
+    /* pressed in cycle 1, still before the enable of cycle 2: also refused */
+    reset_fake();
+    base_cfg(&c);
+    fk.estop_at = 1;
+    CHECK_EQ_INT(run(&c, &r), 2);
+    CHECK_EQ_INT(fk.amp_seen, 0);
+}
+
+/* one row of the frame table: exit 1 with this code and message, zero force
+ * and the amplifier off in cycle k */
+static void frame_row(const char *row, const mw_rt_config *c, int code, int k, const char *want)
+{
+    mw_rtd_result r;
+    CHECK_EQ_INT(run(c, &r), 1);
+    CHECK_EQ_INT(r.fault, code);
+    CHECK_EQ_INT(r.fault_cycle, k);
+    CHECK(strstr(r.message, want) != NULL);
+    if (!strstr(r.message, want))
+        fprintf(stderr, "%s: message \"%s\", wanted \"%s\"\n", row, r.message, want);
+    CHECK(strstr(r.message, "; force zeroed, amplifier off") != NULL);
+    check_safe_end(k);
+    printf("row %s: exit 1, cycle %d, zero force + amp off in cycle %d: %s\n", row, (int)r.fault_cycle,
+           fk.wk[fk.nw - 1], r.message);
+}
+
+static void gap3(int k, mw_sample *s) { if (k >= 20) { s->seq += 2; s->t_us += 2000; } }      /* 2 lost */
+static void gap4(int k, mw_sample *s) { if (k >= 20) { s->seq += 3; s->t_us += 3000; } }      /* 3 lost */
+static void reverse(int k, mw_sample *s) { if (k >= 10) s->seq = (uint16_t)(19 - k); }  /* 10 -> 9 -> 8 */
+static void replay(int k, mw_sample *s)   /* ... 9, 10, then the frame of cycle 8 again */
+{
+    if (k >= 10)
+        *s = fk.sent[8 + (k - 10) % 2];
+}
+static void tjump(int k, mw_sample *s) { if (k >= 15) s->t_us += 1000000; }
+static void tfast(int k, mw_sample *s) { if (k >= 15) s->t_us -= 500; }
+static void tslow(int k, mw_sample *s) { if (k >= 15) s->t_us += 500; }
+static void tslow_edge(int k, mw_sample *s) { if (k == 15) s->t_us += 100; }   /* exactly at the tolerance */
+static void reused(int k, mw_sample *s) { if (k == 10) { s->seq = 10; } }
+
+static void test_frames(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+
+    /* sequence gap: 2 frames lost at once pass (max_lost_frames = 2) and are counted */
+    reset_fake(); base_cfg(&c);
+    fk.edit = gap3;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.frames_lost, 2);
+    printf("row sequence gap of 2 (max 2): exit 0, frames_lost = %llu\n", (unsigned long long)r.frames_lost);
+    reset_fake(); base_cfg(&c);
+    fk.edit = gap4;
+    frame_row("sequence gap of 3", &c, MW_EIO, 20, "3 frames lost in a row (seq 24 after 20)");
+
+    reset_fake(); base_cfg(&c);
+    fk.edit = reverse;
+    frame_row("reversal", &c, MW_ESTALE, 10, "sequence reversal: seq 9 is 1 behind the last seq 10");
+
+    reset_fake(); base_cfg(&c);
+    fk.edit = replay;
+    frame_row("replay", &c, MW_ESTALE, 10, "replayed frame: seq 9 is 1 behind the last seq 10");
+
+    /* a frame with the last sequence number but other data is not a repeat */
+    reset_fake(); base_cfg(&c);
+    fk.edit = reused;
+    frame_row("sequence reused", &c, MW_ESTALE, 10, "sequence number reused: seq 10 again with different data");
+
+    /* both wraps inside one run: seq 65530 -> 5 and t_us 2^32 - 20 ms -> 40 ms */
+    reset_fake(); base_cfg(&c);
+    fk.seq0 = 65530;
+    fk.t0 = 4294967295u - 19999u;
+    fk.c_quad = 1;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.cycles, 60);
+    CHECK_EQ_INT(r.frames_lost, 0);
+    CHECK_EQ_INT(fk.sent[5].seq, 0);
+    CHECK(fk.sent[59].t_us < 40000u);
+
+    reset_fake(); base_cfg(&c);
+    fk.edit = tjump;
+    frame_row("device-time jump", &c, MW_EPROTO, 15, "device time jump: frame spacing 1001000 us (seq 16 after 15)");
+    reset_fake(); base_cfg(&c);
+    fk.edit = tfast;
+    frame_row("too-fast frames", &c, MW_EPROTO, 15, "frames too fast: device-time spacing 500 us (seq 16 after 15), bound 900..1100 us");
+    reset_fake(); base_cfg(&c);
+    fk.edit = tslow;
+    frame_row("too-slow frames", &c, MW_EPROTO, 15, "frames too slow: device-time spacing 1500 us (seq 16 after 15), bound 900..1100 us");
+    reset_fake(); base_cfg(&c);
+    fk.edit = tslow_edge;          /* 1100 us then 900 us: both on the bound, both pass */
+    CHECK_EQ_INT(run(&c, &r), 0);
+
+    /* amplifier bit: a device one frame later than the lock-step one passes;
+     * a device whose stage stays off (or comes on by itself) faults on the second frame */
+    reset_fake(); base_cfg(&c);
+    fk.amp_lag = 2;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    reset_fake(); base_cfg(&c);
+    fk.amp_stuck = 1;              /* enabled in cycle 2: frames 3 and 4 still say off */
+    frame_row("amp-bit mismatch (stays off)", &c, MW_ESTATE, 4,
+              "device amplifier disabled while commanded on, 2 frames in a row");
+    reset_fake(); base_cfg(&c);
+    fk.amp_stuck = 2;              /* on before anything was commanded: frames 0 and 1 */
+    frame_row("amp-bit mismatch (on by itself)", &c, MW_ESTATE, 1,
+              "device amplifier enabled while commanded off, 2 frames in a row");
+}
+
+static int catchup_counts;
+/* cycles 10 and 11 repeat the frame of cycle 9 (the device had nothing new);
+ * cycle 12 brings its next frame, seq + 1, 3 periods later in device time */
+static void catchup(int k, mw_sample *s)
+{
+    if (k >= 10 && k < 12)
+        *s = fk.sent[9];
+    if (k >= 12) {
+        s->seq = (uint16_t)(s->seq - 2);
+        s->counts += catchup_counts - 3 * 1800;
+    }
+}
+
+static void test_jump_scaled(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    reset_fake(); base_cfg(&c);
+    c.M = 0.0;
+    fk.c_lin = 1800;
+    fk.edit = catchup;
+    catchup_counts = 3 * 1800;     /* 0.9 v_max over the 3 periods since the last new frame */
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.cycles, 60);
+    CHECK_EQ_INT(r.frames_lost, 0);
+    printf("row jump limit after 2 repeats, 0.9 v_max: exit %d (%s)\n", r.exit_code, r.message);
+    reset_fake(); base_cfg(&c);
+    c.M = 0.0;
+    fk.c_lin = 1800;
+    fk.edit = catchup;
+    catchup_counts = 3 * 2000 + 1; /* one count above 3 v_max T */
+    frame_row("jump after 2 repeats above 3 v_max T", &c, MW_EJUMP, 12,
+              "encoder jump larger than v_max*T: 6001 counts over 3 periods, limit 6000");
+}
+
+/* the jump limit after two repeated frames: 3 periods elapsed, the limit is
+ * 3 v_max T (it was v_max T: motion at 0.9 v_max tripped it) */
+/* the stop itself failing: the message names what did not happen */
+static void test_stop_failures(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    reset_fake(); base_cfg(&c);
+    fk.gpio_fail_on = 1;           /* the enable line write fails in cycle 2 */
+    CHECK_EQ_INT(run(&c, &r), 1);
+    CHECK_EQ_INT(r.fault, MW_EIO);
+    CHECK_EQ_INT(r.fault_cycle, 2);
+    CHECK(strstr(r.message, "GPIO amplifier enable line: write failed (MW_EIO) at cycle 2; force zeroed, amplifier off") != NULL);
+    CHECK_EQ_INT(fk.amp_seen, 0);  /* the backend never got amp on */
+    check_safe_end(2);
+    printf("row GPIO write error (enable): exit 1, cycle 2: %s\n", r.message);
+
+    reset_fake(); base_cfg(&c);
+    fk.estop_at = 20;
+    fk.gpio_fail_off = 1;          /* the line cannot be switched off */
+    CHECK_EQ_INT(run(&c, &r), 1);
+    CHECK_EQ_INT(r.stop_complete, 0);
+    CHECK(strstr(r.message, "force zeroed and amplifier disabled on the device, but the GPIO amplifier line did NOT switch off (MW_EIO)") != NULL);
+    CHECK(strstr(r.message, "force zeroed, amplifier off") == NULL);
+    CHECK_CLOSE(fk.F[fk.nw - 1], 0.0, 0.0);
+    CHECK_EQ_INT(fk.amp[fk.nw - 1], 0);
+    printf("row GPIO write error (stop): exit 1: %s\n", r.message);
+
+    reset_fake(); base_cfg(&c);
+    fk.estop_at = 20;
+    fk.write_fail_stop = 1;        /* the zero-force write is refused by the device */
+    CHECK_EQ_INT(run(&c, &r), 1);
+    CHECK_EQ_INT(r.stop_complete, 0);
+    CHECK(strstr(r.message, "zero-force command NOT delivered (MW_ENODEV); GPIO amplifier line off") != NULL);
+    CHECK_EQ_INT(fk.gpio_amp, 0);
+    printf("row backend write error (stop): exit 1: %s\n", r.message);
 }
 
 static void test_faults(void)
@@ -302,5 +523,8 @@ int main(void)
     test_startup_and_sign();
     test_estop();
     test_faults();
+    test_frames();
+    test_jump_scaled();
+    test_stop_failures();
     return check_report("test_rt_loop");
 }

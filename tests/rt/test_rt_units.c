@@ -197,25 +197,44 @@ static void test_ring(void)
     CHECK_EQ_INT(out[3].cycle, 99);
 }
 
+/* a sample with the given sequence number, counts and status; no device time */
+static int frame(mw_safety *s, uint16_t seq, int32_t counts, uint32_t flags)
+{
+    mw_sample x;
+    x.seq = seq;
+    x.counts = counts;
+    x.t_us = 0;
+    x.flags = flags;
+    return mw_safety_frame(s, &x, 0);
+}
+
+static void init_frames(mw_safety *s)
+{
+    mw_frame_limits fl = {0.5, 1e-3, 1e-6, 3, 2, 100, MW_CAP_SEQ};
+    char msg[160];
+    CHECK_EQ_INT(mw_safety_frame_init(s, &fl, msg, sizeof msg), MW_OK);
+}
+
 static void test_safety(void)
 {
     mw_safety s;
     int late;
     /* v_max 0.5 m/s, T 1 ms, delta 1 um: 500 counts per period allowed */
-    mw_safety_init(&s, 5.0, 0.5, 1e-3, 1e-6, 3, 200000, 2000000, 3);
-    CHECK_EQ_INT(s.jump_counts, 500);
-    CHECK_EQ_INT(mw_safety_frame(&s, 1, 1000, 0), MW_OK);
-    CHECK_EQ_INT(mw_safety_frame(&s, 2, 1500, 0), MW_OK);
-    CHECK_EQ_INT(mw_safety_frame(&s, 3, 2001, 0), MW_EJUMP);
-    mw_safety_init(&s, 5.0, 0.5, 1e-3, 1e-6, 3, 200000, 2000000, 3);
-    CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    init_frames(&s);
+    CHECK_EQ_INT(s.frame.jump_counts, 500);
+    CHECK_EQ_INT(frame(&s, 1, 1000, 0), MW_OK);
+    CHECK_EQ_INT(frame(&s, 2, 1500, 0), MW_OK);
+    CHECK_EQ_INT(frame(&s, 3, 2001, 0), MW_EJUMP);
+    init_frames(&s);
+    CHECK_EQ_INT(frame(&s, 9, 0, 0), MW_OK);
     CHECK_EQ_INT(s.repeated, 0);
-    CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
+    CHECK_EQ_INT(frame(&s, 9, 0, 0), MW_OK);
     CHECK_EQ_INT(s.repeated, 1);
-    CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_OK);
-    CHECK_EQ_INT(mw_safety_frame(&s, 9, 0, 0), MW_ESTALE);   /* 3rd repeat */
-    CHECK_EQ_INT(mw_safety_frame(&s, 10, 0, MW_IN_ESTOP), MW_ESTOP);
-    CHECK_EQ_INT(mw_safety_frame(&s, 10, 0, MW_IN_FAULT), MW_EIO);
+    CHECK_EQ_INT(frame(&s, 9, 0, 0), MW_OK);
+    CHECK_EQ_INT(frame(&s, 9, 0, 0), MW_ESTALE);   /* 3rd repeat */
+    CHECK_EQ_INT(frame(&s, 10, 0, MW_SAMPLE_ESTOP), MW_ESTOP);
+    CHECK_EQ_INT(frame(&s, 10, 0, MW_SAMPLE_FAULT), MW_EIO);
     CHECK_EQ_INT(mw_safety_force(&s, 4.999), MW_OK);
     CHECK_EQ_INT(mw_safety_force(&s, -5.001), MW_ERANGE);
     CHECK_EQ_INT(mw_safety_force(&s, NAN), MW_ERANGE);
@@ -226,7 +245,7 @@ static void test_safety(void)
     CHECK_EQ_INT(mw_safety_latency(&s, 250000, &late), MW_OK);
     CHECK_EQ_INT(mw_safety_latency(&s, 250000, &late), MW_EOVERRUN); /* 3 in a row */
     CHECK_EQ_INT(s.overruns, 4);
-    mw_safety_init(&s, 5.0, 0.5, 1e-3, 1e-6, 3, 200000, 2000000, 3);
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
     CHECK_EQ_INT(mw_safety_latency(&s, 2000001, &late), MW_EOVERRUN);  /* one beyond the bound */
 }
 
