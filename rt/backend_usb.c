@@ -132,8 +132,10 @@ static int run_transfer(mw_dev *d, struct libusb_transfer *t, int *done)
         d->last_err = rc;
         return map_libusb(rc);
     }
-    tv.tv_sec = 0;
-    tv.tv_usec = 1000L * d->timeout_ms + 1000;
+    /* libusb applies the timeout; this bound (one ms more) only guards the
+     * wait. A normalised timeval: usb.timeout_ms goes up to 10 s. */
+    tv.tv_sec = (d->timeout_ms + 1) / 1000;
+    tv.tv_usec = 1000L * ((d->timeout_ms + 1) % 1000);
     while (!*done) {
         rc = libusb_handle_events_timeout_completed(d->ctx, &tv, done);
         if (rc && rc != LIBUSB_ERROR_INTERRUPTED) {

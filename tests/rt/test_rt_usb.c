@@ -4,16 +4,32 @@
  * real, unmodified libusb and answers its usbfs ioctls from a handler: IN URBs
  * get encoder frames of rt/frame.h with the counts of the library's plant
  * simulator, OUT URBs are parsed and their force advances the plant by one
- * period (lock-step, T = 10 ms because an emulated round trip takes ~1 ms).
- * Faults injected at cycle 8: unplug, stall, timeout, short frame, corrupt
- * frame, stale sequence, device e-stop; each must end with the right fault and
- * message and, where the device is still reachable, a last OUT frame with zero
- * force and the amplifier-enable flag clear.
+ * period (lock-step, T = 10 ms because an emulated round trip takes ~1 ms;
+ * the device clock in the frames advances by exactly T per frame).
+ * The emulated firmware keeps the device side of the contract in rt/frame.h:
+ * its output stage follows the last valid OUT frame (force, amplifier enable),
+ * its IN status reports the stage (MW_IN_AMP_ENABLED), and its watchdog thread
+ * zeroes the stage when no valid OUT frame has arrived for WATCHDOG_MS.
+ * Faults injected at cycle 8: unplug, IN stall, IN timeout, short frame,
+ * corrupt frame, stale sequence, device e-stop, sequence gap, reversal,
+ * replay, device-time jump, too-fast and too-slow frames, an output stage
+ * that does not follow the enable, OUT stall, OUT timeout; e-stop asserted
+ * from the first frame. Each must end with the right fault and message and,
+ * where the device still takes commands, a last OUT frame with zero force and
+ * the amplifier-enable flag clear; where it does not, the device watchdog
+ * must zero the stage. Then > 65 536 cycles in fast mode (T = 50 us, overruns
+ * tolerated: the loop runs back to back) across the 2^16 sequence wrap and
+ * the 2^32 us clock wrap; and a daemon killed with SIGKILL in a child
+ * process: the watchdog must zero the device's output within WATCHDOG_MS.
  * Must run under umockdev-wrapper (exit 77 = skipped, as libfprint does). */
 #include <sys/ioctl.h>
+#include <sys/wait.h>
 #include <linux/usbdevice_fs.h>
 #include <errno.h>
 #include <math.h>
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
 #include <glib.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,17 +42,31 @@
 #include "mwidth.h"
 #include "mwidth/plant.h"
 
-enum { F_NONE, F_UNPLUG, F_STALL, F_TIMEOUT, F_SHORT, F_CORRUPT, F_STALE, F_ESTOP };
+enum { F_NONE, F_UNPLUG, F_STALL, F_TIMEOUT, F_SHORT, F_CORRUPT, F_STALE, F_ESTOP,
+       F_GAP_OK, F_GAP, F_REVERSE, F_REPLAY, F_TJUMP, F_TFAST, F_TSLOW, F_AMP_DEAD,
+       F_OUT_STALL, F_OUT_TIMEOUT, F_ESTOP_START };
 #define MAXQ 8
 #define MAXOUT 4096
+#define WATCHDOG_MS 100              /* the emulated firmware's watchdog */
 
 typedef struct emu {
     GMutex lock;
     int fault, fault_at;
     int cycle;                       /* IN frames produced */
     uint16_t seq;
+    uint32_t devk;                   /* device periods elapsed (lost frames included) */
+    uint32_t t0_us, T_us;            /* device clock: t0 + devk T, modulo 2^32 */
+    mw_frame_in hist[4];             /* the last IN frames sent (replay) */
     mw_plant plant;
     double T;
+    /* the output stage and its watchdog */
+    int stage_on;                    /* amplifier enabled */
+    int32_t stage_un;                /* force applied [uN] */
+    int64_t t_last_out_ns;           /* last valid OUT frame [CLOCK_MONOTONIC ns], 0: none yet */
+    int wd_trips;
+    int64_t wd_trip_ns, wd_trip_elapsed_ns;
+    long nout_total;
+    mw_frame_out last_out;           /* the last valid OUT frame */
     UMockdevIoctlData *ready[MAXQ];  /* completed URBs waiting for REAP */
     int ready_status[MAXQ], ready_len[MAXQ], nready;
     UMockdevIoctlData *discarded[MAXQ];
@@ -50,6 +80,38 @@ typedef struct emu {
 } emu;
 
 static emu E;
+static volatile int wd_quit;
+
+static int64_t now_ns(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (int64_t)t.tv_sec * 1000000000 + t.tv_nsec;
+}
+
+/* the firmware watchdog: every millisecond, a stage not refreshed by a valid
+ * OUT frame for WATCHDOG_MS is zeroed (force 0, amplifier disabled) */
+static gpointer watchdog(gpointer unused)
+{
+    (void)unused;
+    while (!wd_quit) {
+        struct timespec ms = {0, 1000000};
+        int64_t t;
+        nanosleep(&ms, NULL);
+        g_mutex_lock(&E.lock);
+        t = now_ns();
+        if (E.t_last_out_ns && (E.stage_on || E.stage_un) &&
+            t - E.t_last_out_ns > (int64_t)WATCHDOG_MS * 1000000) {
+            E.stage_on = 0;
+            E.stage_un = 0;
+            E.wd_trips++;
+            E.wd_trip_ns = t;
+            E.wd_trip_elapsed_ns = t - E.t_last_out_ns;
+        }
+        g_mutex_unlock(&E.lock);
+    }
+    return NULL;
+}
 
 static void push_ready(UMockdevIoctlData *d, int status, int len)
 {
@@ -66,14 +128,33 @@ static void fill_in_frame(unsigned char *buf, int *len)
     mw_frame_in f;
     int k = E.cycle++;
     int faulty = E.fault != F_NONE && k >= E.fault_at;
-    if (!(faulty && E.fault == F_STALE))
-        E.seq++;
-    f.seq = E.seq;
-    f.counts = mw_plant_counts(&E.plant);
+    if (faulty && E.fault == F_STALE) {
+        f = E.hist[0];                       /* the same frame again */
+    } else {
+        int lost = faulty && k == E.fault_at ? (E.fault == F_GAP_OK ? 2 : E.fault == F_GAP ? 3 : 0) : 0;
+        E.seq = (uint16_t)(E.seq + 1 + lost);      /* F_GAP_OK: within max_lost_frames = 2 */
+        E.devk += (uint32_t)(1 + lost);
+        f.seq = E.seq;
+        if (faulty && E.fault == F_REVERSE)
+            f.seq = (uint16_t)(E.seq - 2 * (k - E.fault_at + 1));   /* 108 -> 107 -> 106 */
+        f.counts = mw_plant_counts(&E.plant);
+        f.t_us = E.t0_us + E.devk * E.T_us;
+        if (faulty && E.fault == F_TJUMP)
+            f.t_us += 1000000u;
+        if (faulty && E.fault == F_TFAST)
+            f.t_us -= E.T_us / 2;
+        if (faulty && E.fault == F_TSLOW)
+            f.t_us += E.T_us / 2;
+        f.status = E.stage_on ? MW_IN_AMP_ENABLED : 0;
+        if ((faulty && E.fault == F_ESTOP) || E.fault == F_ESTOP_START)
+            f.status |= MW_IN_ESTOP;
+        if (faulty && E.fault == F_REPLAY)
+            f = E.hist[1];                   /* the frame before the last one, again */
+    }
     if (E.nin < MAXOUT)
         E.in_counts[E.nin++] = f.counts;
-    f.t_us = (uint32_t)(k * E.T * 1e6);
-    f.status = (faulty && E.fault == F_ESTOP) ? MW_IN_ESTOP : 0;
+    memmove(&E.hist[1], &E.hist[0], 3 * sizeof E.hist[0]);
+    E.hist[0] = f;
     mw_frame_encode_in(&f, buf);
     *len = MW_FRAME_LEN;
     if (faulty && E.fault == F_SHORT)
@@ -132,15 +213,26 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
             umockdev_ioctl_client_complete(client, 0, 0);
         } else if (urb->endpoint == 0x01) {
             mw_frame_out o;
-            if (mw_frame_parse_out((const uint8_t *)bd->data, (size_t)urb->buffer_length, &o, NULL) == MW_OK) {
-                double F = (o.flags & MW_OUT_AMP_ENABLE) ? o.force_un / MW_FORCE_UN_PER_N : 0.0;
-                if (E.nout < MAXOUT)
-                    E.out[E.nout++] = o;
-                mw_plant_advance(&E.plant, F, 0.0);
+            if (faulty && E.fault == F_OUT_TIMEOUT) {
+                E.pending = umockdev_ioctl_data_ref(ud);   /* never answered, never applied */
+            } else if (faulty && E.fault == F_OUT_STALL) {
+                push_ready(ud, -EPIPE, 0);                 /* endpoint halted: not applied */
             } else {
-                E.out_bad++;
+                if (mw_frame_parse_out((const uint8_t *)bd->data, (size_t)urb->buffer_length, &o, NULL) == MW_OK) {
+                    /* the output stage follows every valid OUT frame (and feeds the watchdog) */
+                    E.stage_on = (o.flags & MW_OUT_AMP_ENABLE) && !(faulty && E.fault == F_AMP_DEAD);
+                    E.stage_un = E.stage_on ? o.force_un : 0;
+                    E.t_last_out_ns = now_ns();
+                    if (E.nout < MAXOUT)
+                        E.out[E.nout++] = o;
+                    E.nout_total++;
+                    E.last_out = o;
+                    mw_plant_advance(&E.plant, E.stage_un / MW_FORCE_UN_PER_N, 0.0);
+                } else {
+                    E.out_bad++;
+                }
+                push_ready(ud, 0, urb->buffer_length);
             }
-            push_ready(ud, 0, urb->buffer_length);
             umockdev_ioctl_client_complete(client, 0, 0);
         } else {
             umockdev_ioctl_client_complete(client, -1, EINVAL);
@@ -200,20 +292,38 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
     return TRUE;
 }
 
-static void emu_reset(int fault)
+static void emu_reset_T(int fault, double T)
 {
     mw_plant_config pc;
+    int i;
     g_mutex_lock(&E.lock);
+    for (i = 0; i < E.nready; i++)
+        umockdev_ioctl_data_unref(E.ready[i]);
+    for (i = 0; i < E.ndiscarded; i++)
+        umockdev_ioctl_data_unref(E.discarded[i]);
+    if (E.pending)
+        umockdev_ioctl_data_unref(E.pending);
     E.fault = fault;
     E.fault_at = 8;
     E.cycle = 0;
     E.seq = 100;
+    E.devk = 0;
+    E.t0_us = 5000000u;
+    E.T_us = (uint32_t)(T * 1e6 + 0.5);
+    memset(E.hist, 0, sizeof E.hist);
     E.nout = 0;
+    E.nout_total = 0;
+    memset(&E.last_out, 0, sizeof E.last_out);
     E.nin = 0;
     E.out_bad = 0;
     E.nready = E.ndiscarded = 0;
     E.pending = NULL;
-    E.T = 0.01;
+    E.stage_on = 0;
+    E.stage_un = 0;
+    E.t_last_out_ns = 0;
+    E.wd_trips = 0;
+    E.wd_trip_ns = E.wd_trip_elapsed_ns = 0;
+    E.T = T;
     mw_plant_config_default(&pc);
     mw_device_preset("phantom-l2", &pc.dev);
     mw_env_preset("none", &pc.env);
@@ -222,6 +332,11 @@ static void emu_reset(int fault)
     mw_plant_init(&E.plant, &pc, NULL);
     mw_plant_reset(&E.plant, 0.01, 0.0);     /* start off zero: 10 mm */
     g_mutex_unlock(&E.lock);
+}
+
+static void emu_reset(int fault)
+{
+    emu_reset_T(fault, 0.01);
 }
 
 static void base_cfg(mw_rt_config *c, double duration_s)
@@ -336,36 +451,203 @@ static void test_rendered_mass(void)
     check_device_safe();
 }
 
-static void test_fault(int fault, int want_code, const char *want_msg, int device_reachable)
+enum { DEV_SAFE, DEV_UNPLUGGED, DEV_WATCHDOG };
+
+/* waits (bounded) for the firmware watchdog and checks it zeroed the stage
+ * WATCHDOG_MS after the last valid OUT frame; the slack covers the 1 ms tick
+ * and thread scheduling under valgrind */
+static void check_watchdog_zeroed(const char *row)
+{
+    int i, trips = 0;
+    for (i = 0; i < WATCHDOG_MS + 3000 && !trips; i++) {
+        struct timespec ms = {0, 1000000};
+        nanosleep(&ms, NULL);
+        g_mutex_lock(&E.lock);
+        trips = E.wd_trips;
+        g_mutex_unlock(&E.lock);
+    }
+    g_mutex_lock(&E.lock);
+    CHECK_EQ_INT(E.wd_trips, 1);
+    CHECK_EQ_INT(E.stage_on, 0);
+    CHECK_EQ_INT(E.stage_un, 0);
+    CHECK(E.wd_trip_elapsed_ns > (int64_t)WATCHDOG_MS * 1000000);
+    CHECK(E.wd_trip_elapsed_ns < (int64_t)(WATCHDOG_MS + 200) * 1000000);
+    printf("%s: device watchdog zeroed the output %.1f ms after the last valid OUT frame\n", row,
+           E.wd_trip_elapsed_ns / 1e6);
+    g_mutex_unlock(&E.lock);
+}
+
+static void test_fault_exit(int fault, int want_exit, int want_code, int want_cycle, const char *want_msg,
+                            int device)
 {
     mw_rt_config c;
     mw_rtd_result r;
     base_cfg(&c, 0.4);
     emu_reset(fault);
-    CHECK_EQ_INT(run(&c, &r), 1);
+    CHECK_EQ_INT(run(&c, &r), want_exit);
     CHECK_EQ_INT(r.fault, want_code);
+    if (want_cycle >= 0)
+        CHECK_EQ_INT(r.fault_cycle, want_cycle);
     CHECK(strstr(r.message, want_msg) != NULL);
     if (!strstr(r.message, want_msg))
         fprintf(stderr, "fault %d: message \"%s\", wanted \"%s\"\n", fault, r.message, want_msg);
     CHECK_EQ_INT(r.amp_on_at_exit, 0);
-    printf("usb fault %d: %s\n", fault, r.message);
-    if (device_reachable)
+    printf("usb fault %d: exit %d, cycle %d: %s\n", fault, r.exit_code, (int)r.fault_cycle, r.message);
+    if (device == DEV_SAFE) {
+        /* the zero command is the OUT frame of the fault cycle: within one period */
         check_device_safe();
-    else   /* unplugged: nothing reached the device after the fault cycle */
+        CHECK_EQ_INT(E.nout, (int)r.fault_cycle + 1);
+        CHECK(strstr(r.message, "force zeroed, amplifier off") != NULL);
+        g_mutex_lock(&E.lock);
+        CHECK_EQ_INT(E.stage_on, 0);
+        CHECK_EQ_INT(E.stage_un, 0);
+        CHECK_EQ_INT(E.wd_trips, 0);
+        g_mutex_unlock(&E.lock);
+    } else if (device == DEV_UNPLUGGED) {   /* nothing reached the device after the fault cycle */
         CHECK(E.nout <= 8);
+    } else {   /* the OUT pipe is gone: the daemon says so, the watchdog stops the stage */
+        CHECK(strstr(r.message, "NOT delivered") != NULL);
+        CHECK(strstr(r.message, "only the device watchdog can stop the output") != NULL);
+        CHECK(E.nout > 0 && (E.out[E.nout - 1].flags & MW_OUT_AMP_ENABLE));   /* last valid: amp on */
+        check_watchdog_zeroed(fault == F_OUT_STALL ? "usb OUT stall" : "usb OUT timeout");
+    }
+}
+
+static void test_fault(int fault, int want_code, const char *want_msg, int device_reachable)
+{
+    test_fault_exit(fault, 1, want_code, -1, want_msg, device_reachable ? DEV_SAFE : DEV_UNPLUGGED);
+}
+
+static void test_gap_within_bound(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    base_cfg(&c, 0.2);
+    emu_reset(F_GAP_OK);
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.frames_lost, 2);
+    CHECK_EQ_INT(r.cycles, 20);
+    printf("usb sequence gap of 2: exit 0, %llu frames lost\n", (unsigned long long)r.frames_lost);
+    check_device_safe();
+}
+
+/* more than 2^16 cycles back to back: T = 50 us, the emulated round trip is
+ * longer, so every cycle overruns (tolerated) and the loop runs as fast as the
+ * emulation answers; the device clock starts 1 s before its 2^32 us wrap */
+static void test_wraps(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    char msg[200];
+    const long N = 65600;
+    int64_t t0;
+    mw_rt_config_default(&c);
+    c.backend = MW_BACKEND_USB;
+    c.period_us = 50;
+    c.frame_dt_tol_us = 10;
+    c.timeout_ms = 1000;
+    c.duration_s = N * 50e-6;
+    c.dma_latency = 0;
+    c.priority = 1;
+    c.overrun_us = 1000000;
+    c.overrun_fault_us = 10000000;
+    c.overrun_max_consecutive = 1000000;
+    c.histogram_us = 100;
+    c.ring_records = 64;
+    c.M = 0.0;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    emu_reset_T(F_NONE, 50e-6);
+    g_mutex_lock(&E.lock);
+    E.t0_us = 4294967295u - 999999u;
+    g_mutex_unlock(&E.lock);
+    t0 = now_ns();
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.fault, 0);
+    CHECK_EQ_INT(r.cycles, N);
+    CHECK_EQ_INT(r.frames_lost, 0);
+    g_mutex_lock(&E.lock);
+    CHECK_EQ_INT(E.cycle, N);
+    CHECK_EQ_INT(E.nout_total, N + 1);          /* one per cycle plus the final zero */
+    CHECK_EQ_INT(E.out_bad, 0);
+    CHECK_EQ_INT(E.seq, (100 + N) % 65536);     /* wrapped once */
+    CHECK(E.hist[0].t_us < 4000000u);           /* the device clock wrapped too */
+    CHECK_EQ_INT(E.last_out.echo_seq, (100 + N) % 65536);
+    CHECK_EQ_INT(E.last_out.force_un, 0);
+    CHECK_EQ_INT(E.last_out.flags, 0);
+    g_mutex_unlock(&E.lock);
+    printf("usb wrap: %ld cycles across the 2^16 sequence and 2^32 us clock wraps in %.1f s: %s\n",
+           (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
+}
+
+/* host death: the daemon runs in a forked child on the same testbed and is
+ * killed with SIGKILL while it commands 0.01 N with the amplifier on; nothing
+ * more reaches the device, and its watchdog must zero the output within
+ * WATCHDOG_MS */
+static void test_host_death(void)
+{
+    mw_rt_config c;
+    pid_t pid;
+    int st = 0, i, ready = 0;
+    long n_at_kill;
+    int64_t t_kill;
+    base_cfg(&c, 0);                         /* until killed */
+    c.experiment = MW_EXP_IMPULSE;
+    c.exp_amplitude = 0.01;
+    c.exp_start_s = 0.0;
+    c.exp_width_s = 10.0;
+    emu_reset(F_NONE);
+    fflush(stdout);
+    fflush(stderr);
+    pid = fork();
+    if (pid == 0) {
+        mw_rtd_result r;
+        run(&c, &r);
+        _exit(3);                            /* not reached: killed first */
+    }
+    CHECK(pid > 0);
+    if (pid <= 0)
+        return;
+    for (i = 0; i < 60000 && !ready; i++) {  /* at most 60 s for 20 commands */
+        struct timespec ms = {0, 1000000};
+        nanosleep(&ms, NULL);
+        g_mutex_lock(&E.lock);
+        ready = E.nout_total >= 20 && E.stage_on && E.stage_un == 10000;
+        g_mutex_unlock(&E.lock);
+    }
+    CHECK(ready);
+    kill(pid, SIGKILL);
+    waitpid(pid, &st, 0);
+    t_kill = now_ns();
+    CHECK(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL);
+    g_mutex_lock(&E.lock);
+    n_at_kill = E.nout_total;
+    CHECK_EQ_INT(E.wd_trips, 0);             /* the running daemon fed the watchdog */
+    g_mutex_unlock(&E.lock);
+    check_watchdog_zeroed("usb host death (SIGKILL)");
+    g_mutex_lock(&E.lock);
+    CHECK_EQ_INT(E.nout_total, n_at_kill);   /* nothing after the death */
+    CHECK_EQ_INT(E.last_out.force_un, 10000);   /* the daemon's last word was 0.01 N, amp on */
+    CHECK(E.last_out.flags & MW_OUT_AMP_ENABLE);
+    CHECK(E.wd_trip_ns - t_kill < (int64_t)(WATCHDOG_MS + 200) * 1000000);
+    printf("usb host death: %ld OUT frames, SIGKILL, output zeroed %.1f ms after the kill\n",
+           n_at_kill, (E.wd_trip_ns - t_kill) / 1e6);
+    g_mutex_unlock(&E.lock);
 }
 
 int main(void)
 {
     UMockdevTestbed *tb;
     UMockdevIoctlBase *handler;
+    GThread *wd;
     GError *gerr = NULL;
     const char *pre = getenv("LD_PRELOAD");
     if (!pre || !strstr(pre, "libumockdev-preload")) {
         fprintf(stderr, "test_rt_usb: SKIP: not running under umockdev-wrapper\n");
         return 77;
     }
+    setvbuf(stdout, NULL, _IOLBF, 0);
     g_mutex_init(&E.lock);
+    wd = g_thread_new("watchdog", watchdog, NULL);
     tb = umockdev_testbed_new();
     handler = umockdev_ioctl_base_new();
     g_signal_connect(handler, "handle-ioctl", G_CALLBACK(on_ioctl), NULL);
@@ -403,6 +685,29 @@ int main(void)
     test_fault(F_STALE, MW_ESTALE, "sequence number did not advance", 1);
     test_fault(F_ESTOP, MW_ESTOP, "emergency stop asserted", 1);
     test_fault(F_UNPLUG, MW_ENODEV, "device unplugged", 0);
+    test_fault_exit(F_UNPLUG, 1, MW_ENODEV, 7, "zero-force, amplifier-off command NOT delivered (MW_ENODEV) and no "
+                    "GPIO amplifier line configured: only the device watchdog can stop the output", DEV_UNPLUGGED);
+    test_gap_within_bound();
+    test_fault_exit(F_GAP, 1, MW_EIO, 8, "3 frames lost in a row (seq 112 after 108), more than "
+                    "safety.max_lost_frames = 2", DEV_SAFE);
+    test_fault_exit(F_REVERSE, 1, MW_ESTALE, 8, "sequence reversal: seq 107 is 1 behind the last seq 108", DEV_SAFE);
+    test_fault_exit(F_REPLAY, 1, MW_ESTALE, 8, "replayed frame: seq 107 is 1 behind the last seq 108", DEV_SAFE);
+    test_fault_exit(F_TJUMP, 1, MW_EPROTO, 8, "device time jump: frame spacing 1010000 us (seq 109 after 108)", DEV_SAFE);
+    test_fault_exit(F_TFAST, 1, MW_EPROTO, 8, "frames too fast: device-time spacing 5000 us (seq 109 after 108), "
+                    "bound 9900..10100 us", DEV_SAFE);
+    test_fault_exit(F_TSLOW, 1, MW_EPROTO, 8, "frames too slow: device-time spacing 15000 us (seq 109 after 108), "
+                    "bound 9900..10100 us", DEV_SAFE);
+    test_fault_exit(F_AMP_DEAD, 1, MW_ESTATE, 9, "device amplifier disabled while commanded on, 2 frames in a row",
+                    DEV_SAFE);
+    test_fault_exit(F_ESTOP_START, 2, MW_ESTOP, 0, "refused: emergency stop asserted at start (cycle 0)", DEV_SAFE);
+    test_fault_exit(F_OUT_STALL, 1, MW_EIO, 7, "LIBUSB_ERROR_PIPE (endpoint stalled)) at cycle 7; zero-force, "
+                    "amplifier-off command NOT delivered (MW_EIO)", DEV_WATCHDOG);
+    test_fault_exit(F_OUT_TIMEOUT, 1, MW_ETIMEDOUT, 7, "transfer timed out (MW_ETIMEDOUT; LIBUSB_ERROR_TIMEOUT) at "
+                    "cycle 7; zero-force, amplifier-off command NOT delivered (MW_ETIMEDOUT)", DEV_WATCHDOG);
+    test_wraps();
+    test_host_death();
+    wd_quit = 1;
+    g_thread_join(wd);
     g_object_unref(handler);
     g_object_unref(tb);
     return check_report("test_rt_usb");
