@@ -47,7 +47,12 @@ enum { F_NONE, F_UNPLUG, F_STALL, F_TIMEOUT, F_SHORT, F_CORRUPT, F_STALE, F_ESTO
        F_OUT_STALL, F_OUT_TIMEOUT, F_ESTOP_START };
 #define MAXQ 8
 #define MAXOUT 4096
-#define WATCHDOG_MS 100              /* the emulated firmware's watchdog */
+/* the emulated firmware's watchdog [ms]: 100, or 500 under valgrind, where
+ * one emulated cycle of the daemon takes ~20 ms */
+static int WATCHDOG_MS = 100;
+#ifndef WRAP_CYCLES
+#define WRAP_CYCLES 65600            /* > 2^16 */
+#endif
 
 typedef struct emu {
     GMutex lock;
@@ -193,10 +198,16 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
         break;
     case USBDEVFS_SUBMITURB: {
         UMockdevIoctlData *ud = umockdev_ioctl_data_resolve(arg, 0, sizeof(struct usbdevfs_urb), NULL);
-        struct usbdevfs_urb *urb = (struct usbdevfs_urb *)ud->data;
-        UMockdevIoctlData *bd = umockdev_ioctl_data_resolve(ud, G_STRUCT_OFFSET(struct usbdevfs_urb, buffer),
-                                                            (gsize)urb->buffer_length, NULL);
+        struct usbdevfs_urb *urb = ud ? (struct usbdevfs_urb *)ud->data : NULL;
+        UMockdevIoctlData *bd = urb ? umockdev_ioctl_data_resolve(ud, G_STRUCT_OFFSET(struct usbdevfs_urb, buffer),
+                                                                  (gsize)urb->buffer_length, NULL) : NULL;
         int faulty = E.fault != F_NONE && E.cycle >= E.fault_at;
+        if (!bd) {             /* the client went away mid-request (the SIGKILL row) */
+            if (ud)
+                umockdev_ioctl_data_unref(ud);
+            umockdev_ioctl_client_complete(client, -1, ENODEV);
+            break;
+        }
         if (E.fault == F_UNPLUG && faulty) {
             umockdev_ioctl_client_complete(client, -1, ENODEV);
         } else if (urb->endpoint == 0x81) {
@@ -268,6 +279,11 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
         ((struct usbdevfs_urb *)ud->data)->status = status;
         ((struct usbdevfs_urb *)ud->data)->actual_length = len;
         p = umockdev_ioctl_data_resolve(arg, 0, sizeof(gpointer), NULL);
+        if (!p) {
+            umockdev_ioctl_data_unref(ud);
+            umockdev_ioctl_client_complete(client, -1, ENODEV);
+            break;
+        }
         umockdev_ioctl_data_set_ptr(p, 0, ud);
         umockdev_ioctl_data_unref(p);
         umockdev_ioctl_data_unref(ud);
@@ -275,7 +291,7 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
         break;
     }
     case USBDEVFS_DISCARDURB:
-        if (E.pending && E.pending->client_addr == (gulong)(*(void **)arg->data)) {
+        if (E.pending && arg && E.pending->client_addr == (gulong)(*(void **)arg->data)) {
             if (E.ndiscarded < MAXQ)
                 E.discarded[E.ndiscarded++] = E.pending;
             E.pending = NULL;
@@ -539,7 +555,12 @@ static void test_wraps(void)
     mw_rt_config c;
     mw_rtd_result r;
     char msg[200];
-    const long N = 65600;
+    const char *pre = getenv("LD_PRELOAD");
+    /* under valgrind (~20 ms per emulated cycle) the run starts 1000 frames
+     * before both wraps and lasts 1500 cycles: the same two wraps, not 2^16 cycles */
+    const int vg = pre && strstr(pre, "vgpreload") != NULL;
+    const long N = vg ? 1500 : WRAP_CYCLES;
+    uint32_t t_before_wrap_us = vg ? 1000u * 50u : 1000000u;
     int64_t t0;
     mw_rt_config_default(&c);
     c.backend = MW_BACKEND_USB;
@@ -558,7 +579,9 @@ static void test_wraps(void)
     CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
     emu_reset_T(F_NONE, 50e-6);
     g_mutex_lock(&E.lock);
-    E.t0_us = 4294967295u - 999999u;
+    E.t0_us = 4294967295u - (t_before_wrap_us - 1u);
+    if (vg)
+        E.seq = 65535 - 1000;
     g_mutex_unlock(&E.lock);
     t0 = now_ns();
     CHECK_EQ_INT(run(&c, &r), 0);
@@ -569,14 +592,14 @@ static void test_wraps(void)
     CHECK_EQ_INT(E.cycle, N);
     CHECK_EQ_INT(E.nout_total, N + 1);          /* one per cycle plus the final zero */
     CHECK_EQ_INT(E.out_bad, 0);
-    CHECK_EQ_INT(E.seq, (100 + N) % 65536);     /* wrapped once */
+    CHECK_EQ_INT(E.seq, ((vg ? 64535 : 100) + N) % 65536);     /* wrapped once */
     CHECK(E.hist[0].t_us < 4000000u);           /* the device clock wrapped too */
-    CHECK_EQ_INT(E.last_out.echo_seq, (100 + N) % 65536);
+    CHECK_EQ_INT(E.last_out.echo_seq, ((vg ? 64535 : 100) + N) % 65536);
     CHECK_EQ_INT(E.last_out.force_un, 0);
     CHECK_EQ_INT(E.last_out.flags, 0);
     g_mutex_unlock(&E.lock);
-    printf("usb wrap: %ld cycles across the 2^16 sequence and 2^32 us clock wraps in %.1f s: %s\n",
-           (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
+    printf("usb wrap%s: %ld cycles across the 2^16 sequence and 2^32 us clock wraps in %.1f s: %s\n",
+           vg ? " (valgrind: short run)" : "", (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
 }
 
 /* host death: the daemon runs in a forked child on the same testbed and is
@@ -588,8 +611,8 @@ static void test_host_death(void)
     mw_rt_config c;
     pid_t pid;
     int st = 0, i, ready = 0;
-    long n_at_kill;
-    int64_t t_kill;
+    long n_at_kill = 0;
+    int64_t t_kill = 0;
     base_cfg(&c, 0);                         /* until killed */
     c.experiment = MW_EXP_IMPULSE;
     c.exp_amplitude = 0.01;
@@ -612,20 +635,25 @@ static void test_host_death(void)
         nanosleep(&ms, NULL);
         g_mutex_lock(&E.lock);
         ready = E.nout_total >= 20 && E.stage_on && E.stage_un == 10000;
+        if (ready) {                         /* killed in the state just checked */
+            n_at_kill = E.nout_total;
+            CHECK_EQ_INT(E.wd_trips, 0);     /* the running daemon fed the watchdog */
+            t_kill = now_ns();
+            kill(pid, SIGKILL);
+        }
         g_mutex_unlock(&E.lock);
     }
     CHECK(ready);
-    kill(pid, SIGKILL);
+    if (!ready)
+        kill(pid, SIGKILL);
     waitpid(pid, &st, 0);
-    t_kill = now_ns();
     CHECK(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL);
-    g_mutex_lock(&E.lock);
-    n_at_kill = E.nout_total;
-    CHECK_EQ_INT(E.wd_trips, 0);             /* the running daemon fed the watchdog */
-    g_mutex_unlock(&E.lock);
+    if (!ready)
+        return;
     check_watchdog_zeroed("usb host death (SIGKILL)");
     g_mutex_lock(&E.lock);
-    CHECK_EQ_INT(E.nout_total, n_at_kill);   /* nothing after the death */
+    /* nothing after the death but a command already on its way */
+    CHECK(E.nout_total - n_at_kill <= 1);
     CHECK_EQ_INT(E.last_out.force_un, 10000);   /* the daemon's last word was 0.01 N, amp on */
     CHECK(E.last_out.flags & MW_OUT_AMP_ENABLE);
     CHECK(E.wd_trip_ns - t_kill < (int64_t)(WATCHDOG_MS + 200) * 1000000);
@@ -646,6 +674,8 @@ int main(void)
         return 77;
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
+    if (strstr(pre, "vgpreload"))
+        WATCHDOG_MS = 500;
     g_mutex_init(&E.lock);
     wd = g_thread_new("watchdog", watchdog, NULL);
     tb = umockdev_testbed_new();
