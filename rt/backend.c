@@ -47,8 +47,10 @@ const char *mw_backend_choices(char *buf, size_t len)
     buf[0] = '\0';
     for (i = 0; i < NBACKENDS; i++) {
         int n = snprintf(buf + used, len - used, "%s%s", i ? "|" : "", registry[i]->name);
-        if (n < 0 || (size_t)n >= len - used)
+        if (n < 0 || (size_t)n >= len - used) {
+            buf[used] = '\0';     /* whole names only */
             break;
+        }
         used += (size_t)n;
     }
     return buf;

@@ -52,7 +52,7 @@ const struct mw_backend *mw_backend_find(const char *name);
 /* The backend for cfg->backend (a registry index), or NULL when out of range. */
 const struct mw_backend *mw_backend_for(int kind);
 /* "sim|usb": the names joined by '|' (the enum choices of daemon.backend);
- * truncated to len - 1 characters. Returns buf. */
+ * as many whole names as fit in len. Returns buf. */
 const char *mw_backend_choices(char *buf, size_t len);
 /* One "  NAME  DESCRIPTION" line per backend (--help). */
 void mw_backend_print_help(FILE *out);

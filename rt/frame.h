@@ -17,9 +17,36 @@
  *                                           14  u16 CRC-16/CCITT-FALSE of bytes 0..13
  *
  * CRC-16/CCITT-FALSE: poly 0x1021, init 0xFFFF, no reflection, no xorout;
- * check value of "123456789" is 0x29B1. A device must zero its output stage
- * when it has not received a valid OUT frame within its own watchdog (the
- * reference firmware uses 10 ms) and whenever MW_OUT_AMP_ENABLE is clear.
+ * check value of "123456789" is 0x29B1.
+ *
+ * What the host checks (rt/safety.h): seq advances by exactly 1 per device
+ * period (a gap is counted as lost frames, more than safety.max_lost_frames
+ * in one gap, a step back or a reused number is a fault; the very same frame
+ * again is a repeat); the device time of consecutive frames is k*T apart
+ * within safety.frame_dt_tol_us (k = seq advance); MW_IN_AMP_ENABLED equals
+ * the last command's MW_OUT_AMP_ENABLE within one frame.
+ *
+ * What the device must do (the host cannot do it when it is gone):
+ *  - seq: +1 for every frame it produces, even one the host will miss; t_us:
+ *    its own free-running clock at the moment the encoder was sampled.
+ *  - MW_IN_AMP_ENABLED: the real state of its output stage, not an echo.
+ *  - Output stage: applies force_un only while the last valid OUT frame
+ *    (magic, version, CRC, reserved bits) had MW_OUT_AMP_ENABLE; zero force
+ *    and amplifier disabled otherwise. A malformed OUT frame changes nothing.
+ *  - Watchdog: when no valid OUT frame has arrived for its timeout, it zeroes
+ *    the force and disables the amplifier by itself, and keeps them so until
+ *    a valid OUT frame with MW_OUT_AMP_ENABLE arrives. The timeout must be
+ *    longer than the host's worst cycle (usb.timeout_ms plus one period) and
+ *    short against the mechanics: a few periods, at most a few tens of
+ *    milliseconds at 1 kHz. This is what stops the force when the host dies
+ *    (SIGKILL, kernel panic, cable pulled): the daemon's own safe stop never
+ *    runs then. tests/rt/test_rt_usb.c emulates this watchdog and kills the
+ *    daemon to check it.
+ *  - Amplifier enable fails safe: the enable signal is driven active only by
+ *    running firmware (a held-inactive default, pull resistor to the disabled
+ *    level, no latch), so a firmware reset, brown-out or crash disables the
+ *    amplifier, and a configured GPIO enable line (gpio.amp_line) in series
+ *    is the host's independent second path.
  *
  * Dependency-free (no libusb): also built into the fuzz targets. */
 #ifndef MW_RT_FRAME_H

@@ -9,6 +9,10 @@
  * e-stop in cycle 40 must fault in that cycle with the amplifier line dropped
  * in the same cycle. Edge events are not emulated (poll on the emulated fd
  * never reports POLLIN), so the e-stop is seen through the line level here.
+ * Rows of the fault-injection table on this real path: the e-stop pressed
+ * before start (refused, exit 2, the amplifier line never driven active) and
+ * a GPIO write error (the chip fails GPIO_V2_LINE_SET_VALUES: at the enable,
+ * a fault; in the safe stop, a message that says the line did not go off).
  * Must run under umockdev-wrapper (exit 77 = skipped). */
 #include <sys/ioctl.h>
 #include <linux/gpio.h>
@@ -38,6 +42,7 @@ typedef struct gpio_emu {
     int nset;
     int set_amp[MAXEV], set_at_get[MAXEV];
     int requests;
+    int fail_set_on, fail_set_off; /* SET_VALUES of the amp line to active / inactive fails (EIO) */
 } gpio_emu;
 
 static gpio_emu G;
@@ -66,6 +71,17 @@ static gboolean on_line(UMockdevIoctlBase *h, UMockdevIoctlClient *c, gpointer u
     d = umockdev_ioctl_data_resolve(arg, 0, sizeof *v, NULL);
     v = (struct gpio_v2_line_values *)d->data;
     if (req == GPIO_V2_LINE_SET_VALUES_IOCTL) {
+        int a = index_of(AMP);
+        if (a >= 0 && (v->mask & (1ULL << a))) {
+            int want = (int)((v->bits >> a) & 1);
+            if ((want && G.fail_set_on) || (!want && G.fail_set_off && G.phys[a] !=
+                                            ((G.flags[a] & GPIO_V2_LINE_FLAG_ACTIVE_LOW) != 0))) {
+                umockdev_ioctl_data_unref(d);
+                umockdev_ioctl_client_complete(c, -1, EIO);
+                g_mutex_unlock(&G.lock);
+                return TRUE;
+            }
+        }
         for (i = 0; i < G.nlines; i++)
             if (v->mask & (1ULL << i)) {
                 int logical = (v->bits >> i) & 1;
@@ -250,6 +266,59 @@ static void test_estop(void)
            r.message, r.fault_to_zero_ns / 1e3);
 }
 
+static int amp_ever_active(void)
+{
+    int i;
+    for (i = 0; i < G.nset; i++)
+        if (G.set_amp[i] == 1)      /* active-high here: physical 1 = enabled */
+            return 1;
+    return 0;
+}
+
+static void test_estop_at_start(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    cfg_gpio(&c, 0);
+    CHECK_EQ_INT(run(&c, &r, 0), 2);           /* pressed before the first cycle */
+    CHECK_EQ_INT(r.fault, MW_ESTOP);
+    CHECK_EQ_INT(r.fault_cycle, 0);
+    CHECK(strstr(r.message, "refused: emergency stop asserted at start") != NULL);
+    CHECK_EQ_INT(amp_ever_active(), 0);
+    CHECK_EQ_INT(G.phys[index_of(AMP)], 0);
+    printf("gpio e-stop at start: exit %d: %s\n", r.exit_code, r.message);
+}
+
+static void test_write_error(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    cfg_gpio(&c, 0);
+    G.fail_set_on = 1;                         /* the enable write of cycle 2 fails */
+    CHECK_EQ_INT(run(&c, &r, -1), 1);
+    G.fail_set_on = 0;
+    CHECK_EQ_INT(r.fault, MW_EIO);
+    CHECK_EQ_INT(r.fault_cycle, 2);
+    CHECK(strstr(r.message, "GPIO amplifier enable line: write failed (MW_EIO) at cycle 2; "
+                            "force zeroed, amplifier off") != NULL);
+    CHECK_EQ_INT(G.gets, 3);                   /* no cycle after it */
+    CHECK_EQ_INT(amp_ever_active(), 0);
+    CHECK_EQ_INT(G.phys[index_of(AMP)], 0);
+    printf("gpio write error (enable): exit %d: %s\n", r.exit_code, r.message);
+
+    cfg_gpio(&c, 0);
+    G.fail_set_off = 1;                        /* the line cannot be switched off at the e-stop */
+    CHECK_EQ_INT(run(&c, &r, 40), 1);
+    G.fail_set_off = 0;
+    CHECK_EQ_INT(r.fault, MW_ESTOP);
+    CHECK_EQ_INT(r.stop_complete, 0);
+    CHECK(strstr(r.message, "force zeroed and amplifier disabled on the device, but the GPIO amplifier "
+                            "line did NOT switch off (MW_EIO)") != NULL);
+    CHECK(strstr(r.message, "force zeroed, amplifier off") == NULL);
+    CHECK_EQ_INT(r.last_F_act, 0.0);
+    printf("gpio write error (stop): exit %d: %s\n", r.exit_code, r.message);
+}
+
 int main(void)
 {
     UMockdevTestbed *tb;
@@ -283,6 +352,8 @@ int main(void)
     test_lines(0);
     test_lines(1);
     test_estop();
+    test_estop_at_start();
+    test_write_error();
     g_object_unref(hc);
     g_object_unref(hl);
     g_object_unref(tb);

@@ -12,6 +12,7 @@
 #include "check.h"
 #include "rtd.h"
 #include "rtsys.h"
+#include "safety.h"
 #include "mwidth/errors.h"
 
 #include <stdio.h>
@@ -518,6 +519,108 @@ static void test_faults(void)
     check_safe_end(30);
 }
 
+/* the registry: lookup by name and index, the generated choices, and an
+ * unknown backend refused (exit 2) instead of silently simulated */
+static void test_registry(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    mw_rtd_hooks h;
+    char buf[64];
+    FILE *devnull = fopen("/dev/null", "w");
+    size_t i;
+    CHECK_EQ_INT(mw_backend_count(), 2);
+    CHECK(mw_backend_find("sim") == &mw_backend_sim);
+    CHECK(mw_backend_find("usb") == &mw_backend_usb);
+    CHECK(mw_backend_find("nosuch") == NULL);
+    CHECK(mw_backend_find(NULL) == NULL);
+    CHECK(mw_backend_for(MW_BACKEND_SIM) == &mw_backend_sim);
+    CHECK(mw_backend_for(MW_BACKEND_USB) == &mw_backend_usb);
+    CHECK(mw_backend_for(2) == NULL);
+    CHECK(mw_backend_for(-1) == NULL);
+    CHECK(mw_backend_at(2) == NULL);
+    for (i = 0; i < mw_backend_count(); i++) {
+        CHECK(mw_backend_at(i)->description[0] != '\0');
+        CHECK(mw_backend_find(mw_backend_at(i)->name) == mw_backend_at(i));
+    }
+    CHECK(strcmp(mw_backend_choices(buf, sizeof buf), "sim|usb") == 0);
+    CHECK(strcmp(mw_backend_choices(buf, 6), "sim") == 0);     /* truncated at a whole name */
+    base_cfg(&c);
+    c.backend = 7;
+    memset(&h, 0, sizeof h);
+    h.out = devnull;
+    h.err = devnull;
+    CHECK_EQ_INT(mw_rtd_run(&c, &h, &r), 2);
+    CHECK(strstr(r.message, "refused: daemon.backend: no backend with index 7") != NULL);
+    fclose(devnull);
+}
+
+/* the frame check alone, at the edges of its bounds */
+static int chk(mw_safety *s, uint16_t seq, int32_t counts, uint32_t t_us, uint32_t flags, int amp)
+{
+    mw_sample x;
+    x.seq = seq;
+    x.counts = counts;
+    x.t_us = t_us;
+    x.flags = flags;
+    return mw_safety_frame(s, &x, amp);
+}
+
+static void test_frame_check_edges(void)
+{
+    mw_safety s;
+    char msg[200];
+    mw_frame_limits fl = {2.0, 1e-3, 1e-6, 3, 2, 100, MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS};
+    mw_safety_init(&s, 5.0, 100000, 1000000, 3);
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(s.frame.jump_counts, 2000);
+    /* 16-bit and 32-bit wraps in one step: 65535 -> 0, 2^32 - 500 us -> 500 us */
+    CHECK_EQ_INT(chk(&s, 65535, 0, 4294966796u, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 0, 10, 500u, 0, 0), MW_OK);
+    /* the farthest step still read as forward: 32767 ahead (32766 lost) */
+    CHECK_EQ_INT(chk(&s, 32767, 10, 500u + 32767u * 1000u, 0, 0), MW_EIO);
+    CHECK_EQ_INT((int)s.frame.f_value, 32766);
+    /* exactly half the space ahead reads as behind */
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(chk(&s, 100, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, (uint16_t)(100 + 32768), 0, 1000, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REVERSAL);
+    CHECK_EQ_INT((int)s.frame.f_value, 32768);
+    /* spacing bounds are inclusive: 900 and 1100 us pass, 899 and 1101 do not */
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(chk(&s, 1, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 2, 0, 900, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 3, 0, 2000, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 4, 0, 2899, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TOO_FAST);
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(chk(&s, 1, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 2, 0, 1101, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TOO_SLOW);
+    /* a standing clock is a jump, not "too fast" */
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(chk(&s, 1, 0, 7000, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 2, 0, 7000, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TIME_JUMP);
+    /* amplifier: one mismatching frame (the command's latency) passes, two fault */
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(chk(&s, 1, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 2, 0, 1000, 0, 1), MW_OK);
+    CHECK_EQ_INT(chk(&s, 3, 0, 2000, MW_SAMPLE_AMP_ENABLED, 1), MW_OK);
+    CHECK_EQ_INT(chk(&s, 4, 0, 3000, 0, 1), MW_OK);
+    CHECK_EQ_INT(chk(&s, 5, 0, 4000, 0, 1), MW_ESTATE);
+    /* a backend without device time or amplifier status: those checks are off */
+    fl.caps = MW_CAP_SEQ;
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(chk(&s, 1, 0, 0, MW_SAMPLE_AMP_ENABLED, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 2, 0, 0, MW_SAMPLE_AMP_ENABLED, 0), MW_OK);
+    CHECK_EQ_INT(chk(&s, 3, 0, 123456, MW_SAMPLE_AMP_ENABLED, 0), MW_OK);
+    /* bounds that cannot work are refused */
+    fl.dt_tol_us = 500;
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_EINVAL);
+    CHECK(strstr(msg, "safety.frame_dt_tol_us (500 us) must be below half the period T = 1000 us") != NULL);
+}
+
 int main(void)
 {
     test_startup_and_sign();
@@ -526,5 +629,7 @@ int main(void)
     test_frames();
     test_jump_scaled();
     test_stop_failures();
+    test_registry();
+    test_frame_check_edges();
     return check_report("test_rt_loop");
 }
