@@ -30,18 +30,42 @@ def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: P
     if shutil.which("umockdev-wrapper") is None:
         pytest.skip("umockdev-wrapper not installed (Debian package umockdev)")
     exe = build(root, "test_rt_usb")
-    r = subprocess.run(["umockdev-wrapper", str(exe)], capture_output=True, text=True, timeout=120,
+    # 65 600 emulated cycles: ~40-70 s on a loaded two-core machine
+    r = subprocess.run(["umockdev-wrapper", str(exe)], capture_output=True, text=True, timeout=600,
                        env=dict(os.environ, TMPDIR=str(tmp_path)))
     if r.returncode == 77:
         pytest.skip(f"umockdev testbed unavailable: {r.stderr.strip()}")
     ok, bad = passed(r.stdout, "test_rt_usb")
     assert bad == 0 and r.returncode == 0, r.stdout + r.stderr
-    assert ok >= 60
+    assert ok >= 270
     # the closed loop delivered exactly the 2 x 0.2 N impulse to the device
     assert "sum F = 0.400000 N" in r.stdout
     for msg in ("LIBUSB_ERROR_PIPE", "transfer timed out", "short frame", "CRC mismatch",
                 "sequence number did not advance", "emergency stop asserted", "device unplugged"):
         assert msg in r.stdout
+    # the frame rows of the fault-injection table, each with its exit code and cycle
+    rows = {
+        "3 frames lost in a row (seq 112 after 108)": (1, 8),
+        "sequence reversal: seq 107 is 1 behind the last seq 108": (1, 8),
+        "replayed frame: seq 107 is 1 behind the last seq 108": (1, 8),
+        "device time jump: frame spacing 1010000 us": (1, 8),
+        "frames too fast: device-time spacing 5000 us": (1, 8),
+        "frames too slow: device-time spacing 15000 us": (1, 8),
+        "device amplifier disabled while commanded on, 2 frames in a row": (1, 9),
+        "refused: emergency stop asserted at start": (2, 0),
+        "zero-force, amplifier-off command NOT delivered (MW_EIO)": (1, 7),        # OUT stall
+        "zero-force, amplifier-off command NOT delivered (MW_ETIMEDOUT)": (1, 7),  # OUT timeout
+    }
+    for msg, (code, cycle) in rows.items():
+        line = next((ln for ln in r.stdout.splitlines() if msg in ln), None)
+        assert line is not None, msg
+        assert f"exit {code}, cycle {cycle}:" in line, line
+    assert "usb sequence gap of 2: exit 0, 2 frames lost" in r.stdout
+    assert "usb OUT stall: device watchdog zeroed the output" in r.stdout
+    assert "usb OUT timeout: device watchdog zeroed the output" in r.stdout
+    assert re.search(r"usb wrap( \(valgrind: short run\))?: \d+ cycles across the 2\^16 sequence", r.stdout)
+    m = re.search(r"usb host death: \d+ OUT frames, SIGKILL, output zeroed ([0-9.]+) ms after the kill", r.stdout)
+    assert m, r.stdout
 
 
 def test_libgpiod_lines_on_emulated_chip(root: Path, built_lib: Path, tmp_path: Path) -> None:
@@ -54,8 +78,11 @@ def test_libgpiod_lines_on_emulated_chip(root: Path, built_lib: Path, tmp_path: 
         pytest.skip(f"umockdev testbed unavailable: {r.stderr.strip()}")
     ok, bad = passed(r.stdout, "test_rt_gpio")
     assert bad == 0 and r.returncode == 0, r.stdout + r.stderr
-    assert ok >= 40
+    assert ok >= 60
     assert "emergency stop asserted (MW_ESTOP) at cycle 40" in r.stdout
+    assert "gpio e-stop at start: exit 2: mwidth-rtd: refused: emergency stop asserted at start" in r.stdout
+    assert "gpio write error (enable): exit 1: mwidth-rtd: fault: GPIO amplifier enable line: write failed" in r.stdout
+    assert "the GPIO amplifier line did NOT switch off (MW_EIO)" in r.stdout
 
 
 @pytest.mark.parametrize("name", ["test_rt_loop", "test_rt_alloc", "test_rt_units"])
