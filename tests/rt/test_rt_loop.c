@@ -352,10 +352,12 @@ static void test_frames(void)
     frame_row("device-time jump", &c, MW_EPROTO, 15, "device time jump: frame spacing 1001000 us (seq 16 after 15)");
     reset_fake(); base_cfg(&c);
     fk.edit = tfast;
-    frame_row("too-fast frames", &c, MW_EPROTO, 15, "frames too fast: device-time spacing 500 us (seq 16 after 15), bound 900..1100 us");
+    frame_row("too-fast frames", &c, MW_EPROTO, 15,
+              "frames too fast: device-time spacing 500 us (seq 16 after 15), bound 900..1100 us");
     reset_fake(); base_cfg(&c);
     fk.edit = tslow;
-    frame_row("too-slow frames", &c, MW_EPROTO, 15, "frames too slow: device-time spacing 1500 us (seq 16 after 15), bound 900..1100 us");
+    frame_row("too-slow frames", &c, MW_EPROTO, 15,
+              "frames too slow: device-time spacing 1500 us (seq 16 after 15), bound 900..1100 us");
     reset_fake(); base_cfg(&c);
     fk.edit = tslow_edge;          /* 1100 us then 900 us: both on the bound, both pass */
     CHECK_EQ_INT(run(&c, &r), 0);
@@ -422,7 +424,8 @@ static void test_stop_failures(void)
     CHECK_EQ_INT(run(&c, &r), 1);
     CHECK_EQ_INT(r.fault, MW_EIO);
     CHECK_EQ_INT(r.fault_cycle, 2);
-    CHECK(strstr(r.message, "GPIO amplifier enable line: write failed (MW_EIO) at cycle 2; force zeroed, amplifier off") != NULL);
+    CHECK(strstr(r.message, "GPIO amplifier enable line: write failed (MW_EIO) at cycle 2; "
+                            "force zeroed, amplifier off") != NULL);
     CHECK_EQ_INT(fk.amp_seen, 0);  /* the backend never got amp on */
     check_safe_end(2);
     printf("row GPIO write error (enable): exit 1, cycle 2: %s\n", r.message);
@@ -432,7 +435,8 @@ static void test_stop_failures(void)
     fk.gpio_fail_off = 1;          /* the line cannot be switched off */
     CHECK_EQ_INT(run(&c, &r), 1);
     CHECK_EQ_INT(r.stop_complete, 0);
-    CHECK(strstr(r.message, "force zeroed and amplifier disabled on the device, but the GPIO amplifier line did NOT switch off (MW_EIO)") != NULL);
+    CHECK(strstr(r.message, "force zeroed and amplifier disabled on the device, but the GPIO amplifier "
+                            "line did NOT switch off (MW_EIO)") != NULL);
     CHECK(strstr(r.message, "force zeroed, amplifier off") == NULL);
     CHECK_CLOSE(fk.F[fk.nw - 1], 0.0, 0.0);
     CHECK_EQ_INT(fk.amp[fk.nw - 1], 0);

@@ -714,15 +714,16 @@ int main(void)
     test_fault(F_CORRUPT, MW_EPROTO, "CRC mismatch", 1);
     test_fault(F_STALE, MW_ESTALE, "sequence number did not advance", 1);
     test_fault(F_ESTOP, MW_ESTOP, "emergency stop asserted", 1);
-    test_fault(F_UNPLUG, MW_ENODEV, "device unplugged", 0);
-    test_fault_exit(F_UNPLUG, 1, MW_ENODEV, 7, "zero-force, amplifier-off command NOT delivered (MW_ENODEV) and no "
-                    "GPIO amplifier line configured: only the device watchdog can stop the output", DEV_UNPLUGGED);
+    test_fault_exit(F_UNPLUG, 1, MW_ENODEV, 7, "device unplugged (MW_ENODEV; LIBUSB_ERROR_NO_DEVICE) at cycle 7; "
+                    "zero-force, amplifier-off command NOT delivered (MW_ENODEV) and no GPIO amplifier line "
+                    "configured: only the device watchdog can stop the output", DEV_UNPLUGGED);
     test_gap_within_bound();
     test_fault_exit(F_GAP, 1, MW_EIO, 8, "3 frames lost in a row (seq 112 after 108), more than "
                     "safety.max_lost_frames = 2", DEV_SAFE);
     test_fault_exit(F_REVERSE, 1, MW_ESTALE, 8, "sequence reversal: seq 107 is 1 behind the last seq 108", DEV_SAFE);
     test_fault_exit(F_REPLAY, 1, MW_ESTALE, 8, "replayed frame: seq 107 is 1 behind the last seq 108", DEV_SAFE);
-    test_fault_exit(F_TJUMP, 1, MW_EPROTO, 8, "device time jump: frame spacing 1010000 us (seq 109 after 108)", DEV_SAFE);
+    test_fault_exit(F_TJUMP, 1, MW_EPROTO, 8, "device time jump: frame spacing 1010000 us (seq 109 after 108)",
+                    DEV_SAFE);
     test_fault_exit(F_TFAST, 1, MW_EPROTO, 8, "frames too fast: device-time spacing 5000 us (seq 109 after 108), "
                     "bound 9900..10100 us", DEV_SAFE);
     test_fault_exit(F_TSLOW, 1, MW_EPROTO, 8, "frames too slow: device-time spacing 15000 us (seq 109 after 108), "
