@@ -67,6 +67,9 @@ typedef struct mw_rt_config {
     double v_max;              /* encoder jump limit v_max*T [m/s] */
     int    stale_frames;       /* sequence not advancing this many cycles is a fault */
     int    valid_frames;       /* valid frames before the amplifier is enabled */
+    /* frame checks (rt/safety.h) */
+    int    max_lost_frames;    /* more frames than this missing in one sequence gap is a fault */
+    int    frame_dt_tol_us;    /* device-time spacing tolerance around k*T [us] */
     /* instability detector (lib/include/mwidth/monitor.h) */
     double osc_window_s;       /* detector window [s] */
     double saturation_fraction;/* share of a window at +-F_max that is a fault */

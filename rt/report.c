@@ -20,6 +20,8 @@ int mw_report_text(const mw_report *r, FILE *out)
             r->backend, cfg->period_us, r->M, cfg->n, cfg->f0);
     mw_hist_print(r->hist, out, r->histogram_rows);
     fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
+    fprintf(out, "# Frames: %llu lost, %llu repeated\n", (unsigned long long)res->frames_lost,
+            (unsigned long long)res->frames_repeated);
     fprintf(out, "# Log: %llu records written, %llu dropped, %llu lost, ring peak %zu of %d\n",
             (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
             (unsigned long long)res->log_lost, res->log_max_used, cfg->ring_records);
@@ -71,10 +73,10 @@ int mw_report_json(const mw_report *r, FILE *f)
             r->rts->mlocked ? "true" : "false");
     fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
             r->backend, cfg->period_us, cfg->priority, cfg->M);
-    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"log_written\": %llu,\n"
+    fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"frames_lost\": %llu,\n  \"log_written\": %llu,\n"
                "  \"log_dropped\": %llu,\n  \"log_records_lost\": %llu,\n",
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,
-            (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
+            (unsigned long long)res->frames_lost, (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
             (unsigned long long)res->log_lost);
     fprintf(f, "  \"unstable_reason\": \"%s\",\n", mw_unstable_why_name((mw_unstable_why)res->unstable_why));
     if (res->sweep_unstable)

@@ -30,11 +30,6 @@
 #include <time.h>
 #include <unistd.h>
 
-const struct mw_backend *mw_backend_for(int kind)
-{
-    return kind == MW_BACKEND_USB ? &mw_backend_usb : &mw_backend_sim;
-}
-
 /* how far setup() got: teardown() releases exactly these, backwards */
 enum stage { ST_NONE = 0, ST_FILES, ST_LOCKED, ST_BUFFERS, ST_DEVICE, ST_GPIO, ST_LOGGER };
 
@@ -72,6 +67,9 @@ typedef struct rtd {
     uint64_t valid;
     double F_prev;
     int amp_on, strobe;
+    int amp_ever_on;              /* the amplifier was enabled at least once */
+    const char *fault_src;        /* a fault outside the safety checks: what failed */
+    int stop_be_rc, stop_gpio_rc; /* the last safe_stop's two results */
 } rtd;
 
 static void ts_add_ns(struct timespec *t, int64_t ns)
@@ -208,6 +206,22 @@ static int prepare(rtd *r)
         return refuse(r, MW_EINVAL, msg);
     }
     r->be = r->hooks->backend ? r->hooks->backend : mw_backend_for(cfg->backend);
+    if (!r->be) {
+        snprintf(msg, sizeof msg, "daemon.backend: no backend with index %d in the registry", cfg->backend);
+        return refuse(r, MW_EINVAL, msg);
+    }
+    {
+        mw_frame_limits fl;
+        fl.v_max_m_s = cfg->v_max;
+        fl.T_s = r->lc.T;
+        fl.delta_m = r->dev_params.delta;
+        fl.stale_frames = cfg->stale_frames;
+        fl.max_lost = cfg->max_lost_frames;
+        fl.dt_tol_us = (uint32_t)cfg->frame_dt_tol_us;
+        fl.caps = r->be->caps;
+        if (mw_safety_frame_init(&r->safety, &fl, msg, sizeof msg))
+            return refuse(r, MW_EINVAL, msg);
+    }
 
     r->M_gate = cfg->experiment == MW_EXP_SWEEP ? cfg->sweep_M_start : cfg->M;
     rc = mw_preflight_run(cfg, r->M_gate, &r->pf, msg, sizeof msg);
@@ -246,15 +260,17 @@ static int prepare(rtd *r)
 }
 
 /* zero force and amplifier off, backend first, then the GPIO enable line;
- * says what it achieved (MW_SAFE_*) */
+ * both are tried whatever the first returns; says what it achieved (MW_SAFE_*) */
 static unsigned safe_stop(rtd *r)
 {
     unsigned done = 0;
-    if (r->be->write_force(r->dev, 0.0, 0) == MW_OK)
-        done |= MW_SAFE_FORCE_ZERO;
-    if (!r->gops || r->gops->set_amp(r->gctx, 0) == MW_OK)
-        done |= MW_SAFE_AMP_LINE;
+    r->stop_be_rc = r->be->write_force(r->dev, 0.0, 0);
+    r->stop_gpio_rc = r->gops ? r->gops->set_amp(r->gctx, 0) : MW_OK;
     r->amp_on = 0;
+    if (r->stop_be_rc == MW_OK)
+        done |= MW_SAFE_FORCE_ZERO;
+    if (r->stop_gpio_rc == MW_OK)
+        done |= MW_SAFE_AMP_LINE;
     r->res->safe = done;
     return done;
 }
@@ -332,9 +348,8 @@ static int setup(rtd *r)
     mw_hist_init(&r->hist, r->bins, cfg->histogram_us);
     mw_ring_init(&r->ring, r->storage, (size_t)cfg->ring_records);
     mw_monitor_init(&r->mon, &r->mon_cfg, r->lc.T, r->mon_span, mon_len, NULL);
-    mw_safety_init(&r->safety, cfg->force_limit, cfg->v_max, r->lc.T, r->dev_params.delta, cfg->stale_frames,
-                   (int64_t)cfg->overrun_us * 1000, (int64_t)cfg->overrun_fault_us * 1000,
-                   cfg->overrun_max_consecutive);
+    mw_safety_init(&r->safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
+                   (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
     /* devices: amplifier lines start disabled */
     if ((rc = r->be->open(&r->dev, cfg, msg, sizeof msg)) != MW_OK)
         goto refused;
@@ -387,7 +402,7 @@ refused:
 }
 
 /* the cycle's log record */
-static void fill_record(mw_log_record *rec, uint64_t k, int64_t t_ns, int64_t lat, const mw_frame_in *s,
+static void fill_record(mw_log_record *rec, uint64_t k, int64_t t_ns, int64_t lat, const mw_sample *s,
                         double x, double F, double F_act, double M)
 {
     rec->cycle = k;
@@ -418,7 +433,7 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
 {
     const mw_rt_config *cfg = r->cfg;
     mw_log_record rec;
-    mw_frame_in s;
+    mw_sample s;
     int rc = MW_OK, late = 0, set_M = 0, sat, v;
     double x, F, F_act, exo, M_new = 0.0;
 
@@ -430,7 +445,7 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         rc = r->be->read_counts(r->dev, &s);
     /* check */
     if (rc == MW_OK)
-        rc = mw_safety_frame(&r->safety, s.seq, s.counts, s.status);
+        rc = mw_safety_frame(&r->safety, &s, r->amp_on);
     if (rc == MW_OK && r->log_fd >= 0 && mw_logger_error(r->lg))
         rc = MW_EIO;
     if (late)
@@ -464,8 +479,10 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         }
     }
     if (!r->amp_on && rc == MW_OK && !r->exp.finished && r->valid >= (uint64_t)cfg->valid_frames) {
-        if (!r->gops || r->gops->set_amp(r->gctx, 1) == MW_OK)
-            r->amp_on = 1;
+        if (!r->gops || (rc = r->gops->set_amp(r->gctx, 1)) == MW_OK)
+            r->amp_on = r->amp_ever_on = 1;
+        else
+            r->fault_src = "GPIO amplifier enable line: write failed";
     }
     F_act = r->amp_on ? -F + exo : 0.0;   /* eq. 40 sign: F_act = -F */
     if (rc == MW_OK)
@@ -542,24 +559,46 @@ static void loop(rtd *r)
     res->amp_on_at_exit = r->amp_on;
 }
 
-static void say_safe(char *buf, size_t len, unsigned safe)
+/* the truth about the last safe_stop, for the exit message */
+static void say_safe(const rtd *r, char *buf, size_t len)
 {
-    if ((safe & (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE)) == (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE))
+    unsigned done = r->res->safe;
+    const char *be = mw_error_name(r->stop_be_rc), *gp = mw_error_name(r->stop_gpio_rc);
+    if (done == (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE))
         snprintf(buf, len, "force zeroed, amplifier off");
+    else if (done == MW_SAFE_FORCE_ZERO)
+        snprintf(buf, len, "force zeroed and amplifier disabled on the device, but the GPIO amplifier "
+                 "line did NOT switch off (%s)", gp);
+    else if (done == MW_SAFE_AMP_LINE && r->gops)
+        snprintf(buf, len, "zero-force command NOT delivered (%s); GPIO amplifier line off", be);
+    else if (done == MW_SAFE_AMP_LINE)
+        snprintf(buf, len, "zero-force, amplifier-off command NOT delivered (%s) and no GPIO amplifier "
+                 "line configured: only the device watchdog can stop the output", be);
     else
-        snprintf(buf, len, "%s, %s", safe & MW_SAFE_FORCE_ZERO ? "force zeroed" : "ZERO FORCE NOT CONFIRMED",
-                 safe & MW_SAFE_AMP_LINE ? "amplifier line off" : "AMPLIFIER LINE NOT CONFIRMED OFF");
+        snprintf(buf, len, "zero-force command NOT delivered (%s) and the GPIO amplifier line did NOT "
+                 "switch off (%s): only the device watchdog can stop the output", be, gp);
 }
 
 /* the one-line exit message and the exit code */
 static void conclude(rtd *r)
 {
     mw_rtd_result *res = r->res;
-    char safe[96];
-    say_safe(safe, sizeof safe, res->safe);
+    char safe[256], why[200];
+    say_safe(r, safe, sizeof safe);
+    res->frames_lost = r->safety.frame.lost;
+    res->frames_repeated = r->safety.frame.repeats;
+    res->stop_complete = res->safe == (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE);
     if (r->exp.mode == MW_EXP_SWEEP) {
         res->sweep_unstable = res->fault == MW_EUNSTABLE;
         res->sweep_M = res->sweep_unstable ? r->exp.M : r->exp.M_last_stable;
+    }
+    if (res->fault == MW_ESTOP && !r->amp_ever_on) {
+        /* e-stop asserted at start: refused, the amplifier was never enabled */
+        snprintf(res->message, sizeof res->message,
+                 "mwidth-rtd: refused: emergency stop asserted at start (cycle %llu): release it before "
+                 "starting; the amplifier was never enabled; %s", (unsigned long long)res->fault_cycle, safe);
+        res->exit_code = 2;
+        return;
     }
     if (res->fault == MW_EUNSTABLE && r->exp.mode == MW_EXP_SWEEP) {
         snprintf(res->message, sizeof res->message,
@@ -579,19 +618,21 @@ static void conclude(rtd *r)
                  (unsigned long long)res->log_lost);
     } else if (res->fault) {
         const char *be_err = r->be->last_error(r->dev);
-        int be_said = strcmp(be_err, "no error") != 0;
+        int be_said = strcmp(be_err, "no error") != 0 && !r->fault_src;
         snprintf(res->message, sizeof res->message,
                  "mwidth-rtd: fault: %s (%s%s%s) at cycle %llu; %s",
-                 mw_fault_reason(res->fault), mw_error_name(res->fault), be_said ? "; " : "",
+                 r->fault_src ? r->fault_src : mw_safety_reason(&r->safety, res->fault, why, sizeof why),
+                 mw_error_name(res->fault), be_said ? "; " : "",
                  be_said ? be_err : "", (unsigned long long)res->fault_cycle, safe);
     } else if (r->exp.mode == MW_EXP_SWEEP && res->stop == MW_STOP_EXPERIMENT) {
         snprintf(res->message, sizeof res->message,
                  "mwidth-rtd: M-sweep: no instability up to M = %.6g kg (%d steps)",
                  r->exp.M_last_stable, r->exp.steps);
     } else {
-        snprintf(res->message, sizeof res->message, "mwidth-rtd: stopped (%s) after %llu cycles",
+        snprintf(res->message, sizeof res->message, "mwidth-rtd: stopped (%s) after %llu cycles%s%s",
                  res->stop == MW_STOP_SIGNAL ? "signal" : res->stop == MW_STOP_EXPERIMENT ?
-                 "experiment finished" : "duration", (unsigned long long)res->cycles);
+                 "experiment finished" : "duration", (unsigned long long)res->cycles,
+                 res->stop_complete ? "" : "; WARNING: ", res->stop_complete ? "" : safe);
     }
     res->exit_code = res->fault ? 1 : 0;
 }

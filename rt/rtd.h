@@ -14,7 +14,9 @@
  * 1 fault during the run (force zeroed, amplifier off), an unstable M found
  * by the sweep included; 2 refused before start (configuration, preflight
  * gate, --require-rt, a log that is not a regular file or is locked by
- * another instance, device open). */
+ * another instance, device open, e-stop asserted before the amplifier was
+ * ever enabled). A fault message says what the stop achieved ("force zeroed,
+ * amplifier off", or which of the two failed). */
 #ifndef MW_RT_RTD_H
 #define MW_RT_RTD_H
 
@@ -64,6 +66,9 @@ typedef struct mw_rtd_result {
     int      p50_us, p99_us, p999_us;
     int64_t  max_ns;
     int      unstable_why;              /* mw_unstable_why of an MW_EUNSTABLE fault */
+    uint64_t frames_lost;               /* frames missing from sequence gaps */
+    uint64_t frames_repeated;           /* repeated frames (held at the last force) */
+    int      stop_complete;             /* the last safe stop zeroed the force and the amplifier line */
     int      sweep_unstable;
     double   sweep_M;                   /* unstable M, or the last stable one [kg] */
 } mw_rtd_result;
