@@ -78,7 +78,9 @@ static const char *exp_mode_name(int i)
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
-/* the one place mapping backend names to MW_BACKEND_* (index = kind) */
+/* the names of the backend registry (rt/backend.c), index = kind: the parser
+ * stays free of the backends' libraries (it is fuzzed alone); test_rt_units
+ * checks the two agree row for row */
 const char *mw_rt_backend_name(int i)
 {
     static const char *const n[] = {"sim", "usb"};

@@ -5,6 +5,7 @@
  * --help, the 1 us latency histogram against a sorted-sample percentile, the
  * SPSC ring (order, drops) and the safety checks against limits computed here. */
 #include "check.h"
+#include "backend.h"
 #include "cli.h"
 #include "config.h"
 #include "frame.h"
@@ -251,6 +252,12 @@ static void test_config_finish(void)
     CHECK_EQ_INT(set1(&c, "daemon", "backend", "usb", msg, sizeof msg), 0);
     CHECK_EQ_INT(c.backend, MW_BACKEND_USB);
     CHECK(strcmp(mw_rt_backend_name(MW_BACKEND_SIM), "sim") == 0 && mw_rt_backend_name(2) == NULL);
+    {   /* the parser's names (dependency-free, also fuzzed) are the registry's, row for row */
+        size_t i;
+        for (i = 0; i < mw_backend_count(); i++)
+            CHECK(mw_rt_backend_name((int)i) && strcmp(mw_rt_backend_name((int)i), mw_backend_at(i)->name) == 0);
+        CHECK(mw_rt_backend_name((int)mw_backend_count()) == NULL);
+    }
     c.ring_records = 1000;
     CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
     CHECK_MSG(msg, "daemon.ring_records must be a power of two, got 1000");
