@@ -13,16 +13,21 @@
 #include "frame.h"
 #include "mwidth/errors.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <libusb.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/time.h>
+#include <unistd.h>
 
 #define USB_BUF 64   /* IN buffer larger than a frame: overlong frames are seen and rejected */
 
 struct mw_dev {
     libusb_context       *ctx;
+    int                   lock_fd;   /* the usbfs node, flock'ed: one daemon per device */
     libusb_device_handle *h;
     struct libusb_transfer *tin, *tout;
     unsigned char inbuf[USB_BUF], outbuf[MW_FRAME_LEN];
@@ -71,6 +76,8 @@ static void usb_close(mw_dev *d)
     }
     if (d->ctx)
         libusb_exit(d->ctx);
+    if (d->lock_fd >= 0)
+        close(d->lock_fd);
     free(d);
 }
 
@@ -85,6 +92,7 @@ static int usb_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t msg
     }
     d->interface = cfg->interface;
     d->timeout_ms = cfg->timeout_ms;
+    d->lock_fd = -1;
     rc = libusb_init(&d->ctx);
     if (rc) {
         snprintf(msg, msglen, "usb: libusb_init: %s", libusb_error_name(rc));
@@ -97,6 +105,22 @@ static int usb_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t msg
                  cfg->vid, cfg->pid);
         usb_close(d);
         return MW_ENODEV;
+    }
+    {   /* an instance lock on the device node: a second mwidth-rtd on the same
+         * device refuses before it claims anything (flock, released at exit,
+         * also when the process dies) */
+        libusb_device *dv = libusb_get_device(d->h);
+        char node[64];
+        snprintf(node, sizeof node, "/dev/bus/usb/%03u/%03u", (unsigned)libusb_get_bus_number(dv),
+                 (unsigned)libusb_get_device_address(dv));
+        d->lock_fd = open(node, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+        if (d->lock_fd >= 0 && flock(d->lock_fd, LOCK_EX | LOCK_NB) != 0) {
+            int e = errno;
+            snprintf(msg, msglen, "usb: device %s: %s", node,
+                     e == EWOULDBLOCK ? "in use by another mwidth-rtd (locked)" : strerror(e));
+            usb_close(d);
+            return MW_EPERM;
+        }
     }
     libusb_set_auto_detach_kernel_driver(d->h, 1);
     rc = libusb_claim_interface(d->h, cfg->interface);

@@ -34,6 +34,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <umockdev.h>
 
 #include "check.h"
@@ -550,6 +552,30 @@ static void test_gap_within_bound(void)
 /* more than 2^16 cycles back to back: T = 50 us, the emulated round trip is
  * longer, so every cycle overruns (tolerated) and the loop runs as fast as the
  * emulation answers; the device clock starts 1 s before its 2^32 us wrap */
+/* a second instance: the device node is flock'ed by the first; here the test
+ * holds the lock itself (flock conflicts between two open files, in one
+ * process as in two) */
+static void test_device_lock(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    int fd = open("/dev/bus/usb/001/002", O_RDONLY | O_NONBLOCK);
+    CHECK(fd >= 0);
+    if (fd < 0)
+        return;
+    CHECK_EQ_INT(flock(fd, LOCK_EX | LOCK_NB), 0);
+    base_cfg(&c, 0.1);
+    emu_reset(F_NONE);
+    CHECK_EQ_INT(run(&c, &r), 2);
+    CHECK(strstr(r.message, "usb: device /dev/bus/usb/001/002: in use by another mwidth-rtd (locked)") != NULL);
+    CHECK_EQ_INT(E.nout, 0);               /* nothing was commanded */
+    printf("usb second instance: %s\n", r.message);
+    close(fd);
+    /* released: the daemon runs */
+    emu_reset(F_NONE);
+    CHECK_EQ_INT(run(&c, &r), 0);
+}
+
 static void test_wraps(void)
 {
     mw_rt_config c;
@@ -735,6 +761,7 @@ int main(void)
                     "amplifier-off command NOT delivered (MW_EIO)", DEV_WATCHDOG);
     test_fault_exit(F_OUT_TIMEOUT, 1, MW_ETIMEDOUT, 7, "transfer timed out (MW_ETIMEDOUT; LIBUSB_ERROR_TIMEOUT) at "
                     "cycle 7; zero-force, amplifier-off command NOT delivered (MW_ETIMEDOUT)", DEV_WATCHDOG);
+    test_device_lock();
     test_wraps();
     test_host_death();
     wd_quit = 1;
