@@ -142,8 +142,10 @@ include tests/tests.mk
 
 test: test-c test-py
 
+# in `make test` the daemon's C tests have just run (test-rt): pytest does not
+# run the slowest, the emulated USB device's 65 600 cycles, a second time
 test-py: venv lib
-	$(VPY) -m pytest -q tests
+	$(if $(filter test,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(VPY) -m pytest -q tests
 
 # the Python package as a user gets it: sdist -> wheel built from it outside
 # the checkout -> auditwheel -> fresh venv -> mwidth analyze and a smoke test

@@ -29,6 +29,8 @@ def passed(out: str, name: str) -> tuple[int, int]:
 def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: Path) -> None:
     if shutil.which("umockdev-wrapper") is None:
         pytest.skip("umockdev-wrapper not installed (Debian package umockdev)")
+    if os.environ.get("MW_RT_USB_RAN"):
+        pytest.skip("ran just before by `make test-rt` (its own 'test_rt_usb: N passed, 0 failed' line)")
     exe = build(root, "test_rt_usb")
     # 65 600 emulated cycles: ~40-70 s on a loaded two-core machine
     r = subprocess.run(["umockdev-wrapper", str(exe)], capture_output=True, text=True, timeout=600,
