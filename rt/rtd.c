@@ -427,29 +427,60 @@ static int fault_stop(rtd *r, uint64_t k, int64_t t_detect, int code)
     return code;
 }
 
+/* read and check: the wake-up, the e-stop, the device's sample and its frame
+ * checks, the log writer; MW_OK or the fault */
+static int read_checked(rtd *r, int64_t lat, int *late, mw_sample *s)
+{
+    int rc = mw_safety_latency(&r->safety, lat, late);
+    if (rc == MW_OK && r->gops)
+        rc = (rc = r->gops->estop(r->gctx)) > 0 ? MW_ESTOP : rc;
+    if (rc == MW_OK)
+        rc = r->be->read_counts(r->dev, s);
+    if (rc == MW_OK)
+        rc = mw_safety_frame(&r->safety, s, r->amp_on);
+    if (rc == MW_OK && r->log_fd >= 0 && mw_logger_error(r->lg))
+        rc = MW_EIO;
+    return rc;
+}
+
+/* the instability detector on this sample, the sweep's and the live loop's
+ * (monitor.h): MW_EUNSTABLE when either calls it unstable */
+static int watch(rtd *r, uint64_t k, double x, double F, int sat)
+{
+    int v;
+    mw_exp_observe(&r->exp, k, x, F, sat);
+    v = mw_monitor_step(&r->mon, x, F, sat);
+    if (v != MW_RESP_UNSTABLE && !r->exp.unstable)
+        return MW_OK;
+    r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)r->mon.why;
+    return MW_EUNSTABLE;
+}
+
+/* the amplifier, once valid_frames frames have passed every check */
+static int enable_when_ready(rtd *r)
+{
+    int rc = MW_OK;
+    if (r->amp_on || r->exp.finished || r->valid < (uint64_t)r->cfg->valid_frames)
+        return MW_OK;
+    if (!r->gops || (rc = r->gops->set_amp(r->gctx, 1)) == MW_OK)
+        r->amp_on = r->amp_ever_on = 1;
+    else
+        r->fault_src = "GPIO amplifier enable line: write failed";
+    return rc;
+}
+
 /* one period: read -> check -> law -> write -> log. Returns MW_OK to go on,
  * 1 when the experiment ended, or the fault code (force already zeroed). */
 static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
 {
-    const mw_rt_config *cfg = r->cfg;
     mw_log_record rec;
     mw_sample s;
-    int rc = MW_OK, late = 0, set_M = 0, sat, v;
+    int late = 0, set_M = 0, sat, rc;
     double x, F, F_act, exo, M_new = 0.0;
 
-    rec.flags = 0;
-    /* read */
-    if ((rc = mw_safety_latency(&r->safety, lat, &late)) == MW_OK && r->gops)
-        rc = (rc = r->gops->estop(r->gctx)) > 0 ? MW_ESTOP : rc;
-    if (rc == MW_OK)
-        rc = r->be->read_counts(r->dev, &s);
-    /* check */
-    if (rc == MW_OK)
-        rc = mw_safety_frame(&r->safety, &s, r->amp_on);
-    if (rc == MW_OK && r->log_fd >= 0 && mw_logger_error(r->lg))
-        rc = MW_EIO;
-    if (late)
-        rec.flags |= MW_REC_OVERRUN;
+    /* read, check */
+    rc = read_checked(r, lat, &late, &s);
+    rec.flags = late ? MW_REC_OVERRUN : 0;
     if (rc != MW_OK) {
         fault_stop(r, k, t_now, rc);
         fill_record(&rec, k, t_now - r->t_start, lat, NULL, NAN, 0.0, 0.0, r->law.M);
@@ -468,22 +499,11 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     F = r->safety.repeated ? r->F_prev : mw_law_step(&r->law, x);
     r->F_prev = F;
     sat = (mw_law_status(&r->law) & MW_LAW_SATURATED) != 0;
-    if (mw_law_status(&r->law) & MW_LAW_FAULT)
-        rc = MW_EFAULT;
-    if (!r->safety.repeated) {
-        mw_exp_observe(&r->exp, k, x, F, sat);
-        v = mw_monitor_step(&r->mon, x, F, sat);
-        if (rc == MW_OK && (v == MW_RESP_UNSTABLE || r->exp.unstable)) {
-            r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)r->mon.why;
-            rc = MW_EUNSTABLE;
-        }
-    }
-    if (!r->amp_on && rc == MW_OK && !r->exp.finished && r->valid >= (uint64_t)cfg->valid_frames) {
-        if (!r->gops || (rc = r->gops->set_amp(r->gctx, 1)) == MW_OK)
-            r->amp_on = r->amp_ever_on = 1;
-        else
-            r->fault_src = "GPIO amplifier enable line: write failed";
-    }
+    rc = (mw_law_status(&r->law) & MW_LAW_FAULT) ? MW_EFAULT : MW_OK;
+    if (rc == MW_OK && !r->safety.repeated)
+        rc = watch(r, k, x, F, sat);
+    if (rc == MW_OK)
+        rc = enable_when_ready(r);
     F_act = r->amp_on ? -F + exo : 0.0;   /* eq. 40 sign: F_act = -F */
     if (rc == MW_OK)
         rc = mw_safety_force(&r->safety, F_act);
@@ -497,14 +517,12 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     } else if ((rc = r->be->write_force(r->dev, F_act, r->amp_on)) != MW_OK) {
         fault_stop(r, k, mw_now_ns(), rc);
     }
-    if (r->gops && cfg->strobe_line >= 0)
+    if (r->gops && r->cfg->strobe_line >= 0)
         r->gops->strobe(r->gctx, r->strobe ^= 1);
     /* log */
     fill_record(&rec, k, t_now - r->t_start, lat, &s, x, F, F_act, r->law.M);
-    if (r->amp_on) rec.flags |= MW_REC_AMP;
-    if (sat) rec.flags |= MW_REC_SATURATED;
-    if (exo != 0.0) rec.flags |= MW_REC_EXCITE;
-    if (rc != MW_OK) rec.flags |= MW_REC_FAULT;
+    rec.flags |= (r->amp_on ? MW_REC_AMP : 0) | (sat ? MW_REC_SATURATED : 0) |
+                 (exo != 0.0 ? MW_REC_EXCITE : 0) | (rc != MW_OK ? MW_REC_FAULT : 0);
     mw_ring_push(&r->ring, &rec);
     r->res->last_F_act = F_act;
     return rc != MW_OK ? rc : r->exp.finished ? 1 : MW_OK;
