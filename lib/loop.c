@@ -8,6 +8,7 @@
  * D symbolically: G's denominator is built as (z - 1)(z - p) and only (z - p)
  * is kept, with one factor (z - 1) of D; with K = Bt = 0 both. The continuous
  * polynomials are in u = s T (dimensionless) for conditioning. */
+#include <stdlib.h>
 #include <string.h>
 #include "loop.h"
 #include "mwidth/lowpass.h"
@@ -79,6 +80,61 @@ static int expm3(const double X[9], double E[9])
     return MW_OK;
 }
 
+/* F = expm(X) - I, 3x3, row-major, without forming I + F: the series from the
+ * first power, and each squaring as (I + F)^2 - I = 2F + F^2. For X = A T with
+ * small T the entries of F are O(T) and keep their relative precision, where
+ * expm(X) - I would lose log10(1/T) digits (the poles near z = 1). */
+static int expm3m1(const double X[9], double F[9])
+{
+    double Y[9], P[9], Q[9], nrm = 0.0;
+    int i, j, k, s = 0, t;
+    for (j = 0; j < 3; j++) {
+        double col = 0.0;
+        for (i = 0; i < 3; i++)
+            col += fabs(X[3 * i + j]);
+        if (col > nrm)
+            nrm = col;
+    }
+    if (!MW_FINITE(nrm))
+        return MW_ERANGE;
+    while (nrm > 0.5) {
+        nrm *= 0.5;
+        s++;
+    }
+    for (i = 0; i < 9; i++) {
+        Y[i] = ldexp(X[i], -s);
+        P[i] = Y[i];
+        F[i] = Y[i];
+    }
+    for (t = 2; t <= 18; t++) {
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) {
+                double acc = 0.0;
+                for (k = 0; k < 3; k++)
+                    acc += P[3 * i + k] * Y[3 * k + j];
+                Q[3 * i + j] = acc / (double)t;
+            }
+        for (i = 0; i < 9; i++) {
+            P[i] = Q[i];
+            F[i] += P[i];
+        }
+    }
+    while (s-- > 0) {
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) {
+                double acc = 2.0 * F[3 * i + j];
+                for (k = 0; k < 3; k++)
+                    acc += F[3 * i + k] * F[3 * k + j];
+                Q[3 * i + j] = acc;
+            }
+        memcpy(F, Q, sizeof Q);
+    }
+    for (i = 0; i < 9; i++)
+        if (!MW_FINITE(F[i]))
+            return MW_ERANGE;
+    return MW_OK;
+}
+
 /* the same exponential for the per-sample plant (plant.c, internal.h) */
 void mw__expm3(const double X[9], double E[9])
 {
@@ -128,6 +184,87 @@ MW_API int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, doubl
     den[1] = -(Phi[0] + Phi[3]);
     den[0] = Phi[0] * Phi[3] - Phi[1] * Phi[2];
     return MW_OK;
+}
+
+static void vfac(mw__vform *V, int deg, double c0, double c1, double c2, int pw)
+{
+    int i = V->nf++;
+    V->fdeg[i] = deg; V->pw[i] = pw;
+    V->fc[i][0] = c0; V->fc[i][1] = c1; V->fc[i][2] = c2;
+}
+
+/* Lbar of eq. (22) in v = (z - 1)/(z + 1), from w = z - 1 = 2v/(1 - v) and
+ * z = (1 + v)/(1 - v). With Psi = Phi - I (expm3m1), the plant (eq. 9) is
+ * numerator num1 z + num0 ->
+ * (g0 + g1 v)/(1 - v), g0 = num1 + num0 = Phi01 Gam1 - Psi11 Gam0,
+ * g1 = num1 - num0 = Gam0 (1 + Phi11) - Phi01 Gam1; denominator det(wI - Psi)
+ * -> [detPsi + (-2 trPsi - 2 detPsi) v + (4 + 2 trPsi + detPsi) v^2]/(1 - v)^2,
+ * with K = 0 the factor v (z = 1) exact, kept apart and cancelled (r zeros of
+ * D left). D = 4 v^2 / (T^2 (1 + v)^2), H = c (1 + v)/(c + (1 + a) v) with
+ * c = 1 - a, z^-k = ((1 - v)/(1 + v))^k. In all:
+ *   Lbar = (4 c^n / T^2) (g0 + g1 v) v^r (1 - v)^(1+k) (1 + v)^(n-2-k)
+ *          / (q(v) (c + (1 + a) v)^n),  q the plant denominator after the cancellation. */
+static int build_vform(mw__loopfn *L, double w0, int n, int k, int r)
+{
+    mw__vform *V = &L->v;
+    double X[9] = {0}, F[9], Psi[4], Gam[2], T = L->T, c, a, g0, g1;
+    int i, j;
+    X[1] = T;
+    X[3] = -L->K / L->Mt * T; X[4] = -L->Bt / L->Mt * T; X[5] = T;
+    if (expm3m1(X, F) != MW_OK)
+        return MW_ERANGE;
+    Psi[0] = F[0]; Psi[1] = F[1]; Psi[2] = F[3]; Psi[3] = F[4];
+    Gam[0] = F[2] / L->Mt; Gam[1] = F[5] / L->Mt;
+    c = n > 0 ? -expm1(-w0 * T) : 1.0;
+    a = n > 0 ? exp(-w0 * T) : 0.0;
+    /* Phi01 = Psi01 (off the diagonal), Phi11 = 1 + Psi11 */
+    g0 = (Psi[1] * Gam[1] - Psi[3] * Gam[0]) / (T * T);
+    g1 = (Gam[0] * (2.0 + Psi[3]) - Psi[1] * Gam[1]) / (T * T);
+    memset(V, 0, sizeof *V);
+    V->gain = 4.0;
+    for (j = 0; j < n; j++)
+        V->gain *= c;
+    vfac(V, 1, g0, g1, 0.0, 1);
+    if (r > 0)
+        vfac(V, 1, 0.0, 1.0, 0.0, r);
+    vfac(V, 1, 1.0, -1.0, 0.0, 1 + k);
+    if (n - 2 - k != 0)
+        vfac(V, 1, 1.0, 1.0, 0.0, n - 2 - k);
+    if (r == 2) {
+        double tr = Psi[0] + Psi[3], det = Psi[0] * Psi[3] - Psi[1] * Psi[2];
+        vfac(V, 2, det, -2.0 * (tr + det), 4.0 + 2.0 * tr + det, -1);
+    } else if (r == 1) {
+        vfac(V, 1, -2.0 * Psi[3], 2.0 * (2.0 + Psi[3]), 0.0, -1);
+    } else {
+        vfac(V, 0, 4.0, 0.0, 0.0, -1);
+    }
+    if (n > 0)
+        vfac(V, 1, c, 1.0 + a, 0.0, -n);
+    V->num.deg = 0; V->num.c[0] = V->gain;
+    V->den.deg = 0; V->den.c[0] = 1.0;
+    for (i = 0; i < V->nf; i++) {
+        mw__poly f;
+        mw__poly_set(&f, V->fdeg[i], V->fc[i]);
+        for (j = 0; j < abs(V->pw[i]); j++)
+            mw__poly_mul(V->pw[i] > 0 ? &V->num : &V->den, &f);
+    }
+    return MW_OK;
+}
+
+double complex mw__vform_eval(const mw__vform *V, double complex v)
+{
+    double complex y = V->gain;
+    int i, j;
+    for (i = 0; i < V->nf; i++) {
+        const double *f = V->fc[i];
+        double complex x = f[0] + v * (f[1] + v * f[2]);
+        int p = abs(V->pw[i]);
+        double complex xp = x;
+        for (j = 1; j < p; j++)
+            xp *= x;
+        y = V->pw[i] > 0 ? y * xp : y / xp;
+    }
+    return y;
 }
 
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
@@ -180,6 +317,8 @@ int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
             mw__poly_mul_lin(&L->den, 1.0, 0.0);
         for (j = 0; j < -zpow; j++)
             mw__poly_mul_lin(&L->num, 1.0, 0.0);
+        if (build_vform(L, loop->w0, n, loop->delay, r) != MW_OK)
+            return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", K);
     } else {
         double c = n > 0 ? loop->w0 * T : 0.0;
         L->num.c[0] = 4.0;

@@ -13,6 +13,23 @@ typedef struct mw__poly {
     double c[MW_POLY_MAX_DEGREE + 1];        /* c[j] multiplies x^j */
 } mw__poly;
 
+/* The discrete loop in the Cayley (bilinear) variable v = (z - 1)/(z + 1):
+ * z = 1 is v = 0, the unit circle |z| = 1 is the imaginary axis v = j tan(wT/2)
+ * and |z| < 1 is Re v < 0, so the poles near z = 1 (the plant's e^{-Bt T/Mt},
+ * the filter's a = e^{-w0 T}) are small numbers computed without cancellation
+ * (1 - a = -expm1(-w0 T), Phi - I from an expm1 of the plant matrix), and the
+ * pole test and the phase crossovers (Im Lbar(j t) = 0, a real polynomial
+ * in t^2) are exact statements in real arithmetic. Lbar(v) = gain * prod
+ * fac[i](v)^pw[i]; num/den are the expanded product (gain in num). */
+#define MW__VFAC_MAX 6
+typedef struct mw__vform {
+    int      nf;
+    double   fc[MW__VFAC_MAX][3];   /* factor fc[0] + fc[1] v + fc[2] v^2 */
+    int      fdeg[MW__VFAC_MAX], pw[MW__VFAC_MAX];
+    double   gain;
+    mw__poly num, den;
+} mw__vform;
+
 typedef struct mw__loopfn {
     int      model;     /* MW_MODEL_DISCRETE: x = z; MW_MODEL_CONTINUOUS: x = u = s T */
     mw__poly num, den;  /* rational part of Lbar [1/kg]; den(x) != 0 on the boundary */
@@ -20,6 +37,7 @@ typedef struct mw__loopfn {
     double   T;         /* sample period [s] */
     double   Mt, Bt, K; /* m + me [kg], b + be [N*s/m], ke [N/m] */
     int      marginal;  /* open loop not strictly stable: b + be = 0 < ke */
+    mw__vform v;        /* discrete: the same Lbar in v = (z - 1)/(z + 1) */
 } mw__loopfn;
 
 /* validates dev, env, loop and model; builds Lbar with the exact cancellation */
@@ -35,6 +53,9 @@ int mw__char_roots(const mw__poly *den, const mw__poly *num, double M,
                    double *re, double *im);
 /* the continuous loop with the delay replaced by its [N/N] Pade approximant */
 void mw__loop_pade(const mw__loopfn *L, int N, mw__loopfn *out);
+
+/* Lbar in the v form at a complex point v (factored: no cancellation) */
+double complex mw__vform_eval(const mw__vform *V, double complex v);
 
 void mw__poly_set(mw__poly *p, int deg, const double *c);
 void mw__poly_mul(mw__poly *p, const mw__poly *q);        /* p *= q */

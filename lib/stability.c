@@ -104,26 +104,153 @@ static double lowest_frequency(const mw__loopfn *L)
     return w;
 }
 
+/* ---- way b, discrete: every phase crossover at once ---------------------
+ * On the unit circle v = j t, t = tan(wT/2) in (0, inf). With C(v) =
+ * num(v) den(-v), Im Lbar(jt) has the sign of Im C(jt) = t R(t^2),
+ * R(s) = sum_i (-1)^i c_{2i+1} s^i: the crossovers are the positive real roots
+ * s of R (one companion eigenvalue problem, degree <= 20). Each eigenvalue
+ * with Re s > 0 and |Im s| <= |s|/4 (a close pair may come back as a complex
+ * pair) seeds three points t (1 - h), t, t (1 + h); the sign changes of
+ * Im Lbar(jt), evaluated on the factored form (mw__vform_eval, relative
+ * accuracy a few eps at every t), bracket the crossovers, each solved by
+ * Illinois regula falsi to 1e-15 relative in t. */
+
+#define VX_MAXPTS (3 * MW_POLY_MAX_DEGREE + 4)
+
+static double vim(const mw__vform *V, double t)
+{
+    double complex y = mw__vform_eval(V, I * t);
+    double a = cabs(y);
+    return a > 0.0 ? cimag(y) / a : 0.0;
+}
+
+static double vrefine(const mw__vform *V, double ta, double fa, double tb, double fb)
+{
+    int it, side = 0;
+    for (it = 0; it < 200 && tb - ta > 1e-15 * tb; it++) {
+        double tm = ta + (tb - ta) * fa / (fa - fb), fm;
+        if (!(tm > ta && tm < tb) || it % 4 == 3)
+            tm = 0.5 * (ta + tb);
+        fm = vim(V, tm);
+        if (fm == 0.0)
+            return tm;
+        if ((fm > 0.0) == (fa > 0.0)) {
+            ta = tm; fa = fm;
+            if (side == -1)
+                fb *= 0.5;
+            side = -1;
+        } else {
+            tb = tm; fb = fm;
+            if (side == 1)
+                fa *= 0.5;
+            side = 1;
+        }
+    }
+    return 0.5 * (ta + tb);
+}
+
+static void vconsider(xsink *k, const mw__loopfn *L, double complex y, double w, int dir, int listed)
+{
+    mw_bounds *b = k->b;
+    double re = creal(y), M;
+    if (!(re != 0.0) || !MW_FINITE(re))
+        return;
+    M = -1.0 / re;
+    if (k->rec && listed) {
+        if (k->count < k->max) {
+            k->w[k->count] = w;
+            k->M[k->count] = M;
+            k->dir[k->count] = dir;
+        }
+        k->count++;
+    }
+    if (M > 0.0 && M < b->M_max) {
+        b->M_max = M; b->omega_star_pos = w;
+    } else if (M < 0.0 && M > b->M_min) {
+        b->M_min = M; b->omega_star_neg = w;
+    }
+    (void)L;
+}
+
+static void vcrossings(const mw__loopfn *L, xsink *k)
+{
+    const mw__vform *V = &L->v;
+    mw__poly dm, R, none;
+    double re[MW_POLY_MAX_DEGREE], im[MW_POLY_MAX_DEGREE];
+    double t[VX_MAXPTS], f[VX_MAXPTS];
+    double tlo = tan(0.5 * lowest_frequency(L) * L->T), thi = 1e10;
+    int i, j, nr, np = 0;
+    bounds_unset(k->b);
+    /* z = 1 (v = 0) and z = -1 (v = inf): Lbar real there, not listed */
+    if (V->num.c[0] != 0.0)
+        vconsider(k, L, V->num.c[0] / V->den.c[0], 0.0, 0, 0);
+    if (V->num.deg == V->den.deg)
+        vconsider(k, L, V->num.c[V->num.deg] / V->den.c[V->den.deg], MW_PI / L->T, 0, 0);
+    dm = V->den;
+    for (j = 1; j <= dm.deg; j += 2)
+        dm.c[j] = -dm.c[j];
+    R = V->num;
+    mw__poly_mul(&R, &dm);
+    for (i = 0; 2 * i + 1 <= R.deg; i++)
+        R.c[i] = (i % 2 ? -1.0 : 1.0) * R.c[2 * i + 1];
+    R.deg = i - 1;
+    while (R.deg >= 0 && R.c[R.deg] == 0.0)
+        R.deg--;
+    none.deg = -1;
+    t[np++] = tlo;
+    t[np++] = thi;
+    nr = R.deg > 0 ? mw__char_roots(&R, &none, 0.0, re, im) : 0;
+    for (i = 0; i < nr; i++) {
+        double as = hypot(re[i], im[i]), tc, h;
+        if (!(re[i] > 0.0) || fabs(im[i]) > 0.25 * as)
+            continue;
+        tc = sqrt(re[i]);
+        if (!(tc > tlo && tc < thi))
+            continue;
+        h = fabs(im[i]) / as;
+        if (h < 1e-7)
+            h = 1e-7;
+        t[np++] = tc * (1.0 - h);
+        t[np++] = tc;
+        t[np++] = tc * (1.0 + h);
+    }
+    for (i = 1; i < np; i++) {                    /* insertion sort, np <= 64 */
+        double x = t[i];
+        for (j = i; j > 0 && t[j - 1] > x; j--)
+            t[j] = t[j - 1];
+        t[j] = x;
+    }
+    for (i = 0; i < np; i++)
+        f[i] = vim(V, t[i]);
+    for (i = 0; i + 1 < np; i++) {
+        double tx;
+        int dir;
+        if (f[i] == 0.0 && i > 0 && t[i] > t[i - 1]) {
+            dir = f[i + 1] > f[i - 1] ? 1 : -1;
+            tx = t[i];
+        } else if ((f[i] < 0.0 && f[i + 1] > 0.0) || (f[i] > 0.0 && f[i + 1] < 0.0)) {
+            dir = f[i + 1] > 0.0 ? 1 : -1;
+            tx = vrefine(V, t[i], f[i], t[i + 1], f[i + 1]);
+        } else {
+            continue;
+        }
+        vconsider(k, L, mw__vform_eval(V, I * tx), 2.0 * atan(tx) / L->T, dir, 1);
+    }
+}
+
 static void crossings(const mw__loopfn *L, xsink *b)
 {
-    double wlo = lowest_frequency(L), wp = wlo, fp, ratio;
+    double wlo, wp, fp, ratio;
     int i;
+    if (L->model == MW_MODEL_DISCRETE) {
+        vcrossings(L, b);
+        return;
+    }
+    wlo = lowest_frequency(L); wp = wlo;
     bounds_unset(b->b);
     consider(b, L, 0.0);                      /* Lbar(z = 1), Lbar(s = 0): real */
     fp = cimag(mw__loop_eval(L, wlo));
-    if (L->model == MW_MODEL_DISCRETE) {
-        double wn = MW_PI / L->T;
-        ratio = pow(wn / wlo, 1.0 / (SCAN_POINTS - 1));
-        for (i = 1; i < SCAN_POINTS - 1; i++)
-            scan_step(b, L, &wp, &fp, wlo * pow(ratio, (double)i));
-        consider(b, L, wn);                   /* z = -1: real */
-        if (fp != 0.0) {
-            double f = cimag(mw__loop_eval(L, wn * (1.0 - 1e-12)));
-            if ((f > 0.0) != (fp > 0.0))
-                consider(b, L, refine(L, wp, fp, wn * (1.0 - 1e-12)));
-        }
-        return;
-    } else {
+    {
         /* log-spaced up to u = wT = 1, then linear steps resolving the delay's
          * phase (pi/8 per step) until |Lbar(ju)| <= 4/(Mt u^2 - K T^2) proves
          * every further crossing has |M| above both bounds found */
@@ -190,26 +317,39 @@ MW_API int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw
 
 /* ---- way a: closed-loop poles ------------------------------------------ */
 
-/* pole radius (discrete) or largest Re u (continuous) of Den + M Num, and the
- * frequency [rad/s] of the critical root */
-static int critical(const mw__loopfn *P, double M, double *rad, double *w)
+/* The stability margin of one M: discrete, the pole radius minus 1 from the
+ * roots v of den + M num in the v form, |z|^2 - 1 = 4 Re v / |1 - v|^2 so
+ * |z| - 1 = 4 Re v / (|1 - v| (|1 + v| + |1 - v|)) with no cancellation near
+ * z = 1; continuous, the largest Re u of the Pade model. < 0 is stable. *w
+ * [rad/s] is the angle (|Im u| / T) of the critical root. */
+static int margin(const mw__loopfn *P, double M, double *g, double *w)
 {
     double re[MW_POLY_MAX_DEGREE], im[MW_POLY_MAX_DEGREE];
-    int i, nr = mw__char_roots(&P->den, &P->num, M, re, im);
+    int disc = P->model == MW_MODEL_DISCRETE, i, nr;
     double best = -HUGE_VAL, wb = NAN;
+    nr = disc ? mw__char_roots(&P->v.den, &P->v.num, M, re, im)
+              : mw__char_roots(&P->den, &P->num, M, re, im);
     if (nr < 0)
         return nr;
     for (i = 0; i < nr; i++) {
-        double v = P->model == MW_MODEL_DISCRETE ? hypot(re[i], im[i]) : re[i];
+        double v, wi;
+        if (disc) {
+            double am = hypot(1.0 - re[i], im[i]), ap = hypot(1.0 + re[i], im[i]);
+            double complex z = ((1.0 + re[i]) + I * im[i]) * ((1.0 - re[i]) + I * im[i]);
+            v = 4.0 * re[i] / (am * (ap + am));
+            wi = fabs(carg(z)) / P->T;
+        } else {
+            v = re[i];
+            wi = fabs(im[i]) / P->T;
+        }
         if (v > best) {
             best = v;
-            wb = P->model == MW_MODEL_DISCRETE ? fabs(atan2(im[i], re[i])) / P->T
-                                               : fabs(im[i]) / P->T;
+            wb = wi;
         }
     }
     if (nr == 0)
-        best = P->model == MW_MODEL_DISCRETE ? 0.0 : -HUGE_VAL;
-    *rad = best;
+        best = disc ? -1.0 : -HUGE_VAL;
+    *g = best;
     if (w)
         *w = wb;
     return MW_OK;
@@ -217,42 +357,75 @@ static int critical(const mw__loopfn *P, double M, double *rad, double *w)
 
 static int is_stable(const mw__loopfn *P, double M, int *stable)
 {
-    double r;
-    int rc = critical(P, M, &r, NULL);
-    *stable = P->model == MW_MODEL_DISCRETE ? (r < 1.0) : (r < 0.0);
+    double g;
+    int rc = margin(P, M, &g, NULL);
+    *stable = g < 0.0;
     return rc;
 }
 
-static int pole_side(const mw__loopfn *P, double sign, double *Mb, double *wb)
+/* The root of the margin g(M) in the bracket lo (stable, g(lo) = glo < 0) ..
+ * hi (unstable, ghi >= 0): Illinois regula falsi (superlinear on the smooth
+ * branch of the critical root), a bisection step whenever the bracket has not
+ * halved in two steps; to 1e-14 relative. *Mb the midpoint of the last bracket. */
+static int margin_root(const mw__loopfn *P, double lo, double glo, double hi, double ghi,
+                       double *Mb, double *wb)
 {
-    double lo = 0.0, hi = 0.0, step = 1e-4 * P->Mt, r;
-    int st = 1, rc, it;
-    while (step <= 1e8 * P->Mt) {
-        hi = sign * step;
-        rc = is_stable(P, hi, &st);
+    double g, width = fabs(hi - lo);
+    int it, side = 0, rc;
+    for (it = 0; it < 200 && fabs(hi - lo) > 1e-14 * fabs(hi); it++) {
+        double mid = 0.5 * (lo + hi);
+        int bisect = 0;
+        if (it % 3 == 2) {                    /* every third step: has it halved? */
+            bisect = fabs(hi - lo) > 0.5 * width;
+            width = fabs(hi - lo);
+        }
+        if (!bisect && MW_FINITE(glo) && MW_FINITE(ghi) && ghi > glo) {
+            double x = lo + (hi - lo) * (-glo) / (ghi - glo);
+            if ((x - lo) * (x - hi) < 0.0)
+                mid = x;
+        }
+        rc = margin(P, mid, &g, NULL);
         if (rc != MW_OK)
             return rc;
-        if (!st)
+        if (g < 0.0) {
+            lo = mid; glo = g;
+            if (side == -1)
+                ghi *= 0.5;
+            side = -1;
+        } else {
+            hi = mid; ghi = g;
+            if (side == 1)
+                glo *= 0.5;
+            side = 1;
+        }
+    }
+    *Mb = 0.5 * (lo + hi);
+    return margin(P, hi, &g, wb);
+}
+
+/* way a: steps of 1.25x from 1e-4 Mt until unstable, then margin_root */
+static int pole_side(const mw__loopfn *P, double sign, double *Mb, double *wb)
+{
+    double lo = 0.0, hi = 0.0, step = 1e-4 * P->Mt, g = -1.0, glo;
+    int rc;
+    rc = margin(P, 0.0, &glo, NULL);
+    if (rc != MW_OK)
+        return rc;
+    while (step <= 1e8 * P->Mt) {
+        hi = sign * step;
+        rc = margin(P, hi, &g, NULL);
+        if (rc != MW_OK)
+            return rc;
+        if (!(g < 0.0))
             break;
-        lo = hi;
+        lo = hi; glo = g;
         step *= 1.25;
     }
-    if (st) {
+    if (g < 0.0) {
         *Mb = sign * HUGE_VAL; *wb = NAN;
         return MW_OK;
     }
-    for (it = 0; it < 200 && fabs(hi - lo) > 1e-14 * fabs(hi); it++) {
-        double mid = 0.5 * (lo + hi);
-        rc = is_stable(P, mid, &st);
-        if (rc != MW_OK)
-            return rc;
-        if (st)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    *Mb = 0.5 * (lo + hi);
-    return critical(P, hi, &r, wb);
+    return margin_root(P, lo, glo, hi, g, Mb, wb);
 }
 
 static void pole_model(const mw__loopfn *L, mw__loopfn *P)
@@ -298,13 +471,126 @@ MW_API int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const 
     if (rc != MW_OK)
         return rc;
     pole_model(&L, &P);
-    rc = critical(&P, M, radius, NULL);
+    rc = margin(&P, M, radius, NULL);
     if (rc == MW_OK && model == MW_MODEL_CONTINUOUS)
         *radius /= L.T;
+    else if (rc == MW_OK)
+        *radius += 1.0;
     return rc;
 }
 
 /* ---- the contract: crossings confirmed by the poles -------------------- */
+
+/* Discrete, one side (sign = +1: M_max, -1: M_min) from every crossing gain
+ * M[i] (way b, exact: the closed loop can only change stability at an M[i]),
+ * confirmed by the poles: stable at 0.999 M_1 (the smallest |M| of that
+ * sign), and unstable just past the bound (at 1.001 M_i, or halfway to the
+ * next gain if that is closer); a crossing past which the loop is still
+ * stable (a pole touching the circle, or leaving and coming back before the
+ * next gain) is skipped. Returns 1 if the checks disagree with the crossings
+ * (a missed crossing): then the caller brackets with the poles. */
+static int side_from_crossings(const mw__loopfn *L, double sign, const double *Mi, const double *wi,
+                               int nc, double *Mb, double *wb, int *rc)
+{
+    double cand[MW_POLY_MAX_DEGREE + 2], cw[MW_POLY_MAX_DEGREE + 2];
+    int nk = 0, i, j, st;
+    for (i = 0; i < nc && nk < MW_POLY_MAX_DEGREE + 2; i++) {
+        if (!(sign * Mi[i] > 0.0))
+            continue;
+        for (j = nk; j > 0 && fabs(cand[j - 1]) > fabs(Mi[i]); j--) {
+            cand[j] = cand[j - 1]; cw[j] = cw[j - 1];
+        }
+        cand[j] = Mi[i]; cw[j] = wi[i];
+        nk++;
+    }
+    *rc = MW_OK;
+    if (nk == 0) {                               /* unbounded: stable far out too */
+        *rc = is_stable(L, sign * 1e8 * L->Mt, &st);
+        *Mb = sign * HUGE_VAL; *wb = NAN;
+        return *rc != MW_OK || !st;
+    }
+    *rc = is_stable(L, 0.999 * cand[0], &st);
+    if (*rc != MW_OK || !st)
+        return 1;
+    for (i = 0; i < nk && i < 8; i++) {
+        double u = 1.001 * cand[i];
+        if (i + 1 < nk && fabs(0.5 * (cand[i] + cand[i + 1])) < fabs(u))
+            u = 0.5 * (cand[i] + cand[i + 1]);
+        *rc = is_stable(L, u, &st);
+        if (*rc != MW_OK)
+            return 1;
+        if (!st) {
+            *Mb = cand[i]; *wb = cw[i];
+            return 0;
+        }
+    }
+    if (i == nk) {
+        *rc = is_stable(L, sign * 1e8 * L->Mt, &st);
+        *Mb = sign * HUGE_VAL; *wb = NAN;
+        return *rc != MW_OK || !st;
+    }
+    return 1;
+}
+
+/* The fallback of one side: the first unstable point of a 2x geometric grid
+ * from 1e-4 Mt to 1e8 Mt merged with 0.999 and 1.001 of every crossing gain of
+ * that sign (the candidates bracket the bound), then margin_root (secant on
+ * the pole radius - 1) in the bracket. */
+static int side_bracketed(const mw__loopfn *L, double sign, const double *Mi, int nc,
+                          double *Mb, double *wb)
+{
+    double pts[64 + 2 * (MW_POLY_MAX_DEGREE + 2)], lo = 0.0, glo, g = -1.0, x;
+    int np = 0, i, j, rc;
+    for (x = 1e-4 * L->Mt; x <= 1e8 * L->Mt; x *= 2.0)
+        pts[np++] = x;
+    for (i = 0; i < nc && np + 2 <= (int)(sizeof pts / sizeof pts[0]); i++)
+        if (sign * Mi[i] > 0.0) {
+            pts[np++] = 0.999 * fabs(Mi[i]);
+            pts[np++] = 1.001 * fabs(Mi[i]);
+        }
+    for (i = 1; i < np; i++) {
+        double y = pts[i];
+        for (j = i; j > 0 && pts[j - 1] > y; j--)
+            pts[j] = pts[j - 1];
+        pts[j] = y;
+    }
+    rc = margin(L, 0.0, &glo, NULL);
+    for (i = 0; rc == MW_OK && i < np; i++) {
+        rc = margin(L, sign * pts[i], &g, NULL);
+        if (rc == MW_OK && !(g < 0.0))
+            return margin_root(L, lo, glo, sign * pts[i], g, Mb, wb);
+        lo = sign * pts[i]; glo = g;
+    }
+    *Mb = sign * HUGE_VAL; *wb = NAN;
+    return rc;
+}
+
+static int bounds_discrete(const mw__loopfn *L, mw_bounds *out)
+{
+    double w[MW_POLY_MAX_DEGREE + 2], Mi[MW_POLY_MAX_DEGREE + 2];
+    int dir[MW_POLY_MAX_DEGREE + 2], nc, rc = MW_OK, side;
+    mw_bounds b;
+    xsink k = { 0, 0, 0, 0, 0, 0, 0 };
+    k.b = &b; k.w = w; k.M = Mi; k.dir = dir; k.max = MW_POLY_MAX_DEGREE; k.rec = 1;
+    vcrossings(L, &k);
+    nc = k.count < k.max ? k.count : k.max;
+    /* the endpoint gains z = 1, z = -1 (not listed) are in b */
+    if (MW_FINITE(b.M_max) && b.omega_star_pos * L->T >= MW_PI * (1.0 - 1e-15)) {
+        Mi[nc] = b.M_max; w[nc++] = b.omega_star_pos;
+    } else if (MW_FINITE(b.M_max) && b.omega_star_pos == 0.0) {
+        Mi[nc] = b.M_max; w[nc++] = 0.0;
+    }
+    if (MW_FINITE(b.M_min) && (b.omega_star_neg == 0.0 || b.omega_star_neg * L->T >= MW_PI * (1.0 - 1e-15))) {
+        Mi[nc] = b.M_min; w[nc++] = b.omega_star_neg;
+    }
+    for (side = 0; side < 2 && rc == MW_OK; side++) {
+        double sign = side ? -1.0 : 1.0, *Mb = side ? &out->M_min : &out->M_max;
+        double *wb = side ? &out->omega_star_neg : &out->omega_star_pos;
+        if (side_from_crossings(L, sign, Mi, w, nc, Mb, wb, &rc))
+            rc = side_bracketed(L, sign, Mi, nc, Mb, wb);
+    }
+    return rc;
+}
 
 MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                                int model, mw_bounds *out, mw_param_error *err)
@@ -317,6 +603,8 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
         bounds_marginal(out);
         return MW_OK;
     }
+    if (model == MW_MODEL_DISCRETE)
+        return bounds_discrete(&L, out);
     {
         xsink k = { 0, 0, 0, 0, 0, 0, 0 };
         k.b = out;
