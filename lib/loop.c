@@ -253,18 +253,27 @@ static int build_vform(mw__loopfn *L, double w0, int n, int k, int r)
 
 double complex mw__vform_eval(const mw__vform *V, double complex v)
 {
-    double complex y = V->gain;
+    /* products of numerator and denominator factors apart, one division; the
+     * complex products in real arithmetic (no __muldc3 NaN recovery needed:
+     * every factor is finite) */
+    double vr = creal(v), vi = cimag(v), v2r = vr * vr - vi * vi, v2i = 2.0 * vr * vi;
+    double nr = V->gain, ni = 0.0, dr = 1.0, di = 0.0, q;
     int i, j;
     for (i = 0; i < V->nf; i++) {
         const double *f = V->fc[i];
-        double complex x = f[0] + v * (f[1] + v * f[2]);
-        int p = abs(V->pw[i]);
-        double complex xp = x;
-        for (j = 1; j < p; j++)
-            xp *= x;
-        y = V->pw[i] > 0 ? y * xp : y / xp;
+        double xr = f[0] + f[1] * vr + f[2] * v2r, xi = f[1] * vi + f[2] * v2i;
+        int p = V->pw[i] > 0 ? V->pw[i] : -V->pw[i];
+        for (j = 0; j < p; j++) {
+            double t;
+            if (V->pw[i] > 0) {
+                t = nr * xr - ni * xi; ni = nr * xi + ni * xr; nr = t;
+            } else {
+                t = dr * xr - di * xi; di = dr * xi + di * xr; dr = t;
+            }
+        }
     }
-    return y;
+    q = dr * dr + di * di;
+    return ((nr * dr + ni * di) / q) + I * ((ni * dr - nr * di) / q);
 }
 
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,

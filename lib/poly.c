@@ -1,7 +1,7 @@
 /* poly.c: real polynomial arithmetic and the roots of a characteristic
  * polynomial Den(x) + M Num(x) (eqs. 14, 22 of the M-Width paper) as the
- * eigenvalues of its balanced companion matrix (LAPACKE dgebal scaling, which keeps the
- * Hessenberg form, + dhseqr).
+ * eigenvalues of its balanced companion matrix (diagonal scaling as in
+ * LAPACK dgebal, which keeps the Hessenberg form, then LAPACKE dhseqr).
  * Fixed-size stack storage, degree <= MW_POLY_MAX_DEGREE; no allocation. */
 #include <string.h>
 #include <lapacke.h>
@@ -57,11 +57,50 @@ double complex mw__poly_eval(const mw__poly *p, double complex x)
     return y;
 }
 
+/* Diagonal scaling of the d x d column-major H by powers of 2 until row and
+ * column norms balance (the scaling-only part of LAPACK dgebal, Parlett and
+ * Reinsch): the eigenvalues are unchanged and their accuracy is that of the
+ * balanced matrix. Inline because the BLAS-level dgebal costs as much as the
+ * eigenvalues themselves at these sizes. */
+static void balance(double *H, int d)
+{
+    int i, j, again = 1, sweeps = 0;
+    while (again && sweeps++ < 64) {
+        again = 0;
+        for (i = 0; i < d; i++) {
+            double c = 0.0, r = 0.0, f = 1.0, g, s;
+            for (j = 0; j < d; j++)
+                if (j != i) {
+                    c += fabs(H[i * d + j]);       /* column i */
+                    r += fabs(H[j * d + i]);       /* row i */
+                }
+            if (c == 0.0 || r == 0.0)
+                continue;
+            s = c + r;
+            g = r / 2.0;
+            while (c < g && f < 1e300) {
+                f *= 2.0; c *= 2.0; r /= 2.0; g /= 2.0;
+            }
+            g = c / 2.0;
+            while (g >= r && f > 1e-300) {
+                f /= 2.0; c /= 2.0; g /= 2.0; r *= 2.0;
+            }
+            if (c + r < 0.95 * s) {
+                again = 1;
+                for (j = 0; j < d; j++) {
+                    H[j * d + i] /= f;             /* row i */
+                    H[i * d + j] *= f;             /* column i */
+                }
+            }
+        }
+    }
+}
+
 int mw__char_roots(const mw__poly *den, const mw__poly *num, double M,
                    double *re, double *im)
 {
     double c[MW_POLY_MAX_DEGREE + 1];
-    double H[MW_POLY_MAX_DEGREE * MW_POLY_MAX_DEGREE], scale[MW_POLY_MAX_DEGREE];
+    double H[MW_POLY_MAX_DEGREE * MW_POLY_MAX_DEGREE], work[MW_POLY_MAX_DEGREE];
     int d = den->deg > num->deg ? den->deg : num->deg;
     int j, lo = 0, ilo, ihi, info;
     for (j = 0; j <= d; j++)
@@ -83,11 +122,10 @@ int mw__char_roots(const mw__poly *den, const mw__poly *num, double M,
         H[j * d] = -c[lo + d - 1 - j] / c[lo + d];
     for (j = 1; j < d; j++)
         H[(j - 1) * d + j] = 1.0;
-    info = LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', d, H, d, &ilo, &ihi, scale);
-    if (info != 0)
-        return MW_ENOCONV;
-    info = LAPACKE_dhseqr(LAPACK_COL_MAJOR, 'E', 'N', d, ilo, ihi, H, d,
-                          re + lo, im + lo, NULL, 1);
+    balance(H, d);
+    ilo = 1; ihi = d;
+    info = LAPACKE_dhseqr_work(LAPACK_COL_MAJOR, 'E', 'N', d, ilo, ihi, H, d,
+                               re + lo, im + lo, NULL, 1, work, MW_POLY_MAX_DEGREE);
     if (info != 0)
         return MW_ENOCONV;
     return lo + d;

@@ -322,10 +322,10 @@ MW_API int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw
  * |z| - 1 = 4 Re v / (|1 - v| (|1 + v| + |1 - v|)) with no cancellation near
  * z = 1; continuous, the largest Re u of the Pade model. < 0 is stable. *w
  * [rad/s] is the angle (|Im u| / T) of the critical root. */
-static int margin(const mw__loopfn *P, double M, double *g, double *w)
+static int margin_count(const mw__loopfn *P, double M, double *g, double *w, int *count)
 {
     double re[MW_POLY_MAX_DEGREE], im[MW_POLY_MAX_DEGREE];
-    int disc = P->model == MW_MODEL_DISCRETE, i, nr;
+    int disc = P->model == MW_MODEL_DISCRETE, i, nr, nu = 0;
     double best = -HUGE_VAL, wb = NAN;
     nr = disc ? mw__char_roots(&P->v.den, &P->v.num, M, re, im)
               : mw__char_roots(&P->den, &P->num, M, re, im);
@@ -346,13 +346,21 @@ static int margin(const mw__loopfn *P, double M, double *g, double *w)
             best = v;
             wb = wi;
         }
+        nu += !(v < 0.0);
     }
     if (nr == 0)
         best = disc ? -1.0 : -HUGE_VAL;
     *g = best;
     if (w)
         *w = wb;
+    if (count)
+        *count = nu;
     return MW_OK;
+}
+
+static int margin(const mw__loopfn *P, double M, double *g, double *w)
+{
+    return margin_count(P, M, g, w, NULL);
 }
 
 static int is_stable(const mw__loopfn *P, double M, int *stable)
@@ -483,17 +491,18 @@ MW_API int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const 
 
 /* Discrete, one side (sign = +1: M_max, -1: M_min) from every crossing gain
  * M[i] (way b, exact: the closed loop can only change stability at an M[i]),
- * confirmed by the poles: stable at 0.999 M_1 (the smallest |M| of that
- * sign), and unstable just past the bound (at 1.001 M_i, or halfway to the
- * next gain if that is closer); a crossing past which the loop is still
- * stable (a pole touching the circle, or leaving and coming back before the
- * next gain) is skipped. Returns 1 if the checks disagree with the crossings
- * (a missed crossing): then the caller brackets with the poles. */
+ * confirmed by the poles: just past a gain (at 1.001 M_i, or halfway to the
+ * next gain if that is closer) the number of unstable poles must be what the
+ * crossing predicts, 2 for a pair at e^{+-j w T}, 1 at z = 1 or z = -1 (a
+ * missed crossing below shows as more). A gain past which none is unstable
+ * (a pole touching the circle, or leaving and coming back before the next
+ * gain) is skipped. Returns 1 if the poles disagree with the crossings: then
+ * the caller brackets with the poles. */
 static int side_from_crossings(const mw__loopfn *L, double sign, const double *Mi, const double *wi,
                                int nc, double *Mb, double *wb, int *rc)
 {
-    double cand[MW_POLY_MAX_DEGREE + 2], cw[MW_POLY_MAX_DEGREE + 2];
-    int nk = 0, i, j, st;
+    double cand[MW_POLY_MAX_DEGREE + 2], cw[MW_POLY_MAX_DEGREE + 2], g;
+    int nk = 0, i, j, nu, st;
     for (i = 0; i < nc && nk < MW_POLY_MAX_DEGREE + 2; i++) {
         if (!(sign * Mi[i] > 0.0))
             continue;
@@ -504,32 +513,27 @@ static int side_from_crossings(const mw__loopfn *L, double sign, const double *M
         nk++;
     }
     *rc = MW_OK;
-    if (nk == 0) {                               /* unbounded: stable far out too */
-        *rc = is_stable(L, sign * 1e8 * L->Mt, &st);
-        *Mb = sign * HUGE_VAL; *wb = NAN;
-        return *rc != MW_OK || !st;
-    }
-    *rc = is_stable(L, 0.999 * cand[0], &st);
-    if (*rc != MW_OK || !st)
-        return 1;
     for (i = 0; i < nk && i < 8; i++) {
         double u = 1.001 * cand[i];
+        int expect = (cw[i] > 0.0 && cw[i] * L->T < MW_PI * (1.0 - 1e-12)) ? 2 : 1;
         if (i + 1 < nk && fabs(0.5 * (cand[i] + cand[i + 1])) < fabs(u))
             u = 0.5 * (cand[i] + cand[i + 1]);
-        *rc = is_stable(L, u, &st);
+        *rc = margin_count(L, u, &g, NULL, &nu);
         if (*rc != MW_OK)
             return 1;
-        if (!st) {
+        if (nu == expect) {
             *Mb = cand[i]; *wb = cw[i];
             return 0;
         }
+        if (nu != 0)
+            return 1;
     }
-    if (i == nk) {
-        *rc = is_stable(L, sign * 1e8 * L->Mt, &st);
-        *Mb = sign * HUGE_VAL; *wb = NAN;
-        return *rc != MW_OK || !st;
-    }
-    return 1;
+    if (i < nk)
+        return 1;
+    /* unbounded: stable far out too */
+    *rc = is_stable(L, sign * 1e8 * L->Mt, &st);
+    *Mb = sign * HUGE_VAL; *wb = NAN;
+    return *rc != MW_OK || !st;
 }
 
 /* The fallback of one side: the first unstable point of a 2x geometric grid

@@ -251,17 +251,19 @@ def test_fig5_statements(n: int) -> None:
             assert -sp.M_min < 3 * -p.M_min
 
 
-def test_crowded_crossings_fall_back_to_the_poles() -> None:
+def test_crowded_crossings_are_found() -> None:
     """A lightly damped device (b = 1 mN*s/m) on a stiff coupling (me = 50 g,
     ke = 142.64 kN/m, resonance ~995 rad/s, damping ratio 4e-6) with 3 samples of
-    delay: the two phase crossovers at the resonance lie closer than the scan's
-    0.7 % step, the scan alone misses them, and mw_stability_bounds falls back."""
+    delay: the two phase crossovers at the resonance lie 0.2 % apart (a former
+    2048-point scan missed them); the crossover polynomial finds both, and
+    the crossings alone agree with the pole bisection."""
     from test_sim_sweep import numpy_bound
     p = dict(m=0.094, b=1e-3, me=0.05, be=0.0, ke=1.4264e5, T=1e-3, n=2, f0=30.0, delay=3)
     cr = stability_bounds(method="crossings", **p)
     po = stability_bounds(method="poles", **p)
     df = stability_bounds(**p)
-    assert cr.M_max > 100 * po.M_max and cr.M_min < 100 * po.M_min       # the missed pair
+    assert cr.M_max == pytest.approx(po.M_max, rel=1e-8)                  # the close pair
+    assert cr.M_min == pytest.approx(po.M_min, rel=1e-8)
     assert df.M_max == pytest.approx(po.M_max, rel=1e-6)
     assert df.M_min == pytest.approx(po.M_min, rel=1e-6)
     # independently: the numpy pole radius of eq. 22 reaches 1 there
