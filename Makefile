@@ -16,7 +16,7 @@ CFLAGS   ?= -O2 -g
 MW_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -fPIC -fvisibility=hidden \
              -D_POSIX_C_SOURCE=200809L -Ilib/include -Ilib
 LAPACKE_LIBS := $(shell pkg-config --libs lapacke 2>/dev/null || echo -llapacke)
-LIB_LIBS  := $(LAPACKE_LIBS) -lm
+LIB_LIBS  := $(LAPACKE_LIBS) -lm -lpthread
 PYTHON   ?= python3
 VENV     ?= .venv
 VPY      := $(VENV)/bin/python

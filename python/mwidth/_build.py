@@ -35,7 +35,7 @@ ffi.set_source(
     '#include "mwidth.h"',
     sources=[os.path.relpath(p, Path.cwd()) for p in sorted(LIB.glob("*.c"))],
     include_dirs=[str(LIB / "include"), str(LIB)],
-    libraries=_pkg_libs("lapacke", ["lapacke"]) + ["m"],
+    libraries=_pkg_libs("lapacke", ["lapacke"]) + ["m", "pthread"],
     extra_compile_args=["-std=c99", "-D_POSIX_C_SOURCE=200809L", "-O2", "-Wall", "-Wextra"],
 )
 

@@ -23,11 +23,12 @@ MODELS = {"discrete": 0, "continuous": 1}
 @dataclass(frozen=True)
 class Bounds:
     """Stable virtual mass range [kg] (+-inf if unbounded) and the phase-crossover
-    frequencies [rad/s] limiting each side (nan if none); ``model`` names the loop model."""
-    M_min: float
-    M_max: float
-    omega_star_neg: float
-    omega_star_pos: float
+    frequencies [rad/s] limiting each side (nan if none); ``model`` names the loop model.
+    Floats for one loop, numpy arrays of the broadcast shape for arrays of parameters."""
+    M_min: Any
+    M_max: Any
+    omega_star_neg: Any
+    omega_star_pos: Any
     model: str
 
     def as_dict(self) -> dict[str, Any]:
@@ -43,8 +44,9 @@ def model_code(model: str) -> int:
 
 def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
               T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-              delay: int = 0) -> tuple[Any, Any, Any]:
-    """(mw_device *, mw_env *, mw_loop *) for C; ranges are checked by C."""
+              delay: int = 0, checked: bool = True) -> tuple[Any, Any, Any]:
+    """(mw_device *, mw_env *, mw_loop *) for C; ranges are checked by C (here
+    too unless checked=False, when the call that takes them checks them)."""
     n = as_int("n", n)
     delay = as_int("delay", delay)
     T = as_float("T", T)
@@ -58,6 +60,8 @@ def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float
     dev = ffi.new("mw_device *", {"m": as_float("m", m), "b": as_float("b", b), "c": 0.0, "delta": 1.0})
     env = ffi.new("mw_env *", {"me": as_float("me", me), "be": as_float("be", be), "ke": as_float("ke", ke)})
     loop = ffi.new("mw_loop *", {"T": T, "n": n, "w0": w, "delay": delay})
+    if not checked:
+        return dev, env, loop
     perr = new_param_error()
     check(lib.mw_device_check(dev, perr), "device", perr)
     check(lib.mw_env_check(env, perr), "environment", perr)
@@ -65,21 +69,99 @@ def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float
     return dev, env, loop
 
 
-def stability_bounds(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-                     T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-                     delay: int = 0, model: str = "discrete", method: str = "default") -> Bounds:
+METHODS = {"default": 0, "crossings": 1, "poles": 2}
+_SCALAR_FN = {"default": "mw_stability_bounds", "crossings": "mw_stability_bounds_crossings",
+              "poles": "mw_stability_bounds_poles"}
+_GRID_FLOAT = ("m", "b", "me", "be", "ke", "T")
+
+
+def stability_bounds(*, m: Any, b: Any, me: Any = 0.0, be: Any = 0.0, ke: Any = 0.0,
+                     T: Any, n: Any, f0: Any = None, w0: Any = None,
+                     delay: Any = 0, model: str = "discrete", method: str = "default",
+                     threads: int = 0) -> Bounds:
     """The stable range of M [kg] (eq. 21). method: "default" (crossings confirmed
     by poles, the daemon's gate), "crossings" (way b: M_i = -1/Lbar(w_i) at the
-    phase crossovers) or "poles" (way a: pole radius / real part bisection)."""
-    fn = {"default": lib.mw_stability_bounds, "crossings": lib.mw_stability_bounds_crossings,
-          "poles": lib.mw_stability_bounds_poles}.get(method)
-    if fn is None:
+    phase crossovers) or "poles" (way a: pole radius / real part root).
+
+    Any parameter may be a numpy array (or a sequence): they broadcast like a
+    ufunc and the fields of the result are arrays of the broadcast shape. The
+    whole grid is one C call (mw_stability_bounds_grid) on ``threads`` threads
+    (0: one per online CPU), with the GIL released."""
+    if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    code = model_code(model)
+    if any(np.ndim(v) > 0 for v in (m, b, me, be, ke, T, n, f0, w0, delay)):
+        return _bounds_grid(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
+                            model=model, method=method, threads=threads)
+    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
+                               checked=False)
     out = ffi.new("mw_bounds *")
     perr = new_param_error()
-    check(fn(dev, env, loop, model_code(model), out, perr), "stability_bounds", perr)
+    check(getattr(lib, _SCALAR_FN[method])(dev, env, loop, code, out, perr), "stability_bounds", perr)
     return Bounds(out.M_min, out.M_max, out.omega_star_neg, out.omega_star_pos, model)
+
+
+def _as_array(name: str, v: Any, kind: str) -> np.ndarray:
+    a = np.asarray(v)
+    if a.dtype == bool or a.dtype.kind not in ("iu" if kind == "i" else "iuf"):
+        if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
+            return a.astype(np.intc)
+        what = "an integer" if kind == "i" else "a real number"
+        raise TypeError(f"{name} must be {what} or an array of them, got {a.dtype}")
+    return a.astype(np.intc if kind == "i" else float)
+
+
+def _bounds_grid(*, m, b, me, be, ke, T, n, f0, w0, delay, model, method, threads) -> Bounds:
+    if (f0 is None) == (w0 is None) and not (f0 is None and w0 is None and np.all(np.asarray(n) == 0)):
+        raise ValueError("give the filter cut-off as exactly one of f0 [Hz] or w0 [rad/s]")
+    threads = as_int("threads", threads)
+    if not 0 <= threads <= 256:
+        raise ValueError(f"threads must be in [0, 256] (0: one per online CPU), got {threads}")
+    vals = {k: _as_array(k, v, "f") for k, v in zip(_GRID_FLOAT, (m, b, me, be, ke, T))}
+    vals["n"] = _as_array("n", n, "i")
+    vals["delay"] = _as_array("delay", delay, "i")
+    cut = "w0" if w0 is not None else "f0"
+    vals[cut] = _as_array(cut, w0 if w0 is not None else (f0 if f0 is not None else 0.0), "f")
+    try:
+        shaped = np.broadcast_arrays(*vals.values())
+    except ValueError as e:
+        raise ValueError(f"stability_bounds: the parameter arrays do not broadcast together "
+                         f"({', '.join(f'{k}: {np.shape(v)}' for k, v in vals.items())})") from e
+    shape = shaped[0].shape
+    flat = {k: np.ascontiguousarray(a.ravel()) for k, a in zip(vals, shaped)}
+    Tf = flat["T"]
+    if cut == "f0":
+        f = flat["f0"]
+        hi = 0.5 / np.where(Tf > 0, Tf, np.nan)
+        lo = 1e-4 / (2 * np.pi * np.where(Tf > 0, Tf, np.nan))
+        bad = (flat["n"] > 0) & ~((f >= lo) & (f < hi))
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(f"stability_bounds: f0 must be in [{lo[i]:g}, {hi[i]:g}) Hz "
+                             f"(1e-4/(2 pi T) to 1/(2T), T = {Tf[i]:g} s), got {f[i]:g} at index {i}")
+        flat["w0"] = np.where(flat["n"] > 0, 2 * np.pi * f, 0.0)
+    count = int(Tf.size)
+    g = ffi.new("mw_bounds_grid *")
+    keep = []
+    g.count = count
+    for k in ("m", "b", "me", "be", "ke", "T", "w0"):
+        buf = ffi.from_buffer("double[]", flat[k])
+        keep.append(buf)
+        setattr(g, k, buf)
+    for k in ("n", "delay"):
+        buf = ffi.from_buffer("int[]", flat[k])
+        keep.append(buf)
+        setattr(g, k, buf)
+    res = np.empty((count, 4))
+    out = ffi.cast("mw_bounds *", ffi.from_buffer("double[]", res, require_writable=True))
+    index, used = ffi.new("size_t *"), ffi.new("int *")
+    perr = new_param_error()
+    rc = lib.mw_stability_bounds_grid(g, model_code(model), METHODS[method], threads, out,
+                                      index, used, perr)
+    if rc < 0:
+        check(rc, f"stability_bounds (element {int(index[0])} of the broadcast grid)", perr)
+    r = res.reshape(shape + (4,))
+    return Bounds(r[..., 0].copy(), r[..., 1].copy(), r[..., 2].copy(), r[..., 3].copy(), model)
 
 
 def loop_response(w: ArrayLike, *, m: float, b: float, me: float = 0.0, be: float = 0.0,

@@ -10,6 +10,23 @@
  * ke = b+be = 0 against both. The cancelled mode is the position itself: it
  * stays at z = 1 for every M and is not counted (velocity/force stability).
  *
+ * Numerics of the discrete model: at fast sampling the poles that matter sit
+ * next to z = 1 (the plant's e^{-(b+be) T/(m+me)}, the n-fold filter pole
+ * a = e^{-w0 T}), where polynomials in z lose them (1 - a to cancellation, an
+ * n-fold root to eps^(1/n)): a stable open loop came back with radius
+ * 1.000033 from the z-domain companion matrix. So the boundary is computed in
+ * the Cayley (bilinear) variable v = (z - 1)/(z + 1) = tanh(sT/2), the
+ * delta-operator's relative that keeps the unit circle exact: z = 1 is v = 0,
+ * |z| = 1 is Re v = 0, |z| < 1 is Re v < 0. Lbar is built there factor by
+ * factor with no cancellation (1 - a = -expm1(-w0 T), Phi - I from an expm1
+ * of the plant matrix), the pole test is Re v < 0 (radius - 1 =
+ * 4 Re v / (|1 - v| (|1 + v| + |1 - v|))), and every phase crossover is a
+ * positive real root of one real polynomial in tan^2(wT/2), each refined on
+ * the factored Lbar. Measured on 200 random cases with T 1e-4..3e-4, n 3..4,
+ * delay 0..2 and every preset environment, against a 60-digit pole-radius
+ * bisection (tests/test_stability_stress.py): every bound within 1e-12
+ * relative, never (0, 0), the two ways within 1e-12 of each other.
+ *
  * Units: m, me [kg], b, be [N*s/m], ke [N/m], T [s], w0 [rad/s], M [kg],
  * omega_star [rad/s]. Every function validates its input and returns MW_OK or a
  * negative MW_* code with *err (may be NULL) naming the field. No allocation:
@@ -49,11 +66,16 @@ typedef struct mw_bounds {
 int mw_loop_check(const mw_loop *loop, mw_param_error *err);
 
 /* The stability boundary (eq. 21): the real-axis crossings of M Lbar (phase
- * crossovers, way b below), then confirmed by the closed-loop poles (way a):
- * stable at 0.999 x and unstable at 1.001 x each finite bound. If either fails
- * (a pair of crossings closer than the scan's ~0.7 % step, as a lightly damped
- * environment resonance with delay gives, or a crossing that does not bound
- * the range) the result is the pole-radius bisection of way a.
+ * crossovers, way b below), then confirmed by the closed-loop poles (way a).
+ * Discrete: every crossing gain M_i of one sign, in increasing |M_i|; just
+ * past it (1.001 M_i, or halfway to the next gain) the count of unstable
+ * poles must be the crossing's (2 for a pair on the circle, 1 at z = +-1):
+ * then M_i is the bound; none unstable (a pole touching the circle) skips to
+ * the next gain; any other count means a crossing was missed, and that side
+ * is bracketed by the poles on a 2x grid merged with the crossing gains and
+ * solved by Illinois regula falsi on (radius - 1) to 1e-14 relative.
+ * Continuous: a 2048-point scan (below), confirmed stable at 0.999 x and
+ * unstable at 1.001 x each finite bound, else the pole bisection of way a.
  * The open loop must be strictly stable at M = 0: with b + be = 0 and ke > 0
  * (an undamped spring-mass) there is no stable interval and the result is
  * M_min = M_max = 0 with both omega_star NAN. model: MW_MODEL_DISCRETE or
@@ -64,7 +86,12 @@ int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *
 /* Way b alone: every frequency where Im Lbar = 0 (z = e^{j w T}, 0 <= w <= pi/T
  * discrete; s = j w, w > 0 continuous) gives M_i = -1/Lbar(w_i); M_max is the
  * smallest positive M_i, M_min the largest negative one, omega_star their w_i.
- * The scan is 2048 log-spaced points in w T plus bisection to 1e-15 relative. */
+ * Discrete: all at once, the positive real roots s = tan^2(wT/2) of
+ *   R(s) = Im{num(jt) den(-jt)} / t,  t = tan(wT/2)
+ * in the v form (one companion eigenvalue problem), each bracketed on the
+ * factored Lbar and refined by Illinois regula falsi to 1e-15 relative in t.
+ * Continuous (the delay makes it transcendental): a scan of 2048 log-spaced
+ * points in w T plus bisection to 1e-15 relative. */
 int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                                   int model, mw_bounds *out, mw_param_error *err);
 
@@ -81,11 +108,12 @@ int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *
                         int model, double *w, double *M, int *dir, int max, int *count,
                         mw_param_error *err);
 
-/* Way a alone: roots of the characteristic polynomial Den + M Num (companion
- * matrix eigenvalues, LAPACKE dgebal + dhseqr); the bound is where the pole
- * radius (discrete) or the largest real part (continuous, the delay as a
- * [MW_PADE_ORDER/MW_PADE_ORDER] Pade approximant) reaches the stability limit,
- * bracketed by steps of 1.25x from 1e-4 (m+me) and bisected to 1e-14 relative.
+/* Way a alone: roots of the characteristic polynomial Den + M Num (balanced
+ * companion matrix eigenvalues, LAPACKE dhseqr; discrete in the v form); the
+ * bound is where the pole radius (discrete) or the largest real part
+ * (continuous, the delay as a [MW_PADE_ORDER/MW_PADE_ORDER] Pade approximant)
+ * reaches the stability limit, bracketed by steps of 1.25x from 1e-4 (m+me)
+ * and solved by Illinois regula falsi on (radius - 1) to 1e-14 relative.
  * omega_star is the angle (|Im s|) of the critical root. Unbounded (HUGE_VAL)
  * past 1e8 (m+me). */
 int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
@@ -95,6 +123,34 @@ int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_
  * [rad/s]) of the closed loop for one M [kg]: < 1, resp. < 0, is stable. */
 int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                           int model, double M, double *radius, mw_param_error *err);
+
+/* Many boundaries in one call: element i of each array is one loop (a device
+ * m[i] [kg], b[i] [N*s/m]; an environment me[i] [kg], be[i] [N*s/m], ke[i]
+ * [N/m]; a controller T[i] [s], n[i], w0[i] [rad/s], delay[i] [samples], each
+ * in the range of mw_device_check / mw_env_check / mw_loop_check). */
+typedef struct mw_bounds_grid {
+    size_t count;                              /* number of loops, 0 allowed */
+    const double *m, *b, *me, *be, *ke, *T, *w0;
+    const int *n, *delay;
+} mw_bounds_grid;
+
+#define MW_BOUNDS_DEFAULT   0   /* mw_stability_bounds */
+#define MW_BOUNDS_CROSSINGS 1   /* mw_stability_bounds_crossings */
+#define MW_BOUNDS_POLES     2   /* mw_stability_bounds_poles */
+
+/* out[i] = the bounds of loop i by method (MW_BOUNDS_*), the same numbers the
+ * single call gives. Runs on a pool of POSIX threads created and joined within
+ * the call: threads = 0 uses one per online CPU, k > 0 at most k (0..256);
+ * never more than one per 32 loops; *threads_used (may be NULL) says how many
+ * ran, the caller's thread included. The caller may run it off its own locks
+ * (the Python binding releases the GIL). Every element is validated before any
+ * work: MW_EINVAL with *err naming the field and *index (may be NULL) the
+ * element. A computation failing on some element (MW_ENOCONV, MW_ERANGE) leaves
+ * NaN there, finishes the others and returns the code of the lowest such
+ * element in *index. */
+int mw_stability_bounds_grid(const mw_bounds_grid *grid, int model, int method, int threads,
+                             mw_bounds *out, size_t *index, int *threads_used,
+                             mw_param_error *err);
 
 /* Lbar [1/kg] at the angular frequencies w[i] [rad/s] (i < len) as real and
  * imaginary parts: discrete at z = e^{j w T}, continuous at s = j w. */

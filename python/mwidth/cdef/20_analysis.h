@@ -14,6 +14,13 @@ int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_
                               int model, mw_bounds *out, mw_param_error *err);
 int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                           int model, double M, double *radius, mw_param_error *err);
+typedef struct mw_bounds_grid { size_t count; const double *m, *b, *me, *be, *ke, *T, *w0; const int *n, *delay; } mw_bounds_grid;
+#define MW_BOUNDS_DEFAULT 0
+#define MW_BOUNDS_CROSSINGS 1
+#define MW_BOUNDS_POLES 2
+int mw_stability_bounds_grid(const mw_bounds_grid *grid, int model, int method, int threads,
+                             mw_bounds *out, size_t *index, int *threads_used,
+                             mw_param_error *err);
 int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                      int model, const double *w, double *re, double *im, int len,
                      mw_param_error *err);

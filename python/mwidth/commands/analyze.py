@@ -92,12 +92,11 @@ def design_region(dev, *, T: float, n: int, delay: int, f_acc: float, tol: float
     f0s = np.geomspace(2.0, min(200.0, 0.45 / T), n_f0) if f0_grid is None else np.asarray(f0_grid, float)
     envs = [environment(en) for en in environment_names()]
     lo_s, hi_s, nq = np.empty(len(f0s)), np.empty(len(f0s)), np.empty(len(f0s))
+    col = lambda k: np.array([getattr(e, k) for e in envs])[:, None]   # noqa: E731 (env x f0 grid)
+    r = stability_bounds(m=dev.m, b=dev.b, me=col("me"), be=col("be"), ke=col("ke"), T=T, n=n,
+                         f0=f0s[None, :], delay=delay)
+    lo_s[:], hi_s[:] = np.max(r.M_min, axis=0), np.min(r.M_max, axis=0)
     for i, f0 in enumerate(f0s):
-        lo, hi = -np.inf, np.inf
-        for e in envs:
-            r = stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, T=T, n=n, f0=float(f0), delay=delay)
-            lo, hi = max(lo, r.M_min), min(hi, r.M_max)
-        lo_s[i], hi_s[i] = lo, hi
         nq[i] = noise_free_mass(dev.c, dev.delta, T, f0=float(f0), n=n)
     M_hi = min(20 * dev.m, float(np.max(hi_s))) if np.all(hi_s > 0) else 20 * dev.m
     M_lo = -min(2 * dev.m, float(np.max(-lo_s)))

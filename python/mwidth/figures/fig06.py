@@ -17,9 +17,9 @@ def data(f0=None, orders=(1, 2, 3), rates=RATES, delay: int = 0):
     """(f0 [Hz], {(n, rate [Hz]): M_max/m}) on the 3 x 4 x 100 grid of the bench."""
     f0 = np.geomspace(1.0, 200.0, 100) if f0 is None else np.asarray(f0, dtype=float)
     d = device("medium")
-    return f0, {(n, r): np.array([stability_bounds(m=d.m, b=d.b, T=1.0 / r, n=n, f0=float(f),
-                                                   delay=delay).M_max for f in f0]) / d.m
-                for n in orders for r in rates}
+    nn, rr = np.asarray(orders)[:, None, None], np.asarray(rates, dtype=float)[None, :, None]
+    M = stability_bounds(m=d.m, b=d.b, T=1.0 / rr, n=nn, f0=f0[None, None, :], delay=delay).M_max
+    return f0, {(n, r): M[i, j] / d.m for i, n in enumerate(orders) for j, r in enumerate(rates)}
 
 
 def render(path: str) -> None:

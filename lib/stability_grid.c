@@ -1,0 +1,150 @@
+/* stability_grid.c: the stability boundary (eq. 21) of many loops in one
+ * call, on a fixed pool of POSIX threads that lives only for the call (no
+ * globals, no thread left behind): one thread per online CPU (or fewer, as
+ * asked), the caller's thread being one of them. Work is handed out in
+ * chunks of consecutive elements from a counter under a mutex, so a slow
+ * element (a pole-bracketed fallback) does not stall the others. This is the
+ * only place in libmwidth that uses threads. See stability.h. */
+#include <pthread.h>
+#include <unistd.h>
+#include "mwidth/stability.h"
+#include "internal.h"
+
+#define GRID_CHUNK 32          /* elements per hand-out: the mutex is taken ~1/32 per bound */
+#define GRID_MAX_THREADS 256
+
+typedef struct grid_job {
+    const mw_bounds_grid *g;
+    int model, method;
+    mw_bounds *out;
+    pthread_mutex_t lock;
+    size_t next;               /* next element to hand out (under lock) */
+    size_t bad;                /* lowest failing element (under lock), count if none */
+    int bad_rc;
+} grid_job;
+
+static int one(const grid_job *J, size_t i, mw_bounds *out)
+{
+    const mw_bounds_grid *g = J->g;
+    mw_device d;
+    mw_env e;
+    mw_loop l;
+    d.m = g->m[i]; d.b = g->b[i]; d.c = 0.0; d.delta = 1.0;
+    e.me = g->me[i]; e.be = g->be[i]; e.ke = g->ke[i];
+    l.T = g->T[i]; l.n = g->n[i]; l.w0 = g->w0[i]; l.delay = g->delay[i];
+    switch (J->method) {
+    case MW_BOUNDS_CROSSINGS:
+        return mw_stability_bounds_crossings(&d, &e, &l, J->model, out, NULL);
+    case MW_BOUNDS_POLES:
+        return mw_stability_bounds_poles(&d, &e, &l, J->model, out, NULL);
+    default:
+        return mw_stability_bounds(&d, &e, &l, J->model, out, NULL);
+    }
+}
+
+static void *worker(void *arg)
+{
+    grid_job *J = arg;
+    size_t count = J->g->count;
+    for (;;) {
+        size_t i, lo, hi;
+        pthread_mutex_lock(&J->lock);
+        lo = J->next;
+        hi = lo + GRID_CHUNK < count ? lo + GRID_CHUNK : count;
+        J->next = hi;
+        pthread_mutex_unlock(&J->lock);
+        if (lo >= count)
+            break;
+        for (i = lo; i < hi; i++) {
+            int rc = one(J, i, &J->out[i]);
+            if (rc != MW_OK) {
+                J->out[i].M_min = J->out[i].M_max = NAN;
+                J->out[i].omega_star_neg = J->out[i].omega_star_pos = NAN;
+                pthread_mutex_lock(&J->lock);
+                if (i < J->bad) {
+                    J->bad = i;
+                    J->bad_rc = rc;
+                }
+                pthread_mutex_unlock(&J->lock);
+            }
+        }
+    }
+    return NULL;
+}
+
+MW_API int mw_stability_bounds_grid(const mw_bounds_grid *g, int model, int method, int threads,
+                                    mw_bounds *out, size_t *index, int *threads_used,
+                                    mw_param_error *err)
+{
+    grid_job J;
+    pthread_t tid[GRID_MAX_THREADS];
+    size_t i;
+    long online;
+    int nt, k, started = 0, rc;
+    if (index)
+        *index = 0;
+    if (threads_used)
+        *threads_used = 0;
+    if (!g || !out)
+        return mw__param_fail(err, g ? "out" : "grid", "must not be NULL", 0.0);
+    if (g->count > 0 && (!g->m || !g->b || !g->me || !g->be || !g->ke || !g->T || !g->n
+                         || !g->w0 || !g->delay))
+        return mw__param_fail(err, "grid", "every parameter array must be given (count > 0)", 0.0);
+    if (model != MW_MODEL_DISCRETE && model != MW_MODEL_CONTINUOUS)
+        return mw__param_fail(err, "model", "must be MW_MODEL_DISCRETE (0) or MW_MODEL_CONTINUOUS (1)",
+                              (double)model);
+    if (method != MW_BOUNDS_DEFAULT && method != MW_BOUNDS_CROSSINGS && method != MW_BOUNDS_POLES)
+        return mw__param_fail(err, "method", "must be MW_BOUNDS_DEFAULT (0), MW_BOUNDS_CROSSINGS (1) or MW_BOUNDS_POLES (2)",
+                              (double)method);
+    rc = mw__check_range(err, "threads", "", (double)threads, 0.0, GRID_MAX_THREADS, 0, 0);
+    if (rc != MW_OK)
+        return rc;
+    /* every input checked before any work, so that a bad element fails fast */
+    for (i = 0; i < g->count; i++) {
+        mw_device d;
+        mw_env e;
+        mw_loop l;
+        d.m = g->m[i]; d.b = g->b[i]; d.c = 0.0; d.delta = 1.0;
+        e.me = g->me[i]; e.be = g->be[i]; e.ke = g->ke[i];
+        l.T = g->T[i]; l.n = g->n[i]; l.w0 = g->w0[i]; l.delay = g->delay[i];
+        rc = mw_device_check(&d, err);
+        if (rc == MW_OK)
+            rc = mw_env_check(&e, err);
+        if (rc == MW_OK)
+            rc = mw_loop_check(&l, err);
+        if (rc != MW_OK) {
+            if (index)
+                *index = i;
+            return rc;
+        }
+    }
+    online = sysconf(_SC_NPROCESSORS_ONLN);
+    if (online < 1)
+        online = 1;
+    nt = threads > 0 && threads < online ? threads : (int)(online < GRID_MAX_THREADS ? online : GRID_MAX_THREADS);
+    if ((size_t)nt > (g->count + GRID_CHUNK - 1) / GRID_CHUNK)
+        nt = (int)((g->count + GRID_CHUNK - 1) / GRID_CHUNK);
+    if (nt < 1)
+        nt = 1;
+    J.g = g; J.model = model; J.method = method; J.out = out;
+    J.next = 0; J.bad = g->count; J.bad_rc = MW_OK;
+    if (pthread_mutex_init(&J.lock, NULL) != 0)
+        return MW_ENOMEM;
+    for (k = 1; k < nt; k++) {
+        if (pthread_create(&tid[k], NULL, worker, &J) != 0)
+            break;                         /* fewer threads: the rest still gets done */
+        started++;
+    }
+    worker(&J);
+    for (k = 1; k <= started; k++)
+        pthread_join(tid[k], NULL);
+    pthread_mutex_destroy(&J.lock);
+    if (threads_used)
+        *threads_used = started + 1;
+    if (J.bad < g->count) {
+        if (index)
+            *index = J.bad;
+        return J.bad_rc;
+    }
+    return MW_OK;
+}
