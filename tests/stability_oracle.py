@@ -122,3 +122,32 @@ class Loop:
                 else:
                     hi = mid
             return (lo + hi) / 2
+
+
+DATA = "data/stability_stress_oracle.json"
+
+
+def main() -> None:
+    """Write the oracle bounds of stress_cases() to tests/DATA (slow: minutes).
+    The library's bounds only seed the +-1e-6 brackets, which are asserted."""
+    import json
+    import os
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
+    import mwidth
+    rows = []
+    for c in stress_cases():
+        r = mwidth.stability_bounds(**c)
+        L = Loop(**c)
+        rows.append({"case": c, "M_min": mp.nstr(L.bound(r.M_min, tol=1e-16), 25),
+                     "M_max": mp.nstr(L.bound(r.M_max, tol=1e-16), 25)})
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), DATA)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump({"what": "60-digit pole-radius bisection of the stress set (tests/stability_oracle.py)",
+                   "dps": DPS, "rows": rows}, f, indent=1)
+        f.write("\n")
+
+
+if __name__ == "__main__":
+    main()

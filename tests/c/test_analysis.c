@@ -249,8 +249,74 @@ static void test_impedance(void)
     CHECK_EQ_INT(mw_closed_loop_impedance(&d, &e, &l, MW_MODEL_CONTINUOUS, 0.5, &w, &re, &im, 1, NULL), MW_EINVAL);
 }
 
+/* Fast sampling, 4 filters, a light device: the poles at M = 0 are the plant's
+ * p = e^{-b T/m}, 1 - p = 2.4e-7, and the 4-fold a = e^{-w0 T}, so the
+ * open-loop radius is p exactly and 1 - radius must come out as -expm1(-bT/m)
+ * (the z-domain companion matrix gave 1.000033: "nothing is stable"). */
+static void test_near_z1(void)
+{
+    mw_device d = dev_of(5.0, 0.01);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(1.2e-4, 4, 2 * 3.14159265358979 * 5.0, 2);
+    mw_bounds b, p;
+    double r, want = -expm1(-0.01 / 5.0 * 1.2e-4);
+    CHECK_EQ_INT(mw_closed_loop_radius(&d, &e, &l, MW_MODEL_DISCRETE, 0.0, &r, NULL), MW_OK);
+    CHECK_CLOSE(1.0 - r, want, 1e-6 * want);
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, MW_MODEL_DISCRETE, &b, NULL), MW_OK);
+    CHECK_EQ_INT(mw_stability_bounds_poles(&d, &e, &l, MW_MODEL_DISCRETE, &p, NULL), MW_OK);
+    CHECK(b.M_min < 0.0 && b.M_max > 0.0);
+    CHECK_CLOSE(b.M_max, p.M_max, 1e-10 * p.M_max);
+    CHECK_CLOSE(b.M_min, p.M_min, 1e-10 * fabs(p.M_min));
+}
+
+/* The grid gives the single call's numbers for every element, on any number
+ * of threads, and names the bad element. */
+static void test_grid(void)
+{
+    enum { N = 100 };
+    double m[N], b[N], me[N], be[N], ke[N], T[N], w0[N];
+    int n[N], k[N], i, th, used;
+    size_t idx;
+    mw_bounds out[N], one;
+    mw_bounds_grid g;
+    mw_param_error pe;
+    for (i = 0; i < N; i++) {
+        m[i] = 0.05 + 0.01 * i; b[i] = 0.1 + 0.02 * (i % 7); me[i] = (i % 3) * 0.1;
+        be[i] = (i % 3) * 2.0; ke[i] = (i % 3) * 300.0; T[i] = i % 2 ? 1e-3 : 2.5e-4;
+        w0[i] = 2 * 3.14159265358979 * (10.0 + i); n[i] = i % 5; k[i] = i % 3;
+    }
+    g.count = N; g.m = m; g.b = b; g.me = me; g.be = be; g.ke = ke; g.T = T; g.w0 = w0;
+    g.n = n; g.delay = k;
+    for (th = 0; th <= 3; th++) {
+        CHECK_EQ_INT(mw_stability_bounds_grid(&g, MW_MODEL_DISCRETE, MW_BOUNDS_DEFAULT, th, out,
+                                              &idx, &used, NULL), MW_OK);
+        CHECK(used >= 1 && used <= 4 && (th == 0 || used <= th));
+        for (i = 0; i < N; i++) {
+            mw_device d = dev_of(m[i], b[i]);
+            mw_env e = env_of(me[i], be[i], ke[i]);
+            mw_loop l = loop_of(T[i], n[i], w0[i], k[i]);
+            CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, MW_MODEL_DISCRETE, &one, NULL), MW_OK);
+            CHECK(out[i].M_min == one.M_min && out[i].M_max == one.M_max);
+        }
+    }
+    b[57] = -1.0;
+    memset(&pe, 0, sizeof pe);
+    CHECK_EQ_INT(mw_stability_bounds_grid(&g, MW_MODEL_DISCRETE, MW_BOUNDS_POLES, 0, out, &idx, &used,
+                                          &pe), MW_EINVAL);
+    CHECK(idx == 57 && strcmp(pe.field, "b") == 0);
+    b[57] = 0.1;
+    CHECK_EQ_INT(mw_stability_bounds_grid(&g, MW_MODEL_DISCRETE, 7, 0, out, NULL, NULL, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "method") == 0);
+    CHECK_EQ_INT(mw_stability_bounds_grid(&g, MW_MODEL_DISCRETE, 0, -1, out, NULL, NULL, &pe), MW_EINVAL);
+    CHECK(strcmp(pe.field, "threads") == 0);
+    g.count = 0;
+    CHECK_EQ_INT(mw_stability_bounds_grid(&g, MW_MODEL_DISCRETE, 0, 0, out, NULL, &used, NULL), MW_OK);
+}
+
 int main(void)
 {
+    test_near_z1();
+    test_grid();
     test_passivity();
     test_describing_function_and_limit_cycle();
     test_every_intersection();
