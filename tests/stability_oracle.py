@@ -132,8 +132,6 @@ def main() -> None:
     The library's bounds only seed the +-1e-6 brackets, which are asserted."""
     import json
     import os
-    import sys
-    sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "python"))
     import mwidth
     rows = []
     for c in stress_cases():

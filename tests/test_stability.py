@@ -316,3 +316,37 @@ def test_loop_tf_continuous_matches_eq15() -> None:
     assert np.allclose(full, eq15 * np.exp(-s * delay_s), rtol=1e-10)
     with pytest.raises(ValueError, match="pade must be in"):
         mwidth.loop_tf(m=m, b=b, T=T, n=n, w0=w0, model="continuous", pade=11)
+
+
+def test_arrays_broadcast_like_a_ufunc() -> None:
+    """Arrays of any parameters broadcast; each element is the single call's."""
+    f0 = np.geomspace(2.0, 200.0, 7)
+    T = np.array([1e-3, 2.5e-4])[:, None]
+    n = np.array([1, 2, 3])[:, None, None]
+    r = stability_bounds(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=T, n=n, f0=f0, delay=1)
+    assert r.M_max.shape == r.M_min.shape == r.omega_star_pos.shape == (3, 2, 7)
+    for i, j, k in [(0, 0, 0), (2, 1, 6), (1, 0, 3)]:
+        s = stability_bounds(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=float(T[j, 0]), n=int(n[i, 0, 0]),
+                             f0=float(f0[k]), delay=1)
+        assert (r.M_min[i, j, k], r.M_max[i, j, k]) == (s.M_min, s.M_max)
+    for method in ("crossings", "poles"):
+        p = stability_bounds(m=[0.1, 0.3], b=0.1, T=1e-3, n=2, w0=150.0, method=method, threads=1)
+        assert p.M_max[1] == stability_bounds(m=0.3, b=0.1, T=1e-3, n=2, w0=150.0, method=method).M_max
+    # the continuous model too, and n = 0 needs no cut-off
+    c = stability_bounds(m=np.array([0.2]), b=0.15, T=1e-3, n=0, model="continuous")
+    assert c.M_max[0] == stability_bounds(m=0.2, b=0.15, T=1e-3, n=0, model="continuous").M_max
+
+
+@pytest.mark.parametrize("kw,exc,msg", [
+    (dict(m=[0.1, -1.0]), ValueError, "element 1 .*m must be"),
+    (dict(f0=[10.0, 600.0]), ValueError, "f0 must be in .* at index 1"),
+    (dict(n=[1.5, 2]), TypeError, "n must be an integer"),
+    (dict(delay=[0, 17]), ValueError, "element 1 .*delay"),
+    (dict(m=[0.1, 0.2], b=[0.1, 0.2, 0.3]), ValueError, "do not broadcast"),
+    (dict(m=[0.1], threads=-1), ValueError, "threads must be in"),
+])
+def test_arrays_name_the_bad_parameter(kw: dict, exc: type, msg: str) -> None:
+    p = dict(m=0.1, b=0.1, T=1e-3, n=2, f0=20.0)
+    p.update(kw)
+    with pytest.raises(exc, match=msg):
+        stability_bounds(**p)
