@@ -279,6 +279,12 @@ double complex mw__vform_eval(const mw__vform *V, double complex v)
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                    int model, mw__loopfn *L, mw_param_error *err)
 {
+    return mw__loop_build_ex(dev, env, loop, model, 1, L, err);
+}
+
+int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *loop,
+                      int model, int zform, mw__loopfn *L, mw_param_error *err)
+{
     double Mt, Bt, K, T;
     int rc = check_all(dev, env, loop->T, err), n, j, r;
     if (rc == MW_OK)
@@ -298,7 +304,10 @@ int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
     r = K > 0.0 ? 2 : (Bt > 0.0 ? 1 : 0);   /* zeros of D at z = 1 (s = 0) left after cancellation */
     L->num.deg = 0; L->num.c[0] = 1.0;
     L->den.deg = 0; L->den.c[0] = 1.0;
-    if (model == MW_MODEL_DISCRETE) {
+    if (model == MW_MODEL_DISCRETE && !zform) {
+        if (build_vform(L, loop->w0, n, loop->delay, r) != MW_OK)
+            return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", K);
+    } else if (model == MW_MODEL_DISCRETE) {
         double Phi[4], Gam[2], a = n > 0 ? exp(-loop->w0 * T) : 0.0;
         double b1 = n > 0 ? -expm1(-loop->w0 * T) : 1.0;
         int zpow;

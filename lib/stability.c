@@ -278,7 +278,7 @@ MW_API int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env
                                          mw_param_error *err)
 {
     mw__loopfn L;
-    int rc = mw__loop_build(dev, env, loop, model, &L, err);
+    int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err);
     if (rc != MW_OK)
         return rc;
     if (L.marginal) {
@@ -298,7 +298,7 @@ MW_API int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw
     mw__loopfn L;
     mw_bounds b;
     xsink k = { 0, 0, 0, 0, 0, 0, 0 };
-    int rc = mw__loop_build(dev, env, loop, model, &L, err);
+    int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err);
     if (rc == MW_OK)
         rc = mw__check_range(err, "max", "", (double)max, 0.0, 1e9, 0, 0);
     if (rc == MW_OK && max > 0 && (!w || !M || !dir))
@@ -449,7 +449,7 @@ MW_API int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env,
                                      mw_param_error *err)
 {
     mw__loopfn L, P;
-    int rc = mw__loop_build(dev, env, loop, model, &L, err), st;
+    int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err), st;
     if (rc != MW_OK)
         return rc;
     if (L.marginal) {
@@ -473,7 +473,7 @@ MW_API int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const 
                                  int model, double M, double *radius, mw_param_error *err)
 {
     mw__loopfn L, P;
-    int rc = mw__loop_build(dev, env, loop, model, &L, err);
+    int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err);
     if (rc == MW_OK)
         rc = mw__check_range(err, "M", "kg", M, -HUGE_VAL, HUGE_VAL, 1, 1);
     if (rc != MW_OK)
@@ -600,7 +600,7 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
                                int model, mw_bounds *out, mw_param_error *err)
 {
     mw__loopfn L, P;
-    int rc = mw__loop_build(dev, env, loop, model, &L, err), st1 = 1, st2 = 1, st3 = 0;
+    int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err), st1 = 1, st2 = 1, st3 = 0;
     if (rc != MW_OK)
         return rc;
     if (L.marginal) {

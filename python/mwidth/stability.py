@@ -42,24 +42,35 @@ def model_code(model: str) -> int:
     return MODELS[model]
 
 
+_TWO_PI = 2.0 * math.pi
+
+
+def _f(name: str, v: Any) -> float:
+    return v if type(v) is float else as_float(name, v)
+
+
 def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
               T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
               delay: int = 0, checked: bool = True) -> tuple[Any, Any, Any]:
     """(mw_device *, mw_env *, mw_loop *) for C; ranges are checked by C (here
     too unless checked=False, when the call that takes them checks them)."""
-    n = as_int("n", n)
-    delay = as_int("delay", delay)
-    T = as_float("T", T)
+    n = n if type(n) is int else as_int("n", n)
+    delay = delay if type(delay) is int else as_int("delay", delay)
+    T = _f("T", T)
     w = 0.0
     if not (n == 0 and f0 is None and w0 is None):
-        f, ww = cutoff(f0, w0)
-        out = ffi.new("double *")
-        perr = new_param_error()
-        check(lib.mw_cutoff_w0(f, ww, T, out, perr), "cut-off", perr)
-        w = float(out[0])
-    dev = ffi.new("mw_device *", {"m": as_float("m", m), "b": as_float("b", b), "c": 0.0, "delta": 1.0})
-    env = ffi.new("mw_env *", {"me": as_float("me", me), "be": as_float("be", be), "ke": as_float("ke", ke)})
-    loop = ffi.new("mw_loop *", {"T": T, "n": n, "w0": w, "delay": delay})
+        if (w0 is None and type(f0) is float and T > 0.0
+                and 1e-4 / (_TWO_PI * T) <= f0 < 0.5 / T):
+            w = _TWO_PI * f0          # mw_cutoff_w0's own formula and range, without the call
+        else:
+            f, ww = cutoff(f0, w0)
+            out = ffi.new("double *")
+            perr = new_param_error()
+            check(lib.mw_cutoff_w0(f, ww, T, out, perr), "cut-off", perr)
+            w = float(out[0])
+    dev = ffi.new("mw_device *", [_f("m", m), _f("b", b), 0.0, 1.0])
+    env = ffi.new("mw_env *", [_f("me", me), _f("be", be), _f("ke", ke)])
+    loop = ffi.new("mw_loop *", [T, n, w, delay])
     if not checked:
         return dev, env, loop
     perr = new_param_error()
@@ -73,6 +84,7 @@ METHODS = {"default": 0, "crossings": 1, "poles": 2}
 _SCALAR_FN = {"default": "mw_stability_bounds", "crossings": "mw_stability_bounds_crossings",
               "poles": "mw_stability_bounds_poles"}
 _GRID_FLOAT = ("m", "b", "me", "be", "ke", "T")
+_PLAIN = (float, int, type(None))
 
 
 def stability_bounds(*, m: Any, b: Any, me: Any = 0.0, be: Any = 0.0, ke: Any = 0.0,
@@ -90,7 +102,8 @@ def stability_bounds(*, m: Any, b: Any, me: Any = 0.0, be: Any = 0.0, ke: Any = 
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     code = model_code(model)
-    if any(np.ndim(v) > 0 for v in (m, b, me, be, ke, T, n, f0, w0, delay)):
+    args = (m, b, me, be, ke, T, n, f0, w0, delay)
+    if not all(type(v) in _PLAIN for v in args) and any(np.ndim(v) > 0 for v in args):
         return _bounds_grid(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
                             model=model, method=method, threads=threads)
     dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,

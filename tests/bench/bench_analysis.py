@@ -12,7 +12,19 @@
    curves on 240 cut-offs (stability over the four preset environments,
    eq. 37, the eq. 40 accuracy edges by bisection) drawn with fill_between,
    against the former 40 x 161 (f0, M) mask grid drawn with contourf (built
-   here from the same library calls). Goal: <= 2 s for the PNG."""
+   here from the same library calls). Goal: <= 2 s for the PNG.
+4. One boundary pair from Python, median over 200 random cases (the
+   2000-case generator of tests/stability_oracle.py: m 0.01-5 kg, b 0.01-5
+   N s/m, n 0-4, f0 5-100 Hz, T 1e-4-1e-2 s, delay 0-2, preset environments),
+   against one numpy.roots call on a random degree-8 polynomial, interleaved
+   (7 rounds of 200 cases x 10 calls each way), median of the rounds, spread
+   in the note. Goal: < 1x.
+5. The tail: p99 of the per-case cost over the 2000-case set (fallbacks
+   included) against its median. Goal: <= 4x.
+6. A grid of 1e5 boundaries in one array call on all cores against numpy.roots
+   on degree-8 polynomials one by one from Python (5e4 calls), both as the
+   time of 1e6, interleaved in 5 rounds; and the same grid on 1 core against
+   2 cores (scaling)."""
 from __future__ import annotations
 
 import math
@@ -81,6 +93,100 @@ def _curves_png(path: str) -> None:
     plot_design(design_region(d, T=1e-3, n=2, delay=0, f_acc=5.0, tol=0.1), path, d, 25.0, "bench")
 
 
+def _spread(xs: list[float]) -> str:
+    return f"median of {len(xs)} rounds, spread {min(xs):.3g}..{max(xs):.3g}"
+
+
+def _random_cases(count: int, seed: int) -> list[dict[str, Any]]:
+    import os
+    import sys
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+    from stability_oracle import random_cases
+    return random_cases(count, seed)
+
+
+def _boundary_rows() -> list[dict[str, Any]]:
+    import os
+    from mwidth.stability import stability_bounds
+    rng = np.random.default_rng(8)
+    cases = _random_cases(2000, 2000)
+    sub = cases[:200]
+    polys = [rng.standard_normal(9) for _ in range(200)]
+    inner = 10
+
+    def per_call(fn, items) -> float:
+        ts = []
+        for it in items:
+            t = time.perf_counter()
+            for _ in range(inner):
+                fn(it)
+            ts.append((time.perf_counter() - t) / inner)
+        return statistics.median(ts)
+
+    ours_r, base_r = [], []
+    for _ in range(7):                                 # interleaved rounds
+        ours_r.append(per_call(lambda c: stability_bounds(**c), sub))
+        base_r.append(per_call(np.roots, polys))
+    ratio = [a / b for a, b in zip(ours_r, base_r)]
+    # the tail over the 2000-case set: per case the median of 3 calls
+    each = []
+    for c in cases:
+        t3 = []
+        for _ in range(3):
+            t = time.perf_counter()
+            stability_bounds(**c)
+            t3.append(time.perf_counter() - t)
+        each.append(statistics.median(t3))
+    each.sort()
+    med, p99 = statistics.median(each), each[int(0.99 * len(each))]
+    # the grid: 1e5 boundaries, parameters broadcast over a 2000-case x 50-f0 array
+    arr = {k: np.array([c[k] for c in cases])[:, None] for k in cases[0] if k != "f0"}
+    f0 = np.array([c["f0"] for c in cases])[:, None] * np.linspace(0.5, 1.0, 50)[None, :]
+    count = f0.size
+    nroots = 50000
+
+    def grid(threads: int) -> float:
+        t = time.perf_counter()
+        stability_bounds(f0=f0, threads=threads, **arr)
+        return time.perf_counter() - t
+
+    def roots_loop() -> float:
+        t = time.perf_counter()
+        for i in range(nroots):
+            np.roots(polys[i % 200])
+        return time.perf_counter() - t
+
+    g2, g1, rl = [], [], []
+    for _ in range(5):
+        g2.append(grid(0) / count * 1e6)
+        g1.append(grid(1) / count * 1e6)
+        rl.append(roots_loop() / nroots * 1e6)
+    cores = os.cpu_count() or 1
+    load = os.getloadavg()[0]
+    return [
+        {"what": "one boundary pair from Python, median over 200 random cases (2000-case generator), "
+                 "per call", "ours": statistics.median(ours_r) * 1e6,
+         "baseline": statistics.median(base_r) * 1e6,
+         "baseline_name": "one numpy.roots call on a degree-8 polynomial, same process, interleaved",
+         "unit": "us", "goal": "< 1x baseline",
+         "note": f"ratio per round {min(ratio):.2f}..{max(ratio):.2f}; {_spread([x * 1e6 for x in ours_r])} us"},
+        {"what": "boundary pair tail: p99 over the 2000-case set (fallbacks included) vs its median",
+         "ours": p99 * 1e6, "baseline": med * 1e6, "baseline_name": "median of the same set",
+         "unit": "us", "goal": "<= 4x baseline", "note": f"max {each[-1] * 1e6:.0f} us"},
+        {"what": f"1e6 boundaries as a grid, one array call on all {cores} cores "
+                 f"(measured on {count:.0e}, scaled to 1e6; load {load:.1f})",
+         "ours": statistics.median(g2), "baseline": statistics.median(rl),
+         "baseline_name": f"1e6 numpy.roots calls on degree-8 polynomials one by one "
+                          f"(measured on {nroots:.0e}, scaled)",
+         "unit": "s", "goal": "<= 0.4x baseline",
+         "note": f"{_spread(g2)} s"},
+        {"what": f"the same grid on all {cores} cores vs 1 core (scaling)",
+         "ours": statistics.median(g2), "baseline": statistics.median(g1),
+         "baseline_name": "1 core (threads=1)", "unit": "s per 1e6", "goal": "",
+         "note": f"speed-up {statistics.median(g1) / statistics.median(g2):.2f}x; 1 core {_spread(g1)} s"},
+    ]
+
+
 def run() -> list[dict[str, Any]]:
     import warnings
     from mwidth.stability import stability_bounds
@@ -95,10 +201,8 @@ def run() -> list[dict[str, Any]]:
     rates = (500.0, 1000.0, 2000.0, 4000.0)
 
     def grid() -> None:
-        for n in (1, 2, 3):
-            for rate in rates:
-                for f in f0:
-                    stability_bounds(m=0.2, b=0.15, T=1.0 / rate, n=n, f0=float(f))
+        from mwidth.figures import fig06
+        fig06.data(f0=f0, orders=(1, 2, 3), rates=rates)
 
     ours_grid = _median_time(grid, repeat=3)
 
@@ -120,7 +224,7 @@ def run() -> list[dict[str, Any]]:
         {"what": "one stability boundary pair (M_min, M_max), discrete eq. 22, coupled, n = 2, delay 1",
          "ours": ours * 1e6, "baseline": base * 1e6, "baseline_name": "python-control c2d + minreal + stability_margins",
          "unit": "us", "goal": "<= 200 us and >= 100x faster than baseline"},
-        {"what": "Fig. 6 grid: 3 orders x 4 rates x 100 cut-offs (1200 boundaries)",
+        {"what": "Fig. 6 grid: 3 orders x 4 rates x 100 cut-offs (1200 boundaries, one array call)",
          "ours": ours_grid, "baseline": base_grid,
          "baseline_name": "python-control stability_margins (12-case slice x 100)",
          "unit": "s", "goal": "<= 1 s"},
@@ -128,7 +232,7 @@ def run() -> list[dict[str, Any]]:
          "ours": ours_png, "baseline": base_png,
          "baseline_name": "the former 40 x 161 mask grid with contourf",
          "unit": "s", "goal": "<= 2 s"},
-    ]
+    ] + _boundary_rows()
 
 
 if __name__ == "__main__":
