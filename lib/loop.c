@@ -272,8 +272,15 @@ double complex mw__vform_eval(const mw__vform *V, double complex v)
             }
         }
     }
-    q = dr * dr + di * di;
-    return ((nr * dr + ni * di) / q) + I * ((ni * dr - nr * di) / q);
+    if (fabs(dr) >= fabs(di)) {           /* Smith's division: no overflow of |den|^2 */
+        double r = di / dr, e = dr + di * r;
+        return ((nr + ni * r) / e) + I * ((ni - nr * r) / e);
+    }
+    q = dr / di;
+    {
+        double e = di + dr * q;
+        return ((nr * q + ni) / e) + I * ((ni * q - nr) / e);
+    }
 }
 
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
