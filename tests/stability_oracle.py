@@ -8,6 +8,7 @@ reaches 1, bisected.
 Also the random case sets of the stability tests and benchmarks."""
 from __future__ import annotations
 
+import inspect
 import math
 from typing import Any
 
@@ -15,6 +16,7 @@ import mpmath as mp
 import numpy as np
 
 DPS = 60
+_ASC = "asc" in inspect.signature(mp.polyroots).parameters   # mpmath >= 1.4 wants ascending
 ENVS = {"none": (0.0, 0.0, 0.0), "soft": (0.1, 1.0, 10.0), "medium": (0.2, 5.0, 500.0),
         "rigid": (0.05, 1.0, 1000.0)}           # Table III (me, be, ke)
 
@@ -106,7 +108,17 @@ class Loop:
             c = c[lo:]
             if len(c) <= 1:
                 return mp.mpf(0)
-            roots = mp.polyroots(list(reversed(c)), maxsteps=400, extraprec=2 * DPS)
+            try:
+                roots = (mp.polyroots(c, maxsteps=400, extraprec=2 * DPS, asc=True) if _ASC
+                         else mp.polyroots(list(reversed(c)), maxsteps=400, extraprec=2 * DPS))
+            except mp.NoConvergence:                  # clustered roots: companion QR instead
+                d = len(c) - 1
+                C = mp.matrix(d, d)
+                for j in range(d):
+                    C[0, j] = -c[d - 1 - j] / c[d]
+                for j in range(1, d):
+                    C[j, j - 1] = 1
+                roots = mp.eig(C, left=False, right=False)
             return max(abs(z) for z in roots)
 
     def bound(self, guess: float, rel: float = 1e-6, tol: float = 1e-13) -> mp.mpf:

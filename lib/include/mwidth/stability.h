@@ -24,8 +24,10 @@
  * positive real root of one real polynomial in tan^2(wT/2), each refined on
  * the factored Lbar. Measured on 200 random cases with T 1e-4..3e-4, n 3..4,
  * delay 0..2 and every preset environment, against a 60-digit pole-radius
- * bisection (tests/test_stability_stress.py): every bound within 1e-12
- * relative, never (0, 0), the two ways within 1e-12 of each other.
+ * bisection (tests/test_stability_stress.py): the default and way b within
+ * 1.4e-14 relative, way a within 1.3e-13, never (0, 0) (the z-domain
+ * companion matrix gave (0, 0) on 9 of them); the two ways agree within
+ * 1.3e-13 there and 6e-13 on 2000 random cases with T 1e-4..1e-2, n 0..4.
  *
  * Units: m, me [kg], b, be [N*s/m], ke [N/m], T [s], w0 [rad/s], M [kg],
  * omega_star [rad/s]. Every function validates its input and returns MW_OK or a
