@@ -145,10 +145,18 @@ def _boundary_rows() -> list[dict[str, Any]]:
     count = f0.size
     nroots = 50000
 
+    util: list[float] = []
+
     def grid(threads: int) -> float:
+        import resource
+        r0 = resource.getrusage(resource.RUSAGE_SELF)
         t = time.perf_counter()
         stability_bounds(f0=f0, threads=threads, **arr)
-        return time.perf_counter() - t
+        wall = time.perf_counter() - t
+        r1 = resource.getrusage(resource.RUSAGE_SELF)
+        if threads == 0:
+            util.append((r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime) / wall)
+        return wall
 
     def roots_loop() -> float:
         t = time.perf_counter()
@@ -183,7 +191,9 @@ def _boundary_rows() -> list[dict[str, Any]]:
         {"what": f"the same grid on all {cores} cores vs 1 core (scaling)",
          "ours": statistics.median(g2), "baseline": statistics.median(g1),
          "baseline_name": "1 core (threads=1)", "unit": "s per 1e6", "goal": "",
-         "note": f"speed-up {statistics.median(g1) / statistics.median(g2):.2f}x; 1 core {_spread(g1)} s"},
+         "note": f"speed-up {statistics.median(g1) / statistics.median(g2):.2f}x, CPU time / wall time "
+                 f"{statistics.median(util):.2f} on all cores (what the other processes left); "
+                 f"1 core {_spread(g1)} s"},
     ]
 
 
