@@ -578,14 +578,14 @@ static int bounds_discrete(const mw__loopfn *L, mw_bounds *out)
     k.b = &b; k.w = w; k.M = Mi; k.dir = dir; k.max = MW_POLY_MAX_DEGREE; k.rec = 1;
     vcrossings(L, &k);
     nc = k.count < k.max ? k.count : k.max;
-    /* the endpoint gains z = 1, z = -1 (not listed) are in b */
-    if (MW_FINITE(b.M_max) && b.omega_star_pos * L->T >= MW_PI * (1.0 - 1e-15)) {
-        Mi[nc] = b.M_max; w[nc++] = b.omega_star_pos;
-    } else if (MW_FINITE(b.M_max) && b.omega_star_pos == 0.0) {
-        Mi[nc] = b.M_max; w[nc++] = 0.0;
+    /* the endpoint gains, z = 1 (only without a zero there) and z = -1 */
+    if (L->v.num.c[0] != 0.0) {
+        Mi[nc] = -1.0 / (L->v.num.c[0] / L->v.den.c[0]); w[nc] = 0.0;
+        nc += MW_FINITE(Mi[nc]) && Mi[nc] != 0.0;
     }
-    if (MW_FINITE(b.M_min) && (b.omega_star_neg == 0.0 || b.omega_star_neg * L->T >= MW_PI * (1.0 - 1e-15))) {
-        Mi[nc] = b.M_min; w[nc++] = b.omega_star_neg;
+    if (L->v.num.deg == L->v.den.deg && L->v.num.c[L->v.num.deg] != 0.0) {
+        Mi[nc] = -1.0 / (L->v.num.c[L->v.num.deg] / L->v.den.c[L->v.den.deg]); w[nc] = MW_PI / L->T;
+        nc += MW_FINITE(Mi[nc]) && Mi[nc] != 0.0;
     }
     for (side = 0; side < 2 && rc == MW_OK; side++) {
         double sign = side ? -1.0 : 1.0, *Mb = side ? &out->M_min : &out->M_max;

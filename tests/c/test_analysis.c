@@ -269,6 +269,25 @@ static void test_near_z1(void)
     CHECK_CLOSE(b.M_min, p.M_min, 1e-10 * fabs(p.M_min));
 }
 
+/* A fast plant pole (z ~ e^{-1300}) with 4 samples of delay at T = 0.78 s:
+ * the z = -1 gain lies between two pair crossings (305.108 and 305.65 kg), so
+ * a pole count past the first that skips it sees 3 unstable poles, not 2;
+ * with the endpoint gains among the candidates the bound is the crossing's,
+ * and equals the pole method's. */
+static void test_endpoint_gain_between_crossings(void)
+{
+    mw_device d = dev_of(0.011638319386817971, 19.553457477138);
+    mw_env e = env_of(0.0, 0.0, 0.0);
+    mw_loop l = loop_of(0.7774111995399048, 1, 0.06417522950236117, 4);
+    mw_bounds b, c, p;
+    CHECK_EQ_INT(mw_stability_bounds(&d, &e, &l, MW_MODEL_DISCRETE, &b, NULL), MW_OK);
+    CHECK_EQ_INT(mw_stability_bounds_crossings(&d, &e, &l, MW_MODEL_DISCRETE, &c, NULL), MW_OK);
+    CHECK_EQ_INT(mw_stability_bounds_poles(&d, &e, &l, MW_MODEL_DISCRETE, &p, NULL), MW_OK);
+    CHECK_CLOSE(b.M_max, p.M_max, 1e-12 * p.M_max);
+    CHECK_CLOSE(b.M_max, c.M_max, 1e-12 * c.M_max);
+    CHECK_CLOSE(b.M_min, p.M_min, 1e-12 * fabs(p.M_min));
+}
+
 /* The grid gives the single call's numbers for every element, on any number
  * of threads, and names the bad element. */
 static void test_grid(void)
@@ -316,6 +335,7 @@ static void test_grid(void)
 int main(void)
 {
     test_near_z1();
+    test_endpoint_gain_between_crossings();
     test_grid();
     test_passivity();
     test_describing_function_and_limit_cycle();
