@@ -5,7 +5,10 @@
  *      stability boundary exactly when M = M_i);
  *   a) poles: the roots of Den + M Num (eqs. 14, 22) by LAPACKE, the bound is
  *      where the pole radius (|z| = 1) or largest real part (Re s = 0) is
- *      reached, by bracketing and bisection in M.
+ *      reached, by bracketing and regula falsi in M.
+ * The discrete model works in v = (z - 1)/(z + 1) (loop.h, mw__vform): the
+ * poles near z = 1 keep their precision there, |z| = 1 is Re v = 0, and
+ * way b is one eigenvalue problem instead of a frequency scan.
  * Units: M [kg], w [rad/s], T [s]. See stability.h. */
 #include <float.h>
 #include "loop.h"
