@@ -142,7 +142,8 @@ typedef struct mw_bounds_grid {
 
 /* out[i] = the bounds of loop i by method (MW_BOUNDS_*), the same numbers the
  * single call gives. Runs on a pool of POSIX threads created and joined within
- * the call: threads = 0 uses one per online CPU, k > 0 at most k (0..256);
+ * the call: threads = 0 uses one per online CPU, k > 0 at most k (0..256)
+ * and never more than the online CPUs (no oversubscription);
  * never more than one per 32 loops; *threads_used (may be NULL) says how many
  * ran, the caller's thread included. The caller may run it off its own locks
  * (the Python binding releases the GIL). Every element is validated before any
