@@ -25,11 +25,11 @@ ifeq ($(MW_WERROR),1)
 MW_CFLAGS += -Werror
 endif
 LAPACKE_LIBS := $(shell pkg-config --libs lapacke 2>/dev/null || echo -llapacke)
-LIB_LIBS  := $(LAPACKE_LIBS) -lm
+LIB_LIBS  := $(LAPACKE_LIBS) -lm -lpthread
 # mwidth.pc names LAPACKE as a pkg-config dependency, so that --static pulls
 # in LAPACK and BLAS too; without lapacke.pc it falls back to the bare -l
 PC_REQUIRES := $(if $(shell pkg-config --exists lapacke 2>/dev/null && echo y),lapacke)
-PC_LIBS_PRIVATE := $(strip $(if $(PC_REQUIRES),,-llapacke) -lm)
+PC_LIBS_PRIVATE := $(strip $(if $(PC_REQUIRES),,-llapacke) -lm -lpthread)
 PYTHON   ?= python3
 VENV     ?= .venv
 VPY      := $(VENV)/bin/python

@@ -251,17 +251,19 @@ def test_fig5_statements(n: int) -> None:
             assert -sp.M_min < 3 * -p.M_min
 
 
-def test_crowded_crossings_fall_back_to_the_poles() -> None:
+def test_crowded_crossings_are_found() -> None:
     """A lightly damped device (b = 1 mN*s/m) on a stiff coupling (me = 50 g,
     ke = 142.64 kN/m, resonance ~995 rad/s, damping ratio 4e-6) with 3 samples of
-    delay: the two phase crossovers at the resonance lie closer than the scan's
-    0.7 % step, the scan alone misses them, and mw_stability_bounds falls back."""
+    delay: the two phase crossovers at the resonance lie 0.2 % apart (a former
+    2048-point scan missed them); the crossover polynomial finds both, and
+    the crossings alone agree with the pole bisection."""
     from test_sim_sweep import numpy_bound
     p = dict(m=0.094, b=1e-3, me=0.05, be=0.0, ke=1.4264e5, T=1e-3, n=2, f0=30.0, delay=3)
     cr = stability_bounds(method="crossings", **p)
     po = stability_bounds(method="poles", **p)
     df = stability_bounds(**p)
-    assert cr.M_max > 100 * po.M_max and cr.M_min < 100 * po.M_min       # the missed pair
+    assert cr.M_max == pytest.approx(po.M_max, rel=1e-8)                  # the close pair
+    assert cr.M_min == pytest.approx(po.M_min, rel=1e-8)
     assert df.M_max == pytest.approx(po.M_max, rel=1e-6)
     assert df.M_min == pytest.approx(po.M_min, rel=1e-6)
     # independently: the numpy pole radius of eq. 22 reaches 1 there
@@ -314,3 +316,37 @@ def test_loop_tf_continuous_matches_eq15() -> None:
     assert np.allclose(full, eq15 * np.exp(-s * delay_s), rtol=1e-10)
     with pytest.raises(ValueError, match="pade must be in"):
         mwidth.loop_tf(m=m, b=b, T=T, n=n, w0=w0, model="continuous", pade=11)
+
+
+def test_arrays_broadcast_like_a_ufunc() -> None:
+    """Arrays of any parameters broadcast; each element is the single call's."""
+    f0 = np.geomspace(2.0, 200.0, 7)
+    T = np.array([1e-3, 2.5e-4])[:, None]
+    n = np.array([1, 2, 3])[:, None, None]
+    r = stability_bounds(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=T, n=n, f0=f0, delay=1)
+    assert r.M_max.shape == r.M_min.shape == r.omega_star_pos.shape == (3, 2, 7)
+    for i, j, k in [(0, 0, 0), (2, 1, 6), (1, 0, 3)]:
+        s = stability_bounds(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=float(T[j, 0]), n=int(n[i, 0, 0]),
+                             f0=float(f0[k]), delay=1)
+        assert (r.M_min[i, j, k], r.M_max[i, j, k]) == (s.M_min, s.M_max)
+    for method in ("crossings", "poles"):
+        p = stability_bounds(m=[0.1, 0.3], b=0.1, T=1e-3, n=2, w0=150.0, method=method, threads=1)
+        assert p.M_max[1] == stability_bounds(m=0.3, b=0.1, T=1e-3, n=2, w0=150.0, method=method).M_max
+    # the continuous model too, and n = 0 needs no cut-off
+    c = stability_bounds(m=np.array([0.2]), b=0.15, T=1e-3, n=0, model="continuous")
+    assert c.M_max[0] == stability_bounds(m=0.2, b=0.15, T=1e-3, n=0, model="continuous").M_max
+
+
+@pytest.mark.parametrize("kw,exc,msg", [
+    (dict(m=[0.1, -1.0]), ValueError, "element 1 .*m must be"),
+    (dict(f0=[10.0, 600.0]), ValueError, "f0 must be in .* at index 1"),
+    (dict(n=[1.5, 2]), TypeError, "n must be an integer"),
+    (dict(delay=[0, 17]), ValueError, "element 1 .*delay"),
+    (dict(m=[0.1, 0.2], b=[0.1, 0.2, 0.3]), ValueError, "do not broadcast"),
+    (dict(m=[0.1], threads=-1), ValueError, "threads must be in"),
+])
+def test_arrays_name_the_bad_parameter(kw: dict, exc: type, msg: str) -> None:
+    p = dict(m=0.1, b=0.1, T=1e-3, n=2, f0=20.0)
+    p.update(kw)
+    with pytest.raises(exc, match=msg):
+        stability_bounds(**p)
