@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # libmwidth: top-level build. `make` builds the static and shared library and
 # mwidth.pc; `make test` runs the C unit tests and the pytest suite; `make
 # install PREFIX=... DESTDIR=...`. Fragments: tests/tests.mk (C tests, gates).

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* accuracy.c: closed-loop impedance Z(jw), eq. (40) of the M-Width paper, and
  * the effective mass and damping it corresponds to (Sec. VI; see accuracy.h).
  * w [rad/s], Z [N*s/m], E_M [kg], E_D [N*s/m]. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* blocks.h: private inline per-sample kernels of D(z) (eq. 2) and H(z)^n
  * (eq. 3), shared by diff.c, lowpass.c and law.c so the force law inlines the
  * very same arithmetic that the stand-alone blocks export (one implementation). */

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # lib/core.mk: the embeddable core, libmwidth-core.a: the force law (eq. 4),
 # D(z) (eq. 2), H(z)^n (eq. 3), the quantizer and the error codes. It builds
 # freestanding: no LAPACK, no heap, no stdio, libm only at init (exp/expm1 for

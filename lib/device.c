@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* device.c: device and environment parameters with the presets of Tables III
  * (masses converted from grams to kg) and IV of the M-Width paper. SI units. */
 #include <string.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* diff.c: double back-difference D(z) = (z-1)^2/(T z)^2, eq. (2) of the M-Width paper:
  * a[k] = (x_q[k] - 2 x_q[k-1] + x_q[k-2]) / T^2  [m/s^2]; x_q [m], T [s].
  * Written as (x - x1) - (x1 - x2) so that quantized inputs on a grid of

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* error_format.c: mw_param_error as one line of text. Kept apart from errors.c
  * because it needs stdio, which the freestanding core (lib/core.mk) does not. */
 #include "mwidth/errors.h"

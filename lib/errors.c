@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* errors.c: one message and one name per mw_error code (as libusb's strerror.c)
  * and the range checks behind every *_check(). Part of the freestanding core
  * (lib/core.mk): no stdio here; the formatter is in error_format.c. */

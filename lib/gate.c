@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* gate.c: the preflight gate (gate.h): the stable range of eq. 21 over the
  * environments, less the margin, and the noise-free bound of eq. 37. */
 #include "mwidth/gate.h"

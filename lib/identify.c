@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* identify.c: time-domain identification f = m x'' + b x' + c sgn(x'), Sec.
  * VII-C, eqs. (41)-(43) of the M-Width paper: l2 by LAPACKE dgels (QR), l1 by
  * iteratively reweighted least squares; and the CSV reader for it.

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* internal.h: private to lib/. MW_API marks the only symbols libmwidth exports;
  * everything else is hidden by -fvisibility=hidden (see the Makefile). */
 #ifndef MW_INTERNAL_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* law.c: direct virtual-mass force law F = M H(z)^n D(z) x_q, eq. (4) of the
  * M-Width paper, with ZOH left to the caller (the value is held for one T).
  * x_q [m], M [kg], F [N]. Saturation at +-F_max; non-finite -> 0 N latched. */

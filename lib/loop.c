@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* loop.c: the loop of Fig. 1(c)/(d) of the M-Width paper with M factored out
  * (eq. 24), Lbar = L / M [1/kg]:
  *   discrete   Lbar(z) = G(z) D(z) H(z)^n z^-k          (eqs. 2, 3, 9, 10, 22)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* loop.h: private. The loop transfer function Lbar = L / M of eqs. (15) and (22)
  * as a ratio of real polynomials (loop.c), evaluated on the stability boundary
  * and rooted as a characteristic polynomial (stability.c, passivity.c,

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* lowpass.c: n cascaded first-order low-pass filters H(z) = (1-a)z/(z-a),
  * a = exp(-w0 T), eq. (3) of the M-Width paper. w0 [rad/s], T [s]. */
 #include "blocks.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* monitor.c: the streaming instability detector of monitor.h (Sec. VII-A/B of
  * the M-Width paper). The envelope's running sum is updated in exactly the
  * order of a batch pass over the window, so mw_classify() on a record and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* noise.c: describing function of the quantizer, eq. (26) of the M-Width
  * paper, and the limit-cycle prediction of eqs. (27)-(28) (see noise.h).
  * A [quantization intervals], delta [m], M [kg], omega [rad/s]. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* norm.c: ||D(z) H(z)^n||_1 [1/s^2] in closed form and as a truncated sum with
  * an exact tail bound, and the noise-free mass bound of eq. (37) of the M-Width
  * paper. See norm.h for the derivation. T [s], w0 [rad/s], c [N], delta [m]. */

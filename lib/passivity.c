@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* passivity.c: the passive virtual-mass range and M-Width, eq. (11) of the
  * M-Width paper in Colgate & Schenkel's sign convention (see passivity.h for
  * the derivation and the paper's misprint). b [N*s/m], M [kg], T [s]. */

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* plant.c: the continuous plant of the nonlinear hybrid model, Fig. 1(b) and
  * eqs. (1), (8) of the M-Width paper: (m+me) x'' + (b+be) x' + ke x + c sgn(x')
  * = F_act + F_ext, integrated exactly over each ZOH sample with Karnopp

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* poly.c: real polynomial arithmetic and the roots of a characteristic
  * polynomial Den(x) + M Num(x) (eqs. 14, 22 of the M-Width paper) as the
  * eigenvalues of its balanced companion matrix (diagonal scaling as in

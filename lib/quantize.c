@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* quantize.c: encoder quantization x_q = delta*floor(x/delta) [m] (Fig. 1(b),
  * Sec. V). See quantize.h for why floor and what it means for eq. (26). */
 #include "mwidth/quantize.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* simulate.c: closed-loop run of the nonlinear hybrid model of Fig. 1(b):
  * plant (eqs. 1, 8) -> quantizer -> force law F = M H^n D x_q (eq. 4) ->
  * delay z^-k (eq. 10) -> ZOH actuator F_act = -F -> plant, with an external

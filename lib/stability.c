@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* stability.c: the stable range (M_min, M_max) of virtual mass [kg], eq. (21)
  * of the M-Width paper (GM[L] > 1 for L and -L), by two independent ways:
  *   b) crossings: Lbar(w) real at the phase crossovers w_i (eq. 20), each

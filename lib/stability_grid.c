@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* stability_grid.c: the stability boundary (eq. 21) of many loops in one
  * call, on a fixed pool of POSIX threads that lives only for the call (no
  * globals, no thread left behind): one thread per online CPU (or fewer, as

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* sweep.c: the virtual M-sweep of Sec. VII-A/B of the M-Width paper, with the
  * growing-oscillation and sustained-oscillation detectors of sweep.h.
  * kg, s, N, m. */

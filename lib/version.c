@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* version.c: the linked library's version string (compare with MW_VERSION_STRING). */
 #include "mwidth/version.h"
 #include "internal.h"

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """setup.py: the parts of the build pyproject.toml cannot say.
 
 - the cffi out-of-line API-mode extension (mwidth/_build.py), compiled from

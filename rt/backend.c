@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* backend.c: the backend registry of mwidth-rtd (backend.h). One row per
  * backend; its position is the daemon.backend enum value, its name the text
  * the configuration and --backend accept, its description the help line. A new

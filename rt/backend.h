@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* backend.h: the device interface of mwidth-rtd, one struct of function
  * pointers per backend: rt/backend_sim.c (the library's plant simulator,
  * default) and rt/backend_usb.c (libusb-1.0, protocol in rt/frame.h). The

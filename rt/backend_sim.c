@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* backend_sim.c: the default backend, the library's hybrid plant simulator
  * (lib/include/mwidth/plant.h): the configured device coupled to sim.env,
  * advanced by one period T under zero-order hold of F_act on every

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* backend_usb.c: libusb-1.0 backend for a USB encoder+actuator speaking the
  * vendor protocol of rt/frame.h (interrupt IN encoder frames, interrupt OUT
  * force commands). VID/PID, interface and endpoints come from [usb].

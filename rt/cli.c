@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* cli.c: mwidth-rtd command line (cli.h): one option table, parsed by
  * getopt_long and printed by --help. */
 #include "cli.h"

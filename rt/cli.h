@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* cli.h: command-line parsing of mwidth-rtd with getopt_long. The options
  * live once in the table of cli.c, which also generates `--help` (each
  * option's text; a shortcut for a [section] key takes its text, range and

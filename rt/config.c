@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* config.c: the key table of mwidth-rtd (section, key, type, range, unit,
  * default, documentation), the INI reader on libinih, the setters built on the
  * table, the finish-time checks through libmwidth and the printers (config.h).

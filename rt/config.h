@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* config.h: the effective configuration of mwidth-rtd, its INI keys and the
  * command-line overrides. Every key lives once in the table of config.c with
  * its type, unit, range, default and one line of documentation; `mwidth-rtd

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* experiment.c: impulse, chirp and M-sweep on the loop (experiment.h). */
 #include "experiment.h"
 

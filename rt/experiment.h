@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* experiment.h: the Sec. VII experiments of the M-Width paper, run on the
  * daemon's loop. Each adds an exogenous force F_exo [N] to the actuator
  * command (F_act = -F + F_exo):

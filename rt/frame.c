@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* frame.c: encoder/command frames of the mwidth-rtd USB vendor protocol v1
  * (layout in frame.h): CRC-16/CCITT-FALSE, little-endian packing, and the one
  * parser per direction that rejects malformed input. No allocation, no libc

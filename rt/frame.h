@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* frame.h: the mwidth-rtd USB vendor protocol, version 1 (all fields little-endian).
  *
  * The device is one vendor-class interface (class 0xFF) with an interrupt IN

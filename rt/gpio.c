@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* gpio.c: amplifier enable, e-stop and strobe lines through the libgpiod v2
  * API (gpio.h). All libgpiod objects and the edge-event buffer are created in
  * open(); the per-cycle calls (gpiod_line_request_wait_edge_events with a zero

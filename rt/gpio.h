@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* gpio.h: the safety lines of mwidth-rtd on a GPIO character device, through
  * libgpiod v2: amplifier enable (output, configurable active level, requested
  * inactive so the amplifier starts off), emergency stop (input with edge

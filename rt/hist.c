@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* hist.c: 1 us latency histogram (hist.h). mw_hist_add is O(1), no allocation. */
 #include "hist.h"
 

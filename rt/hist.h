@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* hist.h: wake-up latency histogram with 1 us bins, as cyclictest reports it:
  * count, min/avg/max [us], percentiles, overflow count (samples at or beyond
  * the last bin) and the cycle numbers of the first overflows. The bins live in

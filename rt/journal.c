@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* journal.c: journal priorities and sd_notify (journal.h). */
 #include "journal.h"
 

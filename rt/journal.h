@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* journal.h: mwidth-rtd under systemd. Lines to stderr carry sd-daemon(3)
  * syslog priority prefixes ("<3>" error, "<4>" warning, "<6>" info) when
  * JOURNAL_STREAM is set (systemd connected stderr to the journal), so a

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* logger.c: CSV writer thread (logger.h). */
 #include "logger.h"
 

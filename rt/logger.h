@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* logger.h: the CSV writer thread of mwidth-rtd. It drains the SPSC ring
  * (ring.h) that the loop fills, in batches, sleeping 10 ms when the ring is
  * empty, and writes with write(2) to a descriptor the daemon opened (a

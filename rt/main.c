@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* main.c: mwidth-rtd entry point. First the signal handlers, before anything
  * is opened: SIGINT, SIGTERM, SIGHUP and SIGQUIT only set a flag (the loop
  * zeroes the force, disables the amplifier, flushes the log and prints the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* preflight.c: stability range over the configured environments and the
  * eq. (37) noise-free bound (preflight.h). */
 #include "preflight.h"

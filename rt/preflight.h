@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* preflight.h: the safety gate run before the amplifier is enabled: the
  * library's mw_gate_run() (lib/include/mwidth/gate.h: the stable range over
  * preflight.envs less preflight.margin, and the eq. 37 noise-free bound) on

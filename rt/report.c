@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* report.c: text and JSON summaries of a run (report.h). */
 #include "report.h"
 #include "mwidth.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* report.h: the summary of one mwidth-rtd run, as cyclictest prints it: the
  * text block on stdout ("# ..." lines, latency histogram, overruns, log
  * accounting, sweep verdict, exit) and the JSON file of --json (keys carry

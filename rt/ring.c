@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* ring.c: SPSC ring (ring.h). The producer publishes head with release after
  * writing the slot; the consumer publishes tail with release after reading. */
 #include "ring.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* ring.h: lock-free single-producer single-consumer ring of log records.
  * The loop thread pushes (never blocks: a full ring drops the record and
  * counts it); the writer thread pops. Capacity is a power of two; storage is

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # rt/rt.mk: the real-time daemon mwidth-rtd (included by the top-level Makefile).
 # build/mwidth-rtd links build/libmwidth.a, libusb-1.0, libgpiod (v2) and
 # libinih (the INI reader of rt/config.c).
@@ -65,8 +66,11 @@ test-rt: $(RTD) $(RT_TEST_BIN)
 # the example configuration and its fuzz-corpus copy are `mwidth-rtd
 # --print-config` of the defaults (tests/test_rtd.py checks they are current)
 RT_CONFIG_EXAMPLE := rt/mwidth-rtd.ini.example tests/fuzz/corpus/rt_config/example.ini
+# the shipped example carries the licence line; the fuzz corpus copy is data, byte for byte
 rt-config-example: $(RTD)
-	@for f in $(RT_CONFIG_EXAMPLE); do $(RTD) --print-config > $$f.tmp && mv $$f.tmp $$f && echo "wrote $$f"; done
+	@for f in $(RT_CONFIG_EXAMPLE); do \
+	    { case $$f in rt/*) echo "; SPDX-License-Identifier: BSD-3-Clause";; esac; $(RTD) --print-config; } > $$f.tmp \
+	    && mv $$f.tmp $$f && echo "wrote $$f"; done
 
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)

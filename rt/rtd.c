@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* rtd.c: the daemon core (rtd.h), following cyclictest's structure. prepare()
  * runs every check; setup() acquires, in order, the output files (before any
  * signal is masked, never with a blocking open), the memory lock, the

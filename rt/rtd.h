@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* rtd.h: the mwidth-rtd daemon core: preflight gate, RT set-up, the 1 kHz loop
  * (read encoder -> mw_law_step -> write actuator -> push log record) with its
  * safety checks, and the orderly or faulting shutdown. main.c parses the

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* rtsys.c: RT set-up (rtsys.h). _GNU_SOURCE only here, for sched_setaffinity. */
 #define _GNU_SOURCE
 #include "rtsys.h"

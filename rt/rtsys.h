@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* rtsys.h: real-time set-up of the loop thread, in cyclictest's order
  * (STYLE.md section 4): mlockall(MCL_CURRENT|MCL_FUTURE) and a stack prefault,
  * /dev/cpu_dma_latency held at 0, CPU affinity, SCHED_FIFO at the configured

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* safety.c: per-cycle fault checks of mwidth-rtd (safety.h). */
 #include "safety.h"
 #include "mwidth/errors.h"

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* safety.h: the per-cycle safety checks of mwidth-rtd. Each returns MW_OK or
  * the fault code that makes the loop command zero force and disable the
  * amplifier before anything else:

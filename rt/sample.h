@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* sample.h: the backend-neutral encoder sample of mwidth-rtd. Every backend
  * (rt/backend.h) turns what its device sends into one of these per period, so
  * the safety checks (rt/safety.h) and the loop never see a transport's frame

@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """bench.py: run every benchmark module tests/bench/bench_*.py and print one
 markdown table of the speed figures, each next to its baseline measured in the
 same run, with the machine and the date; the table is also written to --out.

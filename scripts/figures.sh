@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # figures.sh: regenerate every figure `mwidth figure` knows into scripts/figures/
 # (the README shows some of them). Needs `make venv` first.
 set -euo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # install-deps.sh: system and Python packages libmwidth needs to build, test and
 # benchmark (run as root, or it uses sudo). Idempotent; used by .ci/run and README.
 # Supported: Debian 12 (bookworm). On any other system it names the packages

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Run the mwidth CLI in-process (no interpreter start per call)."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Shared pytest fixtures: repository paths and the built C library."""
 from __future__ import annotations
 

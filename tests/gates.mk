@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # tests/gates.mk: quality gates of libmwidth. Each target works alone and
 # prints one line saying what it found (details go to $(GATE_B)/*/logs/):
 #   make check-sanitize  every C test program built with ASan+UBSan, against

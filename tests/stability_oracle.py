@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Extended-precision oracle of the discrete stability boundary (eq. 22), built
 independently of the library: the ZOH plant from mpmath's matrix exponential,
 Lbar(z) = G(z) D(z) H(z)^n z^-k as polynomials in z at 60 digits, the z = 1

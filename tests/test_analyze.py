@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth analyze``: the design report's numbers are the library's, and it
 writes the design-region PNG."""
 from __future__ import annotations

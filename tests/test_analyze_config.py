@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """One source of truth from the analysis to the daemon: `mwidth analyze` and
 `mwidth-rtd` share their defaults (lib/include/mwidth/gate.h), and
 `mwidth analyze --config FILE.ini` runs the daemon's own preflight gate

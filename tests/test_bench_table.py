@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """scripts/bench.py: reading goals, checking rows, and one table from every
 bench_*.py module, including one that fails (no timing is asserted here)."""
 from __future__ import annotations

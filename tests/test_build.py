@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The C library as shipped: exported symbols, SONAME, one version everywhere,
 the install layout and out-of-tree consumers of the installed copy (pkg-config
 and CMake, shared and static), the packager's knobs (PREFIX/LIBDIR baked into

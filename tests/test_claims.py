@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The README's statements about the paper's Table II, Fig. 3, Fig. 17 and the
 describing function, each measured here (README "Where we differ")."""
 from __future__ import annotations

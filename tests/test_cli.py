@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The mwidth CLI: JSON contract, exit status 2 with a one-line message."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The bad-input matrix of the mwidth CLI, generated from its argparse
 definitions: every numeric option of every subcommand with non-finite,
 zero, negative, huge, tiny and non-numeric values, every path option with a

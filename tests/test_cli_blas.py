@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The mwidth command runs OpenBLAS on one thread (set before numpy loads);
 importing mwidth as a library leaves the caller's environment alone."""
 from __future__ import annotations

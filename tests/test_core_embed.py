@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The embeddable core (lib/core.mk): libmwidth-core.a alone renders the law of
 eq. 4 through its installed mwidth-core.pc, libmwidth contains the very same
 objects, and the checks behind `make check-embedded` catch what they claim to

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The paper's figures regenerate as PNGs, and their data are the library's numbers."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Tests of the quality gates themselves: each gate must fail on a planted
 defect (and pass on the same program without it), or it is no gate.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """identify's force sampling (identify.h): a commanded force held over each
 sample (zoh, the default) or a force sensor read at the sample instants
 (instant). Each record is generated the way its sampling says, and identify

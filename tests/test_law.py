@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The force law F = M H^n D x_q (eq. 4) through the Python harness: blocks
 against their analytic forms, safety behaviour, and bit-identity with C step."""
 from __future__ import annotations

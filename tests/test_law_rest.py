@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The force law at rest (law.h: state below MW_LAW_FLUSH_ACC = 1e-30 m/s^2 is
 flushed to exact 0) and the linear plant at rest (plant.h: 1e-30 m, m/s).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Describing function and limit cycles (Sec. V-A, eqs. 26-28) and the accuracy
 of the rendered impedance (Sec. VI, eq. 40, Figs. 12-13)."""
 from __future__ import annotations

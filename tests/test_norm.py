@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """||D H^n||_1 closed form vs summed impulse response, and eq. (37)."""
 from __future__ import annotations
 

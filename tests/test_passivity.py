@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Passivity (Sec. III, eqs. 11-13, Appendix B): the sign convention of eq. 11,
 the closed forms of eqs. 12-13 and the worst-case frequencies, by formula."""
 from __future__ import annotations

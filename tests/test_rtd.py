@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """mwidth-rtd end to end on the sim backend (the library's plant simulator):
 SIGTERM shutdown with CSV log and latency summary, the logged forces against an
 independent numpy implementation of eq. 4 and the F_act = -F sign, the
@@ -258,8 +259,9 @@ def test_config_example_is_generated(rtd: Path, root: Path) -> None:
     defaults (`make rt-config-example`), with rounded numbers."""
     r = run(rtd, "--print-config")
     assert r.returncode == 0, r.stderr
-    for f in ("rt/mwidth-rtd.ini.example", "tests/fuzz/corpus/rt_config/example.ini"):
-        assert (root / f).read_text() == r.stdout, f"{f} is stale: run make rt-config-example"
+    spdx = "; SPDX-License-Identifier: BSD-3-Clause\n"      # the shipped file's licence line
+    for f, head in (("rt/mwidth-rtd.ini.example", spdx), ("tests/fuzz/corpus/rt_config/example.ini", "")):
+        assert (root / f).read_text() == head + r.stdout, f"{f} is stale: run make rt-config-example"
     assert "margin = 0.1\n" in r.stdout and "width_s = 0.005\n" in r.stdout
     assert not re.search(r"\d{12}", r.stdout)          # no 0.10000000000000001
     # the default force limit is reachable: force_limit <= F_max

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """mwidth-rtd fault injection on the sim backend (the library's plant with the
 Phantom's Coulomb friction and its 52.5 um encoder): one row per fault class,
 each with the exact outcome a person holding the robot relies on: the exit

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """mwidth-rtd as operators deploy it: the systemd unit verified by
 systemd-analyze, the unit, udev rule and sysusers file naming the same group,
 the sd_notify protocol (READY=1 only after the preflight gate and the device

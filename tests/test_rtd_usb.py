@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The USB backend of mwidth-rtd against a umockdev-emulated encoder+actuator
 (tests/rt/test_rt_usb.c) and the real libgpiod path against an emulated GPIO
 chip (tests/rt/test_rt_gpio.c), both run under umockdev-wrapper, and the C tests of the

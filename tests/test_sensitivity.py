@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Tables I and II: signs of the gain-margin change as each parameter
 increases, computed from the stability boundary by finite differences (Fig. 3
 loop: medium device, w0 = 180 rad/s, T = 1 ms, continuous model as in Sec. IV-A)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The closed-loop hybrid simulation (simulate.h) against an independent
 discrete closed-loop state-space built here with scipy.linalg.expm, and its
 friction, saturation, delay and divergence behaviour."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Closed-loop apparent mass and damping versus commanded M (Sec. VII-C,
 Fig. 18): the C pipeline (simulate + identify) against an independent numpy
 computation on the linear loop, and Fig. 18's trends on the full hybrid model."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Figs. 15-18 regenerated from simulation: every figure renders, and the
 numbers behind them are asserted as measured (see the module docstrings)."""
 from __future__ import annotations

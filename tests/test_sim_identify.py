@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Identification of m, b, c (Sec. VII-C, eqs. 41-43) on simulated records,
 the C CSV reader, and `mwidth simulate --csv | mwidth identify`."""
 from __future__ import annotations

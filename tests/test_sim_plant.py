@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The per-sample plant (plant.h) against independent solutions: scipy's
 matrix exponential for the linear part, closed forms for Coulomb friction."""
 from __future__ import annotations

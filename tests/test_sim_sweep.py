@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Virtual experiments against the analysis: the simulated stability boundary
 (M-sweep, sweep.h) versus an independent pole computation written here in
 numpy and versus mw_stability_bounds; BIBO with quantization; the eq. (37)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Stability boundary (eqs. 14-22): both ways agree, python-control agrees,
 the z = 1 cancellation matters, and the paper's stated numbers (Table III,
 Sec. IV-A, Figs. 5-8) as we compute them."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The discrete stability boundary (eq. 21/22) at fast sampling, where the
 poles that matter sit next to z = 1: a stress set of 200 random cases with
 T 1e-4..3e-4 s, n 3..4, delay 0..2 and every preset environment, against a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # tests/tests.mk: C unit tests. Every tests/c/test_*.c is one program linked
 # against the static library; `make test-c` runs them all.
 TEST_C_SRC := $(sort $(wildcard tests/c/test_*.c))

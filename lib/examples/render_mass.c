@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* render_mass.c: embedding libmwidth in a controller. The law lives in static
  * storage (no heap); each 1 kHz tick turns the encoder count into a force.
  * Build against an installed libmwidth:

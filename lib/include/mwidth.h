@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* mwidth.h: libmwidth, direct virtual-mass rendering after Colonnese & Okamura,
  * "M-Width: Stability, Noise Characterization, and Accuracy of Rendering
  * Virtual Mass". One include for the whole public API; a header per concept.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """mwidth: the Python harness of libmwidth (direct virtual-mass rendering).
 
 Every function runs the C library compiled into ``mwidth._mwidth``; numpy in,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """cffi out-of-line API-mode build of ``mwidth._mwidth`` from the lib/ sources.
 
 The extension compiles the very C files that make up libmwidth (no second

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The compiled extension; refuses to load a build of another version."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Accuracy of the rendered mass (Sec. VI, eq. 40, Figs. 12-13): the closed-loop
 impedance Z(jw) and its effective mass / damping (Colonnese et al. 2014)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth`` command line. Each module in ``mwidth.commands`` adds one
 subcommand through ``register(subparsers)``; every command takes ``--json``
 and then prints exactly one JSON object (SI units; unbounded values null).

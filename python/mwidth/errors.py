@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Errors from C codes: ``MwError`` carries ``.code`` and ``.name``;
 ``MwValueError`` is also a ``ValueError`` so callers can catch either."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Virtual experiments of Sec. VII on the hybrid model: the M-sweep with its
 growing / sustained oscillation detectors (sweep.h; Figs. 15-17) and the
 chirp identification of the closed-loop apparent mass and damping versus the

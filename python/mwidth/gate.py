@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The preflight gate, the same C computation (``mw_gate_run``) that
 ``mwidth-rtd`` runs before it enables the amplifier: the stable range of eq. 21
 (discrete model, with the loop delay) over a set of environments, less a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Time-domain identification of mass, damping and Coulomb friction, Sec.
 VII-C, eqs. (41)-(43): f = m x'' + b x' + c sgn(x') by l2 (least squares,
 LAPACKE) or l1 (iteratively reweighted least squares); and the C CSV reader

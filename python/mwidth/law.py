@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The force law F = M H(z)^n D(z) x_q (eq. 4) and the encoder quantizer."""
 from __future__ import annotations
 

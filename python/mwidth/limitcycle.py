@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Quantization limit cycles by describing function (Sec. V-A, eqs. 26-28)."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The l1 norm of D(z)H(z)^n [1/s^2] and the noise-free mass bound, eqs. (34)-(37)."""
 from __future__ import annotations
 

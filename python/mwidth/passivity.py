@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Passivity and M-Width of the uncoupled robot (Sec. III, eqs. 11-13, Fig. 2),
 in Colgate & Schenkel's sign convention; see lib/include/mwidth/passivity.h
 for why the printed eq. 11 (1 - e^{+jwT}) cannot be the intended one."""

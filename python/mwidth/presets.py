@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Device and environment parameters and the built-in presets (Tables III, IV),
 read from the C library so the daemon and Python share one table."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Parameter sensitivity of the gain margin (Tables I and II): how the stable
 range moves as each parameter increases, by finite differences of the C
 stability boundary. The gain margin of M L is M_max / M (M > 0) or

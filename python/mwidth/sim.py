@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The nonlinear hybrid model of Fig. 1(b): the exact per-sample plant
 (``Plant``, C ``mw_plant``) and the closed loop with the library's own force
 law (``simulate``, C ``mw_simulate``). SI units; numpy arrays out.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Stability boundary of direct virtual-mass rendering, eqs. (14)-(22): the
 stable range (M_min, M_max) [kg] for the discrete (eq. 22, exact ZOH) or the
 continuous (eq. 15) loop model, by the C library (stability.h).

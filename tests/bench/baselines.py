@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """baselines.py: the baselines the benchmarks time ours against, written
 plainly and independently of the library, in one place:
 

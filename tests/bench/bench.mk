@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # tests/bench/bench.mk: `make bench` runs scripts/bench.py, which imports every
 # tests/bench/bench_*.py module, calls its run() and prints one markdown table
 # (also written to BENCH_OUT, linked from the README, and as JSON to BENCH_JSON

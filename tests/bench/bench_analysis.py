@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmarks of the analysis engine (protocol: run() -> list of dicts).
 
 1. One stability boundary pair (M_min, M_max) of the discrete loop (eq. 22,

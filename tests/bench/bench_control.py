@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmark of the python-control baseline's correctness (protocol: run() ->
 list of dicts): how often its stability boundaries are wrong, so that a user
 reading the speed rows knows what the baseline gives.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Core benchmark: the force law F = M H(z)^n D(z) x_q of eq. 4.
 
 1. ns per mw_law_step for n = 0..4 (median, spread and max over 101 rounds of

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmark: wake-up latency of the mwidth-rtd loop (sim backend: read counts,
 mw_law_step, plant advance, log record) against cyclictest (rt-tests) with the
 same period (1 ms), SCHED_FIFO priority (80), mlockall and one thread, measured

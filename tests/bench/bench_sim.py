@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Benchmark: the hybrid closed-loop simulation (simulate.h) with friction and
 quantization at T = 1 ms, against real time and against two straightforward
 implementations of the same simulation (tests/bench/baselines.py): numpy/scipy

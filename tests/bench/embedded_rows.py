@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Embedded benchmark rows: the freestanding core (lib/core.mk) on Cortex-M7
 (mps2-an500, double-precision FPU fpv5-d16) next to Cortex-M4F (mps2-an386,
 single-precision FPU, so doubles go through the compiler's soft-float) under

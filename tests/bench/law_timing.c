@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* law_timing.c: time per sample of the force law F = M H(z)^n D(z) x_q (eq. 4)
  * through the library's mw_law_step, next to a bare hand-written recurrence of
  * the same arithmetic (eq. 2: second back-difference over T^2; eq. 3: n

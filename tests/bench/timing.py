@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """timing.py: the one place where benchmarks time ours against a baseline.
 
 Every benchmark module times its candidates *interleaved*: in each round every

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* check.h: minimal C test helpers. CHECK_CLOSE prints got, want and tol. */
 #ifndef MW_TEST_CHECK_H
 #define MW_TEST_CHECK_H

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_analysis.c: C unit tests of the analysis API (stability.h and friends).
  * Expected values are derived here from closed forms, never from the code. */
 #include <string.h>

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_core.c: C unit tests of the core blocks (eqs. 2, 3, 4, 36, 37).
  * Expected values are derived here from the formulas, never from the code. */
 #include <string.h>

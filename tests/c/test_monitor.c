@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_monitor.c: the streaming instability detector (monitor.h) against
  * numbers derived here: the envelope of a batch pass written out in the test
  * (bit-identical), the growth of a sinusoid whose amplitude grows by a known

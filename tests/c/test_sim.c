@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_sim.c: C unit tests of the hybrid plant (plant.h, Fig. 1(b), eqs. 1, 8)
  * and the closed-loop simulator. Expected values are closed-form solutions of
  * the equations of motion derived here, never outputs of the code. */

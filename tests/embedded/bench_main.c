@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* bench_main.c: instructions and stack per mw_law_step on the target.
  * Instructions: for n = 0..4 it runs mw_law_init, then EMB_BENCH_STEPS steps
  * on the first positions of the test vectors (a 1.3 Hz + 37 Hz motion), each

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* gen_vectors.c: writes the core test vectors (stdout, a C source that the
  * target program embeds) from the host build of the same law: encoder
  * positions, the host's quantized positions, forces and status bits of

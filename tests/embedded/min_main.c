@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* min_main.c: the smallest firmware that renders a mass: mw_law_init,
  * mw_law_reset and mw_law_step on a law in static storage. Its size less
  * null_main.c's is what the law costs in flash, the compiler's run-time

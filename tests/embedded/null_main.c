@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* null_main.c: the same start-up as min_main.c without the law, the
  * baseline of its size. */
 #include "target.h"

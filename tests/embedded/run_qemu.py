@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
 """run_qemu.py: the host side of `make check-embedded` / `make bench-embedded`
 (lib/core.mk). Standard library only.
 

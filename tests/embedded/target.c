@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* target.c: minimal Cortex-M startup for qemu's mps2-an386 (M4F) and
  * mps2-an500 (M7) boards: the vector table, a reset handler that enables the
  * FPU and clears .bss, and semihosting (ARM's bkpt 0xab convention, which

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* target.h: the bare-metal runtime of the test programs on qemu's mps2 boards
  * (startup in target.c): semihosting output and exit, nothing else. */
 #ifndef MW_EMB_TARGET_H

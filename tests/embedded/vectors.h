@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* vectors.h: the layout of the core test vectors that gen_vectors.c writes on
  * the host (as C arrays, every double as its IEEE-754 bit pattern so no
  * decimal conversion can differ) and that the target program replays. */

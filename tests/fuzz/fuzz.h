@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz.h: input decoding shared by the libFuzzer targets tests/fuzz/fuzz_*.c.
  * An input is read front to back; past its end every read gives zero bytes.
  *

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 # tests/fuzz/fuzz.mk: libFuzzer targets. Every tests/fuzz/fuzz_<name>.c defines
 # LLVMFuzzerTestOneInput and is built with clang -fsanitize=fuzzer,address,
 # undefined against lib/*.c and $(RT_PARSER_SRC) (rt/rt.mk), themselves

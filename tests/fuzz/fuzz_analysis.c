@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_analysis.c: the analysis entry points on arbitrary device, environment
  * and loop parameters (stability.h, passivity.h, noise.h, accuracy.h). Each
  * call must return MW_OK or a negative code, never crash, and an MW_OK bound

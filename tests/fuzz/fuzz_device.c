@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_device.c: libFuzzer target for the device and environment checks and
  * presets (eqs. 1 and 8; Tables III and IV), the error strings and
  * mw_param_error_format. Every check must agree with the ranges of device.h

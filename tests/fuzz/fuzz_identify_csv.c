@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_identify_csv.c: libFuzzer target for the CSV reader behind
  * `mwidth identify FILE.csv` (mw_csv_parse, identify.h) and, on what parses,
  * the identification itself (mw_sample_period, mw_identify). The input is a

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_law.c: libFuzzer target for the force-law configuration check and the
  * per-sample law F = M H(z)^n D(z) x_q (eq. 4): a random mw_law_config must
  * give MW_EINVAL naming a field, or a law whose every output, for any input

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_norm.c: libFuzzer target for the l1 norm ||D H^n||_1 [1/s^2] (closed
  * form and truncated sum), the impulse response of D H^n, the cut-off check
  * and the noise-free mass bound of eqs. (36)-(37). Every call must return an

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_quantize.c: libFuzzer target for the encoder quantizer x_q =
  * delta floor(x/delta) [m] (Fig. 1(b), Sec. V): MW_EINVAL exactly for a
  * non-finite x or a delta that is not finite and > 0, MW_ERANGE exactly when

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_rt_config.c: libFuzzer target for the mwidth-rtd configuration path:
  * the INI reader on libinih and the key table (mw_rt_config_parse), the
  * cross-field and library checks (mw_rt_config_finish), both printers, and

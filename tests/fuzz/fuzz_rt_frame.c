@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_rt_frame.c: libFuzzer target for the USB frame parsers of the
  * mwidth-rtd vendor protocol (rt/frame.h) and the frame checks of
  * rt/safety.h fed by them, over a stream of frames. The input is cut into

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # run_fuzz.sh MODE FUZZ_B TREE SECONDS TIMEOUT BIN...: run libFuzzer targets and
 # print one line saying what was found. BIN is .../fuzz_<name>; its inputs are
 # TREE/corpus/<name>/ (seed, required), TREE/regressions/<name>/ (fixed crashes)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* fuzz_planted.c: a fuzz target with a planted bug, for tests/test_gates.py:
  * an input starting with the bytes "MWfz" makes it read one byte past the end
  * of the input buffer. `make fuzz` must find that from an unrelated seed and

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* inject.c: a small correct program on the force law (eq. 4) that carries
  * test-only defects behind compile-time flags, so that tests/test_gates.py can
  * show each gate failing when it should (a gate that cannot fail is no gate):

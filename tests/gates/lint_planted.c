@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* lint_planted.c: defects planted for tests/test_gates.py; `make lint
  * LINT_SRC=tests/gates/lint_planted.c` must fail on each:
  *   planted_index    writes a[4] of double a[4]        (cppcheck arrayIndexOutOfBounds)

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
 # run_programs.sh: run C test programs for one quality gate and print what the
 # gate found in one line (the full output of each program is kept in LOGDIR).
 #   run_programs.sh sanitize LOGDIR PROG...   programs built with ASan+UBSan

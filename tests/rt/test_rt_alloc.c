@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_rt_alloc.c: no allocation in the loop after start. Built with
  * -Wl,--wrap=malloc,calloc,realloc,free (rt/rt.mk): every allocation made by
  * the daemon's code and libmwidth is counted per thread. A delegating backend

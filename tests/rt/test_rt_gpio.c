@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_rt_gpio.c: the real libgpiod v2 path of mwidth-rtd (rt/gpio.c, no
  * seam) against an emulated GPIO chip. umockdev presents /dev/gpiochip0; its
  * handler answers the chip ioctls and, for GPIO_V2_GET_LINE_IOCTL, returns

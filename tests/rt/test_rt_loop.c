@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_rt_loop.c: the daemon loop (mw_rtd_run) against a scripted backend and
  * a GPIO table through the mw_gpio_ops seam: start-up (law reset at the
  * current position, amplifier only after valid frames), the force sign

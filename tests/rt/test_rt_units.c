@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_rt_units.c: the parts of mwidth-rtd that need no device: CRC-16 and
  * the frame parsers (every reject reason), the configuration (number syntax,
  * ranges against the library's own checks, cross-field checks, the libinih

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* test_rt_usb.c: the libusb backend of mwidth-rtd against an emulated USB
  * encoder+actuator. umockdev presents a device (VID:PID 1209:4d57, one vendor
  * interface, interrupt endpoints 0x81 IN and 0x01 OUT, 16-byte packets) to the

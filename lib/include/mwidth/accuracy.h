@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* accuracy.h: the closed-loop impedance the operator feels, eq. (40) of the
  * M-Width paper, and its effective mass and damping (Sec. VI, Figs. 12-13,
  * after Colonnese et al. 2014):

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* device.h: the robot and its coupling environment (Sec. II, eqs. 1 and 8 of
  * the M-Width paper) and the built-in presets of Tables III and IV.
  *   device:      m [kg], b [N*s/m], Coulomb friction c [N], encoder delta [m/count]

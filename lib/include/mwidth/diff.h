@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* diff.h: quantized double back-difference D(z) = (z-1)^2 / (T z)^2, eq. (2):
  *     a[k] = (x_q[k] - 2 x_q[k-1] + x_q[k-2]) / T^2     [m/s^2]
  * x_q [m], T [s]. Caller-owned state, no allocation. */

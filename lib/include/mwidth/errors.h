@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* errors.h: libmwidth error codes. Every function that can fail returns 0
  * (MW_OK) or one of these negative codes; positive values are free for counts.
  * mw_strerror() and mw_error_name() never return NULL. */

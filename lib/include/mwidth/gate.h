@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* gate.h: the preflight gate of the M-Width analysis, one computation for the
  * daemon (mwidth-rtd refuses to start outside it) and the analysis
  * (`mwidth analyze --config` answers with it):

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* identify.h: time-domain identification of mass, damping and Coulomb
  * friction, Sec. VII-C of the M-Width paper:
  *     f(t) = m x''(t) + b x'(t) + c sgn(x'(t))                  (eq. 41 plus friction)

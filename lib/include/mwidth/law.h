@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* law.h: the direct virtual-mass force law, eq. (4) of the M-Width paper:
  *     F_a(k) = M * H(z)^n * D(z) * x_q(k)          [N]
  * x_q quantized position [m], D(z) eq. (2), H(z) eq. (3), M virtual mass [kg]

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* lowpass.h: cascade of n identical first-order low-pass filters, eq. (3):
  *     H(z) = (1 - a) z / (z - a),   a = exp(-w0 T)
  *     y[k] = a y[k-1] + (1 - a) u[k]

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* monitor.h: the instability detector of Sec. VII-A/B of the M-Width paper in
  * streaming form, one sample at a time with no allocation: the one
  * implementation behind mw_classify() (sweep.h, a recorded run) and the

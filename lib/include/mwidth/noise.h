@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* noise.h: quantization limit cycles by describing function, Sec. V-A of the
  * M-Width paper. The quantizer's describing function, eq. (26),
  *     N(A) = 2/(pi A) + 4/(pi A^2) sum_{l=1}^{floor A} sqrt(A^2 - l^2),

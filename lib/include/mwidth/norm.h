@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* norm.h: the l1 norm of the impulse response of D(z) H(z)^n [1/s^2] and the
  * quantization noise-free mass bound of eqs. (36)-(37) of the M-Width paper:
  *     c >= ||D H^n||_1 |M| delta / 2   <=>   |M| <= 2 c / (delta ||D H^n||_1)

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* passivity.h: passivity of the uncoupled sampled-data robot rendering a
  * virtual mass, and its M-Width (Sec. III, eqs. 11-13, Appendix B of the
  * M-Width paper), after Colgate & Schenkel (1997):

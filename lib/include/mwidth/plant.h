@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* plant.h: the continuous part of the nonlinear hybrid model of Fig. 1(b) of
  * the M-Width paper, advanced one sample period T at a time:
  *

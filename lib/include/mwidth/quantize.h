@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* quantize.h: encoder quantization x_q = delta * floor(x / delta).
  *
  * Units: x, x_q and delta in metres (delta = encoder resolution [m/count]).

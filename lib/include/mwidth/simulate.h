@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* simulate.h: the closed loop of the nonlinear hybrid model, Fig. 1(b) of the
  * M-Width paper: plant (plant.h) -> encoder quantizer x_q = delta floor(x/delta)
  * -> the library's own force law F = M H(z)^n D(z) x_q (eq. 4, law.h, the same

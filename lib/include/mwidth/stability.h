@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* stability.h: stability boundary of direct virtual-mass rendering, eqs. (14)-(22)
  * of the M-Width paper: the range (M_min, M_max) of virtual mass M [kg] around 0
  * for which the loop  1 + M Lbar  is stable, with

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 /* sweep.h: the virtual M-sweep experiment of Sec. VII-A/B of the M-Width
  * paper: the virtual mass is increased in small steps from 0 (either sign),
  * the closed loop (simulate.h) answers one strong impulse per step, and each

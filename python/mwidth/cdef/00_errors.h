@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 enum mw_error { MW_OK = 0, MW_EINVAL = -1, MW_ERANGE = -2, MW_EIO = -3, MW_ETIMEDOUT = -4,
     MW_ENODEV = -5, MW_EPERM = -6, MW_EOVERRUN = -7, MW_ENOMEM = -8, MW_ENOCONV = -9,
     MW_EDIVERGED = -10, MW_EPROTO = -11, MW_EFAULT = -12, MW_ESTALE = -13, MW_ESTOP = -14,

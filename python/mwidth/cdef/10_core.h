@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 int mw_quantize(double x_m, double delta_m, double *xq_m);
 int mw_quantize_counts(double x_m, double delta_m, int32_t *counts);
 int mw_quantize_array(const double *x_m, double *xq_m, size_t len, double delta_m, size_t *bad_index);

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 #define MW_MAX_DELAY 16
 #define MW_PADE_ORDER 12
 #define MW_POLY_MAX_DEGREE 40

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                         int model, double *w, double *M, int *dir, int max, int *count,
                         mw_param_error *err);

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 static const int MW_DEFAULT_PERIOD_US;
 static const int MW_DEFAULT_N;
 static const double MW_DEFAULT_F0_HZ;

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 typedef struct mw_plant_config {
     mw_device dev; mw_env env; double T; double F_act_max; double x_max; double v_max;
 } mw_plant_config;

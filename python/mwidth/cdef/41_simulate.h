@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 #define MW_SIM_MAX_DELAY 64
 enum mw_excitation_kind { MW_EXC_NONE = 0, MW_EXC_IMPULSE = 1, MW_EXC_CHIRP = 2, MW_EXC_ARRAY = 3 };
 typedef struct mw_excitation {

@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 #define MW_ID_L2 2
 #define MW_ID_L1 1
 #define MW_ID_FORCE_ZOH 0

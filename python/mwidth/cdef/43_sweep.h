@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
 #define MW_RESP_QUIET 0
 #define MW_RESP_LIMIT_CYCLE 1
 #define MW_RESP_UNSTABLE 2

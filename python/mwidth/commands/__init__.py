@@ -1,1 +1,2 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Subcommands of the ``mwidth`` CLI, one module each (see mwidth.cli)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Options shared by the subcommands: device, environment and controller, with
 presets; typed, range-checked option values; JSON output.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth accuracy``: effective mass and damping of the rendered impedance, eq. (40)."""
 from __future__ import annotations
 

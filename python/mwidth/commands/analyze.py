@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth analyze``: the design report for one device and controller; with no
 options, the Phantom Premium 1.5 of Table IV (l2 row) with the daemon's defaults
 (mwidth.gate.DEFAULTS: 1 kHz, n = 2, f0 = 30 Hz, one sample of delay, margin 0.1);

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth bounds``: the stable virtual-mass range (M_min, M_max), eq. (21)."""
 from __future__ import annotations
 

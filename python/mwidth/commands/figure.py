@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth figure N``: regenerate one of the paper's figures as a PNG."""
 from __future__ import annotations
 

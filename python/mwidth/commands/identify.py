@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth identify FILE.csv``: mass, damping and Coulomb friction from a
 record of external force and position, Sec. VII-C, eqs. (41)-(43)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth limit-cycle``: quantization limit cycle by describing function, eqs. (26)-(28)."""
 from __future__ import annotations
 

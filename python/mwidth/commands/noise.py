@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth noise``: the quantization noise-free mass bound of eq. (37)."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth passivity``: the passive virtual-mass range and M-Width (Sec. III)."""
 from __future__ import annotations
 

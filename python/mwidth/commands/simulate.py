@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth simulate``: one closed-loop run of the nonlinear hybrid model of
 Fig. 1(b) with the library's force law (simulate.h)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """``mwidth sweep``: the virtual M-sweep of Sec. VII-A/B on the hybrid model:
 the first M that is unstable and the first with a sustained oscillation."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """The paper's figures regenerated from the library, one module per figure
 (``figNN.py`` defines ``FIGURE = NN``, ``TITLE`` and ``render(path) -> None``)."""
 from __future__ import annotations

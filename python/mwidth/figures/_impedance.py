@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Shared body of Figs. 12 and 13: Bode of Z(jw) (eq. 40) and the effective
 impedances, Phantom Premium 1.5 (Table IV, l2), f0 = 25 Hz, 1 kHz, n = 1, 2, 3."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 2: M-Width, the passive range of virtual mass per unit damping M/b
 (eq. 11, Colgate & Schenkel's sign) versus f0, n = 0..3, T = 1 ms."""
 from __future__ import annotations

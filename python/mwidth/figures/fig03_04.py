@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Figs. 3-4: Bode plots of the continuous loop L(s) (eq. 15) for |M/m| = 1,
 medium device, w0 = 180 rad/s: Fig. 3 over sample time and filter order
 (medium environment), Fig. 4 over the environments (n = 3, T = 1 ms). The

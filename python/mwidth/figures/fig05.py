@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 5: stable ranges of |M|/m versus f0 for n = 2, 3, positive and negative
 M, for four environments: any passive one (the passive range, eq. 11),
 uncoupled, a spring (ke = 1000 N/m) and a spring-damper (ke = 1000 N/m,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 6: positive-M uncoupled stability boundaries M_max/m versus f0, n = 1,
 2, 3, four sample rates, no delay (discrete model, eq. 22, medium device)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 7: positive-M uncoupled stability boundaries with actuator delay of
 0-3 samples, n = 2, 3, 1 kHz (discrete model, eq. 22, medium device)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 8: negative-M stability boundaries |M_min|/(m + me) versus w_n for
 several zeta (eqs. 17-18), medium device with me = 0.2 kg, n = 2, f0 = 25 Hz,
 T = 1 ms, discrete model; the uncoupled bound as a reference line."""

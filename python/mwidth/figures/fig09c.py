@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 9(c): Nyquist contour of L(jw) = M Lbar(jw) (eq. 23, continuous, Fig. 3's
 loop with n = 3, M = +-m) and the describing-function loci -1/N(A) and 1/N(A)
 (eq. 26): intersections are predicted limit cycles (eq. 27)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 11: noise thresholds M*delta/c of inequality (37) versus f0, n = 1, 2, 3, T = 1 ms."""
 from __future__ import annotations
 

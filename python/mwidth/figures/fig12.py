@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 12: Bode and effective impedances of Z(jw) (eq. 40) for positive
 virtual mass M = 4m, Phantom Premium 1.5, f0 = 25 Hz, 1 kHz, n = 1, 2, 3."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 13: Bode and effective impedances of Z(jw) (eq. 40) for negative
 virtual mass M = -0.5m, Phantom Premium 1.5, f0 = 25 Hz, 1 kHz, n = 1, 2, 3;
 effective damping below zero marks the non-passive (energy generating) band."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 15: positive-M stability boundary versus f0 for a fourth-order filter,
 T = 1 ms: the discrete analysis (eq. 21, mw_stability_bounds) and the virtual
 M-sweep on the full hybrid model (Phantom-l2 friction and encoder)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 16: negative-M stability boundary versus the coupling stiffness K for
 damping B, n = 3, f0 = 30 Hz, T = 1 ms: analysis and virtual M-sweep."""
 from __future__ import annotations

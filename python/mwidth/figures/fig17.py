@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 17: noise boundaries. (a) The eq. (37) noise-free bound versus f0 for
 n = 1, 2, 3 (Phantom: c = 0.11 N, delta = 52.5 um) and the first M with a
 sustained oscillation in the virtual M-sweep, with c = 0.11 N and with a ten

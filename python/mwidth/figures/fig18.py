@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: BSD-3-Clause
 """Fig. 18: closed-loop identification (Sec. VII-C): fitted mass ratio m_hat/m
 and damping b_hat of eq. (41) versus the commanded M/m, f0 = 5 and 15 Hz,
 n = 2, chirp 0.1-5 Hz over 20 s, on the full hybrid model (Phantom l2)."""
