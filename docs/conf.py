@@ -1,0 +1,65 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Sphinx configuration of the libmwidth documentation (`make docs`).
+
+The Python API is autodoc + numpydoc over the installed ``mwidth`` package, the
+CLI reference is sphinx-argparse over ``mwidth.cli.build_parser``, the C API is
+generated from the headers' comments by the local extension ``c_api``, and the
+tutorial includes what ``docs/tutorial.sh`` measured (``MW_DOCS_GEN``)."""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+import mwidth  # noqa: E402
+from plaintext import plain_rst  # noqa: E402  (the installed package: the compiled extension is needed)
+
+project = "libmwidth"
+author = "the libmwidth authors"
+copyright = "the libmwidth authors, BSD-3-Clause"
+release = version = mwidth.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.mathjax",
+    "numpydoc",
+    "sphinxarg.ext",
+    "c_api",
+]
+
+# where docs/tutorial.sh wrote the tutorial's numbers, outputs and plots
+mw_docs_gen = os.environ.get("MW_DOCS_GEN", str(ROOT / "build" / "docs" / "gen"))
+c_api_headers_root = str(ROOT / "lib" / "include")
+
+root_doc = "index"
+exclude_patterns = ["_build"]
+templates_path: list[str] = []
+html_theme = "alabaster"
+html_static_path: list[str] = []
+html_theme_options = {"description": "direct virtual-mass rendering: design, simulation, real time",
+                      "page_width": "1100px", "sidebar_width": "230px"}
+
+autodoc_member_order = "bysource"
+autodoc_typehints = "signature"
+autodoc_default_options = {"members": True, "undoc-members": False}
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+
+primary_domain = "py"
+default_role = None
+nitpicky = False
+
+
+def _escape_plain_docstring(app, what, name, obj, options, lines: list[str]) -> None:
+    for i, line in enumerate(lines):
+        lines[i] = plain_rst(line)
+
+
+def setup(app) -> None:
+    # before numpydoc's own handler (priority 500)
+    app.connect("autodoc-process-docstring", _escape_plain_docstring, priority=400)
