@@ -97,6 +97,7 @@ include tests/tests.mk
 -include tests/gates.mk
 -include tests/fuzz/fuzz.mk
 -include tests/bench/bench.mk
+-include docs/docs.mk
 
 test: test-c test-py
 

@@ -4,10 +4,9 @@
 The Python API is autodoc + numpydoc over the installed ``mwidth`` package, the
 CLI reference is sphinx-argparse over ``mwidth.cli.build_parser``, the C API is
 generated from the headers' comments by the local extension ``c_api``, and the
-tutorial includes what ``docs/tutorial.sh`` measured (``MW_DOCS_GEN``)."""
+tutorial includes what ``docs/tutorial.sh`` measured (build/docs/gen/tutorial)."""
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -31,8 +30,6 @@ extensions = [
     "c_api",
 ]
 
-# where docs/tutorial.sh wrote the tutorial's numbers, outputs and plots
-mw_docs_gen = os.environ.get("MW_DOCS_GEN", str(ROOT / "build" / "docs" / "gen"))
 c_api_headers_root = str(ROOT / "lib" / "include")
 
 root_doc = "index"
@@ -50,6 +47,8 @@ numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 
+# "--json" in help texts and transcripts stays two hyphens, not an en dash
+smartquotes = False
 primary_domain = "py"
 default_role = None
 nitpicky = False

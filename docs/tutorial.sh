@@ -1,0 +1,97 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: BSD-3-Clause
+# docs/tutorial.sh: the tutorial of docs/tutorial.rst, run as written, from a
+# robot (the daemon's sim backend: a Phantom Premium 1.5) to a safe M. Each
+# command's transcript goes to OUT/NN-name.txt (the page includes them), the
+# numbers it measured to OUT/numbers.rst and the plots to OUT/*.png; the files
+# it makes on the way are in OUT/work. docs/tutorial.py does the arithmetic and
+# the checks: a step whose result is wrong (identification off, daemon and
+# analysis disagreeing, a fault, the run far from its prediction) exits 1.
+#
+#     bash docs/tutorial.sh [OUT]      # default build/docs/gen/tutorial
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+OUT=$(mkdir -p "${1:-$ROOT/build/docs/gen/tutorial}" && cd "${1:-$ROOT/build/docs/gen/tutorial}" && pwd)
+VENV=${VENV:-$ROOT/.venv}
+# the commands as a user runs them: mwidth from the venv, mwidth-rtd from build/
+export PATH="$VENV/bin:$ROOT/build:$PATH"
+export MPLBACKEND=Agg
+HELP="python $ROOT/docs/tutorial.py"
+rm -rf "$OUT/work" && mkdir -p "$OUT/work" && cd "$OUT/work"
+rm -f "$OUT"/*.txt "$OUT"/*.png "$OUT"/*.rst
+
+# run NAME CMD...: the command and its output (stdout and stderr) to OUT/NAME.txt;
+# the command line is shown wrapped before options, as one would type it
+run() {
+    local name=$1; shift
+    local line="\$" len=1 a
+    for a in "$@"; do
+        if [[ $a == -* && $((len + ${#a})) -gt 64 && $len -gt 12 ]]; then
+            line+=" \\"$'\n'"      "; len=6
+        fi
+        line+=" $a"; len=$((len + ${#a} + 1))
+    done
+    printf '%s\n' "$line" > "$OUT/$name.txt"
+    local rc=0
+    "$@" >> "$OUT/$name.txt" 2>&1 || rc=$?
+    if [ $rc -ne 0 ]; then
+        echo "tutorial: FAILED ($rc): $*" >&2; sed 's/^/  | /' "$OUT/$name.txt" >&2; exit 1
+    fi
+}
+# show FILE: a file the tutorial wrote, as a transcript
+show() { { echo "\$ cat $1"; cat "$1"; } > "$OUT/$2.txt"; }
+
+# This machine is not a real-time one (no PREEMPT_RT, other jobs on the same
+# cores): late wake-ups are only counted. The sim backend steps the plant in
+# lock-step with the loop and the log's t is k T, so the data do not depend on
+# them. On the robot's PREEMPT_RT machine leave the defaults (they are faults).
+cat > nonrt.ini <<'INI'
+; a machine without PREEMPT_RT: count late wake-ups, never fault on them
+[daemon]
+dma_latency = false
+overrun_fault_us = 10000000
+overrun_max_consecutive = 1000000
+INI
+show nonrt.ini 00-nonrt
+
+# 1. identify m, b, c from a chirp (Sec. VII-C): 0.3 N from 0.1 to 5 Hz in 20 s,
+#    no virtual mass
+run 10-chirp mwidth-rtd -c nonrt.ini -M 0 --experiment chirp --log chirp.csv \
+    --set experiment.amplitude=0.3 --set experiment.chirp_f1=0.1 \
+    --set experiment.chirp_f2=5 --set experiment.chirp_duration_s=20
+{ echo "\$ grep -v '^#' chirp.csv | head -4"; awk '!/^#/ && n++ < 4' chirp.csv; } > "$OUT/11-chirp-head.txt"
+run 12-identify mwidth identify chirp.csv
+mwidth identify --json chirp.csv > identify.json
+$HELP identified identify.json chirp.csv
+read -r M_ID B_ID C_ID < <(python -c 'import json; r = json.load(open("state.json"))["id"]; print(r["m"], r["b"], r["c"])')
+DEV=(--m "$M_ID" --b "$B_ID" --c "$C_ID" --delta 52.5e-6)
+
+# 2. the device with its environments, at the daemon's default law and delay
+run 20-analyze mwidth analyze "${DEV[@]}" --T 0.001 --n 2 --f0 30 --delay 1 --no-png
+
+# 3. n, f0 and M from the design region
+$HELP design > "$OUT/30-design.txt"
+cp design-table.rst "$OUT/design-table.rst"
+read -r N F0 M < <(python -c 'import json; d = json.load(open("state.json"))["design"]; print(d["n"], format(d["f0"], "g"), format(d["M"], "g"))')
+run 31-analyze mwidth analyze "${DEV[@]}" --T 0.001 --n "$N" --f0 "$F0" --delay 1 --png design.png
+cp design.png "$OUT/design.png"
+mwidth analyze --json "${DEV[@]}" --T 0.001 --n "$N" --f0 "$F0" --delay 1 > analyze.json
+$HELP check-analyze analyze.json
+
+# 4. the daemon: its preflight on the identified device, then a run
+$HELP write-ini
+show device.ini 40-device
+show law.ini 41-law
+run 42-dry-run mwidth-rtd -c device.ini -c law.ini --dry-run
+$HELP check-dry-run "$OUT/42-dry-run.txt"
+run 43-run mwidth-rtd -c nonrt.ini -c law.ini --experiment impulse --duration 1.5 --log run.csv \
+    --set experiment.amplitude=2 --set experiment.width_s=0.02 --set experiment.start_s=0.5
+
+# 5. the run against the prediction from the identified model
+SIM=("${DEV[@]}" --T 0.001 --n "$N" --f0 "$F0" --impulse 0.04 --width 0.02 --t-start 0.5 --duration 1.5)
+run 50-simulate mwidth simulate "${SIM[@]}" --M "$M" --csv predicted.csv
+mwidth simulate "${SIM[@]}" --M 0 --csv predicted-M0.csv > /dev/null
+$HELP plot run.csv predicted.csv predicted-M0.csv "$OUT/run.png"
+$HELP numbers "$OUT/numbers.rst"
+cp state.json "$OUT/state.json"
+echo "tutorial: identified m, b, c = $M_ID, $B_ID, $C_ID; n = $N, f0 = $F0 Hz, M = $M kg; outputs in $OUT"
