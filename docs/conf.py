@@ -42,6 +42,8 @@ html_theme_options = {"description": "direct virtual-mass rendering: design, sim
 
 autodoc_member_order = "bysource"
 autodoc_typehints = "signature"
+# numpy's aliases by name, not expanded into their unions
+autodoc_type_aliases = {"ArrayLike": "numpy.typing.ArrayLike", "NDArray": "numpy.typing.NDArray"}
 autodoc_default_options = {"members": True, "undoc-members": False}
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False

@@ -58,7 +58,8 @@ def fail(msg: str) -> None:
 def identified(path: str, log: str) -> None:
     r = json.loads(Path(path).read_text())
     s = load()
-    s["id"] = {k: float(r[k]) for k in ("m", "b", "c")}
+    # the six digits identify prints: what a user carries to the next steps
+    s["id"] = {k: float(f"{float(r[k]):.6g}") for k in ("m", "b", "c")}
     s["chirp_stroke"] = float(np.max(np.abs(read_csv(log)["x"])))
     for k, v in list(s["id"].items()):
         err = v / TRUE[k] - 1
@@ -242,7 +243,8 @@ def numbers(out: str) -> None:
         "m_id": f"{i['m']:.4f} kg", "b_id": f"{i['b']:.4f} N·s/m", "c_id": f"{i['c']:.4f} N",
         "m_err": f"{100 * i['m_err']:+.1f} %", "b_err": f"{100 * i['b_err']:+.1f} %",
         "c_err": f"{100 * i['c_err']:+.1f} %",
-        "n": f"{d['n']}", "f0": f"{d['f0']:g} Hz", "M": f"{d['M'] * 1e3:g} g", "M_kg": f"{d['M']:g} kg",
+        "n": f"{d['n']}", "f0": f"{d['f0']:g} Hz",
+        "choice": f"**n = {d['n']}, f0 = {d['f0']:g} Hz**", "M_bold": f"**M = {d['M'] * 1e3:g} g**", "M": f"{d['M'] * 1e3:g} g", "M_kg": f"{d['M']:g} kg",
         "M_over_m": f"{d['M'] / i['m']:.2f}", "heavier": f"{(i['m'] + d['M']) / i['m']:.2f}",
         "stroke": f"{s['chirp_stroke']:.2f} m",
         "M_edge": g(d["M_edge"]), "limit": d["limit"], "M_noise": g(d["M_noise"]),
