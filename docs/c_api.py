@@ -17,6 +17,7 @@ must have a page: a header without one is a build warning, so ``make docs``
 """
 from __future__ import annotations
 
+import hashlib
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -399,7 +400,13 @@ class CHeader(SphinxDirective):
         sec += nodes.literal_block(inc, inc, language="c")
         for it in hdr.items:
             if isinstance(it, str):
-                sec.extend(comment_nodes(it, known))
+                # a one-line comment over a group ("status bits of ...") is its heading
+                if "\n" not in it.strip() and len(it) < 80:
+                    r = nodes.rubric()
+                    r.extend(_inline(it.strip(), known))
+                    sec += r
+                else:
+                    sec.extend(comment_nodes(it, known))
                 continue
             sec.extend(self._decl(it, known))
         return [sec]
@@ -472,4 +479,6 @@ def setup(app: Sphinx) -> dict:
     app.add_config_value("c_api_headers_root", "", "env")
     app.add_directive("c-header", CHeader)
     app.connect("env-check-consistency", _check_pages)
-    return {"version": "0.1", "parallel_read_safe": True, "parallel_write_safe": True}
+    # a change of this file re-reads every page (Sphinx compares env_version)
+    env_version = int(hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:8], 16)
+    return {"version": "0.1", "env_version": env_version, "parallel_read_safe": True, "parallel_write_safe": True}
