@@ -103,7 +103,7 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
                        mw_ident_result *res, mw_param_error *err)
 {
     double *xs, *fs, *sg, *v, *acc, *A, *rhs, *Aw, *bw, *w, p[3] = { 0, 0, 0 }, T;
-    size_t i, e = 0, rows = 0, lo, hi;
+    size_t i, e = 0, rows = 0, moving = 0, lo, hi;
     int nc, rc, it = 1;
     rc = mw_ident_config_check(cfg, err);
     if (rc != MW_OK)
@@ -144,6 +144,7 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
     for (i = lo; i < hi; i++) {
         if (fabs(v[i]) < cfg->v_min)
             continue;
+        moving += v[i] != 0.0;
         A[rows * nc + 0] = acc[i];
         A[rows * nc + 1] = v[i];
         if (nc == 3)
@@ -151,9 +152,12 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
         rhs[rows] = fs[i] - (cfg->friction ? 0.0 : cfg->c_known * sg[i]);
         rows++;
     }
-    if (rows < 3 * (size_t)nc) {
+    /* a record that never moves (a chirp below the friction) has no m or b in it:
+     * its rows are all zero, and least squares would answer 0, 0, 0 */
+    if (rows < 3 * (size_t)nc || moving < 3 * (size_t)nc) {
         free(xs);
-        return mw__param_fail(err, "x", "too few moving samples (|v| >= v_min) to identify", (double)rows);
+        return mw__param_fail(err, "x", "too few moving samples (|v| >= v_min, v != 0) to identify",
+                              (double)moving);
     }
     rc = wls(A, rhs, NULL, rows, nc, Aw, bw, p);
     if (rc == MW_OK && cfg->objective == MW_ID_L1) {

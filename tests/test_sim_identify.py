@@ -110,3 +110,17 @@ def test_cli_simulate_csv_then_identify(tmp_path) -> None:
     r = subprocess.run([sys.executable, "-m", "mwidth", "identify", str(tmp_path / "nope.csv"), "--json"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "cannot read" in r.stderr
+
+
+def test_a_record_that_never_moves_is_refused() -> None:
+    """A chirp below the Coulomb friction leaves the device still: no m or b is in
+    the record, and least squares would answer m = b = c = 0; it is refused."""
+    t = np.arange(3000) * 1e-3
+    F = 0.05 * np.sin(2 * np.pi * t)          # |F| < c = 0.11 N: the Phantom does not move
+    r = simulate(m=0.094, b=0.13, c=0.11, delta=52.5e-6, M=0.0, T=1e-3, n=2, f0=30.0, duration=3.0,
+                 excitation=Chirp(f_start=1.0, f_end=1.0, duration=3.0, amplitude=0.05))
+    assert np.ptp(r.x) == 0.0
+    with pytest.raises(ValueError, match="too few moving samples"):
+        identify(F, np.zeros_like(t), T=1e-3)
+    with pytest.raises(ValueError, match="too few moving samples"):
+        identify(r.F_e, r.x, T=1e-3)
