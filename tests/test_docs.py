@@ -61,14 +61,14 @@ def names(inventory, *roles: str) -> set[str]:
 
 def test_every_public_python_name_is_documented(inventory) -> None:
     public = [n for n in mwidth.__all__ if not n.startswith("__")]
-    documented = names(inventory, "py:function", "py:class", "py:exception")
+    documented = names(inventory, "py:function", "py:class", "py:exception", "py:data")
     missing = [n for n in public if f"mwidth.{n}" not in documented]
     assert not missing, f"mwidth.__all__ names without documentation: {missing}"
     # and the reference documents them as what they are
     for n in public:
         obj = getattr(mwidth, n)
         role = "py:exception" if isinstance(obj, type) and issubclass(obj, BaseException) else \
-            "py:class" if isinstance(obj, type) else "py:function"
+            "py:class" if isinstance(obj, type) else "py:function" if callable(obj) else "py:data"
         assert f"mwidth.{n}" in names(inventory, role), (n, role)
 
 

@@ -53,3 +53,7 @@ from .experiments import apparent_impedance, m_sweep  # noqa: E402
 
 __all__ += ["Chirp", "Impulse", "Plant", "SimResult", "simulate", "identify", "identify_csv",
             "apparent_impedance", "m_sweep"]
+
+from .gate import DEFAULTS, DaemonConfig, Gate, gate, read_daemon_config  # noqa: E402
+
+__all__ += ["DEFAULTS", "DaemonConfig", "Gate", "gate", "read_daemon_config"]
