@@ -94,7 +94,7 @@ const char *mw_rt_backend_name(int i)
 
 static const key_def keys[] = {
     ENUM_KEY("daemon", "backend", backend, mw_rt_backend_name, "sim",
-             "device backend: sim (plant simulator) or usb (vendor protocol in rt/frame.h)"),
+             "device backend, a name of the registry (rt/backend.c; --help describes each)"),
     INT_KEY("daemon", "period_us", period_us, 50, 100000, "us", MW_XSTR(MW_DEFAULT_PERIOD_US), "loop period T"),
     INT_KEY("daemon", "priority", priority, 1, 99, "", "80", "SCHED_FIFO priority of the loop thread"),
     INT_KEY("daemon", "cpu", cpu, -1, 1023, "", "-1", "CPU the loop thread is pinned to; -1 = no affinity"),

@@ -6,6 +6,7 @@
  * pipe or a file-size limit is a write error the daemon reports, not a
  * silent death). Then the command
  * line, then mw_rtd_run(). */
+#include "backend.h"
 #include "cli.h"
 #include "journal.h"
 #include "rtd.h"
@@ -47,7 +48,13 @@ int main(int argc, char **argv)
         mw_say(stderr, MW_PRI_ERR, "mwidth-rtd: refused: %s\n", msg);
         return 2;
     }
-    if (cli.action != MW_CLI_RUN)          /* --help, --version, --print-keys, --print-config */
+    if (cli.action == MW_CLI_HELP) {       /* the option table, then the backend registry */
+        int rc = mw_cli_action(&cli, &cfg, stdout);
+        printf("\nBackends (--backend, daemon.backend), from the registry:\n");
+        mw_backend_print_help(stdout);
+        return rc;
+    }
+    if (cli.action != MW_CLI_RUN)          /* --version, --print-keys, --print-config */
         return mw_cli_action(&cli, &cfg, stdout);
     memset(&hooks, 0, sizeof hooks);
     hooks.stop = &stop_requested;

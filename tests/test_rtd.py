@@ -440,3 +440,15 @@ def test_json_summary_consistent_with_its_histogram(rtd: Path, tmp_path: Path) -
     assert d["min_latency_us"] <= d["avg_latency_us"] <= d["max_latency_us"]
     assert min(bins) == int(d["min_latency_us"])
     assert d["log_dropped"] == 0
+
+
+def test_help_lists_the_backend_registry(rtd: Path) -> None:
+    """--help ends with the registry's backends, one line each, and they are the
+    choices the configuration accepts (daemon.backend)."""
+    out = run(rtd, "--help").stdout
+    listed = re.findall(r"^  (\w+)\s{2,}\S.*$", out.split("from the registry:\n", 1)[1], re.M)
+    key = [ln for ln in run(rtd, "--print-keys").stdout.splitlines() if ln.startswith("daemon.backend\t")][0]
+    assert listed and all(name in key for name in listed)
+    for name in listed:
+        assert run(rtd, "--dry-run", "--backend", name, "--set", "preflight.envs=none").returncode in (0, 2)
+    assert run(rtd, "--dry-run", "--backend", "nosuch").returncode == 2
