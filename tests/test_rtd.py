@@ -450,5 +450,5 @@ def test_help_lists_the_backend_registry(rtd: Path) -> None:
     key = [ln for ln in run(rtd, "--print-keys").stdout.splitlines() if ln.startswith("daemon.backend\t")][0]
     assert listed and all(name in key for name in listed)
     for name in listed:
-        assert run(rtd, "--dry-run", "--backend", name, "--set", "preflight.envs=none").returncode in (0, 2)
+        assert run(rtd, "--dry-run", "--backend", name).returncode == 0      # every check but the device
     assert run(rtd, "--dry-run", "--backend", "nosuch").returncode == 2
