@@ -12,7 +12,7 @@
 #                         the host's test vectors (tests/embedded/)
 #   make bench-embedded   code size, stack and qemu instruction counts per
 #                         step -> build/embedded/bench.json (bench rows:
-#                         tests/bench/embedded_rows.py)
+#                         tests/bench/bench_embedded.py)
 
 CORE_SRC  := lib/law.c lib/lowpass.c lib/diff.c lib/quantize.c lib/errors.c
 CORE_OBJ  := $(patsubst lib/%.c,$(B)/lib/%.o,$(CORE_SRC))

@@ -19,6 +19,6 @@ $(B)/bench/law_timing: tests/bench/law_timing.c $(STATIC) $(LIB_HDR)
 .PHONY: bench bench-build
 bench-build: $(BENCH_BIN)
 
-bench: venv bench-build
+bench: venv bench-build embedded
 	OPENBLAS_NUM_THREADS=1 MW_BUILD_DIR=$(B) $(VPY) scripts/bench.py --out $(BENCH_OUT) --json $(BENCH_JSON) \
 	    $(if $(BENCH_ONLY),--only $(BENCH_ONLY))
