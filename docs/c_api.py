@@ -1,9 +1,15 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """c_api: the C API reference from libmwidth's public headers, as they are.
 
-The headers document themselves in plain block comments: a leading comment
-that says what the header is for, then each declaration preceded by a comment
-(and struct fields, enumerators and macros followed by one on their line).
+The headers document themselves in block comments: a leading comment that
+says what the header is for, then each declaration preceded by a comment (and
+struct fields, enumerators and macros followed by one on their line). A
+function's comment is a ``/** ... */`` doc comment: prose, then one
+``@param name text`` line per parameter (its unit, and for a pointer who owns
+the memory and its size) and ``@return text`` for a non-void function; the
+fields render as the "Parameters" and "Returns" field list of the C domain,
+and a @param naming no parameter, or a parameter without one, is a build
+warning.
 ``.. c-header:: mwidth/law.h`` turns one header into a page: the leading
 comment as its introduction, then every function, struct, enum, typedef and
 macro as a declaration of Sphinx's C domain with its comment as the text.
@@ -66,6 +72,8 @@ _COMMENT = re.compile(r"/\*(.*?)\*/", re.S)
 def _uncomment(body: str) -> str:
     """The text of a /* ... */ comment: leading ' * ' of each line removed,
     the common indentation of continuation lines removed."""
+    if body.startswith("*"):          # a /** doc comment */
+        body = body[1:]
     lines = body.split("\n")
     out = []
     for i, ln in enumerate(lines):
@@ -354,6 +362,88 @@ def comment_nodes(text: str, known: set[str]) -> list[nodes.Node]:
 
 
 # --------------------------------------------------------------------------
+# @param / @return fields of a function's doc comment
+
+_FIELD = re.compile(r"^\s*@(param|returns?)\b\s*(.*)$")
+
+
+def split_fields(text: str) -> tuple[str, list[tuple[str, str]], Optional[str]]:
+    """(prose, [(parameter, text)], return text or None) of a comment: the
+    prose is everything before the first @param/@return line; a field runs
+    until the next one or the end of the comment."""
+    prose: list[str] = []
+    fields: list[list] = []          # [kind, name, lines]
+    for ln in text.split("\n"):
+        m = _FIELD.match(ln)
+        if m:
+            if m.group(1) == "param":
+                name, _, rest = m.group(2).partition(" ")
+                fields.append(["param", name, [rest.strip()]])
+            else:
+                fields.append(["return", "", [m.group(2).strip()]])
+        elif fields:
+            fields[-1][2].append(ln.strip())
+        else:
+            prose.append(ln)
+    params = [(name, " ".join(x for x in ls if x)) for kind, name, ls in fields if kind == "param"]
+    rets = [" ".join(x for x in ls if x) for kind, _, ls in fields if kind == "return"]
+    return "\n".join(prose).strip(), params, (rets[0] if rets else None)
+
+
+def parameter_names(signature: str) -> list[str]:
+    """The parameter names of a C function declaration ("int f(double a, const
+    double *w, double num[2])" -> a, w, num); none for (void)."""
+    m = re.match(r"^.*?\b\w+\s*\((.*)\)\s*$", signature, re.S)
+    inner = m.group(1).strip() if m else ""
+    if inner in ("", "void"):
+        return []
+    names = []
+    for p in inner.split(","):
+        p = re.sub(r"\[[^]]*\]", "", p).strip()
+        mm = re.search(r"(\w+)\s*$", p)
+        if mm:
+            names.append(mm.group(1))
+    return names
+
+
+def _field(name: str, items: list[list[nodes.Node]]) -> nodes.field:
+    """One field of a field list as Sphinx's own doc fields render it: a
+    single item as a paragraph, several as a bullet list."""
+    f = nodes.field()
+    f += nodes.field_name("", name)
+    body = nodes.field_body()
+    paras = []
+    for it in items:
+        p = nodes.paragraph()
+        p.extend(it)
+        paras.append(p)
+    if len(paras) == 1:
+        body += paras[0]
+    else:
+        bl = nodes.bullet_list()
+        for p in paras:
+            li = nodes.list_item()
+            li += p
+            bl += li
+        body += bl
+    f += body
+    return f
+
+
+def field_nodes(params: list[tuple[str, str]], ret: Optional[str], known: set[str]) -> list[nodes.Node]:
+    """The "Parameters" and "Returns" fields of a function."""
+    fl = nodes.field_list()
+    if params:
+        items = []
+        for name, text in params:
+            items.append([addnodes.literal_strong(name, name), nodes.Text(" \u2013 "), *_inline(text, known)])
+        fl += _field("Parameters", items)
+    if ret is not None:
+        fl += _field("Returns", [_inline(ret, known)])
+    return [fl] if fl.children else []
+
+
+# --------------------------------------------------------------------------
 # Sphinx side
 
 def _headers(app: Sphinx) -> list[str]:
@@ -444,7 +534,14 @@ class CHeader(SphinxDirective):
             p += nodes.Text("Value: ")
             p += nodes.literal(d.text, d.text)
             head.append(p)
-        head.extend(comment_nodes(d.comment, known))
+        if d.kind == "function":
+            prose, params, ret = split_fields(d.comment)
+            head.extend(comment_nodes(prose, known))
+            if params or ret is not None:
+                self._check_fields(d, params)
+            head.extend(field_nodes(params, ret, known))
+        else:
+            head.extend(comment_nodes(d.comment, known))
         for i, h in enumerate(head):
             content.insert(i, h)
         for mb, desc in zip(members, descs[1:]):
@@ -459,6 +556,21 @@ class CHeader(SphinxDirective):
         if d.private:
             content += nodes.paragraph(text="The remaining fields are private: use the functions.")
         return ns
+
+
+    def _check_fields(self, d: Decl, params: list[tuple[str, str]]) -> None:
+        """A function documented with fields documents each parameter once,
+        and only its parameters (a renamed parameter is a build warning)."""
+        names = parameter_names(d.signature)
+        documented = [p for p, _ in params]
+        for p in names:
+            if p not in documented:
+                logger.warning("c_api: %s: parameter %s has no @param", d.name, p,
+                               location=(self.env.docname, self.lineno))
+        for p in documented:
+            if p not in names or documented.count(p) > 1:
+                logger.warning("c_api: %s: @param %s is not a parameter (or repeated)", d.name, p,
+                               location=(self.env.docname, self.lineno))
 
 
 def _check_pages(app: Sphinx, env) -> None:
