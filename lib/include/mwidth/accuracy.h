@@ -22,12 +22,36 @@
 extern "C" {
 #endif
 
-/* Z(j w[i]) as re/im [N*s/m], w[i] > 0 [rad/s], M [kg] (|M| <= 1000). */
+/** The closed-loop impedance Z(j w[i]) of eq. (40) at len frequencies.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param M      virtual mass M [kg], |M| <= 1000
+ * @param w      angular frequencies w[i] [rad/s], > 0 (caller memory, len doubles, read only)
+ * @param re     receives Re Z [N*s/m] (caller memory, len doubles)
+ * @param im     receives Im Z [N*s/m] (caller memory, len doubles)
+ * @param len    number of frequencies
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field (a bad w[i] stops there, the
+ *         elements before it written); or MW_ERANGE when the loop's coefficients are not finite */
 int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                              int model, double M, const double *w, double *re, double *im,
                              int len, mw_param_error *err);
 
-/* E_M(w) = Im Z / w [kg] and E_D(w) = Re Z [N*s/m] at one w > 0 [rad/s]. */
+/** The effective mass E_M(w) = Im Z / w and damping E_D(w) = Re Z at one
+ * frequency (Sec. VI).
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param M      virtual mass M [kg], |M| <= 1000
+ * @param w      angular frequency w [rad/s], > 0
+ * @param E_M    receives E_M [kg] (caller memory, 1 double)
+ * @param E_D    receives E_D [N*s/m] (caller memory, 1 double)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field (a bad w[i] stops there, the
+ *         elements before it written); or MW_ERANGE when the loop's coefficients are not finite */
 int mw_effective_mass_damping(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                               int model, double M, double w, double *E_M, double *E_D,
                               mw_param_error *err);

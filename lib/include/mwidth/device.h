@@ -27,17 +27,36 @@ typedef struct mw_env {
     double ke;     /* environment stiffness [N/m], >= 0 */
 } mw_env;
 
-/* Presets by name: devices "small", "medium", "large" (Table III),
- * "phantom-l2", "phantom-l1" (Table IV, delta = 52.5 um); environments "none",
- * "soft", "medium", "rigid" (Table III). MW_EINVAL for an unknown name. */
+/** A device preset by name: "small", "medium", "large" (Table III),
+ * "phantom-l2", "phantom-l1" (Table IV, delta = 52.5 um).
+ * @param name  preset name, NUL-terminated (caller memory)
+ * @param dev   receives m [kg], b [N*s/m], c [N], delta [m/count] (caller memory)
+ * @return MW_OK, or MW_EINVAL for an unknown name (dev untouched) */
 int mw_device_preset(const char *name, mw_device *dev);
+/** An environment preset by name: "none", "soft", "medium", "rigid" (Table III).
+ * @param name  preset name, NUL-terminated (caller memory)
+ * @param env   receives me [kg], be [N*s/m], ke [N/m] (caller memory)
+ * @return MW_OK, or MW_EINVAL for an unknown name (env untouched) */
 int mw_env_preset(const char *name, mw_env *env);
-/* The i-th preset name (i = 0, 1, ...), NULL past the last. */
+/** The i-th device preset name, to list the presets.
+ * @param i  index 0, 1, ...
+ * @return a static string, or NULL past the last (and for i < 0) */
 const char *mw_device_preset_name(int i);
+/** The i-th environment preset name, to list the presets.
+ * @param i  index 0, 1, ...
+ * @return a static string, or NULL past the last (and for i < 0) */
 const char *mw_env_preset_name(int i);
-/* m in [1e-4, 1e4] kg, b in [0, 1e5] N*s/m, c in [0, 1e4] N, delta in
- * [1e-12, 1] m; me in [0, 1e4] kg, be in [0, 1e5] N*s/m, ke in [0, 1e9] N/m. */
+/** Checks a device: m in [1e-4, 1e4] kg, b in [0, 1e5] N*s/m, c in [0, 1e4] N,
+ * delta in [1e-12, 1] m, all finite.
+ * @param dev  the device (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field */
 int mw_device_check(const mw_device *dev, mw_param_error *err);
+/** Checks an environment: me in [0, 1e4] kg, be in [0, 1e5] N*s/m, ke in
+ * [0, 1e9] N/m, all finite.
+ * @param env  the environment (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field */
 int mw_env_check(const mw_env *env, mw_param_error *err);
 
 #ifdef __cplusplus

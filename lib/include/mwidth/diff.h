@@ -17,11 +17,21 @@ typedef struct mw_diff2 {
     double x1, x2;   /* x_q[k-1], x_q[k-2] [m] */
 } mw_diff2;
 
-/* T in [1e-6, 1] s. History is primed at 0 m (call mw_diff2_reset()). */
+/** Initialises the double back-difference of eq. (2), history primed at 0 m
+ * (call mw_diff2_reset() to prime it elsewhere).
+ * @param d    the state (caller memory, no allocation)
+ * @param T_s  sample period T [s], in [1e-6, 1]
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming T */
 int    mw_diff2_init(mw_diff2 *d, double T_s, mw_param_error *err);
-/* Prime the history at x0 [m]: the next output for x_q = x0 is exactly 0. */
+/** Primes the history at x0: the next output for x_q = x0 is exactly 0.
+ * @param d     the state, initialised by mw_diff2_init (caller memory)
+ * @param x0_m  position x0 [m] */
 void   mw_diff2_reset(mw_diff2 *d, double x0_m);
-/* One sample: acceleration estimate [m/s^2] from the quantized position [m]. */
+/** One sample of eq. (2).
+ * @param d     the state, initialised by mw_diff2_init (caller memory)
+ * @param xq_m  quantized position x_q[k] [m]
+ * @return the acceleration estimate a[k] [m/s^2] */
 double mw_diff2_step(mw_diff2 *d, double xq_m);
 
 #ifdef __cplusplus

@@ -47,13 +47,23 @@ typedef struct mw_param_error {
     const char *why;     /* extra condition, e.g. "give f0 or w0, not both"; or NULL */
 } mw_param_error;
 
-/* Formats e as one line ("f0 must be in (0, 500) Hz, got 700") into buf
- * (always NUL-terminated when len > 0); returns the length it wanted. */
+/** Formats a rejected parameter as one line, "f0 must be in (0, 500) Hz, got 700".
+ * @param e    the error a *_check() function filled (caller memory, read
+ *             only; NULL gives "invalid parameter")
+ * @param buf  where the line goes (caller memory of len chars; always
+ *             NUL-terminated when len > 0; may be NULL when len = 0)
+ * @param len  size of buf [chars], the NUL included
+ * @return the length the line wanted [chars, without the NUL], as snprintf
+ *         (>= len: it was truncated) */
 int mw_param_error_format(const mw_param_error *e, char *buf, size_t len);
 
-/* Human-readable message for a code; "unknown error" for anything else. */
+/** Human-readable message for a code.
+ * @param code  MW_OK or an MW_E* code (any int accepted)
+ * @return a static string, never NULL; "unknown error" for anything else */
 const char *mw_strerror(int code);
-/* Symbolic name of a code ("MW_EINVAL"); "MW_UNKNOWN" for anything else. */
+/** Symbolic name of a code ("MW_EINVAL").
+ * @param code  MW_OK or an MW_E* code (any int accepted)
+ * @return a static string, never NULL; "MW_UNKNOWN" for anything else */
 const char *mw_error_name(int code);
 
 #ifdef __cplusplus

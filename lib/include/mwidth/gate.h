@@ -44,9 +44,19 @@ typedef struct mw_gate {
     int    noise_ok;         /* |M| <= M_noise_free */
 } mw_gate;
 
-/* The gate for virtual mass M over n_envs (1..MW_GATE_ENVS_MAX)
- * environments, margin in [0, 0.99]. MW_OK, or the MW_* code of the failing
- * analysis with err naming the parameter. */
+/** The preflight gate for virtual mass M over a set of environments (see above).
+ * @param dev     the device, m [kg], b [N*s/m], c [N], delta [m] (caller memory, read only)
+ * @param envs    the environments (caller memory, n_envs elements, read only)
+ * @param n_envs  number of environments, 1..MW_GATE_ENVS_MAX
+ * @param loop    T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param margin  relative stability margin mu [1], in [0, 0.99]
+ * @param M       virtual mass checked [kg], |M| <= 1000
+ * @param out     receives the ranges [kg], the bounding environments and the
+ *                verdicts (caller memory)
+ * @param err     receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK (the verdicts are in out->stable_ok and out->noise_ok), or
+ *         the MW_E* code of the failing analysis (MW_EINVAL, MW_ERANGE,
+ *         MW_ENOCONV) with *err naming the parameter */
 int mw_gate_run(const mw_device *dev, const mw_env *envs, size_t n_envs, const mw_loop *loop,
                 double margin, double M, mw_gate *out, mw_param_error *err);
 

@@ -59,31 +59,57 @@ typedef struct mw_ident_result {
     int    iterations;     /* IRLS iterations (1 for l2) */
 } mw_ident_result;
 
-/* T = 1 ms, l2, friction = 1, f_smooth = 0 (none), v_min = 0, 200 iterations, tol 1e-10, c_known = 0,
- * force_sampling = MW_ID_FORCE_ZOH. */
+/** Fills the default configuration: T = 1 ms, l2, friction = 1, f_smooth = 0
+ * (none), v_min = 0, 200 iterations, tol 1e-10, c_known = 0,
+ * force_sampling = MW_ID_FORCE_ZOH.
+ * @param cfg  the configuration to fill (caller memory) */
 void mw_ident_config_default(mw_ident_config *cfg);
+/** Checks a configuration against the ranges of mw_ident_config's fields.
+ * @param cfg  the configuration (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field */
 int  mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err);
-/* f [N], x [m] of length n. MW_OK; MW_EINVAL (config, non-finite data, or
- * fewer usable rows than 3x the unknowns: err->field "x"); MW_ENOMEM; MW_ENOCONV
- * (l1 did not reach tol in max_iter: the last iterate is still in *res);
- * MW_ERANGE (rank-deficient regressors, e.g. no motion). */
+/** Fits m, b (and c) to a record by the objective of eq. (42) or (43).
+ * @param cfg  the configuration (caller memory, read only)
+ * @param f    external force f[k] [N] (caller memory, n doubles, read only)
+ * @param x    position x[k] [m] (caller memory, n doubles, read only)
+ * @param n    number of samples
+ * @param res  receives m [kg], b [N*s/m], c [N], the residual [N] and the
+ *             counts (caller memory)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL (config, non-finite data, or fewer usable rows
+ *         than 3x the unknowns: err->field "x"); MW_ENOMEM (scratch memory);
+ *         MW_ENOCONV (l1 did not reach tol in max_iter: the last iterate is
+ *         still in *res); MW_ERANGE (rank-deficient regressors, e.g. no motion) */
 int  mw_identify(const mw_ident_config *cfg, const double *f, const double *x, size_t n,
                  mw_ident_result *res, mw_param_error *err);
 
-/* CSV: lines separated by \n (or \r\n); '#' starts a comment line; blank lines
+/** Parses a CSV record (t, force, x) from a memory buffer.
+ * Lines separated by \n (or \r\n); '#' starts a comment line; blank lines
  * are skipped; fields separated by ',' (spaces around a number allowed). The
  * first data line may be a header naming columns: "t", "x" and the force as
  * "F_e" (or "f", "F", "F_ext"); other columns are ignored. Without a header
  * the columns are t, F_e, x. At most 64 columns; a field is at most 63 chars.
- * Writes up to cap rows into t, f, x (NULL with cap = 0 just counts);
- * *rows = number of data rows in the buffer. MW_OK; MW_ENOMEM if rows > cap
- * (the first cap are written); MW_EPROTO for a malformed line (*bad_line,
- * 1-based, may be NULL): non-numeric or non-finite field, missing column,
- * header without t/x/force. */
+ * @param buf       the text (caller memory, len chars, no NUL needed, read only)
+ * @param len       length of buf [chars]
+ * @param t         receives time t [s] (caller memory, cap doubles; NULL with cap = 0)
+ * @param f         receives force F_e [N] (caller memory, cap doubles; NULL with cap = 0)
+ * @param x         receives position x [m] (caller memory, cap doubles; NULL with cap = 0)
+ * @param cap       capacity of t, f, x [rows]; 0 just counts
+ * @param rows      receives the number of data rows in the buffer (caller memory)
+ * @param bad_line  receives the 1-based number of a malformed line (caller memory; may be NULL)
+ * @return MW_OK; MW_ENOMEM if rows > cap (the first cap are written);
+ *         MW_EPROTO for a malformed line (*bad_line): non-numeric or
+ *         non-finite field, missing column, header without t/x/force */
 int  mw_csv_parse(const char *buf, size_t len, double *t, double *f, double *x,
                   size_t cap, size_t *rows, size_t *bad_line);
-/* Sample period of t[0..n-1] (n >= 2): (t[n-1] - t[0]) / (n - 1), checked
- * uniform within 1e-6 relative to T + 1e-9 s; MW_EINVAL otherwise. */
+/** The sample period (t[n-1] - t[0]) / (n - 1) of a time column, checked
+ * uniform within 1e-6 relative to T + 1e-9 s.
+ * @param t    times t[k] [s] (caller memory, n doubles, read only)
+ * @param n    number of samples, >= 2
+ * @param T_s  receives T [s] (caller memory, 1 double)
+ * @return MW_OK, or MW_EINVAL (n < 2, non-finite ends, T not > 0, or not
+ *         uniform; *T_s untouched) */
 int  mw_sample_period(const double *t, size_t n, double *T_s);
 
 #ifdef __cplusplus

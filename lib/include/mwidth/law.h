@@ -65,29 +65,57 @@ typedef struct mw_law {
     unsigned long long saturations;   /* saturated samples since init */
 } mw_law;
 
-/* Defaults: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0, T = 1 ms, F_max = 10 N. */
+/** Fills the default configuration: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0,
+ * T = 1 ms, F_max = 10 N.
+ * @param cfg  the configuration to fill (caller memory) */
 void   mw_law_config_default(mw_law_config *cfg);
-/* MW_OK or MW_EINVAL with *err (may be NULL) naming the field and its range. */
+/** Checks a configuration against the ranges of mw_law_config's fields.
+ * @param cfg  the configuration (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field and its range */
 int    mw_law_config_check(const mw_law_config *cfg, mw_param_error *err);
-/* Validates cfg (as mw_law_config_check) and initialises the law UNPRIMED:
+/** Validates cfg (as mw_law_config_check) and initialises the law UNPRIMED:
  * the first mw_law_step() primes the history at its own input, so starting on
- * a device at rest gives 0 N wherever it is. Returns MW_OK or MW_EINVAL. */
+ * a device at rest gives 0 N wherever it is.
+ * @param law  the law state (caller memory, e.g. `static mw_law law;`; no allocation)
+ * @param cfg  the configuration, copied (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL (law not initialised) */
 int    mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *err);
-/* Primes differentiator and filter history at x0 [m] (device at rest there):
+/** Primes differentiator and filter history at x0 (device at rest there):
  * stepping x_q = x0 gives exactly 0 N. Clears a latched fault. A law primed at
- * 0 instead and started at x0 would kick with M*(1-a)^n*x0/T^2 newtons. */
+ * 0 instead and started at x0 would kick with M*(1-a)^n*x0/T^2 newtons.
+ * @param law   the law state, initialised by mw_law_init (caller memory)
+ * @param x0_m  position x0 [m] */
 void   mw_law_reset(mw_law *law, double x0_m);
-/* One sample: force [N] from the quantized position x_q [m]. */
+/** One sample of eq. (4): the force from the quantized position.
+ * @param law   the law state, initialised by mw_law_init (caller memory)
+ * @param xq_m  quantized position x_q [m]
+ * @return force F [N], saturated at +-F_max (sets MW_LAW_SATURATED); a
+ *         non-finite x_q or an internal overflow gives 0 N and latches
+ *         MW_LAW_FAULT (0 N until mw_law_reset) */
 double mw_law_step(mw_law *law, double xq_m);
-/* Batch: force_n[i] for xq_m[i], i < len; bit-identical to the step loop.
- * Returns MW_OK, or MW_EFAULT if a fault is latched at the end. In-place
- * (force_n == xq_m) is allowed. */
+/** Batch form of mw_law_step, bit-identical to the step loop.
+ * @param law      the law state, initialised by mw_law_init (caller memory)
+ * @param xq_m     quantized positions x_q [m] (caller memory, len doubles, read only)
+ * @param force_n  receives the forces F [N] (caller memory, len doubles;
+ *                 in-place, force_n == xq_m, is allowed)
+ * @param len      number of samples
+ * @return MW_OK, or MW_EFAULT if a fault is latched at the end */
 int    mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t len);
-/* Changes M [kg] (|M| <= 1000, finite) keeping the filter state. */
+/** Changes M keeping the filter state.
+ * @param law   the law state, initialised by mw_law_init (caller memory)
+ * @param M_kg  virtual mass M [kg], finite, |M| <= 1000
+ * @param err   receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming M (M unchanged) */
 int    mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err);
-/* MW_LAW_* bits. */
+/** The status bits of the last step.
+ * @param law  the law state (caller memory, read only)
+ * @return MW_LAW_* bits (MW_LAW_SATURATED, MW_LAW_FAULT, MW_LAW_UNPRIMED) */
 unsigned mw_law_status(const mw_law *law);
-/* Number of saturated samples since init. */
+/** Number of saturated samples since init.
+ * @param law  the law state (caller memory, read only)
+ * @return the count [samples] */
 unsigned long long mw_law_saturations(const mw_law *law);
 
 #ifdef __cplusplus

@@ -82,28 +82,61 @@ typedef struct mw_monitor {
     mw_unstable_why why;    /* reason of the last UNSTABLE verdict */
 } mw_monitor;
 
-/* mw_detector_default() with sat_fraction 0, env_floor 0, env_max 0,
- * ref_previous 0, require_reversals 0: exactly mw_classify's rules. */
+/** Fills the default configuration: mw_detector_default() with sat_fraction
+ * 0, env_floor 0, env_max 0, ref_previous 0, require_reversals 0: exactly
+ * mw_classify's rules.
+ * @param cfg  the configuration to fill (caller memory) */
 void   mw_monitor_config_default(mw_monitor_config *cfg);
-/* MW_OK or MW_EINVAL naming the field (window_s > 0 with T, growth > 0,
- * min_reversals >= 1, quantum 0..1 m, sat_fraction 0..1, env_floor and
- * env_max >= 0 and finite, T in the library's range). */
+/** Checks a configuration: window_s > 0 with T, growth > 0, min_reversals
+ * >= 1, quantum 0..1 m, sat_fraction 0..1, env_floor and env_max >= 0 and
+ * finite, T in the library's range.
+ * @param cfg  the configuration (caller memory, read only)
+ * @param T_s  sample period T [s], in [1e-6, 1]
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
 int    mw_monitor_config_check(const mw_monitor_config *cfg, double T_s, mw_param_error *err);
-/* Doubles of span memory the monitor needs (0 if the configuration is invalid). */
+/** The span memory the monitor needs, for mw_monitor_init.
+ * @param cfg  the configuration (caller memory, read only)
+ * @param T_s  sample period T [s]
+ * @return the number of doubles, 2h + 1; 0 if the configuration is invalid */
 size_t mw_monitor_work_len(const mw_monitor_config *cfg, double T_s);
+/** Validates cfg (as mw_monitor_config_check) and initialises the monitor
+ * at the start of a series.
+ * @param m         the monitor state (caller memory; no allocation)
+ * @param cfg       the configuration, copied (caller memory, read only)
+ * @param T_s       sample period T [s], in [1e-6, 1]
+ * @param work      span buffer of positions [m] (caller memory of work_len doubles, kept by the
+ *                  monitor for its life: do not free or reuse it before)
+ * @param work_len  size of work [doubles], >= mw_monitor_work_len(cfg, T_s)
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field ("work_len" when work is NULL
+ *         or too short) */
 int    mw_monitor_init(mw_monitor *m, const mw_monitor_config *cfg, double T_s,
                        double *work, size_t work_len, mw_param_error *err);
-/* A new series: forgets the reference window (a new M, a new impulse). */
+/** A new series: forgets the reference window (a new M, a new impulse).
+ * @param m  the monitor state, initialised by mw_monitor_init (caller memory) */
 void   mw_monitor_restart(mw_monitor *m);
-/* One sample: x_q [m], F [N], saturated (the force was clipped). Returns
- * MW_RESP_NONE, or the verdict of the window this sample ended (or made
- * UNSTABLE through saturation). The window's statistics are then in m->last,
- * the reason of an UNSTABLE verdict in m->why. O(1), no allocation. */
+/** One sample. The window's statistics are then in m->last, the reason of an
+ * UNSTABLE verdict in m->why. O(1), no allocation.
+ * @param m          the monitor state, initialised by mw_monitor_init (caller memory)
+ * @param xq_m       quantized position x_q [m]
+ * @param F_N        force F [N]
+ * @param saturated  1: the force was clipped at F_max in this sample; 0: not
+ * @return MW_RESP_NONE, or the verdict (MW_RESP_*) of the window this sample
+ *         ended (or made UNSTABLE through saturation) */
 int    mw_monitor_step(mw_monitor *m, double xq_m, double F_N, int saturated);
-/* The verdict rule alone, for a window against a reference (NULL: none). */
+/** The verdict rule alone, for a window against a reference.
+ * @param m    the monitor, for its configuration (caller memory, read only)
+ * @param ref  the reference window (caller memory, read only; NULL: none)
+ * @param win  the window judged (caller memory, read only)
+ * @param why  receives the reason of an UNSTABLE verdict, MW_WHY_NONE
+ *             otherwise (caller memory; may be NULL)
+ * @return MW_RESP_UNSTABLE, MW_RESP_LIMIT_CYCLE or MW_RESP_QUIET */
 int    mw_monitor_verdict(const mw_monitor *m, const mw_window_stats *ref,
                           const mw_window_stats *win, mw_unstable_why *why);
-/* "saturation", "growth", "envelope" or "none". */
+/** The name of a reason.
+ * @param why  MW_WHY_*
+ * @return a static string: "saturation", "growth", "envelope" or "none" */
 const char *mw_unstable_why_name(mw_unstable_why why);
 
 #ifdef __cplusplus

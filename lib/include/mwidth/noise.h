@@ -43,11 +43,26 @@ typedef struct mw_limit_cycle {
     double frequency_hz;  /* omega / (2 pi) [Hz], NAN if none */
 } mw_limit_cycle;
 
-/* eq. (26): N(A) for A > 0 (finite, <= 1e6 intervals). */
+/** The quantizer's describing function N(A) of eq. (26).
+ * @param A    amplitude A [quantization intervals], finite, in (0, 1e6]
+ * @param N    receives N(A) [1] (caller memory, 1 double)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming A */
 int mw_describing_function(double A, double *N, mw_param_error *err);
 
-/* eqs. (27)-(28) for virtual mass M [kg] (|M| <= 1000) and encoder resolution
- * delta [m] > 0 on the given loop model. */
+/** The predicted quantization limit cycle of eqs. (27)-(28): the largest one,
+ * at the crossover that limits stability (see above).
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param M      virtual mass M [kg], |M| <= 1000
+ * @param delta  encoder resolution delta [m], > 0
+ * @param out    receives the prediction (caller memory); exists = 0 and NAN
+ *               amplitude and frequency when there is none
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the stability analysis fails */
 int mw_limit_cycle_predict(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                            int model, double M, double delta, mw_limit_cycle *out,
                            mw_param_error *err);
@@ -63,7 +78,7 @@ typedef struct mw_lc_branch {
     int    stable;        /* 1: Loeb's criterion says stable (see mw_limit_cycles) */
 } mw_lc_branch;
 
-/* Every solution of eq. (27) with A <= A_max (1..200 intervals): for each phase
+/** Every solution of eq. (27) with A <= A_max (1..200 intervals): for each phase
  * crossover w_i of mw_phase_crossovers with M_i / M > 0, every A with
  * N(A) = M_i / M: on A < 1 the one root A = 2 M / (pi M_i) when M_i / M > 2/pi,
  * on A >= 1 (where N rises after each integer and tends to 1, |N - 1| <= 2/(pi
@@ -72,9 +87,22 @@ typedef struct mw_lc_branch {
  * M N'(A) dA, and the pole pair at w_i leaves the stable region when the gain
  * increases through M_i iff dir_i > 0 (d Im Lbar / dw > 0), so the cycle is
  * stable iff dir_i M N'(A) < 0 (local: the other modes at gain M_i are not
- * examined). Ordered by crossover frequency, then A. At most max written
- * (out may be NULL when max = 0); *count = the number found. At most
- * MW_LC_MAX_CROSSINGS crossovers (the lowest in frequency) are used. */
+ * examined). Ordered by crossover frequency, then A. At most
+ * MW_LC_MAX_CROSSINGS crossovers (the lowest in frequency) are used.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param M      virtual mass M [kg], |M| <= 1000
+ * @param delta  encoder resolution delta [m], > 0
+ * @param A_max  largest amplitude searched [quantization intervals], 1..200
+ * @param out    receives at most max branches (caller memory, max elements;
+ *               may be NULL when max = 0)
+ * @param max    capacity of out [elements], >= 0
+ * @param count  receives the number found, which may exceed max (caller memory)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the phase-crossover search fails */
 int mw_limit_cycles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                     int model, double M, double delta, double A_max,
                     mw_lc_branch *out, int max, int *count, mw_param_error *err);

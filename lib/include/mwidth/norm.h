@@ -18,38 +18,66 @@
 extern "C" {
 #endif
 
-/* Closed form. g changes sign exactly twice (h is a Polya frequency sequence,
+/** ||D H^n||_1 [1/s^2] in closed form (eq. 36).
+ * g changes sign exactly twice (h is a Polya frequency sequence,
  * so convolving it with (1, -2, 1) cannot add sign changes), and sum g =
  * sum k g = 0, hence with f[k] = h[k] - h[k-1] (the impulse response of
  * (1 - z^-1) H^n):
  *     ||D H^n||_1 = 2 (max_k f[k] - min_k f[k]) / T^2.
  * n = 0: 4/T^2; n = 1: 2 (1-a)(2-a)/T^2. For n >= 2 the extremes of the closed
  * form f are located exactly (f rises once more after its minimum), no tail.
- * T in [1e-6, 1] s, w0 in [1e-4/T, pi/T) rad/s (ignored for n = 0), n in 0..8. */
+ * @param T_s       sample period T [s], in [1e-6, 1]
+ * @param w0_rad_s  cut-off w0 [rad/s], in [1e-4/T, pi/T) (ignored for n = 0)
+ * @param n         low-pass order, 0..8
+ * @param l1        receives ||D H^n||_1 [1/s^2] (caller memory, 1 double)
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
 int mw_norm_l1(double T_s, double w0_rad_s, int n, double *l1, mw_param_error *err);
 
-/* The same norm as the truncated sum of |g[k]|, g computed by running the
+/** The same norm as the truncated sum of |g[k]|, g computed by running the
  * library's own D(z) and H(z)^n blocks on a unit impulse. After the second
  * sign change every remaining g[k] is positive and they add up to -f[K] (f -> 0),
  * so the truncation error is known exactly: *tail_bound = |f[K]|/T^2 and
  *     *l1 <= ||D H^n||_1 <= *l1 + *tail_bound.
  * (in exact arithmetic; the second difference of a slow impulse response loses
  * about eps/(w0 T)^2 of relative precision, 1e-8 at the floor w0 T = 1e-4).
- * Stops when tail_bound <= rel_tol * l1 (rel_tol in [1e-16, 1)) or after
- * max_terms samples (then MW_ENOCONV, with l1/tail_bound/terms still set).
- * terms may be NULL. */
+ * @param T_s         sample period T [s], in [1e-6, 1]
+ * @param w0_rad_s    cut-off w0 [rad/s], in [1e-4/T, pi/T) (ignored for n = 0)
+ * @param n           low-pass order, 0..8
+ * @param rel_tol     stop when tail_bound <= rel_tol * l1 [1], in [1e-16, 1)
+ * @param max_terms   most samples summed
+ * @param l1          receives the truncated sum [1/s^2] (caller memory, 1 double)
+ * @param tail_bound  receives the bound on the rest [1/s^2] (caller memory, 1 double)
+ * @param terms       receives the number of samples summed (caller memory; may be NULL)
+ * @param err         receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ENOCONV after max_terms
+ *         samples, with l1, tail_bound and terms still set */
 int mw_norm_l1_sum(double T_s, double w0_rad_s, int n, double rel_tol,
                    size_t max_terms, double *l1, double *tail_bound, size_t *terms,
                    mw_param_error *err);
 
-/* The analytic impulse response g[0..len-1] [1/s^2] (formula above). */
+/** The analytic impulse response g[0..len-1] of D(z) H(z)^n (formula above).
+ * @param T_s       sample period T [s], in [1e-6, 1]
+ * @param w0_rad_s  cut-off w0 [rad/s], in [1e-4/T, pi/T) (ignored for n = 0)
+ * @param n         low-pass order, 0..8
+ * @param g         receives g[k] [1/s^2] (caller memory, len doubles)
+ * @param len       number of samples
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
 int mw_impulse_response(double T_s, double w0_rad_s, int n, double *g, size_t len,
                         mw_param_error *err);
 
-/* Eq. (37): the largest |M| [kg] for which Coulomb friction c [N] dissipates
- * the worst-case quantization energy: 2 c / (delta ||D H^n||_1).
- * c in [0, 1e4] N, delta in [1e-12, 1] m (as mw_device_check); T, w0, n as
- * mw_norm_l1(). MW_ERANGE if the result is not finite. */
+/** The quantization noise-free mass of eq. (37): the largest |M| for which
+ * Coulomb friction c dissipates the worst-case quantization energy,
+ * 2 c / (delta ||D H^n||_1).
+ * @param c_N       Coulomb friction c [N], in [0, 1e4] (as mw_device_check)
+ * @param delta_m   encoder resolution delta [m], in [1e-12, 1]
+ * @param T_s       sample period T [s], as mw_norm_l1()
+ * @param w0_rad_s  cut-off w0 [rad/s], as mw_norm_l1()
+ * @param n         low-pass order, as mw_norm_l1()
+ * @param M_max_kg  receives the bound on |M| [kg] (caller memory, 1 double)
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE if the result is not finite */
 int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_rad_s,
                        int n, double *M_max_kg, mw_param_error *err);
 

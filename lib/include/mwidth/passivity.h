@@ -30,14 +30,28 @@ typedef struct mw_passivity {
     double omega_neg, omega_pos; /* worst-case frequency [rad/s] limiting each side, NAN if none */
 } mw_passivity;
 
-/* R(w) [1/s] per unit M: the right side of eq. 11 for M = 1 kg at w[i]
- * (0 < w[i] <= pi/T; the limit at w -> 0 is 0). Passive iff b > M R(w) for all w. */
+/** R(w) per unit M: the right side of eq. 11 for M = 1 kg at w[i] (the limit
+ * at w -> 0 is 0). Passive iff b > M R(w) for all w.
+ * @param loop  T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param w     angular frequencies w[i] [rad/s], 0 <= w[i] <= pi/T (caller memory,
+ *              len doubles, read only)
+ * @param R     receives R(w[i]) [1/s] (caller memory, len doubles)
+ * @param len   number of frequencies
+ * @param err   receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field (a bad w[i] stops there, the
+ *         elements before it written) */
 int mw_passivity_rhs(const mw_loop *loop, const double *w, double *R, int len,
                      mw_param_error *err);
 
-/* The passive range for damping b [N*s/m] >= 0: M_max = b / max R,
+/** The passive range (eqs. 12-13) and M-Width for damping b: M_max = b / max R,
  * M_min = -b / max(-R) over 0 < w <= pi/T (scan of 4096 points, then golden-
- * section refinement to 1e-12 in w T). loop->delay is honoured (z^-k). */
+ * section refinement to 1e-12 in w T). loop->delay is honoured (z^-k).
+ * @param b     device damping b [N*s/m], finite, >= 0
+ * @param loop  T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param out   receives the range [kg] and the limiting frequencies [rad/s]
+ *              (caller memory)
+ * @param err   receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
 int mw_passivity_bounds(double b, const mw_loop *loop, mw_passivity *out, mw_param_error *err);
 
 #ifdef __cplusplus

@@ -75,32 +75,70 @@ typedef struct mw_plant {
     unsigned long long events;/* friction events (stops, breakaways) since reset */
 } mw_plant;
 
-/* Phantom-l2 device of Table IV (m = 0.094 kg, b = 0.13 N*s/m, c = 0.11 N,
- * delta = 52.5 um), no environment, T = 1 ms, F_act_max = 10 N, default bounds. */
+/** Fills the default configuration: the Phantom-l2 device of Table IV
+ * (m = 0.094 kg, b = 0.13 N*s/m, c = 0.11 N, delta = 52.5 um), no environment,
+ * T = 1 ms, F_act_max = 10 N, default bounds.
+ * @param cfg  the configuration to fill (caller memory) */
 void    mw_plant_config_default(mw_plant_config *cfg);
-/* Checks the device (mw_device_check), environment (mw_env_check), T in
- * [1e-6, 1] s, F_act_max > 0, x_max, v_max >= 0, all finite; MW_OK or MW_EINVAL
- * with *err (may be NULL) naming the field. The plant starts at rest at x = 0. */
+/** Checks the device (mw_device_check), environment (mw_env_check), T in
+ * [1e-6, 1] s, F_act_max > 0, x_max, v_max >= 0, all finite.
+ * @param cfg  the configuration (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field */
 int     mw_plant_config_check(const mw_plant_config *cfg, mw_param_error *err);
+/** Validates cfg (as mw_plant_config_check) and initialises the plant, which
+ * starts at rest at x = 0.
+ * @param p    the plant state (caller memory, e.g. `static mw_plant p;`; no allocation)
+ * @param cfg  the configuration, copied (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field */
 int     mw_plant_init(mw_plant *p, const mw_plant_config *cfg, mw_param_error *err);
-/* State x0 [m], v0 [m/s]; v0 = 0 starts stuck if the spring force is within c. */
+/** Sets the state; v0 = 0 starts stuck if the spring force is within c.
+ * @param p       the plant state, initialised by mw_plant_init (caller memory)
+ * @param x0_m    position x0 [m]
+ * @param v0_m_s  velocity v0 [m/s] */
 void    mw_plant_reset(mw_plant *p, double x0_m, double v0_m_s);
-/* Integrate one period T with actuator force F_act [N] (clipped to
- * +-F_act_max) and external force F_ext [N] held (ZOH), exact for the linear
- * part, friction events inside the sample. Returns MW_OK, or MW_EDIVERGED
- * when |x| > x_max or |v| > v_max afterwards (the state is kept, the next call
- * integrates on), or MW_EINVAL for a non-finite input (state unchanged). */
+/** Integrates one period T, exact for the linear part, friction events inside
+ * the sample.
+ * @param p        the plant state, initialised by mw_plant_init (caller memory)
+ * @param F_act_N  actuator force F_act [N], held (ZOH), clipped to +-F_act_max
+ * @param F_ext_N  external force F_ext [N], held (ZOH)
+ * @return MW_OK; MW_EDIVERGED when |x| > x_max or |v| > v_max afterwards (the
+ *         state is kept, the next call integrates on); or MW_EINVAL for a
+ *         non-finite input (state unchanged) */
 int     mw_plant_advance(mw_plant *p, double F_act_N, double F_ext_N);
-double  mw_plant_position(const mw_plant *p);   /* true x [m] */
-double  mw_plant_velocity(const mw_plant *p);   /* v [m/s] */
-int32_t mw_plant_counts(const mw_plant *p);     /* encoder count floor(x/delta), int32-clamped */
-int     mw_plant_stuck(const mw_plant *p);      /* 1 while static friction holds it */
-int     mw_plant_clipped(const mw_plant *p);    /* 1 if the last F_act was clipped */
-/* Friction events (stops and breakaways) since the last reset. */
+/** The true position.
+ * @param p  the plant state (caller memory, read only)
+ * @return x [m] */
+double  mw_plant_position(const mw_plant *p);
+/** The velocity.
+ * @param p  the plant state (caller memory, read only)
+ * @return v [m/s] */
+double  mw_plant_velocity(const mw_plant *p);
+/** The encoder count.
+ * @param p  the plant state (caller memory, read only)
+ * @return floor(x/delta) [counts], clamped to the int32 range */
+int32_t mw_plant_counts(const mw_plant *p);
+/** Whether static friction holds the body.
+ * @param p  the plant state (caller memory, read only)
+ * @return 1 while static friction holds it (v == 0), else 0 */
+int     mw_plant_stuck(const mw_plant *p);
+/** Whether the last actuator force was clipped.
+ * @param p  the plant state (caller memory, read only)
+ * @return 1 if the last F_act was clipped to +-F_act_max, else 0 */
+int     mw_plant_clipped(const mw_plant *p);
+/** Friction events (stops and breakaways) since the last reset.
+ * @param p  the plant state (caller memory, read only)
+ * @return the count [events] */
 unsigned long long mw_plant_events(const mw_plant *p);
-/* The exact flow of the linear part over t [s] in [0, 1] with constant input
- * u [N] (= F_act + F_ext - c sgn v of the phase): (x, v) -> (x', v'), ignoring
- * friction switching. For tests and analysis; not on the per-sample path. */
+/** The exact flow of the linear part with constant input, (x, v) -> (x', v'),
+ * ignoring friction switching. For tests and analysis; not on the per-sample path.
+ * @param p      the plant state, for its matrices (caller memory, read only;
+ *               its own x, v are not used)
+ * @param t_s    time t [s], in [0, 1]
+ * @param u_N    constant input u [N] (= F_act + F_ext - c sgn v of the phase)
+ * @param x_m    in: x [m]; out: x' [m] (caller memory, 1 double)
+ * @param v_m_s  in: v [m/s]; out: v' [m/s] (caller memory, 1 double) */
 void    mw_plant_flow(const mw_plant *p, double t_s, double u_N, double *x_m, double *v_m_s);
 
 #ifdef __cplusplus

@@ -23,16 +23,31 @@
 extern "C" {
 #endif
 
-/* x_q = delta*floor(x/delta) [m]. Returns MW_OK, or MW_EINVAL (delta not finite
- * and > 0, x not finite), or MW_ERANGE (|x/delta| does not fit in int32 counts,
- * or counts*delta overflows). */
+/** The quantized position x_q = delta*floor(x/delta).
+ * @param x_m      position x [m], finite
+ * @param delta_m  encoder resolution delta [m/count], finite and > 0
+ * @param xq_m     receives x_q [m] (caller memory, 1 double)
+ * @return MW_OK, or MW_EINVAL (delta not finite and > 0, x not finite), or
+ *         MW_ERANGE (|x/delta| does not fit in int32 counts, or counts*delta
+ *         overflows) */
 int mw_quantize(double x_m, double delta_m, double *xq_m);
 
-/* The encoder count floor(x/delta); same errors as mw_quantize(). */
+/** The encoder count floor(x/delta).
+ * @param x_m      position x [m], finite
+ * @param delta_m  encoder resolution delta [m/count], finite and > 0
+ * @param counts   receives the count (caller memory, 1 int32_t)
+ * @return MW_OK, or the errors of mw_quantize() */
 int mw_quantize_counts(double x_m, double delta_m, int32_t *counts);
 
-/* Batch form: xq[i] = delta*floor(x[i]/delta), i < len. On error nothing past
- * the first bad element is written and *bad_index (if not NULL) names it. */
+/** Batch form: xq[i] = delta*floor(x[i]/delta), i < len.
+ * @param x_m        positions [m] (caller memory, len doubles, read only)
+ * @param xq_m       receives the quantized positions [m] (caller memory, len
+ *                   doubles); on error nothing past the first bad element is written
+ * @param len        number of elements
+ * @param delta_m    encoder resolution delta [m/count], finite and > 0
+ * @param bad_index  receives the index of the first bad element on error
+ *                   (caller memory; may be NULL)
+ * @return MW_OK, or the errors of mw_quantize() for the first bad element */
 int mw_quantize_array(const double *x_m, double *xq_m, size_t len,
                       double delta_m, size_t *bad_index);
 

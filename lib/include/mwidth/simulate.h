@@ -69,22 +69,35 @@ typedef struct mw_sim_out {
     unsigned char *flags;          /* MW_SIM_* bits */
 } mw_sim_out;
 
-/* Defaults: mw_plant_config_default, mw_law_config_default (M = 0, n = 2,
- * f0 = 25 Hz, T = 1 ms, F_max = 10 N), no delay, quantize = 1, at rest at 0,
- * no excitation. */
+/** Fills the default configuration: mw_plant_config_default,
+ * mw_law_config_default (M = 0, n = 2, f0 = 25 Hz, T = 1 ms, F_max = 10 N),
+ * no delay, quantize = 1, at rest at 0, no excitation.
+ * @param cfg  the configuration to fill (caller memory) */
 void mw_sim_config_default(mw_sim_config *cfg);
-/* MW_OK or MW_EINVAL with *err naming the field (plant and law fields, delay,
- * T mismatch, excitation fields: width >= T, frequencies below Nyquist,
- * finite array samples). */
+/** Checks a configuration: plant and law fields, delay, T mismatch,
+ * excitation fields (width >= T, frequencies below Nyquist, finite array samples).
+ * @param cfg  the configuration (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL with *err naming the field */
 int  mw_sim_config_check(const mw_sim_config *cfg, mw_param_error *err);
-/* F_ext [N] held over sample k (impulse as its exact average over the
- * sample, so the area is exact for any width >= T). No checks. */
+/** The external force held over sample k (an impulse as its exact average
+ * over the sample, so the area is exact for any width >= T). No checks.
+ * @param e    the excitation (caller memory, read only; its samples array too)
+ * @param T_s  sample period T [s]
+ * @param k    sample index
+ * @return F_ext [N] */
 double mw_excitation_value(const mw_excitation *e, double T_s, size_t k);
-/* Runs n samples. Returns MW_OK; MW_EINVAL (config, nothing run); or
- * MW_EDIVERGED when |x(t_{k+1})| or |v| exceeded the plant bounds: samples
- * 0..k are written and *n_done = k + 1 (the first sample whose state broke
- * the bound). *n_done (may be NULL) is the number of samples written. No
- * allocation: the law, the plant and the delay line live on the stack. */
+/** Runs n samples of the closed loop. No allocation: the law, the plant and
+ * the delay line live on the stack.
+ * @param cfg     the configuration (caller memory, read only)
+ * @param n       number of samples
+ * @param out     the output arrays, each of >= n elements or NULL (caller memory)
+ * @param n_done  receives the number of samples written (caller memory; may be NULL)
+ * @param err     receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL (config, nothing run); or MW_EDIVERGED when
+ *         |x(t_{k+1})| or |v| exceeded the plant bounds: samples 0..k are
+ *         written and *n_done = k + 1 (the first sample whose state broke the
+ *         bound) */
 int  mw_simulate(const mw_sim_config *cfg, size_t n, const mw_sim_out *out,
                  size_t *n_done, mw_param_error *err);
 

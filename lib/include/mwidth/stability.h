@@ -65,10 +65,13 @@ typedef struct mw_bounds {
 #define MW_MODEL_DISCRETE   0
 #define MW_MODEL_CONTINUOUS 1
 
-/* T, n, w0 (n >= 1), delay in range; MW_EINVAL naming the field otherwise. */
+/** Checks a loop: T, n, w0 (n >= 1) and delay in the ranges of mw_loop's fields.
+ * @param loop  the loop (caller memory, read only)
+ * @param err   receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
 int mw_loop_check(const mw_loop *loop, mw_param_error *err);
 
-/* The stability boundary (eq. 21): the real-axis crossings of M Lbar (phase
+/** The stability boundary (eq. 21): the real-axis crossings of M Lbar (phase
  * crossovers, way b below), then confirmed by the closed-loop poles (way a).
  * Discrete: every crossing gain M_i of one sign, in increasing |M_i|; just
  * past it (1.001 M_i, or halfway to the next gain) the count of unstable
@@ -81,12 +84,20 @@ int mw_loop_check(const mw_loop *loop, mw_param_error *err);
  * unstable at 1.001 x each finite bound, else the pole bisection of way a.
  * The open loop must be strictly stable at M = 0: with b + be = 0 and ke > 0
  * (an undamped spring-mass) there is no stable interval and the result is
- * M_min = M_max = 0 with both omega_star NAN. model: MW_MODEL_DISCRETE or
- * MW_MODEL_CONTINUOUS. */
+ * M_min = M_max = 0 with both omega_star NAN.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param out    receives M_min, M_max [kg] and omega_star [rad/s] (caller memory)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                         int model, mw_bounds *out, mw_param_error *err);
 
-/* Way b alone: every frequency where Im Lbar = 0 (z = e^{j w T}, 0 <= w <= pi/T
+/** Way b alone: every frequency where Im Lbar = 0 (z = e^{j w T}, 0 <= w <= pi/T
  * discrete; s = j w, w > 0 continuous) gives M_i = -1/Lbar(w_i); M_max is the
  * smallest positive M_i, M_min the largest negative one, omega_star their w_i.
  * Discrete: all at once, the positive real roots s = tan^2(wT/2) of
@@ -94,36 +105,77 @@ int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *
  * in the v form (one companion eigenvalue problem), each bracketed on the
  * factored Lbar and refined by Illinois regula falsi to 1e-15 relative in t.
  * Continuous (the delay makes it transcendental): a scan of 2048 log-spaced
- * points in w T plus bisection to 1e-15 relative. */
+ * points in w T plus bisection to 1e-15 relative.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param out    receives M_min, M_max [kg] and omega_star [rad/s] (caller memory)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                                   int model, mw_bounds *out, mw_param_error *err);
 
-/* Every phase crossover of way b with 0 < w < pi/T (discrete) or w > 0
+/** Every phase crossover of way b with 0 < w < pi/T (discrete) or w > 0
  * (continuous, up to where the scan of way b stops: beyond it every crossing
  * has |M_i| above both bounds), in increasing w: w[i] [rad/s], the critical
  * gain M[i] = -1/Lbar(w_i) [kg] and dir[i] = sign of d Im Lbar/dw there (with
  * a simple crossing, the closed-loop pole pair at e^{j w_i T} / j w_i moves out
  * of the stable region as M increases through M_i when dir > 0, into it when
- * dir < 0). At most max (0..1e9) are written; *count is the number found (may
- * exceed max). The arrays may be NULL when max = 0. The endpoints w = 0 and
- * w = pi/T (real-axis poles, no oscillation at w_i) are not listed. */
+ * dir < 0). The endpoints w = 0 and w = pi/T (real-axis poles, no
+ * oscillation at w_i) are not listed.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param w      receives w_i [rad/s] (caller memory, max doubles; may be NULL when max = 0)
+ * @param M      receives M_i [kg] (caller memory, max doubles; may be NULL when max = 0)
+ * @param dir    receives dir_i, +1 or -1 (caller memory, max ints; may be NULL when max = 0)
+ * @param max    capacity of the arrays [elements], 0..1e9: at most max are written
+ * @param count  receives the number found, which may exceed max (caller memory)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                         int model, double *w, double *M, int *dir, int max, int *count,
                         mw_param_error *err);
 
-/* Way a alone: roots of the characteristic polynomial Den + M Num (balanced
+/** Way a alone: roots of the characteristic polynomial Den + M Num (balanced
  * companion matrix eigenvalues, LAPACKE dhseqr; discrete in the v form); the
  * bound is where the pole radius (discrete) or the largest real part
  * (continuous, the delay as a [MW_PADE_ORDER/MW_PADE_ORDER] Pade approximant)
  * reaches the stability limit, bracketed by steps of 1.25x from 1e-4 (m+me)
  * and solved by Illinois regula falsi on (radius - 1) to 1e-14 relative.
  * omega_star is the angle (|Im s|) of the critical root. Unbounded (HUGE_VAL)
- * past 1e8 (m+me). */
+ * past 1e8 (m+me).
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param out    receives M_min, M_max [kg] and omega_star [rad/s] (caller memory)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                               int model, mw_bounds *out, mw_param_error *err);
 
-/* Spectral radius (discrete) or largest real part times 1/T (continuous,
- * [rad/s]) of the closed loop for one M [kg]: < 1, resp. < 0, is stable. */
+/** The spectral radius (discrete) or the largest real part times 1/T
+ * (continuous) of the closed loop for one M: < 1, resp. < 0, is stable.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param M      virtual mass M [kg]
+ * @param radius receives the radius [1] (discrete) or the real part [rad/s]
+ *               (continuous) (caller memory, 1 double)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                           int model, double M, double *radius, mw_param_error *err);
 
@@ -141,7 +193,7 @@ typedef struct mw_bounds_grid {
 #define MW_BOUNDS_CROSSINGS 1   /* mw_stability_bounds_crossings */
 #define MW_BOUNDS_POLES     2   /* mw_stability_bounds_poles */
 
-/* out[i] = the bounds of loop i by method (MW_BOUNDS_*), the same numbers the
+/** out[i] = the bounds of loop i by method (MW_BOUNDS_*), the same numbers the
  * single call gives. Runs on a pool of POSIX threads created and joined within
  * the call: threads = 0 uses one per online CPU, k > 0 at most k (0..256)
  * and never more than the online CPUs (no oversubscription);
@@ -151,30 +203,76 @@ typedef struct mw_bounds_grid {
  * work: MW_EINVAL with *err naming the field and *index (may be NULL) the
  * element. A computation failing on some element (MW_ENOCONV, MW_ERANGE) leaves
  * NaN there, finishes the others and returns the code of the lowest such
- * element in *index. */
+ * element in *index.
+ * @param grid          the loops: count and the parameter arrays (caller
+ *                      memory, grid->count elements each, read only)
+ * @param model         MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param method        MW_BOUNDS_DEFAULT, MW_BOUNDS_CROSSINGS or MW_BOUNDS_POLES
+ * @param threads       0: one per online CPU; k in 1..256: at most k
+ * @param out           receives the bounds of each loop (caller memory, grid->count elements)
+ * @param index         receives the element that failed (caller memory; may be NULL)
+ * @param threads_used  receives the number of threads that ran (caller memory; may be NULL)
+ * @param err           receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field (nothing computed); MW_ENOMEM
+ *         (threads); or MW_ENOCONV / MW_ERANGE of the lowest failing element */
 int mw_stability_bounds_grid(const mw_bounds_grid *grid, int model, int method, int threads,
                              mw_bounds *out, size_t *index, int *threads_used,
                              mw_param_error *err);
 
-/* Lbar [1/kg] at the angular frequencies w[i] [rad/s] (i < len) as real and
- * imaginary parts: discrete at z = e^{j w T}, continuous at s = j w. */
+/** The frequency response of Lbar as real and imaginary parts: discrete at
+ * z = e^{j w T}, continuous at s = j w.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param w      angular frequencies w[i] [rad/s] (caller memory, len doubles, read only)
+ * @param re     receives Re Lbar [1/kg] (caller memory, len doubles)
+ * @param im     receives Im Lbar [1/kg] (caller memory, len doubles)
+ * @param len    number of frequencies
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                      int model, const double *w, double *re, double *im, int len,
                      mw_param_error *err);
 
-/* Lbar = L/M [1/kg] as the rational function the analysis uses, with the
+/** Lbar = L/M [1/kg] as the rational function the analysis uses, with the
  * z = 1 (s = 0) cancellation already made: ascending coefficients, num[j] and
  * den[j] multiply z^j (discrete, delay z^-k included) or s^j (continuous, the
  * delay exp(-s *delay_s) with delay_s = T/2 + k T kept apart; discrete: 0).
- * Arrays hold MW_POLY_MAX_DEGREE + 1 values; degrees returned in *num_deg,
- * *den_deg. This is what python-control users get as a TransferFunction. */
+ * This is what python-control users get as a TransferFunction.
+ * @param dev    the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env    the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param loop   T [s], n, w0 [rad/s], delay [samples] (caller memory, read only)
+ * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
+ * @param num      receives the numerator coefficients, num/den = Lbar [1/kg]
+ *                 (caller memory, MW_POLY_MAX_DEGREE + 1 doubles)
+ * @param num_deg  receives the numerator degree (caller memory)
+ * @param den      receives the denominator coefficients, num/den = Lbar [1/kg]
+ *                 (caller memory, MW_POLY_MAX_DEGREE + 1 doubles)
+ * @param den_deg  receives the denominator degree (caller memory)
+ * @param delay_s  receives the continuous delay T/2 + k T [s], 0 for discrete
+ *                 (caller memory, 1 double)
+ * @param err    receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
+ *         the computation fails (a non-finite coefficient, a root or
+ *         eigenvalue iteration that does not converge) */
 int mw_loop_polynomials(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                         int model, double *num, int *num_deg, double *den, int *den_deg,
                         double *delay_s, mw_param_error *err);
 
-/* The exact ZOH equivalent (eq. 9) of G(s) = 1/((m+me)s^2 + (b+be)s + ke):
+/** The exact ZOH equivalent (eq. 9) of G(s) = 1/((m+me)s^2 + (b+be)s + ke):
  * G(z) = (num[1] z + num[0]) / (z^2 + den[1] z + den[0]) [m/N], before any
- * cancellation (with ke = 0, den has the root z = 1 exactly). */
+ * cancellation (with ke = 0, den has the root z = 1 exactly).
+ * @param dev  the device, m [kg], b [N*s/m] (caller memory, read only)
+ * @param env  the environment, me [kg], be [N*s/m], ke [N/m] (caller memory, read only)
+ * @param T    sample period T [s], in [1e-6, 1]
+ * @param num  receives num[0], num[1] [m/N] (caller memory, 2 doubles)
+ * @param den  receives den[0], den[1] of the monic denominator [1] (caller memory, 2 doubles)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE when a coefficient
+ *         is not finite */
 int mw_plant_zoh(const mw_device *dev, const mw_env *env, double T, double num[2],
                  double den[2], mw_param_error *err);
 

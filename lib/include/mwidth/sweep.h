@@ -80,21 +80,51 @@ typedef struct mw_sweep_result {
     double M_noise;        /* first M classified LIMIT_CYCLE (or UNSTABLE, if it came first) [kg], or 0 */
 } mw_sweep_result;
 
+/** Fills the default detector: window 0.5 s, growth 1, 4 reversals, quantum 0.
+ * @param det  the detector to fill (caller memory) */
 void mw_detector_default(mw_detector *det);
-/* Classifies one run of n samples (xq [m], F_a [N], flags MW_SIM_*) whose
- * impulse ended at sample i_end; diverged = the run stopped early. */
+/** Classifies one recorded run by the two detectors (see above); allocates
+ * its scratch memory (an analysis call, not for the 1 kHz path).
+ * @param det       the detector (caller memory, read only)
+ * @param T_s       sample period T [s], in [1e-6, 1]
+ * @param xq        quantized position x_q [m] (caller memory, n doubles, read only)
+ * @param F_a       actuator force F_a [N] (caller memory, n doubles, read only)
+ * @param flags     MW_SIM_* bits per sample (caller memory, n bytes, read only)
+ * @param n         samples in the run
+ * @param i_end     the sample where the impulse ended
+ * @param diverged  1: the run stopped early (diverged): UNSTABLE without looking
+ * @param res       receives the class and the window statistics (caller memory)
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field ("duration" when n < i_end + 2
+ *         windows); or MW_ENOMEM */
 int  mw_classify(const mw_detector *det, double T_s, const double *xq, const double *F_a,
                  const unsigned char *flags, size_t n, size_t i_end, int diverged,
                  mw_response *res, mw_param_error *err);
-/* Defaults: mw_sim_config_default with an impulse of 0.02 N*s over 2 ms at
- * 0.01 s, M_step 0.005 kg, M_limit 1 kg, duration 3 s, default detector,
- * stop_at_unstable 1. */
+/** Fills the default sweep: mw_sim_config_default with an impulse of
+ * 0.02 N*s over 2 ms at 0.01 s, M_step 0.005 kg, M_limit 1 kg, duration 3 s,
+ * default detector, stop_at_unstable 1.
+ * @param cfg  the configuration to fill (caller memory) */
 void mw_sweep_config_default(mw_sweep_config *cfg);
-/* The number of samples one run needs: round(duration / T). */
+/** The number of samples one run needs, to size the workspace of mw_sweep.
+ * @param cfg  the configuration (caller memory, read only)
+ * @return round(duration / T) [samples]; 0 if that is not a positive finite
+ *         number below 1e9 */
 size_t mw_sweep_samples(const mw_sweep_config *cfg);
-/* Runs the sweep M = M_step, 2 M_step, ... up to |M_limit|. Workspace: xq,
- * F_a of mw_sweep_samples() doubles and flags of as many bytes. Per step (up
- * to max_steps; any may be NULL): M_out[i], resp_out[i]. */
+/** Runs the sweep M = M_step, 2 M_step, ... up to |M_limit|, classifying each
+ * run (mw_classify).
+ * @param cfg         the configuration (caller memory, read only)
+ * @param xq_work     workspace for x_q [m] (caller memory, mw_sweep_samples() doubles)
+ * @param Fa_work     workspace for F_a [N] (caller memory, mw_sweep_samples() doubles)
+ * @param flags_work  workspace for the MW_SIM_* flags (caller memory, mw_sweep_samples() bytes)
+ * @param M_out       receives M of step i [kg] (caller memory, max_steps doubles; may be NULL)
+ * @param resp_out    receives the response of step i (caller memory, max_steps
+ *                    elements; may be NULL)
+ * @param max_steps   capacity of M_out and resp_out [steps]; further steps still run
+ * @param res         receives the number of steps and the first M of each class
+ *                    [kg] (caller memory)
+ * @param err         receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field (M_step, M_limit, duration,
+ *         detector, excitation kind, simulation); or MW_ENOMEM from mw_classify */
 int  mw_sweep(const mw_sweep_config *cfg, double *xq_work, double *Fa_work, unsigned char *flags_work,
               double *M_out, mw_response *resp_out, size_t max_steps,
               mw_sweep_result *res, mw_param_error *err);

@@ -15,7 +15,9 @@ extern "C" {
 #define MW_VERSION_PATCH 0
 #define MW_VERSION_STRING "0.1.0"
 
-/* The version of the library actually linked, "MAJOR.MINOR.PATCH". */
+/** The version of the library actually linked.
+ * @return "MAJOR.MINOR.PATCH", a static string (compare MW_VERSION_STRING,
+ *         the version compiled against) */
 const char *mw_version(void);
 
 #ifdef __cplusplus
