@@ -567,7 +567,7 @@ class CHeader(SphinxDirective):
             if p not in documented:
                 logger.warning("c_api: %s: parameter %s has no @param", d.name, p,
                                location=(self.env.docname, self.lineno))
-        for p in documented:
+        for p in dict.fromkeys(documented):
             if p not in names or documented.count(p) > 1:
                 logger.warning("c_api: %s: @param %s is not a parameter (or repeated)", d.name, p,
                                location=(self.env.docname, self.lineno))

@@ -143,7 +143,7 @@ def problems(decl: str, doc: str | None) -> list[str]:
         if not text:
             out.append(f"@param {name} is empty")
     names = [n for n, _ in parameters(decl)]
-    for p in documented:
+    for p in dict.fromkeys(documented):
         if p not in names:
             out.append(f"@param {p} is not a parameter")
         elif documented.count(p) > 1:
