@@ -18,7 +18,7 @@
 extern "C" {
 #endif
 
-/** ||D H^n||_1 [1/s^2] in closed form (eq. 36).
+/** The norm ||D H^n||_1 [1/s^2] of eq. (36), in closed form.
  * g changes sign exactly twice (h is a Polya frequency sequence,
  * so convolving it with (1, -2, 1) cannot add sign changes), and sum g =
  * sum k g = 0, hence with f[k] = h[k] - h[k-1] (the impulse response of
