@@ -80,7 +80,7 @@ int    mw_law_config_check(const mw_law_config *cfg, mw_param_error *err);
  * @param law  the law state (caller memory, e.g. `static mw_law law;`; no allocation)
  * @param cfg  the configuration, copied (caller memory, read only)
  * @param err  receives the rejected field and its range (caller memory; may be NULL)
- * @return MW_OK, or MW_EINVAL (law not initialised) */
+ * @return MW_OK, or MW_EINVAL naming the field (then the law is not usable) */
 int    mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *err);
 /** Primes differentiator and filter history at x0 (device at rest there):
  * stepping x_q = x0 gives exactly 0 N. Clears a latched fault. A law primed at

@@ -31,7 +31,8 @@ typedef struct mw_lowpass {
  * @param T_s       sample period T [s], in [1e-6, 1]
  * @param w0_out    receives w0 [rad/s] (caller memory, 1 double)
  * @param err       receives the rejected field and its range (caller memory; may be NULL)
- * @return MW_OK, or MW_EINVAL naming the field (both or neither given, out of range) */
+ * @return MW_OK, or MW_EINVAL naming the field (T out of range, both given,
+ *         or the one given out of range: neither given fails on f0 = 0) */
 int    mw_cutoff_w0(double f0_hz, double w0_rad_s, double T_s, double *w0_out,
                     mw_param_error *err);
 /** Initialises the cascade H(z)^n of eq. (3), state primed at 0.

@@ -132,7 +132,8 @@ int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const
  * @param model  MW_MODEL_DISCRETE or MW_MODEL_CONTINUOUS
  * @param w      receives w_i [rad/s] (caller memory, max doubles; may be NULL when max = 0)
  * @param M      receives M_i [kg] (caller memory, max doubles; may be NULL when max = 0)
- * @param dir    receives dir_i, +1 or -1 (caller memory, max ints; may be NULL when max = 0)
+ * @param dir    receives dir_i, the sign of d Im Lbar/dw at w_i (caller memory, max ints;
+ *               may be NULL when max = 0)
  * @param max    capacity of the arrays [elements], 0..1e9: at most max are written
  * @param count  receives the number found, which may exceed max (caller memory)
  * @param err    receives the rejected field and its range (caller memory; may be NULL)
