@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from baselines import control_pair   # the python-control boundary, one copy for every bench
+
 CASE = dict(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, w0=2 * math.pi * 25.0, delay=1)
 
 
@@ -46,20 +48,6 @@ def _median_time(fn, repeat: int, inner: int = 1) -> float:
             fn()
         ts.append((time.perf_counter() - t) / inner)
     return statistics.median(ts)
-
-
-def _control_pair(m, b, me, be, ke, T, n, w0, delay) -> tuple[float, float]:
-    import control as ct
-    Gz = ct.c2d(ct.tf([1.0], [m + me, b + be, ke]), T, "zoh")
-    z = ct.tf([1.0, 0.0], [1.0], T)
-    a = math.exp(-w0 * T)
-    L = Gz * (z - 1) ** 2 / (T * z) ** 2 * ((1 - a) * z / (z - a)) ** n
-    for _ in range(delay):
-        L = L / z
-    L = ct.minreal(L, verbose=False)
-    gp = min(ct.stability_margins(L, returnall=True)[0])
-    gn = min(ct.stability_margins(-L, returnall=True)[0])
-    return -gn, gp
 
 
 def _grid_png(path: str) -> None:
@@ -203,9 +191,9 @@ def run() -> list[dict[str, Any]]:
     from mwidth.stability import stability_bounds
     warnings.simplefilter("ignore")
     ours = _median_time(lambda: stability_bounds(**CASE), repeat=7, inner=200)
-    base = _median_time(lambda: _control_pair(**CASE), repeat=5, inner=3)
+    base = _median_time(lambda: control_pair(**CASE), repeat=5, inner=3)
     r = stability_bounds(**CASE)
-    lo, hi = _control_pair(**CASE)
+    lo, hi = control_pair(**CASE)
     assert abs(r.M_max / hi - 1) < 1e-6 and abs(r.M_min / lo - 1) < 1e-6, (r, lo, hi)
 
     f0 = np.geomspace(1.0, 200.0, 100)
@@ -220,7 +208,7 @@ def run() -> list[dict[str, Any]]:
     def slice12() -> None:
         for n in (1, 2, 3):
             for rate in rates:
-                _control_pair(m=0.2, b=0.15, me=0.0, be=0.0, ke=0.0, T=1.0 / rate, n=n,
+                control_pair(m=0.2, b=0.15, me=0.0, be=0.0, ke=0.0, T=1.0 / rate, n=n,
                               w0=2 * math.pi * 25.0, delay=0)
 
     base_grid = _median_time(slice12, repeat=1) * 100.0
