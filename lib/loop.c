@@ -27,9 +27,14 @@ MW_API int mw_loop_check(const mw_loop *loop, mw_param_error *err)
     return rc;
 }
 
-/* E = expm(X), 3x3, row-major: scaling and squaring with a degree-18 Taylor
- * series (||X/2^s||_1 <= 1/2 so the truncation is below 1e-22). */
-static int expm3(const double X[9], double E[9])
+/* expm(X) (minus_one = 0) or expm(X) - I (minus_one = 1), 3x3, row-major:
+ * scaling and squaring with a degree-18 Taylor series (||X/2^s||_1 <= 1/2 so
+ * the truncation is below 1e-22). expm(X) - I is formed without I + F: the
+ * series from the first power, and each squaring as (I + F)^2 - I = 2F + F^2.
+ * For X = A T with small T the entries of F are O(T) and keep their relative
+ * precision, where expm(X) - I would lose log10(1/T) digits (the poles near
+ * z = 1). */
+static int expm3_series(const double X[9], double F[9], int minus_one)
 {
     double Y[9], P[9], Q[9], nrm = 0.0;
     int i, j, k, s = 0, t;
@@ -46,68 +51,12 @@ static int expm3(const double X[9], double E[9])
         nrm *= 0.5;
         s++;
     }
-    for (i = 0; i < 9; i++)
-        Y[i] = ldexp(X[i], -s);
-    for (i = 0; i < 9; i++) {
-        E[i] = (i % 4 == 0) ? 1.0 : 0.0;
-        P[i] = E[i];
-    }
-    for (t = 1; t <= 18; t++) {          /* P = Y^t / t! */
-        for (i = 0; i < 3; i++)
-            for (j = 0; j < 3; j++) {
-                double acc = 0.0;
-                for (k = 0; k < 3; k++)
-                    acc += P[3 * i + k] * Y[3 * k + j];
-                Q[3 * i + j] = acc / (double)t;
-            }
-        for (i = 0; i < 9; i++) {
-            P[i] = Q[i];
-            E[i] += P[i];
-        }
-    }
-    while (s-- > 0) {
-        for (i = 0; i < 3; i++)
-            for (j = 0; j < 3; j++) {
-                double acc = 0.0;
-                for (k = 0; k < 3; k++)
-                    acc += E[3 * i + k] * E[3 * k + j];
-                Q[3 * i + j] = acc;
-            }
-        memcpy(E, Q, sizeof Q);
-    }
-    for (i = 0; i < 9; i++)
-        if (!MW_FINITE(E[i]))
-            return MW_ERANGE;
-    return MW_OK;
-}
-
-/* F = expm(X) - I, 3x3, row-major, without forming I + F: the series from the
- * first power, and each squaring as (I + F)^2 - I = 2F + F^2. For X = A T with
- * small T the entries of F are O(T) and keep their relative precision, where
- * expm(X) - I would lose log10(1/T) digits (the poles near z = 1). */
-static int expm3m1(const double X[9], double F[9])
-{
-    double Y[9], P[9], Q[9], nrm = 0.0;
-    int i, j, k, s = 0, t;
-    for (j = 0; j < 3; j++) {
-        double col = 0.0;
-        for (i = 0; i < 3; i++)
-            col += fabs(X[3 * i + j]);
-        if (col > nrm)
-            nrm = col;
-    }
-    if (!MW_FINITE(nrm))
-        return MW_ERANGE;
-    while (nrm > 0.5) {
-        nrm *= 0.5;
-        s++;
-    }
     for (i = 0; i < 9; i++) {
         Y[i] = ldexp(X[i], -s);
-        P[i] = Y[i];
-        F[i] = Y[i];
+        P[i] = minus_one ? Y[i] : ((i % 4 == 0) ? 1.0 : 0.0);
+        F[i] = P[i];
     }
-    for (t = 2; t <= 18; t++) {
+    for (t = minus_one ? 2 : 1; t <= 18; t++) {          /* P = Y^t / t! */
         for (i = 0; i < 3; i++)
             for (j = 0; j < 3; j++) {
                 double acc = 0.0;
@@ -123,7 +72,7 @@ static int expm3m1(const double X[9], double F[9])
     while (s-- > 0) {
         for (i = 0; i < 3; i++)
             for (j = 0; j < 3; j++) {
-                double acc = 2.0 * F[3 * i + j];
+                double acc = minus_one ? 2.0 * F[3 * i + j] : 0.0;
                 for (k = 0; k < 3; k++)
                     acc += F[3 * i + k] * F[3 * k + j];
                 Q[3 * i + j] = acc;
@@ -134,6 +83,16 @@ static int expm3m1(const double X[9], double F[9])
         if (!MW_FINITE(F[i]))
             return MW_ERANGE;
     return MW_OK;
+}
+
+static int expm3(const double X[9], double E[9])
+{
+    return expm3_series(X, E, 0);
+}
+
+static int expm3m1(const double X[9], double F[9])
+{
+    return expm3_series(X, F, 1);
 }
 
 /* the same exponential for the per-sample plant (plant.c, internal.h) */
