@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* rtsys.h: real-time set-up of the loop thread, in cyclictest's order
- * (STYLE.md section 4): mlockall(MCL_CURRENT|MCL_FUTURE) and a stack prefault,
+ * (rt-tests src/cyclictest/cyclictest.c): mlockall(MCL_CURRENT|MCL_FUTURE) and a stack prefault,
  * /dev/cpu_dma_latency held at 0, CPU affinity, SCHED_FIFO at the configured
  * priority (raising the RLIMIT_RTPRIO soft limit on EPERM); PREEMPT_RT
  * detection through /sys/kernel/realtime and uname -v. The only file of rt/
