@@ -85,11 +85,12 @@ static inline double law_flush(mw_lowpass *h, int n)
  * compares on the per-sample path. */
 static inline int law_tiny(double u)
 {
-    static const double thr = MW_LAW_FLUSH_ACC;
-    uint64_t b, t;
-    memcpy(&b, &u, sizeof b);
-    memcpy(&t, &thr, sizeof t);
-    return (b << 1) - 1u < (t << 1) - 1u;
+    /* a union, not memcpy: a freestanding build (-ffreestanding implies
+     * -fno-builtin) would call memcpy in the per-sample path */
+    union { double d; uint64_t b; } x, t;
+    x.d = u;
+    t.d = MW_LAW_FLUSH_ACC;
+    return (x.b << 1) - 1u < (t.b << 1) - 1u;
 }
 
 /* The one per-sample implementation, used by mw_law_step and mw_law_run alike
