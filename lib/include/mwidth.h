@@ -10,6 +10,7 @@
 #include "mwidth/quantize.h"
 #include "mwidth/diff.h"
 #include "mwidth/lowpass.h"
+#include "mwidth/filter.h"
 #include "mwidth/law.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"

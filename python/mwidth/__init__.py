@@ -33,3 +33,5 @@ from .experiments import apparent_impedance, m_sweep  # noqa: E402
 
 __all__ += ["Chirp", "Impulse", "Plant", "SimResult", "simulate", "identify", "identify_csv",
             "apparent_impedance", "m_sweep"]
+from .filter import Filter  # noqa: E402
+__all__ += ["Filter"]

@@ -1,0 +1,578 @@
+/* filter.c: the control path's low-pass filter as one value (filter.h): the
+ * design of each family into second-order sections, their validation, the
+ * per-sample step (filter_step.h), the frequency response, the rational
+ * polynomials, the impulse response and the pole radius. f0 [Hz], w0 [rad/s],
+ * T [s]. A new family is an analog prototype (its poles at unit cut-off) and
+ * one line in `families` below. */
+#include <complex.h>
+#include <string.h>
+#include "mwidth/filter.h"
+#include "mwidth/lowpass.h"
+#include "filter_step.h"
+#include "internal.h"
+
+#define EPS 2.220446049250313e-16   /* 2^-52 */
+
+/* ---- analog prototypes: poles at unit cut-off, upper half-plane ones in
+ * up[0 .. N/2-1] and, for odd N, the real one in *real. ---------------------- */
+
+/* Butterworth: p = -exp(j pi m/(2N)), m = -N+1, -N+3, ..., N-1 (unit circle,
+ * left half-plane); m < 0 gives the upper half. */
+static int butter_proto(int N, double complex *up, double *real)
+{
+    int j;
+    for (j = 0; j < N / 2; j++) {
+        double th = MW_PI * (double)(N - 1 - 2 * j) / (2.0 * (double)N);
+        up[j] = -cos(th) + I * sin(th);
+    }
+    *real = -1.0;
+    return MW_OK;
+}
+
+/* p(x) and p'(x) of the monic c[0..N] (c[N] = 1) by Horner */
+static double complex horner(const double *c, int N, double complex x, double complex *dp)
+{
+    double complex p = c[N], d = 0.0;
+    int k;
+    for (k = N - 1; k >= 0; k--) {
+        d = d * x + p;
+        p = p * x + c[k];
+    }
+    *dp = d;
+    return p;
+}
+
+/* Bessel, phase-normalised: the roots of the reverse Bessel polynomial
+ *   theta_N(s) = sum_k (2N-k)! / (2^(N-k) k! (N-k)!) s^k
+ * (poles of the delay-normalised filter), scaled by a0^(-1/N), a0 = theta_N(0),
+ * so that their product is 1 (unit DC gain with k = 1) and the asymptotes are
+ * the Butterworth filter's: scipy's besselap(norm='phase'). Roots by the
+ * Aberth-Ehrlich iteration, then Newton polishing. */
+static int bessel_proto(int N, double complex *up, double *real)
+{
+    double c[MW_FILTER_MAX_ORDER + 1], R, sc, worst = HUGE_VAL;
+    double complex z[MW_FILTER_MAX_ORDER];
+    int k, it, nu = 0, nr = 0;
+    c[N] = 1.0;
+    for (k = N; k >= 1; k--)   /* a_{k-1} = a_k (2N-k+1) k / (2 (N-k+1)), exact integers */
+        c[k - 1] = c[k] * (double)(2 * N - k + 1) * (double)k / (2.0 * (double)(N - k + 1));
+    R = pow(c[0], 1.0 / (double)N);   /* geometric mean of |roots| */
+    for (k = 0; k < N; k++) {
+        double th = 2.0 * MW_PI * (double)k / (double)N + 0.4;
+        z[k] = R * (cos(th) + I * sin(th));
+    }
+    for (it = 0; it < 100; it++) {
+        worst = 0.0;
+        for (k = 0; k < N; k++) {
+            double complex dp, p = horner(c, N, z[k], &dp), s = 0.0, ratio, w;
+            int j;
+            if (p == 0.0)
+                continue;
+            for (j = 0; j < N; j++)
+                if (j != k)
+                    s += 1.0 / (z[k] - z[j]);
+            ratio = p / dp;
+            w = ratio / (1.0 - ratio * s);
+            z[k] -= w;
+            if (cabs(w) > worst * cabs(z[k]))
+                worst = cabs(w) / cabs(z[k]);
+        }
+        if (worst <= 1e-14)
+            break;
+    }
+    if (!(worst <= 1e-9))
+        return MW_ENOCONV;
+    sc = pow(10.0, -log10(c[0]) / (double)N);   /* the phase normalisation */
+    for (k = 0; k < N; k++) {
+        double complex dp, p;
+        int j;
+        if (fabs(cimag(z[k])) <= 1e-8 * cabs(z[k])) {   /* the real root */
+            double x = creal(z[k]);
+            for (j = 0; j < 3; j++) {
+                double pr = c[N], dr = 0.0;
+                int m;
+                for (m = N - 1; m >= 0; m--) {
+                    dr = dr * x + pr;
+                    pr = pr * x + c[m];
+                }
+                if (dr != 0.0)
+                    x -= pr / dr;
+            }
+            if (nr++ == 0)
+                *real = x * sc;
+        } else if (cimag(z[k]) > 0.0) {
+            for (j = 0; j < 2; j++) {
+                p = horner(c, N, z[k], &dp);
+                if (dp != 0.0)
+                    z[k] -= p / dp;
+            }
+            if (nu < N / 2)
+                up[nu] = z[k] * sc;
+            nu++;
+        }
+    }
+    return (nu == N / 2 && nr == N % 2) ? MW_OK : MW_ENOCONV;
+}
+
+typedef int (*proto_fn)(int N, double complex *up, double *real);
+
+/* the registry: one line per family */
+static const struct family {
+    const char *name;
+    int min_order;
+    proto_fn proto;      /* NULL: not an analog-prototype design */
+} families[MW_FILTER_KIND_COUNT] = {
+    [MW_FILTER_CASCADE] = { "cascade", 0, NULL },
+    [MW_FILTER_BUTTER]  = { "butter",  1, butter_proto },
+    [MW_FILTER_BESSEL]  = { "bessel",  1, bessel_proto },
+    [MW_FILTER_SOS]     = { "sos",     1, NULL },
+};
+
+MW_API const char *mw_filter_kind_name(int kind)
+{
+    return (kind >= 0 && kind < MW_FILTER_KIND_COUNT) ? families[kind].name : NULL;
+}
+
+/* ---- per-section arithmetic ---------------------------------------------- */
+
+/* x + y + w with one rounding error at most in the result (Knuth's TwoSum):
+ * 1 + a1 + a2 of a pole pair near z = 1 is O((w0 T)^2), where plain sums
+ * lose half the digits. */
+static double sum3(double x, double y, double w)
+{
+    double s = x + y, bb = s - x, e = (x - (s - bb)) + (y - bb);
+    double t = s + w, cc = t - s, e2 = (s - (t - cc)) + (w - cc);
+    return t + (e + e2);
+}
+
+/* degree in z^-1 of the row's numerator (j = 0) or denominator (j = 3) */
+static int row_degree(const double *c, int j)
+{
+    return c[j + 2] != 0.0 ? 2 : (c[j + 1] != 0.0 ? 1 : 0);
+}
+
+/* max |root| of z^2 + a1 z + a2 */
+static double row_radius(double a1, double a2)
+{
+    double d = a1 * a1 - 4.0 * a2, r1, r2;
+    if (d < 0.0)
+        return sqrt(a2);
+    r1 = -0.5 * (a1 + (a1 < 0.0 ? -sqrt(d) : sqrt(d)));   /* the larger root, no cancellation */
+    r2 = r1 != 0.0 ? a2 / r1 : 0.0;
+    return fmax(fabs(r1), fabs(r2));
+}
+
+static const char *const row_field[MW_FILTER_MAX_SECTIONS] = { "sos[0]", "sos[1]", "sos[2]", "sos[3]" };
+
+/* Order, radius and the checks shared by every kind: each row stable, no zero
+ * at z = 1; the product's DC gain 1 within MW_FILTER_DC_TOL widened by the
+ * coefficients' rounding (filter.h). */
+static int finish_sections(mw_filter *f, mw_param_error *err)
+{
+    double gain = 1.0, widen = 0.0;
+    int i, dn = 0, dd = 0;
+    f->radius = 0.0;
+    for (i = 0; i < f->n_sections; i++) {
+        const double *c = f->sos[i];
+        double r = row_radius(c[4], c[5]), nu, de;
+        if (!(r <= MW_FILTER_RADIUS_MAX))
+            return mw__param_fail(err, row_field[i],
+                                  "a pole outside |p| <= 1 - 1e-6 (unstable section): |p|", r);
+        nu = sum3(c[0], c[1], c[2]);
+        de = sum3(1.0, c[4], c[5]);
+        if (nu == 0.0)
+            return mw__param_fail(err, row_field[i],
+                                  "a zero at z = 1: DC gain 0, not a low-pass section: b0 + b1 + b2", nu);
+        gain *= nu / de;
+        widen += (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) / fabs(nu)
+               + (1.0 + fabs(c[4]) + fabs(c[5])) / fabs(de);
+        f->radius = fmax(f->radius, r);
+        dn += row_degree(c, 0);
+        dd += row_degree(c, 3);
+    }
+    if (!(fabs(gain - 1.0) <= MW_FILTER_DC_TOL + fmin(EPS * widen, 1e-6)))
+        return mw__param_fail(err, "sos", "DC gain must be 1 within 1e-9 (a low-pass of unit gain)", gain);
+    /* the degree of the product (a pole and a zero at the origin that
+     * zpk2sos puts in different rows of an odd order cancel) */
+    f->order = dn > dd ? dn : dd;
+    if (f->order < 1 || f->order > MW_FILTER_MAX_ORDER)
+        return mw__check_range(err, "order", "", (double)f->order, 1.0, MW_FILTER_MAX_ORDER, 0, 0);
+    return MW_OK;
+}
+
+/* ---- design: analog prototype -> bilinear (pre-warped at w0) -> sections,
+ * paired as scipy's zpk2sos(pairing='nearest'). --------------------------- */
+
+typedef struct { double re, im; int real; } root;
+
+static double dist_to_circle(root p)
+{
+    return fabs(1.0 - hypot(p.re, p.im));
+}
+
+static root pop(root *v, int *n, int i)
+{
+    root r = v[i];
+    for (; i + 1 < *n; i++)
+        v[i] = v[i + 1];
+    (*n)--;
+    return r;
+}
+
+/* index of the zero nearest to p (zeros here are all real: -1 or 0) */
+static int nearest_zero(const double *zr, int nz, root p)
+{
+    int j, best = 0;
+    for (j = 1; j < nz; j++)
+        if (hypot(zr[j] - p.re, p.im) < hypot(zr[best] - p.re, p.im))
+            best = j;
+    return best;
+}
+
+static void pop_zero(double *zr, int *nz, int j)
+{
+    for (; j + 1 < *nz; j++)
+        zr[j] = zr[j + 1];
+    (*nz)--;
+}
+
+static int design(mw_filter *f, const struct family *fam, int N, double w0, double T)
+{
+    double complex up[MW_FILTER_MAX_ORDER / 2];
+    double realp = 0.0, zr[MW_FILTER_MAX_ORDER + 1], K = tan(0.5 * w0 * T), k;
+    root P[MW_FILTER_MAX_ORDER / 2 + 2];
+    int np = 0, nz = 0, nc, j, si, ns = (N + 1) / 2;
+    int rc = fam->proto(N, up, &realp);
+    if (rc != MW_OK)
+        return rc;
+    /* bilinear z = (1 + K s)/(1 - K s), s = the prototype pole at unit
+     * cut-off: pre-warped so that the analog w = 1 maps to w0 exactly */
+    k = 1.0;
+    for (j = 0; j < N / 2; j++) {
+        double complex z = (1.0 + K * up[j]) / (1.0 - K * up[j]);
+        double complex g = K * up[j] / (1.0 - K * up[j]);
+        root r = { creal(z), cimag(z), 0 };
+        P[np++] = r;
+        k *= creal(g) * creal(g) + cimag(g) * cimag(g);   /* |1 - z|^2 / 4 */
+    }
+    nc = np;
+    /* complex ones sorted by real part, then |imag| (as _cplxreal) */
+    for (j = 1; j < nc; j++) {
+        root t = P[j];
+        int i = j;
+        while (i > 0 && (P[i - 1].re > t.re || (P[i - 1].re == t.re && P[i - 1].im > t.im))) {
+            P[i] = P[i - 1];
+            i--;
+        }
+        P[i] = t;
+    }
+    for (j = 0; j < N; j++)
+        zr[nz++] = -1.0;
+    if (N % 2) {
+        root r = { (1.0 + K * realp) / (1.0 - K * realp), 0.0, 1 }, o = { 0.0, 0.0, 1 };
+        k *= -K * realp / (1.0 - K * realp);   /* (1 - z) / 2 */
+        /* odd order: zpk2sos pads a pole and a zero at the origin; reals ascending */
+        if (r.re < 0.0) { P[np++] = r; P[np++] = o; } else { P[np++] = o; P[np++] = r; }
+        zr[nz++] = 0.0;
+    }
+    /* unit DC gain: k = prod (1 - p) / prod (1 - z) over the N poles and the
+     * N zeros z = -1, with 1 - p = -2 K s / (1 - K s) from the prototype pole
+     * s: no cancellation in 1 - p for a pole near z = 1 */
+    f->n_sections = ns;
+    for (si = ns - 1; si >= 0; si--) {
+        double *c = f->sos[si], z1, z2 = 0.0;
+        int i1 = 0, nreal = 0;
+        root p1, p2 = { 0.0, 0.0, 1 };
+        for (j = 1; j < np; j++)
+            if (dist_to_circle(P[j]) < dist_to_circle(P[i1]))
+                i1 = j;
+        p1 = pop(P, &np, i1);
+        for (j = 0; j < np; j++)
+            nreal += P[j].real;
+        if (p1.real && nreal == 0) {
+            /* the last real pole, with a pole and a zero at the origin */
+            j = nearest_zero(zr, nz, p1);
+            z1 = zr[j];
+            pop_zero(zr, &nz, j);
+        } else {
+            if (p1.real) {            /* the real one nearest the circle */
+                int i2 = -1;
+                for (j = 0; j < np; j++)
+                    if (P[j].real && (i2 < 0 || dist_to_circle(P[j]) < dist_to_circle(P[i2])))
+                        i2 = j;
+                p2 = pop(P, &np, i2);
+            } else {
+                p2.re = p1.re; p2.im = -p1.im; p2.real = 0;
+            }
+            /* (the zeros are real: zpk2sos's complex-zero cases do not arise) */
+            j = nearest_zero(zr, nz, p1);
+            z1 = zr[j];
+            pop_zero(zr, &nz, j);
+            j = nearest_zero(zr, nz, p1);
+            z2 = zr[j];
+            pop_zero(zr, &nz, j);
+        }
+        c[0] = 1.0;
+        c[1] = -z2 + -z1;
+        c[2] = z1 * z2 + 0.0;      /* + 0.0: no -0 (0 * -1) */
+        c[3] = 1.0;
+        if (p1.real) {
+            c[4] = -p2.re + -p1.re;
+            c[5] = p1.re * p2.re + 0.0;
+        } else {
+            c[4] = -(p1.re + p1.re);
+            c[5] = p1.re * p1.re + p1.im * p1.im;
+        }
+    }
+    for (j = 0; j < 3; j++)
+        f->sos[0][j] *= k;
+    return MW_OK;
+}
+
+static void cascade_sections(mw_filter *f, int n)
+{
+    int i;
+    f->n_sections = (n + 1) / 2;
+    for (i = 0; i < f->n_sections; i++) {
+        double *c = f->sos[i];
+        int pair = 2 * i + 1 < n;
+        /* two sections b/(1 - a z^-1) as one row b^2/(1 - 2a z^-1 + a^2 z^-2) */
+        c[0] = pair ? f->b * f->b : f->b;
+        c[1] = 0.0; c[2] = 0.0; c[3] = 1.0;
+        c[4] = pair ? -2.0 * f->a : -f->a;
+        c[5] = pair ? f->a * f->a : 0.0;
+    }
+}
+
+/* the design of a validated kind, order, w0 [rad/s], T [s] */
+static int build(mw_filter *f, int ki, int order, double w0, double T_s, mw_param_error *err)
+{
+    int rc;
+    memset(f, 0, sizeof *f);
+    f->kind = (mw_filter_kind)ki;
+    f->order = order;
+    f->w0 = w0;
+    f->T = T_s;
+    if (ki == MW_FILTER_CASCADE) {
+        /* lowpass.c's arithmetic: the law's a and 1 - a, to the bit */
+        f->a = mw_lowpass_pole(w0, T_s);
+        f->b = -expm1(-w0 * T_s);
+        cascade_sections(f, order);
+        f->radius = order > 0 ? f->a : 0.0;
+        return MW_OK;
+    }
+    rc = design(f, &families[ki], order, w0, T_s);
+    if (rc == MW_OK)
+        rc = finish_sections(f, err);
+    if (rc == MW_OK && f->order != order)   /* a coefficient that came out 0 */
+        rc = mw__param_fail(err, "w0", "the design degenerates at this cut-off", w0);
+    return rc;
+}
+
+MW_API int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
+                          double w0_rad_s, double T_s, mw_param_error *err)
+{
+    mw_filter g;
+    double w0 = 0.0;
+    int rc, ki = (int)kind;
+    if (ki < 0 || ki >= MW_FILTER_KIND_COUNT)
+        return mw__check_range(err, "kind", "", (double)ki, 0, MW_FILTER_KIND_COUNT - 1, 0, 0);
+    if (kind == MW_FILTER_SOS)
+        return mw__param_fail(err, "kind", "user sections are built with mw_filter_init_sos", (double)ki);
+    rc = mw__check_range(err, "order", "", (double)order, families[ki].min_order, MW_FILTER_MAX_ORDER, 0, 0);
+    if (rc == MW_OK)
+        rc = mw_cutoff_w0(f0_hz, w0_rad_s, T_s, &w0, err);
+    if (rc == MW_OK)
+        rc = build(&g, ki, order, w0, T_s, err);
+    if (rc == MW_OK)
+        *f = g;
+    return rc;
+}
+
+MW_API int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
+                              mw_param_error *err)
+{
+    mw_filter g;
+    int i, j, rc = mw__check_range(err, "n_sections", "", (double)n_sections, 1.0,
+                                   MW_FILTER_MAX_SECTIONS, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "T", "s", T_s, MW_T_MIN, MW_T_MAX, 0, 0);
+    if (rc != MW_OK)
+        return rc;
+    memset(&g, 0, sizeof g);
+    g.kind = MW_FILTER_SOS;
+    g.T = T_s;
+    g.n_sections = n_sections;
+    for (i = 0; i < n_sections; i++) {
+        const double *r = sos + 6 * i;
+        int ok = r[3] != 0.0;
+        for (j = 0; j < 6; j++)
+            ok = ok && MW_FINITE(r[j]);
+        for (j = 0; ok && j < 6; j++) {
+            g.sos[i][j] = j == 3 ? 1.0 : r[j] / r[3];
+            ok = MW_FINITE(g.sos[i][j]);
+        }
+        if (!ok)
+            return mw__param_fail(err, row_field[i], "coefficients must be finite with a0 != 0: a0", r[3]);
+    }
+    rc = finish_sections(&g, err);
+    if (rc == MW_OK)
+        *f = g;
+    return rc;
+}
+
+MW_API int mw_filter_check(const mw_filter *f, mw_param_error *err)
+{
+    mw_filter g;
+    int rc, i, ki = (int)f->kind;
+    if (ki < 0 || ki >= MW_FILTER_KIND_COUNT)
+        return mw__check_range(err, "kind", "", (double)ki, 0, MW_FILTER_KIND_COUNT - 1, 0, 0);
+    if (f->kind == MW_FILTER_SOS) {
+        rc = mw__check_range(err, "n_sections", "", (double)f->n_sections, 1.0, MW_FILTER_MAX_SECTIONS, 0, 0);
+        if (rc == MW_OK)
+            rc = mw_filter_init_sos(&g, &f->sos[0][0], f->n_sections, f->T, err);
+    } else {
+        /* w0 as stored (2 pi f0 may round onto pi/T for f0 just below Nyquist) */
+        rc = mw__check_range(err, "order", "", (double)f->order, families[ki].min_order,
+                             MW_FILTER_MAX_ORDER, 0, 0);
+        if (rc == MW_OK)
+            rc = mw__check_range(err, "T", "s", f->T, MW_T_MIN, MW_T_MAX, 0, 0);
+        if (rc == MW_OK)
+            rc = mw__check_range(err, "w0", "rad/s", f->w0, MW_W0T_MIN / f->T * (1.0 - 4.0 * EPS),
+                                 MW_PI / f->T * (1.0 + 4.0 * EPS), 0, 0);
+        if (rc == MW_OK)
+            rc = build(&g, ki, f->order, f->w0, f->T, err);
+    }
+    if (rc != MW_OK)
+        return rc;
+    rc = g.order == f->order && g.n_sections == f->n_sections && g.w0 == f->w0 && g.T == f->T
+      && g.a == f->a && g.b == f->b && g.radius == f->radius;
+    for (i = 0; rc && i < g.n_sections; i++)
+        rc = memcmp(g.sos[i], f->sos[i], sizeof g.sos[i]) == 0;
+    return rc ? MW_OK : mw__param_fail(err, "sos", "the sections differ from the filter's own design "
+                                       "(not built by mw_filter_init*?); order", (double)f->order);
+}
+
+/* ---- per-sample and whole-signal evaluation ------------------------------ */
+
+MW_API void mw_filter_reset(const mw_filter *f, mw_filter_state *s, double u0)
+{
+    int i;
+    memset(s, 0, sizeof *s);
+    if (f->kind == MW_FILTER_CASCADE) {
+        for (i = 0; i < f->order; i++)
+            s->s[i] = u0;
+        return;
+    }
+    for (i = 0; i < f->n_sections; i++) {   /* steady state of row i at its input u0 */
+        const double *c = f->sos[i];
+        double y = u0 * (sum3(c[0], c[1], c[2]) / sum3(1.0, c[4], c[5]));
+        s->s[2 * i] = y - c[0] * u0;
+        s->s[2 * i + 1] = c[2] * u0 - c[5] * y;
+        u0 = y;
+    }
+}
+
+MW_API double mw_filter_step(const mw_filter *f, mw_filter_state *s, double u)
+{
+    return mw__filter_step(f, s, u);
+}
+
+MW_API void mw_filter_run(const mw_filter *f, mw_filter_state *s, const double *u, double *y,
+                          size_t len)
+{
+    size_t i;
+    for (i = 0; i < len; i++)
+        y[i] = mw__filter_step(f, s, u[i]);
+}
+
+/* H at z^-1 = zi */
+static double complex eval_zinv(const mw_filter *f, double complex zi)
+{
+    double complex h = 1.0;
+    int i;
+    if (f->kind == MW_FILTER_CASCADE) {
+        for (i = 0; i < f->order; i++)
+            h *= f->b / (1.0 - f->a * zi);
+        return h;
+    }
+    for (i = 0; i < f->n_sections; i++) {
+        const double *c = f->sos[i];
+        h *= (c[0] + zi * (c[1] + zi * c[2])) / (1.0 + zi * (c[4] + zi * c[5]));
+    }
+    return h;
+}
+
+MW_API int mw_filter_response(const mw_filter *f, const double *w, double *re, double *im,
+                              size_t len, mw_param_error *err)
+{
+    size_t i;
+    for (i = 0; i < len; i++) {
+        double th = w[i] * f->T;
+        double complex h;
+        if (!MW_FINITE(th))
+            return mw__check_range(err, "w", "rad/s", w[i], -HUGE_VAL, HUGE_VAL, 1, 1);
+        h = eval_zinv(f, cos(th) - I * sin(th));
+        re[i] = creal(h);
+        im[i] = cimag(h);
+    }
+    return MW_OK;
+}
+
+MW_API void mw_filter_eval_z(const mw_filter *f, double z_re, double z_im, double *h_re,
+                             double *h_im)
+{
+    double complex h = eval_zinv(f, 1.0 / (z_re + I * z_im));
+    *h_re = creal(h);
+    *h_im = cimag(h);
+}
+
+/* q[0..deg] *= the row polynomial c[0] + c[1] x + c[2] x^2 of degree d, in place */
+static int poly_mul_row(double *q, int deg, const double *c, int d)
+{
+    int j, m;
+    for (j = deg + d; j >= 0; j--) {
+        double sum = 0.0;
+        for (m = 0; m <= d && m <= j; m++)
+            if (j - m <= deg)
+                sum += c[m] * q[j - m];
+        q[j] = sum;
+    }
+    return deg + d;
+}
+
+MW_API int mw_filter_polynomials(const mw_filter *f, double *num, double *den)
+{
+    int i, j, dn = 0, dd = 0;
+    for (j = 0; j <= MW_FILTER_MAX_ORDER; j++)
+        num[j] = den[j] = 0.0;
+    num[0] = den[0] = 1.0;
+    if (f->kind == MW_FILTER_CASCADE) {   /* b^n / (1 - a z^-1)^n */
+        for (i = 0; i < f->order; i++) {
+            num[0] *= f->b;
+            for (j = i + 1; j >= 1; j--)
+                den[j] -= f->a * den[j - 1];
+        }
+        return f->order;
+    }
+    for (i = 0; i < f->n_sections; i++) {
+        const double *c = f->sos[i];
+        dn = poly_mul_row(num, dn, c, row_degree(c, 0));
+        dd = poly_mul_row(den, dd, c + 3, row_degree(c, 3));
+    }
+    return f->order;
+}
+
+MW_API void mw_filter_impulse(const mw_filter *f, double *h, size_t len)
+{
+    mw_filter_state s;
+    size_t k;
+    memset(&s, 0, sizeof s);
+    for (k = 0; k < len; k++)
+        h[k] = mw__filter_step(f, &s, k == 0 ? 1.0 : 0.0);
+}
+
+MW_API double mw_filter_pole_radius(const mw_filter *f)
+{
+    return f->radius;
+}

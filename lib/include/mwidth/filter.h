@@ -1,0 +1,124 @@
+/* filter.h: the low-pass filter of the control path as one value, mw_filter.
+ * The paper (eq. 4) uses n identical first-order sections H(z)^n (eq. 3) "to
+ * simplify the analysis"; eqs. 21 and 37 hold for any stable low-pass, so the
+ * filter is a kind, an order and a cut-off, designed once into normalised
+ * second-order sections (SOS, a0 = 1):
+ *
+ *   MW_FILTER_CASCADE  n identical H(z) = (1 - a) z/(z - a), a = exp(-w0 T)
+ *                      (eq. 3), n = 0..8 (n = 0: unity, as the law allows);
+ *   MW_FILTER_BUTTER   the digital Butterworth low-pass of scipy.signal.butter
+ *                      (N, f0, fs=1/T, output='sos'): analog poles
+ *                      -exp(j pi m/(2N)), bilinear transform pre-warped at f0;
+ *   MW_FILTER_BESSEL   as scipy.signal.bessel(N, f0, norm='phase', fs=1/T,
+ *                      output='sos'): the roots of the reverse Bessel
+ *                      polynomial scaled by a0^(-1/N) (a0 its constant term),
+ *                      bilinear transform pre-warped at f0;
+ *   MW_FILTER_SOS      user-given sections (mw_filter_init_sos).
+ * butter and bessel: order 1..8, unit DC gain, N zeros at z = -1, sections
+ * paired and ordered as scipy's zpk2sos(pairing='nearest') does (the poles
+ * closest to the unit circle last, the overall gain in the first section; an
+ * odd order's real pole is a first-order row b2 = a2 = 0).
+ *
+ * Units: f0 [Hz], w0 [rad/s], T [s]; the cut-off as in mw_law_config: exactly
+ * one of f0 / w0 non-zero, 1e-4/T <= w0 < pi/T. The per-sample step never
+ * allocates and never calls libm; the state is caller memory (mw_filter_state)
+ * and a filter is a plain value: copy it, keep it in static storage. */
+#ifndef MWIDTH_FILTER_H
+#define MWIDTH_FILTER_H
+
+#include <stddef.h>
+#include "mwidth/errors.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum mw_filter_kind {
+    MW_FILTER_CASCADE = 0,   /* the paper's n first-order sections, eq. (3) */
+    MW_FILTER_BUTTER  = 1,   /* Butterworth, bilinear pre-warped at f0 */
+    MW_FILTER_BESSEL  = 2,   /* Bessel, phase-normalised, bilinear pre-warped at f0 */
+    MW_FILTER_SOS     = 3    /* user-given second-order sections */
+} mw_filter_kind;
+
+#define MW_FILTER_KIND_COUNT   4
+#define MW_FILTER_MAX_ORDER    8
+#define MW_FILTER_MAX_SECTIONS 4     /* order 8 = 4 biquads */
+/* A section's poles must satisfy |p| <= MW_FILTER_RADIUS_MAX: a pole closer to
+ * the unit circle than 1e-6 has a time constant above 1e6 samples, beyond any
+ * cut-off the law accepts (the slowest designed pole, Butterworth order 8 at
+ * w0 T = 1e-4, has |p| = 1 - 2e-5). */
+#define MW_FILTER_RADIUS_MAX   (1.0 - 1e-6)
+/* A user SOS must have DC gain 1 within MW_FILTER_DC_TOL, widened by the
+ * gain change that rounding the given coefficients to double can cause
+ * (2^-52 sum over sections of sum|c|/|sum c| of numerator and denominator:
+ * 1e-8 for a biquad at w0 T = 1e-4, where 1 + a1 + a2 = O((w0 T)^2)). */
+#define MW_FILTER_DC_TOL       1e-9
+
+typedef struct mw_filter {
+    /* read-only after mw_filter_init*(): */
+    mw_filter_kind kind;
+    int    order;        /* degree of numerator and denominator in z^-1 */
+    double w0;           /* cut-off [rad/s]; 0 for MW_FILTER_SOS */
+    double T;            /* sample period [s] */
+    int    n_sections;   /* rows of sos in use: ceil(order/2) (cascade: pairs of sections) */
+    double sos[MW_FILTER_MAX_SECTIONS][6];  /* b0 b1 b2 1 a1 a2 per row, product DC gain 1 */
+    double a, b;         /* cascade: pole a = exp(-w0 T), gain b = 1 - a = -expm1(-w0 T); else 0 */
+    double radius;       /* max |pole| over all sections (0 for order 0) */
+} mw_filter;
+
+/* Per-sample state, caller memory. Cascade: s[i] = y_i[k-1] of section i;
+ * sections: s[2i], s[2i+1] = the direct-form-II-transposed z1, z2 of row i. */
+typedef struct mw_filter_state {
+    double s[2 * MW_FILTER_MAX_SECTIONS];
+} mw_filter_state;
+
+/* Designs cascade (order 0..8), butter or bessel (order 1..8) at the cut-off
+ * f0 [Hz] or w0 [rad/s] (exactly one non-zero, 1e-4/T <= w0 < pi/T) for the
+ * sample period T in [1e-6, 1] s. MW_OK, or MW_EINVAL with *err (may be NULL)
+ * naming "kind", "order", "T", "f0" or "w0" and the range; MW_ENOCONV if the
+ * Bessel roots did not converge (not seen for orders 1..8). */
+int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
+                   double w0_rad_s, double T_s, mw_param_error *err);
+/* A filter from n_sections (1..4) rows sos[6 i + 0..5] = b0 b1 b2 a0 a1 a2,
+ * each divided by its a0. Row i of degree d_i (2 unless b2 = a2 = 0; 1 unless
+ * also b1 = a1 = 0), order = sum d_i in 1..8. Refused with MW_EINVAL and the
+ * field "sos[i]" naming the section: a non-finite coefficient or a0 = 0, a pole
+ * outside |p| <= MW_FILTER_RADIUS_MAX (unstable), a zero at z = 1 (DC gain 0);
+ * "sos" if the product's DC gain is not 1 (see MW_FILTER_DC_TOL): not a
+ * low-pass of unit gain; "n_sections", "T", "order" for those ranges. */
+int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
+                       mw_param_error *err);
+/* MW_OK if *f is exactly what mw_filter_init*() builds from its own kind,
+ * order, w0, T (and rows, for MW_FILTER_SOS); MW_EINVAL naming the field
+ * otherwise (a filter embedded in a configuration is checked this way). */
+int mw_filter_check(const mw_filter *f, mw_param_error *err);
+/* "cascade", "butter", "bessel", "sos"; NULL for anything else. */
+const char *mw_filter_kind_name(int kind);
+
+/* State of the steady output for a constant input u0 (u0 = 0: all zero). */
+void   mw_filter_reset(const mw_filter *f, mw_filter_state *s, double u0);
+/* One sample. Cascade: y_i = a y_i[k-1] + (1 - a) y_{i-1}, bit-identical to
+ * mw_lowpass_step and the law; sections: direct form II transposed in the
+ * arithmetic order of scipy.signal.sosfilt. */
+double mw_filter_step(const mw_filter *f, mw_filter_state *s, double u);
+/* y[i] for u[i], i < len: the step loop (in place allowed). */
+void   mw_filter_run(const mw_filter *f, mw_filter_state *s, const double *u, double *y,
+                     size_t len);
+/* H(e^{j w T}) for w[i] [rad/s] (finite), as re[i] + j im[i], i < len. */
+int    mw_filter_response(const mw_filter *f, const double *w, double *re, double *im,
+                          size_t len, mw_param_error *err);
+/* H at any complex z (H(z) = num(z^-1)/den(z^-1)), e.g. a pole of the loop. */
+void   mw_filter_eval_z(const mw_filter *f, double z_re, double z_im, double *h_re,
+                        double *h_im);
+/* num[0..order], den[0..order] (den[0] = 1): H = sum num_k z^-k / sum den_k z^-k,
+ * arrays of MW_FILTER_MAX_ORDER + 1. Returns the order. */
+int    mw_filter_polynomials(const mw_filter *f, double *num, double *den);
+/* h[k], k < len: the response to a unit impulse from rest. */
+void   mw_filter_impulse(const mw_filter *f, double *h, size_t len);
+/* max |pole| (< 1): |h[k]| decays as O(k^(order-1) radius^k). */
+double mw_filter_pole_radius(const mw_filter *f);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

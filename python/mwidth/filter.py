@@ -1,0 +1,214 @@
+"""The control path's low-pass filter as one value, the library's mw_filter.
+
+``Filter.cascade(n, f0)`` is the paper's H(z)^n of eq. (3), n identical
+first-order sections (1 - a) z / (z - a), a = exp(-w0 T); ``Filter.butter``
+and ``Filter.bessel`` are the digital filters ``scipy.signal.butter(N, f0,
+fs=1/T)`` and ``scipy.signal.bessel(N, f0, norm='phase', fs=1/T)`` design
+(bilinear transform pre-warped at f0, unit DC gain, scipy's section pairing);
+``Filter.sos(rows)`` takes user sections (b0 b1 b2 a0 a1 a2 per row).
+
+A Filter holds a kind, an order and a cut-off; the sample period T [s] is
+given to each method, which designs the filter in C (lib/filter.c) for that T:
+the cut-off's range (1e-4/T <= w0 < pi/T) is checked there. SI units: f0 [Hz],
+w0 [rad/s], T [s].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ffi import ffi, lib
+from .errors import MwValueError, as_float, as_int, check, cutoff, new_param_error
+
+KINDS = ("cascade", "butter", "bessel", "sos")
+_KIND_C = {"cascade": lib.MW_FILTER_CASCADE, "butter": lib.MW_FILTER_BUTTER,
+           "bessel": lib.MW_FILTER_BESSEL, "sos": lib.MW_FILTER_SOS}
+_CUTOFF_FIELDS = ("f0", "w0", "T")
+
+Row = tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True)
+class Filter:
+    """A low-pass filter: ``kind`` one of "cascade", "butter", "bessel", "sos";
+    ``order`` (cascade 0..8, others 1..8; for sos the degree of the sections);
+    the cut-off as exactly one of ``f0`` [Hz] / ``w0`` [rad/s] (None for sos);
+    ``sections`` the rows b0 b1 b2 a0 a1 a2 of a sos filter (else None).
+
+    Built with the classmethods; the fields are checked on construction (the
+    cut-off against Nyquist only once a method gives T). Bad values raise
+    ValueError naming the parameter and its range (TypeError for a wrong type).
+    """
+
+    kind: str
+    order: int
+    f0: Optional[float] = None
+    w0: Optional[float] = None
+    sections: Optional[tuple[Row, ...]] = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        as_int("order", self.order)
+        if self.kind == "sos":
+            if self.sections is None or self.f0 is not None or self.w0 is not None:
+                raise ValueError("a sos filter is given by its sections, without f0 or w0")
+        else:
+            if self.sections is not None:
+                raise ValueError(f"a {self.kind} filter takes no sections")
+            f0, w0 = cutoff(self.f0, self.w0)
+            w = 2.0 * math.pi * f0 if f0 else w0
+            if not (math.isfinite(w) and w > 0.0):
+                name = "f0" if f0 else "w0"
+                raise ValueError(f"{name} must be a finite cut-off > 0 {'Hz' if f0 else 'rad/s'}, got {f0 or w0}")
+        # order, kind and sections do not depend on T: check them now, at a T
+        # that puts the cut-off mid-band (w T = 1) where that is possible
+        T_ref = 1e-3 if self.kind == "sos" else min(max(1.0 / self._w(), 1e-6), 1.0)
+        try:
+            self._c(T_ref)
+        except MwValueError as exc:
+            if getattr(exc, "field", None) not in _CUTOFF_FIELDS:
+                raise
+
+    # ---- constructors -----------------------------------------------------
+    @classmethod
+    def cascade(cls, n: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
+        """The paper's n identical first-order sections (eq. 3), n = 0..8
+        (0: no filter), cut-off f0 [Hz] or w0 [rad/s]."""
+        return cls("cascade", as_int("n", n), *_cut(f0, w0))
+
+    @classmethod
+    def butter(cls, order: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
+        """Digital Butterworth low-pass of order 1..8, as scipy.signal.butter(order, f0, fs=1/T)."""
+        return cls("butter", as_int("order", order), *_cut(f0, w0))
+
+    @classmethod
+    def bessel(cls, order: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
+        """Digital Bessel low-pass of order 1..8, as
+        scipy.signal.bessel(order, f0, norm='phase', fs=1/T)."""
+        return cls("bessel", as_int("order", order), *_cut(f0, w0))
+
+    @classmethod
+    def sos(cls, sections: ArrayLike) -> "Filter":
+        """User second-order sections: an array (n_sections <= 4, 6) of rows
+        b0 b1 b2 a0 a1 a2 (as scipy's output='sos'). Each row is divided by
+        its a0; the sections must be stable (|pole| <= 1 - 1e-6) and their
+        product a unit-DC-gain low-pass (within 1e-9)."""
+        a = np.asarray(sections, dtype=np.float64)
+        if a.ndim != 2 or a.shape[1] != 6 or not 1 <= a.shape[0] <= lib.MW_FILTER_MAX_SECTIONS:
+            raise ValueError(f"sections must be an array of shape (n_sections, 6) with n_sections in "
+                             f"[1, {lib.MW_FILTER_MAX_SECTIONS}], got shape {a.shape}")
+        rows = tuple(tuple(float(v) for v in r) for r in a)
+        deg = sum(2 if (r[2] != 0 or r[5] != 0) else (1 if (r[1] != 0 or r[4] != 0) else 0) for r in rows)
+        return cls("sos", deg, sections=rows)  # type: ignore[arg-type]
+
+    # ---- the C value --------------------------------------------------------
+    def _w(self) -> float:
+        return 2.0 * math.pi * self.f0 if self.f0 is not None else float(self.w0)  # type: ignore[arg-type]
+
+    def _c(self, T: float) -> Any:
+        """The mw_filter designed for sample period T [s]."""
+        T = as_float("T", T)
+        f = ffi.new("mw_filter *")
+        perr = new_param_error()
+        if self.kind == "sos":
+            flat = np.ascontiguousarray(np.array(self.sections, dtype=np.float64).ravel())
+            rc = lib.mw_filter_init_sos(f, ffi.from_buffer("double[]", flat), len(self.sections or ()), T, perr)
+        else:
+            f0, w0 = cutoff(self.f0, self.w0)
+            rc = lib.mw_filter_init(f, _KIND_C[self.kind], self.order, f0, w0, T, perr)
+        try:
+            check(rc, f"Filter.{self.kind}", perr)
+        except MwValueError as exc:
+            field = ffi.string(perr.field).decode() if perr.field != ffi.NULL else None
+            msg = str(exc)
+            if self.kind == "cascade" and field == "order":
+                msg = msg.replace(": order must", ": n (the number of sections) must", 1)
+            err = MwValueError(rc, msg)
+            err.field = field  # type: ignore[attr-defined]
+            raise err from None
+        if self.kind == "sos" and f.order != self.order:
+            raise ValueError(f"order must be the sections' degree {f.order}, got {self.order}")
+        return f
+
+    # ---- what the filter is -------------------------------------------------
+    def sos_coefficients(self, T: float) -> NDArray[np.float64]:
+        """The sections (n_sections, 6) for scipy.signal.sosfilt: b0 b1 b2 1 a1 a2
+        per row. Cascade: pairs of sections b^2 / (1 - 2a z^-1 + a^2 z^-2) (and
+        a last first-order row for odd n; one unity row for n = 0)."""
+        f = self._c(T)
+        if f.n_sections == 0:
+            return np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
+        return np.array([[f.sos[i][j] for j in range(6)] for i in range(f.n_sections)])
+
+    def polynomials(self, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(num, den): H = sum num[k] z^-k / sum den[k] z^-k, both of length order + 1."""
+        f = self._c(T)
+        num = ffi.new("double[]", lib.MW_FILTER_MAX_ORDER + 1)
+        den = ffi.new("double[]", lib.MW_FILTER_MAX_ORDER + 1)
+        n = lib.mw_filter_polynomials(f, num, den)
+        return np.array(num[0:n + 1]), np.array(den[0:n + 1])
+
+    def tf(self, T: float) -> Any:
+        """A python-control TransferFunction of the filter with dt = T [s]."""
+        import control
+        num, den = self.polynomials(T)
+        # equal lengths: coefficients in z^-1 are those of z^order in z
+        return control.TransferFunction(num, den, T)
+
+    def freqresp(self, w: ArrayLike, T: float) -> NDArray[np.complex128]:
+        """H(e^{j w T}) for angular frequencies w [rad/s]."""
+        f = self._c(T)
+        wa = np.ascontiguousarray(w, dtype=np.float64)
+        re, im = np.empty_like(wa), np.empty_like(wa)
+        perr = new_param_error()
+        check(lib.mw_filter_response(f, ffi.from_buffer("double[]", wa),
+                                     ffi.from_buffer("double[]", re, require_writable=True),
+                                     ffi.from_buffer("double[]", im, require_writable=True), wa.size, perr),
+              "Filter.freqresp", perr)
+        return re + 1j * im
+
+    def impulse(self, n: int, T: float) -> NDArray[np.float64]:
+        """The first n samples of the impulse response (from rest)."""
+        n = as_int("n", n)
+        if n < 0:
+            raise ValueError(f"n must be a number of samples >= 0, got {n}")
+        f = self._c(T)
+        h = np.empty(n)
+        lib.mw_filter_impulse(f, ffi.from_buffer("double[]", h, require_writable=True), n)
+        return h
+
+    def filter(self, u: ArrayLike, T: float) -> NDArray[np.float64]:
+        """The filter's per-sample step (the law's arithmetic) on u, from rest."""
+        f = self._c(T)
+        ua = np.ascontiguousarray(u, dtype=np.float64)
+        y = np.empty_like(ua)
+        s = ffi.new("mw_filter_state *")
+        lib.mw_filter_reset(f, s, 0.0)
+        lib.mw_filter_run(f, s, ffi.from_buffer("double[]", ua),
+                          ffi.from_buffer("double[]", y, require_writable=True), ua.size)
+        return y
+
+    def pole_radius(self, T: float) -> float:
+        """max |pole| (< 1): the impulse response decays as k^(order-1) radius^k."""
+        return float(lib.mw_filter_pole_radius(self._c(T)))
+
+    def as_dict(self) -> dict[str, Any]:
+        """{"kind", "order", "f0" or "w0"} (sos: "sections"), for JSON answers."""
+        d: dict[str, Any] = {"kind": self.kind, "order": self.order}
+        if self.kind == "sos":
+            d["sections"] = [list(r) for r in self.sections or ()]
+        elif self.f0 is not None:
+            d["f0"] = self.f0
+        else:
+            d["w0"] = self.w0
+        return d
+
+
+def _cut(f0: Optional[float], w0: Optional[float]) -> tuple[Optional[float], Optional[float]]:
+    f, w = cutoff(f0, w0)
+    return (f, None) if f0 is not None else (None, w)
