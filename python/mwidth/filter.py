@@ -103,8 +103,12 @@ class Filter:
             raise ValueError(f"sections must be an array of shape (n_sections, 6) with n_sections in "
                              f"[1, {lib.MW_FILTER_MAX_SECTIONS}], got shape {a.shape}")
         rows = tuple(tuple(float(v) for v in r) for r in a)
-        deg = sum(2 if (r[2] != 0 or r[5] != 0) else (1 if (r[1] != 0 or r[4] != 0) else 0) for r in rows)
-        return cls("sos", deg, sections=rows)  # type: ignore[arg-type]
+        # the order is the degree of the product, as C counts it (filter.h)
+        probe = object.__new__(cls)
+        object.__setattr__(probe, "kind", "sos")
+        object.__setattr__(probe, "sections", rows)
+        object.__setattr__(probe, "order", None)
+        return cls("sos", int(probe._c(1e-3).order), sections=rows)  # type: ignore[arg-type]
 
     # ---- the C value --------------------------------------------------------
     def _w(self) -> float:
@@ -131,18 +135,22 @@ class Filter:
             err = MwValueError(rc, msg)
             err.field = field  # type: ignore[attr-defined]
             raise err from None
-        if self.kind == "sos" and f.order != self.order:
+        if self.kind == "sos" and self.order is not None and f.order != self.order:
             raise ValueError(f"order must be the sections' degree {f.order}, got {self.order}")
         return f
 
     # ---- what the filter is -------------------------------------------------
     def sos_coefficients(self, T: float) -> NDArray[np.float64]:
-        """The sections (n_sections, 6) for scipy.signal.sosfilt: b0 b1 b2 1 a1 a2
-        per row. Cascade: pairs of sections b^2 / (1 - 2a z^-1 + a^2 z^-2) (and
-        a last first-order row for odd n; one unity row for n = 0)."""
+        """The sections (rows, 6) for scipy.signal.sosfilt: b0 b1 b2 1 a1 a2 per
+        row. Cascade: its n first-order rows (1-a) 0 0 1 -a 0 (one unity row for
+        n = 0), on which sosfilt does eq. (3)'s arithmetic, bit for bit the law's
+        (the C value pairs them into biquads, whose 1 - 2a + a^2 loses digits
+        at low w0 T)."""
         f = self._c(T)
-        if f.n_sections == 0:
-            return np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
+        if self.kind == "cascade":
+            if f.order == 0:
+                return np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]])
+            return np.array([[f.b, 0.0, 0.0, 1.0, -f.a, 0.0]] * f.order)
         return np.array([[f.sos[i][j] for j in range(6)] for i in range(f.n_sections)])
 
     def polynomials(self, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -151,7 +159,7 @@ class Filter:
         num = ffi.new("double[]", lib.MW_FILTER_MAX_ORDER + 1)
         den = ffi.new("double[]", lib.MW_FILTER_MAX_ORDER + 1)
         n = lib.mw_filter_polynomials(f, num, den)
-        return np.array(num[0:n + 1]), np.array(den[0:n + 1])
+        return np.array(ffi.unpack(num, n + 1)), np.array(ffi.unpack(den, n + 1))
 
     def tf(self, T: float) -> Any:
         """A python-control TransferFunction of the filter with dt = T [s]."""
