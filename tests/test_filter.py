@@ -138,9 +138,9 @@ def test_freqresp_matches_sosfreqz_and_freqz(kind: str) -> None:
             # f0 >= 0.25/T: near Nyquist each row is a ratio of two small numbers
             # (zeros at z = -1, poles close to it): both evaluations lose digits there
             assert np.max(np.abs(H - ref)) <= (1e-12 if frac <= 0.1 else 1e-9)
-            if kind != "cascade" and 0.025 <= frac <= 0.1:
-                # the expanded order-N polynomials lose digits (1e-12 at order 8, more
-                # at low w0 T): a second, looser reference
+            if kind != "cascade" and 0.025 <= frac <= 0.1 and N <= 4:
+                # the expanded polynomials lose digits with the order and at low
+                # w0 T (2.5e-10 at order 8, f0 = 0.025/T): a second, looser reference
                 _, ref2 = ss.freqz(*scipy_sos(kind, N, frac / T, T, output="ba"), worN=w * T)
                 assert np.max(np.abs(H - ref2)) <= 1e-10
             # unit DC gain, to the rounding of 1 + a1 + a2 = O((w0 T)^2) per row
