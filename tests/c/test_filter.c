@@ -1,0 +1,265 @@
+/* test_filter.c: C unit tests of mw_filter (filter.h). Expected values come
+ * from formulas written out here (eq. 3's recurrence, the second-order
+ * Butterworth biquad in closed form, |H| = 1/sqrt 2 at the pre-warped cut-off,
+ * steady states), from the law of eq. 4 with D(z) applied here, and from the
+ * other representations of the same filter (polynomials vs. response vs.
+ * step), never from the code under test alone. */
+#include <complex.h>
+#include <string.h>
+#include "mwidth.h"
+#include "check.h"
+
+#define PI 3.14159265358979323846
+
+static unsigned long long rng_state = 88172645463325252ull;
+static double urand(void)   /* xorshift64, uniform in [-1, 1) */
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (double)(rng_state >> 11) * 0x1.0p-52 - 1.0;
+}
+
+static int init(mw_filter *f, mw_filter_kind k, int N, double f0, double T)
+{
+    return mw_filter_init(f, k, N, f0, 0.0, T, NULL);
+}
+
+/* cascade: y = a y + (1 - a) u per section, a = exp(-w0 T), 1 - a = -expm1(-w0 T)
+ * (lowpass.h), bit for bit, as mw_lowpass_step; and the force law with M = 1
+ * and F_max out of reach is H^n D x exactly, D applied here as the law does */
+static void test_cascade_bit_identity(void)
+{
+    const double T = 1e-3, f0s[3] = { 0.5, 25.0, 400.0 };
+    int n, j;
+    for (j = 0; j < 3; j++) {
+        for (n = 0; n <= 8; n++) {
+            mw_filter f;
+            mw_filter_state s;
+            mw_lowpass h;
+            double a = exp(-2.0 * PI * f0s[j] * T), b = -expm1(-2.0 * PI * f0s[j] * T);
+            double y[8] = { 0 };
+            int k, i, same_rec = 1, same_lp = 1;
+            CHECK_EQ_INT(init(&f, MW_FILTER_CASCADE, n, f0s[j], T), MW_OK);
+            CHECK_EQ_INT(mw_lowpass_init(&h, n, 2.0 * PI * f0s[j], T, NULL), MW_OK);
+            mw_filter_reset(&f, &s, 0.0);
+            for (k = 0; k < 2000; k++) {
+                double u = urand(), v = u;
+                for (i = 0; i < n; i++) {
+                    v = a * y[i] + b * v;
+                    y[i] = v;
+                }
+                same_rec &= mw_filter_step(&f, &s, u) == v;
+                same_lp &= mw_lowpass_step(&h, u) == v;
+            }
+            CHECK(same_rec);
+            CHECK(same_lp);
+        }
+    }
+    /* the law against D + mw_filter_step, over one run primed at x[0] */
+    for (n = 0; n <= 8; n++) {
+        mw_filter f;
+        mw_filter_state s;
+        mw_law law;
+        mw_law_config cfg;
+        double xs[3000], Fs[3000], x1, x2;
+        int k, same = 1;
+        for (k = 0; k < 3000; k++)
+            xs[k] = 52.5e-6 * floor((0.02 * sin(2.0 * PI * 2.0 * k * 1e-3) + 1e-3 * urand()) / 52.5e-6);
+        mw_law_config_default(&cfg);
+        cfg.M = 1.0; cfg.n = n; cfg.f0 = 25.0; cfg.T = 1e-3; cfg.F_max = 1e300;
+        CHECK_EQ_INT(mw_law_init(&law, &cfg, NULL), MW_OK);
+        CHECK_EQ_INT(mw_law_run(&law, xs, Fs, 3000), MW_OK);
+        CHECK_EQ_INT(init(&f, MW_FILTER_CASCADE, n, 25.0, 1e-3), MW_OK);
+        mw_filter_reset(&f, &s, 0.0);
+        x1 = x2 = xs[0];
+        for (k = 0; k < 3000; k++) {
+            double acc = ((xs[k] - x1) - (x1 - x2)) * (1.0 / (1e-3 * 1e-3));
+            x2 = x1; x1 = xs[k];
+            same &= mw_filter_step(&f, &s, acc) == Fs[k];
+        }
+        CHECK(same);
+    }
+}
+
+/* second-order Butterworth in closed form (bilinear, pre-warped):
+ * K = tan(pi f0 T), b = K^2 (1, 2, 1)/d, a = (1, 2(K^2 - 1)/d, (1 - sqrt2 K + K^2)/d),
+ * d = 1 + sqrt2 K + K^2 */
+static void test_butter2_closed_form(void)
+{
+    const double T = 1e-3, f0s[4] = { 0.1, 25.0, 250.0, 480.0 };
+    int j, i;
+    for (j = 0; j < 4; j++) {
+        mw_filter f;
+        double K = tan(PI * f0s[j] * T), d = 1.0 + sqrt(2.0) * K + K * K;
+        double want[6] = { K * K / d, 2.0 * K * K / d, K * K / d, 1.0, 2.0 * (K * K - 1.0) / d,
+                           (1.0 - sqrt(2.0) * K + K * K) / d };
+        CHECK_EQ_INT(init(&f, MW_FILTER_BUTTER, 2, f0s[j], T), MW_OK);
+        CHECK_EQ_INT(f.n_sections, 1);
+        CHECK_EQ_INT(f.order, 2);
+        for (i = 0; i < 6; i++)
+            CHECK_CLOSE(f.sos[0][i], want[i], 1e-14 * fmax(1.0, fabs(want[i])) + 1e-15 * want[0]);
+        CHECK_CLOSE(mw_filter_pole_radius(&f), sqrt(want[5]), 1e-15);
+    }
+}
+
+/* |H| = 1/sqrt 2 at f0 for every Butterworth order; unit DC gain for all;
+ * the response equals num(z^-1)/den(z^-1) and the product of the rows */
+static void test_response_and_polynomials(void)
+{
+    const double T = 1e-3;
+    mw_filter_kind kinds[3] = { MW_FILTER_CASCADE, MW_FILTER_BUTTER, MW_FILTER_BESSEL };
+    int kk, N;
+    for (kk = 0; kk < 3; kk++) {
+        for (N = 1; N <= 8; N++) {
+            mw_filter f;
+            double num[9], den[9], w[3] = { 0.0, 2.0 * PI * 25.0, 2.0 * PI * 310.0 }, re[3], im[3];
+            int i, k, deg;
+            CHECK_EQ_INT(init(&f, kinds[kk], N, 25.0, T), MW_OK);
+            deg = mw_filter_polynomials(&f, num, den);
+            CHECK_EQ_INT(deg, N);
+            CHECK_CLOSE(den[0], 1.0, 0.0);
+            CHECK_EQ_INT(mw_filter_response(&f, w, re, im, 3, NULL), MW_OK);
+            CHECK_CLOSE(re[0], 1.0, 1e-13);
+            CHECK_CLOSE(im[0], 0.0, 1e-13);
+            if (kinds[kk] == MW_FILTER_BUTTER)
+                CHECK_CLOSE(hypot(re[1], im[1]), 1.0 / sqrt(2.0), 1e-13);
+            for (i = 0; i < 3; i++) {
+                double complex zi = cexp(-I * w[i] * T), pn = 0.0, pd = 0.0, hz;
+                double hr, hi;
+                for (k = deg; k >= 0; k--) {
+                    pn = pn * zi + num[k];
+                    pd = pd * zi + den[k];
+                }
+                /* the expanded polynomials are ill-conditioned beyond order 4
+                 * (the rows are the accurate form): 3e-8 at order 8 */
+                CHECK_CLOSE(creal(pn / pd), re[i], N <= 4 ? 1e-11 : 1e-7);
+                CHECK_CLOSE(cimag(pn / pd), im[i], N <= 4 ? 1e-11 : 1e-7);
+                mw_filter_eval_z(&f, creal(1.0 / zi), cimag(1.0 / zi), &hr, &hi);
+                hz = hr + I * hi;
+                CHECK_CLOSE(cabs(hz - (re[i] + I * im[i])), 0.0, 1e-13);
+            }
+        }
+    }
+}
+
+/* impulse = step from rest on (1, 0, 0, ...); the impulse response satisfies
+ * the difference equation den * h = num; reset primes a steady state */
+static void test_impulse_and_reset(void)
+{
+    mw_filter_kind kinds[3] = { MW_FILTER_CASCADE, MW_FILTER_BUTTER, MW_FILTER_BESSEL };
+    int kk, N;
+    for (kk = 0; kk < 3; kk++) {
+        for (N = 1; N <= 8; N++) {
+            mw_filter f;
+            mw_filter_state s;
+            double h[3000], num[9], den[9], sum = 0.0, y = 0.0;
+            int k, i;
+            CHECK_EQ_INT(init(&f, kinds[kk], N, 60.0, 1e-3), MW_OK);
+            mw_filter_impulse(&f, h, 3000);
+            mw_filter_polynomials(&f, num, den);
+            for (k = 0; k < 3000; k++) {   /* sum_i den_i h[k-i] = num_k */
+                double r = 0.0;
+                for (i = 0; i <= N && i <= k; i++)
+                    r += den[i] * h[k - i];
+                CHECK_CLOSE(r, k <= N ? num[k] : 0.0, 1e-13);
+                sum += h[k];
+            }
+            CHECK_CLOSE(sum, 1.0, 1e-11);   /* DC gain; the tail beyond 3000 samples is below 1e-20 */
+            mw_filter_reset(&f, &s, 0.37);
+            for (k = 0; k < 50; k++)
+                y = mw_filter_step(&f, &s, 0.37);
+            CHECK_CLOSE(y, 0.37, 1e-13);
+            {   /* run = the step loop, in place */
+                mw_filter_state s1, s2;
+                double u[64], v[64];
+                for (k = 0; k < 64; k++)
+                    u[k] = v[k] = urand();
+                mw_filter_reset(&f, &s1, 0.0);
+                mw_filter_reset(&f, &s2, 0.0);
+                mw_filter_run(&f, &s1, v, v, 64);
+                for (k = 0; k < 64; k++)
+                    CHECK(v[k] == mw_filter_step(&f, &s2, u[k]));
+            }
+        }
+    }
+}
+
+static int refused(int rc, const mw_param_error *e, const char *field, const char *why_has)
+{
+    char buf[256];
+    mw_param_error_format(e, buf, sizeof buf);
+    if (rc != MW_EINVAL || e->field == NULL || strcmp(e->field, field) != 0
+        || (why_has && strstr(buf, why_has) == NULL)) {
+        fprintf(stderr, "want %s refused (%s), got rc %d: %s\n", field, why_has ? why_has : "", rc, buf);
+        return 0;
+    }
+    return 1;
+}
+
+static void test_refusals(void)
+{
+    mw_filter f;
+    mw_param_error e;
+    double good[12], bad[12];
+    const double T = 1e-3;
+    memset(&e, 0, sizeof e);
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BUTTER, 0, 25.0, 0.0, T, &e), &e, "order", "[1, 8]"));
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BESSEL, 9, 25.0, 0.0, T, &e), &e, "order", "got 9"));
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_CASCADE, 9, 25.0, 0.0, T, &e), &e, "order", "[0, 8]"));
+    CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_CASCADE, 0, 25.0, 0.0, T, &e), MW_OK);
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BUTTER, 2, 500.0, 0.0, T, &e), &e, "f0", "500)"));
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BUTTER, 2, 0.0, PI / T, T, &e), &e, "w0", NULL));
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BUTTER, 2, 25.0, 0.0, 2.0, &e), &e, "T", NULL));
+    CHECK(refused(mw_filter_init(&f, (mw_filter_kind)7, 2, 25.0, 0.0, T, &e), &e, "kind", NULL));
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_SOS, 2, 25.0, 0.0, T, &e), &e, "kind", "mw_filter_init_sos"));
+
+    CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_BUTTER, 4, 25.0, 0.0, T, NULL), MW_OK);
+    memcpy(good, f.sos, sizeof good);
+    CHECK_EQ_INT(mw_filter_init_sos(&f, good, 2, T, &e), MW_OK);
+    CHECK_EQ_INT(f.order, 4);
+    memcpy(bad, good, sizeof bad);
+    bad[10] = -1.0; bad[11] = 1.2;                  /* row 1: |p| = sqrt(1.2) */
+    CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[1]", "unstable"));
+    CHECK_CLOSE(e.got, sqrt(1.2), 1e-15);
+    memcpy(bad, good, sizeof bad);
+    bad[0] = 1.0; bad[1] = -2.0; bad[2] = 1.0;      /* row 0: zeros at z = 1 */
+    CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[0]", "DC gain 0"));
+    memcpy(bad, good, sizeof bad);
+    bad[0] *= 2.0; bad[1] *= 2.0; bad[2] *= 2.0;    /* DC gain 2 */
+    CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos", "DC gain must be 1"));
+    CHECK_CLOSE(e.got, 2.0, 1e-12);
+    memcpy(bad, good, sizeof bad);
+    bad[9] = 0.0;                                   /* a0 = 0 */
+    CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[1]", "finite"));
+    CHECK(refused(mw_filter_init_sos(&f, good, 5, T, &e), &e, "n_sections", NULL));
+    {   /* a pure gain of 1: order 0 */
+        double one[6] = { 1, 0, 0, 1, 0, 0 };
+        CHECK(refused(mw_filter_init_sos(&f, one, 1, T, &e), &e, "order", NULL));
+    }
+    /* check: what init builds passes; a changed coefficient does not */
+    CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_BESSEL, 5, 25.0, 0.0, T, NULL), MW_OK);
+    CHECK_EQ_INT(mw_filter_check(&f, &e), MW_OK);
+    f.sos[1][4] = nextafter(f.sos[1][4], 0.0);
+    CHECK(refused(mw_filter_check(&f, &e), &e, "sos", "differ"));
+    CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_CASCADE, 3, 0.0, 100.0, T, NULL), MW_OK);
+    CHECK_EQ_INT(mw_filter_check(&f, &e), MW_OK);
+    f.a = 0.5;
+    CHECK(refused(mw_filter_check(&f, &e), &e, "sos", NULL));
+    CHECK(strcmp(mw_filter_kind_name(MW_FILTER_BESSEL), "bessel") == 0);
+    CHECK(mw_filter_kind_name(4) == NULL);
+}
+
+static mw_filter static_filter;   /* a filter in static storage, as on a heap-less controller */
+
+int main(void)
+{
+    test_cascade_bit_identity();
+    test_butter2_closed_form();
+    test_response_and_polynomials();
+    test_impulse_and_reset();
+    test_refusals();
+    CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
+    CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
+    return check_report("test_filter");
+}
