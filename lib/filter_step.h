@@ -36,6 +36,18 @@ static inline double mw__filter_sos_step(const double (*sos)[6], double *z, doub
     return u;
 }
 
+/* The step with the kind and the section count as parameters: a caller that
+ * fixes them per case (as mw_law_run fixes n) gets the loop unrolled and the
+ * state in registers. cascade != 0: n first-order sections; else n rows. */
+static inline double mw__filter_step_n(const mw_filter *f, mw_filter_state *s, double u,
+                                       int cascade, int n)
+{
+    if (cascade)
+        return mw__filter_cascade_step(f->a, f->b, s->s, u, n);
+    return mw__filter_sos_step((const double (*)[6])f->sos, s->s, u, n);
+}
+
+/* The step reading kind and count from the filter. */
 static inline double mw__filter_step(const mw_filter *f, mw_filter_state *s, double u)
 {
     if (f->kind == MW_FILTER_CASCADE)
