@@ -190,7 +190,13 @@ static int finish_sections(mw_filter *f, mw_param_error *err)
         dn += row_degree(c, 0);
         dd += row_degree(c, 3);
     }
-    if (!(fabs(gain - 1.0) <= MW_FILTER_DC_TOL + fmin(EPS * widen, 1e-6)))
+    /* the DC gain that rounding the coefficients can move: at most 1e-6
+     * (3.6e-7 for the designs at w0 T = 1e-4); larger, the rows cancel at z = 1
+     * and no evaluation of H(1) is reliable */
+    if (!(EPS * widen <= 1e-6))
+        return mw__param_fail(err, "sos", "DC gain ill-conditioned, the coefficients cancel at z = 1 "
+                              "(2^-52 sum |c| / |sum c| must be <= 1e-6)", EPS * widen);
+    if (!(fabs(gain - 1.0) <= MW_FILTER_DC_TOL + EPS * widen))
         return mw__param_fail(err, "sos", "DC gain must be 1 within 1e-9 (a low-pass of unit gain)", gain);
     /* the degree of the product (a pole and a zero at the origin that
      * zpk2sos puts in different rows of an odd order cancel) */
@@ -280,9 +286,9 @@ static int design(mw_filter *f, const struct family *fam, int N, double w0, doub
      * s: no cancellation in 1 - p for a pole near z = 1 */
     f->n_sections = ns;
     for (si = ns - 1; si >= 0; si--) {
-        double *c = f->sos[si], z1, z2 = 0.0;
+        double *c = f->sos[si], z1, z2 = 0.0, p2 = 0.0;   /* p2: a real partner of a real p1 */
         int i1 = 0, nreal = 0;
-        root p1, p2 = { 0.0, 0.0, 1 };
+        root p1;
         for (j = 1; j < np; j++)
             if (dist_to_circle(P[j]) < dist_to_circle(P[i1]))
                 i1 = j;
@@ -300,10 +306,8 @@ static int design(mw_filter *f, const struct family *fam, int N, double w0, doub
                 for (j = 0; j < np; j++)
                     if (P[j].real && (i2 < 0 || dist_to_circle(P[j]) < dist_to_circle(P[i2])))
                         i2 = j;
-                p2 = pop(P, &np, i2);
-            } else {
-                p2.re = p1.re; p2.im = -p1.im; p2.real = 0;
-            }
+                p2 = pop(P, &np, i2).re;
+            }                         /* (a complex p1 pairs with its conjugate) */
             /* (the zeros are real: zpk2sos's complex-zero cases do not arise) */
             j = nearest_zero(zr, nz, p1);
             z1 = zr[j];
@@ -317,8 +321,8 @@ static int design(mw_filter *f, const struct family *fam, int N, double w0, doub
         c[2] = z1 * z2 + 0.0;      /* + 0.0: no -0 (0 * -1) */
         c[3] = 1.0;
         if (p1.real) {
-            c[4] = -p2.re + -p1.re;
-            c[5] = p1.re * p2.re + 0.0;
+            c[4] = -p2 + -p1.re;
+            c[5] = p1.re * p2 + 0.0;
         } else {
             c[4] = -(p1.re + p1.re);
             c[5] = p1.re * p1.re + p1.im * p1.im;

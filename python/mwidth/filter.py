@@ -104,11 +104,8 @@ class Filter:
                              f"[1, {lib.MW_FILTER_MAX_SECTIONS}], got shape {a.shape}")
         rows = tuple(tuple(float(v) for v in r) for r in a)
         # the order is the degree of the product, as C counts it (filter.h)
-        probe = object.__new__(cls)
-        object.__setattr__(probe, "kind", "sos")
-        object.__setattr__(probe, "sections", rows)
-        object.__setattr__(probe, "order", None)
-        return cls("sos", int(probe._c(1e-3).order), sections=rows)  # type: ignore[arg-type]
+        order = int(_init_c("sos", 0, None, None, rows, 1e-3).order)
+        return cls("sos", order, sections=rows)  # type: ignore[arg-type]
 
     # ---- the C value --------------------------------------------------------
     def _w(self) -> float:
@@ -116,26 +113,8 @@ class Filter:
 
     def _c(self, T: float) -> Any:
         """The mw_filter designed for sample period T [s]."""
-        T = as_float("T", T)
-        f = ffi.new("mw_filter *")
-        perr = new_param_error()
-        if self.kind == "sos":
-            flat = np.ascontiguousarray(np.array(self.sections, dtype=np.float64).ravel())
-            rc = lib.mw_filter_init_sos(f, ffi.from_buffer("double[]", flat), len(self.sections or ()), T, perr)
-        else:
-            f0, w0 = cutoff(self.f0, self.w0)
-            rc = lib.mw_filter_init(f, _KIND_C[self.kind], self.order, f0, w0, T, perr)
-        try:
-            check(rc, f"Filter.{self.kind}", perr)
-        except MwValueError as exc:
-            field = ffi.string(perr.field).decode() if perr.field != ffi.NULL else None
-            msg = str(exc)
-            if self.kind == "cascade" and field == "order":
-                msg = msg.replace(": order must", ": n (the number of sections) must", 1)
-            err = MwValueError(rc, msg)
-            err.field = field  # type: ignore[attr-defined]
-            raise err from None
-        if self.kind == "sos" and self.order is not None and f.order != self.order:
+        f = _init_c(self.kind, self.order, self.f0, self.w0, self.sections, T)
+        if self.kind == "sos" and f.order != self.order:
             raise ValueError(f"order must be the sections' degree {f.order}, got {self.order}")
         return f
 
@@ -215,6 +194,32 @@ class Filter:
         else:
             d["w0"] = self.w0
         return d
+
+
+def _init_c(kind: str, order: int, f0: Optional[float], w0: Optional[float],
+            sections: Optional[tuple[Row, ...]], T: float) -> Any:
+    """mw_filter_init / mw_filter_init_sos; MwValueError naming the field (its
+    ``field`` attribute holds C's name) for a refused filter."""
+    T = as_float("T", T)
+    f = ffi.new("mw_filter *")
+    perr = new_param_error()
+    if kind == "sos":
+        flat = np.ascontiguousarray(np.array(sections, dtype=np.float64).ravel())
+        rc = lib.mw_filter_init_sos(f, ffi.from_buffer("double[]", flat), len(sections or ()), T, perr)
+    else:
+        c0, c1 = cutoff(f0, w0)
+        rc = lib.mw_filter_init(f, _KIND_C[kind], order, c0, c1, T, perr)
+    try:
+        check(rc, f"Filter.{kind}", perr)
+    except MwValueError as exc:
+        field = ffi.string(perr.field).decode() if perr.field != ffi.NULL else None
+        msg = str(exc)
+        if kind == "cascade" and field == "order":
+            msg = msg.replace(": order must", ": n (the number of sections) must", 1)
+        err = MwValueError(rc, msg)
+        err.field = field  # type: ignore[attr-defined]
+        raise err from None
+    return f
 
 
 def _cut(f0: Optional[float], w0: Optional[float]) -> tuple[Optional[float], Optional[float]]:

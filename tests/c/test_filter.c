@@ -233,6 +233,10 @@ static void test_refusals(void)
     bad[9] = 0.0;                                   /* a0 = 0 */
     CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[1]", "finite"));
     CHECK(refused(mw_filter_init_sos(&f, good, 5, T, &e), &e, "n_sections", NULL));
+    {   /* DC gain exactly 1, but the numerator cancels at z = 1 to 20 digits */
+        double cancel[6] = { 1e20, -1e20, 1.0, 1.0, 0.0, 0.0 };
+        CHECK(refused(mw_filter_init_sos(&f, cancel, 1, T, &e), &e, "sos", "ill-conditioned"));
+    }
     {   /* a pure gain of 1: order 0 */
         double one[6] = { 1, 0, 0, 1, 0, 0 };
         CHECK(refused(mw_filter_init_sos(&f, one, 1, T, &e), &e, "order", NULL));

@@ -49,9 +49,11 @@ typedef enum mw_filter_kind {
  * w0 T = 1e-4, has |p| = 1 - 2e-5). */
 #define MW_FILTER_RADIUS_MAX   (1.0 - 1e-6)
 /* A user SOS must have DC gain 1 within MW_FILTER_DC_TOL, widened by the
- * gain change that rounding the given coefficients to double can cause
- * (2^-52 sum over sections of sum|c|/|sum c| of numerator and denominator:
- * 1e-8 for a biquad at w0 T = 1e-4, where 1 + a1 + a2 = O((w0 T)^2)). */
+ * gain change that rounding the given coefficients to double can cause,
+ * u = 2^-52 sum over rows of sum|c|/|sum c| of numerator and denominator
+ * (1e-8 for a biquad at w0 T = 1e-4, where 1 + a1 + a2 = O((w0 T)^2); 3.6e-7
+ * for Butterworth and Bessel order 8 there); u > 1e-6 is refused as an
+ * ill-conditioned DC gain (rows that cancel at z = 1). */
 #define MW_FILTER_DC_TOL       1e-9
 
 typedef struct mw_filter {
@@ -85,7 +87,8 @@ int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
  * field "sos[i]" naming the section: a non-finite coefficient or a0 = 0, a pole
  * outside |p| <= MW_FILTER_RADIUS_MAX (unstable), a zero at z = 1 (DC gain 0);
  * "sos" if the product's DC gain is not 1 (see MW_FILTER_DC_TOL): not a
- * low-pass of unit gain; "n_sections", "T", "order" for those ranges. */
+ * low-pass of unit gain, or if that gain is ill-conditioned (see
+ * MW_FILTER_DC_TOL); "n_sections", "T", "order" for those ranges. */
 int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
                        mw_param_error *err);
 /* MW_OK if *f is exactly what mw_filter_init*() builds from its own kind,
