@@ -8,6 +8,7 @@
 #include <string.h>
 #include "mwidth/filter.h"
 #include "mwidth/lowpass.h"
+#include "filter_eval.h"
 #include "filter_step.h"
 #include "internal.h"
 
@@ -490,20 +491,29 @@ MW_API void mw_filter_run(const mw_filter *f, mw_filter_state *s, const double *
         y[i] = mw__filter_step(f, s, u[i]);
 }
 
-/* H at z^-1 = zi */
-static double complex eval_zinv(const mw_filter *f, double complex zi)
+double complex mw__filter_mul_zinv(const mw_filter *f, double complex v, double complex zi)
 {
-    double complex h = 1.0;
     int i;
     if (f->kind == MW_FILTER_CASCADE) {
         for (i = 0; i < f->order; i++)
-            h *= f->b / (1.0 - f->a * zi);
-        return h;
+            v *= f->b / (1.0 - f->a * zi);
+        return v;
     }
     for (i = 0; i < f->n_sections; i++) {
         const double *c = f->sos[i];
-        h *= (c[0] + zi * (c[1] + zi * c[2])) / (1.0 + zi * (c[4] + zi * c[5]));
+        v *= (c[0] + zi * (c[1] + zi * c[2])) / (1.0 + zi * (c[4] + zi * c[5]));
     }
+    return v;
+}
+
+double complex mw__filter_h_z(const mw_filter *f, double complex z)
+{
+    double complex h = 1.0;
+    int i;
+    if (f->kind != MW_FILTER_CASCADE)
+        return mw__filter_mul_zinv(f, 1.0, 1.0 / z);
+    for (i = 0; i < f->order; i++)
+        h *= f->b * z / (z - f->a);
     return h;
 }
 
@@ -516,7 +526,7 @@ MW_API int mw_filter_response(const mw_filter *f, const double *w, double *re, d
         double complex h;
         if (!MW_FINITE(th))
             return mw__check_range(err, "w", "rad/s", w[i], -HUGE_VAL, HUGE_VAL, 1, 1);
-        h = eval_zinv(f, cos(th) - I * sin(th));
+        h = mw__filter_mul_zinv(f, 1.0, cos(th) - I * sin(th));
         re[i] = creal(h);
         im[i] = cimag(h);
     }
@@ -526,7 +536,7 @@ MW_API int mw_filter_response(const mw_filter *f, const double *w, double *re, d
 MW_API void mw_filter_eval_z(const mw_filter *f, double z_re, double z_im, double *h_re,
                              double *h_im)
 {
-    double complex h = eval_zinv(f, 1.0 / (z_re + I * z_im));
+    double complex h = mw__filter_h_z(f, z_re + I * z_im);
     *h_re = creal(h);
     *h_im = cimag(h);
 }

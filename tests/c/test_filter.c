@@ -7,6 +7,7 @@
 #include <complex.h>
 #include <string.h>
 #include "mwidth.h"
+#include "filter_eval.h"
 #include "check.h"
 
 #define PI 3.14159265358979323846
@@ -254,6 +255,34 @@ static void test_refusals(void)
     CHECK(mw_filter_kind_name(4) == NULL);
 }
 
+/* the private complex forms keep the cascade's hand copies to the bit:
+ * accuracy.c multiplies v by b1/(1 - a z^-1) per section, passivity.c forms
+ * h = prod b1 z/(z - a) (both written out here as they are there) */
+static void test_private_forms(void)
+{
+    int n, k;
+    for (n = 0; n <= 8; n++) {
+        mw_filter f;
+        double a = exp(-100.0 * 1e-3), b1 = -expm1(-100.0 * 1e-3);
+        int same_acc = 1, same_pass = 1;
+        CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_CASCADE, n, 0.0, 100.0, 1e-3, NULL), MW_OK);
+        for (k = 1; k < 200; k++) {
+            double th = PI * k / 200.0;
+            double complex zi = cexp(-I * th), z = cexp(I * th), v = (1.0 - zi) * (1.0 - zi) / 1e-6, h = 1.0;
+            double complex v0 = v;
+            int i;
+            for (i = 0; i < n; i++) {
+                v *= b1 / (1.0 - a * zi);
+                h *= b1 * z / (z - a);
+            }
+            same_acc &= mw__filter_mul_zinv(&f, v0, zi) == v;
+            same_pass &= mw__filter_h_z(&f, z) == h;
+        }
+        CHECK(same_acc);
+        CHECK(same_pass);
+    }
+}
+
 static mw_filter static_filter;   /* a filter in static storage, as on a heap-less controller */
 
 int main(void)
@@ -263,6 +292,7 @@ int main(void)
     test_response_and_polynomials();
     test_impulse_and_reset();
     test_refusals();
+    test_private_forms();
     CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
     CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
     return check_report("test_filter");
