@@ -170,7 +170,7 @@ static const char *const row_field[MW_FILTER_MAX_SECTIONS] = { "sos[0]", "sos[1]
  * coefficients' rounding (filter.h). */
 static int finish_sections(mw_filter *f, mw_param_error *err)
 {
-    double gain = 1.0, widen = 0.0;
+    double gain = 1.0, widen = 0.0, scale = 1.0;
     int i, dn = 0, dd = 0;
     f->radius = 0.0;
     for (i = 0; i < f->n_sections; i++) {
@@ -187,10 +187,18 @@ static int finish_sections(mw_filter *f, mw_param_error *err)
         gain *= nu / de;
         widen += (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) / fabs(nu)
                + (1.0 + fabs(c[4]) + fabs(c[5])) / fabs(de);
+        scale *= fabs(c[0]) + fabs(c[1]) + fabs(c[2]);
         f->radius = fmax(f->radius, r);
         dn += row_degree(c, 0);
         dd += row_degree(c, 3);
     }
+    /* the expanded numerator (mw_filter_polynomials) is bounded by the product
+     * of the rows' sum |b|, taken in row order as it is expanded: refuse rows
+     * whose scales, multiplied, leave 1e100 (e.g. 5, 1e308 and 2e-308, of unit
+     * DC gain but overflowing on the way) */
+    if (!(scale <= 1e100))
+        return mw__param_fail(err, "sos", "the rows' numerator scales multiply to more than 1e100 "
+                              "(product over rows of |b0| + |b1| + |b2|)", scale);
     /* the DC gain that rounding the coefficients can move: at most 1e-6
      * (3.6e-7 for the designs at w0 T = 1e-4); larger, the rows cancel at z = 1
      * and no evaluation of H(1) is reliable */

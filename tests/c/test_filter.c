@@ -238,6 +238,17 @@ static void test_refusals(void)
         double cancel[6] = { 1e20, -1e20, 1.0, 1.0, 0.0, 0.0 };
         CHECK(refused(mw_filter_init_sos(&f, cancel, 1, T, &e), &e, "sos", "ill-conditioned"));
     }
+    {   /* unit DC gain, but rows of 5 and 1e308 overflow the expanded numerator */
+        double big[18] = { 2.0, 0.0, -3.0, 1.0, 0.0, 0.0,  0.0, -1e308, 0.0, 1.0, 0.8, 0.0,
+                           1.8e-308, 0.0, 0.0, 1.0, 0.0, 0.0 };
+        double ok[12] = { 1e150, 1e150, 0.0, 1.0, -0.5, 0.0,  6.25e-152, 6.25e-152, 0.0, 1.0, -0.5, 0.0 };
+        double num[9], den[9];
+        CHECK(refused(mw_filter_init_sos(&f, big, 3, T, &e), &e, "sos", "1e100"));
+        /* rows of 1e150 and 1e-151 that compensate are fine: the product stays small */
+        CHECK_EQ_INT(mw_filter_init_sos(&f, ok, 2, T, &e), MW_OK);
+        CHECK_EQ_INT(mw_filter_polynomials(&f, num, den), 2);
+        CHECK_CLOSE(num[0], 6.25e-2, 1e-15);
+    }
     {   /* a pure gain of 1: order 0 */
         double one[6] = { 1, 0, 0, 1, 0, 0 };
         CHECK(refused(mw_filter_init_sos(&f, one, 1, T, &e), &e, "order", NULL));

@@ -87,8 +87,10 @@ int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
  * field "sos[i]" naming the section: a non-finite coefficient or a0 = 0, a pole
  * outside |p| <= MW_FILTER_RADIUS_MAX (unstable), a zero at z = 1 (DC gain 0);
  * "sos" if the product's DC gain is not 1 (see MW_FILTER_DC_TOL): not a
- * low-pass of unit gain, or if that gain is ill-conditioned (see
- * MW_FILTER_DC_TOL); "n_sections", "T", "order" for those ranges. */
+ * low-pass of unit gain, if that gain is ill-conditioned (see
+ * MW_FILTER_DC_TOL) or if the product over rows of |b0| + |b1| + |b2| exceeds
+ * 1e100 (the expanded numerator would overflow); "n_sections", "T", "order"
+ * for those ranges. */
 int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
                        mw_param_error *err);
 /* MW_OK if *f is exactly what mw_filter_init*() builds from its own kind,
