@@ -187,18 +187,19 @@ static int finish_sections(mw_filter *f, mw_param_error *err)
         gain *= nu / de;
         widen += (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) / fabs(nu)
                + (1.0 + fabs(c[4]) + fabs(c[5])) / fabs(de);
+        /* the signal after row i is bounded by the product of the rows' sum |b|
+         * up to i (times their resonance): refuse scales whose running product
+         * leaves 1e100 (e.g. rows of 1e308 and 1e-308 in that order, of unit
+         * DC gain but overflowing inside); the expanded numerator is bounded
+         * by the same product */
         scale *= fabs(c[0]) + fabs(c[1]) + fabs(c[2]);
+        if (!(scale <= 1e100))
+            return mw__param_fail(err, row_field[i], "the product of sum |b| over the rows up to this "
+                                  "one exceeds 1e100: the signal would overflow inside the filter", scale);
         f->radius = fmax(f->radius, r);
         dn += row_degree(c, 0);
         dd += row_degree(c, 3);
     }
-    /* the expanded numerator (mw_filter_polynomials) is bounded by the product
-     * of the rows' sum |b|, taken in row order as it is expanded: refuse rows
-     * whose scales, multiplied, leave 1e100 (e.g. 5, 1e308 and 2e-308, of unit
-     * DC gain but overflowing on the way) */
-    if (!(scale <= 1e100))
-        return mw__param_fail(err, "sos", "the rows' numerator scales multiply to more than 1e100 "
-                              "(product over rows of |b0| + |b1| + |b2|)", scale);
     /* the DC gain that rounding the coefficients can move: at most 1e-6
      * (3.6e-7 for the designs at w0 T = 1e-4); larger, the rows cancel at z = 1
      * and no evaluation of H(1) is reliable */

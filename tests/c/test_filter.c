@@ -238,16 +238,21 @@ static void test_refusals(void)
         double cancel[6] = { 1e20, -1e20, 1.0, 1.0, 0.0, 0.0 };
         CHECK(refused(mw_filter_init_sos(&f, cancel, 1, T, &e), &e, "sos", "ill-conditioned"));
     }
-    {   /* unit DC gain, but rows of 5 and 1e308 overflow the expanded numerator */
+    {   /* unit DC gain, but after rows of 5 and 1e308 the signal overflows */
         double big[18] = { 2.0, 0.0, -3.0, 1.0, 0.0, 0.0,  0.0, -1e308, 0.0, 1.0, 0.8, 0.0,
                            1.8e-308, 0.0, 0.0, 1.0, 0.0, 0.0 };
-        double ok[12] = { 1e150, 1e150, 0.0, 1.0, -0.5, 0.0,  6.25e-152, 6.25e-152, 0.0, 1.0, -0.5, 0.0 };
+        double ok[12] = { 6.25e-152, 6.25e-152, 0.0, 1.0, -0.5, 0.0,  1e150, 1e150, 0.0, 1.0, -0.5, 0.0 };
+        double rev[12];
         double num[9], den[9];
-        CHECK(refused(mw_filter_init_sos(&f, big, 3, T, &e), &e, "sos", "1e100"));
-        /* rows of 1e150 and 1e-151 that compensate are fine: the product stays small */
+        CHECK(refused(mw_filter_init_sos(&f, big, 3, T, &e), &e, "sos[1]", "1e100"));
+        /* rows of 1e-151 then 1e150 that compensate: the running product stays
+         * small, accepted; in the other order the signal is 1e150 after row 0 */
         CHECK_EQ_INT(mw_filter_init_sos(&f, ok, 2, T, &e), MW_OK);
         CHECK_EQ_INT(mw_filter_polynomials(&f, num, den), 2);
         CHECK_CLOSE(num[0], 6.25e-2, 1e-15);
+        memcpy(rev, ok + 6, 6 * sizeof ok[0]);
+        memcpy(rev + 6, ok, 6 * sizeof ok[0]);
+        CHECK(refused(mw_filter_init_sos(&f, rev, 2, T, &e), &e, "sos[0]", "overflow"));
     }
     {   /* a pure gain of 1: order 0 */
         double one[6] = { 1, 0, 0, 1, 0, 0 };

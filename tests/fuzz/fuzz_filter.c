@@ -19,7 +19,8 @@
  * mw_filter_check, has 0 <= radius <= MW_FILTER_RADIUS_MAX (and its rows'
  * roots by the quadratic formula inside it), |H(1) - 1| <= 1e-6, order = the
  * polynomials' degree with den[0] = 1; run is the step loop bit for bit,
- * impulse the step on (1, 0, ...); a designed filter reset at u0 stays at u0. */
+ * impulse the step on (1, 0, ...) and finite (no overflow inside the filter);
+ * a designed filter reset at u0 stays at u0. */
 #include <complex.h>
 #include "mwidth.h"
 #include "fuzz.h"
@@ -96,8 +97,11 @@ static void check_filter(const mw_filter *f, int designed, fz *in)
 
     mw_filter_impulse(f, h, 32);
     mw_filter_reset(f, &s1, 0.0);
-    for (k = 0; k < 32; k++)
-        FZ_REQUIRE(h[k] == mw_filter_step(f, &s1, k == 0 ? 1.0 : 0.0), "impulse[%zu]", k);
+    for (k = 0; k < 32; k++) {
+        double v = mw_filter_step(f, &s1, k == 0 ? 1.0 : 0.0);
+        FZ_REQUIRE(memcmp(&h[k], &v, sizeof v) == 0, "impulse[%zu] = %g, step %g", k, h[k], v);
+        FZ_REQUIRE(isfinite(h[k]), "impulse[%zu] = %g: overflow inside the filter", k, h[k]);
+    }
 
     if (designed) {
         double u0 = 0.37, v = 0.0;

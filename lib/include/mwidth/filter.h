@@ -88,9 +88,9 @@ int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
  * outside |p| <= MW_FILTER_RADIUS_MAX (unstable), a zero at z = 1 (DC gain 0);
  * "sos" if the product's DC gain is not 1 (see MW_FILTER_DC_TOL): not a
  * low-pass of unit gain, if that gain is ill-conditioned (see
- * MW_FILTER_DC_TOL) or if the product over rows of |b0| + |b1| + |b2| exceeds
- * 1e100 (the expanded numerator would overflow); "n_sections", "T", "order"
- * for those ranges. */
+ * MW_FILTER_DC_TOL); "sos[i]" also if the product of |b0| + |b1| + |b2| over
+ * rows 0..i exceeds 1e100 (the signal would overflow inside the filter);
+ * "n_sections", "T", "order" for those ranges. */
 int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
                        mw_param_error *err);
 /* MW_OK if *f is exactly what mw_filter_init*() builds from its own kind,
