@@ -82,15 +82,17 @@ typedef struct mw_filter_state {
 int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
                    double w0_rad_s, double T_s, mw_param_error *err);
 /* A filter from n_sections (1..4) rows sos[6 i + 0..5] = b0 b1 b2 a0 a1 a2,
- * each divided by its a0. Row i of degree d_i (2 unless b2 = a2 = 0; 1 unless
- * also b1 = a1 = 0), order = sum d_i in 1..8. Refused with MW_EINVAL and the
- * field "sos[i]" naming the section: a non-finite coefficient or a0 = 0, a pole
- * outside |p| <= MW_FILTER_RADIUS_MAX (unstable), a zero at z = 1 (DC gain 0);
- * "sos" if the product's DC gain is not 1 (see MW_FILTER_DC_TOL): not a
- * low-pass of unit gain, if that gain is ill-conditioned (see
- * MW_FILTER_DC_TOL); "sos[i]" also if the product of |b0| + |b1| + |b2| over
- * rows 0..i exceeds 1e100 (the signal would overflow inside the filter);
- * "n_sections", "T", "order" for those ranges. */
+ * each divided by its a0 (scipy's output='sos' as it is). The order is the
+ * degree in z^-1 of the product, max(sum of the rows' numerator degrees, sum
+ * of their denominator degrees), in 1..8: zpk2sos's odd orders put a pole and
+ * a zero at the origin in different rows. Refused with MW_EINVAL and
+ *   "sos[i]", naming the section: a non-finite coefficient or a0 = 0; a pole
+ *     outside |p| <= MW_FILTER_RADIUS_MAX (unstable); a zero at z = 1 (DC
+ *     gain 0); the product of |b0| + |b1| + |b2| over rows 0..i above 1e100
+ *     (the signal would overflow inside the filter);
+ *   "sos": the product's DC gain not 1, or ill-conditioned (MW_FILTER_DC_TOL):
+ *     not a low-pass of unit gain;
+ *   "n_sections", "T", "order" for those ranges. */
 int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
                        mw_param_error *err);
 /* MW_OK if *f is exactly what mw_filter_init*() builds from its own kind,
