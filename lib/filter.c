@@ -473,6 +473,8 @@ MW_API void mw_filter_reset(const mw_filter *f, mw_filter_state *s, double u0)
 {
     int i;
     memset(s, 0, sizeof *s);
+    if (u0 == 0.0)   /* at rest: +0 everywhere (a negative row gain would give -0) */
+        return;
     if (f->kind == MW_FILTER_CASCADE) {
         for (i = 0; i < f->order; i++)
             s->s[i] = u0;
