@@ -57,3 +57,6 @@ __all__ += ["Chirp", "Impulse", "Plant", "SimResult", "simulate", "identify", "i
 from .gate import DEFAULTS, DaemonConfig, Gate, gate, read_daemon_config  # noqa: E402
 
 __all__ += ["DEFAULTS", "DaemonConfig", "Gate", "gate", "read_daemon_config"]
+
+from .filter import Filter  # noqa: E402
+__all__ += ["Filter"]
