@@ -134,8 +134,8 @@ double mw_filter_step(const mw_filter *f, mw_filter_state *s, double u);
 /** The step loop over a block (in place allowed).
  * @param f    the filter (caller memory, read only)
  * @param s    its state (caller memory, updated)
- * @param u    len input samples (caller memory, read only)
- * @param y    len output samples (caller memory; may be u)
+ * @param u    len input samples [unit of the signal] (caller memory, read only)
+ * @param y    len output samples [unit of the signal] (caller memory; may be u)
  * @param len  the number of samples */
 void   mw_filter_run(const mw_filter *f, mw_filter_state *s, const double *u, double *y,
                      size_t len);
@@ -153,8 +153,8 @@ int    mw_filter_response(const mw_filter *f, const double *w, double *re, doubl
  * @param f     the filter (caller memory, read only)
  * @param z_re  real part of z [1]
  * @param z_im  imaginary part of z [1]
- * @param h_re  receives the real part of H(z) (caller memory)
- * @param h_im  receives the imaginary part of H(z) (caller memory) */
+ * @param h_re  receives the real part of H(z) [1] (caller memory)
+ * @param h_im  receives the imaginary part of H(z) [1] (caller memory) */
 void   mw_filter_eval_z(const mw_filter *f, double z_re, double z_im, double *h_re,
                         double *h_im);
 /** The rational polynomials: H = sum num_k z^-k / sum den_k z^-k, den[0] = 1.
