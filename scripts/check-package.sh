@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
 # check-package.sh: the Python package as a user gets it, outside the checkout.
-#  1. the sdist, from python/ (it must carry lib/, VERSION, LICENSE, the cdef);
+#  1. the sdist, from python/ (it must carry lib/, VERSION, LICENSE and the
+#     cdef generator, which reads lib/include);
 #  2. a wheel built from that sdist, unpacked in a scratch directory, by
 #     `python -m build` in a fresh venv (itself building in an isolated one);
 #  3. auditwheel: the wheel is cp39-abi3 and `auditwheel repair` bundles
@@ -32,7 +33,7 @@ step "sdist"
 sdist="$work/dist/mwidth-$version.tar.gz"
 [ -f "$sdist" ] || fail "no $sdist"
 listing=$(tar -tzf "$sdist")
-for f in VERSION LICENSE lib/include/mwidth.h lib/include/mwidth/version.h lib/law.c mwidth/cdef/10_core.h mwidth/_build.py; do
+for f in VERSION LICENSE lib/include/mwidth.h lib/include/mwidth/version.h lib/law.c mwidth/_cdef.py mwidth/_build.py; do
     grep -qx "mwidth-$version/$f" <<<"$listing" || fail "sdist lacks $f"
 done
 

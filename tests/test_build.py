@@ -291,11 +291,11 @@ def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     assert not (tree / "python/lib").exists()
     run(["make", "-s", "clean"], cwd=tree, env=make_env())
     assert run(["git", "status", "--porcelain", "--ignored"], cwd=tree) == ""
-    # the sdist carries the C sources, VERSION, LICENSE and the cdef
+    # the sdist carries the C sources, VERSION, LICENSE and the cdef generator
     with tarfile.open(tmp_path / f"dist/mwidth-{VERSION}.tar.gz") as tar:
         names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
     for f in ("VERSION", "LICENSE", "setup.py", "pyproject.toml", "lib/law.c", "lib/internal.h",
-              "lib/include/mwidth.h", "lib/include/mwidth/version.h", "mwidth/cdef/10_core.h"):
+              "lib/include/mwidth.h", "lib/include/mwidth/version.h", "mwidth/_cdef.py"):
         assert f in names, f
     (whl,) = (tmp_path / "dist").glob("*.whl")
     assert re.fullmatch(rf"mwidth-{re.escape(VERSION)}-cp39-abi3-linux_x86_64\.whl", whl.name)

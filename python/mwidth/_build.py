@@ -3,7 +3,9 @@
 
 The extension compiles the very C files that make up libmwidth (no second
 implementation, no dlopen of an unknown copy) and includes the real public
-header, so any drift between ``cdef/*.h`` and ``lib/include`` fails at build time.
+header. The cdef is generated from that header by ``_cdef.py`` (declarations
+as written, constants taken from the compiler), so there is no second copy of
+the API to drift.
 The sources are found beside the package: in a checkout ``../../lib``, in an
 unpacked sdist ``../lib`` (setup.py copies them in). VERSION must agree with
 ``lib/include/mwidth/version.h`` (``make`` regenerates it), else mw_version()
@@ -11,6 +13,7 @@ would name another version than the package.
 """
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shutil
@@ -46,8 +49,16 @@ def _pkg_libs(name: str, fallback: list[str]) -> list[str]:
     return fallback
 
 
+def _load_cdef():
+    # by path: cffi runs this file outside the package (no `import mwidth`)
+    spec = importlib.util.spec_from_file_location("_mwidth_cdef", HERE / "_cdef.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
 ffi = FFI()
-ffi.cdef("\n".join(p.read_text() for p in sorted((HERE / "cdef").glob("*.h"))))
+ffi.cdef(_load_cdef().cdef(LIB / "include"))
 ffi.set_source(
     "mwidth._mwidth",
     '#include "mwidth.h"',
