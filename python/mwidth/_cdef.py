@@ -33,7 +33,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-__all__ = ["CdefError", "cdef", "headers"]
+__all__ = ["CdefError", "cdef"]
 
 
 class CdefError(ValueError):
@@ -50,7 +50,7 @@ _TOKEN = re.compile(r"""\s*(?:(?P<str>"(?:[^"\\\n]|\\.)*")|(?P<chr>'(?:[^'\\\n]|
 
 
 def _split(text: str, where: str) -> tuple[str, list[tuple[int, str]], list[int]]:
-    """Blanks comments, string-free preprocessor lines and keeps line numbers.
+    """Blanks comments and preprocessor lines, keeping the line numbers.
 
     Returns the code with comments and directives replaced by spaces (newlines
     kept), the directives as (line, text without comments) and the offsets in
@@ -263,13 +263,6 @@ def _header(path: Path, include_dir: Path, rel: str, seen: set[str], ints: set[s
         if "#define" in ln and not ln.lstrip().startswith("#define"):
             raise CdefError(f"{rel}: a macro shares its line with code: {ln.strip()!r}")
         out.append(ln.rstrip())
-
-
-def headers(include_dir: Path | str) -> list[str]:
-    """The headers ``mwidth.h`` pulls in, in the order the cdef declares them."""
-    out: list[str] = []
-    _header(Path(include_dir) / "mwidth.h", Path(include_dir), "mwidth.h", set(), set(), out)
-    return [ln[len('# 1 "'):-1] for ln in out if ln.startswith('# 1 "')]
 
 
 def cdef(include_dir: Path | str) -> str:
