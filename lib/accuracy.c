@@ -6,7 +6,7 @@
 #include "loop.h"
 #include "internal.h"
 
-static double complex control_path(const mw_loop *loop, int model, double w)
+static double complex control_path(const mw_loop *loop, mw_model model, double w)
 {
     double T = loop->T;
     double complex v;
@@ -29,7 +29,7 @@ static double complex control_path(const mw_loop *loop, int model, double w)
 }
 
 MW_API int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                                    int model, double M, const double *w, double *re, double *im,
+                                    mw_model model, double M, const double *w, double *re, double *im,
                                     int len, mw_param_error *err)
 {
     mw__loopfn L;
@@ -52,7 +52,7 @@ MW_API int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, con
 }
 
 MW_API int mw_effective_mass_damping(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                                     int model, double M, double w, double *E_M, double *E_D,
+                                     mw_model model, double M, double w, double *E_M, double *E_D,
                                      mw_param_error *err)
 {
     double re, im;

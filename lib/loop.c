@@ -244,13 +244,13 @@ double complex mw__vform_eval(const mw__vform *V, double complex v)
 }
 
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                   int model, mw__loopfn *L, mw_param_error *err)
+                   mw_model model, mw__loopfn *L, mw_param_error *err)
 {
     return mw__loop_build_ex(dev, env, loop, model, 1, L, err);
 }
 
 int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                      int model, int zform, mw__loopfn *L, mw_param_error *err)
+                      mw_model model, int zform, mw__loopfn *L, mw_param_error *err)
 {
     double Mt, Bt, K, T;
     int rc = check_all(dev, env, loop->T, err), n, j, r;
@@ -364,7 +364,7 @@ void mw__loop_pade(const mw__loopfn *L, int N, mw__loopfn *out)
 }
 
 MW_API int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                            int model, const double *w, double *re, double *im, int len,
+                            mw_model model, const double *w, double *re, double *im, int len,
                             mw_param_error *err)
 {
     mw__loopfn L;

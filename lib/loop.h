@@ -32,7 +32,7 @@ typedef struct mw__vform {
 } mw__vform;
 
 typedef struct mw__loopfn {
-    int      model;     /* MW_MODEL_DISCRETE: x = z; MW_MODEL_CONTINUOUS: x = u = s T */
+    mw_model model;     /* MW_MODEL_DISCRETE: x = z; MW_MODEL_CONTINUOUS: x = u = s T */
     mw__poly num, den;  /* rational part of Lbar [1/kg]; den(x) != 0 on the boundary */
     double   kappa;     /* continuous: delay factor exp(-kappa u), kappa = 1/2 + k */
     double   T;         /* sample period [s] */
@@ -43,11 +43,11 @@ typedef struct mw__loopfn {
 
 /* validates dev, env, loop and model; builds Lbar with the exact cancellation */
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                   int model, mw__loopfn *L, mw_param_error *err);
+                   mw_model model, mw__loopfn *L, mw_param_error *err);
 /* the same; zform = 0 (discrete): only the v form (L->num, L->den unset),
  * all that the stability boundary needs */
 int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                      int model, int zform, mw__loopfn *L, mw_param_error *err);
+                      mw_model model, int zform, mw__loopfn *L, mw_param_error *err);
 /* Lbar at the frequency w [rad/s] (z = e^{jwT} or s = jw) */
 double complex mw__loop_eval(const mw__loopfn *L, double w);
 /* the rational part at a complex point x (no delay factor) */

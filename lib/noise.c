@@ -24,7 +24,7 @@ MW_API int mw_describing_function(double A, double *N, mw_param_error *err)
 }
 
 MW_API int mw_limit_cycle_predict(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                                  int model, double M, double delta, mw_limit_cycle *out,
+                                  mw_model model, double M, double delta, mw_limit_cycle *out,
                                   mw_param_error *err)
 {
     mw_bounds b;
@@ -99,7 +99,7 @@ static void segment_roots(double k, double hi, double r, mw_lc_branch *out, int 
 }
 
 MW_API int mw_limit_cycles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                           int model, double M, double delta, double A_max,
+                           mw_model model, double M, double delta, double A_max,
                            mw_lc_branch *out, int max, int *count, mw_param_error *err)
 {
     double w[MW_LC_MAX_CROSSINGS], Mi[MW_LC_MAX_CROSSINGS];

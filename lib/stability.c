@@ -278,7 +278,7 @@ static void crossings(const mw__loopfn *L, xsink *b)
 }
 
 MW_API int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env,
-                                         const mw_loop *loop, int model, mw_bounds *out,
+                                         const mw_loop *loop, mw_model model, mw_bounds *out,
                                          mw_param_error *err)
 {
     mw__loopfn L;
@@ -296,7 +296,7 @@ MW_API int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env
 }
 
 MW_API int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                               int model, double *w, double *M, int *dir, int max, int *count,
+                               mw_model model, double *w, double *M, int *dir, int max, int *count,
                                mw_param_error *err)
 {
     mw__loopfn L;
@@ -449,7 +449,7 @@ static void pole_model(const mw__loopfn *L, mw__loopfn *P)
 }
 
 MW_API int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env,
-                                     const mw_loop *loop, int model, mw_bounds *out,
+                                     const mw_loop *loop, mw_model model, mw_bounds *out,
                                      mw_param_error *err)
 {
     mw__loopfn L, P;
@@ -474,7 +474,7 @@ MW_API int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env,
 }
 
 MW_API int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                                 int model, double M, double *radius, mw_param_error *err)
+                                 mw_model model, double M, double *radius, mw_param_error *err)
 {
     mw__loopfn L, P;
     int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err);
@@ -601,7 +601,7 @@ static int bounds_discrete(const mw__loopfn *L, mw_bounds *out)
 }
 
 MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                               int model, mw_bounds *out, mw_param_error *err)
+                               mw_model model, mw_bounds *out, mw_param_error *err)
 {
     mw__loopfn L, P;
     int rc = mw__loop_build_ex(dev, env, loop, model, 0, &L, err), st1 = 1, st2 = 1, st3 = 0;
@@ -639,7 +639,7 @@ MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw
 }
 
 MW_API int mw_loop_polynomials(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                               int model, double *num, int *num_deg, double *den, int *den_deg,
+                               mw_model model, double *num, int *num_deg, double *den, int *den_deg,
                                double *delay_s, mw_param_error *err)
 {
     mw__loopfn L;

@@ -16,7 +16,8 @@
 
 typedef struct grid_job {
     const mw_bounds_grid *g;
-    int model, method;
+    mw_model model;
+    int method;
     mw_bounds *out;
     pthread_mutex_t lock;
     size_t next;               /* next element to hand out (under lock) */
@@ -73,7 +74,7 @@ static void *worker(void *arg)
     return NULL;
 }
 
-MW_API int mw_stability_bounds_grid(const mw_bounds_grid *g, int model, int method, int threads,
+MW_API int mw_stability_bounds_grid(const mw_bounds_grid *g, mw_model model, int method, int threads,
                                     mw_bounds *out, size_t *index, int *threads_used,
                                     mw_param_error *err)
 {

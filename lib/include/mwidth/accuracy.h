@@ -36,7 +36,7 @@ extern "C" {
  * @return MW_OK; MW_EINVAL naming the field (a bad w[i] stops there, the
  *         elements before it written); or MW_ERANGE when the loop's coefficients are not finite */
 int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                             int model, double M, const double *w, double *re, double *im,
+                             mw_model model, double M, const double *w, double *re, double *im,
                              int len, mw_param_error *err);
 
 /** The effective mass E_M(w) = Im Z / w and damping E_D(w) = Re Z at one
@@ -53,7 +53,7 @@ int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, const mw_l
  * @return MW_OK; MW_EINVAL naming the field (a bad w[i] stops there, the
  *         elements before it written); or MW_ERANGE when the loop's coefficients are not finite */
 int mw_effective_mass_damping(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                              int model, double M, double w, double *E_M, double *E_D,
+                              mw_model model, double M, double w, double *E_M, double *E_D,
                               mw_param_error *err);
 
 #ifdef __cplusplus

@@ -32,15 +32,21 @@
 extern "C" {
 #endif
 
-#define MW_ID_L2 2                 /* eq. (42): sum of squares */
-#define MW_ID_L1 1                 /* eq. (43): sum of absolute values */
+/* the objective of the fit */
+typedef enum mw_id_objective {
+    MW_ID_L1 = 1,              /* eq. (43): sum of absolute values */
+    MW_ID_L2 = 2               /* eq. (42): sum of squares */
+} mw_id_objective;
 
-#define MW_ID_FORCE_ZOH     0      /* f[k] held over [t_k, t_k+1) (commanded force) */
-#define MW_ID_FORCE_INSTANT 1      /* f[k] = f(t_k) (a force sensor sampled at t_k) */
+/* how the force record was sampled */
+typedef enum mw_id_force_sampling {
+    MW_ID_FORCE_ZOH = 0,       /* f[k] held over [t_k, t_k+1) (commanded force) */
+    MW_ID_FORCE_INSTANT = 1    /* f[k] = f(t_k) (a force sensor sampled at t_k) */
+} mw_id_force_sampling;
 
 typedef struct mw_ident_config {
     double T;          /* sample period [s], 1e-6..1 */
-    int    objective;  /* MW_ID_L2 or MW_ID_L1 */
+    mw_id_objective objective; /* MW_ID_L2 or MW_ID_L1 */
     int    friction;   /* 1: fit c too; 0: eq. (41) as in the paper (m, b only) */
     double f_smooth;   /* zero-phase 2nd-order Butterworth cut-off [Hz] in (0, 1/(2T)), or 0: none */
     double v_min;      /* drop rows with |x'| < v_min [m/s] >= 0 */
@@ -49,7 +55,7 @@ typedef struct mw_ident_config {
     double c_known;    /* friction = 0 only: a known Coulomb friction [N] >= 0 whose
                         * c_known sgn(x') is subtracted from f first (e.g. the open-loop
                         * estimate, when fitting eq. 41 to a closed loop); default 0 */
-    int    force_sampling; /* MW_ID_FORCE_ZOH (default) or MW_ID_FORCE_INSTANT, see above */
+    mw_id_force_sampling force_sampling; /* MW_ID_FORCE_ZOH (default) or MW_ID_FORCE_INSTANT, see above */
 } mw_ident_config;
 
 typedef struct mw_ident_result {

@@ -64,7 +64,7 @@ int mw_describing_function(double A, double *N, mw_param_error *err);
  * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
  *         the stability analysis fails */
 int mw_limit_cycle_predict(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                           int model, double M, double delta, mw_limit_cycle *out,
+                           mw_model model, double M, double delta, mw_limit_cycle *out,
                            mw_param_error *err);
 
 #define MW_LC_MAX_CROSSINGS 128   /* phase crossovers considered by mw_limit_cycles */
@@ -104,7 +104,7 @@ typedef struct mw_lc_branch {
  * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE / MW_ENOCONV when
  *         the phase-crossover search fails */
 int mw_limit_cycles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                    int model, double M, double delta, double A_max,
+                    mw_model model, double M, double delta, double A_max,
                     mw_lc_branch *out, int max, int *count, mw_param_error *err);
 
 #ifdef __cplusplus

@@ -62,8 +62,11 @@ typedef struct mw_bounds {
     double omega_star_neg, omega_star_pos; /* phase-crossover frequency [rad/s] limiting M_min / M_max, NAN if none */
 } mw_bounds;
 
-#define MW_MODEL_DISCRETE   0
-#define MW_MODEL_CONTINUOUS 1
+/* the loop model of an analysis */
+typedef enum mw_model {
+    MW_MODEL_DISCRETE = 0,     /* the sampled loop: eqs. 14, 21-22 (z = e^{j w T}) */
+    MW_MODEL_CONTINUOUS = 1    /* the paper's continuous approximation: eq. 23 (s = j w, Pade delay) */
+} mw_model;
 
 /** Checks a loop: T, n, w0 (n >= 1) and delay in the ranges of mw_loop's fields.
  * @param loop  the loop (caller memory, read only)
@@ -95,7 +98,7 @@ int mw_loop_check(const mw_loop *loop, mw_param_error *err);
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                        int model, mw_bounds *out, mw_param_error *err);
+                        mw_model model, mw_bounds *out, mw_param_error *err);
 
 /** Way b alone: every frequency where Im Lbar = 0 (z = e^{j w T}, 0 <= w <= pi/T
  * discrete; s = j w, w > 0 continuous) gives M_i = -1/Lbar(w_i); M_max is the
@@ -116,7 +119,7 @@ int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                                  int model, mw_bounds *out, mw_param_error *err);
+                                  mw_model model, mw_bounds *out, mw_param_error *err);
 
 /** Every phase crossover of way b with 0 < w < pi/T (discrete) or w > 0
  * (continuous, up to where the scan of way b stops: beyond it every crossing
@@ -141,7 +144,7 @@ int mw_stability_bounds_crossings(const mw_device *dev, const mw_env *env, const
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                        int model, double *w, double *M, int *dir, int max, int *count,
+                        mw_model model, double *w, double *M, int *dir, int max, int *count,
                         mw_param_error *err);
 
 /** Way a alone: roots of the characteristic polynomial Den + M Num (balanced
@@ -162,7 +165,7 @@ int mw_phase_crossovers(const mw_device *dev, const mw_env *env, const mw_loop *
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                              int model, mw_bounds *out, mw_param_error *err);
+                              mw_model model, mw_bounds *out, mw_param_error *err);
 
 /** The spectral radius (discrete) or the largest real part times 1/T
  * (continuous) of the closed loop for one M: < 1, resp. < 0, is stable.
@@ -178,7 +181,7 @@ int mw_stability_bounds_poles(const mw_device *dev, const mw_env *env, const mw_
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                          int model, double M, double *radius, mw_param_error *err);
+                          mw_model model, double M, double *radius, mw_param_error *err);
 
 /* Many boundaries in one call: element i of each array is one loop (a device
  * m[i] [kg], b[i] [N*s/m]; an environment me[i] [kg], be[i] [N*s/m], ke[i]
@@ -216,7 +219,7 @@ typedef struct mw_bounds_grid {
  * @param err           receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK; MW_EINVAL naming the field (nothing computed); MW_ENOMEM
  *         (threads); or MW_ENOCONV / MW_ERANGE of the lowest failing element */
-int mw_stability_bounds_grid(const mw_bounds_grid *grid, int model, int method, int threads,
+int mw_stability_bounds_grid(const mw_bounds_grid *grid, mw_model model, int method, int threads,
                              mw_bounds *out, size_t *index, int *threads_used,
                              mw_param_error *err);
 
@@ -235,7 +238,7 @@ int mw_stability_bounds_grid(const mw_bounds_grid *grid, int model, int method, 
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                     int model, const double *w, double *re, double *im, int len,
+                     mw_model model, const double *w, double *re, double *im, int len,
                      mw_param_error *err);
 
 /** Lbar = L/M [1/kg] as the rational function the analysis uses, with the
@@ -260,7 +263,7 @@ int mw_loop_response(const mw_device *dev, const mw_env *env, const mw_loop *loo
  *         the computation fails (a non-finite coefficient, a root or
  *         eigenvalue iteration that does not converge) */
 int mw_loop_polynomials(const mw_device *dev, const mw_env *env, const mw_loop *loop,
-                        int model, double *num, int *num_deg, double *den, int *den_deg,
+                        mw_model model, double *num, int *num_deg, double *den, int *den_deg,
                         double *delay_s, mw_param_error *err);
 
 /** The exact ZOH equivalent (eq. 9) of G(s) = 1/((m+me)s^2 + (b+be)s + ke):
