@@ -12,7 +12,7 @@ BENCH_ONLY ?=
 BENCH_BIN  := $(B)/bench/law_timing
 
 # the bare recurrence and the library call compiled in the same build, same flags
-$(B)/bench/law_timing: tests/bench/law_timing.c $(STATIC) $(LIB_HDR)
+$(B)/bench/law_timing: tests/bench/law_timing.c tests/bench/print_json.h $(STATIC) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
 

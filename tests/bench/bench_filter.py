@@ -36,7 +36,7 @@ def _binary() -> Path:
     build = Path(os.environ.get("MW_BUILD_DIR", root / "build"))
     exe = build / "bench" / "filter_timing"
     lib = build / "libmwidth.a"
-    srcs = [root / "tests/bench/filter_timing.c", root / "lib/filter_step.h",
+    srcs = [root / "tests/bench/filter_timing.c", root / "tests/bench/print_json.h", root / "lib/filter_step.h",
             root / "lib/include/mwidth/filter.h", lib]
     if not lib.exists():
         raise FileNotFoundError(f"{lib} not built: run `make lib` (or `make bench`)")

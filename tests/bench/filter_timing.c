@@ -28,6 +28,7 @@
 #include <time.h>
 #include "mwidth.h"
 #include "filter_step.h"
+#include "print_json.h"
 
 #define MAX_REPS 201
 
@@ -155,15 +156,6 @@ static void bare_cascade2(const bare_cfg *c, const double *x, double *F, size_t 
         f = M * y1;
         F[i] = f > Fm ? Fm : (f < -Fm ? -Fm : f);
     }
-}
-
-static void print_list(const char *key, const double *v, int n, int last)
-{
-    int i;
-    printf("\"%s\": [", key);
-    for (i = 0; i < n; i++)
-        printf("%s%.4f", i ? ", " : "", v[i]);
-    printf("]%s", last ? "" : ", ");
 }
 
 static void prime(lawlike *l, const mw_filter *f, double x0)

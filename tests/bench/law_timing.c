@@ -26,6 +26,7 @@
 #include <string.h>
 #include <time.h>
 #include "mwidth.h"
+#include "print_json.h"
 
 #define MAX_REPS 101
 
@@ -62,15 +63,6 @@ BARE(3)
 BARE(4)
 
 typedef void (*bare_fn)(const bare_cfg *, const double *, double *, size_t);
-
-static void print_list(const char *key, const double *v, int n, int last)
-{
-    int i;
-    printf("\"%s\": [", key);
-    for (i = 0; i < n; i++)
-        printf("%s%.4f", i ? ", " : "", v[i]);
-    printf("]%s", last ? "" : ", ");
-}
 
 int main(int argc, char **argv)
 {
