@@ -602,3 +602,31 @@ MW_API double mw_filter_pole_radius(const mw_filter *f)
 {
     return f->radius;
 }
+
+/* ---- the filter of a configuration ---------------------------------------- */
+
+MW_API int mw_filter_resolve(mw_filter *out, const mw_filter *given, int n, double f0_hz,
+                             double w0_rad_s, double T_s, mw_param_error *err)
+{
+    int rc;
+    if (given == NULL || given->T == 0.0) {
+        /* n = 0 has no cut-off to check (mw_loop ignores it): order 0 is
+         * unity whatever w0, so a missing one stands in as 1/T */
+        if (n == 0 && (f0_hz == 0.0) == (w0_rad_s == 0.0))
+            return mw_filter_init(out, MW_FILTER_CASCADE, 0, 0.0, T_s > 0.0 ? 1.0 / T_s : 0.0,
+                                  T_s, err);
+        return mw_filter_init(out, MW_FILTER_CASCADE, n, f0_hz, w0_rad_s, T_s, err);
+    }
+    if (n != 0)
+        return mw__param_fail(err, "n", "must be 0 when a filter is given (its order counts)", (double)n);
+    if (f0_hz != 0.0 || w0_rad_s != 0.0)
+        return mw__param_fail(err, f0_hz != 0.0 ? "f0" : "w0",
+                              "must be 0 when a filter is given (its cut-off counts)",
+                              f0_hz != 0.0 ? f0_hz : w0_rad_s);
+    if (given->T != T_s)
+        return mw__param_fail(err, "filter.T", "must equal the configuration's T [s]", given->T);
+    rc = mw_filter_check(given, err);
+    if (rc == MW_OK)
+        *out = *given;
+    return rc;
+}

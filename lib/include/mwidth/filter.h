@@ -113,6 +113,21 @@ int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T
  * @param err  receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL naming the field */
 int mw_filter_check(const mw_filter *f, mw_param_error *err);
+/** The filter a configuration means (mw_law_config, mw_loop): the given one
+ * if it is set (given->T != 0: then it must pass mw_filter_check, its T must
+ * equal T_s and n, f0, w0 must all be 0, so that nothing is silently
+ * ignored); otherwise the paper's cascade of n sections at f0 / w0 (eq. 3),
+ * n = 0..8, bit-identical to mw_lowpass_init's pole and gain.
+ * @param out       receives the filter (caller memory)
+ * @param given     the configured filter, all zero for none (caller memory, read only; may be NULL)
+ * @param n         number of cascade sections 0..8 [1], or 0 with a given filter
+ * @param f0_hz     cascade cut-off [Hz], or 0 (see mw_cutoff_w0)
+ * @param w0_rad_s  cascade cut-off [rad/s], or 0 (see mw_cutoff_w0)
+ * @param T_s       sample period of the configuration [s]
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming "n", "f0", "w0", "T" or the filter's field */
+int mw_filter_resolve(mw_filter *out, const mw_filter *given, int n, double f0_hz,
+                      double w0_rad_s, double T_s, mw_param_error *err);
 /** The name of a filter kind.
  * @param kind  an mw_filter_kind value
  * @return "cascade", "butter", "bessel" or "sos" (static storage); NULL for anything else */

@@ -34,6 +34,7 @@
 #include "mwidth/errors.h"
 #include "mwidth/diff.h"
 #include "mwidth/lowpass.h"
+#include "mwidth/filter.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -46,6 +47,10 @@ typedef struct mw_law_config {
     double w0;     /* filter cut-off [rad/s], 1e-4/T <= w0 < pi/T; or 0 to use f0 */
     double T;      /* sample period [s], 1e-6..1 */
     double F_max;  /* force limit [N], > 0: output saturates at +-F_max */
+    mw_filter filter; /* the low-pass in place of H(z)^n: all zero (the default) for
+                    * the cascade of n sections at f0 / w0; else a filter from
+                    * mw_filter_init*() with filter.T == T, and n = f0 = w0 = 0
+                    * (mw_filter_resolve) */
 } mw_law_config;
 
 /* flush threshold of the filter state [m/s^2], see above */

@@ -41,6 +41,7 @@
 
 #include "mwidth/errors.h"
 #include "mwidth/device.h"
+#include "mwidth/filter.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -55,6 +56,10 @@ typedef struct mw_loop {
     int    n;      /* low-pass order 0..8 */
     double w0;     /* cut-off [rad/s], 1e-4/T <= w0 < pi/T (ignored for n = 0) */
     int    delay;  /* actuator delay k [samples], 0..MW_MAX_DELAY */
+    mw_filter filter; /* the low-pass in place of H(z)^n: all zero (the default) for
+                    * the cascade of n sections at w0; else a filter from
+                    * mw_filter_init*() with filter.T == T, and n = w0 = 0
+                    * (mw_filter_resolve) */
 } mw_loop;
 
 typedef struct mw_bounds {
