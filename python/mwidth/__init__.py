@@ -59,4 +59,5 @@ from .gate import DEFAULTS, DaemonConfig, Gate, gate, read_daemon_config  # noqa
 __all__ += ["DEFAULTS", "DaemonConfig", "Gate", "gate", "read_daemon_config"]
 
 from .filter import Filter  # noqa: E402
-__all__ += ["Filter"]
+from .controller import Controller  # noqa: E402
+__all__ += ["Filter", "Controller"]

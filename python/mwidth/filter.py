@@ -6,7 +6,8 @@ first-order sections (1 - a) z / (z - a), a = exp(-w0 T); ``Filter.butter``
 and ``Filter.bessel`` are the digital filters ``scipy.signal.butter(N, f0,
 fs=1/T)`` and ``scipy.signal.bessel(N, f0, norm='phase', fs=1/T)`` design
 (bilinear transform pre-warped at f0, unit DC gain, scipy's section pairing);
-``Filter.sos(rows)`` takes user sections (b0 b1 b2 a0 a1 a2 per row).
+``Filter.sos(rows)`` takes user sections (b0 b1 b2 a0 a1 a2 per row), and
+on an instance ``f.sos(T)`` returns its sections for ``scipy.signal.sosfilt``.
 
 A Filter holds a kind, an order and a cut-off; the sample period T [s] is
 given to each method, which designs the filter in C (lib/filter.c) for that T:
@@ -33,11 +34,25 @@ _CUTOFF_FIELDS = ("f0", "w0", "T")
 Row = tuple[float, float, float, float, float, float]
 
 
+class _ClassOrInstance:
+    """A method that is one function on the class and another on an instance:
+    Filter.sos(rows) builds a filter, f.sos(T) returns f's sections."""
+
+    def __init__(self, on_class: str, on_instance: str) -> None:
+        self.on_class, self.on_instance = on_class, on_instance
+
+    def __get__(self, obj: Any, cls: Any = None) -> Any:
+        if obj is None:
+            return getattr(cls, self.on_class)
+        return getattr(obj, self.on_instance)
+
+
 @dataclass(frozen=True)
 class Filter:
     """A low-pass filter: ``kind`` one of "cascade", "butter", "bessel", "sos";
     ``order`` (cascade 0..8, others 1..8; for sos the degree of the sections);
-    the cut-off as exactly one of ``f0`` [Hz] / ``w0`` [rad/s] (None for sos);
+    the cut-off as exactly one of ``f0`` [Hz] / ``w0`` [rad/s] (None for sos, and
+    both None allowed for the cascade of order 0);
     ``sections`` the rows b0 b1 b2 a0 a1 a2 of a sos filter (else None).
 
     Built with the classmethods; the fields are checked on construction (the
@@ -58,6 +73,8 @@ class Filter:
         if self.kind == "sos":
             if self.sections is None or self.f0 is not None or self.w0 is not None:
                 raise ValueError("a sos filter is given by its sections, without f0 or w0")
+        elif self.kind == "cascade" and self.order == 0 and self.f0 is None and self.w0 is None:
+            pass                     # no filter: the cut-off would not be used
         else:
             if self.sections is not None:
                 raise ValueError(f"a {self.kind} filter takes no sections")
@@ -68,7 +85,7 @@ class Filter:
                 raise ValueError(f"{name} must be a finite cut-off > 0 {'Hz' if f0 else 'rad/s'}, got {f0 or w0}")
         # order, kind and sections do not depend on T: check them now, at a T
         # that puts the cut-off mid-band (w T = 1) where that is possible
-        T_ref = 1e-3 if self.kind == "sos" else min(max(1.0 / self._w(), 1e-6), 1.0)
+        T_ref = 1e-3 if self.kind == "sos" or self._w() == 0.0 else min(max(1.0 / self._w(), 1e-6), 1.0)
         try:
             self._c(T_ref)
         except MwValueError as exc:
@@ -79,8 +96,11 @@ class Filter:
     @classmethod
     def cascade(cls, n: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
         """The paper's n identical first-order sections (eq. 3), n = 0..8
-        (0: no filter), cut-off f0 [Hz] or w0 [rad/s]."""
-        return cls("cascade", as_int("n", n), *_cut(f0, w0))
+        (0: no filter, the cut-off may then be left out), cut-off f0 [Hz] or w0 [rad/s]."""
+        n = as_int("n", n)
+        if n == 0 and f0 is None and w0 is None:
+            return cls("cascade", 0)
+        return cls("cascade", n, *_cut(f0, w0))
 
     @classmethod
     def butter(cls, order: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
@@ -94,7 +114,7 @@ class Filter:
         return cls("bessel", as_int("order", order), *_cut(f0, w0))
 
     @classmethod
-    def sos(cls, sections: ArrayLike) -> "Filter":
+    def _from_sos(cls, sections: ArrayLike) -> "Filter":
         """User second-order sections: an array (n_sections <= 4, 6) of rows
         b0 b1 b2 a0 a1 a2 (as scipy's output='sos'). Each row is divided by
         its a0; the sections must be stable (|pole| <= 1 - 1e-6) and their
@@ -108,8 +128,13 @@ class Filter:
         order = int(_init_c("sos", 0, None, None, rows, 1e-3).order)
         return cls("sos", order, sections=rows)  # type: ignore[arg-type]
 
+    # ``Filter.sos(rows)`` constructs, ``f.sos(T)`` gives f's sections (below)
+    sos = _ClassOrInstance("_from_sos", "sos_coefficients")
+
     # ---- the C value --------------------------------------------------------
     def _w(self) -> float:
+        if self.f0 is None and self.w0 is None:
+            return 0.0
         return 2.0 * math.pi * self.f0 if self.f0 is not None else float(self.w0)  # type: ignore[arg-type]
 
     def _c(self, T: float) -> Any:
@@ -192,7 +217,7 @@ class Filter:
             d["sections"] = [list(r) for r in self.sections or ()]
         elif self.f0 is not None:
             d["f0"] = self.f0
-        else:
+        elif self.w0 is not None:
             d["w0"] = self.w0
         return d
 
@@ -208,7 +233,9 @@ def _init_c(kind: str, order: int, f0: Optional[float], w0: Optional[float],
         flat = np.ascontiguousarray(np.array(sections, dtype=np.float64).ravel())
         rc = lib.mw_filter_init_sos(f, ffi.from_buffer("double[]", flat), len(sections or ()), T, perr)
     else:
-        c0, c1 = cutoff(f0, w0)
+        # the cascade of order 0 is unity whatever its cut-off: one mid-band
+        c0, c1 = (0.0, 1.0 / T) if kind == "cascade" and order == 0 and f0 is None and w0 is None \
+            else cutoff(f0, w0)
         rc = lib.mw_filter_init(f, _KIND_C[kind], order, c0, c1, T, perr)
     try:
         check(rc, f"Filter.{kind}", perr)

@@ -17,7 +17,9 @@ from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
 from ._ffi import ffi, lib
+from .controller import Controller, legacy_keywords
 from .errors import check, new_param_error
+from .filter import Filter
 from .presets import Device, Environment, device, environment
 
 #: defaults of the daemon's configuration and of ``mwidth analyze``, from the C library
@@ -50,16 +52,18 @@ class Gate:
     noise_ok: bool
 
 
-def gate(dev: Device, envs: Sequence[Environment], *, T: float, n: int, f0: float, delay: int,
-         margin: float, M: float = 0.0) -> Gate:
-    """Runs the daemon's preflight gate (C ``mw_gate_run``) for mass M."""
+@legacy_keywords(takes=("controller",), lead=2)
+def gate(dev: Device, envs: Sequence[Environment], controller: Controller, *, margin: float) -> Gate:
+    """Runs the daemon's preflight gate (C ``mw_gate_run``) for the device over
+    the environments, with the controller (T, filter, delay) and its mass
+    controller.M [kg]. (Deprecated form: gate(dev, envs, T=, n=, f0=, delay=, M=, margin=).)"""
     if not 1 <= len(envs) <= lib.MW_GATE_ENVS_MAX:
         raise ValueError(f"envs must hold 1..{lib.MW_GATE_ENVS_MAX} environments, got {len(envs)}")
     e = ffi.new("mw_env[]", [{"me": x.me, "be": x.be, "ke": x.ke} for x in envs])
-    loop = ffi.new("mw_loop *", {"T": T, "n": n, "w0": 2 * math.pi * f0, "delay": delay})
+    loop = controller.to_c()
     out = ffi.new("mw_gate *")
     perr = new_param_error()
-    check(lib.mw_gate_run(dev.to_c(), e, len(envs), loop, margin, M, out, perr), "gate", perr)
+    check(lib.mw_gate_run(dev.to_c(), e, len(envs), loop, margin, controller.M, out, perr), "gate", perr)
     return Gate(M=out.M, M_min=out.M_min, M_max=out.M_max, M_lo=out.M_lo, M_hi=out.M_hi,
                 env_min=out.env_min if out.env_min >= 0 else None,
                 env_max=out.env_max if out.env_max >= 0 else None,
@@ -81,6 +85,11 @@ class DaemonConfig:
     margin: float
     M: float
     path: str = field(default="")
+
+    @property
+    def controller(self) -> Controller:
+        """The loop the gate analyses, as a Controller (the [law] cascade)."""
+        return Controller(self.T, Filter.cascade(self.n, self.f0), self.delay, M=self.M)
 
 
 _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)\Z")

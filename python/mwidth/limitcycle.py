@@ -9,8 +9,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
+from .controller import Controller, c_structs, legacy_keywords
 from .errors import as_float, check, new_param_error
-from .stability import c_structs, model_code
+from .presets import Device, Environment
+from .stability import model_code
 
 
 def describing_function(A: ArrayLike) -> NDArray[np.float64]:
@@ -61,44 +63,44 @@ class LimitCycle:
                 "intersections": [i.as_dict() for i in self.intersections]}
 
 
-def limit_cycles(*, M: float, delta: float, m: float, b: float, me: float = 0.0, be: float = 0.0,
-                 ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
-                 w0: Optional[float] = None, delay: int = 0, model: str = "continuous",
-                 A_max: float = 20.0) -> list[Intersection]:
-    """Every intersection of eq. (27) with A <= A_max [intervals] (1..200) on every
+@legacy_keywords()
+def limit_cycles(device: Device, controller: Controller, env: Optional[Environment] = None,
+                 *, model: str = "continuous", A_max: float = 20.0) -> list[Intersection]:
+    """Every intersection of eq. (27) at M = controller.M [kg] and the encoder
+    resolution device.delta [m], with A <= A_max [intervals] (1..200) on every
     phase crossover of the loop model (mw_limit_cycles, noise.h): the A < 1 branch
     where N(A) = 2/(pi A) falls, and the roots on A >= 1 where N rises above 1
     (to 1.12 at A = 1.24) and then tends to 1; stable by Loeb's criterion when the
     describing gain M N(A) moves the critical pole pair back inside as A grows."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
-    Mf, dl, Am = as_float("M", M), as_float("delta", delta), as_float("A_max", A_max)
+    dev, e, loop = c_structs(device, controller, env)
+    Mf, dl, Am = controller.M, device.delta, as_float("A_max", A_max)
     cnt = ffi.new("int *")
     perr = new_param_error()
-    check(lib.mw_limit_cycles(dev, env, loop, model_code(model), Mf, dl, Am, ffi.NULL, 0, cnt, perr),
+    check(lib.mw_limit_cycles(dev, e, loop, model_code(model), Mf, dl, Am, ffi.NULL, 0, cnt, perr),
           "limit_cycles", perr)
     k = int(cnt[0])
     out = ffi.new("mw_lc_branch[]", max(k, 1))
-    check(lib.mw_limit_cycles(dev, env, loop, model_code(model), Mf, dl, Am, out, k, cnt, perr),
+    check(lib.mw_limit_cycles(dev, e, loop, model_code(model), Mf, dl, Am, out, k, cnt, perr),
           "limit_cycles", perr)
     return [Intersection(float(o.A), float(o.amplitude_m), float(o.frequency_hz), float(o.M_i), bool(o.stable))
             for o in (out[i] for i in range(min(k, int(cnt[0]))))]
 
 
-def limit_cycle(*, M: float, delta: float, m: float, b: float, me: float = 0.0, be: float = 0.0,
-                ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
-                w0: Optional[float] = None, delay: int = 0, model: str = "continuous") -> LimitCycle:
-    """Eqs. (27)-(28) for virtual mass M [kg] and encoder resolution delta [m].
-    model="continuous" (default) is the paper's Sec. V-A (Lbar(jw), eq. 23);
-    model="discrete" balances the sampled loop, quantizer before the law, on
-    Lbar(e^{jwT}) of eq. (22). Against the hybrid simulation on a random set
-    (tests/test_claims.py) its frequency is off by median 2 %, p90 13 %, its
-    amplitude by median 11 %, p90 49 %; within 5 % and 10 % in 43 % of cases."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+@legacy_keywords()
+def limit_cycle(device: Device, controller: Controller, env: Optional[Environment] = None,
+                *, model: str = "continuous") -> LimitCycle:
+    """Eqs. (27)-(28) for virtual mass controller.M [kg] and encoder resolution
+    device.delta [m]. model="continuous" (default) is the paper's Sec. V-A
+    (Lbar(jw), eq. 23); model="discrete" balances the sampled loop, quantizer
+    before the law, on Lbar(e^{jwT}) of eq. (22). Against the hybrid simulation
+    on a random set (tests/test_claims.py) its frequency is off by median 2 %,
+    p90 13 %, its amplitude by median 11 %, p90 49 %; within 5 % and 10 % in
+    43 % of cases."""
+    dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("mw_limit_cycle *")
     perr = new_param_error()
-    check(lib.mw_limit_cycle_predict(dev, env, loop, model_code(model), as_float("M", M),
-                                     as_float("delta", delta), out, perr), "limit_cycle", perr)
-    every = limit_cycles(M=M, delta=delta, m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0,
-                         delay=delay, model=model)
+    check(lib.mw_limit_cycle_predict(dev, e, loop, model_code(model), controller.M, device.delta, out, perr),
+          "limit_cycle", perr)
+    every = limit_cycles(device, controller, env, model=model)
     return LimitCycle(bool(out.exists), bool(out.loop_stable), out.frequency_hz, out.amplitude_m, out.A, model,
                       tuple(every))

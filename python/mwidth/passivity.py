@@ -5,14 +5,15 @@ for why the printed eq. 11 (1 - e^{+jwT}) cannot be the intended one."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import as_float, check, new_param_error
-from .stability import c_structs
+from .controller import Controller, legacy_keywords
+from .errors import check, new_param_error
+from .presets import Device
 
 
 @dataclass(frozen=True)
@@ -29,24 +30,21 @@ class Passivity:
         return {"M_min": self.M_min, "M_max": self.M_max, "m_width": self.m_width}
 
 
-def _loop(T: float, n: int, f0: Optional[float], w0: Optional[float], delay: int) -> Any:
-    return c_structs(m=1.0, b=0.0, T=T, n=n, f0=f0, w0=w0, delay=delay)[2]
-
-
-def passivity_bounds(*, b: float, T: float, n: int, f0: Optional[float] = None,
-                     w0: Optional[float] = None, delay: int = 0) -> Passivity:
-    """Passive range of virtual mass for device damping b [N*s/m] (eq. 11)."""
-    loop = _loop(T, n, f0, w0, delay)
+@legacy_keywords(takes=("device", "controller"), defaults={"m": 1.0})
+def passivity_bounds(device: Device, controller: Controller) -> Passivity:
+    """Passive range of virtual mass for the device's damping b [N*s/m] (eq. 11)
+    under the controller (T, filter, delay); the device's mass does not enter."""
+    loop = controller.to_c()
     out = ffi.new("mw_passivity *")
     perr = new_param_error()
-    check(lib.mw_passivity_bounds(as_float("b", b), loop, out, perr), "passivity_bounds", perr)
+    check(lib.mw_passivity_bounds(device.b, loop, out, perr), "passivity_bounds", perr)
     return Passivity(out.M_min, out.M_max, out.m_width, out.omega_neg, out.omega_pos)
 
 
-def passivity_rhs(w: ArrayLike, *, T: float, n: int, f0: Optional[float] = None,
-                  w0: Optional[float] = None, delay: int = 0) -> NDArray[np.float64]:
+@legacy_keywords(takes=("controller",), lead=1)
+def passivity_rhs(w: ArrayLike, controller: Controller) -> NDArray[np.float64]:
     """R(w) [1/s]: the right side of eq. 11 for M = 1 kg; passive iff b > M R(w)."""
-    loop = _loop(T, n, f0, w0, delay)
+    loop = controller.to_c()
     wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
     R = np.empty_like(wa)
     perr = new_param_error()

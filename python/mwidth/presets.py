@@ -4,18 +4,44 @@ read from the C library so the daemon and Python share one table."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
 
 from ._ffi import ffi, lib
-from .errors import check, new_param_error
+from .errors import as_float, check, new_param_error
+
+
+def _fields(obj: Any, names: tuple[str, ...]) -> bool:
+    """Makes each field a float (or, array-like, a float array: the array form
+    of stability_bounds); True if all are scalars. TypeError naming a bad one."""
+    scalar = True
+    for k in names:
+        v = getattr(obj, k)
+        if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
+            v = as_float(k, v)
+        else:
+            a = np.asarray(v)
+            if a.dtype == bool or a.dtype.kind not in "iuf":
+                raise TypeError(f"{k} must be a real number or an array of them, got {a.dtype}")
+            v, scalar = a.astype(float), False
+        object.__setattr__(obj, k, v)
+    return scalar
 
 
 @dataclass(frozen=True)
 class Device:
-    """Robot: m [kg] > 0, b [N*s/m] >= 0, Coulomb c [N] >= 0, encoder delta [m] > 0."""
+    """Robot: m [kg] > 0, b [N*s/m] >= 0, Coulomb c [N] >= 0, encoder delta [m] > 0
+    (ValueError naming a field out of its range)."""
     m: float
     b: float
     c: float = 0.0
     delta: float = 52.5e-6
+
+    def __post_init__(self) -> None:
+        # fields may be arrays (stability_bounds broadcasts them); C checks each element then
+        if _fields(self, ("m", "b", "c", "delta")):
+            self.to_c()
 
     def to_c(self):
         d = ffi.new("mw_device *", {"m": self.m, "b": self.b, "c": self.c, "delta": self.delta})
@@ -26,10 +52,15 @@ class Device:
 
 @dataclass(frozen=True)
 class Environment:
-    """Coupling Z_e = me s + be + ke/s: me [kg], be [N*s/m], ke [N/m], all >= 0."""
+    """Coupling Z_e = me s + be + ke/s: me [kg], be [N*s/m], ke [N/m], all >= 0
+    (ValueError naming a field out of its range)."""
     me: float = 0.0
     be: float = 0.0
     ke: float = 0.0
+
+    def __post_init__(self) -> None:
+        if _fields(self, ("me", "be", "ke")):
+            self.to_c()
 
     def to_c(self):
         e = ffi.new("mw_env *", {"me": self.me, "be": self.be, "ke": self.ke})

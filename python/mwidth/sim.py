@@ -5,6 +5,7 @@ law (``simulate``, C ``mw_simulate``). SI units; numpy arrays out.
 
 Sign convention (plant.h): positive forces push in +x and the actuator applies
 F_act = -F, F = M H^n D x_q the law's output, so M > 0 adds mass (eq. 40).
+``simulate(device, controller, env=...)`` takes the values of controller.py.
 """
 from __future__ import annotations
 
@@ -15,7 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import as_float, as_int, check, cutoff, new_param_error
+from .controller import Controller, legacy_keywords
+from .errors import as_float, as_int, check, new_param_error
 from .presets import Device, Environment
 
 
@@ -150,25 +152,22 @@ class SimResult:
         return (self.flags & int(lib.MW_SIM_STUCK)) != 0
 
 
-def sim_config(*, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6, me: float = 0.0,
-               be: float = 0.0, ke: float = 0.0, M: float = 0.0, n: int = 2, f0: Optional[float] = None,
-               w0: Optional[float] = None, T: float = 1e-3, F_max: float = 10.0,
-               F_act_max: Optional[float] = None, delay: int = 0, quantize: bool = True,
-               x0: float = 0.0, v0: float = 0.0, excitation: Any = None,
-               x_max: float = 0.0, v_max: float = 0.0) -> tuple[Any, Any]:
+_SIM_DEFAULTS = {"T": 1e-3, "n": 2}
+
+
+@legacy_keywords(defaults=_SIM_DEFAULTS)
+def sim_config(device: Device, controller: Controller, env: Optional[Environment] = None, *,
+               F_act_max: Optional[float] = None, quantize: bool = True, x0: float = 0.0,
+               v0: float = 0.0, excitation: Any = None, x_max: float = 0.0,
+               v_max: float = 0.0) -> tuple[Any, Any]:
     """The C mw_sim_config (and the array it references, to keep alive)."""
+    env = Environment() if env is None else env
     cfg = ffi.new("mw_sim_config *")
     lib.mw_sim_config_default(cfg)
-    cfg.plant = _plant_config(Device(m, b, c, delta), Environment(me, be, ke), T,
-                              F_max if F_act_max is None else F_act_max, x_max, v_max)[0]
-    cfg.law.M = as_float("M", M)
-    cfg.law.n = as_int("n", n)
-    if n == 0 and f0 is None and w0 is None:
-        f0 = 0.25 / T
-    cfg.law.f0, cfg.law.w0 = cutoff(f0, w0)
-    cfg.law.T = as_float("T", T)
-    cfg.law.F_max = as_float("F_max", F_max)
-    cfg.delay = as_int("delay", delay)
+    cfg.plant = _plant_config(device, env, controller.T,
+                              controller.F_max if F_act_max is None else F_act_max, x_max, v_max)[0]
+    controller.fill_law(cfg.law)
+    cfg.delay = controller.delay
     cfg.quantize = 1 if quantize else 0
     cfg.x0 = as_float("x0", x0)
     cfg.v0 = as_float("v0", v0)
@@ -193,21 +192,23 @@ def sim_config(*, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6, me
     return cfg, keep
 
 
-def simulate(*, duration: Optional[float] = None, samples: Optional[int] = None, **kw: Any) -> SimResult:
+@legacy_keywords(defaults=_SIM_DEFAULTS)
+def simulate(device: Device, controller: Controller, env: Optional[Environment] = None, *,
+             duration: Optional[float] = None, samples: Optional[int] = None, **kw: Any) -> SimResult:
     """Closed-loop run of the hybrid model (simulate.h) with the library's own
-    force law: keyword-only SI parameters as ``sim_config`` (device m, b, c,
-    delta; environment me, be, ke; controller M, n, f0 or w0, T, F_max;
-    F_act_max (default F_max), delay [samples], quantize (False: the law reads
-    the true x, the linear hybrid model), x0, v0, excitation: ``Impulse``,
-    ``Chirp`` or an array of F_ext [N] per sample) for ``samples`` samples or
-    ``duration`` [s]. A diverging run stops and returns what it computed."""
-    T = as_float("T", kw.get("T", 1e-3))
+    force law: the device (m, b, c, delta), the controller (T, filter, delay,
+    M, F_max), the environment, and ``sim_config``'s keywords: F_act_max
+    (default F_max), quantize (False: the law reads the true x, the linear
+    hybrid model), x0 [m], v0 [m/s], excitation: ``Impulse``, ``Chirp`` or an
+    array of F_ext [N] per sample; for ``samples`` samples or ``duration`` [s].
+    A diverging run stops and returns what it computed."""
+    T = controller.T
     if (duration is None) == (samples is None):
         raise ValueError("give exactly one of duration [s] or samples")
     N = as_int("samples", samples) if samples is not None else int(round(as_float("duration", duration) / T))
     if N < 1:
         raise ValueError(f"the run must have at least 1 sample, got {N}")
-    cfg, keep = sim_config(**kw)
+    cfg, keep = sim_config(device, controller, env, **kw)
     arrs = {k: np.empty(N) for k in ("t", "x", "xq", "v", "F_a", "F_e")}
     flags = np.empty(N, dtype=np.uint8)
     out = ffi.new("mw_sim_out *")

@@ -3,9 +3,11 @@
 stable range (M_min, M_max) [kg] for the discrete (eq. 22, exact ZOH) or the
 continuous (eq. 15) loop model, by the C library (stability.h).
 
-Every function takes the device m [kg], b [N*s/m], the environment me [kg],
-be [N*s/m], ke [N/m] (default none), the controller T [s], n, f0 [Hz] or
-w0 [rad/s], delay k [samples], as keyword arguments named as in the paper."""
+Every function takes ``(device, controller, env=None)``: an mwidth.Device
+(m [kg], b [N*s/m]), an mwidth.Controller (T [s], filter, delay [samples])
+and an mwidth.Environment (me [kg], be [N*s/m], ke [N/m]; default none).
+The keyword forms of earlier releases (m=, b=, me=, be=, ke=, T=, n=, f0=,
+w0=, delay=) still work, with a DeprecationWarning (controller.py)."""
 from __future__ import annotations
 
 import math
@@ -16,7 +18,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import as_float, as_int, check, cutoff, new_param_error
+from .controller import Controller, c_structs, deprecated, legacy_keywords
+from .errors import as_float, as_int, check, new_param_error
+from .filter import Filter
+from .presets import Device, Environment
 
 MODELS = {"discrete": 0, "continuous": 1}
 
@@ -43,44 +48,6 @@ def model_code(model: str) -> int:
     return MODELS[model]
 
 
-_TWO_PI = 2.0 * math.pi
-
-
-def _f(name: str, v: Any) -> float:
-    return v if type(v) is float else as_float(name, v)
-
-
-def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-              T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-              delay: int = 0, checked: bool = True) -> tuple[Any, Any, Any]:
-    """(mw_device *, mw_env *, mw_loop *) for C; ranges are checked by C (here
-    too unless checked=False, when the call that takes them checks them)."""
-    n = n if type(n) is int else as_int("n", n)
-    delay = delay if type(delay) is int else as_int("delay", delay)
-    T = _f("T", T)
-    w = 0.0
-    if not (n == 0 and f0 is None and w0 is None):
-        if (w0 is None and type(f0) is float and T > 0.0
-                and 1e-4 / (_TWO_PI * T) <= f0 < 0.5 / T):
-            w = _TWO_PI * f0          # mw_cutoff_w0's own formula and range, without the call
-        else:
-            f, ww = cutoff(f0, w0)
-            out = ffi.new("double *")
-            perr = new_param_error()
-            check(lib.mw_cutoff_w0(f, ww, T, out, perr), "cut-off", perr)
-            w = float(out[0])
-    dev = ffi.new("mw_device *", [_f("m", m), _f("b", b), 0.0, 1.0])
-    env = ffi.new("mw_env *", [_f("me", me), _f("be", be), _f("ke", ke)])
-    loop = ffi.new("mw_loop *", [T, n, w, delay])
-    if not checked:
-        return dev, env, loop
-    perr = new_param_error()
-    check(lib.mw_device_check(dev, perr), "device", perr)
-    check(lib.mw_env_check(env, perr), "environment", perr)
-    check(lib.mw_loop_check(loop, perr), "controller", perr)
-    return dev, env, loop
-
-
 METHODS = {"default": 0, "crossings": 1, "poles": 2}
 _SCALAR_FN = {"default": "mw_stability_bounds", "crossings": "mw_stability_bounds_crossings",
               "poles": "mw_stability_bounds_poles"}
@@ -88,31 +55,61 @@ _GRID_FLOAT = ("m", "b", "me", "be", "ke", "T")
 _PLAIN = (float, int, type(None))
 
 
-def stability_bounds(*, m: Any, b: Any, me: Any = 0.0, be: Any = 0.0, ke: Any = 0.0,
-                     T: Any, n: Any, f0: Any = None, w0: Any = None,
-                     delay: Any = 0, model: str = "discrete", method: str = "default",
-                     threads: int = 0) -> Bounds:
-    """The stable range of M [kg] (eq. 21). method: "default" (crossings confirmed
-    by poles, the daemon's gate), "crossings" (way b: M_i = -1/Lbar(w_i) at the
-    phase crossovers) or "poles" (way a: pole radius / real part root).
+def _grid_keywords(**kw: Any) -> Bounds:
+    return _bounds_grid(**kw)
 
-    Any parameter may be a numpy array (or a sequence): they broadcast like a
-    ufunc and the fields of the result are arrays of the broadcast shape. The
-    whole grid is one C call (mw_stability_bounds_grid) on ``threads`` threads
-    (0: one per online CPU), with the GIL released."""
+
+@legacy_keywords(arrays=_grid_keywords)
+def stability_bounds(device: Device, controller: Controller, env: Optional[Environment] = None,
+                     *, model: str = "discrete", method: str = "default", threads: int = 0) -> Bounds:
+    """The stable range of M [kg] (eq. 21) of ``(device, controller, env=None)``.
+    method: "default" (crossings confirmed by poles, the daemon's gate),
+    "crossings" (way b: M_i = -1/Lbar(w_i) at the phase crossovers) or "poles"
+    (way a: pole radius / real part root); model "discrete" or "continuous".
+
+    Array form: the fields m, b of the device, me, be, ke of the environment
+    and T, delay of the controller may be numpy arrays (or sequences): they
+    broadcast like a ufunc and the fields of the result are arrays of the
+    broadcast shape. For the cascade the whole grid is one C call
+    (mw_stability_bounds_grid) on ``threads`` threads (0: one per online
+    CPU), with the GIL released. (Deprecated keyword form: n, f0, w0 too.)"""
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     code = model_code(model)
-    args = (m, b, me, be, ke, T, n, f0, w0, delay)
-    if not all(type(v) in _PLAIN for v in args) and any(np.ndim(v) > 0 for v in args):
-        return _bounds_grid(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
-                            model=model, method=method, threads=threads)
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
-                               checked=False)
+    env = Environment() if env is None else env
+    if (controller.is_array or isinstance(device.m, np.ndarray) or isinstance(device.b, np.ndarray)
+            or any(isinstance(getattr(env, k), np.ndarray) for k in ("me", "be", "ke"))):
+        return _bounds_values_grid(device, controller, env, model, method, threads)
+    dev, e, loop = c_structs(device, controller, env, checked=False)
     out = ffi.new("mw_bounds *")
     perr = new_param_error()
-    check(getattr(lib, _SCALAR_FN[method])(dev, env, loop, code, out, perr), "stability_bounds", perr)
+    check(getattr(lib, _SCALAR_FN[method])(dev, e, loop, code, out, perr), "stability_bounds", perr)
     return Bounds(out.M_min, out.M_max, out.omega_star_neg, out.omega_star_pos, model)
+
+
+def _bounds_values_grid(device: Device, ctl: Controller, env: Environment, model: str, method: str,
+                        threads: int) -> Bounds:
+    """The array form on values: one C grid call for the cascade; element by
+    element for another filter (the grid struct carries n and w0 only)."""
+    f = ctl.filter
+    grid = dict(m=device.m, b=device.b, me=env.me, be=env.be, ke=env.ke, T=ctl.T, delay=ctl.delay)
+    if f.kind == "cascade":
+        return _bounds_grid(**grid, n=f.order, f0=f.f0, w0=f.w0, model=model, method=method,
+                            threads=threads)
+    try:
+        shaped = np.broadcast_arrays(*(np.asarray(v) for v in grid.values()))
+    except ValueError as exc:
+        raise ValueError(f"stability_bounds: the parameter arrays do not broadcast together "
+                         f"({', '.join(f'{k}: {np.shape(v)}' for k, v in grid.items())})") from exc
+    shape = shaped[0].shape
+    res = np.empty(shape + (4,))
+    for i in np.ndindex(shape):
+        v = {k: a[i].item() for k, a in zip(grid, shaped)}
+        b = stability_bounds(Device(v["m"], v["b"], device.c, device.delta),
+                              Controller(v["T"], f, int(v["delay"]), M=ctl.M, F_max=ctl.F_max),
+                              Environment(v["me"], v["be"], v["ke"]), model=model, method=method)
+        res[i] = (b.M_min, b.M_max, b.omega_star_neg, b.omega_star_pos)
+    return Bounds(res[..., 0].copy(), res[..., 1].copy(), res[..., 2].copy(), res[..., 3].copy(), model)
 
 
 def _as_array(name: str, v: Any, kind: str) -> np.ndarray:
@@ -125,7 +122,11 @@ def _as_array(name: str, v: Any, kind: str) -> np.ndarray:
     return a.astype(np.intc if kind == "i" else float)
 
 
-def _bounds_grid(*, m, b, me, be, ke, T, n, f0, w0, delay, model, method, threads) -> Bounds:
+def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=0,
+                 model="discrete", method="default", threads=0) -> Bounds:
+    if method not in METHODS:
+        raise ValueError(f"method must be default, crossings or poles, got {method!r}")
+    model_code(model)
     if (f0 is None) == (w0 is None) and not (f0 is None and w0 is None and np.all(np.asarray(n) == 0)):
         raise ValueError("give the filter cut-off as exactly one of f0 [Hz] or w0 [rad/s]")
     threads = as_int("threads", threads)
@@ -178,45 +179,43 @@ def _bounds_grid(*, m, b, me, be, ke, T, n, f0, w0, delay, model, method, thread
     return Bounds(r[..., 0].copy(), r[..., 1].copy(), r[..., 2].copy(), r[..., 3].copy(), model)
 
 
-def loop_response(w: ArrayLike, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
-                  ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
-                  w0: Optional[float] = None, delay: int = 0,
-                  model: str = "discrete") -> NDArray[np.complex128]:
+@legacy_keywords(lead=1)
+def loop_response(w: ArrayLike, device: Device, controller: Controller,
+                  env: Optional[Environment] = None, *, model: str = "discrete") -> NDArray[np.complex128]:
     """Lbar = L/M [1/kg] (eq. 24) at angular frequencies w [rad/s] >= 0:
     discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15)."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    dev, e, loop = c_structs(device, controller, env)
     wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
-    check(lib.mw_loop_response(dev, env, loop, model_code(model), ffi.from_buffer("double[]", wa),
+    check(lib.mw_loop_response(dev, e, loop, model_code(model), ffi.from_buffer("double[]", wa),
                                ffi.from_buffer("double[]", re, require_writable=True),
                                ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
           "loop_response", perr)
     return (re + 1j * im).reshape(np.shape(w))
 
 
-def loop_polynomials(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-                     T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-                     delay: int = 0, model: str = "discrete"
-                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+@legacy_keywords()
+def loop_polynomials(device: Device, controller: Controller, env: Optional[Environment] = None,
+                     *, model: str = "discrete") -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """Lbar = L/M [1/kg] as (num, den, delay_s): DESCENDING coefficients in z
     (discrete, eq. 22, delay included, delay_s = 0) or in s (continuous,
     eq. 15, times exp(-s delay_s), delay_s = T/2 + delay*T), with the z = 1
     (s = 0) cancellation already made."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    dev, e, loop = c_structs(device, controller, env)
     size = lib.MW_POLY_MAX_DEGREE + 1
     num, den = ffi.new("double[]", size), ffi.new("double[]", size)
     nd, dd, ds = ffi.new("int *"), ffi.new("int *"), ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_loop_polynomials(dev, env, loop, model_code(model), num, nd, den, dd, ds, perr),
+    check(lib.mw_loop_polynomials(dev, e, loop, model_code(model), num, nd, den, dd, ds, perr),
           "loop_polynomials", perr)
     return (np.array([num[j] for j in range(nd[0], -1, -1)]),
             np.array([den[j] for j in range(dd[0], -1, -1)]), float(ds[0]))
 
 
-def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-            T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-            delay: int = 0, model: str = "discrete", pade: int = 6) -> Any:
+@legacy_keywords()
+def loop_tf(device: Device, controller: Controller, env: Optional[Environment] = None,
+            *, model: str = "discrete", pade: int = 6) -> Any:
     """Lbar = L/M [1/kg] as a python-control TransferFunction, for users who
     work in python-control: discrete with dt = T (exact, eq. 22); continuous
     (eq. 15) with the delay exp(-s (T/2 + delay T)) as a [pade/pade] Pade
@@ -229,10 +228,9 @@ def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float =
     pade = as_int("pade", pade)
     if not 0 <= pade <= 10:
         raise ValueError(f"pade must be in [0, 10], got {pade}")
-    num, den, delay_s = loop_polynomials(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0,
-                                         delay=delay, model=model)
+    num, den, delay_s = loop_polynomials(device, controller, env, model=model)
     if model == "discrete":
-        return ct.tf(num, den, as_float("T", T))
+        return ct.tf(num, den, controller.T)
     L = ct.tf(num, den)
     if pade and delay_s > 0:
         pn, pd = ct.pade(delay_s, pade)
@@ -240,35 +238,37 @@ def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float =
     return L
 
 
-def closed_loop_radius(M: float, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
-                       ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
-                       w0: Optional[float] = None, delay: int = 0, model: str = "discrete") -> float:
-    """Discrete: the closed-loop pole radius (< 1 stable); continuous: the largest
-    pole real part [1/s] (< 0 stable; delay as a Pade approximant)."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+@legacy_keywords(positional=("M",))
+def closed_loop_radius(device: Device, controller: Controller, env: Optional[Environment] = None,
+                       *, model: str = "discrete") -> float:
+    """At M = controller.M [kg]. Discrete: the closed-loop pole radius (< 1
+    stable); continuous: the largest pole real part [1/s] (< 0 stable; delay as
+    a Pade approximant). (Deprecated form: closed_loop_radius(M, m=..., ...).)"""
+    dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_closed_loop_radius(dev, env, loop, model_code(model), as_float("M", M), out, perr),
+    check(lib.mw_closed_loop_radius(dev, e, loop, model_code(model), controller.M, out, perr),
           "closed_loop_radius", perr)
     return float(out[0])
 
 
-def plant_zoh(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-              T: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Exact ZOH equivalent G(z) of eq. (9) before any cancellation:
-    (num, den) as descending coefficient arrays [n1, n0], [1, d1, d0]."""
-    dev, env, _ = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=0)
+@legacy_keywords(defaults={"n": 0})
+def plant_zoh(device: Device, controller: Controller, env: Optional[Environment] = None
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact ZOH equivalent G(z) of eq. (9) at T = controller.T, before any
+    cancellation: (num, den) as descending coefficient arrays [n1, n0], [1, d1, d0]."""
+    dev, e, _ = c_structs(device, controller, env)
     num, den = ffi.new("double[2]"), ffi.new("double[2]")
     perr = new_param_error()
-    check(lib.mw_plant_zoh(dev, env, as_float("T", T), num, den, perr), "plant_zoh", perr)
+    check(lib.mw_plant_zoh(dev, e, controller.T, num, den, perr), "plant_zoh", perr)
     return np.array([num[1], num[0]]), np.array([1.0, den[1], den[0]])
 
 
-def natural_frequency(*, m: float, me: float = 0.0, b: float = 0.0, be: float = 0.0,
-                      ke: float) -> tuple[float, float]:
+@legacy_keywords(takes=("device", "env"), defaults={"b": 0.0})
+def natural_frequency(device: Device, env: Environment) -> tuple[float, float]:
     """(omega_n [rad/s], zeta) of the coupled plant, eqs. (17)-(18)."""
-    Mt = as_float("m", m) + as_float("me", me)
-    k = as_float("ke", ke)
+    Mt = device.m + env.me
+    k = env.ke
     if not (Mt > 0 and k > 0):
         raise ValueError(f"ke must be > 0 N/m and m + me > 0 kg, got ke = {k}, m + me = {Mt}")
-    return math.sqrt(k / Mt), (as_float("b", b) + as_float("be", be)) / (2 * math.sqrt(k * Mt))
+    return math.sqrt(k / Mt), (device.b + env.be) / (2 * math.sqrt(k * Mt))

@@ -1,0 +1,299 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""The controller as one value: sample period, low-pass filter, delay and the
+renderer's parameters, and the C structs every analysis is given.
+
+``Controller(T, filter, delay, M=..., F_max=...)`` is what the analyses take
+with a ``Device`` and an ``Environment`` (presets.py):
+``stability_bounds(device, controller, env=environment("soft"))``. SI units:
+T [s], delay [samples], M [kg], F_max [N].
+
+The keyword lists of earlier releases (m=, b=, me=, be=, ke=, T=, n=, f0=,
+w0=, delay=, ...) still work for one release: ``legacy_keywords`` maps them to
+these values once, for every function, with a DeprecationWarning.
+"""
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from dataclasses import dataclass, field
+from typing import Any, Callable, Optional, TypeVar
+
+import numpy as np
+
+from ._ffi import ffi, lib
+from .errors import as_float, as_int, check, new_param_error
+from .filter import Filter
+from .presets import Device, Environment
+
+_TWO_PI = 2.0 * math.pi
+_FILTER_C_SIZE = ffi.sizeof("mw_filter")
+
+
+def _default_filter() -> Filter:
+    return Filter.cascade(2, 25.0)
+
+
+def _real_or_array(name: str, v: Any, kind: str = "f") -> Any:
+    """v as float (int) or, for an array-like, a numpy array of them."""
+    if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
+        return as_int(name, v) if kind == "i" else as_float(name, v)
+    a = np.asarray(v)
+    ok = a.dtype.kind in ("iu" if kind == "i" else "iuf") and a.dtype != bool
+    if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
+        return a.astype(np.intc)
+    if not ok:
+        what = "an integer" if kind == "i" else "a real number"
+        raise TypeError(f"{name} must be {what} or an array of them, got {a.dtype}")
+    return a.astype(np.intc if kind == "i" else float)
+
+
+@dataclass(frozen=True)
+class Controller:
+    """The control path of Fig. 1: sample period ``T`` [s] (1e-6..1), the
+    low-pass ``filter`` (an mwidth.Filter; default the paper's cascade n = 2,
+    f0 = 25 Hz), actuator ``delay`` [samples] (0..16), and the renderer's
+    parameters, keyword-only so that later renderers add theirs beside them:
+    virtual mass ``M`` [kg] and force limit ``F_max`` [N] (> 0).
+
+    T and delay may be numpy arrays for the array form of stability_bounds.
+    Bad values raise ValueError (TypeError for a wrong type) naming the
+    parameter and its range, the filter's cut-off checked against T."""
+
+    T: Any = 1e-3
+    filter: Filter = field(default_factory=_default_filter)
+    delay: Any = 0
+    M: float = field(default=0.0, kw_only=True)
+    F_max: float = field(default=10.0, kw_only=True)
+    # the designed C filter / the cascade's w0 [rad/s], computed once
+    _w0: float = field(default=0.0, init=False, repr=False, compare=False)
+    _cfilter: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.filter, Filter):
+            raise TypeError(f"filter must be an mwidth.Filter, got {type(self.filter).__name__}")
+        set_ = functools.partial(object.__setattr__, self)
+        set_("T", _real_or_array("T", self.T))
+        set_("delay", _real_or_array("delay", self.delay, "i"))
+        M, F_max = as_float("M", self.M), as_float("F_max", self.F_max)
+        if not math.isfinite(M):
+            raise ValueError(f"M must be a finite virtual mass [kg], got {M}")
+        if not (math.isfinite(F_max) and F_max > 0.0):
+            raise ValueError(f"F_max must be a finite force limit > 0 N, got {F_max}")
+        set_("M", M)
+        set_("F_max", F_max)
+        if self.is_array:
+            return
+        loop = self.to_c()         # designs the filter for T: names f0 / w0 and their range
+        perr = new_param_error()
+        check(lib.mw_loop_check(loop, perr), "controller", perr)
+
+    @property
+    def is_array(self) -> bool:
+        """T or delay is an array (only stability_bounds takes such a controller)."""
+        return isinstance(self.T, np.ndarray) or isinstance(self.delay, np.ndarray)
+
+    @property
+    def cascade(self) -> bool:
+        """The filter is the paper's H(z)^n (carried as n, w0 in the C structs)."""
+        return self.filter.kind == "cascade"
+
+    def _cascade_w0(self) -> float:
+        """w0 [rad/s] of a cascade filter at T: 2 pi f0 (mw_cutoff_w0's formula),
+        range-checked by C with the message naming f0 or w0."""
+        if self._w0:
+            return self._w0
+        f = self.filter
+        T = float(self.T)
+        if f.order == 0 and f.f0 is None and f.w0 is None:
+            return 0.0
+        if f.w0 is None and 1e-4 / (_TWO_PI * T) <= f.f0 < 0.5 / T:  # type: ignore[operator]
+            w = _TWO_PI * f.f0  # type: ignore[operator]
+        else:
+            out = ffi.new("double *")
+            perr = new_param_error()
+            check(lib.mw_cutoff_w0(f.f0 or 0.0, f.w0 or 0.0, T, out, perr), "cut-off", perr)
+            w = float(out[0])
+        object.__setattr__(self, "_w0", w)
+        return w
+
+    def c_filter(self) -> Any:
+        """The mw_filter * designed for T (any kind; the cascade's too)."""
+        if self._cfilter is None:
+            if self.is_array:
+                raise TypeError("a controller with array T or delay has no single C filter")
+            object.__setattr__(self, "_cfilter", self.filter._c(float(self.T)))
+        return self._cfilter
+
+    def fill_loop(self, loop: Any, _zeroed: bool = False) -> Any:
+        """Fills the C mw_loop: the cascade as n, w0 with loop.filter all zero
+        (the library's results of before the filter value, bit for bit); any
+        other filter in loop.filter with n = w0 = 0."""
+        if self.is_array:
+            raise TypeError("a controller with array T or delay is taken by stability_bounds only")
+        loop.T = self.T
+        loop.delay = self.delay
+        if self.cascade:
+            loop.n = self.filter.order
+            loop.w0 = self._cascade_w0()
+            if not _zeroed:
+                ffi.memmove(ffi.addressof(loop.filter), b"\0" * _FILTER_C_SIZE, _FILTER_C_SIZE)
+        else:
+            loop.n = 0
+            loop.w0 = 0.0
+            loop.filter = self.c_filter()[0]
+        return loop
+
+    def to_c(self) -> Any:
+        """A new mw_loop * for this controller (checked when constructed)."""
+        return self.fill_loop(ffi.new("mw_loop *"), _zeroed=True)
+
+    def fill_law(self, law: Any) -> Any:
+        """Fills the C mw_law_config: M, F_max, T and the filter (cascade: n and
+        f0 / w0 as given, filter all zero; else n = f0 = w0 = 0 and law.filter)."""
+        if self.is_array:
+            raise TypeError("a controller with array T or delay has no force law")
+        law.M, law.F_max, law.T = self.M, self.F_max, self.T
+        f = self.filter
+        if self.cascade:
+            law.n = f.order
+            if f.f0 is None and f.w0 is None:       # n = 0: the cut-off is not used
+                law.f0, law.w0 = 0.25 / self.T, 0.0
+            else:
+                law.f0, law.w0 = f.f0 or 0.0, f.w0 or 0.0
+            ffi.memmove(ffi.addressof(law.filter), b"\0" * _FILTER_C_SIZE, _FILTER_C_SIZE)
+        else:
+            law.n, law.f0, law.w0 = 0, 0.0, 0.0
+            law.filter = self.c_filter()[0]
+        return law
+
+    def as_dict(self) -> dict[str, Any]:
+        """{"T", "filter", "delay", "M", "F_max"} for JSON answers."""
+        return {"T": self.T, "filter": self.filter.as_dict(), "delay": self.delay,
+                "M": self.M, "F_max": self.F_max}
+
+
+# ---- the keyword forms of earlier releases --------------------------------
+
+#: each deprecated keyword and the value it belongs to
+LEGACY_KEYWORDS = {
+    "m": "device", "b": "device", "c": "device", "delta": "device",
+    "me": "env", "be": "env", "ke": "env",
+    "T": "controller", "n": "controller", "f0": "controller", "w0": "controller",
+    "delay": "controller", "M": "controller", "F_max": "controller",
+}
+_REQUIRED = {"device": ("m", "b"), "controller": ("T", "n"), "env": ()}
+
+
+def from_keywords(kw: dict[str, Any], what: str, need: tuple[str, ...]
+                  ) -> dict[str, Any]:
+    """{"device", "controller", "env"} (those in ``need``) from the old keyword
+    values; TypeError for a missing one, as Python's own for a missing argument."""
+    for part in need:
+        for k in _REQUIRED[part]:
+            if k not in kw:
+                raise TypeError(f"{what}() missing keyword argument {k!r}")
+    out: dict[str, Any] = {}
+    if "device" in need:
+        d = {k: kw[k] for k in ("m", "b", "c", "delta") if k in kw}
+        out["device"] = Device(**d)
+    if "env" in need:
+        out["env"] = Environment(**{k: kw[k] for k in ("me", "be", "ke") if k in kw})
+    if "controller" in need:
+        out["controller"] = _legacy_controller(kw)
+    return out
+
+
+def _legacy_controller(kw: dict[str, Any]) -> Controller:
+    n, f0, w0 = kw["n"], kw.get("f0"), kw.get("w0")
+    extra = {k: kw[k] for k in ("M", "F_max") if k in kw}
+    T, delay = kw["T"], kw.get("delay", 0)
+    arrays = [np.ndim(v) > 0 for v in (n, f0, w0)]
+    if any(arrays):
+        raise TypeError("n, f0 and w0 can be arrays only in stability_bounds")
+    n = as_int("n", n)
+    if n == 0 and f0 is None and w0 is None:
+        filt = Filter.cascade(0)
+    else:
+        filt = Filter.cascade(n, f0, w0=w0)
+    return Controller(T, filt, delay, **extra)
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def deprecated(name: str, keywords: Any) -> None:
+    """The DeprecationWarning of the old keyword form, at the caller's call."""
+    warnings.warn(f"{name}: the keywords {', '.join(sorted(set(keywords) & set(LEGACY_KEYWORDS)))} "
+                  f"are deprecated; pass mwidth.Device, mwidth.Controller and mwidth.Environment "
+                  f"values instead", DeprecationWarning, stacklevel=3)
+
+
+def legacy_keywords(*, takes: tuple[str, ...] = ("device", "controller", "env"), lead: int = 0,
+                    positional: tuple[str, ...] = (), defaults: Optional[dict[str, Any]] = None,
+                    arrays: Optional[Callable[..., Any]] = None) -> Callable[[F], F]:
+    """Lets a function of (``lead`` arguments, then ``takes`` in order: device,
+    controller positional, env keyword) be called with the old keywords too:
+    those are mapped to the values (from_keywords) with a DeprecationWarning.
+    ``positional`` names the old positional parameters after the lead ones
+    (e.g. l1_norm(T, f0, w0, n)); ``defaults`` the old defaults; ``arrays``
+    takes the old keywords as they are when n, f0 or w0 is an array (a grid
+    of filters, which no one Filter holds)."""
+    allowed = {k for k, part in LEGACY_KEYWORDS.items() if part in takes}
+    pos_takes = tuple(t for t in takes if t != "env")
+
+    def deco(fn: F) -> F:
+        name = fn.__name__
+
+        @functools.wraps(fn)
+        def wrapper(*args: Any, **kw: Any) -> Any:
+            rest = args[lead:]
+            old_pos = bool(positional) and bool(rest) and not isinstance(rest[0], (Device, Controller))
+            if not old_pos and allowed.isdisjoint(kw):
+                return fn(*args, **kw)
+            if any(t in kw for t in takes) or (rest and not old_pos):
+                raise TypeError(f"{name}(): give either the values (device, controller, env=...) "
+                                f"or the deprecated keywords, not both")
+            if len(rest) > len(positional):
+                raise TypeError(f"{name}() takes {lead + len(positional)} positional arguments "
+                                f"in its deprecated form, got {len(args)}")
+            given = dict(zip(positional, rest))
+            for k in list(kw):
+                if k in allowed or k in positional:
+                    given[k] = kw.pop(k)
+            deprecated(name, given)
+            vals = {**(defaults or {}), **given}
+            if arrays is not None and any(np.ndim(vals.get(k)) > 0 for k in ("n", "f0", "w0")):
+                return arrays(*args[:lead], **vals, **kw)
+            objs = from_keywords({k: v for k, v in vals.items() if k in allowed}, name, takes)
+            kw.update({k: v for k, v in vals.items() if k not in allowed})
+            if "env" in takes:
+                kw["env"] = objs["env"]
+            return fn(*args[:lead], *(objs[t] for t in pos_takes), **kw)
+
+        return wrapper  # type: ignore[return-value]
+
+    return deco
+
+
+def c_structs(device: Device, controller: Controller, env: Optional[Environment] = None,
+              *, checked: bool = True) -> tuple[Any, Any, Any]:
+    """(mw_device *, mw_env *, mw_loop *) for C: the one place that builds them.
+    Ranges are checked by C (here too unless checked=False, when the call that
+    takes them checks them)."""
+    if not isinstance(device, Device):
+        raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
+    if not isinstance(controller, Controller):
+        raise TypeError(f"controller must be an mwidth.Controller, got {type(controller).__name__}")
+    env = Environment() if env is None else env
+    if not isinstance(env, Environment):
+        raise TypeError(f"env must be an mwidth.Environment, got {type(env).__name__}")
+    dev = ffi.new("mw_device *", [device.m, device.b, device.c, device.delta])
+    e = ffi.new("mw_env *", [env.me, env.be, env.ke])
+    loop = controller.to_c()
+    if checked:
+        perr = new_param_error()
+        check(lib.mw_device_check(dev, perr), "device", perr)
+        check(lib.mw_env_check(e, perr), "environment", perr)
+        check(lib.mw_loop_check(loop, perr), "controller", perr)
+    return dev, e, loop
