@@ -84,8 +84,10 @@ class Controller:
         set_("F_max", F_max)
         if self.is_array:
             return
+        perr = new_param_error()   # T and delay first: the cut-off's range depends on T
+        check(lib.mw_loop_check(ffi.new("mw_loop *", {"T": self.T, "delay": self.delay}), perr),
+              "controller", perr)
         loop = self.to_c()         # designs the filter for T: names f0 / w0 and their range
-        perr = new_param_error()
         check(lib.mw_loop_check(loop, perr), "controller", perr)
 
     @property
@@ -212,6 +214,9 @@ def _legacy_controller(kw: dict[str, Any]) -> Controller:
     if any(arrays):
         raise TypeError("n, f0 and w0 can be arrays only in stability_bounds")
     n = as_int("n", n)
+    if not 0 <= n <= lib.MW_FILTER_MAX_ORDER:     # C's message of the n field, as before
+        perr = new_param_error()
+        check(lib.mw_loop_check(ffi.new("mw_loop *", {"T": 1e-3, "n": n}), perr), "controller", perr)
     if n == 0 and f0 is None and w0 is None:
         filt = Filter.cascade(0)
     else:
