@@ -5,7 +5,7 @@ chirp identification of the closed-loop apparent mass and damping versus the
 commanded M (Sec. VII-C, Fig. 18). SI units."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Optional, Sequence
 
 import numpy as np
@@ -94,8 +94,9 @@ def m_sweep(*, M_step: float, M_limit: float, duration: float = 3.0,
             **sim_kw: Any) -> Sweep:
     """Sec. VII-A/B virtual experiment: M = M_step, 2 M_step, ... (signed) up to
     |M| <= M_limit [kg], one impulse each, runs of ``duration`` [s]; the other
-    keywords are ``simulate``'s (m, b, c, delta, me, be, ke, n, f0/w0, T,
-    F_max, delay, quantize, ...)."""
+    keywords are ``simulate``'s: device=, controller=, env= (the values of
+    controller.py; controller.M is replaced by each step) and quantize, ...;
+    or, deprecated, m, b, c, delta, me, be, ke, n, f0/w0, T, F_max, delay."""
     cfg = ffi.new("mw_sweep_config *")
     lib.mw_sweep_config_default(cfg)
     sc, keep = sim_config(excitation=impulse, **sim_kw)
@@ -147,12 +148,16 @@ def apparent_impedance(M_values: Sequence[float], *, chirp: Chirp = Chirp(0.1, 5
     taken as known and subtracted; friction=True fits c_hat as a third unknown."""
     out = []
     kw = {"x_max": 1e3, "v_max": 1e3} | sim_kw
+    ctl = kw.pop("controller", None)      # the values' form: device=, controller=, env=
+    c_dev = kw["device"].c if "device" in kw else float(kw.get("c", 0.0))
+    T = ctl.T if ctl is not None else kw.get("T", 1e-3)
     for M in M_values:
-        r = simulate(M=as_float("M", M), excitation=chirp, duration=chirp.t_start + chirp.duration, **kw)
+        run = {"controller": replace(ctl, M=as_float("M", M))} if ctl is not None else {"M": as_float("M", M)}
+        r = simulate(excitation=chirp, duration=chirp.t_start + chirp.duration, **run, **kw)
         if r.diverged_at is not None:
             raise ValueError(f"the closed loop diverged at M = {M} kg (sample {r.diverged_at})")
-        ck = float(kw.get("c", 0.0)) if c_known is None else as_float("c_known", c_known)
-        fit = identify(r.F_e, r.x, T=kw.get("T", 1e-3), objective=objective, friction=friction,
+        ck = c_dev if c_known is None else as_float("c_known", c_known)
+        fit = identify(r.F_e, r.x, T=T, objective=objective, friction=friction,
                        f_smooth=f_smooth, c_known=0.0 if friction else ck)
         out.append(Apparent(float(M), fit.m, fit.b, fit.c))
     return out
