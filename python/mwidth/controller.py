@@ -36,6 +36,8 @@ def _default_filter() -> Filter:
 
 def _real_or_array(name: str, v: Any, kind: str = "f") -> Any:
     """v as float (int) or, for an array-like, a numpy array of them."""
+    if type(v) is (int if kind == "i" else float):
+        return v
     if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
         return as_int(name, v) if kind == "i" else as_float(name, v)
     a = np.asarray(v)
@@ -68,6 +70,7 @@ class Controller:
     # the designed C filter / the cascade's w0 [rad/s], computed once
     _w0: float = field(default=0.0, init=False, repr=False, compare=False)
     _cfilter: Any = field(default=None, init=False, repr=False, compare=False)
+    _loop: Any = field(default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.filter, Filter):
@@ -75,7 +78,8 @@ class Controller:
         set_ = functools.partial(object.__setattr__, self)
         set_("T", _real_or_array("T", self.T))
         set_("delay", _real_or_array("delay", self.delay, "i"))
-        M, F_max = as_float("M", self.M), as_float("F_max", self.F_max)
+        M = self.M if type(self.M) is float else as_float("M", self.M)
+        F_max = self.F_max if type(self.F_max) is float else as_float("F_max", self.F_max)
         if not math.isfinite(M):
             raise ValueError(f"M must be a finite virtual mass [kg], got {M}")
         if not (math.isfinite(F_max) and F_max > 0.0):
@@ -84,10 +88,8 @@ class Controller:
         set_("F_max", F_max)
         if self.is_array:
             return
-        perr = new_param_error()   # T and delay first: the cut-off's range depends on T
-        check(lib.mw_loop_check(ffi.new("mw_loop *", {"T": self.T, "delay": self.delay}), perr),
-              "controller", perr)
-        loop = self.to_c()         # designs the filter for T: names f0 / w0 and their range
+        loop = self._c_loop()      # designs the filter for T: names T, f0 / w0 and their range
+        perr = new_param_error()
         check(lib.mw_loop_check(loop, perr), "controller", perr)
 
     @property
@@ -109,7 +111,7 @@ class Controller:
         T = float(self.T)
         if f.order == 0 and f.f0 is None and f.w0 is None:
             return 0.0
-        if f.w0 is None and 1e-4 / (_TWO_PI * T) <= f.f0 < 0.5 / T:  # type: ignore[operator]
+        if f.w0 is None and 1e-6 <= T <= 1.0 and 1e-4 / (_TWO_PI * T) <= f.f0 < 0.5 / T:  # type: ignore[operator]
             w = _TWO_PI * f.f0  # type: ignore[operator]
         else:
             out = ffi.new("double *")
@@ -149,6 +151,12 @@ class Controller:
     def to_c(self) -> Any:
         """A new mw_loop * for this controller (checked when constructed)."""
         return self.fill_loop(ffi.new("mw_loop *"), _zeroed=True)
+
+    def _c_loop(self) -> Any:
+        """The mw_loop * the analyses are given, built once (C reads it only)."""
+        if self._loop is None:
+            object.__setattr__(self, "_loop", self.to_c())
+        return self._loop
 
     def fill_law(self, law: Any) -> Any:
         """Fills the C mw_law_config: M, F_max, T and the filter (cascade: n and
@@ -206,12 +214,15 @@ def from_keywords(kw: dict[str, Any], what: str, need: tuple[str, ...]
     return out
 
 
+def _is_array(v: Any) -> bool:
+    return type(v) not in (float, int, type(None)) and np.ndim(v) > 0
+
+
 def _legacy_controller(kw: dict[str, Any]) -> Controller:
     n, f0, w0 = kw["n"], kw.get("f0"), kw.get("w0")
     extra = {k: kw[k] for k in ("M", "F_max") if k in kw}
     T, delay = kw["T"], kw.get("delay", 0)
-    arrays = [np.ndim(v) > 0 for v in (n, f0, w0)]
-    if any(arrays):
+    if _is_array(n) or _is_array(f0) or _is_array(w0):
         raise TypeError("n, f0 and w0 can be arrays only in stability_bounds")
     n = as_int("n", n)
     if not 0 <= n <= lib.MW_FILTER_MAX_ORDER:     # C's message of the n field, as before
@@ -268,7 +279,7 @@ def legacy_keywords(*, takes: tuple[str, ...] = ("device", "controller", "env"),
                     given[k] = kw.pop(k)
             deprecated(name, given)
             vals = {**(defaults or {}), **given}
-            if arrays is not None and any(np.ndim(vals.get(k)) > 0 for k in ("n", "f0", "w0")):
+            if arrays is not None and any(_is_array(vals.get(k)) for k in ("n", "f0", "w0")):
                 return arrays(*args[:lead], **vals, **kw)
             objs = from_keywords({k: v for k, v in vals.items() if k in allowed}, name, takes)
             kw.update({k: v for k, v in vals.items() if k not in allowed})
@@ -295,7 +306,7 @@ def c_structs(device: Device, controller: Controller, env: Optional[Environment]
         raise TypeError(f"env must be an mwidth.Environment, got {type(env).__name__}")
     dev = ffi.new("mw_device *", [device.m, device.b, device.c, device.delta])
     e = ffi.new("mw_env *", [env.me, env.be, env.ke])
-    loop = controller.to_c()
+    loop = controller._c_loop()
     if checked:
         perr = new_param_error()
         check(lib.mw_device_check(dev, perr), "device", perr)

@@ -83,6 +83,8 @@ class Filter:
             if not (math.isfinite(w) and w > 0.0):
                 name = "f0" if f0 else "w0"
                 raise ValueError(f"{name} must be a finite cut-off > 0 {'Hz' if f0 else 'rad/s'}, got {f0 or w0}")
+        if self.kind == "cascade" and type(self.order) is int and 0 <= self.order <= lib.MW_FILTER_MAX_ORDER:
+            return                   # nothing else C could refuse before T is known
         # order, kind and sections do not depend on T: check them now, at a T
         # that puts the cut-off mid-band (w T = 1) where that is possible
         T_ref = 1e-3 if self.kind == "sos" or self._w() == 0.0 else min(max(1.0 / self._w(), 1e-6), 1.0)

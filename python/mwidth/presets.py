@@ -18,6 +18,8 @@ def _fields(obj: Any, names: tuple[str, ...]) -> bool:
     scalar = True
     for k in names:
         v = getattr(obj, k)
+        if type(v) is float:
+            continue
         if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
             v = as_float(k, v)
         else:
