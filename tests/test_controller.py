@@ -295,3 +295,29 @@ def test_pole_check_on_the_cascade(env: str, delay: int) -> None:
 @pytest.mark.parametrize("delay", [0, 1])
 def test_bounds_of_other_filters_against_poles(filt: Filter, ref, env: str, delay: int) -> None:
     _check_bounds_against_poles(filt, ref(), env, delay)
+
+
+def _check_response_and_radius(filt: Filter, sos: np.ndarray, env: str, delay: int) -> None:
+    e = environment(env)
+    c = Controller(T, filt, delay)
+    num, den = _loop_poly(PH, e, sos, T, delay)
+    w = np.array([3.0, 40.0, 400.0, 2500.0])
+    z = np.exp(1j * w * T)
+    # the expanded polynomials lose digits near z = 1 (low w): 1e-7, as for the bounds
+    np.testing.assert_allclose(loop_response(w, PH, c, env=e), np.polyval(num, z) / np.polyval(den, z),
+                               rtol=1e-7)
+    for M in (0.05, -0.03):
+        assert closed_loop_radius(PH, replace(c, M=M), env=e) == pytest.approx(_radius(num, den, M), rel=1e-7)
+
+
+@pytest.mark.parametrize("env", ["soft", "none"])
+def test_response_check_on_the_cascade(env: str) -> None:
+    a = math.exp(-2 * math.pi * 25.0 * T)
+    _check_response_and_radius(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2), env, 1)
+
+
+@pytest.mark.xfail(strict=True, reason="C analyses ignore loop.filter until the analysis branch lands")
+@pytest.mark.parametrize("filt,ref", FILTERS)
+@pytest.mark.parametrize("env", ["soft", "none"])
+def test_response_and_radius_of_other_filters(filt: Filter, ref, env: str) -> None:
+    _check_response_and_radius(filt, ref(), env, 1)
