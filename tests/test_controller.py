@@ -209,10 +209,10 @@ def test_loop_and_law_structs() -> None:
     assert law.filter.T == 0.0 and (law.n, law.f0) == (2, 25.0)
 
 
-def test_force_law_from_controller_is_the_keyword_law() -> None:
+def test_force_law_of_a_controller_is_the_keyword_law() -> None:
     x = np.cumsum(np.random.default_rng(3).standard_normal(300)) * 1e-4
     c = Controller(T, Filter.cascade(3, 40.0), M=0.3, F_max=1e300)
-    a = mwidth.ForceLaw.from_controller(c)
+    a = c.force_law()
     b = mwidth.ForceLaw(M=0.3, n=3, f0=40.0, T=T, F_max=1e300)
     np.testing.assert_array_equal(a.run(x), b.run(x))
     assert (a.n, a.w0, a.M) == (3, 2 * math.pi * 40.0, 0.3)
@@ -222,7 +222,7 @@ def _check_law_against_sosfilt(filt: Filter, sos: np.ndarray) -> None:
     """M = 1, F_max out of reach: F = H D x, D as the law does it (history primed at x[0])."""
     x = np.cumsum(np.random.default_rng(5).standard_normal(2000)) * 1e-4
     acc = np.diff(np.concatenate(([x[0], x[0]], x)), 2) / T ** 2
-    F = mwidth.ForceLaw.from_controller(Controller(T, filt, M=1.0, F_max=1e300)).run(x)
+    F = Controller(T, filt, M=1.0, F_max=1e300).force_law().run(x)
     y = sig.sosfilt(sos, acc)
     np.testing.assert_allclose(F, y, rtol=1e-12, atol=1e-12 * np.max(np.abs(y)))
 
@@ -232,7 +232,7 @@ def test_law_check_on_the_cascade() -> None:
     _check_law_against_sosfilt(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2))
 
 
-@pytest.mark.xfail(strict=True, reason="the C law ignores law.filter until the law branch lands")
+@pytest.mark.xfail(strict=True, reason="ForceLaw takes no filter until the law branch lands")
 @pytest.mark.parametrize("filt,ref", [
     (Filter.butter(2, 25.0), lambda: sig.butter(2, 25.0, fs=1 / T, output="sos")),
     (Filter.bessel(3, 60.0), lambda: sig.bessel(3, 60.0, norm="phase", fs=1 / T, output="sos")),

@@ -177,6 +177,15 @@ class Controller:
             law.filter = self.c_filter()[0]
         return law
 
+    def force_law(self) -> Any:
+        """The mwidth.ForceLaw of this controller: M, F_max, T and the filter."""
+        from .law import ForceLaw
+        f = self.filter
+        if not self.cascade:
+            return ForceLaw(M=self.M, T=self.T, F_max=self.F_max, filter=f)
+        cut = {"f0": 0.25 / self.T} if f.f0 is None and f.w0 is None else {"f0": f.f0, "w0": f.w0}
+        return ForceLaw(M=self.M, n=f.order, T=self.T, F_max=self.F_max, **cut)
+
     def as_dict(self) -> dict[str, Any]:
         """{"T", "filter", "delay", "M", "F_max"} for JSON answers."""
         return {"T": self.T, "filter": self.filter.as_dict(), "delay": self.delay,

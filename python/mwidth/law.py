@@ -2,16 +2,13 @@
 """The force law F = M H(z)^n D(z) x_q (eq. 4) and the encoder quantizer."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Optional
+from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .errors import as_float, as_int, check, cutoff, new_param_error
-
-if TYPE_CHECKING:
-    from .controller import Controller
 
 
 def quantize(x: ArrayLike, delta: float) -> NDArray[np.float64]:
@@ -52,26 +49,10 @@ class ForceLaw:
         cfg.f0, cfg.w0 = cutoff(f0, w0)
         cfg.T = as_float("T", T)
         cfg.F_max = as_float("F_max", F_max)
-        self._init(cfg)
-
-    @classmethod
-    def from_controller(cls, controller: "Controller") -> "ForceLaw":
-        """The law of an mwidth.Controller: its M [kg], F_max [N], T [s] and
-        filter (the C mw_law_config that Controller.fill_law fills)."""
-        cfg = ffi.new("mw_law_config *")
-        controller.fill_law(cfg)
-        law = cls.__new__(cls)
-        law._init(cfg)
-        return law
-
-    def _init(self, cfg) -> None:
         self._law = ffi.new("mw_law *")
         perr = new_param_error()
         check(lib.mw_law_init(self._law, cfg, perr), "ForceLaw", perr)
         self.M, self.n, self.T, self.F_max = cfg.M, cfg.n, cfg.T, cfg.F_max
-        if cfg.filter.T != 0.0:                     # a filter value in place of the cascade
-            self.n, self.w0 = int(cfg.filter.order), float(cfg.filter.w0)
-            return
         w = ffi.new("double *")
         lib.mw_cutoff_w0(cfg.f0, cfg.w0, cfg.T, w, ffi.NULL)
         self.w0 = float(w[0])
