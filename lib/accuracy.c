@@ -4,26 +4,24 @@
  * w [rad/s], Z [N*s/m], E_M [kg], E_D [N*s/m]. */
 #include "mwidth/accuracy.h"
 #include "loop.h"
+#include "filter_eval.h"
 #include "internal.h"
 
-static double complex control_path(const mw_loop *loop, mw_model model, double w)
+static double complex control_path(const mw_loop *loop, const mw_filter *f, mw_model model,
+                                   double w)
 {
     double T = loop->T;
     double complex v;
-    int i;
     if (model == MW_MODEL_CONTINUOUS) {
         double complex s = I * w;
         v = 4.0 * s * s / ((s * T + 2.0) * (s * T + 2.0));
-        for (i = 0; i < loop->n; i++)
-            v *= loop->w0 / (s + loop->w0);
+        v = mw__filter_mul_s(f, v, s);
         return v * cexp(-s * (0.5 * T + (double)loop->delay * T));
     } else {
-        double th = w * T, a = loop->n > 0 ? exp(-loop->w0 * T) : 0.0;
-        double b1 = loop->n > 0 ? -expm1(-loop->w0 * T) : 1.0;
+        double th = w * T;
         double complex zi = cexp(-I * th);          /* z^-1 */
         v = (1.0 - zi) * (1.0 - zi) / (T * T);      /* D(z) */
-        for (i = 0; i < loop->n; i++)
-            v *= b1 / (1.0 - a * zi);
+        v = mw__filter_mul_zinv(f, v, zi);
         return v * cexp(-I * th * (double)loop->delay) * (1.0 - zi) / (I * th);
     }
 }
@@ -44,7 +42,7 @@ MW_API int mw_closed_loop_impedance(const mw_device *dev, const mw_env *env, con
         if (rc != MW_OK)
             return rc;
         s = I * w[i];
-        Z = L.Mt * s + L.Bt + L.K / s + M * control_path(loop, model, w[i]) / s;
+        Z = L.Mt * s + L.Bt + L.K / s + M * control_path(loop, &L.f, model, w[i]) / s;
         re[i] = creal(Z);
         im[i] = cimag(Z);
     }

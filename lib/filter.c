@@ -529,6 +529,32 @@ double complex mw__filter_h_z(const mw_filter *f, double complex z)
     return h;
 }
 
+int mw__filter_row_v(const double *p, double cv[3])
+{
+    cv[0] = p[0] + p[1] + p[2];
+    cv[1] = 2.0 * (p[0] - p[2]);
+    cv[2] = p[0] - p[1] + p[2];
+    return cv[2] != 0.0 ? 2 : (cv[1] != 0.0 ? 1 : 0);
+}
+
+double complex mw__filter_mul_s(const mw_filter *f, double complex v, double complex s)
+{
+    int i;
+    if (f->kind == MW_FILTER_CASCADE) {
+        for (i = 0; i < f->order; i++)
+            v *= f->w0 / (s + f->w0);
+        return v;
+    }
+    for (i = 0; i < f->n_sections; i++) {
+        double nc[3], dc[3];
+        double complex x = 0.5 * s * f->T;
+        mw__filter_row_v(f->sos[i], nc);
+        mw__filter_row_v(f->sos[i] + 3, dc);
+        v *= (nc[0] + x * (nc[1] + x * nc[2])) / (dc[0] + x * (dc[1] + x * dc[2]));
+    }
+    return v;
+}
+
 MW_API int mw_filter_response(const mw_filter *f, const double *w, double *re, double *im,
                               size_t len, mw_param_error *err)
 {

@@ -8,6 +8,7 @@
 #include <lapacke.h>
 #include "mwidth/identify.h"
 #include "internal.h"
+#include "mwidth/filter.h"
 
 MW_API void mw_ident_config_default(mw_ident_config *cfg)
 {
@@ -29,8 +30,13 @@ MW_API int mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err
         rc = mw__param_fail(err, "objective", "must be l2 (2) or l1 (1)", (double)cfg->objective);
     if (rc == MW_OK && cfg->friction != 0 && cfg->friction != 1)
         rc = mw__param_fail(err, "friction", "must be 0 or 1", (double)cfg->friction);
-    if (rc == MW_OK && cfg->f_smooth != 0.0)
-        rc = mw__check_range(err, "f_smooth", "Hz", cfg->f_smooth, 0.0, 0.5 / cfg->T, 1, 1);
+    if (rc == MW_OK && cfg->f_smooth != 0.0) {
+        mw_filter g;      /* the range of a filter cut-off (mw_cutoff_w0), named f_smooth */
+        rc = mw__check_range(err, "f_smooth", "Hz", cfg->f_smooth, MW_W0T_MIN / (2.0 * MW_PI * cfg->T),
+                             0.5 / cfg->T, 0, 1);
+        if (rc == MW_OK)
+            rc = mw_filter_init(&g, MW_FILTER_BUTTER, 2, cfg->f_smooth, 0.0, cfg->T, err);
+    }
     if (rc == MW_OK)
         rc = mw__check_range(err, "v_min", "m/s", cfg->v_min, 0.0, HUGE_VAL, 0, 1);
     if (rc == MW_OK)
@@ -44,25 +50,19 @@ MW_API int mw_ident_config_check(const mw_ident_config *cfg, mw_param_error *err
     return rc;
 }
 
-/* 2nd-order Butterworth low-pass (bilinear, pre-warped), run forward then
- * backward (zero phase), each pass started at the steady state of its first
- * input so a constant passes unchanged. */
-static void filtfilt(double *y, size_t n, double fc, double T)
+/* The library's 2nd-order Butterworth (filter.h) run forward then backward
+ * (zero phase), each pass started at the steady state of its first input so
+ * a constant passes unchanged. */
+static void filtfilt(double *y, size_t n, const mw_filter *f)
 {
-    double K = tan(MW_PI * fc * T), nrm = 1.0 / (1.0 + sqrt(2.0) * K + K * K);
-    double b0 = K * K * nrm, b1 = 2.0 * b0, b2 = b0;
-    double a1 = 2.0 * (K * K - 1.0) * nrm, a2 = (1.0 - sqrt(2.0) * K + K * K) * nrm;
     int pass;
     for (pass = 0; pass < 2; pass++) {
+        mw_filter_state s;
         size_t i;
-        double u0 = pass == 0 ? y[0] : y[n - 1];
-        double z1 = u0 * (1.0 - b0), z2 = u0 * (b2 - a2);
+        mw_filter_reset(f, &s, pass == 0 ? y[0] : y[n - 1]);
         for (i = 0; i < n; i++) {
             size_t j = pass == 0 ? i : n - 1 - i;
-            double u = y[j], out = b0 * u + z1;
-            z1 = b1 * u - a1 * out + z2;
-            z2 = b2 * u - a2 * out;
-            y[j] = out;
+            y[j] = mw_filter_step(f, &s, y[j]);
         }
     }
 }
@@ -105,7 +105,10 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
     double *xs, *fs, *sg, *v, *acc, *A, *rhs, *Aw, *bw, *w, p[3] = { 0, 0, 0 }, T;
     size_t i, e = 0, rows = 0, moving = 0, lo, hi;
     int nc, rc, it = 1;
+    mw_filter smooth;
     rc = mw_ident_config_check(cfg, err);
+    if (rc == MW_OK && cfg->f_smooth > 0.0)
+        rc = mw_filter_init(&smooth, MW_FILTER_BUTTER, 2, cfg->f_smooth, 0.0, cfg->T, err);
     if (rc != MW_OK)
         return rc;
     for (i = 0; i < n; i++)
@@ -127,8 +130,8 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
     for (i = 1; i < n; i++)                 /* ZOH force aligned with central differences */
         fs[i] = cfg->force_sampling == MW_ID_FORCE_ZOH ? 0.5 * (f[i - 1] + f[i]) : f[i];
     if (cfg->f_smooth > 0.0) {
-        filtfilt(xs, n, cfg->f_smooth, T);
-        filtfilt(fs, n, cfg->f_smooth, T);
+        filtfilt(xs, n, &smooth);
+        filtfilt(fs, n, &smooth);
     }
     v[0] = acc[0] = sg[0] = 0.0;
     v[n - 1] = acc[n - 1] = sg[n - 1] = 0.0;
@@ -138,7 +141,7 @@ MW_API int mw_identify(const mw_ident_config *cfg, const double *f, const double
         sg[i] = v[i] > 0.0 ? 1.0 : (v[i] < 0.0 ? -1.0 : 0.0);
     }
     if (cfg->f_smooth > 0.0 && (cfg->friction || cfg->c_known > 0.0))
-        filtfilt(sg + 1, n - 2, cfg->f_smooth, T);
+        filtfilt(sg + 1, n - 2, &smooth);
     lo = 1 + e;
     hi = n - 1 - e;
     for (i = lo; i < hi; i++) {

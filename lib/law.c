@@ -10,6 +10,7 @@
 
 MW_API void mw_law_config_default(mw_law_config *cfg)
 {
+    memset(cfg, 0, sizeof *cfg);     /* filter all zero: the cascade of n sections */
     cfg->M = 0.0;
     cfg->n = 2;
     cfg->f0 = 25.0;

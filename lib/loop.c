@@ -14,14 +14,28 @@
 #include "loop.h"
 #include "mwidth/lowpass.h"
 #include "internal.h"
+#include "filter_eval.h"
+
+/* The loop's filter (mw_filter_resolve): loop->filter, or the cascade of n
+ * sections at w0 (w0 unused, and not checked, for n = 0). */
+int mw__loop_filter(const mw_loop *loop, mw_filter *f, mw_param_error *err)
+{
+    int rc = mw__check_range(err, "T", "s", loop->T, MW_T_MIN, MW_T_MAX, 0, 0);
+    if (rc == MW_OK && loop->filter.T == 0.0) {
+        rc = mw__check_range(err, "n", "", (double)loop->n, 0, MW_LOWPASS_MAX_ORDER, 0, 0);
+        if (rc == MW_OK && loop->n > 0)
+            rc = mw__check_range(err, "w0", "rad/s", loop->w0, MW_W0T_MIN / loop->T, MW_PI / loop->T, 0, 1);
+    }
+    if (rc == MW_OK)
+        rc = mw_filter_resolve(f, &loop->filter, loop->n, 0.0, loop->n > 0 ? loop->w0 : 0.0,
+                               loop->T, err);
+    return rc;
+}
 
 MW_API int mw_loop_check(const mw_loop *loop, mw_param_error *err)
 {
-    int rc = mw__check_range(err, "T", "s", loop->T, MW_T_MIN, MW_T_MAX, 0, 0);
-    if (rc == MW_OK)
-        rc = mw__check_range(err, "n", "", (double)loop->n, 0, MW_LOWPASS_MAX_ORDER, 0, 0);
-    if (rc == MW_OK && loop->n > 0)
-        rc = mw__check_range(err, "w0", "rad/s", loop->w0, MW_W0T_MIN / loop->T, MW_PI / loop->T, 0, 1);
+    mw_filter f;
+    int rc = mw__loop_filter(loop, &f, err);
     if (rc == MW_OK)
         rc = mw__check_range(err, "delay", "samples", (double)loop->delay, 0, MW_MAX_DELAY, 0, 0);
     return rc;
@@ -163,20 +177,22 @@ static void vfac(mw__vform *V, int deg, double c0, double c1, double c2, int pw)
  * D left). D = 4 v^2 / (T^2 (1 + v)^2), H = c (1 + v)/(c + (1 + a) v) with
  * c = 1 - a, z^-k = ((1 - v)/(1 + v))^k. In all:
  *   Lbar = (4 c^n / T^2) (g0 + g1 v) v^r (1 - v)^(1+k) (1 + v)^(n-2-k)
- *          / (q(v) (c + (1 + a) v)^n),  q the plant denominator after the cancellation. */
-static int build_vform(mw__loopfn *L, double w0, int n, int k, int r)
+ *          / (q(v) (c + (1 + a) v)^n),  q the plant denominator after the cancellation.
+ * Any other filter enters as its rows in v (mw__filter_row_v), n = 0 above. */
+static int build_vform(mw__loopfn *L, int k, int r)
 {
     mw__vform *V = &L->v;
+    const mw_filter *fl = &L->f;
     double X[9] = {0}, F[9], Psi[4], Gam[2], T = L->T, c, a, g0, g1;
-    int i, j;
+    int i, j, cas = fl->kind == MW_FILTER_CASCADE, n = cas ? fl->order : 0;
     X[1] = T;
     X[3] = -L->K / L->Mt * T; X[4] = -L->Bt / L->Mt * T; X[5] = T;
     if (expm3m1(X, F) != MW_OK)
         return MW_ERANGE;
     Psi[0] = F[0]; Psi[1] = F[1]; Psi[2] = F[3]; Psi[3] = F[4];
     Gam[0] = F[2] / L->Mt; Gam[1] = F[5] / L->Mt;
-    c = n > 0 ? -expm1(-w0 * T) : 1.0;
-    a = n > 0 ? exp(-w0 * T) : 0.0;
+    c = n > 0 ? fl->b : 1.0;      /* -expm1(-w0 T) and exp(-w0 T), filter.c */
+    a = n > 0 ? fl->a : 0.0;
     /* Phi01 = Psi01 (off the diagonal), Phi11 = 1 + Psi11 */
     g0 = (Psi[1] * Gam[1] - Psi[3] * Gam[0]) / (T * T);
     g1 = (Gam[0] * (2.0 + Psi[3]) - Psi[1] * Gam[1]) / (T * T);
@@ -200,6 +216,13 @@ static int build_vform(mw__loopfn *L, double w0, int n, int k, int r)
     }
     if (n > 0)
         vfac(V, 1, c, 1.0 + a, 0.0, -n);
+    for (i = 0; !cas && i < fl->n_sections; i++) {
+        double cv[3];
+        int d = mw__filter_row_v(fl->sos[i], cv);
+        vfac(V, d, cv[0], cv[1], cv[2], 1);
+        d = mw__filter_row_v(fl->sos[i] + 3, cv);
+        vfac(V, d, cv[0], cv[1], cv[2], -1);
+    }
     V->num.deg = 0; V->num.c[0] = V->gain;
     V->den.deg = 0; V->den.c[0] = 1.0;
     for (i = 0; i < V->nf; i++) {
@@ -243,6 +266,49 @@ double complex mw__vform_eval(const mw__vform *V, double complex v)
     }
 }
 
+/* num *= the filter's numerator, den *= its denominator, as polynomials in
+ * z: H = sum num_j z^-j / sum den_j z^-j = (sum num_j z^(N-j)) / (sum den_j
+ * z^(N-j)), N the order, with the powers of z at the low end stripped (a row
+ * of degree 1 in zpk2sos's pairing puts a zero or a pole at the origin).
+ * Returns the net power of z to move onto the denominator. */
+static int filter_z_polys(const mw_filter *f, mw__poly *num, mw__poly *den)
+{
+    double nz[MW_FILTER_MAX_ORDER + 1], dz[MW_FILTER_MAX_ORDER + 1];
+    mw__poly p;
+    int N = mw_filter_polynomials(f, nz, dz), j, zn = 0, zd = 0;
+    while (zn < N && nz[N - zn] == 0.0)
+        zn++;
+    while (zd < N && dz[N - zd] == 0.0)
+        zd++;
+    p.deg = N - zn;
+    for (j = 0; j <= p.deg; j++)
+        p.c[j] = nz[N - zn - j];
+    mw__poly_mul(num, &p);
+    p.deg = N - zd;
+    for (j = 0; j <= p.deg; j++)
+        p.c[j] = dz[N - zd - j];
+    mw__poly_mul(den, &p);
+    return zd - zn;
+}
+
+/* The continuous model's H(s), u = s T: the rows mapped back through the
+ * design's own bilinear transform, v = (z - 1)/(z + 1) = s T/2, i.e. for butter
+ * and bessel exactly the analog prototype at the pre-warped cut-off
+ * (2/T) tan(w0 T/2) that the design started from; for user sections the same
+ * Tustin map. (The cascade keeps the paper's w0/(s + w0), eq. 8.) */
+static void filter_u_polys(const mw_filter *f, mw__poly *num, mw__poly *den)
+{
+    int i, h;
+    for (i = 0; i < f->n_sections; i++)
+        for (h = 0; h < 2; h++) {
+            double cv[3];
+            mw__poly p;
+            p.deg = mw__filter_row_v(f->sos[i] + 3 * h, cv);
+            p.c[0] = cv[0]; p.c[1] = 0.5 * cv[1]; p.c[2] = 0.25 * cv[2];
+            mw__poly_mul(h ? den : num, &p);
+        }
+}
+
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                    mw_model model, mw__loopfn *L, mw_param_error *err)
 {
@@ -253,7 +319,7 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
                       mw_model model, int zform, mw__loopfn *L, mw_param_error *err)
 {
     double Mt, Bt, K, T;
-    int rc = check_all(dev, env, loop->T, err), n, j, r;
+    int rc = check_all(dev, env, loop->T, err), n, j, r, cas;
     if (rc == MW_OK)
         rc = mw_loop_check(loop, err);
     if (rc == MW_OK && model != MW_MODEL_DISCRETE && model != MW_MODEL_CONTINUOUS)
@@ -262,7 +328,12 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
     if (rc != MW_OK)
         return rc;
     memset(L, 0, sizeof *L);
-    Mt = dev->m + env->me; Bt = dev->b + env->be; K = env->ke; T = loop->T; n = loop->n;
+    rc = mw__loop_filter(loop, &L->f, err);
+    if (rc != MW_OK)
+        return rc;
+    Mt = dev->m + env->me; Bt = dev->b + env->be; K = env->ke; T = loop->T;
+    cas = L->f.kind == MW_FILTER_CASCADE;
+    n = cas ? L->f.order : 0;
     if (!MW_FINITE(Mt) || !MW_FINITE(Bt))
         return mw__param_fail(err, "m", "m + me and b + be must be finite", Mt);
     L->model = model; L->T = T; L->Mt = Mt; L->Bt = Bt; L->K = K;
@@ -272,11 +343,11 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
     L->num.deg = 0; L->num.c[0] = 1.0;
     L->den.deg = 0; L->den.c[0] = 1.0;
     if (model == MW_MODEL_DISCRETE && !zform) {
-        if (build_vform(L, loop->w0, n, loop->delay, r) != MW_OK)
+        if (build_vform(L, loop->delay, r) != MW_OK)
             return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", K);
     } else if (model == MW_MODEL_DISCRETE) {
-        double Phi[4], Gam[2], a = n > 0 ? exp(-loop->w0 * T) : 0.0;
-        double b1 = n > 0 ? -expm1(-loop->w0 * T) : 1.0;
+        double Phi[4], Gam[2], a = n > 0 ? L->f.a : 0.0;
+        double b1 = n > 0 ? L->f.b : 1.0;
         int zpow;
         if (zoh(Mt, Bt, K, T, Phi, Gam) != MW_OK)
             return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", K);
@@ -298,14 +369,16 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
             mw__poly_mul_lin(&L->den, 1.0, -a);
         /* z^n of H^n over z^(2+k) of D and the delay: cancel the common power */
         zpow = 2 + loop->delay - n;
+        if (!cas)
+            zpow += filter_z_polys(&L->f, &L->num, &L->den);
         for (j = 0; j < zpow; j++)
             mw__poly_mul_lin(&L->den, 1.0, 0.0);
         for (j = 0; j < -zpow; j++)
             mw__poly_mul_lin(&L->num, 1.0, 0.0);
-        if (build_vform(L, loop->w0, n, loop->delay, r) != MW_OK)
+        if (build_vform(L, loop->delay, r) != MW_OK)
             return mw__param_fail(err, "ke", "the plant's ZOH equivalent overflows: ke/(m+me), (b+be)/(m+me) too large for T", K);
     } else {
-        double c = n > 0 ? loop->w0 * T : 0.0;
+        double c = n > 0 ? L->f.w0 * T : 0.0;
         L->num.c[0] = 4.0;
         for (j = 0; j < r; j++)
             mw__poly_mul_lin(&L->num, 1.0, 0.0);
@@ -326,8 +399,13 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
         }
         for (j = 0; j < n; j++)
             mw__poly_mul_lin(&L->den, 1.0, c);
+        if (!cas)
+            filter_u_polys(&L->f, &L->num, &L->den);
     }
-    return MW_OK;
+    L->h_peak = 1.0;
+    if (!cas && L->f.kind == MW_FILTER_SOS)
+        rc = mw__filter_l1(&L->f, 1e-6, &L->h_peak, err);
+    return rc;
 }
 
 double complex mw__loop_eval(const mw__loopfn *L, double w)

@@ -22,7 +22,7 @@ typedef struct mw__poly {
  * pole test and the phase crossovers (Im Lbar(j t) = 0, a real polynomial
  * in t^2) are exact statements in real arithmetic. Lbar(v) = gain * prod
  * fac[i](v)^pw[i]; num/den are the expanded product (gain in num). */
-#define MW__VFAC_MAX 6
+#define MW__VFAC_MAX 14   /* 6 for the cascade; 5 + 2 per row of sections */
 typedef struct mw__vform {
     int      nf;
     double   fc[MW__VFAC_MAX][3];   /* factor fc[0] + fc[1] v + fc[2] v^2 */
@@ -39,8 +39,15 @@ typedef struct mw__loopfn {
     double   Mt, Bt, K; /* m + me [kg], b + be [N*s/m], ke [N/m] */
     int      marginal;  /* open loop not strictly stable: b + be = 0 < ke */
     mw__vform v;        /* discrete: the same Lbar in v = (z - 1)/(z + 1) */
+    mw_filter f;        /* the loop's filter (mw__loop_filter) */
+    double   h_peak;    /* an upper bound of |H| on the boundary: 1 for cascade, butter
+                         * and bessel (no peaking), ||h||_1 for user sections */
 } mw__loopfn;
 
+/* the loop's filter: loop->filter or the cascade of n sections (mw_filter_resolve) */
+int mw__loop_filter(const mw_loop *loop, mw_filter *f, mw_param_error *err);
+/* an upper bound of ||h||_1 of a filter, to the relative accuracy rel_tol (norm.c) */
+int mw__filter_l1(const mw_filter *f, double rel_tol, double *l1, mw_param_error *err);
 /* validates dev, env, loop and model; builds Lbar with the exact cancellation */
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                    mw_model model, mw__loopfn *L, mw_param_error *err);

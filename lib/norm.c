@@ -2,9 +2,12 @@
 /* norm.c: ||D(z) H(z)^n||_1 [1/s^2] in closed form and as a truncated sum with
  * an exact tail bound, and the noise-free mass bound of eq. (37) of the M-Width
  * paper. See norm.h for the derivation. T [s], w0 [rad/s], c [N], delta [m]. */
+#include <string.h>
 #include "mwidth/norm.h"
 #include "mwidth/lowpass.h"
 #include "blocks.h"
+#include "filter_step.h"
+#include "loop.h"
 #include "internal.h"
 
 static int check(double T, double w0, int n, mw_param_error *err)
@@ -155,6 +158,220 @@ MW_API int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_
         rc = mw_norm_l1(T_s, w0_rad_s, n, &l1, err);
     if (rc == MW_OK) {
         *M_max_kg = 2.0 * c_N / (delta_m * l1);
+        if (!MW_FINITE(*M_max_kg))
+            rc = MW_ERANGE;
+    }
+    return rc;
+}
+
+/* ---- any filter: the certified sum (norm.h) ------------------------------- */
+
+#define FSS_DIM (2 * MW_FILTER_MAX_SECTIONS)
+#define FSS_MAX_LOG2_P 23
+#define FSS_INFLATE (1.0 + 1e-10)
+
+/* The filter as a state machine, read off its own step: column j of A is the
+ * next state from the unit state e_j with no input, C_j that step's output;
+ * B, D the same from rest with a unit input. */
+typedef struct {
+    int d;
+    double A[FSS_DIM][FSS_DIM], B[FSS_DIM], C[FSS_DIM], D;
+    double S, q;        /* tail constants of norm.h */
+} fss;
+
+static int state_dim(const mw_filter *f)
+{
+    return f->kind == MW_FILTER_CASCADE ? f->order : 2 * f->n_sections;
+}
+
+static void fss_build(const mw_filter *f, fss *m)
+{
+    mw_filter_state s;
+    int i, j;
+    m->d = state_dim(f);
+    for (j = 0; j <= m->d; j++) {
+        double y;
+        memset(&s, 0, sizeof s);
+        if (j < m->d)
+            s.s[j] = 1.0;
+        y = mw__filter_step(f, &s, j < m->d ? 0.0 : 1.0);
+        for (i = 0; i < m->d; i++) {
+            if (j < m->d)
+                m->A[i][j] = s.s[i];
+            else
+                m->B[i] = s.s[i];
+        }
+        if (j < m->d)
+            m->C[j] = y;
+        else
+            m->D = y;
+    }
+}
+
+static double inf_norm(const double (*X)[FSS_DIM], int d)
+{
+    double nrm = 0.0;
+    int i, j;
+    for (i = 0; i < d; i++) {
+        double r = 0.0;
+        for (j = 0; j < d; j++)
+            r += fabs(X[i][j]);
+        if (r > nrm)
+            nrm = r;
+    }
+    return nrm;
+}
+
+/* P = 2^p with ||A^P||_inf <= 1/2 by repeated squaring, then S by running
+ * the row C A^r for r < P. Returns MW_ENOCONV past 2^FSS_MAX_LOG2_P. */
+static int fss_tail_constants(fss *m)
+{
+    double X[FSS_DIM][FSS_DIM], Y[FSS_DIM][FSS_DIM], c[FSS_DIM], cn[FSS_DIM];
+    long r, P = 1;
+    int i, j, k, p = 0, d = m->d;
+    if (d == 0) {
+        m->S = 0.0; m->q = 0.0;
+        return MW_OK;
+    }
+    memcpy(X, m->A, sizeof X);
+    while ((m->q = inf_norm((const double (*)[FSS_DIM])X, d)) > 0.5) {
+        if (++p > FSS_MAX_LOG2_P || !MW_FINITE(m->q))
+            return MW_ENOCONV;
+        for (i = 0; i < d; i++)
+            for (j = 0; j < d; j++) {
+                double acc = 0.0;
+                for (k = 0; k < d; k++)
+                    acc += X[i][k] * X[k][j];
+                Y[i][j] = acc;
+            }
+        memcpy(X, Y, sizeof X);
+        P *= 2;
+    }
+    m->S = 0.0;
+    memcpy(c, m->C, sizeof c);
+    for (r = 0; r < P; r++) {
+        for (j = 0; j < d; j++)
+            m->S += fabs(c[j]);
+        for (j = 0; j < d; j++) {
+            double acc = 0.0;
+            for (k = 0; k < d; k++)
+                acc += c[k] * m->A[k][j];
+            cn[j] = acc;
+        }
+        memcpy(c, cn, sizeof c);
+    }
+    m->S *= FSS_INFLATE;
+    m->q *= FSS_INFLATE;
+    return MW_OK;
+}
+
+/* sum |y[k]| of the filter's response to the input u[0..nu-1] (then 0), the
+ * tail certified as in norm.h; scale multiplies every output */
+static int certified_sum(const mw_filter *f, const double *u, int nu, double scale,
+                         double rel_tol, double *l1, double *tail, size_t *terms)
+{
+    fss m;
+    mw_filter_state s;
+    double sum = 0.0, comp = 0.0, k_tail = 0.0;
+    size_t k, cap;
+    int rc;
+    fss_build(f, &m);
+    rc = fss_tail_constants(&m);
+    if (rc != MW_OK) {
+        *l1 = NAN; *tail = HUGE_VAL;
+        if (terms)
+            *terms = 0;
+        return rc;
+    }
+    if (m.d > 0)
+        k_tail = m.S / (1.0 - m.q);
+    cap = (size_t)1 << (FSS_MAX_LOG2_P + 4);
+    memset(&s, 0, sizeof s);
+    *tail = HUGE_VAL;
+    for (k = 0; k < cap; k++) {
+        double y, t, x = 0.0;
+        int i;
+        if ((int)k >= nu) {                  /* input over: bound the rest */
+            for (i = 0; i < m.d; i++)
+                if (fabs(s.s[i]) > x)
+                    x = fabs(s.s[i]);
+            *tail = fabs(scale) * k_tail * x;
+            if (*tail <= rel_tol * sum)
+                break;
+        }
+        y = fabs(scale * mw__filter_step(f, &s, (int)k < nu ? u[k] : 0.0)) - comp;
+        t = sum + y;                          /* Kahan, as mw_norm_l1_sum */
+        comp = (t - sum) - y;
+        sum = t;
+    }
+    *l1 = sum;
+    if (terms)
+        *terms = k;
+    return *tail <= rel_tol * sum ? MW_OK : MW_ENOCONV;
+}
+
+static int filter_arg(const mw_filter *f, double rel_tol, mw_param_error *err)
+{
+    int rc = mw_filter_check(f, err);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "rel_tol", "", rel_tol, 1e-15, 1.0, 0, 1);
+    return rc;
+}
+
+int mw__filter_l1(const mw_filter *f, double rel_tol, double *l1, mw_param_error *err)
+{
+    const double one = 1.0;
+    double sum, tail;
+    int rc = certified_sum(f, &one, 1, 1.0, rel_tol, &sum, &tail, NULL);
+    if (rc != MW_OK)
+        return mw__param_fail(err, "filter", "its impulse response decays too slowly to bound; radius",
+                              f->radius);
+    *l1 = sum + tail;
+    return MW_OK;
+}
+
+MW_API int mw_filter_norm_l1_sum(const mw_filter *f, double rel_tol, double *l1, double *tail_bound,
+                                 size_t *terms, mw_param_error *err)
+{
+    double d2[3];
+    int rc = filter_arg(f, rel_tol, err);
+    if (rc != MW_OK)
+        return rc;
+    d2[0] = 1.0; d2[1] = -2.0; d2[2] = 1.0;   /* D(z) on a unit impulse, times T^2 */
+    return certified_sum(f, d2, 3, 1.0 / (f->T * f->T), rel_tol, l1, tail_bound, terms);
+}
+
+MW_API int mw_filter_norm_l1(const mw_filter *f, double rel_tol, double *l1, double *tail_bound,
+                             mw_param_error *err)
+{
+    int rc;
+    if (f->kind != MW_FILTER_CASCADE)
+        return mw_filter_norm_l1_sum(f, rel_tol, l1, tail_bound, NULL, err);
+    rc = filter_arg(f, rel_tol, err);
+    if (rc == MW_OK)
+        rc = mw_norm_l1(f->T, f->w0, f->order, l1, err);
+    if (rc == MW_OK)
+        *tail_bound = 0.0;
+    return rc;
+}
+
+MW_API int mw_noise_free_mass_filter(double c_N, double delta_m, const mw_filter *f,
+                                     double *M_max_kg, mw_param_error *err)
+{
+    double l1, tail;
+    int rc;
+    if (f->kind == MW_FILTER_CASCADE) {
+        rc = mw_filter_check(f, err);
+        return rc == MW_OK ? mw_noise_free_mass(c_N, delta_m, f->T, f->w0, f->order, M_max_kg, err)
+                           : rc;
+    }
+    rc = mw__check_range(err, "c", "N", c_N, 0.0, 1e4, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "delta", "m", delta_m, 1e-12, 1.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw_filter_norm_l1(f, 1e-12, &l1, &tail, err);
+    if (rc == MW_OK) {
+        *M_max_kg = 2.0 * c_N / (delta_m * (l1 + tail));
         if (!MW_FINITE(*M_max_kg))
             rc = MW_ERANGE;
     }

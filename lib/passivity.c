@@ -4,11 +4,12 @@
  * the derivation and the paper's misprint). b [N*s/m], M [kg], T [s]. */
 #include "mwidth/passivity.h"
 #include "loop.h"
+#include "filter_eval.h"
 #include "internal.h"
 
 #define PASS_SCAN 4096
 
-typedef struct { double T, a, b1; int n, k; } qlaw;
+typedef struct { double T; int k; mw_filter f; } qlaw;
 
 /* R(theta) for M = 1 kg, theta = w T in (0, pi]:
  * (T/2)/(1 - cos th) Re{(1 - e^{-j th}) D H^n e^{-j k th}}, with
@@ -18,10 +19,7 @@ typedef struct { double T, a, b1; int n, k; } qlaw;
 static double rhs(const qlaw *q, double th)
 {
     double s = sin(0.5 * th);
-    double complex z = cexp(I * th), h = 1.0, v;
-    int i;
-    for (i = 0; i < q->n; i++)
-        h *= q->b1 * z / (z - q->a);
+    double complex z = cexp(I * th), h = mw__filter_h_z(&q->f, z), v;
     v = -8.0 * I * s * s * s * cexp(-1.5 * I * th) * h * cexp(-(double)q->k * I * th);
     return creal(v) / (4.0 * s * s * q->T);
 }
@@ -29,12 +27,10 @@ static double rhs(const qlaw *q, double th)
 static int setup(const mw_loop *loop, qlaw *q, mw_param_error *err)
 {
     int rc = mw_loop_check(loop, err);
-    if (rc != MW_OK)
-        return rc;
-    q->T = loop->T; q->n = loop->n; q->k = loop->delay;
-    q->a = loop->n > 0 ? exp(-loop->w0 * loop->T) : 0.0;
-    q->b1 = loop->n > 0 ? -expm1(-loop->w0 * loop->T) : 1.0;
-    return MW_OK;
+    if (rc == MW_OK)
+        rc = mw__loop_filter(loop, &q->f, err);
+    q->T = loop->T; q->k = loop->delay;
+    return rc;
 }
 
 MW_API int mw_passivity_rhs(const mw_loop *loop, const double *w, double *R, int len,

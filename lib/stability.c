@@ -256,7 +256,7 @@ static void crossings(const mw__loopfn *L, xsink *b)
     fp = cimag(mw__loop_eval(L, wlo));
     {
         /* log-spaced up to u = wT = 1, then linear steps resolving the delay's
-         * phase (pi/8 per step) until |Lbar(ju)| <= 4/(Mt u^2 - K T^2) proves
+         * phase (pi/8 per step) until |Lbar(ju)| <= 4 |H|/(Mt u^2 - K T^2) proves
          * every further crossing has |M| above both bounds found */
         double T = L->T, h = MW_PI / (8.0 * L->kappa), u;
         int half = SCAN_POINTS / 2;
@@ -268,7 +268,7 @@ static void crossings(const mw__loopfn *L, xsink *b)
         if (h > 0.25)
             h = 0.25;
         for (u = wp * T + h; u < 1e4; u += h) {
-            double env = (L->Mt * u * u - L->K * T * T) / 4.0;
+            double env = (L->Mt * u * u - L->K * T * T) / (4.0 * L->h_peak);
             scan_step(b, L, &wp, &fp, u / T);
             if (env > 0.0 && MW_FINITE(b->b->M_max) && MW_FINITE(b->b->M_min)
                 && env > b->b->M_max && env > -b->b->M_min)

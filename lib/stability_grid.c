@@ -7,6 +7,7 @@
  * element (a pole-bracketed fallback) does not stall the others. This is the
  * only place in libmwidth that uses threads. See stability.h. */
 #include <pthread.h>
+#include <string.h>
 #include <unistd.h>
 #include "mwidth/stability.h"
 #include "internal.h"
@@ -25,15 +26,41 @@ typedef struct grid_job {
     int bad_rc;
 } grid_job;
 
+/* element i as the single call's arguments, checked */
+static int grid_element(const mw_bounds_grid *g, size_t i, mw_device *d, mw_env *e, mw_loop *l,
+                        mw_param_error *err)
+{
+    int rc;
+    memset(l, 0, sizeof *l);
+    d->m = g->m[i]; d->b = g->b[i]; d->c = 0.0; d->delta = 1.0;
+    e->me = g->me[i]; e->be = g->be[i]; e->ke = g->ke[i];
+    l->T = g->T[i]; l->delay = g->delay[i];
+    if (g->kind == NULL || g->kind[i] == MW_FILTER_CASCADE) {
+        l->n = g->n[i]; l->w0 = g->w0[i];
+    } else if (g->kind[i] == MW_FILTER_SOS) {
+        return mw__param_fail(err, "kind", "user sections have no grid form: one call per filter",
+                              (double)g->kind[i]);
+    } else {
+        rc = mw_filter_init(&l->filter, (mw_filter_kind)g->kind[i], g->n[i], 0.0, g->w0[i], g->T[i], err);
+        if (rc != MW_OK)
+            return rc;
+    }
+    rc = mw_device_check(d, err);
+    if (rc == MW_OK)
+        rc = mw_env_check(e, err);
+    if (rc == MW_OK)
+        rc = mw_loop_check(l, err);
+    return rc;
+}
+
 static int one(const grid_job *J, size_t i, mw_bounds *out)
 {
-    const mw_bounds_grid *g = J->g;
     mw_device d;
     mw_env e;
     mw_loop l;
-    d.m = g->m[i]; d.b = g->b[i]; d.c = 0.0; d.delta = 1.0;
-    e.me = g->me[i]; e.be = g->be[i]; e.ke = g->ke[i];
-    l.T = g->T[i]; l.n = g->n[i]; l.w0 = g->w0[i]; l.delay = g->delay[i];
+    int rc = grid_element(J->g, i, &d, &e, &l, NULL);
+    if (rc != MW_OK)
+        return rc;
     switch (J->method) {
     case MW_BOUNDS_CROSSINGS:
         return mw_stability_bounds_crossings(&d, &e, &l, J->model, out, NULL);
@@ -106,14 +133,7 @@ MW_API int mw_stability_bounds_grid(const mw_bounds_grid *g, mw_model model, int
         mw_device d;
         mw_env e;
         mw_loop l;
-        d.m = g->m[i]; d.b = g->b[i]; d.c = 0.0; d.delta = 1.0;
-        e.me = g->me[i]; e.be = g->be[i]; e.ke = g->ke[i];
-        l.T = g->T[i]; l.n = g->n[i]; l.w0 = g->w0[i]; l.delay = g->delay[i];
-        rc = mw_device_check(&d, err);
-        if (rc == MW_OK)
-            rc = mw_env_check(&e, err);
-        if (rc == MW_OK)
-            rc = mw_loop_check(&l, err);
+        rc = grid_element(g, i, &d, &e, &l, err);
         if (rc != MW_OK) {
             if (index)
                 *index = i;

@@ -27,6 +27,7 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
                      cfg->env_names[i]);
             return MW_EINVAL;
         }
+    memset(&loop, 0, sizeof loop);       /* loop.filter all zero: the cascade */
     loop.T = cfg->period_us * 1e-6;
     loop.n = cfg->n;
     loop.w0 = 2 * PI * cfg->f0;

@@ -21,7 +21,7 @@ static mw_env env_of(double me, double be, double ke)
 
 static mw_loop loop_of(double T, int n, double w0, int k)
 {
-    mw_loop l;
+    mw_loop l = {0};
     l.T = T; l.n = n; l.w0 = w0; l.delay = k;
     return l;
 }

@@ -13,7 +13,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     double v[8];
     mw_device d;
     mw_env e;
-    mw_loop l;
+    mw_loop l = {0};
     mw_bounds b;
     mw_passivity p;
     mw_limit_cycle lc;

@@ -48,7 +48,8 @@ typedef struct mw_ident_config {
     double T;          /* sample period [s], 1e-6..1 */
     mw_id_objective objective; /* MW_ID_L2 or MW_ID_L1 */
     int    friction;   /* 1: fit c too; 0: eq. (41) as in the paper (m, b only) */
-    double f_smooth;   /* zero-phase 2nd-order Butterworth cut-off [Hz] in (0, 1/(2T)), or 0: none */
+    double f_smooth;   /* zero-phase 2nd-order Butterworth (filter.h) cut-off [Hz] in
+                        * [1e-4/(2 pi T), 1/(2T)), or 0: none */
     double v_min;      /* drop rows with |x'| < v_min [m/s] >= 0 */
     int    max_iter;   /* l1 IRLS iterations, 1..10000 */
     double tol;        /* l1 IRLS stop: relative parameter change, > 0 */

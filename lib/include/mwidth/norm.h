@@ -13,6 +13,7 @@
 
 #include <stddef.h>
 #include "mwidth/errors.h"
+#include "mwidth/filter.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -80,6 +81,58 @@ int mw_impulse_response(double T_s, double w0_rad_s, int n, double *g, size_t le
  * @return MW_OK; MW_EINVAL naming the field; or MW_ERANGE if the result is not finite */
 int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_rad_s,
                        int n, double *M_max_kg, mw_param_error *err);
+
+/* ---- any filter (filter.h) ------------------------------------------------
+ * For a filter that is not the cascade the sign pattern above does not hold,
+ * so the norm is summed with a certified tail. The filter is a linear state
+ * machine s' = A s + B u, y = C s + D u (its own step, state dimension d =
+ * order for the cascade, 2 per row otherwise). Once the input has ended,
+ * the rest of the output from the state s_K is C A^j s_K, j >= 0; with P a
+ * power of two such that q = ||A^P||_inf <= 1/2 and S = sum_{r<P} ||C A^r||_1,
+ *     sum_{j>=0} |C A^j s_K| <= S ||s_K||_inf / (1 - q),
+ * since A^(r + mP) = A^r (A^P)^m. The sum stops when that bound is below
+ * rel_tol times the sum (the constants S, q are computed in floating point
+ * and inflated by 1e-10 relative). P <= 2^23 (MW_ENOCONV beyond: a pole
+ * radius so close to 1 that the decay takes longer). */
+
+/** ||D H||_1 [1/s^2] of eq. (36) for any filter: the closed form of
+ * mw_norm_l1() for the cascade (tail 0, bit-identical), the certified sum
+ * above otherwise.
+ * @param f           the filter (caller memory, read only)
+ * @param rel_tol     stop when tail_bound <= rel_tol * l1 [1], in [1e-15, 1)
+ * @param l1          receives the sum [1/s^2] (caller memory, 1 double)
+ * @param tail_bound  receives the bound on the rest [1/s^2]: the norm lies in
+ *                    [l1, l1 + tail_bound] (caller memory, 1 double)
+ * @param err         receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; MW_ENOCONV if the tail could
+ *         not be bounded (see above) */
+int mw_filter_norm_l1(const mw_filter *f, double rel_tol, double *l1, double *tail_bound,
+                      mw_param_error *err);
+
+/** The certified sum for any filter, the cascade included (to check the
+ * closed form against).
+ * @param f           the filter (caller memory, read only)
+ * @param rel_tol     stop when tail_bound <= rel_tol * l1 [1], in [1e-15, 1)
+ * @param l1          receives the sum [1/s^2] (caller memory, 1 double)
+ * @param tail_bound  receives the bound on the rest [1/s^2] (caller memory, 1 double)
+ * @param terms       receives the number of samples summed (caller memory; may be NULL)
+ * @param err         receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; MW_ENOCONV as mw_filter_norm_l1() */
+int mw_filter_norm_l1_sum(const mw_filter *f, double rel_tol, double *l1, double *tail_bound,
+                          size_t *terms, mw_param_error *err);
+
+/** The noise-free mass of eq. (37) for any filter, 2 c / (delta ||D H||_1),
+ * with the norm's upper end l1 + tail_bound at rel_tol 1e-12 (so the bound is
+ * never optimistic); bit-identical to mw_noise_free_mass() for the cascade.
+ * @param c_N       Coulomb friction c [N], in [0, 1e4]
+ * @param delta_m   encoder resolution delta [m], in [1e-12, 1]
+ * @param f         the filter (caller memory, read only)
+ * @param M_max_kg  receives the bound on |M| [kg] (caller memory, 1 double)
+ * @param err       receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; MW_ERANGE if the result is not
+ *         finite; MW_ENOCONV as mw_filter_norm_l1() */
+int mw_noise_free_mass_filter(double c_N, double delta_m, const mw_filter *f, double *M_max_kg,
+                              mw_param_error *err);
 
 #ifdef __cplusplus
 }

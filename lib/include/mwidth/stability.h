@@ -191,11 +191,15 @@ int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop
 /* Many boundaries in one call: element i of each array is one loop (a device
  * m[i] [kg], b[i] [N*s/m]; an environment me[i] [kg], be[i] [N*s/m], ke[i]
  * [N/m]; a controller T[i] [s], n[i], w0[i] [rad/s], delay[i] [samples], each
- * in the range of mw_device_check / mw_env_check / mw_loop_check). */
+ * in the range of mw_device_check / mw_env_check / mw_loop_check). The
+ * filter of loop i is the cascade of n[i] sections at w0[i], or, with kind
+ * given, mw_filter_init(kind[i], n[i], 0, w0[i], T[i]): order n[i], cut-off
+ * w0[i], kind[i] MW_FILTER_CASCADE, MW_FILTER_BUTTER or MW_FILTER_BESSEL. */
 typedef struct mw_bounds_grid {
     size_t count;                              /* number of loops, 0 allowed */
     const double *m, *b, *me, *be, *ke, *T, *w0;
     const int *n, *delay;
+    const int *kind;                           /* mw_filter_kind per loop; NULL: all cascade */
 } mw_bounds_grid;
 
 #define MW_BOUNDS_DEFAULT   0   /* mw_stability_bounds */
