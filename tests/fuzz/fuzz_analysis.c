@@ -2,7 +2,10 @@
 /* fuzz_analysis.c: the analysis entry points on arbitrary device, environment
  * and loop parameters (stability.h, passivity.h, noise.h, accuracy.h). Each
  * call must return MW_OK or a negative code, never crash, and an MW_OK bound
- * pair must satisfy M_min <= 0 <= M_max. Input: 8 doubles and 3 bytes. */
+ * pair must satisfy M_min <= 0 <= M_max. Input: 8 doubles and 4 bytes; the
+ * last selects the filter: the cascade from n / w0, a Butterworth or Bessel
+ * designed from them (mw_loop.filter), or the remaining input bytes as a raw
+ * mw_filter (a corrupted value that every entry point must refuse). */
 #include <stdint.h>
 #include <string.h>
 #include <stdlib.h>
@@ -20,7 +23,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     mw_param_error pe;
     double re, im;
     int model, rc;
-    if (size < sizeof v + 3)
+    if (size < sizeof v + 4)
         return 0;
     memcpy(v, data, sizeof v);
     d.m = v[0]; d.b = v[1]; d.c = 0.0; d.delta = 1e-5;
@@ -29,6 +32,26 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     l.n = data[sizeof v] % 10;            /* 0..9: 9 is out of range */
     l.delay = data[sizeof v + 1] % 18;    /* 0..17: 17 is out of range */
     model = data[sizeof v + 2] % 3;       /* 2 is invalid */
+    switch (data[sizeof v + 3] % 4) {
+    case 1:
+    case 2:
+        if (mw_filter_init(&l.filter, (mw_filter_kind)(data[sizeof v + 3] % 4), l.n, 0.0, l.w0, l.T,
+                           &pe) == MW_OK) {
+            double l1, tail, Mn;
+            l.n = 0; l.w0 = 0.0;
+            if (mw_filter_norm_l1(&l.filter, 1e-9, &l1, &tail, &pe) == MW_OK && !(l1 > 0.0 && tail >= 0.0))
+                abort();
+            (void)mw_noise_free_mass_filter(0.1, 1e-5, &l.filter, &Mn, &pe);
+        }
+        break;
+    case 3: {
+        size_t off = sizeof v + 4, k = size - off < sizeof l.filter ? size - off : sizeof l.filter;
+        memcpy(&l.filter, data + off, k);
+        break;
+    }
+    default:
+        break;
+    }
     rc = mw_stability_bounds(&d, &e, &l, model, &b, &pe);
     if (rc == MW_OK && !(b.M_min <= 0.0 && b.M_max >= 0.0))
         abort();
