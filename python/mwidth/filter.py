@@ -134,6 +134,10 @@ class Filter:
     sos = _ClassOrInstance("_from_sos", "sos_coefficients")
 
     # ---- the C value --------------------------------------------------------
+    def _c_kind(self) -> int:
+        """The mw_filter_kind of this filter."""
+        return _KIND_C[self.kind]
+
     def _w(self) -> float:
         if self.f0 is None and self.w0 is None:
             return 0.0

@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""The l1 norm of D(z)H(z)^n [1/s^2] and the noise-free mass bound, eqs. (34)-(37),
-of a controller (mwidth.Controller: T [s] and its filter)."""
+"""The l1 norm of D(z)H(z) [1/s^2] and the noise-free mass bound, eqs. (34)-(37),
+of a controller (mwidth.Controller: T [s] and its filter, the cascade H^n or any)."""
 from __future__ import annotations
+
+from typing import Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -14,51 +16,65 @@ from .presets import Device
 _OLD = ("T", "f0", "w0", "n")
 
 
-def _cascade(controller: Controller, what: str) -> tuple[float, float, int]:
-    """(T, w0, n) of the cascade for the C norm functions, which take those."""
+def _cascade(controller: Controller) -> Optional[tuple[float, float, int]]:
+    """(T, w0, n) of a cascade for the closed forms; None for another filter."""
     if not isinstance(controller, Controller):
         raise TypeError(f"controller must be an mwidth.Controller, got {type(controller).__name__}")
     if not controller.cascade:
-        # unfinished: the C norm of another filter comes with the analyses that take loop.filter
-        raise NotImplementedError(f"{what}: the C l1 norm takes the cascade filter only "
-                                  f"(got {controller.filter.kind})")
-    loop = controller.to_c()
+        return None
+    loop = controller._c_loop()
     return float(loop.T), float(loop.w0), int(loop.n)
 
 
 @legacy_keywords(takes=("controller",), positional=_OLD, defaults={"n": 2})
 def l1_norm(controller: Controller) -> float:
-    """||D H^n||_1 [1/s^2] in closed form (norm.h) for the controller's T and filter."""
-    T, w, n = _cascade(controller, "l1_norm")
+    """||D H||_1 [1/s^2] (eq. 36) for the controller's T and filter: the closed
+    form for the cascade (norm.h); for another filter the certified sum at
+    1e-12 relative, its upper end (the norm is never underestimated)."""
+    cas = _cascade(controller)
     out = ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_norm_l1(T, w, n, out, perr), "l1_norm", perr)
-    return float(out[0])
+    if cas is not None:
+        check(lib.mw_norm_l1(*cas, out, perr), "l1_norm", perr)
+        return float(out[0])
+    tail = ffi.new("double *")
+    check(lib.mw_filter_norm_l1(controller.c_filter(), 1e-12, out, tail, perr), "l1_norm", perr)
+    return float(out[0]) + float(tail[0])
 
 
 @legacy_keywords(takes=("controller",), positional=_OLD, defaults={"n": 2})
 def l1_norm_sum(controller: Controller, rel_tol: float = 1e-12, max_terms: int = 10**8
                 ) -> tuple[float, float, int]:
     """The same norm as a truncated sum of |impulse response| of the library's
-    blocks: (sum [1/s^2], exact tail bound [1/s^2], terms used)."""
-    T, w, n = _cascade(controller, "l1_norm_sum")
+    blocks: (sum [1/s^2], exact tail bound [1/s^2], terms used). Another
+    filter than the cascade: the certified sum of mw_filter_norm_l1_sum
+    (rel_tol in [1e-15, 1); max_terms does not apply)."""
+    cas = _cascade(controller)
     l1, tail, terms = ffi.new("double *"), ffi.new("double *"), ffi.new("size_t *")
     perr = new_param_error()
-    check(lib.mw_norm_l1_sum(T, w, n, as_float("rel_tol", rel_tol), as_int("max_terms", max_terms),
-                             l1, tail, terms, perr), "l1_norm_sum", perr)
+    if cas is not None:
+        check(lib.mw_norm_l1_sum(*cas, as_float("rel_tol", rel_tol), as_int("max_terms", max_terms),
+                                 l1, tail, terms, perr), "l1_norm_sum", perr)
+    else:
+        check(lib.mw_filter_norm_l1_sum(controller.c_filter(), as_float("rel_tol", rel_tol), l1, tail,
+                                        terms, perr), "l1_norm_sum", perr)
     return float(l1[0]), float(tail[0]), int(terms[0])
 
 
 @legacy_keywords(takes=("controller",), positional=("T", "length", "f0", "w0", "n"), defaults={"n": 2})
 def impulse_response(controller: Controller, length: int) -> NDArray[np.float64]:
-    """Analytic impulse response g[k] of D H^n [1/s^2], k < length."""
+    """Impulse response g[k] of D H [1/s^2], k < length: analytic for the
+    cascade; otherwise D = (1 - z^-1)^2 / T^2 applied to the filter's own."""
     length = as_int("length", length)
     if length < 0:
         raise ValueError(f"length must be >= 0, got {length}")
-    T, w, n = _cascade(controller, "impulse_response")
+    cas = _cascade(controller)
+    if cas is None:
+        h = controller.filter.impulse(length, controller.T)
+        return np.diff(np.concatenate(([0.0, 0.0], h)), 2) / controller.T ** 2
     out = np.empty(length)
     perr = new_param_error()
-    check(lib.mw_impulse_response(T, w, n, ffi.from_buffer("double[]", out, require_writable=True),
+    check(lib.mw_impulse_response(*cas, ffi.from_buffer("double[]", out, require_writable=True),
                                   length, perr), "impulse_response", perr)
     return out
 
@@ -69,8 +85,12 @@ def noise_free_mass(device: Device, controller: Controller) -> float:
     """Eq. (37): largest |M| [kg] free of quantization limit cycles,
     2c/(delta ||D H^n||_1), for the device's Coulomb friction c [N] and encoder
     resolution delta [m] (its m and b do not enter)."""
-    T, w, n = _cascade(controller, "noise_free_mass")
+    cas = _cascade(controller)
     out = ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_noise_free_mass(device.c, device.delta, T, w, n, out, perr), "noise_free_mass", perr)
+    if cas is not None:
+        check(lib.mw_noise_free_mass(device.c, device.delta, *cas, out, perr), "noise_free_mass", perr)
+    else:   # the certified norm's upper end: never optimistic
+        check(lib.mw_noise_free_mass_filter(device.c, device.delta, controller.c_filter(), out, perr),
+              "noise_free_mass", perr)
     return float(out[0])

@@ -70,9 +70,10 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
     Array form: the fields m, b of the device, me, be, ke of the environment
     and T, delay of the controller may be numpy arrays (or sequences): they
     broadcast like a ufunc and the fields of the result are arrays of the
-    broadcast shape. For the cascade the whole grid is one C call
-    (mw_stability_bounds_grid) on ``threads`` threads (0: one per online
-    CPU), with the GIL released. (Deprecated keyword form: n, f0, w0 too.)"""
+    broadcast shape. The whole grid is one C call (mw_stability_bounds_grid)
+    on ``threads`` threads (0: one per online CPU), with the GIL released;
+    for a sos filter one call per element. (Deprecated keyword form: n, f0,
+    w0 may be arrays too, for the cascade.)"""
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     code = model_code(model)
@@ -89,13 +90,14 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
 
 def _bounds_values_grid(device: Device, ctl: Controller, env: Environment, model: str, method: str,
                         threads: int) -> Bounds:
-    """The array form on values: one C grid call for the cascade; element by
-    element for another filter (the grid struct carries n and w0 only)."""
+    """The array form on values: one C grid call for a designed filter (the
+    grid carries kind, order and cut-off); element by element for user
+    sections, which have no grid form."""
     f = ctl.filter
     grid = dict(m=device.m, b=device.b, me=env.me, be=env.be, ke=env.ke, T=ctl.T, delay=ctl.delay)
-    if f.kind == "cascade":
+    if f.kind != "sos":
         return _bounds_grid(**grid, n=f.order, f0=f.f0, w0=f.w0, model=model, method=method,
-                            threads=threads)
+                            threads=threads, kind=int(f._c_kind()))
     try:
         shaped = np.broadcast_arrays(*(np.asarray(v) for v in grid.values()))
     except ValueError as exc:
@@ -123,7 +125,9 @@ def _as_array(name: str, v: Any, kind: str) -> np.ndarray:
 
 
 def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=0,
-                 model="discrete", method="default", threads=0) -> Bounds:
+                 model="discrete", method="default", threads=0, kind: int = 0) -> Bounds:
+    """The grid call; kind (an mw_filter_kind, the same for every element):
+    the filter of order n at the cut-off, MW_FILTER_CASCADE, _BUTTER or _BESSEL."""
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     model_code(model)
@@ -163,7 +167,11 @@ def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=
         buf = ffi.from_buffer("double[]", flat[k])
         keep.append(buf)
         setattr(g, k, buf)
-    for k in ("n", "delay"):
+    if kind:
+        flat["kind"] = np.full(count, kind, dtype=np.intc)
+    for k in ("n", "delay", "kind"):
+        if k not in flat:
+            continue
         buf = ffi.from_buffer("int[]", flat[k])
         keep.append(buf)
         setattr(g, k, buf)
