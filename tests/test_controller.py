@@ -321,7 +321,6 @@ def test_pole_check_on_the_cascade(env: str, delay: int) -> None:
     _check_bounds_against_poles(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2), env, delay)
 
 
-@pytest.mark.xfail(strict=True, reason="C analyses ignore loop.filter until the analysis branch lands")
 @pytest.mark.parametrize("filt,ref", FILTERS)
 @pytest.mark.parametrize("env", ["soft", "rigid"])
 @pytest.mark.parametrize("delay", [0, 1])
@@ -348,8 +347,35 @@ def test_response_check_on_the_cascade(env: str) -> None:
     _check_response_and_radius(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2), env, 1)
 
 
-@pytest.mark.xfail(strict=True, reason="C analyses ignore loop.filter until the analysis branch lands")
 @pytest.mark.parametrize("filt,ref", FILTERS)
 @pytest.mark.parametrize("env", ["soft", "none"])
 def test_response_and_radius_of_other_filters(filt: Filter, ref, env: str) -> None:
     _check_response_and_radius(filt, ref(), env, 1)
+
+
+@pytest.mark.parametrize("filt,ref", FILTERS)
+def test_norm_and_eq37_of_other_filters_against_a_long_sum(filt: Filter, ref) -> None:
+    """||D H||_1 against the direct sum of |D applied to sosfilt's impulse
+    response| over 2e5 samples (the rest decays below 1e-30 of it)."""
+    c = Controller(T, filt)
+    u = np.zeros(200_000)
+    u[0] = 1.0
+    g = np.diff(np.concatenate(([0.0, 0.0], sig.sosfilt(ref(), u))), 2) / T ** 2
+    direct = math.fsum(np.abs(g))
+    assert l1_norm(c) == pytest.approx(direct, rel=1e-9)
+    s, tail, _ = l1_norm_sum(c, rel_tol=1e-12)
+    assert s <= direct * (1 + 1e-12) and direct <= (s + tail) * (1 + 1e-12)
+    np.testing.assert_allclose(impulse_response(c, 500), g[:500], rtol=1e-10, atol=1e-10 * np.max(np.abs(g)))
+    assert noise_free_mass(PH, c) == pytest.approx(2 * PH.c / (PH.delta * direct), rel=1e-9)
+
+
+def test_grid_of_a_designed_filter_equals_single_calls() -> None:
+    m = np.array([0.05, 0.094, 0.3])
+    ke = np.array([[0.0], [10.0], [1000.0]])
+    for filt in (Filter.butter(2, 25.0), Filter.bessel(3, w0=300.0), Filter.sos(sig.butter(2, 25.0, fs=1 / T, output="sos"))):
+        c = Controller(T, filt, 1)
+        g = stability_bounds(Device(m, PH.b), c, env=Environment(0.1, 1.0, ke))
+        assert g.M_max.shape == (3, 3)
+        for i, j in np.ndindex(3, 3):
+            s = stability_bounds(Device(float(m[j]), PH.b), c, env=Environment(0.1, 1.0, float(ke[i, 0])))
+            assert (s.M_min, s.M_max) == (g.M_min[i, j], g.M_max[i, j]), (filt.kind, i, j)
