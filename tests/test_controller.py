@@ -379,3 +379,25 @@ def test_grid_of_a_designed_filter_equals_single_calls() -> None:
         for i, j in np.ndindex(3, 3):
             s = stability_bounds(Device(float(m[j]), PH.b), c, env=Environment(0.1, 1.0, float(ke[i, 0])))
             assert (s.M_min, s.M_max) == (g.M_min[i, j], g.M_max[i, j]), (filt.kind, i, j)
+
+
+def test_daemon_config_filter_is_the_controller(tmp_path) -> None:
+    from mwidth.gate import read_daemon_config
+    rows = sig.butter(4, 25.0, fs=1 / T, output="sos")
+    (tmp_path / "b.ini").write_text("[law]\nfilter = butter\nn = 4\nf0 = 25\n")
+    (tmp_path / "s.ini").write_text("[law]\nfilter = sos\nsos = " + ", ".join(repr(float(v)) for v in rows.ravel()) + "\n")
+    (tmp_path / "c.ini").write_text("[law]\nn = 3\nf0 = 20\n")
+    b, s, c = (read_daemon_config(tmp_path / f"{k}.ini") for k in "bsc")
+    assert b.controller.filter == Filter.butter(4, 25.0) and c.filter is None
+    assert c.controller == Controller(T, Filter.cascade(3, 20.0), c.delay)
+    envs = [environment(e) for e in b.env_names]
+    gb, gs = gate(PH, envs, b.controller, margin=0.1), gate(PH, envs, s.controller, margin=0.1)
+    assert gs.M_max == pytest.approx(gb.M_max, rel=1e-9) and gs.M_min == pytest.approx(gb.M_min, rel=1e-9)
+    for text, pattern in (("filter = cheby\n", r"law.filter must be one of"),
+                          ("filter = butter\nsos = 1 2 1 1 0 0\n", r"law.sos is given, but law.filter = butter"),
+                          ("filter = sos\nsos = 1 2 1\n", r"law.sos = sos: must give the sections"),
+                          ("filter = sos\nsos = 1 0 0 1 -1.5 0\n", r"law.sos = sos: .*sos\[0\]"),
+                          ("filter = butter\nn = 9\n", r"law.filter = butter: .*order must be in \[1, 8\]")):
+        (tmp_path / "x.ini").write_text("[law]\n" + text)
+        with pytest.raises(ValueError, match=pattern):
+            read_daemon_config(tmp_path / "x.ini")

@@ -16,6 +16,8 @@ import stat
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
+import numpy as np
+
 from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
 from .errors import check, new_param_error
@@ -85,11 +87,13 @@ class DaemonConfig:
     margin: float
     M: float
     path: str = field(default="")
+    filter: Optional[Filter] = None     # [law] filter / sos; None: the cascade of n at f0
 
     @property
     def controller(self) -> Controller:
-        """The loop the gate analyses, as a Controller (the [law] cascade)."""
-        return Controller(self.T, Filter.cascade(self.n, self.f0), self.delay, M=self.M)
+        """The loop the gate analyses, as a Controller ([law] filter, n, f0)."""
+        filt = self.filter if self.filter is not None else Filter.cascade(self.n, self.f0)
+        return Controller(self.T, filt, self.delay, M=self.M)
 
 
 _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)\Z")
@@ -117,7 +121,7 @@ def _value(cp: configparser.ConfigParser, sec: str, key: str, kind: str, default
 
 def read_daemon_config(path: str | os.PathLike) -> DaemonConfig:
     """The part of an ``mwidth-rtd`` INI file the preflight gate reads
-    ([daemon] period_us, [law] M n f0, [device], [preflight] envs margin delay,
+    ([daemon] period_us, [law] M n f0 filter sos, [device], [preflight] envs margin delay,
     [experiment] mode and sweep_M_start), with the daemon's defaults for keys
     not given. Like the daemon: a regular file of at most 1 MiB, decimal
     numbers, a key given twice is an error (ValueError naming it)."""
@@ -173,4 +177,31 @@ def read_daemon_config(path: str | os.PathLike) -> DaemonConfig:
     return DaemonConfig(device_name=dev_name, device=dev, env_names=envs, T=T, n=n, f0=f0,
                         delay=_value(cp, "preflight", "delay", "int", DEFAULTS["delay"]),
                         margin=_value(cp, "preflight", "margin", "num", DEFAULTS["margin"]),
-                        M=M, path=p)
+                        M=M, path=p, filter=_law_filter(cp, n, f0))
+
+
+_SOS_SEP = re.compile(r" +| *, *")
+
+
+def _law_filter(cp: configparser.ConfigParser, n: int, f0: float) -> Optional[Filter]:
+    """[law] filter = cascade|butter|bessel|sos and law.sos, as the daemon reads
+    them: None for the cascade; ValueError naming the key."""
+    kind = _value(cp, "law", "filter", "str", "cascade")
+    sos = _value(cp, "law", "sos", "str", "")
+    if kind not in ("cascade", "butter", "bessel", "sos"):
+        raise ValueError(f"law.filter must be one of cascade, butter, bessel, sos, got {kind!r}")
+    if kind != "sos" and sos:
+        raise ValueError(f"law.sos is given, but law.filter = {kind}: set law.filter = sos to use "
+                         f"the sections, or remove law.sos")
+    if kind == "cascade":
+        return None
+    try:
+        if kind != "sos":
+            return getattr(Filter, kind)(n, f0)
+        nums = _SOS_SEP.split(sos) if sos else []
+        if not nums or len(nums) % 6 or len(nums) > 6 * lib.MW_FILTER_MAX_SECTIONS \
+                or not all(_NUM.match(x) for x in nums):
+            raise ValueError("must give the sections (6, 12, 18 or 24 decimal numbers) with law.filter = sos")
+        return Filter.sos(np.array([float(x) for x in nums]).reshape(-1, 6))
+    except ValueError as e:
+        raise ValueError(f"law.{'sos' if kind == 'sos' else 'filter'} = {kind}: {e}") from None
