@@ -401,3 +401,35 @@ def test_daemon_config_filter_is_the_controller(tmp_path) -> None:
         (tmp_path / "x.ini").write_text("[law]\n" + text)
         with pytest.raises(ValueError, match=pattern):
             read_daemon_config(tmp_path / "x.ini")
+
+
+def _check_simulate_against_dlsim(filt: Filter, sos: np.ndarray, delay: int) -> None:
+    """The linear hybrid model (no friction, no quantizer) sampled is exact:
+    x/F_ext = G / (1 + M G D H z^-k), G the ZOH plant; dlsim of that closed
+    loop, its polynomials built here from scipy, gives x at the samples."""
+    d, e, M = Device(PH.m, PH.b, c=0.0, delta=PH.delta), SOFT, 0.05
+    u = np.zeros(600)
+    u[10:40] = 0.1
+    r = simulate(d, Controller(T, filt, delay, M=M, F_max=1e9), env=e, samples=u.size, excitation=u,
+                 quantize=False)
+    num, den = _loop_poly(d, e, sos, T, delay)
+    gn, gd, _ = sig.cont2discrete(([1.0], [d.m + e.me, d.b + e.be, e.ke]), T, method="zoh")
+    gn = np.trim_zeros(np.atleast_1d(np.squeeze(gn)), "f")
+    # G / (1 + M Num/Den) with Den = gd * rest (ke > 0: no cancellation was made)
+    rest = np.polydiv(den, gd)[0]
+    _, y = sig.dlsim((np.polymul(gn, rest), np.polyadd(den, M * num), T), u)
+    y = y.ravel()
+    assert r.diverged_at is None
+    assert np.max(np.abs(r.x - y)) <= 1e-7 * np.max(np.abs(y))
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_simulate_check_on_the_cascade(delay: int) -> None:
+    a = math.exp(-2 * math.pi * 25.0 * T)
+    _check_simulate_against_dlsim(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2), delay)
+
+
+@pytest.mark.xfail(strict=True, reason="the C law takes no law.filter until the law branch lands")
+@pytest.mark.parametrize("filt,ref", FILTERS)
+def test_simulate_of_other_filters_against_dlsim(filt: Filter, ref) -> None:
+    _check_simulate_against_dlsim(filt, ref(), 1)
