@@ -173,6 +173,15 @@ def test_bad_device_and_environment_values_name_the_field() -> None:
         Device(0.1, "x")
 
 
+def test_controller_pickles_and_compares_by_value() -> None:
+    import pickle
+    c = Controller(T, Filter.butter(2, 25.0), 1, M=0.2)
+    stability_bounds(PH, c)                       # fills the C caches
+    c2 = pickle.loads(pickle.dumps(c))
+    assert c2 == c and hash(c2) == hash(c)
+    same(stability_bounds(PH, c2, env=SOFT), stability_bounds(PH, c, env=SOFT))
+
+
 def test_defaults_and_exports() -> None:
     c = Controller()
     assert (c.T, c.filter, c.delay, c.M) == (1e-3, Filter.cascade(2, 25.0), 0, 0.0)

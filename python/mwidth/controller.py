@@ -92,6 +92,10 @@ class Controller:
         perr = new_param_error()
         check(lib.mw_loop_check(loop, perr), "controller", perr)
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the C caches are rebuilt on use: a Controller pickles (multiprocessing)
+        return {**self.__dict__, "_w0": 0.0, "_cfilter": None, "_loop": None}
+
     @property
     def is_array(self) -> bool:
         """T or delay is an array (only stability_bounds takes such a controller)."""
