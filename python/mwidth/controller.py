@@ -22,7 +22,7 @@ from typing import Any, Callable, Optional, TypeVar
 import numpy as np
 
 from ._ffi import ffi, lib
-from .errors import as_float, as_int, check, new_param_error
+from .errors import as_array, as_float, as_int, check, new_param_error
 from .filter import Filter
 from .presets import Device, Environment
 
@@ -40,14 +40,7 @@ def _real_or_array(name: str, v: Any, kind: str = "f") -> Any:
         return v
     if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
         return as_int(name, v) if kind == "i" else as_float(name, v)
-    a = np.asarray(v)
-    ok = a.dtype.kind in ("iu" if kind == "i" else "iuf") and a.dtype != bool
-    if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
-        return a.astype(np.intc)
-    if not ok:
-        what = "an integer" if kind == "i" else "a real number"
-        raise TypeError(f"{name} must be {what} or an array of them, got {a.dtype}")
-    return a.astype(np.intc if kind == "i" else float)
+    return as_array(name, v, kind)
 
 
 @dataclass(frozen=True)

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numbers
 from typing import Any, Optional
 
+import numpy as np
+
 from ._ffi import ffi, lib
 
 
@@ -61,3 +63,15 @@ def cutoff(f0: Optional[float], w0: Optional[float]) -> tuple[float, float]:
     if (f0 is None) == (w0 is None):
         raise ValueError("give the filter cut-off as exactly one of f0 [Hz] or w0 [rad/s]")
     return (as_float("f0", f0), 0.0) if f0 is not None else (0.0, as_float("w0", w0))
+
+
+def as_array(name: str, v: Any, kind: str = "f") -> Any:
+    """A numpy array of reals (kind "f", float) or integers (kind "i", C int;
+    integral floats accepted), or TypeError naming the parameter."""
+    a = np.asarray(v)
+    if a.dtype == bool or a.dtype.kind not in ("iu" if kind == "i" else "iuf"):
+        if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
+            return a.astype(np.intc)
+        what = "an integer" if kind == "i" else "a real number"
+        raise TypeError(f"{name} must be {what} or an array of them, got {a.dtype}")
+    return a.astype(np.intc if kind == "i" else float)

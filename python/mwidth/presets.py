@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ._ffi import ffi, lib
-from .errors import as_float, check, new_param_error
+from .errors import as_array, as_float, check, new_param_error
 
 
 def _fields(obj: Any, names: tuple[str, ...]) -> bool:
@@ -23,10 +23,7 @@ def _fields(obj: Any, names: tuple[str, ...]) -> bool:
         if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
             v = as_float(k, v)
         else:
-            a = np.asarray(v)
-            if a.dtype == bool or a.dtype.kind not in "iuf":
-                raise TypeError(f"{k} must be a real number or an array of them, got {a.dtype}")
-            v, scalar = a.astype(float), False
+            v, scalar = as_array(k, v), False
         object.__setattr__(obj, k, v)
     return scalar
 

@@ -18,9 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .controller import Controller, c_structs, deprecated, legacy_keywords
-from .errors import as_float, as_int, check, new_param_error
-from .filter import Filter
+from .controller import Controller, c_structs, legacy_keywords  # noqa: F401  (c_structs: its old home)
+from .errors import as_array, as_int, check, new_param_error
 from .presets import Device, Environment
 
 MODELS = {"discrete": 0, "continuous": 1}
@@ -114,16 +113,6 @@ def _bounds_values_grid(device: Device, ctl: Controller, env: Environment, model
     return Bounds(res[..., 0].copy(), res[..., 1].copy(), res[..., 2].copy(), res[..., 3].copy(), model)
 
 
-def _as_array(name: str, v: Any, kind: str) -> np.ndarray:
-    a = np.asarray(v)
-    if a.dtype == bool or a.dtype.kind not in ("iu" if kind == "i" else "iuf"):
-        if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
-            return a.astype(np.intc)
-        what = "an integer" if kind == "i" else "a real number"
-        raise TypeError(f"{name} must be {what} or an array of them, got {a.dtype}")
-    return a.astype(np.intc if kind == "i" else float)
-
-
 def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=0,
                  model="discrete", method="default", threads=0, kind: int = 0) -> Bounds:
     """The grid call; kind (an mw_filter_kind, the same for every element):
@@ -136,11 +125,11 @@ def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=
     threads = as_int("threads", threads)
     if not 0 <= threads <= 256:
         raise ValueError(f"threads must be in [0, 256] (0: one per online CPU), got {threads}")
-    vals = {k: _as_array(k, v, "f") for k, v in zip(_GRID_FLOAT, (m, b, me, be, ke, T))}
-    vals["n"] = _as_array("n", n, "i")
-    vals["delay"] = _as_array("delay", delay, "i")
+    vals = {k: as_array(k, v, "f") for k, v in zip(_GRID_FLOAT, (m, b, me, be, ke, T))}
+    vals["n"] = as_array("n", n, "i")
+    vals["delay"] = as_array("delay", delay, "i")
     cut = "w0" if w0 is not None else "f0"
-    vals[cut] = _as_array(cut, w0 if w0 is not None else (f0 if f0 is not None else 0.0), "f")
+    vals[cut] = as_array(cut, w0 if w0 is not None else (f0 if f0 is not None else 0.0), "f")
     try:
         shaped = np.broadcast_arrays(*vals.values())
     except ValueError as e:
