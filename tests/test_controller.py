@@ -130,6 +130,24 @@ def test_sim_gate_sensitivity_new_equal_old() -> None:
     same(new(table_i, d, cw, env=e), old(table_i, **kw))
 
 
+def test_the_other_functions_new_equal_old() -> None:
+    from mwidth.accuracy import effective_impedance
+    from mwidth.limitcycle import limit_cycles
+    from mwidth.sensitivity import table_ii
+    from mwidth.stability import loop_tf, natural_frequency, plant_zoh
+    d, c, e = NEW
+    w = np.array([5.0, 50.0])
+    same(new(plant_zoh, d, c, env=e), old(plant_zoh, m=PH.m, b=PH.b, me=SOFT.me, be=SOFT.be, ke=SOFT.ke, T=T))
+    same(new(natural_frequency, d, e), old(natural_frequency, m=PH.m, b=PH.b, me=SOFT.me, be=SOFT.be, ke=SOFT.ke))
+    same(new(effective_impedance, w, d, replace(c, M=0.1), env=e), old(effective_impedance, w, M=0.1, **OLD))
+    same(new(limit_cycles, d, replace(c, M=-0.1), env=e), old(limit_cycles, M=-0.1, delta=PH.delta, **OLD))
+    kw = {k: v for k, v in OLD.items() if k != "f0"}
+    same(new(table_ii, d, Controller(T, Filter.cascade(2, w0=180.0), 1), env=e), old(table_ii, **kw, w0=180.0))
+    pytest.importorskip("control")
+    a, b = new(loop_tf, d, c, env=e), old(loop_tf, **OLD)
+    same((a.num[0][0], a.den[0][0], a.dt), (b.num[0][0], b.den[0][0], b.dt))
+
+
 def test_warning_names_the_given_keywords_and_points_at_the_caller() -> None:
     with pytest.warns(DeprecationWarning) as rec:
         l1_norm(T, f0=25.0)
