@@ -120,7 +120,10 @@ class Filter:
         """User second-order sections: an array (n_sections <= 4, 6) of rows
         b0 b1 b2 a0 a1 a2 (as scipy's output='sos'). Each row is divided by
         its a0; the sections must be stable (|pole| <= 1 - 1e-6) and their
-        product a unit-DC-gain low-pass (within 1e-9)."""
+        product a unit-DC-gain low-pass (within 1e-9).
+
+        On an instance, ``f.sos(T)`` is ``f.sos_coefficients(T)``: the rows
+        for ``scipy.signal.sosfilt``."""
         a = np.asarray(sections, dtype=np.float64)
         if a.ndim != 2 or a.shape[1] != 6 or not 1 <= a.shape[0] <= lib.MW_FILTER_MAX_SECTIONS:
             raise ValueError(f"sections must be an array of shape (n_sections, 6) with n_sections in "
