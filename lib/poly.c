@@ -21,7 +21,9 @@ void mw__poly_mul(mw__poly *p, const mw__poly *q)
 {
     double r[MW_POLY_MAX_DEGREE + 1];
     int i, j, d = p->deg + q->deg;
-    if (p->deg < 0 || q->deg < 0) {
+    /* every caller stays within MW_POLY_MAX_DEGREE (loop.h); a product
+     * beyond it becomes the zero polynomial, never an overflow */
+    if (p->deg < 0 || q->deg < 0 || d > MW_POLY_MAX_DEGREE) {
         p->deg = -1;
         return;
     }

@@ -103,6 +103,8 @@ static double lowest_frequency(const mw__loopfn *L)
         w = 0.01 * sqrt(L->K / L->Mt);
     if (L->Bt > 0.0 && 0.01 * L->Bt / L->Mt < w)
         w = 0.01 * L->Bt / L->Mt;
+    if (L->w_floor > 0.0 && L->w_floor < w)
+        w = L->w_floor;
     if (w < 1e-12 / L->T)
         w = 1e-12 / L->T;
     return w;
@@ -193,11 +195,20 @@ static void vcrossings(const mw__loopfn *L, xsink *k)
     dm = V->den;
     for (j = 1; j <= dm.deg; j += 2)
         dm.c[j] = -dm.c[j];
-    R = V->num;
-    mw__poly_mul(&R, &dm);
-    for (i = 0; 2 * i + 1 <= R.deg; i++)
-        R.c[i] = (i % 2 ? -1.0 : 1.0) * R.c[2 * i + 1];
-    R.deg = i - 1;
+    {
+        /* C = num(v) den(-v) has up to twice a loop degree: its own buffer;
+         * R takes its odd coefficients, degree <= MW_POLY_MAX_DEGREE */
+        double C[2 * MW_POLY_MAX_DEGREE + 1];
+        int dc = V->num.deg + dm.deg;
+        for (i = 0; i <= dc; i++)
+            C[i] = 0.0;
+        for (i = 0; i <= V->num.deg; i++)
+            for (j = 0; j <= dm.deg; j++)
+                C[i + j] += V->num.c[i] * dm.c[j];
+        for (i = 0; 2 * i + 1 <= dc; i++)
+            R.c[i] = (i % 2 ? -1.0 : 1.0) * C[2 * i + 1];
+        R.deg = i - 1;
+    }
     while (R.deg >= 0 && R.c[R.deg] == 0.0)
         R.deg--;
     none.deg = -1;
@@ -415,15 +426,15 @@ static int margin_root(const mw__loopfn *P, double lo, double glo, double hi, do
     return margin(P, hi, &g, wb);
 }
 
-/* way a: steps of 1.25x from 1e-4 Mt until unstable, then margin_root */
+/* way a: steps of 1.25x from 1e-4 pscale until unstable, then margin_root */
 static int pole_side(const mw__loopfn *P, double sign, double *Mb, double *wb)
 {
-    double lo = 0.0, hi = 0.0, step = 1e-4 * P->Mt, g = -1.0, glo;
+    double lo = 0.0, hi = 0.0, step = 1e-4 * P->pscale, g = -1.0, glo;
     int rc;
     rc = margin(P, 0.0, &glo, NULL);
     if (rc != MW_OK)
         return rc;
-    while (step <= 1e8 * P->Mt) {
+    while (step <= 1e8 * P->pscale) {
         hi = sign * step;
         rc = margin(P, hi, &g, NULL);
         if (rc != MW_OK)
@@ -535,13 +546,13 @@ static int side_from_crossings(const mw__loopfn *L, double sign, const double *M
     if (i < nk)
         return 1;
     /* unbounded: stable far out too */
-    *rc = is_stable(L, sign * 1e8 * L->Mt, &st);
+    *rc = is_stable(L, sign * 1e8 * L->pscale, &st);
     *Mb = sign * HUGE_VAL; *wb = NAN;
     return *rc != MW_OK || !st;
 }
 
 /* The fallback of one side: the first unstable point of a 2x geometric grid
- * from 1e-4 Mt to 1e8 Mt merged with 0.999 and 1.001 of every crossing gain of
+ * from 1e-4 pscale to 1e8 pscale merged with 0.999 and 1.001 of every crossing gain of
  * that sign (the candidates bracket the bound), then margin_root (secant on
  * the pole radius - 1) in the bracket. */
 static int side_bracketed(const mw__loopfn *L, double sign, const double *Mi, int nc,
@@ -549,7 +560,7 @@ static int side_bracketed(const mw__loopfn *L, double sign, const double *Mi, in
 {
     double pts[64 + 2 * (MW_POLY_MAX_DEGREE + 2)], lo = 0.0, glo, g = -1.0, x;
     int np = 0, i, j, rc;
-    for (x = 1e-4 * L->Mt; x <= 1e8 * L->Mt; x *= 2.0)
+    for (x = 1e-4 * L->pscale; x <= 1e8 * L->pscale; x *= 2.0)
         pts[np++] = x;
     for (i = 0; i < nc && np + 2 <= (int)(sizeof pts / sizeof pts[0]); i++)
         if (sign * Mi[i] > 0.0) {
@@ -598,6 +609,35 @@ static int bounds_discrete(const mw__loopfn *L, mw_bounds *out)
             rc = side_bracketed(L, sign, Mi, nc, Mb, wb);
     }
     return rc;
+}
+
+int mw__loop_bounds(const mw__loopfn *L, int method, mw_bounds *out)
+{
+    int rc, st;
+    if (method == MW_BOUNDS_CROSSINGS) {
+        xsink k = { 0, 0, 0, 0, 0, 0, 0 };
+        k.b = out;
+        crossings(L, &k);
+        return MW_OK;
+    }
+    if (method == MW_BOUNDS_POLES) {
+        rc = is_stable(L, 0.0, &st);
+        if (rc == MW_OK && !st) {
+            bounds_marginal(out);
+            return MW_OK;
+        }
+        if (rc == MW_OK)
+            rc = pole_side(L, 1.0, &out->M_max, &out->omega_star_pos);
+        if (rc == MW_OK)
+            rc = pole_side(L, -1.0, &out->M_min, &out->omega_star_neg);
+        return rc;
+    }
+    rc = is_stable(L, 0.0, &st);
+    if (rc == MW_OK && !st) {
+        bounds_marginal(out);
+        return MW_OK;
+    }
+    return rc == MW_OK ? bounds_discrete(L, out) : rc;
 }
 
 MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,

@@ -363,3 +363,17 @@ def test_grid_with_filter_kinds_equals_single_calls():
     idx = ffi.new("size_t *")
     assert lib.mw_stability_bounds_grid(g, 0, 0, 0, out, idx, ffi.NULL, err) == lib.MW_EINVAL
     assert ffi.string(err.field) == b"kind" and idx[0] == 0
+
+
+@pytest.mark.parametrize("kind", ["butter", "bessel", "sos"])
+def test_highest_order_and_longest_delay(kind):
+    # order 8 with 16 samples of delay: the largest loop polynomials (degree 28
+    # in v; the crossing polynomial num(v) den(-v) of degree 56 has its own buffer)
+    sos, filt = design(kind, 8 if kind != "sos" else 6, 100.0)
+    d, e = mwidth.device("medium"), mwidth.environment("soft")
+    dev, env = c_dev_env(d.m, d.b, e.me, e.be, e.ke)
+    lp = c_loop(filt, 16)
+    num, den = closed_loop(d.m, d.b, e.me, e.be, e.ke, sos, 16)
+    ref = boundary(num, den, 1.0)
+    for method in ("crossings", "poles", "auto"):
+        assert bounds(dev, env, lp, 0, method)[1] == pytest.approx(ref, rel=1e-7), method
