@@ -179,41 +179,54 @@ static void vfac(mw__vform *V, int deg, double c0, double c1, double c2, int pw)
  *   Lbar = (4 c^n / T^2) (g0 + g1 v) v^r (1 - v)^(1+k) (1 + v)^(n-2-k)
  *          / (q(v) (c + (1 + a) v)^n),  q the plant denominator after the cancellation.
  * Any other filter enters as its rows in v (mw__filter_row_v), n = 0 above. */
-static int build_vform(mw__loopfn *L, int k, int r)
+int mw__plant_v(const mw__loopfn *L, int r, double g[2], double q[3])
 {
-    mw__vform *V = &L->v;
-    const mw_filter *fl = &L->f;
-    double X[9] = {0}, F[9], Psi[4], Gam[2], T = L->T, c, a, g0, g1;
-    int i, j, cas = fl->kind == MW_FILTER_CASCADE, n = cas ? fl->order : 0;
+    double X[9] = {0}, F[9], Psi[4], Gam[2], T = L->T;
     X[1] = T;
     X[3] = -L->K / L->Mt * T; X[4] = -L->Bt / L->Mt * T; X[5] = T;
     if (expm3m1(X, F) != MW_OK)
         return MW_ERANGE;
     Psi[0] = F[0]; Psi[1] = F[1]; Psi[2] = F[3]; Psi[3] = F[4];
     Gam[0] = F[2] / L->Mt; Gam[1] = F[5] / L->Mt;
+    /* Phi01 = Psi01 (off the diagonal), Phi11 = 1 + Psi11 */
+    g[0] = (Psi[1] * Gam[1] - Psi[3] * Gam[0]) / (T * T);
+    g[1] = (Gam[0] * (2.0 + Psi[3]) - Psi[1] * Gam[1]) / (T * T);
+    if (r == 2) {
+        double tr = Psi[0] + Psi[3], det = Psi[0] * Psi[3] - Psi[1] * Psi[2];
+        q[0] = det; q[1] = -2.0 * (tr + det); q[2] = 4.0 + 2.0 * tr + det;
+        return 2;
+    }
+    q[2] = 0.0;
+    if (r == 1) {
+        q[0] = -2.0 * Psi[3]; q[1] = 2.0 * (2.0 + Psi[3]);
+        return 1;
+    }
+    q[0] = 4.0; q[1] = 0.0;
+    return 0;
+}
+
+static int build_vform(mw__loopfn *L, int k, int r)
+{
+    mw__vform *V = &L->v;
+    const mw_filter *fl = &L->f;
+    double c, a, g[2], q[3];
+    int i, j, cas = fl->kind == MW_FILTER_CASCADE, n = cas ? fl->order : 0;
+    int qdeg = mw__plant_v(L, r, g, q);
+    if (qdeg < 0)
+        return MW_ERANGE;
     c = n > 0 ? fl->b : 1.0;      /* -expm1(-w0 T) and exp(-w0 T), filter.c */
     a = n > 0 ? fl->a : 0.0;
-    /* Phi01 = Psi01 (off the diagonal), Phi11 = 1 + Psi11 */
-    g0 = (Psi[1] * Gam[1] - Psi[3] * Gam[0]) / (T * T);
-    g1 = (Gam[0] * (2.0 + Psi[3]) - Psi[1] * Gam[1]) / (T * T);
     memset(V, 0, sizeof *V);
     V->gain = 4.0;
     for (j = 0; j < n; j++)
         V->gain *= c;
-    vfac(V, 1, g0, g1, 0.0, 1);
+    vfac(V, 1, g[0], g[1], 0.0, 1);
     if (r > 0)
         vfac(V, 1, 0.0, 1.0, 0.0, r);
     vfac(V, 1, 1.0, -1.0, 0.0, 1 + k);
     if (n - 2 - k != 0)
         vfac(V, 1, 1.0, 1.0, 0.0, n - 2 - k);
-    if (r == 2) {
-        double tr = Psi[0] + Psi[3], det = Psi[0] * Psi[3] - Psi[1] * Psi[2];
-        vfac(V, 2, det, -2.0 * (tr + det), 4.0 + 2.0 * tr + det, -1);
-    } else if (r == 1) {
-        vfac(V, 1, -2.0 * Psi[3], 2.0 * (2.0 + Psi[3]), 0.0, -1);
-    } else {
-        vfac(V, 0, 4.0, 0.0, 0.0, -1);
-    }
+    vfac(V, qdeg, q[0], q[1], q[2], -1);
     if (n > 0)
         vfac(V, 1, c, 1.0 + a, 0.0, -n);
     for (i = 0; !cas && i < fl->n_sections; i++) {
@@ -236,6 +249,8 @@ static int build_vform(mw__loopfn *L, int k, int r)
 
 double complex mw__vform_eval(const mw__vform *V, double complex v)
 {
+    if (V->expanded)
+        return mw__poly_eval(&V->num, v) / mw__poly_eval(&V->den, v);
     /* products of numerator and denominator factors apart, one division; the
      * complex products in real arithmetic (no __muldc3 NaN recovery needed:
      * every factor is finite) */
@@ -336,7 +351,7 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
     n = cas ? L->f.order : 0;
     if (!MW_FINITE(Mt) || !MW_FINITE(Bt))
         return mw__param_fail(err, "m", "m + me and b + be must be finite", Mt);
-    L->model = model; L->T = T; L->Mt = Mt; L->Bt = Bt; L->K = K;
+    L->model = model; L->T = T; L->Mt = Mt; L->Bt = Bt; L->K = K; L->pscale = Mt;
     L->marginal = (Bt == 0.0 && K > 0.0);
     L->kappa = 0.5 + (double)loop->delay;
     r = K > 0.0 ? 2 : (Bt > 0.0 ? 1 : 0);   /* zeros of D at z = 1 (s = 0) left after cancellation */

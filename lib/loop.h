@@ -24,6 +24,7 @@ typedef struct mw__poly {
  * fac[i](v)^pw[i]; num/den are the expanded product (gain in num). */
 #define MW__VFAC_MAX 14   /* 6 for the cascade; 5 + 2 per row of sections */
 typedef struct mw__vform {
+    int      expanded;              /* 1: no factors, evaluate num/den as they are (renderer.c) */
     int      nf;
     double   fc[MW__VFAC_MAX][3];   /* factor fc[0] + fc[1] v + fc[2] v^2 */
     int      fdeg[MW__VFAC_MAX], pw[MW__VFAC_MAX];
@@ -42,12 +43,26 @@ typedef struct mw__loopfn {
     mw_filter f;        /* the loop's filter (mw__loop_filter) */
     double   h_peak;    /* an upper bound of |H| on the boundary: 1 for cascade, butter
                          * and bessel (no peaking), ||h||_1 for user sections */
+    double   pscale;    /* the scale of the varied parameter where the pole method
+                         * searches (1e-4 .. 1e8 pscale): Mt [kg] for M */
+    double   w_floor;   /* a lower bound of the crossing search [rad/s], or 0 */
 } mw__loopfn;
+
+/* The stable range around 0 of the gain p in den + p num of a built discrete
+ * loop, by method MW_BOUNDS_DEFAULT / _CROSSINGS / _POLES (stability.c): what
+ * mw_stability_bounds* compute for M, for any loop in this form. */
+int mw__loop_bounds(const mw__loopfn *L, int method, mw_bounds *out);
 
 /* the loop's filter: loop->filter or the cascade of n sections (mw_filter_resolve) */
 int mw__loop_filter(const mw_loop *loop, mw_filter *f, mw_param_error *err);
 /* an upper bound of ||h||_1 of a filter, to the relative accuracy rel_tol (norm.c) */
 int mw__filter_l1(const mw_filter *f, double rel_tol, double *l1, mw_param_error *err);
+/* eq. 11's right side per unit M at theta = w T in (0, pi] [1/s] (passivity.c) */
+double mw__passivity_rm(const mw_filter *f, double T, int k, double th);
+/* the certified l1 norm of a rational sum b_j z^-j / sum a_j z^-j (a_0 = 1,
+ * degree N <= 8) on a unit impulse, as norm.h's sum (norm.c) */
+int mw__rational_l1(const double *b, const double *a, int N, double rel_tol, double *l1,
+                    double *tail);
 /* validates dev, env, loop and model; builds Lbar with the exact cancellation */
 int mw__loop_build(const mw_device *dev, const mw_env *env, const mw_loop *loop,
                    mw_model model, mw__loopfn *L, mw_param_error *err);
@@ -65,6 +80,11 @@ int mw__char_roots(const mw__poly *den, const mw__poly *num, double M,
                    double *re, double *im);
 /* the continuous loop with the delay replaced by its [N/N] Pade approximant */
 void mw__loop_pade(const mw__loopfn *L, int N, mw__loopfn *out);
+
+/* The plant of a built loop in v: G(v) = T^2 (g0 + g1 v)(1 - v) / (v^(2-r) q(v)),
+ * r = 2 (ke > 0), 1 (ke = 0 < b + be), 0 (both 0): the poles at z = 1 apart.
+ * Returns the degree of q, or MW_ERANGE if the ZOH overflows. */
+int mw__plant_v(const mw__loopfn *L, int r, double g[2], double q[3]);
 
 /* Lbar in the v form at a complex point v (factored: no cancellation) */
 double complex mw__vform_eval(const mw__vform *V, double complex v);

@@ -265,41 +265,67 @@ static int fss_tail_constants(fss *m)
     return MW_OK;
 }
 
-/* sum |y[k]| of the filter's response to the input u[0..nu-1] (then 0), the
+/* The state machine of a rational H(q) = sum b_j q^j / sum a_j q^j, q = z^-1,
+ * a_0 = 1, degree N <= FSS_DIM, in direct form II transposed:
+ * y = b_0 u + s_0, s_i' = (b_(i+1) - a_(i+1) b_0) u - a_(i+1) s_0 + s_(i+1). */
+static void fss_rational(const double *b, const double *a, int N, fss *m)
+{
+    int i;
+    memset(m, 0, sizeof *m);
+    m->d = N;
+    m->D = b[0];
+    if (N > 0)
+        m->C[0] = 1.0;
+    for (i = 0; i < N; i++) {
+        m->A[i][0] = -a[i + 1];
+        if (i + 1 < N)
+            m->A[i][i + 1] = 1.0;
+        m->B[i] = b[i + 1] - a[i + 1] * b[0];
+    }
+}
+
+/* sum |y[k]| of the system's response to the input u[0..nu-1] (then 0), the
  * tail certified as in norm.h; scale multiplies every output */
-static int certified_sum(const mw_filter *f, const double *u, int nu, double scale,
+static int certified_sum(fss *m, const double *u, int nu, double scale,
                          double rel_tol, double *l1, double *tail, size_t *terms)
 {
-    fss m;
-    mw_filter_state s;
+    double s[FSS_DIM], sn[FSS_DIM];
     double sum = 0.0, comp = 0.0, k_tail = 0.0;
     size_t k, cap;
-    int rc;
-    fss_build(f, &m);
-    rc = fss_tail_constants(&m);
+    int rc = fss_tail_constants(m);
     if (rc != MW_OK) {
         *l1 = NAN; *tail = HUGE_VAL;
         if (terms)
             *terms = 0;
         return rc;
     }
-    if (m.d > 0)
-        k_tail = m.S / (1.0 - m.q);
+    if (m->d > 0)
+        k_tail = m->S / (1.0 - m->q);
     cap = (size_t)1 << (FSS_MAX_LOG2_P + 4);
-    memset(&s, 0, sizeof s);
+    memset(s, 0, sizeof s);
     *tail = HUGE_VAL;
     for (k = 0; k < cap; k++) {
-        double y, t, x = 0.0;
-        int i;
+        double y, t, x = 0.0, uk = (int)k < nu ? u[k] : 0.0;
+        int i, j;
         if ((int)k >= nu) {                  /* input over: bound the rest */
-            for (i = 0; i < m.d; i++)
-                if (fabs(s.s[i]) > x)
-                    x = fabs(s.s[i]);
+            for (i = 0; i < m->d; i++)
+                if (fabs(s[i]) > x)
+                    x = fabs(s[i]);
             *tail = fabs(scale) * k_tail * x;
             if (*tail <= rel_tol * sum)
                 break;
         }
-        y = fabs(scale * mw__filter_step(f, &s, (int)k < nu ? u[k] : 0.0)) - comp;
+        y = m->D * uk;
+        for (i = 0; i < m->d; i++)
+            y += m->C[i] * s[i];
+        for (i = 0; i < m->d; i++) {
+            double acc = m->B[i] * uk;
+            for (j = 0; j < m->d; j++)
+                acc += m->A[i][j] * s[j];
+            sn[i] = acc;
+        }
+        memcpy(s, sn, sizeof s);
+        y = fabs(scale * y) - comp;
         t = sum + y;                          /* Kahan, as mw_norm_l1_sum */
         comp = (t - sum) - y;
         sum = t;
@@ -308,6 +334,17 @@ static int certified_sum(const mw_filter *f, const double *u, int nu, double sca
     if (terms)
         *terms = k;
     return *tail <= rel_tol * sum ? MW_OK : MW_ENOCONV;
+}
+
+int mw__rational_l1(const double *b, const double *a, int N, double rel_tol, double *l1,
+                    double *tail)
+{
+    const double one = 1.0;
+    fss m;
+    if (N < 0 || N > FSS_DIM || a[0] != 1.0)
+        return MW_EINVAL;
+    fss_rational(b, a, N, &m);
+    return certified_sum(&m, &one, 1, 1.0, rel_tol, l1, tail, NULL);
 }
 
 static int filter_arg(const mw_filter *f, double rel_tol, mw_param_error *err)
@@ -322,7 +359,10 @@ int mw__filter_l1(const mw_filter *f, double rel_tol, double *l1, mw_param_error
 {
     const double one = 1.0;
     double sum, tail;
-    int rc = certified_sum(f, &one, 1, 1.0, rel_tol, &sum, &tail, NULL);
+    fss m;
+    int rc;
+    fss_build(f, &m);
+    rc = certified_sum(&m, &one, 1, 1.0, rel_tol, &sum, &tail, NULL);
     if (rc != MW_OK)
         return mw__param_fail(err, "filter", "its impulse response decays too slowly to bound; radius",
                               f->radius);
@@ -334,11 +374,13 @@ MW_API int mw_filter_norm_l1_sum(const mw_filter *f, double rel_tol, double *l1,
                                  size_t *terms, mw_param_error *err)
 {
     double d2[3];
+    fss m;
     int rc = filter_arg(f, rel_tol, err);
     if (rc != MW_OK)
         return rc;
     d2[0] = 1.0; d2[1] = -2.0; d2[2] = 1.0;   /* D(z) on a unit impulse, times T^2 */
-    return certified_sum(f, d2, 3, 1.0 / (f->T * f->T), rel_tol, l1, tail_bound, terms);
+    fss_build(f, &m);
+    return certified_sum(&m, d2, 3, 1.0 / (f->T * f->T), rel_tol, l1, tail_bound, terms);
 }
 
 MW_API int mw_filter_norm_l1(const mw_filter *f, double rel_tol, double *l1, double *tail_bound,

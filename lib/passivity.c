@@ -16,12 +16,17 @@ typedef struct { double T; int k; mw_filter f; } qlaw;
  * 1 - cos th = 2 sin^2(th/2) and (1 - e^{-j th}) = 2j sin(th/2) e^{-j th/2}:
  * D(e^{j th}) = (1 - e^{-j th})^2 / T^2, so the ratio is
  * Re{ (2j s)^3 e^{-3j th/2} H^n e^{-j k th} } / (4 s^2 T), s = sin(th/2). */
-static double rhs(const qlaw *q, double th)
+double mw__passivity_rm(const mw_filter *f, double T, int k, double th)
 {
     double s = sin(0.5 * th);
-    double complex z = cexp(I * th), h = mw__filter_h_z(&q->f, z), v;
-    v = -8.0 * I * s * s * s * cexp(-1.5 * I * th) * h * cexp(-(double)q->k * I * th);
-    return creal(v) / (4.0 * s * s * q->T);
+    double complex z = cexp(I * th), h = mw__filter_h_z(f, z), v;
+    v = -8.0 * I * s * s * s * cexp(-1.5 * I * th) * h * cexp(-(double)k * I * th);
+    return creal(v) / (4.0 * s * s * T);
+}
+
+static double rhs(const qlaw *q, double th)
+{
+    return mw__passivity_rm(&q->f, q->T, q->k, th);
 }
 
 static int setup(const mw_loop *loop, qlaw *q, mw_param_error *err)

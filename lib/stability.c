@@ -613,7 +613,13 @@ static int bounds_discrete(const mw__loopfn *L, mw_bounds *out)
 
 int mw__loop_bounds(const mw__loopfn *L, int method, mw_bounds *out)
 {
-    int rc, st;
+    int st0, rc = is_stable(L, 0.0, &st0);
+    if (rc != MW_OK)
+        return rc;
+    if (!st0) {                       /* no range around an unstable gain */
+        bounds_marginal(out);
+        return MW_OK;
+    }
     if (method == MW_BOUNDS_CROSSINGS) {
         xsink k = { 0, 0, 0, 0, 0, 0, 0 };
         k.b = out;
@@ -621,23 +627,12 @@ int mw__loop_bounds(const mw__loopfn *L, int method, mw_bounds *out)
         return MW_OK;
     }
     if (method == MW_BOUNDS_POLES) {
-        rc = is_stable(L, 0.0, &st);
-        if (rc == MW_OK && !st) {
-            bounds_marginal(out);
-            return MW_OK;
-        }
-        if (rc == MW_OK)
-            rc = pole_side(L, 1.0, &out->M_max, &out->omega_star_pos);
+        rc = pole_side(L, 1.0, &out->M_max, &out->omega_star_pos);
         if (rc == MW_OK)
             rc = pole_side(L, -1.0, &out->M_min, &out->omega_star_neg);
         return rc;
     }
-    rc = is_stable(L, 0.0, &st);
-    if (rc == MW_OK && !st) {
-        bounds_marginal(out);
-        return MW_OK;
-    }
-    return rc == MW_OK ? bounds_discrete(L, out) : rc;
+    return bounds_discrete(L, out);
 }
 
 MW_API int mw_stability_bounds(const mw_device *dev, const mw_env *env, const mw_loop *loop,

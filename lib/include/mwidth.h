@@ -25,5 +25,6 @@
 #include "mwidth/sweep.h"
 #include "mwidth/monitor.h"
 #include "mwidth/gate.h"
+#include "mwidth/renderer.h"
 
 #endif
