@@ -32,7 +32,8 @@ enum {
     T_STR,      /* text */
     T_ENUM,     /* one of names(i); stored as the index */
     T_NAME,     /* text that is one of names(i) (or `extra`) */
-    T_NAMES     /* comma-separated list of names(i) */
+    T_NAMES,    /* comma-separated list of names(i) */
+    T_NUMS      /* law.sos: 6 k decimal numbers (sos_numbers), stored as written */
 };
 
 /* where a number's range comes from */
@@ -70,6 +71,7 @@ typedef struct key_def {
 #define ENUM_KEY(s, k, f, nm, def, doc)        ROW(s, k, T_ENUM, f, 0, 0, "", nm, NULL, LIB_NONE, NULL, def, doc)
 #define NAME_KEY(s, k, f, nm, ex, def, doc)    ROW(s, k, T_NAME, f, 0, 0, "", nm, ex, LIB_NONE, NULL, def, doc)
 #define NAMES_KEY(s, k, f, nm, def, doc)       ROW(s, k, T_NAMES, f, 0, 0, "", nm, NULL, LIB_NONE, NULL, def, doc)
+#define NUMS_KEY(s, k, f, def, doc)            ROW(s, k, T_NUMS, f, 0, 0, "", NULL, NULL, LIB_NONE, NULL, def, doc)
 /* a number whose range is the library's (lib: LIB_LAW, LIB_LAW_AS, LIB_DEVICE) */
 #define LIB_KEY(s, k, t, f, u, lib, lf, def, doc) ROW(s, k, t, f, 0, 0, u, NULL, NULL, lib, lf, def, doc)
 
@@ -118,8 +120,23 @@ static const key_def keys[] = {
     INT_KEY("daemon", "shutdown_timeout_ms", shutdown_timeout_ms, 10, 60000, "ms", "2000",
             "longest wait for the log writer at shutdown; records it did not write are counted as lost"),
     LIB_KEY("law", "M", T_DOUBLE, M, "kg", LIB_LAW, "M", "0", "virtual mass M of eq. 4 (M < 0 compensates mass)"),
-    LIB_KEY("law", "n", T_INT, n, "", LIB_LAW, "n", MW_XSTR(MW_DEFAULT_N), "low-pass order n of H(z)^n, eq. 3"),
-    LIB_KEY("law", "f0", T_DOUBLE, f0, "Hz", LIB_LAW, "f0", MW_XSTR(MW_DEFAULT_F0_HZ), "low-pass cut-off f0 (w0 = 2 pi f0), below Nyquist 1/(2T)"),
+    ENUM_KEY("law", "filter", filter, mw_filter_kind_name, "cascade",
+             "low-pass family (libmwidth's mw_filter): cascade = the paper's n first-order sections H(z)^n "
+             "(eq. 3); butter, bessel = the Butterworth / phase-normalised Bessel low-pass of order n at f0 "
+             "that scipy.signal.butter / bessel(n, f0, fs=1/T) design; sos = the sections of law.sos"),
+    LIB_KEY("law", "n", T_INT, n, "", LIB_LAW, "n", MW_XSTR(MW_DEFAULT_N),
+            "low-pass order: n of H(z)^n (eq. 3) for cascade, 1..8 for butter and bessel; unused for sos"),
+    LIB_KEY("law", "f0", T_DOUBLE, f0, "Hz", LIB_LAW, "f0", MW_XSTR(MW_DEFAULT_F0_HZ),
+            "low-pass cut-off f0 (w0 = 2 pi f0), below Nyquist 1/(2T); unused for sos"),
+    NUMS_KEY("law", "sos", sos, "",
+             "with law.filter = sos only: second-order sections as scipy's output='sos' gives them, 1 to 4 "
+             "rows of 6 numbers b0 b1 b2 a0 a1 a2 (each row is divided by its a0), row after row on this one "
+             "line, the numbers separated by commas and/or blanks; the product must be stable and a low-pass of "
+             "DC gain 1 within 1e-9 (libmwidth's mw_filter_init_sos), so give every digit Python prints; at "
+             "most 191 characters. scipy.signal.butter(2, 25, fs=1000, output='sos') is "
+             "sos = 0.005542717210280682, 0.011085434420561363, 0.005542717210280682, 1, "
+             "-1.7786317778245846, 0.8008026466657073 (later rows of scipy's sections are often 1, 2, 1, 1, "
+             "a1, a2)"),
     LIB_KEY("law", "F_max", T_DOUBLE, F_max, "N", LIB_LAW, "F_max", MW_XSTR(MW_DEFAULT_F_MAX_N), "saturation of the law output"),
     NAME_KEY("device", "preset", device, mw_device_preset_name, "custom", MW_DEFAULT_DEVICE,
              "device preset of libmwidth (Tables III and IV), or custom (then m, b, c and delta are required)"),
@@ -319,6 +336,40 @@ static const char *name_list(name_fn names, const char *extra, char *buf, size_t
     return buf;
 }
 
+/* law.sos: 6 k numbers (k = 1..MW_FILTER_MAX_SECTIONS), each separated from
+ * the next by blanks, a comma, or a comma with blanks, into out; the count (0
+ * for ""), or -1 */
+static int sos_numbers(const char *s, double *out)
+{
+    const char *p = s;
+    char tok[64];
+    int n = 0, lz;
+    if (*p == '\0')
+        return 0;
+    for (;;) {
+        size_t len = strcspn(p, " ,");
+        if (len == 0 || len >= sizeof tok || n == 6 * MW_FILTER_MAX_SECTIONS)
+            return -1;
+        memcpy(tok, p, len);
+        tok[len] = '\0';
+        if (decimal_double(tok, &out[n], &lz))
+            return -1;
+        n++;
+        p += len;
+        if (*p == '\0')
+            break;
+        while (*p == ' ')
+            p++;
+        if (*p == ',')
+            p++;
+        while (*p == ' ')
+            p++;
+        if (*p == '\0')
+            return -1;      /* a separator at the end */
+    }
+    return n % 6 ? -1 : n;
+}
+
 /* ---- the library's ranges --------------------------------------------------- */
 
 static int law_put(mw_law_config *lc, const char *field, double v)
@@ -341,15 +392,38 @@ static int dev_put(mw_device *d, const char *field, double v)
     return 0;
 }
 
+/* [law] and the period as the law's own fields, the filter left all zero:
+ * the paper's cascade of law.n sections at law.f0 */
+static void law_cascade(const mw_rt_config *cfg, mw_law_config *lc)
+{
+    mw_law_config_default(lc);
+    memset(&lc->filter, 0, sizeof lc->filter);
+    lc->M = cfg->M;
+    lc->n = cfg->n;
+    lc->f0 = cfg->f0;
+    lc->w0 = 0.0;
+    lc->T = cfg->period_us * 1e-6;
+    lc->F_max = cfg->F_max;
+}
+
 /* The library's range for k (a LIB_* row) with the other fields as in cfg:
  * the check is run with the field made invalid, and it reports its range. */
 static int lib_range(const key_def *k, const mw_rt_config *cfg, mw_param_error *e)
 {
     double bad = k->type == T_INT ? -1.0 : NAN;
     memset(e, 0, sizeof *e);
+    if (k->lib == LIB_LAW && (cfg->filter == MW_FILTER_BUTTER || cfg->filter == MW_FILTER_BESSEL) &&
+        (!strcmp(k->lib_field, "n") || !strcmp(k->lib_field, "f0"))) {
+        /* the order and cut-off of a designed filter: mw_filter_init's ranges */
+        int order = !strcmp(k->lib_field, "n");
+        mw_filter f;
+        return mw_filter_init(&f, (mw_filter_kind)cfg->filter, order ? -1 : cfg->n, order ? cfg->f0 : NAN, 0.0,
+                              cfg->period_us * 1e-6, e) != MW_OK && e->field &&
+               !strcmp(e->field, order ? "order" : "f0") ? 0 : -1;
+    }
     if (k->lib == LIB_LAW || k->lib == LIB_LAW_AS) {
-        mw_law_config lc;
-        mw_rt_law_config(cfg, &lc);
+        mw_law_config lc;      /* M and F_max do not depend on the filter: the cascade's ranges */
+        law_cascade(cfg, &lc);
         if (law_put(&lc, k->lib_field, bad))
             return -1;
         return mw_law_config_check(&lc, e) != MW_OK && e->field && !strcmp(e->field, k->lib_field) ? 0 : -1;
@@ -506,6 +580,14 @@ static int set_text(const key_def *k, char *field, const char *value, char *msg,
         snprintf(what, sizeof what, "%s", name_list(k->names, k->extra, list, sizeof list));
         return fail(msg, msglen, k, what, value);
     }
+    if (k->type == T_NUMS) {
+        double rows[6 * MW_FILTER_MAX_SECTIONS];
+        if (sos_numbers(value, rows) < 0) {
+            snprintf(what, sizeof what, "6, 12, 18 or 24 decimal numbers (rows b0 b1 b2 a0 a1 a2) separated by "
+                     "commas and/or blanks, or empty");
+            return fail(msg, msglen, k, what, value);
+        }
+    }
     if (k->type == T_NAMES) {
         const char *p = value;
         int n = 0;
@@ -561,6 +643,7 @@ int mw_rt_config_set(mw_rt_config *cfg, const char *section, const char *key,
     case T_STR:
     case T_NAME:
     case T_NAMES:
+    case T_NUMS:
         return set_text(k, field, value, msg, msglen);
     case T_ENUM:
         idx = name_index(k->names, value, strlen(value));
@@ -797,15 +880,96 @@ static int key_fail(char *msg, size_t msglen, const key_def *k, const mw_param_e
     return -1;
 }
 
-void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc)
+/* the key a field of mw_filter_init / mw_filter_init_sos stands for */
+static const char *filter_key(const mw_rt_config *cfg, const char *field, char *buf, size_t len)
 {
-    mw_law_config_default(lc);
-    lc->M = cfg->M;
-    lc->n = cfg->n;
-    lc->f0 = cfg->f0;
-    lc->w0 = 0.0;
-    lc->T = cfg->period_us * 1e-6;
-    lc->F_max = cfg->F_max;
+    if (!strcmp(field, "T"))
+        snprintf(buf, len, "daemon.period_us (as T)");
+    else if (!strcmp(field, "kind"))
+        snprintf(buf, len, "law.filter");
+    else if (cfg->filter == MW_FILTER_SOS && !strncmp(field, "sos[", 4))
+        snprintf(buf, len, "law.sos row %d", atoi(field + 4) + 1);   /* sos[i]: the i-th row from 0 */
+    else if (cfg->filter == MW_FILTER_SOS)
+        snprintf(buf, len, "law.sos");
+    else if (!strcmp(field, "order"))
+        snprintf(buf, len, "law.n");
+    else
+        snprintf(buf, len, "law.f0");
+    return buf;
+}
+
+int mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc, char *msg, size_t msglen)
+{
+    double rows[6 * MW_FILTER_MAX_SECTIONS];
+    char name[64];
+    mw_param_error e;
+    int k, rc;
+    law_cascade(cfg, lc);
+    if (cfg->filter != MW_FILTER_SOS && cfg->sos[0]) {
+        snprintf(msg, msglen, "law.sos is given, but law.filter = %s: set law.filter = sos to use the sections, "
+                 "or remove law.sos", mw_filter_kind_name(cfg->filter) ? mw_filter_kind_name(cfg->filter) : "?");
+        return MW_EINVAL;
+    }
+    if (cfg->filter == MW_FILTER_CASCADE)
+        return MW_OK;          /* the law's own n and f0: bit-identical to the paper's H(z)^n */
+    memset(&e, 0, sizeof e);
+    if (cfg->filter == MW_FILTER_SOS) {
+        k = sos_numbers(cfg->sos, rows);
+        if (k <= 0) {
+            snprintf(msg, msglen, "law.sos must give the sections (6 numbers per row) with law.filter = sos");
+            return MW_EINVAL;
+        }
+        rc = mw_filter_init_sos(&lc->filter, rows, k / 6, lc->T, &e);
+    } else {
+        rc = mw_filter_init(&lc->filter, (mw_filter_kind)cfg->filter, cfg->n, cfg->f0, 0.0, lc->T, &e);
+    }
+    if (rc != MW_OK) {
+        lib_message(msg, msglen, filter_key(cfg, e.field ? e.field : "", name, sizeof name), &e, cfg);
+        memset(&lc->filter, 0, sizeof lc->filter);
+        return MW_EINVAL;
+    }
+    lc->n = 0;                 /* the filter counts, not the cascade's fields (mw_filter_resolve) */
+    lc->f0 = lc->w0 = 0.0;
+    return MW_OK;
+}
+
+int mw_rt_loop(const mw_rt_config *cfg, mw_loop *loop, char *msg, size_t msglen)
+{
+    mw_law_config lc;
+    mw_filter h;
+    mw_param_error e;
+    memset(loop, 0, sizeof *loop);
+    if (mw_rt_law_config(cfg, &lc, msg, msglen))
+        return MW_EINVAL;
+    loop->T = lc.T;
+    loop->delay = cfg->delay;
+    if (lc.filter.T != 0.0) {  /* a designed or given filter: the analyses take it as it is */
+        loop->filter = lc.filter;
+        return MW_OK;
+    }
+    /* the cascade: the loop's n and w0, the cut-off as the library converts it */
+    if (mw_filter_resolve(&h, NULL, lc.n, lc.f0, lc.w0, lc.T, &e)) {
+        key_fail(msg, msglen, lib_key(LIB_LAW, e.field ? e.field : ""), &e, cfg);
+        return MW_EINVAL;
+    }
+    loop->n = lc.n;
+    loop->w0 = h.w0;
+    return MW_OK;
+}
+
+const char *mw_rt_filter_text(const mw_rt_config *cfg, char *buf, size_t len)
+{
+    const char *kind = mw_filter_kind_name(cfg->filter);
+    char f0[32], msg[200];
+    mw_law_config lc;
+    if (cfg->filter != MW_FILTER_SOS)
+        snprintf(buf, len, "%s, order %d, f0 = %s Hz", kind ? kind : "?", cfg->n, fmt_double(cfg->f0, f0, sizeof f0));
+    else if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) == MW_OK)
+        snprintf(buf, len, "sos, order %d, %d section%s", lc.filter.order, lc.filter.n_sections,
+                 lc.filter.n_sections == 1 ? "" : "s");
+    else
+        snprintf(buf, len, "sos (invalid)");
+    return buf;
 }
 
 int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen)
@@ -882,7 +1046,8 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
         return -1;
     }
     /* the law as the loop will build it, and every other virtual mass */
-    mw_rt_law_config(cfg, &lc);
+    if (mw_rt_law_config(cfg, &lc, msg, msglen))
+        return -1;
     if (mw_law_init(&law, &lc, &e))
         return key_fail(msg, msglen, lib_key(LIB_LAW, e.field), &e, cfg);
     for (i = 0; i < NKEYS; i++)
@@ -942,6 +1107,7 @@ static const char *value_text(const key_def *k, const mw_rt_config *cfg, char *b
     case T_STR:
     case T_NAME:
     case T_NAMES:
+    case T_NUMS:
         snprintf(buf, len, "%s", field);
         break;
     case T_ENUM:
@@ -997,6 +1163,9 @@ static void describe(const key_def *k, const mw_rt_config *cfg, char *buf, size_
     case T_NAMES:
         snprintf(r, sizeof r, "names out of %s", name_list(k->names, NULL, list, sizeof list));
         break;
+    case T_NUMS:
+        snprintf(r, sizeof r, "6, 12, 18 or 24 numbers, or empty");
+        break;
     default:
         r[0] = '\0';
     }
@@ -1038,7 +1207,7 @@ void mw_rt_config_print_doc(const mw_rt_config *cfg, FILE *out)
 {
     size_t i;
     const char *sec = "";
-    char d[600];
+    char d[1024];
     comment(out, "mwidth-rtd configuration, as printed by `mwidth-rtd --print-config`: every key with its "
                  "value, documentation, range and default. Install as /etc/mwidth-rtd.ini. Command-line "
                  "options override it (--set SECTION.KEY=VALUE reaches every key); `mwidth-rtd --dry-run -c "
@@ -1058,7 +1227,8 @@ void mw_rt_config_print_doc(const mw_rt_config *cfg, FILE *out)
 
 void mw_rt_config_print_keys(FILE *out)
 {
-    static const char *const tn[] = {"number", "integer", "integer", "boolean", "string", "choice", "name", "names"};
+    static const char *const tn[] = {"number", "integer", "integer", "boolean", "string", "choice", "name", "names",
+                                     "numbers"};
     mw_rt_config d;
     char r[200], list[200];
     size_t i;

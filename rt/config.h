@@ -27,6 +27,9 @@
 
 #define MW_CFG_STR 128
 #define MW_CFG_ENVS_MAX 8
+/* law.sos as written: a value that fits one line of the file ("sos = " and
+ * the value within libinih's 197 characters) */
+#define MW_CFG_SOS_TEXT 192
 
 /* daemon.backend: the value is the index of the name in mw_rt_backend_name(),
  * the one place that maps backend names to kinds. */
@@ -52,8 +55,10 @@ typedef struct mw_rt_config {
     int    shutdown_timeout_ms;/* longest wait for the log writer at shutdown [ms] */
     /* [law] */
     double M;                  /* virtual mass [kg] */
-    int    n;                  /* low-pass order */
-    double f0;                 /* low-pass cut-off [Hz] */
+    int    filter;             /* low-pass family, an mw_filter_kind (MW_FILTER_*) */
+    int    n;                  /* low-pass order (cascade: sections; unused for sos) */
+    double f0;                 /* low-pass cut-off [Hz] (unused for sos) */
+    char   sos[MW_CFG_SOS_TEXT]; /* filter = sos: 6 k numbers, rows b0 b1 b2 a0 a1 a2; "" = none */
     double F_max;              /* law saturation [N] */
     /* [device] */
     char   device[MW_CFG_STR]; /* preset name, or "custom" */
@@ -144,7 +149,19 @@ int  mw_rt_config_describe(const char *section, const char *key, char *buf, size
 /* Device from [device]: preset, then the m/b/c/delta overrides, checked by
  * mw_device_check (the message names the key). MW_OK or MW_EINVAL. */
 int  mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen);
-/* Law configuration from [law] and the [daemon] period. */
-void mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc);
+/* Law configuration from [law] and the [daemon] period: the one place the
+ * configured low-pass is built. cascade: n and f0 in the law's own fields,
+ * lc->filter all zero (the paper's H(z)^n, eq. 3); butter, bessel:
+ * mw_filter_init(kind, n, f0, T); sos: mw_filter_init_sos of law.sos; then
+ * lc->n = lc->f0 = lc->w0 = 0 (mw_filter_resolve). MW_OK, or MW_EINVAL with
+ * a one-line reason naming the key (law.filter, law.n, law.f0, law.sos). */
+int  mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc, char *msg, size_t msglen);
+/* The loop the analyses see (the preflight gate): T, the law's filter of
+ * mw_rt_law_config (cascade: n and w0 of mw_filter_resolve) and
+ * preflight.delay. MW_OK, or MW_EINVAL with msg naming the key. */
+int  mw_rt_loop(const mw_rt_config *cfg, mw_loop *loop, char *msg, size_t msglen);
+/* The configured low-pass in words, "butter, order 2, f0 = 25 Hz" (sos: "sos,
+ * order 4, 2 sections"), into buf. */
+const char *mw_rt_filter_text(const mw_rt_config *cfg, char *buf, size_t len);
 
 #endif

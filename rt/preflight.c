@@ -1,14 +1,13 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* preflight.c: stability range over the configured environments and the
- * eq. (37) noise-free bound (preflight.h). */
+ * eq. (37) noise-free bound (preflight.h), for the loop of mw_rt_loop: the
+ * configured filter, never a copy of its design. */
 #include "preflight.h"
 #include "journal.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-
-#define PI 3.14159265358979323846
 
 int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen)
 {
@@ -27,10 +26,9 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
                      cfg->env_names[i]);
             return MW_EINVAL;
         }
-    loop.T = cfg->period_us * 1e-6;
-    loop.n = cfg->n;
-    loop.w0 = 2 * PI * cfg->f0;
-    loop.delay = cfg->delay;
+    rc = mw_rt_loop(cfg, &loop, msg, msglen);   /* the law's filter, as the loop runs it */
+    if (rc)
+        return rc;
     rc = mw_gate_run(&dev, envs, (size_t)cfg->n_envs, &loop, cfg->margin, M, &g, &err);
     if (rc) {
         mw_param_error_format(&err, line, sizeof line);
@@ -38,6 +36,9 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
         return rc;
     }
     memset(pf, 0, sizeof *pf);
+    mw_rt_filter_text(cfg, pf->filter, sizeof pf->filter);
+    pf->T_us = cfg->period_us;
+    pf->delay = cfg->delay;
     pf->M = M;
     pf->M_min = g.M_min;
     pf->M_max = g.M_max;
@@ -53,6 +54,8 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
 
 void mw_preflight_print(const mw_preflight *pf, FILE *out)
 {
+    mw_say(out, MW_PRI_INFO, "# preflight: loop T = %d us, filter %s, delay %d sample%s\n", pf->T_us, pf->filter,
+           pf->delay, pf->delay == 1 ? "" : "s");
     mw_say(out, MW_PRI_INFO, "# preflight: stable range M in [%.6g, %.6g] kg (bounds set by env %s / %s), "
                  "allowed with margin [%.6g, %.6g] kg\n",
             pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);

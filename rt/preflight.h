@@ -2,8 +2,9 @@
 /* preflight.h: the safety gate run before the amplifier is enabled: the
  * library's mw_gate_run() (lib/include/mwidth/gate.h: the stable range over
  * preflight.envs less preflight.margin, and the eq. 37 noise-free bound) on
- * the configured device and loop (T, n, w0 = 2 pi f0, delay) -- the same
- * computation `mwidth analyze --config` reports. Verdict: refuse when M is outside the allowed range, warn when it is outside
+ * the configured device and loop (T, the configured low-pass of [law] as
+ * mw_rt_loop builds it, delay) -- the same computation `mwidth analyze
+ * --config` reports. Verdict: refuse when M is outside the allowed range, warn when it is outside
  * the noise-free region; --force-unsafe turns a refusal into a loud warning. */
 #ifndef MW_RT_PREFLIGHT_H
 #define MW_RT_PREFLIGHT_H
@@ -14,6 +15,8 @@
 #include "mwidth/stability.h"
 
 typedef struct mw_preflight {
+    char   filter[96];               /* the loop's low-pass analysed (mw_rt_filter_text) */
+    int    T_us, delay;              /* period [us] and loop delay [samples] analysed */
     double M;                        /* virtual mass checked [kg] */
     double M_min, M_max;             /* stable for every environment [kg] */
     double M_lo, M_hi;               /* allowed with the margin [kg] */

@@ -17,8 +17,9 @@ int mw_report_text(const mw_report *r, FILE *out)
 {
     const mw_rtd_result *res = r->res;
     const mw_rt_config *cfg = r->cfg;
-    fprintf(out, "# mwidth-rtd %s backend, T = %d us, M = %g kg, n = %d, f0 = %g Hz\n",
-            r->backend, cfg->period_us, r->M, cfg->n, cfg->f0);
+    char filter[96];
+    fprintf(out, "# mwidth-rtd %s backend, T = %d us, M = %g kg, filter %s\n",
+            r->backend, cfg->period_us, r->M, mw_rt_filter_text(cfg, filter, sizeof filter));
     mw_hist_print(r->hist, out, r->histogram_rows);
     fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
     fprintf(out, "# Frames: %llu lost, %llu repeated\n", (unsigned long long)res->frames_lost,
@@ -48,6 +49,29 @@ static const char *stop_name(mw_rtd_stop s)
     }
 }
 
+/* "filter": {"kind": "butter", "order": 2, "f0": 25} as the law runs it; sos:
+ * the rows b0 b1 b2 a0 a1 a2 of the filter (each divided by its a0) */
+static void filter_json(const mw_rt_config *cfg, FILE *f)
+{
+    mw_law_config lc;
+    char msg[200];
+    int i, j;
+    fprintf(f, "  \"filter\": {\"kind\": \"%s\", ", mw_filter_kind_name(cfg->filter));
+    if (cfg->filter != MW_FILTER_SOS) {
+        fprintf(f, "\"order\": %d, \"f0\": %.17g},\n", cfg->n, cfg->f0);
+        return;
+    }
+    if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) != MW_OK) {   /* not after mw_rt_config_finish */
+        fprintf(f, "\"order\": null, \"sections\": null},\n");
+        return;
+    }
+    fprintf(f, "\"order\": %d, \"sections\": [", lc.filter.order);
+    for (i = 0; i < lc.filter.n_sections; i++)
+        for (j = 0; j < 6; j++)
+            fprintf(f, "%s%.17g%s", j ? ", " : i ? ", [" : "[", lc.filter.sos[i][j], j == 5 ? "]" : "");
+    fprintf(f, "]},\n");
+}
+
 /* cyclictest's --json layout: a header, then keys with units, then the
  * non-zero histogram bins */
 int mw_report_json(const mw_report *r, FILE *f)
@@ -74,6 +98,7 @@ int mw_report_json(const mw_report *r, FILE *f)
             r->rts->mlocked ? "true" : "false");
     fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
             r->backend, cfg->period_us, cfg->priority, cfg->M);
+    filter_json(cfg, f);
     fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"frames_lost\": %llu,\n  \"log_written\": %llu,\n"
                "  \"log_dropped\": %llu,\n  \"log_records_lost\": %llu,\n",
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,

@@ -182,7 +182,8 @@ static int prepare(rtd *r)
     mw_param_error perr;
     int rc, fd;
 
-    mw_rt_law_config(cfg, &r->lc);
+    if (mw_rt_law_config(cfg, &r->lc, msg, sizeof msg))
+        return refuse(r, MW_EINVAL, msg);
     if (mw_law_init(&r->law, &r->lc, &perr)) {
         mw_param_error_format(&perr, line, sizeof line);
         snprintf(msg, sizeof msg, "law.%s", line);

@@ -2,15 +2,17 @@
 /* test_rt_units.c: the parts of mwidth-rtd that need no device: CRC-16 and
  * the frame parsers (every reject reason), the configuration (number syntax,
  * ranges against the library's own checks, cross-field checks, the libinih
- * reader, file checks, printers) and the getopt_long command line with its
- * --help, the 1 us latency histogram against a sorted-sample percentile, the
- * SPSC ring (order, drops) and the safety checks against limits computed here. */
+ * reader, file checks, printers, the [law] filter) and the getopt_long
+ * command line with its --help, the 1 us latency histogram against a
+ * sorted-sample percentile, the SPSC ring (order, drops) and the safety
+ * checks against limits computed here. */
 #include "check.h"
 #include "backend.h"
 #include "cli.h"
 #include "config.h"
 #include "frame.h"
 #include "hist.h"
+#include "report.h"
 #include "ring.h"
 #include "safety.h"
 #include "mwidth/errors.h"
@@ -355,6 +357,165 @@ static void test_config_print_roundtrip(void)
     free(e);
 }
 
+/* [law] filter: the key's syntax, the one place the filter is built
+ * (mw_rt_law_config, mw_rt_loop) against the library's own design and
+ * scipy's numbers, the refusals naming the key, the JSON summary */
+static void test_config_filter(void)
+{
+    /* scipy.signal.butter(2, 25, fs=1000, output='sos'), printed by Python */
+    static const double butter2[6] = {0.005542717210280682, 0.011085434420561363, 0.005542717210280682,
+                                      1.0, -1.7786317778245846, 0.8008026466657073};
+    static const char *const bad_sos[] = {"1,,0,0,1,-0.5,0", "0.5,0,0,1,-0.5,0,", "0.5 0 0 1 -0.5",
+                                          "0.5 0 0 1 -0.5 0 1", ",0.5 0 0 1 -0.5 0", "0.5 0 0 1 -0.5 0x0",
+                                          "0.5 0 0 1 -0.5 1e400", "0.5 0 0 01 -0.5 0", "0.5;0 0 1 -0.5 0",
+                                          "0.5\t0 0 1 -0.5 0"};
+    mw_rt_config c;
+    mw_law_config lc;
+    mw_loop loop;
+    mw_filter want;
+    char msg[400], *text = NULL;
+    size_t i, nt = 0;
+    int j;
+    FILE *f;
+
+    /* the default: the paper's cascade in the law's own fields, the filter all zero */
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(c.filter, MW_FILTER_CASCADE);
+    CHECK_EQ_INT(mw_rt_law_config(&c, &lc, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(lc.n, 2);
+    CHECK(lc.f0 == 30.0 && lc.w0 == 0.0 && lc.T == 1e-3);
+    CHECK(lc.filter.T == 0.0 && lc.filter.order == 0 && lc.filter.kind == MW_FILTER_CASCADE);
+    CHECK_EQ_INT(mw_rt_loop(&c, &loop, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(loop.n, 2);
+    CHECK_EQ_INT(loop.delay, c.delay);
+    CHECK_CLOSE(loop.w0, 2 * 3.14159265358979323846 * 30.0, 1e-12);   /* w0 = 2 pi f0 */
+    CHECK(loop.filter.T == 0.0);
+
+    /* butter: designed once, as mw_filter_init does and scipy prints it */
+    CHECK_EQ_INT(set1(&c, "law", "filter", "butter", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.filter, MW_FILTER_BUTTER);
+    CHECK_EQ_INT(set1(&c, "law", "f0", "25", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_law_config(&c, &lc, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(mw_filter_init(&want, MW_FILTER_BUTTER, 2, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    CHECK(memcmp(&lc.filter, &want, sizeof want) == 0);
+    CHECK(lc.n == 0 && lc.f0 == 0.0 && lc.w0 == 0.0);   /* the filter counts (mw_filter_resolve) */
+    CHECK_EQ_INT(mw_filter_resolve(&want, &lc.filter, lc.n, lc.f0, lc.w0, lc.T, NULL), MW_OK);
+    CHECK_EQ_INT(lc.filter.n_sections, 1);
+    for (j = 0; j < 6; j++)
+        CHECK_CLOSE(lc.filter.sos[0][j], butter2[j], 1e-12);
+    CHECK_EQ_INT(mw_rt_loop(&c, &loop, msg, sizeof msg), MW_OK);
+    CHECK(loop.n == 0 && loop.w0 == 0.0 && loop.T == 1e-3);
+    CHECK(memcmp(&loop.filter, &lc.filter, sizeof lc.filter) == 0);
+    /* the order and cut-off ranges printed for butter are mw_filter_init's */
+    f = open_memstream(&text, &nt);
+    mw_rt_config_print_doc(&c, f);
+    fclose(f);
+    CHECK(strstr(text, "integer in [1, 8] (libmwidth's mw_law_init); default 2\nn = 2\n") != NULL);
+    free(text);
+    text = NULL;
+
+    /* the refusals: one line naming the key */
+    c.n = 0;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.n must be in [1, 8], got 0");
+    CHECK_EQ_INT(set1(&c, "law", "filter", "bessel", msg, sizeof msg), 0);
+    c.n = 9;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.n must be in [1, 8], got 9");
+    c.n = 4;
+    c.f0 = 500;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.f0 must be in [0.0159155, 500) Hz at daemon.period_us = 1000, got 500");
+    CHECK_EQ_INT(set1(&c, "law", "filter", "chebyshev", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.filter must be cascade, butter, bessel or sos, got \"chebyshev\"");
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "law", "sos", "0.5 0 0 1 -0.5 0", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.sos is given, but law.filter = cascade: set law.filter = sos to use the sections, "
+                   "or remove law.sos");
+    CHECK_EQ_INT(set1(&c, "law", "sos", "", msg, sizeof msg), 0);
+    CHECK_EQ_INT(set1(&c, "law", "filter", "sos", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.sos must give the sections (6 numbers per row) with law.filter = sos");
+    /* the syntax: 6 k numbers, k = 1..4, separated by commas and/or blanks */
+    for (i = 0; i < sizeof bad_sos / sizeof bad_sos[0]; i++)
+        CHECK_EQ_INT(set1(&c, "law", "sos", bad_sos[i], msg, sizeof msg), -1);
+    CHECK_EQ_INT(set1(&c, "law", "sos", "1,2", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "law.sos must be 6, 12, 18 or 24 decimal numbers (rows b0 b1 b2 a0 a1 a2) separated by commas "
+                   "and/or blanks, or empty, got \"1,2\"");
+    {
+        char many[200] = "";
+        for (j = 0; j < 5; j++)   /* 30 numbers: five rows */
+            strcat(many, j ? ", 0.5 0 0 1 -0.5 0" : "0.5 0 0 1 -0.5 0");
+        CHECK_EQ_INT(set1(&c, "law", "sos", many, msg, sizeof msg), -1);
+    }
+    /* stability and DC gain: the library's checks, the row named (from 1) */
+    CHECK_EQ_INT(set1(&c, "law", "sos", "0.25 0 0 1 -0.5 0, 1 0 0 1 -1.5 0", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "law.sos row 2: ", 15) == 0 && strstr(msg, "unstable") != NULL);
+    CHECK_EQ_INT(set1(&c, "law", "sos", "1 -1 0 1 -0.5 0", msg, sizeof msg), 0);   /* a zero at z = 1 */
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "law.sos row 1: ", 15) == 0 && strstr(msg, "DC gain 0") != NULL);
+    CHECK_EQ_INT(set1(&c, "law", "sos", "0.5 0 0 1 -0.25 0", msg, sizeof msg), 0);   /* DC gain 2/3 */
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "law.sos", 7) == 0);
+    /* accepted sections: each row divided by its a0; 0.25/(1-0.5) * 1/(1-0.5) = 1 at DC */
+    CHECK_EQ_INT(set1(&c, "law", "sos", "0.5 0 0 2 -1 0 ,1,0 , 0 1 -0.5 0", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_law_config(&c, &lc, msg, sizeof msg), MW_OK);
+    CHECK_EQ_INT(lc.filter.kind, MW_FILTER_SOS);
+    CHECK_EQ_INT(lc.filter.n_sections, 2);
+    CHECK_EQ_INT(lc.filter.order, 2);
+    CHECK(lc.filter.sos[0][0] == 0.25 && lc.filter.sos[0][3] == 1.0 && lc.filter.sos[0][4] == -0.5);
+    CHECK(lc.n == 0 && lc.f0 == 0.0);
+    CHECK(strcmp(mw_rt_filter_text(&c, msg, sizeof msg), "sos, order 2, 2 sections") == 0);
+    {   /* the text as written prints back and parses to the same configuration */
+        mw_rt_config d;
+        char *a = NULL, *b = NULL;
+        size_t na = 0, nb = 0;
+        f = open_memstream(&a, &na);
+        mw_rt_config_print_doc(&c, f);
+        fclose(f);
+        CHECK(strstr(a, "\nfilter = sos\n") != NULL && strstr(a, "\nsos = 0.5 0 0 2 -1 0 ,1,0 , 0 1 -0.5 0\n"));
+        CHECK_EQ_INT(parse_text(&d, a, na, msg, sizeof msg), 0);
+        f = open_memstream(&b, &nb);
+        mw_rt_config_print_doc(&d, f);
+        fclose(f);
+        CHECK(strcmp(a, b) == 0);
+        free(a);
+        free(b);
+    }
+    {   /* the JSON summary names the filter */
+        mw_rtd_result res;
+        mw_hist h;
+        mw_rt_status rts;
+        mw_report rep;
+        memset(&res, 0, sizeof res);
+        memset(&h, 0, sizeof h);
+        memset(&rts, 0, sizeof rts);
+        memset(&rep, 0, sizeof rep);
+        rep.cfg = &c;
+        rep.res = &res;
+        rep.hist = &h;
+        rep.rts = &rts;
+        rep.backend = "sim";
+        f = open_memstream(&text, &nt);
+        CHECK_EQ_INT(mw_report_json(&rep, f), 0);
+        fclose(f);
+        CHECK(strstr(text, "\n  \"filter\": {\"kind\": \"sos\", \"order\": 2, \"sections\": "
+                           "[[0.25, 0, 0, 1, -0.5, 0], [1, 0, 0, 1, -0.5, 0]]},\n") != NULL);
+        free(text);
+        text = NULL;
+        mw_rt_config_default(&c);
+        CHECK_EQ_INT(set1(&c, "law", "filter", "butter", msg, sizeof msg), 0);
+        CHECK_EQ_INT(set1(&c, "law", "f0", "25.5", msg, sizeof msg), 0);
+        f = open_memstream(&text, &nt);
+        CHECK_EQ_INT(mw_report_json(&rep, f), 0);
+        fclose(f);
+        CHECK(strstr(text, "\n  \"filter\": {\"kind\": \"butter\", \"order\": 2, \"f0\": 25.5},\n") != NULL);
+        free(text);
+    }
+}
+
 /* non-regular files are refused without blocking; the 1 MiB cap */
 static void test_config_load(void)
 {
@@ -594,6 +755,7 @@ int main(void)
     test_config_finish();
     test_config_ini();
     test_config_print_roundtrip();
+    test_config_filter();
     test_config_load();
     test_cli();
     test_hist();
