@@ -154,12 +154,20 @@ def test_sim_impulse_moves_free_mass_as_physics_says(rtd: Path, tmp_path: Path) 
 def closed_loop_radius(M: float, n: int = 2, f0: float = 30.0, k: int = 1) -> float:
     """Largest |pole| of 1 + M G(z) D(z) H(z)^n z^-k (eq. 22), G the ZOH of
     1/(m s^2 + b s) (scipy), excluding the position mode at z = 1."""
+    a = math.exp(-2 * math.pi * f0 * T)
+    # H^n = (1 - a)^n z^n / (z - a)^n: coefficients in powers of z, highest first
+    return closed_loop_radius_ba(M, (1 - a) ** n * np.eye(1, n + 1, 0).ravel(),
+                                 np.polynomial.polynomial.polypow([-a, 1], n)[::-1], k)
+
+
+def closed_loop_radius_ba(M: float, bz: np.ndarray, az: np.ndarray, k: int = 1) -> float:
+    """The same for any low-pass H = B(z)/A(z) of equal degree (scipy's b, a:
+    z^-1 coefficients, i.e. those of z^N, z^(N-1), ...)."""
     num, den, _ = sps.cont2discrete(([1.0], [m, b, 0.0]), T, method="zoh")
     Ng, Dg = np.trim_zeros(np.ravel(num), "f"), np.ravel(den)
-    a = math.exp(-2 * math.pi * f0 * T)
     zk = np.zeros(k + 1); zk[0] = 1.0                       # z^k
-    lhs = np.polymul(np.polymul(Dg, [T**2, 0, 0]), np.polymul(np.polynomial.polynomial.polypow([-a, 1], n)[::-1], zk))
-    rhs = M * np.polymul(np.polymul(Ng, [1, -2, 1]), (1 - a) ** n * np.eye(1, n + 1, 0).ravel())
+    lhs = np.polymul(np.polymul(Dg, [T**2, 0, 0]), np.polymul(az, zk))
+    rhs = M * np.polymul(np.polymul(Ng, [1, -2, 1]), bz)
     p = np.polyadd(lhs, rhs)
     roots = np.roots(p)
     roots = roots[np.abs(roots - 1) > 1e-6]
@@ -263,7 +271,8 @@ def test_config_example_is_generated(rtd: Path, root: Path) -> None:
     for f, head in (("rt/mwidth-rtd.ini.example", spdx), ("tests/fuzz/corpus/rt_config/example.ini", "")):
         assert (root / f).read_text() == head + r.stdout, f"{f} is stale: run make rt-config-example"
     assert "margin = 0.1\n" in r.stdout and "width_s = 0.005\n" in r.stdout
-    assert not re.search(r"\d{12}", r.stdout)          # no 0.10000000000000001
+    values = "\n".join(line for line in r.stdout.splitlines() if not line.startswith(";"))
+    assert not re.search(r"\d{12}", values)           # no 0.10000000000000001 (law.sos's doc quotes scipy's digits)
     # the default force limit is reachable: force_limit <= F_max
     fl = float(re.search(r"^force_limit = (\S+)$", r.stdout, re.M).group(1))
     fm = float(re.search(r"^F_max = (\S+)$", r.stdout, re.M).group(1))
@@ -427,6 +436,7 @@ def test_json_summary_consistent_with_its_histogram(rtd: Path, tmp_path: Path) -
     assert r.returncode == 0, r.stderr
     d = json.loads(js.read_text())
     assert d["return_code"] == 0 and d["fault"] == "MW_OK" and d["cycles"] == 500
+    assert d["filter"] == {"kind": "cascade", "order": 2, "f0": 30}     # the defaults of the key table
     bins = {int(k): v for k, v in d["histogram_us"].items()}
     assert sum(bins.values()) + d["histogram_overflows"] == 500
     # p50 from the bins, recomputed here: the smallest bin holding the 250th sample
@@ -452,3 +462,142 @@ def test_help_lists_the_backend_registry(rtd: Path) -> None:
     for name in listed:
         assert run(rtd, "--dry-run", "--backend", name).returncode == 0      # every check but the device
     assert run(rtd, "--dry-run", "--backend", "nosuch").returncode == 2
+
+
+# ---- [law] filter (issue 10): the configured low-pass, built once by the daemon ----
+
+LAW_PENDING = "law ignores cfg.filter until the law branch lands"
+GATE_PENDING = LAW_PENDING + " (and the gate's analyses take loop.filter only once the analysis branch does)"
+# scipy.signal.butter(4, 25, fs=1000, output='sos') as Python prints it: the example syntax of law.sos
+BUTTER4_SOS = ("3.123897691708262e-05, 6.247795383416523e-05, 3.123897691708262e-05, 1.0, -1.7259333950369407, "
+               "0.7474473719077911, 1.0, 2.0, 1.0, 1.0, -1.863800492075235, 0.8870329996526946")
+
+
+def design(kind: str, order: int, f0: float) -> tuple[np.ndarray, np.ndarray]:
+    """The filter as scipy designs it (b, a in z^-1)."""
+    if kind == "butter":
+        return sps.butter(order, f0, fs=1 / T)
+    return sps.bessel(order, f0, norm="phase", fs=1 / T)
+
+
+def test_designed_filter_coefficients_are_scipys() -> None:
+    """The example rows of law.sos are scipy's design, and mwidth.Filter's (the
+    library's, which the daemon builds) agree with both."""
+    import mwidth
+    rows = np.array([float(v) for v in BUTTER4_SOS.split(",")]).reshape(-1, 6)
+    assert np.array_equal(rows, sps.butter(4, 25.0, fs=1 / T, output="sos"))
+    assert np.allclose(mwidth.Filter.butter(4, 25.0).sos_coefficients(T), rows, rtol=0, atol=1e-12)
+
+
+@pytest.mark.xfail(strict=True, reason=GATE_PENDING)
+@pytest.mark.parametrize("kind", ["butter", "bessel", "sos"])
+def test_dry_run_analyses_the_configured_filter(rtd: Path, tmp_path: Path, kind: str) -> None:
+    """--dry-run with law.filter = butter / bessel (order 2 at 25 Hz) or the sos
+    rows of a 4th-order Butterworth in an INI file: accepted, the preflight names
+    the filter, and its bounds are those of that filter's loop: closed-loop poles
+    of eq. 22 with scipy's H (|z| = 1 crossed at M_max) and eq. 37 from scipy's
+    impulse response; they differ from the cascade's at the same n and f0."""
+    ini = tmp_path / "law.ini"
+    if kind == "sos":
+        ini.write_text(f"[law]\nfilter = sos\nsos = {BUTTER4_SOS}\n")
+        bz, az = sps.butter(4, 25.0, fs=1 / T)
+        named = "filter sos, order 4, 2 sections"
+    else:
+        ini.write_text(f"[law]\nfilter = {kind}\nn = 2\nf0 = 25\n")
+        bz, az = design(kind, 2, 25.0)
+        named = f"filter {kind}, order 2, f0 = 25 Hz"
+    r = run(rtd, "--dry-run", "-c", str(ini), "--set", "preflight.envs=none", "--set", "preflight.margin=0.1")
+    assert r.returncode == 0, r.stderr
+    assert "# verdict: OK" in r.stdout
+    assert f"# preflight: loop T = 1000 us, {named}, delay 1 sample\n" in r.stdout
+    assert f"\nfilter = {kind}\n" in r.stdout                    # the effective configuration
+    M_min, M_max, lo, hi, nf = preflight(r.stdout)
+    assert closed_loop_radius_ba(0.99 * M_max, bz, az) < 1.0 < closed_loop_radius_ba(1.01 * M_max, bz, az)
+    assert hi == pytest.approx(0.9 * M_max, rel=1e-5)
+    imp = np.zeros(20000); imp[0] = 1.0
+    gk = np.diff(np.concatenate([[0.0, 0.0], sps.lfilter(bz, az, imp)]), 2) / T**2
+    assert nf == pytest.approx(2 * c / (delta * float(np.sum(np.abs(gk)))), rel=1e-6)
+    cascade = preflight(run(rtd, "--dry-run", "--set", "law.f0=25", "--set", f"law.n={len(az) - 1}",
+                            "--set", "preflight.envs=none").stdout)[1]
+    assert abs(M_max - cascade) > 0.1 * cascade      # Butterworth order 2: 0.38 kg, the cascade 0.86 kg
+
+
+@pytest.mark.xfail(strict=True, reason=LAW_PENDING + " (and mwidth.stability_bounds takes a Controller "
+                                                     "only once the Python branch does)")
+def test_dry_run_bounds_are_the_python_apis(rtd: Path) -> None:
+    """The gate's stable range for butter is mwidth.stability_bounds of the same
+    loop (device phantom-l2, one sample of delay) over the same environments."""
+    import mwidth
+    r = run(rtd, "--dry-run", "--set", "law.filter=butter", "--set", "law.f0=25", "--set", "preflight.envs=none,rigid")
+    assert r.returncode == 0, r.stderr
+    M_min, M_max = preflight(r.stdout)[:2]
+    ctrl = mwidth.Controller(T=T, filter=mwidth.Filter.butter(2, 25.0), delay=1)
+    bs = [mwidth.stability_bounds(mwidth.device("phantom-l2"), ctrl, env=mwidth.environment(e))
+          for e in ("none", "rigid")]
+    assert M_max == pytest.approx(min(x.M_max for x in bs), rel=1e-5)      # printed with %.6g
+    assert M_min == pytest.approx(max(x.M_min for x in bs), rel=1e-5)
+
+
+@pytest.mark.xfail(strict=True, reason=LAW_PENDING)
+def test_sim_butter_impulse_forces_are_sosfilt(rtd: Path, tmp_path: Path) -> None:
+    """A 1 s impulse experiment with law.filter = butter: every logged force is
+    M sosfilt(sos, D x_q) recomputed here from the logged counts (D the double
+    back-difference primed at rest, sos scipy's = mwidth.Filter's), clipped at
+    F_max, within the log's 9 significant digits; the cascade's forces are not."""
+    import mwidth
+    log, js = tmp_path / "butter.csv", tmp_path / "butter.json"
+    A, w, t0, M, f0 = 1.0, 0.020, 0.100, 0.03, 25.0
+    r = run(rtd, "--duration", "1.0", "--log", str(log), "--json", str(js), "-M", str(M), "--experiment", "impulse",
+            "--set", "law.filter=butter", "--set", "law.n=2", "--set", f"law.f0={f0}",
+            "--set", f"experiment.amplitude={A}", "--set", f"experiment.width_s={w}",
+            "--set", f"experiment.start_s={t0}", *RELAX)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(js.read_text())["filter"] == {"kind": "butter", "order": 2, "f0": 25}
+    d = read_csv(log)
+    x = d["counts"] * delta
+    sos = mwidth.Filter.butter(2, f0).sos_coefficients(T)
+    assert np.allclose(sos, sps.butter(2, f0, fs=1 / T, output="sos"), rtol=0, atol=1e-12)
+    xp = np.concatenate([[x[0], x[0]], x])
+    acc = (xp[2:] - 2 * xp[1:-1] + xp[:-2]) / T**2
+    F = np.clip(M * sps.sosfilt(sos, acc), -10.0, 10.0)
+    assert np.abs(F).max() > 0.1                        # the impulse moved the device: forces to compare
+    assert np.allclose(d["F_N"], F, rtol=1e-8, atol=1e-9)
+    assert not np.allclose(law_numpy(x, M, 2, f0, 10.0), F, rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("sets, want", [
+    (["law.filter=chebyshev"], 'law.filter must be cascade, butter, bessel or sos, got "chebyshev"'),
+    (["law.filter=butter", "law.n=0"], "law.n must be in [1, 8], got 0"),
+    (["law.filter=bessel", "law.n=9"], "law.n must be in [1, 8], got 9"),
+    # f0 at Nyquist 1/(2T); the lowest cut-off is w0 T = 1e-4
+    (["law.filter=butter", f"law.f0={1 / (2 * T):g}"],
+     f"law.f0 must be in [{1e-4 / (2 * math.pi * T):g}, {1 / (2 * T):g}) Hz at daemon.period_us = 1000, got 500"),
+    (["law.filter=bessel", "law.f0=0"], "law.f0 must be in [0.0159155, 500) Hz at daemon.period_us = 1000, got 0"),
+    # scipy's 25 Hz section with a2 = 1.2: complex poles of radius sqrt(1.2) > 1
+    (["law.filter=sos", "law.sos=0.005542717210280682 0.011085434420561363 0.005542717210280682 1 "
+      "-1.7786317778245846 1.2"], "law.sos row 1: a pole outside |p| <= 1 - 1e-6 (unstable section)"),
+    (["law.filter=sos", f"law.sos={BUTTER4_SOS.replace('0.8870329996526946', '1.0001')}"],
+     "law.sos row 2: a pole outside |p| <= 1 - 1e-6 (unstable section)"),
+    # b0 + b1 + b2 = 0: a zero at z = 1
+    (["law.filter=sos", "law.sos=1, -1, 0, 1, -0.5, 0"], "law.sos row 1: a zero at z = 1: DC gain 0"),
+    # DC gain 0.5 / (1 - 0.25) = 2/3: not a unit-gain low-pass
+    (["law.filter=sos", "law.sos=0.5, 0, 0, 1, -0.25, 0"], "law.sos"),
+    (["law.filter=sos", "law.sos=1, 2"], "law.sos must be 6, 12, 18 or 24 decimal numbers"),
+    (["law.filter=sos"], "law.sos must give the sections (6 numbers per row) with law.filter = sos"),
+    (["law.filter=butter", f"law.sos={BUTTER4_SOS}"], "law.sos is given, but law.filter = butter: set "
+     "law.filter = sos to use the sections, or remove law.sos"),
+    (["law.sos=0.5 0 0 1 -0.5 0"], "law.sos is given, but law.filter = cascade"),
+])
+def test_filter_refusals_name_the_key(rtd: Path, sets: list[str], want: str) -> None:
+    args = [a for kv in sets for a in ("--set", kv)]
+    got = one_line_refusal(run(rtd, "--dry-run", *args))
+    assert got.startswith(want), got
+
+
+def test_filter_refusals_in_a_file_name_the_line(rtd: Path, tmp_path: Path) -> None:
+    ini = tmp_path / "sos.ini"
+    ini.write_text("[law]\nfilter = sos\nsos = 0.5, 0, 0, 1, -0.5,\n")
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", str(ini))).startswith(
+        f"{ini}: line 3: law.sos must be 6, 12, 18 or 24 decimal numbers")
+    ini.write_text("[law]\nfilter = bessel\nn = 9\n")
+    assert one_line_refusal(run(rtd, "--dry-run", "-c", str(ini))) == "law.n must be in [1, 8], got 9"
