@@ -406,14 +406,20 @@ static void law_cascade(const mw_rt_config *cfg, mw_law_config *lc)
     lc->F_max = cfg->F_max;
 }
 
+/* law.n or law.f0 of a filter mw_filter_init designs (butter, bessel) */
+static int designed_cutoff(const key_def *k, const mw_rt_config *cfg)
+{
+    return k->lib == LIB_LAW && (cfg->filter == MW_FILTER_BUTTER || cfg->filter == MW_FILTER_BESSEL) &&
+           (!strcmp(k->lib_field, "n") || !strcmp(k->lib_field, "f0"));
+}
+
 /* The library's range for k (a LIB_* row) with the other fields as in cfg:
  * the check is run with the field made invalid, and it reports its range. */
 static int lib_range(const key_def *k, const mw_rt_config *cfg, mw_param_error *e)
 {
     double bad = k->type == T_INT ? -1.0 : NAN;
     memset(e, 0, sizeof *e);
-    if (k->lib == LIB_LAW && (cfg->filter == MW_FILTER_BUTTER || cfg->filter == MW_FILTER_BESSEL) &&
-        (!strcmp(k->lib_field, "n") || !strcmp(k->lib_field, "f0"))) {
+    if (designed_cutoff(k, cfg)) {
         /* the order and cut-off of a designed filter: mw_filter_init's ranges */
         int order = !strcmp(k->lib_field, "n");
         mw_filter f;
@@ -1148,6 +1154,7 @@ static void describe(const key_def *k, const mw_rt_config *cfg, char *buf, size_
         range_text(k, cfg, list, sizeof list);
         snprintf(r, sizeof r, "%s in %s%s", k->type == T_DOUBLE ? "number" : "integer", list,
                  k->lib == LIB_NONE ? "" : k->lib == LIB_DEVICE ? " (libmwidth's mw_device_check)" :
+                 designed_cutoff(k, cfg) ? " (libmwidth's mw_filter_init)" :
                  k->lib == LIB_LAW ? " (libmwidth's mw_law_init)" : " (libmwidth's mw_law_config_check)");
         break;
     case T_BOOL:

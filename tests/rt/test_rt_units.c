@@ -410,7 +410,7 @@ static void test_config_filter(void)
     f = open_memstream(&text, &nt);
     mw_rt_config_print_doc(&c, f);
     fclose(f);
-    CHECK(strstr(text, "integer in [1, 8] (libmwidth's mw_law_init); default 2\nn = 2\n") != NULL);
+    CHECK(strstr(text, "integer in [1, 8] (libmwidth's mw_filter_init); default 2\nn = 2\n") != NULL);
     free(text);
     text = NULL;
 
