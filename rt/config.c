@@ -225,7 +225,7 @@ static const key_def keys[] = {
 
 /* the first of %.15g, %.16g, %.17g that reads back to the same double:
  * 0.1, not 0.10000000000000001 (%.17g), and 50, not 5e+01 (%.1g) */
-static const char *fmt_double(double v, char *buf, size_t len)
+const char *mw_rt_number_text(double v, char *buf, size_t len)
 {
     int p;
     for (p = 15; p <= 17; p++) {
@@ -477,7 +477,7 @@ static void lib_message(char *msg, size_t len, const char *name, const mw_param_
 {
     char r[96], g[32], t[48] = "";
     if (e->why) {
-        snprintf(msg, len, "%s: %s, got %s", name, e->why, fmt_double(e->got, g, sizeof g));
+        snprintf(msg, len, "%s: %s, got %s", name, e->why, mw_rt_number_text(e->got, g, sizeof g));
         return;
     }
     interval(r, sizeof r, e->lo, e->hi, e->lo_open, e->hi_open, e->unit);
@@ -486,7 +486,7 @@ static void lib_message(char *msg, size_t len, const char *name, const mw_param_
     if (isnan(e->got))
         snprintf(msg, len, "%s must be set to a number in %s%s", name, r, t);
     else
-        snprintf(msg, len, "%s must be in %s%s, got %s", name, r, t, fmt_double(e->got, g, sizeof g));
+        snprintf(msg, len, "%s must be in %s%s, got %s", name, r, t, mw_rt_number_text(e->got, g, sizeof g));
 }
 
 /* ---- setting a key ----------------------------------------------------------- */
@@ -969,7 +969,7 @@ const char *mw_rt_filter_text(const mw_rt_config *cfg, char *buf, size_t len)
     char f0[32], msg[200];
     mw_law_config lc;
     if (cfg->filter != MW_FILTER_SOS)
-        snprintf(buf, len, "%s, order %d, f0 = %s Hz", kind ? kind : "?", cfg->n, fmt_double(cfg->f0, f0, sizeof f0));
+        snprintf(buf, len, "%s, order %d, f0 = %s Hz", kind ? kind : "?", cfg->n, mw_rt_number_text(cfg->f0, f0, sizeof f0));
     else if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) == MW_OK)
         snprintf(buf, len, "sos, order %d, %d section%s", lc.filter.order, lc.filter.n_sections,
                  lc.filter.n_sections == 1 ? "" : "s");
@@ -1067,20 +1067,20 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
         return -1;
     if (cfg->force_limit > cfg->F_max) {
         snprintf(msg, msglen, "safety.force_limit (%s N) must be <= law.F_max (%s N): the law saturates at F_max, "
-                 "so a larger limit never trips", fmt_double(cfg->force_limit, a, sizeof a),
-                 fmt_double(cfg->F_max, b, sizeof b));
+                 "so a larger limit never trips", mw_rt_number_text(cfg->force_limit, a, sizeof a),
+                 mw_rt_number_text(cfg->F_max, b, sizeof b));
         return -1;
     }
     if (cfg->experiment == MW_EXP_CHIRP && (cfg->chirp_f1 >= nyq || cfg->chirp_f2 >= nyq)) {
         int f1 = cfg->chirp_f1 >= nyq;
         snprintf(msg, msglen, "experiment.%s must be below the Nyquist frequency 1/(2T) = %s Hz at "
-                 "daemon.period_us = %d, got %s", f1 ? "chirp_f1" : "chirp_f2", fmt_double(nyq, a, sizeof a),
-                 cfg->period_us, fmt_double(f1 ? cfg->chirp_f1 : cfg->chirp_f2, b, sizeof b));
+                 "daemon.period_us = %d, got %s", f1 ? "chirp_f1" : "chirp_f2", mw_rt_number_text(nyq, a, sizeof a),
+                 cfg->period_us, mw_rt_number_text(f1 ? cfg->chirp_f1 : cfg->chirp_f2, b, sizeof b));
         return -1;
     }
     if (cfg->experiment == MW_EXP_SWEEP && cfg->sweep_M_start == cfg->sweep_M_stop) {
         snprintf(msg, msglen, "experiment.sweep_M_stop must differ from sweep_M_start (%s kg)",
-                 fmt_double(cfg->sweep_M_start, a, sizeof a));
+                 mw_rt_number_text(cfg->sweep_M_start, a, sizeof a));
         return -1;
     }
     return 0;
@@ -1098,7 +1098,7 @@ static const char *value_text(const key_def *k, const mw_rt_config *cfg, char *b
     case T_DOUBLE: {
         double v = *(const double *)(const void *)field;
         if (!isnan(v))      /* NaN: a device value left to the preset */
-            fmt_double(v, buf, len);
+            mw_rt_number_text(v, buf, len);
         break;
     }
     case T_INT:
@@ -1125,7 +1125,7 @@ static const char *value_text(const key_def *k, const mw_rt_config *cfg, char *b
 
 static void print_pair(const key_def *k, const mw_rt_config *cfg, FILE *out)
 {
-    char v[MW_CFG_STR + 32];
+    char v[MW_CFG_SOS_TEXT + 32];   /* the longest value: law.sos */
     value_text(k, cfg, v, sizeof v);
     fprintf(out, "%s =%s%s\n", k->key, *v ? " " : "", v);
 }

@@ -160,6 +160,9 @@ int  mw_rt_law_config(const mw_rt_config *cfg, mw_law_config *lc, char *msg, siz
  * mw_rt_law_config (cascade: n and w0 of mw_filter_resolve) and
  * preflight.delay. MW_OK, or MW_EINVAL with msg naming the key. */
 int  mw_rt_loop(const mw_rt_config *cfg, mw_loop *loop, char *msg, size_t msglen);
+/* v as the configuration prints it: the shortest of %.15g, %.16g, %.17g that
+ * reads back to the same double (0.1, 50, 3.123897691708262e-05), into buf. */
+const char *mw_rt_number_text(double v, char *buf, size_t len);
 /* The configured low-pass in words, "butter, order 2, f0 = 25 Hz" (sos: "sos,
  * order 4, 2 sections"), into buf. */
 const char *mw_rt_filter_text(const mw_rt_config *cfg, char *buf, size_t len);

@@ -54,11 +54,11 @@ static const char *stop_name(mw_rtd_stop s)
 static void filter_json(const mw_rt_config *cfg, FILE *f)
 {
     mw_law_config lc;
-    char msg[200];
+    char msg[200], v[32];
     int i, j;
     fprintf(f, "  \"filter\": {\"kind\": \"%s\", ", mw_filter_kind_name(cfg->filter));
     if (cfg->filter != MW_FILTER_SOS) {
-        fprintf(f, "\"order\": %d, \"f0\": %.17g},\n", cfg->n, cfg->f0);
+        fprintf(f, "\"order\": %d, \"f0\": %s},\n", cfg->n, mw_rt_number_text(cfg->f0, v, sizeof v));
         return;
     }
     if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) != MW_OK) {   /* not after mw_rt_config_finish */
@@ -68,7 +68,8 @@ static void filter_json(const mw_rt_config *cfg, FILE *f)
     fprintf(f, "\"order\": %d, \"sections\": [", lc.filter.order);
     for (i = 0; i < lc.filter.n_sections; i++)
         for (j = 0; j < 6; j++)
-            fprintf(f, "%s%.17g%s", j ? ", " : i ? ", [" : "[", lc.filter.sos[i][j], j == 5 ? "]" : "");
+            fprintf(f, "%s%s%s", j ? ", " : i ? ", [" : "[", mw_rt_number_text(lc.filter.sos[i][j], v, sizeof v),
+                    j == 5 ? "]" : "");
     fprintf(f, "]},\n");
 }
 

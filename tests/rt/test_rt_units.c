@@ -468,6 +468,33 @@ static void test_config_filter(void)
     CHECK(lc.filter.sos[0][0] == 0.25 && lc.filter.sos[0][3] == 1.0 && lc.filter.sos[0][4] == -0.5);
     CHECK(lc.n == 0 && lc.f0 == 0.0);
     CHECK(strcmp(mw_rt_filter_text(&c, msg, sizeof msg), "sos, order 2, 2 sections") == 0);
+    {   /* the longest law.sos (191 characters: one line of the file) prints back whole */
+        static const char rows4[] = "3.123897691708262e-05, 6.247795383416523e-05, 3.123897691708262e-05, 1.0, "
+                                    "-1.7259333950369407, 0.7474473719077911, 1.0 2.0 1.0 1.0 -1.863800492075235 "
+                                    "0.8870329996526946";
+        char full[MW_CFG_SOS_TEXT + 1], want[MW_CFG_SOS_TEXT + 16];
+        mw_rt_config d;
+        char *a = NULL;
+        size_t na = 0;
+        snprintf(full, sizeof full, "%s", rows4);
+        while (strlen(full) < MW_CFG_SOS_TEXT - 1)
+            strcat(full, "0");                         /* trailing zeros: the same last number */
+        CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), 0);
+        strcat(full, "0");
+        CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), -1);   /* 192: too long for a line */
+        full[MW_CFG_SOS_TEXT - 1] = '\0';
+        f = open_memstream(&a, &na);
+        mw_rt_config_print(&c, f);
+        fclose(f);
+        snprintf(want, sizeof want, "\nsos = %s\n", full);
+        CHECK(strstr(a, want) != NULL);
+        CHECK_EQ_INT(parse_text(&d, a, na, msg, sizeof msg), 0);
+        CHECK(strcmp(d.sos, full) == 0);
+        CHECK_EQ_INT(mw_rt_law_config(&d, &lc, msg, sizeof msg), MW_OK);
+        CHECK_EQ_INT(lc.filter.order, 4);
+        free(a);
+        CHECK_EQ_INT(set1(&c, "law", "sos", "0.5 0 0 2 -1 0 ,1,0 , 0 1 -0.5 0", msg, sizeof msg), 0);
+    }
     {   /* the text as written prints back and parses to the same configuration */
         mw_rt_config d;
         char *a = NULL, *b = NULL;
@@ -503,6 +530,16 @@ static void test_config_filter(void)
         fclose(f);
         CHECK(strstr(text, "\n  \"filter\": {\"kind\": \"sos\", \"order\": 2, \"sections\": "
                            "[[0.25, 0, 0, 1, -0.5, 0], [1, 0, 0, 1, -0.5, 0]]},\n") != NULL);
+        free(text);
+        text = NULL;
+        /* the rows as Python prints them (shortest round trip): law.sos's example */
+        CHECK_EQ_INT(set1(&c, "law", "sos", "0.005542717210280682, 0.011085434420561363, 0.005542717210280682, 1, "
+                          "-1.7786317778245846, 0.8008026466657073", msg, sizeof msg), 0);
+        f = open_memstream(&text, &nt);
+        CHECK_EQ_INT(mw_report_json(&rep, f), 0);
+        fclose(f);
+        CHECK(strstr(text, "\"sections\": [[0.005542717210280682, 0.011085434420561363, 0.005542717210280682, 1, "
+                           "-1.7786317778245846, 0.8008026466657073]]},\n") != NULL);
         free(text);
         text = NULL;
         mw_rt_config_default(&c);
