@@ -516,7 +516,7 @@ def test_dry_run_analyses_the_configured_filter(rtd: Path, tmp_path: Path, kind:
     assert hi == pytest.approx(0.9 * M_max, rel=1e-5)
     imp = np.zeros(20000); imp[0] = 1.0
     gk = np.diff(np.concatenate([[0.0, 0.0], sps.lfilter(bz, az, imp)]), 2) / T**2
-    assert nf == pytest.approx(2 * c / (delta * float(np.sum(np.abs(gk)))), rel=1e-6)
+    assert nf == pytest.approx(2 * c / (delta * float(np.sum(np.abs(gk)))), rel=5e-6)   # printed with %.6g
     cascade = preflight(run(rtd, "--dry-run", "--set", "law.f0=25", "--set", f"law.n={len(az) - 1}",
                             "--set", "preflight.envs=none").stdout)[1]
     assert abs(M_max - cascade) > 0.1 * cascade      # Butterworth order 2: 0.38 kg, the cascade 0.86 kg
