@@ -466,8 +466,8 @@ def test_help_lists_the_backend_registry(rtd: Path) -> None:
 
 # ---- [law] filter (issue 10): the configured low-pass, built once by the daemon ----
 
+# (the gate's analyses take loop.filter on main since the analysis branch; the law does not yet)
 LAW_PENDING = "law ignores cfg.filter until the law branch lands"
-GATE_PENDING = LAW_PENDING + " (and the gate's analyses take loop.filter only once the analysis branch does)"
 # scipy.signal.butter(4, 25, fs=1000, output='sos') as Python prints it: the example syntax of law.sos
 BUTTER4_SOS = ("3.123897691708262e-05, 6.247795383416523e-05, 3.123897691708262e-05, 1.0, -1.7259333950369407, "
                "0.7474473719077911, 1.0, 2.0, 1.0, 1.0, -1.863800492075235, 0.8870329996526946")
@@ -489,7 +489,7 @@ def test_designed_filter_coefficients_are_scipys() -> None:
     assert np.allclose(mwidth.Filter.butter(4, 25.0).sos_coefficients(T), rows, rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason=GATE_PENDING)
+@pytest.mark.xfail(strict=True, reason=LAW_PENDING)
 @pytest.mark.parametrize("kind", ["butter", "bessel", "sos"])
 def test_dry_run_analyses_the_configured_filter(rtd: Path, tmp_path: Path, kind: str) -> None:
     """--dry-run with law.filter = butter / bessel (order 2 at 25 Hz) or the sos
