@@ -1,8 +1,10 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* filter.c: the control path's low-pass filter as one value (filter.h): the
- * design of each family into second-order sections, their validation, the
- * per-sample step (filter_step.h), the frequency response, the rational
- * polynomials, the impulse response and the pole radius. f0 [Hz], w0 [rad/s],
+ * design of each family into second-order sections, mw_filter_check (a filter
+ * equal to its own design), the frequency response and the rational
+ * polynomials: what needs tan, cos and complex arithmetic, outside the
+ * embeddable core. The cascade, the core-safe validation, the configuration's
+ * filter and the per-sample step are in filter_core.c. f0 [Hz], w0 [rad/s],
  * T [s]. A new family is an analog prototype (its poles at unit cut-off) and
  * one line in `families` below. */
 #include <complex.h>
@@ -10,7 +12,7 @@
 #include "mwidth/filter.h"
 #include "mwidth/lowpass.h"
 #include "filter_eval.h"
-#include "filter_step.h"
+#include "filter_step.h"   /* mw__filter_cascade, mw__filter_rows */
 #include "internal.h"
 
 #define EPS 2.220446049250313e-16   /* 2^-52 */
@@ -137,22 +139,6 @@ MW_API const char *mw_filter_kind_name(int kind)
 
 /* ---- per-section arithmetic ---------------------------------------------- */
 
-/* x + y + w with one rounding error at most in the result (Knuth's TwoSum):
- * 1 + a1 + a2 of a pole pair near z = 1 is O((w0 T)^2), where plain sums
- * lose half the digits. */
-static double sum3(double x, double y, double w)
-{
-    double s = x + y, bb = s - x, e = (x - (s - bb)) + (y - bb);
-    double t = s + w, cc = t - s, e2 = (s - (t - cc)) + (w - cc);
-    return t + (e + e2);
-}
-
-/* degree in z^-1 of the row's numerator (j = 0) or denominator (j = 3) */
-static int row_degree(const double *c, int j)
-{
-    return c[j + 2] != 0.0 ? 2 : (c[j + 1] != 0.0 ? 1 : 0);
-}
-
 /* max |root| of z^2 + a1 z + a2 */
 static double row_radius(double a1, double a2)
 {
@@ -166,55 +152,24 @@ static double row_radius(double a1, double a2)
 
 static const char *const row_field[MW_FILTER_MAX_SECTIONS] = { "sos[0]", "sos[1]", "sos[2]", "sos[3]" };
 
-/* Order, radius and the checks shared by every kind: each row stable, no zero
- * at z = 1; the product's DC gain 1 within MW_FILTER_DC_TOL widened by the
- * coefficients' rounding (filter.h). */
+/* Order, radius and the checks shared by every kind: each row stable (its
+ * radius, for mw_filter_pole_radius), then the DC gain, scale and degree
+ * (filter_core.c, which the core's mw_filter_validate shares). */
 static int finish_sections(mw_filter *f, mw_param_error *err)
 {
-    double gain = 1.0, widen = 0.0, scale = 1.0;
-    int i, dn = 0, dd = 0;
+    int i, rc;
     f->radius = 0.0;
     for (i = 0; i < f->n_sections; i++) {
-        const double *c = f->sos[i];
-        double r = row_radius(c[4], c[5]), nu, de;
+        double r = row_radius(f->sos[i][4], f->sos[i][5]);
         if (!(r <= MW_FILTER_RADIUS_MAX))
             return mw__param_fail(err, row_field[i],
                                   "a pole outside |p| <= 1 - 1e-6 (unstable section): |p|", r);
-        nu = sum3(c[0], c[1], c[2]);
-        de = sum3(1.0, c[4], c[5]);
-        if (nu == 0.0)
-            return mw__param_fail(err, row_field[i],
-                                  "a zero at z = 1: DC gain 0, not a low-pass section: b0 + b1 + b2", nu);
-        gain *= nu / de;
-        widen += (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) / fabs(nu)
-               + (1.0 + fabs(c[4]) + fabs(c[5])) / fabs(de);
-        /* the signal after row i is bounded by the product of the rows' sum |b|
-         * up to i (times their resonance): refuse scales whose running product
-         * leaves 1e100 (e.g. rows of 1e308 and 1e-308 in that order, of unit
-         * DC gain but overflowing inside); the expanded numerator is bounded
-         * by the same product */
-        scale *= fabs(c[0]) + fabs(c[1]) + fabs(c[2]);
-        if (!(scale <= 1e100))
-            return mw__param_fail(err, row_field[i], "the product of sum |b| over the rows up to this "
-                                  "one exceeds 1e100: the signal would overflow inside the filter", scale);
         f->radius = fmax(f->radius, r);
-        dn += row_degree(c, 0);
-        dd += row_degree(c, 3);
     }
-    /* the DC gain that rounding the coefficients can move: at most 1e-6
-     * (3.6e-7 for the designs at w0 T = 1e-4); larger, the rows cancel at z = 1
-     * and no evaluation of H(1) is reliable */
-    if (!(EPS * widen <= 1e-6))
-        return mw__param_fail(err, "sos", "DC gain ill-conditioned, the coefficients cancel at z = 1 "
-                              "(2^-52 sum |c| / |sum c| must be <= 1e-6)", EPS * widen);
-    if (!(fabs(gain - 1.0) <= MW_FILTER_DC_TOL + EPS * widen))
-        return mw__param_fail(err, "sos", "DC gain must be 1 within 1e-9 (a low-pass of unit gain)", gain);
-    /* the degree of the product (a pole and a zero at the origin that
-     * zpk2sos puts in different rows of an odd order cancel) */
-    f->order = dn > dd ? dn : dd;
-    if (f->order < 1 || f->order > MW_FILTER_MAX_ORDER)
+    rc = mw__filter_rows(f, &f->order, err);
+    if (rc == MW_OK && (f->order < 1 || f->order > MW_FILTER_MAX_ORDER))
         return mw__check_range(err, "order", "", (double)f->order, 1.0, MW_FILTER_MAX_ORDER, 0, 0);
-    return MW_OK;
+    return rc;
 }
 
 /* ---- design: analog prototype -> bilinear (pre-warped at w0) -> sections,
@@ -344,38 +299,19 @@ static int design(mw_filter *f, const struct family *fam, int N, double w0, doub
     return MW_OK;
 }
 
-static void cascade_sections(mw_filter *f, int n)
-{
-    int i;
-    f->n_sections = (n + 1) / 2;
-    for (i = 0; i < f->n_sections; i++) {
-        double *c = f->sos[i];
-        int pair = 2 * i + 1 < n;
-        /* two sections b/(1 - a z^-1) as one row b^2/(1 - 2a z^-1 + a^2 z^-2) */
-        c[0] = pair ? f->b * f->b : f->b;
-        c[1] = 0.0; c[2] = 0.0; c[3] = 1.0;
-        c[4] = pair ? -2.0 * f->a : -f->a;
-        c[5] = pair ? f->a * f->a : 0.0;
-    }
-}
-
 /* the design of a validated kind, order, w0 [rad/s], T [s] */
 static int build(mw_filter *f, int ki, int order, double w0, double T_s, mw_param_error *err)
 {
     int rc;
+    if (ki == MW_FILTER_CASCADE) {
+        mw__filter_cascade(f, order, w0, T_s);
+        return MW_OK;
+    }
     memset(f, 0, sizeof *f);
     f->kind = (mw_filter_kind)ki;
     f->order = order;
     f->w0 = w0;
     f->T = T_s;
-    if (ki == MW_FILTER_CASCADE) {
-        /* lowpass.c's arithmetic: the law's a and 1 - a, to the bit */
-        f->a = mw_lowpass_pole(w0, T_s);
-        f->b = -expm1(-w0 * T_s);
-        cascade_sections(f, order);
-        f->radius = order > 0 ? f->a : 0.0;
-        return MW_OK;
-    }
     rc = design(f, &families[ki], order, w0, T_s);
     if (rc == MW_OK)
         rc = finish_sections(f, err);
@@ -468,40 +404,7 @@ MW_API int mw_filter_check(const mw_filter *f, mw_param_error *err)
                                        "(not built by mw_filter_init*?); order", (double)f->order);
 }
 
-/* ---- per-sample and whole-signal evaluation ------------------------------ */
-
-MW_API void mw_filter_reset(const mw_filter *f, mw_filter_state *s, double u0)
-{
-    int i;
-    memset(s, 0, sizeof *s);
-    if (u0 == 0.0)   /* at rest: +0 everywhere (a negative row gain would give -0) */
-        return;
-    if (f->kind == MW_FILTER_CASCADE) {
-        for (i = 0; i < f->order; i++)
-            s->s[i] = u0;
-        return;
-    }
-    for (i = 0; i < f->n_sections; i++) {   /* steady state of row i at its input u0 */
-        const double *c = f->sos[i];
-        double y = u0 * (sum3(c[0], c[1], c[2]) / sum3(1.0, c[4], c[5]));
-        s->s[2 * i] = y - c[0] * u0;
-        s->s[2 * i + 1] = c[2] * u0 - c[5] * y;
-        u0 = y;
-    }
-}
-
-MW_API double mw_filter_step(const mw_filter *f, mw_filter_state *s, double u)
-{
-    return mw__filter_step(f, s, u);
-}
-
-MW_API void mw_filter_run(const mw_filter *f, mw_filter_state *s, const double *u, double *y,
-                          size_t len)
-{
-    size_t i;
-    for (i = 0; i < len; i++)
-        y[i] = mw__filter_step(f, s, u[i]);
-}
+/* ---- the filter's response (reset, step, run, impulse: filter_core.c) ---- */
 
 double complex mw__filter_mul_zinv(const mw_filter *f, double complex v, double complex zi)
 {
@@ -583,50 +486,8 @@ MW_API int mw_filter_polynomials(const mw_filter *f, double *num, double *den)
     }
     for (i = 0; i < f->n_sections; i++) {
         const double *c = f->sos[i];
-        dn = poly_mul_row(num, dn, c, row_degree(c, 0));
-        dd = poly_mul_row(den, dd, c + 3, row_degree(c, 3));
+        dn = poly_mul_row(num, dn, c, mw__filter_row_degree(c, 0));
+        dd = poly_mul_row(den, dd, c + 3, mw__filter_row_degree(c, 3));
     }
     return f->order;
-}
-
-MW_API void mw_filter_impulse(const mw_filter *f, double *h, size_t len)
-{
-    mw_filter_state s;
-    size_t k;
-    memset(&s, 0, sizeof s);
-    for (k = 0; k < len; k++)
-        h[k] = mw__filter_step(f, &s, k == 0 ? 1.0 : 0.0);
-}
-
-MW_API double mw_filter_pole_radius(const mw_filter *f)
-{
-    return f->radius;
-}
-
-/* ---- the filter of a configuration ---------------------------------------- */
-
-MW_API int mw_filter_resolve(mw_filter *out, const mw_filter *given, int n, double f0_hz,
-                             double w0_rad_s, double T_s, mw_param_error *err)
-{
-    int rc;
-    if (given == NULL || given->T == 0.0) {
-        /* n = 0 has no cut-off to check (mw_loop ignores it): order 0 is
-         * unity whatever w0, so a missing one stands in as 1/T */
-        if (n == 0 && (f0_hz == 0.0) == (w0_rad_s == 0.0))
-            return mw_filter_init(out, MW_FILTER_CASCADE, 0, 0.0, T_s > 0.0 ? 1.0 / T_s : 0.0,
-                                  T_s, err);
-        return mw_filter_init(out, MW_FILTER_CASCADE, n, f0_hz, w0_rad_s, T_s, err);
-    }
-    if (n != 0)
-        return mw__param_fail(err, "n", "must be 0 when a filter is given (its order counts)", (double)n);
-    if (f0_hz != 0.0 || w0_rad_s != 0.0)
-        return mw__param_fail(err, f0_hz != 0.0 ? "f0" : "w0",
-                              "must be 0 when a filter is given (its cut-off counts)",
-                              f0_hz != 0.0 ? f0_hz : w0_rad_s);
-    if (given->T != T_s)
-        return mw__param_fail(err, "filter.T", "must equal the configuration's T [s]", given->T);
-    rc = mw_filter_check(given, err);
-    if (rc == MW_OK)
-        *out = *given;
-    return rc;
 }

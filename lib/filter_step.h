@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* filter_step.h: private inline per-sample kernels of mw_filter, so that the
  * force law can inline the very arithmetic mw_filter_step exports (one
- * implementation, no call overhead). No libm, no complex: core-safe. */
+ * implementation, no call overhead), and the helpers filter_core.c shares with
+ * the designs of filter.c. No libm, no complex: core-safe. */
 #ifndef MW_FILTER_STEP_H
 #define MW_FILTER_STEP_H
 
@@ -55,5 +56,20 @@ static inline double mw__filter_step(const mw_filter *f, mw_filter_state *s, dou
         return mw__filter_cascade_step(f->a, f->b, s->s, u, f->order);
     return mw__filter_sos_step((const double (*)[6])f->sos, s->s, u, f->n_sections);
 }
+
+/* degree in z^-1 of a row's numerator (j = 0) or denominator (j = 3) */
+static inline int mw__filter_row_degree(const double *c, int j)
+{
+    return c[j + 2] != 0.0 ? 2 : (c[j + 1] != 0.0 ? 1 : 0);
+}
+
+/* filter_core.c: x + y + w with one rounding in the result (TwoSum) */
+double mw__filter_sum3(double x, double y, double w);
+/* filter_core.c: the cascade of n sections at w0 [rad/s], T [s] (eq. 3),
+ * validated arguments; a, b bit-identical to mw_lowpass_init's */
+void mw__filter_cascade(mw_filter *f, int n, double w0, double T_s);
+/* filter_core.c: the rows' DC gain 1 (MW_FILTER_DC_TOL), scale and no zero at
+ * z = 1, naming "sos[i]" / "sos"; *order receives the product's degree */
+int mw__filter_rows(const mw_filter *f, int *order, mw_param_error *err);
 
 #endif

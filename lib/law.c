@@ -1,15 +1,19 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* law.c: direct virtual-mass force law F = M H(z)^n D(z) x_q, eq. (4) of the
- * M-Width paper, with ZOH left to the caller (the value is held for one T).
+ * M-Width paper, H(z)^n the cascade of eq. (3) or any filter of filter.h (the
+ * inline kernels of filter_step.h), with ZOH left to the caller (the value is
+ * held for one T).
  * x_q [m], M [kg], F [N]. Saturation at +-F_max; non-finite -> 0 N latched. */
 #include <stdint.h>
 #include <string.h>
 #include "mwidth/law.h"
 #include "blocks.h"
+#include "filter_step.h"
 #include "internal.h"
 
 MW_API void mw_law_config_default(mw_law_config *cfg)
 {
+    memset(&cfg->filter, 0, sizeof cfg->filter);   /* the cascade of n sections */
     cfg->M = 0.0;
     cfg->n = 2;
     cfg->f0 = 25.0;
@@ -18,13 +22,19 @@ MW_API void mw_law_config_default(mw_law_config *cfg)
     cfg->F_max = 10.0;
 }
 
-static int check(const mw_law_config *cfg, double *w0, mw_param_error *err)
+/* The ranges of law.h; the cascade's n and cut-off in today's order and
+ * words, a given filter through mw_filter_resolve ("filter.<field>"). */
+static int check(const mw_law_config *cfg, mw_filter *f, mw_param_error *err)
 {
+    double w0;
     int rc = mw__check_range(err, "M", "kg", cfg->M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
-    if (rc == MW_OK)
+    if (rc == MW_OK && cfg->filter.T == 0.0) {
         rc = mw__check_range(err, "n", "", (double)cfg->n, 0, MW_LOWPASS_MAX_ORDER, 0, 0);
+        if (rc == MW_OK)   /* the law wants a cut-off even for n = 0 */
+            rc = mw_cutoff_w0(cfg->f0, cfg->w0, cfg->T, &w0, err);
+    }
     if (rc == MW_OK)
-        rc = mw_cutoff_w0(cfg->f0, cfg->w0, cfg->T, w0, err);
+        rc = mw_filter_resolve(f, &cfg->filter, cfg->n, cfg->f0, cfg->w0, cfg->T, err);
     if (rc == MW_OK)
         rc = mw__check_range(err, "F_max", "N", cfg->F_max, 0.0, HUGE_VAL, 1, 1);
     return rc;
@@ -32,20 +42,66 @@ static int check(const mw_law_config *cfg, double *w0, mw_param_error *err)
 
 MW_API int mw_law_config_check(const mw_law_config *cfg, mw_param_error *err)
 {
-    double w0;
-    return check(cfg, &w0, err);
+    mw_filter f;
+    return check(cfg, &f, err);
+}
+
+/* An upper bound of ||g||_1, g the impulse response of the stable row
+ * 1/(1 + a1 z^-1 + a2 z^-2), from its coefficients alone (no sqrt): real
+ * poles of one sign, g = g1 * g2 is of one sign and ||g||_1 = 1/A(+-1) =
+ * 1/(1 - |a1| + a2); complex ones r e^{+-j th}, |g[k]| <= (k+1) r^k, so
+ * ||g||_1 <= 1/(1-r)^2 <= 4/(1 - a2)^2 (a2 = r^2); real ones of opposite signs,
+ * ||g||_1 <= ||g1||_1 ||g2||_1 = 1/(1 + a2 - sqrt(d)), d = a1^2 - 4 a2 <= (1 + a2)^2,
+ * and 1 + a2 - sqrt(d) >= ((1 + a2)^2 - d)/(2 (1 + a2)). Doubled against the
+ * rounding of the small denominators (>= 1e-12 for |p| <= 1 - 1e-6); 0 if a
+ * denominator is not positive (no flush then). */
+static double row_l1_bound(double a1, double a2)
+{
+    double d = a1 * a1 - 4.0 * a2, den;
+    if (d < 0.0)
+        den = 0.25 * (1.0 - a2) * (1.0 - a2);
+    else if (a2 >= 0.0)
+        den = mw__filter_sum3(1.0, -fabs(a1), a2);
+    else
+        den = ((1.0 + a2) * (1.0 + a2) - d) / (2.0 * (1.0 + a2));
+    return den > 0.0 ? 2.0 / den : 0.0;
+}
+
+/* The flush threshold of each state entry (law.h): the cascade's n outputs
+ * MW_LAW_FLUSH_ACC each, as always; row i's z1 z2 eps / (2 ns G_i H_i), G_i
+ * >= ||g_i||_1 and H_i >= ||h_{i+1} ... h_last||_1, so that a flush drops at
+ * most eps = MW_LAW_FLUSH_ACC of filter output for ever. */
+static void flush_thresholds(mw_law *law)
+{
+    int i, j, m = law->cascade ? law->count : 2 * law->count;
+    for (i = 0; i < 2 * MW_FILTER_MAX_SECTIONS; i++)
+        law->flush[i] = i < m && law->cascade ? MW_LAW_FLUSH_ACC : 0.0;
+    if (law->cascade)
+        return;
+    for (i = 0; i < law->count; i++) {
+        double G = row_l1_bound(law->f.sos[i][4], law->f.sos[i][5]), H = 1.0, t;
+        for (j = i + 1; j < law->count; j++) {
+            const double *c = law->f.sos[j];
+            H *= (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) * row_l1_bound(c[4], c[5]);
+        }
+        t = MW_LAW_FLUSH_ACC / (2.0 * law->count * G * H);
+        law->flush[2 * i] = law->flush[2 * i + 1] = (G > 0.0 && H > 0.0 && MW_FINITE(t)) ? t : 0.0;
+    }
 }
 
 MW_API int mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *err)
 {
-    double w0;
-    int rc = check(cfg, &w0, err);
+    mw_filter f;
+    int rc = check(cfg, &f, err);
     if (rc == MW_OK)
         rc = mw_diff2_init(&law->d, cfg->T, err);
-    if (rc == MW_OK)
-        rc = mw_lowpass_init(&law->h, cfg->n, w0, cfg->T, err);
     if (rc != MW_OK)
         return rc;
+    law->f = f;
+    law->cascade = f.kind == MW_FILTER_CASCADE;
+    law->count = law->cascade ? f.order : f.n_sections;
+    mw_filter_reset(&law->f, &law->s, 0.0);
+    flush_thresholds(law);
     law->M = cfg->M;
     law->F_max = cfg->F_max;
     law->saturations = 0;
@@ -56,27 +112,30 @@ MW_API int mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *er
 MW_API void mw_law_reset(mw_law *law, double x0_m)
 {
     mw_diff2_reset(&law->d, x0_m);
-    mw_lowpass_reset(&law->h, 0.0);   /* at rest: zero acceleration everywhere */
+    mw_filter_reset(&law->f, &law->s, 0.0);   /* at rest: zero acceleration everywhere */
     law->status = MW_FINITE(x0_m) ? 0u : MW_LAW_UNPRIMED;
 }
 
 /* At rest the filter state decays geometrically (factor a per sample) into
  * subnormal numbers and sticks at +-4.9e-324 (a > 0.5 rounds back up), where
- * every multiply takes the processor's slow path. Once every section is below
- * MW_LAW_FLUSH_ACC the whole state is set to exact 0 (law.h says why that
- * threshold). Reached only through 0 < |output| < MW_LAW_FLUSH_ACC: a branch
- * that is false while moving and false again once flushed (a zero state
- * with zero input stays exactly 0), and off the recurrence's dependency
- * chain; nothing else changes, so the forces are bit-identical whenever
- * nothing is flushed. Returns the output to use: 0 if flushed. */
-static inline double law_flush(mw_lowpass *h, int n)
+ * every multiply takes the processor's slow path. Once every state entry (m
+ * of them: the cascade's n outputs, or z1 z2 of each row) is below its
+ * threshold (MW_LAW_FLUSH_ACC for the cascade) the whole state is set to
+ * exact 0 (law.h says why those thresholds and what it drops). Reached only
+ * through 0 < |output| <
+ * MW_LAW_FLUSH_ACC: a branch that is false while moving and false again once
+ * flushed (a zero state with zero input stays exactly 0), and off the
+ * recurrence's dependency chain; nothing else changes, so the forces are
+ * bit-identical whenever nothing is flushed. Returns the output to use, u
+ * or 0 if flushed. */
+static inline double law_flush(mw_filter_state *s, const double *below, int m, double u)
 {
     int i;
-    for (i = 0; i < n; i++)
-        if (!(fabs(h->y[i]) < MW_LAW_FLUSH_ACC))
-            return h->y[n - 1];
-    for (i = 0; i < n; i++)
-        h->y[i] = 0.0;
+    for (i = 0; i < m; i++)
+        if (!(fabs(s->s[i]) < below[i]))
+            return u;
+    for (i = 0; i < m; i++)
+        s->s[i] = 0.0;
     return 0.0;
 }
 
@@ -95,13 +154,13 @@ static inline int law_tiny(double u)
 
 /* The one per-sample implementation, used by mw_law_step and mw_law_run alike
  * (so the two are bit-identical): eq. (4) on a primed, unfaulted law. */
-static inline double law_fast(mw_law *law, int n, double x)
+static inline double law_fast(mw_law *law, int cascade, int n, double x)
 {
     double u = mw__diff2_step(&law->d, x), f;
     if (n > 0) {
-        u = mw__lowpass_step_n(&law->h, u, n);
+        u = mw__filter_step_n(&law->f, &law->s, u, cascade, n);
         if (law_tiny(u))
-            u = law_flush(&law->h, n);
+            u = law_flush(&law->s, law->flush, cascade ? n : 2 * n, u);
     }
     f = law->M * u;
     if (fabs(f) <= law->F_max) {    /* the common case; false for NaN too */
@@ -131,28 +190,32 @@ static double law_slow(mw_law *law, double x)
         return 0.0;
     }
     mw_law_reset(law, x);
-    return law_fast(law, law->h.n, x);
+    return law_fast(law, law->cascade, law->count, x);
 }
 
 MW_API double mw_law_step(mw_law *law, double xq_m)
 {
     if (law->status > MW_LAW_SATURATED)
         return law_slow(law, xq_m);
-    return law_fast(law, law->h.n, xq_m);
+    return law_fast(law, law->cascade, law->count, xq_m);
 }
 
-/* A batch runs on a local copy of the state with n fixed per case, so the
- * sections unroll and the state stays in registers (the output cannot alias
- * a local); the arithmetic is law_fast's, hence bit-identical to the steps. */
-#define RUN_CASE(N) \
-    case N: \
+/* A batch runs on a local copy of the state with the filter's class and
+ * section count fixed per case (C: the cascade of n first-order sections, S:
+ * n rows of direct form II transposed), so the sections unroll and the
+ * state stays in registers (the output cannot alias a local); the arithmetic
+ * is law_fast's, hence bit-identical to the steps. */
+#define RUN_CASE(KEY, CASCADE, N) \
+    case KEY: \
         for (; i < len; ) { \
-            force_n[i] = law_fast(&s, N, xq_m[i]); \
+            force_n[i] = law_fast(&s, CASCADE, N, xq_m[i]); \
             i++; \
             if (s.status > MW_LAW_SATURATED) \
                 break; \
         } \
         break;
+#define C(N) RUN_CASE(N, 1, N)
+#define S(N) RUN_CASE(16 + N, 0, N)
 
 MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t len)
 {
@@ -165,9 +228,9 @@ MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t l
             continue;
         }
         s = *law;
-        switch (s.h.n) {
-            RUN_CASE(0) RUN_CASE(1) RUN_CASE(2) RUN_CASE(3) RUN_CASE(4)
-            RUN_CASE(5) RUN_CASE(6) RUN_CASE(7) RUN_CASE(8)
+        switch ((s.cascade ? 0 : 16) + s.count) {
+            C(0) C(1) C(2) C(3) C(4) C(5) C(6) C(7) C(8)
+            S(1) S(2) S(3) S(4)
             default:                /* not an initialised law: fail safe */
                 s.status = MW_LAW_FAULT;
                 break;
@@ -176,6 +239,9 @@ MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t l
     }
     return (law->status & MW_LAW_FAULT) ? MW_EFAULT : MW_OK;
 }
+#undef C
+#undef S
+#undef RUN_CASE
 
 MW_API int mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err)
 {

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-CORE = ("law", "lowpass", "diff", "quantize", "errors")
+CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
 
 CONSUMER = r"""
 #include <stdio.h>

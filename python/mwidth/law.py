@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""The force law F = M H(z)^n D(z) x_q (eq. 4) and the encoder quantizer."""
+"""The force law F = M H(z)^n D(z) x_q (eq. 4), H(z)^n or any Filter, and the
+encoder quantizer."""
 from __future__ import annotations
 
 from typing import Optional
@@ -9,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .errors import as_float, as_int, check, cutoff, new_param_error
+from .filter import Filter
 
 
 def quantize(x: ArrayLike, delta: float) -> NDArray[np.float64]:
@@ -35,27 +37,46 @@ class ForceLaw:
     Parameters (keyword-only, SI): M virtual mass [kg] (either sign, |M| <= 1000),
     n number of first-order low-pass sections (0..8), f0 [Hz] or w0 [rad/s]
     cut-off below Nyquist, T sample period [s], F_max force limit [N] > 0.
+    Or, in place of n, f0, w0: ``filter``, any :class:`mwidth.Filter` (designed
+    for T here), rendering F = M H(z) D(z) x_q.
 
     A new law is unprimed: its first sample primes the history, so it starts
     at 0 N wherever the device rests. ``reset(x0)`` primes at x0 explicitly.
     A non-finite input latches a fault (0 N out) until ``reset``.
     """
 
-    def __init__(self, *, M: float, n: int, T: float = 1e-3, f0: Optional[float] = None,
-                 w0: Optional[float] = None, F_max: float = 10.0) -> None:
+    def __init__(self, *, M: float, n: Optional[int] = None, T: float = 1e-3,
+                 f0: Optional[float] = None, w0: Optional[float] = None, F_max: float = 10.0,
+                 filter: Optional[Filter] = None) -> None:
         cfg = ffi.new("mw_law_config *")
         cfg.M = as_float("M", M)
-        cfg.n = as_int("n", n)
-        cfg.f0, cfg.w0 = cutoff(f0, w0)
         cfg.T = as_float("T", T)
         cfg.F_max = as_float("F_max", F_max)
+        if filter is not None:
+            if not isinstance(filter, Filter):
+                raise TypeError(f"filter must be an mwidth.Filter, got {type(filter).__name__}")
+            given = [k for k, v in (("n", n), ("f0", f0), ("w0", w0)) if v is not None]
+            if given:
+                raise ValueError(f"{', '.join(given)} must not be given with filter "
+                                 "(the filter's order and cut-off count)")
+            cfg.filter = filter._c(cfg.T)[0]    # n = f0 = w0 = 0
+        else:
+            if n is None:
+                raise TypeError("ForceLaw needs n (0..8 sections) or filter")
+            cfg.n = as_int("n", n)
+            cfg.f0, cfg.w0 = cutoff(f0, w0)
         self._law = ffi.new("mw_law *")
         perr = new_param_error()
         check(lib.mw_law_init(self._law, cfg, perr), "ForceLaw", perr)
-        self.M, self.n, self.T, self.F_max = cfg.M, cfg.n, cfg.T, cfg.F_max
-        w = ffi.new("double *")
-        lib.mw_cutoff_w0(cfg.f0, cfg.w0, cfg.T, w, ffi.NULL)
-        self.w0 = float(w[0])
+        self.M, self.T, self.F_max = cfg.M, cfg.T, cfg.F_max
+        self.filter = filter
+        if filter is not None:
+            self.n, self.w0 = None, (float(cfg.filter.w0) or None)
+        else:
+            self.n = cfg.n
+            w = ffi.new("double *")
+            lib.mw_cutoff_w0(cfg.f0, cfg.w0, cfg.T, w, ffi.NULL)
+            self.w0 = float(w[0])
 
     def reset(self, x0: float = 0.0) -> None:
         """Prime the history at x0 [m] (device at rest): 0 N out; clears a fault."""
@@ -101,4 +122,6 @@ class ForceLaw:
         return int(lib.mw_law_saturations(self._law))
 
     def __repr__(self) -> str:
+        if self.filter is not None:
+            return f"ForceLaw(M={self.M}, filter={self.filter!r}, T={self.T}, F_max={self.F_max})"
         return f"ForceLaw(M={self.M}, n={self.n}, w0={self.w0}, T={self.T}, F_max={self.F_max})"

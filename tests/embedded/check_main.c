@@ -59,15 +59,16 @@ static int replay(const emb_case *c, int host_poles, tally *step, tally *run,
     mw_law_config cfg;
     int i, seg;
 
+    mw_law_config_default(&cfg);   /* filter all zero: the cascade */
     cfg.M = dbl(c->M); cfg.n = c->n; cfg.f0 = dbl(c->f0); cfg.w0 = dbl(c->w0);
     cfg.T = dbl(c->T); cfg.F_max = dbl(c->F_max);
     if (mw_law_init(&law, &cfg, NULL) != MW_OK)
         return -1;
-    count(poles, u64(law.h.a), c->a);
-    count(poles, u64(law.h.b), c->b);
+    count(poles, u64(law.f.a), c->a);
+    count(poles, u64(law.f.b), c->b);
     if (host_poles) {
-        law.h.a = dbl(c->a);
-        law.h.b = dbl(c->b);
+        law.f.a = dbl(c->a);
+        law.f.b = dbl(c->b);
     }
     {
         mw_law batch = law;

@@ -59,7 +59,7 @@ static int add(const spec *s)
     }
     c->M = bits(s->M); c->f0 = bits(s->f0); c->w0 = bits(s->w0); c->T = bits(s->T);
     c->F_max = bits(s->F_max); c->delta = bits(s->delta);
-    c->a = bits(law.h.a); c->b = bits(law.h.b);
+    c->a = bits(law.f.a); c->b = bits(law.f.b);
     c->n = s->n; c->first = nsamples; c->len = s->len;
     for (i = 0; i < s->len; i++) {
         int k = nsamples + i;

@@ -23,7 +23,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-CORE = ("law", "lowpass", "diff", "quantize", "errors")
+CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
 # entry points a control loop calls every sample
 PER_SAMPLE = ("mw_law_step", "mw_law_run", "mw_lowpass_step", "mw_diff2_step",
               "mw_quantize", "mw_quantize_counts", "mw_quantize_array",

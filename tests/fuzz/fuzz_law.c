@@ -9,14 +9,23 @@
  * log) [s]; a cut-off byte s: s % 3 == 0 f0 = fz_double(1e-7, 1.2, log)/(2T) [Hz],
  * 1: w0 = fz_double(1e-7, 1.2, log) pi/T [rad/s], 2: f0 then w0 as
  * fz_double(-1e4, 1e4) each; F_max = fz_double(1e-6, 1e6, log) [N]; one byte:
- * length of the buffer mw_param_error_format writes into. Then operations
+ * length of the buffer mw_param_error_format writes into. A cut-off byte
+ * s >= 240 configures a filter instead (filter.h), read after F_max: a kind
+ * byte k (k % 4: 0 cascade, 1 butter, 2 bessel by mw_filter_init at order byte
+ * % 10, w0 = fz_double(1e-5, 3.5, log)/T; 3 the same Butterworth with one field
+ * overwritten: byte % 30 picks sos[i][j], a, b, radius, w0, T, order,
+ * n_sections or kind, then fz_double(-4, 4) or a byte for an int), and a
+ * flags byte (bit 0: n = 1, bit 1: f0 = 10 Hz, bit 2: filter.T = 2T, each
+ * to be refused); an input whose design fails ends there. Then operations
  * until the input ends, one byte o each:
  *   o % 8 in 0..2  step x_q = fz_double(-1, 1) [m]
  *   o % 8 in 3..4  step x_q = int16 counts * 1e-5 m (a plausible encoder)
  *   o % 8 == 5     reset(x0 = fz_double(-1, 1)); then step x0 must give 0 N
  *   o % 8 == 6     set_M(fz_double(-1200, 1200))
  *   o % 8 == 7     step the previous x_q again
- * Checked: config_check agrees with init and with the ranges of law.h;
+ * Checked: config_check agrees with init and with the ranges of law.h (a
+ * filter: valid iff the flags are clear and, edited, mw_filter_validate passes;
+ * errors name "filter.<field>", n, f0 or w0);
  * |F| <= F_max and finite; the status bits and saturation count; a primed law
  * at rest gives exactly 0 N; a non-finite input latches a fault (0 N until
  * reset); mw_law_run on the same samples is bit-identical to the step loop.
@@ -81,6 +90,41 @@ static int expect_valid(const mw_law_config *c)
     return isfinite(c->F_max) && c->F_max > 0.0;
 }
 
+/* kind k % 4 of the header: fills cfg->filter (n = f0 = w0 = 0 unless
+ * the flags say otherwise); returns -1 if the design refused its inputs,
+ * else whether the filter is valid as configured (edited: by
+ * mw_filter_validate) before the flags */
+static int fuzz_filter(fz *in, mw_law_config *cfg, unsigned *flags)
+{
+    static const mw_filter_kind kinds[4] = { MW_FILTER_CASCADE, MW_FILTER_BUTTER,
+                                             MW_FILTER_BESSEL, MW_FILTER_BUTTER };
+    mw_filter *f = &cfg->filter;
+    uint8_t k = fz_u8(in), order = fz_u8(in) % 10;
+    double w0 = fz_double(in, 1e-5, 3.5, 1) / cfg->T;
+    if (mw_filter_init(f, kinds[k % 4], order, 0.0, w0, cfg->T, NULL) != MW_OK)
+        return -1;
+    if (k % 4 == 3) {
+        uint8_t which = fz_u8(in) % 30;
+        double v = fz_double(in, -4.0, 4.0, 0);
+        if (which < 24)
+            f->sos[which / 6][which % 6] = v;
+        else if (which == 24) f->a = v;
+        else if (which == 25) f->b = v;
+        else if (which == 26) f->radius = v;
+        else if (which == 27) f->w0 = v / cfg->T;
+        else if (which == 28) f->order = (int)(int8_t)fz_u8(in);
+        else if (fz_u8(in) & 1) f->n_sections = (int)(int8_t)fz_u8(in);
+        else f->kind = (mw_filter_kind)(int8_t)fz_u8(in);
+    }
+    *flags = fz_u8(in) & 7u;
+    cfg->n = (*flags & 1u) ? 1 : 0;
+    cfg->f0 = (*flags & 2u) ? 10.0 : 0.0;
+    cfg->w0 = 0.0;
+    if (*flags & 4u)
+        f->T = 2.0 * cfg->T;
+    return k % 4 == 3 ? mw_filter_validate(f, NULL) == MW_OK : 1;
+}
+
 static double one_step(mw_law *law, twin *t, double x, double F_max)
 {
     unsigned before = mw_law_status(law), after;
@@ -138,17 +182,27 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     cfg.F_max = fz_double(&in, 1e-6, 1e6, 1);
     msg_len = fz_u8(&in) % 96;
+    if (s >= 240) {
+        unsigned flags = 0;
+        int ok = fuzz_filter(&in, &cfg, &flags);
+        if (ok < 0)
+            return 0;
+        want = ok && flags == 0 && isfinite(cfg.M) && fabs(cfg.M) <= 1000.0
+            && isfinite(cfg.F_max) && cfg.F_max > 0.0;
+    }
 
     rc1 = mw_law_config_check(&cfg, &e1);
     rc2 = mw_law_init(&law, &cfg, &e2);
-    want = expect_valid(&cfg);
+    if (s < 240)
+        want = expect_valid(&cfg);
     FZ_REQUIRE(rc1 == rc2, "config_check %d but init %d", rc1, rc2);
     FZ_REQUIRE(rc1 == (want ? MW_OK : MW_EINVAL), "rc %d for M=%g n=%d T=%g f0=%g w0=%g F_max=%g",
                rc1, cfg.M, cfg.n, cfg.T, cfg.f0, cfg.w0, cfg.F_max);
     if (rc1 != MW_OK) {
         int full;
         char big[256];
-        FZ_REQUIRE(field_is(&e1, "M", "n") || field_is(&e1, "T", "F_max") || field_is(&e1, "f0", "w0"),
+        FZ_REQUIRE(field_is(&e1, "M", "n") || field_is(&e1, "T", "F_max") || field_is(&e1, "f0", "w0")
+                   || (s >= 240 && e1.field && strncmp(e1.field, "filter.", 7) == 0),
                    "error names field %s", e1.field ? e1.field : "(null)");
         FZ_REQUIRE(e1.field == e2.field, "check and init name different fields");
         /* the message fits exactly the buffer given, NUL-terminated */

@@ -113,11 +113,30 @@ int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T
  * @param err  receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL naming the field */
 int mw_filter_check(const mw_filter *f, mw_param_error *err);
+/** Checks that a filter is runnable, without redesigning it (no libm but
+ * exp/expm1: the embeddable core's check, which mw_filter_check implies):
+ * kind, T, order and n_sections consistent; the cascade's a, b exactly
+ * exp(-w0 T), -expm1(-w0 T) and its rows and radius its own; any other kind
+ * a = b = 0, every row finite with a0 = 1 and both poles in |p| <= R =
+ * MW_FILTER_RADIUS_MAX (|a2| <= R^2, R |a1| <= R^2 + a2: the stability
+ * triangle scaled by R), no zero at z = 1, the product's DC gain 1 within
+ * MW_FILTER_DC_TOL and its degree the order, radius in [0, R]. A
+ * Butterworth or Bessel filter whose rows were edited passes if they still
+ * are a stable unit-gain low-pass: its rows are what is run.
+ * @param f    the filter (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming "kind", "T", "order", "w0", "n_sections",
+ *         "a", "b", "radius", "sos" or "sos[i]" */
+int mw_filter_validate(const mw_filter *f, mw_param_error *err);
 /** The filter a configuration means (mw_law_config, mw_loop): the given one
- * if it is set (given->T != 0: then it must pass mw_filter_check, its T must
- * equal T_s and n, f0, w0 must all be 0, so that nothing is silently
- * ignored); otherwise the paper's cascade of n sections at f0 / w0 (eq. 3),
- * n = 0..8, bit-identical to mw_lowpass_init's pole and gain.
+ * if it is set (given->T != 0: then it must pass mw_filter_validate, its T
+ * must equal T_s and n, f0, w0 must all be 0, so that nothing is silently
+ * ignored; its fields are named "filter.<field>" on error); otherwise the
+ * paper's cascade of n sections at f0 / w0 (eq. 3), n = 0..8, bit-identical
+ * to mw_lowpass_init's pole and gain (a given filter with T = 0 must be all
+ * zero). Core-safe: part of the embeddable core (no design, libm exp/expm1
+ * only); a caller that needs the filter to be its own design adds
+ * mw_filter_check.
  * @param out       receives the filter (caller memory)
  * @param given     the configured filter, all zero for none (caller memory, read only; may be NULL)
  * @param n         number of cascade sections 0..8 [1], or 0 with a given filter
@@ -125,7 +144,8 @@ int mw_filter_check(const mw_filter *f, mw_param_error *err);
  * @param w0_rad_s  cascade cut-off [rad/s], or 0 (see mw_cutoff_w0)
  * @param T_s       sample period of the configuration [s]
  * @param err       receives the rejected field and its range (caller memory; may be NULL)
- * @return MW_OK, or MW_EINVAL naming "n", "f0", "w0", "T" or the filter's field */
+ * @return MW_OK, or MW_EINVAL naming "n", "f0", "w0", "T", "filter.T" or
+ *         "filter.<field>" of mw_filter_validate */
 int mw_filter_resolve(mw_filter *out, const mw_filter *given, int n, double f0_hz,
                       double w0_rad_s, double T_s, mw_param_error *err);
 /** The name of a filter kind.

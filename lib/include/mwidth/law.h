@@ -15,16 +15,29 @@
  * 0 N until mw_law_reset(). No allocation, no globals: `static mw_law law;`
  * works on a controller with no heap.
  *
- * At rest the low-pass state (filtered accelerations, m/s^2) decays by a per
- * sample towards 0 and would sink into subnormal numbers, which are 40-100x
- * slower to compute on. When every section's state is below MW_LAW_FLUSH_ACC,
- * the law sets the whole state (and that sample's force) to exact 0. Without
- * input the state's future is bounded by the sum of its sections (each
- * section is a positive filter of DC gain 1), so a flush drops at most
- * n * MW_LAW_FLUSH_ACC * |M| <= 8 * 1e-30 * 1000 = 8e-27 N of force, for
- * ever: some 20 orders of magnitude under one encoder count of any device
- * (delta/T^2 * M with delta >= 1e-9 m, T <= 1 s), and 278 decades above the
- * subnormal range, so the flush comes long before any subnormal. Whenever
+ * The low-pass is H(z)^n of eq. (3) (cfg.filter all zero), or any filter of
+ * filter.h (cfg.filter from mw_filter_init*(), n = f0 = w0 = 0): F = M H D x_q.
+ *
+ * At rest the low-pass state (filtered accelerations, m/s^2) decays
+ * towards 0 and would sink into subnormal numbers, which are 40-100x slower
+ * to compute on. When the output is below MW_LAW_FLUSH_ACC = eps and every
+ * state entry is below its threshold, the law sets the whole state (and that
+ * sample's force) to exact 0. What that drops, for ever, without input:
+ *  - the cascade (threshold eps per section): its state's future is bounded
+ *    by the sum of its sections (each a positive filter of DC gain 1), so at
+ *    most n * eps * |M| <= 8 * 1e-30 * 1000 = 8e-27 N;
+ *  - sections (direct form II transposed, z1 z2 per row): row i's free
+ *    response is g_i * (z1 + z2 z^-1), g_i the impulse response of
+ *    1/(1 + a1 z^-1 + a2 z^-2), and passes the rows after it, so z1, z2 of
+ *    row i are flushed below eps / (2 ns G_i H_i), with G_i >= ||g_i||_1 and
+ *    H_i >= ||h_{i+1} ... h_last||_1 bounded at init from the coefficients
+ *    (law.c); a flush drops at most eps * |M| <= 1e-27 N. (An absolute
+ *    threshold would not do: a design puts its gain, (w0 T)^order, in the
+ *    first row, whose state the later rows amplify by up to 1e30.) The
+ *    thresholds are >= 1e-181 for any filter mw_filter_validate accepts.
+ * Both are some 10 orders of magnitude under one encoder count of any device
+ * (delta/T^2 * M with delta >= 1e-9 m, T <= 1 s), and over 100 decades above
+ * the subnormal range, so the flush comes long before any subnormal. Whenever
  * nothing is flushed the forces are bit-identical to the unflushed recurrence.
  * The caller's floating-point environment (FTZ/DAZ) is never changed. */
 #ifndef MWIDTH_LAW_H
@@ -65,16 +78,22 @@ typedef struct mw_law {
     /* private: */
     double     M, F_max;
     mw_diff2   d;
-    mw_lowpass h;
+    mw_filter  f;          /* the configured low-pass (mw_filter_resolve) */
+    mw_filter_state s;     /* its state: filtered accelerations [m/s^2] */
+    int        cascade;    /* f is the cascade (1) or sections (0) */
+    int        count;      /* its sections: the cascade's n, else rows */
+    double     flush[2 * MW_FILTER_MAX_SECTIONS];  /* per state entry [m/s^2], see above */
     unsigned   status;
     unsigned long long saturations;   /* saturated samples since init */
 } mw_law;
 
 /** Fills the default configuration: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0,
- * T = 1 ms, F_max = 10 N.
+ * T = 1 ms, F_max = 10 N, filter all zero (the cascade).
  * @param cfg  the configuration to fill (caller memory) */
 void   mw_law_config_default(mw_law_config *cfg);
-/** Checks a configuration against the ranges of mw_law_config's fields.
+/** Checks a configuration against the ranges of mw_law_config's fields; a
+ * given filter by mw_filter_resolve (mw_filter_validate: stable, unit DC
+ * gain, consistent; filter.T == T; n = f0 = w0 = 0), naming "filter.<field>".
  * @param cfg  the configuration (caller memory, read only)
  * @param err  receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL with *err naming the field and its range */
