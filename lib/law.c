@@ -154,6 +154,11 @@ static inline int law_tiny(double u)
 
 /* The one per-sample implementation, used by mw_law_step and mw_law_run alike
  * (so the two are bit-identical): eq. (4) on a primed, unfaulted law. */
+/* always inlined: with a constant (cascade, n) per case of mw_law_run the
+ * sections unroll; a call would keep them rolled and cost a frame */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
 static inline double law_fast(mw_law *law, int cascade, int n, double x)
 {
     double u = mw__diff2_step(&law->d, x), f;

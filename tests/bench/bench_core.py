@@ -8,6 +8,10 @@
    (tests/bench/law_timing.c, built by tests/bench/bench.mk; it checks that
    both give the same forces bit for bit). Goal: <= 2x the bare recurrence,
    and <= 20 ns at n = 3.
+   With any filter (law.h, issue 10): mw_law_step and mw_law_run with a
+   Butterworth order 2 (25 Hz) next to a bare biquad recurrence (D(z), one
+   direct-form-II-transposed section in locals, times M, clipped), same rounds,
+   bit-identical forces. Goal: <= 1.3x the bare biquad.
 2. The law at rest (one count step, then constant: without the flush of
    law.h the state would sink into subnormals), mw_law_step and mw_law_run,
    next to the same call on the moving input in the same rounds.
@@ -61,6 +65,14 @@ def _step_rows() -> list[dict]:
     d = data["n"]["3"]
     rows.append(row(f"mw_law_run (batch), n = 3, median of {data['reps']}", Stats(tuple(d["run"])),
                     Stats(tuple(d["bare"])), "bare recurrence, same build", "ns/sample"))
+    # any filter (issue 10): the law with a Butterworth order 2 next to the bare biquad, same rounds
+    d = data["butter2"]
+    rows.append(row(f"law step, butter order 2 (mw_law_step), median of {reps}", Stats(tuple(d["law"])),
+                    Stats(tuple(d["bare"])), "bare biquad recurrence, state in registers", "ns/sample",
+                    goal="<= 1.3x baseline"))
+    rows.append(row(f"law run, butter order 2 (mw_law_run), median of {reps}", Stats(tuple(d["run"])),
+                    Stats(tuple(d["bare"])), "bare biquad recurrence, same rounds", "ns/sample",
+                    goal="<= 1.3x baseline"))
     for n in range(1, 5):
         d = data["n"][str(n)]
         rows.append(row(f"mw_law_step at rest (one count, then constant), n = {n}", Stats(tuple(d["law_rest"])),

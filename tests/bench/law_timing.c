@@ -14,12 +14,18 @@
  * sample would take the processor's slow subnormal path; "law_rest" and
  * "run_rest" time that input in the same rounds as the moving one.
  *
+ * Any filter (law.h: cfg.filter): the same law with a second-order
+ * Butterworth (mw_filter_init, 25 Hz) next to a bare biquad recurrence (D(z),
+ * one direct-form-II-transposed section with coefficients and state in
+ * locals, times M, clipped), timed alternately in the same rounds.
+ *
  * Usage: law_timing [samples [reps]]. Prints one JSON object: for each n in
  * 0..4 the ns per sample of every repetition, for "law" (mw_law_step in a
  * loop), "run" (mw_law_run on the whole array), "bare", "law_rest" and
- * "run_rest". The moving outputs are compared: the bare recurrence must give
- * the very same forces, bit for bit (exit 1 otherwise), so both really compute
- * the same arithmetic. */
+ * "run_rest"; and "butter2" with "law", "run" and "bare" (the biquad). The
+ * moving outputs are compared: the bare recurrence must give the very same
+ * forces, bit for bit (exit 1 otherwise), so both really compute the same
+ * arithmetic. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -61,6 +67,77 @@ BARE(1)
 BARE(2)
 BARE(3)
 BARE(4)
+
+/* one biquad c = b0 b1 b2 1 a1 a2, direct form II transposed as sosfilt (and
+ * the law) order it, everything in locals */
+static void bare_biquad(const bare_cfg *bc, const double *c, const double *x, double *F, size_t len)
+{
+    double x1 = x[0], x2 = x[0], z1 = 0.0, z2 = 0.0;
+    const double b0 = c[0], b1 = c[1], b2 = c[2], a1 = c[4], a2 = c[5];
+    const double M = bc->M, k = bc->inv_T2, Fm = bc->F_max;
+    size_t i;
+    for (i = 0; i < len; i++) {
+        double u = ((x[i] - x1) - (x1 - x2)) * k, y, f;
+        x2 = x1; x1 = x[i];
+        y = b0 * u + z1;
+        z1 = b1 * u - a1 * y + z2;
+        z2 = b2 * u - a2 * y;
+        f = M * y;
+        F[i] = f > Fm ? Fm : (f < -Fm ? -Fm : f);
+    }
+}
+
+/* mw_law_step and mw_law_run with a Butterworth order 2 next to the bare
+ * biquad, alternating in each round; prints the "butter2" member */
+static int butter2(const double *x, double *F, double *G, size_t len, int reps, double T)
+{
+    double t_law[MAX_REPS], t_run[MAX_REPS], t_bare[MAX_REPS];
+    mw_law_config cfg;
+    mw_law law;
+    bare_cfg bc;
+    size_t i;
+    int r;
+    mw_law_config_default(&cfg);
+    cfg.M = 0.3; cfg.n = 0; cfg.f0 = 0.0; cfg.T = T; cfg.F_max = 5.0;
+    if (mw_filter_init(&cfg.filter, MW_FILTER_BUTTER, 2, 25.0, 0.0, T, NULL) != MW_OK
+        || mw_law_init(&law, &cfg, NULL) != MW_OK)
+        return 1;
+    bc.M = cfg.M; bc.inv_T2 = 1.0 / (T * T); bc.F_max = cfg.F_max;
+    for (r = -1; r < reps; r++) {          /* r = -1: warm-up, not kept */
+        double t0, t1, t2, t3;
+        mw_law_init(&law, &cfg, NULL);
+        t0 = now_ns();
+        for (i = 0; i < len; i++)
+            F[i] = mw_law_step(&law, x[i]);
+        t1 = now_ns();
+        bare_biquad(&bc, cfg.filter.sos[0], x, G, len);
+        t2 = now_ns();
+        mw_law_init(&law, &cfg, NULL);
+        mw_law_run(&law, x, G, len);
+        t3 = now_ns();
+        if (r >= 0) {
+            t_law[r] = (t1 - t0) / (double)len;
+            t_bare[r] = (t2 - t1) / (double)len;
+            t_run[r] = (t3 - t2) / (double)len;
+        }
+    }
+    if (memcmp(F, G, len * sizeof *F) != 0) {
+        fprintf(stderr, "butter 2: mw_law_run differs from mw_law_step\n");
+        return 1;
+    }
+    bare_biquad(&bc, cfg.filter.sos[0], x, G, len);
+    for (i = 0; i < len; i++)
+        if (memcmp(&F[i], &G[i], sizeof F[i]) != 0) {
+            fprintf(stderr, "butter 2: bare biquad differs at %zu: %.17g vs %.17g\n", i, G[i], F[i]);
+            return 1;
+        }
+    printf(", \"butter2\": {");
+    print_list("law", t_law, reps, 0);
+    print_list("run", t_run, reps, 0);
+    print_list("bare", t_bare, reps, 1);
+    printf("}");
+    return 0;
+}
 
 typedef void (*bare_fn)(const bare_cfg *, const double *, double *, size_t);
 
@@ -137,7 +214,10 @@ int main(int argc, char **argv)
         print_list("run_rest", t_run_rest, reps, 1);
         printf("}");
     }
-    printf("}}\n");
+    printf("}");
+    if (butter2(x, F, G, len, reps, T))
+        return 1;
+    printf("}\n");
     free(x); free(F); free(G); free(xr);
     return 0;
 }
