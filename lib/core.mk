@@ -68,10 +68,11 @@ EMB_LDFLAGS := -nostdlib -T tests/embedded/mps2.ld -Wl,--gc-sections
 EMB_LDLIBS  := -lm -lc -lgcc
 EMB_SRC_DEP := $(wildcard tests/embedded/*.h) tests/embedded/mps2.ld
 
-# test vectors from the host build of the same law
-$(EMB)/gen_vectors: tests/embedded/gen_vectors.c tests/embedded/vectors.h $(CORE_A)
+# test vectors from the host build of the same law (the core's objects, and the
+# filter designs of libmwidth, which are not in the core)
+$(EMB)/gen_vectors: tests/embedded/gen_vectors.c tests/embedded/vectors.h $(CORE_A) $(STATIC)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(MW_CFLAGS) -Itests/embedded $< -o $@ $(CORE_A) -lm
+	$(CC) $(CFLAGS) $(MW_CFLAGS) -Itests/embedded $< -o $@ $(CORE_A) $(STATIC) $(LIB_LIBS)
 $(EMB)/vectors.c: $(EMB)/gen_vectors
 	$< > $@.tmp && mv $@.tmp $@
 

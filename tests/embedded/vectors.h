@@ -12,6 +12,8 @@ typedef struct emb_case {
     uint64_t M, f0, w0, T, F_max, delta;   /* law config and encoder step [m] */
     uint64_t a, b;                         /* the host's filter pole and gain */
     int n;
+    int kind, order, n_sections;           /* a given filter (filter.h); kind -1: none (the cascade of n) */
+    uint64_t fw0, radius, sos[4][6];       /* its w0 [rad/s], pole radius, rows, as the host designed them */
     int first, len;
     unsigned long long saturations;        /* host count at the end of the case */
 } emb_case;
