@@ -212,3 +212,47 @@ def test_python_forcelaw_filter_argument() -> None:
     b = ForceLaw(M=M, T=T, F_max=1e9, filter=Filter.cascade(3, 20.0)).run(x)
     assert np.array_equal(a, b)
     assert isinstance(mwidth.ForceLaw(M=0.1, filter=Filter.bessel(2, 30.0)).filter, Filter)
+
+
+@pytest.mark.parametrize("Ts", [1e-6, 1e-3, 1.0])
+def test_every_design_passes_the_cores_validation(Ts: float) -> None:
+    """mw_filter_validate (the core's check, no redesign) must accept every
+    filter mw_filter_init builds, at the extreme cut-offs the law allows
+    (w0 T = 1e-4 and just below pi), or the law would refuse a valid filter;
+    and the full mw_filter_check agrees."""
+    perr = new_param_error()
+    kinds = ((lib.MW_FILTER_CASCADE, range(0, 9)), (lib.MW_FILTER_BUTTER, range(1, 9)),
+             (lib.MW_FILTER_BESSEL, range(1, 9)))
+    for kind, orders in kinds:
+        for order in orders:
+            for wT in (1e-4, 3e-3, 0.9, 3.1):
+                f = ffi.new("mw_filter *")
+                assert lib.mw_filter_init(f, kind, order, 0.0, wT / Ts, Ts, perr) == lib.MW_OK
+                assert lib.mw_filter_validate(f, perr) == lib.MW_OK, (kind, order, wT, ffi.string(perr.field))
+                assert lib.mw_filter_check(f, ffi.NULL) == lib.MW_OK
+    # user sections as scipy gives them (odd orders: a pole and a zero at the origin)
+    for sos in (ss.cheby1(5, 1.0, 40.0, fs=1e3, output="sos"), ss.butter(7, 3.0, fs=1e3, output="sos")):
+        f = Filter.sos(sos)._c(1e-3)
+        assert lib.mw_filter_validate(f, ffi.NULL) == lib.MW_OK
+
+
+def test_validation_is_weaker_than_the_design_check_only_by_design_identity() -> None:
+    """A Butterworth whose rows are scaled against each other (row 0 x 2, row 1
+    / 2: still a stable unit-gain low-pass) is no longer its own design:
+    mw_filter_check refuses it, the core's mw_filter_validate runs it (law.h),
+    and the law renders exactly those rows."""
+    filt = Filter.butter(4, 30.0)
+    cfg = _cfg(filt)
+    for j in range(3):
+        cfg.filter.sos[0][j] *= 2.0
+        cfg.filter.sos[1][j] *= 0.5
+    assert lib.mw_filter_check(ffi.addressof(cfg.filter), ffi.NULL) == lib.MW_EINVAL
+    assert lib.mw_filter_validate(ffi.addressof(cfg.filter), ffi.NULL) == lib.MW_OK
+    cfg.F_max = 1e12
+    law = ffi.new("mw_law *")
+    assert lib.mw_law_init(law, cfg, ffi.NULL) == lib.MW_OK
+    x = record(1000, seed=9)
+    F = np.empty_like(x)
+    lib.mw_law_run(law, ffi.from_buffer("double[]", x), ffi.from_buffer("double[]", F), x.size)
+    rows = np.array([[cfg.filter.sos[i][j] for j in range(6)] for i in range(2)])
+    assert np.array_equal(F, M * ss.sosfilt(rows, d2(x)))

@@ -58,7 +58,7 @@ def run() -> list[dict]:
         "baseline_name": BASE, "unit": "instructions", "goal": "",
     })
     rows.append({
-        "what": "core code size on Cortex-M7 (law, lowpass, diff, quantize, errors; .text + .rodata)",
+        "what": "core code size on Cortex-M7 (law, filter_core, lowpass, diff, quantize, errors; .text + .rodata)",
         "ours": m7["size_total"]["text"], "baseline": m4["size_total"]["text"],
         "baseline_name": BASE, "unit": "bytes", "goal": "",
         "note": f".data + .bss: {m7['size_total']['data'] + m7['size_total']['bss']} B",
