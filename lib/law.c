@@ -51,8 +51,9 @@ MW_API int mw_law_config_check(const mw_law_config *cfg, mw_param_error *err)
  * poles of one sign, g = g1 * g2 is of one sign and ||g||_1 = 1/A(+-1) =
  * 1/(1 - |a1| + a2); complex ones r e^{+-j th}, |g[k]| <= (k+1) r^k, so
  * ||g||_1 <= 1/(1-r)^2 <= 4/(1 - a2)^2 (a2 = r^2); real ones of opposite signs,
- * ||g||_1 <= ||g1||_1 ||g2||_1 = 1/(1 + a2 - sqrt(d)), d = a1^2 - 4 a2 <= (1 + a2)^2,
- * and 1 + a2 - sqrt(d) >= ((1 + a2)^2 - d)/(2 (1 + a2)). Doubled against the
+ * ||g||_1 <= ||g1||_1 ||g2||_1 = 1/((1 - |r1|)(1 - |r2|)) = 1/(1 - a2 - sqrt(d)),
+ * d = a1^2 - 4 a2 = (|r1| + |r2|)^2 <= (1 - a2)^2, and 1 - a2 - sqrt(d) >=
+ * ((1 - a2)^2 - d)/(2 (1 - a2)) = A(1) A(-1)/(2 (1 - a2)). Doubled against the
  * rounding of the small denominators (>= 1e-12 for |p| <= 1 - 1e-6); 0 if a
  * denominator is not positive (no flush then). */
 static double row_l1_bound(double a1, double a2)
@@ -63,7 +64,7 @@ static double row_l1_bound(double a1, double a2)
     else if (a2 >= 0.0)
         den = mw__filter_sum3(1.0, -fabs(a1), a2);
     else
-        den = ((1.0 + a2) * (1.0 + a2) - d) / (2.0 * (1.0 + a2));
+        den = mw__filter_sum3(1.0, a1, a2) * mw__filter_sum3(1.0, -a1, a2) / (2.0 * (1.0 - a2));
     return den > 0.0 ? 2.0 / den : 0.0;
 }
 

@@ -110,14 +110,25 @@ def test_reset_gives_zero_at_rest(filt: Filter, Mv: float) -> None:
     assert np.all(law2.run(np.full(100, 0.42)) == 0.0)
 
 
-@pytest.mark.parametrize("kind,order,f0", [("butter", 8, 0.2), ("bessel", 8, 0.5), ("butter", 2, 25.0)])
+def _mixed_sos() -> np.ndarray:
+    """Real poles of opposite signs (0.999, -0.5) with the gain 1e-6 in the
+    first row, a slow biquad of DC gain 1e6 after it."""
+    a = [1.0, -0.499, -0.4995]
+    row0 = [1e-6 * (1 + a[1] + a[2]), 0.0, 0.0, *a]
+    row1 = ss.butter(2, 0.5, fs=1.0 / T, output="sos")[0] * [1e6, 1e6, 1e6, 1, 1, 1]
+    return np.array([row0, row1])
+
+
+@pytest.mark.parametrize("kind,order,f0", [("butter", 8, 0.2), ("bessel", 8, 0.5), ("butter", 2, 25.0),
+                                           ("sos", 0, 0.5)])
 def test_rest_flush_drops_at_most_M_eps(kind: str, order: int, f0: float) -> None:
     """At a low cut-off the design puts its gain (w0 T)^8 into the first row,
     whose state the later rows amplify by ~1e25 (law.h): the flush must still
     drop no more than |M| * 1e-30 N, and at rest the state must end exactly 0
     with no subnormal force on the way. Reference: sosfilt on the filter's
     own rows (the law's arithmetic, law.h), without any flush."""
-    filt = Filter.butter(order, f0) if kind == "butter" else Filter.bessel(order, f0)
+    filt = {"butter": lambda: Filter.butter(order, f0), "bessel": lambda: Filter.bessel(order, f0),
+            "sos": lambda: Filter.sos(_mixed_sos())}[kind]()
     x = np.concatenate([record(400, seed=11), np.zeros(400_000 if f0 < 1 else 20_000)])
     x[400:] = x[399]                                        # then at rest
     ref = M * ss.sosfilt(filt.sos_coefficients(T), d2(x))
