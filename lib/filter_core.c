@@ -48,21 +48,11 @@ void mw__filter_cascade(mw_filter *f, int n, double w0, double T_s)
     f->radius = n > 0 ? f->a : 0.0;
 }
 
-/* the field names, bare (mw_filter_validate) or inside a configuration
- * (mw_filter_resolve): static strings for mw_param_error */
-enum { F_KIND, F_ORDER, F_W0, F_T, F_NSEC, F_SOS, F_ROW0, F_A = F_ROW0 + MW_FILTER_MAX_SECTIONS,
-       F_B, F_RADIUS, F_COUNT };
-static const char *const bare[F_COUNT] = {
-    "kind", "order", "w0", "T", "n_sections", "sos", "sos[0]", "sos[1]", "sos[2]", "sos[3]",
-    "a", "b", "radius" };
-static const char *const inside[F_COUNT] = {
-    "filter.kind", "filter.order", "filter.w0", "filter.T", "filter.n_sections", "filter.sos",
-    "filter.sos[0]", "filter.sos[1]", "filter.sos[2]", "filter.sos[3]",
-    "filter.a", "filter.b", "filter.radius" };
+static const char *const row_field[MW_FILTER_MAX_SECTIONS] = { "sos[0]", "sos[1]", "sos[2]", "sos[3]" };
 
 /* The rows' DC gain, scale and degree (filter.h, mw_filter_init_sos); stability
  * is the caller's (the design's radius, or the triangle below). */
-static int rows_check(const mw_filter *f, int *order, const char *const *name, mw_param_error *err)
+static int rows_check(const mw_filter *f, int *order, mw_param_error *err)
 {
     double gain = 1.0, widen = 0.0, scale = 1.0;
     int i, dn = 0, dd = 0;
@@ -70,7 +60,7 @@ static int rows_check(const mw_filter *f, int *order, const char *const *name, m
         const double *c = f->sos[i];
         double nu = mw__filter_sum3(c[0], c[1], c[2]), de = mw__filter_sum3(1.0, c[4], c[5]);
         if (nu == 0.0)
-            return mw__param_fail(err, name[F_ROW0 + i],
+            return mw__param_fail(err, row_field[i],
                                   "a zero at z = 1: DC gain 0, not a low-pass section: b0 + b1 + b2", nu);
         gain *= nu / de;
         widen += (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) / fabs(nu)
@@ -82,7 +72,7 @@ static int rows_check(const mw_filter *f, int *order, const char *const *name, m
          * by the same product */
         scale *= fabs(c[0]) + fabs(c[1]) + fabs(c[2]);
         if (!(scale <= 1e100))
-            return mw__param_fail(err, name[F_ROW0 + i], "the product of sum |b| over the rows up to this "
+            return mw__param_fail(err, row_field[i], "the product of sum |b| over the rows up to this "
                                   "one exceeds 1e100: the signal would overflow inside the filter", scale);
         dn += mw__filter_row_degree(c, 0);
         dd += mw__filter_row_degree(c, 3);
@@ -91,10 +81,10 @@ static int rows_check(const mw_filter *f, int *order, const char *const *name, m
      * (3.6e-7 for the designs at w0 T = 1e-4); larger, the rows cancel at z = 1
      * and no evaluation of H(1) is reliable */
     if (!(EPS * widen <= 1e-6))
-        return mw__param_fail(err, name[F_SOS], "DC gain ill-conditioned, the coefficients cancel at z = 1 "
+        return mw__param_fail(err, "sos", "DC gain ill-conditioned, the coefficients cancel at z = 1 "
                               "(2^-52 sum |c| / |sum c| must be <= 1e-6)", EPS * widen);
     if (!(fabs(gain - 1.0) <= MW_FILTER_DC_TOL + EPS * widen))
-        return mw__param_fail(err, name[F_SOS], "DC gain must be 1 within 1e-9 (a low-pass of unit gain)", gain);
+        return mw__param_fail(err, "sos", "DC gain must be 1 within 1e-9 (a low-pass of unit gain)", gain);
     /* the degree of the product (a pole and a zero at the origin that
      * zpk2sos puts in different rows of an odd order cancel) */
     *order = dn > dd ? dn : dd;
@@ -103,29 +93,29 @@ static int rows_check(const mw_filter *f, int *order, const char *const *name, m
 
 int mw__filter_rows(const mw_filter *f, int *order, mw_param_error *err)
 {
-    return rows_check(f, order, bare, err);
+    return rows_check(f, order, err);
 }
 
-static int validate(const mw_filter *f, const char *const *name, mw_param_error *err)
+MW_API int mw_filter_validate(const mw_filter *f, mw_param_error *err)
 {
     const double R = MW_FILTER_RADIUS_MAX;
     int rc, i, j, order, ki = (int)f->kind, cascade = f->kind == MW_FILTER_CASCADE;
     if (ki < 0 || ki >= MW_FILTER_KIND_COUNT)
-        return mw__check_range(err, name[F_KIND], "", (double)ki, 0, MW_FILTER_KIND_COUNT - 1, 0, 0);
-    rc = mw__check_range(err, name[F_T], "s", f->T, MW_T_MIN, MW_T_MAX, 0, 0);
+        return mw__check_range(err, "kind", "", (double)ki, 0, MW_FILTER_KIND_COUNT - 1, 0, 0);
+    rc = mw__check_range(err, "T", "s", f->T, MW_T_MIN, MW_T_MAX, 0, 0);
     if (rc == MW_OK && f->kind == MW_FILTER_SOS) {
-        rc = mw__check_range(err, name[F_NSEC], "", (double)f->n_sections, 1.0, MW_FILTER_MAX_SECTIONS, 0, 0);
+        rc = mw__check_range(err, "n_sections", "", (double)f->n_sections, 1.0, MW_FILTER_MAX_SECTIONS, 0, 0);
         if (rc == MW_OK && f->w0 != 0.0)
-            rc = mw__param_fail(err, name[F_W0], "must be 0 for user sections", f->w0);
+            rc = mw__param_fail(err, "w0", "must be 0 for user sections", f->w0);
     } else if (rc == MW_OK) {
         /* w0 as stored (2 pi f0 may round onto pi/T for f0 just below Nyquist) */
-        rc = mw__check_range(err, name[F_ORDER], "", (double)f->order, cascade ? 0.0 : 1.0,
+        rc = mw__check_range(err, "order", "", (double)f->order, cascade ? 0.0 : 1.0,
                              MW_FILTER_MAX_ORDER, 0, 0);
         if (rc == MW_OK)
-            rc = mw__check_range(err, name[F_W0], "rad/s", f->w0, MW_W0T_MIN / f->T * (1.0 - 4.0 * EPS),
+            rc = mw__check_range(err, "w0", "rad/s", f->w0, MW_W0T_MIN / f->T * (1.0 - 4.0 * EPS),
                                  MW_PI / f->T * (1.0 + 4.0 * EPS), 0, 0);
         if (rc == MW_OK && f->n_sections != (f->order + 1) / 2)
-            rc = mw__param_fail(err, name[F_NSEC], "must be ceil(order / 2)", (double)f->n_sections);
+            rc = mw__param_fail(err, "n_sections", "must be ceil(order / 2)", (double)f->n_sections);
     }
     if (rc != MW_OK)
         return rc;
@@ -135,20 +125,20 @@ static int validate(const mw_filter *f, const char *const *name, mw_param_error 
         mw_filter g;
         mw__filter_cascade(&g, f->order, f->w0, f->T);
         if (f->a != g.a)
-            return mw__param_fail(err, name[F_A], "must be exp(-w0 T), the pole of eq. (3)", f->a);
+            return mw__param_fail(err, "a", "must be exp(-w0 T), the pole of eq. (3)", f->a);
         if (f->b != g.b)
-            return mw__param_fail(err, name[F_B], "must be -expm1(-w0 T) = 1 - a, the gain of eq. (3)", f->b);
+            return mw__param_fail(err, "b", "must be -expm1(-w0 T) = 1 - a, the gain of eq. (3)", f->b);
         for (i = 0; i < g.n_sections; i++)
             for (j = 0; j < 6; j++)
                 if (!(f->sos[i][j] == g.sos[i][j]))
-                    return mw__param_fail(err, name[F_ROW0 + i], "differs from the cascade's section "
+                    return mw__param_fail(err, row_field[i], "differs from the cascade's section "
                                           "at this a: coefficient", (double)j);
         if (f->radius != g.radius)
-            return mw__param_fail(err, name[F_RADIUS], "must be a (0 for order 0)", f->radius);
+            return mw__param_fail(err, "radius", "must be a (0 for order 0)", f->radius);
         return MW_OK;
     }
     if (f->a != 0.0 || f->b != 0.0)
-        return mw__param_fail(err, f->a != 0.0 ? name[F_A] : name[F_B], "must be 0 but for the cascade",
+        return mw__param_fail(err, f->a != 0.0 ? "a" : "b", "must be 0 but for the cascade",
                               f->a != 0.0 ? f->a : f->b);
     for (i = 0; i < f->n_sections; i++) {
         const double *c = f->sos[i];
@@ -156,24 +146,19 @@ static int validate(const mw_filter *f, const char *const *name, mw_param_error 
         for (j = 0; j < 6; j++)
             ok = ok && MW_FINITE(c[j]);
         if (!ok)
-            return mw__param_fail(err, name[F_ROW0 + i], "coefficients must be finite with a0 = 1: a0", c[3]);
+            return mw__param_fail(err, row_field[i], "coefficients must be finite with a0 = 1: a0", c[3]);
         /* both roots of z^2 + a1 z + a2 in |z| <= R: the stability triangle
          * |a2| <= 1, |a1| <= 1 + a2 of z^2 + (a1/R) z + a2/R^2 (Jury), no sqrt */
         if (!(fabs(c[5]) <= R * R && R * fabs(c[4]) <= R * R + c[5]))
-            return mw__param_fail(err, name[F_ROW0 + i], "a pole outside |p| <= 1 - 1e-6 (unstable section, "
+            return mw__param_fail(err, row_field[i], "a pole outside |p| <= 1 - 1e-6 (unstable section, "
                                   "|a2| <= R^2 and R |a1| <= R^2 + a2 fail): a1", c[4]);
     }
-    rc = rows_check(f, &order, name, err);
+    rc = rows_check(f, &order, err);
     if (rc == MW_OK && order != f->order)
-        rc = mw__param_fail(err, name[F_ORDER], "must be the degree of the sections' product", (double)f->order);
+        rc = mw__param_fail(err, "order", "must be the degree of the sections' product", (double)f->order);
     if (rc == MW_OK && !(f->radius >= 0.0 && f->radius <= R))
-        rc = mw__check_range(err, name[F_RADIUS], "", f->radius, 0.0, R, 0, 0);
+        rc = mw__check_range(err, "radius", "", f->radius, 0.0, R, 0, 0);
     return rc;
-}
-
-MW_API int mw_filter_validate(const mw_filter *f, mw_param_error *err)
-{
-    return validate(f, bare, err);
 }
 
 /* ---- the filter of a configuration ---------------------------------------- */
@@ -217,7 +202,7 @@ MW_API int mw_filter_resolve(mw_filter *out, const mw_filter *given, int n, doub
                               f0_hz != 0.0 ? f0_hz : w0_rad_s);
     if (given->T != T_s)
         return mw__param_fail(err, "filter.T", "must equal the configuration's T [s]", given->T);
-    rc = validate(given, inside, err);
+    rc = mw_filter_validate(given, err);
     if (rc == MW_OK)
         *out = *given;
     return rc;

@@ -23,7 +23,7 @@ MW_API void mw_law_config_default(mw_law_config *cfg)
 }
 
 /* The ranges of law.h; the cascade's n and cut-off in today's order and
- * words, a given filter through mw_filter_resolve ("filter.<field>"). */
+ * words, a given filter through mw_filter_resolve. */
 static int check(const mw_law_config *cfg, mw_filter *f, mw_param_error *err)
 {
     double w0;

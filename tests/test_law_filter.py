@@ -171,16 +171,16 @@ def test_bad_filters_refused_naming_the_field() -> None:
     # an unstable row: a pole pair at |p| = 1.01
     cfg = _cfg(Filter.butter(4, 30.0))
     cfg.filter.sos[1][4], cfg.filter.sos[1][5] = -1.9, 1.01 ** 2
-    assert _refused(cfg) == "filter.sos[1]"
+    assert _refused(cfg) == "sos[1]"
     # DC gain 0: a zero at z = 1
     cfg = _cfg(Filter.butter(2, 30.0))
     cfg.filter.sos[0][0], cfg.filter.sos[0][1], cfg.filter.sos[0][2] = 1.0, -2.0, 1.0
-    assert _refused(cfg) == "filter.sos[0]"
+    assert _refused(cfg) == "sos[0]"
     # DC gain 2
     cfg = _cfg(Filter.bessel(3, 30.0))
     for j in range(3):
         cfg.filter.sos[0][j] *= 2.0
-    assert _refused(cfg) == "filter.sos"
+    assert _refused(cfg) == "sos"
     # the filter's T is not the law's
     cfg = _cfg(Filter.butter(2, 30.0))
     cfg.T = 2e-3
@@ -193,11 +193,11 @@ def test_bad_filters_refused_naming_the_field() -> None:
     # a cascade whose pole is not exp(-w0 T)
     cfg = _cfg(Filter.cascade(2, 30.0))
     cfg.filter.a = cfg.filter.a * (1 + 1e-12)
-    assert _refused(cfg) == "filter.a"
+    assert _refused(cfg) == "a"
     # more rows than the kind has
     cfg = _cfg(Filter.butter(2, 30.0))
     cfg.filter.n_sections = 9
-    assert _refused(cfg) == "filter.n_sections"
+    assert _refused(cfg) == "n_sections"
     # T = 0 means "no filter": then the whole filter must be zero
     cfg = _cfg(Filter.butter(2, 30.0))
     cfg.filter.T, cfg.n, cfg.f0 = 0.0, 2, 25.0

@@ -25,7 +25,7 @@
  *   o % 8 == 7     step the previous x_q again
  * Checked: config_check agrees with init and with the ranges of law.h (a
  * filter: valid iff the flags are clear and, edited, mw_filter_validate passes;
- * errors name "filter.<field>", n, f0 or w0);
+ * errors name n, f0, w0, filter.T or a field of the filter);
  * |F| <= F_max and finite; the status bits and saturation count; a primed law
  * at rest gives exactly 0 N; a non-finite input latches a fault (0 N until
  * reset); mw_law_run on the same samples is bit-identical to the step loop.
@@ -202,7 +202,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int full;
         char big[256];
         FZ_REQUIRE(field_is(&e1, "M", "n") || field_is(&e1, "T", "F_max") || field_is(&e1, "f0", "w0")
-                   || (s >= 240 && e1.field && strncmp(e1.field, "filter.", 7) == 0),
+                   || (s >= 240 && (field_is(&e1, "filter.T", "kind") || field_is(&e1, "order", "n_sections")
+                                    || field_is(&e1, "a", "b") || field_is(&e1, "radius", "sos")
+                                    || (e1.field && strncmp(e1.field, "sos[", 4) == 0))),
                    "error names field %s", e1.field ? e1.field : "(null)");
         FZ_REQUIRE(e1.field == e2.field, "check and init name different fields");
         /* the message fits exactly the buffer given, NUL-terminated */

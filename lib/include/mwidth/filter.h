@@ -131,7 +131,7 @@ int mw_filter_validate(const mw_filter *f, mw_param_error *err);
 /** The filter a configuration means (mw_law_config, mw_loop): the given one
  * if it is set (given->T != 0: then it must pass mw_filter_validate, its T
  * must equal T_s and n, f0, w0 must all be 0, so that nothing is silently
- * ignored; its fields are named "filter.<field>" on error); otherwise the
+ * ignored; a refused field is named as mw_filter_validate names it); otherwise the
  * paper's cascade of n sections at f0 / w0 (eq. 3), n = 0..8, bit-identical
  * to mw_lowpass_init's pole and gain (a given filter with T = 0 must be all
  * zero). Core-safe: part of the embeddable core (no design, libm exp/expm1
@@ -144,8 +144,8 @@ int mw_filter_validate(const mw_filter *f, mw_param_error *err);
  * @param w0_rad_s  cascade cut-off [rad/s], or 0 (see mw_cutoff_w0)
  * @param T_s       sample period of the configuration [s]
  * @param err       receives the rejected field and its range (caller memory; may be NULL)
- * @return MW_OK, or MW_EINVAL naming "n", "f0", "w0", "T", "filter.T" or
- *         "filter.<field>" of mw_filter_validate */
+ * @return MW_OK, or MW_EINVAL naming "n", "f0", "w0", "T", "filter.T" or the
+ *         filter's field (mw_filter_validate: "sos[i]", "sos", "order", ...) */
 int mw_filter_resolve(mw_filter *out, const mw_filter *given, int n, double f0_hz,
                       double w0_rad_s, double T_s, mw_param_error *err);
 /** The name of a filter kind.

@@ -93,7 +93,8 @@ typedef struct mw_law {
 void   mw_law_config_default(mw_law_config *cfg);
 /** Checks a configuration against the ranges of mw_law_config's fields; a
  * given filter by mw_filter_resolve (mw_filter_validate: stable, unit DC
- * gain, consistent; filter.T == T; n = f0 = w0 = 0), naming "filter.<field>".
+ * gain, consistent; filter.T == T; n = f0 = w0 = 0), naming the filter's
+ * field as mw_filter_validate does ("sos[i]", "sos", ...; "filter.T").
  * @param cfg  the configuration (caller memory, read only)
  * @param err  receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL with *err naming the field and its range */
