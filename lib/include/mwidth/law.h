@@ -34,9 +34,11 @@
  *    (law.c); a flush drops at most eps * |M| <= 1e-27 N. (An absolute
  *    threshold would not do: a design puts its gain, (w0 T)^order, in the
  *    first row, whose state the later rows amplify by up to 1e30.) The
- *    thresholds are >= 1e-181 for any filter mw_filter_validate accepts.
- * Both are some 10 orders of magnitude under one encoder count of any device
- * (delta/T^2 * M with delta >= 1e-9 m, T <= 1 s), and over 100 decades above
+ *    thresholds are above 1e-69 for Butterworth and Bessel orders 1..8 at
+ *    any cut-off the law accepts; a user filter whose bound overflows gets
+ *    threshold 0 for that row (never flushed: the plain recurrence).
+ * Both are some 20 orders of magnitude under one encoder count of any device
+ * (delta/T^2 * M with delta >= 1e-9 m, T <= 1 s), and over 200 decades above
  * the subnormal range, so the flush comes long before any subnormal. Whenever
  * nothing is flushed the forces are bit-identical to the unflushed recurrence.
  * The caller's floating-point environment (FTZ/DAZ) is never changed. */
