@@ -92,15 +92,14 @@ static void flush_thresholds(mw_law *law)
 
 MW_API int mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *err)
 {
-    mw_filter f;
-    int rc = check(cfg, &f, err);
+    /* the filter straight into the law (no 248-byte copy on a small stack) */
+    int rc = check(cfg, &law->f, err);
     if (rc == MW_OK)
         rc = mw_diff2_init(&law->d, cfg->T, err);
     if (rc != MW_OK)
         return rc;
-    law->f = f;
-    law->cascade = f.kind == MW_FILTER_CASCADE;
-    law->count = law->cascade ? f.order : f.n_sections;
+    law->cascade = law->f.kind == MW_FILTER_CASCADE;
+    law->count = law->cascade ? law->f.order : law->f.n_sections;
     mw_filter_reset(&law->f, &law->s, 0.0);
     flush_thresholds(law);
     law->M = cfg->M;
