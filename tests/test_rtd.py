@@ -467,7 +467,6 @@ def test_help_lists_the_backend_registry(rtd: Path) -> None:
 # ---- [law] filter (issue 10): the configured low-pass, built once by the daemon ----
 
 # (the gate's analyses take loop.filter on main since the analysis branch; the law does not yet)
-LAW_PENDING = "law ignores cfg.filter until the law branch lands"
 # scipy.signal.butter(4, 25, fs=1000, output='sos') as Python prints it: the example syntax of law.sos
 BUTTER4_SOS = ("3.123897691708262e-05, 6.247795383416523e-05, 3.123897691708262e-05, 1.0, -1.7259333950369407, "
                "0.7474473719077911, 1.0, 2.0, 1.0, 1.0, -1.863800492075235, 0.8870329996526946")
@@ -489,7 +488,6 @@ def test_designed_filter_coefficients_are_scipys() -> None:
     assert np.allclose(mwidth.Filter.butter(4, 25.0).sos_coefficients(T), rows, rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason=LAW_PENDING)
 @pytest.mark.parametrize("kind", ["butter", "bessel", "sos"])
 def test_dry_run_analyses_the_configured_filter(rtd: Path, tmp_path: Path, kind: str) -> None:
     """--dry-run with law.filter = butter / bessel (order 2 at 25 Hz) or the sos
@@ -522,8 +520,7 @@ def test_dry_run_analyses_the_configured_filter(rtd: Path, tmp_path: Path, kind:
     assert abs(M_max - cascade) > 0.1 * cascade      # Butterworth order 2: 0.38 kg, the cascade 0.86 kg
 
 
-@pytest.mark.xfail(strict=True, reason=LAW_PENDING + " (and mwidth.stability_bounds takes a Controller "
-                                                     "only once the Python branch does)")
+@pytest.mark.xfail(strict=True, reason="mwidth.stability_bounds takes a Controller once the Python branch lands")
 def test_dry_run_bounds_are_the_python_apis(rtd: Path) -> None:
     """The gate's stable range for butter is mwidth.stability_bounds of the same
     loop (device phantom-l2, one sample of delay) over the same environments."""
@@ -538,7 +535,6 @@ def test_dry_run_bounds_are_the_python_apis(rtd: Path) -> None:
     assert M_min == pytest.approx(max(x.M_min for x in bs), rel=1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason=LAW_PENDING)
 def test_sim_butter_impulse_forces_are_sosfilt(rtd: Path, tmp_path: Path) -> None:
     """A 1 s impulse experiment with law.filter = butter: every logged force is
     M sosfilt(sos, D x_q) recomputed here from the logged counts (D the double
