@@ -7,7 +7,8 @@
  * rounding shows), saturation of both signs, resets (at rest and
  * with a kick), a NaN fault latched then cleared, the w0 form of the cut-off,
  * a cut-off near Nyquist and positions either side of zero (the floor of
- * negative counts). Built by lib/core.mk against build/libmwidth-core.a. */
+ * negative counts); and the law with Butterworth and Bessel filters (the
+ * design, not in the core, from build/libmwidth.a). Built by lib/core.mk. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -28,6 +29,7 @@ static uint64_t bits(double v)
 
 typedef struct spec {
     int n;
+    int kind, order;   /* kind >= 0: the law with that mw_filter at f0 (n = 0) */
     double M, f0, w0, T, F_max, delta;
     int len;
     double offset, amp, fast;   /* x(t) = offset + amp sin(2 pi 1.3 t) + fast sin(2 pi 37 t + 0.4) [m] */
@@ -52,6 +54,18 @@ static int add(const spec *s)
     mw_law_config_default(&cfg);
     cfg.M = s->M; cfg.n = s->n; cfg.f0 = s->f0; cfg.w0 = s->w0; cfg.T = s->T;
     cfg.F_max = s->F_max;
+    c->kind = -1;
+    if (s->kind >= 0) {
+        int r, j;
+        if (mw_filter_init(&cfg.filter, (mw_filter_kind)s->kind, s->order, s->f0, 0.0, s->T, &err) != MW_OK)
+            return -1;
+        cfg.n = 0; cfg.f0 = 0.0;
+        c->kind = s->kind; c->order = cfg.filter.order; c->n_sections = cfg.filter.n_sections;
+        c->fw0 = bits(cfg.filter.w0); c->radius = bits(cfg.filter.radius);
+        for (r = 0; r < 4; r++)
+            for (j = 0; j < 6; j++)
+                c->sos[r][j] = bits(cfg.filter.sos[r][j]);
+    }
     rc = mw_law_init(&law, &cfg, &err);
     if (rc != MW_OK) {
         fprintf(stderr, "gen_vectors: case %d: bad %s\n", ncases, err.field ? err.field : "?");
@@ -59,7 +73,7 @@ static int add(const spec *s)
     }
     c->M = bits(s->M); c->f0 = bits(s->f0); c->w0 = bits(s->w0); c->T = bits(s->T);
     c->F_max = bits(s->F_max); c->delta = bits(s->delta);
-    c->a = bits(law.h.a); c->b = bits(law.h.b);
+    c->a = bits(law.f.a); c->b = bits(law.f.b);
     c->n = s->n; c->first = nsamples; c->len = s->len;
     for (i = 0; i < s->len; i++) {
         int k = nsamples + i;
@@ -113,7 +127,7 @@ int main(void)
 
     for (n = 0; n <= 4; n++)
         for (j = 0; j < 4; j++) {
-            spec t = { 0, 0, 0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.1, 0.02, 0.003, -1, -1, -1 };
+            spec t = { 0, -1, 0, 0, 0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.1, 0.02, 0.003, -1, -1, -1 };
             t.n = n; t.f0 = f0M[j][0]; t.M = f0M[j][1];
             if (j == 3)
                 t.offset = 0.0;       /* crosses zero: negative counts */
@@ -121,43 +135,69 @@ int main(void)
                 return 1;
         }
     /* saturation of both signs at the peaks of a fast motion (~2.7 kN unclipped) */
-    s = (spec){ 2, 5.0, 30.0, 0, 1e-3, 800.0, 52.5e-6, 500, 0.0, 0.03, 0.01, -1, -1, -1 };
+    s = (spec){ 2, -1, 0, 5.0, 30.0, 0, 1e-3, 800.0, 52.5e-6, 500, 0.0, 0.03, 0.01, -1, -1, -1 };
     if (add(&s))
         return 1;
     s.M = -5.0; s.n = 1;
     if (add(&s))
         return 1;
     /* reset at rest, then a reset 10 counts away (a kick) */
-    s = (spec){ 3, -0.3, 50.0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.05, 0.02, 0.002, 100, 250, -1 };
+    s = (spec){ 3, -1, 0, -0.3, 50.0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.05, 0.02, 0.002, 100, 250, -1 };
     if (add(&s))
         return 1;
     /* NaN latches a fault (0 N) until the reset */
-    s = (spec){ 2, 1.0, 25.0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.05, 0.02, 0.002, 200, -1, 150 };
+    s = (spec){ 2, -1, 0, 1.0, 25.0, 0, 1e-3, 1e4, 52.5e-6, 400, 0.05, 0.02, 0.002, 200, -1, 150 };
     if (add(&s))
         return 1;
     /* cut-off as w0, 5 kHz sampling, fine encoder */
-    s = (spec){ 4, 0.7, 0.0, 1000.0, 2e-4, 1e4, 1e-6, 600, -0.01, 0.005, 0.0005, 0, -1, -1 };
+    s = (spec){ 4, -1, 0, 0.7, 0.0, 1000.0, 2e-4, 1e4, 1e-6, 600, -0.01, 0.005, 0.0005, 0, -1, -1 };
     if (add(&s))
         return 1;
     /* cut-off near Nyquist, negative mass, the largest M */
-    s = (spec){ 1, -1.5, 400.0, 0, 1e-3, 1e4, 52.5e-6, 300, 0.0, 0.02, 0.001, -1, -1, -1 };
+    s = (spec){ 1, -1, 0, -1.5, 400.0, 0, 1e-3, 1e4, 52.5e-6, 300, 0.0, 0.02, 0.001, -1, -1, -1 };
     if (add(&s))
         return 1;
-    s = (spec){ 4, 1000.0, 20.0, 0, 1e-3, 1e6, 52.5e-6, 300, 0.3, 0.02, 0.001, -1, -1, -1 };
+    s = (spec){ 4, -1, 0, 1000.0, 20.0, 0, 1e-3, 1e6, 52.5e-6, 300, 0.3, 0.02, 0.001, -1, -1, -1 };
     if (add(&s))
         return 1;
+
+    /* any filter (law.h): Butterworth and Bessel designed here, the rows run
+     * on the target (which validates them in mw_law_init: core-safe) */
+    {
+        static const int kinds[][2] = { {MW_FILTER_BUTTER, 2}, {MW_FILTER_BUTTER, 5},
+                                        {MW_FILTER_BESSEL, 4}, {MW_FILTER_BESSEL, 8} };
+        for (j = 0; j < 4; j++) {
+            s = (spec){ 0, kinds[j][0], kinds[j][1], 0.4 - 0.3 * j, 20.0 + 15.0 * j, 0, 1e-3, 1e4,
+                        52.5e-6, 400, 0.02, 0.02, 0.003, j == 1 ? 200 : -1, j == 2 ? 250 : -1, -1 };
+            if (add(&s))
+                return 1;
+        }
+        /* saturation of both signs with sections */
+        s = (spec){ 0, MW_FILTER_BUTTER, 3, 5.0, 30.0, 0, 1e-3, 800.0, 52.5e-6, 500, 0.0, 0.03, 0.01,
+                    -1, -1, -1 };
+        if (add(&s))
+            return 1;
+    }
 
     printf("/* generated by tests/embedded/gen_vectors.c on the host: do not edit */\n");
     printf("#include \"vectors.h\"\n#define EMB_NCASES %d\n#define EMB_NSAMPLES %d\n", ncases, nsamples);
     printf("static const emb_case emb_cases[EMB_NCASES] = {\n");
     for (i = 0; i < ncases; i++) {
         const emb_case *c = &cases[i];
+        int r, j2;
         printf("    { 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu,\n"
-               "      0x%016llxu, 0x%016llxu, %d, %d, %d, %lluu },\n",
+               "      0x%016llxu, 0x%016llxu, %d, %d, %d, %d, 0x%016llxu, 0x%016llxu, {",
                (unsigned long long)c->M, (unsigned long long)c->f0, (unsigned long long)c->w0,
                (unsigned long long)c->T, (unsigned long long)c->F_max, (unsigned long long)c->delta,
-               (unsigned long long)c->a, (unsigned long long)c->b, c->n, c->first, c->len,
-               c->saturations);
+               (unsigned long long)c->a, (unsigned long long)c->b, c->n, c->kind, c->order,
+               c->n_sections, (unsigned long long)c->fw0, (unsigned long long)c->radius);
+        for (r = 0; r < 4; r++) {
+            printf("%s{", r ? ", " : "");
+            for (j2 = 0; j2 < 6; j2++)
+                printf("%s0x%016llxu", j2 ? ", " : "", (unsigned long long)c->sos[r][j2]);
+            printf("}");
+        }
+        printf("},\n      %d, %d, %lluu },\n", c->first, c->len, c->saturations);
     }
     printf("};\n");
     array("uint64_t", "emb_x", x_b, NULL);
