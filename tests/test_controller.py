@@ -259,7 +259,6 @@ def test_law_check_on_the_cascade() -> None:
     _check_law_against_sosfilt(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2))
 
 
-@pytest.mark.xfail(strict=True, reason="ForceLaw takes no filter until the law branch lands")
 @pytest.mark.parametrize("filt,ref", [
     (Filter.butter(2, 25.0), lambda: sig.butter(2, 25.0, fs=1 / T, output="sos")),
     (Filter.bessel(3, 60.0), lambda: sig.bessel(3, 60.0, norm="phase", fs=1 / T, output="sos")),
@@ -456,7 +455,6 @@ def test_simulate_check_on_the_cascade(delay: int) -> None:
     _check_simulate_against_dlsim(Filter.cascade(2, 25.0), np.array([[1 - a, 0, 0, 1, -a, 0]] * 2), delay)
 
 
-@pytest.mark.xfail(strict=True, reason="the C law takes no law.filter until the law branch lands")
 @pytest.mark.parametrize("filt,ref", FILTERS)
 def test_simulate_of_other_filters_against_dlsim(filt: Filter, ref) -> None:
     _check_simulate_against_dlsim(filt, ref(), 1)
