@@ -12,6 +12,7 @@
  * way b is one eigenvalue problem instead of a frequency scan.
  * Units: M [kg], w [rad/s], T [s]. See stability.h. */
 #include <float.h>
+#include <string.h>
 #include "loop.h"
 #include "internal.h"
 
@@ -200,8 +201,7 @@ static void vcrossings(const mw__loopfn *L, xsink *k)
          * R takes its odd coefficients, degree <= MW_POLY_MAX_DEGREE */
         double C[2 * MW_POLY_MAX_DEGREE + 1];
         int dc = V->num.deg + dm.deg;
-        for (i = 0; i <= dc; i++)
-            C[i] = 0.0;
+        memset(C, 0, sizeof C);
         for (i = 0; i <= V->num.deg; i++)
             for (j = 0; j <= dm.deg; j++)
                 C[i + j] += V->num.c[i] * dm.c[j];
