@@ -458,3 +458,17 @@ def test_simulate_check_on_the_cascade(delay: int) -> None:
 @pytest.mark.parametrize("filt,ref", FILTERS)
 def test_simulate_of_other_filters_against_dlsim(filt: Filter, ref) -> None:
     _check_simulate_against_dlsim(filt, ref(), 1)
+
+
+def test_array_of_controllers_equals_single_calls() -> None:
+    ctls = [Controller(T, Filter.cascade(2, f), 1) for f in (10.0, 40.0)] + \
+           [Controller(2e-3, Filter.butter(3, 30.0)), Controller(T, Filter.bessel(2, w0=200.0), 2)]
+    envs = Environment(0.1, 1.0, np.array([[0.0], [1000.0]]))
+    for cs in (ctls, ctls[:2] + [Controller(T, Filter.sos(sig.butter(2, 25.0, fs=1 / T, output="sos")))]):
+        g = stability_bounds(PH, cs, env=envs)
+        assert g.M_max.shape == (2, len(cs))
+        for i, j in np.ndindex(g.M_max.shape):
+            s = stability_bounds(PH, cs[j], env=Environment(0.1, 1.0, float(envs.ke[i, 0])))
+            assert (s.M_min, s.M_max) == (g.M_min[i, j], g.M_max[i, j]), (i, j)
+    with pytest.raises(TypeError, match="array of Controllers"):
+        stability_bounds(PH, [ctls[0], "x"])

@@ -11,7 +11,7 @@ w0=, delay=) still work, with a DeprecationWarning (controller.py)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Optional
 
 import numpy as np
@@ -67,8 +67,9 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
     (way a: pole radius / real part root); model "discrete" or "continuous".
 
     Array form: the fields m, b of the device, me, be, ke of the environment
-    and T, delay of the controller may be numpy arrays (or sequences): they
-    broadcast like a ufunc and the fields of the result are arrays of the
+    and T, delay of the controller may be numpy arrays (or sequences), and the
+    controller may be an array (or sequence) of Controllers (other filters,
+    orders, cut-offs per element): they broadcast like a ufunc and the fields of the result are arrays of the
     broadcast shape. The whole grid is one C call (mw_stability_bounds_grid)
     on ``threads`` threads (0: one per online CPU), with the GIL released;
     for a sos filter one call per element. (Deprecated keyword form: n, f0,
@@ -77,7 +78,8 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     code = model_code(model)
     env = Environment() if env is None else env
-    if (controller.is_array or isinstance(device.m, np.ndarray) or isinstance(device.b, np.ndarray)
+    if (not isinstance(controller, Controller) or controller.is_array or isinstance(device.m, np.ndarray)
+            or isinstance(device.b, np.ndarray)
             or any(isinstance(getattr(env, k), np.ndarray) for k in ("me", "be", "ke"))):
         return _bounds_values_grid(device, controller, env, model, method, threads)
     dev, e, loop = c_structs(device, controller, env, checked=False)
@@ -87,36 +89,58 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
     return Bounds(out.M_min, out.M_max, out.omega_star_neg, out.omega_star_pos, model)
 
 
-def _bounds_values_grid(device: Device, ctl: Controller, env: Environment, model: str, method: str,
+def _bounds_values_grid(device: Device, ctl: Any, env: Environment, model: str, method: str,
                         threads: int) -> Bounds:
-    """The array form on values: one C grid call for a designed filter (the
-    grid carries kind, order and cut-off); element by element for user
-    sections, which have no grid form."""
-    f = ctl.filter
-    grid = dict(m=device.m, b=device.b, me=env.me, be=env.be, ke=env.ke, T=ctl.T, delay=ctl.delay)
-    if f.kind != "sos":
-        return _bounds_grid(**grid, n=f.order, f0=f.f0, w0=f.w0, model=model, method=method,
-                            threads=threads, kind=int(f._c_kind()))
+    """The array form on values (ctl a Controller or an array of them): one C
+    grid call for designed filters (the grid carries kind, order and cut-off
+    per element); element by element when a filter is user sections, which
+    have no grid form."""
+    grid = dict(m=device.m, b=device.b, me=env.me, be=env.be, ke=env.ke)
+    if isinstance(ctl, Controller):
+        ctls = None
+        grid.update(T=ctl.T, delay=ctl.delay)
+        sos = ctl.filter.kind == "sos"
+        if not sos:
+            f = ctl.filter
+            filt = dict(n=f.order, f0=f.f0, w0=f.w0, kind=f._c_kind())
+    else:
+        ctls = np.asarray(ctl, dtype=object)
+        flat = ctls.ravel()
+        if not all(isinstance(c, Controller) and not c.is_array for c in flat):
+            raise TypeError("controller must be an mwidth.Controller or an array of Controllers "
+                            "with scalar T and delay")
+        per = lambda fn, dt: np.array([fn(c) for c in flat], dtype=dt).reshape(ctls.shape)  # noqa: E731
+        grid.update(T=per(lambda c: c.T, float), delay=per(lambda c: c.delay, np.intc))
+        sos = any(c.filter.kind == "sos" for c in flat)
+        if not sos:
+            filt = dict(n=per(lambda c: c.filter.order, np.intc), w0=per(lambda c: c.filter._w(), float),
+                        kind=per(lambda c: c.filter._c_kind(), np.intc))
+    if not sos:
+        return _bounds_grid(**grid, **filt, model=model, method=method, threads=threads)
+    arrays = {**grid, "ctl": ctl if ctls is None else ctls}
     try:
-        shaped = np.broadcast_arrays(*(np.asarray(v) for v in grid.values()))
+        shaped = np.broadcast_arrays(*(np.asarray(v, dtype=object if k == "ctl" else None)
+                                       for k, v in arrays.items()))
     except ValueError as exc:
         raise ValueError(f"stability_bounds: the parameter arrays do not broadcast together "
-                         f"({', '.join(f'{k}: {np.shape(v)}' for k, v in grid.items())})") from exc
+                         f"({', '.join(f'{k}: {np.shape(v)}' for k, v in arrays.items())})") from exc
     shape = shaped[0].shape
     res = np.empty(shape + (4,))
     for i in np.ndindex(shape):
-        v = {k: a[i].item() for k, a in zip(grid, shaped)}
-        b = stability_bounds(Device(v["m"], v["b"], device.c, device.delta),
-                              Controller(v["T"], f, int(v["delay"]), M=ctl.M, F_max=ctl.F_max),
-                              Environment(v["me"], v["be"], v["ke"]), model=model, method=method)
+        v = {k: a[i] for k, a in zip(arrays, shaped)}
+        c = v["ctl"]
+        b = stability_bounds(Device(float(v["m"]), float(v["b"]), device.c, device.delta),
+                             replace(c, T=float(v["T"]), delay=int(v["delay"])) if ctls is None else c,
+                             Environment(float(v["me"]), float(v["be"]), float(v["ke"])),
+                             model=model, method=method)
         res[i] = (b.M_min, b.M_max, b.omega_star_neg, b.omega_star_pos)
     return Bounds(res[..., 0].copy(), res[..., 1].copy(), res[..., 2].copy(), res[..., 3].copy(), model)
 
 
 def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=0,
                  model="discrete", method="default", threads=0, kind: int = 0) -> Bounds:
-    """The grid call; kind (an mw_filter_kind, the same for every element):
-    the filter of order n at the cut-off, MW_FILTER_CASCADE, _BUTTER or _BESSEL."""
+    """The grid call; kind (mw_filter_kind, an array or one for all): the
+    filter of order n at the cut-off, MW_FILTER_CASCADE, _BUTTER or _BESSEL."""
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     model_code(model)
@@ -128,6 +152,8 @@ def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=
     vals = {k: as_array(k, v, "f") for k, v in zip(_GRID_FLOAT, (m, b, me, be, ke, T))}
     vals["n"] = as_array("n", n, "i")
     vals["delay"] = as_array("delay", delay, "i")
+    if np.any(np.asarray(kind) != 0):
+        vals["kind"] = as_array("kind", kind, "i")
     cut = "w0" if w0 is not None else "f0"
     vals[cut] = as_array(cut, w0 if w0 is not None else (f0 if f0 is not None else 0.0), "f")
     try:
@@ -156,8 +182,6 @@ def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=
         buf = ffi.from_buffer("double[]", flat[k])
         keep.append(buf)
         setattr(g, k, buf)
-    if kind:
-        flat["kind"] = np.full(count, kind, dtype=np.intc)
     for k in ("n", "delay", "kind"):
         if k not in flat:
             continue
