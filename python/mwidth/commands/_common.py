@@ -20,6 +20,8 @@ import stat
 import sys
 from typing import Any, Optional
 
+from ..controller import Controller
+from ..filter import Filter
 from ..presets import Device, Environment, device, device_names, environment, environment_names
 
 SCHEMA = "mwidth/1"
@@ -217,8 +219,17 @@ def add_controller(p: argparse.ArgumentParser, *, delay: bool = True,
     g = p.add_argument_group("controller (eqs. 2-4)")
     g.add_argument("--T", type=Num(**PERIOD), metavar="S", default=T, help="sample period [s], 1e-6..1"
                    + (f" (default {T})" if T is not None else ""))
-    g.add_argument("--n", type=Num(**ORDER_N), metavar="N", default=n, help="low-pass filter order 0..8"
-                   + (f" (default {n})" if n is not None else ""))
+    # --n's default is applied by get_controller: with --filter sos:FILE the
+    # sections give the order, and an --n the user typed must agree with them
+    g.add_argument("--n", type=Num(**ORDER_N), metavar="N", help="low-pass filter order 0..8 "
+                   "(butter, bessel: 1..8)" + (f" (default {n})" if n is not None else ""))
+    g.add_argument("--filter", type=parse_filter, metavar="KIND", default=None,
+                   help=f"low-pass family: {', '.join(FILTER_KINDS)} or sos:FILE (default cascade, the "
+                        "paper's n first-order sections, eq. 3; butter, bessel: scipy's digital designs "
+                        "of order --n at cut-off --f0/--w0; sos:FILE: rows b0 b1 b2 a0 a1 a2, one "
+                        "section a line, whitespace or comma separated, # comments, or a .npy/.json "
+                        "array of shape (sections, 6); --n, --f0, --w0 then do not apply)")
+    p.set_defaults(_n_default=n)
     c = g.add_mutually_exclusive_group()
     c.add_argument("--f0", type=positive("Hz"), metavar="HZ",
                    help="filter cut-off [Hz], below 1/(2T)")
@@ -227,6 +238,110 @@ def add_controller(p: argparse.ArgumentParser, *, delay: bool = True,
     if delay:
         g.add_argument("--delay", type=Num(**DELAY), default=0, metavar="SAMPLES",
                        help="actuator delay k in samples, 0..16 (default 0)")
+
+
+FILTER_KINDS = ("cascade", "butter", "bessel")
+FAMILY = {"cascade": Filter.cascade, "butter": Filter.butter, "bessel": Filter.bessel}
+MAX_SOS_BYTES = 1 << 20
+
+
+def read_sections(path: str) -> Filter:
+    """The sos filter of FILE: .npy (numpy array), .json (nested list), or text
+    rows b0 b1 b2 a0 a1 a2 (whitespace or commas, # comments, blank lines)."""
+    InPath(MAX_SOS_BYTES)(path)
+    try:
+        if path.lower().endswith(".npy"):
+            import numpy as np
+            rows = np.load(path, allow_pickle=False)
+        elif path.lower().endswith(".json"):
+            with open(path, encoding="utf-8") as fh:
+                rows = json.load(fh)
+        else:
+            rows = []
+            with open(path, encoding="utf-8") as fh:
+                for k, line in enumerate(fh, 1):
+                    text = line.split("#", 1)[0].replace(",", " ").split()
+                    if not text:
+                        continue
+                    try:
+                        vals = [float(v) for v in text]
+                    except ValueError:
+                        raise argparse.ArgumentTypeError(
+                            f"sos:{path} line {k}: not a number in {line.strip()!r}") from None
+                    if len(vals) != 6:
+                        raise argparse.ArgumentTypeError(
+                            f"sos:{path} line {k}: needs 6 numbers b0 b1 b2 a0 a1 a2, got {len(vals)}")
+                    rows.append(vals)
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        if isinstance(e, argparse.ArgumentTypeError):
+            raise
+        raise argparse.ArgumentTypeError(f"cannot read sos:{path}: {getattr(e, 'strerror', None) or e}") from None
+    try:
+        return Filter.sos(rows)
+    except (ValueError, TypeError) as e:
+        raise argparse.ArgumentTypeError(f"sos:{path}: {' '.join(str(e).split())}") from None
+
+
+def parse_filter(s: str) -> tuple[str, Optional[Filter]]:
+    """argparse ``type`` of --filter: (kind, None) for a family, ("sos", Filter)
+    for sos:FILE (read and checked here: stable, unit DC gain)."""
+    if s in FILTER_KINDS:
+        return s, None
+    if s.startswith("sos:"):
+        if not s[4:]:
+            raise argparse.ArgumentTypeError("sos:FILE needs a file name, got 'sos:'")
+        return "sos", read_sections(s[4:])
+    raise argparse.ArgumentTypeError(f"must be one of {', '.join(FILTER_KINDS)} or sos:FILE, got {s!r}")
+
+
+parse_filter.__name__ = "filter"
+
+
+def filter_of(args: argparse.Namespace, default_f0: Optional[float] = None) -> Filter:
+    """The Filter of --filter, --n and --f0/--w0 (``default_f0`` [Hz] when no
+    cut-off is given). Writes the order back to args.n. The cascade is built
+    exactly as the keyword form of earlier releases built it (bit-identical)."""
+    kind, sos = getattr(args, "filter", None) or ("cascade", None)
+    if kind == "sos":
+        given = [o for o in ("f0", "w0") if getattr(args, o, None) is not None]
+        if given:
+            raise UsageError(f"--{given[0]} does not apply with --filter sos:FILE (the sections fix the cut-off)")
+        if args.n is not None and args.n != sos.order:  # type: ignore[union-attr]
+            raise UsageError(f"--n must be the sections' order {sos.order} with --filter sos:FILE, "  # type: ignore[union-attr]
+                             f"got {args.n}")
+        args.n = sos.order  # type: ignore[union-attr]
+        return sos  # type: ignore[return-value]
+    if args.n is None:
+        args.n = getattr(args, "_n_default", None)
+    need(args, "n")
+    if kind != "cascade" and args.n == 0:
+        raise UsageError(f"--n must be in [1, 8] with --filter {kind} (the filter's order), got 0")
+    cut = cutoff_kw(args, required=default_f0 is None)
+    if not cut and args.n and default_f0 is not None:
+        cut = {"f0": default_f0}
+    if kind == "cascade" and args.n == 0 and not cut:
+        return Filter.cascade(0)
+    return FAMILY[kind](args.n, cut.get("f0"), w0=cut.get("w0"))
+
+
+def filter_given(args: argparse.Namespace) -> bool:
+    """--filter was typed: JSON answers then name the filter (without it they
+    are those of earlier releases, byte for byte)."""
+    return getattr(args, "filter", None) is not None
+
+
+def get_controller(args: argparse.Namespace, *, M: float = 0.0, F_max: float = 10.0,
+                   default_f0: Optional[float] = None) -> Controller:
+    """The one place the options become a Controller: --T, --filter, --n,
+    --f0/--w0, --delay (0 where the command has none), M [kg], F_max [N]."""
+    need(args, "T")
+    filt = filter_of(args, default_f0)
+    return Controller(args.T, filt, getattr(args, "delay", 0), M=M, F_max=F_max)
+
+
+def with_filter(args: argparse.Namespace, obj: dict[str, Any], ctl: Controller) -> dict[str, Any]:
+    """obj with "filter": {"kind", "order", "f0" | "w0" | "sections"} when --filter was given."""
+    return {**obj, "filter": ctl.filter.as_dict()} if filter_given(args) else obj
 
 
 def need(args: argparse.Namespace, *names: str) -> None:

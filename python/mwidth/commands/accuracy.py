@@ -6,8 +6,9 @@ import argparse
 import math
 
 from ..accuracy import closed_loop_impedance
-from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, need, positive
-from .bounds import loop_kwargs
+from ..presets import Device
+from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, need, positive, with_filter
+from .bounds import loop_values
 
 ORDER = 40
 
@@ -23,16 +24,18 @@ def register(sub) -> None:
                    help="loop model: continuous (eq. 40, as Sec. VI; default) or discrete (sampled law + ZOH)")
     p.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
     p.add_argument("--freq", type=positive("Hz", 1e6), metavar="HZ", help="operator frequency [Hz], (0, 1e6]")
-    add_json(p, '"effective_mass" [kg], "effective_damping" [N*s/m], "model"')
+    add_json(p, '"effective_mass" [kg], "effective_damping" [N*s/m], "model", "filter" (with --filter): '
+                '{"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     need(args, "M", "freq")
     w = 2 * math.pi * args.freq
-    Z = complex(closed_loop_impedance(w, M=args.M, model=args.model, **loop_kwargs(args)))
+    dev, ctl, env = loop_values(args, M=args.M)
+    Z = complex(closed_loop_impedance(w, Device(dev.m, dev.b), ctl, env, model=args.model))
     EM, ED = Z.imag / w, Z.real
-    emit(args, {"effective_mass": EM, "effective_damping": ED, "model": args.model},
+    emit(args, with_filter(args, {"effective_mass": EM, "effective_damping": ED, "model": args.model}, ctl),
          f"at {args.freq:g} Hz ({args.model} model): effective mass {EM:.6g} kg, effective damping "
          f"{ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else ""))
     return 0

@@ -11,20 +11,24 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 from typing import Any, Optional
 
 import numpy as np
 
 from ..accuracy import closed_loop_impedance
+from ..controller import Controller
+from ..filter import Filter
 from ..limitcycle import limit_cycle
 from ..norm import l1_norm, noise_free_mass
 from ..passivity import passivity_bounds
 from ..gate import DEFAULTS, gate, read_daemon_config
 from ..figures import PlottingUnavailable, require_matplotlib, write_through
-from ..presets import environment, environment_names
+from ..presets import Device, Environment, environment, environment_names
 from ..stability import stability_bounds
-from ._common import (IMAGE_SUFFIXES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_json, cutoff_kw, device_name,
-                      emit, env_label, env_value, get_device, parse_env, positive, write_error)
+from ._common import (FAMILY, IMAGE_SUFFIXES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_json,
+                      device_name, emit, env_label, env_value, filter_given, get_controller, get_device, parse_env,
+                      positive, write_error)
 
 ORDER = 10
 DEFAULT_DEVICE = DEFAULTS["device"]
@@ -62,8 +66,10 @@ def register(sub) -> None:
                         "needs mwidth[plot])")
     p.add_argument("--no-png", action="store_true", help="do not write the PNG")
     add_json(p, '"device": {"name", "preset", "m" [kg], "b" [N*s/m], "c" [N], "delta" [m]}, '
-                '"controller": {"T" [s], "n", "f0" [Hz], "delay" [samples]}, "l1_norm" [1/s^2], '
-                '"noise_free_M_max" [kg], "noise_free_table": [{"n", "f0" [Hz], "M_max" [kg]}], '
+                '"controller": {"T" [s], "n", "f0" [Hz], "delay" [samples], "filter" (with --filter): '
+                '{"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}}, "l1_norm" [1/s^2], '
+                '"noise_free_M_max" [kg], "noise_free_table": [{"n", "f0" [Hz], "M_max" [kg]}] (of the '
+                '--filter family; empty for sos), '
                 '"passivity": {"M_min", "M_max", "m_width" [kg]}, "stability": [{"environment", '
                 '"me" [kg], "be" [N*s/m], "ke" [N/m], "M_min", "M_max" [kg], "omega_star_pos", '
                 '"omega_star_neg" [rad/s], "model"}], "stability_continuous_uncoupled", '
@@ -78,12 +84,14 @@ def register(sub) -> None:
 
 
 def accurate(M: np.ndarray, *, f: float, tol: float, m: float, b: float, T: float, n: int,
-             f0: float, delay: int) -> np.ndarray:
-    """Boolean mask: rendered effective mass within tol of m + M and E_D >= 0 at f [Hz]."""
+             f0: float, delay: int, kind: str = "cascade") -> np.ndarray:
+    """Boolean mask: rendered effective mass within tol of m + M and E_D >= 0 at f [Hz]
+    (kind: the filter family of order n at f0 [Hz], cascade, butter or bessel)."""
     w = 2 * math.pi * f
     out = np.zeros(len(M), dtype=bool)
+    dev, filt = Device(m, b), FAMILY[kind](n, f0)
     for i, Mi in enumerate(M):
-        Z = complex(closed_loop_impedance(w, M=float(Mi), m=m, b=b, T=T, n=n, f0=f0, delay=delay))
+        Z = complex(closed_loop_impedance(w, dev, Controller(T, filt, delay, M=float(Mi))))
         EM, ED = Z.imag / w, Z.real
         out[i] = (m + Mi) > 0 and abs(EM / (m + Mi) - 1) <= tol and ED >= 0
     return out
@@ -109,7 +117,7 @@ def accuracy_edge(M_in: float, M_out: float, iters: int = 24, **kw) -> float:
 
 def design_region(dev, *, T: float, n: int, delay: int, f_acc: float, tol: float,
                   f0_grid: Optional[np.ndarray] = None, n_f0: int = 240,
-                  envs: Optional[list] = None) -> dict[str, Any]:
+                  envs: Optional[list] = None, kind: str = "cascade") -> dict[str, Any]:
     """Boundary curves of the design region in the (f0 [Hz], M [kg]) plane, per cut-off
     of a log grid (2 Hz .. min(200 Hz, 0.45/T)): ``stable_lo``/``stable_hi`` =
     max M_min / min M_max over every preset environment (eq. 21), ``noise_free`` = the
@@ -117,21 +125,23 @@ def design_region(dev, *, T: float, n: int, delay: int, f_acc: float, tol: float
     accurate() at f_acc) by bisection in M from M = 0 out to the plot window
     [``M_lo``, ``M_hi``] = [-min(2m, |M_min|max), min(20m, M_max max)]; the accurate
     set is taken as the interval around M = 0 (nan where M = 0 itself is not accurate).
-    ``envs``: the environments (default every preset)."""
+    ``envs``: the environments (default every preset); ``kind``: the filter family
+    (cascade, butter, bessel) of order n at each cut-off."""
     f0s = np.geomspace(2.0, min(200.0, 0.45 / T), n_f0) if f0_grid is None else np.asarray(f0_grid, float)
     envs = envs if envs is not None else [environment(en) for en in environment_names()]
     lo_s, hi_s, nq = np.empty(len(f0s)), np.empty(len(f0s)), np.empty(len(f0s))
     col = lambda k: np.array([getattr(e, k) for e in envs])[:, None]   # noqa: E731 (env x f0 grid)
-    r = stability_bounds(m=dev.m, b=dev.b, me=col("me"), be=col("be"), ke=col("ke"), T=T, n=n,
-                         f0=f0s[None, :], delay=delay)
+    ctls = np.array([Controller(T, FAMILY[kind](n, float(f)), delay) for f in f0s], dtype=object)
+    r = stability_bounds(Device(dev.m, dev.b), ctls[None, :],
+                         Environment(col("me"), col("be"), col("ke")))
     lo_s[:], hi_s[:] = np.max(r.M_min, axis=0), np.min(r.M_max, axis=0)
-    for i, f0 in enumerate(f0s):
-        nq[i] = noise_free_mass(dev.c, dev.delta, T, f0=float(f0), n=n)
+    for i, c in enumerate(ctls):
+        nq[i] = noise_free_mass(dev, c)
     M_hi = min(20 * dev.m, float(np.max(hi_s))) if np.all(hi_s > 0) else 20 * dev.m
     M_lo = -min(2 * dev.m, float(np.max(-lo_s)))
     acc_lo, acc_hi = np.full(len(f0s), np.nan), np.full(len(f0s), np.nan)
     for i, f0 in enumerate(f0s):
-        kw = dict(f=f_acc, tol=tol, m=dev.m, b=dev.b, T=T, n=n, f0=float(f0), delay=delay)
+        kw = dict(f=f_acc, tol=tol, m=dev.m, b=dev.b, T=T, n=n, f0=float(f0), delay=delay, kind=kind)
         if not _accurate_at(0.0, **kw):
             continue
         # m + M > 0 is required: the lower search ends just above -m
@@ -198,7 +208,7 @@ def environments(args: argparse.Namespace) -> list[tuple[str, Any]]:
     return [(en, environment(en)) for en in environment_names()]
 
 
-CONFIG_EXCLUSIVE = ("device", "m", "b", "c", "delta", "env", "f0", "w0")
+CONFIG_EXCLUSIVE = ("device", "m", "b", "c", "delta", "env", "f0", "w0", "filter")
 
 
 def apply_config(args: argparse.Namespace) -> None:
@@ -217,6 +227,11 @@ def apply_config(args: argparse.Namespace) -> None:
     args.env = cfg.env_names
     args.T, args.n, args.f0, args.delay, args.margin = cfg.T, cfg.n, cfg.f0, cfg.delay, cfg.margin
     args.gate_M = cfg.M
+    if cfg.filter is not None:           # [law] filter / sos: the daemon runs that filter
+        kind = cfg.filter.kind
+        args.filter = (kind, cfg.filter if kind == "sos" else None)
+        if kind == "sos":
+            args.n, args.f0 = None, None
 
 
 def report(args: argparse.Namespace) -> tuple[dict, str]:
@@ -225,36 +240,45 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
     dev = get_device(args, default=DEFAULT_DEVICE)
     name = device_name(args, DEFAULT_DEVICE)
     preset = args.device or (DEFAULT_DEVICE if name != "custom" else None)
-    kw = cutoff_kw(args, required=False) or {"f0": DEFAULTS["f0"]}
-    f0 = kw.get("f0", (kw.get("w0") or 0.0) / (2 * math.pi))
+    ctl = get_controller(args, default_f0=DEFAULTS["f0"])
+    filt = ctl.filter
+    kind = filt.kind
+    w0 = filt.w0 if filt.w0 is not None else 0.0
+    f0 = filt.f0 if filt.f0 is not None else w0 / (2 * math.pi) if kind != "sos" else None
+    if kind == "cascade" and filt.f0 is None and filt.w0 is None:   # n = 0: the cut-off is unused
+        f0 = DEFAULTS["f0"]
     T, n, delay = args.T, args.n, args.delay
-    loop = dict(T=T, n=n, delay=delay, **kw)
-    l1 = l1_norm(T, n=n, **kw)
-    Mq = noise_free_mass(dev.c, dev.delta, T, n=n, **kw)
-    table = [{"n": nn, "f0": f, "M_max": noise_free_mass(dev.c, dev.delta, T, f0=f, n=nn)}
-             for nn in (1, 2, 3, 4) for f in (5.0, 15.0, 30.0, 50.0)]
-    pas = passivity_bounds(b=dev.b, T=T, n=n, **kw)
+    dmb = Device(dev.m, dev.b)             # the loop analyses take m and b only
+    l1 = l1_norm(ctl)
+    Mq = noise_free_mass(dev, ctl)
+    table = [] if kind == "sos" else \
+        [{"n": nn, "f0": f, "M_max": noise_free_mass(dev, Controller(T, FAMILY[kind](nn, f)))}
+         for nn in (1, 2, 3, 4) for f in (5.0, 15.0, 30.0, 50.0)]
+    pas = passivity_bounds(Device(1.0, dev.b), replace(ctl, delay=0))     # eq. 11 without delay
     envs = environments(args)
-    stab = [(en, e, stability_bounds(m=dev.m, b=dev.b, me=e.me, be=e.be, ke=e.ke, **loop)) for en, e in envs]
-    cont = stability_bounds(m=dev.m, b=dev.b, model="continuous", **loop)
+    stab = [(en, e, stability_bounds(dmb, ctl, e)) for en, e in envs]
+    cont = stability_bounds(dmb, ctl, model="continuous")
     Ms = args.M or [4 * dev.m, -0.5 * dev.m]
     acc, lcs = [], []
     for M in Ms:
         w = 2 * np.pi * np.array(ACCURACY_FREQS)
-        Z = closed_loop_impedance(w, M=M, m=dev.m, b=dev.b, **loop)
+        Z = closed_loop_impedance(w, dmb, replace(ctl, M=M))
         acc += [{"M": M, "frequency_hz": f, "effective_mass": float(z.imag / ww), "effective_damping": float(z.real)}
                 for f, ww, z in zip(ACCURACY_FREQS, w, Z)]
-        lcs.append({"M": M, **limit_cycle(M=M, delta=dev.delta, m=dev.m, b=dev.b, **loop).as_dict()})
+        lcs.append({"M": M, **limit_cycle(Device(dev.m, dev.b, delta=dev.delta), replace(ctl, M=M)).as_dict()})
     lo = max(r.M_min for _, _, r in stab)
     hi = min(r.M_max for _, _, r in stab)
     M_gate = getattr(args, "gate_M", Ms[0])
+    # the gate is given the cut-off in Hz, as the daemon's configuration holds it
+    gate_filter = Filter.cascade(n, f0) if kind == "cascade" else filt
     try:
-        g = gate(dev, [e for _, e in envs], T=T, n=n, f0=f0, delay=delay, margin=args.margin, M=M_gate)
+        g = gate(dev, [e for _, e in envs], Controller(T, gate_filter, delay, M=M_gate), margin=args.margin)
     except ValueError as e:
         raise UsageError(f"preflight gate: {e}") from None
     safe = (max(lo, -Mq), min(hi, Mq))
     out = {"device": {"name": name, "preset": preset, "m": dev.m, "b": dev.b, "c": dev.c, "delta": dev.delta},
-           "controller": {"T": T, "n": n, "f0": f0, "delay": delay},
+           "controller": {"T": T, "n": n, "f0": f0, "delay": delay,
+                          **({"filter": filt.as_dict()} if filter_given(args) else {})},
            "l1_norm": l1, "noise_free_M_max": Mq,
            "noise_free_table": table,
            "passivity": pas.as_dict(),
@@ -273,7 +297,9 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
     label = name if preset is None or name == preset else f"{name} (from {preset})"
     lines = [f"Device {label}: m = {dev.m:g} kg, b = {dev.b:g} N*s/m, "
              f"c = {dev.c:g} N, delta = {dev.delta * 1e6:g} um",
-             f"Controller: T = {T * 1e3:g} ms, n = {n}, f0 = {f0:g} Hz, delay = {delay} samples",
+             f"Controller: T = {T * 1e3:g} ms, n = {n}, "
+             + (f"f0 = {f0:g} Hz, " if f0 is not None else "")
+             + (f"filter {kind}, " if kind != "cascade" else "") + f"delay = {delay} samples",
              "",
              f"Passive (eq. 11): {pas.M_min * 1e3:.3f} g < M < {pas.M_max * 1e3:.3f} g, "
              f"M-Width {pas.m_width * 1e3:.3f} g",
@@ -290,9 +316,10 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
               f"Preflight gate of mwidth-rtd (margin {args.margin:g}): allowed {g.M_lo:.6g} kg <= M <= "
               f"{g.M_hi:.6g} kg; M = {g.M:g} kg is {'allowed' if g.stable_ok else 'REFUSED'}"
               + ("" if g.noise_ok else ", outside the noise-free region"),
-              "  noise-free |M| [g] by filter order and cut-off:",
+              "  noise-free |M| [g] by filter order and cut-off"
+              + (f" ({kind}):" if kind != "cascade" else ":"),
               "     n " + "".join(f"{f:>9g} Hz" for f in (5.0, 15.0, 30.0, 50.0))]
-    for nn in (1, 2, 3, 4):
+    for nn in ((1, 2, 3, 4) if table else ()):
         lines.append(f"     {nn} " + "".join(f"{r['M_max'] * 1e3:12.1f}" for r in table if r["n"] == nn))
     lines.append("Accuracy (eq. 40, continuous model): effective mass [kg] / damping [N*s/m]")
     for M, lc in zip(Ms, lcs):
@@ -315,14 +342,18 @@ def run(args: argparse.Namespace) -> int:
                 raise
             path, note = None, f"Design region not drawn: {e}"
     out, text = report(args)
+    kind = (args.filter or ("cascade", None))[0]
+    if path and kind == "sos":          # user sections have no cut-off to vary
+        path, note = None, "Design region not drawn: --filter sos:FILE has no cut-off to vary"
     if path:
         dev = get_device(args, default=DEFAULT_DEVICE)
         envs = environments(args)
         reg = design_region(dev, T=args.T, n=args.n, delay=args.delay, f_acc=args.accuracy_freq,
-                            tol=args.tolerance, envs=[e for _, e in envs])
+                            tol=args.tolerance, envs=[e for _, e in envs], kind=kind)
         env_text = "every preset environment" if not args.env else ", ".join(en for en, _ in envs)
         name = DISPLAY.get(out["device"]["name"], out["device"]["name"])
-        title = (f"Design region, {name}, n = {args.n}, T = {args.T * 1e3:g} ms\n"
+        title = (f"Design region, {name}, " + (f"{kind} " if kind != "cascade" else "")
+                 + f"n = {args.n}, T = {args.T * 1e3:g} ms\n"
                  f"accurate: |E_M/(m+M) - 1| <= {args.tolerance:g} and E_D >= 0 at {args.accuracy_freq:g} Hz")
         try:
             write_through(path, lambda p: plot_design(reg, p, dev, out["controller"]["f0"], title,

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
-from typing import Any
+
+from ..controller import Controller
+from ..presets import Device, Environment
 
 from ..stability import stability_bounds
-from ._common import add_controller, add_device, add_env, add_json, cutoff_kw, emit, get_device, get_env, need
+from ._common import add_controller, add_device, add_env, add_json, emit, get_controller, get_device, get_env, with_filter
 
 ORDER = 20
 
@@ -16,12 +18,10 @@ def add_model(p: argparse.ArgumentParser) -> None:
                    help="loop model: discrete (eq. 22, exact ZOH; default) or continuous (eq. 15)")
 
 
-def loop_kwargs(args: argparse.Namespace) -> dict[str, Any]:
-    """Device, environment and controller keyword arguments from the options."""
-    need(args, "T", "n")
-    dev, env = get_device(args), get_env(args)
-    return dict(m=dev.m, b=dev.b, me=env.me, be=env.be, ke=env.ke, T=args.T, n=args.n,
-                delay=args.delay, **cutoff_kw(args))
+def loop_values(args: argparse.Namespace, M: float = 0.0) -> tuple[Device, Controller, Environment]:
+    """(device, controller, environment) from the options; M [kg] the controller's mass."""
+    ctl = get_controller(args, M=M)
+    return get_device(args), ctl, get_env(args)
 
 
 def register(sub) -> None:
@@ -33,14 +33,15 @@ def register(sub) -> None:
     add_env(p)
     add_controller(p)
     add_model(p)
-    add_json(p, '"M_min", "M_max" [kg], "omega_star_pos", "omega_star_neg" [rad/s], "model"')
+    add_json(p, '"M_min", "M_max" [kg], "omega_star_pos", "omega_star_neg" [rad/s], "model", '
+                '"filter" (with --filter): {"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    kw = loop_kwargs(args)
-    r = stability_bounds(model=args.model, **kw)
-    emit(args, r.as_dict(),
+    dev, ctl, env = loop_values(args)
+    r = stability_bounds(dev, ctl, env, model=args.model)
+    emit(args, with_filter(args, r.as_dict(), ctl),
          f"stable virtual mass ({r.model} model): {r.M_min:.6g} kg < M < {r.M_max:.6g} kg\n"
          f"omega* = {r.omega_star_neg:.6g} rad/s (M_min), {r.omega_star_pos:.6g} rad/s (M_max)")
     return 0

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 
 from ..limitcycle import limit_cycle
-from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, get_device, need
-from .bounds import loop_kwargs
+from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, need, with_filter
+from .bounds import loop_values
 
 ORDER = 35
 
@@ -27,15 +27,15 @@ def register(sub) -> None:
     p.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
     add_json(p, '"limit_cycle" (bool), "frequency_hz" [Hz], "amplitude_m" [m], "model", "intersections": '
                 '[{"A" [quantization intervals], "amplitude_m" [m], "frequency_hz" [Hz], "M_i" [kg], '
-                '"stable" (bool)}]')
+                '"stable" (bool)}], "filter" (with --filter): {"kind", "order", "f0" [Hz] | "w0" [rad/s] | '
+                '"sections"}')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     need(args, "M")
-    kw = loop_kwargs(args)
-    delta = get_device(args).delta
-    r = limit_cycle(M=args.M, delta=delta, model=args.model, **kw)
+    dev, ctl, env = loop_values(args, M=args.M)
+    r = limit_cycle(dev, ctl, env, model=args.model)
     if r.limit_cycle:
         text = (f"limit cycle predicted ({r.model} model): {r.frequency_hz:.6g} Hz, amplitude "
                 f"{r.amplitude_m:.6g} m ({r.A:.4g} quantization intervals)")
@@ -47,5 +47,5 @@ def run(args: argparse.Namespace) -> int:
         for x in r.intersections:
             text += (f"\n  {x.frequency_hz:10.4g} Hz  A = {x.A:8.4g} ({x.amplitude_m:.4g} m)  "
                      f"M_i = {x.M_i:.4g} kg  {'stable' if x.stable else 'unstable'}")
-    emit(args, r.as_dict(), text)
+    emit(args, with_filter(args, r.as_dict(), ctl), text)
     return 0

@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from ..norm import l1_norm, noise_free_mass
-from ._common import DELTA, FRIC, Num, add_controller, add_json, cutoff_kw, emit, need
+from ..presets import Device
+from ._common import DELTA, FRIC, Num, add_controller, add_json, emit, get_controller, need, with_filter
 
 ORDER = 30
 
@@ -17,15 +18,17 @@ def register(sub) -> None:
     p.add_argument("--c", type=Num(**FRIC), metavar="N", help="Coulomb friction [N], 0..1e4")
     p.add_argument("--delta", type=Num(**DELTA), metavar="M", help="encoder resolution [m], 1e-12..1")
     add_controller(p, delay=False)
-    add_json(p, '"l1_norm" [1/s^2], "M_max" [kg]')
+    add_json(p, '"l1_norm" [1/s^2], "M_max" [kg], "filter" (with --filter): {"kind", "order", '
+                '"f0" [Hz] | "w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    need(args, "c", "delta", "T", "n")
-    kw = cutoff_kw(args)
-    l1 = l1_norm(args.T, n=args.n, **kw)
-    M = noise_free_mass(args.c, args.delta, args.T, n=args.n, **kw)
-    emit(args, {"l1_norm": l1, "M_max": M},
+    need(args, "c", "delta")
+    ctl = get_controller(args)
+    l1 = l1_norm(ctl)
+    # only c and delta enter eq. 37
+    M = noise_free_mass(Device(1.0, 0.0, args.c, args.delta), ctl)
+    emit(args, with_filter(args, {"l1_norm": l1, "M_max": M}, ctl),
          f"||D H^{args.n}||_1 = {l1:.6g} 1/s^2\nnoise-free |M| <= {M:.6g} kg (eq. 37)")
     return 0

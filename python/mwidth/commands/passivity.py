@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from ..passivity import passivity_bounds
-from ._common import add_controller, add_json, cutoff_kw, emit, need, nonneg
+from ..presets import Device
+from ._common import add_controller, add_json, emit, get_controller, need, nonneg, with_filter
 
 ORDER = 25
 
@@ -17,13 +18,15 @@ def register(sub) -> None:
                                    "M-Width M_max - M_min.")
     p.add_argument("--b", type=nonneg("N*s/m"), metavar="NS_PER_M", help="device damping [N*s/m] >= 0")
     add_controller(p, delay=False)
-    add_json(p, '"M_min", "M_max", "m_width" [kg]')
+    add_json(p, '"M_min", "M_max", "m_width" [kg], "filter" (with --filter): {"kind", "order", '
+                '"f0" [Hz] | "w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    need(args, "b", "T", "n")
-    r = passivity_bounds(b=args.b, T=args.T, n=args.n, **cutoff_kw(args))
-    emit(args, r.as_dict(),
+    need(args, "b")
+    ctl = get_controller(args)
+    r = passivity_bounds(Device(1.0, args.b), ctl)       # the device's mass does not enter eq. 11
+    emit(args, with_filter(args, r.as_dict(), ctl),
          f"passive virtual mass: {r.M_min:.6g} kg < M < {r.M_max:.6g} kg\nM-Width = {r.m_width:.6g} kg")
     return 0

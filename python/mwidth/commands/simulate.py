@@ -11,7 +11,8 @@ import numpy as np
 from ..experiments import classify
 from ..sim import Chirp, Impulse, simulate
 from ._common import (IMPULSE, MAX_SAMPLES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_env,
-                      add_json, cutoff_kw, emit, get_device, get_env, nonneg, positive, write_error)
+                      add_json, emit, get_controller, get_device, get_env, nonneg, positive, with_filter,
+                      write_error)
 
 ORDER = 40
 DEFAULT_DEVICE = "phantom-l2"
@@ -74,7 +75,8 @@ def register(sub) -> None:
                    help="write every sample: t [s], x, x_q [m], v [m/s], F_a, F_e [N], flags")
     add_json(p, '"samples", "diverged_at" (sample or null), "x_abs_max" [m], "F_a_abs_max" [N], '
                 '"saturated_samples", "stuck_fraction", "x_final" [m], "csv", "response": {"class", '
-                '"reversals", "freq_hz" [Hz], "amp_m" [m]} or null')
+                '"reversals", "freq_hz" [Hz], "amp_m" [m]} or null, "filter" (with --filter): {"kind", '
+                '"order", "f0" [Hz] | "w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
 
 
@@ -85,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("give at most one of --impulse and --chirp")
     dev = get_device(args, default=DEFAULT_DEVICE)
     env = get_env(args)
-    kw = cutoff_kw(args, required=False) or ({"f0": 25.0} if args.n else {})
+    ctl = get_controller(args, M=args.M, F_max=args.F_max, default_f0=25.0)
     exc, end = None, None
     if args.impulse is not None:
         exc = Impulse(args.impulse, args.width if args.width is not None else 2 * args.T, args.t_start)
@@ -101,10 +103,8 @@ def run(args: argparse.Namespace) -> int:
     if end is not None and end > duration * (1 + 1e-12):
         raise UsageError(f"--duration {duration:g} s ends before the excitation does ({what} = {end:g} s)")
     check_samples(duration, args.T)
-    r = simulate(m=dev.m, b=dev.b, c=dev.c, delta=dev.delta, me=env.me, be=env.be, ke=env.ke,
-                 M=args.M, n=args.n, T=args.T, F_max=args.F_max, delay=args.delay,
-                 quantize=not args.no_quantize, excitation=exc, x_max=args.x_max,
-                 duration=duration, **kw)
+    r = simulate(dev, ctl, env, quantize=not args.no_quantize, excitation=exc, x_max=args.x_max,
+                 duration=duration)
     if args.csv:
         cols = np.column_stack([r.t, r.x, r.xq, r.v, r.F_a, r.F_e, r.flags.astype(float)])
         try:
@@ -127,5 +127,5 @@ def run(args: argparse.Namespace) -> int:
               f"{out['saturated_samples']} saturated samples, stuck {100 * out['stuck_fraction']:.1f} % of the time"
             + (f"\nresponse: {out['response']['class']}" if out["response"] else "")
             + (f"\nwrote {args.csv}" if args.csv else ""))
-    emit(args, out, text)
+    emit(args, with_filter(args, out, ctl), text)
     return 1 if r.diverged_at is not None else 0

@@ -8,7 +8,7 @@ import argparse
 from ..experiments import m_sweep
 from ..sim import Impulse
 from ._common import (IMPULSE, MAX_SAMPLES, Num, UsageError, add_controller, add_device, add_env, add_json,
-                      cutoff_kw, emit, get_device, get_env, positive)
+                      emit, get_controller, get_device, get_env, positive, with_filter)
 from .simulate import check_samples
 
 ORDER = 42
@@ -40,7 +40,8 @@ def register(sub) -> None:
                    help="force limit [N] > 0 (default 10)")
     g.add_argument("--all", action="store_true", help="go on past the first unstable M")
     add_json(p, '"M_unstable", "M_last_stable", "M_noise" [kg] or null, "all_stable" (bool), '
-                '"steps": [{"M" [kg], "class"}]')
+                '"steps": [{"M" [kg], "class"}], "filter" (with --filter): {"kind", "order", "f0" [Hz] | '
+                '"w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
 
 
@@ -57,12 +58,10 @@ def run(args: argparse.Namespace) -> int:
                          f"{MAX_TOTAL_SAMPLES} samples, got {runs * n:.4g}")
     dev = get_device(args, default=DEFAULT_DEVICE)
     env = get_env(args)
-    kw = cutoff_kw(args, required=False) or ({"f0": 25.0} if args.n else {})
+    ctl = get_controller(args, F_max=args.F_max, default_f0=25.0)
     s = m_sweep(M_step=args.step, M_limit=args.limit, duration=args.duration,
                 impulse=Impulse(args.impulse, 2 * args.T, 0.01), stop_at_unstable=not args.all,
-                m=dev.m, b=dev.b, c=dev.c, delta=dev.delta, me=env.me, be=env.be, ke=env.ke,
-                n=args.n, T=args.T, delay=args.delay, F_max=args.F_max,
-                quantize=not args.no_quantize, **kw)
+                device=dev, controller=ctl, env=env, quantize=not args.no_quantize)
     all_stable = s.M_unstable is None
     last = float(s.M[-1]) if all_stable and len(s.M) else s.last_stable
     out = {"M_unstable": s.M_unstable, "M_last_stable": last, "M_noise": s.M_noise,
@@ -74,6 +73,6 @@ def run(args: argparse.Namespace) -> int:
                 else "no run")
     else:
         head = f"first unstable M: {fmt(s.M_unstable)} (last stable {fmt(last)})"
-    emit(args, out, f"{len(s.M)} runs, step {args.step:g} kg\n{head}\n"
+    emit(args, with_filter(args, out, ctl), f"{len(s.M)} runs, step {args.step:g} kg\n{head}\n"
                     f"first sustained oscillation: {fmt(s.M_noise)}")
     return 0
