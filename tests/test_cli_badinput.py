@@ -212,3 +212,75 @@ def test_subprocess_matches_inprocess(argv: list) -> None:
     ref = run_cli(*argv)
     assert (r.returncode, r.stdout, r.stderr) == (ref.returncode, ref.stdout, ref.stderr) and r.returncode == 2
     assert len(r.stderr.splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+# ---- --filter: every refused filter is one line naming its option -------------
+
+FILTER_COMMANDS = ["analyze", "bounds", "passivity", "noise", "limit-cycle", "accuracy", "simulate", "sweep"]
+
+
+@pytest.fixture(scope="module")
+def sos_files(tmp_path_factory) -> dict:
+    d = tmp_path_factory.mktemp("sos")
+    files = {"unstable": "1 0 0 1 -2.5 1.2\n",                  # poles at |z| = 1.10
+             "dc0": "1 -2 1 1 -0.5 0\n",                        # zeros at z = 1: DC gain 0
+             "short": "0.5 0 0 1 -0.5\n", "text": "0.5 0 0 one -0.5 0\n", "empty": "# nothing\n",
+             "json_shape": "[[1, 2, 3]]"}
+    out = {k: str(d / (k + (".json" if k.startswith("json") else ".sos"))) for k in files}
+    for k, text in files.items():
+        with open(out[k], "w") as fh:
+            fh.write(text)
+    return {**out, "missing": str(d / "nope.sos"), "dir": str(d)}
+
+
+BAD_FILTERS = [  # (filter argv, option named, what)
+    (["--filter", "cheby"], "--filter", "unknown family"),
+    (["--filter", ""], "--filter", "empty"),
+    (["--filter", "butter", "--n", "0"], "--n", "order 0"),
+    (["--filter", "bessel", "--n", "9"], "--n", "order 9"),
+    (["--filter", "butter", "--f0", "500"], "--f0", "f0 at Nyquist"),
+    (["--filter", "bessel", "--w0", "3141.6"], "--w0", "w0 beyond Nyquist"),
+    (["--filter", "sos:unstable"], "--filter", "unstable sections"),
+    (["--filter", "sos:dc0"], "--filter", "DC gain 0"),
+    (["--filter", "sos:missing"], "--filter", "missing file"),
+    (["--filter", "sos:dir"], "--filter", "a directory"),
+    (["--filter", "sos:/dev/zero"], "--filter", "a device"),
+    (["--filter", "sos:short"], "--filter", "five numbers"),
+    (["--filter", "sos:text"], "--filter", "not a number"),
+    (["--filter", "sos:empty"], "--filter", "no section"),
+    (["--filter", "sos:json_shape"], "--filter", "json of the wrong shape"),
+    (["--filter", "sos:"], "--filter", "no file name"),
+]
+
+
+@pytest.mark.parametrize("command", FILTER_COMMANDS)
+@pytest.mark.parametrize("extra,option,what", BAD_FILTERS, ids=[w for _, _, w in BAD_FILTERS])
+def test_bad_filter_is_one_line_naming_the_option(sos_files, command, extra, option, what) -> None:
+    base = list(BASE[command])
+    # the base's own order and cut-off give way to the case's
+    for opt in ("--n", "--f0", "--w0"):
+        if opt in extra and opt in base:
+            i = base.index(opt)
+            del base[i:i + 2]
+    if "--f0" in base and "--w0" in extra:
+        i = base.index("--f0")
+        del base[i:i + 2]
+    argv = [a if not a.startswith("sos:") or a[4:] not in sos_files else "sos:" + sos_files[a[4:]]
+            for a in extra]
+    r = run_cli(command, *base, *argv)
+    lines = r.stderr.strip().splitlines()
+    assert "Traceback" not in r.stderr, r.stderr
+    assert r.returncode == 2 and r.stdout == "", (what, r.returncode, r.stdout[:200], r.stderr)
+    assert len(lines) == 1 and lines[0].startswith(f"mwidth {command}: "), r.stderr
+    assert option in lines[0], (what, lines[0])
+
+
+def test_sos_refuses_a_cutoff_and_a_different_order(sos_files, tmp_path) -> None:
+    ok = tmp_path / "ok.sos"
+    ok.write_text("0.5, 0, 0, 1, -0.5, 0\n")
+    r = run_cli("bounds", "--device", "phantom-l2", "--T", "1e-3", "--filter", f"sos:{ok}", "--f0", "25")
+    assert r.returncode == 2 and "--f0" in r.stderr and len(r.stderr.splitlines()) == 1
+    r = run_cli("bounds", "--device", "phantom-l2", "--T", "1e-3", "--filter", f"sos:{ok}", "--n", "2")
+    assert r.returncode == 2 and "--n" in r.stderr and "order 1" in r.stderr
+    r = run_cli("bounds", "--device", "phantom-l2", "--T", "1e-3", "--filter", f"sos:{ok}", "--n", "1")
+    assert r.returncode == 0, r.stderr
