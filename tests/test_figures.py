@@ -8,7 +8,7 @@ import pytest
 from mwidth import figures
 from mwidth.figures import fig02, fig06, fig08
 
-OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13"]
+OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13", "filters"]
 
 
 def test_all_figures_listed() -> None:

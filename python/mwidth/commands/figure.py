@@ -17,8 +17,9 @@ def register(sub) -> None:
                                    "(matplotlib: install mwidth[plot]).")
     p.add_argument("number", choices=ids, metavar="N", help="figure id: " + ", ".join(ids))
     p.add_argument("--out", metavar="FILE", type=OutPath(IMAGE_SUFFIXES),
-                   help="image path, .png (default fig<N>.png) or another type matplotlib writes")
-    add_json(p, '"figure", "path"')
+                   help="image path, .png (default fig<N>.png) or another type matplotlib writes; "
+                        "a figure with data (filters) writes them beside it as JSON (FILE with .json)")
+    add_json(p, '"figure", "path", "data" (the JSON data file, for a figure with data)')
     p.set_defaults(func=run)
 
 
@@ -26,8 +27,9 @@ def run(args: argparse.Namespace) -> int:
     figures.require_matplotlib()
     out = args.out or f"fig{args.number}.png"
     try:
-        figures.render(args.number, out)
+        data = figures.render(args.number, out)
     except OSError as e:
         raise write_error("--out", out, e) from None
-    emit(args, {"figure": args.number, "path": out}, f"wrote {out}")
+    emit(args, {"figure": args.number, "path": out, **({"data": data} if data else {})},
+         f"wrote {out}" + (f" and {data}" if data else ""))
     return 0

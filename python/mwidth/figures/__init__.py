@@ -1,14 +1,18 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """The paper's figures regenerated from the library, one module per figure
-(``figNN.py`` defines ``FIGURE = NN``, ``TITLE`` and ``render(path) -> None``)."""
+(``figNN.py`` defines ``FIGURE = NN``, ``TITLE`` and ``render(path) -> None``).
+A figure that also defines ``data_json() -> dict`` has its numbers written as
+JSON beside the image (``render``), and its ``render(path, data)`` draws them."""
 from __future__ import annotations
 
 import importlib
+import json
+import math
 import os
 import pkgutil
 import tempfile
 from types import ModuleType
-from typing import Callable
+from typing import Any, Callable, Optional
 
 
 def available() -> dict[str, ModuleType]:
@@ -21,11 +25,39 @@ def available() -> dict[str, ModuleType]:
     return out
 
 
-def render(fig: str, path: str) -> None:
+def data_path(path: str) -> str:
+    """Where a figure's JSON data go: the image's path with .json."""
+    return os.path.splitext(path)[0] + ".json"
+
+
+def _nulls(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _nulls(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_nulls(x) for x in v]
+    return None if isinstance(v, float) and not math.isfinite(v) else v
+
+
+def render(fig: str, path: str) -> Optional[str]:
+    """Draws figure ``fig`` into ``path``; returns the path of its JSON data
+    (``data_path``) for a figure that has them, else None."""
     figs = available()
     if fig not in figs:
         raise ValueError(f"figure must be one of {', '.join(sorted(figs, key=_key))}, got {fig!r}")
-    write_through(path, figs[fig].render)
+    mod = figs[fig]
+    if not hasattr(mod, "data_json"):
+        write_through(path, mod.render)
+        return None
+    d = mod.data_json()
+    write_through(path, lambda p: mod.render(p, d))
+    out = data_path(path)
+    text = json.dumps(_nulls(d), indent=1) + "\n"
+
+    def dump(p: str) -> None:
+        with open(p, "w", encoding="utf-8") as fh:
+            fh.write(text)
+    write_through(out, dump)
+    return out
 
 
 def write_through(path: str, draw: Callable[[str], None]) -> None:
