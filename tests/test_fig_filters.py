@@ -140,3 +140,34 @@ def test_cli_writes_the_png_and_the_json(tmp_path) -> None:
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     d = json.loads((tmp_path / "f.json").read_text())
     assert set(d["families"]) == {"cascade", "butter", "bessel"} and set(d["families"]["bessel"]) == {"1", "2", "3", "4"}
+
+
+def band_f0(fig: dict, kind: str, order: int, band: float, label: str = "M=+0.1kg") -> float:
+    """The cut-off [Hz] whose accurate band is ``band`` [Hz] (log interpolation)."""
+    f0 = np.array(fig["f0"])
+    b = arr(fig["families"][kind][str(order)]["band"][label])
+    ok = ~np.isnan(b)
+    return float(np.exp(np.interp(math.log(band), np.log(b[ok]), np.log(f0[ok]))))
+
+
+def test_at_equal_band_order_3_beats_order_4(fig) -> None:
+    # the README: at a 5 Hz band, n = 3 is best in every family and n = 4 worse;
+    # the noise-free mass there recomputed at that cut-off (not interpolated)
+    for kind in fig["families"]:
+        nf = {}
+        for n in (1, 2, 3, 4):
+            f = band_f0(fig, kind, n, 5.0)
+            nf[n] = mwidth.noise_free_mass(PH, mwidth.Controller(T, getattr(mwidth.Filter, kind)(n, f), 1))
+        assert max(nf, key=nf.get) == 3 and nf[4] < nf[3], (kind, nf)
+    # for a 10 Hz band Butterworth n = 2 beats n = 3 and 4
+    nf = {n: mwidth.noise_free_mass(PH, mwidth.Controller(T, mwidth.Filter.butter(n, band_f0(fig, "butter", n, 10.0)), 1))
+          for n in (2, 3, 4)}
+    assert nf[2] > nf[3] > nf[4]
+
+
+def test_negative_mass_relies_little_on_the_filter(fig) -> None:
+    f0 = np.array(fig["f0"])
+    lo = [arr(r["stable_min"])[f0 >= 20.0] / PH.m for rows in fig["families"].values() for r in rows.values()]
+    assert -0.45 < min(x.min() for x in lo) and max(x.max() for x in lo) < -0.13
+    # while the positive side varies: Butterworth n = 4 falls below m
+    assert arr(fig["families"]["butter"]["4"]["stable_max"]).min() < 0.5 * PH.m

@@ -21,7 +21,7 @@ import sys
 from typing import Any, Optional
 
 from ..controller import Controller
-from ..filter import Filter
+from ..filter import KINDS, Filter
 from ..presets import Device, Environment, device, device_names, environment, environment_names
 
 SCHEMA = "mwidth/1"
@@ -240,8 +240,10 @@ def add_controller(p: argparse.ArgumentParser, *, delay: bool = True,
                        help="actuator delay k in samples, 0..16 (default 0)")
 
 
-FILTER_KINDS = ("cascade", "butter", "bessel")
-FAMILY = {"cascade": Filter.cascade, "butter": Filter.butter, "bessel": Filter.bessel}
+# the designed families (order, cut-off) from mwidth.filter's registry: a new
+# family there is a new --filter choice here
+FILTER_KINDS = tuple(k for k in KINDS if k != "sos")
+FAMILY = {k: getattr(Filter, k) for k in FILTER_KINDS}
 MAX_SOS_BYTES = 1 << 20
 
 

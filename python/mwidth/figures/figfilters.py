@@ -42,7 +42,7 @@ TOL = 0.1
 F_SCAN = (0.1, 450.0)        # operator frequencies of the accuracy scan [Hz] (Nyquist: 500 Hz)
 # a log grid 5..200 Hz, with the round cut-offs the README quotes
 F0_DEFAULT = np.unique(np.r_[np.geomspace(5.0, 200.0, 40), 10.0, 25.0, 50.0, 100.0])
-_MAKE = {"cascade": Filter.cascade, "butter": Filter.butter, "bessel": Filter.bessel}
+_MAKE = {k: getattr(Filter, k) for k in FAMILIES}
 
 
 def masses(m: float) -> dict[str, float]:
