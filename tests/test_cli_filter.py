@@ -175,6 +175,19 @@ def test_simulate_is_dlsim_of_the_linear_loop(tmp_path, kind, order, f0, delay):
     assert d["x_final"] == pytest.approx(y[-1], rel=1e-6, abs=1e-9 * np.abs(y).max())
 
 
+@pytest.mark.parametrize("kind", ["butter", "bessel"])
+def test_sweep_finds_the_pole_boundary_within_one_step(kind):
+    # the linear hybrid model (no friction, no quantizer): the first M whose
+    # impulse response grows is the first step past the closed-loop boundary
+    step = 0.02
+    d = cli_json("sweep", "--device", "phantom-l2", "--c", "0", "--no-quantize", "--step", str(step),
+                 "--limit", "1.5", "--duration", "3", *loop_args(kind, 2, 25.0))
+    num, den = closed_loop(PH.m, PH.b, 0.0, 0.0, 0.0, sections(kind, 2, 25.0), 0)
+    ref = boundary(num, den, 1.0)
+    assert d["filter"]["kind"] == kind
+    assert d["M_last_stable"] < ref < d["M_unstable"] <= ref + step * (1 + 1e-9)
+
+
 # ---- sos:FILE ----------------------------------------------------------------
 
 def test_sos_file_forms_agree_with_the_family(tmp_path):
