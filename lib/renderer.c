@@ -13,8 +13,9 @@
 #define MW__VARY_GAIN 3          /* internal: the whole C(z) times a gain (limit cycles) */
 #define PASS_SCAN 4096
 #define GAIN_MAX 1e9             /* |K|, |B| [N/m, N*s/m] beyond any haptic device */
-/* a first step for a walk from 0: 1 N*s/m for Bc, 1/T^2 N/m for Kc, 1 kg for Mp */
-#define L_SCALE(T, vary) ((vary) == MW_VARY_B ? 1.0 : ((vary) == MW_VARY_K ? 1.0 / ((T) * (T)) : 1.0))
+/* the first step of a passivity walk out from 0 (only Bc can be 0):
+ * 1 N*s/m for Bc, 1/T^2 N/m for Kc, 1 kg for Mp */
+#define WALK_STEP(T, vary) ((vary) == MW_VARY_K ? 1.0 / ((T) * (T)) : 1.0)
 
 MW_API void mw_renderer_default(mw_renderer *r)
 {
@@ -303,10 +304,8 @@ static int renderer_loop(const mw_device *dev, const mw_env *env, const mw_loop 
     L->v.den = Q0;
     L->marginal = 0;
     /* where the pole method searches, and the slowest mode the crossings must see */
-    if (r->kind == MW_RENDERER_DIRECT)
-        L->pscale = vary == MW_VARY_K ? L->Mt / (L->T * L->T) : (vary == MW_VARY_B ? L->Mt / L->T : L->Mt);
-    else
-        L->pscale = vary == MW_VARY_K ? L->Mt / (L->T * L->T) : (vary == MW_VARY_B ? L->Mt / L->T : L->Mt);
+    /* a mass [kg] scales with Mt, a stiffness with Mt/T^2, a damping with Mt/T */
+    L->pscale = vary == MW_VARY_K ? L->Mt / (L->T * L->T) : (vary == MW_VARY_B ? L->Mt / L->T : L->Mt);
     if (vary == MW__VARY_GAIN)
         L->pscale = 1.0;
     L->w_floor = 0.0;
@@ -580,11 +579,11 @@ MW_API int mw_renderer_passivity(double b, const mw_loop *loop, const mw_rendere
             int found = 0, it;
             for (it = 0; it < 80 && !found; it++) {
                 if (side == 0)
-                    x = in > 0.0 ? 2.0 * in : L_SCALE(c.T, vary);
+                    x = in > 0.0 ? 2.0 * in : WALK_STEP(c.T, vary);
                 else if (in == 0.0)
                     break;                    /* Bc = 0: the end of the domain */
                 else
-                    x = (vary == MW_VARY_B && in < 1e-12 * L_SCALE(c.T, vary)) ? 0.0 : 0.5 * in;
+                    x = (vary == MW_VARY_B && in < 1e-12 * WALK_STEP(c.T, vary)) ? 0.0 : 0.5 * in;
                 if (side == 1 && vary != MW_VARY_B && x < 1e-12 * p0)
                     break;                    /* passive down to 0 */
                 *pp = x;
