@@ -41,6 +41,7 @@ void mw__expm3(const double X[9], double E[9]);
 #define MW_T_MIN      1e-6   /* s: 1 MHz sampling is the fastest we accept */
 #define MW_T_MAX      1.0    /* s */
 #define MW_M_ABS_MAX  1e3    /* kg: larger virtual masses are not physical on a back-drivable robot */
+#define MW_GAIN_MAX   1e9    /* |K|, |B| [N/m, N*s/m]: beyond any haptic device */
 #define MW_PI         3.14159265358979323846
 #define MW_W0T_MIN    1e-4   /* w0 T: a cut-off this far below the sample rate
                               * (a = 1 - 1e-4) is hardly a filter, the l1 norm's

@@ -2,7 +2,8 @@
 /* law.c: direct virtual-mass force law F = M H(z)^n D(z) x_q, eq. (4) of the
  * M-Width paper, H(z)^n the cascade of eq. (3) or any filter of filter.h (the
  * inline kernels of filter_step.h), with ZOH left to the caller (the value is
- * held for one T).
+ * held for one T); with a wall K + B (1 - z^-1)/T added, or the indirect
+ * renderer (virtual coupling to a proxy mass) in its place (law.h).
  * x_q [m], M [kg], F [N]. Saturation at +-F_max; non-finite -> 0 N latched. */
 #include <stdint.h>
 #include <string.h>
@@ -10,6 +11,56 @@
 #include "blocks.h"
 #include "filter_step.h"
 #include "internal.h"
+
+/* The renderer in the status word, above the MW_LAW_* bits (mw_law_status
+ * masks it): a law that is not the mass law alone fails the one compare
+ * `status > MW_LAW_SATURATED` of the mass law's fast path, so that path is
+ * unchanged, and the renderer's own cases test it against their own bits. */
+#define LAW_WALL   0x100u   /* direct with K or B */
+#define LAW_PROXY  0x200u   /* indirect */
+#define LAW_BITS   (MW_LAW_SATURATED | MW_LAW_FAULT | MW_LAW_UNPRIMED)
+
+MW_API void mw_renderer_default(mw_renderer *r)
+{
+    memset(r, 0, sizeof *r);
+    r->kind = MW_RENDERER_DIRECT;
+    r->Mp = 1.0;
+    r->Kc = 1000.0;
+}
+
+MW_API int mw_renderer_check(const mw_renderer *r, mw_param_error *err)
+{
+    int rc;
+    if (r->kind == MW_RENDERER_DIRECT) {
+        rc = mw__check_range(err, "K", "N/m", r->K, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
+        if (rc == MW_OK)
+            rc = mw__check_range(err, "B", "N*s/m", r->B, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
+        if (rc == MW_OK)
+            rc = mw__check_range(err, "M", "kg", r->M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
+        return rc;
+    }
+    if (r->kind != MW_RENDERER_INDIRECT)
+        return mw__param_fail(err, "kind", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
+                              (double)r->kind);
+    rc = mw__check_range(err, "Mp", "kg", r->Mp, 0.0, MW_M_ABS_MAX, 1, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "Kc", "N/m", r->Kc, 0.0, MW_GAIN_MAX, 1, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "Bc", "N*s/m", r->Bc, 0.0, MW_GAIN_MAX, 0, 0);
+    return rc;
+}
+
+MW_API void mw_law_renderer(const mw_law_config *cfg, mw_renderer *r)
+{
+    memset(r, 0, sizeof *r);
+    r->kind = cfg->renderer;
+    r->K = cfg->K;
+    r->B = cfg->B;
+    r->M = cfg->M;
+    r->Mp = cfg->Mp;
+    r->Kc = cfg->Kc;
+    r->Bc = cfg->Bc;
+}
 
 MW_API void mw_law_config_default(mw_law_config *cfg)
 {
@@ -37,6 +88,14 @@ static int check(const mw_law_config *cfg, mw_filter *f, mw_param_error *err)
         rc = mw_filter_resolve(f, &cfg->filter, cfg->n, cfg->f0, cfg->w0, cfg->T, err);
     if (rc == MW_OK)
         rc = mw__check_range(err, "F_max", "N", cfg->F_max, 0.0, HUGE_VAL, 1, 1);
+    if (rc == MW_OK && cfg->renderer != MW_RENDERER_DIRECT && cfg->renderer != MW_RENDERER_INDIRECT)
+        rc = mw__param_fail(err, "renderer", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
+                            (double)cfg->renderer);
+    if (rc == MW_OK) {   /* the renderer's own fields, named as the config names them */
+        mw_renderer r;
+        mw_law_renderer(cfg, &r);
+        rc = mw_renderer_check(&r, err);
+    }
     return rc;
 }
 
@@ -104,8 +163,18 @@ MW_API int mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *er
     flush_thresholds(law);
     law->M = cfg->M;
     law->F_max = cfg->F_max;
+    law->K = cfg->K;
+    law->B_T = cfg->B / cfg->T;
+    law->Kc = cfg->Kc;
+    law->Bc = cfg->Bc;
+    law->T = cfg->T;
+    law->inv_T = 1.0 / cfg->T;
+    law->T_Mp = cfg->renderer == MW_RENDERER_INDIRECT ? cfg->T / cfg->Mp : 0.0;
+    law->x0 = law->xp = law->vp = 0.0;
+    law->mode = cfg->renderer == MW_RENDERER_INDIRECT ? LAW_PROXY
+              : (cfg->K != 0.0 || cfg->B != 0.0 ? LAW_WALL : 0u);
     law->saturations = 0;
-    law->status = MW_LAW_UNPRIMED;
+    law->status = law->mode | MW_LAW_UNPRIMED;
     return MW_OK;
 }
 
@@ -113,7 +182,9 @@ MW_API void mw_law_reset(mw_law *law, double x0_m)
 {
     mw_diff2_reset(&law->d, x0_m);
     mw_filter_reset(&law->f, &law->s, 0.0);   /* at rest: zero acceleration everywhere */
-    law->status = MW_FINITE(x0_m) ? 0u : MW_LAW_UNPRIMED;
+    law->x0 = law->xp = x0_m;                 /* the wall's rest position; the proxy at rest there */
+    law->vp = 0.0;
+    law->status = law->mode | (MW_FINITE(x0_m) ? 0u : MW_LAW_UNPRIMED);
 }
 
 /* At rest the filter state decays geometrically (factor a per sample) into
@@ -153,36 +224,51 @@ static inline int law_tiny(double u)
 }
 
 /* The one per-sample implementation, used by mw_law_step and mw_law_run alike
- * (so the two are bit-identical): eq. (4) on a primed, unfaulted law. */
-/* always inlined: with a constant (cascade, n) per case of mw_law_run the
- * sections unroll; a call would keep them rolled and cost a frame */
+ * (so the two are bit-identical): the renderer (mode: 0 the mass law of eq.
+ * 4, LAW_WALL with K + B, LAW_PROXY the indirect one) on a primed, unfaulted
+ * law. */
+/* always inlined: with a constant (mode, cascade, n) per case of mw_law_run
+ * the sections unroll; a call would keep them rolled and cost a frame */
 #if defined(__GNUC__)
 __attribute__((always_inline))
 #endif
-static inline double law_fast(mw_law *law, int cascade, int n, double x)
+static inline double law_fast(mw_law *law, unsigned mode, int cascade, int n, double x)
 {
-    double u = mw__diff2_step(&law->d, x), f;
-    if (n > 0) {
-        u = mw__filter_step_n(&law->f, &law->s, u, cascade, n);
-        if (law_tiny(u))
-            u = law_flush(&law->s, law->flush, cascade ? n : 2 * n, u);
+    double f;
+    if (mode == LAW_PROXY) {
+        /* renderer.h's discretisation: the coupling force, then the proxy
+         * by semi-implicit Euler on it (unsaturated: law.h) */
+        f = law->Kc * (x - law->xp) + law->Bc * ((x - law->d.x1) * law->inv_T - law->vp);
+        law->d.x1 = x;
+        law->vp += law->T_Mp * f;
+        law->xp += law->T * law->vp;
+    } else {
+        double x1 = law->d.x1, u = mw__diff2_step(&law->d, x);
+        if (n > 0) {
+            u = mw__filter_step_n(&law->f, &law->s, u, cascade, n);
+            if (law_tiny(u))
+                u = law_flush(&law->s, law->flush, cascade ? n : 2 * n, u);
+        }
+        f = law->M * u;
+        if (mode == LAW_WALL)    /* K x_q + B (1 - z^-1)/T x_q + M H D x_q */
+            f = (law->K * (x - law->x0) + law->B_T * (x - x1)) + f;
     }
-    f = law->M * u;
     if (fabs(f) <= law->F_max) {    /* the common case; false for NaN too */
-        law->status = 0u;
+        law->status = mode;
         return f;
     }
     if (!MW_FINITE(f)) {            /* NaN/inf input, or overflow inside */
-        law->status = MW_LAW_FAULT;
+        law->status = mode | MW_LAW_FAULT;
         return 0.0;
     }
-    law->status = MW_LAW_SATURATED;
+    law->status = mode | MW_LAW_SATURATED;
     law->saturations++;
     return f > 0.0 ? law->F_max : -law->F_max;
 }
 
-/* Latched fault (0 N) or first sample (prime at it); kept out of line so the
- * fast path needs no stack frame. */
+/* Latched fault (0 N), first sample (prime at it), or a renderer other than
+ * the mass law; kept out of line so the mass law's fast path needs no stack
+ * frame. */
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
@@ -191,53 +277,65 @@ static double law_slow(mw_law *law, double x)
     if (law->status & MW_LAW_FAULT)
         return 0.0;
     if (!MW_FINITE(x)) {
-        law->status = MW_LAW_FAULT;
+        law->status = law->mode | MW_LAW_FAULT;
         return 0.0;
     }
-    mw_law_reset(law, x);
-    return law_fast(law, law->cascade, law->count, x);
+    if (law->status & MW_LAW_UNPRIMED)
+        mw_law_reset(law, x);
+    if (law->mode == LAW_PROXY)
+        return law_fast(law, LAW_PROXY, 0, 0, x);
+    if (law->mode == LAW_WALL)
+        return law_fast(law, LAW_WALL, law->cascade, law->count, x);
+    return law_fast(law, 0u, law->cascade, law->count, x);
 }
 
 MW_API double mw_law_step(mw_law *law, double xq_m)
 {
     if (law->status > MW_LAW_SATURATED)
         return law_slow(law, xq_m);
-    return law_fast(law, law->cascade, law->count, xq_m);
+    return law_fast(law, 0u, law->cascade, law->count, xq_m);
 }
 
-/* A batch runs on a local copy of the state with the filter's class and
- * section count fixed per case (C: the cascade of n first-order sections, S:
- * n rows of direct form II transposed), so the sections unroll and the
+/* A batch runs on a local copy of the state with the renderer, the filter's
+ * class and section count fixed per case (C: the cascade of n first-order
+ * sections, S: n rows of direct form II transposed; W: the same with the
+ * wall K + B; P: the indirect renderer), so the sections unroll and the
  * state stays in registers (the output cannot alias a local); the arithmetic
- * is law_fast's, hence bit-identical to the steps. */
-#define RUN_CASE(KEY, CASCADE, N) \
+ * is law_fast's, hence bit-identical to the steps. A case leaves on a fault
+ * (status above its own bits | MW_LAW_SATURATED). */
+#define RUN_CASE(KEY, MODE, CASCADE, N) \
     case KEY: \
         for (; i < len; ) { \
-            force_n[i] = law_fast(&s, CASCADE, N, xq_m[i]); \
+            force_n[i] = law_fast(&s, MODE, CASCADE, N, xq_m[i]); \
             i++; \
-            if (s.status > MW_LAW_SATURATED) \
+            if (s.status > ((MODE) | MW_LAW_SATURATED)) \
                 break; \
         } \
         break;
-#define C(N) RUN_CASE(N, 1, N)
-#define S(N) RUN_CASE(16 + N, 0, N)
+#define C(N) RUN_CASE(N, 0u, 1, N)
+#define S(N) RUN_CASE(16 + N, 0u, 0, N)
+#define WC(N) RUN_CASE(32 + N, LAW_WALL, 1, N)
+#define WS(N) RUN_CASE(48 + N, LAW_WALL, 0, N)
 
 MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t len)
 {
     size_t i = 0;
     while (i < len) {
         mw_law s;
-        if (law->status > MW_LAW_SATURATED) {
+        if (law->status & (MW_LAW_FAULT | MW_LAW_UNPRIMED)) {
             force_n[i] = law_slow(law, xq_m[i]);
             i++;
             continue;
         }
         s = *law;
-        switch ((s.cascade ? 0 : 16) + s.count) {
+        switch (s.mode == LAW_PROXY ? 64 : (s.mode == LAW_WALL ? 32 : 0) + (s.cascade ? 0 : 16) + s.count) {
             C(0) C(1) C(2) C(3) C(4) C(5) C(6) C(7) C(8)
             S(1) S(2) S(3) S(4)
+            WC(0) WC(1) WC(2) WC(3) WC(4) WC(5) WC(6) WC(7) WC(8)
+            WS(1) WS(2) WS(3) WS(4)
+            RUN_CASE(64, LAW_PROXY, 0, 0)
             default:                /* not an initialised law: fail safe */
-                s.status = MW_LAW_FAULT;
+                s.status = s.mode | MW_LAW_FAULT;
                 break;
         }
         *law = s;
@@ -246,6 +344,8 @@ MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t l
 }
 #undef C
 #undef S
+#undef WC
+#undef WS
 #undef RUN_CASE
 
 MW_API int mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err)
@@ -258,7 +358,7 @@ MW_API int mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err)
 
 MW_API unsigned mw_law_status(const mw_law *law)
 {
-    return law->status;
+    return law->status & LAW_BITS;
 }
 
 MW_API unsigned long long mw_law_saturations(const mw_law *law)

@@ -12,39 +12,10 @@
 
 #define MW__VARY_GAIN 3          /* internal: the whole C(z) times a gain (limit cycles) */
 #define PASS_SCAN 4096
-#define GAIN_MAX 1e9             /* |K|, |B| [N/m, N*s/m] beyond any haptic device */
 /* a first step for a walk from 0: 1 N*s/m for Bc, 1/T^2 N/m for Kc, 1 kg for Mp */
 #define L_SCALE(T, vary) ((vary) == MW_VARY_B ? 1.0 : ((vary) == MW_VARY_K ? 1.0 / ((T) * (T)) : 1.0))
 
-MW_API void mw_renderer_default(mw_renderer *r)
-{
-    memset(r, 0, sizeof *r);
-    r->kind = MW_RENDERER_DIRECT;
-    r->Mp = 1.0;
-    r->Kc = 1000.0;
-}
-
-MW_API int mw_renderer_check(const mw_renderer *r, mw_param_error *err)
-{
-    int rc;
-    if (r->kind == MW_RENDERER_DIRECT) {
-        rc = mw__check_range(err, "K", "N/m", r->K, -GAIN_MAX, GAIN_MAX, 0, 0);
-        if (rc == MW_OK)
-            rc = mw__check_range(err, "B", "N*s/m", r->B, -GAIN_MAX, GAIN_MAX, 0, 0);
-        if (rc == MW_OK)
-            rc = mw__check_range(err, "M", "kg", r->M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
-        return rc;
-    }
-    if (r->kind != MW_RENDERER_INDIRECT)
-        return mw__param_fail(err, "kind", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
-                              (double)r->kind);
-    rc = mw__check_range(err, "Mp", "kg", r->Mp, 0.0, MW_M_ABS_MAX, 1, 0);
-    if (rc == MW_OK)
-        rc = mw__check_range(err, "Kc", "N/m", r->Kc, 0.0, GAIN_MAX, 1, 0);
-    if (rc == MW_OK)
-        rc = mw__check_range(err, "Bc", "N*s/m", r->Bc, 0.0, GAIN_MAX, 0, 0);
-    return rc;
-}
+/* mw_renderer_default and mw_renderer_check: law.c (the law checks the same value) */
 
 MW_API const char *mw_vary_name(int kind, int vary)
 {

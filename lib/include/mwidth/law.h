@@ -41,7 +41,28 @@
  * (delta/T^2 * M with delta >= 1e-9 m, T <= 1 s), and over 200 decades above
  * the subnormal range, so the flush comes long before any subnormal. Whenever
  * nothing is flushed the forces are bit-identical to the unflushed recurrence.
- * The caller's floating-point environment (FTZ/DAZ) is never changed. */
+ * The caller's floating-point environment (FTZ/DAZ) is never changed.
+ *
+ * Renderers (renderer.h's equations; cfg.renderer, all zero = the above):
+ *  - direct with a wall, K != 0 or B != 0 [N/m, N*s/m]:
+ *        F(k) = K (x_q(k) - x_0) + (B/T) (x_q(k) - x_q(k-1)) + M H(z) D(z) x_q(k)
+ *    the spring on x_q, the damper on the unfiltered backward difference
+ *    (B/T computed once at init), the mass term as above. x_0 is the wall's
+ *    rest position, the x0 of mw_law_reset (or the first input of an
+ *    UNPRIMED law): the spring force is K (x - x0), zero at rest there.
+ *    K = B = 0 runs today's path, bit-identical.
+ *  - indirect (a virtual coupling Kc, Bc to a proxy mass Mp), per sample:
+ *        F_c(k)   = Kc (x_q(k) - x_p(k)) + Bc ((x_q(k) - x_q(k-1)) (1/T) - v_p(k))
+ *        v_p(k+1) = v_p(k) + (T/Mp) F_c(k)        (semi-implicit Euler)
+ *        x_p(k+1) = x_p(k) + T v_p(k+1)
+ *        F(k)     = F_c(k), saturated at +-F_max
+ *    (1/T and T/Mp computed once at init). The proxy integrates the
+ *    unsaturated F_c: it is the virtual object of the analysis (renderer.h),
+ *    and the actuator's limit does not act on it. mw_law_reset(x0) puts the
+ *    proxy at x0 at rest (zero force). M and the filter (checked as above)
+ *    do not enter; mw_law_set_M changes M only.
+ * A non-finite force latches the fault as above (a proxy state that
+ * overflows gives one on the next sample at the latest). */
 #ifndef MWIDTH_LAW_H
 #define MWIDTH_LAW_H
 
@@ -55,6 +76,18 @@
 extern "C" {
 #endif
 
+typedef enum mw_renderer_kind {
+    MW_RENDERER_DIRECT   = 0,   /* K + B (1 - z^-1)/T + M H D */
+    MW_RENDERER_INDIRECT = 1    /* virtual coupling Kc, Bc to a proxy mass Mp */
+} mw_renderer_kind;
+
+/* a renderer's parameters, the value the analyses of renderer.h take */
+typedef struct mw_renderer {
+    mw_renderer_kind kind;
+    double K, B, M;             /* direct: [N/m], [N*s/m], [kg], finite (|M| <= 1000) */
+    double Mp, Kc, Bc;          /* indirect: [kg] > 0, [N/m] > 0, [N*s/m] >= 0, finite */
+} mw_renderer;
+
 typedef struct mw_law_config {
     double M;      /* virtual mass [kg], either sign, |M| <= 1000 kg */
     int    n;      /* number of first-order low-pass sections, 0..8 */
@@ -66,6 +99,13 @@ typedef struct mw_law_config {
                     * the cascade of n sections at f0 / w0; else a filter from
                     * mw_filter_init*() with filter.T == T, and n = f0 = w0 = 0
                     * (mw_filter_resolve) */
+    /* the renderer (see above); all zero: the mass law of eq. (4) alone */
+    mw_renderer_kind renderer; /* MW_RENDERER_DIRECT or MW_RENDERER_INDIRECT */
+    double K;      /* direct: wall stiffness [N/m], finite, |K| <= 1e9 */
+    double B;      /* direct: wall damping [N*s/m], finite, |B| <= 1e9 */
+    double Mp;     /* indirect: proxy mass [kg], 0 < Mp <= 1000 */
+    double Kc;     /* indirect: coupling stiffness [N/m], 0 < Kc <= 1e9 */
+    double Bc;     /* indirect: coupling damping [N*s/m], 0 <= Bc <= 1e9 */
 } mw_law_config;
 
 /* flush threshold of the filter state [m/s^2], see above */
@@ -79,18 +119,23 @@ typedef struct mw_law_config {
 typedef struct mw_law {
     /* private: */
     double     M, F_max;
+    double     K, B_T, x0;     /* direct wall: K [N/m], B/T [N/m], rest position [m] */
+    double     Kc, Bc, inv_T, T, T_Mp;   /* indirect: [N/m], [N*s/m], 1/T, T [s], T/Mp [s/kg] */
+    double     xp, vp;         /* indirect: proxy position [m] and velocity [m/s] */
     mw_diff2   d;
     mw_filter  f;          /* the configured low-pass (mw_filter_resolve) */
     mw_filter_state s;     /* its state: filtered accelerations [m/s^2] */
     int        cascade;    /* f is the cascade (1) or sections (0) */
     int        count;      /* its sections: the cascade's n, else rows */
     double     flush[2 * MW_FILTER_MAX_SECTIONS];  /* per state entry [m/s^2], see above */
+    unsigned   mode;           /* the renderer's bits of status (law.c) */
     unsigned   status;
     unsigned long long saturations;   /* saturated samples since init */
 } mw_law;
 
 /** Fills the default configuration: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0,
- * T = 1 ms, F_max = 10 N, filter all zero (the cascade).
+ * T = 1 ms, F_max = 10 N, filter all zero (the cascade), the direct renderer
+ * with K = B = 0 and Mp = Kc = Bc = 0.
  * @param cfg  the configuration to fill (caller memory) */
 void   mw_law_config_default(mw_law_config *cfg);
 /** Checks a configuration against the ranges of mw_law_config's fields; a
@@ -101,6 +146,12 @@ void   mw_law_config_default(mw_law_config *cfg);
  * @param err  receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL with *err naming the field and its range */
 int    mw_law_config_check(const mw_law_config *cfg, mw_param_error *err);
+/** The analysis value of a law configuration (renderer.h): kind, K, B, M
+ * (direct), Mp, Kc, Bc (indirect), as configured (not checked: see
+ * mw_law_config_check).
+ * @param cfg  the configuration (caller memory, read only)
+ * @param r    receives the renderer (caller memory) */
+void   mw_law_renderer(const mw_law_config *cfg, mw_renderer *r);
 /** Validates cfg (as mw_law_config_check) and initialises the law UNPRIMED:
  * the first mw_law_step() primes the history at its own input, so starting on
  * a device at rest gives 0 N wherever it is.
@@ -110,7 +161,8 @@ int    mw_law_config_check(const mw_law_config *cfg, mw_param_error *err);
  * @return MW_OK, or MW_EINVAL naming the field (then the law is not usable) */
 int    mw_law_init(mw_law *law, const mw_law_config *cfg, mw_param_error *err);
 /** Primes differentiator and filter history at x0 (device at rest there):
- * stepping x_q = x0 gives exactly 0 N. Clears a latched fault. A law primed at
+ * stepping x_q = x0 gives exactly 0 N, for every renderer (a wall's rest
+ * position becomes x0; the indirect proxy rests at x0). Clears a latched fault. A law primed at
  * 0 instead and started at x0 would kick with M*(1-a)^n*x0/T^2 newtons.
  * @param law   the law state, initialised by mw_law_init (caller memory)
  * @param x0_m  position x0 [m] */

@@ -36,27 +36,19 @@
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
 #include "mwidth/noise.h"
+#include "mwidth/law.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef enum mw_renderer_kind {
-    MW_RENDERER_DIRECT   = 0,   /* K + B (1 - z^-1)/T + M H D */
-    MW_RENDERER_INDIRECT = 1    /* virtual coupling Kc, Bc to a proxy mass Mp */
-} mw_renderer_kind;
+/* mw_renderer_kind and mw_renderer: law.h (the law renders the same value) */
 
 typedef enum mw_vary {
     MW_VARY_M = 0,              /* direct: M [kg]; indirect: Mp [kg] */
     MW_VARY_K = 1,              /* direct: K [N/m]; indirect: Kc [N/m] */
     MW_VARY_B = 2               /* direct: B [N*s/m]; indirect: Bc [N*s/m] */
 } mw_vary;
-
-typedef struct mw_renderer {
-    mw_renderer_kind kind;
-    double K, B, M;             /* direct: [N/m], [N*s/m], [kg], finite (|M| <= 1000) */
-    double Mp, Kc, Bc;          /* indirect: [kg] > 0, [N/m] > 0, [N*s/m] >= 0, finite */
-} mw_renderer;
 
 /* a range of the varied parameter, in its unit */
 typedef struct mw_range {
