@@ -81,6 +81,13 @@ static const char *exp_mode_name(int i)
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
+/* law.renderer, index = mw_renderer_kind */
+static const char *renderer_name(int i)
+{
+    static const char *const n[] = {"direct", "indirect"};
+    return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
+}
+
 /* the names of the backend registry (rt/backend.c), index = kind: the parser
  * stays free of the backends' libraries (it is fuzzed alone); test_rt_units
  * checks the two agree row for row */
@@ -138,6 +145,14 @@ static const key_def keys[] = {
              "-1.7786317778245846, 0.8008026466657073 (later rows of scipy's sections are often 1, 2, 1, 1, "
              "a1, a2)"),
     LIB_KEY("law", "F_max", T_DOUBLE, F_max, "N", LIB_LAW, "F_max", MW_XSTR(MW_DEFAULT_F_MAX_N), "saturation of the law output"),
+    ENUM_KEY("law", "renderer", renderer, renderer_name, "direct",
+             "direct: F = K (x - x0) + B (x - x[k-1])/T + M H D x (a wall plus the mass); indirect: a virtual "
+             "coupling Kc, Bc to a proxy mass Mp (M and the filter do not enter)"),
+    LIB_KEY("law", "K", T_DOUBLE, K, "N/m", LIB_LAW, "K", "0", "direct: wall stiffness, on x from the start position"),
+    LIB_KEY("law", "B", T_DOUBLE, B, "N*s/m", LIB_LAW, "B", "0", "direct: wall damping, on the backward difference"),
+    LIB_KEY("law", "Mp", T_DOUBLE, Mp, "kg", LIB_LAW, "Mp", "1", "indirect: proxy mass"),
+    LIB_KEY("law", "Kc", T_DOUBLE, Kc, "N/m", LIB_LAW, "Kc", "1000", "indirect: coupling stiffness"),
+    LIB_KEY("law", "Bc", T_DOUBLE, Bc, "N*s/m", LIB_LAW, "Bc", "0", "indirect: coupling damping"),
     NAME_KEY("device", "preset", device, mw_device_preset_name, "custom", MW_DEFAULT_DEVICE,
              "device preset of libmwidth (Tables III and IV), or custom (then m, b, c and delta are required)"),
     LIB_KEY("device", "m", T_DOUBLE, m, "kg", LIB_DEVICE, "m", "", "moving mass m; empty = the preset's"),
@@ -378,6 +393,11 @@ static int law_put(mw_law_config *lc, const char *field, double v)
     else if (!strcmp(field, "n")) lc->n = v >= INT_MIN && v <= INT_MAX ? (int)v : -1;
     else if (!strcmp(field, "f0")) lc->f0 = v;
     else if (!strcmp(field, "F_max")) lc->F_max = v;
+    else if (!strcmp(field, "K")) { lc->K = v; lc->renderer = MW_RENDERER_DIRECT; }
+    else if (!strcmp(field, "B")) { lc->B = v; lc->renderer = MW_RENDERER_DIRECT; }
+    else if (!strcmp(field, "Mp")) { lc->Mp = v; lc->renderer = MW_RENDERER_INDIRECT; }
+    else if (!strcmp(field, "Kc")) { lc->Kc = v; lc->renderer = MW_RENDERER_INDIRECT; }
+    else if (!strcmp(field, "Bc")) { lc->Bc = v; lc->renderer = MW_RENDERER_INDIRECT; }
     else return -1;
     return 0;
 }
@@ -404,6 +424,12 @@ static void law_cascade(const mw_rt_config *cfg, mw_law_config *lc)
     lc->w0 = 0.0;
     lc->T = cfg->period_us * 1e-6;
     lc->F_max = cfg->F_max;
+    lc->renderer = (mw_renderer_kind)cfg->renderer;
+    lc->K = cfg->K;
+    lc->B = cfg->B;
+    lc->Mp = cfg->Mp;
+    lc->Kc = cfg->Kc;
+    lc->Bc = cfg->Bc;
 }
 
 /* law.n or law.f0 of a filter mw_filter_init designs (butter, bessel) */
@@ -1081,6 +1107,11 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
     if (cfg->experiment == MW_EXP_SWEEP && cfg->sweep_M_start == cfg->sweep_M_stop) {
         snprintf(msg, msglen, "experiment.sweep_M_stop must differ from sweep_M_start (%s kg)",
                  mw_rt_number_text(cfg->sweep_M_start, a, sizeof a));
+        return -1;
+    }
+    if (cfg->experiment == MW_EXP_SWEEP && cfg->renderer == MW_RENDERER_INDIRECT) {
+        snprintf(msg, msglen, "experiment.mode = sweep varies law.M, which law.renderer = indirect does not render: "
+                 "set law.renderer = direct");
         return -1;
     }
     return 0;

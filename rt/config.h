@@ -60,6 +60,9 @@ typedef struct mw_rt_config {
     double f0;                 /* low-pass cut-off [Hz] (unused for sos) */
     char   sos[MW_CFG_SOS_TEXT]; /* filter = sos: 6 k numbers, rows b0 b1 b2 a0 a1 a2; "" = none */
     double F_max;              /* law saturation [N] */
+    int    renderer;           /* an mw_renderer_kind: direct (K + B + M H D) or indirect */
+    double K, B;               /* direct: wall stiffness [N/m] and damping [N*s/m] */
+    double Mp, Kc, Bc;         /* indirect: proxy mass [kg], coupling [N/m], [N*s/m] */
     /* [device] */
     char   device[MW_CFG_STR]; /* preset name, or "custom" */
     double m, b, c, delta;     /* overrides [kg, N*s/m, N, m/count]; NaN = preset */

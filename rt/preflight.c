@@ -15,6 +15,8 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     mw_env envs[MW_CFG_ENVS_MAX];
     mw_loop loop;
     mw_gate g;
+    mw_law_config lc;
+    mw_renderer r;
     mw_param_error err;
     char line[160];
     int i, rc = mw_rt_device(cfg, &dev, msg, msglen);
@@ -29,7 +31,12 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     rc = mw_rt_loop(cfg, &loop, msg, msglen);   /* the law's filter, as the loop runs it */
     if (rc)
         return rc;
-    rc = mw_gate_run(&dev, envs, (size_t)cfg->n_envs, &loop, cfg->margin, M, &g, &err);
+    rc = mw_rt_law_config(cfg, &lc, msg, msglen);
+    if (rc)
+        return rc;
+    mw_law_renderer(&lc, &r);
+    r.M = M;
+    rc = mw_gate_run_renderer(&dev, envs, (size_t)cfg->n_envs, &loop, &r, cfg->margin, &g, &err);
     if (rc) {
         mw_param_error_format(&err, line, sizeof line);
         snprintf(msg, msglen, "preflight: %s (%s)", mw_error_name(rc), line);
@@ -39,7 +46,9 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     mw_rt_filter_text(cfg, pf->filter, sizeof pf->filter);
     pf->T_us = cfg->period_us;
     pf->delay = cfg->delay;
-    pf->M = M;
+    pf->renderer = r;
+    pf->param = r.kind == MW_RENDERER_INDIRECT ? "Mp" : "M";
+    pf->M = g.M;
     pf->M_min = g.M_min;
     pf->M_max = g.M_max;
     pf->M_lo = g.M_lo;
@@ -47,6 +56,9 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     snprintf(pf->env_min, sizeof pf->env_min, "%s", g.env_min >= 0 ? cfg->env_names[g.env_min] : "-");
     snprintf(pf->env_max, sizeof pf->env_max, "%s", g.env_max >= 0 ? cfg->env_names[g.env_max] : "-");
     pf->M_noise_free = g.M_noise_free;
+    pf->C_l1 = g.C_l1;
+    pf->noise_force = g.noise_force;
+    pf->c = dev.c;
     pf->stable_ok = g.stable_ok;
     pf->noise_ok = g.noise_ok;
     return MW_OK;
@@ -54,13 +66,25 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
 
 void mw_preflight_print(const mw_preflight *pf, FILE *out)
 {
+    const mw_renderer *r = &pf->renderer;
+    int pure = r->kind == MW_RENDERER_DIRECT && r->K == 0.0 && r->B == 0.0;
     mw_say(out, MW_PRI_INFO, "# preflight: loop T = %d us, filter %s, delay %d sample%s\n", pf->T_us, pf->filter,
            pf->delay, pf->delay == 1 ? "" : "s");
-    mw_say(out, MW_PRI_INFO, "# preflight: stable range M in [%.6g, %.6g] kg (bounds set by env %s / %s), "
+    if (r->kind == MW_RENDERER_INDIRECT)
+        mw_say(out, MW_PRI_INFO, "# preflight: renderer indirect, Mp = %.6g kg, Kc = %.6g N/m, Bc = %.6g N*s/m\n",
+               r->Mp, r->Kc, r->Bc);
+    else if (!pure)
+        mw_say(out, MW_PRI_INFO, "# preflight: renderer direct, K = %.6g N/m, B = %.6g N*s/m, M = %.6g kg\n",
+               r->K, r->B, r->M);
+    mw_say(out, MW_PRI_INFO, "# preflight: stable range %s in [%.6g, %.6g] kg (bounds set by env %s / %s), "
                  "allowed with margin [%.6g, %.6g] kg\n",
-            pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);
-    mw_say(out, MW_PRI_INFO, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
-    mw_say(out, MW_PRI_INFO, "# preflight: M = %.6g kg: %s, %s\n", pf->M,
+            pf->param, pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);
+    if (pure)
+        mw_say(out, MW_PRI_INFO, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
+    else
+        mw_say(out, MW_PRI_INFO, "# preflight: noise (delta/2) ||C||_1 = %.6g N against c = %.6g N "
+                                 "(||C||_1 = %.6g N/m, eqs. 34-37)\n", pf->noise_force, pf->c, pf->C_l1);
+    mw_say(out, MW_PRI_INFO, "# preflight: %s = %.6g kg: %s, %s\n", pf->param, pf->M,
             pf->stable_ok ? "stable" : "OUTSIDE the stable range",
             pf->noise_ok ? "noise-free" : "outside the noise-free region (limit cycles possible)");
 }

@@ -73,6 +73,18 @@ static void filter_json(const mw_rt_config *cfg, FILE *f)
     fprintf(f, "]},\n");
 }
 
+/* "renderer": {"kind": "direct", "K": .., "B": .., "M": ..} or
+ * {"kind": "indirect", "Mp": .., "Kc": .., "Bc": ..}: the law's renderer */
+static void renderer_json(const mw_rt_config *cfg, FILE *f)
+{
+    if (cfg->renderer == MW_RENDERER_INDIRECT)
+        fprintf(f, "  \"renderer\": {\"kind\": \"indirect\", \"Mp\": %.17g, \"Kc\": %.17g, \"Bc\": %.17g},\n",
+                cfg->Mp, cfg->Kc, cfg->Bc);
+    else
+        fprintf(f, "  \"renderer\": {\"kind\": \"direct\", \"K\": %.17g, \"B\": %.17g, \"M\": %.17g},\n",
+                cfg->K, cfg->B, cfg->M);
+}
+
 /* cyclictest's --json layout: a header, then keys with units, then the
  * non-zero histogram bins */
 int mw_report_json(const mw_report *r, FILE *f)
@@ -100,6 +112,7 @@ int mw_report_json(const mw_report *r, FILE *f)
     fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
             r->backend, cfg->period_us, cfg->priority, cfg->M);
     filter_json(cfg, f);
+    renderer_json(cfg, f);
     fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"frames_lost\": %llu,\n  \"log_written\": %llu,\n"
                "  \"log_dropped\": %llu,\n  \"log_records_lost\": %llu,\n",
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,

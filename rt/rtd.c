@@ -238,20 +238,23 @@ static int prepare(rtd *r)
     if (cfg->experiment == MW_EXP_SWEEP)
         mw_say(info, MW_PRI_INFO, "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
                 cfg->sweep_M_start, cfg->sweep_M_stop, r->pf.M_min, r->pf.M_max);
-    if (!r->pf.noise_ok)
+    if (!r->pf.noise_ok && r->pf.M_noise_free == r->pf.M_noise_free)
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
                         "quantization limit cycles are possible\n", fabs(r->M_gate), r->pf.M_noise_free);
+    else if (!r->pf.noise_ok)   /* a renderer other than the pure mass: the l1 condition */
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: (delta/2) ||C||_1 = %g N exceeds the Coulomb friction "
+                        "c = %g N: quantization limit cycles are possible\n", r->pf.noise_force, r->pf.c);
     if (!r->pf.stable_ok) {
         if (!cfg->force_unsafe) {
-            snprintf(msg, sizeof msg, "M = %g kg is outside the allowed range [%g, %g] kg "
+            snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
                      "(stability over envs %.120s, margin %g); --force-unsafe overrides",
-                     r->M_gate, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
+                     r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
             if (r->hooks->dry_run)
                 fprintf(r->out, "# verdict: REFUSE\n");
             return refuse(r, MW_ERANGE, msg);
         }
-        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: M = %g kg is OUTSIDE the stable range "
-                        "[%g, %g] kg; the device may oscillate\n", r->M_gate, r->pf.M_lo, r->pf.M_hi);
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s = %g kg is OUTSIDE the stable range "
+                        "[%g, %g] kg; the device may oscillate\n", r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi);
     }
     /* the files, checked without side effects (setup opens them for real) */
     if (cfg->log[0] && (rc = open_output("log", cfg->log, 1, &fd, msg, sizeof msg)) != MW_OK)

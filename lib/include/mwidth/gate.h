@@ -8,6 +8,15 @@
  *    allowed range is [M_min + mu |M_min|, M_max - mu |M_max|] (unbounded
  *    sides stay unbounded);
  *  - noise: eq. (37), |M| <= 2 c / (delta ||D H^n||_1) (mw_noise_free_mass).
+ * For any renderer of renderer.h (mw_gate_run_renderer; mw_gate_run is the
+ * pure mass renderer, K = B = 0), the same with the renderer's main parameter
+ * in place of M, the others as configured: M (direct, with its K and B) or
+ * the proxy mass Mp (indirect, with its Kc and Bc), its stable range over the
+ * environments by mw_renderer_bounds (for the pure mass renderer exactly the
+ * numbers above), and the noise condition generalised from eqs. 34-37,
+ * (delta/2) ||C||_1 <= c (mw_renderer_norm_l1; the pure mass renderer keeps
+ * eq. 37's form). If the configured value is unstable in an environment, the
+ * range is NAN there (min = max = NAN, env_min = env_max = that one).
  * Also the one table of defaults the daemon's configuration and the analysis
  * share. Units: kg, s, rad/s. */
 #ifndef MWIDTH_GATE_H
@@ -17,6 +26,7 @@
 #include "mwidth/device.h"
 #include "mwidth/errors.h"
 #include "mwidth/stability.h"
+#include "mwidth/renderer.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -35,13 +45,16 @@ extern "C" {
 #define MW_GATE_ENVS_MAX 16
 
 typedef struct mw_gate {
-    double M;                /* virtual mass checked [kg] */
-    double M_min, M_max;     /* stable for every environment [kg] (+-HUGE_VAL: unbounded) */
+    double M;                /* virtual mass checked [kg] (indirect: the proxy mass Mp) */
+    double M_min, M_max;     /* stable for every environment [kg] (+-HUGE_VAL: unbounded; NAN: M unstable) */
     double M_lo, M_hi;       /* allowed with the margin [kg] */
     int    env_min, env_max; /* index of the environment setting each bound, -1 if none */
-    double M_noise_free;     /* eq. (37) [kg] */
+    double M_noise_free;     /* eq. (37) [kg]; NAN unless the pure mass renderer */
     int    stable_ok;        /* M_lo <= M <= M_hi */
-    int    noise_ok;         /* |M| <= M_noise_free */
+    int    noise_ok;         /* |M| <= M_noise_free; other renderers: (delta/2) ||C||_1 <= c */
+    mw_renderer renderer;    /* the renderer checked */
+    double C_l1;             /* ||C||_1 [N/m] (mw_renderer_norm_l1); HUGE_VAL if C is unstable */
+    double noise_force;      /* (delta/2) ||C||_1 [N], the force quantization excites, against c */
 } mw_gate;
 
 /** The preflight gate for virtual mass M over a set of environments (see above).
@@ -59,6 +72,19 @@ typedef struct mw_gate {
  *         MW_ENOCONV) with *err naming the parameter */
 int mw_gate_run(const mw_device *dev, const mw_env *envs, size_t n_envs, const mw_loop *loop,
                 double margin, double M, mw_gate *out, mw_param_error *err);
+/** The preflight gate for a renderer (see above): its main parameter (M
+ * direct, Mp indirect) over the environments, and the noise condition.
+ * @param dev     the device, m [kg], b [N*s/m], c [N], delta [m] (caller memory, read only)
+ * @param envs    the environments (caller memory, n_envs elements, read only)
+ * @param n_envs  number of environments, 1..MW_GATE_ENVS_MAX
+ * @param loop    T [s], filter, delay [samples] (caller memory, read only)
+ * @param r       the renderer (mw_renderer_check's ranges) (caller memory, read only)
+ * @param margin  relative stability margin mu [1], in [0, 0.99]
+ * @param out     receives the ranges, the bounding environments and the verdicts (caller memory)
+ * @param err     receives the rejected field and its range (caller memory; may be NULL)
+ * @return as mw_gate_run */
+int mw_gate_run_renderer(const mw_device *dev, const mw_env *envs, size_t n_envs, const mw_loop *loop,
+                         const mw_renderer *r, double margin, mw_gate *out, mw_param_error *err);
 
 #ifdef __cplusplus
 }
