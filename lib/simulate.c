@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* simulate.c: closed-loop run of the nonlinear hybrid model of Fig. 1(b):
- * plant (eqs. 1, 8) -> quantizer -> force law F = M H^n D x_q (eq. 4) ->
+ * plant (eqs. 1, 8) -> quantizer -> force law F = M H^n D x_q (eq. 4; or
+ * law.h's other renderers) ->
  * delay z^-k (eq. 10) -> ZOH actuator F_act = -F -> plant, with an external
  * force excitation. s, m, m/s, N. */
 #include "mwidth/simulate.h"

@@ -246,9 +246,13 @@ static int prepare(rtd *r)
                         "c = %g N: quantization limit cycles are possible\n", r->pf.noise_force, r->pf.c);
     if (!r->pf.stable_ok) {
         if (!cfg->force_unsafe) {
-            snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
-                     "(stability over envs %.120s, margin %g); --force-unsafe overrides",
-                     r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
+            if (r->pf.M_lo != r->pf.M_lo)   /* NAN: the renderer as configured is unstable */
+                snprintf(msg, sizeof msg, "%s = %g kg: the configured renderer is unstable in environment %s "
+                         "(law.renderer and its keys); --force-unsafe overrides", r->pf.param, r->pf.M, r->pf.env_min);
+            else
+                snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
+                         "(stability over envs %.120s, margin %g); --force-unsafe overrides",
+                         r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
             if (r->hooks->dry_run)
                 fprintf(r->out, "# verdict: REFUSE\n");
             return refuse(r, MW_ERANGE, msg);

@@ -3,7 +3,7 @@
 encoder quantizer."""
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +31,18 @@ def quantize(x: ArrayLike, delta: float) -> NDArray[np.float64]:
     return out
 
 
+def _renderer_fields(cfg: Any, renderer: str, K: float, B: float, Mp: float, Kc: float, Bc: float) -> None:
+    """Puts the renderer (law.h) into an mw_law_config: "direct" with the wall
+    K [N/m], B [N*s/m], or "indirect" with the proxy Mp [kg] and the coupling
+    Kc [N/m], Bc [N*s/m]; the C check names a bad field."""
+    kinds = {"direct": lib.MW_RENDERER_DIRECT, "indirect": lib.MW_RENDERER_INDIRECT}
+    if renderer not in kinds:
+        raise ValueError(f"renderer must be 'direct' or 'indirect', got {renderer!r}")
+    cfg.renderer = kinds[renderer]
+    cfg.K, cfg.B = as_float("K", K), as_float("B", B)
+    cfg.Mp, cfg.Kc, cfg.Bc = as_float("Mp", Mp), as_float("Kc", Kc), as_float("Bc", Bc)
+
+
 class ForceLaw:
     """Direct virtual-mass rendering law of eq. (4), the library's mw_law.
 
@@ -43,12 +55,19 @@ class ForceLaw:
     A new law is unprimed: its first sample primes the history, so it starts
     at 0 N wherever the device rests. ``reset(x0)`` primes at x0 explicitly.
     A non-finite input latches a fault (0 N out) until ``reset``.
+
+    ``renderer="direct"`` adds the wall K [N/m] (on x - x0, x0 the rest
+    position of ``reset``) and B [N*s/m] (on the backward difference);
+    ``renderer="indirect"`` renders a virtual coupling Kc [N/m], Bc [N*s/m]
+    to a proxy mass Mp [kg] instead (law.h).
     """
 
     def __init__(self, *, M: float, n: Optional[int] = None, T: float = 1e-3,
                  f0: Optional[float] = None, w0: Optional[float] = None, F_max: float = 10.0,
-                 filter: Optional[Filter] = None) -> None:
+                 filter: Optional[Filter] = None, renderer: str = "direct", K: float = 0.0,
+                 B: float = 0.0, Mp: float = 0.0, Kc: float = 0.0, Bc: float = 0.0) -> None:
         cfg = ffi.new("mw_law_config *")
+        _renderer_fields(cfg, renderer, K, B, Mp, Kc, Bc)
         cfg.M = as_float("M", M)
         cfg.T = as_float("T", T)
         cfg.F_max = as_float("F_max", F_max)

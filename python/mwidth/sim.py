@@ -155,8 +155,10 @@ def sim_config(*, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6, me
                w0: Optional[float] = None, T: float = 1e-3, F_max: float = 10.0,
                F_act_max: Optional[float] = None, delay: int = 0, quantize: bool = True,
                x0: float = 0.0, v0: float = 0.0, excitation: Any = None,
-               x_max: float = 0.0, v_max: float = 0.0) -> tuple[Any, Any]:
-    """The C mw_sim_config (and the array it references, to keep alive)."""
+               x_max: float = 0.0, v_max: float = 0.0, renderer: str = "direct", K: float = 0.0,
+               B: float = 0.0, Mp: float = 0.0, Kc: float = 0.0, Bc: float = 0.0) -> tuple[Any, Any]:
+    """The C mw_sim_config (and the array it references, to keep alive);
+    renderer, K, B, Mp, Kc, Bc as ForceLaw's."""
     cfg = ffi.new("mw_sim_config *")
     lib.mw_sim_config_default(cfg)
     cfg.plant = _plant_config(Device(m, b, c, delta), Environment(me, be, ke), T,
@@ -168,6 +170,7 @@ def sim_config(*, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6, me
     cfg.law.f0, cfg.law.w0 = cutoff(f0, w0)
     cfg.law.T = as_float("T", T)
     cfg.law.F_max = as_float("F_max", F_max)
+    _renderer_fields(cfg.law, renderer, K, B, Mp, Kc, Bc)
     cfg.delay = as_int("delay", delay)
     cfg.quantize = 1 if quantize else 0
     cfg.x0 = as_float("x0", x0)
@@ -196,8 +199,8 @@ def sim_config(*, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6, me
 def simulate(*, duration: Optional[float] = None, samples: Optional[int] = None, **kw: Any) -> SimResult:
     """Closed-loop run of the hybrid model (simulate.h) with the library's own
     force law: keyword-only SI parameters as ``sim_config`` (device m, b, c,
-    delta; environment me, be, ke; controller M, n, f0 or w0, T, F_max;
-    F_act_max (default F_max), delay [samples], quantize (False: the law reads
+    delta; environment me, be, ke; controller M, n, f0 or w0, T, F_max,
+    renderer, K, B, Mp, Kc, Bc (ForceLaw's); F_act_max (default F_max), delay [samples], quantize (False: the law reads
     the true x, the linear hybrid model), x0, v0, excitation: ``Impulse``,
     ``Chirp`` or an array of F_ext [N] per sample) for ``samples`` samples or
     ``duration`` [s]. A diverging run stops and returns what it computed."""

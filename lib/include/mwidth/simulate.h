@@ -2,7 +2,8 @@
 /* simulate.h: the closed loop of the nonlinear hybrid model, Fig. 1(b) of the
  * M-Width paper: plant (plant.h) -> encoder quantizer x_q = delta floor(x/delta)
  * -> the library's own force law F = M H(z)^n D(z) x_q (eq. 4, law.h, the same
- * mw_law_step the daemon runs) -> pure delay of k samples (eq. 10) -> ZOH
+ * mw_law_step the daemon runs; or its other renderers, law.renderer: a wall
+ * K + B added, or the indirect virtual coupling) -> pure delay of k samples (eq. 10) -> ZOH
  * actuator F_act = -F clipped to +-F_act_max -> plant. An external force F_ext
  * (impulse, chirp or sampled array, held over each sample) drives it.
  *
@@ -45,12 +46,13 @@ typedef struct mw_excitation {
 
 typedef struct mw_sim_config {
     mw_plant_config plant;         /* device, environment, T, actuator limit, bounds */
-    mw_law_config   law;           /* M, n, f0/w0, F_max; law.T must equal plant.T */
+    mw_law_config   law;           /* M, n, f0/w0, F_max, the renderer; law.T must equal plant.T */
     int             delay;         /* k: actuator delay in samples, 0..MW_SIM_MAX_DELAY */
     int             quantize;      /* 1: the law reads x_q = delta floor(x/delta); 0: the
                                     * true x (the linear hybrid model: no quantization;
                                     * delta then only scales the reported counts) */
-    double          x0, v0;        /* initial state [m], [m/s]; the law is primed at x_q(0) */
+    double          x0, v0;        /* initial state [m], [m/s]; the law is primed at x_q(0)
+                                    * (a wall's rest position, the proxy's start) */
     mw_excitation   exc;
 } mw_sim_config;
 
