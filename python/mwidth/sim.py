@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .errors import as_float, as_int, check, cutoff, new_param_error
+from .law import _renderer_fields
 from .presets import Device, Environment
 
 
