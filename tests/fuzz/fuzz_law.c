@@ -8,8 +8,12 @@
  * (b < 128: b % 10, else the next byte as a signed int8); T = fz_double(1e-7, 2,
  * log) [s]; a cut-off byte s: s % 3 == 0 f0 = fz_double(1e-7, 1.2, log)/(2T) [Hz],
  * 1: w0 = fz_double(1e-7, 1.2, log) pi/T [rad/s], 2: f0 then w0 as
- * fz_double(-1e4, 1e4) each; F_max = fz_double(1e-6, 1e6, log) [N]; one byte:
- * length of the buffer mw_param_error_format writes into. A cut-off byte
+ * fz_double(-1e4, 1e4) each; F_max = fz_double(1e-6, 1e6, log) [N]; one byte
+ * r: r % 96 the length of the buffer mw_param_error_format writes into, r / 96
+ * the renderer (law.h): 0 the mass law alone, 1 a wall K, B =
+ * fz_double(-2e9, 2e9) each [N/m, N*s/m], 2 the indirect renderer (or, if the
+ * next byte is odd, the invalid kind 2) with Mp = fz_double(-1, 1200) [kg],
+ * Kc, Bc = fz_double(-1, 2e9) each [N/m, N*s/m]. A cut-off byte
  * s >= 240 configures a filter instead (filter.h), read after F_max: a kind
  * byte k (k % 4: 0 cascade, 1 butter, 2 bessel by mw_filter_init at order byte
  * % 10, w0 = fz_double(1e-5, 3.5, log)/T; 3 the same Butterworth with one field
@@ -90,6 +94,16 @@ static int expect_valid(const mw_law_config *c)
     return isfinite(c->F_max) && c->F_max > 0.0;
 }
 
+/* the renderer's ranges of law.h, written out again */
+static int renderer_valid(const mw_law_config *c)
+{
+    if (c->renderer == MW_RENDERER_DIRECT)
+        return isfinite(c->K) && fabs(c->K) <= 1e9 && isfinite(c->B) && fabs(c->B) <= 1e9;
+    if (c->renderer != MW_RENDERER_INDIRECT)
+        return 0;
+    return c->Mp > 0.0 && c->Mp <= 1000.0 && c->Kc > 0.0 && c->Kc <= 1e9 && c->Bc >= 0.0 && c->Bc <= 1e9;
+}
+
 /* kind k % 4 of the header: fills cfg->filter (n = f0 = w0 = 0 unless
  * the flags say otherwise); returns -1 if the design refused its inputs,
  * else whether the filter is valid as configured (edited: by
@@ -158,7 +172,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     mw_law law;
     static twin t;       /* large: keep it off the stack */
     char *msg;
-    uint8_t b, s;
+    uint8_t b, s, r;
     int rc1, rc2, want;
     size_t msg_len;
     double x = 0.0;
@@ -181,7 +195,17 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         cfg.w0 = fz_double(&in, -1e4, 1e4, 0);
     }
     cfg.F_max = fz_double(&in, 1e-6, 1e6, 1);
-    msg_len = fz_u8(&in) % 96;
+    r = fz_u8(&in);
+    msg_len = r % 96;
+    if (r / 96 == 1) {
+        cfg.K = fz_double(&in, -2e9, 2e9, 0);
+        cfg.B = fz_double(&in, -2e9, 2e9, 0);
+    } else if (r / 96 == 2) {
+        cfg.renderer = (fz_u8(&in) & 1u) ? (mw_renderer_kind)2 : MW_RENDERER_INDIRECT;
+        cfg.Mp = fz_double(&in, -1.0, 1200.0, 0);
+        cfg.Kc = fz_double(&in, -1.0, 2e9, 0);
+        cfg.Bc = fz_double(&in, -1.0, 2e9, 0);
+    }
     if (s >= 240) {
         unsigned flags = 0;
         int ok = fuzz_filter(&in, &cfg, &flags);
@@ -195,6 +219,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     rc2 = mw_law_init(&law, &cfg, &e2);
     if (s < 240)
         want = expect_valid(&cfg);
+    want = want && renderer_valid(&cfg);
     FZ_REQUIRE(rc1 == rc2, "config_check %d but init %d", rc1, rc2);
     FZ_REQUIRE(rc1 == (want ? MW_OK : MW_EINVAL), "rc %d for M=%g n=%d T=%g f0=%g w0=%g F_max=%g",
                rc1, cfg.M, cfg.n, cfg.T, cfg.f0, cfg.w0, cfg.F_max);
@@ -202,6 +227,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         int full;
         char big[256];
         FZ_REQUIRE(field_is(&e1, "M", "n") || field_is(&e1, "T", "F_max") || field_is(&e1, "f0", "w0")
+                   || field_is(&e1, "K", "B") || field_is(&e1, "Mp", "Kc") || field_is(&e1, "Bc", "renderer")
                    || (s >= 240 && (field_is(&e1, "filter.T", "kind") || field_is(&e1, "order", "n_sections")
                                     || field_is(&e1, "a", "b") || field_is(&e1, "radius", "sos")
                                     || (e1.field && strncmp(e1.field, "sos[", 4) == 0))),
