@@ -63,6 +63,8 @@ static int replay(const emb_case *c, int host_poles, tally *step, tally *run,
     mw_law_config_default(&cfg);   /* filter all zero: the cascade */
     cfg.M = dbl(c->M); cfg.n = c->n; cfg.f0 = dbl(c->f0); cfg.w0 = dbl(c->w0);
     cfg.T = dbl(c->T); cfg.F_max = dbl(c->F_max);
+    cfg.renderer = (mw_renderer_kind)c->renderer;
+    cfg.K = dbl(c->K); cfg.B = dbl(c->B); cfg.Mp = dbl(c->Mp); cfg.Kc = dbl(c->Kc); cfg.Bc = dbl(c->Bc);
     if (c->kind >= 0) {      /* the host's design, validated here by mw_law_init */
         int r, j;
         cfg.n = 0; cfg.f0 = 0.0; cfg.w0 = 0.0;   /* the filter's order and cut-off count */

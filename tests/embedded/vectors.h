@@ -16,6 +16,8 @@ typedef struct emb_case {
     uint64_t fw0, radius, sos[4][6];       /* its w0 [rad/s], pole radius, rows, as the host designed them */
     int first, len;
     unsigned long long saturations;        /* host count at the end of the case */
+    int renderer;                          /* mw_renderer_kind (law.h) */
+    uint64_t K, B, Mp, Kc, Bc;             /* its fields [N/m, N*s/m, kg, N/m, N*s/m] */
 } emb_case;
 
 /* per-sample operations before the step */
