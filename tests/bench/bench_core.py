@@ -73,6 +73,16 @@ def _step_rows() -> list[dict]:
     rows.append(row(f"law run, butter order 2 (mw_law_run), median of {reps}", Stats(tuple(d["run"])),
                     Stats(tuple(d["bare"])), "bare biquad recurrence, same rounds", "ns/sample",
                     goal="<= 1.3x baseline"))
+    # the renderers (issue 11): the wall K + B + M H^2 D and the indirect coupling, next to
+    # their bare recurrences and to the pure mass law n = 2, same rounds
+    for key, name in (("wall2", "K + B + M (n = 2)"), ("indirect", "indirect coupling")):
+        d = data[key]
+        rows.append(row(f"law step, {name} (mw_law_step), median of {reps}", Stats(tuple(d["law"])),
+                        Stats(tuple(d["bare"])), "bare recurrence, state in registers", "ns/sample"))
+        rows.append(row(f"law run, {name} (mw_law_run), median of {reps}", Stats(tuple(d["run"])),
+                        Stats(tuple(d["bare"])), "bare recurrence, same rounds", "ns/sample"))
+        rows.append(row(f"law run, {name} against the mass law n = 2", Stats(tuple(d["run"])),
+                        Stats(tuple(d["mass_run"])), "mw_law_run, M alone, same rounds", "ns/sample"))
     for n in range(1, 5):
         d = data["n"][str(n)]
         rows.append(row(f"mw_law_step at rest (one count, then constant), n = {n}", Stats(tuple(d["law_rest"])),

@@ -19,6 +19,11 @@
  * one direct-form-II-transposed section with coefficients and state in
  * locals, times M, clipped), timed alternately in the same rounds.
  *
+ * The renderers (law.h): the wall K + B with the mass term (n = 2) and the
+ * indirect virtual coupling, each next to its bare recurrence (the same
+ * arithmetic in locals, bit-identical forces), and the pure mass law (n = 2)
+ * in the same rounds: members "wall2" and "indirect".
+ *
  * Usage: law_timing [samples [reps]]. Prints one JSON object: for each n in
  * 0..4 the ns per sample of every repetition, for "law" (mw_law_step in a
  * loop), "run" (mw_law_run on the whole array), "bare", "law_rest" and
@@ -139,6 +144,114 @@ static int butter2(const double *x, double *F, double *G, size_t len, int reps, 
     return 0;
 }
 
+/* the wall K (x - x0) + (B/T) (x - x[k-1]) + M H^2 D x, x0 = x[0] */
+static void bare_wall2(const bare_cfg *c, double K, double B_T, const double *x, double *F, size_t len)
+{
+    double x0 = x[0], x1 = x[0], x2 = x[0], y0 = 0.0, y1 = 0.0;
+    const double a = c->a, b = c->b, M = c->M, k = c->inv_T2, Fm = c->F_max;
+    size_t i;
+    for (i = 0; i < len; i++) {
+        double u = ((x[i] - x1) - (x1 - x2)) * k, f;
+        double d = x[i] - x1;
+        x2 = x1; x1 = x[i];
+        u = a * y0 + b * u; y0 = u;
+        u = a * y1 + b * u; y1 = u;
+        f = (K * (x[i] - x0) + B_T * d) + M * u;
+        F[i] = f > Fm ? Fm : (f < -Fm ? -Fm : f);
+    }
+}
+
+/* renderer.h's virtual coupling, proxy at rest at x[0] */
+static void bare_indirect(double Kc, double Bc, double inv_T, double T, double T_Mp, double Fm,
+                          const double *x, double *F, size_t len)
+{
+    double xp = x[0], vp = 0.0, x1 = x[0];
+    size_t i;
+    for (i = 0; i < len; i++) {
+        double f = Kc * (x[i] - xp) + Bc * ((x[i] - x1) * inv_T - vp);
+        x1 = x[i];
+        vp += T_Mp * f;
+        xp += T * vp;
+        F[i] = f > Fm ? Fm : (f < -Fm ? -Fm : f);
+    }
+}
+
+/* one renderer (wall: 0, indirect: 1) next to its bare recurrence and the
+ * pure mass law n = 2, alternating in each round; prints its member */
+static int renderer(int which, const double *x, double *F, double *G, size_t len, int reps, double T)
+{
+    double t_law[MAX_REPS], t_run[MAX_REPS], t_bare[MAX_REPS], t_mlaw[MAX_REPS], t_mrun[MAX_REPS];
+    mw_law_config cfg, mcfg;
+    mw_law law;
+    bare_cfg bc;
+    double w0;
+    size_t i;
+    int r;
+    mw_law_config_default(&cfg);
+    cfg.M = 0.3; cfg.n = 2; cfg.f0 = 25.0; cfg.T = T; cfg.F_max = 5.0;
+    mcfg = cfg;
+    if (which == 0) {
+        cfg.K = 150.0; cfg.B = 0.8;
+    } else {
+        cfg.renderer = MW_RENDERER_INDIRECT;
+        cfg.Mp = 0.3; cfg.Kc = 2000.0; cfg.Bc = 1.0;
+    }
+    if (mw_law_init(&law, &cfg, NULL) != MW_OK || mw_cutoff_w0(cfg.f0, 0.0, T, &w0, NULL) != MW_OK)
+        return 1;
+    bc.M = cfg.M; bc.a = exp(-w0 * T); bc.b = -expm1(-w0 * T);
+    bc.inv_T2 = 1.0 / (T * T); bc.F_max = cfg.F_max;
+#define BARE_RENDERER(out) (which == 0 ? bare_wall2(&bc, cfg.K, cfg.B / T, x, out, len) \
+    : bare_indirect(cfg.Kc, cfg.Bc, 1.0 / T, T, T / cfg.Mp, cfg.F_max, x, out, len))
+    for (r = -1; r < reps; r++) {          /* r = -1: warm-up, not kept */
+        double t0, t1, t2, t3, t4, t5;
+        mw_law_init(&law, &cfg, NULL);
+        t0 = now_ns();
+        for (i = 0; i < len; i++)
+            F[i] = mw_law_step(&law, x[i]);
+        t1 = now_ns();
+        BARE_RENDERER(G);
+        t2 = now_ns();
+        mw_law_init(&law, &cfg, NULL);
+        mw_law_run(&law, x, G, len);
+        t3 = now_ns();
+        mw_law_init(&law, &mcfg, NULL);
+        for (i = 0; i < len; i++)
+            G[i] = mw_law_step(&law, x[i]);
+        t4 = now_ns();
+        mw_law_init(&law, &mcfg, NULL);
+        mw_law_run(&law, x, G, len);
+        t5 = now_ns();
+        if (r >= 0) {
+            t_law[r] = (t1 - t0) / (double)len;
+            t_bare[r] = (t2 - t1) / (double)len;
+            t_run[r] = (t3 - t2) / (double)len;
+            t_mlaw[r] = (t4 - t3) / (double)len;
+            t_mrun[r] = (t5 - t4) / (double)len;
+        }
+    }
+    mw_law_init(&law, &cfg, NULL);
+    mw_law_run(&law, x, G, len);
+    if (memcmp(F, G, len * sizeof *F) != 0) {
+        fprintf(stderr, "renderer %d: mw_law_run differs from mw_law_step\n", which);
+        return 1;
+    }
+    BARE_RENDERER(G);
+#undef BARE_RENDERER
+    for (i = 0; i < len; i++)
+        if (memcmp(&F[i], &G[i], sizeof F[i]) != 0) {
+            fprintf(stderr, "renderer %d: bare recurrence differs at %zu: %.17g vs %.17g\n", which, i, G[i], F[i]);
+            return 1;
+        }
+    printf(", \"%s\": {", which == 0 ? "wall2" : "indirect");
+    print_list("law", t_law, reps, 0);
+    print_list("run", t_run, reps, 0);
+    print_list("bare", t_bare, reps, 0);
+    print_list("mass_law", t_mlaw, reps, 0);
+    print_list("mass_run", t_mrun, reps, 1);
+    printf("}");
+    return 0;
+}
+
 typedef void (*bare_fn)(const bare_cfg *, const double *, double *, size_t);
 
 int main(int argc, char **argv)
@@ -216,6 +329,8 @@ int main(int argc, char **argv)
     }
     printf("}");
     if (butter2(x, F, G, len, reps, T))
+        return 1;
+    if (renderer(0, x, F, G, len, reps, T) || renderer(1, x, F, G, len, reps, T))
         return 1;
     printf("}\n");
     free(x); free(F); free(G); free(xr);
