@@ -18,6 +18,7 @@
  * unchanged, and the renderer's own cases test it against their own bits. */
 #define LAW_WALL   0x100u   /* direct with K or B */
 #define LAW_PROXY  0x200u   /* indirect */
+#define LAW_REST   0x400u   /* indirect: |F_c| was tiny, law_slow checks the proxy's rest */
 #define LAW_BITS   (MW_LAW_SATURATED | MW_LAW_FAULT | MW_LAW_UNPRIMED)
 
 MW_API void mw_renderer_default(mw_renderer *r)
@@ -242,6 +243,14 @@ static inline double law_fast(mw_law *law, unsigned mode, int cascade, int n, do
         law->d.x1 = x;
         law->vp += law->T_Mp * f;
         law->xp += law->T * law->vp;
+        if (fabs(f) <= law->F_max) {
+            /* 0 < |F_c| < MW_LAW_FLUSH_ACC: the proxy may be sinking into
+             * subnormal numbers at rest; law_slow looks before the next
+             * sample (a flag, not a flush here: a conditional write of the
+             * state would keep it out of registers) */
+            law->status = law_tiny(f) ? LAW_PROXY | LAW_REST : LAW_PROXY;
+            return f;
+        }
     } else {
         double x1 = law->d.x1, u = mw__diff2_step(&law->d, x);
         if (n > 0) {
@@ -282,6 +291,13 @@ static double law_slow(mw_law *law, double x)
     }
     if (law->status & MW_LAW_UNPRIMED)
         mw_law_reset(law, x);
+    /* the indirect renderer's rest (law.h): the proxy within MW_LAW_FLUSH_ACC
+     * [m, m/s] of rest at the last x_q is put exactly at rest there */
+    if ((law->status & LAW_REST) && fabs(law->d.x1 - law->xp) < MW_LAW_FLUSH_ACC
+        && fabs(law->vp) < MW_LAW_FLUSH_ACC) {
+        law->xp = law->d.x1;
+        law->vp = 0.0;
+    }
     if (law->mode == LAW_PROXY)
         return law_fast(law, LAW_PROXY, 0, 0, x);
     if (law->mode == LAW_WALL)
@@ -322,7 +338,7 @@ MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t l
     size_t i = 0;
     while (i < len) {
         mw_law s;
-        if (law->status & (MW_LAW_FAULT | MW_LAW_UNPRIMED)) {
+        if (law->status & (MW_LAW_FAULT | MW_LAW_UNPRIMED | LAW_REST)) {
             force_n[i] = law_slow(law, xq_m[i]);
             i++;
             continue;

@@ -157,6 +157,51 @@ static void test_indirect(void)
     }
 }
 
+/* the proxy's rest at x_q = 0 (law.h): a damped proxy after a move back to
+ * 0 decays towards subnormal numbers; it ends exactly at rest instead, the
+ * forces before that unchanged (a twin without the flush: the recurrence
+ * here), and the step loop and the batch agree bit for bit across it */
+static void test_indirect_rest(void)
+{
+    static double x[30000], Fs[30000], Fr[30000];
+    mw_law law;
+    mw_law_config c;
+    double xp = 0.0, vp = 0.0, x1 = 0.0, T, worst = 0.0;
+    int k, first_zero = -1;
+    cfg_base(&c, 0.0, 2);
+    c.renderer = MW_RENDERER_INDIRECT;
+    c.Mp = 0.3;
+    c.Kc = 2000.0;
+    c.Bc = 30.0;                                  /* damping ratio 0.6: 1e-300 within 20 s */
+    T = c.T;
+    for (k = 0; k < 30000; k++)
+        x[k] = k >= 5 && k < 10 ? 52.5e-6 : 0.0;
+    CHECK_EQ_INT(mw_law_init(&law, &c, NULL), MW_OK);
+    mw_law_reset(&law, 0.0);
+    for (k = 0; k < 30000; k++) {
+        double Fc = c.Kc * (x[k] - xp) + c.Bc * ((x[k] - x1) / T - vp);
+        vp = vp + T * Fc / c.Mp;
+        xp = xp + T * vp;
+        x1 = x[k];
+        Fs[k] = mw_law_step(&law, x[k]);
+        if (first_zero < 0 && k > 10 && Fs[k] == 0.0)
+            first_zero = k;
+        if (first_zero < 0 && fabs(Fs[k] - Fc) > worst)
+            worst = fabs(Fs[k] - Fc);
+    }
+    CHECK(first_zero > 10);
+    CHECK(worst <= 1e-12);                        /* the recurrence until the proxy rests */
+    CHECK(fabs(vp) > 0.0 && fabs(vp) < 1e-300);   /* without the flush: subnormal by now */
+    CHECK(law.xp == 0.0 && law.vp == 0.0);        /* with it: exactly at rest */
+    for (k = first_zero < 0 ? 0 : first_zero; k < 30000; k++)
+        if (Fs[k] != 0.0)
+            break;
+    CHECK_EQ_INT(k, 30000);
+    mw_law_reset(&law, 0.0);
+    CHECK_EQ_INT(mw_law_run(&law, x, Fr, 30000), MW_OK);
+    CHECK(same_bits(Fs, Fr, 30000));
+}
+
 static void test_saturation_fault(void)
 {
     static const int kinds[2] = { 0, 1 };
@@ -333,6 +378,7 @@ int main(void)
     test_wall();
     test_wall_reset();
     test_indirect();
+    test_indirect_rest();
     test_saturation_fault();
     test_validation();
     test_gate();

@@ -56,7 +56,13 @@
  *        v_p(k+1) = v_p(k) + (T/Mp) F_c(k)        (semi-implicit Euler)
  *        x_p(k+1) = x_p(k) + T v_p(k+1)
  *        F(k)     = F_c(k), saturated at +-F_max
- *    (1/T and T/Mp computed once at init). The proxy integrates the
+ *    (1/T and T/Mp computed once at init). At rest the damped proxy decays
+ *    towards x_q, and at x_q = 0 into subnormal numbers: after a sample with
+ *    0 < |F_c| < MW_LAW_FLUSH_ACC, if |x_q - x_p| < MW_LAW_FLUSH_ACC [m] and
+ *    |v_p| < MW_LAW_FLUSH_ACC [m/s], the proxy is set exactly at rest at that
+ *    x_q before the next sample: a state 20 orders of magnitude under one
+ *    encoder count, whose force is at most (Kc + Bc) 1e-30 <= 2e-21 N.
+ *    The proxy integrates the
  *    unsaturated F_c: it is the virtual object of the analysis (renderer.h),
  *    and the actuator's limit does not act on it. mw_law_reset(x0) puts the
  *    proxy at x0 at rest (zero force). M and the filter (checked as above)
