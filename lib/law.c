@@ -29,26 +29,34 @@ MW_API void mw_renderer_default(mw_renderer *r)
     r->Kc = 1000.0;
 }
 
-MW_API int mw_renderer_check(const mw_renderer *r, mw_param_error *err)
+/* the ranges of a renderer's fields (renderer.h), as scalars: the law's
+ * check needs no mw_renderer copy on a small controller's stack */
+static int renderer_fields(int kind, double K, double B, double M, double Mp, double Kc, double Bc,
+                           mw_param_error *err)
 {
     int rc;
-    if (r->kind == MW_RENDERER_DIRECT) {
-        rc = mw__check_range(err, "K", "N/m", r->K, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
+    if (kind == MW_RENDERER_DIRECT) {
+        rc = mw__check_range(err, "K", "N/m", K, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
         if (rc == MW_OK)
-            rc = mw__check_range(err, "B", "N*s/m", r->B, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
+            rc = mw__check_range(err, "B", "N*s/m", B, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
         if (rc == MW_OK)
-            rc = mw__check_range(err, "M", "kg", r->M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
+            rc = mw__check_range(err, "M", "kg", M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
         return rc;
     }
-    if (r->kind != MW_RENDERER_INDIRECT)
+    if (kind != MW_RENDERER_INDIRECT)
         return mw__param_fail(err, "kind", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
-                              (double)r->kind);
-    rc = mw__check_range(err, "Mp", "kg", r->Mp, 0.0, MW_M_ABS_MAX, 1, 0);
+                              (double)kind);
+    rc = mw__check_range(err, "Mp", "kg", Mp, 0.0, MW_M_ABS_MAX, 1, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "Kc", "N/m", r->Kc, 0.0, MW_GAIN_MAX, 1, 0);
+        rc = mw__check_range(err, "Kc", "N/m", Kc, 0.0, MW_GAIN_MAX, 1, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "Bc", "N*s/m", r->Bc, 0.0, MW_GAIN_MAX, 0, 0);
+        rc = mw__check_range(err, "Bc", "N*s/m", Bc, 0.0, MW_GAIN_MAX, 0, 0);
     return rc;
+}
+
+MW_API int mw_renderer_check(const mw_renderer *r, mw_param_error *err)
+{
+    return renderer_fields((int)r->kind, r->K, r->B, r->M, r->Mp, r->Kc, r->Bc, err);
 }
 
 MW_API void mw_law_renderer(const mw_law_config *cfg, mw_renderer *r)
@@ -92,11 +100,8 @@ static int check(const mw_law_config *cfg, mw_filter *f, mw_param_error *err)
     if (rc == MW_OK && cfg->renderer != MW_RENDERER_DIRECT && cfg->renderer != MW_RENDERER_INDIRECT)
         rc = mw__param_fail(err, "renderer", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
                             (double)cfg->renderer);
-    if (rc == MW_OK) {   /* the renderer's own fields, named as the config names them */
-        mw_renderer r;
-        mw_law_renderer(cfg, &r);
-        rc = mw_renderer_check(&r, err);
-    }
+    if (rc == MW_OK)     /* the renderer's own fields, named as the config names them */
+        rc = renderer_fields((int)cfg->renderer, cfg->K, cfg->B, cfg->M, cfg->Mp, cfg->Kc, cfg->Bc, err);
     return rc;
 }
 
