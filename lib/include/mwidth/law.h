@@ -139,6 +139,14 @@ typedef struct mw_law {
     unsigned long long saturations;   /* saturated samples since init */
 } mw_law;
 
+/** The default: direct, K = B = M = 0 (no force); Mp = 1 kg, Kc = 1000 N/m, Bc = 0.
+ * @param r  the renderer to fill (caller memory) */
+void mw_renderer_default(mw_renderer *r);
+/** Checks kind and the parameters the kind uses.
+ * @param r    the renderer (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming "kind", "K", "B", "M", "Mp", "Kc" or "Bc" */
+int mw_renderer_check(const mw_renderer *r, mw_param_error *err);
 /** Fills the default configuration: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0,
  * T = 1 ms, F_max = 10 N, filter all zero (the cascade), the direct renderer
  * with K = B = 0 and Mp = Kc = Bc = 0.

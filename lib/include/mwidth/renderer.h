@@ -57,14 +57,7 @@ typedef struct mw_range {
     int    given_ok;            /* 1: the renderer's own value of p lies inside (min, max) */
 } mw_range;
 
-/** The default: direct, K = B = M = 0 (no force); Mp = 1 kg, Kc = 1000 N/m, Bc = 0.
- * @param r  the renderer to fill (caller memory) */
-void mw_renderer_default(mw_renderer *r);
-/** Checks kind and the parameters the kind uses.
- * @param r    the renderer (caller memory, read only)
- * @param err  receives the rejected field and its range (caller memory; may be NULL)
- * @return MW_OK, or MW_EINVAL naming "kind", "K", "B", "M", "Mp", "Kc" or "Bc" */
-int mw_renderer_check(const mw_renderer *r, mw_param_error *err);
+/* mw_renderer_default and mw_renderer_check: law.h */
 /** The name of the varied parameter, as the CLI spells it.
  * @param kind  an mw_renderer_kind
  * @param vary  an mw_vary
