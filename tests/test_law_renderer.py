@@ -328,3 +328,9 @@ def test_daemon_report_names_the_renderer(rtd: Path, tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
     rep = json.loads(out.read_text())
     assert rep["renderer"] == {"kind": "indirect", "Mp": 0.002, "Kc": 800.0, "Bc": 0.3}
+
+
+def test_daemon_sweep_needs_the_direct_renderer(rtd: Path) -> None:
+    r = run(rtd, "--dry-run", "--set", "experiment.mode=sweep", *sets(renderer="indirect", Mp=0.002, Kc=800))
+    assert r.returncode == 2
+    assert "experiment.mode = sweep" in r.stderr and "law.renderer" in r.stderr
