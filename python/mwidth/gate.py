@@ -16,8 +16,12 @@ import stat
 from dataclasses import dataclass, field
 from typing import Optional, Sequence
 
+import numpy as np
+
 from ._ffi import ffi, lib
+from .controller import Controller, legacy_keywords
 from .errors import check, new_param_error
+from .filter import Filter
 from .presets import Device, Environment, device, environment
 
 #: defaults of the daemon's configuration and of ``mwidth analyze``, from the C library
@@ -50,16 +54,18 @@ class Gate:
     noise_ok: bool
 
 
-def gate(dev: Device, envs: Sequence[Environment], *, T: float, n: int, f0: float, delay: int,
-         margin: float, M: float = 0.0) -> Gate:
-    """Runs the daemon's preflight gate (C ``mw_gate_run``) for mass M."""
+@legacy_keywords(takes=("controller",), lead=2)
+def gate(dev: Device, envs: Sequence[Environment], controller: Controller, *, margin: float) -> Gate:
+    """Runs the daemon's preflight gate (C ``mw_gate_run``) for the device over
+    the environments, with the controller (T, filter, delay) and its mass
+    controller.M [kg]. (Deprecated form: gate(dev, envs, T=, n=, f0=, delay=, M=, margin=).)"""
     if not 1 <= len(envs) <= lib.MW_GATE_ENVS_MAX:
         raise ValueError(f"envs must hold 1..{lib.MW_GATE_ENVS_MAX} environments, got {len(envs)}")
     e = ffi.new("mw_env[]", [{"me": x.me, "be": x.be, "ke": x.ke} for x in envs])
-    loop = ffi.new("mw_loop *", {"T": T, "n": n, "w0": 2 * math.pi * f0, "delay": delay})
+    loop = controller.to_c()
     out = ffi.new("mw_gate *")
     perr = new_param_error()
-    check(lib.mw_gate_run(dev.to_c(), e, len(envs), loop, margin, M, out, perr), "gate", perr)
+    check(lib.mw_gate_run(dev.to_c(), e, len(envs), loop, margin, controller.M, out, perr), "gate", perr)
     return Gate(M=out.M, M_min=out.M_min, M_max=out.M_max, M_lo=out.M_lo, M_hi=out.M_hi,
                 env_min=out.env_min if out.env_min >= 0 else None,
                 env_max=out.env_max if out.env_max >= 0 else None,
@@ -81,6 +87,13 @@ class DaemonConfig:
     margin: float
     M: float
     path: str = field(default="")
+    filter: Optional[Filter] = None     # [law] filter / sos; None: the cascade of n at f0
+
+    @property
+    def controller(self) -> Controller:
+        """The loop the gate analyses, as a Controller ([law] filter, n, f0)."""
+        filt = self.filter if self.filter is not None else Filter.cascade(self.n, self.f0)
+        return Controller(self.T, filt, self.delay, M=self.M)
 
 
 _INT = re.compile(r"[+-]?(0|[1-9][0-9]*)\Z")
@@ -108,7 +121,7 @@ def _value(cp: configparser.ConfigParser, sec: str, key: str, kind: str, default
 
 def read_daemon_config(path: str | os.PathLike) -> DaemonConfig:
     """The part of an ``mwidth-rtd`` INI file the preflight gate reads
-    ([daemon] period_us, [law] M n f0, [device], [preflight] envs margin delay,
+    ([daemon] period_us, [law] M n f0 filter sos, [device], [preflight] envs margin delay,
     [experiment] mode and sweep_M_start), with the daemon's defaults for keys
     not given. Like the daemon: a regular file of at most 1 MiB, decimal
     numbers, a key given twice is an error (ValueError naming it)."""
@@ -164,4 +177,31 @@ def read_daemon_config(path: str | os.PathLike) -> DaemonConfig:
     return DaemonConfig(device_name=dev_name, device=dev, env_names=envs, T=T, n=n, f0=f0,
                         delay=_value(cp, "preflight", "delay", "int", DEFAULTS["delay"]),
                         margin=_value(cp, "preflight", "margin", "num", DEFAULTS["margin"]),
-                        M=M, path=p)
+                        M=M, path=p, filter=_law_filter(cp, n, f0))
+
+
+_SOS_SEP = re.compile(r" +| *, *")
+
+
+def _law_filter(cp: configparser.ConfigParser, n: int, f0: float) -> Optional[Filter]:
+    """[law] filter = cascade|butter|bessel|sos and law.sos, as the daemon reads
+    them: None for the cascade; ValueError naming the key."""
+    kind = _value(cp, "law", "filter", "str", "cascade")
+    sos = _value(cp, "law", "sos", "str", "")
+    if kind not in ("cascade", "butter", "bessel", "sos"):
+        raise ValueError(f"law.filter must be one of cascade, butter, bessel, sos, got {kind!r}")
+    if kind != "sos" and sos:
+        raise ValueError(f"law.sos is given, but law.filter = {kind}: set law.filter = sos to use "
+                         f"the sections, or remove law.sos")
+    if kind == "cascade":
+        return None
+    try:
+        if kind != "sos":
+            return getattr(Filter, kind)(n, f0)
+        nums = _SOS_SEP.split(sos) if sos else []
+        if not nums or len(nums) % 6 or len(nums) > 6 * lib.MW_FILTER_MAX_SECTIONS \
+                or not all(_NUM.match(x) for x in nums):
+            raise ValueError("must give the sections (6, 12, 18 or 24 decimal numbers) with law.filter = sos")
+        return Filter.sos(np.array([float(x) for x in nums]).reshape(-1, 6))
+    except ValueError as e:
+        raise ValueError(f"law.{'sos' if kind == 'sos' else 'filter'} = {kind}: {e}") from None

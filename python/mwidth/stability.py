@@ -3,20 +3,24 @@
 stable range (M_min, M_max) [kg] for the discrete (eq. 22, exact ZOH) or the
 continuous (eq. 15) loop model, by the C library (stability.h).
 
-Every function takes the device m [kg], b [N*s/m], the environment me [kg],
-be [N*s/m], ke [N/m] (default none), the controller T [s], n, f0 [Hz] or
-w0 [rad/s], delay k [samples], as keyword arguments named as in the paper."""
+Every function takes ``(device, controller, env=None)``: an mwidth.Device
+(m [kg], b [N*s/m]), an mwidth.Controller (T [s], filter, delay [samples])
+and an mwidth.Environment (me [kg], be [N*s/m], ke [N/m]; default none).
+The keyword forms of earlier releases (m=, b=, me=, be=, ke=, T=, n=, f0=,
+w0=, delay=) still work, with a DeprecationWarning (controller.py)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import as_float, as_int, check, cutoff, new_param_error
+from .controller import Controller, c_structs, legacy_keywords  # noqa: F401  (c_structs: its old home)
+from .errors import as_array, as_int, check, new_param_error
+from .presets import Device, Environment
 
 MODELS = {"discrete": 0, "continuous": 1}
 
@@ -43,44 +47,6 @@ def model_code(model: str) -> int:
     return MODELS[model]
 
 
-_TWO_PI = 2.0 * math.pi
-
-
-def _f(name: str, v: Any) -> float:
-    return v if type(v) is float else as_float(name, v)
-
-
-def c_structs(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-              T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-              delay: int = 0, checked: bool = True) -> tuple[Any, Any, Any]:
-    """(mw_device *, mw_env *, mw_loop *) for C; ranges are checked by C (here
-    too unless checked=False, when the call that takes them checks them)."""
-    n = n if type(n) is int else as_int("n", n)
-    delay = delay if type(delay) is int else as_int("delay", delay)
-    T = _f("T", T)
-    w = 0.0
-    if not (n == 0 and f0 is None and w0 is None):
-        if (w0 is None and type(f0) is float and T > 0.0
-                and 1e-4 / (_TWO_PI * T) <= f0 < 0.5 / T):
-            w = _TWO_PI * f0          # mw_cutoff_w0's own formula and range, without the call
-        else:
-            f, ww = cutoff(f0, w0)
-            out = ffi.new("double *")
-            perr = new_param_error()
-            check(lib.mw_cutoff_w0(f, ww, T, out, perr), "cut-off", perr)
-            w = float(out[0])
-    dev = ffi.new("mw_device *", [_f("m", m), _f("b", b), 0.0, 1.0])
-    env = ffi.new("mw_env *", [_f("me", me), _f("be", be), _f("ke", ke)])
-    loop = ffi.new("mw_loop *", [T, n, w, delay])
-    if not checked:
-        return dev, env, loop
-    perr = new_param_error()
-    check(lib.mw_device_check(dev, perr), "device", perr)
-    check(lib.mw_env_check(env, perr), "environment", perr)
-    check(lib.mw_loop_check(loop, perr), "controller", perr)
-    return dev, env, loop
-
-
 METHODS = {"default": 0, "crossings": 1, "poles": 2}
 _SCALAR_FN = {"default": "mw_stability_bounds", "crossings": "mw_stability_bounds_crossings",
               "poles": "mw_stability_bounds_poles"}
@@ -88,54 +54,108 @@ _GRID_FLOAT = ("m", "b", "me", "be", "ke", "T")
 _PLAIN = (float, int, type(None))
 
 
-def stability_bounds(*, m: Any, b: Any, me: Any = 0.0, be: Any = 0.0, ke: Any = 0.0,
-                     T: Any, n: Any, f0: Any = None, w0: Any = None,
-                     delay: Any = 0, model: str = "discrete", method: str = "default",
-                     threads: int = 0) -> Bounds:
-    """The stable range of M [kg] (eq. 21). method: "default" (crossings confirmed
-    by poles, the daemon's gate), "crossings" (way b: M_i = -1/Lbar(w_i) at the
-    phase crossovers) or "poles" (way a: pole radius / real part root).
+def _grid_keywords(**kw: Any) -> Bounds:
+    return _bounds_grid(**kw)
 
-    Any parameter may be a numpy array (or a sequence): they broadcast like a
-    ufunc and the fields of the result are arrays of the broadcast shape. The
-    whole grid is one C call (mw_stability_bounds_grid) on ``threads`` threads
-    (0: one per online CPU), with the GIL released."""
+
+@legacy_keywords(arrays=_grid_keywords)
+def stability_bounds(device: Device, controller: Controller, env: Optional[Environment] = None,
+                     *, model: str = "discrete", method: str = "default", threads: int = 0) -> Bounds:
+    """The stable range of M [kg] (eq. 21) of ``(device, controller, env=None)``.
+    method: "default" (crossings confirmed by poles, the daemon's gate),
+    "crossings" (way b: M_i = -1/Lbar(w_i) at the phase crossovers) or "poles"
+    (way a: pole radius / real part root); model "discrete" or "continuous".
+
+    Array form: the fields m, b of the device, me, be, ke of the environment
+    and T, delay of the controller may be numpy arrays (or sequences), and the
+    controller may be an array (or sequence) of Controllers (other filters,
+    orders, cut-offs per element): they broadcast like a ufunc and the fields of the result are arrays of the
+    broadcast shape. The whole grid is one C call (mw_stability_bounds_grid)
+    on ``threads`` threads (0: one per online CPU), with the GIL released;
+    for a sos filter one call per element. (Deprecated keyword form: n, f0,
+    w0 may be arrays too, for the cascade.)"""
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     code = model_code(model)
-    args = (m, b, me, be, ke, T, n, f0, w0, delay)
-    if not all(type(v) in _PLAIN for v in args) and any(np.ndim(v) > 0 for v in args):
-        return _bounds_grid(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
-                            model=model, method=method, threads=threads)
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay,
-                               checked=False)
+    env = Environment() if env is None else env
+    if (not isinstance(controller, Controller) or controller.is_array or isinstance(device.m, np.ndarray)
+            or isinstance(device.b, np.ndarray)
+            or any(isinstance(getattr(env, k), np.ndarray) for k in ("me", "be", "ke"))):
+        return _bounds_values_grid(device, controller, env, model, method, threads)
+    dev, e, loop = c_structs(device, controller, env, checked=False)
     out = ffi.new("mw_bounds *")
     perr = new_param_error()
-    check(getattr(lib, _SCALAR_FN[method])(dev, env, loop, code, out, perr), "stability_bounds", perr)
+    check(getattr(lib, _SCALAR_FN[method])(dev, e, loop, code, out, perr), "stability_bounds", perr)
     return Bounds(out.M_min, out.M_max, out.omega_star_neg, out.omega_star_pos, model)
 
 
-def _as_array(name: str, v: Any, kind: str) -> np.ndarray:
-    a = np.asarray(v)
-    if a.dtype == bool or a.dtype.kind not in ("iu" if kind == "i" else "iuf"):
-        if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
-            return a.astype(np.intc)
-        what = "an integer" if kind == "i" else "a real number"
-        raise TypeError(f"{name} must be {what} or an array of them, got {a.dtype}")
-    return a.astype(np.intc if kind == "i" else float)
+def _bounds_values_grid(device: Device, ctl: Any, env: Environment, model: str, method: str,
+                        threads: int) -> Bounds:
+    """The array form on values (ctl a Controller or an array of them): one C
+    grid call for designed filters (the grid carries kind, order and cut-off
+    per element); element by element when a filter is user sections, which
+    have no grid form."""
+    grid = dict(m=device.m, b=device.b, me=env.me, be=env.be, ke=env.ke)
+    if isinstance(ctl, Controller):
+        ctls = None
+        grid.update(T=ctl.T, delay=ctl.delay)
+        sos = ctl.filter.kind == "sos"
+        if not sos:
+            f = ctl.filter
+            filt = dict(n=f.order, f0=f.f0, w0=f.w0, kind=f._c_kind())
+    else:
+        ctls = np.asarray(ctl, dtype=object)
+        flat = ctls.ravel()
+        if not all(isinstance(c, Controller) and not c.is_array for c in flat):
+            raise TypeError("controller must be an mwidth.Controller or an array of Controllers "
+                            "with scalar T and delay")
+        per = lambda fn, dt: np.array([fn(c) for c in flat], dtype=dt).reshape(ctls.shape)  # noqa: E731
+        grid.update(T=per(lambda c: c.T, float), delay=per(lambda c: c.delay, np.intc))
+        sos = any(c.filter.kind == "sos" for c in flat)
+        if not sos:
+            filt = dict(n=per(lambda c: c.filter.order, np.intc), w0=per(lambda c: c.filter._w(), float),
+                        kind=per(lambda c: c.filter._c_kind(), np.intc))
+    if not sos:
+        return _bounds_grid(**grid, **filt, model=model, method=method, threads=threads)
+    arrays = {**grid, "ctl": ctl if ctls is None else ctls}
+    try:
+        shaped = np.broadcast_arrays(*(np.asarray(v, dtype=object if k == "ctl" else None)
+                                       for k, v in arrays.items()))
+    except ValueError as exc:
+        raise ValueError(f"stability_bounds: the parameter arrays do not broadcast together "
+                         f"({', '.join(f'{k}: {np.shape(v)}' for k, v in arrays.items())})") from exc
+    shape = shaped[0].shape
+    res = np.empty(shape + (4,))
+    for i in np.ndindex(shape):
+        v = {k: a[i] for k, a in zip(arrays, shaped)}
+        c = v["ctl"]
+        b = stability_bounds(Device(float(v["m"]), float(v["b"]), device.c, device.delta),
+                             replace(c, T=float(v["T"]), delay=int(v["delay"])) if ctls is None else c,
+                             Environment(float(v["me"]), float(v["be"]), float(v["ke"])),
+                             model=model, method=method)
+        res[i] = (b.M_min, b.M_max, b.omega_star_neg, b.omega_star_pos)
+    return Bounds(res[..., 0].copy(), res[..., 1].copy(), res[..., 2].copy(), res[..., 3].copy(), model)
 
 
-def _bounds_grid(*, m, b, me, be, ke, T, n, f0, w0, delay, model, method, threads) -> Bounds:
+def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=0,
+                 model="discrete", method="default", threads=0, kind: int = 0) -> Bounds:
+    """The grid call; kind (mw_filter_kind, an array or one for all): the
+    filter of order n at the cut-off, MW_FILTER_CASCADE, _BUTTER or _BESSEL."""
+    if method not in METHODS:
+        raise ValueError(f"method must be default, crossings or poles, got {method!r}")
+    model_code(model)
     if (f0 is None) == (w0 is None) and not (f0 is None and w0 is None and np.all(np.asarray(n) == 0)):
         raise ValueError("give the filter cut-off as exactly one of f0 [Hz] or w0 [rad/s]")
     threads = as_int("threads", threads)
     if not 0 <= threads <= 256:
         raise ValueError(f"threads must be in [0, 256] (0: one per online CPU), got {threads}")
-    vals = {k: _as_array(k, v, "f") for k, v in zip(_GRID_FLOAT, (m, b, me, be, ke, T))}
-    vals["n"] = _as_array("n", n, "i")
-    vals["delay"] = _as_array("delay", delay, "i")
+    vals = {k: as_array(k, v, "f") for k, v in zip(_GRID_FLOAT, (m, b, me, be, ke, T))}
+    vals["n"] = as_array("n", n, "i")
+    vals["delay"] = as_array("delay", delay, "i")
+    if np.any(np.asarray(kind) != 0):
+        vals["kind"] = as_array("kind", kind, "i")
     cut = "w0" if w0 is not None else "f0"
-    vals[cut] = _as_array(cut, w0 if w0 is not None else (f0 if f0 is not None else 0.0), "f")
+    vals[cut] = as_array(cut, w0 if w0 is not None else (f0 if f0 is not None else 0.0), "f")
     try:
         shaped = np.broadcast_arrays(*vals.values())
     except ValueError as e:
@@ -162,7 +182,9 @@ def _bounds_grid(*, m, b, me, be, ke, T, n, f0, w0, delay, model, method, thread
         buf = ffi.from_buffer("double[]", flat[k])
         keep.append(buf)
         setattr(g, k, buf)
-    for k in ("n", "delay"):
+    for k in ("n", "delay", "kind"):
+        if k not in flat:
+            continue
         buf = ffi.from_buffer("int[]", flat[k])
         keep.append(buf)
         setattr(g, k, buf)
@@ -178,45 +200,43 @@ def _bounds_grid(*, m, b, me, be, ke, T, n, f0, w0, delay, model, method, thread
     return Bounds(r[..., 0].copy(), r[..., 1].copy(), r[..., 2].copy(), r[..., 3].copy(), model)
 
 
-def loop_response(w: ArrayLike, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
-                  ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
-                  w0: Optional[float] = None, delay: int = 0,
-                  model: str = "discrete") -> NDArray[np.complex128]:
+@legacy_keywords(lead=1)
+def loop_response(w: ArrayLike, device: Device, controller: Controller,
+                  env: Optional[Environment] = None, *, model: str = "discrete") -> NDArray[np.complex128]:
     """Lbar = L/M [1/kg] (eq. 24) at angular frequencies w [rad/s] >= 0:
     discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15)."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    dev, e, loop = c_structs(device, controller, env)
     wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
-    check(lib.mw_loop_response(dev, env, loop, model_code(model), ffi.from_buffer("double[]", wa),
+    check(lib.mw_loop_response(dev, e, loop, model_code(model), ffi.from_buffer("double[]", wa),
                                ffi.from_buffer("double[]", re, require_writable=True),
                                ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
           "loop_response", perr)
     return (re + 1j * im).reshape(np.shape(w))
 
 
-def loop_polynomials(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-                     T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-                     delay: int = 0, model: str = "discrete"
-                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
+@legacy_keywords()
+def loop_polynomials(device: Device, controller: Controller, env: Optional[Environment] = None,
+                     *, model: str = "discrete") -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
     """Lbar = L/M [1/kg] as (num, den, delay_s): DESCENDING coefficients in z
     (discrete, eq. 22, delay included, delay_s = 0) or in s (continuous,
     eq. 15, times exp(-s delay_s), delay_s = T/2 + delay*T), with the z = 1
     (s = 0) cancellation already made."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+    dev, e, loop = c_structs(device, controller, env)
     size = lib.MW_POLY_MAX_DEGREE + 1
     num, den = ffi.new("double[]", size), ffi.new("double[]", size)
     nd, dd, ds = ffi.new("int *"), ffi.new("int *"), ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_loop_polynomials(dev, env, loop, model_code(model), num, nd, den, dd, ds, perr),
+    check(lib.mw_loop_polynomials(dev, e, loop, model_code(model), num, nd, den, dd, ds, perr),
           "loop_polynomials", perr)
     return (np.array([num[j] for j in range(nd[0], -1, -1)]),
             np.array([den[j] for j in range(dd[0], -1, -1)]), float(ds[0]))
 
 
-def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-            T: float, n: int, f0: Optional[float] = None, w0: Optional[float] = None,
-            delay: int = 0, model: str = "discrete", pade: int = 6) -> Any:
+@legacy_keywords()
+def loop_tf(device: Device, controller: Controller, env: Optional[Environment] = None,
+            *, model: str = "discrete", pade: int = 6) -> Any:
     """Lbar = L/M [1/kg] as a python-control TransferFunction, for users who
     work in python-control: discrete with dt = T (exact, eq. 22); continuous
     (eq. 15) with the delay exp(-s (T/2 + delay T)) as a [pade/pade] Pade
@@ -229,10 +249,9 @@ def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float =
     pade = as_int("pade", pade)
     if not 0 <= pade <= 10:
         raise ValueError(f"pade must be in [0, 10], got {pade}")
-    num, den, delay_s = loop_polynomials(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0,
-                                         delay=delay, model=model)
+    num, den, delay_s = loop_polynomials(device, controller, env, model=model)
     if model == "discrete":
-        return ct.tf(num, den, as_float("T", T))
+        return ct.tf(num, den, controller.T)
     L = ct.tf(num, den)
     if pade and delay_s > 0:
         pn, pd = ct.pade(delay_s, pade)
@@ -240,35 +259,37 @@ def loop_tf(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float =
     return L
 
 
-def closed_loop_radius(M: float, *, m: float, b: float, me: float = 0.0, be: float = 0.0,
-                       ke: float = 0.0, T: float, n: int, f0: Optional[float] = None,
-                       w0: Optional[float] = None, delay: int = 0, model: str = "discrete") -> float:
-    """Discrete: the closed-loop pole radius (< 1 stable); continuous: the largest
-    pole real part [1/s] (< 0 stable; delay as a Pade approximant)."""
-    dev, env, loop = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=n, f0=f0, w0=w0, delay=delay)
+@legacy_keywords(positional=("M",))
+def closed_loop_radius(device: Device, controller: Controller, env: Optional[Environment] = None,
+                       *, model: str = "discrete") -> float:
+    """At M = controller.M [kg]. Discrete: the closed-loop pole radius (< 1
+    stable); continuous: the largest pole real part [1/s] (< 0 stable; delay as
+    a Pade approximant). (Deprecated form: closed_loop_radius(M, m=..., ...).)"""
+    dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_closed_loop_radius(dev, env, loop, model_code(model), as_float("M", M), out, perr),
+    check(lib.mw_closed_loop_radius(dev, e, loop, model_code(model), controller.M, out, perr),
           "closed_loop_radius", perr)
     return float(out[0])
 
 
-def plant_zoh(*, m: float, b: float, me: float = 0.0, be: float = 0.0, ke: float = 0.0,
-              T: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Exact ZOH equivalent G(z) of eq. (9) before any cancellation:
-    (num, den) as descending coefficient arrays [n1, n0], [1, d1, d0]."""
-    dev, env, _ = c_structs(m=m, b=b, me=me, be=be, ke=ke, T=T, n=0)
+@legacy_keywords(defaults={"n": 0})
+def plant_zoh(device: Device, controller: Controller, env: Optional[Environment] = None
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact ZOH equivalent G(z) of eq. (9) at T = controller.T, before any
+    cancellation: (num, den) as descending coefficient arrays [n1, n0], [1, d1, d0]."""
+    dev, e, _ = c_structs(device, controller, env)
     num, den = ffi.new("double[2]"), ffi.new("double[2]")
     perr = new_param_error()
-    check(lib.mw_plant_zoh(dev, env, as_float("T", T), num, den, perr), "plant_zoh", perr)
+    check(lib.mw_plant_zoh(dev, e, controller.T, num, den, perr), "plant_zoh", perr)
     return np.array([num[1], num[0]]), np.array([1.0, den[1], den[0]])
 
 
-def natural_frequency(*, m: float, me: float = 0.0, b: float = 0.0, be: float = 0.0,
-                      ke: float) -> tuple[float, float]:
+@legacy_keywords(takes=("device", "env"), defaults={"b": 0.0})
+def natural_frequency(device: Device, env: Environment) -> tuple[float, float]:
     """(omega_n [rad/s], zeta) of the coupled plant, eqs. (17)-(18)."""
-    Mt = as_float("m", m) + as_float("me", me)
-    k = as_float("ke", ke)
+    Mt = device.m + env.me
+    k = env.ke
     if not (Mt > 0 and k > 0):
         raise ValueError(f"ke must be > 0 N/m and m + me > 0 kg, got ke = {k}, m + me = {Mt}")
-    return math.sqrt(k / Mt), (as_float("b", b) + as_float("be", be)) / (2 * math.sqrt(k * Mt))
+    return math.sqrt(k / Mt), (device.b + env.be) / (2 * math.sqrt(k * Mt))
