@@ -55,8 +55,14 @@ __all__ += ["Chirp", "Impulse", "Plant", "SimResult", "simulate", "identify", "i
             "apparent_impedance", "m_sweep"]
 
 from .gate import DEFAULTS, DaemonConfig, Gate, gate, read_daemon_config  # noqa: E402
+from .renderer import (Noise, Range, Renderer, RendererLimitCycle, effective_mass_damping,  # noqa: E402
+                       renderer_bounds, renderer_impedance, renderer_limit_cycle, renderer_noise,
+                       renderer_passivity, renderer_radius, renderer_response)
 
 __all__ += ["DEFAULTS", "DaemonConfig", "Gate", "gate", "read_daemon_config"]
+__all__ += ["Renderer", "Range", "Noise", "RendererLimitCycle", "renderer_bounds", "renderer_passivity",
+            "renderer_noise", "renderer_impedance", "effective_mass_damping", "renderer_response",
+            "renderer_radius", "renderer_limit_cycle"]
 
 from .filter import Filter  # noqa: E402
 from .controller import Controller  # noqa: E402

@@ -1,0 +1,260 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""Z-Width: the renderer as a value and every analysis for it (renderer.h).
+
+``Renderer.direct(K, B, M)`` renders F = K x_q + B (1 - z^-1)/T x_q + M H D x_q
+(Colgate and Schenkel's virtual wall plus the eq. 4 mass term with the
+controller's filter); ``Renderer.indirect(Mp, Kc, Bc)`` a virtual coupling
+Kc, Bc to a proxy mass Mp integrated by semi-implicit Euler. Each analysis
+varies one parameter with the others fixed: ``vary`` is "K", "B" or "M" for
+the direct renderer and the same letters for Kc, Bc and Mp of the indirect
+one ("Kc", "Bc", "Mp" are accepted too). SI units: K, Kc [N/m], B, Bc
+[N*s/m], M, Mp [kg], w [rad/s].
+
+The loop model is the exact discrete one (eq. 22); the device's free
+translation (ke = 0, and no spring holding it) is one closed-loop
+eigenvalue at exactly 1, excluded as renderer.h says.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ffi import ffi, lib
+from .controller import Controller, c_structs
+from .errors import as_float, check, new_param_error
+from .presets import Device, Environment
+
+KINDS = ("direct", "indirect")
+_VARY = {"M": 0, "K": 1, "B": 2, "Mp": 0, "Kc": 1, "Bc": 2}
+_METHODS = {"auto": 0, "crossings": 1, "poles": 2}
+
+
+@dataclass(frozen=True)
+class Renderer:
+    """The map from x_q to force. ``kind`` "direct" uses K [N/m], B [N*s/m],
+    M [kg]; "indirect" uses Mp [kg] > 0, Kc [N/m] > 0, Bc [N*s/m] >= 0. Bad
+    values raise ValueError naming the parameter and its range."""
+
+    kind: str = "direct"
+    K: float = 0.0
+    B: float = 0.0
+    M: float = 0.0
+    Mp: float = 1.0
+    Kc: float = 1000.0
+    Bc: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"kind must be 'direct' or 'indirect', got {self.kind!r}")
+        for name in ("K", "B", "M", "Mp", "Kc", "Bc"):
+            object.__setattr__(self, name, as_float(name, getattr(self, name)))
+        perr = new_param_error()
+        check(lib.mw_renderer_check(self.to_c(), perr), "renderer", perr)
+
+    @classmethod
+    def direct(cls, K: float = 0.0, B: float = 0.0, M: float = 0.0) -> "Renderer":
+        """Spring K [N/m] on x_q, damper B [N*s/m] on the backward difference, mass M [kg] (eq. 4)."""
+        return cls("direct", K=K, B=B, M=M)
+
+    @classmethod
+    def indirect(cls, Mp: float, Kc: float, Bc: float = 0.0) -> "Renderer":
+        """Virtual coupling Kc [N/m], Bc [N*s/m] to a proxy mass Mp [kg]."""
+        return cls("indirect", Mp=Mp, Kc=Kc, Bc=Bc)
+
+    def to_c(self) -> Any:
+        r = ffi.new("mw_renderer *")
+        r.kind = lib.MW_RENDERER_INDIRECT if self.kind == "indirect" else lib.MW_RENDERER_DIRECT
+        r.K, r.B, r.M, r.Mp, r.Kc, r.Bc = self.K, self.B, self.M, self.Mp, self.Kc, self.Bc
+        return r
+
+    def param_name(self, vary: str) -> str:
+        """The CLI's name of the varied parameter: K, B, M (direct), Kc, Bc, Mp (indirect)."""
+        return ffi.string(lib.mw_vary_name(self.to_c().kind, _vary(vary))).decode()
+
+    def value(self, vary: str) -> float:
+        return float(getattr(self, self.param_name(vary)))
+
+    def as_dict(self) -> dict[str, Any]:
+        if self.kind == "direct":
+            return {"kind": "direct", "K": self.K, "B": self.B, "M": self.M}
+        return {"kind": "indirect", "Mp": self.Mp, "Kc": self.Kc, "Bc": self.Bc}
+
+
+@dataclass(frozen=True)
+class Range:
+    """A range of the varied parameter (its unit; +-inf if unbounded, nan if the
+    given value lies in none), the frequencies [rad/s] limiting each side (nan if
+    none), and whether the renderer's own value is inside."""
+    vary: str
+    min: float
+    max: float
+    omega_min: float
+    omega_max: float
+    given_ok: bool
+
+    def as_dict(self) -> dict[str, Any]:
+        def j(x: float) -> Optional[float]:
+            return None if not math.isfinite(x) else x
+        return {"vary": self.vary, "min": j(self.min), "max": j(self.max),
+                "omega_min": j(self.omega_min), "omega_max": j(self.omega_max), "given_ok": self.given_ok}
+
+
+def _vary(vary: str) -> int:
+    if vary not in _VARY:
+        raise ValueError(f"vary must be one of K, B, M (or Kc, Bc, Mp), got {vary!r}")
+    return _VARY[vary]
+
+
+def _range(r: Renderer, vary: str, out: Any) -> Range:
+    return Range(r.param_name(vary), out.min, out.max, out.omega_min, out.omega_max, bool(out.given_ok))
+
+
+def _renderer(r: Any) -> Renderer:
+    if not isinstance(r, Renderer):
+        raise TypeError(f"renderer must be an mwidth.Renderer, got {type(r).__name__}")
+    return r
+
+
+def renderer_bounds(device: Device, controller: Controller, renderer: Renderer, vary: str = "M",
+                    env: Optional[Environment] = None, method: str = "auto") -> Range:
+    """The stable range of the varied parameter, the others fixed (eq. 21 with C(z)),
+    around the renderer's own value; method "auto" (crossings confirmed by poles),
+    "crossings" or "poles"."""
+    r = _renderer(renderer)
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {', '.join(_METHODS)}, got {method!r}")
+    dev, e, loop = c_structs(device, controller, env)
+    out = ffi.new("mw_range *")
+    perr = new_param_error()
+    check(lib.mw_renderer_bounds(dev, e, loop, r.to_c(), _vary(vary), _METHODS[method], out, perr),
+          "renderer_bounds", perr)
+    return _range(r, vary, out)
+
+
+def renderer_passivity(device: Device, controller: Controller, renderer: Renderer,
+                       vary: str = "M") -> Range:
+    """The passive range of the varied parameter for the device's damping b
+    (eq. 11 with C(z)); for K + B without delay, b > K T/2 + |B|."""
+    r = _renderer(renderer)
+    loop = controller.to_c()
+    out = ffi.new("mw_range *")
+    perr = new_param_error()
+    check(lib.mw_renderer_passivity(device.b, loop, r.to_c(), _vary(vary), out, perr),
+          "renderer_passivity", perr)
+    return _range(r, vary, out)
+
+
+@dataclass(frozen=True)
+class Noise:
+    """||C||_1 [N/m] (the rest below l1 + tail), the worst quantization force
+    (delta/2) ||C||_1 [N] against the Coulomb friction c [N], and whether it is
+    dissipated (eqs. 34-37 generalised)."""
+    l1: float
+    tail: float
+    force: float
+    c: float
+    noise_free: bool
+
+    @property
+    def margin(self) -> float:
+        """c - (delta/2) (l1 + tail) [N]: > 0 is noise-free."""
+        return self.c - self.force
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"l1": self.l1, "tail": self.tail, "quantization_force": self.force, "c": self.c,
+                "noise_free": self.noise_free, "margin": self.margin}
+
+
+def renderer_noise(device: Device, controller: Controller, renderer: Renderer,
+                   rel_tol: float = 1e-12) -> Noise:
+    """The noise condition (delta/2) ||C||_1 <= c with the norm's upper end."""
+    r = _renderer(renderer)
+    loop = controller.to_c()
+    l1, tail = ffi.new("double *"), ffi.new("double *")
+    perr = new_param_error()
+    check(lib.mw_renderer_norm_l1(loop, r.to_c(), as_float("rel_tol", rel_tol), l1, tail, perr),
+          "renderer_noise", perr)
+    force = 0.5 * device.delta * (l1[0] + tail[0])
+    return Noise(l1[0], tail[0], force, device.c, force <= device.c)
+
+
+def renderer_impedance(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
+                       env: Optional[Environment] = None) -> NDArray[np.complex128]:
+    """Z(jw) [N*s/m] of the closed loop, eq. 40 with C(z), at w [rad/s] > 0."""
+    r = _renderer(renderer)
+    dev, e, loop = c_structs(device, controller, env)
+    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    re, im = np.empty_like(wa), np.empty_like(wa)
+    perr = new_param_error()
+    check(lib.mw_renderer_impedance(dev, e, loop, r.to_c(), ffi.from_buffer("double[]", wa),
+                                    ffi.from_buffer("double[]", re, require_writable=True),
+                                    ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
+          "renderer_impedance", perr)
+    return (re + 1j * im).reshape(np.shape(w))
+
+
+def effective_mass_damping(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
+                           env: Optional[Environment] = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Effective mass Im Z / w [kg] and damping Re Z [N*s/m] (Sec. VI) at w [rad/s]."""
+    Z = renderer_impedance(device, controller, renderer, w, env)
+    return Z.imag / np.asarray(w, dtype=float), Z.real
+
+
+def renderer_response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArray[np.complex128]:
+    """C(e^{jwT}) [N/m] at w [rad/s] in (0, pi/T]."""
+    r = _renderer(renderer)
+    loop = controller.to_c()
+    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    re, im = np.empty_like(wa), np.empty_like(wa)
+    perr = new_param_error()
+    check(lib.mw_renderer_response(loop, r.to_c(), ffi.from_buffer("double[]", wa),
+                                   ffi.from_buffer("double[]", re, require_writable=True),
+                                   ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
+          "renderer_response", perr)
+    return (re + 1j * im).reshape(np.shape(w))
+
+
+def renderer_radius(device: Device, controller: Controller, renderer: Renderer,
+                    env: Optional[Environment] = None) -> float:
+    """The closed loop's spectral radius (< 1 stable; the free translation excluded)."""
+    r = _renderer(renderer)
+    dev, e, loop = c_structs(device, controller, env)
+    out = ffi.new("double *")
+    perr = new_param_error()
+    check(lib.mw_renderer_radius(dev, e, loop, r.to_c(), out, perr), "renderer_radius", perr)
+    return float(out[0])
+
+
+@dataclass(frozen=True)
+class RendererLimitCycle:
+    """The describing-function prediction (eqs. 27-28 with C(z)): amplitude A
+    [quantization intervals], A delta [m], omega [rad/s] and f [Hz]; nan if none."""
+    exists: bool
+    loop_stable: bool
+    A: float
+    amplitude_m: float
+    omega: float
+    frequency_hz: float
+
+    def as_dict(self) -> dict[str, Any]:
+        def j(x: float) -> Optional[float]:
+            return None if not math.isfinite(x) else x
+        return {"exists": self.exists, "loop_stable": self.loop_stable, "A": j(self.A),
+                "amplitude_m": j(self.amplitude_m), "omega": j(self.omega), "frequency_hz": j(self.frequency_hz)}
+
+
+def renderer_limit_cycle(device: Device, controller: Controller, renderer: Renderer,
+                         env: Optional[Environment] = None) -> RendererLimitCycle:
+    """The quantization limit cycle of the loop with C(z), at the device's delta."""
+    r = _renderer(renderer)
+    dev, e, loop = c_structs(device, controller, env)
+    out = ffi.new("mw_limit_cycle *")
+    perr = new_param_error()
+    check(lib.mw_renderer_limit_cycle(dev, e, loop, r.to_c(), device.delta, out, perr),
+          "renderer_limit_cycle", perr)
+    return RendererLimitCycle(bool(out.exists), bool(out.loop_stable), out.A, out.amplitude_m,
+                              out.omega, out.frequency_hz)
