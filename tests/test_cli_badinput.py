@@ -37,6 +37,7 @@ BASE = {
     "sweep": ["--limit", "0.01", "--step", "0.005", "--duration", "1.2", "--json"],
     "identify": ["IDENTIFY_CSV", "--json"],
     "figure": ["12", "--json"],
+    "compare": ["--device", "phantom-l2", "--added-mass", "0.05", "--Kc", "50", "--Bc", "0.05", "--no-simulate", "--json"],
 }
 NUMBERS = ["nan", "inf", "-inf", "0", "-0", "-1", "-1e-2", "1e308", "-1e308", "1e-300", "2.5", "text", ""]
 

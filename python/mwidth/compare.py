@@ -56,6 +56,10 @@ def default_controller() -> Controller:
                       int(lib.MW_DEFAULT_DELAY))
 
 
+class NoPassiveCoupling(ValueError):
+    """The rule finds no passive coupling (b = 0, Bc >= b, or a proxy too light for any Kc)."""
+
+
 @dataclass(frozen=True)
 class Coupling:
     """The virtual coupling used: Kc [N/m], Bc [N*s/m], the passive limit
@@ -97,8 +101,8 @@ def coupling_rule(device: Device, controller: Controller, Mp: float, *, margin: 
         k_pass = passive_kc_limit(device, controller, Mp, bc)
     if Kc is None:
         if not math.isfinite(k_pass):
-            raise ValueError(f"no passive virtual coupling exists for this device (b = {device.b:g} N*s/m, "
-                             f"Bc = {bc:g} N*s/m): give Kc")
+            raise NoPassiveCoupling(f"no passive virtual coupling to a proxy of {Mp:g} kg exists for this device "
+                                    f"(b = {device.b:g} N*s/m, Bc = {bc:g} N*s/m): give Kc")
         kc, kc_src = (1.0 - margin) * k_pass, "rule"
     else:
         kc, kc_src = as_float("Kc", Kc), "given"
@@ -194,7 +198,8 @@ def compare(device: Device, envs: Sequence[Any], added_mass: float, controller: 
     0.99] shrinks the stable range as the preflight gate does and the coupling
     below its passive limit. The indirect side is {"applicable": False,
     "reason": ...} for added_mass <= 0: a proxy mass must be positive, so a
-    virtual coupling cannot render mass compensation."""
+    virtual coupling cannot render mass compensation; and when the rule
+    finds no passive coupling (b = 0, or a proxy too light), with the reason."""
     if not isinstance(device, Device):
         raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
     ctl = default_controller() if controller is None else controller
@@ -235,11 +240,14 @@ def compare(device: Device, envs: Sequence[Any], added_mass: float, controller: 
             "reason": f"the proxy mass Mp = added mass = {M:g} kg must be > 0: a virtual coupling to a "
                       "proxy renders only positive mass, never mass compensation (M <= 0)"}
     else:
-        c = coupling_rule(device, ctl, M, margin=margin, Kc=Kc, Bc=Bc)
-        r = Renderer.indirect(M, c.Kc, c.Bc)
-        indirect = side(r, Renderer.indirect(1000.0, c.Kc, c.Bc))
-        indirect["coupling"] = c.as_dict()
-        indirect["coupling_resonance_hz"] = math.sqrt(c.Kc / M) / (2.0 * math.pi)
+        try:
+            c: Optional[Coupling] = coupling_rule(device, ctl, M, margin=margin, Kc=Kc, Bc=Bc)
+        except NoPassiveCoupling as e:
+            c, indirect = None, {"applicable": False, "reason": str(e)}
+        if c is not None:
+            indirect = side(Renderer.indirect(M, c.Kc, c.Bc), Renderer.indirect(1000.0, c.Kc, c.Bc))
+            indirect["coupling"] = c.as_dict()
+            indirect["coupling_resonance_hz"] = math.sqrt(c.Kc / M) / (2.0 * math.pi)
     return {"model": "discrete", "device": {"m": device.m, "b": device.b, "c": device.c, "delta": device.delta},
             "controller": ctl.as_dict(), "envs": [n for n, _ in named], "added_mass": M, "margin": margin,
             "direct": direct, "indirect": indirect}

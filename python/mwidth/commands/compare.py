@@ -82,7 +82,7 @@ def register(sub) -> None:
                 '[N*s/m], "mass_error"}]}, "simulation": [{"env", "class", "bounded", "stable", '
                 '"linear_stable", "agrees", "x_peak" [m], "F_peak" [N], "saturated_samples"}]}; direct also '
                 '"passive_range"; indirect also "coupling": {"Kc", "Bc", "Kc_passive_limit", "passive", ...}')
-    p.set_defaults(func=run)
+    p.set_defaults(func=run, _aliases={"Mp": "--added-mass", "added_mass": "--added-mass", "M": "--added-mass"})
 
 
 def _controller(args: argparse.Namespace) -> Controller:
