@@ -7,7 +7,12 @@ eq. 4) and by a virtual coupling to a proxy of that mass
 discrete model, the controller's delay), the noise condition (eqs. 34-37
 generalised), the effective mass and damping of the device alone (eq. 40),
 and an impulse run of the hybrid plant (Fig. 1(b): friction, encoder) per
-environment, classified by the library's detector (mw_classify).
+environment, classified by the library's detector (mw_classify, Sec. VII)
+and watched by the daemon's safety monitor (monitor.h as mwidth-rtd sets it):
+a run is stable when it stays bounded, is not classified unstable and the
+daemon would not stop it for saturation or growth (a saturating force that
+faults the law later and leaves a quiet end is not stable; a stop for a
+sustained envelope above the daemon's 5 mm is reported, not counted).
 
 The coupling rule (when Kc, Bc are not given): for each Bc = f b, f = 0.05,
 0.10, ..., 0.95 (b the device's damping), the passive range of Kc (eq. 11
@@ -34,7 +39,8 @@ from .presets import Device, Environment
 from .renderer import (Renderer, effective_mass_damping, renderer_bounds, renderer_noise,
                        renderer_passivity)
 from .sim import Impulse, simulate
-from ._ffi import lib
+from ._ffi import ffi, lib
+from .errors import check, new_param_error
 
 #: fractions of the device's damping b the rule tries for Bc
 BC_FRACTIONS = tuple(round(0.05 * i, 2) for i in range(1, 20))
@@ -164,6 +170,31 @@ def _noise(device: Device, controller: Controller, r: Renderer) -> dict[str, Any
                 "margin": None, "reason": " ".join(str(e).split())}
 
 
+#: the daemon's safety monitor as mwidth-rtd configures it by default (rt/config.c, rtd.c)
+DAEMON_MONITOR = {"window_s": 0.5, "growth": 2.0, "sat_fraction": 0.2, "env_floor": 1e-3, "env_max": 5e-3}
+
+
+def daemon_monitor(result: Any, T: float, delta: float) -> Optional[str]:
+    """The reason ("saturation", "growth", "envelope") for which mwidth-rtd's
+    instability monitor (monitor.h, its default [safety] settings, each window
+    against the previous) would stop this run, or None."""
+    cfg = ffi.new("mw_monitor_config *")
+    lib.mw_monitor_config_default(cfg)
+    cfg.det.window_s, cfg.det.growth, cfg.det.quantum = DAEMON_MONITOR["window_s"], DAEMON_MONITOR["growth"], delta
+    cfg.sat_fraction, cfg.env_floor = DAEMON_MONITOR["sat_fraction"], DAEMON_MONITOR["env_floor"]
+    cfg.env_max, cfg.ref_previous, cfg.require_reversals = DAEMON_MONITOR["env_max"], 1, 1
+    n = int(lib.mw_monitor_work_len(cfg, T))
+    work = ffi.new("double[]", max(n, 1))
+    mon = ffi.new("mw_monitor *")
+    perr = new_param_error()
+    check(lib.mw_monitor_init(mon, cfg, T, work, n, perr), "monitor", perr)
+    sat = result.saturated
+    for x, F, s in zip(result.xq.tolist(), result.F_a.tolist(), sat.tolist()):
+        if lib.mw_monitor_step(mon, x, F, 1 if s else 0) == lib.MW_RESP_UNSTABLE:
+            return ffi.string(lib.mw_unstable_why_name(mon.why)).decode()
+    return None
+
+
 def _simulation(device: Device, controller: Controller, r: Renderer, envs: Sequence[tuple[str, Environment]],
                 linear: dict[str, Any], F_max: float) -> list[dict[str, Any]]:
     out = []
@@ -176,10 +207,11 @@ def _simulation(device: Device, controller: Controller, r: Renderer, envs: Seque
             res = simulate(device, replace(controller, M=0.0, F_max=F_max), e, excitation=IMPULSE,
                            duration=DURATION, quantize=True, renderer="indirect", Mp=r.Mp, Kc=r.Kc, Bc=r.Bc)
         cls = classify(res, impulse_end=end, quantum=device.delta)
+        stop = daemon_monitor(res, controller.T, device.delta)
         after = res.t >= end
         bounded = res.diverged_at is None
-        stable = bounded and cls.cls != "unstable"
-        out.append({"env": name, "class": cls.cls, "bounded": bounded, "stable": stable,
+        stable = bounded and cls.cls != "unstable" and stop not in ("saturation", "growth")
+        out.append({"env": name, "class": cls.cls, "daemon_stop": stop, "bounded": bounded, "stable": stable,
                     "linear_stable": lin["stable"], "agrees": stable == lin["stable"],
                     "x_peak": float(np.abs(res.x[after]).max()) if after.any() else 0.0,
                     "F_peak": float(np.abs(res.F_a).max()),

@@ -44,7 +44,7 @@ def register(sub) -> None:
                                    "damping of the device alone at 1, 3, 10, 30 Hz (eq. 40), and an impulse "
                                    f"run of the hybrid plant (friction, encoder; {cmp.IMPULSE.area:g} N*s over "
                                    f"{cmp.IMPULSE.width * 1e3:g} ms, {cmp.DURATION:g} s) per environment, "
-                                   "classified by the library's detector. " + RULE + " The indirect renderer "
+                                   "classified by the library's detector and watched by the daemon's monitor. " + RULE + " The indirect renderer "
                                    "cannot render an added mass <= 0 (mass compensation): it is reported "
                                    "as not applicable.",
                        epilog=RULE)
@@ -79,7 +79,7 @@ def register(sub) -> None:
                 '"max", "allowed_min", "allowed_max" [kg], "stable", "inside", "per_env"}, "noise": {"l1" '
                 '[N/m], "quantization_force", "c", "margin" [N], "noise_free"}, "accuracy": {"ideal_mass" '
                 '[kg], "accurate_up_to_hz", "at": [{"freq_hz", "effective_mass" [kg], "effective_damping" '
-                '[N*s/m], "mass_error"}]}, "simulation": [{"env", "class", "bounded", "stable", '
+                '[N*s/m], "mass_error"}]}, "simulation": [{"env", "class", "daemon_stop", "bounded", "stable", '
                 '"linear_stable", "agrees", "x_peak" [m], "F_peak" [N], "saturated_samples"}]}; direct also '
                 '"passive_range"; indirect also "coupling": {"Kc", "Bc", "Kc_passive_limit", "passive", ...}')
     p.set_defaults(func=run, _aliases={"Mp": "--added-mass", "added_mass": "--added-mass", "M": "--added-mass"})
@@ -131,7 +131,9 @@ def _text(r: dict[str, Any]) -> str:
             f"{_fmt(ac['accurate_up_to_hz'], ' Hz') if ac['accurate_up_to_hz'] else 'none'})")
         if "simulation" in s:
             lines.append("  simulated: " + ", ".join(
-                f"{x['env']} {x['class']}{'' if x['agrees'] else ' (linear: ' + ('stable' if x['linear_stable'] else 'unstable') + ')'}"
+                f"{x['env']} {x['class']}"
+                + (f" (the daemon stops it: {x['daemon_stop']})" if x["daemon_stop"] else "")
+                + ("" if x["agrees"] else f" (linear: {'stable' if x['linear_stable'] else 'unstable'})")
                 for x in s["simulation"]))
     return "\n".join(lines)
 
