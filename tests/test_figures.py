@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from mwidth import figures
-from mwidth.figures import fig02, fig06, fig08
+import mwidth
 
-OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13"]
+from mwidth import figures
+from mwidth.figures import fig02, fig06, fig08, fig_direct_vs_indirect, fig_zwidth
+
+OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13", "zwidth", "direct-vs-indirect"]
 
 
 def test_all_figures_listed() -> None:
@@ -83,3 +85,58 @@ def test_design_png_labels_the_f0_line(tmp_path, drawn) -> None:
     ax = drawn[0].axes[0]
     assert "f0 = 30 Hz (this report)" in [t.get_text() for t in ax.texts]
     assert "Phantom Premium 1.5 (ℓ2 fit)" in ax.get_title() and "l2" not in ax.get_title()
+
+
+def _cs_or_delay1(b: float, B: float, T: float, delay: int) -> float:
+    """The passive K limit written out once more by brute force over cos(wT) = c:
+    max_c K T (1 + 2c)/2 + B (1 - 2c^2) = b (delay 1), K T/2 + |B| = b (delay 0)."""
+    if delay == 0:
+        return 2 * (b - abs(B)) / T
+    c = np.linspace(-1.0, 1.0, 200001)
+    lo, hi = 0.0, 4 * b / T
+    for _ in range(200):
+        K = 0.5 * (lo + hi)
+        lo, hi = (K, hi) if np.max(K * T * (1 + 2 * c) / 2 + B * (1 - 2 * c * c)) <= b else (lo, K)
+    return lo
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_zwidth_passive_boundary_is_the_closed_form(delay: int) -> None:
+    z = fig_zwidth.data(n_stable=4, delay=delay)
+    closed = np.array([fig_zwidth.passive_k_max_closed(z["b"], B, z["T"], delay) for B in z["B_pass"]])
+    assert np.allclose(z["K_pass"], closed, rtol=1e-9, atol=0.0)
+    if delay == 0:      # Colgate and Schenkel: b = K T/2 + |B|
+        assert np.allclose(z["K_pass"], 2 * (z["b"] - np.abs(z["B_pass"])) / z["T"], rtol=1e-9)
+    for B in (-0.1, 0.0, 0.02, 0.05, 0.1):     # the closed form against a brute-force sweep of c
+        assert fig_zwidth.passive_k_max_closed(z["b"], B, z["T"], delay) == pytest.approx(
+            _cs_or_delay1(z["b"], B, z["T"], delay), rel=1e-6)
+
+
+def test_zwidth_stable_boundary_is_on_the_pole_radius() -> None:
+    z = fig_zwidth.data(B=np.array([0.0]), n_stable=12)
+    d, ctl = z["device"], z["controller"]
+    assert z["B_range"][0] == pytest.approx(-d.b, rel=1e-9)
+    for B, K in zip(z["B_stable"], z["K_stable"]):
+        assert K > 0 and mwidth.renderer_bounds(d, ctl, mwidth.Renderer.direct(B=B), "K").max == K
+        assert mwidth.renderer_radius(d, ctl, mwidth.Renderer.direct(K=K * (1 - 1e-6), B=B)) < 1.0
+        assert mwidth.renderer_radius(d, ctl, mwidth.Renderer.direct(K=K * (1 + 1e-6), B=B)) > 1.0
+    # passive inside stable: every passive wall is a stable one
+    Bp, Kp = z["B_pass"], z["K_pass"]
+    for B, K in zip(Bp, Kp):
+        if B > z["B_range"][0]:
+            assert mwidth.renderer_radius(d, ctl, mwidth.Renderer.direct(K=0.999 * K, B=B)) < 1.0
+
+
+def test_direct_vs_indirect_data_is_compares() -> None:
+    from mwidth.compare import compare, default_controller
+    z = fig_direct_vs_indirect.data(devices=("medium",), ratios=np.array([0.5, 20.0]))["medium"]
+    d = mwidth.device("medium")
+    envs = [(n, mwidth.environment(n)) for n in mwidth.environment_names()]
+    for i, M in enumerate(z["M"]):
+        r = compare(d, envs, float(M), default_controller(), simulate_runs=False)
+        assert z["direct"]["use"][i] == M / r["direct"]["stable_range"]["max"]
+        assert z["indirect"]["use"][i] == r["indirect"]["stable_range"]["min"] / M
+        assert z["direct"]["noise_force"][i] == r["direct"]["noise"]["quantization_force"]
+        assert z["indirect"]["E10"][i] == r["indirect"]["accuracy"]["at"][2]["effective_mass"] / (d.m + M)
+    # 20 m is past the direct renderer's stable range (M_max = 7.7 m uncoupled), never the passive coupling's
+    assert list(z["direct"]["use"] < 1) == [True, False] and np.all(z["indirect"]["use"] < 1)
