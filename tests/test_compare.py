@@ -181,3 +181,50 @@ def test_bad_values_exit_2_naming_the_option(args: list, option: str) -> None:
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and r.stdout == "" and len(lines) == 1, r.stderr
     assert lines[0].startswith("mwidth compare: ") and option in lines[0]
+
+
+# ---- the README's "Direct or indirect?" claims, measured ----------------------
+
+@pytest.mark.parametrize("name", ["phantom-l2", "small", "medium", "large"])
+def test_readme_direct_or_indirect(name: str) -> None:
+    d = mwidth.device(name)
+    r = {k: compare(d, ENVS, k * d.m, CTL, simulate_runs=False) for k in (0.5, 1.0, 3.0, 10.0)}
+    for k, x in r.items():
+        # the passive coupling is stable in every environment at every positive added mass
+        assert x["indirect"]["stable_range"]["inside"] and x["indirect"]["coupling"]["passive"]
+        # the direct renderer to 3 m, not at 10 m (its M_max is 7.7 m uncoupled)
+        assert x["direct"]["stable_range"]["inside"] == (k < 10)
+        # direct: E_M within 10 % of m + M at 3 Hz; indirect: not from 3 m on
+        assert abs(x["direct"]["accuracy"]["at"][1]["mass_error"]) <= 0.1
+        if k >= 3:
+            assert abs(x["indirect"]["accuracy"]["at"][1]["mass_error"]) > 0.1
+            # the coupling's quantization force is the smaller one for heavy proxies
+            assert x["indirect"]["noise"]["quantization_force"] < x["direct"]["noise"]["quantization_force"]
+    assert r[0.5]["indirect"]["noise"]["quantization_force"] > r[0.5]["direct"]["noise"]["quantization_force"]
+
+
+def test_readme_phantom_noise_and_accuracy_limits() -> None:
+    one = [ENVS[0]]
+    at = lambda k: compare(PHANTOM, one, k * PHANTOM.m, CTL, simulate_runs=False)  # noqa: E731
+    lo, hi = at(0.34), at(0.36)             # the coupling's noise-free limit: 0.35 m (direct: 0.65 m)
+    assert lo["indirect"]["noise"]["noise_free"] and not hi["indirect"]["noise"]["noise_free"]
+    assert lo["direct"]["noise"]["noise_free_limit"] == pytest.approx(0.0610, abs=5e-5)
+    a, b = at(0.55), at(0.6)                # the coupling within 10 % at 3 Hz to 0.55 m
+    assert abs(a["indirect"]["accuracy"]["at"][1]["mass_error"]) <= 0.1 < abs(b["indirect"]["accuracy"]["at"][1]["mass_error"])
+    a, b = at(0.4), at(0.45)                # direct within 10 % at 10 Hz to 0.4 m
+    assert abs(a["direct"]["accuracy"]["at"][2]["mass_error"]) <= 0.1 < abs(b["direct"]["accuracy"]["at"][2]["mass_error"])
+
+
+def test_readme_simulation_beyond_the_linear_analysis() -> None:
+    """Large device (c = 0) at M = 5 kg in the medium environment: linearly stable
+    (M_max = 5.48 kg there), but the quantization force ((delta/2)||C||_1 = 9.0 N)
+    saturates the 10 N actuator and the detector calls it unstable; with 1000 N it
+    is a sustained limit cycle."""
+    d, med = mwidth.device("large"), [ENVS[2]]
+    r = compare(d, med, 5.0, CTL)["direct"]
+    assert r["stable_range"]["per_env"][0]["stable"] and r["stable_range"]["max"] == pytest.approx(5.48, abs=0.01)
+    assert r["noise"]["quantization_force"] == pytest.approx(9.01, abs=0.01)
+    s = r["simulation"][0]
+    assert not s["stable"] and not s["agrees"] and s["class"] == "unstable" and s["saturated_samples"] > 0
+    s = compare(d, med, 5.0, CTL, F_max=1000.0)["direct"]["simulation"][0]
+    assert s["stable"] and s["class"] == "limit_cycle" and s["saturated_samples"] == 0
