@@ -228,3 +228,56 @@ def test_readme_simulation_beyond_the_linear_analysis() -> None:
     assert not s["stable"] and not s["agrees"] and s["class"] == "unstable" and s["saturated_samples"] > 0
     s = compare(d, med, 5.0, CTL, F_max=1000.0)["direct"]["simulation"][0]
     assert s["stable"] and s["class"] == "limit_cycle" and s["saturated_samples"] == 0
+
+
+def test_readme_daemon_envelope_on_a_passive_coupling() -> None:
+    """Small device (c = 0), 0.5 kg proxy, no environment: passive and linearly
+    stable, but the device-proxy mode (sqrt(Kc/Mp)/2 pi = 1.35 Hz) rings on with
+    an envelope above the daemon's 5 mm: its monitor would stop the run."""
+    d = mwidth.device("small")
+    r = compare(d, [ENVS[0]], 0.5, CTL)["indirect"]
+    assert r["coupling"]["passive"] and r["coupling_resonance_hz"] == pytest.approx(1.35, abs=0.01)
+    s = r["simulation"][0]
+    assert s["linear_stable"] and s["stable"] and s["class"] == "limit_cycle" and s["daemon_stop"] == "envelope"
+
+
+TABLE = [("phantom-l2", (-0.5, 0.5, 1, 3, 10)), ("small", (0.5, 3, 10)), ("medium", (0.5, 3, 10)),
+         ("large", (0.5, 3, 10))]
+
+
+def test_readme_table_simulation_agrees_but_once() -> None:
+    disagree = []
+    for name, ks in TABLE:
+        d = mwidth.device(name)
+        for k in ks:
+            r = compare(d, ENVS, k * d.m, CTL)
+            for kind in ("direct", "indirect"):
+                if r[kind]["applicable"]:
+                    disagree += [(name, k, kind, s["env"]) for s in r[kind]["simulation"] if not s["agrees"]]
+            if r["indirect"]["applicable"]:     # the rule's Bc is 0.4 b, its Kc near 0.9 * 0.8 b/T
+                c = r["indirect"]["coupling"]
+                assert c["Bc"] == pytest.approx(0.4 * d.b, rel=1e-12)
+                assert c["Kc_passive_limit"] == pytest.approx(0.8 * d.b / CTL.T, rel=0.01)
+    assert disagree == [("large", 10, "direct", "medium")]
+
+
+def test_readme_phantom_coupling_numbers() -> None:
+    r = compare(PHANTOM, ENVS, PHANTOM.m, CTL, simulate_runs=False)["indirect"]
+    c = r["coupling"]
+    assert c["Kc_passive_limit"] == pytest.approx(103.8, abs=0.05) and c["Kc"] == pytest.approx(93.5, abs=0.05)
+    assert r["coupling_resonance_hz"] == pytest.approx(5.0, abs=0.05)
+    assert r["stable_range"]["min"] == pytest.approx(c["Kc"] * CTL.T ** 2 / 2, rel=0.1)
+    r3 = compare(PHANTOM, ENVS, 3 * PHANTOM.m, CTL, simulate_runs=False)["indirect"]
+    assert r3["coupling_resonance_hz"] == pytest.approx(2.9, abs=0.05)
+    assert r3["accuracy"]["at"][1]["effective_mass"] == pytest.approx(-3.8, abs=0.05)
+    one = [ENVS[0]]
+    a, b = (compare(PHANTOM, one, k * PHANTOM.m, CTL, simulate_runs=False)["indirect"] for k in (0.1, 0.15))
+    assert abs(a["accuracy"]["at"][2]["mass_error"]) <= 0.1 < abs(b["accuracy"]["at"][2]["mass_error"])
+
+
+def test_readme_compensation_on_the_phantom() -> None:
+    r = compare(PHANTOM, ENVS, -0.5 * PHANTOM.m, CTL)
+    st = r["direct"]["stable_range"]
+    assert [p["stable"] for p in st["per_env"]] == [True, True, True, False]
+    assert [s["stable"] for s in r["direct"]["simulation"]] == [True, True, True, False]
+    assert st["min"] == pytest.approx(-0.019, abs=5e-4) and st["per_env"][0]["min"] == pytest.approx(-0.095, abs=5e-4)
