@@ -265,7 +265,7 @@ def compare(device: Device, envs: Sequence[Any], added_mass: float, controller: 
     direct = side(Renderer.direct(M=M), Renderer.direct())
     p = renderer_passivity(device, ctl, Renderer.direct(M=M), "M")
     direct["passive_range"] = {"vary": "M", "min": p.min, "max": p.max, "inside": bool(p.given_ok)}
-    direct["noise"]["noise_free_limit"] = noise_free_mass(device, ctl) if ctl.cascade else None
+    direct["noise"]["noise_free_limit"] = noise_free_mass(device, ctl)
     if M <= 0.0:
         indirect: dict[str, Any] = {
             "applicable": False,
