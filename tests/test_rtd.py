@@ -520,7 +520,6 @@ def test_dry_run_analyses_the_configured_filter(rtd: Path, tmp_path: Path, kind:
     assert abs(M_max - cascade) > 0.1 * cascade      # Butterworth order 2: 0.38 kg, the cascade 0.86 kg
 
 
-@pytest.mark.xfail(strict=True, reason="mwidth.stability_bounds takes a Controller once the Python branch lands")
 def test_dry_run_bounds_are_the_python_apis(rtd: Path) -> None:
     """The gate's stable range for butter is mwidth.stability_bounds of the same
     loop (device phantom-l2, one sample of delay) over the same environments."""
