@@ -18,6 +18,7 @@
  * unchanged, and the renderer's own cases test it against their own bits. */
 #define LAW_WALL   0x100u   /* direct with K or B */
 #define LAW_PROXY  0x200u   /* indirect */
+#define LAW_REST   0x400u   /* indirect: |F_c| was tiny, law_slow checks the proxy's rest */
 #define LAW_BITS   (MW_LAW_SATURATED | MW_LAW_FAULT | MW_LAW_UNPRIMED)
 
 MW_API void mw_renderer_default(mw_renderer *r)
@@ -28,26 +29,34 @@ MW_API void mw_renderer_default(mw_renderer *r)
     r->Kc = 1000.0;
 }
 
-MW_API int mw_renderer_check(const mw_renderer *r, mw_param_error *err)
+/* the ranges of a renderer's fields (renderer.h), as scalars: the law's
+ * check needs no mw_renderer copy on a small controller's stack */
+static int renderer_fields(int kind, double K, double B, double M, double Mp, double Kc, double Bc,
+                           mw_param_error *err)
 {
     int rc;
-    if (r->kind == MW_RENDERER_DIRECT) {
-        rc = mw__check_range(err, "K", "N/m", r->K, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
+    if (kind == MW_RENDERER_DIRECT) {
+        rc = mw__check_range(err, "K", "N/m", K, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
         if (rc == MW_OK)
-            rc = mw__check_range(err, "B", "N*s/m", r->B, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
+            rc = mw__check_range(err, "B", "N*s/m", B, -MW_GAIN_MAX, MW_GAIN_MAX, 0, 0);
         if (rc == MW_OK)
-            rc = mw__check_range(err, "M", "kg", r->M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
+            rc = mw__check_range(err, "M", "kg", M, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
         return rc;
     }
-    if (r->kind != MW_RENDERER_INDIRECT)
+    if (kind != MW_RENDERER_INDIRECT)
         return mw__param_fail(err, "kind", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
-                              (double)r->kind);
-    rc = mw__check_range(err, "Mp", "kg", r->Mp, 0.0, MW_M_ABS_MAX, 1, 0);
+                              (double)kind);
+    rc = mw__check_range(err, "Mp", "kg", Mp, 0.0, MW_M_ABS_MAX, 1, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "Kc", "N/m", r->Kc, 0.0, MW_GAIN_MAX, 1, 0);
+        rc = mw__check_range(err, "Kc", "N/m", Kc, 0.0, MW_GAIN_MAX, 1, 0);
     if (rc == MW_OK)
-        rc = mw__check_range(err, "Bc", "N*s/m", r->Bc, 0.0, MW_GAIN_MAX, 0, 0);
+        rc = mw__check_range(err, "Bc", "N*s/m", Bc, 0.0, MW_GAIN_MAX, 0, 0);
     return rc;
+}
+
+MW_API int mw_renderer_check(const mw_renderer *r, mw_param_error *err)
+{
+    return renderer_fields((int)r->kind, r->K, r->B, r->M, r->Mp, r->Kc, r->Bc, err);
 }
 
 MW_API void mw_law_renderer(const mw_law_config *cfg, mw_renderer *r)
@@ -91,11 +100,8 @@ static int check(const mw_law_config *cfg, mw_filter *f, mw_param_error *err)
     if (rc == MW_OK && cfg->renderer != MW_RENDERER_DIRECT && cfg->renderer != MW_RENDERER_INDIRECT)
         rc = mw__param_fail(err, "renderer", "must be MW_RENDERER_DIRECT (0) or MW_RENDERER_INDIRECT (1)",
                             (double)cfg->renderer);
-    if (rc == MW_OK) {   /* the renderer's own fields, named as the config names them */
-        mw_renderer r;
-        mw_law_renderer(cfg, &r);
-        rc = mw_renderer_check(&r, err);
-    }
+    if (rc == MW_OK)     /* the renderer's own fields, named as the config names them */
+        rc = renderer_fields((int)cfg->renderer, cfg->K, cfg->B, cfg->M, cfg->Mp, cfg->Kc, cfg->Bc, err);
     return rc;
 }
 
@@ -242,6 +248,14 @@ static inline double law_fast(mw_law *law, unsigned mode, int cascade, int n, do
         law->d.x1 = x;
         law->vp += law->T_Mp * f;
         law->xp += law->T * law->vp;
+        if (fabs(f) <= law->F_max) {
+            /* 0 < |F_c| < MW_LAW_FLUSH_ACC: the proxy may be sinking into
+             * subnormal numbers at rest; law_slow looks before the next
+             * sample (a flag, not a flush here: a conditional write of the
+             * state would keep it out of registers) */
+            law->status = law_tiny(f) ? LAW_PROXY | LAW_REST : LAW_PROXY;
+            return f;
+        }
     } else {
         double x1 = law->d.x1, u = mw__diff2_step(&law->d, x);
         if (n > 0) {
@@ -282,6 +296,13 @@ static double law_slow(mw_law *law, double x)
     }
     if (law->status & MW_LAW_UNPRIMED)
         mw_law_reset(law, x);
+    /* the indirect renderer's rest (law.h): the proxy within MW_LAW_FLUSH_ACC
+     * [m, m/s] of rest at the last x_q is put exactly at rest there */
+    if ((law->status & LAW_REST) && fabs(law->d.x1 - law->xp) < MW_LAW_FLUSH_ACC
+        && fabs(law->vp) < MW_LAW_FLUSH_ACC) {
+        law->xp = law->d.x1;
+        law->vp = 0.0;
+    }
     if (law->mode == LAW_PROXY)
         return law_fast(law, LAW_PROXY, 0, 0, x);
     if (law->mode == LAW_WALL)
@@ -322,7 +343,7 @@ MW_API int mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t l
     size_t i = 0;
     while (i < len) {
         mw_law s;
-        if (law->status & (MW_LAW_FAULT | MW_LAW_UNPRIMED)) {
+        if (law->status & (MW_LAW_FAULT | MW_LAW_UNPRIMED | LAW_REST)) {
             force_n[i] = law_slow(law, xq_m[i]);
             i++;
             continue;

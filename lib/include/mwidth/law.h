@@ -56,7 +56,13 @@
  *        v_p(k+1) = v_p(k) + (T/Mp) F_c(k)        (semi-implicit Euler)
  *        x_p(k+1) = x_p(k) + T v_p(k+1)
  *        F(k)     = F_c(k), saturated at +-F_max
- *    (1/T and T/Mp computed once at init). The proxy integrates the
+ *    (1/T and T/Mp computed once at init). At rest the damped proxy decays
+ *    towards x_q, and at x_q = 0 into subnormal numbers: after a sample with
+ *    0 < |F_c| < MW_LAW_FLUSH_ACC, if |x_q - x_p| < MW_LAW_FLUSH_ACC [m] and
+ *    |v_p| < MW_LAW_FLUSH_ACC [m/s], the proxy is set exactly at rest at that
+ *    x_q before the next sample: a state 20 orders of magnitude under one
+ *    encoder count, whose force is at most (Kc + Bc) 1e-30 <= 2e-21 N.
+ *    The proxy integrates the
  *    unsaturated F_c: it is the virtual object of the analysis (renderer.h),
  *    and the actuator's limit does not act on it. mw_law_reset(x0) puts the
  *    proxy at x0 at rest (zero force). M and the filter (checked as above)
@@ -133,6 +139,14 @@ typedef struct mw_law {
     unsigned long long saturations;   /* saturated samples since init */
 } mw_law;
 
+/** The default: direct, K = B = M = 0 (no force); Mp = 1 kg, Kc = 1000 N/m, Bc = 0.
+ * @param r  the renderer to fill (caller memory) */
+void mw_renderer_default(mw_renderer *r);
+/** Checks kind and the parameters the kind uses.
+ * @param r    the renderer (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming "kind", "K", "B", "M", "Mp", "Kc" or "Bc" */
+int mw_renderer_check(const mw_renderer *r, mw_param_error *err);
 /** Fills the default configuration: M = 0 kg, n = 2, f0 = 25 Hz, w0 = 0,
  * T = 1 ms, F_max = 10 N, filter all zero (the cascade), the direct renderer
  * with K = B = 0 and Mp = Kc = Bc = 0.
