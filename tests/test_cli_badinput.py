@@ -217,7 +217,8 @@ def test_subprocess_matches_inprocess(argv: list) -> None:
 
 # ---- --filter: every refused filter is one line naming its option -------------
 
-FILTER_COMMANDS = ["analyze", "bounds", "passivity", "noise", "limit-cycle", "accuracy", "simulate", "sweep"]
+FILTER_COMMANDS = ["analyze", "bounds", "passivity", "noise", "limit-cycle", "accuracy", "simulate", "sweep",
+                   "compare"]
 
 
 @pytest.fixture(scope="module")

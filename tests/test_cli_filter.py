@@ -188,6 +188,20 @@ def test_sweep_finds_the_pole_boundary_within_one_step(kind):
     assert d["M_last_stable"] < ref < d["M_unstable"] <= ref + step * (1 + 1e-9)
 
 
+@pytest.mark.parametrize("kind", ["butter", "bessel"])
+def test_compare_direct_side_is_the_pole_boundary(kind):
+    d = cli_json("compare", "--device", "phantom-l2", "--added-mass", "0.05", "--no-simulate",
+                 *loop_args(kind, 2, 25.0))
+    assert d["controller"]["filter"] == {"kind": kind, "order": 2, "f0": 25.0}
+    sos = sections(kind, 2, 25.0)
+    for row in d["direct"]["stable_range"]["per_env"]:
+        e = mwidth.environment(row["env"])
+        num, den = closed_loop(PH.m, PH.b, e.me, e.be, e.ke, sos, 1)       # compare's delay: 1
+        assert row["max"] == pytest.approx(boundary(num, den, 1.0), rel=1e-7), row
+        assert row["min"] == pytest.approx(boundary(num, den, -1.0), rel=1e-7), row
+    assert d["direct"]["noise"]["noise_free_limit"] == pytest.approx(2 * PH.c / (PH.delta * l1_direct(sos)), rel=1e-9)
+
+
 # ---- sos:FILE ----------------------------------------------------------------
 
 def test_sos_file_forms_agree_with_the_family(tmp_path):

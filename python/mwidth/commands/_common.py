@@ -223,13 +223,7 @@ def add_controller(p: argparse.ArgumentParser, *, delay: bool = True,
     # sections give the order, and an --n the user typed must agree with them
     g.add_argument("--n", type=Num(**ORDER_N), metavar="N", help="low-pass filter order 0..8 "
                    "(butter, bessel: 1..8)" + (f" (default {n})" if n is not None else ""))
-    g.add_argument("--filter", type=parse_filter, metavar="KIND", default=None,
-                   help=f"low-pass family: {', '.join(FILTER_KINDS)} or sos:FILE (default cascade, the "
-                        "paper's n first-order sections, eq. 3; butter, bessel: scipy's digital designs "
-                        "of order --n at cut-off --f0/--w0; sos:FILE: rows b0 b1 b2 a0 a1 a2, one "
-                        "section a line, whitespace or comma separated, # comments, or a .npy/.json "
-                        "array of shape (sections, 6); --n, --f0, --w0 then do not apply)")
-    p.set_defaults(_n_default=n)
+    add_filter(p, g, n)
     c = g.add_mutually_exclusive_group()
     c.add_argument("--f0", type=positive("Hz"), metavar="HZ",
                    help="filter cut-off [Hz], below 1/(2T)")
@@ -344,6 +338,18 @@ def get_controller(args: argparse.Namespace, *, M: float = 0.0, F_max: float = 1
 def with_filter(args: argparse.Namespace, obj: dict[str, Any], ctl: Controller) -> dict[str, Any]:
     """obj with "filter": {"kind", "order", "f0" | "w0" | "sections"} when --filter was given."""
     return {**obj, "filter": ctl.filter.as_dict()} if filter_given(args) else obj
+
+
+def add_filter(p: argparse.ArgumentParser, g: Any, n: Optional[int]) -> None:
+    """--filter in the controller group g; n: the default of --n (applied by
+    get_controller; give --n itself no argparse default)."""
+    g.add_argument("--filter", type=parse_filter, metavar="KIND", default=None,
+                   help=f"low-pass family: {', '.join(FILTER_KINDS)} or sos:FILE (default cascade, the "
+                        "paper's n first-order sections, eq. 3; butter, bessel: scipy's digital designs "
+                        "of order --n at cut-off --f0/--w0; sos:FILE: rows b0 b1 b2 a0 a1 a2, one "
+                        "section a line, whitespace or comma separated, # comments, or a .npy/.json "
+                        "array of shape (sections, 6); --n, --f0, --w0 then do not apply)")
+    p.set_defaults(_n_default=n)
 
 
 def need(args: argparse.Namespace, *names: str) -> None:

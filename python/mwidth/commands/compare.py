@@ -11,8 +11,8 @@ from .. import compare as cmp
 from ..controller import Controller
 from ..filter import Filter
 from ..presets import environment_names
-from ._common import (DELAY, PERIOD, ORDER_N, VMASS, Num, UsageError, add_device, add_json, emit,
-                      env_value, get_device, nonneg, positive)
+from ._common import (DELAY, PERIOD, ORDER_N, VMASS, Num, UsageError, add_device, add_filter, add_json, emit,
+                      env_value, get_controller, get_device, nonneg, positive)
 
 ORDER = 36
 DEFAULT_ENVS = "none,soft,medium,rigid"
@@ -56,7 +56,8 @@ def register(sub) -> None:
                    help="the mass to add [kg], -1e3..1e3 (required)")
     g = p.add_argument_group("controller (default the daemon's: T = 1 ms, n = 2, f0 = 30 Hz, delay 1)")
     g.add_argument("--T", type=Num(**PERIOD), metavar="S", default=1e-3, help="sample period [s], 1e-6..1")
-    g.add_argument("--n", type=Num(**ORDER_N), metavar="N", default=2, help="low-pass order 0..8 (default 2)")
+    g.add_argument("--n", type=Num(**ORDER_N), metavar="N", help="low-pass order 0..8 (default 2)")
+    add_filter(p, g, 2)
     c = g.add_mutually_exclusive_group()
     c.add_argument("--f0", type=positive("Hz"), metavar="HZ", help="cut-off [Hz] below 1/(2T) (default 30)")
     c.add_argument("--w0", type=positive("rad/s"), metavar="RAD_S", help="cut-off [rad/s] below pi/T")
@@ -86,13 +87,10 @@ def register(sub) -> None:
 
 
 def _controller(args: argparse.Namespace) -> Controller:
-    if args.n == 0:
-        filt = Filter.cascade(0)
-    elif args.w0 is not None:
-        filt = Filter.cascade(args.n, w0=args.w0)
-    else:
-        filt = Filter.cascade(args.n, args.f0 if args.f0 is not None else 30.0)
-    return Controller(args.T, filt, args.delay)
+    ctl = get_controller(args, default_f0=30.0)
+    if ctl.filter.kind == "cascade" and ctl.filter.order == 0:     # no filter: no cut-off to name
+        return Controller(ctl.T, Filter.cascade(0), ctl.delay)
+    return ctl
 
 
 def _fmt(x: Optional[float], unit: str = "") -> str:
