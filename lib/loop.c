@@ -417,13 +417,11 @@ int mw__loop_build_ex(const mw_device *dev, const mw_env *env, const mw_loop *lo
         if (!cas)
             filter_u_polys(&L->f, &L->num, &L->den);
     }
-    /* |H| <= 1 on the boundary for the cascade and for butter / bessel as
-     * designed (no peaking); anything else (user rows, or rows that pass
-     * mw_filter_validate but are not their own design) is bounded by its
-     * l1 norm. Only the continuous scan needs it. */
+    /* |H| <= 1 on the boundary for the cascade (positive sections of unit DC
+     * gain); any other filter is bounded by its l1 norm (no assumption about
+     * a family's peaking). Only the continuous scan needs it. */
     L->h_peak = 1.0;
-    if (!cas && model == MW_MODEL_CONTINUOUS
-        && (L->f.kind == MW_FILTER_SOS || mw_filter_check(&L->f, NULL) != MW_OK))
+    if (!cas && model == MW_MODEL_CONTINUOUS)
         rc = mw__filter_l1(&L->f, 1e-6, &L->h_peak, err);
     return rc;
 }

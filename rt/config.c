@@ -435,7 +435,8 @@ static void law_cascade(const mw_rt_config *cfg, mw_law_config *lc)
 /* law.n or law.f0 of a filter mw_filter_init designs (butter, bessel) */
 static int designed_cutoff(const key_def *k, const mw_rt_config *cfg)
 {
-    return k->lib == LIB_LAW && (cfg->filter == MW_FILTER_BUTTER || cfg->filter == MW_FILTER_BESSEL) &&
+    /* every designed family (not the cascade, not user sections) */
+    return k->lib == LIB_LAW && cfg->filter != MW_FILTER_CASCADE && cfg->filter != MW_FILTER_SOS &&
            (!strcmp(k->lib_field, "n") || !strcmp(k->lib_field, "f0"));
 }
 

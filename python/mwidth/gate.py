@@ -21,7 +21,7 @@ import numpy as np
 from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
 from .errors import check, new_param_error
-from .filter import Filter
+from .filter import KINDS, Filter
 from .presets import Device, Environment, device, environment
 
 #: defaults of the daemon's configuration and of ``mwidth analyze``, from the C library
@@ -188,8 +188,8 @@ def _law_filter(cp: configparser.ConfigParser, n: int, f0: float) -> Optional[Fi
     them: None for the cascade; ValueError naming the key."""
     kind = _value(cp, "law", "filter", "str", "cascade")
     sos = _value(cp, "law", "sos", "str", "")
-    if kind not in ("cascade", "butter", "bessel", "sos"):
-        raise ValueError(f"law.filter must be one of cascade, butter, bessel, sos, got {kind!r}")
+    if kind not in KINDS:
+        raise ValueError(f"law.filter must be one of {', '.join(KINDS)}, got {kind!r}")
     if kind != "sos" and sos:
         raise ValueError(f"law.sos is given, but law.filter = {kind}: set law.filter = sos to use "
                          f"the sections, or remove law.sos")
