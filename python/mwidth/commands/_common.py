@@ -23,6 +23,7 @@ from typing import Any, Optional
 from ..controller import Controller
 from ..filter import KINDS, Filter
 from ..presets import Device, Environment, device, device_names, environment, environment_names
+from ..renderer import Renderer
 
 SCHEMA = "mwidth/1"
 MAX_SAMPLES = 5_000_000     # one simulated run: ~50 bytes per sample in memory
@@ -350,6 +351,65 @@ def add_filter(p: argparse.ArgumentParser, g: Any, n: Optional[int]) -> None:
                         "section a line, whitespace or comma separated, # comments, or a .npy/.json "
                         "array of shape (sections, 6); --n, --f0, --w0 then do not apply)")
     p.set_defaults(_n_default=n)
+
+
+# ---- the renderer (Z-Width, renderer.h) -----------------------------------
+
+RENDERER_OPTIONS = ("renderer", "K", "B", "Kc", "Bc", "vary")
+
+
+def add_renderer(p: argparse.ArgumentParser, *, vary: bool, M: bool) -> None:
+    """--renderer direct|indirect, --K, --B (direct), --Kc, --Bc (indirect),
+    --M where the command has none yet (the proxy mass with indirect), and
+    --vary K|B|M where the command computes a range."""
+    g = p.add_argument_group("renderer (Z-Width; without these options: the mass renderer of eq. 4)")
+    g.add_argument("--renderer", choices=("direct", "indirect"), default=None,
+                   help="direct: F = K x_q + B (1 - z^-1)/T x_q + M H D x_q (default); indirect: a "
+                        "virtual coupling --Kc, --Bc to a proxy of mass --M, semi-implicit Euler")
+    g.add_argument("--K", type=Num(-1e9, 1e9, "N/m"), metavar="N_PER_M",
+                   help="direct: virtual spring on x_q [N/m], -1e9..1e9 (default 0)")
+    g.add_argument("--B", type=Num(-1e9, 1e9, "N*s/m"), metavar="NS_PER_M",
+                   help="direct: virtual damper on the backward difference [N*s/m], -1e9..1e9 (default 0)")
+    if M:
+        g.add_argument("--M", type=Num(**VMASS), metavar="KG",
+                       help="direct: virtual mass [kg], -1e3..1e3 (default 0); indirect: the proxy mass [kg] > 0")
+    g.add_argument("--Kc", type=positive("N/m", 1e9), metavar="N_PER_M",
+                   help="indirect: coupling stiffness [N/m], (0, 1e9]")
+    g.add_argument("--Bc", type=nonneg("N*s/m", 1e9), metavar="NS_PER_M",
+                   help="indirect: coupling damping [N*s/m], 0..1e9 (default 0)")
+    if vary:
+        g.add_argument("--vary", choices=("K", "B", "M"),
+                       help="the parameter whose range is computed, the others fixed: K, B or M "
+                            "(indirect: Kc, Bc or the proxy mass); default M")
+
+
+def renderer_given(args: argparse.Namespace) -> bool:
+    """Any renderer option given: the command answers for the renderer."""
+    return any(getattr(args, k, None) is not None for k in RENDERER_OPTIONS)
+
+
+def get_renderer(args: argparse.Namespace) -> Renderer:
+    """The one place the renderer options become a Renderer."""
+    M = getattr(args, "M", None)
+    if args.renderer == "indirect":
+        if args.K is not None or args.B is not None:
+            raise UsageError("--K and --B are the direct renderer's; --renderer indirect takes --Kc, --Bc")
+        need(args, "M", "Kc")
+        if not M > 0.0:
+            raise UsageError(f"--M is the proxy mass with --renderer indirect: must be > 0 kg, got {M:g}")
+        return Renderer.indirect(M, args.Kc, args.Bc if args.Bc is not None else 0.0)
+    if args.Kc is not None or args.Bc is not None:
+        raise UsageError("--Kc and --Bc are the indirect renderer's: give --renderer indirect")
+    return Renderer.direct(args.K or 0.0, args.B or 0.0, M or 0.0)
+
+
+def range_text(r: Any, unit: str) -> str:
+    lo = "-inf" if r.min == -math.inf else f"{r.min:.6g}"
+    hi = "inf" if r.max == math.inf else f"{r.max:.6g}"
+    return f"{lo} {unit} < {r.vary} < {hi} {unit}"
+
+
+VARY_UNIT = {"K": "N/m", "Kc": "N/m", "B": "N*s/m", "Bc": "N*s/m", "M": "kg", "Mp": "kg"}
 
 
 def need(args: argparse.Namespace, *names: str) -> None:

@@ -7,7 +7,9 @@ import math
 
 from ..accuracy import closed_loop_impedance
 from ..presets import Device
-from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, need, positive, with_filter
+from ..renderer import effective_mass_damping
+from ._common import (VMASS, Num, UsageError, add_controller, add_device, add_env, add_json, add_renderer, emit,
+                      get_renderer, need, positive, renderer_given, with_filter)
 from .bounds import loop_values
 
 ORDER = 40
@@ -20,9 +22,12 @@ def register(sub) -> None:
     add_device(p)
     add_env(p)
     add_controller(p)
-    p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
-                   help="loop model: continuous (eq. 40, as Sec. VI; default) or discrete (sampled law + ZOH)")
-    p.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
+    p.add_argument("--model", choices=("discrete", "continuous"), default=None,
+                   help="loop model: continuous (eq. 40, as Sec. VI; default) or discrete (sampled law + "
+                        "ZOH; the only one with a renderer option)")
+    p.add_argument("--M", type=Num(**VMASS), metavar="KG",
+                   help="virtual mass [kg], -1e3..1e3 (the proxy mass with --renderer indirect)")
+    add_renderer(p, vary=False, M=False)
     p.add_argument("--freq", type=positive("Hz", 1e6), metavar="HZ", help="operator frequency [Hz], (0, 1e6]")
     add_json(p, '"effective_mass" [kg], "effective_damping" [N*s/m], "model", "filter" (with --filter): '
                 '{"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}')
@@ -32,6 +37,19 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     need(args, "M", "freq")
     w = 2 * math.pi * args.freq
+    if renderer_given(args):
+        if args.model == "continuous":
+            raise UsageError("--model continuous is the mass renderer's; the renderer options use the "
+                             "discrete loop (sampled law + ZOH)")
+        dev, ctl, env = loop_values(args)
+        r = get_renderer(args)
+        EM, ED = (float(x) for x in effective_mass_damping(Device(dev.m, dev.b), ctl, r, w, env))
+        emit(args, with_filter(args, {"effective_mass": EM, "effective_damping": ED, "model": "discrete",
+                                      "renderer": r.as_dict()}, ctl),
+             f"at {args.freq:g} Hz ({r.kind} renderer, discrete model): effective mass {EM:.6g} kg, "
+             f"effective damping {ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else ""))
+        return 0
+    args.model = args.model or "continuous"
     dev, ctl, env = loop_values(args, M=args.M)
     Z = complex(closed_loop_impedance(w, Device(dev.m, dev.b), ctl, env, model=args.model))
     EM, ED = Z.imag / w, Z.real

@@ -7,8 +7,10 @@ import argparse
 from ..controller import Controller
 from ..presets import Device, Environment
 
+from ..renderer import renderer_bounds
 from ..stability import stability_bounds
-from ._common import add_controller, add_device, add_env, add_json, emit, get_controller, get_device, get_env, with_filter
+from ._common import (UsageError, VARY_UNIT, add_controller, add_device, add_env, add_json, add_renderer, emit,
+                      get_controller, get_device, get_env, get_renderer, range_text, renderer_given, with_filter)
 
 ORDER = 20
 
@@ -33,15 +35,39 @@ def register(sub) -> None:
     add_env(p)
     add_controller(p)
     add_model(p)
+    add_renderer(p, vary=True, M=True)
     add_json(p, '"M_min", "M_max" [kg], "omega_star_pos", "omega_star_neg" [rad/s], "model", '
-                '"filter" (with --filter): {"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}')
+                '"filter" (with --filter): {"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}; '
+                'with a renderer option: "vary", "min", "max" (the stable range of the varied parameter '
+                'around its given value, in its unit; null: unbounded), "omega_min", "omega_max" [rad/s], '
+                '"given_ok", "renderer", "model" (discrete), and for --vary M of the direct renderer with '
+                'K = B = 0 also "M_min", "M_max" as without the options')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    if renderer_given(args):
+        return run_renderer(args)
     dev, ctl, env = loop_values(args)
     r = stability_bounds(dev, ctl, env, model=args.model)
     emit(args, with_filter(args, r.as_dict(), ctl),
          f"stable virtual mass ({r.model} model): {r.M_min:.6g} kg < M < {r.M_max:.6g} kg\n"
          f"omega* = {r.omega_star_neg:.6g} rad/s (M_min), {r.omega_star_pos:.6g} rad/s (M_max)")
+    return 0
+
+
+def run_renderer(args: argparse.Namespace) -> int:
+    if args.model != "discrete":
+        raise UsageError("--model continuous is the mass renderer's (eq. 15); the renderer options use "
+                         "the discrete loop (eq. 22)")
+    dev, ctl, env = loop_values(args)
+    r = get_renderer(args)
+    vary = args.vary or "M"
+    res = renderer_bounds(dev, ctl, r, vary, env)
+    out = {**res.as_dict(), "renderer": r.as_dict(), "model": "discrete"}
+    if r.kind == "direct" and r.K == 0.0 and r.B == 0.0 and vary == "M":
+        out.update(M_min=res.min, M_max=res.max, omega_star_neg=res.omega_min, omega_star_pos=res.omega_max)
+    text = (f"stable ({r.kind} renderer, discrete model): {range_text(res, VARY_UNIT[res.vary])}"
+            + ("" if res.given_ok else f"\nthe given {res.vary} = {r.value(vary):g} is not inside"))
+    emit(args, with_filter(args, out, ctl), text)
     return 0

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 
 from ..limitcycle import limit_cycle
-from ._common import VMASS, Num, add_controller, add_device, add_env, add_json, emit, need, with_filter
+from ..renderer import renderer_limit_cycle
+from ._common import (VMASS, Num, UsageError, add_controller, add_device, add_env, add_json, add_renderer, emit,
+                      get_renderer, need, renderer_given, with_filter)
 from .bounds import loop_values
 
 ORDER = 35
@@ -21,10 +23,13 @@ def register(sub) -> None:
     add_device(p, delta=True)
     add_env(p)
     add_controller(p)
-    p.add_argument("--model", choices=("discrete", "continuous"), default="continuous",
+    p.add_argument("--model", choices=("discrete", "continuous"), default=None,
                    help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (the sampled "
-                        "loop, eq. 22: quantizer before the law; closest to the simulated cycles)")
-    p.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
+                        "loop, eq. 22: quantizer before the law; closest to the simulated cycles; the only "
+                        "one with a renderer option)")
+    p.add_argument("--M", type=Num(**VMASS), metavar="KG",
+                   help="virtual mass [kg], -1e3..1e3 (the proxy mass with --renderer indirect)")
+    add_renderer(p, vary=False, M=False)
     add_json(p, '"limit_cycle" (bool), "frequency_hz" [Hz], "amplitude_m" [m], "model", "intersections": '
                 '[{"A" [quantization intervals], "amplitude_m" [m], "frequency_hz" [Hz], "M_i" [kg], '
                 '"stable" (bool)}], "filter" (with --filter): {"kind", "order", "f0" [Hz] | "w0" [rad/s] | '
@@ -34,6 +39,21 @@ def register(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     need(args, "M")
+    if renderer_given(args):
+        if args.model == "continuous":
+            raise UsageError("--model continuous is the mass renderer's; the renderer options use the "
+                             "discrete loop (eq. 22)")
+        dev, ctl, env = loop_values(args)
+        r = get_renderer(args)
+        lc = renderer_limit_cycle(dev, ctl, r, env)
+        text = (f"limit cycle predicted ({r.kind} renderer, discrete model): {lc.frequency_hz:.6g} Hz, "
+                f"amplitude {lc.amplitude_m:.6g} m ({lc.A:.4g} quantization intervals)" if lc.exists else
+                f"no limit cycle predicted ({r.kind} renderer, discrete model)"
+                + ("" if lc.loop_stable else ": the loop is unstable"))
+        emit(args, with_filter(args, {**lc.as_dict(), "limit_cycle": lc.exists, "model": "discrete",
+                                      "renderer": r.as_dict()}, ctl), text)
+        return 0
+    args.model = args.model or "continuous"
     dev, ctl, env = loop_values(args, M=args.M)
     r = limit_cycle(dev, ctl, env, model=args.model)
     if r.limit_cycle:

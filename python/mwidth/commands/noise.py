@@ -6,7 +6,9 @@ import argparse
 
 from ..norm import l1_norm, noise_free_mass
 from ..presets import Device
-from ._common import DELTA, FRIC, Num, add_controller, add_json, emit, get_controller, need, with_filter
+from ..renderer import renderer_noise
+from ._common import (DELTA, FRIC, Num, add_controller, add_json, add_renderer, emit, get_controller, get_renderer,
+                      need, renderer_given, with_filter)
 
 ORDER = 30
 
@@ -18,14 +20,25 @@ def register(sub) -> None:
     p.add_argument("--c", type=Num(**FRIC), metavar="N", help="Coulomb friction [N], 0..1e4")
     p.add_argument("--delta", type=Num(**DELTA), metavar="M", help="encoder resolution [m], 1e-12..1")
     add_controller(p, delay=False)
+    add_renderer(p, vary=False, M=True)
     add_json(p, '"l1_norm" [1/s^2], "M_max" [kg], "filter" (with --filter): {"kind", "order", '
-                '"f0" [Hz] | "w0" [rad/s] | "sections"}')
+                '"f0" [Hz] | "w0" [rad/s] | "sections"}; with a renderer option: "l1" (||C||_1 [N/m]), '
+                '"tail" [N/m], "quantization_force" ((delta/2)(l1 + tail) [N]), "c" [N], "noise_free", '
+                '"margin" [N], "renderer"')
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     need(args, "c", "delta")
     ctl = get_controller(args)
+    if renderer_given(args):
+        r = get_renderer(args)
+        res = renderer_noise(Device(1.0, 0.0, args.c, args.delta), ctl, r)
+        emit(args, with_filter(args, {**res.as_dict(), "renderer": r.as_dict()}, ctl),
+             f"||C||_1 = {res.l1:.6g} N/m; quantization force (delta/2) ||C||_1 = {res.force:.6g} N "
+             f"{'<=' if res.noise_free else '>'} c = {args.c:g} N: "
+             f"{'noise-free' if res.noise_free else 'NOT noise-free'} (eqs. 34-37 with C(z))")
+        return 0
     l1 = l1_norm(ctl)
     # only c and delta enter eq. 37
     M = noise_free_mass(Device(1.0, 0.0, args.c, args.delta), ctl)

@@ -11,8 +11,8 @@ import numpy as np
 from ..experiments import classify
 from ..sim import Chirp, Impulse, simulate
 from ._common import (IMPULSE, MAX_SAMPLES, VMASS, Num, OutPath, UsageError, add_controller, add_device, add_env,
-                      add_json, emit, get_controller, get_device, get_env, nonneg, positive, with_filter,
-                      write_error)
+                      add_json, add_renderer, emit, get_controller, get_device, get_env, get_renderer, nonneg,
+                      positive, renderer_given, with_filter, write_error)
 
 ORDER = 40
 DEFAULT_DEVICE = "phantom-l2"
@@ -54,7 +54,8 @@ def register(sub) -> None:
     add_env(p)
     add_controller(p, T=1e-3, n=2)
     g = p.add_argument_group("rendering and run")
-    g.add_argument("--M", type=Num(**VMASS), metavar="KG", help="virtual mass [kg], -1e3..1e3")
+    g.add_argument("--M", type=Num(**VMASS), metavar="KG",
+                   help="virtual mass [kg], -1e3..1e3 (the proxy mass with --renderer indirect)")
     g.add_argument("--F-max", dest="F_max", type=positive("N"), default=10.0, metavar="N",
                    help="law and actuator force limit [N] > 0 (default 10)")
     g.add_argument("--no-quantize", action="store_true",
@@ -63,6 +64,7 @@ def register(sub) -> None:
                    help=f"simulated time [s] (default {DEFAULT_DURATION:g}, with --chirp: to the chirp's end)")
     g.add_argument("--x-max", dest="x_max", type=nonneg("m"), default=0.0, metavar="M",
                    help="divergence bound on |x| [m] (0: 1 m, the default)")
+    add_renderer(p, vary=False, M=False)
     e = p.add_argument_group("excitation (external force)")
     e.add_argument("--impulse", type=Num(**IMPULSE), metavar="N_S", help="impulse area [N*s], -1e6..1e6")
     e.add_argument("--width", type=positive("s"), metavar="S", help="impulse width [s] >= T (default 2 T)")
@@ -103,8 +105,15 @@ def run(args: argparse.Namespace) -> int:
     if end is not None and end > duration * (1 + 1e-12):
         raise UsageError(f"--duration {duration:g} s ends before the excitation does ({what} = {end:g} s)")
     check_samples(duration, args.T)
+    rkw = {}
+    if renderer_given(args):
+        rd = get_renderer(args)
+        rkw = dict(renderer=rd.kind, K=rd.K, B=rd.B) if rd.kind == "direct" else \
+            dict(renderer="indirect", Mp=rd.Mp, Kc=rd.Kc, Bc=rd.Bc)
+        if rd.kind == "indirect":        # the proxy mass is not the mass term of eq. 4
+            ctl = get_controller(args, M=0.0, F_max=args.F_max, default_f0=25.0)
     r = simulate(dev, ctl, env, quantize=not args.no_quantize, excitation=exc, x_max=args.x_max,
-                 duration=duration)
+                 duration=duration, **rkw)
     if args.csv:
         cols = np.column_stack([r.t, r.x, r.xq, r.v, r.F_a, r.F_e, r.flags.astype(float)])
         try:
@@ -127,5 +136,7 @@ def run(args: argparse.Namespace) -> int:
               f"{out['saturated_samples']} saturated samples, stuck {100 * out['stuck_fraction']:.1f} % of the time"
             + (f"\nresponse: {out['response']['class']}" if out["response"] else "")
             + (f"\nwrote {args.csv}" if args.csv else ""))
+    if rkw:
+        out["renderer"] = rd.as_dict()
     emit(args, with_filter(args, out, ctl), text)
     return 1 if r.diverged_at is not None else 0
