@@ -1,0 +1,597 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""The three-way trade-off of the paper (stability, noise, accuracy) solved:
+the filter that renders a virtual mass M most accurately, robust to parameter
+uncertainty (``mwidth design``).
+
+The problem. Over the filter family (cascade, butter, bessel), its order and
+its cut-off f0, maximise the **accurate band**: the highest frequency f such
+that at every frequency up to f the effective mass Im Z / w of the rendered
+impedance (eq. 40, continuous model, on the device alone) is within
+``tolerance`` of m + M; subject to
+  * M inside the stable range of every listed environment with the relative
+    margin: (1 - margin) M_min < M < (1 - margin) M_max (discrete model of
+    eq. 22, with the delay; the daemon's preflight gate applies the same rule);
+  * |M| <= the noise-free bound 2c / (delta ||D H||_1) (eq. 37, for the filter);
+  * for M < 0 and ``passive_below`` given: the rendered mass passive (eq. 11,
+    b > M R(w)) at every frequency below passive_below Hz.
+With ``uncertainty`` u every device and environment parameter ranges over
+[(1 - u) p, (1 + u) p] (m, b, c of the device; me, be, ke of each environment;
+delta is exact): the stability constraint holds at the worst case over the
+box's vertices plus a sampled interior (32 vertices + ``samples`` points per
+environment), the band is the worst case over the (m, b) vertices plus
+``samples`` interior points, and eq. 37 and eq. 11 are linear in c and b, so
+their worst case is the box's lower end, exactly. The worst point is reported.
+
+The search, per family and order, over f0 in [f0_lo, 0.45/T] Hz:
+  * the noise constraint: the f0 where |M| meets eq. 37, by bisection in log
+    f0 to 1e-5 relative (eq. 37 falls as f0 rises: ||D H||_1 grows with the
+    cut-off);
+  * stability: one threaded C grid call (mw_stability_bounds_grid, the array
+    form of stability_bounds) per family over orders x worst-case points x a
+    log grid of ``points`` cut-offs; each change of feasibility between two
+    grid cut-offs is then bisected, vectorised (``_SECTIONS`` cut-offs per
+    round, one grid call per round) to 1e-5 relative;
+  * the band at every feasible grid cut-off and at the bisected edges (the
+    effective mass on 40 frequencies per decade from 0.01 Hz to 1/(2T), the
+    first violation bisected to 1e-4 relative), the best grid point refined
+    by golden section between its neighbours when it is interior.
+Resolution: the grid step is (0.45/T / f0_lo)^(1/(points-1)) in f0 (about
+1.3x by default); the answer sits on a bisected edge or a golden-section
+maximum, so halving the step moves it by well under 1 % (``convergence``).
+
+When nothing is feasible the Design says so (feasible False) with the
+nearest feasible M (the largest |M| of the sign asked that any evaluated
+design allows) and the constraint that blocks M there.
+SI units: kg, N*s/m, N/m, s, Hz.
+"""
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Any, Optional, Sequence
+
+import numpy as np
+
+from ._ffi import lib
+from .accuracy import closed_loop_impedance
+from .controller import Controller
+from .filter import Filter
+from .norm import noise_free_mass
+from .passivity import passivity_rhs
+from .presets import Device, Environment
+from .stability import _bounds_grid
+
+FAMILIES = ("cascade", "butter", "bessel")
+_KIND = {"cascade": int(lib.MW_FILTER_CASCADE), "butter": int(lib.MW_FILTER_BUTTER),
+         "bessel": int(lib.MW_FILTER_BESSEL)}
+_SECTIONS = 3            # cut-offs per vectorised bisection round
+_REL_TOL = 1e-5          # bisection tolerance of the constraint edges, relative in f0
+_BAND_PER_DECADE = 40    # effective-mass frequencies per decade
+_BAND_F_LO = 0.01        # Hz, the lowest frequency the band is checked from
+_F0_HI = 0.45            # times 1/T: the highest cut-off searched
+_BAND_REFINE = 64        # frequencies of the one refinement of the band's edge
+_BAND_SAMPLES = 6        # feasible grid cut-offs per order where the band is sampled (and every edge)
+CONSTRAINTS = ("stability", "noise", "passivity")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One evaluated design: filter, accurate band [Hz] (worst case), the
+    allowed M range [kg] (stable for every environment and worst-case point,
+    margin applied), the noise-free bound [kg] (eq. 37, worst c), the passive
+    |M| limit [kg] (eq. 11 below passive_below; inf when not asked), the
+    relative slack of each constraint (limit / |M| - 1; >= 0 feasible) and the
+    active one (the smallest slack)."""
+    filter: Filter
+    band_hz: float
+    M_allowed: tuple[float, float]
+    noise_free_M: float
+    passive_M: float
+    slack: dict[str, float]
+    feasible: bool
+
+    @property
+    def active_constraint(self) -> str:
+        return min(self.slack, key=lambda k: self.slack[k])
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"filter": self.filter.as_dict(), "band_hz": self.band_hz,
+                "M_allowed": list(self.M_allowed), "noise_free_M": self.noise_free_M,
+                "passive_M": self.passive_M, "active_constraint": self.active_constraint,
+                "slack": dict(self.slack), "feasible": self.feasible}
+
+
+@dataclass(frozen=True)
+class Design:
+    """The answer of design(): ``best`` (a Candidate, None when nothing is
+    feasible), ``pareto`` (the feasible candidates no other beats in band,
+    noise margin and stability margin together, by band), ``per_filter``
+    (the best candidate of each family and order, feasible or None),
+    ``feasible``, ``nearest_M`` and ``blocking_constraint`` (when infeasible),
+    ``worst_point`` (the parameters where each constraint of ``best`` is
+    tightest), ``resolution`` and ``evaluations`` (what the search did)."""
+    device: Device
+    envs: tuple[Environment, ...]
+    M: float
+    T: float
+    delay: int
+    margin: float
+    tolerance: float
+    uncertainty: float
+    passive_below: Optional[float]
+    feasible: bool
+    best: Optional[Candidate]
+    pareto: tuple[Candidate, ...]
+    per_filter: tuple[tuple[str, int, Optional[Candidate]], ...]
+    nearest_M: Optional[float]
+    blocking_constraint: Optional[str]
+    worst_point: dict[str, Any]
+    resolution: dict[str, Any]
+    evaluations: dict[str, int]
+    env_names: tuple[Optional[str], ...] = field(default=())
+
+    @property
+    def controller(self) -> Controller:
+        """The Controller of the best design at M (ValueError when infeasible)."""
+        if self.best is None:
+            raise ValueError(f"no feasible design for M = {self.M} kg (nearest feasible M: "
+                             f"{self.nearest_M} kg, blocked by {self.blocking_constraint})")
+        return Controller(self.T, self.best.filter, self.delay, M=self.M)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON contract of `mwidth design --json` (without "schema")."""
+        return {"feasible": self.feasible, "M": self.M,
+                "best": self.best.as_dict() if self.best else None,
+                "pareto": [c.as_dict() for c in self.pareto],
+                "nearest_feasible_M": self.nearest_M if not self.feasible else self.M,
+                "blocking_constraint": self.blocking_constraint,
+                "worst_point": self.worst_point, "resolution": self.resolution,
+                "evaluations": self.evaluations,
+                "problem": {"T": self.T, "delay": self.delay, "margin": self.margin,
+                            "tolerance": self.tolerance, "uncertainty": self.uncertainty,
+                            "passive_below": self.passive_below,
+                            "device": {k: getattr(self.device, k) for k in ("m", "b", "c", "delta")},
+                            "envs": [{"me": e.me, "be": e.be, "ke": e.ke} for e in self.envs]}}
+
+    def to_ini(self, device_name: Optional[str] = None) -> str:
+        """The daemon's configuration of the best design (mwidth-rtd -c FILE):
+        [daemon] period_us, [law] M / filter / n / f0, [device] (the preset
+        named, else custom m b c delta), [preflight] the environments that
+        are presets (the gate knows no others), the margin and the delay."""
+        if self.best is None:
+            raise ValueError(f"no feasible design for M = {self.M} kg: nothing to configure")
+        period_us = self.T * 1e6
+        if abs(period_us - round(period_us)) > 1e-6 or not 50 <= round(period_us) <= 100000:
+            raise ValueError(f"T must be a whole number of microseconds in [50, 100000] us for the "
+                             f"daemon, got {self.T} s")
+        f = self.best.filter
+        names = [n for n in self.env_names if n]
+        lines = ["; mwidth design: the widest accurate band for M = %r kg" % self.M,
+                 "; band %.6g Hz, M allowed [%.6g, %.6g] kg, noise-free |M| <= %.6g kg, active: %s"
+                 % (self.best.band_hz, *self.best.M_allowed, self.best.noise_free_M,
+                    self.best.active_constraint),
+                 "[daemon]", f"period_us = {int(round(period_us))}", "",
+                 "[law]", f"M = {self.M!r}", f"filter = {f.kind}", f"n = {f.order}",
+                 f"f0 = {f.f0!r}", "", "[device]"]
+        if device_name:
+            lines.append(f"preset = {device_name}")
+        else:
+            d = self.device
+            lines += ["preset = custom", f"m = {d.m!r}", f"b = {d.b!r}", f"c = {d.c!r}",
+                      f"delta = {d.delta!r}"]
+        lines += ["", "[preflight]"]
+        if len(names) < len(self.envs):
+            lines.append("; environments given as me:be:ke are not presets: the gate checks the others")
+        lines += [f"envs = {','.join(names) if names else 'none'}", f"margin = {self.margin!r}",
+                  f"delay = {self.delay}", ""]
+        return "\n".join(lines)
+
+
+# ---- the worst-case points ------------------------------------------------------
+
+def _box(center: Sequence[float], u: float, samples: int, rng: np.random.Generator) -> np.ndarray:
+    """Vertices of the box center * [1 - u, 1 + u] (parameters at 0 stay 0) and
+    ``samples`` uniform interior points, rows of parameters; the center first."""
+    c = np.asarray(center, dtype=float)
+    if u == 0.0:
+        return c[None, :]
+    verts = np.array(list(itertools.product((1.0 - u, 1.0 + u), repeat=c.size))) * c
+    inner = (1.0 + u * rng.uniform(-1.0, 1.0, size=(samples, c.size))) * c
+    return np.unique(np.vstack([c[None, :], verts, inner]), axis=0)
+
+
+# ---- the constraint functions ------------------------------------------------------
+
+class _Problem:
+    def __init__(self, device: Device, envs: Sequence[Environment], M: float, tolerance: float,
+                 T: float, delay: int, margin: float, uncertainty: float,
+                 passive_below: Optional[float], samples: int, seed: int) -> None:
+        self.device, self.envs, self.M, self.tol = device, tuple(envs), M, tolerance
+        self.T, self.delay, self.margin, self.u = T, delay, margin, uncertainty
+        self.passive_below = passive_below
+        rng = np.random.default_rng(seed)
+        d = device
+        pts, env_of = [], []
+        for j, e in enumerate(self.envs):
+            p = _box([d.m, d.b, e.me, e.be, e.ke], uncertainty, samples, rng)
+            pts.append(p)
+            env_of += [j] * len(p)
+        self.stab_pts = np.vstack(pts)                 # rows m b me be ke
+        self.stab_env = np.array(env_of)
+        self.dev_pts = _box([d.m, d.b], uncertainty, samples, rng)   # rows m b
+        self.c_worst = d.c * (1.0 - uncertainty)
+        self.b_worst = d.b * (1.0 - uncertainty)
+        n_dec = math.log10(0.5 / T / _BAND_F_LO)
+        self.freqs = np.logspace(math.log10(_BAND_F_LO), math.log10(0.5 / T),
+                                 max(2, int(math.ceil(n_dec * _BAND_PER_DECADE)) + 1))
+        self.n_stab = 0          # stability elements evaluated
+        self.n_band = 0          # effective-mass curves evaluated
+
+    # stability: allowed range over every environment and worst-case point
+    def stability(self, kind: str, orders: np.ndarray, f0: np.ndarray, method: str = "default"
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """orders, f0 of one shape S: (lo, hi, argmax-lo point, argmin-hi point) of shape S."""
+        P = self.stab_pts
+        sh = (len(P),) + (1,) * f0.ndim
+        r = _bounds_grid(m=P[:, 0].reshape(sh), b=P[:, 1].reshape(sh), me=P[:, 2].reshape(sh),
+                         be=P[:, 3].reshape(sh), ke=P[:, 4].reshape(sh), T=self.T,
+                         n=orders[None], f0=f0[None], delay=self.delay, kind=_KIND[kind],
+                         method=method, threads=0 if len(P) * f0.size >= 256 else 1)
+        self.n_stab += int(np.size(r.M_min))
+        k = 1.0 - self.margin
+        lo_all, hi_all = k * np.asarray(r.M_min), k * np.asarray(r.M_max)
+        return lo_all.max(axis=0), hi_all.min(axis=0), lo_all.argmax(axis=0), hi_all.argmin(axis=0)
+
+    def stab_ok(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        return (lo < self.M) & (self.M < hi)
+
+    def controller(self, kind: str, order: int, f0: float) -> Controller:
+        return Controller(self.T, getattr(Filter, kind)(order, f0), self.delay, M=self.M)
+
+    def noise(self, kind: str, order: int, f0: float) -> float:
+        """Eq. 37 at the worst friction c (1 - u) (the bound is linear in c)."""
+        d = self.device
+        return noise_free_mass(Device(d.m, d.b, self.c_worst, d.delta), self.controller(kind, order, f0))
+
+    def passive_limit(self, kind: str, order: int, f0: float) -> float:
+        """The largest |M| of the sign of M passive below passive_below (eq. 11:
+        b > M R(w)) at the worst damping b (1 - u); inf when not asked."""
+        if self.passive_below is None or self.M >= 0:
+            return math.inf
+        w = 2 * math.pi * self.freqs[self.freqs <= self.passive_below]
+        if w.size == 0:
+            return math.inf
+        R = passivity_rhs(w, self.controller(kind, order, f0))
+        worst = float(np.max(-R))
+        return self.b_worst / worst if worst > 0 else math.inf
+
+    def band(self, kind: str, order: int, f0: float) -> tuple[float, int]:
+        """(worst-case accurate band [Hz], index of the device point that gives it)."""
+        ctl = self.controller(kind, order, f0)
+        best, arg = math.inf, 0
+        for i, (m, b) in enumerate(self.dev_pts):
+            bd = self._band_one(Device(m, b, self.device.c, self.device.delta), ctl)
+            if bd < best:
+                best, arg = bd, i
+        return best, arg
+
+    def _ok(self, dev: Device, ctl: Controller, f: np.ndarray) -> np.ndarray:
+        self.n_band += 1
+        w = 2 * math.pi * f
+        Z = closed_loop_impedance(w, dev, ctl)
+        target = dev.m + self.M
+        return np.abs(Z.imag / w - target) <= self.tol * abs(target)
+
+    def _band_one(self, dev: Device, ctl: Controller) -> float:
+        f = self.freqs
+        ok = self._ok(dev, ctl, f)
+        if ok.all():
+            return float(f[-1])
+        i = int(np.argmin(ok))
+        if i == 0:
+            return 0.0
+        # the first violation between two grid frequencies: one call on 64 inside
+        g = np.geomspace(float(f[i - 1]), float(f[i]), _BAND_REFINE + 2)[1:-1]
+        okg = self._ok(dev, ctl, g)
+        j = int(np.argmin(okg)) if not okg.all() else len(g)
+        return float(g[j - 1]) if j > 0 else float(f[i - 1])
+
+
+def _noise_edge(P: _Problem, kind: str, order: int, f_lo: float, f_hi: float) -> float:
+    """The largest f0 in [f_lo, f_hi] with |M| <= eq. 37 (bisection in log f0);
+    f_hi if it holds there, nan if not even at f_lo."""
+    Ma = abs(P.M)
+    if Ma == 0.0 or P.noise(kind, order, f_hi) >= Ma:
+        return f_hi
+    if P.noise(kind, order, f_lo) < Ma:
+        return math.nan
+    # regula falsi (Illinois) on log(eq. 37 / |M|) against log f0: eq. 37 is
+    # close to a power of f0, so this takes a few steps where bisection takes 20
+    a, b = math.log(f_lo), math.log(f_hi)
+    ga = math.log(P.noise(kind, order, f_lo) / Ma)
+    gb = math.log(P.noise(kind, order, f_hi) / Ma)
+    side = 0
+    for _ in range(60):
+        if b - a <= math.log1p(_REL_TOL):
+            break
+        x = b - gb * (b - a) / (gb - ga)
+        x = min(max(x, a + 0.25 * math.log1p(_REL_TOL)), b - 0.25 * math.log1p(_REL_TOL))
+        gx = math.log(P.noise(kind, order, math.exp(x)) / Ma)
+        if gx >= 0:
+            a, ga = x, gx
+            if side == 1:
+                gb /= 2
+            side = 1
+        else:
+            b, gb = x, gx
+            if side == -1:
+                ga /= 2
+            side = -1
+        if abs(gx) < 1e-9:
+            return math.exp(x) if gx >= 0 else math.exp(a)
+    return math.exp(a)
+
+
+def _stab_edges(P: _Problem, kind: str, brackets: list[tuple[int, float, float]]) -> list[float]:
+    """Each (order, f_ok, f_bad) bisected, vectorised: the feasible end to _REL_TOL."""
+    if not brackets:
+        return []
+    o = np.array([b[0] for b in brackets])
+    ok = np.array([b[1] for b in brackets])
+    bad = np.array([b[2] for b in brackets])
+    while np.max(np.abs(np.log(bad / ok))) > math.log1p(_REL_TOL):
+        t = np.arange(1, _SECTIONS + 1) / (_SECTIONS + 1)
+        g = ok[:, None] * (bad / ok)[:, None] ** t[None, :]        # from the ok end to the bad
+        lo, hi, _, _ = P.stability(kind, np.broadcast_to(o[:, None], g.shape), g)
+        good = P.stab_ok(lo, hi)
+        # the last good section before the first bad one
+        first_bad = np.where(good.all(axis=1), _SECTIONS, np.argmin(good, axis=1))
+        idx = np.arange(len(o))
+        new_ok = np.where(first_bad > 0, g[idx, np.maximum(first_bad - 1, 0)], ok)
+        new_bad = np.where(first_bad < _SECTIONS, g[idx, np.minimum(first_bad, _SECTIONS - 1)], bad)
+        ok, bad = new_ok, new_bad
+    return [float(x) for x in ok]
+
+
+def _candidates(P: _Problem, kind: str, items: list[tuple[int, float, float]]
+                ) -> list[tuple[Candidate, dict[str, Any]]]:
+    """Candidates (with the worst point of each constraint) of (order, f0, band)
+    triples of one family: their stability in one call (the gate's method)."""
+    if not items:
+        return []
+    o = np.array([it[0] for it in items])
+    f = np.array([it[1] for it in items])
+    LO, HI, ILO, IHI = P.stability(kind, o, f)
+    out = []
+    Ma = abs(P.M)
+    for (order, f0, bd), lo, hi, ilo, ihi in zip(items, LO, HI, ILO, IHI):
+        lo, hi = float(lo), float(hi)
+        nf = P.noise(kind, order, f0)
+        pl = P.passive_limit(kind, order, f0)
+        if P.M > 0:
+            s_stab = hi / P.M - 1.0
+        elif P.M < 0:
+            s_stab = lo / P.M - 1.0
+        else:
+            s_stab = math.inf if lo < 0 < hi else -1.0
+        slack = {"stability": s_stab, "noise": nf / Ma - 1.0 if Ma else math.inf}
+        if P.passive_below is not None and P.M < 0:
+            slack["passivity"] = pl / Ma - 1.0
+        feas = all(v >= 0 for v in slack.values()) and lo < P.M < hi
+        ipt = int(ihi if P.M >= 0 else ilo)
+        p = P.stab_pts[ipt]
+        worst = {"stability": {"env": int(P.stab_env[ipt]), "m": p[0], "b": p[1], "me": p[2],
+                               "be": p[3], "ke": p[4]},
+                 "noise": {"c": P.c_worst}}
+        if "passivity" in slack:
+            worst["passivity"] = {"b": P.b_worst}
+        out.append((Candidate(getattr(Filter, kind)(order, f0), bd, (lo, hi), nf, pl, slack, feas), worst))
+    return out
+
+
+def _golden(fn, a: float, b: float, tol: float = 1e-4, fa: Any = None) -> tuple[float, float]:
+    """Maximum of fn on [a, b] (log scale) by golden section: (x, fn(x))."""
+    g = (math.sqrt(5) - 1) / 2
+    la, lb = math.log(a), math.log(b)
+    x1, x2 = lb - g * (lb - la), la + g * (lb - la)
+    f1, f2 = fn(math.exp(x1)), fn(math.exp(x2))
+    while lb - la > tol:
+        if f1 >= f2:
+            lb, x2, f2 = x2, x1, f1
+            x1 = lb - g * (lb - la)
+            f1 = fn(math.exp(x1))
+        else:
+            la, x1, f1 = x1, x2, f2
+            x2 = la + g * (lb - la)
+            f2 = fn(math.exp(x2))
+    return (math.exp(x1), f1) if f1 >= f2 else (math.exp(x2), f2)
+
+
+def _pareto(cands: list[Candidate]) -> list[Candidate]:
+    """The feasible candidates no other one beats (>=) in band, noise slack and
+    stability slack together (and in one strictly), by band, widest first."""
+    feas = [c for c in cands if c.feasible]
+    if not feas:
+        return []
+    k = np.array([(c.band_hz, c.slack["noise"], c.slack["stability"]) for c in feas])
+    ge = (k[:, None, :] >= k[None, :, :]).all(axis=2)
+    gt = (k[:, None, :] > k[None, :, :]).any(axis=2)
+    dominated = (ge & gt).any(axis=0)
+    return sorted((c for c, d in zip(feas, dominated) if not d), key=lambda c: -c.band_hz)
+
+
+def _check(name: str, v: Any, lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str = "") -> float:
+    try:
+        x = float(v)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a number, got {type(v).__name__}") from None
+    ok = math.isfinite(x) and (x > lo if lo_open else x >= lo) and (x < hi if hi_open else x <= hi)
+    if not ok:
+        raise ValueError(f"{name} must be in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+                         f"{' ' + unit if unit else ''}, got {v}")
+    return x
+
+
+def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: float = 0.1,
+           families: Sequence[str] = FAMILIES, orders: Sequence[int] = (1, 2, 3, 4),
+           T: float = 1e-3, delay: int = 1, margin: float = 0.1, uncertainty: float = 0.0,
+           passive_below: Optional[float] = None, points: int = 128, f0_lo: float = 0.5,
+           samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = ()) -> Design:
+    """The filter (family, order, cut-off f0 [Hz]) with the widest accurate band
+    for virtual mass M [kg] on ``device`` coupled to each of ``envs``: the
+    problem and the search of this module's docstring. ``points``: f0 grid
+    points per family and order over [f0_lo, 0.45/T] Hz; ``samples``: interior
+    points of the uncertainty box (seeded by ``seed``). ValueError naming a
+    bad parameter."""
+    if not isinstance(device, Device):
+        raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
+    envs = tuple(envs)
+    if not envs:
+        raise ValueError("envs must list at least one environment")
+    for e in envs:
+        if not isinstance(e, Environment):
+            raise TypeError(f"envs must hold mwidth.Environment values, got {type(e).__name__}")
+    M = _check("M", M, -1e3, 1e3, False, False, "kg")
+    tolerance = _check("tolerance", tolerance, 0.0, 1.0, True, True)
+    T = _check("T", T, 1e-6, 1.0, False, False, "s")
+    margin = _check("margin", margin, 0.0, 0.99, False, False)
+    uncertainty = _check("uncertainty", uncertainty, 0.0, 0.9, False, False)
+    if passive_below is not None:
+        passive_below = _check("passive_below", passive_below, 0.0, 0.5 / T, True, False, "Hz")
+    if isinstance(delay, bool) or int(delay) != delay or not 0 <= int(delay) <= 16:
+        raise ValueError(f"delay must be an integer in [0, 16] samples, got {delay}")
+    delay = int(delay)
+    families = tuple(families)
+    if not families or any(f not in FAMILIES for f in families):
+        raise ValueError(f"families must be a non-empty list out of {', '.join(FAMILIES)}, got {families}")
+    orders = tuple(orders)
+    if not orders or any(isinstance(o, bool) or int(o) != o or not 1 <= int(o) <= 8 for o in orders):
+        raise ValueError(f"orders must be a non-empty list of integers in [1, 8], got {orders}")
+    orders = tuple(sorted(set(int(o) for o in orders)))
+    points = int(_check("points", points, 4, 10000, False, False))
+    f_hi = _F0_HI / T
+    f0_lo = _check("f0_lo", f0_lo, 1.01e-4 / (2 * math.pi * T), f_hi, False, True, "Hz")
+    if samples < 0:
+        raise ValueError(f"samples must be >= 0, got {samples}")
+    P = _Problem(device, envs, M, tolerance, T, delay, margin, uncertainty, passive_below, samples, seed)
+
+    grid = np.geomspace(f0_lo, f_hi, points)
+    oa = np.array(orders)
+    cands: list[Candidate] = []
+    per_filter: list[tuple[str, int, Optional[Candidate]]] = []
+    for kind in families:
+        # stability over the whole grid, one threaded call (way b, the crossings)
+        lo, hi, _, _ = P.stability(kind, np.broadcast_to(oa[:, None], (len(oa), points)),
+                                   np.broadcast_to(grid[None, :], (len(oa), points)), method="crossings")
+        sok = P.stab_ok(lo, hi)
+        f_noise = [_noise_edge(P, kind, o, f0_lo, f_hi) for o in orders]
+        brackets, owner = [], []
+        for i, o in enumerate(orders):
+            if math.isnan(f_noise[i]):
+                continue
+            for k in range(points - 1):
+                if sok[i, k] != sok[i, k + 1]:
+                    a, b = (grid[k], grid[k + 1]) if sok[i, k] else (grid[k + 1], grid[k])
+                    if a <= f_noise[i]:          # an edge the noise bound does not cut off
+                        brackets.append((o, a, b))
+                        owner.append(i)
+        edges = _stab_edges(P, kind, brackets)
+        # the noise edges that are stable (the gate's method), one call
+        fn_ok = [i for i in range(len(orders)) if not math.isnan(f_noise[i]) and f_noise[i] < f_hi]
+        stable_noise_edge: set[int] = set()
+        if fn_ok:
+            l2, h2, _, _ = P.stability(kind, oa[fn_ok], np.array([f_noise[i] for i in fn_ok]))
+            stable_noise_edge = {i for i, s in zip(fn_ok, P.stab_ok(l2, h2)) if s}
+        items: list[tuple[int, float, float]] = []
+        for i, o in enumerate(orders):
+            if math.isnan(f_noise[i]):
+                continue
+            inside = [k for k in range(points) if sok[i, k] and grid[k] <= f_noise[i]]
+            # the band is smooth in f0: sampled at _BAND_SAMPLES feasible grid
+            # cut-offs and every edge; the best refined between its sampled neighbours
+            pick = np.unique(np.linspace(0, len(inside) - 1, min(_BAND_SAMPLES, len(inside))).round()
+                             .astype(int)) if inside else []
+            cand_f = [float(grid[inside[q]]) for q in pick]
+            cand_f += [e for e, w in zip(edges, owner) if w == i and e <= f_noise[i]]
+            if i in stable_noise_edge:
+                cand_f.append(f_noise[i])
+            evaluated: dict[float, float] = {}
+            for f in sorted(set(cand_f)):
+                if P.passive_limit(kind, o, f) < abs(M):
+                    continue
+                evaluated[f] = P.band(kind, o, f)[0]
+            if evaluated:
+                fs = sorted(evaluated)
+                j = max(range(len(fs)), key=lambda q: evaluated[fs[q]])
+                if 0 < j < len(fs) - 1:          # an interior maximum: golden section
+                    def band_at(f: float) -> float:
+                        lo_x, hi_x, _, _ = P.stability(kind, np.array([o]), np.array([f]))
+                        if not P.stab_ok(lo_x, hi_x)[0] or f > f_noise[i] or \
+                                P.passive_limit(kind, o, f) < abs(M):
+                            return -1.0
+                        return P.band(kind, o, f)[0]
+                    fx, bx = _golden(band_at, fs[j - 1], fs[j + 1])
+                    if bx > evaluated[fs[j]]:
+                        evaluated[fx] = bx
+                items += [(o, f, bd) for f, bd in evaluated.items()]
+        fam = [c for c, _ in _candidates(P, kind, items)]
+        cands += fam
+        for o in orders:
+            mine = [c for c in fam if c.filter.order == o and c.feasible]
+            per_filter.append((kind, o, max(mine, key=lambda c: c.band_hz) if mine else None))
+    feasible_c = [c for c in cands if c.feasible]
+    best = max(feasible_c, key=lambda c: c.band_hz) if feasible_c else None
+    worst: dict[str, Any] = {}
+    nearest, blocking = None, None
+    if best is not None:
+        # the worst device point of the band, and the worst points of the constraints
+        f = best.filter
+        bd, ib = P.band(f.kind, f.order, float(f.f0))
+        best, worst = _candidates(P, f.kind, [(f.order, float(f.f0), bd)])[0]
+        worst["band"] = {"m": float(P.dev_pts[ib][0]), "b": float(P.dev_pts[ib][1])}
+    if best is None:
+        nearest, blocking = _nearest(P, families, orders, grid)
+    res = {"f0_range_hz": [f0_lo, f_hi], "f0_points": points,
+           "f0_step_ratio": (f_hi / f0_lo) ** (1.0 / (points - 1)),
+           "edge_rel_tol": _REL_TOL, "band_per_decade": _BAND_PER_DECADE, "band_rel_tol": 1e-4,
+           "band_from_hz": _BAND_F_LO}
+    evals = {"stability_elements": P.n_stab, "effective_mass_curves": P.n_band,
+             "worst_case_points": {"stability": int(len(P.stab_pts)), "band": int(len(P.dev_pts))}}
+    return Design(device, envs, M, T, delay, margin, tolerance, uncertainty, passive_below,
+                  best is not None, best, tuple(_pareto(cands)), tuple(per_filter),
+                  nearest, blocking, worst, res, evals,
+                  tuple(env_names) if env_names else (None,) * len(envs))
+
+
+def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: np.ndarray
+             ) -> tuple[float, str]:
+    """The feasible M of the sign asked closest to M, over every family, order
+    and grid cut-off (refined on a 4x finer local grid), and the constraint
+    that limits it there."""
+    sign = 1.0 if P.M >= 0 else -1.0
+    best, limit = 0.0, "stability"
+    oa = np.array(orders)
+    for kind in families:
+        def limits(f: np.ndarray) -> tuple[np.ndarray, ...]:
+            o2 = np.broadcast_to(oa[:, None], (len(oa), f.size))
+            f2 = np.broadcast_to(f[None, :], o2.shape)
+            lo, hi, _, _ = P.stability(kind, o2, f2)
+            stab = np.where(lo < 0, -lo, 0.0) if sign < 0 else np.where(hi > 0, hi, 0.0)
+            noise = np.array([[P.noise(kind, o, float(x)) for x in f] for o in orders])
+            pas = np.array([[P.passive_limit(kind, o, float(x)) for x in f] for o in orders])
+            return stab, noise, pas
+        s, n, p = limits(grid)
+        allowed = np.minimum(np.minimum(s, n), p)
+        i, k = np.unravel_index(int(np.argmax(allowed)), allowed.shape)
+        a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+        fine = np.geomspace(a, b, 9)
+        s2, n2, p2 = limits(fine)
+        allowed2 = np.minimum(np.minimum(s2, n2), p2)
+        for S, N, Pp, A in ((s, n, p, allowed), (s2, n2, p2, allowed2)):
+            i, k = np.unravel_index(int(np.argmax(A)), A.shape)
+            if A[i, k] > best:
+                best = float(A[i, k])
+                limit = ["stability", "noise", "passivity"][int(np.argmin([S[i, k], N[i, k], Pp[i, k]]))]
+    # strictly inside the limit (the stable range is open)
+    return sign * best * (1.0 - 1e-6), limit
