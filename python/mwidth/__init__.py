@@ -61,3 +61,6 @@ __all__ += ["DEFAULTS", "DaemonConfig", "Gate", "gate", "read_daemon_config"]
 from .filter import Filter  # noqa: E402
 from .controller import Controller  # noqa: E402
 __all__ += ["Filter", "Controller"]
+
+from .design import Design, design  # noqa: E402
+__all__ += ["Design", "design"]

@@ -128,7 +128,8 @@ class Design:
     blocking_constraint: Optional[str]
     worst_point: dict[str, Any]
     resolution: dict[str, Any]
-    evaluations: dict[str, int]
+    evaluations: dict[str, Any]
+    candidates: tuple[Candidate, ...] = field(default=(), repr=False)
     env_names: tuple[Optional[str], ...] = field(default=())
 
     @property
@@ -560,7 +561,7 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
              "worst_case_points": {"stability": int(len(P.stab_pts)), "band": int(len(P.dev_pts))}}
     return Design(device, envs, M, T, delay, margin, tolerance, uncertainty, passive_below,
                   best is not None, best, tuple(_pareto(cands)), tuple(per_filter),
-                  nearest, blocking, worst, res, evals,
+                  nearest, blocking, worst, res, evals, tuple(cands),
                   tuple(env_names) if env_names else (None,) * len(envs))
 
 
@@ -595,3 +596,15 @@ def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: 
                 limit = ["stability", "noise", "passivity"][int(np.argmin([S[i, k], N[i, k], Pp[i, k]]))]
     # strictly inside the limit (the stable range is open)
     return sign * best * (1.0 - 1e-6), limit
+
+
+def convergence(d: Design, half: Design) -> dict[str, Any]:
+    """How far the answer of ``d`` moves in ``half``, the same problem solved
+    with the grid step halved (points 2 N - 1: the same grid and its midpoints)."""
+    if d.best is None or half.best is None:
+        return {"points": half.resolution["f0_points"], "feasible_half_step": half.feasible}
+    b0, b1 = d.best.band_hz, half.best.band_hz
+    f0, f1 = float(d.best.filter.f0), float(half.best.filter.f0)  # type: ignore[arg-type]
+    return {"points": half.resolution["f0_points"], "band_hz_half_step": b1,
+            "filter_half_step": half.best.filter.as_dict(),
+            "band_rel_change": abs(b1 - b0) / b0 if b0 else 0.0, "f0_rel_change": abs(f1 - f0) / f0}
