@@ -37,6 +37,7 @@ BASE = {
     "sweep": ["--limit", "0.01", "--step", "0.005", "--duration", "1.2", "--json"],
     "identify": ["IDENTIFY_CSV", "--json"],
     "figure": ["12", "--json"],
+    "design": ["--device", "phantom-l2", "--env", "soft", "--M", "0.1", "--families", "cascade", "--orders", "2", "--points", "8", "--json"],
 }
 NUMBERS = ["nan", "inf", "-inf", "0", "-0", "-1", "-1e-2", "1e308", "-1e308", "1e-300", "2.5", "text", ""]
 

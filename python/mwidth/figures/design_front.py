@@ -20,7 +20,7 @@ def draw(d: Any, path: str) -> None:
     plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     feas = [c for c in d.candidates if c.feasible]
-    front = list(d.pareto)
+    front = feas
     for ax, key, label in ((axes[0], "noise", "noise-free bound / |M| (eq. 37)"),
                            (axes[1], "stability", "stable limit with margin / |M| (eq. 22)")):
         seen = set()
@@ -30,8 +30,14 @@ def draw(d: Any, path: str) -> None:
                        marker=_MARKERS[(c.filter.order - 1) % len(_MARKERS)],
                        label=None if k in seen else f"{k[0]} {k[1]}")
             seen.add(k)
-        fr = sorted(front, key=lambda c: c.slack[key])
-        ax.plot([1 + c.slack[key] for c in fr], [c.band_hz for c in fr], "k-", lw=0.8,
+        # this panel's front: no other design has both more band and more margin
+        pts = sorted(((1 + c.slack[key], c.band_hz) for c in front), key=lambda p: (-p[0], -p[1]))
+        fr, top = [], -1.0
+        for x, y in pts:
+            if y > top:
+                fr.append((x, y))
+                top = y
+        ax.step([x for x, _ in fr], [y for _, y in fr], "k-", where="post", lw=1.0,
                 label="Pareto front")
         if d.best is not None:
             ax.scatter(1 + d.best.slack[key], d.best.band_hz, s=160, marker="*", color="red",
