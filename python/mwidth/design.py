@@ -22,22 +22,26 @@ environment), the band is the worst case over the (m, b) vertices plus
 ``samples`` interior points, and eq. 37 and eq. 11 are linear in c and b, so
 their worst case is the box's lower end, exactly. The worst point is reported.
 
-The search, per family and order, over f0 in [f0_lo, 0.45/T] Hz:
-  * the noise constraint: the f0 where |M| meets eq. 37, by bisection in log
-    f0 to 1e-5 relative (eq. 37 falls as f0 rises: ||D H||_1 grows with the
-    cut-off);
+The search, per family and order, over f0 in [f0_lo = 0.5 Hz, 0.45/T]:
+  * the noise constraint: the f0 where |M| meets eq. 37, by a safeguarded
+    secant in log f0 to 1e-5 relative (eq. 37 falls as f0 rises: ||D H||_1
+    grows with the cut-off);
   * stability: one threaded C grid call (mw_stability_bounds_grid, the array
-    form of stability_bounds) per family over orders x worst-case points x a
-    log grid of ``points`` cut-offs; each change of feasibility between two
-    grid cut-offs is then bisected, vectorised (``_SECTIONS`` cut-offs per
-    round, one grid call per round) to 1e-5 relative;
-  * the band at every feasible grid cut-off and at the bisected edges (the
-    effective mass on 40 frequencies per decade from 0.01 Hz to 1/(2T), the
-    first violation bisected to 1e-4 relative), the best grid point refined
-    by golden section between its neighbours when it is interior.
-Resolution: the grid step is (0.45/T / f0_lo)^(1/(points-1)) in f0 (about
-1.3x by default); the answer sits on a bisected edge or a golden-section
-maximum, so halving the step moves it by well under 1 % (``convergence``).
+    form of stability_bounds, with the filter kind) per family over orders x
+    worst-case points x a log grid of ``points`` cut-offs (crossings method);
+    each change of feasibility between two grid cut-offs below the noise edge
+    is then bisected with the gate's method (crossings confirmed by poles),
+    vectorised: 8 cut-offs per round, one grid call per round, to 1e-4
+    relative in f0;
+  * the band (on 40 frequencies per decade from 0.01 Hz to 1/(2T), the first
+    violation refined on 64 frequencies: 1e-3 relative) at 6 feasible grid
+    cut-offs per order and at every edge; an interior best refined by golden
+    section between its sampled neighbours. Every reported design is then
+    checked with the gate's method.
+Resolution: the grid step is (0.45/T / f0_lo)^(1/(points-1)) in f0 (2.7 %
+for the default 256 points at T = 1 ms); the answer sits on a bisected edge or
+a golden-section maximum, so halving the step moves it by well under 1 %
+(``convergence``: measured in tests/test_design.py).
 
 When nothing is feasible the Design says so (feasible False) with the
 nearest feasible M (the largest |M| of the sign asked that any evaluated
@@ -53,26 +57,28 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
-from ._ffi import lib
-from .accuracy import closed_loop_impedance
-from .controller import Controller
+from ._ffi import ffi, lib
+from .controller import Controller, c_structs
+from .errors import check, new_param_error
 from .filter import Filter
 from .norm import noise_free_mass
 from .passivity import passivity_rhs
 from .presets import Device, Environment
-from .stability import _bounds_grid
+from .stability import _bounds_grid, model_code
 
 FAMILIES = ("cascade", "butter", "bessel")
 _KIND = {"cascade": int(lib.MW_FILTER_CASCADE), "butter": int(lib.MW_FILTER_BUTTER),
          "bessel": int(lib.MW_FILTER_BESSEL)}
-_SECTIONS = 3            # cut-offs per vectorised bisection round
-_REL_TOL = 1e-5          # bisection tolerance of the constraint edges, relative in f0
+_SECTIONS = 8            # cut-offs per vectorised bisection round
+_REL_TOL = 1e-4          # bisection tolerance of the stable edges, relative in f0
+_NOISE_TOL = 1e-5        # and of the noise edge
 _BAND_PER_DECADE = 40    # effective-mass frequencies per decade
 _BAND_F_LO = 0.01        # Hz, the lowest frequency the band is checked from
 _F0_HI = 0.45            # times 1/T: the highest cut-off searched
 _BAND_REFINE = 64        # frequencies of the one refinement of the band's edge
 _BAND_SAMPLES = 6        # feasible grid cut-offs per order where the band is sampled (and every edge)
 CONSTRAINTS = ("stability", "noise", "passivity")
+_CONTINUOUS = model_code("continuous")   # eq. 40's model, as `mwidth accuracy`
 
 
 @dataclass(frozen=True)
@@ -226,6 +232,10 @@ class _Problem:
         n_dec = math.log10(0.5 / T / _BAND_F_LO)
         self.freqs = np.logspace(math.log10(_BAND_F_LO), math.log10(0.5 / T),
                                  max(2, int(math.ceil(n_dec * _BAND_PER_DECADE)) + 1))
+        self._ctl: dict[tuple[str, int, float], Controller] = {}
+        # the device points as checked C structs, for the eq. 40 calls
+        self._dev_c = [c_structs(Device(m, b, d.c, d.delta), Controller(T, Filter.cascade(0), delay))[:2]
+                       for m, b in self.dev_pts]
         self.n_stab = 0          # stability elements evaluated
         self.n_band = 0          # effective-mass curves evaluated
 
@@ -238,7 +248,7 @@ class _Problem:
         r = _bounds_grid(m=P[:, 0].reshape(sh), b=P[:, 1].reshape(sh), me=P[:, 2].reshape(sh),
                          be=P[:, 3].reshape(sh), ke=P[:, 4].reshape(sh), T=self.T,
                          n=orders[None], f0=f0[None], delay=self.delay, kind=_KIND[kind],
-                         method=method, threads=0 if len(P) * f0.size >= 256 else 1)
+                         method=method, threads=0 if len(P) * f0.size >= 128 else 1)
         self.n_stab += int(np.size(r.M_min))
         k = 1.0 - self.margin
         lo_all, hi_all = k * np.asarray(r.M_min), k * np.asarray(r.M_max)
@@ -248,7 +258,13 @@ class _Problem:
         return (lo < self.M) & (self.M < hi)
 
     def controller(self, kind: str, order: int, f0: float) -> Controller:
-        return Controller(self.T, getattr(Filter, kind)(order, f0), self.delay, M=self.M)
+        """The Controller at M of this cut-off, built once (noise, band and
+        passivity are evaluated at the same cut-offs)."""
+        key = (kind, order, f0)
+        c = self._ctl.get(key)
+        if c is None:
+            c = self._ctl[key] = Controller(self.T, getattr(Filter, kind)(order, f0), self.delay, M=self.M)
+        return c
 
     def noise(self, kind: str, order: int, f0: float) -> float:
         """Eq. 37 at the worst friction c (1 - u) (the bound is linear in c)."""
@@ -272,21 +288,32 @@ class _Problem:
         ctl = self.controller(kind, order, f0)
         best, arg = math.inf, 0
         for i, (m, b) in enumerate(self.dev_pts):
-            bd = self._band_one(Device(m, b, self.device.c, self.device.delta), ctl)
+            bd = self._band_one(i, float(m), ctl)
             if bd < best:
                 best, arg = bd, i
         return best, arg
 
-    def _ok(self, dev: Device, ctl: Controller, f: np.ndarray) -> np.ndarray:
+    def _ok(self, i: int, m: float, ctl: Controller, f: np.ndarray) -> np.ndarray:
+        """|EM - (m + M)| <= tol |m + M| at frequencies f [Hz], device point i:
+        accuracy.closed_loop_impedance's C call (eq. 40, continuous model) on
+        the structs built once."""
         self.n_band += 1
-        w = 2 * math.pi * f
-        Z = closed_loop_impedance(w, dev, ctl)
-        target = dev.m + self.M
-        return np.abs(Z.imag / w - target) <= self.tol * abs(target)
+        w = np.ascontiguousarray(2 * math.pi * f)
+        re, im = np.empty_like(w), np.empty_like(w)
+        dev_c, env_c = self._dev_c[i]
+        perr = new_param_error()
+        check(lib.mw_closed_loop_impedance(dev_c, env_c, ctl._c_loop(), _CONTINUOUS, self.M,
+                                           ffi.from_buffer("double[]", w),
+                                           ffi.from_buffer("double[]", re, require_writable=True),
+                                           ffi.from_buffer("double[]", im, require_writable=True),
+                                           len(w), perr), "closed_loop_impedance", perr)
+        target = m + self.M
+        return np.abs(im / w - target) <= self.tol * abs(target)
 
-    def _band_one(self, dev: Device, ctl: Controller) -> float:
+    def _band_one(self, i: int, m: float, ctl: Controller) -> float:
+        dev = (i, m)
         f = self.freqs
-        ok = self._ok(dev, ctl, f)
+        ok = self._ok(*dev, ctl, f)
         if ok.all():
             return float(f[-1])
         i = int(np.argmin(ok))
@@ -294,44 +321,56 @@ class _Problem:
             return 0.0
         # the first violation between two grid frequencies: one call on 64 inside
         g = np.geomspace(float(f[i - 1]), float(f[i]), _BAND_REFINE + 2)[1:-1]
-        okg = self._ok(dev, ctl, g)
+        okg = self._ok(*dev, ctl, g)
         j = int(np.argmin(okg)) if not okg.all() else len(g)
         return float(g[j - 1]) if j > 0 else float(f[i - 1])
 
 
 def _noise_edge(P: _Problem, kind: str, order: int, f_lo: float, f_hi: float) -> float:
-    """The largest f0 in [f_lo, f_hi] with |M| <= eq. 37 (bisection in log f0);
-    f_hi if it holds there, nan if not even at f_lo."""
+    """The largest f0 in [f_lo, f_hi] with |M| <= eq. 37, to _NOISE_TOL relative;
+    f_hi if it holds there, nan if not even at f_lo. Safeguarded secant on
+    g = log(eq. 37 / |M|) against log f0, started from eq. 37's low-cut-off
+    slope (||D H||_1 ~ w0^2: g falls by 2 per unit of log f0): a few steps
+    where bisection takes 20; eq. 37 falls as f0 rises."""
     Ma = abs(P.M)
-    if Ma == 0.0 or P.noise(kind, order, f_hi) >= Ma:
+    if Ma == 0.0:
         return f_hi
-    if P.noise(kind, order, f_lo) < Ma:
-        return math.nan
-    # regula falsi (Illinois) on log(eq. 37 / |M|) against log f0: eq. 37 is
-    # close to a power of f0, so this takes a few steps where bisection takes 20
+
+    def g(x: float) -> float:
+        return math.log(P.noise(kind, order, math.exp(x)) / Ma)
+
     a, b = math.log(f_lo), math.log(f_hi)
-    ga = math.log(P.noise(kind, order, f_lo) / Ma)
-    gb = math.log(P.noise(kind, order, f_hi) / Ma)
-    side = 0
+    gb = g(b)
+    if gb >= 0:
+        return f_hi
+    tol = math.log1p(_NOISE_TOL)
+    lo: Optional[float] = None          # the largest x known with g >= 0
+    hi = b                              # the smallest x known with g < 0
+    xp, gp = b, gb
+    x = max(b + gb / 2.0, a)
     for _ in range(60):
-        if b - a <= math.log1p(_REL_TOL):
-            break
-        x = b - gb * (b - a) / (gb - ga)
-        x = min(max(x, a + 0.25 * math.log1p(_REL_TOL)), b - 0.25 * math.log1p(_REL_TOL))
-        gx = math.log(P.noise(kind, order, math.exp(x)) / Ma)
+        gx = g(x)
         if gx >= 0:
-            a, ga = x, gx
-            if side == 1:
-                gb /= 2
-            side = 1
+            lo = x
         else:
-            b, gb = x, gx
-            if side == -1:
-                ga /= 2
-            side = -1
-        if abs(gx) < 1e-9:
-            return math.exp(x) if gx >= 0 else math.exp(a)
-    return math.exp(a)
+            hi = x
+            if x <= a:
+                return math.nan
+        if lo is not None and hi - lo <= tol:
+            break
+        xn = x - gx * (x - xp) / (gx - gp) if gx != gp else math.nan
+        xp, gp = x, gx
+        left = lo if lo is not None else a
+        if not math.isfinite(xn):
+            xn = 0.5 * (left + hi)
+        if lo is not None:
+            # step past the root by half the tolerance, so that the bracket closes
+            xn = xn + 0.5 * tol if gx >= 0 else xn - 0.5 * tol
+            xn = min(max(xn, lo + 0.25 * tol), hi - 0.25 * tol)
+        else:
+            xn = min(max(xn - 0.5 * tol, a), hi - 0.25 * tol)
+        x = xn
+    return math.exp(lo) if lo is not None else math.nan
 
 
 def _stab_edges(P: _Problem, kind: str, brackets: list[tuple[int, float, float]]) -> list[float]:
@@ -437,7 +476,7 @@ def _check(name: str, v: Any, lo: float, hi: float, lo_open: bool, hi_open: bool
 def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: float = 0.1,
            families: Sequence[str] = FAMILIES, orders: Sequence[int] = (1, 2, 3, 4),
            T: float = 1e-3, delay: int = 1, margin: float = 0.1, uncertainty: float = 0.0,
-           passive_below: Optional[float] = None, points: int = 128, f0_lo: float = 0.5,
+           passive_below: Optional[float] = None, points: int = 256, f0_lo: float = 0.5,
            samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = ()) -> Design:
     """The filter (family, order, cut-off f0 [Hz]) with the widest accurate band
     for virtual mass M [kg] on ``device`` coupled to each of ``envs``: the

@@ -108,8 +108,8 @@ def register(sub) -> None:
     p.add_argument("--passive-below", type=Num(0.0, math.inf, "Hz", lo_open=True), metavar="HZ",
                    dest="passive_below",
                    help="for M < 0: require passivity (eq. 11) below this frequency [Hz]")
-    p.add_argument("--points", type=Num(4, 10000, integer=True), default=128, metavar="N",
-                   help="f0 grid points per family and order (default 128); the edges are bisected")
+    p.add_argument("--points", type=Num(4, 10000, integer=True), default=256, metavar="N",
+                   help="f0 grid points per family and order (default 256); the edges are bisected")
     p.add_argument("--convergence", action="store_true",
                    help="also solve with the grid step halved and report how far the answer moved")
     p.add_argument("--png", metavar="FILE", type=OutPath(IMAGE_SUFFIXES),
