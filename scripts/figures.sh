@@ -12,3 +12,6 @@ done
 # the design-region picture of the README's main job
 "$MW" analyze --png scripts/figures/design.png > /dev/null
 echo "wrote scripts/figures/design.png"
+# the Pareto front of the README's `mwidth design` example
+"$MW" design --device phantom-l2 --env soft,medium,rigid --M 0.2 --png scripts/figures/design-front.png > /dev/null
+echo "wrote scripts/figures/design-front.png"

@@ -24,8 +24,8 @@ PROBLEM = (
     "passivity (eq. 11) below that frequency. With --uncertainty u every m, b, c of the device and "
     "me, be, ke of each environment ranges over +-u (delta exact): the constraints hold at the "
     "worst case over the box's vertices plus sampled interior points (reported), and the band is "
-    "the worst case too. Search: eq. 37's cut-off edge by regula falsi, the stable edges bisected "
-    "(1e-5 in f0) after one threaded grid call per family over --points log-spaced cut-offs in "
+    "the worst case too. Search: eq. 37's cut-off edge by a secant, the stable edges bisected "
+    "(1e-4 in f0) after one threaded grid call per family over --points log-spaced cut-offs in "
     "[0.5 Hz, 0.45/T], the band sampled and refined by golden section. Nothing feasible: "
     "\"feasible\": false with the nearest feasible M and the blocking constraint (exit 0).")
 
