@@ -29,7 +29,7 @@ FAMILIES, ORDERS = ("cascade", "butter", "bessel"), (1, 2, 3, 4)
 
 @pytest.fixture(scope="module")
 def designs() -> dict[float, mw.Design]:
-    return {M: mw.design(DEV, ENVS, M, env_names=ENV_NAMES) for M in (0.2, -0.05)}
+    return {M: mw.design(DEV, ENVS, M) for M in (0.2, -0.05)}
 
 
 def ctl(f: mw.Filter, M: float = 0.0) -> mw.Controller:
@@ -258,6 +258,7 @@ def test_daemon_takes_to_ini(designs, rtd: Path, tmp_path: Path, M: float) -> No
     d = designs[M]
     ini = tmp_path / "design.ini"
     ini.write_text(d.to_ini("phantom-l2"))
+    assert "envs = soft,medium,rigid\n" in ini.read_text()     # the presets, recognised by value
     r = dry_run(rtd, ini)
     assert r.returncode == 0, r.stderr
     assert "# verdict: OK" in r.stdout

@@ -63,7 +63,7 @@ from .errors import check, new_param_error
 from .filter import Filter
 from .norm import noise_free_mass
 from .passivity import passivity_rhs
-from .presets import Device, Environment
+from .presets import Device, Environment, environment, environment_names
 from .stability import _bounds_grid, model_code
 
 FAMILIES = ("cascade", "butter", "bessel")
@@ -190,6 +190,8 @@ class Design:
         lines += ["", "[preflight]"]
         if len(names) < len(self.envs):
             lines.append("; environments given as me:be:ke are not presets: the gate checks the others")
+        if not names:
+            lines.append("; (the gate needs one environment: none, the robot uncoupled)")
         lines += [f"envs = {','.join(names) if names else 'none'}", f"margin = {self.margin!r}",
                   f"delay = {self.delay}", ""]
         return "\n".join(lines)
@@ -336,8 +338,9 @@ def _noise_edge(P: _Problem, kind: str, order: int, f_lo: float, f_hi: float) ->
     if Ma == 0.0:
         return f_hi
 
-    def g(x: float) -> float:
-        return math.log(P.noise(kind, order, math.exp(x)) / Ma)
+    def g(x: float) -> float:       # -inf without friction (c = 0: eq. 37 is 0)
+        nf = P.noise(kind, order, math.exp(x))
+        return math.log(nf / Ma) if nf > 0 else -math.inf
 
     a, b = math.log(f_lo), math.log(f_hi)
     gb = g(b)
@@ -421,8 +424,8 @@ def _candidates(P: _Problem, kind: str, items: list[tuple[int, float, float]]
         feas = all(v >= 0 for v in slack.values()) and lo < P.M < hi
         ipt = int(ihi if P.M >= 0 else ilo)
         p = P.stab_pts[ipt]
-        worst = {"stability": {"env": int(P.stab_env[ipt]), "m": p[0], "b": p[1], "me": p[2],
-                               "be": p[3], "ke": p[4]},
+        worst = {"stability": {"env": int(P.stab_env[ipt]), **{k: float(v) for k, v in
+                                                                zip(("m", "b", "me", "be", "ke"), p)}},
                  "noise": {"c": P.c_worst}}
         if "passivity" in slack:
             worst["passivity"] = {"b": P.b_worst}
@@ -601,7 +604,16 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     return Design(device, envs, M, T, delay, margin, tolerance, uncertainty, passive_below,
                   best is not None, best, tuple(_pareto(cands)), tuple(per_filter),
                   nearest, blocking, worst, res, evals, tuple(cands),
-                  tuple(env_names) if env_names else (None,) * len(envs))
+                  tuple(env_names) if env_names else tuple(_preset_name(e) for e in envs))
+
+
+def _preset_name(e: Environment) -> Optional[str]:
+    """The environment preset with exactly these values (the daemon's gate names them), or None."""
+    for n in environment_names():
+        p = environment(n)
+        if (p.me, p.be, p.ke) == (e.me, e.be, e.ke):
+            return n
+    return None
 
 
 def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: np.ndarray
@@ -610,7 +622,7 @@ def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: 
     and grid cut-off (refined on a 4x finer local grid), and the constraint
     that limits it there."""
     sign = 1.0 if P.M >= 0 else -1.0
-    best, limit = 0.0, "stability"
+    best, limit = -math.inf, "stability"
     oa = np.array(orders)
     for kind in families:
         def limits(f: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -634,7 +646,7 @@ def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: 
                 best = float(A[i, k])
                 limit = ["stability", "noise", "passivity"][int(np.argmin([S[i, k], N[i, k], Pp[i, k]]))]
     # strictly inside the limit (the stable range is open)
-    return sign * best * (1.0 - 1e-6), limit
+    return sign * max(best, 0.0) * (1.0 - 1e-6), limit
 
 
 def convergence(d: Design, half: Design) -> dict[str, Any]:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Any
 
 from ..design import FAMILIES, Design, convergence, design
 from ._common import (DELAY, IMAGE_SUFFIXES, PERIOD, VMASS, Num, OutPath, UsageError, add_device,
