@@ -107,9 +107,10 @@ def test_best_checked_with_the_cli_commands() -> None:
     assert any(abs(e - (DEV.m + M)) > TOL * (DEV.m + M) for e in past)
 
 
-def brute_force(M: float) -> tuple[float, tuple[str, int, float]]:
+def brute_force(M: float, passive_below: float = 0.0) -> tuple[float, tuple[str, int, float]]:
     """The widest band over a dense grid (300 cut-offs per family and order),
-    each point checked by the independent calls."""
+    each point checked by the independent calls (and eq. 11 below
+    passive_below Hz when given)."""
     best, arg = 0.0, ("", 0, 0.0)
     for kind in FAMILIES:
         for o in ORDERS:
@@ -119,6 +120,8 @@ def brute_force(M: float) -> tuple[float, tuple[str, int, float]]:
                     continue
                 lo, hi = allowed(DEV, f)
                 if not lo < M < hi:
+                    continue
+                if passive_below and not passive(f, M, passive_below):
                     continue
                 bd = band_of(DEV, f, M)
                 if bd > best:
@@ -192,15 +195,26 @@ def test_negative_M_is_stability_limited(M: float) -> None:
     assert b.slack["stability"] < 1e-3          # on the bisected stable edge
 
 
-def test_passive_below_is_a_constraint() -> None:
-    M = -0.05
+def passive(f: mw.Filter, M: float, below: float) -> bool:
+    """Eq. 11 on 2000 frequencies up to ``below`` Hz: b > M R(w)."""
+    R = mw.passivity.passivity_rhs(2 * np.pi * np.geomspace(0.01, below, 2000), ctl(f))
+    return bool(np.all(DEV.b > M * R))
+
+
+@pytest.mark.parametrize("M, below", [(-0.01, 20.0), (-0.05, 5.0)])
+def test_passive_below_is_a_constraint(M: float, below: float) -> None:
     free = mw.design(DEV, ENVS, M).best
-    d = mw.design(DEV, ENVS, M, passive_below=20.0)
-    if d.feasible:
-        b = d.best
-        R = mw.passivity.passivity_rhs(2 * np.pi * np.geomspace(0.01, 20.0, 400), ctl(b.filter))
-        assert np.all(DEV.b > M * R)
-        assert b.band_hz <= free.band_hz
+    d = mw.design(DEV, ENVS, M, passive_below=below)
+    assert d.feasible and not passive(free.filter, M, below)     # it binds: the free optimum is not passive
+    b = d.best
+    assert b.active_constraint == "passivity" and b.slack["passivity"] < 1e-3
+    for c in (b, *d.pareto):
+        assert passive(c.filter, M, below)
+        lo, hi = allowed(DEV, c.filter)
+        assert lo < M < hi and abs(M) <= mw.noise_free_mass(DEV, ctl(c.filter))
+    assert b.band_hz < free.band_hz
+    bf, arg = brute_force(M, below)
+    assert bf <= b.band_hz * 1.01, (bf, arg, b)
 
 
 def test_infeasible_reports_nearest_M() -> None:

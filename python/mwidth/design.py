@@ -33,6 +33,9 @@ The search, per family and order, over f0 in [f0_lo = 0.5 Hz, 0.45/T]:
     is then bisected with the gate's method (crossings confirmed by poles),
     vectorised: 8 cut-offs per round, one grid call per round, to 1e-4
     relative in f0;
+  * passivity (when asked): eq. 11 on 400 frequencies per decade from
+    0.01 Hz to passive_below, its worst frequency refined on 64 more, at the
+    stable, noise-free grid cut-offs; each change bisected to 1e-4;
   * the band (on 40 frequencies per decade from 0.01 Hz to 1/(2T), the first
     violation refined on 64 frequencies: 1e-3 relative) at 6 feasible grid
     cut-offs per order and at every edge; an interior best refined by golden
@@ -235,6 +238,9 @@ class _Problem:
         self.freqs = np.logspace(math.log10(_BAND_F_LO), math.log10(0.5 / T),
                                  max(2, int(math.ceil(n_dec * _BAND_PER_DECADE)) + 1))
         self._ctl: dict[tuple[str, int, float], Controller] = {}
+        if passive_below is not None:      # eq. 11 on 400 frequencies per decade up to passive_below
+            n_p = max(2, int(math.ceil(math.log10(passive_below / _BAND_F_LO) * 400)) + 1)
+            self._w_pass = 2 * math.pi * np.geomspace(min(_BAND_F_LO, passive_below / 10), passive_below, n_p)
         # the device points as checked C structs, for the eq. 40 calls
         self._dev_c = [c_structs(Device(m, b, d.c, d.delta), Controller(T, Filter.cascade(0), delay))[:2]
                        for m, b in self.dev_pts]
@@ -278,11 +284,13 @@ class _Problem:
         b > M R(w)) at the worst damping b (1 - u); inf when not asked."""
         if self.passive_below is None or self.M >= 0:
             return math.inf
-        w = 2 * math.pi * self.freqs[self.freqs <= self.passive_below]
-        if w.size == 0:
-            return math.inf
-        R = passivity_rhs(w, self.controller(kind, order, f0))
-        worst = float(np.max(-R))
+        ctl = self.controller(kind, order, f0)
+        w = self._w_pass
+        R = passivity_rhs(w, ctl)
+        # the worst frequency refined between its neighbours (64 frequencies)
+        j = int(np.argmax(-R))
+        wl, wh = w[max(j - 1, 0)], w[min(j + 1, len(w) - 1)]
+        worst = max(float(np.max(-R)), float(np.max(-passivity_rhs(np.geomspace(wl, wh, 64), ctl))))
         return self.b_worst / worst if worst > 0 else math.inf
 
     def band(self, kind: str, order: int, f0: float) -> tuple[float, int]:
@@ -374,6 +382,17 @@ def _noise_edge(P: _Problem, kind: str, order: int, f_lo: float, f_hi: float) ->
             xn = min(max(xn - 0.5 * tol, a), hi - 0.25 * tol)
         x = xn
     return math.exp(lo) if lo is not None else math.nan
+
+
+def _passive_edge(P: _Problem, kind: str, order: int, f_ok: float, f_bad: float) -> float:
+    """The passive end of [f_ok, f_bad] (either order) by bisection in log f0, to _REL_TOL."""
+    while abs(math.log(f_bad / f_ok)) > math.log1p(_REL_TOL):
+        mid = math.sqrt(f_ok * f_bad)
+        if P.passive_limit(kind, order, mid) >= abs(P.M):
+            f_ok = mid
+        else:
+            f_bad = mid
+    return f_ok
 
 
 def _stab_edges(P: _Problem, kind: str, brackets: list[tuple[int, float, float]]) -> list[float]:
@@ -547,18 +566,27 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
             l2, h2, _, _ = P.stability(kind, oa[fn_ok], np.array([f_noise[i] for i in fn_ok]))
             stable_noise_edge = {i for i, s in zip(fn_ok, P.stab_ok(l2, h2)) if s}
         items: list[tuple[int, float, float]] = []
+        passive = passive_below is not None and M < 0
         for i, o in enumerate(orders):
             if math.isnan(f_noise[i]):
                 continue
             inside = [k for k in range(points) if sok[i, k] and grid[k] <= f_noise[i]]
+            cand_f = [e for e, w in zip(edges, owner) if w == i and e <= f_noise[i]]
+            if i in stable_noise_edge:
+                cand_f.append(f_noise[i])
+            if passive:
+                # passivity on the grid, its changes between neighbours bisected
+                pok = {k: P.passive_limit(kind, o, float(grid[k])) >= abs(M) for k in inside}
+                for k in inside:
+                    if k + 1 in pok and pok[k] != pok[k + 1]:
+                        cand_f.append(_passive_edge(P, kind, o, *((grid[k], grid[k + 1]) if pok[k]
+                                                                  else (grid[k + 1], grid[k]))))
+                inside = [k for k in inside if pok[k]]
             # the band is smooth in f0: sampled at _BAND_SAMPLES feasible grid
             # cut-offs and every edge; the best refined between its sampled neighbours
             pick = np.unique(np.linspace(0, len(inside) - 1, min(_BAND_SAMPLES, len(inside))).round()
                              .astype(int)) if inside else []
-            cand_f = [float(grid[inside[q]]) for q in pick]
-            cand_f += [e for e, w in zip(edges, owner) if w == i and e <= f_noise[i]]
-            if i in stable_noise_edge:
-                cand_f.append(f_noise[i])
+            cand_f += [float(grid[inside[q]]) for q in pick]
             evaluated: dict[float, float] = {}
             for f in sorted(set(cand_f)):
                 if P.passive_limit(kind, o, f) < abs(M):
