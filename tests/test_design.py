@@ -349,3 +349,27 @@ def test_api_bad_input() -> None:
     with pytest.raises(ValueError, match="no feasible design"):
         mw.design(DEV, ENVS, -10.0).controller
     assert math.isfinite(mw.design(DEV, ENVS, 0.2).controller.M)
+
+
+def test_to_ini_runs_on_the_sim_backend(designs, rtd: Path, tmp_path: Path) -> None:
+    ini = tmp_path / "design.ini"
+    ini.write_text(designs[0.2].to_ini("phantom-l2"))
+    relax = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
+             "--set", "daemon.dma_latency=false"]
+    r = subprocess.run([str(rtd), "-c", str(ini), "--duration", "0.3", *relax], capture_output=True, text=True,
+                       timeout=30)
+    assert r.returncode == 0, r.stderr
+    assert "# Exit: 0 MW_OK" in r.stdout and "filter butter, order 2" in r.stdout
+
+
+def test_help_states_the_problem_and_png(tmp_path: Path) -> None:
+    r = run_cli("design", "--help")
+    text = " ".join(r.stdout.split())
+    assert r.returncode == 0
+    for phrase in ("maximise the accurate band", "eq. 40", "eq. 37", "--margin", "worst case"):
+        assert phrase in text, phrase
+    pytest.importorskip("matplotlib")
+    png = tmp_path / "front.png"
+    r = run_cli("design", "--device", "phantom-l2", "--env", "soft,rigid", "--M", "0.1", "--png", str(png), "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["png"] == str(png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
