@@ -107,23 +107,24 @@ def test_best_checked_with_the_cli_commands() -> None:
     assert any(abs(e - (DEV.m + M)) > TOL * (DEV.m + M) for e in past)
 
 
-def brute_force(M: float, passive_below: float = 0.0) -> tuple[float, tuple[str, int, float]]:
+def brute_force(M: float, passive_below: float = 0.0, *, envs=ENVS, tol: float = TOL, points: int = 300
+                ) -> tuple[float, tuple[str, int, float]]:
     """The widest band over a dense grid (300 cut-offs per family and order),
     each point checked by the independent calls (and eq. 11 below
     passive_below Hz when given)."""
     best, arg = 0.0, ("", 0, 0.0)
     for kind in FAMILIES:
         for o in ORDERS:
-            for f0 in np.geomspace(0.5, 450.0, 300):
+            for f0 in np.geomspace(0.5, 450.0, points):
                 f = getattr(mw.Filter, kind)(o, float(f0))
                 if mw.noise_free_mass(DEV, ctl(f)) < abs(M):
                     continue
-                lo, hi = allowed(DEV, f)
+                lo, hi = allowed(DEV, f, envs)
                 if not lo < M < hi:
                     continue
                 if passive_below and not passive(f, M, passive_below):
                     continue
-                bd = band_of(DEV, f, M)
+                bd = band_of(DEV, f, M, tol)
                 if bd > best:
                     best, arg = bd, (kind, o, float(f0))
     return best, arg
@@ -135,6 +136,26 @@ def test_optimal_against_a_dense_grid(designs, M: float) -> None:
     bf, arg = brute_force(M)
     assert bf > 0
     assert bf <= d.best.band_hz * 1.01, (bf, arg, d.best)
+
+
+def _random_case(seed: int) -> tuple[float, float, list]:
+    rng = np.random.default_rng(seed)
+    M = float(rng.uniform(0.01, 1.0) if seed % 2 else -rng.uniform(0.02, 0.15))
+    names = rng.choice(["none", "soft", "medium", "rigid"], size=int(rng.integers(1, 4)), replace=False)
+    return M, float(rng.uniform(0.03, 0.3)), [mw.environment(str(n)) for n in names]
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_optimal_on_random_problems(seed: int) -> None:
+    """Random M (cancel up to 1.6 m, add up to 10 m), tolerance 0.03-0.3 and 1-3 environments."""
+    M, tol, envs = _random_case(seed)
+    d = mw.design(DEV, envs, M, tolerance=tol)
+    bf, arg = brute_force(M, envs=envs, tol=tol, points=120)
+    assert d.feasible == (bf > 0)
+    if d.feasible:
+        assert bf <= d.best.band_hz * 1.01, (M, tol, bf, arg, d.best)
+        lo, hi = allowed(DEV, d.best.filter, envs)
+        assert lo < M < hi and abs(M) <= mw.noise_free_mass(DEV, ctl(d.best.filter))
 
 
 def test_uncertainty_worst_case_against_random_draws() -> None:
