@@ -174,6 +174,13 @@ def run(args: argparse.Namespace) -> int:
                 f"{b.M_allowed[1]:.6g}] kg; noise-free |M| <= {b.noise_free_M:.6g} kg\n"
                 f"active constraint: {b.active_constraint}; slack of the others: {others}\n"
                 f"Pareto front: {len(d.pareto)} designs")
+        if d.uncertainty > 0:
+            w = d.worst_point
+            st = w["stability"]
+            text += (f"\nworst case (+-{d.uncertainty:g}): stability at environment {st['env'] + 1} with "
+                     f"m {st['m']:.4g} kg, b {st['b']:.4g} N*s/m, me {st['me']:.4g} kg, be {st['be']:.4g} "
+                     f"N*s/m, ke {st['ke']:.4g} N/m; band at m {w['band']['m']:.4g} kg, b "
+                     f"{w['band']['b']:.4g} N*s/m; noise at c {w['noise']['c']:.4g} N")
         if "convergence" in out and "band_rel_change" in out["convergence"]:
             c = out["convergence"]
             text += (f"\nhalved grid step ({c['points']} points): band {c['band_hz_half_step']:.6g} Hz, "
