@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
 from .errors import as_float, as_int, check, new_param_error
+from .law import _renderer_fields
 from .presets import Device, Environment
 
 
@@ -159,14 +160,18 @@ _SIM_DEFAULTS = {"T": 1e-3, "n": 2}
 def sim_config(device: Device, controller: Controller, env: Optional[Environment] = None, *,
                F_act_max: Optional[float] = None, quantize: bool = True, x0: float = 0.0,
                v0: float = 0.0, excitation: Any = None, x_max: float = 0.0,
-               v_max: float = 0.0) -> tuple[Any, Any]:
-    """The C mw_sim_config (and the array it references, to keep alive)."""
+               v_max: float = 0.0, renderer: str = "direct", K: float = 0.0, B: float = 0.0,
+               Mp: float = 0.0, Kc: float = 0.0, Bc: float = 0.0) -> tuple[Any, Any]:
+    """The C mw_sim_config (and the array it references, to keep alive);
+    renderer, K, B, Mp, Kc, Bc as ForceLaw's (the controller's M is the
+    direct renderer's mass term)."""
     env = Environment() if env is None else env
     cfg = ffi.new("mw_sim_config *")
     lib.mw_sim_config_default(cfg)
     cfg.plant = _plant_config(device, env, controller.T,
                               controller.F_max if F_act_max is None else F_act_max, x_max, v_max)[0]
     controller.fill_law(cfg.law)
+    _renderer_fields(cfg.law, renderer, K, B, Mp, Kc, Bc)
     cfg.delay = controller.delay
     cfg.quantize = 1 if quantize else 0
     cfg.x0 = as_float("x0", x0)
@@ -197,7 +202,8 @@ def simulate(device: Device, controller: Controller, env: Optional[Environment] 
              duration: Optional[float] = None, samples: Optional[int] = None, **kw: Any) -> SimResult:
     """Closed-loop run of the hybrid model (simulate.h) with the library's own
     force law: the device (m, b, c, delta), the controller (T, filter, delay,
-    M, F_max), the environment, and ``sim_config``'s keywords: F_act_max
+    M, F_max), the environment, and ``sim_config``'s keywords: renderer, K, B,
+    Mp, Kc, Bc (ForceLaw's), F_act_max
     (default F_max), quantize (False: the law reads the true x, the linear
     hybrid model), x0 [m], v0 [m/s], excitation: ``Impulse``, ``Chirp`` or an
     array of F_ext [N] per sample; for ``samples`` samples or ``duration`` [s].
