@@ -166,7 +166,8 @@ class Design:
 
     def to_ini(self, device_name: Optional[str] = None) -> str:
         """The daemon's configuration of the best design (mwidth-rtd -c FILE):
-        [daemon] period_us, [law] M / filter / n / f0, [device] (the preset
+        [daemon] period_us, [law] the mass renderer (direct, K = B = 0) with
+        M / filter / n / f0, [device] (the preset
         named, else custom m b c delta), [preflight] the environments that
         are presets (the gate knows no others), the margin and the delay."""
         if self.best is None:
@@ -182,8 +183,9 @@ class Design:
                  % (self.best.band_hz, *self.best.M_allowed, self.best.noise_free_M,
                     self.best.active_constraint),
                  "[daemon]", f"period_us = {int(round(period_us))}", "",
-                 "[law]", f"M = {self.M!r}", f"filter = {f.kind}", f"n = {f.order}",
-                 f"f0 = {f.f0!r}", "", "[device]"]
+                 "[law]", "; the mass law (no wall): what the design analysed",
+                 "renderer = direct", "K = 0", "B = 0", f"M = {self.M!r}", f"filter = {f.kind}",
+                 f"n = {f.order}", f"f0 = {f.f0!r}", "", "[device]"]
         if device_name:
             lines.append(f"preset = {device_name}")
         else:
