@@ -67,3 +67,6 @@ __all__ += ["Renderer", "Range", "Noise", "RendererLimitCycle", "renderer_bounds
 from .filter import Filter  # noqa: E402
 from .controller import Controller  # noqa: E402
 __all__ += ["Filter", "Controller"]
+
+from .design import Design, design  # noqa: E402
+__all__ += ["Design", "design"]
