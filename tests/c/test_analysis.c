@@ -298,7 +298,7 @@ static void test_grid(void)
     int n[N], k[N], i, th, used;
     size_t idx;
     mw_bounds out[N], one;
-    mw_bounds_grid g;
+    mw_bounds_grid g = {0};        /* fields added later (kind) default to zero */
     mw_param_error pe;
     for (i = 0; i < N; i++) {
         m[i] = 0.05 + 0.01 * i; b[i] = 0.1 + 0.02 * (i % 7); me[i] = (i % 3) * 0.1;

@@ -194,7 +194,9 @@ int mw_closed_loop_radius(const mw_device *dev, const mw_env *env, const mw_loop
  * in the range of mw_device_check / mw_env_check / mw_loop_check). The
  * filter of loop i is the cascade of n[i] sections at w0[i], or, with kind
  * given, mw_filter_init(kind[i], n[i], 0, w0[i], T[i]): order n[i], cut-off
- * w0[i], kind[i] MW_FILTER_CASCADE, MW_FILTER_BUTTER or MW_FILTER_BESSEL. */
+ * w0[i], kind[i] MW_FILTER_CASCADE, MW_FILTER_BUTTER or MW_FILTER_BESSEL.
+ * Start from an all-zero value (`mw_bounds_grid g = {0};`): a field added in
+ * a later release then keeps its default. */
 typedef struct mw_bounds_grid {
     size_t count;                              /* number of loops, 0 allowed */
     const double *m, *b, *me, *be, *ke, *T, *w0;
