@@ -29,6 +29,11 @@ from .errors import as_float, check, new_param_error
 from .presets import Device, Environment
 
 KINDS = ("direct", "indirect")
+
+
+def j(x: float) -> Optional[float]:
+    """A float for JSON: None (null) for an unbounded or missing value."""
+    return None if not math.isfinite(x) else x
 _VARY = {"M": 0, "K": 1, "B": 2, "Mp": 0, "Kc": 1, "Bc": 2}
 _METHODS = {"auto": 0, "crossings": 1, "poles": 2}
 
@@ -97,8 +102,6 @@ class Range:
     given_ok: bool
 
     def as_dict(self) -> dict[str, Any]:
-        def j(x: float) -> Optional[float]:
-            return None if not math.isfinite(x) else x
         return {"vary": self.vary, "min": j(self.min), "max": j(self.max),
                 "omega_min": j(self.omega_min), "omega_max": j(self.omega_max), "given_ok": self.given_ok}
 
@@ -241,8 +244,6 @@ class RendererLimitCycle:
     frequency_hz: float
 
     def as_dict(self) -> dict[str, Any]:
-        def j(x: float) -> Optional[float]:
-            return None if not math.isfinite(x) else x
         return {"exists": self.exists, "loop_stable": self.loop_stable, "A": j(self.A),
                 "amplitude_m": j(self.amplitude_m), "omega": j(self.omega), "frequency_hz": j(self.frequency_hz)}
 

@@ -403,6 +403,13 @@ def get_renderer(args: argparse.Namespace) -> Renderer:
     return Renderer.direct(args.K or 0.0, args.B or 0.0, M or 0.0)
 
 
+def refuse_continuous(args: argparse.Namespace) -> None:
+    """The renderer options analyse the discrete loop (eq. 22) only."""
+    if getattr(args, "model", None) == "continuous":
+        raise UsageError("--model continuous is the mass renderer's; the renderer options use the "
+                         "discrete loop (eq. 22: sampled law + ZOH)")
+
+
 def range_text(r: Any, unit: str) -> str:
     lo = "-inf" if r.min == -math.inf else f"{r.min:.6g}"
     hi = "inf" if r.max == math.inf else f"{r.max:.6g}"

@@ -8,8 +8,8 @@ import math
 from ..accuracy import closed_loop_impedance
 from ..presets import Device
 from ..renderer import effective_mass_damping
-from ._common import (VMASS, Num, UsageError, add_controller, add_device, add_env, add_json, add_renderer, emit,
-                      get_renderer, need, positive, renderer_given, with_filter)
+from ._common import (VMASS, Num, add_controller, add_device, add_env, add_json, add_renderer, emit,
+                      get_renderer, refuse_continuous, need, positive, renderer_given, with_filter)
 from .bounds import loop_values
 
 ORDER = 40
@@ -38,9 +38,7 @@ def run(args: argparse.Namespace) -> int:
     need(args, "M", "freq")
     w = 2 * math.pi * args.freq
     if renderer_given(args):
-        if args.model == "continuous":
-            raise UsageError("--model continuous is the mass renderer's; the renderer options use the "
-                             "discrete loop (sampled law + ZOH)")
+        refuse_continuous(args)
         dev, ctl, env = loop_values(args)
         r = get_renderer(args)
         EM, ED = (float(x) for x in effective_mass_damping(Device(dev.m, dev.b), ctl, r, w, env))

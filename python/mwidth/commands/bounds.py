@@ -9,8 +9,9 @@ from ..presets import Device, Environment
 
 from ..renderer import renderer_bounds
 from ..stability import stability_bounds
-from ._common import (UsageError, VARY_UNIT, add_controller, add_device, add_env, add_json, add_renderer, emit,
-                      get_controller, get_device, get_env, get_renderer, range_text, renderer_given, with_filter)
+from ._common import (VARY_UNIT, add_controller, add_device, add_env, add_json, add_renderer, emit,
+                      get_controller, get_device, get_env, get_renderer, range_text, refuse_continuous,
+                      renderer_given, with_filter)
 
 ORDER = 20
 
@@ -57,9 +58,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_renderer(args: argparse.Namespace) -> int:
-    if args.model != "discrete":
-        raise UsageError("--model continuous is the mass renderer's (eq. 15); the renderer options use "
-                         "the discrete loop (eq. 22)")
+    refuse_continuous(args)
     dev, ctl, env = loop_values(args)
     r = get_renderer(args)
     vary = args.vary or "M"

@@ -6,8 +6,8 @@ import argparse
 
 from ..limitcycle import limit_cycle
 from ..renderer import renderer_limit_cycle
-from ._common import (VMASS, Num, UsageError, add_controller, add_device, add_env, add_json, add_renderer, emit,
-                      get_renderer, need, renderer_given, with_filter)
+from ._common import (VMASS, Num, add_controller, add_device, add_env, add_json, add_renderer, emit,
+                      get_renderer, refuse_continuous, need, renderer_given, with_filter)
 from .bounds import loop_values
 
 ORDER = 35
@@ -40,9 +40,7 @@ def register(sub) -> None:
 def run(args: argparse.Namespace) -> int:
     need(args, "M")
     if renderer_given(args):
-        if args.model == "continuous":
-            raise UsageError("--model continuous is the mass renderer's; the renderer options use the "
-                             "discrete loop (eq. 22)")
+        refuse_continuous(args)
         dev, ctl, env = loop_values(args)
         r = get_renderer(args)
         lc = renderer_limit_cycle(dev, ctl, r, env)
