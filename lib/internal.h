@@ -33,9 +33,12 @@ int mw__check_range(mw_param_error *err, const char *field, const char *unit,
 /* errors.c: fill *err with a free-text condition and return MW_EINVAL. */
 int mw__param_fail(mw_param_error *err, const char *field, const char *why, double got);
 
-/* loop.c: E = expm(X) for a 3x3 row-major X (scaling and squaring, Taylor);
+/* expm.c: E = expm(X) for a 3x3 row-major X (scaling and squaring, Taylor);
  * shared by the loop model and the per-sample plant (plant.c). */
 void mw__expm3(const double X[9], double E[9]);
+/* expm(X) (minus_one = 0) or expm(X) - I (minus_one = 1), 3x3 row-major (expm.c):
+ * MW_OK, or MW_ERANGE for a non-finite X or result */
+int  mw__expm3_series(const double X[9], double F[9], int minus_one);
 
 /* Parameter ranges shared by every block (SI units). */
 #define MW_T_MIN      1e-6   /* s: 1 MHz sampling is the fastest we accept */

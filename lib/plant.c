@@ -41,7 +41,7 @@ MW_API int mw_plant_config_check(const mw_plant_config *cfg, mw_param_error *err
  * Phi = exp(A t) (row-major 2x2) and g = int_0^t exp(A s) B ds (for u = 1 N).
  * The state is balanced first, (x, v/sigma) with sigma = sqrt(|A10|) (the
  * spring frequency), so the norm is ~ omega t however stiff the spring; the
- * exponential itself is mw__expm3 (loop.c, degree-18 Taylor, < 1e-22). */
+ * exponential itself is mw__expm3 (expm.c, degree-18 Taylor, < 1e-22). */
 static void expm_aug(double a10, double a11, double inv_mt, double t, double Phi[4], double g[2])
 {
     double sg = fabs(a10) > 1.0 ? sqrt(fabs(a10)) : 1.0;

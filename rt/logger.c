@@ -87,8 +87,13 @@ static void *writer(void *p)
     return NULL;
 }
 
+/* The writer's stack: its buffers live in *lg, so snprintf is all it needs.
+ * A default thread stack (8 MiB) would be locked whole by mlockall. */
+#define WRITER_STACK_BYTES (256u * 1024u)
+
 int mw_logger_start(mw_logger *lg, mw_ring *ring, int fd, double T_s)
 {
+    pthread_attr_t attr;
     int e;
     memset(lg, 0, sizeof *lg);
     lg->ring = ring;
@@ -98,7 +103,13 @@ int mw_logger_start(mw_logger *lg, mw_ring *ring, int fd, double T_s)
         errno = e;
         return -1;
     }
-    if (pthread_create(&lg->thread, NULL, writer, lg)) {
+    if (pthread_attr_init(&attr) != 0)
+        return -1;
+    e = pthread_attr_setstacksize(&attr, WRITER_STACK_BYTES);
+    if (e == 0)
+        e = pthread_create(&lg->thread, &attr, writer, lg);
+    pthread_attr_destroy(&attr);
+    if (e) {
         errno = EAGAIN;
         return -1;
     }

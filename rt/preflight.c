@@ -1,7 +1,10 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* preflight.c: stability range over the configured environments and the
  * eq. (37) noise-free bound (preflight.h), for the loop of mw_rt_loop: the
- * configured filter, never a copy of its design. */
+ * configured filter, never a copy of its design. This is the gate in the
+ * calling process (LAPACK through libmwidth's analysis): the tests and the
+ * gate helper mwidth-rtd-gate link it; the daemon links preflight_child.c,
+ * which runs this code in that helper. */
 #include "preflight.h"
 #include "journal.h"
 
@@ -47,7 +50,7 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     pf->T_us = cfg->period_us;
     pf->delay = cfg->delay;
     pf->renderer = r;
-    pf->param = r.kind == MW_RENDERER_INDIRECT ? "Mp" : "M";
+    pf->param = mw_preflight_param_name(&r);
     pf->M = g.M;
     pf->M_min = g.M_min;
     pf->M_max = g.M_max;
@@ -62,29 +65,4 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     pf->stable_ok = g.stable_ok;
     pf->noise_ok = g.noise_ok;
     return MW_OK;
-}
-
-void mw_preflight_print(const mw_preflight *pf, FILE *out)
-{
-    const mw_renderer *r = &pf->renderer;
-    int pure = r->kind == MW_RENDERER_DIRECT && r->K == 0.0 && r->B == 0.0;
-    mw_say(out, MW_PRI_INFO, "# preflight: loop T = %d us, filter %s, delay %d sample%s\n", pf->T_us, pf->filter,
-           pf->delay, pf->delay == 1 ? "" : "s");
-    if (r->kind == MW_RENDERER_INDIRECT)
-        mw_say(out, MW_PRI_INFO, "# preflight: renderer indirect, Mp = %.6g kg, Kc = %.6g N/m, Bc = %.6g N*s/m\n",
-               r->Mp, r->Kc, r->Bc);
-    else if (!pure)
-        mw_say(out, MW_PRI_INFO, "# preflight: renderer direct, K = %.6g N/m, B = %.6g N*s/m, M = %.6g kg\n",
-               r->K, r->B, r->M);
-    mw_say(out, MW_PRI_INFO, "# preflight: stable range %s in [%.6g, %.6g] kg (bounds set by env %s / %s), "
-                 "allowed with margin [%.6g, %.6g] kg\n",
-            pf->param, pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);
-    if (pure)
-        mw_say(out, MW_PRI_INFO, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
-    else
-        mw_say(out, MW_PRI_INFO, "# preflight: noise (delta/2) ||C||_1 = %.6g N against c = %.6g N "
-                                 "(||C||_1 = %.6g N/m, eqs. 34-37)\n", pf->noise_force, pf->c, pf->C_l1);
-    mw_say(out, MW_PRI_INFO, "# preflight: %s = %.6g kg: %s, %s\n", pf->param, pf->M,
-            pf->stable_ok ? "stable" : "OUTSIDE the stable range",
-            pf->noise_ok ? "noise-free" : "outside the noise-free region (limit cycles possible)");
 }

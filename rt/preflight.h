@@ -10,6 +10,7 @@
 #ifndef MW_RT_PREFLIGHT_H
 #define MW_RT_PREFLIGHT_H
 
+#include <stdint.h>
 #include <stdio.h>
 #include "config.h"
 #include "mwidth.h"
@@ -19,7 +20,8 @@ typedef struct mw_preflight {
     char   filter[96];               /* the loop's low-pass analysed (mw_rt_filter_text) */
     int    T_us, delay;              /* period [us] and loop delay [samples] analysed */
     mw_renderer renderer;            /* the renderer checked (law.renderer and its keys) */
-    const char *param;               /* its main parameter: "M" (direct) or "Mp" (indirect) */
+    const char *param;               /* its main parameter: "M" (direct) or "Mp" (indirect); a
+                                      * static string (mw_preflight_param_name) */
     double M;                        /* that parameter's value [kg] (M, or the proxy mass Mp) */
     double M_min, M_max;             /* stable for every environment [kg] */
     double M_lo, M_hi;               /* allowed with the margin [kg] */
@@ -34,8 +36,29 @@ typedef struct mw_preflight {
  * mw_rt_law_config of config.h) */
 /* Runs the gate for the configured renderer with virtual mass M (the direct
  * renderer's M; the indirect one checks law.Mp). MW_OK (verdict in *pf) or
- * MW_* with msg. */
+ * MW_* with msg. Two implementations, chosen at link time: preflight.c runs
+ * it in this process (the tests, the gate helper); preflight_child.c runs
+ * preflight.c's in the helper mwidth-rtd-gate and reads the verdict back
+ * (the daemon: the analysis needs LAPACK, whose OpenBLAS would put a thread
+ * and some 190 MB of buffers into the locked real-time process). */
 int  mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen);
 void mw_preflight_print(const mw_preflight *pf, FILE *out);
+/* "Mp" for the indirect renderer, "M" otherwise (preflight_print.c). */
+const char *mw_preflight_param_name(const mw_renderer *r);
+
+/* The gate helper's wire format (preflight_child.c <-> gate_main.c), over a
+ * pipe between two binaries of the same build: the request is the header,
+ * then the configuration as its bytes; the reply is the header, then rc, msg
+ * and *pf as bytes. The header's size fields and build string make a helper
+ * from another version refuse instead of misreading the struct. */
+#define MW_GATE_MAGIC 0x4d574754u       /* "MWGT" */
+typedef struct mw_gate_wire {
+    uint32_t magic;
+    uint32_t cfg_size, pf_size;         /* sizeof(mw_rt_config), sizeof(mw_preflight) */
+    char     build[32];                 /* "libmwidth " mw_version() */
+    double   M;                         /* the request's virtual mass [kg] (request only) */
+    int32_t  rc;                        /* MW_OK or the gate's MW_* code (reply only) */
+} mw_gate_wire;
+void mw_gate_wire_init(mw_gate_wire *w);
 
 #endif

@@ -8,7 +8,7 @@
 
 RT_PARSER_SRC := rt/frame.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
-                 rt/preflight.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
+                 rt/preflight.c rt/preflight_print.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
 RT_HDR        := $(wildcard rt/*.h)
 # the configuration parser (RT_PARSER_SRC, also in the fuzz targets) needs libinih
 RT_PARSER_LIBS := $(shell pkg-config --libs inih 2>/dev/null || echo -linih)
@@ -19,6 +19,11 @@ RT_CFLAGS     := $(shell pkg-config --cflags $(RT_PKGS) $(RT_SYSTEMD) 2>/dev/nul
 RT_LIBS       := $(shell pkg-config --libs $(RT_PKGS) $(RT_SYSTEMD) 2>/dev/null || echo -lusb-1.0 -lgpiod -linih) -lpthread
 RT_OBJ        := $(patsubst rt/%.c,$(B)/rt/%.o,$(RT_CORE_SRC))
 RTD           := $(B)/mwidth-rtd
+# the daemon runs its preflight gate in the helper mwidth-rtd-gate (rt/preflight_child.c):
+# the daemon links neither preflight.c nor LAPACK, the helper and the tests do
+RTD_GATE      := $(B)/mwidth-rtd-gate
+RTD_OBJ       := $(filter-out $(B)/rt/preflight.o,$(RT_OBJ)) $(B)/rt/preflight_child.o $(B)/rt/main.o
+LIBEXECDIR    ?= $(PREFIX)/libexec
 RT_TEST_SRC   := $(sort $(wildcard tests/rt/test_*.c))
 RT_TEST_BIN   := $(patsubst tests/rt/%.c,$(B)/tests/rt/%,$(RT_TEST_SRC))
 UMOCKDEV_CFLAGS := $(shell pkg-config --cflags umockdev-1.0 2>/dev/null)
@@ -39,8 +44,15 @@ $(B)/rt/%.o: rt/%.c $(RT_HDR) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $(RT_CFLAGS) -Irt -c $< -o $@
 
-$(RTD): $(RT_OBJ) $(B)/rt/main.o $(STATIC)
-	$(CC) $(CFLAGS) -o $@ $(RT_OBJ) $(B)/rt/main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
+$(B)/rt/preflight_child.o: MW_CFLAGS += -DMW_RTD_LIBEXECDIR='"$(LIBEXECDIR)"'
+
+# no LAPACK in the real-time process: a libmwidth object that needs it would
+# fail this link (the analysis belongs in the gate helper)
+$(RTD): $(RTD_OBJ) $(STATIC) | $(RTD_GATE)
+	$(CC) $(CFLAGS) -o $@ $(RTD_OBJ) $(STATIC) $(LDFLAGS) $(RT_LIBS) -lm -lpthread
+
+$(RTD_GATE): $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC)
+	$(CC) $(CFLAGS) -o $@ $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
 
 # the tests that build a umockdev testbed (run under umockdev-wrapper)
 RT_UMOCKDEV_TESTS := test_rt_usb test_rt_gpio
@@ -75,6 +87,8 @@ rt-config-example: $(RTD)
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)
 	install -m 755 $(RTD) $(DESTDIR)$(BINDIR)/
+	install -d $(DESTDIR)$(LIBEXECDIR)
+	install -m 755 $(RTD_GATE) $(DESTDIR)$(LIBEXECDIR)/
 	sed -e 's|@BINDIR@|$(BINDIR)|' rt/mwidth-rtd.service.in > $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service
 	install -m 644 rt/60-mwidth-rtd.rules $(DESTDIR)$(UDEVRULESDIR)/
 	install -d $(DESTDIR)$(SYSUSERSDIR) $(DESTDIR)$(LIMITSDIR)
@@ -83,7 +97,7 @@ install-rt: $(RTD)
 	install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(RTDATADIR)/
 
 uninstall-rt:
-	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
+	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(LIBEXECDIR)/mwidth-rtd-gate $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
 	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf \
 	      $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf
 	rm -rf $(DESTDIR)$(RTDATADIR)

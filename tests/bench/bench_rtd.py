@@ -6,13 +6,17 @@ in the same run, alternating in ROUNDS chunks so that both see the same
 background load; the percentiles are of all rounds merged, the spread of
 each is (p90 - p10) / median of the rounds' own values. Both report 1 us histogram bins; the
 percentiles are computed from the bins the same way for both. Duration per
-program: MWIDTH_BENCH_SECONDS (default 20 s, so the module stays under 60 s)."""
+program: MWIDTH_BENCH_SECONDS (default 20 s, so the module stays under 60 s).
+Also the locked memory (VmLck of /proc/PID/status, read half-way through each
+run) of both programs, and the worst round's p99 ratio (the goal holds in
+every round, not only for the merged histogram)."""
 from __future__ import annotations
 
 import os
 import re
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 from timing import Stats
@@ -55,17 +59,33 @@ def _percentile(bins: dict[int, int], overflow: int, q: float) -> float:
     return float("inf")
 
 
+LOCKED: dict[str, list[float]] = {"ours": [], "baseline": []}
+
+
+def _run_sampling(name: str, argv: list[str], seconds: float, key: str) -> str:
+    """Runs argv for about `seconds`, reads its VmLck [MB] half-way, returns stdout."""
+    p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(seconds / 2)
+    try:
+        status = Path(f"/proc/{p.pid}/status").read_text()
+        m = re.search(r"^VmLck:\s+(\d+) kB", status, re.M)
+        if m:
+            LOCKED[key].append(int(m.group(1)) / 1024.0)
+    except OSError:
+        pass
+    out, err = p.communicate(timeout=seconds + 30)
+    if p.returncode != 0:
+        raise RuntimeError(f"{name} failed: {err.strip()}")
+    return out
+
+
 def _ours(seconds: float) -> str:
     subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=ROOT, check=True)
-    r = subprocess.run([str(ROOT / "build/mwidth-rtd"), "--duration", str(seconds), "--histogram",
-                        "--priority", str(PRIORITY), "--period-us", str(PERIOD_US), "-M", "0.03",
-                        "--set", "daemon.histogram_us=10000",
-                        "--set", "daemon.overrun_fault_us=10000000",
-                        "--set", "daemon.overrun_max_consecutive=1000000"],
-                       capture_output=True, text=True, timeout=seconds + 30)
-    if r.returncode != 0:
-        raise RuntimeError(f"mwidth-rtd failed: {r.stderr.strip()}")
-    return r.stdout
+    return _run_sampling("mwidth-rtd", [str(ROOT / "build/mwidth-rtd"), "--duration", str(seconds), "--histogram",
+                                        "--priority", str(PRIORITY), "--period-us", str(PERIOD_US), "-M", "0.03",
+                                        "--set", "daemon.histogram_us=10000",
+                                        "--set", "daemon.overrun_fault_us=10000000",
+                                        "--set", "daemon.overrun_max_consecutive=1000000"], seconds, "ours")
 
 
 def _cyclictest(seconds: float) -> str:
@@ -73,11 +93,8 @@ def _cyclictest(seconds: float) -> str:
     if exe is None:
         raise RuntimeError("cyclictest not installed (Debian package rt-tests)")
     loops = int(seconds * 1e6 / PERIOD_US)
-    r = subprocess.run([exe, "-q", "-m", "-t1", f"-p{PRIORITY}", f"-i{PERIOD_US}", f"-l{loops}",
-                        "-h10000"], capture_output=True, text=True, timeout=seconds + 30)
-    if r.returncode != 0:
-        raise RuntimeError(f"cyclictest failed: {r.stderr.strip()}")
-    return r.stdout
+    return _run_sampling("cyclictest", [exe, "-q", "-m", "-t1", f"-p{PRIORITY}", f"-i{PERIOD_US}", f"-l{loops}",
+                                        "-h10000"], seconds, "baseline")
 
 
 def run() -> list[dict]:
@@ -99,6 +116,17 @@ def run() -> list[dict]:
                      "ratio": o / t if t > 0 else float("nan"), "rounds": ROUNDS,
                      "spread": {"ours": per_o.spread, "baseline": per_t.spread},
                      "samples": {"ours": list(per_o.times), "baseline": list(per_t.times)}})
+    worst = max(_percentile(bo, oo, 0.99) / max(_percentile(bt, ot, 0.99), 1e-9)
+                for (bo, oo, _), (bt, ot, _) in zip(o_out, t_out))
+    rows.append({"what": f"mwidth-rtd wake-up latency p99, worst of {ROUNDS} rounds (ratio per round)",
+                 "ours": worst, "baseline": 1.0, "baseline_name": "cyclictest's p99 in the same round",
+                 "unit": "x", "goal": "<= 1.2x in every round", "ratio": worst, "rounds": ROUNDS})
+    if LOCKED["ours"] and LOCKED["baseline"]:
+        lo, lt = max(LOCKED["ours"]), max(LOCKED["baseline"])
+        rows.append({"what": "mwidth-rtd locked memory (VmLck half-way through each run, largest)",
+                     "ours": lo, "baseline": lt, "baseline_name": "cyclictest -t1 -m (same run)",
+                     "unit": "MB", "goal": "<= 16 MB (absolute)", "ratio": lo / lt if lt > 0 else float("nan"),
+                     "rounds": ROUNDS})
     rows.append({"what": f"mwidth-rtd wake-up latency max, T = 1 ms, SCHED_FIFO {PRIORITY}, sim backend",
                  "ours": float(ours[2]), "baseline": float(theirs[2]),
                  "baseline_name": "cyclictest -t1 -m (same period, priority)", "unit": "us", "goal": "",

@@ -1,0 +1,48 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
+/* preflight_print.c: the preflight's report (preflight.h), shared by the
+ * daemon and the tests whichever process ran the gate. */
+#include "preflight.h"
+#include "journal.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+const char *mw_preflight_param_name(const mw_renderer *r)
+{
+    return r->kind == MW_RENDERER_INDIRECT ? "Mp" : "M";
+}
+
+void mw_gate_wire_init(mw_gate_wire *w)
+{
+    memset(w, 0, sizeof *w);
+    w->magic = MW_GATE_MAGIC;
+    w->cfg_size = (uint32_t)sizeof(mw_rt_config);
+    w->pf_size = (uint32_t)sizeof(mw_preflight);
+    snprintf(w->build, sizeof w->build, "libmwidth %.20s", mw_version());
+}
+
+void mw_preflight_print(const mw_preflight *pf, FILE *out)
+{
+    const mw_renderer *r = &pf->renderer;
+    int pure = r->kind == MW_RENDERER_DIRECT && r->K == 0.0 && r->B == 0.0;
+    mw_say(out, MW_PRI_INFO, "# preflight: loop T = %d us, filter %s, delay %d sample%s\n", pf->T_us, pf->filter,
+           pf->delay, pf->delay == 1 ? "" : "s");
+    if (r->kind == MW_RENDERER_INDIRECT)
+        mw_say(out, MW_PRI_INFO, "# preflight: renderer indirect, Mp = %.6g kg, Kc = %.6g N/m, Bc = %.6g N*s/m\n",
+               r->Mp, r->Kc, r->Bc);
+    else if (!pure)
+        mw_say(out, MW_PRI_INFO, "# preflight: renderer direct, K = %.6g N/m, B = %.6g N*s/m, M = %.6g kg\n",
+               r->K, r->B, r->M);
+    mw_say(out, MW_PRI_INFO, "# preflight: stable range %s in [%.6g, %.6g] kg (bounds set by env %s / %s), "
+                 "allowed with margin [%.6g, %.6g] kg\n",
+            pf->param, pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);
+    if (pure)
+        mw_say(out, MW_PRI_INFO, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
+    else
+        mw_say(out, MW_PRI_INFO, "# preflight: noise (delta/2) ||C||_1 = %.6g N against c = %.6g N "
+                                 "(||C||_1 = %.6g N/m, eqs. 34-37)\n", pf->noise_force, pf->c, pf->C_l1);
+    mw_say(out, MW_PRI_INFO, "# preflight: %s = %.6g kg: %s, %s\n", pf->param, pf->M,
+            pf->stable_ok ? "stable" : "OUTSIDE the stable range",
+            pf->noise_ok ? "noise-free" : "outside the noise-free region (limit cycles possible)");
+}
