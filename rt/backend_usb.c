@@ -1,54 +1,48 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
-/* backend_usb.c: libusb-1.0 backend for a USB encoder+actuator speaking the
- * vendor protocol of rt/frame.h (interrupt IN encoder frames, interrupt OUT
- * force commands). VID/PID, interface and endpoints come from [usb].
+/* backend_usb.c: USB backend for an encoder+actuator speaking the vendor
+ * protocol of rt/frame.h (interrupt IN encoder frames, interrupt OUT force
+ * commands). VID/PID, interface and endpoints come from [usb].
  *
- * The two libusb_transfer objects and their buffers are allocated once in
- * open(); each cycle resubmits them and waits with
- * libusb_handle_events_timeout_completed() for at most usb.timeout_ms, so a
- * missing frame is a bounded MW_ETIMEDOUT, never a hang. (libusb's Linux
- * backend still allocates its usbfs URB inside libusb_submit_transfer(); the
- * daemon's own code allocates nothing per cycle.) Hot-unplug shows up as
- * LIBUSB_ERROR_NO_DEVICE / LIBUSB_TRANSFER_NO_DEVICE -> MW_ENODEV. */
+ * libusb-1.0 finds the device (enumeration, descriptors); the daemon then
+ * opens its usbfs node itself, claims the interface on that descriptor and
+ * runs each cycle's two interrupt transfers as usbfs URBs (SUBMITURB, poll,
+ * REAPURBNDELAY) that live in the device handle. libusb_submit_transfer()
+ * allocates the URB array of its Linux backend on every call (and frees it on
+ * completion): two calloc and two free per cycle on the real-time thread.
+ * These URBs are allocated once, in open(); a cycle makes only system calls.
+ * A missing frame is a bounded MW_ETIMEDOUT (poll up to usb.timeout_ms, then
+ * DISCARDURB), never a hang. Unplug shows up as ENODEV/ESHUTDOWN -> MW_ENODEV;
+ * a stall as EPIPE. Messages keep libusb's error names. */
 #include "backend.h"
 #include "frame.h"
 #include "mwidth/errors.h"
 
+#include <sys/ioctl.h>
+#include <linux/usbdevice_fs.h>
 #include <errno.h>
 #include <fcntl.h>
 #include <libusb.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
-#include <sys/time.h>
+#include <time.h>
 #include <unistd.h>
 
 #define USB_BUF 64   /* IN buffer larger than a frame: overlong frames are seen and rejected */
 
 struct mw_dev {
-    libusb_context       *ctx;
-    int                   lock_fd;   /* the usbfs node, flock'ed: one daemon per device */
-    libusb_device_handle *h;
-    struct libusb_transfer *tin, *tout;
+    int  fd;                          /* the usbfs node, O_RDWR, flock'ed: one daemon per device */
+    struct usbdevfs_urb *urb_in, *urb_out;  /* allocated in open (a flexible array member ends the struct) */
     unsigned char inbuf[USB_BUF], outbuf[MW_FRAME_LEN];
-    int  done_in, done_out;
+    unsigned char ep_in, ep_out;
     int  interface, claimed;
     int  timeout_ms;
     uint16_t out_seq, last_in_seq;
-    int  last_err;
+    int  last_err;                    /* a LIBUSB_ERROR_* for the message */
     char err[96];
 };
-
-static void LIBUSB_CALL cb_in(struct libusb_transfer *t)
-{
-    ((struct mw_dev *)t->user_data)->done_in = 1;
-}
-
-static void LIBUSB_CALL cb_out(struct libusb_transfer *t)
-{
-    ((struct mw_dev *)t->user_data)->done_out = 1;
-}
 
 static int map_libusb(int rc)
 {
@@ -62,132 +56,216 @@ static int map_libusb(int rc)
     }
 }
 
+/* an errno of usbfs (or a URB's negative status) as libusb names it */
+static int errno_libusb(int e)
+{
+    switch (e) {
+    case ENODEV: case ESHUTDOWN: return LIBUSB_ERROR_NO_DEVICE;
+    case EPIPE:                  return LIBUSB_ERROR_PIPE;
+    case ETIMEDOUT:              return LIBUSB_ERROR_TIMEOUT;
+    case EACCES: case EPERM:     return LIBUSB_ERROR_ACCESS;
+    case EOVERFLOW:              return LIBUSB_ERROR_OVERFLOW;
+    case ENOENT:                 return LIBUSB_ERROR_NOT_FOUND;
+    default:                     return LIBUSB_ERROR_IO;
+    }
+}
+
 static void usb_close(mw_dev *d)
 {
     if (!d)
         return;
-    if (d->tin)
-        libusb_free_transfer(d->tin);
-    if (d->tout)
-        libusb_free_transfer(d->tout);
-    if (d->h) {
-        if (d->claimed)
-            libusb_release_interface(d->h, d->interface);
-        libusb_close(d->h);
+    if (d->fd >= 0) {
+        if (d->claimed) {
+            struct usbdevfs_ioctl cmd;
+            unsigned int ifc = (unsigned int)d->interface;
+            ioctl(d->fd, USBDEVFS_RELEASEINTERFACE, &ifc);
+            /* give the interface back to its kernel driver, if it had one */
+            cmd.ifno = d->interface;
+            cmd.ioctl_code = USBDEVFS_CONNECT;
+            cmd.data = NULL;
+            ioctl(d->fd, USBDEVFS_IOCTL, &cmd);
+        }
+        close(d->fd);      /* the kernel discards any URB still in flight */
     }
-    if (d->ctx)
-        libusb_exit(d->ctx);
-    if (d->lock_fd >= 0)
-        close(d->lock_fd);
+    free(d->urb_in);
+    free(d->urb_out);
     free(d);
+}
+
+/* bus and address of the first VID:PID device (libusb enumeration, no open) */
+static int find_device(int vid, int pid, unsigned *bus, unsigned *addr, char *msg, size_t msglen)
+{
+    libusb_context *ctx = NULL;
+    libusb_device **list = NULL;
+    ssize_t n, i;
+    int rc = libusb_init(&ctx), found = 0;
+    if (rc) {
+        snprintf(msg, msglen, "usb: libusb_init: %s", libusb_error_name(rc));
+        return map_libusb(rc);
+    }
+    n = libusb_get_device_list(ctx, &list);
+    for (i = 0; i < n && !found; i++) {
+        struct libusb_device_descriptor dd;
+        if (libusb_get_device_descriptor(list[i], &dd) == 0 && dd.idVendor == vid && dd.idProduct == pid) {
+            *bus = libusb_get_bus_number(list[i]);
+            *addr = libusb_get_device_address(list[i]);
+            found = 1;
+        }
+    }
+    if (n >= 0)
+        libusb_free_device_list(list, 1);
+    libusb_exit(ctx);
+    if (!found) {
+        snprintf(msg, msglen, "usb: no device %04x:%04x found (or no permission: see rt/60-mwidth-rtd.rules)",
+                 vid, pid);
+        return MW_ENODEV;
+    }
+    return MW_OK;
 }
 
 static int usb_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t msglen)
 {
     mw_dev *d = calloc(1, sizeof *d);
+    struct usbdevfs_disconnect_claim dc;
+    unsigned bus = 0, addr = 0;
+    char node[64];
     int rc;
     *out = NULL;
     if (!d) {
         snprintf(msg, msglen, "usb: out of memory");
         return MW_ENOMEM;
     }
-    d->interface = cfg->interface;
-    d->timeout_ms = cfg->timeout_ms;
-    d->lock_fd = -1;
-    rc = libusb_init(&d->ctx);
-    if (rc) {
-        snprintf(msg, msglen, "usb: libusb_init: %s", libusb_error_name(rc));
-        usb_close(d);
-        return map_libusb(rc);
-    }
-    d->h = libusb_open_device_with_vid_pid(d->ctx, (uint16_t)cfg->vid, (uint16_t)cfg->pid);
-    if (!d->h) {
-        snprintf(msg, msglen, "usb: no device %04x:%04x found (or no permission: see rt/60-mwidth-rtd.rules)",
-                 cfg->vid, cfg->pid);
-        usb_close(d);
-        return MW_ENODEV;
-    }
-    {   /* an instance lock on the device node: a second mwidth-rtd on the same
-         * device refuses before it claims anything (flock, released at exit,
-         * also when the process dies) */
-        libusb_device *dv = libusb_get_device(d->h);
-        char node[64];
-        snprintf(node, sizeof node, "/dev/bus/usb/%03u/%03u", (unsigned)libusb_get_bus_number(dv),
-                 (unsigned)libusb_get_device_address(dv));
-        d->lock_fd = open(node, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-        if (d->lock_fd >= 0 && flock(d->lock_fd, LOCK_EX | LOCK_NB) != 0) {
-            int e = errno;
-            snprintf(msg, msglen, "usb: device %s: %s", node,
-                     e == EWOULDBLOCK ? "in use by another mwidth-rtd (locked)" : strerror(e));
-            usb_close(d);
-            return MW_EPERM;
-        }
-    }
-    libusb_set_auto_detach_kernel_driver(d->h, 1);
-    rc = libusb_claim_interface(d->h, cfg->interface);
-    if (rc) {
-        snprintf(msg, msglen, "usb: claim interface %d: %s", cfg->interface, libusb_error_name(rc));
-        usb_close(d);
-        return map_libusb(rc);
-    }
-    d->claimed = 1;
-    d->tin = libusb_alloc_transfer(0);
-    d->tout = libusb_alloc_transfer(0);
-    if (!d->tin || !d->tout) {
+    d->fd = -1;
+    d->urb_in = calloc(1, sizeof *d->urb_in);
+    d->urb_out = calloc(1, sizeof *d->urb_out);
+    if (!d->urb_in || !d->urb_out) {
         snprintf(msg, msglen, "usb: out of memory");
         usb_close(d);
         return MW_ENOMEM;
     }
-    libusb_fill_interrupt_transfer(d->tin, d->h, (unsigned char)cfg->ep_in, d->inbuf, USB_BUF,
-                                   cb_in, d, (unsigned)cfg->timeout_ms);
-    libusb_fill_interrupt_transfer(d->tout, d->h, (unsigned char)cfg->ep_out, d->outbuf, MW_FRAME_LEN,
-                                   cb_out, d, (unsigned)cfg->timeout_ms);
+    d->interface = cfg->interface;
+    d->timeout_ms = cfg->timeout_ms;
+    d->ep_in = (unsigned char)cfg->ep_in;
+    d->ep_out = (unsigned char)cfg->ep_out;
+    if ((rc = find_device(cfg->vid, cfg->pid, &bus, &addr, msg, msglen)) != MW_OK) {
+        usb_close(d);
+        return rc;
+    }
+    snprintf(node, sizeof node, "/dev/bus/usb/%03u/%03u", bus, addr);
+    d->fd = open(node, O_RDWR | O_CLOEXEC);
+    if (d->fd < 0) {
+        int e = errno;
+        snprintf(msg, msglen, "usb: device %s: %s%s", node, strerror(e),
+                 e == EACCES ? " (see rt/60-mwidth-rtd.rules)" : "");
+        usb_close(d);
+        return map_libusb(errno_libusb(e));
+    }
+    /* the instance lock: a second mwidth-rtd on the same device refuses
+     * before it claims anything (flock, released at exit, also on a crash) */
+    if (flock(d->fd, LOCK_EX | LOCK_NB) != 0) {
+        int e = errno;
+        snprintf(msg, msglen, "usb: device %s: %s", node,
+                 e == EWOULDBLOCK ? "in use by another mwidth-rtd (locked)" : strerror(e));
+        usb_close(d);
+        return MW_EPERM;
+    }
+    /* claim, detaching a kernel driver first (libusb's auto-detach) */
+    memset(&dc, 0, sizeof dc);
+    dc.interface = (unsigned int)cfg->interface;
+    dc.flags = USBDEVFS_DISCONNECT_CLAIM_EXCEPT_DRIVER;
+    snprintf(dc.driver, sizeof dc.driver, "usbfs");
+    rc = ioctl(d->fd, USBDEVFS_DISCONNECT_CLAIM, &dc);
+    if (rc != 0 && errno == ENOTTY) {      /* kernels before 3.16 */
+        unsigned int ifc = (unsigned int)cfg->interface;
+        rc = ioctl(d->fd, USBDEVFS_CLAIMINTERFACE, &ifc);
+    }
+    if (rc != 0) {
+        int e = errno_libusb(errno == EBUSY ? EBUSY : errno);
+        snprintf(msg, msglen, "usb: claim interface %d: %s", cfg->interface,
+                 errno == EBUSY ? "LIBUSB_ERROR_BUSY" : libusb_error_name(e));
+        usb_close(d);
+        return errno == EBUSY ? MW_EIO : map_libusb(e);
+    }
+    d->claimed = 1;
     *out = d;
     return MW_OK;
 }
 
-/* Submits t and waits for its completion (libusb applies the timeout). */
-static int run_transfer(mw_dev *d, struct libusb_transfer *t, int *done)
+static double now_ms(void)
 {
-    struct timeval tv;
-    int rc, guard = 0;
-    *done = 0;
-    rc = libusb_submit_transfer(t);
-    if (rc) {
-        d->last_err = rc;
-        return map_libusb(rc);
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec * 1e3 + (double)t.tv_nsec * 1e-6;
+}
+
+/* One interrupt transfer: submit the handle's URB and reap it within
+ * usb.timeout_ms; on timeout it is discarded. No allocation. */
+static int run_urb(mw_dev *d, struct usbdevfs_urb *u, unsigned char ep, unsigned char *buf, int len)
+{
+    double deadline;
+    memset(u, 0, sizeof *u);
+    u->type = USBDEVFS_URB_TYPE_INTERRUPT;
+    u->endpoint = ep;
+    u->buffer = buf;
+    u->buffer_length = len;
+    u->usercontext = u;
+    if (ioctl(d->fd, USBDEVFS_SUBMITURB, u) != 0) {
+        d->last_err = errno_libusb(errno);
+        return map_libusb(d->last_err);
     }
-    /* libusb applies the timeout; this bound (one ms more) only guards the
-     * wait. A normalised timeval: usb.timeout_ms goes up to 10 s. */
-    tv.tv_sec = (d->timeout_ms + 1) / 1000;
-    tv.tv_usec = 1000L * ((d->timeout_ms + 1) % 1000);
-    while (!*done) {
-        rc = libusb_handle_events_timeout_completed(d->ctx, &tv, done);
-        if (rc && rc != LIBUSB_ERROR_INTERRUPTED) {
-            libusb_cancel_transfer(t);
-            d->last_err = rc;
-            return map_libusb(rc);
+    deadline = now_ms() + (double)d->timeout_ms;
+    for (;;) {
+        struct usbdevfs_urb *got = NULL;
+        struct pollfd pfd;
+        double left;
+        if (ioctl(d->fd, USBDEVFS_REAPURBNDELAY, &got) == 0) {
+            if (got != u)          /* only one URB is ever in flight */
+                continue;
+            if (u->status == 0)
+                return MW_OK;
+            d->last_err = errno_libusb(-u->status);
+            return map_libusb(d->last_err);
         }
-        if (++guard > 1000000)
+        if (errno == EINTR)
+            continue;
+        if (errno != EAGAIN) {
+            d->last_err = errno_libusb(errno);
+            return map_libusb(d->last_err);
+        }
+        left = deadline - now_ms();
+        if (left <= 0.0)
+            break;
+        pfd.fd = d->fd;
+        pfd.events = POLLOUT;      /* usbfs: a reapable URB */
+        pfd.revents = 0;
+        if (poll(&pfd, 1, (int)left + 1) < 0 && errno != EINTR) {
+            d->last_err = LIBUSB_ERROR_IO;
             return MW_EIO;
+        }
     }
-    switch (t->status) {
-    case LIBUSB_TRANSFER_COMPLETED: return MW_OK;
-    case LIBUSB_TRANSFER_TIMED_OUT: d->last_err = LIBUSB_ERROR_TIMEOUT; return MW_ETIMEDOUT;
-    case LIBUSB_TRANSFER_NO_DEVICE: d->last_err = LIBUSB_ERROR_NO_DEVICE; return MW_ENODEV;
-    case LIBUSB_TRANSFER_STALL:     d->last_err = LIBUSB_ERROR_PIPE; return MW_EIO;
-    default:                        d->last_err = LIBUSB_ERROR_IO; return MW_EIO;
+    /* timed out: discard it and collect it (bounded), so the next submit is clean */
+    if (ioctl(d->fd, USBDEVFS_DISCARDURB, u) == 0) {
+        double stop = now_ms() + (double)d->timeout_ms;
+        while (now_ms() < stop) {
+            struct usbdevfs_urb *got = NULL;
+            if (ioctl(d->fd, USBDEVFS_REAPURBNDELAY, &got) == 0 && got == u)
+                break;
+            if (errno != EAGAIN && errno != EINTR)
+                break;
+        }
     }
+    d->last_err = LIBUSB_ERROR_TIMEOUT;
+    return MW_ETIMEDOUT;
 }
 
 /* IN frame -> neutral sample: the MW_IN_* status bits map one to one */
 static int usb_read(mw_dev *d, mw_sample *s)
 {
     mw_frame_in f;
-    int rc = run_transfer(d, d->tin, &d->done_in), why;
+    int rc = run_urb(d, d->urb_in, d->ep_in, d->inbuf, USB_BUF), why;
     if (rc)
         return rc;
-    rc = mw_frame_parse_in(d->inbuf, (size_t)d->tin->actual_length, &f, &why);
+    rc = mw_frame_parse_in(d->inbuf, (size_t)d->urb_in->actual_length, &f, &why);
     if (rc) {
         d->last_err = 0;
         strcpy(d->err, mw_frame_reject_str(why));
@@ -211,9 +289,8 @@ static int usb_write(mw_dev *d, double F_act_N, int amp_on)
     o.flags = amp_on ? MW_OUT_AMP_ENABLE : 0;
     o.echo_seq = d->last_in_seq;
     mw_frame_encode_out(&o, d->outbuf);
-    return run_transfer(d, d->tout, &d->done_out);
+    return run_urb(d, d->urb_out, d->ep_out, d->outbuf, MW_FRAME_LEN);
 }
-
 static const char *usb_error(mw_dev *d)
 {
     if (!d)
@@ -226,7 +303,7 @@ static const char *usb_error(mw_dev *d)
 }
 
 const struct mw_backend mw_backend_usb = {
-    "usb", "libusb device speaking the vendor protocol of rt/frame.h ([usb] keys)",
+    "usb", "USB device (libusb enumeration, usbfs URBs) speaking the vendor protocol of rt/frame.h ([usb] keys)",
     MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
     usb_open, usb_close, usb_read, usb_write, usb_error
 };

@@ -66,12 +66,22 @@ $(B)/tests/rt/%: tests/rt/%.c tests/c/check.h $(RT_OBJ) $(STATIC)
 comma := ,
 
 rtd: $(RTD)
+# the LD_PRELOAD allocation counter (counts inside shared libraries too);
+# test-rt preloads it before umockdev's library for the USB test (what
+# umockdev-wrapper does, with the counter first, so that it sees the
+# emulator's ioctl() and can set its allocations apart)
+RT_ALLOC_PRELOAD := $(B)/tests/rt/libmwalloc.so
+$(RT_ALLOC_PRELOAD): tests/rt/alloc_preload.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -pedantic -Wall -Wextra $(if $(filter 1,$(MW_WERROR)),-Werror) -shared -fPIC $< -o $@ -ldl -lpthread
 # the USB test needs the umockdev preload library: run it under umockdev-wrapper
-test-rt: $(RTD) $(RT_TEST_BIN)
+test-rt: $(RTD) $(RT_TEST_BIN) $(RT_ALLOC_PRELOAD)
 	@set -e; for t in $(RT_TEST_BIN); do echo "== $$t"; \
 	  case $$t in \
 	  *usb|*gpio) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
-	         rc=0; TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t || rc=$$?; \
+	         rc=0; case $$t in *usb) pre="$(CURDIR)/$(RT_ALLOC_PRELOAD):libumockdev-preload.so.0";; \
+	                               *) pre="libumockdev-preload.so.0";; esac; \
+	         TMPDIR=$${TMPDIR:-/tmp} LD_PRELOAD="$$pre$${LD_PRELOAD:+:$$LD_PRELOAD}" $$t || rc=$$?; \
 	         if [ $$rc -eq 77 ]; then echo "SKIP $$t: umockdev testbed unavailable"; elif [ $$rc -ne 0 ]; then exit $$rc; fi ;; \
 	  *) $$t ;; esac; done
 

@@ -22,6 +22,9 @@
  * tolerated: the loop runs back to back) across the 2^16 sequence wrap and
  * the 2^32 us clock wrap; and a daemon killed with SIGKILL in a child
  * process: the watchdog must zero the device's output within WATCHDOG_MS.
+ * Run with build/tests/rt/libmwalloc.so preloaded (before umockdev's, as
+ * `make test-rt` does), it also counts every allocation of the loop thread,
+ * libusb's and libc's included, over 50 emulated cycles: there must be none.
  * Must run under umockdev-wrapper (exit 77 = skipped, as libfprint does). */
 #include <sys/ioctl.h>
 #include <sys/wait.h>
@@ -38,6 +41,8 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <umockdev.h>
+#include <dlfcn.h>
+#include <libusb.h>
 
 #include "check.h"
 #include "frame.h"
@@ -556,6 +561,77 @@ static void test_gap_within_bound(void)
 /* a second instance: the device node is flock'ed by the first; here the test
  * holds the lock itself (flock conflicts between two open files, in one
  * process as in two) */
+/* allocations inside shared libraries, on the loop thread, while running:
+ * the LD_PRELOAD counter (tests/rt/alloc_preload.c) */
+typedef void (*alloc_arm_fn)(int);
+typedef long (*alloc_count_fn)(void);
+static alloc_arm_fn alloc_arm;
+static alloc_count_fn alloc_count, alloc_emulated;
+static int alloc_cycle;
+static long alloc_seen = -1, alloc_seen_emulated = -1;
+enum { ALLOC_ARM_AT = 5, ALLOC_END_AT = 55 };
+
+static int a_open(mw_dev **d, const mw_rt_config *cfg, char *msg, size_t len)
+{
+    return mw_backend_usb.open(d, cfg, msg, len);
+}
+static void a_close(mw_dev *d) { mw_backend_usb.close(d); }
+static int a_read(mw_dev *d, mw_sample *f)
+{
+    if (alloc_cycle == ALLOC_ARM_AT)
+        alloc_arm(1);
+    if (alloc_cycle == ALLOC_END_AT) {
+        alloc_seen = alloc_count();
+        alloc_seen_emulated = alloc_emulated();
+        alloc_arm(0);
+    }
+    alloc_cycle++;
+    return mw_backend_usb.read_counts(d, f);
+}
+static int a_write(mw_dev *d, double F, int amp) { return mw_backend_usb.write_force(d, F, amp); }
+static const char *a_err(mw_dev *d) { return mw_backend_usb.last_error(d); }
+
+static void test_loop_allocations(void)
+{
+    static const struct mw_backend counting_usb = {
+        "usb", "usb backend, allocations counted", MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
+        a_open, a_close, a_read, a_write, a_err
+    };
+    mw_rt_config c;
+    mw_rtd_hooks h;
+    mw_rtd_result r;
+    libusb_context *ctx = NULL;
+    FILE *devnull;
+    alloc_arm = (alloc_arm_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "mw_alloc_counter_arm");
+    alloc_count = (alloc_count_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "mw_alloc_counter_count");
+    alloc_emulated = (alloc_count_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "mw_alloc_counter_emulated");
+    if (!alloc_arm || !alloc_count || !alloc_emulated) {
+        printf("usb loop allocations: SKIP (run with LD_PRELOAD=build/tests/rt/libmwalloc.so first)\n");
+        return;
+    }
+    /* the counter sees allocations made inside a shared library */
+    alloc_arm(1);
+    if (libusb_init(&ctx) == 0)
+        libusb_exit(ctx);
+    alloc_arm(0);
+    CHECK(alloc_count() > 0);
+    base_cfg(&c, 0.6);
+    c.M = 0.02;
+    emu_reset(F_NONE);
+    devnull = fopen("/dev/null", "w");
+    memset(&h, 0, sizeof h);
+    h.backend = &counting_usb;
+    h.out = devnull;
+    h.err = devnull;
+    CHECK_EQ_INT(mw_rtd_run(&c, &h, &r), 0);
+    fclose(devnull);
+    CHECK_EQ_INT(r.cycles, 60);
+    CHECK_EQ_INT(alloc_seen, 0);
+    printf("usb loop allocations in cycles %d..%d: %ld (on the loop thread, libusb and libc included; "
+           "%ld more inside the emulator's ioctl handling)\n", ALLOC_ARM_AT, ALLOC_END_AT, alloc_seen,
+           alloc_seen_emulated);
+}
+
 static void test_device_lock(void)
 {
     mw_rt_config c;
@@ -763,6 +839,7 @@ int main(void)
     test_fault_exit(F_OUT_TIMEOUT, 1, MW_ETIMEDOUT, 7, "transfer timed out (MW_ETIMEDOUT; LIBUSB_ERROR_TIMEOUT) at "
                     "cycle 7; zero-force, amplifier-off command NOT delivered (MW_ETIMEDOUT)", DEV_WATCHDOG);
     test_device_lock();
+    test_loop_allocations();
     test_wraps();
     test_host_death();
     wd_quit = 1;
