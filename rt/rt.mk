@@ -44,7 +44,15 @@ $(B)/rt/%.o: rt/%.c $(RT_HDR) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $(RT_CFLAGS) -Irt -c $< -o $@
 
+# the helper's install directory is compiled into the daemon: rebuilt when
+# `make install-rt PREFIX=...` names another one (as lib/core.mk does for the .pc)
+RTD_GATE_VARS := $(B)/rt/libexecdir.vars
+$(RTD_GATE_VARS): rtd-gate-vars-force
+	@mkdir -p $(@D)
+	@echo '$(LIBEXECDIR)' | cmp -s - $@ || echo '$(LIBEXECDIR)' > $@
+.PHONY: rtd-gate-vars-force
 $(B)/rt/preflight_child.o: MW_CFLAGS += -DMW_RTD_LIBEXECDIR='"$(LIBEXECDIR)"'
+$(B)/rt/preflight_child.o: $(RTD_GATE_VARS)
 
 # no LAPACK in the real-time process: a libmwidth object that needs it would
 # fail this link (the analysis belongs in the gate helper)

@@ -85,3 +85,15 @@ def test_the_child_gate_gives_the_in_process_verdict(rtd: Path, root: Path) -> N
     lo, hi = json.loads(j.stdout)["preflight"]["M_allowed"]
     assert float(m.group(1)) == pytest.approx(lo, rel=1e-5)
     assert float(m.group(2)) == pytest.approx(hi, rel=1e-5)
+
+
+def test_install_puts_the_gate_helper_where_the_daemon_looks(root: Path, tmp_path: Path) -> None:
+    dest = tmp_path / "dest"
+    subprocess.run(["make", "-s", "install-rt", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True)
+    gate = dest / "usr/libexec/mwidth-rtd-gate"
+    assert gate.is_file() and gate.stat().st_mode & 0o111
+    # the installed daemon looks for it there (its compiled-in MW_RTD_LIBEXECDIR);
+    # a fresh build for this prefix, so the build tree's own daemon is untouched
+    strings = subprocess.run(["strings", str(dest / "usr/bin/mwidth-rtd")], capture_output=True, text=True,
+                             check=True).stdout
+    assert "/usr/libexec" in strings.split("\n")
