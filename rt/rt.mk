@@ -32,9 +32,11 @@ SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 UDEVRULESDIR   ?= $(PREFIX)/lib/udev/rules.d
 RTDATADIR      ?= $(PREFIX)/share/mwidth-rtd
 SYSUSERSDIR    ?= $(PREFIX)/lib/sysusers.d
-LIMITSDIR      ?= /etc/security/limits.d
+# outside PREFIX: written only by `make install-system`, never by `make install`
+SYSCONFDIR     ?= /etc
+LIMITSDIR      ?= $(SYSCONFDIR)/security/limits.d
 
-.PHONY: rtd test-rt install-rt uninstall-rt rt-config-example
+.PHONY: rtd test-rt install-rt uninstall-rt install-system uninstall-system rt-config-example
 all: rtd
 test: test-rt
 install: install-rt
@@ -102,6 +104,13 @@ rt-config-example: $(RTD)
 	    { case $$f in rt/*) echo "; SPDX-License-Identifier: BSD-3-Clause";; esac; $(RTD) --print-config; } > $$f.tmp \
 	    && mv $$f.tmp $$f && echo "wrote $$f"; done
 
+# the man pages, generated from the parsers and kept in the tree (no Python at install)
+MAN_PAGES := docs/man/mwidth.1 docs/man/mwidth-rtd.8
+MANDIR    ?= $(PREFIX)/share/man
+.PHONY: man
+man: $(RTD) venv
+	$(VPY) scripts/manpages.py --rtd $(RTD) --out docs/man
+
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)
 	install -m 755 $(RTD) $(DESTDIR)$(BINDIR)/
@@ -109,15 +118,34 @@ install-rt: $(RTD)
 	install -m 755 $(RTD_GATE) $(DESTDIR)$(LIBEXECDIR)/
 	sed -e 's|@BINDIR@|$(BINDIR)|' rt/mwidth-rtd.service.in > $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service
 	install -m 644 rt/60-mwidth-rtd.rules $(DESTDIR)$(UDEVRULESDIR)/
-	install -d $(DESTDIR)$(SYSUSERSDIR) $(DESTDIR)$(LIMITSDIR)
+	install -d $(DESTDIR)$(SYSUSERSDIR)
 	install -m 644 rt/mwidth-rtd.sysusers $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf
-	install -m 644 rt/95-mwidth-rtd.limits.conf $(DESTDIR)$(LIMITSDIR)/
 	install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(RTDATADIR)/
+	install -d $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man8
+	install -m 644 docs/man/mwidth.1 $(DESTDIR)$(MANDIR)/man1/
+	install -m 644 docs/man/mwidth-rtd.8 $(DESTDIR)$(MANDIR)/man8/
+
+# the host's own configuration, outside PREFIX (run as root, after `make
+# install`): the real-time limits for interactive use by the group mwidth and
+# the configuration the systemd unit starts with (never overwritten). Each
+# file it writes is named on stdout.
+install-system:
+	install -d $(DESTDIR)$(LIMITSDIR)
+	install -m 644 rt/95-mwidth-rtd.limits.conf $(DESTDIR)$(LIMITSDIR)/
+	@echo "install-system: wrote $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf"
+	@if [ -e $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini ]; then \
+	    echo "install-system: kept the existing $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini"; \
+	else install -d $(DESTDIR)$(SYSCONFDIR) && install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini && \
+	    echo "install-system: wrote $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini (the example: edit [device] and [law] first)"; fi
+
+uninstall-system:
+	rm -f $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf
+	@echo "uninstall-system: removed $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf; $(SYSCONFDIR)/mwidth-rtd.ini is yours and stays"
 
 uninstall-rt:
 	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(LIBEXECDIR)/mwidth-rtd-gate $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
 	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf \
-	      $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf
+	      $(DESTDIR)$(MANDIR)/man1/mwidth.1 $(DESTDIR)$(MANDIR)/man8/mwidth-rtd.8
 	rm -rf $(DESTDIR)$(RTDATADIR)
 
 # the quality gates (tests/gates.mk) build and run every tests/rt/test_*.c;

@@ -97,3 +97,25 @@ def test_install_puts_the_gate_helper_where_the_daemon_looks(root: Path, tmp_pat
     strings = subprocess.run(["strings", str(dest / "usr/bin/mwidth-rtd")], capture_output=True, text=True,
                              check=True).stdout
     assert "/usr/libexec" in strings.split("\n")
+
+
+def test_install_writes_only_inside_destdir_prefix(root: Path, tmp_path: Path) -> None:
+    """`make install` stays inside DESTDIR/PREFIX; the host files (limits.d, the
+    unit's /etc/mwidth-rtd.ini) come only from `make install-system`, which says so"""
+    dest = tmp_path / "dest"
+    subprocess.run(["make", "-s", "install", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True,
+                   capture_output=True)
+    written = [p.relative_to(dest) for p in dest.rglob("*") if p.is_file()]
+    assert written and all(p.parts[0] == "usr" for p in written), [str(p) for p in written if p.parts[0] != "usr"]
+    for page in ("usr/share/man/man1/mwidth.1", "usr/share/man/man8/mwidth-rtd.8"):
+        assert (dest / page).is_file()
+    r = subprocess.run(["make", "-s", "install-system", f"DESTDIR={dest}"], cwd=root, check=True,
+                       capture_output=True, text=True)
+    ini = dest / "etc/mwidth-rtd.ini"
+    assert ini.read_text() == (root / "rt/mwidth-rtd.ini.example").read_text()
+    assert (dest / "etc/security/limits.d/95-mwidth-rtd.limits.conf").is_file()
+    assert f"wrote {ini}" in r.stdout and "limits.conf" in r.stdout
+    ini.write_text("; mine\n")                       # an operator's file is never overwritten
+    r = subprocess.run(["make", "-s", "install-system", f"DESTDIR={dest}"], cwd=root, check=True,
+                       capture_output=True, text=True)
+    assert ini.read_text() == "; mine\n" and "kept the existing" in r.stdout

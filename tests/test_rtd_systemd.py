@@ -33,8 +33,29 @@ def unit_text(root: Path, bindir: Path) -> str:
 def test_unit_verifies(root: Path, rtd: Path, tmp_path: Path) -> None:
     unit = tmp_path / "mwidth-rtd.service"
     unit.write_text(unit_text(root, rtd.parent))
-    r = subprocess.run(["systemd-analyze", "verify", str(unit)], capture_output=True, text=True)
+    # --man=no: the unit names man:mwidth-rtd(8), installed by `make install`, not here
+    r = subprocess.run(["systemd-analyze", "verify", "--man=no", str(unit)], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == "" and r.stderr.strip() == "", r.stderr
+
+
+@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="systemd-analyze not installed")
+def test_unit_exposure_is_at_most_3(root: Path, tmp_path: Path) -> None:
+    """`systemd-analyze security` (offline, on the file): at most 3.0 ("OK"); the
+    score is systemd's own sum over its checks, recomputed here from its table"""
+    unit = tmp_path / "mwidth-rtd.service"
+    unit.write_text(unit_text(root, Path("/usr/bin")))
+    r = subprocess.run(["systemd-analyze", "security", "--offline=yes", "--no-pager", str(unit)],
+                       capture_output=True, text=True)
+    m = re.search(r"Overall exposure level for mwidth-rtd.service: ([0-9.]+)", r.stdout)
+    if m is None and "--offline" in r.stderr:
+        pytest.skip("systemd-analyze without --offline (systemd < 250)")
+    assert m, r.stdout + r.stderr
+    assert float(m.group(1)) <= 3.0, r.stdout
+    # what the daemon needs is still granted
+    d = directives(unit.read_text())
+    assert "CAP_SYS_NICE" in d["AmbientCapabilities"][0] and "CAP_IPC_LOCK" in d["AmbientCapabilities"][0]
+    assert "RestrictRealtime" not in d and "PrivateDevices" not in d and "PrivateUsers" not in d
+    assert d["LogsDirectory"] == ["mwidth-rtd"]
 
 
 def directives(text: str) -> dict[str, list[str]]:
@@ -52,7 +73,7 @@ def test_unit_rule_and_sysusers_agree(root: Path) -> None:
     assert d["DevicePolicy"] == ["closed"]
     # devices by class (nodes appear at plug time) and the latency knob
     assert set(d["DeviceAllow"]) == {"char-usb_device rw", "char-gpiochip rw", "/dev/cpu_dma_latency rw"}
-    assert "Wants" in d and d["Wants"] == d["After"]
+    assert "systemd-udev-settle.service" not in unit_text(root, Path("/usr/bin"))   # deprecated
     user, group = d["User"][0], d["Group"][0]
     assert user != "root"
     sysusers = (root / "rt/mwidth-rtd.sysusers").read_text().splitlines()
