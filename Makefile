@@ -116,20 +116,26 @@ check-abi: $(SHARED)
 	echo "check-abi: $$(nm -D --defined-only $(SHARED) | grep -c ' T mw_') mw_ functions exported, nothing else"
 
 # Python harness in a virtualenv: the cffi extension compiles lib/*.c itself.
-$(VENV)/.deps: python/requirements-test.txt
+# Two layers in one .venv: the package with its plot extra (what `make
+# analyze` needs: a user's environment), and the test stack on top of it
+# (python/requirements-test.txt: `make venv`, which the tests and gates use).
+$(VENV)/.base:
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
+	touch $@
+
+$(VENV)/.deps: $(VENV)/.base python/requirements-test.txt
 	$(VPY) -m pip install -q -r python/requirements-test.txt
 	touch $@
 
-$(VENV)/.pkg: $(VENV)/.deps VERSION $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
-	$(VPY) -m pip install -q ./python
+$(VENV)/.pkg: $(VENV)/.base VERSION $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
+	$(VPY) -m pip install -q "./python[plot]"
 	touch $@
 
-venv: $(VENV)/.pkg
+venv: $(VENV)/.pkg $(VENV)/.deps
 
-# the main job on the built-in default device
-analyze: venv
+# the main job on the built-in default device (the package alone, no test stack)
+analyze: $(VENV)/.pkg
 	$(VENV)/bin/mwidth analyze
 
 include tests/tests.mk
