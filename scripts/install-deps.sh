@@ -1,21 +1,40 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: BSD-3-Clause
-# install-deps.sh: system and Python packages libmwidth needs to build, test and
-# benchmark (run as root, or it uses sudo). Idempotent; used by .ci/run and README.
+# install-deps.sh: the Debian packages libmwidth needs (run as root, or it uses
+# sudo). Idempotent.
+#   install-deps.sh        what building and running need: the library, the
+#                          daemon, the Python package and `make test` (the
+#                          README's first command); tests of tools it does not
+#                          install (umockdev, qemu, ...) skip and say why
+#   install-deps.sh --ci   also the quality gates' toolchains: umockdev for the
+#                          USB/GPIO emulation, valgrind, clang and its
+#                          sanitizer runtimes, cppcheck, rt-tests (cyclictest),
+#                          the Arm toolchain and qemu, libabigail (.ci/run)
 # Supported: Debian 12 (bookworm). On any other system it names the packages
 # and exits 1 without touching the package configuration.
 set -euo pipefail
 export DEBIAN_FRONTEND=noninteractive
 
-# the Debian package names, one list (libgpiod v2 is in bookworm-backports)
+CI=0
+case "${1:-}" in
+    --ci) CI=1 ;;
+    "") ;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0 ;;
+    *) echo "install-deps.sh: unknown option $1 (--ci, or nothing)" >&2; exit 2 ;;
+esac
+
+# the Debian package names (libgpiod v2 is in bookworm-backports)
 PACKAGES=(
     build-essential pkg-config liblapacke-dev libopenblas0-pthread cmake
-    libusb-1.0-0-dev umockdev libumockdev-dev gir1.2-umockdev-1.0 python3-gi
-    valgrind clang libclang-rt-14-dev cppcheck rt-tests python3-venv
-    libinih-dev libsystemd-dev systemd
+    libusb-1.0-0-dev libinih-dev libsystemd-dev systemd python3-venv
+)
+CI_PACKAGES=(
+    umockdev libumockdev-dev gir1.2-umockdev-1.0 python3-gi
+    valgrind clang libclang-rt-14-dev cppcheck rt-tests abigail-tools
     gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
 )
 BACKPORTS_PACKAGES=(libgpiod-dev)
+[ "$CI" -eq 1 ] && PACKAGES+=("${CI_PACKAGES[@]}")
 
 OS_RELEASE=${OS_RELEASE:-/etc/os-release}   # another file only to test this check
 os_id="" os_version=""

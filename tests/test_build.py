@@ -315,3 +315,18 @@ def test_install_deps_refuses_other_systems(tmp_path: Path, os_release: str) -> 
     assert "supported on Debian 12 (bookworm) only" in p.stderr
     for pkg in ("liblapacke-dev", "libusb-1.0-0-dev", "libgpiod-dev", "cmake"):
         assert pkg in p.stderr
+
+
+@pytest.mark.parametrize("ci", [False, True], ids=["user", "ci"])
+def test_install_deps_user_set_and_ci_set(tmp_path: Path, ci: bool) -> None:
+    """the user's set builds and runs (the README's first command); --ci adds the
+    gates' toolchains, named by the same refusal on another system"""
+    f = tmp_path / "os-release"
+    f.write_text("ID=fedora\nVERSION_ID=40\n")
+    p = subprocess.run(["bash", str(ROOT / "scripts/install-deps.sh"), *(["--ci"] if ci else [])],
+                       capture_output=True, text=True, env=dict(os.environ, OS_RELEASE=str(f), PATH="/usr/bin:/bin"))
+    assert p.returncode == 1
+    listed = set(p.stderr.split())
+    assert {"liblapacke-dev", "libusb-1.0-0-dev", "python3-venv", "libgpiod-dev"} <= listed
+    gates = {"valgrind", "qemu-system-arm", "gcc-arm-none-eabi", "umockdev", "cppcheck", "clang", "abigail-tools"}
+    assert (gates <= listed) if ci else not (gates & listed)
