@@ -330,3 +330,21 @@ def test_install_deps_user_set_and_ci_set(tmp_path: Path, ci: bool) -> None:
     assert {"liblapacke-dev", "libusb-1.0-0-dev", "python3-venv", "libgpiod-dev"} <= listed
     gates = {"valgrind", "qemu-system-arm", "gcc-arm-none-eabi", "umockdev", "cppcheck", "clang", "abigail-tools"}
     assert (gates <= listed) if ci else not (gates & listed)
+
+
+def test_missing_lapacke_is_one_line_before_any_compile(tmp_path: Path) -> None:
+    """the extension's build script checks lapacke.h first: with a compiler that
+    cannot see it (-nostdinc hides every system header) it stops at once with one
+    line naming the Debian, Fedora and Homebrew packages"""
+    code = "import runpy; runpy.run_path('mwidth/_build.py')"
+    env = dict(os.environ, CC="cc -nostdinc")
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT / "python", capture_output=True, text=True,
+                       env=env, timeout=60)
+    assert p.returncode != 0
+    last = p.stderr.strip().splitlines()[-1]
+    assert last.startswith("RuntimeError: libmwidth needs LAPACKE")
+    for pkg in ("liblapacke-dev", "lapack-devel", "Homebrew"):
+        assert pkg in last
+    ok = subprocess.run([sys.executable, "-c", code], cwd=ROOT / "python", capture_output=True, text=True,
+                        timeout=60)
+    assert ok.returncode == 0, ok.stderr

@@ -41,12 +41,36 @@ def _check_version() -> None:
 _check_version()
 
 
-def _pkg_libs(name: str, fallback: list[str]) -> list[str]:
+def _pkg(flag: str, name: str, prefix: str, fallback: list[str]) -> list[str]:
+    """pkg-config's FLAG for NAME, the values of its PREFIX tokens (-l, -I, -L)"""
     if shutil.which("pkg-config"):
-        r = subprocess.run(["pkg-config", "--libs-only-l", name], capture_output=True, text=True)
+        r = subprocess.run(["pkg-config", flag, name], capture_output=True, text=True)
         if r.returncode == 0 and r.stdout.strip():
-            return [t[2:] for t in r.stdout.split() if t.startswith("-l")]
+            return [t[len(prefix):] for t in r.stdout.split() if t.startswith(prefix)]
     return fallback
+
+
+LAPACKE_MISSING = ("libmwidth needs LAPACKE (lapacke.h and liblapacke) to build: install liblapacke-dev "
+                   "(Debian, Ubuntu), lapack-devel (Fedora) or lapack (Homebrew; then set PKG_CONFIG_PATH="
+                   "$(brew --prefix lapack)/lib/pkgconfig)")
+
+
+def _check_lapacke(include_dirs: list[str]) -> None:
+    """lapacke.h must preprocess before anything compiles: one line naming the
+    packages, not a compiler error minutes into the build"""
+    cc = (os.environ.get("CC") or "cc").split()
+    args = cc + [f"-I{d}" for d in include_dirs] + ["-E", "-x", "c", "-"]
+    try:
+        r = subprocess.run(args, input="#include <lapacke.h>\n", capture_output=True, text=True)
+        ok = r.returncode == 0
+    except OSError:
+        ok = False
+    if not ok:
+        raise RuntimeError(LAPACKE_MISSING)
+
+
+LAPACKE_INCLUDE = _pkg("--cflags-only-I", "lapacke", "-I", [])
+_check_lapacke(LAPACKE_INCLUDE)
 
 
 def _load_cdef():
@@ -63,8 +87,9 @@ ffi.set_source(
     "mwidth._mwidth",
     '#include "mwidth.h"',
     sources=[os.path.relpath(p, Path.cwd()) for p in sorted(LIB.glob("*.c"))],
-    include_dirs=[str(LIB / "include"), str(LIB)],
-    libraries=_pkg_libs("lapacke", ["lapacke"]) + ["m", "pthread"],
+    include_dirs=[str(LIB / "include"), str(LIB)] + LAPACKE_INCLUDE,
+    library_dirs=_pkg("--libs-only-L", "lapacke", "-L", []),
+    libraries=_pkg("--libs-only-l", "lapacke", "-l", ["lapacke"]) + ["m", "pthread"],
     extra_compile_args=["-std=c99", "-D_POSIX_C_SOURCE=200809L", "-O2", "-Wall", "-Wextra"],
 )
 
