@@ -4,7 +4,10 @@
 The Python API is autodoc + numpydoc over the installed ``mwidth`` package, the
 CLI reference is sphinx-argparse over ``mwidth.cli.build_parser``, the C API is
 generated from the headers' comments by the local extension ``c_api``, and the
-tutorial includes what ``docs/tutorial.sh`` measured (build/docs/gen/tutorial)."""
+tutorial includes what ``docs/tutorial.sh`` measured (build/docs/gen/tutorial).
+The daemon page's key tables come from ``mwidth-rtd --print-keys`` (the local
+extension ``rtd_keys``). MathJax is served from the built pages
+(sphinx-mathjax-offline), never from a CDN."""
 from __future__ import annotations
 
 import sys
@@ -25,9 +28,11 @@ release = version = mwidth.__version__
 extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",   # MathJax shipped with the pages: a lab PC offline renders the math
     "numpydoc",
     "sphinxarg.ext",
     "c_api",
+    "rtd_keys",
 ]
 
 c_api_headers_root = str(ROOT / "lib" / "include")

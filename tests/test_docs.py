@@ -37,6 +37,7 @@ def html(tmp_path_factory) -> Path:
     if given:
         return Path(given)
     out = tmp_path_factory.mktemp("docs-html")
+    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=ROOT, check=True)   # the daemon page's key table
     # the reference pages alone: no -W, as the index's link to the excluded
     # tutorial is a warning
     r = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-q", "-D", "exclude_patterns=tutorial.rst",
@@ -100,3 +101,31 @@ def test_every_cli_subcommand_has_its_section(html: Path) -> None:
                 continue
             for opt in a.option_strings:
                 assert opt in text, (name, opt)
+
+
+def test_pages_render_offline(html: Path) -> None:
+    """no page loads anything from the network: MathJax is one of the built files"""
+    pages = sorted(html.rglob("*.html"))
+    assert len(pages) > 10
+    remote = re.compile(r"""<(?:script|link|img)\b[^>]*\b(?:src|href)=["'](?:https?:)?//""", re.I)
+    for page in pages:
+        text = page.read_text()
+        assert not remote.search(text), (page.name, remote.search(text).group(0))
+    index = (html / "index.html").read_text()      # it has math (eq. 4)
+    m = re.search(r"""<script[^>]*src=["']([^"']*mathjax[^"']*)["']""", index, re.I)
+    assert m, "no MathJax script on the index page"
+    assert (html / m.group(1).split("?")[0]).is_file(), m.group(1)
+
+
+def test_daemon_page_lists_every_key_and_exit_code(html: Path) -> None:
+    text = html_mod.unescape(re.sub(r"<[^>]+>", "", (html / "daemon.html").read_text()))
+    keys = subprocess.run([str(ROOT / "build/mwidth-rtd"), "--print-keys"], capture_output=True, text=True,
+                          check=True).stdout.splitlines()
+    assert len(keys) > 50
+    for row in keys:
+        assert row.split("\t")[0] in text, row
+    for code in ("refused before the amplifier was ever enabled", "a fault during the run"):
+        assert code in text
+    assert "MW_FRAME_LEN" not in text and "CRC-16/CCITT-FALSE" in text   # the protocol's prose, not its code
+    cli = html_mod.unescape(re.sub(r"<[^>]+>", "", (html / "cli.html").read_text()))
+    assert "130" in cli and "bad input" in cli
