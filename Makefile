@@ -8,7 +8,7 @@
 # the one place the version lives is VERSION; version.h, mwidth.pc, the CMake
 # package files and the Python package take it from there
 VERSION      := $(shell cat VERSION)
-SOVERSION    := 0
+SOVERSION    := 1
 PREFIX       ?= /usr/local
 DESTDIR      ?=
 LIBDIR       ?= $(PREFIX)/lib
@@ -45,7 +45,7 @@ PC        := $(B)/mwidth.pc
 CMAKE_PKG := $(B)/cmake/mwidthConfig.cmake $(B)/cmake/mwidthConfigVersion.cmake
 VERSION_H := lib/include/mwidth/version.h
 
-.PHONY: all lib install uninstall clean test test-c test-py venv analyze check-abi check-package FORCE
+.PHONY: all lib install uninstall clean test test-c test-py venv analyze check-abi check-abidiff check-package FORCE
 all: lib
 lib: $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG)
 
@@ -65,8 +65,9 @@ $(STATIC): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(SHARED): $(LIB_OBJ)
-	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@ $^ $(LDFLAGS) $(LIB_LIBS)
+# relinked when the SONAME changes (the stamp holds SOVERSION among the paths)
+$(SHARED): $(LIB_OBJ) $(B)/install-paths.stamp
+	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@ $(LIB_OBJ) $(LDFLAGS) $(LIB_LIBS)
 	ln -sf libmwidth.so.$(VERSION) $(B)/libmwidth.so.$(SOVERSION)
 	ln -sf libmwidth.so.$(SOVERSION) $(B)/libmwidth.so
 
@@ -114,6 +115,12 @@ check-abi: $(SHARED)
 	@bad=$$(nm -D --defined-only $(SHARED) | awk '{print $$3}' | grep -v '^mw_' || true); \
 	if [ -n "$$bad" ]; then echo "check-abi: non-mw_ exports: $$bad"; exit 1; fi; \
 	echo "check-abi: $$(nm -D --defined-only $(SHARED) | grep -c ' T mw_') mw_ functions exported, nothing else"
+
+# the ABI against the last release's (libabigail's abidiff; lib/abi/ holds the
+# release's abidw description): a changed existing type needs a new SONAME
+ABI_BASELINE := lib/abi/libmwidth-0.1.0.abi
+check-abidiff: $(SHARED)
+	@bash scripts/check-abidiff.sh $(ABI_BASELINE) $(SHARED) lib/include $(B)/abi/abidiff.txt
 
 # Python harness in a virtualenv: the cffi extension compiles lib/*.c itself.
 # Two layers in one .venv: the package with its plot extra (what `make

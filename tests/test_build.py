@@ -17,6 +17,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 VERSION = (ROOT / "VERSION").read_text().strip()
+# the ABI version (the SONAME), apart from the package version (Makefile, check-abidiff)
+SOVERSION = re.search(r"^SOVERSION\s*:=\s*(\d+)$", (ROOT / "Makefile").read_text(), re.M).group(1)
 MAJOR, MINOR, PATCH = (int(x) for x in VERSION.split("."))
 EXAMPLE_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 
@@ -48,7 +50,7 @@ def test_only_mw_symbols_exported(built_lib: Path) -> None:
 
 def test_soname(built_lib: Path) -> None:
     dyn = run(["readelf", "-d", str(built_lib / f"libmwidth.so.{VERSION}")])
-    assert "Library soname: [libmwidth.so.0]" in dyn
+    assert f"Library soname: [libmwidth.so.{SOVERSION}]" in dyn
 
 
 # ---- one version ---------------------------------------------------------------
@@ -117,13 +119,13 @@ def check_example(exe: Path, *, shared: bool) -> None:
     assert lines[0].startswith("t = 0.000 s") and "F = +0.0000 N" in lines[0]   # reset: no kick
     assert lines[-1] == f"libmwidth {VERSION}: status 0x0"
     ldd = run(["ldd", str(exe)])
-    assert ("libmwidth.so.0 =>" in ldd) == shared, ldd
+    assert (f"libmwidth.so.{SOVERSION} =>" in ldd) == shared, ldd
     if shared:
-        assert re.search(r"libmwidth\.so\.0 => \S*opt-mwidth/lib/libmwidth\.so\.0", ldd), ldd
+        assert re.search(rf"libmwidth\.so\.{SOVERSION} => \S*opt-mwidth/lib/libmwidth\.so\.{SOVERSION}", ldd), ldd
 
 
 def test_install_layout(prefix: Path) -> None:
-    assert os.readlink(prefix / "lib/libmwidth.so.0") == f"libmwidth.so.{VERSION}"
+    assert os.readlink(prefix / f"lib/libmwidth.so.{SOVERSION}") == f"libmwidth.so.{VERSION}"
     assert (prefix / "include/mwidth.h").is_file() and (prefix / "include/mwidth/law.h").is_file()
     pc = (prefix / "lib/pkgconfig/mwidth.pc").read_text()
     # the prefix of this install, not the one the tree was first built for

@@ -177,3 +177,42 @@ def test_lint_passes_on_the_tree(tmp_path: Path) -> None:
     p = make("lint", f"GATE_B={tmp_path}")
     assert p.returncode == 0, p.stdout + p.stderr
     assert ": 0 finding(s)," in last_line(p) and "gcc -fanalyzer: 0 finding(s)" in last_line(p)
+
+
+# ---- check-abidiff on two builds of a planted library ----------------------
+
+PLANTED_H = "typedef struct t_state {{ double a;{extra} }} t_state;\nint t_step(t_state *s);\n{more}"
+PLANTED_C = '#include "t.h"\nint t_step(t_state *s) {{ return (int)s->a; }}\n{more}'
+
+
+def _planted(tmp: Path, name: str, soname: str, extra: str = "", more: bool = False) -> Path:
+    d = tmp / name
+    (d / "inc").mkdir(parents=True)
+    (d / "inc/t.h").write_text(PLANTED_H.format(extra=extra, more="int t_more(void);\n" if more else ""))
+    (d / "t.c").write_text(PLANTED_C.format(more="int t_more(void) { return 1; }\n" if more else ""))
+    so = d / "libt.so"
+    subprocess.run(["cc", "-g", "-shared", "-fPIC", f"-Wl,-soname,{soname}", f"-I{d / 'inc'}", str(d / "t.c"),
+                    "-o", str(so)], check=True)
+    return so
+
+
+@pytest.mark.skipif(shutil.which("abidiff") is None, reason="abigail-tools not installed")
+@pytest.mark.parametrize("case, soname, extra, more, rc, verdict", [
+    ("grown struct, same SONAME", "libt.so.0", " double b;", False, 1, "FAILED: the ABI changed under the unchanged"),
+    ("grown struct, new SONAME", "libt.so.1", " double b;", False, 0, "announced by the SONAME libt.so.0 -> libt.so.1"),
+    ("a function added", "libt.so.0", "", True, 0, "OK: compatible"),
+    ("unchanged", "libt.so.0", "", False, 0, "OK: compatible"),
+])
+def test_check_abidiff_verdicts(tmp_path: Path, case: str, soname: str, extra: str, more: bool, rc: int,
+                                verdict: str) -> None:
+    base = _planted(tmp_path, "base", "libt.so.0")
+    xml = tmp_path / "base.abi"
+    subprocess.run(["abidw", "--headers-dir", str(tmp_path / "base/inc"), "--out-file", str(xml), str(base)],
+                   check=True)
+    new = _planted(tmp_path, "new", soname, extra, more)
+    p = subprocess.run(["bash", str(ROOT / "scripts/check-abidiff.sh"), str(xml), str(new),
+                        str(tmp_path / "new/inc"), str(tmp_path / "report.txt")], capture_output=True, text=True)
+    assert p.returncode == rc, (case, p.stdout, p.stderr)
+    assert verdict in p.stdout, (case, p.stdout)
+    if more:
+        assert "1 functions added" in p.stdout
