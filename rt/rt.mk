@@ -6,7 +6,7 @@
 # tests/test_rtd*.py); `make install-rt` installs the binary, the systemd unit,
 # the udev rule and the example configuration.
 
-RT_PARSER_SRC := rt/frame.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
+RT_PARSER_SRC := rt/frame.c rt/link.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
                  rt/preflight.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
 RT_HDR        := $(wildcard rt/*.h)
