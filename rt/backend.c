@@ -11,6 +11,7 @@
 static const struct mw_backend *const registry[] = {
     &mw_backend_sim,    /* MW_BACKEND_SIM */
     &mw_backend_usb,    /* MW_BACKEND_USB */
+    &mw_backend_serial, /* MW_BACKEND_SERIAL */
 };
 #define NBACKENDS (sizeof registry / sizeof registry[0])
 

@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* backend.h: the device interface of mwidth-rtd, one struct of function
  * pointers per backend: rt/backend_sim.c (the library's plant simulator,
- * default) and rt/backend_usb.c (libusb-1.0, protocol in rt/frame.h). The
+ * default), rt/backend_usb.c (libusb-1.0, protocol in rt/frame.h) and
+ * rt/backend_serial.c (a tty, the byte-stream link of rt/link.h). The
  * registry of rt/backend.c lists them; `daemon.backend` / `--backend` take its
  * names and the help text comes from its descriptions. A device handle is
  * opaque and owned by its backend. The loop sees only the neutral mw_sample of
@@ -13,6 +14,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include "config.h"
+#include "link.h"
 #include "sample.h"
 
 typedef struct mw_dev mw_dev;
@@ -41,6 +43,15 @@ struct mw_backend {
 
 extern const struct mw_backend mw_backend_sim;
 extern const struct mw_backend mw_backend_usb;
+extern const struct mw_backend mw_backend_serial;
+
+/* The serial backend's link counters so far: the decoder's (rt/link.h), the
+ * valid messages I/O mode does not expect, and the older IN frames passed
+ * over for a newer one in the same read (they also show as lost frames).
+ * d must come from mw_backend_serial.open; any output may be NULL. */
+void mw_serial_stats(const mw_dev *d, mw_link_counters *c, uint64_t *unexpected, uint64_t *skipped);
+/* The IDENT the device sent at open (d from mw_backend_serial.open). */
+const mw_link_ident *mw_serial_ident(const mw_dev *d);
 
 /* The registry (rt/backend.c), in table order; index i is the daemon.backend
  * enum value (MW_BACKEND_* of config.h). mw_backend_at returns NULL for i

@@ -93,7 +93,7 @@ static const char *renderer_name(int i)
  * checks the two agree row for row */
 const char *mw_rt_backend_name(int i)
 {
-    static const char *const n[] = {"sim", "usb"};
+    static const char *const n[] = {"sim", "usb", "serial"};
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
@@ -197,6 +197,14 @@ static const key_def keys[] = {
     HEX_KEY("usb", "ep_in", ep_in, 0x81, 0x8F, "0x81", "interrupt IN endpoint address"),
     HEX_KEY("usb", "ep_out", ep_out, 0x01, 0x0F, "0x01", "interrupt OUT endpoint address"),
     INT_KEY("usb", "timeout_ms", timeout_ms, 1, 10000, "ms", "5", "per-transfer timeout; a timeout is a fault"),
+    STR_KEY("serial", "path", serial_path, "/dev/ttyACM0",
+            "tty of a device speaking the byte-stream link of rt/link.h (USB CDC-ACM or a UART)"),
+    INT_KEY("serial", "baud", serial_baud, 1200, 4000000, "bit/s", "921600",
+            "line rate, one termios supports (a UART; USB CDC-ACM ignores it)"),
+    INT_KEY("serial", "ident_timeout_ms", serial_ident_timeout_ms, 1, 60000, "ms", "1000",
+            "longest wait at open for the device's IDENT (refused without one)"),
+    INT_KEY("serial", "slack_ms", serial_slack_ms, 0, 10000, "ms", "2",
+            "a read waits for an IN frame (safety.max_lost_frames + 1) periods plus this; longer is a timeout fault"),
     STR_KEY("gpio", "chip", gpio_chip, "", "GPIO character device (e.g. /dev/gpiochip0); empty = no GPIO lines"),
     INT_KEY("gpio", "amp_line", amp_line, -1, 1023, "", "-1", "amplifier enable output line offset; -1 = none"),
     BOOL_KEY("gpio", "amp_active_low", amp_active_low, "false", "amplifier enable is active low"),

@@ -33,7 +33,7 @@
 
 /* daemon.backend: the value is the index of the name in mw_rt_backend_name(),
  * the one place that maps backend names to kinds. */
-enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1 };
+enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1, MW_BACKEND_SERIAL = 2 };
 enum mw_overrun_policy { MW_OVERRUN_FAULT = 0, MW_OVERRUN_COUNT = 1 };
 enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP };
 
@@ -88,6 +88,11 @@ typedef struct mw_rt_config {
     /* [usb] */
     int    vid, pid, interface, ep_in, ep_out;
     int    timeout_ms;         /* per-transfer timeout [ms] */
+    /* [serial] */
+    char   serial_path[MW_CFG_STR]; /* tty device node, e.g. /dev/ttyACM0 */
+    int    serial_baud;        /* line rate [bit/s] (a UART; ignored by CDC-ACM) */
+    int    serial_ident_timeout_ms; /* longest wait for the device's IDENT at open [ms] */
+    int    serial_slack_ms;    /* wait for an IN frame beyond (max_lost_frames + 1) T [ms] */
     /* [gpio] */
     char   gpio_chip[MW_CFG_STR]; /* "/dev/gpiochip0"; "" = no GPIO lines */
     int    amp_line, amp_active_low;
@@ -112,7 +117,7 @@ typedef struct mw_rt_config {
     char   env_names[MW_CFG_ENVS_MAX][32];
 } mw_rt_config;
 
-/* The i-th backend name ("sim", "usb"), NULL past the last. */
+/* The i-th backend name ("sim", "usb", "serial"), NULL past the last. */
 const char *mw_rt_backend_name(int i);
 
 /* Every key at the default of its table row. */

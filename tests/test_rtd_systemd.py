@@ -51,7 +51,8 @@ def test_unit_rule_and_sysusers_agree(root: Path) -> None:
     assert d["Type"] == ["notify"]
     assert d["DevicePolicy"] == ["closed"]
     # devices by class (nodes appear at plug time) and the latency knob
-    assert set(d["DeviceAllow"]) == {"char-usb_device rw", "char-gpiochip rw", "/dev/cpu_dma_latency rw"}
+    assert set(d["DeviceAllow"]) == {"char-usb_device rw", "char-ttyACM rw", "char-gpiochip rw",
+                                     "/dev/cpu_dma_latency rw"}
     assert "Wants" in d and d["Wants"] == d["After"]
     user, group = d["User"][0], d["Group"][0]
     assert user != "root"
@@ -64,6 +65,11 @@ def test_unit_rule_and_sysusers_agree(root: Path) -> None:
     for match in ('SUBSYSTEM=="usb"', 'SUBSYSTEM=="gpio"', 'KERNEL=="cpu_dma_latency"'):
         rule = [r for r in rules if match in r]
         assert len(rule) == 1 and f'GROUP="{group}"' in rule[0] and 'MODE="0660"' in rule[0]
+    # the board's tty (char-ttyACM): the project's CDC-ACM id and the ST-LINK virtual COM port
+    tty = [r for r in rules if 'SUBSYSTEM=="tty"' in r]
+    assert {re.search(r'ATTRS\{idVendor\}=="(\w+)", ATTRS\{idProduct\}=="(\w+)"', r).groups() for r in tty} == \
+        {("1209", "4d57"), ("0483", "374b")}
+    assert all('KERNEL=="ttyACM*"' in r and f'GROUP="{group}"' in r and 'MODE="0660"' in r for r in tty)
     limits = (root / "rt/95-mwidth-rtd.limits.conf").read_text()
     assert re.search(rf"^@{group}\s+-\s+rtprio\s+99$", limits, re.M)
     assert re.search(rf"^@{group}\s+-\s+memlock\s+unlimited$", limits, re.M)

@@ -534,21 +534,23 @@ static void test_registry(void)
     char buf[64];
     FILE *devnull = fopen("/dev/null", "w");
     size_t i;
-    CHECK_EQ_INT(mw_backend_count(), 2);
+    CHECK_EQ_INT(mw_backend_count(), 3);
     CHECK(mw_backend_find("sim") == &mw_backend_sim);
     CHECK(mw_backend_find("usb") == &mw_backend_usb);
+    CHECK(mw_backend_find("serial") == &mw_backend_serial);
     CHECK(mw_backend_find("nosuch") == NULL);
     CHECK(mw_backend_find(NULL) == NULL);
     CHECK(mw_backend_for(MW_BACKEND_SIM) == &mw_backend_sim);
     CHECK(mw_backend_for(MW_BACKEND_USB) == &mw_backend_usb);
-    CHECK(mw_backend_for(2) == NULL);
+    CHECK(mw_backend_for(MW_BACKEND_SERIAL) == &mw_backend_serial);
+    CHECK(mw_backend_for(3) == NULL);
     CHECK(mw_backend_for(-1) == NULL);
-    CHECK(mw_backend_at(2) == NULL);
+    CHECK(mw_backend_at(3) == NULL);
     for (i = 0; i < mw_backend_count(); i++) {
         CHECK(mw_backend_at(i)->description[0] != '\0');
         CHECK(mw_backend_find(mw_backend_at(i)->name) == mw_backend_at(i));
     }
-    CHECK(strcmp(mw_backend_choices(buf, sizeof buf), "sim|usb") == 0);
+    CHECK(strcmp(mw_backend_choices(buf, sizeof buf), "sim|usb|serial") == 0);
     CHECK(strcmp(mw_backend_choices(buf, 6), "sim") == 0);     /* truncated at a whole name */
     base_cfg(&c);
     c.backend = 7;

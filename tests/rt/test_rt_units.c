@@ -251,10 +251,10 @@ static void test_config_finish(void)
     CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft,nosuch", msg, sizeof msg), -1);
     CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft,,rigid", msg, sizeof msg), -1);
     CHECK_EQ_INT(set1(&c, "daemon", "backend", "can", msg, sizeof msg), -1);
-    CHECK_MSG(msg, "daemon.backend must be sim or usb, got \"can\"");
+    CHECK_MSG(msg, "daemon.backend must be sim, usb or serial, got \"can\"");
     CHECK_EQ_INT(set1(&c, "daemon", "backend", "usb", msg, sizeof msg), 0);
     CHECK_EQ_INT(c.backend, MW_BACKEND_USB);
-    CHECK(strcmp(mw_rt_backend_name(MW_BACKEND_SIM), "sim") == 0 && mw_rt_backend_name(2) == NULL);
+    CHECK(strcmp(mw_rt_backend_name(MW_BACKEND_SIM), "sim") == 0 && mw_rt_backend_name(3) == NULL);
     {   /* the parser's names (dependency-free, also fuzzed) are the registry's, row for row */
         size_t i;
         for (i = 0; i < mw_backend_count(); i++)
