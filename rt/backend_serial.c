@@ -68,6 +68,7 @@ struct mw_dev {
     int      gone;             /* EOF / hangup seen: the link is dead */
     int      err_kind, err_errno, err_why;
     int64_t  err_waited_ns;
+    size_t   rx_pos, rx_end;   /* bytes read with the IDENT, not yet decoded */
     char     err[MW_CFG_STR + 256];
     uint8_t  rx[RX_BUF];
     uint8_t  tx[MW_LINK_WIRE_LEN(MW_LINK_MAX_MSG)];
@@ -270,8 +271,11 @@ static int identify(mw_dev *d, int timeout_ms, char *msg, size_t msglen)
             off += (ssize_t)mw_link_feed(&d->dec, d->rx + off, (size_t)(n - off), &ev);
             if (ev == MW_LINK_EV_MSG && d->dec.msg[0] == MW_LINK_T_IDENT &&
                 mw_link_parse_ident(d->dec.msg, d->dec.msg_len, &d->ident, NULL) == MW_OK &&
-                (d->ident.nonce == d->nonce || d->ident.nonce == 0))
+                (d->ident.nonce == d->nonce || d->ident.nonce == 0)) {
+                d->rx_pos = (size_t)off;     /* what came after it is the first read's */
+                d->rx_end = (size_t)n;
                 return MW_OK;
+            }
             /* anything else (IN frames of a running device, noise) waits */
         }
     }
@@ -370,7 +374,9 @@ static int serial_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t 
     tio.c_cflag &= ~(tcflag_t)CRTSCTS;
 #endif
     tio.c_cflag |= CS8 | CREAD | CLOCAL;
-    tio.c_cc[VMIN] = 0;
+    /* VMIN 1 with O_NONBLOCK: an empty tty reads EAGAIN, so a read of 0 is EOF
+     * (VMIN 0 would read 0 for "nothing yet" as well) */
+    tio.c_cc[VMIN] = 1;
     tio.c_cc[VTIME] = 0;
     if (cfsetispeed(&tio, sp) != 0 || cfsetospeed(&tio, sp) != 0 || tcsetattr(d->fd, TCSANOW, &tio) != 0) {
         e = errno;
@@ -398,14 +404,13 @@ static int serial_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t 
     return MW_OK;
 }
 
-/* one drained chunk through the decoder; the newest IN frame into *f */
-static int take(mw_dev *d, ssize_t n, mw_frame_in *f, int *have)
+/* rx[off, n) through the decoder; the newest IN frame into *f */
+static int take(mw_dev *d, size_t off, size_t n, mw_frame_in *f, int *have)
 {
-    ssize_t off = 0;
     while (off < n) {
         int ev, why;
         mw_frame_in x;
-        off += (ssize_t)mw_link_feed(&d->dec, d->rx + off, (size_t)(n - off), &ev);
+        off += mw_link_feed(&d->dec, d->rx + off, n - off, &ev);
         if (ev != MW_LINK_EV_MSG)
             continue;            /* a bad packet: counted by the decoder, resynchronised */
         switch (d->dec.msg[0]) {
@@ -442,11 +447,17 @@ static int serial_read(mw_dev *d, mw_sample *s)
     int have = 0, rc;
     if (d->gone)
         return MW_ENODEV;
+    if (d->rx_pos < d->rx_end) {     /* bytes that came with the IDENT */
+        rc = take(d, d->rx_pos, d->rx_end, &f, &have);
+        d->rx_pos = d->rx_end = 0;
+        if (rc != MW_OK)
+            return rc;
+    }
     for (;;) {
         ssize_t n;
         /* drain: everything the tty holds now */
         while ((n = rx_some(d)) > 0)
-            if ((rc = take(d, n, &f, &have)) != MW_OK)
+            if ((rc = take(d, 0, (size_t)n, &f, &have)) != MW_OK)
                 return rc;
         if (n < 0)
             return MW_ENODEV;
