@@ -298,6 +298,9 @@ static struct mw_backend wrapped;
 static mw_link_counters last_c;
 static uint64_t last_unexpected, last_skipped;
 
+/* a read wrapper (test_rt_serial_alloc counts allocations there), or NULL */
+static int (*serial_read_wrap)(mw_dev *d, mw_sample *s);
+
 static void wrapped_close(mw_dev *d)
 {
     if (d)
@@ -333,6 +336,8 @@ static int run(mw_rt_config *c, mw_rtd_result *r)
     last_unexpected = last_skipped = 0;
     wrapped = mw_backend_serial;
     wrapped.close = wrapped_close;
+    if (serial_read_wrap)
+        wrapped.read_counts = serial_read_wrap;
     memset(&h, 0, sizeof h);
     h.backend = &wrapped;
     h.out = devnull;
@@ -520,6 +525,7 @@ static void test_open_errors(void)
     printf("serial open errors: %s\n", r.message);
 }
 
+#ifndef MW_SERIAL_NO_MAIN
 int main(void)
 {
     setvbuf(stdout, NULL, _IOLBF, 0);
@@ -553,3 +559,4 @@ int main(void)
     pthread_mutex_destroy(&F.lock);
     return check_report("test_rt_serial");
 }
+#endif
