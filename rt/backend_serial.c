@@ -32,6 +32,7 @@
  * restarted: MW_EIO. */
 #include "backend.h"
 #include "frame.h"
+#include "journal.h"
 #include "link.h"
 #include "mwidth/errors.h"
 
@@ -52,6 +53,7 @@
 
 #define RX_BUF 4096
 #define HELLO_RETRY_MS 200   /* a device that booted after our HELLO gets another */
+#define DRAIN_READS 16       /* reads per drain: a flooding device cannot hold the cycle */
 
 enum { E_NONE = 0, E_TIMEOUT, E_GONE, E_PROTO, E_RESTART, E_WRITE };
 
@@ -103,7 +105,7 @@ static void serial_close(mw_dev *d)
     if (!d)
         return;
     if (mw_link_errors(&d->dec.c) || d->unexpected)   /* nothing counted is lost silently */
-        fprintf(stderr, "mwidth-rtd: serial %s: link: %llu bytes, %llu messages, %llu bad packets (COBS %llu, "
+        mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: link: %llu bytes, %llu messages, %llu bad packets (COBS %llu, "
                 "overlong %llu, type %llu, length %llu, CRC %llu), %llu unexpected messages\n", d->path,
                 (unsigned long long)d->dec.c.bytes, (unsigned long long)d->dec.c.msgs,
                 (unsigned long long)mw_link_errors(&d->dec.c), (unsigned long long)d->dec.c.cobs,
@@ -454,9 +456,10 @@ static int serial_read(mw_dev *d, mw_sample *s)
             return rc;
     }
     for (;;) {
-        ssize_t n;
-        /* drain: everything the tty holds now */
-        while ((n = rx_some(d)) > 0)
+        ssize_t n = 0;
+        int reads = 0;
+        /* drain: what the tty holds now (bounded) */
+        while (reads++ < DRAIN_READS && (n = rx_some(d)) > 0)
             if ((rc = take(d, 0, (size_t)n, &f, &have)) != MW_OK)
                 return rc;
         if (n < 0)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import os
 import pty
 import select
+import shutil
 import struct
 import subprocess
 import threading
@@ -202,3 +203,20 @@ def test_damaged_frames_counted(rtd: Path) -> None:
     assert "# Frames: 3 lost, 0 repeated" in r.stdout
     assert "3 bad packets (COBS 0, overlong 0, type 0, length 0, CRC 3)" in r.stderr
     assert len(dev.outs) == 101 and len(dev.sent) == 100 + 3 + 2
+
+
+@pytest.mark.skipif(shutil.which("arm-none-eabi-gcc") is None, reason="arm-none-eabi-gcc not installed")
+def test_link_builds_freestanding_for_cortex_m4(root: Path, tmp_path: Path) -> None:
+    """rt/link.c is the firmware's too: freestanding C99 for a Cortex-M4, calling
+    nothing but memcpy, memset and the CRC-16 of rt/frame.c."""
+    obj = tmp_path / "link.o"
+    subprocess.run(["arm-none-eabi-gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Os",
+                    "-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16", "-ffreestanding",
+                    f"-I{root / 'rt'}", f"-I{root / 'lib/include'}", "-c", str(root / "rt/link.c"),
+                    "-o", str(obj)], check=True)
+    nm = subprocess.run(["arm-none-eabi-nm", "-u", str(obj)], capture_output=True, text=True, check=True)
+    assert sorted(line.split()[-1] for line in nm.stdout.splitlines()) == ["memcpy", "memset", "mw_crc16"]
+    data = subprocess.run(["arm-none-eabi-size", "-A", str(obj)], capture_output=True, text=True, check=True)
+    sizes = {f[0]: int(f[1]) for f in (ln.split() for ln in data.stdout.splitlines()) if len(f) >= 2
+             and f[1].isdigit()}
+    assert sizes.get(".data", 0) == 0 and sizes.get(".bss", 0) == 0       # no globals
