@@ -20,7 +20,7 @@
 typedef struct mw_dev mw_dev;
 
 struct mw_backend {
-    const char *name;                     /* "sim", "usb": the daemon.backend value */
+    const char *name;                     /* "sim", "usb", "serial": the daemon.backend value */
     const char *description;              /* one line for --help and --print-keys */
     unsigned    caps;                     /* MW_CAP_*: the sample fields the device provides */
     /* Opens the device: MW_OK, or a negative MW_* code with a one-line reason
@@ -63,7 +63,7 @@ const struct mw_backend *mw_backend_at(size_t i);
 const struct mw_backend *mw_backend_find(const char *name);
 /* The backend for cfg->backend (a registry index), or NULL when out of range. */
 const struct mw_backend *mw_backend_for(int kind);
-/* "sim|usb": the names joined by '|' (the enum choices of daemon.backend);
+/* "sim|usb|serial": the names joined by '|' (the enum choices of daemon.backend);
  * as many whole names as fit in len. Returns buf. */
 const char *mw_backend_choices(char *buf, size_t len);
 /* One "  NAME  DESCRIPTION" line per backend (--help). */

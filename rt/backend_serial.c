@@ -311,11 +311,12 @@ static int check_ident(mw_dev *d, const mw_rt_config *cfg, char *msg, size_t msg
     if (id->watchdog_us == 0)
         return refuse(d, MW_EINVAL, msg, msglen, "the device reports no watchdog (watchdog_us = 0): refused, "
                       "nothing would stop its output if the host died");
+    /* short is safe (the output stops early), only unreliable: a warning */
     if ((int64_t)id->watchdog_us <= host_worst_us)
-        return refuse(d, MW_EINVAL, msg, msglen, "the device's watchdog of %lu us is not longer than the host's "
-                      "longest cycle, (safety.max_lost_frames + 1) T + serial.slack_ms + T = %lld us: refused "
-                      "(it would trip on a tolerated wait; lower serial.slack_ms or safety.max_lost_frames)",
-                      (unsigned long)id->watchdog_us, (long long)host_worst_us);
+        mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: the device's watchdog of %lu us is not "
+               "longer than the host's longest cycle, (safety.max_lost_frames + 1) T + serial.slack_ms + T = "
+               "%lld us: a tolerated wait for a frame can trip it (lower serial.slack_ms or "
+               "safety.max_lost_frames)\n", d->path, (unsigned long)id->watchdog_us, (long long)host_worst_us);
     return MW_OK;
 }
 

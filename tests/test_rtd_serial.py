@@ -77,8 +77,8 @@ def sealed(body: bytes) -> bytes:
     return body + struct.pack("<H", crc16(body))
 
 
-def ident(nonce: int, period_us: int) -> bytes:
-    return sealed(struct.pack("<BBHIIdIIII24sH", 0x49, 1, nonce, period_us, 100, DELTA, 1, 500000, 2,
+def ident(nonce: int, period_us: int, watchdog_us: int) -> bytes:
+    return sealed(struct.pack("<BBHIIdIIII24sH", 0x49, 1, nonce, period_us, 100, DELTA, 1, watchdog_us, 2,
                               0x1234ABCD, b"py-device 1", 0))
 
 
@@ -89,7 +89,8 @@ def in_frame(seq: int, counts: int, t_us: int, status: int) -> bytes:
 class Device(threading.Thread):
     """The device on the pty master: IDENT on HELLO, then one IN frame per OUT frame."""
 
-    def __init__(self, period_us: int = T_US, hangup_after: int = 0, damage: set[int] | None = None):
+    def __init__(self, period_us: int = T_US, hangup_after: int = 0, damage: set[int] | None = None,
+                 watchdog_us: int = 500000):
         super().__init__(daemon=True)
         self.master, slave = pty.openpty()
         tty.setraw(slave)
@@ -99,7 +100,7 @@ class Device(threading.Thread):
         self.outs: list[tuple[int, int, int, int]] = []     # seq, force_un, flags, echo
         self.sent: list[int] = []                           # seq of each IN frame sent
         self.seq, self.t, self.amp, self.started, self.quit = 100, 0, 0, False, False
-        self.bad_out = 0
+        self.bad_out, self.watchdog_us = 0, watchdog_us
 
     def send_in(self) -> None:
         wire = b""
@@ -117,7 +118,7 @@ class Device(threading.Thread):
 
     def on_msg(self, m: bytes) -> bool:
         if len(m) == 8 and m[0] == 0x48 and crc16(m[:6]) == struct.unpack("<H", m[6:])[0]:
-            os.write(self.master, cobs(ident(struct.unpack("<H", m[2:4])[0], self.period_us)))
+            os.write(self.master, cobs(ident(struct.unpack("<H", m[2:4])[0], self.period_us, self.watchdog_us)))
             if not self.started:
                 self.started = True
                 self.send_in()
@@ -185,6 +186,16 @@ def test_period_mismatch_refused(rtd: Path) -> None:
     assert lines == [f"mwidth-rtd: refused: serial: {dev.path}: the device's period T = 1000 us differs from "
                      "daemon.period_us = 2000 us: refused"]
     assert dev.outs == []
+
+
+def test_short_watchdog_warns(rtd: Path) -> None:
+    """A device watchdog not longer than the host's longest wait, 3 T + serial.slack_ms + T
+    = 3 * 2 ms + 300 ms + 2 ms, can trip on a tolerated wait: a warning (short is the safe side)."""
+    dev = Device(watchdog_us=100000)
+    r = run(rtd, dev, "--duration", "0.02")
+    assert r.returncode == 0, r.stderr
+    assert (f"mwidth-rtd: warning: serial {dev.path}: the device's watchdog of 100000 us is not longer than the "
+            "host's longest cycle, (safety.max_lost_frames + 1) T + serial.slack_ms + T = 308000 us") in r.stderr
 
 
 def test_hangup_is_a_fault(rtd: Path) -> None:

@@ -7,8 +7,8 @@
  * frame and its IN status reports it, as rt/frame.h asks.
  * The real daemon (mw_rtd_run, --backend serial) runs against it for:
  *  - identification: accepted; each mismatch (period, delta, protocol
- *    version, force unit, no watchdog, a watchdog shorter than the host's
- *    longest cycle, no IDENT at all) refused with its line before any OUT frame;
+ *    version, force unit, no watchdog, no IDENT at all) refused with its line
+ *    before any OUT frame;
  *  - a clean run: every IN frame answered by one OUT frame echoing its seq, the
  *    impulse delivered exactly, the final zero-force frame;
  *  - byte errors on the device's line (a dropped data byte, a dropped
@@ -466,8 +466,6 @@ static void test_refusal(const char *what, const char *want)
         F.ident.force_scale_un = 1000;
     else if (strcmp(what, "nowatchdog") == 0)
         F.ident.watchdog_us = 0;
-    else if (strcmp(what, "watchdog") == 0)
-        F.ident.watchdog_us = 100000;     /* < 3 T + 200 ms + T */
     else if (strcmp(what, "mute") == 0)
         F.mute = 1;
     pthread_mutex_unlock(&F.lock);
@@ -538,8 +536,6 @@ int main(void)
     test_refusal("version", "the device speaks link protocol version 2, this daemon version 1");
     test_refusal("scale", "the device's force unit is 1000 uN, the OUT frame carries 1 uN");
     test_refusal("nowatchdog", "the device reports no watchdog (watchdog_us = 0): refused");
-    test_refusal("watchdog", "the device's watchdog of 100000 us is not longer than the host's longest cycle, "
-                 "(safety.max_lost_frames + 1) T + serial.slack_ms + T = 208000 us");
     test_refusal("mute", "no IDENT from the device within serial.ident_timeout_ms = 300 ms");
     /* one damaged frame: lost 1; a lost delimiter glues two frames: lost 2;
      * each damage is one bad packet, except a 0x00 inside a frame: two */
