@@ -21,11 +21,17 @@
  * read_counts(): drains what the tty holds and keeps the newest valid IN
  * frame (a host that fell behind catches up at once; the frames it skipped
  * show as a sequence gap, counted as lost by the frame checks); without one
- * it polls, at most (safety.max_lost_frames + 1) T + serial.slack_ms in all:
- * a frame destroyed on the line costs one period, a longer silence is
- * MW_ETIMEDOUT. A bad packet (CRC, COBS, length) is counted by the decoder
- * and resynchronised at the next delimiter, never a fault by itself; a frame
- * with a good CRC that frame.h rejects (version, reserved bits) is MW_EPROTO.
+ * it polls for at most serial.wait_us (T/2 by default) and then gives the
+ * last frame again: a repeat, which the loop holds (ZOH) and the frame checks
+ * count, safety.stale_frames in a row being a fault. So a cycle never blocks
+ * for long, and a device clock slower than the host's costs one repeat each
+ * time the phase of its frames wraps instead of a wake-up latency that grows
+ * without bound (the loop runs on the host's clock, the frames on the
+ * device's). The first frame after the IDENT may take serial.ident_timeout_ms.
+ * A bad packet (CRC, COBS, length) is counted by the decoder and
+ * resynchronised at the next delimiter, never a fault by itself (the frame it
+ * destroyed is a lost frame); a frame with a good CRC that frame.h rejects
+ * (version, reserved bits) is MW_EPROTO.
  * EOF, POLLHUP, EIO (unplug, the peer closed) is MW_ENODEV: the daemon's safe
  * stop still tries the zero-force frame, and the device's watchdog stops the
  * output when it cannot arrive. An unsolicited IDENT mid-run means the device
@@ -56,12 +62,16 @@
 #define DRAIN_READS 16       /* reads per drain: a flooding device cannot hold the cycle */
 
 enum { E_NONE = 0, E_TIMEOUT, E_GONE, E_PROTO, E_RESTART, E_WRITE };
+/* the stages of a read: E_TIMEOUT is only possible before the first frame */
 
 struct mw_dev {
     int      fd;
     char     path[MW_CFG_STR];
-    int64_t  wait_ns;          /* longest wait for an IN frame */
+    int64_t  wait_ns;          /* longest wait for a new IN frame in a cycle */
+    int64_t  first_wait_ns;    /* longest wait for the first one */
     int64_t  write_wait_ns;    /* longest wait for room to write a frame */
+    int      have_last;        /* last: the frame the loop got last */
+    mw_sample last;
     uint16_t out_seq, last_in_seq, nonce;
     mw_link_decoder dec;
     mw_link_ident ident;
@@ -293,6 +303,8 @@ static int check_ident(mw_dev *d, const mw_rt_config *cfg, char *msg, size_t msg
     const mw_link_ident *id = &d->ident;
     mw_device dev;
     char dmsg[160];
+    /* the longest gap between two OUT frames: a command early in one period,
+     * the next after a full wait in the next */
     int64_t host_worst_us = d->wait_ns / 1000 + cfg->period_us;
     if (id->version != MW_LINK_VERSION)
         return refuse(d, MW_EPROTO, msg, msglen, "the device speaks link protocol version %u, this daemon "
@@ -314,9 +326,9 @@ static int check_ident(mw_dev *d, const mw_rt_config *cfg, char *msg, size_t msg
     /* short is safe (the output stops early), only unreliable: a warning */
     if ((int64_t)id->watchdog_us <= host_worst_us)
         mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: the device's watchdog of %lu us is not "
-               "longer than the host's longest cycle, (safety.max_lost_frames + 1) T + serial.slack_ms + T = "
-               "%lld us: a tolerated wait for a frame can trip it (lower serial.slack_ms or "
-               "safety.max_lost_frames)\n", d->path, (unsigned long)id->watchdog_us, (long long)host_worst_us);
+               "longer than the host's longest gap between commands, T + serial.wait_us = %lld us: a wait for a "
+               "frame can trip it (lower serial.wait_us)\n", d->path, (unsigned long)id->watchdog_us,
+               (long long)host_worst_us);
     return MW_OK;
 }
 
@@ -334,8 +346,9 @@ static int serial_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t 
     d->fd = -1;
     snprintf(d->path, sizeof d->path, "%s", cfg->serial_path);
     mw_link_decoder_init(&d->dec);
-    d->wait_ns = ((int64_t)cfg->max_lost_frames + 1) * cfg->period_us * 1000 + (int64_t)cfg->serial_slack_ms * 1000000;
-    d->write_wait_ns = (int64_t)cfg->period_us * 1000 + (int64_t)cfg->serial_slack_ms * 1000000;
+    d->wait_ns = cfg->serial_wait_us > 0 ? (int64_t)cfg->serial_wait_us * 1000 : (int64_t)cfg->period_us * 500;
+    d->first_wait_ns = (int64_t)cfg->serial_ident_timeout_ms * 1000000;
+    d->write_wait_ns = (int64_t)cfg->period_us * 1000 + d->wait_ns;
     d->nonce = (uint16_t)((uint16_t)getpid() ^ (uint16_t)now_ns());
     if (d->nonce == 0)
         d->nonce = 1;                /* 0 is the unsolicited IDENT's */
@@ -445,7 +458,7 @@ static int take(mw_dev *d, size_t off, size_t n, mw_frame_in *f, int *have)
 
 static int serial_read(mw_dev *d, mw_sample *s)
 {
-    int64_t start = now_ns(), end = start + d->wait_ns;
+    int64_t start = now_ns(), end = start + (d->have_last ? d->wait_ns : d->first_wait_ns);
     mw_frame_in f;
     int have = 0, rc;
     if (d->gone)
@@ -470,6 +483,10 @@ static int serial_read(mw_dev *d, mw_sample *s)
         {
             int64_t left = end - now_ns();
             int w;
+            if (left <= 0 && d->have_last) {
+                *s = d->last;        /* nothing new this cycle: a repeat */
+                return MW_OK;
+            }
             if (left <= 0) {
                 d->err_kind = E_TIMEOUT;
                 d->err_waited_ns = now_ns() - start;
@@ -487,6 +504,8 @@ static int serial_read(mw_dev *d, mw_sample *s)
     s->flags = ((f.status & MW_IN_AMP_ENABLED) ? MW_SAMPLE_AMP_ENABLED : 0u) |
                ((f.status & MW_IN_ESTOP) ? MW_SAMPLE_ESTOP : 0u) |
                ((f.status & MW_IN_FAULT) ? MW_SAMPLE_FAULT : 0u);
+    d->last = *s;
+    d->have_last = 1;
     return MW_OK;
 }
 
@@ -513,7 +532,7 @@ static const char *serial_error(mw_dev *d)
     c = &d->dec.c;
     switch (d->err_kind) {
     case E_TIMEOUT:
-        snprintf(d->err, sizeof d->err, "serial %s: no valid IN frame for %lld us; link: %llu bad packets "
+        snprintf(d->err, sizeof d->err, "serial %s: no valid IN frame for %lld us after the IDENT; link: %llu bad packets "
                  "(COBS %llu, length %llu, CRC %llu)", d->path, (long long)(d->err_waited_ns / 1000),
                  (unsigned long long)mw_link_errors(c), (unsigned long long)c->cobs,
                  (unsigned long long)c->length, (unsigned long long)c->crc);

@@ -203,8 +203,9 @@ static const key_def keys[] = {
             "line rate, one termios supports (a UART; USB CDC-ACM ignores it)"),
     INT_KEY("serial", "ident_timeout_ms", serial_ident_timeout_ms, 1, 60000, "ms", "1000",
             "longest wait at open for the device's IDENT (refused without one)"),
-    INT_KEY("serial", "slack_ms", serial_slack_ms, 0, 10000, "ms", "2",
-            "a read waits for an IN frame (safety.max_lost_frames + 1) periods plus this; longer is a timeout fault"),
+    INT_KEY("serial", "wait_us", serial_wait_us, 0, 10000000, "us", "0",
+            "longest wait for a new IN frame in a cycle, then the last frame counts again (a repeat: the force is "
+            "held, safety.stale_frames in a row is a fault); 0 = T/2"),
     STR_KEY("gpio", "chip", gpio_chip, "", "GPIO character device (e.g. /dev/gpiochip0); empty = no GPIO lines"),
     INT_KEY("gpio", "amp_line", amp_line, -1, 1023, "", "-1", "amplifier enable output line offset; -1 = none"),
     BOOL_KEY("gpio", "amp_active_low", amp_active_low, "false", "amplifier enable is active low"),

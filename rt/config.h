@@ -92,7 +92,7 @@ typedef struct mw_rt_config {
     char   serial_path[MW_CFG_STR]; /* tty device node, e.g. /dev/ttyACM0 */
     int    serial_baud;        /* line rate [bit/s] (a UART; ignored by CDC-ACM) */
     int    serial_ident_timeout_ms; /* longest wait for the device's IDENT at open [ms] */
-    int    serial_slack_ms;    /* wait for an IN frame beyond (max_lost_frames + 1) T [ms] */
+    int    serial_wait_us;     /* longest wait for a new IN frame in a cycle [us]; 0: T/2 */
     /* [gpio] */
     char   gpio_chip[MW_CFG_STR]; /* "/dev/gpiochip0"; "" = no GPIO lines */
     int    amp_line, amp_active_low;

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import pty
+import re
 import select
 import shutil
 import struct
@@ -24,7 +25,7 @@ import pytest
 
 RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=10000000",
          "--set", "daemon.overrun_max_consecutive=1000000", "--set", "daemon.overrun_us=1000000",
-         "--set", "serial.slack_ms=300"]
+         "--set", "serial.wait_us=300000"]       # lock-step: a frame comes when the Python device has run
 T_US = 2000
 DELTA = 52.5e-6            # the default device, phantom-l2 (Table IV)
 
@@ -189,13 +190,13 @@ def test_period_mismatch_refused(rtd: Path) -> None:
 
 
 def test_short_watchdog_warns(rtd: Path) -> None:
-    """A device watchdog not longer than the host's longest wait, 3 T + serial.slack_ms + T
-    = 3 * 2 ms + 300 ms + 2 ms, can trip on a tolerated wait: a warning (short is the safe side)."""
+    """A device watchdog not longer than the host's longest gap between commands, T +
+    serial.wait_us = 2 ms + 300 ms, can trip on a wait: a warning (short is the safe side)."""
     dev = Device(watchdog_us=100000)
     r = run(rtd, dev, "--duration", "0.02")
     assert r.returncode == 0, r.stderr
     assert (f"mwidth-rtd: warning: serial {dev.path}: the device's watchdog of 100000 us is not longer than the "
-            "host's longest cycle, (safety.max_lost_frames + 1) T + serial.slack_ms + T = 308000 us") in r.stderr
+            "host's longest gap between commands, T + serial.wait_us = 302000 us") in r.stderr
 
 
 def test_hangup_is_a_fault(rtd: Path) -> None:
@@ -231,3 +232,74 @@ def test_link_builds_freestanding_for_cortex_m4(root: Path, tmp_path: Path) -> N
     sizes = {f[0]: int(f[1]) for f in (ln.split() for ln in data.stdout.splitlines()) if len(f) >= 2
              and f[1].isdigit()}
     assert sizes.get(".data", 0) == 0 and sizes.get(".bss", 0) == 0       # no globals
+
+
+class FreeRunningDevice(Device):
+    """A device on its own clock: one IN frame every period_s whatever the host does
+    (the OUT frames only set the amplifier state it reports)."""
+
+    def __init__(self, period_s: float):
+        super().__init__()
+        self.period_s, self.frames = period_s, 0
+
+    def send_in(self) -> None:              # the clock thread sends, not the OUT frames
+        pass
+
+    def clock(self) -> None:
+        import time
+        while not self.started and not self.quit:
+            time.sleep(0.001)
+        t = time.monotonic()
+        while not self.quit:
+            t += self.period_s
+            time.sleep(max(0.0, t - time.monotonic()))
+            self.seq += 1
+            self.t += self.period_us
+            try:
+                os.write(self.master, cobs(in_frame(self.seq, 2000, self.t, self.amp)))
+            except OSError:
+                return
+            self.frames += 1
+
+
+@pytest.mark.slow
+def test_slower_device_clock_costs_repeats_not_latency(rtd: Path) -> None:
+    """A device whose clock runs 10 % slow (2.2 ms frames against the host's 2 ms): each
+    read waits at most T/2, then repeats the last frame, so the loop keeps the host's
+    clock; every cycle is a new frame or a repeat, and the frames between the first and
+    the last used are each used or counted lost."""
+    dev = FreeRunningDevice(0.0022)
+    clock = threading.Thread(target=dev.clock, daemon=True)
+    clock.start()
+    # overruns tolerated: on a loaded machine they are the load's; what shows the design is
+    # that the loop keeps the host's pace (a read that waited for each frame would make
+    # no repeats and run at the device's)
+    args = ["--duration", "3", "-M", "0", "--set", "serial.wait_us=0",
+            "--set", "safety.stale_frames=50", "--set", "safety.max_lost_frames=50",
+            "--set", "safety.frame_dt_tol_us=900", "--set", "daemon.overrun_fault_us=10000000",
+            "--set", "daemon.overrun_max_consecutive=1000000"]
+    dev.start()
+    try:
+        r = subprocess.run([str(rtd), "--backend", "serial", "--set", f"serial.path={dev.path}",
+                            "--period-us", str(T_US), "--set", "daemon.dma_latency=false", *args],
+                           capture_output=True, text=True, timeout=60)
+    finally:
+        dev.quit = True
+        dev.join(timeout=5)
+        clock.join(timeout=5)
+    assert r.returncode == 0, r.stderr
+    assert "stopped (duration) after 1500 cycles" in r.stderr
+    lost, repeated = map(int, re.search(r"^# Frames: (\d+) lost, (\d+) repeated$", r.stdout, re.M).groups())
+    cycles = 1500
+    # 1500 host periods hold 1500 * 2 / 2.2 = 1364 device periods: 136 cycles more than
+    # frames. The device's jitter (a Python thread) adds as many repeats as it loses
+    # frames (two frames in one period: the older is skipped), so repeats - lost is 136.
+    assert abs((repeated - lost) - 136) <= 15, (repeated, lost)
+    assert lost < 0.1 * cycles
+    # what the device saw: one OUT frame per cycle (and the final zero), each echoing
+    # the IN frame it answers; a repeat echoes the same one again
+    echoes = [o[3] for o in dev.outs[:cycles]]
+    assert len(dev.outs) == cycles + 1
+    assert sum(a == b for a, b in zip(echoes, echoes[1:])) == repeated
+    assert len(set(echoes)) == cycles - repeated
+    assert echoes[-1] - echoes[0] + 1 == cycles - repeated + lost     # every frame in between used or lost

@@ -17,9 +17,11 @@
  *    worked out here from the frame layout; three frames destroyed in a row,
  *    more than safety.max_lost_frames = 2: a fault with zero force commanded;
  *  - hangup mid-run (the master closed): MW_ENODEV, amplifier off, the zero
- *    command reported as not delivered; a device that goes silent: a timeout
- *    within its bound; an unsolicited IDENT (a device restart): a fault; an IN
- *    frame of another version with a good CRC: MW_EPROTO;
+ *    command reported as not delivered; one OUT frame left unanswered: a
+ *    repeat (force held) after serial.wait_us, nothing lost; a device that
+ *    goes silent: stale after safety.stale_frames repeats; no first frame
+ *    after the IDENT: a timeout; an unsolicited IDENT (a device restart): a
+ *    fault; an IN frame of another version with a good CRC: MW_EPROTO;
  *  - exclusive open: the tty is TIOCEXCL while the daemon has it, and a
  *    second instance (the flock held) is refused. */
 #define _XOPEN_SOURCE 700
@@ -48,7 +50,7 @@
 #define MAXOUT 4096
 
 enum { K_NONE, K_DROP, K_DROP_DELIM, K_INSERT, K_INSERT_ZERO, K_FLIP, K_BURST, K_HANGUP, K_SILENT,
-       K_RESTART, K_BADVER };
+       K_RESTART, K_BADVER, K_SKIP, K_NOFIRST };
 
 typedef struct fake {
     pthread_mutex_t lock;
@@ -158,6 +160,9 @@ static void send_next(void)
         break;
     case K_SILENT:
         return;                 /* never another frame */
+    case K_SKIP:                /* this OUT frame gets no answer; the next one does */
+        F.kind = K_NONE;
+        return;
     case K_RESTART: {           /* boots again: the unsolicited IDENT */
         uint8_t m[MW_LINK_IDENT_LEN];
         mw_link_ident id = F.ident;
@@ -199,7 +204,8 @@ static void on_msg(const uint8_t *m, size_t len)
         dev_write(w, mw_link_cobs_encode(im, sizeof im, w, sizeof w));
         if (!F.started) {
             F.started = 1;
-            send_next();
+            if (F.kind != K_NOFIRST)
+                send_next();
         }
     } else if (m[0] == MW_LINK_T_OUT) {
         mw_frame_out o;
@@ -320,7 +326,7 @@ static void base_cfg(mw_rt_config *c, double duration_s)
     c->overrun_us = 1000000;                /* a loaded test machine, valgrind */
     c->overrun_fault_us = 10000000;
     c->overrun_max_consecutive = 1000000;
-    c->serial_slack_ms = 200;
+    c->serial_wait_us = 200000;             /* lock-step: the frame comes when the device has run */
     c->serial_ident_timeout_ms = 2000;
     c->M = 0.0;
     CHECK_EQ_INT(mw_rt_config_finish(c, msg, sizeof msg), 0);
@@ -429,7 +435,9 @@ static void test_fault(int kind, int at, int want_exit, int want_code, const cha
     mw_rtd_result r;
     base_cfg(&c, 0.1);
     if (kind == K_SILENT)
-        c.serial_slack_ms = 50;
+        c.serial_wait_us = 20000;
+    if (kind == K_NOFIRST)
+        c.serial_ident_timeout_ms = 300;
     fake_start(kind, at, &c);
     CHECK_EQ_INT(run(&c, &r), want_exit);
     fake_stop();
@@ -446,6 +454,32 @@ static void test_fault(int kind, int at, int want_exit, int want_code, const cha
         CHECK(strstr(r.message, "only the device watchdog can stop the output") != NULL);
     }
     printf("serial fault %d: exit %d, cycle %d: %s\n", kind, r.exit_code, (int)r.fault_cycle, r.message);
+}
+
+/* one OUT frame without an answer (a device that fell a frame behind): the
+ * wait ends, the last frame counts again (a repeat, force held), and the
+ * next frame is new: nothing lost, one repeat, every cycle commanded */
+static void test_skipped_answer(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    int i, held = 0;
+    base_cfg(&c, 0.1);
+    c.serial_wait_us = 5000;
+    fake_start(K_SKIP, 11, &c);
+    CHECK_EQ_INT(run(&c, &r), 0);
+    fake_stop();
+    CHECK_EQ_INT(r.cycles, 50);
+    CHECK_EQ_INT(r.frames_repeated, 1);
+    CHECK_EQ_INT(r.frames_lost, 0);
+    CHECK_EQ_INT(F.nout, 51);
+    CHECK_EQ_INT(F.nin, 51);
+    for (i = 1; i < F.nout && i < MAXOUT; i++)     /* the repeat cycle echoes the same IN frame */
+        held += F.out[i].echo_seq == F.out[i - 1].echo_seq;
+    CHECK_EQ_INT(held, 1 + 1);                     /* that cycle, and the final zero after the last */
+    check_device_safe();
+    printf("serial skipped answer: %llu repeated, %llu lost: %s\n", (unsigned long long)r.frames_repeated,
+           (unsigned long long)r.frames_lost, r.message);
 }
 
 /* identification: each mismatch refused with its line, nothing commanded */
@@ -547,7 +581,10 @@ int main(void)
     test_fault(K_BURST, 10, 1, MW_EIO, "3 frames lost in a row (seq 513 after 509), more than "
                "safety.max_lost_frames = 2", 1);
     test_fault(K_HANGUP, 20, 1, MW_ENODEV, "device gone", 0);
-    test_fault(K_SILENT, 20, 1, MW_ETIMEDOUT, "no valid IN frame for", 1);
+    /* silent: no new frame for 3 waits is stale_frames = 3 repeats; the zero command still reaches it */
+    test_fault(K_SILENT, 20, 1, MW_ESTALE, "stale frame: sequence number did not advance (seq 519 repeated 3 times", 1);
+    test_fault(K_NOFIRST, 0, 1, MW_ETIMEDOUT, "no valid IN frame for", 1);
+    test_skipped_answer();
     test_fault(K_RESTART, 20, 1, MW_EIO, "the device identified itself again mid-run (it restarted)", 1);
     test_fault(K_BADVER, 20, 1, MW_EPROTO, "IN frame: unsupported protocol version", 1);
     test_second_instance();
