@@ -39,6 +39,16 @@
  *  'T'   dev->host    36  TELEMETRY: one record per `decim` law periods
  *  'X'   host->dev    10  TEST: "hang" (independent-watchdog test)
  *
+ * I/O mode (rt/backend_serial.c). The device sends one IN frame per period T
+ * on its own clock, from the IDENT on; the host sends one OUT frame per host
+ * period, normally one per IN frame, and also when no new IN frame came within
+ * serial.wait_us (its echo_seq then repeats the last IN frame's seq), so the
+ * device applies the latest valid OUT frame whenever it arrives, whatever the
+ * ratio of OUT to IN frames. The host takes the newest IN frame it holds; the
+ * frames it passed over are lost frames to it. The device's watchdog
+ * (IDENT watchdog_us) must be longer than the host's longest gap between two
+ * OUT frames, T + serial.wait_us, or a wait can trip it (the host warns).
+ *
  * HELLO 'H' (8 bytes)
  *   0 u8 'H'  1 u8 version  2 u16 nonce (echoed by the IDENT)  4 u16 reserved
  *   6 u16 CRC
