@@ -61,8 +61,9 @@
 #define HELLO_RETRY_MS 200   /* a device that booted after our HELLO gets another */
 #define DRAIN_READS 16       /* reads per drain: a flooding device cannot hold the cycle */
 
+/* why the last call failed, formatted by serial_error() after the loop
+ * (E_TIMEOUT only before the first frame: later a missing frame is a repeat) */
 enum { E_NONE = 0, E_TIMEOUT, E_GONE, E_PROTO, E_RESTART, E_WRITE };
-/* the stages of a read: E_TIMEOUT is only possible before the first frame */
 
 struct mw_dev {
     int      fd;
@@ -70,6 +71,7 @@ struct mw_dev {
     int64_t  wait_ns;          /* longest wait for a new IN frame in a cycle */
     int64_t  first_wait_ns;    /* longest wait for the first one */
     int64_t  write_wait_ns;    /* longest wait for room to write a frame */
+    int      opened;           /* identified: the link's counts are reported at close */
     int      have_last;        /* last: the frame the loop got last */
     mw_sample last;
     uint16_t out_seq, last_in_seq, nonce;
@@ -114,9 +116,11 @@ static void serial_close(mw_dev *d)
 {
     if (!d)
         return;
-    if (mw_link_errors(&d->dec.c) || d->unexpected)   /* nothing counted is lost silently */
-        mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: link: %llu bytes, %llu messages, %llu bad packets (COBS %llu, "
-                "overlong %llu, type %llu, length %llu, CRC %llu), %llu unexpected messages\n", d->path,
+    /* nothing counted is lost silently (a refusal says its own counts) */
+    if (d->opened && (mw_link_errors(&d->dec.c) || d->unexpected))
+        mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: link: %llu bytes, %llu messages, "
+               "%llu bad packets (COBS %llu, overlong %llu, type %llu, length %llu, CRC %llu), "
+               "%llu unexpected messages\n", d->path,
                 (unsigned long long)d->dec.c.bytes, (unsigned long long)d->dec.c.msgs,
                 (unsigned long long)mw_link_errors(&d->dec.c), (unsigned long long)d->dec.c.cobs,
                 (unsigned long long)d->dec.c.overlong, (unsigned long long)d->dec.c.type,
@@ -416,6 +420,7 @@ static int serial_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t 
         return e;                    /* refuse() closed d */
     if ((e = check_ident(d, cfg, msg, msglen)) != MW_OK)
         return e;
+    d->opened = 1;
     *out = d;
     return MW_OK;
 }
@@ -532,8 +537,8 @@ static const char *serial_error(mw_dev *d)
     c = &d->dec.c;
     switch (d->err_kind) {
     case E_TIMEOUT:
-        snprintf(d->err, sizeof d->err, "serial %s: no valid IN frame for %lld us after the IDENT; link: %llu bad packets "
-                 "(COBS %llu, length %llu, CRC %llu)", d->path, (long long)(d->err_waited_ns / 1000),
+        snprintf(d->err, sizeof d->err, "serial %s: no valid IN frame for %lld us after the IDENT; link: "
+                 "%llu bad packets (COBS %llu, length %llu, CRC %llu)", d->path, (long long)(d->err_waited_ns / 1000),
                  (unsigned long long)mw_link_errors(c), (unsigned long long)c->cobs,
                  (unsigned long long)c->length, (unsigned long long)c->crc);
         break;

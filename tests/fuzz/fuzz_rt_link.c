@@ -22,6 +22,8 @@
 #include <string.h>
 
 #define MAXEV 65536
+/* parse m as type T; on success re-encode it into re */
+#define ROUND_TRIP(T, parse, encode) do { T x_; rc = parse(m, len, &x_, &why); if (!rc) encode(&x_, re); } while (0)
 
 static void check_msg(const uint8_t *m, size_t len)
 {
@@ -34,10 +36,10 @@ static void check_msg(const uint8_t *m, size_t len)
     if ((uint16_t)(m[len - 2] | m[len - 1] << 8) != mw_crc16(m, len - 2))
         abort();
     switch (m[0]) {
-    case MW_LINK_T_IN: { mw_frame_in x; rc = mw_frame_parse_in(m, len, &x, &why); if (!rc) mw_frame_encode_in(&x, re); break; }
-    case MW_LINK_T_OUT: { mw_frame_out x; rc = mw_frame_parse_out(m, len, &x, &why); if (!rc) mw_frame_encode_out(&x, re); break; }
-    case MW_LINK_T_HELLO: { mw_link_hello x; rc = mw_link_parse_hello(m, len, &x, &why); if (!rc) mw_link_encode_hello(&x, re); break; }
-    case MW_LINK_T_IDENT: { mw_link_ident x; rc = mw_link_parse_ident(m, len, &x, &why); if (!rc) mw_link_encode_ident(&x, re); break; }
+    case MW_LINK_T_IN:    ROUND_TRIP(mw_frame_in, mw_frame_parse_in, mw_frame_encode_in); break;
+    case MW_LINK_T_OUT:   ROUND_TRIP(mw_frame_out, mw_frame_parse_out, mw_frame_encode_out); break;
+    case MW_LINK_T_HELLO: ROUND_TRIP(mw_link_hello, mw_link_parse_hello, mw_link_encode_hello); break;
+    case MW_LINK_T_IDENT: ROUND_TRIP(mw_link_ident, mw_link_parse_ident, mw_link_encode_ident); break;
     case MW_LINK_T_PARAM: {
         mw_link_param x;
         rc = mw_link_parse_param(m, len, &x, &why);
@@ -57,10 +59,10 @@ static void check_msg(const uint8_t *m, size_t len)
         }
         break;
     }
-    case MW_LINK_T_ACK: { mw_link_ack x; rc = mw_link_parse_ack(m, len, &x, &why); if (!rc) mw_link_encode_ack(&x, re); break; }
-    case MW_LINK_T_MODE: { mw_link_mode x; rc = mw_link_parse_mode(m, len, &x, &why); if (!rc) mw_link_encode_mode(&x, re); break; }
-    case MW_LINK_T_TELEM: { mw_link_telem x; rc = mw_link_parse_telem(m, len, &x, &why); if (!rc) mw_link_encode_telem(&x, re); break; }
-    case MW_LINK_T_TEST: { mw_link_test x; rc = mw_link_parse_test(m, len, &x, &why); if (!rc) mw_link_encode_test(&x, re); break; }
+    case MW_LINK_T_ACK:   ROUND_TRIP(mw_link_ack, mw_link_parse_ack, mw_link_encode_ack); break;
+    case MW_LINK_T_MODE:  ROUND_TRIP(mw_link_mode, mw_link_parse_mode, mw_link_encode_mode); break;
+    case MW_LINK_T_TELEM: ROUND_TRIP(mw_link_telem, mw_link_parse_telem, mw_link_encode_telem); break;
+    case MW_LINK_T_TEST:  ROUND_TRIP(mw_link_test, mw_link_parse_test, mw_link_encode_test); break;
     default: abort();
     }
     if (rc == MW_OK) {
