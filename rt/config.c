@@ -202,7 +202,7 @@ static const key_def keys[] = {
     INT_KEY("serial", "baud", serial_baud, 1200, 4000000, "bit/s", "921600",
             "line rate, one termios supports (a UART; USB CDC-ACM ignores it)"),
     INT_KEY("serial", "ident_timeout_ms", serial_ident_timeout_ms, 1, 60000, "ms", "1000",
-            "longest wait at open for the device's IDENT (refused without one)"),
+            "longest wait at open for the device's IDENT (refused without one), and then for its first IN frame"),
     INT_KEY("serial", "wait_us", serial_wait_us, 0, 10000000, "us", "0",
             "longest wait for a new IN frame in a cycle, then the last frame counts again (a repeat: the force is "
             "held, safety.stale_frames in a row is a fault); 0 = T/2"),
