@@ -465,7 +465,7 @@ static void test_skipped_answer(void)
     mw_rtd_result r;
     int i, held = 0;
     base_cfg(&c, 0.1);
-    c.serial_wait_us = 5000;
+    c.serial_wait_us = 100000;            /* long against an answer, also under valgrind */
     fake_start(K_SKIP, 11, &c);
     CHECK_EQ_INT(run(&c, &r), 0);
     fake_stop();
