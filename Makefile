@@ -137,6 +137,7 @@ include tests/tests.mk
 # `test`, `bench`, `install` and the quality gates
 -include lib/core.mk
 -include rt/rt.mk
+-include rt/firmware/firmware.mk
 -include tests/gates.mk
 -include tests/fuzz/fuzz.mk
 -include tests/bench/bench.mk

@@ -89,6 +89,7 @@ size_t mw_link_msg_len(uint8_t type)
     case MW_LINK_T_MODE:  return MW_LINK_MODE_LEN;
     case MW_LINK_T_TELEM: return MW_LINK_TELEM_LEN;
     case MW_LINK_T_TEST:  return MW_LINK_TEST_LEN;
+    case MW_LINK_T_STATS: return MW_LINK_STATS_LEN;
     default:            return 0;
     }
 }
@@ -507,6 +508,45 @@ int mw_link_parse_test(const uint8_t *buf, size_t len, mw_link_test *m, int *why
         return rc;
     m->command = get16(buf + 2);
     m->key = get32(buf + 4);
+    return ok(why);
+}
+
+void mw_link_encode_stats(const mw_link_stats *m, uint8_t buf[MW_LINK_STATS_LEN])
+{
+    head(buf, MW_LINK_T_STATS);
+    put16(buf + 2, m->faults);
+    put32(buf + 4, m->periods);
+    put32(buf + 8, m->cycle_hz);
+    put32(buf + 12, m->cycles_last);
+    put32(buf + 16, m->cycles_max);
+    put32(buf + 20, m->cycles_mean);
+    put32(buf + 24, m->link_errors);
+    put32(buf + 28, m->out_frames);
+    put32(buf + 32, m->tx_dropped);
+    put32(buf + 36, m->wd_trips);
+    put32(buf + 40, m->stack_free);
+    put16(buf + 44, 0);
+    seal(buf, MW_LINK_STATS_LEN);
+}
+
+int mw_link_parse_stats(const uint8_t *buf, size_t len, mw_link_stats *m, int *why)
+{
+    int rc = check(buf, len, MW_LINK_T_STATS, MW_LINK_STATS_LEN, 0, why);
+    if (rc)
+        return rc;
+    if (get16(buf + 44) != 0)
+        return reject(why, MW_FRAME_RESERVED);
+    m->faults = get16(buf + 2);
+    m->periods = get32(buf + 4);
+    m->cycle_hz = get32(buf + 8);
+    m->cycles_last = get32(buf + 12);
+    m->cycles_max = get32(buf + 16);
+    m->cycles_mean = get32(buf + 20);
+    m->link_errors = get32(buf + 24);
+    m->out_frames = get32(buf + 28);
+    m->tx_dropped = get32(buf + 32);
+    m->wd_trips = get32(buf + 36);
+    m->stack_free = get32(buf + 40);
     return ok(why);
 }
 

@@ -37,7 +37,8 @@
  *  'A'   dev->host    16  ACK/NACK of a PARAM, MODE, TEST or HELLO
  *  'C'   host->dev    10  MODE: I/O mode or on-device-law mode
  *  'T'   dev->host    36  TELEMETRY: one record per `decim` law periods
- *  'X'   host->dev    10  TEST: "hang" (independent-watchdog test)
+ *  'X'   host->dev    10  TEST: "hang" (independent-watchdog test), e-stop, stats
+ *  'S'   dev->host    48  STATS: the device's counters, answers TEST STATS
  *
  * HELLO 'H' (8 bytes)
  *   0 u8 'H'  1 u8 version  2 u16 nonce (echoed by the IDENT)  4 u16 reserved
@@ -128,6 +129,21 @@
  * HANG: the firmware stops in a loop that no longer feeds its independent
  * watchdog (IWDG); the IWDG resets the MCU and the amplifier stays disabled
  * after boot. Firmware without the test answers NACK_UNSUPPORTED.
+ * ESTOP_ON / ESTOP_OFF: assert / release a virtual e-stop input, ORed with
+ * the device's e-stop pin. STATS: the device answers with a STATS message.
+ *
+ * STATS 'S' (48 bytes)
+ *   0 u8  'S'  1 u8 version  2 u16 faults (the device's latched fault bits)
+ *   4 u32 periods     periods since the mode started
+ *   8 u32 cycle_hz    rate of the cycle counts below [Hz]
+ *  12 u32 cycles_last 16 u32 cycles_max  20 u32 cycles_mean   the period
+ *                     interrupt, from its period's start to its end [ticks]
+ *  24 u32 link_errors bad packets received (each resynchronised at a 0x00)
+ *  28 u32 out_frames  valid OUT frames received
+ *  32 u32 tx_dropped  bytes the device could not queue (TX ring full)
+ *  36 u32 wd_trips    OUT-frame watchdog trips
+ *  40 u32 stack_free  stack never used since boot [bytes]
+ *  44 u16 reserved  46 u16 CRC
  */
 #ifndef MW_RT_LINK_H
 #define MW_RT_LINK_H
@@ -148,6 +164,7 @@
 #define MW_LINK_T_MODE   0x43   /* 'C' */
 #define MW_LINK_T_TELEM  0x54   /* 'T' */
 #define MW_LINK_T_TEST   0x58   /* 'X' */
+#define MW_LINK_T_STATS  0x53   /* 'S' */
 
 /* message sizes [bytes], CRC included */
 #define MW_LINK_HELLO_LEN  8
@@ -157,6 +174,7 @@
 #define MW_LINK_MODE_LEN   10
 #define MW_LINK_TELEM_LEN  36
 #define MW_LINK_TEST_LEN   10
+#define MW_LINK_STATS_LEN  48
 #define MW_LINK_MAX_MSG    MW_LINK_PARAM_LEN
 /* the most bytes a message of n >= 1 bytes takes on the wire: COBS adds at
  * most one byte per started 254, then the 0x00 delimiter */
@@ -177,6 +195,9 @@
 
 /* TEST */
 #define MW_LINK_TEST_HANG 1
+#define MW_LINK_TEST_ESTOP_ON  2
+#define MW_LINK_TEST_ESTOP_OFF 3
+#define MW_LINK_TEST_STATS     4
 #define MW_LINK_TEST_KEY  0x474E4148u   /* "HANG" little-endian */
 
 /* ACK result */
@@ -253,6 +274,12 @@ typedef struct mw_link_test {
     uint32_t key;
 } mw_link_test;
 
+typedef struct mw_link_stats {
+    uint16_t faults;
+    uint32_t periods, cycle_hz, cycles_last, cycles_max, cycles_mean;  /* [ticks at cycle_hz] */
+    uint32_t link_errors, out_frames, tx_dropped, wd_trips, stack_free; /* stack_free [bytes] */
+} mw_link_stats;
+
 /* ---- COBS ------------------------------------------------------------ */
 
 /* Encodes n >= 1 bytes as COBS followed by the 0x00 delimiter into out (cap
@@ -325,6 +352,7 @@ void mw_link_encode_ack(const mw_link_ack *m, uint8_t buf[MW_LINK_ACK_LEN]);
 void mw_link_encode_mode(const mw_link_mode *m, uint8_t buf[MW_LINK_MODE_LEN]);
 void mw_link_encode_telem(const mw_link_telem *m, uint8_t buf[MW_LINK_TELEM_LEN]);
 void mw_link_encode_test(const mw_link_test *m, uint8_t buf[MW_LINK_TEST_LEN]);
+void mw_link_encode_stats(const mw_link_stats *m, uint8_t buf[MW_LINK_STATS_LEN]);
 
 /* Parsers: 0 (MW_OK), or MW_EPROTO with *why (may be NULL) an
  * mw_frame_reject reason (rt/frame.h: SHORT/LONG = not the message's size,
@@ -341,6 +369,7 @@ int mw_link_parse_ack(const uint8_t *buf, size_t len, mw_link_ack *m, int *why);
 int mw_link_parse_mode(const uint8_t *buf, size_t len, mw_link_mode *m, int *why);
 int mw_link_parse_telem(const uint8_t *buf, size_t len, mw_link_telem *m, int *why);
 int mw_link_parse_test(const uint8_t *buf, size_t len, mw_link_test *m, int *why);
+int mw_link_parse_stats(const uint8_t *buf, size_t len, mw_link_stats *m, int *why);
 /* 1 when m->set_crc is the CRC-32 of the set's bytes 2..287 as parsed (the
  * device's own check of a PARAM); 0 otherwise. */
 int mw_link_param_crc_ok(const mw_link_param *m);
