@@ -64,6 +64,7 @@ static mw_law   run_law;                    /* the running law (interrupt only) 
 static volatile int law_start;              /* main loop -> interrupt: copy set_law */
 
 static volatile uint32_t link_errors;       /* bad packets (main loop) */
+static uint32_t vclock_us;                  /* the virtual plant's own time [us] */
 static volatile int test_estop, test_hang;
 
 static struct {
@@ -142,7 +143,11 @@ void fw_period_isr(void)
     uint8_t msg[MW_LINK_TELEM_LEN];
 
     hw_begin();
-    t = board_now_us();
+    /* device time: the free-running TIM5 clock on a board; the virtual
+     * plant's time (T per period, the time its model integrated) in the
+     * virtual variant, whose frames qemu may run late (it is not real-time) */
+    vclock_us += st.period_us;
+    t = hw_variant == FW_VARIANT_VIRTUAL ? vclock_us : board_now_us();
     counts = hw_counts();
     st.tick++;
     while (test_hang) {

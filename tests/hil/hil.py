@@ -8,6 +8,7 @@ implementation. A Proxy stands between the device's pty and a second pty
 for the daemon: it records every device byte, and can corrupt or drop bytes."""
 from __future__ import annotations
 
+import atexit
 import os
 import re
 import select
@@ -144,6 +145,9 @@ def parse(m: bytes) -> dict:
     if t == "M":
         _, _, seq, counts, t_us, status, _ = struct.unpack("<BBHiIHH", m)
         return dict(type=t, seq=seq, counts=counts, t_us=t_us, status=status)
+    if t == "F":
+        _, _, seq, force, flags, echo, _, _ = struct.unpack("<BBHiHHHH", m)
+        return dict(type=t, seq=seq, force_un=force, flags=flags, echo=echo)
     if t == "T":
         (_, _, seq, k, t_us, counts, force, status, decim, lst, cmin, cmax, _, _) = \
             struct.unpack("<BBHIIiiHBBiiHH", m)
@@ -178,18 +182,20 @@ def raw(fd):
 
 class Qemu:
     """qemu-system-arm -M netduinoplus2 with USART1 (serial0) on a pty.
-    -icount shift=0: guest time is the instruction count (1 ns each), so
-    device-time measurements do not depend on how loaded the host is, and a
-    timer tick at 1 GHz is one guest instruction; sleep=on keeps the guest
-    from running ahead of real time when it idles (WFI)."""
+    icount: -icount shift=0,sleep=off: guest time is the instruction count
+    (1 ns each; a TIM2 tick at 1 GHz is one guest instruction) and an idle
+    guest skips ahead to its next timer, so it runs as fast as qemu can,
+    unrelated to the host's clock. Without it, the guest's clock is the
+    host's, and a loaded host delays and drops its timer events."""
 
-    def __init__(self, qemu, image, icount=True):
+    def __init__(self, qemu, image, icount=None):
         cmd = [qemu, "-M", "netduinoplus2", "-nographic", "-monitor", "none",
                "-serial", "pty", "-kernel", image]
         if icount:
-            cmd += ["-icount", "shift=0,sleep=on"]
+            cmd += ["-icount", icount]
         self.p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                                   stderr=subprocess.PIPE)
+        atexit.register(self.close)       # never leave a qemu behind
         path, t0, err = None, time.monotonic(), b""
         os.set_blocking(self.p.stderr.fileno(), False)
         os.set_blocking(self.p.stdout.fileno(), False)
@@ -221,7 +227,7 @@ class Qemu:
             self.fd = None
         if self.p.poll() is None:
             self.p.kill()
-        self.p.wait()
+            self.p.wait()
 
 
 class Link:

@@ -1,0 +1,572 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: BSD-3-Clause
+"""run_hil.py: `make check-hil`, the reference firmware end to end in qemu.
+
+qemu-system-arm -M netduinoplus2 (an STM32F405) runs the virtual-plant image
+(build/firmware/virtual/mwidth-fw.elf); its USART1 is a pty. Each case boots
+a fresh MCU:
+
+  io       I/O mode at 1 kHz with the real daemon, build/mwidth-rtd --backend
+           serial, through a Proxy (a second pty), running a chirp of 20 s of
+           device time: every IN frame the device sent is accounted for (seen
+           by the proxy, contiguous seq, answered or counted lost by the
+           daemon), and the frame timing qemu gives the host is measured
+  law      on-device law at 10 kHz, one TELEMETRY record per period: the
+           firmware's commanded forces equal the host library's law on the
+           same counts (replay.c), to the micro-newton of the protocol, for
+           every sample; and a run with decim 10 gives records at 1 kHz of
+           device time
+  watchdog the daemon killed (SIGKILL) mid-run: the first IN frame with the
+           amplifier off comes within the firmware's watchdog timeout of the
+           last frame the daemon answered, in device time
+  link     bytes dropped and corrupted between host and device: every bad
+           packet is counted and resynchronised (both sides), and beyond the
+           firmware's limit the link is a fault (zero force, amplifier off)
+  param    PARAM sets the firmware must refuse (range, CRC, period): NACKed
+           with the reason and never applied (telemetry keeps the old set)
+  estop    the e-stop input: zero force and MW_IN_ESTOP in the same period
+  hang     TEST HANG: the watchdog resets the MCU (qemu has no IWDG: the
+           firmware's SysTick stand-in, board.c), which boots with the
+           amplifier disabled and a latched fault until the host re-arms it
+  cycles   instructions per period in both modes under -icount shift=0
+
+Tolerances for qemu (not real-time) live here, never in the daemon's
+defaults. Standard library only. Prints one line per case and exits 1 if any
+failed."""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import hil  # noqa: E402
+
+T_IO_US = 1000
+T_LAW_US = 100
+DELTA = 52.5e-6              # the Phantom-l2 encoder [m/count] (hw_plant.c)
+WATCHDOG_US = 20000          # the firmware's OUT-frame watchdog (fw.c), also in IDENT
+
+
+class Proxy(threading.Thread):
+    """device pty <-> a new pty for the host; records both directions and
+    injects byte errors into the host -> device direction on request"""
+
+    def __init__(self, dev_fd):
+        super().__init__(daemon=True)
+        self.dev = dev_fd
+        self.master, self.slave = os.openpty()
+        hil.raw(self.slave)
+        hil.raw(self.master)
+        self.path = os.ttyname(self.slave)
+        self.from_dev = hil.Decoder()
+        self.from_host = hil.Decoder()
+        self.dev_msgs = []        # (wall time, parsed message)
+        self.host_msgs = []
+        self.lock = threading.Lock()
+        self.stop = False
+        self.corrupt_every = 0    # flip a bit in every n-th host byte (0: none)
+        self.drop_every = 0       # drop every n-th host byte (0: none)
+        self.nbytes = 0
+        self.injected = 0
+
+    def run(self):
+        import select
+        while not self.stop:
+            r, _, _ = select.select([self.dev, self.master], [], [], 0.05)
+            now = time.monotonic()
+            if self.dev in r:
+                try:
+                    data = os.read(self.dev, 65536)
+                except OSError:
+                    data = b""
+                if data:
+                    try:
+                        os.write(self.master, data)
+                    except OSError:
+                        pass
+                    msgs = self.from_dev.feed(data)
+                    with self.lock:
+                        self.dev_msgs += [(now, hil.parse(m)) for m in msgs]
+            if self.master in r:
+                try:
+                    data = os.read(self.master, 65536)
+                except OSError:
+                    data = b""
+                if data:
+                    msgs = self.from_host.feed(data)
+                    with self.lock:
+                        self.host_msgs += [(now, hil.parse(m)) for m in msgs]
+                    out = bytearray()
+                    for b in data:
+                        self.nbytes += 1
+                        if self.drop_every and self.nbytes % self.drop_every == 0:
+                            self.injected += 1
+                            continue
+                        if self.corrupt_every and self.nbytes % self.corrupt_every == 0:
+                            b ^= 0x10
+                            self.injected += 1
+                        out.append(b)
+                    os.write(self.dev, bytes(out))
+
+    def close(self):
+        self.stop = True
+        self.join(1)
+        os.close(self.master)
+        os.close(self.slave)
+
+
+class Case:
+    def __init__(self, name):
+        self.name = name
+        self.errors = []
+        self.facts = {}
+
+    def check(self, ok, what):
+        if not ok:
+            self.errors.append(what)
+        return ok
+
+
+ICOUNT = "shift=0,sleep=off"
+
+
+def boot(args, icount=ICOUNT):
+    q = hil.Qemu(args.qemu, args.image, icount=icount)
+    link = hil.Link(q.fd)
+    ident = link.wait(lambda m: m["type"] == "I", 15)
+    if ident is None:
+        link.send(hil.hello(1))
+        ident = link.wait(lambda m: m["type"] == "I", 10)
+    return q, link, ident
+
+
+def stats(link, timeout=5):
+    link.send(hil.test(hil.TEST_STATS))
+    return link.wait(lambda m: m["type"] == "S", timeout)
+
+
+def host_io(link, seconds, force_un=lambda k: 0, enable=True, keep=None, stop_after=None):
+    """a host in Python answering every IN frame (the daemon's part)"""
+    t0 = time.monotonic()
+    n = 0
+    while time.monotonic() - t0 < seconds:
+        for m in link.poll(0.02):
+            if keep is not None:
+                keep.append(m)
+            if m["type"] == "M":
+                if stop_after is not None and n >= stop_after:
+                    continue
+                link.send(hil.out_frame(n, force_un(n), hil.OUT_AMP_ENABLE if enable else 0, m["seq"]))
+                n += 1
+    return n
+
+
+# ---- I/O mode with the daemon ------------------------------------------------
+RTD_TOL = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
+           "--set", "daemon.dma_latency=false",
+           # qemu delivers the frames in bursts: the daemon takes the newest and
+           # counts the ones it skipped as lost (all accounted for below)
+           "--set", "safety.max_lost_frames=32766", "--set", "serial.slack_ms=200",
+           "--set", "safety.stale_frames=1000"]
+
+
+def case_io(args, case):
+    q, link, ident = boot(args)
+    try:
+        case.check(ident is not None and ident["period_us"] == T_IO_US, f"IDENT {ident}")
+        proxy = Proxy(q.fd)
+        proxy.start()
+        with tempfile.TemporaryDirectory() as d:
+            js, log = Path(d) / "run.json", Path(d) / "log.csv"
+            dur = args.io_seconds
+            cmd = [args.rtd, "--backend", "serial", "--set", f"serial.path={proxy.path}",
+                   "--period-us", str(T_IO_US), "--duration", str(dur), "-M", "0.02",
+                   "--experiment", "chirp", "--set", "experiment.amplitude=0.3",
+                   "--set", "experiment.start_s=0.2", "--set", f"experiment.chirp_duration_s={dur - 0.5}",
+                   "--set", "experiment.chirp_f1=0.5", "--set", "experiment.chirp_f2=5",
+                   "--json", str(js), "--log", str(log), *RTD_TOL]
+            w0 = time.monotonic()
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=dur * 6 + 60)
+            wall = time.monotonic() - w0
+            time.sleep(0.2)
+            case.check(r.returncode == 0, f"mwidth-rtd exit {r.returncode}: {r.stderr.strip()[-400:]}")
+            res = json.loads(js.read_text()) if js.exists() else {}
+        proxy.close()
+        with proxy.lock:
+            ins = [(t, m) for t, m in proxy.dev_msgs if m["type"] == "M"]
+            outs = [m for _, m in proxy.host_msgs if m["type"] == "F"]
+        # the run: from the first frame the daemon answered to its last
+        if not case.check(len(outs) > 0, "the daemon sent no OUT frame"):
+            return
+        first, last = outs[0]["echo"], outs[-1]["echo"]
+        run = [(t, m) for t, m in ins if first <= m["seq"] <= last]
+        seqs = [m["seq"] for _, m in run]
+        n = last - first + 1
+        case.check(seqs == list(range(first, last + 1)), "IN frames missing or out of order at the proxy")
+        dev_s = (run[-1][1]["t_us"] - run[0][1]["t_us"]) * 1e-6 if run else 0
+        case.check(dev_s >= 20.0, f"device time of the run {dev_s:.2f} s < 20 s")
+        dt_ok = all(b[1]["t_us"] - a[1]["t_us"] == T_IO_US for a, b in zip(run, run[1:]))
+        case.check(dt_ok, "device time not T apart for consecutive frames")
+        answered = len({o["echo"] for o in outs})
+        lost = res.get("frames_lost", -1)
+        case.check(answered + lost == n or answered + lost == n - 1,
+                   f"frames: {n} sent, {answered} answered + {lost} lost by the daemon")
+        gaps = sorted(b[0] - a[0] for a, b in zip(run, run[1:]))
+        amp = sum(1 for _, m in run if m["status"] & hil.AMP_ENABLED)
+        case.facts.update(frames=n, device_s=round(dev_s, 3), wall_s=round(wall, 2),
+                          answered=answered, daemon_lost=lost, amp_enabled_frames=amp,
+                          arrival_gap_ms_p50=round(gaps[len(gaps) // 2] * 1e3, 3) if gaps else None,
+                          arrival_gap_ms_p99=round(gaps[len(gaps) * 99 // 100] * 1e3, 3) if gaps else None,
+                          arrival_gap_ms_max=round(gaps[-1] * 1e3, 3) if gaps else None,
+                          counts_range=[min(m["counts"] for _, m in run), max(m["counts"] for _, m in run)])
+        case.check(amp > 0.9 * n, f"amplifier enabled in {amp} of {n} frames")
+    finally:
+        q.close()
+
+
+def case_io_python(args, case):
+    """the same contract without the daemon (when it is not built)"""
+    q, link, ident = boot(args)
+    try:
+        got = []
+        host_io(link, args.io_seconds, force_un=lambda k: int(3e5 * ((k // 500) % 2 * 2 - 1)), keep=got)
+        ins = [m for m in got if m["type"] == "M"]
+        seqs = [m["seq"] for m in ins]
+        case.check(all((b - a) & 0xFFFF == 1 for a, b in zip(seqs, seqs[1:])), "IN seq gap")
+        case.facts.update(frames=len(ins))
+    finally:
+        q.close()
+
+
+# ---- on-device law --------------------------------------------------------
+LAW = dict(M=0.05, n=2, f0=25.0, F_max=5.0)
+
+
+def start_law(link, set_id, decim, case):
+    link.send(hil.param(set_id, LAW["M"], LAW["n"], LAW["f0"], T_LAW_US, LAW["F_max"]))
+    a = link.wait(lambda m: m["type"] == "A" and m["what"] == "P", 5)
+    case.check(a is not None and a["result"] == 0, f"PARAM not accepted: {a}")
+    link.send(hil.mode(hil.MODE_LAW, set_id, decim))
+    a = link.wait(lambda m: m["type"] == "A" and m["what"] == "C", 5)
+    case.check(a is not None and a["result"] == 0, f"MODE not accepted: {a}")
+    return a
+
+
+def run_law(link, seconds, exo, keep):
+    """host side in law mode: an OUT frame (enable + exogenous force) per 10 records"""
+    t0 = time.monotonic()
+    n = 0
+    sent = []
+    while time.monotonic() - t0 < seconds:
+        for m in link.poll(0.02):
+            keep.append(m)
+            if m["type"] == "T" and m["seq"] % 10 == 0:
+                f = exo(n)
+                sent.append(f)
+                link.send(hil.out_frame(n, f, hil.OUT_AMP_ENABLE, m["seq"]))
+                n += 1
+    return sent
+
+
+def case_law(args, case):
+    q, link, ident = boot(args)
+    try:
+        start_law(link, 7, 1, case)
+        got = []
+        # a square-wave exogenous force moves the plant; its values are all
+        # distinct, so that which one the device added is known
+        sent = run_law(link, args.law_seconds, lambda k: 1000000 + 7 * k if (k // 30) % 2 else -1000000 - 7 * k, got)
+        tel = [m for m in got if m["type"] == "T"]
+        ks = [m["k"] for m in tel]
+        case.check(len(tel) > 0 and ks == list(range(1, len(tel) + 1)), "TELEMETRY records missing")
+        counts = [m["counts"] for m in tel]
+        rep = subprocess.run([args.replay], input=f"{LAW['M']!r} {LAW['n']} {LAW['f0']!r} {T_LAW_US} "
+                             f"{LAW['F_max']!r} {DELTA!r}\n" + "\n".join(map(str, counts)) + "\n",
+                             capture_output=True, text=True, check=True)
+        host = [int(x) for x in rep.stdout.split()]
+        # device force = law force + the exogenous force of the last OUT frame
+        # (0 before the first); walk the sent values in order
+        j, mism, law_nonzero = -1, 0, 0
+        for dev, h, m in zip([m["force_un"] for m in tel], host, tel):
+            if not m["status"] & hil.AMP_ENABLED:
+                mism += dev != 0
+                continue
+            law_nonzero += h != 0
+            exo = dev - h
+            if j >= 0 and exo == sent[j]:
+                continue
+            while j + 1 < len(sent) and sent[j + 1] != exo:
+                j += 1
+            if j + 1 < len(sent) and sent[j + 1] == exo:
+                j += 1
+            else:
+                mism += 1
+        moved = max(counts) - min(counts) if counts else 0
+        case.check(mism == 0, f"{mism} of {len(tel)} forces differ from the host law")
+        case.check(moved > 50 and law_nonzero > len(tel) // 2,
+                   f"the plant barely moved ({moved} counts, {law_nonzero} nonzero law forces)")
+        case.facts.update(samples=len(tel), device_s=len(tel) * T_LAW_US * 1e-6, moved_counts=moved,
+                          law_nonzero=law_nonzero, mismatches=mism)
+        # decimated telemetry: 1 kHz records of device time
+        link.send(hil.mode(hil.MODE_LAW, 7, 10))
+        a = link.wait(lambda m: m["type"] == "A" and m["what"] == "C", 5)
+        got = []
+        run_law(link, 1.0, lambda k: 0, got)
+        tel = [m for m in got if m["type"] == "T" and m["decim"] == 10]
+        dts = {b["t_us"] - a["t_us"] for a, b in zip(tel, tel[1:])}
+        case.check(a is not None and a["result"] == 0 and len(tel) > 10 and dts == {1000},
+                   f"decim 10: {len(tel)} records, spacing {sorted(dts)[:5]} us")
+        case.facts.update(decim10_records=len(tel))
+    finally:
+        q.close()
+
+
+# ---- faults -------------------------------------------------------------------
+def case_watchdog(args, case):
+    q, link, ident = boot(args)
+    try:
+        case.check(ident is not None and ident["watchdog_us"] == WATCHDOG_US, f"IDENT {ident}")
+        proxy = Proxy(q.fd)
+        proxy.start()
+        cmd = [args.rtd, "--backend", "serial", "--set", f"serial.path={proxy.path}",
+               "--period-us", str(T_IO_US), "--duration", "30", "-M", "0.02", *RTD_TOL] if args.rtd else None
+        if cmd:
+            p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        else:  # the Python host stands in, in a child process
+            p = subprocess.Popen([sys.executable, "-c",
+                                  "import sys,os;sys.path.insert(0,%r);import hil,time\n"
+                                  "fd=os.open(%r,os.O_RDWR|os.O_NOCTTY);hil.raw(fd);l=hil.Link(fd)\n"
+                                  "n=0\nwhile True:\n"
+                                  " for m in l.poll(0.02):\n"
+                                  "  if m['type']=='M':\n"
+                                  "   l.send(hil.out_frame(n,0,1,m['seq']));n+=1\n"
+                                  % (str(Path(__file__).resolve().parent), proxy.path)])
+        # wait until the output is enabled for a while
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 20:
+            time.sleep(0.2)
+            with proxy.lock:
+                on = [m for _, m in proxy.dev_msgs[-50:] if m["type"] == "M" and m["status"] & hil.AMP_ENABLED]
+            if len(on) >= 20:
+                break
+        time.sleep(1.0)
+        p.send_signal(signal.SIGKILL)
+        p.wait()
+        time.sleep(1.0)
+        proxy.close()
+        with proxy.lock:
+            outs = [m for _, m in proxy.host_msgs if m["type"] == "F"]
+            ins = [m for _, m in proxy.dev_msgs if m["type"] == "M"]
+        if not case.check(outs and ins, "no traffic"):
+            return
+        last_echo = outs[-1]["echo"]
+        t_last = next(m["t_us"] for m in ins if m["seq"] == last_echo)
+        off = next((m for m in ins if m["t_us"] > t_last and not m["status"] & hil.AMP_ENABLED), None)
+        if case.check(off is not None, "the amplifier stayed enabled after the host died"):
+            lat = off["t_us"] - t_last
+            case.facts.update(watchdog_latency_us=lat, timeout_us=WATCHDOG_US,
+                              host="mwidth-rtd" if cmd else "python")
+            case.check(lat <= WATCHDOG_US + T_IO_US, f"watchdog latency {lat} us > {WATCHDOG_US} + T")
+            case.check(lat >= WATCHDOG_US - T_IO_US, f"watchdog tripped early ({lat} us)")
+    finally:
+        q.close()
+
+
+def case_link(args, case):
+    q, link, ident = boot(args)
+    try:
+        proxy = Proxy(q.fd)
+        proxy.start()
+        fd = os.open(proxy.path, os.O_RDWR | os.O_NOCTTY)
+        hil.raw(fd)
+        host = hil.Link(fd)
+        got = []
+        host_io(host, 1.0, keep=got)
+        # light damage: one byte in 200 flipped, one in 499 dropped, for 2 s
+        proxy.corrupt_every, proxy.drop_every = 200, 499
+        n0 = len(got)
+        host_io(host, 2.0, keep=got)
+        proxy.corrupt_every = proxy.drop_every = 0
+        host_io(host, 1.0, keep=got)
+        s = stats(host)
+        light = proxy.injected
+        ins = [m for m in got if m["type"] == "M"]
+        faulted = any(m["status"] & hil.FAULT for m in ins)
+        case.check(s is not None and 0 < s["link_errors"] <= light,
+                   f"device counted {s and s['link_errors']} bad packets for {light} damaged bytes")
+        case.check(not faulted, "light damage faulted the link")
+        case.check(ins[-1]["status"] & hil.AMP_ENABLED, "output not enabled after resynchronising")
+        case.facts.update(damaged_bytes=light, device_bad_packets=s and s["link_errors"],
+                          out_frames_received=s and s["out_frames"])
+        # heavy damage: every 10th byte flipped: beyond the limit -> fault
+        proxy.corrupt_every = 10
+        got2 = []
+        host_io(host, 2.0, keep=got2)
+        proxy.corrupt_every = 0
+        host_io(host, 0.5, keep=got2)
+        ins2 = [m for m in got2 if m["type"] == "M"]
+        case.check(ins2 and ins2[-1]["status"] & hil.FAULT and not ins2[-1]["status"] & hil.AMP_ENABLED,
+                   "heavy damage did not latch the link fault with the output off")
+        s2 = stats(host)
+        case.facts.update(heavy_bad_packets=s2 and s2["link_errors"])
+        # the host's side: bad device packets are counted by its decoder too
+        case.facts.update(host_decoder_errors=host.dec.errors)
+        os.close(fd)
+        proxy.close()
+    finally:
+        q.close()
+
+
+def case_param(args, case):
+    q, link, ident = boot(args)
+    try:
+        start_law(link, 3, 10, case)
+        refused = []
+        for sid, kw, want in [(11, dict(M=5000.0), 2), (12, dict(bad_crc=True), 1),
+                              (13, dict(T_us=1000), 3), (14, dict(n=9), 2), (15, dict(M=float("nan")), 2)]:
+            p = dict(M=LAW["M"], n=LAW["n"], f0=LAW["f0"], T_us=T_LAW_US, F_max=LAW["F_max"])
+            bad = kw.pop("bad_crc", False)
+            p.update(kw)
+            link.send(hil.param(sid, p["M"], p["n"], p["f0"], p["T_us"], p["F_max"], bad_crc=bad))
+            a = link.wait(lambda m: m["type"] == "A" and m["what"] == "P" and m["id"] == sid, 5)
+            case.check(a is not None and a["result"] == want, f"set {sid} {kw or 'crc'}: {a}")
+            refused.append((sid, a and a["result"], a and a["detail"]))
+            link.send(hil.mode(hil.MODE_LAW, sid, 10))
+            a = link.wait(lambda m: m["type"] == "A" and m["what"] == "C" and m["id"] == sid, 5)
+            case.check(a is not None and a["result"] != 0, f"MODE with refused set {sid} accepted")
+        got = []
+        run_law(link, 0.5, lambda k: 0, got)
+        tel = [m for m in got if m["type"] == "T"]
+        # the running set is still set 3: k continues, never restarts
+        ks = [m["k"] for m in tel]
+        case.check(tel and all(b > a for a, b in zip(ks, ks[1:])) and ks[0] > 1000,
+                   "telemetry shows a restarted law")
+        case.facts.update(refused=refused)
+    finally:
+        q.close()
+
+
+def case_estop(args, case):
+    q, link, ident = boot(args)
+    try:
+        got = []
+        host_io(link, 0.5, force_un=lambda k: 500000, keep=got)
+        link.send(hil.test(hil.TEST_ESTOP_ON))
+        host_io(link, 0.5, force_un=lambda k: 500000, keep=got)
+        link.send(hil.test(hil.TEST_ESTOP_OFF))
+        host_io(link, 0.5, force_un=lambda k: 500000, keep=got)
+        ins = [m for m in got if m["type"] == "M"]
+        first = next((i for i, m in enumerate(ins) if m["status"] & hil.ESTOP), None)
+        if case.check(first is not None and first > 0, "no e-stop frame"):
+            case.check(ins[first - 1]["status"] & hil.AMP_ENABLED, "output was not on before the e-stop")
+            case.check(all(not m["status"] & hil.AMP_ENABLED for m in ins if m["status"] & hil.ESTOP),
+                       "output enabled in an e-stop period")
+            case.check(ins[-1]["status"] & hil.AMP_ENABLED and not ins[-1]["status"] & hil.ESTOP,
+                       "output not back after the e-stop released")
+            # the virtual plant's motion: the force stopped in that period:
+            # the count sequence after the e-stop is the free (friction) decay
+            case.facts.update(estop_frames=sum(1 for m in ins if m["status"] & hil.ESTOP))
+    finally:
+        q.close()
+
+
+def case_hang(args, case):
+    q, link, ident = boot(args)
+    try:
+        got = []
+        host_io(link, 0.5, keep=got)
+        link.send(hil.test(hil.TEST_HANG))
+        a = link.wait(lambda m: m["type"] == "A" and m["what"] == "X", 5, keep=got)
+        case.check(a is not None and a["result"] == 0, f"HANG not acknowledged: {a}")
+        # the MCU resets: a new IDENT arrives, unsolicited
+        ident2 = link.wait(lambda m: m["type"] == "I", 10, keep=got)
+        case.check(ident2 is not None and ident2["nonce"] == 0, "no reboot after the hang")
+        after = []
+        host_io(link, 0.5, keep=after)     # the host keeps asking for force
+        ins = [m for m in after if m["type"] == "M"]
+        case.check(ins and all(not m["status"] & hil.AMP_ENABLED and m["status"] & hil.FAULT for m in ins),
+                   "output enabled after the watchdog reset")
+        link.send(hil.mode(hil.MODE_IO))   # the host's explicit re-arm
+        link.wait(lambda m: m["type"] == "A" and m["what"] == "C", 5)
+        after = []
+        host_io(link, 0.5, keep=after)
+        ins = [m for m in after if m["type"] == "M"]
+        case.check(ins and ins[-1]["status"] & hil.AMP_ENABLED, "output not back after the re-arm")
+        case.facts.update(frames_after_reset_disabled=len(ins))
+    finally:
+        q.close()
+
+
+def case_cycles(args, case):
+    """guest instructions per period: -icount shift=0 makes one TIM2 tick at
+    1 GHz one instruction"""
+    for mode in ("io", "law"):
+        q, link, ident = boot(args)
+        try:
+            if mode == "law":
+                start_law(link, 5, 10, case)
+                run_law(link, 1.5, lambda k: 300000 if (k // 20) % 2 else -300000, [])
+            else:
+                host_io(link, 1.5, force_un=lambda k: 300000 if (k // 200) % 2 else -300000)
+            s = stats(link)
+            if case.check(s is not None, f"{mode}: no STATS"):
+                case.facts[mode] = dict(periods=s["periods"], instructions_mean=s["cycles_mean"],
+                                        instructions_max=s["cycles_max"], stack_free_bytes=s["stack_free"],
+                                        tx_dropped=s["tx_dropped"])
+                period_insn = (T_LAW_US if mode == "law" else T_IO_US) * 168  # at 168 MHz, ~1 IPC
+                case.check(s["cycles_max"] < period_insn, f"{mode}: {s['cycles_max']} instructions > a period")
+        finally:
+            q.close()
+
+
+CASES = {"io": case_io, "law": case_law, "watchdog": case_watchdog, "link": case_link,
+         "param": case_param, "estop": case_estop, "hang": case_hang, "cycles": case_cycles}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--qemu", default="qemu-system-arm")
+    ap.add_argument("--image", required=True)
+    ap.add_argument("--replay", required=True)
+    ap.add_argument("--rtd", default=None)
+    ap.add_argument("--io-seconds", type=float, default=21.0)
+    ap.add_argument("--law-seconds", type=float, default=3.0)
+    ap.add_argument("--json", default=None)
+    ap.add_argument("cases", nargs="*", default=list(CASES))
+    args = ap.parse_args()
+    results, failed = {}, []
+    for name in args.cases:
+        case = Case(name)
+        fn = CASES[name]
+        if name == "io" and not args.rtd:
+            fn = case_io_python
+        t0 = time.monotonic()
+        try:
+            fn(args, case)
+        except Exception as e:  # a crash of the harness is a failure of the case
+            case.errors.append(f"{type(e).__name__}: {e}")
+        dt = time.monotonic() - t0
+        ok = not case.errors
+        results[name] = dict(ok=ok, seconds=round(dt, 1), errors=case.errors, **case.facts)
+        print(f"check-hil {name}: {'ok' if ok else 'FAILED'} ({dt:.1f} s) "
+              f"{json.dumps(case.facts)}{'' if ok else ' -- ' + '; '.join(case.errors)}", flush=True)
+        if not ok:
+            failed.append(name)
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+    print(f"check-hil: {len(results) - len(failed)} of {len(results)} cases passed"
+          + (f"; FAILED: {' '.join(failed)}" if failed else ""))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
