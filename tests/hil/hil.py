@@ -9,6 +9,7 @@ for the daemon: it records every device byte, and can corrupt or drop bytes."""
 from __future__ import annotations
 
 import atexit
+import binascii
 import os
 import re
 import select
@@ -29,21 +30,13 @@ MODE_IO, MODE_LAW = 0, 1
 
 
 def crc16(data: bytes) -> int:
-    c = 0xFFFF
-    for b in data:
-        c ^= b << 8
-        for _ in range(8):
-            c = ((c << 1) ^ 0x1021) & 0xFFFF if c & 0x8000 else (c << 1) & 0xFFFF
-    return c
+    """CRC-16/CCITT-FALSE: binascii's CRC-CCITT (poly 0x1021, MSB first) from 0xFFFF"""
+    return binascii.crc_hqx(data, 0xFFFF)
 
 
 def crc32(data: bytes) -> int:
-    c = 0xFFFFFFFF
-    for b in data:
-        c ^= b
-        for _ in range(8):
-            c = (c >> 1) ^ 0xEDB88320 if c & 1 else c >> 1
-    return c ^ 0xFFFFFFFF
+    """CRC-32/IEEE (zlib's)"""
+    return binascii.crc32(data) & 0xFFFFFFFF
 
 
 assert crc16(b"123456789") == 0x29B1 and crc32(b"123456789") == 0xCBF43926
@@ -95,11 +88,10 @@ class Decoder:
 
     def feed(self, data: bytes):
         out = []
-        for b in data:
-            if b != 0:
-                self.buf.append(b)
-                continue
-            pkt, self.buf = bytes(self.buf), bytearray()
+        parts = bytes(data).split(b"\x00")
+        parts[0] = bytes(self.buf) + parts[0]
+        self.buf = bytearray(parts.pop())       # the unfinished packet
+        for pkt in parts:
             if not pkt:
                 self.empty += 1
                 continue

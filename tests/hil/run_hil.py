@@ -136,16 +136,26 @@ class Case:
         return ok
 
 
-ICOUNT = "shift=0,sleep=off"
+# -icount shift=0 (one instruction per ns of guest time): sleep=on keeps the
+# guest's clock from running ahead of the host's when it idles, as a device
+# would (the cases with a host in the loop); sleep=off lets an idle guest skip
+# to its next timer, as fast as qemu runs (the law case: the host reads the
+# records at its own pace, and qemu's USART blocks on a full pty)
+ICOUNT = "shift=0,sleep=on"
+ICOUNT_FAST = "shift=0,sleep=off"
 
 
 def boot(args, icount=ICOUNT):
+    """a fresh MCU; returns once the device has answered a HELLO (qemu's pty
+    reads its input only after it has polled the other side as connected,
+    up to a second after the open)"""
     q = hil.Qemu(args.qemu, args.image, icount=icount)
     link = hil.Link(q.fd)
-    ident = link.wait(lambda m: m["type"] == "I", 15)
-    if ident is None:
-        link.send(hil.hello(1))
-        ident = link.wait(lambda m: m["type"] == "I", 10)
+    ident, nonce, t0 = None, 100, time.monotonic()
+    while ident is None and time.monotonic() - t0 < 20:
+        nonce += 1
+        link.send(hil.hello(nonce))
+        ident = link.wait(lambda m, n=nonce: m["type"] == "I" and m["nonce"] == n, 0.3)
     return q, link, ident
 
 
@@ -154,19 +164,20 @@ def stats(link, timeout=5):
     return link.wait(lambda m: m["type"] == "S", timeout)
 
 
-def host_io(link, seconds, force_un=lambda k: 0, enable=True, keep=None, stop_after=None):
-    """a host in Python answering every IN frame (the daemon's part)"""
+def host_io(link, seconds, force_un=lambda k: 0, enable=True, keep=None):
+    """a host in Python doing the daemon's part: it answers the newest IN frame
+    of each read, as the daemon's serial backend does (qemu runs the device
+    faster than this host answers: answering each frame would queue up)"""
     t0 = time.monotonic()
     n = 0
     while time.monotonic() - t0 < seconds:
-        for m in link.poll(0.02):
-            if keep is not None:
-                keep.append(m)
-            if m["type"] == "M":
-                if stop_after is not None and n >= stop_after:
-                    continue
-                link.send(hil.out_frame(n, force_un(n), hil.OUT_AMP_ENABLE if enable else 0, m["seq"]))
-                n += 1
+        msgs = link.poll(0.02)
+        if keep is not None:
+            keep.extend(msgs)
+        ins = [m for m in msgs if m["type"] == "M"]
+        if ins:
+            link.send(hil.out_frame(n, force_un(n), hil.OUT_AMP_ENABLE if enable else 0, ins[-1]["seq"]))
+            n += 1
     return n
 
 
@@ -278,7 +289,7 @@ def run_law(link, seconds, exo, keep):
 
 
 def case_law(args, case):
-    q, link, ident = boot(args)
+    q, link, ident = boot(args, ICOUNT_FAST)
     try:
         start_law(link, 7, 1, case)
         got = []
@@ -459,11 +470,11 @@ def case_estop(args, case):
     q, link, ident = boot(args)
     try:
         got = []
-        host_io(link, 0.5, force_un=lambda k: 500000, keep=got)
+        host_io(link, 0.5, force_un=lambda k: 50000, keep=got)   # under the static friction: no motion
         link.send(hil.test(hil.TEST_ESTOP_ON))
-        host_io(link, 0.5, force_un=lambda k: 500000, keep=got)
+        host_io(link, 0.5, force_un=lambda k: 50000, keep=got)
         link.send(hil.test(hil.TEST_ESTOP_OFF))
-        host_io(link, 0.5, force_un=lambda k: 500000, keep=got)
+        host_io(link, 0.5, force_un=lambda k: 50000, keep=got)
         ins = [m for m in got if m["type"] == "M"]
         first = next((i for i, m in enumerate(ins) if m["status"] & hil.ESTOP), None)
         if case.check(first is not None and first > 0, "no e-stop frame"):
@@ -510,7 +521,7 @@ def case_cycles(args, case):
     """guest instructions per period: -icount shift=0 makes one TIM2 tick at
     1 GHz one instruction"""
     for mode in ("io", "law"):
-        q, link, ident = boot(args)
+        q, link, ident = boot(args, ICOUNT_FAST)
         try:
             if mode == "law":
                 start_law(link, 5, 10, case)
