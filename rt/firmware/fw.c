@@ -42,7 +42,14 @@
 
 #define FW_IO_PERIOD_US   1000u
 #define FW_LAW_PERIOD_US  100u
-#define FW_WATCHDOG_US    20000u    /* 20 periods at 1 kHz (frame.h: a few tens of ms at most) */
+/* the OUT-frame watchdog (frame.h: longer than the host's worst cycle, at
+ * most a few tens of ms): 20 periods at 1 kHz on a board; 50 in the virtual
+ * variant, whose qemu shares a loaded host with the daemon */
+#ifdef FW_VIRTUAL_PLANT
+#define FW_WATCHDOG_US    50000u
+#else
+#define FW_WATCHDOG_US    20000u
+#endif
 #define FW_WORKSPACE_M    0.1       /* I/O mode and PARAMs without one: |x - x_start| [m] */
 #define FW_LINK_ERR_LIMIT 50u       /* bad packets per window before the link is a fault */
 #define FW_LINK_ERR_WINDOW_US 1000000u

@@ -53,7 +53,7 @@ import hil  # noqa: E402
 T_IO_US = 1000
 T_LAW_US = 100
 DELTA = 52.5e-6              # the Phantom-l2 encoder [m/count] (hw_plant.c)
-WATCHDOG_US = 20000          # the firmware's OUT-frame watchdog (fw.c), also in IDENT
+WATCHDOG_US = 50000          # the virtual variant's OUT-frame watchdog (fw.c), also in IDENT
 
 
 class Proxy(threading.Thread):
@@ -81,7 +81,10 @@ class Proxy(threading.Thread):
     def run(self):
         import select
         while not self.stop:
-            r, _, _ = select.select([self.dev, self.master], [], [], 0.05)
+            try:
+                r, _, _ = select.select([self.dev, self.master], [], [], 0.05)
+            except (OSError, ValueError):
+                return
             now = time.monotonic()
             if self.dev in r:
                 try:
@@ -186,7 +189,9 @@ RTD_TOL = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun
            "--set", "daemon.dma_latency=false",
            # qemu delivers the frames in bursts: the daemon takes the newest and
            # counts the ones it skipped as lost (all accounted for below)
-           "--set", "safety.max_lost_frames=32766", "--set", "serial.slack_ms=200",
+           # (the daemon refuses a wait longer than the device's watchdog:
+           # (max_lost_frames + 1) T + slack_ms + T < 50 ms)
+           "--set", "safety.max_lost_frames=40", "--set", "serial.slack_ms=5",
            "--set", "safety.stale_frames=1000"]
 
 
