@@ -182,6 +182,7 @@ void fw_pendsv_isr(void)
 
 void fw_systick_isr(void)
 {
+    static uint32_t waited;                 /* SysTicks since the last period ran */
 #ifdef FW_SOFT_WDOG
     if (soft_wdog_us > 0u) {
         if (soft_wdog_us <= period) {
@@ -192,7 +193,10 @@ void fw_systick_isr(void)
         soft_wdog_us -= period;
     }
 #endif
-    SCB_ICSR = 1u << 28;                    /* PENDSVSET: the period's work */
+    if (fw_period_ready(++waited)) {
+        waited = 0;
+        SCB_ICSR = 1u << 28;                /* PENDSVSET: the period's work */
+    }
 }
 
 void board_amp(int on)

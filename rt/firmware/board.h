@@ -42,5 +42,7 @@ void     board_gpio_af(uint32_t base, unsigned pin, unsigned af);  /* alternate 
 /* fw.c: the period interrupt; zero force and amplifier off (any context) */
 void fw_period_isr(void);
 void fw_force_safe(void);
+/* on qemu (SysTick period): whether the period may run, after `waited` ticks */
+int  fw_period_ready(uint32_t waited);
 
 #endif

@@ -71,6 +71,9 @@ static mw_law   run_law;                    /* the running law (interrupt only) 
 static volatile int law_start;              /* main loop -> interrupt: copy set_law */
 
 static volatile uint32_t link_errors;       /* bad packets (main loop) */
+static volatile uint16_t last_echo;         /* echo_seq of the last valid OUT frame */
+static volatile uint16_t last_in;           /* seq of the last IN frame sent */
+static volatile int host_seen;              /* a valid OUT frame since the mode started */
 static uint32_t vclock_us;                  /* the virtual plant's own time [us] */
 static volatile int test_estop, test_hang;
 
@@ -112,6 +115,28 @@ static int32_t m_to_counts(double x)
     if (c < -2147483647.0)
         return -2147483647;
     return (int32_t)c;
+}
+
+/* The virtual variant in I/O mode is lock-step with its host, as the
+ * daemon's sim backend is with its plant: qemu's USART takes one byte per
+ * turn of its main loop, so an OUT frame can need several periods of qemu
+ * time to arrive, and the daemon allows one frame of lag on the amplifier
+ * state. Once a host has answered, a period waits (at most
+ * FW_LOCKSTEP_WAIT periods) for the OUT frame answering the last IN frame;
+ * the plant's time, the device time of the frames, still advances exactly T
+ * per period. Without a host it runs at 1/FW_LOCKSTEP_WAIT of the rate, and
+ * the OUT-frame watchdog counts those periods as before. A board never waits. */
+#define FW_LOCKSTEP_WAIT 20u
+
+int fw_period_ready(uint32_t waited)
+{
+#ifdef FW_VIRTUAL_PLANT
+    if (st.mode == MW_LINK_MODE_IO && host_seen && last_echo != last_in && waited < FW_LOCKSTEP_WAIT)
+        return 0;
+#else
+    (void)waited;
+#endif
+    return 1;
 }
 
 void fw_force_safe(void)
@@ -251,6 +276,7 @@ void fw_period_isr(void)
     } else {
         mw_frame_in f;
         f.seq = st.seq++;
+        last_in = f.seq;
         f.counts = counts;
         f.t_us = t;
         f.status = status;
@@ -390,6 +416,7 @@ static void start_mode(uint8_t mode, uint8_t decim)
     st.ws_hi = m_to_counts(FW_WORKSPACE_M);
     st.err_mark = link_errors;
     st.seen_out = out_count;
+    host_seen = 0;
     law_start = mode == MW_LINK_MODE_LAW;
     (void)hw_init((double)T * 1e-6);
     board_period_start(T);
@@ -482,6 +509,8 @@ static void on_message(const uint8_t *buf, size_t len)
             uint32_t m = board_irq_save();
             out_frame = f;
             out_count++;
+            last_echo = f.echo_seq;
+            host_seen = 1;
             board_irq_restore(m);
         } else {
             link_errors++;

@@ -206,9 +206,11 @@ def case_io(args, case):
             dur = args.io_seconds
             cmd = [args.rtd, "--backend", "serial", "--set", f"serial.path={proxy.path}",
                    "--period-us", str(T_IO_US), "--duration", str(dur), "-M", "0.02",
-                   "--experiment", "chirp", "--set", "experiment.amplitude=0.3",
+                   # 0.2 N from 2 Hz up: a few cm of motion, inside the
+                   # firmware's own workspace of +-0.1 m
+                   "--experiment", "chirp", "--set", "experiment.amplitude=0.2",
                    "--set", "experiment.start_s=0.2", "--set", f"experiment.chirp_duration_s={dur - 0.5}",
-                   "--set", "experiment.chirp_f1=0.5", "--set", "experiment.chirp_f2=5",
+                   "--set", "experiment.chirp_f1=2", "--set", "experiment.chirp_f2=10",
                    "--json", str(js), "--log", str(log), *RTD_TOL]
             w0 = time.monotonic()
             r = subprocess.run(cmd, capture_output=True, text=True, timeout=dur * 6 + 60)
