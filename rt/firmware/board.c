@@ -107,7 +107,7 @@ void board_init(void)
     TIM_CR1(TIM5_BASE) = TIM_CR1_CEN;
     board_gpio_af(GPIOA_BASE, 9, 7u);
     board_gpio_af(GPIOA_BASE, 10, 7u);
-    uart_init(clk < 0 ? SYS_HZ / 2u : (clk ? SYS_HZ / 2u : HSI_HZ), 2000000u);
+    uart_init(clk < 0 ? SYS_HZ / 2u : (clk ? SYS_HZ / 2u : HSI_HZ), 921600u);   /* serial.baud's default */
     NVIC_IPR8(IRQ_USART1) = 0x40u;          /* above the period interrupt */
     NVIC_ISER(IRQ_USART1 / 32) = 1u << (IRQ_USART1 % 32);
 }

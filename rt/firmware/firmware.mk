@@ -49,12 +49,7 @@ FW_IMAGES := $(foreach v,$(FW_VARIANTS),$(FW)/$(v)/mwidth-fw.elf $(FW)/$(v)/mwid
 
 .PHONY: firmware check-hil
 firmware: $(FW_IMAGES)
-	@arm-none-eabi-size $(foreach v,$(FW_VARIANTS),$(FW)/$(v)/mwidth-fw.elf)
-	@for v in $(FW_VARIANTS); do \
-	    echo "$$v: deepest stack frames (-fstack-usage, bytes):"; \
-	    cat $$(find $(FW)/$$v -name '*.su') | sort -t'	' -k2 -n -r | head -n 5 | \
-	        awk -F'\t' '{ printf "    %6d  %s\n", $$2, $$1 }'; \
-	done
+	@python3 rt/firmware/fwsize.py --su=$(EMB)/m4/lib $(foreach v,$(FW_VARIANTS),$(FW)/$(v)/mwidth-fw.elf)
 
 check-hil: firmware $(B)/tests/hil/replay
 	python3 tests/hil/run_hil.py --qemu $(EMB_QEMU) --image $(FW)/virtual/mwidth-fw.elf \

@@ -43,10 +43,11 @@
 #define FW_IO_PERIOD_US   1000u
 #define FW_LAW_PERIOD_US  100u
 /* the OUT-frame watchdog (frame.h: longer than the host's worst cycle, at
- * most a few tens of ms): 20 periods at 1 kHz on a board; 50 in the virtual
- * variant, whose qemu shares a loaded host with the daemon */
+ * most a few tens of ms): 20 periods at 1 kHz on a board; 100 in the virtual
+ * variant (no mechanics), whose qemu shares a loaded host with the daemon and
+ * stalls for tens of ms */
 #ifdef FW_VIRTUAL_PLANT
-#define FW_WATCHDOG_US    50000u
+#define FW_WATCHDOG_US    100000u
 #else
 #define FW_WATCHDOG_US    20000u
 #endif
@@ -124,15 +125,19 @@ static int32_t m_to_counts(double x)
  * state. Once a host has answered, a period waits (at most
  * FW_LOCKSTEP_WAIT periods) for the OUT frame answering the last IN frame;
  * the plant's time, the device time of the frames, still advances exactly T
- * per period. Without a host it runs at 1/FW_LOCKSTEP_WAIT of the rate, and
- * the OUT-frame watchdog counts those periods as before. A board never waits. */
+ * per period. A period that waited in vain ends the lock-step until the next
+ * valid OUT frame (the host may be gone: the OUT-frame watchdog then counts
+ * free-running periods, as on a board). A board never waits. */
 #define FW_LOCKSTEP_WAIT 20u
 
 int fw_period_ready(uint32_t waited)
 {
 #ifdef FW_VIRTUAL_PLANT
-    if (st.mode == MW_LINK_MODE_IO && host_seen && last_echo != last_in && waited < FW_LOCKSTEP_WAIT)
-        return 0;
+    if (st.mode == MW_LINK_MODE_IO && host_seen && last_echo != last_in) {
+        if (waited < FW_LOCKSTEP_WAIT)
+            return 0;
+        host_seen = 0;
+    }
 #else
     (void)waited;
 #endif
