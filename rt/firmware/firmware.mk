@@ -51,9 +51,9 @@ FW_IMAGES := $(foreach v,$(FW_VARIANTS),$(FW)/$(v)/mwidth-fw.elf $(FW)/$(v)/mwid
 firmware: $(FW_IMAGES)
 	@python3 rt/firmware/fwsize.py --su=$(EMB)/m4/lib $(foreach v,$(FW_VARIANTS),$(FW)/$(v)/mwidth-fw.elf)
 
-check-hil: firmware $(B)/tests/hil/replay
+check-hil: firmware $(B)/tests/hil/replay $(RTD)
 	python3 tests/hil/run_hil.py --qemu $(EMB_QEMU) --image $(FW)/virtual/mwidth-fw.elf \
-	    --replay $(B)/tests/hil/replay $(if $(wildcard $(RTD)),--rtd $(RTD))
+	    --replay $(B)/tests/hil/replay --rtd $(RTD) --json $(FW)/hil.json
 
 $(B)/tests/hil/replay: tests/hil/replay.c $(CORE_A) rt/frame.c rt/frame.h
 	@mkdir -p $(@D)

@@ -43,11 +43,12 @@
 #define FW_IO_PERIOD_US   1000u
 #define FW_LAW_PERIOD_US  100u
 /* the OUT-frame watchdog (frame.h: longer than the host's worst cycle, at
- * most a few tens of ms): 20 periods at 1 kHz on a board; 100 in the virtual
+ * most a few tens of ms): 20 periods at 1 kHz on a board; 250 in the virtual
  * variant (no mechanics), whose qemu shares a loaded host with the daemon and
- * stalls for tens of ms */
+ * stalls for up to ~100 ms: the daemon's longest wait for a frame must fit
+ * inside the device's watchdog (it refuses to start otherwise) */
 #ifdef FW_VIRTUAL_PLANT
-#define FW_WATCHDOG_US    100000u
+#define FW_WATCHDOG_US    250000u
 #else
 #define FW_WATCHDOG_US    20000u
 #endif

@@ -53,7 +53,7 @@ import hil  # noqa: E402
 T_IO_US = 1000
 T_LAW_US = 100
 DELTA = 52.5e-6              # the Phantom-l2 encoder [m/count] (hw_plant.c)
-WATCHDOG_US = 100000         # the virtual variant's OUT-frame watchdog (fw.c), also in IDENT
+WATCHDOG_US = 250000         # the virtual variant's OUT-frame watchdog (fw.c), also in IDENT
 
 
 class Proxy(threading.Thread):
@@ -190,8 +190,8 @@ RTD_TOL = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun
            # qemu delivers the frames in bursts: the daemon takes the newest and
            # counts the ones it skipped as lost (all accounted for below)
            # (the daemon refuses a wait longer than the device's watchdog:
-           # (max_lost_frames + 1) T + slack_ms + T < 100 ms)
-           "--set", "safety.max_lost_frames=80", "--set", "serial.slack_ms=15",
+           # (max_lost_frames + 1) T + slack_ms + T < 250 ms)
+           "--set", "safety.max_lost_frames=200", "--set", "serial.slack_ms=40",
            "--set", "safety.stale_frames=1000"]
 
 

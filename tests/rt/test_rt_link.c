@@ -33,6 +33,7 @@ static size_t ref_len(uint8_t t)
     case 'A': return 16;
     case 'C': case 'X': return 10;
     case 'T': return 36;
+    case 'S': return 48;
     default: return 0;
     }
 }
