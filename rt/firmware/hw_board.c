@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* hw_board.c: the board's encoder and force output (hw.h), register level.
  * Encoder: TIM3 in encoder mode 3 (SMCR SMS = 011: counts on both edges of
- * both channels, x4), inputs filtered (ICxF = 3: 8 samples at f_CK_INT/... so
- * a glitch under ~100 ns is ignored); the 16-bit count is extended to 32 bits
+ * both channels, x4), inputs filtered (ICxF = 3: 8 equal samples at
+ * f_CK_INT = 84 MHz, so a glitch under ~95 ns is ignored); the 16-bit count is extended to 32 bits
  * by its signed difference every period, exact while the shaft moves less
  * than 32767 counts per period. Output: TIM4 CH1 PWM at 20 kHz (PB6) with
  * the sign on PB7, duty = |F_act| / FW_FORCE_FULL_N; the amplifier enable on

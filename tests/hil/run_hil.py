@@ -455,6 +455,10 @@ def case_param(args, case):
     q, link, ident = boot(args)
     try:
         start_law(link, 3, 10, case)
+        before = []
+        run_law(link, 0.3, lambda k: 0, before)
+        k_before = max((m["k"] for m in before if m["type"] == "T"), default=0)
+        case.check(k_before > 0, "no telemetry from set 3")
         refused = []
         for sid, kw, want in [(11, dict(M=5000.0), 2), (12, dict(bad_crc=True), 1),
                               (13, dict(T_us=1000), 3), (14, dict(n=9), 2), (15, dict(M=float("nan")), 2)]:
@@ -473,8 +477,8 @@ def case_param(args, case):
         tel = [m for m in got if m["type"] == "T"]
         # the running set is still set 3: k continues, never restarts
         ks = [m["k"] for m in tel]
-        case.check(tel and all(b > a for a, b in zip(ks, ks[1:])) and ks[0] > 1000,
-                   "telemetry shows a restarted law")
+        case.check(tel and all(b > a for a, b in zip(ks, ks[1:])) and ks[0] > k_before,
+                   f"telemetry shows a restarted law (k {ks[:1]} after {k_before})")
         case.facts.update(refused=refused)
     finally:
         q.close()
