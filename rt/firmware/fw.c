@@ -124,7 +124,8 @@ static int32_t m_to_counts(double x)
  * turn of its main loop, so an OUT frame can need several periods of qemu
  * time to arrive, and the daemon allows one frame of lag on the amplifier
  * state. Once a host has answered, a period waits (at most
- * FW_LOCKSTEP_WAIT periods) for the OUT frame answering the last IN frame;
+ * FW_LOCKSTEP_WAIT periods) for the OUT frame answering the IN frame before
+ * the last one (two frames in flight: the one frame of lag the daemon allows);
  * the plant's time, the device time of the frames, still advances exactly T
  * per period. A period that waited in vain ends the lock-step until the next
  * valid OUT frame (the host may be gone: the OUT-frame watchdog then counts
@@ -134,7 +135,7 @@ static int32_t m_to_counts(double x)
 int fw_period_ready(uint32_t waited)
 {
 #ifdef FW_VIRTUAL_PLANT
-    if (st.mode == MW_LINK_MODE_IO && host_seen && last_echo != last_in) {
+    if (st.mode == MW_LINK_MODE_IO && host_seen && (uint16_t)(last_in - last_echo) > 1u) {
         if (waited < FW_LOCKSTEP_WAIT)
             return 0;
         host_seen = 0;

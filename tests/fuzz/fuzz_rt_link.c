@@ -61,6 +61,7 @@ static void check_msg(const uint8_t *m, size_t len)
     case MW_LINK_T_MODE: { mw_link_mode x; rc = mw_link_parse_mode(m, len, &x, &why); if (!rc) mw_link_encode_mode(&x, re); break; }
     case MW_LINK_T_TELEM: { mw_link_telem x; rc = mw_link_parse_telem(m, len, &x, &why); if (!rc) mw_link_encode_telem(&x, re); break; }
     case MW_LINK_T_TEST: { mw_link_test x; rc = mw_link_parse_test(m, len, &x, &why); if (!rc) mw_link_encode_test(&x, re); break; }
+    case MW_LINK_T_STATS: { mw_link_stats x; rc = mw_link_parse_stats(m, len, &x, &why); if (!rc) mw_link_encode_stats(&x, re); break; }
     default: abort();
     }
     if (rc == MW_OK) {

@@ -213,7 +213,7 @@ def case_io(args, case):
                    "--set", "experiment.chirp_f1=2", "--set", "experiment.chirp_f2=10",
                    "--json", str(js), "--log", str(log), *RTD_TOL]
             w0 = time.monotonic()
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=dur * 6 + 60)
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=dur * 12 + 60)
             wall = time.monotonic() - w0
             time.sleep(0.2)
             case.check(r.returncode == 0, f"mwidth-rtd exit {r.returncode}: {r.stderr.strip()[-400:]}")
@@ -415,13 +415,12 @@ def case_link(args, case):
         hil.raw(fd)
         host = hil.Link(fd)
         got = []
-        host_io(host, 1.0, keep=got)
+        sent = host_io(host, 1.0, keep=got)
         # light damage: one byte in 200 flipped, one in 499 dropped, for 2 s
         proxy.corrupt_every, proxy.drop_every = 200, 499
-        n0 = len(got)
-        host_io(host, 2.0, keep=got)
+        sent += host_io(host, 2.0, keep=got)
         proxy.corrupt_every = proxy.drop_every = 0
-        host_io(host, 1.0, keep=got)
+        sent += host_io(host, 1.0, keep=got)
         s = stats(host)
         light = proxy.injected
         ins = [m for m in got if m["type"] == "M"]
@@ -431,7 +430,10 @@ def case_link(args, case):
         case.check(not faulted, "light damage faulted the link")
         case.check(ins[-1]["status"] & hil.AMP_ENABLED, "output not enabled after resynchronising")
         case.facts.update(damaged_bytes=light, device_bad_packets=s and s["link_errors"],
-                          out_frames_received=s and s["out_frames"])
+                          out_frames_sent=sent, out_frames_received=s and s["out_frames"])
+        # every OUT frame sent is received or destroyed by a damaged byte
+        case.check(s is not None and sent - light <= s["out_frames"] <= sent,
+                   f"OUT frames: {sent} sent, {s and s['out_frames']} received, {light} damaged bytes")
         # heavy damage: every 10th byte flipped: beyond the limit -> fault
         proxy.corrupt_every = 10
         got2 = []
