@@ -431,8 +431,10 @@ def case_link(args, case):
         case.check(ins[-1]["status"] & hil.AMP_ENABLED, "output not enabled after resynchronising")
         case.facts.update(damaged_bytes=light, device_bad_packets=s and s["link_errors"],
                           out_frames_sent=sent, out_frames_received=s and s["out_frames"])
-        # every OUT frame sent is received or destroyed by a damaged byte
-        case.check(s is not None and sent - light <= s["out_frames"] <= sent,
+        # every OUT frame sent is received or destroyed by a damaged byte (a
+        # dropped delimiter merges two packets: at most two per byte), or
+        # still on its way when STATS was asked (a few)
+        case.check(s is not None and sent - 2 * light - 5 <= s["out_frames"] <= sent,
                    f"OUT frames: {sent} sent, {s and s['out_frames']} received, {light} damaged bytes")
         # heavy damage: every 10th byte flipped: beyond the limit -> fault
         proxy.corrupt_every = 10
