@@ -400,7 +400,9 @@ def case_watchdog(args, case):
             lat = off["t_us"] - t_last
             case.facts.update(watchdog_latency_us=lat, timeout_us=WATCHDOG_US,
                               host="mwidth-rtd" if cmd else "python")
-            case.check(lat <= WATCHDOG_US + T_IO_US, f"watchdog latency {lat} us > {WATCHDOG_US} + T")
+            # from the last frame the daemon answered: its OUT frame arrived
+            # one or two periods later (two frames in flight, fw.c)
+            case.check(lat <= WATCHDOG_US + 2 * T_IO_US, f"watchdog latency {lat} us > {WATCHDOG_US} + 2 T")
             case.check(lat >= WATCHDOG_US - T_IO_US, f"watchdog tripped early ({lat} us)")
     finally:
         q.close()
