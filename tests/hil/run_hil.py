@@ -19,9 +19,13 @@ a fresh MCU:
   watchdog the daemon killed (SIGKILL) mid-run: the first IN frame with the
            amplifier off comes within the firmware's watchdog timeout of the
            last frame the daemon answered, in device time
-  link     bytes dropped and corrupted between host and device: every bad
-           packet is counted and resynchronised (both sides), and beyond the
-           firmware's limit the link is a fault (zero force, amplifier off)
+  link     bytes dropped and corrupted between a host and the device: every
+           bad packet is counted and resynchronised, every OUT frame received
+           or destroyed, and beyond the firmware's limit the link is a fault
+           (zero force, amplifier off)
+  link_rtd the same with the daemon, bytes flipped both ways for 3 s of a
+           run: the daemon and the device each count one bad packet per
+           damaged byte, no fault, every frame answered or counted lost
   param    PARAM sets the firmware must refuse (range, CRC, period): NACKed
            with the reason and never applied (telemetry keeps the old set)
   estop    the e-stop input: zero force and MW_IN_ESTOP in the same period
@@ -38,6 +42,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import signal
 import struct
 import subprocess
@@ -74,6 +79,9 @@ class Proxy(threading.Thread):
         self.lock = threading.Lock()
         self.stop = False
         self.corrupt_every = 0    # flip a bit in every n-th host byte (0: none)
+        self.dev_corrupt_every = 0  # the same for the device's bytes
+        self.dev_nbytes = 0
+        self.dev_injected = 0
         self.drop_every = 0       # drop every n-th host byte (0: none)
         self.nbytes = 0
         self.injected = 0
@@ -92,11 +100,19 @@ class Proxy(threading.Thread):
                 except OSError:
                     data = b""
                 if data:
+                    msgs = self.from_dev.feed(data)    # what the device sent, undamaged
+                    if self.dev_corrupt_every:
+                        out = bytearray(data)
+                        for i in range(len(out)):
+                            self.dev_nbytes += 1
+                            if self.dev_nbytes % self.dev_corrupt_every == 0:
+                                out[i] ^= 0x04
+                                self.dev_injected += 1
+                        data = bytes(out)
                     try:
                         os.write(self.master, data)
                     except OSError:
                         pass
-                    msgs = self.from_dev.feed(data)
                     with self.lock:
                         self.dev_msgs += [(now, hil.parse(m)) for m in msgs]
             if self.master in r:
@@ -457,6 +473,61 @@ def case_link(args, case):
         q.close()
 
 
+def case_link_rtd(args, case):
+    """the daemon through a damaging proxy: bytes flipped both ways for part of
+    a run; the daemon and the device count the bad packets, resynchronise,
+    and the run completes with every frame accounted for"""
+    q, link, ident = boot(args)
+    try:
+        proxy = Proxy(q.fd)
+        proxy.start()
+        with tempfile.TemporaryDirectory() as d:
+            js = Path(d) / "run.json"
+            cmd = [args.rtd, "--backend", "serial", "--set", f"serial.path={proxy.path}",
+                   "--period-us", str(T_IO_US), "--duration", "3", "-M", "0.02",
+                   "--json", str(js), *RTD_TOL]
+            p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+            time.sleep(2.0)
+            proxy.corrupt_every, proxy.dev_corrupt_every = 300, 300
+            time.sleep(3.0)
+            proxy.corrupt_every = proxy.dev_corrupt_every = 0
+            try:
+                _, err = p.communicate(timeout=300)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                _, err = p.communicate()
+            res = json.loads(js.read_text()) if js.exists() else {}
+        m = re.search(r"link: (\d+) bytes, (\d+) messages, (\d+) bad packets", err)
+        case.check(p.returncode == 0, f"mwidth-rtd exit {p.returncode}: {err.strip()[-300:]}")
+        host_bad = int(m.group(3)) if m else 0
+        # the device's own count, asked for once the daemon is gone
+        fd = os.open(proxy.path, os.O_RDWR | os.O_NOCTTY)
+        hil.raw(fd)
+        host = hil.Link(fd)
+        s = stats(host)
+        os.close(fd)
+        proxy.close()
+        with proxy.lock:
+            ins = [m for _, m in proxy.dev_msgs if m["type"] == "M"]
+            outs = [m for _, m in proxy.host_msgs if m["type"] == "F"]
+        n = outs[-1]["echo"] - outs[0]["echo"] + 1 if outs else 0
+        answered = len({o["echo"] for o in outs})
+        lost = res.get("frames_lost", -1)
+        case.check(0 < host_bad <= proxy.dev_injected,
+                   f"daemon counted {host_bad} bad packets for {proxy.dev_injected} damaged device bytes")
+        case.check(s is not None and 0 < s["link_errors"] <= proxy.injected,
+                   f"device counted {s and s['link_errors']} bad packets for {proxy.injected} damaged host bytes")
+        case.check(s is not None and not s["faults"], f"light damage latched a fault {s and s['faults']}")
+        # a frame destroyed on the way is one the daemon counts as lost
+        case.check(answered + lost >= n - 1 and answered + lost <= n + 1,
+                   f"frames: {n} in the run, {answered} answered + {lost} lost")
+        case.facts.update(frames=n, damaged_device_bytes=proxy.dev_injected, daemon_bad_packets=host_bad,
+                          damaged_host_bytes=proxy.injected, device_bad_packets=s and s["link_errors"],
+                          daemon_lost=lost, answered=answered)
+    finally:
+        q.close()
+
+
 def case_param(args, case):
     q, link, ident = boot(args)
     try:
@@ -564,6 +635,7 @@ def case_cycles(args, case):
 
 
 CASES = {"io": case_io, "law": case_law, "watchdog": case_watchdog, "link": case_link,
+         "link_rtd": case_link_rtd,
          "param": case_param, "estop": case_estop, "hang": case_hang, "cycles": case_cycles}
 
 
@@ -574,7 +646,7 @@ def main():
     ap.add_argument("--replay", required=True)
     ap.add_argument("--rtd", default=None)
     ap.add_argument("--io-seconds", type=float, default=21.0)
-    ap.add_argument("--law-seconds", type=float, default=3.0)
+    ap.add_argument("--law-seconds", type=float, default=6.0)
     ap.add_argument("--json", default=None)
     ap.add_argument("cases", nargs="*", default=list(CASES))
     args = ap.parse_args()
