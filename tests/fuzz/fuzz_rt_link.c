@@ -63,6 +63,7 @@ static void check_msg(const uint8_t *m, size_t len)
     case MW_LINK_T_MODE:  ROUND_TRIP(mw_link_mode, mw_link_parse_mode, mw_link_encode_mode); break;
     case MW_LINK_T_TELEM: ROUND_TRIP(mw_link_telem, mw_link_parse_telem, mw_link_encode_telem); break;
     case MW_LINK_T_TEST:  ROUND_TRIP(mw_link_test, mw_link_parse_test, mw_link_encode_test); break;
+    case MW_LINK_T_STATS: ROUND_TRIP(mw_link_stats, mw_link_parse_stats, mw_link_encode_stats); break;
     default: abort();
     }
     if (rc == MW_OK) {
