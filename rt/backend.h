@@ -15,6 +15,7 @@
 #include <stdio.h>
 #include "config.h"
 #include "link.h"
+#include "mwidth/law.h"
 #include "sample.h"
 
 typedef struct mw_dev mw_dev;
@@ -52,6 +53,25 @@ extern const struct mw_backend mw_backend_serial;
 void mw_serial_stats(const mw_dev *d, mw_link_counters *c, uint64_t *unexpected, uint64_t *skipped);
 /* The IDENT the device sent at open (d from mw_backend_serial.open). */
 const mw_link_ident *mw_serial_ident(const mw_dev *d);
+
+/* On-device-law mode (serial.mode = law), the serial backend only; d from
+ * mw_backend_serial.open. mw_serial_law_start sends the PARAM set of lc (the
+ * law the preflight gate accepted at the device's law period: call it only
+ * after the gate) with serial.x_min/x_max, waits at most
+ * serial.ident_timeout_ms for the device's ACK, then sends MODE law with
+ * serial.decim and waits for its ACK: MW_OK, or a negative MW_* code with a
+ * one-line reason in msg (a NACK names the device's reason and the field it
+ * refused). Before the loop; it may block. From then on read_counts gives one
+ * TELEMETRY record per call, the oldest not yet given (a repeat when none
+ * came within serial.wait_us), and write_force sends the OUT frame that
+ * answers it: the amplifier permission and, as F_act_N, only the exogenous
+ * force the device adds to its law's output. */
+int mw_serial_law_start(mw_dev *d, const mw_law_config *lc, const mw_rt_config *cfg, char *msg, size_t msglen);
+/* The TELEMETRY record read_counts gave last (law mode; zero before one). */
+const mw_link_telem *mw_serial_telem(const mw_dev *d);
+/* Records received and not yet given by read_counts (law mode): the loop
+ * takes them all in the same period. No allocation, no wait. */
+size_t mw_serial_pending(const mw_dev *d);
 
 /* The registry (rt/backend.c), in table order; index i is the daemon.backend
  * enum value (MW_BACKEND_* of config.h). mw_backend_at returns NULL for i

@@ -35,7 +35,17 @@
  * EOF, POLLHUP, EIO (unplug, the peer closed) is MW_ENODEV: the daemon's safe
  * stop still tries the zero-force frame, and the device's watchdog stops the
  * output when it cannot arrive. An unsolicited IDENT mid-run means the device
- * restarted: MW_EIO. */
+ * restarted: MW_EIO.
+ *
+ * Law mode (serial.mode = law, backend.h): the device runs the law at its own
+ * law period and sends TELEMETRY records; the IDENT's law period must equal
+ * serial.law_period_us (the period the gate analysed), not daemon.period_us
+ * (the host's supervision period). mw_serial_law_start sends the PARAM set
+ * and the MODE, each waiting for the device's ACK. Every record received is
+ * queued (TELEM_Q of them, in the handle) and read_counts gives them one at a
+ * time, in order, so the loop supervises each one; a queue overflow drops the
+ * oldest, which the frame checks then count as lost. At close the device is
+ * asked for its STATS, which are reported (its own faults and counters). */
 #include "backend.h"
 #include "frame.h"
 #include "journal.h"
@@ -60,6 +70,8 @@
 #define RX_BUF 4096
 #define HELLO_RETRY_MS 200   /* a device that booted after our HELLO gets another */
 #define DRAIN_READS 16       /* reads per drain: a flooding device cannot hold the cycle */
+#define TELEM_Q 512          /* law mode: records held for the loop (0.5 s at 1 kHz) */
+#define STATS_WAIT_MS 300    /* law mode: the wait for the device's STATS at close */
 
 /* why the last call failed, formatted by serial_error() after the loop
  * (E_TIMEOUT only before the first frame: later a missing frame is a repeat) */
@@ -83,6 +95,11 @@ struct mw_dev {
     int      err_kind, err_errno, err_why;
     int64_t  err_waited_ns;
     size_t   rx_pos, rx_end;   /* bytes read with the IDENT, not yet decoded */
+    int      law;              /* law mode running: TELEMETRY records, not IN frames */
+    size_t   q_head, q_tail;   /* law mode: records q[q_tail % TELEM_Q .. q_head) not yet given */
+    uint64_t q_dropped;        /* records dropped by a full queue (also lost to the frame checks) */
+    mw_link_telem cur;         /* the record given last */
+    mw_link_telem q[TELEM_Q];
     char     err[MW_CFG_STR + 256];
     uint8_t  rx[RX_BUF];
     uint8_t  tx[MW_LINK_WIRE_LEN(MW_LINK_MAX_MSG)];
@@ -112,10 +129,54 @@ static speed_t baud_const(int baud)
     return 0;
 }
 
+static int send_msg(mw_dev *d, const uint8_t *m, size_t len, int64_t wait_ns);
+static int wait_in(mw_dev *d, int64_t left_ns);
+static ssize_t rx_some(mw_dev *d);
+
+/* law mode, at close: the device's own counters and latched faults */
+static void report_stats(mw_dev *d)
+{
+    mw_link_test t;
+    mw_link_stats st;
+    uint8_t m[MW_LINK_TEST_LEN];
+    int64_t end = now_ns() + (int64_t)STATS_WAIT_MS * 1000000;
+    t.command = MW_LINK_TEST_STATS;
+    t.key = MW_LINK_TEST_KEY;
+    mw_link_encode_test(&t, m);
+    if (d->gone || send_msg(d, m, sizeof m, 100000000) != MW_OK)
+        return;
+    while (!d->gone && now_ns() < end) {
+        ssize_t n, off = 0;
+        if (wait_in(d, end - now_ns()) <= 0 || (n = rx_some(d)) <= 0)
+            continue;
+        while (off < n) {
+            int ev;
+            off += (ssize_t)mw_link_feed(&d->dec, d->rx + off, (size_t)(n - off), &ev);
+            if (ev == MW_LINK_EV_MSG && d->dec.msg[0] == MW_LINK_T_STATS &&
+                mw_link_parse_stats(d->dec.msg, d->dec.msg_len, &st, NULL) == MW_OK) {
+                mw_say(stderr, st.faults || st.link_errors || st.tx_dropped ? MW_PRI_WARNING : MW_PRI_INFO,
+                       "mwidth-rtd: serial %s: device STATS: latched faults 0x%x, %lu periods, %lu bad packets, "
+                       "%lu OUT frames, %lu bytes dropped, %lu watchdog trips, period %lu..%lu cycles (mean %lu at "
+                       "%lu Hz); host: %llu records dropped by a full queue\n", d->path, (unsigned)st.faults,
+                       (unsigned long)st.periods, (unsigned long)st.link_errors, (unsigned long)st.out_frames,
+                       (unsigned long)st.tx_dropped, (unsigned long)st.wd_trips, (unsigned long)st.cycles_last,
+                       (unsigned long)st.cycles_max, (unsigned long)st.cycles_mean, (unsigned long)st.cycle_hz,
+                       (unsigned long long)d->q_dropped);
+                return;
+            }
+        }
+    }
+    mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: no STATS from the device within %d ms "
+           "(its faults are unknown); %llu records dropped by a full queue\n", d->path, STATS_WAIT_MS,
+           (unsigned long long)d->q_dropped);
+}
+
 static void serial_close(mw_dev *d)
 {
     if (!d)
         return;
+    if (d->law)
+        report_stats(d);
     /* nothing counted is lost silently (a refusal says its own counts) */
     if (d->opened && (mw_link_errors(&d->dec.c) || d->unexpected))
         mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: link: %llu bytes, %llu messages, "
@@ -313,7 +374,17 @@ static int check_ident(mw_dev *d, const mw_rt_config *cfg, char *msg, size_t msg
     if (id->version != MW_LINK_VERSION)
         return refuse(d, MW_EPROTO, msg, msglen, "the device speaks link protocol version %u, this daemon "
                       "version %d (rt/link.h): refused", (unsigned)id->version, MW_LINK_VERSION);
-    if (id->period_us != (uint32_t)cfg->period_us)
+    if (cfg->serial_mode == MW_SERIAL_MODE_LAW) {
+        /* law mode: the device's law period is the one the gate analysed;
+         * daemon.period_us is only the host's supervision period */
+        if (!(id->caps & MW_LINK_CAP_LAW) || id->law_period_us == 0)
+            return refuse(d, MW_EINVAL, msg, msglen, "serial.mode = law, but the device has no on-device-law mode "
+                          "(IDENT caps 0x%lx): refused", (unsigned long)id->caps);
+        if (id->law_period_us != (uint32_t)cfg->serial_law_period_us)
+            return refuse(d, MW_EINVAL, msg, msglen, "the device's law period T = %lu us differs from "
+                          "serial.law_period_us = %d us, the T the gate analysed: refused",
+                          (unsigned long)id->law_period_us, cfg->serial_law_period_us);
+    } else if (id->period_us != (uint32_t)cfg->period_us)
         return refuse(d, MW_EINVAL, msg, msglen, "the device's period T = %lu us differs from "
                       "daemon.period_us = %d us: refused", (unsigned long)id->period_us, cfg->period_us);
     if (mw_rt_device(cfg, &dev, dmsg, sizeof dmsg) != MW_OK)
@@ -425,6 +496,24 @@ static int serial_open(mw_dev **out, const mw_rt_config *cfg, char *msg, size_t 
     return MW_OK;
 }
 
+/* law mode: the TELEMETRY record the decoder holds into the queue */
+static int enqueue(mw_dev *d)
+{
+    mw_link_telem t;
+    int why;
+    if (mw_link_parse_telem(d->dec.msg, d->dec.msg_len, &t, &why) != MW_OK) {
+        d->err_kind = E_PROTO;
+        d->err_why = why;
+        return MW_EPROTO;
+    }
+    if (d->q_head - d->q_tail == TELEM_Q) {
+        d->q_tail++;                 /* full: the oldest goes (a gap the frame checks count) */
+        d->q_dropped++;
+    }
+    d->q[d->q_head++ % TELEM_Q] = t;
+    return MW_OK;
+}
+
 /* rx[off, n) through the decoder; the newest IN frame into *f */
 static int take(mw_dev *d, size_t off, size_t n, mw_frame_in *f, int *have)
 {
@@ -434,7 +523,13 @@ static int take(mw_dev *d, size_t off, size_t n, mw_frame_in *f, int *have)
         off += mw_link_feed(&d->dec, d->rx + off, n - off, &ev);
         if (ev != MW_LINK_EV_MSG)
             continue;            /* a bad packet: counted by the decoder, resynchronised */
-        switch (d->dec.msg[0]) {
+        if (d->law && d->dec.msg[0] == MW_LINK_T_TELEM) {
+            if (enqueue(d) != MW_OK)
+                return MW_EPROTO;
+            *have = 1;
+            continue;
+        }
+        switch (d->law ? 0 : d->dec.msg[0]) {
         case MW_LINK_T_IN:
             if (mw_frame_parse_in(d->dec.msg, d->dec.msg_len, &x, &why) != MW_OK) {
                 d->err_kind = E_PROTO;
@@ -455,10 +550,73 @@ static int take(mw_dev *d, size_t off, size_t n, mw_frame_in *f, int *have)
             break;               /* a late answer to a repeated HELLO */
         }
         default:
+            if (d->law && d->dec.msg[0] == MW_LINK_T_IDENT && d->dec.msg_len == MW_LINK_IDENT_LEN &&
+                d->dec.msg[2] == 0 && d->dec.msg[3] == 0) {
+                d->err_kind = E_RESTART;     /* law mode: an unsolicited IDENT is a restart too */
+                return MW_EIO;
+            }
             d->unexpected++;
         }
     }
     return MW_OK;
+}
+
+/* law mode: the oldest record not yet given into *s */
+static void give(mw_dev *d, mw_sample *s)
+{
+    const mw_link_telem *t = &d->q[d->q_tail++ % TELEM_Q];
+    d->cur = *t;
+    d->last_in_seq = t->seq;
+    s->seq = t->seq;
+    s->counts = t->counts;
+    s->t_us = t->t_us;
+    s->flags = ((t->status & MW_IN_AMP_ENABLED) ? MW_SAMPLE_AMP_ENABLED : 0u) |
+               ((t->status & MW_IN_ESTOP) ? MW_SAMPLE_ESTOP : 0u) |
+               ((t->status & MW_IN_FAULT) ? MW_SAMPLE_FAULT : 0u);
+    d->last = *s;
+    d->have_last = 1;
+}
+
+/* law mode: one queued record, else what the tty holds, else a bounded wait,
+ * else a repeat of the last record */
+static int serial_read_law(mw_dev *d, mw_sample *s)
+{
+    int64_t start = now_ns(), end = start + (d->have_last ? d->wait_ns : d->first_wait_ns);
+    mw_frame_in unused;
+    int have = 0, rc;
+    for (;;) {
+        ssize_t n = 0;
+        int reads = 0;
+        if (d->rx_pos < d->rx_end) {     /* bytes that came with the MODE's ACK */
+            rc = take(d, d->rx_pos, d->rx_end, &unused, &have);
+            d->rx_pos = d->rx_end = 0;
+            if (rc != MW_OK)
+                return rc;
+        }
+        if (d->q_head != d->q_tail) {
+            give(d, s);
+            return MW_OK;
+        }
+        while (reads++ < DRAIN_READS && (n = rx_some(d)) > 0)
+            if ((rc = take(d, 0, (size_t)n, &unused, &have)) != MW_OK)
+                return rc;
+        if (n < 0)
+            return MW_ENODEV;
+        if (d->q_head == d->q_tail) {
+            int64_t left = end - now_ns();
+            if (left <= 0 && d->have_last) {
+                *s = d->last;        /* no record this period: a repeat */
+                return MW_OK;
+            }
+            if (left <= 0) {
+                d->err_kind = E_TIMEOUT;
+                d->err_waited_ns = now_ns() - start;
+                return MW_ETIMEDOUT;
+            }
+            if (wait_in(d, left) < 0)
+                return MW_ENODEV;
+        }
+    }
 }
 
 static int serial_read(mw_dev *d, mw_sample *s)
@@ -468,6 +626,8 @@ static int serial_read(mw_dev *d, mw_sample *s)
     int have = 0, rc;
     if (d->gone)
         return MW_ENODEV;
+    if (d->law)
+        return serial_read_law(d, s);
     if (d->rx_pos < d->rx_end) {     /* bytes that came with the IDENT */
         rc = take(d, d->rx_pos, d->rx_end, &f, &have);
         d->rx_pos = d->rx_end = 0;
@@ -521,6 +681,7 @@ static int serial_write(mw_dev *d, double F_act_N, int amp_on)
     if (d->gone)
         return MW_ENODEV;
     o.seq = ++d->out_seq;
+    /* law mode: F_act_N is the exogenous force the device adds to its law's */
     o.force_un = amp_on ? mw_force_to_un(F_act_N) : 0;
     o.flags = amp_on ? MW_OUT_AMP_ENABLE : 0;
     o.echo_seq = d->last_in_seq;
@@ -537,6 +698,11 @@ static const char *serial_error(mw_dev *d)
     c = &d->dec.c;
     switch (d->err_kind) {
     case E_TIMEOUT:
+        if (d->law) {
+            snprintf(d->err, sizeof d->err, "serial %s: no valid TELEMETRY record for %lld us after the MODE",
+                     d->path, (long long)(d->err_waited_ns / 1000));
+            break;
+        }
         snprintf(d->err, sizeof d->err, "serial %s: no valid IN frame for %lld us after the IDENT; link: "
                  "%llu bad packets (COBS %llu, length %llu, CRC %llu)", d->path, (long long)(d->err_waited_ns / 1000),
                  (unsigned long long)mw_link_errors(c), (unsigned long long)c->cobs,
@@ -547,7 +713,8 @@ static const char *serial_error(mw_dev *d)
                  d->err_errno ? strerror(d->err_errno) : "EOF/hangup");
         break;
     case E_PROTO:
-        snprintf(d->err, sizeof d->err, "serial %s: IN frame: %s", d->path, mw_frame_reject_str(d->err_why));
+        snprintf(d->err, sizeof d->err, "serial %s: %s: %s", d->path, d->law ? "TELEMETRY" : "IN frame",
+                 mw_frame_reject_str(d->err_why));
         break;
     case E_RESTART:
         snprintf(d->err, sizeof d->err, "serial %s: the device identified itself again mid-run (it restarted)",
@@ -575,6 +742,132 @@ void mw_serial_stats(const mw_dev *d, mw_link_counters *c, uint64_t *unexpected,
 const mw_link_ident *mw_serial_ident(const mw_dev *d)
 {
     return &d->ident;
+}
+
+const mw_link_telem *mw_serial_telem(const mw_dev *d)
+{
+    return &d->cur;
+}
+
+size_t mw_serial_pending(const mw_dev *d)
+{
+    return d->q_head - d->q_tail;
+}
+
+/* the configuration key a PARAM byte offset stands for (a NACK's detail) */
+static const char *param_key(unsigned off)
+{
+    static const struct { unsigned off; const char *key; } map[] = {
+        {4, "law.filter"}, {5, "law.n"}, {6, "law.renderer"}, {8, "serial.law_period_us"}, {16, "law.M"},
+        {24, "law.f0"}, {32, "law.K"}, {40, "law.B"}, {48, "law.Mp"}, {56, "law.Kc"}, {64, "law.Bc"},
+        {72, "law.F_max"}, {80, "serial.x_min"}, {88, "serial.x_max"},
+    };
+    size_t i;
+    for (i = 0; i < sizeof map / sizeof map[0]; i++)
+        if (map[i].off == off)
+            return map[i].key;
+    return off >= 96 && off < 288 ? "law.sos" : "?";
+}
+
+/* sends m and waits for the ACK of type `what` and id; MW_OK with *a, or a
+ * refusal in msg (the handle stays open: the caller closes it) */
+static int exchange(mw_dev *d, const uint8_t *m, size_t len, uint8_t what, uint16_t id, int timeout_ms,
+                    mw_link_ack *a, char *msg, size_t msglen)
+{
+    int64_t end = now_ns() + (int64_t)timeout_ms * 1000000;
+    const char *name = what == MW_LINK_T_PARAM ? "PARAM" : "MODE";
+    if (send_msg(d, m, len, 100000000) != MW_OK) {
+        snprintf(msg, msglen, "serial: %s: cannot send the %s: %s", d->path, name, strerror(d->err_errno));
+        return MW_EIO;
+    }
+    while (now_ns() < end) {
+        ssize_t n, off = 0;
+        int w = wait_in(d, end - now_ns());
+        if (w < 0 || (w > 0 && (n = rx_some(d)) < 0)) {
+            snprintf(msg, msglen, "serial: %s: the device hung up waiting for the %s's ACK", d->path, name);
+            return MW_ENODEV;
+        }
+        if (w == 0)
+            continue;
+        while (off < n) {
+            int ev;
+            off += (ssize_t)mw_link_feed(&d->dec, d->rx + off, (size_t)(n - off), &ev);
+            if (ev == MW_LINK_EV_MSG && d->dec.msg[0] == MW_LINK_T_ACK &&
+                mw_link_parse_ack(d->dec.msg, d->dec.msg_len, a, NULL) == MW_OK && a->what == what && a->id == id) {
+                d->rx_pos = (size_t)off;     /* what came after it (records) is the first read's */
+                d->rx_end = (size_t)n;
+                return MW_OK;
+            }
+            if (ev == MW_LINK_EV_MSG && d->law && d->dec.msg[0] == MW_LINK_T_TELEM)
+                (void)enqueue(d);    /* the law's first records may precede the MODE's ACK */
+            /* anything else before it (IN frames of the I/O mode) is dropped */
+        }
+    }
+    snprintf(msg, msglen, "serial: %s: no ACK of the %s within serial.ident_timeout_ms = %d ms", d->path, name,
+             timeout_ms);
+    return MW_ETIMEDOUT;
+}
+
+int mw_serial_law_start(mw_dev *d, const mw_law_config *lc, const mw_rt_config *cfg, char *msg, size_t msglen)
+{
+    mw_link_param p;
+    mw_link_mode mo;
+    mw_link_ack a;
+    uint8_t m[MW_LINK_PARAM_LEN];
+    int rc;
+    /* the firmware designs the cascade of eq. (3) from (n, f0) itself; other
+     * filters need filter.c, which the freestanding core does not have */
+    if (lc->filter.kind != MW_FILTER_CASCADE || lc->filter.order != 0 || lc->w0 != 0.0) {
+        snprintf(msg, msglen, "serial: %s: serial.mode = law runs only law.filter = cascade with law.f0 on the "
+                 "device (the firmware's core has no filter design): refused before sending", d->path);
+        return MW_EINVAL;
+    }
+    d->rx_pos = d->rx_end = 0;       /* IN frames that came with the IDENT */
+    memset(&p, 0, sizeof p);
+    p.set_id = (uint16_t)(d->nonce | 1u);
+    p.filter_kind = 0;
+    p.filter_order = (uint8_t)lc->n;
+    p.renderer = (uint8_t)lc->renderer;
+    p.T_us = (uint32_t)cfg->serial_law_period_us;
+    p.M = lc->M;
+    p.f0 = lc->f0;
+    p.K = lc->K;
+    p.B = lc->B;
+    p.Mp = lc->Mp;
+    p.Kc = lc->Kc;
+    p.Bc = lc->Bc;
+    p.F_max = lc->F_max;
+    p.x_min = cfg->serial_x_min;
+    p.x_max = cfg->serial_x_max;
+    mw_link_encode_param(&p, m);
+    if ((rc = exchange(d, m, MW_LINK_PARAM_LEN, MW_LINK_T_PARAM, p.set_id, cfg->serial_ident_timeout_ms, &a,
+                       msg, msglen)) != MW_OK)
+        return rc;
+    if (a.result != MW_LINK_ACK_OK) {
+        snprintf(msg, msglen, "serial: %s: the device refused the parameter set: %s (field %s, PARAM byte %u)",
+                 d->path, mw_link_nack_str(a.result), param_key(a.detail), (unsigned)a.detail);
+        return MW_ERANGE;
+    }
+    if (a.set_crc != p.set_crc) {
+        snprintf(msg, msglen, "serial: %s: the device acknowledged set CRC-32 0x%08lx, sent 0x%08lx: refused",
+                 d->path, (unsigned long)a.set_crc, (unsigned long)p.set_crc);
+        return MW_EPROTO;
+    }
+    mo.set_id = p.set_id;
+    mo.mode = MW_LINK_MODE_LAW;
+    mo.decim = (uint8_t)cfg->serial_decim;
+    mw_link_encode_mode(&mo, m);
+    d->law = 1;                      /* records may follow the ACK at once: queued */
+    if ((rc = exchange(d, m, MW_LINK_MODE_LEN, MW_LINK_T_MODE, mo.set_id, cfg->serial_ident_timeout_ms, &a,
+                       msg, msglen)) != MW_OK)
+        return rc;
+    if (a.result != MW_LINK_ACK_OK || a.set_crc != p.set_crc) {
+        d->law = 0;
+        snprintf(msg, msglen, "serial: %s: the device refused MODE law for set %u: %s (running set CRC-32 0x%08lx)",
+                 d->path, (unsigned)mo.set_id, mw_link_nack_str(a.result), (unsigned long)a.set_crc);
+        return MW_EPROTO;
+    }
+    return MW_OK;
 }
 
 const struct mw_backend mw_backend_serial = {

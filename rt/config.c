@@ -97,6 +97,13 @@ const char *mw_rt_backend_name(int i)
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
+/* serial.mode, index = enum mw_serial_mode */
+static const char *serial_mode_name(int i)
+{
+    static const char *const n[] = {"io", "law"};
+    return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
+}
+
 /* the defaults shared with the analysis live in lib/include/mwidth/gate.h */
 #define MW_STR_(x) #x
 #define MW_XSTR(x) MW_STR_(x)
@@ -206,6 +213,19 @@ static const key_def keys[] = {
     INT_KEY("serial", "wait_us", serial_wait_us, 0, 10000000, "us", "0",
             "longest wait for a new IN frame in a cycle, then the last frame counts again (a repeat: the force is "
             "held, safety.stale_frames in a row is a fault); 0 = T/2"),
+    ENUM_KEY("serial", "mode", serial_mode, serial_mode_name, "io",
+             "io: the law runs here, one IN/OUT frame per device period; law: the device runs the law at "
+             "serial.law_period_us (the gate's T, checked against its IDENT) and the daemon supervises its "
+             "TELEMETRY every daemon.period_us"),
+    INT_KEY("serial", "law_period_us", serial_law_period_us, 50, 100000, "us", "100",
+            "law mode: the device's law period T, at which the gate analyses the law; a device whose IDENT "
+            "says another is refused"),
+    INT_KEY("serial", "decim", serial_decim, 1, 255, "periods", "10",
+            "law mode: law periods per TELEMETRY record; a record every decim * law_period_us <= 1000 us"),
+    NUM_KEY("serial", "x_min", serial_x_min, -10.0, 10.0, "m", "0",
+            "law mode: workspace lower bound about the start position, enforced by the device and by the "
+            "daemon on the records' count extremes; x_min = x_max = 0: the device's own (+-0.1 m)"),
+    NUM_KEY("serial", "x_max", serial_x_max, -10.0, 10.0, "m", "0", "law mode: workspace upper bound (see x_min)"),
     STR_KEY("gpio", "chip", gpio_chip, "", "GPIO character device (e.g. /dev/gpiochip0); empty = no GPIO lines"),
     INT_KEY("gpio", "amp_line", amp_line, -1, 1023, "", "-1", "amplifier enable output line offset; -1 = none"),
     BOOL_KEY("gpio", "amp_active_low", amp_active_low, "false", "amplifier enable is active low"),

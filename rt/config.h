@@ -35,6 +35,7 @@
  * the one place that maps backend names to kinds. */
 enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1, MW_BACKEND_SERIAL = 2 };
 enum mw_overrun_policy { MW_OVERRUN_FAULT = 0, MW_OVERRUN_COUNT = 1 };
+enum mw_serial_mode { MW_SERIAL_MODE_IO = 0, MW_SERIAL_MODE_LAW };
 enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP };
 
 typedef struct mw_rt_config {
@@ -93,6 +94,10 @@ typedef struct mw_rt_config {
     int    serial_baud;        /* line rate [bit/s] (a UART; ignored by CDC-ACM) */
     int    serial_ident_timeout_ms; /* longest wait for the device's IDENT at open [ms] */
     int    serial_wait_us;     /* longest wait for a new IN frame in a cycle [us]; 0: T/2 */
+    int    serial_mode;        /* MW_SERIAL_MODE_IO or MW_SERIAL_MODE_LAW */
+    int    serial_law_period_us; /* law mode: the device's law period, the gate's T [us] */
+    int    serial_decim;       /* law mode: law periods per TELEMETRY record */
+    double serial_x_min, serial_x_max; /* law mode: the device's workspace about the start [m]; 0, 0: its own */
     /* [gpio] */
     char   gpio_chip[MW_CFG_STR]; /* "/dev/gpiochip0"; "" = no GPIO lines */
     int    amp_line, amp_active_low;

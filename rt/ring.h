@@ -29,6 +29,7 @@ typedef struct mw_log_record {
 #define MW_REC_OVERRUN   0x04u  /* this wake-up was an overrun */
 #define MW_REC_FAULT     0x08u  /* fault detected this cycle (force zeroed) */
 #define MW_REC_EXCITE    0x10u  /* exogenous force applied */
+#define MW_REC_DEVICE    0x20u  /* the force was computed on the device (serial.mode = law) */
 
 typedef struct mw_ring {
     mw_log_record *buf;

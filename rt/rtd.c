@@ -9,6 +9,7 @@
  * fault the first action is zero force with the amplifier disabled (backend,
  * then GPIO line); the message is formatted afterwards. */
 #include "rtd.h"
+#include "backend.h"
 #include "experiment.h"
 #include "hist.h"
 #include "journal.h"
@@ -71,7 +72,23 @@ typedef struct rtd {
     int amp_ever_on;              /* the amplifier was enabled at least once */
     const char *fault_src;        /* a fault outside the safety checks: what failed */
     int stop_be_rc, stop_gpio_rc; /* the last safe_stop's two results */
+    /* on-device-law mode (serial.mode = law): the law runs on the device at
+     * serial.law_period_us, lc.T; the loop supervises its TELEMETRY records,
+     * one every T_sup = serial.decim * lc.T, at daemon.period_us */
+    int law_mode;
+    mw_rt_config law_cfg;         /* cfg with period_us = serial.law_period_us: the gate's T */
+    double T_sup;                 /* the supervised samples' period [s]: lc.T in I/O mode */
+    uint64_t k_rec;               /* records supervised */
+    uint64_t since_enable;        /* records since the amplifier permission was given */
+    double exo_sent;              /* the exogenous force of the last OUT frame [N] */
+    int32_t ws_start;             /* counts of the first record: the workspace's origin */
 } rtd;
+
+/* law mode: records after the permission during which the device may still
+ * report its output off (the records in flight: the host queue and the tty) */
+#define LAW_AMP_LAG_RECORDS 1024u
+/* law mode: the most records one wake-up supervises */
+#define LAW_RECORDS_PER_CYCLE 256
 
 static void ts_add_ns(struct timespec *t, int64_t ns)
 {
@@ -181,8 +198,26 @@ static int prepare(rtd *r)
     char msg[400], line[160];
     mw_param_error perr;
     int rc, fd;
+    const mw_rt_config *lawc = cfg;   /* the configuration at the law's T */
 
-    if (mw_rt_law_config(cfg, &r->lc, msg, sizeof msg))
+    r->law_mode = cfg->serial_mode == MW_SERIAL_MODE_LAW;
+    if (r->law_mode) {
+        long t_rec_us = (long)cfg->serial_decim * cfg->serial_law_period_us;
+        if (cfg->backend != MW_BACKEND_SERIAL)
+            return refuse(r, MW_EINVAL, "serial.mode = law needs daemon.backend = serial");
+        if (t_rec_us > 1000) {
+            snprintf(msg, sizeof msg, "serial.decim * serial.law_period_us = %ld us: the daemon supervises the "
+                     "device's law from at least 1 kHz of TELEMETRY (at most 1000 us)", t_rec_us);
+            return refuse(r, MW_EINVAL, msg);
+        }
+        if (cfg->experiment == MW_EXP_SWEEP)
+            return refuse(r, MW_EINVAL, "experiment.mode = sweep changes law.M while it runs, which "
+                          "serial.mode = law does not (the device runs one accepted set)");
+        r->law_cfg = *cfg;
+        r->law_cfg.period_us = cfg->serial_law_period_us;
+        lawc = &r->law_cfg;
+    }
+    if (mw_rt_law_config(lawc, &r->lc, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
     if (mw_law_init(&r->law, &r->lc, &perr)) {
         mw_param_error_format(&perr, line, sizeof line);
@@ -191,8 +226,13 @@ static int prepare(rtd *r)
     }
     if (mw_rt_device(cfg, &r->dev_params, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
-    if (mw_exp_init(&r->exp, cfg, &r->lc, r->dev_params.delta, msg, sizeof msg))
-        return refuse(r, MW_EINVAL, msg);
+    r->T_sup = r->law_mode ? cfg->serial_decim * r->lc.T : r->lc.T;
+    {
+        mw_law_config elc = r->lc;     /* the experiment runs once per supervised sample */
+        elc.T = r->T_sup;
+        if (mw_exp_init(&r->exp, cfg, &elc, r->dev_params.delta, msg, sizeof msg))
+            return refuse(r, MW_EINVAL, msg);
+    }
     mw_monitor_config_default(&r->mon_cfg);
     r->mon_cfg.det.window_s = cfg->osc_window_s;
     r->mon_cfg.det.growth = cfg->osc_growth;
@@ -202,7 +242,7 @@ static int prepare(rtd *r)
     r->mon_cfg.env_max = cfg->osc_envelope_max_m;
     r->mon_cfg.ref_previous = 1;        /* a live loop: each window against the one before */
     r->mon_cfg.require_reversals = 1;   /* growth of an oscillation, not of a push */
-    if (mw_monitor_config_check(&r->mon_cfg, r->lc.T, &perr)) {
+    if (mw_monitor_config_check(&r->mon_cfg, r->T_sup, &perr)) {
         mw_param_error_format(&perr, line, sizeof line);
         snprintf(msg, sizeof msg, "safety: instability detector: %s", line);
         return refuse(r, MW_EINVAL, msg);
@@ -215,7 +255,7 @@ static int prepare(rtd *r)
     {
         mw_frame_limits fl;
         fl.v_max_m_s = cfg->v_max;
-        fl.T_s = r->lc.T;
+        fl.T_s = r->T_sup;
         fl.delta_m = r->dev_params.delta;
         fl.stale_frames = cfg->stale_frames;
         fl.max_lost = cfg->max_lost_frames;
@@ -226,7 +266,7 @@ static int prepare(rtd *r)
     }
 
     r->M_gate = cfg->experiment == MW_EXP_SWEEP ? cfg->sweep_M_start : cfg->M;
-    rc = mw_preflight_run(cfg, r->M_gate, &r->pf, msg, sizeof msg);
+    rc = mw_preflight_run(lawc, r->M_gate, &r->pf, msg, sizeof msg);
     if (rc)
         return refuse(r, rc, msg);
     if (r->hooks->dry_run) {
@@ -342,7 +382,7 @@ static int setup(rtd *r)
         goto refused;
     }
     /* 5. allocate and touch buffers (locked by MCL_FUTURE) */
-    mon_len = mw_monitor_work_len(&r->mon_cfg, r->lc.T);
+    mon_len = mw_monitor_work_len(&r->mon_cfg, r->T_sup);
     r->bins = calloc((size_t)cfg->histogram_us, sizeof *r->bins);
     r->storage = calloc((size_t)cfg->ring_records, sizeof *r->storage);
     r->mon_span = calloc(mon_len, sizeof *r->mon_span);
@@ -356,7 +396,7 @@ static int setup(rtd *r)
     memset(r->storage, 0, sizeof *r->storage * (size_t)cfg->ring_records);
     mw_hist_init(&r->hist, r->bins, cfg->histogram_us);
     mw_ring_init(&r->ring, r->storage, (size_t)cfg->ring_records);
-    mw_monitor_init(&r->mon, &r->mon_cfg, r->lc.T, r->mon_span, mon_len, NULL);
+    mw_monitor_init(&r->mon, &r->mon_cfg, r->T_sup, r->mon_span, mon_len, NULL);
     mw_safety_init(&r->safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
                    (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
     /* devices: amplifier lines start disabled */
@@ -379,10 +419,15 @@ static int setup(rtd *r)
         }
     }
     r->stage = ST_GPIO;
+    /* law mode: the set the gate accepted (prepare), then the MODE */
+    if (r->law_mode && (rc = mw_serial_law_start(r->dev, &r->lc, cfg, msg, sizeof msg)) != MW_OK) {
+        safe_stop(r);
+        goto refused;
+    }
     /* the writer thread must not take the signals nor inherit SCHED_FIFO */
     sigfillset(&all);
     pthread_sigmask(SIG_BLOCK, &all, &old);
-    rc = mw_logger_start(r->lg, &r->ring, r->log_fd, r->lc.T);
+    rc = mw_logger_start(r->lg, &r->ring, r->log_fd, r->T_sup);
     pthread_sigmask(SIG_SETMASK, &old, NULL);
     if (rc) {
         snprintf(msg, sizeof msg, "log %s: %s", cfg->log[0] ? cfg->log : "(none)", strerror(errno));
@@ -478,6 +523,100 @@ static int enable_when_ready(rtd *r)
     return rc;
 }
 
+/* law mode, one wake-up: every TELEMETRY record received since the last
+ * (read_counts gives them in order) through the frame checks, the device's
+ * status, the workspace, the force limit and the instability monitor, one log
+ * row each (MW_REC_DEVICE: the force is the device's); then one OUT frame, the
+ * amplifier permission and the exogenous force. A record not new (none came
+ * within serial.wait_us) is a repeat, counted, not logged. MW_OK, 1 or the
+ * fault, as cycle(). */
+static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
+{
+    mw_log_record rec;
+    mw_sample s;
+    int late = 0, rc = MW_OK, n = 0, set_M = 0;
+    double exo = r->exo_sent, M_new = 0.0;
+    const mw_rt_config *cfg = r->cfg;
+
+    do {
+        const mw_link_telem *t;
+        double x, F, F_act;
+        int sat, amp_seen;
+        /* as read_checked, with the device's amplifier state allowed to lag */
+        rc = n == 0 ? mw_safety_latency(&r->safety, lat, &late) : MW_OK;
+        if (rc == MW_OK && n == 0 && r->gops)
+            rc = (rc = r->gops->estop(r->gctx)) > 0 ? MW_ESTOP : rc;
+        if (rc == MW_OK)
+            rc = r->be->read_counts(r->dev, &s);
+        if (rc == MW_OK) {
+            /* the device reports its output off until our permission reached it */
+            amp_seen = r->amp_on && ((s.flags & MW_SAMPLE_AMP_ENABLED) || r->since_enable >= LAW_AMP_LAG_RECORDS);
+            rc = mw_safety_frame(&r->safety, &s, amp_seen);
+        }
+        if (rc == MW_OK && n == 0 && r->log_fd >= 0 && mw_logger_error(r->lg))
+            rc = MW_EIO;
+        rec.flags = (n == 0 && late) ? MW_REC_OVERRUN : 0;
+        n++;
+        if (rc != MW_OK) {
+            fault_stop(r, k, t_now, rc);
+            fill_record(&rec, k, t_now - r->t_start, lat, NULL, NAN, 0.0, 0.0, r->law.M);
+            rec.flags |= MW_REC_FAULT | MW_REC_DEVICE;
+            mw_ring_push(&r->ring, &rec);
+            return rc;
+        }
+        if (r->safety.repeated)
+            break;                       /* nothing new this period */
+        t = mw_serial_telem(r->dev);
+        x = (double)s.counts * r->dev_params.delta;
+        if (r->valid++ == 0)
+            r->ws_start = s.counts;
+        F_act = (double)t->force_un * 1e-6;
+        F = exo - F_act;                 /* the law's share (eq. 40 sign: F_act = -F + exo) */
+        sat = (t->law_status & MW_LAW_SATURATED) != 0;
+        if (t->law_status & MW_LAW_FAULT) {
+            rc = MW_EFAULT;
+            r->fault_src = "the device's law latched a fault (TELEMETRY law_status)";
+        } else if ((cfg->serial_x_min != 0.0 || cfg->serial_x_max != 0.0) &&
+                   ((double)(t->counts_min - r->ws_start) * r->dev_params.delta < cfg->serial_x_min ||
+                    (double)(t->counts_max - r->ws_start) * r->dev_params.delta > cfg->serial_x_max)) {
+            rc = MW_ERANGE;
+            r->fault_src = "workspace: the records' counts left serial.x_min..x_max about the first record";
+        }
+        if (rc == MW_OK)
+            rc = mw_safety_force(&r->safety, F_act);
+        if (rc == MW_OK)
+            rc = watch(r, r->k_rec, x, F, sat);
+        exo = mw_exp_step(&r->exp, r->k_rec, x, &set_M, &M_new);
+        r->k_rec++;
+        if (rc == MW_OK && !r->amp_on) {
+            rc = enable_when_ready(r);
+            r->since_enable = 0;
+        } else if (r->amp_on) {
+            r->since_enable++;
+        }
+        if (rc != MW_OK)
+            fault_stop(r, k, t_now, rc);
+        fill_record(&rec, k, t_now - r->t_start, lat, &s, x, F, rc != MW_OK ? 0.0 : F_act, r->law.M);
+        rec.flags |= MW_REC_DEVICE | (r->amp_on ? MW_REC_AMP : 0) | (sat ? MW_REC_SATURATED : 0) |
+                     (r->exo_sent != 0.0 ? MW_REC_EXCITE : 0) | (rc != MW_OK ? MW_REC_FAULT : 0);
+        mw_ring_push(&r->ring, &rec);
+        if (rc != MW_OK)
+            return rc;
+    } while (n < LAW_RECORDS_PER_CYCLE && mw_serial_pending(r->dev) > 0);
+    /* the OUT frame: the permission, and the exogenous force added on the device */
+    if (r->exp.finished) {
+        safe_stop(r);
+    } else {
+        r->exo_sent = r->amp_on ? exo : 0.0;
+        if ((rc = r->be->write_force(r->dev, r->exo_sent, r->amp_on)) != MW_OK)
+            return fault_stop(r, k, mw_now_ns(), rc);
+    }
+    if (r->gops && r->cfg->strobe_line >= 0)
+        r->gops->strobe(r->gctx, r->strobe ^= 1);
+    r->res->last_F_act = r->amp_on ? (double)mw_serial_telem(r->dev)->force_un * 1e-6 : 0.0;
+    return r->exp.finished ? 1 : MW_OK;
+}
+
 /* one period: read -> check -> law -> write -> log. Returns MW_OK to go on,
  * 1 when the experiment ended, or the fault code (force already zeroed). */
 static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
@@ -487,6 +626,8 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     int late = 0, set_M = 0, sat, rc;
     double x, F, F_act, exo, M_new = 0.0;
 
+    if (r->law_mode)
+        return law_cycle(r, k, t_now, lat);
     /* read, check */
     rc = read_checked(r, lat, &late, &s);
     rec.flags = late ? MW_REC_OVERRUN : 0;
@@ -542,7 +683,8 @@ static void loop(rtd *r)
 {
     mw_rtd_result *res = r->res;
     struct timespec next, now;
-    uint64_t k, n = r->cfg->duration_s > 0 ? (uint64_t)(r->cfg->duration_s / r->lc.T + 0.5) : UINT64_MAX;
+    uint64_t k, n = r->cfg->duration_s > 0 ? (uint64_t)(r->cfg->duration_s / (r->cfg->period_us * 1e-6) + 0.5)
+                                           : UINT64_MAX;
     int rc;
 
     r->period_ns = (int64_t)r->cfg->period_us * 1000;
