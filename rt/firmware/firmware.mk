@@ -12,13 +12,13 @@
 #                   STM32F405) against the host side of the link (tests/hil/)
 #
 # Both link libmwidth-core.a cross-built for Cortex-M4F by lib/core.mk's rule
-# ($(EMB)/m4); the virtual variant adds lib/plant.c, lib/device.c and
-# lib/loop.c (for the plant's matrix exponential; --gc-sections keeps only it).
+# ($(EMB)/m4); the virtual variant adds lib/plant.c, lib/expm.c, lib/device.c
+# and lib/loop.c (for the plant's matrix exponential; --gc-sections keeps only it).
 
 FW      := $(B)/firmware
 FW_VARIANTS := board virtual
 FW_SRC_board   := rt/firmware/hw_board.c
-FW_SRC_virtual := rt/firmware/hw_plant.c lib/plant.c lib/device.c lib/loop.c
+FW_SRC_virtual := rt/firmware/hw_plant.c lib/plant.c lib/expm.c lib/device.c lib/loop.c
 FW_DEFS_board   :=
 FW_DEFS_virtual := -DFW_VIRTUAL_PLANT -DFW_SOFT_WDOG
 FW_COMMON := rt/firmware/startup.c rt/firmware/board.c rt/firmware/uart.c rt/firmware/fw.c \
