@@ -72,6 +72,12 @@ const mw_link_telem *mw_serial_telem(const mw_dev *d);
 /* Records received and not yet given by read_counts (law mode): the loop
  * takes them all in the same period. No allocation, no wait. */
 size_t mw_serial_pending(const mw_dev *d);
+/* The PARAM set the device acknowledged (law mode; set_id 0 before), for the
+ * summary: its set_id, set_crc and T_us. */
+const mw_link_param *mw_serial_param(const mw_dev *d);
+/* Records dropped by a full host queue (law mode; also counted lost by the
+ * frame checks as a seq gap). */
+uint64_t mw_serial_dropped(const mw_dev *d);
 
 /* The registry (rt/backend.c), in table order; index i is the daemon.backend
  * enum value (MW_BACKEND_* of config.h). mw_backend_at returns NULL for i

@@ -99,6 +99,7 @@ struct mw_dev {
     size_t   q_head, q_tail;   /* law mode: records q[q_tail % TELEM_Q .. q_head) not yet given */
     uint64_t q_dropped;        /* records dropped by a full queue (also lost to the frame checks) */
     mw_link_telem cur;         /* the record given last */
+    mw_link_param sent;        /* law mode: the set the device acknowledged (set_id 0: none) */
     mw_link_telem q[TELEM_Q];
     char     err[MW_CFG_STR + 256];
     uint8_t  rx[RX_BUF];
@@ -171,12 +172,34 @@ static void report_stats(mw_dev *d)
            (unsigned long long)d->q_dropped);
 }
 
+static int exchange(mw_dev *d, const uint8_t *m, size_t len, uint8_t what, uint16_t id, int timeout_ms,
+                    mw_link_ack *a, char *msg, size_t msglen);
+
+/* law mode, at close: MODE I/O stops the device's law (its output is off
+ * already, the last OUT frame said so); waits for the ACK, so that the
+ * message is on the device before the tty closes */
+static void leave_law(mw_dev *d)
+{
+    mw_link_mode mo;
+    mw_link_ack a;
+    uint8_t m[MW_LINK_MODE_LEN];
+    char msg[MW_CFG_STR + 128];
+    mo.set_id = 0;
+    mo.mode = MW_LINK_MODE_IO;
+    mo.decim = 0;
+    mw_link_encode_mode(&mo, m);
+    if (!d->gone && exchange(d, m, sizeof m, MW_LINK_T_MODE, 0, STATS_WAIT_MS, &a, msg, sizeof msg) != MW_OK)
+        mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: %s (the device's watchdog stops its output)\n", msg);
+}
+
 static void serial_close(mw_dev *d)
 {
     if (!d)
         return;
-    if (d->law)
+    if (d->law) {
         report_stats(d);
+        leave_law(d);
+    }
     /* nothing counted is lost silently (a refusal says its own counts) */
     if (d->opened && (mw_link_errors(&d->dec.c) || d->unexpected))
         mw_say(stderr, MW_PRI_WARNING, "mwidth-rtd: warning: serial %s: link: %llu bytes, %llu messages, "
@@ -776,6 +799,15 @@ static int exchange(mw_dev *d, const uint8_t *m, size_t len, uint8_t what, uint1
 {
     int64_t end = now_ns() + (int64_t)timeout_ms * 1000000;
     const char *name = what == MW_LINK_T_PARAM ? "PARAM" : "MODE";
+    /* the bytes read with the IDENT or the last ACK go through the decoder
+     * first: skipping them would cut the packet it holds (a bad packet) */
+    while (d->rx_pos < d->rx_end) {
+        int ev;
+        d->rx_pos += mw_link_feed(&d->dec, d->rx + d->rx_pos, d->rx_end - d->rx_pos, &ev);
+        if (ev == MW_LINK_EV_MSG && d->law && d->dec.msg[0] == MW_LINK_T_TELEM)
+            (void)enqueue(d);
+    }
+    d->rx_pos = d->rx_end = 0;
     if (send_msg(d, m, len, 100000000) != MW_OK) {
         snprintf(msg, msglen, "serial: %s: cannot send the %s: %s", d->path, name, strerror(d->err_errno));
         return MW_EIO;
@@ -822,7 +854,6 @@ int mw_serial_law_start(mw_dev *d, const mw_law_config *lc, const mw_rt_config *
                  "device (the firmware's core has no filter design): refused before sending", d->path);
         return MW_EINVAL;
     }
-    d->rx_pos = d->rx_end = 0;       /* IN frames that came with the IDENT */
     memset(&p, 0, sizeof p);
     p.set_id = (uint16_t)(d->nonce | 1u);
     p.filter_kind = 0;
@@ -867,7 +898,18 @@ int mw_serial_law_start(mw_dev *d, const mw_law_config *lc, const mw_rt_config *
                  d->path, (unsigned)mo.set_id, mw_link_nack_str(a.result), (unsigned long)a.set_crc);
         return MW_EPROTO;
     }
+    d->sent = p;
     return MW_OK;
+}
+
+const mw_link_param *mw_serial_param(const mw_dev *d)
+{
+    return &d->sent;
+}
+
+uint64_t mw_serial_dropped(const mw_dev *d)
+{
+    return d->q_dropped;
 }
 
 const struct mw_backend mw_backend_serial = {

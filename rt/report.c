@@ -24,6 +24,11 @@ int mw_report_text(const mw_report *r, FILE *out)
     fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
     fprintf(out, "# Frames: %llu lost, %llu repeated\n", (unsigned long long)res->frames_lost,
             (unsigned long long)res->frames_repeated);
+    if (res->law_mode)
+        fprintf(out, "# On-device law: device T = %lu us, set %u (CRC-32 0x%08lx), %llu TELEMETRY records, "
+                "%llu lost (%llu by a full host queue)\n", (unsigned long)res->device_T_us, res->set_id,
+                (unsigned long)res->set_crc, (unsigned long long)res->telem_records,
+                (unsigned long long)res->telem_lost, (unsigned long long)res->telem_queue_dropped);
     fprintf(out, "# Log: %llu records written, %llu dropped, %llu lost, ring peak %zu of %d\n",
             (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
             (unsigned long long)res->log_lost, res->log_max_used, cfg->ring_records);
@@ -118,6 +123,16 @@ int mw_report_json(const mw_report *r, FILE *f)
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,
             (unsigned long long)res->frames_lost, (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
             (unsigned long long)res->log_lost);
+    /* the mode; in law mode the device's T, the set it runs, the telemetry */
+    if (res->law_mode)
+        fprintf(f, "  \"mode\": \"law\",\n  \"device_T_us\": %lu,\n  \"set_id\": %u,\n  \"set_crc\": %lu,\n"
+                   "  \"telemetry\": {\"records\": %llu, \"lost\": %llu, \"repeated\": %llu, \"queue_dropped\": %llu},\n",
+                (unsigned long)res->device_T_us, res->set_id, (unsigned long)res->set_crc,
+                (unsigned long long)res->telem_records, (unsigned long long)res->telem_lost,
+                (unsigned long long)res->frames_repeated, (unsigned long long)res->telem_queue_dropped);
+    else
+        fprintf(f, "  \"mode\": \"io\",\n  \"device_T_us\": null,\n  \"set_id\": null,\n  \"set_crc\": null,\n"
+                   "  \"telemetry\": null,\n");
     fprintf(f, "  \"unstable_reason\": \"%s\",\n", mw_unstable_why_name((mw_unstable_why)res->unstable_why));
     if (res->sweep_unstable)
         fprintf(f, "  \"sweep_unstable_M_kg\": %.17g,\n", res->sweep_M);

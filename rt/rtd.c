@@ -252,6 +252,9 @@ static int prepare(rtd *r)
         snprintf(msg, sizeof msg, "daemon.backend: no backend with index %d in the registry", cfg->backend);
         return refuse(r, MW_EINVAL, msg);
     }
+    /* law mode speaks PARAM/MODE/TELEMETRY through the serial handle itself */
+    if (r->law_mode && r->be->open != mw_backend_serial.open)
+        return refuse(r, MW_EINVAL, "serial.mode = law needs the serial backend's device handle");
     {
         mw_frame_limits fl;
         fl.v_max_m_s = cfg->v_max;
@@ -534,7 +537,7 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
 {
     mw_log_record rec;
     mw_sample s;
-    int late = 0, rc = MW_OK, n = 0, set_M = 0;
+    int late = 0, rc = MW_OK, n = 0, fresh = 0, set_M = 0;
     double exo = r->exo_sent, M_new = 0.0;
     const mw_rt_config *cfg = r->cfg;
 
@@ -566,6 +569,7 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         }
         if (r->safety.repeated)
             break;                       /* nothing new this period */
+        fresh++;
         t = mw_serial_telem(r->dev);
         x = (double)s.counts * r->dev_params.delta;
         if (r->valid++ == 0)
@@ -596,17 +600,22 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         }
         if (rc != MW_OK)
             fault_stop(r, k, t_now, rc);
-        fill_record(&rec, k, t_now - r->t_start, lat, &s, x, F, rc != MW_OK ? 0.0 : F_act, r->law.M);
+        /* the row's cycle is the device's record number (k / decim): t = cycle
+         * decim T is device time, and a lost record is a gap */
+        fill_record(&rec, t->decim ? t->k / t->decim : t->k, t_now - r->t_start, lat, &s, x, F,
+                    rc != MW_OK ? 0.0 : F_act, r->law.M);
         rec.flags |= MW_REC_DEVICE | (r->amp_on ? MW_REC_AMP : 0) | (sat ? MW_REC_SATURATED : 0) |
                      (r->exo_sent != 0.0 ? MW_REC_EXCITE : 0) | (rc != MW_OK ? MW_REC_FAULT : 0);
         mw_ring_push(&r->ring, &rec);
         if (rc != MW_OK)
             return rc;
     } while (n < LAW_RECORDS_PER_CYCLE && mw_serial_pending(r->dev) > 0);
-    /* the OUT frame: the permission, and the exogenous force added on the device */
+    /* the OUT frame: the permission, and the exogenous force added on the
+     * device; one per wake-up that brought records (link.h: at most one per
+     * record), so that a slow device is not flooded with frames it must parse */
     if (r->exp.finished) {
         safe_stop(r);
-    } else {
+    } else if (fresh > 0) {
         r->exo_sent = r->amp_on ? exo : 0.0;
         if ((rc = r->be->write_force(r->dev, r->exo_sent, r->amp_on)) != MW_OK)
             return fault_stop(r, k, mw_now_ns(), rc);
@@ -756,6 +765,16 @@ static void conclude(rtd *r)
     say_safe(r, safe, sizeof safe);
     res->frames_lost = r->safety.frame.lost;
     res->frames_repeated = r->safety.frame.repeats;
+    if (r->law_mode && r->dev) {
+        const mw_link_param *p = mw_serial_param(r->dev);
+        res->law_mode = 1;
+        res->device_T_us = mw_serial_ident(r->dev)->law_period_us;
+        res->set_id = p->set_id;
+        res->set_crc = p->set_crc;
+        res->telem_records = r->k_rec;
+        res->telem_lost = r->safety.frame.lost;
+        res->telem_queue_dropped = mw_serial_dropped(r->dev);
+    }
     res->stop_complete = res->safe == (MW_SAFE_FORCE_ZERO | MW_SAFE_AMP_LINE);
     if (r->exp.mode == MW_EXP_SWEEP) {
         res->sweep_unstable = res->fault == MW_EUNSTABLE;

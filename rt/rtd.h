@@ -72,6 +72,14 @@ typedef struct mw_rtd_result {
     int      stop_complete;             /* the last safe stop zeroed the force and the amplifier line */
     int      sweep_unstable;
     double   sweep_M;                   /* unstable M, or the last stable one [kg] */
+    /* on-device-law mode (serial.mode = law); all 0 in I/O mode */
+    int      law_mode;
+    uint32_t device_T_us;               /* the device's law period, its IDENT's [us] */
+    unsigned set_id;                    /* the PARAM set the device acknowledged (0: none) */
+    uint32_t set_crc;                   /* its CRC-32, as the device echoed it */
+    uint64_t telem_records;             /* TELEMETRY records supervised (logged) */
+    uint64_t telem_lost;                /* records missing from seq gaps (the link or the host queue) */
+    uint64_t telem_queue_dropped;       /* of those, dropped by a full host queue */
 } mw_rtd_result;
 
 int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result *res);

@@ -145,6 +145,14 @@ def parse(m: bytes) -> dict:
             struct.unpack("<BBHIIiiHBBiiHH", m)
         return dict(type=t, seq=seq, k=k, t_us=t_us, counts=counts, force_un=force,
                     status=status, decim=decim, law_status=lst, cmin=cmin, cmax=cmax)
+    if t == "P":
+        _, _, set_id, kind, n, renderer, _, T_us, _ = struct.unpack_from("<BBHBBBBII", m)
+        M, f0, K, B, Mp, Kc, Bc, F_max, x_min, x_max = struct.unpack_from("<10d", m, 16)
+        return dict(type=t, set_id=set_id, filter_kind=kind, n=n, renderer=renderer, T_us=T_us, M=M, f0=f0,
+                    F_max=F_max, x_min=x_min, x_max=x_max, set_crc=struct.unpack_from("<I", m, 288)[0])
+    if t == "C":
+        _, _, set_id, md, decim, _, _ = struct.unpack("<BBHBBHH", m)
+        return dict(type=t, set_id=set_id, mode=md, decim=decim)
     if t == "A":
         _, _, ident, what, result, detail, crc, _, _ = struct.unpack("<BBHBBHIHH", m)
         return dict(type=t, id=ident, what=chr(what), result=result, detail=detail, set_crc=crc)

@@ -26,6 +26,12 @@ a fresh MCU:
   link_rtd the same with the daemon, bytes flipped both ways for 3 s of a
            run: the daemon and the device each count one bad packet per
            damaged byte, no fault, every frame answered or counted lost
+  law_rtd  the daemon in on-device-law mode (serial.mode = law): an M the
+           gate refuses at the device's T = 100 us is refused before any
+           PARAM reaches the device; a run's logged forces equal the host
+           library's law on the logged counts (replay.c) plus the OUT frames'
+           exogenous force, and every TELEMETRY record the device sent (10 kHz,
+           decim 1) is logged or counted lost
   param    PARAM sets the firmware must refuse (range, CRC, period): NACKed
            with the reason and never applied (telemetry keeps the old set)
   estop    the e-stop input: zero force and MW_IN_ESTOP in the same period
@@ -78,6 +84,9 @@ class Proxy(threading.Thread):
         self.host_msgs = []
         self.lock = threading.Lock()
         self.stop = False
+        self.to_dev, self.to_host = b"", b""
+        os.set_blocking(self.dev, False)
+        os.set_blocking(self.master, False)
         self.corrupt_every = 0    # flip a bit in every n-th host byte (0: none)
         self.dev_corrupt_every = 0  # the same for the device's bytes
         self.dev_nbytes = 0
@@ -87,13 +96,21 @@ class Proxy(threading.Thread):
         self.injected = 0
 
     def run(self):
+        """never blocks on a write: qemu's vCPU blocks (holding its lock) on a
+        full pty until it is read, so a proxy blocked writing to the device
+        would stop reading it, a deadlock; bytes wait in to_dev / to_host"""
         import select
         while not self.stop:
+            wr = ([self.dev] if self.to_dev else []) + ([self.master] if self.to_host else [])
             try:
-                r, _, _ = select.select([self.dev, self.master], [], [], 0.05)
+                r, w, _ = select.select([self.dev, self.master], wr, [], 0.05)
             except (OSError, ValueError):
                 return
             now = time.monotonic()
+            if self.dev in w:
+                self.to_dev = self.to_dev[self._write(self.dev, self.to_dev):]
+            if self.master in w:
+                self.to_host = self.to_host[self._write(self.master, self.to_host):]
             if self.dev in r:
                 try:
                     data = os.read(self.dev, 65536)
@@ -109,10 +126,7 @@ class Proxy(threading.Thread):
                                 out[i] ^= 0x04
                                 self.dev_injected += 1
                         data = bytes(out)
-                    try:
-                        os.write(self.master, data)
-                    except OSError:
-                        pass
+                    self.to_host += data
                     with self.lock:
                         self.dev_msgs += [(now, hil.parse(m)) for m in msgs]
             if self.master in r:
@@ -134,11 +148,21 @@ class Proxy(threading.Thread):
                             b ^= 0x10
                             self.injected += 1
                         out.append(b)
-                    os.write(self.dev, bytes(out))
+                    self.to_dev += bytes(out)
+
+    @staticmethod
+    def _write(fd, data):
+        try:
+            return os.write(fd, data)
+        except BlockingIOError:
+            return 0
+        except OSError:       # no reader (the host closed its side): dropped
+            return len(data)
 
     def close(self):
         self.stop = True
         self.join(1)
+        os.set_blocking(self.dev, True)
         os.close(self.master)
         os.close(self.slave)
 
@@ -360,6 +384,220 @@ def case_law(args, case):
         case.check(a is not None and a["result"] == 0 and len(tel) > 10 and dts == {1000},
                    f"decim 10: {len(tel)} records, spacing {sorted(dts)[:5]} us")
         case.facts.update(decim10_records=len(tel))
+    finally:
+        q.close()
+
+
+# ---- on-device law with the daemon ------------------------------------------
+REC_DEVICE = 0x20            # the log row's force is the device's (rt/ring.h MW_REC_DEVICE)
+M_GATE_REFUSED = 20.0        # beyond the gate's stable range at T = 100 us (about 8 kg for this law)
+M_ONLY_AT_LAW_T = 1.0        # inside it at 100 us, outside it at 1 ms (about 0.86 kg)
+
+
+# the daemon's tolerances for qemu in law mode: the records come in bursts,
+# each checked against the device's own clock
+LAW_RTD_TOL = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
+               "--set", "daemon.dma_latency=false", "--set", "safety.max_lost_frames=200",
+               "--set", "safety.stale_frames=1000",
+               # decim 1: a record every 100 us, the tolerance below half of it
+               "--set", "safety.frame_dt_tol_us=20"]
+
+
+def law_rtd_cmd(args, path, M, extra=()):
+    return [args.rtd, "--backend", "serial", "--set", f"serial.path={path}", "--set", "serial.mode=law",
+            "--set", f"serial.law_period_us={T_LAW_US}", "--period-us", str(T_IO_US), "-M", repr(M),
+            "--set", f"law.n={LAW['n']}", "--set", f"law.f0={LAW['f0']!r}", "--set", f"law.F_max={LAW['F_max']!r}",
+            "--set", f"safety.force_limit={LAW['F_max']!r}",
+            *LAW_RTD_TOL, *extra]
+
+
+def read_log(path):
+    """the daemon's CSV log: (cycle, F_e [uN], counts, flags) per data row"""
+    rows = []
+    for line in Path(path).read_text().splitlines():
+        if not line or not line[0].isdigit():
+            continue
+        v = line.split(",")
+        rows.append((int(v[0]), round(float(v[3]) * 1e6), int(v[7]), int(v[10])))
+    return rows
+
+
+def case_law_rtd(args, case):
+    """the daemon in on-device-law mode: the gate at the device's T refuses
+    before any PARAM; an accepted run logs the device's forces, which equal
+    the host library's law on the logged counts, and accounts for every
+    TELEMETRY record the device sent"""
+    if not case.check(args.rtd, "needs --rtd"):
+        return
+    # the gate's T is the device's: M = 1 kg is refused at 1 ms, accepted at 100 us
+    dry = [args.rtd, "--dry-run", "--backend", "serial", "-M", repr(M_ONLY_AT_LAW_T),
+           "--set", f"law.f0={LAW['f0']!r}"]
+    io_dry = subprocess.run(dry, capture_output=True, text=True, timeout=60)
+    law_dry = subprocess.run(dry + ["--set", "serial.mode=law"], capture_output=True, text=True, timeout=60)
+    case.check(io_dry.returncode == 2 and law_dry.returncode == 0,
+               f"M = {M_ONLY_AT_LAW_T} kg: dry run exit {io_dry.returncode} at T = 1 ms (want 2), "
+               f"{law_dry.returncode} in law mode at T = 100 us (want 0)")
+    q, link, ident = boot(args)
+    try:
+        case.check(ident is not None and ident["law_period_us"] == T_LAW_US and ident["caps"] & 1,
+                   f"IDENT {ident}")
+        proxy = Proxy(q.fd)
+        proxy.start()
+        # 1. refused by the gate: one line, exit 2, nothing reaches the device
+        r = subprocess.run(law_rtd_cmd(args, proxy.path, M_GATE_REFUSED, ["--duration", "2"]),
+                           capture_output=True, text=True, timeout=120)
+        time.sleep(0.3)
+        with proxy.lock:
+            seen = [m["type"] for _, m in proxy.host_msgs]
+        lines = [x for x in r.stderr.splitlines() if "refused" in x]
+        case.check(r.returncode == 2 and len(lines) == 1 and "outside the allowed range" in lines[0],
+                   f"M = {M_GATE_REFUSED}: exit {r.returncode}, stderr {r.stderr.strip()[-300:]}")
+        case.check("P" not in seen and "C" not in seen, f"the refused run sent {sorted(set(seen))} to the device")
+        case.facts.update(refused_M=M_GATE_REFUSED, refused_line=lines[0][:160] if lines else None,
+                          refused_host_msgs=len(seen))
+        # 2. a run: decim 1 (every law period logged, for the replay), a chirp moving the plant
+        with tempfile.TemporaryDirectory() as d:
+            js, log = Path(d) / "run.json", Path(d) / "log.csv"
+            dur = args.law_seconds
+            # the chirp's times are the records' (device time, which qemu runs
+            # at a few % of the host's): 1 N from 10 to 40 Hz over 0.5 s
+            extra = ["--set", "serial.decim=1", "--duration", str(dur), "--experiment", "chirp",
+                     "--set", "experiment.amplitude=1.0", "--set", "experiment.start_s=0.01",
+                     "--set", "experiment.chirp_duration_s=0.5", "--set", "experiment.chirp_f1=10",
+                     "--set", "experiment.chirp_f2=40", "--json", str(js), "--log", str(log)]
+            w0 = time.monotonic()
+            r = subprocess.run(law_rtd_cmd(args, proxy.path, LAW["M"], extra), capture_output=True, text=True,
+                               timeout=dur * 12 + 60)
+            wall = time.monotonic() - w0
+            time.sleep(0.3)
+            case.check(r.returncode == 0, f"mwidth-rtd exit {r.returncode}: {r.stderr.strip()[-400:]}")
+            res = json.loads(js.read_text()) if js.exists() else {}
+            rows = read_log(log) if log.exists() else []
+        proxy.close()
+        with proxy.lock:
+            params = [m for _, m in proxy.host_msgs if m["type"] == "P"]
+            modes = [m for _, m in proxy.host_msgs if m["type"] == "C"]
+            outs = [m for _, m in proxy.host_msgs if m["type"] == "F"]
+            tel = [m for _, m in proxy.dev_msgs if m["type"] == "T"]
+        tel_set = [m for m in tel if m["decim"] == 1]
+        if not case.check(len(params) == 1 and rows and tel_set, f"{len(params)} PARAM, {len(rows)} log rows, "
+                          f"{len(tel_set)} records"):
+            return
+        p = params[0]
+        case.check(p["T_us"] == T_LAW_US and p["M"] == LAW["M"] and p["n"] == LAW["n"] and p["f0"] == LAW["f0"],
+                   f"PARAM {p}")
+        case.check([(m["mode"], m["set_id"]) for m in modes] == [(hil.MODE_LAW, p["set_id"]), (hil.MODE_IO, 0)],
+                   f"MODE messages {modes}")
+        case.check(res.get("mode") == "law" and res.get("device_T_us") == T_LAW_US and
+                   res.get("set_id") == p["set_id"] and res.get("set_crc") == p["set_crc"],
+                   f"--json mode/device_T_us/set: {[res.get(k) for k in ('mode', 'device_T_us', 'set_id')]}")
+        telem = res.get("telemetry") or {}
+        # every record the device sent in the run: logged or counted lost
+        ks = [m["k"] for m in tel_set]
+        case.check(ks == list(range(1, len(ks) + 1)), "the device's records are not k = 1, 2, ... at the proxy")
+        logged = {c: (f, cnt, fl) for c, f, cnt, fl in rows}
+        first, last = rows[0][0], rows[-1][0]
+        sent = last - first + 1
+        case.check(first == 1, f"the daemon's first logged record is k = {first}, not the law's first")
+        case.check(telem.get("records") == len(rows) and len(rows) + telem.get("lost", -1) == sent,
+                   f"records: {sent} sent from k {first} to {last}, {len(rows)} logged, "
+                   f"json {telem}")
+        case.check(all(fl & REC_DEVICE for _, _, _, fl in rows), "a log row without MW_REC_DEVICE")
+        dev_s = sent * T_LAW_US * 1e-6
+        # a record every law period, 10 kHz of device time (>= the 1 kHz asked)
+        dts = {b["t_us"] - a["t_us"] for a, b in zip(tel_set, tel_set[1:])}
+        case.check(dts == {T_LAW_US} and sent >= 500, f"{sent} records, spacing {sorted(dts)[:5]} us")
+        # the host law on the logged counts (a lost record's count from the proxy)
+        by_k = {m["k"]: m for m in tel_set}
+        counts = [logged[k][1] if k in logged else by_k[k]["counts"] for k in range(1, last + 1)]
+        case.check(all(logged[k][1] == by_k[k]["counts"] and logged[k][0] == by_k[k]["force_un"]
+                       for k in logged if k in by_k), "logged counts/forces differ from what the device sent")
+        rep = subprocess.run([args.replay], input=f"{LAW['M']!r} {LAW['n']} {LAW['f0']!r} {T_LAW_US} "
+                             f"{LAW['F_max']!r} {DELTA!r}\n" + "\n".join(map(str, counts)) + "\n",
+                             capture_output=True, text=True, check=True)
+        host = [int(x) for x in rep.stdout.split()]
+        # logged force = law + the exogenous force of an OUT frame the daemon
+        # sent (in order; 0 before the first): walk them as case_law does
+        exos = [o["force_un"] for o in outs if o["flags"] & hil.OUT_AMP_ENABLE]
+        j, mism, matched, on, law_nonzero = -1, 0, 0, 0, 0
+        for k in range(first, last + 1):
+            if k not in logged:
+                continue
+            dev, _, fl = logged[k]
+            h = host[k - 1]
+            if not by_k.get(k, {"status": 0})["status"] & hil.AMP_ENABLED:
+                mism += dev != 0
+                matched += dev == 0
+                continue
+            on += 1
+            law_nonzero += h != 0
+            exo = dev - h
+            if (j >= 0 and exo == exos[j]) or (j < 0 and exo == 0):
+                matched += 1
+                continue
+            while j + 1 < len(exos) and exos[j + 1] != exo:
+                j += 1
+            if j + 1 < len(exos) and exos[j + 1] == exo:
+                j += 1
+                matched += 1
+            else:
+                mism += 1
+        moved = max(counts) - min(counts)
+        case.check(mism == 0, f"{mism} of {len(rows)} logged forces differ from the host law + the OUT force")
+        case.check(on > len(rows) // 2 and moved > 50 and law_nonzero > on // 2,
+                   f"amplifier on in {on} of {len(rows)} records, moved {moved} counts, "
+                   f"{law_nonzero} nonzero law forces")
+        case.facts.update(wall_s=round(wall, 2), set_id=p["set_id"], device_records=len(tel_set),
+                          records_in_run=sent, logged=len(rows), lost=telem.get("lost"),
+                          repeated=telem.get("repeated"), device_s=round(dev_s, 3), forces_matched=matched,
+                          mismatches=mism, amp_on_records=on, law_nonzero=law_nonzero, moved_counts=moved, out_frames=len(outs))
+    finally:
+        q.close()
+    law_rtd_decim10(args, case)
+
+
+def law_rtd_decim10(args, case):
+    """decim 10, the default: 1 kHz of records, every one logged or counted
+    lost; the device's STATS at close (no fault, no bad packet) and the MODE
+    I/O that ends the law acknowledged. (At decim 1 qemu's firmware spends its
+    main loop on the 10 kHz records and answers neither in time.)"""
+    q, link, ident = boot(args)
+    try:
+        proxy = Proxy(q.fd)
+        proxy.start()
+        with tempfile.TemporaryDirectory() as d:
+            js, log = Path(d) / "run.json", Path(d) / "log.csv"
+            extra = ["--set", "serial.decim=10", "--duration", "3", "--experiment", "chirp",
+                     "--set", "experiment.amplitude=1.0", "--set", "experiment.start_s=0.02",
+                     "--set", "experiment.chirp_duration_s=0.5", "--set", "experiment.chirp_f1=5",
+                     "--set", "experiment.chirp_f2=20", "--json", str(js), "--log", str(log)]
+            r = subprocess.run(law_rtd_cmd(args, proxy.path, LAW["M"], extra), capture_output=True, text=True,
+                               timeout=120)
+            time.sleep(0.3)
+            res = json.loads(js.read_text()) if js.exists() else {}
+            rows = read_log(log) if log.exists() else []
+        proxy.close()
+        case.check(r.returncode == 0, f"decim 10: mwidth-rtd exit {r.returncode}: {r.stderr.strip()[-400:]}")
+        m = re.search(r"device STATS: latched faults (0x[0-9a-f]+), (\d+) periods, (\d+) bad packets", r.stderr)
+        case.check(m is not None and m.group(1) == "0x0" and m.group(3) == "0",
+                   f"decim 10: the device's STATS at close: {m and m.group(0)}")
+        with proxy.lock:
+            tel = [mm for _, mm in proxy.dev_msgs if mm["type"] == "T"]
+            acks = [mm for _, mm in proxy.dev_msgs if mm["type"] == "A" and mm["what"] == "C"]
+        telem = res.get("telemetry") or {}
+        if not case.check(rows and tel, f"decim 10: {len(rows)} log rows, {len(tel)} records"):
+            return
+        first, last = rows[0][0], rows[-1][0]
+        sent = last - first + 1
+        dts = {b["t_us"] - a["t_us"] for a, b in zip(tel, tel[1:])}
+        case.check(first == 1 and telem.get("records") == len(rows) and len(rows) + telem.get("lost", -1) == sent,
+                   f"decim 10: {sent} records sent from {first} to {last}, {len(rows)} logged, json {telem}")
+        case.check(dts == {10 * T_LAW_US}, f"decim 10: record spacing {sorted(dts)[:5]} us")
+        case.check(len(acks) == 2 and acks[-1]["id"] == 0 and acks[-1]["result"] == 0,
+                   f"decim 10: MODE ACKs {acks}")
+        case.facts.update(decim10=dict(records_in_run=sent, logged=len(rows), lost=telem.get("lost"),
+                                       device_s=round(sent * 10 * T_LAW_US * 1e-6, 3),
+                                       device_stats=m and m.group(0)))
     finally:
         q.close()
 
@@ -635,7 +873,7 @@ def case_cycles(args, case):
 
 
 CASES = {"io": case_io, "law": case_law, "watchdog": case_watchdog, "link": case_link,
-         "link_rtd": case_link_rtd,
+         "link_rtd": case_link_rtd, "law_rtd": case_law_rtd,
          "param": case_param, "estop": case_estop, "hang": case_hang, "cycles": case_cycles}
 
 
