@@ -23,9 +23,21 @@
  *    after the IDENT: a timeout; an unsolicited IDENT (a device restart): a
  *    fault; an IN frame of another version with a good CRC: MW_EPROTO;
  *  - exclusive open: the tty is TIOCEXCL while the daemon has it, and a
- *    second instance (the flock held) is refused. */
+ *    second instance (the flock held) is refused;
+ *  - on-device-law mode (serial.mode = law): the fake answers PARAM and MODE
+ *    as the firmware does, runs mw_law on its counts and sends two TELEMETRY
+ *    records (decim 10 at T = 100 us: 1 kHz) per OUT frame. A run: the set
+ *    sent is the configuration's, at the device's T; every record logged with
+ *    the device's counts and force; the summary names the set and the counts;
+ *    the last OUT frame zero with the amplifier off, then STATS and MODE I/O.
+ *    An M the gate refuses at T = 100 us: refused before the device is
+ *    opened; a NACKed set: refused, no MODE, no OUT frame; another law period
+ *    or no law capability in the IDENT: refused before any PARAM; an e-stop
+ *    bit, a law fault, a force over the limit in a record: a fault with zero
+ *    force and the amplifier off; records missing from the seq: counted lost. */
 #define _XOPEN_SOURCE 700
 #include <errno.h>
+#include <math.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <pthread.h>
@@ -43,6 +55,7 @@
 #include "config.h"
 #include "frame.h"
 #include "link.h"
+#include "ring.h"
 #include "rtd.h"
 #include "mwidth.h"
 
@@ -50,7 +63,14 @@
 #define MAXOUT 4096
 
 enum { K_NONE, K_DROP, K_DROP_DELIM, K_INSERT, K_INSERT_ZERO, K_FLIP, K_BURST, K_HANGUP, K_SILENT,
-       K_RESTART, K_BADVER, K_SKIP, K_NOFIRST };
+       K_RESTART, K_BADVER, K_SKIP, K_NOFIRST,
+       /* law mode, at record `at` */
+       K_ESTOP, K_LAWFAULT, K_FORCE, K_LOST };
+
+#define LAW_T_US 100
+#define LAW_DECIM 10
+#define LAW_PER_OUT 2              /* records per OUT frame: 2 x 1 ms = T_US */
+#define MAXREC 4096
 
 typedef struct fake {
     pthread_mutex_t lock;
@@ -75,6 +95,16 @@ typedef struct fake {
     uint16_t in_seq[MAXOUT];   /* seq of the IN frame each OUT answered (the last one sent before it) */
     uint16_t last_sent_seq;
     long hellos;
+    /* law mode */
+    int nparam, nmode_law, nmode_io, nstats;
+    mw_link_param param;       /* the last PARAM received */
+    int nack;                  /* the PARAM's answer (MW_LINK_ACK_OK or a NACK) */
+    uint16_t nack_detail;
+    int law_on, decim;
+    uint32_t k;
+    mw_law law;
+    int nrec;                  /* records sent */
+    mw_link_telem rec[MAXREC];
 } fake;
 
 static fake F;
@@ -181,8 +211,130 @@ static void send_next(void)
     dev_write(w, n);
 }
 
+/* law mode: n TELEMETRY records, the law run on each period's counts */
+static void send_records(int n)
+{
+    uint8_t m[MW_LINK_TELEM_LEN], w[LAW_PER_OUT * 64];
+    size_t len = 0;
+    int i, j;
+    for (i = 0; i < n; i++) {
+        mw_link_telem t;
+        int32_t counts;
+        double Fl = 0.0;
+        int skip = F.kind == K_LOST && F.nrec + 1 == F.at ? 2 : 0;   /* two records never sent */
+        F.seq = (uint16_t)(F.seq + skip);
+        F.k += (uint32_t)(skip * F.decim);
+        F.t_us += (uint32_t)(skip * F.decim * LAW_T_US);
+        counts = 1000 + (int32_t)(F.k / 8);              /* a slow ramp: the law's force is not 0 */
+        for (j = 0; j < F.decim; j++)
+            Fl = mw_law_step(&F.law, (double)counts * F.ident.delta_m);
+        F.k += (uint32_t)F.decim;
+        F.t_us += (uint32_t)(F.decim * LAW_T_US);
+        F.nrec++;
+        memset(&t, 0, sizeof t);
+        t.seq = F.seq++;
+        t.k = F.k;
+        t.t_us = F.t_us;
+        t.counts = counts;
+        t.decim = (uint8_t)F.decim;
+        t.law_status = (uint8_t)(mw_law_status(&F.law) & (MW_LAW_SATURATED | MW_LAW_FAULT));
+        t.counts_min = t.counts_max = counts;
+        t.force_un = F.stage_on ? mw_force_to_un(-Fl) + F.stage_un : 0;
+        t.status = F.stage_on ? MW_IN_AMP_ENABLED : 0;
+        if (F.nrec >= F.at && F.at > 0) {
+            if (F.kind == K_ESTOP) {
+                t.status = MW_IN_ESTOP;      /* the firmware: output off in the same period */
+                t.force_un = 0;
+            } else if (F.kind == K_LAWFAULT && F.nrec == F.at) {
+                t.law_status |= MW_LAW_FAULT;
+            } else if (F.kind == K_FORCE && F.nrec == F.at) {
+                t.force_un = 20000000;       /* 20 N, over safety.force_limit */
+            }
+        }
+        if (F.nrec <= MAXREC)
+            F.rec[F.nrec - 1] = t;
+        F.last_sent_seq = t.seq;
+        mw_link_encode_telem(&t, m);
+        len += mw_link_cobs_encode(m, sizeof m, w + len, sizeof w - len);
+    }
+    dev_write(w, len);
+}
+
+static void send_ack_msg(uint16_t id, uint8_t what, uint8_t result, uint16_t detail, uint32_t crc)
+{
+    mw_link_ack a;
+    uint8_t m[MW_LINK_ACK_LEN], w[32];
+    a.id = id;
+    a.what = what;
+    a.result = result;
+    a.detail = detail;
+    a.set_crc = crc;
+    mw_link_encode_ack(&a, m);
+    dev_write(w, mw_link_cobs_encode(m, sizeof m, w, sizeof w));
+}
+
+/* law mode: PARAM, MODE, TEST STATS as the firmware answers them */
+static int on_law_msg(const uint8_t *m, size_t len)
+{
+    if (m[0] == MW_LINK_T_PARAM) {
+        mw_link_param p;
+        if (mw_link_parse_param(m, len, &p, NULL) != MW_OK)
+            return 1;
+        F.nparam++;
+        F.param = p;
+        send_ack_msg(p.set_id, MW_LINK_T_PARAM, (uint8_t)F.nack, F.nack_detail, p.set_crc);
+        return 1;
+    }
+    if (m[0] == MW_LINK_T_MODE) {
+        mw_link_mode mo;
+        if (mw_link_parse_mode(m, len, &mo, NULL) != MW_OK)
+            return 1;
+        if (mo.mode == MW_LINK_MODE_IO) {
+            F.nmode_io++;
+            F.law_on = 0;
+            send_ack_msg(mo.set_id, MW_LINK_T_MODE, MW_LINK_ACK_OK, 0, 0);
+        } else if (F.nparam && F.nack == MW_LINK_ACK_OK && mo.set_id == F.param.set_id) {
+            mw_law_config lc;
+            mw_param_error e;
+            F.nmode_law++;
+            mw_law_config_default(&lc);
+            lc.M = F.param.M;
+            lc.n = F.param.filter_order;
+            lc.f0 = F.param.f0;
+            lc.T = F.param.T_us * 1e-6;
+            lc.F_max = F.param.F_max;
+            CHECK_EQ_INT(mw_law_init(&F.law, &lc, &e), 0);
+            F.decim = mo.decim;
+            F.k = 0;
+            F.law_on = 1;
+            send_ack_msg(mo.set_id, MW_LINK_T_MODE, MW_LINK_ACK_OK, 0, F.param.set_crc);
+            send_records(LAW_PER_OUT);
+        } else {
+            send_ack_msg(mo.set_id, MW_LINK_T_MODE, MW_LINK_NACK_STATE, 0, 0);
+        }
+        return 1;
+    }
+    if (m[0] == MW_LINK_T_TEST) {
+        mw_link_test t;
+        if (mw_link_parse_test(m, len, &t, NULL) == MW_OK && t.command == MW_LINK_TEST_STATS) {
+            mw_link_stats st;
+            uint8_t sm[MW_LINK_STATS_LEN], w[64];
+            memset(&st, 0, sizeof st);
+            st.periods = F.k;
+            st.out_frames = (uint32_t)F.nout;
+            F.nstats++;
+            mw_link_encode_stats(&st, sm);
+            dev_write(w, mw_link_cobs_encode(sm, sizeof sm, w, sizeof w));
+        }
+        return 1;
+    }
+    return 0;
+}
+
 static void on_msg(const uint8_t *m, size_t len)
 {
+    if (on_law_msg(m, len))
+        return;
     if (m[0] == MW_LINK_T_HELLO) {
         mw_link_hello h;
         uint8_t im[MW_LINK_IDENT_LEN], w[80];
@@ -226,7 +378,10 @@ static void on_msg(const uint8_t *m, size_t len)
             F.quit = 1;
             return;
         }
-        send_next();
+        if (F.law_on)
+            send_records(LAW_PER_OUT);
+        else if (!(F.ident.caps & MW_LINK_CAP_LAW))
+            send_next();             /* a law-mode fake answers OUT frames only in law mode */
     }
 }
 
@@ -557,6 +712,186 @@ static void test_open_errors(void)
     printf("serial open errors: %s\n", r.message);
 }
 
+/* ---- on-device-law mode ------------------------------------------------ */
+
+static void law_cfg(mw_rt_config *c, double duration_s)
+{
+    char msg[200];
+    base_cfg(c, duration_s);
+    c->serial_mode = MW_SERIAL_MODE_LAW;
+    c->serial_law_period_us = LAW_T_US;
+    c->serial_decim = LAW_DECIM;
+    c->M = 0.05;
+    c->n = 2;
+    c->f0 = 25.0;
+    c->F_max = 10.0;
+    CHECK_EQ_INT(mw_rt_config_finish(c, msg, sizeof msg), 0);
+}
+
+static void law_fake_start(int kind, int at, const mw_rt_config *c)
+{
+    fake_start(kind, at, c);
+    pthread_mutex_lock(&F.lock);
+    F.ident.caps |= MW_LINK_CAP_LAW;
+    pthread_mutex_unlock(&F.lock);
+}
+
+/* the daemon's CSV log: per data row its counts and F_e [uN] */
+static int read_log_rows(const char *path, long *counts, long *force_un, int max)
+{
+    FILE *f = fopen(path, "r");
+    char line[512];
+    int n = 0;
+    if (!f)
+        return -1;
+    while (fgets(line, sizeof line, f) && n < max) {
+        unsigned long long cyc;
+        double t, x, Fe, Fn, M, tw, lat;
+        unsigned seq, flags;
+        long cnt;
+        if (sscanf(line, "%llu,%lf,%lf,%lf,%lf,%lf,%u,%ld,%lf,%lf,%u", &cyc, &t, &x, &Fe, &Fn, &M, &seq, &cnt,
+                   &tw, &lat, &flags) != 11)
+            continue;
+        CHECK(flags & MW_REC_DEVICE);
+        counts[n] = cnt;
+        force_un[n] = lround(Fe * 1e6);
+        n++;
+    }
+    fclose(f);
+    return n;
+}
+
+static void test_law_run(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    char log[] = "/tmp/mw_test_law_XXXXXX";
+    static long counts[MAXREC], force[MAXREC];
+    int fd = mkstemp(log), rows, i, bad = 0, amp = 0, nonzero = 0, echo_bad = 0;
+    CHECK(fd >= 0);
+    close(fd);
+    law_cfg(&c, 0.1);                       /* 50 wake-ups, 2 records each */
+    snprintf(c.log, sizeof c.log, "%s", log);
+    law_fake_start(K_NONE, 0, &c);
+    CHECK_EQ_INT(run(&c, &r), 0);
+    fake_stop();
+    /* the set: the configuration's law at the device's T, sent once */
+    CHECK_EQ_INT(F.nparam, 1);
+    CHECK_EQ_INT(F.param.T_us, LAW_T_US);
+    CHECK(F.param.M == 0.05 && F.param.f0 == 25.0 && F.param.F_max == 10.0);
+    CHECK_EQ_INT(F.param.filter_kind, 0);
+    CHECK_EQ_INT(F.param.filter_order, 2);
+    CHECK_EQ_INT(F.nmode_law, 1);
+    CHECK_EQ_INT(F.nmode_io, 1);            /* at close: the law stopped */
+    CHECK_EQ_INT(F.nstats, 1);
+    /* the summary */
+    CHECK_EQ_INT(r.law_mode, 1);
+    CHECK_EQ_INT(r.device_T_us, LAW_T_US);
+    CHECK_EQ_INT(r.set_id, F.param.set_id);
+    CHECK(r.set_id != 0);
+    CHECK_EQ_INT(r.set_crc, F.param.set_crc);
+    CHECK_EQ_INT(r.telem_lost, 0);
+    CHECK_EQ_INT(r.telem_queue_dropped, 0);
+    CHECK(r.telem_records >= 90 && r.telem_records <= 100);
+    CHECK_EQ_INT(r.cycles, 50);
+    /* every record supervised was logged with the device's counts and force */
+    rows = read_log_rows(log, counts, force, MAXREC);
+    CHECK_EQ_INT(rows, (long)r.telem_records);
+    for (i = 0; i < rows && i < F.nrec; i++) {
+        bad += counts[i] != F.rec[i].counts || force[i] != F.rec[i].force_un;
+        amp += (F.rec[i].status & MW_IN_AMP_ENABLED) != 0;
+        nonzero += F.rec[i].force_un != 0;
+    }
+    CHECK_EQ_INT(bad, 0);
+    CHECK(amp > rows / 2);
+    CHECK(nonzero > rows / 2);
+    /* each OUT frame answers the newest record (echo_seq), the last says off */
+    for (i = 0; i + 1 < F.nout && i < MAXOUT; i++)
+        echo_bad += F.out[i].echo_seq != F.in_seq[i];
+    CHECK_EQ_INT(echo_bad, 0);
+    check_device_safe();
+    CHECK_EQ_INT(mw_link_errors(&last_c), 0);
+    printf("serial law run: set %u (T %u us), %llu records logged of %d sent, %llu lost, %d OUT frames, "
+           "%d with the law's force != 0: %s\n", r.set_id, (unsigned)r.device_T_us,
+           (unsigned long long)r.telem_records, F.nrec, (unsigned long long)r.telem_lost, F.nout, nonzero, r.message);
+    unlink(log);
+}
+
+/* refused before any PARAM: want in the one-line message */
+static void test_law_refusal(const char *what, const char *want)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    law_cfg(&c, 0.1);
+    law_fake_start(K_NONE, 0, &c);
+    pthread_mutex_lock(&F.lock);
+    if (strcmp(what, "gate") == 0)
+        c.M = 20.0;                          /* stable up to about 8 kg at 100 us */
+    else if (strcmp(what, "period") == 0)
+        F.ident.law_period_us = 200;
+    else if (strcmp(what, "nolaw") == 0)
+        F.ident.caps &= ~MW_LINK_CAP_LAW;
+    else if (strcmp(what, "nack") == 0) {
+        F.nack = MW_LINK_NACK_RANGE;
+        F.nack_detail = 16;                  /* the PARAM's M */
+    } else if (strcmp(what, "filter") == 0)
+        c.filter = MW_FILTER_BUTTER;
+    pthread_mutex_unlock(&F.lock);
+    CHECK_EQ_INT(run(&c, &r), 2);
+    fake_stop();
+    CHECK(strstr(r.message, want) != NULL);
+    if (!strstr(r.message, want))
+        fprintf(stderr, "law refusal %s: message \"%s\", wanted \"%s\"\n", what, r.message, want);
+    CHECK(strchr(r.message, '\n') == NULL);
+    CHECK_EQ_INT(F.nparam, strcmp(what, "nack") == 0 ? 1 : 0);
+    CHECK_EQ_INT(F.nmode_law, 0);
+    CHECK_EQ_INT(F.nrec, 0);
+    if (strcmp(what, "gate") == 0)
+        CHECK_EQ_INT(F.hellos, 0);           /* the gate ran before the device was opened */
+    if (F.nout > 0)                          /* at most the safe stop's zero */
+        check_device_safe();
+    printf("serial law refusal (%s): %s\n", what, r.message);
+}
+
+/* a fault in record `at`: zero force, amplifier off, then STATS and MODE I/O */
+static void test_law_fault(int kind, int at, int want_code, const char *want_msg)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    law_cfg(&c, 0.1);
+    law_fake_start(kind, at, &c);
+    CHECK_EQ_INT(run(&c, &r), 1);
+    fake_stop();
+    CHECK_EQ_INT(r.fault, want_code);
+    CHECK(strstr(r.message, want_msg) != NULL);
+    if (!strstr(r.message, want_msg))
+        fprintf(stderr, "law fault %d: message \"%s\", wanted \"%s\"\n", kind, r.message, want_msg);
+    CHECK(strstr(r.message, "force zeroed, amplifier off") != NULL);
+    CHECK_EQ_INT(r.amp_on_at_exit, 0);
+    /* the records logged: a record the frame checks refuse (the e-stop bit)
+     * has no data row; one refused after them (law fault, force) has one */
+    CHECK_EQ_INT(r.telem_records, (uint64_t)(kind == K_ESTOP ? at - 1 : at));
+    check_device_safe();
+    CHECK_EQ_INT(F.nmode_io, 1);
+    printf("serial law fault %d at record %d: exit %d: %s\n", kind, at, r.exit_code, r.message);
+}
+
+static void test_law_lost(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    law_cfg(&c, 0.1);
+    law_fake_start(K_LOST, 30, &c);
+    CHECK_EQ_INT(run(&c, &r), 0);
+    fake_stop();
+    CHECK_EQ_INT(r.telem_lost, 2);
+    CHECK_EQ_INT(r.frames_lost, 2);
+    CHECK(r.telem_records >= 90 && r.telem_records <= 100);
+    check_device_safe();
+    printf("serial law lost records: %llu supervised, %llu lost: %s\n", (unsigned long long)r.telem_records,
+           (unsigned long long)r.telem_lost, r.message);
+}
+
 #ifndef MW_SERIAL_NO_MAIN
 int main(void)
 {
@@ -589,6 +924,17 @@ int main(void)
     test_fault(K_BADVER, 20, 1, MW_EPROTO, "IN frame: unsupported protocol version", 1);
     test_second_instance();
     test_open_errors();
+    test_law_run();
+    test_law_refusal("gate", "M = 20 kg is outside the allowed range");
+    test_law_refusal("period", "the device's law period T = 200 us differs from serial.law_period_us = 100 us");
+    test_law_refusal("nolaw", "serial.mode = law, but the device has no on-device-law mode");
+    test_law_refusal("nack", "the device refused the parameter set: parameter out of the device's range "
+                     "(field law.M, PARAM byte 16)");
+    test_law_refusal("filter", "serial.mode = law runs only law.filter = cascade");
+    test_law_fault(K_ESTOP, 20, MW_ESTOP, "emergency stop asserted");
+    test_law_fault(K_LAWFAULT, 20, MW_EFAULT, "the device's law latched a fault");
+    test_law_fault(K_FORCE, 20, MW_ERANGE, "");
+    test_law_lost();
     pthread_mutex_destroy(&F.lock);
     return check_report("test_rt_serial");
 }

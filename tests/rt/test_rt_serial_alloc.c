@@ -4,7 +4,8 @@
  * name holds "alloc"): every allocation the daemon's code and libmwidth make
  * is counted on the loop thread. The fake device of test_rt_serial.c answers
  * on a pty; the counter is armed in cycle 5 and read in the last cycle, across
- * a frame destroyed on the line (the decoder's error path) and the impulse. */
+ * a frame destroyed on the line (the decoder's error path) and the impulse;
+ * then the same in on-device-law mode, over TELEMETRY records. */
 #define MW_SERIAL_NO_MAIN
 #if defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wunused-function"
@@ -82,6 +83,20 @@ int main(void)
     CHECK_EQ_INT(calls_at_end, 0);           /* cycles 5..99: no malloc/calloc/realloc/free */
     printf("serial loop allocations in cycles %d..%d: %ld (other threads: %ld)\n", ARM_AT, END_AT,
            calls_at_end, other_calls);
+    /* law mode: the same count over TELEMETRY reads 5..99 (two per wake-up),
+     * across two records missing from the seq */
+    cycle = 0;
+    calls_at_end = -1;
+    loop_calls = other_calls = 0;
+    law_cfg(&c, 0.2);
+    law_fake_start(K_LOST, 60, &c);
+    CHECK_EQ_INT(run(&c, &r), 0);
+    fake_stop();
+    CHECK_EQ_INT(r.telem_lost, 2);
+    CHECK(r.telem_records >= 100);
+    CHECK_EQ_INT(calls_at_end, 0);
+    printf("serial law-mode loop allocations in reads %d..%d: %ld (other threads: %ld), %llu records\n", ARM_AT,
+           END_AT, calls_at_end, other_calls, (unsigned long long)r.telem_records);
     pthread_mutex_destroy(&F.lock);
     return check_report("test_rt_serial_alloc");
 }
