@@ -211,7 +211,7 @@ static const key_def keys[] = {
     INT_KEY("serial", "ident_timeout_ms", serial_ident_timeout_ms, 1, 60000, "ms", "1000",
             "longest wait at open for the device's IDENT (refused without one), and then for its first IN frame"),
     INT_KEY("serial", "wait_us", serial_wait_us, 0, 10000000, "us", "0",
-            "longest wait for a new IN frame in a cycle, then the last frame counts again (a repeat: the force is "
+            "longest wait for a new IN frame (law mode: TELEMETRY record) in a cycle, then the last one counts again (a repeat: the force is "
             "held, safety.stale_frames in a row is a fault); 0 = T/2"),
     ENUM_KEY("serial", "mode", serial_mode, serial_mode_name, "io",
              "io: the law runs here, one IN/OUT frame per device period; law: the device runs the law at "
