@@ -228,11 +228,9 @@ def host_io(link, seconds, force_un=lambda k: 0, enable=True, keep=None):
 RTD_TOL = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
            "--set", "daemon.dma_latency=false",
            # qemu delivers the frames in bursts: the daemon takes the newest and
-           # counts the ones it skipped as lost (all accounted for below)
-           # (the daemon refuses a wait longer than the device's watchdog:
-           # (max_lost_frames + 1) T + slack_ms + T < 250 ms)
-           "--set", "safety.max_lost_frames=200", "--set", "serial.slack_ms=40",
-           "--set", "safety.stale_frames=1000"]
+           # counts the ones it skipped as lost (all accounted for below); a
+           # cycle waits at most serial.wait_us = T/2 for a frame, then repeats
+           "--set", "safety.max_lost_frames=200", "--set", "safety.stale_frames=1000"]
 
 
 def case_io(args, case):
