@@ -210,6 +210,11 @@ static int prepare(rtd *r)
                      "device's law from at least 1 kHz of TELEMETRY (at most 1000 us)", t_rec_us);
             return refuse(r, MW_EINVAL, msg);
         }
+        if (cfg->period_us > 1000) {   /* the supervision of a device's law at 1 kHz or faster */
+            snprintf(msg, sizeof msg, "daemon.period_us = %d us: in serial.mode = law the daemon supervises the "
+                     "device's law at 1 kHz or faster (at most 1000 us)", cfg->period_us);
+            return refuse(r, MW_EINVAL, msg);
+        }
         if (cfg->experiment == MW_EXP_SWEEP)
             return refuse(r, MW_EINVAL, "experiment.mode = sweep changes law.M while it runs, which "
                           "serial.mode = law does not (the device runs one accepted set)");

@@ -26,7 +26,7 @@
  *    second instance (the flock held) is refused;
  *  - on-device-law mode (serial.mode = law): the fake answers PARAM and MODE
  *    as the firmware does, runs mw_law on its counts and sends two TELEMETRY
- *    records (decim 10 at T = 100 us: 1 kHz) per OUT frame. A run: the set
+ *    records (decim 5 at T = 100 us: 2 kHz) per OUT frame (1 kHz). A run: the set
  *    sent is the configuration's, at the device's T; every record logged with
  *    the device's counts and force; the summary names the set and the counts;
  *    the last OUT frame zero with the amplifier off, then STATS and MODE I/O.
@@ -68,8 +68,9 @@ enum { K_NONE, K_DROP, K_DROP_DELIM, K_INSERT, K_INSERT_ZERO, K_FLIP, K_BURST, K
        K_ESTOP, K_LAWFAULT, K_FORCE, K_LOST };
 
 #define LAW_T_US 100
-#define LAW_DECIM 10
-#define LAW_PER_OUT 2              /* records per OUT frame: 2 x 1 ms = T_US */
+#define LAW_DECIM 5
+#define LAW_HOST_US 1000           /* the daemon supervises at 1 kHz */
+#define LAW_PER_OUT 2              /* records per OUT frame: 2 x 0.5 ms = LAW_HOST_US */
 #define MAXREC 4096
 
 typedef struct fake {
@@ -718,6 +719,7 @@ static void law_cfg(mw_rt_config *c, double duration_s)
 {
     char msg[200];
     base_cfg(c, duration_s);
+    c->period_us = LAW_HOST_US;
     c->serial_mode = MW_SERIAL_MODE_LAW;
     c->serial_law_period_us = LAW_T_US;
     c->serial_decim = LAW_DECIM;
@@ -770,7 +772,7 @@ static void test_law_run(void)
     int fd = mkstemp(log), rows, i, bad = 0, amp = 0, nonzero = 0, echo_bad = 0;
     CHECK(fd >= 0);
     close(fd);
-    law_cfg(&c, 0.1);                       /* 50 wake-ups, 2 records each */
+    law_cfg(&c, 0.1);                       /* 100 wake-ups, 2 records each */
     snprintf(c.log, sizeof c.log, "%s", log);
     law_fake_start(K_NONE, 0, &c);
     CHECK_EQ_INT(run(&c, &r), 0);
@@ -792,8 +794,8 @@ static void test_law_run(void)
     CHECK_EQ_INT(r.set_crc, F.param.set_crc);
     CHECK_EQ_INT(r.telem_lost, 0);
     CHECK_EQ_INT(r.telem_queue_dropped, 0);
-    CHECK(r.telem_records >= 90 && r.telem_records <= 100);
-    CHECK_EQ_INT(r.cycles, 50);
+    CHECK(r.telem_records >= 190 && r.telem_records <= 200);
+    CHECK_EQ_INT(r.cycles, 100);
     /* every record supervised was logged with the device's counts and force */
     rows = read_log_rows(log, counts, force, MAXREC);
     CHECK_EQ_INT(rows, (long)r.telem_records);
@@ -836,6 +838,8 @@ static void test_law_refusal(const char *what, const char *want)
         F.nack_detail = 16;                  /* the PARAM's M */
     } else if (strcmp(what, "filter") == 0)
         c.filter = MW_FILTER_BUTTER;
+    else if (strcmp(what, "slow") == 0)
+        c.period_us = 2000;                  /* supervision below 1 kHz */
     pthread_mutex_unlock(&F.lock);
     CHECK_EQ_INT(run(&c, &r), 2);
     fake_stop();
@@ -846,7 +850,7 @@ static void test_law_refusal(const char *what, const char *want)
     CHECK_EQ_INT(F.nparam, strcmp(what, "nack") == 0 ? 1 : 0);
     CHECK_EQ_INT(F.nmode_law, 0);
     CHECK_EQ_INT(F.nrec, 0);
-    if (strcmp(what, "gate") == 0)
+    if (strcmp(what, "gate") == 0 || strcmp(what, "slow") == 0)
         CHECK_EQ_INT(F.hellos, 0);           /* the gate ran before the device was opened */
     if (F.nout > 0)                          /* at most the safe stop's zero */
         check_device_safe();
@@ -886,7 +890,7 @@ static void test_law_lost(void)
     fake_stop();
     CHECK_EQ_INT(r.telem_lost, 2);
     CHECK_EQ_INT(r.frames_lost, 2);
-    CHECK(r.telem_records >= 90 && r.telem_records <= 100);
+    CHECK(r.telem_records >= 190 && r.telem_records <= 200);
     check_device_safe();
     printf("serial law lost records: %llu supervised, %llu lost: %s\n", (unsigned long long)r.telem_records,
            (unsigned long long)r.telem_lost, r.message);
@@ -931,6 +935,7 @@ int main(void)
     test_law_refusal("nack", "the device refused the parameter set: parameter out of the device's range "
                      "(field law.M, PARAM byte 16)");
     test_law_refusal("filter", "serial.mode = law runs only law.filter = cascade");
+    test_law_refusal("slow", "daemon.period_us = 2000 us: in serial.mode = law the daemon supervises");
     test_law_fault(K_ESTOP, 20, MW_ESTOP, "emergency stop asserted");
     test_law_fault(K_LAWFAULT, 20, MW_EFAULT, "the device's law latched a fault");
     test_law_fault(K_FORCE, 20, MW_ERANGE, "");

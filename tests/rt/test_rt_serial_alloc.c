@@ -93,7 +93,7 @@ int main(void)
     CHECK_EQ_INT(run(&c, &r), 0);
     fake_stop();
     CHECK_EQ_INT(r.telem_lost, 2);
-    CHECK(r.telem_records >= 100);
+    CHECK(r.telem_records >= 300);
     CHECK_EQ_INT(calls_at_end, 0);
     printf("serial law-mode loop allocations in reads %d..%d: %ld (other threads: %ld), %llu records\n", ARM_AT,
            END_AT, calls_at_end, other_calls, (unsigned long long)r.telem_records);
