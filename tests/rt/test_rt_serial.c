@@ -772,6 +772,7 @@ static void test_law_run(void)
     int fd = mkstemp(log), rows, i, bad = 0, amp = 0, nonzero = 0, echo_bad = 0;
     CHECK(fd >= 0);
     close(fd);
+    unlink(log);                            /* a unique name; the daemon creates the file */
     law_cfg(&c, 0.1);                       /* 100 wake-ups, 2 records each */
     snprintf(c.log, sizeof c.log, "%s", log);
     law_fake_start(K_NONE, 0, &c);
