@@ -580,7 +580,9 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         if (r->valid++ == 0)
             r->ws_start = s.counts;
         F_act = (double)t->force_un * 1e-6;
-        F = exo - F_act;                 /* the law's share (eq. 40 sign: F_act = -F + exo) */
+        /* the law's share (eq. 40 sign: F_act = -F + exo), with the exogenous
+         * force of the last OUT frame, the one the device adds */
+        F = r->exo_sent - F_act;
         sat = (t->law_status & MW_LAW_SATURATED) != 0;
         if (t->law_status & MW_LAW_FAULT) {
             rc = MW_EFAULT;
@@ -607,8 +609,10 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
             fault_stop(r, k, t_now, rc);
         /* the row's cycle is the device's record number (k / decim): t = cycle
          * decim T is device time, and a lost record is a gap */
-        fill_record(&rec, t->decim ? t->k / t->decim : t->k, t_now - r->t_start, lat, &s, x, F,
-                    rc != MW_OK ? 0.0 : F_act, r->law.M);
+        /* F_e is the device's force in that period, a faulting one's too (the
+         * zero command reaches it after) */
+        fill_record(&rec, t->decim ? t->k / t->decim : t->k, t_now - r->t_start, lat, &s, x, F, F_act,
+                    r->law.M);
         rec.flags |= MW_REC_DEVICE | (r->amp_on ? MW_REC_AMP : 0) | (sat ? MW_REC_SATURATED : 0) |
                      (r->exo_sent != 0.0 ? MW_REC_EXCITE : 0) | (rc != MW_OK ? MW_REC_FAULT : 0);
         mw_ring_push(&r->ring, &rec);

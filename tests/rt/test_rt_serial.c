@@ -863,10 +863,25 @@ static void test_law_fault(int kind, int at, int want_code, const char *want_msg
 {
     mw_rt_config c;
     mw_rtd_result r;
+    char log[] = "/tmp/mw_test_law_XXXXXX";
+    static long counts[MAXREC], force[MAXREC];
+    int fd = mkstemp(log), rows;
+    CHECK(fd >= 0);
+    close(fd);
+    unlink(log);
     law_cfg(&c, 0.1);
+    snprintf(c.log, sizeof c.log, "%s", log);
     law_fake_start(kind, at, &c);
     CHECK_EQ_INT(run(&c, &r), 1);
     fake_stop();
+    /* one row per record supervised; the faulting record's force is the device's */
+    rows = read_log_rows(log, counts, force, MAXREC);
+    CHECK_EQ_INT(rows, (long)r.telem_records);
+    if (rows > 0 && kind != K_ESTOP)
+        CHECK_EQ_INT(force[rows - 1], F.rec[rows - 1].force_un);
+    if (kind == K_FORCE && rows > 0)
+        CHECK_EQ_INT(force[rows - 1], 20000000);
+    unlink(log);
     CHECK_EQ_INT(r.fault, want_code);
     CHECK(strstr(r.message, want_msg) != NULL);
     if (!strstr(r.message, want_msg))
