@@ -561,6 +561,8 @@ def law_rtd_decim10(args, case):
     main loop on the 10 kHz records and answers neither in time.)"""
     q, link, ident = boot(args)
     try:
+        # the bad packets before the daemon (a HELLO that qemu's pty cut at boot)
+        s0 = stats(link)
         proxy = Proxy(q.fd)
         proxy.start()
         with tempfile.TemporaryDirectory() as d:
@@ -577,8 +579,9 @@ def law_rtd_decim10(args, case):
         proxy.close()
         case.check(r.returncode == 0, f"decim 10: mwidth-rtd exit {r.returncode}: {r.stderr.strip()[-400:]}")
         m = re.search(r"device STATS: latched faults (0x[0-9a-f]+), (\d+) periods, (\d+) bad packets", r.stderr)
-        case.check(m is not None and m.group(1) == "0x0" and m.group(3) == "0",
-                   f"decim 10: the device's STATS at close: {m and m.group(0)}")
+        before = s0["link_errors"] if s0 else -1
+        case.check(m is not None and m.group(1) == "0x0" and int(m.group(3)) == before,
+                   f"decim 10: the device's STATS at close: {m and m.group(0)} ({before} bad packets before the run)")
         with proxy.lock:
             tel = [mm for _, mm in proxy.dev_msgs if mm["type"] == "T"]
             acks = [mm for _, mm in proxy.dev_msgs if mm["type"] == "A" and mm["what"] == "C"]
@@ -595,7 +598,7 @@ def law_rtd_decim10(args, case):
                    f"decim 10: MODE ACKs {acks}")
         case.facts.update(decim10=dict(records_in_run=sent, logged=len(rows), lost=telem.get("lost"),
                                        device_s=round(sent * 10 * T_LAW_US * 1e-6, 3),
-                                       device_stats=m and m.group(0)))
+                                       device_stats=m and m.group(0), bad_packets_before=before))
     finally:
         q.close()
 
