@@ -28,7 +28,8 @@ a fresh MCU:
            damaged byte, no fault, every frame answered or counted lost
   law_rtd  the daemon in on-device-law mode (serial.mode = law): an M the
            gate refuses at the device's T = 100 us is refused before any
-           PARAM reaches the device; a run's logged forces equal the host
+           PARAM reaches the device; a set the firmware NACKs is refused
+           with one line naming the key, no MODE sent; a run's logged forces equal the host
            library's law on the logged counts (replay.c) plus the OUT frames'
            exogenous force, and every TELEMETRY record the device sent (10 kHz,
            decim 1) is logged or counted lost
@@ -453,7 +454,23 @@ def case_law_rtd(args, case):
         case.check("P" not in seen and "C" not in seen, f"the refused run sent {sorted(set(seen))} to the device")
         case.facts.update(refused_M=M_GATE_REFUSED, refused_line=lines[0][:160] if lines else None,
                           refused_host_msgs=len(seen))
-        # 2. a run: decim 1 (every law period logged, for the replay), a chirp moving the plant
+        # 2. a set the gate accepts and the firmware refuses (a workspace that
+        # does not hold the start): the NACK is one line naming the key, exit
+        # 2, and no MODE follows
+        n0 = len(proxy.host_msgs)
+        r = subprocess.run(law_rtd_cmd(args, proxy.path, LAW["M"], ["--duration", "2", "--set", "serial.x_min=0.05",
+                                                                     "--set", "serial.x_max=0.1"]),
+                           capture_output=True, text=True, timeout=120)
+        time.sleep(0.3)
+        with proxy.lock:
+            seen = [m["type"] for _, m in proxy.host_msgs[n0:]]
+        lines = [x for x in r.stderr.splitlines() if "refused" in x]
+        case.check(r.returncode == 2 and len(lines) == 1 and "the device refused the parameter set" in lines[0]
+                   and "serial.x_min" in lines[0], f"NACK: exit {r.returncode}, stderr {r.stderr.strip()[-300:]}")
+        case.check(seen.count("P") == 1 and "C" not in seen, f"NACK: the daemon sent {seen}")
+        case.facts.update(nack_line=lines[0][:200] if lines else None)
+        n0 = len(proxy.host_msgs)
+        # 3. a run: decim 1 (every law period logged, for the replay), a chirp moving the plant
         with tempfile.TemporaryDirectory() as d:
             js, log = Path(d) / "run.json", Path(d) / "log.csv"
             dur = args.law_seconds
@@ -473,9 +490,9 @@ def case_law_rtd(args, case):
             rows = read_log(log) if log.exists() else []
         proxy.close()
         with proxy.lock:
-            params = [m for _, m in proxy.host_msgs if m["type"] == "P"]
-            modes = [m for _, m in proxy.host_msgs if m["type"] == "C"]
-            outs = [m for _, m in proxy.host_msgs if m["type"] == "F"]
+            params = [m for _, m in proxy.host_msgs[n0:] if m["type"] == "P"]
+            modes = [m for _, m in proxy.host_msgs[n0:] if m["type"] == "C"]
+            outs = [m for _, m in proxy.host_msgs[n0:] if m["type"] == "F"]
             tel = [m for _, m in proxy.dev_msgs if m["type"] == "T"]
         tel_set = [m for m in tel if m["decim"] == 1]
         if not case.check(len(params) == 1 and rows and tel_set, f"{len(params)} PARAM, {len(rows)} log rows, "
