@@ -403,7 +403,9 @@ static int check_ident(mw_dev *d, const mw_rt_config *cfg, char *msg, size_t msg
         if (!(id->caps & MW_LINK_CAP_LAW) || id->law_period_us == 0)
             return refuse(d, MW_EINVAL, msg, msglen, "serial.mode = law, but the device has no on-device-law mode "
                           "(IDENT caps 0x%lx): refused", (unsigned long)id->caps);
-        if (id->law_period_us != (uint32_t)cfg->serial_law_period_us)
+        /* serial.law_period_us = 0: the daemon's probe for the device's T
+         * (rtd.c), which then opens it again with that T to compare */
+        if (cfg->serial_law_period_us != 0 && id->law_period_us != (uint32_t)cfg->serial_law_period_us)
             return refuse(d, MW_EINVAL, msg, msglen, "the device's law period T = %lu us differs from "
                           "serial.law_period_us = %d us, the T the gate analysed: refused",
                           (unsigned long)id->law_period_us, cfg->serial_law_period_us);

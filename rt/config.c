@@ -217,9 +217,10 @@ static const key_def keys[] = {
              "io: the law runs here, one IN/OUT frame per device period; law: the device runs the law at "
              "serial.law_period_us (the gate's T, checked against its IDENT) and the daemon supervises its "
              "TELEMETRY every daemon.period_us"),
-    INT_KEY("serial", "law_period_us", serial_law_period_us, 50, 100000, "us", "100",
-            "law mode: the device's law period T, at which the gate analyses the law; a device whose IDENT "
-            "says another is refused"),
+    INT_KEY("serial", "law_period_us", serial_law_period_us, 0, 100000, "us", "0",
+            "law mode: the law period T at which the gate analyses the law; 0 = the device's, read from its "
+            "IDENT before the gate (the dry run opens the device too); a device whose IDENT says another is "
+            "refused"),
     INT_KEY("serial", "decim", serial_decim, 1, 255, "periods", "10",
             "law mode: law periods per TELEMETRY record; a record every decim * law_period_us <= 1000 us"),
     NUM_KEY("serial", "x_min", serial_x_min, -10.0, 10.0, "m", "0",

@@ -95,7 +95,7 @@ typedef struct mw_rt_config {
     int    serial_ident_timeout_ms; /* longest wait for the device's IDENT at open [ms] */
     int    serial_wait_us;     /* longest wait for a new IN frame in a cycle [us]; 0: T/2 */
     int    serial_mode;        /* MW_SERIAL_MODE_IO or MW_SERIAL_MODE_LAW */
-    int    serial_law_period_us; /* law mode: the device's law period, the gate's T [us] */
+    int    serial_law_period_us; /* law mode: the device's law period, the gate's T [us]; 0: its IDENT's */
     int    serial_decim;       /* law mode: law periods per TELEMETRY record */
     double serial_x_min, serial_x_max; /* law mode: the device's workspace about the start [m]; 0, 0: its own */
     /* [gpio] */

@@ -77,6 +77,7 @@ typedef struct rtd {
      * one every T_sup = serial.decim * lc.T, at daemon.period_us */
     int law_mode;
     mw_rt_config law_cfg;         /* cfg with period_us = serial.law_period_us: the gate's T */
+    mw_rt_config dev_cfg;         /* cfg with serial.law_period_us = the device's (the open compares) */
     double T_sup;                 /* the supervised samples' period [s]: lc.T in I/O mode */
     uint64_t k_rec;               /* records supervised */
     uint64_t since_enable;        /* records since the amplifier permission was given */
@@ -202,14 +203,10 @@ static int prepare(rtd *r)
 
     r->law_mode = cfg->serial_mode == MW_SERIAL_MODE_LAW;
     if (r->law_mode) {
-        long t_rec_us = (long)cfg->serial_decim * cfg->serial_law_period_us;
-        if (cfg->backend != MW_BACKEND_SERIAL)
+        const struct mw_backend *be = r->hooks->backend ? r->hooks->backend : mw_backend_for(cfg->backend);
+        long T_us = cfg->serial_law_period_us, t_rec_us;
+        if (cfg->backend != MW_BACKEND_SERIAL || !be || be->open != mw_backend_serial.open)
             return refuse(r, MW_EINVAL, "serial.mode = law needs daemon.backend = serial");
-        if (t_rec_us > 1000) {
-            snprintf(msg, sizeof msg, "serial.decim * serial.law_period_us = %ld us: the daemon supervises the "
-                     "device's law from at least 1 kHz of TELEMETRY (at most 1000 us)", t_rec_us);
-            return refuse(r, MW_EINVAL, msg);
-        }
         if (cfg->period_us > 1000) {   /* the supervision of a device's law at 1 kHz or faster */
             snprintf(msg, sizeof msg, "daemon.period_us = %d us: in serial.mode = law the daemon supervises the "
                      "device's law at 1 kHz or faster (at most 1000 us)", cfg->period_us);
@@ -218,8 +215,30 @@ static int prepare(rtd *r)
         if (cfg->experiment == MW_EXP_SWEEP)
             return refuse(r, MW_EINVAL, "experiment.mode = sweep changes law.M while it runs, which "
                           "serial.mode = law does not (the device runs one accepted set)");
-        r->law_cfg = *cfg;
-        r->law_cfg.period_us = cfg->serial_law_period_us;
+        if (T_us == 0) {
+            /* the device's law period from its IDENT, before the gate: the
+             * device is opened, identified (nothing commanded) and closed */
+            mw_dev *pd = NULL;
+            if ((rc = be->open(&pd, cfg, msg, sizeof msg)) != MW_OK)
+                return refuse(r, rc, msg);
+            T_us = (long)mw_serial_ident(pd)->law_period_us;
+            be->close(pd);
+            if (T_us < 50 || T_us > 100000) {
+                snprintf(msg, sizeof msg, "the device's law period T = %ld us is outside [50, 100000] us", T_us);
+                return refuse(r, MW_EINVAL, msg);
+            }
+            mw_say(info, MW_PRI_INFO, "# law mode: the device's law period T = %ld us (its IDENT)\n", T_us);
+        }
+        r->dev_cfg = *cfg;
+        r->dev_cfg.serial_law_period_us = (int)T_us;
+        t_rec_us = (long)cfg->serial_decim * T_us;
+        if (t_rec_us > 1000) {
+            snprintf(msg, sizeof msg, "serial.decim * serial.law_period_us = %ld us: the daemon supervises the "
+                     "device's law from at least 1 kHz of TELEMETRY (at most 1000 us)", t_rec_us);
+            return refuse(r, MW_EINVAL, msg);
+        }
+        r->law_cfg = r->dev_cfg;
+        r->law_cfg.period_us = (int)T_us;
         lawc = &r->law_cfg;
     }
     if (mw_rt_law_config(lawc, &r->lc, msg, sizeof msg))
@@ -257,9 +276,6 @@ static int prepare(rtd *r)
         snprintf(msg, sizeof msg, "daemon.backend: no backend with index %d in the registry", cfg->backend);
         return refuse(r, MW_EINVAL, msg);
     }
-    /* law mode speaks PARAM/MODE/TELEMETRY through the serial handle itself */
-    if (r->law_mode && r->be->open != mw_backend_serial.open)
-        return refuse(r, MW_EINVAL, "serial.mode = law needs the serial backend's device handle");
     {
         mw_frame_limits fl;
         fl.v_max_m_s = cfg->v_max;
@@ -408,7 +424,8 @@ static int setup(rtd *r)
     mw_safety_init(&r->safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
                    (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
     /* devices: amplifier lines start disabled */
-    if ((rc = r->be->open(&r->dev, cfg, msg, sizeof msg)) != MW_OK)
+    /* law mode: the T the gate analysed, which the device's IDENT must repeat */
+    if ((rc = r->be->open(&r->dev, r->law_mode ? &r->dev_cfg : cfg, msg, sizeof msg)) != MW_OK)
         goto refused;
     r->stage = ST_DEVICE;
     r->gops = r->hooks->gpio ? r->hooks->gpio : (cfg->gpio_chip[0] ? &mw_gpio_libgpiod : NULL);
@@ -428,7 +445,7 @@ static int setup(rtd *r)
     }
     r->stage = ST_GPIO;
     /* law mode: the set the gate accepted (prepare), then the MODE */
-    if (r->law_mode && (rc = mw_serial_law_start(r->dev, &r->lc, cfg, msg, sizeof msg)) != MW_OK) {
+    if (r->law_mode && (rc = mw_serial_law_start(r->dev, &r->lc, &r->dev_cfg, msg, sizeof msg)) != MW_OK) {
         safe_stop(r);
         goto refused;
     }

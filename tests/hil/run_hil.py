@@ -403,8 +403,10 @@ LAW_RTD_TOL = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.ove
 
 
 def law_rtd_cmd(args, path, M, extra=()):
+    # serial.law_period_us left at 0: the daemon reads the device's T from its
+    # IDENT and runs the gate at it
     return [args.rtd, "--backend", "serial", "--set", f"serial.path={path}", "--set", "serial.mode=law",
-            "--set", f"serial.law_period_us={T_LAW_US}", "--period-us", str(T_IO_US), "-M", repr(M),
+            "--period-us", str(T_IO_US), "-M", repr(M),
             "--set", f"law.n={LAW['n']}", "--set", f"law.f0={LAW['f0']!r}", "--set", f"law.F_max={LAW['F_max']!r}",
             "--set", f"safety.force_limit={LAW['F_max']!r}",
             *LAW_RTD_TOL, *extra]
@@ -432,7 +434,8 @@ def case_law_rtd(args, case):
     dry = [args.rtd, "--dry-run", "--backend", "serial", "-M", repr(M_ONLY_AT_LAW_T),
            "--set", f"law.f0={LAW['f0']!r}"]
     io_dry = subprocess.run(dry, capture_output=True, text=True, timeout=60)
-    law_dry = subprocess.run(dry + ["--set", "serial.mode=law"], capture_output=True, text=True, timeout=60)
+    law_dry = subprocess.run(dry + ["--set", "serial.mode=law", "--set", f"serial.law_period_us={T_LAW_US}"],
+                             capture_output=True, text=True, timeout=60)
     case.check(io_dry.returncode == 2 and law_dry.returncode == 0,
                f"M = {M_ONLY_AT_LAW_T} kg: dry run exit {io_dry.returncode} at T = 1 ms (want 2), "
                f"{law_dry.returncode} in law mode at T = 100 us (want 0)")
@@ -442,7 +445,8 @@ def case_law_rtd(args, case):
                    f"IDENT {ident}")
         proxy = Proxy(q.fd)
         proxy.start()
-        # 1. refused by the gate: one line, exit 2, nothing reaches the device
+        # 1. refused by the gate at the T the device's IDENT gives: one line,
+        # exit 2, no PARAM or MODE reaches the device (only the HELLO)
         r = subprocess.run(law_rtd_cmd(args, proxy.path, M_GATE_REFUSED, ["--duration", "2"]),
                            capture_output=True, text=True, timeout=120)
         time.sleep(0.3)
@@ -451,7 +455,9 @@ def case_law_rtd(args, case):
         lines = [x for x in r.stderr.splitlines() if "refused" in x]
         case.check(r.returncode == 2 and len(lines) == 1 and "outside the allowed range" in lines[0],
                    f"M = {M_GATE_REFUSED}: exit {r.returncode}, stderr {r.stderr.strip()[-300:]}")
-        case.check("P" not in seen and "C" not in seen, f"the refused run sent {sorted(set(seen))} to the device")
+        case.check("P" not in seen and "C" not in seen and "F" not in seen,
+                   f"the refused run sent {sorted(set(seen))} to the device")
+        case.check("law period T = 100 us (its IDENT)" in r.stderr, "the daemon did not report the device's T")
         case.facts.update(refused_M=M_GATE_REFUSED, refused_line=lines[0][:160] if lines else None,
                           refused_host_msgs=len(seen))
         # 2. a set the gate accepts and the firmware refuses (a workspace that

@@ -31,7 +31,8 @@
  *    the device's counts and force; the summary names the set and the counts;
  *    the last OUT frame zero with the amplifier off, then STATS and MODE I/O.
  *    An M the gate refuses at T = 100 us: refused before the device is
- *    opened; a NACKed set: refused, no MODE, no OUT frame; another law period
+ *    opened; serial.law_period_us = 0: the device's T from its IDENT first,
+ *    the gate and the set at it; a NACKed set: refused, no MODE, no OUT frame; another law period
  *    or no law capability in the IDENT: refused before any PARAM; an e-stop
  *    bit, a law fault, a force over the limit in a record: a fault with zero
  *    force and the amplifier off; records missing from the seq: counted lost. */
@@ -225,12 +226,12 @@ static void send_records(int n)
         int skip = F.kind == K_LOST && F.nrec + 1 == F.at ? 2 : 0;   /* two records never sent */
         F.seq = (uint16_t)(F.seq + skip);
         F.k += (uint32_t)(skip * F.decim);
-        F.t_us += (uint32_t)(skip * F.decim * LAW_T_US);
+        F.t_us += (uint32_t)(skip * F.decim) * F.ident.law_period_us;
         counts = 1000 + (int32_t)(F.k / 8);              /* a slow ramp: the law's force is not 0 */
         for (j = 0; j < F.decim; j++)
             Fl = mw_law_step(&F.law, (double)counts * F.ident.delta_m);
         F.k += (uint32_t)F.decim;
-        F.t_us += (uint32_t)(F.decim * LAW_T_US);
+        F.t_us += (uint32_t)F.decim * F.ident.law_period_us;
         F.nrec++;
         memset(&t, 0, sizeof t);
         t.seq = F.seq++;
@@ -896,6 +897,40 @@ static void test_law_fault(int kind, int at, int want_code, const char *want_msg
     printf("serial law fault %d at record %d: exit %d: %s\n", kind, at, r.exit_code, r.message);
 }
 
+/* serial.law_period_us = 0: the device's T from a first open's IDENT, the
+ * gate at it, the set sent at it; an M the gate refuses there: refused after
+ * the identification, before any PARAM */
+static void test_law_probe(uint32_t T_dev, double M, int want_exit)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    law_cfg(&c, 0.1);
+    c.serial_law_period_us = 0;
+    c.M = M;
+    law_fake_start(K_NONE, 0, &c);
+    pthread_mutex_lock(&F.lock);
+    F.ident.law_period_us = T_dev;
+    pthread_mutex_unlock(&F.lock);
+    CHECK_EQ_INT(run(&c, &r), want_exit);
+    fake_stop();
+    if (want_exit == 0) {
+        CHECK_EQ_INT(F.hellos, 2);           /* the probe, then the run's open */
+        CHECK_EQ_INT(F.nparam, 1);
+        CHECK_EQ_INT(F.param.T_us, T_dev);
+        CHECK_EQ_INT(r.device_T_us, T_dev);
+        CHECK_EQ_INT(r.telem_lost, 0);
+        CHECK(r.telem_records >= 190);
+        check_device_safe();
+    } else {
+        CHECK_EQ_INT(F.hellos, 1);           /* identified, then refused by the gate */
+        CHECK_EQ_INT(F.nparam, 0);
+        CHECK_EQ_INT(F.nout, 0);
+        CHECK(strstr(r.message, "outside the allowed range") != NULL);
+    }
+    printf("serial law probe (device T = %u us, M = %g kg): exit %d, set T %u us: %s\n", (unsigned)T_dev, M,
+           r.exit_code, (unsigned)F.param.T_us, r.message);
+}
+
 static void test_law_lost(void)
 {
     mw_rt_config c;
@@ -956,6 +991,9 @@ int main(void)
     test_law_fault(K_LAWFAULT, 20, MW_EFAULT, "the device's law latched a fault");
     test_law_fault(K_FORCE, 20, MW_ERANGE, "");
     test_law_lost();
+    test_law_probe(100, 0.05, 0);
+    test_law_probe(200, 0.05, 0);
+    test_law_probe(100, 20.0, 2);
     pthread_mutex_destroy(&F.lock);
     return check_report("test_rt_serial");
 }
