@@ -79,6 +79,7 @@ typedef struct fake {
     pthread_t th;
     int master, running;
     volatile int quit;
+    volatile int idle;         /* polls in a row with nothing read */
     char slave[128];
     /* what it says it is */
     mw_link_ident ident;
@@ -398,14 +399,18 @@ static void *device(void *unused)
         ssize_t n, i;
         p.fd = F.master;
         p.events = POLLIN;
-        if (poll(&p, 1, 5) <= 0)
+        if (poll(&p, 1, 5) <= 0) {
+            F.idle++;
             continue;
+        }
         n = read(F.master, buf, sizeof buf);
         if (n <= 0) {
             struct timespec ms = {0, 1000000};
+            F.idle++;
             nanosleep(&ms, NULL);    /* slave not open (yet, or any more) */
             continue;
         }
+        F.idle = 0;
         pthread_mutex_lock(&F.lock);
         for (i = 0; i < n && !F.quit; i++)
             if (mw_link_push(&d, buf[i]) == MW_LINK_EV_MSG)
@@ -447,6 +452,14 @@ static void fake_start(int kind, int at, const mw_rt_config *c)
 
 static void fake_stop(void)
 {
+    /* the daemon has returned: what it wrote last (the zero frame, MODE I/O)
+     * is read before the fake stops, on a loaded machine too (10 quiet polls,
+     * at most 2 s) */
+    int i;
+    for (i = 0; i < 400 && F.running && !F.quit && F.idle < 10; i++) {
+        struct timespec ms = {0, 5000000};
+        nanosleep(&ms, NULL);
+    }
     F.quit = 1;
     if (F.running)
         pthread_join(F.th, NULL);
