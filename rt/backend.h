@@ -55,9 +55,13 @@ void mw_serial_stats(const mw_dev *d, mw_link_counters *c, uint64_t *unexpected,
 const mw_link_ident *mw_serial_ident(const mw_dev *d);
 
 /* On-device-law mode (serial.mode = law), the serial backend only; d from
- * mw_backend_serial.open. mw_serial_law_start sends the PARAM set of lc (the
- * law the preflight gate accepted at the device's law period: call it only
- * after the gate) with serial.x_min/x_max, waits at most
+ * mw_backend_serial.open. With serial.mode = law the open refuses a device
+ * without the law capability, or whose IDENT's law period differs from a
+ * nonzero serial.law_period_us (0: any; the daemon opens once so, to read the
+ * device's T for the gate, then again with that T). mw_serial_law_start
+ * sends the PARAM set of lc (the law the preflight gate accepted at the
+ * device's law period, cfg's serial.law_period_us: call it only after the
+ * gate) with serial.x_min/x_max, waits at most
  * serial.ident_timeout_ms for the device's ACK, then sends MODE law with
  * serial.decim and waits for its ACK: MW_OK, or a negative MW_* code with a
  * one-line reason in msg (a NACK names the device's reason and the field it

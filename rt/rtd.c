@@ -7,7 +7,10 @@
  * read -> check -> law -> write -> log. Inside the loop: no allocation, no
  * blocking call except the backend's bounded transfer, no printing. On any
  * fault the first action is zero force with the amplifier disabled (backend,
- * then GPIO line); the message is formatted afterwards. */
+ * then GPIO line); the message is formatted afterwards. In on-device-law mode
+ * (serial.mode = law) the device runs the law: prepare() gates it at the
+ * device's law period, setup() sends the set and the MODE, and law_cycle()
+ * supervises the device's TELEMETRY records in place of read -> law -> write. */
 #include "rtd.h"
 #include "backend.h"
 #include "experiment.h"
