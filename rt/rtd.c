@@ -243,6 +243,8 @@ static int prepare(rtd *r)
         r->law_cfg = r->dev_cfg;
         r->law_cfg.period_us = (int)T_us;
         lawc = &r->law_cfg;
+        r->res->law_mode = 1;           /* a dry run's summary says the mode and T too */
+        r->res->device_T_us = (uint32_t)T_us;
     }
     if (mw_rt_law_config(lawc, &r->lc, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
@@ -796,7 +798,6 @@ static void conclude(rtd *r)
     res->frames_repeated = r->safety.frame.repeats;
     if (r->law_mode && r->dev) {
         const mw_link_param *p = mw_serial_param(r->dev);
-        res->law_mode = 1;
         res->device_T_us = mw_serial_ident(r->dev)->law_period_us;
         res->set_id = p->set_id;
         res->set_crc = p->set_crc;
