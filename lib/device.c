@@ -7,12 +7,20 @@
 
 #define PHANTOM_DELTA 52.5e-6   /* m/count, Sec. VII-B */
 
-static const struct { const char *name; mw_device d; } devices[] = {
-    { "small",      { 0.050, 0.05, 0.0,  PHANTOM_DELTA } },
-    { "medium",     { 0.200, 0.15, 0.0,  PHANTOM_DELTA } },
-    { "large",      { 0.500, 1.00, 0.0,  PHANTOM_DELTA } },
-    { "phantom-l2", { 0.094, 0.13, 0.11, PHANTOM_DELTA } },  /* Table IV, sum of squares */
-    { "phantom-l1", { 0.088, 0.14, 0.08, PHANTOM_DELTA } },  /* Table IV, sum of |.| */
+/* Workspace half-width [m] around the start position. The Phantom Premium
+ * 1.5's published workspace is 381 x 267 x 191 mm (W x H x D); the paper's
+ * axis is its first revolute joint, which moves the stylus sideways, along
+ * the 381 mm width: +-0.19 m from the centre. Table III's devices are
+ * abstract (m and b only) desktop devices of the Phantom's class, so they
+ * get the same +-0.19 m. */
+#define PHANTOM_WORKSPACE 0.19
+
+static const struct { const char *name; mw_device d; double workspace; } devices[] = {
+    { "small",      { 0.050, 0.05, 0.0,  PHANTOM_DELTA }, PHANTOM_WORKSPACE },
+    { "medium",     { 0.200, 0.15, 0.0,  PHANTOM_DELTA }, PHANTOM_WORKSPACE },
+    { "large",      { 0.500, 1.00, 0.0,  PHANTOM_DELTA }, PHANTOM_WORKSPACE },
+    { "phantom-l2", { 0.094, 0.13, 0.11, PHANTOM_DELTA }, PHANTOM_WORKSPACE },  /* Table IV, sum of squares */
+    { "phantom-l1", { 0.088, 0.14, 0.08, PHANTOM_DELTA }, PHANTOM_WORKSPACE },  /* Table IV, sum of |.| */
 };
 
 static const struct { const char *name; mw_env e; } envs[] = {
@@ -30,6 +38,17 @@ MW_API int mw_device_preset(const char *name, mw_device *dev)
     for (i = 0; name && i < COUNT(devices); i++)
         if (strcmp(name, devices[i].name) == 0) {
             *dev = devices[i].d;
+            return MW_OK;
+        }
+    return MW_EINVAL;
+}
+
+MW_API int mw_device_preset_workspace(const char *name, double *workspace_m)
+{
+    int i;
+    for (i = 0; name && i < COUNT(devices); i++)
+        if (strcmp(name, devices[i].name) == 0) {
+            *workspace_m = devices[i].workspace;
             return MW_OK;
         }
     return MW_EINVAL;

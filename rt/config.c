@@ -41,7 +41,8 @@ enum {
     LIB_NONE,    /* the row's [lo, hi] */
     LIB_LAW,     /* mw_law_init: the law configuration's field lib_field */
     LIB_LAW_AS,  /* mw_law_config_check, the value put in the law's field lib_field */
-    LIB_DEVICE   /* mw_device_check: the device's field lib_field; empty = the preset's */
+    LIB_DEVICE,  /* mw_device_check: the device's field lib_field; empty = the preset's */
+    LIB_AUTO     /* the row's [lo, hi], or empty (NaN): a preset's or the workspace rule's value */
 };
 
 typedef const char *(*name_fn)(int i);
@@ -72,12 +73,13 @@ typedef struct key_def {
 #define NAME_KEY(s, k, f, nm, ex, def, doc)    ROW(s, k, T_NAME, f, 0, 0, "", nm, ex, LIB_NONE, NULL, def, doc)
 #define NAMES_KEY(s, k, f, nm, def, doc)       ROW(s, k, T_NAMES, f, 0, 0, "", nm, NULL, LIB_NONE, NULL, def, doc)
 #define NUMS_KEY(s, k, f, def, doc)            ROW(s, k, T_NUMS, f, 0, 0, "", NULL, NULL, LIB_NONE, NULL, def, doc)
+#define AUTO_KEY(s, k, f, lo, hi, u, doc)      ROW(s, k, T_DOUBLE, f, lo, hi, u, NULL, NULL, LIB_AUTO, NULL, "", doc)
 /* a number whose range is the library's (lib: LIB_LAW, LIB_LAW_AS, LIB_DEVICE) */
 #define LIB_KEY(s, k, t, f, u, lib, lf, def, doc) ROW(s, k, t, f, 0, 0, u, NULL, NULL, lib, lf, def, doc)
 
 static const char *exp_mode_name(int i)
 {
-    static const char *const n[] = {"none", "impulse", "chirp", "sweep"};
+    static const char *const n[] = {"none", "impulse", "chirp", "sweep", "shake", "hold"};
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
@@ -160,6 +162,10 @@ static const key_def keys[] = {
     LIB_KEY("device", "c", T_DOUBLE, c, "N", LIB_DEVICE, "c", "", "Coulomb friction c; empty = the preset's"),
     LIB_KEY("device", "delta", T_DOUBLE, delta, "m", LIB_DEVICE, "delta", "",
             "encoder resolution delta [m/count]; empty = the preset's"),
+    AUTO_KEY("device", "workspace_m", workspace_m, 1e-4, 100, "m",
+             "workspace half-width: |x - x_start| above it is a fault (zero force, amplifier off; x_start = "
+             "the position at the first valid frame); empty = the preset's (libmwidth's "
+             "mw_device_preset_workspace: 0.19 m); required with preset = custom"),
     NAMES_KEY("preflight", "envs", envs, mw_env_preset_name, MW_DEFAULT_ENVS,
               "comma-separated environment presets of libmwidth the gate must be stable for"),
     NUM_KEY("preflight", "margin", margin, 0, 0.99, "", MW_XSTR(MW_DEFAULT_MARGIN),
@@ -210,16 +216,32 @@ static const key_def keys[] = {
              "environment preset of libmwidth coupled to the simulated device"),
     NUM_KEY("sim", "x0", sim_x0, -1, 1, "m", "0", "initial position of the simulated device"),
     ENUM_KEY("experiment", "mode", experiment, exp_mode_name, "none",
-             "Sec. VII experiment on the loop: none, impulse, chirp or M-sweep"),
-    NUM_KEY("experiment", "amplitude", exp_amplitude, 0, 1e3, "N", "1",
-            "exogenous force amplitude (impulse height, chirp amplitude)"),
-    NUM_KEY("experiment", "start_s", exp_start_s, 0, 1e6, "s", "0.5", "time of the impulse / start of the chirp"),
+             "Sec. VII experiment on the loop: none, impulse, chirp, sweep (M-sweep), shake (A cos at shake_f_hz) "
+             "or hold (a constant push A). Each is sized so that its predicted excursion stays within half of "
+             "device.workspace_m, for the device (m, b, c) coupled to sim.env (sim backend; free on others) with "
+             "law.K, law.B and law.M < 0: impulse: the coast of p = A width_s against b and c; chirp, shake: "
+             "twice the steady amplitude at the worst frequency (friction as describing function) plus the coast "
+             "from the last velocity; hold: the push over hold_duration_s plus its coast; sweep: one impulse "
+             "per step (rt/experiment.h)"),
+    AUTO_KEY("experiment", "amplitude", exp_amplitude, 0, 1e3, "N",
+             "exogenous force amplitude (impulse height, chirp, shake and hold amplitude), at most "
+             "safety.force_limit; empty = 1 N, or less where the workspace rule needs it; an explicit value "
+             "the rule finds too large is refused naming the largest allowed (--force-unsafe: a warning)"),
+    NUM_KEY("experiment", "start_s", exp_start_s, 0, 1e6, "s", "0.5",
+            "time of the impulse / start of the chirp, shake or hold"),
     NUM_KEY("experiment", "width_s", exp_width_s, 0, 10, "s", "0.005", "impulse width"),
-    NUM_KEY("experiment", "chirp_f1", chirp_f1, 1e-3, 1e4, "Hz", "0.1",
-            "chirp start frequency, below Nyquist 1/(2T)"),
+    AUTO_KEY("experiment", "chirp_f1", chirp_f1, 1e-3, 1e4, "Hz",
+             "chirp start frequency, below Nyquist 1/(2T); empty = the lowest in [0.1 Hz, 0.8 chirp_f2] whose "
+             "predicted excursion stays within half of device.workspace_m"),
     NUM_KEY("experiment", "chirp_f2", chirp_f2, 1e-3, 1e4, "Hz", "5", "chirp end frequency, below Nyquist 1/(2T)"),
     NUM_KEY("experiment", "chirp_duration_s", chirp_duration_s, 1e-3, 1e6, "s", "20",
             "chirp length (linear sweep f1 -> f2)"),
+    NUM_KEY("experiment", "shake_f_hz", shake_f_hz, 1e-3, 1e4, "Hz", "5",
+            "shake frequency, below Nyquist 1/(2T)"),
+    NUM_KEY("experiment", "shake_duration_s", shake_duration_s, 1e-3, 1e6, "s", "2", "shake length"),
+    AUTO_KEY("experiment", "hold_duration_s", hold_duration_s, 1e-3, 1e6, "s",
+             "hold length; empty = the longest (at most 2 s) whose predicted excursion stays within half of "
+             "device.workspace_m"),
     LIB_KEY("experiment", "sweep_M_start", T_DOUBLE, sweep_M_start, "kg", LIB_LAW_AS, "M", "0",
             "M-sweep first virtual mass (a law.M)"),
     LIB_KEY("experiment", "sweep_M_stop", T_DOUBLE, sweep_M_stop, "kg", LIB_LAW_AS, "M", "0.5",
@@ -490,7 +512,7 @@ static void table_range(const key_def *k, char *buf, size_t len)
 static void range_text(const key_def *k, const mw_rt_config *cfg, char *buf, size_t len)
 {
     mw_param_error e;
-    if (k->lib == LIB_NONE) {
+    if (k->lib == LIB_NONE || k->lib == LIB_AUTO) {
         table_range(k, buf, len);
     } else if (lib_range(k, cfg, &e) == 0) {
         interval(buf, len, e.lo, e.hi, e.lo_open, e.hi_open, k->unit);
@@ -550,7 +572,7 @@ static int set_number(const key_def *k, char *field, const char *value, char *ms
     long iv = 0;
     double dv = 0;
     int lz = 0, bad;
-    if (k->lib == LIB_DEVICE && *value == '\0') {   /* empty: the preset's value */
+    if ((k->lib == LIB_DEVICE || k->lib == LIB_AUTO) && *value == '\0') {   /* empty: the preset's value */
         *(double *)(void *)field = NAN;
         return 0;
     }
@@ -562,15 +584,15 @@ static int set_number(const key_def *k, char *field, const char *value, char *ms
         bad = decimal_int(value, &iv, &lz);
     if (k->type != T_DOUBLE && !bad && (iv < INT_MIN || iv > INT_MAX))
         bad = 1;
-    if (k->lib == LIB_NONE) {
+    if (k->lib == LIB_NONE || k->lib == LIB_AUTO) {
         if (k->type == T_DOUBLE)
             bad = bad || dv < k->lo || dv > k->hi;
         else
             bad = bad || iv < (long)k->lo || iv > (long)k->hi;
         table_range(k, r, sizeof r);
-        snprintf(what, sizeof what, "a decimal %s in %s%s%s",
+        snprintf(what, sizeof what, "a decimal %s in %s%s%s%s",
                  k->type == T_DOUBLE ? "number" : k->type == T_HEX ? "or 0x... hexadecimal integer" : "integer",
-                 r, lz ? nz : "", lz ? " (numbers are not octal)" : "");
+                 r, k->lib == LIB_AUTO ? " (or empty)" : "", lz ? nz : "", lz ? " (numbers are not octal)" : "");
     } else {   /* the range is the library's, checked in mw_rt_config_finish */
         snprintf(what, sizeof what, "a decimal %s%s%s%s", k->type == T_DOUBLE ? "number" : "integer",
                  k->lib == LIB_DEVICE ? " (or empty: the preset's)" : "", lz ? nz : "",
@@ -1033,6 +1055,19 @@ int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msgl
     return MW_OK;
 }
 
+int mw_rt_workspace(const mw_rt_config *cfg, double *workspace_m, char *msg, size_t msglen)
+{
+    if (!isnan(cfg->workspace_m)) {
+        *workspace_m = cfg->workspace_m;
+        return MW_OK;
+    }
+    if (mw_device_preset_workspace(cfg->device, workspace_m) == MW_OK)
+        return MW_OK;
+    snprintf(msg, msglen, "device.workspace_m must be set with device.preset = %s (a number in [0.0001, 100] m)",
+             cfg->device);
+    return MW_EINVAL;
+}
+
 int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
 {
     const char *p = cfg->envs;
@@ -1043,6 +1078,7 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
     mw_param_error e;
     mw_law law;
     mw_device dev;
+    double ws;
     size_t i;
 
     /* the environment list first: the preflight of a caller that ignores the
@@ -1096,6 +1132,20 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
         snprintf(msg, msglen, "safety.force_limit (%s N) must be <= law.F_max (%s N): the law saturates at F_max, "
                  "so a larger limit never trips", mw_rt_number_text(cfg->force_limit, a, sizeof a),
                  mw_rt_number_text(cfg->F_max, b, sizeof b));
+        return -1;
+    }
+    if (cfg->experiment != MW_EXP_NONE && cfg->exp_amplitude > cfg->force_limit) {
+        snprintf(msg, msglen, "experiment.amplitude (%s N) must be <= safety.force_limit (%s N): a larger "
+                 "excitation would trip the force limit", mw_rt_number_text(cfg->exp_amplitude, a, sizeof a),
+                 mw_rt_number_text(cfg->force_limit, b, sizeof b));
+        return -1;
+    }
+    if (mw_rt_workspace(cfg, &ws, msg, msglen))
+        return -1;
+    if (cfg->experiment == MW_EXP_SHAKE && cfg->shake_f_hz >= nyq) {
+        snprintf(msg, msglen, "experiment.shake_f_hz must be below the Nyquist frequency 1/(2T) = %s Hz at "
+                 "daemon.period_us = %d, got %s", mw_rt_number_text(nyq, a, sizeof a), cfg->period_us,
+                 mw_rt_number_text(cfg->shake_f_hz, b, sizeof b));
         return -1;
     }
     if (cfg->experiment == MW_EXP_CHIRP && (cfg->chirp_f1 >= nyq || cfg->chirp_f2 >= nyq)) {
@@ -1185,7 +1235,7 @@ static void describe(const key_def *k, const mw_rt_config *cfg, char *buf, size_
     case T_HEX:
         range_text(k, cfg, list, sizeof list);
         snprintf(r, sizeof r, "%s in %s%s", k->type == T_DOUBLE ? "number" : "integer", list,
-                 k->lib == LIB_NONE ? "" : k->lib == LIB_DEVICE ? " (libmwidth's mw_device_check)" :
+                 k->lib == LIB_NONE || k->lib == LIB_AUTO ? "" : k->lib == LIB_DEVICE ? " (libmwidth's mw_device_check)" :
                  designed_cutoff(k, cfg) ? " (libmwidth's mw_filter_init)" :
                  k->lib == LIB_LAW ? " (libmwidth's mw_law_init)" : " (libmwidth's mw_law_config_check)");
         break;

@@ -35,7 +35,7 @@
  * the one place that maps backend names to kinds. */
 enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1 };
 enum mw_overrun_policy { MW_OVERRUN_FAULT = 0, MW_OVERRUN_COUNT = 1 };
-enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP };
+enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP, MW_EXP_SHAKE, MW_EXP_HOLD };
 
 typedef struct mw_rt_config {
     /* [daemon] */
@@ -66,6 +66,7 @@ typedef struct mw_rt_config {
     /* [device] */
     char   device[MW_CFG_STR]; /* preset name, or "custom" */
     double m, b, c, delta;     /* overrides [kg, N*s/m, N, m/count]; NaN = preset */
+    double workspace_m;        /* |x - x_start| above this is a fault [m]; NaN = preset */
     /* [preflight] */
     char   envs[MW_CFG_STR];   /* comma-separated environment presets */
     double margin;             /* M must lie within (1 - margin) of each stability bound */
@@ -98,11 +99,14 @@ typedef struct mw_rt_config {
     double sim_x0;             /* initial position [m] */
     /* [experiment] */
     int    experiment;         /* MW_EXP_* */
-    double exp_amplitude;      /* exogenous force amplitude [N] */
+    double exp_amplitude;      /* exogenous force amplitude [N]; NaN = by the workspace rule */
     double exp_start_s;        /* impulse time / chirp start [s] */
     double exp_width_s;        /* impulse width [s] */
-    double chirp_f1, chirp_f2; /* chirp start and end frequency [Hz] */
+    double chirp_f1, chirp_f2; /* chirp start (NaN = by the workspace rule) and end frequency [Hz] */
     double chirp_duration_s;   /* [s] */
+    double shake_f_hz;         /* shake frequency [Hz] */
+    double shake_duration_s;   /* [s] */
+    double hold_duration_s;    /* [s]; NaN = by the workspace rule */
     double sweep_M_start, sweep_M_stop, sweep_M_step; /* [kg] */
     double sweep_dwell_s;      /* time at each M, impulse at its start [s] */
     double sweep_window_s;     /* detector window of the sweep [s] */
@@ -133,7 +137,8 @@ int  mw_rt_config_parse(mw_rt_config *cfg, const char *text, size_t len,
 int  mw_rt_config_load(mw_rt_config *cfg, const char *path, char *msg, size_t msglen);
 /* The checks that need every key, after all overrides: the law through
  * mw_law_init and the device through mw_device_check (the error names the
- * key), safety.force_limit <= law.F_max, chirp frequencies below Nyquist
+ * key), safety.force_limit <= law.F_max, experiment.amplitude <=
+ * safety.force_limit, chirp and shake frequencies below Nyquist
  * 1/(2T), ring a power of two, overrun limits ordered, the preflight.envs
  * list (fills n_envs, env_names). 0, or -1 with a one-line reason. */
 int  mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen);
@@ -152,6 +157,9 @@ int  mw_rt_config_describe(const char *section, const char *key, char *buf, size
 /* Device from [device]: preset, then the m/b/c/delta overrides, checked by
  * mw_device_check (the message names the key). MW_OK or MW_EINVAL. */
 int  mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen);
+/* device.workspace_m, or the preset's (libmwidth's mw_device_preset_workspace);
+ * device.preset = custom needs it. MW_OK or MW_EINVAL. */
+int  mw_rt_workspace(const mw_rt_config *cfg, double *workspace_m, char *msg, size_t msglen);
 /* Law configuration from [law] and the [daemon] period: the one place the
  * configured low-pass is built. cascade: n and f0 in the law's own fields,
  * lc->filter all zero (the paper's H(z)^n, eq. 3); butter, bessel:

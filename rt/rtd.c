@@ -191,8 +191,10 @@ static int prepare(rtd *r)
     }
     if (mw_rt_device(cfg, &r->dev_params, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
-    if (mw_exp_init(&r->exp, cfg, &r->lc, r->dev_params.delta, msg, sizeof msg))
+    if (mw_exp_init(&r->exp, cfg, &r->lc, &r->dev_params, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
+    if (r->exp.plan[0])
+        mw_say(r->exp.unsafe ? r->err : info, r->exp.unsafe ? MW_PRI_WARNING : MW_PRI_INFO, "%s\n", r->exp.plan);
     mw_monitor_config_default(&r->mon_cfg);
     r->mon_cfg.det.window_s = cfg->osc_window_s;
     r->mon_cfg.det.growth = cfg->osc_growth;
@@ -359,6 +361,7 @@ static int setup(rtd *r)
     mw_monitor_init(&r->mon, &r->mon_cfg, r->lc.T, r->mon_span, mon_len, NULL);
     mw_safety_init(&r->safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
                    (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
+    mw_safety_workspace_init(&r->safety, r->exp.workspace_m);
     /* devices: amplifier lines start disabled */
     if ((rc = r->be->open(&r->dev, cfg, msg, sizeof msg)) != MW_OK)
         goto refused;
@@ -509,6 +512,7 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     r->F_prev = F;
     sat = (mw_law_status(&r->law) & MW_LAW_SATURATED) != 0;
     rc = (mw_law_status(&r->law) & MW_LAW_FAULT) ? MW_EFAULT : MW_OK;
+    rc = rc == MW_OK ? mw_safety_workspace(&r->safety, x) : rc;
     if (rc == MW_OK && !r->safety.repeated)
         rc = watch(r, k, x, F, sat);
     if (rc == MW_OK)

@@ -17,6 +17,7 @@ void mw_safety_init(mw_safety *s, double force_limit_N, int64_t overrun_ns,
     s->repeated = 0;
     s->overrun_run = 0;
     s->overruns = 0;
+    mw_safety_workspace_init(s, INFINITY);
 }
 
 /* ---- frame checks ------------------------------------------------------- */
@@ -154,6 +155,29 @@ int mw_safety_force(const mw_safety *s, double F_act_N)
     return MW_OK;
 }
 
+void mw_safety_workspace_init(mw_safety *s, double workspace_m)
+{
+    s->workspace_m = workspace_m;
+    s->have_start = 0;
+    s->x_start_m = 0.0;
+    s->left_workspace = 0;
+    s->x_left_m = 0.0;
+}
+
+int mw_safety_workspace(mw_safety *s, double x_m)
+{
+    if (!s->have_start && isfinite(x_m)) {
+        s->have_start = 1;
+        s->x_start_m = x_m;
+    }
+    /* written so that NaN fails: only a finite distance within the limit passes */
+    if (fabs(x_m - s->x_start_m) <= s->workspace_m)
+        return MW_OK;
+    s->left_workspace = 1;
+    s->x_left_m = x_m;
+    return MW_ERANGE;
+}
+
 int mw_safety_latency(mw_safety *s, int64_t latency_ns, int *late)
 {
     *late = latency_ns > s->overrun_ns;
@@ -191,6 +215,11 @@ const char *mw_safety_reason(const mw_safety *s, int code, char *buf, size_t len
     const mw_frame_check *fc = &s->frame;
     unsigned seq = fc->f_seq, last = fc->f_last_seq;
     long long v = (long long)fc->f_value, lo = (long long)fc->f_lo, hi = (long long)fc->f_hi;
+    if (code == MW_ERANGE && s->left_workspace) {
+        snprintf(buf, len, "left the workspace: x = %.6g m is %.6g m from the start %.6g m, outside +-%.6g m "
+                 "(device.workspace_m)", s->x_left_m, s->x_left_m - s->x_start_m, s->x_start_m, s->workspace_m);
+        return buf;
+    }
     switch (code == MW_OK ? MW_FF_NONE : fc->fault) {
     case MW_FF_STALE:
         snprintf(buf, len, "stale frame: sequence number did not advance (seq %u repeated %lld times, "

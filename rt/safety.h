@@ -10,7 +10,9 @@
  *   MW_EJUMP     |counts[k] - counts[j]| * delta > v_max * T * (periods since j)
  *   MW_ESTATE    the device's amplifier-enabled bit differs from the command
  *                for two frames in a row
- *   MW_ERANGE    |F_act| > force_limit [N], or F_act not finite
+ *   MW_ERANGE    |F_act| > force_limit [N], or F_act not finite; or the device
+ *                left its workspace: |x - x_start| > workspace [m] (x_start the
+ *                position of the first checked sample), or x not finite
  *   MW_EOVERRUN  one wake-up later than overrun_fault [ns], or
  *                overrun_max_consecutive overruns (> overrun [ns]) in a row
  * The frame checks (mw_safety_frame_*) keep their own state in s->frame.
@@ -94,10 +96,17 @@ typedef struct mw_safety {
     int      repeated;             /* the last frame repeated the previous one */
     int      overrun_run;
     uint64_t overruns;             /* total late wake-ups */
+    /* workspace (mw_safety_workspace) */
+    double   workspace_m;          /* half-width [m]; INFINITY until mw_safety_workspace_init */
+    int      have_start;
+    double   x_start_m;            /* position of the first checked sample [m] */
+    int      left_workspace;       /* the fault came from mw_safety_workspace */
+    double   x_left_m;             /* the position that left it [m] */
     mw_frame_check frame;
 } mw_safety;
 
-/* The non-frame limits; leaves s->frame alone (mw_safety_frame_init). */
+/* The non-frame limits (no workspace limit: mw_safety_workspace_init); leaves
+ * s->frame alone (mw_safety_frame_init). */
 void mw_safety_init(mw_safety *s, double force_limit_N, int64_t overrun_ns,
                     int64_t overrun_fault_ns, int overrun_max_consecutive);
 /* The frame checks' limits and a fresh state: MW_OK, or MW_EINVAL with a
@@ -110,6 +119,12 @@ int  mw_safety_frame_init(mw_safety *s, const mw_frame_limits *lim, char *msg, s
  * its output. */
 int  mw_safety_frame(mw_safety *s, const mw_sample *x, int amp_cmd);
 int  mw_safety_force(const mw_safety *s, double F_act_N);
+/* The workspace half-width [m] (> 0) and a fresh start position. */
+void mw_safety_workspace_init(mw_safety *s, double workspace_m);
+/* The position x [m] of this cycle: the first call takes it as x_start;
+ * MW_ERANGE when |x - x_start| > workspace_m (equal passes) or x is not
+ * finite. */
+int  mw_safety_workspace(mw_safety *s, double x_m);
 /* *late = 1 when this wake-up counts as an overrun. */
 int  mw_safety_latency(mw_safety *s, int64_t latency_ns, int *late);
 /* Generic text for a fault code ("encoder jump larger than v_max*T"). */

@@ -20,3 +20,7 @@ def built_lib(root: Path) -> Path:
     """`make lib` once per session; returns the build directory."""
     subprocess.run(["make", "-s", "lib"], cwd=root, check=True)
     return root / "build"
+
+
+def pytest_configure(config) -> None:
+    config.addinivalue_line("markers", "slow: a long run (over 5 s); deselect with -m 'not slow'")

@@ -43,7 +43,7 @@ CONFIGS = {
     "example": None,
     "fast_n3": "[daemon]\nperiod_us = 250\n[law]\nn = 3\nf0 = 40\nM = 0.1\n[preflight]\nenvs = soft,rigid\n"
                "margin = 0.2\ndelay = 2\n",
-    "custom_device": "[device]\npreset = custom\nm = 0.5\nb = 2\nc = 0.3\ndelta = 1e-5\n[law]\nf0 = 15\n"
+    "custom_device": "[device]\npreset = custom\nm = 0.5\nb = 2\nc = 0.3\ndelta = 1e-5\nworkspace_m = 0.3\n[law]\nf0 = 15\n"
                      "[preflight]\nenvs = none,medium\ndelay = 0\nmargin = 0\n",
     "override_sweep": "[device]\nm = 0.2\n[law]\nn = 1\nf0 = 8\n[experiment]\nmode = sweep\n"
                       "sweep_M_start = -0.05\nsweep_M_stop = 0.3\n[preflight]\nenvs = none\n",

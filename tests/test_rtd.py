@@ -120,8 +120,9 @@ def test_sim_chirp_excitation(rtd: Path, tmp_path: Path) -> None:
     d = read_csv(log)
     k = d["cycle"]
     tp = k * T - t0
-    # linear chirp f1 -> f2 over D: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act is the excitation
-    want = np.where((tp >= 0) & (tp < D), A * np.sin(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
+    # linear chirp f1 -> f2 over D in cosine phase: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act
+    # is the excitation
+    want = np.where((tp >= 0) & (tp < D), A * np.cos(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
     assert np.allclose(d["F_e"], want, atol=1e-8)
     assert len(k) == round((t0 + D) / T) + 1          # ends in the first cycle after the chirp
 
@@ -230,7 +231,7 @@ def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None
     r = run(rtd, "--experiment", "sweep", "--log", str(log),
             "--set", f"experiment.sweep_M_start={start}", "--set", f"experiment.sweep_M_stop={start + 5 * step:.4f}",
             "--set", f"experiment.sweep_M_step={step}", "--set", "experiment.sweep_dwell_s=0.6",
-            "--set", "experiment.amplitude=0.5", "--set", "experiment.width_s=0.005",
+            "--set", "experiment.amplitude=0.4", "--set", "experiment.width_s=0.005",
             "--set", "safety.v_max=20", "--duration", "10", "--json", str(tmp_path / "s.json"),
             *lin, *RELAX, timeout=60)
     # an unstable M is a fault: exit 1, zero force and the amplifier off

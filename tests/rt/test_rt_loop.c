@@ -152,6 +152,7 @@ static void base_cfg(mw_rt_config *c)
     mw_rt_config_default(c);
     strcpy(c->device, "custom");
     c->m = 0.1; c->b = 0.05; c->c = 0.02; c->delta = 1e-6;
+    c->workspace_m = 1.0;          /* the scripted counts stay within 1 m of the start */
     c->M = 0.1;
     c->n = 0;
     c->duration_s = 0.06;
@@ -413,6 +414,29 @@ static void test_jump_scaled(void)
               "encoder jump larger than v_max*T: 6001 counts over 3 periods, limit 6000");
 }
 
+/* device.workspace_m in the loop: 1 mm per cycle (1000 counts of 1 um) from
+ * the start; within 10.5 mm up to cycle 10, out in cycle 11, either way */
+static void test_workspace(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    reset_fake(); base_cfg(&c);
+    c.workspace_m = 0.0105;
+    fk.c_lin = 1000;
+    frame_row("workspace, moving +", &c, MW_ERANGE, 11,
+              "left the workspace: x = 0.023345 m is 0.011 m from the start 0.012345 m, outside +-0.0105 m");
+    reset_fake(); base_cfg(&c);
+    c.workspace_m = 0.0105;
+    fk.c_lin = -1000;
+    frame_row("workspace, moving -", &c, MW_ERANGE, 11,
+              "left the workspace: x = 0.001345 m is -0.011 m from the start 0.012345 m, outside +-0.0105 m");
+    reset_fake(); base_cfg(&c);
+    c.workspace_m = 0.0605;        /* 60 mm in the 60 cycles of the run: never out */
+    fk.c_lin = 1000;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.cycles, 60);
+}
+
 /* the jump limit after two repeated frames: 3 periods elapsed, the limit is
  * 3 v_max T (it was v_max T: motion at 0.9 v_max tripped it) */
 /* the stop itself failing: the message names what did not happen */
@@ -633,6 +657,7 @@ int main(void)
     test_faults();
     test_frames();
     test_jump_scaled();
+    test_workspace();
     test_stop_failures();
     test_registry();
     test_frame_check_edges();

@@ -278,6 +278,59 @@ static void test_config_finish(void)
     CHECK_MSG(msg, "unknown section [nope] (mwidth-rtd --print-keys lists the keys)");
 }
 
+/* experiment.amplitude against safety.force_limit (equal passes), the
+ * workspace key (empty: the preset's, which custom does not have) */
+static void test_config_experiment(void)
+{
+    mw_rt_config c;
+    char msg[400];
+    double ws = 0.0, want = 0.0;
+    mw_rt_config_default(&c);
+    CHECK(isnan(c.exp_amplitude) && isnan(c.chirp_f1) && isnan(c.workspace_m));
+    c.experiment = MW_EXP_IMPULSE;
+    c.force_limit = 4.0;
+    c.exp_amplitude = 4.0;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    c.exp_amplitude = nextafter(4.0, 5.0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    c.exp_amplitude = 4.5;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "experiment.amplitude (4.5 N) must be <= safety.force_limit (4 N): a larger excitation "
+                   "would trip the force limit");
+    c.experiment = MW_EXP_NONE;   /* no experiment: the amplitude is not used */
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    /* shake frequency below Nyquist in shake mode */
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "experiment", "mode", "shake", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.experiment, MW_EXP_SHAKE);
+    c.shake_f_hz = 500;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "experiment.shake_f_hz must be below the Nyquist frequency", 57) == 0);
+    CHECK_EQ_INT(set1(&c, "experiment", "mode", "hold", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.experiment, MW_EXP_HOLD);
+    /* the workspace: the preset's, an explicit value, empty again */
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(mw_device_preset_workspace(c.device, &want), MW_OK);
+    CHECK_EQ_INT(mw_rt_workspace(&c, &ws, msg, sizeof msg), MW_OK);
+    CHECK(ws == want && want > 0.0);
+    CHECK_EQ_INT(set1(&c, "device", "workspace_m", "0.05", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_workspace(&c, &ws, msg, sizeof msg), MW_OK);
+    CHECK(ws == 0.05);
+    CHECK_EQ_INT(set1(&c, "device", "workspace_m", "0", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "device.workspace_m must be a decimal number in [0.0001, 100] m (or empty), got \"0\"");
+    CHECK_EQ_INT(set1(&c, "device", "workspace_m", "", msg, sizeof msg), 0);
+    CHECK(isnan(c.workspace_m));
+    CHECK_EQ_INT(set1(&c, "device", "preset", "custom", msg, sizeof msg), 0);
+    c.m = 0.1; c.b = 0.1; c.c = 0.0; c.delta = 1e-5;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "device.workspace_m must be set with device.preset = custom (a number in [0.0001, 100] m)");
+    c.workspace_m = 0.3;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    ws = -1.0;
+    CHECK_EQ_INT(mw_device_preset_workspace("nosuch", &ws), MW_EINVAL);
+    CHECK(ws == -1.0);                              /* untouched by an unknown name */
+}
+
 /* the INI reader (libinih): line numbers, duplicates, blanks, limits */
 static void test_config_ini(void)
 {
@@ -784,12 +837,54 @@ static void test_safety(void)
     CHECK_EQ_INT(mw_safety_latency(&s, 2000001, &late), MW_EOVERRUN);  /* one beyond the bound */
 }
 
+/* |x - x_start| > workspace faults, equal passes, on both sides; x_start is
+ * the first position checked; NaN faults; the reason names the numbers */
+static void test_safety_workspace(void)
+{
+    mw_safety s;
+    char why[200];
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 1e6), MW_OK);          /* no limit before the init */
+    /* 0.25 m around a start at 0.5 m: the boundaries 0.25 and 0.75 are exact in binary */
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.5), MW_OK);          /* the start, whatever its distance from 0 */
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.75), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.25), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.6), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, nextafter(0.75, 1.0)), MW_ERANGE);
+    CHECK(s.left_workspace == 1 && s.x_left_m == nextafter(0.75, 1.0));
+    mw_safety_reason(&s, MW_ERANGE, why, sizeof why);
+    CHECK_MSG(why, "left the workspace: x = 0.75 m is 0.25 m from the start 0.5 m, outside +-0.25 m "
+                   "(device.workspace_m)");
+    /* the negative side from a start at 0, where x itself is the distance */
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.0), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.25), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, nextafter(-0.25, -1.0)), MW_ERANGE);
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(s.left_workspace, 0);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.5), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.75), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.8), MW_ERANGE);
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.0), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, NAN), MW_ERANGE);
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, NAN), MW_ERANGE);       /* no start from a NaN either */
+    /* a force fault keeps its own reason */
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    CHECK_EQ_INT(mw_safety_force(&s, 6.0), MW_ERANGE);
+    mw_safety_reason(&s, MW_ERANGE, why, sizeof why);
+    CHECK_MSG(why, "actuator force above safety.force_limit or not finite");
+}
+
 int main(void)
 {
     test_crc_and_frames();
     test_config_numbers();
     test_config_library_ranges();
     test_config_finish();
+    test_config_experiment();
     test_config_ini();
     test_config_print_roundtrip();
     test_config_filter();
@@ -798,5 +893,6 @@ int main(void)
     test_hist();
     test_ring();
     test_safety();
+    test_safety_workspace();
     return check_report("test_rt_units");
 }

@@ -33,6 +33,16 @@ typedef struct mw_env {
  * @param dev   receives m [kg], b [N*s/m], c [N], delta [m/count] (caller memory)
  * @return MW_OK, or MW_EINVAL for an unknown name (dev untouched) */
 int mw_device_preset(const char *name, mw_device *dev);
+/** The workspace half-width of a device preset: the device may move at most
+ * this far [m] from its start position, either way (|x - x_start| <=
+ * workspace_m). The Phantom presets: +-0.19 m, half the 381 mm width of the
+ * Phantom Premium 1.5's published 381 x 267 x 191 mm workspace (the first
+ * joint moves the stylus along the width); Table III's abstract devices get
+ * the Phantom's value.
+ * @param name         preset name, NUL-terminated (caller memory)
+ * @param workspace_m  receives the half-width [m] (caller memory)
+ * @return MW_OK, or MW_EINVAL for an unknown name (*workspace_m untouched) */
+int mw_device_preset_workspace(const char *name, double *workspace_m);
 /** An environment preset by name: "none", "soft", "medium", "rigid" (Table III).
  * @param name  preset name, NUL-terminated (caller memory)
  * @param env   receives me [kg], be [N*s/m], ke [N/m] (caller memory)
