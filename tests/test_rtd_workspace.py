@@ -283,3 +283,32 @@ def test_leaving_the_workspace_is_a_fault_with_zero_force(rtd: Path, tmp_path: P
     t = (k - round(0.5 / T)) * T
     x_pred = (1 - dev.c) / dev.b * (t - tau * (1 - math.exp(-t / tau)))
     assert dist[k] == pytest.approx(x_pred, abs=0.003)
+
+
+def test_the_rule_as_documented(rtd: Path) -> None:
+    """The chosen chirp start and the impulse's prediction for the free
+    Phantom, recomputed from the text of rt/experiment.h (scipy's root finder
+    on the chirp's prediction = W/2)."""
+    from scipy.optimize import brentq
+    dev = device("phantom-l2")
+    m, b, c = dev.m, dev.b, dev.c
+    half = 0.5 * workspace("phantom-l2")
+
+    def coast(v: float) -> float:
+        return m / b * (v - c / b * math.log1p(b * v / c))
+
+    def V(A: float, w: float) -> float:      # no spring: |Z|^2 = b^2 + (m w)^2
+        z2 = b * b + (m * w) ** 2
+        return (math.sqrt(b * b * c * c + z2 * (A * A - c * c)) - b * c) / z2
+
+    def chirp(f1: float, A: float = 1.0, f2: float = 5.0, D: float = 20.0, t_end: float = 19.5) -> float:
+        fe = f1 + (f2 - f1) * min(t_end, D) / D
+        w1 = 2 * math.pi * f1                # the free mass's amplitude falls with frequency
+        return 2 * V(A, w1) / w1 + coast(V(A, 2 * math.pi * fe))
+
+    f1 = brentq(lambda f: chirp(f) - half, 0.1, 4.0, xtol=1e-9)
+    p = plan(rtd, "--experiment", "chirp", "--duration", "20")
+    assert p["A"] == 1.0 and p["f1"] == pytest.approx(f1, abs=6e-4)     # printed to 4 digits
+    v0 = 1.0 * 0.005 / m
+    q = plan(rtd, "--experiment", "impulse")
+    assert q["pred"] == pytest.approx(v0 * 0.005 + coast(v0), rel=6e-3)  # printed to 3 digits
