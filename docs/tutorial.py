@@ -160,8 +160,9 @@ def write_ini() -> None:
     s = load()
     d, i = s["design"], s["id"]
     Path("device.ini").write_text(
-        "; the robot as identified in step 1 (delta from its data sheet)\n"
-        f"[device]\npreset = custom\nm = {i['m']:.6g}\nb = {i['b']:.6g}\nc = {i['c']:.6g}\ndelta = {DELTA:g}\n")
+        "; the robot as identified in step 1 (delta and the workspace half-width from its data sheet)\n"
+        f"[device]\npreset = custom\nm = {i['m']:.6g}\nb = {i['b']:.6g}\nc = {i['c']:.6g}\ndelta = {DELTA:g}\n"
+        "workspace_m = 0.19\n")
     Path("law.ini").write_text(
         "; the law chosen in step 3\n"
         f"[law]\nM = {d['M']:g}\nn = {d['n']}\nf0 = {d['f0']:g}\n")

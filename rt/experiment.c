@@ -40,10 +40,13 @@ static double vel_amp(const mw_exp_plant *p, double A, double w)
     return (sqrt(p->b * p->b * p->c * p->c + z2 * (A * A - p->c * p->c)) - p->b * p->c) / z2;
 }
 
+/* and never beyond p/b': m v + b' x <= p until the body first stops */
 static double impulse_pred(const mw_exp_plant *p, double A, double w_p)
 {
-    double v0 = A * w_p / p->m;
-    return A <= p->c ? 0.0 : v0 * w_p + coast(p, v0);
+    double v0 = A * w_p / p->m, x = v0 * w_p + coast(p, v0);
+    if (p->b > 0 && A * w_p / p->b < x)
+        x = A * w_p / p->b;
+    return A <= p->c ? 0.0 : x;
 }
 
 double mw_exp_predict(int mode, const mw_exp_plant *p, double A, double f1, double f2, double D,
@@ -187,7 +190,7 @@ static int plan(mw_exp *e, const mw_rt_config *cfg, const mw_law_config *lc, con
         char s1[32], s2[32];
         a.A = A0;
         snprintf(msg, msglen, "experiment.amplitude = %s N: the %s's predicted excursion %.4g m exceeds half of "
-                 "device.workspace_m = %s m; at most %.4g N (rt/experiment.h states the rule)",
+                 "device.workspace_m = %s m; at most %.6g N (rt/experiment.h states the rule)",
                  mw_rt_number_text(A0, s1, sizeof s1), mode_name(e->mode), pred_of(&a),
                  mw_rt_number_text(e->workspace_m, s2, sizeof s2), A_max);
         if (!cfg->force_unsafe)
@@ -205,12 +208,12 @@ static int plan(mw_exp *e, const mw_rt_config *cfg, const mw_law_config *lc, con
     if (!e->unsafe) {
         char what[120] = "";
         if (e->mode == MW_EXP_CHIRP)
-            snprintf(what, sizeof what, ", %.4g -> %g Hz over %g s", e->f1, e->f2, e->dur);
+            snprintf(what, sizeof what, ", %.6g -> %g Hz over %g s", e->f1, e->f2, e->dur);
         else if (e->mode == MW_EXP_SHAKE)
             snprintf(what, sizeof what, " at %g Hz for %g s", e->f1, e->dur);
         else if (e->mode == MW_EXP_HOLD)
-            snprintf(what, sizeof what, " for %.4g s", e->dur);
-        snprintf(e->plan, sizeof e->plan, "# experiment: %s, A = %.4g N%s; predicted excursion %.3g m, within "
+            snprintf(what, sizeof what, " for %.6g s", e->dur);
+        snprintf(e->plan, sizeof e->plan, "# experiment: %s, A = %.6g N%s; predicted excursion %.4g m, within "
                  "half of the workspace +-%g m", mode_name(e->mode), e->A, what, e->predicted_m, e->workspace_m);
     }
     return 0;

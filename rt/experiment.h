@@ -43,7 +43,8 @@
  *             |Z|^2 = b'^2 + (m' w - k'/w)^2; 0 for A <= c (static friction
  *             holds the body); the displacement amplitude is V/w
  *   impulse   A <= c: 0; else v0 w_p + coast(v0), v0 = A w_p / m' (w_p = n T):
- *             the speed the pulse can give and its coast
+ *             the speed the pulse can give and its coast; at most p/b' (p =
+ *             A w_p: m' v + b' x <= p until the body first stops)
  *   chirp     2 max V(w)/w over [f1, f_end] (the steady amplitude and the
  *             onset transient, which for the free damped mass is at most the
  *             amplitude again) + coast(V(w_end)): the force stops at any phase

@@ -58,7 +58,8 @@ def workspace(name: str) -> float:
 
 
 def plan(rtd: Path, *args: str) -> dict:
-    """The experiment the daemon chose (its --dry-run line)."""
+    """The experiment the daemon chose (its --dry-run line: A, f1 and lengths
+    to 6 digits, the prediction to 4)."""
     r = run(rtd, "--dry-run", *args)
     assert r.returncode == 0, r.stderr
     m = PLAN.search(r.stdout)
@@ -143,8 +144,8 @@ def test_default_chirp_short_run_stays_inside(rtd: Path, tmp_path: Path) -> None
     assert p["f2"] == 5.0 and 0.1 <= p["f1"] <= 0.8 * p["f2"]
     amp = (d["flags"].astype(int) & 1) == 1
     F = force(p, 0.5, len(d["x"]))
-    # the printed A and f1 carry 4 digits (a phase error below 0.012 rad by 3.5 s); a sine would be A off
-    assert np.allclose(d["F_e"][amp], F[amp], atol=0.02 * p["A"])
+    # the printed A and f1 carry 6 digits (a phase error below 1e-4 rad by 3.5 s); a sine would be A off
+    assert np.allclose(d["F_e"][amp], F[amp], atol=1e-3 * p["A"])
 
 
 def test_amplitude_above_force_limit_is_refused(rtd: Path) -> None:
@@ -203,8 +204,8 @@ def test_default_experiments_stay_inside_half_the_workspace(rtd: Path, name: str
     n = int((6.0 if mode == "chirp" else 0.5 + p["D"] + T) / T)
     x = simulate(device(name), environment(env), force(p, 0.5, n), tail_s=3.0)
     excursion = float(np.abs(x).max())
-    assert excursion <= half
-    assert excursion <= p["pred"] * (1 + 1e-9)
+    assert excursion <= half * (1 + 1e-5)          # A, f1 and D as printed: 6 digits
+    assert excursion <= p["pred"] * (1 + 5e-4)      # the prediction printed to 4 digits
     assert excursion > 0 or p["A"] <= device(name).c   # it moved, unless friction holds it
 
 
@@ -220,7 +221,7 @@ def test_default_impulse_and_sweep_stay_inside(rtd: Path, name: str) -> None:
     F = np.zeros(int(1.0 / T))
     F[round(0.5 / T):round(0.5 / T) + n_pulse] = p["A"]
     x = simulate(dev, environment("none"), F, tail_s=5.0)
-    assert np.abs(x).max() <= min(half, p["pred"])
+    assert np.abs(x).max() <= min(half * (1 + 1e-5), p["pred"] * (1 + 5e-4))   # the printed digits
     s = plan(rtd, "--experiment", "sweep", "--set", f"device.preset={name}")
     steps = round(0.5 / 0.01) + 1            # the default sweep: 0 -> 0.5 kg by 0.01 kg
     w = round(0.25 / T)                      # dwell: the impulse and whole windows of 0.25 s within 1 s
@@ -229,7 +230,7 @@ def test_default_impulse_and_sweep_stay_inside(rtd: Path, name: str) -> None:
     for i in range(steps):
         F[i * dwell:i * dwell + n_pulse] = s["A"]
     x = simulate(dev, environment("none"), F, tail_s=5.0)
-    assert np.abs(x).max() <= min(half, s["pred"])
+    assert np.abs(x).max() <= min(half * (1 + 1e-5), s["pred"] * (1 + 5e-4))
     assert s["A"] <= p["A"]
 
 
@@ -308,7 +309,7 @@ def test_the_rule_as_documented(rtd: Path) -> None:
 
     f1 = brentq(lambda f: chirp(f) - half, 0.1, 4.0, xtol=1e-9)
     p = plan(rtd, "--experiment", "chirp", "--duration", "20")
-    assert p["A"] == 1.0 and p["f1"] == pytest.approx(f1, abs=6e-4)     # printed to 4 digits
+    assert p["A"] == 1.0 and p["f1"] == pytest.approx(f1, rel=1e-5)     # printed to 6 digits
     v0 = 1.0 * 0.005 / m
     q = plan(rtd, "--experiment", "impulse")
-    assert q["pred"] == pytest.approx(v0 * 0.005 + coast(v0), rel=6e-3)  # printed to 3 digits
+    assert q["pred"] == pytest.approx(v0 * 0.005 + coast(v0), rel=6e-4)  # printed to 4 digits
