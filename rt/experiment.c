@@ -54,6 +54,8 @@ double mw_exp_predict(int mode, const mw_exp_plant *p, double A, double f1, doub
 {
     double x = 0.0, w, fe, lo, hi, An, tau, v, e;
     int i;
+    if (p->k < 0 || p->b < 0)         /* the renderer pushes away: any motion runs on */
+        return A <= p->c ? 0.0 : INFINITY;
     switch (mode) {
     case MW_EXP_IMPULSE:
         return impulse_pred(p, A, w_p);
@@ -164,10 +166,6 @@ static int plan(mw_exp *e, const mw_rt_config *cfg, const mw_law_config *lc, con
     a.p.b = dev->b + env.be + (direct ? cfg->B : 0.0);
     a.p.k = env.ke + (direct ? cfg->K : 0.0);
     a.p.c = dev->c;
-    if (a.p.b < 0)
-        a.p.b = 0;
-    if (a.p.k < 0)
-        a.p.k = 0;
     a.T = e->T;
     a.w_p = (double)e->n_pulse * e->T;
     a.t_end = cfg->duration_s > 0 ? fmax(cfg->duration_s - cfg->exp_start_s, 0.0) : INFINITY;

@@ -56,6 +56,8 @@
  *             v(D) = (A'/b')(1 - e^(-D/tau)), x(D) = (A'/b')(D - tau (1 - e^(-D/tau)))
  *             (A' D / m', A' D^2 / (2 m') for b' = 0); at most 2 A'/k' for k' > 0
  *   sweep     the impulse's, once per M step (every impulse pushes the same way)
+ * With k' < 0 or b' < 0 (a renderer that pushes away) every prediction is
+ * unbounded for A > c: the default amplitude becomes c, which never moves it.
  * Defaults: an empty experiment.amplitude is min(1 N, safety.force_limit), or
  * less where the rule needs it (the largest A that keeps the prediction within
  * W/2). An empty chirp_f1 is the lowest frequency in [0.1 Hz, 0.8 f2] that keeps
