@@ -241,8 +241,8 @@ static const key_def keys[] = {
             "shake frequency, below Nyquist 1/(2T)"),
     NUM_KEY("experiment", "shake_duration_s", shake_duration_s, 1e-3, 1e6, "s", "2", "shake length"),
     AUTO_KEY("experiment", "hold_duration_s", hold_duration_s, 1e-3, 1e6, "s",
-             "hold length; empty = the longest (at most 2 s) whose predicted excursion stays within half of "
-             "device.workspace_m"),
+             "hold length; empty = the longest in [0.5, 2] s whose predicted excursion stays within half of "
+             "device.workspace_m (A is reduced if even 0.5 s does not fit)"),
     LIB_KEY("experiment", "sweep_M_start", T_DOUBLE, sweep_M_start, "kg", LIB_LAW_AS, "M", "0",
             "M-sweep first virtual mass (a law.M)"),
     LIB_KEY("experiment", "sweep_M_stop", T_DOUBLE, sweep_M_stop, "kg", LIB_LAW_AS, "M", "0.5",

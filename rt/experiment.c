@@ -12,6 +12,7 @@
 #define A_DEFAULT 1.0       /* N: the default amplitude where the workspace allows it */
 #define F1_LOWEST 0.1       /* Hz: the paper's chirp start */
 #define F1_HIGHEST 0.8    /* of f2: the highest default chirp start, a band f1 -> f2 remains */
+#define HOLD_SHORTEST 0.5   /* s: the shortest default hold (a lean, not a tap); A yields first */
 #define HOLD_LONGEST 2.0    /* s: the default hold where the workspace allows it */
 
 /* ---- the workspace rule (experiment.h) -------------------------------------- */
@@ -180,7 +181,7 @@ static int plan(mw_exp *e, const mw_rt_config *cfg, const mw_law_config *lc, con
     if (e->mode == MW_EXP_CHIRP && isnan(a.f1))
         solve(&a, &a.f1, fmin(F1_LOWEST, F1_HIGHEST * a.f2), F1_HIGHEST * a.f2, 0, lim);
     if (e->mode == MW_EXP_HOLD && isnan(a.D))
-        solve(&a, &a.D, 1e-3, HOLD_LONGEST, 1, lim);
+        solve(&a, &a.D, HOLD_SHORTEST, HOLD_LONGEST, 1, lim);
     a.A = A0;
     A_max = solve(&a, &a.A, 0.0, A0, 1, lim);
     e->unsafe = 0;

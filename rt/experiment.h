@@ -62,7 +62,7 @@
  * less where the rule needs it (the largest A that keeps the prediction within
  * W/2). An empty chirp_f1 is the lowest frequency in [0.1 Hz, 0.8 f2] that keeps
  * it (then A is reduced if even 0.8 f2 does not); an empty hold_duration_s the
- * longest in (0, 2] s. An explicit amplitude whose prediction exceeds W/2 is
+ * longest in [0.5, 2] s (then A is reduced if even 0.5 s does not). An explicit amplitude whose prediction exceeds W/2 is
  * refused naming the largest allowed; with preflight.force_unsafe it is a
  * warning (the run-time workspace fault still stops the device).
  * No allocation per cycle. */

@@ -256,7 +256,7 @@ def test_shake_and_hold_run_to_their_end(rtd: Path, tmp_path: Path, mode: str, e
 
 
 def test_leaving_the_workspace_is_a_fault_with_zero_force(rtd: Path, tmp_path: Path) -> None:
-    """A forced 1 N hold for 1 s (the rule allows 56 ms) against a 5 cm
+    """A forced 1 N hold for 1 s (at 1 N the rule allows 55 ms) against a 5 cm
     workspace: the run stops with the workspace fault in the first cycle
     beyond 5 cm, that cycle's command is zero force with the amplifier off,
     and every cycle before was inside."""
