@@ -313,3 +313,14 @@ def test_the_rule_as_documented(rtd: Path) -> None:
     v0 = 1.0 * 0.005 / m
     q = plan(rtd, "--experiment", "impulse")
     assert q["pred"] == pytest.approx(v0 * 0.005 + coast(v0), rel=6e-4)  # printed to 4 digits
+    w = 2 * math.pi * 5.0                    # the shake: 1 N at 5 Hz
+    q = plan(rtd, "--experiment", "shake")
+    assert q["A"] == 1.0 and q["pred"] == pytest.approx(2 * V(1.0, w) / w + coast(V(1.0, w)), rel=6e-4)
+    # the hold: 0.5 s (the shortest default), its amplitude the one whose push of ceil(D/T) + 1
+    # periods and coast reach W/2
+    q = plan(rtd, "--experiment", "hold")
+    A, D = q["A"], (math.ceil(q["D"] / T - 1e-9) + 1) * T
+    tau, An = m / b, q["A"] - c
+    v = An / b * (1 - math.exp(-D / tau))
+    assert q["D"] == 0.5 and c < A < 1.0
+    assert An / b * (D - tau * (1 - math.exp(-D / tau))) + coast(v) == pytest.approx(half, rel=1e-4)
