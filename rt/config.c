@@ -216,9 +216,8 @@ static const key_def keys[] = {
              "environment preset of libmwidth coupled to the simulated device"),
     NUM_KEY("sim", "x0", sim_x0, -1, 1, "m", "0", "initial position of the simulated device"),
     ENUM_KEY("experiment", "mode", experiment, exp_mode_name, "none",
-             "Sec. VII experiment on the loop: none, impulse, chirp (A cos, f1 -> f2), sweep (M-sweep), shake (A cos "
-             "at shake_f_hz) "
-             "or hold (a constant push A). Each is sized so that its predicted excursion stays within half of "
+             "Sec. VII experiment on the loop: none, impulse, chirp (A cos, f1 -> f2), sweep (M-sweep), shake "
+             "(A cos at shake_f_hz) or hold (a constant push A). Each is sized so that its predicted excursion stays within half of "
              "device.workspace_m, for the device (m, b, c) coupled to sim.env (sim backend; free on others) with "
              "law.K, law.B and law.M < 0: impulse: the coast of p = A width_s against b and c; chirp, shake: "
              "twice the steady amplitude at the worst frequency (friction as describing function) plus the coast "
