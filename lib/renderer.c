@@ -493,11 +493,24 @@ static double side_extreme(const pctx *c, int vary, double b, double sign, doubl
     return best;
 }
 
+/* the proxy recursion of the indirect renderer, den(z) = Mp z^2 + (Kc T^2 +
+ * Bc T - 2 Mp) z + (Mp - Bc T) (renderer.h's C(z)), has both roots strictly
+ * inside the unit circle (Jury). Eq. 11 reads C on the unit circle only: an
+ * unstable proxy (Kc T^2 + 2 Bc T >= 4 Mp, or Bc T >= 2 Mp) is not passive
+ * whatever the frequency test says, nor an undamped one (Bc = 0: roots on it). */
+static int proxy_stable(const mw_renderer *r, double T)
+{
+    double a1 = (r->Kc * T * T + r->Bc * T - 2.0 * r->Mp) / r->Mp, a0 = (r->Mp - r->Bc * T) / r->Mp;
+    return a0 < 1.0 && a0 > -1.0 && fabs(a1) < 1.0 + a0;
+}
+
 /* worst-case margin max_th R(th) - b of the renderer as it is (indirect) */
 static double pass_margin(const pctx *c, double b)
 {
     double best = -HUGE_VAL;
     int i;
+    if (!proxy_stable(c->r, c->T))
+        return HUGE_VAL;
     for (i = 0; i < PASS_SCAN + 256; i++) {
         double v = r_total(c, scan_point(i)) - b;
         if (v > best)
@@ -527,6 +540,16 @@ MW_API int mw_renderer_passivity(double b, const mw_loop *loop, const mw_rendere
         out->max = hi; out->omega_max = MW_FINITE(hi) ? th / c.T : NAN;
         lo = side_extreme(&c, (int)vary, b, -1.0, &th);
         out->min = -lo; out->omega_min = MW_FINITE(lo) ? th / c.T : NAN;
+        /* the spring's K/(1 - z^-1) has a pole at z = 1 (s = 0) with residue
+         * K; a pole on the unit circle is passive only with a non-negative
+         * residue, which eq. 11's test on 0 < w <= pi/T cannot see: K >= 0.
+         * B and M enter through (1 - z^-1), which has no pole there. */
+        if (vary == MW_VARY_K && out->min < 0.0) {
+            out->min = 0.0; out->omega_min = 0.0;
+        } else if (vary != MW_VARY_K && r->K < 0.0) {
+            range_unset(out);
+            return MW_OK;
+        }
         if (!(out->min <= out->max)) {
             range_unset(out);
             return MW_OK;

@@ -22,9 +22,13 @@ def test_analyze_report_and_png(tmp_path) -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     d = mwidth.device("phantom-l2")
-    # passive range: n = 2, f0 = the daemon's default (30 Hz), b = 0.13; eq. 12 bounds it from below for +M
-    assert out["passivity"]["M_max"] == pytest.approx(
-        mwidth.passivity_bounds(b=d.b, T=1e-3, n=2, f0=DEFAULTS["f0"]).M_max, rel=1e-12)
+    # passive range at the controller's own delay: n = 2, f0 = the daemon's default (30 Hz),
+    # one sample of delay, b = 0.13; eq. 12 bounds it from below for +M
+    pas = mwidth.passivity_bounds(mwidth.Device(1.0, d.b), mwidth.Controller(
+        1e-3, mwidth.Filter.cascade(2, DEFAULTS["f0"]), DEFAULTS["delay"]))
+    assert DEFAULTS["delay"] == 1
+    assert out["passivity"]["M_max"] == pytest.approx(pas.M_max, rel=1e-12)
+    assert out["passivity"]["M_min"] == pytest.approx(pas.M_min, rel=1e-12)
     assert out["passivity"]["M_max"] > d.b * 1e-3 / 2
     rigid = mwidth.environment("rigid")
     ref = mwidth.stability_bounds(m=d.m, b=d.b, me=rigid.me, be=rigid.be, ke=rigid.ke, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"])

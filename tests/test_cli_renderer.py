@@ -29,7 +29,7 @@ def cli_json(*args: str) -> dict:
 def test_passivity_vary_is_colgate_schenkel(b, B, K):
     for T in ("1e-3", "2e-4"):
         out = cli_json("passivity", "--b", str(b), "--T", T, "--n", "2", "--f0", "25", "--B", str(B), "--vary", "K")
-        assert out["vary"] == "K" and out["min"] is None
+        assert out["vary"] == "K" and out["min"] == 0.0       # a negative spring is not passive
         assert out["max"] == pytest.approx(2 * (b - abs(B)) / float(T), rel=1e-12)
         out = cli_json("passivity", "--b", str(b), "--T", T, "--n", "2", "--f0", "25", "--K", str(K), "--vary", "B")
         lim = b - K * float(T) / 2

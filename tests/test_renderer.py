@@ -246,10 +246,87 @@ def test_spring_damper_passivity_is_colgate_schenkel():
         lp = c_loop(T, 0)
         out = c_passivity(b, lp, renderer(B=B), "K")
         assert out.max == pytest.approx(2 * (b - abs(B)) / T, rel=1e-12)
-        assert out.min == -math.inf
+        assert out.min == 0.0 and out.omega_min == 0.0     # K >= 0: the pole at DC
         out = c_passivity(b, lp, renderer(K=K), "B")
         assert out.max == pytest.approx(b - K * T / 2, rel=1e-12)
         assert out.min == pytest.approx(-(b - K * T / 2), rel=1e-12)
+
+
+def _k_max_brute(b, B, T, delay):
+    """The passive K limit by brute force over c = cos(wT) of R(th) in
+    renderer.h: K T sin(th/2 + k th)/(2 sin(th/2)) - B cos((1 + k) th) < b;
+    delay 0: K T/2 + |B| (Colgate and Schenkel); delay 1:
+    K T (1 + 2c)/2 + B (1 - 2c^2)."""
+    if delay == 0:
+        return 2 * (b - abs(B)) / T
+    c = np.linspace(-1.0, 1.0, 400001)
+    lo, hi = 0.0, 4 * b / T
+    for _ in range(200):
+        K = 0.5 * (lo + hi)
+        lo, hi = (K, hi) if np.max(K * T * (1 + 2 * c) / 2 + B * (1 - 2 * c * c)) <= b else (lo, K)
+    return lo
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+@pytest.mark.parametrize("B", [-0.05, 0.0, 0.02, 0.06])
+def test_spring_passivity_starts_at_zero_and_ends_at_the_closed_form(delay, B):
+    # the issue's case: b = 0.1, T = 1 ms, B = 0.02 reported -inf < K < 160 N/m
+    T, b = 1e-3, 0.1
+    out = c_passivity(b, c_loop(T, delay), renderer(B=B), "K")
+    assert out.min == 0.0 and out.omega_min == 0.0
+    assert out.max == pytest.approx(_k_max_brute(b, B, T, delay), rel=1e-6)
+
+
+@pytest.mark.parametrize("vary", ["B", "M"])
+@pytest.mark.parametrize("delay", [0, 1])
+def test_a_negative_spring_is_never_passive(vary, delay):
+    # K/(1 - z^-1): a pole at z = 1 with residue K < 0, whatever b, B and M are
+    out = c_passivity(10.0, c_loop(1e-3, delay), renderer(K=-5.0, B=0.01, M=0.001), vary)
+    assert not out.given_ok and math.isnan(out.min) and math.isnan(out.max)
+    # K = 0 is the edge, and passive
+    out = c_passivity(10.0, c_loop(1e-3, delay), renderer(K=0.0, B=0.01, M=0.001), vary)
+    assert out.given_ok and out.min <= 0.01 <= out.max if vary == "B" else out.given_ok
+
+
+def test_negative_mass_with_a_spring_is_the_springless_range_shifted():
+    # M and B enter through (1 - z^-1): no pole at DC, so a spring K > 0 only
+    # moves the M range (eq. 11 is affine in M and K); a negative M stays passive
+    # where b covers it
+    T, b, K = 1e-3, 0.1, 20.0
+    lp = c_loop(T, 0, n=0)
+    out = c_passivity(b, lp, renderer(K=K, M=-1e-5), "M")
+    assert out.given_ok and out.min < -1e-5 < 0.0 < out.max
+    # n = 0, delay 0: R_M = (T/2) Re{(1 - e^{-j th})^3}/(T^2 (1 - cos th)) =
+    # -(2/T) 2 sin(th/2) sin(3 th/2), whose largest value for M < 0 is at
+    # max sin(x) sin(3x) = 9/16; the spring takes K T/2 of b:
+    # M_min = -(b - K T/2) (8/9) T
+    assert out.min == pytest.approx(-(b - K * T / 2) * 8 * T / 9, rel=1e-9)
+
+
+def _proxy_roots(Mp, Kc, Bc, T):
+    return np.roots([Mp, Kc * T * T + Bc * T - 2 * Mp, Mp - Bc * T])
+
+
+@pytest.mark.parametrize("Mp,Kc,Bc", [(0.01, 1e5, 1.0), (0.01, 1e3, 50.0), (0.01, 1e6, 0.05)])
+def test_indirect_with_an_unstable_proxy_is_never_passive(Mp, Kc, Bc):
+    # these were reported passive (Kc up to inf): the frequency test of eq. 11
+    # reads C on the unit circle, which says nothing of a C with a pole outside
+    T = 1e-3
+    assert np.max(np.abs(_proxy_roots(Mp, Kc, Bc, T))) > 1.0
+    for vary in ("K", "B", "M"):
+        out = c_passivity(0.1, c_loop(T, 0), renderer("indirect", Mp=Mp, Kc=Kc, Bc=Bc), vary)
+        assert not out.given_ok and math.isnan(out.max)
+
+
+def test_indirect_passive_coupling_ends_before_the_proxy_diverges():
+    # a damped device (b = 1e4 N*s/m): eq. 11 on the unit circle no longer binds Kc
+    # before the proxy's own recursion diverges, which is then the end
+    T, Mp, Bc = 1e-3, 0.01, 5.0
+    out = c_passivity(1e4, c_loop(T, 0), renderer("indirect", Mp=Mp, Kc=100.0, Bc=Bc), "K")
+    edge = (4 * Mp - 2 * Bc * T) / T**2          # Jury: Kc T^2 + 2 Bc T < 4 Mp
+    assert out.given_ok and out.max == pytest.approx(edge, rel=1e-9)
+    assert np.max(np.abs(_proxy_roots(Mp, out.max * (1 - 1e-6), Bc, T))) < 1.0
+    assert np.max(np.abs(_proxy_roots(Mp, out.max * (1 + 1e-6), Bc, T))) > 1.0
 
 
 def test_mass_passivity_is_the_m_renderer_range():

@@ -20,7 +20,7 @@ def test_spring_damper_passivity_closed_form():
         c = Controller(T=T, filter=Filter.cascade(2, 25.0), delay=0)
         r = mwidth.renderer_passivity(d, c, Renderer.direct(B=0.02), vary="K")
         assert r.vary == "K" and r.max == pytest.approx(2 * (d.b - 0.02) / T, rel=1e-12)
-        assert r.as_dict()["min"] is None                       # unbounded below: null in JSON
+        assert r.as_dict()["min"] == 0.0 and r.omega_min == 0.0     # K >= 0: the pole at DC
         r = mwidth.renderer_passivity(d, c, Renderer.direct(K=100.0), vary="B")
         assert r.max == pytest.approx(d.b - 100.0 * T / 2, rel=1e-12)
 

@@ -254,7 +254,7 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
     table = [] if kind == "sos" else \
         [{"n": nn, "f0": f, "M_max": noise_free_mass(dev, Controller(T, FAMILY[kind](nn, f)))}
          for nn in (1, 2, 3, 4) for f in (5.0, 15.0, 30.0, 50.0)]
-    pas = passivity_bounds(Device(1.0, dev.b), replace(ctl, delay=0))     # eq. 11 without delay
+    pas = passivity_bounds(Device(1.0, dev.b), ctl)     # eq. 11 at the controller's own delay
     envs = environments(args)
     stab = [(en, e, stability_bounds(dmb, ctl, e)) for en, e in envs]
     cont = stability_bounds(dmb, ctl, model="continuous")
