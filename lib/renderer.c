@@ -540,10 +540,10 @@ MW_API int mw_renderer_passivity(double b, const mw_loop *loop, const mw_rendere
         out->max = hi; out->omega_max = MW_FINITE(hi) ? th / c.T : NAN;
         lo = side_extreme(&c, (int)vary, b, -1.0, &th);
         out->min = -lo; out->omega_min = MW_FINITE(lo) ? th / c.T : NAN;
-        /* the spring's K/(1 - z^-1) has a pole at z = 1 (s = 0) with residue
-         * K; a pole on the unit circle is passive only with a non-negative
-         * residue, which eq. 11's test on 0 < w <= pi/T cannot see: K >= 0.
-         * B and M enter through (1 - z^-1), which has no pole there. */
+        /* the spring's impedance F/V = K T/(1 - z^-1) has a pole at z = 1
+         * (s = 0) with residue K; a pole on the unit circle is passive only
+         * with a non-negative residue, which eq. 11's test on 0 < w <= pi/T
+         * cannot see: K >= 0. B and M have no pole there. */
         if (vary == MW_VARY_K && out->min < 0.0) {
             out->min = 0.0; out->omega_min = 0.0;
         } else if (vary != MW_VARY_K && r->K < 0.0) {

@@ -49,8 +49,9 @@ def test_bounds_vary_M_without_spring_keeps_todays_keys():
 def test_bounds_direct_equals_the_api(vary):
     out = cli_json("bounds", "--device", "phantom-l2", *CTL, "--delay", "1", "--env", "medium",
                    "--K", "20", "--B", "0.05", "--M", "0.05", "--vary", vary)
-    r = mwidth.renderer_bounds(mwidth.device("phantom-l2"), Controller(1e-3, Filter.cascade(2, 25.0), 1),
-                               Renderer.direct(20.0, 0.05, 0.05), vary, env=mwidth.environment("medium"))
+    r = mwidth.stability_bounds(mwidth.device("phantom-l2"), Controller(1e-3, Filter.cascade(2, 25.0), 1,
+                                renderer=Renderer.direct(20.0, 0.05, 0.05)), mwidth.environment("medium"),
+                                vary=vary)
     assert (out["min"], out["max"]) == (r.min, r.max) and out["given_ok"] == r.given_ok
     assert out["renderer"] == {"kind": "direct", "K": 20.0, "B": 0.05, "M": 0.05} and out["model"] == "discrete"
 
@@ -59,14 +60,14 @@ def test_bounds_direct_equals_the_api(vary):
 def test_bounds_indirect_names_the_proxy_parameters(vary, name):
     out = cli_json("bounds", "--device", "phantom-l2", *CTL, "--delay", "1", "--renderer", "indirect",
                    "--M", "0.2", "--Kc", "500", "--Bc", "0.5", "--vary", vary)
-    r = mwidth.renderer_bounds(mwidth.device("phantom-l2"), Controller(1e-3, Filter.cascade(2, 25.0), 1),
-                               Renderer.indirect(0.2, 500.0, 0.5), vary)
+    r = mwidth.stability_bounds(mwidth.device("phantom-l2"), Controller(1e-3, Filter.cascade(2, 25.0), 1,
+                                renderer=Renderer.indirect(0.2, 500.0, 0.5)), vary=vary)
     assert out["vary"] == name and (out["min"], out["max"]) == (r.min, r.max)
     # inside the range the closed loop is stable, past its top it is not (the API's radius)
     ctl = Controller(1e-3, Filter.cascade(2, 25.0), 1)
     p = dict(Mp=0.2, Kc=500.0, Bc=0.5)
     p[name] = out["max"] * 1.01
-    assert mwidth.renderer_radius(mwidth.device("phantom-l2"), ctl, Renderer.indirect(**p)) > 1.0
+    assert mwidth.closed_loop_radius(mwidth.device("phantom-l2"), ctl.with_renderer(Renderer.indirect(**p))) > 1.0
 
 
 def test_noise_accuracy_limit_cycle_simulate_take_the_renderer():
@@ -75,11 +76,11 @@ def test_noise_accuracy_limit_cycle_simulate_take_the_renderer():
     r = Renderer.indirect(0.2, 90.0, 0.05)
     out = cli_json("noise", "--c", str(d.c), "--delta", str(d.delta), *CTL, "--renderer", "indirect",
                    "--M", "0.2", "--Kc", "90", "--Bc", "0.05")
-    n = mwidth.renderer_noise(d, Controller(1e-3, Filter.cascade(2, 25.0), 0), r)
+    n = mwidth.noise(d, Controller(1e-3, Filter.cascade(2, 25.0), 0, renderer=r))
     assert out["quantization_force"] == n.force and out["noise_free"] == n.noise_free
     out = cli_json("accuracy", "--device", "phantom-l2", *CTL, "--delay", "1", "--M", "0.2",
                    "--renderer", "indirect", "--Kc", "90", "--Bc", "0.05", "--freq", "1")
-    EM, ED = mwidth.effective_mass_damping(d, ctl, r, 2 * math.pi * 1.0)
+    EM = mwidth.effective_impedance(2 * math.pi * 1.0, d, ctl.with_renderer(r))["EM"]
     assert out["effective_mass"] == pytest.approx(float(EM), rel=1e-12)
     out = cli_json("limit-cycle", "--device", "phantom-l2", *CTL, "--delay", "1", "--M", "0.3", "--K", "0")
     ref = mwidth.limit_cycle(d, Controller(1e-3, Filter.cascade(2, 25.0), 1, M=0.3), model="discrete")

@@ -40,7 +40,7 @@ def test_numbers_are_the_apis(phantom_03, kind: str) -> None:
     s = phantom_03[kind]
     M = 0.3
     r = Renderer.direct(M=M) if kind == "direct" else Renderer.indirect(M, s["coupling"]["Kc"], s["coupling"]["Bc"])
-    rg = [mwidth.renderer_bounds(PHANTOM, CTL, r, "M", env=e) for _, e in ENVS]
+    rg = [mwidth.stability_bounds(PHANTOM, CTL.with_renderer(r), e, vary="M") for _, e in ENVS]
     st = s["stable_range"]
     assert st["min"] == max(x.min for x in rg) and st["max"] == min(x.max for x in rg)
     assert [p["stable"] for p in st["per_env"]] == [x.given_ok for x in rg]
@@ -49,9 +49,10 @@ def test_numbers_are_the_apis(phantom_03, kind: str) -> None:
     if math.isfinite(st["max"]):
         assert st["allowed_max"] == pytest.approx(st["max"] * (1 - mu), rel=1e-15)
     assert st["inside"] == (all(x.given_ok for x in rg) and st["allowed_min"] <= M <= st["allowed_max"])
-    assert s["noise"] == mwidth.renderer_noise(PHANTOM, CTL, r).as_dict() | (
+    assert s["noise"] == mwidth.noise(PHANTOM, CTL.with_renderer(r)).as_dict() | (
         {"noise_free_limit": s["noise"]["noise_free_limit"]} if kind == "direct" else {})
-    em, ed = mwidth.effective_mass_damping(PHANTOM, CTL, r, 2 * np.pi * np.array(FREQS_HZ))
+    eff = mwidth.effective_impedance(2 * np.pi * np.array(FREQS_HZ), PHANTOM, CTL.with_renderer(r))
+    em, ed = eff["EM"], eff["ED"]
     assert [a["effective_mass"] for a in s["accuracy"]["at"]] == list(em)
     assert [a["effective_damping"] for a in s["accuracy"]["at"]] == list(ed)
     assert s["accuracy"]["ideal_mass"] == PHANTOM.m + M
@@ -86,11 +87,13 @@ def test_coupling_rule_is_the_stiffest_passive(name: str, Mp: float) -> None:
     assert c.Kc == pytest.approx(0.9 * c.Kc_pass, rel=1e-15)
     assert any(c.Bc == pytest.approx(f * d.b, rel=1e-12) for f in BC_FRACTIONS)
     # passive by the engine, and by an independent evaluation of eq. 11
-    assert mwidth.renderer_passivity(d, CTL, Renderer.indirect(Mp, c.Kc, c.Bc), "Kc").given_ok
+    assert mwidth.passivity_bounds(d, CTL.with_renderer(Renderer.indirect(Mp, c.Kc, c.Bc)), vary="Kc").given_ok
     assert passivity_rhs(d, Mp, c.Kc, c.Bc, CTL.T, CTL.delay, TH).max() < d.b
     # the limit is the edge: just above it eq. 11 fails (engine: to its bisection's 1e-9, here at 1 %)
-    assert not mwidth.renderer_passivity(d, CTL, Renderer.indirect(Mp, c.Kc_pass * (1 + 1e-9), c.Bc), "Kc").given_ok
-    assert mwidth.renderer_passivity(d, CTL, Renderer.indirect(Mp, c.Kc_pass * (1 - 1e-9), c.Bc), "Kc").given_ok
+    above = CTL.with_renderer(Renderer.indirect(Mp, c.Kc_pass * (1 + 1e-9), c.Bc))
+    below = CTL.with_renderer(Renderer.indirect(Mp, c.Kc_pass * (1 - 1e-9), c.Bc))
+    assert not mwidth.passivity_bounds(d, above, vary="Kc").given_ok
+    assert mwidth.passivity_bounds(d, below, vary="Kc").given_ok
     assert passivity_rhs(d, Mp, c.Kc_pass * 1.01, c.Bc, CTL.T, CTL.delay, TH).max() > d.b
     assert passivity_rhs(d, Mp, c.Kc_pass * 0.99, c.Bc, CTL.T, CTL.delay, TH).max() < d.b
     # the stiffest over Bc to the rule's resolution: a grid five times finer gains < 2 %
@@ -118,7 +121,7 @@ def _sim_class(r: Renderer, env):
 @pytest.mark.parametrize("M,stable", [(0.3, True), (1.45, False)])
 def test_direct_simulation_agrees_with_the_linear_verdict(M: float, stable: bool) -> None:
     none = [ENVS[0]]
-    M_max = mwidth.renderer_bounds(PHANTOM, CTL, Renderer.direct(M=0.0), "M").max
+    M_max = mwidth.stability_bounds(PHANTOM, CTL.with_renderer(Renderer.direct(M=0.0)), vary="M").max
     assert (M < M_max) == stable          # 1.45 kg is twice the uncoupled M_max
     s = compare(PHANTOM, none, M, CTL)["direct"]["simulation"][0]
     assert s["linear_stable"] == stable and s["stable"] == stable and s["agrees"]
@@ -134,7 +137,7 @@ def test_indirect_simulation_agrees_with_the_linear_verdict() -> None:
     # a proxy too light for its coupling: semi-implicit Euler of Mp on Kc diverges (Kc T^2/Mp = 10 > 4)
     bad = compare(PHANTOM, none, 0.01, CTL, Kc=1e5, Bc=0.0)["indirect"]
     assert not bad["coupling"]["passive"] and not bad["stable_range"]["per_env"][0]["stable"]
-    assert mwidth.renderer_radius(PHANTOM, CTL, Renderer.indirect(0.01, 1e5, 0.0)) > 1.0
+    assert mwidth.closed_loop_radius(PHANTOM, CTL.with_renderer(Renderer.indirect(0.01, 1e5, 0.0))) > 1.0
     sim = bad["simulation"][0]
     assert not sim["linear_stable"] and not sim["stable"] and sim["agrees"]
 

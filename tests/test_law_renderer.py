@@ -219,13 +219,16 @@ def test_simulator_against_dlsim(renderer: str, kw: dict, env: tuple, delay: int
     me, be, ke = env
     N = 3000
     Fe = np.zeros(N); Fe[100:105] = 0.2
+    dev, e = mwidth.Device(m, b, 0.0), mwidth.Environment(me, be, ke)
     if renderer == "direct":
-        res = simulate(samples=N, m=m, b=b, c=0.0, me=me, be=be, ke=ke, n=2, f0=25.0, F_max=1e6,
-                       F_act_max=1e6, delay=delay, quantize=False, excitation=Fe, **kw)
+        ctl = mwidth.Controller(T, mwidth.Filter.cascade(2, 25.0), delay, M=kw["M"], F_max=1e6)
+        res = simulate(dev, ctl, e, samples=N, F_act_max=1e6, quantize=False, excitation=Fe,
+                       K=kw["K"], B=kw["B"])
         step = direct_step(kw["K"], kw["B"], kw["M"], 25.0)
     else:
-        res = simulate(samples=N, m=m, b=b, c=0.0, me=me, be=be, ke=ke, M=0.0, n=2, f0=25.0, F_max=1e6,
-                       F_act_max=1e6, delay=delay, quantize=False, excitation=Fe, renderer="indirect", **kw)
+        ctl = mwidth.Controller(T, mwidth.Filter.cascade(2, 25.0), delay, M=0.0, F_max=1e6)
+        res = simulate(dev, ctl, e, samples=N, F_act_max=1e6, quantize=False, excitation=Fe,
+                       renderer="indirect", **kw)
         step = indirect_step(kw["Mp"], kw["Kc"], kw["Bc"])
     assert res.diverged_at is None
     sys = closed_loop(m + me, b + be, ke, delay, step)

@@ -280,7 +280,7 @@ def test_spring_passivity_starts_at_zero_and_ends_at_the_closed_form(delay, B):
 @pytest.mark.parametrize("vary", ["B", "M"])
 @pytest.mark.parametrize("delay", [0, 1])
 def test_a_negative_spring_is_never_passive(vary, delay):
-    # K/(1 - z^-1): a pole at z = 1 with residue K < 0, whatever b, B and M are
+    # F/V = K T/(1 - z^-1): a pole at z = 1 with residue K < 0, whatever b, B and M are
     out = c_passivity(10.0, c_loop(1e-3, delay), renderer(K=-5.0, B=0.01, M=0.001), vary)
     assert not out.given_ok and math.isnan(out.min) and math.isnan(out.max)
     # K = 0 is the edge, and passive

@@ -13,13 +13,20 @@ from .controller import Controller, c_structs, legacy_keywords
 from .errors import check, new_param_error
 from .presets import Device, Environment
 from .stability import model_code
+from . import renderer as _r
 
 
 @legacy_keywords(lead=1)
 def closed_loop_impedance(w: ArrayLike, device: Device, controller: Controller,
-                          env: Optional[Environment] = None, *, model: str = "continuous"
+                          env: Optional[Environment] = None, *, model: Optional[str] = None
                           ) -> NDArray[np.complex128]:
-    """Z(j w) = F_e / V [N*s/m] of eq. (40) at w > 0 [rad/s], M = controller.M [kg]."""
+    """Z(j w) = F_e / V [N*s/m] of eq. (40) at w > 0 [rad/s], M = controller.M [kg];
+    model "continuous" (the default) or "discrete". With a renderer
+    (Controller(..., renderer=...)): eq. 40 with C(z), the discrete model only."""
+    if controller.renderer is not None:
+        _r.discrete_only("closed_loop_impedance", model)
+        return _r.impedance(device, controller, controller.rendering(), w, env)
+    model = "continuous" if model is None else model
     dev, e, loop = c_structs(device, controller, env)
     wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
@@ -34,7 +41,7 @@ def closed_loop_impedance(w: ArrayLike, device: Device, controller: Controller,
 
 @legacy_keywords(lead=1)
 def effective_impedance(w: ArrayLike, device: Device, controller: Controller,
-                        env: Optional[Environment] = None, *, model: str = "continuous"
+                        env: Optional[Environment] = None, *, model: Optional[str] = None
                         ) -> dict[str, NDArray[np.float64]]:
     """Effective impedances of Z(jw) (as closed_loop_impedance):
     signed EM = Im Z / w [kg] and ED = Re Z [N*s/m], and the paper's split into

@@ -34,10 +34,12 @@ from .controller import Controller
 from .errors import MwError, as_float
 from .experiments import classify
 from .filter import Filter
-from .norm import noise_free_mass
+from .accuracy import effective_impedance
+from .norm import noise, noise_free_mass
+from .passivity import passivity_bounds
 from .presets import Device, Environment
-from .renderer import (Renderer, effective_mass_damping, renderer_bounds, renderer_noise,
-                       renderer_passivity)
+from .renderer import Renderer
+from .stability import stability_bounds
 from .sim import Impulse, simulate
 from ._ffi import ffi, lib
 from .errors import check, new_param_error
@@ -88,7 +90,7 @@ def passive_kc_limit(device: Device, controller: Controller, Mp: float, Bc: floa
     is passive (eq. 11), the top of the passive range from Kc -> 0; nan if even
     a vanishing Kc is not passive (Bc >= b, or b = 0)."""
     seed = 1e-9 * max(device.b, 1e-9) / controller.T
-    r = renderer_passivity(device, controller, Renderer.indirect(Mp, seed, Bc), "Kc")
+    r = passivity_bounds(device, controller.with_renderer(Renderer.indirect(Mp, seed, Bc)), vary="Kc")
     return r.max if r.given_ok else math.nan
 
 
@@ -112,7 +114,7 @@ def coupling_rule(device: Device, controller: Controller, Mp: float, *, margin: 
         kc, kc_src = (1.0 - margin) * k_pass, "rule"
     else:
         kc, kc_src = as_float("Kc", Kc), "given"
-    p = renderer_passivity(device, controller, Renderer.indirect(Mp, kc, bc), "Kc")
+    p = passivity_bounds(device, controller.with_renderer(Renderer.indirect(Mp, kc, bc)), vary="Kc")
     return Coupling(kc, bc, k_pass, kc_src, bc_src, bool(p.given_ok))
 
 
@@ -120,10 +122,10 @@ def _range(device: Device, controller: Controller, r: Renderer, env: Environment
            reference: Renderer) -> tuple[float, float, bool]:
     """(min, max, given stable) of the renderer's mass parameter in env; the
     range of the reference renderer when the given value is unstable there."""
-    rg = renderer_bounds(device, controller, r, "M", env=env)
+    rg = stability_bounds(device, controller.with_renderer(r), env, vary="M")
     if not (math.isnan(rg.min) or math.isnan(rg.max)):
         return rg.min, rg.max, rg.given_ok
-    ref = renderer_bounds(device, controller, reference, "M", env=env)
+    ref = stability_bounds(device, controller.with_renderer(reference), env, vary="M")
     return (ref.min, ref.max, False) if ref.given_ok else (math.nan, math.nan, False)
 
 
@@ -150,7 +152,8 @@ def _stable(device: Device, controller: Controller, r: Renderer, envs: Sequence[
 
 def _accuracy(device: Device, controller: Controller, r: Renderer, M: float, tol: float) -> dict[str, Any]:
     w = 2.0 * np.pi * np.asarray(FREQS_HZ)
-    em, ed = effective_mass_damping(device, controller, r, w)
+    eff = effective_impedance(w, device, controller.with_renderer(r))
+    em, ed = eff["EM"], eff["ED"]
     ideal = device.m + M
     rows = [{"freq_hz": f, "effective_mass": float(a), "effective_damping": float(d),
              "mass_error": float((a - ideal) / ideal)} for f, a, d in zip(FREQS_HZ, em, ed)]
@@ -164,7 +167,7 @@ def _accuracy(device: Device, controller: Controller, r: Renderer, M: float, tol
 
 def _noise(device: Device, controller: Controller, r: Renderer) -> dict[str, Any]:
     try:
-        return renderer_noise(device, controller, r).as_dict()
+        return noise(device, controller.with_renderer(r)).as_dict()
     except MwError as e:        # C unstable on its own (a proxy ringing against a held device)
         return {"l1": None, "tail": None, "quantization_force": None, "c": device.c, "noise_free": False,
                 "margin": None, "reason": " ".join(str(e).split())}
@@ -263,7 +266,7 @@ def compare(device: Device, envs: Sequence[Any], added_mass: float, controller: 
         return d
 
     direct = side(Renderer.direct(M=M), Renderer.direct())
-    p = renderer_passivity(device, ctl, Renderer.direct(M=M), "M")
+    p = passivity_bounds(device, ctl.with_renderer(Renderer.direct(M=M)), vary="M")
     direct["passive_range"] = {"vary": "M", "min": p.min, "max": p.max, "inside": bool(p.given_ok)}
     direct["noise"]["noise_free_limit"] = noise_free_mass(device, ctl)
     if M <= 0.0:

@@ -13,6 +13,7 @@ these values once, for every function, with a DeprecationWarning.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import warnings
@@ -49,9 +50,17 @@ class Controller:
     low-pass ``filter`` (an mwidth.Filter; default the paper's cascade n = 2,
     f0 = 25 Hz), actuator ``delay`` [samples] (0..16), and the renderer's
     parameters, keyword-only so that later renderers add theirs beside them:
-    virtual mass ``M`` [kg] and force limit ``F_max`` [N] (> 0).
+    virtual mass ``M`` [kg] and force limit ``F_max`` [N] (> 0), and the
+    ``renderer`` (an mwidth.Renderer): None, the default, is the mass
+    renderer of eq. 4 with mass M, answered as always (Bounds, Passivity,
+    ...); ``Renderer.direct(K=..., B=..., M=...)`` or
+    ``Renderer.indirect(Mp=..., Kc=..., Bc=...)`` the map from x_q to force
+    every analysis then answers for (mwidth.Range for a range, the discrete
+    loop of eq. 22 with C(z)). A direct renderer carries its own M (then give
+    no other M); an indirect one has none (M = 0).
 
-    T and delay may be numpy arrays for the array form of stability_bounds.
+    T and delay may be numpy arrays for the array form of stability_bounds
+    (of the mass renderer only).
     Bad values raise ValueError (TypeError for a wrong type) naming the
     parameter and its range, the filter's cut-off checked against T."""
 
@@ -60,6 +69,7 @@ class Controller:
     delay: Any = 0
     M: float = field(default=0.0, kw_only=True)
     F_max: float = field(default=10.0, kw_only=True)
+    renderer: Any = field(default=None, kw_only=True)
     # the designed C filter / the cascade's w0 [rad/s], computed once
     _w0: float = field(default=0.0, init=False, repr=False, compare=False)
     _cfilter: Any = field(default=None, init=False, repr=False, compare=False)
@@ -77,6 +87,19 @@ class Controller:
             raise ValueError(f"M must be a finite virtual mass [kg], got {M}")
         if not (math.isfinite(F_max) and F_max > 0.0):
             raise ValueError(f"F_max must be a finite force limit > 0 N, got {F_max}")
+        r = self.renderer
+        if r is not None:
+            from .renderer import Renderer
+            if not isinstance(r, Renderer):
+                raise TypeError(f"renderer must be an mwidth.Renderer or None, got {type(r).__name__}")
+            want = r.M if r.kind == "direct" else 0.0
+            if M not in (0.0, want):
+                raise ValueError(f"M must not be given beside renderer= (the {r.kind} renderer's mass is "
+                                 f"{want:g} kg), got M = {M:g}")
+            M = want
+            if self.is_array:
+                raise TypeError("a controller with array T or delay takes no renderer= "
+                                "(the array form of stability_bounds is the mass renderer's)")
         set_("M", M)
         set_("F_max", F_max)
         if self.is_array:
@@ -93,6 +116,28 @@ class Controller:
     def is_array(self) -> bool:
         """T or delay is an array (only stability_bounds takes such a controller)."""
         return isinstance(self.T, np.ndarray) or isinstance(self.delay, np.ndarray)
+
+    @property
+    def mass_renderer(self) -> bool:
+        """The renderer is eq. 4's mass renderer (None, or direct with K = B = 0),
+        whose questions noise_free_mass and limit_cycles answer. Without
+        renderer= the analyses answer as they always have, bit for bit; with
+        one (this one too) they answer for the renderer (renderer.h)."""
+        r = self.renderer
+        return r is None or (r.kind == "direct" and r.K == 0.0 and r.B == 0.0)
+
+    def rendering(self) -> Any:
+        """The mwidth.Renderer this controller renders: the given one, or the
+        mass renderer Renderer.direct(M=M)."""
+        if self.renderer is not None:
+            return self.renderer
+        from .renderer import Renderer
+        return Renderer.direct(M=self.M)
+
+    def with_renderer(self, renderer: Any) -> "Controller":
+        """This controller with another renderer (None: the mass renderer of
+        mass 0; a direct renderer brings its own M)."""
+        return dataclasses.replace(self, renderer=renderer, M=0.0)
 
     @property
     def cascade(self) -> bool:
@@ -184,9 +229,13 @@ class Controller:
         return ForceLaw(M=self.M, n=f.order, T=self.T, F_max=self.F_max, **cut)
 
     def as_dict(self) -> dict[str, Any]:
-        """{"T", "filter", "delay", "M", "F_max"} for JSON answers."""
-        return {"T": self.T, "filter": self.filter.as_dict(), "delay": self.delay,
-                "M": self.M, "F_max": self.F_max}
+        """{"T", "filter", "delay", "M", "F_max"} for JSON answers, and
+        "renderer" when one is given."""
+        out = {"T": self.T, "filter": self.filter.as_dict(), "delay": self.delay,
+               "M": self.M, "F_max": self.F_max}
+        if self.renderer is not None:
+            out["renderer"] = self.renderer.as_dict()
+        return out
 
 
 # ---- the keyword forms of earlier releases --------------------------------
@@ -249,6 +298,20 @@ def deprecated(name: str, keywords: Any) -> None:
     warnings.warn(f"{name}: the keywords {', '.join(sorted(set(keywords) & set(LEGACY_KEYWORDS)))} "
                   f"are deprecated; pass mwidth.Device, mwidth.Controller and mwidth.Environment "
                   f"values instead", DeprecationWarning, stacklevel=3)
+
+
+def deprecated_alias(new: str) -> Callable[[F], F]:
+    """Marks an old name of one release: each call warns (DeprecationWarning at
+    the caller) that ``new`` is the function to call, then runs as before."""
+    def deco(fn: F) -> F:
+        @functools.wraps(fn)
+        def wrapper(*args: Any, **kw: Any) -> Any:
+            warnings.warn(f"{fn.__name__} is deprecated; call {new} with "
+                          f"Controller(..., renderer=...) instead", DeprecationWarning, stacklevel=2)
+            return fn(*args, **kw)
+        wrapper.__doc__ = f"Deprecated: {new} with Controller(..., renderer=...). " + (fn.__doc__ or "")
+        return wrapper  # type: ignore[return-value]
+    return deco
 
 
 def legacy_keywords(*, takes: tuple[str, ...] = ("device", "controller", "env"), lead: int = 0,

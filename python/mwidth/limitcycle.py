@@ -13,6 +13,7 @@ from .controller import Controller, c_structs, legacy_keywords
 from .errors import as_float, check, new_param_error
 from .presets import Device, Environment
 from .stability import model_code
+from . import renderer as _r
 
 
 def describing_function(A: ArrayLike) -> NDArray[np.float64]:
@@ -71,7 +72,11 @@ def limit_cycles(device: Device, controller: Controller, env: Optional[Environme
     phase crossover of the loop model (mw_limit_cycles, noise.h): the A < 1 branch
     where N(A) = 2/(pi A) falls, and the roots on A >= 1 where N rises above 1
     (to 1.12 at A = 1.24) and then tends to 1; stable by Loeb's criterion when the
-    describing gain M N(A) moves the critical pole pair back inside as A grows."""
+    describing gain M N(A) moves the critical pole pair back inside as A grows.
+    The mass renderer's only."""
+    if not controller.mass_renderer:
+        raise ValueError("limit_cycles: the mass renderer's (K = B = 0, direct); limit_cycle answers "
+                         "for any renderer")
     dev, e, loop = c_structs(device, controller, env)
     Mf, dl, Am = controller.M, device.delta, as_float("A_max", A_max)
     cnt = ffi.new("int *")
@@ -88,14 +93,20 @@ def limit_cycles(device: Device, controller: Controller, env: Optional[Environme
 
 @legacy_keywords()
 def limit_cycle(device: Device, controller: Controller, env: Optional[Environment] = None,
-                *, model: str = "continuous") -> LimitCycle:
+                *, model: Optional[str] = None) -> LimitCycle:
     """Eqs. (27)-(28) for virtual mass controller.M [kg] and encoder resolution
     device.delta [m]. model="continuous" (default) is the paper's Sec. V-A
     (Lbar(jw), eq. 23); model="discrete" balances the sampled loop, quantizer
     before the law, on Lbar(e^{jwT}) of eq. (22). Against the hybrid simulation
     on a random set (tests/test_claims.py) its frequency is off by median 2 %,
     p90 13 %, its amplitude by median 11 %, p90 49 %; within 5 % and 10 % in
-    43 % of cases."""
+    43 % of cases. With a renderer (Controller(..., renderer=...)): the
+    discrete model only (the loop with C(z)), and no list of intersections."""
+    if controller.renderer is not None:
+        _r.discrete_only("limit_cycle", model)
+        rl = _r.limit_cycle(device, controller, controller.rendering(), env)
+        return LimitCycle(rl.exists, rl.loop_stable, rl.frequency_hz, rl.amplitude_m, rl.A, "discrete")
+    model = "continuous" if model is None else model
     dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("mw_limit_cycle *")
     perr = new_param_error()

@@ -3,7 +3,7 @@
 of a controller (mwidth.Controller: T [s] and its filter, the cascade H^n or any)."""
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import NDArray
@@ -12,6 +12,7 @@ from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
 from .errors import as_float, as_int, check, new_param_error
 from .presets import Device
+from . import renderer as _r
 
 _OLD = ("T", "f0", "w0", "n")
 
@@ -84,7 +85,11 @@ def impulse_response(controller: Controller, length: int) -> NDArray[np.float64]
 def noise_free_mass(device: Device, controller: Controller) -> float:
     """Eq. (37): largest |M| [kg] free of quantization limit cycles,
     2c/(delta ||D H^n||_1), for the device's Coulomb friction c [N] and encoder
-    resolution delta [m] (its m and b do not enter)."""
+    resolution delta [m] (its m and b do not enter). The mass renderer's
+    question; for any renderer, noise() gives the condition itself."""
+    if isinstance(controller, Controller) and not controller.mass_renderer:
+        raise ValueError("noise_free_mass: the controller's renderer is not the mass renderer "
+                         "(K or B is set, or indirect); mwidth.noise gives its noise condition")
     cas = _cascade(controller)
     out = ffi.new("double *")
     perr = new_param_error()
@@ -94,3 +99,15 @@ def noise_free_mass(device: Device, controller: Controller) -> float:
         check(lib.mw_noise_free_mass_filter(device.c, device.delta, controller.c_filter(), out, perr),
               "noise_free_mass", perr)
     return float(out[0])
+
+
+def noise(device: Device, controller: Controller, *, rel_tol: float = 1e-12) -> Any:
+    """The quantization noise condition of the controller's renderer (eqs.
+    34-37 with C(z)): (delta/2) ||C||_1 <= c [N], with the norm's certified
+    upper end (l1 + tail, rel_tol in [1e-15, 1)), as an mwidth.Noise. For the
+    mass renderer ||C||_1 = |M| ||D H||_1, which noise_free_mass solves for M."""
+    if not isinstance(device, Device):
+        raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
+    if not isinstance(controller, Controller):
+        raise TypeError(f"controller must be an mwidth.Controller, got {type(controller).__name__}")
+    return _r.noise(device, controller, controller.rendering(), rel_tol)

@@ -5,7 +5,7 @@ for why the printed eq. 11 (1 - e^{+jwT}) cannot be the intended one."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -14,6 +14,7 @@ from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
 from .errors import check, new_param_error
 from .presets import Device
+from . import renderer as _r
 
 
 @dataclass(frozen=True)
@@ -31,9 +32,18 @@ class Passivity:
 
 
 @legacy_keywords(takes=("device", "controller"), defaults={"m": 1.0})
-def passivity_bounds(device: Device, controller: Controller) -> Passivity:
+def passivity_bounds(device: Device, controller: Controller, *, vary: Optional[str] = None) -> Any:
     """Passive range of virtual mass for the device's damping b [N*s/m] (eq. 11)
-    under the controller (T, filter, delay); the device's mass does not enter."""
+    under the controller (T, filter, delay); the device's mass does not enter.
+
+    With a renderer (Controller(..., renderer=...)) or ``vary`` given ("K", "B", "M"; "Kc", "Bc", "Mp"; default "M"): an
+    mwidth.Range of that parameter (eq. 11 with C(z)); a spring K < 0 is never
+    passive (its pole at DC), nor an indirect renderer with an unstable proxy."""
+    if vary is not None or controller.renderer is not None:
+        r = controller.rendering()
+        vary = "M" if vary is None else vary
+        _r.check_vary(r, vary)
+        return _r.passivity(device, controller, r, vary)
     loop = controller.to_c()
     out = ffi.new("mw_passivity *")
     perr = new_param_error()

@@ -1,5 +1,10 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""Z-Width: the renderer as a value and every analysis for it (renderer.h).
+"""Z-Width: the renderer as a value (renderer.h) and the analyses' renderer
+side. A controller carries its renderer, ``Controller(T, filter, delay,
+renderer=Renderer.direct(K=..., B=..., M=...))``, and every analysis of
+stability.py, passivity.py, norm.py, accuracy.py and limitcycle.py answers
+for it; the ``renderer_*`` functions here are their deprecated forms of one
+release (the same results, with a DeprecationWarning).
 
 ``Renderer.direct(K, B, M)`` renders F = K x_q + B (1 - z^-1)/T x_q + M H D x_q
 (Colgate and Schenkel's virtual wall plus the eq. 4 mass term with the
@@ -24,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .controller import Controller, c_structs
+from .controller import Controller, c_structs, deprecated_alias
 from .errors import as_float, check, new_param_error
 from .presets import Device, Environment
 
@@ -122,8 +127,22 @@ def _renderer(r: Any) -> Renderer:
     return r
 
 
-def renderer_bounds(device: Device, controller: Controller, renderer: Renderer, vary: str = "M",
-                    env: Optional[Environment] = None, method: str = "auto") -> Range:
+def discrete_only(what: str, model: Optional[str]) -> None:
+    """The renderer analyses use the exact discrete loop (eq. 22 with C(z))."""
+    if model not in (None, "discrete"):
+        raise ValueError(f"{what}: model must be 'discrete' for a renderer other than the mass "
+                         f"renderer (eq. 22 with C(z)), got {model!r}")
+
+
+def check_vary(renderer: Renderer, vary: str) -> None:
+    """vary names a parameter of this renderer kind (K, B, M; Kc, Bc, Mp)."""
+    _vary(vary)
+    if vary in ("Kc", "Bc", "Mp") and renderer.kind != "indirect":
+        raise ValueError(f"vary must be K, B or M for the direct renderer, got {vary!r}")
+
+
+def bounds(device: Device, controller: Controller, renderer: Renderer, vary: str = "M",
+           env: Optional[Environment] = None, method: str = "auto") -> Range:
     """The stable range of the varied parameter, the others fixed (eq. 21 with C(z)),
     around the renderer's own value; method "auto" (crossings confirmed by poles),
     "crossings" or "poles"."""
@@ -134,20 +153,19 @@ def renderer_bounds(device: Device, controller: Controller, renderer: Renderer, 
     out = ffi.new("mw_range *")
     perr = new_param_error()
     check(lib.mw_renderer_bounds(dev, e, loop, r.to_c(), _vary(vary), _METHODS[method], out, perr),
-          "renderer_bounds", perr)
+          "stability_bounds", perr)
     return _range(r, vary, out)
 
 
-def renderer_passivity(device: Device, controller: Controller, renderer: Renderer,
-                       vary: str = "M") -> Range:
+def passivity(device: Device, controller: Controller, renderer: Renderer, vary: str = "M") -> Range:
     """The passive range of the varied parameter for the device's damping b
-    (eq. 11 with C(z)); for K + B without delay, b > K T/2 + |B|."""
+    (eq. 11 with C(z)); for K + B without delay, 0 <= K and b > K T/2 + |B|."""
     r = _renderer(renderer)
     loop = controller.to_c()
     out = ffi.new("mw_range *")
     perr = new_param_error()
     check(lib.mw_renderer_passivity(device.b, loop, r.to_c(), _vary(vary), out, perr),
-          "renderer_passivity", perr)
+          "passivity_bounds", perr)
     return _range(r, vary, out)
 
 
@@ -172,21 +190,20 @@ class Noise:
                 "noise_free": self.noise_free, "margin": self.margin}
 
 
-def renderer_noise(device: Device, controller: Controller, renderer: Renderer,
-                   rel_tol: float = 1e-12) -> Noise:
+def noise(device: Device, controller: Controller, renderer: Renderer, rel_tol: float = 1e-12) -> Noise:
     """The noise condition (delta/2) ||C||_1 <= c with the norm's upper end."""
     r = _renderer(renderer)
     loop = controller.to_c()
     l1, tail = ffi.new("double *"), ffi.new("double *")
     perr = new_param_error()
     check(lib.mw_renderer_norm_l1(loop, r.to_c(), as_float("rel_tol", rel_tol), l1, tail, perr),
-          "renderer_noise", perr)
+          "noise", perr)
     force = 0.5 * device.delta * (l1[0] + tail[0])
     return Noise(l1[0], tail[0], force, device.c, force <= device.c)
 
 
-def renderer_impedance(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
-                       env: Optional[Environment] = None) -> NDArray[np.complex128]:
+def impedance(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
+              env: Optional[Environment] = None) -> NDArray[np.complex128]:
     """Z(jw) [N*s/m] of the closed loop, eq. 40 with C(z), at w [rad/s] > 0."""
     r = _renderer(renderer)
     dev, e, loop = c_structs(device, controller, env)
@@ -196,18 +213,11 @@ def renderer_impedance(device: Device, controller: Controller, renderer: Rendere
     check(lib.mw_renderer_impedance(dev, e, loop, r.to_c(), ffi.from_buffer("double[]", wa),
                                     ffi.from_buffer("double[]", re, require_writable=True),
                                     ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
-          "renderer_impedance", perr)
+          "closed_loop_impedance", perr)
     return (re + 1j * im).reshape(np.shape(w))
 
 
-def effective_mass_damping(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
-                           env: Optional[Environment] = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Effective mass Im Z / w [kg] and damping Re Z [N*s/m] (Sec. VI) at w [rad/s]."""
-    Z = renderer_impedance(device, controller, renderer, w, env)
-    return Z.imag / np.asarray(w, dtype=float), Z.real
-
-
-def renderer_response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArray[np.complex128]:
+def response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArray[np.complex128]:
     """C(e^{jwT}) [N/m] at w [rad/s] in (0, pi/T]."""
     r = _renderer(renderer)
     loop = controller.to_c()
@@ -217,25 +227,27 @@ def renderer_response(controller: Controller, renderer: Renderer, w: ArrayLike) 
     check(lib.mw_renderer_response(loop, r.to_c(), ffi.from_buffer("double[]", wa),
                                    ffi.from_buffer("double[]", re, require_writable=True),
                                    ffi.from_buffer("double[]", im, require_writable=True), len(wa), perr),
-          "renderer_response", perr)
+          "loop_response", perr)
     return (re + 1j * im).reshape(np.shape(w))
 
 
-def renderer_radius(device: Device, controller: Controller, renderer: Renderer,
-                    env: Optional[Environment] = None) -> float:
+def radius(device: Device, controller: Controller, renderer: Renderer,
+           env: Optional[Environment] = None) -> float:
     """The closed loop's spectral radius (< 1 stable; the free translation excluded)."""
     r = _renderer(renderer)
     dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("double *")
     perr = new_param_error()
-    check(lib.mw_renderer_radius(dev, e, loop, r.to_c(), out, perr), "renderer_radius", perr)
+    check(lib.mw_renderer_radius(dev, e, loop, r.to_c(), out, perr), "closed_loop_radius", perr)
     return float(out[0])
 
 
 @dataclass(frozen=True)
 class RendererLimitCycle:
     """The describing-function prediction (eqs. 27-28 with C(z)): amplitude A
-    [quantization intervals], A delta [m], omega [rad/s] and f [Hz]; nan if none."""
+    [quantization intervals], A delta [m], omega [rad/s] and f [Hz]; nan if none.
+    (The result of the deprecated renderer_limit_cycle; limit_cycle answers
+    with an mwidth.LimitCycle for every renderer.)"""
     exists: bool
     loop_stable: bool
     A: float
@@ -248,14 +260,65 @@ class RendererLimitCycle:
                 "amplitude_m": j(self.amplitude_m), "omega": j(self.omega), "frequency_hz": j(self.frequency_hz)}
 
 
-def renderer_limit_cycle(device: Device, controller: Controller, renderer: Renderer,
-                         env: Optional[Environment] = None) -> RendererLimitCycle:
+def limit_cycle(device: Device, controller: Controller, renderer: Renderer,
+                env: Optional[Environment] = None) -> RendererLimitCycle:
     """The quantization limit cycle of the loop with C(z), at the device's delta."""
     r = _renderer(renderer)
     dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("mw_limit_cycle *")
     perr = new_param_error()
     check(lib.mw_renderer_limit_cycle(dev, e, loop, r.to_c(), device.delta, out, perr),
-          "renderer_limit_cycle", perr)
+          "limit_cycle", perr)
     return RendererLimitCycle(bool(out.exists), bool(out.loop_stable), out.A, out.amplitude_m,
                               out.omega, out.frequency_hz)
+
+
+# ---- the names of the previous release (deprecated for one release) --------
+
+@deprecated_alias("stability_bounds(device, controller, env, vary=...)")
+def renderer_bounds(device: Device, controller: Controller, renderer: Renderer, vary: str = "M",
+                    env: Optional[Environment] = None, method: str = "auto") -> Range:
+    return bounds(device, controller, renderer, vary, env, method)
+
+
+@deprecated_alias("passivity_bounds(device, controller, vary=...)")
+def renderer_passivity(device: Device, controller: Controller, renderer: Renderer,
+                       vary: str = "M") -> Range:
+    return passivity(device, controller, renderer, vary)
+
+
+@deprecated_alias("noise(device, controller)")
+def renderer_noise(device: Device, controller: Controller, renderer: Renderer,
+                   rel_tol: float = 1e-12) -> Noise:
+    return noise(device, controller, renderer, rel_tol)
+
+
+@deprecated_alias("closed_loop_impedance(w, device, controller, env)")
+def renderer_impedance(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
+                       env: Optional[Environment] = None) -> NDArray[np.complex128]:
+    return impedance(device, controller, renderer, w, env)
+
+
+@deprecated_alias("effective_impedance(w, device, controller, env)")
+def effective_mass_damping(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
+                           env: Optional[Environment] = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Effective mass Im Z / w [kg] and damping Re Z [N*s/m] (Sec. VI) at w [rad/s]."""
+    Z = impedance(device, controller, renderer, w, env)
+    return Z.imag / np.asarray(w, dtype=float), Z.real
+
+
+@deprecated_alias("loop_response(w, device, controller, env)")
+def renderer_response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArray[np.complex128]:
+    return response(controller, renderer, w)
+
+
+@deprecated_alias("closed_loop_radius(device, controller, env)")
+def renderer_radius(device: Device, controller: Controller, renderer: Renderer,
+                    env: Optional[Environment] = None) -> float:
+    return radius(device, controller, renderer, env)
+
+
+@deprecated_alias("limit_cycle(device, controller, env)")
+def renderer_limit_cycle(device: Device, controller: Controller, renderer: Renderer,
+                         env: Optional[Environment] = None) -> RendererLimitCycle:
+    return limit_cycle(device, controller, renderer, env)

@@ -21,6 +21,7 @@ from ._ffi import ffi, lib
 from .controller import Controller, c_structs, legacy_keywords  # noqa: F401  (c_structs: its old home)
 from .errors import as_array, as_int, check, new_param_error
 from .presets import Device, Environment
+from . import renderer as _r
 
 MODELS = {"discrete": 0, "continuous": 1}
 
@@ -60,8 +61,16 @@ def _grid_keywords(**kw: Any) -> Bounds:
 
 @legacy_keywords(arrays=_grid_keywords)
 def stability_bounds(device: Device, controller: Controller, env: Optional[Environment] = None,
-                     *, model: str = "discrete", method: str = "default", threads: int = 0) -> Bounds:
+                     *, vary: Optional[str] = None, model: str = "discrete", method: str = "default",
+                     threads: int = 0) -> Any:
     """The stable range of M [kg] (eq. 21) of ``(device, controller, env=None)``.
+
+    With a renderer (Controller(..., renderer=...)) or ``vary`` given ("K",
+    "B", "M"; "Kc", "Bc", "Mp" of the indirect renderer; default "M"): an
+    mwidth.Range, the stable range of that parameter with the others fixed
+    (eq. 21 with C(z), the discrete model only; method "default" is crossings
+    confirmed by poles; no renderer: the mass renderer of mass controller.M).
+    Without either, the mass renderer's Bounds, as below.
     method: "default" (crossings confirmed by poles, the daemon's gate),
     "crossings" (way b: M_i = -1/Lbar(w_i) at the phase crossovers) or "poles"
     (way a: pole radius / real part root); model "discrete" or "continuous".
@@ -74,6 +83,8 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
     on ``threads`` threads (0: one per online CPU), with the GIL released;
     for a sos filter one call per element. (Deprecated keyword form: n, f0,
     w0 may be arrays too, for the cascade.)"""
+    if isinstance(controller, Controller) and (vary is not None or controller.renderer is not None):
+        return _renderer_bounds(device, controller, env, vary, model, method)
     if method not in METHODS:
         raise ValueError(f"method must be default, crossings or poles, got {method!r}")
     code = model_code(model)
@@ -87,6 +98,17 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
     perr = new_param_error()
     check(getattr(lib, _SCALAR_FN[method])(dev, e, loop, code, out, perr), "stability_bounds", perr)
     return Bounds(out.M_min, out.M_max, out.omega_star_neg, out.omega_star_pos, model)
+
+
+def _renderer_bounds(device: Device, controller: Controller, env: Optional[Environment],
+                     vary: Optional[str], model: str, method: str) -> "_r.Range":
+    _r.discrete_only("stability_bounds", model)
+    if method not in ("default", "auto", "crossings", "poles"):
+        raise ValueError(f"method must be default, crossings or poles, got {method!r}")
+    r = controller.rendering()
+    vary = "M" if vary is None else vary
+    _r.check_vary(r, vary)
+    return _r.bounds(device, controller, r, vary, env, "auto" if method == "default" else method)
 
 
 def _bounds_values_grid(device: Device, ctl: Any, env: Environment, model: str, method: str,
@@ -106,9 +128,9 @@ def _bounds_values_grid(device: Device, ctl: Any, env: Environment, model: str, 
     else:
         ctls = np.asarray(ctl, dtype=object)
         flat = ctls.ravel()
-        if not all(isinstance(c, Controller) and not c.is_array for c in flat):
+        if not all(isinstance(c, Controller) and not c.is_array and c.renderer is None for c in flat):
             raise TypeError("controller must be an mwidth.Controller or an array of Controllers "
-                            "with scalar T and delay")
+                            "with scalar T and delay and no renderer=")
         per = lambda fn, dt: np.array([fn(c) for c in flat], dtype=dt).reshape(ctls.shape)  # noqa: E731
         grid.update(T=per(lambda c: c.T, float), delay=per(lambda c: c.delay, np.intc))
         sos = any(c.filter.kind == "sos" for c in flat)
@@ -204,7 +226,18 @@ def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=
 def loop_response(w: ArrayLike, device: Device, controller: Controller,
                   env: Optional[Environment] = None, *, model: str = "discrete") -> NDArray[np.complex128]:
     """Lbar = L/M [1/kg] (eq. 24) at angular frequencies w [rad/s] >= 0:
-    discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15)."""
+    discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15).
+    With a renderer (Controller(..., renderer=...)): the loop gain itself,
+    L = C(z) G(z) z^-delay [1] at z = exp(j w T), w in (0, pi/T] (discrete
+    only; G the exact ZOH plant of eq. 9): the loop is stable while the
+    closed loop 1 + L has no root outside the unit circle."""
+    if controller.renderer is not None:
+        _r.discrete_only("loop_response", model)
+        wa = np.asarray(w, dtype=float)
+        C = _r.response(controller, controller.rendering(), wa)
+        num, den = plant_zoh(device, controller, env)
+        z = np.exp(1j * wa * controller.T)
+        return C * (np.polyval(num, z) / np.polyval(den, z)) * z ** (-controller.delay)
     dev, e, loop = c_structs(device, controller, env)
     wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
@@ -264,7 +297,12 @@ def closed_loop_radius(device: Device, controller: Controller, env: Optional[Env
                        *, model: str = "discrete") -> float:
     """At M = controller.M [kg]. Discrete: the closed-loop pole radius (< 1
     stable); continuous: the largest pole real part [1/s] (< 0 stable; delay as
-    a Pade approximant). (Deprecated form: closed_loop_radius(M, m=..., ...).)"""
+    a Pade approximant). (Deprecated form: closed_loop_radius(M, m=..., ...).)
+    With a renderer (Controller(..., renderer=...)): the discrete closed
+    loop's spectral radius with C(z), the free translation excluded (renderer.h)."""
+    if controller.renderer is not None:
+        _r.discrete_only("closed_loop_radius", model)
+        return _r.radius(device, controller, controller.rendering(), env)
     dev, e, loop = c_structs(device, controller, env)
     out = ffi.new("double *")
     perr = new_param_error()

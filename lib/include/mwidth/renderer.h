@@ -112,8 +112,8 @@ int mw_renderer_radius(const mw_device *dev, const mw_env *env, const mw_loop *l
  * Schenkel's b > K T/2 + |B|. For the indirect renderer the range around the
  * given value is found by bisection on the worst-case margin. The test on
  * 0 < w <= pi/T misses what lies on the unit circle's ends and off it, so:
- * a spring K < 0 is never passive (the pole of K/(1 - z^-1) at z = 1 has a
- * negative residue; varying K, min >= 0 with omega_min = 0), and an indirect
+ * a spring K < 0 is never passive (its impedance K T/(1 - z^-1) has a pole
+ * at z = 1 with residue K; varying K, min >= 0 with omega_min = 0), and an indirect
  * renderer is passive only with a strictly stable proxy recursion
  * (Kc T^2 + 2 Bc T < 4 Mp and 0 < Bc T < 2 Mp). given_ok = 0
  * (min = max = NAN) if the given value is not passive.

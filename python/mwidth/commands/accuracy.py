@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..accuracy import closed_loop_impedance
+from ..accuracy import closed_loop_impedance, effective_impedance
 from ..presets import Device
-from ..renderer import effective_mass_damping
 from ._common import (VMASS, Num, add_controller, add_device, add_env, add_json, add_renderer, emit,
                       get_renderer, refuse_continuous, need, positive, renderer_given, with_filter)
 from .bounds import loop_values
@@ -41,7 +40,8 @@ def run(args: argparse.Namespace) -> int:
         refuse_continuous(args)
         dev, ctl, env = loop_values(args)
         r = get_renderer(args)
-        EM, ED = (float(x) for x in effective_mass_damping(Device(dev.m, dev.b), ctl, r, w, env))
+        eff = effective_impedance(w, Device(dev.m, dev.b), ctl.with_renderer(r), env)
+        EM, ED = float(eff["EM"]), float(eff["ED"])
         emit(args, with_filter(args, {"effective_mass": EM, "effective_damping": ED, "model": "discrete",
                                       "renderer": r.as_dict()}, ctl),
              f"at {args.freq:g} Hz ({r.kind} renderer, discrete model): effective mass {EM:.6g} kg, "

@@ -6,8 +6,6 @@ import argparse
 
 from ..controller import Controller
 from ..presets import Device, Environment
-
-from ..renderer import renderer_bounds
 from ..stability import stability_bounds
 from ._common import (VARY_UNIT, add_controller, add_device, add_env, add_json, add_renderer, emit,
                       get_controller, get_device, get_env, get_renderer, range_text, refuse_continuous,
@@ -62,7 +60,7 @@ def run_renderer(args: argparse.Namespace) -> int:
     dev, ctl, env = loop_values(args)
     r = get_renderer(args)
     vary = args.vary or "M"
-    res = renderer_bounds(dev, ctl, r, vary, env)
+    res = stability_bounds(dev, ctl.with_renderer(r), env, vary=vary)
     out = {**res.as_dict(), "renderer": r.as_dict(), "model": "discrete"}
     if r.kind == "direct" and r.K == 0.0 and r.B == 0.0 and vary == "M":
         out.update(M_min=res.min, M_max=res.max, omega_star_neg=res.omega_min, omega_star_pos=res.omega_max)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 from ..limitcycle import limit_cycle
-from ..renderer import renderer_limit_cycle
 from ._common import (VMASS, Num, add_controller, add_device, add_env, add_json, add_renderer, emit,
                       get_renderer, refuse_continuous, need, renderer_given, with_filter)
 from .bounds import loop_values
@@ -43,13 +43,16 @@ def run(args: argparse.Namespace) -> int:
         refuse_continuous(args)
         dev, ctl, env = loop_values(args)
         r = get_renderer(args)
-        lc = renderer_limit_cycle(dev, ctl, r, env)
+        lc = limit_cycle(dev, ctl.with_renderer(r), env)
         text = (f"limit cycle predicted ({r.kind} renderer, discrete model): {lc.frequency_hz:.6g} Hz, "
-                f"amplitude {lc.amplitude_m:.6g} m ({lc.A:.4g} quantization intervals)" if lc.exists else
+                f"amplitude {lc.amplitude_m:.6g} m ({lc.A:.4g} quantization intervals)" if lc.limit_cycle else
                 f"no limit cycle predicted ({r.kind} renderer, discrete model)"
                 + ("" if lc.loop_stable else ": the loop is unstable"))
-        emit(args, with_filter(args, {**lc.as_dict(), "limit_cycle": lc.exists, "model": "discrete",
-                                      "renderer": r.as_dict()}, ctl), text)
+        omega = 2.0 * math.pi * lc.frequency_hz
+        emit(args, with_filter(args, {"exists": lc.limit_cycle, "loop_stable": lc.loop_stable, "A": lc.A,
+                                      "amplitude_m": lc.amplitude_m, "omega": omega,
+                                      "frequency_hz": lc.frequency_hz, "limit_cycle": lc.limit_cycle,
+                                      "model": "discrete", "renderer": r.as_dict()}, ctl), text)
         return 0
     args.model = args.model or "continuous"
     dev, ctl, env = loop_values(args, M=args.M)

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..norm import l1_norm, noise_free_mass
+from ..norm import l1_norm, noise, noise_free_mass
 from ..presets import Device
-from ..renderer import renderer_noise
 from ._common import (DELTA, FRIC, Num, add_controller, add_json, add_renderer, emit, get_controller, get_renderer,
                       need, renderer_given, with_filter)
 
@@ -33,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     ctl = get_controller(args)
     if renderer_given(args):
         r = get_renderer(args)
-        res = renderer_noise(Device(1.0, 0.0, args.c, args.delta), ctl, r)
+        res = noise(Device(1.0, 0.0, args.c, args.delta), ctl.with_renderer(r))
         emit(args, with_filter(args, {**res.as_dict(), "renderer": r.as_dict()}, ctl),
              f"||C||_1 = {res.l1:.6g} N/m; quantization force (delta/2) ||C||_1 = {res.force:.6g} N "
              f"{'<=' if res.noise_free else '>'} c = {args.c:g} N: "

@@ -6,7 +6,6 @@ import argparse
 
 from ..passivity import passivity_bounds
 from ..presets import Device
-from ..renderer import renderer_passivity
 from ._common import (VARY_UNIT, add_controller, add_json, add_renderer, emit, get_controller, get_renderer,
                       need, nonneg, range_text, renderer_given, with_filter)
 
@@ -33,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     ctl = get_controller(args)
     if renderer_given(args):
         r = get_renderer(args)
-        res = renderer_passivity(Device(1.0, args.b), ctl, r, args.vary or "M")
+        res = passivity_bounds(Device(1.0, args.b), ctl.with_renderer(r), vary=args.vary or "M")
         emit(args, with_filter(args, {**res.as_dict(), "renderer": r.as_dict()}, ctl),
              f"passive ({r.kind} renderer, eq. 11 with C(z)): {range_text(res, VARY_UNIT[res.vary])}")
         return 0

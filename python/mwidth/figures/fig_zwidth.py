@@ -21,7 +21,9 @@ from . import pyplot
 from ..controller import Controller
 from ..filter import Filter
 from ..presets import device
-from ..renderer import Renderer, renderer_bounds, renderer_passivity
+from ..passivity import passivity_bounds
+from ..renderer import Renderer
+from ..stability import stability_bounds
 
 FIGURE = "zwidth"
 TITLE = "Z-Width of a virtual wall on the Phantom (K, B plane)"
@@ -55,12 +57,14 @@ def data(B: Optional[np.ndarray] = None, n_stable: int = 60, delay: int = DELAY)
     d = device(DEVICE)
     ctl = Controller(T, Filter.cascade(2, 30.0), delay)     # the filter acts on M only: M = 0 here
     Bp = np.linspace(-d.b, d.b, 41)[1:-1] if B is None else np.asarray(B, dtype=float)
-    Kp = np.array([renderer_passivity(d, ctl, Renderer.direct(B=float(x)), "K").max for x in Bp])
-    rB = renderer_bounds(d, ctl, Renderer.direct(), "B")
+    Kp = np.array([passivity_bounds(d, ctl.with_renderer(Renderer.direct(B=float(x))), vary="K").max
+                   for x in Bp])
+    rB = stability_bounds(d, ctl.with_renderer(Renderer.direct()), vary="B")
     near = min(3.0 * d.b, 0.5 * rB.max)           # fine near the origin, where the passive region is
     Bs = np.concatenate([np.linspace(rB.min, near, n_stable // 2 + 1)[1:],
                          np.linspace(near, rB.max, n_stable // 2 + 1)[1:-1]])
-    Ks = np.array([renderer_bounds(d, ctl, Renderer.direct(B=float(x)), "K").max for x in Bs])
+    Ks = np.array([stability_bounds(d, ctl.with_renderer(Renderer.direct(B=float(x))), vary="K").max
+                   for x in Bs])
     return {"b": d.b, "T": T, "delay": delay, "B_pass": Bp, "K_pass": Kp, "B_stable": Bs, "K_stable": Ks,
             "B_range": (rB.min, rB.max), "device": d, "controller": ctl}
 
