@@ -93,7 +93,14 @@ int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_rad_s,
  * since A^(r + mP) = A^r (A^P)^m. The sum stops when that bound is below
  * rel_tol times the sum (the constants S, q are computed in floating point
  * and inflated by 1e-10 relative). P <= 2^23 (MW_ENOCONV beyond: a pole
- * radius so close to 1 that the decay takes longer). */
+ * radius so close to 1 that the decay takes longer). The tail bound returned
+ * adds the rounding of the run: g = (d + 2) eps times the sum of the
+ * outputs' |terms| and k_tail = S/(1 - q) times the sum of the state
+ * updates' largest |terms| (a state error is carried on by the rest of the
+ * run, which k_tail bounds), and 2 eps of the sum; the stop test is on the
+ * truncation alone. The rounding of reading A, B, C, D off the filter's own
+ * step is not in it: the norm certified is that of the filter as the law
+ * runs it. */
 
 /** ||D H||_1 [1/s^2] of eq. (36) for any filter: the closed form of
  * mw_norm_l1() for the cascade (tail 0, bit-identical), the certified sum
