@@ -2,7 +2,6 @@
 /* norm.c: ||D(z) H(z)^n||_1 [1/s^2] in closed form and as a truncated sum with
  * an exact tail bound, and the noise-free mass bound of eq. (37) of the M-Width
  * paper. See norm.h for the derivation. T [s], w0 [rad/s], c [N], delta [m]. */
-#include <float.h>
 #include <string.h>
 #include "mwidth/norm.h"
 #include "mwidth/lowpass.h"
@@ -286,17 +285,12 @@ static void fss_rational(const double *b, const double *a, int N, fss *m)
 }
 
 /* sum |y[k]| of the system's response to the input u[0..nu-1] (then 0), the
- * tail certified as in norm.h; scale multiplies every output. The tail also
- * bounds the rounding of the recurrence (norm.h): each output's dot product
- * is off by at most g (|D u| + sum |C_i s_i|), each state update by at most
- * g (|B_i u| + sum_j |A_ij s_j|), which the rest of the run carries on as a
- * state error, so at most k_tail times it in the sum; g = (d + 2) eps. */
+ * tail certified as in norm.h; scale multiplies every output */
 static int certified_sum(fss *m, const double *u, int nu, double scale,
                          double rel_tol, double *l1, double *tail, size_t *terms)
 {
     double s[FSS_DIM], sn[FSS_DIM];
-    double sum = 0.0, comp = 0.0, k_tail = 0.0, e_out = 0.0, e_state = 0.0, trunc;
-    const double g = (double)(m->d + 2) * DBL_EPSILON;
+    double sum = 0.0, comp = 0.0, k_tail = 0.0;
     size_t k, cap;
     int rc = fss_tail_constants(m);
     if (rc != MW_OK) {
@@ -322,23 +316,14 @@ static int certified_sum(fss *m, const double *u, int nu, double scale,
                 break;
         }
         y = m->D * uk;
-        t = fabs(y);
-        for (i = 0; i < m->d; i++) {
+        for (i = 0; i < m->d; i++)
             y += m->C[i] * s[i];
-            t += fabs(m->C[i] * s[i]);
-        }
-        e_out += t;
-        for (i = 0, t = 0.0; i < m->d; i++) {
-            double acc = m->B[i] * uk, mag = fabs(acc);
-            for (j = 0; j < m->d; j++) {
+        for (i = 0; i < m->d; i++) {
+            double acc = m->B[i] * uk;
+            for (j = 0; j < m->d; j++)
                 acc += m->A[i][j] * s[j];
-                mag += fabs(m->A[i][j] * s[j]);
-            }
             sn[i] = acc;
-            if (mag > t)
-                t = mag;
         }
-        e_state += t;
         memcpy(s, sn, sizeof s);
         y = fabs(scale * y) - comp;
         t = sum + y;                          /* Kahan, as mw_norm_l1_sum */
@@ -348,12 +333,7 @@ static int certified_sum(fss *m, const double *u, int nu, double scale,
     *l1 = sum;
     if (terms)
         *terms = k;
-    trunc = *tail;
-    /* the rounding: the outputs' and the states' (above), the scaling and
-     * the compensated sum (2 eps of it) */
-    *tail = trunc + fabs(scale) * g * (e_out + k_tail * e_state) * (1.0 + 4.0 * g)
-          + 2.0 * DBL_EPSILON * sum;
-    return trunc <= rel_tol * sum ? MW_OK : MW_ENOCONV;
+    return *tail <= rel_tol * sum ? MW_OK : MW_ENOCONV;
 }
 
 int mw__rational_l1(const double *b, const double *a, int N, double rel_tol, double *l1,

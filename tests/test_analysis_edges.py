@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """Edges of the analysis that the other tests did not hold: the certified
-tail of the l1 norm where its bound is tight, the worst-case damping of a
+tail of the l1 norm where its bound is tight, and the size of the rounding
+it does not bound (norm.h), the worst-case damping of a
 robust design, the indirect law's rest flush with a moving proxy, and the
 continuous bounds' confirmation of their lower end. Each test derives its
 numbers independently (closed forms, an exact dyadic recurrence, the
@@ -42,34 +43,40 @@ def test_certified_tail_is_exact_for_a_first_order_filter(T, f0, rel_tol):
     assert rest <= tail[0] <= rest + 1e-10 * exact
 
 
-def _upper_end_covers(kind, order, w0T, quiet, small=1e-20):
+def _shortfall(kind, order, w0T, quiet, small=1e-20):
+    """(norm in 34 digits - (l1 + tail)) / norm for the filter at T = 1 ms."""
     T = 1e-3
     filt = getattr(Filter, kind)(order, w0T / (2 * math.pi * T))
     l1, tail = ffi.new("double *"), ffi.new("double *")
     assert lib.mw_filter_norm_l1(filt._c(T), 1e-12, l1, tail, ffi.NULL) == 0
     ref = _l1_decimal(filt.sos_coefficients(T), T, quiet, small)
-    assert l1[0] + tail[0] >= float(ref), (kind, order, w0T, l1[0] + tail[0] - float(ref))
+    return float((ref - decimal.Decimal(l1[0]) - decimal.Decimal(tail[0])) / ref), float(tail[0]) / l1[0]
 
 
 @pytest.mark.parametrize("kind", ["butter", "bessel"])
 @pytest.mark.parametrize("order", [5, 6])
 @pytest.mark.parametrize("w0T", [2e-3, 3e-3, 5e-3])
-def test_certified_upper_end_covers_rounding(kind, order, w0T):
-    """Butterworth and Bessel filters of orders 5-6 at w0 T of 2e-3 to 5e-3,
-    where the truncation tail alone left l1 + tail up to 8e-11 (butter 6 at
-    5e-3) below the norm summed in 34 digits: the rounding bound (norm.h)
-    covers it. The reference stops once its terms are below 1e-15 of the sum
-    (a lower end of the norm: still a valid check)."""
-    _upper_end_covers(kind, order, w0T, quiet=20, small=1e-15)
+def test_upper_end_is_short_by_rounding_only_as_documented(kind, order, w0T):
+    """norm.h: the upper end l1 + tail certifies the truncation only; the
+    double-precision rounding of the recurrence may leave it below the norm
+    summed in 34 digits by up to 6e-11 relative for Butterworth and Bessel of
+    orders 5-6 at w0 T = 2e-3 to 5e-3 (Bessel 6 at 2e-3: 5.8e-11; Butterworth
+    6 at 5e-3: 3.6e-12); the test holds that below 1e-10.
+    The reference stops once its terms are below 1e-15 of the sum, a lower
+    end of the norm good to ~1e-13: the claim is checked, not the sign."""
+    short, tail_rel = _shortfall(kind, order, w0T, quiet=20, small=1e-15)
+    assert short < 1e-10
+    assert tail_rel <= 1e-12                       # the truncation stops at rel_tol
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["butter", "bessel"])
 @pytest.mark.parametrize("order", [5, 6])
 @pytest.mark.parametrize("w0T", [2e-3, 5e-3])
-def test_certified_upper_end_covers_rounding_in_full(kind, order, w0T):
+def test_upper_end_shortfall_against_the_whole_sum(kind, order, w0T):
     """The same against the whole sum (terms down to 1e-20 of it)."""
-    _upper_end_covers(kind, order, w0T, quiet=2000)
+    short, _ = _shortfall(kind, order, w0T, quiet=2000)
+    assert short < 1e-10
 
 
 def _l1_decimal(sos, T, quiet_for, small):

@@ -31,7 +31,9 @@ def _cascade(controller: Controller) -> Optional[tuple[float, float, int]]:
 def l1_norm(controller: Controller) -> float:
     """||D H||_1 [1/s^2] (eq. 36) for the controller's T and filter: the closed
     form for the cascade (norm.h); for another filter the certified sum at
-    1e-12 relative, its upper end (the norm is never underestimated)."""
+    1e-12 relative, its upper end (the truncation never underestimates the
+    norm; the double-precision rounding of the sum is not bounded, measured
+    up to 6e-11 relative for high-order filters at low cut-off: norm.h)."""
     cas = _cascade(controller)
     out = ffi.new("double *")
     perr = new_param_error()
@@ -95,7 +97,7 @@ def noise_free_mass(device: Device, controller: Controller) -> float:
     perr = new_param_error()
     if cas is not None:
         check(lib.mw_noise_free_mass(device.c, device.delta, *cas, out, perr), "noise_free_mass", perr)
-    else:   # the certified norm's upper end: never optimistic
+    else:   # the norm's certified upper end (truncation; rounding <= ~6e-11: norm.h)
         check(lib.mw_noise_free_mass_filter(device.c, device.delta, controller.c_filter(), out, perr),
               "noise_free_mass", perr)
     return float(out[0])

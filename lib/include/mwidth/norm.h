@@ -93,14 +93,15 @@ int mw_noise_free_mass(double c_N, double delta_m, double T_s, double w0_rad_s,
  * since A^(r + mP) = A^r (A^P)^m. The sum stops when that bound is below
  * rel_tol times the sum (the constants S, q are computed in floating point
  * and inflated by 1e-10 relative). P <= 2^23 (MW_ENOCONV beyond: a pole
- * radius so close to 1 that the decay takes longer). The tail bound returned
- * adds the rounding of the run: g = (d + 2) eps times the sum of the
- * outputs' |terms| and k_tail = S/(1 - q) times the sum of the state
- * updates' largest |terms| (a state error is carried on by the rest of the
- * run, which k_tail bounds), and 2 eps of the sum; the stop test is on the
- * truncation alone. The rounding of reading A, B, C, D off the filter's own
- * step is not in it: the norm certified is that of the filter as the law
- * runs it. */
+ * radius so close to 1 that the decay takes longer).
+ * What is certified is the truncation: [l1, l1 + tail_bound] holds the sum
+ * of the recurrence as run in double precision. The rounding of that
+ * recurrence is not bounded: against the norm summed in 34 digits, l1 +
+ * tail_bound falls short by up to 6e-11 relative (Butterworth and Bessel of
+ * orders 5-6 at w0 T = 2e-3 to 5e-3, tests/test_analysis_edges.py; Bessel 6
+ * at 2e-3 the most); a
+ * worst-case bound of that rounding (the state updates' |terms| carried on
+ * by S/(1 - q)) is 1e-10 to 1e-9 relative, far above the error itself. */
 
 /** ||D H||_1 [1/s^2] of eq. (36) for any filter: the closed form of
  * mw_norm_l1() for the cascade (tail 0, bit-identical), the certified sum
@@ -130,7 +131,8 @@ int mw_filter_norm_l1_sum(const mw_filter *f, double rel_tol, double *l1, double
 
 /** The noise-free mass of eq. (37) for any filter, 2 c / (delta ||D H||_1),
  * with the norm's upper end l1 + tail_bound at rel_tol 1e-12 (so the bound is
- * never optimistic); bit-identical to mw_noise_free_mass() for the cascade.
+ * not optimistic by the truncation; by the rounding, some 1e-11 relative at
+ * most in the cases measured: see above); bit-identical to mw_noise_free_mass() for the cascade.
  * @param c_N       Coulomb friction c [N], in [0, 1e4]
  * @param delta_m   encoder resolution delta [m], in [1e-12, 1]
  * @param f         the filter (caller memory, read only)
