@@ -33,3 +33,31 @@ def parser() -> argparse.ArgumentParser:
     p = build_parser()
     _escape(p)
     return p
+
+
+def options_table() -> list[tuple[str, list[str]]]:
+    """(option, [commands that take it]) for every option of every subcommand
+    but --help, in the parser's order: the matrix docs/cli.rst shows."""
+    p = build_parser()
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    rows: dict[str, list[str]] = {}
+    for name, sp in sub.choices.items():
+        for a in sp._actions:
+            for s in a.option_strings:
+                if s.startswith("--") and s != "--help":
+                    rows.setdefault(s, []).append(name)
+    return list(rows.items())
+
+
+def options_table_rst() -> str:
+    """The commands x options matrix as a reStructuredText list-table."""
+    p = build_parser()
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    cmds = list(sub.choices)
+    lines = [".. list-table:: Options each command takes (generated from the parser)",
+             "   :header-rows: 1", "   :stub-columns: 1", "",
+             "   * - option", *(f"     - ``{c}``" for c in cmds)]
+    for opt, takes in options_table():
+        lines.append(f"   * - ``{opt}``")
+        lines += [f"     - {'x' if c in takes else ''}".rstrip() for c in cmds]
+    return "\n".join(lines) + "\n"

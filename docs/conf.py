@@ -33,7 +33,12 @@ extensions = [
 c_api_headers_root = str(ROOT / "lib" / "include")
 
 root_doc = "index"
-exclude_patterns = ["_build"]
+exclude_patterns = ["_build", "_generated"]
+
+# the commands x options table of cli.rst, from the parser at each build
+from cli_parser import options_table_rst  # noqa: E402
+(HERE / "_generated").mkdir(exist_ok=True)
+(HERE / "_generated" / "cli_options.rst").write_text(options_table_rst(), encoding="utf-8")
 templates_path: list[str] = []
 html_theme = "alabaster"
 html_static_path: list[str] = []

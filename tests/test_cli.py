@@ -33,7 +33,7 @@ def test_noise_json_contract() -> None:
     (["--c", "0.1", "--delta", "1e-5", "--T", "1e-3", "--n", "2", "--f0", "900"], "f0 must be in [0.0159155, 500) Hz"),
     (["--c", "-1", "--delta", "1e-5", "--T", "1e-3", "--n", "2", "--f0", "9"], "c must be in [0, 10000] N"),
     (["--delta", "1e-5", "--T", "1e-3", "--n", "2", "--f0", "9"], "--c is required"),
-    (["--c", "0.1", "--delta", "1e-5", "--T", "1e-3", "--n", "2"], "--f0 HZ or --w0 RAD_S is required"),
+    (["--c", "0.1", "--delta", "1e-5", "--T", "1e-3", "--n", "9"], "--n must be in [0, 8]"),
 ])
 def test_bad_values_exit_2_one_line(args: list, msg: str) -> None:
     r = cli("noise", *args, "--json")

@@ -216,23 +216,28 @@ def add_env(p: argparse.ArgumentParser) -> None:
 
 
 def add_controller(p: argparse.ArgumentParser, *, delay: bool = True,
-                   T: Optional[float] = None, n: Optional[int] = None) -> None:
-    g = p.add_argument_group("controller (eqs. 2-4)")
+                   T: Optional[float] = None, n: Optional[int] = None, daemon: bool = False) -> None:
+    """The controller options; ``daemon``: --T, --n, --f0 not given take the
+    daemon's defaults (get_controller(defaults=True)), as the help says."""
+    g = p.add_argument_group("controller (eqs. 2-4)" + (
+        "; not given: the daemon's T = 1 ms, cascade n = 2, f0 = 30 Hz (gate.h)" if daemon else ""))
     g.add_argument("--T", type=Num(**PERIOD), metavar="S", default=T, help="sample period [s], 1e-6..1"
-                   + (f" (default {T})" if T is not None else ""))
+                   + (f" (default {T})" if T is not None else " (default 0.001)" if daemon else ""))
     # --n's default is applied by get_controller: with --filter sos:FILE the
     # sections give the order, and an --n the user typed must agree with them
     g.add_argument("--n", type=Num(**ORDER_N), metavar="N", help="low-pass filter order 0..8 "
-                   "(butter, bessel: 1..8)" + (f" (default {n})" if n is not None else ""))
+                   "(butter, bessel: 1..8)" + (f" (default {n})" if n is not None else
+                                               " (default 2)" if daemon else ""))
     add_filter(p, g, n)
     c = g.add_mutually_exclusive_group()
     c.add_argument("--f0", type=positive("Hz"), metavar="HZ",
-                   help="filter cut-off [Hz], below 1/(2T)")
+                   help="filter cut-off [Hz], below 1/(2T)" + (" (default 30)" if daemon else ""))
     c.add_argument("--w0", type=positive("rad/s"), metavar="RAD_S",
                    help="filter cut-off [rad/s], below pi/T")
     if delay:
-        g.add_argument("--delay", type=Num(**DELAY), default=0, metavar="SAMPLES",
-                       help="actuator delay k in samples, 0..16 (default 0)")
+        g.add_argument("--delay", type=Num(**DELAY), default=None if daemon else 0, metavar="SAMPLES",
+                       help="actuator delay k in samples, 0..16 (default 0" + (
+                           "; the daemon's 1 when it takes the daemon's T, n or f0" if daemon else "") + ")")
 
 
 # the designed families (order, cut-off) from mwidth.filter's registry: a new
@@ -327,10 +332,48 @@ def filter_given(args: argparse.Namespace) -> bool:
     return getattr(args, "filter", None) is not None
 
 
+def daemon_defaults(args: argparse.Namespace, default_f0: Optional[float]) -> Optional[float]:
+    """--T, --n and the cut-off not given take the daemon's defaults (gate.h:
+    T = 1 ms, the cascade n = 2 at f0 = 30 Hz), as ``analyze`` does, and then
+    --delay not given the daemon's one sample too (with T, n and f0 all given
+    it stays 0, as before); each one taken is listed in args._defaults_used
+    for the text output (defaults_note). Returns the default cut-off [Hz]."""
+    from ..gate import DEFAULTS
+    used = list(getattr(args, "_defaults_used", []))
+    if getattr(args, "T", None) is None:
+        args.T = DEFAULTS["T"]
+        used.append(f"T = {args.T:g} s")
+    kind = (getattr(args, "filter", None) or ("cascade", None))[0]
+    if kind != "sos":
+        if args.n is None and getattr(args, "_n_default", None) is None:
+            args.n = DEFAULTS["n"]
+            used.append(f"n = {args.n}")
+        n = args.n if args.n is not None else args._n_default
+        if default_f0 is None and args.f0 is None and args.w0 is None and n:
+            default_f0 = DEFAULTS["f0"]
+            used.append(f"f0 = {default_f0:g} Hz")
+    if hasattr(args, "delay") and args.delay is None:
+        # the daemon's controller when any of it is the daemon's; else none, as always
+        args.delay = DEFAULTS["delay"] if used else 0
+        if used:
+            used.append(f"delay = {args.delay} samples")
+    args._defaults_used = used
+    return default_f0
+
+
+def defaults_note(args: argparse.Namespace) -> str:
+    """The text line naming the daemon's defaults a command took ("" if none)."""
+    used = getattr(args, "_defaults_used", [])
+    return f"\n(controller defaults of mwidth-rtd, gate.h: {', '.join(used)})" if used else ""
+
+
 def get_controller(args: argparse.Namespace, *, M: float = 0.0, F_max: float = 10.0,
-                   default_f0: Optional[float] = None) -> Controller:
+                   default_f0: Optional[float] = None, defaults: bool = False) -> Controller:
     """The one place the options become a Controller: --T, --filter, --n,
-    --f0/--w0, --delay (0 where the command has none), M [kg], F_max [N]."""
+    --f0/--w0, --delay (0 where the command has none), M [kg], F_max [N].
+    ``defaults``: the options not given take the daemon's (daemon_defaults)."""
+    if defaults:
+        default_f0 = daemon_defaults(args, default_f0)
     need(args, "T")
     filt = filter_of(args, default_f0)
     return Controller(args.T, filt, getattr(args, "delay", 0), M=M, F_max=F_max)
@@ -448,11 +491,14 @@ def device_name(args: argparse.Namespace, default: Optional[str] = None) -> str:
     return args.device if args.device is not None else (default or "custom")
 
 
-def get_device(args: argparse.Namespace, default: Optional[str] = None) -> Device:
+def get_device(args: argparse.Namespace, default: Optional[str] = None,
+               uses: Optional[tuple[str, ...]] = None) -> Device:
     """The device of --device NAME (explicit parameters replace the preset's), or of
     every parameter given by value; ``default`` is used only when none is given.
-    A parameter is never taken from a preset the user did not name."""
-    keys = device_params(args)
+    A parameter is never taken from a preset the user did not name. ``uses``:
+    the parameters the command's answer depends on (the others need not be
+    given without --device: m = 1 kg, b = 0, c = 0 then, which do not enter)."""
+    keys = device_params(args) if uses is None else uses
     given = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
     name = args.device if args.device is not None else (default if not given else None)
     base = None
@@ -467,7 +513,11 @@ def get_device(args: argparse.Namespace, default: Optional[str] = None) -> Devic
             raise UsageError(f"{', '.join(missing)} {'is' if len(missing) == 1 else 'are'} required "
                              f"with {', '.join('--' + k for k in given) or 'no --device'} "
                              f"(or give --device NAME: {', '.join(device_names())})")
+    given = {k: getattr(args, k) for k in device_params(args) if getattr(args, k) is not None}
     vals = {k: given.get(k, getattr(base, k) if base else None) for k in ("m", "b", "c", "delta")}
+    if vals["m"] is None or vals["b"] is None:      # not used by this command (``uses``)
+        vals["m"] = 1.0 if vals["m"] is None else vals["m"]
+        vals["b"] = 0.0 if vals["b"] is None else vals["b"]
     d = Device(vals["m"], vals["b"], vals["c"] if vals["c"] is not None else 0.0,
                vals["delta"] if vals["delta"] is not None else 52.5e-6)
     d.to_c()   # range check in C
@@ -528,4 +578,4 @@ def emit(args: argparse.Namespace, obj: dict[str, Any], text: str) -> None:
         json.dump({"schema": SCHEMA, **jsonable(obj)}, sys.stdout)
         sys.stdout.write("\n")
     else:
-        sys.stdout.write(text.rstrip("\n") + "\n")
+        sys.stdout.write(text.rstrip("\n") + defaults_note(args) + "\n")

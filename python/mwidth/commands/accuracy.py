@@ -20,7 +20,7 @@ def register(sub) -> None:
                                    "effective mass Im Z / w and effective damping Re Z at --freq.")
     add_device(p)
     add_env(p)
-    add_controller(p)
+    add_controller(p, daemon=True)
     p.add_argument("--model", choices=("discrete", "continuous"), default=None,
                    help="loop model: continuous (eq. 40, as Sec. VI; default) or discrete (sampled law + "
                         "ZOH; the only one with a renderer option)")

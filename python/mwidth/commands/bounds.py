@@ -21,7 +21,7 @@ def add_model(p: argparse.ArgumentParser) -> None:
 
 def loop_values(args: argparse.Namespace, M: float = 0.0) -> tuple[Device, Controller, Environment]:
     """(device, controller, environment) from the options; M [kg] the controller's mass."""
-    ctl = get_controller(args, M=M)
+    ctl = get_controller(args, M=M, defaults=True)
     return get_device(args), ctl, get_env(args)
 
 
@@ -32,7 +32,7 @@ def register(sub) -> None:
                                    "phase-crossover frequencies omega* that limit it.")
     add_device(p)
     add_env(p)
-    add_controller(p)
+    add_controller(p, daemon=True)
     add_model(p)
     add_renderer(p, vary=True, M=True)
     add_json(p, '"M_min", "M_max" [kg], "omega_star_pos", "omega_star_neg" [rad/s], "model", '

@@ -22,7 +22,7 @@ def register(sub) -> None:
                                    "The encoder resolution --delta is the device's.")
     add_device(p, delta=True)
     add_env(p)
-    add_controller(p)
+    add_controller(p, daemon=True)
     p.add_argument("--model", choices=("discrete", "continuous"), default=None,
                    help="loop model: continuous (eq. 23, as Sec. V-A; default) or discrete (the sampled "
                         "loop, eq. 22: quantizer before the law; closest to the simulated cycles; the only "
