@@ -273,3 +273,19 @@ def test_the_mass_renderers_own_questions_refuse_another_renderer():
                  lambda: mwidth.limit_cycle(d, c, model="continuous")):
         with pytest.raises(ValueError, match="model must be 'discrete'"):
             call()
+
+
+def test_simulate_takes_the_controllers_renderer():
+    d = mwidth.device("phantom-l2")
+    base = Controller(1e-3, Filter.cascade(2, 25.0), 1, F_max=1e6)
+    imp = mwidth.Impulse(0.01, 2e-3, 0.01)
+    for r, kw in ((Renderer.direct(K=80.0, B=0.05, M=0.03), dict(K=80.0, B=0.05)),
+                  (Renderer.indirect(0.2, 90.0, 0.05), dict(renderer="indirect", Mp=0.2, Kc=90.0, Bc=0.05))):
+        a = mwidth.simulate(d, base.with_renderer(r), duration=0.3, excitation=imp, quantize=False)
+        ref_ctl = base if r.kind == "indirect" else Controller(1e-3, Filter.cascade(2, 25.0), 1, M=r.M, F_max=1e6)
+        b = mwidth.simulate(d, ref_ctl, duration=0.3, excitation=imp, quantize=False, **kw)
+        assert np.array_equal(a.x, b.x) and np.array_equal(a.F_a, b.F_a)
+    with pytest.raises(ValueError, match="give the renderer once"):
+        mwidth.simulate(d, base.with_renderer(Renderer.direct(K=1.0)), duration=0.1, K=2.0)
+    with pytest.raises(ValueError, match="mass renderer"):
+        mwidth.gate(d, [mwidth.environment("soft")], base.with_renderer(Renderer.direct(K=1.0)), margin=0.1)

@@ -61,6 +61,9 @@ def gate(dev: Device, envs: Sequence[Environment], controller: Controller, *, ma
     controller.M [kg]. (Deprecated form: gate(dev, envs, T=, n=, f0=, delay=, M=, margin=).)"""
     if not 1 <= len(envs) <= lib.MW_GATE_ENVS_MAX:
         raise ValueError(f"envs must hold 1..{lib.MW_GATE_ENVS_MAX} environments, got {len(envs)}")
+    if not controller.mass_renderer:
+        raise ValueError("gate: the preflight gate here is the mass renderer's (controller.renderer "
+                         "with K = B = 0, or none); the daemon gates another renderer itself")
     e = ffi.new("mw_env[]", [{"me": x.me, "be": x.be, "ke": x.ke} for x in envs])
     loop = controller.to_c()
     out = ffi.new("mw_gate *")

@@ -171,6 +171,12 @@ def sim_config(device: Device, controller: Controller, env: Optional[Environment
     cfg.plant = _plant_config(device, env, controller.T,
                               controller.F_max if F_act_max is None else F_act_max, x_max, v_max)[0]
     controller.fill_law(cfg.law)
+    r = controller.renderer
+    if r is not None:      # the controller's renderer (Controller(..., renderer=...)), given once
+        if renderer != "direct" or any((K, B, Mp, Kc, Bc)):
+            raise ValueError("give the renderer once: in the Controller (renderer=) or as the "
+                             "keywords renderer, K, B, Mp, Kc, Bc")
+        renderer, K, B, Mp, Kc, Bc = r.kind, r.K, r.B, r.Mp, r.Kc, r.Bc
     _renderer_fields(cfg.law, renderer, K, B, Mp, Kc, Bc)
     cfg.delay = controller.delay
     cfg.quantize = 1 if quantize else 0
