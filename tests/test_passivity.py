@@ -80,4 +80,4 @@ def test_cli_passivity_contract() -> None:
     assert out["M_max"] == pytest.approx(0.13e-3 / 2, rel=1e-9)
     assert out["m_width"] == pytest.approx(out["M_max"] - out["M_min"], rel=1e-12)
     r = run_cli("passivity", "--b", "-1", "--T", "1e-3", "--n", "2", "--f0", "25", "--json")
-    assert r.returncode == 2 and "--b must be in [0, inf)" in r.stderr
+    assert r.returncode == 2 and "--b must be in [0, 100000] N*s/m" in r.stderr     # the device's range
