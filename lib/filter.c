@@ -8,6 +8,8 @@
  * T [s]. A new family is an analog prototype (its poles at unit cut-off) and
  * one line in `families` below. */
 #include <complex.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include "mwidth/filter.h"
 #include "mwidth/lowpass.h"
@@ -340,12 +342,57 @@ MW_API int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f
     return rc;
 }
 
+static const char *const coef_scaled[6] = {
+    "b0 / a0 overflows: b0", "b1 / a0 overflows: b1", "b2 / a0 overflows: b2",
+    "", "a1 / a0 overflows: a1", "a2 / a0 overflows: a2" };
+
+/* The significant digits of x's shortest decimal form that reads back as x
+ * (what Python's repr prints): 1..17. */
+static int shortest_digits(double x)
+{
+    char buf[40];
+    int d;
+    for (d = 1; x != 0.0 && d < 17; d++) {
+        snprintf(buf, sizeof buf, "%.*e", d - 1, x);
+        if (strtod(buf, NULL) == x)
+            return d;
+    }
+    return x == 0.0 ? 1 : 17;
+}
+
+/* The DC gain of the rows as given, and how far rounding each given
+ * coefficient to d significant digits (relative error rho = 0.5 10^(1-d))
+ * can have moved it: b0 + b1 + b2 by at most rho sum|b| (and so on), so the
+ * product of the rows' ratios by at most prod(1 + x_i) / prod(1 - y_i) - 1,
+ * x_i, y_i = rho sum|c| / |sum c| of row i's numerator, denominator (filter.h,
+ * MW_FILTER_DC_ROUND_MAX). HUGE_VAL where a sum is 0 or the bound exceeds 1;
+ * widen: sum_i of those sum|c| / |sum c| (rows_check's, of rounding to double). */
+static double rounding_bound(const mw_filter *g, double rho, double *gain, double *widen)
+{
+    double up = 1.0, down = 1.0;
+    int i;
+    *gain = 1.0;
+    *widen = 0.0;
+    for (i = 0; i < g->n_sections; i++) {
+        const double *c = g->sos[i];
+        double nu = mw__filter_sum3(c[0], c[1], c[2]), de = mw__filter_sum3(1.0, c[4], c[5]);
+        double x = rho * (fabs(c[0]) + fabs(c[1]) + fabs(c[2])) / fabs(nu);
+        double y = rho * (1.0 + fabs(c[4]) + fabs(c[5])) / fabs(de);
+        *gain *= nu / de;
+        *widen += (x + y) / rho;
+        up *= 1.0 + x;
+        down *= 1.0 - y;
+    }
+    return down > 0.0 && MW_FINITE(up / down) && up / down - 1.0 <= 1.0 ? up / down - 1.0 : HUGE_VAL;
+}
+
 MW_API int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, double T_s,
                               mw_param_error *err)
 {
     mw_filter g;
-    int i, j, rc = mw__check_range(err, "n_sections", "", (double)n_sections, 1.0,
-                                   MW_FILTER_MAX_SECTIONS, 0, 0);
+    double rho, gain, bound, widen, strict;
+    int i, j, rc, digits = 1;
+    rc = mw__check_range(err, "n_sections", "", (double)n_sections, 1.0, MW_FILTER_MAX_SECTIONS, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "T", "s", T_s, MW_T_MIN, MW_T_MAX, 0, 0);
     if (rc != MW_OK)
@@ -356,16 +403,29 @@ MW_API int mw_filter_init_sos(mw_filter *f, const double *sos, int n_sections, d
     g.n_sections = n_sections;
     for (i = 0; i < n_sections; i++) {
         const double *r = sos + 6 * i;
-        int ok = r[3] != 0.0;
-        for (j = 0; j < 6; j++)
-            ok = ok && MW_FINITE(r[j]);
-        for (j = 0; ok && j < 6; j++) {
+        for (j = 0; j < 6; j++)   /* the coefficient named, as given */
+            if (!MW_FINITE(r[j]))
+                return mw__param_fail(err, row_field[i], mw__filter_coef_finite(j), r[j]);
+        if (r[3] == 0.0)
+            return mw__param_fail(err, row_field[i], "a0 must be finite and non-zero (each row is divided by it): a0", r[3]);
+        for (j = 0; j < 6; j++) {
             g.sos[i][j] = j == 3 ? 1.0 : r[j] / r[3];
-            ok = MW_FINITE(g.sos[i][j]);
+            if (!MW_FINITE(g.sos[i][j]))
+                return mw__param_fail(err, row_field[i], coef_scaled[j], r[j]);
+            if (shortest_digits(r[j]) > digits)
+                digits = shortest_digits(r[j]);
         }
-        if (!ok)
-            return mw__param_fail(err, row_field[i], "coefficients must be finite with a0 != 0: a0", r[3]);
     }
+    /* coefficients given to fewer digits than a double holds (printed by
+     * numpy, copied from a paper): a DC gain off by no more than their
+     * rounding explains is normalised on row 0's numerator (filter.h) */
+    rho = 0.5 * pow(10.0, 1.0 - (double)digits);
+    bound = rounding_bound(&g, rho, &gain, &widen);
+    strict = MW_FILTER_DC_TOL + EPS * widen;   /* rows_check's tolerance */
+    if (!(fabs(gain - 1.0) <= strict) && bound <= MW_FILTER_DC_ROUND_MAX
+        && fabs(gain - 1.0) <= strict + bound)
+        for (j = 0; j < 3; j++)
+            g.sos[0][j] /= gain;
     rc = finish_sections(&g, err);
     if (rc == MW_OK)
         *f = g;

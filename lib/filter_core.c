@@ -50,6 +50,14 @@ void mw__filter_cascade(mw_filter *f, int n, double w0, double T_s)
 
 static const char *const row_field[MW_FILTER_MAX_SECTIONS] = { "sos[0]", "sos[1]", "sos[2]", "sos[3]" };
 
+const char *mw__filter_coef_finite(int j)
+{
+    static const char *const why[6] = {
+        "b0 must be finite", "b1 must be finite", "b2 must be finite",
+        "a0 must be finite", "a1 must be finite", "a2 must be finite" };
+    return why[j];
+}
+
 /* The rows' DC gain, scale and degree (filter.h, mw_filter_init_sos); stability
  * is the caller's (the design's radius, or the triangle below). */
 static int rows_check(const mw_filter *f, int *order, mw_param_error *err)
@@ -84,7 +92,8 @@ static int rows_check(const mw_filter *f, int *order, mw_param_error *err)
         return mw__param_fail(err, "sos", "DC gain ill-conditioned, the coefficients cancel at z = 1 "
                               "(2^-52 sum |c| / |sum c| must be <= 1e-6)", EPS * widen);
     if (!(fabs(gain - 1.0) <= MW_FILTER_DC_TOL + EPS * widen))
-        return mw__param_fail(err, "sos", "DC gain must be 1 within 1e-9 (a low-pass of unit gain)", gain);
+        return mw__param_fail(err, "sos", "DC gain must be 1 within 1e-9, or within the rounding of the digits given "
+                              "(a low-pass of unit gain, filter.h)", gain);
     /* the degree of the product (a pole and a zero at the origin that
      * zpk2sos puts in different rows of an odd order cancel) */
     *order = dn > dd ? dn : dd;
@@ -142,11 +151,12 @@ MW_API int mw_filter_validate(const mw_filter *f, mw_param_error *err)
                               f->a != 0.0 ? f->a : f->b);
     for (i = 0; i < f->n_sections; i++) {
         const double *c = f->sos[i];
-        int ok = c[3] == 1.0;
-        for (j = 0; j < 6; j++)
-            ok = ok && MW_FINITE(c[j]);
-        if (!ok)
-            return mw__param_fail(err, row_field[i], "coefficients must be finite with a0 = 1: a0", c[3]);
+        for (j = 0; j < 6; j++)   /* the coefficient named */
+            if (!MW_FINITE(c[j]))
+                return mw__param_fail(err, row_field[i], mw__filter_coef_finite(j), c[j]);
+        if (c[3] != 1.0)
+            return mw__param_fail(err, row_field[i], "a0 must be 1 (rows normalised by "
+                                  "mw_filter_init_sos): a0", c[3]);
         /* both roots of z^2 + a1 z + a2 in |z| <= R: the stability triangle
          * |a2| <= 1, |a1| <= 1 + a2 of z^2 + (a1/R) z + a2/R^2 (Jury), no sqrt */
         if (!(fabs(c[5]) <= R * R && R * fabs(c[4]) <= R * R + c[5]))

@@ -71,5 +71,7 @@ void mw__filter_cascade(mw_filter *f, int n, double w0, double T_s);
 /* filter_core.c: the rows' DC gain 1 (MW_FILTER_DC_TOL), scale and no zero at
  * z = 1, naming "sos[i]" / "sos"; *order receives the product's degree */
 int mw__filter_rows(const mw_filter *f, int *order, mw_param_error *err);
+/* filter_core.c: "b0 must be finite" .. "a2 must be finite" for j = 0..5 (static) */
+const char *mw__filter_coef_finite(int j);
 
 #endif

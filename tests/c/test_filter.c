@@ -6,6 +6,7 @@
  * other representations of the same filter (polynomials vs. response vs.
  * step), never from the code under test alone. */
 #include <complex.h>
+#include <stdlib.h>
 #include <string.h>
 #include "mwidth.h"
 #include "filter_eval.h"
@@ -300,6 +301,270 @@ static void test_private_forms(void)
     }
 }
 
+static const char *const coef[6] = { "b0", "b1", "b2", "a0", "a1", "a2" };
+
+/* every coefficient of every row is checked, and named: a non-finite one in
+ * each of the 6 places of each row (mw_filter_init_sos on the rows as given,
+ * mw_filter_validate on a filter's rows) */
+static void test_each_coefficient_checked(void)
+{
+    mw_filter f, g, v;
+    mw_param_error e;
+    double good[12], bad[12];
+    char field[8], why[32];
+    const double T = 1e-3, R = MW_FILTER_RADIUS_MAX;
+    int i, j, k;
+    memset(&e, 0, sizeof e);
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_BUTTER, 4, 25.0, 0.0, T, NULL), MW_OK);
+    memcpy(good, g.sos, sizeof good);
+    for (i = 0; i < 2; i++)
+        for (j = 0; j < 6; j++)
+            for (k = 0; k < 3; k++) {
+                const double nonfinite[3] = { NAN, HUGE_VAL, -HUGE_VAL };
+                snprintf(field, sizeof field, "sos[%d]", i);
+                snprintf(why, sizeof why, "%s must be finite", coef[j]);
+                memcpy(bad, good, sizeof bad);
+                bad[6 * i + j] = nonfinite[k];
+                CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, field, why));
+                CHECK(e.got != e.got || e.got == nonfinite[k]);
+                v = g;                                 /* the core's check of the rows */
+                v.sos[i][j] = nonfinite[k];
+                CHECK(refused(mw_filter_validate(&v, &e), &e, field, why));
+            }
+    /* a0 = 0, and a0 != 1 in a filter's (normalised) rows */
+    memcpy(bad, good, sizeof bad);
+    bad[3] = 0.0;
+    CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[0]", "a0 must be finite and non-zero"));
+    v = g;
+    v.sos[1][3] = 2.0;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "sos[1]", "a0 must be 1"));
+    /* a coefficient that overflows divided by a0, each place */
+    for (j = 0; j < 6; j++) {
+        if (j == 3)
+            continue;
+        memcpy(bad, good, sizeof bad);
+        bad[3] = 1e-300;
+        bad[j] = 1e10;
+        snprintf(why, sizeof why, "%s / a0 overflows", coef[j]);
+        CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[0]", why));
+    }
+    /* the stability triangle on each side (R the radius limit): a2 > R^2,
+     * a2 < -R^2, a1 > R + a2/R, a1 < -(R + a2/R), each refused for a row */
+    {
+        const double rows[4][2] = { { 0.0, R * R * (1.0 + 1e-9) }, { 0.0, -R * R * (1.0 + 1e-9) },
+                                    { 1.5 + 1e-6, 0.5 }, { -1.5 - 1e-6, 0.5 } };
+        for (k = 0; k < 4; k++) {
+            v = g;
+            v.sos[1][4] = rows[k][0] * R;   /* the triangle of z^2 + (a1/R) z + a2/R^2 scaled back */
+            v.sos[1][5] = rows[k][1];
+            if (k >= 2)
+                v.sos[1][4] = rows[k][0];
+            CHECK(refused(mw_filter_validate(&v, &e), &e, "sos[1]", "outside"));
+        }
+        /* just inside each side: accepted by the triangle (the DC gain then
+         * refuses, named "sos", not the row) */
+        v = g;
+        v.sos[1][4] = 0.0;
+        v.sos[1][5] = -R * R * (1.0 - 1e-9);
+        CHECK(refused(mw_filter_validate(&v, &e), &e, "sos", NULL));
+    }
+}
+
+/* mw_filter_validate's cascade: every one of the 6 coefficients of every row,
+ * a, b and the radius must be the cascade's own */
+static void test_cascade_fields_checked(void)
+{
+    mw_filter g, v;
+    mw_param_error e;
+    char field[8];
+    int i, j;
+    memset(&e, 0, sizeof e);
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_CASCADE, 4, 0.0, 100.0, 1e-3, NULL), MW_OK);
+    CHECK_EQ_INT(mw_filter_validate(&g, &e), MW_OK);
+    for (i = 0; i < 2; i++)
+        for (j = 0; j < 6; j++) {
+            v = g;
+            v.sos[i][j] = v.sos[i][j] == 0.0 ? 1e-300 : nextafter(v.sos[i][j], HUGE_VAL);
+            snprintf(field, sizeof field, "sos[%d]", i);
+            CHECK(refused(mw_filter_validate(&v, &e), &e, field, "differs"));
+            CHECK_EQ_INT((int)e.got, j);
+        }
+    v = g;
+    v.radius = nextafter(g.radius, 0.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "radius", NULL));
+    v = g;
+    v.a = nextafter(g.a, 0.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "a", NULL));
+    v = g;
+    v.b = nextafter(g.b, 0.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "b", NULL));
+    /* the other kinds: radius in [0, R], a = b = 0 */
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_BUTTER, 3, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    v = g;
+    v.radius = nextafter(MW_FILTER_RADIUS_MAX, 2.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "radius", NULL));
+    v.radius = -1e-300;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "radius", NULL));
+    v = g;
+    v.a = 1e-300;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "a", "but for the cascade"));
+    v = g;
+    v.b = 1e-300;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "b", "but for the cascade"));
+}
+
+/* mw_filter_check: a filter equals its design in every field, the pole radius
+ * included; one field changed by one ulp is refused, for each kind */
+static void test_check_every_field(void)
+{
+    const mw_filter_kind kinds[4] = { MW_FILTER_CASCADE, MW_FILTER_BUTTER, MW_FILTER_BESSEL, MW_FILTER_SOS };
+    mw_param_error e;
+    int k, i, j;
+    memset(&e, 0, sizeof e);
+    for (k = 0; k < 4; k++) {
+        mw_filter g, v;
+        if (kinds[k] == MW_FILTER_SOS) {
+            mw_filter b;
+            CHECK_EQ_INT(mw_filter_init(&b, MW_FILTER_BESSEL, 6, 40.0, 0.0, 1e-3, NULL), MW_OK);
+            CHECK_EQ_INT(mw_filter_init_sos(&g, &b.sos[0][0], b.n_sections, 1e-3, NULL), MW_OK);
+        } else {
+            CHECK_EQ_INT(mw_filter_init(&g, kinds[k], 6, 40.0, 0.0, 1e-3, NULL), MW_OK);
+        }
+        CHECK_EQ_INT(mw_filter_check(&g, &e), MW_OK);
+        v = g;
+        v.radius = nextafter(g.radius, 0.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v.radius = nextafter(g.radius, 1.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.order = g.order - 1;
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.n_sections = g.n_sections - 1;
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.T = nextafter(g.T, 1.0);   /* user rows do not depend on T: any T of the range */
+        CHECK(mw_filter_check(&v, &e) == (kinds[k] == MW_FILTER_SOS ? MW_OK : MW_EINVAL));
+        v = g;
+        v.w0 = kinds[k] == MW_FILTER_SOS ? 1.0 : nextafter(g.w0, 0.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.a = nextafter(g.a, 1.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.b = nextafter(g.b, 1.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        for (i = 0; i < g.n_sections && kinds[k] != MW_FILTER_SOS; i++)   /* user rows are their own design */
+            for (j = 0; j < 6; j++) {
+                v = g;
+                v.sos[i][j] = v.sos[i][j] == 0.0 ? 1e-300 : nextafter(v.sos[i][j], HUGE_VAL);
+                if (!(mw_filter_check(&v, &e) == MW_EINVAL)) {
+                    fprintf(stderr, "kind %d: sos[%d][%d] + 1 ulp accepted by mw_filter_check\n", k, i, j);
+                    CHECK(0);
+                }
+            }
+    }
+}
+
+/* "no filter" (T = 0) must be all zero: a stray value in any field is refused */
+static void test_resolve_all_zero(void)
+{
+    mw_filter out, z;
+    mw_param_error e;
+    int i, j;
+    memset(&e, 0, sizeof e);
+    memset(&z, 0, sizeof z);
+    CHECK_EQ_INT(mw_filter_resolve(&out, &z, 2, 30.0, 0.0, 1e-3, &e), MW_OK);
+    for (i = 0; i < MW_FILTER_MAX_SECTIONS; i++)
+        for (j = 0; j < 6; j++) {
+            mw_filter v = z;
+            v.sos[i][j] = 1.0;
+            CHECK(refused(mw_filter_resolve(&out, &v, 2, 30.0, 0.0, 1e-3, &e), &e, "filter.T", NULL));
+        }
+    for (i = 0; i < 7; i++) {
+        mw_filter v = z;
+        switch (i) {
+        case 0: v.kind = MW_FILTER_BUTTER; break;
+        case 1: v.order = 1; break;
+        case 2: v.w0 = 1.0; break;
+        case 3: v.n_sections = 1; break;
+        case 4: v.a = 0.5; break;
+        case 5: v.b = 0.5; break;
+        default: v.radius = 0.5; break;
+        }
+        CHECK(refused(mw_filter_resolve(&out, &v, 2, 30.0, 0.0, 1e-3, &e), &e, "filter.T", NULL));
+    }
+}
+
+/* DC gain of a filter's rows, computed here: prod (b0 + b1 + b2) / (1 + a1 + a2) */
+static double rows_gain(const double *r, int ns)
+{
+    double g = 1.0;
+    int i;
+    for (i = 0; i < ns; i++, r += 6)
+        g *= (r[0] + r[1] + r[2]) / (r[3] + r[4] + r[5]);
+    return g;
+}
+
+/* coefficients rounded to d significant digits (as numpy prints them): the DC
+ * gain is off by up to what that rounding explains; accepted and normalised on
+ * row 0's numerator; beyond it, or with too few digits, refused */
+static void test_rounded_coefficients(void)
+{
+    mw_filter b, f;
+    mw_param_error e;
+    double r[24], r2[24], g, gf;
+    char buf[40];
+    int i, d, n;
+    memset(&e, 0, sizeof e);
+    for (n = 2; n <= 8; n += 2)
+        for (d = 5; d <= 9; d += 2) {
+            CHECK_EQ_INT(mw_filter_init(&b, MW_FILTER_BUTTER, n, 25.0, 0.0, 1e-3, NULL), MW_OK);
+            for (i = 0; i < 6 * b.n_sections; i++) {
+                snprintf(buf, sizeof buf, "%.*e", d - 1, (&b.sos[0][0])[i]);
+                r[i] = strtod(buf, NULL);
+            }
+            g = rows_gain(r, b.n_sections);
+            if (d == 5) {     /* 5 digits cannot fix the gain to 1e-3 at this w0 T */
+                CHECK(fabs(g - 1.0) > 1e-9);
+                CHECK(refused(mw_filter_init_sos(&f, r, b.n_sections, 1e-3, &e), &e, "sos", "DC gain"));
+                continue;
+            }
+            CHECK(fabs(g - 1.0) > 1e-9);   /* the old tolerance refused these */
+            CHECK_EQ_INT(mw_filter_init_sos(&f, r, b.n_sections, 1e-3, &e), MW_OK);
+            gf = rows_gain(&f.sos[0][0], f.n_sections);
+            CHECK_CLOSE(gf, 1.0, 1e-12);
+            /* row 0's numerator divided by the given gain, the rest as given */
+            for (i = 0; i < 3; i++)
+                CHECK_CLOSE(f.sos[0][i], r[i] / g, 1e-15 * fabs(r[i] / g));
+            for (i = 3; i < 6 * b.n_sections; i++)
+                CHECK((&f.sos[0][0])[i] == r[i]);
+            CHECK_EQ_INT(mw_filter_check(&f, &e), MW_OK);
+            CHECK_EQ_INT(mw_filter_validate(&f, &e), MW_OK);
+            /* a gain error 100x what rounding explains: refused */
+            memcpy(r2, r, sizeof r2);
+            for (i = 0; i < 3; i++)
+                r2[i] *= 1.0 + 100.0 * fabs(g - 1.0) + 1e-6;
+            CHECK(refused(mw_filter_init_sos(&f, r2, b.n_sections, 1e-3, &e), &e, "sos", "DC gain"));
+        }
+    /* full-precision rows are kept bit for bit (no normalisation), and a gain
+     * 1e-8 off is refused: 17 digits explain only ~1e-15 */
+    CHECK_EQ_INT(mw_filter_init(&b, MW_FILTER_BUTTER, 4, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    CHECK_EQ_INT(mw_filter_init_sos(&f, &b.sos[0][0], 2, 1e-3, &e), MW_OK);
+    CHECK(memcmp(f.sos, b.sos, 2 * sizeof b.sos[0]) == 0);
+    memcpy(r, b.sos, 12 * sizeof r[0]);
+    r[0] *= 1.0 + 1e-8;
+    CHECK(refused(mw_filter_init_sos(&f, r, 2, 1e-3, &e), &e, "sos", "DC gain"));
+    /* short exact numbers: 0.25/(1 - 0.75) = 1 kept; 0.3/(1 - 0.75): gain 1.2,
+     * beyond the 0.5e-1 rounding of 1-2 digit numbers (bound 0.9) -> refused */
+    {
+        const double exact[6] = { 0.25, 0, 0, 1, -0.75, 0 }, off[6] = { 0.3, 0, 0, 1, -0.75, 0 };
+        CHECK_EQ_INT(mw_filter_init_sos(&f, exact, 1, 1e-3, &e), MW_OK);
+        CHECK(f.sos[0][0] == 0.25);
+        CHECK(refused(mw_filter_init_sos(&f, off, 1, 1e-3, &e), &e, "sos", "DC gain"));
+    }
+}
+
 static mw_filter static_filter;   /* a filter in static storage, as on a heap-less controller */
 
 int main(void)
@@ -310,6 +575,11 @@ int main(void)
     test_impulse_and_reset();
     test_refusals();
     test_private_forms();
+    test_each_coefficient_checked();
+    test_cascade_fields_checked();
+    test_check_every_field();
+    test_resolve_all_zero();
+    test_rounded_coefficients();
     CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
     CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
     return check_report("test_filter");

@@ -56,6 +56,16 @@ typedef enum mw_filter_kind {
  * for Butterworth and Bessel order 8 there); u > 1e-6 is refused as an
  * ill-conditioned DC gain (rows that cancel at z = 1). */
 #define MW_FILTER_DC_TOL       1e-9
+/* Coefficients given to d < 17 significant digits (d: the most digits any
+ * given coefficient's shortest decimal form has, as Python's repr prints it;
+ * numpy prints 8 or 9) are each read as rounded by up to rho = 0.5 10^(1-d) of
+ * their value. mw_filter_init_sos then accepts a DC gain g off 1 by up to the
+ * change that rounding can cause, prod(1 + x_i) / prod(1 - y_i) - 1 with x_i,
+ * y_i = rho sum|c| / |sum c| of row i's numerator, denominator, and divides
+ * row 0's numerator by g (unit DC gain); a bound above MW_FILTER_DC_ROUND_MAX
+ * (too few digits to know the gain to 0.1 %) allows nothing beyond
+ * MW_FILTER_DC_TOL. */
+#define MW_FILTER_DC_ROUND_MAX 1e-3
 
 typedef struct mw_filter {
     /* read-only after mw_filter_init*(): */
@@ -92,12 +102,16 @@ int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
  * degree in z^-1 of the product, max(sum of the rows' numerator degrees, sum
  * of their denominator degrees), in 1..8: zpk2sos's odd orders put a pole and
  * a zero at the origin in different rows. Refused with MW_EINVAL and
- *   "sos[i]", naming the section: a non-finite coefficient or a0 = 0; a pole
+ *   "sos[i]", naming the section: a non-finite coefficient (named b0 .. a2),
+ *     a0 = 0 or a coefficient that overflows divided by a0; a pole
  *     outside |p| <= MW_FILTER_RADIUS_MAX (unstable); a zero at z = 1 (DC
  *     gain 0); the product of |b0| + |b1| + |b2| over rows 0..i above 1e100
  *     (the signal would overflow inside the filter);
  *   "sos": the product's DC gain not 1, or ill-conditioned (MW_FILTER_DC_TOL):
- *     not a low-pass of unit gain;
+ *     not a low-pass of unit gain. A gain off 1 by no more than rounding the
+ *     coefficients to the digits given explains is normalised instead: row 0's
+ *     b0 b1 b2 divided by it (MW_FILTER_DC_ROUND_MAX); the caller that reports
+ *     it compares the filter's row 0 with the given one;
  *   "n_sections", "T", "order" for those ranges.
  * @param f           the filter to fill (caller memory; plain data, read-only afterwards)
  * @param sos         n_sections rows of 6 coefficients [1] (caller memory, read only)
