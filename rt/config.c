@@ -139,8 +139,10 @@ static const key_def keys[] = {
              "with law.filter = sos only: second-order sections as scipy's output='sos' gives them, 1 to 4 "
              "rows of 6 numbers b0 b1 b2 a0 a1 a2 (each row is divided by its a0), row after row on this one "
              "line, the numbers separated by commas and/or blanks; the product must be stable and a low-pass of "
-             "DC gain 1 within 1e-9 (libmwidth's mw_filter_init_sos), so give every digit Python prints; at "
-             "most 191 characters. scipy.signal.butter(2, 25, fs=1000, output='sos') is "
+             "DC gain 1 within 1e-9, or within what rounding explains for numbers given to fewer digits (then "
+             "normalised to 1 on row 1's b0 b1 b2: libmwidth's mw_filter_init_sos); at most 767 characters "
+             "(a line may have 1023), enough for 4 rows of scipy's 17-digit numbers. "
+             "scipy.signal.butter(2, 25, fs=1000, output='sos') is "
              "sos = 0.005542717210280682, 0.011085434420561363, 0.005542717210280682, 1, "
              "-1.7786317778245846, 0.8008026466657073 (later rows of scipy's sections are often 1, 2, 1, 1, "
              "a1, a2)"),
@@ -732,7 +734,43 @@ typedef struct parse_ctx {
     int first[NKEYS];       /* line each key was set on, 0 = not yet */
     char reader_msg[80];
     char msg[400];
+    /* a key line longer than libinih's buffer: libinih gets "key = LONG_MARK"
+     * and the handler the value kept here */
+    int long_pending;
+    char long_value[MW_CFG_LINE_MAX + 1];
 } parse_ctx;
+
+#define LONG_MARK "\x1f"   /* a control character: never a value of its own (plain_text) */
+
+/* a line of more than libinih's num - 3 characters: a comment or a key line
+ * of at most MW_CFG_LINE_MAX, split as libinih splits it (the key before the
+ * first '=' or ':', the value after, up to a ';' after a blank, blanks
+ * stripped); into str the line libinih reads instead. 0, or -1 (a section or
+ * syntax line that long) */
+static int long_line(parse_ctx *c, const char *t, size_t n, char *str, int num)
+{
+    size_t k = 0, v, e;
+    if (t[0] == ';' || t[0] == '#') {
+        snprintf(str, (size_t)num, ";\n");
+        return 0;
+    }
+    while (k < n && t[k] != '=' && t[k] != ':' && !(t[k] == ';' && k && (t[k - 1] == ' ' || t[k - 1] == '\t')))
+        k++;
+    if (t[0] == '[' || k == n || t[k] == ';' || k + 8 > (size_t)num)
+        return -1;
+    for (v = k + 1; v < n && (t[v] == ' ' || t[v] == '\t'); v++)
+        ;
+    for (e = v; e < n && !(t[e] == ';' && (t[e - 1] == ' ' || t[e - 1] == '\t')); e++)
+        ;
+    while (e > v && (t[e - 1] == ' ' || t[e - 1] == '\t' || t[e - 1] == '\r'))
+        e--;
+    memcpy(c->long_value, t + v, e - v);
+    c->long_value[e - v] = '\0';
+    c->long_pending = 1;
+    memcpy(str, t, k);
+    snprintf(str + k, (size_t)num - k, "= " LONG_MARK "\n");
+    return 0;
+}
 
 /* fgets for libinih over the text; leading blanks are dropped so that an
  * indented line is a key of its own, never a continuation of the previous
@@ -755,14 +793,24 @@ static char *text_reader(char *str, int num, void *stream)
     while (skip < n && (c->p[skip] == ' ' || c->p[skip] == '\t' || c->p[skip] == '\r' ||
                         c->p[skip] == '\f' || c->p[skip] == '\v'))
         skip++;
-    if (num < 3 || n - skip > (size_t)num - 3) {   /* libinih's buffer: line, "\r\n" and NUL */
+    c->long_pending = 0;   /* a long line libinih did not hand to the handler */
+    if (num < 3 || n - skip > MW_CFG_LINE_MAX) {
         c->bad_line = c->line;
-        snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters", num - 3);
+        snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters", MW_CFG_LINE_MAX);
         return NULL;
     }
-    memcpy(str, c->p + skip, n - skip);
-    str[n - skip] = '\n';
-    str[n - skip + 1] = '\0';
+    if (n - skip > (size_t)num - 3) {   /* libinih's buffer: line, "\r\n" and NUL */
+        if (long_line(c, c->p + skip, n - skip, str, num)) {
+            c->bad_line = c->line;
+            snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters (only key lines "
+                     "may be)", num - 3);
+            return NULL;
+        }
+    } else {
+        memcpy(str, c->p + skip, n - skip);
+        str[n - skip] = '\n';
+        str[n - skip + 1] = '\0';
+    }
     c->p += nl ? n + 1 : n;
     c->left -= nl ? n + 1 : n;
     return str;
@@ -774,6 +822,11 @@ static int key_handler(void *user, const char *section, const char *key, const c
     const key_def *k;
     char inner[300], unq[MW_CFG_STR + 2];
     size_t n = strlen(value);
+    if (c->long_pending && !strcmp(value, LONG_MARK)) {
+        value = c->long_value;   /* the value of a long line (long_line) */
+        n = strlen(value);
+    }
+    c->long_pending = 0;
     if (c->err_line)
         return 1;           /* libinih reads on after an error; the first one counts */
     if (*section == '\0') {
@@ -997,10 +1050,19 @@ const char *mw_rt_filter_text(const mw_rt_config *cfg, char *buf, size_t len)
     mw_law_config lc;
     if (cfg->filter != MW_FILTER_SOS)
         snprintf(buf, len, "%s, order %d, f0 = %s Hz", kind ? kind : "?", cfg->n, mw_rt_number_text(cfg->f0, f0, sizeof f0));
-    else if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) == MW_OK)
-        snprintf(buf, len, "sos, order %d, %d section%s", lc.filter.order, lc.filter.n_sections,
-                 lc.filter.n_sections == 1 ? "" : "s");
-    else
+    else if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) == MW_OK) {
+        double rows[6 * MW_FILTER_MAX_SECTIONS], gain = 1.0;
+        int j, used = snprintf(buf, len, "sos, order %d, %d section%s", lc.filter.order, lc.filter.n_sections,
+                               lc.filter.n_sections == 1 ? "" : "s");
+        /* rounded rows normalised by the library (mw_filter_init_sos): row 1's
+         * numerator as given over the one run is the given DC gain */
+        if (sos_numbers(cfg->sos, rows) > 0)
+            for (j = 0; j < 3 && gain == 1.0; j++)
+                if (lc.filter.sos[0][j] != 0.0)
+                    gain = (rows[j] / rows[3]) / lc.filter.sos[0][j];
+        if (gain != 1.0 && used > 0 && (size_t)used < len)
+            snprintf(buf + used, len - (size_t)used, " (DC gain %.9g of the rounded rows normalised to 1)", gain);
+    } else
         snprintf(buf, len, "sos (invalid)");
     return buf;
 }

@@ -7,7 +7,9 @@
  * `make rt-config-example` regenerates it).
  *
  * Syntax: INI read by libinih ([section], key = value, ';' comments, leading
- * blanks ignored, no multi-line values, lines of at most 197 characters), at
+ * blanks ignored, no multi-line values, lines of at most MW_CFG_LINE_MAX
+ * characters: libinih's 197 and, for key lines, up to 1023 through the
+ * reader of config.c, for a law.sos of four rows of 17-digit numbers), at
  * most 1 MiB, from a regular file only; a key given twice in one file is an
  * error. Numbers are decimal ("01000" is an error, not octal 512); the USB
  * ids and endpoint addresses also take hexadecimal 0x... . Strings take no
@@ -27,9 +29,12 @@
 
 #define MW_CFG_STR 128
 #define MW_CFG_ENVS_MAX 8
-/* law.sos as written: a value that fits one line of the file ("sos = " and
- * the value within libinih's 197 characters) */
-#define MW_CFG_SOS_TEXT 192
+/* the longest line of a configuration file [characters] */
+#define MW_CFG_LINE_MAX 1023
+/* law.sos as written, at most 767 characters: 24 numbers of up to 23
+ * characters (scipy's repr, "-1.2345678901234567e-05") with their separators
+ * take 598, and "sos = " and the value fit one line */
+#define MW_CFG_SOS_TEXT 768
 
 /* daemon.backend: the value is the index of the name in mw_rt_backend_name(),
  * the one place that maps backend names to kinds. */

@@ -596,3 +596,38 @@ def test_filter_refusals_in_a_file_name_the_line(rtd: Path, tmp_path: Path) -> N
         f"{ini}: line 3: law.sos must be 6, 12, 18 or 24 decimal numbers")
     ini.write_text("[law]\nfilter = bessel\nn = 9\n")
     assert one_line_refusal(run(rtd, "--dry-run", "-c", str(ini))) == "law.n must be in [1, 8], got 9"
+
+
+@pytest.mark.parametrize("order", [6, 8])
+@pytest.mark.parametrize("digits", [None, 9, 7])
+def test_scipy_butter_sos_in_a_file(rtd: Path, tmp_path: Path, order: int, digits) -> None:
+    """scipy's butter(6) / butter(8) sections on one line of the file: with every
+    digit repr prints (up to 23 characters a number), and as numpy prints them
+    (9 significant digits) or shorter. Rounded rows have a DC gain off 1 by what
+    their rounding explains: normalised, and the gain of the rows as given
+    (computed here from the numbers written) is reported."""
+    sos = sps.butter(order, 25, fs=1 / T, output="sos")
+    if digits is None:
+        nums = [repr(float(v)) for v in sos.ravel()]
+    else:
+        nums = [np.format_float_scientific(v, precision=digits - 1, unique=False) for v in sos.ravel()]
+    line = ", ".join(nums)
+    assert len(line) > 197                         # past libinih's own line buffer
+    ini = tmp_path / "sos.ini"
+    ini.write_text(f"[law]\nfilter = sos\nsos = {line}   ; scipy butter({order})\n")
+    r = run(rtd, "--dry-run", "-c", str(ini))
+    assert r.returncode == 0, r.stderr
+    text = r.stdout + r.stderr
+    assert f"filter sos, order {order}, {order // 2} sections" in text
+    rows = np.array([float(v) for v in nums]).reshape(-1, 6)
+    gain = float(np.prod(rows[:, :3].sum(axis=1) / rows[:, 3:].sum(axis=1)))
+    m = re.search(r"DC gain ([0-9.e+-]+) of the rounded rows normalised to 1", text)
+    if abs(gain - 1.0) > 1e-8:
+        assert m, text
+        assert float(m.group(1)) == pytest.approx(gain, rel=1e-8)
+    elif digits is None:
+        assert m is None
+    # 100 times the gain error rounding explains is not rounding: refused
+    rows[0, :3] *= 1.0 + 1e-3
+    ini.write_text("[law]\nfilter = sos\nsos = " + ", ".join(repr(float(v)) for v in rows.ravel()) + "\n")
+    assert "law.sos: DC gain must be 1" in one_line_refusal(run(rtd, "--dry-run", "-c", str(ini)))

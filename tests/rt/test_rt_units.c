@@ -282,7 +282,9 @@ static void test_config_finish(void)
 static void test_config_ini(void)
 {
     mw_rt_config c;
-    char msg[400], big[300];
+    char msg[400], big[MW_CFG_LINE_MAX + 2], sec[300];
+    mw_law_config lc;
+    int i;
     const char *good = "; comment\n# other\n[daemon]\nperiod_us = 500 ; inline comment\n[law]\nM = -0.05\n"
                        "  n = 3\n\tf0: 12.5\n[preflight]\nenvs = soft, rigid\n[daemon]\nlog = \"/tmp/a b.csv\"\r\n";
     CHECK_EQ_INT(parse_text(&c, good, strlen(good), msg, sizeof msg), 0);
@@ -316,10 +318,52 @@ static void test_config_ini(void)
     memset(big, 'x', sizeof big);
     big[0] = ';';
     big[sizeof big - 1] = '\n';
-    CHECK_EQ_INT(parse_text(&c, big, sizeof big, msg, sizeof msg), -1);
-    CHECK_MSG(msg, "line 1: longer than 197 characters");
-    CHECK_EQ_INT(parse_text(&c, big, 198, msg, sizeof msg), -1);  /* 198 characters */
-    CHECK_EQ_INT(parse_text(&c, big, 197, msg, sizeof msg), 0);   /* 197 fit */
+    CHECK_EQ_INT(parse_text(&c, big, sizeof big, msg, sizeof msg), -1);   /* 1024 characters */
+    CHECK_MSG(msg, "line 1: longer than 1023 characters");
+    CHECK_EQ_INT(parse_text(&c, big, MW_CFG_LINE_MAX, msg, sizeof msg), 0);   /* 1023 fit */
+    CHECK_EQ_INT(parse_text(&c, big, 198, msg, sizeof msg), 0);   /* past libinih's 197 */
+    CHECK_EQ_INT(parse_text(&c, big, 197, msg, sizeof msg), 0);
+    /* a [section] line longer than libinih's buffer: refused */
+    memset(sec, 'x', sizeof sec);
+    sec[0] = '[';
+    sec[sizeof sec - 2] = ']';
+    sec[sizeof sec - 1] = '\n';
+    CHECK_EQ_INT(parse_text(&c, sec, sizeof sec, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "line 1: longer than 197 characters", 34) == 0);
+    /* a long key line: its value whole, an inline comment and blanks cut,
+     * the line number of a bad long value right */
+    {
+        char text[MW_CFG_LINE_MAX + 64];
+        size_t len;
+        memset(text, 0, sizeof text);
+        strcpy(text, "[daemon]\nlog = ");
+        len = strlen(text);
+        memset(text + len, 'a', 400);
+        strcpy(text + len + 400, "   ; a comment\n[law]\nM = 0.25\n");
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), -1);   /* log: at most 127 */
+        CHECK(strncmp(msg, "line 2: daemon.log must be at most 127 characters", 49) == 0);
+        strcpy(text, "[law]\nM = 0.25\nfilter = sos\nsos = ");
+        len = strlen(text);
+        while (strlen(text) < len + 700)
+            strcat(text, "0.25 0 0 1 -0.75 0  ");
+        strcat(text, " ; four rows and more\n");
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), -1);   /* 35 rows */
+        CHECK(strncmp(msg, "line 4: law.sos must be 6, 12, 18 or 24 decimal numbers", 55) == 0);
+        text[len] = '\0';
+        for (i = 0; i < 4; i++)
+            strcat(text, "0.2500000000000000000 0.0000000000000000 0 1.000000000000000 -0.750000000000000 0.0, ");
+        strcat(text, "\t; rows of 1/4 over 1 - 3/4 z^-1\nn = 3\n");
+        CHECK(strlen(text) > 350);
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), -1);   /* a trailing comma */
+        text[strlen(text) - strlen(", \t; rows of 1/4 over 1 - 3/4 z^-1\nn = 3\n")] = '\0';
+        strcat(text, "\t; rows of 1/4 over 1 - 3/4 z^-1\nn = 3\n");
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), 0);
+        CHECK(c.M == 0.25 && c.n == 3);
+        CHECK(strncmp(c.sos, "0.2500000000000000000 0.0000000000000000 0 ", 43) == 0);
+        CHECK(c.sos[strlen(c.sos) - 1] == '0');   /* the comment and blanks cut */
+        CHECK_EQ_INT(mw_rt_law_config(&c, &lc, msg, sizeof msg), MW_OK);
+        CHECK_EQ_INT(lc.filter.order, 4);
+    }
     CHECK_EQ_INT(parse_text(&c, "", 0, msg, sizeof msg), 0);
 }
 
@@ -468,7 +512,7 @@ static void test_config_filter(void)
     CHECK(lc.filter.sos[0][0] == 0.25 && lc.filter.sos[0][3] == 1.0 && lc.filter.sos[0][4] == -0.5);
     CHECK(lc.n == 0 && lc.f0 == 0.0);
     CHECK(strcmp(mw_rt_filter_text(&c, msg, sizeof msg), "sos, order 2, 2 sections") == 0);
-    {   /* the longest law.sos (191 characters: one line of the file) prints back whole */
+    {   /* the longest law.sos (767 characters: one line of the file) prints back whole */
         static const char rows4[] = "3.123897691708262e-05, 6.247795383416523e-05, 3.123897691708262e-05, 1.0, "
                                     "-1.7259333950369407, 0.7474473719077911, 1.0 2.0 1.0 1.0 -1.863800492075235 "
                                     "0.8870329996526946";
@@ -477,11 +521,14 @@ static void test_config_filter(void)
         char *a = NULL;
         size_t na = 0;
         snprintf(full, sizeof full, "%s", rows4);
-        while (strlen(full) < MW_CFG_SOS_TEXT - 1)
-            strcat(full, "0");                         /* trailing zeros: the same last number */
+        *strrchr(full, ' ') = '\0';
+        while (strlen(full) < MW_CFG_SOS_TEXT - 1 - strlen(" 0.8870329996526946"))
+            strcat(full, " ");                         /* blanks before the last number: the same rows */
+        strcat(full, " 0.8870329996526946");
+        CHECK_EQ_INT((int)strlen(full), MW_CFG_SOS_TEXT - 1);
         CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), 0);
         strcat(full, "0");
-        CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), -1);   /* 192: too long for a line */
+        CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), -1);   /* 768: too long */
         full[MW_CFG_SOS_TEXT - 1] = '\0';
         f = open_memstream(&a, &na);
         mw_rt_config_print(&c, f);
