@@ -632,9 +632,18 @@ MW_API int mw_renderer_norm_l1(const mw_loop *loop, const mw_renderer *r, double
         /* the proxy against a fixed device, z^2 + a1 z + a2 */
         disc = a[1] * a[1] - 4.0 * a[2];
         rad = disc >= 0.0 ? fmax(fabs(-a[1] + sqrt(disc)), fabs(-a[1] - sqrt(disc))) / 2.0 : sqrt(a[2]);
+        /* z^2 + a1 z + a2, a2 = 1 - Bc T/Mp, a1 = -2 + Bc T/Mp + Kc T^2/Mp: inside
+         * the unit circle iff 0 < Bc T/Mp < 2 and 0 < Kc T^2/Mp < 4 - 2 Bc T/Mp
+         * (Jury); the refusal names the key that breaks it */
+        if (!(rad < 1.0) && !(Bc * T / Mp > 0.0))
+            return mw__param_fail(err, "Bc", "must be > 0: with no coupling damping the proxy oscillates "
+                                  "on its coupling undamped (poles on the unit circle)", Bc);
+        if (!(rad < 1.0) && !(Bc * T / Mp < 2.0))
+            return mw__param_fail(err, "Bc", "the proxy on its coupling is unstable: Bc T/Mp must be < 2; "
+                                  "Bc T/Mp", Bc * T / Mp);
         if (!(rad < 1.0))
             return mw__param_fail(err, "Kc", "the proxy on its coupling is unstable (pole radius >= 1): "
-                                  "Kc T^2/Mp too large", rad);
+                                  "Kc T^2/Mp + 2 Bc T/Mp must be < 4; Kc T^2/Mp", Kc * T * T / Mp);
         rc = mw__rational_l1(b, a, 3, rel_tol, l1, tail_bound);
         if (rc == MW_ENOCONV)
             return mw__param_fail(err, "Mp", "the proxy's response decays too slowly to bound; pole radius", rad);

@@ -37,5 +37,13 @@ typedef struct mw_preflight {
  * MW_* with msg. */
 int  mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen);
 void mw_preflight_print(const mw_preflight *pf, FILE *out);
+/* The renderer in words, for every message that names what is rendered:
+ * "M = 0.5 kg" (the pure mass), "K = 2000 N/m, B = 1 N*s/m, M = 0 kg" (a
+ * wall), "Mp = 1 kg, Kc = 1000 N/m, Bc = 5 N*s/m" (the indirect coupling).
+ * Returns buf. */
+const char *mw_rt_renderer_text(const mw_renderer *r, char *buf, size_t len);
+/* A stable or allowed range [lo, hi] kg in words: "[lo, hi] kg", or "empty"
+ * when it is (NAN bounds: no value is stable). Returns buf. */
+const char *mw_rt_range_text(double lo, double hi, char *buf, size_t len);
 
 #endif

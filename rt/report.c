@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* report.c: text and JSON summaries of a run (report.h). */
 #include "report.h"
+#include "preflight.h"
 #include "mwidth.h"
 
 #include <errno.h>
@@ -17,9 +18,18 @@ int mw_report_text(const mw_report *r, FILE *out)
 {
     const mw_rtd_result *res = r->res;
     const mw_rt_config *cfg = r->cfg;
-    char filter[96];
-    fprintf(out, "# mwidth-rtd %s backend, T = %d us, M = %g kg, filter %s\n",
-            r->backend, cfg->period_us, r->M, mw_rt_filter_text(cfg, filter, sizeof filter));
+    char filter[96], what[128];
+    mw_renderer rd = { MW_RENDERER_DIRECT, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
+    rd.kind = cfg->renderer == MW_RENDERER_INDIRECT ? MW_RENDERER_INDIRECT : MW_RENDERER_DIRECT;
+    rd.K = cfg->K;
+    rd.B = cfg->B;
+    rd.M = r->M;   /* the law's M at the end (a sweep's last step) */
+    rd.Mp = cfg->Mp;
+    rd.Kc = cfg->Kc;
+    rd.Bc = cfg->Bc;
+    fprintf(out, "# mwidth-rtd %s backend, T = %d us, %s, filter %s\n",
+            r->backend, cfg->period_us, mw_rt_renderer_text(&rd, what, sizeof what),
+            mw_rt_filter_text(cfg, filter, sizeof filter));
     mw_hist_print(r->hist, out, r->histogram_rows);
     fprintf(out, "# Overruns: %llu\n", (unsigned long long)res->overruns);
     fprintf(out, "# Frames: %llu lost, %llu repeated\n", (unsigned long long)res->frames_lost,
@@ -75,14 +85,14 @@ static void filter_json(const mw_rt_config *cfg, FILE *f)
 
 /* "renderer": {"kind": "direct", "K": .., "B": .., "M": ..} or
  * {"kind": "indirect", "Mp": .., "Kc": .., "Bc": ..}: the law's renderer */
-static void renderer_json(const mw_rt_config *cfg, FILE *f)
+static void renderer_json(const mw_rt_config *cfg, double M, FILE *f)
 {
     if (cfg->renderer == MW_RENDERER_INDIRECT)
         fprintf(f, "  \"renderer\": {\"kind\": \"indirect\", \"Mp\": %.17g, \"Kc\": %.17g, \"Bc\": %.17g},\n",
                 cfg->Mp, cfg->Kc, cfg->Bc);
     else
         fprintf(f, "  \"renderer\": {\"kind\": \"direct\", \"K\": %.17g, \"B\": %.17g, \"M\": %.17g},\n",
-                cfg->K, cfg->B, cfg->M);
+                cfg->K, cfg->B, M);
 }
 
 /* cyclictest's --json layout: a header, then keys with units, then the
@@ -110,9 +120,9 @@ int mw_report_json(const mw_report *r, FILE *f)
             r->rts->preempt_rt ? "true" : "false", r->rts->fifo ? "true" : "false",
             r->rts->mlocked ? "true" : "false");
     fprintf(f, "  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"priority\": %d,\n  \"M_kg\": %.17g,\n",
-            r->backend, cfg->period_us, cfg->priority, cfg->M);
+            r->backend, cfg->period_us, cfg->priority, r->M);   /* as the text: the law's M at the end */
     filter_json(cfg, f);
-    renderer_json(cfg, f);
+    renderer_json(cfg, r->M, f);
     fprintf(f, "  \"cycles\": %llu,\n  \"overruns\": %llu,\n  \"frames_lost\": %llu,\n  \"log_written\": %llu,\n"
                "  \"log_dropped\": %llu,\n  \"log_records_lost\": %llu,\n",
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,

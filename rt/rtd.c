@@ -236,8 +236,8 @@ static int prepare(rtd *r)
     }
     mw_preflight_print(&r->pf, info);
     if (cfg->experiment == MW_EXP_SWEEP)
-        mw_say(info, MW_PRI_INFO, "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
-                cfg->sweep_M_start, cfg->sweep_M_stop, r->pf.M_min, r->pf.M_max);
+        mw_say(info, MW_PRI_INFO, "# preflight: M-sweep %g -> %g kg; predicted stable range %s\n",
+                cfg->sweep_M_start, cfg->sweep_M_stop, mw_rt_range_text(r->pf.M_min, r->pf.M_max, msg, sizeof msg));
     if (!r->pf.noise_ok && r->pf.M_noise_free == r->pf.M_noise_free)
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
                         "quantization limit cycles are possible\n", fabs(r->M_gate), r->pf.M_noise_free);
@@ -247,8 +247,9 @@ static int prepare(rtd *r)
     if (!r->pf.stable_ok) {
         if (!cfg->force_unsafe) {
             if (r->pf.M_lo != r->pf.M_lo)   /* NAN: the renderer as configured is unstable */
-                snprintf(msg, sizeof msg, "%s = %g kg: the configured renderer is unstable in environment %s "
-                         "(law.renderer and its keys); --force-unsafe overrides", r->pf.param, r->pf.M, r->pf.env_min);
+                snprintf(msg, sizeof msg, "%s: the configured renderer is unstable in environment %s "
+                         "(law.renderer and its keys); --force-unsafe overrides",
+                         mw_rt_renderer_text(&r->pf.renderer, line, sizeof line), r->pf.env_min);
             else
                 snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
                          "(stability over envs %.120s, margin %g); --force-unsafe overrides",
@@ -257,8 +258,15 @@ static int prepare(rtd *r)
                 fprintf(r->out, "# verdict: REFUSE\n");
             return refuse(r, MW_ERANGE, msg);
         }
-        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s = %g kg is OUTSIDE the stable range "
-                        "[%g, %g] kg; the device may oscillate\n", r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi);
+        char what[128], range[64];
+        if (r->pf.M_lo != r->pf.M_lo)   /* NAN: no value of M (Mp) is stable */
+            mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s: the configured renderer is "
+                            "unstable (no %s is stable); the device may oscillate\n",
+                            mw_rt_renderer_text(&r->pf.renderer, what, sizeof what), r->pf.param);
+        else
+            mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s is OUTSIDE the stable range "
+                            "%s; the device may oscillate\n", mw_rt_renderer_text(&r->pf.renderer, what, sizeof what),
+                            mw_rt_range_text(r->pf.M_lo, r->pf.M_hi, range, sizeof range));
     }
     /* the files, checked without side effects (setup opens them for real) */
     if (cfg->log[0] && (rc = open_output("log", cfg->log, 1, &fd, msg, sizeof msg)) != MW_OK)

@@ -238,6 +238,10 @@ def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None
     assert "force zeroed, amplifier off" in r.stderr
     found = float(re.search(r"# M-sweep: unstable at M = (\S+) kg", r.stdout).group(1))
     assert json.loads((tmp_path / "s.json").read_text())["sweep_unstable_M_kg"] == pytest.approx(found)
+    # the JSON's M_kg is the text's: the law's M at the end, not the configured law.M
+    M_text = float(re.search(r"# mwidth-rtd sim backend, T = \d+ us, M = (\S+) kg", r.stdout).group(1))
+    M_json = json.loads((tmp_path / "s.json").read_text())["M_kg"]
+    assert M_json == pytest.approx(M_text, rel=1e-5) and M_json == pytest.approx(found)
     # the first M above the analysis bound M_max is where the sweep must stop
     assert found == pytest.approx(start + 3 * step)
     assert M_max < found <= M_max + step
@@ -631,3 +635,41 @@ def test_scipy_butter_sos_in_a_file(rtd: Path, tmp_path: Path, order: int, digit
     rows[0, :3] *= 1.0 + 1e-3
     ini.write_text("[law]\nfilter = sos\nsos = " + ", ".join(repr(float(v)) for v in rows.ravel()) + "\n")
     assert "law.sos: DC gain must be 1" in one_line_refusal(run(rtd, "--dry-run", "-c", str(ini)))
+
+
+def test_indirect_default_refusal_names_Bc(rtd: Path) -> None:
+    """law.Bc defaults to 0: the proxy on an undamped coupling has its poles on
+    the unit circle (z^2 + (Kc T^2/Mp - 2) z + 1), and the refusal says so."""
+    got = one_line_refusal(run(rtd, "--dry-run", "--set", "law.renderer=indirect"))
+    assert "(Bc: must be > 0" in got and "Kc" not in got.split("(Bc")[1], got
+    # damped, it runs; Bc T/Mp = 2 puts a pole at z = -1: Bc named again
+    assert run(rtd, "--dry-run", "--set", "law.renderer=indirect", "--set", "law.Bc=5").returncode == 0
+    got = one_line_refusal(run(rtd, "--dry-run", "--set", "law.renderer=indirect", "--set", "law.Bc=2000"))
+    assert "(Bc: the proxy on its coupling is unstable: Bc T/Mp must be < 2" in got, got
+    # Kc T^2/Mp = 5 > 4 - 2 Bc T/Mp: too stiff for the period, Kc named
+    got = one_line_refusal(run(rtd, "--dry-run", "--set", "law.renderer=indirect", "--set", "law.Bc=5",
+                               "--set", "law.Kc=5e6"))
+    assert "(Kc: the proxy on its coupling is unstable" in got and "got 5)" in got, got
+
+
+@pytest.mark.parametrize("K", ["1e6", "-2000"])
+def test_no_nan_and_the_wall_named_when_nothing_is_stable(rtd: Path, K: str) -> None:
+    """A wall for which no M is stable: the preflight says the range is empty
+    (no "[nan, nan]") and names the renderer, not "M = 0 kg" alone."""
+    for extra in ((), ("--force-unsafe",)):
+        r = run(rtd, "--dry-run", "--set", f"law.K={K}", *extra)
+        text = r.stdout + r.stderr
+        assert "nan" not in text.lower(), text
+        assert "stable range of M empty" in text
+        assert f"K = {float(K):g} N/m, B = 0 N*s/m, M = 0 kg: OUTSIDE the stable range" in text
+        said = [ln for ln in r.stderr.splitlines() if "mwidth-rtd:" in ln and "M = 0 kg" in ln]
+        assert said and all(f"K = {float(K):g} N/m" in ln for ln in said), said
+
+
+def test_report_header_names_the_wall(rtd: Path, tmp_path: Path) -> None:
+    js = tmp_path / "w.json"
+    r = run(rtd, "--set", "law.K=500", "--set", "law.B=1", "--duration", "0.05", "--json", str(js))
+    assert r.returncode == 0, r.stderr
+    assert "# mwidth-rtd sim backend, T = 1000 us, K = 500 N/m, B = 1 N*s/m, M = 0 kg, filter" in r.stdout
+    d = json.loads(js.read_text())
+    assert d["renderer"] == {"kind": "direct", "K": 500.0, "B": 1.0, "M": 0.0} and d["M_kg"] == 0.0
