@@ -638,7 +638,7 @@ MW_API int mw_renderer_norm_l1(const mw_loop *loop, const mw_renderer *r, double
         if (!(rad < 1.0) && !(Bc * T / Mp > 0.0))
             return mw__param_fail(err, "Bc", "must be > 0: with no coupling damping the proxy oscillates "
                                   "on its coupling undamped (poles on the unit circle)", Bc);
-        if (!(rad < 1.0) && !(Bc * T / Mp < 2.0))
+        if (!(rad < 1.0) && !(Bc * T / Mp < 2.0) && Kc * T * T / Mp < 4.0)
             return mw__param_fail(err, "Bc", "the proxy on its coupling is unstable: Bc T/Mp must be < 2; "
                                   "Bc T/Mp", Bc * T / Mp);
         if (!(rad < 1.0))
