@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .controller import Controller, c_structs, legacy_keywords
-from .errors import check, new_param_error
+from .errors import as_array, check, new_param_error
 from .presets import Device, Environment
 from .stability import model_code
 
@@ -21,7 +21,7 @@ def closed_loop_impedance(w: ArrayLike, device: Device, controller: Controller,
                           ) -> NDArray[np.complex128]:
     """Z(j w) = F_e / V [N*s/m] of eq. (40) at w > 0 [rad/s], M = controller.M [kg]."""
     dev, e, loop = c_structs(device, controller, env)
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_closed_loop_impedance(dev, e, loop, model_code(model), controller.M,
@@ -40,7 +40,7 @@ def effective_impedance(w: ArrayLike, device: Device, controller: Controller,
     signed EM = Im Z / w [kg] and ED = Re Z [N*s/m], and the paper's split into
     non-negative parts ES [N/m], ED+ [N*s/m], EM+ [kg], EJF [N*s^2/m *s = kg*s]
     with Re(F/X) = ES - w^2 EM+, Im(F/X) = w ED+ - w^3 EJF, F/X = j w Z."""
-    wa = np.asarray(w, dtype=float)
+    wa = as_array("w", w)
     Z = closed_loop_impedance(wa, device, controller, env, model=model)
     FX = 1j * wa * Z
     return {"EM": Z.imag / wa, "ED": Z.real,

@@ -36,7 +36,7 @@ def _default_filter() -> Filter:
 
 def _real_or_array(name: str, v: Any, kind: str = "f") -> Any:
     """v as float (int) or, for an array-like, a numpy array of them."""
-    if type(v) is (int if kind == "i" else float):
+    if type(v) is float and kind == "f":
         return v
     if np.ndim(v) == 0 and not isinstance(v, np.ndarray):
         return as_int(name, v) if kind == "i" else as_float(name, v)

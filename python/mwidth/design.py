@@ -22,7 +22,9 @@ environment), the band is the worst case over the (m, b) vertices plus
 ``samples`` interior points, and eq. 37 and eq. 11 are linear in c and b, so
 their worst case is the box's lower end, exactly. The worst point is reported.
 
-The search, per family and order, over f0 in [f0_lo = 0.5 Hz, 0.45/T]:
+The search, per family and order, over f0 in [f0_lo, 0.45/T], f0_lo by
+default 0.5 Hz, raised to the law's lowest cut-off 1.01e-4/(2 pi T) and lowered
+to 0.45/T / 100 where T asks for it (T = 1e-6 s: 16.1 Hz; T = 1 s: 4.5 mHz):
   * the noise constraint: the f0 where |M| meets eq. 37, by a safeguarded
     secant in log f0 to 1e-5 relative (eq. 37 falls as f0 rises: ||D H||_1
     grows with the cut-off);
@@ -500,12 +502,13 @@ def _check(name: str, v: Any, lo: float, hi: float, lo_open: bool, hi_open: bool
 def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: float = 0.1,
            families: Sequence[str] = FAMILIES, orders: Sequence[int] = (1, 2, 3, 4),
            T: float = 1e-3, delay: int = 1, margin: float = 0.1, uncertainty: float = 0.0,
-           passive_below: Optional[float] = None, points: int = 256, f0_lo: float = 0.5,
+           passive_below: Optional[float] = None, points: int = 256, f0_lo: Optional[float] = None,
            samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = ()) -> Design:
     """The filter (family, order, cut-off f0 [Hz]) with the widest accurate band
     for virtual mass M [kg] on ``device`` coupled to each of ``envs``: the
     problem and the search of this module's docstring. ``points``: f0 grid
-    points per family and order over [f0_lo, 0.45/T] Hz; ``samples``: interior
+    points per family and order over [f0_lo, 0.45/T] Hz (f0_lo None: the
+    module docstring's default for T); ``samples``: interior
     points of the uncertainty box (seeded by ``seed``). ValueError naming a
     bad parameter."""
     if not isinstance(device, Device):
@@ -535,7 +538,11 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     orders = tuple(sorted(set(int(o) for o in orders)))
     points = int(_check("points", points, 4, 10000, False, False))
     f_hi = _F0_HI / T
-    f0_lo = _check("f0_lo", f0_lo, 1.01e-4 / (2 * math.pi * T), f_hi, False, True, "Hz")
+    f_min = 1.01e-4 / (2 * math.pi * T)     # the law's lowest cut-off, with 1 % to spare
+    if f0_lo is None:                       # a default T can always meet: the user gave no f0_lo
+        f0_lo = max(f_min, min(0.5, f_hi / 100.0))
+    else:
+        f0_lo = _check("f0_lo", f0_lo, f_min, f_hi, False, True, f"Hz at T = {T:g} s")
     if samples < 0:
         raise ValueError(f"samples must be >= 0, got {samples}")
     P = _Problem(device, envs, M, tolerance, T, delay, margin, uncertainty, passive_below, samples, seed)

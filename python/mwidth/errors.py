@@ -3,6 +3,7 @@
 ``MwValueError`` is also a ``ValueError`` so callers can catch either."""
 from __future__ import annotations
 
+import math
 import numbers
 from typing import Any, Optional
 
@@ -45,17 +46,42 @@ def check(rc: int, what: str, perr: Optional[Any] = None) -> int:
 
 
 def as_float(name: str, v: Any) -> float:
-    """A real number, or TypeError naming the parameter."""
+    """A real number, or TypeError naming the parameter (bool, complex, str
+    and other types); ValueError for an integer beyond the double range."""
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(v).__name__}")
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError:
+        raise ValueError(f"{name} must be a real number within the double range (|{name}| < 1.8e308), "
+                         f"got an integer of {_digits(v)} digits") from None
 
 
-def as_int(name: str, v: Any) -> int:
-    """An integer (numpy integers too), or TypeError naming the parameter."""
+def as_finite(name: str, v: Any, unit: str = "") -> float:
+    """as_float, and ValueError naming the parameter for NaN or an infinity."""
+    x = as_float(name, v)
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite{' [' + unit + ']' if unit else ''}, got {x}")
+    return x
+
+
+def as_int(name: str, v: Any, lo: int = -2**31, hi: int = 2**31 - 1) -> int:
+    """An integer (numpy integers too), or TypeError naming the parameter;
+    ValueError outside [lo, hi] (by default a C int's range)."""
     if isinstance(v, bool) or not isinstance(v, numbers.Integral):
         raise TypeError(f"{name} must be an integer, got {type(v).__name__}")
-    return int(v)
+    i = int(v)
+    if not lo <= i <= hi:
+        got = i if abs(i) < 10**20 else f"an integer of {_digits(i)} digits"
+        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {got}")
+    return i
+
+
+def _digits(v: Any) -> int:
+    """The number of decimal digits of an integer (estimated from its bits past
+    the 4300 digits str() converts)."""
+    i = abs(int(v))
+    return len(str(i)) if i.bit_length() < 14000 else int(i.bit_length() * 0.3010299956639812) + 1
 
 
 def cutoff(f0: Optional[float], w0: Optional[float]) -> tuple[float, float]:
@@ -67,8 +93,17 @@ def cutoff(f0: Optional[float], w0: Optional[float]) -> tuple[float, float]:
 
 def as_array(name: str, v: Any, kind: str = "f") -> Any:
     """A numpy array of reals (kind "f", float) or integers (kind "i", C int;
-    integral floats accepted), or TypeError naming the parameter."""
-    a = np.asarray(v)
+    integral floats accepted), or TypeError naming the parameter; an element
+    that is no number, or an integer beyond the double range, is named
+    (``name[i]``)."""
+    try:
+        a = np.asarray(v)
+    except (ValueError, OverflowError) as e:   # ragged nesting, too many dimensions
+        raise ValueError(f"{name} must be a number or a rectangular array of numbers: {e}") from None
+    if a.dtype == object:
+        flat = [as_int(f"{name}[{i}]", x) if kind == "i" else as_float(f"{name}[{i}]", x)
+                for i, x in enumerate(a.ravel())]
+        a = np.array(flat, dtype=np.intc if kind == "i" else float).reshape(a.shape)
     if a.dtype == bool or a.dtype.kind not in ("iu" if kind == "i" else "iuf"):
         if kind == "i" and a.dtype.kind == "f" and np.all(np.isfinite(a)) and np.all(a == np.round(a)):
             return a.astype(np.intc)

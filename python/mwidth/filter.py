@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import MwValueError, as_float, as_int, check, cutoff, new_param_error
+from .errors import MwValueError, as_array, as_float, as_int, check, cutoff, new_param_error
 
 KINDS = ("cascade", "butter", "bessel", "sos")
 _KIND_C = {"cascade": lib.MW_FILTER_CASCADE, "butter": lib.MW_FILTER_BUTTER,
@@ -120,15 +120,15 @@ class Filter:
         """User second-order sections: an array (n_sections <= 4, 6) of rows
         b0 b1 b2 a0 a1 a2 (as scipy's output='sos'). Each row is divided by
         its a0; the sections must be stable (|pole| <= 1 - 1e-6) and their
-        product a unit-DC-gain low-pass (within 1e-9).
+        product a unit-DC-gain low-pass (within 1e-9; numbers given to fewer
+        digits, as numpy prints them, within what their rounding explains,
+        then normalised: filter.h, MW_FILTER_DC_ROUND_MAX). Each coefficient
+        must be a real number (TypeError for bool, complex, str; ValueError
+        naming ``sections[i][j]`` for an integer beyond the double range).
 
         On an instance, ``f.sos(T)`` is ``f.sos_coefficients(T)``: the rows
         for ``scipy.signal.sosfilt``."""
-        a = np.asarray(sections, dtype=np.float64)
-        if a.ndim != 2 or a.shape[1] != 6 or not 1 <= a.shape[0] <= lib.MW_FILTER_MAX_SECTIONS:
-            raise ValueError(f"sections must be an array of shape (n_sections, 6) with n_sections in "
-                             f"[1, {lib.MW_FILTER_MAX_SECTIONS}], got shape {a.shape}")
-        rows = tuple(tuple(float(v) for v in r) for r in a)
+        rows = _rows(sections)
         # the order is the degree of the product, as C counts it (filter.h)
         order = int(_init_c("sos", 0, None, None, rows, 1e-3).order)
         return cls("sos", order, sections=rows)  # type: ignore[arg-type]
@@ -185,7 +185,7 @@ class Filter:
     def freqresp(self, w: ArrayLike, T: float) -> NDArray[np.complex128]:
         """H(e^{j w T}) for angular frequencies w [rad/s]."""
         f = self._c(T)
-        wa = np.ascontiguousarray(w, dtype=np.float64)
+        wa = np.ascontiguousarray(as_array("w", w))
         re, im = np.empty_like(wa), np.empty_like(wa)
         perr = new_param_error()
         check(lib.mw_filter_response(f, ffi.from_buffer("double[]", wa),
@@ -207,7 +207,7 @@ class Filter:
     def filter(self, u: ArrayLike, T: float) -> NDArray[np.float64]:
         """The filter's per-sample step (the law's arithmetic) on u, from rest."""
         f = self._c(T)
-        ua = np.ascontiguousarray(u, dtype=np.float64)
+        ua = np.ascontiguousarray(as_array("u", u))
         y = np.empty_like(ua)
         s = ffi.new("mw_filter_state *")
         lib.mw_filter_reset(f, s, 0.0)
@@ -257,6 +257,34 @@ def _init_c(kind: str, order: int, f0: Optional[float], w0: Optional[float],
         err.field = field  # type: ignore[attr-defined]
         raise err from None
     return f
+
+
+def _rows(sections: Any) -> tuple[Row, ...]:
+    """The rows of Filter.sos as floats: a real numpy array, or a sequence of
+    1..4 sequences of 6 real numbers (walked here, not by numpy, so that an
+    odd element is named and deep nesting costs nothing)."""
+    shape_msg = (f"sections must be an array of shape (n_sections, 6) with n_sections in "
+                 f"[1, {lib.MW_FILTER_MAX_SECTIONS}]")
+    if isinstance(sections, np.ndarray):
+        if sections.dtype == bool or sections.dtype.kind not in "iuf":
+            raise TypeError(f"sections must hold real numbers, got dtype {sections.dtype}")
+        if sections.ndim != 2 or sections.shape[1] != 6 or \
+                not 1 <= sections.shape[0] <= lib.MW_FILTER_MAX_SECTIONS:
+            raise ValueError(f"{shape_msg}, got shape {sections.shape}")
+        sections = sections.tolist()
+    if isinstance(sections, (str, bytes)) or not isinstance(sections, (list, tuple)):
+        raise TypeError(f"sections must be a list of rows of 6 numbers, got {type(sections).__name__}")
+    if not 1 <= len(sections) <= lib.MW_FILTER_MAX_SECTIONS:
+        raise ValueError(f"{shape_msg}, got {len(sections)} rows")
+    rows = []
+    for i, r in enumerate(sections):
+        if isinstance(r, np.ndarray):
+            r = r.tolist()
+        if not isinstance(r, (list, tuple)) or len(r) != 6:
+            what = f"{len(r)} elements" if isinstance(r, (list, tuple)) else type(r).__name__
+            raise ValueError(f"{shape_msg}: row {i} must be 6 numbers b0 b1 b2 a0 a1 a2, got {what}")
+        rows.append(tuple(as_float(f"sections[{i}][{j}]", v) for j, v in enumerate(r)))
+    return tuple(rows)  # type: ignore[return-value]
 
 
 def _cut(f0: Optional[float], w0: Optional[float]) -> tuple[Optional[float], Optional[float]]:

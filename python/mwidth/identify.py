@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import MwError, as_float, as_int, check, new_param_error
+from .errors import MwError, as_array, as_float, as_int, check, new_param_error
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = 
     commanded force, the simulator's F_e), 'instant' when F_e[k] is a force
     sensor read at t_k; fitting instant data as 'zoh' shifts the force half a
     sample: c 1-20 % high, b up to 10 % low on chirps to 5-20 Hz (identify.h)."""
-    f = np.ascontiguousarray(F_e, dtype=np.float64).ravel()
-    xa = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    f = np.ascontiguousarray(as_array("F_e", F_e)).ravel()
+    xa = np.ascontiguousarray(as_array("x", x)).ravel()
     if f.size != xa.size:
         raise ValueError(f"F_e and x must have the same length, got {f.size} and {xa.size}")
     if objective not in ("l2", "l1"):
@@ -104,7 +104,7 @@ def parse_csv(data: Union[bytes, str]) -> tuple[NDArray[np.float64], NDArray[np.
 
 def sample_period(t: ArrayLike) -> float:
     """T [s] of a uniformly sampled time column (ValueError if not uniform)."""
-    ta = np.ascontiguousarray(t, dtype=np.float64).ravel()
+    ta = np.ascontiguousarray(as_array("t", t)).ravel()
     out = ffi.new("double *")
     if lib.mw_sample_period(ffi.from_buffer("double[]", ta), ta.size, out) != 0:
         raise ValueError("t must have at least 2 uniformly spaced increasing samples")

@@ -3,13 +3,14 @@
 encoder quantizer."""
 from __future__ import annotations
 
+import threading
 from typing import Any, Optional
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
-from .errors import as_float, as_int, check, cutoff, new_param_error
+from .errors import as_array, as_finite, as_float, as_int, check, cutoff, new_param_error
 from .filter import Filter
 
 
@@ -18,7 +19,7 @@ def quantize(x: ArrayLike, delta: float) -> NDArray[np.float64]:
     delta [m/count] > 0. floor is what an incremental encoder does; D(z)
     removes its constant -delta/2 bias, so eq. (26) applies (see quantize.h)."""
     d = as_float("delta", delta)
-    xa = np.ascontiguousarray(x, dtype=np.float64)
+    xa = np.ascontiguousarray(as_array("x", x))
     out = np.empty_like(xa)
     bad = ffi.new("size_t *")
     rc = lib.mw_quantize_array(ffi.from_buffer("double[]", xa), ffi.from_buffer("double[]", out, require_writable=True),
@@ -60,6 +61,12 @@ class ForceLaw:
     position of ``reset``) and B [N*s/m] (on the backward difference);
     ``renderer="indirect"`` renders a virtual coupling Kc [N/m], Bc [N*s/m]
     to a proxy mass Mp [kg] instead (law.h).
+
+    Threads: a ForceLaw is one loop's state and is not shared between threads
+    at once. The C step runs without the GIL, so two overlapping calls would
+    corrupt the history; ``reset``, ``step``, ``run`` and ``set_M`` take a
+    non-blocking lock and raise RuntimeError when another thread is inside
+    one of them. Handing a law to another thread between calls is fine.
     """
 
     def __init__(self, *, M: float, n: Optional[int] = None, T: float = 1e-3,
@@ -85,6 +92,7 @@ class ForceLaw:
             cfg.n = as_int("n", n)
             cfg.f0, cfg.w0 = cutoff(f0, w0)
         self._law = ffi.new("mw_law *")
+        self._busy = threading.Lock()   # overlapping use from two threads (class docstring)
         perr = new_param_error()
         check(lib.mw_law_init(self._law, cfg, perr), "ForceLaw", perr)
         self.M, self.T, self.F_max = cfg.M, cfg.T, cfg.F_max
@@ -98,27 +106,52 @@ class ForceLaw:
             self.w0 = float(w[0])
 
     def reset(self, x0: float = 0.0) -> None:
-        """Prime the history at x0 [m] (device at rest): 0 N out; clears a fault."""
-        lib.mw_law_reset(self._law, as_float("x0", x0))
+        """Prime the history at x0 [m] (device at rest, finite: ValueError
+        otherwise): 0 N out; clears a fault."""
+        x = as_finite("x0", x0, "m")
+        self._enter("reset")
+        try:
+            lib.mw_law_reset(self._law, x)
+        finally:
+            self._busy.release()
+
+    def _enter(self, what: str) -> None:
+        if not self._busy.acquire(blocking=False):
+            raise RuntimeError(f"ForceLaw.{what}: this law is in use by another thread "
+                               "(a ForceLaw is not shared between threads at once)")
 
     def step(self, xq: float) -> float:
         """One sample: force [N] from the quantized position xq [m]."""
-        return float(lib.mw_law_step(self._law, as_float("xq", xq)))
+        x = as_float("xq", xq)
+        self._enter("step")
+        try:
+            return float(lib.mw_law_step(self._law, x))
+        finally:
+            self._busy.release()
 
     def run(self, xq: ArrayLike) -> NDArray[np.float64]:
         """Forces [N] for an array of quantized positions [m]: one C call,
         bit-identical to calling ``step`` on each element."""
-        xa = np.ascontiguousarray(xq, dtype=np.float64)
+        xa = np.ascontiguousarray(as_array("xq", xq), dtype=np.float64)
         out = np.empty_like(xa)
-        lib.mw_law_run(self._law, ffi.from_buffer("double[]", xa),
-                       ffi.from_buffer("double[]", out, require_writable=True), xa.size)
+        self._enter("run")
+        try:
+            lib.mw_law_run(self._law, ffi.from_buffer("double[]", xa),
+                           ffi.from_buffer("double[]", out, require_writable=True), xa.size)
+        finally:
+            self._busy.release()
         return out
 
     def set_M(self, M: float) -> None:
         """Change the virtual mass [kg] keeping the filter state."""
         perr = new_param_error()
-        check(lib.mw_law_set_M(self._law, as_float("M", M), perr), "ForceLaw.set_M", perr)
-        self.M = float(M)
+        m = as_float("M", M)
+        self._enter("set_M")
+        try:
+            check(lib.mw_law_set_M(self._law, m, perr), "ForceLaw.set_M", perr)
+        finally:
+            self._busy.release()
+        self.M = m
 
     @property
     def status(self) -> int:

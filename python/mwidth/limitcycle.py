@@ -10,14 +10,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .controller import Controller, c_structs, legacy_keywords
-from .errors import as_float, check, new_param_error
+from .errors import as_array, as_float, check, new_param_error
 from .presets import Device, Environment
 from .stability import model_code
 
 
 def describing_function(A: ArrayLike) -> NDArray[np.float64]:
     """N(A) of eq. (26), A > 0 in quantization intervals (elementwise)."""
-    a = np.atleast_1d(np.asarray(A, dtype=float))
+    a = np.atleast_1d(as_array("A", A))
     out = np.empty_like(a)
     v = ffi.new("double *")
     perr = new_param_error()

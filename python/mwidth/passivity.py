@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
-from .errors import check, new_param_error
+from .errors import as_array, check, new_param_error
 from .presets import Device
 
 
@@ -45,7 +45,7 @@ def passivity_bounds(device: Device, controller: Controller) -> Passivity:
 def passivity_rhs(w: ArrayLike, controller: Controller) -> NDArray[np.float64]:
     """R(w) [1/s]: the right side of eq. 11 for M = 1 kg; passive iff b > M R(w)."""
     loop = controller.to_c()
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     R = np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_passivity_rhs(loop, ffi.from_buffer("double[]", wa),

@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .controller import Controller, c_structs
-from .errors import as_float, check, new_param_error
+from .errors import as_array, as_float, check, new_param_error
 from .presets import Device, Environment
 
 KINDS = ("direct", "indirect")
@@ -190,7 +190,7 @@ def renderer_impedance(device: Device, controller: Controller, renderer: Rendere
     """Z(jw) [N*s/m] of the closed loop, eq. 40 with C(z), at w [rad/s] > 0."""
     r = _renderer(renderer)
     dev, e, loop = c_structs(device, controller, env)
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_renderer_impedance(dev, e, loop, r.to_c(), ffi.from_buffer("double[]", wa),
@@ -204,14 +204,14 @@ def effective_mass_damping(device: Device, controller: Controller, renderer: Ren
                            env: Optional[Environment] = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Effective mass Im Z / w [kg] and damping Re Z [N*s/m] (Sec. VI) at w [rad/s]."""
     Z = renderer_impedance(device, controller, renderer, w, env)
-    return Z.imag / np.asarray(w, dtype=float), Z.real
+    return Z.imag / as_array("w", w), Z.real
 
 
 def renderer_response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArray[np.complex128]:
     """C(e^{jwT}) [N/m] at w [rad/s] in (0, pi/T]."""
     r = _renderer(renderer)
     loop = controller.to_c()
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_renderer_response(loop, r.to_c(), ffi.from_buffer("double[]", wa),

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .controller import Controller, legacy_keywords
-from .errors import as_float, as_int, check, new_param_error
+from .errors import as_array, as_finite, as_float, as_int, check, new_param_error
 from .law import _renderer_fields
 from .presets import Device, Environment
 
@@ -55,8 +55,8 @@ class Plant:
         self.T = float(T)
 
     def reset(self, x0: float = 0.0, v0: float = 0.0) -> None:
-        """State x0 [m], v0 [m/s]."""
-        lib.mw_plant_reset(self._p, as_float("x0", x0), as_float("v0", v0))
+        """State x0 [m], v0 [m/s], finite (ValueError naming the one that is not)."""
+        lib.mw_plant_reset(self._p, as_finite("x0", x0, "m"), as_finite("v0", v0, "m/s"))
 
     def advance(self, F_act: float, F_ext: float = 0.0) -> bool:
         """One period T with F_act, F_ext [N] held; False once |x| or |v| exceeded
@@ -68,8 +68,8 @@ class Plant:
 
     def run(self, F_act: ArrayLike, F_ext: Optional[ArrayLike] = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Open-loop: x, v [m, m/s] at the end of each sample for force arrays [N]."""
-        fa = np.ascontiguousarray(F_act, dtype=np.float64)
-        fe = np.zeros_like(fa) if F_ext is None else np.broadcast_to(np.asarray(F_ext, dtype=np.float64), fa.shape)
+        fa = np.ascontiguousarray(as_array("F_act", F_act))
+        fe = np.zeros_like(fa) if F_ext is None else np.broadcast_to(as_array("F_ext", F_ext), fa.shape)
         x = np.empty_like(fa)
         v = np.empty_like(fa)
         for i in range(fa.size):
@@ -154,6 +154,8 @@ class SimResult:
 
 
 _SIM_DEFAULTS = {"T": 1e-3, "n": 2}
+# the longest run simulate() allocates: 1e8 samples, 4.9 GB of output arrays
+MAX_SAMPLES = 10**8
 
 
 @legacy_keywords(defaults=_SIM_DEFAULTS)
@@ -190,7 +192,7 @@ def sim_config(device: Device, controller: Controller, env: Optional[Environment
         cfg.exc.duration, cfg.exc.amplitude = as_float("duration", e.duration), as_float("amplitude", e.amplitude)
         cfg.exc.t_start = as_float("t_start", e.t_start)
     else:
-        keep = np.ascontiguousarray(e, dtype=np.float64).ravel()
+        keep = np.ascontiguousarray(as_array("e", e)).ravel()
         cfg.exc.kind = lib.MW_EXC_ARRAY
         cfg.exc.samples = ffi.from_buffer("double[]", keep)
         cfg.exc.n_samples = keep.size
@@ -211,9 +213,14 @@ def simulate(device: Device, controller: Controller, env: Optional[Environment] 
     T = controller.T
     if (duration is None) == (samples is None):
         raise ValueError("give exactly one of duration [s] or samples")
-    N = as_int("samples", samples) if samples is not None else int(round(as_float("duration", duration) / T))
-    if N < 1:
-        raise ValueError(f"the run must have at least 1 sample, got {N}")
+    if samples is not None:
+        N = as_int("samples", samples, 1, MAX_SAMPLES)
+    else:
+        d = as_finite("duration", duration, "s")
+        if not T <= d <= MAX_SAMPLES * T:   # the run's arrays: 49 bytes a sample, allocated here
+            raise ValueError(f"duration must be in [T, {MAX_SAMPLES:.0e} T] = [{T:g}, {MAX_SAMPLES * T:g}] s "
+                             f"(at most {MAX_SAMPLES:.0e} samples), got {d:g}")
+        N = max(1, int(round(d / T)))
     cfg, keep = sim_config(device, controller, env, **kw)
     arrs = {k: np.empty(N) for k in ("t", "x", "xq", "v", "F_a", "F_e")}
     flags = np.empty(N, dtype=np.uint8)

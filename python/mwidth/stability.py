@@ -206,7 +206,7 @@ def loop_response(w: ArrayLike, device: Device, controller: Controller,
     """Lbar = L/M [1/kg] (eq. 24) at angular frequencies w [rad/s] >= 0:
     discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15)."""
     dev, e, loop = c_structs(device, controller, env)
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_loop_response(dev, e, loop, model_code(model), ffi.from_buffer("double[]", wa),

@@ -269,14 +269,18 @@ def read_sections(path: str) -> Filter:
                         raise argparse.ArgumentTypeError(
                             f"sos:{path} line {k}: needs 6 numbers b0 b1 b2 a0 a1 a2, got {len(vals)}")
                     rows.append(vals)
-    except (OSError, UnicodeDecodeError, ValueError) as e:
+    except RecursionError:
+        raise argparse.ArgumentTypeError(f"cannot read sos:{path}: nested too deeply (rows of 6 "
+                                         "numbers are 2 levels)") from None
+    except (OSError, UnicodeDecodeError, ValueError, EOFError, OverflowError) as e:
         if isinstance(e, argparse.ArgumentTypeError):
             raise
-        raise argparse.ArgumentTypeError(f"cannot read sos:{path}: {getattr(e, 'strerror', None) or e}") from None
+        why = " ".join(str(getattr(e, "strerror", None) or e).split())
+        raise argparse.ArgumentTypeError(f"cannot read sos:{path}: {why[:200]}") from None
     try:
         return Filter.sos(rows)
-    except (ValueError, TypeError) as e:
-        raise argparse.ArgumentTypeError(f"sos:{path}: {' '.join(str(e).split())}") from None
+    except (ValueError, TypeError, RecursionError) as e:
+        raise argparse.ArgumentTypeError(f"sos:{path}: {' '.join(str(e).split())[:300]}") from None
 
 
 def parse_filter(s: str) -> tuple[str, Optional[Filter]]:

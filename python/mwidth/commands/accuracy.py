@@ -7,7 +7,8 @@ import math
 
 from ..accuracy import closed_loop_impedance
 from ..presets import Device
-from ..renderer import effective_mass_damping
+from ..renderer import effective_mass_damping, renderer_radius
+from ..stability import closed_loop_radius
 from ._common import (VMASS, Num, add_controller, add_device, add_env, add_json, add_renderer, emit,
                       get_renderer, refuse_continuous, need, positive, renderer_given, with_filter)
 from .bounds import loop_values
@@ -29,9 +30,17 @@ def register(sub) -> None:
                    help="virtual mass [kg], -1e3..1e3 (the proxy mass with --renderer indirect)")
     add_renderer(p, vary=False, M=False)
     p.add_argument("--freq", type=positive("Hz", 1e6), metavar="HZ", help="operator frequency [Hz], (0, 1e6]")
-    add_json(p, '"effective_mass" [kg], "effective_damping" [N*s/m], "model", "filter" (with --filter): '
+    add_json(p, '"effective_mass" [kg], "effective_damping" [N*s/m], "model", "stable" (false: the loop '
+                'is unstable and the numbers mean nothing), "filter" (with --filter): '
                 '{"kind", "order", "f0" [Hz] | "w0" [rad/s] | "sections"}')
     p.set_defaults(func=run)
+
+
+def _unstable(stable: bool, how: str) -> str:
+    """The text's warning: eq. (40) of an unstable loop is a number without a
+    meaning (no steady state to feel)."""
+    return "" if stable else (f"; the loop is UNSTABLE ({how}): an unstable loop has no effective mass "
+                              "or damping, these numbers mean nothing")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,16 +51,26 @@ def run(args: argparse.Namespace) -> int:
         dev, ctl, env = loop_values(args)
         r = get_renderer(args)
         EM, ED = (float(x) for x in effective_mass_damping(Device(dev.m, dev.b), ctl, r, w, env))
+        rad = renderer_radius(Device(dev.m, dev.b), ctl, r, env)
+        stable = rad < 1.0
         emit(args, with_filter(args, {"effective_mass": EM, "effective_damping": ED, "model": "discrete",
-                                      "renderer": r.as_dict()}, ctl),
+                                      "renderer": r.as_dict(), "stable": stable}, ctl),
              f"at {args.freq:g} Hz ({r.kind} renderer, discrete model): effective mass {EM:.6g} kg, "
-             f"effective damping {ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else ""))
+             f"effective damping {ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else "")
+             + _unstable(stable, f"closed-loop pole radius {rad:.6g} >= 1"))
         return 0
     args.model = args.model or "continuous"
     dev, ctl, env = loop_values(args, M=args.M)
     Z = complex(closed_loop_impedance(w, Device(dev.m, dev.b), ctl, env, model=args.model))
     EM, ED = Z.imag / w, Z.real
-    emit(args, with_filter(args, {"effective_mass": EM, "effective_damping": ED, "model": args.model}, ctl),
+    # the stability of the loop the model describes: the sampled loop's pole
+    # radius (< 1), the continuous one's largest pole real part (< 0 1/s)
+    rad = closed_loop_radius(Device(dev.m, dev.b), ctl, env, model=args.model)
+    stable = rad < 1.0 if args.model == "discrete" else rad < 0.0
+    how = f"closed-loop pole radius {rad:.6g} >= 1" if args.model == "discrete" else \
+        f"a closed-loop pole with real part {rad:.6g} 1/s >= 0"
+    emit(args, with_filter(args, {"effective_mass": EM, "effective_damping": ED, "model": args.model,
+                                  "stable": stable}, ctl),
          f"at {args.freq:g} Hz ({args.model} model): effective mass {EM:.6g} kg, effective damping "
-         f"{ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else ""))
+         f"{ED:.6g} N*s/m" + (" (negative: energy generating)" if ED < 0 else "") + _unstable(stable, how))
     return 0
