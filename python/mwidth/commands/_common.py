@@ -263,8 +263,10 @@ def read_sections(path: str) -> Filter:
                     try:
                         vals = [float(v) for v in text]
                     except ValueError:
+                        shown = line.strip()
+                        shown = shown if len(shown) <= 80 else shown[:77] + "..."
                         raise argparse.ArgumentTypeError(
-                            f"sos:{path} line {k}: not a number in {line.strip()!r}") from None
+                            f"sos:{path} line {k}: not a number in {shown!r}") from None
                     if len(vals) != 6:
                         raise argparse.ArgumentTypeError(
                             f"sos:{path} line {k}: needs 6 numbers b0 b1 b2 a0 a1 a2, got {len(vals)}")

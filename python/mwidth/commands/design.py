@@ -25,7 +25,8 @@ PROBLEM = (
     "worst case over the box's vertices plus sampled interior points (reported), and the band is "
     "the worst case too. Search: eq. 37's cut-off edge by a secant, the stable edges bisected "
     "(1e-4 in f0) after one threaded grid call per family over --points log-spaced cut-offs in "
-    "[0.5 Hz, 0.45/T], the band sampled and refined by golden section. Nothing feasible: "
+    "[0.5 Hz, 0.45/T] (0.5 Hz raised to the law's lowest cut-off 1.01e-4/(2 pi T), or lowered to "
+    "0.45/T / 100, where T asks for it), the band sampled and refined by golden section. Nothing feasible: "
     "\"feasible\": false with the nearest feasible M and the blocking constraint (exit 0).")
 
 
