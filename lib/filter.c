@@ -337,6 +337,11 @@ MW_API int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f
         rc = mw_cutoff_w0(f0_hz, w0_rad_s, T_s, &w0, err);
     if (rc == MW_OK)
         rc = build(&g, ki, order, w0, T_s, err);
+    if (rc == MW_EINVAL && err && err->field && !strncmp(err->field, "sos", 3))
+        /* a designed row refused (a pole past MW_FILTER_RADIUS_MAX): only a
+         * cut-off within ~1e-6 / T of Nyquist does that; name the cut-off */
+        rc = mw__param_fail(err, f0_hz != 0.0 ? "f0" : "w0", "too close to Nyquist: the design has a "
+                            "pole within 1e-6 of the unit circle; w0 T", w0 * T_s);
     if (rc == MW_OK)
         *f = g;
     return rc;

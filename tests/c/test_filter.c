@@ -496,6 +496,30 @@ static void test_resolve_all_zero(void)
     }
 }
 
+/* a cut-off a hair below Nyquist: the odd order's real pole (1 - K)/(1 + K),
+ * K = tan(w0 T / 2) ~ 6e11, lies within 1e-6 of z = -1; the refusal names the
+ * cut-off the caller gave, not a row */
+static void test_cutoff_at_nyquist_named(void)
+{
+    mw_filter f;
+    mw_param_error e;
+    const double T = 1e-3;
+    memset(&e, 0, sizeof e);
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BUTTER, 3, 0.5 / T * (1.0 - 1e-12), 0.0, T, &e), &e, "f0",
+                  "too close to Nyquist"));
+    CHECK_CLOSE(e.got, PI * (1.0 - 1e-12), 1e-13);
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BESSEL, 5, 0.0, PI / T * (1.0 - 1e-12), T, &e), &e, "w0",
+                  "too close to Nyquist"));
+    /* 1e-4 below Nyquist: designed; the complex pair s = -1/2 +- j sqrt(3)/2
+     * maps to |z|^2 = (K^2 - K + 1)/(K^2 + K + 1), |z| = 1 - 1.6e-4, the
+     * largest (the real pole (K - 1)/(K + 1) = 1 - 3.1e-4) */
+    CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_BUTTER, 3, 0.5 / T * (1.0 - 1e-4), 0.0, T, &e), MW_OK);
+    {
+        double K = tan(0.5 * PI * (1.0 - 1e-4));
+        CHECK_CLOSE(mw_filter_pole_radius(&f), sqrt((K * K - K + 1.0) / (K * K + K + 1.0)), 1e-9);
+    }
+}
+
 /* DC gain of a filter's rows, computed here: prod (b0 + b1 + b2) / (1 + a1 + a2) */
 static double rows_gain(const double *r, int ns)
 {
@@ -580,6 +604,7 @@ int main(void)
     test_check_every_field();
     test_resolve_all_zero();
     test_rounded_coefficients();
+    test_cutoff_at_nyquist_named();
     CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
     CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
     return check_report("test_filter");

@@ -141,6 +141,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         }
         rc = mw_filter_init(&f, (mw_filter_kind)kind, order, f0, w0, T, &e);
         want = design_valid(kind, order, f0, w0, T);
+        /* a cut-off within 1e-5 of Nyquist (w0 T) may put a designed pole
+         * past MW_FILTER_RADIUS_MAX: refused, naming the cut-off */
+        if (want && rc == MW_EINVAL && e.field && (!strcmp(e.field, "f0") || !strcmp(e.field, "w0"))
+            && (w0 != 0.0 ? w0 : 2.0 * PI * f0) * T > PI - 1e-5)
+            want = 0;
         FZ_REQUIRE(rc == (want ? MW_OK : MW_EINVAL), "rc %d for kind %d order %d T %g f0 %g w0 %g",
                    rc, kind, order, T, f0, w0);
         if (rc != MW_OK) {

@@ -93,7 +93,9 @@ typedef struct mw_filter_state {
  * @param w0_rad_s cut-off w0 [rad/s], 1e-4/T <= w0 < pi/T, or 0 to give f0
  * @param T_s      sample period T [s], 1e-6..1
  * @param err      receives the rejected field and its range (caller memory; may be NULL)
- * @return MW_OK; MW_EINVAL naming "kind", "order", "T", "f0" or "w0"; MW_ENOCONV
+ * @return MW_OK; MW_EINVAL naming "kind", "order", "T", "f0" or "w0" (also for a
+ *         cut-off so close to Nyquist, w0 T > pi - ~1e-6, that a pole of the design
+ *         leaves |p| <= MW_FILTER_RADIUS_MAX); MW_ENOCONV
  *         if the Bessel roots did not converge (not seen for orders 1..8) */
 int mw_filter_init(mw_filter *f, mw_filter_kind kind, int order, double f0_hz,
                    double w0_rad_s, double T_s, mw_param_error *err);
