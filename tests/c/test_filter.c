@@ -496,6 +496,75 @@ static void test_resolve_all_zero(void)
     }
 }
 
+/* rows_check's conditioning and scale count every coefficient: each case
+ * below sits where leaving one |c| out of a sum flips the verdict */
+static void test_every_coefficient_counts(void)
+{
+    mw_filter f;
+    mw_param_error e;
+    const double T = 1e-3, eps31 = 0x1.0p-31;
+    int p, k;
+    memset(&e, 0, sizeof e);
+    /* numerator 1, 1, -2 + 2^-31 in some order: b0 + b1 + b2 = 2^-31 exactly,
+     * 2^-52 sum|b| / |sum b| = 1.9e-6 > 1e-6 (ill-conditioned); without the
+     * large term the sum would be 9.5e-7; row 1 of gain 2^31 makes the DC gain
+     * exactly 1 */
+    for (p = 0; p < 3; p++) {
+        double r[12] = { 1.0, 1.0, 1.0, 1.0, 0.0, 0.0,  0x1.0p30, 0.0, 0.0, 1.0, -0.5, 0.0 };
+        r[p] = -2.0 + eps31;
+        CHECK(refused(mw_filter_init_sos(&f, r, 2, T, &e), &e, "sos", "ill-conditioned"));
+        r[p] = 1.0 - 2.0 * eps31;   /* the same rows without the cancellation: accepted */
+        r[(p + 1) % 3] = 0.0;
+        r[(p + 2) % 3] = 0.0;
+        r[6] = 0.5 / r[p];
+        CHECK_EQ_INT(mw_filter_init_sos(&f, r, 2, T, &e), MW_OK);
+    }
+    /* a double pole at 1 - d, d = 7 2^-18: 1 + a1 + a2 = d^2, (1 + |a1| + |a2|)
+     * / d^2 = 5.6e9 -> 2^-52 x = 1.25e-6 > 1e-6, refused; any one of the three
+     * terms left out gives at most 4.2e9 (9.4e-7), accepted */
+    {
+        double d = 7.0 * 0x1.0p-18, rr = 1.0 - d, r[6];
+        r[3] = 1.0;
+        r[4] = -2.0 * rr;
+        r[5] = rr * rr;
+        r[0] = (1.0 + r[4]) + r[5];   /* exact: the DC gain is 1 */
+        r[1] = r[2] = 0.0;
+        CHECK(refused(mw_filter_init_sos(&f, r, 1, T, &e), &e, "sos", "ill-conditioned"));
+        CHECK(2.2204460492503131e-16 * (1.0 + 2.0 * rr + rr * rr) / r[0] > 1e-6);
+        CHECK(2.2204460492503131e-16 * (1.0 + 2.0 * rr) / r[0] + 2.2204460492503131e-16 < 1e-6);
+    }
+    /* the running scale counts b0, b1 and b2: the 1e308 of row 1 in each place */
+    for (k = 0; k < 3; k++) {
+        double big[18] = { 2.0, 0.0, -3.0, 1.0, 0.0, 0.0,  0.0, 0.0, 0.0, 1.0, 0.8, 0.0,
+                           1.8e-308, 0.0, 0.0, 1.0, 0.0, 0.0 };
+        big[6 + k] = -1e308;
+        CHECK(refused(mw_filter_init_sos(&f, big, 3, T, &e), &e, "sos[1]", "1e100"));
+    }
+    /* rounding: one row whose numerator carries most of the rounding bound.
+     * 6 digits, rho = 5e-6: x = rho 1.4/1 = 7e-6 (b0 + b1 + b2), y = rho (1):
+     * the bound (1 + x)/(1 - y) - 1 = 1.2e-5 covers a gain 1.000008 (normalised),
+     * x or y alone (7e-6, 5e-6) would not */
+    {
+        const double r[6] = { 0.612346, 0.587662, -0.2, 1.0, 0.0, 0.0 };
+        double g = r[0] + r[1] + r[2];
+        CHECK(g > 1.0 + 7.5e-6 && g < 1.0 + 8.5e-6);
+        CHECK_EQ_INT(mw_filter_init_sos(&f, r, 1, T, &e), MW_OK);
+        CHECK_CLOSE(f.sos[0][0] + f.sos[0][1] + f.sos[0][2], 1.0, 1e-15);
+        CHECK_CLOSE(f.sos[0][0], r[0] / g, 1e-16);
+    }
+    /* one b of 0.5 (each place in turn), a2 large, a1 rounded: gain
+     * 1 - 2.14e-5 within the bound 2.29e-5; without that |b| (1.93e-5), |a1|
+     * (1.64e-5) or |a2| (1.86e-5) it would not be */
+    for (p = 0; p < 3; p++) {
+        double r[6] = { 0.1, 0.1, 0.1, 1.0, -0.900015, 0.6 }, g;
+        r[p] = 0.5;
+        g = (r[0] + r[1] + r[2]) / (r[3] + r[4] + r[5]);
+        CHECK(fabs(g - 1.0) > 2.1e-5 && fabs(g - 1.0) < 2.2e-5);
+        CHECK_EQ_INT(mw_filter_init_sos(&f, r, 1, T, &e), MW_OK);
+        CHECK_CLOSE(f.sos[0][p], 0.5 / g, 1e-15);
+    }
+}
+
 /* a cut-off a hair below Nyquist: the odd order's real pole (1 - K)/(1 + K),
  * K = tan(w0 T / 2) ~ 6e11, lies within 1e-6 of z = -1; the refusal names the
  * cut-off the caller gave, not a row */
@@ -605,6 +674,7 @@ int main(void)
     test_resolve_all_zero();
     test_rounded_coefficients();
     test_cutoff_at_nyquist_named();
+    test_every_coefficient_counts();
     CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
     CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
     return check_report("test_filter");
