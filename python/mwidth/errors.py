@@ -48,6 +48,8 @@ def check(rc: int, what: str, perr: Optional[Any] = None) -> int:
 def as_float(name: str, v: Any) -> float:
     """A real number, or TypeError naming the parameter (bool, complex, str
     and other types); ValueError for an integer beyond the double range."""
+    if type(v) is float:
+        return v
     if isinstance(v, bool) or not isinstance(v, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(v).__name__}")
     try:

@@ -565,6 +565,31 @@ static void test_every_coefficient_counts(void)
     }
 }
 
+/* the radius is the largest over the rows, wherever that row is; a designed
+ * filter's order must be the degree of its rows */
+static void test_radius_and_order_of_the_rows(void)
+{
+    mw_filter f, g;
+    mw_param_error e;
+    /* row 0: poles 0.9 e^{+-j 0.3} (z^2 - 1.8 cos 0.3 z + 0.81), row 1: a real
+     * pole 0.5; unit DC gain on each row */
+    const double c = cos(0.3);
+    double r[12] = { 0.0, 0.0, 0.0, 1.0, -1.8 * c, 0.81,  0.5, 0.0, 0.0, 1.0, -0.5, 0.0 };
+    memset(&e, 0, sizeof e);
+    r[0] = 1.0 - 1.8 * c + 0.81;
+    CHECK_EQ_INT(mw_filter_init_sos(&f, r, 2, 1e-3, &e), MW_OK);
+    CHECK_CLOSE(mw_filter_pole_radius(&f), 0.9, 1e-15);
+    memcpy(r + 6, r, 6 * sizeof r[0]);   /* the other order: 0.5 first */
+    r[0] = 0.5; r[1] = r[2] = 0.0; r[3] = 1.0; r[4] = -0.5; r[5] = 0.0;
+    CHECK_EQ_INT(mw_filter_init_sos(&f, r, 2, 1e-3, &e), MW_OK);
+    CHECK_CLOSE(mw_filter_pole_radius(&f), 0.9, 1e-15);
+    /* butter 6 called order 5: n_sections ceil(5/2) = 3 still agrees, the
+     * rows' degree 6 does not */
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_BUTTER, 6, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    g.order = 5;
+    CHECK(refused(mw_filter_validate(&g, &e), &e, "order", "degree"));
+}
+
 /* a cut-off a hair below Nyquist: the odd order's real pole (1 - K)/(1 + K),
  * K = tan(w0 T / 2) ~ 6e11, lies within 1e-6 of z = -1; the refusal names the
  * cut-off the caller gave, not a row */
@@ -675,6 +700,7 @@ int main(void)
     test_rounded_coefficients();
     test_cutoff_at_nyquist_named();
     test_every_coefficient_counts();
+    test_radius_and_order_of_the_rows();
     CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
     CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
     return check_report("test_filter");
