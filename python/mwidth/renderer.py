@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._ffi import ffi, lib
 from .controller import Controller, c_structs, deprecated_alias
-from .errors import as_float, check, new_param_error
+from .errors import as_array, as_float, check, new_param_error
 from .presets import Device, Environment
 
 KINDS = ("direct", "indirect")
@@ -207,7 +207,7 @@ def impedance(device: Device, controller: Controller, renderer: Renderer, w: Arr
     """Z(jw) [N*s/m] of the closed loop, eq. 40 with C(z), at w [rad/s] > 0."""
     r = _renderer(renderer)
     dev, e, loop = c_structs(device, controller, env)
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_renderer_impedance(dev, e, loop, r.to_c(), ffi.from_buffer("double[]", wa),
@@ -221,7 +221,7 @@ def response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArra
     """C(e^{jwT}) [N/m] at w [rad/s] in (0, pi/T]."""
     r = _renderer(renderer)
     loop = controller.to_c()
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_renderer_response(loop, r.to_c(), ffi.from_buffer("double[]", wa),

@@ -239,7 +239,7 @@ def loop_response(w: ArrayLike, device: Device, controller: Controller,
         z = np.exp(1j * wa * controller.T)
         return C * (np.polyval(num, z) / np.polyval(den, z)) * z ** (-controller.delay)
     dev, e, loop = c_structs(device, controller, env)
-    wa = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)).ravel())
+    wa = np.ascontiguousarray(np.atleast_1d(as_array("w", w)).ravel())
     re, im = np.empty_like(wa), np.empty_like(wa)
     perr = new_param_error()
     check(lib.mw_loop_response(dev, e, loop, model_code(model), ffi.from_buffer("double[]", wa),
