@@ -11,7 +11,7 @@
 enum {
     O_KEY,      /* sets section.key to the argument */
     O_TRUE,     /* sets the boolean section.key to true */
-    O_CONFIG, O_SET, O_JSON, O_HIST, O_DRY,
+    O_CONFIG, O_SET, O_JSON, O_HIST, O_DRY, O_OVERWRITE,
     O_ACTION    /* help, version, keys, config */
 };
 
@@ -47,6 +47,10 @@ static const cli_opt opts[] = {
      "run every configuration and preflight check, print the effective configuration and the "
      "verdict, and stop before any device is opened"},
     {"json", 0, "FILE", O_JSON, NULL, NULL, 0, "also write the summary as JSON to FILE (- = stdout)"},
+    {"overwrite", 0, NULL, O_OVERWRITE, NULL, NULL, 0,
+     "let --log and --json replace an existing regular file: the new one is written beside it and "
+     "renamed over it (the log as the run starts, the JSON once complete); without it an existing "
+     "file is refused. A symbolic link is refused either way"},
     {"print-config", 0, NULL, O_ACTION, NULL, NULL, MW_CLI_CONFIG,
      "print the effective configuration as a commented INI file and exit"},
     {"print-keys", 0, NULL, O_ACTION, NULL, NULL, MW_CLI_KEYS,
@@ -179,6 +183,9 @@ int mw_cli_parse(int argc, char **argv, mw_rt_config *cfg, mw_cli *cli, char *ms
             break;
         case O_DRY:
             cli->dry_run = 1;
+            break;
+        case O_OVERWRITE:
+            cli->overwrite = 1;
             break;
         case O_ACTION:
             cli->action = o->action;

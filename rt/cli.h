@@ -17,6 +17,7 @@ enum { MW_CLI_RUN = 0, MW_CLI_HELP, MW_CLI_VERSION, MW_CLI_KEYS, MW_CLI_CONFIG }
 typedef struct mw_cli {
     int action;            /* MW_CLI_* */
     int histogram_rows, dry_run;
+    int overwrite;         /* --overwrite: --log and --json may replace an existing file */
     const char *json;      /* --json FILE, or NULL */
 } mw_cli;
 

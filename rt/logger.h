@@ -5,11 +5,15 @@
  * regular file it holds locked, or stdout). Nothing is lost silently:
  *   - records the loop could not push (ring full: the disk was slow) are
  *     counted by the ring (dropped);
- *   - after the first failed write (ENOSPC, EPIPE, EIO, ...) the writer keeps
- *     draining but counts every record it does not write (lost), and the loop
- *     sees mw_logger_error() and stops the run safely;
- *   - a writer that has not finished within the shutdown deadline is
- *     cancelled, and what it had not written is counted as lost.
+ *   - after the first failed write (ENOSPC, EFBIG, EPIPE, EIO, ...) the
+ *     writer keeps draining but counts every record it does not write (lost),
+ *     and the loop sees mw_logger_error() and stops the run safely. A record
+ *     counts as written only when its whole line is out, so a record cut by
+ *     a partial write is lost, not written; in a log file the daemon created,
+ *     the cut line is removed and a "# log truncated: ..." line ends the file
+ *     when it still fits (on stdout the cut line keeps no newline);
+ *   - a writer that has not finished within the shutdown deadline (wall-clock
+ *     time) is cancelled, and what it had not written is counted as lost.
  * Columns (mwidth identify reads t, x and F_e):
  *   cycle, t [s] = cycle * T (nominal), x [m] = x_q, F_e [N] = force applied
  *   to the device (F_act = -F + F_exo), F_N [N] = law output F of eq. 4,
@@ -37,9 +41,14 @@ typedef struct mw_logger {
     int       stop;         /* set by mw_logger_stop (atomic) */
     int       done;         /* set by the writer when it has drained (atomic) */
     int       io_errno;     /* errno of the first failed write, 0 if none (atomic) */
-    uint64_t  written;      /* records written (or discarded with fd -1) */
+    uint64_t  written;      /* records wholly written (or discarded with fd -1) */
     uint64_t  lost;         /* records popped but not written after a write error */
     size_t    max_used;     /* most records waiting at once */
+    uint64_t  bytes;        /* bytes of whole lines written, the header included */
+    uint64_t  base_bytes;   /* bytes before the batch being written */
+    uint64_t  last_cycle;   /* cycle of the last record written */
+    int       repair;       /* fd is a log file the daemon created: a cut line may be removed */
+    size_t    ends[MW_LOG_BATCH];   /* end of each record's line in text */
     mw_log_record batch[MW_LOG_BATCH];
     char      text[MW_LOG_BATCH * 192];
 } mw_logger;

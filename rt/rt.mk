@@ -9,6 +9,7 @@
 RT_PARSER_SRC := rt/frame.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
                  rt/preflight.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
+RT_CORE_SRC   += rt/outfile.c
 RT_HDR        := $(wildcard rt/*.h)
 # the configuration parser (RT_PARSER_SRC, also in the fuzz targets) needs libinih
 RT_PARSER_LIBS := $(shell pkg-config --libs inih 2>/dev/null || echo -linih)

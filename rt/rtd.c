@@ -13,6 +13,7 @@
 #include "hist.h"
 #include "journal.h"
 #include "logger.h"
+#include "outfile.h"
 #include "preflight.h"
 #include "report.h"
 #include "ring.h"
@@ -47,7 +48,9 @@ typedef struct rtd {
     double M_gate;
     mw_monitor_config mon_cfg;
     /* setup */
-    int log_fd, json_fd;
+    int log_fd, json_fd;          /* the two outputs' descriptors (-1: none) */
+    mw_outfile log_of, json_of;
+    int discard_files;            /* refused in setup: remove what it created */
     mw_rt_status rts;
     uint64_t *bins;
     mw_log_record *storage;
@@ -102,86 +105,28 @@ static int refuse(rtd *r, int code, const char *msg)
     return 2;
 }
 
-/* An output file (log, JSON): "-" is stdout; anything else must be a regular
- * file (a FIFO, a device, /dev/stdout on a pipe are refused), opened without
- * blocking and locked against a second instance. With dry = 1 the same checks
- * are made without creating or truncating anything. fd -1 for "-" when dry. */
-static int open_output(const char *what, const char *path, int dry, int *fd, char *msg, size_t len)
-{
-    struct stat st;
-    int f;
-    *fd = -1;
-    if (strcmp(path, "-") == 0) {
-        *fd = dry ? -1 : STDOUT_FILENO;
-        return MW_OK;
-    }
-    if (dry) {
-        if (stat(path, &st) == 0) {
-            if (!S_ISREG(st.st_mode)) {
-                snprintf(msg, len, "%s %s: not a regular file (use a file path, or - for stdout)", what, path);
-                return MW_EINVAL;
-            }
-            f = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-        } else {
-            char dir[MW_CFG_STR + 2];
-            char *slash;
-            snprintf(dir, sizeof dir, "%s", path);
-            slash = strrchr(dir, '/');
-            if (slash == dir)
-                dir[1] = '\0';
-            else if (slash)
-                *slash = '\0';
-            else
-                snprintf(dir, sizeof dir, ".");
-            if (access(dir, W_OK) != 0) {
-                snprintf(msg, len, "%s %s: %s", what, path, strerror(errno));
-                return MW_EIO;
-            }
-            return MW_OK;
-        }
-    } else {
-        f = open(path, O_WRONLY | O_CREAT | O_NONBLOCK | O_CLOEXEC | O_NOCTTY, 0644);
-    }
-    if (f < 0) {
-        snprintf(msg, len, "%s %s: %s", what, path, strerror(errno));
-        return MW_EIO;
-    }
-    if (fstat(f, &st) != 0 || !S_ISREG(st.st_mode)) {
-        close(f);
-        snprintf(msg, len, "%s %s: not a regular file (use a file path, or - for stdout)", what, path);
-        return MW_EINVAL;
-    }
-    if (flock(f, (dry ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
-        int e = errno;
-        close(f);
-        snprintf(msg, len, "%s %s: %s", what, path,
-                 e == EWOULDBLOCK ? "in use by another mwidth-rtd (locked)" : strerror(e));
-        return MW_EPERM;
-    }
-    if (dry) {
-        close(f);
-        return MW_OK;
-    }
-    if (ftruncate(f, 0) != 0) {
-        int e = errno;
-        close(f);
-        snprintf(msg, len, "%s %s: %s", what, path, strerror(e));
-        return MW_EIO;
-    }
-    *fd = f;
-    return MW_OK;
-}
-
-/* every check of the run, the dry run's included: configuration of the law,
- * the device, the experiment and the detector, the preflight gate, the files */
+/* every check of the run, the dry run's included: the output files, the
+ * configuration of the law, the device, the experiment and the detector, the
+ * preflight gate */
 static int prepare(rtd *r)
 {
     const mw_rt_config *cfg = r->cfg;
     FILE *info = r->hooks->dry_run ? r->out : r->err;
     char msg[400], line[160];
     mw_param_error perr;
-    int rc, fd;
+    int rc;
 
+    /* the files first, checked without side effects (setup opens them for real,
+     * outfile.h): a refusal of an output is the only line printed */
+    if (cfg->log[0] && r->hooks->json && mw_outfile_same(cfg->log, r->hooks->json)) {
+        snprintf(msg, sizeof msg, "--log %s and --json %s are the same output: give each its own",
+                 cfg->log, r->hooks->json);
+        return refuse(r, MW_EINVAL, msg);
+    }
+    if (cfg->log[0] && (rc = mw_outfile_check("log", cfg->log, r->hooks->overwrite, msg, sizeof msg)) != MW_OK)
+        return refuse(r, rc, msg);
+    if (r->hooks->json && (rc = mw_outfile_check("--json", r->hooks->json, r->hooks->overwrite, msg, sizeof msg)) != MW_OK)
+        return refuse(r, rc, msg);
     if (mw_rt_law_config(cfg, &r->lc, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
     if (mw_law_init(&r->law, &r->lc, &perr)) {
@@ -260,11 +205,6 @@ static int prepare(rtd *r)
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s = %g kg is OUTSIDE the stable range "
                         "[%g, %g] kg; the device may oscillate\n", r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi);
     }
-    /* the files, checked without side effects (setup opens them for real) */
-    if (cfg->log[0] && (rc = open_output("log", cfg->log, 1, &fd, msg, sizeof msg)) != MW_OK)
-        return refuse(r, rc, msg);
-    if (r->hooks->json && (rc = open_output("--json", r->hooks->json, 1, &fd, msg, sizeof msg)) != MW_OK)
-        return refuse(r, rc, msg);
     return 0;
 }
 
@@ -307,10 +247,9 @@ static void teardown(rtd *r)
         mw_rt_teardown(&r->rts);
         /* fall through */
     case ST_FILES:
-        if (r->log_fd > STDOUT_FILENO)
-            close(r->log_fd);
-        if (r->json_fd > STDOUT_FILENO)
-            close(r->json_fd);
+        mw_outfile_close(&r->log_of, 0, r->discard_files);
+        mw_outfile_close(&r->json_of, r->json_fd < 0, r->discard_files);
+        r->log_fd = r->json_fd = -1;
         /* fall through */
     case ST_NONE:
         break;
@@ -327,12 +266,15 @@ static int setup(rtd *r)
     size_t mon_len;
     sigset_t all, old;
 
-    /* 1. the files, before any signal is masked */
-    if (cfg->log[0] && (rc = open_output("log", cfg->log, 0, &r->log_fd, msg, sizeof msg)) != MW_OK)
+    /* 1. the files, before any signal is masked (outfile.h: never through a link) */
+    if (cfg->log[0] && (rc = mw_outfile_open(&r->log_of, "log", cfg->log, r->hooks->overwrite, msg, sizeof msg)) != MW_OK)
         goto refused;
+    r->log_fd = r->log_of.fd;
     r->stage = ST_FILES;
-    if (r->hooks->json && (rc = open_output("--json", r->hooks->json, 0, &r->json_fd, msg, sizeof msg)) != MW_OK)
+    if (r->hooks->json && (rc = mw_outfile_open(&r->json_of, "--json", r->hooks->json, r->hooks->overwrite,
+                                                msg, sizeof msg)) != MW_OK)
         goto refused;
+    r->json_fd = r->json_of.fd;
     /* 2-3. lock memory, hold cpu_dma_latency */
     mw_rt_lock(&r->rts, cfg->dma_latency);
     r->stage = ST_LOCKED;
@@ -400,12 +342,20 @@ static int setup(rtd *r)
         safe_stop(r);
         goto refused;
     }
+    /* a replaced log goes under its name as the run starts: from the first
+     * record on, a crash or a SIGKILL leaves it where it is looked for */
+    if ((rc = mw_outfile_publish(&r->log_of, msg, sizeof msg)) != MW_OK) {
+        mw_logger_stop(r->lg, cfg->shutdown_timeout_ms);
+        safe_stop(r);
+        goto refused;
+    }
     if (r->rts.warnings[0])
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: running DEGRADED (no hard real-time): %s\n", r->rts.warnings);
     fflush(r->err);
     return 0;
 
 refused:
+    r->discard_files = 1;
     teardown(r);
     return refuse(r, rc, msg);
 }
@@ -690,14 +640,26 @@ static void report(rtd *r)
     rep.histogram_rows = r->hooks->histogram_rows;
     mw_report_text(&rep, r->out);
     if (r->hooks->json) {
+        /* written whole, on disk, then renamed over an old file (--overwrite):
+         * a reader finds the old summary or the new one, never half of one */
+        char why[300];
         FILE *jf = r->json_fd == STDOUT_FILENO ? r->out : fdopen(r->json_fd, "w");
         e = jf ? mw_report_json(&rep, jf) : errno;
+        if (jf && jf != r->out && !e && fsync(fileno(jf)) != 0)
+            e = errno ? errno : EIO;
         if (jf && jf != r->out && fclose(jf) != 0 && !e)
             e = errno ? errno : EIO;
         if (jf && jf != r->out)
             r->json_fd = -1;        /* closed with its FILE */
-        if (e)
-            mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, strerror(e));
+        snprintf(why, sizeof why, "%s", e ? strerror(e) : "");
+        if (!e && mw_outfile_publish(&r->json_of, why, sizeof why) != MW_OK)
+            e = EIO;
+        if (e) {                    /* an output the caller asked for is missing: exit 1 */
+            mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, why);
+            mw_outfile_close(&r->json_of, r->json_fd < 0, 1);
+            if (res->exit_code == 0)
+                res->exit_code = 1;
+        }
     }
 }
 
@@ -714,6 +676,8 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     r.out = hooks->out ? hooks->out : stdout;
     r.err = hooks->err ? hooks->err : stderr;
     r.log_fd = r.json_fd = -1;
+    mw_outfile_init(&r.log_of);
+    mw_outfile_init(&r.json_of);
 
     if ((rc = prepare(&r)) != 0) {
         mw_exp_release(&r.exp);

@@ -34,6 +34,7 @@ typedef struct mw_rtd_hooks {
     int histogram_rows;                 /* print "# Histogram" rows in the summary */
     int dry_run;                        /* print config + verdict, do not run */
     const char *json;                   /* write the summary as JSON here ("-" = stdout), or NULL */
+    int overwrite;                      /* --overwrite: replace an existing log or JSON file (by rename) */
     FILE *out;                          /* summary (stdout) */
     FILE *err;                          /* warnings and the fault line (stderr) */
 } mw_rtd_hooks;

@@ -46,11 +46,12 @@ export GATE_WRAPPERS := $(subst $(space),;,$(patsubst %,%=umockdev-wrapper,$(RT_
 comma := ,
 # C drivers run with arguments: the daemon itself, one second on the sim
 # backend with the impulse experiment and its CSV logger thread, at a 10 ms
-# period and with overruns tolerated (valgrind runs it ~50x slower)
+# period and with overruns tolerated (valgrind runs it ~50x slower); the log of
+# the previous gate run is replaced (--overwrite)
 GATE_DRIVERS     ?= $(if $(wildcard rt/main.c),mwidth-rtd)
 export GATE_ARGS_mwidth_rtd = --backend sim --duration 1 --period-us 10000 -M 0.05 \
     --experiment impulse --set daemon.overrun_fault_us=10000000 \
-    --set daemon.overrun_max_consecutive=1000000 --log $(GATE_B)/mwidth-rtd.csv
+    --set daemon.overrun_max_consecutive=1000000 --log $(GATE_B)/mwidth-rtd.csv --overwrite
 
 # ---- check-sanitize ---------------------------------------------------------
 # float-cast-overflow: gcc leaves it out of "undefined", but a double -> int

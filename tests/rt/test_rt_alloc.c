@@ -104,6 +104,7 @@ int main(void)
     h.backend = &counting_sim;
     h.out = devnull;
     h.err = devnull;
+    h.overwrite = 1;                     /* mkstemp made the file: replace it */
     CHECK_EQ_INT(mw_rtd_run(&c, &h, &r), 0);
     CHECK_EQ_INT(r.cycles, 450);
     CHECK_EQ_INT(allocs_at_end, 0);      /* cycles 5..400: no malloc/calloc/realloc/free */
