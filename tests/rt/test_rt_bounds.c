@@ -89,6 +89,217 @@ static void test_jump_both_sides(void)
     }
 }
 
+/* mw_safety_frame_init's ranges at their edges: T, delta, v_max > 0, the
+ * period at most 1e9 us, stale_frames >= 1, max_lost in [0, 32766], the
+ * spacing tolerance below half the period */
+static int finit(double v, double T, double delta, int stale, int lost, unsigned tol)
+{
+    mw_frame_limits fl;
+    mw_safety s;
+    char msg[200];
+    fl.v_max_m_s = v;
+    fl.T_s = T;
+    fl.delta_m = delta;
+    fl.stale_frames = stale;
+    fl.max_lost = lost;
+    fl.dt_tol_us = tol;
+    fl.caps = MW_CAP_SEQ | MW_CAP_TIME;
+    return mw_safety_frame_init(&s, &fl, msg, sizeof msg);
+}
+
+static void test_frame_init_ranges(void)
+{
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 2, 100), MW_OK);
+    CHECK_EQ_INT(finit(0.5, 0.0, 1e-6, 3, 2, 0), MW_EINVAL);
+    CHECK_EQ_INT(finit(0.5, 1e-6, 1e-6, 3, 2, 0), MW_OK);         /* a 1 us period */
+    CHECK_EQ_INT(finit(0.5, 1e-3, 0.0, 3, 2, 100), MW_EINVAL);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-12, 3, 2, 100), MW_OK);
+    CHECK_EQ_INT(finit(0.0, 1e-3, 1e-6, 3, 2, 100), MW_EINVAL);
+    CHECK_EQ_INT(finit(1e-9, 1e-3, 1e-6, 3, 2, 100), MW_OK);
+    CHECK_EQ_INT(finit(0.5, 1000.0, 1e-6, 3, 2, 100), MW_OK);      /* exactly 1e9 us */
+    CHECK_EQ_INT(finit(0.5, 1000.001, 1e-6, 3, 2, 100), MW_EINVAL);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 1, 2, 100), MW_OK);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 0, 2, 100), MW_EINVAL);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 0, 100), MW_OK);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, -1, 100), MW_EINVAL);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 32766, 100), MW_OK);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 32767, 100), MW_EINVAL);
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 2, 499), MW_OK);       /* 2 x 499 < 1000 us */
+    CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 2, 500), MW_EINVAL);
+}
+
+/* a frame with all fields given (caps SEQ | TIME | AMP_STATUS checks) */
+static int frx(mw_safety *s, uint16_t seq, int32_t counts, uint32_t t_us, uint32_t flags, int amp)
+{
+    mw_sample x = smp(seq, counts, t_us, flags);
+    return mw_safety_frame(s, &x, amp);
+}
+
+#define ALL (MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS)
+
+static void test_frame_edges(void)
+{
+    mw_safety s;
+    char why[300];
+    const uint32_t t0 = 5000000u, P = 1000u, TOL = 100u;   /* T = 1 ms, tolerance 100 us */
+    /* a repeated sequence number is a repeat only if every field is the same */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.repeated, 1);
+    CHECK_EQ_INT(frx(&s, 1, 11, t0, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REUSED);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0 + 1, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REUSED);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, MW_SAMPLE_AMP_ENABLED, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REUSED);
+    /* stale: the 3rd repeat in a row (stale_frames = 3), not the 2nd */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 1, 10, t0, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_STALE);
+    CHECK_EQ_INT(s.frame.f_value, 3);
+    /* ahead by 32767 is a gap (lost frames), behind by 32768 a reversal */
+    init(&s, MW_CAP_SEQ);
+    CHECK_EQ_INT(frx(&s, 100, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, (uint16_t)(100 + 32767), 0, 0, 0, 0), MW_EIO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_LOST);
+    CHECK_EQ_INT(s.frame.f_value, 32766);
+    init(&s, MW_CAP_SEQ);
+    CHECK_EQ_INT(frx(&s, 100, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, (uint16_t)(100 + 32768), 0, 0, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REVERSAL);
+    CHECK_EQ_INT(s.frame.f_value, 32768);
+    /* lost frames: max_lost = 2 pass (3 periods), 3 do not; 1 step is no gap */
+    init(&s, MW_CAP_SEQ);
+    CHECK_EQ_INT(frx(&s, 100, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 101, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.frame.lost, 0);
+    CHECK_EQ_INT(frx(&s, 104, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(s.frame.lost, 2);
+    CHECK_EQ_INT(frx(&s, 108, 0, 0, 0, 0), MW_EIO);
+    CHECK_EQ_INT(s.frame.f_value, 3);
+    /* behind, with device time: not ahead (same time, or more than 2^31 us "ahead",
+     * i.e. behind) is a replay, ahead by up to 2^31 - 1 us a reversal */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 100, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 99, 0, t0, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REPLAY);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 100, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 99, 0, t0 + 0x7FFFFFFFu, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REVERSAL);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 100, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 99, 0, t0 + 0x80000000u, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REPLAY);
+    init(&s, MW_CAP_SEQ);                 /* no device time: a reversal */
+    CHECK_EQ_INT(frx(&s, 100, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 99, 0, 0, 0, 0), MW_ESTALE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_REVERSAL);
+    /* device-time spacing, one period: [P - TOL, P + TOL] passes, one microsecond out does not */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + P - TOL, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 3, 0, t0 + P - TOL + P + TOL, 0, 0), MW_OK);   /* spacing P + TOL */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + P - TOL - 1, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TOO_FAST);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + P + TOL + 1, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TOO_SLOW);
+    /* a jump: no time passed, or more than twice the expected spacing; 2 P + 1 us
+     * with one period is a jump, the same after a repeat (2 periods) only too slow */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TIME_JUMP);
+    CHECK_EQ_INT(s.frame.f_value, 0);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + 2 * P, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TOO_SLOW);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + 2 * P + 1, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_TIME_JUMP);
+    /* the signed spacing: 2^31 - 1 us ahead, and 2^31 us ahead read as behind */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + 0x7FFFFFFFu, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.f_value, 2147483647LL);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + 0x80000000u, 0, 0), MW_EPROTO);
+    CHECK_EQ_INT(s.frame.f_value, -2147483648LL);
+    /* the amplifier bit: one frame of lag is allowed, two in a row are a fault,
+     * whichever way; a matching frame resets the run; any nonzero command is "on" */
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 1), MW_OK);                          /* lag 1 */
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + P, MW_SAMPLE_AMP_ENABLED, 1), MW_OK);
+    CHECK_EQ_INT(frx(&s, 3, 0, t0 + 2 * P, 0, 1), MW_OK);
+    CHECK_EQ_INT(frx(&s, 4, 0, t0 + 3 * P, MW_SAMPLE_AMP_ENABLED, 2), MW_OK);
+    CHECK_EQ_INT(frx(&s, 5, 0, t0 + 4 * P, 0, 1), MW_OK);
+    CHECK_EQ_INT(frx(&s, 6, 0, t0 + 5 * P, 0, 1), MW_ESTATE);
+    CHECK_EQ_INT(s.frame.fault, MW_FF_AMP);
+    CHECK_EQ_INT(s.frame.f_value, 0);
+    CHECK_EQ_INT(s.frame.f_lo, 1);
+    init(&s, ALL);
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, MW_SAMPLE_AMP_ENABLED, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + P, MW_SAMPLE_AMP_ENABLED, 0), MW_ESTATE);
+    CHECK_EQ_INT(s.frame.f_value, 1);
+    CHECK_EQ_INT(s.frame.f_lo, 0);
+    CHECK_EQ_INT(s.frame.f_hi, 2);
+    init(&s, MW_CAP_SEQ | MW_CAP_TIME);   /* no status bit: never checked */
+    CHECK_EQ_INT(frx(&s, 1, 0, t0, 0, 1), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 0, t0 + P, 0, 1), MW_OK);
+    CHECK_EQ_INT(frx(&s, 3, 0, t0 + 2 * P, 0, 1), MW_OK);
+    /* the reason: the last fault's details for its code, the generic text for MW_OK */
+    init(&s, MW_CAP_SEQ);
+    CHECK_EQ_INT(frx(&s, 1, 0, 0, 0, 0), MW_OK);
+    CHECK_EQ_INT(frx(&s, 2, 501, 0, 0, 0), MW_EJUMP);
+    CHECK(strstr(mw_safety_reason(&s, MW_EJUMP, why, sizeof why), "501 counts over 1 periods, limit 500") != NULL);
+    CHECK(strstr(mw_safety_reason(&s, MW_OK, why, sizeof why), "counts over") == NULL);
+}
+
+static void test_force_and_latency_edges(void)
+{
+    mw_safety s;
+    int late = -1;
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    CHECK_EQ_INT(mw_safety_force(&s, 5.0), MW_OK);
+    CHECK_EQ_INT(mw_safety_force(&s, -5.0), MW_OK);
+    CHECK_EQ_INT(mw_safety_force(&s, nextafter(5.0, 6.0)), MW_ERANGE);
+    CHECK_EQ_INT(mw_safety_force(&s, nextafter(-5.0, -6.0)), MW_ERANGE);
+    CHECK_EQ_INT(mw_safety_force(&s, INFINITY), MW_ERANGE);
+    /* late: above overrun_ns, not at it */
+    CHECK_EQ_INT(mw_safety_latency(&s, 200000, &late), MW_OK);
+    CHECK_EQ_INT(late, 0);
+    CHECK_EQ_INT(s.overruns, 0);
+    CHECK_EQ_INT(mw_safety_latency(&s, 200001, &late), MW_OK);
+    CHECK_EQ_INT(late, 1);
+    CHECK_EQ_INT(s.overruns, 1);
+    /* a fault: above overrun_fault_ns, not at it (the run is broken in between) */
+    CHECK_EQ_INT(mw_safety_latency(&s, 0, &late), MW_OK);
+    CHECK_EQ_INT(mw_safety_latency(&s, 2000000, &late), MW_OK);
+    CHECK_EQ_INT(mw_safety_latency(&s, 0, &late), MW_OK);
+    CHECK_EQ_INT(mw_safety_latency(&s, 2000001, &late), MW_EOVERRUN);
+    /* consecutive: the 3rd late cycle in a row, not the 2nd */
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    CHECK_EQ_INT(mw_safety_latency(&s, 300000, &late), MW_OK);
+    CHECK_EQ_INT(mw_safety_latency(&s, 300000, &late), MW_OK);
+    CHECK_EQ_INT(s.overrun_run, 2);
+    CHECK_EQ_INT(mw_safety_latency(&s, 300000, &late), MW_EOVERRUN);
+}
+
 static void test_config_overrun_bound(void)
 {
     mw_rt_config c;
@@ -226,6 +437,9 @@ static void test_logger_accounting(void)
 int main(void)
 {
     test_jump_both_sides();
+    test_frame_init_ranges();
+    test_frame_edges();
+    test_force_and_latency_edges();
     test_config_overrun_bound();
     test_logger_accounting();
     return check_report("test_rt_bounds");

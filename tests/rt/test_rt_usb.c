@@ -40,6 +40,7 @@
 #include <umockdev.h>
 
 #include "check.h"
+#include "timescale.h"
 #include "frame.h"
 #include "rtd.h"
 #include "mwidth.h"
@@ -50,9 +51,14 @@ enum { F_NONE, F_UNPLUG, F_STALL, F_TIMEOUT, F_SHORT, F_CORRUPT, F_STALE, F_ESTO
        F_OUT_STALL, F_OUT_TIMEOUT, F_ESTOP_START };
 #define MAXQ 8
 #define MAXOUT 4096
-/* the emulated firmware's watchdog [ms]: 100, or 500 under valgrind, where
- * one emulated cycle of the daemon takes ~20 ms */
+/* the emulated firmware's watchdog [ms]: 100 times the time scale (timescale.h:
+ * the gate's factor, at least 5 under valgrind, where one emulated cycle of
+ * the daemon takes ~20 ms, or the machine's measured slowness), measured
+ * again for each row; it and the daemon's transfer timeout are the test's
+ * only wall-clock deadlines: the faults themselves are counted in frames */
 static int WATCHDOG_MS = 100;
+static double SCALE = 1.0, SCALE_MIN = 1.0, SCALE_MAX = 1.0;
+static int slack_ms(int nominal) { return (int)(nominal * SCALE + 0.5); }
 #ifndef WRAP_CYCLES
 #define WRAP_CYCLES 65600            /* > 2^16 */
 #endif
@@ -314,8 +320,13 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
 static void emu_reset_T(int fault, double T)
 {
     mw_plant_config pc;
+    double sc = mw_test_time_scale();     /* the load of the moment, before the row */
     int i;
     g_mutex_lock(&E.lock);
+    SCALE = sc > SCALE_MIN ? sc : SCALE_MIN;
+    if (SCALE > SCALE_MAX)
+        SCALE_MAX = SCALE;
+    WATCHDOG_MS = slack_ms(100);
     for (i = 0; i < E.nready; i++)
         umockdev_ioctl_data_unref(E.ready[i]);
     for (i = 0; i < E.ndiscarded; i++)
@@ -364,12 +375,12 @@ static void base_cfg(mw_rt_config *c, double duration_s)
     mw_rt_config_default(c);
     c->backend = MW_BACKEND_USB;
     c->period_us = 10000;
-    c->timeout_ms = 30;
+    c->timeout_ms = slack_ms(30);          /* an emulated round trip on a loaded machine */
     c->duration_s = duration_s;
     c->dma_latency = 0;
     c->priority = 1;
     c->overrun_us = 9000;
-    c->overrun_fault_us = 1000000;
+    c->overrun_fault_us = slack_ms(1000) * 1000 < 10000000 ? slack_ms(1000) * 1000 : 10000000;
     c->overrun_max_consecutive = 100000;
     c->M = 0.0;
     mw_rt_config_finish(c, msg, sizeof msg);
@@ -490,7 +501,7 @@ static void check_watchdog_zeroed(const char *row)
     CHECK_EQ_INT(E.stage_on, 0);
     CHECK_EQ_INT(E.stage_un, 0);
     CHECK(E.wd_trip_elapsed_ns > (int64_t)WATCHDOG_MS * 1000000);
-    CHECK(E.wd_trip_elapsed_ns < (int64_t)(WATCHDOG_MS + 200) * 1000000);
+    CHECK(E.wd_trip_elapsed_ns < (int64_t)(WATCHDOG_MS + slack_ms(200)) * 1000000);
     printf("%s: device watchdog zeroed the output %.1f ms after the last valid OUT frame\n", row,
            E.wd_trip_elapsed_ns / 1e6);
     g_mutex_unlock(&E.lock);
@@ -683,7 +694,7 @@ static void test_host_death(void)
     CHECK(E.nout_total - n_at_kill <= 1);
     CHECK_EQ_INT(E.last_out.force_un, 10000);   /* the daemon's last word was 0.01 N, amp on */
     CHECK(E.last_out.flags & MW_OUT_AMP_ENABLE);
-    CHECK(E.wd_trip_ns - t_kill < (int64_t)(WATCHDOG_MS + 200) * 1000000);
+    CHECK(E.wd_trip_ns - t_kill < (int64_t)(WATCHDOG_MS + slack_ms(200)) * 1000000);
     printf("usb host death: %ld OUT frames, SIGKILL, output zeroed %.1f ms after the kill\n",
            n_at_kill, (E.wd_trip_ns - t_kill) / 1e6);
     g_mutex_unlock(&E.lock);
@@ -701,8 +712,10 @@ int main(void)
         return 77;
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
-    if (strstr(pre, "vgpreload"))
-        WATCHDOG_MS = 500;
+    if (strstr(pre, "vgpreload") && SCALE_MIN < 5.0)
+        SCALE_MIN = 5.0;
+    if (mw_test_env_scale() > SCALE_MIN)
+        SCALE_MIN = mw_test_env_scale();
     g_mutex_init(&E.lock);
     wd = g_thread_new("watchdog", watchdog, NULL);
     tb = umockdev_testbed_new();
@@ -769,5 +782,7 @@ int main(void)
     g_thread_join(wd);
     g_object_unref(handler);
     g_object_unref(tb);
+    printf("usb time scale (timescale.h): %.2f to %.2f (watchdog %d ms at the last row)\n",
+           SCALE_MIN, SCALE_MAX, WATCHDOG_MS);
     return check_report("test_rt_usb");
 }
