@@ -23,6 +23,8 @@
 #                -DMW_TEST_INJECT_OOB for tests/gates/inject.c)
 #   GATE_B       build directory of the gates (default build/gates)
 #   LINT_SRC     files cppcheck and -fanalyzer look at; LINT_SUPP its suppressions
+#   GATE_SAN_TIME_SCALE, GATE_VG_TIME_SCALE  the slowdown the deadlines of the
+#                tests assume under ASan (3) and valgrind (10), MW_TEST_TIME_SCALE
 
 GATE_B           ?= $(B)/gates
 GATE_EXTRA_C_SRC ?=
@@ -52,6 +54,16 @@ GATE_DRIVERS     ?= $(if $(wildcard rt/main.c),mwidth-rtd)
 export GATE_ARGS_mwidth_rtd = --backend sim --duration 1 --period-us 10000 -M 0.05 \
     --experiment impulse --set daemon.overrun_fault_us=10000000 \
     --set daemon.overrun_max_consecutive=1000000 --log $(GATE_B)/mwidth-rtd.csv --overwrite
+
+# The instrumented programs run slower: their wall-clock deadlines (an emulated
+# firmware watchdog, a USB transfer timeout, a subprocess timeout) scale by
+# MW_TEST_TIME_SCALE (tests/rt/timescale.h, tests/test_rtd_faults.py), which
+# the tests raise further when they measure a loaded machine. Counts, cycles
+# and device time never scale.
+GATE_SAN_TIME_SCALE ?= 3
+GATE_VG_TIME_SCALE  ?= 10
+check-sanitize: export MW_TEST_TIME_SCALE = $(GATE_SAN_TIME_SCALE)
+check-valgrind: export MW_TEST_TIME_SCALE = $(GATE_VG_TIME_SCALE)
 
 # ---- check-sanitize ---------------------------------------------------------
 # float-cast-overflow: gcc leaves it out of "undefined", but a double -> int
@@ -168,3 +180,11 @@ lint:
 .PHONY: check-gates
 check-gates: venv
 	@MW_GATE_TESTS=1 $(VPY) -m pytest -q -p no:cacheprovider tests/test_gates.py
+
+# ---- mutants of the daemon's safety paths -----------------------------------
+# every comparison of rt/safety.c and of the fault paths of rt/rtd.c flipped one
+# at a time (boundary and negation); the fast rt tests must kill each, or the
+# mutant is listed as equivalent with its reason (tests/gates/mutate_safety.py)
+.PHONY: check-mutants
+check-mutants: $(STATIC)
+	@$(PYTHON) tests/gates/mutate_safety.py

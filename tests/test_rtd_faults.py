@@ -34,6 +34,27 @@ LIN = ["--set", "preflight.delay=0", "--set", "preflight.envs=none", "--set", "p
 WRAP = shlex.split(os.environ.get("MWIDTH_RTD_WRAPPER", ""))
 
 
+def time_scale() -> float:
+    """how much slower than nominal the machine runs the daemon now, for the
+    wall-clock deadlines below (tests/rt/timescale.h does the same in C): the
+    gate's MW_TEST_TIME_SCALE (tests/gates.mk), 4 under a wrapper (valgrind),
+    or 1 + the worst lateness of 20 sleeps of 1 ms in units of 2 ms (a loaded
+    machine wakes a thread tens of ms late). Counts and cycles never scale."""
+    try:
+        env = float(os.environ.get("MW_TEST_TIME_SCALE", "1"))
+    except ValueError:
+        env = 1.0
+    worst = 0.0
+    for _ in range(20):
+        t = time.monotonic()
+        time.sleep(0.001)
+        worst = max(worst, time.monotonic() - t - 0.001)
+    return max(env if 1 <= env <= 1000 else 1.0, 4.0 if WRAP else 1.0, 1.0 + worst * 1e3 / 2.0)
+
+
+SCALE = time_scale()
+
+
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
     if os.environ.get("MWIDTH_RTD"):
@@ -47,7 +68,7 @@ def cmd(rtd: Path, *args: str) -> list[str]:
 
 
 def run(rtd: Path, *args: str, timeout: float = 60, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(cmd(rtd, *args), capture_output=True, text=True, timeout=timeout * (4 if WRAP else 1),
+    return subprocess.run(cmd(rtd, *args), capture_output=True, text=True, timeout=timeout * SCALE,
                           **kw)
 
 
@@ -191,7 +212,7 @@ def test_log_stdout_closed_pipe(rtd: Path) -> None:
     p.stdout.read(2000)
     p.stdout.close()
     err = p.stderr.read()
-    assert p.wait(timeout=30) == 1, err
+    assert p.wait(timeout=30 * SCALE) == 1, err
     assert "write failed: Broken pipe" in err and "force zeroed, amplifier off" in err
 
 
@@ -204,8 +225,8 @@ def test_log_stdout_stalled_pipe_does_not_hang(rtd: Path) -> None:
     time.sleep(3)                      # ~3000 rows: more than a 64 KiB pipe holds
     t0 = time.monotonic()
     p.send_signal(signal.SIGTERM)
-    err = p.communicate(timeout=20)[1]
-    assert time.monotonic() - t0 < 10
+    err = p.communicate(timeout=20 * SCALE)[1]
+    assert time.monotonic() - t0 < 10 * SCALE
     os.close(r_fd)
     assert p.returncode in (0, 1), err
     assert "stopped (signal)" in err or "write failed" in err
@@ -236,7 +257,7 @@ def test_second_instance_on_the_same_log_is_refused(rtd: Path, tmp_path: Path) -
     p = subprocess.Popen([*WRAP, str(rtd), "--log", str(log), *RELAX], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 10 * SCALE
         while (not log.exists() or log.stat().st_size < 200) and time.monotonic() < deadline:
             time.sleep(0.05)
         size = log.stat().st_size
@@ -246,7 +267,7 @@ def test_second_instance_on_the_same_log_is_refused(rtd: Path, tmp_path: Path) -
         assert log.stat().st_size >= size      # the first instance's log was not truncated
     finally:
         p.send_signal(signal.SIGTERM)
-        p.communicate(timeout=10)
+        p.communicate(timeout=10 * SCALE)
     assert p.returncode == 0
 
 
@@ -260,7 +281,7 @@ def test_stop_signals_zero_force_and_summarise(rtd: Path, tmp_path: Path, sig: i
     first = p.stderr.readline()        # the handlers are in place before the preflight prints
     time.sleep(1.0)
     p.send_signal(sig)
-    out, err = p.communicate(timeout=30)
+    out, err = p.communicate(timeout=30 * SCALE)
     err = first + err
     assert p.returncode == 0, err
     assert "stopped (signal)" in err and "# Exit: 0 MW_OK" in out
@@ -275,8 +296,9 @@ def test_sigterm_during_start_up(rtd: Path) -> None:
                          stderr=subprocess.PIPE, text=True)
     first = p.stderr.readline()
     p.send_signal(signal.SIGTERM)
-    out, err = p.communicate(timeout=10)
+    out, err = p.communicate(timeout=10 * SCALE)
     assert "preflight" in first
     assert p.returncode == 0, err
     assert "stopped (signal)" in err and "# Exit: 0 MW_OK" in out
-    assert int(re.search(r"after (\d+) cycles", err).group(1)) < 50
+    # ~1 cycle a millisecond from the line to the signal's arrival: 50 ms, as slow as the machine
+    assert int(re.search(r"after (\d+) cycles", err).group(1)) < 50 * SCALE

@@ -27,7 +27,24 @@ import pytest
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
 WRAP = shlex.split(os.environ.get("MWIDTH_RTD_WRAPPER", ""))
-SLOW = 4 if WRAP else 1
+
+
+def time_scale() -> float:
+    """the slowness factor of test_rtd_faults.py: the gate's MW_TEST_TIME_SCALE,
+    4 under a wrapper, or the measured wake-up lateness (for deadlines only)"""
+    try:
+        env = float(os.environ.get("MW_TEST_TIME_SCALE", "1"))
+    except ValueError:
+        env = 1.0
+    worst = 0.0
+    for _ in range(20):
+        t = time.monotonic()
+        time.sleep(0.001)
+        worst = max(worst, time.monotonic() - t - 0.001)
+    return max(env if 1 <= env <= 1000 else 1.0, 4.0 if WRAP else 1.0, 1.0 + worst * 1e3 / 2.0)
+
+
+SLOW = time_scale()
 NOBODY = 65534
 
 
@@ -297,13 +314,15 @@ def test_shutdown_deadline_is_wall_clock(rtd: Path) -> None:
         time.sleep(1.0)
         t0 = time.monotonic()
         p.send_signal(signal.SIGTERM)
-        err = p.communicate(timeout=20)[1]
+        err = p.communicate(timeout=20 * SLOW)[1]
         dt = time.monotonic() - t0
     finally:
         os.close(r_fd)
     assert p.returncode == 0, err
     assert "writer did not finish within 1500 ms" in err
-    assert 1.5 <= dt < 1.5 + 0.3, dt
+    # the rest of the shutdown takes a few ms; 0.3 s of slack, stretched on a loaded machine
+    # (the old count of 1500 naps overshot by ~0.3 ms each on an idle one: 1.95 s)
+    assert 1.5 <= dt < 1.5 + 0.3 * SLOW, (dt, SLOW)
 
 
 def caught(pid: int, sig: int) -> bool:

@@ -40,7 +40,20 @@ SWAP = {"<": ("<=", ">="), ">": (">=", "<="), "<=": ("<", ">"), ">=": (">", "<")
 OP = re.compile(r"<=|>=|==|!=|(?<![<>\-])<(?![<=])|(?<![<>\-])>(?![>=])")
 
 # (file, line text stripped, original op, replacement): why no test can kill it
-EQUIVALENT: dict[tuple[str, str, str, str], str] = {}
+EQUIVALENT: dict[tuple[str, str, str, str], str] = {
+    ("rt/safety.c", "fc->jump_counts = j > 2e9 ? (int64_t)2000000000 : (int64_t)j;", ">", ">="):
+        "at j = 2e9 both branches give 2 000 000 000",
+    ("rt/safety.c", "if (d > 1) {", ">", ">="):
+        "d = 1 adds 0 lost frames, and 0 > max_lost is false (max_lost >= 0, checked by frame_init)",
+    ("rt/safety.c", "periods = d > fc->cycles ? d : fc->cycles;", ">", ">="):
+        "the larger of two equal values is either",
+    ("rt/rtd.c", "if (rc == MW_OK && r->log_fd >= 0 && mw_logger_error(r->lg))", ">=", ">"):
+        "the log's descriptor is never 0: mw_outfile_open opens the directory first and holds it, so a "
+        "closed stdin gives 0 to the directory; \"-\" is 1",
+    ("rt/rtd.c", "while (ts_ns(&next) < t_now)", "<", "<="):
+        "differs only when the wake-up is read at exactly the deadline's nanosecond (then one more "
+        "period is skipped, as for a late one); the loop reads the real clock, which no test can pin",
+}
 
 
 def sanitize(lines: list[str]) -> list[str]:
@@ -88,9 +101,9 @@ def in_functions(lines: list[str], names: tuple[str, ...] | None) -> set[int]:
     if names is None:
         return set(range(len(lines)))
     keep, inside = set(), False
-    head = re.compile(r"^(?:static\s+)?[\w\s\*]+\b(" + "|".join(names) + r")\s*\(")
+    head = re.compile(r"^(?:static\s+)?[A-Za-z_][\w\s\*]*\b(" + "|".join(names) + r")\s*\(")
     for i, line in enumerate(lines):
-        if not inside and head.match(line):
+        if not inside and head.match(line) and not line.rstrip().endswith(";"):
             inside = True
         if inside:
             keep.add(i)

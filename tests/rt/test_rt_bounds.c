@@ -12,6 +12,7 @@
 #include "config.h"
 #include "logger.h"
 #include "ring.h"
+#include "rtd.h"
 #include "safety.h"
 #include "mwidth/errors.h"
 
@@ -434,6 +435,134 @@ static void test_logger_accounting(void)
     unlink(path);
 }
 
+/* a log write that fails mid-run stops the run in the loop (read_checked sees
+ * the writer's error), long before the duration: exit 1, MW_EIO, zero force,
+ * and every cycle either written, lost or dropped */
+static void test_log_error_stops_the_loop(void)
+{
+    char dir[] = "/tmp/mwidth-bounds-run-XXXXXX", msg[300];
+    struct rlimit old, lim;
+    mw_rt_config c;
+    mw_rtd_hooks h;
+    mw_rtd_result res;
+    FILE *devnull = fopen("/dev/null", "w");
+    int rc;
+    if (!mkdtemp(dir) || !devnull) {
+        CHECK(0);
+        return;
+    }
+    mw_rt_config_default(&c);
+    c.duration_s = 3.0;                     /* 3000 cycles if nothing stops it */
+    c.dma_latency = 0;
+    c.overrun_fault_us = 10000000;
+    c.overrun_max_consecutive = 1000000;
+    snprintf(c.log, sizeof c.log, "%s/run.csv", dir);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    memset(&h, 0, sizeof h);
+    h.out = devnull;
+    h.err = devnull;
+    signal(SIGXFSZ, SIG_IGN);
+    getrlimit(RLIMIT_FSIZE, &old);
+    lim = old;
+    lim.rlim_cur = 4096;                    /* ~70 rows */
+    setrlimit(RLIMIT_FSIZE, &lim);
+    rc = mw_rtd_run(&c, &h, &res);
+    setrlimit(RLIMIT_FSIZE, &old);
+    CHECK_EQ_INT(rc, 1);
+    CHECK_EQ_INT(res.fault, MW_EIO);
+    CHECK_EQ_INT(res.log_errno, EFBIG);
+    CHECK_EQ_INT(res.stop, MW_STOP_FAULT);
+    CHECK(res.cycles < 1500);               /* stopped in the loop, not at the end */
+    CHECK(res.fault_cycle + 1 == res.cycles);
+    CHECK(res.last_F_act == 0.0);
+    CHECK_EQ_INT(res.amp_on_at_exit, 0);
+    CHECK(res.log_written > 0 && res.log_lost > 0);
+    CHECK_EQ_INT(res.log_written + res.log_lost + res.log_dropped, res.cycles);
+    printf("log write error mid-run: stopped at cycle %llu of 3000 (%llu written, %llu lost)\n",
+           (unsigned long long)res.fault_cycle, (unsigned long long)res.log_written,
+           (unsigned long long)res.log_lost);
+    remove(c.log);
+    rmdir(dir);
+    fclose(devnull);
+}
+
+/* the instability detector runs on every new frame of the live loop: M = 5 kg,
+ * 2.5 times past the stable range of the sim device, after an impulse, is a
+ * fault of its own (not the force or jump limit): exit 1, zero force */
+static void test_detector_runs_in_the_loop(void)
+{
+    char msg[300], dir[] = "/tmp/mwidth-bounds-det-XXXXXX", line[400];
+    mw_rt_config c;
+    mw_rtd_hooks h;
+    mw_rtd_result res;
+    FILE *devnull = fopen("/dev/null", "w"), *f;
+    long rows = 0, excite = 0, first_excite = -1, faults = 0, last_flags = -1, sat = 0, sat_early = 0;
+    double last_F = -1.0;
+    if (!devnull || !mkdtemp(dir))
+        return;
+    mw_rt_config_default(&c);
+    snprintf(c.log, sizeof c.log, "%s/det.csv", dir);
+    c.exp_start_s = 0.1;                    /* 0.5 N for 5 ms: cycles 100 to 104 */
+    c.exp_width_s = 0.005;
+    c.exp_amplitude = 0.5;
+    c.duration_s = 3.0;
+    c.dma_latency = 0;
+    c.overrun_fault_us = 10000000;
+    c.overrun_max_consecutive = 1000000;
+    c.M = 5.0;
+    c.force_unsafe = 1;
+    c.experiment = MW_EXP_IMPULSE;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    memset(&h, 0, sizeof h);
+    h.out = devnull;
+    h.err = devnull;
+    CHECK_EQ_INT(mw_rtd_run(&c, &h, &res), 1);
+    CHECK_EQ_INT(res.fault, MW_EUNSTABLE);
+    CHECK(res.cycles < 3000);
+    CHECK(res.last_F_act == 0.0);
+    CHECK_EQ_INT(res.amp_on_at_exit, 0);
+    /* the log's flags: MW_REC_EXCITE in the 5 impulse cycles only, MW_REC_FAULT
+     * in the last row only, which applied 0 N with the amplifier off */
+    f = fopen(c.log, "r");
+    CHECK(f != NULL);
+    while (f && fgets(line, sizeof line, f)) {
+        unsigned long long k;
+        double t, x, F;
+        const char *comma = strrchr(line, ',');
+        long fl;
+        if (line[0] == '#' || sscanf(line, "%llu,%lf,%lf,%lf", &k, &t, &x, &F) != 4 || !comma)
+            continue;                         /* the header, comments */
+        fl = strtol(comma + 1, NULL, 10);
+        rows++;
+        if (fl & MW_REC_EXCITE) {
+            excite++;
+            if (first_excite < 0)
+                first_excite = (long)k;
+        }
+        if (fl & MW_REC_FAULT)
+            faults++;
+        if ((fl & MW_REC_SATURATED) && k < 100)
+            sat_early++;                      /* at rest before the impulse: 0 N, not clipped */
+        if (fl & MW_REC_SATURATED)
+            sat++;
+        last_flags = fl;
+        last_F = F;
+    }
+    if (f)
+        fclose(f);
+    CHECK_EQ_INT(rows, (long)res.cycles);
+    CHECK_EQ_INT(excite, 5);
+    CHECK_EQ_INT(first_excite, 100);
+    CHECK_EQ_INT(faults, 1);
+    CHECK_EQ_INT(sat_early, 0);
+    CHECK(sat > 0);                           /* M = 5 kg drives the law into F_max */
+    CHECK(last_flags >= 0 && (last_flags & MW_REC_FAULT) && !(last_flags & MW_REC_AMP));
+    CHECK(last_F == 0.0);
+    remove(c.log);
+    rmdir(dir);
+    fclose(devnull);
+}
+
 int main(void)
 {
     test_jump_both_sides();
@@ -442,5 +571,7 @@ int main(void)
     test_force_and_latency_edges();
     test_config_overrun_bound();
     test_logger_accounting();
+    test_log_error_stops_the_loop();
+    test_detector_runs_in_the_loop();
     return check_report("test_rt_bounds");
 }

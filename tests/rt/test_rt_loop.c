@@ -143,7 +143,16 @@ static int g_estop(void *ctx)
     }
     return 0;
 }
-static int g_strobe(void *ctx, int level) { (void)ctx; (void)level; return MW_OK; }
+static int n_strobe, strobe_level = -1, strobe_bad;
+static int g_strobe(void *ctx, int level)
+{
+    (void)ctx;
+    if (strobe_level >= 0 && level == strobe_level)
+        strobe_bad++;                /* each cycle toggles the line */
+    strobe_level = level;
+    n_strobe++;
+    return MW_OK;
+}
 static const mw_gpio_ops fake_gpio = { g_open, g_close, g_set_amp, g_estop, g_strobe };
 
 static void base_cfg(mw_rt_config *c)
@@ -626,6 +635,45 @@ static void test_frame_check_edges(void)
     CHECK(strstr(msg, "safety.frame_dt_tol_us (500 us) must be below half the period T = 1000 us") != NULL);
 }
 
+/* the loop strobe: one toggle a cycle on gpio.strobe_line (line 0 is a line),
+ * none without one */
+static void test_strobe(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    char msg[200];
+    int line;
+    for (line = -1; line <= 0; line++) {
+        base_cfg(&c);
+        c.strobe_line = line;
+        CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+        reset_fake();
+        n_strobe = strobe_bad = 0;
+        strobe_level = -1;
+        CHECK_EQ_INT(run(&c, &r), 0);
+        CHECK_EQ_INT(n_strobe, line >= 0 ? (int)r.cycles : 0);
+        CHECK_EQ_INT(strobe_bad, 0);
+    }
+}
+
+/* daemon.duration_s = 0 runs until a signal: the stop flag set during cycle 30
+ * (as the handler would) ends the run before cycle 31, exit 0, zero force */
+static void test_until_signal(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    char msg[200];
+    base_cfg(&c);
+    c.duration_s = 0.0;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    reset_fake();
+    fk.stop_at = 30;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.stop, MW_STOP_SIGNAL);
+    CHECK_EQ_INT(r.cycles, 31);
+    check_safe_end(30);
+}
+
 int main(void)
 {
     test_startup_and_sign();
@@ -636,5 +684,7 @@ int main(void)
     test_stop_failures();
     test_registry();
     test_frame_check_edges();
+    test_strobe();
+    test_until_signal();
     return check_report("test_rt_loop");
 }
