@@ -250,8 +250,9 @@ void mw_cli_help(FILE *out)
         wrapped(out, doc, col);
     }
     fputs("\nExit status: 0 stopped (signal, duration, end of experiment), 1 fault during\n"
-          "the run (force zeroed, amplifier off), 2 refused before start (configuration,\n"
-          "preflight gate, --require-rt, device).\n", out);
+          "the run (force zeroed, amplifier off) or the --json summary not written, 2\n"
+          "refused before start (configuration, preflight gate, --require-rt, device, an\n"
+          "output file that is a link, exists without --overwrite, or is the other one).\n", out);
 }
 
 int mw_cli_action(const mw_cli *cli, const mw_rt_config *cfg, FILE *out)

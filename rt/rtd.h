@@ -13,10 +13,11 @@
  *
  * Exit codes: 0 stopped by signal, duration or end of experiment;
  * 1 fault during the run (force zeroed, amplifier off), an unstable M found
- * by the sweep included; 2 refused before start (configuration, preflight
- * gate, --require-rt, a log that is not a regular file or is locked by
- * another instance, device open, e-stop asserted before the amplifier was
- * ever enabled). A fault message says what the stop achieved ("force zeroed,
+ * by the sweep included, or a --json summary that could not be written;
+ * 2 refused before start (configuration, preflight gate, --require-rt, a log
+ * or JSON file that is not a regular file, is a symbolic link, exists without
+ * overwrite, is the other output, or is locked by another instance, device
+ * open, e-stop asserted before the amplifier was ever enabled). A fault message says what the stop achieved ("force zeroed,
  * amplifier off", or which of the two failed). */
 #ifndef MW_RT_RTD_H
 #define MW_RT_RTD_H

@@ -99,10 +99,11 @@ $(GATE_B)/san/bin/%: %.c $(SAN_LIB_OBJ) tests/c/check.h
 	@mkdir -p $(@D)
 	@$(SAN_CC) $(SAN_CFLAGS) $(GATE_DEFS) -Itests/c $< -o $@ $(SAN_LIB_OBJ) $(TEST_LIBS)
 
-# the daemon's fault-injection table (tests/test_rtd_faults.py) runs again on
+# the daemon's fault-injection table (tests/test_rtd_faults.py) and its output
+# file and signal rows (tests/test_rtd_files.py) run again on
 # the instrumented daemon: a sanitizer report or a valgrind error exits 99,
 # which no row expects (under valgrind, the rows that need full speed are left out)
-GATE_RTD_TABLE = tests/test_rtd_faults.py
+GATE_RTD_TABLE = tests/test_rtd_faults.py tests/test_rtd_files.py
 GATE_TABLE_VG_SKIP = -k "not slow_growth and not sweep_stops and not stalled_pipe"
 GATE_VG_WRAP = valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
 

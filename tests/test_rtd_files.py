@@ -15,6 +15,7 @@ import json
 import os
 import re
 import resource
+import select
 import shlex
 import signal
 import subprocess
@@ -148,7 +149,7 @@ def test_link_swapped_in_during_the_checks(rtd: Path, tmp_path: Path) -> None:
     th.start()
     outcomes = set()
     try:
-        for _ in range(12):
+        for _ in range(3 if WRAP else 12):
             r = run(rtd, "--duration", "0.02", "--log", str(name), "--overwrite", *RELAX)
             assert r.returncode in (0, 2), r.stderr
             outcomes.add(r.returncode)
@@ -311,7 +312,14 @@ def test_shutdown_deadline_is_wall_clock(rtd: Path) -> None:
                          stdout=w_fd, stderr=subprocess.PIPE, text=True)
     os.close(w_fd)
     try:
-        time.sleep(1.0)
+        # the loop runs once rows come (start-up takes ~1 s on a loaded machine); then nobody reads
+        got = b""
+        deadline = time.monotonic() + 30 * SLOW
+        while got.count(b"\n") < 3 and time.monotonic() < deadline:
+            if select.select([r_fd], [], [], 0.1)[0]:
+                got += os.read(r_fd, 256)
+        assert got.count(b"\n") >= 3, got
+        time.sleep(0.5)                    # ~500 rows: far more than the 4 KiB pipe holds
         t0 = time.monotonic()
         p.send_signal(signal.SIGTERM)
         err = p.communicate(timeout=20 * SLOW)[1]
@@ -335,6 +343,7 @@ def caught(pid: int, sig: int) -> bool:
     return bool(mask >> (sig - 1) & 1)
 
 
+@pytest.mark.skipif(bool(WRAP), reason="the wrapper (valgrind) catches every signal itself: SigCgt says nothing")
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 @pytest.mark.parametrize("after_ms", [0, 5, 20, 50])
 def test_signal_during_start_up_ends_cleanly(rtd: Path, tmp_path: Path, sig: int, after_ms: int) -> None:

@@ -141,8 +141,20 @@ def make_commands(src: str) -> tuple[str, dict[str, str]]:
     return compile_cmd, links
 
 
-def sh(cmd: str, timeout: float = 120) -> subprocess.CompletedProcess:
+def sh(cmd: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, shell=True, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def run_test(exe: Path, timeout: float) -> bool:
+    """True when the test fails (or hangs: a mutant that spins is a detected change);
+    a hung test is killed itself, not only a shell around it"""
+    p = subprocess.Popen([str(exe)], cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        return p.wait(timeout=timeout) != 0
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.wait()
+        return True
 
 
 def main() -> int:
@@ -181,11 +193,13 @@ def main() -> int:
             print(r.stderr)
             return 1
         test_objs[t] = (pre, str(obj), post)
-    for t in TESTS:                      # the unmutated tests pass
-        r = sh(f"build/tests/rt/{t}")
-        if r.returncode:
+    timeouts = {}
+    for t in TESTS:                      # the unmutated tests pass; a mutant gets 5 times their time
+        t0 = time.monotonic()
+        if run_test(ROOT / "build" / "tests" / "rt" / t, 600):
             print(f"check-mutants: FAILED: {t} fails without any mutant")
             return 1
+        timeouts[t] = max(10.0, 5 * (time.monotonic() - t0))
     killed, survived, equivalent = 0, [], []
     for f, ln, col, op, rep in ms:
         lines = (ROOT / f).read_text().splitlines(keepends=True)
@@ -198,7 +212,7 @@ def main() -> int:
         compile_cmd, _ = plans[f]
         orig_obj = "build/" + f[:-2] + ".o"
         r = sh(compile_cmd.replace(f" -c {f} ", f" -c {msrc} ").replace(f"-o {orig_obj}", f"-o {mobj}"))
-        tag = f"{f}:{ln}: {op} -> {rep}: {line.strip()}"
+        tag = f"{f}:{ln}:{col + 1}: {op} -> {rep}: {line.strip()}"
         if r.returncode:                 # a mutant that does not compile is no mutant
             print(f"check-mutants: {tag}: does not compile (skipped)")
             continue
@@ -211,12 +225,7 @@ def main() -> int:
             if r.returncode:
                 print(r.stderr)
                 return 1
-            try:
-                r = sh(str(exe), timeout=60)
-                failed = r.returncode != 0
-            except subprocess.TimeoutExpired:
-                failed = True            # a hang is a detected change
-            if failed:
+            if run_test(exe, timeouts[t]):
                 by = t
                 break
         key = (f, line.strip(), op, rep)

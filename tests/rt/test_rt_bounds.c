@@ -110,6 +110,12 @@ static int finit(double v, double T, double delta, int stale, int lost, unsigned
 
 static void test_frame_init_ranges(void)
 {
+    mw_frame_limits fl = {0.5, 0.0, 1e-6, 3, 2, 0, MW_CAP_SEQ};
+    mw_safety s;
+    char msg[200] = "";
+    /* T = 0 is refused as T, not through the tolerance check that follows it */
+    CHECK_EQ_INT(mw_safety_frame_init(&s, &fl, msg, sizeof msg), MW_EINVAL);
+    CHECK(strstr(msg, "T, delta and v_max must be positive") != NULL);
     CHECK_EQ_INT(finit(0.5, 1e-3, 1e-6, 3, 2, 100), MW_OK);
     CHECK_EQ_INT(finit(0.5, 0.0, 1e-6, 3, 2, 0), MW_EINVAL);
     CHECK_EQ_INT(finit(0.5, 1e-6, 1e-6, 3, 2, 0), MW_OK);         /* a 1 us period */
