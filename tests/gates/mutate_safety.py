@@ -112,11 +112,11 @@ def in_functions(lines: list[str], names: tuple[str, ...] | None) -> set[int]:
     return keep
 
 
-def mutants() -> list[tuple[str, int, int, str, str]]:
-    """(file, line number, column, original, replacement)"""
+def mutants(text: dict[str, str]) -> list[tuple[str, int, int, str, str]]:
+    """(file, line number, column, original, replacement) of the sources as read once"""
     found = []
     for rel, funcs in SOURCES.items():
-        lines = (ROOT / rel).read_text().splitlines()
+        lines = text[rel].splitlines()
         clean = sanitize(lines)
         keep = in_functions(lines, funcs)
         for i, line in enumerate(clean):
@@ -163,7 +163,8 @@ def main() -> int:
     ap.add_argument("--only", default="")
     ap.add_argument("-v", action="store_true")
     a = ap.parse_args()
-    ms = mutants()
+    text = {f: (ROOT / f).read_text() for f in SOURCES}   # one snapshot: later edits change nothing
+    ms = mutants(text)
     if a.only:
         f, ln = a.only.split(":")
         ms = [m for m in ms if m[0] == f and m[1] == int(ln)]
@@ -202,7 +203,7 @@ def main() -> int:
         timeouts[t] = max(10.0, 5 * (time.monotonic() - t0))
     killed, survived, equivalent = 0, [], []
     for f, ln, col, op, rep in ms:
-        lines = (ROOT / f).read_text().splitlines(keepends=True)
+        lines = text[f].splitlines(keepends=True)
         line = lines[ln - 1]
         lines[ln - 1] = line[:col] + rep + line[col + len(op):]
         msrc = OUT / "src" / f
