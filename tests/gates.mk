@@ -23,6 +23,8 @@
 #                -DMW_TEST_INJECT_OOB for tests/gates/inject.c)
 #   GATE_B       build directory of the gates (default build/gates)
 #   LINT_SRC     files cppcheck and -fanalyzer look at; LINT_SUPP its suppressions
+#   GATE_SAN_TIME_SCALE, GATE_VG_TIME_SCALE  the slowdown the deadlines of the
+#                tests assume under ASan (3) and valgrind (10), MW_TEST_TIME_SCALE
 
 GATE_B           ?= $(B)/gates
 GATE_EXTRA_C_SRC ?=
@@ -46,11 +48,22 @@ export GATE_WRAPPERS := $(subst $(space),;,$(patsubst %,%=umockdev-wrapper,$(RT_
 comma := ,
 # C drivers run with arguments: the daemon itself, one second on the sim
 # backend with the impulse experiment and its CSV logger thread, at a 10 ms
-# period and with overruns tolerated (valgrind runs it ~50x slower)
+# period and with overruns tolerated (valgrind runs it ~50x slower); the log of
+# the previous gate run is replaced (--overwrite)
 GATE_DRIVERS     ?= $(if $(wildcard rt/main.c),mwidth-rtd)
 export GATE_ARGS_mwidth_rtd = --backend sim --duration 1 --period-us 10000 -M 0.05 \
     --experiment impulse --set daemon.overrun_fault_us=10000000 \
-    --set daemon.overrun_max_consecutive=1000000 --log $(GATE_B)/mwidth-rtd.csv
+    --set daemon.overrun_max_consecutive=1000000 --log $(GATE_B)/mwidth-rtd.csv --overwrite
+
+# The instrumented programs run slower: their wall-clock deadlines (an emulated
+# firmware watchdog, a USB transfer timeout, a subprocess timeout) scale by
+# MW_TEST_TIME_SCALE (tests/rt/timescale.h, tests/test_rtd_faults.py), which
+# the tests raise further when they measure a loaded machine. Counts, cycles
+# and device time never scale.
+GATE_SAN_TIME_SCALE ?= 3
+GATE_VG_TIME_SCALE  ?= 10
+check-sanitize: export MW_TEST_TIME_SCALE = $(GATE_SAN_TIME_SCALE)
+check-valgrind: export MW_TEST_TIME_SCALE = $(GATE_VG_TIME_SCALE)
 
 # ---- check-sanitize ---------------------------------------------------------
 # float-cast-overflow: gcc leaves it out of "undefined", but a double -> int
@@ -86,10 +99,11 @@ $(GATE_B)/san/bin/%: %.c $(SAN_LIB_OBJ) tests/c/check.h
 	@mkdir -p $(@D)
 	@$(SAN_CC) $(SAN_CFLAGS) $(GATE_DEFS) -Itests/c $< -o $@ $(SAN_LIB_OBJ) $(TEST_LIBS)
 
-# the daemon's fault-injection table (tests/test_rtd_faults.py) runs again on
+# the daemon's fault-injection table (tests/test_rtd_faults.py) and its output
+# file and signal rows (tests/test_rtd_files.py) run again on
 # the instrumented daemon: a sanitizer report or a valgrind error exits 99,
 # which no row expects (under valgrind, the rows that need full speed are left out)
-GATE_RTD_TABLE = tests/test_rtd_faults.py
+GATE_RTD_TABLE = tests/test_rtd_faults.py tests/test_rtd_files.py
 GATE_TABLE_VG_SKIP = -k "not slow_growth and not sweep_stops and not stalled_pipe"
 GATE_VG_WRAP = valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-leak-kinds=definite,indirect
 
@@ -167,3 +181,11 @@ lint:
 .PHONY: check-gates
 check-gates: venv
 	@MW_GATE_TESTS=1 $(VPY) -m pytest -q -p no:cacheprovider tests/test_gates.py
+
+# ---- mutants of the daemon's safety paths -----------------------------------
+# every comparison of rt/safety.c and of the fault paths of rt/rtd.c flipped one
+# at a time (boundary and negation); the fast rt tests must kill each, or the
+# mutant is listed as equivalent with its reason (tests/gates/mutate_safety.py)
+.PHONY: check-mutants
+check-mutants: $(STATIC)
+	@$(PYTHON) tests/gates/mutate_safety.py
