@@ -5,6 +5,7 @@
  * mwidth-rtd on the live loop give bit-identical statistics. m, N, s. */
 #include "mwidth/monitor.h"
 #include "internal.h"
+#include "mwidth/renderer.h"
 
 #include <string.h>
 
@@ -193,6 +194,288 @@ MW_API const char *mw_unstable_why_name(mw_unstable_why why)
     case MW_WHY_SATURATION: return "saturation";
     case MW_WHY_GROWTH:     return "growth";
     case MW_WHY_ENVELOPE:   return "envelope";
+    case MW_WHY_RUMBLE:     return "rumble";
+    case MW_WHY_ENERGY:     return "energy";
+    case MW_WHY_DIVERGENCE: return "divergence";
     default:                return "none";
     }
+}
+
+/* ---- the live detector (monitor.h) --------------------------------------- */
+
+#define WATCH_L1_REL_TOL 1e-6
+
+MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
+{
+    int rc = mw__check_range(err, "T", "s", c->T, MW_T_MIN, MW_T_MAX, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "delta", "m", c->delta, 0.0, 1.0, 1, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "c", "N", c->c, 0.0, 1e6, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "b", "N*s/m", c->b, 0.0, 1e9, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "F_max", "N", c->F_max, 0.0, 1e9, 1, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "K", "N/m", c->K, -1e9, 1e9, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "F_noise", "N", c->F_noise, 0.0, 1e12, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "f_human", "Hz", c->f_human, 0.5, 0.125 / c->T, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "rumble_factor", "", c->rumble_factor, 1.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "rumble_cycles", "", (double)c->rumble_cycles, 2.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "energy_cycles", "", (double)c->energy_cycles, 1.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "hyst_counts", "counts", c->hyst_counts, 1.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "div_window_s", "s", c->div_window_s, 2.0 * c->T, 1.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "div_windows", "", (double)c->div_windows, 2.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "div_growth", "", c->div_growth, 1.0, 10.0, 1, 0);
+    return rc;
+}
+
+/* the loop value of a law configuration, for the renderer's norm */
+static int law_loop(const mw_law_config *law, mw_loop *loop, mw_param_error *err)
+{
+    mw_filter h;
+    int rc;
+    memset(loop, 0, sizeof *loop);
+    loop->T = law->T;
+    if (law->filter.T != 0.0) {
+        loop->filter = law->filter;
+        return MW_OK;
+    }
+    rc = mw_filter_resolve(&h, NULL, law->n, law->f0, law->w0, law->T, err);
+    if (rc != MW_OK)
+        return rc;
+    loop->n = law->n;
+    loop->w0 = h.w0;
+    return MW_OK;
+}
+
+MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, const mw_device *dev,
+                               mw_param_error *err)
+{
+    mw_renderer r;
+    mw_loop loop;
+    double l1 = 0.0, tail = 0.0;
+    int rc = mw_law_config_check(law, err);
+    if (rc == MW_OK)
+        rc = mw_device_check(dev, err);
+    if (rc == MW_OK)
+        rc = law_loop(law, &loop, err);
+    if (rc != MW_OK)
+        return rc;
+    mw_law_renderer(law, &r);
+    cfg->T = law->T;
+    cfg->delta = dev->delta;
+    cfg->c = dev->c;
+    cfg->b = dev->b;
+    cfg->F_max = law->F_max;
+    cfg->K = r.kind == MW_RENDERER_DIRECT ? r.K : 0.0;
+    if (r.kind == MW_RENDERER_DIRECT && r.K == 0.0 && r.B == 0.0 && r.M == 0.0) {
+        cfg->F_noise = 0.0;                 /* no force at all */
+    } else {
+        rc = mw_renderer_norm_l1(&loop, &r, WATCH_L1_REL_TOL, &l1, &tail, err);
+        if (rc == MW_ERANGE || (rc == MW_EINVAL && r.kind == MW_RENDERER_INDIRECT)) {
+            l1 = HUGE_VAL;                  /* C unstable on its own (a proxy against a held device) */
+            rc = MW_OK;
+            if (err)
+                memset(err, 0, sizeof *err);
+        }
+        if (rc != MW_OK)
+            return rc;
+        cfg->F_noise = dev->delta * (l1 + tail);
+        if (!(cfg->F_noise < law->F_max))
+            cfg->F_noise = law->F_max;      /* the rumble rule is off: see monitor.h */
+    }
+    cfg->f_human = 15.0;
+    if (cfg->f_human > 0.125 / law->T)
+        cfg->f_human = 0.125 / law->T;
+    cfg->rumble_factor = 2.0;
+    cfg->rumble_cycles = 4;
+    cfg->energy_cycles = 2;
+    cfg->hyst_counts = 2.0;
+    cfg->div_window_s = 0.02 > 2.0 * law->T ? 0.02 : 2.0 * law->T;
+    cfg->div_windows = 3;
+    cfg->div_growth = 1.1;
+    return mw_watch_config_check(cfg, err);
+}
+
+static void watch_derive(mw_watch *w)
+{
+    const mw_watch_config *c = &w->cfg;
+    w->hyst_x = c->hyst_counts * c->delta * (1.0 - 1e-9);
+    w->hyst_F = 0.5 * c->F_noise;
+    w->rumble_min = c->rumble_factor * c->F_noise;
+    w->rumble_on = c->F_noise < c->F_max;
+    w->half_max = 0.5 / (c->f_human * c->T);
+}
+
+MW_API int mw_watch_init(mw_watch *w, const mw_watch_config *cfg, mw_param_error *err)
+{
+    size_t dw;
+    int rc = mw_watch_config_check(cfg, err);
+    if (rc != MW_OK)
+        return rc;
+    memset(w, 0, sizeof *w);
+    w->cfg = *cfg;
+    dw = (size_t)(cfg->div_window_s / cfg->T + 0.5);
+    w->dw = dw < 2 ? 2 : dw;
+    watch_derive(w);
+    mw_watch_restart(w);
+    return MW_OK;
+}
+
+MW_API void mw_watch_restart(mw_watch *w)
+{
+    w->k = 0;
+    w->why = MW_WHY_NONE;
+}
+
+MW_API void mw_watch_set_noise(mw_watch *w, double F_noise)
+{
+    w->cfg.F_noise = (F_noise >= 0.0 && F_noise < w->cfg.F_max) ? F_noise : w->cfg.F_max;
+    watch_derive(w);
+    mw_watch_restart(w);
+}
+
+MW_API int mw_watch_rumble_on(const mw_watch *w)
+{
+    return w->rumble_on;
+}
+
+/* the first sample of a series: every rule starts from here */
+static void watch_prime(mw_watch *w, double x, double F)
+{
+    w->x0 = w->x_prev = x;
+    w->F_prev = w->F_prev2 = F;
+    w->xdir = 0;
+    w->x_ext = w->x_last_ext = x;
+    w->hc_E = w->hc_D = w->hc_Q = 0.0;
+    w->hc_F0 = F;
+    w->swing_prev = 0.0;
+    w->e_count = 0;
+    w->Fdir = 0;
+    w->F_ext = w->F_last_ext = F;
+    w->F_ext_k = w->F_last_k = 0;
+    w->rswing_prev = 0.0;
+    w->r_count = 0;
+    w->dt = 0;
+    w->d_x0 = x;
+    w->d_E = w->d_Q = 0.0;
+    w->d_F0 = F;
+    w->d_prev = 0.0;
+    w->d_count = 0;
+}
+
+/* energy: a reversal of x_q ended a half-cycle */
+static int energy_half(mw_watch *w, double x, double F)
+{
+    const mw_watch_config *c = &w->cfg;
+    double a = w->x_last_ext - w->x0, e = w->x_ext - w->x0;
+    double swing = fabs(w->x_ext - w->x_last_ext);
+    double gen = w->hc_E + 0.5 * c->K * (e * e - a * a) - w->hc_D
+               - c->delta * (w->hc_Q + fabs(F) + fabs(w->hc_F0));
+    int grows = w->swing_prev > 0.0 && swing >= w->swing_prev && swing >= 3.0 * c->delta * (1.0 - 1e-9);
+    w->e_count = (grows && gen > 0.0) ? w->e_count + 1 : 0;
+    w->swing_prev = swing;
+    w->x_last_ext = w->x_ext;
+    w->x_ext = x;
+    w->xdir = -w->xdir;
+    w->hc_E = w->hc_D = w->hc_Q = 0.0;
+    w->hc_F0 = F;
+    return w->e_count >= c->energy_cycles;
+}
+
+/* rumble: a reversal of F ended a half-cycle */
+static int rumble_half(mw_watch *w, double F)
+{
+    double swing = fabs(w->F_ext - w->F_last_ext);
+    double dur = (double)(w->F_ext_k - w->F_last_k);
+    int ok = swing >= w->rumble_min && dur <= w->half_max &&
+             (w->rswing_prev <= 0.0 || swing >= 0.95 * w->rswing_prev);
+    w->r_count = ok ? w->r_count + 1 : 0;
+    w->rswing_prev = ok ? swing : 0.0;
+    w->F_last_ext = w->F_ext;
+    w->F_last_k = w->F_ext_k;
+    w->F_ext = F;
+    w->F_ext_k = w->k;
+    w->Fdir = -w->Fdir;
+    return w->rumble_on && w->r_count >= w->cfg.rumble_cycles;
+}
+
+/* divergence: a window of div_window_s ended */
+static int divergence_window(mw_watch *w, double x, double F)
+{
+    const mw_watch_config *c = &w->cfg;
+    double disp = x - w->d_x0;
+    int pushes = w->d_E > c->delta * (w->d_Q + fabs(F) + fabs(w->d_F0));
+    int grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && disp * w->d_prev > 0.0 &&
+                fabs(disp) >= c->div_growth * fabs(w->d_prev);
+    w->d_count = (grows && pushes) ? w->d_count + 1 : 0;
+    w->d_prev = disp;
+    w->d_x0 = x;
+    w->d_E = w->d_Q = 0.0;
+    w->d_F0 = F;
+    w->dt = 0;
+    return w->d_count >= c->div_windows;
+}
+
+MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int saturated)
+{
+    const mw_watch_config *c = &w->cfg;
+    double dx, e, q;
+    (void)saturated;
+    if (w->why != MW_WHY_NONE)
+        return w->why;
+    if (w->k++ == 0) {
+        watch_prime(w, x, F);
+        return MW_WHY_NONE;
+    }
+    dx = x - w->x_prev;
+    e = -w->F_prev * dx;                 /* the held force F_act = -F over the sample's motion */
+    q = fabs(w->F_prev - w->F_prev2);
+    /* energy: the half-cycle's sums, reversals of x_q with hysteresis */
+    w->hc_E += e;
+    w->hc_D += c->b * dx * dx / c->T + c->c * fabs(dx);
+    w->hc_Q += q;
+    if (w->xdir == 0) {
+        if (fabs(x - w->x_last_ext) >= w->hyst_x) {
+            w->xdir = x > w->x_last_ext ? 1 : -1;
+            w->x_ext = x;
+        }
+    } else if ((double)w->xdir * (x - w->x_ext) > 0.0) {
+        w->x_ext = x;
+    } else if ((double)w->xdir * (w->x_ext - x) >= w->hyst_x && energy_half(w, x, F)) {
+        w->why = MW_WHY_ENERGY;
+    }
+    /* rumble: reversals of F with hysteresis F_noise / 2 */
+    if (w->Fdir == 0) {
+        if (fabs(F - w->F_last_ext) > w->hyst_F) {
+            w->Fdir = F > w->F_last_ext ? 1 : -1;
+            w->F_ext = F;
+            w->F_ext_k = w->k;
+        }
+    } else if ((double)w->Fdir * (F - w->F_ext) >= 0.0) {
+        w->F_ext = F;
+        w->F_ext_k = w->k;
+    } else if ((double)w->Fdir * (w->F_ext - F) > w->hyst_F && rumble_half(w, F) &&
+               w->why == MW_WHY_NONE) {
+        w->why = MW_WHY_RUMBLE;
+    }
+    /* divergence: windows */
+    w->d_E += e;
+    w->d_Q += q;
+    if (++w->dt >= w->dw && divergence_window(w, x, F) && w->why == MW_WHY_NONE)
+        w->why = MW_WHY_DIVERGENCE;
+    w->F_prev2 = w->F_prev;
+    w->F_prev = F;
+    w->x_prev = x;
+    return w->why;
 }

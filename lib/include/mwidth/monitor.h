@@ -32,6 +32,8 @@
 #include <stddef.h>
 #include "mwidth/errors.h"
 #include "mwidth/sweep.h"
+#include "mwidth/law.h"
+#include "mwidth/device.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -45,7 +47,10 @@ typedef enum mw_unstable_why {
     MW_WHY_NONE = 0,
     MW_WHY_SATURATION,     /* force at F_max for the set fraction of a window */
     MW_WHY_GROWTH,         /* envelope grew past growth x the reference window */
-    MW_WHY_ENVELOPE        /* sustained oscillation with an envelope above env_max */
+    MW_WHY_ENVELOPE,       /* sustained oscillation with an envelope above env_max */
+    MW_WHY_RUMBLE,         /* live detector: a force oscillation above the noise bound that does not decay */
+    MW_WHY_ENERGY,         /* live detector: renderer energy beyond dissipation while the swing grows */
+    MW_WHY_DIVERGENCE      /* live detector: a monotonic runaway the renderer drives */
 } mw_unstable_why;
 
 typedef struct mw_monitor_config {
@@ -136,8 +141,136 @@ int    mw_monitor_verdict(const mw_monitor *m, const mw_window_stats *ref,
                           const mw_window_stats *win, mw_unstable_why *why);
 /** The name of a reason.
  * @param why  MW_WHY_*
- * @return a static string: "saturation", "growth", "envelope" or "none" */
+ * @return a static string: "saturation", "growth", "envelope", "rumble",
+ *         "energy", "divergence" or "none" */
 const char *mw_unstable_why_name(mw_unstable_why why);
+
+/* ---- the live detector: mwidth-rtd's safety monitor ----------------------
+ *
+ * Fed the loop's own samples (x_q [m], the law's force F [N], F_act = -F
+ * held over the sample), it stops a loop whose motion grows by itself. Three
+ * rules, each for a way a sampled renderer goes unstable, each with its
+ * thresholds from the configuration (mw_watch_config_for):
+ *
+ *  rumble      the force's swings between reversals (hysteresis F_noise / 2)
+ *              of half-cycles shorter than 1/(2 f_human) [s], each at least
+ *              rumble_factor F_noise and none shrinking below 0.95 of the one
+ *              before, rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
+ *              generalised, renderer.h) bounds the force the quantizer alone
+ *              makes, so noise cannot trip it; a person's motion is slower
+ *              than f_human. Catches oscillatory instabilities above the
+ *              human band (omega* of eq. 21 for M, K, B, Kc, Bc above their
+ *              upper bound), saturated or not. Off when F_noise >= F_max: the
+ *              quantizer alone saturates the actuator both ways and a swing
+ *              of 2 F_max tells nothing (mw_watch.rumble_on says which).
+ *  energy      Hannaford & Ryu's passivity observer per half-cycle of x_q
+ *              (reversals with a hysteresis of hyst_counts counts): the
+ *              renderer's work into the device port E = sum -F(j) (x_q(j+1)
+ *              - x_q(j)) plus the change of the wall spring's storage
+ *              K (x - x0)^2 / 2 (the kinetic storages vanish at a reversal),
+ *              minus what the device's own damping and friction dissipate,
+ *              sum b dx^2/T + c |dx|, minus the quantization bound delta
+ *              (sum |F(j) - F(j-1)| + |F_first| + |F_last|) (summation by
+ *              parts with the +-delta quantizer error). Positive in
+ *              energy_cycles half-cycles in a row whose swings (>= 3 counts)
+ *              do not shrink: the renderer is the source of a growing
+ *              motion. Catches low-frequency oscillatory instabilities in the
+ *              human band (negative M against an environment, negative B).
+ *  divergence  windows of div_window_s: the displacement keeps its sign,
+ *              is at least 2 counts and grows by div_growth per window, and
+ *              the renderer's work in each window exceeds its quantization
+ *              bound (it pushes along the motion), div_windows in a row.
+ *              Catches a monotonic runaway (m + M < 0, K below -ke) without
+ *              reversals; a person's push from rest saturates, so its
+ *              displacement per window stops growing.
+ * Per sample: O(1), no allocation, no library call but fabs. SI units. */
+
+typedef struct mw_watch_config {
+    double T;              /* sample period [s], in [1e-6, 1] */
+    double delta;          /* encoder resolution [m/count], > 0 */
+    double c;              /* device Coulomb friction [N], >= 0 */
+    double b;              /* device viscous damping [N*s/m], >= 0 */
+    double F_max;          /* the law's force limit [N], > 0 */
+    double K;              /* the direct wall's spring [N/m] (its storage enters the energy), finite */
+    double F_noise;        /* delta ||C||_1 [N], >= 0: the quantizer's force bound */
+    double f_human;        /* [Hz] in [0.5, 1/(8T)]: a rumble half-cycle is shorter than 1/(2 f_human) */
+    double rumble_factor;  /* [1] in [1, 100]: a rumble swing is at least this times F_noise */
+    int    rumble_cycles;  /* [half-cycles] in [2, 100] */
+    int    energy_cycles;  /* [half-cycles] in [1, 100] */
+    double hyst_counts;    /* [counts] in [1, 100]: a reversal of x_q */
+    double div_window_s;   /* [s], 2 T .. 1 s */
+    int    div_windows;    /* in [2, 100] */
+    double div_growth;     /* [1] in (1, 10] */
+} mw_watch_config;
+
+typedef struct mw_watch {
+    /* private: */
+    mw_watch_config cfg;
+    double hyst_x, hyst_F, rumble_min, half_max;
+    int    rumble_on;
+    unsigned long long k;
+    double x0, x_prev, F_prev, F_prev2;
+    /* energy: half-cycles of x_q */
+    int    xdir;
+    double x_ext, x_last_ext, hc_E, hc_D, hc_Q, hc_F0, swing_prev;
+    int    e_count;
+    /* rumble: half-cycles of F */
+    int    Fdir;
+    double F_ext, F_last_ext, rswing_prev;
+    unsigned long long F_ext_k, F_last_k;
+    int    r_count;
+    /* divergence: windows */
+    size_t dw, dt;
+    double d_x0, d_E, d_Q, d_F0, d_prev;
+    int    d_count;
+    mw_unstable_why why;
+} mw_watch;
+
+/** The detector's configuration for a loop, the one derivation mwidth-rtd
+ * and the Python replay (mwidth.monitor) share: T, F_max and K from the law,
+ * delta, c, b from the device, F_noise = delta ||C||_1 of the law's renderer
+ * (mw_renderer_norm_l1, upper end; F_max if C is unstable on its own), and
+ * the rules' defaults: f_human 15 Hz, rumble_factor 2, rumble_cycles 4,
+ * energy_cycles 2, hyst_counts 2, div_window_s 0.02 s, div_windows 3,
+ * div_growth 1.1. Not for the real-time path (it computes a norm).
+ * @param cfg  receives the configuration (caller memory)
+ * @param law  the law configuration (caller memory, read only; checked)
+ * @param dev  the device: delta [m], c [N], b [N*s/m] (caller memory, read only; checked)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
+int  mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, const mw_device *dev,
+                         mw_param_error *err);
+/** Checks every field against its range above (none of which turns a rule off).
+ * @param cfg  the configuration (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
+int  mw_watch_config_check(const mw_watch_config *cfg, mw_param_error *err);
+/** Validates cfg and starts the detector (the first step primes it).
+ * @param w    the detector state (caller memory; no allocation)
+ * @param cfg  the configuration, copied (caller memory, read only)
+ * @param err  receives the rejected field and its range (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
+int  mw_watch_init(mw_watch *w, const mw_watch_config *cfg, mw_param_error *err);
+/** A new series at the current position (a new M in a sweep): forgets all history.
+ * @param w  the detector state, initialised by mw_watch_init (caller memory) */
+void mw_watch_restart(mw_watch *w);
+/** The quantizer's force bound for a new virtual mass, without a norm: F_noise
+ * [N] given by the caller (delta ||C||_1 computed off the loop), then restart.
+ * @param w        the detector state, initialised by mw_watch_init (caller memory)
+ * @param F_noise  delta ||C||_1 [N], >= 0 and finite (else F_max) */
+void mw_watch_set_noise(mw_watch *w, double F_noise);
+/** One sample. O(1), no allocation.
+ * @param w          the detector state, initialised by mw_watch_init (caller memory)
+ * @param xq_m       quantized position x_q [m]
+ * @param F_N        the law's force F [N] of this sample (the actuator applies -F)
+ * @param saturated  1: F was clipped at F_max (unused by the rules; kept for the log)
+ * @return MW_WHY_NONE, or the rule that tripped (MW_WHY_RUMBLE, _ENERGY,
+ *         _DIVERGENCE); it keeps returning it until mw_watch_restart */
+mw_unstable_why mw_watch_step(mw_watch *w, double xq_m, double F_N, int saturated);
+/** Whether the rumble rule can fire for this configuration (F_noise < F_max).
+ * @param w  the detector state (caller memory, read only)
+ * @return 1 or 0 */
+int  mw_watch_rumble_on(const mw_watch *w);
 
 #ifdef __cplusplus
 }

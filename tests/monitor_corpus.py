@@ -1,0 +1,325 @@
+# SPDX-License-Identifier: BSD-3-Clause
+"""The labelled corpus of the instability monitor (tests/test_monitor_corpus.py).
+
+Each run is drawn from a seeded RNG over the factors that decide a loop's
+stability and what a detector sees: the device preset (the Phantom and the
+Table III devices), the environment preset, the renderer (the mass term M of
+either sign, the wall K, B of either sign, the indirect coupling Kc, Bc, Mp),
+the low-pass (cascade, Butterworth, Bessel), Coulomb friction c in [0, 0.5] N,
+the force limit F_max (10 or 1000 N) and the excitation (impulse, chirp,
+shake = a sinusoid, hold = a held force, push = a short force above F_max,
+and the tap on a rigid environment at M = 0).
+
+Label. The varied parameter's stable range from the library's analysis at
+the sim backend's delay, 0 samples (mwidth.renderer_bounds), cross-checked by
+the closed loop's spectral radius (mwidth.renderer_radius, a second method).
+A value within 2 % of a bound (relative to max(|bound|, the parameter's
+scale)) is left out, and so is an unstable value whose growth rate
+sigma = ln(radius)/T is below SIGMA_MIN: it cannot grow measurably within a
+run. Every label is confirmed by a long simulation of the linear hybrid plant
+(no quantizer, no friction) from a velocity kick: the velocity envelope of the
+last fifth against the first fifth (confirm()).
+
+Size. The excitation's amplitude is scaled by a linear pilot run of the
+stable configuration (the run itself, or for an unstable run its twin just
+inside the bound) so that the peak excursion is a drawn share of the half
+workspace (stable runs: up to 0.9 of it, i.e. 4.5 cm on a 10 cm workspace).
+SI units throughout: m, s, N, kg, N/m, N*s/m.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+import numpy as np
+
+import mwidth as mw
+
+T = 1e-3
+SIGMA_MIN = 2.0          # [1/s] slowest growth kept: an e-fold within 0.5 s
+BAND = 0.02              # relative exclusion band around a bound
+DEVICES = ("phantom-l2", "medium", "small")
+ENVS = ("none", "soft", "medium", "rigid")
+EXCITATIONS = ("impulse", "chirp", "shake", "hold", "push")
+
+
+@dataclass
+class Run:
+    """One labelled run: everything needed to simulate and replay it."""
+    index: int
+    device: str
+    dev: mw.Device
+    env_name: str
+    renderer: mw.Renderer
+    vary: str
+    filt: mw.Filter
+    F_max: float
+    exc: str
+    duration: float
+    label: str = ""                    # "stable" / "unstable"
+    bound: float = math.nan            # the bound crossed (unstable) or the nearest (stable)
+    sigma: float = math.nan            # ln(radius)/T [1/s]
+    twin: Optional[mw.Renderer] = None # stable twin just inside the bound (unstable runs)
+    force: Any = None                  # F_ext per sample [N]
+    note: str = ""
+
+    @property
+    def env(self) -> mw.Environment:
+        return mw.environment(self.env_name)
+
+    def controller(self, renderer: Optional[mw.Renderer] = None) -> mw.Controller:
+        r = self.renderer if renderer is None else renderer
+        return mw.Controller(T=T, filter=self.filt, delay=0, M=r.M if r.kind == "direct" else 0.0,
+                             F_max=self.F_max)
+
+    def sim_kw(self, renderer: Optional[mw.Renderer] = None) -> dict[str, Any]:
+        r = self.renderer if renderer is None else renderer
+        if r.kind == "direct":
+            return {"renderer": "direct", "K": r.K, "B": r.B}
+        return {"renderer": "indirect", "Mp": r.Mp, "Kc": r.Kc, "Bc": r.Bc}
+
+    def describe(self) -> str:
+        r = self.renderer
+        p = r.value(self.vary)
+        return (f"#{self.index} {self.label} {self.device}/{self.env_name} {r.kind} {r.param_name(self.vary)}="
+                f"{p:.4g} (bound {self.bound:.4g}, sigma {self.sigma:.3g}/s) {self.filt.kind} "
+                f"c={self.dev.c:.3g} F_max={self.F_max:g} {self.exc}{' ' + self.note if self.note else ''}")
+
+
+def _scale(vary: str, dev: mw.Device) -> float:
+    """The varied parameter's own scale, for the relative band when a bound is 0."""
+    return {"M": dev.m, "Mp": dev.m, "K": dev.m * (2 * math.pi * 5.0) ** 2, "Kc": dev.m * (2 * math.pi * 5.0) ** 2,
+            "B": max(dev.b, 0.05), "Bc": max(dev.b, 0.05)}[vary]
+
+
+def _with(r: mw.Renderer, vary: str, p: float) -> mw.Renderer:
+    name = r.param_name(vary)
+    return dataclasses.replace(r, **{name: p})
+
+
+def _filter(rng: np.random.Generator) -> mw.Filter:
+    kind = rng.choice(["cascade", "butter", "bessel"])
+    f0 = float(rng.choice([15.0, 25.0, 40.0]))
+    if kind == "cascade":
+        return mw.Filter.cascade(int(rng.integers(1, 4)), f0)
+    return getattr(mw.Filter, str(kind))(int(rng.integers(2, 5)), f0)
+
+
+def _renderer(rng: np.random.Generator, dev: mw.Device) -> tuple[mw.Renderer, str]:
+    kind = rng.choice(["M", "M", "M", "K", "B", "indirect"])
+    if kind == "M":
+        return mw.Renderer.direct(M=float(rng.uniform(-0.5, 1.0) * dev.m)), "M"
+    if kind == "K":
+        return mw.Renderer.direct(K=float(rng.uniform(-50, 200)), M=float(rng.uniform(0, 0.5) * dev.m)), "K"
+    if kind == "B":
+        return mw.Renderer.direct(B=float(rng.uniform(-0.5, 1.0) * dev.b), M=0.0), "B"
+    r = mw.Renderer.indirect(Mp=float(rng.uniform(0.5, 3.0) * dev.m), Kc=float(rng.uniform(50, 500)),
+                             Bc=float(rng.uniform(0.0, 2.0)))
+    return r, str(rng.choice(["Kc", "Bc", "Mp"]))
+
+
+def _vary_code(r: mw.Renderer, vary: str) -> str:
+    return {"Kc": "K", "Bc": "B", "Mp": "M"}.get(vary, vary)
+
+
+def stable_range(run: Run, r: mw.Renderer) -> mw.Range:
+    return mw.renderer_bounds(run.dev, run.controller(r), r, vary=_vary_code(r, run.vary), env=run.env)
+
+
+def radius(run: Run, r: mw.Renderer) -> float:
+    """The closed loop's spectral radius; a zero renderer is the passive
+    device (radius of a vanishing mass term, 1e-9 kg)."""
+    if r.kind == "direct" and r.K == 0.0 and r.B == 0.0 and r.M == 0.0:
+        r = mw.Renderer.direct(M=1e-9)
+    return float(mw.renderer_radius(run.dev, run.controller(r), r, env=run.env))
+
+
+def _excitation(rng: np.random.Generator, kind: str, dev: mw.Device, n: int, t0: float) -> tuple[np.ndarray, str]:
+    """The force's shape (peak 1 N before sizing) and a note."""
+    t = np.arange(n) * T
+    f = np.zeros(n)
+    on = t >= t0
+    if kind == "impulse":
+        w = float(rng.uniform(0.005, 0.03))
+        f[(t >= t0) & (t < t0 + w)] = 1.0
+        return f, f"w={w * 1e3:.0f}ms"
+    if kind == "chirp":
+        f1, f2, D = float(rng.uniform(0.3, 1.0)), float(rng.uniform(3.0, 8.0)), float(rng.uniform(3.0, 5.0))
+        tp = t - t0
+        ph = 2 * np.pi * (f1 * tp + (f2 - f1) * tp ** 2 / (2 * D))
+        f[on & (tp < D)] = np.sin(ph[on & (tp < D)])
+        return f, f"{f1:.2g}-{f2:.2g}Hz/{D:.2g}s"
+    if kind == "shake":
+        fr = float(rng.uniform(0.5, 8.0))
+        f[on] = np.sin(2 * np.pi * fr * (t[on] - t0))
+        return f, f"{fr:.2g}Hz"
+    # hold / push: a held force with smooth (20 ms) ramps, for a drawn time
+    hold = float(rng.uniform(0.3, 2.0)) if kind == "hold" else float(rng.uniform(0.1, 0.3))
+    ramp = np.clip((t - t0) / 0.02, 0, 1) * np.clip((t0 + hold - t) / 0.02, 0, 1)
+    f = ramp
+    return f, f"{hold:.2g}s"
+
+
+def _peak(run: Run, r: mw.Renderer, force: np.ndarray) -> float:
+    """Peak |x| of the linear model (no quantizer, no friction) for this force."""
+    lin = mw.Device(run.dev.m, run.dev.b, 0.0, run.dev.delta)
+    res = mw.simulate(lin, run.controller(r), run.env, samples=force.size, excitation=force,
+                      quantize=False, F_act_max=1e9, **run.sim_kw(r))
+    if res.diverged_at is not None:
+        return math.inf
+    return float(np.max(np.abs(res.x)))
+
+
+V_LIMIT = 1.5           # [m/s] fastest legitimate motion, below the daemon's v_max = 2 m/s
+
+
+def motion(run: Run, r: mw.Renderer, force: np.ndarray) -> float:
+    """Peak |x| [m] of the full hybrid model (quantizer, friction, F_max) for
+    this force, with a speed above V_LIMIT counted as leaving the workspace."""
+    res = mw.simulate(run.dev, run.controller(r), run.env, samples=force.size, excitation=force, **run.sim_kw(r))
+    if res.diverged_at is not None:
+        return math.inf
+    return float(max(np.max(np.abs(res.x)), np.max(np.abs(res.v)) / V_LIMIT * 0.05))
+
+
+def size(run: Run, pilot: mw.Renderer, shape: np.ndarray, A: float, lim: float) -> Optional[float]:
+    """The amplitude [N] near A whose stable pilot run moves at least 10
+    encoder counts and at most lim [m]; None if none is found in 12 steps."""
+    for _ in range(12):
+        pk = motion(run, pilot, A * shape)
+        if pk > lim:
+            A *= 0.8 * lim / pk if math.isfinite(pk) else 0.3
+        elif pk < 10 * run.dev.delta:
+            A *= 2.0
+        else:
+            return A
+    return None
+
+
+def confirm(run: Run, r: Optional[mw.Renderer] = None, sigma: Optional[float] = None) -> str:
+    """The label of the linear hybrid loop from a long simulation after a
+    velocity kick: 'unstable' if the velocity envelope of the last fifth is
+    10x the first fifth's (or the run diverges), 'stable' if below 0.5x."""
+    r = run.renderer if r is None else r
+    s = run.sigma if sigma is None else sigma
+    dur = min(max(4.0, 4.0 / max(abs(s), 1e-3)), 200.0)
+    lin = mw.Device(run.dev.m, run.dev.b, 0.0, run.dev.delta)
+    ctl = mw.Controller(T=T, filter=run.filt, delay=0, M=r.M if r.kind == "direct" else 0.0, F_max=1e9)
+    res = mw.simulate(lin, ctl, run.env, duration=dur, quantize=False, v0=1e-3, F_act_max=1e9,
+                      x_max=1e6, v_max=1e6, **run.sim_kw(r))
+    if res.diverged_at is not None:
+        return "unstable"
+    v = np.abs(res.v)
+    k = v.size // 5
+    a, b = v[:k].max(), v[-k:].max()
+    if b > 10 * a:
+        return "unstable"
+    if b < 0.5 * a:
+        return "stable"
+    return "undecided"
+
+
+def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace: float = 0.10,
+             duration: float = 4.0, max_tries: int = 4000) -> tuple[list[Run], dict[str, int]]:
+    """Draws runs until n_stable and n_unstable are labelled; returns them and
+    the counts left out ('band': within 2 % of a bound, 'slow': unstable but
+    sigma < SIGMA_MIN, 'size': no excitation fits the workspace)."""
+    rng = np.random.default_rng(seed)
+    runs: list[Run] = []
+    out = {"band": 0, "slow": 0, "size": 0}
+    half = workspace / 2
+    n = int(round(duration / T))
+    # the issue's case first: a tap on a rigid environment at M = 0 (stable by construction)
+    taps = 0
+    tries = 0
+    while (sum(r.label == "stable" for r in runs) < n_stable or
+           sum(r.label == "unstable" for r in runs) < n_unstable) and tries < max_tries:
+        tries += 1
+        want = "stable" if sum(r.label == "stable" for r in runs) < n_stable and (
+            rng.random() < 0.5 or sum(r.label == "unstable" for r in runs) >= n_unstable) else "unstable"
+        dname = str(rng.choice(DEVICES, p=[0.5, 0.25, 0.25]))
+        d = mw.device(dname)
+        dev = mw.Device(d.m, d.b, float(rng.uniform(0.0, 0.5)), d.delta)
+        env_name = str(rng.choice(ENVS))
+        exc = str(rng.choice(EXCITATIONS))
+        if taps < 4:
+            r0, vary, env_name, exc = mw.Renderer.direct(M=0.0), "M", "rigid", "impulse"
+        else:
+            r0, vary = _renderer(rng, dev)
+        run = Run(len(runs), dname, dev, env_name, r0, vary, _filter(rng),
+                  float(rng.choice([10.0, 1000.0])), exc, duration)
+        try:
+            rg = stable_range(run, r0)
+        except mw.MwError:
+            continue
+        if not rg.given_ok:
+            continue
+        scale = _scale(vary, dev)
+        p0 = r0.value(_vary_code(r0, vary))
+        if taps < 4:
+            p = 0.0
+            want = "stable"
+        elif want == "stable":
+            lo = rg.min if math.isfinite(rg.min) else p0 - 3 * scale
+            hi = rg.max if math.isfinite(rg.max) else p0 + 3 * scale
+            p = float(rng.uniform(lo, hi))
+        else:
+            sides = [b for b in (rg.min, rg.max) if math.isfinite(b)]
+            if not sides:
+                continue
+            b = float(rng.choice(sides))
+            sgn = 1.0 if b == rg.max else -1.0
+            u = float(np.exp(rng.uniform(np.log(0.03), np.log(1.0))))
+            p = b + sgn * u * max(abs(b), scale)
+        try:
+            r = _with(r0, vary, p)
+            rg_p = stable_range(run, r) if want == "stable" else rg
+        except (mw.MwError, ValueError):
+            continue
+        near = min((abs(p - b) / max(abs(b), scale) for b in (rg.min, rg.max) if math.isfinite(b)),
+                   default=math.inf)
+        if near <= BAND:
+            out["band"] += 1
+            continue
+        try:
+            rad = radius(run, r)
+        except mw.MwError:
+            continue
+        label = "stable" if (rg.min < p < rg.max) else "unstable"
+        if (rad < 1.0) != (label == "stable"):
+            raise AssertionError(f"the bounds and the radius disagree on {run.describe()} p={p}")
+        run.renderer, run.label, run.sigma = r, label, math.log(rad) / T
+        run.bound = min((b for b in (rg.min, rg.max) if math.isfinite(b)), key=lambda b: abs(p - b))
+        if label == "unstable" and run.sigma < SIGMA_MIN:
+            out["slow"] += 1
+            continue
+        if label == "unstable":
+            sgn = 1.0 if run.bound == rg.max else -1.0
+            run.twin = _with(r0, vary, run.bound - sgn * BAND * max(abs(run.bound), scale))
+        del rg_p
+        # excitation, sized by the stable configuration's linear pilot
+        t0 = float(rng.uniform(0.2, 0.5))
+        shape, note = _excitation(rng, exc, dev, n, t0)
+        pilot = run.renderer if label == "stable" else run.twin
+        pk = _peak(run, pilot, shape)
+        if not math.isfinite(pk) or pk <= 0:
+            out["size"] += 1
+            continue
+        lim = (float(rng.uniform(0.2, 0.9)) if label == "stable" else float(rng.uniform(0.05, 0.5))) * half
+        A = lim / pk
+        if taps < 4:
+            A = float(rng.uniform(0.5, 2.0))           # a person's tap: 0.5-2 N for 5-30 ms
+            taps += 1
+        elif exc == "push":
+            A = 1.2 * run.F_max if run.F_max <= 10 else A
+        A = size(run, pilot, shape, A, lim)
+        if A is None:
+            out["size"] += 1
+            continue
+        run.force = A * shape
+        run.note = f"{note} A={A:.3g}N"
+        run.index = len(runs)
+        runs.append(run)
+    return runs, out
