@@ -364,13 +364,13 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->Fdir = 0;
     w->F_ext = w->F_last_ext = F;
     w->F_ext_k = w->F_last_k = 0;
-    w->rswing_prev = 0.0;
+    w->rswing_prev = w->rcyc_prev = w->rcyc_prev2 = 0.0;
     w->r_count = 0;
     w->dt = 0;
     w->d_x0 = x;
     w->d_E = w->d_Q = 0.0;
     w->d_F0 = F;
-    w->d_prev = 0.0;
+    w->d_prev = w->d_ratio = 0.0;
     w->d_count = 0;
 }
 
@@ -393,15 +393,21 @@ static int energy_half(mw_watch *w, double x, double F)
     return w->e_count >= c->energy_cycles;
 }
 
-/* rumble: a reversal of F ended a half-cycle */
+/* rumble: a reversal of F ended a half-cycle. A cycle's amplitude (this
+ * swing and the one before) must not fall below the cycle's before it: a
+ * ring of a stable loop decays, however slowly; asymmetric half-cycles of a
+ * force with an offset cancel in the sum. */
 static int rumble_half(mw_watch *w, double F)
 {
     double swing = fabs(w->F_ext - w->F_last_ext);
     double dur = (double)(w->F_ext_k - w->F_last_k);
-    int ok = swing >= w->rumble_min && dur <= w->half_max &&
-             (w->rswing_prev <= 0.0 || swing >= 0.95 * w->rswing_prev);
+    double cyc = swing + w->rswing_prev;
+    int fast = swing >= w->rumble_min && dur <= w->half_max;
+    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev);
     w->r_count = ok ? w->r_count + 1 : 0;
-    w->rswing_prev = ok ? swing : 0.0;
+    w->rcyc_prev = fast && w->rswing_prev > 0.0 ? w->rcyc_prev2 : 0.0;
+    w->rcyc_prev2 = fast && w->rswing_prev > 0.0 ? cyc : 0.0;
+    w->rswing_prev = fast ? swing : 0.0;
     w->F_last_ext = w->F_ext;
     w->F_last_k = w->F_ext_k;
     w->F_ext = F;
@@ -410,15 +416,22 @@ static int rumble_half(mw_watch *w, double F)
     return w->rumble_on && w->r_count >= w->cfg.rumble_cycles;
 }
 
-/* divergence: a window of div_window_s ended */
+/* divergence: a window of div_window_s ended. The renderer's work in the
+ * window must exceed its quantization bound (it drives the motion; a
+ * negative spring's runaway is the release of its own storage, so none is
+ * subtracted here), and the displacement per window
+ * must grow by div_growth at a ratio that does not fall (an exponential
+ * keeps its ratio; a push from rest, t^2, has ratios falling towards 1). */
 static int divergence_window(mw_watch *w, double x, double F)
 {
     const mw_watch_config *c = &w->cfg;
     double disp = x - w->d_x0;
     int pushes = w->d_E > c->delta * (w->d_Q + fabs(F) + fabs(w->d_F0));
-    int grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && disp * w->d_prev > 0.0 &&
-                fabs(disp) >= c->div_growth * fabs(w->d_prev);
+    double ratio = w->d_prev != 0.0 ? disp / w->d_prev : 0.0;
+    int grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
+                (w->d_ratio <= 0.0 || ratio >= 0.9 * w->d_ratio);
     w->d_count = (grows && pushes) ? w->d_count + 1 : 0;
+    w->d_ratio = grows && pushes ? ratio : 0.0;
     w->d_prev = disp;
     w->d_x0 = x;
     w->d_E = w->d_Q = 0.0;

@@ -175,23 +175,25 @@ def _peak(run: Run, r: mw.Renderer, force: np.ndarray) -> float:
 V_LIMIT = 1.5           # [m/s] fastest legitimate motion, below the daemon's v_max = 2 m/s
 
 
-def motion(run: Run, r: mw.Renderer, force: np.ndarray) -> float:
-    """Peak |x| [m] of the full hybrid model (quantizer, friction, F_max) for
-    this force, with a speed above V_LIMIT counted as leaving the workspace."""
+def motion(run: Run, r: mw.Renderer, force: np.ndarray) -> tuple[float, float]:
+    """Peak |x| [m] and peak |v| [m/s] of the full hybrid model (quantizer,
+    friction, F_max) for this force."""
     res = mw.simulate(run.dev, run.controller(r), run.env, samples=force.size, excitation=force, **run.sim_kw(r))
     if res.diverged_at is not None:
-        return math.inf
-    return float(max(np.max(np.abs(res.x)), np.max(np.abs(res.v)) / V_LIMIT * 0.05))
+        return math.inf, math.inf
+    return float(np.max(np.abs(res.x))), float(np.max(np.abs(res.v)))
 
 
 def size(run: Run, pilot: mw.Renderer, shape: np.ndarray, A: float, lim: float) -> Optional[float]:
     """The amplitude [N] near A whose stable pilot run moves at least 10
-    encoder counts and at most lim [m]; None if none is found in 12 steps."""
+    encoder counts, at most lim [m] and at most V_LIMIT; None if none is
+    found in 12 steps."""
     for _ in range(12):
-        pk = motion(run, pilot, A * shape)
-        if pk > lim:
-            A *= 0.8 * lim / pk if math.isfinite(pk) else 0.3
-        elif pk < 10 * run.dev.delta:
+        x, v = motion(run, pilot, A * shape)
+        over = max(x / lim, v / V_LIMIT)
+        if over > 1.0:
+            A *= 0.8 / over if math.isfinite(over) else 0.3
+        elif x < 10 * run.dev.delta:
             A *= 2.0
         else:
             return A
@@ -225,10 +227,12 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
              duration: float = 4.0, max_tries: int = 4000) -> tuple[list[Run], dict[str, int]]:
     """Draws runs until n_stable and n_unstable are labelled; returns them and
     the counts left out ('band': within 2 % of a bound, 'slow': unstable but
-    sigma < SIGMA_MIN, 'size': no excitation fits the workspace)."""
+    sigma < SIGMA_MIN, 'size': no excitation fits the workspace,
+    'unmeasurable': unstable, but the hybrid run (quantizer, friction,
+    saturation) never departs from its stable twin by MEASURABLE counts)."""
     rng = np.random.default_rng(seed)
     runs: list[Run] = []
-    out = {"band": 0, "slow": 0, "size": 0}
+    out = {"band": 0, "slow": 0, "size": 0, "unmeasurable": 0}
     half = workspace / 2
     n = int(round(duration / T))
     # the issue's case first: a tap on a rigid environment at M = 0 (stable by construction)
@@ -320,6 +324,81 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
             continue
         run.force = A * shape
         run.note = f"{note} A={A:.3g}N"
+        if label == "unstable" and outcome(run).t_m is None:
+            out["unmeasurable"] += 1        # the hybrid run never leaves its twin by MEASURABLE counts
+            continue
         run.index = len(runs)
         runs.append(run)
     return runs, out
+
+
+MEASURABLE = 3           # [counts] the growth is measurable once the run leaves its twin by this much
+V_MAX = 2.0              # [m/s] the daemon's default safety.v_max: its EJUMP
+
+
+@dataclass
+class Outcome:
+    """A run through the full hybrid model (quantizer, friction, F_max), cut
+    at the daemon's velocity limit (EJUMP: an encoder step above v_max T) or
+    the simulator's bound; for an unstable run also its twin and
+    d(t) = |x(t) - x_twin(t)|, and t_m, the first sample with d >= MEASURABLE
+    counts (None if never)."""
+    res: Any
+    end: int                     # samples a detector may see: up to EJUMP / divergence
+    ejump: Optional[int]
+    d: Optional[np.ndarray] = None
+    t_m: Optional[int] = None
+
+
+def outcome(run: Run) -> Outcome:
+    res = mw.simulate(run.dev, run.controller(), run.env, samples=run.force.size, excitation=run.force,
+                      **run.sim_kw())
+    counts = np.floor(res.xq / run.dev.delta + 0.5)
+    jump = math.floor(V_MAX * T / run.dev.delta * (1.0 + 1e-12))
+    steps = np.nonzero(np.abs(np.diff(counts)) > jump)[0]
+    ejump = int(steps[0]) + 1 if steps.size else None
+    end = res.t.size if res.diverged_at is None else res.diverged_at
+    if ejump is not None:
+        end = min(end, ejump)
+    o = Outcome(res, end, ejump)
+    if run.twin is not None:
+        tw = mw.simulate(run.dev, run.controller(run.twin), run.env, samples=run.force.size,
+                         excitation=run.force, **run.sim_kw(run.twin))
+        n = min(res.x.size, tw.x.size)
+        o.d = np.abs(res.x[:n] - tw.x[:n])
+        hit = np.nonzero(o.d[:end] >= MEASURABLE * run.dev.delta)[0]
+        o.t_m = int(hit[0]) if hit.size else None
+    return o
+
+
+#: the previous daemon defaults of the windowed monitor (osc_window_s 0.5 s,
+#: osc_growth 2, saturation_fraction 0.2, osc_floor_m 1 mm, osc_envelope_max_m
+#: 5 mm, each window against the one before, growth needing reversals)
+OLD_DAEMON = {"window_s": 0.5, "growth": 2.0, "sat_fraction": 0.2, "env_floor": 1e-3, "env_max": 5e-3}
+
+
+def old_detector(run: Run, o: Outcome) -> Optional[int]:
+    """The sample at which the previous daemon monitor (mw_monitor, OLD_DAEMON) stops the run."""
+    from mwidth._ffi import ffi, lib
+    cfg = ffi.new("mw_monitor_config *")
+    lib.mw_monitor_config_default(cfg)
+    cfg.det.window_s, cfg.det.growth, cfg.det.quantum = OLD_DAEMON["window_s"], OLD_DAEMON["growth"], run.dev.delta
+    cfg.sat_fraction, cfg.env_floor, cfg.env_max = OLD_DAEMON["sat_fraction"], OLD_DAEMON["env_floor"], OLD_DAEMON["env_max"]
+    cfg.ref_previous, cfg.require_reversals = 1, 1
+    n = int(lib.mw_monitor_work_len(cfg, T))
+    work = ffi.new("double[]", n)
+    mon = ffi.new("mw_monitor *")
+    assert lib.mw_monitor_init(mon, cfg, T, work, n, ffi.NULL) == 0
+    sat = o.res.saturated
+    for k in range(o.end):
+        if lib.mw_monitor_step(mon, float(o.res.xq[k]), float(-o.res.F_a[k]), int(sat[k])) == lib.MW_RESP_UNSTABLE:
+            return k
+    return None
+
+
+def new_detector(run: Run, o: Outcome) -> tuple[Optional[int], Optional[str]]:
+    """The sample at which the daemon's detector (mwidth.monitor, the daemon's
+    configuration) stops the run, and the rule."""
+    from mwidth.monitor import replay, watch_config
+    cfg = watch_config(run.dev, run.controller(), run.renderer)
+    return replay(o.res.xq[:o.end], -np.asarray(o.res.F_a[:o.end]), cfg)

@@ -216,12 +216,12 @@ typedef struct mw_watch {
     int    e_count;
     /* rumble: half-cycles of F */
     int    Fdir;
-    double F_ext, F_last_ext, rswing_prev;
+    double F_ext, F_last_ext, rswing_prev, rcyc_prev, rcyc_prev2;
     unsigned long long F_ext_k, F_last_k;
     int    r_count;
     /* divergence: windows */
     size_t dw, dt;
-    double d_x0, d_E, d_Q, d_F0, d_prev;
+    double d_x0, d_E, d_Q, d_F0, d_prev, d_ratio;
     int    d_count;
     mw_unstable_why why;
 } mw_watch;
