@@ -236,6 +236,12 @@ MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
         rc = mw__check_range(err, "div_windows", "", (double)c->div_windows, 2.0, 100.0, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "div_growth", "", c->div_growth, 1.0, 10.0, 1, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sat_window_s", "s", c->sat_window_s, 2.0 * c->T, 10.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sat_fraction", "", c->sat_fraction, 0.01, 0.5, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sat_windows", "", (double)c->sat_windows, 1.0, 100.0, 0, 0);
     return rc;
 }
 
@@ -304,6 +310,9 @@ MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, c
     cfg->div_window_s = 0.02 > 2.0 * law->T ? 0.02 : 2.0 * law->T;
     cfg->div_windows = 3;
     cfg->div_growth = 1.1;
+    cfg->sat_window_s = 0.1 > 2.0 * law->T ? 0.1 : 2.0 * law->T;
+    cfg->sat_fraction = 0.2;
+    cfg->sat_windows = 3;
     return mw_watch_config_check(cfg, err);
 }
 
@@ -327,6 +336,11 @@ MW_API int mw_watch_init(mw_watch *w, const mw_watch_config *cfg, mw_param_error
     w->cfg = *cfg;
     dw = (size_t)(cfg->div_window_s / cfg->T + 0.5);
     w->dw = dw < 2 ? 2 : dw;
+    dw = (size_t)(cfg->sat_window_s / cfg->T + 0.5);
+    w->sw = dw < 2 ? 2 : dw;
+    w->s_need = (size_t)ceil(cfg->sat_fraction * (double)w->sw - 1e-9);
+    if (w->s_need < 1)
+        w->s_need = 1;
     watch_derive(w);
     mw_watch_restart(w);
     return MW_OK;
@@ -372,6 +386,8 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->d_F0 = F;
     w->d_prev = w->d_ratio = 0.0;
     w->d_count = 0;
+    w->st = w->s_pos = w->s_neg = 0;
+    w->s_count = 0;
 }
 
 /* energy: a reversal of x_q ended a half-cycle */
@@ -444,7 +460,6 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
 {
     const mw_watch_config *c = &w->cfg;
     double dx, e, q;
-    (void)saturated;
     if (w->why != MW_WHY_NONE)
         return w->why;
     if (w->k++ == 0) {
@@ -487,6 +502,20 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
     w->d_Q += q;
     if (++w->dt >= w->dw && divergence_window(w, x, F) && w->why == MW_WHY_NONE)
         w->why = MW_WHY_DIVERGENCE;
+    /* saturation: clipped both ways in sat_windows windows in a row */
+    if (saturated) {
+        if (F > 0.0)
+            w->s_pos++;
+        else
+            w->s_neg++;
+    }
+    if (++w->st >= w->sw) {
+        int both = w->s_pos > 0 && w->s_neg > 0 && w->s_pos + w->s_neg >= w->s_need;
+        w->s_count = both ? w->s_count + 1 : 0;
+        if (w->s_count >= c->sat_windows && w->why == MW_WHY_NONE)
+            w->why = MW_WHY_SATURATION;
+        w->st = w->s_pos = w->s_neg = 0;
+    }
     w->F_prev2 = w->F_prev;
     w->F_prev = F;
     w->x_prev = x;

@@ -79,12 +79,17 @@ typedef struct mw_rt_config {
     /* frame checks (rt/safety.h) */
     int    max_lost_frames;    /* more frames than this missing in one sequence gap is a fault */
     int    frame_dt_tol_us;    /* device-time spacing tolerance around k*T [us] */
-    /* instability detector (lib/include/mwidth/monitor.h) */
-    double osc_window_s;       /* detector window [s] */
-    double saturation_fraction;/* share of a window at +-F_max that is a fault */
-    double osc_growth;         /* envelope growth per window that is a fault */
-    double osc_floor_m;        /* growth counts above this envelope [m] */
-    double osc_envelope_max_m; /* sustained oscillation envelope that is a fault [m]; 0 = off */
+    /* instability detector (lib/include/mwidth/monitor.h, mw_watch); the
+     * thresholds follow from the law and the device (mw_watch_config_for) */
+    int    monitor;            /* 1: on; 0: off (a warning on every start) */
+    double mon_f_human;        /* a rumble half-cycle is shorter than 1/(2 f) [Hz] */
+    double mon_rumble_factor;  /* a rumble swing is this times delta ||C||_1 */
+    int    mon_rumble_cycles;  /* rumble half-cycles in a row */
+    int    mon_energy_cycles;  /* energy half-cycles in a row */
+    double mon_hyst_counts;    /* x_q reversal hysteresis [counts] */
+    double mon_div_window_s;   /* divergence window [s] */
+    int    mon_div_windows;    /* divergence windows in a row */
+    double mon_div_growth;     /* divergence growth per window */
     /* [usb] */
     int    vid, pid, interface, ep_in, ep_out;
     int    timeout_ms;         /* per-transfer timeout [ms] */

@@ -118,6 +118,7 @@ int mw_report_json(const mw_report *r, FILE *f)
             (unsigned long long)res->cycles, (unsigned long long)res->overruns,
             (unsigned long long)res->frames_lost, (unsigned long long)res->log_written, (unsigned long long)res->log_dropped,
             (unsigned long long)res->log_lost);
+    fprintf(f, "  \"monitor\": \"%s\",\n", cfg->monitor ? "on" : "off");
     fprintf(f, "  \"unstable_reason\": \"%s\",\n", mw_unstable_why_name((mw_unstable_why)res->unstable_why));
     if (res->sweep_unstable)
         fprintf(f, "  \"sweep_unstable_M_kg\": %.17g,\n", res->sweep_M);

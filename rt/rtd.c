@@ -45,13 +45,13 @@ typedef struct rtd {
     mw_device dev_params;
     mw_preflight pf;
     double M_gate;
-    mw_monitor_config mon_cfg;
+    mw_watch_config watch_cfg;
+    double l1_M, l1_wall;         /* ||C||_1 of the mass term per kg and of the rest [N/m] (the sweep) */
     /* setup */
     int log_fd, json_fd;
     mw_rt_status rts;
     uint64_t *bins;
     mw_log_record *storage;
-    double *mon_span;
     mw_logger *lg;
     const struct mw_backend *be;
     mw_dev *dev;
@@ -60,7 +60,7 @@ typedef struct rtd {
     /* loop */
     mw_law law;
     mw_safety safety;
-    mw_monitor mon;
+    mw_watch watch;
     mw_exp exp;
     mw_hist hist;
     mw_ring ring;
@@ -172,6 +172,41 @@ static int open_output(const char *what, const char *path, int dry, int *fd, cha
     return MW_OK;
 }
 
+
+/* The sweep changes M in the loop: the detector's quantization bound then
+ * follows |M| ||C_M||_1 + ||C_rest||_1 (>= the norm of the sum), from two
+ * norms computed here, off the loop. */
+static int watch_sweep_norms(rtd *r, char *msg, size_t len)
+{
+    mw_loop loop;
+    mw_renderer m, w;
+    mw_param_error perr;
+    double tail = 0.0;
+    char line[160];
+    int rc;
+    if (mw_rt_loop(r->cfg, &loop, msg, len))
+        return -1;
+    loop.delay = 0;
+    mw_law_renderer(&r->lc, &w);
+    m = w;
+    m.K = m.B = 0.0;
+    m.M = 1.0;
+    w.M = 0.0;
+    rc = mw_renderer_norm_l1(&loop, &m, 1e-6, &r->l1_M, &tail, &perr);
+    r->l1_M += tail;
+    r->l1_wall = 0.0;
+    if (rc == MW_OK && (w.K != 0.0 || w.B != 0.0)) {
+        rc = mw_renderer_norm_l1(&loop, &w, 1e-6, &r->l1_wall, &tail, &perr);
+        r->l1_wall += tail;
+    }
+    if (rc != MW_OK) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, len, "safety: instability detector: the sweep's renderer norm: %s", line);
+        return -1;
+    }
+    return 0;
+}
+
 /* every check of the run, the dry run's included: configuration of the law,
  * the device, the experiment and the detector, the preflight gate, the files */
 static int prepare(rtd *r)
@@ -193,20 +228,32 @@ static int prepare(rtd *r)
         return refuse(r, MW_EINVAL, msg);
     if (mw_exp_init(&r->exp, cfg, &r->lc, r->dev_params.delta, msg, sizeof msg))
         return refuse(r, MW_EINVAL, msg);
-    mw_monitor_config_default(&r->mon_cfg);
-    r->mon_cfg.det.window_s = cfg->osc_window_s;
-    r->mon_cfg.det.growth = cfg->osc_growth;
-    r->mon_cfg.det.quantum = r->dev_params.delta;
-    r->mon_cfg.sat_fraction = cfg->saturation_fraction;
-    r->mon_cfg.env_floor = cfg->osc_floor_m;
-    r->mon_cfg.env_max = cfg->osc_envelope_max_m;
-    r->mon_cfg.ref_previous = 1;        /* a live loop: each window against the one before */
-    r->mon_cfg.require_reversals = 1;   /* growth of an oscillation, not of a push */
-    if (mw_monitor_config_check(&r->mon_cfg, r->lc.T, &perr)) {
+    /* the instability detector: thresholds from the law and the device (monitor.h) */
+    if (mw_watch_config_for(&r->watch_cfg, &r->lc, &r->dev_params, &perr)) {
         mw_param_error_format(&perr, line, sizeof line);
         snprintf(msg, sizeof msg, "safety: instability detector: %s", line);
         return refuse(r, MW_EINVAL, msg);
     }
+    /* a half-cycle of at least 4 samples and a window of at least 2: longer
+     * periods T take the key at that bound (more sensitive, never off) */
+    r->watch_cfg.f_human = fmin(cfg->mon_f_human, 0.125 / r->lc.T);
+    r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
+    r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
+    r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
+    r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
+    r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->lc.T);
+    r->watch_cfg.div_windows = cfg->mon_div_windows;
+    r->watch_cfg.div_growth = cfg->mon_div_growth;
+    if (mw_watch_config_check(&r->watch_cfg, &perr)) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, sizeof msg, "safety.monitor_%s", line);
+        return refuse(r, MW_EINVAL, msg);
+    }
+    if (cfg->experiment == MW_EXP_SWEEP && watch_sweep_norms(r, msg, sizeof msg))
+        return refuse(r, MW_EINVAL, msg);
+    if (!cfg->monitor)
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: safety.monitor = off: the instability detector "
+               "is OFF, a growing oscillation or a runaway is stopped only by the velocity and force limits\n");
     r->be = r->hooks->backend ? r->hooks->backend : mw_backend_for(cfg->backend);
     if (!r->be) {
         snprintf(msg, sizeof msg, "daemon.backend: no backend with index %d in the registry", cfg->backend);
@@ -300,7 +347,6 @@ static void teardown(rtd *r)
     case ST_BUFFERS:
         free(r->bins);
         free(r->storage);
-        free(r->mon_span);
         free(r->lg);
         /* fall through */
     case ST_LOCKED:
@@ -324,7 +370,6 @@ static int setup(rtd *r)
     const mw_rt_config *cfg = r->cfg;
     char msg[400];
     int rc;
-    size_t mon_len;
     sigset_t all, old;
 
     /* 1. the files, before any signal is masked */
@@ -342,13 +387,11 @@ static int setup(rtd *r)
         goto refused;
     }
     /* 5. allocate and touch buffers (locked by MCL_FUTURE) */
-    mon_len = mw_monitor_work_len(&r->mon_cfg, r->lc.T);
     r->bins = calloc((size_t)cfg->histogram_us, sizeof *r->bins);
     r->storage = calloc((size_t)cfg->ring_records, sizeof *r->storage);
-    r->mon_span = calloc(mon_len, sizeof *r->mon_span);
     r->lg = calloc(1, sizeof *r->lg);
     r->stage = ST_BUFFERS;
-    if (!r->bins || !r->storage || !r->mon_span || !r->lg) {
+    if (!r->bins || !r->storage || !r->lg) {
         snprintf(msg, sizeof msg, "out of memory for histogram/log ring");
         rc = MW_ENOMEM;
         goto refused;
@@ -356,7 +399,7 @@ static int setup(rtd *r)
     memset(r->storage, 0, sizeof *r->storage * (size_t)cfg->ring_records);
     mw_hist_init(&r->hist, r->bins, cfg->histogram_us);
     mw_ring_init(&r->ring, r->storage, (size_t)cfg->ring_records);
-    mw_monitor_init(&r->mon, &r->mon_cfg, r->lc.T, r->mon_span, mon_len, NULL);
+    mw_watch_init(&r->watch, &r->watch_cfg, NULL);
     mw_safety_init(&r->safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
                    (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
     /* devices: amplifier lines start disabled */
@@ -456,12 +499,13 @@ static int read_checked(rtd *r, int64_t lat, int *late, mw_sample *s)
  * (monitor.h): MW_EUNSTABLE when either calls it unstable */
 static int watch(rtd *r, uint64_t k, double x, double F, int sat)
 {
-    int v;
+    mw_unstable_why why = MW_WHY_NONE;
     mw_exp_observe(&r->exp, k, x, F, sat);
-    v = mw_monitor_step(&r->mon, x, F, sat);
-    if (v != MW_RESP_UNSTABLE && !r->exp.unstable)
+    if (r->cfg->monitor)
+        why = mw_watch_step(&r->watch, x, F, sat);
+    if (why == MW_WHY_NONE && !r->exp.unstable)
         return MW_OK;
-    r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)r->mon.why;
+    r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)why;
     return MW_EUNSTABLE;
 }
 
@@ -502,8 +546,10 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     if (r->valid++ == 0)
         mw_law_reset(&r->law, x);   /* first valid frame: zero force at the current position */
     exo = mw_exp_step(&r->exp, k, x, &set_M, &M_new);
-    if (set_M)
+    if (set_M) {
         mw_law_set_M(&r->law, M_new, NULL);
+        mw_watch_set_noise(&r->watch, r->dev_params.delta * (fabs(M_new) * r->l1_M + r->l1_wall));
+    }
     /* a repeated frame carries no new sample: hold the last force (ZOH) */
     F = r->safety.repeated ? r->F_prev : mw_law_step(&r->law, x);
     r->F_prev = F;

@@ -401,4 +401,4 @@ def new_detector(run: Run, o: Outcome) -> tuple[Optional[int], Optional[str]]:
     configuration) stops the run, and the rule."""
     from mwidth.monitor import replay, watch_config
     cfg = watch_config(run.dev, run.controller(), run.renderer)
-    return replay(o.res.xq[:o.end], -np.asarray(o.res.F_a[:o.end]), cfg)
+    return replay(o.res.xq[:o.end], -np.asarray(o.res.F_a[:o.end]), cfg, o.res.saturated[:o.end])

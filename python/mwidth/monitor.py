@@ -9,7 +9,7 @@ delta, c and b from the device, F_noise = delta ||C||_1 from the renderer.
 ``replay(xq, F, cfg)`` feeds the samples one at a time, as the daemon's loop
 does (x_q [m] and the law's force F [N], the actuator applying -F), and
 returns the first sample at which a rule tripped and the rule's name
-("rumble", "energy", "divergence"), or (None, None). SI units.
+("rumble", "energy", "divergence", "saturation"), or (None, None). SI units.
 """
 from __future__ import annotations
 
@@ -29,7 +29,8 @@ from .renderer import Renderer
 __all__ = ["WatchConfig", "watch_config", "replay", "daemon_watch"]
 
 _FIELDS = ("T", "delta", "c", "b", "F_max", "K", "F_noise", "f_human", "rumble_factor", "rumble_cycles",
-           "energy_cycles", "hyst_counts", "div_window_s", "div_windows", "div_growth")
+           "energy_cycles", "hyst_counts", "div_window_s", "div_windows", "div_growth", "sat_window_s",
+           "sat_fraction", "sat_windows")
 
 
 @dataclass(frozen=True)
@@ -51,6 +52,9 @@ class WatchConfig:
     div_window_s: float
     div_windows: int
     div_growth: float
+    sat_window_s: float
+    sat_fraction: float
+    sat_windows: int
 
     @property
     def rumble_on(self) -> bool:
@@ -90,19 +94,25 @@ def watch_config(device: Device, controller: Controller, renderer: Optional[Rend
     return WatchConfig(**{k: getattr(cfg, k) for k in _FIELDS})
 
 
-def replay(xq: ArrayLike, F: ArrayLike, cfg: WatchConfig) -> tuple[Optional[int], Optional[str]]:
+def replay(xq: ArrayLike, F: ArrayLike, cfg: WatchConfig,
+           saturated: Optional[ArrayLike] = None) -> tuple[Optional[int], Optional[str]]:
     """The sample index at which the detector trips on this record, and the
-    rule; (None, None) if it never does. xq [m], F [N] (the law's force)."""
+    rule; (None, None) if it never does. xq [m], F [N] (the law's force),
+    saturated: per sample, whether F was clipped at +-F_max (default
+    |F| >= F_max)."""
     x = np.ascontiguousarray(xq, dtype=np.float64).ravel()
     f = np.ascontiguousarray(F, dtype=np.float64).ravel()
     if x.size != f.size:
         raise ValueError(f"xq and F must have the same length, got {x.size} and {f.size}")
+    s = (np.abs(f) >= cfg.F_max) if saturated is None else np.asarray(saturated, dtype=bool).ravel()
+    if s.size != x.size:
+        raise ValueError(f"saturated must have the length of xq, got {s.size} and {x.size}")
     w = ffi.new("mw_watch *")
     perr = new_param_error()
     check(lib.mw_watch_init(w, cfg.to_c(), perr), "watch", perr)
     step = lib.mw_watch_step
-    for k, (a, b) in enumerate(zip(x.tolist(), f.tolist())):
-        why = step(w, a, b, 0)
+    for k, (a, b, c) in enumerate(zip(x.tolist(), f.tolist(), s.tolist())):
+        why = step(w, a, b, 1 if c else 0)
         if why != lib.MW_WHY_NONE:
             return k, ffi.string(lib.mw_unstable_why_name(why)).decode()
     return None, None
@@ -112,4 +122,5 @@ def daemon_watch(result: Any, device: Device, controller: Controller,
                  renderer: Optional[Renderer] = None) -> tuple[Optional[int], Optional[str]]:
     """replay() of a SimResult (mwidth.simulate) with the daemon's
     configuration: the law's force is -F_a (F_act = -F, no delay)."""
-    return replay(result.xq, -np.asarray(result.F_a), watch_config(device, controller, renderer))
+    return replay(result.xq, -np.asarray(result.F_a), watch_config(device, controller, renderer),
+                  result.saturated)

@@ -183,6 +183,12 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              Catches a monotonic runaway (m + M < 0, K below -ke) without
  *              reversals; a person's push from rest saturates, so its
  *              displacement per window stops growing.
+ *  saturation  in sat_windows windows of sat_window_s in a row the force
+ *              was clipped at +F_max and at -F_max, in at least sat_fraction
+ *              of each window's samples together: the force chatters between
+ *              the limits (a saturated oscillation, whose amplitude no longer
+ *              grows). A person's push into a wall saturates one way; a tap's
+ *              ring on a stiff wall, both ways but briefly.
  * Per sample: O(1), no allocation, no library call but fabs. SI units. */
 
 typedef struct mw_watch_config {
@@ -201,6 +207,9 @@ typedef struct mw_watch_config {
     double div_window_s;   /* [s], 2 T .. 1 s */
     int    div_windows;    /* in [2, 100] */
     double div_growth;     /* [1] in (1, 10] */
+    double sat_window_s;   /* [s], 2 T .. 10 s */
+    double sat_fraction;   /* [1] in [0.01, 0.5] */
+    int    sat_windows;    /* in [1, 100] */
 } mw_watch_config;
 
 typedef struct mw_watch {
@@ -223,6 +232,9 @@ typedef struct mw_watch {
     size_t dw, dt;
     double d_x0, d_E, d_Q, d_F0, d_prev, d_ratio;
     int    d_count;
+    /* saturation: windows */
+    size_t sw, st, s_pos, s_neg, s_need;
+    int    s_count;
     mw_unstable_why why;
 } mw_watch;
 
@@ -232,7 +244,7 @@ typedef struct mw_watch {
  * (mw_renderer_norm_l1, upper end; F_max if C is unstable on its own), and
  * the rules' defaults: f_human 15 Hz, rumble_factor 2, rumble_cycles 4,
  * energy_cycles 2, hyst_counts 2, div_window_s 0.02 s, div_windows 3,
- * div_growth 1.1. Not for the real-time path (it computes a norm).
+ * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 3. Not for the real-time path (it computes a norm).
  * @param cfg  receives the configuration (caller memory)
  * @param law  the law configuration (caller memory, read only; checked)
  * @param dev  the device: delta [m], c [N], b [N*s/m] (caller memory, read only; checked)
@@ -263,9 +275,9 @@ void mw_watch_set_noise(mw_watch *w, double F_noise);
  * @param w          the detector state, initialised by mw_watch_init (caller memory)
  * @param xq_m       quantized position x_q [m]
  * @param F_N        the law's force F [N] of this sample (the actuator applies -F)
- * @param saturated  1: F was clipped at F_max (unused by the rules; kept for the log)
+ * @param saturated  1: F was clipped at +-F_max in this sample; 0: not
  * @return MW_WHY_NONE, or the rule that tripped (MW_WHY_RUMBLE, _ENERGY,
- *         _DIVERGENCE); it keeps returning it until mw_watch_restart */
+ *         _DIVERGENCE, _SATURATION); it keeps returning it until mw_watch_restart */
 mw_unstable_why mw_watch_step(mw_watch *w, double xq_m, double F_N, int saturated);
 /** Whether the rumble rule can fire for this configuration (F_noise < F_max).
  * @param w  the detector state (caller memory, read only)
