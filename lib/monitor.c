@@ -419,7 +419,7 @@ static int rumble_half(mw_watch *w, double F)
     double dur = (double)(w->F_ext_k - w->F_last_k);
     double cyc = swing + w->rswing_prev;
     int fast = swing >= w->rumble_min && dur <= w->half_max;
-    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev);
+    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev + w->hyst_F);
     w->r_count = ok ? w->r_count + 1 : 0;
     w->rcyc_prev = fast && w->rswing_prev > 0.0 ? w->rcyc_prev2 : 0.0;
     w->rcyc_prev2 = fast && w->rswing_prev > 0.0 ? cyc : 0.0;

@@ -232,13 +232,14 @@ def test_readme_simulation_beyond_the_linear_analysis() -> None:
 
 def test_readme_daemon_envelope_on_a_passive_coupling() -> None:
     """Small device (c = 0), 0.5 kg proxy, no environment: passive and linearly
-    stable, but the device-proxy mode (sqrt(Kc/Mp)/2 pi = 1.35 Hz) rings on with
-    an envelope above the daemon's 5 mm: its monitor would stop the run."""
+    stable; the device-proxy mode (sqrt(Kc/Mp)/2 pi = 1.35 Hz) rings on, by
+    more than 5 mm, but the renderer generates no energy and nothing grows:
+    the daemon's detector lets it run."""
     d = mwidth.device("small")
     r = compare(d, [ENVS[0]], 0.5, CTL)["indirect"]
     assert r["coupling"]["passive"] and r["coupling_resonance_hz"] == pytest.approx(1.35, abs=0.01)
     s = r["simulation"][0]
-    assert s["linear_stable"] and s["stable"] and s["class"] == "limit_cycle" and s["daemon_stop"] == "envelope"
+    assert s["linear_stable"] and s["stable"] and s["class"] == "limit_cycle" and s["daemon_stop"] is None
 
 
 TABLE = [("phantom-l2", (-0.5, 0.5, 1, 3, 10)), ("small", (0.5, 3, 10)), ("medium", (0.5, 3, 10)),

@@ -115,7 +115,8 @@ def test_unstable_M_is_caught_whatever_the_force_limit(rtd: Path, tmp_path: Path
 
 def test_slow_growth_is_caught_by_the_envelope(rtd: Path, tmp_path: Path) -> None:
     """5 % past M_max (no friction, so the linear bound holds; encoder on) the
-    oscillation grows slowly; the detector stops it before the force limit."""
+    oscillation grows slowly; the detector stops it before the force limit,
+    while the motion is still below 5 mm (issue 18's bound)."""
     lim = ["--set", "law.F_max=1000", "--set", "safety.force_limit=1000", "--set", "device.c=0"]
     M = 1.05 * M_max(rtd, *lim)
     log = tmp_path / "slow.csv"
@@ -123,9 +124,12 @@ def test_slow_growth_is_caught_by_the_envelope(rtd: Path, tmp_path: Path) -> Non
             "--set", "experiment.amplitude=0.5", "--set", "safety.v_max=50", "--log", str(log),
             *lim, *LIN, *RELAX, timeout=120)
     d = assert_safe_fault(r, log, "loop unstable")
-    assert re.search(r"MW_EUNSTABLE: (envelope|growth)", r.stderr)
-    # it was a real oscillation: the last window's position spans more than 5 mm
-    assert np.ptp(d["x"][-500:]) > 5e-3
+    assert re.search(r"MW_EUNSTABLE: (rumble|energy)", r.stderr)
+    # a real oscillation, of the force: it reversed at least 8 times in the last 100 cycles
+    F = d["F_N"][-100:]
+    assert np.count_nonzero(np.diff(np.sign(np.diff(F))) != 0) >= 8
+    # caught small: the position spans less than 5 mm, the force stays below its limit
+    assert np.ptp(d["x"]) < 5e-3 and np.max(np.abs(d["F_N"])) < 1000
 
 
 def test_sweep_stops_at_the_first_unstable_M(rtd: Path, tmp_path: Path) -> None:

@@ -8,11 +8,11 @@ discrete model, the controller's delay), the noise condition (eqs. 34-37
 generalised), the effective mass and damping of the device alone (eq. 40),
 and an impulse run of the hybrid plant (Fig. 1(b): friction, encoder) per
 environment, classified by the library's detector (mw_classify, Sec. VII)
-and watched by the daemon's safety monitor (monitor.h as mwidth-rtd sets it):
-a run is stable when it stays bounded, is not classified unstable and the
-daemon would not stop it for saturation or growth (a saturating force that
-faults the law later and leaves a quiet end is not stable; a stop for a
-sustained envelope above the daemon's 5 mm is reported, not counted).
+and watched by the daemon's instability detector (monitor.h's mw_watch as
+mwidth-rtd configures it, mwidth.monitor): a run is stable when it stays
+bounded, is not classified unstable and the daemon would not stop it (a
+saturating force that faults the law later and leaves a quiet end is not
+stable).
 
 The coupling rule (when Kc, Bc are not given): for each Bc = f b, f = 0.05,
 0.10, ..., 0.95 (b the device's damping), the passive range of Kc (eq. 11
@@ -170,29 +170,15 @@ def _noise(device: Device, controller: Controller, r: Renderer) -> dict[str, Any
                 "margin": None, "reason": " ".join(str(e).split())}
 
 
-#: the daemon's safety monitor as mwidth-rtd configures it by default (rt/config.c, rtd.c)
-DAEMON_MONITOR = {"window_s": 0.5, "growth": 2.0, "sat_fraction": 0.2, "env_floor": 1e-3, "env_max": 5e-3}
-
-
-def daemon_monitor(result: Any, T: float, delta: float) -> Optional[str]:
-    """The reason ("saturation", "growth", "envelope") for which mwidth-rtd's
-    instability monitor (monitor.h, its default [safety] settings, each window
-    against the previous) would stop this run, or None."""
-    cfg = ffi.new("mw_monitor_config *")
-    lib.mw_monitor_config_default(cfg)
-    cfg.det.window_s, cfg.det.growth, cfg.det.quantum = DAEMON_MONITOR["window_s"], DAEMON_MONITOR["growth"], delta
-    cfg.sat_fraction, cfg.env_floor = DAEMON_MONITOR["sat_fraction"], DAEMON_MONITOR["env_floor"]
-    cfg.env_max, cfg.ref_previous, cfg.require_reversals = DAEMON_MONITOR["env_max"], 1, 1
-    n = int(lib.mw_monitor_work_len(cfg, T))
-    work = ffi.new("double[]", max(n, 1))
-    mon = ffi.new("mw_monitor *")
-    perr = new_param_error()
-    check(lib.mw_monitor_init(mon, cfg, T, work, n, perr), "monitor", perr)
-    sat = result.saturated
-    for x, F, s in zip(result.xq.tolist(), result.F_a.tolist(), sat.tolist()):
-        if lib.mw_monitor_step(mon, x, F, 1 if s else 0) == lib.MW_RESP_UNSTABLE:
-            return ffi.string(lib.mw_unstable_why_name(mon.why)).decode()
-    return None
+def daemon_monitor(result: Any, device: Device, controller: Controller,
+                   renderer: Optional[Renderer] = None) -> Optional[str]:
+    """The rule ("rumble", "energy", "divergence", "saturation") for which
+    mwidth-rtd's instability detector (monitor.h's mw_watch, configured as the
+    daemon configures it: mw_watch_config_for with its default [safety]
+    settings, fed x_q and the law's force -F_a sample by sample) would stop
+    this run, or None."""
+    from .monitor import daemon_watch
+    return daemon_watch(result, device, controller, renderer)[1]
 
 
 def _simulation(device: Device, controller: Controller, r: Renderer, envs: Sequence[tuple[str, Environment]],
@@ -201,16 +187,17 @@ def _simulation(device: Device, controller: Controller, r: Renderer, envs: Seque
     end = IMPULSE.t_start + IMPULSE.width
     for (name, e), lin in zip(envs, linear["per_env"]):
         if r.kind == "direct":
-            res = simulate(device, replace(controller, M=r.M, F_max=F_max), e, excitation=IMPULSE,
-                           duration=DURATION, quantize=True)
+            ctl = replace(controller, M=r.M, F_max=F_max)
+            res = simulate(device, ctl, e, excitation=IMPULSE, duration=DURATION, quantize=True)
         else:
-            res = simulate(device, replace(controller, M=0.0, F_max=F_max), e, excitation=IMPULSE,
+            ctl = replace(controller, M=0.0, F_max=F_max)
+            res = simulate(device, ctl, e, excitation=IMPULSE,
                            duration=DURATION, quantize=True, renderer="indirect", Mp=r.Mp, Kc=r.Kc, Bc=r.Bc)
         cls = classify(res, impulse_end=end, quantum=device.delta)
-        stop = daemon_monitor(res, controller.T, device.delta)
+        stop = daemon_monitor(res, device, ctl, r)
         after = res.t >= end
         bounded = res.diverged_at is None
-        stable = bounded and cls.cls != "unstable" and stop not in ("saturation", "growth")
+        stable = bounded and cls.cls != "unstable" and stop is None
         out.append({"env": name, "class": cls.cls, "daemon_stop": stop, "bounded": bounded, "stable": stable,
                     "linear_stable": lin["stable"], "agrees": stable == lin["stable"],
                     "x_peak": float(np.abs(res.x[after]).max()) if after.any() else 0.0,
