@@ -398,7 +398,8 @@ static int energy_half(mw_watch *w, double x, double F)
     double swing = fabs(w->x_ext - w->x_last_ext);
     double gen = w->hc_E + 0.5 * c->K * (e * e - a * a) - w->hc_D
                - c->delta * (w->hc_Q + fabs(F) + fabs(w->hc_F0));
-    int grows = w->swing_prev > 0.0 && swing >= w->swing_prev && swing >= 3.0 * c->delta * (1.0 - 1e-9);
+    int grows = w->swing_prev > 0.0 && swing >= w->swing_prev + c->delta * (1.0 - 1e-9) &&
+                swing >= 3.0 * c->delta * (1.0 - 1e-9);
     w->e_count = (grows && gen > 0.0) ? w->e_count + 1 : 0;
     w->swing_prev = swing;
     w->x_last_ext = w->x_ext;

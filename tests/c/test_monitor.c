@@ -3,7 +3,12 @@
  * numbers derived here: the envelope of a batch pass written out in the test
  * (bit-identical), the growth of a sinusoid whose amplitude grows by a known
  * factor per window, the saturation count that trips in exactly the sample
- * that reaches ceil(fraction w), and the envelope bound. */
+ * that reaches ceil(fraction w), and the envelope bound; and the live
+ * detector mw_watch on synthetic records whose answer follows from their
+ * construction: an exponential of known rate is caught within a stated
+ * time, the same signal at constant amplitude never is, a passive force on a
+ * growing motion never is, a push from rest (t^2) is not a divergence, the
+ * noise bound of a pure spring is delta |K|. */
 #include "check.h"
 #include "mwidth.h"
 
@@ -143,11 +148,220 @@ static void test_bad_config(void)
     CHECK_EQ_INT(mw_monitor_work_len(&mc, T), 0);
 }
 
+/* ---- the live detector (mw_watch) ---------------------------------------- */
+
+#define WD 1e-5                    /* encoder count [m] */
+
+#undef T                           /* the field's name, for this function */
+static void watch_cfg(mw_watch_config *c)
+{
+    c->T = 1e-3;
+    c->delta = WD;
+    c->c = 0.0;
+    c->b = 0.1;
+    c->F_max = 100.0;
+    c->K = 0.0;
+    c->F_noise = 0.05;
+    c->f_human = 15.0;
+    c->rumble_factor = 2.0;
+    c->rumble_cycles = 4;
+    c->energy_cycles = 2;
+    c->hyst_counts = 2.0;
+    c->div_window_s = 0.02;
+    c->div_windows = 3;
+    c->div_growth = 1.1;
+    c->sat_window_s = 0.1;
+    c->sat_fraction = 0.2;
+    c->sat_windows = 3;
+}
+#define T 1e-3
+
+static double quant(double x)
+{
+    return WD * floor(x / WD);
+}
+
+/* x = A e^{s t} sin(w t) quantized; F = -beta v (beta > 0: the actuator's
+ * -F = beta v pushes along the motion, generating beta v^2 > b v^2) or
+ * +beta v (a damper, passive). Returns the sample that tripped, or -1. */
+static long run_osc(double A, double s, double f, double beta, int n, mw_unstable_why *why)
+{
+    mw_watch_config c;
+    mw_watch w;
+    double xp = 0.0;
+    int k;
+    watch_cfg(&c);
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    *why = MW_WHY_NONE;
+    for (k = 0; k < n; k++) {
+        double t = k * T, x = quant(A * exp(s * t) * sin(2 * PI * f * t));
+        double F = k ? beta * (x - xp) / T : 0.0;
+        xp = x;
+        *why = mw_watch_step(&w, x, F, 0);
+        if (*why != MW_WHY_NONE)
+            return k;
+    }
+    return -1;
+}
+
+static void test_watch_energy(void)
+{
+    mw_unstable_why why;
+    long k;
+    /* 3 Hz (slower than f_human: no rumble), 1 mm growing at 2 /s with a
+     * generating force: the energy rule needs a first half-cycle and then two
+     * growing, generating ones: caught before the 4th reversal, 4 half-periods
+     * of 1/6 s plus the hysteresis lag */
+    k = run_osc(1e-3, 2.0, 3.0, -1.0, 4000, &why);
+    CHECK(k > 0 && k <= 4 * 167 + 20);
+    CHECK_EQ_INT(why, MW_WHY_ENERGY);
+    /* the same at constant amplitude: energy is generated but nothing grows */
+    k = run_osc(1e-3, 0.0, 3.0, -1.0, 4000, &why);
+    CHECK_EQ_INT(k, -1);
+    /* growing, but the force is a damper: the renderer absorbs */
+    k = run_osc(1e-3, 2.0, 3.0, 1.0, 2000, &why);
+    CHECK_EQ_INT(k, -1);
+}
+
+/* F = F0 e^{s t} sin(2 pi f t) on a still device: a growing force oscillation */
+static long run_rumble(double F0, double s, double f, int n, mw_unstable_why *why)
+{
+    mw_watch_config c;
+    mw_watch w;
+    int k;
+    watch_cfg(&c);
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    *why = MW_WHY_NONE;
+    for (k = 0; k < n; k++) {
+        *why = mw_watch_step(&w, 0.0, F0 * exp(s * k * T) * sin(2 * PI * f * k * T + 0.3), 0);
+        if (*why != MW_WHY_NONE)
+            return k;
+    }
+    return -1;
+}
+
+static void test_watch_rumble(void)
+{
+    mw_unstable_why why;
+    long k;
+    /* 50 Hz from 0.2 N (2 F_noise = 0.1 N) at 20 /s: each cycle (20 ms) grows
+     * by 0.2 (e^0.4 - 1) = 0.1 N > F_noise / 2, so the 4th qualifying
+     * half-cycle after the first is the trip: by 6 half-periods (60 ms) */
+    k = run_rumble(0.2, 20.0, 50.0, 2000, &why);
+    CHECK(k > 0 && k <= 60);
+    CHECK_EQ_INT(why, MW_WHY_RUMBLE);
+    /* constant amplitude: a ring or a limit cycle, never a rumble */
+    CHECK_EQ_INT(run_rumble(0.2, 0.0, 50.0, 4000, &why), -1);
+    /* growing, but slower than a person moves (5 Hz < f_human): not a rumble */
+    CHECK_EQ_INT(run_rumble(0.2, 2.0, 5.0, 2000, &why), -1);
+    /* growing from below the noise bound: caught only once above 2 F_noise */
+    k = run_rumble(0.01, 20.0, 50.0, 4000, &why);
+    CHECK(k > (long)(log(0.1 / 0.01) / 20.0 / T));
+}
+
+/* x = x(t) with the force F = -kn x (the actuator's kn x pushes outward) */
+static long run_push(int expo, int n, mw_unstable_why *why)
+{
+    mw_watch_config c;
+    mw_watch w;
+    int k;
+    watch_cfg(&c);
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    *why = MW_WHY_NONE;
+    for (k = 0; k < n; k++) {
+        double t = k * T;
+        double x = quant(expo ? 1e-4 * (exp(10.0 * t) - 1.0) : 0.05 * t * t);
+        *why = mw_watch_step(&w, x, -50.0 * x, 0);
+        if (*why != MW_WHY_NONE)
+            return k;
+    }
+    return -1;
+}
+
+static void test_watch_divergence(void)
+{
+    mw_unstable_why why;
+    long k;
+    /* e^{10 t}: the displacement per 20 ms window grows by e^0.2 = 1.22 >
+     * 1.1 at a constant ratio; it is 2 counts from t = 0.12 s (1e-4 (e^{10t}
+     * - 1) 0.2 = 2e-5); three such windows in a row: by 0.2 s */
+    k = run_push(1, 1000, &why);
+    CHECK(k > 0 && k <= 200);
+    CHECK_EQ_INT(why, MW_WHY_DIVERGENCE);
+    /* a push from rest, x = a t^2: ratios (2n+1)/(2n-1) fall: never */
+    CHECK_EQ_INT(run_push(0, 1000, &why), -1);
+}
+
+static void test_watch_saturation(void)
+{
+    mw_watch_config c;
+    mw_watch w;
+    mw_unstable_why why = MW_WHY_NONE;
+    int k;
+    watch_cfg(&c);
+    /* the force clipped at +-F_max every 10 samples: 100-sample windows
+     * from sample 1 (sample 0 primes the detector), so the 3rd ends at 300 */
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0; k < 1000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, 0.0, (k / 10) % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_SATURATION);
+    CHECK_EQ_INT(k - 1, 300);
+    /* one-sided saturation (a push into a wall): never */
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, 0.0, 100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_NONE);
+}
+
+static void test_watch_config(void)
+{
+    mw_watch_config c;
+    mw_law_config law;
+    mw_device dev = { 0.094, 0.13, 0.11, 52.5e-6 };
+    mw_param_error e;
+    /* a pure spring: C(z) = K, ||C||_1 = |K|, F_noise = delta |K| */
+    mw_law_config_default(&law);
+    law.K = 200.0;
+    CHECK_EQ_INT(mw_watch_config_for(&c, &law, &dev, &e), MW_OK);
+    CHECK_CLOSE(c.F_noise, 52.5e-6 * 200.0, 1e-9);
+    CHECK_CLOSE(c.K, 200.0, 0.0);
+    CHECK_CLOSE(c.b, 0.13, 0.0);
+    /* no renderer: no force, no noise */
+    law.K = 0.0;
+    CHECK_EQ_INT(mw_watch_config_for(&c, &law, &dev, &e), MW_OK);
+    CHECK_CLOSE(c.F_noise, 0.0, 0.0);
+    /* each knob outside its range is refused and named: none turns a rule off */
+    watch_cfg(&c);
+    c.rumble_factor = 0.5;
+    CHECK_EQ_INT(mw_watch_config_check(&c, &e), MW_EINVAL);
+    CHECK(strcmp(e.field, "rumble_factor") == 0);
+    watch_cfg(&c);
+    c.sat_fraction = 0.6;
+    CHECK_EQ_INT(mw_watch_config_check(&c, &e), MW_EINVAL);
+    CHECK(strcmp(e.field, "sat_fraction") == 0);
+    watch_cfg(&c);
+    c.div_growth = 1.0;
+    CHECK_EQ_INT(mw_watch_config_check(&c, &e), MW_EINVAL);
+    CHECK(strcmp(e.field, "div_growth") == 0);
+    watch_cfg(&c);
+    c.energy_cycles = 0;
+    CHECK_EQ_INT(mw_watch_config_check(&c, &e), MW_EINVAL);
+    watch_cfg(&c);
+    c.f_human = 200.0;              /* above 1/(8T) = 125 Hz */
+    CHECK_EQ_INT(mw_watch_config_check(&c, &e), MW_EINVAL);
+    CHECK(strcmp(e.field, "f_human") == 0);
+}
+
 int main(void)
 {
     test_classify_equals_batch();
     test_growth_and_envelope();
     test_saturation_count();
     test_bad_config();
+    test_watch_energy();
+    test_watch_rumble();
+    test_watch_divergence();
+    test_watch_saturation();
+    test_watch_config();
     return check_report("test_monitor");
 }

@@ -148,14 +148,15 @@ const char *mw_unstable_why_name(mw_unstable_why why);
 /* ---- the live detector: mwidth-rtd's safety monitor ----------------------
  *
  * Fed the loop's own samples (x_q [m], the law's force F [N], F_act = -F
- * held over the sample), it stops a loop whose motion grows by itself. Three
+ * held over the sample), it stops a loop whose motion grows by itself. Four
  * rules, each for a way a sampled renderer goes unstable, each with its
  * thresholds from the configuration (mw_watch_config_for):
  *
  *  rumble      the force's swings between reversals (hysteresis F_noise / 2)
  *              of half-cycles shorter than 1/(2 f_human) [s], each at least
- *              rumble_factor F_noise and none shrinking below 0.95 of the one
- *              before, rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
+ *              rumble_factor F_noise, each cycle (two swings) larger than the
+ *              one before by F_noise / 2 (the quantizer's jitter: a slowly
+ *              decaying ring does not count), rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
  *              generalised, renderer.h) bounds the force the quantizer alone
  *              makes, so noise cannot trip it; a person's motion is slower
  *              than f_human. Catches oscillatory instabilities above the
@@ -173,8 +174,9 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              (sum |F(j) - F(j-1)| + |F_first| + |F_last|) (summation by
  *              parts with the +-delta quantizer error). Positive in
  *              energy_cycles half-cycles in a row whose swings (>= 3 counts)
- *              do not shrink: the renderer is the source of a growing
- *              motion. Catches low-frequency oscillatory instabilities in the
+ *              each grow by at least a count: the renderer is the source of a
+ *              growing motion (a stable renderer outside its passive range
+ *              generates energy too, but into a motion that does not grow). Catches low-frequency oscillatory instabilities in the
  *              human band (negative M against an environment, negative B).
  *  divergence  windows of div_window_s: the displacement keeps its sign,
  *              is at least 2 counts and grows by div_growth per window, and
