@@ -161,3 +161,56 @@ def test_full_corpus():
         if r["new"] is not None and r["ejump"] is not None:
             assert r["new"] < r["ejump"]            # EJUMP is never counted as a detection
     assert all(math.isfinite(r["excursion_mm"]) for r in rows if r["excursion_mm"] is not None)
+
+
+RTD = ROOT / "build" / "mwidth-rtd"
+
+#: (name, daemon options, M [kg], environment, impulse height [N]): both labels, two rules
+DAEMON_CASES = [
+    ("tap at M = 0 on rigid (stable)", ["-M", "0", "--set", "sim.env=rigid"], 0.0, "rigid", 2.0),
+    ("M = 0.5 kg free (stable)", ["-M", "0.5"], 0.5, "none", 0.5),
+    ("M = 2.4 kg free (unstable)", ["-M", "2.4"], 2.4, "none", 0.5),
+    ("M = -0.12 kg free, c = 0 (unstable)", ["-M", "-0.12", "--set", "device.c=0"], -0.12, "none", 0.5),
+]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not RTD.exists(), reason="build/mwidth-rtd not built (make rtd)")
+@pytest.mark.parametrize("name, opts, M, env, A", DAEMON_CASES, ids=[c[0] for c in DAEMON_CASES])
+def test_daemon_gives_the_library_verdict(name, opts, M, env, A, tmp_path):
+    """The real daemon (sim backend: the library's plant, lock-step, delay 0)
+    stops, or not, at the same cycle as the library replay of the same loop:
+    the simulator at delay 0 is the daemon's cycle (F_act = -F + F_exo held
+    over the period, encoder floor(x / delta)), and both configure the
+    detector with mw_watch_config_for. F_max = 1000 N, so that -F + F_exo
+    is never clipped (the daemon clips the sum at safety.force_limit, a fault
+    of its own, the simulator clips -F alone)."""
+    import subprocess
+    import mwidth as mw
+    dur, t0, width = 1.5, 0.2, 0.01
+    base = ["--backend", "sim", "--experiment", "impulse", "--duration", str(dur), "--force-unsafe",
+            "--set", f"experiment.amplitude={A}", "--set", f"experiment.start_s={t0}",
+            "--set", f"experiment.width_s={width}", "--set", "safety.v_max=100",
+            "--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
+            "--set", "daemon.dma_latency=false"]
+    base += ["--set", "law.F_max=1000", "--set", "safety.force_limit=1000"]
+    r = subprocess.run([str(RTD), *base, *opts, "--json", "-"], capture_output=True, text=True, timeout=60)
+    j = json.loads(r.stdout[r.stdout.index("{"):])
+    # the same loop in the library
+    d = mw.device("phantom-l2")
+    dev = mw.Device(d.m, d.b, 0.0 if "device.c=0" in opts else d.c, d.delta)
+    ctl = mw.Controller(T=1e-3, filter=mw.Filter.cascade(2, 30.0), delay=0, M=M, F_max=1000.0)
+    n = int(round(dur / 1e-3))
+    k0, npulse = int(round(t0 / 1e-3)), int(round(width / 1e-3))
+    force = np.zeros(n)
+    force[k0:k0 + npulse] = A
+    res = mw.simulate(dev, ctl, mw.environment(env), samples=n, excitation=force)
+    from mwidth.monitor import replay, watch_config
+    k, why = replay(res.xq, -res.F_a, watch_config(dev, ctl), res.saturated)
+    if k is None:
+        assert j["fault"] == "MW_OK", j["message"]
+    else:
+        assert j["fault"] == "MW_EUNSTABLE" and j["unstable_reason"] == why, j["message"]
+        import re
+        assert int(re.search(r"at cycle (\d+)", j["message"]).group(1)) == k
+    print(f"\n  {name}: library {why} at {k}; daemon {j['fault']} {j['unstable_reason']}")
