@@ -9,10 +9,15 @@
 BENCH_OUT  ?= tests/bench/RESULTS.md
 BENCH_JSON ?= tests/bench/results.json
 BENCH_ONLY ?=
-BENCH_BIN  := $(B)/bench/law_timing
+BENCH_BIN  := $(B)/bench/law_timing $(B)/bench/watch_timing
 
 # the bare recurrence and the library call compiled in the same build, same flags
 $(B)/bench/law_timing: tests/bench/law_timing.c tests/bench/print_json.h $(STATIC) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
+
+# the detector and the law in the same build, same flags
+$(B)/bench/watch_timing: tests/bench/watch_timing.c $(STATIC) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
 
