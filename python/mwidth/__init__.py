@@ -70,3 +70,6 @@ __all__ += ["Filter", "Controller"]
 
 from .design import Design, design  # noqa: E402
 __all__ += ["Design", "design"]
+
+from . import monitor  # noqa: E402  (the daemon's instability detector: watch_config, replay)
+__all__ += ["monitor"]
