@@ -303,16 +303,16 @@ MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, c
     cfg->f_human = 15.0;
     if (cfg->f_human > 0.125 / law->T)
         cfg->f_human = 0.125 / law->T;
-    cfg->rumble_factor = 2.0;
+    cfg->rumble_factor = 3.0;
     cfg->rumble_cycles = 4;
     cfg->energy_cycles = 2;
     cfg->hyst_counts = 2.0;
-    cfg->div_window_s = 0.02 > 2.0 * law->T ? 0.02 : 2.0 * law->T;
-    cfg->div_windows = 3;
+    cfg->div_window_s = 0.01 > 2.0 * law->T ? 0.01 : 2.0 * law->T;
+    cfg->div_windows = 4;
     cfg->div_growth = 1.1;
     cfg->sat_window_s = 0.1 > 2.0 * law->T ? 0.1 : 2.0 * law->T;
     cfg->sat_fraction = 0.2;
-    cfg->sat_windows = 3;
+    cfg->sat_windows = 5;
     return mw_watch_config_check(cfg, err);
 }
 

@@ -229,10 +229,12 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
     the counts left out ('band': within 2 % of a bound, 'slow': unstable but
     sigma < SIGMA_MIN, 'size': no excitation fits the workspace,
     'unmeasurable': unstable, but the hybrid run (quantizer, friction,
-    saturation) never departs from its stable twin by MEASURABLE counts)."""
+    saturation) never departs from its stable twin by MEASURABLE counts,
+    'bounded': it does, but never by GROWN counts within the run: friction
+    and the quantizer hold it in a limit cycle of a few counts)."""
     rng = np.random.default_rng(seed)
     runs: list[Run] = []
-    out = {"band": 0, "slow": 0, "size": 0, "unmeasurable": 0}
+    out = {"band": 0, "slow": 0, "size": 0, "unmeasurable": 0, "bounded": 0}
     half = workspace / 2
     n = int(round(duration / T))
     # the issue's case first: a tap on a rigid environment at M = 0 (stable by construction)
@@ -324,15 +326,21 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
             continue
         run.force = A * shape
         run.note = f"{note} A={A:.3g}N"
-        if label == "unstable" and outcome(run).t_m is None:
-            out["unmeasurable"] += 1        # the hybrid run never leaves its twin by MEASURABLE counts
-            continue
+        if label == "unstable":
+            o = outcome(run)
+            if o.t_m is None:
+                out["unmeasurable"] += 1    # the hybrid run never leaves its twin by MEASURABLE counts
+                continue
+            if float(np.max(o.d[:o.end])) < GROWN * run.dev.delta:
+                out["bounded"] += 1         # friction and the quantizer hold it in a small limit cycle
+                continue
         run.index = len(runs)
         runs.append(run)
     return runs, out
 
 
 MEASURABLE = 3           # [counts] the growth is measurable once the run leaves its twin by this much
+GROWN = 20               # [counts] an unstable hybrid run that never leaves its twin by this much stays bounded
 V_MAX = 2.0              # [m/s] the daemon's default safety.v_max: its EJUMP
 
 

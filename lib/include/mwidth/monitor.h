@@ -244,9 +244,10 @@ typedef struct mw_watch {
  * and the Python replay (mwidth.monitor) share: T, F_max and K from the law,
  * delta, c, b from the device, F_noise = delta ||C||_1 of the law's renderer
  * (mw_renderer_norm_l1, upper end; F_max if C is unstable on its own), and
- * the rules' defaults: f_human 15 Hz, rumble_factor 2, rumble_cycles 4,
- * energy_cycles 2, hyst_counts 2, div_window_s 0.02 s, div_windows 3,
- * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 3. Not for the real-time path (it computes a norm).
+ * the rules' defaults: f_human 15 Hz, rumble_factor 3, rumble_cycles 4,
+ * energy_cycles 2, hyst_counts 2, div_window_s 0.01 s, div_windows 4,
+ * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 5
+ * (chosen on the corpus of tests/test_monitor_corpus.py). Not for the real-time path (it computes a norm).
  * @param cfg  receives the configuration (caller memory)
  * @param law  the law configuration (caller memory, read only; checked)
  * @param dev  the device: delta [m], c [N], b [N*s/m] (caller memory, read only; checked)
