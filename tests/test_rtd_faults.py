@@ -92,10 +92,17 @@ def test_saturated_oscillation_is_a_fault(rtd: Path, tmp_path: Path) -> None:
     assert j["fault"] == "MW_EUNSTABLE" and j["unstable_reason"] == "saturation"
     assert j["force_zeroed"] and j["amplifier_line_off"]
     # caught within a second, not after 3 s of +-10 N
-    assert len(d["cycle"]) < 1000
-    # the detector's rule: 20 % of a 500-sample window, i.e. 100 clipped samples in it
+    assert len(d["cycle"]) <= 1001
+    # the detector's rule (monitor.h): 5 windows of 100 cycles in a row (from
+    # cycle 1; cycle 0 primes it) each clipped at +10 N and at -10 N in at
+    # least 20 % of its cycles; the fault cycle closes the 5th
+    last = int(d["cycle"][-1])
+    assert last % 100 == 0
     sat = (d["flags"].astype(int) & 2) != 0
-    assert sat[-500:].sum() >= 100
+    for w in range(5):
+        sl = slice(last - 100 * (w + 1) + 1, last - 100 * w + 1)
+        pos, neg = sat[sl] & (d["F_N"][sl] > 0), sat[sl] & (d["F_N"][sl] < 0)
+        assert pos.any() and neg.any() and pos.sum() + neg.sum() >= 20
 
 
 @pytest.mark.parametrize("F_max", [10.0, 1000.0])
