@@ -113,10 +113,17 @@ def test_saturated_oscillation_is_a_fault(rtd: Path, tmp_path: Path) -> None:
     assert j["fault"] == "MW_EUNSTABLE" and j["unstable_reason"] == "saturation"
     assert j["force_zeroed"] and j["amplifier_line_off"]
     # caught within a second, not after 3 s of +-10 N
-    assert len(d["cycle"]) < 1000
-    # the detector's rule: 20 % of a 500-sample window, i.e. 100 clipped samples in it
+    assert len(d["cycle"]) <= 1001
+    # the detector's rule (monitor.h): 5 windows of 100 cycles in a row (from
+    # cycle 1; cycle 0 primes it) each clipped at +10 N and at -10 N in at
+    # least 20 % of its cycles; the fault cycle closes the 5th
+    last = int(d["cycle"][-1])
+    assert last % 100 == 0
     sat = (d["flags"].astype(int) & 2) != 0
-    assert sat[-500:].sum() >= 100
+    for w in range(5):
+        sl = slice(last - 100 * (w + 1) + 1, last - 100 * w + 1)
+        pos, neg = sat[sl] & (d["F_N"][sl] > 0), sat[sl] & (d["F_N"][sl] < 0)
+        assert pos.any() and neg.any() and pos.sum() + neg.sum() >= 20
 
 
 @pytest.mark.parametrize("F_max", [10.0, 1000.0])
@@ -136,7 +143,8 @@ def test_unstable_M_is_caught_whatever_the_force_limit(rtd: Path, tmp_path: Path
 
 def test_slow_growth_is_caught_by_the_envelope(rtd: Path, tmp_path: Path) -> None:
     """5 % past M_max (no friction, so the linear bound holds; encoder on) the
-    oscillation grows slowly; the detector stops it before the force limit."""
+    oscillation grows slowly; the detector stops it before the force limit,
+    while the motion is still below 5 mm (issue 18's bound)."""
     lim = ["--set", "law.F_max=1000", "--set", "safety.force_limit=1000", "--set", "device.c=0"]
     M = 1.05 * M_max(rtd, *lim)
     log = tmp_path / "slow.csv"
@@ -144,9 +152,12 @@ def test_slow_growth_is_caught_by_the_envelope(rtd: Path, tmp_path: Path) -> Non
             "--set", "experiment.amplitude=0.5", "--set", "safety.v_max=50", "--log", str(log),
             *lim, *LIN, *RELAX, timeout=120)
     d = assert_safe_fault(r, log, "loop unstable")
-    assert re.search(r"MW_EUNSTABLE: (envelope|growth)", r.stderr)
-    # it was a real oscillation: the last window's position spans more than 5 mm
-    assert np.ptp(d["x"][-500:]) > 5e-3
+    assert re.search(r"MW_EUNSTABLE: (rumble|energy)", r.stderr)
+    # a real oscillation, of the force: it reversed at least 8 times in the last 100 cycles
+    F = d["F_N"][-100:]
+    assert np.count_nonzero(np.diff(np.sign(np.diff(F))) != 0) >= 8
+    # caught small: the position spans less than 5 mm, the force stays below its limit
+    assert np.ptp(d["x"]) < 5e-3 and np.max(np.abs(d["F_N"])) < 1000
 
 
 def test_sweep_stops_at_the_first_unstable_M(rtd: Path, tmp_path: Path) -> None:

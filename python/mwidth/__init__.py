@@ -72,3 +72,6 @@ __all__ = [
     "renderer_impedance", "effective_mass_damping", "renderer_response", "renderer_radius",
     "renderer_limit_cycle",
 ]
+
+from . import monitor  # noqa: E402  (the daemon's instability detector: watch_config, replay)
+__all__ += ["monitor"]
