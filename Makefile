@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # libmwidth: top-level build. `make` builds the static and shared library and
-# mwidth.pc; `make test` runs the C unit tests and the pytest suite; `make
-# install PREFIX=... DESTDIR=...`. Fragments: tests/tests.mk (C tests, gates).
+# mwidth.pc; `make test` runs the C unit tests and the fast pytest suite,
+# `make test-all` everything (as CI does); `make install PREFIX=... DESTDIR=...`.
+# Fragments: tests/tests.mk (C tests, gates).
 # Packagers: CFLAGS and LDFLAGS are yours (CFLAGS defaults to -O2 -g); the
 # flags the code needs are added separately; -Werror only with MW_WERROR=1 (CI).
 
@@ -45,7 +46,7 @@ PC        := $(B)/mwidth.pc
 CMAKE_PKG := $(B)/cmake/mwidthConfig.cmake $(B)/cmake/mwidthConfigVersion.cmake
 VERSION_H := lib/include/mwidth/version.h
 
-.PHONY: all lib install uninstall clean test test-c test-py venv analyze check-abi check-package FORCE
+.PHONY: all lib install uninstall clean test test-all test-c test-py test-py-all venv analyze check-abi check-package FORCE
 all: lib
 lib: $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG)
 
@@ -116,6 +117,9 @@ check-abi: $(SHARED)
 	echo "check-abi: $$(nm -D --defined-only $(SHARED) | grep -c ' T mw_') mw_ functions exported, nothing else"
 
 # Python harness in a virtualenv: the cffi extension compiles lib/*.c itself.
+# The package builds without build isolation: the venv already holds its build
+# requirements (setuptools, cffi: requirements-test.txt), so a reinstall after
+# a C change does not make a fresh build environment each time.
 $(VENV)/.deps: python/requirements-test.txt
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
@@ -123,7 +127,7 @@ $(VENV)/.deps: python/requirements-test.txt
 	touch $@
 
 $(VENV)/.pkg: $(VENV)/.deps VERSION $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
-	$(VPY) -m pip install -q ./python
+	$(VPY) -m pip install -q --no-build-isolation ./python
 	touch $@
 
 venv: $(VENV)/.pkg
@@ -142,12 +146,29 @@ include tests/tests.mk
 -include tests/bench/bench.mk
 -include docs/docs.mk
 
-test: test-c test-py
+# `make test`: the fast suite a contributor runs (about two minutes on two
+# cores): the C tests, the daemon's C tests (test-rt of rt/rt.mk, with the
+# emulated USB device's run across the 2^16 sequence wrap short) and pytest
+# without the tests marked slow, on every core. `make test-all`: everything,
+# the full USB run and the slow tests too; CI (.ci/run) runs it.
+# Both print the 10 slowest tests; PYTEST_ARGS adds options (e.g.
+# PYTEST_ARGS=--cpu-durations=20 for the CPU time per test, tests/conftest.py).
+PYTEST       := $(VPY) -m pytest -q -n auto --dist loadgroup --durations=10
+PYTEST_ARGS  ?=
+# what the session fixtures would build, built once before the workers start
+PYTEST_BUILT := $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG) $(RTD) $(RT_TEST_BIN)
 
-# in `make test` the daemon's C tests have just run (test-rt): pytest does not
-# run the slowest, the emulated USB device's 65 600 cycles, a second time
-test-py: venv lib
-	$(if $(filter test,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(VPY) -m pytest -q tests
+test: export MW_RT_USB_SHORT := 1
+test: test-c test-py
+test-all: test-c test-rt test-py-all
+
+# in `make test` and `make test-all` the daemon's C tests have just run
+# (test-rt): pytest does not run the emulated USB device a second time
+test-py: venv $(PYTEST_BUILT)
+	$(if $(filter test test-all,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(PYTEST) -m "not slow" $(PYTEST_ARGS) tests
+
+test-py-all: venv $(PYTEST_BUILT)
+	$(if $(filter test-all,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(PYTEST) $(PYTEST_ARGS) tests
 
 # the Python package as a user gets it: sdist -> wheel built from it outside
 # the checkout -> auditwheel -> fresh venv -> mwidth analyze and a smoke test

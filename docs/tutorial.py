@@ -72,7 +72,8 @@ def identified(path: str, log: str) -> None:
 
 def accurate(M: float, dev: dict, n: int, f0: float) -> bool:
     w = 2 * math.pi * ACC_FREQ
-    Z = complex(mwidth.closed_loop_impedance(w, M=M, m=dev["m"], b=dev["b"], T=T, n=n, f0=f0, delay=DELAY))
+    Z = complex(mwidth.closed_loop_impedance(w, mwidth.Device(m=dev["m"], b=dev["b"]),
+                                             mwidth.Controller(T, mwidth.Filter.cascade(n, f0), DELAY, M=M)))
     EM, ED = Z.imag / w, Z.real
     return (dev["m"] + M) > 0 and abs(EM / (dev["m"] + M) - 1) <= ACC_TOL and ED >= 0
 
@@ -96,8 +97,9 @@ def stable_range(dev: dict, n: int, f0: float) -> tuple[float, float, str, str]:
     lo, hi, elo, ehi = -math.inf, math.inf, "", ""
     for name in mwidth.environment_names():
         e = mwidth.environment(name)
-        r = mwidth.stability_bounds(m=dev["m"], b=dev["b"], me=e.me, be=e.be, ke=e.ke, T=T, n=n, f0=f0,
-                                    delay=DELAY)
+        r = mwidth.stability_bounds(mwidth.Device(m=dev["m"], b=dev["b"]),
+                                    mwidth.Controller(T, mwidth.Filter.cascade(n, f0), DELAY),
+                                    env=mwidth.Environment(me=e.me, be=e.be, ke=e.ke))
         if r.M_min > lo:
             lo, elo = r.M_min, name
         if r.M_max < hi:
@@ -112,7 +114,8 @@ def design() -> None:
     for n in N_GRID:
         for f0 in F0_GRID:
             lo, hi, _, ehi = stable_range(dev, n, f0)
-            Mq = mwidth.noise_free_mass(c=dev["c"], delta=DELTA, T=T, f0=f0, n=n)
+            Mq = mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=dev["c"], delta=DELTA),
+                                        mwidth.Controller(T, mwidth.Filter.cascade(n, f0)))
             up = min((1 - MARGIN) * hi, Mq)
             edge = accurate_edge(dev, n, f0, up)
             bind = "accuracy" if edge < up else ("noise" if Mq < (1 - MARGIN) * hi else "stability")

@@ -15,6 +15,7 @@ from typing import Any
 
 import mpmath as mp
 import numpy as np
+from values import options, values
 
 DPS = 60
 _ASC = "asc" in inspect.signature(mp.polyroots).parameters   # mpmath >= 1.4 wants ascending
@@ -148,7 +149,7 @@ def main() -> None:
     import mwidth
     rows = []
     for c in stress_cases():
-        r = mwidth.stability_bounds(**c)
+        r = mwidth.stability_bounds(*values(c), **options(c))
         L = Loop(**c)
         rows.append({"case": c, "M_min": mp.nstr(L.bound(r.M_min, tol=1e-16), 25),
                      "M_max": mp.nstr(L.bound(r.M_max, tol=1e-16), 25)})

@@ -24,10 +24,13 @@ def test_analyze_report_and_png(tmp_path) -> None:
     d = mwidth.device("phantom-l2")
     # passive range: n = 2, f0 = the daemon's default (30 Hz), b = 0.13; eq. 12 bounds it from below for +M
     assert out["passivity"]["M_max"] == pytest.approx(
-        mwidth.passivity_bounds(b=d.b, T=1e-3, n=2, f0=DEFAULTS["f0"]).M_max, rel=1e-12)
+        mwidth.passivity_bounds(mwidth.Device(m=1.0, b=d.b),
+                                mwidth.Controller(1e-3, mwidth.Filter.cascade(2, DEFAULTS["f0"]))).M_max, rel=1e-12)
     assert out["passivity"]["M_max"] > d.b * 1e-3 / 2
     rigid = mwidth.environment("rigid")
-    ref = mwidth.stability_bounds(m=d.m, b=d.b, me=rigid.me, be=rigid.be, ke=rigid.ke, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"])
+    ref = mwidth.stability_bounds(mwidth.Device(m=d.m, b=d.b),
+                                  mwidth.Controller(1e-3, mwidth.Filter.cascade(2, DEFAULTS["f0"]), DEFAULTS["delay"]),
+                                  env=mwidth.Environment(me=rigid.me, be=rigid.be, ke=rigid.ke))
     stab = {r["environment"]: r for r in out["stability"]}
     assert stab["rigid"]["M_min"] == pytest.approx(ref.M_min, rel=1e-12)
     assert (stab["rigid"]["me"], stab["rigid"]["ke"]) == (rigid.me, rigid.ke)
@@ -42,7 +45,8 @@ def test_analyze_report_and_png(tmp_path) -> None:
     # the noise-free table: one object per (n, f0), eq. 37 at each
     assert len(out["noise_free_table"]) == 16
     for r in out["noise_free_table"]:
-        assert r["M_max"] == pytest.approx(mwidth.noise_free_mass(d.c, d.delta, 1e-3, f0=r["f0"], n=r["n"]),
+        assert r["M_max"] == pytest.approx(mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=d.c, delta=d.delta),
+                                                                  mwidth.Controller(1e-3, mwidth.Filter.cascade(r["n"], r["f0"]))),
                                            rel=1e-12)
     assert out["design_png"] == str(png) and png.read_bytes()[:4] == b"\x89PNG"
 
@@ -52,7 +56,8 @@ def test_accuracy_mask() -> None:
     M = np.array([-0.5 * d.m, 0.5 * d.m, 20 * d.m])
     ok = accurate(M, f=1.0, tol=0.1, m=d.m, b=d.b, T=1e-3, n=2, f0=25.0, delay=0)
     # at 1 Hz, 25 Hz cut-off: +-0.5 m render within 10 %, 20 m does not (EM falls off)
-    Z = mwidth.closed_loop_impedance(2 * np.pi, M=20 * d.m, m=d.m, b=d.b, T=1e-3, n=2, f0=25.0)
+    Z = mwidth.closed_loop_impedance(2 * np.pi, mwidth.Device(m=d.m, b=d.b),
+                                     mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 25.0), M=20 * d.m))
     assert list(ok[:2]) == [True, True]
     assert ok[2] == (abs(Z.imag / (2 * np.pi) / (21 * d.m) - 1) <= 0.1)
 
@@ -65,8 +70,9 @@ def test_design_region_boundary_curves() -> None:
     for i, f in enumerate(f0):
         # stable edges: the pole method (way a) over every preset environment, a second method
         env = [mwidth.environment(e) for e in mwidth.environment_names()]
-        pb = [mwidth.stability_bounds(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=2, f0=f,
-                                      method="poles") for e in env]
+        pb = [mwidth.stability_bounds(mwidth.Device(m=d.m, b=d.b),
+                                      mwidth.Controller(1e-3, mwidth.Filter.cascade(2, f)),
+                                      env=mwidth.Environment(me=e.me, be=e.be, ke=e.ke), method="poles") for e in env]
         assert reg["stable_hi"][i] == pytest.approx(min(b.M_max for b in pb), rel=1e-6)
         assert reg["stable_lo"][i] == pytest.approx(max(b.M_min for b in pb), rel=1e-6)
         # accuracy edges: eq. 40 evaluated here on either side of each edge, 1e-4 m apart
@@ -75,7 +81,8 @@ def test_design_region_boundary_curves() -> None:
             if edge in (reg["M_hi"], reg["M_lo"]):
                 continue
             for M, want in ((edge - out * 1e-4 * d.m, True), (edge + out * 1e-4 * d.m, False)):
-                Z = complex(mwidth.closed_loop_impedance(w, M=M, m=d.m, b=d.b, T=1e-3, n=2, f0=f))
+                Z = complex(mwidth.closed_loop_impedance(w, mwidth.Device(m=d.m, b=d.b),
+                                                         mwidth.Controller(1e-3, mwidth.Filter.cascade(2, f), M=M)))
                 ok = (d.m + M) > 0 and abs(Z.imag / w / (d.m + M) - 1) <= 0.1 and Z.real >= 0
                 assert ok == want, (f, edge, M)
         # the dense-grid mask changes exactly once on each side of M = 0, at the edges
@@ -86,7 +93,8 @@ def test_design_region_boundary_curves() -> None:
         h = Ms[1] - Ms[0]
         assert inside.min() - h <= reg["acc_lo"][i] <= inside.min() + 1e-12
         assert inside.max() - 1e-12 <= reg["acc_hi"][i] <= inside.max() + h
-    nq = [mwidth.noise_free_mass(d.c, d.delta, 1e-3, f0=f, n=2) for f in f0]
+    nq = [mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=d.c, delta=d.delta),
+                                 mwidth.Controller(1e-3, mwidth.Filter.cascade(2, f))) for f in f0]
     np.testing.assert_allclose(reg["noise_free"], nq, rtol=1e-12)
     bands = region_bands(reg)
     lo, hi = bands["accurate"]
@@ -122,9 +130,13 @@ def test_env_preset_and_custom() -> None:
     d = mwidth.device("phantom-l2")
     assert [s["environment"] for s in out["stability"]] == ["soft", "custom 0.2:5:500"]
     # ME:BE:KE 0.2:5:500 is Table III's medium environment: the same bounds by poles
-    ref = mwidth.stability_bounds(m=d.m, b=d.b, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"], method="poles")
+    ref = mwidth.stability_bounds(mwidth.Device(m=d.m, b=d.b),
+                                  mwidth.Controller(1e-3, mwidth.Filter.cascade(2, DEFAULTS["f0"]), DEFAULTS["delay"]),
+                                  env=mwidth.Environment(me=0.2, be=5.0, ke=500.0), method="poles")
     assert out["stability"][1]["M_max"] == pytest.approx(ref.M_max, rel=1e-6)
-    soft = mwidth.stability_bounds(m=d.m, b=d.b, me=0.1, be=1.0, ke=10.0, T=1e-3, n=2, f0=DEFAULTS["f0"], delay=DEFAULTS["delay"], method="poles")
+    soft = mwidth.stability_bounds(mwidth.Device(m=d.m, b=d.b),
+                                   mwidth.Controller(1e-3, mwidth.Filter.cascade(2, DEFAULTS["f0"]), DEFAULTS["delay"]),
+                                   env=mwidth.Environment(me=0.1, be=1.0, ke=10.0), method="poles")
     assert out["stable_all_environments"]["M_max"] == pytest.approx(min(ref.M_max, soft.M_max), rel=1e-6)
     for bad in ("hard", "1:2", "1:-2:3", "a:b:c"):
         r = run_cli("analyze", "--env", bad, "--json")
@@ -135,7 +147,8 @@ def test_text_writes_mass_ratios_as_times_m() -> None:
     r = run_cli("analyze", "--no-png")
     out = r.stdout
     d = mwidth.device("phantom-l2")
-    Mq = mwidth.noise_free_mass(d.c, d.delta, 1e-3, f0=DEFAULTS["f0"], n=2)
+    Mq = mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=d.c, delta=d.delta),
+                                mwidth.Controller(1e-3, mwidth.Filter.cascade(2, DEFAULTS["f0"])))
     assert f"({Mq / d.m:.2f} × m)" in out
     # every ratio to the device mass is "<number> × m"; no bare "<number> m" ratio is left
     assert out.count(" × m ..") == 4 and not re.search(r"\d m( \.\.|\))", out)
@@ -151,7 +164,8 @@ def _negative_zeros(v, path="") -> list:
 
 def test_no_negative_zero_in_json() -> None:
     # b = 0: the library's passive range is (-0.0, 0.0) (eq. 11 with no damping)
-    assert math.copysign(1.0, mwidth.passivity_bounds(b=0.0, T=1e-3, n=1, f0=20.0).M_min) < 0
+    assert math.copysign(1.0, mwidth.passivity_bounds(mwidth.Device(m=1.0, b=0.0),
+                                                      mwidth.Controller(1e-3, mwidth.Filter.cascade(1, 20.0))).M_min) < 0
     r = run_cli("passivity", "--b", "0", "--T", "1e-3", "--n", "1", "--f0", "20", "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["M_min"] == 0.0 and "-0.0" not in r.stdout
     for args in (["analyze", "--m", "0.1", "--b", "0", "--c", "0", "--delta", "1e-5", "--n", "1", "--json"],

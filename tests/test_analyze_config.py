@@ -16,11 +16,12 @@ import pytest
 
 from cli_inproc import run_cli
 from mwidth.gate import DEFAULTS, read_daemon_config
+from conftest import make
 
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

@@ -11,18 +11,27 @@ import shutil
 import subprocess
 import sys
 import tarfile
+from contextlib import nullcontext
 from pathlib import Path
 
 import pytest
+
+from conftest import build_lock
 
 ROOT = Path(__file__).resolve().parent.parent
 VERSION = (ROOT / "VERSION").read_text().strip()
 MAJOR, MINOR, PATCH = (int(x) for x in VERSION.split("."))
 EXAMPLE_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# the tests that change build/ (its install prefix) run on one xdist worker,
+# with test_core_embed.py's, and each make holds the build/ lock
+pytestmark = pytest.mark.xdist_group("build-prefix")
 
 
 def run(cmd, **kw) -> str:
-    p = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    # a make in the repository writes the shared build/: one at a time (conftest.py)
+    lock = build_lock() if "make" in cmd[:2] and Path(kw.get("cwd", ".")).resolve() == ROOT else nullcontext()
+    with lock:
+        p = subprocess.run(cmd, capture_output=True, text=True, **kw)
     assert p.returncode == 0, f"{cmd}: exit {p.returncode}\n{p.stdout}\n{p.stderr}"
     return p.stdout
 
@@ -218,6 +227,11 @@ def test_cmake_package_is_relocatable(tmp_path: Path) -> None:
 # ---- packager's knobs -------------------------------------------------------------
 
 def test_pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
+    with build_lock():          # the whole test: no other make may reset the prefix meanwhile
+        _pc_and_cmake_files_follow_prefix_and_libdir(built_lib)
+
+
+def _pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
     try:
         run(["make", "-s", "lib", "PREFIX=/opt/a"], cwd=ROOT, env=make_env())
         assert "prefix=/opt/a\nlibdir=/opt/a/lib\n" in (built_lib / "mwidth.pc").read_text()
@@ -272,6 +286,7 @@ def copy_tree(dest: Path) -> None:
             shutil.copy2(src, dest / rel, follow_symlinks=False)
 
 
+@pytest.mark.slow          # a second full build of the tree, an sdist and a wheel
 def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     tree = tmp_path / "tree"
     copy_tree(tree)

@@ -15,6 +15,7 @@ from mwidth.limitcycle import limit_cycle
 from mwidth.sensitivity import elasticity, table_ii
 from mwidth.sim import Impulse, simulate
 from mwidth.stability import stability_bounds
+from values import options, values
 
 MED = mwidth.device("medium")
 ENVS = ("soft", "medium", "rigid")
@@ -38,27 +39,30 @@ W0_ELASTICITY = {  # n: (discrete lo, hi), (continuous lo, hi)
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
 def test_table_ii_w0_on_plus_m_per_order(n: int) -> None:
     for model, (lo, hi) in zip(("discrete", "continuous"), W0_ELASTICITY[n]):
-        es = [elasticity("w0", **fig3_loop(env, n, model))[0] for env in ENVS]
+        es = [elasticity("w0", *values(fig3_loop(env, n, model)), **options(fig3_loop(env, n, model)))[0] for env in ENVS]
         assert lo <= min(es) and max(es) <= hi, (model, es)
-        signs = [table_ii(**fig3_loop(env, n, model))["w0"][0] for env in ENVS]
+        signs = [table_ii(*values({"delay": 0, **fig3_loop(env, n, model)}),
+                          **options(fig3_loop(env, n, model)))["w0"][0] for env in ENVS]
         if n <= 2:
             assert signs == [-1, -1, -1]               # w0 weakens the +M margin
         if n == 4 and model == "discrete":
             assert signs == [1, 1, 1]                  # ... and strengthens it at n = 4
     # at n >= 3 the effect is about a tenth of n = 1 or less (the paper: "does not significantly affect")
-    e1 = abs(elasticity("w0", **fig3_loop("medium", 1, "discrete"))[0])
+    e1 = abs(elasticity("w0", *values(fig3_loop("medium", 1, "discrete")),
+                        **options(fig3_loop("medium", 1, "discrete")))[0])
     if n >= 3:
-        assert abs(elasticity("w0", **fig3_loop("medium", n, "discrete"))[0]) < 0.12 * e1
+        assert abs(elasticity("w0", *values(fig3_loop("medium", n, "discrete")),
+                              **options(fig3_loop("medium", n, "discrete")))[0]) < 0.12 * e1
 
 
 def test_table_ii_without_environment_spring() -> None:
     kw = dict(m=MED.m, b=MED.b, me=0.0, be=0.0, ke=0.0, T=1e-3, n=2, w0=180.0, model="discrete")
-    t = table_ii(**kw)                                  # no ZeroDivisionError
+    t = table_ii(*values({"delay": 0, **kw}), **options(kw))                                  # no ZeroDivisionError
     assert set(t) == {"w0"} and t["w0"][0] == -1
     with pytest.raises(ValueError, match="ke must be > 0"):
-        elasticity("wn", **kw)
+        elasticity("wn", *values(kw), **options(kw))
     with pytest.raises(ValueError, match="ke must be > 0"):
-        elasticity("zeta", **kw)
+        elasticity("zeta", *values(kw), **options(kw))
 
 
 # ---------------------------------------------------------------- Fig. 3
@@ -95,7 +99,7 @@ def test_fig3_case_in_both_normalisations() -> None:
     got = {}
     for n in (2, 3):
         kw = fig3_loop("medium", n, "continuous")
-        r = stability_bounds(**kw)
+        r = stability_bounds(*values(kw), **options(kw))
         kw.pop("model")
         hi, lo = gain_margins(**kw)                    # independent: numpy eq. 15
         assert r.M_max == pytest.approx(hi, rel=1e-6) and -r.M_min == pytest.approx(lo, rel=1e-6)
@@ -114,7 +118,9 @@ KICK = Impulse(0.02, 2e-3, 0.01)          # Fig. 17's impulse: 0.02 N s over 2 m
 
 
 def _run(M: float, c: float, duration: float):
-    r = simulate(m=PH.m, b=PH.b, c=c, delta=PH.delta, M=M, n=2, f0=30.0, excitation=KICK, duration=duration)
+    r = simulate(mwidth.Device(m=PH.m, b=PH.b, c=c, delta=PH.delta),
+                 mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), M=M), excitation=KICK,
+                 duration=duration)
     return r, classify(r, impulse_end=KICK.t_start + KICK.width, quantum=PH.delta)
 
 
@@ -172,6 +178,7 @@ def _q(v: np.ndarray) -> tuple[float, float, float]:
     return float(np.median(a)), float(np.quantile(a, 0.9)), float(a.max())
 
 
+@pytest.mark.slow
 def test_describing_function_errors_on_a_random_set() -> None:
     """README, limit cycles: the discrete describing function against the
     hybrid simulation (c = 0: quantization alone) on a seeded random set:
@@ -193,14 +200,18 @@ def test_describing_function_errors_on_a_random_set() -> None:
         e = mwidth.environment(ENVS[int(rng.integers(len(ENVS)))])
         n, f0, frac = int(rng.integers(2, 5)), float(rng.uniform(10, 40)), float(rng.uniform(0.3, 0.9))
         kw = dict(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, n=n, f0=f0)
-        M = frac * stability_bounds(**kw, T=T).M_max
-        lc = limit_cycle(M=M, delta=delta, **kw, T=T, model="discrete")
-        r = simulate(**kw, c=0.0, M=M, excitation=KICK, duration=12.0, F_max=1e3)
+        M = frac * stability_bounds(*values(kw, T=T), **options(kw)).M_max
+        lc = limit_cycle(*values(kw, M=M, delta=delta, T=T),
+                         **options(kw), model="discrete")
+        r = simulate(*values({"T": 1e-3, "n": 2, **kw}, c=0.0, M=M, F_max=1e3),
+                     **options(kw), excitation=KICK,
+                     duration=12.0)
         assert lc.limit_cycle and classify(r, impulse_end=0.012, quantum=delta).cls == "limit_cycle"
         f_sim, A_sim = _sim_cycle(r, delta, T)
         fe.append(lc.frequency_hz / f_sim - 1)
         ae.append(lc.A / A_sim - 1)
-        cc = limit_cycle(M=M, delta=delta, **kw, T=T, model="continuous")
+        cc = limit_cycle(*values(kw, M=M, delta=delta, T=T),
+                         **options(kw), model="continuous")
         if cc.limit_cycle:
             fc.append(cc.frequency_hz / f_sim - 1)
             ac.append(cc.A / A_sim - 1)

@@ -25,7 +25,7 @@ def test_noise_json_contract() -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert set(out) == {"schema", "l1_norm", "M_max"} and out["schema"] == "mwidth/1"
-    assert out["l1_norm"] == pytest.approx(mwidth.l1_norm(1e-3, f0=30.0, n=2), rel=1e-15)
+    assert out["l1_norm"] == pytest.approx(mwidth.l1_norm(mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0))), rel=1e-15)
     assert out["M_max"] == pytest.approx(2 * 0.11 / (52.5e-6 * out["l1_norm"]), rel=1e-15)
 
 
@@ -48,7 +48,8 @@ def test_analyze_default_device() -> None:
     assert out["device"]["name"] == "phantom-l2" and out["device"]["m"] == 0.094
     # the daemon's default controller (lib/include/mwidth/gate.h): f0 = 30 Hz, n = 2
     assert out["noise_free_M_max"] == pytest.approx(
-        mwidth.noise_free_mass(0.11, 52.5e-6, 1e-3, f0=30.0, n=2), rel=1e-15)
+        mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=0.11, delta=52.5e-6),
+                               mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0))), rel=1e-15)
 
 
 def test_figure_11(tmp_path) -> None:
@@ -75,13 +76,15 @@ def _c_accepts(name: str, v: float) -> bool:
         elif name in ("me", "be", "ke"):
             mwidth.Environment(**{**e.__dict__, name: v}).to_c()
         elif name == "T":
-            mwidth.l1_norm(v, n=0)
+            mwidth.l1_norm(mwidth.Controller(v, mwidth.Filter.cascade(0)))
         elif name == "n":
-            mwidth.l1_norm(1e-3, f0=20.0, n=int(v))
+            mwidth.l1_norm(mwidth.Controller(1e-3, mwidth.Filter.cascade(int(v), 20.0)))
         elif name == "delay":
-            mwidth.stability_bounds(m=0.2, b=0.15, T=1e-3, n=1, f0=20.0, delay=int(v))
+            mwidth.stability_bounds(mwidth.Device(m=0.2, b=0.15),
+                                    mwidth.Controller(1e-3, mwidth.Filter.cascade(1, 20.0), int(v)))
         elif name == "M":
-            mwidth.closed_loop_impedance(1.0, M=v, m=0.2, b=0.15, T=1e-3, n=1, f0=20.0)
+            mwidth.closed_loop_impedance(1.0, mwidth.Device(m=0.2, b=0.15),
+                                         mwidth.Controller(1e-3, mwidth.Filter.cascade(1, 20.0), M=v))
         return True
     except ValueError:
         return False
@@ -105,7 +108,8 @@ def test_negative_numbers_in_exponent_form() -> None:
     r = run_cli("accuracy", "--device", "phantom-l2", "--T", "1e-3", "--n", "2", "--f0", "25",
                 "--M", "-1e-2", "--freq", "5", "--json")
     assert r.returncode == 0, r.stderr
-    Z = mwidth.closed_loop_impedance(2 * math.pi * 5, M=-1e-2, m=0.094, b=0.13, T=1e-3, n=2, f0=25.0)
+    Z = mwidth.closed_loop_impedance(2 * math.pi * 5, mwidth.Device(m=0.094, b=0.13),
+                                     mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 25.0), M=-1e-2))
     assert json.loads(r.stdout)["effective_mass"] == pytest.approx(Z.imag / (2 * math.pi * 5), rel=1e-12)
     r = run_cli("bounds", "--m", "0.2", "--b", "0.15", "--T", "1e-3", "--n", "2", "--f0", "-2.5E+1")
     assert r.returncode == 2 and r.stderr == "mwidth bounds: --f0 must be in (0, inf) Hz, got -2.5E+1 " \
@@ -131,7 +135,8 @@ def test_limit_cycle_takes_delta_from_the_device() -> None:
                 "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    ref = mwidth.limit_cycle(M=0.2, delta=52.5e-6, m=0.094, b=0.13, T=1e-3, n=2, f0=25.0)
+    ref = mwidth.limit_cycle(mwidth.Device(m=0.094, b=0.13, delta=52.5e-6),
+                             mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 25.0), M=0.2))
     assert out["amplitude_m"] == pytest.approx(ref.amplitude_m, rel=1e-12)
     # half the encoder step: half the amplitude (A is in quantization intervals, eq. 27)
     r = run_cli("limit-cycle", "--device", "phantom-l2", "--delta", "26.25e-6", "--T", "1e-3", "--n", "2",
@@ -233,5 +238,7 @@ def test_env_me_be_ke_is_the_preset_by_value() -> None:
     c = json.loads(run_cli(*base, "--env", "0.2:5:100").stdout)
     assert a == b and c["M_max"] != a["M_max"]
     e = mwidth.environment("medium")
-    ref = mwidth.stability_bounds(m=0.2, b=0.15, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=3, w0=180.0, method="poles")
+    ref = mwidth.stability_bounds(mwidth.Device(m=0.2, b=0.15),
+                                  mwidth.Controller(1e-3, mwidth.Filter.cascade(3, w0=180.0)),
+                                  env=mwidth.Environment(me=e.me, be=e.be, ke=e.ke), method="poles")
     assert a["M_max"] == pytest.approx(ref.M_max, rel=1e-6)

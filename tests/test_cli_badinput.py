@@ -187,15 +187,44 @@ def _check(c: Case) -> None:
         assert c.option.split()[0] in lines[0], (c.id, lines[0])
 
 
-def test_matrix_no_traceback(paths) -> None:
+def _failures(cases: list[Case]) -> list[str]:
     failures = []
-    for c in generate(paths):
+    for c in cases:
         try:
             _check(c)
         except AssertionError as e:
             failures.append(str(e))
         except Exception as e:          # an exception out of main(): the traceback a user would see
             failures.append(f"{c.id}: {type(e).__name__}: {e}")
+    return failures
+
+
+def _sample(cases: list[Case]) -> list[Case]:
+    """The first case of every (option, must_fail) pair: each option once
+    inside and once outside its range, in the order generate() gives."""
+    seen: set[tuple[str, bool]] = set()
+    out = []
+    for c in cases:
+        if (c.option, c.must_fail) not in seen:
+            seen.add((c.option, c.must_fail))
+            out.append(c)
+    return out
+
+
+# one test per command (xdist spreads them); the fast suite checks a sample
+# of each command's matrix, `make test-all` every case
+@pytest.mark.parametrize("command", sorted(BASE))
+def test_matrix_sample_no_traceback(paths, command: str) -> None:
+    cases = _sample([c for c in generate(paths) if c.command == command])
+    assert cases
+    failures = _failures(cases)
+    assert not failures, f"{len(failures)} cases:\n" + "\n".join(failures[:40])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", sorted(BASE))
+def test_matrix_no_traceback(paths, command: str) -> None:
+    failures = _failures([c for c in generate(paths) if c.command == command])
     assert not failures, f"{len(failures)} cases:\n" + "\n".join(failures[:40])
 
 

@@ -11,9 +11,12 @@ import shutil
 import re
 import subprocess
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 
 import pytest
+
+from conftest import build_lock
 
 CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
 
@@ -43,8 +46,15 @@ int main(void)
 """
 
 
+# `make install PREFIX=/opt/mw` rewrites build/mwidth.pc: on test_build.py's
+# xdist worker, and every make in the repository under the build/ lock
+pytestmark = pytest.mark.xdist_group("build-prefix")
+
+
 def run(cmd, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(cmd, capture_output=True, text=True, **kw)
+    lock = build_lock() if cmd[:1] == ["make"] and kw.get("cwd") is not None else nullcontext()
+    with lock:
+        return subprocess.run(cmd, capture_output=True, text=True, **kw)
 
 
 def test_core_archive_alone_renders_eq4(root: Path, built_lib: Path, tmp_path: Path) -> None:
@@ -117,6 +127,7 @@ def test_symbol_check_rejects_libm_and_stdio(root: Path, built_lib: Path, tmp_pa
 
 @pytest.mark.skipif(not (shutil.which("arm-none-eabi-gcc") and shutil.which("qemu-system-arm")),
                     reason="needs gcc-arm-none-eabi and qemu-system-arm")
+@pytest.mark.slow          # two cross builds and qemu runs of the core
 def test_check_embedded_sees_a_rounding_difference(root: Path, built_lib: Path, tmp_path: Path) -> None:
     """With fused multiply-add allowed, the M7 (VFMA.F64) rounds differently
     from the host and the comparison must fail there; the M4F has no double

@@ -19,6 +19,7 @@ import pytest
 import mwidth as mw
 from mwidth.design import convergence
 from cli_inproc import run_cli
+from conftest import make
 
 DEV = mw.device("phantom-l2")
 ENV_NAMES = ("soft", "medium", "rigid")
@@ -145,6 +146,7 @@ def _random_case(seed: int) -> tuple[float, float, list]:
     return M, float(rng.uniform(0.03, 0.3)), [mw.environment(str(n)) for n in names]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(8))
 def test_optimal_on_random_problems(seed: int) -> None:
     """Random M (cancel up to 1.6 m, add up to 10 m), tolerance 0.03-0.3 and 1-3 environments."""
@@ -158,6 +160,7 @@ def test_optimal_on_random_problems(seed: int) -> None:
         assert lo < M < hi and abs(M) <= mw.noise_free_mass(DEV, ctl(d.best.filter))
 
 
+@pytest.mark.slow
 def test_uncertainty_worst_case_against_random_draws() -> None:
     M, u = 0.2, 0.2
     d = mw.design(DEV, ENVS, M, uncertainty=u)
@@ -280,7 +283,7 @@ def test_cli_json_contract() -> None:
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

@@ -11,13 +11,16 @@ from mwidth import figures
 from mwidth.figures import fig02, fig06, fig08, fig_direct_vs_indirect, fig_zwidth
 
 OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13", "zwidth", "direct-vs-indirect", "filters"]
+# direct-vs-indirect computes 4 devices x 12 masses x compare (~40 s CPU): its
+# data are checked by test_direct_vs_indirect_data_is_compares; the PNG under slow
+SLOW_PNG = {"direct-vs-indirect"}
 
 
 def test_all_figures_listed() -> None:
     assert set(OURS) | {"11"} <= set(figures.available())
 
 
-@pytest.mark.parametrize("fig", OURS)
+@pytest.mark.parametrize("fig", [pytest.param(f, marks=pytest.mark.slow) if f in SLOW_PNG else f for f in OURS])
 def test_render_png(tmp_path, fig: str) -> None:
     p = tmp_path / f"fig{fig}.png"
     figures.render(fig, str(p))

@@ -15,6 +15,7 @@ import pytest
 
 from mwidth.identify import identify
 from mwidth.sim import simulate
+from values import options, values
 
 T = 1e-3
 SUB = 20                                        # fine steps per sample for the "continuous" force
@@ -29,16 +30,18 @@ def instant_record(**ch) -> tuple[np.ndarray, np.ndarray]:
     """The force is a smooth chirp f(t); the plant runs it (ZOH on T/20, i.e.
     the continuous force to 1/20 of a sample); both x and f are read at t_k."""
     tf = np.arange(int(20.0 / T) * SUB) * (T / SUB)
-    r = simulate(**TRUE, M=0.0, n=1, f0=10.0, T=T / SUB, quantize=False, excitation=chirp(tf, **ch),
-                 samples=tf.size, F_max=100.0, x_max=100.0)
+    r = simulate(*values({"T": 1e-3, "n": 2, **TRUE}, M=0.0, n=1, f0=10.0, T=T / SUB, F_max=100.0),
+                 **options(TRUE),
+                 quantize=False, excitation=chirp(tf, **ch), samples=tf.size, x_max=100.0)
     return chirp(tf[::SUB], **ch), r.x[::SUB]
 
 
 def zoh_record(**ch) -> tuple[np.ndarray, np.ndarray]:
     """The force is commanded per sample and held (the simulator's F_e)."""
     t = np.arange(int(20.0 / T)) * T
-    r = simulate(**TRUE, M=0.0, n=1, f0=10.0, T=T, quantize=False, excitation=chirp(t, **ch),
-                 samples=t.size, F_max=100.0, x_max=100.0)
+    r = simulate(*values({"T": 1e-3, "n": 2, **TRUE}, M=0.0, n=1, f0=10.0, T=T, F_max=100.0),
+                 **options(TRUE),
+                 quantize=False, excitation=chirp(t, **ch), samples=t.size, x_max=100.0)
     return r.F_e, r.x
 
 

@@ -33,7 +33,7 @@ def test_impulse_response_matches_analytic(n: int, f0: float) -> None:
     x[0] = 1e-6
     want = M * 1e-6 * analytic_g(T, 2 * math.pi * f0, n, 200)
     assert_allclose(law.run(x), want, rtol=1e-9, atol=1e-12 * abs(want).max())
-    assert_allclose(mwidth.impulse_response(T, 200, f0=f0, n=n) * M * 1e-6, want, rtol=1e-9,
+    assert_allclose(mwidth.impulse_response(mwidth.Controller(T, mwidth.Filter.cascade(n, f0)), 200) * M * 1e-6, want, rtol=1e-9,
                     atol=1e-12 * abs(want).max())
 
 

@@ -17,6 +17,7 @@ import pytest
 import mwidth
 from mwidth import ForceLaw
 from mwidth.sim import Impulse, simulate
+from values import options, values
 
 TINY = sys.float_info.min          # smallest normal double, 2.2e-308
 FLUSH = 1e-30                      # MW_LAW_FLUSH_ACC [m/s^2], law.h
@@ -118,8 +119,10 @@ def _normal_or_zero(v: np.ndarray) -> bool:
 
 
 def test_simulator_at_rest_with_friction_commands_exact_zero() -> None:
-    r = simulate(m=0.094, b=0.13, c=0.11, delta=52.5e-6, me=0.2, be=5.0, ke=500.0, M=0.05, n=2, f0=30.0,
-                 T=1e-3, F_max=10.0, excitation=Impulse(0.01, 1e-3), duration=200.0)
+    r = simulate(mwidth.Device(m=0.094, b=0.13, c=0.11, delta=52.5e-6),
+                 mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), M=0.05, F_max=10.0),
+                 env=mwidth.Environment(me=0.2, be=5.0, ke=500.0), excitation=Impulse(0.01, 1e-3),
+                 duration=200.0)
     assert r.diverged_at is None
     assert _normal_or_zero(r.F_a) and np.all(r.F_a[-100000:] == 0.0)
     assert np.all(r.v[-100000:] == 0.0)           # stuck
@@ -132,11 +135,13 @@ def test_linear_simulator_at_rest_reaches_exact_zero() -> None:
     m, b, me, be, ke = 0.094, 0.13, 0.2, 5.0, 500.0
     kw = dict(m=m, b=b, c=0.0, delta=52.5e-6, me=me, be=be, ke=ke, n=2, f0=30.0, T=1e-3, F_max=10.0,
               quantize=False, x0=1e-3)
-    r = simulate(M=0.05, duration=200.0, **kw)
+    r = simulate(*values({"T": 1e-3, "n": 2, **kw}, M=0.05),
+                 **options(kw), duration=200.0)
     for v in (r.x, r.v, r.F_a):
         assert _normal_or_zero(v)
     assert np.all(r.x[-50000:] == 0.0) and np.all(r.v[-50000:] == 0.0) and np.all(r.F_a[-50000:] == 0.0)
-    r = simulate(M=0.0, duration=2.0, **kw)
+    r = simulate(*values({"T": 1e-3, "n": 2, **kw}, M=0.0), **options(kw),
+                 duration=2.0)
     # closed form of the underdamped free response, where it is above 1e-12 m
     mt, bt = m + me, b + be
     s = bt / (2 * mt)

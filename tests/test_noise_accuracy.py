@@ -14,6 +14,7 @@ from cli_inproc import run_cli
 from mwidth.accuracy import closed_loop_impedance, effective_impedance
 from mwidth.limitcycle import describing_function, limit_cycle
 from mwidth.stability import stability_bounds
+from values import options, values
 
 PH = mwidth.device("phantom-l2")
 LOOP = dict(T=1e-3, n=2, f0=25.0)
@@ -43,7 +44,8 @@ def test_limit_cycle_harmonic_balance(M: float) -> None:
     """The predicted (w, A) satisfies eq. 27, Lbar(jw) M N(A) = -1, with Lbar of
     eq. 23 evaluated here term by term."""
     delta = PH.delta
-    r = limit_cycle(M=M, delta=delta, m=PH.m, b=PH.b, **LOOP)
+    r = limit_cycle(*values(LOOP, M=M, delta=delta, m=PH.m, b=PH.b),
+                    **options(LOOP))
     assert r.limit_cycle and r.A < 1
     w, T, w0 = 2 * np.pi * r.frequency_hz, 1e-3, 2 * np.pi * 25
     s = 1j * w
@@ -52,15 +54,19 @@ def test_limit_cycle_harmonic_balance(M: float) -> None:
     assert Lbar * M * N == pytest.approx(-1.0, abs=1e-9)
     assert r.amplitude_m == pytest.approx(r.A * delta, rel=1e-15)
     # the frequency is the one that limits stability on M's side
-    b = stability_bounds(m=PH.m, b=PH.b, model="continuous", **LOOP)
+    b = stability_bounds(*values(LOOP, m=PH.m, b=PH.b), **options(LOOP),
+                         model="continuous")
     assert r.frequency_hz * 2 * np.pi == pytest.approx(b.omega_star_pos if M > 0 else b.omega_star_neg, rel=1e-12)
 
 
 def test_no_limit_cycle_outside_stable_range() -> None:
-    b = stability_bounds(m=PH.m, b=PH.b, model="continuous", **LOOP)
-    r = limit_cycle(M=1.1 * b.M_max, delta=PH.delta, m=PH.m, b=PH.b, **LOOP)
+    b = stability_bounds(*values(LOOP, m=PH.m, b=PH.b), **options(LOOP),
+                         model="continuous")
+    r = limit_cycle(*values(LOOP, M=1.1 * b.M_max, delta=PH.delta, m=PH.m, b=PH.b),
+                    **options(LOOP))
     assert not r.limit_cycle and not r.loop_stable
-    assert not limit_cycle(M=0.0, delta=PH.delta, m=PH.m, b=PH.b, **LOOP).limit_cycle
+    assert not limit_cycle(*values(LOOP, M=0.0, delta=PH.delta, m=PH.m, b=PH.b),
+                           **options(LOOP)).limit_cycle
 
 
 def test_cli_limit_cycle_contract() -> None:
@@ -91,7 +97,8 @@ def eq40(w, M, m, b, T, n, w0, k=0):
 def test_impedance_eq40() -> None:
     w = np.array([0.5, 6.0, 60.0, 600.0])
     for M, n, k in ((4 * PH.m, 1, 0), (-0.5 * PH.m, 3, 2)):
-        Z = closed_loop_impedance(w, M=M, m=PH.m, b=PH.b, T=1e-3, n=n, f0=25.0, delay=k)
+        Z = closed_loop_impedance(w, mwidth.Device(m=PH.m, b=PH.b),
+                                  mwidth.Controller(1e-3, mwidth.Filter.cascade(n, 25.0), k, M=M))
         assert Z == pytest.approx(eq40(w, M, PH.m, PH.b, 1e-3, n, 2 * np.pi * 25, k), rel=1e-12)
 
 
@@ -100,7 +107,9 @@ def test_fig12_positive_mass(n: int) -> None:
     """M = 4m: close to ideal (EM = 5m, ED = b) at low frequency; at high
     frequency less mass than ideal and more damping."""
     M = 4 * PH.m
-    e = effective_impedance(np.array([2 * np.pi * 0.1, 2 * np.pi * 20]), M=M, m=PH.m, b=PH.b, **{**LOOP, "n": n})
+    e = effective_impedance(np.array([2 * np.pi * 0.1, 2 * np.pi * 20]),
+                            *values({**LOOP, "n": n}, M=M, m=PH.m, b=PH.b),
+                            **options(LOOP))
     assert e["EM"][0] / PH.m == pytest.approx(5.0, rel=0.01)
     assert e["ED"][0] == pytest.approx(PH.b, rel=0.05)
     assert e["EM"][1] < 0.8 * 5 * PH.m and e["ED"][1] > 2 * PH.b
@@ -112,12 +121,14 @@ def test_fig13_negative_mass(n: int) -> None:
     than ideal and negative effective damping (energy generating, EJF > 0)."""
     M = -0.5 * PH.m
     f = np.array([0.1, 10.0])
-    e = effective_impedance(2 * np.pi * f, M=M, m=PH.m, b=PH.b, **{**LOOP, "n": n})
+    e = effective_impedance(2 * np.pi * f, *values({**LOOP, "n": n}, M=M, m=PH.m, b=PH.b),
+                            **options(LOOP))
     assert e["EM"][0] / PH.m == pytest.approx(0.5, rel=0.01)
     assert e["ED"][0] == pytest.approx(PH.b, rel=0.05)
     assert e["EM"][1] > 0.5 * PH.m and e["ED"][1] < 0 and e["EJF"][1] > 0
     # the phase of Z exceeds 90 degrees exactly where ED < 0
-    Z = closed_loop_impedance(2 * np.pi * f, M=M, m=PH.m, b=PH.b, **{**LOOP, "n": n})
+    Z = closed_loop_impedance(2 * np.pi * f, *values({**LOOP, "n": n}, M=M, m=PH.m, b=PH.b),
+                              **options(LOOP))
     assert np.angle(Z[1], deg=True) > 90
 
 
@@ -131,7 +142,7 @@ def test_low_frequency_damping_is_the_loop_time_lag() -> None:
     w = np.array([2 * np.pi * 0.05])
     kw = dict(M=M, m=PH.m, b=PH.b, **LOOP)
     for model, tau in (("continuous", T + n / w0 + T / 2), ("discrete", T + n * a * T / (1 - a) + T / 2)):
-        Z = closed_loop_impedance(w, model=model, **kw)
+        Z = closed_loop_impedance(w, *values(kw), **options(kw), model=model)
         assert Z.real[0] - PH.b == pytest.approx(M * w[0] ** 2 * tau, rel=1e-3)
         assert Z.imag[0] / w[0] == pytest.approx(PH.m + M, rel=1e-3)
 
@@ -164,9 +175,10 @@ def test_every_limit_cycle_intersection() -> None:
     stability: A < 1 (stable), on the rise of N (unstable), on its fall (stable)."""
     from mwidth.limitcycle import limit_cycles
     loop = dict(m=PH.m, b=PH.b, T=1e-3, n=1, f0=30.0)
-    Mmax = stability_bounds(**loop).M_max
+    Mmax = stability_bounds(*values(loop), **options(loop)).M_max
     M = 0.95 * Mmax
-    lc = limit_cycle(M=M, delta=PH.delta, model="discrete", **loop)
+    lc = limit_cycle(*values(loop, M=M, delta=PH.delta),
+                     **options(loop), model="discrete")
     xs = lc.intersections
     assert [x.stable for x in xs] == [True, False, True]
     # the count: sign changes of N(A) - M_i/M on a dense grid of the formula written here
@@ -187,16 +199,18 @@ def test_every_limit_cycle_intersection() -> None:
         Lbar = (n1 * z + n0) / (z - p) * (z - 1) / (T * z) ** 2 * (1 - a) * z / (z - a)
         assert Lbar * M * df_numeric(x.A) == pytest.approx(-1.0, abs=2e-4)
         # Loeb, checked on the closed-loop poles at the describing gain M N(A +- 0.01)
-        up = mwidth.closed_loop_radius(M * float(describing_function(x.A + 0.01)), **loop)
-        dn = mwidth.closed_loop_radius(M * float(describing_function(x.A - 0.01)), **loop)
+        up = mwidth.closed_loop_radius(*values(loop, M=M * float(describing_function(x.A + 0.01))), **options(loop))
+        dn = mwidth.closed_loop_radius(*values(loop, M=M * float(describing_function(x.A - 0.01))), **options(loop))
         assert x.stable == (up < 1.0 < dn) and x.stable != (dn < 1.0 < up)
     # the CLI's stable cycle is the first (A < 1) one
     assert (lc.A, lc.frequency_hz) == pytest.approx((xs[0].A, xs[0].frequency_hz), rel=1e-12)
     assert lc.A == pytest.approx(2 * 0.95 / np.pi, rel=1e-12)
     # far inside the range only the A < 1 cycle: N(A) <= 1.12 on A >= 1
-    assert len(limit_cycles(M=0.5 * Mmax, delta=PH.delta, model="discrete", **loop)) == 1
+    assert len(limit_cycles(*values(loop, M=0.5 * Mmax, delta=PH.delta),
+                            **options(loop), model="discrete")) == 1
     with pytest.raises(ValueError, match="A_max must be in"):
-        limit_cycles(M=M, delta=PH.delta, A_max=500.0, **loop)
+        limit_cycles(*values(loop, M=M, delta=PH.delta),
+                     **options(loop), A_max=500.0)
 
 
 @pytest.mark.parametrize("side", ["M_max", "M_min"])
@@ -206,20 +220,23 @@ def test_loeb_on_the_continuous_model(side: str) -> None:
     verdicts, checked on the Pade pole method: the largest Re s at the describing
     gain M N(A +- 0.01) is < 0 after an amplitude increase iff the cycle is stable."""
     from mwidth.limitcycle import limit_cycles
-    b = stability_bounds(m=PH.m, b=PH.b, model="continuous", **LOOP)
+    b = stability_bounds(*values(LOOP, m=PH.m, b=PH.b), **options(LOOP),
+                         model="continuous")
     Mb = getattr(b, side)
     M = 0.95 * Mb
-    xs = [x for x in limit_cycles(M=M, delta=PH.delta, m=PH.m, b=PH.b, model="continuous", **LOOP)
+    xs = [x for x in limit_cycles(*values(LOOP, M=M, delta=PH.delta, m=PH.m, b=PH.b),
+                                  **options(LOOP),
+                                  model="continuous")
           if x.M_i == pytest.approx(Mb, rel=1e-12)]
     assert [x.stable for x in xs] == [True, False, True]
     w_star = b.omega_star_pos if side == "M_max" else b.omega_star_neg
     for x in xs:
         assert 2 * np.pi * x.frequency_hz == pytest.approx(w_star, rel=1e-12)
         assert df_numeric(x.A) == pytest.approx(1 / 0.95, rel=1e-4)
-        up = mwidth.closed_loop_radius(M * float(describing_function(x.A + 0.01)), m=PH.m, b=PH.b,
-                                       model="continuous", **LOOP)
-        dn = mwidth.closed_loop_radius(M * float(describing_function(x.A - 0.01)), m=PH.m, b=PH.b,
-                                       model="continuous", **LOOP)
+        up = mwidth.closed_loop_radius(*values(LOOP, M=M * float(describing_function(x.A + 0.01)), m=PH.m,
+                                              b=PH.b), **options(LOOP), model="continuous")
+        dn = mwidth.closed_loop_radius(*values(LOOP, M=M * float(describing_function(x.A - 0.01)), m=PH.m,
+                                              b=PH.b), **options(LOOP), model="continuous")
         assert x.stable == (up < 0.0 < dn) and x.stable != (dn < 0.0 < up)
 
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from cli_inproc import run_cli
+from mwidth import Controller, Device, Filter
 from mwidth.passivity import passivity_bounds, passivity_rhs
 
 
@@ -35,15 +36,15 @@ def test_eq46_and_rhs_n0() -> None:
     w = np.linspace(1.0, np.pi / T, 500)
     s2 = np.sin(w * T / 2) ** 2
     # eq. 46: (M/T) s^2 (8 s^2 - 6), M = 1 kg
-    assert passivity_rhs(w, T=T, n=0) == pytest.approx(s2 * (8 * s2 - 6) / T, rel=1e-9, abs=1e-9)
+    assert passivity_rhs(w, Controller(T, Filter.cascade(0))) == pytest.approx(s2 * (8 * s2 - 6) / T, rel=1e-9, abs=1e-9)
     # and the same from the control law Q = D directly
     D = lambda z: (z - 1) ** 2 / (T * z) ** 2
-    assert passivity_rhs(w, T=T, n=0) == pytest.approx(cs_rhs(D, w * T, T), rel=1e-9, abs=1e-9)
+    assert passivity_rhs(w, Controller(T, Filter.cascade(0))) == pytest.approx(cs_rhs(D, w * T, T), rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize("b,T", [(0.13, 1e-3), (1.0, 5e-4), (0.05, 2e-3)])
 def test_eq12_13_closed_forms(b: float, T: float) -> None:
-    r = passivity_bounds(b=b, T=T, n=0)
+    r = passivity_bounds(Device(m=1.0, b=b), Controller(T, Filter.cascade(0)))
     assert r.M_max == pytest.approx(b * T / 2, rel=1e-9)          # eq. 12
     assert r.M_min == pytest.approx(-8 * b * T / 9, rel=1e-9)     # eq. 13
     assert r.m_width == pytest.approx(b * T * (0.5 + 8 / 9), rel=1e-9)
@@ -59,15 +60,15 @@ def test_filter_expands_positive_range_not_negative() -> None:
     than the negative one for n >= 2 (b = 1 N*s/m, T = 1 ms, f0 = 25 Hz: we
     compute 81 g / -12.7 g for n = 2 and 111 g / -16.8 g for n = 3, against
     0.5 g / -0.89 g unfiltered); for n = 1 both sides grow alike (6.4 / -6.8 g)."""
-    r0 = passivity_bounds(b=1.0, T=1e-3, n=0)
+    r0 = passivity_bounds(Device(m=1.0, b=1.0), Controller(1e-3, Filter.cascade(0)))
     for n in (1, 2, 3):
-        r = passivity_bounds(b=1.0, T=1e-3, n=n, f0=25.0)
+        r = passivity_bounds(Device(m=1.0, b=1.0), Controller(1e-3, Filter.cascade(n, 25.0)))
         assert r.M_max > 10 * r0.M_max
         if n >= 2:
             assert r.M_max > 5 * abs(r.M_min)
         # brute-force check of the bound on a dense grid of eq. 11
         w = np.linspace(1e-2, np.pi / 1e-3, 200001)
-        R = passivity_rhs(w, T=1e-3, n=n, f0=25.0)
+        R = passivity_rhs(w, Controller(1e-3, Filter.cascade(n, 25.0)))
         assert 1.0 / R.max() == pytest.approx(r.M_max, rel=1e-6)
         assert -1.0 / (-R).max() == pytest.approx(r.M_min, rel=1e-6)
 

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy import signal as sps
+from conftest import make
 
 # phantom-l2 of Table IV: m, b, c, delta (lib/device.c)
 m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6
@@ -30,7 +31,7 @@ RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_m
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
@@ -415,7 +416,7 @@ def test_require_rt(rtd: Path) -> None:
 
 def test_install_layout(root: Path, tmp_path: Path) -> None:
     dest = tmp_path / "dest"
-    subprocess.run(["make", "-s", "install-rt", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True)
+    make("install-rt", "PREFIX=/usr", f"DESTDIR={dest}")
     exe = dest / "usr/bin/mwidth-rtd"
     assert os.access(exe, os.X_OK)
     unit = (dest / "usr/lib/systemd/system/mwidth-rtd.service").read_text()

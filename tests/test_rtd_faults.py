@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import make
 
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
@@ -38,7 +39,7 @@ WRAP = shlex.split(os.environ.get("MWIDTH_RTD_WRAPPER", ""))
 def rtd(root: Path, built_lib: Path) -> Path:
     if os.environ.get("MWIDTH_RTD"):
         return Path(os.environ["MWIDTH_RTD"]).resolve()
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

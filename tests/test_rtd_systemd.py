@@ -14,6 +14,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import make
 
 RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=10000000",
          "--set", "daemon.overrun_max_consecutive=1000000"]
@@ -21,7 +22,7 @@ RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

@@ -14,10 +14,17 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import make
+
+
+# the emulated devices (umockdev) and the daemon's C tests run one after the
+# other on one pytest-xdist worker, as they did in one process: the GPIO
+# test failed once while others of this file ran beside it
+pytestmark = pytest.mark.xdist_group("rt-emulated")
 
 
 def build(root: Path, name: str) -> Path:
-    subprocess.run(["make", "-s", f"build/tests/rt/{name}"], cwd=root, check=True)
+    make(f"build/tests/rt/{name}")
     return root / "build/tests/rt" / name
 
 
@@ -27,6 +34,7 @@ def passed(out: str, name: str) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
+@pytest.mark.slow          # 65 600 emulated cycles; `make test` runs the short form in test-rt
 def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: Path) -> None:
     if shutil.which("umockdev-wrapper") is None:
         pytest.skip("umockdev-wrapper not installed (Debian package umockdev)")
@@ -66,7 +74,7 @@ def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: P
     assert "usb sequence gap of 2: exit 0, 2 frames lost" in r.stdout
     assert "usb OUT stall: device watchdog zeroed the output" in r.stdout
     assert "usb OUT timeout: device watchdog zeroed the output" in r.stdout
-    assert re.search(r"usb wrap( \(valgrind: short run\))?: \d+ cycles across the 2\^16 sequence", r.stdout)
+    assert re.search(r"usb wrap( \((valgrind: )?short run\))?: \d+ cycles across the 2\^16 sequence", r.stdout)
     m = re.search(r"usb host death: \d+ OUT frames, SIGKILL, output zeroed ([0-9.]+) ms after the kill", r.stdout)
     assert m, r.stdout
 
@@ -103,7 +111,7 @@ def test_gpio_real_libgpiod_path(root: Path, built_lib: Path) -> None:
     """The libgpiod v2 code is linked and reached: with no GPIO chip in this kernel
     it must refuse cleanly before enabling anything."""
     rtd = root / "build/mwidth-rtd"
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     chips = sorted(Path("/dev").glob("gpiochip*"))
     target = "/dev/gpiochip99" if not chips else "/dev/null"
     r = subprocess.run([str(rtd), "--set", f"gpio.chip={target}", "--set", "gpio.amp_line=0",

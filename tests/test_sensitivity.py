@@ -11,6 +11,7 @@ import pytest
 import mwidth
 from mwidth.sensitivity import elasticity, table_i, table_ii
 from mwidth.stability import stability_bounds
+from values import options, values
 
 D = mwidth.device("medium")
 
@@ -22,9 +23,9 @@ def loop(env: str, n: int, model: str = "continuous") -> dict:
 
 def test_elasticity_is_a_finite_difference_of_the_bound() -> None:
     kw = loop("medium", 2)
-    lo = stability_bounds(**{**kw, "be": 5.0 * 0.95})
-    hi = stability_bounds(**{**kw, "be": 5.0 * 1.05})
-    e = elasticity("be", **kw)
+    lo = stability_bounds(*values(kw, be=5.0 * 0.95), **options(kw))
+    hi = stability_bounds(*values(kw, be=5.0 * 1.05), **options(kw))
+    e = elasticity("be", *values(kw), **options(kw))
     d = math.log(1.05 / 0.95)
     assert e[1] == pytest.approx(math.log(hi.M_min / lo.M_min) / d, rel=1e-12)
 
@@ -32,7 +33,7 @@ def test_elasticity_is_a_finite_difference_of_the_bound() -> None:
 @pytest.mark.parametrize("env", ["soft", "medium", "rigid"])
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_table_i(env: str, n: int) -> None:
-    t = table_i(**loop(env, n))
+    t = table_i(*values({"delay": 0, **loop(env, n)}), **options(loop(env, n)))
     assert t["|M/(m+me)|"] == (-1, -1)
     assert t["be"][1] == 1 and t["be"][0] >= 0             # damping helps (+M: marginal)
     assert t["ke"][1] == -1 and t["ke"][0] <= 0            # stiffness hurts (+M: marginal)
@@ -47,7 +48,7 @@ def test_table_i(env: str, n: int) -> None:
 @pytest.mark.parametrize("env", ["soft", "medium", "rigid"])
 def test_table_ii(env: str) -> None:
     for n in (1, 2):
-        t = table_ii(**loop(env, n))
+        t = table_ii(*values({"delay": 0, **loop(env, n)}), **options(loop(env, n)))
         assert t["w0"][0] == -1                          # +M, n = 1, 2: w0 lowers the margin
         assert t["zeta"] == (0, 1)                       # zeta: no effect on +M, raises -M
         if env != "soft" or n > 1:
@@ -56,8 +57,8 @@ def test_table_ii(env: str) -> None:
     # n = 3: the +M effect of w0 is much weaker than for n = 1, 2 (discrete: 0.07-0.10
     # against 0.9-1.0), though the continuous model still shows 0.27-0.40
     for model in ("discrete", "continuous"):
-        e3 = abs(elasticity("w0", **loop(env, 3, model))[0])
-        e1 = abs(elasticity("w0", **loop(env, 1, model))[0])
+        e3 = abs(elasticity("w0", *values(loop(env, 3, model)), **options(loop(env, 3, model)))[0])
+        e1 = abs(elasticity("w0", *values(loop(env, 1, model)), **options(loop(env, 1, model)))[0])
         assert e3 < 0.5 * e1
 
 
@@ -66,5 +67,5 @@ def test_table_ii_wn_sign_flips_with_zeta() -> None:
         wn, Mt = 35.0, 0.4
         kw = dict(m=0.2, b=0.15, me=0.2, be=2 * zeta * wn * Mt - 0.15, ke=wn ** 2 * Mt,
                   T=1e-3, n=2, w0=180.0, model="continuous")
-        return elasticity("wn", **kw)[1]
+        return elasticity("wn", *values(kw), **options(kw))[1]
     assert ewn(0.3) < -0.05 and ewn(0.9) > 0.05

@@ -11,7 +11,9 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.linalg import expm
 
+from mwidth import Controller, Device, Environment, Filter
 from mwidth.sim import Chirp, Impulse, simulate
+from values import options, values
 
 
 def closed_loop_ss(*, m, b, me, be, ke, M, n, w0, T, delay):
@@ -63,8 +65,9 @@ def test_linear_closed_loop_is_exact(n: int, delay: int, env, M: float) -> None:
     rng = np.random.default_rng(7)
     Fe = rng.normal(0.0, 0.5, 600)
     x0, v0 = 2e-3, -0.05
-    r = simulate(m=m, b=b, c=0.0, me=me, be=be, ke=ke, M=M, n=n, f0=f0, T=T, F_max=1e6,
-                 delay=delay, quantize=False, x0=x0, v0=v0, excitation=Fe, samples=Fe.size)
+    r = simulate(Device(m=m, b=b, c=0.0), Controller(T, Filter.cascade(n, f0), delay, M=M, F_max=1e6),
+                 env=Environment(me=me, be=be, ke=ke), quantize=False, x0=x0, v0=v0, excitation=Fe,
+                 samples=Fe.size)
     assert r.diverged_at is None
     A, B, F_row, Fa_row = closed_loop_ss(m=m, b=b, me=me, be=be, ke=ke, M=M, n=n,
                                          w0=2 * math.pi * f0, T=T, delay=delay)
@@ -88,8 +91,8 @@ def test_impulse_area_and_quantized_reading() -> None:
     # over each sample, h/2 in sample 10 and h in 11, 12 (h = area/width): momentum =
     # area, and afterwards x = area/m (t - t_c), t_c the centroid of the held force
     m, T, area, width = 0.2, 1e-3, 0.01, 2.5e-3
-    r = simulate(m=m, b=0.0, M=0.0, n=2, f0=25.0, T=T, excitation=Impulse(area, width, 0.0105),
-                 samples=100)
+    r = simulate(Device(m=m, b=0.0), Controller(T, Filter.cascade(2, 25.0), M=0.0),
+                 excitation=Impulse(area, width, 0.0105), samples=100)
     h = area / width
     want = np.zeros(100)
     want[10], want[11], want[12] = h / 2, h, h
@@ -104,14 +107,14 @@ def test_impulse_area_and_quantized_reading() -> None:
 
 def test_chirp_samples_and_saturation_flag() -> None:
     T = 1e-3
-    r = simulate(m=0.094, b=0.13, M=0.0, n=2, f0=25.0, T=T, x_max=100.0,
+    r = simulate(Device(m=0.094, b=0.13), Controller(T, Filter.cascade(2, 25.0), M=0.0), x_max=100.0,
                  excitation=Chirp(0.1, 5.0, 0.5, 0.7, 0.1), samples=800)
     t = np.arange(800) * T
     tau = t - 0.1
     want = np.where((tau >= 0) & (tau < 0.5), 0.7 * np.sin(2 * np.pi * tau * (0.1 + 0.5 * 4.9 * tau / 0.5)), 0.0)
     assert_allclose(r.F_e, want, rtol=0, atol=1e-12)
     # a large virtual mass on a strong pulse saturates the law at F_max
-    r = simulate(m=0.094, b=0.13, M=0.5, n=2, f0=25.0, T=T, F_max=1.0,
+    r = simulate(Device(m=0.094, b=0.13), Controller(T, Filter.cascade(2, 25.0), M=0.5, F_max=1.0),
                  excitation=Impulse(0.05, 2e-3), samples=200)
     assert r.saturated.any() and np.abs(r.F_a).max() == 1.0
 
@@ -119,8 +122,8 @@ def test_chirp_samples_and_saturation_flag() -> None:
 def test_friction_stops_the_closed_loop_quiet() -> None:
     # Phantom-l2 with M inside the eq. (37) noise-free region: after the pulse the body
     # sticks, the encoder stops and the force decays to zero
-    r = simulate(m=0.094, b=0.13, c=0.11, M=0.01, n=2, f0=30.0, excitation=Impulse(0.02, 2e-3),
-                 duration=3.0)
+    r = simulate(Device(m=0.094, b=0.13, c=0.11), Controller(1e-3, Filter.cascade(2, 30.0), M=0.01),
+                 excitation=Impulse(0.02, 2e-3), duration=3.0)
     assert r.stuck[-500:].all()
     assert np.ptp(r.xq[-500:]) == 0.0
     assert np.abs(r.F_a[-1]) < 1e-12
@@ -129,8 +132,8 @@ def test_friction_stops_the_closed_loop_quiet() -> None:
 def test_divergence_stops_cleanly() -> None:
     # far beyond the stability bound: the run stops at the sample whose state broke
     # |x| <= x_max and returns everything before it
-    r = simulate(m=0.094, b=0.13, c=0.0, M=-0.2, n=2, f0=30.0, F_max=1e6, x_max=0.05,
-                 excitation=Impulse(0.01, 1e-3), duration=5.0)
+    r = simulate(Device(m=0.094, b=0.13, c=0.0), Controller(1e-3, Filter.cascade(2, 30.0), M=-0.2, F_max=1e6),
+                 x_max=0.05, excitation=Impulse(0.01, 1e-3), duration=5.0)
     assert r.diverged_at is not None and r.diverged_at == r.x.size < 5000
     assert np.isfinite(r.x).all() and np.abs(r.x).max() <= 0.05
 
@@ -138,17 +141,23 @@ def test_divergence_stops_cleanly() -> None:
 def test_bad_input() -> None:
     base = dict(m=0.1, b=0.1, M=0.1, n=2, f0=20.0, samples=10)
     with pytest.raises(ValueError, match="width"):
-        simulate(**base, excitation=Impulse(0.01, 5e-4))
+        simulate(*values({"T": 1e-3, "n": 2, **base}), **options(base),
+                 excitation=Impulse(0.01, 5e-4))
     with pytest.raises(ValueError, match="f_end"):
-        simulate(**base, excitation=Chirp(0.1, 600.0, 1.0, 1.0))
+        simulate(*values({"T": 1e-3, "n": 2, **base}), **options(base),
+                 excitation=Chirp(0.1, 600.0, 1.0, 1.0))
     with pytest.raises(ValueError, match="delay"):
-        simulate(**base, delay=65)
+        simulate(*values({"T": 1e-3, "n": 2, **base}, delay=65),
+                 **options(base))
     with pytest.raises(ValueError, match="samples"):
-        simulate(**base, excitation=np.array([0.0, np.nan]))
+        simulate(*values({"T": 1e-3, "n": 2, **base}), **options(base),
+                 excitation=np.array([0.0, np.nan]))
     with pytest.raises(ValueError, match="m must be"):
-        simulate(**(base | {"m": -1.0}))
+        simulate(*values({"T": 1e-3, "n": 2, **base | {"m": -1.0}}),
+                 **options(base | {"m": -1.0}))
     with pytest.raises(ValueError, match="f0"):
-        simulate(**(base | {"f0": 700.0}))
+        simulate(*values({"T": 1e-3, "n": 2, **base | {"f0": 700.0}}),
+                 **options(base | {"f0": 700.0}))
 
 
 def test_cli_simulate_json_and_errors(tmp_path) -> None:

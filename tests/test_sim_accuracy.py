@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from mwidth import Controller, Device, Filter
 from mwidth.experiments import apparent_impedance
 from mwidth.sim import Chirp
 from test_sim_sweep import linear_loop
@@ -34,7 +35,8 @@ def numpy_fit(M: float, f0: float) -> tuple[float, float]:
 @pytest.mark.parametrize("f0", [5.0, 15.0])
 def test_pipeline_matches_numpy_on_the_linear_loop(f0: float) -> None:
     Ms = [-0.5 * m, m, 3 * m]
-    got = apparent_impedance(Ms, m=m, b=b, c=0.0, n=2, f0=f0, quantize=False, f_smooth=None)
+    got = apparent_impedance(Ms, device=Device(m=m, b=b, c=0.0), controller=Controller(1e-3, Filter.cascade(2, f0)),
+                             quantize=False, f_smooth=None)
     for g, M in zip(got, Ms):
         mh, bh = numpy_fit(M, f0)
         assert g.m_hat == pytest.approx(mh, rel=2e-3)
@@ -44,7 +46,8 @@ def test_pipeline_matches_numpy_on_the_linear_loop(f0: float) -> None:
 @pytest.fixture(scope="module")
 def fig18():
     Ms = [-0.5 * m, -0.25 * m, 0.0, m, 3 * m, 5 * m]
-    return Ms, {f0: apparent_impedance(Ms, m=m, b=b, c=c, n=2, f0=f0) for f0 in (5.0, 15.0)}
+    return Ms, {f0: apparent_impedance(Ms, device=Device(m=m, b=b, c=c), controller=Controller(1e-3, Filter.cascade(2, f0)))
+                for f0 in (5.0, 15.0)}
 
 
 def test_fig18_trends_on_the_hybrid_model(fig18) -> None:
@@ -71,7 +74,8 @@ def test_fig18_trends_on_the_hybrid_model(fig18) -> None:
 def test_l1_and_l2_agree(fig18) -> None:
     # Sec. VII-C: "no large difference between the l1 and l2 estimates"; measured within 20 %
     Ms, res = fig18
-    l1 = apparent_impedance(Ms, m=m, b=b, c=c, n=2, f0=15.0, objective="l1")
+    l1 = apparent_impedance(Ms, device=Device(m=m, b=b, c=c), controller=Controller(1e-3, Filter.cascade(2, 15.0)),
+                            objective="l1")
     for a, r in zip(l1, res[15.0]):
         assert a.m_hat == pytest.approx(r.m_hat, rel=0.1)
         assert a.b_hat == pytest.approx(r.b_hat, rel=0.2)

@@ -10,8 +10,10 @@ import sys
 import numpy as np
 import pytest
 
+from mwidth import Controller, Device, Filter
 from mwidth.identify import identify, parse_csv, sample_period
 from mwidth.sim import Chirp, simulate
+from values import options, values
 
 TRUE = {"m": 0.094, "b": 0.13, "c": 0.11}      # phantom-l2, Table IV
 
@@ -19,8 +21,9 @@ TRUE = {"m": 0.094, "b": 0.13, "c": 0.11}      # phantom-l2, Table IV
 @pytest.fixture(scope="module")
 def chirp_run():
     # Sec. VII-C excitation: chirp 0.1 -> 5 Hz over 20 s, open loop (M = 0), no quantization
-    return simulate(**TRUE, M=0.0, n=2, f0=25.0, quantize=False, x_max=100.0,
-                    excitation=Chirp(0.1, 5.0, 20.0, 0.5), duration=20.0)
+    return simulate(*values({"T": 1e-3, "n": 2, **TRUE}, M=0.0, n=2, f0=25.0),
+                    **options(TRUE), quantize=False,
+                    x_max=100.0, excitation=Chirp(0.1, 5.0, 20.0, 0.5), duration=20.0)
 
 
 def rel_err(r) -> dict:
@@ -117,7 +120,8 @@ def test_a_record_that_never_moves_is_refused() -> None:
     the record, and least squares would answer m = b = c = 0; it is refused."""
     t = np.arange(3000) * 1e-3
     F = 0.05 * np.sin(2 * np.pi * t)          # |F| < c = 0.11 N: the Phantom does not move
-    r = simulate(m=0.094, b=0.13, c=0.11, delta=52.5e-6, M=0.0, T=1e-3, n=2, f0=30.0, duration=3.0,
+    r = simulate(Device(m=0.094, b=0.13, c=0.11, delta=52.5e-6),
+                 Controller(1e-3, Filter.cascade(2, 30.0), M=0.0), duration=3.0,
                  excitation=Chirp(f_start=1.0, f_end=1.0, duration=3.0, amplitude=0.05))
     assert np.ptp(r.x) == 0.0
     with pytest.raises(ValueError, match="too few moving samples"):

@@ -13,11 +13,13 @@ import pytest
 from scipy.optimize import brentq
 from scipy.signal import cont2discrete
 
+from mwidth import Controller, Device, Filter
 from mwidth import noise_free_mass
 from mwidth.experiments import classify, m_sweep
 from mwidth.limitcycle import limit_cycle
 from mwidth.sim import Impulse, simulate
 from mwidth.stability import loop_response, stability_bounds
+from values import options, sim_keywords, values
 
 T = 1e-3
 DEVICES = {"phantom": (0.094, 0.13), "medium": (0.2, 0.15), "small": (0.05, 0.05)}
@@ -63,13 +65,13 @@ def test_simulated_boundary_matches_analysis(dev: str, env: str, n: int, delay: 
     m, b = DEVICES[dev]
     me, be, ke = ENVS[env]
     kw = dict(m=m, b=b, me=me, be=be, ke=ke, n=n, f0=30.0, delay=delay)
-    bounds = stability_bounds(**kw, T=T)
+    bounds = stability_bounds(*values(kw, T=T), **options(kw))
     for sign, lib_bound in ((+1, bounds.M_max), (-1, bounds.M_min)):
         Mstar = numpy_bound(sign, **kw)
         assert lib_bound == pytest.approx(Mstar, rel=1e-6)        # analysis vs numpy poles
         step = abs(Mstar) / 37.3                                     # ~2.7 % steps, off the grid
-        s = m_sweep(M_step=sign * step, M_limit=2 * abs(Mstar), c=0.0, quantize=False, F_max=1e3,
-                    duration=3.0, **kw)
+        s = m_sweep(M_step=sign * step, M_limit=2 * abs(Mstar), quantize=False, duration=3.0,
+                    **sim_keywords(kw, c=0.0, F_max=1e3))
         assert s.M_unstable is not None
         # the first unstable step lies within one step above the bound, the one before below it
         assert abs(s.last_stable) < abs(Mstar) <= abs(s.M_unstable) < abs(Mstar) + step
@@ -107,9 +109,11 @@ def test_bibo_with_quantization_exact_superposition() -> None:
     # (-delta, 0], so |x - x_lin| <= delta * ||h_e||_1 (Sec. V, BIBO), h_e the response to e
     kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=3, f0=30.0)
     delta = 52.5e-6
-    M = 0.8 * stability_bounds(**kw, T=T).M_max
+    M = 0.8 * stability_bounds(*values(kw, T=T), **options(kw)).M_max
     N = 3000
-    r = simulate(**kw, c=0.0, M=M, F_max=1e3, excitation=Impulse(0.02, 2e-3, 0.01), samples=N)
+    r = simulate(*values({"T": 1e-3, "n": 2, **kw}, c=0.0, M=M, F_max=1e3),
+                 **options(kw),
+                 excitation=Impulse(0.02, 2e-3, 0.01), samples=N)
     assert r.diverged_at is None
     Fe = r.F_e
     x_lin = linear_loop(np.zeros(N), Fe, M=M, **kw)
@@ -130,8 +134,10 @@ def test_bibo_with_quantization_exact_superposition() -> None:
 def test_bibo_with_friction_and_quantization_stays_bounded() -> None:
     for M_frac, side in ((0.8, "M_max"), (0.8, "M_min")):
         kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=3, f0=30.0)
-        M = M_frac * getattr(stability_bounds(**kw, T=T), side)
-        r = simulate(**kw, c=0.11, M=M, excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
+        M = M_frac * getattr(stability_bounds(*values(kw, T=T), **options(kw)), side)
+        r = simulate(*values({"T": 1e-3, "n": 2, **kw}, c=0.11, M=M),
+                     **options(kw),
+                     excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
         assert r.diverged_at is None
         assert classify(r, impulse_end=0.012).cls != "unstable"
         assert np.abs(r.x[-1000:]).max() < 0.02 / 500.0 * 5 + 0.11 / 500.0 + 10 * 52.5e-6
@@ -147,11 +153,11 @@ def test_sweep_n1_quantized_matches_the_bound(f0: float, c: float) -> None:
     m, b, delta = 0.094, 0.13, 52.5e-6
     kw = dict(m=m, b=b, me=0.0, be=0.0, ke=0.0, n=1, f0=f0)
     Mstar = numpy_bound(+1, **kw)
-    assert stability_bounds(**kw, T=T).M_max == pytest.approx(Mstar, rel=1e-6)
+    assert stability_bounds(*values(kw, T=T), **options(kw)).M_max == pytest.approx(Mstar, rel=1e-6)
     a = math.exp(-2 * math.pi * f0 * T)
     assert 0.6 * (1 - a) * delta / T**2 == pytest.approx(5.4 if f0 == 30.0 else 0.6 * (1 - a) * 52.5, rel=0.01)
     step = Mstar / 37.3
-    s = m_sweep(M_step=step, M_limit=2 * Mstar, c=c, delta=delta, F_max=1e3, duration=3.0, **kw)
+    s = m_sweep(M_step=step, M_limit=2 * Mstar, duration=3.0, **sim_keywords(kw, c=c, delta=delta, F_max=1e3))
     assert s.M_unstable is not None
     assert abs(s.M_unstable - Mstar) < step
     assert all(r.cls != "unstable" for r in s.responses[:-1])
@@ -167,10 +173,10 @@ def test_sweep_n1_quantized_matches_the_bound(f0: float, c: float) -> None:
 @pytest.mark.parametrize("n,f0", [(1, 15.0), (2, 15.0), (2, 30.0), (3, 30.0)])
 def test_no_sustained_oscillation_inside_eq37_region(n: int, f0: float) -> None:
     m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6
-    Mq = noise_free_mass(c, delta, T, f0=f0, n=n)
-    bnd = stability_bounds(m=m, b=b, T=T, n=n, f0=f0)
+    Mq = noise_free_mass(Device(m=1.0, b=0.0, c=c, delta=delta), Controller(T, Filter.cascade(n, f0)))
+    bnd = stability_bounds(Device(m=m, b=b), Controller(T, Filter.cascade(n, f0)))
     for M in (0.9 * Mq, max(-0.9 * Mq, 0.5 * bnd.M_min)):
-        r = simulate(m=m, b=b, c=c, delta=delta, M=M, n=n, f0=f0,
+        r = simulate(Device(m=m, b=b, c=c, delta=delta), Controller(1e-3, Filter.cascade(n, f0), M=M),
                      excitation=Impulse(0.02, 2e-3, 0.01), duration=3.0)
         resp = classify(r, impulse_end=0.012)
         assert resp.cls == "quiet", (M, resp)
@@ -203,22 +209,25 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
     kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=n, f0=f0)
     delta = 52.5e-6
     ld = lambda w: discrete_lbar(w, **kw)
-    lc = lambda w: loop_response(w, **kw, T=T, model="continuous")
-    np.testing.assert_allclose(loop_response(np.array([50.0, 200.0]), **kw, T=T),
+    lc = lambda w: loop_response(w, *values(kw, T=T), **options(kw), model="continuous")
+    np.testing.assert_allclose(loop_response(np.array([50.0, 200.0]), *values(kw, T=T),
+                                             **options(kw)),
                                ld(np.array([50.0, 200.0])), rtol=1e-7)
-    M_max = stability_bounds(**kw, T=T).M_max
+    M_max = stability_bounds(*values(kw, T=T), **options(kw)).M_max
     for frac in (0.5, 0.7):
         M = frac * M_max
         # the library's prediction on the sampled loop (quantizer before the law) and on
         # the paper's continuous model, eq. (23)
-        lc_d = limit_cycle(M=M, delta=delta, **kw, T=T, model="discrete")
-        lc_c = limit_cycle(M=M, delta=delta, **kw, T=T, model="continuous")
+        lc_d = limit_cycle(*values(kw, M=M, delta=delta, T=T),
+                           **options(kw), model="discrete")
+        lc_c = limit_cycle(*values(kw, M=M, delta=delta, T=T),
+                           **options(kw), model="continuous")
         assert lc_d.limit_cycle
         f_d, A_d = lc_d.frequency_hz, lc_d.A
         # the continuous model's own stable range is narrower (its M_max is below 0.7 of the
         # discrete one at n = 3, 15 Hz): past it the library reports no cycle, and the
         # harmonic balance is taken here on Lbar(jw) of eq. (23) at its phase crossover
-        Mc = stability_bounds(**kw, T=T, model="continuous").M_max
+        Mc = stability_bounds(*values(kw, T=T), **options(kw), model="continuous").M_max
         assert lc_c.limit_cycle == (M < Mc)
         f_c, A_c = df_prediction(M, lc, 0.999 * math.pi / T)
         if lc_c.limit_cycle:
@@ -226,7 +235,9 @@ def test_limit_cycle_matches_describing_function(n: int, f0: float) -> None:
         # the same harmonic balance written here in numpy on Lbar(e^{jwT})
         f_np, A_np = df_prediction(M, ld, 0.999 * math.pi / T)
         assert f_d == pytest.approx(f_np, rel=1e-6) and A_d == pytest.approx(A_np, rel=1e-6)
-        r = simulate(**kw, c=0.0, M=M, excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
+        r = simulate(*values({"T": 1e-3, "n": 2, **kw}, c=0.0, M=M),
+                     **options(kw),
+                     excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
         resp = classify(r, impulse_end=0.012, quantum=delta)
         assert resp.cls == "limit_cycle"
         x = r.x[-2048:] - r.x[-2048:].mean()
@@ -253,12 +264,14 @@ def test_large_limit_cycle_branch_appears_where_n_exceeds_one() -> None:
     low here, the quantizer seeing four samples a period."""
     m, b, delta = 0.094, 0.13, 52.5e-6
     kw = dict(m=m, b=b, n=1, f0=30.0)
-    Mmax = stability_bounds(**kw, T=T).M_max
+    Mmax = stability_bounds(*values(kw, T=T), **options(kw)).M_max
     amp = {}
     for frac in (0.8, 0.95):
-        xs = limit_cycle(M=frac * Mmax, delta=delta, **kw, T=T, model="discrete").intersections
+        xs = limit_cycle(*values(kw, M=frac * Mmax, delta=delta, T=T),
+                         **options(kw), model="discrete").intersections
         assert len(xs) == (1 if frac < 1 / 1.1206 else 3)
-        r = simulate(**kw, c=0.0, delta=delta, M=frac * Mmax, F_max=1e3,
+        r = simulate(*values({"T": 1e-3, "n": 2, **kw}, c=0.0, delta=delta, M=frac * Mmax, F_max=1e3),
+                     **options(kw),
                      excitation=Impulse(0.02, 2e-3, 0.01), duration=4.0)
         x = r.x[-2048:]
         xm = x[31:-31] - np.convolve(x, np.ones(63) / 63, "valid")      # about the local mean
@@ -273,7 +286,7 @@ def test_large_limit_cycle_branch_appears_where_n_exceeds_one() -> None:
 def test_cli_limit_cycle_discrete_model() -> None:
     from cli_inproc import run_cli
     kw = dict(m=0.094, b=0.13, me=0.2, be=5.0, ke=500.0, n=4, f0=20.0)
-    M = 0.5 * stability_bounds(**kw, T=T).M_max
+    M = 0.5 * stability_bounds(*values(kw, T=T), **options(kw)).M_max
     r = run_cli("limit-cycle", "--m", "0.094", "--b", "0.13", "--me", "0.2", "--be", "5", "--ke", "500",
                 "--n", "4", "--f0", "20", "--T", "1e-3", "--M", repr(M), "--delta", "52.5e-6",
                 "--model", "discrete", "--json")

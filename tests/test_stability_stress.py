@@ -18,6 +18,7 @@ import pytest
 
 from mwidth import stability_bounds
 from stability_oracle import DATA, Loop, random_cases, stress_cases
+from values import options, values
 
 METHODS = ("default", "crossings", "poles")
 
@@ -42,7 +43,7 @@ def test_stress_set_within_1e8_of_the_oracle(oracle: list[dict]) -> None:
     for row in oracle:
         c = row["case"]
         for method in METHODS:
-            r = stability_bounds(method=method, **c)
+            r = stability_bounds(*values(c), **options(c), method=method)
             for key in ("M_min", "M_max"):
                 e = _rel(getattr(r, key), float(mp.mpf(row[key])))
                 if e > worst[0]:
@@ -50,27 +51,28 @@ def test_stress_set_within_1e8_of_the_oracle(oracle: list[dict]) -> None:
     assert worst[0] < 1e-8, worst
 
 
+@pytest.mark.slow
 def test_oracle_live_on_a_subset(oracle: list[dict]) -> None:
     """The cache is the oracle: on every 25th case, the 60-digit radius is < 1
     at half of each bound and brackets 1 within 1e-9 of the library's bound."""
     for row in oracle[::25]:
         c = row["case"]
         L = Loop(**c)
-        r = stability_bounds(**c)
+        r = stability_bounds(*values(c), **options(c))
         for M in (r.M_min, r.M_max):
             assert L.radius(0.5 * M) < 1
             assert L.radius(M * (1 - 1e-9)) < 1 < L.radius(M * (1 + 1e-9)), (c, M)
             assert abs(M / float(mp.mpf(row["M_max" if M > 0 else "M_min"])) - 1) < 1e-9
 
 
-@pytest.mark.parametrize("cases", ["stress", "random2000"])
+@pytest.mark.parametrize("cases", ["stress", pytest.param("random2000", marks=pytest.mark.slow)])
 def test_never_nothing_stable_and_the_ways_agree(cases: str) -> None:
     """Every case has b > 0, so the open loop is stable and M = 0 is inside the
     range: never (0, 0). The crossings, the poles and the default agree to 1e-8."""
     cs = stress_cases() if cases == "stress" else random_cases(2000, 2000)
     worst = 0.0
     for c in cs:
-        d, x, p = (stability_bounds(method=m, **c) for m in METHODS)
+        d, x, p = (stability_bounds(*values(c), **options(c), method=m) for m in METHODS)
         assert d.M_min < 0.0 < d.M_max, c
         for key in ("M_min", "M_max"):
             e = max(_rel(getattr(d, key), getattr(p, key)), _rel(getattr(x, key), getattr(p, key)))
@@ -79,11 +81,12 @@ def test_never_nothing_stable_and_the_ways_agree(cases: str) -> None:
     assert worst < 1e-8
 
 
+@pytest.mark.slow
 def test_the_array_call_gives_the_single_calls() -> None:
     cs = random_cases(2000, 2000)
     arr = {k: np.array([c[k] for c in cs]) for k in cs[0]}
-    g = stability_bounds(**arr)
-    one = [stability_bounds(**c) for c in cs]
+    g = stability_bounds(*values(arr), **options(arr))
+    one = [stability_bounds(*values(c), **options(c)) for c in cs]
     assert np.array_equal(g.M_min, [r.M_min for r in one])
     assert np.array_equal(g.M_max, [r.M_max for r in one])
     assert np.array_equal(g.omega_star_pos, [r.omega_star_pos for r in one], equal_nan=True)

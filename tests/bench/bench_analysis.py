@@ -60,18 +60,21 @@ def _median_time(fn, repeat: int, inner: int = 1) -> float:
 
 def _grid_png(path: str) -> None:
     """The former design-region figure: masks on a 40 x 161 (f0, M) grid, contourf."""
-    from mwidth import device, environment, environment_names, noise_free_mass, stability_bounds
+    from mwidth import (Controller, Device, Environment, Filter, device, environment, environment_names,
+                        noise_free_mass, stability_bounds)
     from mwidth.commands.analyze import accurate
     from mwidth.figures import pyplot
     d = device("phantom-l2")
     f0s = np.geomspace(2.0, 200.0, 40)
     envs = [environment(e) for e in environment_names()]
     stab = [(max(r.M_min for r in rs), min(r.M_max for r in rs))
-            for rs in ([stability_bounds(m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=2, f0=float(f))
+            for rs in ([stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(2, float(f))),
+                                         env=Environment(me=e.me, be=e.be, ke=e.ke))
                         for e in envs] for f in f0s)]
     Ms = np.linspace(-2 * d.m, 20 * d.m, 161)
     S = np.array([(Ms > lo) & (Ms < hi) for lo, hi in stab])
-    N = np.array([np.abs(Ms) <= noise_free_mass(d.c, d.delta, 1e-3, f0=float(f), n=2) for f in f0s])
+    N = np.array([np.abs(Ms) <= noise_free_mass(Device(m=1.0, b=0.0, c=d.c, delta=d.delta),
+                                                Controller(1e-3, Filter.cascade(2, float(f)))) for f in f0s])
     A = np.array([accurate(Ms, f=5.0, tol=0.1, m=d.m, b=d.b, T=1e-3, n=2, f0=float(f), delay=0) for f in f0s])
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 5))
@@ -202,7 +205,7 @@ def run() -> list[dict[str, Any]]:
     case = _values(CASE)
     ours = _median_time(lambda: stability_bounds(*case), repeat=7, inner=200)
     base = _median_time(lambda: control_pair(**CASE), repeat=5, inner=3)
-    r = stability_bounds(**CASE)
+    r = stability_bounds(*case)
     lo, hi = control_pair(**CASE)
     assert abs(r.M_max / hi - 1) < 1e-6 and abs(r.M_min / lo - 1) < 1e-6, (r, lo, hi)
 

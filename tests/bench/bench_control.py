@@ -39,14 +39,16 @@ def cases(rng: np.random.Generator, k: int) -> list[dict]:
 
 
 def run() -> list[dict]:
-    from mwidth import stability_bounds
+    from mwidth import Controller, Device, Environment, Filter, stability_bounds
     warnings.simplefilter("ignore")
     rng = np.random.default_rng(SEED)
     ours_ok = base_ok = bounds = 0
     cases_wrong = 0
     worst = 1.0
     for c in cases(rng, CASES):
-        r = stability_bounds(**c)
+        r = stability_bounds(Device(c["m"], c["b"]),
+                             Controller(c["T"], Filter.cascade(c["n"], w0=c["w0"]), c["delay"]),
+                             Environment(c["me"], c["be"], c["ke"]))
         N, D = B.loop_polys(**c)
         try:
             lo, hi = B.control_pair(**c)

@@ -18,12 +18,16 @@ import numpy as np
 import baselines
 from timing import Stats, interleaved, row
 
-from mwidth import ffi, lib
+from mwidth import Controller, Device, Environment, Filter, ffi, lib
 from mwidth.errors import new_param_error
 from mwidth.sim import Chirp, Impulse, sim_config, simulate
 
 P = dict(m=0.094, b=0.13, c=0.11, delta=52.5e-6, me=0.2, be=5.0, ke=500.0,
          M=0.05, n=2, f0=30.0, T=1e-3, F_max=10.0)
+# the same case as the values the library takes (the baselines take P's numbers)
+CASE = (Device(P["m"], P["b"], c=P["c"], delta=P["delta"]),
+        Controller(P["T"], Filter.cascade(P["n"], P["f0"]), M=P["M"], F_max=P["F_max"]),
+        Environment(P["me"], P["be"], P["ke"]))
 EXC = Chirp(0.1, 5.0, 20.0, 1.0)
 ROUNDS = 7
 
@@ -35,7 +39,7 @@ def _per_s(st: Stats, seconds: float) -> Stats:
 
 def _moving_rows() -> list[dict]:
     dur_c, dur_py = 20.0, 2.0                          # inside the chirp: moving, reversing
-    r = simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0)
+    r = simulate(*CASE, excitation=EXC, duration=dur_c, x_max=10.0)
     assert r.diverged_at is None
     # the implementations agree on the trajectory they share
     xs_np = baselines.numpy_simulate(dur_py, EXC, **P)
@@ -43,7 +47,7 @@ def _moving_rows() -> list[dict]:
     assert np.abs(xs_np - r.x[: xs_np.size]).max() < 1e-6
     assert np.abs(xs_fl - r.x[: xs_fl.size]).max() < 1e-6
     st = interleaved({
-        "ours": lambda: simulate(**P, excitation=EXC, duration=dur_c, x_max=10.0),
+        "ours": lambda: simulate(*CASE, excitation=EXC, duration=dur_c, x_max=10.0),
         "numpy": lambda: baselines.numpy_simulate(dur_py, EXC, **P),
         "float": lambda: baselines.float_simulate(dur_py, EXC, **P),
     }, reps=ROUNDS)
@@ -70,12 +74,12 @@ def _c_sim(cfg, n: int):
 
 
 def _rest_rows() -> list[dict]:
-    cfg, keep = sim_config(**P, excitation=Impulse(0.01, 1e-3))
+    cfg, keep = sim_config(*CASE, excitation=Impulse(0.01, 1e-3))
     long_run = _c_sim(cfg, 1_000_000)                  # 1000 s
     short = _c_sim(cfg, 10_000)                        # 10 s
 
     # the device is at rest (stuck) after the push: the force is exactly 0 there
-    r = simulate(**P, excitation=Impulse(0.01, 1e-3), duration=20.0)
+    r = simulate(*CASE, excitation=Impulse(0.01, 1e-3), duration=20.0)
     assert np.all(r.F_a[-5000:] == 0.0) and np.all(r.v[-5000:] == 0.0)
     st = interleaved({"long": long_run, "short": (short, 100)}, reps=ROUNDS)
     del keep
@@ -86,7 +90,7 @@ def _rest_rows() -> list[dict]:
 
 
 def run() -> list[dict]:
-    simulate(**P, excitation=EXC, duration=1.0)       # warm-up
+    simulate(*CASE, excitation=EXC, duration=1.0)       # warm-up
     return _moving_rows() + _rest_rows()
 
 

@@ -583,9 +583,12 @@ static void test_wraps(void)
     mw_rtd_result r;
     char msg[200];
     const char *pre = getenv("LD_PRELOAD");
-    /* under valgrind (~20 ms per emulated cycle) the run starts 1000 frames
-     * before both wraps and lasts 1500 cycles: the same two wraps, not 2^16 cycles */
-    const int vg = pre && strstr(pre, "vgpreload") != NULL;
+    /* under valgrind (~20 ms per emulated cycle), or with MW_RT_USB_SHORT set
+     * (`make test`, the fast suite; `make test-all` runs the full 2^16), the
+     * run starts 1000 frames before both wraps and lasts 1500 cycles: the same
+     * two wraps, not 2^16 cycles back to back */
+    const int valgrind = pre && strstr(pre, "vgpreload") != NULL;
+    const int vg = valgrind || getenv("MW_RT_USB_SHORT") != NULL;
     const long N = vg ? 1500 : WRAP_CYCLES;
     uint32_t t_before_wrap_us = vg ? 1000u * 50u : 1000000u;
     int64_t t0;
@@ -626,7 +629,7 @@ static void test_wraps(void)
     CHECK_EQ_INT(E.last_out.flags, 0);
     g_mutex_unlock(&E.lock);
     printf("usb wrap%s: %ld cycles across the 2^16 sequence and 2^32 us clock wraps in %.1f s: %s\n",
-           vg ? " (valgrind: short run)" : "", (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
+           valgrind ? " (valgrind: short run)" : vg ? " (short run)" : "", (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
 }
 
 /* host death: the daemon runs in a forked child on the same testbed and is

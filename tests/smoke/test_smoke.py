@@ -24,25 +24,26 @@ def test_version_is_the_installed_one() -> None:
 
 def test_l1_norm_of_the_double_difference() -> None:
     # D(z) = (1 - z^-1)^2 / T^2 has taps 1, -2, 1 over T^2: ||D||_1 = 4 / T^2 (eq. 34)
-    assert mwidth.l1_norm(T=T, n=0) == pytest.approx(4 / T**2, rel=1e-12)
+    assert mwidth.l1_norm(mwidth.Controller(T, mwidth.Filter.cascade(0))) == pytest.approx(4 / T**2, rel=1e-12)
 
 
 def test_noise_free_mass_without_filter() -> None:
     # eq. 37: |M| <= c / ((delta / 2) ||D||_1) = c T^2 / (2 delta)
-    assert mwidth.noise_free_mass(c=C, delta=DELTA, T=T, n=0) == pytest.approx(C * T**2 / (2 * DELTA), rel=1e-12)
+    assert mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=C, delta=DELTA),
+                                  mwidth.Controller(T, mwidth.Filter.cascade(0))) == pytest.approx(C * T**2 / (2 * DELTA), rel=1e-12)
 
 
 def test_passivity_without_filter() -> None:
     # eqs. 12-13: passive for -8 b T / 9 < M < b T / 2
     b = 0.13
-    p = mwidth.passivity_bounds(b=b, T=T, n=0)
+    p = mwidth.passivity_bounds(mwidth.Device(m=1.0, b=b), mwidth.Controller(T, mwidth.Filter.cascade(0)))
     assert p.M_min == pytest.approx(-8 * b * T / 9, rel=1e-6)
     assert p.M_max == pytest.approx(b * T / 2, rel=1e-6)
 
 
 def test_bad_argument_names_the_parameter() -> None:
     with pytest.raises(ValueError, match="T"):
-        mwidth.l1_norm(T=-1.0, n=0)
+        mwidth.l1_norm(mwidth.Controller(-1.0, mwidth.Filter.cascade(0)))
 
 
 def test_optional_dependencies_not_imported() -> None:

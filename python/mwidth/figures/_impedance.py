@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
-from .. import device
+from .. import Controller, Device, Filter, device
 from ..accuracy import closed_loop_impedance, effective_impedance
 
 
@@ -18,8 +18,8 @@ def data(ratio: float, f=None):
     M = ratio * d.m
     out = {}
     for n in (1, 2, 3):
-        kw = dict(M=M, m=d.m, b=d.b, T=1e-3, n=n, f0=25.0)
-        out[f"n = {n}"] = (closed_loop_impedance(w, **kw), effective_impedance(w, **kw))
+        dev, ctl = Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(n, 25.0), M=M)
+        out[f"n = {n}"] = (closed_loop_impedance(w, dev, ctl), effective_impedance(w, dev, ctl))
     out["ideal"] = (1j * w * (d.m + M), None)
     out["open loop"] = (1j * w * d.m + d.b, None)
     return f, out, d

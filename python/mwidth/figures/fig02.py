@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
+from .. import Controller, Device, Filter
 from ..passivity import passivity_bounds
 
 FIGURE = 2
@@ -17,9 +18,9 @@ def data(T: float = 1e-3, f0=None, orders=(1, 2, 3)):
     f0 = np.geomspace(1.0, 200.0, 80) if f0 is None else np.asarray(f0, dtype=float)
     out = {}
     for n in orders:
-        r = [passivity_bounds(b=1.0, T=T, n=n, f0=float(f)) for f in f0]
+        r = [passivity_bounds(Device(m=1.0, b=1.0), Controller(T, Filter.cascade(n, float(f)))) for f in f0]
         out[n] = (np.array([x.M_min for x in r]), np.array([x.M_max for x in r]))
-    r0 = passivity_bounds(b=1.0, T=T, n=0)
+    r0 = passivity_bounds(Device(m=1.0, b=1.0), Controller(T, Filter.cascade(0)))
     out[0] = (np.full_like(f0, r0.M_min), np.full_like(f0, r0.M_max))
     return f0, out
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
-from .. import device, environment
+from .. import Controller, Device, Environment, Filter, device, environment
 from ..stability import loop_response
 
 FIGURE = "3-4"
@@ -22,13 +22,15 @@ def data(w=None):
     f3 = {}
     for T in (1e-3, 1e-4):
         for n in (1, 2, 3):
-            f3[f"T = {T:g} s, n = {n}"] = d.m * loop_response(
-                w, m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=T, n=n, w0=180.0, model="continuous")
+            f3[f"T = {T:g} s, n = {n}"] = d.m * loop_response(w, Device(m=d.m, b=d.b),
+                                                              Controller(T, Filter.cascade(n, w0=180.0)),
+                                                              env=Environment(me=e.me, be=e.be, ke=e.ke),
+                                                              model="continuous")
     f4 = {}
     for en in ("soft", "medium", "rigid"):
         e = environment(en)
-        f4[en] = d.m * loop_response(w, m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=3,
-                                     w0=180.0, model="continuous")
+        f4[en] = d.m * loop_response(w, Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(3, w0=180.0)),
+                                     env=Environment(me=e.me, be=e.be, ke=e.ke), model="continuous")
     return w, f3, f4
 
 

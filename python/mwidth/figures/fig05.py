@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
-from .. import device
+from .. import Controller, Device, Environment, Filter, device
 from ..passivity import passivity_bounds
 from ..stability import stability_bounds
 
@@ -23,10 +23,11 @@ def data(f0=None):
     d = device("medium")
     out = {}
     for n in (2, 3):
-        p = [passivity_bounds(b=d.b, T=1e-3, n=n, f0=float(f)) for f in f0]
+        p = [passivity_bounds(Device(m=1.0, b=d.b), Controller(1e-3, Filter.cascade(n, float(f)))) for f in f0]
         out[(n, "passive")] = (np.array([-x.M_min for x in p]) / d.m, np.array([x.M_max for x in p]) / d.m)
         for name, (me, be, ke) in ENVS.items():
-            r = [stability_bounds(m=d.m, b=d.b, me=me, be=be, ke=ke, T=1e-3, n=n, f0=float(f)) for f in f0]
+            r = [stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(n, float(f))),
+                                  env=Environment(me=me, be=be, ke=ke)) for f in f0]
             out[(n, name)] = (np.array([-x.M_min for x in r]) / d.m, np.array([x.M_max for x in r]) / d.m)
     return f0, out
 

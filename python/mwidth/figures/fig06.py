@@ -3,10 +3,12 @@
 2, 3, four sample rates, no delay (discrete model, eq. 22, medium device)."""
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from . import pyplot
-from .. import device
+from .. import Controller, Device, Filter, device
 from ..stability import stability_bounds
 
 FIGURE = 6
@@ -18,8 +20,11 @@ def data(f0=None, orders=(1, 2, 3), rates=RATES, delay: int = 0):
     """(f0 [Hz], {(n, rate [Hz]): M_max/m}) on the 3 x 4 x 100 grid of the bench."""
     f0 = np.geomspace(1.0, 200.0, 100) if f0 is None else np.asarray(f0, dtype=float)
     d = device("medium")
-    nn, rr = np.asarray(orders)[:, None, None], np.asarray(rates, dtype=float)[None, :, None]
-    M = stability_bounds(m=d.m, b=d.b, T=1.0 / rr, n=nn, f0=f0[None, None, :], delay=delay).M_max
+    # one Controller per (order, rate, f0): the grid is still one C call
+    ctl = np.empty((len(orders), len(rates), f0.size), dtype=object)
+    for (i, n), (j, r), (k, f) in itertools.product(enumerate(orders), enumerate(rates), enumerate(f0)):
+        ctl[i, j, k] = Controller(1.0 / float(r), Filter.cascade(int(n), float(f)), delay)
+    M = stability_bounds(Device(m=d.m, b=d.b), ctl).M_max
     return f0, {(n, r): M[i, j] / d.m for i, n in enumerate(orders) for j, r in enumerate(rates)}
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
-from .. import device
+from .. import Controller, Device, Filter, device
 from ..stability import stability_bounds
 
 FIGURE = 7
@@ -17,8 +17,9 @@ def data(f0=None, delays=(0, 1, 2, 3)):
     """(f0 [Hz], {(n, k): M_max/m})."""
     f0 = np.geomspace(1.0, 200.0, 80) if f0 is None else np.asarray(f0, dtype=float)
     d = device("medium")
-    return f0, {(n, k): np.array([stability_bounds(m=d.m, b=d.b, T=1e-3, n=n, f0=float(f),
-                                                   delay=k).M_max for f in f0]) / d.m
+    dev = Device(m=d.m, b=d.b)
+    return f0, {(n, k): np.array([stability_bounds(dev, Controller(1e-3, Filter.cascade(n, float(f)), k)).M_max
+                                  for f in f0]) / d.m
                 for n in (2, 3) for k in delays}
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
-from .. import device
+from .. import Controller, Device, Environment, Filter, device
 from ..stability import stability_bounds
 
 FIGURE = 8
@@ -25,10 +25,11 @@ def data(wn=None, zetas=ZETAS, me: float = 0.2):
         vals = []
         for w in wn:
             be = max(2 * z * w * Mt - d.b, 0.0)
-            r = stability_bounds(m=d.m, b=d.b, me=me, be=be, ke=float(w) ** 2 * Mt, T=1e-3, n=2, f0=25.0)
+            r = stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(2, 25.0)),
+                                 env=Environment(me=me, be=be, ke=float(w) ** 2 * Mt))
             vals.append(-r.M_min / Mt)
         out[z] = np.array(vals)
-    un = -stability_bounds(m=d.m, b=d.b, T=1e-3, n=2, f0=25.0).M_min / d.m
+    un = -stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(2, 25.0))).M_min / d.m
     return wn, out, un
 
 

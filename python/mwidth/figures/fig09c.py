@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
-from .. import device, environment
+from .. import Controller, Device, Environment, Filter, device, environment
 from ..limitcycle import describing_function
 from ..stability import loop_response
 
@@ -20,8 +20,8 @@ def data(w=None, A=None):
     w = np.geomspace(1.0, 3e3, 3000) if w is None else np.asarray(w, dtype=float)
     A = np.linspace(0.05, 6.0, 600) if A is None else np.asarray(A, dtype=float)
     d, e = device("medium"), environment("medium")
-    L = d.m * loop_response(w, m=d.m, b=d.b, me=e.me, be=e.be, ke=e.ke, T=1e-3, n=3, w0=180.0,
-                            model="continuous")
+    L = d.m * loop_response(w, Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(3, w0=180.0)),
+                            env=Environment(me=e.me, be=e.be, ke=e.ke), model="continuous")
     return L, -1.0 / describing_function(A), A
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
+from .. import Controller, Filter
 from ..norm import l1_norm
 
 FIGURE = 11
@@ -14,7 +15,7 @@ TITLE = "Noise-free boundary M delta / c vs f0 (eq. 37), T = 1 ms"
 def data(T: float = 1e-3, f0=None, orders=(1, 2, 3)):
     """(f0 [Hz], {n: M*delta/c [kg*m/N]}): the bound 2/||D H^n||_1 of eq. (37)."""
     f0 = np.linspace(1.0, 100.0, 100) if f0 is None else np.asarray(f0, dtype=float)
-    return f0, {n: np.array([2.0 / l1_norm(T, f0=f, n=n) for f in f0]) for n in orders}
+    return f0, {n: np.array([2.0 / l1_norm(Controller(T, Filter.cascade(n, f))) for f in f0]) for n in orders}
 
 
 def render(path: str) -> None:

@@ -4,9 +4,12 @@ T = 1 ms: the discrete analysis (eq. 21, mw_stability_bounds) and the virtual
 M-sweep on the full hybrid model (Phantom-l2 friction and encoder)."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import pyplot
+from .. import Controller, Device, Environment, Filter
 from ..experiments import m_sweep
 from ..presets import device
 from ..stability import stability_bounds
@@ -28,11 +31,14 @@ def data(f0=(10.0, 20.0, 30.0, 40.0, 50.0), n: int = 4, steps: int = 50):
     for name, (me, be, ke) in ENVS.items():
         th, hy, li = [], [], []
         for f in f0:
-            M = stability_bounds(m=d.m, b=d.b, me=me, be=be, ke=ke, T=1e-3, n=n, f0=f).M_max
-            kw = dict(m=d.m, b=d.b, me=me, be=be, ke=ke, n=n, f0=f, M_step=M / steps, M_limit=2 * M)
+            M = stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(n, f)),
+                                 env=Environment(me=me, be=be, ke=ke)).M_max
+            kw = dict(controller=Controller(1e-3, Filter.cascade(n, f)), env=Environment(me=me, be=be, ke=ke),
+                      M_step=M / steps, M_limit=2 * M)
             th.append(M)
-            hy.append(m_sweep(c=d.c, delta=d.delta, **kw).M_unstable or np.nan)
-            li.append(m_sweep(c=0.0, quantize=False, F_max=1e3, **kw).M_unstable or np.nan)
+            hy.append(m_sweep(device=Device(m=d.m, b=d.b, c=d.c, delta=d.delta), **kw).M_unstable or np.nan)
+            li.append(m_sweep(device=Device(m=d.m, b=d.b, c=0.0), quantize=False,
+                              **{**kw, "controller": replace(kw["controller"], F_max=1e3)}).M_unstable or np.nan)
         out[name] = (np.array(f0), np.array(th), np.array(hy), np.array(li))
     return out
 

@@ -3,9 +3,12 @@
 damping B, n = 3, f0 = 30 Hz, T = 1 ms: analysis and virtual M-sweep."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from . import pyplot
+from .. import Controller, Device, Environment, Filter
 from ..experiments import m_sweep
 from ..presets import device
 from ..stability import stability_bounds
@@ -22,11 +25,15 @@ def data(K=(0.0, 100.0, 250.0, 500.0, 1000.0, 2000.0), B=(1.0, 5.0), steps: int 
     for b_e in B:
         th, hy, li = [], [], []
         for k in K:
-            M = stability_bounds(m=d.m, b=d.b, be=b_e, ke=k, T=1e-3, n=3, f0=30.0).M_min
-            kw = dict(m=d.m, b=d.b, be=b_e, ke=k, n=3, f0=30.0, M_step=M / steps, M_limit=2 * abs(M))
+            M = stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(3, 30.0)),
+                                 env=Environment(be=b_e, ke=k)).M_min
+            kw = dict(env=Environment(be=b_e, ke=k), M_step=M / steps, M_limit=2 * abs(M))
+            ctl = Controller(1e-3, Filter.cascade(3, 30.0))
             th.append(M)
-            hy.append(m_sweep(c=d.c, delta=d.delta, **kw).M_unstable or np.nan)
-            li.append(m_sweep(c=0.0, quantize=False, F_max=1e3, **kw).M_unstable or np.nan)
+            hy.append(m_sweep(device=Device(m=d.m, b=d.b, c=d.c, delta=d.delta), controller=ctl,
+                              **kw).M_unstable or np.nan)
+            li.append(m_sweep(device=Device(m=d.m, b=d.b, c=0.0), controller=replace(ctl, F_max=1e3), quantize=False,
+                              **kw).M_unstable or np.nan)
         out[b_e] = (np.array(K), np.array(th), np.array(hy), np.array(li))
     return out
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
+from .. import Controller, Device, Filter
 from ..experiments import m_sweep
 from ..norm import noise_free_mass
 from ..presets import device
@@ -24,8 +25,9 @@ def boundary(n: int, f0: float, c: float, step: float = 0.01) -> float:
     """First M [kg] > 0 with sustained oscillation (or instability), nan if none
     up to the linear stability bound (capped at 1 kg)."""
     d = device("phantom-l2")
-    lim = min(1.0, stability_bounds(m=d.m, b=d.b, T=1e-3, n=n, f0=f0).M_max)
-    s = m_sweep(M_step=step, M_limit=lim, m=d.m, b=d.b, c=c, delta=d.delta, n=n, f0=f0, duration=4.0)
+    lim = min(1.0, stability_bounds(Device(m=d.m, b=d.b), Controller(1e-3, Filter.cascade(n, f0))).M_max)
+    s = m_sweep(M_step=step, M_limit=lim, device=Device(m=d.m, b=d.b, c=c, delta=d.delta),
+                controller=Controller(1e-3, Filter.cascade(n, f0)), duration=4.0)
     return s.M_noise if s.M_noise is not None else np.nan
 
 
@@ -33,15 +35,17 @@ def data(f0=(10.0, 20.0, 30.0, 40.0, 50.0), orders=(1, 2, 3)):
     d = device("phantom-l2")
     curves = {}
     for n in orders:
-        th = np.array([noise_free_mass(d.c, d.delta, 1e-3, f0=f, n=n) for f in f0])
+        th = np.array([noise_free_mass(Device(m=1.0, b=0.0, c=d.c, delta=d.delta),
+                                       Controller(1e-3, Filter.cascade(n, f))) for f in f0])
         sim = np.array([boundary(n, f, d.c) for f in f0])
         low = np.array([boundary(n, f, C_LOW) for f in f0])
         curves[n] = (th, sim, low)
     resp = {}
     for M in (0.05, 0.15):
         for c in (d.c, C_LOW):
-            r = simulate(m=d.m, b=d.b, c=c, delta=d.delta, M=M, n=2, f0=30.0,
-                         excitation=Impulse(0.02, 2e-3, 0.01), duration=1.5)
+            r = simulate(Device(m=d.m, b=d.b, c=c, delta=d.delta),
+                         Controller(1e-3, Filter.cascade(2, 30.0), M=M), excitation=Impulse(0.02, 2e-3, 0.01),
+                         duration=1.5)
             resp[(M, c)] = (r.t, r.F_a)
     return np.array(f0), curves, resp
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import pyplot
+from .. import Controller, Device, Filter
 from ..experiments import apparent_impedance
 from ..presets import device
 
@@ -22,7 +23,8 @@ def data(ratios=(-0.5, -0.4, -0.3, -0.2, -0.1, 0.0, 1.0, 2.0, 3.0, 4.0, 5.0), f0
     out = {}
     for f in f0:
         for obj in ("l2", "l1"):
-            res = apparent_impedance(Ms, m=d.m, b=d.b, c=d.c, delta=d.delta, n=2, f0=f, objective=obj)
+            res = apparent_impedance(Ms, device=Device(m=d.m, b=d.b, c=d.c, delta=d.delta),
+                                     controller=Controller(1e-3, Filter.cascade(2, f)), objective=obj)
             out[(f, obj)] = (np.array(ratios), np.array([r.m_hat for r in res]) / d.m,
                              np.array([r.b_hat for r in res]))
     return out
