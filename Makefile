@@ -45,7 +45,7 @@ PC        := $(B)/mwidth.pc
 CMAKE_PKG := $(B)/cmake/mwidthConfig.cmake $(B)/cmake/mwidthConfigVersion.cmake
 VERSION_H := lib/include/mwidth/version.h
 
-.PHONY: all lib install uninstall clean test test-c test-py venv analyze check-abi check-abidiff check-package FORCE
+.PHONY: all lib install uninstall clean test test-c test-py venv analyze check-abi check-abidiff check-package check-python-matrix FORCE
 all: lib
 lib: $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG)
 
@@ -166,6 +166,10 @@ test-py: venv lib
 # the checkout -> auditwheel -> fresh venv -> mwidth analyze and a smoke test
 check-package:
 	@bash scripts/check-package.sh
+
+# the sdist on the oldest declared Python with the oldest declared numpy, and on the newest
+check-python-matrix:
+	@bash scripts/check-python-matrix.sh
 
 # everything a build writes (the venv stays: it is slow to make again)
 clean:
