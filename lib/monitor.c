@@ -203,8 +203,6 @@ MW_API const char *mw_unstable_why_name(mw_unstable_why why)
 
 /* ---- the live detector (monitor.h) --------------------------------------- */
 
-#define WATCH_L1_REL_TOL 1e-6
-
 MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
 {
     int rc = mw__check_range(err, "T", "s", c->T, MW_T_MIN, MW_T_MAX, 0, 0);
@@ -243,77 +241,6 @@ MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
     if (rc == MW_OK)
         rc = mw__check_range(err, "sat_windows", "", (double)c->sat_windows, 1.0, 100.0, 0, 0);
     return rc;
-}
-
-/* the loop value of a law configuration, for the renderer's norm */
-static int law_loop(const mw_law_config *law, mw_loop *loop, mw_param_error *err)
-{
-    mw_filter h;
-    int rc;
-    memset(loop, 0, sizeof *loop);
-    loop->T = law->T;
-    if (law->filter.T != 0.0) {
-        loop->filter = law->filter;
-        return MW_OK;
-    }
-    rc = mw_filter_resolve(&h, NULL, law->n, law->f0, law->w0, law->T, err);
-    if (rc != MW_OK)
-        return rc;
-    loop->n = law->n;
-    loop->w0 = h.w0;
-    return MW_OK;
-}
-
-MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, const mw_device *dev,
-                               mw_param_error *err)
-{
-    mw_renderer r;
-    mw_loop loop;
-    double l1 = 0.0, tail = 0.0;
-    int rc = mw_law_config_check(law, err);
-    if (rc == MW_OK)
-        rc = mw_device_check(dev, err);
-    if (rc == MW_OK)
-        rc = law_loop(law, &loop, err);
-    if (rc != MW_OK)
-        return rc;
-    mw_law_renderer(law, &r);
-    cfg->T = law->T;
-    cfg->delta = dev->delta;
-    cfg->c = dev->c;
-    cfg->b = dev->b;
-    cfg->F_max = law->F_max;
-    cfg->K = r.kind == MW_RENDERER_DIRECT ? r.K : 0.0;
-    if (r.kind == MW_RENDERER_DIRECT && r.K == 0.0 && r.B == 0.0 && r.M == 0.0) {
-        cfg->F_noise = 0.0;                 /* no force at all */
-    } else {
-        rc = mw_renderer_norm_l1(&loop, &r, WATCH_L1_REL_TOL, &l1, &tail, err);
-        if (rc == MW_ERANGE || (rc == MW_EINVAL && r.kind == MW_RENDERER_INDIRECT)) {
-            l1 = HUGE_VAL;                  /* C unstable on its own (a proxy against a held device) */
-            rc = MW_OK;
-            if (err)
-                memset(err, 0, sizeof *err);
-        }
-        if (rc != MW_OK)
-            return rc;
-        cfg->F_noise = dev->delta * (l1 + tail);
-        if (!(cfg->F_noise < law->F_max))
-            cfg->F_noise = law->F_max;      /* the rumble rule is off: see monitor.h */
-    }
-    cfg->f_human = 15.0;
-    if (cfg->f_human > 0.125 / law->T)
-        cfg->f_human = 0.125 / law->T;
-    cfg->rumble_factor = 3.0;
-    cfg->rumble_cycles = 4;
-    cfg->energy_cycles = 2;
-    cfg->hyst_counts = 2.0;
-    cfg->div_window_s = 0.01 > 2.0 * law->T ? 0.01 : 2.0 * law->T;
-    cfg->div_windows = 4;
-    cfg->div_growth = 1.1;
-    cfg->sat_window_s = 0.1 > 2.0 * law->T ? 0.1 : 2.0 * law->T;
-    cfg->sat_fraction = 0.2;
-    cfg->sat_windows = 5;
-    return mw_watch_config_check(cfg, err);
 }
 
 static void watch_derive(mw_watch *w)

@@ -12,6 +12,40 @@
 #include <stdio.h>
 #include <string.h>
 
+/* The sweep changes M in the loop: the detector's quantization bound then
+ * follows |M| ||C_M||_1 + ||C_rest||_1 (>= the norm of the sum), from two
+ * norms computed before the loop. */
+static int watch_sweep_norms(const mw_rt_config *cfg, const mw_law_config *lc, mw_preflight *pf,
+                             char *msg, size_t len)
+{
+    mw_loop loop;
+    mw_renderer m, w;
+    mw_param_error perr;
+    double tail = 0.0;
+    char line[160];
+    int rc;
+    if ((rc = mw_rt_loop(cfg, &loop, msg, len)) != MW_OK)
+        return rc;
+    loop.delay = 0;
+    mw_law_renderer(lc, &w);
+    m = w;
+    m.K = m.B = 0.0;
+    m.M = 1.0;
+    w.M = 0.0;
+    rc = mw_renderer_norm_l1(&loop, &m, 1e-6, &pf->l1_M, &tail, &perr);
+    pf->l1_M += tail;
+    pf->l1_wall = 0.0;
+    if (rc == MW_OK && (w.K != 0.0 || w.B != 0.0)) {
+        rc = mw_renderer_norm_l1(&loop, &w, 1e-6, &pf->l1_wall, &tail, &perr);
+        pf->l1_wall += tail;
+    }
+    if (rc != MW_OK) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, len, "safety: instability detector: the sweep's renderer norm: %s", line);
+    }
+    return rc;
+}
+
 int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen)
 {
     mw_device dev;
@@ -64,5 +98,13 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     pf->c = dev.c;
     pf->stable_ok = g.stable_ok;
     pf->noise_ok = g.noise_ok;
+    /* the instability detector: thresholds from the law and the device (monitor.h) */
+    if ((rc = mw_watch_config_for(&pf->watch, &lc, &dev, &err)) != MW_OK) {
+        mw_param_error_format(&err, line, sizeof line);
+        snprintf(msg, msglen, "safety: instability detector: %s", line);
+        return rc;
+    }
+    if (cfg->experiment == MW_EXP_SWEEP)
+        return watch_sweep_norms(cfg, &lc, pf, msg, msglen);
     return MW_OK;
 }

@@ -15,6 +15,7 @@
 #include "config.h"
 #include "mwidth.h"
 #include "mwidth/stability.h"
+#include "mwidth/monitor.h"
 
 typedef struct mw_preflight {
     char   filter[96];               /* the loop's low-pass analysed (mw_rt_filter_text) */
@@ -30,6 +31,13 @@ typedef struct mw_preflight {
     double C_l1, noise_force;        /* ||C||_1 [N/m], (delta/2) ||C||_1 [N] against c [N] */
     double c;                        /* the device's Coulomb friction [N] */
     int    stable_ok, noise_ok;
+    /* the instability detector's thresholds from the law and the device
+     * (mw_watch_config_for: F_noise = delta ||C||_1 needs the l1 norm, which
+     * needs LAPACK, so it is computed here, in the gate's process), and for
+     * an M-sweep the norms its F_noise follows: ||C||_1 of the mass term per
+     * kg and of the rest [N/m] */
+    mw_watch_config watch;
+    double l1_M, l1_wall;
 } mw_preflight;
 
 /* (the device and law configurations come from mw_rt_device and

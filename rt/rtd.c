@@ -103,40 +103,6 @@ static int refuse(rtd *r, int code, const char *msg)
     return 2;
 }
 
-/* The sweep changes M in the loop: the detector's quantization bound then
- * follows |M| ||C_M||_1 + ||C_rest||_1 (>= the norm of the sum), from two
- * norms computed here, off the loop. */
-static int watch_sweep_norms(rtd *r, char *msg, size_t len)
-{
-    mw_loop loop;
-    mw_renderer m, w;
-    mw_param_error perr;
-    double tail = 0.0;
-    char line[160];
-    int rc;
-    if (mw_rt_loop(r->cfg, &loop, msg, len))
-        return -1;
-    loop.delay = 0;
-    mw_law_renderer(&r->lc, &w);
-    m = w;
-    m.K = m.B = 0.0;
-    m.M = 1.0;
-    w.M = 0.0;
-    rc = mw_renderer_norm_l1(&loop, &m, 1e-6, &r->l1_M, &tail, &perr);
-    r->l1_M += tail;
-    r->l1_wall = 0.0;
-    if (rc == MW_OK && (w.K != 0.0 || w.B != 0.0)) {
-        rc = mw_renderer_norm_l1(&loop, &w, 1e-6, &r->l1_wall, &tail, &perr);
-        r->l1_wall += tail;
-    }
-    if (rc != MW_OK) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, len, "safety: instability detector: the sweep's renderer norm: %s", line);
-        return -1;
-    }
-    return 0;
-}
-
 /* every check of the run, the dry run's included: the output files, the
  * configuration of the law, the device, the experiment and the detector, the
  * preflight gate */
@@ -172,29 +138,6 @@ static int prepare(rtd *r)
         return refuse(r, MW_EINVAL, msg);
     if (r->exp.plan[0])
         mw_say(r->exp.unsafe ? r->err : info, r->exp.unsafe ? MW_PRI_WARNING : MW_PRI_INFO, "%s\n", r->exp.plan);
-    /* the instability detector: thresholds from the law and the device (monitor.h) */
-    if (mw_watch_config_for(&r->watch_cfg, &r->lc, &r->dev_params, &perr)) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, sizeof msg, "safety: instability detector: %s", line);
-        return refuse(r, MW_EINVAL, msg);
-    }
-    /* a half-cycle of at least 4 samples and a window of at least 2: longer
-     * periods T take the key at that bound (more sensitive, never off) */
-    r->watch_cfg.f_human = fmin(cfg->mon_f_human, 0.125 / r->lc.T);
-    r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
-    r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
-    r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
-    r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
-    r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->lc.T);
-    r->watch_cfg.div_windows = cfg->mon_div_windows;
-    r->watch_cfg.div_growth = cfg->mon_div_growth;
-    if (mw_watch_config_check(&r->watch_cfg, &perr)) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, sizeof msg, "safety.monitor_%s", line);
-        return refuse(r, MW_EINVAL, msg);
-    }
-    if (cfg->experiment == MW_EXP_SWEEP && watch_sweep_norms(r, msg, sizeof msg))
-        return refuse(r, MW_EINVAL, msg);
     if (!cfg->monitor)
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: safety.monitor = off: the instability detector "
                "is OFF, a growing oscillation or a runaway is stopped only by the velocity and force limits\n");
@@ -220,6 +163,26 @@ static int prepare(rtd *r)
     rc = mw_preflight_run(cfg, r->M_gate, &r->pf, msg, sizeof msg);
     if (rc)
         return refuse(r, rc, msg);
+    /* the instability detector: thresholds from the law and the device
+     * (monitor.h), derived in the gate's process (preflight.h), then the keys */
+    r->watch_cfg = r->pf.watch;
+    r->l1_M = r->pf.l1_M;
+    r->l1_wall = r->pf.l1_wall;
+    /* a half-cycle of at least 4 samples and a window of at least 2: longer
+     * periods T take the key at that bound (more sensitive, never off) */
+    r->watch_cfg.f_human = fmin(cfg->mon_f_human, 0.125 / r->lc.T);
+    r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
+    r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
+    r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
+    r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
+    r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->lc.T);
+    r->watch_cfg.div_windows = cfg->mon_div_windows;
+    r->watch_cfg.div_growth = cfg->mon_div_growth;
+    if (mw_watch_config_check(&r->watch_cfg, &perr)) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, sizeof msg, "safety.monitor_%s", line);
+        return refuse(r, MW_EINVAL, msg);
+    }
     if (r->hooks->dry_run) {
         fprintf(r->out, "# effective configuration\n");
         mw_rt_config_print(cfg, r->out);
