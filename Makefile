@@ -20,8 +20,10 @@ CMAKEDIR     ?= $(LIBDIR)/cmake/mwidth
 CC       ?= cc
 CFLAGS   ?= -O2 -g
 MW_WERROR ?= 0
+# the source folders, lowest layer first (private headers in each)
+include lib/layers.mk
 MW_CFLAGS := -std=c99 -pedantic -Wall -Wextra -fPIC -fvisibility=hidden \
-             -D_POSIX_C_SOURCE=200809L -Ilib/include -Ilib
+             -D_POSIX_C_SOURCE=200809L -Ilib/include $(MW_LAYER_INC)
 ifeq ($(MW_WERROR),1)
 MW_CFLAGS += -Werror
 endif
@@ -36,9 +38,9 @@ VENV     ?= .venv
 VPY      := $(VENV)/bin/python
 
 B         := build
-LIB_SRC   := $(sort $(wildcard lib/*.c))
+LIB_SRC   := $(MW_LAYER_SRC)
 LIB_OBJ   := $(patsubst lib/%.c,$(B)/lib/%.o,$(LIB_SRC))
-LIB_HDR   := $(wildcard lib/*.h lib/include/*.h lib/include/mwidth/*.h)
+LIB_HDR   := $(wildcard $(patsubst %,lib/%/*.h,$(MW_LAYERS)) lib/include/*.h lib/include/mwidth/*.h)
 STATIC    := $(B)/libmwidth.a
 SHARED    := $(B)/libmwidth.so.$(VERSION)
 PC        := $(B)/mwidth.pc
@@ -115,14 +117,14 @@ check-abi: $(SHARED)
 	if [ -n "$$bad" ]; then echo "check-abi: non-mw_ exports: $$bad"; exit 1; fi; \
 	echo "check-abi: $$(nm -D --defined-only $(SHARED) | grep -c ' T mw_') mw_ functions exported, nothing else"
 
-# Python harness in a virtualenv: the cffi extension compiles lib/*.c itself.
+# Python harness in a virtualenv: the cffi extension compiles lib/<layer>/*.c itself.
 $(VENV)/.deps: python/requirements-test.txt
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
 	$(VPY) -m pip install -q -r python/requirements-test.txt
 	touch $@
 
-$(VENV)/.pkg: $(VENV)/.deps VERSION $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
+$(VENV)/.pkg: $(VENV)/.deps VERSION lib/layers.mk $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
 	$(VPY) -m pip install -q ./python
 	touch $@
 

@@ -14,7 +14,8 @@
 #                         step -> build/embedded/bench.json (bench rows:
 #                         tests/bench/bench_embedded.py)
 
-CORE_SRC  := lib/law.c lib/filter_core.c lib/lowpass.c lib/diff.c lib/quantize.c lib/errors.c
+# the core is its folder, the lowest layer (lib/layers.mk)
+CORE_SRC  := $(sort $(wildcard lib/core/*.c))
 CORE_OBJ  := $(patsubst lib/%.c,$(B)/lib/%.o,$(CORE_SRC))
 CORE_A    := $(B)/libmwidth-core.a
 CORE_PC   := $(B)/mwidth-core.pc
@@ -59,7 +60,7 @@ EMB_MACHINE_m7 := mps2-an500
 # host in ISO C mode, so that the target rounds exactly as the host does
 EMB_CORE_CFLAGS := -std=c99 -pedantic -Wall -Wextra -Werror -O2 -g -ffreestanding \
                    -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage \
-                   -Ilib/include -Ilib
+                   -Ilib/include -Ilib/core
 EMB_TEST_CFLAGS := -std=gnu99 -Wall -Wextra -Werror -O2 -g -ffreestanding -ffp-contract=off \
                    -Ilib/include -Itests/embedded -I$(EMB)
 # no C library start-up or stdio: exp/expm1 from newlib's libm (which takes

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -23,7 +24,11 @@ from setuptools.command.sdist import sdist
 HERE = Path(__file__).resolve().parent
 # a checkout has python/ beside lib/; an unpacked sdist has lib/ inside
 SRC = HERE if (HERE / "lib" / "include" / "mwidth.h").is_file() else HERE.parent
-BUNDLED = ["VERSION", "LICENSE", "lib/*.c", "lib/*.h", "lib/include/*.h", "lib/include/mwidth/*.h"]
+# lib/'s source folders, one per layer, as lib/layers.mk lists them (the
+# extension's build reads the same list)
+LAYERS = re.search(r"^MW_LAYERS\s*:=(.*)$", (SRC / "lib" / "layers.mk").read_text(), re.M).group(1).split()
+BUNDLED = (["VERSION", "LICENSE", "lib/layers.mk"] + [f"lib/{layer}/*.[ch]" for layer in LAYERS]
+           + ["lib/include/*.h", "lib/include/mwidth/*.h"])
 
 
 def bundled_files() -> list[Path]:
@@ -38,7 +43,7 @@ def bundled_files() -> list[Path]:
 
 class Sdist(sdist):
     def make_release_tree(self, base_dir, files):
-        # cffi adds the extension's sources to the file list as ../lib/*.c,
+        # cffi adds the extension's sources to the file list as ../lib/*/*.c,
         # which would be copied beside the release tree (python/lib/); they
         # go into it below instead
         inside = [f for f in files if not os.path.isabs(f) and not os.path.normpath(f).startswith("..")]

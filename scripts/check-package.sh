@@ -33,7 +33,7 @@ step "sdist"
 sdist="$work/dist/mwidth-$version.tar.gz"
 [ -f "$sdist" ] || fail "no $sdist"
 listing=$(tar -tzf "$sdist")
-for f in VERSION LICENSE lib/include/mwidth.h lib/include/mwidth/version.h lib/law.c mwidth/_cdef.py mwidth/_build.py; do
+for f in VERSION LICENSE lib/include/mwidth.h lib/include/mwidth/version.h lib/core/law.c mwidth/_cdef.py mwidth/_build.py; do
     grep -qx "mwidth-$version/$f" <<<"$listing" || fail "sdist lacks $f"
 done
 

@@ -4,7 +4,7 @@
 #   make check-sanitize  every C test program built with ASan+UBSan, against
 #                        the library sources compiled the same way
 #   make check-valgrind  the same programs (normal build) under valgrind memcheck
-#   make lint            cppcheck over lib/ and rt/ (warnings are errors, only the
+#   make lint            cppcheck over lib/*/ and rt/ (warnings are errors, only the
 #                        documented suppressions of tests/gates/cppcheck.supp),
 #                        then gcc -fanalyzer over the same sources
 #   make check-gates     the tests of the gates themselves (tests/test_gates.py):
@@ -129,9 +129,9 @@ check-valgrind: $(VG_BIN) $(if $(filter mwidth-rtd,$(GATE_DRIVERS)),venv)
 # gcc -fanalyzer (gcc 12) is kept: it is silent on lib/ and catches what
 # cppcheck does not follow across calls (use after free, leaks on error paths,
 # NULL dereference along a path); its findings are errors too.
-LINT_SRC      ?= $(sort $(wildcard lib/*.c rt/*.c))
+LINT_SRC      ?= $(LIB_SRC) $(sort $(wildcard rt/*.c))
 LINT_SUPP     ?= tests/gates/cppcheck.supp
-LINT_INC      ?= -Ilib/include -Ilib $(if $(wildcard rt),-Irt)
+LINT_INC      ?= -Ilib/include $(MW_LAYER_INC) $(if $(wildcard rt),-Irt)
 LINT_ANALYZER ?= 1
 CPPCHECK      ?= cppcheck
 CPPCHECK_FLAGS := --std=c99 --language=c --enable=warning,style,performance,portability,information \

@@ -88,7 +88,8 @@ def test_python_package_and_c_library_agree(root: Path) -> None:
 def test_version_header_is_regenerated_from_VERSION(tmp_path: Path) -> None:
     # the rule itself, on a copy: a new VERSION rewrites version.h and mw_version()
     work = tmp_path / "tree"
-    for rel in ("Makefile", "tests/tests.mk", "VERSION", "lib/version.h.in", "lib/include/mwidth/version.h"):
+    for rel in ("Makefile", "tests/tests.mk", "lib/layers.mk", "VERSION", "lib/version.h.in",
+                "lib/include/mwidth/version.h"):
         (work / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / rel, work / rel)
     (work / "VERSION").write_text("3.14.15\n")
@@ -236,8 +237,8 @@ def test_pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
 
 
 def compile_commands(*args: str, **env: str) -> list[str]:
-    out = run(["make", "-n", "-B", "-f", "Makefile", "build/lib/law.o", *args], cwd=ROOT, env=make_env(**env))
-    return [line for line in out.splitlines() if " -c lib/law.c " in line]
+    out = run(["make", "-n", "-B", "-f", "Makefile", "build/lib/core/law.o", *args], cwd=ROOT, env=make_env(**env))
+    return [line for line in out.splitlines() if " -c lib/core/law.c " in line]
 
 
 def test_werror_only_with_MW_WERROR() -> None:
@@ -280,7 +281,7 @@ def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     run(git + ["add", "-A"], cwd=tree)
     run(git + ["commit", "-q", "-m", "tree"], cwd=tree)
     run(["nice", "make", "-s", "-j2", "lib"], cwd=tree, env=make_env())
-    # the Python builds: an sdist (cffi lists ../lib/*.c: they must not land in
+    # the Python builds: an sdist (cffi lists ../lib/*/*.c: they must not land in
     # python/lib) and the wheel, as pip builds it
     py = ROOT / ".venv/bin/python"
     py = py if py.exists() else Path(sys.executable)
@@ -294,7 +295,7 @@ def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     # the sdist carries the C sources, VERSION, LICENSE and the cdef generator
     with tarfile.open(tmp_path / f"dist/mwidth-{VERSION}.tar.gz") as tar:
         names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
-    for f in ("VERSION", "LICENSE", "setup.py", "pyproject.toml", "lib/law.c", "lib/internal.h",
+    for f in ("VERSION", "LICENSE", "setup.py", "pyproject.toml", "lib/core/law.c", "lib/core/internal.h",
               "lib/include/mwidth.h", "lib/include/mwidth/version.h", "mwidth/_cdef.py"):
         assert f in names, f
     (whl,) = (tmp_path / "dist").glob("*.whl")

@@ -96,7 +96,7 @@ def test_libmwidth_contains_the_core_objects(built_lib: Path, tmp_path: Path) ->
 
 def test_symbol_check_rejects_libm_and_stdio(root: Path, built_lib: Path, tmp_path: Path) -> None:
     script = root / "tests/embedded/run_qemu.py"
-    good = [str(built_lib / "lib" / f"{c}.o") for c in CORE]
+    good = [str(built_lib / "lib" / "core" / f"{c}.o") for c in CORE]
     p = run([sys.executable, str(script), "symbols", "--host", *good])
     assert p.returncode == 0, p.stdout
     # libm only at init (exp, expm1 for the pole); the compiler may emit memcpy/memset for a copy or a
@@ -122,7 +122,7 @@ def test_check_embedded_sees_a_rounding_difference(root: Path, built_lib: Path, 
     from the host and the comparison must fail there; the M4F has no double
     FMA, so it stays bit-identical."""
     flags = ("-std=c99 -O2 -ffreestanding -ffp-contract=fast -ffunction-sections "
-             "-fstack-usage -Ilib/include -Ilib")
+             "-fstack-usage -Ilib/include -Ilib/core")
     p = run(["make", "-s", "check-embedded", f"EMB={tmp_path}/emb", f"EMB_CORE_CFLAGS={flags}"], cwd=root)
     assert p.returncode != 0
     assert "check-embedded m4 (mps2-an386): ok" in p.stdout

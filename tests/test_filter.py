@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 """mw_filter / mwidth.Filter: the low-pass as one value.
 
-References are independent of lib/filter.c: scipy's designs (butter, bessel,
+References are independent of lib/model/filter.c: scipy's designs (butter, bessel,
 sos2tf, sosfilt, sosfreqz, freqz), a recurrence of eq. (3) written out here,
 the force law of eq. (4) with D(z) applied here, numpy's roots, and the
 defining properties of the families (Butterworth |H| = 1/sqrt 2 at the

@@ -163,11 +163,11 @@ def test_lint_fails_on_planted_defects(tmp_path: Path) -> None:
 def test_lint_rejects_undocumented_and_stale_suppressions(tmp_path: Path) -> None:
     supp = tmp_path / "supp"
     base = (ROOT / "tests/gates/cppcheck.supp").read_text()
-    supp.write_text(base + "\nnullPointer:lib/law.c\n")            # no reason above it
+    supp.write_text(base + "\nnullPointer:lib/core/law.c\n")            # no reason above it
     p = make("lint", f"LINT_SUPP={supp}", f"GATE_B={tmp_path}")
     assert p.returncode != 0
-    assert "suppression without a \"# reason:\" comment above: nullPointer:lib/law.c" in p.stdout
-    supp.write_text(base + "\n# reason: none, planted\nnullPointer:lib/law.c\n")   # matches nothing
+    assert "suppression without a \"# reason:\" comment above: nullPointer:lib/core/law.c" in p.stdout
+    supp.write_text(base + "\n# reason: none, planted\nnullPointer:lib/core/law.c\n")   # matches nothing
     p = make("lint", f"LINT_SUPP={supp}", f"GATE_B={tmp_path}")
     assert p.returncode != 0
     assert "Unmatched suppression: nullPointer [unmatchedSuppression]" in p.stdout

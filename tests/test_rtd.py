@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from scipy import signal as sps
 
-# phantom-l2 of Table IV: m, b, c, delta (lib/device.c)
+# phantom-l2 of Table IV: m, b, c, delta (lib/model/device.c)
 m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6
 T = 1e-3
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",

@@ -7,9 +7,10 @@ header. The cdef is generated from that header by ``_cdef.py`` (declarations
 as written, constants taken from the compiler), so there is no second copy of
 the API to drift.
 The sources are found beside the package: in a checkout ``../../lib``, in an
-unpacked sdist ``../lib`` (setup.py copies them in). VERSION must agree with
-``lib/include/mwidth/version.h`` (``make`` regenerates it), else mw_version()
-would name another version than the package.
+unpacked sdist ``../lib`` (setup.py copies them in), one folder per layer as
+``lib/layers.mk`` lists them (the Makefile reads the same list). VERSION must
+agree with ``lib/include/mwidth/version.h`` (``make`` regenerates it), else
+mw_version() would name another version than the package.
 """
 from __future__ import annotations
 
@@ -41,6 +42,17 @@ def _check_version() -> None:
 _check_version()
 
 
+def _layers() -> list[Path]:
+    # the one list of the source folders, lowest layer first: lib/layers.mk
+    m = re.search(r"^MW_LAYERS\s*:=(.*)$", (LIB / "layers.mk").read_text(), re.M)
+    if not m or not m.group(1).split():
+        raise RuntimeError(f"{LIB / 'layers.mk'}: no MW_LAYERS line")
+    return [LIB / name for name in m.group(1).split()]
+
+
+LAYERS = _layers()
+
+
 def _pkg_libs(name: str, fallback: list[str]) -> list[str]:
     if shutil.which("pkg-config"):
         r = subprocess.run(["pkg-config", "--libs-only-l", name], capture_output=True, text=True)
@@ -62,8 +74,8 @@ ffi.cdef(_load_cdef().cdef(LIB / "include"))
 ffi.set_source(
     "mwidth._mwidth",
     '#include "mwidth.h"',
-    sources=[os.path.relpath(p, Path.cwd()) for p in sorted(LIB.glob("*.c"))],
-    include_dirs=[str(LIB / "include"), str(LIB)],
+    sources=[os.path.relpath(p, Path.cwd()) for d in LAYERS for p in sorted(d.glob("*.c"))],
+    include_dirs=[str(LIB / "include")] + [str(d) for d in LAYERS],
     libraries=_pkg_libs("lapacke", ["lapacke"]) + ["m", "pthread"],
     extra_compile_args=["-std=c99", "-D_POSIX_C_SOURCE=200809L", "-O2", "-Wall", "-Wextra"],
 )

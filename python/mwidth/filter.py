@@ -10,7 +10,7 @@ fs=1/T)`` and ``scipy.signal.bessel(N, f0, norm='phase', fs=1/T)`` design
 on an instance ``f.sos(T)`` returns its sections for ``scipy.signal.sosfilt``.
 
 A Filter holds a kind, an order and a cut-off; the sample period T [s] is
-given to each method, which designs the filter in C (lib/filter.c) for that T:
+given to each method, which designs the filter in C (lib/model/filter.c) for that T:
 the cut-off's range (1e-4/T <= w0 < pi/T) is checked there. SI units: f0 [Hz],
 w0 [rad/s], T [s].
 """

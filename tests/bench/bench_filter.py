@@ -4,7 +4,7 @@ next to a bare biquad recurrence, eq. 4 with H a second-order section.
 
 tests/bench/filter_timing.c times, alternately on the same input and compiled
 with the same flags, (a) the force law's structure (a local copy of the state,
-D(z), the inline mw__filter_step of lib/filter_step.h, times M, the law's
+D(z), the inline mw__filter_step of lib/core/filter_step.h, times M, the law's
 saturation test) and (b) the same arithmetic with coefficients and state in
 local variables; it checks that both give the same forces bit for bit. The law
 fixes n per case in mw_law_run; the filter's goal row does the same with (kind,
@@ -36,7 +36,7 @@ def _binary() -> Path:
     build = Path(os.environ.get("MW_BUILD_DIR", root / "build"))
     exe = build / "bench" / "filter_timing"
     lib = build / "libmwidth.a"
-    srcs = [root / "tests/bench/filter_timing.c", root / "tests/bench/print_json.h", root / "lib/filter_step.h",
+    srcs = [root / "tests/bench/filter_timing.c", root / "tests/bench/print_json.h", root / "lib/core/filter_step.h",
             root / "lib/include/mwidth/filter.h", lib]
     if not lib.exists():
         raise FileNotFoundError(f"{lib} not built: run `make lib` (or `make bench`)")
@@ -45,7 +45,7 @@ def _binary() -> Path:
         cc = os.environ.get("CC", "cc")
         cflags = shlex.split(os.environ.get("CFLAGS", "-O2 -g"))
         cmd = [cc, *cflags, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror",
-               "-D_POSIX_C_SOURCE=200809L", f"-I{root / 'lib/include'}", f"-I{root / 'lib'}",
+               "-D_POSIX_C_SOURCE=200809L", f"-I{root / 'lib/include'}", f"-I{root / 'lib/core'}",
                str(srcs[0]), "-o", str(exe), str(lib), "-llapacke", "-lm"]
         subprocess.run(cmd, check=True)
     return exe

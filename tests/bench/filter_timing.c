@@ -3,7 +3,7 @@
  * with H a second-order Butterworth (mw_filter, 25 Hz at T = 1 ms), computed
  * law-style -- the law's structure (mw_law_run: a local copy of the state,
  * D(z) of eq. 2, the filter through the inline kernel mw__filter_step of
- * lib/filter_step.h with its kind and sections read at run time, times M,
+ * lib/core/filter_step.h with its kind and sections read at run time, times M,
  * the law's saturation and fault test) -- next to a bare biquad recurrence:
  * the same arithmetic with the coefficients and the state in local variables,
  * one section fixed at compile time. Also the cascade n = 2 both ways, and the

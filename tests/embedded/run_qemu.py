@@ -165,7 +165,7 @@ def cmd_check(a) -> int:
 
 
 def sizes(build: Path, cpu: str) -> dict[str, dict[str, int]]:
-    objs = [str(build / cpu / "lib" / f"{c}.o") for c in CORE]
+    objs = [str(build / cpu / "lib" / "core" / f"{c}.o") for c in CORE]
     out = subprocess.run(["arm-none-eabi-size", "-d"] + objs, check=True,
                          capture_output=True, text=True).stdout.splitlines()[1:]
     res = {}
@@ -178,7 +178,7 @@ def sizes(build: Path, cpu: str) -> dict[str, dict[str, int]]:
 def function_sizes(build: Path, cpu: str) -> dict[str, int]:
     """code bytes of the law's own functions (nm -S)"""
     res = {}
-    for line in subprocess.run(["arm-none-eabi-nm", "-S", str(build / cpu / "lib" / "law.o")],
+    for line in subprocess.run(["arm-none-eabi-nm", "-S", str(build / cpu / "lib" / "core" / "law.o")],
                                check=True, capture_output=True, text=True).stdout.splitlines():
         parts = line.split()
         if len(parts) == 4 and parts[2] in "tT":
@@ -203,7 +203,7 @@ def firmware_cost(build: Path, cpu: str) -> dict[str, int]:
     (ft, fr), (nt, nr) = size("min.elf"), size("null.elf")
     core = {"main", "law", "encoder_m", "force_n"}    # min_main.c's own
     for c in CORE:
-        core |= set(syms(build / cpu / "lib" / f"{c}.o"))
+        core |= set(syms(build / cpu / "lib" / "core" / f"{c}.o"))
     null = syms(build / cpu / "null.elf")
     added = {k: v for k, v in syms(build / cpu / "min.elf").items() if k not in null}
     # what the C library brings: exp/expm1 and their tables (flash), and
@@ -217,7 +217,7 @@ def firmware_cost(build: Path, cpu: str) -> dict[str, int]:
 def stack_usage(build: Path, cpu: str) -> dict[str, int]:
     res = {}
     for c in CORE:
-        for line in (build / cpu / "lib" / f"{c}.su").read_text().splitlines():
+        for line in (build / cpu / "lib" / "core" / f"{c}.su").read_text().splitlines():
             where, size, kind = line.split("\t")
             res[where.rsplit(":", 1)[-1]] = int(size)
     return res

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # tests/fuzz/fuzz.mk: libFuzzer targets. Every tests/fuzz/fuzz_<name>.c defines
 # LLVMFuzzerTestOneInput and is built with clang -fsanitize=fuzzer,address,
-# undefined against lib/*.c and $(RT_PARSER_SRC) (rt/rt.mk), themselves
+# undefined against the library's sources (LIB_SRC) and $(RT_PARSER_SRC) (rt/rt.mk), themselves
 # compiled with coverage and the same sanitizers; the parser links libinih
 # ($(RT_PARSER_LIBS), uninstrumented).
 #   make fuzz          each target for FUZZ_SECONDS s (default 30), one after the

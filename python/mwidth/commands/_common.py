@@ -5,7 +5,7 @@ presets; typed, range-checked option values; JSON output.
 Every number an option takes is parsed by ``Num`` (finite, inside a stated
 range, with its unit), every path by ``OutPath``/``InPath``: a bad value is a
 one-line error naming the option at parse time, before any computation. The
-static ranges are the library's own (lib/device.c, lib/internal.h; a test
+static ranges are the library's own (lib/model/device.c, lib/core/internal.h; a test
 holds them equal); ranges that depend on another value (f0 < 1/(2T)) are
 checked by the C library, whose message ``field must be in ...`` is turned
 into one naming the option (``option_message``)."""
@@ -72,7 +72,7 @@ class Num:
         return v
 
 
-# the library's static ranges (lib/device.c, lib/internal.h, lowpass.h, stability.h)
+# the library's static ranges (lib/model/device.c, lib/core/internal.h, lowpass.h, stability.h)
 MASS = dict(lo=1e-4, hi=1e4, unit="kg")
 DAMP = dict(lo=0.0, hi=1e5, unit="N*s/m")
 ENV_MASS = dict(lo=0.0, hi=1e4, unit="kg")
