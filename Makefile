@@ -21,8 +21,10 @@ CMAKEDIR     ?= $(LIBDIR)/cmake/mwidth
 CC       ?= cc
 CFLAGS   ?= -O2 -g
 MW_WERROR ?= 0
+# the source folders, lowest layer first (private headers in each)
+include lib/layers.mk
 MW_CFLAGS := -std=c99 -pedantic -Wall -Wextra -fPIC -fvisibility=hidden \
-             -D_POSIX_C_SOURCE=200809L -Ilib/include -Ilib
+             -D_POSIX_C_SOURCE=200809L -Ilib/include $(MW_LAYER_INC)
 ifeq ($(MW_WERROR),1)
 MW_CFLAGS += -Werror
 endif
@@ -37,9 +39,9 @@ VENV     ?= .venv
 VPY      := $(VENV)/bin/python
 
 B         := build
-LIB_SRC   := $(sort $(wildcard lib/*.c))
+LIB_SRC   := $(MW_LAYER_SRC)
 LIB_OBJ   := $(patsubst lib/%.c,$(B)/lib/%.o,$(LIB_SRC))
-LIB_HDR   := $(wildcard lib/*.h lib/include/*.h lib/include/mwidth/*.h)
+LIB_HDR   := $(wildcard $(patsubst %,lib/%/*.h,$(MW_LAYERS)) lib/include/*.h lib/include/mwidth/*.h)
 STATIC    := $(B)/libmwidth.a
 SHARED    := $(B)/libmwidth.so.$(VERSION)
 PC        := $(B)/mwidth.pc
@@ -123,7 +125,7 @@ ABI_BASELINE := lib/abi/libmwidth-0.1.0.abi
 check-abidiff: $(SHARED)
 	@bash scripts/check-abidiff.sh $(ABI_BASELINE) $(SHARED) lib/include $(B)/abi/abidiff.txt
 
-# Python harness in a virtualenv: the cffi extension compiles lib/*.c itself.
+# Python harness in a virtualenv: the cffi extension compiles lib/<layer>/*.c itself.
 # Two layers in one .venv: the package with its plot extra (what `make
 # analyze` needs: a user's environment), and the test stack on top of it
 # (python/requirements-test.txt: `make venv`, which the tests and gates use).
@@ -136,7 +138,7 @@ $(VENV)/.deps: $(VENV)/.base python/requirements-test.txt
 	$(VPY) -m pip install -q -r python/requirements-test.txt
 	touch $@
 
-$(VENV)/.pkg: $(VENV)/.base VERSION $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
+$(VENV)/.pkg: $(VENV)/.base VERSION lib/layers.mk $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
 	$(VPY) -m pip install -q "./python[plot]"
 	touch $@
 

@@ -12,13 +12,13 @@
 #                   STM32F405) against the host side of the link (tests/hil/)
 #
 # Both link libmwidth-core.a cross-built for Cortex-M4F by lib/core.mk's rule
-# ($(EMB)/m4); the virtual variant adds lib/plant.c, lib/device.c and
-# lib/loop.c (for the plant's matrix exponential; --gc-sections keeps only it).
+# ($(EMB)/m4); the virtual variant adds the plant model, lib/sim/plant.c, with
+# lib/model/device.c and lib/model/expm.c (the plant's matrix exponential).
 
 FW      := $(B)/firmware
 FW_VARIANTS := board virtual
 FW_SRC_board   := rt/firmware/hw_board.c
-FW_SRC_virtual := rt/firmware/hw_plant.c lib/plant.c lib/device.c lib/loop.c
+FW_SRC_virtual := rt/firmware/hw_plant.c lib/sim/plant.c lib/model/device.c lib/model/expm.c
 FW_DEFS_board   :=
 FW_DEFS_virtual := -DFW_VIRTUAL_PLANT -DFW_SOFT_WDOG
 FW_COMMON := rt/firmware/startup.c rt/firmware/board.c rt/firmware/uart.c rt/firmware/fw.c \
@@ -27,7 +27,7 @@ FW_HDR    := $(wildcard rt/firmware/*.h) rt/link.h rt/frame.h $(LIB_HDR)
 FW_BUILD_ID := $(shell git rev-parse --short=8 HEAD 2>/dev/null || echo 0)
 FW_CFLAGS := $(EMB_FLAGS_m4) -std=c99 -pedantic -Wall -Wextra -Werror -O2 -g -ffreestanding \
              -ffp-contract=off -ffunction-sections -fdata-sections -fstack-usage \
-             -Ilib/include -Ilib -Irt -Irt/firmware \
+             -Ilib/include $(MW_LAYER_INC) -Irt -Irt/firmware \
              -DFW_VERSION='"$(VERSION)"' -DFW_BUILD_ID=0x$(FW_BUILD_ID)u
 FW_LDFLAGS := -nostdlib -T rt/firmware/stm32f4.ld -Wl,--gc-sections
 FW_LDLIBS  := -lm -lc -lgcc
