@@ -121,7 +121,7 @@ check-abi: $(SHARED)
 
 # the ABI against the last release's (libabigail's abidiff; lib/abi/ holds the
 # release's abidw description): a changed existing type needs a new SONAME
-ABI_BASELINE := lib/abi/libmwidth-0.1.0.abi
+ABI_BASELINE := $(lastword $(sort $(wildcard lib/abi/libmwidth-*.abi)))
 check-abidiff: $(SHARED)
 	@bash scripts/check-abidiff.sh $(ABI_BASELINE) $(SHARED) lib/include $(B)/abi/abidiff.txt
 

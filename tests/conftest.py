@@ -79,10 +79,7 @@ def built_lib(root: Path) -> Path:
 # are being rewritten for the renderer API; until then their tests only show
 # the warning. Remove an entry once its file calls the value forms.
 MW_DEPRECATION = r".*are deprecated. pass mwidth\.Device:DeprecationWarning"   # as in pytest.ini
-_DEPRECATED_CALLS_PENDING = {
-    "test_renderer.py", "test_renderer_api.py", "test_cli_renderer.py", "test_law_renderer.py",
-    "test_compare.py",
-}
+_DEPRECATED_CALLS_PENDING: set[str] = set()
 
 
 def pytest_configure(config: pytest.Config) -> None:

@@ -217,3 +217,34 @@ def test_old_positional_noise_free_mass_names_the_bad_parameter(kw: dict, patter
     args.update(kw)
     with pytest.raises(ValueError, match=pattern), pytest.warns(DeprecationWarning, match="noise_free_mass"):
         noise_free_mass(**args)
+
+
+# ---- the renderer_* names of the previous release: the same floats ----------
+
+def test_deprecated_renderer_names_answer_the_same() -> None:
+    from mwidth import Renderer
+    d, e = device("phantom-l2"), environment("soft")
+    base = Controller(1e-3, Filter.cascade(2, 25.0), 1)
+    w = np.array([2.0, 60.0, 900.0])
+    for r in (Renderer.direct(K=80.0, B=0.03, M=0.05), Renderer.direct(M=0.1), Renderer.indirect(0.2, 300.0, 0.4)):
+        c = base.with_renderer(r)
+        pairs = [
+            (old(mwidth.renderer_bounds, d, base, r, "K", env=e), new(mwidth.stability_bounds, d, c, e, vary="K")),
+            (old(mwidth.renderer_bounds, d, base, r), new(mwidth.stability_bounds, d, c)),
+            (old(mwidth.renderer_passivity, d, base, r, "B"), new(mwidth.passivity_bounds, d, c, vary="B")),
+            (old(mwidth.renderer_noise, d, base, r), new(mwidth.noise, d, c)),
+            (old(mwidth.renderer_radius, d, base, r, e), new(mwidth.closed_loop_radius, d, c, e)),
+        ]
+        for a, b in pairs:
+            assert repr(a) == repr(b)          # every float the same (nan too)
+        Z = old(mwidth.renderer_impedance, d, base, r, w, e)
+        assert np.array_equal(Z, new(closed_loop_impedance, w, d, c, e))
+        EM, ED = old(mwidth.effective_mass_damping, d, base, r, w, e)
+        eff = new(effective_impedance, w, d, c, e)
+        assert np.array_equal(EM, eff["EM"]) and np.array_equal(ED, eff["ED"])
+        lc = old(mwidth.renderer_limit_cycle, d, base, r, e)
+        lc_new = new(mwidth.limit_cycle, d, c, e)
+        assert (lc.exists, lc.frequency_hz, lc.amplitude_m) == (lc_new.limit_cycle, lc_new.frequency_hz,
+                                                                lc_new.amplitude_m) or not (lc.exists or lc_new.limit_cycle)
+        C = old(mwidth.renderer_response, base, r, w)
+        assert np.array_equal(C, new(mwidth.renderer.response, base, r, w))

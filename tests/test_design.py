@@ -323,10 +323,16 @@ def test_daemon_takes_to_ini(designs, rtd: Path, tmp_path: Path, M: float) -> No
 def test_cli_ini_custom_device_runs_dry(rtd: Path, tmp_path: Path) -> None:
     ini = tmp_path / "d.ini"
     r = run_cli("design", "--m", "0.094", "--b", "0.13", "--c", "0.11", "--delta", "5.25e-5",
-                "--env", "soft,rigid", "--M", "0.1", "--ini", str(ini))
+                "--env", "soft,rigid", "--M", "0.1", "--ini", str(ini), "--workspace", "0.12")
     assert r.returncode == 0, r.stderr
-    assert "preset = custom" in ini.read_text()
-    assert dry_run(rtd, ini).returncode == 0
+    assert "preset = custom" in ini.read_text() and "workspace_m = 0.12" in ini.read_text()
+    dry = dry_run(rtd, ini)
+    assert dry.returncode == 0, dry.stderr
+    assert "workspace_m = 0.12" in dry.stdout
+    # without the workspace the daemon would refuse the file: design refuses to write it
+    r = run_cli("design", "--m", "0.094", "--b", "0.13", "--c", "0.11", "--delta", "5.25e-5",
+                "--env", "soft,rigid", "--M", "0.1", "--ini", str(tmp_path / "e.ini"))
+    assert r.returncode == 2 and "--workspace must be given" in r.stderr and not (tmp_path / "e.ini").exists()
 
 
 @pytest.mark.parametrize("args, option", [

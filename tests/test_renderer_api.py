@@ -190,45 +190,6 @@ def test_mass_renderer_answers_are_the_c_functions_bit_for_bit(dname, fspec, del
         not lc.limit_cycle and not lo.exists and math.isnan(lc.A) and math.isnan(lo.A))
 
 
-# ---- the deprecated names: the same floats, with a warning ----------------
-
-def test_deprecated_renderer_names_warn_and_answer_the_same():
-    d, e = mwidth.device("phantom-l2"), mwidth.environment("soft")
-    base = Controller(1e-3, Filter.cascade(2, 25.0), 1)
-    w = np.array([2.0, 60.0, 900.0])
-    for r in (Renderer.direct(K=80.0, B=0.03, M=0.05), Renderer.direct(M=0.1), Renderer.indirect(0.2, 300.0, 0.4)):
-        c = base.with_renderer(r)
-        pairs = [
-            (lambda: mwidth.renderer_bounds(d, base, r, "K", env=e), lambda: mwidth.stability_bounds(d, c, e, vary="K")),
-            (lambda: mwidth.renderer_bounds(d, base, r), lambda: mwidth.stability_bounds(d, c)),
-            (lambda: mwidth.renderer_passivity(d, base, r, "B"), lambda: mwidth.passivity_bounds(d, c, vary="B")),
-            (lambda: mwidth.renderer_noise(d, base, r), lambda: mwidth.noise(d, c)),
-            (lambda: mwidth.renderer_radius(d, base, r, e), lambda: mwidth.closed_loop_radius(d, c, e)),
-        ]
-        for old, new in pairs:
-            with pytest.warns(DeprecationWarning, match="deprecated; call"):
-                a = old()
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", DeprecationWarning)
-                b = new()
-            assert repr(a) == repr(b)          # every float the same (nan too)
-        with pytest.warns(DeprecationWarning):
-            Z = mwidth.renderer_impedance(d, base, r, w, e)
-        assert np.array_equal(Z, mwidth.closed_loop_impedance(w, d, c, e))
-        with pytest.warns(DeprecationWarning):
-            EM, ED = mwidth.effective_mass_damping(d, base, r, w, e)
-        eff = mwidth.effective_impedance(w, d, c, e)
-        assert np.array_equal(EM, eff["EM"]) and np.array_equal(ED, eff["ED"])
-        with pytest.warns(DeprecationWarning):
-            lc = mwidth.renderer_limit_cycle(d, base, r, e)
-        new = mwidth.limit_cycle(d, c, e)
-        assert (lc.exists, lc.frequency_hz, lc.amplitude_m) == (new.limit_cycle, new.frequency_hz, new.amplitude_m) \
-            or not (lc.exists or new.limit_cycle)
-        with pytest.warns(DeprecationWarning):
-            C = mwidth.renderer_response(base, r, w)
-        assert np.array_equal(C, mwidth.renderer.response(base, r, w))
-
-
 # ---- bad values -----------------------------------------------------------
 
 @pytest.mark.parametrize("kw,name", [(dict(Mp=0.0, Kc=1.0), "Mp"), (dict(Mp=1.0, Kc=-1.0), "Kc"),

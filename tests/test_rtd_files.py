@@ -365,4 +365,6 @@ def test_signal_during_start_up_ends_cleanly(rtd: Path, tmp_path: Path, sig: int
     n = int(re.search(r"stopped \(signal\) after (\d+) cycles", err).group(1))
     rows = data_rows(log) if log.exists() else []
     assert len(rows) == n
-    assert all(int(r.split(",")[10]) & 1 == 0 for r in rows[:3])   # amplifier off before 3 valid frames
+    # the amplifier goes on in the cycle whose frame is the 3rd valid one (safety.valid_frames), not before
+    assert all(int(r.split(",")[10]) & 1 == 0 for r in rows[:2])
+    assert all(int(r.split(",")[10]) & 1 == 1 for r in rows[2:3])

@@ -120,6 +120,7 @@ def test_gpio_real_libgpiod_path(root: Path, built_lib: Path) -> None:
     assert r.returncode == 2
     assert f"gpio: cannot open {target}" in r.stderr
     nm = subprocess.run(["nm", "-u", str(rtd)], capture_output=True, text=True).stdout
+    # the USB backend: libusb finds the device, the cycle's transfers are usbfs URBs (ioctl)
     for sym in ("gpiod_chip_open", "gpiod_chip_request_lines", "gpiod_line_request_read_edge_events",
-                "libusb_submit_transfer"):
+                "libusb_get_device_list", "ioctl"):
         assert sym in nm

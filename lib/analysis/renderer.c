@@ -658,7 +658,7 @@ MW_API int mw_renderer_norm_l1(const mw_loop *loop, const mw_renderer *r, double
         /* z^2 + a1 z + a2, a2 = 1 - Bc T/Mp, a1 = -2 + Bc T/Mp + Kc T^2/Mp: inside
          * the unit circle iff 0 < Bc T/Mp < 2 and 0 < Kc T^2/Mp < 4 - 2 Bc T/Mp
          * (Jury); the refusal names the key that breaks it */
-        if (!(rad < 1.0) && !(Bc * T / Mp > 0.0))
+        if (!(rad < 1.0) && !(Bc * T / Mp > 0.0) && Kc * T * T / Mp < 4.0)
             return mw__param_fail(err, "Bc", "must be > 0: with no coupling damping the proxy oscillates "
                                   "on its coupling undamped (poles on the unit circle)", Bc);
         if (!(rad < 1.0) && !(Bc * T / Mp < 2.0) && Kc * T * T / Mp < 4.0)

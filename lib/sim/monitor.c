@@ -5,7 +5,6 @@
  * mwidth-rtd on the live loop give bit-identical statistics. m, N, s. */
 #include "mwidth/monitor.h"
 #include "internal.h"
-#include "mwidth/renderer.h"
 
 #include <string.h>
 

@@ -134,6 +134,8 @@ MW_API int mw_simulate(const mw_sim_config *cfg, size_t n, const mw_sim_out *out
         unsigned flags = (mw_law_status(&law) & MW_LAW_SATURATED) ? MW_SIM_SATURATED : 0u;
         if (mw_plant_stuck(&plant))
             flags |= MW_SIM_STUCK;
+        if (mw_law_status(&law) & MW_LAW_FAULT)
+            flags |= MW_SIM_LAW_FAULT;
         line[head] = F;                          /* ring buffer of the last d+1 outputs */
         Fa = 0.0 - line[(head + 1) % (d + 1)];   /* F[k - d] (0 before the start) */
         head = (head + 1) % (d + 1);

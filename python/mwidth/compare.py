@@ -198,6 +198,8 @@ def _simulation(device: Device, controller: Controller, r: Renderer, envs: Seque
                            duration=DURATION, quantize=True, renderer="indirect", Mp=r.Mp, Kc=r.Kc, Bc=r.Bc)
         cls = classify(res, impulse_end=end, quantum=device.delta)
         stop = daemon_monitor(res, device, ctl, r)
+        if stop is None and res.law_fault.any():
+            stop = "law fault"      # a state that overflowed (a diverging proxy): the daemon's MW_EFAULT
         after = res.t >= end
         bounded = res.diverged_at is None
         stable = bounded and cls.cls != "unstable" and stop is None

@@ -166,11 +166,12 @@ class Design:
                             "device": {k: getattr(self.device, k) for k in ("m", "b", "c", "delta")},
                             "envs": [{"me": e.me, "be": e.be, "ke": e.ke} for e in self.envs]}}
 
-    def to_ini(self, device_name: Optional[str] = None) -> str:
+    def to_ini(self, device_name: Optional[str] = None, workspace_m: Optional[float] = None) -> str:
         """The daemon's configuration of the best design (mwidth-rtd -c FILE):
         [daemon] period_us, [law] the mass renderer (direct, K = B = 0) with
         M / filter / n / f0, [device] (the preset
-        named, else custom m b c delta), [preflight] the environments that
+        named, else custom m b c delta; workspace_m [m], the workspace
+        half-width, when given: the daemon needs it for a custom device), [preflight] the environments that
         are presets (the gate knows no others), the margin and the delay."""
         if self.best is None:
             raise ValueError(f"no feasible design for M = {self.M} kg: nothing to configure")
@@ -194,6 +195,8 @@ class Design:
             d = self.device
             lines += ["preset = custom", f"m = {d.m!r}", f"b = {d.b!r}", f"c = {d.c!r}",
                       f"delta = {d.delta!r}"]
+        if workspace_m is not None:
+            lines.append(f"workspace_m = {float(workspace_m)!r}")
         lines += ["", "[preflight]"]
         if len(names) < len(self.envs):
             lines.append("; environments given as me:be:ke are not presets: the gate checks the others")

@@ -133,7 +133,8 @@ class SimResult:
 
     t [s], x true position [m], xq what the law read [m], v [m/s], F_a the
     actuator force held over the sample [N], F_e the external force [N], flags
-    (bit 1 saturated, bit 2 stuck); ``diverged_at`` is the first sample index
+    (bit 1 saturated, bit 2 stuck, bit 4 the law's fault latched: the law
+    gives 0 N from there, and the daemon stops on it); ``diverged_at`` is the first sample index
     whose state broke the |x|/|v| bound, or None."""
     t: NDArray[np.float64]
     x: NDArray[np.float64]
@@ -151,6 +152,10 @@ class SimResult:
     @property
     def stuck(self) -> NDArray[np.bool_]:
         return (self.flags & int(lib.MW_SIM_STUCK)) != 0
+
+    @property
+    def law_fault(self) -> NDArray[np.bool_]:
+        return (self.flags & int(lib.MW_SIM_LAW_FAULT)) != 0
 
 
 _SIM_DEFAULTS = {"T": 1e-3, "n": 2}

@@ -59,6 +59,7 @@ typedef struct mw_sim_config {
 /* per-sample flag bits */
 #define MW_SIM_SATURATED 0x1u      /* the law clipped to +-F_max or the actuator to +-F_act_max */
 #define MW_SIM_STUCK     0x2u      /* static friction held the body at t_k */
+#define MW_SIM_LAW_FAULT 0x4u      /* the law's fault is latched (0 N): mwidth-rtd stops on it (MW_EFAULT) */
 
 /* Caller-provided output arrays of length >= n; any may be NULL. */
 typedef struct mw_sim_out {

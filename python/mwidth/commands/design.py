@@ -117,6 +117,9 @@ def register(sub) -> None:
                         "with the chosen design (needs matplotlib: mwidth[plot])")
     p.add_argument("--ini", metavar="FILE", type=OutPath((".ini", ".conf")),
                    help="write the daemon configuration of the best design (mwidth-rtd -c FILE)")
+    p.add_argument("--workspace", type=Num(1e-4, 100), metavar="M",
+                   help="the device's workspace half-width [m], 1e-4..100, written as device.workspace_m "
+                        "with --ini (needed for a custom device; a preset has its own)")
     add_json(p, '"feasible", "best": {"filter": {"kind", "order", "f0" [Hz]}, "band_hz", '
                 '"M_allowed" [kg, kg], "noise_free_M" [kg], "active_constraint", "slack"}, '
                 '"pareto": [...], "nearest_feasible_M" [kg], "blocking_constraint", "worst_point", '
@@ -159,9 +162,12 @@ def run(args: argparse.Namespace) -> int:
             raise UsageError(f"--ini: no feasible design for M = {d.M:g} kg to configure "
                              f"(nearest feasible M = {d.nearest_M:.6g} kg)")
         name = device_name(args)
+        if name == "custom" and args.workspace is None:
+            raise UsageError("--workspace must be given with --ini for a custom device: mwidth-rtd needs its "
+                             "workspace half-width (device.workspace_m), in [0.0001, 100] m")
         try:
             with open(args.ini, "w") as fh:
-                fh.write(d.to_ini(None if name == "custom" else name))
+                fh.write(d.to_ini(None if name == "custom" else name, workspace_m=args.workspace))
         except OSError as e:
             raise write_error("--ini", args.ini, e) from None
         out["ini"] = args.ini
