@@ -70,7 +70,8 @@ $(STATIC): $(LIB_OBJ)
 
 # relinked when the SONAME changes (the stamp holds SOVERSION among the paths)
 $(SHARED): $(LIB_OBJ) $(B)/install-paths.stamp
-	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@ $(LIB_OBJ) $(LDFLAGS) $(LIB_LIBS)
+	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@.tmp $(LIB_OBJ) $(LDFLAGS) $(LIB_LIBS)
+	mv -f $@.tmp $@
 	ln -sf libmwidth.so.$(VERSION) $(B)/libmwidth.so.$(SOVERSION)
 	ln -sf libmwidth.so.$(SOVERSION) $(B)/libmwidth.so
 

@@ -58,12 +58,17 @@ $(B)/rt/preflight_child.o: MW_CFLAGS += -DMW_RTD_LIBEXECDIR='"$(LIBEXECDIR)"'
 $(B)/rt/preflight_child.o: $(RTD_GATE_VARS)
 
 # no LAPACK in the real-time process: a libmwidth object that needs it would
-# fail this link (the analysis belongs in the gate helper)
+# fail this link (the analysis belongs in the gate helper). Both binaries are
+# linked beside and renamed over: a relink (`make install PREFIX=...` names
+# another helper directory) never leaves a half-written binary to a program
+# running it at that moment.
 $(RTD): $(RTD_OBJ) $(STATIC) | $(RTD_GATE)
-	$(CC) $(CFLAGS) -o $@ $(RTD_OBJ) $(STATIC) $(LDFLAGS) $(RT_LIBS) -lm -lpthread
+	$(CC) $(CFLAGS) -o $@.tmp $(RTD_OBJ) $(STATIC) $(LDFLAGS) $(RT_LIBS) -lm -lpthread
+	mv -f $@.tmp $@
 
 $(RTD_GATE): $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC)
-	$(CC) $(CFLAGS) -o $@ $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
+	$(CC) $(CFLAGS) -o $@.tmp $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
+	mv -f $@.tmp $@
 
 # the tests that build a umockdev testbed (run under umockdev-wrapper)
 RT_UMOCKDEV_TESTS := test_rt_usb test_rt_gpio

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import make
+
 
 @pytest.fixture(scope="module")
 def rtd(root: Path) -> Path:
@@ -89,11 +91,11 @@ def test_the_child_gate_gives_the_in_process_verdict(rtd: Path, root: Path) -> N
 
 def test_install_puts_the_gate_helper_where_the_daemon_looks(root: Path, tmp_path: Path) -> None:
     dest = tmp_path / "dest"
-    subprocess.run(["make", "-s", "install-rt", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True)
+    make("install-rt", "PREFIX=/usr", f"DESTDIR={dest}")
     gate = dest / "usr/libexec/mwidth-rtd-gate"
     assert gate.is_file() and gate.stat().st_mode & 0o111
     # the installed daemon looks for it there (its compiled-in MW_RTD_LIBEXECDIR);
-    # a fresh build for this prefix, so the build tree's own daemon is untouched
+    # (the build tree's daemon is relinked for this prefix: under the build lock, renamed over)
     strings = subprocess.run(["strings", str(dest / "usr/bin/mwidth-rtd")], capture_output=True, text=True,
                              check=True).stdout
     assert "/usr/libexec" in strings.split("\n")
@@ -103,8 +105,7 @@ def test_install_writes_only_inside_destdir_prefix(root: Path, tmp_path: Path) -
     """`make install` stays inside DESTDIR/PREFIX; the host files (limits.d, the
     unit's /etc/mwidth-rtd.ini) come only from `make install-system`, which says so"""
     dest = tmp_path / "dest"
-    subprocess.run(["make", "-s", "install", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True,
-                   capture_output=True)
+    make("install", "PREFIX=/usr", f"DESTDIR={dest}", capture_output=True)
     written = [p.relative_to(dest) for p in dest.rglob("*") if p.is_file()]
     assert written and all(p.parts[0] == "usr" for p in written), [str(p) for p in written if p.parts[0] != "usr"]
     for page in ("usr/share/man/man1/mwidth.1", "usr/share/man/man8/mwidth-rtd.8"):
