@@ -9,6 +9,9 @@
 # the one place the version lives is VERSION; version.h, mwidth.pc, the CMake
 # package files and the Python package take it from there
 VERSION      := $(shell cat VERSION)
+# its numeric part (X.Y.Z of a development version X.Y.Z.devN): the shared
+# library's file name, version.h's MAJOR/MINOR/PATCH and CMake's version
+VERSION_NUM  := $(firstword $(subst .dev, ,$(VERSION)))
 SOVERSION    := 1
 PREFIX       ?= /usr/local
 DESTDIR      ?=
@@ -43,7 +46,7 @@ LIB_SRC   := $(MW_LAYER_SRC)
 LIB_OBJ   := $(patsubst lib/%.c,$(B)/lib/%.o,$(LIB_SRC))
 LIB_HDR   := $(wildcard $(patsubst %,lib/%/*.h,$(MW_LAYERS)) lib/include/*.h lib/include/mwidth/*.h)
 STATIC    := $(B)/libmwidth.a
-SHARED    := $(B)/libmwidth.so.$(VERSION)
+SHARED    := $(B)/libmwidth.so.$(VERSION_NUM)
 PC        := $(B)/mwidth.pc
 CMAKE_PKG := $(B)/cmake/mwidthConfig.cmake $(B)/cmake/mwidthConfigVersion.cmake
 VERSION_H := lib/include/mwidth/version.h
@@ -55,7 +58,7 @@ lib: $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG)
 # version.h is generated from VERSION but kept in the tree, so that lib/ builds
 # alone (the Python sdist, a controller's own build); rewritten only on change
 $(VERSION_H): VERSION lib/version.h.in
-	@v='$(VERSION)'; maj=$${v%%.*}; rest=$${v#*.}; min=$${rest%%.*}; pat=$${rest#*.}; \
+	@v='$(VERSION)'; n='$(VERSION_NUM)'; maj=$${n%%.*}; rest=$${n#*.}; min=$${rest%%.*}; pat=$${rest#*.}; \
 	sed -e "s|@VERSION@|$$v|" -e "s|@MAJOR@|$$maj|" -e "s|@MINOR@|$$min|" -e "s|@PATCH@|$$pat|" \
 	    lib/version.h.in > $@.tmp; \
 	if cmp -s $@.tmp $@; then rm -f $@.tmp; touch $@; else mv $@.tmp $@; echo "generated $@ ($$v)"; fi
@@ -72,12 +75,12 @@ $(STATIC): $(LIB_OBJ)
 $(SHARED): $(LIB_OBJ) $(B)/install-paths.stamp
 	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@.tmp $(LIB_OBJ) $(LDFLAGS) $(LIB_LIBS)
 	mv -f $@.tmp $@
-	ln -sf libmwidth.so.$(VERSION) $(B)/libmwidth.so.$(SOVERSION)
+	ln -sf libmwidth.so.$(VERSION_NUM) $(B)/libmwidth.so.$(SOVERSION)
 	ln -sf libmwidth.so.$(SOVERSION) $(B)/libmwidth.so
 
 # the installed paths are baked into mwidth.pc: the stamp holds them and
 # changes (making mwidth.pc and the CMake files again) whenever one does
-PKG_VARS := $(PREFIX)|$(LIBDIR)|$(INCLUDEDIR)|$(CMAKEDIR)|$(VERSION)|$(SOVERSION)|$(PC_REQUIRES)|$(PC_LIBS_PRIVATE)
+PKG_VARS := $(VERSION_NUM)|$(PREFIX)|$(LIBDIR)|$(INCLUDEDIR)|$(CMAKEDIR)|$(VERSION)|$(SOVERSION)|$(PC_REQUIRES)|$(PC_LIBS_PRIVATE)
 $(B)/install-paths.stamp: FORCE
 	@mkdir -p $(@D)
 	@echo '$(PKG_VARS)' | cmp -s - $@ || echo '$(PKG_VARS)' > $@
@@ -93,8 +96,8 @@ $(PC): lib/mwidth.pc.in $(B)/install-paths.stamp
 # DESTDIR staging tree or a moved prefix works as well
 $(B)/cmake/%.cmake: cmake/%.cmake.in $(B)/install-paths.stamp
 	@mkdir -p $(@D)
-	sed -e 's|@VERSION@|$(VERSION)|' -e 's|@SOVERSION@|$(SOVERSION)|' \
-	    -e 's|@VERSION_MAJOR@|$(word 1,$(subst ., ,$(VERSION)))|' -e 's|@VERSION_MINOR@|$(word 2,$(subst ., ,$(VERSION)))|' \
+	sed -e 's|@VERSION@|$(VERSION_NUM)|' -e 's|@SOVERSION@|$(SOVERSION)|' \
+	    -e 's|@VERSION_MAJOR@|$(word 1,$(subst ., ,$(VERSION_NUM)))|' -e 's|@VERSION_MINOR@|$(word 2,$(subst ., ,$(VERSION_NUM)))|' \
 	    -e "s|@SIZEOF_VOID_P@|$$(echo __SIZEOF_POINTER__ | $(CC) -E -P - | tail -n 1)|" \
 	    -e "s|@LIBDIR_FROM_CMAKEDIR@|$$(realpath -m --relative-to='$(CMAKEDIR)' '$(LIBDIR)')|" \
 	    -e "s|@INCLUDEDIR_FROM_CMAKEDIR@|$$(realpath -m --relative-to='$(CMAKEDIR)' '$(INCLUDEDIR)')|" $< > $@
@@ -103,7 +106,7 @@ install: lib
 	install -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCLUDEDIR)/mwidth $(DESTDIR)$(PKGCONFIGDIR) $(DESTDIR)$(CMAKEDIR)
 	install -m 644 $(STATIC) $(DESTDIR)$(LIBDIR)/
 	install -m 755 $(SHARED) $(DESTDIR)$(LIBDIR)/
-	ln -sf libmwidth.so.$(VERSION) $(DESTDIR)$(LIBDIR)/libmwidth.so.$(SOVERSION)
+	ln -sf libmwidth.so.$(VERSION_NUM) $(DESTDIR)$(LIBDIR)/libmwidth.so.$(SOVERSION)
 	ln -sf libmwidth.so.$(SOVERSION) $(DESTDIR)$(LIBDIR)/libmwidth.so
 	install -m 644 lib/include/mwidth.h $(DESTDIR)$(INCLUDEDIR)/
 	install -m 644 lib/include/mwidth/*.h $(DESTDIR)$(INCLUDEDIR)/mwidth/

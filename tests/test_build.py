@@ -22,7 +22,9 @@ ROOT = Path(__file__).resolve().parent.parent
 VERSION = (ROOT / "VERSION").read_text().strip()
 # the ABI version (the SONAME), apart from the package version (Makefile, check-abidiff)
 SOVERSION = re.search(r"^SOVERSION\s*:=\s*(\d+)$", (ROOT / "Makefile").read_text(), re.M).group(1)
-MAJOR, MINOR, PATCH = (int(x) for x in VERSION.split("."))
+# a release X.Y.Z, or X.Y.Z.devN between releases (the numbers of the next one)
+VERSION_NUM = re.fullmatch(r"(\d+\.\d+\.\d+)(?:\.dev\d+)?", VERSION).group(1)
+MAJOR, MINOR, PATCH = (int(x) for x in VERSION_NUM.split("."))
 EXAMPLE_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
 # the tests that change build/ (its install prefix) run on one xdist worker,
 # with test_core_embed.py's, and each make holds the build/ lock
@@ -46,7 +48,7 @@ def make_env(**extra: str) -> dict[str, str]:
 
 
 def test_only_mw_symbols_exported(built_lib: Path) -> None:
-    so = built_lib / f"libmwidth.so.{VERSION}"
+    so = built_lib / f"libmwidth.so.{VERSION_NUM}"
     syms = [line.split()[-1] for line in run(["nm", "-D", "--defined-only", str(so)]).splitlines()]
     assert syms, "no exported symbols"
     assert [s for s in syms if not s.startswith("mw_")] == []
@@ -58,14 +60,14 @@ def test_only_mw_symbols_exported(built_lib: Path) -> None:
 
 
 def test_soname(built_lib: Path) -> None:
-    dyn = run(["readelf", "-d", str(built_lib / f"libmwidth.so.{VERSION}")])
+    dyn = run(["readelf", "-d", str(built_lib / f"libmwidth.so.{VERSION_NUM}")])
     assert f"Library soname: [libmwidth.so.{SOVERSION}]" in dyn
 
 
 # ---- one version ---------------------------------------------------------------
 
 def test_version_comes_from_one_place(built_lib: Path) -> None:
-    assert re.fullmatch(r"\d+\.\d+\.\d+", VERSION)
+    assert re.fullmatch(r"\d+\.\d+\.\d+(\.dev\d+)?", VERSION)
     h = (ROOT / "lib/include/mwidth/version.h").read_text()
     assert re.search(rf'#define MW_VERSION_STRING "{re.escape(VERSION)}"', h)
     for name, num in (("MAJOR", MAJOR), ("MINOR", MINOR), ("PATCH", PATCH)):
@@ -73,8 +75,8 @@ def test_version_comes_from_one_place(built_lib: Path) -> None:
     pc = (built_lib / "mwidth.pc").read_text()
     assert re.search(rf"^Version: {re.escape(VERSION)}$", pc, re.M)
     cmake = (built_lib / "cmake/mwidthConfigVersion.cmake").read_text()
-    assert f'set(PACKAGE_VERSION "{VERSION}")' in cmake
-    assert f"libmwidth.so.{VERSION}" in (built_lib / "cmake/mwidthConfig.cmake").read_text()
+    assert f'set(PACKAGE_VERSION "{VERSION_NUM}")' in cmake
+    assert f"libmwidth.so.{VERSION_NUM}" in (built_lib / "cmake/mwidthConfig.cmake").read_text()
     # the Makefile reads VERSION (no number of its own) ...
     mk = (ROOT / "Makefile").read_text()
     assert "VERSION      := $(shell cat VERSION)" in mk and VERSION not in mk
@@ -86,7 +88,11 @@ def test_version_comes_from_one_place(built_lib: Path) -> None:
     # CHANGELOG: an Unreleased section above this version's
     log = (ROOT / "CHANGELOG.md").read_text()
     heads = re.findall(r"^## (\S+)", log, re.M)
-    assert heads[0] == "Unreleased" and VERSION in heads
+    if VERSION != VERSION_NUM:      # a development version: the Unreleased section names it
+        assert re.search(rf"^## Unreleased \({re.escape(VERSION)}\)$", log, re.M)
+        assert heads[0] == "Unreleased" and VERSION_NUM not in heads
+    else:
+        assert heads[0] == "Unreleased" and VERSION in heads
 
 
 def test_python_package_and_c_library_agree(root: Path) -> None:
@@ -135,7 +141,7 @@ def check_example(exe: Path, *, shared: bool) -> None:
 
 
 def test_install_layout(prefix: Path) -> None:
-    assert os.readlink(prefix / f"lib/libmwidth.so.{SOVERSION}") == f"libmwidth.so.{VERSION}"
+    assert os.readlink(prefix / f"lib/libmwidth.so.{SOVERSION}") == f"libmwidth.so.{VERSION_NUM}"
     assert (prefix / "include/mwidth.h").is_file() and (prefix / "include/mwidth/law.h").is_file()
     pc = (prefix / "lib/pkgconfig/mwidth.pc").read_text()
     # the prefix of this install, not the one the tree was first built for
@@ -208,12 +214,12 @@ def test_consumer_via_cmake_find_package(prefix: Path, tmp_path: Path, static: b
 
 
 def test_cmake_version_file_rejects_other_versions(prefix: Path, tmp_path: Path) -> None:
-    ok = cmake_consumer(tmp_path, prefix, static=False, want=f"{VERSION} EXACT")
+    ok = cmake_consumer(tmp_path, prefix, static=False, want=f"{VERSION_NUM} EXACT")
     assert ok.returncode == 0, ok.stdout + ok.stderr
     newer = f"{MAJOR}.{MINOR + 1}"            # a later minor (or, from 1.0, major) version
     bad = cmake_consumer(tmp_path, prefix, static=False, want=newer)
     assert bad.returncode != 0
-    assert f"mwidth/mwidthConfig.cmake, version: {VERSION}" in bad.stderr, bad.stderr
+    assert f"mwidth/mwidthConfig.cmake, version: {VERSION_NUM}" in bad.stderr, bad.stderr
 
 
 def test_cmake_package_is_relocatable(tmp_path: Path) -> None:
@@ -221,7 +227,7 @@ def test_cmake_package_is_relocatable(tmp_path: Path) -> None:
     # mwidthConfig.cmake are relative to it, so the staged copy is found as is
     dest = tmp_path / "stage"
     run(["make", "-s", "install", "PREFIX=/usr/local", f"DESTDIR={dest}"], cwd=ROOT, env=make_env())
-    cfg = cmake_consumer(tmp_path, dest / "usr/local", static=True, want=VERSION)
+    cfg = cmake_consumer(tmp_path, dest / "usr/local", static=True, want=VERSION_NUM)
     assert cfg.returncode == 0, cfg.stdout + cfg.stderr
     run(["cmake", "--build", str(tmp_path / "build"), "-j2", "--target", "render_mass"])
     check_example(tmp_path / "build/render_mass", shared=False)

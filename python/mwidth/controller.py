@@ -44,7 +44,10 @@ def _real_or_array(name: str, v: Any, kind: str = "f") -> Any:
     return as_array(name, v, kind)
 
 
-@dataclass(frozen=True)
+_DEFAULT: Any = object()     # "not given" for Controller's filter (None is a wrong value, refused)
+
+
+@dataclass(frozen=True, init=False)
 class Controller:
     """The control path of Fig. 1: sample period ``T`` [s] (1e-6..1), the
     low-pass ``filter`` (an mwidth.Filter; default the paper's cascade n = 2,
@@ -67,13 +70,29 @@ class Controller:
     T: Any = 1e-3
     filter: Filter = field(default_factory=_default_filter)
     delay: Any = 0
-    M: float = field(default=0.0, kw_only=True)
-    F_max: float = field(default=10.0, kw_only=True)
-    renderer: Any = field(default=None, kw_only=True)
+    M: float = 0.0
+    F_max: float = 10.0
+    renderer: Any = None
     # the designed C filter / the cascade's w0 [rad/s], computed once
     _w0: float = field(default=0.0, init=False, repr=False, compare=False)
     _cfilter: Any = field(default=None, init=False, repr=False, compare=False)
     _loop: Any = field(default=None, init=False, repr=False, compare=False)
+
+    # M, F_max and renderer are keyword-only, written out (dataclass's
+    # kw_only needs Python 3.10; the package supports 3.9)
+    def __init__(self, T: Any = 1e-3, filter: Filter = _DEFAULT, delay: Any = 0, *, M: float = 0.0,
+                 F_max: float = 10.0, renderer: Any = None) -> None:
+        set_ = functools.partial(object.__setattr__, self)
+        set_("T", T)
+        set_("filter", _default_filter() if filter is _DEFAULT else filter)
+        set_("delay", delay)
+        set_("M", M)
+        set_("F_max", F_max)
+        set_("renderer", renderer)
+        set_("_w0", 0.0)
+        set_("_cfilter", None)
+        set_("_loop", None)
+        self.__post_init__()
 
     def __post_init__(self) -> None:
         if not isinstance(self.filter, Filter):

@@ -11,13 +11,14 @@ extern "C" {
 #endif
 
 #define MW_VERSION_MAJOR 0
-#define MW_VERSION_MINOR 1
+#define MW_VERSION_MINOR 2
 #define MW_VERSION_PATCH 0
-#define MW_VERSION_STRING "0.1.0"
+#define MW_VERSION_STRING "0.2.0.dev0"
 
 /** The version of the library actually linked.
- * @return "MAJOR.MINOR.PATCH", a static string (compare MW_VERSION_STRING,
- *         the version compiled against) */
+ * @return "MAJOR.MINOR.PATCH", or "MAJOR.MINOR.PATCH.devN" between releases
+ *         (the numbers are those of the next release), a static string
+ *         (compare MW_VERSION_STRING, the version compiled against) */
 const char *mw_version(void);
 
 #ifdef __cplusplus
