@@ -45,7 +45,8 @@ static const cli_opt opts[] = {
      "print the \"# Histogram\" rows (1 us bins) in the summary"},
     {"dry-run", 0, NULL, O_DRY, NULL, NULL, 0,
      "run every configuration and preflight check, print the effective configuration and the "
-     "verdict, and stop before any device is opened"},
+     "verdict, and stop before any device is opened (with --json FILE, the verdict and the preflight's "
+     "ranges as JSON)"},
     {"json", 0, "FILE", O_JSON, NULL, NULL, 0, "also write the summary as JSON to FILE (- = stdout)"},
     {"overwrite", 0, NULL, O_OVERWRITE, NULL, NULL, 0,
      "let --log and --json replace an existing regular file: the new one is written beside it and "

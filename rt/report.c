@@ -148,3 +148,36 @@ int mw_report_json(const mw_report *r, FILE *f)
     fprintf(f, "}\n}\n");
     return status(f);
 }
+
+/* a number, or null where it is none (NAN: an empty range, no noise bound) */
+static const char *num(double v, char *buf, size_t len)
+{
+    if (v != v || v - v != 0.0)
+        snprintf(buf, len, "null");
+    else
+        snprintf(buf, len, "%.17g", v);
+    return buf;
+}
+
+int mw_report_dry_json(const mw_rt_config *cfg, const mw_preflight *pf, const char *backend,
+                       const char *verdict, FILE *f)
+{
+    char a[32], b[32], c[32];
+    fprintf(f, "{\n  \"file_version\": 2,\n  \"program\": \"mwidth-rtd\",\n  \"dry_run\": true,\n");
+    fprintf(f, "  \"verdict\": \"%s\",\n  \"backend\": \"%s\",\n  \"period_us\": %d,\n  \"M_kg\": %.17g,\n",
+            verdict, backend, cfg->period_us, pf->M);
+    filter_json(cfg, f);
+    renderer_json(cfg, cfg->M, f);
+    fprintf(f, "  \"monitor\": \"%s\",\n", cfg->monitor ? "on" : "off");
+    fprintf(f, "  \"preflight\": {\"param\": \"%s\", \"value\": %s, \"T_us\": %d, \"delay\": %d,\n",
+            pf->param ? pf->param : "M", num(pf->M, a, sizeof a), pf->T_us, pf->delay);
+    fprintf(f, "    \"stable_range\": [%s, %s], ", num(pf->M_min, a, sizeof a), num(pf->M_max, b, sizeof b));
+    fprintf(f, "\"allowed\": [%s, %s], \"margin\": %.17g,\n", num(pf->M_lo, a, sizeof a), num(pf->M_hi, b, sizeof b),
+            cfg->margin);
+    fprintf(f, "    \"env_min\": \"%s\", \"env_max\": \"%s\",\n", pf->env_min, pf->env_max);
+    fprintf(f, "    \"noise_free_M\": %s, \"noise_force_N\": %s, \"c_N\": %s,\n", num(pf->M_noise_free, a, sizeof a),
+            num(pf->noise_force, b, sizeof b), num(pf->c, c, sizeof c));
+    fprintf(f, "    \"stable\": %s, \"noise_free\": %s}\n}\n", pf->stable_ok ? "true" : "false",
+            pf->noise_ok ? "true" : "false");
+    return status(f);
+}

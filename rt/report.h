@@ -26,5 +26,12 @@ typedef struct mw_report {
 int mw_report_text(const mw_report *r, FILE *out);
 /* The JSON summary. Returns 0, or the errno of a failed write. */
 int mw_report_json(const mw_report *r, FILE *out);
+/* The JSON of a dry run (--dry-run --json): the configuration the run would
+ * take and the preflight's verdict ("OK", "UNSAFE (forced)", "REFUSE"), with
+ * the stable and allowed ranges [kg] (null where none) and the eq. 37 noise
+ * bound. Returns 0, or the errno of a failed write. */
+struct mw_preflight;
+int mw_report_dry_json(const mw_rt_config *cfg, const struct mw_preflight *pf, const char *backend,
+                       const char *verdict, FILE *out);
 
 #endif

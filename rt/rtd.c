@@ -103,6 +103,38 @@ static int refuse(rtd *r, int code, const char *msg)
     return 2;
 }
 
+/* --dry-run --json FILE: the verdict as JSON, under the output-file rules
+ * (outfile.h: created new, or replacing by rename with --overwrite). 0, or 1
+ * when the file could not be written (said on stderr). */
+static int dry_json(rtd *r, const char *verdict)
+{
+    char msg[400];
+    FILE *jf;
+    int e;
+    if (!r->hooks->json)
+        return 0;
+    if (mw_outfile_open(&r->json_of, "--json", r->hooks->json, r->hooks->overwrite, msg, sizeof msg) != MW_OK) {
+        mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: %s\n", msg);
+        return 1;
+    }
+    jf = r->json_of.fd == STDOUT_FILENO ? r->out : fdopen(r->json_of.fd, "w");
+    e = jf ? mw_report_dry_json(r->cfg, &r->pf, r->be ? r->be->name : "?", verdict, jf) : errno;
+    if (jf && jf != r->out && !e && fsync(fileno(jf)) != 0)
+        e = errno ? errno : EIO;
+    if (jf && jf != r->out && fclose(jf) != 0 && !e)
+        e = errno ? errno : EIO;
+    snprintf(msg, sizeof msg, "%s", e ? strerror(e) : "");
+    if (!e && mw_outfile_publish(&r->json_of, msg, sizeof msg) != MW_OK)
+        e = EIO;
+    if (e) {
+        mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, msg);
+        mw_outfile_close(&r->json_of, jf != NULL && jf != r->out, 1);
+        return 1;
+    }
+    mw_outfile_close(&r->json_of, jf != NULL && jf != r->out, 0);
+    return 0;
+}
+
 /* every check of the run, the dry run's included: the output files, the
  * configuration of the law, the device, the experiment and the detector, the
  * preflight gate */
@@ -208,8 +240,10 @@ static int prepare(rtd *r)
                 snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
                          "(stability over envs %.120s, margin %g); --force-unsafe overrides",
                          r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
-            if (r->hooks->dry_run)
+            if (r->hooks->dry_run) {
                 fprintf(r->out, "# verdict: REFUSE\n");
+                dry_json(r, "REFUSE");
+            }
             return refuse(r, MW_ERANGE, msg);
         }
         char what[128], range[64];
@@ -702,10 +736,12 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
         return rc;
     }
     if (hooks->dry_run) {
-        fprintf(r.out, "# verdict: %s\n", r.pf.stable_ok ? "OK" : "UNSAFE (forced)");
+        const char *verdict = r.pf.stable_ok ? "OK" : "UNSAFE (forced)";
+        fprintf(r.out, "# verdict: %s\n", verdict);
         snprintf(res->message, sizeof res->message, "dry run");
+        rc = dry_json(&r, verdict);     /* --json: the file the caller asked for, or exit 1 */
         mw_exp_release(&r.exp);
-        return 0;
+        return rc;
     }
     if ((rc = setup(&r)) != 0)
         return rc;

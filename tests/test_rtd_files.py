@@ -368,3 +368,26 @@ def test_signal_during_start_up_ends_cleanly(rtd: Path, tmp_path: Path, sig: int
     # the amplifier goes on in the cycle whose frame is the 3rd valid one (safety.valid_frames), not before
     assert all(int(r.split(",")[10]) & 1 == 0 for r in rows[:2])
     assert all(int(r.split(",")[10]) & 1 == 1 for r in rows[2:3])
+
+
+# ---- --dry-run --json: the verdict as a file ----------------------------------
+
+@pytest.mark.parametrize("M,verdict,code", [("0.3", "OK", 0), ("5", "REFUSE", 2)])
+def test_dry_run_json_writes_the_verdict(rtd: Path, tmp_path: Path, M: str, verdict: str, code: int) -> None:
+    out = tmp_path / "dry.json"
+    r = subprocess.run([*WRAP, str(rtd), "--dry-run", "-M", M, "--json", str(out)], capture_output=True, text=True,
+                       timeout=60 * SLOW)
+    assert r.returncode == code, r.stderr
+    d = json.loads(out.read_text())
+    assert d["dry_run"] is True and d["verdict"] == verdict and d["M_kg"] == float(M)
+    # the same ranges the text prints (6 digits there)
+    m = re.search(r"stable range M in \[(\S+), (\S+)\] kg .*allowed with margin \[(\S+), (\S+)\] kg", r.stdout)
+    pf = d["preflight"]
+    for got, text in zip(pf["stable_range"] + pf["allowed"], m.groups()):
+        assert got == pytest.approx(float(text), rel=1e-5)
+    assert pf["allowed"][0] > pf["stable_range"][0] and pf["allowed"][1] < pf["stable_range"][1]
+    assert pf["stable"] is (verdict == "OK")
+    # the file rules hold as for a run: an existing file is refused without --overwrite
+    again = subprocess.run([*WRAP, str(rtd), "--dry-run", "-M", M, "--json", str(out)], capture_output=True,
+                           text=True, timeout=60 * SLOW)
+    assert again.returncode == 2 and "exists" in again.stderr
