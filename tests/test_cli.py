@@ -211,9 +211,10 @@ def test_without_matplotlib(no_matplotlib, tmp_path) -> None:
     assert r.returncode == 2 and want in r.stderr and r.stdout == ""
     r = run_cli("analyze", "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["design_png"] is None
-    r = run_cli("analyze")          # the default PNG is skipped, and the report says so
-    assert r.returncode == 0 and r.stdout.rstrip().endswith(f"Design region not drawn: plotting needs "
+    r = run_cli("analyze")          # the default PNG is skipped, and a note on stderr says so
+    assert r.returncode == 0 and r.stderr.rstrip().endswith(f"Design region not drawn: plotting needs "
                                                             f"matplotlib: {want} (pip install 'mwidth[plot]')")
+    assert "not drawn" not in r.stdout and r.stdout.startswith("Device phantom-l2")
     assert not (tmp_path / "f.png").exists()
 
 

@@ -403,3 +403,39 @@ def test_help_states_the_problem_and_png(tmp_path: Path) -> None:
     r = run_cli("design", "--device", "phantom-l2", "--env", "soft,rigid", "--M", "0.1", "--png", str(png), "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["png"] == str(png)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---- the noise margin: eq. 37 gets the margin stability gets ----------------------
+
+def test_noise_margin_defaults_to_the_stability_margin() -> None:
+    d = mw.device("phantom-l2")
+    envs = [mw.environment("soft"), mw.environment("rigid")]
+    M = 0.05                                     # noise-limited on the Phantom (eq. 37 binds)
+    dflt = mw.design(d, envs, M)
+    none = mw.design(d, envs, M, noise_margin=0.0)
+    assert dflt.noise_margin == dflt.margin == 0.1 and none.noise_margin == 0.0
+    for des, k in ((dflt, 0.9), (none, 1.0)):
+        b = des.best
+        assert b.active_constraint == "noise"
+        # the eq. 37 bound of the chosen filter, from the norm itself (not the design's number)
+        nf = mw.noise_free_mass(d, mw.Controller(des.T, b.filter, des.delay, M=M))
+        assert b.noise_free_M == pytest.approx(nf, rel=1e-12)
+        assert b.slack["noise"] == pytest.approx(k * nf / M - 1.0, abs=1e-12)
+        assert k * nf >= M * (1 - 1e-9) and k * nf <= M * (1 + 1e-4)    # on the edge, inside
+    # the margin costs band: the bound must move away from M by 1/0.9
+    assert dflt.best.noise_free_M > none.best.noise_free_M * 1.1
+    assert dflt.best.band_hz < none.best.band_hz
+    assert dflt.as_dict()["problem"]["noise_margin"] == 0.1
+    with pytest.raises(ValueError, match="noise_margin must be in"):
+        mw.design(d, envs, M, noise_margin=1.0)
+
+
+def test_cli_noise_margin() -> None:
+    args = ("design", "--device", "phantom-l2", "--env", "soft,rigid", "--M", "0.05", "--json")
+    a = json.loads(run_cli(*args).stdout)
+    b = json.loads(run_cli(*args, "--noise-margin", "0.3").stdout)
+    assert a["problem"]["noise_margin"] == 0.1 and b["problem"]["noise_margin"] == 0.3
+    assert b["best"]["noise_free_M"] * 0.7 >= 0.05 * (1 - 1e-9)
+    assert b["best"]["noise_free_M"] > a["best"]["noise_free_M"]
+    r = run_cli(*args, "--noise-margin", "1")
+    assert r.returncode == 2 and "--noise-margin" in r.stderr

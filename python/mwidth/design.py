@@ -11,7 +11,9 @@ impedance (eq. 40, continuous model, on the device alone) is within
   * M inside the stable range of every listed environment with the relative
     margin: (1 - margin) M_min < M < (1 - margin) M_max (discrete model of
     eq. 22, with the delay; the daemon's preflight gate applies the same rule);
-  * |M| <= the noise-free bound 2c / (delta ||D H||_1) (eq. 37, for the filter);
+  * |M| <= (1 - noise_margin) times the noise-free bound 2c / (delta ||D H||_1)
+    (eq. 37, for the filter; noise_margin defaults to margin, so that an error
+    in the identified friction meets the same 10 % as one in the stable range);
   * for M < 0 and ``passive_below`` given: the rendered mass passive (eq. 11,
     b > M R(w)) at every frequency below passive_below Hz.
 With ``uncertainty`` u every device and environment parameter ranges over
@@ -142,6 +144,7 @@ class Design:
     evaluations: dict[str, Any]
     candidates: tuple[Candidate, ...] = field(default=(), repr=False)
     env_names: tuple[Optional[str], ...] = field(default=())
+    noise_margin: float = 0.0
 
     @property
     def controller(self) -> Controller:
@@ -161,6 +164,7 @@ class Design:
                 "worst_point": self.worst_point, "resolution": self.resolution,
                 "evaluations": self.evaluations,
                 "problem": {"T": self.T, "delay": self.delay, "margin": self.margin,
+                            "noise_margin": self.noise_margin,
                             "tolerance": self.tolerance, "uncertainty": self.uncertainty,
                             "passive_below": self.passive_below,
                             "device": {k: getattr(self.device, k) for k in ("m", "b", "c", "delta")},
@@ -225,9 +229,10 @@ def _box(center: Sequence[float], u: float, samples: int, rng: np.random.Generat
 class _Problem:
     def __init__(self, device: Device, envs: Sequence[Environment], M: float, tolerance: float,
                  T: float, delay: int, margin: float, uncertainty: float,
-                 passive_below: Optional[float], samples: int, seed: int) -> None:
+                 passive_below: Optional[float], samples: int, seed: int, noise_margin: float = 0.0) -> None:
         self.device, self.envs, self.M, self.tol = device, tuple(envs), M, tolerance
         self.T, self.delay, self.margin, self.u = T, delay, margin, uncertainty
+        self.noise_k = 1.0 - noise_margin      # |M| <= noise_k * eq. 37
         self.passive_below = passive_below
         rng = np.random.default_rng(seed)
         d = device
@@ -354,7 +359,7 @@ def _noise_edge(P: _Problem, kind: str, order: int, f_lo: float, f_hi: float) ->
         return f_hi
 
     def g(x: float) -> float:       # -inf without friction (c = 0: eq. 37 is 0)
-        nf = P.noise(kind, order, math.exp(x))
+        nf = P.noise_k * P.noise(kind, order, math.exp(x))
         return math.log(nf / Ma) if nf > 0 else -math.inf
 
     a, b = math.log(f_lo), math.log(f_hi)
@@ -444,7 +449,7 @@ def _candidates(P: _Problem, kind: str, items: list[tuple[int, float, float]]
             s_stab = lo / P.M - 1.0
         else:
             s_stab = math.inf if lo < 0 < hi else -1.0
-        slack = {"stability": s_stab, "noise": nf / Ma - 1.0 if Ma else math.inf}
+        slack = {"stability": s_stab, "noise": P.noise_k * nf / Ma - 1.0 if Ma else math.inf}
         if P.passive_below is not None and P.M < 0:
             slack["passivity"] = pl / Ma - 1.0
         feas = all(v >= 0 for v in slack.values()) and lo < P.M < hi
@@ -506,7 +511,8 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
            families: Sequence[str] = FAMILIES, orders: Sequence[int] = (1, 2, 3, 4),
            T: float = 1e-3, delay: int = 1, margin: float = 0.1, uncertainty: float = 0.0,
            passive_below: Optional[float] = None, points: int = 256, f0_lo: Optional[float] = None,
-           samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = ()) -> Design:
+           samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = (),
+           noise_margin: Optional[float] = None) -> Design:
     """The filter (family, order, cut-off f0 [Hz]) with the widest accurate band
     for virtual mass M [kg] on ``device`` coupled to each of ``envs``: the
     problem and the search of this module's docstring. ``points``: f0 grid
@@ -526,6 +532,7 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     tolerance = _check("tolerance", tolerance, 0.0, 1.0, True, True)
     T = _check("T", T, 1e-6, 1.0, False, False, "s")
     margin = _check("margin", margin, 0.0, 0.99, False, False)
+    noise_margin = margin if noise_margin is None else _check("noise_margin", noise_margin, 0.0, 0.99, False, False)
     uncertainty = _check("uncertainty", uncertainty, 0.0, 0.9, False, False)
     if passive_below is not None:
         passive_below = _check("passive_below", passive_below, 0.0, 0.5 / T, True, False, "Hz")
@@ -548,7 +555,8 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
         f0_lo = _check("f0_lo", f0_lo, f_min, f_hi, False, True, f"Hz at T = {T:g} s")
     if samples < 0:
         raise ValueError(f"samples must be >= 0, got {samples}")
-    P = _Problem(device, envs, M, tolerance, T, delay, margin, uncertainty, passive_below, samples, seed)
+    P = _Problem(device, envs, M, tolerance, T, delay, margin, uncertainty, passive_below, samples, seed,
+                 noise_margin)
 
     grid = np.geomspace(f0_lo, f_hi, points)
     oa = np.array(orders)
@@ -644,7 +652,7 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     return Design(device, envs, M, T, delay, margin, tolerance, uncertainty, passive_below,
                   best is not None, best, tuple(_pareto(cands)), tuple(per_filter),
                   nearest, blocking, worst, res, evals, tuple(cands),
-                  tuple(env_names) if env_names else tuple(_preset_name(e) for e in envs))
+                  tuple(env_names) if env_names else tuple(_preset_name(e) for e in envs), noise_margin)
 
 
 def _preset_name(e: Environment) -> Optional[str]:
@@ -670,7 +678,7 @@ def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: 
             f2 = np.broadcast_to(f[None, :], o2.shape)
             lo, hi, _, _ = P.stability(kind, o2, f2)
             stab = np.where(lo < 0, -lo, 0.0) if sign < 0 else np.where(hi > 0, hi, 0.0)
-            noise = np.array([[P.noise(kind, o, float(x)) for x in f] for o in orders])
+            noise = np.array([[P.noise_k * P.noise(kind, o, float(x)) for x in f] for o in orders])
             pas = np.array([[P.passive_limit(kind, o, float(x)) for x in f] for o in orders])
             return stab, noise, pas
         s, n, p = limits(grid)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from dataclasses import replace
 from typing import Any, Optional
 
@@ -362,7 +363,7 @@ def run(args: argparse.Namespace) -> int:
             raise write_error("--png", path, e) from None
         out["design_png"] = path
         text += f"\nDesign region (stable in {env_text}, noise-free, accurate): {path}"
-    if note:
-        text += "\n" + note
     emit(args, out, text)
+    if note:                # a note, not the report: stderr, so that stdout stays the report
+        print(f"mwidth analyze: note: {note}", file=sys.stderr)
     return 0

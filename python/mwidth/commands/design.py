@@ -18,8 +18,9 @@ PROBLEM = (
     "such that at every frequency up to f the effective mass Im Z/w of the rendered impedance "
     "(eq. 40, continuous model, device alone) is within --tolerance of m + M; subject to M inside "
     "the stable range of every --env with the relative --margin, (1-margin) M_min < M < "
-    "(1-margin) M_max (discrete model, eq. 22, with --delay); |M| <= the noise-free bound "
-    "2c/(delta ||D H||_1) (eq. 37 for the filter); and, for M < 0 with --passive-below HZ, "
+    "(1-margin) M_max (discrete model, eq. 22, with --delay); |M| <= (1-noise_margin) times the "
+    "noise-free bound 2c/(delta ||D H||_1) (eq. 37 for the filter; --noise-margin defaults to "
+    "--margin); and, for M < 0 with --passive-below HZ, "
     "passivity (eq. 11) below that frequency. With --uncertainty u every m, b, c of the device and "
     "me, be, ke of each environment ranges over +-u (delta exact): the constraints hold at the "
     "worst case over the box's vertices plus sampled interior points (reported), and the band is "
@@ -103,6 +104,9 @@ def register(sub) -> None:
                    help="loop delay k of eq. 22 [samples], 0..16 (default 1, as the daemon's gate)")
     p.add_argument("--margin", type=Num(0.0, 0.99), default=0.1, metavar="FRAC",
                    help="relative stability margin on M, 0..0.99 (default 0.1, as the daemon's gate)")
+    p.add_argument("--noise-margin", type=Num(0.0, 0.99), default=None, metavar="FRAC",
+                   help="relative margin on the noise-free bound: |M| <= (1 - FRAC) * eq. 37, 0..0.99 "
+                        "(default: --margin), for an error in the identified friction c")
     p.add_argument("--uncertainty", type=Num(0.0, 0.9), default=0.0, metavar="FRAC",
                    help="relative uncertainty of m, b, c, me, be, ke, 0..0.9 (default 0)")
     p.add_argument("--passive-below", type=Num(0.0, math.inf, "Hz", lo_open=True), metavar="HZ",
@@ -136,6 +140,7 @@ def _solve(args: argparse.Namespace, points: int) -> Design:
                          f"got {args.passive_below:g}")
     return design(dev, envs, args.M, tolerance=args.tolerance, families=args.families,
                   orders=args.orders, T=args.T, delay=int(args.delay), margin=args.margin,
+                  noise_margin=args.noise_margin,
                   uncertainty=args.uncertainty, passive_below=args.passive_below, points=int(points),
                   env_names=names)
 
@@ -178,7 +183,8 @@ def run(args: argparse.Namespace) -> int:
         text = (f"best: {f.kind} order {f.order}, f0 = {f.f0:.6g} Hz: accurate band {b.band_hz:.6g} Hz "
                 f"(effective mass within {d.tolerance:g} of m + M = {d.device.m + d.M:.6g} kg)\n"
                 f"M allowed (every environment, margin {d.margin:g}): [{b.M_allowed[0]:.6g}, "
-                f"{b.M_allowed[1]:.6g}] kg; noise-free |M| <= {b.noise_free_M:.6g} kg\n"
+                f"{b.M_allowed[1]:.6g}] kg; noise-free |M| <= {b.noise_free_M:.6g} kg (eq. 37; with the "
+                f"noise margin {d.noise_margin:g}: |M| <= {(1 - d.noise_margin) * b.noise_free_M:.6g} kg)\n"
                 f"active constraint: {b.active_constraint}; slack of the others: {others}\n"
                 f"Pareto front: {len(d.pareto)} designs")
         if d.uncertainty > 0:
