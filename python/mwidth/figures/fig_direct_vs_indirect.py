@@ -19,6 +19,7 @@ import numpy as np
 from . import pyplot
 from ..compare import compare, default_controller
 from ..presets import device, environment, environment_names
+from ..progress import Progress
 
 FIGURE = "direct-vs-indirect"
 TITLE = "Direct vs. indirect mass rendering against the added mass"
@@ -34,6 +35,7 @@ def data(devices: Sequence[str] = DEVICES, ratios: Optional[np.ndarray] = None) 
     envs = [(n, environment(n)) for n in environment_names()]
     ctl = default_controller()
     out: dict[str, Any] = {}
+    prog = Progress(len(devices) * len(ratios), "direct vs indirect, comparisons")
     for name in devices:
         d = device(name)
         rows: dict[str, dict[str, list]] = {k: {"use": [], "noise_force": [], "E3": [], "E10": [], "inside": []}
@@ -41,6 +43,7 @@ def data(devices: Sequence[str] = DEVICES, ratios: Optional[np.ndarray] = None) 
         for q in ratios:
             M = float(q * d.m)
             r = compare(d, envs, M, ctl, simulate_runs=False)
+            prog.step()
             for kind in ("direct", "indirect"):
                 s = r[kind]
                 st = s["stable_range"]
@@ -54,6 +57,7 @@ def data(devices: Sequence[str] = DEVICES, ratios: Optional[np.ndarray] = None) 
                 rows[kind]["inside"].append(s["stable_range"]["inside"])
         out[name] = {"ratio": ratios, "M": ratios * d.m, "c": d.c,
                      **{k: {f: np.asarray(v) for f, v in rows[k].items()} for k in rows}}
+    prog.done()
     return out
 
 
