@@ -103,5 +103,6 @@ assert not bad, f"import mwidth imported {bad}"' >> "$log" 2>&1 || fail "import 
 "$work/user/bin/python" -m pytest -q -p no:cacheprovider "$work/outside" >> "$log" 2>&1 || fail "smoke tests outside the checkout"
 npass=$(grep -o '[0-9]* passed' "$log" | tail -n 1)
 
-echo "check-package: OK: $(basename "$sdist") -> $(basename "$repaired") (bundles: ${bundled% }), analyze --json ($hidden) and $npass smoke tests in a fresh venv outside the checkout"
+size=$(stat -c %s "$repaired" | awk '{printf "%.1f MB", $1 / 1e6}')
+echo "check-package: OK: $(basename "$sdist") -> $(basename "$repaired") ($size; bundles: ${bundled% }), analyze --json ($hidden) and $npass smoke tests in a fresh venv outside the checkout"
 [ -n "${CHECK_PACKAGE_DIR:-}" ] || rm -rf "$work"
