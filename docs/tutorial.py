@@ -1,203 +1,257 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""The computing steps of the tutorial (docs/tutorial.rst), called by
-docs/tutorial.sh between the commands a user types. Each step reads and
-extends ``state.json`` in the working directory, checks what it can check
-against an independent source (the sim's true device, the daemon's own
-preflight, the simulator), and exits 1 with a message when a check fails, so
-that a tutorial that no longer works fails the docs build.
+"""What the tutorial (docs/tutorial.rst) does that a user would not type,
+called by docs/tutorial.sh between the commands a user types: it checks each
+step's numbers against a source independent of the command that printed them,
+draws the run's plot and writes the page's numbers as rst substitutions. The
+filter choice is not made here: it is ``mwidth design``'s answer, which this
+script only checks. Each step reads and extends ``state.json`` in the working
+directory and exits 1 with a message when a check fails, so that a tutorial
+that no longer works fails the docs build.
 
-    tutorial.py identified FILE.json          identify's answer -> state
-    tutorial.py design                        step 3: n, f0 and M from the design region
-    tutorial.py check-analyze FILE.json       analyze's ranges against step 3's
-    tutorial.py write-ini                     device.ini and law.ini for the daemon
-    tutorial.py check-dry-run FILE.txt        the daemon's preflight against step 3
-    tutorial.py plot RUN.csv PRED.csv PRED0.csv OUT.png
-    tutorial.py numbers OUT.rst               every number as an rst substitution
+    tutorial.py identified ID.json CHIRP.csv     identify's m, b, c against the sim's true robot
+    tutorial.py check-design D.json D.ini A.json  design's answer against its ini, the gate, the poles,
+                                                  eq. 37 from the impulse response, eq. 40's band
+    tutorial.py check-dry-run FILE.txt            the daemon's preflight against design's answer
+    tutorial.py plot RUN.csv PRED.csv PRED0.csv OUT.png   the run against the prediction, and its plot
+    tutorial.py numbers OUT.rst                   every number of the page as an rst substitution
+
+Run it with ``python -W error::DeprecationWarning``: it calls only the value
+forms of the mwidth API (Device, Controller, Filter, Environment).
 """
 from __future__ import annotations
 
+import configparser
 import csv
 import json
 import math
 import re
 import sys
 from pathlib import Path
+from typing import Any, Callable, NoReturn
 
 import numpy as np
+from numpy.typing import NDArray
 
 import mwidth
+from mwidth import Controller, Device, Filter
 
 STATE = Path("state.json")
 # The sim backend's robot: the Phantom Premium 1.5 of Table IV (l2 row), the
 # default device.preset of mwidth-rtd. The tutorial never feeds these to the
 # design; they are what the identification is checked against.
 TRUE = {"m": 0.094, "b": 0.13, "c": 0.11}
-DELTA = 52.5e-6          # encoder resolution [m/count]: from the robot's data sheet
-T = 1e-3                 # daemon.period_us = 1000
-DELAY = 1                # preflight.delay: a USB device applies each command a period later
-MARGIN = 0.1             # preflight.margin
-ACC_FREQ, ACC_TOL = 5.0, 0.1   # accurate: |E_M/(m+M) - 1| <= 10 % and E_D >= 0 at 5 Hz
-SAFETY = 0.9             # M is 90 % of the design region's edge
-N_GRID = (1, 2, 3, 4)
-F0_GRID = (10.0, 15.0, 20.0, 25.0, 30.0, 40.0, 50.0, 60.0, 80.0)
+DELTA = 52.5e-6          # encoder resolution [m/count]: the robot's data sheet, as tutorial.sh passes it
+WORKSPACE = 0.19         # workspace half-width [m]: the data sheet, as tutorial.sh passes it
+ID_TOL = 0.05            # Sec. VII-C: a 20 s chirp identifies the Phantom to about 1 %; 5 % fails
+PEAK_TOL = 0.05          # the run's peak against the prediction from the identified model
 
 
-def load() -> dict:
+def load() -> dict[str, Any]:
+    """The state the steps so far wrote (empty before the first)."""
     return json.loads(STATE.read_text()) if STATE.exists() else {}
 
 
-def save(s: dict) -> None:
+def save(s: dict[str, Any]) -> None:
+    """Write the state for the next steps."""
     STATE.write_text(json.dumps(s, indent=1) + "\n")
 
 
-def fail(msg: str) -> None:
+def fail(msg: str) -> NoReturn:
+    """Stop the tutorial (and the docs build) with a message."""
     print(f"tutorial: FAILED: {msg}", file=sys.stderr)
     sys.exit(1)
 
 
+def close(a: float, b: float, rel: float) -> bool:
+    """a and b agree to the relative tolerance rel."""
+    return math.isclose(a, b, rel_tol=rel, abs_tol=0.0)
+
+
+def read_csv(path: str) -> dict[str, NDArray[np.float64]]:
+    """A CSV of mwidth-rtd --log or mwidth simulate --csv ('#' lines skipped), by column."""
+    with open(path) as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    if not rows:
+        fail(f"{path} has no data rows")
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+# ---- step 1 ----------------------------------------------------------------------
+
 def identified(path: str, log: str) -> None:
+    """identify --json's m, b, c against the simulated robot's true values."""
     r = json.loads(Path(path).read_text())
     s = load()
     # the six digits identify prints: what a user carries to the next steps
     s["id"] = {k: float(f"{float(r[k]):.6g}") for k in ("m", "b", "c")}
     s["chirp_stroke"] = float(np.max(np.abs(read_csv(log)["x"])))
-    for k, v in list(s["id"].items()):
-        err = v / TRUE[k] - 1
+    if s["chirp_stroke"] > WORKSPACE / 2:
+        fail(f"the chirp travelled {s['chirp_stroke']:g} m, more than half of the +-{WORKSPACE:g} m workspace")
+    for k in ("m", "b", "c"):
+        err = s["id"][k] / TRUE[k] - 1
         s["id"][f"{k}_err"] = err
-        # Sec. VII-C: a 20 s chirp identifies the Phantom to about 1 %
-        if abs(err) > 0.05:
-            fail(f"identified {k} = {v:g} is {100 * err:+.1f} % from the sim's {TRUE[k]:g}")
+        if abs(err) > ID_TOL:
+            fail(f"identified {k} = {s['id'][k]:g} is {100 * err:+.1f} % from the sim's {TRUE[k]:g}")
     save(s)
 
 
-def accurate(M: float, dev: dict, n: int, f0: float) -> bool:
-    w = 2 * math.pi * ACC_FREQ
-    Z = complex(mwidth.closed_loop_impedance(w, mwidth.Device(m=dev["m"], b=dev["b"]),
-                                             mwidth.Controller(T, mwidth.Filter.cascade(n, f0), DELAY, M=M)))
-    EM, ED = Z.imag / w, Z.real
-    return (dev["m"] + M) > 0 and abs(EM / (dev["m"] + M) - 1) <= ACC_TOL and ED >= 0
+# ---- step 3: mwidth design's answer, checked ---------------------------------------
+
+def _controller(kind: str, order: int, f0: float, T: float, delay: int, M: float) -> Controller:
+    filt: Callable[[int, float], Filter] = getattr(Filter, kind)
+    return Controller(T, filt(order, f0), delay, M=M)
 
 
-def accurate_edge(dev: dict, n: int, f0: float, hi: float) -> float:
-    """Largest M in [0, hi] accurate at ACC_FREQ (the inaccuracy grows with M)."""
-    if accurate(hi, dev, n, f0):
-        return hi
-    lo = 0.0
-    if not accurate(lo, dev, n, f0):
-        return 0.0
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if accurate(mid, dev, n, f0) else (lo, mid)
-    return lo
+def _radius(dev: Device, kind: str, order: int, f0: float, T: float, delay: int, M: float,
+            envs: list[str]) -> float:
+    """The largest closed-loop pole radius over the environments (discrete model, eq. 22)."""
+    c = _controller(kind, order, f0, T, delay, M)
+    return max(mwidth.closed_loop_radius(dev, c, mwidth.environment(e)) for e in envs)
 
 
-def stable_range(dev: dict, n: int, f0: float) -> tuple[float, float, str, str]:
-    """Stable M over every preset environment (eq. 21, discrete, DELAY) and
-    the environments that set each end."""
-    lo, hi, elo, ehi = -math.inf, math.inf, "", ""
-    for name in mwidth.environment_names():
-        e = mwidth.environment(name)
-        r = mwidth.stability_bounds(mwidth.Device(m=dev["m"], b=dev["b"]),
-                                    mwidth.Controller(T, mwidth.Filter.cascade(n, f0), DELAY),
-                                    env=mwidth.Environment(me=e.me, be=e.be, ke=e.ke))
-        if r.M_min > lo:
-            lo, elo = r.M_min, name
-        if r.M_max < hi:
-            hi, ehi = r.M_max, name
-    return lo, hi, elo, ehi
+def _l1_impulse(kind: str, order: int, f0: float, T: float) -> float:
+    """||D H||_1 [1/s^2] summed from the impulse response of D(z) H(z), H as second-order
+    sections run by scipy (not the library's norm code); summed until the tail is below 1e-13."""
+    from scipy.signal import sosfilt
+    sos = getattr(Filter, kind)(order, f0).sos_coefficients(T)
+    r = max(abs(p) for row in sos for p in np.roots(row[3:]) if row[3:].any())
+    n = int(min(2e6, max(1e3, math.log(1e-13) / math.log(r)))) if r > 0 else 1000
+    x = np.zeros(n)
+    x[:3] = np.array([1.0, -2.0, 1.0]) / T ** 2
+    return float(np.sum(np.abs(sosfilt(sos, x))))
 
 
-def design() -> None:
+def _em_ok(dev: Device, ctl: Controller, M: float, tol: float, f: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """|Im Z/w - (m + M)| <= tol |m + M| at frequencies f [Hz] (eq. 40, continuous model)."""
+    w = 2 * math.pi * f
+    em = mwidth.closed_loop_impedance(w, dev, ctl).imag / w
+    return np.abs(em - (dev.m + M)) <= tol * abs(dev.m + M)
+
+
+def check_design(design_json: str, ini: str, analyze_json: str) -> None:
+    """mwidth design --json's answer against: its own --ini file (the law, the
+    identified device, the gate's settings), mwidth analyze --config on that
+    file (the daemon's gate, mw_gate_run), the closed-loop poles at the edges
+    of the stable range, eq. 37 from an impulse response summed here, and the
+    accurate band from eq. 40 on a dense grid."""
     s = load()
-    dev = dict(s["id"], delta=DELTA)
-    rows = []
-    for n in N_GRID:
-        for f0 in F0_GRID:
-            lo, hi, _, ehi = stable_range(dev, n, f0)
-            Mq = mwidth.noise_free_mass(mwidth.Device(m=1.0, b=0.0, c=dev["c"], delta=DELTA),
-                                        mwidth.Controller(T, mwidth.Filter.cascade(n, f0)))
-            up = min((1 - MARGIN) * hi, Mq)
-            edge = accurate_edge(dev, n, f0, up)
-            bind = "accuracy" if edge < up else ("noise" if Mq < (1 - MARGIN) * hi else "stability")
-            rows.append({"n": n, "f0": f0, "M_min": lo, "M_max": hi, "env_max": ehi, "M_noise": Mq,
-                         "M_edge": edge, "limit": bind})
-    best = max(rows, key=lambda r: r["M_edge"])
-    n, f0 = best["n"], best["f0"]
-    M = math.floor(SAFETY * best["M_edge"] * 1000) / 1000       # whole grams
-    lo, hi, elo, ehi = stable_range(dev, n, f0)
-    s["design"] = {"rows": rows, "n": n, "f0": f0, "M": M, "M_edge": best["M_edge"], "limit": best["limit"],
-                   "stable": [lo, hi], "stable_env": [elo, ehi],
-                   "allowed": [(1 - MARGIN) * lo, (1 - MARGIN) * hi], "M_noise": best["M_noise"],
-                   "accurate_at_M": accurate(M, dev, n, f0)}
-    # the daemon's default law (n = 2, f0 = 30 Hz), for comparison
-    d = next(r for r in rows if r["n"] == 2 and r["f0"] == 30.0)
-    s["design"]["default_law_edge"] = d["M_edge"]
+    d = json.loads(Path(design_json).read_text())
+    if not d.get("feasible") or not d.get("best"):
+        fail(f"mwidth design found no feasible design for M = {d.get('M')} kg "
+             f"(blocked by {d.get('blocking_constraint')})")
+    b, p = d["best"], d["problem"]
+    kind, order, f0 = b["filter"]["kind"], int(b["filter"]["order"]), float(b["filter"]["f0"])
+    M, T, delay, margin, tol = float(d["M"]), float(p["T"]), int(p["delay"]), float(p["margin"]), float(p["tolerance"])
+    lo, hi = (float(v) for v in b["M_allowed"])
+    nf = float(b["noise_free_M"])
+
+    # the problem is the one the tutorial asked: the identified device, the data sheet's delta
+    for k in ("m", "b", "c"):
+        if float(p["device"][k]) != s["id"][k]:
+            fail(f"design's device {k} = {p['device'][k]} is not the identified {s['id'][k]}")
+    if float(p["device"]["delta"]) != DELTA:
+        fail(f"design's delta = {p['device']['delta']} is not the data sheet's {DELTA}")
+
+    # its --ini file says the same
+    cfg = configparser.ConfigParser(inline_comment_prefixes=(";",))
+    cfg.optionxform = str           # type: ignore[assignment,method-assign]   # law.M, law.K: case matters
+    cfg.read(ini)
+    law, dev_ini, pre = cfg["law"], cfg["device"], cfg["preflight"]
+    want = {("law", "renderer"): "direct", ("law", "filter"): kind, ("law", "n"): str(order),
+            ("device", "preset"): "custom", ("preflight", "delay"): str(delay)}
+    for (sec, key), v in want.items():
+        if cfg[sec].get(key) != v:
+            fail(f"{ini}: {sec}.{key} = {cfg[sec].get(key)!r}, design says {v!r}")
+    nums = {("law", "f0"): f0, ("law", "M"): M, ("law", "K"): 0.0, ("law", "B"): 0.0,
+            ("device", "m"): s["id"]["m"], ("device", "b"): s["id"]["b"], ("device", "c"): s["id"]["c"],
+            ("device", "delta"): DELTA, ("device", "workspace_m"): WORKSPACE,
+            ("preflight", "margin"): margin, ("daemon", "period_us"): T * 1e6}
+    for (sec, key), v in nums.items():
+        got = cfg[sec].get(key)
+        if got is None or not math.isclose(float(got), v, rel_tol=1e-12, abs_tol=0.0):
+            fail(f"{ini}: {sec}.{key} = {got!r}, design says {v!r}")
+    envs = [e.strip() for e in pre["envs"].split(",")]
+    if sorted(envs) != sorted(mwidth.environment_names()):
+        fail(f"{ini}: preflight.envs = {pre['envs']}, the tutorial asked for every preset environment")
+
+    # the daemon's gate on that file (mwidth analyze --config: mw_gate_run, the daemon's code)
+    a = json.loads(Path(analyze_json).read_text())["preflight"]
+    stable = [float(v) for v in a["M_stable"]]
+    for got, exp, what in ((a["M_allowed"][0], lo, "M_allowed low"), (a["M_allowed"][1], hi, "M_allowed high"),
+                           (a["noise_free_M_max"], nf, "noise-free bound")):
+        if not close(float(got), exp, 1e-9):
+            fail(f"the gate's {what} {got} (mwidth analyze --config {ini}) is not design's {exp}")
+    if not (a["stable_ok"] and a["noise_ok"]):
+        fail(f"the gate does not pass M = {M} kg: stable {a['stable_ok']}, noise-free {a['noise_ok']}")
+    if not (lo < M < hi and abs(M) <= nf):
+        fail(f"M = {M} kg is not inside design's own answer [{lo}, {hi}] kg, |M| <= {nf} kg")
+
+    # the stable range by the closed-loop poles (the gate finds it by eq. 21's crossings)
+    dev = Device(m=s["id"]["m"], b=s["id"]["b"])
+    for edge in stable:
+        inside = _radius(dev, kind, order, f0, T, delay, edge * (1 - 1e-3), envs)
+        outside = _radius(dev, kind, order, f0, T, delay, edge * (1 + 1e-3), envs)
+        if not (inside < 1 < outside):
+            fail(f"the stable edge M = {edge} kg is not where a pole leaves the unit circle "
+                 f"(radius {inside} just inside, {outside} just outside)")
+    if not math.isclose(lo, (1 - margin) * stable[0], rel_tol=1e-9) or \
+            not math.isclose(hi, (1 - margin) * stable[1], rel_tol=1e-9):
+        fail(f"design's M_allowed [{lo}, {hi}] is not the stable range {stable} less the margin {margin}")
+    r_M = _radius(dev, kind, order, f0, T, delay, M, envs)
+    if r_M >= 1:
+        fail(f"M = {M} kg has a closed-loop pole radius {r_M} >= 1")
+
+    # eq. 37 from the impulse response of D H summed here
+    nf_here = 2 * s["id"]["c"] / (DELTA * _l1_impulse(kind, order, f0, T))
+    if not close(nf_here, nf, 1e-6):
+        fail(f"eq. 37 from the impulse response gives {nf_here} kg, design says {nf} kg")
+
+    # the accurate band: eq. 40 within tol up to the band on a dense grid, and not just above it
+    ctl = _controller(kind, order, f0, T, delay, M)
+    band = float(b["band_hz"])
+    f = np.geomspace(float(d["resolution"]["band_from_hz"]), band, 4000)
+    if not _em_ok(dev, ctl, M, tol, f).all():
+        bad = f[~_em_ok(dev, ctl, M, tol, f)][0]
+        fail(f"the effective mass leaves {tol:g} of m + M at {bad:g} Hz, inside design's band {band:g} Hz")
+    above = np.geomspace(band, band * 1.005, 50)
+    if _em_ok(dev, ctl, M, tol, above).all():
+        fail(f"the effective mass is still within {tol:g} of m + M 0.5 % above design's band {band:g} Hz")
+
+    s["design"] = {"kind": kind, "order": order, "f0": f0, "M": M, "band": band, "allowed": [lo, hi],
+                   "stable": stable, "noise_free": nf, "noise_free_here": nf_here, "active": b["active_constraint"],
+                   "slack": b["slack"], "pareto": len(d["pareto"]), "radius_M": r_M, "tolerance": tol,
+                   "envs": envs}
     save(s)
-    # the table of the tutorial: the largest accurate, noise-free, stable M per (n, f0)
-    out = ["   * - n", *[f"     - {f:g} Hz" for f in F0_GRID]]
-    for nn in N_GRID:
-        out.append(f"   * - {nn}")
-        for f in F0_GRID:
-            r = next(x for x in rows if x["n"] == nn and x["f0"] == f)
-            cell = f"{r['M_edge'] * 1e3:.0f} g ({r['limit'][0]})"
-            out.append(f"     - **{cell}**" if r is best else f"     - {cell}")
-    Path("design-table.rst").write_text(
-        ".. list-table::\n   :header-rows: 1\n   :stub-columns: 1\n\n" + "\n".join(out) + "\n")
-    print(f"chosen: n = {n}, f0 = {f0:g} Hz, edge {best['M_edge'] * 1e3:.1f} g (set by {best['limit']}), "
-          f"M = {M * 1e3:.0f} g; stable with margin {1e3 * (1 - MARGIN) * lo:.1f} .. {1e3 * (1 - MARGIN) * hi:.1f} g")
-
-
-def check_analyze(path: str) -> None:
-    """analyze --json (the CLI, same C library) against the design's range."""
-    s = load()
-    r = json.loads(Path(path).read_text())
-    got = r["stable_all_environments"]
-    lo, hi = s["design"]["stable"]
-    if not (math.isclose(got["M_min"], lo, rel_tol=1e-9) and math.isclose(got["M_max"], hi, rel_tol=1e-9)):
-        fail(f"analyze's stable range [{got['M_min']}, {got['M_max']}] is not step 3's [{lo}, {hi}]")
-    s["analyze"] = {"stable": [got["M_min"], got["M_max"]], "noise_free": r["noise_free_M_max"]}
-    save(s)
-
-
-def write_ini() -> None:
-    s = load()
-    d, i = s["design"], s["id"]
-    Path("device.ini").write_text(
-        "; the robot as identified in step 1 (delta and the workspace half-width from its data sheet)\n"
-        f"[device]\npreset = custom\nm = {i['m']:.6g}\nb = {i['b']:.6g}\nc = {i['c']:.6g}\ndelta = {DELTA:g}\n"
-        "workspace_m = 0.19\n")
-    Path("law.ini").write_text(
-        "; the law chosen in step 3\n"
-        f"[law]\nM = {d['M']:g}\nn = {d['n']}\nf0 = {d['f0']:g}\n")
 
 
 _RANGE = re.compile(r"stable range M in \[(\S+), (\S+)\] kg.*allowed with margin \[(\S+), (\S+)\] kg")
+_NOISE = re.compile(r"noise-free \|M\| <= (\S+) kg")
 
 
 def check_dry_run(path: str) -> None:
-    """The daemon's preflight (C, rt/preflight.c) against step 3 (Python)."""
+    """The daemon's preflight (C, rt/preflight.c) on design.ini against design's answer."""
     s = load()
     text = Path(path).read_text()
-    m = _RANGE.search(text)
-    if not m:
-        fail(f"no preflight range in {path}")
+    m, n = _RANGE.search(text), _NOISE.search(text)
+    if not m or not n:
+        fail(f"no preflight range or noise bound in {path}")
     stable = [float(m.group(1)), float(m.group(2))]
     allowed = [float(m.group(3)), float(m.group(4))]
-    for a, b in zip(stable + allowed, s["design"]["stable"] + s["design"]["allowed"]):
-        if not math.isclose(a, b, rel_tol=1e-5):        # the daemon prints 6 digits
-            fail(f"--dry-run range {stable} / {allowed} differs from step 3's "
-                 f"{s['design']['stable']} / {s['design']['allowed']}")
+    d = s["design"]
+    for a, b in zip(stable + allowed + [float(n.group(1))], d["stable"] + d["allowed"] + [d["noise_free"]]):
+        if not close(a, b, 1e-5):        # the daemon prints 6 digits
+            fail(f"--dry-run's range {stable} / {allowed} / {n.group(1)} differs from design's "
+                 f"{d['stable']} / {d['allowed']} / {d['noise_free']}")
+    if f"M = {d['M']:g} kg: stable, noise-free" not in text:
+        fail(f"--dry-run does not pass M = {d['M']:g} kg as stable and noise-free")
     s["dry_run"] = {"stable": stable, "allowed": allowed}
     save(s)
 
 
-def read_csv(path: str) -> dict[str, np.ndarray]:
-    with open(path) as f:
-        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
-    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
-
+# ---- step 5 ----------------------------------------------------------------------
 
 def plot(run: str, pred: str, pred0: str, png: str) -> None:
+    """The logged run against mwidth simulate's prediction (peak within PEAK_TOL, no fault), and the plot."""
     s = load()
     d = read_csv(run)
     p, p0 = read_csv(pred), read_csv(pred0)
@@ -205,22 +259,26 @@ def plot(run: str, pred: str, pred0: str, png: str) -> None:
     k = min(len(t), len(p["t"]))
     err = x[:k] - p["x"][:k]
     peak, peak_p, peak_0 = float(np.max(np.abs(x))), float(np.max(np.abs(p["x"]))), float(np.max(np.abs(p0["x"])))
+    flags = d["flags"].astype(int)
     s["run"] = {"peak": peak, "peak_pred": peak_p, "peak_M0": peak_0,
                 "rms_err": float(np.sqrt(np.mean(err ** 2))), "max_err": float(np.max(np.abs(err))),
                 "samples": int(len(t)),
                 # MW_REC_FAULT and MW_REC_OVERRUN of rt/ring.h
-                "faults": int(np.count_nonzero(d["flags"].astype(int) & 0x08)),
-                "overruns": int(np.count_nonzero(d["flags"].astype(int) & 0x04))}
+                "faults": int(np.count_nonzero(flags & 0x08)),
+                "overruns": int(np.count_nonzero(flags & 0x04))}
     save(s)
     if s["run"]["faults"]:
         fail(f"the run logged {s['run']['faults']} fault rows")
-    # the prediction from the identified model: within 5 % of the peak
-    if abs(peak / peak_p - 1) > 0.05:
-        fail(f"logged peak {peak * 1e3:.3f} mm is not the predicted {peak_p * 1e3:.3f} mm within 5 %")
+    if abs(peak / peak_p - 1) > PEAK_TOL:
+        fail(f"logged peak {peak * 1e3:.3f} mm is not the predicted {peak_p * 1e3:.3f} mm within "
+             f"{100 * PEAK_TOL:g} %")
+    if not peak < peak_0:
+        fail(f"the run with M moved {peak * 1e3:.3f} mm, not less than the {peak_0 * 1e3:.3f} mm without it")
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     dsn = s["design"]
+    law = f"{dsn['kind']} order {dsn['order']}, f0 = {dsn['f0']:.4g} Hz, M = {dsn['M'] * 1e3:g} g"
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     ax.plot(p0["t"], p0["x"] * 1e3, color="0.6", ls="--", lw=1, label="predicted, no virtual mass (M = 0)")
     ax.plot(p["t"], p["x"] * 1e3, color="#c33", lw=2.2, alpha=0.6,
@@ -228,7 +286,7 @@ def plot(run: str, pred: str, pred0: str, png: str) -> None:
     ax.step(t, x * 1e3, where="post", color="k", lw=0.9, label="logged by mwidth-rtd (sim robot), x [quantized]")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("x [mm]")
-    ax.set_title(f"Impulse on the robot: n = {dsn['n']}, f0 = {dsn['f0']:g} Hz, M = {dsn['M'] * 1e3:g} g", fontsize=10)
+    ax.set_title(f"Impulse on the robot: {law}", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
     fig.tight_layout()
@@ -237,40 +295,49 @@ def plot(run: str, pred: str, pred0: str, png: str) -> None:
 
 
 def numbers(out: str) -> None:
+    """Every number the page quotes, as rst substitutions."""
     s = load()
     i, d, r = s["id"], s["design"], s["run"]
 
     def g(x: float) -> str:
         return f"{x * 1e3:.1f} g"
 
+    others = ", ".join(f"{k} {v:.3g}" for k, v in d["slack"].items() if k != d["active"])
     sub = {
         "m_id": f"{i['m']:.4f} kg", "b_id": f"{i['b']:.4f} N·s/m", "c_id": f"{i['c']:.4f} N",
         "m_err": f"{100 * i['m_err']:+.1f} %", "b_err": f"{100 * i['b_err']:+.1f} %",
         "c_err": f"{100 * i['c_err']:+.1f} %",
-        "n": f"{d['n']}", "f0": f"{d['f0']:g} Hz",
-        "choice": f"**n = {d['n']}, f0 = {d['f0']:g} Hz**", "M_bold": f"**M = {d['M'] * 1e3:g} g**", "M": f"{d['M'] * 1e3:g} g", "M_kg": f"{d['M']:g} kg",
-        "M_over_m": f"{d['M'] / i['m']:.2f}", "heavier": f"{(i['m'] + d['M']) / i['m']:.2f}",
         "stroke": f"{s['chirp_stroke']:.2f} m",
-        "M_edge": g(d["M_edge"]), "limit": d["limit"], "M_noise": g(d["M_noise"]),
-        "stable_lo": g(d["stable"][0]), "stable_hi": g(d["stable"][1]),
-        "env_lo": d["stable_env"][0], "env_hi": d["stable_env"][1],
+        "kind": d["kind"], "order": f"{d['order']}", "f0": f"{d['f0']:.4g} Hz",
+        "choice": f"**{d['kind']} order {d['order']}, f0 = {d['f0']:.4g} Hz**",
+        "M": f"{d['M'] * 1e3:g} g", "M_kg": f"{d['M']:g} kg",
+        "M_over_m": f"{d['M'] / i['m']:.2f}", "heavier": f"{(i['m'] + d['M']) / i['m']:.2f}",
+        "band": f"{d['band']:.3g} Hz", "tolerance": f"{100 * d['tolerance']:g} %",
+        "active": d["active"], "slack": others, "pareto": f"{d['pareto']}",
         "allowed_lo": g(d["allowed"][0]), "allowed_hi": g(d["allowed"][1]),
-        "default_edge": g(d["default_law_edge"]),
+        "stable_lo": g(d["stable"][0]), "stable_hi": g(d["stable"][1]),
+        "noise_free": f"{d['noise_free'] * 1e3:.3f} g", "radius_M": f"{d['radius_M']:.5f}",
         "dry_lo": f"{s['dry_run']['allowed'][0]:g} kg", "dry_hi": f"{s['dry_run']['allowed'][1]:g} kg",
         "peak": f"{r['peak'] * 1e3:.3f} mm", "peak_pred": f"{r['peak_pred'] * 1e3:.3f} mm",
         "peak_M0": f"{r['peak_M0'] * 1e3:.3f} mm",
         "rms_err": f"{r['rms_err'] * 1e6:.1f} µm", "max_err": f"{r['max_err'] * 1e6:.1f} µm",
-        "counts_err": f"{r['max_err'] / DELTA:.1f}",
+        "counts_err": f"{r['max_err'] / DELTA:.1f}", "overruns": f"{r['overruns']}",
     }
     lines = ["..  generated by docs/tutorial.sh: do not edit", ""]
     lines += [f".. |{k}| replace:: {v}" for k, v in sub.items()]
     Path(out).write_text("\n".join(lines) + "\n")
 
 
+STEPS: dict[str, Callable[..., None]] = {
+    "identified": identified, "check-design": check_design, "check-dry-run": check_dry_run,
+    "plot": plot, "numbers": numbers}
+
+
 def main(argv: list[str]) -> None:
-    cmd, *args = argv
-    {"identified": identified, "design": design, "check-analyze": check_analyze, "write-ini": write_ini,
-     "check-dry-run": check_dry_run, "plot": plot, "numbers": numbers}[cmd](*args)
+    """tutorial.py STEP ARGS...: one step (see the module's docstring)."""
+    if not argv or argv[0] not in STEPS:
+        fail(f"usage: tutorial.py {{{'|'.join(STEPS)}}} ARGS...")
+    STEPS[argv[0]](*argv[1:])
 
 
 if __name__ == "__main__":

@@ -4,9 +4,12 @@
 # robot (the daemon's sim backend: a Phantom Premium 1.5) to a safe M. Each
 # command's transcript goes to OUT/NN-name.txt (the page includes them), the
 # numbers it measured to OUT/numbers.rst and the plots to OUT/*.png; the files
-# it makes on the way are in OUT/work. docs/tutorial.py does the arithmetic and
-# the checks: a step whose result is wrong (identification off, daemon and
-# analysis disagreeing, a fault, the run far from its prediction) exits 1.
+# it makes on the way are in OUT/work. The filter is `mwidth design`'s answer
+# and the daemon runs its --ini file; docs/tutorial.py only checks each step
+# against an independent source, draws the plot and writes the numbers: a
+# step whose result is wrong (identification off, design, gate, poles and
+# daemon disagreeing, a fault, the run far from its prediction) exits 1.
+# Python runs with mwidth's DeprecationWarning as an error.
 #
 #     bash docs/tutorial.sh [OUT]      # default build/docs/gen/tutorial
 set -euo pipefail
@@ -16,7 +19,9 @@ VENV=${VENV:-$ROOT/.venv}
 # the commands as a user runs them: mwidth from the venv, mwidth-rtd from build/
 export PATH="$VENV/bin:$ROOT/build:$PATH"
 export MPLBACKEND=Agg
-HELP="python $ROOT/docs/tutorial.py"
+# a deprecated call of mwidth is an error, in the mwidth CLI as in the checks
+export PYTHONWARNINGS=error::DeprecationWarning
+HELP="python -W error::DeprecationWarning $ROOT/docs/tutorial.py"
 rm -rf "$OUT/work" && mkdir -p "$OUT/work" && cd "$OUT/work"
 rm -f "$OUT"/*.txt "$OUT"/*.png "$OUT"/*.rst
 
@@ -68,29 +73,43 @@ DEV=(--m "$M_ID" --b "$B_ID" --c "$C_ID" --delta 52.5e-6)
 # 2. the device with its environments, at the daemon's default law and delay
 run 20-analyze mwidth analyze "${DEV[@]}" --T 0.001 --n 2 --f0 30 --delay 1 --no-png
 
-# 3. n, f0 and M from the design region
-$HELP design > "$OUT/30-design.txt"
-cp design-table.rst "$OUT/design-table.rst"
-read -r N F0 M < <(python -c 'import json; d = json.load(open("state.json"))["design"]; print(d["n"], format(d["f0"], "g"), format(d["M"], "g"))')
-run 31-analyze mwidth analyze "${DEV[@]}" --T 0.001 --n "$N" --f0 "$F0" --delay 1 --png design.png
-cp design.png "$OUT/design.png"
-mwidth analyze --json "${DEV[@]}" --T 0.001 --n "$N" --f0 "$F0" --delay 1 > analyze.json
-$HELP check-analyze analyze.json
+# 3. the filter for M = 0.1 kg: mwidth design, stable in every preset
+#    environment, noise-free, the widest accurate band; its --ini is the
+#    daemon's configuration (--workspace: the data sheet's half-width, which a
+#    custom device must give the daemon)
+DESIGN=(mwidth design "${DEV[@]}" --workspace 0.19 --env none,soft,medium,rigid --M 0.1)
+run 30-design "${DESIGN[@]}" --ini design.ini --png design-front.png
+"${DESIGN[@]}" --json > design.json
+show design.ini 31-design-ini
+cp design-front.png "$OUT/design-front.png"
+mwidth analyze --config design.ini --json --no-png > analyze-config.json
+$HELP check-design design.json design.ini analyze-config.json
+read -r FILTER N F0 M < <(python -c 'import json; d = json.load(open("design.json")); b = d["best"]["filter"]; print(b["kind"], b["order"], repr(b["f0"]), repr(d["M"]))')
 
-# 4. the daemon: its preflight on the identified device, then a run
-$HELP write-ini
-show device.ini 40-device
-show law.ini 41-law
-run 42-dry-run mwidth-rtd -c device.ini -c law.ini --dry-run
-$HELP check-dry-run "$OUT/42-dry-run.txt"
-run 43-run mwidth-rtd -c nonrt.ini -c law.ini --experiment impulse --duration 1.5 --log run.csv \
+# 4. the daemon: its preflight on design.ini as written (the identified
+#    device), then a run on the sim robot: robot.ini puts the simulated robot
+#    back to the true Phantom (the daemon's default) in place of our model of it
+run 40-dry-run mwidth-rtd -c design.ini --dry-run
+$HELP check-dry-run "$OUT/40-dry-run.txt"
+cat > robot.ini <<'INI'
+; the sim backend's robot: the daemon's default device (empty: the preset's value)
+[device]
+preset = phantom-l2
+m =
+b =
+c =
+delta =
+workspace_m =
+INI
+show robot.ini 41-robot
+run 42-run mwidth-rtd -c nonrt.ini -c design.ini -c robot.ini --experiment impulse --duration 1.5 --log run.csv \
     --set experiment.amplitude=2 --set experiment.width_s=0.02 --set experiment.start_s=0.5
 
 # 5. the run against the prediction from the identified model
-SIM=("${DEV[@]}" --T 0.001 --n "$N" --f0 "$F0" --impulse 0.04 --width 0.02 --t-start 0.5 --duration 1.5)
+SIM=("${DEV[@]}" --T 0.001 --filter "$FILTER" --n "$N" --f0 "$F0" --impulse 0.04 --width 0.02 --t-start 0.5 --duration 1.5)
 run 50-simulate mwidth simulate "${SIM[@]}" --M "$M" --csv predicted.csv
 mwidth simulate "${SIM[@]}" --M 0 --csv predicted-M0.csv > /dev/null
 $HELP plot run.csv predicted.csv predicted-M0.csv "$OUT/run.png"
 $HELP numbers "$OUT/numbers.rst"
 cp state.json "$OUT/state.json"
-echo "tutorial: identified m, b, c = $M_ID, $B_ID, $C_ID; n = $N, f0 = $F0 Hz, M = $M kg; outputs in $OUT"
+echo "tutorial: identified m, b, c = $M_ID, $B_ID, $C_ID; $FILTER order $N, f0 = $F0 Hz, M = $M kg; outputs in $OUT"
