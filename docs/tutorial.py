@@ -14,6 +14,7 @@ that no longer works fails the docs build.
     tutorial.py check-dry-run FILE.txt            the daemon's preflight against design's answer
     tutorial.py plot RUN.csv PRED.csv PRED0.csv OUT.png   the run against the prediction, and its plot
     tutorial.py numbers OUT.rst                   every number of the page as an rst substitution
+    tutorial.py check-readme README.md            the README's tutorial section states this run's numbers
 
 Run it with ``python -W error::DeprecationWarning``: it calls only the value
 forms of the mwidth API (Device, Controller, Filter, Environment).
@@ -40,7 +41,8 @@ STATE = Path("state.json")
 # default device.preset of mwidth-rtd. The tutorial never feeds these to the
 # design; they are what the identification is checked against.
 TRUE = {"m": 0.094, "b": 0.13, "c": 0.11}
-DELTA = 52.5e-6          # encoder resolution [m/count]: the robot's data sheet, as tutorial.sh passes it
+DELTA_ARG = "52.5e-6"    # encoder resolution [m/count]: the robot's data sheet, as tutorial.sh passes it
+DELTA = float(DELTA_ARG)
 WORKSPACE = 0.19         # workspace half-width [m]: the data sheet, as tutorial.sh passes it
 ID_TOL = 0.05            # Sec. VII-C: a 20 s chirp identifies the Phantom to about 1 %; 5 % fails
 PEAK_TOL = 0.05          # the run's peak against the prediction from the identified model
@@ -325,9 +327,44 @@ def numbers(out: str) -> None:
     Path(out).write_text("\n".join(lines) + "\n")
 
 
+def readme_claims(s: dict[str, Any]) -> list[str]:
+    """What the README's tutorial section states about this run, as it states it."""
+    i, d, r = s["id"], s["design"], s["run"]
+
+    def num(x: float, digits: int = 3) -> str:
+        return f"{x:.{digits}g}".replace("-", "\u2212")
+
+    lo, hi = d["allowed"]
+    return [f"m = {i['m']:.6g} kg, b = {i['b']:.6g} N*s/m, c = {i['c']:.6g} N",
+            f"--m {i['m']:.6g} --b {i['b']:.6g} --c {i['c']:.6g} --delta {DELTA_ARG}",
+            f"--M {d['M']:g} --ini design.ini",
+            f"`mwidth design` answers {d['kind']} order {d['order']} at f0 = {d['f0']:.3g} Hz",
+            f"--filter {d['kind']} --n {d['order']}", f"--f0 {d['f0']:.6g} --M {d['M']:g}",
+            f"within {100 * d['tolerance']:g} % of m + M up to {d['band']:.3g} Hz",
+            f"M allowed in [{num(lo)}, {num(hi)}] kg",
+            f"noise-free up to {d['noise_free']:.3f} kg (the active constraint)" if d["active"] == "noise"
+            else f"noise-free up to {d['noise_free']:.3f} kg",
+            f"the predicted {r['peak_pred'] * 1e3:.1f} mm within {100 * abs(r['peak'] / r['peak_pred'] - 1):.1f} %",
+            f"({r['peak_M0'] * 1e3:.1f} mm without the virtual mass)"]
+
+
+def check_readme(path: str) -> None:
+    """The README's tutorial section states this run's numbers (the section
+    that starts with '## Tutorial'); a claim it no longer makes fails."""
+    s = load()
+    text = Path(path).read_text()
+    m = re.search(r"^## Tutorial.*?(?=^## )", text, re.S | re.M)
+    if not m:
+        fail(f"{path} has no '## Tutorial' section")
+    section = " ".join(m.group(0).split())         # lines wrapped anywhere
+    missing = [c for c in readme_claims(s) if " ".join(c.split()) not in section]
+    if missing:
+        fail(f"{path}'s tutorial section does not state this run's " + "; ".join(repr(c) for c in missing))
+
+
 STEPS: dict[str, Callable[..., None]] = {
     "identified": identified, "check-design": check_design, "check-dry-run": check_dry_run,
-    "plot": plot, "numbers": numbers}
+    "plot": plot, "numbers": numbers, "check-readme": check_readme}
 
 
 def main(argv: list[str]) -> None:

@@ -111,5 +111,6 @@ run 50-simulate mwidth simulate "${SIM[@]}" --M "$M" --csv predicted.csv
 mwidth simulate "${SIM[@]}" --M 0 --csv predicted-M0.csv > /dev/null
 $HELP plot run.csv predicted.csv predicted-M0.csv "$OUT/run.png"
 $HELP numbers "$OUT/numbers.rst"
+$HELP check-readme "$ROOT/README.md"
 cp state.json "$OUT/state.json"
 echo "tutorial: identified m, b, c = $M_ID, $B_ID, $C_ID; $FILTER order $N, f0 = $F0 Hz, M = $M kg; outputs in $OUT"

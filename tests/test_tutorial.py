@@ -99,12 +99,26 @@ def edit_ini(section: str, key: str, value: str) -> None:
 def test_check_design_passes_on_the_answer(work: Path) -> None:
     check_design()
     d = tut.load()["design"]
-    # the answer the tutorial shows (README "Tutorial: from a robot to a safe M")
-    assert (d["kind"], d["order"]) == ("butter", 2)
-    assert d["f0"] == pytest.approx(23.786, rel=1e-3)
-    assert d["noise_free"] == pytest.approx(0.1, rel=1e-4) and d["active"] == "noise"
-    assert d["allowed"] == pytest.approx([-0.01417, 0.361035], rel=1e-5)
-    assert d["band"] == pytest.approx(8.08, rel=1e-2)
+    assert d["allowed"][0] < d["M"] < d["allowed"][1] and d["M"] <= d["noise_free"]
+    assert d["band"] > 0 and d["radius_M"] < 1
+
+
+def test_check_readme(work: Path) -> None:
+    """the README's section must state each of this run's numbers: one claim left out fails"""
+    check_design()
+    s = tut.load()
+    s["run"] = {"peak": 0.0306, "peak_pred": 0.0307, "peak_M0": 0.0555}
+    tut.save(s)
+    claims = tut.readme_claims(s)
+    body = "\n".join(claims)
+    Path("README.md").write_text(f"# x\n\nintro\n\n## Tutorial: from a robot to a safe M\n\n{body}\n\n## Next\n")
+    tut.check_readme("README.md")
+    for k in range(len(claims)):
+        body = "\n".join(c for j, c in enumerate(claims) if j != k)
+        Path("README.md").write_text(f"## Tutorial\n\n{body}\n\n## Next\n{claims[k]}\n")
+        fails(tut.check_readme, "README.md")
+    Path("README.md").write_text("\n".join(claims))          # no section
+    fails(tut.check_readme, "README.md")
 
 
 WRONG_DESIGN: dict[str, Callable[[], None]] = {
@@ -255,6 +269,7 @@ def test_tutorial_uses_design_and_keeps_the_detector_on() -> None:
     assert re.search(r"mwidth-rtd -c nonrt\.ini -c design\.ini -c robot\.ini --experiment impulse", code)
     # no design of its own, no deprecated forms: Python runs with DeprecationWarning as an error
     assert "export PYTHONWARNINGS=error::DeprecationWarning" in code
+    assert '$HELP check-readme "$ROOT/README.md"' in code
     assert "-W error::DeprecationWarning" in code
     py = (ROOT / "docs" / "tutorial.py").read_text()
     for call in ("stability_bounds(", "noise_free_mass(", "Filter.cascade(", "mwidth.design("):
