@@ -13,7 +13,28 @@ from ._ffi import ffi, lib
 
 
 class MwError(Exception):
-    """A libmwidth call failed; ``code`` is the negative MW_* code."""
+    """A libmwidth call failed with a negative MW_* code.
+
+    Parameters
+    ----------
+    code : int
+        The negative MW_* code the C call returned (< 0); kept as ``code``,
+        its name (e.g. ``"MW_ERANGE"``) as ``name``.
+    message : str
+        What failed, naming the parameter and its range where C reports one.
+
+    See Also
+    --------
+    MwValueError : The subclass for a value out of its range.
+
+    Examples
+    --------
+    >>> try:
+    ...     mwidth.Controller(T=2.0)
+    ... except mwidth.MwError as e:
+    ...     print(e.name, e.code < 0)
+    MW_EINVAL True
+    """
 
     def __init__(self, code: int, message: str) -> None:
         self.code = code
@@ -22,7 +43,25 @@ class MwError(Exception):
 
 
 class MwValueError(MwError, ValueError):
-    """An argument is outside its valid range (MW_EINVAL / MW_ERANGE)."""
+    """An argument is outside its valid range (MW_EINVAL / MW_ERANGE).
+
+    Also a `ValueError`, so that callers can catch either.
+
+    Parameters
+    ----------
+    code : int
+        The negative MW_* code, MW_EINVAL or MW_ERANGE.
+    message : str
+        What failed, naming the parameter and its range.
+
+    Examples
+    --------
+    >>> try:
+    ...     mwidth.Controller(T=2.0)
+    ... except ValueError as e:
+    ...     print(type(e).__name__, e.name)
+    MwValueError MW_EINVAL
+    """
 
 
 def new_param_error() -> Any:

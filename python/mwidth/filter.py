@@ -49,15 +49,40 @@ class _ClassOrInstance:
 
 @dataclass(frozen=True)
 class Filter:
-    """A low-pass filter: ``kind`` one of "cascade", "butter", "bessel", "sos";
-    ``order`` (cascade 0..8, others 1..8; for sos the degree of the sections);
-    the cut-off as exactly one of ``f0`` [Hz] / ``w0`` [rad/s] (None for sos, and
-    both None allowed for the cascade of order 0);
-    ``sections`` the rows b0 b1 b2 a0 a1 a2 of a sos filter (else None).
+    """The control path's low-pass filter, the library's mw_filter.
 
-    Built with the classmethods; the fields are checked on construction (the
-    cut-off against Nyquist only once a method gives T). Bad values raise
-    ValueError naming the parameter and its range (TypeError for a wrong type).
+    Built with the classmethods `cascade`, `butter`, `bessel` and `sos`;
+    the fields are checked on construction (the cut-off against Nyquist
+    only once a method gives the sample period T [s]).
+
+    Parameters
+    ----------
+    kind : {"cascade", "butter", "bessel", "sos"}
+        The filter family.
+    order : int
+        The order: cascade 0..8, the others 1..8; for sos the degree of the
+        sections' product.
+    f0 : float, optional
+        Cut-off [Hz], 1e-4/(2 pi T) <= f0 < 1/(2 T); exactly one of `f0`
+        and `w0` (neither for sos, nor for the cascade of order 0).
+    w0 : float, optional
+        Cut-off [rad/s], 1e-4/T <= w0 < pi/T, in place of `f0`.
+    sections : tuple of tuple of float, optional
+        The rows b0 b1 b2 a0 a1 a2 of a sos filter (1..4 rows); None for
+        the other kinds.
+
+    Raises
+    ------
+    ValueError
+        A field is outside its range (the message names it and the range).
+    TypeError
+        A field has the wrong type.
+
+    Examples
+    --------
+    >>> f = mwidth.Filter.cascade(2, 30.0)
+    >>> f.kind, f.order, f.f0
+    ('cascade', 2, 30.0)
     """
 
     kind: str
@@ -97,8 +122,37 @@ class Filter:
     # ---- constructors -----------------------------------------------------
     @classmethod
     def cascade(cls, n: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
-        """The paper's n identical first-order sections (eq. 3), n = 0..8
-        (0: no filter, the cut-off may then be left out), cut-off f0 [Hz] or w0 [rad/s]."""
+        """The paper's H(z)^n of eq. (3): n identical first-order sections.
+
+        Parameters
+        ----------
+        n : int
+            Number of sections, 0..8 (0: no filter; the cut-off may then be
+            left out).
+        f0 : float, optional
+            Cut-off [Hz], > 0 and below Nyquist of the T it is used at;
+            exactly one of `f0` and `w0`.
+        w0 : float, optional
+            Cut-off [rad/s], keyword-only, in place of `f0`.
+
+        Returns
+        -------
+        Filter
+            The cascade (1 - a) z / (z - a) to the n, a = exp(-w0 T).
+
+        Raises
+        ------
+        ValueError
+            `n` is outside 0..8, or not exactly one cut-off is given.
+        TypeError
+            `n` is not an integer.
+
+        Examples
+        --------
+        >>> f = mwidth.Filter.cascade(2, 30.0)
+        >>> round(f.pole_radius(1e-3), 6)
+        0.828204
+        """
         n = as_int("n", n)
         if n == 0 and f0 is None and w0 is None:
             return cls("cascade", 0)
@@ -106,28 +160,110 @@ class Filter:
 
     @classmethod
     def butter(cls, order: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
-        """Digital Butterworth low-pass of order 1..8, as scipy.signal.butter(order, f0, fs=1/T)."""
+        """A digital Butterworth low-pass, as ``scipy.signal.butter(order, f0, fs=1/T)``.
+
+        Parameters
+        ----------
+        order : int
+            Filter order, 1..8.
+        f0 : float, optional
+            Cut-off [Hz], > 0 and below Nyquist of the T it is used at;
+            exactly one of `f0` and `w0`.
+        w0 : float, optional
+            Cut-off [rad/s], keyword-only, in place of `f0`.
+
+        Returns
+        -------
+        Filter
+            The Butterworth filter (designed in C for each T).
+
+        Raises
+        ------
+        ValueError
+            `order` is outside 1..8, or not exactly one cut-off is given.
+        TypeError
+            `order` is not an integer.
+
+        Examples
+        --------
+        >>> f = mwidth.Filter.butter(2, 30.0)
+        >>> f.sos(1e-3).shape
+        (1, 6)
+        """
         return cls("butter", as_int("order", order), *_cut(f0, w0))
 
     @classmethod
     def bessel(cls, order: int, f0: Optional[float] = None, *, w0: Optional[float] = None) -> "Filter":
-        """Digital Bessel low-pass of order 1..8, as
-        scipy.signal.bessel(order, f0, norm='phase', fs=1/T)."""
+        """A digital Bessel low-pass, as ``scipy.signal.bessel(order, f0, norm='phase', fs=1/T)``.
+
+        Parameters
+        ----------
+        order : int
+            Filter order, 1..8.
+        f0 : float, optional
+            Cut-off [Hz], > 0 and below Nyquist of the T it is used at;
+            exactly one of `f0` and `w0`.
+        w0 : float, optional
+            Cut-off [rad/s], keyword-only, in place of `f0`.
+
+        Returns
+        -------
+        Filter
+            The Bessel filter (designed in C for each T).
+
+        Raises
+        ------
+        ValueError
+            `order` is outside 1..8, or not exactly one cut-off is given.
+        TypeError
+            `order` is not an integer.
+
+        Examples
+        --------
+        >>> f = mwidth.Filter.bessel(3, 30.0)
+        >>> f.sos(1e-3).shape
+        (2, 6)
+        """
         return cls("bessel", as_int("order", order), *_cut(f0, w0))
 
     @classmethod
     def _from_sos(cls, sections: ArrayLike) -> "Filter":
-        """User second-order sections: an array (n_sections <= 4, 6) of rows
-        b0 b1 b2 a0 a1 a2 (as scipy's output='sos'). Each row is divided by
-        its a0; the sections must be stable (|pole| <= 1 - 1e-6) and their
-        product a unit-DC-gain low-pass (within 1e-9; numbers given to fewer
-        digits, as numpy prints them, within what their rounding explains,
-        then normalised: filter.h, MW_FILTER_DC_ROUND_MAX). Each coefficient
-        must be a real number (TypeError for bool, complex, str; ValueError
-        naming ``sections[i][j]`` for an integer beyond the double range).
+        """A filter of user second-order sections (on an instance: its sections).
 
-        On an instance, ``f.sos(T)`` is ``f.sos_coefficients(T)``: the rows
-        for ``scipy.signal.sosfilt``."""
+        ``Filter.sos(sections)`` builds the filter; on an instance,
+        ``f.sos(T)`` is ``f.sos_coefficients(T)``: the rows for
+        ``scipy.signal.sosfilt``.
+
+        Parameters
+        ----------
+        sections : array_like, shape (n_sections, 6)
+            1..4 rows b0 b1 b2 a0 a1 a2 (as scipy's ``output='sos'``). Each
+            row is divided by its a0; the sections must be stable (|pole| <=
+            1 - 1e-6) and their product a unit-DC-gain low-pass (within 1e-9;
+            numbers given to fewer digits, as numpy prints them, within what
+            their rounding explains, then normalised: filter.h,
+            MW_FILTER_DC_ROUND_MAX).
+
+        Returns
+        -------
+        Filter
+            The sos filter; its order is the degree of the sections' product.
+
+        Raises
+        ------
+        ValueError
+            The shape is wrong, the sections are unstable or not a unit-DC
+            low-pass, or ``sections[i][j]`` is an integer beyond the double
+            range.
+        TypeError
+            A coefficient is not a real number (bool, complex, str).
+
+        Examples
+        --------
+        >>> rows = mwidth.Filter.butter(2, 30.0).sos(1e-3)
+        >>> mwidth.Filter.sos(rows).order
+        2
+        """
         rows = _rows(sections)
         # the order is the degree of the product, as C counts it (filter.h)
         order = int(_init_c("sos", 0, None, None, rows, 1e-3).order)
@@ -155,11 +291,34 @@ class Filter:
 
     # ---- what the filter is -------------------------------------------------
     def sos_coefficients(self, T: float) -> NDArray[np.float64]:
-        """The sections (rows, 6) for scipy.signal.sosfilt: b0 b1 b2 1 a1 a2 per
-        row. Cascade: its n first-order rows (1-a) 0 0 1 -a 0 (one unity row for
-        n = 0), on which sosfilt does eq. (3)'s arithmetic, bit for bit the law's
-        (the C value pairs them into biquads, whose 1 - 2a + a^2 loses digits
-        at low w0 T)."""
+        """The filter's sections at sample period T, for ``scipy.signal.sosfilt``.
+
+        A cascade gives its n first-order rows (1-a) 0 0 1 -a 0 (one unity
+        row for n = 0), on which sosfilt does eq. (3)'s arithmetic, bit for
+        bit the law's (the C value pairs them into biquads, whose
+        1 - 2a + a^2 loses digits at low w0 T).
+
+        Parameters
+        ----------
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        numpy.ndarray, shape (rows, 6)
+            Rows b0 b1 b2 1 a1 a2.
+
+        Raises
+        ------
+        ValueError
+            `T` or the cut-off at `T` is out of range.
+
+        Examples
+        --------
+        >>> mwidth.Filter.cascade(2, 30.0).sos_coefficients(1e-3).round(4)
+        array([[ 0.1718,  0.    ,  0.    ,  1.    , -0.8282,  0.    ],
+               [ 0.1718,  0.    ,  0.    ,  1.    , -0.8282,  0.    ]])
+        """
         f = self._c(T)
         if self.kind == "cascade":
             if f.order == 0:
@@ -168,7 +327,29 @@ class Filter:
         return np.array([[f.sos[i][j] for j in range(6)] for i in range(f.n_sections)])
 
     def polynomials(self, T: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """(num, den): H = sum num[k] z^-k / sum den[k] z^-k, both of length order + 1."""
+        """The transfer function's coefficients at sample period T.
+
+        Parameters
+        ----------
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        num, den : numpy.ndarray
+            H = sum num[k] z^-k / sum den[k] z^-k, both of length order + 1.
+
+        Raises
+        ------
+        ValueError
+            `T` or the cut-off at `T` is out of range.
+
+        Examples
+        --------
+        >>> num, den = mwidth.Filter.cascade(1, 30.0).polynomials(1e-3)
+        >>> num.round(4), den.round(4)
+        (array([0.1718, 0.    ]), array([ 1.    , -0.8282]))
+        """
         f = self._c(T)
         num = ffi.new("double[]", lib.MW_FILTER_MAX_ORDER + 1)
         den = ffi.new("double[]", lib.MW_FILTER_MAX_ORDER + 1)
@@ -176,14 +357,60 @@ class Filter:
         return np.array(ffi.unpack(num, n + 1)), np.array(ffi.unpack(den, n + 1))
 
     def tf(self, T: float) -> Any:
-        """A python-control TransferFunction of the filter with dt = T [s]."""
+        """The filter as a python-control TransferFunction with dt = T.
+
+        Parameters
+        ----------
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        control.TransferFunction
+            H(z), discrete with dt = `T`.
+
+        Raises
+        ------
+        ValueError
+            `T` or the cut-off at `T` is out of range.
+
+        Examples
+        --------
+        >>> H = mwidth.Filter.cascade(2, 30.0).tf(1e-3)
+        >>> round(float(H.dcgain()), 9)
+        1.0
+        """
         import control
         num, den = self.polynomials(T)
         # equal lengths: coefficients in z^-1 are those of z^order in z
         return control.TransferFunction(num, den, T)
 
     def freqresp(self, w: ArrayLike, T: float) -> NDArray[np.complex128]:
-        """H(e^{j w T}) for angular frequencies w [rad/s]."""
+        """The frequency response H(e^{j w T}).
+
+        Parameters
+        ----------
+        w : array_like
+            Angular frequencies [rad/s], >= 0.
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        numpy.ndarray of complex
+            H at each w, of the shape of `w`.
+
+        Raises
+        ------
+        ValueError
+            `T`, the cut-off or a frequency is out of range.
+
+        Examples
+        --------
+        >>> H = mwidth.Filter.cascade(1, 30.0).freqresp([0.0, 2 * np.pi * 30.0], 1e-3)
+        >>> np.abs(H).round(3)
+        array([1.   , 0.708])
+        """
         f = self._c(T)
         wa = np.ascontiguousarray(as_array("w", w))
         re, im = np.empty_like(wa), np.empty_like(wa)
@@ -195,7 +422,32 @@ class Filter:
         return re + 1j * im
 
     def impulse(self, n: int, T: float) -> NDArray[np.float64]:
-        """The first n samples of the impulse response (from rest)."""
+        """The first n samples of the impulse response, from rest.
+
+        Parameters
+        ----------
+        n : int
+            Number of samples, >= 0.
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        numpy.ndarray
+            h[0], ..., h[n-1].
+
+        Raises
+        ------
+        ValueError
+            `n` < 0, or `T` or the cut-off at `T` is out of range.
+        TypeError
+            `n` is not an integer.
+
+        Examples
+        --------
+        >>> mwidth.Filter.cascade(1, 30.0).impulse(3, 1e-3).round(4)
+        array([0.1718, 0.1423, 0.1178])
+        """
         n = as_int("n", n)
         if n < 0:
             raise ValueError(f"n must be a number of samples >= 0, got {n}")
@@ -205,7 +457,32 @@ class Filter:
         return h
 
     def filter(self, u: ArrayLike, T: float) -> NDArray[np.float64]:
-        """The filter's per-sample step (the law's arithmetic) on u, from rest."""
+        """The filter run on u from rest, with the law's per-sample arithmetic.
+
+        Parameters
+        ----------
+        u : array_like
+            The input samples.
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        numpy.ndarray
+            The output, of the shape of `u`.
+
+        Raises
+        ------
+        ValueError
+            `T` or the cut-off at `T` is out of range.
+        TypeError
+            `u` holds something other than real numbers.
+
+        Examples
+        --------
+        >>> mwidth.Filter.cascade(1, 30.0).filter([1.0, 1.0, 1.0], 1e-3).round(4)
+        array([0.1718, 0.3141, 0.4319])
+        """
         f = self._c(T)
         ua = np.ascontiguousarray(as_array("u", u))
         y = np.empty_like(ua)
@@ -216,11 +493,44 @@ class Filter:
         return y
 
     def pole_radius(self, T: float) -> float:
-        """max |pole| (< 1): the impulse response decays as k^(order-1) radius^k."""
+        """The largest pole magnitude at sample period T.
+
+        Parameters
+        ----------
+        T : float
+            Sample period [s], 1e-6..1; the cut-off must be below 1/(2 T).
+
+        Returns
+        -------
+        float
+            max |pole| (< 1): the impulse response decays as
+            k^(order-1) radius^k.
+
+        Raises
+        ------
+        ValueError
+            `T` or the cut-off at `T` is out of range.
+
+        Examples
+        --------
+        >>> round(mwidth.Filter.cascade(2, 30.0).pole_radius(1e-3), 4)
+        0.8282
+        """
         return float(lib.mw_filter_pole_radius(self._c(T)))
 
     def as_dict(self) -> dict[str, Any]:
-        """{"kind", "order", "f0" or "w0"} (sos: "sections"), for JSON answers."""
+        """The filter as a dict for JSON answers.
+
+        Returns
+        -------
+        dict
+            "kind", "order", and "f0" or "w0" (sos: "sections").
+
+        Examples
+        --------
+        >>> mwidth.Filter.cascade(2, 30.0).as_dict()
+        {'kind': 'cascade', 'order': 2, 'f0': 30.0}
+        """
         d: dict[str, Any] = {"kind": self.kind, "order": self.order}
         if self.kind == "sos":
             d["sections"] = [list(r) for r in self.sections or ()]
