@@ -46,23 +46,49 @@ def _real_or_array(name: str, v: Any, kind: str = "f") -> Any:
 
 @dataclass(frozen=True)
 class Controller:
-    """The control path of Fig. 1: sample period ``T`` [s] (1e-6..1), the
-    low-pass ``filter`` (an mwidth.Filter; default the paper's cascade n = 2,
-    f0 = 25 Hz), actuator ``delay`` [samples] (0..16), and the renderer's
-    parameters, keyword-only so that later renderers add theirs beside them:
-    virtual mass ``M`` [kg] and force limit ``F_max`` [N] (> 0), and the
-    ``renderer`` (an mwidth.Renderer): None, the default, is the mass
-    renderer of eq. 4 with mass M, answered as always (Bounds, Passivity,
-    ...); ``Renderer.direct(K=..., B=..., M=...)`` or
-    ``Renderer.indirect(Mp=..., Kc=..., Bc=...)`` the map from x_q to force
-    every analysis then answers for (mwidth.Range for a range, the discrete
-    loop of eq. 22 with C(z)). A direct renderer carries its own M (then give
-    no other M); an indirect one has none (M = 0).
+    """The control path of Fig. 1: sample period, low-pass, delay and renderer.
 
-    T and delay may be numpy arrays for the array form of stability_bounds
-    (of the mass renderer only).
-    Bad values raise ValueError (TypeError for a wrong type) naming the
-    parameter and its range, the filter's cut-off checked against T."""
+    The renderer's parameters are keyword-only, so that later renderers add
+    theirs beside them. T and delay may be numpy arrays for the array form
+    of `stability_bounds` (of the mass renderer only).
+
+    Parameters
+    ----------
+    T : float or array_like, default 1e-3
+        Sample period [s], 1e-6..1.
+    filter : Filter, default Filter.cascade(2, 25.0)
+        The low-pass (the paper's cascade n = 2, f0 = 25 Hz by default); its
+        cut-off is checked against `T`.
+    delay : int or array_like, default 0
+        Actuator delay [samples], 0..16.
+    M : float, default 0.0
+        Virtual mass [kg] of the mass renderer, finite (|M| <= 1000 for
+        the force law).
+    F_max : float, default 10.0
+        Force limit [N], > 0.
+    renderer : Renderer, optional
+        The map from x_q to force. None, the default, is the mass renderer
+        of eq. 4 with mass `M`, answered as always (Bounds, Passivity, ...);
+        ``Renderer.direct(K=..., B=..., M=...)`` or
+        ``Renderer.indirect(Mp=..., Kc=..., Bc=...)`` the renderer every
+        analysis then answers for (`Range` for a range, the discrete loop of
+        eq. 22 with C(z)). A direct renderer carries its own M (then give no
+        other `M`); an indirect one has none (M = 0).
+
+    Raises
+    ------
+    ValueError
+        A value is outside its range (the message names it and the range).
+    TypeError
+        A value has the wrong type (`filter` not a Filter, `renderer` not a
+        Renderer, a renderer with array `T` or `delay`).
+
+    Examples
+    --------
+    >>> c = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> c.T, c.delay, c.M
+    (0.001, 1, 0.05)
+    """
 
     T: Any = 1e-3
     filter: Filter = field(default_factory=_default_filter)
@@ -114,34 +140,102 @@ class Controller:
 
     @property
     def is_array(self) -> bool:
-        """T or delay is an array (only stability_bounds takes such a controller)."""
+        """Whether T or delay is an array (only stability_bounds takes such a controller).
+
+        Returns
+        -------
+        bool
+            True for array `T` or `delay`.
+
+        Examples
+        --------
+        >>> mwidth.Controller([1e-3, 2e-3], mwidth.Filter.cascade(2, 30.0)).is_array
+        True
+        """
         return isinstance(self.T, np.ndarray) or isinstance(self.delay, np.ndarray)
 
     @property
     def mass_renderer(self) -> bool:
-        """The renderer is eq. 4's mass renderer (None, or direct with K = B = 0),
-        whose questions noise_free_mass and limit_cycles answer. Without
-        renderer= the analyses answer as they always have, bit for bit; with
-        one (this one too) they answer for the renderer (renderer.h)."""
+        """Whether the renderer is eq. 4's mass renderer (None, or direct with K = B = 0).
+
+        Its questions are those noise_free_mass and limit_cycles answer.
+        Without renderer= the analyses answer as they always have, bit for
+        bit; with one (this one too) they answer for the renderer
+        (renderer.h).
+
+        Returns
+        -------
+        bool
+            True for the mass renderer.
+
+        Examples
+        --------
+        >>> wall = mwidth.Renderer.direct(K=100.0)
+        >>> mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), renderer=wall).mass_renderer
+        False
+        """
         r = self.renderer
         return r is None or (r.kind == "direct" and r.K == 0.0 and r.B == 0.0)
 
     def rendering(self) -> Any:
-        """The mwidth.Renderer this controller renders: the given one, or the
-        mass renderer Renderer.direct(M=M)."""
+        """The Renderer this controller renders.
+
+        Returns
+        -------
+        Renderer
+            The given one, or the mass renderer ``Renderer.direct(M=M)``.
+
+        Examples
+        --------
+        >>> mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), M=0.05).rendering()
+        Renderer(kind='direct', K=0.0, B=0.0, M=0.05, Mp=1.0, Kc=1000.0, Bc=0.0)
+        """
         if self.renderer is not None:
             return self.renderer
         from .renderer import Renderer
         return Renderer.direct(M=self.M)
 
     def with_renderer(self, renderer: Any) -> "Controller":
-        """This controller with another renderer (None: the mass renderer of
-        mass 0; a direct renderer brings its own M)."""
+        """This controller with another renderer.
+
+        Parameters
+        ----------
+        renderer : Renderer or None
+            The new renderer (None: the mass renderer of mass 0; a direct
+            renderer brings its own M).
+
+        Returns
+        -------
+        Controller
+            A copy with `renderer`, checked as on construction.
+
+        Raises
+        ------
+        TypeError
+            `renderer` is not a Renderer or None.
+
+        Examples
+        --------
+        >>> c = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), M=0.05)
+        >>> c.with_renderer(mwidth.Renderer.direct(K=100.0)).M
+        0.0
+        """
         return dataclasses.replace(self, renderer=renderer, M=0.0)
 
     @property
     def cascade(self) -> bool:
-        """The filter is the paper's H(z)^n (carried as n, w0 in the C structs)."""
+        """Whether the filter is the paper's H(z)^n (carried as n, w0 in the C structs).
+
+        Returns
+        -------
+        bool
+            True for a cascade filter.
+
+        Examples
+        --------
+        >>> mwidth.Controller(1e-3, mwidth.Filter.butter(2, 30.0)).cascade
+        False
+        """
         return self.filter.kind == "cascade"
 
     def _cascade_w0(self) -> float:
@@ -164,7 +258,23 @@ class Controller:
         return w
 
     def c_filter(self) -> Any:
-        """The mw_filter * designed for T (any kind; the cascade's too)."""
+        """The C filter designed for T (any kind; the cascade's too).
+
+        Returns
+        -------
+        cffi.FFI.CData
+            The ``mw_filter *``, designed once and kept.
+
+        Raises
+        ------
+        TypeError
+            `T` or `delay` is an array.
+
+        Examples
+        --------
+        >>> mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0)).c_filter().order
+        2
+        """
         if self._cfilter is None:
             if self.is_array:
                 raise TypeError("a controller with array T or delay has no single C filter")
@@ -172,9 +282,35 @@ class Controller:
         return self._cfilter
 
     def fill_loop(self, loop: Any, _zeroed: bool = False) -> Any:
-        """Fills the C mw_loop: the cascade as n, w0 with loop.filter all zero
-        (the library's results of before the filter value, bit for bit); any
-        other filter in loop.filter with n = w0 = 0."""
+        """Fill a C mw_loop with this controller.
+
+        The cascade goes in as n, w0 with loop.filter all zero (the library's
+        results of before the filter value, bit for bit); any other filter in
+        loop.filter with n = w0 = 0.
+
+        Parameters
+        ----------
+        loop : cffi.FFI.CData
+            The ``mw_loop *`` to fill.
+        _zeroed : bool, default False
+            `loop` is known to be all zero (its filter is then not cleared).
+
+        Returns
+        -------
+        cffi.FFI.CData
+            `loop`.
+
+        Raises
+        ------
+        TypeError
+            `T` or `delay` is an array.
+
+        Examples
+        --------
+        >>> c = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0))
+        >>> round(c.fill_loop(mwidth.ffi.new("mw_loop *")).w0, 3)
+        188.496
+        """
         if self.is_array:
             raise TypeError("a controller with array T or delay is taken by stability_bounds only")
         loop.T = self.T
@@ -191,7 +327,23 @@ class Controller:
         return loop
 
     def to_c(self) -> Any:
-        """A new mw_loop * for this controller (checked when constructed)."""
+        """A new C mw_loop for this controller (checked when constructed).
+
+        Returns
+        -------
+        cffi.FFI.CData
+            A new ``mw_loop *``.
+
+        Raises
+        ------
+        TypeError
+            `T` or `delay` is an array.
+
+        Examples
+        --------
+        >>> mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1).to_c().delay
+        1
+        """
         return self.fill_loop(ffi.new("mw_loop *"), _zeroed=True)
 
     def _c_loop(self) -> Any:
@@ -201,8 +353,32 @@ class Controller:
         return self._loop
 
     def fill_law(self, law: Any) -> Any:
-        """Fills the C mw_law_config: M, F_max, T and the filter (cascade: n and
-        f0 / w0 as given, filter all zero; else n = f0 = w0 = 0 and law.filter)."""
+        """Fill a C mw_law_config with M, F_max, T and the filter.
+
+        A cascade goes in as n and f0 / w0 as given, with the filter all zero;
+        any other filter with n = f0 = w0 = 0 and law.filter.
+
+        Parameters
+        ----------
+        law : cffi.FFI.CData
+            The ``mw_law_config *`` to fill.
+
+        Returns
+        -------
+        cffi.FFI.CData
+            `law`.
+
+        Raises
+        ------
+        TypeError
+            `T` or `delay` is an array.
+
+        Examples
+        --------
+        >>> c = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), M=0.05)
+        >>> c.fill_law(mwidth.ffi.new("mw_law_config *")).f0
+        30.0
+        """
         if self.is_array:
             raise TypeError("a controller with array T or delay has no force law")
         law.M, law.F_max, law.T = self.M, self.F_max, self.T
@@ -220,7 +396,24 @@ class Controller:
         return law
 
     def force_law(self) -> Any:
-        """The mwidth.ForceLaw of this controller: M, F_max, T and the filter."""
+        """The ForceLaw of this controller: M, F_max, T and the filter.
+
+        Returns
+        -------
+        ForceLaw
+            A new, unprimed law.
+
+        Raises
+        ------
+        ValueError
+            The law refuses M (|M| > 1000 kg).
+
+        Examples
+        --------
+        >>> law = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), M=0.05).force_law()
+        >>> law.step(0.0)
+        0.0
+        """
         from .law import ForceLaw
         f = self.filter
         if not self.cascade:
@@ -229,8 +422,19 @@ class Controller:
         return ForceLaw(M=self.M, n=f.order, T=self.T, F_max=self.F_max, **cut)
 
     def as_dict(self) -> dict[str, Any]:
-        """{"T", "filter", "delay", "M", "F_max"} for JSON answers, and
-        "renderer" when one is given."""
+        """The controller as a dict for JSON answers.
+
+        Returns
+        -------
+        dict
+            "T", "filter", "delay", "M", "F_max", and "renderer" when one is
+            given.
+
+        Examples
+        --------
+        >>> mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1).as_dict()
+        {'T': 0.001, 'filter': {'kind': 'cascade', 'order': 2, 'f0': 30.0}, 'delay': 1, 'M': 0.0, 'F_max': 10.0}
+        """
         out = {"T": self.T, "filter": self.filter.as_dict(), "delay": self.delay,
                "M": self.M, "F_max": self.F_max}
         if self.renderer is not None:

@@ -45,9 +45,40 @@ _METHODS = {"auto": 0, "crossings": 1, "poles": 2}
 
 @dataclass(frozen=True)
 class Renderer:
-    """The map from x_q to force. ``kind`` "direct" uses K [N/m], B [N*s/m],
-    M [kg]; "indirect" uses Mp [kg] > 0, Kc [N/m] > 0, Bc [N*s/m] >= 0. Bad
-    values raise ValueError naming the parameter and its range."""
+    """The renderer: the map from the quantized position x_q to force.
+
+    Built with `direct` or `indirect`; given to an analysis as
+    ``Controller(..., renderer=...)``.
+
+    Parameters
+    ----------
+    kind : {"direct", "indirect"}, default "direct"
+        "direct" uses `K`, `B`, `M`; "indirect" uses `Mp`, `Kc`, `Bc`.
+    K : float, default 0.0
+        Spring [N/m] on x_q (direct), finite.
+    B : float, default 0.0
+        Damper [N*s/m] on the backward difference (direct), finite.
+    M : float, default 0.0
+        Mass [kg] of the eq. 4 term (direct), finite.
+    Mp : float, default 1.0
+        Proxy mass [kg] (indirect), > 0.
+    Kc : float, default 1000.0
+        Coupling stiffness [N/m] (indirect), > 0.
+    Bc : float, default 0.0
+        Coupling damping [N*s/m] (indirect), >= 0.
+
+    Raises
+    ------
+    ValueError
+        `kind` is unknown or a parameter is out of its range (named).
+    TypeError
+        A parameter is not a real number.
+
+    Examples
+    --------
+    >>> mwidth.Renderer.indirect(Mp=0.2, Kc=500.0).as_dict()
+    {'kind': 'indirect', 'Mp': 0.2, 'Kc': 500.0, 'Bc': 0.0}
+    """
 
     kind: str = "direct"
     K: float = 0.0
@@ -67,28 +98,158 @@ class Renderer:
 
     @classmethod
     def direct(cls, K: float = 0.0, B: float = 0.0, M: float = 0.0) -> "Renderer":
-        """Spring K [N/m] on x_q, damper B [N*s/m] on the backward difference, mass M [kg] (eq. 4)."""
+        """The direct renderer: a spring and damper on x_q and the mass term of eq. 4.
+
+        F = K x_q + B (1 - z^-1)/T x_q + M H D x_q (Colgate and Schenkel's
+        virtual wall plus the eq. 4 mass term with the controller's filter).
+
+        Parameters
+        ----------
+        K : float, default 0.0
+            Spring [N/m] on x_q, finite.
+        B : float, default 0.0
+            Damper [N*s/m] on the backward difference, finite.
+        M : float, default 0.0
+            Virtual mass [kg], finite.
+
+        Returns
+        -------
+        Renderer
+            The direct renderer.
+
+        Raises
+        ------
+        ValueError
+            A parameter is not finite.
+        TypeError
+            A parameter is not a real number.
+
+        Examples
+        --------
+        >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1,
+        ...                         renderer=mwidth.Renderer.direct(K=50.0))
+        >>> r = mwidth.stability_bounds(mwidth.device("phantom-l2"), ctl, vary="K")
+        >>> round(r.min, 1), round(r.max, 1), r.given_ok
+        (0.0, 86.7, True)
+        """
         return cls("direct", K=K, B=B, M=M)
 
     @classmethod
     def indirect(cls, Mp: float, Kc: float, Bc: float = 0.0) -> "Renderer":
-        """Virtual coupling Kc [N/m], Bc [N*s/m] to a proxy mass Mp [kg]."""
+        """The indirect renderer: a virtual coupling to a proxy mass.
+
+        The proxy is integrated by semi-implicit Euler (renderer.h).
+
+        Parameters
+        ----------
+        Mp : float
+            Proxy mass [kg], > 0.
+        Kc : float
+            Coupling stiffness [N/m], > 0.
+        Bc : float, default 0.0
+            Coupling damping [N*s/m], >= 0.
+
+        Returns
+        -------
+        Renderer
+            The indirect renderer.
+
+        Raises
+        ------
+        ValueError
+            A parameter is out of its range (named).
+        TypeError
+            A parameter is not a real number.
+
+        Examples
+        --------
+        >>> mwidth.Renderer.indirect(Mp=0.2, Kc=500.0, Bc=1.0).kind
+        'indirect'
+        """
         return cls("indirect", Mp=Mp, Kc=Kc, Bc=Bc)
 
     def to_c(self) -> Any:
+        """The C mw_renderer of these values.
+
+        Returns
+        -------
+        cffi.FFI.CData
+            A new ``mw_renderer *``.
+
+        Examples
+        --------
+        >>> mwidth.Renderer.direct(K=100.0).to_c().K
+        100.0
+        """
         r = ffi.new("mw_renderer *")
         r.kind = lib.MW_RENDERER_INDIRECT if self.kind == "indirect" else lib.MW_RENDERER_DIRECT
         r.K, r.B, r.M, r.Mp, r.Kc, r.Bc = self.K, self.B, self.M, self.Mp, self.Kc, self.Bc
         return r
 
     def param_name(self, vary: str) -> str:
-        """The CLI's name of the varied parameter: K, B, M (direct), Kc, Bc, Mp (indirect)."""
+        """The CLI's name of the varied parameter for this renderer's kind.
+
+        Parameters
+        ----------
+        vary : {"K", "B", "M", "Kc", "Bc", "Mp"}
+            The parameter varied (K, B, M name Kc, Bc, Mp of the indirect
+            renderer).
+
+        Returns
+        -------
+        str
+            K, B, M (direct) or Kc, Bc, Mp (indirect).
+
+        Raises
+        ------
+        ValueError
+            `vary` is none of these.
+
+        Examples
+        --------
+        >>> mwidth.Renderer.indirect(Mp=0.2, Kc=500.0).param_name("K")
+        'Kc'
+        """
         return ffi.string(lib.mw_vary_name(self.to_c().kind, _vary(vary))).decode()
 
     def value(self, vary: str) -> float:
+        """The renderer's own value of the varied parameter.
+
+        Parameters
+        ----------
+        vary : {"K", "B", "M", "Kc", "Bc", "Mp"}
+            The parameter, as for `param_name`.
+
+        Returns
+        -------
+        float
+            Its value in its unit (N/m, N*s/m or kg).
+
+        Raises
+        ------
+        ValueError
+            `vary` is none of these.
+
+        Examples
+        --------
+        >>> mwidth.Renderer.indirect(Mp=0.2, Kc=500.0).value("K")
+        500.0
+        """
         return float(getattr(self, self.param_name(vary)))
 
     def as_dict(self) -> dict[str, Any]:
+        """The renderer as a dict for JSON answers.
+
+        Returns
+        -------
+        dict
+            "kind" and its parameters: K, B, M (direct) or Mp, Kc, Bc.
+
+        Examples
+        --------
+        >>> mwidth.Renderer.direct(K=100.0).as_dict()
+        {'kind': 'direct', 'K': 100.0, 'B': 0.0, 'M': 0.0}
+        """
         if self.kind == "direct":
             return {"kind": "direct", "K": self.K, "B": self.B, "M": self.M}
         return {"kind": "indirect", "Mp": self.Mp, "Kc": self.Kc, "Bc": self.Bc}
@@ -96,9 +257,31 @@ class Renderer:
 
 @dataclass(frozen=True)
 class Range:
-    """A range of the varied parameter (its unit; +-inf if unbounded, nan if the
-    given value lies in none), the frequencies [rad/s] limiting each side (nan if
-    none), and whether the renderer's own value is inside."""
+    """A range of a renderer's varied parameter, stable or passive.
+
+    Parameters
+    ----------
+    vary : str
+        The parameter's name: K, B, M or Kc, Bc, Mp.
+    min : float
+        Lower end in the parameter's unit (N/m, N*s/m, kg); -inf if
+        unbounded, nan if the given value lies in no range.
+    max : float
+        Upper end, likewise (+inf if unbounded).
+    omega_min : float
+        Frequency [rad/s] limiting the lower end (nan if none).
+    omega_max : float
+        Frequency [rad/s] limiting the upper end (nan if none).
+    given_ok : bool
+        Whether the renderer's own value is inside.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> r = mwidth.stability_bounds(mwidth.device("phantom-l2"), ctl, vary="M")
+    >>> r.vary, r.given_ok
+    ('M', True)
+    """
     vary: str
     min: float
     max: float
@@ -107,6 +290,19 @@ class Range:
     given_ok: bool
 
     def as_dict(self) -> dict[str, Any]:
+        """The range as a dict for JSON answers (null for an unbounded end).
+
+        Returns
+        -------
+        dict
+            "vary", "min", "max", "omega_min", "omega_max", "given_ok".
+
+        Examples
+        --------
+        >>> r = mwidth.Range("K", 0.0, float("inf"), float("nan"), float("nan"), True)
+        >>> r.as_dict()["max"] is None
+        True
+        """
         return {"vary": self.vary, "min": j(self.min), "max": j(self.max),
                 "omega_min": j(self.omega_min), "omega_max": j(self.omega_max), "given_ok": self.given_ok}
 
@@ -171,9 +367,28 @@ def passivity(device: Device, controller: Controller, renderer: Renderer, vary: 
 
 @dataclass(frozen=True)
 class Noise:
-    """||C||_1 [N/m] (the rest below l1 + tail), the worst quantization force
-    (delta/2) ||C||_1 [N] against the Coulomb friction c [N], and whether it is
-    dissipated (eqs. 34-37 generalised)."""
+    """The quantization noise condition of a renderer (eqs. 34-37 generalised).
+
+    Parameters
+    ----------
+    l1 : float
+        ||C||_1 [N/m], the truncated sum (the rest below `tail`).
+    tail : float
+        Bound [N/m] of the rest of the sum, >= 0.
+    force : float
+        The worst quantization force (delta/2) (l1 + tail) [N].
+    c : float
+        The device's Coulomb friction [N].
+    noise_free : bool
+        Whether the friction dissipates it (force <= c).
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> n = mwidth.noise(mwidth.device("phantom-l2"), ctl)
+    >>> n.noise_free, round(n.force, 4)
+    (True, 0.0901)
+    """
     l1: float
     tail: float
     force: float
@@ -182,10 +397,33 @@ class Noise:
 
     @property
     def margin(self) -> float:
-        """c - (delta/2) (l1 + tail) [N]: > 0 is noise-free."""
+        """The friction left over, c - (delta/2) (l1 + tail) [N]; > 0 is noise-free.
+
+        Returns
+        -------
+        float
+            The margin [N].
+
+        Examples
+        --------
+        >>> mwidth.Noise(l1=100.0, tail=0.0, force=0.005, c=0.02, noise_free=True).margin
+        0.015
+        """
         return self.c - self.force
 
     def as_dict(self) -> dict[str, Any]:
+        """The condition as a dict for JSON answers.
+
+        Returns
+        -------
+        dict
+            "l1", "tail", "quantization_force", "c", "noise_free", "margin".
+
+        Examples
+        --------
+        >>> mwidth.Noise(100.0, 0.0, 0.005, 0.02, True).as_dict()["quantization_force"]
+        0.005
+        """
         return {"l1": self.l1, "tail": self.tail, "quantization_force": self.force, "c": self.c,
                 "noise_free": self.noise_free, "margin": self.margin}
 
@@ -244,10 +482,12 @@ def radius(device: Device, controller: Controller, renderer: Renderer,
 
 @dataclass(frozen=True)
 class RendererLimitCycle:
-    """The describing-function prediction (eqs. 27-28 with C(z)): amplitude A
-    [quantization intervals], A delta [m], omega [rad/s] and f [Hz]; nan if none.
-    (The result of the deprecated renderer_limit_cycle; limit_cycle answers
-    with an mwidth.LimitCycle for every renderer.)"""
+    """Deprecated: the result of renderer_limit_cycle; use limit_cycle's LimitCycle.
+
+    The describing-function prediction (eqs. 27-28 with C(z)): amplitude A
+    [quantization intervals], A delta [m], omega [rad/s] and f [Hz]; nan if
+    none. limit_cycle answers with an mwidth.LimitCycle for every renderer.
+    """
     exists: bool
     loop_stable: bool
     A: float
@@ -256,6 +496,7 @@ class RendererLimitCycle:
     frequency_hz: float
 
     def as_dict(self) -> dict[str, Any]:
+        """Deprecated with RendererLimitCycle: use LimitCycle.as_dict."""
         return {"exists": self.exists, "loop_stable": self.loop_stable, "A": j(self.A),
                 "amplitude_m": j(self.amplitude_m), "omega": j(self.omega), "frequency_hz": j(self.frequency_hz)}
 
@@ -278,24 +519,28 @@ def limit_cycle(device: Device, controller: Controller, renderer: Renderer,
 @deprecated_alias("stability_bounds(device, controller, env, vary=...)")
 def renderer_bounds(device: Device, controller: Controller, renderer: Renderer, vary: str = "M",
                     env: Optional[Environment] = None, method: str = "auto") -> Range:
+    """The same result: the stable range of the varied parameter, an mwidth.Range."""
     return bounds(device, controller, renderer, vary, env, method)
 
 
 @deprecated_alias("passivity_bounds(device, controller, vary=...)")
 def renderer_passivity(device: Device, controller: Controller, renderer: Renderer,
                        vary: str = "M") -> Range:
+    """The same result: the passive range of the varied parameter, an mwidth.Range."""
     return passivity(device, controller, renderer, vary)
 
 
 @deprecated_alias("noise(device, controller)")
 def renderer_noise(device: Device, controller: Controller, renderer: Renderer,
                    rel_tol: float = 1e-12) -> Noise:
+    """The same result: the noise condition, an mwidth.Noise."""
     return noise(device, controller, renderer, rel_tol)
 
 
 @deprecated_alias("closed_loop_impedance(w, device, controller, env)")
 def renderer_impedance(device: Device, controller: Controller, renderer: Renderer, w: ArrayLike,
                        env: Optional[Environment] = None) -> NDArray[np.complex128]:
+    """The same result: Z(jw) [N*s/m] of eq. 40 with C(z)."""
     return impedance(device, controller, renderer, w, env)
 
 
@@ -309,16 +554,19 @@ def effective_mass_damping(device: Device, controller: Controller, renderer: Ren
 
 @deprecated_alias("loop_response(w, device, controller, env)")
 def renderer_response(controller: Controller, renderer: Renderer, w: ArrayLike) -> NDArray[np.complex128]:
+    """The same result: C(e^{jwT}) [N/m]."""
     return response(controller, renderer, w)
 
 
 @deprecated_alias("closed_loop_radius(device, controller, env)")
 def renderer_radius(device: Device, controller: Controller, renderer: Renderer,
                     env: Optional[Environment] = None) -> float:
+    """The same result: the closed loop's spectral radius."""
     return radius(device, controller, renderer, env)
 
 
 @deprecated_alias("limit_cycle(device, controller, env)")
 def renderer_limit_cycle(device: Device, controller: Controller, renderer: Renderer,
                          env: Optional[Environment] = None) -> RendererLimitCycle:
+    """The same result: the quantization limit cycle, an mwidth.RendererLimitCycle."""
     return limit_cycle(device, controller, renderer, env)
