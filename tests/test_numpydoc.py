@@ -118,13 +118,14 @@ def test_monitor_module_summary() -> None:
 
 
 def _resolve(path: str) -> object:
-    """The function (a property's getter) or class named by an import path."""
+    """The function (a property's getter, a decorated function's own: its
+    line numbers) or class named by an import path."""
     parts = path.split(".")[1:]
     obj: object = mwidth
     for p in parts:
         static = inspect.getattr_static(obj, p)
         obj = static.fget if isinstance(static, property) else getattr(obj, p)
-    return getattr(obj, "__func__", obj)
+    return inspect.unwrap(getattr(obj, "__func__", obj))
 
 
 def _doctests() -> list[doctest.DocTest]:

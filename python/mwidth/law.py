@@ -15,9 +15,35 @@ from .filter import Filter
 
 
 def quantize(x: ArrayLike, delta: float) -> NDArray[np.float64]:
-    """x_q = delta*floor(x/delta) [m] for positions x [m], encoder resolution
-    delta [m/count] > 0. floor is what an incremental encoder does; D(z)
-    removes its constant -delta/2 bias, so eq. (26) applies (see quantize.h)."""
+    """Quantize positions as an incremental encoder does: x_q = delta floor(x/delta).
+
+    floor is what an incremental encoder does; D(z) removes its constant
+    -delta/2 bias, so eq. (26) applies (see quantize.h).
+
+    Parameters
+    ----------
+    x : array_like
+        Positions [m], finite, whose counts x/delta fit in int32.
+    delta : float
+        Encoder resolution [m/count], finite, > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        x_q [m], of the shape of `x`.
+
+    Raises
+    ------
+    ValueError
+        `delta` is not a finite value > 0, or an x cannot be quantized.
+    TypeError
+        `x` or `delta` is not real.
+
+    Examples
+    --------
+    >>> mwidth.quantize([0.0, 1.2e-4, -1e-5], 5e-5)
+    array([ 0.e+00,  1.e-04, -5.e-05])
+    """
     d = as_float("delta", delta)
     xa = np.ascontiguousarray(as_array("x", x))
     out = np.empty_like(xa)
@@ -45,13 +71,7 @@ def _renderer_fields(cfg: Any, renderer: str, K: float, B: float, Mp: float, Kc:
 
 
 class ForceLaw:
-    """Direct virtual-mass rendering law of eq. (4), the library's mw_law.
-
-    Parameters (keyword-only, SI): M virtual mass [kg] (either sign, |M| <= 1000),
-    n number of first-order low-pass sections (0..8), f0 [Hz] or w0 [rad/s]
-    cut-off below Nyquist, T sample period [s], F_max force limit [N] > 0.
-    Or, in place of n, f0, w0: ``filter``, any :class:`mwidth.Filter` (designed
-    for T here), rendering F = M H(z) D(z) x_q.
+    """The direct virtual-mass rendering law of eq. (4), the library's mw_law.
 
     A new law is unprimed: its first sample primes the history, so it starts
     at 0 N wherever the device rests. ``reset(x0)`` primes at x0 explicitly.
@@ -67,6 +87,52 @@ class ForceLaw:
     corrupt the history; ``reset``, ``step``, ``run`` and ``set_M`` take a
     non-blocking lock and raise RuntimeError when another thread is inside
     one of them. Handing a law to another thread between calls is fine.
+
+    Parameters
+    ----------
+    M : float
+        Virtual mass [kg], either sign, |M| <= 1000 (keyword-only, as all).
+    n : int, optional
+        Number of first-order low-pass sections, 0..8 (or give `filter`).
+    T : float, default 1e-3
+        Sample period [s], 1e-6..1.
+    f0 : float, optional
+        Cut-off [Hz] below Nyquist 1/(2 T); exactly one of `f0` and `w0`
+        with `n`.
+    w0 : float, optional
+        Cut-off [rad/s] below pi/T, in place of `f0`.
+    F_max : float, default 10.0
+        Force limit [N], > 0.
+    filter : Filter, optional
+        In place of `n`, `f0`, `w0`: any Filter (designed for `T` here),
+        rendering F = M H(z) D(z) x_q.
+    renderer : {"direct", "indirect"}, default "direct"
+        The renderer kind.
+    K : float, default 0.0
+        Wall stiffness [N/m] (direct), on x - x0.
+    B : float, default 0.0
+        Wall damping [N*s/m] (direct), on the backward difference.
+    Mp : float, default 0.0
+        Proxy mass [kg] (indirect), > 0 there.
+    Kc : float, default 0.0
+        Coupling stiffness [N/m] (indirect), > 0 there.
+    Bc : float, default 0.0
+        Coupling damping [N*s/m] (indirect), >= 0.
+
+    Raises
+    ------
+    ValueError
+        A parameter is outside its range (named), or `filter` is given with
+        `n`, `f0` or `w0`.
+    TypeError
+        Neither `n` nor `filter` is given, or a value has the wrong type.
+
+    Examples
+    --------
+    >>> law = mwidth.ForceLaw(M=0.05, n=2, f0=30.0, T=1e-3)
+    >>> law.reset(0.0)
+    >>> [round(law.step(x), 4) for x in (0.0, 1e-4, 2e-4)]
+    [0.0, 0.1476, 0.2444]
     """
 
     def __init__(self, *, M: float, n: Optional[int] = None, T: float = 1e-3,
@@ -106,8 +172,27 @@ class ForceLaw:
             self.w0 = float(w[0])
 
     def reset(self, x0: float = 0.0) -> None:
-        """Prime the history at x0 [m] (device at rest, finite: ValueError
-        otherwise): 0 N out; clears a fault."""
+        """Prime the history at x0 with the device at rest (0 N out); clears a fault.
+
+        Parameters
+        ----------
+        x0 : float, default 0.0
+            Rest position [m], finite.
+
+        Raises
+        ------
+        ValueError
+            `x0` is not finite.
+        RuntimeError
+            Another thread is inside this law.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=0.05, n=2, f0=30.0)
+        >>> law.reset(1e-3)
+        >>> law.step(1e-3)
+        0.0
+        """
         x = as_finite("x0", x0, "m")
         self._enter("reset")
         try:
@@ -121,7 +206,31 @@ class ForceLaw:
                                "(a ForceLaw is not shared between threads at once)")
 
     def step(self, xq: float) -> float:
-        """One sample: force [N] from the quantized position xq [m]."""
+        """One sample: the force from the quantized position.
+
+        Parameters
+        ----------
+        xq : float
+            Quantized position [m]; a non-finite one latches a fault.
+
+        Returns
+        -------
+        float
+            Force F [N], within +-F_max (0 N while a fault is latched).
+
+        Raises
+        ------
+        TypeError
+            `xq` is not a real number.
+        RuntimeError
+            Another thread is inside this law.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=0.05, n=2, f0=30.0)
+        >>> law.step(0.0), round(law.step(1e-4), 4)
+        (0.0, 0.1476)
+        """
         x = as_float("xq", xq)
         self._enter("step")
         try:
@@ -130,8 +239,33 @@ class ForceLaw:
             self._busy.release()
 
     def run(self, xq: ArrayLike) -> NDArray[np.float64]:
-        """Forces [N] for an array of quantized positions [m]: one C call,
-        bit-identical to calling ``step`` on each element."""
+        """The forces for an array of quantized positions, in one C call.
+
+        Bit-identical to calling `step` on each element.
+
+        Parameters
+        ----------
+        xq : array_like
+            Quantized positions [m].
+
+        Returns
+        -------
+        numpy.ndarray
+            Forces [N], of the shape of `xq`.
+
+        Raises
+        ------
+        TypeError
+            `xq` holds something other than real numbers.
+        RuntimeError
+            Another thread is inside this law.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=0.05, n=2, f0=30.0)
+        >>> law.run([0.0, 1e-4, 2e-4]).round(4)
+        array([0.    , 0.1476, 0.2444])
+        """
         xa = np.ascontiguousarray(as_array("xq", xq), dtype=np.float64)
         out = np.empty_like(xa)
         self._enter("run")
@@ -143,7 +277,27 @@ class ForceLaw:
         return out
 
     def set_M(self, M: float) -> None:
-        """Change the virtual mass [kg] keeping the filter state."""
+        """Change the virtual mass, keeping the filter state.
+
+        Parameters
+        ----------
+        M : float
+            Virtual mass [kg], |M| <= 1000.
+
+        Raises
+        ------
+        ValueError
+            `M` is out of range.
+        RuntimeError
+            Another thread is inside this law.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=0.05, n=2, f0=30.0)
+        >>> law.set_M(-0.02)
+        >>> law.M
+        -0.02
+        """
         perr = new_param_error()
         m = as_float("M", M)
         self._enter("set_M")
@@ -155,22 +309,71 @@ class ForceLaw:
 
     @property
     def status(self) -> int:
-        """MW_LAW_* bits: 1 saturated (last sample), 2 fault latched, 4 unprimed."""
+        """The law's MW_LAW_* status bits.
+
+        Returns
+        -------
+        int
+            1 saturated (last sample), 2 fault latched, 4 unprimed.
+
+        Examples
+        --------
+        >>> mwidth.ForceLaw(M=0.05, n=2, f0=30.0).status
+        4
+        """
         return int(lib.mw_law_status(self._law))
 
     @property
     def saturated(self) -> bool:
-        """The last output was clipped to +-F_max."""
+        """Whether the last output was clipped to +-F_max.
+
+        Returns
+        -------
+        bool
+            True if saturated.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=1.0, n=0, f0=30.0, F_max=1.0)
+        >>> _ = law.run([0.0, 0.0, 1.0])
+        >>> law.saturated
+        True
+        """
         return bool(self.status & lib.MW_LAW_SATURATED)
 
     @property
     def faulted(self) -> bool:
-        """A fault is latched: the output is 0 N until reset()."""
+        """Whether a fault is latched: the output is 0 N until reset().
+
+        Returns
+        -------
+        bool
+            True after a non-finite input, until `reset`.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=0.05, n=2, f0=30.0)
+        >>> law.step(float("nan")), law.faulted
+        (0.0, True)
+        """
         return bool(self.status & lib.MW_LAW_FAULT)
 
     @property
     def saturations(self) -> int:
-        """Number of saturated samples since construction."""
+        """The number of saturated samples since construction.
+
+        Returns
+        -------
+        int
+            The count.
+
+        Examples
+        --------
+        >>> law = mwidth.ForceLaw(M=1.0, n=0, f0=30.0, F_max=1.0)
+        >>> _ = law.run([0.0, 0.0, 1.0, 2.0])
+        >>> law.saturations
+        1
+        """
         return int(lib.mw_law_saturations(self._law))
 
     def __repr__(self) -> str:

@@ -28,9 +28,31 @@ MODELS = {"discrete": 0, "continuous": 1}
 
 @dataclass(frozen=True)
 class Bounds:
-    """Stable virtual mass range [kg] (+-inf if unbounded) and the phase-crossover
-    frequencies [rad/s] limiting each side (nan if none); ``model`` names the loop model.
-    Floats for one loop, numpy arrays of the broadcast shape for arrays of parameters."""
+    """The stable virtual-mass range of the mass renderer (eq. 21).
+
+    Floats for one loop, numpy arrays of the broadcast shape for arrays of
+    parameters.
+
+    Parameters
+    ----------
+    M_min : float or numpy.ndarray
+        Lower end [kg] (-inf if unbounded).
+    M_max : float or numpy.ndarray
+        Upper end [kg] (+inf if unbounded).
+    omega_star_neg : float or numpy.ndarray
+        Phase-crossover frequency [rad/s] limiting `M_min` (nan if none).
+    omega_star_pos : float or numpy.ndarray
+        Phase-crossover frequency [rad/s] limiting `M_max` (nan if none).
+    model : {"discrete", "continuous"}
+        The loop model.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> b = mwidth.stability_bounds(mwidth.device("phantom-l2"), ctl)
+    >>> round(b.M_min, 4), round(b.M_max, 4)
+    (-0.0951, 0.7249)
+    """
     M_min: Any
     M_max: Any
     omega_star_neg: Any
@@ -38,6 +60,18 @@ class Bounds:
     model: str
 
     def as_dict(self) -> dict[str, Any]:
+        """The bounds as a dict for JSON answers.
+
+        Returns
+        -------
+        dict
+            "M_min", "M_max", "omega_star_pos", "omega_star_neg", "model".
+
+        Examples
+        --------
+        >>> mwidth.Bounds(-0.1, 0.2, 50.0, 80.0, "discrete").as_dict()["M_max"]
+        0.2
+        """
         return {"M_min": self.M_min, "M_max": self.M_max, "omega_star_pos": self.omega_star_pos,
                 "omega_star_neg": self.omega_star_neg, "model": self.model}
 
@@ -63,7 +97,7 @@ def _grid_keywords(**kw: Any) -> Bounds:
 def stability_bounds(device: Device, controller: Controller, env: Optional[Environment] = None,
                      *, vary: Optional[str] = None, model: str = "discrete", method: str = "default",
                      threads: int = 0) -> Any:
-    """The stable range of M [kg] (eq. 21) of ``(device, controller, env=None)``.
+    """The stable range of the virtual mass M [kg] (eq. 21), or of a renderer's parameter.
 
     With a renderer (Controller(..., renderer=...)) or ``vary`` given ("K",
     "B", "M"; "Kc", "Bc", "Mp" of the indirect renderer; default "M"): an
@@ -82,7 +116,49 @@ def stability_bounds(device: Device, controller: Controller, env: Optional[Envir
     broadcast shape. The whole grid is one C call (mw_stability_bounds_grid)
     on ``threads`` threads (0: one per online CPU), with the GIL released;
     for a sos filter one call per element. (Deprecated keyword form: n, f0,
-    w0 may be arrays too, for the cascade.)"""
+    w0 may be arrays too, for the cascade.)
+
+    Parameters
+    ----------
+    device : Device
+        The robot (m [kg], b [N*s/m]; arrays in the array form).
+    controller : Controller or array_like of Controller
+        T [s], filter, delay [samples], and the renderer if any.
+    env : Environment, optional
+        The coupled environment (me [kg], be [N*s/m], ke [N/m]); default
+        none.
+    vary : {"K", "B", "M", "Kc", "Bc", "Mp"}, optional
+        The renderer's parameter whose range is asked (default "M" when a
+        renderer is given).
+    model : {"discrete", "continuous"}, default "discrete"
+        The loop model: eq. 22 (exact ZOH) or eq. 15; a renderer's range
+        is discrete only.
+    method : {"default", "crossings", "poles"}, default "default"
+        How the range is found (see above).
+    threads : int, default 0
+        Threads of the array form, 0..256 (0: one per online CPU).
+
+    Returns
+    -------
+    Bounds or Range
+        `Bounds` for the mass renderer without `vary`; `Range` of the
+        varied parameter otherwise.
+
+    Raises
+    ------
+    ValueError
+        A value is outside its range (named), `model` or `method` is
+        unknown, or the arrays do not broadcast.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> b = mwidth.stability_bounds(mwidth.device("phantom-l2"), ctl, env=mwidth.environment("soft"))
+    >>> round(b.M_min, 4), round(b.M_max, 4)
+    (-0.1843, 1.5127)
+    """
     if isinstance(controller, Controller) and (vary is not None or controller.renderer is not None):
         return _renderer_bounds(device, controller, env, vary, model, method)
     if method not in METHODS:
@@ -225,12 +301,46 @@ def _bounds_grid(*, m, b, me=0.0, be=0.0, ke=0.0, T, n, f0=None, w0=None, delay=
 @legacy_keywords(lead=1)
 def loop_response(w: ArrayLike, device: Device, controller: Controller,
                   env: Optional[Environment] = None, *, model: str = "discrete") -> NDArray[np.complex128]:
-    """Lbar = L/M [1/kg] (eq. 24) at angular frequencies w [rad/s] >= 0:
-    discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15).
+    """The loop gain per unit mass, Lbar = L/M [1/kg] (eq. 24), at frequencies w.
+
+    Discrete at z = exp(j w T) (eq. 22), continuous at s = j w (eq. 15).
     With a renderer (Controller(..., renderer=...)): the loop gain itself,
     L = C(z) G(z) z^-delay [1] at z = exp(j w T), w in (0, pi/T] (discrete
     only; G the exact ZOH plant of eq. 9): the loop is stable while the
-    closed loop 1 + L has no root outside the unit circle."""
+    closed loop 1 + L has no root outside the unit circle.
+
+    Parameters
+    ----------
+    w : array_like
+        Angular frequencies [rad/s], >= 0 (in (0, pi/T] with a renderer).
+    device : Device
+        The robot.
+    controller : Controller
+        T [s], filter, delay [samples], and the renderer if any.
+    env : Environment, optional
+        The coupled environment; default none.
+    model : {"discrete", "continuous"}, default "discrete"
+        The loop model (discrete only with a renderer).
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        Lbar [1/kg] (with a renderer L [1]), of the shape of `w`.
+
+    Raises
+    ------
+    ValueError
+        A value or a frequency is out of range, or `model` is unknown.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> L = mwidth.loop_response([10.0, 100.0], mwidth.device("phantom-l2"), ctl)
+    >>> np.abs(L).round(2)
+    array([10.51,  8.3 ])
+    """
     if controller.renderer is not None:
         _r.discrete_only("loop_response", model)
         wa = np.asarray(w, dtype=float)
@@ -252,10 +362,47 @@ def loop_response(w: ArrayLike, device: Device, controller: Controller,
 @legacy_keywords()
 def loop_polynomials(device: Device, controller: Controller, env: Optional[Environment] = None,
                      *, model: str = "discrete") -> tuple[NDArray[np.float64], NDArray[np.float64], float]:
-    """Lbar = L/M [1/kg] as (num, den, delay_s): DESCENDING coefficients in z
-    (discrete, eq. 22, delay included, delay_s = 0) or in s (continuous,
-    eq. 15, times exp(-s delay_s), delay_s = T/2 + delay*T), with the z = 1
-    (s = 0) cancellation already made."""
+    """The loop gain per unit mass, Lbar = L/M [1/kg], as polynomials.
+
+    DESCENDING coefficients in z (discrete, eq. 22, delay included,
+    delay_s = 0) or in s (continuous, eq. 15, times exp(-s delay_s),
+    delay_s = T/2 + delay*T), with the z = 1 (s = 0) cancellation already
+    made.
+
+    Parameters
+    ----------
+    device : Device
+        The robot.
+    controller : Controller
+        T [s], filter, delay [samples].
+    env : Environment, optional
+        The coupled environment; default none.
+    model : {"discrete", "continuous"}, default "discrete"
+        The loop model.
+
+    Returns
+    -------
+    num : numpy.ndarray
+        Numerator coefficients, descending.
+    den : numpy.ndarray
+        Denominator coefficients, descending.
+    delay_s : float
+        The continuous model's delay [s] (0 for the discrete one).
+
+    Raises
+    ------
+    ValueError
+        A value is out of range, or `model` is unknown.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> num, den, delay_s = mwidth.loop_polynomials(mwidth.device("phantom-l2"), ctl)
+    >>> len(num), len(den), delay_s
+    (3, 5, 0.0)
+    """
     dev, e, loop = c_structs(device, controller, env)
     size = lib.MW_POLY_MAX_DEGREE + 1
     num, den = ffi.new("double[]", size), ffi.new("double[]", size)
@@ -270,11 +417,47 @@ def loop_polynomials(device: Device, controller: Controller, env: Optional[Envir
 @legacy_keywords()
 def loop_tf(device: Device, controller: Controller, env: Optional[Environment] = None,
             *, model: str = "discrete", pade: int = 6) -> Any:
-    """Lbar = L/M [1/kg] as a python-control TransferFunction, for users who
-    work in python-control: discrete with dt = T (exact, eq. 22); continuous
-    (eq. 15) with the delay exp(-s (T/2 + delay T)) as a [pade/pade] Pade
-    approximant (pade = 0: rational part only). M L is the loop of eq. (14):
-    control.stability_margins(loop_tf(...)) gives M_max as the gain margin."""
+    """The loop gain per unit mass, Lbar = L/M [1/kg], as a python-control TransferFunction.
+
+    Discrete with dt = T (exact, eq. 22); continuous (eq. 15) with the delay
+    exp(-s (T/2 + delay T)) as a [pade/pade] Pade approximant (pade = 0:
+    rational part only). M L is the loop of eq. (14):
+    ``control.stability_margins(loop_tf(...))`` gives M_max as the gain
+    margin.
+
+    Parameters
+    ----------
+    device : Device
+        The robot.
+    controller : Controller
+        T [s], filter, delay [samples].
+    env : Environment, optional
+        The coupled environment; default none.
+    model : {"discrete", "continuous"}, default "discrete"
+        The loop model.
+    pade : int, default 6
+        Order of the Pade approximant of the continuous delay, 0..10.
+
+    Returns
+    -------
+    control.TransferFunction
+        Lbar, discrete with dt = T or continuous.
+
+    Raises
+    ------
+    ValueError
+        `pade` is outside 0..10, or a value is out of range.
+    ImportError
+        python-control is not installed.
+
+    Examples
+    --------
+    >>> import control
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> gm = control.stability_margins(mwidth.loop_tf(mwidth.device("phantom-l2"), ctl))[0]
+    >>> round(float(gm), 4)
+    0.7249
+    """
     try:
         import control as ct
     except ImportError as e:   # optional dependency
@@ -295,11 +478,44 @@ def loop_tf(device: Device, controller: Controller, env: Optional[Environment] =
 @legacy_keywords(positional=("M",))
 def closed_loop_radius(device: Device, controller: Controller, env: Optional[Environment] = None,
                        *, model: str = "discrete") -> float:
-    """At M = controller.M [kg]. Discrete: the closed-loop pole radius (< 1
-    stable); continuous: the largest pole real part [1/s] (< 0 stable; delay as
-    a Pade approximant). (Deprecated form: closed_loop_radius(M, m=..., ...).)
-    With a renderer (Controller(..., renderer=...)): the discrete closed
-    loop's spectral radius with C(z), the free translation excluded (renderer.h)."""
+    """The closed loop's pole radius (discrete) or largest pole real part (continuous).
+
+    At M = controller.M [kg]. Discrete: the closed-loop pole radius (< 1
+    stable); continuous: the largest pole real part [1/s] (< 0 stable; delay
+    as a Pade approximant). (Deprecated form: closed_loop_radius(M, m=...,
+    ...).) With a renderer (Controller(..., renderer=...)): the discrete
+    closed loop's spectral radius with C(z), the free translation excluded
+    (renderer.h).
+
+    Parameters
+    ----------
+    device : Device
+        The robot.
+    controller : Controller
+        T [s], filter, delay [samples], M [kg], and the renderer if any.
+    env : Environment, optional
+        The coupled environment; default none.
+    model : {"discrete", "continuous"}, default "discrete"
+        The loop model (discrete only with a renderer).
+
+    Returns
+    -------
+    float
+        The pole radius [1] or the largest real part [1/s].
+
+    Raises
+    ------
+    ValueError
+        A value is out of range, or `model` is unknown.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> round(mwidth.closed_loop_radius(mwidth.device("phantom-l2"), ctl), 4)
+    0.9991
+    """
     if controller.renderer is not None:
         _r.discrete_only("closed_loop_radius", model)
         return _r.radius(device, controller, controller.rendering(), env)
