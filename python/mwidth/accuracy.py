@@ -20,9 +20,43 @@ from . import renderer as _r
 def closed_loop_impedance(w: ArrayLike, device: Device, controller: Controller,
                           env: Optional[Environment] = None, *, model: Optional[str] = None
                           ) -> NDArray[np.complex128]:
-    """Z(j w) = F_e / V [N*s/m] of eq. (40) at w > 0 [rad/s], M = controller.M [kg];
-    model "continuous" (the default) or "discrete". With a renderer
-    (Controller(..., renderer=...)): eq. 40 with C(z), the discrete model only."""
+    """The rendered impedance Z(j w) = F_e / V [N*s/m] of eq. (40).
+
+    At M = controller.M [kg]. With a renderer (Controller(...,
+    renderer=...)): eq. 40 with C(z), the discrete model only.
+
+    Parameters
+    ----------
+    w : array_like
+        Angular frequencies [rad/s], > 0.
+    device : Device
+        The robot.
+    controller : Controller
+        T [s], filter, delay [samples], M [kg], and the renderer if any.
+    env : Environment, optional
+        The coupled environment; default none.
+    model : {"continuous", "discrete"}, optional
+        The loop model; default "continuous" ("discrete" with a renderer).
+
+    Returns
+    -------
+    numpy.ndarray of complex
+        Z [N*s/m], of the shape of `w`.
+
+    Raises
+    ------
+    ValueError
+        A value or a frequency is out of range, or `model` is unknown.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> Z = mwidth.closed_loop_impedance([10.0], mwidth.device("phantom-l2"), ctl)
+    >>> round(float(Z.imag[0] / 10.0), 4)
+    0.1434
+    """
     if controller.renderer is not None:
         _r.discrete_only("closed_loop_impedance", model)
         return _r.impedance(device, controller, controller.rendering(), w, env)
@@ -43,10 +77,45 @@ def closed_loop_impedance(w: ArrayLike, device: Device, controller: Controller,
 def effective_impedance(w: ArrayLike, device: Device, controller: Controller,
                         env: Optional[Environment] = None, *, model: Optional[str] = None
                         ) -> dict[str, NDArray[np.float64]]:
-    """Effective impedances of Z(jw) (as closed_loop_impedance):
-    signed EM = Im Z / w [kg] and ED = Re Z [N*s/m], and the paper's split into
-    non-negative parts ES [N/m], ED+ [N*s/m], EM+ [kg], EJF [N*s^2/m *s = kg*s]
-    with Re(F/X) = ES - w^2 EM+, Im(F/X) = w ED+ - w^3 EJF, F/X = j w Z."""
+    """The effective mass, damping and their parts of Z(jw) (Sec. VI).
+
+    Signed EM = Im Z / w [kg] and ED = Re Z [N*s/m], and the paper's split
+    into non-negative parts ES [N/m], ED+ [N*s/m], EM+ [kg], EJF
+    [N*s^2/m *s = kg*s] with Re(F/X) = ES - w^2 EM+, Im(F/X) = w ED+ -
+    w^3 EJF, F/X = j w Z.
+
+    Parameters
+    ----------
+    w : array_like
+        Angular frequencies [rad/s], > 0.
+    device : Device
+        The robot.
+    controller : Controller
+        T [s], filter, delay [samples], M [kg], and the renderer if any.
+    env : Environment, optional
+        The coupled environment; default none.
+    model : {"continuous", "discrete"}, optional
+        The loop model, as for `closed_loop_impedance`.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        "EM", "ED", "ES", "EM+", "ED+", "EJF", each of the shape of `w`.
+
+    Raises
+    ------
+    ValueError
+        A value or a frequency is out of range, or `model` is unknown.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> e = mwidth.effective_impedance([10.0], mwidth.device("phantom-l2"), ctl)
+    >>> round(float(e["EM"][0]), 4)
+    0.1434
+    """
     wa = as_array("w", w)
     Z = closed_loop_impedance(wa, device, controller, env, model=model)
     FX = 1j * wa * Z

@@ -19,8 +19,28 @@ from . import renderer as _r
 
 @dataclass(frozen=True)
 class Passivity:
-    """Passive range of M [kg] (+-inf if unbounded), the M-Width M_max - M_min
-    [kg] and the worst-case frequencies [rad/s] of each side."""
+    """The passive virtual-mass range of the uncoupled robot and its M-Width (eqs. 11-13).
+
+    Parameters
+    ----------
+    M_min : float
+        Lower end [kg] (-inf if unbounded).
+    M_max : float
+        Upper end [kg] (+inf if unbounded).
+    m_width : float
+        The M-Width M_max - M_min [kg].
+    omega_neg : float
+        Worst-case frequency [rad/s] of the lower end.
+    omega_pos : float
+        Worst-case frequency [rad/s] of the upper end.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> p = mwidth.passivity_bounds(mwidth.device("phantom-l2"), ctl)
+    >>> round(p.M_min, 4), round(p.M_max, 4), round(p.m_width, 4)
+    (-0.0014, 0.004, 0.0054)
+    """
     M_min: float
     M_max: float
     m_width: float
@@ -28,17 +48,60 @@ class Passivity:
     omega_pos: float
 
     def as_dict(self) -> dict[str, Any]:
+        """The range as a dict for JSON answers.
+
+        Returns
+        -------
+        dict
+            "M_min", "M_max", "m_width".
+
+        Examples
+        --------
+        >>> mwidth.Passivity(-0.1, 0.2, 0.3, 50.0, 80.0).as_dict()
+        {'M_min': -0.1, 'M_max': 0.2, 'm_width': 0.3}
+        """
         return {"M_min": self.M_min, "M_max": self.M_max, "m_width": self.m_width}
 
 
 @legacy_keywords(takes=("device", "controller"), defaults={"m": 1.0})
 def passivity_bounds(device: Device, controller: Controller, *, vary: Optional[str] = None) -> Any:
-    """Passive range of virtual mass for the device's damping b [N*s/m] (eq. 11)
-    under the controller (T, filter, delay); the device's mass does not enter.
+    """The passive range of the virtual mass for the device's damping b (eq. 11).
 
-    With a renderer (Controller(..., renderer=...)) or ``vary`` given ("K", "B", "M"; "Kc", "Bc", "Mp"; default "M"): an
-    mwidth.Range of that parameter (eq. 11 with C(z)); a spring K < 0 is never
-    passive (its pole at DC), nor an indirect renderer with an unstable proxy."""
+    Under the controller (T, filter, delay); the device's mass does not
+    enter. With a renderer (Controller(..., renderer=...)) or `vary` given:
+    a Range of that parameter (eq. 11 with C(z)); a spring K < 0 is never
+    passive (its pole at DC), nor an indirect renderer with an unstable
+    proxy.
+
+    Parameters
+    ----------
+    device : Device
+        The robot; its damping b [N*s/m] >= 0 enters.
+    controller : Controller
+        T [s], filter, delay [samples], and the renderer if any.
+    vary : {"K", "B", "M", "Kc", "Bc", "Mp"}, optional
+        The renderer's parameter whose range is asked (default "M" when a
+        renderer is given).
+
+    Returns
+    -------
+    Passivity or Range
+        `Passivity` for the mass renderer without `vary`; `Range` otherwise.
+
+    Raises
+    ------
+    ValueError
+        A value is out of range, or `vary` is unknown.
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> p = mwidth.passivity_bounds(mwidth.device("phantom-l2"), ctl)
+    >>> round(p.M_min, 4), round(p.M_max, 4)
+    (-0.0014, 0.004)
+    """
     if vary is not None or controller.renderer is not None:
         r = controller.rendering()
         vary = "M" if vary is None else vary
