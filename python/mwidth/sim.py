@@ -36,13 +36,47 @@ def _plant_config(dev: Device, env: Environment, T: float, F_act_max: float,
 
 
 class Plant:
-    """Per-sample plant, eqs. (1), (8) with Karnopp friction (plant.h).
+    """The exact per-sample plant, eqs. (1), (8) with Karnopp friction (plant.h).
 
-    Keyword-only, SI: m [kg] > 0, b [N*s/m] >= 0, c [N] >= 0 Coulomb friction,
-    delta [m/count] > 0 encoder, me [kg], be [N*s/m], ke [N/m] >= 0 rigidly
-    coupled environment, T [s] the period one ``advance`` integrates,
-    F_act_max [N] > 0 actuator limit, x_max [m] / v_max [m/s] divergence bounds
-    (0: 1 m, 100 m/s).
+    Parameters
+    ----------
+    m : float
+        Device mass [kg], > 0 (keyword-only, as all).
+    b : float
+        Device damping [N*s/m], >= 0.
+    c : float, default 0.0
+        Coulomb friction [N], >= 0.
+    delta : float, default 52.5e-6
+        Encoder resolution [m/count], > 0.
+    me : float, default 0.0
+        Rigidly coupled environment mass [kg], >= 0.
+    be : float, default 0.0
+        Environment damping [N*s/m], >= 0.
+    ke : float, default 0.0
+        Environment stiffness [N/m], >= 0.
+    T : float, default 1e-3
+        The period [s] one `advance` integrates, 1e-6..1.
+    F_act_max : float, default 10.0
+        Actuator limit [N], > 0.
+    x_max : float, default 0.0
+        Divergence bound of |x| [m], >= 0 (0: 1 m).
+    v_max : float, default 0.0
+        Divergence bound of |v| [m/s], >= 0 (0: 100 m/s).
+
+    Raises
+    ------
+    ValueError
+        A parameter is out of its range (named).
+    TypeError
+        A parameter is not a real number.
+
+    Examples
+    --------
+    >>> p = mwidth.Plant(m=0.1, b=0.5)
+    >>> p.advance(1.0)
+    True
+    >>> f"{p.x:.3e} m, {p.v:.4f} m/s"
+    '4.992e-06 m, 0.0100 m/s'
     """
 
     def __init__(self, *, m: float, b: float, c: float = 0.0, delta: float = 52.5e-6,
@@ -55,19 +89,90 @@ class Plant:
         self.T = float(T)
 
     def reset(self, x0: float = 0.0, v0: float = 0.0) -> None:
-        """State x0 [m], v0 [m/s], finite (ValueError naming the one that is not)."""
+        """Set the state to x0, v0.
+
+        Parameters
+        ----------
+        x0 : float, default 0.0
+            Position [m], finite.
+        v0 : float, default 0.0
+            Velocity [m/s], finite.
+
+        Raises
+        ------
+        ValueError
+            `x0` or `v0` is not finite (named).
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5)
+        >>> p.reset(1e-3, 0.0)
+        >>> p.counts
+        19
+        """
         lib.mw_plant_reset(self._p, as_finite("x0", x0, "m"), as_finite("v0", v0, "m/s"))
 
     def advance(self, F_act: float, F_ext: float = 0.0) -> bool:
-        """One period T with F_act, F_ext [N] held; False once |x| or |v| exceeded
-        its bound (the state is kept); ValueError for a non-finite force."""
+        """Integrate one period T with the forces held.
+
+        Parameters
+        ----------
+        F_act : float
+            Actuator force [N], finite (clipped to +-F_act_max).
+        F_ext : float, default 0.0
+            External force [N], finite.
+
+        Returns
+        -------
+        bool
+            False once |x| or |v| exceeded its bound (the state is kept).
+
+        Raises
+        ------
+        ValueError
+            A force is not finite.
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5, F_act_max=1.0)
+        >>> p.advance(5.0), p.clipped
+        (True, True)
+        """
         rc = lib.mw_plant_advance(self._p, as_float("F_act", F_act), as_float("F_ext", F_ext))
         if rc == lib.MW_EINVAL:
             raise ValueError(f"F_act and F_ext must be finite, got {F_act}, {F_ext}")
         return rc == 0
 
     def run(self, F_act: ArrayLike, F_ext: Optional[ArrayLike] = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Open-loop: x, v [m, m/s] at the end of each sample for force arrays [N]."""
+        """Run open-loop: the state at the end of each sample for arrays of forces.
+
+        Parameters
+        ----------
+        F_act : array_like
+            Actuator forces [N], one per sample.
+        F_ext : array_like, optional
+            External forces [N], broadcast to `F_act`; default zero.
+
+        Returns
+        -------
+        x : numpy.ndarray
+            Positions [m], of the shape of `F_act`.
+        v : numpy.ndarray
+            Velocities [m/s].
+
+        Raises
+        ------
+        ValueError
+            A force is not finite.
+        TypeError
+            A force is not a real number.
+
+        Examples
+        --------
+        >>> x, v = mwidth.Plant(m=0.1, b=0.5).run([1.0, 1.0, 0.0])
+        >>> v.round(4)
+        array([0.01  , 0.0199, 0.0198])
+        """
         fa = np.ascontiguousarray(as_array("F_act", F_act))
         fe = np.zeros_like(fa) if F_ext is None else np.broadcast_to(as_array("F_ext", F_ext), fa.shape)
         x = np.empty_like(fa)
@@ -79,38 +184,132 @@ class Plant:
 
     @property
     def x(self) -> float:
-        """True position [m]."""
+        """The true position.
+
+        Returns
+        -------
+        float
+            x [m].
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5)
+        >>> p.reset(2e-3)
+        >>> p.x
+        0.002
+        """
         return float(lib.mw_plant_position(self._p))
 
     @property
     def v(self) -> float:
-        """Velocity [m/s]."""
+        """The velocity.
+
+        Returns
+        -------
+        float
+            v [m/s].
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5)
+        >>> p.reset(0.0, 0.1)
+        >>> p.v
+        0.1
+        """
         return float(lib.mw_plant_velocity(self._p))
 
     @property
     def counts(self) -> int:
-        """Encoder count floor(x/delta)."""
+        """The encoder count floor(x/delta).
+
+        Returns
+        -------
+        int
+            The count.
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5)
+        >>> p.reset(-1e-5)
+        >>> p.counts
+        -1
+        """
         return int(lib.mw_plant_counts(self._p))
 
     @property
     def stuck(self) -> bool:
-        """Static friction holds the body."""
+        """Whether static friction holds the body.
+
+        Returns
+        -------
+        bool
+            True while stuck.
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5, c=0.5)
+        >>> p.advance(0.1), p.stuck
+        (True, True)
+        """
         return bool(lib.mw_plant_stuck(self._p))
 
     @property
     def clipped(self) -> bool:
-        """The last F_act was clipped to +-F_act_max."""
+        """Whether the last F_act was clipped to +-F_act_max.
+
+        Returns
+        -------
+        bool
+            True if clipped.
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5, F_act_max=1.0)
+        >>> p.advance(0.5), p.clipped
+        (True, False)
+        """
         return bool(lib.mw_plant_clipped(self._p))
 
     @property
     def events(self) -> int:
-        """Friction events (stops, breakaways) since reset."""
+        """The number of friction events (stops, breakaways) since reset.
+
+        Returns
+        -------
+        int
+            The count.
+
+        Examples
+        --------
+        >>> p = mwidth.Plant(m=0.1, b=0.5, c=0.05)
+        >>> _ = p.run([1.0] * 10)
+        >>> p.events
+        1
+        """
         return int(lib.mw_plant_events(self._p))
 
 
 @dataclass(frozen=True)
 class Impulse:
-    """Rectangular force pulse: area [N*s], width [s] >= T, from t_start [s]."""
+    """A rectangular external force pulse, the excitation of `simulate`.
+
+    Parameters
+    ----------
+    area : float
+        Impulse [N*s], finite.
+    width : float
+        Duration [s], >= T of the run.
+    t_start : float, default 0.0
+        Start [s], >= 0.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> r = mwidth.simulate(mwidth.device("phantom-l2"), ctl, samples=200,
+    ...                     excitation=mwidth.Impulse(0.02, 2e-3))
+    >>> round(float(r.F_e.sum()) * 1e-3, 4)
+    0.02
+    """
     area: float
     width: float
     t_start: float = 0.0
@@ -118,8 +317,32 @@ class Impulse:
 
 @dataclass(frozen=True)
 class Chirp:
-    """Linear chirp amplitude*sin(2 pi (f_start t + (f_end-f_start) t^2/(2 duration)))
-    [N] from t_start [s] for duration [s]; f_start, f_end [Hz] below Nyquist."""
+    """A linear chirp of external force, the excitation of `simulate`.
+
+    amplitude sin(2 pi (f_start t + (f_end - f_start) t^2 / (2 duration)))
+    [N] from t_start for duration.
+
+    Parameters
+    ----------
+    f_start : float
+        Start frequency [Hz], >= 0, below Nyquist 1/(2 T).
+    f_end : float
+        End frequency [Hz], >= 0, below Nyquist.
+    duration : float
+        Duration [s], > 0.
+    amplitude : float
+        Force amplitude [N], finite.
+    t_start : float, default 0.0
+        Start [s], >= 0.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> r = mwidth.simulate(mwidth.device("phantom-l2"), ctl, duration=1.0,
+    ...                     excitation=mwidth.Chirp(1.0, 5.0, 1.0, 0.5))
+    >>> round(float(np.abs(r.F_e).max()), 3)
+    0.5
+    """
     f_start: float
     f_end: float
     duration: float
@@ -129,13 +352,35 @@ class Chirp:
 
 @dataclass
 class SimResult:
-    """Per-sample outputs of ``simulate`` (length = samples computed).
+    """The per-sample outputs of `simulate` (length: the samples computed).
 
-    t [s], x true position [m], xq what the law read [m], v [m/s], F_a the
-    actuator force held over the sample [N], F_e the external force [N], flags
-    (bit 1 saturated, bit 2 stuck, bit 4 the law's fault latched: the law
-    gives 0 N from there, and the daemon stops on it); ``diverged_at`` is the first sample index
-    whose state broke the |x|/|v| bound, or None."""
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Time [s].
+    x : numpy.ndarray
+        True position [m].
+    xq : numpy.ndarray
+        What the law read [m].
+    v : numpy.ndarray
+        Velocity [m/s].
+    F_a : numpy.ndarray
+        The actuator force held over the sample [N].
+    F_e : numpy.ndarray
+        The external force [N].
+    flags : numpy.ndarray of uint8
+        Bit 1 saturated, bit 2 stuck, bit 4 the law's fault latched (the law
+        gives 0 N from there, and the daemon stops on it).
+    diverged_at : int or None
+        The first sample index whose state broke the |x|/|v| bound, or None.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> r = mwidth.simulate(mwidth.device("phantom-l2"), ctl, samples=100)
+    >>> r.t.size, r.diverged_at
+    (100, None)
+    """
     t: NDArray[np.float64]
     x: NDArray[np.float64]
     xq: NDArray[np.float64]
@@ -147,14 +392,53 @@ class SimResult:
 
     @property
     def saturated(self) -> NDArray[np.bool_]:
+        """Whether the law's output was saturated, per sample (flags bit 1).
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            One per sample.
+
+        Examples
+        --------
+        >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+        >>> bool(mwidth.simulate(mwidth.device("phantom-l2"), ctl, samples=100).saturated.any())
+        False
+        """
         return (self.flags & int(lib.MW_SIM_SATURATED)) != 0
 
     @property
     def stuck(self) -> NDArray[np.bool_]:
+        """Whether static friction held the body, per sample (flags bit 2).
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            One per sample.
+
+        Examples
+        --------
+        >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+        >>> bool(mwidth.simulate(mwidth.device("phantom-l2"), ctl, samples=100).stuck.any())
+        True
+        """
         return (self.flags & int(lib.MW_SIM_STUCK)) != 0
 
     @property
     def law_fault(self) -> NDArray[np.bool_]:
+        """Whether the law's fault was latched, per sample (flags bit 4).
+
+        Returns
+        -------
+        numpy.ndarray of bool
+            One per sample.
+
+        Examples
+        --------
+        >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+        >>> bool(mwidth.simulate(mwidth.device("phantom-l2"), ctl, samples=100).law_fault.any())
+        False
+        """
         return (self.flags & int(lib.MW_SIM_LAW_FAULT)) != 0
 
 
@@ -213,14 +497,57 @@ def sim_config(device: Device, controller: Controller, env: Optional[Environment
 @legacy_keywords(defaults=_SIM_DEFAULTS)
 def simulate(device: Device, controller: Controller, env: Optional[Environment] = None, *,
              duration: Optional[float] = None, samples: Optional[int] = None, **kw: Any) -> SimResult:
-    """Closed-loop run of the hybrid model (simulate.h) with the library's own
-    force law: the device (m, b, c, delta), the controller (T, filter, delay,
+    """Run the closed loop of the hybrid model (simulate.h) with the library's own force law.
+
+    The device (m, b, c, delta), the controller (T, filter, delay,
     M, F_max), the environment, and ``sim_config``'s keywords: renderer, K, B,
     Mp, Kc, Bc (ForceLaw's), F_act_max
     (default F_max), quantize (False: the law reads the true x, the linear
     hybrid model), x0 [m], v0 [m/s], excitation: ``Impulse``, ``Chirp`` or an
     array of F_ext [N] per sample; for ``samples`` samples or ``duration`` [s].
-    A diverging run stops and returns what it computed."""
+    A diverging run stops and returns what it computed.
+
+    Parameters
+    ----------
+    device : Device
+        The robot (m [kg], b [N*s/m], c [N], delta [m]).
+    controller : Controller
+        T [s], filter, delay [samples], M [kg], F_max [N], and the renderer
+        if any.
+    env : Environment, optional
+        The coupled environment; default none.
+    duration : float, optional
+        Length [s], in [T, 1e8 T]; exactly one of `duration` and `samples`.
+    samples : int, optional
+        Number of samples, 1..1e8.
+    **kw
+        The keywords of the C configuration: renderer, K [N/m], B [N*s/m],
+        Mp [kg], Kc [N/m], Bc [N*s/m] (as ForceLaw's; not beside a
+        controller's renderer), F_act_max [N], quantize (bool), x0 [m],
+        v0 [m/s], excitation (Impulse, Chirp or an array of F_ext [N] per
+        sample), x_max [m], v_max [m/s].
+
+    Returns
+    -------
+    SimResult
+        The per-sample outputs (up to the divergence, if any).
+
+    Raises
+    ------
+    ValueError
+        Not exactly one of `duration` and `samples`, or a value is out of
+        range (named).
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> r = mwidth.simulate(mwidth.device("phantom-l2"), ctl, duration=0.5,
+    ...                     excitation=mwidth.Impulse(0.02, 2e-3, 0.01))
+    >>> r.diverged_at, f"{float(np.abs(r.x).max()):.2e}"
+    (None, '1.13e-02')
+    """
     T = controller.T
     if (duration is None) == (samples is None):
         raise ValueError("give exactly one of duration [s] or samples")
