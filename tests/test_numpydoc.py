@@ -89,6 +89,15 @@ def _targets() -> list[tuple[str, set[str]]]:
     return out
 
 
+def _load(path: str) -> object:
+    """The object of an import path, by attribute: ``mwidth.identify`` is the
+    function (numpydoc's own loader would import the module of that name)."""
+    obj: object = mwidth
+    for p in path.split(".")[1:]:
+        obj = getattr(obj, p)
+    return obj
+
+
 def test_the_exemptions_are_names_of_all() -> None:
     assert set(NOT_CALLABLE) <= set(mwidth.__all__)
     assert DEPRECATED <= set(mwidth.__all__)
@@ -104,7 +113,7 @@ def test_numpydoc_validation() -> None:
     for path, checks in targets:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            res = numpydoc_validate.validate(path)
+            res = numpydoc_validate.validate(numpydoc_validate.get_doc_object(_load(path)))
         for code, msg in res["errors"]:
             if code in checks:
                 failures.append(f"{path}: {code} {msg}")

@@ -92,11 +92,57 @@ def m_sweep(*, M_step: float, M_limit: float, duration: float = 3.0,
             impulse: Impulse = Impulse(0.02, 2e-3, 0.01), window_s: float = 0.5,
             growth: float = 1.0, min_reversals: int = 4, stop_at_unstable: bool = True,
             **sim_kw: Any) -> Sweep:
-    """Sec. VII-A/B virtual experiment: M = M_step, 2 M_step, ... (signed) up to
-    |M| <= M_limit [kg], one impulse each, runs of ``duration`` [s]; the other
-    keywords are ``simulate``'s: device=, controller=, env= (the values of
-    controller.py; controller.M is replaced by each step) and quantize, ...;
-    or, deprecated, m, b, c, delta, me, be, ke, n, f0/w0, T, F_max, delay."""
+    """The M-sweep virtual experiment of Sec. VII-A/B on the hybrid model.
+
+    M = M_step, 2 M_step, ... (signed) up to |M| <= M_limit, one impulse
+    each; the growing / sustained oscillation detectors of sweep.h classify
+    each run.
+
+    Parameters
+    ----------
+    M_step : float
+        The step of M [kg], nonzero (its sign is the sweep's).
+    M_limit : float
+        The largest |M| [kg], >= |M_step|.
+    duration : float, default 3.0
+        Length of each run [s], holding the impulse and two detector windows.
+    impulse : Impulse, default Impulse(0.02, 2e-3, 0.01)
+        The excitation of each run.
+    window_s : float, default 0.5
+        The detectors' window [s], > 0.
+    growth : float, default 1.0
+        Growth ratio of the oscillation envelope, last window over first,
+        above which a run is unstable (> 0).
+    min_reversals : int, default 4
+        Encoder reversals in the last window that make a sustained
+        oscillation, >= 1.
+    stop_at_unstable : bool, default True
+        Stop at the first unstable M.
+    **sim_kw
+        `simulate`'s keywords: device=, controller=, env= (controller.M is
+        replaced by each step) and quantize, ...; or, deprecated, m, b, c,
+        delta, me, be, ke, n, f0/w0, T, F_max, delay.
+
+    Returns
+    -------
+    Sweep
+        The M tried [kg], each response, the first unstable M and the first
+        with sustained oscillation (None if none).
+
+    Raises
+    ------
+    ValueError
+        A value is out of range (named).
+    TypeError
+        A value has the wrong type.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> s = mwidth.m_sweep(M_step=0.1, M_limit=1.0, device=mwidth.device("phantom-l2"), controller=ctl)
+    >>> round(s.M_unstable, 2), round(s.last_stable, 2)
+    (0.8, 0.7)
+    """
     cfg = ffi.new("mw_sweep_config *")
     lib.mw_sweep_config_default(cfg)
     sc, keep = sim_config(excitation=impulse, **sim_kw)
@@ -141,11 +187,49 @@ class Apparent:
 def apparent_impedance(M_values: Sequence[float], *, chirp: Chirp = Chirp(0.1, 5.0, 20.0, 0.5),
                        objective: str = "l2", friction: bool = False, c_known: Optional[float] = None,
                        f_smooth: Optional[float] = 20.0, **sim_kw: Any) -> list[Apparent]:
-    """Sec. VII-C / Fig. 18: for each commanded M [kg], excite the closed loop
-    with the chirp (0.1-5 Hz over 20 s by default) and fit eq. (41) to the
-    external force and position, as the paper does: m_hat, b_hat, with the
-    device's Coulomb friction c (the open-loop value; c_known to override)
-    taken as known and subtracted; friction=True fits c_hat as a third unknown."""
+    """The closed loop's apparent mass and damping for each commanded M (Sec. VII-C, Fig. 18).
+
+    For each M, excite the closed loop with the chirp and fit eq. (41) to
+    the external force and position, as the paper does: m_hat, b_hat, with
+    the device's Coulomb friction c (the open-loop value; `c_known` to
+    override) taken as known and subtracted; ``friction=True`` fits c_hat as
+    a third unknown.
+
+    Parameters
+    ----------
+    M_values : sequence of float
+        The commanded virtual masses [kg].
+    chirp : Chirp, default Chirp(0.1, 5.0, 20.0, 0.5)
+        The excitation (0.1-5 Hz over 20 s, 0.5 N).
+    objective : {"l2", "l1"}, default "l2"
+        The fit's objective, as `identify`'s.
+    friction : bool, default False
+        Fit c_hat too.
+    c_known : float, optional
+        The friction [N] subtracted; default the device's c.
+    f_smooth : float or None, default 20.0
+        The fit's smoothing cut-off [Hz], as `identify`'s.
+    **sim_kw
+        `simulate`'s keywords: device=, controller=, env= and the rest.
+
+    Returns
+    -------
+    list of Apparent
+        Per M: M, m_hat [kg], b_hat [N*s/m], c_hat [N].
+
+    Raises
+    ------
+    ValueError
+        The closed loop diverged at an M, or a value is out of range.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> a = mwidth.apparent_impedance([0.0, 0.05], chirp=mwidth.Chirp(0.5, 5.0, 5.0, 0.5),
+    ...                               device=mwidth.device("phantom-l2"), controller=ctl)
+    >>> [round(x.m_hat, 3) for x in a]
+    [0.095, 0.142]
+    """
     out = []
     kw = {"x_max": 1e3, "v_max": 1e3} | sim_kw
     ctl = kw.pop("controller", None)      # the values' form: device=, controller=, env=

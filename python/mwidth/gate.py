@@ -39,9 +39,38 @@ DEFAULTS = {
 
 @dataclass(frozen=True)
 class Gate:
-    """The verdict for virtual mass M [kg]: the stable range over every
-    environment [M_min, M_max], the allowed range with the margin
-    [M_lo, M_hi], the environments setting each bound, the eq. 37 bound."""
+    """The preflight gate's verdict for a virtual mass M.
+
+    Parameters
+    ----------
+    M : float
+        The virtual mass [kg] gated.
+    M_min : float
+        Lower end [kg] of the stable range over every environment.
+    M_max : float
+        Upper end [kg] of that range.
+    M_lo : float
+        Lower end [kg] of the allowed range, the margin applied.
+    M_hi : float
+        Upper end [kg] of the allowed range.
+    env_min : int or None
+        Index of the environment setting `M_min` (None if none).
+    env_max : int or None
+        Index of the environment setting `M_max` (None if none).
+    M_noise_free : float
+        The noise-free bound of |M| [kg] (eq. 37).
+    stable_ok : bool
+        M_lo < M < M_hi.
+    noise_ok : bool
+        |M| <= M_noise_free.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> g = mwidth.gate(mwidth.device("phantom-l2"), [mwidth.environment("soft")], ctl, margin=0.1)
+    >>> g.stable_ok, g.noise_ok
+    (True, True)
+    """
     M: float
     M_min: float
     M_max: float
@@ -56,9 +85,42 @@ class Gate:
 
 @legacy_keywords(takes=("controller",), lead=2)
 def gate(dev: Device, envs: Sequence[Environment], controller: Controller, *, margin: float) -> Gate:
-    """Runs the daemon's preflight gate (C ``mw_gate_run``) for the device over
-    the environments, with the controller (T, filter, delay) and its mass
-    controller.M [kg]. (Deprecated form: gate(dev, envs, T=, n=, f0=, delay=, M=, margin=).)"""
+    """Run the daemon's preflight gate (C ``mw_gate_run``) for the device over the environments.
+
+    With the controller (T, filter, delay) and its mass controller.M [kg].
+    (Deprecated form: gate(dev, envs, T=, n=, f0=, delay=, M=, margin=).)
+
+    Parameters
+    ----------
+    dev : Device
+        The robot.
+    envs : sequence of Environment
+        The environments, 1..MW_GATE_ENVS_MAX.
+    controller : Controller
+        T [s], filter, delay [samples], M [kg]; the mass renderer.
+    margin : float
+        The relative margin taken off each end of the stable range, in
+        [0, 1).
+
+    Returns
+    -------
+    Gate
+        The verdict.
+
+    Raises
+    ------
+    ValueError
+        Too few or too many environments, a renderer other than the mass
+        renderer, or a value out of range.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1, M=0.05)
+    >>> envs = [mwidth.environment("none"), mwidth.environment("soft")]
+    >>> g = mwidth.gate(mwidth.device("phantom-l2"), envs, ctl, margin=0.1)
+    >>> round(g.M_lo, 4), round(g.M_hi, 4), round(g.M_noise_free, 4)
+    (-0.0856, 0.6524, 0.061)
+    """
     if not 1 <= len(envs) <= lib.MW_GATE_ENVS_MAX:
         raise ValueError(f"envs must hold 1..{lib.MW_GATE_ENVS_MAX} environments, got {len(envs)}")
     if not controller.mass_renderer:
@@ -77,9 +139,40 @@ def gate(dev: Device, envs: Sequence[Environment], controller: Controller, *, ma
 
 @dataclass(frozen=True)
 class DaemonConfig:
-    """What the daemon's gate analyses: the device (preset name or None for a
-    custom one), the environments by preset name, the loop and the mass it
-    would start with (law.M, or the sweep's first M)."""
+    """What the daemon's gate analyses, as `read_daemon_config` reads it.
+
+    Parameters
+    ----------
+    device_name : str or None
+        The device preset, None for a custom one.
+    device : Device
+        The device's values.
+    env_names : tuple of str
+        The environments by preset name.
+    T : float
+        Sample period [s].
+    n : int
+        The cascade's order, 0..8.
+    f0 : float
+        Cut-off [Hz].
+    delay : int
+        The loop delay [samples], 0..16.
+    margin : float
+        The gate's relative margin.
+    M : float
+        The mass [kg] the daemon would start with (law.M, or the sweep's
+        first M).
+    path : str, default ""
+        The file read.
+    filter : Filter, optional
+        The [law] filter / sos; None: the cascade of n at f0.
+
+    Examples
+    --------
+    >>> cfg = mwidth.DaemonConfig(None, mwidth.device("phantom-l2"), ("soft",), 1e-3, 2, 30.0, 1, 0.1, 0.05)
+    >>> cfg.controller.filter
+    Filter(kind='cascade', order=2, f0=30.0, w0=None, sections=None)
+    """
     device_name: Optional[str]
     device: Device
     env_names: tuple[str, ...]
@@ -94,7 +187,19 @@ class DaemonConfig:
 
     @property
     def controller(self) -> Controller:
-        """The loop the gate analyses, as a Controller ([law] filter, n, f0)."""
+        """The loop the gate analyses, as a Controller ([law] filter, n, f0).
+
+        Returns
+        -------
+        Controller
+            T, the filter, delay and M.
+
+        Examples
+        --------
+        >>> cfg = mwidth.DaemonConfig(None, mwidth.device("phantom-l2"), ("soft",), 1e-3, 2, 30.0, 1, 0.1, 0.05)
+        >>> cfg.controller.M
+        0.05
+        """
         filt = self.filter if self.filter is not None else Filter.cascade(self.n, self.f0)
         return Controller(self.T, filt, self.delay, M=self.M)
 
@@ -123,11 +228,40 @@ def _value(cp: configparser.ConfigParser, sec: str, key: str, kind: str, default
 
 
 def read_daemon_config(path: str | os.PathLike) -> DaemonConfig:
-    """The part of an ``mwidth-rtd`` INI file the preflight gate reads
-    ([daemon] period_us, [law] M n f0 filter sos, [device], [preflight] envs margin delay,
-    [experiment] mode and sweep_M_start), with the daemon's defaults for keys
-    not given. Like the daemon: a regular file of at most 1 MiB, decimal
-    numbers, a key given twice is an error (ValueError naming it)."""
+    """Read the part of an ``mwidth-rtd`` INI file the preflight gate analyses.
+
+    [daemon] period_us, [law] M n f0 filter sos, [device], [preflight] envs
+    margin delay, [experiment] mode and sweep_M_start, with the daemon's
+    defaults for keys not given. Like the daemon: a regular file of at most
+    1 MiB, decimal numbers, a key given twice is an error.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The INI file.
+
+    Returns
+    -------
+    DaemonConfig
+        The device, environments, loop and mass.
+
+    Raises
+    ------
+    ValueError
+        The file cannot be read, is not a regular file or larger than
+        1 MiB, or a key is malformed, unknown in value or given twice
+        (named).
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".ini", delete=False) as f:
+    ...     _ = f.write("[law]\\nM = 0.05\\nn = 2\\nf0 = 30\\n")
+    >>> cfg = mwidth.read_daemon_config(f.name)
+    >>> cfg.M, cfg.n, cfg.f0, cfg.env_names
+    (0.05, 2, 30.0, ('none', 'soft', 'medium', 'rigid'))
+    >>> os.remove(f.name)
+    """
     p = os.fspath(path)
     try:
         fd = os.open(p, os.O_RDONLY | os.O_NONBLOCK)

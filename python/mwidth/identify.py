@@ -36,17 +36,61 @@ def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = 
              friction: bool = True, f_smooth: Optional[float] = 20.0,
              v_min: Optional[float] = None, max_iter: int = 2000, tol: float = 1e-8,
              c_known: float = 0.0, force_sampling: str = "zoh") -> Identified:
-    """Fit f = m x'' + b x' (+ c sgn x') to an external force F_e [N] and
-    positions x [m] sampled every T [s] (identify.h).
+    """Fit f = m x'' + b x' (+ c sgn x') to a force and position record (identify.h).
 
-    objective 'l2' (eq. 42) or 'l1' (eq. 43); friction False fits eq. (41)
-    only; f_smooth [Hz] the zero-phase low-pass cut-off applied before
-    differentiating (None or 0: none); v_min [m/s] drops samples slower than
-    it (default: 5 % of the rms velocity), where static friction may hold.
-    force_sampling: 'zoh' (default) when F_e[k] is held over each sample (a
-    commanded force, the simulator's F_e), 'instant' when F_e[k] is a force
-    sensor read at t_k; fitting instant data as 'zoh' shifts the force half a
-    sample: c 1-20 % high, b up to 10 % low on chirps to 5-20 Hz (identify.h)."""
+    Parameters
+    ----------
+    F_e : array_like
+        External force [N], one per sample.
+    x : array_like
+        Positions [m], as many as `F_e`.
+    T : float, default 1e-3
+        Sample period [s], > 0.
+    objective : {"l2", "l1"}, default "l2"
+        Least squares (eq. 42) or least absolute deviations by IRLS (eq. 43).
+    friction : bool, default True
+        Fit c too; False fits eq. (41) only.
+    f_smooth : float or None, default 20.0
+        Cut-off [Hz] of the zero-phase low-pass applied before
+        differentiating, below 1/(2 T) (None or 0: none).
+    v_min : float, optional
+        Samples slower than this [m/s] (>= 0) are dropped, where static
+        friction may hold; default 5 % of the rms velocity.
+    max_iter : int, default 2000
+        Most IRLS iterations (l1), >= 1.
+    tol : float, default 1e-8
+        Relative convergence tolerance of the IRLS, > 0.
+    c_known : float, default 0.0
+        A known Coulomb friction [N] subtracted before the fit.
+    force_sampling : {"zoh", "instant"}, default "zoh"
+        'zoh' when F_e[k] is held over each sample (a commanded force, the
+        simulator's F_e), 'instant' when F_e[k] is a force sensor read at
+        t_k; fitting instant data as 'zoh' shifts the force half a sample:
+        c 1-20 % high, b up to 10 % low on chirps to 5-20 Hz (identify.h).
+
+    Returns
+    -------
+    Identified
+        m [kg], b [N*s/m], c [N], the rms residual [N], rows used, IRLS
+        iterations and the objective.
+
+    Raises
+    ------
+    ValueError
+        The lengths differ, an option is unknown or out of range, or the
+        regressors are rank-deficient (the record does not move).
+    MwError
+        The l1 iteration did not converge in `max_iter`.
+
+    Examples
+    --------
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> r = mwidth.simulate(mwidth.device("phantom-l2"), ctl, duration=5.0,
+    ...                     excitation=mwidth.Chirp(0.5, 5.0, 5.0, 0.5))
+    >>> fit = mwidth.identify(r.F_e, r.x, T=1e-3)
+    >>> round(fit.m, 3), round(fit.b, 2), round(fit.c, 2)
+    (0.095, 0.13, 0.11)
+    """
     f = np.ascontiguousarray(as_array("F_e", F_e)).ravel()
     xa = np.ascontiguousarray(as_array("x", x)).ravel()
     if f.size != xa.size:
@@ -112,7 +156,40 @@ def sample_period(t: ArrayLike) -> float:
 
 
 def identify_csv(path: Union[str, os.PathLike], **kw) -> Identified:
-    """identify() on a CSV file (t, F_e, x columns; T taken from t)."""
+    """Run `identify` on a CSV file of columns t, F_e, x (T taken from t).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file: a header naming t, x and F_e (or f, F, F_ext), or columns
+        t [s], F_e [N], x [m]; '#' comments; t uniformly sampled.
+    **kw
+        The keywords of `identify` but `T`.
+
+    Returns
+    -------
+    Identified
+        As `identify`.
+
+    Raises
+    ------
+    ValueError
+        A line is not numbers, t is not uniform, or as `identify`.
+    OSError
+        The file cannot be read.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> ctl = mwidth.Controller(1e-3, mwidth.Filter.cascade(2, 30.0), 1)
+    >>> r = mwidth.simulate(mwidth.device("phantom-l2"), ctl, duration=5.0,
+    ...                     excitation=mwidth.Chirp(0.5, 5.0, 5.0, 0.5))
+    >>> with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
+    ...     np.savetxt(f, np.column_stack([r.t, r.F_e, r.x]), header="t,F_e,x", delimiter=",", comments="")
+    >>> round(mwidth.identify_csv(f.name).m, 3)
+    0.095
+    >>> os.remove(f.name)
+    """
     with open(path, "rb") as fh:
         t, f, x = parse_csv(fh.read())
     return identify(f, x, T=sample_period(t), **kw)
