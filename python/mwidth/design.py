@@ -115,13 +115,59 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Design:
-    """The answer of design(): ``best`` (a Candidate, None when nothing is
-    feasible), ``pareto`` (the feasible candidates no other beats in band,
-    noise margin and stability margin together, by band), ``per_filter``
-    (the best candidate of each family and order, feasible or None),
-    ``feasible``, ``nearest_M`` and ``blocking_constraint`` (when infeasible),
-    ``worst_point`` (the parameters where each constraint of ``best`` is
-    tightest), ``resolution`` and ``evaluations`` (what the search did)."""
+    """The answer of `design`: the best filter, the Pareto set and what the search did.
+
+    Parameters
+    ----------
+    device : Device
+        The robot designed for.
+    envs : tuple of Environment
+        The environments.
+    M : float
+        The virtual mass [kg].
+    T : float
+        Sample period [s].
+    delay : int
+        The loop delay [samples].
+    margin : float
+        The relative stability margin.
+    tolerance : float
+        The relative effective-mass tolerance of the band.
+    uncertainty : float
+        The relative parameter uncertainty u.
+    passive_below : float or None
+        The passivity frequency [Hz] (M < 0), or None.
+    feasible : bool
+        Whether any design meets every constraint.
+    best : Candidate or None
+        The widest-band feasible design, None when nothing is feasible.
+    pareto : tuple of Candidate
+        The feasible candidates no other beats in band, noise margin and
+        stability margin together, by band.
+    per_filter : tuple of tuple
+        (family, order, the best candidate of each, feasible or None).
+    nearest_M : float or None
+        When infeasible: the nearest feasible M [kg].
+    blocking_constraint : str or None
+        When infeasible: the constraint that blocks M there.
+    worst_point : dict
+        The parameters where each constraint of `best` is tightest.
+    resolution : dict
+        The search's grid and tolerances.
+    evaluations : dict
+        The search's counts of evaluations.
+    candidates : tuple of Candidate, default ()
+        Every evaluated design.
+    env_names : tuple of str or None, default ()
+        The environments' preset names (None for a custom one).
+
+    Examples
+    --------
+    >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+    ...                   families=("cascade",), orders=(2,), points=16)
+    >>> d.feasible, d.best.filter.kind, round(d.best.band_hz, 1)
+    (True, 'cascade', 9.4)
+    """
     device: Device
     envs: tuple[Environment, ...]
     M: float
@@ -145,14 +191,47 @@ class Design:
 
     @property
     def controller(self) -> Controller:
-        """The Controller of the best design at M (ValueError when infeasible)."""
+        """The Controller of the best design at M.
+
+        Returns
+        -------
+        Controller
+            T, the best filter, the delay and M.
+
+        Raises
+        ------
+        ValueError
+            No design is feasible.
+
+        Examples
+        --------
+        >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+        ...                   families=("cascade",), orders=(2,), points=16)
+        >>> round(d.controller.filter.f0, 2)
+        33.44
+        """
         if self.best is None:
             raise ValueError(f"no feasible design for M = {self.M} kg (nearest feasible M: "
                              f"{self.nearest_M} kg, blocked by {self.blocking_constraint})")
         return Controller(self.T, self.best.filter, self.delay, M=self.M)
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON contract of `mwidth design --json` (without "schema")."""
+        """The JSON contract of ``mwidth design --json`` (without "schema").
+
+        Returns
+        -------
+        dict
+            "feasible", "M", "best", "pareto", "nearest_feasible_M",
+            "blocking_constraint", "worst_point", "resolution",
+            "evaluations", "problem".
+
+        Examples
+        --------
+        >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+        ...                   families=("cascade",), orders=(2,), points=16)
+        >>> d.as_dict()["best"]["filter"]["order"]
+        2
+        """
         return {"feasible": self.feasible, "M": self.M,
                 "best": self.best.as_dict() if self.best else None,
                 "pareto": [c.as_dict() for c in self.pareto],
@@ -167,12 +246,39 @@ class Design:
                             "envs": [{"me": e.me, "be": e.be, "ke": e.ke} for e in self.envs]}}
 
     def to_ini(self, device_name: Optional[str] = None, workspace_m: Optional[float] = None) -> str:
-        """The daemon's configuration of the best design (mwidth-rtd -c FILE):
+        """The daemon's configuration of the best design (``mwidth-rtd -c FILE``).
+
         [daemon] period_us, [law] the mass renderer (direct, K = B = 0) with
-        M / filter / n / f0, [device] (the preset
-        named, else custom m b c delta; workspace_m [m], the workspace
-        half-width, when given: the daemon needs it for a custom device), [preflight] the environments that
-        are presets (the gate knows no others), the margin and the delay."""
+        M / filter / n / f0, [device] (the preset named, else custom m b c
+        delta), [preflight] the environments that are presets (the gate
+        knows no others), the margin and the delay.
+
+        Parameters
+        ----------
+        device_name : str, optional
+            The device preset to name; None: a custom device of the values.
+        workspace_m : float, optional
+            The workspace half-width [m], > 0 (the daemon needs it for a
+            custom device).
+
+        Returns
+        -------
+        str
+            The INI text.
+
+        Raises
+        ------
+        ValueError
+            No design is feasible, or T is not a whole number of
+            microseconds in [50, 100000] us.
+
+        Examples
+        --------
+        >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+        ...                   families=("cascade",), orders=(2,), points=16)
+        >>> "period_us = 1000" in d.to_ini("phantom-l2").splitlines()
+        True
+        """
         if self.best is None:
             raise ValueError(f"no feasible design for M = {self.M} kg: nothing to configure")
         period_us = self.T * 1e6
@@ -507,13 +613,69 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
            T: float = 1e-3, delay: int = 1, margin: float = 0.1, uncertainty: float = 0.0,
            passive_below: Optional[float] = None, points: int = 256, f0_lo: Optional[float] = None,
            samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = ()) -> Design:
-    """The filter (family, order, cut-off f0 [Hz]) with the widest accurate band
-    for virtual mass M [kg] on ``device`` coupled to each of ``envs``: the
-    problem and the search of this module's docstring. ``points``: f0 grid
-    points per family and order over [f0_lo, 0.45/T] Hz (f0_lo None: the
-    module docstring's default for T); ``samples``: interior
-    points of the uncertainty box (seeded by ``seed``). ValueError naming a
-    bad parameter."""
+    """The filter with the widest accurate band for virtual mass M, robust to uncertainty.
+
+    The filter (family, order, cut-off f0 [Hz]) for M on `device` coupled to
+    each of `envs`: the problem and the search of this module's docstring.
+
+    Parameters
+    ----------
+    device : Device
+        The robot.
+    envs : sequence of Environment
+        The environments, at least one.
+    M : float
+        The virtual mass [kg], -1000..1000.
+    tolerance : float, default 0.1
+        Relative tolerance of the effective mass in the band, in (0, 1).
+    families : sequence of str, default ("cascade", "butter", "bessel")
+        The filter families searched.
+    orders : sequence of int, default (1, 2, 3, 4)
+        The orders searched, each 1..8.
+    T : float, default 1e-3
+        Sample period [s], 1e-6..1.
+    delay : int, default 1
+        Loop delay [samples], 0..16.
+    margin : float, default 0.1
+        Relative stability margin, 0..0.99.
+    uncertainty : float, default 0.0
+        Relative uncertainty u of every device and environment parameter,
+        0..0.9.
+    passive_below : float, optional
+        For M < 0: the frequency [Hz] in (0, 1/(2 T)] below which the
+        rendered mass must be passive.
+    points : int, default 256
+        f0 grid points per family and order over [f0_lo, 0.45/T] Hz,
+        4..10000.
+    f0_lo : float, optional
+        Lowest cut-off [Hz] searched, from the law's lowest 1.01e-4/(2 pi T)
+        up to 0.45/T; None: the module docstring's default for T.
+    samples : int, default 16
+        Interior points of the uncertainty box, >= 0.
+    seed : int, default 14
+        Seed of those points.
+    env_names : sequence of str or None, default ()
+        The environments' preset names, for `Design.to_ini`.
+
+    Returns
+    -------
+    Design
+        The best design, the Pareto set, and what the search did.
+
+    Raises
+    ------
+    ValueError
+        A parameter is out of its range (named).
+    TypeError
+        `device` or an environment has the wrong type.
+
+    Examples
+    --------
+    >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+    ...                   families=("cascade",), orders=(2,), points=16)
+    >>> d.feasible, round(d.best.band_hz, 1), round(d.best.filter.f0, 1)
+    (True, 9.4, 33.4)
+    """
     if not isinstance(device, Device):
         raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
     envs = tuple(envs)
