@@ -101,11 +101,13 @@ def m_sweep(*, M_step: float, M_limit: float, duration: float = 3.0,
     Parameters
     ----------
     M_step : float
-        The step of M [kg], nonzero (its sign is the sweep's).
+        The step of M [kg], nonzero, |M_step| <= 1000 (its sign is the
+        sweep's).
     M_limit : float
-        The largest |M| [kg], >= |M_step|.
+        The largest |M| [kg], |M_step|..1000.
     duration : float, default 3.0
-        Length of each run [s], holding the impulse and two detector windows.
+        Length of each run [s], up to 1e5, holding the impulse and two
+        detector windows.
     impulse : Impulse, default Impulse(0.02, 2e-3, 0.01)
         The excitation of each run.
     window_s : float, default 0.5
@@ -115,7 +117,7 @@ def m_sweep(*, M_step: float, M_limit: float, duration: float = 3.0,
         above which a run is unstable (> 0).
     min_reversals : int, default 4
         Encoder reversals in the last window that make a sustained
-        oscillation, >= 1.
+        oscillation, 1..1e9.
     stop_at_unstable : bool, default True
         Stop at the first unstable M.
     **sim_kw

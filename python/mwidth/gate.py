@@ -99,8 +99,8 @@ def gate(dev: Device, envs: Sequence[Environment], controller: Controller, *, ma
     controller : Controller
         T [s], filter, delay [samples], M [kg]; the mass renderer.
     margin : float
-        The relative margin taken off each end of the stable range, in
-        [0, 1).
+        The relative margin taken off each end of the stable range,
+        0..0.99.
 
     Returns
     -------

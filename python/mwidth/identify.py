@@ -45,23 +45,24 @@ def identify(F_e: ArrayLike, x: ArrayLike, *, T: float = 1e-3, objective: str = 
     x : array_like
         Positions [m], as many as `F_e`.
     T : float, default 1e-3
-        Sample period [s], > 0.
+        Sample period [s], 1e-6..1.
     objective : {"l2", "l1"}, default "l2"
         Least squares (eq. 42) or least absolute deviations by IRLS (eq. 43).
     friction : bool, default True
         Fit c too; False fits eq. (41) only.
     f_smooth : float or None, default 20.0
         Cut-off [Hz] of the zero-phase low-pass applied before
-        differentiating, below 1/(2 T) (None or 0: none).
+        differentiating, from 1e-4/(2 pi T) to below 1/(2 T) (None or 0:
+        none).
     v_min : float, optional
         Samples slower than this [m/s] (>= 0) are dropped, where static
         friction may hold; default 5 % of the rms velocity.
     max_iter : int, default 2000
-        Most IRLS iterations (l1), >= 1.
+        Most IRLS iterations (l1), 1..10000.
     tol : float, default 1e-8
-        Relative convergence tolerance of the IRLS, > 0.
+        Relative convergence tolerance of the IRLS, in (0, 1].
     c_known : float, default 0.0
-        A known Coulomb friction [N] subtracted before the fit.
+        A known Coulomb friction [N], >= 0, subtracted before the fit.
     force_sampling : {"zoh", "instant"}, default "zoh"
         'zoh' when F_e[k] is held over each sample (a commanded force, the
         simulator's F_e), 'instant' when F_e[k] is a force sensor read at

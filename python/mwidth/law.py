@@ -109,15 +109,16 @@ class ForceLaw:
     renderer : {"direct", "indirect"}, default "direct"
         The renderer kind.
     K : float, default 0.0
-        Wall stiffness [N/m] (direct), on x - x0.
+        Wall stiffness [N/m] (direct), on x - x0, |K| <= 1e9.
     B : float, default 0.0
-        Wall damping [N*s/m] (direct), on the backward difference.
+        Wall damping [N*s/m] (direct), on the backward difference,
+        |B| <= 1e9.
     Mp : float, default 0.0
-        Proxy mass [kg] (indirect), > 0 there.
+        Proxy mass [kg] (indirect), in (0, 1000] there.
     Kc : float, default 0.0
-        Coupling stiffness [N/m] (indirect), > 0 there.
+        Coupling stiffness [N/m] (indirect), in (0, 1e9] there.
     Bc : float, default 0.0
-        Coupling damping [N*s/m] (indirect), >= 0.
+        Coupling damping [N*s/m] (indirect), 0..1e9.
 
     Raises
     ------

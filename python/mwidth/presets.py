@@ -38,13 +38,13 @@ class Device:
     Parameters
     ----------
     m : float or array_like
-        Mass [kg], > 0.
+        Mass [kg], 1e-4..1e4.
     b : float or array_like
-        Viscous damping [N*s/m], >= 0.
+        Viscous damping [N*s/m], 0..1e5.
     c : float or array_like, default 0.0
-        Coulomb friction [N], >= 0.
+        Coulomb friction [N], 0..1e4.
     delta : float or array_like, default 52.5e-6
-        Encoder resolution [m] (one count), > 0.
+        Encoder resolution [m] (one count), 1e-12..1.
 
     Raises
     ------
@@ -106,11 +106,11 @@ class Environment:
     Parameters
     ----------
     me : float or array_like, default 0.0
-        Mass [kg], >= 0.
+        Mass [kg], 0..1e4.
     be : float or array_like, default 0.0
-        Damping [N*s/m], >= 0.
+        Damping [N*s/m], 0..1e5.
     ke : float or array_like, default 0.0
-        Stiffness [N/m], >= 0.
+        Stiffness [N/m], 0..1e9.
 
     Raises
     ------

@@ -55,17 +55,17 @@ class Renderer:
     kind : {"direct", "indirect"}, default "direct"
         "direct" uses `K`, `B`, `M`; "indirect" uses `Mp`, `Kc`, `Bc`.
     K : float, default 0.0
-        Spring [N/m] on x_q (direct), finite.
+        Spring [N/m] on x_q (direct), |K| <= 1e9.
     B : float, default 0.0
-        Damper [N*s/m] on the backward difference (direct), finite.
+        Damper [N*s/m] on the backward difference (direct), |B| <= 1e9.
     M : float, default 0.0
-        Mass [kg] of the eq. 4 term (direct), finite.
+        Mass [kg] of the eq. 4 term (direct), |M| <= 1000.
     Mp : float, default 1.0
-        Proxy mass [kg] (indirect), > 0.
+        Proxy mass [kg] (indirect), in (0, 1000].
     Kc : float, default 1000.0
-        Coupling stiffness [N/m] (indirect), > 0.
+        Coupling stiffness [N/m] (indirect), in (0, 1e9].
     Bc : float, default 0.0
-        Coupling damping [N*s/m] (indirect), >= 0.
+        Coupling damping [N*s/m] (indirect), 0..1e9.
 
     Raises
     ------
@@ -106,11 +106,11 @@ class Renderer:
         Parameters
         ----------
         K : float, default 0.0
-            Spring [N/m] on x_q, finite.
+            Spring [N/m] on x_q, |K| <= 1e9.
         B : float, default 0.0
-            Damper [N*s/m] on the backward difference, finite.
+            Damper [N*s/m] on the backward difference, |B| <= 1e9.
         M : float, default 0.0
-            Virtual mass [kg], finite.
+            Virtual mass [kg], |M| <= 1000.
 
         Returns
         -------
@@ -120,7 +120,7 @@ class Renderer:
         Raises
         ------
         ValueError
-            A parameter is not finite.
+            A parameter is out of its range (named).
         TypeError
             A parameter is not a real number.
 
@@ -143,11 +143,11 @@ class Renderer:
         Parameters
         ----------
         Mp : float
-            Proxy mass [kg], > 0.
+            Proxy mass [kg], in (0, 1000].
         Kc : float
-            Coupling stiffness [N/m], > 0.
+            Coupling stiffness [N/m], in (0, 1e9].
         Bc : float, default 0.0
-            Coupling damping [N*s/m], >= 0.
+            Coupling damping [N*s/m], 0..1e9.
 
         Returns
         -------

@@ -41,19 +41,19 @@ class Plant:
     Parameters
     ----------
     m : float
-        Device mass [kg], > 0 (keyword-only, as all).
+        Device mass [kg], 1e-4..1e4 (keyword-only, as all).
     b : float
-        Device damping [N*s/m], >= 0.
+        Device damping [N*s/m], 0..1e5.
     c : float, default 0.0
-        Coulomb friction [N], >= 0.
+        Coulomb friction [N], 0..1e4.
     delta : float, default 52.5e-6
-        Encoder resolution [m/count], > 0.
+        Encoder resolution [m/count], 1e-12..1.
     me : float, default 0.0
-        Rigidly coupled environment mass [kg], >= 0.
+        Rigidly coupled environment mass [kg], 0..1e4.
     be : float, default 0.0
-        Environment damping [N*s/m], >= 0.
+        Environment damping [N*s/m], 0..1e5.
     ke : float, default 0.0
-        Environment stiffness [N/m], >= 0.
+        Environment stiffness [N/m], 0..1e9.
     T : float, default 1e-3
         The period [s] one `advance` integrates, 1e-6..1.
     F_act_max : float, default 10.0
@@ -298,7 +298,7 @@ class Impulse:
     area : float
         Impulse [N*s], finite.
     width : float
-        Duration [s], >= T of the run.
+        Duration [s], >= T of the run, finite.
     t_start : float, default 0.0
         Start [s], >= 0.
 
@@ -325,13 +325,13 @@ class Chirp:
     Parameters
     ----------
     f_start : float
-        Start frequency [Hz], >= 0, below Nyquist 1/(2 T).
+        Start frequency [Hz], > 0, below Nyquist 1/(2 T).
     f_end : float
-        End frequency [Hz], >= 0, below Nyquist.
+        End frequency [Hz], > 0, below Nyquist.
     duration : float
         Duration [s], > 0.
     amplitude : float
-        Force amplitude [N], finite.
+        Force amplitude [N], >= 0.
     t_start : float, default 0.0
         Start [s], >= 0.
 
