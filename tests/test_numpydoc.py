@@ -38,8 +38,9 @@ CHECKS = {
     "EX01",                          # an Examples section
 }
 
-#: the summary checks only: deprecated aliases, whose docstring is the one
-#: line (written by controller.deprecated_alias) naming what to call instead
+#: the summary checks only, for the deprecated aliases: their summary says
+#: what to call instead ("Deprecated: ...", written by
+#: controller.deprecated_alias for the functions), and nothing more is asked
 SUMMARY_ONLY = {"GL08", "SS01", "SS02", "SS03", "SS04"}
 
 #: names of __all__ that are not callables, with the reason they are not validated
@@ -58,16 +59,12 @@ DEPRECATED = {
     "renderer_limit_cycle",
 }
 
-#: members a class inherits from the Python machinery, not part of the API
-_INHERITED_OK = {"args", "with_traceback", "add_note"}
-
-
 def _members(cls: type) -> list[str]:
     """The public methods and properties ``cls`` defines itself (a classmethod
     and the Filter.sos descriptor included; dataclass fields are not)."""
     out = []
     for name, attr in vars(cls).items():
-        if name.startswith("_") or name in _INHERITED_OK:
+        if name.startswith("_"):
             continue
         if isinstance(attr, (property, classmethod, staticmethod)) or inspect.isfunction(attr) \
                 or hasattr(attr, "__get__") and callable(getattr(cls, name, None)):
@@ -118,6 +115,12 @@ def test_numpydoc_validation() -> None:
             if code in checks:
                 failures.append(f"{path}: {code} {msg}")
     assert not failures, f"{len(failures)} numpydoc errors:\n" + "\n".join(failures)
+
+
+def test_deprecated_summaries_name_the_replacement() -> None:
+    for name in sorted(DEPRECATED):
+        summary = numpydoc_validate.get_doc_object(getattr(mwidth, name))["Summary"]
+        assert summary and summary[0].startswith("Deprecated: "), (name, summary)
 
 
 def test_monitor_module_summary() -> None:

@@ -85,7 +85,7 @@ def l1_norm_sum(controller: Controller, rel_tol: float = 1e-12, max_terms: int =
     rel_tol : float, default 1e-12
         Relative tolerance of the tail bound, in [1e-15, 1).
     max_terms : int, default 10**8
-        Most terms summed (the cascade only), >= 1.
+        Most terms summed (the cascade only), 1..2**31 - 1.
 
     Returns
     -------
