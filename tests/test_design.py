@@ -112,13 +112,14 @@ def brute_force(M: float, passive_below: float = 0.0, *, envs=ENVS, tol: float =
                 ) -> tuple[float, tuple[str, int, float]]:
     """The widest band over a dense grid (300 cut-offs per family and order),
     each point checked by the independent calls (and eq. 11 below
-    passive_below Hz when given)."""
+    passive_below Hz when given), with design's default noise margin (the
+    stability margin): |M| <= (1 - margin) eq. 37."""
     best, arg = 0.0, ("", 0, 0.0)
     for kind in FAMILIES:
         for o in ORDERS:
             for f0 in np.geomspace(0.5, 450.0, points):
                 f = getattr(mw.Filter, kind)(o, float(f0))
-                if mw.noise_free_mass(DEV, ctl(f)) < abs(M):
+                if (1 - MARGIN) * mw.noise_free_mass(DEV, ctl(f)) < abs(M):
                     continue
                 lo, hi = allowed(DEV, f, envs)
                 if not lo < M < hi:
