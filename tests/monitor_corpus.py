@@ -20,6 +20,17 @@ run. Every label is confirmed by a long simulation of the linear hybrid plant
 (no quantizer, no friction) from a velocity kick: the velocity envelope of the
 last fifth against the first fifth (confirm()).
 
+The replay's plant is the full hybrid model (quantizer, Coulomb friction,
+F_max), not the linear one, so an unstable label is also checked on that
+plant (settles()): the run's own force followed by a quiet tail as long as
+confirm()'s. An unstable run that comes to rest there is left out and
+counted, in one of two classes: 'held_at_F_max', at rest with the force
+clipped one way (a runaway, K below -ke, arrested by the saturated force
+against the environment's spring: a stable equilibrium of the saturated
+loop), and 'friction_holds', at rest after moving no faster than its stable
+twin (friction and the quantizer's dead band hold it: the hybrid loop shows
+nothing its stable twin does not).
+
 Size. The excitation's amplitude is scaled by a linear pilot run of the
 stable configuration (the run itself, or for an unstable run its twin just
 inside the bound) so that the peak excursion is a drawn share of the half
@@ -231,10 +242,13 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
     'unmeasurable': unstable, but the hybrid run (quantizer, friction,
     saturation) never departs from its stable twin by MEASURABLE counts,
     'bounded': it does, but never by GROWN counts within the run: friction
-    and the quantizer hold it in a limit cycle of a few counts)."""
+    and the quantizer hold it in a limit cycle of a few counts;
+    'held_at_F_max' and 'friction_holds': the hybrid plant brings it to rest,
+    settles())."""
     rng = np.random.default_rng(seed)
     runs: list[Run] = []
-    out = {"band": 0, "slow": 0, "size": 0, "unmeasurable": 0, "bounded": 0}
+    out = {"band": 0, "slow": 0, "size": 0, "unmeasurable": 0, "bounded": 0, "held_at_F_max": 0,
+           "friction_holds": 0}
     half = workspace / 2
     n = int(round(duration / T))
     # the issue's case first: a tap on a rigid environment at M = 0 (stable by construction)
@@ -334,9 +348,39 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
             if float(np.max(o.d[:o.end])) < GROWN * run.dev.delta:
                 out["bounded"] += 1         # friction and the quantizer hold it in a small limit cycle
                 continue
+            why = settles(run, o)
+            if why is not None:
+                out[why] += 1               # the replay's own plant brings it to rest
+                continue
         run.index = len(runs)
         runs.append(run)
     return runs, out
+
+
+def settles(run: Run, o: "Outcome") -> Optional[str]:
+    """Whether the full hybrid plant (the replay's: quantizer, friction,
+    F_max) brings an unstable run to rest: the run's force, then a quiet tail
+    as long as confirm()'s run; at rest = no velocity over the last fifth.
+    'held_at_F_max' if the force is then clipped one way, 'friction_holds' if
+    the run never moved faster than its stable twin; else None (it grew, or
+    it moved faster than its twin before it stopped)."""
+    dur = min(max(4.0, 4.0 / max(abs(run.sigma), 1e-3)), 200.0)
+    n = run.force.size + int(round(dur / T))
+    f = np.zeros(n)
+    f[:run.force.size] = run.force
+    res = mw.simulate(run.dev, run.controller(), run.env, samples=n, excitation=f, **run.sim_kw())
+    if res.diverged_at is not None:
+        return None
+    k = n // 5
+    if float(np.max(np.abs(res.v[-k:]))) > 0.0:
+        return None
+    F = -np.asarray(res.F_a[-k:])
+    if np.all(np.asarray(res.saturated[-k:])) and (np.all(F > 0) or np.all(F < 0)):
+        return "held_at_F_max"
+    tw = o.twin
+    if tw is not None and float(np.max(np.abs(o.res.v[:o.end]))) <= float(np.max(np.abs(tw.v[:o.end]))):
+        return "friction_holds"
+    return None
 
 
 MEASURABLE = 3           # [counts] the growth is measurable once the run leaves its twin by this much
@@ -356,6 +400,7 @@ class Outcome:
     ejump: Optional[int]
     d: Optional[np.ndarray] = None
     t_m: Optional[int] = None
+    twin: Any = None             # the twin's hybrid run
 
 
 def outcome(run: Run) -> Outcome:
@@ -373,6 +418,7 @@ def outcome(run: Run) -> Outcome:
         tw = mw.simulate(run.dev, run.controller(run.twin), run.env, samples=run.force.size,
                          excitation=run.force, **run.sim_kw(run.twin))
         n = min(res.x.size, tw.x.size)
+        o.twin = tw
         o.d = np.abs(res.x[:n] - tw.x[:n])
         hit = np.nonzero(o.d[:end] >= MEASURABLE * run.dev.delta)[0]
         o.t_m = int(hit[0]) if hit.size else None
