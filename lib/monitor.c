@@ -386,8 +386,9 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->d_F0 = F;
     w->d_prev = w->d_ratio = 0.0;
     w->d_count = 0;
-    w->st = w->s_pos = w->s_neg = 0;
-    w->s_count = 0;
+    w->st = w->s_pos = w->s_neg = w->s_wide = 0;
+    w->s_count = w->s_sign = 0;
+    w->s_x = x;
 }
 
 /* energy: a reversal of x_q ended a half-cycle */
@@ -505,17 +506,27 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         w->why = MW_WHY_DIVERGENCE;
     /* saturation: clipped both ways in sat_windows windows in a row */
     if (saturated) {
-        if (F > 0.0)
+        int sg = F > 0.0 ? 1 : -1;
+        if (sg > 0)
             w->s_pos++;
         else
             w->s_neg++;
+        /* a flip between the limits over fewer than hyst_counts counts is
+         * what the quantizer alone does when F_noise >= F_max: one count
+         * already swings the force across the whole range */
+        if (w->s_sign != 0 && sg != w->s_sign && fabs(x - w->s_x) >= w->hyst_x)
+            w->s_wide++;
+        if (sg != w->s_sign)
+            w->s_x = x;
+        w->s_sign = sg;
     }
     if (++w->st >= w->sw) {
-        int both = w->s_pos > 0 && w->s_neg > 0 && w->s_pos + w->s_neg >= w->s_need;
+        int both = w->s_pos > 0 && w->s_neg > 0 && w->s_pos + w->s_neg >= w->s_need &&
+                   (w->rumble_on || w->s_wide >= 2);
         w->s_count = both ? w->s_count + 1 : 0;
         if (w->s_count >= c->sat_windows && w->why == MW_WHY_NONE)
             w->why = MW_WHY_SATURATION;
-        w->st = w->s_pos = w->s_neg = 0;
+        w->st = w->s_pos = w->s_neg = w->s_wide = 0;
     }
     w->F_prev2 = w->F_prev;
     w->F_prev = F;

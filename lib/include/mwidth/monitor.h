@@ -190,7 +190,12 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              of each window's samples together: the force chatters between
  *              the limits (a saturated oscillation, whose amplitude no longer
  *              grows). A person's push into a wall saturates one way; a tap's
- *              ring on a stiff wall, both ways but briefly.
+ *              ring on a stiff wall, both ways but briefly. With F_noise >=
+ *              F_max (outside the noise-free region, eq. 37 generalised; the
+ *              preflight warns) one count of x_q already swings the force
+ *              across the range, so a window also needs two flips between
+ *              the limits over at least hyst_counts counts each: chatter that
+ *              the quantizer alone explains does not count.
  * Per sample: O(1), no allocation, no library call but fabs. SI units. */
 
 typedef struct mw_watch_config {
@@ -235,8 +240,9 @@ typedef struct mw_watch {
     double d_x0, d_E, d_Q, d_F0, d_prev, d_ratio;
     int    d_count;
     /* saturation: windows */
-    size_t sw, st, s_pos, s_neg, s_need;
-    int    s_count;
+    size_t sw, st, s_pos, s_neg, s_need, s_wide;
+    int    s_count, s_sign;
+    double s_x;
     mw_unstable_why why;
 } mw_watch;
 
