@@ -311,6 +311,19 @@ static void test_watch_saturation(void)
     for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
         why = mw_watch_step(&w, 0.0, 100.0, 1);
     CHECK_EQ_INT(why, MW_WHY_NONE);
+    /* F_noise >= F_max: the same chatter while x_q toggles by one count is
+     * what the quantizer alone does (never); by 2 counts (hyst_counts) it
+     * counts again, and trips at the same window */
+    c.F_noise = c.F_max;
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, (k / 10) % 2 ? WD : 0.0, (k / 10) % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_NONE);
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, (k / 10) % 2 ? 2.0 * WD : 0.0, (k / 10) % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_SATURATION);
+    CHECK_EQ_INT(k - 1, 300);
 }
 
 static void test_watch_config(void)
