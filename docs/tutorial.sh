@@ -55,10 +55,8 @@ INI
 show nonrt.ini 00-nonrt
 
 # 1. identify m, b, c from a chirp (Sec. VII-C): the daemon's default, sized to
-#    the workspace (1 N, to 5 Hz in 20 s), no virtual mass; the detector's
-#    envelope rule would call the chirp's own motion an oscillation
-run 10-chirp mwidth-rtd -c nonrt.ini -M 0 --experiment chirp --log chirp.csv \
-    --set safety.osc_envelope_max_m=0
+#    the workspace (1 N, to 5 Hz in 20 s), no virtual mass, the detector on
+run 10-chirp mwidth-rtd -c nonrt.ini -M 0 --experiment chirp --log chirp.csv
 { echo "\$ grep -v '^#' chirp.csv | head -4"; awk '!/^#/ && n++ < 4' chirp.csv; } > "$OUT/11-chirp-head.txt"
 run 12-identify mwidth identify chirp.csv
 mwidth identify --json chirp.csv > identify.json

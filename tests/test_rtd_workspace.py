@@ -28,9 +28,6 @@ from mwidth.sim import Plant
 T = 1e-3
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
-# the live instability detector's envelope rule (safety.osc_envelope_max_m, 5 mm) calls any sustained
-# oscillation above 5 mm a fault, an exogenous one included: the excitation runs switch it off
-NO_ENVELOPE = ["--set", "safety.osc_envelope_max_m=0"]
 PLAN = re.compile(r"# experiment: (\w+), A = (\S+) N(?:, (\S+) -> (\S+) Hz over (\S+) s| at (\S+) Hz for (\S+) s"
                   r"| for (\S+) s)?; predicted excursion (\S+) m")
 
@@ -115,7 +112,7 @@ def test_default_chirp_runs_20_s_and_identifies_the_preset(rtd: Path, tmp_path: 
     ends by its duration, inside half the workspace, and identify gives the
     preset's m, b and c within 2 %."""
     log = tmp_path / "run.csv"
-    r = run(rtd, "--experiment", "chirp", "--duration", "20", "--log", str(log), *RELAX, *NO_ENVELOPE)
+    r = run(rtd, "--experiment", "chirp", "--duration", "20", "--log", str(log), *RELAX)
     assert r.returncode == 0, r.stderr
     assert "stopped (duration) after 20000 cycles" in r.stderr
     d = read_csv(log)
@@ -134,7 +131,7 @@ def test_default_chirp_short_run_stays_inside(rtd: Path, tmp_path: Path) -> None
     """The same chirp cut at 4 s: exit 0, within half the workspace, and the
     logged force is the documented cosine-phase chirp."""
     log = tmp_path / "run.csv"
-    r = run(rtd, "--experiment", "chirp", "--duration", "4", "--log", str(log), *RELAX, *NO_ENVELOPE)
+    r = run(rtd, "--experiment", "chirp", "--duration", "4", "--log", str(log), *RELAX)
     assert r.returncode == 0, r.stderr
     d = read_csv(log)
     name = DEFAULTS["device"]
@@ -241,7 +238,7 @@ def test_shake_and_hold_run_to_their_end(rtd: Path, tmp_path: Path, mode: str, e
     """The daemon runs the shake and the hold to their end (exit 0) inside
     half the workspace, with the documented force."""
     log = tmp_path / "run.csv"
-    r = run(rtd, "--experiment", mode, "--log", str(log), *RELAX, *NO_ENVELOPE, *extra)
+    r = run(rtd, "--experiment", mode, "--log", str(log), *RELAX, *extra)
     assert r.returncode == 0, r.stderr
     assert "stopped (experiment finished)" in r.stderr
     p = plan(rtd, "--experiment", mode, *extra)
@@ -264,7 +261,7 @@ def test_leaving_the_workspace_is_a_fault_with_zero_force(rtd: Path, tmp_path: P
     ws = 0.05
     r = run(rtd, "--experiment", "hold", "--force-unsafe", "--set", "experiment.amplitude=1",
             "--set", "experiment.hold_duration_s=1", "--set", f"device.workspace_m={ws}", "--log", str(log),
-            *RELAX, *NO_ENVELOPE)
+            *RELAX)
     assert r.returncode == 1, r.stderr
     assert "WARNING: --force-unsafe: experiment.amplitude = 1 N" in r.stderr
     m = re.search(r"fault: left the workspace: x = (\S+) m is (\S+) m from the start (\S+) m, outside \+-(\S+) m "
