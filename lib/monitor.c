@@ -242,6 +242,8 @@ MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
         rc = mw__check_range(err, "sat_fraction", "", c->sat_fraction, 0.01, 0.5, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "sat_windows", "", (double)c->sat_windows, 1.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sigma_min", "1/s", c->sigma_min, 0.0, 1000.0, 0, 0);
     return rc;
 }
 
@@ -313,6 +315,7 @@ MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, c
     cfg->sat_window_s = 0.1 > 2.0 * law->T ? 0.1 : 2.0 * law->T;
     cfg->sat_fraction = 0.2;
     cfg->sat_windows = 5;
+    cfg->sigma_min = 2.0;
     return mw_watch_config_check(cfg, err);
 }
 
@@ -371,6 +374,7 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->F_prev = w->F_prev2 = F;
     w->xdir = 0;
     w->x_ext = w->x_last_ext = x;
+    w->x_ext_k = w->x_last_k = 0;
     w->hc_E = w->hc_D = w->hc_Q = 0.0;
     w->hc_F0 = F;
     w->swing_prev = 0.0;
@@ -397,14 +401,20 @@ static int energy_half(mw_watch *w, double x, double F)
     const mw_watch_config *c = &w->cfg;
     double a = w->x_last_ext - w->x0, e = w->x_ext - w->x0;
     double swing = fabs(w->x_ext - w->x_last_ext);
+    double dur = (double)(w->x_ext_k - w->x_last_k) * c->T;
     double gen = w->hc_E + 0.5 * c->K * (e * e - a * a) - w->hc_D
                - c->delta * (w->hc_Q + fabs(F) + fabs(w->hc_F0));
+    /* growth at sigma_min or faster over the half-cycle: e^{sigma t} >= 1 + sigma t
+     * (a forced swing that the excitation widens slowly does not count) */
     int grows = w->swing_prev > 0.0 && swing >= w->swing_prev + c->delta * (1.0 - 1e-9) &&
+                swing >= w->swing_prev * (1.0 + c->sigma_min * dur) &&
                 swing >= 3.0 * c->delta * (1.0 - 1e-9);
     w->e_count = (grows && gen > 0.0) ? w->e_count + 1 : 0;
     w->swing_prev = swing;
     w->x_last_ext = w->x_ext;
+    w->x_last_k = w->x_ext_k;
     w->x_ext = x;
+    w->x_ext_k = w->k;
     w->xdir = -w->xdir;
     w->hc_E = w->hc_D = w->hc_Q = 0.0;
     w->hc_F0 = F;
@@ -437,17 +447,22 @@ static int rumble_half(mw_watch *w, double F)
 /* divergence: a window of div_window_s ended. The renderer's work in the
  * window must exceed its quantization bound (it drives the motion; a
  * negative spring's runaway is the release of its own storage, so none is
- * subtracted here), and the displacement per window
- * must grow by div_growth at a ratio that does not fall (an exponential
- * keeps its ratio; a push from rest, t^2, has ratios falling towards 1). */
+ * subtracted here), and the displacement per window must grow by div_growth
+ * at a ratio that does not fall by more than 10 % (an exponential keeps its
+ * ratio; a push from rest, t^2, has ratios falling towards 1). The law's
+ * force must grow by div_growth too, unless clipped at F_max: a runaway's
+ * renderer force grows with the motion, the force under a constant push or
+ * a chirp does not (the 10 % alone lets a t^2 push through from its third
+ * window). */
 static int divergence_window(mw_watch *w, double x, double F)
 {
     const mw_watch_config *c = &w->cfg;
     double disp = x - w->d_x0;
     int pushes = w->d_E > c->delta * (w->d_Q + fabs(F) + fabs(w->d_F0));
     double ratio = w->d_prev != 0.0 ? disp / w->d_prev : 0.0;
+    int force_grows = fabs(F) >= c->div_growth * fabs(w->d_F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
     int grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
-                (w->d_ratio <= 0.0 || ratio >= 0.9 * w->d_ratio);
+                (w->d_ratio <= 0.0 || ratio >= 0.9 * w->d_ratio) && force_grows;
     w->d_count = (grows && pushes) ? w->d_count + 1 : 0;
     w->d_ratio = grows && pushes ? ratio : 0.0;
     w->d_prev = disp;
@@ -479,9 +494,11 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         if (fabs(x - w->x_last_ext) >= w->hyst_x) {
             w->xdir = x > w->x_last_ext ? 1 : -1;
             w->x_ext = x;
+            w->x_ext_k = w->k;
         }
     } else if ((double)w->xdir * (x - w->x_ext) > 0.0) {
         w->x_ext = x;
+        w->x_ext_k = w->k;
     } else if ((double)w->xdir * (w->x_ext - x) >= w->hyst_x && energy_half(w, x, F)) {
         w->why = MW_WHY_ENERGY;
     }

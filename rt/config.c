@@ -196,6 +196,9 @@ static const key_def keys[] = {
     INT_KEY("safety", "monitor_energy_cycles", mon_energy_cycles, 1, 100, "", "2",
             "half-cycles of x_q in a row whose renderer energy exceeds the device's dissipation and the "
             "quantization bound, with a growing swing, that are a fault"),
+    NUM_KEY("safety", "monitor_growth_rate", mon_sigma_min, 0, 1000, "1/s", "2",
+            "an energy half-cycle's swing grows at this rate or faster (1 + rate t over its duration t): "
+            "an excitation that widens a stable motion slowly does not count"),
     NUM_KEY("safety", "monitor_hyst_counts", mon_hyst_counts, 1, 100, "counts", "2",
             "a reversal of x_q, for the energy half-cycles"),
     NUM_KEY("safety", "monitor_divergence_window_s", mon_div_window_s, 1e-4, 1, "s", "0.01",

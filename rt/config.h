@@ -96,6 +96,7 @@ typedef struct mw_rt_config {
     double mon_div_window_s;   /* divergence window [s] */
     int    mon_div_windows;    /* divergence windows in a row */
     double mon_div_growth;     /* divergence growth per window */
+    double mon_sigma_min;      /* slowest growth rate the energy rule counts [1/s] */
     /* [usb] */
     int    vid, pid, interface, ep_in, ep_out;
     int    timeout_ms;         /* per-transfer timeout [ms] */

@@ -184,6 +184,7 @@ static int prepare(rtd *r)
     r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
     r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
     r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
+    r->watch_cfg.sigma_min = cfg->mon_sigma_min;
     r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
     r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->lc.T);
     r->watch_cfg.div_windows = cfg->mon_div_windows;

@@ -30,7 +30,7 @@ __all__ = ["WatchConfig", "watch_config", "replay", "daemon_watch"]
 
 _FIELDS = ("T", "delta", "c", "b", "F_max", "K", "F_noise", "f_human", "rumble_factor", "rumble_cycles",
            "energy_cycles", "hyst_counts", "div_window_s", "div_windows", "div_growth", "sat_window_s",
-           "sat_fraction", "sat_windows")
+           "sat_fraction", "sat_windows", "sigma_min")
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,7 @@ class WatchConfig:
     sat_window_s: float
     sat_fraction: float
     sat_windows: int
+    sigma_min: float
 
     @property
     def rumble_on(self) -> bool:

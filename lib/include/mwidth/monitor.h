@@ -174,14 +174,20 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              (sum |F(j) - F(j-1)| + |F_first| + |F_last|) (summation by
  *              parts with the +-delta quantizer error). Positive in
  *              energy_cycles half-cycles in a row whose swings (>= 3 counts)
- *              each grow by at least a count: the renderer is the source of a
- *              growing motion (a stable renderer outside its passive range
- *              generates energy too, but into a motion that does not grow). Catches low-frequency oscillatory instabilities in the
+ *              each grow by at least a count and by sigma_min t or more (t
+ *              the half-cycle's duration; 1 + sigma t <= e^{sigma t}): the
+ *              renderer is the source of a growing motion (a stable renderer
+ *              outside its passive range generates energy too, but into a
+ *              motion that does not grow, or that an excitation such as a
+ *              chirp through a resonance widens slowly). Catches low-frequency oscillatory instabilities in the
  *              human band (negative M against an environment, negative B).
  *  divergence  windows of div_window_s: the displacement keeps its sign,
- *              is at least 2 counts and grows by div_growth per window, and
+ *              is at least 2 counts and grows by div_growth per window, the
+ *              law's force grows by div_growth too (or is at F_max), and
  *              the renderer's work in each window exceeds its quantization
- *              bound (it pushes along the motion), div_windows in a row.
+ *              bound (it pushes along the motion), div_windows in a row. In
+ *              a runaway the renderer's force grows with the motion; under
+ *              a person's push or a chirp it does not.
  *              Catches a monotonic runaway (m + M < 0, K below -ke) without
  *              reversals; a person's push from rest saturates, so its
  *              displacement per window stops growing.
@@ -217,6 +223,7 @@ typedef struct mw_watch_config {
     double sat_window_s;   /* [s], 2 T .. 10 s */
     double sat_fraction;   /* [1] in [0.01, 0.5] */
     int    sat_windows;    /* in [1, 100] */
+    double sigma_min;      /* [1/s] in [0, 1000]: the slowest growth the energy rule counts */
 } mw_watch_config;
 
 typedef struct mw_watch {
@@ -229,6 +236,7 @@ typedef struct mw_watch {
     /* energy: half-cycles of x_q */
     int    xdir;
     double x_ext, x_last_ext, hc_E, hc_D, hc_Q, hc_F0, swing_prev;
+    unsigned long long x_ext_k, x_last_k;
     int    e_count;
     /* rumble: half-cycles of F */
     int    Fdir;
@@ -252,7 +260,8 @@ typedef struct mw_watch {
  * (mw_renderer_norm_l1, upper end; F_max if C is unstable on its own), and
  * the rules' defaults: f_human 15 Hz, rumble_factor 3, rumble_cycles 4,
  * energy_cycles 2, hyst_counts 2, div_window_s 0.01 s, div_windows 4,
- * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 5
+ * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 5,
+ * sigma_min 2 /s
  * (chosen on the corpus of tests/test_monitor_corpus.py). Not for the real-time path (it computes a norm).
  * @param cfg  receives the configuration (caller memory)
  * @param law  the law configuration (caller memory, read only; checked)
