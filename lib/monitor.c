@@ -338,7 +338,8 @@ MW_API int mw_watch_init(mw_watch *w, const mw_watch_config *cfg, mw_param_error
     memset(w, 0, sizeof *w);
     w->cfg = *cfg;
     dw = (size_t)(cfg->div_window_s / cfg->T + 0.5);
-    w->dw = dw < 2 ? 2 : dw;
+    w->div[0].dw = dw < 2 ? 2 : dw;
+    w->div[1].dw = w->div[0].dw * (size_t)cfg->div_windows;
     dw = (size_t)(cfg->sat_window_s / cfg->T + 0.5);
     w->sw = dw < 2 ? 2 : dw;
     w->s_need = (size_t)ceil(cfg->sat_fraction * (double)w->sw - 1e-9);
@@ -370,6 +371,7 @@ MW_API int mw_watch_rumble_on(const mw_watch *w)
 /* the first sample of a series: every rule starts from here */
 static void watch_prime(mw_watch *w, double x, double F)
 {
+    int i;
     w->x0 = w->x_prev = x;
     w->F_prev = w->F_prev2 = F;
     w->xdir = 0;
@@ -384,12 +386,15 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->F_ext_k = w->F_last_k = 0;
     w->rswing_prev = w->rcyc_prev = w->rcyc_prev2 = 0.0;
     w->r_count = 0;
-    w->dt = 0;
-    w->d_x0 = x;
-    w->d_E = w->d_Q = 0.0;
-    w->d_F0 = F;
-    w->d_prev = w->d_ratio = 0.0;
-    w->d_count = 0;
+    for (i = 0; i < 2; i++) {
+        mw_watch_div *d = &w->div[i];
+        d->dt = 0;
+        d->x0 = x;
+        d->E = d->Q = 0.0;
+        d->F0 = F;
+        d->prev = d->ratio = 0.0;
+        d->count = 0;
+    }
     w->st = w->s_pos = w->s_neg = w->s_wide = 0;
     w->s_count = w->s_sign = 0;
     w->s_x = x;
@@ -422,16 +427,18 @@ static int energy_half(mw_watch *w, double x, double F)
 }
 
 /* rumble: a reversal of F ended a half-cycle. A cycle's amplitude (this
- * swing and the one before) must not fall below the cycle's before it: a
- * ring of a stable loop decays, however slowly; asymmetric half-cycles of a
- * force with an offset cancel in the sum. */
+ * swing and the one before) must exceed the cycle's before it by F_noise:
+ * a ring of a stable loop decays, however slowly, and each of the two
+ * swings may gain a quantum of F_noise / 2 from the encoder alone (a
+ * near-bound damper's Nyquist ring after a hard tap does); asymmetric
+ * half-cycles of a force with an offset cancel in the sum. */
 static int rumble_half(mw_watch *w, double F)
 {
     double swing = fabs(w->F_ext - w->F_last_ext);
     double dur = (double)(w->F_ext_k - w->F_last_k);
     double cyc = swing + w->rswing_prev;
     int fast = swing >= w->rumble_min && dur <= w->half_max;
-    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev + w->hyst_F);
+    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev + 2.0 * w->hyst_F);
     w->r_count = ok ? w->r_count + 1 : 0;
     w->rcyc_prev = fast && w->rswing_prev > 0.0 ? w->rcyc_prev2 : 0.0;
     w->rcyc_prev2 = fast && w->rswing_prev > 0.0 ? cyc : 0.0;
@@ -454,29 +461,38 @@ static int rumble_half(mw_watch *w, double F)
  * renderer force grows with the motion, the force under a constant push or
  * a chirp does not (the 10 % alone lets a t^2 push through from its third
  * window). */
-static int divergence_window(mw_watch *w, double x, double F)
+static int divergence_window(const mw_watch_config *c, mw_watch_div *d, int slow, double x, double F)
 {
-    const mw_watch_config *c = &w->cfg;
-    double disp = x - w->d_x0;
-    int pushes = w->d_E > c->delta * (w->d_Q + fabs(F) + fabs(w->d_F0));
-    double ratio = w->d_prev != 0.0 ? disp / w->d_prev : 0.0;
-    int force_grows = fabs(F) >= c->div_growth * fabs(w->d_F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
-    int grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
-                (w->d_ratio <= 0.0 || ratio >= 0.9 * w->d_ratio) && force_grows;
-    w->d_count = (grows && pushes) ? w->d_count + 1 : 0;
-    w->d_ratio = grows && pushes ? ratio : 0.0;
-    w->d_prev = disp;
-    w->d_x0 = x;
-    w->d_E = w->d_Q = 0.0;
-    w->d_F0 = F;
-    w->dt = 0;
-    return w->d_count >= c->div_windows;
+    double disp = x - d->x0;
+    int pushes = d->E > c->delta * (d->Q + fabs(F) + fabs(d->F0));
+    double ratio = d->prev != 0.0 ? disp / d->prev : 0.0;
+    int force_grows = fabs(F) >= c->div_growth * fabs(d->F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
+    /* the ratio may fall by what one count on each displacement explains;
+     * in the short window also by 10 % (the filter's lag as a runaway
+     * starts), which a t^2 push passes from its third window: the long
+     * window, whose ratio falls towards 1 more slowly still, has the
+     * quantizer's tolerance alone */
+    double tol = d->prev != 0.0 && disp != 0.0 ? 1.0 - c->delta * (1.0 / fabs(disp) + 1.0 / fabs(d->prev)) : 0.0;
+    int grows;
+    if (!slow && tol > 0.9)
+        tol = 0.9;
+    grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
+            (d->ratio <= 0.0 || ratio >= tol * d->ratio) && force_grows;
+    d->count = (grows && pushes) ? d->count + 1 : 0;
+    d->ratio = grows && pushes ? ratio : 0.0;
+    d->prev = disp;
+    d->x0 = x;
+    d->E = d->Q = 0.0;
+    d->F0 = F;
+    d->dt = 0;
+    return d->count >= c->div_windows;
 }
 
 MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int saturated)
 {
     const mw_watch_config *c = &w->cfg;
     double dx, e, q;
+    int i;
     if (w->why != MW_WHY_NONE)
         return w->why;
     if (w->k++ == 0) {
@@ -517,10 +533,13 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         w->why = MW_WHY_RUMBLE;
     }
     /* divergence: windows */
-    w->d_E += e;
-    w->d_Q += q;
-    if (++w->dt >= w->dw && divergence_window(w, x, F) && w->why == MW_WHY_NONE)
-        w->why = MW_WHY_DIVERGENCE;
+    for (i = 0; i < 2; i++) {
+        mw_watch_div *d = &w->div[i];
+        d->E += e;
+        d->Q += q;
+        if (++d->dt >= d->dw && divergence_window(c, d, i, x, F) && w->why == MW_WHY_NONE)
+            w->why = MW_WHY_DIVERGENCE;
+    }
     /* saturation: clipped both ways in sat_windows windows in a row */
     if (saturated) {
         int sg = F > 0.0 ? 1 : -1;

@@ -27,9 +27,11 @@ confirm()'s. An unstable run that comes to rest there is left out and
 counted, in one of two classes: 'held_at_F_max', at rest with the force
 clipped one way (a runaway, K below -ke, arrested by the saturated force
 against the environment's spring: a stable equilibrium of the saturated
-loop), and 'friction_holds', at rest after moving no faster than its stable
-twin (friction and the quantizer's dead band hold it: the hybrid loop shows
-nothing its stable twin does not).
+loop), and 'friction_holds', at rest at the tail's end after never moving
+faster than V_LIMIT (friction and the quantizer's dead band stop
+it: with the law's force below c the runaway never develops). A run that
+stops only after moving faster than a person does is kept: violent, however
+it ends.
 
 Size. The excitation's amplitude is scaled by a linear pilot run of the
 stable configuration (the run itself, or for an unstable run its twin just
@@ -361,9 +363,10 @@ def settles(run: Run, o: "Outcome") -> Optional[str]:
     """Whether the full hybrid plant (the replay's: quantizer, friction,
     F_max) brings an unstable run to rest: the run's force, then a quiet tail
     as long as confirm()'s run; at rest = no velocity over the last fifth.
-    'held_at_F_max' if the force is then clipped one way, 'friction_holds' if
-    the run never moved faster than its stable twin; else None (it grew, or
-    it moved faster than its twin before it stopped)."""
+    'held_at_F_max' if the force is then clipped one way; 'friction_holds'
+    if it never moved faster than V_LIMIT (a motion a person makes); else None (it grew,
+    or it ran faster than a person moves before it stopped: that is a fault
+    however it ends)."""
     dur = min(max(4.0, 4.0 / max(abs(run.sigma), 1e-3)), 200.0)
     n = run.force.size + int(round(dur / T))
     f = np.zeros(n)
@@ -377,8 +380,7 @@ def settles(run: Run, o: "Outcome") -> Optional[str]:
     F = -np.asarray(res.F_a[-k:])
     if np.all(np.asarray(res.saturated[-k:])) and (np.all(F > 0) or np.all(F < 0)):
         return "held_at_F_max"
-    tw = o.twin
-    if tw is not None and float(np.max(np.abs(o.res.v[:o.end]))) <= float(np.max(np.abs(tw.v[:o.end]))):
+    if float(np.max(np.abs(res.v))) <= V_LIMIT:
         return "friction_holds"
     return None
 

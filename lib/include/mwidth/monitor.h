@@ -155,8 +155,9 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *  rumble      the force's swings between reversals (hysteresis F_noise / 2)
  *              of half-cycles shorter than 1/(2 f_human) [s], each at least
  *              rumble_factor F_noise, each cycle (two swings) larger than the
- *              one before by F_noise / 2 (the quantizer's jitter: a slowly
- *              decaying ring does not count), rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
+ *              one before by F_noise (each swing is the quantizer's jitter
+ *              of F_noise / 2 uncertain: a slowly decaying ring does not
+ *              count), rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
  *              generalised, renderer.h) bounds the force the quantizer alone
  *              makes, so noise cannot trip it; a person's motion is slower
  *              than f_human. Catches oscillatory instabilities above the
@@ -187,7 +188,11 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              the renderer's work in each window exceeds its quantization
  *              bound (it pushes along the motion), div_windows in a row. In
  *              a runaway the renderer's force grows with the motion; under
- *              a person's push or a chirp it does not.
+ *              a person's push or a chirp it does not. Two window lengths,
+ *              div_window_s and div_windows times it (the first's whole
+ *              span), either trips: the short one stops a fast runaway
+ *              before the velocity limit, the long one sees one too slow
+ *              to grow by div_growth within a short window.
  *              Catches a monotonic runaway (m + M < 0, K below -ke) without
  *              reversals; a person's push from rest saturates, so its
  *              displacement per window stops growing.
@@ -226,6 +231,14 @@ typedef struct mw_watch_config {
     double sigma_min;      /* [1/s] in [0, 1000]: the slowest growth the energy rule counts */
 } mw_watch_config;
 
+/* one window length of the divergence rule (part of mw_watch) */
+typedef struct mw_watch_div {
+    /* private: */
+    size_t dw, dt;
+    double x0, E, Q, F0, prev, ratio;
+    int    count;
+} mw_watch_div;
+
 typedef struct mw_watch {
     /* private: */
     mw_watch_config cfg;
@@ -243,10 +256,8 @@ typedef struct mw_watch {
     double F_ext, F_last_ext, rswing_prev, rcyc_prev, rcyc_prev2;
     unsigned long long F_ext_k, F_last_k;
     int    r_count;
-    /* divergence: windows */
-    size_t dw, dt;
-    double d_x0, d_E, d_Q, d_F0, d_prev, d_ratio;
-    int    d_count;
+    /* divergence: windows of two lengths */
+    mw_watch_div div[2];
     /* saturation: windows */
     size_t sw, st, s_pos, s_neg, s_need, s_wide;
     int    s_count, s_sign;
