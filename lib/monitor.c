@@ -461,20 +461,19 @@ static int rumble_half(mw_watch *w, double F)
  * renderer force grows with the motion, the force under a constant push or
  * a chirp does not (the 10 % alone lets a t^2 push through from its third
  * window). */
-static int divergence_window(const mw_watch_config *c, mw_watch_div *d, int slow, double x, double F)
+static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x, double F)
 {
     double disp = x - d->x0;
     int pushes = d->E > c->delta * (d->Q + fabs(F) + fabs(d->F0));
     double ratio = d->prev != 0.0 ? disp / d->prev : 0.0;
     int force_grows = fabs(F) >= c->div_growth * fabs(d->F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
-    /* the ratio may fall by what one count on each displacement explains;
-     * in the short window also by 10 % (the filter's lag as a runaway
-     * starts), which a t^2 push passes from its third window: the long
-     * window, whose ratio falls towards 1 more slowly still, has the
-     * quantizer's tolerance alone */
+    /* the ratio may fall by what one count on each displacement explains,
+     * or by 10 % (the filter's lag as a runaway starts; an excitation on
+     * top of a slow one); a t^2 push passes that from its third window, so
+     * the force's growth is what tells it from a runaway */
     double tol = d->prev != 0.0 && disp != 0.0 ? 1.0 - c->delta * (1.0 / fabs(disp) + 1.0 / fabs(d->prev)) : 0.0;
     int grows;
-    if (!slow && tol > 0.9)
+    if (tol > 0.9)
         tol = 0.9;
     grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
             (d->ratio <= 0.0 || ratio >= tol * d->ratio) && force_grows;
@@ -537,7 +536,7 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         mw_watch_div *d = &w->div[i];
         d->E += e;
         d->Q += q;
-        if (++d->dt >= d->dw && divergence_window(c, d, i, x, F) && w->why == MW_WHY_NONE)
+        if (++d->dt >= d->dw && divergence_window(c, d, x, F) && w->why == MW_WHY_NONE)
             w->why = MW_WHY_DIVERGENCE;
     }
     /* saturation: clipped both ways in sat_windows windows in a row */

@@ -246,7 +246,7 @@ static void test_watch_rumble(void)
     mw_unstable_why why;
     long k;
     /* 50 Hz from 0.2 N (2 F_noise = 0.1 N) at 20 /s: each cycle (20 ms) grows
-     * by 0.2 (e^0.4 - 1) = 0.1 N > F_noise / 2, so the 4th qualifying
+     * by 0.2 (e^0.4 - 1) = 0.1 N > F_noise, so the 4th qualifying
      * half-cycle after the first is the trip: by 6 half-periods (60 ms) */
     k = run_rumble(0.2, 20.0, 50.0, 2000, &why);
     CHECK(k > 0 && k <= 60);
@@ -272,7 +272,9 @@ static long run_push(int expo, int n, mw_unstable_why *why)
     for (k = 0; k < n; k++) {
         double t = k * T;
         double x = quant(expo ? 1e-4 * (exp(10.0 * t) - 1.0) : 0.05 * t * t);
-        *why = mw_watch_step(&w, x, -50.0 * x, 0);
+        /* the runaway: a force growing with x (K = -50 N/m); the push: a
+         * mass renderer's M a, constant under a constant acceleration */
+        *why = mw_watch_step(&w, x, expo ? -50.0 * x : -0.05, 0);
         if (*why != MW_WHY_NONE)
             return k;
     }
@@ -289,7 +291,9 @@ static void test_watch_divergence(void)
     k = run_push(1, 1000, &why);
     CHECK(k > 0 && k <= 200);
     CHECK_EQ_INT(why, MW_WHY_DIVERGENCE);
-    /* a push from rest, x = a t^2: ratios (2n+1)/(2n-1) fall: never */
+    /* a push from rest, x = a t^2, under a constant force: the ratios
+     * (2n+1)/(2n-1) fall (within 10 % from the third window on) and the
+     * force does not grow: never */
     CHECK_EQ_INT(run_push(0, 1000, &why), -1);
 }
 
