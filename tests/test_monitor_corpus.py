@@ -16,6 +16,15 @@ t_detect - t_m and the excursion is max d(t) for t <= t_detect. The
 requirement (issue 18): every unstable run caught within 0.5 s of t_m with an
 excursion of at most 5 mm, no stable run stopped.
 
+The replay's plant is the hybrid model (quantizer, friction, F_max), so an
+unstable label is also checked on that plant (monitor_corpus.settles()): an
+unstable run it brings to rest is not an instability of the loop the daemon
+runs. Such runs are left out, counted and reported in two classes:
+'held_at_F_max' (a runaway arrested by the saturated force against the
+environment's spring) and 'friction_holds' (at rest after never moving
+faster than a person does). They are not hidden: the counts are printed,
+written to build/monitor_corpus.json/.md and asserted below.
+
 ``-s`` prints the confusion matrices (before: the previous windowed monitor
 with the previous daemon defaults; after: the current detector), the
 latencies and excursions; the full run also writes build/monitor_corpus.json
@@ -100,8 +109,9 @@ def _write(rep, rows):
     b, a = rep["before"], rep["after"]
     md = ["| detector | unstable caught | missed | stable false trips | quiet |", "|---|---|---|---|---|",
           f"| previous windowed monitor | {b['caught']} | {b['missed']} | {b['false_trips']} | {b['quiet']} |",
-          f"| mw_watch (rumble, energy, divergence) | {a['caught']} | {a['missed']} | {a['false_trips']} | "
-          f"{a['quiet']} |"]
+          f"| mw_watch (rumble, energy, divergence, saturation) | {a['caught']} | {a['missed']} | "
+          f"{a['false_trips']} | {a['quiet']} |", "",
+          "| left out | runs |", "|---|---|"] + [f"| {k} | {v} |" for k, v in rep["excluded"].items()]
     (out / "monitor_corpus.md").write_text("\n".join(md) + "\n")
 
 
@@ -157,6 +167,12 @@ def test_full_corpus():
     _write(rep, rows)
     assert rep["after"]["missed"] < rep["before"]["missed"]
     assert rep["after"]["false_trips"] < rep["before"]["false_trips"]
+    # the measured matrix (README "The instability monitor"): 67 / 3 / 1 / 69;
+    # a change of the rules or of the corpus that loses ground fails here
+    assert rep["after"]["missed"] <= 3 and rep["after"]["false_trips"] <= 1, rep["after"]
+    # the exclusion classes of the hybrid plant are counted, not hidden
+    assert {"held_at_F_max", "friction_holds"} <= set(excluded)
+    assert excluded["held_at_F_max"] + excluded["friction_holds"] <= 20, excluded
     for r in rows:
         if r["new"] is not None and r["ejump"] is not None:
             assert r["new"] < r["ejump"]            # EJUMP is never counted as a detection
@@ -214,3 +230,36 @@ def test_daemon_gives_the_library_verdict(name, opts, M, env, A, tmp_path):
         import re
         assert int(re.search(r"at cycle (\d+)", j["message"]).group(1)) == k
     print(f"\n  {name}: library {why} at {k}; daemon {j['fault']} {j['unstable_reason']}")
+
+
+def _run(renderer, env, F_max, force, c=0.3):
+    import mwidth as mw
+    d = mw.device("phantom-l2")
+    run = mc.Run(0, "phantom-l2", mw.Device(d.m, d.b, c, d.delta), env, renderer, "K",
+                 mw.Filter.cascade(2, 25.0), F_max, "hold", force.size * mc.T)
+    run.label, run.force = "unstable", force
+    run.sigma = math.log(mc.radius(run, renderer)) / mc.T
+    return run
+
+
+def test_hybrid_plant_exclusion_classes():
+    """settles(): a negative spring below -ke on a rigid environment at
+    F_max = 10 N runs away until the clipped force meets the environment's
+    spring and rests there (held_at_F_max, although the linear loop is
+    unstable: sigma > 0); a 3 kg mass on the free Phantom with its own
+    friction (0.11 N) rings on at F_max after a tap (kept: None), while with
+    0.3 N the same tap moves it 2 counts and friction holds it there."""
+    import mwidth as mw
+    n = 2000
+    push = np.zeros(n)
+    push[200:400] = 0.5
+    held = _run(mw.Renderer.direct(K=-1100.0), "rigid", 10.0, push)
+    assert held.sigma > 0
+    assert mc.settles(held, mc.outcome(held)) == "held_at_F_max"
+    tap = np.zeros(n)
+    tap[200:210] = 0.5
+    grows = _run(mw.Renderer.direct(M=3.0), "none", 10.0, tap, c=0.11)
+    assert grows.sigma > 0
+    assert mc.settles(grows, mc.outcome(grows)) is None
+    stuck = _run(mw.Renderer.direct(M=3.0), "none", 10.0, tap, c=0.3)
+    assert mc.settles(stuck, mc.outcome(stuck)) == "friction_holds"
