@@ -244,6 +244,8 @@ MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
         rc = mw__check_range(err, "sat_windows", "", (double)c->sat_windows, 1.0, 100.0, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "sigma_min", "1/s", c->sigma_min, 0.0, 1000.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "m", "kg", c->m, 0.0, 1e6, 0, 0);
     return rc;
 }
 
@@ -316,6 +318,7 @@ MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, c
     cfg->sat_fraction = 0.2;
     cfg->sat_windows = 5;
     cfg->sigma_min = 2.0;
+    cfg->m = dev->m;
     return mw_watch_config_check(cfg, err);
 }
 
@@ -390,7 +393,7 @@ static void watch_prime(mw_watch *w, double x, double F)
         mw_watch_div *d = &w->div[i];
         d->dt = 0;
         d->x0 = x;
-        d->E = d->Q = 0.0;
+        d->E = d->Q = d->Fs = 0.0;
         d->F0 = F;
         d->prev = d->ratio = 0.0;
         d->count = 0;
@@ -466,7 +469,15 @@ static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x
     double disp = x - d->x0;
     int pushes = d->E > c->delta * (d->Q + fabs(F) + fabs(d->F0));
     double ratio = d->prev != 0.0 ? disp / d->prev : 0.0;
-    int force_grows = fabs(F) >= c->div_growth * fabs(d->F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
+    double Tw = (double)d->dw * c->T, v = disp / Tw, Fa = d->Fs / (double)d->dw;
+    /* the external force that the device's own dynamics leave, m a + F + b v
+     * + c sgn v (the actuator applies -F), within the quantizer's error on
+     * m a and b v: near 0 when the renderer alone drives the motion (a tap
+     * has ended and the loop runs away), the person's force under a push */
+    double Fext = c->m * (disp - d->prev) / (Tw * Tw) + Fa + c->b * v + (v > 0.0 ? c->c : v < 0.0 ? -c->c : 0.0);
+    double Ftol = 4.0 * c->delta * (c->m / (Tw * Tw) + c->b / Tw);
+    int alone = c->m > 0.0 && d->prev != 0.0 && fabs(Fext) <= Ftol && fabs(Fa) > Ftol;
+    int force_grows = alone || fabs(F) >= c->div_growth * fabs(d->F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
     /* the ratio may fall by what one count on each displacement explains,
      * or by 10 % (the filter's lag as a runaway starts; an excitation on
      * top of a slow one); a t^2 push passes that from its third window, so
@@ -481,7 +492,7 @@ static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x
     d->ratio = grows && pushes ? ratio : 0.0;
     d->prev = disp;
     d->x0 = x;
-    d->E = d->Q = 0.0;
+    d->E = d->Q = d->Fs = 0.0;
     d->F0 = F;
     d->dt = 0;
     return d->count >= c->div_windows;
@@ -536,6 +547,7 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         mw_watch_div *d = &w->div[i];
         d->E += e;
         d->Q += q;
+        d->Fs += w->F_prev;
         if (++d->dt >= d->dw && divergence_window(c, d, x, F) && w->why == MW_WHY_NONE)
             w->why = MW_WHY_DIVERGENCE;
     }

@@ -5,7 +5,7 @@ recorded or simulated run.
 ``watch_config(device, controller, renderer)`` is the C derivation
 ``mw_watch_config_for`` the daemon calls in its prepare step, so the
 thresholds here are the daemon's: T, F_max and the wall's K from the law,
-delta, c and b from the device, F_noise = delta ||C||_1 from the renderer.
+delta, c, b and m from the device, F_noise = delta ||C||_1 from the renderer.
 ``replay(xq, F, cfg)`` feeds the samples one at a time, as the daemon's loop
 does (x_q [m] and the law's force F [N], the actuator applying -F), and
 returns the first sample at which a rule tripped and the rule's name
@@ -30,7 +30,7 @@ __all__ = ["WatchConfig", "watch_config", "replay", "daemon_watch"]
 
 _FIELDS = ("T", "delta", "c", "b", "F_max", "K", "F_noise", "f_human", "rumble_factor", "rumble_cycles",
            "energy_cycles", "hyst_counts", "div_window_s", "div_windows", "div_growth", "sat_window_s",
-           "sat_fraction", "sat_windows", "sigma_min")
+           "sat_fraction", "sat_windows", "sigma_min", "m")
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,7 @@ class WatchConfig:
     sat_fraction: float
     sat_windows: int
     sigma_min: float
+    m: float
 
     @property
     def rumble_on(self) -> bool:

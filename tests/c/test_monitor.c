@@ -174,6 +174,7 @@ static void watch_cfg(mw_watch_config *c)
     c->sat_fraction = 0.2;
     c->sat_windows = 3;
     c->sigma_min = 0.0;
+    c->m = 0.0;
 }
 #define T 1e-3
 

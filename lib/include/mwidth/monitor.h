@@ -187,8 +187,11 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              law's force grows by div_growth too (or is at F_max), and
  *              the renderer's work in each window exceeds its quantization
  *              bound (it pushes along the motion), div_windows in a row. In
- *              a runaway the renderer's force grows with the motion; under
- *              a person's push or a chirp it does not. Two window lengths,
+ *              a runaway the renderer's force grows with the motion, or
+ *              drives it alone: the external force that the device's own
+ *              dynamics leave, m a + F + b v + c sgn v per window, is within
+ *              the quantizer's error 4 delta (m/t^2 + b/t) (t the window);
+ *              under a person's push or a chirp neither holds. Two window lengths,
  *              div_window_s and div_windows times it (the first's whole
  *              span), either trips: the short one stops a fast runaway
  *              before the velocity limit, the long one sees one too slow
@@ -229,13 +232,14 @@ typedef struct mw_watch_config {
     double sat_fraction;   /* [1] in [0.01, 0.5] */
     int    sat_windows;    /* in [1, 100] */
     double sigma_min;      /* [1/s] in [0, 1000]: the slowest growth the energy rule counts */
+    double m;              /* device mass [kg], >= 0 (0: unknown, no external-force estimate) */
 } mw_watch_config;
 
 /* one window length of the divergence rule (part of mw_watch) */
 typedef struct mw_watch_div {
     /* private: */
     size_t dw, dt;
-    double x0, E, Q, F0, prev, ratio;
+    double x0, E, Q, F0, Fs, prev, ratio;
     int    count;
 } mw_watch_div;
 
@@ -267,7 +271,7 @@ typedef struct mw_watch {
 
 /** The detector's configuration for a loop, the one derivation mwidth-rtd
  * and the Python replay (mwidth.monitor) share: T, F_max and K from the law,
- * delta, c, b from the device, F_noise = delta ||C||_1 of the law's renderer
+ * delta, c, b, m from the device, F_noise = delta ||C||_1 of the law's renderer
  * (mw_renderer_norm_l1, upper end; F_max if C is unstable on its own), and
  * the rules' defaults: f_human 15 Hz, rumble_factor 3, rumble_cycles 4,
  * energy_cycles 2, hyst_counts 2, div_window_s 0.01 s, div_windows 4,
