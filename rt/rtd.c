@@ -103,37 +103,35 @@ static int refuse(rtd *r, int code, const char *msg)
     return 2;
 }
 
-/* The sweep changes M in the loop: the detector's quantization bound then
- * follows |M| ||C_M||_1 + ||C_rest||_1 (>= the norm of the sum), from two
- * norms computed here, off the loop. */
-static int watch_sweep_norms(rtd *r, char *msg, size_t len)
+/* --dry-run --json FILE: the verdict as JSON, under the output-file rules
+ * (outfile.h: created new, or replacing by rename with --overwrite). 0, or 1
+ * when the file could not be written (said on stderr). */
+static int dry_json(rtd *r, const char *verdict)
 {
-    mw_loop loop;
-    mw_renderer m, w;
-    mw_param_error perr;
-    double tail = 0.0;
-    char line[160];
-    int rc;
-    if (mw_rt_loop(r->cfg, &loop, msg, len))
-        return -1;
-    loop.delay = 0;
-    mw_law_renderer(&r->lc, &w);
-    m = w;
-    m.K = m.B = 0.0;
-    m.M = 1.0;
-    w.M = 0.0;
-    rc = mw_renderer_norm_l1(&loop, &m, 1e-6, &r->l1_M, &tail, &perr);
-    r->l1_M += tail;
-    r->l1_wall = 0.0;
-    if (rc == MW_OK && (w.K != 0.0 || w.B != 0.0)) {
-        rc = mw_renderer_norm_l1(&loop, &w, 1e-6, &r->l1_wall, &tail, &perr);
-        r->l1_wall += tail;
+    char msg[400];
+    FILE *jf;
+    int e;
+    if (!r->hooks->json)
+        return 0;
+    if (mw_outfile_open(&r->json_of, "--json", r->hooks->json, r->hooks->overwrite, msg, sizeof msg) != MW_OK) {
+        mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: %s\n", msg);
+        return 1;
     }
-    if (rc != MW_OK) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, len, "safety: instability detector: the sweep's renderer norm: %s", line);
-        return -1;
+    jf = r->json_of.fd == STDOUT_FILENO ? r->out : fdopen(r->json_of.fd, "w");
+    e = jf ? mw_report_dry_json(r->cfg, &r->pf, r->be ? r->be->name : "?", verdict, jf) : errno;
+    if (jf && jf != r->out && !e && fsync(fileno(jf)) != 0)
+        e = errno ? errno : EIO;
+    if (jf && jf != r->out && fclose(jf) != 0 && !e)
+        e = errno ? errno : EIO;
+    snprintf(msg, sizeof msg, "%s", e ? strerror(e) : "");
+    if (!e && mw_outfile_publish(&r->json_of, msg, sizeof msg) != MW_OK)
+        e = EIO;
+    if (e) {
+        mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, msg);
+        mw_outfile_close(&r->json_of, jf != NULL && jf != r->out, 1);
+        return 1;
     }
+    mw_outfile_close(&r->json_of, jf != NULL && jf != r->out, 0);
     return 0;
 }
 
@@ -172,30 +170,6 @@ static int prepare(rtd *r)
         return refuse(r, MW_EINVAL, msg);
     if (r->exp.plan[0])
         mw_say(r->exp.unsafe ? r->err : info, r->exp.unsafe ? MW_PRI_WARNING : MW_PRI_INFO, "%s\n", r->exp.plan);
-    /* the instability detector: thresholds from the law and the device (monitor.h) */
-    if (mw_watch_config_for(&r->watch_cfg, &r->lc, &r->dev_params, &perr)) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, sizeof msg, "safety: instability detector: %s", line);
-        return refuse(r, MW_EINVAL, msg);
-    }
-    /* a half-cycle of at least 4 samples and a window of at least 2: longer
-     * periods T take the key at that bound (more sensitive, never off) */
-    r->watch_cfg.f_human = fmin(cfg->mon_f_human, 0.125 / r->lc.T);
-    r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
-    r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
-    r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
-    r->watch_cfg.sigma_min = cfg->mon_sigma_min;
-    r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
-    r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->lc.T);
-    r->watch_cfg.div_windows = cfg->mon_div_windows;
-    r->watch_cfg.div_growth = cfg->mon_div_growth;
-    if (mw_watch_config_check(&r->watch_cfg, &perr)) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, sizeof msg, "safety.monitor_%s", line);
-        return refuse(r, MW_EINVAL, msg);
-    }
-    if (cfg->experiment == MW_EXP_SWEEP && watch_sweep_norms(r, msg, sizeof msg))
-        return refuse(r, MW_EINVAL, msg);
     if (!cfg->monitor)
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: safety.monitor = off: the instability detector "
                "is OFF, a growing oscillation or a runaway is stopped only by the velocity and force limits\n");
@@ -221,6 +195,27 @@ static int prepare(rtd *r)
     rc = mw_preflight_run(cfg, r->M_gate, &r->pf, msg, sizeof msg);
     if (rc)
         return refuse(r, rc, msg);
+    /* the instability detector: thresholds from the law and the device
+     * (monitor.h), derived in the gate's process (preflight.h), then the keys */
+    r->watch_cfg = r->pf.watch;
+    r->l1_M = r->pf.l1_M;
+    r->l1_wall = r->pf.l1_wall;
+    /* a half-cycle of at least 4 samples and a window of at least 2: longer
+     * periods T take the key at that bound (more sensitive, never off) */
+    r->watch_cfg.f_human = fmin(cfg->mon_f_human, 0.125 / r->lc.T);
+    r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
+    r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
+    r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
+    r->watch_cfg.sigma_min = cfg->mon_sigma_min;
+    r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
+    r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->lc.T);
+    r->watch_cfg.div_windows = cfg->mon_div_windows;
+    r->watch_cfg.div_growth = cfg->mon_div_growth;
+    if (mw_watch_config_check(&r->watch_cfg, &perr)) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, sizeof msg, "safety.monitor_%s", line);
+        return refuse(r, MW_EINVAL, msg);
+    }
     if (r->hooks->dry_run) {
         fprintf(r->out, "# effective configuration\n");
         mw_rt_config_print(cfg, r->out);
@@ -246,8 +241,10 @@ static int prepare(rtd *r)
                 snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
                          "(stability over envs %.120s, margin %g); --force-unsafe overrides",
                          r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
-            if (r->hooks->dry_run)
+            if (r->hooks->dry_run) {
                 fprintf(r->out, "# verdict: REFUSE\n");
+                dry_json(r, "REFUSE");
+            }
             return refuse(r, MW_ERANGE, msg);
         }
         char what[128], range[64];
@@ -740,10 +737,12 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
         return rc;
     }
     if (hooks->dry_run) {
-        fprintf(r.out, "# verdict: %s\n", r.pf.stable_ok ? "OK" : "UNSAFE (forced)");
+        const char *verdict = r.pf.stable_ok ? "OK" : "UNSAFE (forced)";
+        fprintf(r.out, "# verdict: %s\n", verdict);
         snprintf(res->message, sizeof res->message, "dry run");
+        rc = dry_json(&r, verdict);     /* --json: the file the caller asked for, or exit 1 */
         mw_exp_release(&r.exp);
-        return 0;
+        return rc;
     }
     if ((rc = setup(&r)) != 0)
         return rc;

@@ -11,20 +11,31 @@ import shutil
 import subprocess
 import sys
 import tarfile
+from contextlib import nullcontext
 from pathlib import Path
 
 import pytest
+
+from conftest import build_lock
 
 ROOT = Path(__file__).resolve().parent.parent
 VERSION = (ROOT / "VERSION").read_text().strip()
 # the ABI version (the SONAME), apart from the package version (Makefile, check-abidiff)
 SOVERSION = re.search(r"^SOVERSION\s*:=\s*(\d+)$", (ROOT / "Makefile").read_text(), re.M).group(1)
-MAJOR, MINOR, PATCH = (int(x) for x in VERSION.split("."))
+# a release X.Y.Z, or X.Y.Z.devN between releases (the numbers of the next one)
+VERSION_NUM = re.fullmatch(r"(\d+\.\d+\.\d+)(?:\.dev\d+)?", VERSION).group(1)
+MAJOR, MINOR, PATCH = (int(x) for x in VERSION_NUM.split("."))
 EXAMPLE_CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic"]
+# the tests that change build/ (its install prefix) run on one xdist worker,
+# with test_core_embed.py's, and each make holds the build/ lock
+pytestmark = pytest.mark.xdist_group("build-prefix")
 
 
 def run(cmd, **kw) -> str:
-    p = subprocess.run(cmd, capture_output=True, text=True, **kw)
+    # a make in the repository writes the shared build/: one at a time (conftest.py)
+    lock = build_lock() if "make" in cmd[:2] and Path(kw.get("cwd", ".")).resolve() == ROOT else nullcontext()
+    with lock:
+        p = subprocess.run(cmd, capture_output=True, text=True, **kw)
     assert p.returncode == 0, f"{cmd}: exit {p.returncode}\n{p.stdout}\n{p.stderr}"
     return p.stdout
 
@@ -37,7 +48,7 @@ def make_env(**extra: str) -> dict[str, str]:
 
 
 def test_only_mw_symbols_exported(built_lib: Path) -> None:
-    so = built_lib / f"libmwidth.so.{VERSION}"
+    so = built_lib / f"libmwidth.so.{VERSION_NUM}"
     syms = [line.split()[-1] for line in run(["nm", "-D", "--defined-only", str(so)]).splitlines()]
     assert syms, "no exported symbols"
     assert [s for s in syms if not s.startswith("mw_")] == []
@@ -49,14 +60,14 @@ def test_only_mw_symbols_exported(built_lib: Path) -> None:
 
 
 def test_soname(built_lib: Path) -> None:
-    dyn = run(["readelf", "-d", str(built_lib / f"libmwidth.so.{VERSION}")])
+    dyn = run(["readelf", "-d", str(built_lib / f"libmwidth.so.{VERSION_NUM}")])
     assert f"Library soname: [libmwidth.so.{SOVERSION}]" in dyn
 
 
 # ---- one version ---------------------------------------------------------------
 
 def test_version_comes_from_one_place(built_lib: Path) -> None:
-    assert re.fullmatch(r"\d+\.\d+\.\d+", VERSION)
+    assert re.fullmatch(r"\d+\.\d+\.\d+(\.dev\d+)?", VERSION)
     h = (ROOT / "lib/include/mwidth/version.h").read_text()
     assert re.search(rf'#define MW_VERSION_STRING "{re.escape(VERSION)}"', h)
     for name, num in (("MAJOR", MAJOR), ("MINOR", MINOR), ("PATCH", PATCH)):
@@ -64,8 +75,8 @@ def test_version_comes_from_one_place(built_lib: Path) -> None:
     pc = (built_lib / "mwidth.pc").read_text()
     assert re.search(rf"^Version: {re.escape(VERSION)}$", pc, re.M)
     cmake = (built_lib / "cmake/mwidthConfigVersion.cmake").read_text()
-    assert f'set(PACKAGE_VERSION "{VERSION}")' in cmake
-    assert f"libmwidth.so.{VERSION}" in (built_lib / "cmake/mwidthConfig.cmake").read_text()
+    assert f'set(PACKAGE_VERSION "{VERSION_NUM}")' in cmake
+    assert f"libmwidth.so.{VERSION_NUM}" in (built_lib / "cmake/mwidthConfig.cmake").read_text()
     # the Makefile reads VERSION (no number of its own) ...
     mk = (ROOT / "Makefile").read_text()
     assert "VERSION      := $(shell cat VERSION)" in mk and VERSION not in mk
@@ -77,7 +88,11 @@ def test_version_comes_from_one_place(built_lib: Path) -> None:
     # CHANGELOG: an Unreleased section above this version's
     log = (ROOT / "CHANGELOG.md").read_text()
     heads = re.findall(r"^## (\S+)", log, re.M)
-    assert heads[0] == "Unreleased" and VERSION in heads
+    if VERSION != VERSION_NUM:      # a development version: the Unreleased section names it
+        assert re.search(rf"^## Unreleased \({re.escape(VERSION)}\)$", log, re.M)
+        assert heads[0] == "Unreleased" and VERSION_NUM not in heads
+    else:
+        assert heads[0] == "Unreleased" and VERSION in heads
 
 
 def test_python_package_and_c_library_agree(root: Path) -> None:
@@ -90,7 +105,8 @@ def test_python_package_and_c_library_agree(root: Path) -> None:
 def test_version_header_is_regenerated_from_VERSION(tmp_path: Path) -> None:
     # the rule itself, on a copy: a new VERSION rewrites version.h and mw_version()
     work = tmp_path / "tree"
-    for rel in ("Makefile", "tests/tests.mk", "VERSION", "lib/version.h.in", "lib/include/mwidth/version.h"):
+    for rel in ("Makefile", "tests/tests.mk", "lib/layers.mk", "VERSION", "lib/version.h.in",
+                "lib/include/mwidth/version.h"):
         (work / rel).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(ROOT / rel, work / rel)
     (work / "VERSION").write_text("3.14.15\n")
@@ -125,7 +141,7 @@ def check_example(exe: Path, *, shared: bool) -> None:
 
 
 def test_install_layout(prefix: Path) -> None:
-    assert os.readlink(prefix / f"lib/libmwidth.so.{SOVERSION}") == f"libmwidth.so.{VERSION}"
+    assert os.readlink(prefix / f"lib/libmwidth.so.{SOVERSION}") == f"libmwidth.so.{VERSION_NUM}"
     assert (prefix / "include/mwidth.h").is_file() and (prefix / "include/mwidth/law.h").is_file()
     pc = (prefix / "lib/pkgconfig/mwidth.pc").read_text()
     # the prefix of this install, not the one the tree was first built for
@@ -198,12 +214,12 @@ def test_consumer_via_cmake_find_package(prefix: Path, tmp_path: Path, static: b
 
 
 def test_cmake_version_file_rejects_other_versions(prefix: Path, tmp_path: Path) -> None:
-    ok = cmake_consumer(tmp_path, prefix, static=False, want=f"{VERSION} EXACT")
+    ok = cmake_consumer(tmp_path, prefix, static=False, want=f"{VERSION_NUM} EXACT")
     assert ok.returncode == 0, ok.stdout + ok.stderr
     newer = f"{MAJOR}.{MINOR + 1}"            # a later minor (or, from 1.0, major) version
     bad = cmake_consumer(tmp_path, prefix, static=False, want=newer)
     assert bad.returncode != 0
-    assert f"mwidth/mwidthConfig.cmake, version: {VERSION}" in bad.stderr, bad.stderr
+    assert f"mwidth/mwidthConfig.cmake, version: {VERSION_NUM}" in bad.stderr, bad.stderr
 
 
 def test_cmake_package_is_relocatable(tmp_path: Path) -> None:
@@ -211,7 +227,7 @@ def test_cmake_package_is_relocatable(tmp_path: Path) -> None:
     # mwidthConfig.cmake are relative to it, so the staged copy is found as is
     dest = tmp_path / "stage"
     run(["make", "-s", "install", "PREFIX=/usr/local", f"DESTDIR={dest}"], cwd=ROOT, env=make_env())
-    cfg = cmake_consumer(tmp_path, dest / "usr/local", static=True, want=VERSION)
+    cfg = cmake_consumer(tmp_path, dest / "usr/local", static=True, want=VERSION_NUM)
     assert cfg.returncode == 0, cfg.stdout + cfg.stderr
     run(["cmake", "--build", str(tmp_path / "build"), "-j2", "--target", "render_mass"])
     check_example(tmp_path / "build/render_mass", shared=False)
@@ -220,6 +236,11 @@ def test_cmake_package_is_relocatable(tmp_path: Path) -> None:
 # ---- packager's knobs -------------------------------------------------------------
 
 def test_pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
+    with build_lock():          # the whole test: no other make may reset the prefix meanwhile
+        _pc_and_cmake_files_follow_prefix_and_libdir(built_lib)
+
+
+def _pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
     try:
         run(["make", "-s", "lib", "PREFIX=/opt/a"], cwd=ROOT, env=make_env())
         assert "prefix=/opt/a\nlibdir=/opt/a/lib\n" in (built_lib / "mwidth.pc").read_text()
@@ -238,8 +259,8 @@ def test_pc_and_cmake_files_follow_prefix_and_libdir(built_lib: Path) -> None:
 
 
 def compile_commands(*args: str, **env: str) -> list[str]:
-    out = run(["make", "-n", "-B", "-f", "Makefile", "build/lib/law.o", *args], cwd=ROOT, env=make_env(**env))
-    return [line for line in out.splitlines() if " -c lib/law.c " in line]
+    out = run(["make", "-n", "-B", "-f", "Makefile", "build/lib/core/law.o", *args], cwd=ROOT, env=make_env(**env))
+    return [line for line in out.splitlines() if " -c lib/core/law.c " in line]
 
 
 def test_werror_only_with_MW_WERROR() -> None:
@@ -274,6 +295,7 @@ def copy_tree(dest: Path) -> None:
             shutil.copy2(src, dest / rel, follow_symlinks=False)
 
 
+@pytest.mark.slow          # a second full build of the tree, an sdist and a wheel
 def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     tree = tmp_path / "tree"
     copy_tree(tree)
@@ -282,7 +304,7 @@ def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     run(git + ["add", "-A"], cwd=tree)
     run(git + ["commit", "-q", "-m", "tree"], cwd=tree)
     run(["nice", "make", "-s", "-j2", "lib"], cwd=tree, env=make_env())
-    # the Python builds: an sdist (cffi lists ../lib/*.c: they must not land in
+    # the Python builds: an sdist (cffi lists ../lib/*/*.c: they must not land in
     # python/lib) and the wheel, as pip builds it
     py = ROOT / ".venv/bin/python"
     py = py if py.exists() else Path(sys.executable)
@@ -296,7 +318,7 @@ def test_make_clean_leaves_a_clean_tree(tmp_path: Path) -> None:
     # the sdist carries the C sources, VERSION, LICENSE and the cdef generator
     with tarfile.open(tmp_path / f"dist/mwidth-{VERSION}.tar.gz") as tar:
         names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
-    for f in ("VERSION", "LICENSE", "setup.py", "pyproject.toml", "lib/law.c", "lib/internal.h",
+    for f in ("VERSION", "LICENSE", "setup.py", "pyproject.toml", "lib/core/law.c", "lib/core/internal.h",
               "lib/include/mwidth.h", "lib/include/mwidth/version.h", "mwidth/_cdef.py"):
         assert f in names, f
     (whl,) = (tmp_path / "dist").glob("*.whl")

@@ -28,6 +28,8 @@ from mwidth.sim import Plant
 T = 1e-3
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
+# the excitation runs keep the instability detector on (safety.monitor = on, the default): an
+# excitation's own motion is no instability
 PLAN = re.compile(r"# experiment: (\w+), A = (\S+) N(?:, (\S+) -> (\S+) Hz over (\S+) s| at (\S+) Hz for (\S+) s"
                   r"| for (\S+) s)?; predicted excursion (\S+) m")
 
