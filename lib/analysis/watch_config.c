@@ -84,6 +84,7 @@ MW_API int mw_watch_config_for(mw_watch_config *cfg, const mw_law_config *law, c
     cfg->sat_windows = 5;
     cfg->sigma_min = 2.0;
     cfg->m = dev->m;
+    cfg->sat_alt_s = 0.01 > 2.0 * law->T ? 0.01 : 2.0 * law->T;
     return mw_watch_config_check(cfg, err);
 }
 

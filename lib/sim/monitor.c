@@ -243,6 +243,8 @@ MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
         rc = mw__check_range(err, "sigma_min", "1/s", c->sigma_min, 0.0, 1000.0, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "m", "kg", c->m, 0.0, 1e6, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sat_alt_s", "s", c->sat_alt_s, 2.0 * c->T, 10.0, 0, 0);
     return rc;
 }
 
@@ -269,6 +271,8 @@ MW_API int mw_watch_init(mw_watch *w, const mw_watch_config *cfg, mw_param_error
     w->div[1].dw = w->div[0].dw * (size_t)cfg->div_windows;
     dw = (size_t)(cfg->sat_window_s / cfg->T + 0.5);
     w->sw = dw < 2 ? 2 : dw;
+    dw = (size_t)(cfg->sat_alt_s / cfg->T + 0.5);
+    w->sa = dw < 2 ? 2 : dw;
     w->s_need = (size_t)ceil(cfg->sat_fraction * (double)w->sw - 1e-9);
     if (w->s_need < 1)
         w->s_need = 1;
@@ -322,7 +326,7 @@ static void watch_prime(mw_watch *w, double x, double F)
         d->prev = d->ratio = 0.0;
         d->count = 0;
     }
-    w->st = w->s_pos = w->s_neg = w->s_wide = 0;
+    w->st = w->s_pos = w->s_neg = w->s_wide = w->s_alt = 0;
     w->s_count = w->s_sign = 0;
     w->s_x = x;
 }
@@ -476,6 +480,13 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
             w->why = MW_WHY_DIVERGENCE;
     }
     /* saturation: clipped both ways in sat_windows windows in a row */
+    /* a run of sat_alt_s of samples each clipped with the sign opposite the
+     * last: a full-force oscillation at f_s / 2, which no person's motion and
+     * no decaying ring makes (nor the quantizer alone: its chatter skips
+     * samples), trips at once */
+    w->s_alt = saturated && (F > 0.0 ? 1 : -1) == -w->s_sign ? w->s_alt + 1 : (saturated ? 1 : 0);
+    if (w->s_alt >= w->sa && w->why == MW_WHY_NONE)
+        w->why = MW_WHY_SATURATION;
     if (saturated) {
         int sg = F > 0.0 ? 1 : -1;
         if (sg > 0)

@@ -30,7 +30,7 @@ __all__ = ["WatchConfig", "watch_config", "replay", "daemon_watch"]
 
 _FIELDS = ("T", "delta", "c", "b", "F_max", "K", "F_noise", "f_human", "rumble_factor", "rumble_cycles",
            "energy_cycles", "hyst_counts", "div_window_s", "div_windows", "div_growth", "sat_window_s",
-           "sat_fraction", "sat_windows", "sigma_min", "m")
+           "sat_fraction", "sat_windows", "sigma_min", "m", "sat_alt_s")
 
 
 @dataclass(frozen=True)
@@ -57,6 +57,7 @@ class WatchConfig:
     sat_windows: int
     sigma_min: float
     m: float
+    sat_alt_s: float
 
     @property
     def rumble_on(self) -> bool:

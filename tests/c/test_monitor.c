@@ -175,6 +175,7 @@ static void watch_cfg(mw_watch_config *c)
     c->sat_windows = 3;
     c->sigma_min = 0.0;
     c->m = 0.0;
+    c->sat_alt_s = 0.01;
 }
 #define T 1e-3
 
@@ -317,6 +318,14 @@ static void test_watch_saturation(void)
     for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
         why = mw_watch_step(&w, 0.0, 100.0, 1);
     CHECK_EQ_INT(why, MW_WHY_NONE);
+    /* clipped at every sample with alternating sign (f_s / 2 at full force):
+     * sat_alt_s = 10 ms of it trips at its 10th sample, whatever F_noise
+     * (sample 0 primes the detector: the 10th is sample 10) */
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, 0.0, k % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_SATURATION);
+    CHECK_EQ_INT(k - 1, 10);
     /* F_noise >= F_max: the same chatter while x_q toggles by one count is
      * what the quantizer alone does (never); by 2 counts (hyst_counts) it
      * counts again, and trips at the same window */

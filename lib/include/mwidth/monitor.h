@@ -209,7 +209,9 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              preflight warns) one count of x_q already swings the force
  *              across the range, so a window also needs two flips between
  *              the limits over at least hyst_counts counts each: chatter that
- *              the quantizer alone explains does not count.
+ *              the quantizer alone explains does not count. Clipped at every
+ *              sample with alternating sign for sat_alt_s (a full-force
+ *              oscillation at f_s / 2) trips at once.
  * Per sample: O(1), no allocation, no library call but fabs. SI units. */
 
 typedef struct mw_watch_config {
@@ -233,6 +235,7 @@ typedef struct mw_watch_config {
     int    sat_windows;    /* in [1, 100] */
     double sigma_min;      /* [1/s] in [0, 1000]: the slowest growth the energy rule counts */
     double m;              /* device mass [kg], >= 0 (0: unknown, no external-force estimate) */
+    double sat_alt_s;      /* [s], 2 T .. 10 s: clipped with alternating sign every sample this long trips */
 } mw_watch_config;
 
 /* one window length of the divergence rule (part of mw_watch) */
@@ -263,7 +266,7 @@ typedef struct mw_watch {
     /* divergence: windows of two lengths */
     mw_watch_div div[2];
     /* saturation: windows */
-    size_t sw, st, s_pos, s_neg, s_need, s_wide;
+    size_t sw, sa, st, s_pos, s_neg, s_need, s_wide, s_alt;
     int    s_count, s_sign;
     double s_x;
     mw_unstable_why why;
@@ -276,7 +279,7 @@ typedef struct mw_watch {
  * the rules' defaults: f_human 15 Hz, rumble_factor 3, rumble_cycles 4,
  * energy_cycles 2, hyst_counts 2, div_window_s 0.01 s, div_windows 4,
  * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 5,
- * sigma_min 2 /s
+ * sigma_min 2 /s, sat_alt_s 0.01 s
  * (chosen on the corpus of tests/test_monitor_corpus.py). Not for the real-time path (it computes a norm).
  * @param cfg  receives the configuration (caller memory)
  * @param law  the law configuration (caller memory, read only; checked)
