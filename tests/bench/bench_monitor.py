@@ -4,7 +4,7 @@ sample next to the force law's mw_law_step (n = 2, the daemon's default
 filter) in the same rounds, on the same 2 Hz, 20 mm input
 (tests/bench/watch_timing.c, built by tests/bench/bench.mk). No goal: the
 row states the detector's cost per cycle beside the law's (under callgrind,
-139 instructions per sample against the law's 58 at n = 2).
+143 instructions per sample against the law's 58 at n = 2).
 """
 from __future__ import annotations
 
