@@ -239,6 +239,12 @@ MW_API int mw_watch_config_check(const mw_watch_config *c, mw_param_error *err)
         rc = mw__check_range(err, "sat_fraction", "", c->sat_fraction, 0.01, 0.5, 0, 0);
     if (rc == MW_OK)
         rc = mw__check_range(err, "sat_windows", "", (double)c->sat_windows, 1.0, 100.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sigma_min", "1/s", c->sigma_min, 0.0, 1000.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "m", "kg", c->m, 0.0, 1e6, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "sat_alt_s", "s", c->sat_alt_s, 2.0 * c->T, 10.0, 0, 0);
     return rc;
 }
 
@@ -261,9 +267,12 @@ MW_API int mw_watch_init(mw_watch *w, const mw_watch_config *cfg, mw_param_error
     memset(w, 0, sizeof *w);
     w->cfg = *cfg;
     dw = (size_t)(cfg->div_window_s / cfg->T + 0.5);
-    w->dw = dw < 2 ? 2 : dw;
+    w->div[0].dw = dw < 2 ? 2 : dw;
+    w->div[1].dw = w->div[0].dw * (size_t)cfg->div_windows;
     dw = (size_t)(cfg->sat_window_s / cfg->T + 0.5);
     w->sw = dw < 2 ? 2 : dw;
+    dw = (size_t)(cfg->sat_alt_s / cfg->T + 0.5);
+    w->sa = dw < 2 ? 2 : dw;
     w->s_need = (size_t)ceil(cfg->sat_fraction * (double)w->sw - 1e-9);
     if (w->s_need < 1)
         w->s_need = 1;
@@ -293,10 +302,12 @@ MW_API int mw_watch_rumble_on(const mw_watch *w)
 /* the first sample of a series: every rule starts from here */
 static void watch_prime(mw_watch *w, double x, double F)
 {
+    int i;
     w->x0 = w->x_prev = x;
     w->F_prev = w->F_prev2 = F;
     w->xdir = 0;
     w->x_ext = w->x_last_ext = x;
+    w->x_ext_k = w->x_last_k = 0;
     w->hc_E = w->hc_D = w->hc_Q = 0.0;
     w->hc_F0 = F;
     w->swing_prev = 0.0;
@@ -306,14 +317,18 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->F_ext_k = w->F_last_k = 0;
     w->rswing_prev = w->rcyc_prev = w->rcyc_prev2 = 0.0;
     w->r_count = 0;
-    w->dt = 0;
-    w->d_x0 = x;
-    w->d_E = w->d_Q = 0.0;
-    w->d_F0 = F;
-    w->d_prev = w->d_ratio = 0.0;
-    w->d_count = 0;
-    w->st = w->s_pos = w->s_neg = 0;
-    w->s_count = 0;
+    for (i = 0; i < 2; i++) {
+        mw_watch_div *d = &w->div[i];
+        d->dt = 0;
+        d->x0 = x;
+        d->E = d->Q = d->Fs = 0.0;
+        d->F0 = F;
+        d->prev = d->ratio = 0.0;
+        d->count = 0;
+    }
+    w->st = w->s_pos = w->s_neg = w->s_wide = w->s_alt = 0;
+    w->s_count = w->s_sign = 0;
+    w->s_x = x;
 }
 
 /* energy: a reversal of x_q ended a half-cycle */
@@ -322,14 +337,20 @@ static int energy_half(mw_watch *w, double x, double F)
     const mw_watch_config *c = &w->cfg;
     double a = w->x_last_ext - w->x0, e = w->x_ext - w->x0;
     double swing = fabs(w->x_ext - w->x_last_ext);
+    double dur = (double)(w->x_ext_k - w->x_last_k) * c->T;
     double gen = w->hc_E + 0.5 * c->K * (e * e - a * a) - w->hc_D
                - c->delta * (w->hc_Q + fabs(F) + fabs(w->hc_F0));
+    /* growth at sigma_min or faster over the half-cycle: e^{sigma t} >= 1 + sigma t
+     * (a forced swing that the excitation widens slowly does not count) */
     int grows = w->swing_prev > 0.0 && swing >= w->swing_prev + c->delta * (1.0 - 1e-9) &&
+                swing >= w->swing_prev * (1.0 + c->sigma_min * dur) &&
                 swing >= 3.0 * c->delta * (1.0 - 1e-9);
     w->e_count = (grows && gen > 0.0) ? w->e_count + 1 : 0;
     w->swing_prev = swing;
     w->x_last_ext = w->x_ext;
+    w->x_last_k = w->x_ext_k;
     w->x_ext = x;
+    w->x_ext_k = w->k;
     w->xdir = -w->xdir;
     w->hc_E = w->hc_D = w->hc_Q = 0.0;
     w->hc_F0 = F;
@@ -337,16 +358,18 @@ static int energy_half(mw_watch *w, double x, double F)
 }
 
 /* rumble: a reversal of F ended a half-cycle. A cycle's amplitude (this
- * swing and the one before) must not fall below the cycle's before it: a
- * ring of a stable loop decays, however slowly; asymmetric half-cycles of a
- * force with an offset cancel in the sum. */
+ * swing and the one before) must exceed the cycle's before it by F_noise:
+ * a ring of a stable loop decays, however slowly, and each of the two
+ * swings may gain a quantum of F_noise / 2 from the encoder alone (a
+ * near-bound damper's Nyquist ring after a hard tap does); asymmetric
+ * half-cycles of a force with an offset cancel in the sum. */
 static int rumble_half(mw_watch *w, double F)
 {
     double swing = fabs(w->F_ext - w->F_last_ext);
     double dur = (double)(w->F_ext_k - w->F_last_k);
     double cyc = swing + w->rswing_prev;
     int fast = swing >= w->rumble_min && dur <= w->half_max;
-    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev + w->hyst_F);
+    int ok = fast && w->rswing_prev > 0.0 && (w->rcyc_prev <= 0.0 || cyc >= w->rcyc_prev + 2.0 * w->hyst_F);
     w->r_count = ok ? w->r_count + 1 : 0;
     w->rcyc_prev = fast && w->rswing_prev > 0.0 ? w->rcyc_prev2 : 0.0;
     w->rcyc_prev2 = fast && w->rswing_prev > 0.0 ? cyc : 0.0;
@@ -362,31 +385,52 @@ static int rumble_half(mw_watch *w, double F)
 /* divergence: a window of div_window_s ended. The renderer's work in the
  * window must exceed its quantization bound (it drives the motion; a
  * negative spring's runaway is the release of its own storage, so none is
- * subtracted here), and the displacement per window
- * must grow by div_growth at a ratio that does not fall (an exponential
- * keeps its ratio; a push from rest, t^2, has ratios falling towards 1). */
-static int divergence_window(mw_watch *w, double x, double F)
+ * subtracted here), and the displacement per window must grow by div_growth
+ * at a ratio that does not fall by more than 10 % (an exponential keeps its
+ * ratio; a push from rest, t^2, has ratios falling towards 1). The law's
+ * force must grow by div_growth too, unless clipped at F_max: a runaway's
+ * renderer force grows with the motion, the force under a constant push or
+ * a chirp does not (the 10 % alone lets a t^2 push through from its third
+ * window). */
+static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x, double F)
 {
-    const mw_watch_config *c = &w->cfg;
-    double disp = x - w->d_x0;
-    int pushes = w->d_E > c->delta * (w->d_Q + fabs(F) + fabs(w->d_F0));
-    double ratio = w->d_prev != 0.0 ? disp / w->d_prev : 0.0;
-    int grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
-                (w->d_ratio <= 0.0 || ratio >= 0.9 * w->d_ratio);
-    w->d_count = (grows && pushes) ? w->d_count + 1 : 0;
-    w->d_ratio = grows && pushes ? ratio : 0.0;
-    w->d_prev = disp;
-    w->d_x0 = x;
-    w->d_E = w->d_Q = 0.0;
-    w->d_F0 = F;
-    w->dt = 0;
-    return w->d_count >= c->div_windows;
+    double disp = x - d->x0;
+    int pushes = d->E > c->delta * (d->Q + fabs(F) + fabs(d->F0));
+    double ratio = d->prev != 0.0 ? disp / d->prev : 0.0;
+    double Tw = (double)d->dw * c->T, v = disp / Tw, Fa = d->Fs / (double)d->dw;
+    /* the external force that the device's own dynamics leave, m a + F + b v
+     * + c sgn v (the actuator applies -F), within the quantizer's error on
+     * m a and b v: near 0 when the renderer alone drives the motion (a tap
+     * has ended and the loop runs away), the person's force under a push */
+    double Fext = c->m * (disp - d->prev) / (Tw * Tw) + Fa + c->b * v + (v > 0.0 ? c->c : v < 0.0 ? -c->c : 0.0);
+    double Ftol = 4.0 * c->delta * (c->m / (Tw * Tw) + c->b / Tw);
+    int alone = c->m > 0.0 && d->prev != 0.0 && fabs(Fext) <= Ftol && fabs(Fa) > Ftol;
+    int force_grows = alone || fabs(F) >= c->div_growth * fabs(d->F0) || fabs(F) >= c->F_max * (1.0 - 1e-9);
+    /* the ratio may fall by what one count on each displacement explains,
+     * or by 10 % (the filter's lag as a runaway starts; an excitation on
+     * top of a slow one); a t^2 push passes that from its third window, so
+     * the force's growth is what tells it from a runaway */
+    double tol = d->prev != 0.0 && disp != 0.0 ? 1.0 - c->delta * (1.0 / fabs(disp) + 1.0 / fabs(d->prev)) : 0.0;
+    int grows;
+    if (tol > 0.9)
+        tol = 0.9;
+    grows = fabs(disp) >= 2.0 * c->delta * (1.0 - 1e-9) && ratio >= c->div_growth &&
+            (d->ratio <= 0.0 || ratio >= tol * d->ratio) && force_grows;
+    d->count = (grows && pushes) ? d->count + 1 : 0;
+    d->ratio = grows && pushes ? ratio : 0.0;
+    d->prev = disp;
+    d->x0 = x;
+    d->E = d->Q = d->Fs = 0.0;
+    d->F0 = F;
+    d->dt = 0;
+    return d->count >= c->div_windows;
 }
 
 MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int saturated)
 {
     const mw_watch_config *c = &w->cfg;
     double dx, e, q;
+    int i;
     if (w->why != MW_WHY_NONE)
         return w->why;
     if (w->k++ == 0) {
@@ -404,9 +448,11 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         if (fabs(x - w->x_last_ext) >= w->hyst_x) {
             w->xdir = x > w->x_last_ext ? 1 : -1;
             w->x_ext = x;
+            w->x_ext_k = w->k;
         }
     } else if ((double)w->xdir * (x - w->x_ext) > 0.0) {
         w->x_ext = x;
+        w->x_ext_k = w->k;
     } else if ((double)w->xdir * (w->x_ext - x) >= w->hyst_x && energy_half(w, x, F)) {
         w->why = MW_WHY_ENERGY;
     }
@@ -425,23 +471,44 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         w->why = MW_WHY_RUMBLE;
     }
     /* divergence: windows */
-    w->d_E += e;
-    w->d_Q += q;
-    if (++w->dt >= w->dw && divergence_window(w, x, F) && w->why == MW_WHY_NONE)
-        w->why = MW_WHY_DIVERGENCE;
+    for (i = 0; i < 2; i++) {
+        mw_watch_div *d = &w->div[i];
+        d->E += e;
+        d->Q += q;
+        d->Fs += w->F_prev;
+        if (++d->dt >= d->dw && divergence_window(c, d, x, F) && w->why == MW_WHY_NONE)
+            w->why = MW_WHY_DIVERGENCE;
+    }
     /* saturation: clipped both ways in sat_windows windows in a row */
+    /* a run of sat_alt_s of samples each clipped with the sign opposite the
+     * last: a full-force oscillation at f_s / 2, which no person's motion and
+     * no decaying ring makes (nor the quantizer alone: its chatter skips
+     * samples), trips at once */
+    w->s_alt = saturated && (F > 0.0 ? 1 : -1) == -w->s_sign ? w->s_alt + 1 : (saturated ? 1 : 0);
+    if (w->s_alt >= w->sa && w->why == MW_WHY_NONE)
+        w->why = MW_WHY_SATURATION;
     if (saturated) {
-        if (F > 0.0)
+        int sg = F > 0.0 ? 1 : -1;
+        if (sg > 0)
             w->s_pos++;
         else
             w->s_neg++;
+        /* a flip between the limits over fewer than hyst_counts counts is
+         * what the quantizer alone does when F_noise >= F_max: one count
+         * already swings the force across the whole range */
+        if (w->s_sign != 0 && sg != w->s_sign && fabs(x - w->s_x) >= w->hyst_x)
+            w->s_wide++;
+        if (sg != w->s_sign)
+            w->s_x = x;
+        w->s_sign = sg;
     }
     if (++w->st >= w->sw) {
-        int both = w->s_pos > 0 && w->s_neg > 0 && w->s_pos + w->s_neg >= w->s_need;
+        int both = w->s_pos > 0 && w->s_neg > 0 && w->s_pos + w->s_neg >= w->s_need &&
+                   (w->rumble_on || w->s_wide >= 2);
         w->s_count = both ? w->s_count + 1 : 0;
         if (w->s_count >= c->sat_windows && w->why == MW_WHY_NONE)
             w->why = MW_WHY_SATURATION;
-        w->st = w->s_pos = w->s_neg = 0;
+        w->st = w->s_pos = w->s_neg = w->s_wide = 0;
     }
     w->F_prev2 = w->F_prev;
     w->F_prev = F;

@@ -155,8 +155,9 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *  rumble      the force's swings between reversals (hysteresis F_noise / 2)
  *              of half-cycles shorter than 1/(2 f_human) [s], each at least
  *              rumble_factor F_noise, each cycle (two swings) larger than the
- *              one before by F_noise / 2 (the quantizer's jitter: a slowly
- *              decaying ring does not count), rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
+ *              one before by F_noise (each swing is the quantizer's jitter
+ *              of F_noise / 2 uncertain: a slowly decaying ring does not
+ *              count), rumble_cycles in a row. F_noise = delta ||C||_1 (eq. 37
  *              generalised, renderer.h) bounds the force the quantizer alone
  *              makes, so noise cannot trip it; a person's motion is slower
  *              than f_human. Catches oscillatory instabilities above the
@@ -174,14 +175,27 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              (sum |F(j) - F(j-1)| + |F_first| + |F_last|) (summation by
  *              parts with the +-delta quantizer error). Positive in
  *              energy_cycles half-cycles in a row whose swings (>= 3 counts)
- *              each grow by at least a count: the renderer is the source of a
- *              growing motion (a stable renderer outside its passive range
- *              generates energy too, but into a motion that does not grow). Catches low-frequency oscillatory instabilities in the
+ *              each grow by at least a count and by sigma_min t or more (t
+ *              the half-cycle's duration; 1 + sigma t <= e^{sigma t}): the
+ *              renderer is the source of a growing motion (a stable renderer
+ *              outside its passive range generates energy too, but into a
+ *              motion that does not grow, or that an excitation such as a
+ *              chirp through a resonance widens slowly). Catches low-frequency oscillatory instabilities in the
  *              human band (negative M against an environment, negative B).
  *  divergence  windows of div_window_s: the displacement keeps its sign,
- *              is at least 2 counts and grows by div_growth per window, and
+ *              is at least 2 counts and grows by div_growth per window, the
+ *              law's force grows by div_growth too (or is at F_max), and
  *              the renderer's work in each window exceeds its quantization
- *              bound (it pushes along the motion), div_windows in a row.
+ *              bound (it pushes along the motion), div_windows in a row. In
+ *              a runaway the renderer's force grows with the motion, or
+ *              drives it alone: the external force that the device's own
+ *              dynamics leave, m a + F + b v + c sgn v per window, is within
+ *              the quantizer's error 4 delta (m/t^2 + b/t) (t the window);
+ *              under a person's push or a chirp neither holds. Two window lengths,
+ *              div_window_s and div_windows times it (the first's whole
+ *              span), either trips: the short one stops a fast runaway
+ *              before the velocity limit, the long one sees one too slow
+ *              to grow by div_growth within a short window.
  *              Catches a monotonic runaway (m + M < 0, K below -ke) without
  *              reversals; a person's push from rest saturates, so its
  *              displacement per window stops growing.
@@ -190,7 +204,14 @@ const char *mw_unstable_why_name(mw_unstable_why why);
  *              of each window's samples together: the force chatters between
  *              the limits (a saturated oscillation, whose amplitude no longer
  *              grows). A person's push into a wall saturates one way; a tap's
- *              ring on a stiff wall, both ways but briefly.
+ *              ring on a stiff wall, both ways but briefly. With F_noise >=
+ *              F_max (outside the noise-free region, eq. 37 generalised; the
+ *              preflight warns) one count of x_q already swings the force
+ *              across the range, so a window also needs two flips between
+ *              the limits over at least hyst_counts counts each: chatter that
+ *              the quantizer alone explains does not count. Clipped at every
+ *              sample with alternating sign for sat_alt_s (a full-force
+ *              oscillation at f_s / 2) trips at once.
  * Per sample: O(1), no allocation, no library call but fabs. SI units. */
 
 typedef struct mw_watch_config {
@@ -212,7 +233,18 @@ typedef struct mw_watch_config {
     double sat_window_s;   /* [s], 2 T .. 10 s */
     double sat_fraction;   /* [1] in [0.01, 0.5] */
     int    sat_windows;    /* in [1, 100] */
+    double sigma_min;      /* [1/s] in [0, 1000]: the slowest growth the energy rule counts */
+    double m;              /* device mass [kg], >= 0 (0: unknown, no external-force estimate) */
+    double sat_alt_s;      /* [s], 2 T .. 10 s: clipped with alternating sign every sample this long trips */
 } mw_watch_config;
+
+/* one window length of the divergence rule (part of mw_watch) */
+typedef struct mw_watch_div {
+    /* private: */
+    size_t dw, dt;
+    double x0, E, Q, F0, Fs, prev, ratio;
+    int    count;
+} mw_watch_div;
 
 typedef struct mw_watch {
     /* private: */
@@ -224,29 +256,30 @@ typedef struct mw_watch {
     /* energy: half-cycles of x_q */
     int    xdir;
     double x_ext, x_last_ext, hc_E, hc_D, hc_Q, hc_F0, swing_prev;
+    unsigned long long x_ext_k, x_last_k;
     int    e_count;
     /* rumble: half-cycles of F */
     int    Fdir;
     double F_ext, F_last_ext, rswing_prev, rcyc_prev, rcyc_prev2;
     unsigned long long F_ext_k, F_last_k;
     int    r_count;
-    /* divergence: windows */
-    size_t dw, dt;
-    double d_x0, d_E, d_Q, d_F0, d_prev, d_ratio;
-    int    d_count;
+    /* divergence: windows of two lengths */
+    mw_watch_div div[2];
     /* saturation: windows */
-    size_t sw, st, s_pos, s_neg, s_need;
-    int    s_count;
+    size_t sw, sa, st, s_pos, s_neg, s_need, s_wide, s_alt;
+    int    s_count, s_sign;
+    double s_x;
     mw_unstable_why why;
 } mw_watch;
 
 /** The detector's configuration for a loop, the one derivation mwidth-rtd
  * and the Python replay (mwidth.monitor) share: T, F_max and K from the law,
- * delta, c, b from the device, F_noise = delta ||C||_1 of the law's renderer
+ * delta, c, b, m from the device, F_noise = delta ||C||_1 of the law's renderer
  * (mw_renderer_norm_l1, upper end; F_max if C is unstable on its own), and
  * the rules' defaults: f_human 15 Hz, rumble_factor 3, rumble_cycles 4,
  * energy_cycles 2, hyst_counts 2, div_window_s 0.01 s, div_windows 4,
- * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 5
+ * div_growth 1.1, sat_window_s 0.1 s, sat_fraction 0.2, sat_windows 5,
+ * sigma_min 2 /s, sat_alt_s 0.01 s
  * (chosen on the corpus of tests/test_monitor_corpus.py). Not for the real-time path (it computes a norm).
  * @param cfg  receives the configuration (caller memory)
  * @param law  the law configuration (caller memory, read only; checked)
