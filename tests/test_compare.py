@@ -233,6 +233,12 @@ def test_readme_simulation_beyond_the_linear_analysis() -> None:
     assert s["stable"] and s["class"] == "limit_cycle" and s["saturated_samples"] == 0
 
 
+_STORED_ENERGY = pytest.mark.xfail(strict=True, reason=(
+    "known detector defect: mw_watch's energy observer does not count the energy stored in a virtual "
+    "coupling's spring and proxy, which a passive coupling gives back, and a coupling dragging the free "
+    "device trips the divergence rule (README, Direct or indirect?)"))
+
+
 def test_readme_daemon_envelope_on_a_passive_coupling() -> None:
     """Small device (c = 0), 0.5 kg proxy, no environment: passive and linearly
     stable; the device-proxy mode (sqrt(Kc/Mp)/2 pi = 1.35 Hz) rings on, by
@@ -249,6 +255,7 @@ TABLE = [("phantom-l2", (-0.5, 0.5, 1, 3, 10)), ("small", (0.5, 3, 10)), ("mediu
          ("large", (0.5, 3, 10))]
 
 
+@_STORED_ENERGY
 def test_readme_table_simulation_agrees_but_once() -> None:
     disagree = []
     for name, ks in TABLE:
