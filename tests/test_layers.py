@@ -153,3 +153,53 @@ def test_a_public_header_takes_the_layer_of_its_lowest_source(tmp_path: Path) ->
     assert sorted(problems) == sorted([
         "lib/include/mwidth/a.h (layer low) includes lib/include/mwidth/b.h (layer high): an include that goes up",
         "lib/include/mwidth/c.h: no c.c or c_*.c in a layer folder gives it a layer"])
+
+
+def concept_cycles(lib: Path) -> list[list[str]]:
+    """The circles between concepts: concept X (its X.c / X_*.c and its
+    public mwidth/X.h) uses Y when one of those files includes mwidth/Y.h;
+    returns every circle found (as the concepts on it), [] when the uses
+    form a partial order."""
+    uses: dict[str, set[str]] = {}
+
+    def concept(p: Path) -> str:
+        return p.stem.split("_")[0] if p.suffix == ".c" and p.stem.split("_")[0] else p.stem
+
+    files = [p for p in lib.rglob("*.[ch]") if p.relative_to(lib).parts[0] != "examples"]
+    names = {p.stem for p in (lib / "include" / "mwidth").glob("*.h")}
+    for p in files:
+        x = p.stem if p.suffix == ".h" else next((n for n in sorted(names, key=len, reverse=True)
+                                                   if p.stem == n or p.stem.startswith(n + "_")), concept(p))
+        for inc in INCLUDE_RE.findall(p.read_text()):
+            if inc.startswith("mwidth/") and inc[7:-2] != x:
+                uses.setdefault(x, set()).add(inc[7:-2])
+    cycles, state = [], {}
+
+    def visit(x: str, path: list[str]) -> None:
+        state[x] = 1
+        for y in sorted(uses.get(x, ())):
+            if state.get(y) == 1:
+                cycles.append(path[path.index(y):] + [y] if y in path else [x, y])
+            elif y not in state:
+                visit(y, path + [y])
+        state[x] = 2
+
+    for x in sorted(uses):
+        if x not in state:
+            visit(x, [x])
+    return cycles
+
+
+def test_no_two_concepts_use_each_other() -> None:
+    """monitor.h's mw_detector once lived in sweep.h while sweep.c ran the
+    monitor: a circle. The uses between concepts must have none."""
+    assert concept_cycles(ROOT / "lib") == []
+
+
+def test_the_circle_check_finds_a_planted_circle(tmp_path: Path) -> None:
+    lib = tmp_path / "lib"
+    shutil.copytree(ROOT / "lib", lib)
+    h = lib / "include/mwidth/monitor.h"
+    h.write_text(h.read_text().replace('#include "mwidth/errors.h"', '#include "mwidth/errors.h"\n#include "mwidth/sweep.h"', 1))
+    cycles = concept_cycles(lib)
+    assert any(set(c) >= {"monitor", "sweep"} for c in cycles), cycles

@@ -8,6 +8,14 @@
 
 #include <string.h>
 
+MW_API void mw_detector_default(mw_detector *det)
+{
+    det->window_s = 0.5;
+    det->growth = 1.0;
+    det->min_reversals = 4;
+    det->quantum = 0.0;
+}
+
 MW_API void mw_monitor_config_default(mw_monitor_config *cfg)
 {
     mw_detector_default(&cfg->det);

@@ -8,14 +8,6 @@
 
 #include <stdlib.h>
 
-MW_API void mw_detector_default(mw_detector *det)
-{
-    det->window_s = 0.5;
-    det->growth = 1.0;
-    det->min_reversals = 4;
-    det->quantum = 0.0;
-}
-
 static int check_det(const mw_detector *det, mw_param_error *err)
 {
     int rc = mw__check_range(err, "window_s", "s", det->window_s, 0.0, HUGE_VAL, 1, 1);

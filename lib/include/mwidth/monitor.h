@@ -31,13 +31,30 @@
 
 #include <stddef.h>
 #include "mwidth/errors.h"
-#include "mwidth/sweep.h"
 #include "mwidth/law.h"
 #include "mwidth/device.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* the verdicts of a window (mw_monitor_step) and of a recorded run
+ * (mw_classify, sweep.h) */
+#define MW_RESP_QUIET       0
+#define MW_RESP_LIMIT_CYCLE 1
+#define MW_RESP_UNSTABLE    2
+
+typedef struct mw_detector {
+    double window_s;       /* window length [s] > 0 (default 0.5 s) */
+    double growth;         /* UNSTABLE if env_last > growth * env_first (x_q envelopes); > 0 (default 1) */
+    int    min_reversals;  /* LIMIT_CYCLE if >= this many count reversals in the last window, >= 1 (default 4) */
+    double quantum;        /* position resolution of x_q [m], 0..1 (default 0: unquantized); mw_sweep
+                            * uses the encoder delta when this is 0 and the run quantizes */
+} mw_detector;
+
+/** Fills the default detector: window 0.5 s, growth 1, 4 reversals, quantum 0.
+ * @param det  the detector to fill (caller memory) */
+void mw_detector_default(mw_detector *det);
 
 /* mw_monitor_step's answer when no window ended in this sample */
 #define MW_RESP_NONE (-1)
@@ -54,7 +71,7 @@ typedef enum mw_unstable_why {
 } mw_unstable_why;
 
 typedef struct mw_monitor_config {
-    mw_detector det;        /* window_s, growth, min_reversals, quantum (sweep.h) */
+    mw_detector det;        /* window_s, growth, min_reversals, quantum (above) */
     double sat_fraction;    /* 0..1: saturated share of a window that is UNSTABLE; 0 = any sample */
     double env_floor;       /* [m] >= 0: growth counts only above this envelope */
     double env_max;         /* [m] >= 0: sustained oscillation bound; 0 = off */

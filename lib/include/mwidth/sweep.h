@@ -34,22 +34,12 @@
 #include <stddef.h>
 #include "mwidth/errors.h"
 #include "mwidth/simulate.h"
+#include "mwidth/monitor.h"   /* mw_detector, MW_RESP_* */
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-#define MW_RESP_QUIET       0
-#define MW_RESP_LIMIT_CYCLE 1
-#define MW_RESP_UNSTABLE    2
-
-typedef struct mw_detector {
-    double window_s;       /* window length [s] > 0 (default 0.5 s) */
-    double growth;         /* UNSTABLE if env_last > growth * env_first (x_q envelopes); > 0 (default 1) */
-    int    min_reversals;  /* LIMIT_CYCLE if >= this many count reversals in the last window, >= 1 (default 4) */
-    double quantum;        /* position resolution of x_q [m], 0..1 (default 0: unquantized); mw_sweep
-                            * uses the encoder delta when this is 0 and the run quantizes */
-} mw_detector;
 
 typedef struct mw_response {
     int    cls;            /* MW_RESP_* */
@@ -80,9 +70,6 @@ typedef struct mw_sweep_result {
     double M_noise;        /* first M classified LIMIT_CYCLE (or UNSTABLE, if it came first) [kg], or 0 */
 } mw_sweep_result;
 
-/** Fills the default detector: window 0.5 s, growth 1, 4 reversals, quantum 0.
- * @param det  the detector to fill (caller memory) */
-void mw_detector_default(mw_detector *det);
 /** Classifies one recorded run by the two detectors (see above); allocates
  * its scratch memory (an analysis call, not for the 1 kHz path).
  * @param det       the detector (caller memory, read only)
