@@ -16,6 +16,8 @@ Module protocol: ``run() -> list[dict]``, one dict per row with
                    or "<= V", ">= V" (on ours, in the row's unit; a unit may
                    follow V); "<", ">" work too; "" for a row that only informs
 optional keys: "met" (bool, for a goal this script cannot read), "note",
+"failed" (a string: a check the row depends on failed, e.g. a state that
+must be exactly zero was not; shown as FAILED, the script exits 1),
 "spread" ({"ours": q, "baseline": q}: (p90 - p10) / median of the rounds,
 shown as a column), "rounds" and anything else JSON can hold (kept in the
 JSON file). tests/bench/timing.py times candidates interleaved and makes
@@ -74,6 +76,20 @@ def goal_met(goal: str, ours: float, baseline: float) -> Optional[bool]:
             value = ours
         ok = ok and {"<=": value <= num, ">=": value >= num, "<": value < num, ">": value > num}[op]
     return ok
+
+
+def _absolute(clause: str) -> bool:
+    """A clause on our figure alone ("<= 200 us"), not on the ratio to the baseline."""
+    m = _CLAUSE.match(clause)
+    return bool(m) and not (m.group(3) or "").strip().startswith("x")
+
+
+def goal_text(goal: str) -> str:
+    """The goal as the table shows it: absolute clauses marked so that no one
+    reads them as a comparison with the baseline."""
+    if not goal.strip():
+        return "—"
+    return " and ".join(c.strip() + (" (absolute)" if _absolute(c) else "") for c in goal.split(" and "))
 
 
 def _fmt(v: float) -> str:
@@ -174,7 +190,8 @@ def table(rows: list[dict], info: dict[str, str]) -> str:
            "Every figure next to its baseline, measured side by side in the same run "
            "(`make bench`), ours and the baseline interleaved, median of the rounds; "
            "ratio = ours / baseline; spread = (p90 - p10) / median over the rounds, "
-           "ours / baseline.", ""]
+           "ours / baseline. A goal marked (absolute) is on our figure alone, not on the "
+           "ratio to the baseline.", ""]
     out += [f"- **{k}**: {v}" for k, v in info.items()]
     out += ["", "| what | ours | baseline | ratio | spread | goal | met? |",
             "| --- | --- | --- | --- | --- | --- | --- |"]
@@ -185,9 +202,12 @@ def table(rows: list[dict], info: dict[str, str]) -> str:
         met = met_of(r)
         mark = {True: "yes", False: "**NO**", None: "—" if not r["goal"].strip() else "?"}[met]
         what = r["what"] + (f" ({r['note']})" if r.get("note") else "")
+        if r.get("failed"):
+            mark = "**FAILED**"
+            what = f"**FAILED: {r['failed']}** " + what
         out.append(f"| {what} | {_fmt(r['ours'])} {r['unit']} | {_fmt(r['baseline'])} {r['unit']} "
                    f"({r['baseline_name']}) | {_ratio(r['ours'] / r['baseline'])} | {_spread(r)} | "
-                   f"{r['goal'] or '—'} | {mark} |")
+                   f"{goal_text(r['goal'])} | {mark} |")
     return "\n".join(out) + "\n"
 
 
@@ -209,7 +229,7 @@ def as_json(rows: list[dict], info: dict[str, str], load: dict[str, list[float]]
         r2 = dict(r)
         if "error" not in r:
             r2["ratio"] = r["ours"] / r["baseline"]
-            r2["met"] = met_of(r)
+            r2["met"] = False if r.get("failed") else met_of(r)
         out_rows.append(clean(r2))
     return json.dumps({"machine": info, "load": load, "rows": out_rows}, indent=1) + "\n"
 
@@ -244,6 +264,10 @@ def main(argv: Optional[list[str]] = None) -> int:
                 if bad:
                     raise TypeError(bad)
             rows.extend(got)
+            for row in got:
+                if row.get("failed"):
+                    print(f"bench: FAILED: {row['what']}: {row['failed']}", file=sys.stderr, flush=True)
+                    failed = True
         except Exception as exc:  # one broken module must not hide the others
             traceback.print_exc()
             rows.append({"what": p.stem, "error": f"{type(exc).__name__}: {exc}".replace("|", "/")})

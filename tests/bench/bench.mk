@@ -9,7 +9,7 @@
 BENCH_OUT  ?= tests/bench/RESULTS.md
 BENCH_JSON ?= tests/bench/results.json
 BENCH_ONLY ?=
-BENCH_BIN  := $(B)/bench/law_timing $(B)/bench/watch_timing
+BENCH_BIN  := $(B)/bench/law_timing $(B)/bench/watch_timing $(B)/bench/libsim_baseline.so
 
 # the bare recurrence and the library call compiled in the same build, same flags
 $(B)/bench/law_timing: tests/bench/law_timing.c tests/bench/print_json.h $(STATIC) $(LIB_HDR)
@@ -20,6 +20,12 @@ $(B)/bench/law_timing: tests/bench/law_timing.c tests/bench/print_json.h $(STATI
 $(B)/bench/watch_timing: tests/bench/watch_timing.c $(STATIC) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
+
+# the simulator's plain-C baseline (bench_sim.py loads it with ctypes): the build's CFLAGS,
+# no library code
+$(B)/bench/libsim_baseline.so: tests/bench/sim_baseline.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -pedantic -Wall -Wextra -fPIC -shared $< -o $@ -lm
 
 .PHONY: bench bench-build
 bench-build: $(BENCH_BIN)

@@ -22,10 +22,17 @@
    in the note. Goal: < 1x.
 5. The tail: p99 of the per-case cost over the 2000-case set (fallbacks
    included) against its median. Goal: <= 4x.
-6. A grid of 1e5 boundaries in one array call on all cores against numpy.roots
-   on degree-8 polynomials one by one from Python (5e4 calls), both as the
-   time of 1e6, interleaved in 5 rounds; and the same grid on 1 core against
-   2 cores (scaling)."""
+6. A grid of 1e5 boundaries in one array call on all cores against the same
+   1e5 loops solved vectorised by numpy: batched numpy.linalg.eigvals of the
+   stacked companion matrices of each loop's crossing polynomial
+   (baselines.crossing_polys / eig_bounds: LAPACK geev over a (B, k, k)
+   stack per degree; the polynomials built before timing, not counted), both
+   as the time of 1e6, interleaved in 5 rounds. Before timing, the baseline's
+   bounds are compared with ours on all 1e5 elements: at least 95 % must
+   agree to 1e-4 relative (the rest: ill-conditioned coefficient forms, see
+   the row's note). Also ours on 1 core against that baseline (numpy's loop
+   over the stack runs on one core), and ours on 1 core against all cores
+   (scaling)."""
 from __future__ import annotations
 
 import math
@@ -35,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines import control_pair   # the python-control boundary, one copy for every bench
+from baselines import control_pair, crossing_polys, eig_bounds, group_by_degree
 
 CASE = dict(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, w0=2 * math.pi * 25.0, delay=1)
 
@@ -107,7 +114,9 @@ def _random_cases(count: int, seed: int) -> list[dict[str, Any]]:
 
 def _boundary_rows() -> list[dict[str, Any]]:
     import os
+    import warnings
     from mwidth.stability import stability_bounds
+    warnings.simplefilter("ignore", DeprecationWarning)    # the keyword form of the array call
     rng = np.random.default_rng(8)
     cases = _random_cases(2000, 2000)
     values = [_values(c) for c in cases]
@@ -144,7 +153,25 @@ def _boundary_rows() -> list[dict[str, Any]]:
     arr = {k: np.array([c[k] for c in cases])[:, None] for k in cases[0] if k != "f0"}
     f0 = np.array([c["f0"] for c in cases])[:, None] * np.linspace(0.5, 1.0, 50)[None, :]
     count = f0.size
-    nroots = 50000
+    # the baseline: the same loops as crossing polynomials, grouped by degree (set-up, untimed)
+    groups = group_by_degree(crossing_polys(cases, f0))
+    ref = stability_bounds(f0=f0, threads=0, **arr)
+    lo_b, hi_b = eig_bounds(groups, count)
+
+    def _rel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            e = np.where((a == b), 0.0, np.abs(a / b - 1.0))
+        return np.nan_to_num(e, nan=np.inf)
+    err = np.maximum(_rel(lo_b, np.asarray(ref.M_min, float).ravel()),
+                     _rel(hi_b, np.asarray(ref.M_max, float).ravel()))
+    TOL = 1e-4
+    agree = float(np.mean(err <= TOL))
+    slow = np.repeat([c["T"] >= 1e-3 for c in cases], f0.shape[1])       # T >= 1 ms: well conditioned
+    agree_slow = float(np.mean(err[slow] <= TOL))
+    if agree < 0.95 or agree_slow < 0.999:
+        raise AssertionError(f"eigvals baseline agrees with stability_bounds on only {100 * agree:.1f} % "
+                             f"of the {count} elements ({100 * agree_slow:.2f} % at T >= 1 ms) to "
+                             f"{TOL:g} relative")
 
     util: list[float] = []
 
@@ -159,17 +186,21 @@ def _boundary_rows() -> list[dict[str, Any]]:
             util.append((r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime) / wall)
         return wall
 
-    def roots_loop() -> float:
+    def eig_batch() -> float:
         t = time.perf_counter()
-        for i in range(nroots):
-            np.roots(polys[i % 200])
+        eig_bounds(groups, count)
         return time.perf_counter() - t
 
     g2, g1, rl = [], [], []
-    for _ in range(5):
-        g2.append(grid(0) / count * 1e6)
-        g1.append(grid(1) / count * 1e6)
-        rl.append(roots_loop() / nroots * 1e6)
+    for r in range(5):                                 # interleaved, the order rotating
+        for j in range(3):
+            k = (j + r) % 3
+            if k == 0:
+                g2.append(grid(0) / count * 1e6)
+            elif k == 1:
+                g1.append(grid(1) / count * 1e6)
+            else:
+                rl.append(eig_batch() / count * 1e6)
     cores = os.cpu_count() or 1
     load = os.getloadavg()[0]
     return [
@@ -185,10 +216,19 @@ def _boundary_rows() -> list[dict[str, Any]]:
         {"what": f"1e6 boundaries as a grid, one array call on all {cores} cores "
                  f"(measured on {count:.0e}, scaled to 1e6; load {load:.1f})",
          "ours": statistics.median(g2), "baseline": statistics.median(rl),
-         "baseline_name": f"1e6 numpy.roots calls on degree-8 polynomials one by one "
-                          f"(measured on {nroots:.0e}, scaled)",
+         "baseline_name": "the same loops by batched numpy.linalg.eigvals of the stacked companion matrices "
+                          "of their crossing polynomials, one stack per degree, 1 core (polynomials built "
+                          "before timing, not counted)",
          "unit": "s", "goal": "<= 0.4x baseline",
-         "note": f"{_spread(g2)} s"},
+         "note": f"{_spread(g2)} s; baseline {_spread(rl)} s; same loops, same answer: the baseline's "
+                 f"bounds agree with ours to {TOL:g} relative on {100 * agree:.1f} % of the {count:.0e} "
+                 f"(asserted >= 95 %) and on {100 * agree_slow:.2f} % of those at T >= 1 ms (asserted "
+                 f">= 99.9 %); the others are at T < 1 ms, mostly M_min, whose crossing lies near z = 1, "
+                 f"where the baseline's double-precision coefficients lose or move it"},
+        {"what": "the same 1e6 boundaries, ours on 1 core (threads=1) against the same baseline",
+         "ours": statistics.median(g1), "baseline": statistics.median(rl),
+         "baseline_name": "batched numpy.linalg.eigvals, as above, 1 core",
+         "unit": "s", "goal": "", "note": "core for core: numpy's loop over the stack is single-threaded"},
         {"what": f"the same grid on all {cores} cores vs 1 core (scaling)",
          "ours": statistics.median(g2), "baseline": statistics.median(g1),
          "baseline_name": "1 core (threads=1)", "unit": "s per 1e6", "goal": "",

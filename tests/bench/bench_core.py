@@ -15,13 +15,19 @@
 2. The law at rest (one count step, then constant: without the flush of
    law.h the state would sink into subnormals), mw_law_step and mw_law_run,
    next to the same call on the moving input in the same rounds.
-   Goal: <= 1.2x moving.
+   Goal: <= 1.2x moving. After the rest the law's filter state and its last
+   force must be exactly 0.0 (law_timing.c checks; a row whose check fails is
+   FAILED). What the flush saves is this CPU's subnormal penalty, measured as
+   the unflushed bare recurrence on the same rest input against the bare
+   recurrence moving (informative rows): it depends on the processor (a few
+   x on some, 1.03-1.33x on an AMD EPYC), so no fixed factor is claimed.
 3. ForceLaw.run on 10^6 samples (one C call) next to scipy.signal.lfilter of
    the same transfer function M (1-a)^n (1 - z^-1)^2 / (T^2 (1 - a z^-1)^n),
    built here from eqs. 2-3; the outputs are compared before timing, and the
    two are timed interleaved (tests/bench/timing.py). Goal: at least the
    throughput of lfilter. And ForceLaw.run at rest next to moving, same
-   rounds. Goal: <= 1.2x moving.
+   rounds. Goal: <= 1.2x moving; after it the law's state and the last force
+   are exactly 0.0 (checked, FAILED otherwise).
 """
 from __future__ import annotations
 
@@ -83,22 +89,42 @@ def _step_rows() -> list[dict]:
                         Stats(tuple(d["bare"])), "bare recurrence, same rounds", "ns/sample"))
         rows.append(row(f"law run, {name} against the mass law n = 2", Stats(tuple(d["run"])),
                         Stats(tuple(d["mass_run"])), "mw_law_run, M alone, same rounds", "ns/sample"))
+    def rest_note(d: dict) -> str:
+        pen = float(np.median(d["bare_rest"]) / np.median(d["bare"]))
+        return (f"state and last force exactly 0 after the rest: {'yes' if d['rest_state_zero'] else 'NO'}; "
+                f"unflushed bare recurrence at rest on this CPU {pen:.2f}x its moving time "
+                f"(state subnormal: {'yes' if d['bare_rest_subnormal'] else 'no'}): the subnormal penalty "
+                "the flush avoids depends on the processor, 1.03-1.33x on an AMD EPYC")
+
+    def rest_check(r: dict, d: dict, n: int) -> dict:
+        if not d["rest_state_zero"]:
+            r["failed"] = f"n = {n}: the law's filter state or last force is not exactly 0 after the rest"
+        return r
     for n in range(1, 5):
         d = data["n"][str(n)]
-        rows.append(row(f"mw_law_step at rest (one count, then constant), n = {n}", Stats(tuple(d["law_rest"])),
-                        Stats(tuple(d["law"])), "mw_law_step moving, same rounds", "ns/sample",
-                        goal="<= 1.2x baseline"))
+        rows.append(rest_check(row(f"mw_law_step at rest (one count, then constant), n = {n}",
+                                   Stats(tuple(d["law_rest"])), Stats(tuple(d["law"])),
+                                   "mw_law_step moving, same rounds", "ns/sample", goal="<= 1.2x baseline",
+                                   note=rest_note(d)), d, n))
     for n in (1, 3, 4):
         d = data["n"][str(n)]
-        rows.append(row(f"mw_law_run at rest (one count, then constant), n = {n}", Stats(tuple(d["run_rest"])),
-                        Stats(tuple(d["run"])), "mw_law_run moving, same rounds", "ns/sample",
-                        goal="<= 1.2x baseline"))
+        rows.append(rest_check(row(f"mw_law_run at rest (one count, then constant), n = {n}",
+                                   Stats(tuple(d["run_rest"])), Stats(tuple(d["run"])),
+                                   "mw_law_run moving, same rounds", "ns/sample", goal="<= 1.2x baseline",
+                                   note=rest_note(d)), d, n))
+    for n in range(1, 5):
+        d = data["n"][str(n)]
+        rows.append(row(f"bare recurrence at rest without a flush (state subnormal: "
+                        f"{'yes' if d['bare_rest_subnormal'] else 'no'}), n = {n}: this CPU's subnormal penalty",
+                        Stats(tuple(d["bare_rest"])), Stats(tuple(d["bare"])), "bare recurrence moving, same rounds",
+                        "ns/sample", note="informative; depends on the processor (1.03-1.33x on an AMD EPYC)"))
     return rows
 
 
 def _run_vs_lfilter(n: int = 3) -> list[dict]:
     import scipy.signal
     import mwidth
+    from mwidth import lib
 
     M, f0, T, delta = 0.3, 25.0, 1e-3, 52.5e-6
     t = np.arange(SAMPLES) * T
@@ -123,12 +149,22 @@ def _run_vs_lfilter(n: int = 3) -> list[dict]:
     def ours_rest() -> np.ndarray:
         return mwidth.ForceLaw(M=M, n=n, f0=f0, T=T, F_max=1e6).run(rest)
 
+    # after the rest the law's filter state and the last force are exactly 0.0
+    law = mwidth.ForceLaw(M=M, n=n, f0=f0, T=T, F_max=1e6)
+    Fr = law.run(rest)
+    state = [float(law._law.s.s[i]) for i in range(2 * lib.MW_FILTER_MAX_SECTIONS)]
+    rest_zero = Fr[-1] == 0.0 and all(v == 0.0 for v in state)
     st = interleaved({"ours": ours, "ref": ref, "rest": ours_rest}, reps=REPS_PY)
+    rest_row = row(f"ForceLaw.run at rest (one count, then constant), n = {n}, 10^6 samples", st["rest"],
+                   st["ours"], "ForceLaw.run moving, same rounds", "ns/sample", scale=1e9 / SAMPLES,
+                   goal="<= 1.2x baseline",
+                   note=f"state and last force exactly 0 after the rest: {'yes' if rest_zero else 'NO'}")
+    if not rest_zero:
+        rest_row["failed"] = (f"ForceLaw state {state[:n]} / last force {Fr[-1]!r} not exactly 0 after the rest")
     return [row(f"ForceLaw.run, n = {n}, 10^6 samples, median of {REPS_PY}", st["ours"], st["ref"],
                 "scipy.signal.lfilter, same H", "Msample/s", scale=SAMPLES / 1e6, invert=True,
                 goal=">= 1x baseline"),
-            row(f"ForceLaw.run at rest (one count, then constant), n = {n}, 10^6 samples", st["rest"], st["ours"],
-                "ForceLaw.run moving, same rounds", "ns/sample", scale=1e9 / SAMPLES, goal="<= 1.2x baseline")]
+            rest_row]
 
 
 def run() -> list[dict]:

@@ -12,7 +12,15 @@
  * (x_q = 0, then delta for ever). Without a flush the filter state decays
  * into subnormal numbers after about 4500 samples and stays there, and every
  * sample would take the processor's slow subnormal path; "law_rest" and
- * "run_rest" time that input in the same rounds as the moving one.
+ * "run_rest" time that input in the same rounds as the moving one; after the
+ * rest, the law's filter state and the last force must be exactly 0.0
+ * ("rest_state_zero": 1, checked outside the timing for both mw_law_step and
+ * mw_law_run; 0 otherwise, which the bench reports as a failed row).
+ * "bare_rest" times the bare recurrence (no flush) on the same rest input:
+ * its state sinks into subnormals and stays there ("bare_rest_subnormal": 1
+ * when its last force is subnormal), so bare_rest / bare is this CPU's
+ * subnormal penalty, which depends on the processor (a few x on some, next
+ * to nothing on others).
  *
  * Any filter (law.h: cfg.filter): the same law with a second-order
  * Butterworth (mw_filter_init, 25 Hz) next to a bare biquad recurrence (D(z),
@@ -262,7 +270,7 @@ int main(int argc, char **argv)
     double *x = malloc(len * sizeof *x), *F = malloc(len * sizeof *F), *G = malloc(len * sizeof *G);
     double *xr = malloc(len * sizeof *xr);
     double T = 1e-3, delta = 52.5e-6, t_law[MAX_REPS], t_run[MAX_REPS], t_bare[MAX_REPS];
-    double t_law_rest[MAX_REPS], t_run_rest[MAX_REPS];
+    double t_law_rest[MAX_REPS], t_run_rest[MAX_REPS], t_bare_rest[MAX_REPS];
     size_t i;
     if (!x || !F || !G || !xr || len < 16 || reps < 1 || reps > MAX_REPS) {
         fprintf(stderr, "usage: law_timing [samples >= 16 [reps 1..%d]]\n", MAX_REPS);
@@ -279,6 +287,7 @@ int main(int argc, char **argv)
         mw_law law;
         bare_cfg bc;
         double w0;
+        int rest_zero, bare_sub;
         mw_law_config_default(&cfg);
         cfg.M = 0.3; cfg.n = n; cfg.f0 = 25.0; cfg.T = T; cfg.F_max = 5.0;
         if (mw_law_init(&law, &cfg, NULL) != MW_OK || mw_cutoff_w0(cfg.f0, 0.0, T, &w0, NULL) != MW_OK)
@@ -286,7 +295,7 @@ int main(int argc, char **argv)
         bc.M = cfg.M; bc.a = exp(-w0 * T); bc.b = -expm1(-w0 * T);
         bc.inv_T2 = 1.0 / (T * T); bc.F_max = cfg.F_max;
         for (r = -1; r < reps; r++) {          /* r = -1: warm-up, not kept */
-            double t0, t1, t2, t3, t4, t5;
+            double t0, t1, t2, t3, t4, t5, t6;
             mw_law_init(&law, &cfg, NULL);
             t0 = now_ns();
             for (i = 0; i < len; i++)
@@ -304,13 +313,39 @@ int main(int argc, char **argv)
             mw_law_init(&law, &cfg, NULL);
             mw_law_run(&law, xr, G, len);
             t5 = now_ns();
+            bare[n](&bc, xr, G, len);
+            t6 = now_ns();
             if (r >= 0) {
                 t_law[r] = (t1 - t0) / (double)len;
                 t_bare[r] = (t2 - t1) / (double)len;
                 t_run[r] = (t3 - t2) / (double)len;
                 t_law_rest[r] = (t4 - t3) / (double)len;
                 t_run_rest[r] = (t5 - t4) / (double)len;
+                t_bare_rest[r] = (t6 - t5) / (double)len;
             }
+        }
+        /* at rest: the bare recurrence's state is subnormal at the end (what
+         * the flush prevents); the law's state and last force are exactly 0 */
+        bare[n](&bc, xr, G, len);
+        bare_sub = fpclassify(G[len - 1]) == FP_SUBNORMAL;
+        rest_zero = 1;
+        for (int pass = 0; pass < 2; pass++) {
+            int j;
+            mw_law_init(&law, &cfg, NULL);
+            if (pass == 0) {
+                for (i = 0; i < len; i++)
+                    G[i] = mw_law_step(&law, xr[i]);
+            } else {
+                mw_law_run(&law, xr, G, len);
+            }
+            if (G[len - 1] != 0.0)
+                rest_zero = 0;
+            for (j = 0; j < 2 * MW_FILTER_MAX_SECTIONS; j++)
+                if (law.s.s[j] != 0.0)
+                    rest_zero = 0;
+            if (!rest_zero)
+                fprintf(stderr, "n = %d: %s at rest: state not exactly 0 (last force %.17g)\n", n,
+                        pass ? "mw_law_run" : "mw_law_step", G[len - 1]);
         }
         /* the bare recurrence gives the very same forces, bit for bit */
         bare[n](&bc, x, G, len);
@@ -324,8 +359,9 @@ int main(int argc, char **argv)
         print_list("run", t_run, reps, 0);
         print_list("bare", t_bare, reps, 0);
         print_list("law_rest", t_law_rest, reps, 0);
-        print_list("run_rest", t_run_rest, reps, 1);
-        printf("}");
+        print_list("run_rest", t_run_rest, reps, 0);
+        print_list("bare_rest", t_bare_rest, reps, 0);
+        printf("\"rest_state_zero\": %d, \"bare_rest_subnormal\": %d}", rest_zero, bare_sub);
     }
     printf("}");
     if (butter2(x, F, G, len, reps, T))
