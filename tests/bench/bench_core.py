@@ -19,8 +19,9 @@
    force must be exactly 0.0 (law_timing.c checks; a row whose check fails is
    FAILED). What the flush saves is this CPU's subnormal penalty, measured as
    the unflushed bare recurrence on the same rest input against the bare
-   recurrence moving (informative rows): it depends on the processor (a few
-   x on some, 1.03-1.33x on an AMD EPYC), so no fixed factor is claimed.
+   recurrence moving (informative rows): it depends on the processor and on
+   n (a few x on some CPUs, next to none on others), so no fixed factor is
+   claimed.
 3. ForceLaw.run on 10^6 samples (one C call) next to scipy.signal.lfilter of
    the same transfer function M (1-a)^n (1 - z^-1)^2 / (T^2 (1 - a z^-1)^n),
    built here from eqs. 2-3; the outputs are compared before timing, and the
@@ -54,8 +55,7 @@ def _law_timing() -> dict:
     return json.loads(out.stdout)
 
 
-def _step_rows() -> list[dict]:
-    data = _law_timing()
+def _step_rows(data: dict) -> list[dict]:
     rows = []
     reps = f"{data['reps']} rounds x {data['samples']:.0e} samples"
     for n in range(5):
@@ -89,12 +89,15 @@ def _step_rows() -> list[dict]:
                         Stats(tuple(d["bare"])), "bare recurrence, same rounds", "ns/sample"))
         rows.append(row(f"law run, {name} against the mass law n = 2", Stats(tuple(d["run"])),
                         Stats(tuple(d["mass_run"])), "mw_law_run, M alone, same rounds", "ns/sample"))
-    def rest_note(d: dict) -> str:
-        pen = float(np.median(d["bare_rest"]) / np.median(d["bare"]))
+    pens = {n: float(np.median(data["n"][str(n)]["bare_rest"]) / np.median(data["n"][str(n)]["bare"]))
+            for n in range(1, 5)}
+    span = f"{min(pens.values()):.2f}-{max(pens.values()):.2f}x"
+
+    def rest_note(d: dict, n: int) -> str:
         return (f"state and last force exactly 0 after the rest: {'yes' if d['rest_state_zero'] else 'NO'}; "
-                f"unflushed bare recurrence at rest on this CPU {pen:.2f}x its moving time "
-                f"(state subnormal: {'yes' if d['bare_rest_subnormal'] else 'no'}): the subnormal penalty "
-                "the flush avoids depends on the processor, 1.03-1.33x on an AMD EPYC")
+                f"what the flush avoids, the unflushed bare recurrence at rest against moving, measured "
+                f"here: {pens[n]:.2f}x at this n, {span} over n = 1..4; it depends on the processor and "
+                "the filter (next to none on some CPUs), so no fixed factor is claimed")
 
     def rest_check(r: dict, d: dict, n: int) -> dict:
         if not d["rest_state_zero"]:
@@ -105,26 +108,26 @@ def _step_rows() -> list[dict]:
         rows.append(rest_check(row(f"mw_law_step at rest (one count, then constant), n = {n}",
                                    Stats(tuple(d["law_rest"])), Stats(tuple(d["law"])),
                                    "mw_law_step moving, same rounds", "ns/sample", goal="<= 1.2x baseline",
-                                   note=rest_note(d)), d, n))
+                                   note=rest_note(d, n)), d, n))
     for n in (1, 3, 4):
         d = data["n"][str(n)]
         rows.append(rest_check(row(f"mw_law_run at rest (one count, then constant), n = {n}",
                                    Stats(tuple(d["run_rest"])), Stats(tuple(d["run"])),
                                    "mw_law_run moving, same rounds", "ns/sample", goal="<= 1.2x baseline",
-                                   note=rest_note(d)), d, n))
+                                   note=rest_note(d, n)), d, n))
     for n in range(1, 5):
         d = data["n"][str(n)]
         rows.append(row(f"bare recurrence at rest without a flush (state subnormal: "
                         f"{'yes' if d['bare_rest_subnormal'] else 'no'}), n = {n}: this CPU's subnormal penalty",
                         Stats(tuple(d["bare_rest"])), Stats(tuple(d["bare"])), "bare recurrence moving, same rounds",
-                        "ns/sample", note="informative; depends on the processor (1.03-1.33x on an AMD EPYC)"))
+                        "ns/sample", note="informative; the penalty depends on the processor and on n"))
     return rows
 
 
-def _run_vs_lfilter(n: int = 3) -> list[dict]:
+def _run_vs_lfilter(layout: dict, n: int = 3) -> list[dict]:
     import scipy.signal
     import mwidth
-    from mwidth import lib
+    from mwidth import ffi
 
     M, f0, T, delta = 0.3, 25.0, 1e-3, 52.5e-6
     t = np.arange(SAMPLES) * T
@@ -152,7 +155,11 @@ def _run_vs_lfilter(n: int = 3) -> list[dict]:
     # after the rest the law's filter state and the last force are exactly 0.0
     law = mwidth.ForceLaw(M=M, n=n, f0=f0, T=T, F_max=1e6)
     Fr = law.run(rest)
-    state = [float(law._law.s.s[i]) for i in range(2 * lib.MW_FILTER_MAX_SECTIONS)]
+    # the state, read where law_timing.c (same headers, same build) says mw_law keeps it
+    if ffi.sizeof("mw_law") != layout["sizeof_law"]:
+        raise AssertionError(f"mw_law is {ffi.sizeof('mw_law')} B here, {layout['sizeof_law']} B in law_timing")
+    state = np.frombuffer(ffi.buffer(law._law), dtype=np.float64, count=layout["state_len"],
+                          offset=layout["state_offset"]).tolist()
     rest_zero = Fr[-1] == 0.0 and all(v == 0.0 for v in state)
     st = interleaved({"ours": ours, "ref": ref, "rest": ours_rest}, reps=REPS_PY)
     rest_row = row(f"ForceLaw.run at rest (one count, then constant), n = {n}, 10^6 samples", st["rest"],
@@ -168,4 +175,5 @@ def _run_vs_lfilter(n: int = 3) -> list[dict]:
 
 
 def run() -> list[dict]:
-    return _step_rows() + _run_vs_lfilter()
+    data = _law_timing()
+    return _step_rows(data) + _run_vs_lfilter(data)

@@ -40,6 +40,7 @@
  * forces, bit for bit (exit 1 otherwise), so both really compute the same
  * arithmetic. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -281,7 +282,10 @@ int main(int argc, char **argv)
         x[i] = delta * floor(0.02 * sin(2.0 * 3.14159265358979323846 * 2.0 * t) / delta);
         xr[i] = i ? delta : 0.0;          /* one count step, then at rest */
     }
-    printf("{\"samples\": %zu, \"reps\": %d, \"T\": %g, \"delta\": %g, \"n\": {", len, reps, T, delta);
+    /* where the filter state lies in mw_law, for the Python bench's check of ForceLaw after a rest */
+    printf("{\"samples\": %zu, \"reps\": %d, \"T\": %g, \"delta\": %g, \"sizeof_law\": %zu, "
+           "\"state_offset\": %zu, \"state_len\": %d, \"n\": {", len, reps, T, delta, sizeof(mw_law),
+           offsetof(mw_law, s), 2 * MW_FILTER_MAX_SECTIONS);
     for (n = 0; n <= 4; n++) {
         mw_law_config cfg;
         mw_law law;
