@@ -418,3 +418,28 @@ def c_simulate_fn(lib_path: str):
             raise ValueError("sim_baseline: needs ke > 0 and n <= 16")
         return xs
     return sim
+
+
+def stability_grid_call(points: np.ndarray, grid: np.ndarray, *, families=DESIGN_FAMILIES,
+                        orders=(1, 2, 3, 4), T: float = 1e-3, delay: int = 1) -> int:
+    """The stability part of a design at grid-call speed: per family one
+    threaded grid call (the C mw_stability_bounds_grid, method "crossings",
+    the call mwidth design makes for its grid) over the rows of ``points``
+    (m, b, me, be, ke) x orders x the cut-offs ``grid`` [Hz]. Returns the
+    number of stability elements evaluated."""
+    from mwidth import lib
+    from mwidth.stability import _bounds_grid
+    kinds = {"cascade": int(lib.MW_FILTER_CASCADE), "butter": int(lib.MW_FILTER_BUTTER),
+             "bessel": int(lib.MW_FILTER_BESSEL)}
+    P = np.asarray(points, dtype=float)
+    sh = (len(P), 1, 1)
+    oa = np.array(orders)
+    O = np.broadcast_to(oa[:, None], (len(oa), len(grid)))
+    G = np.broadcast_to(np.asarray(grid)[None, :], O.shape)
+    count = 0
+    for kind in families:
+        r = _bounds_grid(m=P[:, 0].reshape(sh), b=P[:, 1].reshape(sh), me=P[:, 2].reshape(sh),
+                         be=P[:, 3].reshape(sh), ke=P[:, 4].reshape(sh), T=T, n=O[None], f0=G[None],
+                         delay=delay, kind=kinds[kind], method="crossings", threads=0)
+        count += int(np.size(r.M_min))
+    return count
