@@ -89,7 +89,8 @@ def goal_text(goal: str) -> str:
     reads them as a comparison with the baseline."""
     if not goal.strip():
         return "—"
-    return " and ".join(c.strip() + (" (absolute)" if _absolute(c) else "") for c in goal.split(" and "))
+    return " and ".join(c.strip() + (" (absolute)" if _absolute(c) and "absolute" not in c else "")
+                        for c in goal.split(" and "))
 
 
 def _fmt(v: float) -> str:

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from baselines import control_pair, crossing_polys, eig_bounds, group_by_degree
+from timing import Stats
 
 CASE = dict(m=0.2, b=0.15, me=0.2, be=5.0, ke=500.0, T=1e-3, n=2, w0=2 * math.pi * 25.0, delay=1)
 
@@ -220,6 +221,7 @@ def _boundary_rows() -> list[dict[str, Any]]:
                           "of their crossing polynomials, one stack per degree, 1 core (polynomials built "
                           "before timing, not counted)",
          "unit": "s", "goal": "<= 0.4x baseline",
+         "spread": {"ours": Stats(tuple(g2)).spread, "baseline": Stats(tuple(rl)).spread},
          "note": f"{_spread(g2)} s; baseline {_spread(rl)} s; same loops, same answer: the baseline's "
                  f"bounds agree with ours to {TOL:g} relative on {100 * agree:.1f} % of the {count:.0e} "
                  f"(asserted >= 95 %) and on {100 * agree_slow:.2f} % of those at T >= 1 ms (asserted "
@@ -228,7 +230,7 @@ def _boundary_rows() -> list[dict[str, Any]]:
         {"what": "the same 1e6 boundaries, ours on 1 core (threads=1) against the same baseline",
          "ours": statistics.median(g1), "baseline": statistics.median(rl),
          "baseline_name": "batched numpy.linalg.eigvals, as above, 1 core",
-         "unit": "s", "goal": "", "note": "core for core: numpy's loop over the stack is single-threaded"},
+         "unit": "s", "goal": "", "spread": {"ours": Stats(tuple(g1)).spread, "baseline": Stats(tuple(rl)).spread}, "note": "core for core: numpy's loop over the stack is single-threaded"},
         {"what": f"the same grid on all {cores} cores vs 1 core (scaling)",
          "ours": statistics.median(g2), "baseline": statistics.median(g1),
          "baseline_name": "1 core (threads=1)", "unit": "s per 1e6", "goal": "",
