@@ -28,6 +28,8 @@ from sphinx.util.inventory import InventoryFile  # noqa: E402
 import mwidth  # noqa: E402
 from mwidth.cli import build_parser  # noqa: E402
 
+from conftest import make
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -37,7 +39,7 @@ def html(tmp_path_factory) -> Path:
     if given:
         return Path(given)
     out = tmp_path_factory.mktemp("docs-html")
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=ROOT, check=True)   # the daemon page's key table
+    make("build/mwidth-rtd")   # the daemon page's key table
     # the reference pages alone: no -W, as the index's link to the excluded
     # tutorial is a warning
     r = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-q", "-D", "exclude_patterns=tutorial.rst",

@@ -21,6 +21,8 @@ import mwidth
 from mwidth.law import ForceLaw
 from mwidth.sim import simulate
 
+from conftest import make
+
 T = 1e-3
 DELTA = 52.5e-6
 
@@ -247,7 +249,7 @@ def radius(sys: sps.StateSpace) -> float:
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

@@ -11,10 +11,12 @@ from pathlib import Path
 
 import pytest
 
+from conftest import make
+
 
 @pytest.fixture(scope="module")
 def generated(root: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     out = tmp_path_factory.mktemp("man")
     subprocess.run([sys.executable, str(root / "scripts/manpages.py"), "--rtd", str(root / "build/mwidth-rtd"),
                     "--out", str(out)], check=True, capture_output=True)

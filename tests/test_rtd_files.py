@@ -25,6 +25,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import make
+
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
 WRAP = shlex.split(os.environ.get("MWIDTH_RTD_WRAPPER", ""))
@@ -53,7 +55,7 @@ NOBODY = 65534
 def rtd(root: Path, built_lib: Path) -> Path:
     if os.environ.get("MWIDTH_RTD"):
         return Path(os.environ["MWIDTH_RTD"]).resolve()
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

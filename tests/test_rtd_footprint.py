@@ -18,7 +18,7 @@ from conftest import make
 
 @pytest.fixture(scope="module")
 def rtd(root: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
@@ -110,13 +110,13 @@ def test_install_writes_only_inside_destdir_prefix(root: Path, tmp_path: Path) -
     assert written and all(p.parts[0] == "usr" for p in written), [str(p) for p in written if p.parts[0] != "usr"]
     for page in ("usr/share/man/man1/mwidth.1", "usr/share/man/man8/mwidth-rtd.8"):
         assert (dest / page).is_file()
-    r = subprocess.run(["make", "-s", "install-system", f"DESTDIR={dest}"], cwd=root, check=True,
-                       capture_output=True, text=True)
+    r = make("install-system", f"DESTDIR={dest}",
+             capture_output=True, text=True)
     ini = dest / "etc/mwidth-rtd.ini"
     assert ini.read_text() == (root / "rt/mwidth-rtd.ini.example").read_text()
     assert (dest / "etc/security/limits.d/95-mwidth-rtd.limits.conf").is_file()
     assert f"wrote {ini}" in r.stdout and "limits.conf" in r.stdout
     ini.write_text("; mine\n")                       # an operator's file is never overwritten
-    r = subprocess.run(["make", "-s", "install-system", f"DESTDIR={dest}"], cwd=root, check=True,
-                       capture_output=True, text=True)
+    r = make("install-system", f"DESTDIR={dest}",
+             capture_output=True, text=True)
     assert ini.read_text() == "; mine\n" and "kept the existing" in r.stdout

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pytest
 
+from conftest import make
+
 RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=10000000",
          "--set", "daemon.overrun_max_consecutive=1000000", "--set", "daemon.overrun_us=1000000",
          "--set", "serial.wait_us=300000"]       # lock-step: a frame comes when the Python device has run
@@ -32,7 +34,7 @@ DELTA = 52.5e-6            # the default device, phantom-l2 (Table IV)
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 

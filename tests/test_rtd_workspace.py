@@ -25,6 +25,8 @@ from mwidth.gate import DEFAULTS
 from mwidth.presets import device, environment
 from mwidth.sim import Plant
 
+from conftest import make
+
 T = 1e-3
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
@@ -36,7 +38,7 @@ PLAN = re.compile(r"# experiment: (\w+), A = (\S+) N(?:, (\S+) -> (\S+) Hz over 
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
