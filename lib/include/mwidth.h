@@ -26,5 +26,6 @@
 #include "mwidth/monitor.h"
 #include "mwidth/gate.h"
 #include "mwidth/renderer.h"
+#include "mwidth/mdof.h"
 
 #endif
