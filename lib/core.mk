@@ -14,7 +14,7 @@
 #                         step -> build/embedded/bench.json (bench rows:
 #                         tests/bench/bench_embedded.py)
 
-CORE_SRC  := lib/law.c lib/filter_core.c lib/lowpass.c lib/diff.c lib/quantize.c lib/errors.c
+CORE_SRC  := lib/law.c lib/law_n.c lib/filter_core.c lib/lowpass.c lib/diff.c lib/quantize.c lib/errors.c
 CORE_OBJ  := $(patsubst lib/%.c,$(B)/lib/%.o,$(CORE_SRC))
 CORE_A    := $(B)/libmwidth-core.a
 CORE_PC   := $(B)/mwidth-core.pc

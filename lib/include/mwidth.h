@@ -13,6 +13,7 @@
 #include "mwidth/lowpass.h"
 #include "mwidth/filter.h"
 #include "mwidth/law.h"
+#include "mwidth/law_n.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
 #include "mwidth/stability.h"

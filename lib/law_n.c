@@ -1,0 +1,77 @@
+/* SPDX-License-Identifier: BSD-3-Clause */
+/* law_n.c: law.h's law over m Cartesian channels, tau = J^T F (law_n.h). In
+ * the embeddable core: no libm, no heap. */
+#include "mwidth/law_n.h"
+#include "internal.h"
+
+MW_API int mw_law_n_init(mw_law_n *law, mw_law *channels, int n, int m, const mw_law_config *cfg,
+                         mw_param_error *err)
+{
+    int k, rc = mw__check_range(err, "n", "", (double)n, 1, MW_LAW_N_MAX, 0, 0);
+    if (rc == MW_OK)
+        rc = mw__check_range(err, "m", "", (double)m, 1, MW_LAW_N_MAX, 0, 0);
+    if (rc == MW_OK && channels == NULL)
+        rc = mw__param_fail(err, "channels", "must point to m mw_law", 0.0);
+    for (k = 0; rc == MW_OK && k < m; k++)
+        rc = mw_law_init(&channels[k], cfg, err);
+    if (rc != MW_OK)
+        return rc;
+    law->ch = channels;
+    law->n = n;
+    law->m = m;
+    law->status = MW_LAW_UNPRIMED;
+    return MW_OK;
+}
+
+MW_API void mw_law_n_reset(mw_law_n *law, const double *x0)
+{
+    int k;
+    for (k = 0; k < law->m; k++)
+        mw_law_reset(&law->ch[k], x0[k]);
+    law->status = 0u;
+    for (k = 0; k < law->m; k++)
+        law->status |= mw_law_status(&law->ch[k]);
+}
+
+MW_API unsigned mw_law_n_step(mw_law_n *law, const double *J, const double *qq, const double *x,
+                              double *tau)
+{
+    double F[MW_LAW_N_MAX];
+    int i, k, n = law->n, m = law->m;
+    unsigned st = 0u;
+    for (k = 0; k < m; k++) {
+        double xk;
+        if (x) {
+            xk = x[k];
+        } else {
+            /* from the first product, not from 0.0: 0.0 + -0.0 would turn a
+             * -0 into +0, and n = 1 must be bit-identical to mw_law_step */
+            xk = J[k * n] * qq[0];
+            for (i = 1; i < n; i++)
+                xk += J[k * n + i] * qq[i];
+        }
+        F[k] = mw_law_step(&law->ch[k], xk);
+        st |= mw_law_status(&law->ch[k]);
+    }
+    for (i = 0; i < n; i++) {
+        double t = J[i] * F[0];          /* J^T F, again from the first product */
+        for (k = 1; k < m; k++)
+            t += J[k * n + i] * F[k];
+        tau[i] = t;
+    }
+    law->status = st;
+    return st;
+}
+
+MW_API int mw_law_n_set_M(mw_law_n *law, double M_kg, mw_param_error *err)
+{
+    int k, rc = mw__check_range(err, "M", "kg", M_kg, -MW_M_ABS_MAX, MW_M_ABS_MAX, 0, 0);
+    for (k = 0; rc == MW_OK && k < law->m; k++)
+        rc = mw_law_set_M(&law->ch[k], M_kg, err);
+    return rc;
+}
+
+MW_API unsigned mw_law_n_status(const mw_law_n *law)
+{
+    return law->status;
+}
