@@ -28,5 +28,6 @@
 #include "mwidth/gate.h"
 #include "mwidth/renderer.h"
 #include "mwidth/mdof.h"
+#include "mwidth/mdof_sim.h"
 
 #endif

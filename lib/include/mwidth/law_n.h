@@ -50,7 +50,8 @@ void mw_law_n_reset(mw_law_n *law, const double *x0);
 
 /** One sample: F_k = mw_law_step(channel k, x_k), tau = J^T F.
  * @param law  the n-axis law (caller memory)
- * @param J    the Jacobian at the quantized joints (caller memory, m x n row-major, read only)
+ * @param J    the Jacobian at the quantized joints [m/rad or 1] (caller memory, m x n
+ *             row-major, read only)
  * @param qq   quantized joint positions [rad or m] (caller memory, n doubles, read
  *             only); used only when x is NULL: x = J qq
  * @param x    the channels' positions [m] (caller memory, m doubles, read only), or NULL
