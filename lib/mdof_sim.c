@@ -249,30 +249,30 @@ static void pantograph_describe(const void *ctx, lumped *L)
 LUMPED_TABLE(pantograph)
 
 /* Phantom: the point s1 along l1 and then s2 along l2 */
-static void phantom_at(const mw_mdof_phantom *d, const jet *q, double s1, double s2, jet *p)
+static void phantom_at(double l1, double l2, const jet *q, double s1, double s2, jet *p)
 {
-    jet r = jadd(jscale(jcos(q[1]), s1 * d->l1), jscale(jsin(q[2]), s2 * d->l2));
-    jet h = jsub(jscale(jsin(q[1]), s1 * d->l1), jscale(jcos(q[2]), s2 * d->l2));
+    jet r = jadd(jscale(jcos(q[1]), s1 * l1), jscale(jsin(q[2]), s2 * l2));
+    jet h = jsub(jscale(jsin(q[1]), s1 * l1), jscale(jcos(q[2]), s2 * l2));
     p[0] = jmul(jsin(q[0]), r);
-    p[1] = jadd(h, jc(d->l2));
-    p[2] = jsub(jmul(jcos(q[0]), r), jc(d->l1));
+    p[1] = jadd(h, jc(l2));
+    p[2] = jsub(jmul(jcos(q[0]), r), jc(l1));
 }
 
-static int phantom_points(const void *ctx, const jet *q, jet *p)
+static int phantoml_points(const void *ctx, const jet *q, jet *p)
 {
-    const mw_mdof_phantom *d = (const mw_mdof_phantom *)ctx;
-    phantom_at(d, q, GAUSS, 0.0, &p[0]);
-    phantom_at(d, q, 1.0 - GAUSS, 0.0, &p[3]);
-    phantom_at(d, q, 1.0, GAUSS, &p[6]);
-    phantom_at(d, q, 1.0, 1.0 - GAUSS, &p[9]);
-    phantom_at(d, q, 1.0, 1.0, &p[12]);
+    const mw_mdof_phantom_lumped *d = (const mw_mdof_phantom_lumped *)ctx;
+    phantom_at(d->l1, d->l2, q, GAUSS, 0.0, &p[0]);
+    phantom_at(d->l1, d->l2, q, 1.0 - GAUSS, 0.0, &p[3]);
+    phantom_at(d->l1, d->l2, q, 1.0, GAUSS, &p[6]);
+    phantom_at(d->l1, d->l2, q, 1.0, 1.0 - GAUSS, &p[9]);
+    phantom_at(d->l1, d->l2, q, 1.0, 1.0, &p[12]);
     return MW_OK;
 }
 
-static void phantom_describe(const void *ctx, lumped *L)
+static void phantoml_describe(const void *ctx, lumped *L)
 {
-    const mw_mdof_phantom *d = (const mw_mdof_phantom *)ctx;
-    L->n = 3; L->dim = 3; L->K = 5; L->points = phantom_points;
+    const mw_mdof_phantom_lumped *d = (const mw_mdof_phantom_lumped *)ctx;
+    L->n = 3; L->dim = 3; L->K = 5; L->points = phantoml_points;
     link_masses(L, 0, d->m1);
     link_masses(L, 2, d->m2);
     L->mass[4] = d->m_handle;
@@ -280,7 +280,83 @@ static void phantom_describe(const void *ctx, lumped *L)
     L->rotor[1] = d->rotor[1];
     L->rotor[2] = d->rotor[2];
 }
-LUMPED_TABLE(phantom)
+LUMPED_TABLE(phantoml)
+
+/* The Phantom of Cavusoglu et al. (2002): M depends on q2, q3 only,
+ *   m11 = k0 + k2 cos 2q2 + k3 cos 2q3 + kx cos q2 sin q3,
+ *   m23 = -kx/2 sin(q2 - q3), m22, m33 constant, m12 = m13 = 0
+ * (k0 ... m33 from the paper's parameters, mdof_devices.py). */
+typedef struct phantom_k { double k0, k2, k3, kx, m22, m33; } phantom_k;
+
+static phantom_k phantom_coeffs(const mw_mdof_phantom *p)
+{
+    phantom_k k;
+    double l1 = p->l1, l2 = p->l2, l3 = p->l3, ma = p->ma, mc = p->mc;
+    k.k0 = (4 * p->Iayy + 4 * p->Iazz + 8 * p->Ibaseyy + 4 * p->Ibeyy + 4 * p->Ibezz + 4 * p->Icyy
+            + 4 * p->Iczz + 4 * p->Idfyy + 4 * p->Idfzz + 4 * l1 * l1 * ma + l2 * l2 * ma
+            + l1 * l1 * mc + 4 * l3 * l3 * mc) / 8;
+    k.k2 = (4 * p->Ibeyy - 4 * p->Ibezz + 4 * p->Icyy - 4 * p->Iczz + l1 * l1 * (4 * ma + mc)) / 8;
+    k.k3 = (4 * p->Iayy - 4 * p->Iazz + 4 * p->Idfyy - 4 * p->Idfzz - l2 * l2 * ma - 4 * l3 * l3 * mc) / 8;
+    k.kx = l1 * (l2 * ma + l3 * mc);
+    k.m22 = (4 * (p->Ibexx + p->Icxx + l1 * l1 * ma) + l1 * l1 * mc) / 4;
+    k.m33 = (4 * p->Iaxx + 4 * p->Idfxx + l2 * l2 * ma + 4 * l3 * l3 * mc) / 4;
+    return k;
+}
+
+static int phantom_mass(const void *ctx, const double *q, double *M)
+{
+    const mw_mdof_phantom *p = (const mw_mdof_phantom *)ctx;
+    phantom_k k = phantom_coeffs(p);
+    double m23 = -0.5 * k.kx * sin(q[1] - q[2]);
+    M[0] = k.k0 + k.k2 * cos(2 * q[1]) + k.k3 * cos(2 * q[2]) + k.kx * cos(q[1]) * sin(q[2]) + p->rotor[0];
+    M[1] = M[2] = M[3] = M[6] = 0.0;
+    M[4] = k.m22 + p->rotor[1];
+    M[5] = M[7] = m23;
+    M[8] = k.m33 + p->rotor[2];
+    return MW_OK;
+}
+
+/* h_i = sum_jk (dM_ij/dq_k - 1/2 dM_jk/dq_i) q'_j q'_k, dM/dq analytic */
+static int phantom_bias(const void *ctx, const double *q, const double *qd, double *h)
+{
+    phantom_k k = phantom_coeffs((const mw_mdof_phantom *)ctx);
+    double dM[3][9] = { { 0 } };     /* dM[k] = dM/dq_k, row-major 3x3 */
+    double c23 = 0.5 * k.kx * cos(q[1] - q[2]);
+    int i, j, l;
+    dM[1][0] = -2 * k.k2 * sin(2 * q[1]) - k.kx * sin(q[1]) * sin(q[2]);
+    dM[2][0] = -2 * k.k3 * sin(2 * q[2]) + k.kx * cos(q[1]) * cos(q[2]);
+    dM[1][5] = dM[1][7] = -c23;
+    dM[2][5] = dM[2][7] = c23;
+    for (i = 0; i < 3; i++) {
+        double s = 0.0;
+        for (j = 0; j < 3; j++)
+            for (l = 0; l < 3; l++)
+                s += (dM[l][i * 3 + j] - 0.5 * dM[i][j * 3 + l]) * qd[j] * qd[l];
+        h[i] = s;
+    }
+    return MW_OK;
+}
+
+static int phantom_jac(const void *ctx, const double *q, double *J)
+{
+    const mw_mdof_phantom *p = (const mw_mdof_phantom *)ctx;
+    double s1 = sin(q[0]), c1 = cos(q[0]), s2 = sin(q[1]), c2 = cos(q[1]), s3 = sin(q[2]), c3 = cos(q[2]);
+    double r = p->l1 * c2 + p->l2 * s3;
+    J[0] = c1 * r;  J[1] = -p->l1 * s1 * s2; J[2] = p->l2 * s1 * c3;
+    J[3] = 0.0;     J[4] = p->l1 * c2;       J[5] = p->l2 * s3;
+    J[6] = -s1 * r; J[7] = -p->l1 * c1 * s2; J[8] = p->l2 * c1 * c3;
+    return MW_OK;
+}
+
+static int phantom_fk(const void *ctx, const double *q, double *x)
+{
+    const mw_mdof_phantom *p = (const mw_mdof_phantom *)ctx;
+    double r = p->l1 * cos(q[1]) + p->l2 * sin(q[2]);
+    x[0] = sin(q[0]) * r;
+    x[1] = p->l2 - p->l2 * cos(q[2]) + p->l1 * sin(q[1]);
+    x[2] = -p->l1 + cos(q[0]) * r;
+    return MW_OK;
+}
 
 MW_API void mw_mdof_planar2_default(mw_mdof_planar2 *p)
 {
@@ -302,6 +378,21 @@ MW_API void mw_mdof_pantograph_default(mw_mdof_pantograph *p)
 }
 
 MW_API void mw_mdof_phantom_default(mw_mdof_phantom *p)
+{
+    p->l1 = 0.215;
+    p->l2 = 0.170;
+    p->l3 = 0.0325;
+    p->ma = 0.0202;
+    p->mc = 0.0249;
+    p->Iaxx = 0.4864e-4; p->Iayy = 0.001843e-4; p->Iazz = 0.4864e-4;
+    p->Icxx = 0.959e-4;  p->Icyy = 0.959e-4;    p->Iczz = 0.0051e-4;
+    p->Ibexx = 11.09e-4; p->Ibeyy = 10.06e-4;   p->Ibezz = 0.591e-4;
+    p->Idfxx = 7.11e-4;  p->Idfyy = 0.629e-4;   p->Idfzz = 6.246e-4;
+    p->Ibaseyy = 11.87e-4;
+    p->rotor[0] = p->rotor[1] = p->rotor[2] = 0.0;
+}
+
+MW_API void mw_mdof_phantom_lumped_default(mw_mdof_phantom_lumped *p)
 {
     p->l1 = p->l2 = 0.215;
     p->m1 = 0.040;
@@ -365,6 +456,26 @@ MW_API int mw_mdof_dev_pantograph(mw_mdof_dev *dev, const mw_mdof_pantograph *p,
 
 MW_API int mw_mdof_dev_phantom(mw_mdof_dev *dev, const mw_mdof_phantom *p, mw_param_error *err)
 {
+    static const char *const names[16] = { "ma", "mc", "Iaxx", "Iayy", "Iazz", "Icxx", "Icyy", "Iczz",
+                                           "Ibexx", "Ibeyy", "Ibezz", "Idfxx", "Idfyy", "Idfzz",
+                                           "Ibaseyy", "rotor" };
+    const double v[18] = { p->ma, p->mc, p->Iaxx, p->Iayy, p->Iazz, p->Icxx, p->Icyy, p->Iczz,
+                           p->Ibexx, p->Ibeyy, p->Ibezz, p->Idfxx, p->Idfyy, p->Idfzz, p->Ibaseyy,
+                           p->rotor[0], p->rotor[1], p->rotor[2] };
+    int i, rc = positive(err, "l1", p->l1, "m");
+    if (rc == MW_OK) rc = positive(err, "l2", p->l2, "m");
+    if (rc == MW_OK) rc = positive(err, "l3", p->l3, "m");
+    for (i = 0; rc == MW_OK && i < 18; i++)
+        rc = nonneg(err, names[i < 15 ? i : 15], v[i], i < 2 ? "kg" : "kg*m^2");
+    if (rc != MW_OK)
+        return rc;
+    table(dev, 3, 3, p);
+    dev->mass = phantom_mass; dev->bias = phantom_bias; dev->jacobian = phantom_jac; dev->fk = phantom_fk;
+    return MW_OK;
+}
+
+MW_API int mw_mdof_dev_phantom_lumped(mw_mdof_dev *dev, const mw_mdof_phantom_lumped *p, mw_param_error *err)
+{
     int rc = positive(err, "l1", p->l1, "m"), i;
     static const char *const rn[3] = { "rotor[0]", "rotor[1]", "rotor[2]" };
     if (rc == MW_OK) rc = positive(err, "l2", p->l2, "m");
@@ -376,7 +487,7 @@ MW_API int mw_mdof_dev_phantom(mw_mdof_dev *dev, const mw_mdof_phantom *p, mw_pa
     if (rc != MW_OK)
         return rc;
     table(dev, 3, 3, p);
-    dev->mass = phantom_mass; dev->bias = phantom_bias; dev->jacobian = phantom_jac; dev->fk = phantom_fk;
+    dev->mass = phantoml_mass; dev->bias = phantoml_bias; dev->jacobian = phantoml_jac; dev->fk = phantoml_fk;
     return MW_OK;
 }
 

@@ -51,7 +51,7 @@ typedef struct mw_mdof_dev {
     int (*fk)(const void *ctx, const double *q, double *x);
 } mw_mdof_dev;
 
-/* Built-in devices. Every body is lumped into point masses: a slender link of
+/* Built-in devices. All but mw_mdof_phantom lump every body into point masses: a slender link of
  * mass m, length L into m/2 at its two Gauss nodes, L/2 (1 -+ 1/sqrt 3) from
  * one end (its mass, centre and inertia m L^2/12), the handle a point mass,
  * each motor's rotor an inertia on its joint. Then M(q) = sum m_i J_i^T J_i
@@ -81,13 +81,26 @@ typedef struct mw_mdof_pantograph {
 
 /* Phantom Premium 1.5, joints 1-3, kinematics of Cavusoglu, Feygin & Tendick
  * (2002): x = sin q1 (l1 cos q2 + l2 sin q3), y = l2 - l2 cos q3 + l1 sin q2,
- * z = -l1 + cos q1 (l1 cos q2 + l2 sin q3) */
+ * z = -l1 + cos q1 (l1 cos q2 + l2 sin q3). mw_mdof_phantom: that paper's
+ * mass matrix (links a, c, be, df and the base, python/mwidth/mdof_devices.py
+ * phantom_3dof() states it), C(q, q') q' from its Christoffel symbols (dM/dq
+ * analytic); no gravity (a compensated device). mw_mdof_phantom_lumped: the
+ * same kinematics with point masses (phantom_3dof_lumped()). */
 typedef struct mw_mdof_phantom {
+    double l1, l2, l3;      /* [m] > 0 */
+    double ma, mc;          /* [kg] >= 0 */
+    double Iaxx, Iayy, Iazz, Icxx, Icyy, Iczz;          /* [kg m^2] >= 0 */
+    double Ibexx, Ibeyy, Ibezz, Idfxx, Idfyy, Idfzz;    /* [kg m^2] >= 0 */
+    double Ibaseyy;         /* [kg m^2] >= 0 */
+    double rotor[3];        /* extra inertia on each joint [kg m^2] >= 0 */
+} mw_mdof_phantom;
+
+typedef struct mw_mdof_phantom_lumped {
     double l1, l2;          /* [m] > 0 */
     double m1, m2;          /* the l1 and l2 links [kg] >= 0 */
     double m_handle;        /* [kg] >= 0 */
     double rotor[3];        /* [kg m^2] >= 0 */
-} mw_mdof_phantom;
+} mw_mdof_phantom_lumped;
 
 /** A small arm for tests (no device of mdof_devices.py): l1 = l2 = 0.1 m,
  * m1 = m2 = 0.05 kg, 0.01 kg handle, rotors 1e-5 kg m^2.
@@ -97,10 +110,15 @@ void mw_mdof_planar2_default(mw_mdof_planar2 *p);
  * a5 = 0.04 m; 0.015, 0.010, 0.005 kg; rotor 2e-6 kg m^2.
  * @param p  receives the parameters (caller memory) */
 void mw_mdof_pantograph_default(mw_mdof_pantograph *p);
-/** Defaults of mdof_devices.phantom_3dof(): l1 = l2 = 0.215 m, 0.040, 0.035,
- * 0.010 kg, rotors 5e-4, 3.5e-4, 3.5e-4 kg m^2.
+/** The parameters of Cavusoglu et al. (2002), as mdof_devices.phantom_3dof():
+ * l1 = 0.215, l2 = 0.170, l3 = 0.0325 m, ma = 0.0202, mc = 0.0249 kg, the
+ * paper's inertias; rotor 0.
  * @param p  receives the parameters (caller memory) */
 void mw_mdof_phantom_default(mw_mdof_phantom *p);
+/** Defaults of mdof_devices.phantom_3dof_lumped(): l1 = l2 = 0.215 m, 0.040,
+ * 0.035, 0.010 kg, rotors 5e-4, 3.5e-4, 3.5e-4 kg m^2.
+ * @param p  receives the parameters (caller memory) */
+void mw_mdof_phantom_lumped_default(mw_mdof_phantom_lumped *p);
 
 /** Fills a device table for the parameters, which it points to (keep p alive).
  * @param dev  receives the table (caller memory)
@@ -120,6 +138,12 @@ int mw_mdof_dev_pantograph(mw_mdof_dev *dev, const mw_mdof_pantograph *p, mw_par
  * @param err  receives the rejected field (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL naming the field */
 int mw_mdof_dev_phantom(mw_mdof_dev *dev, const mw_mdof_phantom *p, mw_param_error *err);
+/** Fills a device table for the lumped Phantom (the table points to p: keep it alive).
+ * @param dev  receives the table (caller memory)
+ * @param p    the parameters (caller memory, read only, referenced)
+ * @param err  receives the rejected field (caller memory; may be NULL)
+ * @return MW_OK, or MW_EINVAL naming the field */
+int mw_mdof_dev_phantom_lumped(mw_mdof_dev *dev, const mw_mdof_phantom_lumped *p, mw_param_error *err);
 
 typedef struct mw_mdof_sim_config {
     double T;               /* sample period [s], 1e-6..1; must equal law.T */
