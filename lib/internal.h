@@ -37,6 +37,17 @@ int mw__param_fail(mw_param_error *err, const char *field, const char *why, doub
  * shared by the loop model and the per-sample plant (plant.c). */
 void mw__expm3(const double X[9], double E[9]);
 
+/* stability_grid.c: run fn(ctx, i) for i < count on a pool of POSIX threads
+ * created and joined within the call (threads = 0: one per online CPU, k > 0:
+ * at most k; never more than one per chunk_min elements), the caller's thread
+ * one of them; elements handed out in chunks under a mutex. Returns MW_OK, or
+ * the code of the lowest failing element (its index in *index; may be NULL),
+ * or MW_ENOMEM. fn must be thread-safe (writes only its own element). */
+#include <stddef.h>
+typedef int (*mw__pool_fn)(void *ctx, size_t i);
+int mw__pool_run(size_t count, int threads, size_t chunk_min, mw__pool_fn fn, void *ctx,
+                 size_t *index, int *threads_used);
+
 /* Parameter ranges shared by every block (SI units). */
 #define MW_T_MIN      1e-6   /* s: 1 MHz sampling is the fastest we accept */
 #define MW_T_MAX      1.0    /* s */

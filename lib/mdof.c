@@ -503,11 +503,13 @@ static int poles_side(const mdl *L, double sign, double *w, double *mu_out)
 /* complex LU solve A x = B in place (A r x r, B r x c), partial pivoting */
 static void csolve(double complex *A, double complex *B, int r, int c)
 {
+    double complex piv;
     int i, j, k;
     for (k = 0; k < r; k++) {
         int p = k;
         for (i = k + 1; i < r; i++)
-            if (cabs(A[i * r + k]) > cabs(A[p * r + k]))
+            if (fabs(creal(A[i * r + k])) + fabs(cimag(A[i * r + k]))
+                > fabs(creal(A[p * r + k])) + fabs(cimag(A[p * r + k])))
                 p = i;
         if (p != k) {
             for (j = 0; j < r; j++) {
@@ -517,8 +519,9 @@ static void csolve(double complex *A, double complex *B, int r, int c)
                 double complex t = B[k * c + j]; B[k * c + j] = B[p * c + j]; B[p * c + j] = t;
             }
         }
+        piv = 1.0 / A[k * r + k];
         for (i = k + 1; i < r; i++) {
-            double complex f = A[i * r + k] / A[k * r + k];
+            double complex f = A[i * r + k] * piv;
             for (j = k; j < r; j++)
                 A[i * r + j] -= f * A[k * r + j];
             for (j = 0; j < c; j++)
@@ -534,11 +537,11 @@ static void csolve(double complex *A, double complex *B, int r, int c)
         }
 }
 
-/* GD(z) [1/kg-ish, n x n]: (1/T^2)[CU (zI - Phr)^-1 Gr z^-2 + CG z^-1 + (CPG - CG) z^-2] */
+/* GD(z) [1/kg-ish, n x n] at z on the unit circle: (1/T^2)[CU (zI - Phr)^-1 Gr z^-2 + CG z^-1 + (CPG - CG) z^-2] */
 static void gd_eval(const mdl *L, double complex z, double complex *G)
 {
     int n = L->n, r = L->r, i, j, l;
-    double complex A[XMAX * XMAX], X[XMAX * NMAX], zi = 1.0 / z, zi2 = zi * zi;
+    double complex A[XMAX * XMAX], X[XMAX * NMAX], zi = conj(z), zi2 = zi * zi;   /* |z| = 1 */
     double iT2 = 1.0 / (L->T * L->T);
     for (i = 0; i < r; i++) {
         for (j = 0; j < r; j++)
@@ -560,15 +563,72 @@ static void gd_eval(const mdl *L, double complex z, double complex *G)
 
 /* the loop matrix Lj = F(z) GD(z) Pj, or with a vector w (rank one) the scalar
  * F w^T GD w */
-static double complex filt(const mdl *L, double complex z)
+static double complex filt(const mdl *L, double complex z, double th)
 {
-    return mw__filter_h_z(&L->f, z) * cpow(z, -(double)L->k);
+    double kt = -(double)L->k * th;
+    return mw__filter_h_z(&L->f, z) * (L->k ? cos(kt) + I * sin(kt) : 1.0);
+}
+
+/* the eigenvalues of a complex n x n matrix, n <= 3, from its characteristic
+ * polynomial (closed form: the quadratic without cancellation, Cardano for the
+ * cubic), each root polished by Newton steps on the polynomial: a tenth of
+ * zgeev's cost at these sizes, to the same rounding for separated roots */
+static int small_eigs(const double complex *A, int n, double complex *lam)
+{
+    double complex a, b, c, r[3];
+    int i, it;
+    if (n == 1) {
+        lam[0] = A[0];
+        return MW_OK;
+    }
+    if (n == 2) {
+        double complex h = 0.5 * (A[0] + A[3]), det = A[0] * A[3] - A[1] * A[2];
+        double complex s = csqrt(h * h - det), l1 = creal(conj(h) * s) >= 0.0 ? h + s : h - s;
+        lam[0] = l1;
+        lam[1] = l1 != 0.0 ? det / l1 : h - (l1 - h);
+        return MW_OK;
+    }
+    /* lambda^3 + a lambda^2 + b lambda + c */
+    a = -(A[0] + A[4] + A[8]);
+    b = A[0] * A[4] - A[1] * A[3] + A[0] * A[8] - A[2] * A[6] + A[4] * A[8] - A[5] * A[7];
+    c = -(A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6])
+          + A[2] * (A[3] * A[7] - A[4] * A[6]));
+    {
+        double complex p = b - a * a / 3.0, q = 2.0 * a * a * a / 27.0 - a * b / 3.0 + c;
+        double complex sd = csqrt(0.25 * q * q + p * p * p / 27.0), u, C;
+        const double complex w1 = -0.5 + 0.5 * sqrt(3.0) * I;
+        u = cabs(-0.5 * q + sd) >= cabs(-0.5 * q - sd) ? -0.5 * q + sd : -0.5 * q - sd;
+        C = u != 0.0 ? cpow(u, 1.0 / 3.0) : 0.0;
+        for (i = 0; i < 3; i++) {
+            double complex Ck = C * (i == 0 ? 1.0 : (i == 1 ? w1 : conj(w1)));
+            r[i] = (Ck != 0.0 ? Ck - p / (3.0 * Ck) : 0.0) - a / 3.0;
+        }
+    }
+    for (i = 0; i < 3; i++)
+        for (it = 0; it < 3; it++) {
+            double complex x = r[i], f = ((x + a) * x + b) * x + c, d = (3.0 * x + 2.0 * a) * x + b;
+            double complex nx;
+            if (d == 0.0)
+                break;
+            nx = x - f / d;
+            if (!MW_FINITE(creal(nx)) || !MW_FINITE(cimag(nx)))
+                break;
+            if (cabs(((nx + a) * nx + b) * nx + c) >= cabs(f))
+                break;
+            r[i] = nx;
+        }
+    for (i = 0; i < 3; i++) {
+        if (!MW_FINITE(creal(r[i])) || !MW_FINITE(cimag(r[i])))
+            return MW_ERANGE;
+        lam[i] = r[i];
+    }
+    return MW_OK;
 }
 
 static int loop_eigs(const mdl *L, double th, double complex *lam)
 {
     int n = L->n, i, j, l;
-    double complex z = cexp(I * th), G[36], Lm[36], fz = filt(L, z);
+    double complex z = cos(th) + I * sin(th), G[36], Lm[36], fz = filt(L, z, th);
     lapack_complex_double w[6];
     gd_eval(L, z, G);
     for (i = 0; i < n; i++)
@@ -578,10 +638,8 @@ static int loop_eigs(const mdl *L, double th, double complex *lam)
                 acc += G[i * n + l] * L->Pj[l * n + j];
             Lm[i * n + j] = fz * acc;
         }
-    if (n == 1) {
-        lam[0] = Lm[0];
-        return MW_OK;
-    }
+    if (n <= 3)
+        return small_eigs(Lm, n, lam);
     if (LAPACKE_zgeev(LAPACK_ROW_MAJOR, 'N', 'N', n, (lapack_complex_double *)Lm, n, w, NULL, 1,
                       NULL, 1) != 0)
         return MW_ENOCONV;
@@ -629,8 +687,12 @@ static void match(const double complex *prev, double complex *cur, int n)
         double bd = HUGE_VAL;
         for (i = 0; i < n; i++)
             for (j = 0; !used_p[i] && j < n; j++)
-                if (!used_c[j] && cabs(prev[i] - cur[j]) < bd) {
-                    bd = cabs(prev[i] - cur[j]); bi = i; bj = j;
+                if (!used_c[j]) {
+                    double complex dd = prev[i] - cur[j];
+                    double d2 = creal(dd) * creal(dd) + cimag(dd) * cimag(dd);
+                    if (d2 < bd) {
+                        bd = d2; bi = i; bj = j;
+                    }
                 }
         if (bi < 0) {            /* NaN distances: keep the order */
             memcpy(out, cur, sizeof(double complex) * (size_t)n);
@@ -688,14 +750,37 @@ static int endpoint(const mdl *L, double th, lsink *s)
     return MW_OK;
 }
 
-static int loci(const mdl *L, int npts, mw_bounds *out)
+/* a sign change of Im lambda between two scan points, and the mu that the
+ * chord's zero of Im lambda estimates */
+typedef struct cand {
+    double ta, tb, est;
+    double complex la, lb;
+} cand;
+
+static int cand_cmp(const void *a, const void *b)
+{
+    double x = fabs(((const cand *)a)->est), y = fabs(((const cand *)b)->est);
+    return x < y ? -1 : (x > y ? 1 : 0);
+}
+
+/* The loci scan on npts log-spaced points; every sign change of Im lambda is
+ * bisected, in the order of the estimated |mu| (ties: scan order). prune: a
+ * change whose estimate is past 1.5x the bound already found on its side is
+ * not bisected (the map's fast scan; the estimate is the chord's, good to the
+ * scan's spacing away from sharp resonances) */
+static int loci_scan(const mdl *L, int npts, int prune, mw_bounds *out)
 {
     double complex prev[6], cur[6];
     double tprev = 0.0, lr = log(MW_PI / TH_LO);
     lsink s;
+    cand *cs;
+    size_t nc = 0, cap = 64, c;
     int i, j, rc;
     s.b = out; s.cap = 1e8 * L->mscale;
     bounds_unset(out);
+    cs = malloc(sizeof *cs * cap);
+    if (!cs)
+        return MW_ENOMEM;
     rc = endpoint(L, 0.0, &s);
     if (rc == MW_OK)
         rc = endpoint(L, MW_PI, &s);
@@ -710,19 +795,46 @@ static int loci(const mdl *L, int npts, mw_bounds *out)
                 if (cimag(cur[j]) == 0.0) {
                     take(&s, cur[j], th / L->T);
                 } else if (cimag(prev[j]) != 0.0 && (cimag(cur[j]) > 0.0) != (cimag(prev[j]) > 0.0)) {
-                    double tx;
-                    double complex lx;
-                    rc = refine_branch(L, tprev, prev[j], th, cur[j], &tx, &lx);
-                    if (rc != MW_OK)
-                        break;
-                    take(&s, lx, tx / L->T);
+                    double f = cimag(prev[j]) / (cimag(prev[j]) - cimag(cur[j]));
+                    double re = creal(prev[j]) + f * (creal(cur[j]) - creal(prev[j]));
+                    if (nc == cap) {
+                        cand *g = realloc(cs, sizeof *cs * cap * 2);
+                        if (!g) {
+                            rc = MW_ENOMEM;
+                            break;
+                        }
+                        cs = g;
+                        cap *= 2;
+                    }
+                    cs[nc].ta = tprev; cs[nc].tb = th; cs[nc].la = prev[j]; cs[nc].lb = cur[j];
+                    cs[nc].est = re != 0.0 ? -1.0 / re : HUGE_VAL;
+                    nc++;
                 }
             }
         }
         memcpy(prev, cur, sizeof cur);
         tprev = th;
     }
+    if (rc == MW_OK && prune)
+        qsort(cs, nc, sizeof *cs, cand_cmp);
+    for (c = 0; rc == MW_OK && c < nc; c++) {
+        double tx, e = cs[c].est;
+        double complex lx;
+        if (prune && ((e > 0.0 && MW_FINITE(out->M_max) && e > 1.5 * out->M_max)
+                      || (e < 0.0 && MW_FINITE(out->M_min) && e < 1.5 * out->M_min)
+                      || fabs(e) > 1.5 * s.cap))
+            continue;
+        rc = refine_branch(L, cs[c].ta, cs[c].la, cs[c].tb, cs[c].lb, &tx, &lx);
+        if (rc == MW_OK)
+            take(&s, lx, tx / L->T);
+    }
+    free(cs);
     return rc;
+}
+
+static int loci(const mdl *L, int npts, mw_bounds *out)
+{
+    return loci_scan(L, npts, 0, out);
 }
 
 MW_API int mw_mdof_loop_eigs(const mw_mdof_model *md, const mw_loop *loop, double w, double *re,
@@ -885,27 +997,22 @@ MW_API int mw_mdof_weakest_direction(const mw_mdof_model *md, const mw_loop *loo
 
 /* ---- passivity and noise ------------------------------------------------ */
 
-MW_API int mw_mdof_passivity_bounds(const mw_mdof_model *md, const mw_loop *loop,
-                                    mw_passivity *out, mw_param_error *err)
+/* the passive range at one model from the 1-DOF range p1 for b = 1 */
+static int passive_of(const mw_mdof_model *md, const mdl *L, const mw_passivity *p1,
+                      mw_passivity *out)
 {
-    mdl L;
-    mw_passivity p1;
     double Lc[36], W[36], lam[6];
-    int n = md->n, i, j, l, rc = build(md, loop, &L, err);
-    if (rc == MW_OK)
-        rc = mw_passivity_bounds(1.0, loop, &p1, err);
-    if (rc != MW_OK)
-        return rc;
+    int n = md->n, i, j, l;
     out->M_min = -HUGE_VAL; out->M_max = HUGE_VAL;
     out->omega_neg = NAN; out->omega_pos = NAN;
     memcpy(Lc, md->B, sizeof Lc);
     if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', n, Lc, n) != 0) {
         out->M_min = out->M_max = out->m_width = 0.0;
-        out->omega_neg = p1.omega_neg; out->omega_pos = p1.omega_pos;
+        out->omega_neg = p1->omega_neg; out->omega_pos = p1->omega_pos;
         return MW_OK;
     }
     /* W = Lc^-1 Pj Lc^-T by two triangular solves */
-    memcpy(W, L.Pj, sizeof W);
+    memcpy(W, L->Pj, sizeof W);
     for (j = 0; j < n; j++)               /* columns: Lc Y = Pj */
         for (i = 0; i < n; i++) {
             double s = W[i * n + j];
@@ -929,19 +1036,54 @@ MW_API int mw_mdof_passivity_bounds(const mw_mdof_model *md, const mw_loop *loop
         double lp, ln;
         if (lam[i] == 0.0)
             continue;
-        lp = lam[i] > 0.0 ? p1.M_max / lam[i] : p1.M_min / lam[i];
-        ln = lam[i] > 0.0 ? p1.M_min / lam[i] : p1.M_max / lam[i];
+        lp = lam[i] > 0.0 ? p1->M_max / lam[i] : p1->M_min / lam[i];
+        ln = lam[i] > 0.0 ? p1->M_min / lam[i] : p1->M_max / lam[i];
         if (lp < out->M_max) {
             out->M_max = lp;
-            out->omega_pos = lam[i] > 0.0 ? p1.omega_pos : p1.omega_neg;
+            out->omega_pos = lam[i] > 0.0 ? p1->omega_pos : p1->omega_neg;
         }
         if (ln > out->M_min) {
             out->M_min = ln;
-            out->omega_neg = lam[i] > 0.0 ? p1.omega_neg : p1.omega_pos;
+            out->omega_neg = lam[i] > 0.0 ? p1->omega_neg : p1->omega_pos;
         }
     }
     out->m_width = out->M_max - out->M_min;
     return MW_OK;
+}
+
+MW_API int mw_mdof_passivity_bounds(const mw_mdof_model *md, const mw_loop *loop,
+                                    mw_passivity *out, mw_param_error *err)
+{
+    mdl L;
+    mw_passivity p1;
+    int rc = build(md, loop, &L, err);
+    if (rc == MW_OK)
+        rc = mw_passivity_bounds(1.0, loop, &p1, err);
+    if (rc != MW_OK)
+        return rc;
+    return passive_of(md, &L, &p1, out);
+}
+
+/* the noise-free |mu| at one model from the filter's ||D H||_1 (l1) */
+static void noise_of(const mw_mdof_model *md, const mdl *L, double l1, double *mu_max, int *joint)
+{
+    int n = md->n, i, j;
+    *mu_max = HUGE_VAL;
+    if (joint)
+        *joint = -1;
+    for (i = 0; i < n; i++) {
+        double s = 0.0, mu;
+        for (j = 0; j < n; j++)
+            s += fabs(L->Pj[i * n + j]) * md->delta[j];
+        if (!(s > 0.0))
+            continue;
+        mu = 2.0 * md->c[i] / (l1 * s);
+        if (mu < *mu_max) {
+            *mu_max = mu;
+            if (joint)
+                *joint = i;
+        }
+    }
 }
 
 MW_API int mw_mdof_noise_free(const mw_mdof_model *md, const mw_loop *loop, double *mu_max,
@@ -949,26 +1091,152 @@ MW_API int mw_mdof_noise_free(const mw_mdof_model *md, const mw_loop *loop, doub
 {
     mdl L;
     double l1, tail;
-    int n = md->n, i, j, rc = build(md, loop, &L, err);
+    int rc = build(md, loop, &L, err);
     if (rc == MW_OK)
         rc = mw_filter_norm_l1(&L.f, 1e-12, &l1, &tail, err);
     if (rc != MW_OK)
         return rc;
-    *mu_max = HUGE_VAL;
-    if (joint)
-        *joint = -1;
-    for (i = 0; i < n; i++) {
-        double s = 0.0, mu;
-        for (j = 0; j < n; j++)
-            s += fabs(L.Pj[i * n + j]) * md->delta[j];
-        if (!(s > 0.0))
-            continue;
-        mu = 2.0 * md->c[i] / ((l1 + tail) * s);
-        if (mu < *mu_max) {
-            *mu_max = mu;
-            if (joint)
-                *joint = i;
+    noise_of(md, &L, l1 + tail, mu_max, joint);
+    return MW_OK;
+}
+
+/* ---- the workspace map ----------------------------------------------------- */
+
+/* the Cartesian direction of the mode that goes unstable at M_max: the
+ * eigenvector v of Lj(e^{j th}) whose eigenvalue is nearest -1/M_max is the
+ * joint motion of that mode, x = J v its Cartesian motion (complex: an
+ * ellipse), u the ellipse's major axis (top eigenvector of Re(x x^H)) */
+static int mode_direction(const mw_mdof_model *md, const mdl *L, double th, double mu, double *u)
+{
+    int n = L->n, m = md->m, i, j, l, best = 0;
+    double complex z = cos(th) + I * sin(th), G[36], Lm[36], fz = filt(L, z, th), x[6];
+    lapack_complex_double w[6], vr[36];
+    double R[36], ev[6];
+    memset(u, 0, sizeof(double) * MW_MDOF_MAX);
+    gd_eval(L, z, G);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double complex acc = 0.0;
+            for (l = 0; l < n; l++)
+                acc += G[i * n + l] * L->Pj[l * n + j];
+            Lm[i * n + j] = fz * acc;
         }
+    if (LAPACKE_zgeev(LAPACK_ROW_MAJOR, 'N', 'V', n, (lapack_complex_double *)Lm, n, w, NULL, 1,
+                      vr, n) != 0)
+        return MW_ENOCONV;
+    for (i = 1; i < n; i++)
+        if (cabs(w[i] + 1.0 / mu) < cabs(w[best] + 1.0 / mu))
+            best = i;
+    for (i = 0; i < m; i++) {
+        x[i] = 0.0;
+        for (j = 0; j < n; j++)
+            x[i] += md->J[i * n + j] * vr[j * n + best];
+    }
+    for (i = 0; i < m; i++)
+        for (j = 0; j < m; j++)
+            R[i * m + j] = creal(x[i] * conj(x[j]));
+    if (LAPACKE_dsyev(LAPACK_ROW_MAJOR, 'V', 'U', m, R, m, ev) != 0)
+        return MW_ENOCONV;
+    {   /* the last column (largest eigenvalue), its largest entry positive */
+        int big = 0;
+        for (i = 0; i < m; i++) {
+            u[i] = R[i * m + m - 1];
+            if (fabs(u[i]) > fabs(u[big]))
+                big = i;
+        }
+        if (u[big] < 0.0)
+            for (i = 0; i < m; i++)
+                u[i] = -u[i];
     }
     return MW_OK;
+}
+
+typedef struct map_job {
+    const mw_mdof_model *models;
+    const mw_loop *loop;
+    mw_passivity p1;
+    double l1;
+    int points;
+    mw_mdof_map_point *out;
+} map_job;
+
+static int map_one(void *ctx, size_t idx)
+{
+    const map_job *J = ctx;
+    const mw_mdof_model *md = &J->models[idx];
+    mw_mdof_map_point *o = &J->out[idx];
+    mdl L;
+    double lo, hi;
+    int rc = build(md, J->loop, &L, NULL), i;
+    if (rc == MW_OK)
+        rc = L.marginal || J->points == SCAN ? bounds_of(&L, MW_BOUNDS_CROSSINGS, &o->stable)
+                                                 : loci_scan(&L, J->points, 1, &o->stable);
+    if (rc == MW_OK)
+        rc = passive_of(md, &L, &J->p1, &o->passive);
+    if (rc == MW_OK) {
+        noise_of(md, &L, J->l1, &o->noise_free, &o->noise_joint);
+        lo = o->stable.M_min > o->passive.M_min ? o->stable.M_min : o->passive.M_min;
+        hi = o->stable.M_max < o->passive.M_max ? o->stable.M_max : o->passive.M_max;
+        if (-o->noise_free > lo)
+            lo = -o->noise_free;
+        if (o->noise_free < hi)
+            hi = o->noise_free;
+        o->M_min = lo; o->M_max = hi;
+        memset(o->u, 0, sizeof o->u);
+        if (MW_FINITE(o->stable.M_max) && o->stable.M_max > 0.0 && MW_FINITE(o->stable.omega_star_pos))
+            rc = mode_direction(md, &L, o->stable.omega_star_pos * L.T, o->stable.M_max, o->u);
+    }
+    if (rc != MW_OK) {
+        o->stable.M_min = o->stable.M_max = NAN;
+        o->stable.omega_star_neg = o->stable.omega_star_pos = NAN;
+        o->M_min = o->M_max = o->noise_free = NAN;
+        o->noise_joint = -1;
+        for (i = 0; i < MW_MDOF_MAX; i++)
+            o->u[i] = NAN;
+    }
+    return rc;
+}
+
+MW_API int mw_mdof_map(const mw_mdof_model *models, size_t count, const mw_loop *loop, int points,
+                       int threads, mw_mdof_map_point *out, size_t *index, int *threads_used,
+                       mw_param_error *err)
+{
+    map_job J;
+    mw_filter f;
+    double tail;
+    size_t i;
+    int rc;
+    if (index)
+        *index = 0;
+    if (threads_used)
+        *threads_used = 0;
+    if (!loop || (count > 0 && (!models || !out)))
+        return mw__param_fail(err, !loop ? "loop" : (!models ? "models" : "out"), "must not be NULL", 0.0);
+    if (points != 0) {
+        rc = mw__check_range(err, "points", "", (double)points, 64.0, 65536.0, 0, 0);
+        if (rc != MW_OK)
+            return rc;
+    }
+    rc = mw__check_range(err, "threads", "", (double)threads, 0.0, 256.0, 0, 0);
+    if (rc == MW_OK)
+        rc = mw_loop_check(loop, err);
+    if (rc == MW_OK)
+        rc = mw__loop_filter(loop, &f, err);
+    if (rc == MW_OK)
+        rc = mw_filter_norm_l1(&f, 1e-12, &J.l1, &tail, err);
+    if (rc == MW_OK)
+        rc = mw_passivity_bounds(1.0, loop, &J.p1, err);
+    if (rc != MW_OK)
+        return rc;
+    J.l1 += tail;
+    for (i = 0; i < count; i++) {
+        rc = mw_mdof_check(&models[i], err);
+        if (rc != MW_OK) {
+            if (index)
+                *index = i;
+            return rc;
+        }
+    }
+    J.models = models; J.loop = loop; J.points = points ? points : SCAN; J.out = out;
+    return mw__pool_run(count, threads, 4, map_one, &J, index, threads_used);
 }

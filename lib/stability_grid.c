@@ -20,10 +20,6 @@ typedef struct grid_job {
     mw_model model;
     int method;
     mw_bounds *out;
-    pthread_mutex_t lock;
-    size_t next;               /* next element to hand out (under lock) */
-    size_t bad;                /* lowest failing element (under lock), count if none */
-    int bad_rc;
 } grid_job;
 
 /* element i as the single call's arguments, checked */
@@ -53,28 +49,48 @@ static int grid_element(const mw_bounds_grid *g, size_t i, mw_device *d, mw_env 
     return rc;
 }
 
-static int one(const grid_job *J, size_t i, mw_bounds *out)
+static int one(void *ctx, size_t i)
 {
+    const grid_job *J = ctx;
+    mw_bounds *out = &J->out[i];
     mw_device d;
     mw_env e;
     mw_loop l;
     int rc = grid_element(J->g, i, &d, &e, &l, NULL);
-    if (rc != MW_OK)
-        return rc;
-    switch (J->method) {
-    case MW_BOUNDS_CROSSINGS:
-        return mw_stability_bounds_crossings(&d, &e, &l, J->model, out, NULL);
-    case MW_BOUNDS_POLES:
-        return mw_stability_bounds_poles(&d, &e, &l, J->model, out, NULL);
-    default:
-        return mw_stability_bounds(&d, &e, &l, J->model, out, NULL);
+    if (rc == MW_OK)
+        switch (J->method) {
+        case MW_BOUNDS_CROSSINGS:
+            rc = mw_stability_bounds_crossings(&d, &e, &l, J->model, out, NULL);
+            break;
+        case MW_BOUNDS_POLES:
+            rc = mw_stability_bounds_poles(&d, &e, &l, J->model, out, NULL);
+            break;
+        default:
+            rc = mw_stability_bounds(&d, &e, &l, J->model, out, NULL);
+        }
+    if (rc != MW_OK) {
+        out->M_min = out->M_max = NAN;
+        out->omega_star_neg = out->omega_star_pos = NAN;
     }
+    return rc;
 }
+
+/* ---- the pool (internal.h: mw__pool_run) ---------------------------------- */
+
+typedef struct pool_job {
+    mw__pool_fn fn;
+    void *ctx;
+    size_t count;
+    pthread_mutex_t lock;
+    size_t next;               /* next element to hand out (under lock) */
+    size_t bad;                /* lowest failing element (under lock), count if none */
+    int bad_rc;
+} pool_job;
 
 static void *worker(void *arg)
 {
-    grid_job *J = arg;
-    size_t count = J->g->count;
+    pool_job *J = arg;
+    size_t count = J->count;
     for (;;) {
         size_t i, lo, hi;
         pthread_mutex_lock(&J->lock);
@@ -85,10 +101,8 @@ static void *worker(void *arg)
         if (lo >= count)
             break;
         for (i = lo; i < hi; i++) {
-            int rc = one(J, i, &J->out[i]);
+            int rc = J->fn(J->ctx, i);
             if (rc != MW_OK) {
-                J->out[i].M_min = J->out[i].M_max = NAN;
-                J->out[i].omega_star_neg = J->out[i].omega_star_pos = NAN;
                 pthread_mutex_lock(&J->lock);
                 if (i < J->bad) {
                     J->bad = i;
@@ -101,15 +115,52 @@ static void *worker(void *arg)
     return NULL;
 }
 
+int mw__pool_run(size_t count, int threads, size_t chunk_min, mw__pool_fn fn, void *ctx,
+                 size_t *index, int *threads_used)
+{
+    pool_job J;
+    pthread_t tid[GRID_MAX_THREADS];
+    long online = sysconf(_SC_NPROCESSORS_ONLN);
+    int nt, k, started = 0;
+    if (chunk_min < 1)
+        chunk_min = 1;
+    if (online < 1)
+        online = 1;
+    nt = threads > 0 && threads < online ? threads : (int)(online < GRID_MAX_THREADS ? online : GRID_MAX_THREADS);
+    if ((size_t)nt > (count + chunk_min - 1) / chunk_min)
+        nt = (int)((count + chunk_min - 1) / chunk_min);
+    if (nt < 1)
+        nt = 1;
+    J.fn = fn; J.ctx = ctx; J.count = count;
+    J.next = 0; J.bad = count; J.bad_rc = MW_OK;
+    if (pthread_mutex_init(&J.lock, NULL) != 0)
+        return MW_ENOMEM;
+    for (k = 1; k < nt; k++) {
+        if (pthread_create(&tid[k], NULL, worker, &J) != 0)
+            break;                         /* fewer threads: the rest still gets done */
+        started++;
+    }
+    worker(&J);
+    for (k = 1; k <= started; k++)
+        pthread_join(tid[k], NULL);
+    pthread_mutex_destroy(&J.lock);
+    if (threads_used)
+        *threads_used = started + 1;
+    if (J.bad < count) {
+        if (index)
+            *index = J.bad;
+        return J.bad_rc;
+    }
+    return MW_OK;
+}
+
 MW_API int mw_stability_bounds_grid(const mw_bounds_grid *g, mw_model model, int method, int threads,
                                     mw_bounds *out, size_t *index, int *threads_used,
                                     mw_param_error *err)
 {
     grid_job J;
-    pthread_t tid[GRID_MAX_THREADS];
     size_t i;
-    long online;
-    int nt, k, started = 0, rc;
+    int rc;
     if (index)
         *index = 0;
     if (threads_used)
@@ -140,33 +191,6 @@ MW_API int mw_stability_bounds_grid(const mw_bounds_grid *g, mw_model model, int
             return rc;
         }
     }
-    online = sysconf(_SC_NPROCESSORS_ONLN);
-    if (online < 1)
-        online = 1;
-    nt = threads > 0 && threads < online ? threads : (int)(online < GRID_MAX_THREADS ? online : GRID_MAX_THREADS);
-    if ((size_t)nt > (g->count + GRID_CHUNK - 1) / GRID_CHUNK)
-        nt = (int)((g->count + GRID_CHUNK - 1) / GRID_CHUNK);
-    if (nt < 1)
-        nt = 1;
     J.g = g; J.model = model; J.method = method; J.out = out;
-    J.next = 0; J.bad = g->count; J.bad_rc = MW_OK;
-    if (pthread_mutex_init(&J.lock, NULL) != 0)
-        return MW_ENOMEM;
-    for (k = 1; k < nt; k++) {
-        if (pthread_create(&tid[k], NULL, worker, &J) != 0)
-            break;                         /* fewer threads: the rest still gets done */
-        started++;
-    }
-    worker(&J);
-    for (k = 1; k <= started; k++)
-        pthread_join(tid[k], NULL);
-    pthread_mutex_destroy(&J.lock);
-    if (threads_used)
-        *threads_used = started + 1;
-    if (J.bad < g->count) {
-        if (index)
-            *index = J.bad;
-        return J.bad_rc;
-    }
-    return MW_OK;
+    return mw__pool_run(g->count, threads, GRID_CHUNK, one, &J, index, threads_used);
 }

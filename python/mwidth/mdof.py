@@ -9,6 +9,14 @@ the range of the scalar mu [kg]. Joint quantities are SI for their kind
 callables ``fk(q) -> x``, ``jacobian(q) -> J`` (m x n) and ``mass_matrix(q)
 -> M`` (n x n), plus joint damping, Coulomb friction and encoder resolution.
 ``MdofDevice.at(q, env)`` gives the C model (``MdofModel``) the analyses take.
+``workspace_map(device, controller)`` runs the analyses over a grid of
+configurations on all cores (mw_mdof_map): the stable, passive (eq. 11) and
+noise-free (eq. 37) ranges of mu, their intersection and the unstable mode's
+direction at each, and the weakest point.
+
+A device of another kind than ``mwidth.Device`` (the 1-DOF presets, which
+stay as they are): ``MdofDevice.from_device(d)`` is the 1-DOF device as an
+n = m = 1 ``MdofDevice`` (J = 1, M = m), whose analyses give the 1-DOF ones.
 """
 from __future__ import annotations
 
@@ -21,13 +29,13 @@ from numpy.typing import ArrayLike, NDArray
 from ._ffi import ffi, lib
 from .controller import Controller
 from .errors import check, new_param_error
-from .presets import Environment
+from .presets import Device, Environment
 from .stability import Bounds, METHODS
 from .passivity import Passivity
 
 __all__ = ["MdofDevice", "MdofModel", "mdof_stability_bounds", "mdof_closed_loop_radius",
            "mdof_passivity_bounds", "mdof_noise_free", "mdof_weakest_direction",
-           "mdof_loop_eigs", "MAX_DOF"]
+           "mdof_loop_eigs", "MAX_DOF", "WorkspaceMap", "workspace_map", "joint_grid"]
 
 MAX_DOF = 6
 
@@ -180,7 +188,11 @@ def mdof_weakest_direction(model: MdofModel, controller: Controller) -> tuple[ND
 class MdofDevice:
     """An n-DOF device: fk(q) -> x (m), jacobian(q) -> J (m x n), mass_matrix(q)
     -> M (n x n); B joint damping (n x n, or a scalar / diagonal), c Coulomb
-    friction and delta encoder resolution per joint."""
+    friction and delta encoder resolution per joint. Optional: q_home, q_range
+    (a (lo, hi) [rad or m] per joint: the map's grid), batch (Q (N, n) -> x (N,
+    m), J (N, m, n), M (N, n, n), the map's fast path; without it the three
+    callables are called once per configuration), axes (names of the m
+    Cartesian axes)."""
     fk: Callable[[NDArray[np.float64]], NDArray[np.float64]]
     jacobian: Callable[[NDArray[np.float64]], NDArray[np.float64]]
     mass_matrix: Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -191,6 +203,37 @@ class MdofDevice:
     delta: Any = 1e-6
     name: str = "custom"
     q_home: Sequence[float] = field(default_factory=tuple)
+    q_range: Optional[Sequence[tuple[float, float]]] = None
+    batch: Optional[Callable[[NDArray[np.float64]], tuple[NDArray, NDArray, NDArray]]] = None
+    axes: Optional[Sequence[str]] = None
+
+    def __post_init__(self) -> None:
+        for nm in ("fk", "jacobian", "mass_matrix"):
+            if not callable(getattr(self, nm)):
+                raise TypeError(f"{nm} must be callable, got {type(getattr(self, nm)).__name__}")
+        for nm in ("n_joints", "n_cart"):
+            v = getattr(self, nm)
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool):
+                raise TypeError(f"{nm} must be an int, got {type(v).__name__}")
+            if not 1 <= v <= MAX_DOF:
+                raise ValueError(f"{nm} must be in [1, {MAX_DOF}], got {v}")
+        if self.q_range is not None:
+            r = np.asarray(self.q_range, dtype=float)
+            if r.shape != (self.n_joints, 2) or not np.all(np.isfinite(r)) or np.any(r[:, 1] < r[:, 0]):
+                raise ValueError(f"q_range must be {self.n_joints} finite (lo, hi) pairs with lo <= hi, "
+                                 f"got {self.q_range!r}")
+
+    @staticmethod
+    def from_device(d: Device) -> "MdofDevice":
+        """The 1-DOF device as an n = m = 1 MdofDevice: J = 1, M = m [kg], B = b,
+        c, delta as given (prismatic: SI units of the 1-DOF analyses)."""
+        if not isinstance(d, Device):
+            raise TypeError(f"d must be an mwidth.Device, got {type(d).__name__}")
+        return MdofDevice(fk=lambda q: np.asarray(q, dtype=float).copy(),
+                          jacobian=lambda q: np.ones((1, 1)),
+                          mass_matrix=lambda q: np.full((1, 1), float(d.m)),
+                          n_joints=1, n_cart=1, B=d.b, c=d.c, delta=d.delta, name="1-dof",
+                          q_home=(0.0,), q_range=((0.0, 0.0),))
 
     def at(self, q: ArrayLike, env: Optional[Environment] = None, P: Optional[ArrayLike] = None) -> MdofModel:
         """The linearised model at configuration q, in the environment env on every axis."""
@@ -201,3 +244,219 @@ class MdofDevice:
         return MdofModel(M=np.asarray(self.mass_matrix(qq), dtype=float),
                          J=np.asarray(self.jacobian(qq), dtype=float).reshape(self.n_cart, self.n_joints),
                          B=self.B, c=self.c, delta=self.delta, Me=e.me, Be=e.be, Ke=e.ke, P=P)
+
+    def evaluate(self, Q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """x (N, m), J (N, m, n), M (N, n, n) at the configurations Q (N, n): batch
+        when given, else the three callables per configuration."""
+        QQ = np.atleast_2d(np.asarray(Q, dtype=float))
+        if QQ.ndim != 2 or QQ.shape[1] != self.n_joints:
+            raise ValueError(f"Q must have shape (N, {self.n_joints}), got {np.shape(Q)}")
+        n, m, N = self.n_joints, self.n_cart, QQ.shape[0]
+        if self.batch is not None:
+            x, J, M = self.batch(QQ)
+        else:
+            x = np.array([np.asarray(self.fk(q), dtype=float).reshape(m) for q in QQ]).reshape(N, m)
+            J = np.array([np.asarray(self.jacobian(q), dtype=float).reshape(m, n) for q in QQ]).reshape(N, m, n)
+            M = np.array([np.asarray(self.mass_matrix(q), dtype=float).reshape(n, n) for q in QQ]).reshape(N, n, n)
+        return (np.asarray(x, dtype=float).reshape(N, m), np.asarray(J, dtype=float).reshape(N, m, n),
+                np.asarray(M, dtype=float).reshape(N, n, n))
+
+
+def _struct_dtype(ctype: str, fields: dict[str, tuple[str, int]]) -> np.dtype:
+    """A numpy dtype laid out as the C struct (offsets from the compiler)."""
+    names, formats, offsets = [], [], []
+    for f, (fmt, cnt) in fields.items():
+        names.append(f)
+        formats.append((fmt, cnt) if cnt > 1 else fmt)
+        offsets.append(ffi.offsetof(ctype, f))
+    return np.dtype({"names": names, "formats": formats, "offsets": offsets, "itemsize": ffi.sizeof(ctype)})
+
+
+_MODEL_FIELDS = {"n": ("i4", 1), "m": ("i4", 1), "M": ("f8", 36), "B": ("f8", 36), "c": ("f8", 6),
+                 "delta": ("f8", 6), "J": ("f8", 36), "Me": ("f8", 36), "Be": ("f8", 36),
+                 "Ke": ("f8", 36), "P": ("f8", 36)}
+
+
+def _pad(a: NDArray, r: int, c: int) -> NDArray:
+    """(N, r, c) row-major into the first r*c of 36 doubles per row."""
+    out = np.zeros((a.shape[0], 36))
+    out[:, : r * c] = a.reshape(a.shape[0], r * c)
+    return out
+
+
+def _models_c(J: NDArray, M: NDArray, dev: MdofDevice, env: Environment, P: Optional[ArrayLike]) -> Any:
+    """An mw_mdof_model[N] filled by numpy (one copy), for mw_mdof_map."""
+    N, m, n = J.shape
+    arr = ffi.new("mw_mdof_model[]", max(N, 1))
+    dt = _struct_dtype("mw_mdof_model", _MODEL_FIELDS)
+    v = np.frombuffer(ffi.buffer(arr), dtype=dt, count=max(N, 1))
+    v["n"] = n
+    v["m"] = m
+    if N:
+        v["M"] = _pad(M, n, n)
+        v["J"] = _pad(J, m, n)
+        v["B"] = _pad(np.broadcast_to(_mat(dev.B, (n, n), "B"), (N, n, n)), n, n)
+        v["c"][:, :n] = _vec(dev.c, n, "c")
+        v["delta"][:, :n] = _vec(dev.delta, n, "delta")
+        for k, val in (("Me", env.me), ("Be", env.be), ("Ke", env.ke)):
+            v[k] = _pad(np.broadcast_to(float(val) * np.eye(m), (N, m, m)), m, m)
+        Pm = np.eye(m) if P is None else _mat(P, (m, m), "P")
+        v["P"] = _pad(np.broadcast_to(Pm, (N, m, m)), m, m)
+    return arr
+
+
+def joint_grid(device: MdofDevice, grid: int = 50, q_range: Optional[Sequence[tuple[float, float]]] = None,
+               fixed: Optional[dict[int, float]] = None) -> tuple[NDArray[np.float64], tuple[int, int], tuple[int, int]]:
+    """The map's configurations: a grid x grid lattice over two joints (the
+    last two for n >= 3; both for n = 2), the others at fixed (joint index ->
+    value; default the middle of its range, q1 = 0 for the Phantom: the y-z
+    slice). Returns Q (grid*grid, n), the lattice shape and the two joints."""
+    if not isinstance(grid, (int, np.integer)) or isinstance(grid, bool):
+        raise TypeError(f"grid must be an int, got {type(grid).__name__}")
+    if not 2 <= grid <= 1000:
+        raise ValueError(f"grid must be in [2, 1000] points per side, got {grid}")
+    rng = q_range if q_range is not None else device.q_range
+    if rng is None:
+        raise ValueError("q_range must be given for a device without one (a (lo, hi) per joint)")
+    r = np.asarray(rng, dtype=float)
+    n = device.n_joints
+    if r.shape != (n, 2) or not np.all(np.isfinite(r)) or np.any(r[:, 1] < r[:, 0]):
+        raise ValueError(f"q_range must be {n} finite (lo, hi) pairs with lo <= hi, got {rng!r}")
+    ja, jb = (0, 1) if n == 2 else ((0, 0) if n == 1 else (n - 2, n - 1))
+    base = 0.5 * (r[:, 0] + r[:, 1])
+    for k, val in (fixed or {}).items():
+        if not 0 <= k < n:
+            raise ValueError(f"fixed joint must be in [0, {n - 1}], got {k}")
+        base[k] = float(val)
+    a = np.linspace(r[ja, 0], r[ja, 1], grid)
+    b = np.linspace(r[jb, 0], r[jb, 1], grid) if n > 1 else np.zeros(1)
+    A, Bm = np.meshgrid(a, b, indexing="ij")
+    Q = np.tile(base, (A.size, 1))
+    Q[:, ja] = A.ravel()
+    if n > 1:
+        Q[:, jb] = Bm.ravel()
+    return Q, (grid, grid if n > 1 else 1), (ja, jb)
+
+
+@dataclass(frozen=True)
+class WorkspaceMap:
+    """The map over a grid of configurations (arrays of the lattice's shape,
+    masses [kg]): stable (M_min, M_max), passive (P_min, P_max), noise_free
+    (|mu| bound) and noise_joint, the guaranteed range (G_min, G_max: all
+    three at once), u the unstable mode's unit Cartesian direction (..., m),
+    x the handle positions (..., m), q the configurations (..., n); weakest:
+    the configuration of the smallest G_max, valid marks configurations the
+    device evaluated (finite, M positive definite)."""
+    device: str
+    q: NDArray[np.float64]
+    x: NDArray[np.float64]
+    M_min: NDArray[np.float64]
+    M_max: NDArray[np.float64]
+    P_min: NDArray[np.float64]
+    P_max: NDArray[np.float64]
+    noise_free: NDArray[np.float64]
+    noise_joint: NDArray[np.int64]
+    G_min: NDArray[np.float64]
+    G_max: NDArray[np.float64]
+    u: NDArray[np.float64]
+    valid: NDArray[np.bool_]
+    joints: tuple[int, int]
+    threads: int
+    seconds: float
+
+    @property
+    def weakest(self) -> dict[str, Any]:
+        """The configuration of the smallest guaranteed M_max and its answers."""
+        g = np.where(self.valid, self.G_max, np.inf)
+        i = np.unravel_index(int(np.argmin(g)), g.shape)
+        return {"index": [int(k) for k in i], "q": self.q[i].tolist(), "x": self.x[i].tolist(),
+                "G_min": float(self.G_min[i]), "G_max": float(self.G_max[i]),
+                "M_min": float(self.M_min[i]), "M_max": float(self.M_max[i]),
+                "P_min": float(self.P_min[i]), "P_max": float(self.P_max[i]),
+                "noise_free": float(self.noise_free[i]), "noise_joint": int(self.noise_joint[i]),
+                "u": self.u[i].tolist()}
+
+
+_POINT_DTYPE: Optional[np.dtype] = None
+
+
+def _point_dtype() -> np.dtype:
+    global _POINT_DTYPE
+    if _POINT_DTYPE is None:
+        ob = ffi.offsetof("mw_mdof_map_point", "stable")
+        op = ffi.offsetof("mw_mdof_map_point", "passive")
+        names = ["M_min", "M_max", "w_neg", "w_pos", "P_min", "P_max", "noise_free", "noise_joint",
+                 "G_min", "G_max", "u"]
+        formats = ["f8"] * 7 + ["i4", "f8", "f8", ("f8", MAX_DOF)]
+        offsets = [ob + ffi.offsetof("mw_bounds", "M_min"), ob + ffi.offsetof("mw_bounds", "M_max"),
+                   ob + ffi.offsetof("mw_bounds", "omega_star_neg"), ob + ffi.offsetof("mw_bounds", "omega_star_pos"),
+                   op + ffi.offsetof("mw_passivity", "M_min"), op + ffi.offsetof("mw_passivity", "M_max"),
+                   ffi.offsetof("mw_mdof_map_point", "noise_free"), ffi.offsetof("mw_mdof_map_point", "noise_joint"),
+                   ffi.offsetof("mw_mdof_map_point", "M_min"), ffi.offsetof("mw_mdof_map_point", "M_max"),
+                   ffi.offsetof("mw_mdof_map_point", "u")]
+        _POINT_DTYPE = np.dtype({"names": names, "formats": formats, "offsets": offsets,
+                                 "itemsize": ffi.sizeof("mw_mdof_map_point")})
+    return _POINT_DTYPE
+
+
+def workspace_map(device: MdofDevice, controller: Controller, env: Optional[Environment] = None, *,
+                  grid: int = 50, q_range: Optional[Sequence[tuple[float, float]]] = None,
+                  fixed: Optional[dict[int, float]] = None, P: Optional[ArrayLike] = None,
+                  points: int = 0, threads: int = 0) -> WorkspaceMap:
+    """The workspace map of device under controller (mw_mdof_map on all cores):
+    a grid x grid lattice of configurations (joint_grid), the environment env
+    on every Cartesian axis, M_v = mu P (P = I). points: the loci's
+    frequencies (0: 4096, the numbers of mdof_stability_bounds bit for bit;
+    64..65536). Configurations where the device's M is not symmetric positive
+    definite or J not finite are marked invalid (NaN), not an error."""
+    import time
+    if not isinstance(device, MdofDevice):
+        raise TypeError(f"device must be an mwidth.mdof.MdofDevice, got {type(device).__name__}")
+    if not isinstance(controller, Controller):
+        raise TypeError(f"controller must be an mwidth.Controller, got {type(controller).__name__}")
+    if env is not None and not isinstance(env, Environment):
+        raise TypeError(f"env must be an mwidth.Environment, got {type(env).__name__}")
+    for nm, v in (("points", points), ("threads", threads)):
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool):
+            raise TypeError(f"{nm} must be an int, got {type(v).__name__}")
+    if points != 0 and not 64 <= points <= 65536:
+        raise ValueError(f"points must be 0 (4096) or in [64, 65536] frequencies, got {points}")
+    if not 0 <= threads <= 256:
+        raise ValueError(f"threads must be in [0, 256] (0: one per core), got {threads}")
+    e = env or Environment()
+    t0 = time.perf_counter()
+    Q, shape, joints = joint_grid(device, grid, q_range, fixed)
+    x, J, M = device.evaluate(Q)
+    Ms = 0.5 * (M + np.swapaxes(M, 1, 2))
+    finite = np.all(np.isfinite(J.reshape(len(Q), -1)), axis=1) & np.all(np.isfinite(M.reshape(len(Q), -1)), axis=1)
+    ok = finite.copy()
+    if np.any(finite):
+        ev = np.full(len(Q), -1.0)
+        ev[finite] = np.linalg.eigvalsh(Ms[finite])[:, 0]
+        ok &= ev > 0
+        ok &= np.all(np.abs(M - Ms) <= 1e-12 * np.abs(M).max(axis=(1, 2), keepdims=True), axis=(1, 2))
+    idx = np.flatnonzero(ok)
+    arr = _models_c(J[idx], Ms[idx], device, e, P)
+    out = ffi.new("mw_mdof_map_point[]", max(len(idx), 1))
+    index = ffi.new("size_t *")
+    used = ffi.new("int *")
+    perr = new_param_error()
+    check(lib.mw_mdof_map(arr, len(idx), controller._c_loop(), points, threads, out, index, used, perr),
+          "workspace_map", perr)
+    r = np.frombuffer(ffi.buffer(out), dtype=_point_dtype(), count=max(len(idx), 1))[: len(idx)]
+    m = device.n_cart
+
+    def full(name: str, fill: float = np.nan) -> NDArray:
+        a = np.full(len(Q), fill)
+        a[idx] = r[name]
+        return a.reshape(shape)
+
+    u = np.full((len(Q), m), np.nan)
+    u[idx] = r["u"][:, :m]
+    nj = np.full(len(Q), -1, dtype=np.int64)
+    nj[idx] = r["noise_joint"]
+    return WorkspaceMap(device=device.name, q=Q.reshape(shape + (device.n_joints,)), x=x.reshape(shape + (m,)),
+                        M_min=full("M_min"), M_max=full("M_max"), P_min=full("P_min"), P_max=full("P_max"),
+                        noise_free=full("noise_free"), noise_joint=nj.reshape(shape), G_min=full("G_min"),
+                        G_max=full("G_max"), u=u.reshape(shape + (m,)), valid=ok.reshape(shape),
+                        joints=joints, threads=int(used[0]), seconds=time.perf_counter() - t0)

@@ -23,6 +23,7 @@
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
 #include "mwidth/passivity.h"
+#include <stddef.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -101,8 +102,8 @@ int mw_mdof_closed_loop_radius(const mw_mdof_model *model, const mw_loop *loop, 
  * @param model  the model at q (caller memory, read only)
  * @param loop   T [s], filter, delay [samples] (caller memory, read only)
  * @param w      angular frequency [rad/s]
- * @param re     receives Re lambda_i (caller memory, n doubles)
- * @param im     receives Im lambda_i (caller memory, n doubles)
+ * @param re     receives Re lambda_i [1/kg] (caller memory, n doubles)
+ * @param im     receives Im lambda_i [1/kg] (caller memory, n doubles)
  * @param err    receives the rejected field (caller memory; may be NULL)
  * @return MW_OK, MW_EINVAL, MW_ERANGE or MW_ENOCONV */
 int mw_mdof_loop_eigs(const mw_mdof_model *model, const mw_loop *loop, double w, double *re,
@@ -117,7 +118,7 @@ int mw_mdof_loop_eigs(const mw_mdof_model *model, const mw_loop *loop, double w,
  * by a local pattern search (angle steps halved to 1e-6 rad).
  * @param model  the model at q (caller memory, read only)
  * @param loop   T [s], filter, delay [samples] (caller memory, read only)
- * @param u      receives the unit direction (caller memory, m doubles)
+ * @param u      receives the unit direction [1] (caller memory, m doubles)
  * @param out    receives the bounds of mu for that direction [kg] (caller memory)
  * @param err    receives the rejected field (caller memory; may be NULL)
  * @return as mw_mdof_stability_bounds */
@@ -156,13 +157,52 @@ int mw_mdof_passivity_bounds(const mw_mdof_model *model, const mw_loop *loop,
 int mw_mdof_noise_free(const mw_mdof_model *model, const mw_loop *loop, double *mu_max,
                        int *joint, mw_param_error *err);
 
+/* One configuration of a workspace map (mw_mdof_map). */
+typedef struct mw_mdof_map_point {
+    mw_bounds    stable;       /* stable range of mu [kg] (M_v = mu P), the loci on `points` frequencies */
+    mw_passivity passive;      /* passive range of mu [kg] (eq. 11, MIMO; as mw_mdof_passivity_bounds) */
+    double noise_free;         /* noise-free |mu| [kg] (eq. 37 per joint), HUGE_VAL if no joint binds */
+    int    noise_joint;        /* the joint that binds it, -1 if none */
+    double M_min, M_max;       /* the guaranteed range [kg]: stable, passive and noise-free at once */
+    double u[MW_MDOF_MAX];     /* unit Cartesian direction (m entries, the rest 0) of the mode that
+                                * goes unstable at stable.M_max: the eigenvector v of Lj whose
+                                * eigenvalue is -1/M_max there, u the major axis of the ellipse
+                                * J v traces, its largest entry positive; all 0 if M_max is unbounded */
+} mw_mdof_map_point;
+
+/** The workspace map: for each model (one configuration each, the same loop)
+ * the stable, passive and noise-free ranges, their intersection and the
+ * unstable mode's direction. stable is mw_mdof_stability_bounds' crossings
+ * method on `points` log-spaced frequencies (0: its 4096, the same numbers
+ * bit for bit; fewer is faster and may miss a pair of crossings closer than
+ * the spacing); passive and noise_free are mw_mdof_passivity_bounds and
+ * mw_mdof_noise_free. Runs on the pool of mw_stability_bounds_grid (threads
+ * created and joined within the call): threads = 0 one per online CPU, k > 0
+ * at most k. Every model is checked before any work (MW_EINVAL, *index the
+ * model); a failing element (MW_ENOCONV, MW_ERANGE) is left NaN, the others
+ * finished, and the lowest one's code returned with *index.
+ * @param models        the configurations (caller memory, count models, read only)
+ * @param count         number of models, 0 allowed
+ * @param loop          T [s], filter, delay [samples] (caller memory, read only)
+ * @param points        frequencies of the loci scan: 0 (4096) or 64..65536
+ * @param threads       0: one per online CPU; k in 1..256: at most k
+ * @param out           receives one point per model (caller memory, count elements)
+ * @param index         receives the element that failed (caller memory; may be NULL)
+ * @param threads_used  receives the number of threads that ran (caller memory; may be NULL)
+ * @param err           receives the rejected field (caller memory; may be NULL)
+ * @return MW_OK; MW_EINVAL naming the field; MW_ENOMEM; or the lowest failing
+ *         element's MW_ENOCONV / MW_ERANGE */
+int mw_mdof_map(const mw_mdof_model *models, size_t count, const mw_loop *loop, int points,
+                int threads, mw_mdof_map_point *out, size_t *index, int *threads_used,
+                mw_param_error *err);
+
 /** exp(X) (minus_one = 0) or exp(X) - I (minus_one = 1) of a d x d row-major
  * matrix, d <= 3 * MW_MDOF_MAX: scaling to ||X||_1 <= 1/2 and a degree-18
  * Taylor series, squared back (the minus-one form squares as 2F + F^2).
- * @param X          the matrix (caller memory, d*d doubles, read only)
+ * @param X          the matrix [1] (caller memory, d*d doubles, read only)
  * @param d          its order, 1..18
  * @param minus_one  1 for exp(X) - I
- * @param E          receives the result (caller memory, d*d doubles)
+ * @param E          receives the result [1] (caller memory, d*d doubles)
  * @return MW_OK, MW_EINVAL (d), or MW_ERANGE when not finite */
 int mw_mdof_expm(const double *X, int d, int minus_one, double *E);
 
