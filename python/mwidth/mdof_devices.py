@@ -122,8 +122,8 @@ def pantograph(a1: float = 0.06, a2: float = 0.08, a3: float = 0.08, a4: float =
     """The five-bar pantograph: q = (theta1, theta5) [rad], the motor angles of
     the proximal links a1 (motor at the origin) and a4 (motor at (-a5, 0)); x
     the handle [m]. Lengths [m], masses [kg], rotor [kg m^2], b [N m s/rad], c
-    [N m], delta [rad/count]. The map's joint ranges: theta1 in [0.45, 1.75],
-    theta5 in [1.4, 2.7] rad (assembled, away from the singularities)."""
+    [N m], delta [rad/count]. The map's joint ranges: theta1 in [0.3, 1.6],
+    theta5 in [1.5, 2.8] rad (assembled, cond J <= 5 with the defaults)."""
     _positive(a1=a1, a2=a2, a3=a3, a4=a4, a5=a5)
     _nonneg(m_prox=m_prox, m_dist=m_dist, m_handle=m_handle, rotor=rotor)
 
@@ -133,10 +133,11 @@ def pantograph(a1: float = 0.06, a2: float = 0.08, a3: float = 0.08, a4: float =
         d = p4 - p2
         L = np.sqrt(d[0] * d[0] + d[1] * d[1])
         # the circles a2 about p2 and a3 about p4 meet at p2 + A d/L + h n, n the
-        # normal to d chosen so that the handle is above (the working branch)
+        # unit normal (d[1], -d[0])/L: with p4 left of p2 (d pointing to -x) it
+        # points up, the handle above the elbows (the working branch)
         A = (a2 * a2 - a3 * a3 + L * L) / (2 * L)
         h = np.sqrt(a2 * a2 - A * A)
-        p3 = p2 + A * d / L + h * np.array([-d[1], d[0]]) / L
+        p3 = p2 + A * d / L + h * np.array([d[1], -d[0]]) / L
         return p2, p3, p4
 
     def fk(q: NDArray) -> NDArray:
@@ -162,7 +163,7 @@ def pantograph(a1: float = 0.06, a2: float = 0.08, a3: float = 0.08, a4: float =
 
     return MdofDevice(fk=fk, jacobian=jac, mass_matrix=mass, n_joints=2, n_cart=2, B=b, c=c,
                       delta=delta, name="pantograph", q_home=(np.pi / 3, 2 * np.pi / 3),
-                      q_range=((0.45, 1.75), (1.4, 2.7)), batch=_batched(fk, jac, mass),
+                      q_range=((0.3, 1.6), (1.5, 2.8)), batch=_batched(fk, jac, mass),
                       axes=("x", "y"))
 
 
