@@ -39,6 +39,7 @@ BASE = {
     "figure": ["12", "--json"],
     "design": ["--device", "phantom-l2", "--env", "soft", "--M", "0.1", "--families", "cascade", "--orders", "2", "--points", "8", "--json"],
     "compare": ["--device", "phantom-l2", "--added-mass", "0.05", "--Kc", "50", "--Bc", "0.05", "--no-simulate", "--json"],
+    "workspace": ["--grid", "3", "--json"],
 }
 NUMBERS = ["nan", "inf", "-inf", "0", "-0", "-1", "-1e-2", "1e308", "-1e308", "1e-300", "2.5", "text", ""]
 
