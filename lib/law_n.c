@@ -33,11 +33,17 @@ MW_API void mw_law_n_reset(mw_law_n *law, const double *x0)
         law->status |= mw_law_status(&law->ch[k]);
 }
 
-MW_API unsigned mw_law_n_step(mw_law_n *law, const double *J, const double *qq, const double *x,
-                              double *tau)
+/* The step with n and m as arguments, always inlined: with constants (the
+ * cases of mw_law_n_step) the loops unroll, as law.c's sections do. The
+ * status is read from the channel (mw_law_status's bits) without a call. */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline unsigned step_nm(mw_law_n *law, const double *J, const double *qq, const double *x,
+                               double *tau, int n, int m)
 {
     double F[MW_LAW_N_MAX];
-    int i, k, n = law->n, m = law->m;
+    int i, k;
     unsigned st = 0u;
     for (k = 0; k < m; k++) {
         double xk;
@@ -51,7 +57,7 @@ MW_API unsigned mw_law_n_step(mw_law_n *law, const double *J, const double *qq, 
                 xk += J[k * n + i] * qq[i];
         }
         F[k] = mw_law_step(&law->ch[k], xk);
-        st |= mw_law_status(&law->ch[k]);
+        st |= law->ch[k].status;
     }
     for (i = 0; i < n; i++) {
         double t = J[i] * F[0];          /* J^T F, again from the first product */
@@ -59,8 +65,24 @@ MW_API unsigned mw_law_n_step(mw_law_n *law, const double *J, const double *qq, 
             t += J[k * n + i] * F[k];
         tau[i] = t;
     }
+    st &= MW_LAW_SATURATED | MW_LAW_FAULT | MW_LAW_UNPRIMED;   /* mw_law_status's bits */
     law->status = st;
     return st;
+}
+
+MW_API unsigned mw_law_n_step(mw_law_n *law, const double *J, const double *qq, const double *x,
+                              double *tau)
+{
+    int n = law->n, m = law->m;
+    if (n == m) {
+        switch (n) {
+        case 1: return step_nm(law, J, qq, x, tau, 1, 1);
+        case 2: return step_nm(law, J, qq, x, tau, 2, 2);
+        case 3: return step_nm(law, J, qq, x, tau, 3, 3);
+        default: break;
+        }
+    }
+    return step_nm(law, J, qq, x, tau, n, m);
 }
 
 MW_API int mw_law_n_set_M(mw_law_n *law, double M_kg, mw_param_error *err)

@@ -27,7 +27,10 @@ from mwidth.mdof_sim import mdof_simulate, sim_device
 from mwidth import mdof_devices
 
 CTRL = Controller(T=1e-3)                      # the paper's cascade n = 2, 25 Hz
-DAMPING = {"planar2": 1e-3, "pantograph": 2e-5, "phantom-3dof": 1e-4}   # [N m s/rad]
+# joint damping of the flip tests [N m s/rad]: the pantograph's default; the
+# Phantom's 1e-4 leaves its spring modes so lightly damped (~1e-5 per sample)
+# that the M_min side needs 1e7 samples to show, so 5e-2 here
+DAMPING = {"planar2": 1e-3, "pantograph": 2e-5, "phantom-3dof": 5e-2}
 KE = 100.0                                     # [N/m]: holds the handle at q0
 
 # 6 configurations per device; the last of each is near a singularity
@@ -218,16 +221,17 @@ def test_crossings_bound_agrees_with_the_poles_bound(name: str, q0, side: str) -
     assert getattr(a, key) == pytest.approx(getattr(b, key), rel=1e-6)
 
 
-@pytest.mark.xfail(reason="mdof.h crossings miss the lightly damped spring resonance of the Phantom "
-                          "(w ~ 36 rad/s, zeta ~ 1e-3): M_min -0.079 kg where the closed-loop radius "
-                          "and the simulation put it at -6.1e-5 kg", strict=False)
-def test_crossings_bound_phantom_spring() -> None:
+@pytest.mark.xfail(reason="mdof.h's crossings (the default method) miss the Phantom's lightly damped "
+                          "spring modes (b = 1e-4 N m s/rad, Ke = 100 N/m: zeta ~ 5e-4): M_min -0.096, "
+                          "M_max 0.043 kg where the closed-loop radius and the simulation give -8.1e-5 "
+                          "and 0.76 kg", strict=False)
+def test_crossings_bound_phantom_light_damping() -> None:
     d = sim_device("phantom-3dof")
     q0 = CONFIGS["phantom-3dof"][1]
-    model = MdofModel(M=d.mass_matrix(q0), J=d.jacobian(q0), B=DAMPING["phantom-3dof"], Ke=KE)
+    model = MdofModel(M=d.mass_matrix(q0), J=d.jacobian(q0), B=1e-4, Ke=KE)
     a = mdof_stability_bounds(model, CTRL)
     b = mdof_stability_bounds(model, CTRL, method="poles")
-    assert a.M_min == pytest.approx(b.M_min, rel=1e-3)
+    assert (a.M_min, a.M_max) == pytest.approx((b.M_min, b.M_max), rel=1e-3)
 
 
 # ---- the n-axis law ---------------------------------------------------------

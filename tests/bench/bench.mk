@@ -9,10 +9,15 @@
 BENCH_OUT  ?= tests/bench/RESULTS.md
 BENCH_JSON ?= tests/bench/results.json
 BENCH_ONLY ?=
-BENCH_BIN  := $(B)/bench/law_timing
+BENCH_BIN  := $(B)/bench/law_timing $(B)/bench/law_n_timing
 
 # the bare recurrence and the library call compiled in the same build, same flags
 $(B)/bench/law_timing: tests/bench/law_timing.c tests/bench/print_json.h $(STATIC) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
+
+# the n-axis law (law_n.h) at n = 3 against three 1-DOF steps, same build
+$(B)/bench/law_n_timing: tests/bench/law_n_timing.c tests/bench/print_json.h $(STATIC) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $< -o $@ $(STATIC) $(LIB_LIBS)
 
