@@ -20,3 +20,8 @@ def built_lib(root: Path) -> Path:
     """`make lib` once per session; returns the build directory."""
     subprocess.run(["make", "-s", "lib"], cwd=root, check=True)
     return root / "build"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # long runs (e.g. the multi-DOF stability sweeps): `-m "not slow"` leaves them out
+    config.addinivalue_line("markers", "slow: a long test; deselect with -m 'not slow'")
