@@ -825,7 +825,10 @@ static int loci_scan(const mdl *L, int npts, int prune, mw_bounds *out)
                       || fabs(e) > 1.5 * s.cap))
             continue;
         rc = refine_branch(L, cs[c].ta, cs[c].la, cs[c].tb, cs[c].lb, &tx, &lx);
-        if (rc == MW_OK)
+        /* a sign change that was two loci swapping places (the matching's
+         * greedy choice where they pass close) bisects to a point where Im
+         * lambda is not 0: no crossing there */
+        if (rc == MW_OK && fabs(cimag(lx)) <= 1e-6 * cabs(lx))
             take(&s, lx, tx / L->T);
     }
     free(cs);
