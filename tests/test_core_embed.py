@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
+CORE = ("law", "law_n", "filter_core", "lowpass", "diff", "quantize", "errors")
 
 CONSUMER = r"""
 #include <stdio.h>

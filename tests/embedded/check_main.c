@@ -6,8 +6,11 @@
  * of n sections or a filter the host designed. Each case runs
  * twice: as initialised on the target (its own libm exp/expm1 at init), and
  * with the host's pole and gain copied in, which isolates the per-sample
- * arithmetic. Prints one line per case and a summary line that check.py reads. */
+ * arithmetic. The n-axis law (law_n.h) at n = 3 is replayed the same way:
+ * torques and status of every mw_law_n_step against the host's.
+ * Prints one line per case and a summary line that check.py reads. */
 #include "mwidth/law.h"
+#include "mwidth/law_n.h"
 #include "mwidth/quantize.h"
 #include "target.h"
 #include "vectors.c"
@@ -115,6 +118,33 @@ static int replay(const emb_case *c, int host_poles, tally *step, tally *run,
     return 0;
 }
 
+/* the n-axis law: every torque and status of the host's run, bit for bit */
+static int replay_n3(tally *tau_t, tally *stat)
+{
+    mw_law_config cfg;
+    mw_law ch[3];
+    mw_law_n law;
+    int i, j;
+    mw_law_config_default(&cfg);
+    cfg.M = dbl(emb_n3.M); cfg.n = emb_n3.n; cfg.f0 = dbl(emb_n3.f0);
+    cfg.T = dbl(emb_n3.T); cfg.F_max = dbl(emb_n3.F_max);
+    if (mw_law_n_init(&law, ch, 3, 3, &cfg, NULL) != MW_OK)
+        return -1;
+    for (i = 0; i < EMB_N3_SAMPLES; i++) {
+        double J[9], q[3], tau[3];
+        unsigned st;
+        for (j = 0; j < 9; j++)
+            J[j] = dbl(emb_n3_J[i * 9 + j]);
+        for (j = 0; j < 3; j++)
+            q[j] = dbl(emb_n3_q[i * 3 + j]);
+        st = mw_law_n_step(&law, J, q, 0, tau);
+        for (j = 0; j < 3; j++)
+            count(tau_t, u64(tau[j]), emb_n3_tau[i * 3 + j]);
+        count(stat, st, emb_n3_status[i]);
+    }
+    return 0;
+}
+
 static void line(const char *what, const tally *t)
 {
     emb_puts(" ");
@@ -132,7 +162,7 @@ static void line(const char *what, const tally *t)
 
 int main(void)
 {
-    tally q = {0, 0, 0}, all[2][4];
+    tally q = {0, 0, 0}, all[2][4], all_n3[2];
     int k, pass, ok = 1;
 
     for (pass = 0; pass < 2; pass++)
@@ -175,6 +205,17 @@ int main(void)
             emb_puts("\n");
         }
     }
+    {
+        tally nt = {0, 0, 0}, ns = {0, 0, 0};
+        if (replay_n3(&nt, &ns) != 0)
+            ok = 0;
+        emb_puts("law_n n=3");
+        line("tau", &nt);
+        line("status", &ns);
+        emb_puts("\n");
+        all_n3[0] = nt;
+        all_n3[1] = ns;
+    }
     /* summary: machine-readable, one key=same/total/maxulp per quantity */
     emb_puts("SUMMARY quantize=");
     emb_put_u(q.same); emb_puts("/"); emb_put_u(q.total); emb_puts("/"); emb_put_u(q.max_ulp);
@@ -189,6 +230,12 @@ int main(void)
             emb_put_u(all[pass][k].max_ulp);
         }
     }
+    emb_puts(" law_n3.tau=");
+    emb_put_u(all_n3[0].same); emb_puts("/"); emb_put_u(all_n3[0].total); emb_puts("/");
+    emb_put_u(all_n3[0].max_ulp);
+    emb_puts(" law_n3.status=");
+    emb_put_u(all_n3[1].same); emb_puts("/"); emb_put_u(all_n3[1].total); emb_puts("/");
+    emb_put_u(all_n3[1].max_ulp);
     emb_puts(ok ? " ok=1\n" : " ok=0\n");
     return 0;
 }

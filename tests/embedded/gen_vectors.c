@@ -8,12 +8,15 @@
  * with a kick), a NaN fault latched then cleared, the w0 form of the cut-off,
  * a cut-off near Nyquist and positions either side of zero (the floor of
  * negative counts); and the law with Butterworth and Bessel filters (the
- * design, not in the core, from build/libmwidth.a). Built by lib/core.mk. */
+ * design, not in the core, from build/libmwidth.a); and the n-axis law at
+ * n = m = 3 with a Jacobian that changes every sample, saturation and a NaN
+ * on one joint. Built by lib/core.mk. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "mwidth/law.h"
+#include "mwidth/law_n.h"
 #include "mwidth/quantize.h"
 #include "vectors.h"
 
@@ -42,6 +45,65 @@ static emb_case cases[MAX_CASES];
 static uint64_t x_b[MAX_SAMPLES], xq_b[MAX_SAMPLES], f_b[MAX_SAMPLES], r0_b[MAX_SAMPLES];
 static unsigned char op[MAX_SAMPLES], status[MAX_SAMPLES];
 static int ncases, nsamples;
+
+#define N3_SAMPLES 600
+static uint64_t n3_J[N3_SAMPLES * 9], n3_q[N3_SAMPLES * 3], n3_tau[N3_SAMPLES * 3];
+static unsigned char n3_status[N3_SAMPLES];
+
+/* the n-axis law on three joints: q_j a quantized sum of two sinusoids, J
+ * near a Phantom-like 0.2 m/rad diagonal, changing every sample */
+static int add_n3(emb_n3_case *c)
+{
+    mw_law_config cfg;
+    mw_law ch[3];
+    mw_law_n law;
+    double M = 0.4, f0 = 30.0, T = 1e-3, F_max = 20.0, delta = 1.4e-4;
+    int i, j, k;
+    mw_law_config_default(&cfg);
+    cfg.M = M; cfg.n = 2; cfg.f0 = f0; cfg.T = T; cfg.F_max = F_max;
+    if (mw_law_n_init(&law, ch, 3, 3, &cfg, NULL) != MW_OK)
+        return -1;
+    c->M = bits(M); c->f0 = bits(f0); c->T = bits(T); c->F_max = bits(F_max); c->n = 2;
+    c->nan_at = 400; c->nan_joint = 1;
+    for (i = 0; i < N3_SAMPLES; i++) {
+        double J[9], q[3], tau[3], t = i * T;
+        for (k = 0; k < 9; k++)
+            J[k] = (k % 4 == 0 ? 0.2 : 0.0) + 0.05 * sin(0.9 * k + 3.0 * t);
+        for (j = 0; j < 3; j++) {
+            double v = (j - 1) * 0.3 + 0.2 * sin(2.0 * 3.14159265358979 * (1.1 + j) * t)
+                     + 0.01 * sin(2.0 * 3.14159265358979 * 31.0 * t + j);
+            if (i > 150 && i < 170)
+                v += 0.05 * (i - 150);           /* a fast move: saturates */
+            if (mw_quantize(v, delta, &q[j]) != MW_OK)
+                return -1;
+        }
+        if (i == c->nan_at)
+            q[c->nan_joint] = NAN;
+        for (k = 0; k < 9; k++)
+            n3_J[i * 9 + k] = bits(J[k]);
+        for (j = 0; j < 3; j++)
+            n3_q[i * 3 + j] = bits(q[j]);
+        n3_status[i] = (unsigned char)mw_law_n_step(&law, J, q, NULL, tau);
+        for (j = 0; j < 3; j++)
+            n3_tau[i * 3 + j] = bits(tau[j]);
+    }
+    return 0;
+}
+
+static void array_n(const char *type, const char *name, const uint64_t *v, const unsigned char *u, int len)
+{
+    int i;
+    printf("static const %s %s[%d] = {", type, name, len);
+    for (i = 0; i < len; i++) {
+        if (i % 4 == 0)
+            printf("\n   ");
+        if (v)
+            printf(" 0x%016llxu,", (unsigned long long)v[i]);
+        else
+            printf(" %u,", u[i]);
+    }
+    printf("\n};\n");
+}
 
 static int add(const spec *s)
 {
@@ -129,6 +191,7 @@ int main(void)
 {
     static const double f0M[][2] = { {25.0, 0.2}, {100.0, -0.05}, {7.5, 2.0}, {60.0, -0.8} };
     spec s;
+    emb_n3_case n3;
     int n, j, i;
 
     for (n = 0; n <= 4; n++)
@@ -226,5 +289,16 @@ int main(void)
     array("uint64_t", "emb_r0", r0_b, NULL);
     array("unsigned char", "emb_op", NULL, op);
     array("unsigned char", "emb_status", NULL, status);
+
+    if (add_n3(&n3))
+        return 1;
+    printf("#define EMB_N3_SAMPLES %d\n", N3_SAMPLES);
+    printf("static const emb_n3_case emb_n3 = { 0x%016llxu, 0x%016llxu, 0x%016llxu, 0x%016llxu, %d, %d, %d };\n",
+           (unsigned long long)n3.M, (unsigned long long)n3.f0, (unsigned long long)n3.T,
+           (unsigned long long)n3.F_max, n3.n, n3.nan_at, n3.nan_joint);
+    array_n("uint64_t", "emb_n3_J", n3_J, NULL, N3_SAMPLES * 9);
+    array_n("uint64_t", "emb_n3_q", n3_q, NULL, N3_SAMPLES * 3);
+    array_n("uint64_t", "emb_n3_tau", n3_tau, NULL, N3_SAMPLES * 3);
+    array_n("unsigned char", "emb_n3_status", NULL, n3_status, N3_SAMPLES);
     return 0;
 }

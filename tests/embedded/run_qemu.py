@@ -23,11 +23,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
+CORE = ("law", "law_n", "filter_core", "lowpass", "diff", "quantize", "errors")
 # entry points a control loop calls every sample
 PER_SAMPLE = ("mw_law_step", "mw_law_run", "mw_lowpass_step", "mw_diff2_step",
               "mw_quantize", "mw_quantize_counts", "mw_quantize_array",
-              "mw_law_status", "mw_law_saturations", "mw_law_set_M")
+              "mw_law_status", "mw_law_saturations", "mw_law_set_M",
+              "mw_law_n_step", "mw_law_n_status", "mw_law_n_set_M")
 INIT_ONLY = {"exp", "expm1"}
 MEM = {"memcpy", "memset", "memmove"}
 # compiler run-time helpers (libgcc): ARM EABI soft-float and integer helpers
@@ -155,7 +156,8 @@ def cmd_check(a) -> int:
         n = s["host_poles.step"][1]
         print(f"check-embedded {cpu} ({machine}): {'ok' if ok else 'FAILED'}: "
               f"{n} steps x 2 (target init, host poles), mw_law_step, mw_law_run, "
-              f"status, poles and {s['quantize'][1]} quantized positions "
+              f"status, poles and {s['quantize'][1]} quantized positions, "
+              f"{s['law_n3.tau'][1]} torques of mw_law_n_step (n = 3) "
               + ("all bit-identical to the host" if not diffs else
                  "differ: " + ", ".join(f"{k} {v[0]}/{v[1]} max {v[2]} ulp" for k, v in diffs.items())))
         if not ok:

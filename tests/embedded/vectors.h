@@ -20,6 +20,15 @@ typedef struct emb_case {
     uint64_t K, B, Mp, Kc, Bc;             /* its fields [N/m, N*s/m, kg, N/m, N*s/m] */
 } emb_case;
 
+/* the n-axis law (law_n.h), n = m = 3: one law configuration on every
+ * channel, a Jacobian per sample (row-major 3 x 3) and the quantized joints;
+ * the host's torques and status (emb_n3_* arrays, EMB_N3_SAMPLES long) */
+typedef struct emb_n3_case {
+    uint64_t M, f0, T, F_max;              /* law config [kg, Hz, s, N] */
+    int n;                                 /* cascade sections */
+    int nan_at, nan_joint;                 /* a NaN joint reading at that sample (-1: none) */
+} emb_n3_case;
+
 /* per-sample operations before the step */
 #define EMB_OP_RESET 0x1u   /* mw_law_reset(law, emb_r0[i]) */
 #define EMB_OP_NAN   0x2u   /* feed NaN instead of the quantized position */
