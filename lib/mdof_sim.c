@@ -204,7 +204,8 @@ static void planar2_describe(const void *ctx, lumped *L)
 LUMPED_TABLE(planar2)
 
 /* five-bar pantograph: the handle where the circles a2 about p2 and a3 about
- * p4 meet, on the side above the base (the working branch) */
+ * p4 meet, p2 + (A d + h (dy, -dx))/L, d = p4 - p2: with p4 left of p2 the
+ * handle is above the elbows (the working branch, as mdof_devices.py) */
 static int pantograph_points(const void *ctx, const jet *q, jet *p)
 {
     const mw_mdof_pantograph *d = (const mw_mdof_pantograph *)ctx;
@@ -221,8 +222,8 @@ static int pantograph_points(const void *ctx, const jet *q, jet *p)
     if (!(hh.v > 0.0))                 /* out of reach, or exactly singular */
         return MW_ERANGE;
     h = jsqrt(hh);
-    p3x = jadd(p2x, jdiv(jsub(jmul(A, dx), jmul(h, dy)), L));
-    p3y = jadd(p2y, jdiv(jadd(jmul(A, dy), jmul(h, dx)), L));
+    p3x = jadd(p2x, jdiv(jadd(jmul(A, dx), jmul(h, dy)), L));     /* normal (dy, -dx)/L */
+    p3y = jadd(p2y, jdiv(jsub(jmul(A, dy), jmul(h, dx)), L));
     p[0] = jlerp(o1x, p2x, GAUSS);       p[1] = jlerp(oy, p2y, GAUSS);
     p[2] = jlerp(o1x, p2x, 1.0 - GAUSS); p[3] = jlerp(oy, p2y, 1.0 - GAUSS);
     p[4] = jlerp(o5x, p4x, GAUSS);       p[5] = jlerp(oy, p4y, GAUSS);

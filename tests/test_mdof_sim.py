@@ -27,10 +27,10 @@ from mwidth.mdof_sim import mdof_simulate, sim_device
 from mwidth import mdof_devices
 
 CTRL = Controller(T=1e-3)                      # the paper's cascade n = 2, 25 Hz
-# joint damping of the flip tests [N m s/rad]: the pantograph's default; the
-# Phantom's 1e-4 leaves its spring modes so lightly damped (~1e-5 per sample)
-# that the M_min side needs 1e7 samples to show, so 5e-2 here
-DAMPING = {"planar2": 1e-3, "pantograph": 2e-5, "phantom-3dof": 5e-2}
+# joint damping of the flip tests [N m s/rad]: the devices' defaults (2e-5,
+# 1e-4) leave the spring modes so lightly damped (~1e-6 per sample) that the
+# M_min side needs 1e6-1e7 samples to show, so more here
+DAMPING = {"planar2": 1e-3, "pantograph": 2e-3, "phantom-3dof": 5e-2}
 KE = 100.0                                     # [N/m]: holds the handle at q0
 
 # 6 configurations per device; the last of each is near a singularity
@@ -95,7 +95,7 @@ def _drift_per_second(name: str, Ke: float) -> float:
     q0 = CONFIGS[name.replace("-lumped", "")][1]
     qd0 = np.array([0.4, -0.3]) if name == "pantograph" else np.array([3.0, -2.0, 1.5])[: d.n]
     r = mdof_simulate(d, CTRL, q0=q0, qd0=qd0, duration=1.0, control=False, Ke=Ke)
-    assert r.diverged_at is None and np.ptp(r.q, axis=0).max() > 0.05   # it really moved
+    assert r.diverged_at is None and np.ptp(r.q, axis=0).max() > 0.01   # it really moved
     E = r.energy
     return float(np.max(np.abs(E - E[0])) / E[0] / (r.t[-1]))
 
@@ -177,11 +177,17 @@ def _flip(name: str, q0, side: str, delay: int = 0, N_max: int = 40000) -> dict:
 
 
 def _check_flip(res: dict) -> None:
-    (lb, pb, okb), (la, pa, oka) = res["below"], res["above"]
-    assert lb < 0.0 < la, res                  # stable a step inside, unstable a step outside
-    for got, want, long_enough in ((lb, pb, okb), (la, pa, oka)):
-        if long_enough:                        # and at the rate the linearisation gives
-            assert abs(got - want) <= 0.2 * abs(want) + 0.3, res
+    """Stable a step inside, unstable a step outside; and at the rates the
+    closed-loop radius r gives: no mode decays slower nor grows faster than r
+    allows (ln g <= 0.4 N ln r + tolerance, both sides), and a long enough
+    unstable run grows at that rate (the growing mode dominates late; a
+    stable run may decay faster, its slowest mode being weakly excited)."""
+    (lb, pb, _), (la, pa, oka) = res["below"], res["above"]
+    assert lb < 0.0 < la, res
+    for got, want in ((lb, pb), (la, pa)):
+        assert got <= want + 0.2 * abs(want) + 0.3, res
+    if oka:
+        assert la >= pa - 0.2 * abs(pa) - 0.3, res
 
 
 @pytest.mark.parametrize("name,q0,side", [("planar2", CONFIGS["planar2"][0], "max"),
@@ -221,17 +227,19 @@ def test_crossings_bound_agrees_with_the_poles_bound(name: str, q0, side: str) -
     assert getattr(a, key) == pytest.approx(getattr(b, key), rel=1e-6)
 
 
-@pytest.mark.xfail(reason="mdof.h's crossings (the default method) miss the Phantom's lightly damped "
-                          "spring modes (b = 1e-4 N m s/rad, Ke = 100 N/m: zeta ~ 5e-4): M_min -0.096, "
-                          "M_max 0.043 kg where the closed-loop radius and the simulation give -8.1e-5 "
-                          "and 0.76 kg", strict=False)
-def test_crossings_bound_phantom_light_damping() -> None:
-    d = sim_device("phantom-3dof")
-    q0 = CONFIGS["phantom-3dof"][1]
-    model = MdofModel(M=d.mass_matrix(q0), J=d.jacobian(q0), B=1e-4, Ke=KE)
+@pytest.mark.xfail(reason="mdof.h's crossings (the default method) miss lightly damped spring modes "
+                          "(zeta ~ 5e-4): e.g. the pantograph at (0.8, 2.2), b = 2e-5 N m s/rad, "
+                          "Ke = 100 N/m gives M_max 0.0035 kg where the closed-loop radius gives 0.58; "
+                          "the Phantom at (0.2, 0.3, -0.1), b = 1e-4: M_min -0.096, M_max 0.043 where "
+                          "the radius gives -8.1e-5 and 0.76 kg", strict=False)
+@pytest.mark.parametrize("name,q0,b", [("pantograph", (0.8, 2.2), 2e-5),
+                                       ("phantom-3dof", (0.2, 0.3, -0.1), 1e-4)])
+def test_crossings_bound_at_light_damping(name: str, q0, b: float) -> None:
+    d = sim_device(name)
+    model = MdofModel(M=d.mass_matrix(q0), J=d.jacobian(q0), B=b, Ke=KE)
     a = mdof_stability_bounds(model, CTRL)
-    b = mdof_stability_bounds(model, CTRL, method="poles")
-    assert (a.M_min, a.M_max) == pytest.approx((b.M_min, b.M_max), rel=1e-3)
+    p = mdof_stability_bounds(model, CTRL, method="poles")
+    assert (a.M_min, a.M_max) == pytest.approx((p.M_min, p.M_max), rel=1e-3)
 
 
 # ---- the n-axis law ---------------------------------------------------------

@@ -70,7 +70,7 @@ typedef struct mw_mdof_planar2 {
 
 /* five-bar pantograph (Campion, Wang & Hayward 2005 geometry): motors at
  * (0, 0) and (-a5, 0), proximal links a1, a4 at q = (theta1, theta5) [rad],
- * distal links a2, a3 meeting at the handle above the motors; singular where
+ * distal links a2, a3 meeting at the handle above the elbows; singular where
  * the distal links align (and out of reach, MW_ERANGE) */
 typedef struct mw_mdof_pantograph {
     double a1, a2, a3, a4, a5;      /* lengths [m] > 0 */
