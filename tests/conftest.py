@@ -22,11 +22,6 @@ def built_lib(root: Path) -> Path:
     return root / "build"
 
 
-def pytest_configure(config: pytest.Config) -> None:
-    # long runs (e.g. the multi-DOF stability sweeps): `-m "not slow"` leaves them out
-    config.addinivalue_line("markers", "slow: a long test; deselect with -m 'not slow'")
-
-
 def pytest_configure(config) -> None:
     # long or random-set tests; they run in `make test` too (-m "not slow" leaves them out)
     config.addinivalue_line("markers", "slow: a long or random-set test")
