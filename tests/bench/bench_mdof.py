@@ -1,51 +1,62 @@
 # SPDX-License-Identifier: BSD-3-Clause
-"""The multi-DOF workspace map (mdof.h: mw_mdof_map; mwidth.mdof.workspace_map).
+"""Multi-DOF benchmark: the n-axis law (law_n.h) and the multibody simulator.
 
-1. A 100 x 100 map of the 3-DOF Phantom Premium 1.5 (Cavusoglu et al. 2002;
-   q2, q3 over the map's ranges at q1 = 0; T = 1 ms, cascade n = 2 at 25 Hz,
-   one sample of delay, no environment; the loci on 512 frequencies): per
-   configuration the stable, passive and noise-free ranges, the guaranteed
-   range and the unstable mode's direction, on all cores, from the Python call
-   (the device's M(q), J(q) for the lattice included), against 10 000 1-DOF
-   boundaries (mw_stability_bounds, eq. 21) of the same controller in one
-   threaded grid call on the same cores (m = the Phantom's Cartesian mass
-   along y at each configuration). The ratio is the cost of one n-DOF map
-   point in 1-DOF boundaries. Goal: the map <= 10 s on 2 cores."""
+1. ns per sample of mw_law_n_step at n = m = 3 (x = J q_q, three channels,
+   tau = J^T F, a new Jacobian every sample) next to three mw_law_step calls
+   on the same Cartesian positions, alternating within each of 101 rounds of
+   2*10^5 samples (tests/bench/law_n_timing.c, built by tests/bench/bench.mk).
+   Goal: <= 2x the three 1-DOF steps (the mapping, x = J q and J^T F, is 18
+   multiplies and 12 adds beside three law steps of ~10 ns each).
+2. mdof_simulate of the Phantom (3 DOF, RK4, 10 substeps) under the law, in
+   samples per second of simulated loop, next to the 1-DOF mw_simulate
+   (exact matrix exponential, plant.h) for the same number of samples:
+   informative.
+"""
 from __future__ import annotations
 
+import json
 import os
-from typing import Any
+import subprocess
+from pathlib import Path
 
-import numpy as np
+from timing import Stats, interleaved, row
 
-from timing import interleaved, row
+SAMPLES_C = 200_000
+REPS_C = 101
 
 
-def run() -> list[dict[str, Any]]:
-    import mwidth as mw
-    from mwidth.mdof import workspace_map, joint_grid
-    from mwidth.mdof_devices import phantom_3dof
-    dev = phantom_3dof()
-    ctl = mw.Controller(1e-3, mw.Filter.cascade(2, 25.0), 1)
-    Q, _, _ = joint_grid(dev, 100)
-    _, J, M = dev.evaluate(Q)
-    lam = np.linalg.inv(J @ np.linalg.inv(M) @ np.swapaxes(J, 1, 2))     # Cartesian mass matrix
-    m_y = lam[:, 1, 1]
-    b = np.full(m_y.shape, 0.01)
+def _law_n_rows() -> list[dict]:
+    exe = Path(os.environ.get("MW_BUILD_DIR", "build")) / "bench" / "law_n_timing"
+    if not exe.exists():
+        raise FileNotFoundError(f"{exe} not built: run `make bench` (tests/bench/bench.mk builds it)")
+    out = subprocess.run([str(exe), str(SAMPLES_C), str(REPS_C)], check=True, capture_output=True, text=True)
+    d = json.loads(out.stdout)
+    reps = f"{d['reps']} rounds x {d['samples']:.0e} samples"
+    return [row(f"mw_law_n_step, n = m = 3 (J given each step), median of {reps}", Stats(tuple(d["law_n3"])),
+                Stats(tuple(d["three_law"])), "3 x mw_law_step, same rounds", "ns/sample",
+                goal="<= 2x baseline")]
 
-    def ours() -> None:
-        workspace_map(dev, ctl, grid=100, points=512)
 
-    def base() -> None:
-        mw.stability_bounds(mw.Device(m_y, b), ctl)
+def _sim_rows() -> list[dict]:
+    import mwidth
+    from mwidth.mdof_sim import mdof_simulate, sim_device
+    N = 20_000
+    ctrl = mwidth.Controller(T=1e-3)
+    dev = sim_device("phantom-3dof")
+    one = mwidth.Device(m=0.09, b=1e-3, c=0.01)
 
-    t = interleaved({"ours": ours, "base": base}, reps=5)
-    cores = os.cpu_count() or 1
-    ratio = t["ours"].median / t["base"].median
-    return [row(f"workspace map, Phantom 3-DOF, 100 x 100 configurations (stable, passive, noise-free, "
-                f"guaranteed, mode direction), {cores} cores", t["ours"], t["base"],
-                "10 000 1-DOF boundaries (mw_stability_bounds) in one grid call, same cores", "s",
-                goal="<= 10 s",
-                note=f"one map point costs {ratio / 1.0:.0f} 1-DOF boundaries "
-                     f"({t['ours'].median / 1e4 * 1e3:.3f} ms against {t['base'].median / 1e4 * 1e6:.2f} us "
-                     f"per configuration, wall time on {cores} cores)")]
+    def mdof() -> None:
+        mdof_simulate(dev, ctrl, q0=(0.2, 0.3, -0.1), qd0=(0.1, 0.0, 0.0), mu=0.1, samples=N, B=1e-4,
+                      c=2e-3, delta=1.4e-4)
+
+    def single() -> None:
+        mwidth.simulate(one, ctrl, samples=N, v0=0.01)
+
+    t = interleaved({"mdof": mdof, "one": single}, reps=7)
+    return [row(f"mdof_simulate, Phantom 3 DOF, RK4 x 10 substeps, {N} samples", t["mdof"], t["one"],
+                "mwidth.simulate (1 DOF, exact ZOH), same samples", "ksample/s", scale=N / 1e3,
+                invert=True)]
+
+
+def run() -> list[dict]:
+    return _law_n_rows() + _sim_rows()
