@@ -34,7 +34,7 @@ DAMPING = {"planar2": 1e-3, "pantograph": 2e-3, "phantom-3dof": 5e-2}
 KE = 100.0                                     # [N/m]: holds the handle at q0
 
 # 6 configurations per device; the last of each is near a singularity
-# (cond J: planar2 100 at q2 = 0.05, pantograph 23, Phantom 49)
+# (cond J: planar2 100 at q2 = 0.05, pantograph 23, Phantom 41)
 CONFIGS = {
     "planar2": [(0.3, 1.2), (1.0, 2.5), (-0.5, 0.8), (0.0, 1.57), (2.0, 1.0), (0.3, 0.05)],
     "pantograph": [(np.pi / 3, 2 * np.pi / 3), (1.2, 1.9), (0.8, 2.2), (1.4, 2.6), (0.6, 1.7),
