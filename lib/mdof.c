@@ -189,6 +189,8 @@ typedef struct mdl {
     double Af[FMAX * FMAX], Bf[FMAX], Cf[FMAX], Df;
     mw_filter f;
     int marginal;
+    int nres;                     /* lightly damped plant poles: angle and 1 - |z| */
+    double res_th[XMAX], res_w[XMAX];
 } mdl;
 
 /* J^T X J (X m x m, J m x n) */
@@ -371,6 +373,14 @@ static int build(const mw_mdof_model *md, const mw_loop *loop, mdl *L, mw_param_
             for (i = 0; i < L->r; i++)
                 if (hypot(wr[i], wi[i]) > rad)
                     rad = hypot(wr[i], wi[i]);
+        }
+        /* the resonances the log scan could step over: 1 - |z| below 2 % of
+         * the angle (zeta < ~0.02), upper half plane */
+        L->nres = 0;
+        for (i = 0; i < L->r; i++) {
+            double th = atan2(wi[i], wr[i]), w = 1.0 - hypot(wr[i], wi[i]);
+            if (th > TH_LO && th < MW_PI && w > 0.0 && w < 0.02 * th)
+                L->res_th[L->nres] = th, L->res_w[L->nres++] = w;
         }
         if (rad >= 1.0 - 1e-12)
             L->marginal = 1;
@@ -757,6 +767,14 @@ typedef struct cand {
     double complex la, lb;
 } cand;
 
+#define RES_HALF 48
+
+static int dbl_cmp(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : (x > y ? 1 : 0);
+}
+
 static int cand_cmp(const void *a, const void *b)
 {
     double x = fabs(((const cand *)a)->est), y = fabs(((const cand *)b)->est);
@@ -778,14 +796,35 @@ static int loci_scan(const mdl *L, int npts, int prune, mw_bounds *out)
     int i, j, rc;
     s.b = out; s.cap = 1e8 * L->mscale;
     bounds_unset(out);
+    int nth = npts + L->nres * (2 * RES_HALF + 1), k;
+    double *ths = malloc(sizeof(double) * (size_t)nth);
     cs = malloc(sizeof *cs * cap);
-    if (!cs)
+    if (!cs || !ths) {
+        free(cs);
+        free(ths);
         return MW_ENOMEM;
+    }
+    /* the log grid, and around each lightly damped plant pole a linear grid
+     * of half-widths (1 - |z|)/4 over +-RES_HALF/4 of them (the locus turns
+     * there within a few widths) */
+    for (i = 0; i < npts; i++)
+        ths[i] = TH_LO * exp(lr * (double)i / (double)npts);
+    nth = npts;
+    for (k = 0; k < L->nres; k++)
+        for (j = -RES_HALF; j <= RES_HALF; j++) {
+            double th = L->res_th[k] + 0.25 * L->res_w[k] * (double)j;
+            if (th > TH_LO && th < MW_PI)
+                ths[nth++] = th;
+        }
+    if (nth > npts)
+        qsort(ths, (size_t)nth, sizeof(double), dbl_cmp);
     rc = endpoint(L, 0.0, &s);
     if (rc == MW_OK)
         rc = endpoint(L, MW_PI, &s);
-    for (i = 0; rc == MW_OK && i < npts; i++) {
-        double th = TH_LO * exp(lr * (double)i / (double)npts);
+    for (i = 0; rc == MW_OK && i < nth; i++) {
+        double th = ths[i];
+        if (i > 0 && th == ths[i - 1])
+            continue;
         rc = loop_eigs(L, th, cur);
         if (rc != MW_OK)
             break;
@@ -832,6 +871,7 @@ static int loci_scan(const mdl *L, int npts, int prune, mw_bounds *out)
             take(&s, lx, tx / L->T);
     }
     free(cs);
+    free(ths);
     return rc;
 }
 
