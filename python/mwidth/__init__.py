@@ -47,6 +47,8 @@ from .identify import identify, identify_csv  # noqa: E402
 from .experiments import apparent_impedance, m_sweep  # noqa: E402
 from .gate import DEFAULTS, DaemonConfig, Gate, gate, read_daemon_config  # noqa: E402
 from .design import Design, design  # noqa: E402
+from .mdof import MdofDevice, MdofModel, WorkspaceMap, workspace_map  # noqa: E402
+from .mdof_devices import mdof_device  # noqa: E402
 
 __all__ = [
     "__version__", "MwError", "MwValueError",
@@ -67,6 +69,8 @@ __all__ = [
     "apparent_impedance", "m_sweep",
     # the daemon's preflight gate and configuration; design
     "DEFAULTS", "DaemonConfig", "Gate", "gate", "read_daemon_config", "Design", "design",
+    # multi-DOF devices (mdof.h): the n-DOF device, its linearised model, the workspace map
+    "MdofDevice", "MdofModel", "mdof_device", "WorkspaceMap", "workspace_map",
     # deprecated for one release: the renderer_* forms (Controller(..., renderer=...) instead)
     "RendererLimitCycle", "renderer_bounds", "renderer_passivity", "renderer_noise",
     "renderer_impedance", "effective_mass_damping", "renderer_response", "renderer_radius",
