@@ -972,15 +972,100 @@ static int dir_bounds(const mw_mdof_model *md, mdl *L, const double *u, int npts
     return loci(L, npts, out);
 }
 
+/* the coarse pass of the direction search: the Cartesian loop matrix
+ * Gc(th) = F(th) J GD(th) J^T (m x m) on a table of angles, so that the
+ * rank-one loop of a direction u is the scalar u^T Gc u there */
+#define DIR_PTS 512
+
+typedef struct dtab {
+    int m, npts;
+    double th[DIR_PTS + 2];
+    double complex Gc[(DIR_PTS + 2) * 36];
+} dtab;
+
+static void dir_table(const mw_mdof_model *md, const mdl *L, dtab *t)
+{
+    int n = md->n, m = md->m, k, i, j, l;
+    double lr = log(MW_PI / TH_LO);
+    t->m = m; t->npts = DIR_PTS + 2;
+    t->th[0] = 0.0;
+    for (k = 0; k < DIR_PTS; k++)
+        t->th[k + 1] = TH_LO * exp(lr * (double)k / (double)DIR_PTS);
+    t->th[DIR_PTS + 1] = MW_PI;
+    for (k = 0; k < t->npts; k++) {
+        double th = t->th[k];
+        double complex z = cos(th) + I * sin(th), G[36], GJ[36], fz = filt(L, z, th);
+        gd_eval(L, z, G);
+        for (i = 0; i < n; i++)             /* GD J^T: n x m */
+            for (j = 0; j < m; j++) {
+                double complex acc = 0.0;
+                for (l = 0; l < n; l++)
+                    acc += G[i * n + l] * md->J[j * n + l];
+                GJ[i * m + j] = acc;
+            }
+        for (i = 0; i < m; i++)             /* F J GD J^T: m x m */
+            for (j = 0; j < m; j++) {
+                double complex acc = 0.0;
+                for (l = 0; l < n; l++)
+                    acc += md->J[i * n + l] * GJ[l * m + j];
+                t->Gc[k * 36 + i * m + j] = fz * acc;
+            }
+    }
+}
+
+/* the smallest positive critical mu of direction u from the table: -1/Re l
+ * at the endpoints and where Im l changes sign (the chord's zero), l = u^T Gc u */
+static double dir_coarse(const dtab *t, const mdl *L, const double *u)
+{
+    int m = t->m, k, i, j;
+    double best = HUGE_VAL, tr = 0.0, cap, pim = 0.0, pre = 0.0;
+    for (i = 0; i < L->n; i++)
+        tr += L->Mt[i * L->n + i];
+    cap = 1e8 * tr;             /* a generous cap: the final bounds apply mw_mdof's own */
+    for (k = 0; k < t->npts; k++) {
+        double complex v = 0.0;
+        double re, im, mu = HUGE_VAL;
+        for (i = 0; i < m; i++)
+            for (j = 0; j < m; j++)
+                v += u[i] * u[j] * t->Gc[k * 36 + i * m + j];
+        re = creal(v); im = cimag(v);
+        if (k == 0 || k == t->npts - 1) {
+            if (fabs(im) <= 1e-12 * cabs(v) && re != 0.0)
+                mu = -1.0 / re;
+        } else if (im == 0.0 && re != 0.0) {
+            mu = -1.0 / re;
+        } else if (k > 1 && pim != 0.0 && (im > 0.0) != (pim > 0.0)) {
+            double f = pim / (pim - im), r = pre + f * (re - pre);
+            if (r != 0.0)
+                mu = -1.0 / r;
+        }
+        if (mu > 0.0 && mu < best && mu < cap)
+            best = mu;
+        if (k > 0) {
+            pim = im; pre = re;
+        }
+    }
+    return best;
+}
+
 MW_API int mw_mdof_weakest_direction(const mw_mdof_model *md, const mw_loop *loop, double *u,
                                      mw_bounds *out, mw_param_error *err)
 {
     mdl L;
-    mw_bounds b;
-    double best = HUGE_VAL, ba = 0.0, bb = 0.0, v[6], step;
-    int m = md->m, i, j, na, nb, rc = build(md, loop, &L, err), coarse = 512;
+    dtab *t;
+    double best = HUGE_VAL, ba = 0.0, bb = 0.0, v[6], step, b;
+    int m = md->m, i, j, na, nb, rc = build(md, loop, &L, err);
     if (rc != MW_OK)
         return rc;
+    if (m == 1 || L.marginal) {
+        memset(u, 0, sizeof(double) * (size_t)m);
+        u[0] = 1.0;
+        return dir_bounds(md, &L, u, SCAN, out);
+    }
+    t = malloc(sizeof *t);
+    if (!t)
+        return MW_ENOMEM;
+    dir_table(md, &L, t);
     if (m > 3) {                                   /* axes and pairwise bisectors */
         int bi = 0, bj = 0;
         for (i = 0; i < m; i++)
@@ -989,51 +1074,47 @@ MW_API int mw_mdof_weakest_direction(const mw_mdof_model *md, const mw_loop *loo
                 v[i] = 1.0;
                 if (j != i)
                     v[i] = v[j] = sqrt(0.5);
-                rc = dir_bounds(md, &L, v, SCAN, &b);
-                if (rc != MW_OK)
-                    return rc;
-                if (b.M_max < best || (bi == 0 && bj == 0 && i == 0 && j == 0)) {
-                    best = b.M_max; bi = i; bj = j; *out = b;
+                b = dir_coarse(t, &L, v);
+                if (b < best || (i == 0 && j == 0)) {
+                    best = b; bi = i; bj = j;
                 }
             }
+        free(t);
         memset(u, 0, sizeof(double) * (size_t)m);
         u[bi] = 1.0;
         if (bj != bi)
             u[bi] = u[bj] = sqrt(0.5);
-        return MW_OK;
+        return dir_bounds(md, &L, u, SCAN, out);
     }
-    na = m == 1 ? 1 : (m == 2 ? 64 : 24);
+    na = m == 2 ? 64 : 24;
     nb = m == 3 ? 48 : 1;
     for (i = 0; i < na; i++)
         for (j = 0; j < nb; j++) {
             double a = m == 2 ? MW_PI * i / na : 0.5 * MW_PI * (i + 0.5) / na;
             double c = 2.0 * MW_PI * j / nb;
             unit_from_angles(m, a, c, v);
-            rc = dir_bounds(md, &L, v, coarse, &b);
-            if (rc != MW_OK)
-                return rc;
-            if (b.M_max < best || (i == 0 && j == 0)) {
-                best = b.M_max; ba = a; bb = c;
+            b = dir_coarse(t, &L, v);
+            if (b < best || (i == 0 && j == 0)) {
+                best = b; ba = a; bb = c;
             }
         }
     /* pattern search on the angles */
     step = m == 2 ? MW_PI / na : 0.5 * MW_PI / na;
-    while (m > 1 && step > 1e-6) {
-        int moved = 0, s;
-        for (s = 0; s < (m == 3 ? 4 : 2); s++) {
-            double a = ba + ((s == 0) ? step : (s == 1) ? -step : 0.0);
-            double c = bb + ((s == 2) ? step : (s == 3) ? -step : 0.0);
+    while (step > 1e-6) {
+        int moved = 0, k;
+        for (k = 0; k < (m == 3 ? 4 : 2); k++) {
+            double a = ba + ((k == 0) ? step : (k == 1) ? -step : 0.0);
+            double c = bb + ((k == 2) ? step : (k == 3) ? -step : 0.0);
             unit_from_angles(m, a, c, v);
-            rc = dir_bounds(md, &L, v, coarse, &b);
-            if (rc != MW_OK)
-                return rc;
-            if (b.M_max < best) {
-                best = b.M_max; ba = a; bb = c; moved = 1;
+            b = dir_coarse(t, &L, v);
+            if (b < best) {
+                best = b; ba = a; bb = c; moved = 1;
             }
         }
         if (!moved)
             step *= 0.5;
     }
+    free(t);
     unit_from_angles(m, ba, bb, u);
     return dir_bounds(md, &L, u, SCAN, out);
 }

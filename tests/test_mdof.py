@@ -316,3 +316,33 @@ def test_cli_refuses() -> None:
     assert r.returncode == 2 and "--points" in r.stderr
     r = run_cli("workspace", "--device", "omni")
     assert r.returncode == 2 and "--device" in r.stderr
+
+
+# ---- the direction of least margin ----------------------------------------------------
+
+def test_weakest_direction_decoupled() -> None:
+    # M = diag(0.2, 0.05), J = I: the rank-one mu u u^T on axis 1 is the 1-DOF loop of m = 0.05
+    from mwidth.mdof import mdof_weakest_direction
+    md = MdofModel(M=np.diag([0.2, 0.05]), J=np.eye(2), B=0.01)
+    u, b = mdof_weakest_direction(md, CTL)
+    assert_allclose(np.abs(u), [0.0, 1.0], atol=1e-5)
+    assert_allclose(b.M_max, stability_bounds(Device(0.05, 0.01), CTL).M_max, rtol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["pantograph", "phantom-3dof"])
+def test_weakest_direction_is_the_least(name: str) -> None:
+    # no random direction's rank-one bound (P = u u^T, the exact loci) is below the one found
+    from mwidth.mdof import mdof_weakest_direction
+    dev = mdof_device(name)
+    md = dev.at(np.asarray(dev.q_home, dtype=float) + 0.1)
+    u, b = mdof_weakest_direction(md, CTL)
+    assert_allclose(np.linalg.norm(u), 1.0, rtol=1e-12)
+    P = np.outer(u, u)
+    same = mdof_stability_bounds(MdofModel(M=md.M, J=md.J, B=md.B, c=md.c, delta=md.delta, P=P), CTL)
+    assert_allclose(same.M_max, b.M_max, rtol=1e-12)
+    rng = np.random.default_rng(5)
+    for _ in range(30):
+        v = rng.normal(size=dev.n_cart)
+        v /= np.linalg.norm(v)
+        r = mdof_stability_bounds(MdofModel(M=md.M, J=md.J, B=md.B, c=md.c, delta=md.delta, P=np.outer(v, v)), CTL)
+        assert r.M_max >= b.M_max * (1 - 1e-6), (v, r.M_max, b.M_max)

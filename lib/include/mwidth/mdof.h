@@ -115,7 +115,11 @@ int mw_mdof_loop_eigs(const mw_mdof_model *model, const mw_loop *loop, double w,
  * (J^T u), solved by its crossings; u is searched on a grid of directions
  * (m = 2: 64 angles on the half circle; m = 3: 24 x 48 on the half sphere;
  * m = 1: u = 1; m > 3: the m axes and their pairwise bisectors) and refined
- * by a local pattern search (angle steps halved to 1e-6 rad).
+ * by a local pattern search (angle steps halved to 1e-6 rad), both on the
+ * scalar loop u^T (H z^-k J G D J^T) u from a table of the Cartesian loop
+ * matrix on 512 log-spaced angles and the endpoints, each crossing at its
+ * chord's zero of Im; the bounds of the u found are then the crossings method
+ * on 4096 points.
  * @param model  the model at q (caller memory, read only)
  * @param loop   T [s], filter, delay [samples] (caller memory, read only)
  * @param u      receives the unit direction [1] (caller memory, m doubles)
