@@ -15,3 +15,7 @@ echo "wrote scripts/figures/design.png"
 # the Pareto front of the README's `mwidth design` example
 "$MW" design --device phantom-l2 --env soft,medium,rigid --M 0.2 --png scripts/figures/design-front.png > /dev/null
 echo "wrote scripts/figures/design-front.png"
+# the multi-DOF workspace maps of the README's multi-DOF section
+"$MW" workspace --device phantom-3dof --grid 60 --delay 1 --png scripts/figures/workspace-phantom.png > /dev/null
+"$MW" workspace --device pantograph --grid 60 --delay 1 --png scripts/figures/workspace-pantograph.png > /dev/null
+echo "wrote scripts/figures/workspace-phantom.png, scripts/figures/workspace-pantograph.png"

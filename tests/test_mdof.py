@@ -261,6 +261,9 @@ def test_cli_json_is_the_api() -> None:
     assert out["map"]["G_min"] == w.G_min.tolist()
     assert out["valid"] == 16 and out["joints"] == [1, 2]
     assert out["range"]["M_max"] == [float(w.M_max.min()), float(w.M_max.max())]
+    assert out["weakest"]["u_least"] == w.u_least.tolist() and out["weakest"]["M_least"] == w.M_least
+    # here the unstable mode of mu I and the rank-one direction of least margin are one direction
+    assert abs(np.dot(w.u_least, w.weakest["u"])) > 0.9999
 
 
 # ---- refusals ----------------------------------------------------------------------------

@@ -20,7 +20,7 @@ n = m = 1 ``MdofDevice`` (J = 1, M = m), whose analyses give the 1-DOF ones.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
@@ -346,7 +346,9 @@ class WorkspaceMap:
     three at once), u the unstable mode's unit Cartesian direction (..., m),
     x the handle positions (..., m), q the configurations (..., n); weakest:
     the configuration of the smallest G_max, valid marks configurations the
-    device evaluated (finite, M positive definite)."""
+    device evaluated (finite, M positive definite); u_least, M_least: at the
+    weakest configuration, the direction of least margin (the rank-one
+    M_v = mu u u^T first unstable, mdof_weakest_direction) and its M_max [kg]."""
     device: str
     q: NDArray[np.float64]
     x: NDArray[np.float64]
@@ -363,6 +365,8 @@ class WorkspaceMap:
     joints: tuple[int, int]
     threads: int
     seconds: float
+    u_least: Optional[NDArray[np.float64]] = None
+    M_least: float = float("nan")
 
     @property
     def weakest(self) -> dict[str, Any]:
@@ -374,7 +378,8 @@ class WorkspaceMap:
                 "M_min": float(self.M_min[i]), "M_max": float(self.M_max[i]),
                 "P_min": float(self.P_min[i]), "P_max": float(self.P_max[i]),
                 "noise_free": float(self.noise_free[i]), "noise_joint": int(self.noise_joint[i]),
-                "u": self.u[i].tolist()}
+                "u": self.u[i].tolist(),
+                "u_least": None if self.u_least is None else self.u_least.tolist(), "M_least": self.M_least}
 
 
 _POINT_DTYPE: Optional[np.dtype] = None
@@ -402,13 +407,15 @@ def _point_dtype() -> np.dtype:
 def workspace_map(device: MdofDevice, controller: Controller, env: Optional[Environment] = None, *,
                   grid: int = 50, q_range: Optional[Sequence[tuple[float, float]]] = None,
                   fixed: Optional[dict[int, float]] = None, P: Optional[ArrayLike] = None,
-                  points: int = 0, threads: int = 0) -> WorkspaceMap:
+                  points: int = 0, threads: int = 0, least: bool = True) -> WorkspaceMap:
     """The workspace map of device under controller (mw_mdof_map on all cores):
     a grid x grid lattice of configurations (joint_grid), the environment env
     on every Cartesian axis, M_v = mu P (P = I). points: the loci's
     frequencies (0: 4096, the numbers of mdof_stability_bounds bit for bit;
     64..65536). Configurations where the device's M is not symmetric positive
-    definite or J not finite are marked invalid (NaN), not an error."""
+    definite or J not finite are marked invalid (NaN), not an error. least:
+    also the direction of least margin at the weakest configuration (one
+    mdof_weakest_direction call)."""
     import time
     if not isinstance(device, MdofDevice):
         raise TypeError(f"device must be an mwidth.mdof.MdofDevice, got {type(device).__name__}")
@@ -455,8 +462,13 @@ def workspace_map(device: MdofDevice, controller: Controller, env: Optional[Envi
     u[idx] = r["u"][:, :m]
     nj = np.full(len(Q), -1, dtype=np.int64)
     nj[idx] = r["noise_joint"]
-    return WorkspaceMap(device=device.name, q=Q.reshape(shape + (device.n_joints,)), x=x.reshape(shape + (m,)),
+    wm = WorkspaceMap(device=device.name, q=Q.reshape(shape + (device.n_joints,)), x=x.reshape(shape + (m,)),
                         M_min=full("M_min"), M_max=full("M_max"), P_min=full("P_min"), P_max=full("P_max"),
                         noise_free=full("noise_free"), noise_joint=nj.reshape(shape), G_min=full("G_min"),
                         G_max=full("G_max"), u=u.reshape(shape + (m,)), valid=ok.reshape(shape),
                         joints=joints, threads=int(used[0]), seconds=time.perf_counter() - t0)
+    if least and len(idx):
+        wk = wm.weakest
+        u_l, b_l = mdof_weakest_direction(device.at(np.asarray(wk["q"]), e, P), controller)
+        wm = replace(wm, u_least=u_l, M_least=b_l.M_max, seconds=time.perf_counter() - t0)
+    return wm

@@ -43,7 +43,8 @@ def register(sub) -> None:
     add_controller(p, T=1e-3, n=2)
     add_json(p, '"device", "grid", "points", "threads", "seconds", "configurations", "valid", '
                 '"joints" (the two gridded joints), "weakest": {"index", "q" [rad], "x" [m], "G_min", '
-                '"G_max", "M_min", "M_max", "P_min", "P_max", "noise_free" [kg], "noise_joint", "u"}, '
+                '"G_max", "M_min", "M_max", "P_min", "P_max", "noise_free" [kg], "noise_joint", "u" (the '
+                'unstable mode), "u_least" (the rank-one direction of least margin), "M_least" [kg] (its M_max)}, '
                 '"range": {"M_max", "G_max": [min, max] over the valid configurations [kg]}, '
                 '"map": {"q" [rad], "x" [m], "M_min", "M_max", "P_min", "P_max", "noise_free", "G_min", '
                 '"G_max" [kg], "noise_joint", "u"} (row-major lists, null where invalid), '
@@ -88,8 +89,9 @@ def run(args: argparse.Namespace) -> int:
             f"weakest: q = {np.round(wk['q'], 4).tolist()} rad, x = {np.round(wk['x'], 4).tolist()} m: "
             f"guaranteed {wk['G_min']:.4g} < mu < {wk['G_max']:.4g} kg (stable {wk['M_min']:.4g} .. "
             f"{wk['M_max']:.4g}, passive {wk['P_min']:.4g} .. {wk['P_max']:.4g}, noise-free |mu| <= "
-            f"{wk['noise_free']:.4g}, joint {wk['noise_joint']}), mode direction "
-            f"{np.round(wk['u'], 3).tolist()}")
+            f"{wk['noise_free']:.4g}, joint {wk['noise_joint']}), unstable mode along "
+            f"{np.round(wk['u'], 3).tolist()}; least margin along {np.round(wk['u_least'], 3).tolist()} "
+            f"(rank-one M_max {wk['M_least']:.4g} kg)")
     if args.png:
         from ..figures.workspace_map import render_map
         fd = ctl.filter.as_dict()

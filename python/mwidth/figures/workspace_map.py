@@ -60,6 +60,11 @@ def render_map(wmap: Any, path: str, title: str, axes_names: tuple[str, ...] = (
                   headwidth=0, headlength=0, headaxislength=0, width=0.004, color="w")
         ax.plot(w["x"][ia], w["x"][ib], marker="*", ms=16, color="#d22", mec="k",
                 label=f"weakest: guaranteed {w['G_max']:.3g} kg, stable {w['M_max']:.3g} kg")
+        if w.get("u_least") is not None:     # the rank-one direction of least margin there
+            ul = np.asarray(w["u_least"])
+            ax.quiver([w["x"][ia]], [w["x"][ib]], [ul[ia]], [ul[ib]], angles="xy", scale_units="xy",
+                      scale=1.0 / (4 * scale), pivot="mid", headwidth=0, headlength=0, headaxislength=0,
+                      width=0.008, color="#d22", label=f"least margin there: rank-one {w['M_least']:.3g} kg")
         ax.set_xlabel(f"{axes_names[ia]} [m]")
         ax.set_ylabel(f"{axes_names[ib]} [m]")
         ax.set_aspect("equal")
