@@ -42,7 +42,7 @@ __attribute__((always_inline))
 static inline unsigned step_nm(mw_law_n *law, const double *J, const double *qq, const double *x,
                                double *tau, int n, int m)
 {
-    double F[MW_LAW_N_MAX];
+    double F[MW_LAW_N_MAX] = { 0.0 };   /* m >= 1 fills F[0]; the stores of the rest fold away */
     int i, k;
     unsigned st = 0u;
     for (k = 0; k < m; k++) {

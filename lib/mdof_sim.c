@@ -79,8 +79,9 @@ typedef struct lumped {
 static int lumped_jac(const lumped *L, const void *ctx, const double *q, double *pos, double *Jp)
 {
     jet qj[NMAX], p[KMAX * 3];
-    int i, j, r, rows = L->K * L->dim;
+    int i, j, rows = L->K * L->dim;
     for (j = 0; j < L->n; j++) {
+        int r;
         for (i = 0; i < L->n; i++) {
             qj[i] = jc(q[i]);
             qj[i].d = i == j ? 1.0 : 0.0;
