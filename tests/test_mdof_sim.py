@@ -216,30 +216,19 @@ def test_flip_at_the_bound_with_delay(name: str) -> None:
 @pytest.mark.parametrize("name,q0,b", [("planar2", CONFIGS["planar2"][0], DAMPING["planar2"]),
                                        ("pantograph", CONFIGS["pantograph"][0], DAMPING["pantograph"]),
                                        ("pantograph", (0.8, 2.2), 2e-5),
-                                       ("phantom-3dof", CONFIGS["phantom-3dof"][1], DAMPING["phantom-3dof"])])
+                                       ("phantom-3dof", CONFIGS["phantom-3dof"][1], DAMPING["phantom-3dof"]),
+                                       ("phantom-3dof", CONFIGS["phantom-3dof"][1], 1e-4)])
 def test_crossings_bound_agrees_with_the_poles_bound(name: str, q0, b: float) -> None:
     """The characteristic loci's bounds (the default method) are the poles'
-    bounds, which the simulations above confirm; at (0.8, 2.2) with the
-    pantograph's own 2e-5 N m s/rad (zeta ~ 5e-4) the loci once gave M_max
-    0.0035 kg for 0.58."""
+    bounds, which the simulations above confirm; with the devices' own light
+    damping (zeta ~ 5e-4) the loci once missed the spring modes: M_max 0.0035
+    kg for 0.58 on the pantograph at (0.8, 2.2), M_min -0.096 kg for -8.1e-5
+    on the Phantom at (0.2, 0.3, -0.1)."""
     d = sim_device(name)
     model = MdofModel(M=d.mass_matrix(q0), J=d.jacobian(q0), B=b, Ke=KE)
     a = mdof_stability_bounds(model, CTRL)
     p = mdof_stability_bounds(model, CTRL, method="poles")
     assert (a.M_min, a.M_max) == pytest.approx((p.M_min, p.M_max), rel=1e-6)
-
-
-@pytest.mark.xfail(reason="mdof.h's crossings (the default method) miss the Phantom's lightly damped "
-                          "spring modes (b = 1e-4 N m s/rad, Ke = 100 N/m, zeta ~ 5e-4) at "
-                          "(0.2, 0.3, -0.1): M_min -0.096, M_max 0.043 kg where the closed-loop radius "
-                          "gives -8.1e-5 and 0.76 kg", strict=False)
-def test_crossings_bound_phantom_light_damping() -> None:
-    d = sim_device("phantom-3dof")
-    q0 = CONFIGS["phantom-3dof"][1]
-    model = MdofModel(M=d.mass_matrix(q0), J=d.jacobian(q0), B=1e-4, Ke=KE)
-    a = mdof_stability_bounds(model, CTRL)
-    p = mdof_stability_bounds(model, CTRL, method="poles")
-    assert (a.M_min, a.M_max) == pytest.approx((p.M_min, p.M_max), rel=1e-3)
 
 
 # ---- the n-axis law ---------------------------------------------------------
