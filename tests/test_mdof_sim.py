@@ -23,7 +23,7 @@ import pytest
 from mwidth import Controller
 from mwidth._ffi import ffi, lib
 from mwidth.mdof import MdofModel, mdof_closed_loop_radius, mdof_stability_bounds
-from mwidth.mdof_sim import mdof_simulate, sim_device
+from mwidth.mdof_sim import mdof_simulate, sim_device, sim_device_from
 from mwidth import mdof_devices
 
 CTRL = Controller(T=1e-3)                      # the paper's cascade n = 2, 25 Hz
@@ -80,6 +80,18 @@ def test_custom_device_from_python_callables_matches_builtin() -> None:
     kw = dict(q0=(0.3, 1.2), qd0=(0.5, -0.2), samples=200, mu=0.2, B=1e-3, Ke=KE, quantize=False)
     r1, r2 = mdof_simulate(b, CTRL, **kw), mdof_simulate(c, CTRL, **kw)
     assert np.array_equal(r1.q, r2.q) and np.array_equal(r1.tau, r2.tau)
+
+
+def test_any_mdof_device_through_python_callbacks() -> None:
+    """The paper's Phantom from mdof_devices, its Coriolis terms by differences
+    of M, follows the C Phantom (exact Christoffel symbols) closely."""
+    c = sim_device("phantom-3dof")
+    p = sim_device_from(mdof_devices.phantom_3dof())
+    kw = dict(q0=(0.2, 0.3, -0.1), qd0=(1.0, -2.0, 1.5), samples=100, mu=0.1, B=1e-4, Ke=KE,
+              quantize=False, substeps=4)
+    r1, r2 = mdof_simulate(c, CTRL, **kw), mdof_simulate(p, CTRL, **kw)
+    err = np.max(np.abs(r1.q - r2.q))
+    assert 0.0 < err < 1e-9 and np.ptp(r1.q, axis=0).max() > 0.01
 
 
 def test_device_parameters_are_checked() -> None:

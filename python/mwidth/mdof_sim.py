@@ -11,7 +11,8 @@ matrix of Cavusoglu et al. 2002, Coriolis terms from its Christoffel symbols)
 and "phantom-3dof-lumped" (``mdof_devices``' models, same parameters and
 defaults; the Phantom's link inertias as flat keywords), or "custom"
 with Python callables ``mass(q)``, ``bias(q, qd)``, ``jacobian(q)``,
-``fk(q)`` called back from C (slow; for trying a device out).
+``fk(q)`` called back from C (slow; for trying a device out), and
+``sim_device_from(mdof_device)`` any ``mwidth.MdofDevice`` that way.
 Units: rad, rad/s, N m, kg m^2 at the joints; m, N, kg at the handle.
 """
 from __future__ import annotations
@@ -26,7 +27,7 @@ from ._ffi import ffi, lib
 from .controller import Controller
 from .errors import as_float, as_int, check, new_param_error
 
-__all__ = ["SimDevice", "sim_device", "MdofSimResult", "mdof_simulate", "SIM_DEVICES"]
+__all__ = ["SimDevice", "sim_device", "sim_device_from", "MdofSimResult", "mdof_simulate", "SIM_DEVICES"]
 
 _PARAMS = {
     "planar2": ("mw_mdof_planar2", lib.mw_mdof_planar2_default, lib.mw_mdof_dev_planar2, 2, 2),
@@ -144,6 +145,24 @@ class SimDevice:
     def fk(self, q: ArrayLike) -> NDArray[np.float64]:
         """The handle x = fk(q) [m]."""
         return self._call(self.dev.fk, (self.m,), q)
+
+
+def sim_device_from(device: Any, h: float = 1e-6) -> SimDevice:
+    """A "custom" SimDevice from an ``mwidth.MdofDevice`` (its fk, jacobian and
+    mass_matrix callables), with C(q, qd) qd from the Christoffel symbols of
+    M by central differences of step h [rad]: h_i = sum_jk (dM_ij/dq_k -
+    dM_jk/dq_i / 2) qd_j qd_k (error ~ h^2; the built-in C devices are exact)."""
+    n, m = int(device.n_joints), int(device.n_cart)
+    Mf = device.mass_matrix
+
+    def bias(q: NDArray[np.float64], qd: NDArray[np.float64]) -> NDArray[np.float64]:
+        dM = np.stack([(np.asarray(Mf(q + h * e)) - np.asarray(Mf(q - h * e))) / (2 * h)
+                       for e in np.eye(n)], axis=-1)              # dM[i, j, k] = dM_ij / dq_k
+        return np.einsum("ijk,j,k->i", dM, qd, qd) - 0.5 * np.einsum("jki,j,k->i", dM, qd, qd)
+
+    return SimDevice("custom", n=n, m=m, mass=Mf, bias=bias,
+                     jacobian=lambda q: np.asarray(device.jacobian(q), dtype=float).reshape(m, n),
+                     fk=device.fk)
 
 
 def sim_device(name: str, **params: Any) -> SimDevice:
