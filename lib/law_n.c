@@ -33,30 +33,42 @@ MW_API void mw_law_n_reset(mw_law_n *law, const double *x0)
         law->status |= mw_law_status(&law->ch[k]);
 }
 
+/* channel k's position: x_k given, or (J qq)_k from the first product, not
+ * from 0.0: 0.0 + -0.0 would turn a -0 into +0, and n = 1 must be
+ * bit-identical to mw_law_step */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline double chan_x(const double *J, const double *qq, const double *x, int n, int k)
+{
+    double xk;
+    int i;
+    if (x)
+        return x[k];
+    xk = J[k * n] * qq[0];
+    for (i = 1; i < n; i++)
+        xk += J[k * n + i] * qq[i];
+    return xk;
+}
+
 /* The step with n and m as arguments, always inlined: with constants (the
  * cases of mw_law_n_step) the loops unroll, as law.c's sections do. The
- * status is read from the channel (mw_law_status's bits) without a call. */
+ * status is read from the channel (mw_law_status's bits) without a call;
+ * channel 0 before the loop, so that F[0] is set on every path (no
+ * initialiser: that would be a memset per step). */
 #if defined(__GNUC__)
 __attribute__((always_inline))
 #endif
 static inline unsigned step_nm(mw_law_n *law, const double *J, const double *qq, const double *x,
                                double *tau, int n, int m)
 {
-    double F[MW_LAW_N_MAX] = { 0.0 };   /* m >= 1 fills F[0]; the stores of the rest fold away */
+    double F[MW_LAW_N_MAX];
     int i, k;
-    unsigned st = 0u;
-    for (k = 0; k < m; k++) {
-        double xk;
-        if (x) {
-            xk = x[k];
-        } else {
-            /* from the first product, not from 0.0: 0.0 + -0.0 would turn a
-             * -0 into +0, and n = 1 must be bit-identical to mw_law_step */
-            xk = J[k * n] * qq[0];
-            for (i = 1; i < n; i++)
-                xk += J[k * n + i] * qq[i];
-        }
-        F[k] = mw_law_step(&law->ch[k], xk);
+    unsigned st;
+    F[0] = mw_law_step(&law->ch[0], chan_x(J, qq, x, n, 0));
+    st = law->ch[0].status;
+    for (k = 1; k < m; k++) {
+        F[k] = mw_law_step(&law->ch[k], chan_x(J, qq, x, n, k));
         st |= law->ch[k].status;
     }
     for (i = 0; i < n; i++) {

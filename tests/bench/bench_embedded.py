@@ -10,6 +10,8 @@ qemu-system-arm, from one run of `tests/embedded/run_qemu.py bench`:
   call executes including the soft-float helpers. Instructions, not cycles:
   qemu does not model timing (the M7 dual-issues, the M4F's soft-float
   helpers branch a lot).
+- instructions per mw_law_n_step at n = m = 3 (law_n.h, cascade n = 2, a
+  new Jacobian each step) next to three mw_law_step at n = 2, same trace.
 - code size: .text + .rodata of the five core objects (arm-none-eabi-size),
   and what a firmware that calls mw_law_init/reset/step grows by, libgcc and
   newlib's exp/expm1 included.
@@ -51,6 +53,13 @@ def run() -> list[dict]:
             "what": f"mw_law_step on Cortex-M7 (mps2-an500, fpv5-d16), n = {n}, qemu trace of 100 steps",
             "ours": m7["instructions_per_step"][str(n)], "baseline": m4["instructions_per_step"][str(n)],
             "baseline_name": BASE, "unit": "instructions/step", "goal": "",
+        })
+    for cpu, m in (("Cortex-M7 (mps2-an500)", m7), ("Cortex-M4F (mps2-an386)", m4)):
+        rows.append({
+            "what": f"mw_law_n_step, n = m = 3, on {cpu}, qemu trace of 100 steps",
+            "ours": m["instructions_law_n3"]["step"], "baseline": 3 * m["instructions_per_step"]["2"],
+            "baseline_name": "3 x mw_law_step (n = 2), same trace", "unit": "instructions/step",
+            "goal": "<= 2x baseline",
         })
     rows.append({
         "what": "mw_law_init on Cortex-M7, n = 2 (exp/expm1 of the pole included)",

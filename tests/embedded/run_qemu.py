@@ -228,7 +228,7 @@ def stack_usage(build: Path, cpu: str) -> dict[str, int]:
 def count_instructions(qemu: str, machine: str, elf: Path) -> tuple[list[int], int, str]:
     """instructions executed outside bench_main.c's own functions, per phase
     between calls of emb_mark(): [init 0, steps 0, init 1, steps 1, ...]"""
-    own = {"main", "drive", "init_drive", "emb_mark", "paint", "used", "emb_sp"}
+    own = {"main", "drive", "init_drive", "drive_n3", "init_n3", "emb_mark", "paint", "used", "emb_sp"}
     version = re.search(r"version (\d+)\.(\d+)", subprocess.run(
         [qemu, "--version"], capture_output=True, text=True).stdout)
     # one instruction per translation block: -singlestep until qemu 8.1
@@ -264,8 +264,8 @@ def cmd_bench(a) -> int:
         + "; instructions counted in the -singlestep -d exec,nochain trace", "machines": {}}
     for cpu, machine in parse_machines(a.machine):
         phases, steps, err = count_instructions(a.qemu, machine, build / cpu / "bench.elf")
-        if len(phases) != 10:
-            print(f"bench-embedded {cpu}: expected 10 phases, got {len(phases)}:\n{err}")
+        if len(phases) != 12:
+            print(f"bench-embedded {cpu}: expected 12 phases, got {len(phases)}:\n{err}")
             return 1
         stack = {int(m.group(1)): {"init": int(m.group(2)), "step": int(m.group(3))}
                  for m in re.finditer(r"STACK n=(\d+) init=(\d+) step=(\d+)", err)}
@@ -281,6 +281,8 @@ def cmd_bench(a) -> int:
             "stack_measured": stack,
             "instructions_per_step": {n: phases[2 * n + 1] / steps for n in range(5)},
             "instructions_init": {n: phases[2 * n] for n in range(5)},
+            # the n-axis law at n = m = 3 (cascade n = 2): init, then per step
+            "instructions_law_n3": {"init": phases[10], "step": phases[11] / steps},
             "steps": steps,
         }
         result["machines"][cpu] = r
@@ -296,7 +298,9 @@ def cmd_bench(a) -> int:
               f"stack mw_law_step {su.get('mw_law_step')} B (+law_slow {su.get('law_slow')} B), "
               f"mw_law_init {su.get('mw_law_init')} B; measured high-water step "
               f"{max(s['step'] for s in stack.values())} B, init {max(s['init'] for s in stack.values())} B; "
-              f"instructions/step {ips}; init {r['instructions_init'][2]} instructions (n=2)")
+              f"instructions/step {ips}; init {r['instructions_init'][2]} instructions (n=2); "
+              f"mw_law_n_step (n = 3) {r['instructions_law_n3']['step']:.1f} instructions/step, "
+              f"{r['instructions_law_n3']['step'] / (3 * r['instructions_per_step'][2]):.2f}x three n = 2 steps")
     if a.out:
         Path(a.out).write_text(json.dumps(result, indent=1) + "\n")
     return 0
