@@ -781,15 +781,61 @@ static int cand_cmp(const void *a, const void *b)
     return x < y ? -1 : (x > y ? 1 : 0);
 }
 
+static int add_cand(cand **cs, size_t *nc, size_t *cap, double ta, double complex la, double tb,
+                    double complex lb)
+{
+    double f = cimag(la) / (cimag(la) - cimag(lb));
+    double re = creal(la) + f * (creal(lb) - creal(la));
+    if (*nc == *cap) {
+        cand *g = realloc(*cs, sizeof **cs * *cap * 2);
+        if (!g)
+            return MW_ENOMEM;
+        *cs = g;
+        *cap *= 2;
+    }
+    (*cs)[*nc].ta = ta; (*cs)[*nc].tb = tb; (*cs)[*nc].la = la; (*cs)[*nc].lb = lb;
+    (*cs)[*nc].est = re != 0.0 ? -1.0 / re : HUGE_VAL;
+    (*nc)++;
+    return MW_OK;
+}
+
+#define SUB_PTS 32
+
+/* SUB_PTS linear points over (ta, tb), tracked from the eigenvalues la at
+ * ta: every sign change of Im a candidate */
+static int subscan(const mdl *L, double ta, const double complex *la, double tb, cand **cs,
+                   size_t *nc, size_t *cap)
+{
+    double complex run[6], e[6];
+    double tp = ta;
+    int k, j, rc = MW_OK;
+    memcpy(run, la, sizeof run);
+    for (k = 1; rc == MW_OK && k <= SUB_PTS; k++) {
+        double t = ta + (tb - ta) * (double)k / (double)SUB_PTS;
+        rc = loop_eigs(L, t, e);
+        if (rc != MW_OK)
+            break;
+        match(run, e, L->n);
+        for (j = 0; rc == MW_OK && j < L->n; j++)
+            if (cimag(run[j]) != 0.0 && cimag(e[j]) != 0.0 && (cimag(e[j]) > 0.0) != (cimag(run[j]) > 0.0))
+                rc = add_cand(cs, nc, cap, tp, run[j], t, e[j]);
+        memcpy(run, e, sizeof run);
+        tp = t;
+    }
+    return rc;
+}
+
 /* The loci scan on npts log-spaced points; every sign change of Im lambda is
  * bisected, in the order of the estimated |mu| (ties: scan order). prune: a
  * change whose estimate is past 1.5x the bound already found on its side is
- * not bisected (the map's fast scan; the estimate is the chord's, good to the
- * scan's spacing away from sharp resonances) */
+ * not bisected, and where |Im| has a minimum near the real axis between
+ * three points a linear subscan looks for a pair of crossings the spacing
+ * hides (the map's fast scan; the estimate is the chord's) */
 static int loci_scan(const mdl *L, int npts, int prune, mw_bounds *out)
 {
-    double complex prev[6], cur[6];
-    double tprev = 0.0, lr = log(MW_PI / TH_LO);
+    double complex prev[6], cur[6], pprev[6];
+    double tprev = 0.0, tpprev = 0.0, lr = log(MW_PI / TH_LO);
+    int have_pp = 0;
     lsink s;
     cand *cs;
     size_t nc = 0, cap = 64, c;
@@ -830,27 +876,23 @@ static int loci_scan(const mdl *L, int npts, int prune, mw_bounds *out)
             break;
         if (i > 0) {
             match(prev, cur, L->n);
-            for (j = 0; j < L->n; j++) {
-                if (cimag(cur[j]) == 0.0) {
+            for (j = 0; rc == MW_OK && j < L->n; j++) {
+                if (cimag(cur[j]) == 0.0)
                     take(&s, cur[j], th / L->T);
-                } else if (cimag(prev[j]) != 0.0 && (cimag(cur[j]) > 0.0) != (cimag(prev[j]) > 0.0)) {
-                    double f = cimag(prev[j]) / (cimag(prev[j]) - cimag(cur[j]));
-                    double re = creal(prev[j]) + f * (creal(cur[j]) - creal(prev[j]));
-                    if (nc == cap) {
-                        cand *g = realloc(cs, sizeof *cs * cap * 2);
-                        if (!g) {
-                            rc = MW_ENOMEM;
-                            break;
-                        }
-                        cs = g;
-                        cap *= 2;
-                    }
-                    cs[nc].ta = tprev; cs[nc].tb = th; cs[nc].la = prev[j]; cs[nc].lb = cur[j];
-                    cs[nc].est = re != 0.0 ? -1.0 / re : HUGE_VAL;
-                    nc++;
-                }
+                else if (cimag(prev[j]) != 0.0 && (cimag(cur[j]) > 0.0) != (cimag(prev[j]) > 0.0))
+                    rc = add_cand(&cs, &nc, &cap, tprev, prev[j], th, cur[j]);
+                else if (prune && have_pp && fabs(cimag(prev[j])) < fabs(cimag(pprev[j]))
+                         && fabs(cimag(prev[j])) < fabs(cimag(cur[j]))
+                         && fabs(cimag(prev[j])) < 0.3 * cabs(prev[j]))
+                    /* |Im| has a minimum near the real axis between scan points:
+                     * the locus may touch it twice between two points (the fast
+                     * scan's spacing); a linear subscan there finds such a pair */
+                    rc = subscan(L, tpprev, pprev, th, &cs, &nc, &cap);
             }
         }
+        memcpy(pprev, prev, sizeof prev);
+        tpprev = tprev;
+        have_pp = i > 0;
         memcpy(prev, cur, sizeof cur);
         tprev = th;
     }

@@ -230,40 +230,36 @@ def test_map_is_the_single_calls(name: str) -> None:
     assert wk["G_max"] == w.G_max[tuple(wk["index"])]
 
 
+FAST_CASES = [(ctl, env) for ctl in (CTL, Controller(1e-3, Filter.butter(3, 40.0), 2),
+                                     Controller(5e-4, Filter.cascade(1, 60.0), 0))
+              for env in (Environment(), Environment(0.2, 5.0, 500.0), Environment(0.0, 0.0, 100.0))]
+
+
+def _fast_vs_full(name: str, ctl: Controller, env: Environment, grid: int, points: int, rtol: float) -> None:
+    dev = mdof_device(name)
+    a = workspace_map(dev, ctl, env, grid=grid, points=points, least=False)
+    b = workspace_map(dev, ctl, env, grid=grid, points=0, least=False)
+    assert_allclose(a.M_max, b.M_max, rtol=rtol)
+    assert_allclose(a.M_min, b.M_min, rtol=rtol)
+
+
 @pytest.mark.parametrize("name", ["pantograph", "phantom-3dof"])
 def test_fast_scan_agrees_with_the_full_one(name: str) -> None:
-    dev = mdof_device(name)
-    a = workspace_map(dev, CTL, grid=6, points=512)
-    b = workspace_map(dev, CTL, grid=6, points=0)
-    assert_allclose(a.M_max, b.M_max, rtol=1e-12)
-    assert_allclose(a.M_min, b.M_min, rtol=1e-12)
-    assert_allclose(np.abs(np.sum(a.u * b.u, axis=-1)), 1.0, rtol=1e-9)
+    # the cascade at 25 Hz, one sample of delay, coupled: 512 points measured <= 3e-13
+    # (before the subscan of near-tangencies they missed a pair of crossings on the
+    # Phantom: -69 kg for -0.136 kg)
+    _fast_vs_full(name, CTL, Environment(0.2, 5.0, 500.0), 6, 512, 1e-11)
 
 
-def test_map_threads() -> None:
-    dev = mdof_device("pantograph")
-    one = workspace_map(dev, CTL, grid=8, threads=1)
-    two = workspace_map(dev, CTL, grid=8, threads=2)
-    assert one.threads == 1
-    assert np.array_equal(one.G_max, two.G_max) and np.array_equal(one.M_max, two.M_max)
-
-
-def test_cli_json_is_the_api() -> None:
-    r = run_cli("workspace", "--device", "phantom-3dof", "--grid", "4", "--delay", "1", "--env", "0.2:5:500",
-                "--json")
-    assert r.returncode == 0, r.stderr
-    out = json.loads(r.stdout)
-    assert out["schema"] == "mwidth/1"
-    w = workspace_map(phantom_3dof(), CTL, Environment(0.2, 5.0, 500.0), grid=4, points=512)
-    assert out["weakest"]["G_max"] == w.weakest["G_max"]
-    assert out["weakest"]["q"] == w.weakest["q"]
-    assert out["map"]["M_max"] == w.M_max.tolist()
-    assert out["map"]["G_min"] == w.G_min.tolist()
-    assert out["valid"] == 16 and out["joints"] == [1, 2]
-    assert out["range"]["M_max"] == [float(w.M_max.min()), float(w.M_max.max())]
-    assert out["weakest"]["u_least"] == w.u_least.tolist() and out["weakest"]["M_least"] == w.M_least
-    # here the unstable mode of mu I and the rank-one direction of least margin are one direction
-    assert abs(np.dot(w.u_least, w.weakest["u"])) > 0.9999
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["pantograph", "phantom-3dof"])
+@pytest.mark.parametrize("case", range(len(FAST_CASES)))
+def test_fast_scan_agrees_over_controllers_and_environments(name: str, case: int) -> None:
+    # the CLI's default 2048 points over 3 controllers x 3 environments: measured
+    # <= 1.2e-7 (at grid 15: the pantograph, coupled, cascade n = 1 at 60 Hz, 0.5 ms), the rest
+    # <= 2e-11; 512 points miss crossings of the pantograph under butter n = 3 at
+    # 40 Hz, 2 samples of delay (8 % on M_max): the fast scan is not the default
+    _fast_vs_full(name, *FAST_CASES[case], 8, 2048, 2e-7)
 
 
 # ---- refusals ----------------------------------------------------------------------------

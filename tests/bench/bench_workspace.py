@@ -3,7 +3,8 @@
 
 1. A 100 x 100 map of the 3-DOF Phantom Premium 1.5 (Cavusoglu et al. 2002;
    q2, q3 over the map's ranges at q1 = 0; T = 1 ms, cascade n = 2 at 25 Hz,
-   one sample of delay, no environment; the loci on 512 frequencies): per
+   one sample of delay, no environment; the loci on 512 frequencies, and on
+   the CLI's default 2048): per
    configuration the stable, passive and noise-free ranges, the guaranteed
    range and the unstable mode's direction, on all cores, from the Python call
    (the device's M(q), J(q) for the lattice included), against 10 000 1-DOF
@@ -34,16 +35,26 @@ def run() -> list[dict[str, Any]]:
     b = np.full(m_y.shape, 0.01)
 
     def ours() -> None:
+        workspace_map(dev, ctl, grid=100, points=2048)
+
+    def fast() -> None:
         workspace_map(dev, ctl, grid=100, points=512)
 
     def base() -> None:
         mw.stability_bounds(mw.Device(m_y, b), ctl)
 
-    t = interleaved({"ours": ours, "base": base}, reps=5)
+    t = interleaved({"ours": ours, "fast": fast, "base": base}, reps=5)
     cores = os.cpu_count() or 1
     ratio = t["ours"].median / t["base"].median
+    rf = t["fast"].median / t["base"].median
     return [row(f"workspace map, Phantom 3-DOF, 100 x 100 configurations (stable, passive, noise-free, "
-                f"guaranteed, mode direction), {cores} cores", t["ours"], t["base"],
+                f"guaranteed, mode direction; loci on 512 frequencies, --points 512), {cores} cores",
+                t["fast"], t["base"],
+                "10 000 1-DOF boundaries (mw_stability_bounds) in one grid call, same cores", "s",
+                goal="<= 10 s", note=f"one map point costs {rf:.0f} 1-DOF boundaries"),
+            row(f"workspace map, Phantom 3-DOF, 100 x 100 configurations (stable, passive, noise-free, "
+                f"guaranteed, mode direction; loci on 2048 frequencies, the CLI's default), {cores} cores",
+                t["ours"], t["base"],
                 "10 000 1-DOF boundaries (mw_stability_bounds) in one grid call, same cores", "s",
                 goal="<= 10 s",
                 note=f"one map point costs {ratio / 1.0:.0f} 1-DOF boundaries "

@@ -32,9 +32,10 @@ def register(sub) -> None:
                    help="built-in n-DOF device (default pantograph)")
     p.add_argument("--grid", type=Num(2, 400, "points per side", integer=True), default=50, metavar="N",
                    help="configurations per side of the lattice, 2..400 (default 50)")
-    p.add_argument("--points", type=Num(0, 65536, "frequencies", integer=True), default=512, metavar="K",
+    p.add_argument("--points", type=Num(0, 65536, "frequencies", integer=True), default=2048, metavar="K",
                    help="frequencies of the loci scan: 0 (4096, the single analysis bit for bit) or "
-                        "64..65536 (default 512)")
+                        "64..65536 (default 2048; fewer is faster and may miss crossings: 512 missed 8 %% "
+                        "of M_max on the pantograph under butter n = 3, 2 samples of delay)")
     p.add_argument("--threads", type=Num(0, 256, "", integer=True), default=0, metavar="K",
                    help="threads, 0: one per core (default 0)")
     p.add_argument("--png", metavar="FILE", type=OutPath(IMAGE_SUFFIXES), default=None,
