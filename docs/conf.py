@@ -4,7 +4,10 @@
 The Python API is autodoc + numpydoc over the installed ``mwidth`` package, the
 CLI reference is sphinx-argparse over ``mwidth.cli.build_parser``, the C API is
 generated from the headers' comments by the local extension ``c_api``, and the
-tutorial includes what ``docs/tutorial.sh`` measured (build/docs/gen/tutorial)."""
+tutorial includes what ``docs/tutorial.sh`` measured (build/docs/gen/tutorial).
+The daemon page's key tables come from ``mwidth-rtd --print-keys`` (the local
+extension ``rtd_keys``). MathJax is served from the built pages
+(sphinx-mathjax-offline), never from a CDN."""
 from __future__ import annotations
 
 import sys
@@ -25,15 +28,22 @@ release = version = mwidth.__version__
 extensions = [
     "sphinx.ext.autodoc",
     "sphinx.ext.mathjax",
+    "sphinx-mathjax-offline",   # MathJax shipped with the pages: a lab PC offline renders the math
     "numpydoc",
     "sphinxarg.ext",
     "c_api",
+    "rtd_keys",
 ]
 
 c_api_headers_root = str(ROOT / "lib" / "include")
 
 root_doc = "index"
-exclude_patterns = ["_build"]
+exclude_patterns = ["_build", "_generated"]
+
+# the commands x options table of cli.rst, from the parser at each build
+from cli_parser import options_table_rst  # noqa: E402
+(HERE / "_generated").mkdir(exist_ok=True)
+(HERE / "_generated" / "cli_options.rst").write_text(options_table_rst(), encoding="utf-8")
 templates_path: list[str] = []
 html_theme = "alabaster"
 html_static_path: list[str] = []

@@ -41,7 +41,8 @@ enum {
     LIB_NONE,    /* the row's [lo, hi] */
     LIB_LAW,     /* mw_law_init: the law configuration's field lib_field */
     LIB_LAW_AS,  /* mw_law_config_check, the value put in the law's field lib_field */
-    LIB_DEVICE   /* mw_device_check: the device's field lib_field; empty = the preset's */
+    LIB_DEVICE,  /* mw_device_check: the device's field lib_field; empty = the preset's */
+    LIB_AUTO     /* the row's [lo, hi], or empty (NaN): a preset's or the workspace rule's value */
 };
 
 typedef const char *(*name_fn)(int i);
@@ -72,12 +73,13 @@ typedef struct key_def {
 #define NAME_KEY(s, k, f, nm, ex, def, doc)    ROW(s, k, T_NAME, f, 0, 0, "", nm, ex, LIB_NONE, NULL, def, doc)
 #define NAMES_KEY(s, k, f, nm, def, doc)       ROW(s, k, T_NAMES, f, 0, 0, "", nm, NULL, LIB_NONE, NULL, def, doc)
 #define NUMS_KEY(s, k, f, def, doc)            ROW(s, k, T_NUMS, f, 0, 0, "", NULL, NULL, LIB_NONE, NULL, def, doc)
+#define AUTO_KEY(s, k, f, lo, hi, u, doc)      ROW(s, k, T_DOUBLE, f, lo, hi, u, NULL, NULL, LIB_AUTO, NULL, "", doc)
 /* a number whose range is the library's (lib: LIB_LAW, LIB_LAW_AS, LIB_DEVICE) */
 #define LIB_KEY(s, k, t, f, u, lib, lf, def, doc) ROW(s, k, t, f, 0, 0, u, NULL, NULL, lib, lf, def, doc)
 
 static const char *exp_mode_name(int i)
 {
-    static const char *const n[] = {"none", "impulse", "chirp", "sweep"};
+    static const char *const n[] = {"none", "impulse", "chirp", "sweep", "shake", "hold"};
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
@@ -93,7 +95,7 @@ static const char *renderer_name(int i)
  * checks the two agree row for row */
 const char *mw_rt_backend_name(int i)
 {
-    static const char *const n[] = {"sim", "usb"};
+    static const char *const n[] = {"sim", "usb", "serial"};
     return i >= 0 && i < (int)(sizeof n / sizeof n[0]) ? n[i] : NULL;
 }
 
@@ -139,8 +141,10 @@ static const key_def keys[] = {
              "with law.filter = sos only: second-order sections as scipy's output='sos' gives them, 1 to 4 "
              "rows of 6 numbers b0 b1 b2 a0 a1 a2 (each row is divided by its a0), row after row on this one "
              "line, the numbers separated by commas and/or blanks; the product must be stable and a low-pass of "
-             "DC gain 1 within 1e-9 (libmwidth's mw_filter_init_sos), so give every digit Python prints; at "
-             "most 191 characters. scipy.signal.butter(2, 25, fs=1000, output='sos') is "
+             "DC gain 1 within 1e-9, or within what rounding explains for numbers given to fewer digits (then "
+             "normalised to 1 on row 1's b0 b1 b2: libmwidth's mw_filter_init_sos); at most 767 characters "
+             "(a line may have 1023), enough for 4 rows of scipy's 17-digit numbers. "
+             "scipy.signal.butter(2, 25, fs=1000, output='sos') is "
              "sos = 0.005542717210280682, 0.011085434420561363, 0.005542717210280682, 1, "
              "-1.7786317778245846, 0.8008026466657073 (later rows of scipy's sections are often 1, 2, 1, 1, "
              "a1, a2)"),
@@ -160,6 +164,10 @@ static const key_def keys[] = {
     LIB_KEY("device", "c", T_DOUBLE, c, "N", LIB_DEVICE, "c", "", "Coulomb friction c; empty = the preset's"),
     LIB_KEY("device", "delta", T_DOUBLE, delta, "m", LIB_DEVICE, "delta", "",
             "encoder resolution delta [m/count]; empty = the preset's"),
+    AUTO_KEY("device", "workspace_m", workspace_m, 1e-4, 100, "m",
+             "workspace half-width: |x - x_start| above it is a fault (zero force, amplifier off; x_start = "
+             "the position at the first valid frame); empty = the preset's (libmwidth's "
+             "mw_device_preset_workspace: 0.19 m); required with preset = custom"),
     NAMES_KEY("preflight", "envs", envs, mw_env_preset_name, MW_DEFAULT_ENVS,
               "comma-separated environment presets of libmwidth the gate must be stable for"),
     NUM_KEY("preflight", "margin", margin, 0, 0.99, "", MW_XSTR(MW_DEFAULT_MARGIN),
@@ -175,16 +183,27 @@ static const key_def keys[] = {
             "encoder jump limit: a step larger than v_max*T is a fault"),
     INT_KEY("safety", "stale_frames", stale_frames, 1, 100000, "", "3",
             "sequence number not advancing for this many cycles is a fault"),
-    NUM_KEY("safety", "osc_window_s", osc_window_s, 0.01, 10, "s", "0.5",
-            "instability detector window (saturation share, envelope growth and bound are judged per window)"),
-    NUM_KEY("safety", "saturation_fraction", saturation_fraction, 0.001, 1, "", "0.2",
-            "the law's force at +-F_max for this share of a window is a fault (sustained saturation)"),
-    NUM_KEY("safety", "osc_growth", osc_growth, 1, 1000, "", "2",
-            "an oscillation whose x_q envelope grows by more than this factor from one window to the next is a fault"),
-    NUM_KEY("safety", "osc_floor_m", osc_floor_m, 0, 1, "m", "0.001",
-            "envelope growth counts only above this envelope (hand tremor and encoder noise stay below)"),
-    NUM_KEY("safety", "osc_envelope_max_m", osc_envelope_max_m, 0, 1, "m", "0.005",
-            "a sustained oscillation with an x_q envelope above this is a fault; 0 = off"),
+    BOOL_KEY("safety", "monitor", monitor, "on",
+             "the instability detector (libmwidth's mw_watch: rumble, energy, divergence); off is warned about "
+             "on every start and named in the JSON report"),
+    NUM_KEY("safety", "monitor_f_human_hz", mon_f_human, 0.5, 1000, "Hz", "15",
+            "fastest motion a person makes: a force oscillation with shorter half-cycles than 1/(2 f) can be a "
+            "rumble (taken as 1/(8T) if above)"),
+    NUM_KEY("safety", "monitor_rumble_factor", mon_rumble_factor, 1, 100, "", "3",
+            "a rumble's force swing is at least this times delta ||C||_1, the force the quantizer alone makes"),
+    INT_KEY("safety", "monitor_rumble_cycles", mon_rumble_cycles, 2, 100, "", "4",
+            "rumble half-cycles in a row, none of whose cycles shrinks, that are a fault"),
+    INT_KEY("safety", "monitor_energy_cycles", mon_energy_cycles, 1, 100, "", "2",
+            "half-cycles of x_q in a row whose renderer energy exceeds the device's dissipation and the "
+            "quantization bound, with a growing swing, that are a fault"),
+    NUM_KEY("safety", "monitor_hyst_counts", mon_hyst_counts, 1, 100, "counts", "2",
+            "a reversal of x_q, for the energy half-cycles"),
+    NUM_KEY("safety", "monitor_divergence_window_s", mon_div_window_s, 1e-4, 1, "s", "0.01",
+            "divergence window (taken as 2 T if below)"),
+    INT_KEY("safety", "monitor_divergence_windows", mon_div_windows, 2, 100, "", "4",
+            "windows in a row whose displacement keeps its sign and grows while the renderer drives it"),
+    NUM_KEY("safety", "monitor_divergence_growth", mon_div_growth, 1.001, 10, "", "1.1",
+            "the displacement's growth per divergence window"),
     INT_KEY("safety", "valid_frames", valid_frames, 1, 100000, "", "3",
             "valid frames required before the amplifier is enabled"),
     INT_KEY("safety", "max_lost_frames", max_lost_frames, 0, 32766, "frames", "2",
@@ -197,6 +216,15 @@ static const key_def keys[] = {
     HEX_KEY("usb", "ep_in", ep_in, 0x81, 0x8F, "0x81", "interrupt IN endpoint address"),
     HEX_KEY("usb", "ep_out", ep_out, 0x01, 0x0F, "0x01", "interrupt OUT endpoint address"),
     INT_KEY("usb", "timeout_ms", timeout_ms, 1, 10000, "ms", "5", "per-transfer timeout; a timeout is a fault"),
+    STR_KEY("serial", "path", serial_path, "/dev/ttyACM0",
+            "tty of a device speaking the byte-stream link of rt/link.h (USB CDC-ACM or a UART)"),
+    INT_KEY("serial", "baud", serial_baud, 1200, 4000000, "bit/s", "921600",
+            "line rate, one termios supports (a UART; USB CDC-ACM ignores it)"),
+    INT_KEY("serial", "ident_timeout_ms", serial_ident_timeout_ms, 1, 60000, "ms", "1000",
+            "longest wait at open for the device's IDENT (refused without one), and then for its first IN frame"),
+    INT_KEY("serial", "wait_us", serial_wait_us, 0, 10000000, "us", "0",
+            "longest wait for a new IN frame in a cycle, then the last frame counts again (a repeat: the force is "
+            "held, safety.stale_frames in a row is a fault); 0 = T/2"),
     STR_KEY("gpio", "chip", gpio_chip, "", "GPIO character device (e.g. /dev/gpiochip0); empty = no GPIO lines"),
     INT_KEY("gpio", "amp_line", amp_line, -1, 1023, "", "-1", "amplifier enable output line offset; -1 = none"),
     BOOL_KEY("gpio", "amp_active_low", amp_active_low, "false", "amplifier enable is active low"),
@@ -210,16 +238,32 @@ static const key_def keys[] = {
              "environment preset of libmwidth coupled to the simulated device"),
     NUM_KEY("sim", "x0", sim_x0, -1, 1, "m", "0", "initial position of the simulated device"),
     ENUM_KEY("experiment", "mode", experiment, exp_mode_name, "none",
-             "Sec. VII experiment on the loop: none, impulse, chirp or M-sweep"),
-    NUM_KEY("experiment", "amplitude", exp_amplitude, 0, 1e3, "N", "1",
-            "exogenous force amplitude (impulse height, chirp amplitude)"),
-    NUM_KEY("experiment", "start_s", exp_start_s, 0, 1e6, "s", "0.5", "time of the impulse / start of the chirp"),
+             "Sec. VII experiment on the loop: none, impulse, chirp (A cos, f1 -> f2), sweep (M-sweep), shake "
+             "(A cos at shake_f_hz) or hold (a constant push A). Each is sized so that its predicted excursion stays within half of "
+             "device.workspace_m, for the device (m, b, c) coupled to sim.env (sim backend; free on others) with "
+             "law.K, law.B and law.M < 0: impulse: the coast of p = A width_s against b and c; chirp, shake: "
+             "twice the steady amplitude at the worst frequency (friction as describing function) plus the coast "
+             "from the last velocity; hold: the push over hold_duration_s plus its coast; sweep: one impulse "
+             "per step (rt/experiment.h)"),
+    AUTO_KEY("experiment", "amplitude", exp_amplitude, 0, 1e3, "N",
+             "exogenous force amplitude (impulse height, chirp, shake and hold amplitude), at most "
+             "safety.force_limit; empty = 1 N, or less where the workspace rule needs it; an explicit value "
+             "the rule finds too large is refused naming the largest allowed (--force-unsafe: a warning)"),
+    NUM_KEY("experiment", "start_s", exp_start_s, 0, 1e6, "s", "0.5",
+            "time of the impulse / start of the chirp, shake or hold"),
     NUM_KEY("experiment", "width_s", exp_width_s, 0, 10, "s", "0.005", "impulse width"),
-    NUM_KEY("experiment", "chirp_f1", chirp_f1, 1e-3, 1e4, "Hz", "0.1",
-            "chirp start frequency, below Nyquist 1/(2T)"),
+    AUTO_KEY("experiment", "chirp_f1", chirp_f1, 1e-3, 1e4, "Hz",
+             "chirp start frequency, below Nyquist 1/(2T); empty = the lowest in [0.1 Hz, 0.8 chirp_f2] whose "
+             "predicted excursion stays within half of device.workspace_m"),
     NUM_KEY("experiment", "chirp_f2", chirp_f2, 1e-3, 1e4, "Hz", "5", "chirp end frequency, below Nyquist 1/(2T)"),
     NUM_KEY("experiment", "chirp_duration_s", chirp_duration_s, 1e-3, 1e6, "s", "20",
             "chirp length (linear sweep f1 -> f2)"),
+    NUM_KEY("experiment", "shake_f_hz", shake_f_hz, 1e-3, 1e4, "Hz", "5",
+            "shake frequency, below Nyquist 1/(2T)"),
+    NUM_KEY("experiment", "shake_duration_s", shake_duration_s, 1e-3, 1e6, "s", "2", "shake length"),
+    AUTO_KEY("experiment", "hold_duration_s", hold_duration_s, 1e-3, 1e6, "s",
+             "hold length; empty = the longest in [0.5, 2] s whose predicted excursion stays within half of "
+             "device.workspace_m (A is reduced if even 0.5 s does not fit)"),
     LIB_KEY("experiment", "sweep_M_start", T_DOUBLE, sweep_M_start, "kg", LIB_LAW_AS, "M", "0",
             "M-sweep first virtual mass (a law.M)"),
     LIB_KEY("experiment", "sweep_M_stop", T_DOUBLE, sweep_M_stop, "kg", LIB_LAW_AS, "M", "0.5",
@@ -490,7 +534,7 @@ static void table_range(const key_def *k, char *buf, size_t len)
 static void range_text(const key_def *k, const mw_rt_config *cfg, char *buf, size_t len)
 {
     mw_param_error e;
-    if (k->lib == LIB_NONE) {
+    if (k->lib == LIB_NONE || k->lib == LIB_AUTO) {
         table_range(k, buf, len);
     } else if (lib_range(k, cfg, &e) == 0) {
         interval(buf, len, e.lo, e.hi, e.lo_open, e.hi_open, k->unit);
@@ -550,7 +594,7 @@ static int set_number(const key_def *k, char *field, const char *value, char *ms
     long iv = 0;
     double dv = 0;
     int lz = 0, bad;
-    if (k->lib == LIB_DEVICE && *value == '\0') {   /* empty: the preset's value */
+    if ((k->lib == LIB_DEVICE || k->lib == LIB_AUTO) && *value == '\0') {   /* empty: the preset's value */
         *(double *)(void *)field = NAN;
         return 0;
     }
@@ -562,15 +606,15 @@ static int set_number(const key_def *k, char *field, const char *value, char *ms
         bad = decimal_int(value, &iv, &lz);
     if (k->type != T_DOUBLE && !bad && (iv < INT_MIN || iv > INT_MAX))
         bad = 1;
-    if (k->lib == LIB_NONE) {
+    if (k->lib == LIB_NONE || k->lib == LIB_AUTO) {
         if (k->type == T_DOUBLE)
             bad = bad || dv < k->lo || dv > k->hi;
         else
             bad = bad || iv < (long)k->lo || iv > (long)k->hi;
         table_range(k, r, sizeof r);
-        snprintf(what, sizeof what, "a decimal %s in %s%s%s",
+        snprintf(what, sizeof what, "a decimal %s in %s%s%s%s",
                  k->type == T_DOUBLE ? "number" : k->type == T_HEX ? "or 0x... hexadecimal integer" : "integer",
-                 r, lz ? nz : "", lz ? " (numbers are not octal)" : "");
+                 r, k->lib == LIB_AUTO ? " (or empty)" : "", lz ? nz : "", lz ? " (numbers are not octal)" : "");
     } else {   /* the range is the library's, checked in mw_rt_config_finish */
         snprintf(what, sizeof what, "a decimal %s%s%s%s", k->type == T_DOUBLE ? "number" : "integer",
                  k->lib == LIB_DEVICE ? " (or empty: the preset's)" : "", lz ? nz : "",
@@ -732,7 +776,43 @@ typedef struct parse_ctx {
     int first[NKEYS];       /* line each key was set on, 0 = not yet */
     char reader_msg[80];
     char msg[400];
+    /* a key line longer than libinih's buffer: libinih gets "key = LONG_MARK"
+     * and the handler the value kept here */
+    int long_pending;
+    char long_value[MW_CFG_LINE_MAX + 1];
 } parse_ctx;
+
+#define LONG_MARK "\x1f"   /* a control character: never a value of its own (plain_text) */
+
+/* a line of more than libinih's num - 3 characters: a comment or a key line
+ * of at most MW_CFG_LINE_MAX, split as libinih splits it (the key before the
+ * first '=' or ':', the value after, up to a ';' after a blank, blanks
+ * stripped); into str the line libinih reads instead. 0, or -1 (a section or
+ * syntax line that long) */
+static int long_line(parse_ctx *c, const char *t, size_t n, char *str, int num)
+{
+    size_t k = 0, v, e;
+    if (t[0] == ';' || t[0] == '#') {
+        snprintf(str, (size_t)num, ";\n");
+        return 0;
+    }
+    while (k < n && t[k] != '=' && t[k] != ':' && !(t[k] == ';' && k && (t[k - 1] == ' ' || t[k - 1] == '\t')))
+        k++;
+    if (t[0] == '[' || k == n || t[k] == ';' || k + 8 > (size_t)num)
+        return -1;
+    for (v = k + 1; v < n && (t[v] == ' ' || t[v] == '\t'); v++)
+        ;
+    for (e = v; e < n && !(t[e] == ';' && (t[e - 1] == ' ' || t[e - 1] == '\t')); e++)
+        ;
+    while (e > v && (t[e - 1] == ' ' || t[e - 1] == '\t' || t[e - 1] == '\r'))
+        e--;
+    memcpy(c->long_value, t + v, e - v);
+    c->long_value[e - v] = '\0';
+    c->long_pending = 1;
+    memcpy(str, t, k);
+    snprintf(str + k, (size_t)num - k, "= " LONG_MARK "\n");
+    return 0;
+}
 
 /* fgets for libinih over the text; leading blanks are dropped so that an
  * indented line is a key of its own, never a continuation of the previous
@@ -755,14 +835,24 @@ static char *text_reader(char *str, int num, void *stream)
     while (skip < n && (c->p[skip] == ' ' || c->p[skip] == '\t' || c->p[skip] == '\r' ||
                         c->p[skip] == '\f' || c->p[skip] == '\v'))
         skip++;
-    if (num < 3 || n - skip > (size_t)num - 3) {   /* libinih's buffer: line, "\r\n" and NUL */
+    c->long_pending = 0;   /* a long line libinih did not hand to the handler */
+    if (num < 3 || n - skip > MW_CFG_LINE_MAX) {
         c->bad_line = c->line;
-        snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters", num - 3);
+        snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters", MW_CFG_LINE_MAX);
         return NULL;
     }
-    memcpy(str, c->p + skip, n - skip);
-    str[n - skip] = '\n';
-    str[n - skip + 1] = '\0';
+    if (n - skip > (size_t)num - 3) {   /* libinih's buffer: line, "\r\n" and NUL */
+        if (long_line(c, c->p + skip, n - skip, str, num)) {
+            c->bad_line = c->line;
+            snprintf(c->reader_msg, sizeof c->reader_msg, "longer than %d characters (only key lines "
+                     "may be)", num - 3);
+            return NULL;
+        }
+    } else {
+        memcpy(str, c->p + skip, n - skip);
+        str[n - skip] = '\n';
+        str[n - skip + 1] = '\0';
+    }
     c->p += nl ? n + 1 : n;
     c->left -= nl ? n + 1 : n;
     return str;
@@ -774,6 +864,11 @@ static int key_handler(void *user, const char *section, const char *key, const c
     const key_def *k;
     char inner[300], unq[MW_CFG_STR + 2];
     size_t n = strlen(value);
+    if (c->long_pending && !strcmp(value, LONG_MARK)) {
+        value = c->long_value;   /* the value of a long line (long_line) */
+        n = strlen(value);
+    }
+    c->long_pending = 0;
     if (c->err_line)
         return 1;           /* libinih reads on after an error; the first one counts */
     if (*section == '\0') {
@@ -997,10 +1092,19 @@ const char *mw_rt_filter_text(const mw_rt_config *cfg, char *buf, size_t len)
     mw_law_config lc;
     if (cfg->filter != MW_FILTER_SOS)
         snprintf(buf, len, "%s, order %d, f0 = %s Hz", kind ? kind : "?", cfg->n, mw_rt_number_text(cfg->f0, f0, sizeof f0));
-    else if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) == MW_OK)
-        snprintf(buf, len, "sos, order %d, %d section%s", lc.filter.order, lc.filter.n_sections,
-                 lc.filter.n_sections == 1 ? "" : "s");
-    else
+    else if (mw_rt_law_config(cfg, &lc, msg, sizeof msg) == MW_OK) {
+        double rows[6 * MW_FILTER_MAX_SECTIONS], gain = 1.0;
+        int j, used = snprintf(buf, len, "sos, order %d, %d section%s", lc.filter.order, lc.filter.n_sections,
+                               lc.filter.n_sections == 1 ? "" : "s");
+        /* rounded rows normalised by the library (mw_filter_init_sos): row 1's
+         * numerator as given over the one run is the given DC gain */
+        if (sos_numbers(cfg->sos, rows) > 0)
+            for (j = 0; j < 3 && gain == 1.0; j++)
+                if (lc.filter.sos[0][j] != 0.0)
+                    gain = (rows[j] / rows[3]) / lc.filter.sos[0][j];
+        if (gain != 1.0 && used > 0 && (size_t)used < len)
+            snprintf(buf + used, len - (size_t)used, " (DC gain %.9g of the rounded rows normalised to 1)", gain);
+    } else
         snprintf(buf, len, "sos (invalid)");
     return buf;
 }
@@ -1033,6 +1137,19 @@ int mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msgl
     return MW_OK;
 }
 
+int mw_rt_workspace(const mw_rt_config *cfg, double *workspace_m, char *msg, size_t msglen)
+{
+    if (!isnan(cfg->workspace_m)) {
+        *workspace_m = cfg->workspace_m;
+        return MW_OK;
+    }
+    if (mw_device_preset_workspace(cfg->device, workspace_m) == MW_OK)
+        return MW_OK;
+    snprintf(msg, msglen, "device.workspace_m must be set with device.preset = %s (a number in [0.0001, 100] m)",
+             cfg->device);
+    return MW_EINVAL;
+}
+
 int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
 {
     const char *p = cfg->envs;
@@ -1043,6 +1160,7 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
     mw_param_error e;
     mw_law law;
     mw_device dev;
+    double ws;
     size_t i;
 
     /* the environment list first: the preflight of a caller that ignores the
@@ -1096,6 +1214,20 @@ int mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen)
         snprintf(msg, msglen, "safety.force_limit (%s N) must be <= law.F_max (%s N): the law saturates at F_max, "
                  "so a larger limit never trips", mw_rt_number_text(cfg->force_limit, a, sizeof a),
                  mw_rt_number_text(cfg->F_max, b, sizeof b));
+        return -1;
+    }
+    if (cfg->experiment != MW_EXP_NONE && cfg->exp_amplitude > cfg->force_limit) {
+        snprintf(msg, msglen, "experiment.amplitude (%s N) must be <= safety.force_limit (%s N): a larger "
+                 "excitation would trip the force limit", mw_rt_number_text(cfg->exp_amplitude, a, sizeof a),
+                 mw_rt_number_text(cfg->force_limit, b, sizeof b));
+        return -1;
+    }
+    if (mw_rt_workspace(cfg, &ws, msg, msglen))
+        return -1;
+    if (cfg->experiment == MW_EXP_SHAKE && cfg->shake_f_hz >= nyq) {
+        snprintf(msg, msglen, "experiment.shake_f_hz must be below the Nyquist frequency 1/(2T) = %s Hz at "
+                 "daemon.period_us = %d, got %s", mw_rt_number_text(nyq, a, sizeof a), cfg->period_us,
+                 mw_rt_number_text(cfg->shake_f_hz, b, sizeof b));
         return -1;
     }
     if (cfg->experiment == MW_EXP_CHIRP && (cfg->chirp_f1 >= nyq || cfg->chirp_f2 >= nyq)) {
@@ -1185,7 +1317,7 @@ static void describe(const key_def *k, const mw_rt_config *cfg, char *buf, size_
     case T_HEX:
         range_text(k, cfg, list, sizeof list);
         snprintf(r, sizeof r, "%s in %s%s", k->type == T_DOUBLE ? "number" : "integer", list,
-                 k->lib == LIB_NONE ? "" : k->lib == LIB_DEVICE ? " (libmwidth's mw_device_check)" :
+                 k->lib == LIB_NONE || k->lib == LIB_AUTO ? "" : k->lib == LIB_DEVICE ? " (libmwidth's mw_device_check)" :
                  designed_cutoff(k, cfg) ? " (libmwidth's mw_filter_init)" :
                  k->lib == LIB_LAW ? " (libmwidth's mw_law_init)" : " (libmwidth's mw_law_config_check)");
         break;

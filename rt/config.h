@@ -7,7 +7,9 @@
  * `make rt-config-example` regenerates it).
  *
  * Syntax: INI read by libinih ([section], key = value, ';' comments, leading
- * blanks ignored, no multi-line values, lines of at most 197 characters), at
+ * blanks ignored, no multi-line values, lines of at most MW_CFG_LINE_MAX
+ * characters: libinih's 197 and, for key lines, up to 1023 through the
+ * reader of config.c, for a law.sos of four rows of 17-digit numbers), at
  * most 1 MiB, from a regular file only; a key given twice in one file is an
  * error. Numbers are decimal ("01000" is an error, not octal 512); the USB
  * ids and endpoint addresses also take hexadecimal 0x... . Strings take no
@@ -27,15 +29,18 @@
 
 #define MW_CFG_STR 128
 #define MW_CFG_ENVS_MAX 8
-/* law.sos as written: a value that fits one line of the file ("sos = " and
- * the value within libinih's 197 characters) */
-#define MW_CFG_SOS_TEXT 192
+/* the longest line of a configuration file [characters] */
+#define MW_CFG_LINE_MAX 1023
+/* law.sos as written, at most 767 characters: 24 numbers of up to 23
+ * characters (scipy's repr, "-1.2345678901234567e-05") with their separators
+ * take 598, and "sos = " and the value fit one line */
+#define MW_CFG_SOS_TEXT 768
 
 /* daemon.backend: the value is the index of the name in mw_rt_backend_name(),
  * the one place that maps backend names to kinds. */
-enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1 };
+enum mw_backend_kind { MW_BACKEND_SIM = 0, MW_BACKEND_USB = 1, MW_BACKEND_SERIAL = 2 };
 enum mw_overrun_policy { MW_OVERRUN_FAULT = 0, MW_OVERRUN_COUNT = 1 };
-enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP };
+enum mw_experiment { MW_EXP_NONE = 0, MW_EXP_IMPULSE, MW_EXP_CHIRP, MW_EXP_SWEEP, MW_EXP_SHAKE, MW_EXP_HOLD };
 
 typedef struct mw_rt_config {
     /* [daemon] */
@@ -66,6 +71,7 @@ typedef struct mw_rt_config {
     /* [device] */
     char   device[MW_CFG_STR]; /* preset name, or "custom" */
     double m, b, c, delta;     /* overrides [kg, N*s/m, N, m/count]; NaN = preset */
+    double workspace_m;        /* |x - x_start| above this is a fault [m]; NaN = preset */
     /* [preflight] */
     char   envs[MW_CFG_STR];   /* comma-separated environment presets */
     double margin;             /* M must lie within (1 - margin) of each stability bound */
@@ -79,15 +85,25 @@ typedef struct mw_rt_config {
     /* frame checks (rt/safety.h) */
     int    max_lost_frames;    /* more frames than this missing in one sequence gap is a fault */
     int    frame_dt_tol_us;    /* device-time spacing tolerance around k*T [us] */
-    /* instability detector (lib/include/mwidth/monitor.h) */
-    double osc_window_s;       /* detector window [s] */
-    double saturation_fraction;/* share of a window at +-F_max that is a fault */
-    double osc_growth;         /* envelope growth per window that is a fault */
-    double osc_floor_m;        /* growth counts above this envelope [m] */
-    double osc_envelope_max_m; /* sustained oscillation envelope that is a fault [m]; 0 = off */
+    /* instability detector (lib/include/mwidth/monitor.h, mw_watch); the
+     * thresholds follow from the law and the device (mw_watch_config_for) */
+    int    monitor;            /* 1: on; 0: off (a warning on every start) */
+    double mon_f_human;        /* a rumble half-cycle is shorter than 1/(2 f) [Hz] */
+    double mon_rumble_factor;  /* a rumble swing is this times delta ||C||_1 */
+    int    mon_rumble_cycles;  /* rumble half-cycles in a row */
+    int    mon_energy_cycles;  /* energy half-cycles in a row */
+    double mon_hyst_counts;    /* x_q reversal hysteresis [counts] */
+    double mon_div_window_s;   /* divergence window [s] */
+    int    mon_div_windows;    /* divergence windows in a row */
+    double mon_div_growth;     /* divergence growth per window */
     /* [usb] */
     int    vid, pid, interface, ep_in, ep_out;
     int    timeout_ms;         /* per-transfer timeout [ms] */
+    /* [serial] */
+    char   serial_path[MW_CFG_STR]; /* tty device node, e.g. /dev/ttyACM0 */
+    int    serial_baud;        /* line rate [bit/s] (a UART; ignored by CDC-ACM) */
+    int    serial_ident_timeout_ms; /* longest wait for the device's IDENT at open [ms] */
+    int    serial_wait_us;     /* longest wait for a new IN frame in a cycle [us]; 0: T/2 */
     /* [gpio] */
     char   gpio_chip[MW_CFG_STR]; /* "/dev/gpiochip0"; "" = no GPIO lines */
     int    amp_line, amp_active_low;
@@ -98,11 +114,14 @@ typedef struct mw_rt_config {
     double sim_x0;             /* initial position [m] */
     /* [experiment] */
     int    experiment;         /* MW_EXP_* */
-    double exp_amplitude;      /* exogenous force amplitude [N] */
+    double exp_amplitude;      /* exogenous force amplitude [N]; NaN = by the workspace rule */
     double exp_start_s;        /* impulse time / chirp start [s] */
     double exp_width_s;        /* impulse width [s] */
-    double chirp_f1, chirp_f2; /* chirp start and end frequency [Hz] */
+    double chirp_f1, chirp_f2; /* chirp start (NaN = by the workspace rule) and end frequency [Hz] */
     double chirp_duration_s;   /* [s] */
+    double shake_f_hz;         /* shake frequency [Hz] */
+    double shake_duration_s;   /* [s] */
+    double hold_duration_s;    /* [s]; NaN = by the workspace rule */
     double sweep_M_start, sweep_M_stop, sweep_M_step; /* [kg] */
     double sweep_dwell_s;      /* time at each M, impulse at its start [s] */
     double sweep_window_s;     /* detector window of the sweep [s] */
@@ -112,7 +131,7 @@ typedef struct mw_rt_config {
     char   env_names[MW_CFG_ENVS_MAX][32];
 } mw_rt_config;
 
-/* The i-th backend name ("sim", "usb"), NULL past the last. */
+/* The i-th backend name ("sim", "usb", "serial"), NULL past the last. */
 const char *mw_rt_backend_name(int i);
 
 /* Every key at the default of its table row. */
@@ -133,7 +152,8 @@ int  mw_rt_config_parse(mw_rt_config *cfg, const char *text, size_t len,
 int  mw_rt_config_load(mw_rt_config *cfg, const char *path, char *msg, size_t msglen);
 /* The checks that need every key, after all overrides: the law through
  * mw_law_init and the device through mw_device_check (the error names the
- * key), safety.force_limit <= law.F_max, chirp frequencies below Nyquist
+ * key), safety.force_limit <= law.F_max, experiment.amplitude <=
+ * safety.force_limit, chirp and shake frequencies below Nyquist
  * 1/(2T), ring a power of two, overrun limits ordered, the preflight.envs
  * list (fills n_envs, env_names). 0, or -1 with a one-line reason. */
 int  mw_rt_config_finish(mw_rt_config *cfg, char *msg, size_t msglen);
@@ -152,6 +172,9 @@ int  mw_rt_config_describe(const char *section, const char *key, char *buf, size
 /* Device from [device]: preset, then the m/b/c/delta overrides, checked by
  * mw_device_check (the message names the key). MW_OK or MW_EINVAL. */
 int  mw_rt_device(const mw_rt_config *cfg, mw_device *dev, char *msg, size_t msglen);
+/* device.workspace_m, or the preset's (libmwidth's mw_device_preset_workspace);
+ * device.preset = custom needs it. MW_OK or MW_EINVAL. */
+int  mw_rt_workspace(const mw_rt_config *cfg, double *workspace_m, char *msg, size_t msglen);
 /* Law configuration from [law] and the [daemon] period: the one place the
  * configured low-pass is built. cascade: n and f0 in the law's own fields,
  * lc->filter all zero (the paper's H(z)^n, eq. 3); butter, bessel:

@@ -1,13 +1,50 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* preflight.c: stability range over the configured environments and the
  * eq. (37) noise-free bound (preflight.h), for the loop of mw_rt_loop: the
- * configured filter, never a copy of its design. */
+ * configured filter, never a copy of its design. This is the gate in the
+ * calling process (LAPACK through libmwidth's analysis): the tests and the
+ * gate helper mwidth-rtd-gate link it; the daemon links preflight_child.c,
+ * which runs this code in that helper. */
 #include "preflight.h"
 #include "journal.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+
+/* The sweep changes M in the loop: the detector's quantization bound then
+ * follows |M| ||C_M||_1 + ||C_rest||_1 (>= the norm of the sum), from two
+ * norms computed before the loop. */
+static int watch_sweep_norms(const mw_rt_config *cfg, const mw_law_config *lc, mw_preflight *pf,
+                             char *msg, size_t len)
+{
+    mw_loop loop;
+    mw_renderer m, w;
+    mw_param_error perr;
+    double tail = 0.0;
+    char line[160];
+    int rc;
+    if ((rc = mw_rt_loop(cfg, &loop, msg, len)) != MW_OK)
+        return rc;
+    loop.delay = 0;
+    mw_law_renderer(lc, &w);
+    m = w;
+    m.K = m.B = 0.0;
+    m.M = 1.0;
+    w.M = 0.0;
+    rc = mw_renderer_norm_l1(&loop, &m, 1e-6, &pf->l1_M, &tail, &perr);
+    pf->l1_M += tail;
+    pf->l1_wall = 0.0;
+    if (rc == MW_OK && (w.K != 0.0 || w.B != 0.0)) {
+        rc = mw_renderer_norm_l1(&loop, &w, 1e-6, &pf->l1_wall, &tail, &perr);
+        pf->l1_wall += tail;
+    }
+    if (rc != MW_OK) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, len, "safety: instability detector: the sweep's renderer norm: %s", line);
+    }
+    return rc;
+}
 
 int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen)
 {
@@ -47,7 +84,7 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     pf->T_us = cfg->period_us;
     pf->delay = cfg->delay;
     pf->renderer = r;
-    pf->param = r.kind == MW_RENDERER_INDIRECT ? "Mp" : "M";
+    pf->param = mw_preflight_param_name(&r);
     pf->M = g.M;
     pf->M_min = g.M_min;
     pf->M_max = g.M_max;
@@ -61,30 +98,13 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     pf->c = dev.c;
     pf->stable_ok = g.stable_ok;
     pf->noise_ok = g.noise_ok;
+    /* the instability detector: thresholds from the law and the device (monitor.h) */
+    if ((rc = mw_watch_config_for(&pf->watch, &lc, &dev, &err)) != MW_OK) {
+        mw_param_error_format(&err, line, sizeof line);
+        snprintf(msg, msglen, "safety: instability detector: %s", line);
+        return rc;
+    }
+    if (cfg->experiment == MW_EXP_SWEEP)
+        return watch_sweep_norms(cfg, &lc, pf, msg, msglen);
     return MW_OK;
-}
-
-void mw_preflight_print(const mw_preflight *pf, FILE *out)
-{
-    const mw_renderer *r = &pf->renderer;
-    int pure = r->kind == MW_RENDERER_DIRECT && r->K == 0.0 && r->B == 0.0;
-    mw_say(out, MW_PRI_INFO, "# preflight: loop T = %d us, filter %s, delay %d sample%s\n", pf->T_us, pf->filter,
-           pf->delay, pf->delay == 1 ? "" : "s");
-    if (r->kind == MW_RENDERER_INDIRECT)
-        mw_say(out, MW_PRI_INFO, "# preflight: renderer indirect, Mp = %.6g kg, Kc = %.6g N/m, Bc = %.6g N*s/m\n",
-               r->Mp, r->Kc, r->Bc);
-    else if (!pure)
-        mw_say(out, MW_PRI_INFO, "# preflight: renderer direct, K = %.6g N/m, B = %.6g N*s/m, M = %.6g kg\n",
-               r->K, r->B, r->M);
-    mw_say(out, MW_PRI_INFO, "# preflight: stable range %s in [%.6g, %.6g] kg (bounds set by env %s / %s), "
-                 "allowed with margin [%.6g, %.6g] kg\n",
-            pf->param, pf->M_min, pf->M_max, pf->env_min, pf->env_max, pf->M_lo, pf->M_hi);
-    if (pure)
-        mw_say(out, MW_PRI_INFO, "# preflight: noise-free |M| <= %.6g kg (eq. 37)\n", pf->M_noise_free);
-    else
-        mw_say(out, MW_PRI_INFO, "# preflight: noise (delta/2) ||C||_1 = %.6g N against c = %.6g N "
-                                 "(||C||_1 = %.6g N/m, eqs. 34-37)\n", pf->noise_force, pf->c, pf->C_l1);
-    mw_say(out, MW_PRI_INFO, "# preflight: %s = %.6g kg: %s, %s\n", pf->param, pf->M,
-            pf->stable_ok ? "stable" : "OUTSIDE the stable range",
-            pf->noise_ok ? "noise-free" : "outside the noise-free region (limit cycles possible)");
 }

@@ -6,9 +6,10 @@
 # tests/test_rtd*.py); `make install-rt` installs the binary, the systemd unit,
 # the udev rule and the example configuration.
 
-RT_PARSER_SRC := rt/frame.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
+RT_PARSER_SRC := rt/frame.c rt/link.c rt/config.c rt/cli.c rt/safety.c rt/hist.c
 RT_CORE_SRC   := $(RT_PARSER_SRC) rt/ring.c rt/logger.c rt/rtsys.c rt/experiment.c \
-                 rt/preflight.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
+                 rt/preflight.c rt/preflight_print.c rt/backend.c rt/backend_sim.c rt/backend_usb.c rt/backend_serial.c rt/gpio.c rt/journal.c rt/report.c rt/rtd.c
+RT_CORE_SRC   += rt/outfile.c
 RT_HDR        := $(wildcard rt/*.h)
 # the configuration parser (RT_PARSER_SRC, also in the fuzz targets) needs libinih
 RT_PARSER_LIBS := $(shell pkg-config --libs inih 2>/dev/null || echo -linih)
@@ -19,6 +20,11 @@ RT_CFLAGS     := $(shell pkg-config --cflags $(RT_PKGS) $(RT_SYSTEMD) 2>/dev/nul
 RT_LIBS       := $(shell pkg-config --libs $(RT_PKGS) $(RT_SYSTEMD) 2>/dev/null || echo -lusb-1.0 -lgpiod -linih) -lpthread
 RT_OBJ        := $(patsubst rt/%.c,$(B)/rt/%.o,$(RT_CORE_SRC))
 RTD           := $(B)/mwidth-rtd
+# the daemon runs its preflight gate in the helper mwidth-rtd-gate (rt/preflight_child.c):
+# the daemon links neither preflight.c nor LAPACK, the helper and the tests do
+RTD_GATE      := $(B)/mwidth-rtd-gate
+RTD_OBJ       := $(filter-out $(B)/rt/preflight.o,$(RT_OBJ)) $(B)/rt/preflight_child.o $(B)/rt/main.o
+LIBEXECDIR    ?= $(PREFIX)/libexec
 RT_TEST_SRC   := $(sort $(wildcard tests/rt/test_*.c))
 RT_TEST_BIN   := $(patsubst tests/rt/%.c,$(B)/tests/rt/%,$(RT_TEST_SRC))
 UMOCKDEV_CFLAGS := $(shell pkg-config --cflags umockdev-1.0 2>/dev/null)
@@ -27,9 +33,11 @@ SYSTEMDUNITDIR ?= $(PREFIX)/lib/systemd/system
 UDEVRULESDIR   ?= $(PREFIX)/lib/udev/rules.d
 RTDATADIR      ?= $(PREFIX)/share/mwidth-rtd
 SYSUSERSDIR    ?= $(PREFIX)/lib/sysusers.d
-LIMITSDIR      ?= /etc/security/limits.d
+# outside PREFIX: written only by `make install-system`, never by `make install`
+SYSCONFDIR     ?= /etc
+LIMITSDIR      ?= $(SYSCONFDIR)/security/limits.d
 
-.PHONY: rtd test-rt install-rt uninstall-rt rt-config-example
+.PHONY: rtd test-rt install-rt uninstall-rt install-system uninstall-system rt-config-example
 all: rtd
 test: test-rt
 install: install-rt
@@ -39,8 +47,28 @@ $(B)/rt/%.o: rt/%.c $(RT_HDR) $(LIB_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) $(MW_CFLAGS) $(RT_CFLAGS) -Irt -c $< -o $@
 
-$(RTD): $(RT_OBJ) $(B)/rt/main.o $(STATIC)
-	$(CC) $(CFLAGS) -o $@ $(RT_OBJ) $(B)/rt/main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
+# the helper's install directory is compiled into the daemon: rebuilt when
+# `make install-rt PREFIX=...` names another one (as lib/core.mk does for the .pc)
+RTD_GATE_VARS := $(B)/rt/libexecdir.vars
+$(RTD_GATE_VARS): rtd-gate-vars-force
+	@mkdir -p $(@D)
+	@echo '$(LIBEXECDIR)' | cmp -s - $@ || echo '$(LIBEXECDIR)' > $@
+.PHONY: rtd-gate-vars-force
+$(B)/rt/preflight_child.o: MW_CFLAGS += -DMW_RTD_LIBEXECDIR='"$(LIBEXECDIR)"'
+$(B)/rt/preflight_child.o: $(RTD_GATE_VARS)
+
+# no LAPACK in the real-time process: a libmwidth object that needs it would
+# fail this link (the analysis belongs in the gate helper). Both binaries are
+# linked beside and renamed over: a relink (`make install PREFIX=...` names
+# another helper directory) never leaves a half-written binary to a program
+# running it at that moment.
+$(RTD): $(RTD_OBJ) $(STATIC) | $(RTD_GATE)
+	$(CC) $(CFLAGS) -o $@.tmp $(RTD_OBJ) $(STATIC) $(LDFLAGS) $(RT_LIBS) -lm -lpthread
+	mv -f $@.tmp $@
+
+$(RTD_GATE): $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC)
+	$(CC) $(CFLAGS) -o $@.tmp $(RT_OBJ) $(B)/rt/gate_main.o $(STATIC) $(LDFLAGS) $(RT_LIBS) $(LIB_LIBS)
+	mv -f $@.tmp $@
 
 # the tests that build a umockdev testbed (run under umockdev-wrapper)
 RT_UMOCKDEV_TESTS := test_rt_usb test_rt_gpio
@@ -54,12 +82,22 @@ $(B)/tests/rt/%: tests/rt/%.c tests/c/check.h $(RT_OBJ) $(STATIC)
 comma := ,
 
 rtd: $(RTD)
+# the LD_PRELOAD allocation counter (counts inside shared libraries too);
+# test-rt preloads it before umockdev's library for the USB test (what
+# umockdev-wrapper does, with the counter first, so that it sees the
+# emulator's ioctl() and can set its allocations apart)
+RT_ALLOC_PRELOAD := $(B)/tests/rt/libmwalloc.so
+$(RT_ALLOC_PRELOAD): tests/rt/alloc_preload.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -std=c99 -pedantic -Wall -Wextra $(if $(filter 1,$(MW_WERROR)),-Werror) -shared -fPIC $< -o $@ -ldl -lpthread
 # the USB test needs the umockdev preload library: run it under umockdev-wrapper
-test-rt: $(RTD) $(RT_TEST_BIN)
+test-rt: $(RTD) $(RT_TEST_BIN) $(RT_ALLOC_PRELOAD)
 	@set -e; for t in $(RT_TEST_BIN); do echo "== $$t"; \
 	  case $$t in \
 	  *usb|*gpio) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
-	         rc=0; TMPDIR=$${TMPDIR:-/tmp} umockdev-wrapper $$t || rc=$$?; \
+	         rc=0; case $$t in *usb) pre="$(CURDIR)/$(RT_ALLOC_PRELOAD):libumockdev-preload.so.0";; \
+	                               *) pre="libumockdev-preload.so.0";; esac; \
+	         TMPDIR=$${TMPDIR:-/tmp} LD_PRELOAD="$$pre$${LD_PRELOAD:+:$$LD_PRELOAD}" $$t || rc=$$?; \
 	         if [ $$rc -eq 77 ]; then echo "SKIP $$t: umockdev testbed unavailable"; elif [ $$rc -ne 0 ]; then exit $$rc; fi ;; \
 	  *) $$t ;; esac; done
 
@@ -72,20 +110,48 @@ rt-config-example: $(RTD)
 	    { case $$f in rt/*) echo "; SPDX-License-Identifier: BSD-3-Clause";; esac; $(RTD) --print-config; } > $$f.tmp \
 	    && mv $$f.tmp $$f && echo "wrote $$f"; done
 
+# the man pages, generated from the parsers and kept in the tree (no Python at install)
+MAN_PAGES := docs/man/mwidth.1 docs/man/mwidth-rtd.8
+MANDIR    ?= $(PREFIX)/share/man
+.PHONY: man
+man: $(RTD) venv
+	$(VPY) scripts/manpages.py --rtd $(RTD) --out docs/man
+
 install-rt: $(RTD)
 	install -d $(DESTDIR)$(BINDIR) $(DESTDIR)$(SYSTEMDUNITDIR) $(DESTDIR)$(UDEVRULESDIR) $(DESTDIR)$(RTDATADIR)
 	install -m 755 $(RTD) $(DESTDIR)$(BINDIR)/
+	install -d $(DESTDIR)$(LIBEXECDIR)
+	install -m 755 $(RTD_GATE) $(DESTDIR)$(LIBEXECDIR)/
 	sed -e 's|@BINDIR@|$(BINDIR)|' rt/mwidth-rtd.service.in > $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service
 	install -m 644 rt/60-mwidth-rtd.rules $(DESTDIR)$(UDEVRULESDIR)/
-	install -d $(DESTDIR)$(SYSUSERSDIR) $(DESTDIR)$(LIMITSDIR)
+	install -d $(DESTDIR)$(SYSUSERSDIR)
 	install -m 644 rt/mwidth-rtd.sysusers $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf
-	install -m 644 rt/95-mwidth-rtd.limits.conf $(DESTDIR)$(LIMITSDIR)/
 	install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(RTDATADIR)/
+	install -d $(DESTDIR)$(MANDIR)/man1 $(DESTDIR)$(MANDIR)/man8
+	install -m 644 docs/man/mwidth.1 $(DESTDIR)$(MANDIR)/man1/
+	install -m 644 docs/man/mwidth-rtd.8 $(DESTDIR)$(MANDIR)/man8/
+
+# the host's own configuration, outside PREFIX (run as root, after `make
+# install`): the real-time limits for interactive use by the group mwidth and
+# the configuration the systemd unit starts with (never overwritten). Each
+# file it writes is named on stdout.
+install-system:
+	install -d $(DESTDIR)$(LIMITSDIR)
+	install -m 644 rt/95-mwidth-rtd.limits.conf $(DESTDIR)$(LIMITSDIR)/
+	@echo "install-system: wrote $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf"
+	@if [ -e $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini ]; then \
+	    echo "install-system: kept the existing $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini"; \
+	else install -d $(DESTDIR)$(SYSCONFDIR) && install -m 644 rt/mwidth-rtd.ini.example $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini && \
+	    echo "install-system: wrote $(DESTDIR)$(SYSCONFDIR)/mwidth-rtd.ini (the example: edit [device] and [law] first)"; fi
+
+uninstall-system:
+	rm -f $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf
+	@echo "uninstall-system: removed $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf; $(SYSCONFDIR)/mwidth-rtd.ini is yours and stays"
 
 uninstall-rt:
-	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
+	rm -f $(DESTDIR)$(BINDIR)/mwidth-rtd $(DESTDIR)$(LIBEXECDIR)/mwidth-rtd-gate $(DESTDIR)$(SYSTEMDUNITDIR)/mwidth-rtd.service \
 	      $(DESTDIR)$(UDEVRULESDIR)/60-mwidth-rtd.rules $(DESTDIR)$(SYSUSERSDIR)/mwidth-rtd.conf \
-	      $(DESTDIR)$(LIMITSDIR)/95-mwidth-rtd.limits.conf
+	      $(DESTDIR)$(MANDIR)/man1/mwidth.1 $(DESTDIR)$(MANDIR)/man8/mwidth-rtd.8
 	rm -rf $(DESTDIR)$(RTDATADIR)
 
 # the quality gates (tests/gates.mk) build and run every tests/rt/test_*.c;

@@ -19,6 +19,7 @@ import pytest
 import mwidth as mw
 from mwidth.design import convergence
 from cli_inproc import run_cli
+from conftest import make
 
 DEV = mw.device("phantom-l2")
 ENV_NAMES = ("soft", "medium", "rigid")
@@ -111,13 +112,14 @@ def brute_force(M: float, passive_below: float = 0.0, *, envs=ENVS, tol: float =
                 ) -> tuple[float, tuple[str, int, float]]:
     """The widest band over a dense grid (300 cut-offs per family and order),
     each point checked by the independent calls (and eq. 11 below
-    passive_below Hz when given)."""
+    passive_below Hz when given), with design's default noise margin (the
+    stability margin): |M| <= (1 - margin) eq. 37."""
     best, arg = 0.0, ("", 0, 0.0)
     for kind in FAMILIES:
         for o in ORDERS:
             for f0 in np.geomspace(0.5, 450.0, points):
                 f = getattr(mw.Filter, kind)(o, float(f0))
-                if mw.noise_free_mass(DEV, ctl(f)) < abs(M):
+                if (1 - MARGIN) * mw.noise_free_mass(DEV, ctl(f)) < abs(M):
                     continue
                 lo, hi = allowed(DEV, f, envs)
                 if not lo < M < hi:
@@ -145,6 +147,7 @@ def _random_case(seed: int) -> tuple[float, float, list]:
     return M, float(rng.uniform(0.03, 0.3)), [mw.environment(str(n)) for n in names]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(8))
 def test_optimal_on_random_problems(seed: int) -> None:
     """Random M (cancel up to 1.6 m, add up to 10 m), tolerance 0.03-0.3 and 1-3 environments."""
@@ -158,6 +161,7 @@ def test_optimal_on_random_problems(seed: int) -> None:
         assert lo < M < hi and abs(M) <= mw.noise_free_mass(DEV, ctl(d.best.filter))
 
 
+@pytest.mark.slow
 def test_uncertainty_worst_case_against_random_draws() -> None:
     M, u = 0.2, 0.2
     d = mw.design(DEV, ENVS, M, uncertainty=u)
@@ -280,7 +284,7 @@ def test_cli_json_contract() -> None:
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
@@ -320,10 +324,16 @@ def test_daemon_takes_to_ini(designs, rtd: Path, tmp_path: Path, M: float) -> No
 def test_cli_ini_custom_device_runs_dry(rtd: Path, tmp_path: Path) -> None:
     ini = tmp_path / "d.ini"
     r = run_cli("design", "--m", "0.094", "--b", "0.13", "--c", "0.11", "--delta", "5.25e-5",
-                "--env", "soft,rigid", "--M", "0.1", "--ini", str(ini))
+                "--env", "soft,rigid", "--M", "0.1", "--ini", str(ini), "--workspace", "0.12")
     assert r.returncode == 0, r.stderr
-    assert "preset = custom" in ini.read_text()
-    assert dry_run(rtd, ini).returncode == 0
+    assert "preset = custom" in ini.read_text() and "workspace_m = 0.12" in ini.read_text()
+    dry = dry_run(rtd, ini)
+    assert dry.returncode == 0, dry.stderr
+    assert "workspace_m = 0.12" in dry.stdout
+    # without the workspace the daemon would refuse the file: design refuses to write it
+    r = run_cli("design", "--m", "0.094", "--b", "0.13", "--c", "0.11", "--delta", "5.25e-5",
+                "--env", "soft,rigid", "--M", "0.1", "--ini", str(tmp_path / "e.ini"))
+    assert r.returncode == 2 and "--workspace must be given" in r.stderr and not (tmp_path / "e.ini").exists()
 
 
 @pytest.mark.parametrize("args, option", [
@@ -394,3 +404,39 @@ def test_help_states_the_problem_and_png(tmp_path: Path) -> None:
     r = run_cli("design", "--device", "phantom-l2", "--env", "soft,rigid", "--M", "0.1", "--png", str(png), "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["png"] == str(png)
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---- the noise margin: eq. 37 gets the margin stability gets ----------------------
+
+def test_noise_margin_defaults_to_the_stability_margin() -> None:
+    d = mw.device("phantom-l2")
+    envs = [mw.environment("soft"), mw.environment("rigid")]
+    M = 0.05                                     # noise-limited on the Phantom (eq. 37 binds)
+    dflt = mw.design(d, envs, M)
+    none = mw.design(d, envs, M, noise_margin=0.0)
+    assert dflt.noise_margin == dflt.margin == 0.1 and none.noise_margin == 0.0
+    for des, k in ((dflt, 0.9), (none, 1.0)):
+        b = des.best
+        assert b.active_constraint == "noise"
+        # the eq. 37 bound of the chosen filter, from the norm itself (not the design's number)
+        nf = mw.noise_free_mass(d, mw.Controller(des.T, b.filter, des.delay, M=M))
+        assert b.noise_free_M == pytest.approx(nf, rel=1e-12)
+        assert b.slack["noise"] == pytest.approx(k * nf / M - 1.0, abs=1e-12)
+        assert k * nf >= M * (1 - 1e-9) and k * nf <= M * (1 + 1e-4)    # on the edge, inside
+    # the margin costs band: the bound must move away from M by 1/0.9
+    assert dflt.best.noise_free_M > none.best.noise_free_M * 1.1
+    assert dflt.best.band_hz < none.best.band_hz
+    assert dflt.as_dict()["problem"]["noise_margin"] == 0.1
+    with pytest.raises(ValueError, match="noise_margin must be in"):
+        mw.design(d, envs, M, noise_margin=1.0)
+
+
+def test_cli_noise_margin() -> None:
+    args = ("design", "--device", "phantom-l2", "--env", "soft,rigid", "--M", "0.05", "--json")
+    a = json.loads(run_cli(*args).stdout)
+    b = json.loads(run_cli(*args, "--noise-margin", "0.3").stdout)
+    assert a["problem"]["noise_margin"] == 0.1 and b["problem"]["noise_margin"] == 0.3
+    assert b["best"]["noise_free_M"] * 0.7 >= 0.05 * (1 - 1e-9)
+    assert b["best"]["noise_free_M"] > a["best"]["noise_free_M"]
+    r = run_cli(*args, "--noise-margin", "1")
+    assert r.returncode == 2 and "--noise-margin" in r.stderr

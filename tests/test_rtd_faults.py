@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import make
 
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
          "--set", "daemon.dma_latency=false"]
@@ -34,11 +35,32 @@ LIN = ["--set", "preflight.delay=0", "--set", "preflight.envs=none", "--set", "p
 WRAP = shlex.split(os.environ.get("MWIDTH_RTD_WRAPPER", ""))
 
 
+def time_scale() -> float:
+    """how much slower than nominal the machine runs the daemon now, for the
+    wall-clock deadlines below (tests/rt/timescale.h does the same in C): the
+    gate's MW_TEST_TIME_SCALE (tests/gates.mk), 4 under a wrapper (valgrind),
+    or 1 + the worst lateness of 20 sleeps of 1 ms in units of 2 ms (a loaded
+    machine wakes a thread tens of ms late). Counts and cycles never scale."""
+    try:
+        env = float(os.environ.get("MW_TEST_TIME_SCALE", "1"))
+    except ValueError:
+        env = 1.0
+    worst = 0.0
+    for _ in range(20):
+        t = time.monotonic()
+        time.sleep(0.001)
+        worst = max(worst, time.monotonic() - t - 0.001)
+    return max(env if 1 <= env <= 1000 else 1.0, 4.0 if WRAP else 1.0, 1.0 + worst * 1e3 / 2.0)
+
+
+SCALE = time_scale()
+
+
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
     if os.environ.get("MWIDTH_RTD"):
         return Path(os.environ["MWIDTH_RTD"]).resolve()
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
@@ -47,7 +69,7 @@ def cmd(rtd: Path, *args: str) -> list[str]:
 
 
 def run(rtd: Path, *args: str, timeout: float = 60, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(cmd(rtd, *args), capture_output=True, text=True, timeout=timeout * (4 if WRAP else 1),
+    return subprocess.run(cmd(rtd, *args), capture_output=True, text=True, timeout=timeout * SCALE,
                           **kw)
 
 
@@ -92,10 +114,17 @@ def test_saturated_oscillation_is_a_fault(rtd: Path, tmp_path: Path) -> None:
     assert j["fault"] == "MW_EUNSTABLE" and j["unstable_reason"] == "saturation"
     assert j["force_zeroed"] and j["amplifier_line_off"]
     # caught within a second, not after 3 s of +-10 N
-    assert len(d["cycle"]) < 1000
-    # the detector's rule: 20 % of a 500-sample window, i.e. 100 clipped samples in it
+    assert len(d["cycle"]) <= 1001
+    # the detector's rule (monitor.h): 5 windows of 100 cycles in a row (from
+    # cycle 1; cycle 0 primes it) each clipped at +10 N and at -10 N in at
+    # least 20 % of its cycles; the fault cycle closes the 5th
+    last = int(d["cycle"][-1])
+    assert last % 100 == 0
     sat = (d["flags"].astype(int) & 2) != 0
-    assert sat[-500:].sum() >= 100
+    for w in range(5):
+        sl = slice(last - 100 * (w + 1) + 1, last - 100 * w + 1)
+        pos, neg = sat[sl] & (d["F_N"][sl] > 0), sat[sl] & (d["F_N"][sl] < 0)
+        assert pos.any() and neg.any() and pos.sum() + neg.sum() >= 20
 
 
 @pytest.mark.parametrize("F_max", [10.0, 1000.0])
@@ -115,7 +144,8 @@ def test_unstable_M_is_caught_whatever_the_force_limit(rtd: Path, tmp_path: Path
 
 def test_slow_growth_is_caught_by_the_envelope(rtd: Path, tmp_path: Path) -> None:
     """5 % past M_max (no friction, so the linear bound holds; encoder on) the
-    oscillation grows slowly; the detector stops it before the force limit."""
+    oscillation grows slowly; the detector stops it before the force limit,
+    while the motion is still below 5 mm (issue 18's bound)."""
     lim = ["--set", "law.F_max=1000", "--set", "safety.force_limit=1000", "--set", "device.c=0"]
     M = 1.05 * M_max(rtd, *lim)
     log = tmp_path / "slow.csv"
@@ -123,9 +153,12 @@ def test_slow_growth_is_caught_by_the_envelope(rtd: Path, tmp_path: Path) -> Non
             "--set", "experiment.amplitude=0.5", "--set", "safety.v_max=50", "--log", str(log),
             *lim, *LIN, *RELAX, timeout=120)
     d = assert_safe_fault(r, log, "loop unstable")
-    assert re.search(r"MW_EUNSTABLE: (envelope|growth)", r.stderr)
-    # it was a real oscillation: the last window's position spans more than 5 mm
-    assert np.ptp(d["x"][-500:]) > 5e-3
+    assert re.search(r"MW_EUNSTABLE: (rumble|energy)", r.stderr)
+    # a real oscillation, of the force: it reversed at least 8 times in the last 100 cycles
+    F = d["F_N"][-100:]
+    assert np.count_nonzero(np.diff(np.sign(np.diff(F))) != 0) >= 8
+    # caught small: the position spans less than 5 mm, the force stays below its limit
+    assert np.ptp(d["x"]) < 5e-3 and np.max(np.abs(d["F_N"])) < 1000
 
 
 def test_sweep_stops_at_the_first_unstable_M(rtd: Path, tmp_path: Path) -> None:
@@ -191,7 +224,7 @@ def test_log_stdout_closed_pipe(rtd: Path) -> None:
     p.stdout.read(2000)
     p.stdout.close()
     err = p.stderr.read()
-    assert p.wait(timeout=30) == 1, err
+    assert p.wait(timeout=30 * SCALE) == 1, err
     assert "write failed: Broken pipe" in err and "force zeroed, amplifier off" in err
 
 
@@ -204,8 +237,8 @@ def test_log_stdout_stalled_pipe_does_not_hang(rtd: Path) -> None:
     time.sleep(3)                      # ~3000 rows: more than a 64 KiB pipe holds
     t0 = time.monotonic()
     p.send_signal(signal.SIGTERM)
-    err = p.communicate(timeout=20)[1]
-    assert time.monotonic() - t0 < 10
+    err = p.communicate(timeout=20 * SCALE)[1]
+    assert time.monotonic() - t0 < 10 * SCALE
     os.close(r_fd)
     assert p.returncode in (0, 1), err
     assert "stopped (signal)" in err or "write failed" in err
@@ -236,7 +269,7 @@ def test_second_instance_on_the_same_log_is_refused(rtd: Path, tmp_path: Path) -
     p = subprocess.Popen([*WRAP, str(rtd), "--log", str(log), *RELAX], stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 10 * SCALE
         while (not log.exists() or log.stat().st_size < 200) and time.monotonic() < deadline:
             time.sleep(0.05)
         size = log.stat().st_size
@@ -246,7 +279,7 @@ def test_second_instance_on_the_same_log_is_refused(rtd: Path, tmp_path: Path) -
         assert log.stat().st_size >= size      # the first instance's log was not truncated
     finally:
         p.send_signal(signal.SIGTERM)
-        p.communicate(timeout=10)
+        p.communicate(timeout=10 * SCALE)
     assert p.returncode == 0
 
 
@@ -260,7 +293,7 @@ def test_stop_signals_zero_force_and_summarise(rtd: Path, tmp_path: Path, sig: i
     first = p.stderr.readline()        # the handlers are in place before the preflight prints
     time.sleep(1.0)
     p.send_signal(sig)
-    out, err = p.communicate(timeout=30)
+    out, err = p.communicate(timeout=30 * SCALE)
     err = first + err
     assert p.returncode == 0, err
     assert "stopped (signal)" in err and "# Exit: 0 MW_OK" in out
@@ -275,8 +308,9 @@ def test_sigterm_during_start_up(rtd: Path) -> None:
                          stderr=subprocess.PIPE, text=True)
     first = p.stderr.readline()
     p.send_signal(signal.SIGTERM)
-    out, err = p.communicate(timeout=10)
+    out, err = p.communicate(timeout=10 * SCALE)
     assert "preflight" in first
     assert p.returncode == 0, err
     assert "stopped (signal)" in err and "# Exit: 0 MW_OK" in out
-    assert int(re.search(r"after (\d+) cycles", err).group(1)) < 50
+    # ~1 cycle a millisecond from the line to the signal's arrival: 50 ms, as slow as the machine
+    assert int(re.search(r"after (\d+) cycles", err).group(1)) < 50 * SCALE

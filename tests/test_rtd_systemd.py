@@ -14,6 +14,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from conftest import make
 
 RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=10000000",
          "--set", "daemon.overrun_max_consecutive=1000000"]
@@ -21,7 +22,7 @@ RELAX = ["--set", "daemon.dma_latency=false", "--set", "daemon.overrun_fault_us=
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
@@ -33,8 +34,29 @@ def unit_text(root: Path, bindir: Path) -> str:
 def test_unit_verifies(root: Path, rtd: Path, tmp_path: Path) -> None:
     unit = tmp_path / "mwidth-rtd.service"
     unit.write_text(unit_text(root, rtd.parent))
-    r = subprocess.run(["systemd-analyze", "verify", str(unit)], capture_output=True, text=True)
+    # --man=no: the unit names man:mwidth-rtd(8), installed by `make install`, not here
+    r = subprocess.run(["systemd-analyze", "verify", "--man=no", str(unit)], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == "" and r.stderr.strip() == "", r.stderr
+
+
+@pytest.mark.skipif(shutil.which("systemd-analyze") is None, reason="systemd-analyze not installed")
+def test_unit_exposure_is_at_most_3(root: Path, tmp_path: Path) -> None:
+    """`systemd-analyze security` (offline, on the file): at most 3.0 ("OK"); the
+    score is systemd's own sum over its checks, recomputed here from its table"""
+    unit = tmp_path / "mwidth-rtd.service"
+    unit.write_text(unit_text(root, Path("/usr/bin")))
+    r = subprocess.run(["systemd-analyze", "security", "--offline=yes", "--no-pager", str(unit)],
+                       capture_output=True, text=True)
+    m = re.search(r"Overall exposure level for mwidth-rtd.service: ([0-9.]+)", r.stdout)
+    if m is None and "--offline" in r.stderr:
+        pytest.skip("systemd-analyze without --offline (systemd < 250)")
+    assert m, r.stdout + r.stderr
+    assert float(m.group(1)) <= 3.0, r.stdout
+    # what the daemon needs is still granted
+    d = directives(unit.read_text())
+    assert "CAP_SYS_NICE" in d["AmbientCapabilities"][0] and "CAP_IPC_LOCK" in d["AmbientCapabilities"][0]
+    assert "RestrictRealtime" not in d and "PrivateDevices" not in d and "PrivateUsers" not in d
+    assert d["LogsDirectory"] == ["mwidth-rtd"]
 
 
 def directives(text: str) -> dict[str, list[str]]:
@@ -51,8 +73,9 @@ def test_unit_rule_and_sysusers_agree(root: Path) -> None:
     assert d["Type"] == ["notify"]
     assert d["DevicePolicy"] == ["closed"]
     # devices by class (nodes appear at plug time) and the latency knob
-    assert set(d["DeviceAllow"]) == {"char-usb_device rw", "char-gpiochip rw", "/dev/cpu_dma_latency rw"}
-    assert "Wants" in d and d["Wants"] == d["After"]
+    assert set(d["DeviceAllow"]) == {"char-usb_device rw", "char-ttyACM rw", "char-gpiochip rw",
+                                     "/dev/cpu_dma_latency rw"}
+    assert "systemd-udev-settle.service" not in unit_text(root, Path("/usr/bin"))   # deprecated
     user, group = d["User"][0], d["Group"][0]
     assert user != "root"
     sysusers = (root / "rt/mwidth-rtd.sysusers").read_text().splitlines()
@@ -64,6 +87,11 @@ def test_unit_rule_and_sysusers_agree(root: Path) -> None:
     for match in ('SUBSYSTEM=="usb"', 'SUBSYSTEM=="gpio"', 'KERNEL=="cpu_dma_latency"'):
         rule = [r for r in rules if match in r]
         assert len(rule) == 1 and f'GROUP="{group}"' in rule[0] and 'MODE="0660"' in rule[0]
+    # the board's tty (char-ttyACM): the project's CDC-ACM id and the ST-LINK virtual COM port
+    tty = [r for r in rules if 'SUBSYSTEM=="tty"' in r]
+    assert {re.search(r'ATTRS\{idVendor\}=="(\w+)", ATTRS\{idProduct\}=="(\w+)"', r).groups() for r in tty} == \
+        {("1209", "4d57"), ("0483", "374b")}
+    assert all('KERNEL=="ttyACM*"' in r and f'GROUP="{group}"' in r and 'MODE="0660"' in r for r in tty)
     limits = (root / "rt/95-mwidth-rtd.limits.conf").read_text()
     assert re.search(rf"^@{group}\s+-\s+rtprio\s+99$", limits, re.M)
     assert re.search(rf"^@{group}\s+-\s+memlock\s+unlimited$", limits, re.M)

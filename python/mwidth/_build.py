@@ -7,9 +7,10 @@ header. The cdef is generated from that header by ``_cdef.py`` (declarations
 as written, constants taken from the compiler), so there is no second copy of
 the API to drift.
 The sources are found beside the package: in a checkout ``../../lib``, in an
-unpacked sdist ``../lib`` (setup.py copies them in). VERSION must agree with
-``lib/include/mwidth/version.h`` (``make`` regenerates it), else mw_version()
-would name another version than the package.
+unpacked sdist ``../lib`` (setup.py copies them in), one folder per layer as
+``lib/layers.mk`` lists them (the Makefile reads the same list). VERSION must
+agree with ``lib/include/mwidth/version.h`` (``make`` regenerates it), else
+mw_version() would name another version than the package.
 """
 from __future__ import annotations
 
@@ -41,12 +42,47 @@ def _check_version() -> None:
 _check_version()
 
 
-def _pkg_libs(name: str, fallback: list[str]) -> list[str]:
+def _layers() -> list[Path]:
+    # the one list of the source folders, lowest layer first: lib/layers.mk
+    m = re.search(r"^MW_LAYERS\s*:=(.*)$", (LIB / "layers.mk").read_text(), re.M)
+    if not m or not m.group(1).split():
+        raise RuntimeError(f"{LIB / 'layers.mk'}: no MW_LAYERS line")
+    return [LIB / name for name in m.group(1).split()]
+
+
+LAYERS = _layers()
+
+
+def _pkg(flag: str, name: str, prefix: str, fallback: list[str]) -> list[str]:
+    """pkg-config's FLAG for NAME, the values of its PREFIX tokens (-l, -I, -L)"""
     if shutil.which("pkg-config"):
-        r = subprocess.run(["pkg-config", "--libs-only-l", name], capture_output=True, text=True)
+        r = subprocess.run(["pkg-config", flag, name], capture_output=True, text=True)
         if r.returncode == 0 and r.stdout.strip():
-            return [t[2:] for t in r.stdout.split() if t.startswith("-l")]
+            return [t[len(prefix):] for t in r.stdout.split() if t.startswith(prefix)]
     return fallback
+
+
+LAPACKE_MISSING = ("libmwidth needs LAPACKE (lapacke.h and liblapacke) to build: install liblapacke-dev "
+                   "(Debian, Ubuntu), lapack-devel (Fedora) or lapack (Homebrew; then set PKG_CONFIG_PATH="
+                   "$(brew --prefix lapack)/lib/pkgconfig)")
+
+
+def _check_lapacke(include_dirs: list[str]) -> None:
+    """lapacke.h must preprocess before anything compiles: one line naming the
+    packages, not a compiler error minutes into the build"""
+    cc = (os.environ.get("CC") or "cc").split()
+    args = cc + [f"-I{d}" for d in include_dirs] + ["-E", "-x", "c", "-"]
+    try:
+        r = subprocess.run(args, input="#include <lapacke.h>\n", capture_output=True, text=True)
+        ok = r.returncode == 0
+    except OSError:
+        ok = False
+    if not ok:
+        raise RuntimeError(LAPACKE_MISSING)
+
+
+LAPACKE_INCLUDE = _pkg("--cflags-only-I", "lapacke", "-I", [])
+_check_lapacke(LAPACKE_INCLUDE)
 
 
 def _load_cdef():
@@ -62,9 +98,10 @@ ffi.cdef(_load_cdef().cdef(LIB / "include"))
 ffi.set_source(
     "mwidth._mwidth",
     '#include "mwidth.h"',
-    sources=[os.path.relpath(p, Path.cwd()) for p in sorted(LIB.glob("*.c"))],
-    include_dirs=[str(LIB / "include"), str(LIB)],
-    libraries=_pkg_libs("lapacke", ["lapacke"]) + ["m", "pthread"],
+    sources=[os.path.relpath(p, Path.cwd()) for d in LAYERS for p in sorted(d.glob("*.c"))],
+    include_dirs=[str(LIB / "include")] + [str(d) for d in LAYERS] + LAPACKE_INCLUDE,
+    library_dirs=_pkg("--libs-only-L", "lapacke", "-L", []),
+    libraries=_pkg("--libs-only-l", "lapacke", "-l", ["lapacke"]) + ["m", "pthread"],
     extra_compile_args=["-std=c99", "-D_POSIX_C_SOURCE=200809L", "-O2", "-Wall", "-Wextra"],
 )
 

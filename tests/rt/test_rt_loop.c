@@ -143,7 +143,16 @@ static int g_estop(void *ctx)
     }
     return 0;
 }
-static int g_strobe(void *ctx, int level) { (void)ctx; (void)level; return MW_OK; }
+static int n_strobe, strobe_level = -1, strobe_bad;
+static int g_strobe(void *ctx, int level)
+{
+    (void)ctx;
+    if (strobe_level >= 0 && level == strobe_level)
+        strobe_bad++;                /* each cycle toggles the line */
+    strobe_level = level;
+    n_strobe++;
+    return MW_OK;
+}
 static const mw_gpio_ops fake_gpio = { g_open, g_close, g_set_amp, g_estop, g_strobe };
 
 static void base_cfg(mw_rt_config *c)
@@ -152,6 +161,7 @@ static void base_cfg(mw_rt_config *c)
     mw_rt_config_default(c);
     strcpy(c->device, "custom");
     c->m = 0.1; c->b = 0.05; c->c = 0.02; c->delta = 1e-6;
+    c->workspace_m = 1.0;          /* the scripted counts stay within 1 m of the start */
     c->M = 0.1;
     c->n = 0;
     c->duration_s = 0.06;
@@ -413,6 +423,29 @@ static void test_jump_scaled(void)
               "encoder jump larger than v_max*T: 6001 counts over 3 periods, limit 6000");
 }
 
+/* device.workspace_m in the loop: 1 mm per cycle (1000 counts of 1 um) from
+ * the start; within 10.5 mm up to cycle 10, out in cycle 11, either way */
+static void test_workspace(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    reset_fake(); base_cfg(&c);
+    c.workspace_m = 0.0105;
+    fk.c_lin = 1000;
+    frame_row("workspace, moving +", &c, MW_ERANGE, 11,
+              "left the workspace: x = 0.023345 m is 0.011 m from the start 0.012345 m, outside +-0.0105 m");
+    reset_fake(); base_cfg(&c);
+    c.workspace_m = 0.0105;
+    fk.c_lin = -1000;
+    frame_row("workspace, moving -", &c, MW_ERANGE, 11,
+              "left the workspace: x = 0.001345 m is -0.011 m from the start 0.012345 m, outside +-0.0105 m");
+    reset_fake(); base_cfg(&c);
+    c.workspace_m = 0.0605;        /* 60 mm in the 60 cycles of the run: never out */
+    fk.c_lin = 1000;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.cycles, 60);
+}
+
 /* the jump limit after two repeated frames: 3 periods elapsed, the limit is
  * 3 v_max T (it was v_max T: motion at 0.9 v_max tripped it) */
 /* the stop itself failing: the message names what did not happen */
@@ -534,21 +567,23 @@ static void test_registry(void)
     char buf[64];
     FILE *devnull = fopen("/dev/null", "w");
     size_t i;
-    CHECK_EQ_INT(mw_backend_count(), 2);
+    CHECK_EQ_INT(mw_backend_count(), 3);
     CHECK(mw_backend_find("sim") == &mw_backend_sim);
     CHECK(mw_backend_find("usb") == &mw_backend_usb);
+    CHECK(mw_backend_find("serial") == &mw_backend_serial);
     CHECK(mw_backend_find("nosuch") == NULL);
     CHECK(mw_backend_find(NULL) == NULL);
     CHECK(mw_backend_for(MW_BACKEND_SIM) == &mw_backend_sim);
     CHECK(mw_backend_for(MW_BACKEND_USB) == &mw_backend_usb);
-    CHECK(mw_backend_for(2) == NULL);
+    CHECK(mw_backend_for(MW_BACKEND_SERIAL) == &mw_backend_serial);
+    CHECK(mw_backend_for(3) == NULL);
     CHECK(mw_backend_for(-1) == NULL);
-    CHECK(mw_backend_at(2) == NULL);
+    CHECK(mw_backend_at(3) == NULL);
     for (i = 0; i < mw_backend_count(); i++) {
         CHECK(mw_backend_at(i)->description[0] != '\0');
         CHECK(mw_backend_find(mw_backend_at(i)->name) == mw_backend_at(i));
     }
-    CHECK(strcmp(mw_backend_choices(buf, sizeof buf), "sim|usb") == 0);
+    CHECK(strcmp(mw_backend_choices(buf, sizeof buf), "sim|usb|serial") == 0);
     CHECK(strcmp(mw_backend_choices(buf, 6), "sim") == 0);     /* truncated at a whole name */
     base_cfg(&c);
     c.backend = 7;
@@ -626,6 +661,45 @@ static void test_frame_check_edges(void)
     CHECK(strstr(msg, "safety.frame_dt_tol_us (500 us) must be below half the period T = 1000 us") != NULL);
 }
 
+/* the loop strobe: one toggle a cycle on gpio.strobe_line (line 0 is a line),
+ * none without one */
+static void test_strobe(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    char msg[200];
+    int line;
+    for (line = -1; line <= 0; line++) {
+        base_cfg(&c);
+        c.strobe_line = line;
+        CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+        reset_fake();
+        n_strobe = strobe_bad = 0;
+        strobe_level = -1;
+        CHECK_EQ_INT(run(&c, &r), 0);
+        CHECK_EQ_INT(n_strobe, line >= 0 ? (int)r.cycles : 0);
+        CHECK_EQ_INT(strobe_bad, 0);
+    }
+}
+
+/* daemon.duration_s = 0 runs until a signal: the stop flag set during cycle 30
+ * (as the handler would) ends the run before cycle 31, exit 0, zero force */
+static void test_until_signal(void)
+{
+    mw_rt_config c;
+    mw_rtd_result r;
+    char msg[200];
+    base_cfg(&c);
+    c.duration_s = 0.0;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    reset_fake();
+    fk.stop_at = 30;
+    CHECK_EQ_INT(run(&c, &r), 0);
+    CHECK_EQ_INT(r.stop, MW_STOP_SIGNAL);
+    CHECK_EQ_INT(r.cycles, 31);
+    check_safe_end(30);
+}
+
 int main(void)
 {
     test_startup_and_sign();
@@ -633,8 +707,11 @@ int main(void)
     test_faults();
     test_frames();
     test_jump_scaled();
+    test_workspace();
     test_stop_failures();
     test_registry();
     test_frame_check_edges();
+    test_strobe();
+    test_until_signal();
     return check_report("test_rt_loop");
 }

@@ -251,10 +251,10 @@ static void test_config_finish(void)
     CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft,nosuch", msg, sizeof msg), -1);
     CHECK_EQ_INT(set1(&c, "preflight", "envs", "soft,,rigid", msg, sizeof msg), -1);
     CHECK_EQ_INT(set1(&c, "daemon", "backend", "can", msg, sizeof msg), -1);
-    CHECK_MSG(msg, "daemon.backend must be sim or usb, got \"can\"");
+    CHECK_MSG(msg, "daemon.backend must be sim, usb or serial, got \"can\"");
     CHECK_EQ_INT(set1(&c, "daemon", "backend", "usb", msg, sizeof msg), 0);
     CHECK_EQ_INT(c.backend, MW_BACKEND_USB);
-    CHECK(strcmp(mw_rt_backend_name(MW_BACKEND_SIM), "sim") == 0 && mw_rt_backend_name(2) == NULL);
+    CHECK(strcmp(mw_rt_backend_name(MW_BACKEND_SIM), "sim") == 0 && mw_rt_backend_name(3) == NULL);
     {   /* the parser's names (dependency-free, also fuzzed) are the registry's, row for row */
         size_t i;
         for (i = 0; i < mw_backend_count(); i++)
@@ -278,11 +278,66 @@ static void test_config_finish(void)
     CHECK_MSG(msg, "unknown section [nope] (mwidth-rtd --print-keys lists the keys)");
 }
 
+/* experiment.amplitude against safety.force_limit (equal passes), the
+ * workspace key (empty: the preset's, which custom does not have) */
+static void test_config_experiment(void)
+{
+    mw_rt_config c;
+    char msg[400];
+    double ws = 0.0, want = 0.0;
+    mw_rt_config_default(&c);
+    CHECK(isnan(c.exp_amplitude) && isnan(c.chirp_f1) && isnan(c.workspace_m));
+    c.experiment = MW_EXP_IMPULSE;
+    c.force_limit = 4.0;
+    c.exp_amplitude = 4.0;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    c.exp_amplitude = nextafter(4.0, 5.0);
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    c.exp_amplitude = 4.5;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "experiment.amplitude (4.5 N) must be <= safety.force_limit (4 N): a larger excitation "
+                   "would trip the force limit");
+    c.experiment = MW_EXP_NONE;   /* no experiment: the amplitude is not used */
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    /* shake frequency below Nyquist in shake mode */
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(set1(&c, "experiment", "mode", "shake", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.experiment, MW_EXP_SHAKE);
+    c.shake_f_hz = 500;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "experiment.shake_f_hz must be below the Nyquist frequency", 57) == 0);
+    CHECK_EQ_INT(set1(&c, "experiment", "mode", "hold", msg, sizeof msg), 0);
+    CHECK_EQ_INT(c.experiment, MW_EXP_HOLD);
+    /* the workspace: the preset's, an explicit value, empty again */
+    mw_rt_config_default(&c);
+    CHECK_EQ_INT(mw_device_preset_workspace(c.device, &want), MW_OK);
+    CHECK_EQ_INT(mw_rt_workspace(&c, &ws, msg, sizeof msg), MW_OK);
+    CHECK(ws == want && want > 0.0);
+    CHECK_EQ_INT(set1(&c, "device", "workspace_m", "0.05", msg, sizeof msg), 0);
+    CHECK_EQ_INT(mw_rt_workspace(&c, &ws, msg, sizeof msg), MW_OK);
+    CHECK(ws == 0.05);
+    CHECK_EQ_INT(set1(&c, "device", "workspace_m", "0", msg, sizeof msg), -1);
+    CHECK_MSG(msg, "device.workspace_m must be a decimal number in [0.0001, 100] m (or empty), got \"0\"");
+    CHECK_EQ_INT(set1(&c, "device", "workspace_m", "", msg, sizeof msg), 0);
+    CHECK(isnan(c.workspace_m));
+    CHECK_EQ_INT(set1(&c, "device", "preset", "custom", msg, sizeof msg), 0);
+    c.m = 0.1; c.b = 0.1; c.c = 0.0; c.delta = 1e-5;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), -1);
+    CHECK_MSG(msg, "device.workspace_m must be set with device.preset = custom (a number in [0.0001, 100] m)");
+    c.workspace_m = 0.3;
+    CHECK_EQ_INT(mw_rt_config_finish(&c, msg, sizeof msg), 0);
+    ws = -1.0;
+    CHECK_EQ_INT(mw_device_preset_workspace("nosuch", &ws), MW_EINVAL);
+    CHECK(ws == -1.0);                              /* untouched by an unknown name */
+}
+
 /* the INI reader (libinih): line numbers, duplicates, blanks, limits */
 static void test_config_ini(void)
 {
     mw_rt_config c;
-    char msg[400], big[300];
+    char msg[400], big[MW_CFG_LINE_MAX + 2], sec[300];
+    mw_law_config lc;
+    int i;
     const char *good = "; comment\n# other\n[daemon]\nperiod_us = 500 ; inline comment\n[law]\nM = -0.05\n"
                        "  n = 3\n\tf0: 12.5\n[preflight]\nenvs = soft, rigid\n[daemon]\nlog = \"/tmp/a b.csv\"\r\n";
     CHECK_EQ_INT(parse_text(&c, good, strlen(good), msg, sizeof msg), 0);
@@ -316,10 +371,52 @@ static void test_config_ini(void)
     memset(big, 'x', sizeof big);
     big[0] = ';';
     big[sizeof big - 1] = '\n';
-    CHECK_EQ_INT(parse_text(&c, big, sizeof big, msg, sizeof msg), -1);
-    CHECK_MSG(msg, "line 1: longer than 197 characters");
-    CHECK_EQ_INT(parse_text(&c, big, 198, msg, sizeof msg), -1);  /* 198 characters */
-    CHECK_EQ_INT(parse_text(&c, big, 197, msg, sizeof msg), 0);   /* 197 fit */
+    CHECK_EQ_INT(parse_text(&c, big, sizeof big, msg, sizeof msg), -1);   /* 1024 characters */
+    CHECK_MSG(msg, "line 1: longer than 1023 characters");
+    CHECK_EQ_INT(parse_text(&c, big, MW_CFG_LINE_MAX, msg, sizeof msg), 0);   /* 1023 fit */
+    CHECK_EQ_INT(parse_text(&c, big, 198, msg, sizeof msg), 0);   /* past libinih's 197 */
+    CHECK_EQ_INT(parse_text(&c, big, 197, msg, sizeof msg), 0);
+    /* a [section] line longer than libinih's buffer: refused */
+    memset(sec, 'x', sizeof sec);
+    sec[0] = '[';
+    sec[sizeof sec - 2] = ']';
+    sec[sizeof sec - 1] = '\n';
+    CHECK_EQ_INT(parse_text(&c, sec, sizeof sec, msg, sizeof msg), -1);
+    CHECK(strncmp(msg, "line 1: longer than 197 characters", 34) == 0);
+    /* a long key line: its value whole, an inline comment and blanks cut,
+     * the line number of a bad long value right */
+    {
+        char text[MW_CFG_LINE_MAX + 64];
+        size_t len;
+        memset(text, 0, sizeof text);
+        strcpy(text, "[daemon]\nlog = ");
+        len = strlen(text);
+        memset(text + len, 'a', 400);
+        strcpy(text + len + 400, "   ; a comment\n[law]\nM = 0.25\n");
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), -1);   /* log: at most 127 */
+        CHECK(strncmp(msg, "line 2: daemon.log must be at most 127 characters", 49) == 0);
+        strcpy(text, "[law]\nM = 0.25\nfilter = sos\nsos = ");
+        len = strlen(text);
+        while (strlen(text) < len + 700)
+            strcat(text, "0.25 0 0 1 -0.75 0  ");
+        strcat(text, " ; four rows and more\n");
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), -1);   /* 35 rows */
+        CHECK(strncmp(msg, "line 4: law.sos must be 6, 12, 18 or 24 decimal numbers", 55) == 0);
+        text[len] = '\0';
+        for (i = 0; i < 4; i++)
+            strcat(text, "0.2500000000000000000 0.0000000000000000 0 1.000000000000000 -0.750000000000000 0.0, ");
+        strcat(text, "\t; rows of 1/4 over 1 - 3/4 z^-1\nn = 3\n");
+        CHECK(strlen(text) > 350);
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), -1);   /* a trailing comma */
+        text[strlen(text) - strlen(", \t; rows of 1/4 over 1 - 3/4 z^-1\nn = 3\n")] = '\0';
+        strcat(text, "\t; rows of 1/4 over 1 - 3/4 z^-1\nn = 3\n");
+        CHECK_EQ_INT(parse_text(&c, text, strlen(text), msg, sizeof msg), 0);
+        CHECK(c.M == 0.25 && c.n == 3);
+        CHECK(strncmp(c.sos, "0.2500000000000000000 0.0000000000000000 0 ", 43) == 0);
+        CHECK(c.sos[strlen(c.sos) - 1] == '0');   /* the comment and blanks cut */
+        CHECK_EQ_INT(mw_rt_law_config(&c, &lc, msg, sizeof msg), MW_OK);
+        CHECK_EQ_INT(lc.filter.order, 4);
+    }
     CHECK_EQ_INT(parse_text(&c, "", 0, msg, sizeof msg), 0);
 }
 
@@ -468,7 +565,7 @@ static void test_config_filter(void)
     CHECK(lc.filter.sos[0][0] == 0.25 && lc.filter.sos[0][3] == 1.0 && lc.filter.sos[0][4] == -0.5);
     CHECK(lc.n == 0 && lc.f0 == 0.0);
     CHECK(strcmp(mw_rt_filter_text(&c, msg, sizeof msg), "sos, order 2, 2 sections") == 0);
-    {   /* the longest law.sos (191 characters: one line of the file) prints back whole */
+    {   /* the longest law.sos (767 characters: one line of the file) prints back whole */
         static const char rows4[] = "3.123897691708262e-05, 6.247795383416523e-05, 3.123897691708262e-05, 1.0, "
                                     "-1.7259333950369407, 0.7474473719077911, 1.0 2.0 1.0 1.0 -1.863800492075235 "
                                     "0.8870329996526946";
@@ -477,11 +574,14 @@ static void test_config_filter(void)
         char *a = NULL;
         size_t na = 0;
         snprintf(full, sizeof full, "%s", rows4);
-        while (strlen(full) < MW_CFG_SOS_TEXT - 1)
-            strcat(full, "0");                         /* trailing zeros: the same last number */
+        *strrchr(full, ' ') = '\0';
+        while (strlen(full) < MW_CFG_SOS_TEXT - 1 - strlen(" 0.8870329996526946"))
+            strcat(full, " ");                         /* blanks before the last number: the same rows */
+        strcat(full, " 0.8870329996526946");
+        CHECK_EQ_INT((int)strlen(full), MW_CFG_SOS_TEXT - 1);
         CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), 0);
         strcat(full, "0");
-        CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), -1);   /* 192: too long for a line */
+        CHECK_EQ_INT(set1(&c, "law", "sos", full, msg, sizeof msg), -1);   /* 768: too long */
         full[MW_CFG_SOS_TEXT - 1] = '\0';
         f = open_memstream(&a, &na);
         mw_rt_config_print(&c, f);
@@ -784,12 +884,54 @@ static void test_safety(void)
     CHECK_EQ_INT(mw_safety_latency(&s, 2000001, &late), MW_EOVERRUN);  /* one beyond the bound */
 }
 
+/* |x - x_start| > workspace faults, equal passes, on both sides; x_start is
+ * the first position checked; NaN faults; the reason names the numbers */
+static void test_safety_workspace(void)
+{
+    mw_safety s;
+    char why[200];
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 1e6), MW_OK);          /* no limit before the init */
+    /* 0.25 m around a start at 0.5 m: the boundaries 0.25 and 0.75 are exact in binary */
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.5), MW_OK);          /* the start, whatever its distance from 0 */
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.75), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.25), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.6), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, nextafter(0.75, 1.0)), MW_ERANGE);
+    CHECK(s.left_workspace == 1 && s.x_left_m == nextafter(0.75, 1.0));
+    mw_safety_reason(&s, MW_ERANGE, why, sizeof why);
+    CHECK_MSG(why, "left the workspace: x = 0.75 m is 0.25 m from the start 0.5 m, outside +-0.25 m "
+                   "(device.workspace_m)");
+    /* the negative side from a start at 0, where x itself is the distance */
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.0), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.25), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, nextafter(-0.25, -1.0)), MW_ERANGE);
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(s.left_workspace, 0);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.5), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.75), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, -0.8), MW_ERANGE);
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, 0.0), MW_OK);
+    CHECK_EQ_INT(mw_safety_workspace(&s, NAN), MW_ERANGE);
+    mw_safety_workspace_init(&s, 0.25);
+    CHECK_EQ_INT(mw_safety_workspace(&s, NAN), MW_ERANGE);       /* no start from a NaN either */
+    /* a force fault keeps its own reason */
+    mw_safety_init(&s, 5.0, 200000, 2000000, 3);
+    CHECK_EQ_INT(mw_safety_force(&s, 6.0), MW_ERANGE);
+    mw_safety_reason(&s, MW_ERANGE, why, sizeof why);
+    CHECK_MSG(why, "actuator force above safety.force_limit or not finite");
+}
+
 int main(void)
 {
     test_crc_and_frames();
     test_config_numbers();
     test_config_library_ranges();
     test_config_finish();
+    test_config_experiment();
     test_config_ini();
     test_config_print_roundtrip();
     test_config_filter();
@@ -798,5 +940,6 @@ int main(void)
     test_hist();
     test_ring();
     test_safety();
+    test_safety_workspace();
     return check_report("test_rt_units");
 }

@@ -22,6 +22,9 @@
  * tolerated: the loop runs back to back) across the 2^16 sequence wrap and
  * the 2^32 us clock wrap; and a daemon killed with SIGKILL in a child
  * process: the watchdog must zero the device's output within WATCHDOG_MS.
+ * Run with build/tests/rt/libmwalloc.so preloaded (before umockdev's, as
+ * `make test-rt` does), it also counts every allocation of the loop thread,
+ * libusb's and libc's included, over 50 emulated cycles: there must be none.
  * Must run under umockdev-wrapper (exit 77 = skipped, as libfprint does). */
 #include <sys/ioctl.h>
 #include <sys/wait.h>
@@ -38,8 +41,11 @@
 #include <fcntl.h>
 #include <sys/file.h>
 #include <umockdev.h>
+#include <dlfcn.h>
+#include <libusb.h>
 
 #include "check.h"
+#include "timescale.h"
 #include "frame.h"
 #include "rtd.h"
 #include "mwidth.h"
@@ -50,9 +56,14 @@ enum { F_NONE, F_UNPLUG, F_STALL, F_TIMEOUT, F_SHORT, F_CORRUPT, F_STALE, F_ESTO
        F_OUT_STALL, F_OUT_TIMEOUT, F_ESTOP_START };
 #define MAXQ 8
 #define MAXOUT 4096
-/* the emulated firmware's watchdog [ms]: 100, or 500 under valgrind, where
- * one emulated cycle of the daemon takes ~20 ms */
+/* the emulated firmware's watchdog [ms]: 100 times the time scale (timescale.h:
+ * the gate's factor, at least 5 under valgrind, where one emulated cycle of
+ * the daemon takes ~20 ms, or the machine's measured slowness), measured
+ * again for each row; it and the daemon's transfer timeout are the test's
+ * only wall-clock deadlines: the faults themselves are counted in frames */
 static int WATCHDOG_MS = 100;
+static double SCALE = 1.0, SCALE_MIN = 1.0, SCALE_MAX = 1.0;
+static int slack_ms(int nominal) { return (int)(nominal * SCALE + 0.5); }
 #ifndef WRAP_CYCLES
 #define WRAP_CYCLES 65600            /* > 2^16 */
 #endif
@@ -314,8 +325,13 @@ static gboolean on_ioctl(UMockdevIoctlBase *h, UMockdevIoctlClient *client, gpoi
 static void emu_reset_T(int fault, double T)
 {
     mw_plant_config pc;
+    double sc = mw_test_time_scale();     /* the load of the moment, before the row */
     int i;
     g_mutex_lock(&E.lock);
+    SCALE = sc > SCALE_MIN ? sc : SCALE_MIN;
+    if (SCALE > SCALE_MAX)
+        SCALE_MAX = SCALE;
+    WATCHDOG_MS = slack_ms(100);
     for (i = 0; i < E.nready; i++)
         umockdev_ioctl_data_unref(E.ready[i]);
     for (i = 0; i < E.ndiscarded; i++)
@@ -364,12 +380,12 @@ static void base_cfg(mw_rt_config *c, double duration_s)
     mw_rt_config_default(c);
     c->backend = MW_BACKEND_USB;
     c->period_us = 10000;
-    c->timeout_ms = 30;
+    c->timeout_ms = slack_ms(30);          /* an emulated round trip on a loaded machine */
     c->duration_s = duration_s;
     c->dma_latency = 0;
     c->priority = 1;
     c->overrun_us = 9000;
-    c->overrun_fault_us = 1000000;
+    c->overrun_fault_us = slack_ms(1000) * 1000 < 10000000 ? slack_ms(1000) * 1000 : 10000000;
     c->overrun_max_consecutive = 100000;
     c->M = 0.0;
     mw_rt_config_finish(c, msg, sizeof msg);
@@ -490,7 +506,7 @@ static void check_watchdog_zeroed(const char *row)
     CHECK_EQ_INT(E.stage_on, 0);
     CHECK_EQ_INT(E.stage_un, 0);
     CHECK(E.wd_trip_elapsed_ns > (int64_t)WATCHDOG_MS * 1000000);
-    CHECK(E.wd_trip_elapsed_ns < (int64_t)(WATCHDOG_MS + 200) * 1000000);
+    CHECK(E.wd_trip_elapsed_ns < (int64_t)(WATCHDOG_MS + slack_ms(200)) * 1000000);
     printf("%s: device watchdog zeroed the output %.1f ms after the last valid OUT frame\n", row,
            E.wd_trip_elapsed_ns / 1e6);
     g_mutex_unlock(&E.lock);
@@ -556,6 +572,77 @@ static void test_gap_within_bound(void)
 /* a second instance: the device node is flock'ed by the first; here the test
  * holds the lock itself (flock conflicts between two open files, in one
  * process as in two) */
+/* allocations inside shared libraries, on the loop thread, while running:
+ * the LD_PRELOAD counter (tests/rt/alloc_preload.c) */
+typedef void (*alloc_arm_fn)(int);
+typedef long (*alloc_count_fn)(void);
+static alloc_arm_fn alloc_arm;
+static alloc_count_fn alloc_count, alloc_emulated;
+static int alloc_cycle;
+static long alloc_seen = -1, alloc_seen_emulated = -1;
+enum { ALLOC_ARM_AT = 5, ALLOC_END_AT = 55 };
+
+static int a_open(mw_dev **d, const mw_rt_config *cfg, char *msg, size_t len)
+{
+    return mw_backend_usb.open(d, cfg, msg, len);
+}
+static void a_close(mw_dev *d) { mw_backend_usb.close(d); }
+static int a_read(mw_dev *d, mw_sample *f)
+{
+    if (alloc_cycle == ALLOC_ARM_AT)
+        alloc_arm(1);
+    if (alloc_cycle == ALLOC_END_AT) {
+        alloc_seen = alloc_count();
+        alloc_seen_emulated = alloc_emulated();
+        alloc_arm(0);
+    }
+    alloc_cycle++;
+    return mw_backend_usb.read_counts(d, f);
+}
+static int a_write(mw_dev *d, double F, int amp) { return mw_backend_usb.write_force(d, F, amp); }
+static const char *a_err(mw_dev *d) { return mw_backend_usb.last_error(d); }
+
+static void test_loop_allocations(void)
+{
+    static const struct mw_backend counting_usb = {
+        "usb", "usb backend, allocations counted", MW_CAP_SEQ | MW_CAP_TIME | MW_CAP_AMP_STATUS,
+        a_open, a_close, a_read, a_write, a_err
+    };
+    mw_rt_config c;
+    mw_rtd_hooks h;
+    mw_rtd_result r;
+    libusb_context *ctx = NULL;
+    FILE *devnull;
+    alloc_arm = (alloc_arm_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "mw_alloc_counter_arm");
+    alloc_count = (alloc_count_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "mw_alloc_counter_count");
+    alloc_emulated = (alloc_count_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "mw_alloc_counter_emulated");
+    if (!alloc_arm || !alloc_count || !alloc_emulated) {
+        printf("usb loop allocations: SKIP (run with LD_PRELOAD=build/tests/rt/libmwalloc.so first)\n");
+        return;
+    }
+    /* the counter sees allocations made inside a shared library */
+    alloc_arm(1);
+    if (libusb_init(&ctx) == 0)
+        libusb_exit(ctx);
+    alloc_arm(0);
+    CHECK(alloc_count() > 0);
+    base_cfg(&c, 0.6);
+    c.M = 0.02;
+    emu_reset(F_NONE);
+    devnull = fopen("/dev/null", "w");
+    memset(&h, 0, sizeof h);
+    h.backend = &counting_usb;
+    h.out = devnull;
+    h.err = devnull;
+    CHECK_EQ_INT(mw_rtd_run(&c, &h, &r), 0);
+    fclose(devnull);
+    CHECK_EQ_INT(r.cycles, 60);
+    CHECK_EQ_INT(alloc_seen, 0);
+    printf("usb loop allocations in cycles %d..%d: %ld (on the loop thread, libusb and libc included; "
+           "%ld more inside the emulator's ioctl handling)\n", ALLOC_ARM_AT, ALLOC_END_AT, alloc_seen,
+           alloc_seen_emulated);
+}
+
 static void test_device_lock(void)
 {
     mw_rt_config c;
@@ -583,9 +670,12 @@ static void test_wraps(void)
     mw_rtd_result r;
     char msg[200];
     const char *pre = getenv("LD_PRELOAD");
-    /* under valgrind (~20 ms per emulated cycle) the run starts 1000 frames
-     * before both wraps and lasts 1500 cycles: the same two wraps, not 2^16 cycles */
-    const int vg = pre && strstr(pre, "vgpreload") != NULL;
+    /* under valgrind (~20 ms per emulated cycle), or with MW_RT_USB_SHORT set
+     * (`make test`, the fast suite; `make test-all` runs the full 2^16), the
+     * run starts 1000 frames before both wraps and lasts 1500 cycles: the same
+     * two wraps, not 2^16 cycles back to back */
+    const int valgrind = pre && strstr(pre, "vgpreload") != NULL;
+    const int vg = valgrind || getenv("MW_RT_USB_SHORT") != NULL;
     const long N = vg ? 1500 : WRAP_CYCLES;
     uint32_t t_before_wrap_us = vg ? 1000u * 50u : 1000000u;
     int64_t t0;
@@ -626,7 +716,7 @@ static void test_wraps(void)
     CHECK_EQ_INT(E.last_out.flags, 0);
     g_mutex_unlock(&E.lock);
     printf("usb wrap%s: %ld cycles across the 2^16 sequence and 2^32 us clock wraps in %.1f s: %s\n",
-           vg ? " (valgrind: short run)" : "", (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
+           valgrind ? " (valgrind: short run)" : vg ? " (short run)" : "", (long)r.cycles, (now_ns() - t0) / 1e9, r.message);
 }
 
 /* host death: the daemon runs in a forked child on the same testbed and is
@@ -683,7 +773,7 @@ static void test_host_death(void)
     CHECK(E.nout_total - n_at_kill <= 1);
     CHECK_EQ_INT(E.last_out.force_un, 10000);   /* the daemon's last word was 0.01 N, amp on */
     CHECK(E.last_out.flags & MW_OUT_AMP_ENABLE);
-    CHECK(E.wd_trip_ns - t_kill < (int64_t)(WATCHDOG_MS + 200) * 1000000);
+    CHECK(E.wd_trip_ns - t_kill < (int64_t)(WATCHDOG_MS + slack_ms(200)) * 1000000);
     printf("usb host death: %ld OUT frames, SIGKILL, output zeroed %.1f ms after the kill\n",
            n_at_kill, (E.wd_trip_ns - t_kill) / 1e6);
     g_mutex_unlock(&E.lock);
@@ -701,8 +791,10 @@ int main(void)
         return 77;
     }
     setvbuf(stdout, NULL, _IOLBF, 0);
-    if (strstr(pre, "vgpreload"))
-        WATCHDOG_MS = 500;
+    if (strstr(pre, "vgpreload") && SCALE_MIN < 5.0)
+        SCALE_MIN = 5.0;
+    if (mw_test_env_scale() > SCALE_MIN)
+        SCALE_MIN = mw_test_env_scale();
     g_mutex_init(&E.lock);
     wd = g_thread_new("watchdog", watchdog, NULL);
     tb = umockdev_testbed_new();
@@ -763,11 +855,14 @@ int main(void)
     test_fault_exit(F_OUT_TIMEOUT, 1, MW_ETIMEDOUT, 7, "transfer timed out (MW_ETIMEDOUT; LIBUSB_ERROR_TIMEOUT) at "
                     "cycle 7; zero-force, amplifier-off command NOT delivered (MW_ETIMEDOUT)", DEV_WATCHDOG);
     test_device_lock();
+    test_loop_allocations();
     test_wraps();
     test_host_death();
     wd_quit = 1;
     g_thread_join(wd);
     g_object_unref(handler);
     g_object_unref(tb);
+    printf("usb time scale (timescale.h): %.2f to %.2f (watchdog %d ms at the last row)\n",
+           SCALE_MIN, SCALE_MAX, WATCHDOG_MS);
     return check_report("test_rt_usb");
 }
