@@ -62,9 +62,33 @@ def _vec(a: ArrayLike, n: int, name: str) -> NDArray[np.float64]:
 
 @dataclass(frozen=True)
 class MdofModel:
-    """The loop at one configuration: M (n x n), B (n x n), c (n), delta (n),
-    J (m x n), Me, Be, Ke, P (m x m). Matrices may be given as scalars
-    (times the identity) or diagonals."""
+    """The n-DOF loop linearised at one configuration (C mw_mdof_model).
+
+    Matrices may be given as scalars (times the identity) or diagonals.
+
+    Parameters
+    ----------
+    M : array_like
+        Joint mass matrix M(q), n x n, symmetric positive definite [kg m^2 or kg].
+    J : array_like
+        Jacobian dx/dq, m x n [m/rad or 1].
+    B : array_like
+        Joint damping, n x n, symmetric positive semidefinite [N m s/rad or N s/m].
+    c : array_like
+        Coulomb friction per joint (n) [N m or N].
+    delta : array_like
+        Encoder resolution per joint (n), > 0 [rad or m per count].
+    Me, Be, Ke : array_like
+        Cartesian environment, m x m each [kg], [N s/m], [N/m].
+    P : array_like, optional
+        Direction matrix of M_v = mu P, m x m symmetric (None: the identity).
+
+    Examples
+    --------
+    >>> md = mwidth.MdofModel(M=np.diag([0.01, 0.02]), J=np.eye(2) * 0.1, B=1e-3)
+    >>> (md.n, md.m)
+    (2, 2)
+    """
     M: Any
     J: Any
     B: Any = 0.0
@@ -77,19 +101,68 @@ class MdofModel:
 
     @property
     def n(self) -> int:
+        """Number of joints (the columns of J).
+
+        Examples
+        --------
+        >>> mwidth.MdofModel(M=np.eye(3), J=np.ones((2, 3))).n
+        3
+        """
         return int(np.atleast_2d(np.asarray(self.J, dtype=float)).shape[1])
 
     @property
     def m(self) -> int:
+        """Number of Cartesian axes (the rows of J).
+
+        Examples
+        --------
+        >>> mwidth.MdofModel(M=np.eye(3), J=np.ones((2, 3))).m
+        2
+        """
         return int(np.atleast_2d(np.asarray(self.J, dtype=float)).shape[0])
 
     @staticmethod
     def with_env(M: ArrayLike, J: ArrayLike, env: Optional[Environment] = None, **kw: Any) -> "MdofModel":
-        """The model with the 1-DOF environment on every Cartesian axis."""
+        """The model with the 1-DOF environment on every Cartesian axis.
+
+        Parameters
+        ----------
+        M : array_like
+            Joint mass matrix, n x n [kg m^2 or kg].
+        J : array_like
+            Jacobian, m x n [m/rad or 1].
+        env : mwidth.Environment, optional
+            me, be, ke on each axis (None: no environment).
+        **kw
+            The other fields of MdofModel (B, c, delta, P).
+
+        Returns
+        -------
+        MdofModel
+            The model, Me = me I, Be = be I, Ke = ke I.
+
+        Examples
+        --------
+        >>> md = mwidth.MdofModel.with_env(M=0.1, J=1.0, env=mwidth.Environment(0.2, 5.0, 500.0), B=0.1)
+        >>> float(md.Ke)
+        500.0
+        """
         e = env or Environment()
         return MdofModel(M=M, J=J, Me=e.me, Be=e.be, Ke=e.ke, **kw)
 
     def to_c(self) -> Any:
+        """The C mw_mdof_model, checked.
+
+        Returns
+        -------
+        cdata
+            An ``mw_mdof_model *`` (ValueError naming a field out of its range).
+
+        Examples
+        --------
+        >>> int(mwidth.MdofModel(M=0.1, J=1.0).to_c().n)
+        1
+        """
         n, m = self.n, self.m
         if not (1 <= n <= MAX_DOF and 1 <= m <= MAX_DOF):
             raise ValueError(f"J must be m x n with 1 <= m, n <= {MAX_DOF}, got {m} x {n}")
@@ -186,13 +259,45 @@ def mdof_weakest_direction(model: MdofModel, controller: Controller) -> tuple[ND
 
 @dataclass(frozen=True)
 class MdofDevice:
-    """An n-DOF device: fk(q) -> x (m), jacobian(q) -> J (m x n), mass_matrix(q)
-    -> M (n x n); B joint damping (n x n, or a scalar / diagonal), c Coulomb
-    friction and delta encoder resolution per joint. Optional: q_home, q_range
-    (a (lo, hi) [rad or m] per joint: the map's grid), batch (Q (N, n) -> x (N,
-    m), J (N, m, n), M (N, n, n), the map's fast path; without it the three
-    callables are called once per configuration), axes (names of the m
-    Cartesian axes)."""
+    """An n-DOF device: its kinematics and dynamics behind three callables.
+
+    Parameters
+    ----------
+    fk : callable
+        fk(q) -> x, the handle's position (m) [m] at the joints q (n) [rad or m].
+    jacobian : callable
+        jacobian(q) -> J, dx/dq (m x n).
+    mass_matrix : callable
+        mass_matrix(q) -> M, the joint mass matrix (n x n) [kg m^2 or kg].
+    n_joints : int
+        Number of joints n, 1..6.
+    n_cart : int
+        Number of Cartesian axes m, 1..6.
+    B : array_like
+        Joint damping (n x n, or a scalar or diagonal) [N m s/rad or N s/m].
+    c : array_like
+        Coulomb friction per joint [N m or N].
+    delta : array_like
+        Encoder resolution per joint [rad or m per count].
+    name : str
+        A name for answers and figures.
+    q_home : sequence of float
+        A home configuration [rad or m].
+    q_range : sequence of (float, float), optional
+        A (lo, hi) per joint: the grid of the workspace map.
+    batch : callable, optional
+        batch(Q (N, n)) -> (x (N, m), J (N, m, n), M (N, n, n)), the map's fast
+        path; without it the three callables are called per configuration.
+    axes : sequence of str, optional
+        Names of the m Cartesian axes.
+
+    Examples
+    --------
+    >>> d = mwidth.MdofDevice(fk=lambda q: 0.1 * q, jacobian=lambda q: 0.1 * np.eye(2),
+    ...                       mass_matrix=lambda q: np.diag([0.01, 0.02]), n_joints=2, n_cart=2, B=1e-3)
+    >>> d.at([0.0, 0.0]).m
+    2
+    """
     fk: Callable[[NDArray[np.float64]], NDArray[np.float64]]
     jacobian: Callable[[NDArray[np.float64]], NDArray[np.float64]]
     mass_matrix: Callable[[NDArray[np.float64]], NDArray[np.float64]]
@@ -225,8 +330,23 @@ class MdofDevice:
 
     @staticmethod
     def from_device(d: Device) -> "MdofDevice":
-        """The 1-DOF device as an n = m = 1 MdofDevice: J = 1, M = m [kg], B = b,
-        c, delta as given (prismatic: SI units of the 1-DOF analyses)."""
+        """The 1-DOF device as an n = m = 1 MdofDevice.
+
+        Parameters
+        ----------
+        d : mwidth.Device
+            The device: J = 1, M = m [kg], B = b, c and delta as given.
+
+        Returns
+        -------
+        MdofDevice
+            The prismatic one-joint device, the 1-DOF analyses' units.
+
+        Examples
+        --------
+        >>> mwidth.MdofDevice.from_device(mwidth.device("phantom-l2")).n_joints
+        1
+        """
         if not isinstance(d, Device):
             raise TypeError(f"d must be an mwidth.Device, got {type(d).__name__}")
         return MdofDevice(fk=lambda q: np.asarray(q, dtype=float).copy(),
@@ -236,7 +356,28 @@ class MdofDevice:
                           q_home=(0.0,), q_range=((0.0, 0.0),))
 
     def at(self, q: ArrayLike, env: Optional[Environment] = None, P: Optional[ArrayLike] = None) -> MdofModel:
-        """The linearised model at configuration q, in the environment env on every axis."""
+        """The linearised model at configuration q.
+
+        Parameters
+        ----------
+        q : array_like
+            The configuration (n) [rad or m].
+        env : mwidth.Environment, optional
+            The environment on every Cartesian axis (None: none).
+        P : array_like, optional
+            Direction matrix of M_v = mu P (None: the identity).
+
+        Returns
+        -------
+        MdofModel
+            M(q), J(q), the device's B, c, delta and the environment.
+
+        Examples
+        --------
+        >>> md = mwidth.mdof_device("pantograph").at([1.0, 2.1])
+        >>> md.M.shape
+        (2, 2)
+        """
         qq = np.asarray(q, dtype=float)
         if qq.shape != (self.n_joints,):
             raise ValueError(f"q must have {self.n_joints} elements, got shape {qq.shape}")
@@ -246,8 +387,25 @@ class MdofDevice:
                          B=self.B, c=self.c, delta=self.delta, Me=e.me, Be=e.be, Ke=e.ke, P=P)
 
     def evaluate(self, Q: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """x (N, m), J (N, m, n), M (N, n, n) at the configurations Q (N, n): batch
-        when given, else the three callables per configuration."""
+        """The kinematics and dynamics at many configurations.
+
+        Parameters
+        ----------
+        Q : array_like
+            Configurations, N x n [rad or m].
+
+        Returns
+        -------
+        tuple of ndarray
+            x (N, m) [m], J (N, m, n), M (N, n, n): batch when given, else
+            the three callables per configuration.
+
+        Examples
+        --------
+        >>> x, J, M = mwidth.mdof_device("phantom-3dof").evaluate(np.zeros((4, 3)))
+        >>> J.shape
+        (4, 3, 3)
+        """
         QQ = np.atleast_2d(np.asarray(Q, dtype=float))
         if QQ.ndim != 2 or QQ.shape[1] != self.n_joints:
             raise ValueError(f"Q must have shape (N, {self.n_joints}), got {np.shape(Q)}")
@@ -340,15 +498,47 @@ def joint_grid(device: MdofDevice, grid: int = 50, q_range: Optional[Sequence[tu
 
 @dataclass(frozen=True)
 class WorkspaceMap:
-    """The map over a grid of configurations (arrays of the lattice's shape,
-    masses [kg]): stable (M_min, M_max), passive (P_min, P_max), noise_free
-    (|mu| bound) and noise_joint, the guaranteed range (G_min, G_max: all
-    three at once), u the unstable mode's unit Cartesian direction (..., m),
-    x the handle positions (..., m), q the configurations (..., n); weakest:
-    the configuration of the smallest G_max, valid marks configurations the
-    device evaluated (finite, M positive definite); u_least, M_least: at the
-    weakest configuration, the direction of least margin (the rank-one
-    M_v = mu u u^T first unstable, mdof_weakest_direction) and its M_max [kg]."""
+    """The workspace map over a lattice of configurations (workspace_map).
+
+    Arrays have the lattice's shape; masses are [kg].
+
+    Parameters
+    ----------
+    device : str
+        The device's name.
+    q, x : ndarray
+        Configurations (..., n) [rad or m] and handle positions (..., m) [m].
+    M_min, M_max : ndarray
+        The stable range of mu (M_v = mu P).
+    P_min, P_max : ndarray
+        The passive range of mu (eq. 11).
+    noise_free : ndarray
+        The noise-free |mu| (eq. 37 per joint).
+    noise_joint : ndarray
+        The joint that binds it (-1: none).
+    G_min, G_max : ndarray
+        The guaranteed range: stable, passive and noise-free at once.
+    u : ndarray
+        Unit Cartesian direction (..., m) of the mode unstable at M_max.
+    valid : ndarray
+        The configurations the device evaluated (finite, M positive definite).
+    joints : tuple of int
+        The two joints of the lattice.
+    threads : int
+        Threads that ran.
+    seconds : float
+        Wall time of the map [s].
+    u_least : ndarray, optional
+        At the weakest configuration, the rank-one direction of least margin.
+    M_least : float
+        Its M_max [kg].
+
+    Examples
+    --------
+    >>> w = mwidth.workspace_map(mwidth.mdof_device("pantograph"), mwidth.Controller(1e-3), grid=2)
+    >>> w.G_max.shape
+    (2, 2)
+    """
     device: str
     q: NDArray[np.float64]
     x: NDArray[np.float64]
@@ -370,7 +560,14 @@ class WorkspaceMap:
 
     @property
     def weakest(self) -> dict[str, Any]:
-        """The configuration of the smallest guaranteed M_max and its answers."""
+        """The configuration of the smallest guaranteed M_max and its answers.
+
+        Examples
+        --------
+        >>> w = mwidth.workspace_map(mwidth.mdof_device("pantograph"), mwidth.Controller(1e-3), grid=2)
+        >>> sorted(w.weakest)[:3]
+        ['G_max', 'G_min', 'M_least']
+        """
         g = np.where(self.valid, self.G_max, np.inf)
         i = np.unravel_index(int(np.argmin(g)), g.shape)
         return {"index": [int(k) for k in i], "q": self.q[i].tolist(), "x": self.x[i].tolist(),
@@ -408,14 +605,47 @@ def workspace_map(device: MdofDevice, controller: Controller, env: Optional[Envi
                   grid: int = 50, q_range: Optional[Sequence[tuple[float, float]]] = None,
                   fixed: Optional[dict[int, float]] = None, P: Optional[ArrayLike] = None,
                   points: int = 0, threads: int = 0, least: bool = True) -> WorkspaceMap:
-    """The workspace map of device under controller (mw_mdof_map on all cores):
-    a grid x grid lattice of configurations (joint_grid), the environment env
-    on every Cartesian axis, M_v = mu P (P = I). points: the loci's
-    frequencies (0: 4096, the numbers of mdof_stability_bounds bit for bit;
-    64..65536). Configurations where the device's M is not symmetric positive
-    definite or J not finite are marked invalid (NaN), not an error. least:
-    also the direction of least margin at the weakest configuration (one
-    mdof_weakest_direction call)."""
+    """The workspace map of a device under a controller, on all cores.
+
+    Over a grid x grid lattice of configurations (joint_grid), mw_mdof_map
+    gives the stable, passive and noise-free ranges of mu (M_v = mu P), their
+    intersection and the unstable mode's direction. Configurations where M is
+    not symmetric positive definite or J not finite are invalid (NaN).
+
+    Parameters
+    ----------
+    device : MdofDevice
+        The device.
+    controller : mwidth.Controller
+        T, filter and delay.
+    env : mwidth.Environment, optional
+        The environment on every Cartesian axis.
+    grid : int
+        Configurations per side, 2..1000.
+    q_range : sequence of (float, float), optional
+        A (lo, hi) per joint (default the device's).
+    fixed : dict, optional
+        Joint index -> value for the joints not gridded.
+    P : array_like, optional
+        Direction matrix (None: the identity).
+    points : int
+        The loci's frequencies: 0 (4096, the single analysis bit for bit) or 64..65536.
+    threads : int
+        0: one per core; k: at most k.
+    least : bool
+        Also the rank-one direction of least margin at the weakest configuration.
+
+    Returns
+    -------
+    WorkspaceMap
+        The map and its weakest configuration.
+
+    Examples
+    --------
+    >>> w = mwidth.workspace_map(mwidth.mdof_device("pantograph"), mwidth.Controller(1e-3), grid=2)
+    >>> bool(np.all(w.G_max <= w.M_max))
+    True
+    """
     import time
     if not isinstance(device, MdofDevice):
         raise TypeError(f"device must be an mwidth.mdof.MdofDevice, got {type(device).__name__}")

@@ -268,7 +268,23 @@ MDOF_DEVICES = {"pantograph": pantograph, "phantom-3dof": phantom_3dof}
 
 
 def mdof_device(name: str) -> MdofDevice:
-    """A built-in device by name: "pantograph" or "phantom-3dof"."""
+    """A built-in n-DOF device by name.
+
+    Parameters
+    ----------
+    name : str
+        "pantograph" or "phantom-3dof" (Cavusoglu, Feygin & Tendick 2002).
+
+    Returns
+    -------
+    MdofDevice
+        The device with its default parameters.
+
+    Examples
+    --------
+    >>> mwidth.mdof_device("phantom-3dof").n_joints
+    3
+    """
     if name not in MDOF_DEVICES:
         raise ValueError(f"device must be one of {', '.join(MDOF_DEVICES)}, got {name!r}")
     return MDOF_DEVICES[name]()
