@@ -173,6 +173,9 @@ static void watch_cfg(mw_watch_config *c)
     c->sat_window_s = 0.1;
     c->sat_fraction = 0.2;
     c->sat_windows = 3;
+    c->sigma_min = 0.0;
+    c->m = 0.0;
+    c->sat_alt_s = 0.01;
 }
 #define T 1e-3
 
@@ -245,7 +248,7 @@ static void test_watch_rumble(void)
     mw_unstable_why why;
     long k;
     /* 50 Hz from 0.2 N (2 F_noise = 0.1 N) at 20 /s: each cycle (20 ms) grows
-     * by 0.2 (e^0.4 - 1) = 0.1 N > F_noise / 2, so the 4th qualifying
+     * by 0.2 (e^0.4 - 1) = 0.1 N > F_noise, so the 4th qualifying
      * half-cycle after the first is the trip: by 6 half-periods (60 ms) */
     k = run_rumble(0.2, 20.0, 50.0, 2000, &why);
     CHECK(k > 0 && k <= 60);
@@ -271,7 +274,9 @@ static long run_push(int expo, int n, mw_unstable_why *why)
     for (k = 0; k < n; k++) {
         double t = k * T;
         double x = quant(expo ? 1e-4 * (exp(10.0 * t) - 1.0) : 0.05 * t * t);
-        *why = mw_watch_step(&w, x, -50.0 * x, 0);
+        /* the runaway: a force growing with x (K = -50 N/m); the push: a
+         * mass renderer's M a, constant under a constant acceleration */
+        *why = mw_watch_step(&w, x, expo ? -50.0 * x : -0.05, 0);
         if (*why != MW_WHY_NONE)
             return k;
     }
@@ -288,7 +293,9 @@ static void test_watch_divergence(void)
     k = run_push(1, 1000, &why);
     CHECK(k > 0 && k <= 200);
     CHECK_EQ_INT(why, MW_WHY_DIVERGENCE);
-    /* a push from rest, x = a t^2: ratios (2n+1)/(2n-1) fall: never */
+    /* a push from rest, x = a t^2, under a constant force: the ratios
+     * (2n+1)/(2n-1) fall (within 10 % from the third window on) and the
+     * force does not grow: never */
     CHECK_EQ_INT(run_push(0, 1000, &why), -1);
 }
 
@@ -311,6 +318,27 @@ static void test_watch_saturation(void)
     for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
         why = mw_watch_step(&w, 0.0, 100.0, 1);
     CHECK_EQ_INT(why, MW_WHY_NONE);
+    /* clipped at every sample with alternating sign (f_s / 2 at full force):
+     * sat_alt_s = 10 ms of it trips at its 10th sample, whatever F_noise
+     * (sample 0 primes the detector: the 10th is sample 10) */
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, 0.0, k % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_SATURATION);
+    CHECK_EQ_INT(k - 1, 10);
+    /* F_noise >= F_max: the same chatter while x_q toggles by one count is
+     * what the quantizer alone does (never); by 2 counts (hyst_counts) it
+     * counts again, and trips at the same window */
+    c.F_noise = c.F_max;
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, (k / 10) % 2 ? WD : 0.0, (k / 10) % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_NONE);
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    for (k = 0, why = MW_WHY_NONE; k < 2000 && why == MW_WHY_NONE; k++)
+        why = mw_watch_step(&w, (k / 10) % 2 ? 2.0 * WD : 0.0, (k / 10) % 2 ? 100.0 : -100.0, 1);
+    CHECK_EQ_INT(why, MW_WHY_SATURATION);
+    CHECK_EQ_INT(k - 1, 300);
 }
 
 static void test_watch_config(void)
