@@ -396,7 +396,7 @@ static int radius_of(const mdl *L, double mu, double *rad, double *work, int *di
     int i, j, c, l;
     double *A = work, *wr = work + N * N, *wi = wr + N, iT2 = 1.0 / (L->T * L->T);
     double C1[NMAX * (XMAX + 2 * NMAX)];        /* n x nx */
-    double BP[NMAX * NMAX];                      /* -mu Pj */
+    double BP[NMAX * NMAX] = {0};                /* -mu Pj */
     memset(A, 0, sizeof(double) * (size_t)(N * N));
     /* C1 = (1/T^2) [CU, CG, CPG - CG] */
     for (i = 0; i < n; i++) {
@@ -638,7 +638,7 @@ static int small_eigs(const double complex *A, int n, double complex *lam)
 static int loop_eigs(const mdl *L, double th, double complex *lam)
 {
     int n = L->n, i, j, l;
-    double complex z = cos(th) + I * sin(th), G[36], Lm[36], fz = filt(L, z, th);
+    double complex z = cos(th) + I * sin(th), G[36], Lm[36] = {0}, fz = filt(L, z, th);
     lapack_complex_double w[6];
     gd_eval(L, z, G);
     for (i = 0; i < n; i++)
