@@ -18,7 +18,7 @@ import pytest
 
 from conftest import build_lock
 
-CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
+CORE = ("law", "law_n", "filter_core", "lowpass", "diff", "quantize", "errors")
 
 CONSUMER = r"""
 #include <stdio.h>

@@ -13,6 +13,7 @@
 #include "mwidth/lowpass.h"
 #include "mwidth/filter.h"
 #include "mwidth/law.h"
+#include "mwidth/law_n.h"
 #include "mwidth/norm.h"
 #include "mwidth/device.h"
 #include "mwidth/stability.h"
@@ -26,5 +27,7 @@
 #include "mwidth/monitor.h"
 #include "mwidth/gate.h"
 #include "mwidth/renderer.h"
+#include "mwidth/mdof.h"
+#include "mwidth/mdof_sim.h"
 
 #endif
