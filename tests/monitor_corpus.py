@@ -138,7 +138,7 @@ def _vary_code(r: mw.Renderer, vary: str) -> str:
 
 
 def stable_range(run: Run, r: mw.Renderer) -> mw.Range:
-    return mw.renderer_bounds(run.dev, run.controller(r), r, vary=_vary_code(r, run.vary), env=run.env)
+    return mw.stability_bounds(run.dev, run.controller(r).with_renderer(r), run.env, vary=_vary_code(r, run.vary))
 
 
 def radius(run: Run, r: mw.Renderer) -> float:
@@ -146,7 +146,7 @@ def radius(run: Run, r: mw.Renderer) -> float:
     device (radius of a vanishing mass term, 1e-9 kg)."""
     if r.kind == "direct" and r.K == 0.0 and r.B == 0.0 and r.M == 0.0:
         r = mw.Renderer.direct(M=1e-9)
-    return float(mw.renderer_radius(run.dev, run.controller(r), r, env=run.env))
+    return float(mw.closed_loop_radius(run.dev, run.controller(r).with_renderer(r), run.env))
 
 
 def _excitation(rng: np.random.Generator, kind: str, dev: mw.Device, n: int, t0: float) -> tuple[np.ndarray, str]:

@@ -120,14 +120,15 @@ def test_zwidth_stable_boundary_is_on_the_pole_radius() -> None:
     d, ctl = z["device"], z["controller"]
     assert z["B_range"][0] == pytest.approx(-d.b, rel=1e-9)
     for B, K in zip(z["B_stable"], z["K_stable"]):
-        assert K > 0 and mwidth.renderer_bounds(d, ctl, mwidth.Renderer.direct(B=B), "K").max == K
-        assert mwidth.renderer_radius(d, ctl, mwidth.Renderer.direct(K=K * (1 - 1e-6), B=B)) < 1.0
-        assert mwidth.renderer_radius(d, ctl, mwidth.Renderer.direct(K=K * (1 + 1e-6), B=B)) > 1.0
+        assert K > 0 and mwidth.stability_bounds(d, ctl.with_renderer(mwidth.Renderer.direct(B=B)),
+                                                 vary="K").max == K
+        assert mwidth.closed_loop_radius(d, ctl.with_renderer(mwidth.Renderer.direct(K=K * (1 - 1e-6), B=B))) < 1.0
+        assert mwidth.closed_loop_radius(d, ctl.with_renderer(mwidth.Renderer.direct(K=K * (1 + 1e-6), B=B))) > 1.0
     # passive inside stable: every passive wall is a stable one
     Bp, Kp = z["B_pass"], z["K_pass"]
     for B, K in zip(Bp, Kp):
         if B > z["B_range"][0]:
-            assert mwidth.renderer_radius(d, ctl, mwidth.Renderer.direct(K=0.999 * K, B=B)) < 1.0
+            assert mwidth.closed_loop_radius(d, ctl.with_renderer(mwidth.Renderer.direct(K=0.999 * K, B=B))) < 1.0
 
 
 def test_direct_vs_indirect_data_is_compares() -> None:

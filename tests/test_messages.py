@@ -125,7 +125,8 @@ CASES = {
     "Plant.reset": (lambda v: mw.Plant(m=0.1, b=0.1).reset(v), "x0"),
     "Renderer.K": (lambda v: mw.Renderer.direct(K=v), "K"),
     "Renderer.Mp": (lambda v: mw.Renderer.indirect(Mp=v, Kc=1000.0, Bc=5.0), "Mp"),
-    "renderer_impedance.w": (lambda v: mw.renderer_impedance(PHANTOM, CTL, mw.Renderer.direct(M=0.1), [v]), "w"),
+    "closed_loop_impedance.w(renderer)": (lambda v: mw.closed_loop_impedance(
+        [v], PHANTOM, CTL.with_renderer(mw.Renderer.direct(M=0.1))), "w"),
     "closed_loop_impedance.w": (lambda v: mw.closed_loop_impedance([v], PHANTOM, CTL), "w"),
     "describing_function.A": (lambda v: mw.describing_function([v]), "A"),
     "Filter.freqresp.w": (lambda v: Filter.butter(2, 25.0).freqresp([v], 1e-3), "w"),
@@ -149,7 +150,7 @@ def test_huge_int_complex_bool_refused_by_name(name: str) -> None:
 @pytest.mark.parametrize("name", sorted(set(CASES) - INTEGER_PARAMS - {"Filter.sos", "closed_loop_impedance.w",
                                                                       "describing_function.A",
                                                                       "Filter.freqresp.w",
-                                                                      "renderer_impedance.w"}))
+                                                                      "closed_loop_impedance.w(renderer)"}))
 def test_nonfinite_refused_by_name(name: str) -> None:
     call, param = CASES[name]
     for v in (math.nan, math.inf, -math.inf):
