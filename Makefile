@@ -1,13 +1,17 @@
 # SPDX-License-Identifier: BSD-3-Clause
 # libmwidth: top-level build. `make` builds the static and shared library and
-# mwidth.pc; `make test` runs the C unit tests and the pytest suite; `make
-# install PREFIX=... DESTDIR=...`. Fragments: tests/tests.mk (C tests, gates).
+# mwidth.pc; `make test` runs the C unit tests and the fast pytest suite,
+# `make test-all` everything (`make test` + `make test-slow`, as CI does); `make install PREFIX=... DESTDIR=...`.
+# Fragments: tests/tests.mk (C tests, gates).
 # Packagers: CFLAGS and LDFLAGS are yours (CFLAGS defaults to -O2 -g); the
 # flags the code needs are added separately; -Werror only with MW_WERROR=1 (CI).
 
 # the one place the version lives is VERSION; version.h, mwidth.pc, the CMake
 # package files and the Python package take it from there
 VERSION      := $(shell cat VERSION)
+# its numeric part (X.Y.Z of a development version X.Y.Z.devN): the shared
+# library's file name, version.h's MAJOR/MINOR/PATCH and CMake's version
+VERSION_NUM  := $(firstword $(subst .dev, ,$(VERSION)))
 SOVERSION    := 1
 PREFIX       ?= /usr/local
 DESTDIR      ?=
@@ -20,8 +24,10 @@ CMAKEDIR     ?= $(LIBDIR)/cmake/mwidth
 CC       ?= cc
 CFLAGS   ?= -O2 -g
 MW_WERROR ?= 0
+# the source folders, lowest layer first (private headers in each)
+include lib/layers.mk
 MW_CFLAGS := -std=c99 -pedantic -Wall -Wextra -fPIC -fvisibility=hidden \
-             -D_POSIX_C_SOURCE=200809L -Ilib/include -Ilib
+             -D_POSIX_C_SOURCE=200809L -Ilib/include $(MW_LAYER_INC)
 ifeq ($(MW_WERROR),1)
 MW_CFLAGS += -Werror
 endif
@@ -36,23 +42,23 @@ VENV     ?= .venv
 VPY      := $(VENV)/bin/python
 
 B         := build
-LIB_SRC   := $(sort $(wildcard lib/*.c))
+LIB_SRC   := $(MW_LAYER_SRC)
 LIB_OBJ   := $(patsubst lib/%.c,$(B)/lib/%.o,$(LIB_SRC))
-LIB_HDR   := $(wildcard lib/*.h lib/include/*.h lib/include/mwidth/*.h)
+LIB_HDR   := $(wildcard $(patsubst %,lib/%/*.h,$(MW_LAYERS)) lib/include/*.h lib/include/mwidth/*.h)
 STATIC    := $(B)/libmwidth.a
-SHARED    := $(B)/libmwidth.so.$(VERSION)
+SHARED    := $(B)/libmwidth.so.$(VERSION_NUM)
 PC        := $(B)/mwidth.pc
 CMAKE_PKG := $(B)/cmake/mwidthConfig.cmake $(B)/cmake/mwidthConfigVersion.cmake
 VERSION_H := lib/include/mwidth/version.h
 
-.PHONY: all lib install uninstall clean test test-c test-py venv analyze check-abi check-abidiff check-package FORCE
+.PHONY: all lib install uninstall clean test test-all test-slow test-c test-py venv analyze check-abi check-abidiff check-package check-python-matrix FORCE
 all: lib
 lib: $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG)
 
 # version.h is generated from VERSION but kept in the tree, so that lib/ builds
 # alone (the Python sdist, a controller's own build); rewritten only on change
 $(VERSION_H): VERSION lib/version.h.in
-	@v='$(VERSION)'; maj=$${v%%.*}; rest=$${v#*.}; min=$${rest%%.*}; pat=$${rest#*.}; \
+	@v='$(VERSION)'; n='$(VERSION_NUM)'; maj=$${n%%.*}; rest=$${n#*.}; min=$${rest%%.*}; pat=$${rest#*.}; \
 	sed -e "s|@VERSION@|$$v|" -e "s|@MAJOR@|$$maj|" -e "s|@MINOR@|$$min|" -e "s|@PATCH@|$$pat|" \
 	    lib/version.h.in > $@.tmp; \
 	if cmp -s $@.tmp $@; then rm -f $@.tmp; touch $@; else mv $@.tmp $@; echo "generated $@ ($$v)"; fi
@@ -67,13 +73,14 @@ $(STATIC): $(LIB_OBJ)
 
 # relinked when the SONAME changes (the stamp holds SOVERSION among the paths)
 $(SHARED): $(LIB_OBJ) $(B)/install-paths.stamp
-	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@ $(LIB_OBJ) $(LDFLAGS) $(LIB_LIBS)
-	ln -sf libmwidth.so.$(VERSION) $(B)/libmwidth.so.$(SOVERSION)
+	$(CC) -shared -Wl,-soname,libmwidth.so.$(SOVERSION) -o $@.tmp $(LIB_OBJ) $(LDFLAGS) $(LIB_LIBS)
+	mv -f $@.tmp $@
+	ln -sf libmwidth.so.$(VERSION_NUM) $(B)/libmwidth.so.$(SOVERSION)
 	ln -sf libmwidth.so.$(SOVERSION) $(B)/libmwidth.so
 
 # the installed paths are baked into mwidth.pc: the stamp holds them and
 # changes (making mwidth.pc and the CMake files again) whenever one does
-PKG_VARS := $(PREFIX)|$(LIBDIR)|$(INCLUDEDIR)|$(CMAKEDIR)|$(VERSION)|$(SOVERSION)|$(PC_REQUIRES)|$(PC_LIBS_PRIVATE)
+PKG_VARS := $(VERSION_NUM)|$(PREFIX)|$(LIBDIR)|$(INCLUDEDIR)|$(CMAKEDIR)|$(VERSION)|$(SOVERSION)|$(PC_REQUIRES)|$(PC_LIBS_PRIVATE)
 $(B)/install-paths.stamp: FORCE
 	@mkdir -p $(@D)
 	@echo '$(PKG_VARS)' | cmp -s - $@ || echo '$(PKG_VARS)' > $@
@@ -89,8 +96,8 @@ $(PC): lib/mwidth.pc.in $(B)/install-paths.stamp
 # DESTDIR staging tree or a moved prefix works as well
 $(B)/cmake/%.cmake: cmake/%.cmake.in $(B)/install-paths.stamp
 	@mkdir -p $(@D)
-	sed -e 's|@VERSION@|$(VERSION)|' -e 's|@SOVERSION@|$(SOVERSION)|' \
-	    -e 's|@VERSION_MAJOR@|$(word 1,$(subst ., ,$(VERSION)))|' -e 's|@VERSION_MINOR@|$(word 2,$(subst ., ,$(VERSION)))|' \
+	sed -e 's|@VERSION@|$(VERSION_NUM)|' -e 's|@SOVERSION@|$(SOVERSION)|' \
+	    -e 's|@VERSION_MAJOR@|$(word 1,$(subst ., ,$(VERSION_NUM)))|' -e 's|@VERSION_MINOR@|$(word 2,$(subst ., ,$(VERSION_NUM)))|' \
 	    -e "s|@SIZEOF_VOID_P@|$$(echo __SIZEOF_POINTER__ | $(CC) -E -P - | tail -n 1)|" \
 	    -e "s|@LIBDIR_FROM_CMAKEDIR@|$$(realpath -m --relative-to='$(CMAKEDIR)' '$(LIBDIR)')|" \
 	    -e "s|@INCLUDEDIR_FROM_CMAKEDIR@|$$(realpath -m --relative-to='$(CMAKEDIR)' '$(INCLUDEDIR)')|" $< > $@
@@ -99,7 +106,7 @@ install: lib
 	install -d $(DESTDIR)$(LIBDIR) $(DESTDIR)$(INCLUDEDIR)/mwidth $(DESTDIR)$(PKGCONFIGDIR) $(DESTDIR)$(CMAKEDIR)
 	install -m 644 $(STATIC) $(DESTDIR)$(LIBDIR)/
 	install -m 755 $(SHARED) $(DESTDIR)$(LIBDIR)/
-	ln -sf libmwidth.so.$(VERSION) $(DESTDIR)$(LIBDIR)/libmwidth.so.$(SOVERSION)
+	ln -sf libmwidth.so.$(VERSION_NUM) $(DESTDIR)$(LIBDIR)/libmwidth.so.$(SOVERSION)
 	ln -sf libmwidth.so.$(SOVERSION) $(DESTDIR)$(LIBDIR)/libmwidth.so
 	install -m 644 lib/include/mwidth.h $(DESTDIR)$(INCLUDEDIR)/
 	install -m 644 lib/include/mwidth/*.h $(DESTDIR)$(INCLUDEDIR)/mwidth/
@@ -118,11 +125,11 @@ check-abi: $(SHARED)
 
 # the ABI against the last release's (libabigail's abidiff; lib/abi/ holds the
 # release's abidw description): a changed existing type needs a new SONAME
-ABI_BASELINE := lib/abi/libmwidth-0.1.0.abi
+ABI_BASELINE := $(lastword $(sort $(wildcard lib/abi/libmwidth-*.abi)))
 check-abidiff: $(SHARED)
 	@bash scripts/check-abidiff.sh $(ABI_BASELINE) $(SHARED) lib/include $(B)/abi/abidiff.txt
 
-# Python harness in a virtualenv: the cffi extension compiles lib/*.c itself.
+# Python harness in a virtualenv: the cffi extension compiles lib/<layer>/*.c itself.
 # Two layers in one .venv: the package with its plot extra (what `make
 # analyze` needs: a user's environment), and the test stack on top of it
 # (python/requirements-test.txt: `make venv`, which the tests and gates use).
@@ -135,7 +142,7 @@ $(VENV)/.deps: $(VENV)/.base python/requirements-test.txt
 	$(VPY) -m pip install -q -r python/requirements-test.txt
 	touch $@
 
-$(VENV)/.pkg: $(VENV)/.base VERSION $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
+$(VENV)/.pkg: $(VENV)/.base VERSION lib/layers.mk $(LIB_SRC) $(LIB_HDR) $(shell find python -name '*.py' -o -name '*.h' -o -name '*.toml' | grep -v egg-info)
 	$(VPY) -m pip install -q "./python[plot]"
 	touch $@
 
@@ -156,17 +163,41 @@ include tests/tests.mk
 -include tests/bench/bench.mk
 -include docs/docs.mk
 
-test: test-c test-py
+# `make test`: the fast suite a contributor runs (about two minutes on two
+# cores): the C tests, the daemon's C tests (test-rt of rt/rt.mk, with the
+# emulated USB device's run across the 2^16 sequence wrap short) and pytest
+# without the tests marked slow, on every core. `make test-slow`: what
+# `make test` leaves out: the full emulated USB run and the tests marked slow
+# (random sets, statistics, long runs). `make test-all` is both; CI (.ci/run)
+# runs `make test`, then `make test-slow`.
+# Both print the 10 slowest tests; PYTEST_ARGS adds options (e.g.
+# PYTEST_ARGS=--cpu-durations=20 for the CPU time per test, tests/conftest.py).
+PYTEST       := $(VPY) -m pytest -q -n auto --dist loadgroup --durations=10
+PYTEST_ARGS  ?=
+# what the session fixtures would build, built once before the workers start
+PYTEST_BUILT := $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG) $(RTD) $(RT_TEST_BIN)
 
-# in `make test` the daemon's C tests have just run (test-rt): pytest does not
-# run the slowest, the emulated USB device's 65 600 cycles, a second time
-test-py: venv lib
-	$(if $(filter test,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(VPY) -m pytest -q tests
+test: export MW_RT_USB_SHORT := 1
+test: test-c test-py
+test-all: test test-slow
+
+# in `make test` the daemon's C tests have just run (test-rt): pytest does
+# not run the emulated USB device a second time
+test-py: venv $(PYTEST_BUILT)
+	$(if $(filter test test-all,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(PYTEST) -m "not slow" $(PYTEST_ARGS) tests
+
+test-slow: venv $(PYTEST_BUILT)
+	env -u MW_RT_USB_SHORT $(MAKE) --no-print-directory test-rt
+	MW_RT_USB_RAN=1 $(PYTEST) -m slow $(PYTEST_ARGS) tests
 
 # the Python package as a user gets it: sdist -> wheel built from it outside
 # the checkout -> auditwheel -> fresh venv -> mwidth analyze and a smoke test
 check-package:
 	@bash scripts/check-package.sh
+
+# the sdist on the oldest declared Python with the oldest declared numpy, and on the newest
+check-python-matrix:
+	@bash scripts/check-python-matrix.sh
 
 # everything a build writes (the venv stays: it is slow to make again)
 clean:

@@ -15,6 +15,7 @@
 #include "config.h"
 #include "mwidth.h"
 #include "mwidth/stability.h"
+#include "mwidth/monitor.h"
 
 typedef struct mw_preflight {
     char   filter[96];               /* the loop's low-pass analysed (mw_rt_filter_text) */
@@ -30,6 +31,13 @@ typedef struct mw_preflight {
     double C_l1, noise_force;        /* ||C||_1 [N/m], (delta/2) ||C||_1 [N] against c [N] */
     double c;                        /* the device's Coulomb friction [N] */
     int    stable_ok, noise_ok;
+    /* the instability detector's thresholds from the law and the device
+     * (mw_watch_config_for: F_noise = delta ||C||_1 needs the l1 norm, which
+     * needs LAPACK, so it is computed here, in the gate's process), and for
+     * an M-sweep the norms its F_noise follows: ||C||_1 of the mass term per
+     * kg and of the rest [N/m] */
+    mw_watch_config watch;
+    double l1_M, l1_wall;
 } mw_preflight;
 
 /* (the device and law configurations come from mw_rt_device and
@@ -60,5 +68,13 @@ typedef struct mw_gate_wire {
     int32_t  rc;                        /* MW_OK or the gate's MW_* code (reply only) */
 } mw_gate_wire;
 void mw_gate_wire_init(mw_gate_wire *w);
+/* The renderer in words, for every message that names what is rendered:
+ * "M = 0.5 kg" (the pure mass), "K = 2000 N/m, B = 1 N*s/m, M = 0 kg" (a
+ * wall), "Mp = 1 kg, Kc = 1000 N/m, Bc = 5 N*s/m" (the indirect coupling).
+ * Returns buf. */
+const char *mw_rt_renderer_text(const mw_renderer *r, char *buf, size_t len);
+/* A stable or allowed range [lo, hi] kg in words: "[lo, hi] kg", or "empty"
+ * when it is (NAN bounds: no value is stable). Returns buf. */
+const char *mw_rt_range_text(double lo, double hi, char *buf, size_t len);
 
 #endif

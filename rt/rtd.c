@@ -17,6 +17,7 @@
 #include "hist.h"
 #include "journal.h"
 #include "logger.h"
+#include "outfile.h"
 #include "preflight.h"
 #include "report.h"
 #include "ring.h"
@@ -30,8 +31,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/file.h>
-#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -49,13 +48,15 @@ typedef struct rtd {
     mw_device dev_params;
     mw_preflight pf;
     double M_gate;
-    mw_monitor_config mon_cfg;
+    mw_watch_config watch_cfg;
+    double l1_M, l1_wall;         /* ||C||_1 of the mass term per kg and of the rest [N/m] (the sweep) */
     /* setup */
-    int log_fd, json_fd;
+    int log_fd, json_fd;          /* the two outputs' descriptors (-1: none) */
+    mw_outfile log_of, json_of;
+    int discard_files;            /* refused in setup: remove what it created */
     mw_rt_status rts;
     uint64_t *bins;
     mw_log_record *storage;
-    double *mon_span;
     mw_logger *lg;
     const struct mw_backend *be;
     mw_dev *dev;
@@ -64,7 +65,7 @@ typedef struct rtd {
     /* loop */
     mw_law law;
     mw_safety safety;
-    mw_monitor mon;
+    mw_watch watch;
     mw_exp exp;
     mw_hist hist;
     mw_ring ring;
@@ -123,87 +124,61 @@ static int refuse(rtd *r, int code, const char *msg)
     return 2;
 }
 
-/* An output file (log, JSON): "-" is stdout; anything else must be a regular
- * file (a FIFO, a device, /dev/stdout on a pipe are refused), opened without
- * blocking and locked against a second instance. With dry = 1 the same checks
- * are made without creating or truncating anything. fd -1 for "-" when dry. */
-static int open_output(const char *what, const char *path, int dry, int *fd, char *msg, size_t len)
+/* --dry-run --json FILE: the verdict as JSON, under the output-file rules
+ * (outfile.h: created new, or replacing by rename with --overwrite). 0, or 1
+ * when the file could not be written (said on stderr). */
+static int dry_json(rtd *r, const char *verdict)
 {
-    struct stat st;
-    int f;
-    *fd = -1;
-    if (strcmp(path, "-") == 0) {
-        *fd = dry ? -1 : STDOUT_FILENO;
-        return MW_OK;
+    char msg[400];
+    FILE *jf;
+    int e;
+    if (!r->hooks->json)
+        return 0;
+    if (mw_outfile_open(&r->json_of, "--json", r->hooks->json, r->hooks->overwrite, msg, sizeof msg) != MW_OK) {
+        mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: %s\n", msg);
+        return 1;
     }
-    if (dry) {
-        if (stat(path, &st) == 0) {
-            if (!S_ISREG(st.st_mode)) {
-                snprintf(msg, len, "%s %s: not a regular file (use a file path, or - for stdout)", what, path);
-                return MW_EINVAL;
-            }
-            f = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-        } else {
-            char dir[MW_CFG_STR + 2];
-            char *slash;
-            snprintf(dir, sizeof dir, "%s", path);
-            slash = strrchr(dir, '/');
-            if (slash == dir)
-                dir[1] = '\0';
-            else if (slash)
-                *slash = '\0';
-            else
-                snprintf(dir, sizeof dir, ".");
-            if (access(dir, W_OK) != 0) {
-                snprintf(msg, len, "%s %s: %s", what, path, strerror(errno));
-                return MW_EIO;
-            }
-            return MW_OK;
-        }
-    } else {
-        f = open(path, O_WRONLY | O_CREAT | O_NONBLOCK | O_CLOEXEC | O_NOCTTY, 0644);
+    jf = r->json_of.fd == STDOUT_FILENO ? r->out : fdopen(r->json_of.fd, "w");
+    e = jf ? mw_report_dry_json(r->cfg, &r->pf, r->be ? r->be->name : "?", verdict, jf) : errno;
+    if (jf && jf != r->out && !e && fsync(fileno(jf)) != 0)
+        e = errno ? errno : EIO;
+    if (jf && jf != r->out && fclose(jf) != 0 && !e)
+        e = errno ? errno : EIO;
+    snprintf(msg, sizeof msg, "%s", e ? strerror(e) : "");
+    if (!e && mw_outfile_publish(&r->json_of, msg, sizeof msg) != MW_OK)
+        e = EIO;
+    if (e) {
+        mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, msg);
+        mw_outfile_close(&r->json_of, jf != NULL && jf != r->out, 1);
+        return 1;
     }
-    if (f < 0) {
-        snprintf(msg, len, "%s %s: %s", what, path, strerror(errno));
-        return MW_EIO;
-    }
-    if (fstat(f, &st) != 0 || !S_ISREG(st.st_mode)) {
-        close(f);
-        snprintf(msg, len, "%s %s: not a regular file (use a file path, or - for stdout)", what, path);
-        return MW_EINVAL;
-    }
-    if (flock(f, (dry ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
-        int e = errno;
-        close(f);
-        snprintf(msg, len, "%s %s: %s", what, path,
-                 e == EWOULDBLOCK ? "in use by another mwidth-rtd (locked)" : strerror(e));
-        return MW_EPERM;
-    }
-    if (dry) {
-        close(f);
-        return MW_OK;
-    }
-    if (ftruncate(f, 0) != 0) {
-        int e = errno;
-        close(f);
-        snprintf(msg, len, "%s %s: %s", what, path, strerror(e));
-        return MW_EIO;
-    }
-    *fd = f;
-    return MW_OK;
+    mw_outfile_close(&r->json_of, jf != NULL && jf != r->out, 0);
+    return 0;
 }
 
-/* every check of the run, the dry run's included: configuration of the law,
- * the device, the experiment and the detector, the preflight gate, the files */
+/* every check of the run, the dry run's included: the output files, the
+ * configuration of the law, the device, the experiment and the detector, the
+ * preflight gate */
 static int prepare(rtd *r)
 {
     const mw_rt_config *cfg = r->cfg;
     FILE *info = r->hooks->dry_run ? r->out : r->err;
     char msg[400], line[160];
     mw_param_error perr;
-    int rc, fd;
+    int rc;
     const mw_rt_config *lawc = cfg;   /* the configuration at the law's T */
 
+    /* the files first, checked without side effects (setup opens them for real,
+     * outfile.h): a refusal of an output is the only line printed */
+    if (cfg->log[0] && r->hooks->json && mw_outfile_same(cfg->log, r->hooks->json)) {
+        snprintf(msg, sizeof msg, "--log %s and --json %s are the same output: give each its own",
+                 cfg->log, r->hooks->json);
+        return refuse(r, MW_EINVAL, msg);
+    }
+    if (cfg->log[0] && (rc = mw_outfile_check("log", cfg->log, r->hooks->overwrite, msg, sizeof msg)) != MW_OK)
+        return refuse(r, rc, msg);
+    if (r->hooks->json && (rc = mw_outfile_check("--json", r->hooks->json, r->hooks->overwrite, msg, sizeof msg)) != MW_OK)
+        return refuse(r, rc, msg);
     r->law_mode = cfg->serial_mode == MW_SERIAL_MODE_LAW;
     if (r->law_mode) {
         const struct mw_backend *be = r->hooks->backend ? r->hooks->backend : mw_backend_for(cfg->backend);
@@ -259,23 +234,14 @@ static int prepare(rtd *r)
     {
         mw_law_config elc = r->lc;     /* the experiment runs once per supervised sample */
         elc.T = r->T_sup;
-        if (mw_exp_init(&r->exp, cfg, &elc, r->dev_params.delta, msg, sizeof msg))
+        if (mw_exp_init(&r->exp, cfg, &elc, &r->dev_params, msg, sizeof msg))
             return refuse(r, MW_EINVAL, msg);
     }
-    mw_monitor_config_default(&r->mon_cfg);
-    r->mon_cfg.det.window_s = cfg->osc_window_s;
-    r->mon_cfg.det.growth = cfg->osc_growth;
-    r->mon_cfg.det.quantum = r->dev_params.delta;
-    r->mon_cfg.sat_fraction = cfg->saturation_fraction;
-    r->mon_cfg.env_floor = cfg->osc_floor_m;
-    r->mon_cfg.env_max = cfg->osc_envelope_max_m;
-    r->mon_cfg.ref_previous = 1;        /* a live loop: each window against the one before */
-    r->mon_cfg.require_reversals = 1;   /* growth of an oscillation, not of a push */
-    if (mw_monitor_config_check(&r->mon_cfg, r->T_sup, &perr)) {
-        mw_param_error_format(&perr, line, sizeof line);
-        snprintf(msg, sizeof msg, "safety: instability detector: %s", line);
-        return refuse(r, MW_EINVAL, msg);
-    }
+    if (r->exp.plan[0])
+        mw_say(r->exp.unsafe ? r->err : info, r->exp.unsafe ? MW_PRI_WARNING : MW_PRI_INFO, "%s\n", r->exp.plan);
+    if (!cfg->monitor)
+        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: safety.monitor = off: the instability detector "
+               "is OFF, a growing oscillation or a runaway is stopped only by the velocity and force limits\n");
     r->be = r->hooks->backend ? r->hooks->backend : mw_backend_for(cfg->backend);
     if (!r->be) {
         snprintf(msg, sizeof msg, "daemon.backend: no backend with index %d in the registry", cfg->backend);
@@ -298,6 +264,30 @@ static int prepare(rtd *r)
     rc = mw_preflight_run(lawc, r->M_gate, &r->pf, msg, sizeof msg);
     if (rc)
         return refuse(r, rc, msg);
+    /* the instability detector: thresholds from the law and the device
+     * (monitor.h), derived in the gate's process (preflight.h), then the keys */
+    r->watch_cfg = r->pf.watch;
+    r->l1_M = r->pf.l1_M;
+    r->l1_wall = r->pf.l1_wall;
+    /* a half-cycle of at least 4 samples and a window of at least 2: longer
+     * periods T take the key at that bound (more sensitive, never off) */
+    /* law mode: the detector watches the records, one every T_sup */
+    r->watch_cfg.T = r->T_sup;
+    r->watch_cfg.sat_window_s = fmax(r->watch_cfg.sat_window_s, 2.0 * r->T_sup);
+    r->watch_cfg.f_human = fmin(cfg->mon_f_human, 0.125 / r->T_sup);
+    r->watch_cfg.rumble_factor = cfg->mon_rumble_factor;
+    r->watch_cfg.rumble_cycles = cfg->mon_rumble_cycles;
+    r->watch_cfg.energy_cycles = cfg->mon_energy_cycles;
+    r->watch_cfg.sigma_min = cfg->mon_sigma_min;
+    r->watch_cfg.hyst_counts = cfg->mon_hyst_counts;
+    r->watch_cfg.div_window_s = fmax(cfg->mon_div_window_s, 2.0 * r->T_sup);
+    r->watch_cfg.div_windows = cfg->mon_div_windows;
+    r->watch_cfg.div_growth = cfg->mon_div_growth;
+    if (mw_watch_config_check(&r->watch_cfg, &perr)) {
+        mw_param_error_format(&perr, line, sizeof line);
+        snprintf(msg, sizeof msg, "safety.monitor_%s", line);
+        return refuse(r, MW_EINVAL, msg);
+    }
     if (r->hooks->dry_run) {
         fprintf(r->out, "# effective configuration\n");
         mw_rt_config_print(cfg, r->out);
@@ -305,8 +295,8 @@ static int prepare(rtd *r)
     }
     mw_preflight_print(&r->pf, info);
     if (cfg->experiment == MW_EXP_SWEEP)
-        mw_say(info, MW_PRI_INFO, "# preflight: M-sweep %g -> %g kg; predicted stable range [%.6g, %.6g] kg\n",
-                cfg->sweep_M_start, cfg->sweep_M_stop, r->pf.M_min, r->pf.M_max);
+        mw_say(info, MW_PRI_INFO, "# preflight: M-sweep %g -> %g kg; predicted stable range %s\n",
+                cfg->sweep_M_start, cfg->sweep_M_stop, mw_rt_range_text(r->pf.M_min, r->pf.M_max, msg, sizeof msg));
     if (!r->pf.noise_ok && r->pf.M_noise_free == r->pf.M_noise_free)
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: |M| = %g kg exceeds the noise-free bound %g kg of eq. 37: "
                         "quantization limit cycles are possible\n", fabs(r->M_gate), r->pf.M_noise_free);
@@ -316,24 +306,29 @@ static int prepare(rtd *r)
     if (!r->pf.stable_ok) {
         if (!cfg->force_unsafe) {
             if (r->pf.M_lo != r->pf.M_lo)   /* NAN: the renderer as configured is unstable */
-                snprintf(msg, sizeof msg, "%s = %g kg: the configured renderer is unstable in environment %s "
-                         "(law.renderer and its keys); --force-unsafe overrides", r->pf.param, r->pf.M, r->pf.env_min);
+                snprintf(msg, sizeof msg, "%s: the configured renderer is unstable in environment %s "
+                         "(law.renderer and its keys); --force-unsafe overrides",
+                         mw_rt_renderer_text(&r->pf.renderer, line, sizeof line), r->pf.env_min);
             else
                 snprintf(msg, sizeof msg, "%s = %g kg is outside the allowed range [%g, %g] kg "
                          "(stability over envs %.120s, margin %g); --force-unsafe overrides",
                          r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi, cfg->envs, cfg->margin);
-            if (r->hooks->dry_run)
+            if (r->hooks->dry_run) {
                 fprintf(r->out, "# verdict: REFUSE\n");
+                dry_json(r, "REFUSE");
+            }
             return refuse(r, MW_ERANGE, msg);
         }
-        mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s = %g kg is OUTSIDE the stable range "
-                        "[%g, %g] kg; the device may oscillate\n", r->pf.param, r->pf.M, r->pf.M_lo, r->pf.M_hi);
+        char what[128], range[64];
+        if (r->pf.M_lo != r->pf.M_lo)   /* NAN: no value of M (Mp) is stable */
+            mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s: the configured renderer is "
+                            "unstable (no %s is stable); the device may oscillate\n",
+                            mw_rt_renderer_text(&r->pf.renderer, what, sizeof what), r->pf.param);
+        else
+            mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: WARNING: --force-unsafe: %s is OUTSIDE the stable range "
+                            "%s; the device may oscillate\n", mw_rt_renderer_text(&r->pf.renderer, what, sizeof what),
+                            mw_rt_range_text(r->pf.M_lo, r->pf.M_hi, range, sizeof range));
     }
-    /* the files, checked without side effects (setup opens them for real) */
-    if (cfg->log[0] && (rc = open_output("log", cfg->log, 1, &fd, msg, sizeof msg)) != MW_OK)
-        return refuse(r, rc, msg);
-    if (r->hooks->json && (rc = open_output("--json", r->hooks->json, 1, &fd, msg, sizeof msg)) != MW_OK)
-        return refuse(r, rc, msg);
     return 0;
 }
 
@@ -369,17 +364,15 @@ static void teardown(rtd *r)
     case ST_BUFFERS:
         free(r->bins);
         free(r->storage);
-        free(r->mon_span);
         free(r->lg);
         /* fall through */
     case ST_LOCKED:
         mw_rt_teardown(&r->rts);
         /* fall through */
     case ST_FILES:
-        if (r->log_fd > STDOUT_FILENO)
-            close(r->log_fd);
-        if (r->json_fd > STDOUT_FILENO)
-            close(r->json_fd);
+        mw_outfile_close(&r->log_of, 0, r->discard_files);
+        mw_outfile_close(&r->json_of, r->json_fd < 0, r->discard_files);
+        r->log_fd = r->json_fd = -1;
         /* fall through */
     case ST_NONE:
         break;
@@ -393,15 +386,17 @@ static int setup(rtd *r)
     const mw_rt_config *cfg = r->cfg;
     char msg[400];
     int rc;
-    size_t mon_len;
     sigset_t all, old;
 
-    /* 1. the files, before any signal is masked */
-    if (cfg->log[0] && (rc = open_output("log", cfg->log, 0, &r->log_fd, msg, sizeof msg)) != MW_OK)
+    /* 1. the files, before any signal is masked (outfile.h: never through a link) */
+    if (cfg->log[0] && (rc = mw_outfile_open(&r->log_of, "log", cfg->log, r->hooks->overwrite, msg, sizeof msg)) != MW_OK)
         goto refused;
+    r->log_fd = r->log_of.fd;
     r->stage = ST_FILES;
-    if (r->hooks->json && (rc = open_output("--json", r->hooks->json, 0, &r->json_fd, msg, sizeof msg)) != MW_OK)
+    if (r->hooks->json && (rc = mw_outfile_open(&r->json_of, "--json", r->hooks->json, r->hooks->overwrite,
+                                                msg, sizeof msg)) != MW_OK)
         goto refused;
+    r->json_fd = r->json_of.fd;
     /* 2-3. lock memory, hold cpu_dma_latency */
     mw_rt_lock(&r->rts, cfg->dma_latency);
     r->stage = ST_LOCKED;
@@ -411,13 +406,11 @@ static int setup(rtd *r)
         goto refused;
     }
     /* 5. allocate and touch buffers (locked by MCL_FUTURE) */
-    mon_len = mw_monitor_work_len(&r->mon_cfg, r->T_sup);
     r->bins = calloc((size_t)cfg->histogram_us, sizeof *r->bins);
     r->storage = calloc((size_t)cfg->ring_records, sizeof *r->storage);
-    r->mon_span = calloc(mon_len, sizeof *r->mon_span);
     r->lg = calloc(1, sizeof *r->lg);
     r->stage = ST_BUFFERS;
-    if (!r->bins || !r->storage || !r->mon_span || !r->lg) {
+    if (!r->bins || !r->storage || !r->lg) {
         snprintf(msg, sizeof msg, "out of memory for histogram/log ring");
         rc = MW_ENOMEM;
         goto refused;
@@ -425,9 +418,10 @@ static int setup(rtd *r)
     memset(r->storage, 0, sizeof *r->storage * (size_t)cfg->ring_records);
     mw_hist_init(&r->hist, r->bins, cfg->histogram_us);
     mw_ring_init(&r->ring, r->storage, (size_t)cfg->ring_records);
-    mw_monitor_init(&r->mon, &r->mon_cfg, r->T_sup, r->mon_span, mon_len, NULL);
+    mw_watch_init(&r->watch, &r->watch_cfg, NULL);
     mw_safety_init(&r->safety, cfg->force_limit, (int64_t)cfg->overrun_us * 1000,
                    (int64_t)cfg->overrun_fault_us * 1000, cfg->overrun_max_consecutive);
+    mw_safety_workspace_init(&r->safety, r->exp.workspace_m);
     /* devices: amplifier lines start disabled */
     /* law mode: the T the gate analysed, which the device's IDENT must repeat */
     if ((rc = r->be->open(&r->dev, r->law_mode ? &r->dev_cfg : cfg, msg, sizeof msg)) != MW_OK)
@@ -475,12 +469,20 @@ static int setup(rtd *r)
         safe_stop(r);
         goto refused;
     }
+    /* a replaced log goes under its name as the run starts: from the first
+     * record on, a crash or a SIGKILL leaves it where it is looked for */
+    if ((rc = mw_outfile_publish(&r->log_of, msg, sizeof msg)) != MW_OK) {
+        mw_logger_stop(r->lg, cfg->shutdown_timeout_ms);
+        safe_stop(r);
+        goto refused;
+    }
     if (r->rts.warnings[0])
         mw_say(r->err, MW_PRI_WARNING, "mwidth-rtd: warning: running DEGRADED (no hard real-time): %s\n", r->rts.warnings);
     fflush(r->err);
     return 0;
 
 refused:
+    r->discard_files = 1;
     teardown(r);
     return refuse(r, rc, msg);
 }
@@ -531,12 +533,13 @@ static int read_checked(rtd *r, int64_t lat, int *late, mw_sample *s)
  * (monitor.h): MW_EUNSTABLE when either calls it unstable */
 static int watch(rtd *r, uint64_t k, double x, double F, int sat)
 {
-    int v;
+    mw_unstable_why why = MW_WHY_NONE;
     mw_exp_observe(&r->exp, k, x, F, sat);
-    v = mw_monitor_step(&r->mon, x, F, sat);
-    if (v != MW_RESP_UNSTABLE && !r->exp.unstable)
+    if (r->cfg->monitor)
+        why = mw_watch_step(&r->watch, x, F, sat);
+    if (why == MW_WHY_NONE && !r->exp.unstable)
         return MW_OK;
-    r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)r->mon.why;
+    r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)why;
     return MW_EUNSTABLE;
 }
 
@@ -616,6 +619,8 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
             r->fault_src = "workspace: the records' counts left serial.x_min..x_max about the first record";
         }
         if (rc == MW_OK)
+            rc = mw_safety_workspace(&r->safety, x);
+        if (rc == MW_OK)
             rc = mw_safety_force(&r->safety, F_act);
         if (rc == MW_OK)
             rc = watch(r, r->k_rec, x, F, sat);
@@ -683,13 +688,16 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     if (r->valid++ == 0)
         mw_law_reset(&r->law, x);   /* first valid frame: zero force at the current position */
     exo = mw_exp_step(&r->exp, k, x, &set_M, &M_new);
-    if (set_M)
+    if (set_M) {
         mw_law_set_M(&r->law, M_new, NULL);
+        mw_watch_set_noise(&r->watch, r->dev_params.delta * (fabs(M_new) * r->l1_M + r->l1_wall));
+    }
     /* a repeated frame carries no new sample: hold the last force (ZOH) */
     F = r->safety.repeated ? r->F_prev : mw_law_step(&r->law, x);
     r->F_prev = F;
     sat = (mw_law_status(&r->law) & MW_LAW_SATURATED) != 0;
     rc = (mw_law_status(&r->law) & MW_LAW_FAULT) ? MW_EFAULT : MW_OK;
+    rc = rc == MW_OK ? mw_safety_workspace(&r->safety, x) : rc;
     if (rc == MW_OK && !r->safety.repeated)
         rc = watch(r, k, x, F, sat);
     if (rc == MW_OK)
@@ -881,14 +889,26 @@ static void report(rtd *r)
     rep.histogram_rows = r->hooks->histogram_rows;
     mw_report_text(&rep, r->out);
     if (r->hooks->json) {
+        /* written whole, on disk, then renamed over an old file (--overwrite):
+         * a reader finds the old summary or the new one, never half of one */
+        char why[300];
         FILE *jf = r->json_fd == STDOUT_FILENO ? r->out : fdopen(r->json_fd, "w");
         e = jf ? mw_report_json(&rep, jf) : errno;
+        if (jf && jf != r->out && !e && fsync(fileno(jf)) != 0)
+            e = errno ? errno : EIO;
         if (jf && jf != r->out && fclose(jf) != 0 && !e)
             e = errno ? errno : EIO;
         if (jf && jf != r->out)
             r->json_fd = -1;        /* closed with its FILE */
-        if (e)
-            mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, strerror(e));
+        snprintf(why, sizeof why, "%s", e ? strerror(e) : "");
+        if (!e && mw_outfile_publish(&r->json_of, why, sizeof why) != MW_OK)
+            e = EIO;
+        if (e) {                    /* an output the caller asked for is missing: exit 1 */
+            mw_say(r->err, MW_PRI_ERR, "mwidth-rtd: error: --json %s: %s\n", r->hooks->json, why);
+            mw_outfile_close(&r->json_of, r->json_fd < 0, 1);
+            if (res->exit_code == 0)
+                res->exit_code = 1;
+        }
     }
 }
 
@@ -905,16 +925,20 @@ int mw_rtd_run(const mw_rt_config *cfg, const mw_rtd_hooks *hooks, mw_rtd_result
     r.out = hooks->out ? hooks->out : stdout;
     r.err = hooks->err ? hooks->err : stderr;
     r.log_fd = r.json_fd = -1;
+    mw_outfile_init(&r.log_of);
+    mw_outfile_init(&r.json_of);
 
     if ((rc = prepare(&r)) != 0) {
         mw_exp_release(&r.exp);
         return rc;
     }
     if (hooks->dry_run) {
-        fprintf(r.out, "# verdict: %s\n", r.pf.stable_ok ? "OK" : "UNSAFE (forced)");
+        const char *verdict = r.pf.stable_ok ? "OK" : "UNSAFE (forced)";
+        fprintf(r.out, "# verdict: %s\n", verdict);
         snprintf(res->message, sizeof res->message, "dry run");
+        rc = dry_json(&r, verdict);     /* --json: the file the caller asked for, or exit 1 */
         mw_exp_release(&r.exp);
-        return 0;
+        return rc;
     }
     if ((rc = setup(&r)) != 0)
         return rc;

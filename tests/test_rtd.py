@@ -20,8 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from scipy import signal as sps
+from conftest import make
 
-# phantom-l2 of Table IV: m, b, c, delta (lib/device.c)
+# phantom-l2 of Table IV: m, b, c, delta (lib/model/device.c)
 m, b, c, delta = 0.094, 0.13, 0.11, 52.5e-6
 T = 1e-3
 RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_max_consecutive=1000000",
@@ -30,7 +31,7 @@ RELAX = ["--set", "daemon.overrun_fault_us=10000000", "--set", "daemon.overrun_m
 
 @pytest.fixture(scope="module")
 def rtd(root: Path, built_lib: Path) -> Path:
-    subprocess.run(["make", "-s", "build/mwidth-rtd"], cwd=root, check=True)
+    make("build/mwidth-rtd")
     return root / "build" / "mwidth-rtd"
 
 
@@ -120,8 +121,9 @@ def test_sim_chirp_excitation(rtd: Path, tmp_path: Path) -> None:
     d = read_csv(log)
     k = d["cycle"]
     tp = k * T - t0
-    # linear chirp f1 -> f2 over D: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act is the excitation
-    want = np.where((tp >= 0) & (tp < D), A * np.sin(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
+    # linear chirp f1 -> f2 over D in cosine phase: phase 2 pi (f1 t' + (f2 - f1) t'^2 / (2 D)); M = 0 so F_act
+    # is the excitation
+    want = np.where((tp >= 0) & (tp < D), A * np.cos(2 * np.pi * (f1 * tp + (f2 - f1) * tp**2 / (2 * D))), 0.0)
     assert np.allclose(d["F_e"], want, atol=1e-8)
     assert len(k) == round((t0 + D) / T) + 1          # ends in the first cycle after the chirp
 
@@ -230,7 +232,7 @@ def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None
     r = run(rtd, "--experiment", "sweep", "--log", str(log),
             "--set", f"experiment.sweep_M_start={start}", "--set", f"experiment.sweep_M_stop={start + 5 * step:.4f}",
             "--set", f"experiment.sweep_M_step={step}", "--set", "experiment.sweep_dwell_s=0.6",
-            "--set", "experiment.amplitude=0.5", "--set", "experiment.width_s=0.005",
+            "--set", "experiment.amplitude=0.4", "--set", "experiment.width_s=0.005",
             "--set", "safety.v_max=20", "--duration", "10", "--json", str(tmp_path / "s.json"),
             *lin, *RELAX, timeout=60)
     # an unstable M is a fault: exit 1, zero force and the amplifier off
@@ -238,6 +240,10 @@ def test_m_sweep_stops_at_the_predicted_bound(rtd: Path, tmp_path: Path) -> None
     assert "force zeroed, amplifier off" in r.stderr
     found = float(re.search(r"# M-sweep: unstable at M = (\S+) kg", r.stdout).group(1))
     assert json.loads((tmp_path / "s.json").read_text())["sweep_unstable_M_kg"] == pytest.approx(found)
+    # the JSON's M_kg is the text's: the law's M at the end, not the configured law.M
+    M_text = float(re.search(r"# mwidth-rtd sim backend, T = \d+ us, M = (\S+) kg", r.stdout).group(1))
+    M_json = json.loads((tmp_path / "s.json").read_text())["M_kg"]
+    assert M_json == pytest.approx(M_text, rel=1e-5) and M_json == pytest.approx(found)
     # the first M above the analysis bound M_max is where the sweep must stop
     assert found == pytest.approx(start + 3 * step)
     assert M_max < found <= M_max + step
@@ -417,7 +423,7 @@ def test_require_rt(rtd: Path) -> None:
 
 def test_install_layout(root: Path, tmp_path: Path) -> None:
     dest = tmp_path / "dest"
-    subprocess.run(["make", "-s", "install-rt", "PREFIX=/usr", f"DESTDIR={dest}"], cwd=root, check=True)
+    make("install-rt", "PREFIX=/usr", f"DESTDIR={dest}")
     exe = dest / "usr/bin/mwidth-rtd"
     assert os.access(exe, os.X_OK)
     unit = (dest / "usr/lib/systemd/system/mwidth-rtd.service").read_text()
@@ -598,3 +604,76 @@ def test_filter_refusals_in_a_file_name_the_line(rtd: Path, tmp_path: Path) -> N
         f"{ini}: line 3: law.sos must be 6, 12, 18 or 24 decimal numbers")
     ini.write_text("[law]\nfilter = bessel\nn = 9\n")
     assert one_line_refusal(run(rtd, "--dry-run", "-c", str(ini))) == "law.n must be in [1, 8], got 9"
+
+
+@pytest.mark.parametrize("order", [6, 8])
+@pytest.mark.parametrize("digits", [None, 9, 7])
+def test_scipy_butter_sos_in_a_file(rtd: Path, tmp_path: Path, order: int, digits) -> None:
+    """scipy's butter(6) / butter(8) sections on one line of the file: with every
+    digit repr prints (up to 23 characters a number), and as numpy prints them
+    (9 significant digits) or shorter. Rounded rows have a DC gain off 1 by what
+    their rounding explains: normalised, and the gain of the rows as given
+    (computed here from the numbers written) is reported."""
+    sos = sps.butter(order, 25, fs=1 / T, output="sos")
+    if digits is None:
+        nums = [repr(float(v)) for v in sos.ravel()]
+    else:
+        nums = [np.format_float_scientific(v, precision=digits - 1, unique=False) for v in sos.ravel()]
+    line = ", ".join(nums)
+    assert len(line) > 197                         # past libinih's own line buffer
+    ini = tmp_path / "sos.ini"
+    ini.write_text(f"[law]\nfilter = sos\nsos = {line}   ; scipy butter({order})\n")
+    r = run(rtd, "--dry-run", "-c", str(ini))
+    assert r.returncode == 0, r.stderr
+    text = r.stdout + r.stderr
+    assert f"filter sos, order {order}, {order // 2} sections" in text
+    rows = np.array([float(v) for v in nums]).reshape(-1, 6)
+    gain = float(np.prod(rows[:, :3].sum(axis=1) / rows[:, 3:].sum(axis=1)))
+    m = re.search(r"DC gain ([0-9.e+-]+) of the rounded rows normalised to 1", text)
+    if abs(gain - 1.0) > 1e-8:
+        assert m, text
+        assert float(m.group(1)) == pytest.approx(gain, rel=1e-8)
+    elif digits is None:
+        assert m is None
+    # 100 times the gain error rounding explains is not rounding: refused
+    rows[0, :3] *= 1.0 + 1e-3
+    ini.write_text("[law]\nfilter = sos\nsos = " + ", ".join(repr(float(v)) for v in rows.ravel()) + "\n")
+    assert "law.sos: DC gain must be 1" in one_line_refusal(run(rtd, "--dry-run", "-c", str(ini)))
+
+
+def test_indirect_default_refusal_names_Bc(rtd: Path) -> None:
+    """law.Bc defaults to 0: the proxy on an undamped coupling has its poles on
+    the unit circle (z^2 + (Kc T^2/Mp - 2) z + 1), and the refusal says so."""
+    got = one_line_refusal(run(rtd, "--dry-run", "--set", "law.renderer=indirect"))
+    assert "(Bc: must be > 0" in got and "Kc" not in got.split("(Bc")[1], got
+    # damped, it runs; Bc T/Mp = 2 puts a pole at z = -1: Bc named again
+    assert run(rtd, "--dry-run", "--set", "law.renderer=indirect", "--set", "law.Bc=5").returncode == 0
+    got = one_line_refusal(run(rtd, "--dry-run", "--set", "law.renderer=indirect", "--set", "law.Bc=2000"))
+    assert "(Bc: the proxy on its coupling is unstable: Bc T/Mp must be < 2" in got, got
+    # Kc T^2/Mp = 5 > 4 - 2 Bc T/Mp: too stiff for the period, Kc named
+    got = one_line_refusal(run(rtd, "--dry-run", "--set", "law.renderer=indirect", "--set", "law.Bc=5",
+                               "--set", "law.Kc=5e6"))
+    assert "(Kc: the proxy on its coupling is unstable" in got and "got 5)" in got, got
+
+
+@pytest.mark.parametrize("K", ["1e6", "-2000"])
+def test_no_nan_and_the_wall_named_when_nothing_is_stable(rtd: Path, K: str) -> None:
+    """A wall for which no M is stable: the preflight says the range is empty
+    (no "[nan, nan]") and names the renderer, not "M = 0 kg" alone."""
+    for extra in ((), ("--force-unsafe",)):
+        r = run(rtd, "--dry-run", "--set", f"law.K={K}", *extra)
+        text = r.stdout + r.stderr
+        assert "nan" not in text.lower(), text
+        assert "stable range of M empty" in text
+        assert f"K = {float(K):g} N/m, B = 0 N*s/m, M = 0 kg: OUTSIDE the stable range" in text
+        said = [ln for ln in r.stderr.splitlines() if "mwidth-rtd:" in ln and "M = 0 kg" in ln]
+        assert said and all(f"K = {float(K):g} N/m" in ln for ln in said), said
+
+
+def test_report_header_names_the_wall(rtd: Path, tmp_path: Path) -> None:
+    js = tmp_path / "w.json"
+    r = run(rtd, "--set", "law.K=500", "--set", "law.B=1", "--duration", "0.05", "--json", str(js))
+    assert r.returncode == 0, r.stderr
+    assert "# mwidth-rtd sim backend, T = 1000 us, K = 500 N/m, B = 1 N*s/m, M = 0 kg, filter" in r.stdout
+    d = json.loads(js.read_text())
+    assert d["renderer"] == {"kind": "direct", "K": 500.0, "B": 1.0, "M": 0.0} and d["M_kg"] == 0.0

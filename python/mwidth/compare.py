@@ -8,11 +8,11 @@ discrete model, the controller's delay), the noise condition (eqs. 34-37
 generalised), the effective mass and damping of the device alone (eq. 40),
 and an impulse run of the hybrid plant (Fig. 1(b): friction, encoder) per
 environment, classified by the library's detector (mw_classify, Sec. VII)
-and watched by the daemon's safety monitor (monitor.h as mwidth-rtd sets it):
-a run is stable when it stays bounded, is not classified unstable and the
-daemon would not stop it for saturation or growth (a saturating force that
-faults the law later and leaves a quiet end is not stable; a stop for a
-sustained envelope above the daemon's 5 mm is reported, not counted).
+and watched by the daemon's instability detector (monitor.h's mw_watch as
+mwidth-rtd configures it, mwidth.monitor): a run is stable when it stays
+bounded, is not classified unstable and the daemon would not stop it (a
+saturating force that faults the law later and leaves a quiet end is not
+stable).
 
 The coupling rule (when Kc, Bc are not given): for each Bc = f b, f = 0.05,
 0.10, ..., 0.95 (b the device's damping), the passive range of Kc (eq. 11
@@ -34,10 +34,12 @@ from .controller import Controller
 from .errors import MwError, as_float
 from .experiments import classify
 from .filter import Filter
-from .norm import noise_free_mass
+from .accuracy import effective_impedance
+from .norm import noise, noise_free_mass
+from .passivity import passivity_bounds
 from .presets import Device, Environment
-from .renderer import (Renderer, effective_mass_damping, renderer_bounds, renderer_noise,
-                       renderer_passivity)
+from .renderer import Renderer
+from .stability import stability_bounds
 from .sim import Impulse, simulate
 from ._ffi import ffi, lib
 from .errors import check, new_param_error
@@ -88,7 +90,7 @@ def passive_kc_limit(device: Device, controller: Controller, Mp: float, Bc: floa
     is passive (eq. 11), the top of the passive range from Kc -> 0; nan if even
     a vanishing Kc is not passive (Bc >= b, or b = 0)."""
     seed = 1e-9 * max(device.b, 1e-9) / controller.T
-    r = renderer_passivity(device, controller, Renderer.indirect(Mp, seed, Bc), "Kc")
+    r = passivity_bounds(device, controller.with_renderer(Renderer.indirect(Mp, seed, Bc)), vary="Kc")
     return r.max if r.given_ok else math.nan
 
 
@@ -112,7 +114,7 @@ def coupling_rule(device: Device, controller: Controller, Mp: float, *, margin: 
         kc, kc_src = (1.0 - margin) * k_pass, "rule"
     else:
         kc, kc_src = as_float("Kc", Kc), "given"
-    p = renderer_passivity(device, controller, Renderer.indirect(Mp, kc, bc), "Kc")
+    p = passivity_bounds(device, controller.with_renderer(Renderer.indirect(Mp, kc, bc)), vary="Kc")
     return Coupling(kc, bc, k_pass, kc_src, bc_src, bool(p.given_ok))
 
 
@@ -120,10 +122,10 @@ def _range(device: Device, controller: Controller, r: Renderer, env: Environment
            reference: Renderer) -> tuple[float, float, bool]:
     """(min, max, given stable) of the renderer's mass parameter in env; the
     range of the reference renderer when the given value is unstable there."""
-    rg = renderer_bounds(device, controller, r, "M", env=env)
+    rg = stability_bounds(device, controller.with_renderer(r), env, vary="M")
     if not (math.isnan(rg.min) or math.isnan(rg.max)):
         return rg.min, rg.max, rg.given_ok
-    ref = renderer_bounds(device, controller, reference, "M", env=env)
+    ref = stability_bounds(device, controller.with_renderer(reference), env, vary="M")
     return (ref.min, ref.max, False) if ref.given_ok else (math.nan, math.nan, False)
 
 
@@ -150,7 +152,8 @@ def _stable(device: Device, controller: Controller, r: Renderer, envs: Sequence[
 
 def _accuracy(device: Device, controller: Controller, r: Renderer, M: float, tol: float) -> dict[str, Any]:
     w = 2.0 * np.pi * np.asarray(FREQS_HZ)
-    em, ed = effective_mass_damping(device, controller, r, w)
+    eff = effective_impedance(w, device, controller.with_renderer(r))
+    em, ed = eff["EM"], eff["ED"]
     ideal = device.m + M
     rows = [{"freq_hz": f, "effective_mass": float(a), "effective_damping": float(d),
              "mass_error": float((a - ideal) / ideal)} for f, a, d in zip(FREQS_HZ, em, ed)]
@@ -164,35 +167,21 @@ def _accuracy(device: Device, controller: Controller, r: Renderer, M: float, tol
 
 def _noise(device: Device, controller: Controller, r: Renderer) -> dict[str, Any]:
     try:
-        return renderer_noise(device, controller, r).as_dict()
+        return noise(device, controller.with_renderer(r)).as_dict()
     except MwError as e:        # C unstable on its own (a proxy ringing against a held device)
         return {"l1": None, "tail": None, "quantization_force": None, "c": device.c, "noise_free": False,
                 "margin": None, "reason": " ".join(str(e).split())}
 
 
-#: the daemon's safety monitor as mwidth-rtd configures it by default (rt/config.c, rtd.c)
-DAEMON_MONITOR = {"window_s": 0.5, "growth": 2.0, "sat_fraction": 0.2, "env_floor": 1e-3, "env_max": 5e-3}
-
-
-def daemon_monitor(result: Any, T: float, delta: float) -> Optional[str]:
-    """The reason ("saturation", "growth", "envelope") for which mwidth-rtd's
-    instability monitor (monitor.h, its default [safety] settings, each window
-    against the previous) would stop this run, or None."""
-    cfg = ffi.new("mw_monitor_config *")
-    lib.mw_monitor_config_default(cfg)
-    cfg.det.window_s, cfg.det.growth, cfg.det.quantum = DAEMON_MONITOR["window_s"], DAEMON_MONITOR["growth"], delta
-    cfg.sat_fraction, cfg.env_floor = DAEMON_MONITOR["sat_fraction"], DAEMON_MONITOR["env_floor"]
-    cfg.env_max, cfg.ref_previous, cfg.require_reversals = DAEMON_MONITOR["env_max"], 1, 1
-    n = int(lib.mw_monitor_work_len(cfg, T))
-    work = ffi.new("double[]", max(n, 1))
-    mon = ffi.new("mw_monitor *")
-    perr = new_param_error()
-    check(lib.mw_monitor_init(mon, cfg, T, work, n, perr), "monitor", perr)
-    sat = result.saturated
-    for x, F, s in zip(result.xq.tolist(), result.F_a.tolist(), sat.tolist()):
-        if lib.mw_monitor_step(mon, x, F, 1 if s else 0) == lib.MW_RESP_UNSTABLE:
-            return ffi.string(lib.mw_unstable_why_name(mon.why)).decode()
-    return None
+def daemon_monitor(result: Any, device: Device, controller: Controller,
+                   renderer: Optional[Renderer] = None) -> Optional[str]:
+    """The rule ("rumble", "energy", "divergence", "saturation") for which
+    mwidth-rtd's instability detector (monitor.h's mw_watch, configured as the
+    daemon configures it: mw_watch_config_for with its default [safety]
+    settings, fed x_q and the law's force -F_a sample by sample) would stop
+    this run, or None."""
+    from .monitor import daemon_watch
+    return daemon_watch(result, device, controller, renderer)[1]
 
 
 def _simulation(device: Device, controller: Controller, r: Renderer, envs: Sequence[tuple[str, Environment]],
@@ -201,16 +190,19 @@ def _simulation(device: Device, controller: Controller, r: Renderer, envs: Seque
     end = IMPULSE.t_start + IMPULSE.width
     for (name, e), lin in zip(envs, linear["per_env"]):
         if r.kind == "direct":
-            res = simulate(device, replace(controller, M=r.M, F_max=F_max), e, excitation=IMPULSE,
-                           duration=DURATION, quantize=True)
+            ctl = replace(controller, M=r.M, F_max=F_max)
+            res = simulate(device, ctl, e, excitation=IMPULSE, duration=DURATION, quantize=True)
         else:
-            res = simulate(device, replace(controller, M=0.0, F_max=F_max), e, excitation=IMPULSE,
+            ctl = replace(controller, M=0.0, F_max=F_max)
+            res = simulate(device, ctl, e, excitation=IMPULSE,
                            duration=DURATION, quantize=True, renderer="indirect", Mp=r.Mp, Kc=r.Kc, Bc=r.Bc)
         cls = classify(res, impulse_end=end, quantum=device.delta)
-        stop = daemon_monitor(res, controller.T, device.delta)
+        stop = daemon_monitor(res, device, ctl, r)
+        if stop is None and res.law_fault.any():
+            stop = "law fault"      # a state that overflowed (a diverging proxy): the daemon's MW_EFAULT
         after = res.t >= end
         bounded = res.diverged_at is None
-        stable = bounded and cls.cls != "unstable" and stop not in ("saturation", "growth")
+        stable = bounded and cls.cls != "unstable" and stop is None
         out.append({"env": name, "class": cls.cls, "daemon_stop": stop, "bounded": bounded, "stable": stable,
                     "linear_stable": lin["stable"], "agrees": stable == lin["stable"],
                     "x_peak": float(np.abs(res.x[after]).max()) if after.any() else 0.0,
@@ -263,7 +255,7 @@ def compare(device: Device, envs: Sequence[Any], added_mass: float, controller: 
         return d
 
     direct = side(Renderer.direct(M=M), Renderer.direct())
-    p = renderer_passivity(device, ctl, Renderer.direct(M=M), "M")
+    p = passivity_bounds(device, ctl.with_renderer(Renderer.direct(M=M)), vary="M")
     direct["passive_range"] = {"vary": "M", "min": p.min, "max": p.max, "inside": bool(p.given_ok)}
     direct["noise"]["noise_free_limit"] = noise_free_mass(device, ctl)
     if M <= 0.0:

@@ -11,7 +11,9 @@ impedance (eq. 40, continuous model, on the device alone) is within
   * M inside the stable range of every listed environment with the relative
     margin: (1 - margin) M_min < M < (1 - margin) M_max (discrete model of
     eq. 22, with the delay; the daemon's preflight gate applies the same rule);
-  * |M| <= the noise-free bound 2c / (delta ||D H||_1) (eq. 37, for the filter);
+  * |M| <= (1 - noise_margin) times the noise-free bound 2c / (delta ||D H||_1)
+    (eq. 37, for the filter; noise_margin defaults to margin, so that an error
+    in the identified friction meets the same 10 % as one in the stable range);
   * for M < 0 and ``passive_below`` given: the rendered mass passive (eq. 11,
     b > M R(w)) at every frequency below passive_below Hz.
 With ``uncertainty`` u every device and environment parameter ranges over
@@ -22,7 +24,9 @@ environment), the band is the worst case over the (m, b) vertices plus
 ``samples`` interior points, and eq. 37 and eq. 11 are linear in c and b, so
 their worst case is the box's lower end, exactly. The worst point is reported.
 
-The search, per family and order, over f0 in [f0_lo = 0.5 Hz, 0.45/T]:
+The search, per family and order, over f0 in [f0_lo, 0.45/T], f0_lo by
+default 0.5 Hz, raised to the law's lowest cut-off 1.01e-4/(2 pi T) and lowered
+to 0.45/T / 100 where T asks for it (T = 1e-6 s: 16.1 Hz; T = 1 s: 4.5 mHz):
   * the noise constraint: the f0 where |M| meets eq. 37, by a safeguarded
     secant in log f0 to 1e-5 relative (eq. 37 falls as f0 rises: ||D H||_1
     grows with the cut-off);
@@ -113,13 +117,61 @@ class Candidate:
 
 @dataclass(frozen=True)
 class Design:
-    """The answer of design(): ``best`` (a Candidate, None when nothing is
-    feasible), ``pareto`` (the feasible candidates no other beats in band,
-    noise margin and stability margin together, by band), ``per_filter``
-    (the best candidate of each family and order, feasible or None),
-    ``feasible``, ``nearest_M`` and ``blocking_constraint`` (when infeasible),
-    ``worst_point`` (the parameters where each constraint of ``best`` is
-    tightest), ``resolution`` and ``evaluations`` (what the search did)."""
+    """The answer of `design`: the best filter, the Pareto set and what the search did.
+
+    Parameters
+    ----------
+    device : Device
+        The robot designed for.
+    envs : tuple of Environment
+        The environments.
+    M : float
+        The virtual mass [kg].
+    T : float
+        Sample period [s].
+    delay : int
+        The loop delay [samples].
+    margin : float
+        The relative stability margin.
+    tolerance : float
+        The relative effective-mass tolerance of the band.
+    uncertainty : float
+        The relative parameter uncertainty u.
+    passive_below : float or None
+        The passivity frequency [Hz] (M < 0), or None.
+    feasible : bool
+        Whether any design meets every constraint.
+    best : Candidate or None
+        The widest-band feasible design, None when nothing is feasible.
+    pareto : tuple of Candidate
+        The feasible candidates no other beats in band, noise margin and
+        stability margin together, by band.
+    per_filter : tuple of tuple
+        (family, order, the best candidate of each, feasible or None).
+    nearest_M : float or None
+        When infeasible: the nearest feasible M [kg].
+    blocking_constraint : str or None
+        When infeasible: the constraint that blocks M there.
+    worst_point : dict
+        The parameters where each constraint of `best` is tightest.
+    resolution : dict
+        The search's grid and tolerances.
+    evaluations : dict
+        The search's counts of evaluations.
+    candidates : tuple of Candidate, default ()
+        Every evaluated design.
+    env_names : tuple of str or None, default ()
+        The environments' preset names (None for a custom one).
+    noise_margin : float, default 0.0
+        The relative margin of the noise-free bound.
+
+    Examples
+    --------
+    >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+    ...                   families=("cascade",), orders=(2,), points=16)
+    >>> d.feasible, d.best.filter.kind, round(d.best.band_hz, 1)
+    (True, 'cascade', 8.9)
+    """
     device: Device
     envs: tuple[Environment, ...]
     M: float
@@ -140,17 +192,51 @@ class Design:
     evaluations: dict[str, Any]
     candidates: tuple[Candidate, ...] = field(default=(), repr=False)
     env_names: tuple[Optional[str], ...] = field(default=())
+    noise_margin: float = 0.0
 
     @property
     def controller(self) -> Controller:
-        """The Controller of the best design at M (ValueError when infeasible)."""
+        """The Controller of the best design at M.
+
+        Returns
+        -------
+        Controller
+            T, the best filter, the delay and M.
+
+        Raises
+        ------
+        ValueError
+            No design is feasible.
+
+        Examples
+        --------
+        >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+        ...                   families=("cascade",), orders=(2,), points=16)
+        >>> round(d.controller.filter.f0, 2)
+        31.58
+        """
         if self.best is None:
             raise ValueError(f"no feasible design for M = {self.M} kg (nearest feasible M: "
                              f"{self.nearest_M} kg, blocked by {self.blocking_constraint})")
         return Controller(self.T, self.best.filter, self.delay, M=self.M)
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON contract of `mwidth design --json` (without "schema")."""
+        """The JSON contract of ``mwidth design --json`` (without "schema").
+
+        Returns
+        -------
+        dict
+            "feasible", "M", "best", "pareto", "nearest_feasible_M",
+            "blocking_constraint", "worst_point", "resolution",
+            "evaluations", "problem".
+
+        Examples
+        --------
+        >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+        ...                   families=("cascade",), orders=(2,), points=16)
+        >>> d.as_dict()["best"]["filter"]["order"]
+        2
+        """
         return {"feasible": self.feasible, "M": self.M,
                 "best": self.best.as_dict() if self.best else None,
                 "pareto": [c.as_dict() for c in self.pareto],
@@ -159,17 +245,46 @@ class Design:
                 "worst_point": self.worst_point, "resolution": self.resolution,
                 "evaluations": self.evaluations,
                 "problem": {"T": self.T, "delay": self.delay, "margin": self.margin,
+                            "noise_margin": self.noise_margin,
                             "tolerance": self.tolerance, "uncertainty": self.uncertainty,
                             "passive_below": self.passive_below,
                             "device": {k: getattr(self.device, k) for k in ("m", "b", "c", "delta")},
                             "envs": [{"me": e.me, "be": e.be, "ke": e.ke} for e in self.envs]}}
 
-    def to_ini(self, device_name: Optional[str] = None) -> str:
-        """The daemon's configuration of the best design (mwidth-rtd -c FILE):
+    def to_ini(self, device_name: Optional[str] = None, workspace_m: Optional[float] = None) -> str:
+        """The daemon's configuration of the best design (``mwidth-rtd -c FILE``).
+
         [daemon] period_us, [law] the mass renderer (direct, K = B = 0) with
-        M / filter / n / f0, [device] (the preset
-        named, else custom m b c delta), [preflight] the environments that
-        are presets (the gate knows no others), the margin and the delay."""
+        M / filter / n / f0, [device] (the preset named, else custom m b c
+        delta), [preflight] the environments that are presets (the gate
+        knows no others), the margin and the delay.
+
+        Parameters
+        ----------
+        device_name : str, optional
+            The device preset to name; None: a custom device of the values.
+        workspace_m : float, optional
+            The workspace half-width [m], > 0 (the daemon needs it for a
+            custom device).
+
+        Returns
+        -------
+        str
+            The INI text.
+
+        Raises
+        ------
+        ValueError
+            No design is feasible, or T is not a whole number of
+            microseconds in [50, 100000] us.
+
+        Examples
+        --------
+        >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+        ...                   families=("cascade",), orders=(2,), points=16)
+        >>> "period_us = 1000" in d.to_ini("phantom-l2").splitlines()
+        True
+        """
         if self.best is None:
             raise ValueError(f"no feasible design for M = {self.M} kg: nothing to configure")
         period_us = self.T * 1e6
@@ -192,6 +307,8 @@ class Design:
             d = self.device
             lines += ["preset = custom", f"m = {d.m!r}", f"b = {d.b!r}", f"c = {d.c!r}",
                       f"delta = {d.delta!r}"]
+        if workspace_m is not None:
+            lines.append(f"workspace_m = {float(workspace_m)!r}")
         lines += ["", "[preflight]"]
         if len(names) < len(self.envs):
             lines.append("; environments given as me:be:ke are not presets: the gate checks the others")
@@ -220,9 +337,10 @@ def _box(center: Sequence[float], u: float, samples: int, rng: np.random.Generat
 class _Problem:
     def __init__(self, device: Device, envs: Sequence[Environment], M: float, tolerance: float,
                  T: float, delay: int, margin: float, uncertainty: float,
-                 passive_below: Optional[float], samples: int, seed: int) -> None:
+                 passive_below: Optional[float], samples: int, seed: int, noise_margin: float = 0.0) -> None:
         self.device, self.envs, self.M, self.tol = device, tuple(envs), M, tolerance
         self.T, self.delay, self.margin, self.u = T, delay, margin, uncertainty
+        self.noise_k = 1.0 - noise_margin      # |M| <= noise_k * eq. 37
         self.passive_below = passive_below
         rng = np.random.default_rng(seed)
         d = device
@@ -349,7 +467,7 @@ def _noise_edge(P: _Problem, kind: str, order: int, f_lo: float, f_hi: float) ->
         return f_hi
 
     def g(x: float) -> float:       # -inf without friction (c = 0: eq. 37 is 0)
-        nf = P.noise(kind, order, math.exp(x))
+        nf = P.noise_k * P.noise(kind, order, math.exp(x))
         return math.log(nf / Ma) if nf > 0 else -math.inf
 
     a, b = math.log(f_lo), math.log(f_hi)
@@ -439,7 +557,7 @@ def _candidates(P: _Problem, kind: str, items: list[tuple[int, float, float]]
             s_stab = lo / P.M - 1.0
         else:
             s_stab = math.inf if lo < 0 < hi else -1.0
-        slack = {"stability": s_stab, "noise": nf / Ma - 1.0 if Ma else math.inf}
+        slack = {"stability": s_stab, "noise": P.noise_k * nf / Ma - 1.0 if Ma else math.inf}
         if P.passive_below is not None and P.M < 0:
             slack["passivity"] = pl / Ma - 1.0
         feas = all(v >= 0 for v in slack.values()) and lo < P.M < hi
@@ -500,14 +618,75 @@ def _check(name: str, v: Any, lo: float, hi: float, lo_open: bool, hi_open: bool
 def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: float = 0.1,
            families: Sequence[str] = FAMILIES, orders: Sequence[int] = (1, 2, 3, 4),
            T: float = 1e-3, delay: int = 1, margin: float = 0.1, uncertainty: float = 0.0,
-           passive_below: Optional[float] = None, points: int = 256, f0_lo: float = 0.5,
-           samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = ()) -> Design:
-    """The filter (family, order, cut-off f0 [Hz]) with the widest accurate band
-    for virtual mass M [kg] on ``device`` coupled to each of ``envs``: the
-    problem and the search of this module's docstring. ``points``: f0 grid
-    points per family and order over [f0_lo, 0.45/T] Hz; ``samples``: interior
-    points of the uncertainty box (seeded by ``seed``). ValueError naming a
-    bad parameter."""
+           passive_below: Optional[float] = None, points: int = 256, f0_lo: Optional[float] = None,
+           samples: int = 16, seed: int = 14, env_names: Sequence[Optional[str]] = (),
+           noise_margin: Optional[float] = None) -> Design:
+    """The filter with the widest accurate band for virtual mass M, robust to uncertainty.
+
+    The filter (family, order, cut-off f0 [Hz]) for M on `device` coupled to
+    each of `envs`: the problem and the search of this module's docstring.
+
+    Parameters
+    ----------
+    device : Device
+        The robot.
+    envs : sequence of Environment
+        The environments, at least one.
+    M : float
+        The virtual mass [kg], -1000..1000.
+    tolerance : float, default 0.1
+        Relative tolerance of the effective mass in the band, in (0, 1).
+    families : sequence of str, default ("cascade", "butter", "bessel")
+        The filter families searched.
+    orders : sequence of int, default (1, 2, 3, 4)
+        The orders searched, each 1..8.
+    T : float, default 1e-3
+        Sample period [s], 1e-6..1.
+    delay : int, default 1
+        Loop delay [samples], 0..16.
+    margin : float, default 0.1
+        Relative stability margin, 0..0.99.
+    uncertainty : float, default 0.0
+        Relative uncertainty u of every device and environment parameter,
+        0..0.9.
+    passive_below : float, optional
+        For M < 0: the frequency [Hz] in (0, 1/(2 T)] below which the
+        rendered mass must be passive.
+    points : int, default 256
+        f0 grid points per family and order over [f0_lo, 0.45/T] Hz,
+        4..10000.
+    f0_lo : float, optional
+        Lowest cut-off [Hz] searched, from the law's lowest 1.01e-4/(2 pi T)
+        up to 0.45/T; None: the module docstring's default for T.
+    samples : int, default 16
+        Interior points of the uncertainty box, >= 0.
+    seed : int, default 14
+        Seed of those points.
+    env_names : sequence of str or None, default ()
+        The environments' preset names, for `Design.to_ini`.
+    noise_margin : float, optional
+        Relative margin of the noise-free bound, |M| <= (1 - noise_margin)
+        eq. 37, 0..0.99; default `margin`.
+
+    Returns
+    -------
+    Design
+        The best design, the Pareto set, and what the search did.
+
+    Raises
+    ------
+    ValueError
+        A parameter is out of its range (named).
+    TypeError
+        `device` or an environment has the wrong type.
+
+    Examples
+    --------
+    >>> d = mwidth.design(mwidth.device("phantom-l2"), [mwidth.environment("soft")], 0.05,
+    ...                   families=("cascade",), orders=(2,), points=16)
+    >>> d.feasible, round(d.best.band_hz, 1), round(d.best.filter.f0, 1)
+    (True, 8.9, 31.6)
+    """
     if not isinstance(device, Device):
         raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
     envs = tuple(envs)
@@ -520,6 +699,7 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     tolerance = _check("tolerance", tolerance, 0.0, 1.0, True, True)
     T = _check("T", T, 1e-6, 1.0, False, False, "s")
     margin = _check("margin", margin, 0.0, 0.99, False, False)
+    noise_margin = margin if noise_margin is None else _check("noise_margin", noise_margin, 0.0, 0.99, False, False)
     uncertainty = _check("uncertainty", uncertainty, 0.0, 0.9, False, False)
     if passive_below is not None:
         passive_below = _check("passive_below", passive_below, 0.0, 0.5 / T, True, False, "Hz")
@@ -535,10 +715,15 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     orders = tuple(sorted(set(int(o) for o in orders)))
     points = int(_check("points", points, 4, 10000, False, False))
     f_hi = _F0_HI / T
-    f0_lo = _check("f0_lo", f0_lo, 1.01e-4 / (2 * math.pi * T), f_hi, False, True, "Hz")
+    f_min = 1.01e-4 / (2 * math.pi * T)     # the law's lowest cut-off, with 1 % to spare
+    if f0_lo is None:                       # a default T can always meet: the user gave no f0_lo
+        f0_lo = max(f_min, min(0.5, f_hi / 100.0))
+    else:
+        f0_lo = _check("f0_lo", f0_lo, f_min, f_hi, False, True, f"Hz at T = {T:g} s")
     if samples < 0:
         raise ValueError(f"samples must be >= 0, got {samples}")
-    P = _Problem(device, envs, M, tolerance, T, delay, margin, uncertainty, passive_below, samples, seed)
+    P = _Problem(device, envs, M, tolerance, T, delay, margin, uncertainty, passive_below, samples, seed,
+                 noise_margin)
 
     grid = np.geomspace(f0_lo, f_hi, points)
     oa = np.array(orders)
@@ -634,7 +819,7 @@ def design(device: Device, envs: Sequence[Environment], M: float, *, tolerance: 
     return Design(device, envs, M, T, delay, margin, tolerance, uncertainty, passive_below,
                   best is not None, best, tuple(_pareto(cands)), tuple(per_filter),
                   nearest, blocking, worst, res, evals, tuple(cands),
-                  tuple(env_names) if env_names else tuple(_preset_name(e) for e in envs))
+                  tuple(env_names) if env_names else tuple(_preset_name(e) for e in envs), noise_margin)
 
 
 def _preset_name(e: Environment) -> Optional[str]:
@@ -660,7 +845,7 @@ def _nearest(P: _Problem, families: Sequence[str], orders: Sequence[int], grid: 
             f2 = np.broadcast_to(f[None, :], o2.shape)
             lo, hi, _, _ = P.stability(kind, o2, f2)
             stab = np.where(lo < 0, -lo, 0.0) if sign < 0 else np.where(hi > 0, hi, 0.0)
-            noise = np.array([[P.noise(kind, o, float(x)) for x in f] for o in orders])
+            noise = np.array([[P.noise_k * P.noise(kind, o, float(x)) for x in f] for o in orders])
             pas = np.array([[P.passive_limit(kind, o, float(x)) for x in f] for o in orders])
             return stab, noise, pas
         s, n, p = limits(grid)

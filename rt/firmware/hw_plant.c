@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: BSD-3-Clause */
 /* hw_plant.c: the virtual-plant variant's device (hw.h): the library's own
- * plant model (lib/plant.c, compiled freestanding for the MCU: exact ZOH
+ * plant model (lib/sim/plant.c, compiled freestanding for the MCU: exact ZOH
  * integration, Karnopp Coulomb friction, the encoder quantizer floor(x/delta))
  * with the Phantom-l2 device of Table IV and no environment, the defaults of
  * mw_plant_config_default, as the host's sim backend. The amplifier enable

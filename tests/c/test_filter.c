@@ -6,6 +6,7 @@
  * other representations of the same filter (polynomials vs. response vs.
  * step), never from the code under test alone. */
 #include <complex.h>
+#include <stdlib.h>
 #include <string.h>
 #include "mwidth.h"
 #include "filter_eval.h"
@@ -300,6 +301,388 @@ static void test_private_forms(void)
     }
 }
 
+static const char *const coef[6] = { "b0", "b1", "b2", "a0", "a1", "a2" };
+
+/* every coefficient of every row is checked, and named: a non-finite one in
+ * each of the 6 places of each row (mw_filter_init_sos on the rows as given,
+ * mw_filter_validate on a filter's rows) */
+static void test_each_coefficient_checked(void)
+{
+    mw_filter f, g, v;
+    mw_param_error e;
+    double good[12], bad[12];
+    char field[8], why[32];
+    const double T = 1e-3, R = MW_FILTER_RADIUS_MAX;
+    int i, j, k;
+    memset(&e, 0, sizeof e);
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_BUTTER, 4, 25.0, 0.0, T, NULL), MW_OK);
+    memcpy(good, g.sos, sizeof good);
+    for (i = 0; i < 2; i++)
+        for (j = 0; j < 6; j++)
+            for (k = 0; k < 3; k++) {
+                const double nonfinite[3] = { NAN, HUGE_VAL, -HUGE_VAL };
+                snprintf(field, sizeof field, "sos[%d]", i);
+                snprintf(why, sizeof why, "%s must be finite", coef[j]);
+                memcpy(bad, good, sizeof bad);
+                bad[6 * i + j] = nonfinite[k];
+                CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, field, why));
+                CHECK(e.got != e.got || e.got == nonfinite[k]);
+                v = g;                                 /* the core's check of the rows */
+                v.sos[i][j] = nonfinite[k];
+                CHECK(refused(mw_filter_validate(&v, &e), &e, field, why));
+            }
+    /* a0 = 0, and a0 != 1 in a filter's (normalised) rows */
+    memcpy(bad, good, sizeof bad);
+    bad[3] = 0.0;
+    CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[0]", "a0 must be finite and non-zero"));
+    v = g;
+    v.sos[1][3] = 2.0;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "sos[1]", "a0 must be 1"));
+    /* a coefficient that overflows divided by a0, each place */
+    for (j = 0; j < 6; j++) {
+        if (j == 3)
+            continue;
+        memcpy(bad, good, sizeof bad);
+        bad[3] = 1e-300;
+        bad[j] = 1e10;
+        snprintf(why, sizeof why, "%s / a0 overflows", coef[j]);
+        CHECK(refused(mw_filter_init_sos(&f, bad, 2, T, &e), &e, "sos[0]", why));
+    }
+    /* the stability triangle on each side (R the radius limit): a2 > R^2,
+     * a2 < -R^2, a1 > R + a2/R, a1 < -(R + a2/R), each refused for a row */
+    {
+        const double rows[4][2] = { { 0.0, R * R * (1.0 + 1e-9) }, { 0.0, -R * R * (1.0 + 1e-9) },
+                                    { 1.5 + 1e-6, 0.5 }, { -1.5 - 1e-6, 0.5 } };
+        for (k = 0; k < 4; k++) {
+            v = g;
+            v.sos[1][4] = rows[k][0] * R;   /* the triangle of z^2 + (a1/R) z + a2/R^2 scaled back */
+            v.sos[1][5] = rows[k][1];
+            if (k >= 2)
+                v.sos[1][4] = rows[k][0];
+            CHECK(refused(mw_filter_validate(&v, &e), &e, "sos[1]", "outside"));
+        }
+        /* just inside each side: accepted by the triangle (the DC gain then
+         * refuses, named "sos", not the row) */
+        v = g;
+        v.sos[1][4] = 0.0;
+        v.sos[1][5] = -R * R * (1.0 - 1e-9);
+        CHECK(refused(mw_filter_validate(&v, &e), &e, "sos", NULL));
+    }
+}
+
+/* mw_filter_validate's cascade: every one of the 6 coefficients of every row,
+ * a, b and the radius must be the cascade's own */
+static void test_cascade_fields_checked(void)
+{
+    mw_filter g, v;
+    mw_param_error e;
+    char field[8];
+    int i, j;
+    memset(&e, 0, sizeof e);
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_CASCADE, 4, 0.0, 100.0, 1e-3, NULL), MW_OK);
+    CHECK_EQ_INT(mw_filter_validate(&g, &e), MW_OK);
+    for (i = 0; i < 2; i++)
+        for (j = 0; j < 6; j++) {
+            v = g;
+            v.sos[i][j] = v.sos[i][j] == 0.0 ? 1e-300 : nextafter(v.sos[i][j], HUGE_VAL);
+            snprintf(field, sizeof field, "sos[%d]", i);
+            CHECK(refused(mw_filter_validate(&v, &e), &e, field, "differs"));
+            CHECK_EQ_INT((int)e.got, j);
+        }
+    v = g;
+    v.radius = nextafter(g.radius, 0.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "radius", NULL));
+    v = g;
+    v.a = nextafter(g.a, 0.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "a", NULL));
+    v = g;
+    v.b = nextafter(g.b, 0.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "b", NULL));
+    /* the other kinds: radius in [0, R], a = b = 0 */
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_BUTTER, 3, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    v = g;
+    v.radius = nextafter(MW_FILTER_RADIUS_MAX, 2.0);
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "radius", NULL));
+    v.radius = -1e-300;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "radius", NULL));
+    v = g;
+    v.a = 1e-300;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "a", "but for the cascade"));
+    v = g;
+    v.b = 1e-300;
+    CHECK(refused(mw_filter_validate(&v, &e), &e, "b", "but for the cascade"));
+}
+
+/* mw_filter_check: a filter equals its design in every field, the pole radius
+ * included; one field changed by one ulp is refused, for each kind */
+static void test_check_every_field(void)
+{
+    const mw_filter_kind kinds[4] = { MW_FILTER_CASCADE, MW_FILTER_BUTTER, MW_FILTER_BESSEL, MW_FILTER_SOS };
+    mw_param_error e;
+    int k, i, j;
+    memset(&e, 0, sizeof e);
+    for (k = 0; k < 4; k++) {
+        mw_filter g, v;
+        if (kinds[k] == MW_FILTER_SOS) {
+            mw_filter b;
+            CHECK_EQ_INT(mw_filter_init(&b, MW_FILTER_BESSEL, 6, 40.0, 0.0, 1e-3, NULL), MW_OK);
+            CHECK_EQ_INT(mw_filter_init_sos(&g, &b.sos[0][0], b.n_sections, 1e-3, NULL), MW_OK);
+        } else {
+            CHECK_EQ_INT(mw_filter_init(&g, kinds[k], 6, 40.0, 0.0, 1e-3, NULL), MW_OK);
+        }
+        CHECK_EQ_INT(mw_filter_check(&g, &e), MW_OK);
+        v = g;
+        v.radius = nextafter(g.radius, 0.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v.radius = nextafter(g.radius, 1.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.order = g.order - 1;
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.n_sections = g.n_sections - 1;
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.T = nextafter(g.T, 1.0);   /* user rows do not depend on T: any T of the range */
+        CHECK(mw_filter_check(&v, &e) == (kinds[k] == MW_FILTER_SOS ? MW_OK : MW_EINVAL));
+        v = g;
+        v.w0 = kinds[k] == MW_FILTER_SOS ? 1.0 : nextafter(g.w0, 0.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.a = nextafter(g.a, 1.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        v = g;
+        v.b = nextafter(g.b, 1.0);
+        CHECK(mw_filter_check(&v, &e) == MW_EINVAL);
+        for (i = 0; i < g.n_sections && kinds[k] != MW_FILTER_SOS; i++)   /* user rows are their own design */
+            for (j = 0; j < 6; j++) {
+                v = g;
+                v.sos[i][j] = v.sos[i][j] == 0.0 ? 1e-300 : nextafter(v.sos[i][j], HUGE_VAL);
+                if (!(mw_filter_check(&v, &e) == MW_EINVAL)) {
+                    fprintf(stderr, "kind %d: sos[%d][%d] + 1 ulp accepted by mw_filter_check\n", k, i, j);
+                    CHECK(0);
+                }
+            }
+    }
+}
+
+/* "no filter" (T = 0) must be all zero: a stray value in any field is refused */
+static void test_resolve_all_zero(void)
+{
+    mw_filter out, z;
+    mw_param_error e;
+    int i, j;
+    memset(&e, 0, sizeof e);
+    memset(&z, 0, sizeof z);
+    CHECK_EQ_INT(mw_filter_resolve(&out, &z, 2, 30.0, 0.0, 1e-3, &e), MW_OK);
+    for (i = 0; i < MW_FILTER_MAX_SECTIONS; i++)
+        for (j = 0; j < 6; j++) {
+            mw_filter v = z;
+            v.sos[i][j] = 1.0;
+            CHECK(refused(mw_filter_resolve(&out, &v, 2, 30.0, 0.0, 1e-3, &e), &e, "filter.T", NULL));
+        }
+    for (i = 0; i < 7; i++) {
+        mw_filter v = z;
+        switch (i) {
+        case 0: v.kind = MW_FILTER_BUTTER; break;
+        case 1: v.order = 1; break;
+        case 2: v.w0 = 1.0; break;
+        case 3: v.n_sections = 1; break;
+        case 4: v.a = 0.5; break;
+        case 5: v.b = 0.5; break;
+        default: v.radius = 0.5; break;
+        }
+        CHECK(refused(mw_filter_resolve(&out, &v, 2, 30.0, 0.0, 1e-3, &e), &e, "filter.T", NULL));
+    }
+}
+
+/* rows_check's conditioning and scale count every coefficient: each case
+ * below sits where leaving one |c| out of a sum flips the verdict */
+static void test_every_coefficient_counts(void)
+{
+    mw_filter f;
+    mw_param_error e;
+    const double T = 1e-3, eps31 = 0x1.0p-31;
+    int p, k;
+    memset(&e, 0, sizeof e);
+    /* numerator 1, 1, -2 + 2^-31 in some order: b0 + b1 + b2 = 2^-31 exactly,
+     * 2^-52 sum|b| / |sum b| = 1.9e-6 > 1e-6 (ill-conditioned); without the
+     * large term the sum would be 9.5e-7; row 1 of gain 2^31 makes the DC gain
+     * exactly 1 */
+    for (p = 0; p < 3; p++) {
+        double r[12] = { 1.0, 1.0, 1.0, 1.0, 0.0, 0.0,  0x1.0p30, 0.0, 0.0, 1.0, -0.5, 0.0 };
+        r[p] = -2.0 + eps31;
+        CHECK(refused(mw_filter_init_sos(&f, r, 2, T, &e), &e, "sos", "ill-conditioned"));
+        r[p] = 1.0 - 2.0 * eps31;   /* the same rows without the cancellation: accepted */
+        r[(p + 1) % 3] = 0.0;
+        r[(p + 2) % 3] = 0.0;
+        r[6] = 0.5 / r[p];
+        CHECK_EQ_INT(mw_filter_init_sos(&f, r, 2, T, &e), MW_OK);
+    }
+    /* a double pole at 1 - d, d = 7 2^-18: 1 + a1 + a2 = d^2, (1 + |a1| + |a2|)
+     * / d^2 = 5.6e9 -> 2^-52 x = 1.25e-6 > 1e-6, refused; any one of the three
+     * terms left out gives at most 4.2e9 (9.4e-7), accepted */
+    {
+        double d = 7.0 * 0x1.0p-18, rr = 1.0 - d, r[6];
+        r[3] = 1.0;
+        r[4] = -2.0 * rr;
+        r[5] = rr * rr;
+        r[0] = (1.0 + r[4]) + r[5];   /* exact: the DC gain is 1 */
+        r[1] = r[2] = 0.0;
+        CHECK(refused(mw_filter_init_sos(&f, r, 1, T, &e), &e, "sos", "ill-conditioned"));
+        CHECK(2.2204460492503131e-16 * (1.0 + 2.0 * rr + rr * rr) / r[0] > 1e-6);
+        CHECK(2.2204460492503131e-16 * (1.0 + 2.0 * rr) / r[0] + 2.2204460492503131e-16 < 1e-6);
+    }
+    /* the running scale counts b0, b1 and b2: the 1e308 of row 1 in each place */
+    for (k = 0; k < 3; k++) {
+        double big[18] = { 2.0, 0.0, -3.0, 1.0, 0.0, 0.0,  0.0, 0.0, 0.0, 1.0, 0.8, 0.0,
+                           1.8e-308, 0.0, 0.0, 1.0, 0.0, 0.0 };
+        big[6 + k] = -1e308;
+        CHECK(refused(mw_filter_init_sos(&f, big, 3, T, &e), &e, "sos[1]", "1e100"));
+    }
+    /* rounding: one row whose numerator carries most of the rounding bound.
+     * 6 digits, rho = 5e-6: x = rho 1.4/1 = 7e-6 (b0 + b1 + b2), y = rho (1):
+     * the bound (1 + x)/(1 - y) - 1 = 1.2e-5 covers a gain 1.000008 (normalised),
+     * x or y alone (7e-6, 5e-6) would not */
+    {
+        const double r[6] = { 0.612346, 0.587662, -0.2, 1.0, 0.0, 0.0 };
+        double g = r[0] + r[1] + r[2];
+        CHECK(g > 1.0 + 7.5e-6 && g < 1.0 + 8.5e-6);
+        CHECK_EQ_INT(mw_filter_init_sos(&f, r, 1, T, &e), MW_OK);
+        CHECK_CLOSE(f.sos[0][0] + f.sos[0][1] + f.sos[0][2], 1.0, 1e-15);
+        CHECK_CLOSE(f.sos[0][0], r[0] / g, 1e-16);
+    }
+    /* one b of 0.5 (each place in turn), a2 large, a1 rounded: gain
+     * 1 - 2.14e-5 within the bound 2.29e-5; without that |b| (1.93e-5), |a1|
+     * (1.64e-5) or |a2| (1.86e-5) it would not be */
+    for (p = 0; p < 3; p++) {
+        double r[6] = { 0.1, 0.1, 0.1, 1.0, -0.900015, 0.6 }, g;
+        r[p] = 0.5;
+        g = (r[0] + r[1] + r[2]) / (r[3] + r[4] + r[5]);
+        CHECK(fabs(g - 1.0) > 2.1e-5 && fabs(g - 1.0) < 2.2e-5);
+        CHECK_EQ_INT(mw_filter_init_sos(&f, r, 1, T, &e), MW_OK);
+        CHECK_CLOSE(f.sos[0][p], 0.5 / g, 1e-15);
+    }
+}
+
+/* the radius is the largest over the rows, wherever that row is; a designed
+ * filter's order must be the degree of its rows */
+static void test_radius_and_order_of_the_rows(void)
+{
+    mw_filter f, g;
+    mw_param_error e;
+    /* row 0: poles 0.9 e^{+-j 0.3} (z^2 - 1.8 cos 0.3 z + 0.81), row 1: a real
+     * pole 0.5; unit DC gain on each row */
+    const double c = cos(0.3);
+    double r[12] = { 0.0, 0.0, 0.0, 1.0, -1.8 * c, 0.81,  0.5, 0.0, 0.0, 1.0, -0.5, 0.0 };
+    memset(&e, 0, sizeof e);
+    r[0] = 1.0 - 1.8 * c + 0.81;
+    CHECK_EQ_INT(mw_filter_init_sos(&f, r, 2, 1e-3, &e), MW_OK);
+    CHECK_CLOSE(mw_filter_pole_radius(&f), 0.9, 1e-15);
+    memcpy(r + 6, r, 6 * sizeof r[0]);   /* the other order: 0.5 first */
+    r[0] = 0.5; r[1] = r[2] = 0.0; r[3] = 1.0; r[4] = -0.5; r[5] = 0.0;
+    CHECK_EQ_INT(mw_filter_init_sos(&f, r, 2, 1e-3, &e), MW_OK);
+    CHECK_CLOSE(mw_filter_pole_radius(&f), 0.9, 1e-15);
+    /* butter 6 called order 5: n_sections ceil(5/2) = 3 still agrees, the
+     * rows' degree 6 does not */
+    CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_BUTTER, 6, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    g.order = 5;
+    CHECK(refused(mw_filter_validate(&g, &e), &e, "order", "degree"));
+}
+
+/* a cut-off a hair below Nyquist: the odd order's real pole (1 - K)/(1 + K),
+ * K = tan(w0 T / 2) ~ 6e11, lies within 1e-6 of z = -1; the refusal names the
+ * cut-off the caller gave, not a row */
+static void test_cutoff_at_nyquist_named(void)
+{
+    mw_filter f;
+    mw_param_error e;
+    const double T = 1e-3;
+    memset(&e, 0, sizeof e);
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BUTTER, 3, 0.5 / T * (1.0 - 1e-12), 0.0, T, &e), &e, "f0",
+                  "too close to Nyquist"));
+    CHECK_CLOSE(e.got, PI * (1.0 - 1e-12), 1e-13);
+    CHECK(refused(mw_filter_init(&f, MW_FILTER_BESSEL, 5, 0.0, PI / T * (1.0 - 1e-12), T, &e), &e, "w0",
+                  "too close to Nyquist"));
+    /* 1e-4 below Nyquist: designed; the complex pair s = -1/2 +- j sqrt(3)/2
+     * maps to |z|^2 = (K^2 - K + 1)/(K^2 + K + 1), |z| = 1 - 1.6e-4, the
+     * largest (the real pole (K - 1)/(K + 1) = 1 - 3.1e-4) */
+    CHECK_EQ_INT(mw_filter_init(&f, MW_FILTER_BUTTER, 3, 0.5 / T * (1.0 - 1e-4), 0.0, T, &e), MW_OK);
+    {
+        double K = tan(0.5 * PI * (1.0 - 1e-4));
+        CHECK_CLOSE(mw_filter_pole_radius(&f), sqrt((K * K - K + 1.0) / (K * K + K + 1.0)), 1e-9);
+    }
+}
+
+/* DC gain of a filter's rows, computed here: prod (b0 + b1 + b2) / (1 + a1 + a2) */
+static double rows_gain(const double *r, int ns)
+{
+    double g = 1.0;
+    int i;
+    for (i = 0; i < ns; i++, r += 6)
+        g *= (r[0] + r[1] + r[2]) / (r[3] + r[4] + r[5]);
+    return g;
+}
+
+/* coefficients rounded to d significant digits (as numpy prints them): the DC
+ * gain is off by up to what that rounding explains; accepted and normalised on
+ * row 0's numerator; beyond it, or with too few digits, refused */
+static void test_rounded_coefficients(void)
+{
+    mw_filter b, f;
+    mw_param_error e;
+    double r[24], r2[24], g, gf;
+    char buf[40];
+    int i, d, n;
+    memset(&e, 0, sizeof e);
+    for (n = 2; n <= 8; n += 2)
+        for (d = 5; d <= 9; d += 2) {
+            CHECK_EQ_INT(mw_filter_init(&b, MW_FILTER_BUTTER, n, 25.0, 0.0, 1e-3, NULL), MW_OK);
+            for (i = 0; i < 6 * b.n_sections; i++) {
+                snprintf(buf, sizeof buf, "%.*e", d - 1, (&b.sos[0][0])[i]);
+                r[i] = strtod(buf, NULL);
+            }
+            g = rows_gain(r, b.n_sections);
+            if (d == 5) {     /* 5 digits cannot fix the gain to 1e-3 at this w0 T */
+                CHECK(fabs(g - 1.0) > 1e-9);
+                CHECK(refused(mw_filter_init_sos(&f, r, b.n_sections, 1e-3, &e), &e, "sos", "DC gain"));
+                continue;
+            }
+            CHECK(fabs(g - 1.0) > 1e-9);   /* the old tolerance refused these */
+            CHECK_EQ_INT(mw_filter_init_sos(&f, r, b.n_sections, 1e-3, &e), MW_OK);
+            gf = rows_gain(&f.sos[0][0], f.n_sections);
+            CHECK_CLOSE(gf, 1.0, 1e-12);
+            /* row 0's numerator divided by the given gain, the rest as given */
+            for (i = 0; i < 3; i++)
+                CHECK_CLOSE(f.sos[0][i], r[i] / g, 1e-15 * fabs(r[i] / g));
+            for (i = 3; i < 6 * b.n_sections; i++)
+                CHECK((&f.sos[0][0])[i] == r[i]);
+            CHECK_EQ_INT(mw_filter_check(&f, &e), MW_OK);
+            CHECK_EQ_INT(mw_filter_validate(&f, &e), MW_OK);
+            /* a gain error 100x what rounding explains: refused */
+            memcpy(r2, r, sizeof r2);
+            for (i = 0; i < 3; i++)
+                r2[i] *= 1.0 + 100.0 * fabs(g - 1.0) + 1e-6;
+            CHECK(refused(mw_filter_init_sos(&f, r2, b.n_sections, 1e-3, &e), &e, "sos", "DC gain"));
+        }
+    /* full-precision rows are kept bit for bit (no normalisation), and a gain
+     * 1e-8 off is refused: 17 digits explain only ~1e-15 */
+    CHECK_EQ_INT(mw_filter_init(&b, MW_FILTER_BUTTER, 4, 25.0, 0.0, 1e-3, NULL), MW_OK);
+    CHECK_EQ_INT(mw_filter_init_sos(&f, &b.sos[0][0], 2, 1e-3, &e), MW_OK);
+    CHECK(memcmp(f.sos, b.sos, 2 * sizeof b.sos[0]) == 0);
+    memcpy(r, b.sos, 12 * sizeof r[0]);
+    r[0] *= 1.0 + 1e-8;
+    CHECK(refused(mw_filter_init_sos(&f, r, 2, 1e-3, &e), &e, "sos", "DC gain"));
+    /* short exact numbers: 0.25/(1 - 0.75) = 1 kept; 0.3/(1 - 0.75): gain 1.2,
+     * beyond the 0.5e-1 rounding of 1-2 digit numbers (bound 0.9) -> refused */
+    {
+        const double exact[6] = { 0.25, 0, 0, 1, -0.75, 0 }, off[6] = { 0.3, 0, 0, 1, -0.75, 0 };
+        CHECK_EQ_INT(mw_filter_init_sos(&f, exact, 1, 1e-3, &e), MW_OK);
+        CHECK(f.sos[0][0] == 0.25);
+        CHECK(refused(mw_filter_init_sos(&f, off, 1, 1e-3, &e), &e, "sos", "DC gain"));
+    }
+}
+
 static mw_filter static_filter;   /* a filter in static storage, as on a heap-less controller */
 
 int main(void)
@@ -310,6 +693,14 @@ int main(void)
     test_impulse_and_reset();
     test_refusals();
     test_private_forms();
+    test_each_coefficient_checked();
+    test_cascade_fields_checked();
+    test_check_every_field();
+    test_resolve_all_zero();
+    test_rounded_coefficients();
+    test_cutoff_at_nyquist_named();
+    test_every_coefficient_counts();
+    test_radius_and_order_of_the_rows();
     CHECK_EQ_INT(mw_filter_init(&static_filter, MW_FILTER_BUTTER, 8, 1.0, 0.0, 1e-3, NULL), MW_OK);
     CHECK(mw_filter_pole_radius(&static_filter) < MW_FILTER_RADIUS_MAX);
     return check_report("test_filter");

@@ -23,11 +23,12 @@ import subprocess
 import sys
 from pathlib import Path
 
-CORE = ("law", "filter_core", "lowpass", "diff", "quantize", "errors")
+CORE = ("law", "law_n", "filter_core", "lowpass", "diff", "quantize", "errors")
 # entry points a control loop calls every sample
 PER_SAMPLE = ("mw_law_step", "mw_law_run", "mw_lowpass_step", "mw_diff2_step",
               "mw_quantize", "mw_quantize_counts", "mw_quantize_array",
-              "mw_law_status", "mw_law_saturations", "mw_law_set_M")
+              "mw_law_status", "mw_law_saturations", "mw_law_set_M",
+              "mw_law_n_step", "mw_law_n_status", "mw_law_n_set_M")
 INIT_ONLY = {"exp", "expm1"}
 MEM = {"memcpy", "memset", "memmove"}
 # compiler run-time helpers (libgcc): ARM EABI soft-float and integer helpers
@@ -155,7 +156,8 @@ def cmd_check(a) -> int:
         n = s["host_poles.step"][1]
         print(f"check-embedded {cpu} ({machine}): {'ok' if ok else 'FAILED'}: "
               f"{n} steps x 2 (target init, host poles), mw_law_step, mw_law_run, "
-              f"status, poles and {s['quantize'][1]} quantized positions "
+              f"status, poles and {s['quantize'][1]} quantized positions, "
+              f"{s['law_n3.tau'][1]} torques of mw_law_n_step (n = 3) "
               + ("all bit-identical to the host" if not diffs else
                  "differ: " + ", ".join(f"{k} {v[0]}/{v[1]} max {v[2]} ulp" for k, v in diffs.items())))
         if not ok:
@@ -165,7 +167,7 @@ def cmd_check(a) -> int:
 
 
 def sizes(build: Path, cpu: str) -> dict[str, dict[str, int]]:
-    objs = [str(build / cpu / "lib" / f"{c}.o") for c in CORE]
+    objs = [str(build / cpu / "lib" / "core" / f"{c}.o") for c in CORE]
     out = subprocess.run(["arm-none-eabi-size", "-d"] + objs, check=True,
                          capture_output=True, text=True).stdout.splitlines()[1:]
     res = {}
@@ -178,7 +180,7 @@ def sizes(build: Path, cpu: str) -> dict[str, dict[str, int]]:
 def function_sizes(build: Path, cpu: str) -> dict[str, int]:
     """code bytes of the law's own functions (nm -S)"""
     res = {}
-    for line in subprocess.run(["arm-none-eabi-nm", "-S", str(build / cpu / "lib" / "law.o")],
+    for line in subprocess.run(["arm-none-eabi-nm", "-S", str(build / cpu / "lib" / "core" / "law.o")],
                                check=True, capture_output=True, text=True).stdout.splitlines():
         parts = line.split()
         if len(parts) == 4 and parts[2] in "tT":
@@ -203,7 +205,7 @@ def firmware_cost(build: Path, cpu: str) -> dict[str, int]:
     (ft, fr), (nt, nr) = size("min.elf"), size("null.elf")
     core = {"main", "law", "encoder_m", "force_n"}    # min_main.c's own
     for c in CORE:
-        core |= set(syms(build / cpu / "lib" / f"{c}.o"))
+        core |= set(syms(build / cpu / "lib" / "core" / f"{c}.o"))
     null = syms(build / cpu / "null.elf")
     added = {k: v for k, v in syms(build / cpu / "min.elf").items() if k not in null}
     # what the C library brings: exp/expm1 and their tables (flash), and
@@ -217,7 +219,7 @@ def firmware_cost(build: Path, cpu: str) -> dict[str, int]:
 def stack_usage(build: Path, cpu: str) -> dict[str, int]:
     res = {}
     for c in CORE:
-        for line in (build / cpu / "lib" / f"{c}.su").read_text().splitlines():
+        for line in (build / cpu / "lib" / "core" / f"{c}.su").read_text().splitlines():
             where, size, kind = line.split("\t")
             res[where.rsplit(":", 1)[-1]] = int(size)
     return res
@@ -226,7 +228,7 @@ def stack_usage(build: Path, cpu: str) -> dict[str, int]:
 def count_instructions(qemu: str, machine: str, elf: Path) -> tuple[list[int], int, str]:
     """instructions executed outside bench_main.c's own functions, per phase
     between calls of emb_mark(): [init 0, steps 0, init 1, steps 1, ...]"""
-    own = {"main", "drive", "init_drive", "emb_mark", "paint", "used", "emb_sp"}
+    own = {"main", "drive", "init_drive", "drive_n3", "init_n3", "emb_mark", "paint", "used", "emb_sp"}
     version = re.search(r"version (\d+)\.(\d+)", subprocess.run(
         [qemu, "--version"], capture_output=True, text=True).stdout)
     # one instruction per translation block: -singlestep until qemu 8.1
@@ -262,8 +264,8 @@ def cmd_bench(a) -> int:
         + "; instructions counted in the -singlestep -d exec,nochain trace", "machines": {}}
     for cpu, machine in parse_machines(a.machine):
         phases, steps, err = count_instructions(a.qemu, machine, build / cpu / "bench.elf")
-        if len(phases) != 10:
-            print(f"bench-embedded {cpu}: expected 10 phases, got {len(phases)}:\n{err}")
+        if len(phases) != 12:
+            print(f"bench-embedded {cpu}: expected 12 phases, got {len(phases)}:\n{err}")
             return 1
         stack = {int(m.group(1)): {"init": int(m.group(2)), "step": int(m.group(3))}
                  for m in re.finditer(r"STACK n=(\d+) init=(\d+) step=(\d+)", err)}
@@ -279,6 +281,8 @@ def cmd_bench(a) -> int:
             "stack_measured": stack,
             "instructions_per_step": {n: phases[2 * n + 1] / steps for n in range(5)},
             "instructions_init": {n: phases[2 * n] for n in range(5)},
+            # the n-axis law at n = m = 3 (cascade n = 2): init, then per step
+            "instructions_law_n3": {"init": phases[10], "step": phases[11] / steps},
             "steps": steps,
         }
         result["machines"][cpu] = r
@@ -294,7 +298,9 @@ def cmd_bench(a) -> int:
               f"stack mw_law_step {su.get('mw_law_step')} B (+law_slow {su.get('law_slow')} B), "
               f"mw_law_init {su.get('mw_law_init')} B; measured high-water step "
               f"{max(s['step'] for s in stack.values())} B, init {max(s['init'] for s in stack.values())} B; "
-              f"instructions/step {ips}; init {r['instructions_init'][2]} instructions (n=2)")
+              f"instructions/step {ips}; init {r['instructions_init'][2]} instructions (n=2); "
+              f"mw_law_n_step (n = 3) {r['instructions_law_n3']['step']:.1f} instructions/step, "
+              f"{r['instructions_law_n3']['step'] / (3 * r['instructions_per_step'][2]):.2f}x three n = 2 steps")
     if a.out:
         Path(a.out).write_text(json.dumps(result, indent=1) + "\n")
     return 0

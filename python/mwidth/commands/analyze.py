@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 from dataclasses import replace
 from typing import Any, Optional
 
@@ -254,7 +255,7 @@ def report(args: argparse.Namespace) -> tuple[dict, str]:
     table = [] if kind == "sos" else \
         [{"n": nn, "f0": f, "M_max": noise_free_mass(dev, Controller(T, FAMILY[kind](nn, f)))}
          for nn in (1, 2, 3, 4) for f in (5.0, 15.0, 30.0, 50.0)]
-    pas = passivity_bounds(Device(1.0, dev.b), replace(ctl, delay=0))     # eq. 11 without delay
+    pas = passivity_bounds(Device(1.0, dev.b), ctl)     # eq. 11 at the controller's own delay
     envs = environments(args)
     stab = [(en, e, stability_bounds(dmb, ctl, e)) for en, e in envs]
     cont = stability_bounds(dmb, ctl, model="continuous")
@@ -362,7 +363,7 @@ def run(args: argparse.Namespace) -> int:
             raise write_error("--png", path, e) from None
         out["design_png"] = path
         text += f"\nDesign region (stable in {env_text}, noise-free, accurate): {path}"
-    if note:
-        text += "\n" + note
     emit(args, out, text)
+    if note:                # a note, not the report: stderr, so that stdout stays the report
+        print(f"mwidth analyze: note: {note}", file=sys.stderr)
     return 0

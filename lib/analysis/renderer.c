@@ -493,11 +493,24 @@ static double side_extreme(const pctx *c, int vary, double b, double sign, doubl
     return best;
 }
 
+/* the proxy recursion of the indirect renderer, den(z) = Mp z^2 + (Kc T^2 +
+ * Bc T - 2 Mp) z + (Mp - Bc T) (renderer.h's C(z)), has both roots strictly
+ * inside the unit circle (Jury). Eq. 11 reads C on the unit circle only: an
+ * unstable proxy (Kc T^2 + 2 Bc T >= 4 Mp, or Bc T >= 2 Mp) is not passive
+ * whatever the frequency test says, nor an undamped one (Bc = 0: roots on it). */
+static int proxy_stable(const mw_renderer *r, double T)
+{
+    double a1 = (r->Kc * T * T + r->Bc * T - 2.0 * r->Mp) / r->Mp, a0 = (r->Mp - r->Bc * T) / r->Mp;
+    return a0 < 1.0 && a0 > -1.0 && fabs(a1) < 1.0 + a0;
+}
+
 /* worst-case margin max_th R(th) - b of the renderer as it is (indirect) */
 static double pass_margin(const pctx *c, double b)
 {
     double best = -HUGE_VAL;
     int i;
+    if (!proxy_stable(c->r, c->T))
+        return HUGE_VAL;
     for (i = 0; i < PASS_SCAN + 256; i++) {
         double v = r_total(c, scan_point(i)) - b;
         if (v > best)
@@ -527,6 +540,16 @@ MW_API int mw_renderer_passivity(double b, const mw_loop *loop, const mw_rendere
         out->max = hi; out->omega_max = MW_FINITE(hi) ? th / c.T : NAN;
         lo = side_extreme(&c, (int)vary, b, -1.0, &th);
         out->min = -lo; out->omega_min = MW_FINITE(lo) ? th / c.T : NAN;
+        /* the spring's impedance F/V = K T/(1 - z^-1) has a pole at z = 1
+         * (s = 0) with residue K; a pole on the unit circle is passive only
+         * with a non-negative residue, which eq. 11's test on 0 < w <= pi/T
+         * cannot see: K >= 0. B and M have no pole there. */
+        if (vary == MW_VARY_K && out->min < 0.0) {
+            out->min = 0.0; out->omega_min = 0.0;
+        } else if (vary != MW_VARY_K && r->K < 0.0) {
+            range_unset(out);
+            return MW_OK;
+        }
         if (!(out->min <= out->max)) {
             range_unset(out);
             return MW_OK;
@@ -632,9 +655,18 @@ MW_API int mw_renderer_norm_l1(const mw_loop *loop, const mw_renderer *r, double
         /* the proxy against a fixed device, z^2 + a1 z + a2 */
         disc = a[1] * a[1] - 4.0 * a[2];
         rad = disc >= 0.0 ? fmax(fabs(-a[1] + sqrt(disc)), fabs(-a[1] - sqrt(disc))) / 2.0 : sqrt(a[2]);
+        /* z^2 + a1 z + a2, a2 = 1 - Bc T/Mp, a1 = -2 + Bc T/Mp + Kc T^2/Mp: inside
+         * the unit circle iff 0 < Bc T/Mp < 2 and 0 < Kc T^2/Mp < 4 - 2 Bc T/Mp
+         * (Jury); the refusal names the key that breaks it */
+        if (!(rad < 1.0) && !(Bc * T / Mp > 0.0) && Kc * T * T / Mp < 4.0)
+            return mw__param_fail(err, "Bc", "must be > 0: with no coupling damping the proxy oscillates "
+                                  "on its coupling undamped (poles on the unit circle)", Bc);
+        if (!(rad < 1.0) && !(Bc * T / Mp < 2.0) && Kc * T * T / Mp < 4.0)
+            return mw__param_fail(err, "Bc", "the proxy on its coupling is unstable: Bc T/Mp must be < 2; "
+                                  "Bc T/Mp", Bc * T / Mp);
         if (!(rad < 1.0))
             return mw__param_fail(err, "Kc", "the proxy on its coupling is unstable (pole radius >= 1): "
-                                  "Kc T^2/Mp too large", rad);
+                                  "Kc T^2/Mp + 2 Bc T/Mp must be < 4; Kc T^2/Mp", Kc * T * T / Mp);
         rc = mw__rational_l1(b, a, 3, rel_tol, l1, tail_bound);
         if (rc == MW_ENOCONV)
             return mw__param_fail(err, "Mp", "the proxy's response decays too slowly to bound; pole radius", rad);
