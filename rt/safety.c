@@ -17,6 +17,7 @@ void mw_safety_init(mw_safety *s, double force_limit_N, int64_t overrun_ns,
     s->repeated = 0;
     s->overrun_run = 0;
     s->overruns = 0;
+    s->frame.fault = MW_FF_NONE;        /* no frame fault yet (mw_safety_reason reads it) */
     mw_safety_workspace_init(s, INFINITY);
 }
 

@@ -11,7 +11,9 @@ import os
 import re
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
+from typing import Iterator
 
 import pytest
 from conftest import make
@@ -20,6 +22,17 @@ from conftest import make
 # the emulated devices (umockdev) and the daemon's C tests run one after the
 # other on one pytest-xdist worker, as they did in one process: the GPIO
 # test failed once while others of this file ran beside it
+@pytest.fixture
+def short_tmp() -> Iterator[str]:
+    """A short TMPDIR for umockdev: its testbed forwards ioctls through unix
+    sockets under TMPDIR, whose paths must fit sun_path (108 bytes); pytest's
+    tmp_path under xdist (.../popen-gw1/test_..._emulated_chip0) does not, and
+    every ioctl then fails with ENOTTY."""
+    d = tempfile.mkdtemp(prefix="mw-umd-", dir="/tmp")
+    yield d
+    shutil.rmtree(d, ignore_errors=True)
+
+
 pytestmark = pytest.mark.xdist_group("rt-emulated")
 
 
@@ -35,7 +48,7 @@ def passed(out: str, name: str) -> tuple[int, int]:
 
 
 @pytest.mark.slow          # 65 600 emulated cycles; `make test` runs the short form in test-rt
-def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: Path) -> None:
+def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, short_tmp: str) -> None:
     if shutil.which("umockdev-wrapper") is None:
         pytest.skip("umockdev-wrapper not installed (Debian package umockdev)")
     if os.environ.get("MW_RT_USB_RAN"):
@@ -43,7 +56,7 @@ def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: P
     exe = build(root, "test_rt_usb")
     # 65 600 emulated cycles: ~40-70 s on a loaded two-core machine
     r = subprocess.run(["umockdev-wrapper", str(exe)], capture_output=True, text=True, timeout=600,
-                       env=dict(os.environ, TMPDIR=str(tmp_path)))
+                       env=dict(os.environ, TMPDIR=short_tmp))
     if r.returncode == 77:
         pytest.skip(f"umockdev testbed unavailable: {r.stderr.strip()}")
     ok, bad = passed(r.stdout, "test_rt_usb")
@@ -79,12 +92,12 @@ def test_usb_backend_on_emulated_device(root: Path, built_lib: Path, tmp_path: P
     assert m, r.stdout
 
 
-def test_libgpiod_lines_on_emulated_chip(root: Path, built_lib: Path, tmp_path: Path) -> None:
+def test_libgpiod_lines_on_emulated_chip(root: Path, built_lib: Path, short_tmp: str) -> None:
     if shutil.which("umockdev-wrapper") is None:
         pytest.skip("umockdev-wrapper not installed (Debian package umockdev)")
     exe = build(root, "test_rt_gpio")
     r = subprocess.run(["umockdev-wrapper", str(exe)], capture_output=True, text=True, timeout=120,
-                       env=dict(os.environ, TMPDIR=str(tmp_path)))
+                       env=dict(os.environ, TMPDIR=short_tmp))
     if r.returncode == 77:
         pytest.skip(f"umockdev testbed unavailable: {r.stderr.strip()}")
     ok, bad = passed(r.stdout, "test_rt_gpio")
