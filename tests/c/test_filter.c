@@ -311,7 +311,7 @@ static void test_each_coefficient_checked(void)
     mw_filter f, g, v;
     mw_param_error e;
     double good[12], bad[12];
-    char field[8], why[32];
+    char field[24], why[32];
     const double T = 1e-3, R = MW_FILTER_RADIUS_MAX;
     int i, j, k;
     memset(&e, 0, sizeof e);
@@ -376,7 +376,7 @@ static void test_cascade_fields_checked(void)
 {
     mw_filter g, v;
     mw_param_error e;
-    char field[8];
+    char field[24];
     int i, j;
     memset(&e, 0, sizeof e);
     CHECK_EQ_INT(mw_filter_init(&g, MW_FILTER_CASCADE, 4, 0.0, 100.0, 1e-3, NULL), MW_OK);
