@@ -74,14 +74,6 @@ def built_lib(root: Path) -> Path:
 
 # ---- markers and warnings ------------------------------------------------------
 
-# mwidth's own DeprecationWarning (controller.deprecated): an error everywhere
-# (tests/pytest.ini) except in the files below, whose calls of the old forms
-# are being rewritten for the renderer API; until then their tests only show
-# the warning. Remove an entry once its file calls the value forms.
-MW_DEPRECATION = r".*are deprecated. pass mwidth\.Device:DeprecationWarning"   # as in pytest.ini
-_DEPRECATED_CALLS_PENDING: set[str] = set()
-
-
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
         "markers", "slow: a random-set, statistical or long (> ~5 s CPU) test; "
@@ -91,23 +83,6 @@ def pytest_configure(config: pytest.Config) -> None:
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--cpu-durations", type=int, default=None, metavar="N",
                      help="list the N tests of most CPU time (this process and its children; 0: all)")
-
-
-# the tests of more than 5 s CPU in those files: slow until their rewrite
-# marks them itself (file::function, every parameter)
-_SLOW_PENDING = {
-    "test_compare.py::test_readme_table_simulation_agrees_but_once",
-    "test_compare.py::test_coupling_rule_is_the_stiffest_passive",
-    "test_compare.py::test_readme_phantom_noise_and_accuracy_limits",
-}
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    for item in items:
-        if item.path.name in _DEPRECATED_CALLS_PENDING:
-            item.add_marker(pytest.mark.filterwarnings("default:" + MW_DEPRECATION))
-            if f"{item.path.name}::{getattr(item, 'originalname', item.name)}" in _SLOW_PENDING:
-                item.add_marker(pytest.mark.slow)
 
 
 # ---- CPU time per test ----------------------------------------------------------

@@ -79,6 +79,7 @@ def passivity_rhs(device, Mp: float, Kc: float, Bc: float, T: float, k: int, th:
 TH = np.concatenate([np.geomspace(1e-5, 0.01, 400), np.linspace(0.01, np.pi, 20000)])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,Mp", [("phantom-l2", 0.05), ("phantom-l2", 1.0), ("small", 0.02), ("large", 2.0)])
 def test_coupling_rule_is_the_stiffest_passive(name: str, Mp: float) -> None:
     d = mwidth.device(name)
@@ -206,6 +207,7 @@ def test_readme_direct_or_indirect(name: str) -> None:
     assert r[0.5]["indirect"]["noise"]["quantization_force"] > r[0.5]["direct"]["noise"]["quantization_force"]
 
 
+@pytest.mark.slow
 def test_readme_phantom_noise_and_accuracy_limits() -> None:
     one = [ENVS[0]]
     at = lambda k: compare(PHANTOM, one, k * PHANTOM.m, CTL, simulate_runs=False)  # noqa: E731
@@ -255,6 +257,7 @@ TABLE = [("phantom-l2", (-0.5, 0.5, 1, 3, 10)), ("small", (0.5, 3, 10)), ("mediu
          ("large", (0.5, 3, 10))]
 
 
+@pytest.mark.slow
 @_STORED_ENERGY
 def test_readme_table_simulation_agrees_but_once() -> None:
     disagree = []

@@ -13,7 +13,7 @@ from mwidth.figures import fig02, fig06, fig08, fig_direct_vs_indirect, fig_zwid
 OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13", "zwidth", "direct-vs-indirect", "filters"]
 # direct-vs-indirect computes 4 devices x 12 masses x compare (~40 s CPU): its
 # data are checked by test_direct_vs_indirect_data_is_compares; the PNG under slow
-SLOW_PNG = {"direct-vs-indirect"}
+SLOW_PNG = {"direct-vs-indirect", "filters"}      # over 5 s each
 
 
 def test_all_figures_listed() -> None:
