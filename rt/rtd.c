@@ -567,7 +567,7 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
 {
     mw_log_record rec;
     mw_sample s;
-    int late = 0, rc = MW_OK, n = 0, fresh = 0, set_M = 0;
+    int late = 0, rc, n = 0, fresh = 0, set_M = 0;
     double exo = r->exo_sent, M_new = 0.0;
     const mw_rt_config *cfg = r->cfg;
 
