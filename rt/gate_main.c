@@ -12,21 +12,6 @@
 #include <string.h>
 #include <unistd.h>
 
-static int read_all(void *p, size_t n)
-{
-    char *c = p;
-    while (n > 0) {
-        ssize_t r = read(STDIN_FILENO, c, n);
-        if (r < 0 && errno == EINTR)
-            continue;
-        if (r <= 0)
-            return -1;
-        c += r;
-        n -= (size_t)r;
-    }
-    return 0;
-}
-
 int main(void)
 {
     mw_gate_wire req, rep;
@@ -35,9 +20,9 @@ int main(void)
     char msg[400];
 
     mw_gate_wire_init(&rep);
-    if (read_all(&req, sizeof req) != 0 || req.magic != rep.magic || req.cfg_size != rep.cfg_size ||
+    if (mw_gate_read_all(STDIN_FILENO, &req, sizeof req) != 0 || req.magic != rep.magic || req.cfg_size != rep.cfg_size ||
         req.pf_size != rep.pf_size || strncmp(req.build, rep.build, sizeof rep.build) != 0 ||
-        read_all(&cfg, sizeof cfg) != 0) {
+        mw_gate_read_all(STDIN_FILENO, &cfg, sizeof cfg) != 0) {
         fprintf(stderr, "mwidth-rtd-gate: not a request of mwidth-rtd from this build (%s)\n", rep.build);
         return 2;
     }

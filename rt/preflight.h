@@ -68,6 +68,9 @@ typedef struct mw_gate_wire {
     int32_t  rc;                        /* MW_OK or the gate's MW_* code (reply only) */
 } mw_gate_wire;
 void mw_gate_wire_init(mw_gate_wire *w);
+/* n bytes from fd, across short reads and EINTR: 0, or -1 on an error or
+ * EOF before n (the gate pipe's reader, both sides; preflight_print.c). */
+int  mw_gate_read_all(int fd, void *p, size_t n);
 /* The renderer in words, for every message that names what is rendered:
  * "M = 0.5 kg" (the pure mass), "K = 2000 N/m, B = 1 N*s/m, M = 0 kg" (a
  * wall), "Mp = 1 kg, Kc = 1000 N/m, Bc = 5 N*s/m" (the indirect coupling).

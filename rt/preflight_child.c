@@ -60,21 +60,6 @@ static int write_all(int fd, const void *p, size_t n)
     return 0;
 }
 
-static int read_all(int fd, void *p, size_t n)
-{
-    char *c = p;
-    while (n > 0) {
-        ssize_t r = read(fd, c, n);
-        if (r < 0 && errno == EINTR)
-            continue;
-        if (r <= 0)
-            return -1;
-        c += r;
-        n -= (size_t)r;
-    }
-    return 0;
-}
-
 int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *msg, size_t msglen)
 {
     char path[PATH_MAX + 32], reply_msg[400];
@@ -121,12 +106,12 @@ int mw_preflight_run(const mw_rt_config *cfg, double M, mw_preflight *pf, char *
     req.M = M;
     ok = write_all(to_child[1], &req, sizeof req) == 0 && write_all(to_child[1], cfg, sizeof *cfg) == 0;
     close(to_child[1]);
-    ok = ok && read_all(from_child[0], &rep, sizeof rep) == 0;
+    ok = ok && mw_gate_read_all(from_child[0], &rep, sizeof rep) == 0;
     mw_gate_wire_init(&want);
     ok = ok && rep.magic == want.magic && rep.cfg_size == want.cfg_size && rep.pf_size == want.pf_size &&
          strncmp(rep.build, want.build, sizeof want.build) == 0;
-    ok = ok && read_all(from_child[0], reply_msg, sizeof reply_msg) == 0 &&
-         read_all(from_child[0], pf, sizeof *pf) == 0;
+    ok = ok && mw_gate_read_all(from_child[0], reply_msg, sizeof reply_msg) == 0 &&
+         mw_gate_read_all(from_child[0], pf, sizeof *pf) == 0;
     close(from_child[0]);
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR)
         ;

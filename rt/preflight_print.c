@@ -4,13 +4,30 @@
 #include "preflight.h"
 #include "journal.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 const char *mw_preflight_param_name(const mw_renderer *r)
 {
     return r->kind == MW_RENDERER_INDIRECT ? "Mp" : "M";
+}
+
+int mw_gate_read_all(int fd, void *p, size_t n)
+{
+    char *c = p;
+    while (n > 0) {
+        ssize_t r = read(fd, c, n);
+        if (r < 0 && errno == EINTR)
+            continue;
+        if (r <= 0)
+            return -1;
+        c += r;
+        n -= (size_t)r;
+    }
+    return 0;
 }
 
 void mw_gate_wire_init(mw_gate_wire *w)
