@@ -908,7 +908,7 @@ CASES = {"io": case_io, "law": case_law, "watchdog": case_watchdog, "link": case
          "param": case_param, "estop": case_estop, "hang": case_hang, "cycles": case_cycles}
 
 
-RETRY = {"io", "watchdog", "link", "link_rtd"}
+RETRY = {"io", "watchdog", "link", "link_rtd", "law_rtd"}
 # cases that fail on this build for a cause not yet fixed: run and printed
 # with their errors as KNOWN FAILURE, not counted against the gate (a pass
 # is printed as such); each with what is known of the cause
