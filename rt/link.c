@@ -525,7 +525,7 @@ void mw_link_encode_stats(const mw_link_stats *m, uint8_t buf[MW_LINK_STATS_LEN]
     put32(buf + 32, m->tx_dropped);
     put32(buf + 36, m->wd_trips);
     put32(buf + 40, m->stack_free);
-    put16(buf + 44, 0);
+    put16(buf + 44, m->wd_periods);
     seal(buf, MW_LINK_STATS_LEN);
 }
 
@@ -534,8 +534,6 @@ int mw_link_parse_stats(const uint8_t *buf, size_t len, mw_link_stats *m, int *w
     int rc = check(buf, len, MW_LINK_T_STATS, MW_LINK_STATS_LEN, 0, why);
     if (rc)
         return rc;
-    if (get16(buf + 44) != 0)
-        return reject(why, MW_FRAME_RESERVED);
     m->faults = get16(buf + 2);
     m->periods = get32(buf + 4);
     m->cycle_hz = get32(buf + 8);
@@ -547,6 +545,7 @@ int mw_link_parse_stats(const uint8_t *buf, size_t len, mw_link_stats *m, int *w
     m->tx_dropped = get32(buf + 32);
     m->wd_trips = get32(buf + 36);
     m->stack_free = get32(buf + 40);
+    m->wd_periods = get16(buf + 44);
     return ok(why);
 }
 

@@ -153,7 +153,10 @@
  *  32 u32 tx_dropped  bytes the device could not queue (TX ring full)
  *  36 u32 wd_trips    OUT-frame watchdog trips
  *  40 u32 stack_free  stack never used since boot [bytes]
- *  44 u16 reserved  46 u16 CRC
+ *  44 u16 wd_periods periods from the one that applied the last valid OUT
+ *                    frame to the latest OUT-frame watchdog trip (0: none;
+ *                    saturates at 65535): the trip's latency in periods
+ *  46 u16 CRC
  */
 #ifndef MW_RT_LINK_H
 #define MW_RT_LINK_H
@@ -288,6 +291,7 @@ typedef struct mw_link_stats {
     uint16_t faults;
     uint32_t periods, cycle_hz, cycles_last, cycles_max, cycles_mean;  /* [ticks at cycle_hz] */
     uint32_t link_errors, out_frames, tx_dropped, wd_trips, stack_free; /* stack_free [bytes] */
+    uint16_t wd_periods;       /* the latest watchdog trip's latency [periods] */
 } mw_link_stats;
 
 /* ---- COBS ------------------------------------------------------------ */

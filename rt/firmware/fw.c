@@ -101,6 +101,7 @@ static struct {
     uint32_t cyc_max, cyc_last;
     uint64_t cyc_sum;
     uint32_t wd_trips;
+    uint16_t wd_periods;                     /* the latest trip's since_out [periods] */
 } st;
 
 #define FW_FAULT_WORKSPACE 0x1u
@@ -207,8 +208,10 @@ void fw_period_isr(void)
         st.since_out_us += st.period_us;
     }
     if (st.have_out && !st.wd_tripped && st.since_out_us >= FW_WATCHDOG_US) {
+        uint32_t p = st.since_out_us / st.period_us;
         st.wd_tripped = 1;
         st.wd_trips++;
+        st.wd_periods = p > 65535u ? 65535u : (uint16_t)p;
     }
     /* bad packets within the window */
     st.err_window_us += st.period_us;
@@ -467,6 +470,7 @@ static void send_stats(void)
     r.cycles_max = st.cyc_max;
     r.cycles_mean = st.tick ? (uint32_t)(st.cyc_sum / st.tick) : 0u;
     r.wd_trips = st.wd_trips;
+    r.wd_periods = st.wd_periods;
     board_irq_restore(m);
     uart_get_stats(&u);
     r.cycle_hz = board_cycles_hz();

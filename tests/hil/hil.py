@@ -165,9 +165,9 @@ def parse(m: bytes) -> dict:
     if t == "S":
         v = struct.unpack("<BBH10IHH", m)
         names = ("periods", "cycle_hz", "cycles_last", "cycles_max", "cycles_mean",
-                 "link_errors", "out_frames", "tx_dropped", "wd_trips", "stack_free")
+                 "link_errors", "out_frames", "tx_dropped", "wd_trips", "stack_free", "wd_periods")
         d = dict(type=t, faults=v[2])
-        d.update(zip(names, v[3:13]))
+        d.update(zip(names, v[3:14]))
         return d
     return dict(type=t)
 

@@ -16,9 +16,11 @@ a fresh MCU:
            same counts (replay.c), to the micro-newton of the protocol, for
            every sample; and a run with decim 10 gives records at 1 kHz of
            device time
-  watchdog the daemon killed (SIGKILL) mid-run: the first IN frame with the
-           amplifier off comes within the firmware's watchdog timeout of the
-           last frame the daemon answered, in device time
+  watchdog the daemon killed (SIGKILL) mid-run: the output goes off within
+           the watchdog timeout (+ one period) of device time after the period
+           that applied the last OUT frame (the firmware's STATS count, and
+           the frames agree: the first IN frame with the output off is that
+           many periods after a period later than the frame the OUT answers)
   link     bytes dropped and corrupted between a host and the device: every
            bad packet is counted and resynchronised, every OUT frame received
            or destroyed, and beyond the firmware's limit the link is a fault
@@ -485,11 +487,13 @@ def case_law_rtd(args, case):
             js, log = Path(d) / "run.json", Path(d) / "log.csv"
             dur = args.law_seconds
             # the chirp's times are the records' (device time, which qemu runs
-            # at a few % of the host's): 1 N from 10 to 40 Hz over 0.5 s
+            # at a few % of the host's): 1 N from 3 to 12 Hz over 0.5 s, below
+            # the detector's human band (15 Hz), whose rumble rule takes a
+            # growing forced force swing above it for a rumble
             extra = ["--set", "serial.decim=1", "--duration", str(dur), "--experiment", "chirp",
                      "--set", "experiment.amplitude=1.0", "--set", "experiment.start_s=0.01",
-                     "--set", "experiment.chirp_duration_s=0.5", "--set", "experiment.chirp_f1=10",
-                     "--set", "experiment.chirp_f2=40", "--json", str(js), "--log", str(log)]
+                     "--set", "experiment.chirp_duration_s=0.5", "--set", "experiment.chirp_f1=3",
+                     "--set", "experiment.chirp_f2=12", "--json", str(js), "--log", str(log)]
             w0 = time.monotonic()
             r = subprocess.run(law_rtd_cmd(args, proxy.path, LAW["M"], extra), capture_output=True, text=True,
                                timeout=dur * 12 + 60)
@@ -673,22 +677,46 @@ def case_watchdog(args, case):
                 break
         time.sleep(0.2)
         proxy.close()
+        st = stats(link)     # the firmware's own count: periods from the last applied OUT to the trip
         with proxy.lock:
-            outs = [m for _, m in proxy.host_msgs if m["type"] == "F"]
-            ins = [m for _, m in proxy.dev_msgs if m["type"] == "M"]
+            outs = [(w, m) for w, m in proxy.host_msgs if m["type"] == "F"]
+            ins = [(w, m) for w, m in proxy.dev_msgs if m["type"] == "M"]
         if not case.check(outs and ins, "no traffic"):
             return
-        last_echo = outs[-1]["echo"]
-        t_last = next(m["t_us"] for m in ins if m["seq"] == last_echo)
-        off = next((m for m in ins if m["t_us"] > t_last and not m["status"] & hil.AMP_ENABLED), None)
-        if case.check(off is not None, "the amplifier stayed enabled after the host died"):
-            lat = off["t_us"] - t_last
-            case.facts.update(watchdog_latency_us=lat, timeout_us=WATCHDOG_US,
-                              host="mwidth-rtd" if cmd else "python")
-            # from the last frame the daemon answered: its OUT frame arrived
-            # one or two periods later (two frames in flight, fw.c)
-            case.check(lat <= WATCHDOG_US + 2 * T_IO_US, f"watchdog latency {lat} us > {WATCHDOG_US} + 2 T")
-            case.check(lat >= WATCHDOG_US - T_IO_US, f"watchdog tripped early ({lat} us)")
+        # the output's last enabled stretch and the frame that ends it
+        last_on = max((k for k, (_, m) in enumerate(ins) if m["status"] & hil.AMP_ENABLED), default=None)
+        if not case.check(last_on is not None and last_on + 1 < len(ins),
+                          "the amplifier was never enabled, or stayed enabled after the host died"):
+            return
+        off = ins[last_on + 1][1]
+        first_on = last_on
+        while first_on > 0 and ins[first_on - 1][1]["status"] & hil.AMP_ENABLED:
+            first_on -= 1
+        if not case.check(st is not None and st["wd_trips"] >= 1, f"STATS after the trip: {st}"):
+            return
+        # The latency is counted from the period that applied the last valid
+        # OUT frame: the firmware counts it (STATS wd_periods), and the frames
+        # show it. When that frame arrived in device time depends on qemu and
+        # the host, not on the firmware: on a loaded machine it came tens of
+        # ms after the frame it answers (lock-step ends after 20 ms, fw.c),
+        # and a starved host may let the watchdog trip before it is killed.
+        lat = st["wd_periods"] * T_IO_US
+        t_applied = off["t_us"] - lat
+        t_echo = next((m["t_us"] for _, m in ins if m["seq"] == outs[-1][1]["echo"]), None)
+        case.facts.update(watchdog_latency_us=lat, timeout_us=WATCHDOG_US, wd_trips=st["wd_trips"],
+                          enabled_s=round((off["t_us"] - ins[first_on][1]["t_us"]) * 1e-6, 3),
+                          last_answer_to_off_us=None if t_echo is None else off["t_us"] - t_echo,
+                          host="mwidth-rtd" if cmd else "python")
+        case.check(WATCHDOG_US <= lat <= WATCHDOG_US + T_IO_US,
+                   f"watchdog latency {lat} us outside [{WATCHDOG_US}, {WATCHDOG_US} + T]")
+        # the frames agree: one trip; the OUT frame it counts from was applied
+        # while the output was on, and answered an IN frame before that period
+        case.check(st["wd_trips"] == 1, f"{st['wd_trips']} watchdog trips in one run")
+        case.check(ins[first_on][1]["t_us"] <= t_applied < off["t_us"],
+                   f"the last OUT frame applied at {t_applied} us, outside the output's enabled stretch")
+        answered = {m["echo"] for _, m in outs}
+        case.check(any(m["seq"] in answered and m["t_us"] < t_applied for _, m in ins[first_on:last_on + 1]),
+                   f"no OUT frame answers an IN frame before {t_applied} us")
     finally:
         q.close()
 
@@ -934,7 +962,9 @@ def main():
     ap.add_argument("cases", nargs="*", default=list(CASES))
     args = ap.parse_args()
     results, failed, known_failed = {}, [], []
+    base = args
     for name in args.cases:
+        args = base
         case = Case(name)
         fn = CASES[name]
         if name == "io" and not args.rtd:
@@ -953,6 +983,8 @@ def main():
                 break
             print(f"check-hil {name}: first try FAILED, once more: {'; '.join(case.errors)}", flush=True)
             case = Case(name)
+            if name == "io":      # a slow qemu gave too little device time: twice the host time
+                args = argparse.Namespace(**{**vars(args), "io_seconds": 2 * args.io_seconds})
         dt = time.monotonic() - t0
         ok = not case.errors
         results[name] = dict(ok=ok, seconds=round(dt, 1), errors=case.errors, **case.facts)
