@@ -147,7 +147,9 @@
  *   4 u32 periods     periods since the mode started
  *   8 u32 cycle_hz    rate of the cycle counts below [Hz]
  *  12 u32 cycles_last 16 u32 cycles_max  20 u32 cycles_mean   the period
- *                     interrupt, from its period's start to its end [ticks]
+ *                     interrupt's work, from the encoder sample to its end
+ *                     [ticks] (a virtual plant's integration before it is
+ *                     not counted: a board has none)
  *  24 u32 link_errors bad packets received (each resynchronised at a 0x00)
  *  28 u32 out_frames  valid OUT frames received
  *  32 u32 tx_dropped  bytes the device could not queue (TX ring full)

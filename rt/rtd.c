@@ -530,13 +530,17 @@ static int read_checked(rtd *r, int64_t lat, int *late, mw_sample *s)
 }
 
 /* the instability detector on this sample, the sweep's and the live loop's
- * (monitor.h): MW_EUNSTABLE when either calls it unstable */
-static int watch(rtd *r, uint64_t k, double x, double F, int sat)
+ * (monitor.h): MW_EUNSTABLE when either calls it unstable. law: the host's
+ * law on this sample, whose stored energy (a coupling's spring and proxy)
+ * the energy rule takes; NULL for the device's law (law mode: records may be
+ * decimated), whose wall spring the configuration gives */
+static int watch(rtd *r, const mw_law *law, uint64_t k, double x, double F, int sat)
 {
     mw_unstable_why why = MW_WHY_NONE;
     mw_exp_observe(&r->exp, k, x, F, sat);
     if (r->cfg->monitor)
-        why = mw_watch_step(&r->watch, x, F, sat);
+        why = law ? mw_watch_step_stored(&r->watch, x, F, sat, mw_law_stored_energy(law))
+                  : mw_watch_step(&r->watch, x, F, sat);
     if (why == MW_WHY_NONE && !r->exp.unstable)
         return MW_OK;
     r->res->unstable_why = r->exp.unstable ? (int)r->exp.why : (int)why;
@@ -623,7 +627,7 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         if (rc == MW_OK)
             rc = mw_safety_force(&r->safety, F_act);
         if (rc == MW_OK)
-            rc = watch(r, r->k_rec, x, F, sat);
+            rc = watch(r, NULL, r->k_rec, x, F, sat);
         exo = mw_exp_step(&r->exp, r->k_rec, x, &set_M, &M_new);
         r->k_rec++;
         if (rc == MW_OK && !r->amp_on) {
@@ -699,7 +703,7 @@ static int cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
     rc = (mw_law_status(&r->law) & MW_LAW_FAULT) ? MW_EFAULT : MW_OK;
     rc = rc == MW_OK ? mw_safety_workspace(&r->safety, x) : rc;
     if (rc == MW_OK && !r->safety.repeated)
-        rc = watch(r, k, x, F, sat);
+        rc = watch(r, &r->law, k, x, F, sat);
     if (rc == MW_OK)
         rc = enable_when_ready(r);
     F_act = r->amp_on ? -F + exo : 0.0;   /* eq. 40 sign: F_act = -F */

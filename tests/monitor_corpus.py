@@ -455,6 +455,9 @@ def old_detector(run: Run, o: Outcome) -> Optional[int]:
 def new_detector(run: Run, o: Outcome) -> tuple[Optional[int], Optional[str]]:
     """The sample at which the daemon's detector (mwidth.monitor, the daemon's
     configuration) stops the run, and the rule."""
-    from mwidth.monitor import replay, watch_config
-    cfg = watch_config(run.dev, run.controller(), run.renderer)
-    return replay(o.res.xq[:o.end], -np.asarray(o.res.F_a[:o.end]), cfg, o.res.saturated[:o.end])
+    from mwidth.monitor import replay, stored_energy, watch_config
+    ctl = run.controller()
+    cfg = watch_config(run.dev, ctl, run.renderer)
+    xq = o.res.xq[:o.end]
+    return replay(xq, -np.asarray(o.res.F_a[:o.end]), cfg, o.res.saturated[:o.end],
+                  stored_energy(xq, ctl, run.renderer))

@@ -189,7 +189,10 @@ def test_bad_values_exit_2_naming_the_option(args: list, option: str) -> None:
 
 # ---- the README's "Direct or indirect?" claims, measured ----------------------
 
-@pytest.mark.parametrize("name", ["phantom-l2", "small", "medium", "large"])
+# the Phantom in the fast suite; the three Table III presets (the same
+# claims, ~3 s each) in the slow one
+@pytest.mark.parametrize("name", ["phantom-l2"] + [pytest.param(n, marks=pytest.mark.slow)
+                                                   for n in ("small", "medium", "large")])
 def test_readme_direct_or_indirect(name: str) -> None:
     d = mwidth.device(name)
     r = {k: compare(d, ENVS, k * d.m, CTL, simulate_runs=False) for k in (0.5, 1.0, 3.0, 10.0)}
@@ -235,12 +238,6 @@ def test_readme_simulation_beyond_the_linear_analysis() -> None:
     assert s["stable"] and s["class"] == "limit_cycle" and s["saturated_samples"] == 0
 
 
-_STORED_ENERGY = pytest.mark.xfail(strict=True, reason=(
-    "known detector defect: mw_watch's energy observer does not count the energy stored in a virtual "
-    "coupling's spring and proxy, which a passive coupling gives back, and a coupling dragging the free "
-    "device trips the divergence rule (README, Direct or indirect?)"))
-
-
 def test_readme_daemon_envelope_on_a_passive_coupling() -> None:
     """Small device (c = 0), 0.5 kg proxy, no environment: passive and linearly
     stable; the device-proxy mode (sqrt(Kc/Mp)/2 pi = 1.35 Hz) rings on, by
@@ -258,7 +255,6 @@ TABLE = [("phantom-l2", (-0.5, 0.5, 1, 3, 10)), ("small", (0.5, 3, 10)), ("mediu
 
 
 @pytest.mark.slow
-@_STORED_ENERGY
 def test_readme_table_simulation_agrees_but_once() -> None:
     disagree = []
     for name, ks in TABLE:

@@ -32,6 +32,10 @@ from conftest import make
 
 ROOT = Path(__file__).resolve().parent.parent
 
+# one worker builds the pages once for every test here (a module fixture
+# is per worker: spread over two, the build ran twice)
+pytestmark = pytest.mark.xdist_group("docs")
+
 
 @pytest.fixture(scope="module")
 def html(tmp_path_factory) -> Path:

@@ -377,6 +377,22 @@ MW_API int mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err)
     return rc;
 }
 
+/* what an energy observer must not count as generated (monitor.h): the
+ * indirect renderer's coupling spring and proxy mass hold energy wherever
+ * the device is; the wall's spring holds 1/2 K (x - x0)^2 (K < 0: negative) */
+MW_API double mw_law_stored_energy(const mw_law *law)
+{
+    double e;
+    if (law->status & (MW_LAW_UNPRIMED | MW_LAW_FAULT))
+        return 0.0;
+    if (law->mode == LAW_PROXY) {
+        e = law->d.x1 - law->xp;
+        return 0.5 * law->Kc * e * e + 0.5 * (law->T / law->T_Mp) * law->vp * law->vp;
+    }
+    e = law->d.x1 - law->x0;
+    return 0.5 * law->K * e * e;
+}
+
 MW_API unsigned mw_law_status(const mw_law *law)
 {
     return law->status & LAW_BITS;

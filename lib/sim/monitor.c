@@ -308,7 +308,7 @@ MW_API int mw_watch_rumble_on(const mw_watch *w)
 }
 
 /* the first sample of a series: every rule starts from here */
-static void watch_prime(mw_watch *w, double x, double F)
+static void watch_prime(mw_watch *w, double x, double F, double S)
 {
     int i;
     w->x0 = w->x_prev = x;
@@ -316,6 +316,7 @@ static void watch_prime(mw_watch *w, double x, double F)
     w->xdir = 0;
     w->x_ext = w->x_last_ext = x;
     w->x_ext_k = w->x_last_k = 0;
+    w->S_ext = w->S_last_ext = S;
     w->hc_E = w->hc_D = w->hc_Q = 0.0;
     w->hc_F0 = F;
     w->swing_prev = 0.0;
@@ -331,6 +332,7 @@ static void watch_prime(mw_watch *w, double x, double F)
         d->x0 = x;
         d->E = d->Q = d->Fs = 0.0;
         d->F0 = F;
+        d->S0 = S;
         d->prev = d->ratio = 0.0;
         d->count = 0;
     }
@@ -340,13 +342,14 @@ static void watch_prime(mw_watch *w, double x, double F)
 }
 
 /* energy: a reversal of x_q ended a half-cycle */
-static int energy_half(mw_watch *w, double x, double F)
+static int energy_half(mw_watch *w, double x, double F, double S)
 {
     const mw_watch_config *c = &w->cfg;
-    double a = w->x_last_ext - w->x0, e = w->x_ext - w->x0;
     double swing = fabs(w->x_ext - w->x_last_ext);
     double dur = (double)(w->x_ext_k - w->x_last_k) * c->T;
-    double gen = w->hc_E + 0.5 * c->K * (e * e - a * a) - w->hc_D
+    /* the work the law did, less what it took from its own storage over
+     * the half-cycle (a wall spring's, or a coupling's spring and proxy) */
+    double gen = w->hc_E + (w->S_ext - w->S_last_ext) - w->hc_D
                - c->delta * (w->hc_Q + fabs(F) + fabs(w->hc_F0));
     /* growth at sigma_min or faster over the half-cycle: e^{sigma t} >= 1 + sigma t
      * (a forced swing that the excitation widens slowly does not count) */
@@ -357,8 +360,10 @@ static int energy_half(mw_watch *w, double x, double F)
     w->swing_prev = swing;
     w->x_last_ext = w->x_ext;
     w->x_last_k = w->x_ext_k;
+    w->S_last_ext = w->S_ext;
     w->x_ext = x;
     w->x_ext_k = w->k;
+    w->S_ext = S;
     w->xdir = -w->xdir;
     w->hc_E = w->hc_D = w->hc_Q = 0.0;
     w->hc_F0 = F;
@@ -391,19 +396,22 @@ static int rumble_half(mw_watch *w, double F)
 }
 
 /* divergence: a window of div_window_s ended. The renderer's work in the
- * window must exceed its quantization bound (it drives the motion; a
- * negative spring's runaway is the release of its own storage, so none is
- * subtracted here), and the displacement per window must grow by div_growth
+ * window must exceed its quantization bound (it drives the motion), less
+ * what it took from a storage that is never negative (a coupling's spring
+ * and proxy dragging the device along give back what they held; a negative
+ * spring's runaway releases a storage without a floor, which is
+ * generation, so it is not subtracted), and the displacement per window must grow by div_growth
  * at a ratio that does not fall by more than 10 % (an exponential keeps its
  * ratio; a push from rest, t^2, has ratios falling towards 1). The law's
  * force must grow by div_growth too, unless clipped at F_max: a runaway's
  * renderer force grows with the motion, the force under a constant push or
  * a chirp does not (the 10 % alone lets a t^2 push through from its third
  * window). */
-static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x, double F)
+static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x, double F, double S)
 {
     double disp = x - d->x0;
-    int pushes = d->E > c->delta * (d->Q + fabs(F) + fabs(d->F0));
+    double S1 = S > 0.0 ? S : 0.0, S0 = d->S0 > 0.0 ? d->S0 : 0.0;
+    int pushes = d->E + (S1 - S0) > c->delta * (d->Q + fabs(F) + fabs(d->F0));
     double ratio = d->prev != 0.0 ? disp / d->prev : 0.0;
     double Tw = (double)d->dw * c->T, v = disp / Tw, Fa = d->Fs / (double)d->dw;
     /* the external force that the device's own dynamics leave, m a + F + b v
@@ -430,19 +438,29 @@ static int divergence_window(const mw_watch_config *c, mw_watch_div *d, double x
     d->x0 = x;
     d->E = d->Q = d->Fs = 0.0;
     d->F0 = F;
+    d->S0 = S;
     d->dt = 0;
     return d->count >= c->div_windows;
 }
 
 MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int saturated)
 {
+    /* the configuration's wall spring, at rest where the series began */
+    double e = w->k == 0 ? 0.0 : x - w->x0;
+    return mw_watch_step_stored(w, x, F, saturated, 0.5 * w->cfg.K * e * e);
+}
+
+MW_API mw_unstable_why mw_watch_step_stored(mw_watch *w, double x, double F, int saturated, double S)
+{
     const mw_watch_config *c = &w->cfg;
     double dx, e, q;
     int i;
     if (w->why != MW_WHY_NONE)
         return w->why;
+    if (!MW_FINITE(S))
+        S = 0.0;
     if (w->k++ == 0) {
-        watch_prime(w, x, F);
+        watch_prime(w, x, F, S);
         return MW_WHY_NONE;
     }
     dx = x - w->x_prev;
@@ -457,11 +475,13 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
             w->xdir = x > w->x_last_ext ? 1 : -1;
             w->x_ext = x;
             w->x_ext_k = w->k;
+            w->S_ext = S;
         }
     } else if ((double)w->xdir * (x - w->x_ext) > 0.0) {
         w->x_ext = x;
         w->x_ext_k = w->k;
-    } else if ((double)w->xdir * (w->x_ext - x) >= w->hyst_x && energy_half(w, x, F)) {
+        w->S_ext = S;
+    } else if ((double)w->xdir * (w->x_ext - x) >= w->hyst_x && energy_half(w, x, F, S)) {
         w->why = MW_WHY_ENERGY;
     }
     /* rumble: reversals of F with hysteresis F_noise / 2 */
@@ -484,7 +504,7 @@ MW_API mw_unstable_why mw_watch_step(mw_watch *w, double x, double F, int satura
         d->E += e;
         d->Q += q;
         d->Fs += w->F_prev;
-        if (++d->dt >= d->dw && divergence_window(c, d, x, F) && w->why == MW_WHY_NONE)
+        if (++d->dt >= d->dw && divergence_window(c, d, x, F, S) && w->why == MW_WHY_NONE)
             w->why = MW_WHY_DIVERGENCE;
     }
     /* saturation: clipped both ways in sat_windows windows in a row */

@@ -26,7 +26,7 @@ from .law import _renderer_fields
 from .presets import Device
 from .renderer import Renderer
 
-__all__ = ["WatchConfig", "watch_config", "replay", "daemon_watch"]
+__all__ = ["WatchConfig", "watch_config", "replay", "daemon_watch", "stored_energy"]
 
 _FIELDS = ("T", "delta", "c", "b", "F_max", "K", "F_noise", "f_human", "rumble_factor", "rumble_cycles",
            "energy_cycles", "hyst_counts", "div_window_s", "div_windows", "div_growth", "sat_window_s",
@@ -78,6 +78,15 @@ def watch_config(device: Device, controller: Controller, renderer: Optional[Rend
     c, b."""
     if not isinstance(device, Device):
         raise TypeError(f"device must be an mwidth.Device, got {type(device).__name__}")
+    law = _law_config(controller, renderer)
+    cfg = ffi.new("mw_watch_config *")
+    perr = new_param_error()
+    check(lib.mw_watch_config_for(cfg, law, device.to_c(), perr), "watch_config", perr)
+    return WatchConfig(**{k: getattr(cfg, k) for k in _FIELDS})
+
+
+def _law_config(controller: Controller, renderer: Optional[Renderer]) -> Any:
+    """the daemon's mw_law_config for this controller and renderer"""
     if not isinstance(controller, Controller):
         raise TypeError(f"controller must be an mwidth.Controller, got {type(controller).__name__}")
     law = ffi.new("mw_law_config *")
@@ -91,18 +100,37 @@ def watch_config(device: Device, controller: Controller, renderer: Optional[Rend
             _renderer_fields(law, "direct", renderer.K, renderer.B, 0.0, 0.0, 0.0)
         else:
             _renderer_fields(law, "indirect", 0.0, 0.0, renderer.Mp, renderer.Kc, renderer.Bc)
-    cfg = ffi.new("mw_watch_config *")
+    return law
+
+
+def stored_energy(xq: ArrayLike, controller: Controller, renderer: Optional[Renderer] = None) -> np.ndarray:
+    """The renderer's stored energy after each sample [J] (law.h's
+    mw_law_stored_energy: a coupling's spring and proxy, a wall's spring),
+    of the daemon's law run on x_q [m] from rest at its first sample, as the
+    daemon starts it. For ``replay(..., stored=)``."""
+    x = np.ascontiguousarray(xq, dtype=np.float64).ravel()
+    law = ffi.new("mw_law *")
     perr = new_param_error()
-    check(lib.mw_watch_config_for(cfg, law, device.to_c(), perr), "watch_config", perr)
-    return WatchConfig(**{k: getattr(cfg, k) for k in _FIELDS})
+    check(lib.mw_law_init(law, _law_config(controller, renderer), perr), "law", perr)
+    out = np.zeros(x.size)
+    if x.size:
+        lib.mw_law_reset(law, float(x[0]))
+    step, energy = lib.mw_law_step, lib.mw_law_stored_energy
+    for k, a in enumerate(x.tolist()):
+        step(law, a)
+        out[k] = energy(law)
+    return out
 
 
 def replay(xq: ArrayLike, F: ArrayLike, cfg: WatchConfig,
-           saturated: Optional[ArrayLike] = None) -> tuple[Optional[int], Optional[str]]:
+           saturated: Optional[ArrayLike] = None,
+           stored: Optional[ArrayLike] = None) -> tuple[Optional[int], Optional[str]]:
     """The sample index at which the detector trips on this record, and the
     rule; (None, None) if it never does. xq [m], F [N] (the law's force),
     saturated: per sample, whether F was clipped at +-F_max (default
-    |F| >= F_max)."""
+    |F| >= F_max); stored: the renderer's stored energy after each sample [J]
+    (``stored_energy``, mw_watch_step_stored), default the configuration's
+    wall spring 1/2 K (x_q - x_q[0])^2 (mw_watch_step)."""
     x = np.ascontiguousarray(xq, dtype=np.float64).ravel()
     f = np.ascontiguousarray(F, dtype=np.float64).ravel()
     if x.size != f.size:
@@ -110,12 +138,20 @@ def replay(xq: ArrayLike, F: ArrayLike, cfg: WatchConfig,
     s = (np.abs(f) >= cfg.F_max) if saturated is None else np.asarray(saturated, dtype=bool).ravel()
     if s.size != x.size:
         raise ValueError(f"saturated must have the length of xq, got {s.size} and {x.size}")
+    e = None if stored is None else np.ascontiguousarray(stored, dtype=np.float64).ravel()
+    if e is not None and e.size != x.size:
+        raise ValueError(f"stored must have the length of xq, got {e.size} and {x.size}")
     w = ffi.new("mw_watch *")
     perr = new_param_error()
     check(lib.mw_watch_init(w, cfg.to_c(), perr), "watch", perr)
-    step = lib.mw_watch_step
-    for k, (a, b, c) in enumerate(zip(x.tolist(), f.tolist(), s.tolist())):
-        why = step(w, a, b, 1 if c else 0)
+    if e is None:
+        step = lib.mw_watch_step
+        rows: Any = zip(x.tolist(), f.tolist(), s.tolist())
+    else:
+        step = lib.mw_watch_step_stored
+        rows = zip(x.tolist(), f.tolist(), s.tolist(), e.tolist())
+    for k, row in enumerate(rows):
+        why = step(w, row[0], row[1], 1 if row[2] else 0, *row[3:])
         if why != lib.MW_WHY_NONE:
             return k, ffi.string(lib.mw_unstable_why_name(why)).decode()
     return None, None
@@ -124,6 +160,7 @@ def replay(xq: ArrayLike, F: ArrayLike, cfg: WatchConfig,
 def daemon_watch(result: Any, device: Device, controller: Controller,
                  renderer: Optional[Renderer] = None) -> tuple[Optional[int], Optional[str]]:
     """replay() of a SimResult (mwidth.simulate) with the daemon's
-    configuration: the law's force is -F_a (F_act = -F, no delay)."""
+    configuration: the law's force is -F_a (F_act = -F, no delay), its stored
+    energy that of the daemon's law on the same x_q (stored_energy)."""
     return replay(result.xq, -np.asarray(result.F_a), watch_config(device, controller, renderer),
-                  result.saturated)
+                  result.saturated, stored_energy(result.xq, controller, renderer))

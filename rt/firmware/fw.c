@@ -175,14 +175,19 @@ static int32_t add_sat(int32_t a, int32_t b)
 
 void fw_period_isr(void)
 {
-    uint32_t c0 = board_cycles(), dt;
+    uint32_t c0, dt;
     uint32_t t, n_out;
     int32_t counts, force = 0;
     int estop, perm, fault;
     uint16_t status;
     uint8_t msg[MW_LINK_TELEM_LEN];
 
+    /* the virtual plant's integration (empty on a board) is the test's
+     * mechanics, not the firmware's work: the period's count starts after it
+     * (at a Coulomb stick or slip its zero-time search costs ~180 000
+     * soft-double instructions, more than the whole period's budget) */
     hw_begin();
+    c0 = board_cycles();
     /* device time: the free-running TIM5 clock on a board; the virtual
      * plant's time (T per period, the time its model integrated) in the
      * virtual variant, whose frames qemu may run late (it is not real-time) */

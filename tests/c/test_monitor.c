@@ -226,6 +226,95 @@ static void test_watch_energy(void)
     CHECK_EQ_INT(k, -1);
 }
 
+/* an indirect coupling (Mp, Kc, Bc) on a device moved as x = A e^{s t}
+ * sin(2 pi f t), quantized; the watch sees the law's force, with the law's
+ * stored energy (stored = 1) or without (mw_watch_step, K = 0). The work the
+ * device did on the renderer is returned in *work, its last storage in *store. */
+static long run_coupling(double Bc, double s, double f, int stored, int n, mw_unstable_why *why,
+                         double *work, double *store)
+{
+    mw_watch_config c;
+    mw_watch w;
+    mw_law_config lc;
+    mw_law law;
+    double xp = 0.0;
+    int k;
+    watch_cfg(&c);
+    c.F_noise = 1e-3;
+    mw_law_config_default(&lc);
+    lc.renderer = MW_RENDERER_INDIRECT;
+    lc.Mp = 0.5;
+    lc.Kc = 200.0;                 /* the proxy's own frequency sqrt(Kc/Mp) / 2 pi = 3.18 Hz */
+    lc.Bc = Bc;
+    lc.F_max = 1000.0;
+    CHECK_EQ_INT(mw_law_init(&law, &lc, NULL), MW_OK);
+    mw_law_reset(&law, 0.0);
+    CHECK_EQ_INT(mw_watch_init(&w, &c, NULL), MW_OK);
+    *why = MW_WHY_NONE;
+    *work = 0.0;
+    for (k = 0; k < n; k++) {
+        double t = k * T, x = quant(1e-3 * exp(s * t) * sin(2 * PI * f * t));
+        double F = mw_law_step(&law, x);
+        *work += F * (x - xp);        /* the device's work on the renderer (it feels -F) */
+        xp = x;
+        *store = mw_law_stored_energy(&law);
+        *why = stored ? mw_watch_step_stored(&w, x, F, 0, *store) : mw_watch_step(&w, x, F, 0);
+        if (*why != MW_WHY_NONE)
+            return k;
+    }
+    return -1;
+}
+
+static void test_watch_stored(void)
+{
+    mw_unstable_why why;
+    double Wd, Sd, Wmax = 0.0;
+    long k;
+    int n;
+    /* a passive coupling (Bc > 0) moved above the proxy's frequency at a
+     * growing amplitude: at x's extremes the proxy still swings, and the
+     * energy it gives back looks generated unless its storage is counted */
+    k = run_coupling(0.02, 2.0, 6.0, 0, 3000, &why, &Wd, &Sd);
+    CHECK(k > 0);
+    CHECK_EQ_INT(why, MW_WHY_ENERGY);
+    k = run_coupling(0.02, 2.0, 6.0, 1, 3000, &why, &Wd, &Sd);
+    CHECK_EQ_INT(k, -1);
+    /* the storage is the energy balance: with Bc = 0 (lossless but for the
+     * semi-implicit Euler step, whose energy error is O(omega T), omega =
+     * sqrt(Kc/Mp) = 20 rad/s) the device's work equals the storage within
+     * 3 omega T, and with Bc > 0 the work exceeds it (dissipated) */
+    for (n = 250; n <= 3000; n += 250) {
+        run_coupling(0.0, 0.0, 3.0, 1, n, &why, &Wd, &Sd);
+        CHECK_CLOSE(Sd, Wd, 3.0 * 20.0 * T * fabs(Wd) + 1e-12);
+        if (fabs(Wd) > Wmax)
+            Wmax = fabs(Wd);
+    }
+    CHECK(Wmax > 1e-5);
+    CHECK_EQ_INT(run_coupling(0.02, 0.0, 3.0, 1, 3000, &why, &Wd, &Sd), -1);
+    CHECK(Wd > Sd && Sd > 0.0);
+    /* the direct wall's storage is its spring's, 1/2 K (x - x0)^2 about the
+     * rest position the reset gave (negative for K < 0); 0 J unprimed */
+    {
+        mw_law_config lc;
+        mw_law law;
+        double Ks[2] = {300.0, -40.0};
+        int i;
+        for (i = 0; i < 2; i++) {
+            mw_law_config_default(&lc);
+            lc.K = Ks[i];
+            lc.B = 0.5;
+            CHECK_EQ_INT(mw_law_init(&law, &lc, NULL), MW_OK);
+            CHECK(mw_law_stored_energy(&law) == 0.0);
+            mw_law_reset(&law, 0.01);
+            for (n = 0; n < 50; n++) {
+                double x = 0.01 + 1e-4 * n;
+                mw_law_step(&law, x);
+                CHECK_CLOSE(mw_law_stored_energy(&law), 0.5 * Ks[i] * (x - 0.01) * (x - 0.01), 1e-15);
+            }
+        }
+    }
+}
+
 /* F = F0 e^{s t} sin(2 pi f t) on a still device: a growing force oscillation */
 static long run_rumble(double F0, double s, double f, int n, mw_unstable_why *why)
 {
@@ -387,6 +476,7 @@ int main(void)
     test_saturation_count();
     test_bad_config();
     test_watch_energy();
+    test_watch_stored();
     test_watch_rumble();
     test_watch_divergence();
     test_watch_saturation();

@@ -41,7 +41,9 @@ a fresh MCU:
   hang     TEST HANG: the watchdog resets the MCU (qemu has no IWDG: the
            firmware's SysTick stand-in, board.c), which boots with the
            amplifier disabled and a latched fault until the host re-arms it
-  cycles   instructions per period in both modes under -icount shift=0
+  cycles   instructions per period in both modes under -icount shift=0 (the
+           period's work: the virtual plant's integration before it is not
+           counted, a board has none), within the period at 168 MHz
 
 Tolerances for qemu (not real-time) live here, never in the daemon's
 defaults. Standard library only. Prints one line per case and exits 1 if any
@@ -67,6 +69,12 @@ import hil  # noqa: E402
 T_IO_US = 1000
 T_LAW_US = 100
 DELTA = 52.5e-6              # the Phantom-l2 encoder [m/count] (hw_plant.c)
+# fw.c FW_LINK_ERR_LIMIT: more bad packets than this in a window of 1 s of
+# device time latch the link fault. An OUT frame is 18 bytes on the wire, so
+# at 1 kHz a byte error rate of 1 in 360 reaches it; the light damage of the
+# link cases stays at about a third of it (flips and drops together)
+LINK_ERR_LIMIT = 50
+LIGHT_FLIP, LIGHT_DROP = 1500, 3001
 WATCHDOG_US = 250000         # the virtual variant's OUT-frame watchdog (fw.c), also in IDENT
 
 
@@ -731,27 +739,37 @@ def case_link(args, case):
         host = hil.Link(fd)
         got = []
         sent = host_io(host, 1.0, keep=got)
-        # light damage: one byte in 200 flipped, one in 499 dropped, for 2 s
-        proxy.corrupt_every, proxy.drop_every = 200, 499
-        sent += host_io(host, 2.0, keep=got)
+        # light damage, below the firmware's limit: one byte in LIGHT_FLIP
+        # flipped, one in LIGHT_DROP dropped, for 3 s of host time
+        i0 = len(got)
+        proxy.corrupt_every, proxy.drop_every = LIGHT_FLIP, LIGHT_DROP
+        sent += host_io(host, 3.0, keep=got)
         proxy.corrupt_every = proxy.drop_every = 0
+        i1 = len(got)
         sent += host_io(host, 1.0, keep=got)
         s = stats(host)
         light = proxy.injected
         ins = [m for m in got if m["type"] == "M"]
         faulted = any(m["status"] & hil.FAULT for m in ins)
+        phase = [m["t_us"] for m in got[i0:i1] if m["type"] == "M"]
+        dev_s = (phase[-1] - phase[0]) * 1e-6 if len(phase) > 1 else 0.0
+        rate = s["link_errors"] / dev_s if s and dev_s > 0 else float("inf")
         case.check(s is not None and 0 < s["link_errors"] <= light,
                    f"device counted {s and s['link_errors']} bad packets for {light} damaged bytes")
+        # the damage is light only if the rate it gives is below the limit
+        case.check(rate < LINK_ERR_LIMIT, f"light damage gave {rate:.0f} bad packets per device second "
+                   f"(limit {LINK_ERR_LIMIT}): not light")
         case.check(not faulted, "light damage faulted the link")
         case.check(ins[-1]["status"] & hil.AMP_ENABLED, "output not enabled after resynchronising")
         case.facts.update(damaged_bytes=light, device_bad_packets=s and s["link_errors"],
+                          light_device_s=round(dev_s, 3), bad_packets_per_device_s=round(rate, 1),
                           out_frames_sent=sent, out_frames_received=s and s["out_frames"])
         # every OUT frame sent is received or destroyed by a damaged byte (a
         # dropped delimiter merges two packets: at most two per byte), or
         # still on its way when STATS was asked (a few)
         case.check(s is not None and sent - 2 * light - 5 <= s["out_frames"] <= sent,
                    f"OUT frames: {sent} sent, {s and s['out_frames']} received, {light} damaged bytes")
-        # heavy damage: every 10th byte flipped: beyond the limit -> fault
+        # heavy damage: every 10th byte flipped (every OUT frame): beyond the limit -> fault
         proxy.corrupt_every = 10
         got2 = []
         host_io(host, 2.0, keep=got2)
@@ -785,7 +803,7 @@ def case_link_rtd(args, case):
                    "--json", str(js), *RTD_TOL]
             p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
             time.sleep(2.0)
-            proxy.corrupt_every, proxy.dev_corrupt_every = 300, 300
+            proxy.corrupt_every, proxy.dev_corrupt_every = LIGHT_FLIP, LIGHT_FLIP
             time.sleep(3.0)
             proxy.corrupt_every = proxy.dev_corrupt_every = 0
             try:
@@ -937,17 +955,6 @@ CASES = {"io": case_io, "law": case_law, "watchdog": case_watchdog, "link": case
 
 
 RETRY = {"io", "watchdog", "link", "link_rtd", "law_rtd"}
-# cases that fail on this build for a cause not yet fixed: run and printed
-# with their errors as KNOWN FAILURE, not counted against the gate (a pass
-# is printed as such); each with what is known of the cause
-KNOWN = {
-    "link": "light damage (1 byte in 200 flipped, 1 in 499 dropped for 2 s) latches the firmware's link "
-            "fault; the cause (the firmware's bad-packet window against qemu's pacing of the host's frames, "
-            "or the proxy's buffered writes) is not located",
-    "link_rtd": "the same light damage, with the daemon: the device latches its link fault (MW_EIO)",
-    "cycles": "the longest period takes about 187 000 guest instructions in both modes (budget 168 000 at "
-              "1 kHz, 16 800 at 10 kHz): one outlier period, not yet located (the mean is 3 300 / 3 900)",
-}
 
 
 def main():
@@ -961,7 +968,7 @@ def main():
     ap.add_argument("--json", default=None)
     ap.add_argument("cases", nargs="*", default=list(CASES))
     args = ap.parse_args()
-    results, failed, known_failed = {}, [], []
+    results, failed = {}, []
     base = args
     for name in args.cases:
         args = base
@@ -988,18 +995,13 @@ def main():
         dt = time.monotonic() - t0
         ok = not case.errors
         results[name] = dict(ok=ok, seconds=round(dt, 1), errors=case.errors, **case.facts)
-        known = not ok and name in KNOWN
-        print(f"check-hil {name}: {'ok' if ok else 'KNOWN FAILURE' if known else 'FAILED'} ({dt:.1f} s) "
-              f"{json.dumps(case.facts)}{'' if ok else ' -- ' + '; '.join(case.errors)}"
-              f"{' [known: ' + KNOWN[name] + ']' if known else ''}", flush=True)
-        if known:
-            known_failed.append(name)
-        elif not ok:
+        print(f"check-hil {name}: {'ok' if ok else 'FAILED'} ({dt:.1f} s) "
+              f"{json.dumps(case.facts)}{'' if ok else ' -- ' + '; '.join(case.errors)}", flush=True)
+        if not ok:
             failed.append(name)
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
-    print(f"check-hil: {len(results) - len(failed) - len(known_failed)} of {len(results)} cases passed"
-          + (f"; KNOWN FAILURES: {' '.join(known_failed)}" if known_failed else "")
+    print(f"check-hil: {len(results) - len(failed)} of {len(results)} cases passed"
           + (f"; FAILED: {' '.join(failed)}" if failed else ""))
     return 1 if failed else 0
 

@@ -202,6 +202,14 @@ int    mw_law_run(mw_law *law, const double *xq_m, double *force_n, size_t len);
  * @param err   receives the rejected field and its range (caller memory; may be NULL)
  * @return MW_OK, or MW_EINVAL naming M (M unchanged) */
 int    mw_law_set_M(mw_law *law, double M_kg, mw_param_error *err);
+/** The energy the renderer stores after the last step [J]: for the indirect
+ * renderer its coupling spring and proxy, 1/2 Kc (x_q - x_p)^2 + 1/2 Mp v_p^2;
+ * for the direct one the wall's spring, 1/2 K (x_q - x0)^2 (negative for
+ * K < 0; the rendered mass's kinetic energy, zero at rest, is not counted).
+ * 0 J unprimed or faulted. For an energy observer (mw_watch_step_stored).
+ * @param law  the law state (caller memory, read only)
+ * @return the stored energy [J] */
+double mw_law_stored_energy(const mw_law *law);
 /** The status bits of the last step.
  * @param law  the law state (caller memory, read only)
  * @return MW_LAW_* bits (MW_LAW_SATURATED, MW_LAW_FAULT, MW_LAW_UNPRIMED) */

@@ -259,7 +259,7 @@ typedef struct mw_watch_config {
 typedef struct mw_watch_div {
     /* private: */
     size_t dw, dt;
-    double x0, E, Q, F0, Fs, prev, ratio;
+    double x0, E, Q, F0, Fs, prev, ratio, S0;
     int    count;
 } mw_watch_div;
 
@@ -273,6 +273,7 @@ typedef struct mw_watch {
     /* energy: half-cycles of x_q */
     int    xdir;
     double x_ext, x_last_ext, hc_E, hc_D, hc_Q, hc_F0, swing_prev;
+    double S_ext, S_last_ext;   /* the renderer's storage at those extremes [J] */
     unsigned long long x_ext_k, x_last_k;
     int    e_count;
     /* rumble: half-cycles of F */
@@ -332,6 +333,20 @@ void mw_watch_set_noise(mw_watch *w, double F_noise);
  * @return MW_WHY_NONE, or the rule that tripped (MW_WHY_RUMBLE, _ENERGY,
  *         _DIVERGENCE, _SATURATION); it keeps returning it until mw_watch_restart */
 mw_unstable_why mw_watch_step(mw_watch *w, double xq_m, double F_N, int saturated);
+/** One sample with the renderer's stored energy from its law, for a renderer
+ * that stores energy away from x_q's extremes (the indirect coupling: spring
+ * and proxy). The energy rule subtracts its change over each half-cycle from
+ * the work the law did, in place of the configuration's wall spring
+ * 1/2 K (x_q - x_0)^2 that mw_watch_step uses. O(1), no allocation.
+ * @param w          the detector state, initialised by mw_watch_init (caller memory)
+ * @param xq_m       quantized position x_q [m]
+ * @param F_N        the law's force F [N] of this sample (the actuator applies -F)
+ * @param saturated  1: F was clipped at +-F_max in this sample; 0: not
+ * @param stored_J   the renderer's stored energy after this sample [J]
+ *                   (mw_law_stored_energy); a non-finite value counts as 0 J
+ * @return as mw_watch_step */
+mw_unstable_why mw_watch_step_stored(mw_watch *w, double xq_m, double F_N, int saturated,
+                                     double stored_J);
 /** Whether the rumble rule can fire for this configuration (F_noise < F_max).
  * @param w  the detector state (caller memory, read only)
  * @return 1 or 0 */
