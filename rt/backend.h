@@ -73,6 +73,8 @@ const mw_link_ident *mw_serial_ident(const mw_dev *d);
 int mw_serial_law_start(mw_dev *d, const mw_law_config *lc, const mw_rt_config *cfg, char *msg, size_t msglen);
 /* The TELEMETRY record read_counts gave last (law mode; zero before one). */
 const mw_link_telem *mw_serial_telem(const mw_dev *d);
+/* The seq of the OUT frame write_force sent last (1..65535; 0 before one). */
+uint16_t mw_serial_out_seq(const mw_dev *d);
 /* Records received and not yet given by read_counts (law mode): the loop
  * takes them all in the same period. No allocation, no wait. */
 size_t mw_serial_pending(const mw_dev *d);

@@ -705,7 +705,9 @@ static int serial_write(mw_dev *d, double F_act_N, int amp_on)
     uint8_t m[MW_FRAME_LEN];
     if (d->gone)
         return MW_ENODEV;
-    o.seq = ++d->out_seq;
+    if (++d->out_seq == 0)
+        d->out_seq = 1;        /* 0 is TELEMETRY's "none" (link.h) */
+    o.seq = d->out_seq;
     /* law mode: F_act_N is the exogenous force the device adds to its law's */
     o.force_un = amp_on ? mw_force_to_un(F_act_N) : 0;
     o.flags = amp_on ? MW_OUT_AMP_ENABLE : 0;
@@ -772,6 +774,11 @@ const mw_link_ident *mw_serial_ident(const mw_dev *d)
 const mw_link_telem *mw_serial_telem(const mw_dev *d)
 {
     return &d->cur;
+}
+
+uint16_t mw_serial_out_seq(const mw_dev *d)
+{
+    return d->out_seq;
 }
 
 size_t mw_serial_pending(const mw_dev *d)

@@ -469,7 +469,7 @@ void mw_link_encode_telem(const mw_link_telem *m, uint8_t buf[MW_LINK_TELEM_LEN]
     buf[23] = m->law_status;
     put32(buf + 24, (uint32_t)m->counts_min);
     put32(buf + 28, (uint32_t)m->counts_max);
-    put16(buf + 32, 0);
+    put16(buf + 32, m->out_seq);
     seal(buf, MW_LINK_TELEM_LEN);
 }
 
@@ -478,8 +478,6 @@ int mw_link_parse_telem(const uint8_t *buf, size_t len, mw_link_telem *m, int *w
     int rc = check(buf, len, MW_LINK_T_TELEM, MW_LINK_TELEM_LEN, 0, why);
     if (rc)
         return rc;
-    if (get16(buf + 32) != 0)
-        return reject(why, MW_FRAME_RESERVED);
     m->seq = get16(buf + 2);
     m->k = get32(buf + 4);
     m->t_us = get32(buf + 8);
@@ -490,6 +488,7 @@ int mw_link_parse_telem(const uint8_t *buf, size_t len, mw_link_telem *m, int *w
     m->law_status = buf[23];
     m->counts_min = to_i32(get32(buf + 24));
     m->counts_max = to_i32(get32(buf + 28));
+    m->out_seq = get16(buf + 32);
     return ok(why);
 }
 

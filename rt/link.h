@@ -130,7 +130,11 @@
  *  23 u8  law_status mw_law_status() bits (MW_LAW_SATURATED, _FAULT)
  *  24 i32 counts_min 28 i32 counts_max   extremes of the counts over the
  *                   record's decim periods (excursions between records)
- *  32 u16 reserved  34 u16 CRC
+ *  32 u16 out_seq  the seq of the OUT frame whose force_un this record's
+ *                  force includes (0: none yet; a host numbers its OUT
+ *                  frames from 1 and skips 0 when the seq wraps), so that
+ *                  a host whose frames arrive late still knows the law's share
+ *  34 u16 CRC
  *
  * TEST 'X' (10 bytes)
  *   0 u8 'X'  1 u8 version  2 u16 command (MW_LINK_TEST_HANG)
@@ -282,6 +286,7 @@ typedef struct mw_link_telem {
     uint8_t  decim;
     uint8_t  law_status;
     int32_t  counts_min, counts_max;
+    uint16_t out_seq;          /* the OUT frame whose force_un is in force_un (0: none) */
 } mw_link_telem;
 
 typedef struct mw_link_test {

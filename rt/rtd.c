@@ -37,6 +37,11 @@
 /* how far setup() got: teardown() releases exactly these, backwards */
 enum stage { ST_NONE = 0, ST_FILES, ST_LOCKED, ST_BUFFERS, ST_DEVICE, ST_GPIO, ST_LOGGER };
 
+/* law mode: the OUT frames whose exogenous force a record can still name
+ * (TELEMETRY out_seq): more than one frame per cycle over the device's
+ * watchdog (its frames come at most every daemon.period_us) */
+#define LAW_EXO_RING 4096u
+
 typedef struct rtd {
     const mw_rt_config *cfg;
     const mw_rtd_hooks *hooks;
@@ -86,6 +91,7 @@ typedef struct rtd {
     uint64_t k_rec;               /* records supervised */
     uint64_t since_enable;        /* records since the amplifier permission was given */
     double exo_sent;              /* the exogenous force of the last OUT frame [N] */
+    int32_t exo_un[LAW_EXO_RING]; /* the exogenous force [uN] of OUT frame seq, at seq % LAW_EXO_RING */
     int32_t ws_start;             /* counts of the first record: the workspace's origin */
 } rtd;
 
@@ -610,8 +616,9 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
             r->ws_start = s.counts;
         F_act = (double)t->force_un * 1e-6;
         /* the law's share (eq. 40 sign: F_act = -F + exo), with the exogenous
-         * force of the last OUT frame, the one the device adds */
-        F = r->exo_sent - F_act;
+         * force of the OUT frame the device says it added (a late frame's
+         * record still carries the one before), in its micro-newtons */
+        F = (double)(r->exo_un[t->out_seq % LAW_EXO_RING] - t->force_un) * 1e-6;
         sat = (t->law_status & MW_LAW_SATURATED) != 0;
         if (t->law_status & MW_LAW_FAULT) {
             rc = MW_EFAULT;
@@ -659,6 +666,8 @@ static int law_cycle(rtd *r, uint64_t k, int64_t t_now, int64_t lat)
         r->exo_sent = r->amp_on ? exo : 0.0;
         if ((rc = r->be->write_force(r->dev, r->exo_sent, r->amp_on)) != MW_OK)
             return fault_stop(r, k, mw_now_ns(), rc);
+        /* as serial_write puts it in the frame */
+        r->exo_un[mw_serial_out_seq(r->dev) % LAW_EXO_RING] = r->amp_on ? mw_force_to_un(r->exo_sent) : 0;
     }
     if (r->gops && r->cfg->strobe_line >= 0)
         r->gops->strobe(r->gctx, r->strobe ^= 1);

@@ -283,6 +283,7 @@ void fw_period_isr(void)
             r.decim = st.decim;
             r.law_status = (uint8_t)(mw_law_status(&run_law) & (MW_LAW_SATURATED | MW_LAW_FAULT));
             r.counts_min = st.cmin;
+            r.out_seq = st.have_out ? st.out.seq : 0u;
             r.counts_max = st.cmax;
             mw_link_encode_telem(&r, msg);
             send(msg, MW_LINK_TELEM_LEN);

@@ -141,9 +141,9 @@ def parse(m: bytes) -> dict:
         _, _, seq, force, flags, echo, _, _ = struct.unpack("<BBHiHHHH", m)
         return dict(type=t, seq=seq, force_un=force, flags=flags, echo=echo)
     if t == "T":
-        (_, _, seq, k, t_us, counts, force, status, decim, lst, cmin, cmax, _, _) = \
+        (_, _, seq, k, t_us, counts, force, status, decim, lst, cmin, cmax, out_seq, _) = \
             struct.unpack("<BBHIIiiHBBiiHH", m)
-        return dict(type=t, seq=seq, k=k, t_us=t_us, counts=counts, force_un=force,
+        return dict(type=t, seq=seq, k=k, t_us=t_us, counts=counts, force_un=force, out_seq=out_seq,
                     status=status, decim=decim, law_status=lst, cmin=cmin, cmax=cmax)
     if t == "P":
         _, _, set_id, kind, n, renderer, _, T_us, _ = struct.unpack_from("<BBHBBBBII", m)

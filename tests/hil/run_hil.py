@@ -25,7 +25,7 @@ a fresh MCU:
            bad packet is counted and resynchronised, every OUT frame received
            or destroyed, and beyond the firmware's limit the link is a fault
            (zero force, amplifier off)
-  link_rtd the same with the daemon, bytes flipped both ways for 3 s of a
+  link_rtd the same with the daemon, 8 bytes flipped each way during a
            run: the daemon and the device each count one bad packet per
            damaged byte, no fault, every frame answered or counted lost
   law_rtd  the daemon in on-device-law mode (serial.mode = law): an M the
@@ -284,7 +284,7 @@ def case_io(args, case):
         # frame is a counted repeat) and qemu's device runs slower than real
         # time: a run of `dur` host seconds covers the device time qemu gives
         # it (4.7 s measured on a loaded 2-core host), each frame accounted for
-        case.check(dev_s >= 1.0, f"device time of the run {dev_s:.2f} s < 1 s")
+        case.check(dev_s >= 0.5, f"device time of the run {dev_s:.2f} s < 0.5 s")
         dt_ok = all(b[1]["t_us"] - a[1]["t_us"] == T_IO_US for a, b in zip(run, run[1:]))
         case.check(dt_ok, "device time not T apart for consecutive frames")
         answered = len({o["echo"] for o in outs})
@@ -437,6 +437,16 @@ def read_log(path):
     return rows
 
 
+def read_law_share(path):
+    """the daemon's CSV log: cycle -> the law's share F [uN] it supervised"""
+    out = {}
+    for line in Path(path).read_text().splitlines():
+        if line and line[0].isdigit():
+            v = line.split(",")
+            out[int(v[0])] = round(float(v[4]) * 1e6)
+    return out
+
+
 def case_law_rtd(args, case):
     """the daemon in on-device-law mode: the gate at the device's T refuses
     before any PARAM; an accepted run logs the device's forces, which equal
@@ -495,11 +505,13 @@ def case_law_rtd(args, case):
             js, log = Path(d) / "run.json", Path(d) / "log.csv"
             dur = args.law_seconds
             # the chirp's times are the records' (device time, which qemu runs
-            # at a few % of the host's): 1 N from 3 to 12 Hz over 0.5 s, below
+            # at a few % of the host's): 0.5 N from 3 to 12 Hz over 0.5 s, below
             # the detector's human band (15 Hz), whose rumble rule takes a
-            # growing forced force swing above it for a rumble
+            # growing forced force swing above it for a rumble; inside the
+            # firmware's workspace (10 cm) also when a loaded host's OUT
+            # frames come late and hold the force for longer
             extra = ["--set", "serial.decim=1", "--duration", str(dur), "--experiment", "chirp",
-                     "--set", "experiment.amplitude=1.0", "--set", "experiment.start_s=0.01",
+                     "--set", "experiment.amplitude=0.5", "--set", "experiment.start_s=0.01",
                      "--set", "experiment.chirp_duration_s=0.5", "--set", "experiment.chirp_f1=3",
                      "--set", "experiment.chirp_f2=12", "--json", str(js), "--log", str(log)]
             w0 = time.monotonic()
@@ -510,6 +522,7 @@ def case_law_rtd(args, case):
             case.check(r.returncode == 0, f"mwidth-rtd exit {r.returncode}: {r.stderr.strip()[-400:]}")
             res = json.loads(js.read_text()) if js.exists() else {}
             rows = read_log(log) if log.exists() else []
+            shares = read_law_share(log) if log.exists() else {}
         proxy.close()
         with proxy.lock:
             params = [m for _, m in proxy.host_msgs[n0:] if m["type"] == "P"]
@@ -553,10 +566,12 @@ def case_law_rtd(args, case):
                              f"{LAW['F_max']!r} {DELTA!r}\n" + "\n".join(map(str, counts)) + "\n",
                              capture_output=True, text=True, check=True)
         host = [int(x) for x in rep.stdout.split()]
-        # logged force = law + the exogenous force of an OUT frame the daemon
-        # sent (in order; 0 before the first): walk them as case_law does
-        exos = [o["force_un"] for o in outs if o["flags"] & hil.OUT_AMP_ENABLE]
-        j, mism, matched, on, law_nonzero = -1, 0, 0, 0, 0
+        # logged force = law + the exogenous force of the OUT frame the
+        # record names (TELEMETRY out_seq; 0: none), exactly; and the
+        # daemon's law share (the log's F, what its detector sees) is the law
+        exo_of = {o["seq"]: o["force_un"] if o["flags"] & hil.OUT_AMP_ENABLE else 0 for o in outs}
+        exo_of[0] = 0
+        mism, matched, on, law_nonzero, unnamed, share_bad = 0, 0, 0, 0, 0, 0
         for k in range(first, last + 1):
             if k not in logged:
                 continue
@@ -568,17 +583,16 @@ def case_law_rtd(args, case):
                 continue
             on += 1
             law_nonzero += h != 0
-            exo = dev - h
-            if (j >= 0 and exo == exos[j]) or (j < 0 and exo == 0):
-                matched += 1
+            o = by_k[k]["out_seq"] if k in by_k else None
+            if o not in exo_of:
+                unnamed += 1
                 continue
-            while j + 1 < len(exos) and exos[j + 1] != exo:
-                j += 1
-            if j + 1 < len(exos) and exos[j + 1] == exo:
-                j += 1
-                matched += 1
-            else:
-                mism += 1
+            ok = dev == h + exo_of[o]
+            matched += ok
+            mism += not ok
+            share_bad += ok and shares.get(k) != -h
+        case.check(unnamed == 0, f"{unnamed} records name an OUT frame the daemon did not send")
+        case.check(share_bad == 0, f"{share_bad} records: the daemon's law share differs from the law")
         moved = max(counts) - min(counts)
         case.check(mism == 0, f"{mism} of {len(rows)} logged forces differ from the host law + the OUT force")
         case.check(on > len(rows) // 2 and moved > 50 and law_nonzero > on // 2,
@@ -799,13 +813,34 @@ def case_link_rtd(args, case):
         with tempfile.TemporaryDirectory() as d:
             js = Path(d) / "run.json"
             cmd = [args.rtd, "--backend", "serial", "--set", f"serial.path={proxy.path}",
-                   "--period-us", str(T_IO_US), "--duration", "3", "-M", "0.02",
+                   "--period-us", str(T_IO_US), "--duration", "12", "-M", "0.02",
                    "--json", str(js), *RTD_TOL]
             p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-            time.sleep(2.0)
+            # the damage only while the daemon exchanges frames (its start,
+            # the gate's preflight, takes seconds on a loaded host), in each
+            # direction until 8 bytes were damaged (at most 6 s): on a loaded
+            # host qemu's device sends few bytes, while the daemon repeats
+            # its OUT frame every cycle, many per device period, so a time
+            # span would put far more bad packets in a second of device time
+            # than a board at 1 kHz sees at this byte error rate
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 30 and p.poll() is None:
+                with proxy.lock:
+                    if sum(m["type"] == "F" for _, m in proxy.host_msgs[-100:]) >= 20:
+                        break
+                time.sleep(0.1)
+            time.sleep(0.5)
             proxy.corrupt_every, proxy.dev_corrupt_every = LIGHT_FLIP, LIGHT_FLIP
-            time.sleep(3.0)
+            t0 = time.monotonic()
+            while (proxy.corrupt_every or proxy.dev_corrupt_every) and time.monotonic() - t0 < 6.0 \
+                    and p.poll() is None:
+                time.sleep(0.02)
+                if proxy.injected >= 8:
+                    proxy.corrupt_every = 0
+                if proxy.dev_injected >= 8:
+                    proxy.dev_corrupt_every = 0
             proxy.corrupt_every = proxy.dev_corrupt_every = 0
+            case.check(p.poll() is None, "the daemon ended before the damage did (its run is too short here)")
             try:
                 _, err = p.communicate(timeout=300)
             except subprocess.TimeoutExpired:
@@ -819,7 +854,9 @@ def case_link_rtd(args, case):
         fd = os.open(proxy.path, os.O_RDWR | os.O_NOCTTY)
         hil.raw(fd)
         host = hil.Link(fd)
-        s = stats(host)
+        # (behind what the pty still holds of the daemon's frames: on a
+        # loaded host qemu reads them slower than the daemon wrote them)
+        s = stats(host, 30)
         os.close(fd)
         proxy.close()
         with proxy.lock:
@@ -828,7 +865,9 @@ def case_link_rtd(args, case):
         n = outs[-1]["echo"] - outs[0]["echo"] + 1 if outs else 0
         answered = len({o["echo"] for o in outs})
         lost = res.get("frames_lost", -1)
-        case.check(0 < host_bad <= proxy.dev_injected,
+        # (+1: the daemon opens the pty in the middle of the device's stream,
+        # and the frame it opens in is cut)
+        case.check(0 < host_bad <= proxy.dev_injected + 1,
                    f"daemon counted {host_bad} bad packets for {proxy.dev_injected} damaged device bytes")
         case.check(s is not None and 0 < s["link_errors"] <= proxy.injected,
                    f"device counted {s and s['link_errors']} bad packets for {proxy.injected} damaged host bytes")

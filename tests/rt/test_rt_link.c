@@ -437,7 +437,7 @@ static void test_small_messages(void)
     mw_link_ack a = {0x0102, 'P', MW_LINK_NACK_RANGE, 16, 0xCAFEF00Du}, ag;
     mw_link_mode m = {9, MW_LINK_MODE_LAW, 10}, mg;
     mw_link_telem t = {0xFFFF, 0x01020304u, 0xFFFFFFFFu, -1, -2000000, MW_IN_AMP_ENABLED | MW_IN_ESTOP, 10,
-                       1, -40, 300}, tg;
+                       1, -40, 300, 0xABCD}, tg;
     mw_link_test x = {MW_LINK_TEST_HANG, MW_LINK_TEST_KEY}, xg;
 
     mw_link_encode_ack(&a, buf);
@@ -469,13 +469,25 @@ static void test_small_messages(void)
     CHECK_EQ_INT(buf[22], 10); CHECK_EQ_INT(buf[23], 1);
     CHECK(le(buf + 24, 4) == 0xFFFFFFD8u);          /* -40 */
     CHECK_EQ_INT(le(buf + 28, 4), 300);
+    CHECK_EQ_INT(le(buf + 32, 2), 0xABCD);
     CHECK(sealed(buf, MW_LINK_TELEM_LEN));
     check_rejects(buf, MW_LINK_TELEM_LEN, p_telem, &tg, 0);
     CHECK_EQ_INT(mw_link_parse_telem(buf, MW_LINK_TELEM_LEN, &tg, NULL), MW_OK);
     CHECK(tg.seq == t.seq && tg.k == t.k && tg.t_us == t.t_us && tg.counts == -1 && tg.force_un == -2000000 &&
           tg.status == t.status && tg.decim == 10 && tg.law_status == 1 && tg.counts_min == -40 &&
-          tg.counts_max == 300);
-    check_reserved(buf, MW_LINK_TELEM_LEN, 33, p_telem, &tg);
+          tg.counts_max == 300 && tg.out_seq == 0xABCD);
+    {
+        /* STATS: every counter, the watchdog trip's latency in the last u16 */
+        mw_link_stats st = {0x12, 7, 1000000000u, 3, 4, 5, 6, 8, 9, 1, 6000, 250}, sg;
+        mw_link_encode_stats(&st, buf);
+        CHECK_EQ_INT(buf[0], 0x53);
+        CHECK_EQ_INT(le(buf + 36, 4), 1);
+        CHECK_EQ_INT(le(buf + 44, 2), 250);
+        CHECK(sealed(buf, MW_LINK_STATS_LEN));
+        CHECK_EQ_INT(mw_link_parse_stats(buf, MW_LINK_STATS_LEN, &sg, NULL), MW_OK);
+        CHECK(sg.faults == 0x12 && sg.periods == 7 && sg.cycle_hz == 1000000000u && sg.wd_trips == 1 &&
+              sg.stack_free == 6000 && sg.wd_periods == 250);
+    }
 
     mw_link_encode_test(&x, buf);
     CHECK_EQ_INT(buf[0], 0x58); CHECK_EQ_INT(le(buf + 2, 2), 1);

@@ -91,6 +91,7 @@ typedef struct fake {
     int nin;                   /* IN frames produced (destroyed ones included) */
     int stage_on;
     int32_t stage_un;
+    uint16_t stage_seq;            /* the OUT frame whose stage_un is added (0: none) */
     int kind, at;              /* fault kind, at IN frame number `at` */
     int excl_seen;             /* the tty was exclusive when the HELLO came */
     int nout, out_bad;
@@ -243,6 +244,7 @@ static void send_records(int n)
         t.law_status = (uint8_t)(mw_law_status(&F.law) & (MW_LAW_SATURATED | MW_LAW_FAULT));
         t.counts_min = t.counts_max = counts;
         t.force_un = F.stage_on ? mw_force_to_un(-Fl) + F.stage_un : 0;
+        t.out_seq = F.stage_seq;
         t.status = F.stage_on ? MW_IN_AMP_ENABLED : 0;
         if (F.nrec >= F.at && F.at > 0) {
             if (F.kind == K_ESTOP) {
@@ -370,6 +372,7 @@ static void on_msg(const uint8_t *m, size_t len)
         }
         F.stage_on = (o.flags & MW_OUT_AMP_ENABLE) != 0;
         F.stage_un = F.stage_on ? o.force_un : 0;
+        F.stage_seq = o.seq;
         if (F.nout < MAXOUT) {
             F.in_seq[F.nout] = F.last_sent_seq;
             F.out[F.nout] = o;
