@@ -186,8 +186,9 @@ test-all: test test-slow
 test-py: venv $(PYTEST_BUILT)
 	$(if $(filter test test-all,$(MAKECMDGOALS)),MW_RT_USB_RAN=1) $(PYTEST) -m "not slow" $(PYTEST_ARGS) tests
 
+# the full emulated USB run (the other daemon tests ran in `make test`, the same)
 test-slow: venv $(PYTEST_BUILT)
-	env -u MW_RT_USB_SHORT $(MAKE) --no-print-directory test-rt
+	env -u MW_RT_USB_SHORT $(MAKE) --no-print-directory test-rt RT_TEST_BIN="$(filter %/test_rt_usb,$(RT_TEST_BIN))"
 	MW_RT_USB_RAN=1 $(PYTEST) -m slow $(PYTEST_ARGS) tests
 
 # the Python package as a user gets it: sdist -> wheel built from it outside

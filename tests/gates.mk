@@ -111,7 +111,7 @@ GATE_VG_WRAP = valgrind -q --error-exitcode=99 --leak-check=full --errors-for-le
 check-sanitize: $(SAN_BIN) $(if $(filter mwidth-rtd,$(GATE_DRIVERS)),venv)
 	@$(if $(filter mwidth-rtd,$(GATE_DRIVERS)),MWIDTH_RTD=$(GATE_B)/san/bin/mwidth-rtd \
 	    ASAN_OPTIONS=exitcode=99:detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:exitcode=99:print_stacktrace=1 \
-	    $(VPY) -m pytest -q -p no:cacheprovider $(GATE_RTD_TABLE) >$(GATE_B)/san/table.log 2>&1 \
+	    $(VPY) -m pytest -q -p no:cacheprovider -n $(or $(GATE_JOBS),2) --dist loadgroup $(GATE_RTD_TABLE) >$(GATE_B)/san/table.log 2>&1 \
 	    || { tail -30 $(GATE_B)/san/table.log; echo "check-sanitize: FAILED: fault table on the sanitizer build"; exit 1; };)
 	@$(GATE_RUN) sanitize $(GATE_B)/san/logs $(SAN_BIN)
 
@@ -131,7 +131,7 @@ $(GATE_B)/vg/bin/tests/rt/%: tests/rt/%.c $(RT_OBJ) $(STATIC) tests/c/check.h
 .PHONY: check-valgrind
 check-valgrind: $(VG_BIN) $(if $(filter mwidth-rtd,$(GATE_DRIVERS)),venv)
 	@$(if $(filter mwidth-rtd,$(GATE_DRIVERS)),mkdir -p $(GATE_B)/vg && \
-	    MWIDTH_RTD=$(RTD) MWIDTH_RTD_WRAPPER='$(GATE_VG_WRAP)' $(VPY) -m pytest -q -p no:cacheprovider $(GATE_RTD_TABLE) $(GATE_TABLE_VG_SKIP) >$(GATE_B)/vg/table.log 2>&1 \
+	    MWIDTH_RTD=$(RTD) MWIDTH_RTD_WRAPPER='$(GATE_VG_WRAP)' $(VPY) -m pytest -q -p no:cacheprovider -n $(or $(GATE_JOBS),2) --dist loadgroup $(GATE_RTD_TABLE) $(GATE_TABLE_VG_SKIP) >$(GATE_B)/vg/table.log 2>&1 \
 	    || { tail -30 $(GATE_B)/vg/table.log; echo "check-valgrind: FAILED: fault table under valgrind"; exit 1; };)
 	@$(GATE_RUN) valgrind $(GATE_B)/vg/logs $(VG_BIN)
 

@@ -344,6 +344,14 @@ def generate(n_stable: int = 70, n_unstable: int = 70, seed: int = 18, workspace
         run.note = f"{note} A={A:.3g}N"
         if label == "unstable":
             o = outcome(run)
+            w = round(WINDOW_S / T)
+            if o.t_m is not None and o.end == o.res.t.size and o.end > 2 * w and \
+                    float(np.max(o.d[o.end - w:o.end])) > 2.0 * float(np.max(o.d[:o.end - w])):
+                # still growing at its end (the growth took off late, after a
+                # bounded drift from its twin): the requirement's window cannot
+                # be judged on it, so the run goes on, unforced, for 2 windows
+                run.force = np.concatenate([run.force, np.zeros(2 * w)])
+                o = outcome(run)
             if o.t_m is None:
                 out["unmeasurable"] += 1    # the hybrid run never leaves its twin by MEASURABLE counts
                 continue
@@ -385,6 +393,7 @@ def settles(run: Run, o: "Outcome") -> Optional[str]:
     return None
 
 
+WINDOW_S = 0.5           # [s] an unstable run must be caught within this after its growth is measurable
 MEASURABLE = 3           # [counts] the growth is measurable once the run leaves its twin by this much
 GROWN = 20               # [counts] an unstable hybrid run that never leaves its twin by this much stays bounded
 V_MAX = 2.0              # [m/s] the daemon's default safety.v_max: its EJUMP

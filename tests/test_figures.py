@@ -12,15 +12,17 @@ from mwidth.figures import fig02, fig06, fig08, fig_direct_vs_indirect, fig_zwid
 
 OURS = ["2", "3-4", "5", "6", "7", "8", "9c", "12", "13", "zwidth", "direct-vs-indirect", "filters"]
 # direct-vs-indirect computes 4 devices x 12 masses x compare (~40 s CPU): its
-# data are checked by test_direct_vs_indirect_data_is_compares; the PNG under slow
-SLOW_PNG = {"direct-vs-indirect", "filters"}      # over 5 s each
+# data are checked by test_direct_vs_indirect_data_is_compares, its drawing on
+# one device and two masses by test_direct_vs_indirect_renders_small
+SLOW_PNG = {"filters"}      # over 5 s
 
 
 def test_all_figures_listed() -> None:
     assert set(OURS) | {"11"} <= set(figures.available())
 
 
-@pytest.mark.parametrize("fig", [pytest.param(f, marks=pytest.mark.slow) if f in SLOW_PNG else f for f in OURS])
+@pytest.mark.parametrize("fig", [pytest.param(f, marks=pytest.mark.slow) if f in SLOW_PNG else f
+                                 for f in OURS if f != "direct-vs-indirect"])
 def test_render_png(tmp_path, fig: str) -> None:
     p = tmp_path / f"fig{fig}.png"
     figures.render(fig, str(p))
@@ -131,9 +133,22 @@ def test_zwidth_stable_boundary_is_on_the_pole_radius() -> None:
             assert mwidth.closed_loop_radius(d, ctl.with_renderer(mwidth.Renderer.direct(K=0.999 * K, B=B))) < 1.0
 
 
-def test_direct_vs_indirect_data_is_compares() -> None:
+@pytest.fixture(scope="module")
+def dvi_small() -> dict:
+    return fig_direct_vs_indirect.data(devices=("medium", "small"), ratios=np.array([0.5, 20.0]))
+
+
+@pytest.mark.xdist_group("dvi")       # one worker computes dvi_small for both
+def test_direct_vs_indirect_renders_small(tmp_path, dvi_small) -> None:
+    p = tmp_path / "dvi.png"
+    fig_direct_vs_indirect.render(str(p), dvi_small)
+    assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and p.stat().st_size > 10000
+
+
+@pytest.mark.xdist_group("dvi")
+def test_direct_vs_indirect_data_is_compares(dvi_small) -> None:
     from mwidth.compare import compare, default_controller
-    z = fig_direct_vs_indirect.data(devices=("medium",), ratios=np.array([0.5, 20.0]))["medium"]
+    z = dvi_small["medium"]
     d = mwidth.device("medium")
     envs = [(n, mwidth.environment(n)) for n in mwidth.environment_names()]
     for i, M in enumerate(z["M"]):

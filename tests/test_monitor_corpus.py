@@ -167,10 +167,10 @@ def test_full_corpus():
     _write(rep, rows)
     assert rep["after"]["missed"] < rep["before"]["missed"]
     assert rep["after"]["false_trips"] < rep["before"]["false_trips"]
-    # the measured matrix (README "The instability monitor"): 68 / 2 / 1 / 69;
+    # the measured matrix (README "The instability monitor"): 69 / 1 / 1 / 69;
     # a change of the rules or of the corpus that loses ground fails here
-    assert rep["after"]["missed"] <= 2 and rep["after"]["false_trips"] <= 1, rep["after"]
-    assert rep["outside_requirement"] <= 16, rep["outside_requirement"]
+    assert rep["after"]["missed"] <= 1 and rep["after"]["false_trips"] <= 1, rep["after"]
+    assert rep["outside_requirement"] <= 17, rep["outside_requirement"]
     # the exclusion classes of the hybrid plant are counted, not hidden
     assert {"held_at_F_max", "friction_holds"} <= set(excluded)
     assert excluded["held_at_F_max"] + excluded["friction_holds"] <= 20, excluded

@@ -28,14 +28,19 @@ if [ ${#progs[@]} -eq 0 ]; then
     exit 1
 fi
 
-failed=0; reports=0; leaked=0; bad=(); skipped=()
-for p in "${progs[@]}"; do
+# one program: its output in $log, its exit code, report count and leaked
+# bytes in $log.rc, $log.n and $log.lost (the programs run GATE_JOBS at a
+# time, default 2: each is single-threaded under valgrind and mostly waits
+# under ASan, so two share 2 cores; the test deadlines are scaled by
+# MW_TEST_TIME_SCALE for the instrumented run)
+run_one() {
+    local p=$1 name log wrap argvar extra rc n lost=0 vlog t0=$SECONDS
     name=$(echo "${p#*/bin/}" | tr '/' '_')
     log="$logdir/$name.log"
     wrap=$(wrapper_for "$p")
     argvar=GATE_ARGS_$(basename "$p" | tr -c 'A-Za-z0-9\n' '_')
     # shellcheck disable=SC2206
-    args=(${!argvar:-})
+    local args=(${!argvar:-})
     # a wrapper that preloads a library puts it before the ASan runtime
     extra=""; [ -n "$wrap" ] && extra=":verify_asan_link_order=0"
     case $mode in
@@ -58,11 +63,27 @@ for p in "${progs[@]}"; do
         [ -n "$n" ] || n=1   # no summary: valgrind itself failed
         lost=$(sed -n -E 's/.*(definitely|indirectly) lost: ([0-9,]+) bytes.*/\2/p' "$vlog" | tr -d , |
                awk '{s += $1} END {print s + 0}')
-        leaked=$((leaked + lost))
         ;;
-    *)
-        echo "run_programs.sh: unknown mode $mode" >&2; exit 2;;
     esac
+    echo "$rc" >"$log.rc"; echo "$n" >"$log.n"; echo "$lost" >"$log.lost"; echo $((SECONDS - t0)) >"$log.s"
+}
+case $mode in
+sanitize|valgrind) ;;
+*) echo "run_programs.sh: unknown mode $mode" >&2; exit 2;;
+esac
+jobs_max=${GATE_JOBS:-2}
+for p in "${progs[@]}"; do
+    while [ "$(jobs -rp | wc -l)" -ge "$jobs_max" ]; do wait -n; done
+    run_one "$p" &
+done
+wait
+
+failed=0; reports=0; leaked=0; bad=(); skipped=()
+for p in "${progs[@]}"; do
+    name=$(echo "${p#*/bin/}" | tr '/' '_')
+    log="$logdir/$name.log"
+    rc=$(cat "$log.rc" 2>/dev/null || echo 1); n=$(cat "$log.n" 2>/dev/null || echo 1)
+    leaked=$((leaked + $(cat "$log.lost" 2>/dev/null || echo 0)))
     reports=$((reports + n))
     if [ "$rc" -eq 77 ] && [ "$n" -eq 0 ]; then    # automake's "skipped" (e.g. no umockdev testbed)
         skipped+=("$(basename "$p")"); continue

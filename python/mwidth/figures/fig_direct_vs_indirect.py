@@ -61,9 +61,10 @@ def data(devices: Sequence[str] = DEVICES, ratios: Optional[np.ndarray] = None) 
     return out
 
 
-def render(path: str) -> None:
+def render(path: str, z: Optional[dict[str, Any]] = None) -> None:
+    """The figure of ``z``, a ``data()`` result (default: every device, every ratio), as a PNG at path."""
     plt = pyplot()
-    z = data()
+    z = data() if z is None else z
     fig, axes = plt.subplots(3, len(z), figsize=(3.2 * len(z), 8.2), sharex=True)
     style = {"direct": ("tab:red", "-"), "indirect": ("tab:blue", "-")}
     for j, (name, dz) in enumerate(z.items()):
