@@ -178,6 +178,8 @@ PYTEST_ARGS  ?=
 PYTEST_BUILT := $(STATIC) $(SHARED) $(PC) $(CMAKE_PKG) $(RTD) $(RT_TEST_BIN)
 
 test: export MW_RT_USB_SHORT := 1
+# the daemon's C tests that pytest runs itself, with more checks, run once
+test: RT_TEST_RUN = $(filter-out $(foreach t,loop alloc units gpio,%/test_rt_$(t)),$(RT_TEST_BIN))
 test: test-c test-py
 test-all: test test-slow
 
@@ -188,7 +190,7 @@ test-py: venv $(PYTEST_BUILT)
 
 # the full emulated USB run (the other daemon tests ran in `make test`, the same)
 test-slow: venv $(PYTEST_BUILT)
-	env -u MW_RT_USB_SHORT $(MAKE) --no-print-directory test-rt RT_TEST_BIN="$(filter %/test_rt_usb,$(RT_TEST_BIN))"
+	env -u MW_RT_USB_SHORT $(MAKE) --no-print-directory test-rt RT_TEST_RUN="$(filter %/test_rt_usb,$(RT_TEST_BIN))"
 	MW_RT_USB_RAN=1 $(PYTEST) -m slow $(PYTEST_ARGS) tests
 
 # the Python package as a user gets it: sdist -> wheel built from it outside

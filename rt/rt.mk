@@ -91,8 +91,11 @@ $(RT_ALLOC_PRELOAD): tests/rt/alloc_preload.c
 	@mkdir -p $(@D)
 	$(CC) $(CFLAGS) -std=c99 -pedantic -Wall -Wextra $(if $(filter 1,$(MW_WERROR)),-Werror) -shared -fPIC $< -o $@ -ldl -lpthread
 # the USB test needs the umockdev preload library: run it under umockdev-wrapper
+# RT_TEST_RUN: the programs run (default all; `make test` leaves out the ones
+# its pytest run executes with its own checks, tests/test_rtd_usb.py)
+RT_TEST_RUN ?= $(RT_TEST_BIN)
 test-rt: $(RTD) $(RT_TEST_BIN) $(RT_ALLOC_PRELOAD)
-	@set -e; for t in $(RT_TEST_BIN); do echo "== $$t"; \
+	@set -e; for t in $(RT_TEST_RUN); do echo "== $$t"; \
 	  case $$t in \
 	  *usb|*gpio) if ! command -v umockdev-wrapper >/dev/null; then echo "SKIP $$t: umockdev-wrapper not installed"; continue; fi; \
 	         rc=0; case $$t in *usb) pre="$(CURDIR)/$(RT_ALLOC_PRELOAD):libumockdev-preload.so.0";; \

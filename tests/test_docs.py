@@ -33,8 +33,9 @@ from conftest import make
 ROOT = Path(__file__).resolve().parent.parent
 
 # one worker builds the pages once for every test here (a module fixture
-# is per worker: spread over two, the build ran twice)
-pytestmark = pytest.mark.xdist_group("docs")
+# is per worker: spread over two, the build ran twice); the build takes
+# ~10 s, so the tests are slow ones (`make docs` runs them on its own build)
+pytestmark = [pytest.mark.xdist_group("docs"), pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")
