@@ -177,6 +177,14 @@ static void link_masses(lumped *L, int k, double m)
     L->mass[k] = L->mass[k + 1] = 0.5 * m;
 }
 
+/* the link from (ax, ay) to (bx, by): its two Gauss points, where
+ * link_masses puts half its mass each, into p[0..3] (x, y, x, y) */
+static void link_points(jet *p, jet ax, jet ay, jet bx, jet by)
+{
+    p[0] = jlerp(ax, bx, GAUSS);       p[1] = jlerp(ay, by, GAUSS);
+    p[2] = jlerp(ax, bx, 1.0 - GAUSS); p[3] = jlerp(ay, by, 1.0 - GAUSS);
+}
+
 /* planar 2-link */
 static int planar2_points(const void *ctx, const jet *q, jet *p)
 {
@@ -184,10 +192,8 @@ static int planar2_points(const void *ctx, const jet *q, jet *p)
     jet o = jc(0.0), x1 = jscale(jcos(q[0]), d->l1), y1 = jscale(jsin(q[0]), d->l1);
     jet q12 = jadd(q[0], q[1]);
     jet x2 = jadd(x1, jscale(jcos(q12), d->l2)), y2 = jadd(y1, jscale(jsin(q12), d->l2));
-    p[0] = jlerp(o, x1, GAUSS);       p[1] = jlerp(o, y1, GAUSS);
-    p[2] = jlerp(o, x1, 1.0 - GAUSS); p[3] = jlerp(o, y1, 1.0 - GAUSS);
-    p[4] = jlerp(x1, x2, GAUSS);      p[5] = jlerp(y1, y2, GAUSS);
-    p[6] = jlerp(x1, x2, 1.0 - GAUSS); p[7] = jlerp(y1, y2, 1.0 - GAUSS);
+    link_points(p, o, o, x1, y1);
+    link_points(p + 4, x1, y1, x2, y2);
     p[8] = x2;                        p[9] = y2;
     return MW_OK;
 }
@@ -225,14 +231,10 @@ static int pantograph_points(const void *ctx, const jet *q, jet *p)
     h = jsqrt(hh);
     p3x = jadd(p2x, jdiv(jadd(jmul(A, dx), jmul(h, dy)), L));     /* normal (dy, -dx)/L */
     p3y = jadd(p2y, jdiv(jsub(jmul(A, dy), jmul(h, dx)), L));
-    p[0] = jlerp(o1x, p2x, GAUSS);       p[1] = jlerp(oy, p2y, GAUSS);
-    p[2] = jlerp(o1x, p2x, 1.0 - GAUSS); p[3] = jlerp(oy, p2y, 1.0 - GAUSS);
-    p[4] = jlerp(o5x, p4x, GAUSS);       p[5] = jlerp(oy, p4y, GAUSS);
-    p[6] = jlerp(o5x, p4x, 1.0 - GAUSS); p[7] = jlerp(oy, p4y, 1.0 - GAUSS);
-    p[8] = jlerp(p2x, p3x, GAUSS);       p[9] = jlerp(p2y, p3y, GAUSS);
-    p[10] = jlerp(p2x, p3x, 1.0 - GAUSS); p[11] = jlerp(p2y, p3y, 1.0 - GAUSS);
-    p[12] = jlerp(p4x, p3x, GAUSS);      p[13] = jlerp(p4y, p3y, GAUSS);
-    p[14] = jlerp(p4x, p3x, 1.0 - GAUSS); p[15] = jlerp(p4y, p3y, 1.0 - GAUSS);
+    link_points(p, o1x, oy, p2x, p2y);
+    link_points(p + 4, o5x, oy, p4x, p4y);
+    link_points(p + 8, p2x, p2y, p3x, p3y);
+    link_points(p + 12, p4x, p4y, p3x, p3y);
     p[16] = p3x;                         p[17] = p3y;
     return MW_OK;
 }

@@ -426,25 +426,19 @@ def law_rtd_cmd(args, path, M, extra=()):
             *LAW_RTD_TOL, *extra]
 
 
+def log_fields(path):
+    """the daemon's CSV log: the fields of each data row"""
+    return [line.split(",") for line in Path(path).read_text().splitlines() if line and line[0].isdigit()]
+
+
 def read_log(path):
     """the daemon's CSV log: (cycle, F_e [uN], counts, flags) per data row"""
-    rows = []
-    for line in Path(path).read_text().splitlines():
-        if not line or not line[0].isdigit():
-            continue
-        v = line.split(",")
-        rows.append((int(v[0]), round(float(v[3]) * 1e6), int(v[7]), int(v[10])))
-    return rows
+    return [(int(v[0]), round(float(v[3]) * 1e6), int(v[7]), int(v[10])) for v in log_fields(path)]
 
 
 def read_law_share(path):
     """the daemon's CSV log: cycle -> the law's share F [uN] it supervised"""
-    out = {}
-    for line in Path(path).read_text().splitlines():
-        if line and line[0].isdigit():
-            v = line.split(",")
-            out[int(v[0])] = round(float(v[4]) * 1e6)
-    return out
+    return {int(v[0]): round(float(v[4]) * 1e6) for v in log_fields(path)}
 
 
 def case_law_rtd(args, case):

@@ -756,6 +756,18 @@ static void law_fake_start(int kind, int at, const mw_rt_config *c)
 }
 
 /* the daemon's CSV log: per data row its counts and F_e [uN] */
+/* a unique path from a mkstemp template, the file removed again: the daemon
+ * creates its log itself (O_EXCL); 1 on success */
+static int unique_name(char *tmpl)
+{
+    int fd = mkstemp(tmpl);
+    if (fd < 0)
+        return 0;
+    close(fd);
+    unlink(tmpl);
+    return 1;
+}
+
 static int read_log_rows(const char *path, long *counts, long *force_un, int max)
 {
     FILE *f = fopen(path, "r");
@@ -786,10 +798,8 @@ static void test_law_run(void)
     mw_rtd_result r;
     char log[] = "/tmp/mw_test_law_XXXXXX";
     static long counts[MAXREC], force[MAXREC];
-    int fd = mkstemp(log), rows, i, bad = 0, amp = 0, nonzero = 0, echo_bad = 0;
-    CHECK(fd >= 0);
-    close(fd);
-    unlink(log);                            /* a unique name; the daemon creates the file */
+    int rows, i, bad = 0, amp = 0, nonzero = 0, echo_bad = 0;
+    CHECK(unique_name(log));
     law_cfg(&c, 0.1);                       /* 100 wake-ups, 2 records each */
     snprintf(c.log, sizeof c.log, "%s", log);
     law_fake_start(K_NONE, 0, &c);
@@ -882,10 +892,8 @@ static void test_law_fault(int kind, int at, int want_code, const char *want_msg
     mw_rtd_result r;
     char log[] = "/tmp/mw_test_law_XXXXXX";
     static long counts[MAXREC], force[MAXREC];
-    int fd = mkstemp(log), rows;
-    CHECK(fd >= 0);
-    close(fd);
-    unlink(log);
+    int rows;
+    CHECK(unique_name(log));
     law_cfg(&c, 0.1);
     snprintf(c.log, sizeof c.log, "%s", log);
     law_fake_start(kind, at, &c);
